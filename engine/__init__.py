@@ -1,0 +1,1 @@
+"""The Whitted engine: Blender integration (sync, render engine, properties) and the tracer."""

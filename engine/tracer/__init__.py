@@ -1,0 +1,1 @@
+"""Whitted tracer core: plain numpy + embreex, no Blender types."""

@@ -1,0 +1,95 @@
+"""Primary rays in Blender's camera conventions (looks down -Z, +Y up).
+
+The view plane follows Blender's ``BKE_camera_params_compute_viewplane``: sensor
+fit, shift, pixel aspect and orthographic scale frame the image exactly as in
+Cycles. Rays are generated in camera-relative world space (the camera sits at
+the origin; see :mod:`engine.tracer.geometry`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .scene import Camera, Projection, SensorFit
+from .settings import RenderSettings
+from .vec import apply_linear, normalize
+
+
+@dataclass(frozen=True)
+class ViewPlane:
+    """Image rectangle at ``distance`` in front of the camera, camera space, metres."""
+
+    left: float
+    right: float
+    bottom: float
+    top: float
+    distance: float  # clip_start for perspective; 1 for orthographic (unused)
+
+
+def view_plane(camera: Camera, settings: RenderSettings) -> ViewPlane:
+    """Blender's view plane for the full image (before any border/tile crop)."""
+    winx, winy = float(settings.width), float(settings.height)
+    aspx, aspy = float(settings.pixel_aspect_x), float(settings.pixel_aspect_y)
+    ycor = aspy / aspx
+    fit = camera.sensor_fit
+    if fit == SensorFit.AUTO:
+        fit = SensorFit.HORIZONTAL if aspx * winx >= aspy * winy else SensorFit.VERTICAL
+        sensor = camera.sensor_width_mm
+    elif fit == SensorFit.HORIZONTAL:
+        sensor = camera.sensor_width_mm
+    else:
+        sensor = camera.sensor_height_mm
+    if camera.projection == Projection.ORTHOGRAPHIC:
+        pixsize, distance = camera.ortho_scale, 1.0
+    else:
+        pixsize, distance = sensor * camera.clip_start / camera.lens_mm, camera.clip_start
+    viewfac = winx if fit == SensorFit.HORIZONTAL else ycor * winy
+    pixsize /= viewfac
+    dx, dy = camera.shift_x * viewfac, camera.shift_y * viewfac
+    return ViewPlane(
+        left=(-0.5 * winx + dx) * pixsize,
+        right=(0.5 * winx + dx) * pixsize,
+        bottom=(-0.5 * ycor * winy + dy) * pixsize,
+        top=(0.5 * ycor * winy + dy) * pixsize,
+        distance=distance,
+    )
+
+
+def camera_rotation(camera: Camera) -> np.ndarray:
+    """The camera's 3x3 rotation (columns = camera X, Y, Z in world), scale removed."""
+    m = np.asarray(camera.matrix, np.float64)[:3, :3]
+    return m / np.maximum(np.linalg.norm(m, axis=0, keepdims=True), 1e-300)
+
+
+def camera_rays(
+    camera: Camera,
+    settings: RenderSettings,
+    x: np.ndarray,
+    y: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rays through image positions ``(x, y)`` in pixels (pixel i's centre is i + 0.5).
+
+    Returns camera-relative origins (n, 3) rounded to float32 values, unit
+    directions (n, 3) and the distance to the far clip along each ray (n,),
+    all float64. Origins start on the near clip plane, as in Blender.
+    """
+    plane = view_plane(camera, settings)
+    u = plane.left + (plane.right - plane.left) * (np.asarray(x, np.float64) / settings.width)
+    v = plane.bottom + (plane.top - plane.bottom) * (np.asarray(y, np.float64) / settings.height)
+    rot = camera_rotation(camera)
+    n = u.shape[0]
+    if camera.projection == Projection.ORTHOGRAPHIC:
+        origin_cam = np.stack([u, v, np.full(n, -camera.clip_start)], axis=1)
+        dir_cam = np.tile([0.0, 0.0, -1.0], (n, 1))
+        far = np.full(n, camera.clip_end - camera.clip_start)
+    else:
+        # Direction with z = -1 so that t is the z-depth; clip planes are z-planes.
+        dir_cam = np.stack([u / plane.distance, v / plane.distance, np.full(n, -1.0)], axis=1)
+        origin_cam = dir_cam * camera.clip_start
+        length = np.sqrt(dir_cam[:, 0] ** 2 + dir_cam[:, 1] ** 2 + 1.0)
+        far = (camera.clip_end - camera.clip_start) * length
+        dir_cam = dir_cam / length[:, None]
+    origins = apply_linear(rot, origin_cam).astype(np.float32).astype(np.float64)
+    return origins, normalize(apply_linear(rot, dir_cam)), far

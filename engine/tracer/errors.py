@@ -1,0 +1,5 @@
+"""Errors the tracer raises for input it cannot render."""
+
+
+class SceneError(ValueError):
+    """The scene cannot be rendered as given; the message says why, in one line."""

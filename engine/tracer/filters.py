@@ -1,0 +1,43 @@
+"""Pixel reconstruction filters by importance sampling, as Cycles does.
+
+Each camera sample's offset from the pixel centre is drawn from the filter's
+distribution (separably in x and y) and every sample then has weight one, so a
+pixel's value depends only on its own samples: tiles never share pixels.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from .settings import PixelFilter
+
+_TABLE_SIZE = 1024
+
+
+def _blackman_harris(x: np.ndarray, width: float) -> np.ndarray:
+    """Blackman-Harris window over [-width/2, width/2] (Cycles' 1-D form)."""
+    t = 2.0 * np.pi * (x / width + 0.5)
+    return 0.35875 - 0.48829 * np.cos(t) + 0.14128 * np.cos(2 * t) - 0.01168 * np.cos(3 * t)
+
+
+@functools.lru_cache(maxsize=8)
+def _inverse_cdf_table(width: float) -> np.ndarray:
+    x = np.linspace(-0.5 * width, 0.5 * width, _TABLE_SIZE + 1)
+    w = _blackman_harris(x, width)
+    cdf = np.concatenate([[0.0], np.cumsum(0.5 * (w[1:] + w[:-1]))])
+    cdf /= cdf[-1]
+    return np.interp(np.linspace(0.0, 1.0, _TABLE_SIZE + 1), cdf, x)
+
+
+def filter_offsets(
+    u: np.ndarray, v: np.ndarray, pixel_filter: PixelFilter, width_px: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Map uniform (u, v) in [0, 1) to pixel-space offsets from the pixel centre."""
+    width = max(float(width_px), 1e-6)
+    if pixel_filter == PixelFilter.BOX:
+        return (u - 0.5) * width, (v - 0.5) * width
+    table = _inverse_cdf_table(width)
+    grid = np.linspace(0.0, 1.0, _TABLE_SIZE + 1)
+    return np.interp(u, grid, table), np.interp(v, grid, table)

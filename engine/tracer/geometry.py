@@ -1,0 +1,167 @@
+"""The scene baked for tracing: camera-relative, validated, one table per primitive.
+
+Everything is translated so the camera sits at the origin, in float64, before
+any value becomes float32 (pbrt-v4's "camera-world" space): far from the world
+origin float32 keeps its precision where the rays are.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from .scene import Light, Scene, default_material
+from .validate import ValidationReport, check_scene, triangle_mask
+from .vec import apply_linear, apply_point, cross, dot, normalize
+
+VISIBILITY_KINDS = ("camera", "shadow", "reflection", "refraction")
+
+
+@dataclass
+class Triangles:
+    """All triangle instances in camera-relative world space."""
+
+    vertices32: np.ndarray  # (m, 3, 3) float32: exactly what Embree sees
+    vertices: np.ndarray  # (m, 3, 3) float64 copy of vertices32
+    normal: np.ndarray  # (m, 3) unit geometric normal, winding order (v1-v0)x(v2-v0)
+    corner_normals: np.ndarray  # (m, 3, 3) unit shading normals per corner
+    smooth: np.ndarray  # (m,) bool: corner normals differ from the face normal
+    material_ids: np.ndarray  # (m,) int32
+    visible: dict[str, np.ndarray]  # ray kind -> (m,) bool
+
+    def __len__(self) -> int:
+        return int(self.material_ids.shape[0])
+
+
+@dataclass
+class SphereTable:
+    centers: np.ndarray  # (s, 3) float64, camera-relative
+    radii: np.ndarray  # (s,)
+    material_ids: np.ndarray  # (s,) int32
+
+    def __len__(self) -> int:
+        return int(self.radii.shape[0])
+
+
+@dataclass
+class SceneGeometry:
+    origin: np.ndarray  # world position of the camera, the re-centring offset (float64)
+    triangles: Triangles
+    spheres: SphereTable
+    lights: list[Light]  # camera-relative
+    report: ValidationReport
+
+
+def bake(scene: Scene) -> SceneGeometry:
+    """Validate ``scene`` and bake it into camera-relative primitive tables."""
+    check_scene(scene)
+    report = ValidationReport()
+    origin = np.asarray(scene.camera.matrix, np.float64)[:3, 3].copy()
+    n_mat = len(scene.materials)
+    fallback_material = n_mat  # a default row appended by the renderer
+    parts = [_bake_mesh(mesh, origin, n_mat, fallback_material, report) for mesh in scene.meshes]
+    parts = [p for p in parts if p is not None]
+    triangles = _concatenate(parts)
+    spheres = _bake_spheres(scene, origin, n_mat, fallback_material, report)
+    lights = []
+    for light in scene.lights:
+        m = np.asarray(light.matrix, np.float64).copy()
+        m[:3, 3] -= origin
+        lights.append(replace(light, matrix=m))
+    return SceneGeometry(origin, triangles, spheres, lights, report)
+
+
+def fallback_material_row() -> dict:
+    """Material for out-of-range indices: Blender's default grey."""
+    return default_material()
+
+
+def _bake_mesh(mesh, origin, n_mat, fallback_material, report) -> dict | None:
+    verts = np.asarray(mesh.vertices, np.float64).reshape(-1, 3)
+    tris = np.asarray(mesh.triangles, np.int64).reshape(-1, 3)
+    if tris.shape[0] == 0:
+        return None
+    keep = triangle_mask(mesh.name, verts, tris, report)
+    tris = tris[keep]
+    mat = np.asarray(mesh.material_ids, np.int64).reshape(-1)
+    if mat.shape[0] != keep.shape[0]:
+        mat = np.zeros(keep.shape[0], np.int64)
+    mat = mat[keep]
+    bad_mat = (mat < 0) | (mat >= n_mat)
+    report.add("bad_material", bad_mat.sum(), f"mesh '{mesh.name}': {bad_mat.sum()} triangles with a material index out of range use the default material")
+    mat = np.where(bad_mat, fallback_material, mat).astype(np.int32)
+    corners = None
+    if mesh.corner_normals is not None:
+        corners = np.asarray(mesh.corner_normals, np.float64).reshape(-1, 3, 3)[keep]
+        bad = ~(np.isfinite(corners).all(axis=2) & (np.abs(corners).max(axis=2) > 0.0))
+        report.add("bad_normal", bad.sum(), f"mesh '{mesh.name}': {bad.sum()} zero-length or non-finite corner normals replaced by face normals")
+    obj_tri = verts[tris]  # (m, 3, 3)
+    out_v, out_n, out_c = [], [], []
+    for matrix in np.asarray(mesh.instances, np.float64).reshape(-1, 4, 4):
+        m = matrix.copy()
+        m[:3, 3] -= origin
+        world = apply_point(m, obj_tri.reshape(-1, 3)).reshape(-1, 3, 3)
+        if np.linalg.det(m[:3, :3]) < 0.0:  # mirrored instance: keep the winding outward
+            world = world[:, [0, 2, 1]]
+        out_v.append(world)
+        if corners is not None:
+            normal_matrix = np.linalg.inv(m[:3, :3]).T
+            c = apply_linear(normal_matrix, corners.reshape(-1, 3)).reshape(-1, 3, 3)
+            if np.linalg.det(m[:3, :3]) < 0.0:
+                c = c[:, [0, 2, 1]]
+            out_c.append(c)
+    count = len(out_v)
+    vis = {
+        "camera": mesh.visible_to_camera,
+        "shadow": mesh.casts_shadows,
+        "reflection": mesh.visible_to_glossy,
+        "refraction": mesh.visible_to_transmission,
+    }
+    return {
+        "vertices": np.concatenate(out_v),
+        "corners": np.concatenate(out_c) if corners is not None else None,
+        "material_ids": np.tile(mat, count),
+        "visible": {k: np.full(tris.shape[0] * count, bool(v)) for k, v in vis.items()},
+    }
+
+
+def _concatenate(parts: list[dict]) -> Triangles:
+    if not parts:
+        empty = np.zeros((0, 3, 3))
+        return Triangles(
+            empty.astype(np.float32), empty, np.zeros((0, 3)), empty, np.zeros(0, bool),
+            np.zeros(0, np.int32), {k: np.zeros(0, bool) for k in VISIBILITY_KINDS},
+        )
+    v32 = np.concatenate([p["vertices"] for p in parts]).astype(np.float32)
+    v64 = v32.astype(np.float64)
+    face_n = normalize(cross(v64[:, 1] - v64[:, 0], v64[:, 2] - v64[:, 0]))
+    corners = []
+    for p in parts:
+        n = p["vertices"].shape[0]
+        corners.append(p["corners"] if p["corners"] is not None else np.full((n, 3, 3), np.nan))
+    c = np.concatenate(corners)
+    c_len = np.sqrt(np.sum(c * c, axis=2))
+    valid = np.isfinite(c).all(axis=2) & (c_len > 0.0)
+    c = np.where(valid[..., None], c / np.where(valid, c_len, 1.0)[..., None], face_n[:, None, :])
+    # A corner normal on the far side of the face would turn shading inside out.
+    c = np.where((dot(c, face_n[:, None, :]) < 0.0)[..., None], -c, c)
+    smooth = ~(np.abs(c - face_n[:, None, :]).max(axis=(1, 2)) < 1e-7)
+    visible = {k: np.concatenate([p["visible"][k] for p in parts]) for k in VISIBILITY_KINDS}
+    mat = np.concatenate([p["material_ids"] for p in parts]).astype(np.int32)
+    return Triangles(v32, v64, face_n, c, smooth, mat, visible)
+
+
+def _bake_spheres(scene: Scene, origin, n_mat, fallback_material, report) -> SphereTable:
+    s = scene.spheres
+    centers = np.asarray(s.centers, np.float64).reshape(-1, 3)
+    radii = np.asarray(s.radii, np.float64).reshape(-1)
+    mat = np.asarray(s.material_ids, np.int64).reshape(-1)
+    ok = np.isfinite(centers).all(axis=1) & np.isfinite(radii) & (radii > 0.0)
+    report.add("bad_sphere", (~ok).sum(), f"{(~ok).sum()} spheres with a non-positive or non-finite radius or centre dropped")
+    mat = mat[ok]
+    bad_mat = (mat < 0) | (mat >= n_mat)
+    report.add("bad_material", bad_mat.sum(), f"{bad_mat.sum()} spheres with a material index out of range use the default material")
+    return SphereTable(
+        centers[ok] - origin, radii[ok], np.where(bad_mat, fallback_material, mat).astype(np.int32)
+    )

@@ -1,0 +1,334 @@
+"""The Whitted wavefront: every live ray of one depth goes through Embree at once.
+
+Loop state, per ray: origin, unit direction, far distance, RGB weight (its
+contribution to its sample), the sample it belongs to, the sphere it starts on,
+a stack of the media it is inside (indices of refraction), and whether it is a
+"see-through" ray (camera ray or straight transmission) that makes the pixel
+transparent when it escapes. Each depth: intersect -> shade hits -> spawn
+mirror and refraction rays with their weights -> drop rays below the
+contribution threshold or past the depth limit.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .accel import NO_HIT, Accelerator
+from .geometry import SceneGeometry
+from .optics import fresnel_exact, fresnel_schlick, reflect, refract, refraction_cosine
+from .plan import Plan
+from .scene import FresnelMode, Materials, World
+from .settings import RenderSettings
+from .shading import ShadingPoints, shade
+from .spawn import offset_origin, sphere_point_error, terminator_lift, triangle_point_error
+from .spheres import intersect_spheres
+from .vec import dot, normalize
+
+KIND_CAMERA, KIND_REFLECTION, KIND_REFRACTION = 0, 1, 2
+KIND_NAMES = ("camera", "reflection", "refraction")
+# Rays bent at least this far above (or below) the geometric surface, as a cosine.
+MIN_GRAZING_COS = 1e-4
+
+
+@dataclass
+class Rays:
+    origin: np.ndarray  # (n, 3) float64 holding float32 values, camera-relative
+    direction: np.ndarray  # (n, 3) unit
+    tfar: np.ndarray  # (n,)
+    weight: np.ndarray  # (n, 3)
+    sample: np.ndarray  # (n,) index into the tile's sample buffers
+    kind: int  # KIND_* shared by the batch, or -1 for mixed (see kinds)
+    kinds: np.ndarray  # (n,) int8
+    origin_sphere: np.ndarray  # (n,) int64, -1 if the ray does not start on a sphere
+    media: np.ndarray  # (n, K) stack of indices of refraction, bottom = outermost
+    media_size: np.ndarray  # (n,) int64 entries used (>= 1)
+    see_through: np.ndarray  # (n,) bool
+
+    def __len__(self) -> int:
+        return int(self.sample.shape[0])
+
+    def take(self, index: np.ndarray) -> Rays:
+        return Rays(
+            self.origin[index], self.direction[index], self.tfar[index], self.weight[index],
+            self.sample[index], self.kind, self.kinds[index], self.origin_sphere[index],
+            self.media[index], self.media_size[index], self.see_through[index],
+        )
+
+
+def concatenate(parts: list[Rays]) -> Rays | None:
+    parts = [p for p in parts if len(p)]
+    if not parts:
+        return None
+
+    def cat(name):
+        return np.concatenate([getattr(p, name) for p in parts])
+
+    return Rays(
+        cat("origin"), cat("direction"), cat("tfar"), cat("weight"), cat("sample"), -1,
+        cat("kinds"), cat("origin_sphere"), cat("media"), cat("media_size"), cat("see_through"),
+    )
+
+
+@dataclass
+class SampleBuffers:
+    """Per camera sample: radiance, transparency and first-hit passes."""
+
+    radiance: np.ndarray  # (S, 3)
+    transparency: np.ndarray  # (S,) weight of see-through rays that escaped
+    depth: np.ndarray  # (S,) camera z-depth of the first hit, nan on a miss
+    normal: np.ndarray  # (S, 3) shading normal (world orientation) of the first hit
+
+
+def _scatter_add(target: np.ndarray, index: np.ndarray, values: np.ndarray) -> None:
+    """``target[index] += values`` with repeated indices, in array order (deterministic)."""
+    n = target.shape[0]
+    if values.ndim == 1:
+        target += np.bincount(index, weights=values, minlength=n)
+        return
+    for c in range(values.shape[1]):
+        target[:, c] += np.bincount(index, weights=values[:, c], minlength=n)
+
+
+class Integrator:
+    """Runs the wavefront for batches of camera rays of one tile."""
+
+    def __init__(
+        self,
+        geometry: SceneGeometry,
+        accel: Accelerator,
+        materials: Materials,
+        world: World,
+        settings: RenderSettings,
+        plan: Plan,
+        camera_forward: np.ndarray,
+    ) -> None:
+        self.geo = geometry
+        self.accel = accel
+        self.mat = materials
+        self.world = world
+        self.settings = settings
+        self.plan = plan
+        self.forward = camera_forward
+        self.background = np.asarray(world.background, np.float64)
+        self.ambient = np.asarray(world.ambient, np.float64)
+        self.occluded = self._occluded if plan.shadows else None
+
+    def run(self, rays: Rays, pixel: np.ndarray, sample_index: np.ndarray, counter: dict) -> SampleBuffers:
+        """Trace camera ``rays`` (one per sample) to the depth limit."""
+        s = len(rays)
+        buf = SampleBuffers(np.zeros((s, 3)), np.zeros(s), np.full(s, np.nan), np.zeros((s, 3)))
+        depth = 0
+        live: Rays | None = rays
+        while live is not None and len(live):
+            for k, name in enumerate(KIND_NAMES):
+                counter[name] = counter.get(name, 0) + int(np.count_nonzero(live.kinds == k))
+            live = self._bounce(live, depth, buf, pixel, sample_index, counter)
+            depth += 1
+        return buf
+
+    def _occluded(
+        self, origins: np.ndarray, directions: np.ndarray, tfar: np.ndarray, origin_sphere: np.ndarray
+    ) -> np.ndarray:
+        """Shadow query against triangles (Embree) and analytic spheres."""
+        blocked = self.accel.occluded(origins, directions, tfar)
+        if len(self.geo.spheres):
+            _, sphere = intersect_spheres(
+                origins, directions, tfar, self.geo.spheres.centers, self.geo.spheres.radii,
+                origin_sphere,
+            )
+            blocked |= sphere >= 0
+        return blocked
+
+    def _intersect(self, rays: Rays) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        n = len(rays)
+        t = np.full(n, np.inf)
+        prim = np.full(n, NO_HIT, np.int64)
+        u = np.zeros(n)
+        v = np.zeros(n)
+        groups: dict[int, list[int]] = {}
+        for k, name in enumerate(KIND_NAMES):
+            scene = self.accel.by_kind.get(name)
+            if scene is not None and np.any(rays.kinds == k):
+                groups.setdefault(id(scene), []).append(k)
+        for kinds in groups.values():
+            sel = np.flatnonzero(np.isin(rays.kinds, kinds))
+            hits = self.accel.intersect(
+                KIND_NAMES[kinds[0]], rays.origin[sel], rays.direction[sel], rays.tfar[sel]
+            )
+            t[sel], prim[sel], u[sel], v[sel] = hits.t, hits.prim, hits.u, hits.v
+        sphere = np.full(n, -1, np.int64)
+        if len(self.geo.spheres):
+            ts, sphere = intersect_spheres(
+                rays.origin, rays.direction, np.minimum(t, rays.tfar),
+                self.geo.spheres.centers, self.geo.spheres.radii, rays.origin_sphere,
+            )
+            closer = sphere >= 0
+            t = np.where(closer, ts, t)
+            prim = np.where(closer, NO_HIT, prim)
+        return t, prim, u, v, sphere
+
+    def _bounce(self, rays, depth, buf, pixel, sample_index, counter) -> Rays | None:
+        t, prim, u, v, sphere = self._intersect(rays)
+        tri_hit = prim != NO_HIT
+        sph_hit = sphere >= 0
+        miss = ~(tri_hit | sph_hit)
+
+        # Escaped rays see the world (or nothing, for see-through rays on transparent film).
+        if miss.any():
+            m_rays = rays.take(np.flatnonzero(miss))
+            shows_bg = ~m_rays.see_through | self.world.camera_sees_background
+            _scatter_add(buf.radiance, m_rays.sample, m_rays.weight * self.background * shows_bg[:, None])
+            _scatter_add(buf.transparency, m_rays.sample, m_rays.see_through * m_rays.weight.mean(axis=1))
+
+        hit_index = np.flatnonzero(~miss)
+        if hit_index.size == 0:
+            return None
+        r = rays.take(hit_index)
+        th, ph, uh, vh, sh = t[hit_index], prim[hit_index], u[hit_index], v[hit_index], sphere[hit_index]
+        is_tri = ph != NO_HIT
+        n = len(r)
+
+        # Surface attributes: point, outward geometric normal, shading normal, error bound.
+        p = r.origin + th[:, None] * r.direction
+        ng = np.zeros((n, 3))
+        ns = np.zeros((n, 3))
+        p_err = np.zeros((n, 3))
+        mat = np.zeros(n, np.int64)
+        shadow_base = p.copy()
+        tri_i = np.flatnonzero(is_tri)
+        if tri_i.size:
+            tri = self.geo.triangles
+            pid = ph[tri_i]
+            verts = tri.vertices[pid]
+            b1, b2 = uh[tri_i], vh[tri_i]
+            bary = np.stack([1.0 - b1 - b2, b1, b2], axis=1)
+            pt = bary[:, 0:1] * verts[:, 0] + bary[:, 1:2] * verts[:, 1] + bary[:, 2:3] * verts[:, 2]
+            p[tri_i] = pt
+            ng[tri_i] = tri.normal[pid]
+            corners = tri.corner_normals[pid]
+            shade_n = bary[:, 0:1] * corners[:, 0] + bary[:, 1:2] * corners[:, 1] + bary[:, 2:3] * corners[:, 2]
+            ns[tri_i] = normalize(shade_n, fallback=tri.normal[pid])
+            p_err[tri_i] = triangle_point_error(verts, pt)
+            mat[tri_i] = tri.material_ids[pid]
+            smooth = tri.smooth[pid]
+            lifted = terminator_lift(pt, verts, corners, bary)
+            shadow_base[tri_i] = np.where(smooth[:, None], lifted, pt)
+        sph_i = np.flatnonzero(~is_tri)
+        if sph_i.size:
+            spheres = self.geo.spheres
+            sid = sh[sph_i]
+            c = spheres.centers[sid]
+            radius = spheres.radii[sid]
+            outward = normalize(p[sph_i] - c)
+            ps = c + radius[:, None] * outward
+            p[sph_i] = ps
+            shadow_base[sph_i] = ps
+            ng[sph_i] = outward
+            ns[sph_i] = outward
+            p_err[sph_i] = sphere_point_error(ps, radius)
+            mat[sph_i] = spheres.material_ids[sid]
+
+        view = -r.direction
+        entering = dot(r.direction, ng) < 0.0  # hit the outside of the surface
+        side = np.where(entering, 1.0, -1.0)[:, None]
+        ng_f = ng * side  # geometric normal on the viewer's side
+        ns_f = ns * side
+
+        # First-hit passes.
+        if depth == 0:
+            buf.depth[r.sample] = dot(p, self.forward)
+            buf.normal[r.sample] = ns
+
+        # Local illumination.
+        points = ShadingPoints(
+            p, shadow_base, p_err, ng_f, ns_f, view, mat, np.where(is_tri, -1, sh),
+            pixel[r.sample], sample_index[r.sample], depth,
+        )
+        local = shade(
+            points, self.mat, self.geo.lights, self.ambient, self.occluded,
+            self.settings.shadow_samples, self.settings.seed, counter,
+        )
+        _scatter_add(buf.radiance, r.sample, r.weight * local)
+
+        if depth >= self.settings.max_depth or not (self.plan.reflection or self.plan.refraction):
+            return None
+        return self._spawn(r, p, p_err, ng_f, ns_f, view, mat, entering, sh)
+
+    def _spawn(self, r, p, p_err, ng_f, ns_f, view, mat, entering, sphere) -> Rays | None:
+        """Mirror and refraction rays with their weights; TIR sends all to the mirror."""
+        alpha = self.mat.alpha[mat]
+        mode = self.mat.fresnel[mat]
+        ior = self.mat.ior[mat]
+        n = len(r)
+        rows = np.arange(n)
+        top = r.media[rows, r.media_size - 1]
+        below = np.where(r.media_size >= 2, r.media[rows, np.maximum(r.media_size - 2, 0)], 1.0)
+        n_v = np.where(entering, top, ior)
+        n_t = np.where(entering, ior, below)
+        eta = n_v / n_t
+        cos_i = np.clip(dot(ns_f, view), 0.0, 1.0)
+        cos_t, tir = refraction_cosine(cos_i, eta)
+        transmissive = alpha < 1.0
+        fresnel = np.zeros(n)
+        exact = transmissive & (mode == FresnelMode.EXACT)
+        schlick = transmissive & (mode == FresnelMode.SCHLICK)
+        fresnel = np.where(exact, fresnel_exact(cos_i, cos_t, n_v, n_t, tir), fresnel)
+        fresnel = np.where(schlick, fresnel_schlick(cos_i, cos_t, n_v, n_t, tir), fresnel)
+        fresnel = np.where(transmissive & tir, 1.0, fresnel)
+        opaque = alpha[:, None]
+        refl_w = r.weight * (opaque * self.mat.mirror[mat] + ((1.0 - alpha) * fresnel)[:, None])
+        refr_w = r.weight * ((1.0 - alpha) * (1.0 - fresnel))[:, None]
+        threshold = self.settings.min_contribution
+        children = []
+
+        keep = np.flatnonzero(refl_w.max(axis=1) >= threshold) if self.plan.reflection else np.zeros(0, int)
+        if keep.size:
+            d = reflect(view[keep], ns_f[keep])
+            d = _lift_above(d, ng_f[keep])
+            origin = offset_origin(p[keep], ng_f[keep], d, p_err[keep])
+            children.append(self._child(r, keep, origin, d, refl_w[keep], KIND_REFLECTION, sphere, None))
+
+        if self.plan.refraction:
+            keep = np.flatnonzero((refr_w.max(axis=1) >= threshold) & ~tir)
+        else:
+            keep = np.zeros(0, int)
+        if keep.size:
+            d = refract(view[keep], ns_f[keep], eta[keep], cos_t[keep])
+            d = -_lift_above(-d, ng_f[keep])
+            origin = offset_origin(p[keep], ng_f[keep], d, p_err[keep])
+            push = entering[keep]
+            child = self._child(r, keep, origin, d, refr_w[keep], KIND_REFRACTION, sphere, (push, ior[keep]))
+            straight = (ior[keep] == 1.0) & (mode[keep] == FresnelMode.CONSTANT)
+            child.see_through = r.see_through[keep] & straight
+            children.append(child)
+        return concatenate(children)
+
+    def _child(self, r, keep, origin, direction, weight, kind, sphere, medium) -> Rays:
+        media = r.media[keep].copy()
+        size = r.media_size[keep].copy()
+        if medium is not None:
+            push, ior = medium
+            slots = media.shape[1]
+            rows = np.arange(keep.size)
+            can_push = push & (size < slots)
+            media[rows[can_push], size[can_push]] = ior[can_push]
+            size = np.where(can_push, size + 1, np.where(push, size, np.maximum(size - 1, 1)))
+        return Rays(
+            origin, direction, np.full(keep.size, np.inf), weight, r.sample[keep], kind,
+            np.full(keep.size, kind, np.int8), sphere[keep], media, size,
+            np.zeros(keep.size, bool),
+        )
+
+
+def _lift_above(d: np.ndarray, ng: np.ndarray) -> np.ndarray:
+    """Bend directions so they leave at least MIN_GRAZING_COS above the geometric surface.
+
+    Shading normals can send a mirror ray below the real (flat) surface; like
+    Cycles' ``ensure_valid_specular_reflection`` the ray is tilted back up.
+    """
+    c = dot(d, ng)
+    low = c < MIN_GRAZING_COS
+    fixed = normalize(d + ((MIN_GRAZING_COS - c) * 1.0001)[:, None] * ng)
+    return np.where(low[:, None], fixed, d)

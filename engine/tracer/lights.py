@@ -1,0 +1,184 @@
+"""Light sampling and radiometry in Cycles' units.
+
+For a batch of shading points each light yields ``k`` samples: a unit direction
+toward the light, the distance a shadow ray must cover, and the irradiance
+``E`` the sample delivers to a surface facing it (already divided by ``k``).
+The surface applies ``max(0, N.L)`` and its BRDF. Units follow Cycles
+(``intern/cycles/scene/light.cpp``, checked against Cycles in bpy 5.3):
+
+- point, radius 0: intensity ``P/(4 pi)`` W/sr, so ``E = P/(4 pi d^2)``;
+- point with radius r: a disk of radiance ``P/(4 pi^2 r^2)`` facing the point,
+  giving ``E = P/(4 pi (d^2 + r^2))`` on axis;
+- spot: the point light times ``smoothstep((cos a - cos(size/2)) / ((1 - cos(size/2)) blend))``;
+- sun: ``E = strength`` W/m^2, from a cone of angular diameter ``angle``;
+- area: one-sided radiance ``P/(pi A)`` along the light's -Z.
+
+``d^2`` is clamped to at least ``MIN_DISTANCE_M^2`` so a light sitting on a
+surface gives a large but finite value.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .sampling import concentric_disk
+from .scene import AreaShape, Light, LightType
+from .vec import cross, dot, length, normalize, orthonormal_basis
+
+MIN_DISTANCE_M = 1e-10
+
+
+@dataclass
+class LightSamples:
+    direction: np.ndarray  # (n, k, 3) unit vectors from the point toward the light
+    distance: np.ndarray  # (n, k) distance to the sampled light point; inf for the sun
+    irradiance: np.ndarray  # (n, k, 3) W/m^2 at normal incidence, per sample (sum over k)
+    # Exact unshadowed irradiance of a polygonal light where it is known, (n, 3), else None
+    exact_polygon: np.ndarray | None = None
+
+
+def sample_count(light: Light, shadow_samples: int) -> int:
+    """Shadow samples for ``light``: one for lights without size."""
+    return max(1, int(shadow_samples)) if light.is_soft else 1
+
+
+def intensity(light: Light) -> np.ndarray:
+    """RGB colour x power (W, or W/m^2 for the sun)."""
+    return np.asarray(light.color, np.float64) * float(light.power_w)
+
+
+def sample_light(
+    light: Light, p: np.ndarray, u: np.ndarray, v: np.ndarray, n: np.ndarray | None = None
+) -> LightSamples:
+    """Samples of ``light`` seen from camera-relative points ``p`` (n, 3).
+
+    ``u, v`` (n, k) are uniform sample values; ``n`` (n, 3) the receiving normals,
+    used for the exact irradiance of rectangular area lights.
+    """
+    if light.type == LightType.SUN:
+        return _sun(light, p, u, v)
+    if light.type == LightType.AREA:
+        return _area(light, p, u, v, n)
+    return _point(light, p, u, v)
+
+
+def _point(light: Light, p: np.ndarray, u: np.ndarray, v: np.ndarray) -> LightSamples:
+    k = u.shape[1]
+    centre = light.position
+    to_point = p - centre  # (n, 3)
+    w = normalize(to_point)
+    if light.radius_m > 0.0:
+        t, s = orthonormal_basis(w)
+        dx, dy = concentric_disk(u, v)
+        q = centre + light.radius_m * (dx[..., None] * t[:, None] + dy[..., None] * s[:, None])
+        offset = q - p[:, None]  # point -> light sample
+        dist = length(offset)
+        dist_c = np.maximum(dist, MIN_DISTANCE_M)
+        direction = offset / dist_c[..., None]
+        cos_l = np.clip(dot(-direction, w[:, None]), 0.0, 1.0)
+        scale = cos_l / (4.0 * np.pi * dist_c * dist_c * k)
+    else:
+        offset = -to_point[:, None]
+        dist = length(offset)
+        dist_c = np.maximum(dist, MIN_DISTANCE_M)
+        direction = offset / dist_c[..., None]
+        scale = 1.0 / (4.0 * np.pi * dist_c * dist_c)
+    if light.type == LightType.SPOT:
+        scale = scale * spot_factor(light, w)[:, None]
+    return LightSamples(direction, dist, scale[..., None] * intensity(light))
+
+
+def spot_factor(light: Light, w: np.ndarray) -> np.ndarray:
+    """Cycles' spot cone attenuation for unit directions ``w`` from the light to the points."""
+    cos_half = np.cos(0.5 * light.spot_size_rad)
+    cos_a = dot(w, light.direction)
+    if light.spot_blend <= 0.0:
+        return (cos_a > cos_half).astype(np.float64)
+    x = np.clip((cos_a - cos_half) / ((1.0 - cos_half) * light.spot_blend), 0.0, 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
+def _sun(light: Light, p: np.ndarray, u: np.ndarray, v: np.ndarray) -> LightSamples:
+    n, k = u.shape
+    toward = -light.direction
+    if light.angle_rad > 0.0:
+        cos_max = np.cos(0.5 * light.angle_rad)
+        cos_t = 1.0 - u * (1.0 - cos_max)
+        sin_t = np.sqrt(np.maximum(0.0, 1.0 - cos_t * cos_t))
+        phi = 2.0 * np.pi * v
+        t, s = orthonormal_basis(toward[None])
+        direction = (
+            (sin_t * np.cos(phi))[..., None] * t[0]
+            + (sin_t * np.sin(phi))[..., None] * s[0]
+            + cos_t[..., None] * toward
+        )
+    else:
+        direction = np.broadcast_to(toward, (n, k, 3)).copy()
+    irradiance = np.broadcast_to(intensity(light) / k, (n, k, 3)).copy()
+    return LightSamples(direction, np.full((n, k), np.inf), irradiance)
+
+
+def area_axes(light: Light) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """World edge vectors (full size, object scale included), emission normal and area (m^2)."""
+    m = np.asarray(light.matrix, np.float64)
+    size_y = light.size_x_m if light.shape in (AreaShape.SQUARE, AreaShape.DISK) else light.size_y_m
+    ax = m[:3, 0] * light.size_x_m
+    ay = m[:3, 1] * size_y
+    normal = -normalize(m[:3, 2][None])[0]
+    area = float(np.linalg.norm(np.cross(ax, ay)))
+    if light.shape in (AreaShape.DISK, AreaShape.ELLIPSE):
+        area *= np.pi / 4.0
+    return ax, ay, normal, area
+
+
+def _area(
+    light: Light, p: np.ndarray, u: np.ndarray, v: np.ndarray, n: np.ndarray | None
+) -> LightSamples:
+    k = u.shape[1]
+    ax, ay, normal, area = area_axes(light)
+    radiance = intensity(light) / (np.pi * max(area, 1e-300))
+    if light.shape in (AreaShape.DISK, AreaShape.ELLIPSE):
+        dx, dy = concentric_disk(u, v)
+        dx, dy = 0.5 * dx, 0.5 * dy
+    else:
+        dx, dy = u - 0.5, v - 0.5
+    q = light.position + dx[..., None] * ax + dy[..., None] * ay
+    offset = q - p[:, None]
+    dist = length(offset)
+    dist_c = np.maximum(dist, MIN_DISTANCE_M)
+    direction = offset / dist_c[..., None]
+    cos_l = np.maximum(0.0, dot(-direction, normal))
+    scale = area * cos_l / (dist_c * dist_c * k)
+    exact = None
+    if n is not None and light.shape in (AreaShape.SQUARE, AreaShape.RECTANGLE):
+        exact = rectangle_irradiance(light.position, ax, ay, normal, p, n)[:, None] * radiance
+    return LightSamples(direction, dist, scale[..., None] * radiance, exact)
+
+
+def rectangle_irradiance(
+    centre: np.ndarray, ax: np.ndarray, ay: np.ndarray, normal: np.ndarray, p: np.ndarray, n: np.ndarray
+) -> np.ndarray:
+    """Exact unshadowed irradiance factor ``E / L`` of a one-sided rectangle (Lambert's formula).
+
+    ``E/L = 1/2 sum_edges theta_j (n . unit(a_j x b_j))`` over the edges seen from
+    ``p``. Valid where the whole rectangle lies above the receiver's tangent
+    plane; NaN elsewhere (the caller then keeps the sampled estimate). Zero
+    where ``p`` is behind the emitting side.
+    """
+    corners = [centre + sx * 0.5 * ax + sy * 0.5 * ay for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+    rel = [c - p for c in corners]
+    above = np.ones(p.shape[0], bool)
+    for r in rel:
+        above &= dot(r, n) > 0.0
+    total = np.zeros(p.shape[0])
+    for j in range(4):
+        a, b = rel[j], rel[(j + 1) % 4]
+        c = cross(a, b)
+        c_len = length(c)
+        theta = np.arctan2(c_len, dot(a, b))
+        total += theta * dot(c, n) / np.where(c_len > 0.0, c_len, 1.0)
+    front = dot(p - centre, normal) > 0.0
+    value = 0.5 * np.abs(total)
+    return np.where(above, np.where(front, value, 0.0), np.nan)

@@ -1,0 +1,77 @@
+"""Mirror reflection, Snell refraction and Fresnel reflectance.
+
+Conventions: ``v`` is the unit vector from the surface toward the viewer
+(``v = -d``), ``n`` the unit normal on the viewer's side (``n.v >= 0``), ``n_v``
+the index of refraction on the viewer's side and ``n_t`` the other side's. The
+functions work elementwise on arrays of any float dtype. Total internal
+reflection is decided once, in :func:`refraction_cosine`, and every other
+quantity reuses its ``cos_t`` so Fresnel and direction cannot disagree.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .vec import dot, normalize
+
+
+def reflect(v: np.ndarray, n: np.ndarray) -> np.ndarray:
+    """Mirror direction ``r = -v + 2 (n.v) n`` (the slides' form), (n, 3)."""
+    return -v + 2.0 * dot(n, v)[..., None] * n
+
+
+def refraction_cosine(cos_i: np.ndarray, eta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(cos_t, tir)`` for incidence cosine ``cos_i`` and ``eta = n_v / n_t``.
+
+    ``sin^2(theta_t) = (1 - cos_i^2) eta^2`` (Snell); total internal reflection
+    where that reaches 1, and then ``cos_t = 0``.
+    """
+    cos_i = np.clip(cos_i, 0.0, 1.0)
+    sin2_t = (1.0 - cos_i * cos_i) * eta * eta
+    tir = sin2_t >= 1.0
+    cos_t = np.sqrt(np.maximum(1.0 - sin2_t, 0.0))
+    return np.where(tir, 0.0, cos_t).astype(cos_i.dtype, copy=False), tir
+
+
+def refract(v: np.ndarray, n: np.ndarray, eta: np.ndarray, cos_t: np.ndarray) -> np.ndarray:
+    """Snell direction ``t = (n (n.v) - v) eta - n cos_t``, unit, with ``eta = n_v / n_t``.
+
+    This is the slides' ``t = (n(n.v) - v) nv/nt - n sqrt(1 - (1 - (n.v)^2) nv^2/nt^2)``
+    with the square root taken once (``cos_t`` from :func:`refraction_cosine`).
+    Rows with total internal reflection must not use the result.
+    """
+    cos_i = dot(n, v)[..., None]
+    eta = np.asarray(eta)[..., None]
+    t = (n * cos_i - v) * eta - n * np.asarray(cos_t)[..., None]
+    return normalize(t, fallback=-n)
+
+
+def fresnel_exact(
+    cos_i: np.ndarray, cos_t: np.ndarray, n_v: np.ndarray, n_t: np.ndarray, tir: np.ndarray
+) -> np.ndarray:
+    """Unpolarised dielectric reflectance ``(r_s^2 + r_p^2) / 2``; 1 under TIR, 0 when n_v = n_t."""
+    cos_i = np.clip(cos_i, 0.0, 1.0)
+    s_num, s_den = n_v * cos_i - n_t * cos_t, n_v * cos_i + n_t * cos_t
+    p_num, p_den = n_t * cos_i - n_v * cos_t, n_t * cos_i + n_v * cos_t
+    ok = (s_den > 0.0) & (p_den > 0.0)
+    r_s = s_num / np.where(ok, s_den, 1.0)
+    r_p = p_num / np.where(ok, p_den, 1.0)
+    f = np.where(ok, 0.5 * (r_s * r_s + r_p * r_p), 1.0)
+    f = np.where(tir, 1.0, f)
+    return np.where(n_v == n_t, 0.0, np.clip(f, 0.0, 1.0)).astype(np.result_type(cos_i), copy=False)
+
+
+def fresnel_schlick(
+    cos_i: np.ndarray, cos_t: np.ndarray, n_v: np.ndarray, n_t: np.ndarray, tir: np.ndarray
+) -> np.ndarray:
+    """Schlick's ``F0 + (1 - F0)(1 - cos)^5`` with ``cos`` taken in the less dense medium.
+
+    Going from the denser medium the incident cosine would be badly wrong (error
+    0.96 at 41.8 degrees for glass to air), so ``cos_t`` is used there; 1 under TIR,
+    0 when the indices match.
+    """
+    f0 = ((n_v - n_t) / (n_v + n_t)) ** 2
+    c = np.where(n_v > n_t, cos_t, np.clip(cos_i, 0.0, 1.0))
+    f = f0 + (1.0 - f0) * (1.0 - c) ** 5
+    f = np.where(tir, 1.0, f)
+    return np.where(n_v == n_t, 0.0, f).astype(np.result_type(cos_i), copy=False)

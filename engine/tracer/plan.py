@@ -1,0 +1,54 @@
+"""Which effects a scene calls for, decided once, with the reason for each."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .geometry import SceneGeometry
+from .lights import sample_count
+from .scene import Materials
+from .settings import RenderSettings
+
+
+@dataclass
+class Plan:
+    reflection: bool
+    refraction: bool
+    shadows: bool
+    soft_shadow_lights: int  # lights that take several shadow samples
+    antialiasing: bool
+    reasons: list[str] = field(default_factory=list)
+
+    def summary(self) -> str:
+        return "; ".join(self.reasons)
+
+
+def make_plan(geometry: SceneGeometry, materials: Materials, settings: RenderSettings) -> Plan:
+    """Turn on only what the scene uses: no rays for effects nothing shows."""
+    used = np.unique(
+        np.concatenate([geometry.triangles.material_ids, geometry.spheres.material_ids])
+    ).astype(np.int64)
+    alpha = materials.alpha[used]
+    mirror = materials.mirror[used].max(axis=1) if used.size else np.zeros(0)
+    transmissive = alpha < 1.0
+    fresnel_reflects = transmissive & (materials.fresnel[used] != 0)
+    reflection = settings.max_depth > 0 and bool((mirror > 0.0).any() or fresnel_reflects.any())
+    refraction = settings.max_depth > 0 and bool(transmissive.any())
+    shadowing = [light for light in geometry.lights if light.casts_shadows]
+    has_occluders = bool(geometry.triangles.visible["shadow"].any() or len(geometry.spheres))
+    shadows = bool(shadowing) and has_occluders
+    soft = sum(1 for light in shadowing if sample_count(light, settings.shadow_samples) > 1)
+    reasons = [
+        "reflection rays: " + ("on, a material reflects" if reflection else "off, no material reflects"),
+        "refraction rays: " + ("on, a material transmits" if refraction else "off, every material is opaque"),
+        "shadow rays: " + (
+            f"on, {len(shadowing)} light(s) cast shadows" if shadows else "off, nothing casts shadows"
+        ),
+        f"soft shadows: {soft} light(s) with size take {settings.shadow_samples} samples"
+        if soft else "soft shadows: off, no light has a size",
+        f"anti-aliasing: {settings.samples} samples per pixel"
+        if settings.samples > 1 else "anti-aliasing: off, one ray through each pixel centre",
+    ]
+    return Plan(reflection, refraction, shadows, soft, settings.samples > 1, reasons)

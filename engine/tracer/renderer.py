@@ -1,0 +1,162 @@
+"""Render a scene tile by tile on a pool of worker threads.
+
+embreex releases the GIL while it traces and numpy does in most kernels, so
+one worker per core keeps the cores busy. A pixel depends only on its own
+samples, so the image is bit-identical for any tile size or worker count.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable, Iterator
+from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+from dataclasses import dataclass
+
+import numpy as np
+
+from .accel import Accelerator
+from .camera import camera_rays, camera_rotation
+from .film import TileResult, resolve
+from .filters import filter_offsets
+from .geometry import bake, fallback_material_row
+from .integrator import KIND_CAMERA, Integrator, Rays
+from .plan import Plan, make_plan
+from .sampling import sample_2d
+from .scene import Materials, Scene
+from .settings import RenderSettings
+from .stats import Stats
+from .validate import ValidationReport
+
+MAX_MEDIA = 8  # nesting depth of dielectrics tracked per ray
+
+
+@dataclass
+class Image:
+    rgba: np.ndarray  # (H, W, 4) float32, row 0 = bottom
+    depth: np.ndarray  # (H, W) float32
+    normal: np.ndarray  # (H, W, 3) float32
+
+
+def _with_fallback(materials: Materials) -> Materials:
+    """The materials table plus a last default row for out-of-range indices."""
+    rows = [
+        {f: getattr(materials, f)[i] for f in ("ka", "kd", "ks", "shininess", "mirror", "alpha",
+                                               "ior", "fresnel", "emission")}
+        for i in range(len(materials))
+    ]
+    names = list(materials.names) + ["default"]
+    table = Materials.from_rows(rows + [fallback_material_row()])
+    table.names = names
+    return table
+
+
+class Renderer:
+    """Validates and bakes a :class:`Scene` once, then renders any set of tiles."""
+
+    def __init__(self, scene: Scene, settings: RenderSettings) -> None:
+        self.scene = scene
+        self.settings = settings
+        self.stats = Stats()
+        with self.stats.timed("build"):
+            self.geometry = bake(scene)
+            self.materials = _with_fallback(scene.materials)
+            self.plan: Plan = make_plan(self.geometry, self.materials, settings)
+            tri = self.geometry.triangles
+            self.accel = Accelerator(tri.vertices32, tri.visible)
+        rot = camera_rotation(scene.camera)
+        self.integrator = Integrator(
+            self.geometry, self.accel, self.materials, scene.world, settings, self.plan, -rot[:, 2]
+        )
+
+    @property
+    def validation(self) -> ValidationReport:
+        return self.geometry.report
+
+    def tiles(self) -> list[tuple[int, int, int, int]]:
+        """Square tiles of ``tile_size`` pixels covering the render region, bottom row first."""
+        x0, y0, x1, y1 = self.settings.pixel_region()
+        size = max(1, int(self.settings.tile_size))
+        return [
+            (x, y, min(x + size, x1), min(y + size, y1))
+            for y in range(y0, y1, size)
+            for x in range(x0, x1, size)
+        ]
+
+    def render_tile(self, tile: tuple[int, int, int, int]) -> TileResult:
+        x0, y0, x1, y1 = tile
+        s = self.settings
+        spp = max(1, int(s.samples))
+        w, h = x1 - x0, y1 - y0
+        start = time.perf_counter()
+        xs, ys = np.meshgrid(np.arange(x0, x1), np.arange(y0, y1))
+        px = np.repeat(xs.reshape(-1), spp)
+        py = np.repeat(ys.reshape(-1), spp)
+        pixel = (py.astype(np.int64) * s.width + px).astype(np.uint64)
+        sample = np.tile(np.arange(spp, dtype=np.uint64), w * h)
+        if spp > 1:
+            fu, fv = sample_2d(pixel, sample, 0, s.seed)
+            ox, oy = filter_offsets(fu, fv, s.pixel_filter, s.filter_width_px)
+        else:
+            ox = oy = np.zeros(px.shape[0])
+        origins, directions, far = camera_rays(self.scene.camera, s, px + 0.5 + ox, py + 0.5 + oy)
+        rays = self._camera_batch(origins, directions, far)
+        counter: dict[str, int] = {}
+        buf = self.integrator.run(rays, pixel, sample, counter)
+        rgba, depth, normal = resolve(buf, w, h, spp, self.scene.world.camera_sees_background)
+        self.stats.add_rays(counter)
+        self.stats.add_seconds("trace", time.perf_counter() - start)
+        return TileResult(x0, y0, x1, y1, rgba, depth, normal)
+
+    def _camera_batch(self, origins: np.ndarray, directions: np.ndarray, far: np.ndarray) -> Rays:
+        n = origins.shape[0]
+        slots = min(self.settings.max_depth, MAX_MEDIA) + 2
+        media = np.ones((n, slots))
+        size = np.ones(n, np.int64)
+        medium = float(self.scene.camera.medium_ior)
+        if medium != 1.0:
+            media[:, 1] = medium
+            size[:] = 2
+        return Rays(
+            origins, directions, far, np.ones((n, 3)), np.arange(n), KIND_CAMERA,
+            np.zeros(n, np.int8), np.full(n, -1, np.int64), media, size, np.ones(n, bool),
+        )
+
+    def render_tiles(
+        self,
+        tiles: list[tuple[int, int, int, int]] | None = None,
+        should_stop: Callable[[], bool] | None = None,
+    ) -> Iterator[TileResult]:
+        """Yield tiles in the caller's thread as workers finish them.
+
+        When ``should_stop()`` turns true no new tile starts; tiles already
+        running finish and are yielded.
+        """
+        pending = list(self.tiles() if tiles is None else tiles)
+        pending.reverse()
+        workers = int(self.settings.threads) or os.cpu_count() or 1
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            running = set()
+            while pending or running:
+                stop = should_stop is not None and should_stop()
+                while pending and not stop and len(running) < 2 * workers:
+                    running.add(pool.submit(self.render_tile, pending.pop()))
+                if not running:
+                    break
+                done, running = wait(running, return_when=FIRST_COMPLETED)
+                for future in done:
+                    yield future.result()
+                if stop:
+                    pending.clear()
+
+    def render_image(self) -> Image:
+        """The whole region as one image (convenience for tests and the CLI)."""
+        x0, y0, x1, y1 = self.settings.pixel_region()
+        h, w = y1 - y0, x1 - x0
+        rgba = np.zeros((h, w, 4), np.float32)
+        depth = np.zeros((h, w), np.float32)
+        normal = np.zeros((h, w, 3), np.float32)
+        for t in self.render_tiles():
+            sl = (slice(t.y0 - y0, t.y1 - y0), slice(t.x0 - x0, t.x1 - x0))
+            rgba[sl], depth[sl], normal[sl] = t.rgba, t.depth, t.normal
+        return Image(rgba, depth, normal)

@@ -1,0 +1,81 @@
+"""Deterministic low-discrepancy samples keyed by (pixel, sample, dimension).
+
+A sample value depends only on the global pixel index, the sample index and
+the dimension, never on tiles or threads, so any split of the image renders
+bit-identical pixels. Within a pixel the points of a 2-D dimension pair are
+the R2 sequence (Roberts 2018); a per-(pixel, dimension) Cranley-Patterson
+rotation from an integer hash decorrelates neighbouring pixels.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+# The plastic number's powers give the R2 sequence's generators.
+_PLASTIC = 1.324717957244746
+_R2_A1 = 1.0 / _PLASTIC
+_R2_A2 = 1.0 / _PLASTIC**2
+
+_M32 = np.uint64(0xFFFFFFFF)
+
+
+def _hash32(x: np.ndarray) -> np.ndarray:
+    """Lowbias32 integer hash (Chris Wellons) of uint64 values holding 32 bits."""
+    x = x & _M32
+    x ^= x >> np.uint64(16)
+    x = (x * np.uint64(0x7FEB352D)) & _M32
+    x ^= x >> np.uint64(15)
+    x = (x * np.uint64(0x846CA68B)) & _M32
+    x ^= x >> np.uint64(16)
+    return x
+
+
+def hash_uniform(pixel: np.ndarray, key: np.ndarray | int, dimension: int, seed: int = 0) -> np.ndarray:
+    """A uniform value in [0, 1) from (pixel, key, dimension, seed), float64."""
+    h = _hash32(np.asarray(pixel, np.uint64) + np.uint64((seed * 0x9E3779B9) & 0xFFFFFFFF))
+    h = _hash32(h ^ np.asarray(key, np.uint64) * np.uint64(0x85EBCA6B))
+    h = _hash32(h ^ np.uint64((dimension * 0xC2B2AE35 + 0x27D4EB2F) & 0xFFFFFFFF))
+    return h.astype(np.float64) * (1.0 / 4294967296.0)
+
+
+def r2_points(index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The R2 low-discrepancy sequence at integer indices, two float64 arrays in [0, 1)."""
+    i = np.asarray(index, np.float64) + 0.5
+    return np.mod(i * _R2_A1, 1.0), np.mod(i * _R2_A2, 1.0)
+
+
+def sample_2d(
+    pixel: np.ndarray, sample: np.ndarray, dimension: int, seed: int = 0
+) -> tuple[np.ndarray, np.ndarray]:
+    """Point ``sample`` of the 2-D dimension pair starting at ``dimension`` for ``pixel``."""
+    u, v = r2_points(sample)
+    ru = hash_uniform(pixel, 0, dimension, seed)
+    rv = hash_uniform(pixel, 0, dimension + 1, seed)
+    return np.mod(u + ru, 1.0), np.mod(v + rv, 1.0)
+
+
+def stratified_2d(
+    key_pixel: np.ndarray, key_sample: np.ndarray, count: int, dimension: int, seed: int = 0
+) -> tuple[np.ndarray, np.ndarray]:
+    """``count`` low-discrepancy points for each (pixel, sample) key, shape (n, count).
+
+    The same R2 point set is rotated per key, so every key gets a well-spread
+    pattern (used for soft-shadow samples on a light).
+    """
+    u, v = r2_points(np.arange(count))
+    ru = hash_uniform(key_pixel, key_sample, dimension, seed)[:, None]
+    rv = hash_uniform(key_pixel, key_sample, dimension + 1, seed)[:, None]
+    return np.mod(u[None, :] + ru, 1.0), np.mod(v[None, :] + rv, 1.0)
+
+
+def concentric_disk(u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Shirley-Chiu map of the unit square onto the unit disk (area preserving)."""
+    a = 2.0 * u - 1.0
+    b = 2.0 * v - 1.0
+    use_a = np.abs(a) > np.abs(b)
+    r = np.where(use_a, a, b)
+    safe_a = np.where(a == 0.0, 1.0, a)
+    safe_b = np.where(b == 0.0, 1.0, b)
+    phi = np.where(use_a, (np.pi / 4) * (b / safe_a), (np.pi / 2) - (np.pi / 4) * (a / safe_b))
+    phi = np.where((a == 0.0) & (b == 0.0), 0.0, phi)
+    return r * np.cos(phi), r * np.sin(phi)

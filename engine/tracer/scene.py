@@ -1,0 +1,231 @@
+"""Plain-data scene model of the tracer: numpy arrays only, no Blender types.
+
+All positions, directions and transforms are float64 in world space (metres).
+Re-centring on the camera and the conversion to float32 happen later, in
+:mod:`engine.tracer.accel`, so the data here keeps full precision.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+class FresnelMode(enum.IntEnum):
+    """How a transmissive surface splits light between reflection and refraction."""
+
+    CONSTANT = 0  # foreground*alpha + background*(1-alpha), as the classic slides
+    EXACT = 1  # unpolarised dielectric Fresnel equations
+    SCHLICK = 2  # Schlick's approximation, with cos(theta_t) from the denser side
+
+
+class LightType(enum.IntEnum):
+    POINT = 0
+    SPOT = 1
+    SUN = 2
+    AREA = 3
+
+
+class AreaShape(enum.IntEnum):
+    SQUARE = 0
+    RECTANGLE = 1
+    DISK = 2
+    ELLIPSE = 3
+
+
+class Projection(enum.IntEnum):
+    PERSPECTIVE = 0
+    ORTHOGRAPHIC = 1
+
+
+class SensorFit(enum.IntEnum):
+    AUTO = 0
+    HORIZONTAL = 1
+    VERTICAL = 2
+
+
+@dataclass
+class Materials:
+    """Materials table, one row per material (struct of arrays).
+
+    Colours are linear RGB, shape (n, 3). The response of a surface is
+    ``alpha * (local + mirror * L_reflected) + (1 - alpha) * transmitted``, where
+    ``local`` is ambient + Lambert + Blinn-Phong + emission and ``transmitted``
+    is refracted light split from reflected light by ``fresnel``.
+    """
+
+    ka: np.ndarray  # ambient reflectance, multiplies the world's ambient radiance
+    kd: np.ndarray  # diffuse albedo (the BRDF is kd/pi)
+    ks: np.ndarray  # specular reflectance of the Blinn-Phong highlight
+    shininess: np.ndarray  # Blinn-Phong exponent e >= 0, shape (n,)
+    mirror: np.ndarray  # mirror reflectance of the opaque part
+    alpha: np.ndarray  # opacity in [0, 1]; 1 - alpha is refracted, shape (n,)
+    ior: np.ndarray  # index of refraction of the material's interior, shape (n,)
+    fresnel: np.ndarray  # FresnelMode per material, int8, shape (n,)
+    emission: np.ndarray  # emitted radiance, W/(m^2 sr) per channel
+    names: list[str] = field(default_factory=list)
+
+    def __len__(self) -> int:
+        return int(self.kd.shape[0])
+
+    @classmethod
+    def from_rows(cls, rows: list[dict]) -> Materials:
+        """Build the table from dicts with the field names above (missing = default)."""
+        defaults = default_material()
+        get = [{**defaults, **row} for row in rows] or [defaults]
+
+        def col(key: str, dtype=np.float64) -> np.ndarray:
+            return np.array([r[key] for r in get], dtype=dtype)
+
+        return cls(
+            ka=col("ka").reshape(-1, 3),
+            kd=col("kd").reshape(-1, 3),
+            ks=col("ks").reshape(-1, 3),
+            shininess=col("shininess"),
+            mirror=col("mirror").reshape(-1, 3),
+            alpha=col("alpha"),
+            ior=col("ior"),
+            fresnel=col("fresnel", np.int8),
+            emission=col("emission").reshape(-1, 3),
+            names=[str(r.get("name", f"material{i}")) for i, r in enumerate(get)],
+        )
+
+
+def default_material() -> dict:
+    """The material used where none is assigned: Blender's default grey, diffuse."""
+    return {
+        "name": "default",
+        "ka": (0.8, 0.8, 0.8),
+        "kd": (0.8, 0.8, 0.8),
+        "ks": (0.0, 0.0, 0.0),
+        "shininess": 50.0,
+        "mirror": (0.0, 0.0, 0.0),
+        "alpha": 1.0,
+        "ior": 1.5,
+        "fresnel": int(FresnelMode.EXACT),
+        "emission": (0.0, 0.0, 0.0),
+    }
+
+
+@dataclass
+class Mesh:
+    """A triangle mesh in object space with one or more instances.
+
+    ``corner_normals`` (m, 3, 3) holds one unit normal per triangle corner for
+    smooth shading; ``None`` means flat shading everywhere. Each instance is a
+    4x4 object-to-world matrix; the mesh data is stored once.
+    """
+
+    vertices: np.ndarray  # (n, 3) float64, object space
+    triangles: np.ndarray  # (m, 3) int32 indices into vertices
+    material_ids: np.ndarray  # (m,) int32 rows of the materials table
+    corner_normals: np.ndarray | None = None  # (m, 3, 3) float64, object space
+    instances: np.ndarray = field(default_factory=lambda: np.eye(4)[None])  # (k, 4, 4)
+    name: str = "mesh"
+    visible_to_camera: bool = True
+    casts_shadows: bool = True
+    visible_to_glossy: bool = True  # seen by mirror reflection rays
+    visible_to_transmission: bool = True  # seen by refraction rays
+
+
+@dataclass
+class Spheres:
+    """Analytic spheres in world space."""
+
+    centers: np.ndarray  # (s, 3) float64
+    radii: np.ndarray  # (s,) float64, > 0
+    material_ids: np.ndarray  # (s,) int32
+
+    def __len__(self) -> int:
+        return int(self.radii.shape[0])
+
+    @classmethod
+    def empty(cls) -> Spheres:
+        return cls(np.zeros((0, 3)), np.zeros(0), np.zeros(0, np.int32))
+
+
+@dataclass
+class Light:
+    """One light in Blender's terms and units.
+
+    ``power_w`` is Blender's Power for point, spot and area lights (watts) and
+    Strength for the sun (irradiance, W/m^2). ``color`` multiplies it per
+    channel (Blender's colour x 2^exposure). ``matrix`` is the light's
+    object-to-world transform: it emits along its local -Z (spot, sun, area).
+    """
+
+    type: LightType
+    color: tuple[float, float, float]
+    power_w: float
+    matrix: np.ndarray  # (4, 4) float64
+    radius_m: float = 0.0  # point / spot: soft size
+    angle_rad: float = 0.0  # sun: angular diameter
+    spot_size_rad: float = np.pi / 4  # spot: full cone angle
+    spot_blend: float = 0.15
+    shape: AreaShape = AreaShape.SQUARE
+    size_x_m: float = 1.0  # area: size (or diameter) along local X
+    size_y_m: float = 1.0  # area: along local Y (RECTANGLE, ELLIPSE)
+    casts_shadows: bool = True
+    name: str = "light"
+
+    @property
+    def position(self) -> np.ndarray:
+        return np.asarray(self.matrix, np.float64)[:3, 3]
+
+    @property
+    def direction(self) -> np.ndarray:
+        """Unit emission axis (local -Z) in world space."""
+        z = -np.asarray(self.matrix, np.float64)[:3, 2]
+        return z / max(np.linalg.norm(z), 1e-300)
+
+    @property
+    def is_soft(self) -> bool:
+        """Whether the light has a size, so its shadows take several samples."""
+        if self.type in (LightType.POINT, LightType.SPOT):
+            return self.radius_m > 0.0
+        if self.type == LightType.SUN:
+            return self.angle_rad > 0.0
+        return True
+
+
+@dataclass
+class Camera:
+    """A Blender camera: looks down its local -Z with +Y up.
+
+    Lengths in millimetres are Blender's lens/sensor values; ``matrix`` is the
+    camera's object-to-world transform (scale is ignored).
+    """
+
+    matrix: np.ndarray  # (4, 4) float64
+    projection: Projection = Projection.PERSPECTIVE
+    lens_mm: float = 50.0
+    sensor_width_mm: float = 36.0
+    sensor_height_mm: float = 24.0
+    sensor_fit: SensorFit = SensorFit.AUTO
+    ortho_scale: float = 6.0
+    shift_x: float = 0.0
+    shift_y: float = 0.0
+    clip_start: float = 0.1
+    clip_end: float = 1000.0
+    medium_ior: float = 1.0  # index of refraction where the camera sits
+
+
+@dataclass
+class World:
+    """What rays see when they escape, and the ambient light on surfaces."""
+
+    background: tuple[float, float, float] = (0.05, 0.05, 0.05)  # radiance
+    ambient: tuple[float, float, float] = (0.05, 0.05, 0.05)  # Ia, radiance
+    camera_sees_background: bool = True  # False for film transparent
+
+
+@dataclass
+class Scene:
+    camera: Camera
+    materials: Materials
+    meshes: list[Mesh] = field(default_factory=list)
+    spheres: Spheres = field(default_factory=Spheres.empty)
+    lights: list[Light] = field(default_factory=list)
+    world: World = field(default_factory=World)

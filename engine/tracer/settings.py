@@ -1,0 +1,44 @@
+"""Render settings the tracer needs: image size, quality knobs, tiling."""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+
+
+class PixelFilter(enum.IntEnum):
+    BOX = 0
+    BLACKMAN_HARRIS = 1
+
+
+@dataclass
+class RenderSettings:
+    """Image and quality settings.
+
+    Pixel (x, y) has y = 0 at the bottom row, as in Blender's render results.
+    ``region`` is the (x0, y0, x1, y1) pixel rectangle to render, end-exclusive;
+    ``None`` renders the whole image (a render border sets it).
+    """
+
+    width: int = 640
+    height: int = 480
+    pixel_aspect_x: float = 1.0
+    pixel_aspect_y: float = 1.0
+    samples: int = 4  # anti-aliasing samples per pixel
+    max_depth: int = 8  # camera ray = depth 0; reflection/refraction add one
+    min_contribution: float = 1e-3  # rays whose weight falls below this end
+    shadow_samples: int = 16  # per soft light per hit; hard lights take one
+    pixel_filter: PixelFilter = PixelFilter.BLACKMAN_HARRIS
+    filter_width_px: float = 1.5
+    threads: int = 0  # 0 = one worker per core
+    tile_size: int = 64
+    seed: int = 0
+    region: tuple[int, int, int, int] | None = None
+
+    def pixel_region(self) -> tuple[int, int, int, int]:
+        if self.region is None:
+            return (0, 0, self.width, self.height)
+        x0, y0, x1, y1 = self.region
+        x0, x1 = max(0, min(x0, self.width)), max(0, min(x1, self.width))
+        y0, y1 = max(0, min(y0, self.height)), max(0, min(y1, self.height))
+        return (x0, y0, max(x0, x1), max(y0, y1))

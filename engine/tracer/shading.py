@@ -1,0 +1,137 @@
+"""Local illumination: ambient + Lambert + normalised Blinn-Phong, with shadow rays.
+
+For a hit with shading normal N, view vector V and a light sample of
+irradiance E (at normal incidence) from direction L, visibility S in {0, 1}:
+
+    L_o = alpha * (Ka * Ia + Le)
+        + sum_lights sum_samples [alpha * Kd/pi + Ks * (e + 8)/(8 pi) * max(0, N.H)^e]
+                                 * E * max(0, N.L) * S,        H = unit(L + V)
+
+``(e + 8)/(8 pi)`` is the Blinn-Phong normalisation that keeps the energy of the
+highlight constant as the exponent e changes (Akenine-Moller et al., Real-Time
+Rendering, "normalized Blinn-Phong"): raising e makes it narrower and brighter,
+not darker. ``N.H`` is clamped to [0, 1] before the power so even e = 1e9 stays
+finite. The highlight is a surface coat, not scaled by ``alpha``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .lights import sample_count, sample_light
+from .sampling import stratified_2d
+from .scene import Light, Materials
+from .spawn import SHADOW_EPSILON, offset_origin
+from .vec import dot, normalize
+
+# Sample dimensions: 0-1 pixel filter; lights use pairs from here on.
+LIGHT_DIMENSION_BASE = 8
+SHADOW_BATCH = 1 << 18  # shadow rays per Embree call, bounds memory per tile
+
+
+@dataclass
+class ShadingPoints:
+    """Hits to shade, camera-relative, float64."""
+
+    p: np.ndarray  # (n, 3) hit points
+    shadow_base: np.ndarray  # (n, 3) where shadow rays start (terminator-lifted p)
+    p_error: np.ndarray  # (n, 3) error bound used for ray offsets
+    ng: np.ndarray  # (n, 3) unit geometric normal on the viewer's side
+    ns: np.ndarray  # (n, 3) unit shading normal on the viewer's side
+    view: np.ndarray  # (n, 3) unit vector toward the viewer
+    material: np.ndarray  # (n,) material rows
+    sphere: np.ndarray  # (n,) analytic sphere the point lies on, -1 for triangles
+    pixel: np.ndarray  # (n,) global pixel index (sample keys)
+    sample: np.ndarray  # (n,) sample index within the pixel
+    depth: int  # bounce depth of the rays that made these hits
+
+
+def shade(
+    points: ShadingPoints,
+    materials: Materials,
+    lights: list[Light],
+    ambient: np.ndarray,
+    occluded,
+    shadow_samples: int,
+    seed: int,
+    counter: dict[str, int],
+) -> np.ndarray:
+    """Outgoing radiance (n, 3) toward the viewer from local illumination.
+
+    ``occluded(origins, directions, tfar, origin_sphere) -> bool`` answers shadow queries (``None``:
+    nothing can cast a shadow, so no shadow rays);
+    ``counter['shadow']`` is increased by the number of shadow rays cast.
+    """
+    m = points.material
+    alpha = materials.alpha[m][:, None]
+    kd = materials.kd[m] * alpha / np.pi
+    ks = materials.ks[m]
+    has_spec = ks.max(axis=1) > 0.0
+    e = materials.shininess[m]
+    norm = (e + 8.0) / (8.0 * np.pi)
+    out = alpha * (materials.ka[m] * ambient + materials.emission[m])
+    n_lights = len(lights)
+    for index, light in enumerate(lights):
+        k = sample_count(light, shadow_samples)
+        dim = LIGHT_DIMENSION_BASE + 2 * (points.depth * n_lights + index)
+        key = points.sample.astype(np.uint64) * np.uint64(4096) + np.uint64(points.depth)
+        u, v = stratified_2d(points.pixel, key, k, dim, seed)
+        ls = sample_light(light, points.p, u, v, points.ns)
+        cos = np.maximum(0.0, dot(ls.direction, points.ns[:, None]))  # (n, k)
+        irr = ls.irradiance * cos[..., None]  # (n, k, 3) unshadowed, receiver cosine applied
+        lit = irr.max(axis=2) > 0.0
+        if light.casts_shadows and occluded is not None:
+            lit &= ~_shadowed(points, ls.direction, ls.distance, lit, occluded, counter)
+        visible_irr = np.where(lit[..., None], irr, 0.0)
+        diffuse_e = visible_irr.sum(axis=1)
+        if ls.exact_polygon is not None:
+            exact = np.isfinite(ls.exact_polygon[:, 0])
+            total = irr.sum(axis=(1, 2))
+            ratio = visible_irr.sum(axis=(1, 2)) / np.where(total > 0.0, total, 1.0)
+            exact_e = np.where(exact[:, None], ls.exact_polygon, 0.0) * ratio[:, None]
+            diffuse_e = np.where(exact[:, None], exact_e, diffuse_e)
+        out += kd * diffuse_e
+        if has_spec.any():
+            h = normalize(ls.direction + points.view[:, None])
+            nh = np.clip(dot(h, points.ns[:, None]), 0.0, 1.0)
+            lobe = np.power(nh, e[:, None]) * norm[:, None]  # (n, k)
+            out += ks * (visible_irr * lobe[..., None]).sum(axis=1)
+    return out
+
+
+def _shadowed(
+    points: ShadingPoints,
+    direction: np.ndarray,
+    distance: np.ndarray,
+    lit: np.ndarray,
+    occluded,
+    counter: dict[str, int],
+) -> np.ndarray:
+    """(n, k) mask of light samples blocked by geometry; only ``lit`` samples cast rays."""
+    n, k = lit.shape
+    blocked = np.zeros((n, k), bool)
+    hit_index, sample_index = np.nonzero(lit)
+    if hit_index.size == 0:
+        return blocked
+    d = direction[hit_index, sample_index]
+    origin = offset_origin(
+        points.shadow_base[hit_index], points.ng[hit_index], d, points.p_error[hit_index]
+    )
+    # End just short of the light: distance from the offset origin, shortened.
+    target_dist = distance[hit_index, sample_index]
+    finite = np.isfinite(target_dist)
+    target = points.p[hit_index] + d * np.where(finite, target_dist, 0.0)[:, None]
+    to_target = target - origin
+    reach = np.sqrt(dot(to_target, to_target))
+    d = np.where(finite[:, None], normalize(to_target, fallback=d), d)
+    tfar = np.where(finite, reach * (1.0 - SHADOW_EPSILON), np.inf)
+    sphere = points.sphere[hit_index]
+    result = np.zeros(hit_index.size, bool)
+    for start in range(0, hit_index.size, SHADOW_BATCH):
+        part = slice(start, start + SHADOW_BATCH)
+        result[part] = occluded(origin[part], d[part], tfar[part], sphere[part])
+    counter["shadow"] = counter.get("shadow", 0) + int(hit_index.size)
+    blocked[hit_index, sample_index] = result
+    return blocked

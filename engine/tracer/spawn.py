@@ -1,0 +1,72 @@
+"""Origins of secondary rays: scale-aware offsets instead of a fixed epsilon.
+
+embreex has no ``tnear``, and a ray that starts on a triangle hits it at
+``t = 0``. The origin is therefore pushed off the surface along the geometric
+normal by a conservative bound on the hit point's floating-point error
+(pbrt-v4's ``OffsetRayOrigin``), then rounded outward to float32. The bound is
+sized for Embree's intersector, which works on origin-relative vertices:
+
+    p_error = 4 * gamma(7) * (max_i |v_i| + |p|)    per component,
+    gamma(n) = n * 2^-24 / (1 - n * 2^-24)
+
+(about 1.7e-6 relative to the triangle's size). Coordinates are camera-relative,
+so the bound is small wherever the camera looks. A fixed epsilon fails both far
+away (it rounds to nothing) and at small scales (it swallows contact shadows).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .vec import dot
+
+_EPS32 = 2.0**-24
+GAMMA7 = 7 * _EPS32 / (1 - 7 * _EPS32)
+ERROR_SAFETY = 4.0
+SHADOW_EPSILON = 1e-4  # shadow rays end this fraction short of their target
+
+
+def triangle_point_error(vertices: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Per-component error bound (n, 3) of hit points ``p`` on triangles ``vertices`` (n, 3, 3)."""
+    return ERROR_SAFETY * GAMMA7 * (np.abs(vertices).max(axis=1) + np.abs(p))
+
+
+def sphere_point_error(p: np.ndarray, radii: np.ndarray) -> np.ndarray:
+    """Error bound (n, 3) of re-projected float64 sphere points once rounded to float32."""
+    return ERROR_SAFETY * GAMMA7 * (np.abs(p) + radii[:, None])
+
+
+def offset_origin(
+    p: np.ndarray, normal: np.ndarray, direction: np.ndarray, p_error: np.ndarray
+) -> np.ndarray:
+    """Move ``p`` off its surface to the side ``direction`` leaves into.
+
+    Returns float64 values that are exactly representable in float32, so the
+    origin Embree sees is the one computed here.
+    """
+    d = np.abs(normal[:, 0]) * p_error[:, 0]
+    d += np.abs(normal[:, 1]) * p_error[:, 1]
+    d += np.abs(normal[:, 2]) * p_error[:, 2]
+    offset = d[:, None] * normal
+    offset = np.where((dot(direction, normal) < 0.0)[:, None], -offset, offset)
+    po = (p + offset).astype(np.float32)
+    po = np.where(offset > 0.0, np.nextafter(po, np.float32(np.inf)), po)
+    po = np.where(offset < 0.0, np.nextafter(po, np.float32(-np.inf)), po)
+    return po.astype(np.float64)
+
+
+def terminator_lift(
+    p: np.ndarray, vertices: np.ndarray, corner_normals: np.ndarray, bary: np.ndarray
+) -> np.ndarray:
+    """Hanika's shadow-terminator offset (Ray Tracing Gems II, ch. 4).
+
+    Lifts the hit point of a smooth-shaded triangle onto the curved surface
+    its corner normals imply: ``p' = p - sum_i b_i min(0, (p - v_i).n_i) n_i``.
+    Shadow rays then start above the flat facet, so a coarse smooth mesh has
+    no black band where the shading normal still sees the light.
+    """
+    lifted = p.copy()
+    for i in range(3):
+        h = np.minimum(0.0, dot(p - vertices[:, i], corner_normals[:, i]))
+        lifted -= (bary[:, i] * h)[:, None] * corner_normals[:, i]
+    return lifted

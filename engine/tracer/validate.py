@@ -1,0 +1,73 @@
+"""Scene validation: clear errors for what cannot render, counted clean-ups for the rest."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import SceneError
+from .scene import Scene
+
+
+@dataclass
+class ValidationReport:
+    """What was cleaned up, as counts and one line per finding."""
+
+    counts: dict[str, int] = field(default_factory=dict)
+    messages: list[str] = field(default_factory=list)
+
+    def add(self, key: str, count: int, message: str) -> None:
+        if count:
+            self.counts[key] = self.counts.get(key, 0) + int(count)
+            self.messages.append(message)
+
+
+def check_scene(scene: Scene) -> None:
+    """Raise :class:`SceneError` for input that has no sensible clean-up."""
+    cam = scene.camera
+    m = np.asarray(cam.matrix, np.float64)
+    if m.shape != (4, 4) or not np.isfinite(m).all():
+        raise SceneError("camera transform is not a finite 4x4 matrix")
+    if abs(np.linalg.det(m[:3, :3])) < 1e-300:
+        raise SceneError("camera transform is singular (zero scale)")
+    if not (cam.clip_end > cam.clip_start):
+        raise SceneError(f"camera clip end {cam.clip_end} must exceed clip start {cam.clip_start}")
+    if cam.projection == 0 and not (cam.lens_mm > 0 and cam.clip_start > 0):
+        raise SceneError("perspective camera needs a positive focal length and clip start")
+    if cam.projection == 1 and not cam.ortho_scale > 0:
+        raise SceneError("orthographic camera needs a positive orthographic scale")
+    if len(scene.materials) == 0:
+        raise SceneError("the materials table is empty")
+    for light in scene.lights:
+        if not np.isfinite(np.asarray(light.matrix, np.float64)).all():
+            raise SceneError(f"light '{light.name}' has a non-finite transform")
+
+
+def triangle_mask(
+    name: str, vertices: np.ndarray, triangles: np.ndarray, report: ValidationReport
+) -> np.ndarray:
+    """Boolean mask of the triangles worth keeping; counts the rest in ``report``.
+
+    Dropped: indices out of range, NaN/Inf vertices, repeated indices, and zero
+    area (collinear) triangles in float32, which Embree would never hit anyway.
+    """
+    n_vert = vertices.shape[0]
+    keep = np.ones(triangles.shape[0], bool)
+    in_range = ((triangles >= 0) & (triangles < n_vert)).all(axis=1)
+    report.add("bad_index", (~in_range).sum(), f"mesh '{name}': {(~in_range).sum()} triangles with vertex indices out of range dropped")
+    keep &= in_range
+    safe = np.where(in_range[:, None], triangles, 0)
+    finite_vertex = np.isfinite(vertices).all(axis=1)
+    finite = finite_vertex[safe].all(axis=1)
+    report.add("non_finite", (keep & ~finite).sum(), f"mesh '{name}': {(keep & ~finite).sum()} triangles with NaN/Inf vertices dropped")
+    keep &= finite
+    repeated = (safe[:, 0] == safe[:, 1]) | (safe[:, 1] == safe[:, 2]) | (safe[:, 0] == safe[:, 2])
+    report.add("repeated_index", (keep & repeated).sum(), f"mesh '{name}': {(keep & repeated).sum()} triangles with a repeated vertex dropped")
+    keep &= ~repeated
+    v = np.where(finite_vertex[:, None], vertices, 0.0).astype(np.float32).astype(np.float64)
+    tri = v[safe]
+    area2 = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    zero = ~(np.abs(area2).max(axis=1) > 0.0)
+    report.add("zero_area", (keep & zero).sum(), f"mesh '{name}': {(keep & zero).sum()} zero-area triangles dropped")
+    return keep & ~zero

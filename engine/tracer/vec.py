@@ -1,0 +1,60 @@
+"""Elementwise vector helpers on (n, 3) arrays.
+
+Written out per component (no BLAS, no reductions) so a ray's result never
+depends on how many other rays share its batch: this is what keeps images
+bit-identical across tile sizes and thread counts.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise dot product of (n, 3) arrays, shape (n,)."""
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.stack(
+        [
+            a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+            a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+            a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0],
+        ],
+        axis=-1,
+    )
+
+
+def length(a: np.ndarray) -> np.ndarray:
+    return np.sqrt(dot(a, a))
+
+
+def normalize(a: np.ndarray, fallback: np.ndarray | None = None) -> np.ndarray:
+    """Unit vectors; zero-length rows become ``fallback`` (default +Z) instead of NaN."""
+    n = length(a)
+    ok = n > 0.0
+    out = a / np.where(ok, n, 1.0)[..., None]
+    if fallback is None:
+        fallback = np.array([0.0, 0.0, 1.0])
+    return np.where(ok[..., None], out, fallback)
+
+
+def apply_linear(m: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``m @ v`` for every row of v, with m a 3x3 (or the 3x3 part of a 4x4)."""
+    return v[..., 0:1] * m[:3, 0] + v[..., 1:2] * m[:3, 1] + v[..., 2:3] * m[:3, 2]
+
+
+def apply_point(m: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Affine 4x4 ``m`` applied to points (n, 3)."""
+    return apply_linear(m, p) + m[:3, 3]
+
+
+def orthonormal_basis(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit tangents completing unit normals (n, 3) to a right-handed frame (Duff et al.)."""
+    sign = np.where(n[..., 2] >= 0.0, 1.0, -1.0)
+    a = -1.0 / (sign + n[..., 2])
+    b = n[..., 0] * n[..., 1] * a
+    t = np.stack([1.0 + sign * n[..., 0] ** 2 * a, sign * b, -sign * n[..., 0]], axis=-1)
+    s = np.stack([b, sign + n[..., 1] ** 2 * a, -n[..., 1]], axis=-1)
+    return t, s
