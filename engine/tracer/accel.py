@@ -17,6 +17,7 @@ embreex facts this module relies on (checked against embreex 4.4):
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -77,7 +78,10 @@ class EmbreeTriangles:
 
     def occluded(self, origins: np.ndarray, directions: np.ndarray, tfar: np.ndarray) -> np.ndarray:
         ids = self.scene.run(
-            _as_f32(origins), _as_f32(directions), dists=np.array(tfar, np.float32), query="OCCLUDED"
+            _as_f32(origins),
+            _as_f32(directions),
+            dists=np.array(tfar, np.float32),
+            query="OCCLUDED",
         )
         return ids >= 0
 
@@ -87,9 +91,13 @@ class Accelerator:
 
     Kinds whose visible triangle sets are identical share one scene, so the
     common case (everything visible to every ray) builds a single BVH.
+    ``recorder``, when set, receives ``(query, scene, origins, directions, tfar)``
+    for every Embree call, so a benchmark can replay exactly the same rays
+    through raw embreex.
     """
 
     def __init__(self, vertices32: np.ndarray, visible: dict[str, np.ndarray]) -> None:
+        self.recorder: Callable[..., None] | None = None
         self.by_kind: dict[str, EmbreeTriangles | None] = {}
         built: list[tuple[np.ndarray, EmbreeTriangles | None]] = []
         for kind, mask in visible.items():
@@ -103,16 +111,24 @@ class Accelerator:
                 built.append((mask, scene))
                 self.by_kind[kind] = scene
 
-    def intersect(self, kind: str, origins: np.ndarray, directions: np.ndarray, tfar: np.ndarray) -> Hits:
+    def intersect(
+        self, kind: str, origins: np.ndarray, directions: np.ndarray, tfar: np.ndarray
+    ) -> Hits:
         scene = self.by_kind.get(kind)
         n = origins.shape[0]
         if scene is None or n == 0:
             z = np.zeros(n)
             return Hits(np.full(n, np.inf), np.full(n, NO_HIT, np.int64), z, z.copy())
+        if self.recorder is not None:
+            self.recorder("INTERSECT", scene.scene, origins, directions, tfar)
         return scene.intersect(origins, directions, tfar)
 
-    def occluded(self, origins: np.ndarray, directions: np.ndarray, tfar: np.ndarray) -> np.ndarray:
-        scene = self.by_kind.get("shadow")
+    def occluded(
+        self, origins: np.ndarray, directions: np.ndarray, tfar: np.ndarray, kind: str = "shadow"
+    ) -> np.ndarray:
+        scene = self.by_kind.get(kind)
         if scene is None or origins.shape[0] == 0:
             return np.zeros(origins.shape[0], bool)
+        if self.recorder is not None:
+            self.recorder("OCCLUDED", scene.scene, origins, directions, tfar)
         return scene.occluded(origins, directions, tfar)

@@ -89,15 +89,23 @@ def _bake_mesh(mesh, origin, n_mat, fallback_material, report) -> dict | None:
         mat = np.zeros(keep.shape[0], np.int64)
     mat = mat[keep]
     bad_mat = (mat < 0) | (mat >= n_mat)
-    report.add("bad_material", bad_mat.sum(), f"mesh '{mesh.name}': {bad_mat.sum()} triangles with a material index out of range use the default material")
+    report.add(
+        "bad_material",
+        bad_mat.sum(),
+        f"mesh '{mesh.name}': {bad_mat.sum()} triangles with a material index out of range use the default material",
+    )
     mat = np.where(bad_mat, fallback_material, mat).astype(np.int32)
     corners = None
     if mesh.corner_normals is not None:
         corners = np.asarray(mesh.corner_normals, np.float64).reshape(-1, 3, 3)[keep]
         bad = ~(np.isfinite(corners).all(axis=2) & (np.abs(corners).max(axis=2) > 0.0))
-        report.add("bad_normal", bad.sum(), f"mesh '{mesh.name}': {bad.sum()} zero-length or non-finite corner normals replaced by face normals")
+        report.add(
+            "bad_normal",
+            bad.sum(),
+            f"mesh '{mesh.name}': {bad.sum()} zero-length or non-finite corner normals replaced by face normals",
+        )
     obj_tri = verts[tris]  # (m, 3, 3)
-    out_v, out_n, out_c = [], [], []
+    out_v, out_c = [], []
     for matrix in np.asarray(mesh.instances, np.float64).reshape(-1, 4, 4):
         m = matrix.copy()
         m[:3, 3] -= origin
@@ -130,8 +138,13 @@ def _concatenate(parts: list[dict]) -> Triangles:
     if not parts:
         empty = np.zeros((0, 3, 3))
         return Triangles(
-            empty.astype(np.float32), empty, np.zeros((0, 3)), empty, np.zeros(0, bool),
-            np.zeros(0, np.int32), {k: np.zeros(0, bool) for k in VISIBILITY_KINDS},
+            empty.astype(np.float32),
+            empty,
+            np.zeros((0, 3)),
+            empty,
+            np.zeros(0, bool),
+            np.zeros(0, np.int32),
+            {k: np.zeros(0, bool) for k in VISIBILITY_KINDS},
         )
     v32 = np.concatenate([p["vertices"] for p in parts]).astype(np.float32)
     v64 = v32.astype(np.float64)
@@ -158,10 +171,18 @@ def _bake_spheres(scene: Scene, origin, n_mat, fallback_material, report) -> Sph
     radii = np.asarray(s.radii, np.float64).reshape(-1)
     mat = np.asarray(s.material_ids, np.int64).reshape(-1)
     ok = np.isfinite(centers).all(axis=1) & np.isfinite(radii) & (radii > 0.0)
-    report.add("bad_sphere", (~ok).sum(), f"{(~ok).sum()} spheres with a non-positive or non-finite radius or centre dropped")
+    report.add(
+        "bad_sphere",
+        (~ok).sum(),
+        f"{(~ok).sum()} spheres with a non-positive or non-finite radius or centre dropped",
+    )
     mat = mat[ok]
     bad_mat = (mat < 0) | (mat >= n_mat)
-    report.add("bad_material", bad_mat.sum(), f"{bad_mat.sum()} spheres with a material index out of range use the default material")
+    report.add(
+        "bad_material",
+        bad_mat.sum(),
+        f"{bad_mat.sum()} spheres with a material index out of range use the default material",
+    )
     return SphereTable(
         centers[ok] - origin, radii[ok], np.where(bad_mat, fallback_material, mat).astype(np.int32)
     )

@@ -22,8 +22,10 @@ from .plan import Plan
 from .scene import FresnelMode, Materials, World
 from .settings import RenderSettings
 from .shading import ShadingPoints, shade
-from .spawn import offset_origin, sphere_point_error, terminator_lift, triangle_point_error
+from .shadows import ShadowTester
+from .spawn import offset_origin
 from .spheres import intersect_spheres
+from .surface import decode
 from .vec import dot, normalize
 
 KIND_CAMERA, KIND_REFLECTION, KIND_REFRACTION = 0, 1, 2
@@ -51,9 +53,17 @@ class Rays:
 
     def take(self, index: np.ndarray) -> Rays:
         return Rays(
-            self.origin[index], self.direction[index], self.tfar[index], self.weight[index],
-            self.sample[index], self.kind, self.kinds[index], self.origin_sphere[index],
-            self.media[index], self.media_size[index], self.see_through[index],
+            self.origin[index],
+            self.direction[index],
+            self.tfar[index],
+            self.weight[index],
+            self.sample[index],
+            self.kind,
+            self.kinds[index],
+            self.origin_sphere[index],
+            self.media[index],
+            self.media_size[index],
+            self.see_through[index],
         )
 
 
@@ -66,8 +76,17 @@ def concatenate(parts: list[Rays]) -> Rays | None:
         return np.concatenate([getattr(p, name) for p in parts])
 
     return Rays(
-        cat("origin"), cat("direction"), cat("tfar"), cat("weight"), cat("sample"), -1,
-        cat("kinds"), cat("origin_sphere"), cat("media"), cat("media_size"), cat("see_through"),
+        cat("origin"),
+        cat("direction"),
+        cat("tfar"),
+        cat("weight"),
+        cat("sample"),
+        -1,
+        cat("kinds"),
+        cat("origin_sphere"),
+        cat("media"),
+        cat("media_size"),
+        cat("see_through"),
     )
 
 
@@ -113,9 +132,14 @@ class Integrator:
         self.forward = camera_forward
         self.background = np.asarray(world.background, np.float64)
         self.ambient = np.asarray(world.ambient, np.float64)
-        self.occluded = self._occluded if plan.shadows else None
+        transparent = plan.transparent_shadows
+        self.shadows = (
+            ShadowTester(geometry, accel, materials, transparent) if plan.shadows else None
+        )
 
-    def run(self, rays: Rays, pixel: np.ndarray, sample_index: np.ndarray, counter: dict) -> SampleBuffers:
+    def run(
+        self, rays: Rays, pixel: np.ndarray, sample_index: np.ndarray, counter: dict
+    ) -> SampleBuffers:
         """Trace camera ``rays`` (one per sample) to the depth limit."""
         s = len(rays)
         buf = SampleBuffers(np.zeros((s, 3)), np.zeros(s), np.full(s, np.nan), np.zeros((s, 3)))
@@ -128,20 +152,9 @@ class Integrator:
             depth += 1
         return buf
 
-    def _occluded(
-        self, origins: np.ndarray, directions: np.ndarray, tfar: np.ndarray, origin_sphere: np.ndarray
-    ) -> np.ndarray:
-        """Shadow query against triangles (Embree) and analytic spheres."""
-        blocked = self.accel.occluded(origins, directions, tfar)
-        if len(self.geo.spheres):
-            _, sphere = intersect_spheres(
-                origins, directions, tfar, self.geo.spheres.centers, self.geo.spheres.radii,
-                origin_sphere,
-            )
-            blocked |= sphere >= 0
-        return blocked
-
-    def _intersect(self, rays: Rays) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def _intersect(
+        self, rays: Rays
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         n = len(rays)
         t = np.full(n, np.inf)
         prim = np.full(n, NO_HIT, np.int64)
@@ -161,8 +174,12 @@ class Integrator:
         sphere = np.full(n, -1, np.int64)
         if len(self.geo.spheres):
             ts, sphere = intersect_spheres(
-                rays.origin, rays.direction, np.minimum(t, rays.tfar),
-                self.geo.spheres.centers, self.geo.spheres.radii, rays.origin_sphere,
+                rays.origin,
+                rays.direction,
+                np.minimum(t, rays.tfar),
+                self.geo.spheres.centers,
+                self.geo.spheres.radii,
+                rays.origin_sphere,
             )
             closer = sphere >= 0
             t = np.where(closer, ts, t)
@@ -179,56 +196,26 @@ class Integrator:
         if miss.any():
             m_rays = rays.take(np.flatnonzero(miss))
             shows_bg = ~m_rays.see_through | self.world.camera_sees_background
-            _scatter_add(buf.radiance, m_rays.sample, m_rays.weight * self.background * shows_bg[:, None])
-            _scatter_add(buf.transparency, m_rays.sample, m_rays.see_through * m_rays.weight.mean(axis=1))
+            _scatter_add(
+                buf.radiance, m_rays.sample, m_rays.weight * self.background * shows_bg[:, None]
+            )
+            _scatter_add(
+                buf.transparency, m_rays.sample, m_rays.see_through * m_rays.weight.mean(axis=1)
+            )
 
         hit_index = np.flatnonzero(~miss)
         if hit_index.size == 0:
             return None
         r = rays.take(hit_index)
-        th, ph, uh, vh, sh = t[hit_index], prim[hit_index], u[hit_index], v[hit_index], sphere[hit_index]
-        is_tri = ph != NO_HIT
-        n = len(r)
-
-        # Surface attributes: point, outward geometric normal, shading normal, error bound.
-        p = r.origin + th[:, None] * r.direction
-        ng = np.zeros((n, 3))
-        ns = np.zeros((n, 3))
-        p_err = np.zeros((n, 3))
-        mat = np.zeros(n, np.int64)
-        shadow_base = p.copy()
-        tri_i = np.flatnonzero(is_tri)
-        if tri_i.size:
-            tri = self.geo.triangles
-            pid = ph[tri_i]
-            verts = tri.vertices[pid]
-            b1, b2 = uh[tri_i], vh[tri_i]
-            bary = np.stack([1.0 - b1 - b2, b1, b2], axis=1)
-            pt = bary[:, 0:1] * verts[:, 0] + bary[:, 1:2] * verts[:, 1] + bary[:, 2:3] * verts[:, 2]
-            p[tri_i] = pt
-            ng[tri_i] = tri.normal[pid]
-            corners = tri.corner_normals[pid]
-            shade_n = bary[:, 0:1] * corners[:, 0] + bary[:, 1:2] * corners[:, 1] + bary[:, 2:3] * corners[:, 2]
-            ns[tri_i] = normalize(shade_n, fallback=tri.normal[pid])
-            p_err[tri_i] = triangle_point_error(verts, pt)
-            mat[tri_i] = tri.material_ids[pid]
-            smooth = tri.smooth[pid]
-            lifted = terminator_lift(pt, verts, corners, bary)
-            shadow_base[tri_i] = np.where(smooth[:, None], lifted, pt)
-        sph_i = np.flatnonzero(~is_tri)
-        if sph_i.size:
-            spheres = self.geo.spheres
-            sid = sh[sph_i]
-            c = spheres.centers[sid]
-            radius = spheres.radii[sid]
-            outward = normalize(p[sph_i] - c)
-            ps = c + radius[:, None] * outward
-            p[sph_i] = ps
-            shadow_base[sph_i] = ps
-            ng[sph_i] = outward
-            ns[sph_i] = outward
-            p_err[sph_i] = sphere_point_error(ps, radius)
-            mat[sph_i] = spheres.material_ids[sid]
+        th, ph, uh, vh, sh = (
+            t[hit_index],
+            prim[hit_index],
+            u[hit_index],
+            v[hit_index],
+            sphere[hit_index],
+        )
+        surf = decode(self.geo, r.origin, r.direction, th, ph, uh, vh, sh)
+        p, ng, ns, p_err, mat = surf.p, surf.ng, surf.ns, surf.p_error, surf.material
 
         view = -r.direction
         entering = dot(r.direction, ng) < 0.0  # hit the outside of the surface
@@ -243,12 +230,27 @@ class Integrator:
 
         # Local illumination.
         points = ShadingPoints(
-            p, shadow_base, p_err, ng_f, ns_f, view, mat, np.where(is_tri, -1, sh),
-            pixel[r.sample], sample_index[r.sample], depth,
+            p,
+            surf.shadow_base,
+            p_err,
+            ng_f,
+            ns_f,
+            view,
+            mat,
+            surf.sphere,
+            pixel[r.sample],
+            sample_index[r.sample],
+            depth,
         )
         local = shade(
-            points, self.mat, self.geo.lights, self.ambient, self.occluded,
-            self.settings.shadow_samples, self.settings.seed, counter,
+            points,
+            self.mat,
+            self.geo.lights,
+            self.ambient,
+            self.shadows,
+            self.settings.shadow_samples,
+            self.settings.seed,
+            counter,
         )
         _scatter_add(buf.radiance, r.sample, r.weight * local)
 
@@ -283,12 +285,18 @@ class Integrator:
         threshold = self.settings.min_contribution
         children = []
 
-        keep = np.flatnonzero(refl_w.max(axis=1) >= threshold) if self.plan.reflection else np.zeros(0, int)
+        keep = (
+            np.flatnonzero(refl_w.max(axis=1) >= threshold)
+            if self.plan.reflection
+            else np.zeros(0, int)
+        )
         if keep.size:
             d = reflect(view[keep], ns_f[keep])
             d = _lift_above(d, ng_f[keep])
             origin = offset_origin(p[keep], ng_f[keep], d, p_err[keep])
-            children.append(self._child(r, keep, origin, d, refl_w[keep], KIND_REFLECTION, sphere, None))
+            children.append(
+                self._child(r, keep, origin, d, refl_w[keep], KIND_REFLECTION, sphere, None)
+            )
 
         if self.plan.refraction:
             keep = np.flatnonzero((refr_w.max(axis=1) >= threshold) & ~tir)
@@ -299,7 +307,9 @@ class Integrator:
             d = -_lift_above(-d, ng_f[keep])
             origin = offset_origin(p[keep], ng_f[keep], d, p_err[keep])
             push = entering[keep]
-            child = self._child(r, keep, origin, d, refr_w[keep], KIND_REFRACTION, sphere, (push, ior[keep]))
+            child = self._child(
+                r, keep, origin, d, refr_w[keep], KIND_REFRACTION, sphere, (push, ior[keep])
+            )
             straight = (ior[keep] == 1.0) & (mode[keep] == FresnelMode.CONSTANT)
             child.see_through = r.see_through[keep] & straight
             children.append(child)
@@ -316,8 +326,16 @@ class Integrator:
             media[rows[can_push], size[can_push]] = ior[can_push]
             size = np.where(can_push, size + 1, np.where(push, size, np.maximum(size - 1, 1)))
         return Rays(
-            origin, direction, np.full(keep.size, np.inf), weight, r.sample[keep], kind,
-            np.full(keep.size, kind, np.int8), sphere[keep], media, size,
+            origin,
+            direction,
+            np.full(keep.size, np.inf),
+            weight,
+            r.sample[keep],
+            kind,
+            np.full(keep.size, kind, np.int8),
+            sphere[keep],
+            media,
+            size,
             np.zeros(keep.size, bool),
         )
 

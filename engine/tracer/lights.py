@@ -158,7 +158,12 @@ def _area(
 
 
 def rectangle_irradiance(
-    centre: np.ndarray, ax: np.ndarray, ay: np.ndarray, normal: np.ndarray, p: np.ndarray, n: np.ndarray
+    centre: np.ndarray,
+    ax: np.ndarray,
+    ay: np.ndarray,
+    normal: np.ndarray,
+    p: np.ndarray,
+    n: np.ndarray,
 ) -> np.ndarray:
     """Exact unshadowed irradiance factor ``E / L`` of a one-sided rectangle (Lambert's formula).
 
@@ -167,7 +172,9 @@ def rectangle_irradiance(
     plane; NaN elsewhere (the caller then keeps the sampled estimate). Zero
     where ``p`` is behind the emitting side.
     """
-    corners = [centre + sx * 0.5 * ax + sy * 0.5 * ay for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+    corners = [
+        centre + sx * 0.5 * ax + sy * 0.5 * ay for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))
+    ]
     rel = [c - p for c in corners]
     above = np.ones(p.shape[0], bool)
     for r in rel:

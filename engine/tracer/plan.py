@@ -17,6 +17,7 @@ class Plan:
     reflection: bool
     refraction: bool
     shadows: bool
+    transparent_shadows: bool  # shadow rays pass through transmissive casters
     soft_shadow_lights: int  # lights that take several shadow samples
     antialiasing: bool
     reasons: list[str] = field(default_factory=list)
@@ -39,16 +40,30 @@ def make_plan(geometry: SceneGeometry, materials: Materials, settings: RenderSet
     shadowing = [light for light in geometry.lights if light.casts_shadows]
     has_occluders = bool(geometry.triangles.visible["shadow"].any() or len(geometry.spheres))
     shadows = bool(shadowing) and has_occluders
+    caster_mats = geometry.triangles.material_ids[geometry.triangles.visible["shadow"]]
+    casters = np.unique(np.concatenate([caster_mats, geometry.spheres.material_ids]))
+    transparent = shadows and bool((materials.alpha[casters.astype(np.int64)] < 1.0).any())
     soft = sum(1 for light in shadowing if sample_count(light, settings.shadow_samples) > 1)
     reasons = [
-        "reflection rays: " + ("on, a material reflects" if reflection else "off, no material reflects"),
-        "refraction rays: " + ("on, a material transmits" if refraction else "off, every material is opaque"),
-        "shadow rays: " + (
-            f"on, {len(shadowing)} light(s) cast shadows" if shadows else "off, nothing casts shadows"
+        "reflection rays: "
+        + ("on, a material reflects" if reflection else "off, no material reflects"),
+        "refraction rays: "
+        + ("on, a material transmits" if refraction else "off, every material is opaque"),
+        "shadow rays: "
+        + (
+            f"on, {len(shadowing)} light(s) cast shadows"
+            if shadows
+            else "off, nothing casts shadows"
+        ),
+        "transparent shadows: "
+        + (
+            "on, a shadow caster transmits" if transparent else "off, every shadow caster is opaque"
         ),
         f"soft shadows: {soft} light(s) with size take {settings.shadow_samples} samples"
-        if soft else "soft shadows: off, no light has a size",
+        if soft
+        else "soft shadows: off, no light has a size",
         f"anti-aliasing: {settings.samples} samples per pixel"
-        if settings.samples > 1 else "anti-aliasing: off, one ray through each pixel centre",
+        if settings.samples > 1
+        else "anti-aliasing: off, one ray through each pixel centre",
     ]
-    return Plan(reflection, refraction, shadows, soft, settings.samples > 1, reasons)
+    return Plan(reflection, refraction, shadows, transparent, soft, settings.samples > 1, reasons)

@@ -41,8 +41,20 @@ class Image:
 def _with_fallback(materials: Materials) -> Materials:
     """The materials table plus a last default row for out-of-range indices."""
     rows = [
-        {f: getattr(materials, f)[i] for f in ("ka", "kd", "ks", "shininess", "mirror", "alpha",
-                                               "ior", "fresnel", "emission")}
+        {
+            f: getattr(materials, f)[i]
+            for f in (
+                "ka",
+                "kd",
+                "ks",
+                "shininess",
+                "mirror",
+                "alpha",
+                "ior",
+                "fresnel",
+                "emission",
+            )
+        }
         for i in range(len(materials))
     ]
     names = list(materials.names) + ["default"]
@@ -63,7 +75,12 @@ class Renderer:
             self.materials = _with_fallback(scene.materials)
             self.plan: Plan = make_plan(self.geometry, self.materials, settings)
             tri = self.geometry.triangles
-            self.accel = Accelerator(tri.vertices32, tri.visible)
+            visible = dict(tri.visible)
+            if self.plan.transparent_shadows:
+                opaque = self.materials.alpha[tri.material_ids] >= 1.0
+                visible["shadow_opaque"] = tri.visible["shadow"] & opaque
+                visible["shadow_transmissive"] = tri.visible["shadow"] & ~opaque
+            self.accel = Accelerator(tri.vertices32, visible)
         rot = camera_rotation(scene.camera)
         self.integrator = Integrator(
             self.geometry, self.accel, self.materials, scene.world, settings, self.plan, -rot[:, 2]
@@ -118,8 +135,17 @@ class Renderer:
             media[:, 1] = medium
             size[:] = 2
         return Rays(
-            origins, directions, far, np.ones((n, 3)), np.arange(n), KIND_CAMERA,
-            np.zeros(n, np.int8), np.full(n, -1, np.int64), media, size, np.ones(n, bool),
+            origins,
+            directions,
+            far,
+            np.ones((n, 3)),
+            np.arange(n),
+            KIND_CAMERA,
+            np.zeros(n, np.int8),
+            np.full(n, -1, np.int64),
+            media,
+            size,
+            np.ones(n, bool),
         )
 
     def render_tiles(

@@ -30,7 +30,9 @@ def _hash32(x: np.ndarray) -> np.ndarray:
     return x
 
 
-def hash_uniform(pixel: np.ndarray, key: np.ndarray | int, dimension: int, seed: int = 0) -> np.ndarray:
+def hash_uniform(
+    pixel: np.ndarray, key: np.ndarray | int, dimension: int, seed: int = 0
+) -> np.ndarray:
     """A uniform value in [0, 1) from (pixel, key, dimension, seed), float64."""
     h = _hash32(np.asarray(pixel, np.uint64) + np.uint64((seed * 0x9E3779B9) & 0xFFFFFFFF))
     h = _hash32(h ^ np.asarray(key, np.uint64) * np.uint64(0x85EBCA6B))

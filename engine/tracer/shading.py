@@ -23,6 +23,7 @@ import numpy as np
 from .lights import sample_count, sample_light
 from .sampling import stratified_2d
 from .scene import Light, Materials
+from .shadows import ShadowTester
 from .spawn import SHADOW_EPSILON, offset_origin
 from .vec import dot, normalize
 
@@ -53,16 +54,15 @@ def shade(
     materials: Materials,
     lights: list[Light],
     ambient: np.ndarray,
-    occluded,
+    shadows: ShadowTester | None,
     shadow_samples: int,
     seed: int,
     counter: dict[str, int],
 ) -> np.ndarray:
     """Outgoing radiance (n, 3) toward the viewer from local illumination.
 
-    ``occluded(origins, directions, tfar, origin_sphere) -> bool`` answers shadow queries (``None``:
-    nothing can cast a shadow, so no shadow rays);
-    ``counter['shadow']`` is increased by the number of shadow rays cast.
+    ``shadows`` answers shadow queries (``None``: nothing can cast a shadow, so
+    no shadow rays); ``counter['shadow']`` grows by the shadow rays cast.
     """
     m = points.material
     alpha = materials.alpha[m][:, None]
@@ -82,9 +82,11 @@ def shade(
         cos = np.maximum(0.0, dot(ls.direction, points.ns[:, None]))  # (n, k)
         irr = ls.irradiance * cos[..., None]  # (n, k, 3) unshadowed, receiver cosine applied
         lit = irr.max(axis=2) > 0.0
-        if light.casts_shadows and occluded is not None:
-            lit &= ~_shadowed(points, ls.direction, ls.distance, lit, occluded, counter)
-        visible_irr = np.where(lit[..., None], irr, 0.0)
+        if light.casts_shadows and shadows is not None:
+            seen = _visibility(points, ls.direction, ls.distance, lit, shadows, counter)
+            visible_irr = irr * seen[..., None]
+        else:
+            visible_irr = np.where(lit[..., None], irr, 0.0)
         diffuse_e = visible_irr.sum(axis=1)
         if ls.exact_polygon is not None:
             exact = np.isfinite(ls.exact_polygon[:, 0])
@@ -101,20 +103,20 @@ def shade(
     return out
 
 
-def _shadowed(
+def _visibility(
     points: ShadingPoints,
     direction: np.ndarray,
     distance: np.ndarray,
     lit: np.ndarray,
-    occluded,
+    shadows: ShadowTester,
     counter: dict[str, int],
 ) -> np.ndarray:
-    """(n, k) mask of light samples blocked by geometry; only ``lit`` samples cast rays."""
+    """(n, k) fraction of each light sample reaching the point; only ``lit`` samples cast rays."""
     n, k = lit.shape
-    blocked = np.zeros((n, k), bool)
+    visible = np.zeros((n, k))
     hit_index, sample_index = np.nonzero(lit)
     if hit_index.size == 0:
-        return blocked
+        return visible
     d = direction[hit_index, sample_index]
     origin = offset_origin(
         points.shadow_base[hit_index], points.ng[hit_index], d, points.p_error[hit_index]
@@ -128,10 +130,11 @@ def _shadowed(
     d = np.where(finite[:, None], normalize(to_target, fallback=d), d)
     tfar = np.where(finite, reach * (1.0 - SHADOW_EPSILON), np.inf)
     sphere = points.sphere[hit_index]
-    result = np.zeros(hit_index.size, bool)
+    result = np.zeros(hit_index.size)
     for start in range(0, hit_index.size, SHADOW_BATCH):
         part = slice(start, start + SHADOW_BATCH)
-        result[part] = occluded(origin[part], d[part], tfar[part], sphere[part])
-    counter["shadow"] = counter.get("shadow", 0) + int(hit_index.size)
-    blocked[hit_index, sample_index] = result
-    return blocked
+        result[part] = shadows.transmittance(
+            origin[part], d[part], tfar[part], sphere[part], counter
+        )
+    visible[hit_index, sample_index] = result
+    return visible

@@ -40,8 +40,11 @@ def intersect_spheres(
     centers: np.ndarray,
     radii: np.ndarray,
     origin_sphere: np.ndarray,
+    ids: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Closest sphere hit per ray in (0, tfar): ``(t, sphere index or -1)``.
+
+    ``ids`` restricts the test to those spheres (default: all of them).
 
     ``origin_sphere`` names the sphere a ray starts on (-1 for none). Its root
     at the origin is spurious: a ray leaving that sphere outward skips it, a ray
@@ -51,7 +54,7 @@ def intersect_spheres(
     n = origins.shape[0]
     best_t = np.array(tfar, np.float64, copy=True)
     best = np.full(n, -1, np.int64)
-    for s in range(radii.shape[0]):
+    for s in range(radii.shape[0]) if ids is None else ids:
         t0, t1, hit = intersect_one(origins, directions, centers[s], float(radii[s]))
         own = origin_sphere == s
         leaving = dot(origins - centers[s], directions) >= 0.0

@@ -55,19 +55,35 @@ def triangle_mask(
     n_vert = vertices.shape[0]
     keep = np.ones(triangles.shape[0], bool)
     in_range = ((triangles >= 0) & (triangles < n_vert)).all(axis=1)
-    report.add("bad_index", (~in_range).sum(), f"mesh '{name}': {(~in_range).sum()} triangles with vertex indices out of range dropped")
+    report.add(
+        "bad_index",
+        (~in_range).sum(),
+        f"mesh '{name}': {(~in_range).sum()} triangles with vertex indices out of range dropped",
+    )
     keep &= in_range
     safe = np.where(in_range[:, None], triangles, 0)
     finite_vertex = np.isfinite(vertices).all(axis=1)
     finite = finite_vertex[safe].all(axis=1)
-    report.add("non_finite", (keep & ~finite).sum(), f"mesh '{name}': {(keep & ~finite).sum()} triangles with NaN/Inf vertices dropped")
+    report.add(
+        "non_finite",
+        (keep & ~finite).sum(),
+        f"mesh '{name}': {(keep & ~finite).sum()} triangles with NaN/Inf vertices dropped",
+    )
     keep &= finite
     repeated = (safe[:, 0] == safe[:, 1]) | (safe[:, 1] == safe[:, 2]) | (safe[:, 0] == safe[:, 2])
-    report.add("repeated_index", (keep & repeated).sum(), f"mesh '{name}': {(keep & repeated).sum()} triangles with a repeated vertex dropped")
+    report.add(
+        "repeated_index",
+        (keep & repeated).sum(),
+        f"mesh '{name}': {(keep & repeated).sum()} triangles with a repeated vertex dropped",
+    )
     keep &= ~repeated
     v = np.where(finite_vertex[:, None], vertices, 0.0).astype(np.float32).astype(np.float64)
     tri = v[safe]
     area2 = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     zero = ~(np.abs(area2).max(axis=1) > 0.0)
-    report.add("zero_area", (keep & zero).sum(), f"mesh '{name}': {(keep & zero).sum()} zero-area triangles dropped")
+    report.add(
+        "zero_area",
+        (keep & zero).sum(),
+        f"mesh '{name}': {(keep & zero).sum()} zero-area triangles dropped",
+    )
     return keep & ~zero

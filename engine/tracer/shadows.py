@@ -1,0 +1,130 @@
+"""Shadow queries: how much of a light reaches a point along a segment.
+
+Opaque scenes need one occlusion query per shadow ray. Where a shadow-casting
+material transmits (alpha < 1), shadow rays instead walk through the surfaces
+they cross and keep ``(1 - alpha)(1 - F)`` at each (F by the material's Fresnel
+mode at the crossing angle, 0 for CONSTANT): glass casts a lighter shadow,
+a cut-out none. Refraction does not bend shadow rays (no caustics). One
+occlusion query against the opaque casters comes first; only the rays it
+leaves open walk through the transmissive ones.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .accel import NO_HIT, Accelerator
+from .geometry import SceneGeometry
+from .optics import fresnel_exact, fresnel_schlick, refraction_cosine
+from .scene import FresnelMode, Materials
+from .spawn import offset_origin
+from .spheres import intersect_spheres
+from .surface import decode
+from .vec import dot
+
+MAX_SHADOW_CROSSINGS = 16  # surfaces a transparent shadow ray may pass
+
+
+class ShadowTester:
+    def __init__(
+        self, geo: SceneGeometry, accel: Accelerator, materials: Materials, transparent: bool
+    ) -> None:
+        self.geo = geo
+        self.accel = accel
+        self.mat = materials
+        self.transparent = transparent
+        opaque = materials.alpha[geo.spheres.material_ids] >= 1.0
+        self.opaque_spheres = np.flatnonzero(opaque)
+        self.transmissive_spheres = np.flatnonzero(~opaque)
+
+    def transmittance(
+        self,
+        origins: np.ndarray,
+        directions: np.ndarray,
+        tfar: np.ndarray,
+        origin_sphere: np.ndarray,
+        counter: dict[str, int],
+    ) -> np.ndarray:
+        """Fraction (n,) of light arriving through the segments; counts rays in ``counter``."""
+        counter["shadow"] = counter.get("shadow", 0) + int(origins.shape[0])
+        if not self.transparent:
+            return 1.0 - self._blocked(origins, directions, tfar, origin_sphere)
+        return self._walk(origins, directions, tfar, origin_sphere, counter)
+
+    def _blocked(self, origins, directions, tfar, origin_sphere) -> np.ndarray:
+        blocked = self.accel.occluded(origins, directions, tfar)
+        if len(self.geo.spheres):
+            _, sphere = intersect_spheres(
+                origins,
+                directions,
+                tfar,
+                self.geo.spheres.centers,
+                self.geo.spheres.radii,
+                origin_sphere,
+            )
+            blocked |= sphere >= 0
+        return blocked.astype(np.float64)
+
+    def _walk(self, origins, directions, tfar, origin_sphere, counter) -> np.ndarray:
+        n = origins.shape[0]
+        result = np.ones(n)
+        live = np.arange(n)
+        o, d, far, osph = origins, directions, tfar.astype(np.float64), origin_sphere
+        for crossing in range(MAX_SHADOW_CROSSINGS):
+            if crossing:
+                counter["shadow"] += int(live.size)
+            hits = self.accel.intersect("shadow_transmissive", o, d, far)
+            t, prim = hits.t, hits.prim
+            sphere = np.full(live.size, -1, np.int64)
+            if self.transmissive_spheres.size:
+                ts, sphere = intersect_spheres(
+                    o,
+                    d,
+                    np.minimum(t, far),
+                    self.geo.spheres.centers,
+                    self.geo.spheres.radii,
+                    osph,
+                    self.transmissive_spheres,
+                )
+                t = np.where(sphere >= 0, ts, t)
+                prim = np.where(sphere >= 0, NO_HIT, prim)
+            hit = (prim != NO_HIT) | (sphere >= 0)
+            if not hit.any():
+                break
+            h = np.flatnonzero(hit)
+            surf = decode(
+                self.geo, o[h], d[h], t[h], prim[h], hits.u[h], hits.v[h], sphere[h], False
+            )
+            result[live[h]] *= self._crossing_transmission(d[h], surf.ng, surf.material)
+            go_on = result[live[h]] > 0.0
+            h, surf_keep = h[go_on], np.flatnonzero(go_on)
+            if h.size == 0:
+                break
+            new_o = offset_origin(
+                surf.p[surf_keep], surf.ng[surf_keep], d[h], surf.p_error[surf_keep]
+            )
+            travelled = np.sqrt(dot(new_o - o[h], new_o - o[h]))
+            o, d, far = new_o, d[h], np.maximum(far[h] - travelled, 0.0)
+            osph, live = surf.sphere[surf_keep], live[h]
+        else:
+            result[live] = 0.0  # still crossing surfaces: treat as blocked
+        return result
+
+    def _crossing_transmission(self, d, ng, mat) -> np.ndarray:
+        alpha = self.mat.alpha[mat]
+        mode = self.mat.fresnel[mat]
+        ior = self.mat.ior[mat]
+        cos_d = dot(d, ng)
+        entering = cos_d < 0.0
+        n_v = np.where(entering, 1.0, ior)
+        n_t = np.where(entering, ior, 1.0)
+        cos_i = np.abs(cos_d)
+        cos_t, tir = refraction_cosine(cos_i, n_v / n_t)
+        f = np.where(
+            mode == FresnelMode.EXACT,
+            fresnel_exact(cos_i, cos_t, n_v, n_t, tir),
+            np.where(
+                mode == FresnelMode.SCHLICK, fresnel_schlick(cos_i, cos_t, n_v, n_t, tir), 0.0
+            ),
+        )
+        return (1.0 - alpha) * (1.0 - f)

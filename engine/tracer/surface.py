@@ -1,0 +1,93 @@
+"""Hit records -> surface attributes: point, normals, error bound, material."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .accel import NO_HIT
+from .geometry import SceneGeometry
+from .spawn import sphere_point_error, terminator_lift, triangle_point_error
+from .vec import normalize
+
+
+@dataclass
+class Surface:
+    """Attributes of n hits, camera-relative float64.
+
+    Normals point outward (triangle winding, sphere radius), not yet flipped
+    toward the viewer.
+    """
+
+    p: np.ndarray  # (n, 3) hit point, rebuilt from barycentrics / re-projected on spheres
+    ng: np.ndarray  # (n, 3) unit geometric normal
+    ns: np.ndarray  # (n, 3) unit shading normal
+    p_error: np.ndarray  # (n, 3) conservative error bound of p
+    shadow_base: np.ndarray  # (n, 3) shadow-ray start (terminator-lifted on smooth triangles)
+    material: np.ndarray  # (n,) int64 material rows
+    sphere: np.ndarray  # (n,) analytic sphere index, -1 for triangles
+
+
+def decode(
+    geo: SceneGeometry,
+    origin: np.ndarray,
+    direction: np.ndarray,
+    t: np.ndarray,
+    prim: np.ndarray,
+    u: np.ndarray,
+    v: np.ndarray,
+    sphere: np.ndarray,
+    with_shading: bool = True,
+) -> Surface:
+    """Surface attributes of hits (every row must be a hit: ``prim`` or ``sphere`` set).
+
+    ``with_shading=False`` skips the shading normal and the terminator lift
+    (shadow rays only need the point, the geometric normal and the material).
+    """
+    n = t.shape[0]
+    p = origin + t[:, None] * direction
+    ng = np.zeros((n, 3))
+    ns = ng if not with_shading else np.zeros((n, 3))
+    p_err = np.zeros((n, 3))
+    mat = np.zeros(n, np.int64)
+    shadow_base = p if not with_shading else p.copy()
+    is_tri = prim != NO_HIT
+    tri_i = np.flatnonzero(is_tri)
+    if tri_i.size:
+        tri = geo.triangles
+        pid = prim[tri_i]
+        verts = tri.vertices[pid]
+        b1, b2 = u[tri_i], v[tri_i]
+        bary = np.stack([1.0 - b1 - b2, b1, b2], axis=1)
+        pt = bary[:, 0:1] * verts[:, 0] + bary[:, 1:2] * verts[:, 1] + bary[:, 2:3] * verts[:, 2]
+        p[tri_i] = pt
+        ng[tri_i] = tri.normal[pid]
+        p_err[tri_i] = triangle_point_error(verts, pt)
+        mat[tri_i] = tri.material_ids[pid]
+        if with_shading:
+            corners = tri.corner_normals[pid]
+            interpolated = (
+                bary[:, 0:1] * corners[:, 0]
+                + bary[:, 1:2] * corners[:, 1]
+                + bary[:, 2:3] * corners[:, 2]
+            )
+            ns[tri_i] = normalize(interpolated, fallback=tri.normal[pid])
+            lifted = terminator_lift(pt, verts, corners, bary)
+            shadow_base[tri_i] = np.where(tri.smooth[pid][:, None], lifted, pt)
+    sph_i = np.flatnonzero(~is_tri)
+    if sph_i.size:
+        spheres = geo.spheres
+        sid = sphere[sph_i]
+        c = spheres.centers[sid]
+        radius = spheres.radii[sid]
+        outward = normalize(p[sph_i] - c)
+        ps = c + radius[:, None] * outward
+        p[sph_i] = ps
+        ng[sph_i] = outward
+        if with_shading:
+            ns[sph_i] = outward
+            shadow_base[sph_i] = ps
+        p_err[sph_i] = sphere_point_error(ps, radius)
+        mat[sph_i] = spheres.material_ids[sid]
+    return Surface(p, ng, ns, p_err, shadow_base, mat, np.where(is_tri, -1, sphere))
