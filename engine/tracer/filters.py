@@ -39,5 +39,12 @@ def filter_offsets(
     if pixel_filter == PixelFilter.BOX:
         return (u - 0.5) * width, (v - 0.5) * width
     table = _inverse_cdf_table(width)
-    grid = np.linspace(0.0, 1.0, _TABLE_SIZE + 1)
-    return np.interp(u, grid, table), np.interp(v, grid, table)
+    return _lookup(table, u), _lookup(table, v)
+
+
+def _lookup(table: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Linear interpolation in a table sampled uniformly over [0, 1]."""
+    x = np.clip(u, 0.0, 1.0) * _TABLE_SIZE
+    i = np.minimum(x.astype(np.int64), _TABLE_SIZE - 1)
+    f = x - i
+    return table[i] * (1.0 - f) + table[i + 1] * f

@@ -25,6 +25,7 @@ from .shading import ShadingPoints, shade
 from .shadows import ShadowTester
 from .spawn import offset_origin
 from .spheres import intersect_spheres
+from .stats import Stats
 from .surface import decode
 from .vec import dot, normalize
 
@@ -138,7 +139,7 @@ class Integrator:
         )
 
     def run(
-        self, rays: Rays, pixel: np.ndarray, sample_index: np.ndarray, counter: dict
+        self, rays: Rays, pixel: np.ndarray, sample_index: np.ndarray, stats: Stats
     ) -> SampleBuffers:
         """Trace camera ``rays`` (one per sample) to the depth limit."""
         s = len(rays)
@@ -147,8 +148,8 @@ class Integrator:
         live: Rays | None = rays
         while live is not None and len(live):
             for k, name in enumerate(KIND_NAMES):
-                counter[name] = counter.get(name, 0) + int(np.count_nonzero(live.kinds == k))
-            live = self._bounce(live, depth, buf, pixel, sample_index, counter)
+                stats.rays[name] += int(np.count_nonzero(live.kinds == k))
+            live = self._bounce(live, depth, buf, pixel, sample_index, stats)
             depth += 1
         return buf
 
@@ -186,8 +187,9 @@ class Integrator:
             prim = np.where(closer, NO_HIT, prim)
         return t, prim, u, v, sphere
 
-    def _bounce(self, rays, depth, buf, pixel, sample_index, counter) -> Rays | None:
-        t, prim, u, v, sphere = self._intersect(rays)
+    def _bounce(self, rays, depth, buf, pixel, sample_index, stats) -> Rays | None:
+        with stats.timed("intersect"):
+            t, prim, u, v, sphere = self._intersect(rays)
         tri_hit = prim != NO_HIT
         sph_hit = sphere >= 0
         miss = ~(tri_hit | sph_hit)
@@ -242,21 +244,23 @@ class Integrator:
             sample_index[r.sample],
             depth,
         )
-        local = shade(
-            points,
-            self.mat,
-            self.geo.lights,
-            self.ambient,
-            self.shadows,
-            self.settings.shadow_samples,
-            self.settings.seed,
-            counter,
-        )
+        with stats.timed("shade"):
+            local = shade(
+                points,
+                self.mat,
+                self.geo.lights,
+                self.ambient,
+                self.shadows,
+                self.settings.shadow_samples,
+                self.settings.seed,
+                stats,
+            )
         _scatter_add(buf.radiance, r.sample, r.weight * local)
 
         if depth >= self.settings.max_depth or not (self.plan.reflection or self.plan.refraction):
             return None
-        return self._spawn(r, p, p_err, ng_f, ns_f, view, mat, entering, sh)
+        with stats.timed("spawn"):
+            return self._spawn(r, p, p_err, ng_f, ns_f, view, mat, entering, sh)
 
     def _spawn(self, r, p, p_err, ng_f, ns_f, view, mat, entering, sphere) -> Rays | None:
         """Mirror and refraction rays with their weights; TIR sends all to the mirror."""

@@ -106,23 +106,27 @@ class Renderer:
         spp = max(1, int(s.samples))
         w, h = x1 - x0, y1 - y0
         start = time.perf_counter()
-        xs, ys = np.meshgrid(np.arange(x0, x1), np.arange(y0, y1))
-        px = np.repeat(xs.reshape(-1), spp)
-        py = np.repeat(ys.reshape(-1), spp)
-        pixel = (py.astype(np.int64) * s.width + px).astype(np.uint64)
-        sample = np.tile(np.arange(spp, dtype=np.uint64), w * h)
-        if spp > 1:
-            fu, fv = sample_2d(pixel, sample, 0, s.seed)
-            ox, oy = filter_offsets(fu, fv, s.pixel_filter, s.filter_width_px)
-        else:
-            ox = oy = np.zeros(px.shape[0])
-        origins, directions, far = camera_rays(self.scene.camera, s, px + 0.5 + ox, py + 0.5 + oy)
-        rays = self._camera_batch(origins, directions, far)
-        counter: dict[str, int] = {}
-        buf = self.integrator.run(rays, pixel, sample, counter)
-        rgba, depth, normal = resolve(buf, w, h, spp, self.scene.world.camera_sees_background)
-        self.stats.add_rays(counter)
-        self.stats.add_seconds("trace", time.perf_counter() - start)
+        tile_stats = Stats()
+        with tile_stats.timed("camera"):
+            xs, ys = np.meshgrid(np.arange(x0, x1), np.arange(y0, y1))
+            px = np.repeat(xs.reshape(-1), spp)
+            py = np.repeat(ys.reshape(-1), spp)
+            pixel = (py.astype(np.int64) * s.width + px).astype(np.uint64)
+            sample = np.tile(np.arange(spp, dtype=np.uint64), w * h)
+            if spp > 1:
+                fu, fv = sample_2d(pixel, sample, 0, s.seed)
+                ox, oy = filter_offsets(fu, fv, s.pixel_filter, s.filter_width_px)
+            else:
+                ox = oy = np.zeros(px.shape[0])
+            origins, directions, far = camera_rays(
+                self.scene.camera, s, px + 0.5 + ox, py + 0.5 + oy
+            )
+            rays = self._camera_batch(origins, directions, far)
+        buf = self.integrator.run(rays, pixel, sample, tile_stats)
+        with tile_stats.timed("film"):
+            rgba, depth, normal = resolve(buf, w, h, spp, self.scene.world.camera_sees_background)
+        tile_stats.add_seconds("trace", time.perf_counter() - start)
+        self.stats.merge(tile_stats)
         return TileResult(x0, y0, x1, y1, rgba, depth, normal)
 
     def _camera_batch(self, origins: np.ndarray, directions: np.ndarray, far: np.ndarray) -> Rays:

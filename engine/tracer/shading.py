@@ -25,6 +25,7 @@ from .sampling import stratified_2d
 from .scene import Light, Materials
 from .shadows import ShadowTester
 from .spawn import SHADOW_EPSILON, offset_origin
+from .stats import Stats
 from .vec import dot, normalize
 
 # Sample dimensions: 0-1 pixel filter; lights use pairs from here on.
@@ -57,12 +58,12 @@ def shade(
     shadows: ShadowTester | None,
     shadow_samples: int,
     seed: int,
-    counter: dict[str, int],
+    stats: Stats,
 ) -> np.ndarray:
     """Outgoing radiance (n, 3) toward the viewer from local illumination.
 
     ``shadows`` answers shadow queries (``None``: nothing can cast a shadow, so
-    no shadow rays); ``counter['shadow']`` grows by the shadow rays cast.
+    no shadow rays); ``stats`` counts the shadow rays cast.
     """
     m = points.material
     alpha = materials.alpha[m][:, None]
@@ -83,7 +84,7 @@ def shade(
         irr = ls.irradiance * cos[..., None]  # (n, k, 3) unshadowed, receiver cosine applied
         lit = irr.max(axis=2) > 0.0
         if light.casts_shadows and shadows is not None:
-            seen = _visibility(points, ls.direction, ls.distance, lit, shadows, counter)
+            seen = _visibility(points, ls.direction, ls.distance, lit, shadows, stats)
             visible_irr = irr * seen[..., None]
         else:
             visible_irr = np.where(lit[..., None], irr, 0.0)
@@ -109,7 +110,7 @@ def _visibility(
     distance: np.ndarray,
     lit: np.ndarray,
     shadows: ShadowTester,
-    counter: dict[str, int],
+    stats: Stats,
 ) -> np.ndarray:
     """(n, k) fraction of each light sample reaching the point; only ``lit`` samples cast rays."""
     n, k = lit.shape
@@ -133,8 +134,6 @@ def _visibility(
     result = np.zeros(hit_index.size)
     for start in range(0, hit_index.size, SHADOW_BATCH):
         part = slice(start, start + SHADOW_BATCH)
-        result[part] = shadows.transmittance(
-            origin[part], d[part], tfar[part], sphere[part], counter
-        )
+        result[part] = shadows.transmittance(origin[part], d[part], tfar[part], sphere[part], stats)
     visible[hit_index, sample_index] = result
     return visible

@@ -19,6 +19,7 @@ from .optics import fresnel_exact, fresnel_schlick, refraction_cosine
 from .scene import FresnelMode, Materials
 from .spawn import offset_origin
 from .spheres import intersect_spheres
+from .stats import Stats
 from .surface import decode
 from .vec import dot
 
@@ -43,17 +44,27 @@ class ShadowTester:
         directions: np.ndarray,
         tfar: np.ndarray,
         origin_sphere: np.ndarray,
-        counter: dict[str, int],
+        stats: Stats,
     ) -> np.ndarray:
-        """Fraction (n,) of light arriving through the segments; counts rays in ``counter``."""
-        counter["shadow"] = counter.get("shadow", 0) + int(origins.shape[0])
-        if not self.transparent:
-            return 1.0 - self._blocked(origins, directions, tfar, origin_sphere)
-        return self._walk(origins, directions, tfar, origin_sphere, counter)
+        """Fraction (n,) of light arriving through the segments; counts rays in ``stats``."""
+        stats.rays["shadow"] += int(origins.shape[0])
+        with stats.timed("shadow"):
+            if not self.transparent:
+                return 1.0 - self._blocked(origins, directions, tfar, origin_sphere, "shadow", None)
+            result = 1.0 - self._blocked(
+                origins, directions, tfar, origin_sphere, "shadow_opaque", self.opaque_spheres
+            )
+            open_ = np.flatnonzero(result > 0.0)
+            if open_.size:
+                result[open_] = self._walk(
+                    origins[open_], directions[open_], tfar[open_], origin_sphere[open_], stats
+                )
+            return result
 
-    def _blocked(self, origins, directions, tfar, origin_sphere) -> np.ndarray:
-        blocked = self.accel.occluded(origins, directions, tfar)
-        if len(self.geo.spheres):
+    def _blocked(self, origins, directions, tfar, origin_sphere, kind, sphere_ids) -> np.ndarray:
+        blocked = self.accel.occluded(origins, directions, tfar, kind)
+        ids = np.arange(len(self.geo.spheres)) if sphere_ids is None else sphere_ids
+        if ids.size:
             _, sphere = intersect_spheres(
                 origins,
                 directions,
@@ -61,18 +72,19 @@ class ShadowTester:
                 self.geo.spheres.centers,
                 self.geo.spheres.radii,
                 origin_sphere,
+                ids,
             )
             blocked |= sphere >= 0
         return blocked.astype(np.float64)
 
-    def _walk(self, origins, directions, tfar, origin_sphere, counter) -> np.ndarray:
+    def _walk(self, origins, directions, tfar, origin_sphere, stats) -> np.ndarray:
         n = origins.shape[0]
         result = np.ones(n)
         live = np.arange(n)
         o, d, far, osph = origins, directions, tfar.astype(np.float64), origin_sphere
         for crossing in range(MAX_SHADOW_CROSSINGS):
             if crossing:
-                counter["shadow"] += int(live.size)
+                stats.rays["shadow"] += int(live.size)
             hits = self.accel.intersect("shadow_transmissive", o, d, far)
             t, prim = hits.t, hits.prim
             sphere = np.full(live.size, -1, np.int64)

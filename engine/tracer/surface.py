@@ -46,18 +46,18 @@ def decode(
     (shadow rays only need the point, the geometric normal and the material).
     """
     n = t.shape[0]
-    p = origin + t[:, None] * direction
+    p = np.empty((n, 3))
     ng = np.zeros((n, 3))
     ns = ng if not with_shading else np.zeros((n, 3))
     p_err = np.zeros((n, 3))
     mat = np.zeros(n, np.int64)
-    shadow_base = p if not with_shading else p.copy()
+    lifted_rows, lifted = np.zeros(0, np.int64), np.zeros((0, 3))
     is_tri = prim != NO_HIT
     tri_i = np.flatnonzero(is_tri)
     if tri_i.size:
         tri = geo.triangles
         pid = prim[tri_i]
-        verts = tri.vertices[pid]
+        verts = tri.vertices32[pid].astype(np.float64)
         b1, b2 = u[tri_i], v[tri_i]
         bary = np.stack([1.0 - b1 - b2, b1, b2], axis=1)
         pt = bary[:, 0:1] * verts[:, 0] + bary[:, 1:2] * verts[:, 1] + bary[:, 2:3] * verts[:, 2]
@@ -73,21 +73,26 @@ def decode(
                 + bary[:, 2:3] * corners[:, 2]
             )
             ns[tri_i] = normalize(interpolated, fallback=tri.normal[pid])
-            lifted = terminator_lift(pt, verts, corners, bary)
-            shadow_base[tri_i] = np.where(tri.smooth[pid][:, None], lifted, pt)
+            smooth = np.flatnonzero(tri.smooth[pid])
+            lifted_rows = tri_i[smooth]
+            lifted = terminator_lift(pt[smooth], verts[smooth], corners[smooth], bary[smooth])
     sph_i = np.flatnonzero(~is_tri)
     if sph_i.size:
         spheres = geo.spheres
         sid = sphere[sph_i]
         c = spheres.centers[sid]
         radius = spheres.radii[sid]
-        outward = normalize(p[sph_i] - c)
+        hit_p = origin[sph_i] + t[sph_i, None] * direction[sph_i]
+        outward = normalize(hit_p - c)
         ps = c + radius[:, None] * outward
         p[sph_i] = ps
         ng[sph_i] = outward
         if with_shading:
             ns[sph_i] = outward
-            shadow_base[sph_i] = ps
         p_err[sph_i] = sphere_point_error(ps, radius)
         mat[sph_i] = spheres.material_ids[sid]
+    shadow_base = p
+    if lifted_rows.size:
+        shadow_base = p.copy()
+        shadow_base[lifted_rows] = lifted
     return Surface(p, ng, ns, p_err, shadow_base, mat, np.where(is_tri, -1, sphere))
