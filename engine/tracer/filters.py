@@ -2,7 +2,9 @@
 
 Each camera sample's offset from the pixel centre is drawn from the filter's
 distribution (separably in x and y) and every sample then has weight one, so a
-pixel's value depends only on its own samples: tiles never share pixels.
+pixel's value depends only on its own samples: tiles never share pixels. As in
+Cycles (``scene/film.cpp``), a Blackman-Harris filter of width w spans 2w pixels
+(the default 1.5 px reaches 1.5 px either side); a box of width w spans w.
 """
 
 from __future__ import annotations
@@ -38,7 +40,7 @@ def filter_offsets(
     width = max(float(width_px), 1e-6)
     if pixel_filter == PixelFilter.BOX:
         return (u - 0.5) * width, (v - 0.5) * width
-    table = _inverse_cdf_table(width)
+    table = _inverse_cdf_table(2.0 * width)
     return _lookup(table, u), _lookup(table, v)
 
 

@@ -70,7 +70,7 @@ class Renderer:
         self.scene = scene
         self.settings = settings
         self.stats = Stats()
-        with self.stats.timed("build"):
+        with self.stats.timed("build", wall=True):
             self.geometry = bake(scene)
             self.materials = _with_fallback(scene.materials)
             self.plan: Plan = make_plan(self.geometry, self.materials, settings)
@@ -125,7 +125,7 @@ class Renderer:
         buf = self.integrator.run(rays, pixel, sample, tile_stats)
         with tile_stats.timed("film"):
             rgba, depth, normal = resolve(buf, w, h, spp, self.scene.world.camera_sees_background)
-        tile_stats.add_seconds("trace", time.perf_counter() - start)
+        tile_stats.add_seconds("tile", time.perf_counter() - start)
         self.stats.merge(tile_stats)
         return TileResult(x0, y0, x1, y1, rgba, depth, normal)
 
@@ -162,6 +162,10 @@ class Renderer:
         When ``should_stop()`` turns true no new tile starts; tiles already
         running finish and are yielded.
         """
+        with self.stats.timed("trace", wall=True):
+            yield from self._render_tiles(tiles, should_stop)
+
+    def _render_tiles(self, tiles, should_stop) -> Iterator[TileResult]:
         pending = list(self.tiles() if tiles is None else tiles)
         pending.reverse()
         workers = int(self.settings.threads) or os.cpu_count() or 1

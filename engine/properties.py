@@ -1,0 +1,164 @@
+"""Whitted's settings stored in .blend files: ``scene.whitted``, ``material.whitted``,
+``object.whitted``. Each group attaches itself to its ID type in ``register``."""
+
+from __future__ import annotations
+
+import bpy
+from bpy.props import (
+    BoolProperty,
+    EnumProperty,
+    FloatProperty,
+    FloatVectorProperty,
+    IntProperty,
+    PointerProperty,
+)
+
+PIXEL_FILTERS = [
+    ("BOX", "Box", "Every sample inside the pixel counts equally"),
+    ("BLACKMAN_HARRIS", "Blackman-Harris", "Smooth filter, as Cycles uses by default"),
+]
+FRESNEL_MODES = [
+    ("CONSTANT", "Constant", "Transmitted light is all refracted: alpha blends surface and refraction"),
+    ("EXACT", "Exact", "Unpolarised dielectric Fresnel equations split reflection and refraction"),
+    ("SCHLICK", "Schlick", "Schlick's approximation of the Fresnel split"),
+]
+MATERIAL_SOURCES = [
+    ("NODES", "Nodes", "Read the shader connected to the Material Output, as Cycles renders it"),
+    ("CUSTOM", "Custom", "Set the Whitted coefficients directly"),
+]
+
+
+class WhittedSceneSettings(bpy.types.PropertyGroup):
+    """Render settings of the Whitted engine (quality knobs and tiling)."""
+
+    samples: IntProperty(
+        name="Samples", description="Anti-aliasing samples per pixel", default=4, min=1, max=4096,
+        soft_max=64,
+    )
+    max_depth: IntProperty(
+        name="Max Depth",
+        description="Reflection and refraction bounces after the camera ray",
+        default=8, min=0, max=64,
+    )
+    min_contribution: FloatProperty(
+        name="Min Contribution",
+        description="A ray ends when its weight on the pixel falls below this",
+        default=1e-3, min=0.0, max=1.0, precision=4,
+    )
+    shadow_samples: IntProperty(
+        name="Shadow Samples",
+        description="Shadow rays per soft light (lights with a size) per hit; hard lights take one",
+        default=16, min=1, max=1024,
+    )
+    pixel_filter: EnumProperty(
+        name="Pixel Filter", items=PIXEL_FILTERS, default="BLACKMAN_HARRIS",
+        description="Reconstruction filter that weights samples into pixels",
+    )
+    filter_width: FloatProperty(
+        name="Filter Width", description="Pixel filter width, in pixels", default=1.5,
+        min=0.01, max=10.0, subtype="PIXEL",
+    )
+    threads: IntProperty(
+        name="Threads",
+        description="Worker threads; 0 uses Blender's thread setting (one per core by default)",
+        default=0, min=0, max=1024,
+    )
+    tile_size: IntProperty(
+        name="Tile Size", description="Edge of the square tiles, in pixels", default=64,
+        min=8, max=4096, subtype="PIXEL",
+    )
+    ambient_factor: FloatProperty(
+        name="Ambient",
+        description="Scale of the ambient term (the world's light on unoccluded surfaces)",
+        default=1.0, min=0.0, soft_max=2.0, max=100.0,
+    )
+    seed: IntProperty(
+        name="Seed", description="Seed of the deterministic sample pattern", default=0, min=0,
+    )
+
+    @classmethod
+    def register(cls) -> None:
+        bpy.types.Scene.whitted = PointerProperty(type=cls, name="Whitted")
+
+    @classmethod
+    def unregister(cls) -> None:
+        del bpy.types.Scene.whitted
+
+
+class WhittedMaterialSettings(bpy.types.PropertyGroup):
+    """Per-material Whitted coefficients (used when ``source`` is CUSTOM)."""
+
+    source: EnumProperty(name="Source", items=MATERIAL_SOURCES, default="NODES")
+    ka: FloatVectorProperty(
+        name="Ambient", description="Ambient reflectance Ka (multiplies the world's light)",
+        subtype="COLOR", size=3, default=(0.8, 0.8, 0.8), min=0.0, soft_max=1.0,
+    )
+    kd: FloatVectorProperty(
+        name="Diffuse", description="Lambert albedo Kd (the BRDF is Kd/pi)",
+        subtype="COLOR", size=3, default=(0.8, 0.8, 0.8), min=0.0, soft_max=1.0,
+    )
+    ks: FloatVectorProperty(
+        name="Specular", description="Blinn-Phong highlight reflectance Ks",
+        subtype="COLOR", size=3, default=(0.04, 0.04, 0.04), min=0.0, soft_max=1.0,
+    )
+    shininess: FloatProperty(
+        name="Shininess", description="Blinn-Phong exponent of the highlight",
+        default=50.0, min=0.0, max=100000.0, soft_max=1000.0,
+    )
+    mirror: FloatVectorProperty(
+        name="Mirror", description="Mirror reflectance Kr of the opaque part",
+        subtype="COLOR", size=3, default=(0.0, 0.0, 0.0), min=0.0, max=1.0,
+    )
+    alpha: FloatProperty(
+        name="Alpha", description="Opacity: 1 - alpha of the light is transmitted",
+        default=1.0, min=0.0, max=1.0, subtype="FACTOR",
+    )
+    ior: FloatProperty(
+        name="IOR", description="Index of refraction of the interior (1 = no bending)",
+        default=1.5, min=1.0, max=10.0,
+    )
+    fresnel: EnumProperty(name="Fresnel", items=FRESNEL_MODES, default="EXACT")
+    emission: FloatVectorProperty(
+        name="Emission", description="Emitted radiance, W/(m^2 sr) per channel",
+        subtype="COLOR", size=3, default=(0.0, 0.0, 0.0), min=0.0, soft_max=1.0,
+    )
+
+    @classmethod
+    def register(cls) -> None:
+        bpy.types.Material.whitted = PointerProperty(type=cls, name="Whitted")
+
+    @classmethod
+    def unregister(cls) -> None:
+        del bpy.types.Material.whitted
+
+
+class WhittedObjectSettings(bpy.types.PropertyGroup):
+    """Per-object Whitted options."""
+
+    analytic_sphere: BoolProperty(
+        name="Render as Analytic Sphere",
+        description="Trace this mesh as an exact sphere: centre at the object origin, radius "
+        "from the farthest vertex times the largest scale",
+        default=False,
+    )
+
+    @classmethod
+    def register(cls) -> None:
+        bpy.types.Object.whitted = PointerProperty(type=cls, name="Whitted")
+
+    @classmethod
+    def unregister(cls) -> None:
+        del bpy.types.Object.whitted
+
+
+CLASSES = (WhittedSceneSettings, WhittedMaterialSettings, WhittedObjectSettings)
+
+
+def register() -> None:
+    for cls in CLASSES:
+        bpy.utils.register_class(cls)
+
+
+def unregister() -> None:
+    for cls in reversed(CLASSES):
+        bpy.utils.unregister_class(cls)

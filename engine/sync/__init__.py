@@ -1,0 +1,44 @@
+"""Blender -> tracer: the only code that reads Blender data.
+
+:func:`sync_scene` turns an evaluated depsgraph into a :class:`tracer.scene.Scene` and
+:class:`tracer.settings.RenderSettings`; everything else works on those plain arrays.
+"""
+
+from __future__ import annotations
+
+from ..tracer.scene import Scene
+from ..tracer.settings import RenderSettings
+from .camera import sync_camera
+from .materials import MaterialTable
+from .objects import sync_objects
+from .render_settings import sync_render_settings
+from .world import sync_world
+
+
+def sync_scene(depsgraph, camera_override=None, is_preview: bool = False,
+               notes: list[str] | None = None) -> tuple[Scene, RenderSettings]:
+    """The tracer scene and settings of an evaluated depsgraph.
+
+    ``camera_override`` (an object) replaces the scene camera, as ``RenderEngine.camera_override``
+    asks. Approximations made along the way are appended to ``notes``. Raises
+    ``tracer.errors.SceneError`` (one-line message) for what cannot be rendered.
+    """
+    notes = [] if notes is None else notes
+    scene = depsgraph.scene
+    camera_object = camera_override if camera_override is not None else scene.camera
+    if camera_object is not None and not camera_object.is_evaluated:
+        camera_object = camera_object.evaluated_get(depsgraph)
+    camera = sync_camera(camera_object)
+    table = MaterialTable(notes)
+    objects = sync_objects(depsgraph, table)
+    world = sync_world(scene.world, bool(scene.render.film_transparent),
+                       float(scene.whitted.ambient_factor), notes)
+    tracer_scene = Scene(
+        camera=camera,
+        materials=table.materials(),
+        meshes=objects.meshes,
+        spheres=objects.spheres,
+        lights=objects.lights,
+        world=world,
+    )
+    return tracer_scene, sync_render_settings(scene, is_preview)

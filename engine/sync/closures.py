@@ -1,0 +1,145 @@
+"""Shader closures reduced to Whitted's terms, and their conversion to a materials row.
+
+A :class:`Closure` holds *effective* weights as Cycles would apply them (e.g. the diffuse
+part of a half-transmissive Principled BSDF is ``c * 0.5``); they mix linearly, as the Mix
+and Add shaders do. :func:`to_row` divides the opaque terms by the opacity, because the
+tracer multiplies them by ``alpha``. See docs/materials.md.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from ..tracer.scene import FresnelMode
+
+MIRROR_ROUGHNESS = 0.1  # below this roughness a glossy lobe also traces a mirror ray
+MAX_SHININESS = 10000.0
+MIN_SHININESS = 1.0
+
+
+def _zero() -> np.ndarray:
+    return np.zeros(3)
+
+
+@dataclass
+class Closure:
+    """Effective weights of one shader, linear RGB per channel."""
+
+    diffuse: np.ndarray = field(default_factory=_zero)  # Lambert albedo
+    specular: np.ndarray = field(default_factory=_zero)  # Blinn-Phong highlight reflectance
+    shininess: float = 1.0  # Blinn-Phong exponent
+    mirror: np.ndarray = field(default_factory=_zero)  # mirror reflectance
+    opacity: float = 1.0  # the opaque fraction (what the tracer calls alpha)
+    refract: float = 0.0  # fraction refracted with ``ior`` (Fresnel-split)
+    cutout: float = 0.0  # fraction passing straight through (ior 1)
+    ior: float = 1.5
+    fresnel: FresnelMode = FresnelMode.EXACT
+    emission: np.ndarray = field(default_factory=_zero)  # radiance, W/(m^2 sr)
+
+
+def shininess_from_roughness(roughness: float) -> float:
+    """Blinn-Phong exponent matching a GGX lobe of roughness r: n = 2/alpha^2 - 2,
+    alpha = r^2, clamped to [1, 10000]."""
+    alpha2 = max(roughness, 0.0) ** 4
+    if alpha2 <= 2.0 / (MAX_SHININESS + 2.0):
+        return MAX_SHININESS
+    return float(np.clip(2.0 / alpha2 - 2.0, MIN_SHININESS, MAX_SHININESS))
+
+
+def glossy(color: np.ndarray, roughness: float) -> Closure:
+    """A glossy lobe: a highlight, plus a mirror ray when it is smooth enough."""
+    mirror = color if roughness < MIRROR_ROUGHNESS else _zero()
+    return Closure(specular=color, shininess=shininess_from_roughness(roughness), mirror=mirror)
+
+
+def principled(base: np.ndarray, metallic: float, roughness: float, ior: float,
+               transmission: float, alpha: float, emission: np.ndarray,
+               specular_level: float = 0.5, specular_tint: np.ndarray | None = None) -> Closure:
+    """The Principled BSDF's diffuse, specular and transmission split.
+
+    Kd = c (1-m)(1-t) a; dielectric F0 = ((ior-1)/(ior+1))^2 * 2 * level * tint, metallic
+    F0 = c; the refracted fraction is a t (1-m) and 1 - a passes straight through.
+    """
+    tint = np.ones(3) if specular_tint is None else specular_tint
+    m, t, a = (float(np.clip(v, 0.0, 1.0)) for v in (metallic, transmission, alpha))
+    f0_dielectric = ((ior - 1.0) / (ior + 1.0)) ** 2 * 2.0 * specular_level * tint
+    lobe = glossy((f0_dielectric * (1.0 - m) * (1.0 - t) + base * m) * a, roughness)
+    return replace(
+        lobe,
+        diffuse=base * (1.0 - m) * (1.0 - t) * a,
+        opacity=a * (1.0 - t * (1.0 - m)),
+        refract=a * t * (1.0 - m),
+        cutout=1.0 - a,
+        ior=ior,
+        emission=emission * a,
+    )
+
+
+def glass(ior: float) -> Closure:
+    return Closure(opacity=0.0, refract=1.0, ior=ior, fresnel=FresnelMode.EXACT)
+
+
+def refraction(ior: float) -> Closure:
+    return Closure(opacity=0.0, refract=1.0, ior=ior, fresnel=FresnelMode.CONSTANT)
+
+
+def transparent() -> Closure:
+    return Closure(opacity=0.0, cutout=1.0, ior=1.0, fresnel=FresnelMode.CONSTANT)
+
+
+def black() -> Closure:
+    return Closure()
+
+
+def _luminance(c: np.ndarray) -> float:
+    return float(np.dot(c, (0.2126, 0.7152, 0.0722)))
+
+
+def add(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> Closure:
+    """wa*a + wb*b: colours and fractions add; the exponent follows the stronger highlight,
+    the IOR and Fresnel mode the more refractive part."""
+    spec_a, spec_b = wa * _luminance(a.specular), wb * _luminance(b.specular)
+    shininess = ((spec_a * a.shininess + spec_b * b.shininess) / (spec_a + spec_b)
+                 if spec_a + spec_b > 0.0 else max(a.shininess, b.shininess))
+    refractive = a if wa * a.refract >= wb * b.refract else b
+    return Closure(
+        diffuse=wa * a.diffuse + wb * b.diffuse,
+        specular=wa * a.specular + wb * b.specular,
+        shininess=float(shininess),
+        mirror=wa * a.mirror + wb * b.mirror,
+        opacity=min(1.0, wa * a.opacity + wb * b.opacity),
+        refract=wa * a.refract + wb * b.refract,
+        cutout=wa * a.cutout + wb * b.cutout,
+        ior=refractive.ior,
+        fresnel=refractive.fresnel,
+        emission=wa * a.emission + wb * b.emission,
+    )
+
+
+def to_row(closure: Closure, name: str) -> dict:
+    """The tracer's materials row for a closure.
+
+    The tracer applies ``alpha`` to the opaque terms, so they are stored divided by the
+    opacity. Ambient Ka = Kd + Ks (a uniform world's light on both lobes) unless the lobe
+    traces mirror rays, which see the world themselves.
+    """
+    alpha = float(np.clip(closure.opacity, 0.0, 1.0))
+    scale = 1.0 / alpha if alpha > 1e-6 else 0.0
+    kd, ks = closure.diffuse * scale, closure.specular * scale
+    mirror = np.clip(closure.mirror * scale, 0.0, 1.0)
+    ka = kd + (ks if not mirror.any() else 0.0)
+    refracts = closure.refract >= closure.cutout and closure.refract > 0.0
+    return {
+        "name": name,
+        "ka": tuple(ka.tolist()),
+        "kd": tuple(kd.tolist()),
+        "ks": tuple(ks.tolist()),
+        "shininess": float(closure.shininess),
+        "mirror": tuple(mirror.tolist()),
+        "alpha": alpha,
+        "ior": float(closure.ior) if refracts else 1.0,
+        "fresnel": int(closure.fresnel if refracts else FresnelMode.CONSTANT),
+        "emission": tuple((closure.emission * scale).tolist()),
+    }

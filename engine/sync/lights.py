@@ -1,0 +1,74 @@
+"""Blender lights -> tracer Lights, in Cycles' units.
+
+Colour is Blender's colour x blackbody colour (when "Use Temperature" is on) x 2^exposure.
+A light with "Normalize" off is given the power that, normalised, emits the same
+radiance: ``power x area``, with the area Cycles uses (``Light::area``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..tracer.scene import AreaShape, Light, LightType
+from .convert import matrix, rgb
+
+TYPES = {"POINT": LightType.POINT, "SPOT": LightType.SPOT, "SUN": LightType.SUN,
+         "AREA": LightType.AREA}
+SHAPES = {"SQUARE": AreaShape.SQUARE, "RECTANGLE": AreaShape.RECTANGLE,
+          "DISK": AreaShape.DISK, "ELLIPSE": AreaShape.ELLIPSE}
+
+
+def light_color(data) -> tuple[float, float, float]:
+    """Linear RGB multiplier of the light's power: colour x temperature x 2^exposure."""
+    color = np.array(rgb(data.color))
+    if getattr(data, "use_temperature", False):
+        color = color * np.array(rgb(data.temperature_color))
+    color = color * 2.0 ** float(getattr(data, "exposure", 0.0))
+    return (float(color[0]), float(color[1]), float(color[2]))
+
+
+def cycles_area(data, world: np.ndarray) -> float:
+    """The area Cycles divides a normalised light's power by (m^2; sun: solid-angle term)."""
+    if data.type in ("POINT", "SPOT"):
+        radius = float(data.shadow_soft_size)
+        return 4.0 * math.pi * radius * radius if radius > 0.0 else 4.0
+    if data.type == "SUN":
+        half = float(data.angle) / 2.0
+        return math.pi * math.sin(half) ** 2 if half > 0.0 else 1.0
+    size_x = float(data.size)
+    size_y = float(data.size_y) if data.shape in ("RECTANGLE", "ELLIPSE") else size_x
+    area = np.linalg.norm(world[:3, 0]) * size_x * np.linalg.norm(world[:3, 1]) * size_y
+    return float(area * (math.pi / 4.0 if data.shape in ("DISK", "ELLIPSE") else 1.0))
+
+
+def sync_light(light_object, world: np.ndarray | None = None) -> Light | None:
+    """The tracer light for an evaluated light object; None for an unknown light type.
+
+    ``world`` overrides the object's matrix (for instances), object-to-world, metres.
+    """
+    data = light_object.data
+    if data.type not in TYPES:
+        return None
+    world = matrix(light_object.matrix_world) if world is None else world
+    power = float(data.energy)
+    if not getattr(data, "normalize", True):
+        power *= cycles_area(data, world)
+    is_area = data.type == "AREA"
+    return Light(
+        type=TYPES[data.type],
+        color=light_color(data),
+        power_w=power,
+        matrix=world,
+        radius_m=0.0 if data.type in ("SUN", "AREA") else float(data.shadow_soft_size),
+        angle_rad=float(data.angle) if data.type == "SUN" else 0.0,
+        spot_size_rad=float(data.spot_size) if data.type == "SPOT" else math.pi / 4,
+        spot_blend=float(data.spot_blend) if data.type == "SPOT" else 0.15,
+        shape=SHAPES[data.shape] if is_area else AreaShape.SQUARE,
+        size_x_m=float(data.size) if is_area else 1.0,
+        size_y_m=float(data.size_y if data.shape in ("RECTANGLE", "ELLIPSE") else data.size)
+        if is_area else 1.0,
+        casts_shadows=bool(data.use_shadow),
+        name=light_object.name,
+    )

@@ -1,0 +1,117 @@
+"""Walk ``depsgraph.object_instances`` into shared meshes (with instance matrices), analytic
+spheres and lights. Objects hidden for render never appear in the walk."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..tracer.scene import Light, Mesh, Spheres
+from .convert import matrix
+from .lights import sync_light
+from .materials import MaterialTable
+from .meshes import MeshArrays, mesh_arrays
+
+GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
+
+
+@dataclass
+class _Shared:
+    """One unique mesh (data + materials + visibility) and the matrices that place it."""
+
+    arrays: MeshArrays
+    material_ids: np.ndarray
+    name: str
+    visibility: tuple[bool, bool, bool, bool]  # camera, shadow, glossy, transmission
+    instances: list[np.ndarray] = field(default_factory=list)
+
+
+@dataclass
+class SceneObjects:
+    meshes: list[Mesh]
+    spheres: Spheres
+    lights: list[Light]
+
+
+def _object_arrays(obj, cache: dict[int, MeshArrays | None]) -> MeshArrays | None:
+    """Arrays of an evaluated geometry object, extracted once per evaluated data block."""
+    key = obj.data.as_pointer()
+    if key not in cache:
+        if obj.type == "MESH":
+            cache[key] = mesh_arrays(obj.data)
+        else:
+            mesh = obj.to_mesh()
+            try:
+                cache[key] = mesh_arrays(mesh) if mesh is not None else None
+            finally:
+                obj.to_mesh_clear()
+    arrays = cache[key]
+    return arrays if arrays is not None and len(arrays.triangles) else None
+
+
+def _slot_rows(obj, table: MaterialTable) -> tuple[int, ...]:
+    return tuple(table.row_of(slot.material) for slot in obj.material_slots)
+
+
+def _triangle_rows(material_index: np.ndarray, rows: tuple[int, ...]) -> np.ndarray:
+    """Materials-table row per triangle; indices past the last slot use the last slot."""
+    if not rows:
+        return np.zeros(len(material_index), np.int32)
+    lookup = np.asarray(rows, dtype=np.int32)
+    return lookup[np.clip(material_index, 0, len(rows) - 1)]
+
+
+def _is_analytic_sphere(obj) -> bool:
+    settings = getattr(obj.original, "whitted", None)
+    return bool(getattr(settings, "analytic_sphere", False)) and obj.type == "MESH"
+
+
+def _ray_visibility(obj) -> tuple[bool, bool, bool, bool]:
+    """Object ray visibility: camera, shadow, glossy (mirror rays), transmission."""
+    return tuple(bool(getattr(obj, name, True)) for name in
+                 ("visible_camera", "visible_shadow", "visible_glossy", "visible_transmission"))
+
+
+def sync_objects(depsgraph, table: MaterialTable) -> SceneObjects:
+    """Meshes (one per unique evaluated mesh, materials and visibility), spheres, lights."""
+    arrays_cache: dict[int, MeshArrays | None] = {}
+    shared: dict[tuple, _Shared] = {}
+    centers, radii, sphere_rows, lights = [], [], [], []
+    for instance in depsgraph.object_instances:
+        obj = instance.object
+        if not instance.show_self:
+            continue
+        world = matrix(instance.matrix_world)
+        if obj.type == "LIGHT":
+            light = sync_light(obj, world)
+            if light is not None:
+                lights.append(light)
+            continue
+        if obj.type not in GEOMETRY_TYPES or obj.data is None:
+            continue
+        arrays = _object_arrays(obj, arrays_cache)
+        if arrays is None:
+            continue
+        rows = _slot_rows(obj, table)
+        if _is_analytic_sphere(obj):
+            centers.append(world[:3, 3])
+            radii.append(arrays.bounding_radius * float(np.linalg.norm(world[:3, :3], axis=0).max()))
+            sphere_rows.append(rows[0] if rows else 0)
+            continue
+        visibility = _ray_visibility(obj)
+        key = (obj.data.as_pointer(), rows, visibility)
+        if key not in shared:
+            shared[key] = _Shared(arrays, _triangle_rows(arrays.material_index, rows),
+                                  obj.data.name, visibility)
+        shared[key].instances.append(world)
+    meshes = [
+        Mesh(vertices=s.arrays.vertices, triangles=s.arrays.triangles, material_ids=s.material_ids,
+             corner_normals=s.arrays.corner_normals, instances=np.stack(s.instances), name=s.name,
+             visible_to_camera=s.visibility[0], casts_shadows=s.visibility[1],
+             visible_to_glossy=s.visibility[2], visible_to_transmission=s.visibility[3])
+        for s in shared.values()
+    ]
+    spheres = (Spheres(np.array(centers).reshape(-1, 3), np.array(radii, np.float64),
+                       np.array(sphere_rows, np.int32)) if radii else Spheres.empty())
+    return SceneObjects(meshes=meshes, spheres=spheres, lights=lights)

@@ -1,0 +1,148 @@
+"""Walk a material's shader nodes from the active Material Output into a Closure.
+
+Known shaders: Principled, Diffuse, Glossy (and Anisotropic), Glass, Refraction,
+Transparent, Emission, Holdout, and Mix / Add Shader of these. Anything else is approximated
+by the material's viewport colour as a diffuse surface, and noted.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Callable
+
+import numpy as np
+
+from . import closures
+from .closures import Closure
+from .shader_values import has_input, input_value, shader_source
+
+MAX_NESTING = 64  # deeper Mix/Add trees than this are cut off (and noted)
+
+
+def viewport_closure(material) -> Closure:
+    """The material's viewport display settings read as a Principled BSDF."""
+    color = material.diffuse_color
+    return closures.principled(
+        base=np.array(color[:3], dtype=np.float64),
+        metallic=float(material.metallic),
+        roughness=float(material.roughness),
+        ior=1.5,
+        transmission=0.0,
+        alpha=float(color[3]),
+        emission=np.zeros(3),
+        specular_level=float(material.specular_intensity),
+    )
+
+
+class _Walker:
+    """Turns one material's node graph into a closure, collecting approximation notes."""
+
+    def __init__(self, material, notes: list[str]) -> None:
+        self.material = material
+        self.notes = notes
+        self.owner = f"material '{material.name}'"
+        self.handlers: dict[str, Callable] = {
+            "ShaderNodeBsdfPrincipled": self.principled,
+            "ShaderNodeBsdfDiffuse": self.diffuse,
+            "ShaderNodeBsdfGlossy": self.glossy,
+            "ShaderNodeBsdfAnisotropic": self.glossy,
+            "ShaderNodeBsdfGlass": self.glass,
+            "ShaderNodeBsdfRefraction": self.refraction,
+            "ShaderNodeBsdfTransparent": self.transparent,
+            "ShaderNodeEmission": self.emission,
+            "ShaderNodeHoldout": lambda node, depth: closures.black(),
+            "ShaderNodeMixShader": self.mix,
+            "ShaderNodeAddShader": self.add,
+        }
+
+    def value(self, node, name: str):
+        return input_value(node, name, self.notes, self.owner)
+
+    def color(self, node, name: str) -> np.ndarray:
+        return np.array(self.value(node, name), dtype=np.float64)
+
+    def closure(self, socket, depth: int = 0) -> Closure:
+        """The closure arriving at a shader socket; black when nothing is connected."""
+        node = shader_source(socket)
+        if node is None:
+            return closures.black()
+        if depth > MAX_NESTING:
+            self.notes.append(f"{self.owner}: shader tree deeper than {MAX_NESTING}, cut off")
+            return closures.black()
+        if node.mute:
+            through = [link for link in node.internal_links if link.from_socket.type == "SHADER"]
+            return self.closure(through[0].from_socket, depth + 1) if through else closures.black()
+        handler = self.handlers.get(node.bl_idname)
+        if handler is None:
+            self.notes.append(f"{self.owner}: {node.bl_idname} '{node.name}' approximated by the "
+                              f"viewport colour as a diffuse surface")
+            return viewport_closure(self.material)
+        return handler(node, depth)
+
+    def principled(self, node, depth: int) -> Closure:
+        optional = {name: self.value(node, name) for name in
+                    ("Specular IOR Level", "Specular Tint") if has_input(node, name)}
+        tint = optional.get("Specular Tint")
+        return closures.principled(
+            base=self.color(node, "Base Color"),
+            metallic=self.value(node, "Metallic"),
+            roughness=self.value(node, "Roughness"),
+            ior=self.value(node, "IOR"),
+            transmission=self.value(node, "Transmission Weight"),
+            alpha=self.value(node, "Alpha"),
+            emission=self.color(node, "Emission Color") * self.value(node, "Emission Strength"),
+            specular_level=optional.get("Specular IOR Level", 0.5),
+            specular_tint=None if tint is None else np.array(tint),
+        )
+
+    def diffuse(self, node, depth: int) -> Closure:
+        return Closure(diffuse=self.color(node, "Color"))
+
+    def glossy(self, node, depth: int) -> Closure:
+        return closures.glossy(self.color(node, "Color"), self.value(node, "Roughness"))
+
+    def _tint_note(self, node) -> None:
+        if not np.allclose(self.color(node, "Color"), 1.0):
+            self.notes.append(f"{self.owner}: the colour of {node.name} is ignored "
+                              f"(transmission is untinted)")
+
+    def glass(self, node, depth: int) -> Closure:
+        self._tint_note(node)
+        return closures.glass(self.value(node, "IOR"))
+
+    def refraction(self, node, depth: int) -> Closure:
+        self._tint_note(node)
+        return closures.refraction(self.value(node, "IOR"))
+
+    def transparent(self, node, depth: int) -> Closure:
+        self._tint_note(node)
+        return closures.transparent()
+
+    def emission(self, node, depth: int) -> Closure:
+        return Closure(emission=self.color(node, "Color") * self.value(node, "Strength"))
+
+    def mix(self, node, depth: int) -> Closure:
+        fac = float(np.clip(self.value(node, "Fac"), 0.0, 1.0))
+        first = self.closure(node.inputs[1], depth + 1)
+        second = self.closure(node.inputs[2], depth + 1)
+        return closures.add(first, second, 1.0 - fac, fac)
+
+    def add(self, node, depth: int) -> Closure:
+        return closures.add(self.closure(node.inputs[0], depth + 1),
+                            self.closure(node.inputs[1], depth + 1))
+
+
+def material_closure(material, notes: list[str]) -> Closure:
+    """The closure of a material as Cycles would shade it (linear RGB, effective weights).
+
+    Without a node tree or an active Material Output the viewport colour is used; an
+    output with nothing connected to Surface is black, as in Cycles.
+    """
+    with warnings.catch_warnings():  # use_nodes is deprecated in 5.x, meaningful in 4.x
+        warnings.simplefilter("ignore", DeprecationWarning)
+        use_nodes = bool(getattr(material, "use_nodes", True))
+    tree = material.node_tree if use_nodes else None
+    output = tree.get_output_node("CYCLES") if tree is not None else None
+    if output is None:
+        return viewport_closure(material)
+    return _Walker(material, notes).closure(output.inputs["Surface"])

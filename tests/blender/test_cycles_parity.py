@@ -1,0 +1,106 @@
+"""The same scene rendered by Whitted and by Cycles (direct light only) agrees."""
+
+from __future__ import annotations
+
+import math
+
+import blender_support as bs
+import numpy as np
+import pytest
+
+LIGHTS = {
+    "point": ("POINT", (0.5, 0.3, 2.0), {"energy": 100.0, "shadow_soft_size": 0.0}),
+    "spot": ("SPOT", (0.0, 0.0, 2.5),
+             {"energy": 300.0, "spot_size": math.radians(60), "spot_blend": 0.4,
+              "shadow_soft_size": 0.0}),
+    "sun": ("SUN", (0.0, 0.0, 5.0), {"energy": 3.0, "angle": 0.0}),
+    "area": ("AREA", (0.0, 0.0, 1.5), {"energy": 60.0, "size": 1.0}),
+}
+
+
+def _floor_scene(kind: str, location, data: dict):
+    scene = bs.new_scene(engine="WHITTED", size=(32, 32))
+    bs.add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=6.0)
+    floor = bs.principled("floor", Base_Color=(0.5, 0.5, 0.5, 1), Roughness=1.0,
+                          Specular_IOR_Level=0.0)
+    bs.add_mesh(scene, "plane", floor, size=40)
+    light = bs.add_light(scene, kind, location, **data)
+    bs.look_at(light, (0.6, -0.4, 0.0) if kind == "SPOT" else (0.3, 0.2, 0.0))
+    if kind == "SUN":
+        bs.look_at(light, (1.5, 1.0, 0.0))
+    scene.whitted.samples, scene.whitted.shadow_samples = 16, 64
+    return scene
+
+
+def _both(scene, tmp_path, cycles_samples: int) -> tuple[np.ndarray, np.ndarray]:
+    bs.use_box_filter(scene)
+    whitted = bs.render(scene, tmp_path / "whitted.exr")["rgba"]
+    bs.use_cycles(scene, cycles_samples)
+    cycles = bs.render(scene, tmp_path / "cycles.exr")["rgba"]
+    return whitted, cycles
+
+
+@pytest.mark.parametrize("name", sorted(LIGHTS))
+def test_light_units_match_cycles_on_a_lambert_floor(addon, tmp_path, name):
+    kind, location, data = LIGHTS[name]
+    scene = _floor_scene(kind, location, data)
+    whitted, cycles = _both(scene, tmp_path, 256 if kind == "AREA" else 16)
+    lit = cycles[..., 0] > 1e-3
+    lit &= ~bs.edge_pixels(lit)  # a spot cone's rim is anti-aliasing, not light units
+    assert lit.sum() > 100
+    error = np.abs(whitted[..., :3] - cycles[..., :3])[lit] / cycles[..., :3][lit]
+    assert error.mean() < 0.02, f"{name}: mean relative error {error.mean():.4f}"
+
+
+CAMERAS = {
+    "perspective shift auto fit": ((48, 32), {"shift_x": 0.1, "shift_y": -0.05}, {}),
+    "perspective horizontal fit": ((32, 48), {"sensor_fit": "HORIZONTAL", "lens": 35.0}, {}),
+    "perspective vertical fit": ((48, 32), {"sensor_fit": "VERTICAL", "sensor_height": 20.0,
+                                            "shift_y": 0.1}, {}),
+    "orthographic": ((40, 32), {"type": "ORTHO", "ortho_scale": 6.0, "shift_x": 0.1}, {}),
+    "non-square pixels": ((48, 32), {}, {"pixel_aspect_x": 2.0}),
+}
+
+
+@pytest.mark.parametrize("name", list(CAMERAS))
+def test_camera_framing_matches_cycles_silhouettes(addon, tmp_path, name):
+    size, camera_data, render_data = CAMERAS[name]
+    scene = bs.new_scene(size=size)
+    scene.render.film_transparent = True
+    for key, value in render_data.items():
+        setattr(scene.render, key, value)
+    camera = bs.add_camera(scene, location=(0.5, -7.0, 2.5), **camera_data)
+    bs.look_at(camera, (0.0, 0.0, 0.0))
+    cube = bs.add_mesh(scene, "cube", size=1.6, location=(-1.2, 0.0, 0.0))
+    cube.rotation_euler.z = math.radians(30)
+    bs.add_mesh(scene, "uv_sphere", radius=0.9, location=(1.3, 0.5, 0.2))
+    scene.whitted.samples = 4
+    whitted, cycles = _both(scene, tmp_path, 4)
+    mask_w, mask_c = whitted[..., 3] > 0.5, cycles[..., 3] > 0.5
+    assert mask_c.sum() > 50
+    wrong = mask_w != mask_c
+    assert not np.any(wrong & ~bs.edge_pixels(mask_c)), f"{name}: {wrong.sum()} pixels differ"
+
+
+def test_flat_smooth_and_custom_normals_shade_as_in_cycles(addon, tmp_path):
+    import bpy
+
+    scene = bs.new_scene(size=(48, 32))
+    bs.add_camera(scene, location=(0, 0, 10), type="ORTHO", ortho_scale=6.0)
+    sun = bs.add_light(scene, "SUN", (0, 0, 5), energy=2.0)
+    bs.look_at(sun, (1.0, 0.8, -3.0))
+    grey = bs.principled("grey", Base_Color=(0.7, 0.7, 0.7, 1), Roughness=1.0,
+                         Specular_IOR_Level=0.0)
+    bs.add_mesh(scene, "ico_sphere", grey, subdivisions=2, radius=1.0, location=(-1.5, 0.6, 0))
+    bs.add_mesh(scene, "ico_sphere", grey, subdivisions=2, radius=1.0, location=(1.5, 0.6, 0))
+    bpy.ops.object.shade_smooth()
+    plane = bs.add_mesh(scene, "plane", grey, size=0.8, location=(0, -1.4, 0))
+    plane.data.normals_split_custom_set([(0.3, 0.3, 0.9055)] * len(plane.data.loops))
+    scene.whitted.samples = 64
+    whitted, cycles = _both(scene, tmp_path, 64)
+    lit = cycles[..., 0] > 0.1 * cycles[..., 0].max()
+    regions = {"flat": np.s_[:, :20], "custom": np.s_[:, 20:28], "smooth": np.s_[:, 28:]}
+    for name, region in regions.items():
+        w, c, mask = whitted[region][..., 0], cycles[region][..., 0], lit[region]
+        error = np.abs(w - c)[mask] / c[mask]
+        assert mask.sum() > 20 and error.mean() < 0.02, f"{name}: {error.mean():.4f}"

@@ -1,0 +1,176 @@
+"""Materials read as Cycles would shade them, mapped to Whitted's coefficients."""
+
+from __future__ import annotations
+
+import math
+
+import blender_support as bs
+import bpy
+import pytest
+
+
+@pytest.fixture
+def row(addon):
+    from whitted.engine.sync.materials import material_row
+
+    def run(material, notes=None):
+        return material_row(material, [] if notes is None else notes)
+
+    return run
+
+
+def _nodes(name: str):
+    material = bpy.data.materials.new(name)
+    tree = material.node_tree
+    tree.nodes.remove(tree.nodes["Principled BSDF"])
+    return material, tree, tree.nodes["Material Output"]
+
+
+def test_principled_diffuse_is_base_color_without_metal_or_transmission(addon, row):
+    r = row(bs.principled(Base_Color=(0.5, 0.25, 1.0, 1), Roughness=1.0,
+                          Specular_IOR_Level=0.0))
+    assert r["kd"] == pytest.approx((0.5, 0.25, 1.0)) and r["ka"] == pytest.approx(r["kd"])
+    assert r["ks"] == pytest.approx((0, 0, 0)) and r["alpha"] == 1.0
+    assert r["mirror"] == (0.0, 0.0, 0.0)
+
+
+def test_principled_dielectric_highlight_follows_ior_and_roughness(addon, row):
+    r = row(bs.principled(Roughness=0.5, IOR=1.5))
+    f0 = ((1.5 - 1) / (1.5 + 1)) ** 2  # Specular IOR Level 0.5 leaves F0 unscaled
+    assert r["ks"] == pytest.approx((f0,) * 3)
+    alpha = 0.5**2
+    assert r["shininess"] == pytest.approx(2 / alpha**2 - 2)
+
+
+def test_smooth_metal_is_a_tinted_mirror_without_diffuse(addon, row):
+    r = row(bs.principled(Base_Color=(0.9, 0.6, 0.3, 1), Metallic=1.0, Roughness=0.0))
+    assert r["kd"] == pytest.approx((0, 0, 0))
+    assert r["mirror"] == pytest.approx((0.9, 0.6, 0.3))
+    assert r["shininess"] == 10000.0
+
+
+def test_rough_metal_has_no_mirror_ray(addon, row):
+    r = row(bs.principled(Metallic=1.0, Roughness=0.6))
+    assert r["mirror"] == (0.0, 0.0, 0.0) and r["ks"] == pytest.approx((0.8,) * 3)
+
+
+def test_principled_transmission_refracts_with_exact_fresnel(addon, row):
+    from whitted.engine.tracer.scene import FresnelMode
+
+    r = row(bs.principled(Transmission_Weight=1.0, IOR=1.45))
+    assert r["alpha"] == 0.0 and r["ior"] == pytest.approx(1.45)
+    assert r["fresnel"] == FresnelMode.EXACT
+    half = row(bs.principled(Base_Color=(0.4, 0.4, 0.4, 1), Transmission_Weight=0.5))
+    assert half["alpha"] == pytest.approx(0.5)
+    assert half["kd"] == pytest.approx((0.4,) * 3)  # 0.4 * 0.5 effective, divided by alpha
+
+
+def test_principled_alpha_is_a_straight_through_cutout(addon, row):
+    from whitted.engine.tracer.scene import FresnelMode
+
+    r = row(bs.principled(Alpha=0.25))
+    assert r["alpha"] == pytest.approx(0.25) and r["ior"] == 1.0
+    assert r["fresnel"] == FresnelMode.CONSTANT
+
+
+def test_emission_is_color_times_strength(addon, row):
+    r = row(bs.principled(Emission_Color=(1.0, 0.5, 0.0, 1), Emission_Strength=4.0))
+    assert r["emission"] == pytest.approx((4.0, 2.0, 0.0))
+    material, tree, output = _nodes("emission")
+    node = tree.nodes.new("ShaderNodeEmission")
+    node.inputs["Color"].default_value = (0.0, 1.0, 0.0, 1.0)
+    node.inputs["Strength"].default_value = 3.0
+    tree.links.new(node.outputs[0], output.inputs["Surface"])
+    assert row(material)["emission"] == pytest.approx((0.0, 3.0, 0.0))
+
+
+def test_mix_shader_blends_diffuse_and_glossy_by_its_factor(addon, row):
+    material, tree, output = _nodes("mix")
+    diffuse = tree.nodes.new("ShaderNodeBsdfDiffuse")
+    diffuse.inputs["Color"].default_value = (1.0, 0.0, 0.0, 1.0)
+    glossy = tree.nodes.new("ShaderNodeBsdfGlossy")
+    glossy.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+    glossy.inputs["Roughness"].default_value = 0.0
+    mix = tree.nodes.new("ShaderNodeMixShader")
+    mix.inputs["Fac"].default_value = 0.25
+    tree.links.new(diffuse.outputs[0], mix.inputs[1])
+    tree.links.new(glossy.outputs[0], mix.inputs[2])
+    tree.links.new(mix.outputs[0], output.inputs["Surface"])
+    r = row(material)
+    assert r["kd"] == pytest.approx((0.75, 0.0, 0.0))
+    assert r["mirror"] == pytest.approx((0.25, 0.25, 0.25))
+
+
+def test_glass_refraction_and_transparent_bsdfs(addon, row):
+    from whitted.engine.tracer.scene import FresnelMode
+
+    expected = {"ShaderNodeBsdfGlass": (1.33, FresnelMode.EXACT),
+                "ShaderNodeBsdfRefraction": (1.33, FresnelMode.CONSTANT),
+                "ShaderNodeBsdfTransparent": (1.0, FresnelMode.CONSTANT)}
+    for kind, (ior, fresnel) in expected.items():
+        material, tree, output = _nodes(kind)
+        node = tree.nodes.new(kind)
+        if "IOR" in node.inputs:
+            node.inputs["IOR"].default_value = 1.33
+        tree.links.new(node.outputs[0], output.inputs["Surface"])
+        r = row(material)
+        assert (r["alpha"], r["ior"], r["fresnel"]) == (0.0, pytest.approx(ior), fresnel), kind
+
+
+def test_unknown_shader_is_the_viewport_colour_with_a_note(addon, row):
+    material, tree, output = _nodes("toon")
+    material.diffuse_color = (0.1, 0.2, 0.3, 1.0)
+    node = tree.nodes.new("ShaderNodeBsdfToon")
+    tree.links.new(node.outputs[0], output.inputs["Surface"])
+    notes: list[str] = []
+    r = row(material, notes)
+    assert r["kd"] == pytest.approx((0.1, 0.2, 0.3))
+    assert any("ShaderNodeBsdfToon" in note for note in notes)
+
+
+def test_texture_input_is_approximated_by_the_socket_value(addon, row):
+    material = bs.principled("textured", Base_Color=(0.3, 0.3, 0.3, 1))
+    tree = material.node_tree
+    texture = tree.nodes.new("ShaderNodeTexNoise")
+    tree.links.new(texture.outputs["Color"], tree.nodes["Principled BSDF"].inputs["Base Color"])
+    notes: list[str] = []
+    assert row(material, notes)["kd"] == pytest.approx((0.3,) * 3)
+    assert any("ShaderNodeTexNoise" in note for note in notes)
+
+
+def test_material_without_output_uses_the_viewport_colour(addon, row):
+    material, tree, output = _nodes("no output")
+    tree.nodes.remove(output)
+    material.diffuse_color = (0.2, 0.4, 0.6, 1.0)
+    material.specular_intensity = 0.0
+    material.roughness = 1.0
+    assert row(material)["kd"] == pytest.approx((0.2, 0.4, 0.6))
+
+
+def test_unconnected_surface_is_black_as_in_cycles(addon, row):
+    material, _, _ = _nodes("empty")
+    r = row(material)
+    assert r["kd"] == (0.0, 0.0, 0.0) and r["emission"] == (0.0, 0.0, 0.0)
+
+
+def test_custom_source_uses_the_panel_coefficients(addon, row):
+    from whitted.engine.tracer.scene import FresnelMode
+
+    material = bs.principled("custom", Base_Color=(1, 0, 0, 1))
+    settings = material.whitted
+    settings.source = "CUSTOM"
+    settings.kd, settings.ka, settings.ks = (0.1, 0.2, 0.3), (0.0, 0.0, 0.1), (0.5, 0.5, 0.5)
+    settings.shininess, settings.mirror, settings.alpha = 200.0, (0.2, 0.2, 0.2), 0.5
+    settings.ior, settings.fresnel = 1.7, "SCHLICK"
+    r = row(material)
+    assert r["kd"] == pytest.approx((0.1, 0.2, 0.3)) and r["ka"] == pytest.approx((0, 0, 0.1))
+    assert (r["shininess"], r["alpha"], r["fresnel"]) == (200.0, 0.5, FresnelMode.SCHLICK)
+    assert r["ior"] == pytest.approx(1.7)
+
+
+def test_non_finite_input_is_a_scene_error_naming_the_material(addon, row):
+    from whitted.engine.tracer.errors import SceneError
+
+    material = bs.principled("broken", Base_Color=(math.nan, 0.5, 0.5, 1))
+    with pytest.raises(SceneError, match="broken"):
+        row(material)

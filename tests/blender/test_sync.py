@@ -1,0 +1,213 @@
+"""sync_scene turns Blender data into the tracer's arrays (checked without rendering)."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import blender_support as bs
+import bpy
+import numpy as np
+import pytest
+
+
+@pytest.fixture
+def sync(addon):
+    from whitted.engine.sync import sync_scene
+
+    def run(notes=None):
+        return sync_scene(bpy.context.evaluated_depsgraph_get(), notes=notes)
+
+    return run
+
+
+@pytest.fixture
+def scene(addon):
+    scene = bs.new_scene(size=(32, 24))
+    bs.add_camera(scene)
+    return scene
+
+
+def _only_mesh(tracer_scene):
+    assert len(tracer_scene.meshes) == 1
+    return tracer_scene.meshes[0]
+
+
+def test_flat_mesh_has_no_corner_normals(scene, sync):
+    bs.add_mesh(scene, "ico_sphere")
+    mesh = _only_mesh(sync()[0])
+    assert mesh.corner_normals is None
+    assert mesh.triangles.shape == (80, 3) and mesh.vertices.dtype == np.float64
+
+
+def test_smooth_mesh_corner_normals_are_vertex_normals(scene, sync):
+    obj = bs.add_mesh(scene, "ico_sphere")
+    bpy.ops.object.shade_smooth()
+    mesh = _only_mesh(sync()[0])
+    corners = mesh.corner_normals
+    positions = mesh.vertices[mesh.triangles]
+    expected = positions / np.linalg.norm(positions, axis=2, keepdims=True)
+    assert corners.shape == (80, 3, 3)
+    assert np.allclose(corners, expected, atol=1e-3), obj.name
+
+
+def test_smooth_by_angle_smooths_the_sides_and_keeps_the_caps_flat(scene, sync):
+    bs.add_mesh(scene, "cylinder", vertices=16)
+    bpy.ops.object.shade_auto_smooth(angle=math.radians(30))
+    mesh = _only_mesh(sync()[0])
+    normals = mesh.corner_normals
+    caps = np.abs(normals[:, :, 2]).min(axis=1) > 0.999
+    assert caps.sum() == 2 * 14  # two 16-gons, 14 triangles each, flat
+    sides = normals[~caps]
+    assert np.allclose(sides[:, :, 2], 0.0, atol=1e-6)
+    assert not np.allclose(sides[:, 0], sides[:, 1], atol=1e-3)  # smooth: corners differ
+
+
+def test_custom_normals_reach_the_tracer(scene, sync):
+    obj = bs.add_mesh(scene, "plane")
+    tilted = (0.0, 0.6, 0.8)
+    obj.data.normals_split_custom_set([tilted] * len(obj.data.loops))
+    mesh = _only_mesh(sync()[0])
+    assert np.allclose(mesh.corner_normals.reshape(-1, 3), tilted, atol=1e-3)
+
+
+def test_material_index_maps_each_triangle_to_its_slot_material(scene, sync):
+    obj = bs.add_mesh(scene, "cube")
+    red = bs.principled("red", Base_Color=(1, 0, 0, 1))
+    blue = bs.principled("blue", Base_Color=(0, 0, 1, 1))
+    obj.data.materials.append(red)
+    obj.data.materials.append(blue)
+    obj.data.polygons[0].material_index = 1
+    tracer_scene, _ = sync()
+    mesh = _only_mesh(tracer_scene)
+    names = np.array(tracer_scene.materials.names)[mesh.material_ids]
+    assert (names == "blue").sum() == 2 and (names == "red").sum() == 10
+
+
+def test_instances_share_one_mesh_with_one_matrix_each(scene, sync):
+    cube = bs.add_mesh(scene, "cube")
+    collection = bpy.data.collections.new("instanced")
+    collection.objects.link(cube)
+    scene.collection.objects.unlink(cube)
+    for x in (-3.0, 0.0, 3.0):
+        empty = bpy.data.objects.new(f"instance{x}", None)
+        empty.instance_type, empty.instance_collection = "COLLECTION", collection
+        empty.location = (x, 0.0, 0.0)
+        scene.collection.objects.link(empty)
+    linked = bpy.data.objects.new("linked", cube.data)
+    linked.location = (0.0, 5.0, 0.0)
+    scene.collection.objects.link(linked)
+    mesh = _only_mesh(sync()[0])
+    assert mesh.instances.shape == (4, 4, 4)
+    assert sorted(mesh.instances[:, 0, 3].round(6)) == [-3.0, 0.0, 0.0, 3.0]
+
+
+def test_ray_visibility_flags_reach_the_mesh(scene, sync):
+    obj = bs.add_mesh(scene, "cube")
+    obj.visible_camera, obj.visible_shadow = False, False
+    obj.visible_glossy, obj.visible_transmission = False, True
+    mesh = _only_mesh(sync()[0])
+    assert (mesh.visible_to_camera, mesh.casts_shadows) == (False, False)
+    assert (mesh.visible_to_glossy, mesh.visible_to_transmission) == (False, True)
+
+
+def test_analytic_sphere_uses_origin_and_scaled_bounding_radius(scene, sync):
+    obj = bs.add_mesh(scene, "uv_sphere", radius=0.5, location=(1, 2, 3))
+    obj.scale = (2.0, 3.0, 1.0)
+    obj.whitted.analytic_sphere = True
+    tracer_scene, _ = sync()
+    assert tracer_scene.meshes == []
+    assert np.allclose(tracer_scene.spheres.centers, [[1, 2, 3]])
+    assert tracer_scene.spheres.radii == pytest.approx([1.5], rel=1e-5)
+
+
+def test_million_triangle_mesh_syncs_in_about_a_second(scene, sync):
+    import bmesh  # importable only once bpy is
+
+    mesh = bpy.data.meshes.new("big")
+    bm = bmesh.new()
+    bmesh.ops.create_grid(bm, x_segments=708, y_segments=708, size=1.0)
+    bm.to_mesh(mesh)
+    bm.free()
+    mesh.shade_smooth()
+    obj = bpy.data.objects.new("big", mesh)
+    scene.collection.objects.link(obj)
+    sync()  # the depsgraph evaluates the new mesh once
+    started = time.perf_counter()
+    synced = _only_mesh(sync()[0])
+    seconds = time.perf_counter() - started
+    assert len(synced.triangles) >= 1_000_000
+    assert seconds < 2.5, f"sync took {seconds:.2f} s"
+
+
+def test_lights_carry_cycles_units(scene, sync):
+    bs.add_light(scene, "POINT", (0, 0, 2), energy=100.0, color=(1.0, 0.5, 0.25), exposure=1.0,
+                 shadow_soft_size=0.1)
+    bs.add_light(scene, "SPOT", (0, 0, 2), energy=50.0, spot_size=1.0, spot_blend=0.3,
+                 use_shadow=False)
+    bs.add_light(scene, "SUN", (0, 0, 2), energy=3.0, angle=0.1)
+    bs.add_light(scene, "AREA", (0, 0, 2), energy=10.0, shape="RECTANGLE", size=2.0, size_y=0.5,
+                 normalize=False)
+    from whitted.engine.tracer.scene import AreaShape, LightType
+
+    lights = {light.type: light for light in sync()[0].lights}
+    point, spot = lights[LightType.POINT], lights[LightType.SPOT]
+    assert point.color == pytest.approx((2.0, 1.0, 0.5)) and point.power_w == 100.0
+    assert point.radius_m == pytest.approx(0.1)
+    assert (spot.spot_size_rad, spot.spot_blend, spot.casts_shadows) == pytest.approx(
+        (1.0, 0.3, False))
+    assert lights[LightType.SUN].power_w == 3.0
+    assert lights[LightType.SUN].angle_rad == pytest.approx(0.1)
+    area = lights[LightType.AREA]
+    assert area.shape == AreaShape.RECTANGLE and (area.size_x_m, area.size_y_m) == (2.0, 0.5)
+    assert area.power_w == pytest.approx(10.0 * 2.0 * 0.5)  # normalize off: power x area
+
+
+def test_camera_data_and_pixel_aspect_reach_the_tracer(scene, sync):
+    camera = scene.camera.data
+    camera.type, camera.ortho_scale, camera.sensor_fit = "ORTHO", 4.0, "VERTICAL"
+    camera.shift_x, camera.clip_start = 0.25, 0.5
+    scene.render.pixel_aspect_x = 2.0
+    scene.render.resolution_percentage = 50
+    from whitted.engine.tracer.scene import Projection, SensorFit
+
+    tracer_scene, settings = sync()
+    cam = tracer_scene.camera
+    assert cam.projection == Projection.ORTHOGRAPHIC and cam.sensor_fit == SensorFit.VERTICAL
+    assert (cam.ortho_scale, cam.shift_x, cam.clip_start) == (4.0, 0.25, 0.5)
+    assert np.allclose(cam.matrix[:3, 3], (0, 0, 10))
+    assert (settings.width, settings.height, settings.pixel_aspect_x) == (16, 12, 2.0)
+
+
+def test_world_background_is_color_times_strength_and_lights_ambient(scene, sync):
+    background = scene.world.node_tree.nodes["Background"]
+    background.inputs["Color"].default_value = (0.2, 0.4, 0.6, 1.0)
+    background.inputs["Strength"].default_value = 2.0
+    scene.whitted.ambient_factor = 0.5
+    world = sync()[0].world
+    assert world.background == pytest.approx((0.4, 0.8, 1.2))
+    assert world.ambient == pytest.approx((0.2, 0.4, 0.6))
+    scene.world.cycles_visibility.diffuse = False
+    assert sync()[0].world.ambient == (0.0, 0.0, 0.0)
+
+
+def test_film_transparent_hides_the_background_from_the_camera(scene, sync):
+    scene.render.film_transparent = True
+    assert sync()[0].world.camera_sees_background is False
+
+
+def test_render_border_becomes_a_pixel_region(scene, sync):
+    scene.render.use_border = True
+    scene.render.border_min_x, scene.render.border_max_x = 0.25, 0.75
+    scene.render.border_min_y, scene.render.border_max_y = 0.0, 0.5
+    assert sync()[1].region == (8, 0, 24, 12)
+
+
+def test_material_previews_take_few_samples_and_a_low_depth(scene, addon):
+    from whitted.engine.sync.render_settings import PREVIEW, sync_render_settings
+
+    scene.render.use_border = True
+    scene.render.border_max_x = 0.5
+    settings = sync_render_settings(scene, is_preview=True)
+    assert (settings.samples, settings.max_depth) == (PREVIEW["samples"], PREVIEW["max_depth"])
+    assert settings.region is None

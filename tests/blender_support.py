@@ -1,0 +1,235 @@
+"""Helpers for tests that run real Blender (bpy): load the add-on, build scenes, render.
+
+The repository root is imported as the package ``whitted`` (as Blender would import the
+installed extension as ``bl_ext.user_default.whitted``) and registered once per process.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+import sys
+from pathlib import Path
+from types import ModuleType
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+PACKAGE = "whitted"
+
+
+def load_addon() -> ModuleType:
+    """Import the repository as ``whitted`` and register it (once per process)."""
+    module = sys.modules.get(PACKAGE)
+    if module is not None:
+        return module
+    spec = importlib.util.spec_from_file_location(
+        PACKAGE, ROOT / "__init__.py", submodule_search_locations=[str(ROOT)]
+    )
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[PACKAGE] = module
+    spec.loader.exec_module(module)
+    module.register()
+    return module
+
+
+def new_scene(engine: str = "WHITTED", size: tuple[int, int] = (32, 32)):
+    """An empty factory scene rendering ``size`` pixels to 32-bit EXR, Standard view."""
+    import bpy
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    scene.render.engine = engine
+    scene.render.resolution_x, scene.render.resolution_y = size
+    scene.render.resolution_percentage = 100
+    scene.render.image_settings.file_format = "OPEN_EXR"
+    scene.render.image_settings.color_depth = "32"
+    scene.view_settings.view_transform = "Standard"
+    world = bpy.data.worlds.new("world")
+    if world.node_tree is None:  # Blender 4.x: new worlds start without nodes
+        world.use_nodes = True
+    world.node_tree.nodes["Background"].inputs["Strength"].default_value = 0.0
+    scene.world = world
+    return scene
+
+
+def add_camera(scene, location=(0.0, 0.0, 10.0), rotation=(0.0, 0.0, 0.0), **data):
+    """A camera object (made the scene camera) with camera-data attributes ``data``."""
+    import bpy
+
+    camera = bpy.data.cameras.new("camera")
+    for key, value in data.items():
+        setattr(camera, key, value)
+    obj = bpy.data.objects.new("camera", camera)
+    scene.collection.objects.link(obj)
+    obj.location, obj.rotation_euler = location, rotation
+    scene.camera = obj
+    return obj
+
+
+def add_light(scene, kind: str, location, rotation=(0.0, 0.0, 0.0), **data):
+    import bpy
+
+    light = bpy.data.lights.new(kind.lower(), kind)
+    for key, value in data.items():
+        setattr(light, key, value)
+    obj = bpy.data.objects.new(kind.lower(), light)
+    scene.collection.objects.link(obj)
+    obj.location, obj.rotation_euler = location, rotation
+    return obj
+
+
+def principled(name: str = "material", **inputs):
+    """A node material whose Principled BSDF has the given inputs (names with spaces as _)."""
+    import bpy
+
+    material = bpy.data.materials.new(name)
+    node = material.node_tree.nodes["Principled BSDF"]
+    for key, value in inputs.items():
+        node.inputs[key.replace("_", " ")].default_value = value
+    return material
+
+
+def add_mesh(scene, primitive: str = "cube", material=None, **kwargs):
+    """A mesh primitive (``bpy.ops.mesh.primitive_<primitive>_add``) linked to ``scene``."""
+    import bpy
+
+    getattr(bpy.ops.mesh, f"primitive_{primitive}_add")(**kwargs)
+    obj = bpy.context.object
+    if material is not None:
+        obj.data.materials.append(material)
+    return obj
+
+
+def render(scene, path: Path) -> dict[str, np.ndarray]:
+    """Render the scene, save the result as EXR and read it back.
+
+    Returns {'rgba': (H, W, 4)} with row 0 at the BOTTOM (Blender's order), float32 linear.
+    """
+    import bpy
+
+    bpy.ops.render.render(write_still=False)
+    bpy.data.images["Render Result"].save_render(str(path), scene=scene)
+    return {"rgba": read_exr(path)}
+
+
+def read_exr(path: Path) -> np.ndarray:
+    import bpy
+
+    image = bpy.data.images.load(str(path), check_existing=False)
+    try:
+        width, height = image.size
+        pixels = np.empty(width * height * 4, np.float32)
+        image.pixels.foreach_get(pixels)
+        return pixels.reshape(height, width, 4)
+    finally:
+        bpy.data.images.remove(image)
+
+
+def lambert_point(albedo: float, power_w: float, distance_m: float, cos: float = 1.0) -> float:
+    """Cycles' direct diffuse radiance from a point light (watts, metres)."""
+    return albedo / math.pi * power_w / (4.0 * math.pi * distance_m**2) * cos
+
+
+def render_passes(scene, path: Path) -> dict[str, np.ndarray]:
+    """Render to an uncompressed multilayer EXR and read every channel back.
+
+    Returns {'ViewLayer.Depth.Z': (H, W) float32, ...} with row 0 at the bottom.
+    """
+    import bpy
+
+    settings = scene.render.image_settings
+    settings.media_type = "MULTI_LAYER_IMAGE"
+    settings.color_depth = "32"
+    settings.exr_codec = "NONE"
+    bpy.ops.render.render(write_still=False)
+    bpy.data.images["Render Result"].save_render(str(path), scene=scene)
+    return read_uncompressed_exr(path)
+
+
+def _exr_header(data: bytes, pos: int) -> tuple[dict[str, bytes], int]:
+    """One EXR header (attribute name -> raw value) and the position after it."""
+    header = {}
+    while data[pos] != 0:
+        name_end = data.index(b"\0", pos)
+        type_end = data.index(b"\0", name_end + 1)
+        size = int.from_bytes(data[type_end + 1:type_end + 5], "little")
+        header[data[pos:name_end].decode()] = data[type_end + 5:type_end + 5 + size]
+        pos = type_end + 5 + size
+    return header, pos + 1
+
+
+def _exr_channels(chlist: bytes) -> list[str]:
+    names, at = [], 0
+    while chlist[at] != 0:
+        end = chlist.index(b"\0", at)
+        if int.from_bytes(chlist[end + 1:end + 5], "little") != 2:
+            raise ValueError("EXR channel is not 32-bit float")
+        names.append(chlist[at:end].decode())
+        at = end + 17
+    return names
+
+
+def read_uncompressed_exr(path: Path) -> dict[str, np.ndarray]:
+    """Channels of an uncompressed scanline OpenEXR (single- or multi-part, FLOAT channels),
+    as {name: (H, W) float32} with row 0 at the bottom."""
+    data = Path(path).read_bytes()
+    multipart = bool(int.from_bytes(data[4:8], "little") & 0x1000)
+    headers, pos = [], 8
+    while True:
+        header, pos = _exr_header(data, pos)
+        headers.append(header)
+        if not multipart or data[pos] == 0:
+            break
+    pos += 1 if multipart else 0
+    result = {}
+    tables = []
+    for header in headers:
+        ymin, ymax = np.frombuffer(header["dataWindow"], np.int32)[[1, 3]]
+        count = int(ymax - ymin + 1)
+        tables.append(np.frombuffer(data, np.uint64, count, pos))
+        pos += 8 * count
+    for header, offsets in zip(headers, tables, strict=True):
+        if header["compression"] != b"\0":
+            raise ValueError(f"{path}: compressed EXR")
+        channels = _exr_channels(header["channels"])
+        xmin, _, xmax, _ = np.frombuffer(header["dataWindow"], np.int32)
+        width, skip = int(xmax - xmin + 1), 12 if multipart else 8
+        rows = [np.frombuffer(data, np.float32, width * len(channels), int(o) + skip)
+                for o in offsets]
+        values = np.stack(rows).reshape(len(rows), len(channels), width)
+        for i, name in enumerate(channels):
+            result[name] = values[::-1, i, :]
+    return result
+
+
+def look_at(obj, target=(0.0, 0.0, 0.0)) -> None:
+    """Rotate ``obj`` so its -Z axis points at ``target`` with +Y up (cameras, lights)."""
+    from mathutils import Vector
+
+    direction = Vector(target) - obj.location
+    obj.rotation_euler = direction.to_track_quat("-Z", "Y").to_euler()
+
+
+def use_cycles(scene, samples: int = 16) -> None:
+    """Render ``scene`` with Cycles on the CPU: direct light only, no denoising, fixed samples."""
+    scene.render.engine = "CYCLES"
+    cycles = scene.cycles
+    cycles.device, cycles.samples = "CPU", samples
+    cycles.use_denoising, cycles.use_adaptive_sampling = False, False
+    cycles.max_bounces = 0
+    cycles.seed = 0
+
+
+def use_box_filter(scene) -> None:
+    """One-pixel box filter for both engines, so pixel footprints are the same in each."""
+    scene.whitted.pixel_filter, scene.whitted.filter_width = "BOX", 1.0
+    scene.cycles.pixel_filter_type, scene.cycles.filter_width = "BOX", 1.0
+
+
+def edge_pixels(mask: np.ndarray) -> np.ndarray:
+    """Pixels whose 3x3 neighbourhood is not uniform in a boolean mask."""
+    padded = np.pad(mask, 1, mode="edge")
+    h, w = mask.shape
+    windows = [padded[dy:dy + h, dx:dx + w] for dy in range(3) for dx in range(3)]
+    return np.any(np.stack(windows) != mask[None], axis=0)

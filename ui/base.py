@@ -1,0 +1,17 @@
+"""Shared panel mixin: shown only when the Whitted engine is active."""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+ENGINE = "WHITTED"
+
+
+class WhittedPanel:
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
+    COMPAT_ENGINES: ClassVar[set[str]] = {ENGINE}
+
+    @classmethod
+    def poll(cls, context) -> bool:
+        return context.engine in cls.COMPAT_ENGINES

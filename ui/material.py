@@ -1,0 +1,67 @@
+"""Material panel: the Whitted coefficients, set directly (CUSTOM) or read from the nodes."""
+
+from __future__ import annotations
+
+import bpy
+
+from ..engine.sync.materials import material_row
+from ..engine.tracer.errors import SceneError
+from ..engine.tracer.scene import FresnelMode
+from .base import WhittedPanel
+
+CUSTOM_PROPS = ("ka", "kd", "ks", "shininess", "mirror", "alpha", "ior", "fresnel", "emission")
+ROW_LABELS = (("ka", "Ambient"), ("kd", "Diffuse"), ("ks", "Specular"), ("shininess", "Shininess"),
+              ("mirror", "Mirror"), ("alpha", "Alpha"), ("ior", "IOR"), ("emission", "Emission"))
+
+
+def _format(value) -> str:
+    if isinstance(value, tuple):
+        return "  ".join(f"{v:.3f}" for v in value)
+    return f"{value:.3g}"
+
+
+class MATERIAL_PT_whitted(WhittedPanel, bpy.types.Panel):
+    bl_label = "Whitted"
+    bl_context = "material"
+
+    @classmethod
+    def poll(cls, context) -> bool:
+        return super().poll(context) and context.material is not None
+
+    def draw(self, context) -> None:
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        material = context.material
+        settings = material.whitted
+        layout.prop(settings, "source", expand=True)
+        if settings.source == "CUSTOM":
+            col = layout.column()
+            for name in CUSTOM_PROPS:
+                col.prop(settings, name)
+            return
+        self.draw_resolved(layout, material)
+
+    @staticmethod
+    def draw_resolved(layout, material) -> None:
+        """The coefficients the node tree resolves to, read-only."""
+        notes: list[str] = []
+        try:
+            row = material_row(material, notes)
+        except SceneError as error:
+            layout.label(text=str(error), icon="ERROR")
+            return
+        box = layout.box()
+        col = box.column(align=True)
+        for key, label in ROW_LABELS:
+            split = col.split(factor=0.35)
+            split.label(text=label)
+            split.label(text=_format(row[key]))
+        split = col.split(factor=0.35)
+        split.label(text="Fresnel")
+        split.label(text=FresnelMode(row["fresnel"]).name.title())
+        for note in notes:
+            box.label(text=note.split(": ", 1)[-1], icon="INFO")
+
+
+CLASSES = (MATERIAL_PT_whitted,)

@@ -1,0 +1,92 @@
+"""Render Properties and View Layer panels of the Whitted engine."""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import bpy
+
+from .base import WhittedPanel
+
+
+class RENDER_PT_whitted_sampling(WhittedPanel, bpy.types.Panel):
+    bl_label = "Sampling"
+    bl_context = "render"
+
+    def draw(self, context) -> None:
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        settings = context.scene.whitted
+        col = layout.column(align=True)
+        col.prop(settings, "samples")
+        col.prop(settings, "shadow_samples")
+        layout.prop(settings, "seed")
+
+
+class RENDER_PT_whitted_rays(WhittedPanel, bpy.types.Panel):
+    bl_label = "Ray Tracing"
+    bl_context = "render"
+
+    def draw(self, context) -> None:
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        settings = context.scene.whitted
+        col = layout.column(align=True)
+        col.prop(settings, "max_depth")
+        col.prop(settings, "min_contribution")
+        layout.prop(settings, "ambient_factor")
+
+
+class RENDER_PT_whitted_film(WhittedPanel, bpy.types.Panel):
+    bl_label = "Film"
+    bl_context = "render"
+    bl_options: ClassVar[set[str]] = {"DEFAULT_CLOSED"}
+
+    def draw(self, context) -> None:
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        settings = context.scene.whitted
+        layout.prop(settings, "pixel_filter")
+        layout.prop(settings, "filter_width")
+        layout.prop(context.scene.render, "film_transparent", text="Transparent")
+
+
+class RENDER_PT_whitted_performance(WhittedPanel, bpy.types.Panel):
+    bl_label = "Performance"
+    bl_context = "render"
+    bl_options: ClassVar[set[str]] = {"DEFAULT_CLOSED"}
+
+    def draw(self, context) -> None:
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        settings = context.scene.whitted
+        layout.prop(settings, "threads")
+        layout.prop(settings, "tile_size")
+
+
+class VIEWLAYER_PT_whitted_passes(WhittedPanel, bpy.types.Panel):
+    bl_label = "Passes"
+    bl_context = "view_layer"
+
+    def draw(self, context) -> None:
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        view_layer = context.view_layer
+        col = layout.column(heading="Include", align=True)
+        col.prop(view_layer, "use_pass_combined")
+        col.prop(view_layer, "use_pass_z")
+        col.prop(view_layer, "use_pass_normal")
+
+
+CLASSES = (
+    RENDER_PT_whitted_sampling,
+    RENDER_PT_whitted_rays,
+    RENDER_PT_whitted_film,
+    RENDER_PT_whitted_performance,
+    VIEWLAYER_PT_whitted_passes,
+)
