@@ -12,7 +12,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .scene import Light, Scene, default_material
-from .validate import ValidationReport, check_scene, triangle_mask
+from .validate import ValidationReport, check_scene, degenerate_mask, triangle_mask
 from .vec import apply_linear, apply_point, cross, dot, normalize
 
 VISIBILITY_KINDS = ("camera", "shadow", "reflection", "refraction")
@@ -105,21 +105,32 @@ def _bake_mesh(mesh, origin, n_mat, fallback_material, report) -> dict | None:
             f"mesh '{mesh.name}': {bad.sum()} zero-length or non-finite corner normals replaced by face normals",
         )
     obj_tri = verts[tris]  # (m, 3, 3)
-    out_v, out_c = [], []
+    out_v, out_c, out_m = [], [], []
+    dropped = 0
     for matrix in np.asarray(mesh.instances, np.float64).reshape(-1, 4, 4):
         m = matrix.copy()
         m[:3, 3] -= origin
         world = apply_point(m, obj_tri.reshape(-1, 3)).reshape(-1, 3, 3)
-        if np.linalg.det(m[:3, :3]) < 0.0:  # mirrored instance: keep the winding outward
+        mirrored = np.linalg.det(m[:3, :3]) < 0.0
+        if mirrored:  # keep the winding outward
             world = world[:, [0, 2, 1]]
-        out_v.append(world)
+        with np.errstate(over="ignore", invalid="ignore"):
+            placed = ~degenerate_mask(world.astype(np.float32))
+        dropped += int((~placed).sum())
+        out_v.append(world[placed])
+        out_m.append(mat[placed])
         if corners is not None:
             normal_matrix = np.linalg.inv(m[:3, :3]).T
             c = apply_linear(normal_matrix, corners.reshape(-1, 3)).reshape(-1, 3, 3)
-            if np.linalg.det(m[:3, :3]) < 0.0:
-                c = c[:, [0, 2, 1]]
-            out_c.append(c)
-    count = len(out_v)
+            out_c.append((c[:, [0, 2, 1]] if mirrored else c)[placed])
+    report.add(
+        "zero_area",
+        dropped,
+        f"mesh '{mesh.name}': {dropped} zero-area triangles dropped",
+    )
+    vertices = np.concatenate(out_v)
+    if vertices.shape[0] == 0:
+        return None
     vis = {
         "camera": mesh.visible_to_camera,
         "shadow": mesh.casts_shadows,
@@ -127,10 +138,10 @@ def _bake_mesh(mesh, origin, n_mat, fallback_material, report) -> dict | None:
         "refraction": mesh.visible_to_transmission,
     }
     return {
-        "vertices": np.concatenate(out_v),
+        "vertices": vertices,
         "corners": np.concatenate(out_c) if corners is not None else None,
-        "material_ids": np.tile(mat, count),
-        "visible": {k: np.full(tris.shape[0] * count, bool(v)) for k, v in vis.items()},
+        "material_ids": np.concatenate(out_m),
+        "visible": {k: np.full(vertices.shape[0], bool(v)) for k, v in vis.items()},
     }
 
 

@@ -10,7 +10,8 @@ The surface applies ``max(0, N.L)`` and its BRDF. Units follow Cycles
 - point with radius r: a disk of radiance ``P/(4 pi^2 r^2)`` facing the point,
   giving ``E = P/(4 pi (d^2 + r^2))`` on axis;
 - spot: the point light times ``smoothstep((cos a - cos(size/2)) / ((1 - cos(size/2)) blend))``;
-- sun: ``E = strength`` W/m^2, from a cone of angular diameter ``angle``;
+- sun: ``E = strength`` W/m^2 at normal incidence, from a disk of angular
+  diameter ``angle`` and radiance ``strength / (pi sin^2(angle/2))``;
 - area: one-sided radiance ``P/(pi A)`` along the light's -Z.
 
 ``d^2`` is clamped to at least ``MIN_DISTANCE_M^2`` so a light sitting on a
@@ -94,15 +95,17 @@ def spot_factor(light: Light, w: np.ndarray) -> np.ndarray:
     """Cycles' spot cone attenuation for unit directions ``w`` from the light to the points."""
     cos_half = np.cos(0.5 * light.spot_size_rad)
     cos_a = dot(w, light.direction)
-    if light.spot_blend <= 0.0:
+    blend_width = (1.0 - cos_half) * light.spot_blend
+    if not blend_width > 0.0:
         return (cos_a > cos_half).astype(np.float64)
-    x = np.clip((cos_a - cos_half) / ((1.0 - cos_half) * light.spot_blend), 0.0, 1.0)
+    x = np.clip((cos_a - cos_half) / blend_width, 0.0, 1.0)
     return x * x * (3.0 - 2.0 * x)
 
 
 def _sun(light: Light, p: np.ndarray, u: np.ndarray, v: np.ndarray) -> LightSamples:
     n, k = u.shape
     toward = -light.direction
+    per_sample = intensity(light) / k
     if light.angle_rad > 0.0:
         cos_max = np.cos(0.5 * light.angle_rad)
         cos_t = 1.0 - u * (1.0 - cos_max)
@@ -114,9 +117,12 @@ def _sun(light: Light, p: np.ndarray, u: np.ndarray, v: np.ndarray) -> LightSamp
             + (sin_t * np.sin(phi))[..., None] * s[0]
             + cos_t[..., None] * toward
         )
+        # Cycles gives the disk radiance S / (pi sin^2(angle/2)); over uniform cone
+        # samples (pdf 1 / (2 pi (1 - cos))) that is S * 2 / (1 + cos) per sample.
+        per_sample = per_sample * 2.0 / (1.0 + cos_max)
     else:
         direction = np.broadcast_to(toward, (n, k, 3)).copy()
-    irradiance = np.broadcast_to(intensity(light) / k, (n, k, 3)).copy()
+    irradiance = np.broadcast_to(per_sample, (n, k, 3)).copy()
     return LightSamples(direction, np.full((n, k), np.inf), irradiance)
 
 

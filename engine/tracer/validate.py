@@ -49,8 +49,9 @@ def triangle_mask(
 ) -> np.ndarray:
     """Boolean mask of the triangles worth keeping; counts the rest in ``report``.
 
-    Dropped: indices out of range, NaN/Inf vertices, repeated indices, and zero
-    area (collinear) triangles in float32, which Embree would never hit anyway.
+    Dropped: indices out of range, NaN/Inf vertices and repeated indices.
+    Zero-area triangles are found later, where they are placed (see
+    :func:`degenerate_mask`).
     """
     n_vert = vertices.shape[0]
     keep = np.ones(triangles.shape[0], bool)
@@ -76,14 +77,16 @@ def triangle_mask(
         (keep & repeated).sum(),
         f"mesh '{name}': {(keep & repeated).sum()} triangles with a repeated vertex dropped",
     )
-    keep &= ~repeated
-    v = np.where(finite_vertex[:, None], vertices, 0.0).astype(np.float32).astype(np.float64)
-    tri = v[safe]
-    area2 = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    zero = ~(np.abs(area2).max(axis=1) > 0.0)
-    report.add(
-        "zero_area",
-        (keep & zero).sum(),
-        f"mesh '{name}': {(keep & zero).sum()} zero-area triangles dropped",
-    )
-    return keep & ~zero
+    return keep & ~repeated
+
+
+def degenerate_mask(vertices32: np.ndarray) -> np.ndarray:
+    """True for placed triangles (m, 3, 3) that are collinear or non-finite in float32.
+
+    Tested on the camera-relative float32 vertices Embree will see (it never
+    hits such triangles and their normal would be 0/0), so a fine mesh far from
+    the world origin but near the camera is kept.
+    """
+    v = vertices32.astype(np.float64)
+    area2 = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
+    return ~(np.abs(area2).max(axis=1) > 0.0) | ~np.isfinite(area2).all(axis=1)
