@@ -1,0 +1,290 @@
+"""Build the bundled sample scenes: ``.venv/bin/python sample_blends/make_samples.py``.
+
+Scenes are made the way an artist would for Cycles (Principled BSDF materials, Blender lights),
+kept tiny (low-poly spheres, no modifiers, 320x240) and saved compressed next to this script.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+# isort: off
+import bpy  # first: bmesh and mathutils exist once bpy is imported
+import bmesh
+from mathutils import Vector
+
+# isort: on
+
+HERE = Path(__file__).resolve().parent
+Color = tuple[float, float, float]
+
+
+def load_addon() -> None:
+    """Register the Whitted add-on (the repository) so scenes can be saved with its engine."""
+    spec = importlib.util.spec_from_file_location("whitted_cli", HERE.parent / "engine" / "cli.py")
+    cli = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(cli)
+    cli.load_addon()
+
+
+def new_scene(world_color: Color, world_strength: float = 1.0) -> bpy.types.Scene:
+    """An empty scene with the project's render settings and a uniform world."""
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    scene.render.engine = "WHITTED"
+    scene.render.resolution_x, scene.render.resolution_y = 320, 240
+    scene.render.resolution_percentage = 100
+    stamps = [
+        p.identifier for p in scene.render.bl_rna.properties if p.identifier.startswith("use_stamp")
+    ]
+    for stamp in stamps:
+        setattr(scene.render, stamp, False)  # no date or render time in images: re-renders match
+    scene.cycles.samples = 64
+    scene.cycles.use_denoising = False
+    world = bpy.data.worlds.new("World")
+    world.use_nodes = True
+    background = world.node_tree.nodes["Background"]
+    background.inputs["Color"].default_value = (*world_color, 1.0)
+    background.inputs["Strength"].default_value = world_strength
+    world.color = world_color
+    scene.world = world
+    return scene
+
+
+def material(
+    name: str,
+    color: Color,
+    metallic: float = 0.0,
+    roughness: float = 0.5,
+    transmission: float = 0.0,
+    ior: float = 1.5,
+) -> bpy.types.Material:
+    """A Principled BSDF material, as built in the Shader editor."""
+    mat = bpy.data.materials.new(name)
+    mat.use_nodes = True
+    bsdf = mat.node_tree.nodes["Principled BSDF"]
+    bsdf.inputs["Base Color"].default_value = (*color, 1.0)
+    bsdf.inputs["Metallic"].default_value = metallic
+    bsdf.inputs["Roughness"].default_value = roughness
+    bsdf.inputs["Transmission Weight"].default_value = transmission
+    bsdf.inputs["IOR"].default_value = ior
+    mat.diffuse_color = (*color, 1.0)
+    return mat
+
+
+def mirror(name: str = "Mirror") -> bpy.types.Material:
+    return material(name, (0.9, 0.9, 0.9), metallic=1.0, roughness=0.0)
+
+
+def glass(name: str = "Glass") -> bpy.types.Material:
+    return material(name, (1.0, 1.0, 1.0), roughness=0.0, transmission=1.0, ior=1.5)
+
+
+def add_object(name: str, data: bpy.types.ID, location: Color = (0, 0, 0)) -> bpy.types.Object:
+    obj = bpy.data.objects.new(name, data)
+    obj.location = location
+    bpy.context.scene.collection.objects.link(obj)
+    return obj
+
+
+def mesh_from_bmesh(name: str, build: Callable[[bmesh.types.BMesh], None]) -> bpy.types.Mesh:
+    bm = bmesh.new()
+    build(bm)
+    mesh = bpy.data.meshes.new(name)
+    bm.to_mesh(mesh)
+    bm.free()
+    return mesh
+
+
+def sphere_mesh(name: str, radius: float) -> bpy.types.Mesh:
+    """A smooth-shaded 32x16 UV sphere."""
+    mesh = mesh_from_bmesh(
+        name, lambda bm: bmesh.ops.create_uvsphere(bm, u_segments=32, v_segments=16, radius=radius)
+    )
+    mesh.shade_smooth()
+    return mesh
+
+
+def cube_mesh(name: str, size: float) -> bpy.types.Mesh:
+    return mesh_from_bmesh(name, lambda bm: bmesh.ops.create_cube(bm, size=size))
+
+
+def with_material(mesh: bpy.types.Mesh, *materials: bpy.types.Material) -> bpy.types.Mesh:
+    for mat in materials:
+        mesh.materials.append(mat)
+    return mesh
+
+
+def sphere(name: str, radius: float, location: Color, mat: bpy.types.Material) -> bpy.types.Object:
+    return add_object(name, with_material(sphere_mesh(name, radius), mat), location)
+
+
+def plane(name: str, size: float, location: Color, mat: bpy.types.Material) -> bpy.types.Object:
+    mesh = mesh_from_bmesh(name, lambda bm: bmesh.ops.create_grid(bm, size=size / 2))
+    return add_object(name, with_material(mesh, mat), location)
+
+
+def checkerboard(
+    name: str, squares: int, size: float, a: bpy.types.Material, b: bpy.types.Material
+) -> bpy.types.Object:
+    """A floor of squares x squares quads alternating between two materials (no texture)."""
+    n = squares + 1
+    xs = np.linspace(-size / 2, size / 2, n)
+    gx, gy = np.meshgrid(xs, xs, indexing="ij")
+    vertices = np.stack([gx.ravel(), gy.ravel(), np.zeros(n * n)], axis=1)
+    i, j = np.meshgrid(np.arange(squares), np.arange(squares), indexing="ij")
+    corner = (i * n + j).ravel()
+    quads = np.stack([corner, corner + n, corner + n + 1, corner + 1], axis=1)
+    mesh = bpy.data.meshes.new(name)
+    mesh.from_pydata(vertices.tolist(), [], quads.tolist())
+    mesh.polygons.foreach_set("material_index", ((i + j) % 2).ravel().astype(np.int32))
+    return add_object(name, with_material(mesh, a, b))
+
+
+def camera(location: Color, target: Color, lens_mm: float = 35.0) -> bpy.types.Object:
+    """The scene camera at ``location`` looking at ``target``."""
+    data = bpy.data.cameras.new("Camera")
+    data.lens = lens_mm
+    obj = add_object("Camera", data, location)
+    aim(obj, target)
+    bpy.context.scene.camera = obj
+    return obj
+
+
+def aim(obj: bpy.types.Object, target: Color) -> None:
+    """Point the object's -Z axis (cameras, lights) at ``target``."""
+    direction = Vector(target) - Vector(obj.location)
+    obj.rotation_euler = direction.to_track_quat("-Z", "Y").to_euler()
+
+
+def light(kind: str, location: Color, target: Color = (0, 0, 0), **settings) -> bpy.types.Object:
+    """A Blender light of ``kind`` aimed at ``target``; settings are Light properties."""
+    data = bpy.data.lights.new(kind.title(), kind)
+    for key, value in settings.items():
+        setattr(data, key, value)
+    obj = add_object(kind.title(), data, location)
+    aim(obj, target)
+    return obj
+
+
+def save(name: str) -> None:
+    scene = bpy.context.scene
+    scene.render.filepath = f"//render/{name}_####"
+    bpy.context.preferences.filepaths.save_version = 0  # no .blend1 backups
+    bpy.ops.wm.save_as_mainfile(filepath=str(HERE / f"{name}.blend"), compress=True)
+
+
+def whitted_1980() -> None:
+    """Whitted's 1980 picture: checkerboard floor, a glass sphere before a mirror sphere."""
+    new_scene((0.15, 0.35, 0.8))
+    red, yellow = material("Red", (0.8, 0.05, 0.02)), material("Yellow", (0.85, 0.75, 0.05))
+    checkerboard("Floor", 12, 12.0, red, yellow)
+    for obj in (
+        sphere("MirrorSphere", 1.0, (1.2, 2.5, 1.4), mirror()),
+        sphere("GlassSphere", 0.9, (-0.5, 0.3, 1.3), glass()),
+    ):
+        obj.whitted.analytic_sphere = True  # Whitted traces exact spheres; Cycles the mesh
+    camera((0.0, -7.5, 2.6), (0.2, 1.0, 1.1), lens_mm=35.0)
+    light("POINT", (-3.0, -3.0, 6.0), energy=1500.0, shadow_soft_size=0.0)
+    light("SUN", (2, -2, 5), energy=1.0, angle=0.0)
+    save("whitted_1980")
+
+
+def cornell_box() -> None:
+    """A diffuse box (red left wall, green right wall) lit by a square area light."""
+    new_scene((0.0, 0.0, 0.0), 0.0)
+    white = material("White", (0.73, 0.73, 0.73), roughness=1.0)
+    red, green = (
+        material("Red", (0.63, 0.06, 0.05), roughness=1.0),
+        material("Green", (0.12, 0.45, 0.09), roughness=1.0),
+    )
+    half = 1.0
+    walls = [
+        ("Floor", (0, 0, 0), (0, 0, 0), white),
+        ("Ceiling", (0, 0, 2 * half), (math.pi, 0, 0), white),
+        ("Back", (0, half, half), (math.pi / 2, 0, 0), white),
+        ("Left", (-half, 0, half), (0, math.pi / 2, 0), red),
+        ("Right", (half, 0, half), (0, -math.pi / 2, 0), green),
+    ]
+    for name, location, rotation, mat in walls:
+        plane(name, 2 * half, location, mat).rotation_euler = rotation
+    tall = add_object(
+        "TallBlock", with_material(cube_mesh("TallBlock", 1.0), white), (-0.35, 0.3, 0.6)
+    )
+    tall.scale = (0.55, 0.55, 1.2)
+    tall.rotation_euler = (0, 0, math.radians(20))
+    short = add_object(
+        "ShortBlock", with_material(cube_mesh("ShortBlock", 0.6), white), (0.4, -0.3, 0.3)
+    )
+    short.rotation_euler = (0, 0, math.radians(-18))
+    camera((0.0, -3.2, half), (0.0, 0.0, half), lens_mm=35.0)
+    light("AREA", (0, 0, 2 * half - 0.01), (0, 0, 0), energy=40.0, size=0.5)
+    save("cornell_box")
+
+
+def light_scene(kind: str, **settings) -> None:
+    """A grey floor, a sphere and a cube under one light of ``kind``."""
+    new_scene((0.05, 0.05, 0.05))
+    plane("Floor", 10.0, (0, 0, 0), material("Floor", (0.8, 0.8, 0.8), roughness=1.0))
+    sphere("Sphere", 0.7, (-0.8, 0.3, 0.7), material("Blue", (0.1, 0.25, 0.8)))
+    cube = add_object(
+        "Cube",
+        with_material(cube_mesh("Cube", 1.0), material("Orange", (0.8, 0.35, 0.05))),
+        (0.9, -0.2, 0.5),
+    )
+    cube.rotation_euler = (0, 0, math.radians(30))
+    camera((0.0, -6.0, 3.0), (0.0, 0.0, 0.5), lens_mm=40.0)
+    light(kind, (2.0, -2.0, 4.0), (0.0, 0.0, 0.3), **settings)
+    save(f"light_{kind.lower()}")
+
+
+def smooth_instances() -> None:
+    """A smooth-shaded sphere and a flat cube in a collection, instanced on a 3x3 grid."""
+    new_scene((0.2, 0.22, 0.25))
+    plane("Floor", 12.0, (0, 0, 0), material("Floor", (0.7, 0.7, 0.7), roughness=1.0))
+    source = bpy.data.collections.new("Props")
+    ball = bpy.data.objects.new(
+        "Ball",
+        with_material(sphere_mesh("Ball", 0.4), material("Teal", (0.05, 0.5, 0.45), roughness=0.3)),
+    )
+    ball.location = (0, 0, 0.4)
+    block = bpy.data.objects.new(
+        "Block", with_material(cube_mesh("Block", 0.3), material("Plum", (0.45, 0.1, 0.4)))
+    )
+    block.location = (0.45, 0.0, 0.15)
+    source.objects.link(ball)
+    source.objects.link(block)
+    for row in range(3):
+        for column in range(3):
+            instance = bpy.data.objects.new(f"Props.{row}{column}", None)
+            instance.instance_type = "COLLECTION"
+            instance.instance_collection = source
+            instance.location = (1.6 * (column - 1), 1.6 * (row - 1), 0)
+            instance.rotation_euler = (0, 0, math.radians(40 * (row * 3 + column)))
+            bpy.context.scene.collection.objects.link(instance)
+    camera((0.0, -6.5, 4.0), (0.0, 0.0, 0.3), lens_mm=35.0)
+    light("SUN", (3, -3, 6), (0, 0, 0), energy=3.0, angle=math.radians(2.0))
+    light("POINT", (-3.0, -2.0, 3.0), energy=300.0, shadow_soft_size=0.1)
+    save("smooth_instances")
+
+
+def main() -> None:
+    load_addon()
+    whitted_1980()
+    cornell_box()
+    light_scene("POINT", energy=800.0, shadow_soft_size=0.0)
+    light_scene(
+        "SPOT", energy=1000.0, spot_size=math.radians(45.0), spot_blend=0.3, shadow_soft_size=0.0
+    )
+    light_scene("SUN", energy=3.0, angle=0.0)
+    light_scene("AREA", energy=200.0, shape="RECTANGLE", size=1.5, size_y=0.75)
+    smooth_instances()
+
+
+if __name__ == "__main__":
+    main()
