@@ -48,21 +48,23 @@ def trace_and_replay(addon, scene, settings) -> dict:
     calls = []
 
     def record(query, embree_scene, origins, directions, tfar):
-        calls.append(
-            (
-                query,
-                embree_scene,
-                np.ascontiguousarray(origins, np.float32),
-                np.ascontiguousarray(directions, np.float32),
-                np.array(tfar, np.float32),
-            )
-        )
+        calls.append((query, embree_scene, origins, directions, tfar))  # converted after timing
 
     renderer.accel.recorder = record
     start = time.perf_counter()
     for _ in renderer.render_tiles():
         pass
     traced = time.perf_counter() - start
+    calls = [
+        (
+            q,
+            sc,
+            np.ascontiguousarray(o, np.float32),
+            np.ascontiguousarray(d, np.float32),
+            np.array(t, np.float32),
+        )
+        for q, sc, o, d, t in calls
+    ]
     start = time.perf_counter()
     for query, embree_scene, origins, directions, tfar in calls:
         if query == "OCCLUDED":
@@ -125,13 +127,13 @@ def main() -> None:
     blend = ROOT / "sample_blends" / "whitted_1980.blend"
     for tile in (32, 64):
         peaks = []
-        for percentage in (50, 100):
+        for percentage in (50, 100, 200):
             scene, settings = tracer_scene(addon, blend, percentage)
             peaks.append(
                 (settings.width, settings.height, peak_memory_mb(addon, scene, settings, tile))
             )
         cells = "  ".join(f"{w}x{h}: {mb:7.1f}" for w, h, mb in peaks)
-        print(f"tile {tile:>3}: {cells}   ratio {peaks[1][2] / peaks[0][2]:.2f}")
+        print(f"tile {tile:>3}: {cells}   largest/smallest {peaks[-1][2] / peaks[0][2]:.2f}")
 
 
 if __name__ == "__main__":

@@ -11,7 +11,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .scene import Light, Scene, default_material
+from .scene import Light, Scene
 from .validate import ValidationReport, check_scene, degenerate_mask, triangle_mask
 from .vec import apply_linear, apply_point, cross, dot, normalize
 
@@ -23,7 +23,6 @@ class Triangles:
     """All triangle instances in camera-relative world space."""
 
     vertices32: np.ndarray  # (m, 3, 3) float32: exactly what Embree sees
-    vertices: np.ndarray  # (m, 3, 3) float64 copy of vertices32
     normal: np.ndarray  # (m, 3) unit geometric normal, winding order (v1-v0)x(v2-v0)
     corner_normals: np.ndarray  # (m, 3, 3) unit shading normals per corner
     smooth: np.ndarray  # (m,) bool: corner normals differ from the face normal
@@ -39,6 +38,11 @@ class SphereTable:
     centers: np.ndarray  # (s, 3) float64, camera-relative
     radii: np.ndarray  # (s,)
     material_ids: np.ndarray  # (s,) int32
+    visible: dict[str, np.ndarray]  # ray kind -> (s,) bool
+
+    def ids(self, kind: str) -> np.ndarray:
+        """Indices of the spheres rays of ``kind`` can hit."""
+        return np.flatnonzero(self.visible[kind])
 
     def __len__(self) -> int:
         return int(self.radii.shape[0])
@@ -72,11 +76,6 @@ def bake(scene: Scene) -> SceneGeometry:
     return SceneGeometry(origin, triangles, spheres, lights, report)
 
 
-def fallback_material_row() -> dict:
-    """Material for out-of-range indices: Blender's default grey."""
-    return default_material()
-
-
 def _bake_mesh(mesh, origin, n_mat, fallback_material, report) -> dict | None:
     verts = np.asarray(mesh.vertices, np.float64).reshape(-1, 3)
     tris = np.asarray(mesh.triangles, np.int64).reshape(-1, 3)
@@ -86,15 +85,14 @@ def _bake_mesh(mesh, origin, n_mat, fallback_material, report) -> dict | None:
     tris = tris[keep]
     mat = np.asarray(mesh.material_ids, np.int64).reshape(-1)
     if mat.shape[0] != keep.shape[0]:
+        report.add(
+            "material_count",
+            1,
+            f"mesh '{mesh.name}': {mat.shape[0]} material indices for {keep.shape[0]} "
+            "triangles; all use material 0",
+        )
         mat = np.zeros(keep.shape[0], np.int64)
-    mat = mat[keep]
-    bad_mat = (mat < 0) | (mat >= n_mat)
-    report.add(
-        "bad_material",
-        bad_mat.sum(),
-        f"mesh '{mesh.name}': {bad_mat.sum()} triangles with a material index out of range use the default material",
-    )
-    mat = np.where(bad_mat, fallback_material, mat).astype(np.int32)
+    mat = _remap_materials(mat[keep], n_mat, fallback_material, report, f"mesh '{mesh.name}'")
     corners = None
     if mesh.corner_normals is not None:
         corners = np.asarray(mesh.corner_normals, np.float64).reshape(-1, 3, 3)[keep]
@@ -120,7 +118,7 @@ def _bake_mesh(mesh, origin, n_mat, fallback_material, report) -> dict | None:
         out_v.append(world[placed])
         out_m.append(mat[placed])
         if corners is not None:
-            normal_matrix = np.linalg.inv(m[:3, :3]).T
+            normal_matrix = _normal_matrix(m[:3, :3])
             c = apply_linear(normal_matrix, corners.reshape(-1, 3)).reshape(-1, 3, 3)
             out_c.append((c[:, [0, 2, 1]] if mirrored else c)[placed])
     report.add(
@@ -145,12 +143,22 @@ def _bake_mesh(mesh, origin, n_mat, fallback_material, report) -> dict | None:
     }
 
 
+def _normal_matrix(m3: np.ndarray) -> np.ndarray:
+    """``|det| * inverse-transpose`` of a 3x3 (its cofactors, sign-corrected).
+
+    Maps outward normals to outward normals like the inverse transpose, but
+    stays finite for a zero-scale instance (whose triangles are dropped anyway).
+    """
+    a, b, c = m3[:, 0], m3[:, 1], m3[:, 2]
+    cofactors = np.stack([np.cross(b, c), np.cross(c, a), np.cross(a, b)], axis=1)
+    return cofactors * (-1.0 if np.linalg.det(m3) < 0.0 else 1.0)
+
+
 def _concatenate(parts: list[dict]) -> Triangles:
     if not parts:
         empty = np.zeros((0, 3, 3))
         return Triangles(
             empty.astype(np.float32),
-            empty,
             np.zeros((0, 3)),
             empty,
             np.zeros(0, bool),
@@ -173,7 +181,7 @@ def _concatenate(parts: list[dict]) -> Triangles:
     smooth = ~(np.abs(c - face_n[:, None, :]).max(axis=(1, 2)) < 1e-7)
     visible = {k: np.concatenate([p["visible"][k] for p in parts]) for k in VISIBILITY_KINDS}
     mat = np.concatenate([p["material_ids"] for p in parts]).astype(np.int32)
-    return Triangles(v32, v64, face_n, c, smooth, mat, visible)
+    return Triangles(v32, face_n, c, smooth, mat, visible)
 
 
 def _bake_spheres(scene: Scene, origin, n_mat, fallback_material, report) -> SphereTable:
@@ -187,13 +195,26 @@ def _bake_spheres(scene: Scene, origin, n_mat, fallback_material, report) -> Sph
         (~ok).sum(),
         f"{(~ok).sum()} spheres with a non-positive or non-finite radius or centre dropped",
     )
-    mat = mat[ok]
-    bad_mat = (mat < 0) | (mat >= n_mat)
+    mat = _remap_materials(mat[ok], n_mat, fallback_material, report, "spheres")
+    flags = {
+        "camera": s.visible_to_camera,
+        "shadow": s.casts_shadows,
+        "reflection": s.visible_to_glossy,
+        "refraction": s.visible_to_transmission,
+    }
+    visible = {
+        kind: (np.ones(ok.shape[0], bool) if f is None else np.asarray(f, bool).reshape(-1))[ok]
+        for kind, f in flags.items()
+    }
+    return SphereTable(centers[ok] - origin, radii[ok], mat, visible)
+
+
+def _remap_materials(mat, n_mat, fallback_material, report, what: str) -> np.ndarray:
+    """Material rows with out-of-range indices sent to the fallback row (and reported)."""
+    bad = (mat < 0) | (mat >= n_mat)
     report.add(
         "bad_material",
-        bad_mat.sum(),
-        f"{bad_mat.sum()} spheres with a material index out of range use the default material",
+        bad.sum(),
+        f"{what}: {bad.sum()} with a material index out of range use the default material",
     )
-    return SphereTable(
-        centers[ok] - origin, radii[ok], np.where(bad_mat, fallback_material, mat).astype(np.int32)
-    )
+    return np.where(bad, fallback_material, mat).astype(np.int32)

@@ -42,8 +42,7 @@ class Rays:
     tfar: np.ndarray  # (n,)
     weight: np.ndarray  # (n, 3)
     sample: np.ndarray  # (n,) index into the tile's sample buffers
-    kind: int  # KIND_* shared by the batch, or -1 for mixed (see kinds)
-    kinds: np.ndarray  # (n,) int8
+    kinds: np.ndarray  # (n,) int8 KIND_* per ray
     origin_sphere: np.ndarray  # (n,) int64, -1 if the ray does not start on a sphere
     media: np.ndarray  # (n, K) stack of indices of refraction, bottom = outermost
     media_size: np.ndarray  # (n,) int64 entries used (>= 1)
@@ -59,7 +58,6 @@ class Rays:
             self.tfar[index],
             self.weight[index],
             self.sample[index],
-            self.kind,
             self.kinds[index],
             self.origin_sphere[index],
             self.media[index],
@@ -82,7 +80,6 @@ def concatenate(parts: list[Rays]) -> Rays | None:
         cat("tfar"),
         cat("weight"),
         cat("sample"),
-        -1,
         cat("kinds"),
         cat("origin_sphere"),
         cat("media"),
@@ -173,18 +170,29 @@ class Integrator:
             )
             t[sel], prim[sel], u[sel], v[sel] = hits.t, hits.prim, hits.u, hits.v
         sphere = np.full(n, -1, np.int64)
-        if len(self.geo.spheres):
-            ts, sphere = intersect_spheres(
-                rays.origin,
-                rays.direction,
-                np.minimum(t, rays.tfar),
-                self.geo.spheres.centers,
-                self.geo.spheres.radii,
-                rays.origin_sphere,
+        spheres = self.geo.spheres
+        by_ids: dict[bytes, list[int]] = {}
+        for k, name in enumerate(KIND_NAMES):
+            if len(spheres) and np.any(rays.kinds == k):
+                by_ids.setdefault(spheres.visible[name].tobytes(), []).append(k)
+        for kinds in by_ids.values():
+            ids = spheres.ids(KIND_NAMES[kinds[0]])
+            if ids.size == 0:
+                continue
+            sel = np.flatnonzero(np.isin(rays.kinds, kinds))
+            ts, hit = intersect_spheres(
+                rays.origin[sel],
+                rays.direction[sel],
+                np.minimum(t[sel], rays.tfar[sel]),
+                spheres.centers,
+                spheres.radii,
+                rays.origin_sphere[sel],
+                ids,
             )
-            closer = sphere >= 0
-            t = np.where(closer, ts, t)
-            prim = np.where(closer, NO_HIT, prim)
+            closer = hit >= 0
+            sphere[sel] = hit
+            t[sel] = np.where(closer, ts, t[sel])
+            prim[sel] = np.where(closer, NO_HIT, prim[sel])
         return t, prim, u, v, sphere
 
     def _bounce(self, rays, depth, buf, pixel, sample_index, stats) -> Rays | None:
@@ -196,14 +204,13 @@ class Integrator:
 
         # Escaped rays see the world (or nothing, for see-through rays on transparent film).
         if miss.any():
-            m_rays = rays.take(np.flatnonzero(miss))
-            shows_bg = ~m_rays.see_through | self.world.camera_sees_background
-            _scatter_add(
-                buf.radiance, m_rays.sample, m_rays.weight * self.background * shows_bg[:, None]
-            )
-            _scatter_add(
-                buf.transparency, m_rays.sample, m_rays.see_through * m_rays.weight.mean(axis=1)
-            )
+            escaped = np.flatnonzero(miss)
+            sample, weight = rays.sample[escaped], rays.weight[escaped]
+            see_through = rays.see_through[escaped]
+            shows_bg = ~see_through | self.world.camera_sees_background
+            _scatter_add(buf.radiance, sample, weight * self.background * shows_bg[:, None])
+            if see_through.any():
+                _scatter_add(buf.transparency, sample, see_through * weight.mean(axis=1))
 
         hit_index = np.flatnonzero(~miss)
         if hit_index.size == 0:
@@ -268,9 +275,9 @@ class Integrator:
         mode = self.mat.fresnel[mat]
         ior = self.mat.ior[mat]
         n = len(r)
-        rows = np.arange(n)
-        top = r.media[rows, r.media_size - 1]
-        below = np.where(r.media_size >= 2, r.media[rows, np.maximum(r.media_size - 2, 0)], 1.0)
+        index = np.arange(n)
+        top = r.media[index, r.media_size - 1]
+        below = np.where(r.media_size >= 2, r.media[index, np.maximum(r.media_size - 2, 0)], 1.0)
         n_v = np.where(entering, top, ior)
         n_t = np.where(entering, ior, below)
         eta = n_v / n_t
@@ -278,10 +285,15 @@ class Integrator:
         cos_t, tir = refraction_cosine(cos_i, eta)
         transmissive = alpha < 1.0
         fresnel = np.zeros(n)
-        exact = transmissive & (mode == FresnelMode.EXACT)
-        schlick = transmissive & (mode == FresnelMode.SCHLICK)
-        fresnel = np.where(exact, fresnel_exact(cos_i, cos_t, n_v, n_t, tir), fresnel)
-        fresnel = np.where(schlick, fresnel_schlick(cos_i, cos_t, n_v, n_t, tir), fresnel)
+        for fresnel_mode, fresnel_of in (
+            (FresnelMode.EXACT, fresnel_exact),
+            (FresnelMode.SCHLICK, fresnel_schlick),
+        ):
+            rows = np.flatnonzero(transmissive & (mode == fresnel_mode))
+            if rows.size:
+                fresnel[rows] = fresnel_of(
+                    cos_i[rows], cos_t[rows], n_v[rows], n_t[rows], tir[rows]
+                )
         fresnel = np.where(transmissive & tir, 1.0, fresnel)
         opaque = alpha[:, None]
         refl_w = r.weight * (opaque * self.mat.mirror[mat] + ((1.0 - alpha) * fresnel)[:, None])
@@ -320,8 +332,8 @@ class Integrator:
         return concatenate(children)
 
     def _child(self, r, keep, origin, direction, weight, kind, sphere, medium) -> Rays:
-        media = r.media[keep].copy()
-        size = r.media_size[keep].copy()
+        media = r.media[keep]
+        size = r.media_size[keep]
         if medium is not None:
             push, ior = medium
             slots = media.shape[1]
@@ -335,7 +347,6 @@ class Integrator:
             np.full(keep.size, np.inf),
             weight,
             r.sample[keep],
-            kind,
             np.full(keep.size, kind, np.int8),
             sphere[keep],
             media,

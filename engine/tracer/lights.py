@@ -35,8 +35,10 @@ MIN_DISTANCE_M = 1e-10
 class LightSamples:
     direction: np.ndarray  # (n, k, 3) unit vectors from the point toward the light
     distance: np.ndarray  # (n, k) distance to the sampled light point; inf for the sun
-    irradiance: np.ndarray  # (n, k, 3) W/m^2 at normal incidence, per sample (sum over k)
-    # Exact unshadowed irradiance of a polygonal light where it is known, (n, 3), else None
+    # Irradiance at normal incidence per sample (sum over k) per unit of ``color``, (n, k)
+    weight: np.ndarray
+    color: np.ndarray  # (3,) the light's RGB colour x power: E = weight * color, W/m^2
+    # Exact unshadowed irradiance (per unit of colour) of a polygonal light where known, (n,)
     exact_polygon: np.ndarray | None = None
 
 
@@ -88,7 +90,7 @@ def _point(light: Light, p: np.ndarray, u: np.ndarray, v: np.ndarray) -> LightSa
         scale = 1.0 / (4.0 * np.pi * dist_c * dist_c)
     if light.type == LightType.SPOT:
         scale = scale * spot_factor(light, w)[:, None]
-    return LightSamples(direction, dist, scale[..., None] * intensity(light))
+    return LightSamples(direction, dist, scale, intensity(light))
 
 
 def spot_factor(light: Light, w: np.ndarray) -> np.ndarray:
@@ -105,7 +107,7 @@ def spot_factor(light: Light, w: np.ndarray) -> np.ndarray:
 def _sun(light: Light, p: np.ndarray, u: np.ndarray, v: np.ndarray) -> LightSamples:
     n, k = u.shape
     toward = -light.direction
-    per_sample = intensity(light) / k
+    per_sample = 1.0 / k
     if light.angle_rad > 0.0:
         cos_max = np.cos(0.5 * light.angle_rad)
         cos_t = 1.0 - u * (1.0 - cos_max)
@@ -122,8 +124,8 @@ def _sun(light: Light, p: np.ndarray, u: np.ndarray, v: np.ndarray) -> LightSamp
         per_sample = per_sample * 2.0 / (1.0 + cos_max)
     else:
         direction = np.broadcast_to(toward, (n, k, 3)).copy()
-    irradiance = np.broadcast_to(per_sample, (n, k, 3)).copy()
-    return LightSamples(direction, np.full((n, k), np.inf), irradiance)
+    weight = np.full((n, k), per_sample)
+    return LightSamples(direction, np.full((n, k), np.inf), weight, intensity(light))
 
 
 def area_axes(light: Light) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
@@ -144,7 +146,7 @@ def _area(
 ) -> LightSamples:
     k = u.shape[1]
     ax, ay, normal, area = area_axes(light)
-    radiance = intensity(light) / (np.pi * max(area, 1e-300))
+    radiance = 1.0 / (np.pi * max(area, 1e-300))  # per unit of colour x power
     if light.shape in (AreaShape.DISK, AreaShape.ELLIPSE):
         dx, dy = concentric_disk(u, v)
         dx, dy = 0.5 * dx, 0.5 * dy
@@ -159,8 +161,8 @@ def _area(
     scale = area * cos_l / (dist_c * dist_c * k)
     exact = None
     if n is not None and light.shape in (AreaShape.SQUARE, AreaShape.RECTANGLE):
-        exact = rectangle_irradiance(light.position, ax, ay, normal, p, n)[:, None] * radiance
-    return LightSamples(direction, dist, scale[..., None] * radiance, exact)
+        exact = rectangle_irradiance(light.position, ax, ay, normal, p, n) * radiance
+    return LightSamples(direction, dist, scale * radiance, intensity(light), exact)
 
 
 def rectangle_irradiance(

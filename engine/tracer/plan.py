@@ -8,7 +8,7 @@ import numpy as np
 
 from .geometry import SceneGeometry
 from .lights import sample_count
-from .scene import Materials
+from .scene import FresnelMode, Materials
 from .settings import RenderSettings
 
 
@@ -34,14 +34,17 @@ def make_plan(geometry: SceneGeometry, materials: Materials, settings: RenderSet
     alpha = materials.alpha[used]
     mirror = materials.mirror[used].max(axis=1) if used.size else np.zeros(0)
     transmissive = alpha < 1.0
-    fresnel_reflects = transmissive & (materials.fresnel[used] != 0)
+    fresnel_reflects = transmissive & (materials.fresnel[used] != FresnelMode.CONSTANT)
     reflection = settings.max_depth > 0 and bool((mirror > 0.0).any() or fresnel_reflects.any())
     refraction = settings.max_depth > 0 and bool(transmissive.any())
     shadowing = [light for light in geometry.lights if light.casts_shadows]
-    has_occluders = bool(geometry.triangles.visible["shadow"].any() or len(geometry.spheres))
+    has_occluders = bool(
+        geometry.triangles.visible["shadow"].any() or geometry.spheres.visible["shadow"].any()
+    )
     shadows = bool(shadowing) and has_occluders
     caster_mats = geometry.triangles.material_ids[geometry.triangles.visible["shadow"]]
-    casters = np.unique(np.concatenate([caster_mats, geometry.spheres.material_ids]))
+    sphere_mats = geometry.spheres.material_ids[geometry.spheres.visible["shadow"]]
+    casters = np.unique(np.concatenate([caster_mats, sphere_mats]))
     transparent = shadows and bool((materials.alpha[casters.astype(np.int64)] < 1.0).any())
     soft = sum(1 for light in shadowing if sample_count(light, settings.shadow_samples) > 1)
     reasons = [

@@ -11,7 +11,7 @@ import os
 import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -19,16 +19,16 @@ from .accel import Accelerator
 from .camera import camera_rays, camera_rotation
 from .film import TileResult, resolve
 from .filters import filter_offsets
-from .geometry import bake, fallback_material_row
+from .geometry import bake
 from .integrator import KIND_CAMERA, Integrator, Rays
 from .plan import Plan, make_plan
 from .sampling import sample_2d
-from .scene import Materials, Scene
+from .scene import Materials, Scene, default_material
 from .settings import RenderSettings
 from .stats import Stats
 from .validate import ValidationReport
 
-MAX_MEDIA = 8  # nesting depth of dielectrics tracked per ray
+STOP_POLL_S = 0.1  # how often a running render asks whether to stop
 
 
 @dataclass
@@ -39,28 +39,14 @@ class Image:
 
 
 def _with_fallback(materials: Materials) -> Materials:
-    """The materials table plus a last default row for out-of-range indices."""
-    rows = [
-        {
-            f: getattr(materials, f)[i]
-            for f in (
-                "ka",
-                "kd",
-                "ks",
-                "shininess",
-                "mirror",
-                "alpha",
-                "ior",
-                "fresnel",
-                "emission",
-            )
-        }
-        for i in range(len(materials))
-    ]
-    names = list(materials.names) + ["default"]
-    table = Materials.from_rows(rows + [fallback_material_row()])
-    table.names = names
-    return table
+    """The materials table plus a last default row, for out-of-range indices."""
+    default = Materials.from_rows([default_material()])
+    columns = {
+        f.name: np.concatenate([getattr(materials, f.name), getattr(default, f.name)])
+        for f in fields(Materials)
+        if f.name != "names"
+    }
+    return Materials(**columns, names=[*materials.names, "default"])
 
 
 class Renderer:
@@ -131,7 +117,8 @@ class Renderer:
 
     def _camera_batch(self, origins: np.ndarray, directions: np.ndarray, far: np.ndarray) -> Rays:
         n = origins.shape[0]
-        slots = min(self.settings.max_depth, MAX_MEDIA) + 2
+        # One slot per possible entry into a medium, plus the world and the camera's medium.
+        slots = self.settings.max_depth + 2 if self.plan.refraction else 2
         media = np.ones((n, slots))
         size = np.ones(n, np.int64)
         medium = float(self.scene.camera.medium_ior)
@@ -144,8 +131,7 @@ class Renderer:
             far,
             np.ones((n, 3)),
             np.arange(n),
-            KIND_CAMERA,
-            np.zeros(n, np.int8),
+            np.full(n, KIND_CAMERA, np.int8),
             np.full(n, -1, np.int64),
             media,
             size,
@@ -159,29 +145,33 @@ class Renderer:
     ) -> Iterator[TileResult]:
         """Yield tiles in the caller's thread as workers finish them.
 
-        When ``should_stop()`` turns true no new tile starts; tiles already
-        running finish and are yielded.
+        ``should_stop`` is polled from the caller's thread at least every
+        ``STOP_POLL_S`` seconds; once it returns true, tiles not yet started are
+        cancelled and only the running ones (at most one per worker) finish and
+        are yielded. The wall-clock ``trace`` time excludes the time the caller
+        spends with each tile (writing it to Blender, say).
         """
-        with self.stats.timed("trace", wall=True):
-            yield from self._render_tiles(tiles, should_stop)
-
-    def _render_tiles(self, tiles, should_stop) -> Iterator[TileResult]:
         pending = list(self.tiles() if tiles is None else tiles)
         pending.reverse()
         workers = int(self.settings.threads) or os.cpu_count() or 1
+        clock = time.perf_counter()
         with ThreadPoolExecutor(max_workers=workers) as pool:
-            running = set()
+            running: set = set()
             while pending or running:
-                stop = should_stop is not None and should_stop()
-                while pending and not stop and len(running) < 2 * workers:
+                if pending and should_stop is not None and should_stop():
+                    pending.clear()
+                    running = {future for future in running if not future.cancel()}
+                while pending and len(running) < workers + 1:  # one queued: no worker idles
                     running.add(pool.submit(self.render_tile, pending.pop()))
                 if not running:
                     break
-                done, running = wait(running, return_when=FIRST_COMPLETED)
+                done, running = wait(running, timeout=STOP_POLL_S, return_when=FIRST_COMPLETED)
                 for future in done:
-                    yield future.result()
-                if stop:
-                    pending.clear()
+                    result = future.result()
+                    self.stats.add_seconds("trace", time.perf_counter() - clock, wall=True)
+                    yield result
+                    clock = time.perf_counter()
+        self.stats.add_seconds("trace", time.perf_counter() - clock, wall=True)
 
     def render_image(self) -> Image:
         """The whole region as one image (convenience for tests and the CLI)."""

@@ -132,11 +132,15 @@ class Mesh:
 
 @dataclass
 class Spheres:
-    """Analytic spheres in world space."""
+    """Analytic spheres in world space, with per-sphere ray visibility (None = visible)."""
 
     centers: np.ndarray  # (s, 3) float64
     radii: np.ndarray  # (s,) float64, > 0
     material_ids: np.ndarray  # (s,) int32
+    visible_to_camera: np.ndarray | None = None  # (s,) bool
+    casts_shadows: np.ndarray | None = None  # (s,) bool
+    visible_to_glossy: np.ndarray | None = None  # (s,) bool, seen by mirror reflection rays
+    visible_to_transmission: np.ndarray | None = None  # (s,) bool, seen by refraction rays
 
     def __len__(self) -> int:
         return int(self.radii.shape[0])

@@ -77,30 +77,32 @@ def shade(
     for index, light in enumerate(lights):
         k = sample_count(light, shadow_samples)
         dim = LIGHT_DIMENSION_BASE + 2 * (points.depth * n_lights + index)
-        key = points.sample.astype(np.uint64) * np.uint64(4096) + np.uint64(points.depth)
-        u, v = stratified_2d(points.pixel, key, k, dim, seed)
+        if light.is_soft:
+            key = points.sample.astype(np.uint64) * np.uint64(4096) + np.uint64(points.depth)
+            u, v = stratified_2d(points.pixel, key, k, dim, seed)
+        else:  # a light without size has one exact sample: no random numbers needed
+            u = v = np.full((len(m), 1), 0.5)
         ls = sample_light(light, points.p, u, v, points.ns)
         cos = np.maximum(0.0, dot(ls.direction, points.ns[:, None]))  # (n, k)
-        irr = ls.irradiance * cos[..., None]  # (n, k, 3) unshadowed, receiver cosine applied
-        lit = irr.max(axis=2) > 0.0
+        # Irradiance per unit of the light's colour, receiver cosine applied, (n, k).
+        irr = ls.weight * cos
+        lit = irr > 0.0
         if light.casts_shadows and shadows is not None:
-            seen = _visibility(points, ls.direction, ls.distance, lit, shadows, stats)
-            visible_irr = irr * seen[..., None]
+            visible_irr = irr * _visibility(points, ls.direction, ls.distance, lit, shadows, stats)
         else:
-            visible_irr = np.where(lit[..., None], irr, 0.0)
+            visible_irr = np.where(lit, irr, 0.0)
         diffuse_e = visible_irr.sum(axis=1)
         if ls.exact_polygon is not None:
-            exact = np.isfinite(ls.exact_polygon[:, 0])
-            total = irr.sum(axis=(1, 2))
-            ratio = visible_irr.sum(axis=(1, 2)) / np.where(total > 0.0, total, 1.0)
-            exact_e = np.where(exact[:, None], ls.exact_polygon, 0.0) * ratio[:, None]
-            diffuse_e = np.where(exact[:, None], exact_e, diffuse_e)
-        out += kd * diffuse_e
+            exact = np.isfinite(ls.exact_polygon)
+            total = irr.sum(axis=1)
+            ratio = diffuse_e / np.where(total > 0.0, total, 1.0)
+            diffuse_e = np.where(exact, np.where(exact, ls.exact_polygon, 0.0) * ratio, diffuse_e)
+        out += kd * (diffuse_e[:, None] * ls.color)
         if has_spec.any():
             h = normalize(ls.direction + points.view[:, None])
             nh = np.clip(dot(h, points.ns[:, None]), 0.0, 1.0)
             lobe = np.power(nh, e[:, None]) * norm[:, None]  # (n, k)
-            out += ks * (visible_irr * lobe[..., None]).sum(axis=1)
+            out += ks * ((visible_irr * lobe).sum(axis=1)[:, None] * ls.color)
     return out
 
 

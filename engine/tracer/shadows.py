@@ -34,9 +34,11 @@ class ShadowTester:
         self.accel = accel
         self.mat = materials
         self.transparent = transparent
+        casts = geo.spheres.visible["shadow"]
         opaque = materials.alpha[geo.spheres.material_ids] >= 1.0
-        self.opaque_spheres = np.flatnonzero(opaque)
-        self.transmissive_spheres = np.flatnonzero(~opaque)
+        self.shadow_spheres = np.flatnonzero(casts)
+        self.opaque_spheres = np.flatnonzero(casts & opaque)
+        self.transmissive_spheres = np.flatnonzero(casts & ~opaque)
 
     def transmittance(
         self,
@@ -50,7 +52,9 @@ class ShadowTester:
         stats.rays["shadow"] += int(origins.shape[0])
         with stats.timed("shadow"):
             if not self.transparent:
-                return 1.0 - self._blocked(origins, directions, tfar, origin_sphere, "shadow", None)
+                return 1.0 - self._blocked(
+                    origins, directions, tfar, origin_sphere, "shadow", self.shadow_spheres
+                )
             result = 1.0 - self._blocked(
                 origins, directions, tfar, origin_sphere, "shadow_opaque", self.opaque_spheres
             )
@@ -63,7 +67,7 @@ class ShadowTester:
 
     def _blocked(self, origins, directions, tfar, origin_sphere, kind, sphere_ids) -> np.ndarray:
         blocked = self.accel.occluded(origins, directions, tfar, kind)
-        ids = np.arange(len(self.geo.spheres)) if sphere_ids is None else sphere_ids
+        ids = sphere_ids
         if ids.size:
             _, sphere = intersect_spheres(
                 origins,

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import SceneError
-from .scene import Scene
+from .scene import Projection, Scene
 
 
 @dataclass
@@ -33,9 +33,9 @@ def check_scene(scene: Scene) -> None:
         raise SceneError("camera transform is singular (zero scale)")
     if not (cam.clip_end > cam.clip_start):
         raise SceneError(f"camera clip end {cam.clip_end} must exceed clip start {cam.clip_start}")
-    if cam.projection == 0 and not (cam.lens_mm > 0 and cam.clip_start > 0):
+    if cam.projection == Projection.PERSPECTIVE and not (cam.lens_mm > 0 and cam.clip_start > 0):
         raise SceneError("perspective camera needs a positive focal length and clip start")
-    if cam.projection == 1 and not cam.ortho_scale > 0:
+    if cam.projection == Projection.ORTHOGRAPHIC and not cam.ortho_scale > 0:
         raise SceneError("orthographic camera needs a positive orthographic scale")
     if len(scene.materials) == 0:
         raise SceneError("the materials table is empty")
