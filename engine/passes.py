@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    import bpy
 
 
 @dataclass(frozen=True)
@@ -21,12 +25,13 @@ PASSES = (
 )
 
 
-def enabled_passes(view_layer) -> list[PassSpec]:
+def enabled_passes(view_layer: bpy.types.ViewLayer) -> list[PassSpec]:
     """The passes a view layer asks for: Combined always, Depth and Normal by their toggles."""
     return [p for p in PASSES if p.toggle is None or getattr(view_layer, p.toggle, False)]
 
 
-def register_passes(engine, scene, view_layer) -> None:
+def register_passes(engine: bpy.types.RenderEngine, scene: bpy.types.Scene,
+                    view_layer: bpy.types.ViewLayer) -> None:
     """``RenderEngine.update_render_passes``: tell Blender which passes will be written."""
     for spec in enabled_passes(view_layer):
         engine.register_pass(scene, view_layer, spec.name, spec.channels, spec.chan_id, spec.kind)

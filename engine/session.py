@@ -10,12 +10,20 @@ import sys
 import time
 import traceback
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .passes import enabled_passes
 from .sync import sync_scene
 from .tracer.errors import SceneError
+
+if TYPE_CHECKING:  # annotations only: the renderer needs embreex, which may be missing
+    from .tracer.film import TileResult
+    from .tracer.renderer import Renderer
+    from .tracer.stats import Stats
+
+Tile = tuple[int, int, int, int]  # x0, y0, x1, y1 in pixels of the full frame
 
 LAST_STATS: dict = {}  # statistics of the last finished render (read by the command line)
 
@@ -24,7 +32,7 @@ class MissingDependency(RuntimeError):
     """A Python package the tracer needs is not installed in Blender's Python."""
 
 
-def load_renderer():
+def load_renderer() -> type[Renderer]:
     """The tracer's Renderer class, imported on first use so the add-on registers without
     embreex; raises MissingDependency naming what is missing."""
     try:
@@ -40,32 +48,33 @@ def load_renderer():
     return Renderer
 
 
-def run_tiles(renderer, tiles: list, write: Callable, should_stop: Callable[[], bool],
+def run_tiles(renderer: Renderer, tiles: list[Tile], write: Callable[[TileResult], None],
+              should_stop: Callable[[], bool],
               on_tile: Callable[[int, int], None] | None = None) -> int:
     """Render ``tiles``, calling ``write(tile)`` for each as it finishes (caller's thread).
 
-    ``should_stop`` is asked after every finished tile, in this thread; once it says True no
-    new tile starts and the tiles already running still finish and are written.
-    Returns the number of tiles written.
+    ``should_stop`` (the engine's ``test_break``) goes to the renderer, which polls it from
+    this thread while tiles run; once it says True no new tile starts, the queued ones are
+    cancelled and the ones already running (at most one per worker) finish and are written.
+    ``on_tile(done, total)`` follows each write. Returns the number of tiles written.
     """
-    state = {"stop": False}
     done = 0
-    for tile in renderer.render_tiles(tiles, should_stop=lambda: state["stop"]):
+    for tile in renderer.render_tiles(tiles, should_stop=should_stop):
         write(tile)
         done += 1
         if on_tile is not None:
             on_tile(done, len(tiles))
-        state["stop"] = state["stop"] or bool(should_stop())
     return done
 
 
-def tile_pixels(tile, name: str) -> np.ndarray:
+def tile_pixels(tile: TileResult, name: str) -> np.ndarray:
     """Flattened float32 pixels of one pass of a tile (rows bottom-up, as Blender wants)."""
     data = {"Combined": tile.rgba, "Depth": tile.depth, "Normal": tile.normal}[name]
     return np.ascontiguousarray(data, dtype=np.float32).ravel()
 
 
-def total_rays(stats) -> int:
+def total_rays(stats: Stats) -> int:
+    """Rays of every kind traced so far."""
     return int(sum(stats.rays.values()))
 
 

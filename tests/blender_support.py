@@ -8,29 +8,35 @@ from __future__ import annotations
 
 import importlib.util
 import math
-import sys
 from pathlib import Path
 from types import ModuleType
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
-PACKAGE = "whitted"
 
 
 def load_addon() -> ModuleType:
-    """Import the repository as ``whitted`` and register it (once per process)."""
-    module = sys.modules.get(PACKAGE)
-    if module is not None:
-        return module
-    spec = importlib.util.spec_from_file_location(
-        PACKAGE, ROOT / "__init__.py", submodule_search_locations=[str(ROOT)]
-    )
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[PACKAGE] = module
-    spec.loader.exec_module(module)
-    module.register()
-    return module
+    """Import the repository as ``whitted`` and register it (once per process), with the
+    command line's loader (engine/cli.py, imported by path: it is not part of the add-on)."""
+    spec = importlib.util.spec_from_file_location("whitted_cli", ROOT / "engine" / "cli.py")
+    cli = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(cli)
+    return cli.load_addon()
+
+
+def instance_collection(scene, obj, locations) -> None:
+    """Move ``obj`` into a new collection and instance it at each location (empties)."""
+    import bpy
+
+    collection = bpy.data.collections.new(f"{obj.name} instances")
+    collection.objects.link(obj)
+    scene.collection.objects.unlink(obj)
+    for index, location in enumerate(locations):
+        empty = bpy.data.objects.new(f"{obj.name} instance {index}", None)
+        empty.instance_type, empty.instance_collection = "COLLECTION", collection
+        empty.location = location
+        scene.collection.objects.link(empty)
 
 
 def new_scene(engine: str = "WHITTED", size: tuple[int, int] = (32, 32)):

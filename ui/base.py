@@ -15,3 +15,10 @@ class WhittedPanel:
     @classmethod
     def poll(cls, context) -> bool:
         return context.engine in cls.COMPAT_ENGINES
+
+    def property_layout(self):
+        """The panel's layout in Blender's property-split style (labels left, no decorators)."""
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        return layout

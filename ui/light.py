@@ -16,21 +16,24 @@ class DATA_PT_whitted_light(WhittedPanel, bpy.types.Panel):
         return super().poll(context) and context.light is not None
 
     def draw(self, context) -> None:
-        layout = self.layout
         light = context.light
-        layout.row().prop(light, "type", expand=True)
-        layout.use_property_split = True
-        layout.use_property_decorate = False
+        self.layout.row().prop(light, "type", expand=True)
+        layout = self.property_layout()
         col = layout.column()
-        row = col.row(align=True, heading="Temperature")
-        row.prop(light, "use_temperature", text="")
-        sub = row.row()
-        sub.active = light.use_temperature
-        sub.prop(light, "temperature", text="")
-        col.prop(light, "color", text="Tint" if light.use_temperature else "Color")
+        # Temperature, exposure and normalize are newer than Blender 4.2 (the oldest supported).
+        use_temperature = getattr(light, "use_temperature", False)
+        if hasattr(light, "use_temperature"):
+            row = col.row(align=True, heading="Temperature")
+            row.prop(light, "use_temperature", text="")
+            if hasattr(light, "temperature"):
+                sub = row.row()
+                sub.active = use_temperature
+                sub.prop(light, "temperature", text="")
+        col.prop(light, "color", text="Tint" if use_temperature else "Color")
         col.prop(light, "energy", text="Strength" if light.type == "SUN" else "Power")
-        col.prop(light, "exposure")
-        col.prop(light, "normalize")
+        for name in ("exposure", "normalize"):
+            if hasattr(light, name):
+                col.prop(light, name)
         col.separator()
         if light.type in {"POINT", "SPOT"}:
             col.prop(light, "shadow_soft_size", text="Radius")

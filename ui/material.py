@@ -29,9 +29,7 @@ class MATERIAL_PT_whitted(WhittedPanel, bpy.types.Panel):
         return super().poll(context) and context.material is not None
 
     def draw(self, context) -> None:
-        layout = self.layout
-        layout.use_property_split = True
-        layout.use_property_decorate = False
+        layout = self.property_layout()
         material = context.material
         settings = material.whitted
         layout.prop(settings, "source", expand=True)

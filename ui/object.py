@@ -17,13 +17,13 @@ class OBJECT_PT_whitted(WhittedPanel, bpy.types.Panel):
         return super().poll(context) and obj is not None and obj.type != "LIGHT"
 
     def draw(self, context) -> None:
-        layout = self.layout
-        layout.use_property_split = True
-        layout.use_property_decorate = False
+        layout = self.property_layout()
         obj = context.object
         col = layout.column(heading="Ray Visibility")
         col.prop(obj, "visible_camera", text="Camera")
         col.prop(obj, "visible_shadow", text="Shadow")
+        col.prop(obj, "visible_glossy", text="Glossy")
+        col.prop(obj, "visible_transmission", text="Transmission")
         if obj.type == "MESH":
             layout.prop(obj.whitted, "analytic_sphere")
 

@@ -14,9 +14,7 @@ class RENDER_PT_whitted_sampling(WhittedPanel, bpy.types.Panel):
     bl_context = "render"
 
     def draw(self, context) -> None:
-        layout = self.layout
-        layout.use_property_split = True
-        layout.use_property_decorate = False
+        layout = self.property_layout()
         settings = context.scene.whitted
         col = layout.column(align=True)
         col.prop(settings, "samples")
@@ -29,9 +27,7 @@ class RENDER_PT_whitted_rays(WhittedPanel, bpy.types.Panel):
     bl_context = "render"
 
     def draw(self, context) -> None:
-        layout = self.layout
-        layout.use_property_split = True
-        layout.use_property_decorate = False
+        layout = self.property_layout()
         settings = context.scene.whitted
         col = layout.column(align=True)
         col.prop(settings, "max_depth")
@@ -45,9 +41,7 @@ class RENDER_PT_whitted_film(WhittedPanel, bpy.types.Panel):
     bl_options: ClassVar[set[str]] = {"DEFAULT_CLOSED"}
 
     def draw(self, context) -> None:
-        layout = self.layout
-        layout.use_property_split = True
-        layout.use_property_decorate = False
+        layout = self.property_layout()
         settings = context.scene.whitted
         layout.prop(settings, "pixel_filter")
         layout.prop(settings, "filter_width")
@@ -60,9 +54,7 @@ class RENDER_PT_whitted_performance(WhittedPanel, bpy.types.Panel):
     bl_options: ClassVar[set[str]] = {"DEFAULT_CLOSED"}
 
     def draw(self, context) -> None:
-        layout = self.layout
-        layout.use_property_split = True
-        layout.use_property_decorate = False
+        layout = self.property_layout()
         settings = context.scene.whitted
         layout.prop(settings, "threads")
         layout.prop(settings, "tile_size")
@@ -73,9 +65,7 @@ class VIEWLAYER_PT_whitted_passes(WhittedPanel, bpy.types.Panel):
     bl_context = "view_layer"
 
     def draw(self, context) -> None:
-        layout = self.layout
-        layout.use_property_split = True
-        layout.use_property_decorate = False
+        layout = self.property_layout()
         view_layer = context.view_layer
         col = layout.column(heading="Include", align=True)
         col.prop(view_layer, "use_pass_combined")

@@ -2,8 +2,9 @@
 
 A :class:`Closure` holds *effective* weights as Cycles would apply them (e.g. the diffuse
 part of a half-transmissive Principled BSDF is ``c * 0.5``); they mix linearly, as the Mix
-and Add shaders do. :func:`to_row` divides the opaque terms by the opacity, because the
-tracer multiplies them by ``alpha``. See docs/materials.md.
+and Add shaders do. :func:`to_row` divides the opaque terms (Ka, Kd, Kr, Le) by the
+opacity, because the tracer multiplies them by ``alpha``; the highlight Ks is stored as it is,
+because the tracer does not scale it (a surface coat). See docs/materials.md.
 """
 
 from __future__ import annotations
@@ -121,15 +122,16 @@ def add(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> Closure:
 def to_row(closure: Closure, name: str) -> dict:
     """The tracer's materials row for a closure.
 
-    The tracer applies ``alpha`` to the opaque terms, so they are stored divided by the
-    opacity. Ambient Ka = Kd + Ks (a uniform world's light on both lobes) unless the lobe
+    The tracer applies ``alpha`` to Ka, Kd, Kr and Le, so they are stored divided by the
+    opacity; it applies the Blinn-Phong highlight Ks unscaled, so Ks is the effective weight.
+    Ambient Ka = (Kd + Ks) / alpha (a uniform world's light on both lobes) unless the lobe
     traces mirror rays, which see the world themselves.
     """
     alpha = float(np.clip(closure.opacity, 0.0, 1.0))
     scale = 1.0 / alpha if alpha > 1e-6 else 0.0
-    kd, ks = closure.diffuse * scale, closure.specular * scale
+    kd, ks = closure.diffuse * scale, closure.specular
     mirror = np.clip(closure.mirror * scale, 0.0, 1.0)
-    ka = kd + (ks if not mirror.any() else 0.0)
+    ka = kd + (ks * scale if not mirror.any() else 0.0)
     refracts = closure.refract >= closure.cutout and closure.refract > 0.0
     return {
         "name": name,

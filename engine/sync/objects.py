@@ -77,7 +77,7 @@ def sync_objects(depsgraph, table: MaterialTable) -> SceneObjects:
     """Meshes (one per unique evaluated mesh, materials and visibility), spheres, lights."""
     arrays_cache: dict[int, MeshArrays | None] = {}
     shared: dict[tuple, _Shared] = {}
-    centers, radii, sphere_rows, lights = [], [], [], []
+    centers, radii, sphere_rows, sphere_visibility, lights = [], [], [], [], []
     for instance in depsgraph.object_instances:
         obj = instance.object
         if not instance.show_self:
@@ -98,6 +98,7 @@ def sync_objects(depsgraph, table: MaterialTable) -> SceneObjects:
             centers.append(world[:3, 3])
             radii.append(arrays.bounding_radius * float(np.linalg.norm(world[:3, :3], axis=0).max()))
             sphere_rows.append(rows[0] if rows else 0)
+            sphere_visibility.append(_ray_visibility(obj))
             continue
         visibility = _ray_visibility(obj)
         key = (obj.data.as_pointer(), rows, visibility)
@@ -112,6 +113,18 @@ def sync_objects(depsgraph, table: MaterialTable) -> SceneObjects:
              visible_to_glossy=s.visibility[2], visible_to_transmission=s.visibility[3])
         for s in shared.values()
     ]
-    spheres = (Spheres(np.array(centers).reshape(-1, 3), np.array(radii, np.float64),
-                       np.array(sphere_rows, np.int32)) if radii else Spheres.empty())
+    spheres = _spheres(centers, radii, sphere_rows, sphere_visibility)
     return SceneObjects(meshes=meshes, spheres=spheres, lights=lights)
+
+
+def _spheres(centers: list[np.ndarray], radii: list[float], rows: list[int],
+             visibility: list[tuple[bool, bool, bool, bool]]) -> Spheres:
+    """Analytic spheres with their per-sphere ray visibility (camera, shadow, glossy,
+    transmission), as for meshes."""
+    if not radii:
+        return Spheres.empty()
+    flags = np.array(visibility, dtype=bool).reshape(-1, 4)
+    return Spheres(np.array(centers).reshape(-1, 3), np.array(radii, np.float64),
+                   np.array(rows, np.int32), visible_to_camera=flags[:, 0],
+                   casts_shadows=flags[:, 1], visible_to_glossy=flags[:, 2],
+                   visible_to_transmission=flags[:, 3])

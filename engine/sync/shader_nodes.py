@@ -35,12 +35,17 @@ def viewport_closure(material) -> Closure:
 
 
 class _Walker:
-    """Turns one material's node graph into a closure, collecting approximation notes."""
+    """Turns one material's node graph into a closure, collecting approximation notes.
+
+    Each node is reduced once: a node feeding several Mix/Add inputs (a shared sub-graph)
+    reuses its closure, so the walk costs one visit per node, not one per path.
+    """
 
     def __init__(self, material, notes: list[str]) -> None:
         self.material = material
         self.notes = notes
         self.owner = f"material '{material.name}'"
+        self.reduced: dict[int, Closure] = {}  # node.as_pointer() -> its closure
         self.handlers: dict[str, Callable] = {
             "ShaderNodeBsdfPrincipled": self.principled,
             "ShaderNodeBsdfDiffuse": self.diffuse,
@@ -66,6 +71,13 @@ class _Walker:
         node = shader_source(socket)
         if node is None:
             return closures.black()
+        key = node.as_pointer()
+        if key not in self.reduced:
+            self.reduced[key] = self._reduce(node, depth)
+        return self.reduced[key]
+
+    def _reduce(self, node, depth: int) -> Closure:
+        """The closure of one shader node (inputs walked through :meth:`closure`)."""
         if depth > MAX_NESTING:
             self.notes.append(f"{self.owner}: shader tree deeper than {MAX_NESTING}, cut off")
             return closures.black()

@@ -3,13 +3,20 @@
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 from ..tracer.errors import SceneError
 
+if TYPE_CHECKING:
+    import bpy
+
 CONSTANT_NODES = {"ShaderNodeRGB", "ShaderNodeValue"}
+InputValue = float | tuple[float, float, float]  # a scalar, or linear RGB of a colour socket
 
 
-def _linked_node(socket):
+def _linked_node(
+    socket: bpy.types.NodeSocket,
+) -> tuple[bpy.types.Node | None, bpy.types.NodeSocket | None]:
     """The node feeding ``socket`` through valid, unmuted links and reroutes (or None)."""
     while socket.is_linked:
         link = socket.links[0]
@@ -22,7 +29,7 @@ def _linked_node(socket):
     return None, None
 
 
-def input_value(node, name: str, notes: list[str], owner: str):
+def input_value(node: bpy.types.Node, name: str, notes: list[str], owner: str) -> InputValue:
     """Value of input ``name`` of ``node``: a float, or an RGB tuple for colour sockets.
 
     A link from an RGB or Value node gives that node's value; any other link (a texture,
@@ -38,6 +45,7 @@ def input_value(node, name: str, notes: list[str], owner: str):
         else:
             notes.append(f"{owner}: '{name}' of {node.name} is driven by {source.bl_idname}, "
                          f"approximated by the socket's value")
+    result: InputValue
     if isinstance(value, float | int | bool):
         result = float(value)
         values = (result,)
@@ -49,11 +57,11 @@ def input_value(node, name: str, notes: list[str], owner: str):
     return result
 
 
-def has_input(node, name: str) -> bool:
+def has_input(node: bpy.types.Node, name: str) -> bool:
     return node.inputs.get(name) is not None
 
 
-def shader_source(socket):
+def shader_source(socket: bpy.types.NodeSocket) -> bpy.types.Node | None:
     """The shader node whose output feeds ``socket`` (following reroutes), or None."""
     node, _ = _linked_node(socket)
     return node

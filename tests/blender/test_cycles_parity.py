@@ -14,8 +14,15 @@ LIGHTS = {
              {"energy": 300.0, "spot_size": math.radians(60), "spot_blend": 0.4,
               "shadow_soft_size": 0.0}),
     "sun": ("SUN", (0.0, 0.0, 5.0), {"energy": 3.0, "angle": 0.0}),
+    "sized point": ("POINT", (0.5, 0.3, 2.0), {"energy": 100.0, "shadow_soft_size": 0.5}),
+    "sized sun": ("SUN", (0.0, 0.0, 5.0), {"energy": 3.0, "angle": math.radians(10)}),
     "area": ("AREA", (0.0, 0.0, 1.5), {"energy": 60.0, "size": 1.0}),
 }
+
+# A sized light's irradiance on an unoccluded floor equals that of a point (a sphere above the
+# horizon) or of a zero-angle sun, so these cases also put a 1 m card (seen by shadow rays
+# only) between light and floor: its penumbra shows the light's size.
+SOFT_SHADOW_CARDS = {"sized point": (0.4, 0.2, 1.0), "sized sun": (0.0, 0.0, 2.5)}
 
 
 def _floor_scene(kind: str, location, data: dict):
@@ -44,7 +51,11 @@ def _both(scene, tmp_path, cycles_samples: int) -> tuple[np.ndarray, np.ndarray]
 def test_light_units_match_cycles_on_a_lambert_floor(addon, tmp_path, name):
     kind, location, data = LIGHTS[name]
     scene = _floor_scene(kind, location, data)
-    whitted, cycles = _both(scene, tmp_path, 256 if kind == "AREA" else 16)
+    if name in SOFT_SHADOW_CARDS:
+        card = bs.add_mesh(scene, "plane", size=1.0, location=SOFT_SHADOW_CARDS[name])
+        card.visible_camera = False
+    sized = kind == "AREA" or name in SOFT_SHADOW_CARDS
+    whitted, cycles = _both(scene, tmp_path, 256 if sized else 16)  # sized lights: noisier
     lit = cycles[..., 0] > 1e-3
     lit &= ~bs.edge_pixels(lit)  # a spot cone's rim is anti-aliasing, not light units
     assert lit.sum() > 100

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 
 import blender_support as bs
 import bpy
@@ -174,3 +175,65 @@ def test_non_finite_input_is_a_scene_error_naming_the_material(addon, row):
     material = bs.principled("broken", Base_Color=(math.nan, 0.5, 0.5, 1))
     with pytest.raises(SceneError, match="broken"):
         row(material)
+
+
+def _mix(name: str, first: str, second: str, factor: float, **first_inputs):
+    """A material whose output is Mix(first, second) at ``factor``; returns it and both nodes."""
+    material, tree, output = _nodes(name)
+    a, b = tree.nodes.new(first), tree.nodes.new(second)
+    for key, value in first_inputs.items():
+        a.inputs[key].default_value = value
+    mix = tree.nodes.new("ShaderNodeMixShader")
+    mix.inputs["Fac"].default_value = factor
+    tree.links.new(a.outputs[0], mix.inputs[1])
+    tree.links.new(b.outputs[0], mix.inputs[2])
+    tree.links.new(mix.outputs[0], output.inputs["Surface"])
+    return material
+
+
+@pytest.mark.parametrize(("factor", "ks"), [(0.5, 0.4), (0.9, 0.08)])
+def test_highlight_of_glossy_mixed_with_glass_is_its_effective_weight(addon, row, factor, ks):
+    # The tracer does not scale the highlight by alpha, so Ks is not divided by the opacity.
+    r = row(_mix(f"glossy glass {factor}", "ShaderNodeBsdfGlossy", "ShaderNodeBsdfGlass", factor,
+                 Color=(0.8, 0.8, 0.8, 1.0), Roughness=0.5))
+    assert r["alpha"] == pytest.approx(1.0 - factor)
+    assert r["ks"] == pytest.approx((ks,) * 3)
+    assert r["mirror"] == (0.0, 0.0, 0.0)
+
+
+def test_principled_alpha_scales_the_highlight_once(addon, row):
+    material = bs.principled("quarter", Alpha=0.25, Roughness=0.5)
+    ior = material.node_tree.nodes["Principled BSDF"].inputs["IOR"].default_value
+    f0 = ((ior - 1) / (ior + 1)) ** 2 * 2 * 0.5  # Specular IOR Level 0.5, white tint
+    r = row(material)
+    assert r["alpha"] == pytest.approx(0.25)
+    assert r["ks"] == pytest.approx((0.25 * f0,) * 3)
+
+
+def test_highlight_of_glossy_mixed_with_transparent_is_its_effective_weight(addon, row):
+    r = row(_mix("glossy transparent", "ShaderNodeBsdfGlossy", "ShaderNodeBsdfTransparent", 0.75,
+                 Color=(0.6, 0.6, 0.6, 1.0), Roughness=0.5))
+    assert r["alpha"] == pytest.approx(0.25) and r["ior"] == 1.0
+    assert r["ks"] == pytest.approx((0.25 * 0.6,) * 3)
+    assert r["ka"] == pytest.approx((0.6,) * 3)  # alpha * Ka = the effective 0.15 under the world
+
+
+def test_a_shared_sub_graph_is_reduced_once_not_once_per_path(addon, row):
+    # 20 Mix Shaders each fed twice by the one before: 2^20 paths (minutes, walked path by
+    # path), 22 nodes (milliseconds, walked node by node).
+    material, tree, output = _nodes("shared")
+    previous = tree.nodes.new("ShaderNodeBsdfDiffuse")
+    previous.inputs["Color"].default_value = (0.2, 0.4, 0.6, 1.0)
+    tree.links.new(tree.nodes.new("ShaderNodeTexNoise").outputs["Color"], previous.inputs["Color"])
+    for _ in range(20):
+        mix = tree.nodes.new("ShaderNodeMixShader")
+        tree.links.new(previous.outputs[0], mix.inputs[1])
+        tree.links.new(previous.outputs[0], mix.inputs[2])
+        previous = mix
+    tree.links.new(previous.outputs[0], output.inputs["Surface"])
+    notes: list[str] = []
+    started = time.perf_counter()
+    r = row(material, notes)
+    assert time.perf_counter() - started < 1.0
+    assert r["kd"] == pytest.approx((0.2, 0.4, 0.6))
+    assert len(notes) == 1 and "ShaderNodeTexNoise" in notes[0]

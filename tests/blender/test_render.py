@@ -10,17 +10,23 @@ import numpy as np
 import pytest
 
 
-@pytest.fixture
-def lit_floor(addon):
-    """A 32x32 top-down orthographic view of a grey Lambert floor under a 100 W point light."""
-    scene = bs.new_scene(size=(32, 32))
+def _floor_under_a_point_light(pixels: int, light_height_m: float):
+    """A top-down orthographic view (4 m across) of a grey Lambert floor under a 100 W point
+    light straight above its centre; one sample per pixel."""
+    scene = bs.new_scene(size=(pixels, pixels))
     bs.add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=4.0)
-    bs.add_light(scene, "POINT", (0, 0, 2), energy=100.0, shadow_soft_size=0.0)
+    bs.add_light(scene, "POINT", (0, 0, light_height_m), energy=100.0, shadow_soft_size=0.0)
     floor = bs.principled("floor", Base_Color=(0.5, 0.5, 0.5, 1), Roughness=1.0,
                           Specular_IOR_Level=0.0)
     bs.add_mesh(scene, "plane", floor, size=20)
     scene.whitted.samples = 1
     return scene
+
+
+@pytest.fixture
+def lit_floor(addon):
+    """32x32 pixels of a grey Lambert floor 2 m under a 100 W point light."""
+    return _floor_under_a_point_light(32, 2.0)
 
 
 def test_render_writes_cycles_lambert_radiance_to_the_exr(lit_floor, tmp_path):
@@ -37,19 +43,23 @@ def test_resolution_percentage_scales_the_image(lit_floor, tmp_path):
     assert bs.render(lit_floor, tmp_path / "half.exr")["rgba"].shape == (16, 16, 4)
 
 
-def test_border_render_fills_only_the_border(lit_floor, tmp_path):
+def test_border_render_fills_only_the_border_with_the_full_renders_pixels(lit_floor, tmp_path):
+    lit_floor.whitted.samples = 4  # several jittered samples: each pixel keeps its own
+    full = bs.render(lit_floor, tmp_path / "full.exr")["rgba"]
     render = lit_floor.render
     render.use_border, render.use_crop_to_border = True, False
     render.border_min_x, render.border_max_x = 0.25, 0.75
-    render.border_min_y, render.border_max_y = 0.0, 0.5
+    render.border_min_y, render.border_max_y = 0.375, 0.875
+    rows, columns = slice(12, 28), slice(8, 24)  # rows bottom-up
     rgba = bs.render(lit_floor, tmp_path / "border.exr")["rgba"]
     inside = np.zeros((32, 32), bool)
-    inside[0:16, 8:24] = True  # rows bottom-up
-    assert np.all(rgba[inside, 3] == 1.0) and np.all(rgba[~inside, 3] == 0.0)
+    inside[rows, columns] = True
+    assert np.all(rgba[inside, 3] == 1.0) and np.all(rgba[~inside] == 0.0)
+    assert np.allclose(rgba[rows, columns], full[rows, columns], rtol=0.0, atol=1e-6)
     render.use_crop_to_border = True
     cropped = bs.render(lit_floor, tmp_path / "cropped.exr")["rgba"]
     assert cropped.shape == (16, 16, 4)
-    assert np.allclose(cropped, rgba[0:16, 8:24], atol=1e-6)
+    assert np.allclose(cropped, full[rows, columns], rtol=0.0, atol=1e-6)
 
 
 def test_film_transparent_leaves_the_background_at_zero_alpha(addon, tmp_path):
@@ -81,14 +91,7 @@ def test_every_instance_of_a_collection_renders(addon, tmp_path):
     scene.render.film_transparent = True
     bs.add_camera(scene, location=(0, 0, 10), type="ORTHO", ortho_scale=12.0)
     cube = bs.add_mesh(scene, "cube", size=1.0)
-    collection = bpy.data.collections.new("cubes")
-    collection.objects.link(cube)
-    scene.collection.objects.unlink(cube)
-    for x in (-4.0, 0.0, 4.0):
-        empty = bpy.data.objects.new(f"copy{x}", None)
-        empty.instance_type, empty.instance_collection = "COLLECTION", collection
-        empty.location.x = x
-        scene.collection.objects.link(empty)
+    bs.instance_collection(scene, cube, [(x, 0.0, 0.0) for x in (-4.0, 0.0, 4.0)])
     alpha = bs.render(scene, tmp_path / "instances.exr")["rgba"][8, :, 3]
     for x in (-4.0, 0.0, 4.0):
         assert alpha[round(24 + x * 4)] == 1.0
@@ -129,19 +132,76 @@ def test_the_active_camera_is_the_one_rendered(addon, tmp_path):
     assert np.all(bs.render(scene, tmp_path / "away.exr")["rgba"][..., 3] == 0.0)
 
 
-def test_cancel_stops_new_tiles_and_keeps_the_finished_ones(lit_floor):
+@pytest.fixture
+def sphere_over_floor(addon):
+    """64x64 pixels (16 px/m) of a red analytic sphere (r 0.5 m, centre 1 m up) over the grey
+    floor, lit from 4 m straight above: its shadow on the floor (r 0.68 m) reaches past its
+    silhouette (r 0.5 m)."""
+    scene = _floor_under_a_point_light(64, 4.0)
+    red = bs.principled("red", Base_Color=(1.0, 0.0, 0.0, 1), Roughness=1.0,
+                        Specular_IOR_Level=0.0)
+    sphere = bs.add_mesh(scene, "uv_sphere", red, radius=0.5, location=(0, 0, 1))
+    sphere.whitted.analytic_sphere = True
+    bs.use_box_filter(scene)
+    return scene, sphere
+
+
+# Pixels (row, column; rows bottom-up) of the sphere-over-floor view.
+SPHERE_CENTRE = (31, 31)  # 0.04 m from the axis: the sphere's top, or the floor under it
+IN_PENUMBRA_RING = (31, 41)  # 0.6 m from the axis: outside the silhouette, inside the shadow
+
+
+def test_camera_invisible_analytic_sphere_is_not_seen_but_casts_its_shadow(sphere_over_floor,
+                                                                          tmp_path):
+    scene, sphere = sphere_over_floor
+    shown = bs.render(scene, tmp_path / "shown.exr")["rgba"]
+    assert shown[SPHERE_CENTRE][0] > 0.1 and shown[SPHERE_CENTRE][1] == 0.0  # red sphere top
+    assert shown[IN_PENUMBRA_RING][0] == 0.0  # its shadow
+    sphere.visible_camera = False
+    hidden = bs.render(scene, tmp_path / "camera_invisible.exr")["rgba"]
+    assert hidden[SPHERE_CENTRE][:3].tolist() == [0.0, 0.0, 0.0]  # the floor, in shadow
+    assert hidden[IN_PENUMBRA_RING][:3].tolist() == [0.0, 0.0, 0.0]
+    assert hidden[SPHERE_CENTRE][3] == 1.0  # the floor is seen there instead
+    assert hidden[31, 60][0] > 0.0  # the floor away from the shadow is lit
+
+
+def test_shadow_invisible_analytic_sphere_is_seen_but_casts_no_shadow(sphere_over_floor,
+                                                                      tmp_path):
+    scene, sphere = sphere_over_floor
+    sphere.visible_shadow = False
+    rgba = bs.render(scene, tmp_path / "shadow_invisible.exr")["rgba"]
+    assert rgba[SPHERE_CENTRE][0] > 0.1 and rgba[SPHERE_CENTRE][1] == 0.0  # red sphere top
+    r_m = math.hypot(0.5 / 16, 9.5 / 16)  # the ring pixel's centre, from the axis
+    distance_m = math.hypot(4.0, r_m)
+    expected = bs.lambert_point(0.5, 100.0, distance_m, cos=4.0 / distance_m)
+    assert rgba[IN_PENUMBRA_RING][0] == pytest.approx(expected, rel=0.01)
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_cancel_stops_new_tiles_and_keeps_the_finished_ones(lit_floor, workers):
     """Esc cannot be pressed headless (test_break is always False in background mode), so
-    the session's tile loop is driven with a should_stop callback that says stop at once."""
+    the session's tile loop is driven with a should_stop callback that says stop once the
+    first tile is written; after that at most one more tile per worker (those already
+    running) may be written."""
     from whitted.engine.session import load_renderer, run_tiles
     from whitted.engine.sync import sync_scene
 
     tracer_scene, settings = sync_scene(bpy.context.evaluated_depsgraph_get())
-    settings.tile_size, settings.threads = 8, 1
+    settings.tile_size, settings.threads = 8, workers
     renderer = load_renderer()(tracer_scene, settings)
     tiles = renderer.tiles()
     written = []
-    done = run_tiles(renderer, tiles, written.append, should_stop=lambda: True)
+    written_when_stopped = []
+
+    def should_stop() -> bool:
+        if written and not written_when_stopped:
+            written_when_stopped.append(len(written))
+        return bool(written_when_stopped)
+
+    done = run_tiles(renderer, tiles, written.append, should_stop=should_stop)
     assert len(tiles) == 16 and 1 <= done < len(tiles) and len(written) == done
+    assert written_when_stopped, "should_stop was never asked after a tile was written"
+    assert done - written_when_stopped[0] <= workers
     assert all(tile.rgba[..., 3].min() == 1.0 for tile in written)
 
 

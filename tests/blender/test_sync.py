@@ -86,14 +86,7 @@ def test_material_index_maps_each_triangle_to_its_slot_material(scene, sync):
 
 def test_instances_share_one_mesh_with_one_matrix_each(scene, sync):
     cube = bs.add_mesh(scene, "cube")
-    collection = bpy.data.collections.new("instanced")
-    collection.objects.link(cube)
-    scene.collection.objects.unlink(cube)
-    for x in (-3.0, 0.0, 3.0):
-        empty = bpy.data.objects.new(f"instance{x}", None)
-        empty.instance_type, empty.instance_collection = "COLLECTION", collection
-        empty.location = (x, 0.0, 0.0)
-        scene.collection.objects.link(empty)
+    bs.instance_collection(scene, cube, [(x, 0.0, 0.0) for x in (-3.0, 0.0, 3.0)])
     linked = bpy.data.objects.new("linked", cube.data)
     linked.location = (0.0, 5.0, 0.0)
     scene.collection.objects.link(linked)
@@ -119,6 +112,20 @@ def test_analytic_sphere_uses_origin_and_scaled_bounding_radius(scene, sync):
     assert tracer_scene.meshes == []
     assert np.allclose(tracer_scene.spheres.centers, [[1, 2, 3]])
     assert tracer_scene.spheres.radii == pytest.approx([1.5], rel=1e-5)
+
+
+def test_ray_visibility_flags_reach_each_analytic_sphere(scene, sync):
+    for x, flags in ((-2.0, (False, True, False, True)), (2.0, (True, False, True, False))):
+        obj = bs.add_mesh(scene, "uv_sphere", radius=0.5, location=(x, 0, 0))
+        obj.whitted.analytic_sphere = True
+        (obj.visible_camera, obj.visible_shadow,
+         obj.visible_glossy, obj.visible_transmission) = flags
+    spheres = sync()[0].spheres
+    order = np.argsort(spheres.centers[:, 0])
+    assert spheres.visible_to_camera[order].tolist() == [False, True]
+    assert spheres.casts_shadows[order].tolist() == [True, False]
+    assert spheres.visible_to_glossy[order].tolist() == [False, True]
+    assert spheres.visible_to_transmission[order].tolist() == [True, False]
 
 
 def test_million_triangle_mesh_syncs_in_about_a_second(scene, sync):

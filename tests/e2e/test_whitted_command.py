@@ -7,19 +7,12 @@ import sys
 from pathlib import Path
 
 import pytest
-from cli_support import ROOT
+from cli_support import ROOT, run_cli_command
 
 
 def whitted(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [str(ROOT / "whitted"), *args],
-        check=False,
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=300,
-        stdin=subprocess.DEVNULL,
-    )
+    """``./whitted ARGS`` in the repository root."""
+    return run_cli_command(*args, cwd=ROOT)
 
 
 def test_unknown_subcommand_prints_usage_and_fails():
