@@ -1,0 +1,152 @@
+"""What accuracy costs in time: error against a converged render for each quality knob.
+
+For each scene one knob at a time is swept from the engine's defaults (anti-aliasing
+samples, shadow samples, maximum depth, minimum contribution); every render is
+timed (wall clock, all cores) and compared with a high-quality reference of the
+same scene (RMSE of linear RGB clipped to [0, 1], i.e. what a display shows: a
+sub-pixel highlight far above 1 would otherwise dominate). Prints a table per scene and writes an SVG plot
+of error against time per knob to ``bench/out/accuracy_cost_<scene>.svg``.
+
+Run: ./whitted bench   (or .venv/bin/python bench/accuracy_cost.py [--percentage P])
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import importlib
+import time
+
+import numpy as np
+from tracer_vs_embree import ROOT, load_addon, tracer_scene
+
+OUT = ROOT / "bench" / "out"
+KNOBS = {
+    "samples": [1, 2, 4, 8, 16],
+    "shadow_samples": [1, 4, 16, 64],
+    "max_depth": [0, 1, 2, 4, 8],
+    "min_contribution": [1e-1, 1e-2, 1e-3, 1e-4],
+}
+REFERENCE = {"samples": 32, "shadow_samples": 64, "max_depth": 12, "min_contribution": 0.0}
+COLORS = {
+    "samples": "#1f77b4",
+    "shadow_samples": "#d62728",
+    "max_depth": "#2ca02c",
+    "min_contribution": "#9467bd",
+}
+
+
+def render(renderer_mod, scene, settings) -> tuple[np.ndarray, float, int]:
+    start = time.perf_counter()
+    renderer = renderer_mod.Renderer(scene, settings)
+    image = renderer.render_image()
+    displayed = np.clip(image.rgba[..., :3].astype(np.float64), 0.0, 1.0)
+    return displayed, time.perf_counter() - start, renderer.stats.total_rays
+
+
+def sweep(renderer_mod, scene, base) -> list[dict]:
+    reference, ref_s, ref_rays = render(renderer_mod, scene, dataclasses.replace(base, **REFERENCE))
+    rows = [{"knob": "reference", "value": "", "seconds": ref_s, "rays": ref_rays, "rmse": 0.0}]
+    for knob, values in KNOBS.items():
+        for value in values:
+            image, seconds, rays = render(
+                renderer_mod, scene, dataclasses.replace(base, **{knob: value})
+            )
+            rmse = float(np.sqrt(np.mean((image - reference) ** 2)))
+            rows.append(
+                {"knob": knob, "value": value, "seconds": seconds, "rays": rays, "rmse": rmse}
+            )
+    return rows
+
+
+def svg_plot(rows: list[dict], title: str) -> str:
+    """Log-log plot of RMSE against seconds, one polyline per knob (no plotting library)."""
+    pts = [r for r in rows if r["knob"] != "reference"]
+    floor = min((r["rmse"] for r in pts if r["rmse"] > 0), default=1e-6) / 2
+    xs = np.log10([r["seconds"] for r in pts])
+    ys = np.log10([max(r["rmse"], floor) for r in pts])
+    x0, x1, y0, y1 = xs.min() - 0.1, xs.max() + 0.1, ys.min() - 0.1, ys.max() + 0.1
+    width, height, pad = 640, 420, 60
+
+    def px(x, y):
+        return (
+            pad + (x - x0) / (x1 - x0) * (width - 2 * pad),
+            height - pad - (y - y0) / (y1 - y0) * (height - 2 * pad),
+        )
+
+    parts = [
+        (
+            f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" '
+            f'font-family="sans-serif" font-size="12">'
+        ),
+        f'<rect width="{width}" height="{height}" fill="white"/>',
+        f'<text x="{width / 2}" y="20" text-anchor="middle" font-size="14">{title}</text>',
+        f'<text x="{width / 2}" y="{height - 15}" text-anchor="middle">render time (s, log)</text>',
+        (
+            f'<text x="15" y="{height / 2}" transform="rotate(-90 15 {height / 2})" '
+            f'text-anchor="middle">RMSE vs reference (log)</text>'
+        ),
+        (
+            f'<rect x="{pad}" y="{pad}" width="{width - 2 * pad}" height="{height - 2 * pad}" '
+            f'fill="none" stroke="#888"/>'
+        ),
+    ]
+    for decade in range(int(np.floor(x0)), int(np.ceil(x1)) + 1):
+        for m in (1, 2, 5):
+            x = decade + np.log10(m)
+            if x0 <= x <= x1:
+                a, _ = px(x, y0)
+                parts.append(
+                    f'<text x="{a:.1f}" y="{height - pad + 15}" text-anchor="middle">'
+                    f"{10**x:g}</text>"
+                )
+    for decade in range(int(np.floor(y0)), int(np.ceil(y1)) + 1):
+        if y0 <= decade <= y1:
+            _, b = px(x0, decade)
+            parts.append(f'<text x="{pad - 5}" y="{b + 4:.1f}" text-anchor="end">1e{decade}</text>')
+    for i, (knob, color) in enumerate(COLORS.items()):
+        sel = [(x, y, r["value"]) for x, y, r in zip(xs, ys, pts, strict=True) if r["knob"] == knob]
+        line = " ".join(f"{px(x, y)[0]:.1f},{px(x, y)[1]:.1f}" for x, y, _ in sel)
+        parts.append(f'<polyline points="{line}" fill="none" stroke="{color}" stroke-width="2"/>')
+        for x, y, value in sel:
+            a, b = px(x, y)
+            parts.append(
+                f'<circle cx="{a:.1f}" cy="{b:.1f}" r="3" fill="{color}"/>'
+                f'<text x="{a + 5:.1f}" y="{b - 5:.1f}" fill="{color}">{value:g}</text>'
+            )
+        parts.append(
+            f'<text x="{width - pad - 130}" y="{pad + 18 + 16 * i}" fill="{color}">{knob}</text>'
+        )
+    parts.append("</svg>")
+    return "\n".join(parts)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--percentage", type=int, default=50, help="resolution percentage")
+    parser.add_argument("--scenes", nargs="*", default=["whitted_1980", "cornell_box"])
+    args = parser.parse_args()
+    addon = load_addon()
+    renderer_mod = importlib.import_module(addon.__name__ + ".engine.tracer.renderer")
+    OUT.mkdir(parents=True, exist_ok=True)
+    for name in args.scenes:
+        scene, base = tracer_scene(addon, ROOT / "sample_blends" / f"{name}.blend", args.percentage)
+        rows = sweep(renderer_mod, scene, base)
+        print(
+            f"\n{name} {base.width}x{base.height}; defaults: samples {base.samples}, shadow "
+            f"samples {base.shadow_samples}, max depth {base.max_depth}, min contribution "
+            f"{base.min_contribution:g}; reference: {REFERENCE}"
+        )
+        print(f"{'knob':<18} {'value':>8} {'seconds':>8} {'rays':>10} {'RMSE':>10}")
+        for r in rows:
+            print(
+                f"{r['knob']:<18} {r['value']!s:>8} {r['seconds']:>8.3f} {r['rays']:>10} "
+                f"{r['rmse']:>10.5f}"
+            )
+        path = OUT / f"accuracy_cost_{name}.svg"
+        path.write_text(svg_plot(rows, f"{name}: error against time, one knob at a time"))
+        print(f"plot: {path.relative_to(ROOT)}")
+
+
+if __name__ == "__main__":
+    main()
