@@ -127,7 +127,7 @@ def main() -> None:
     blend = ROOT / "sample_blends" / "whitted_1980.blend"
     for tile in (32, 64):
         peaks = []
-        for percentage in (50, 100, 200):
+        for percentage in (50, 100, 200, 400):
             scene, settings = tracer_scene(addon, blend, percentage)
             peaks.append(
                 (settings.width, settings.height, peak_memory_mb(addon, scene, settings, tile))
