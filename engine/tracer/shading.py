@@ -121,9 +121,13 @@ def _visibility(
     if hit_index.size == 0:
         return visible
     d = direction[hit_index, sample_index]
-    origin = offset_origin(
-        points.shadow_base[hit_index], points.ng[hit_index], d, points.p_error[hit_index]
-    )
+    # Offset origins depend on the ray only through the side it leaves: compute them per hit.
+    ng, base, error = points.ng, points.shadow_base, points.p_error
+    leaves_above = dot(d, ng[hit_index]) >= 0.0
+    origin = offset_origin(base, ng, ng, error)[hit_index]
+    if not leaves_above.all():
+        below = offset_origin(base, ng, -ng, error)[hit_index]
+        origin = np.where(leaves_above[:, None], origin, below)
     # End just short of the light: distance from the offset origin, shortened.
     target_dist = distance[hit_index, sample_index]
     finite = np.isfinite(target_dist)
