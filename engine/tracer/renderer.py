@@ -21,6 +21,7 @@ from .film import TileResult, resolve
 from .filters import filter_offsets
 from .geometry import bake
 from .integrator import KIND_CAMERA, Integrator, Rays
+from .medium import camera_medium_ior
 from .plan import Plan, make_plan
 from .sampling import sample_2d
 from .scene import Materials, Scene, default_material
@@ -67,6 +68,14 @@ class Renderer:
                 visible["shadow_opaque"] = tri.visible["shadow"] & opaque
                 visible["shadow_transmissive"] = tri.visible["shadow"] & ~opaque
             self.accel = Accelerator(tri.vertices32, visible)
+            given = scene.camera.medium_ior
+            self.camera_medium = (
+                float(given)
+                if given is not None
+                else camera_medium_ior(self.geometry, self.accel, self.materials)
+                if self.plan.refraction
+                else 1.0
+            )
         rot = camera_rotation(scene.camera)
         self.integrator = Integrator(
             self.geometry, self.accel, self.materials, scene.world, settings, self.plan, -rot[:, 2]
@@ -121,7 +130,7 @@ class Renderer:
         slots = self.settings.max_depth + 2 if self.plan.refraction else 2
         media = np.ones((n, slots))
         size = np.ones(n, np.int64)
-        medium = float(self.scene.camera.medium_ior)
+        medium = self.camera_medium
         if medium != 1.0:
             media[:, 1] = medium
             size[:] = 2
