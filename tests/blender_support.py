@@ -8,6 +8,10 @@ from __future__ import annotations
 
 import importlib.util
 import math
+import os
+import subprocess
+import sys
+import textwrap
 from pathlib import Path
 from types import ModuleType
 
@@ -23,6 +27,53 @@ def load_addon() -> ModuleType:
     cli = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(cli)
     return cli.load_addon()
+
+
+INSTALL_AND_RENDER = textwrap.dedent("""
+    import importlib.machinery, os, sys
+    archive, image_path, only_bundled = sys.argv[1], sys.argv[2], sys.argv[3] == "1"
+    if only_bundled:  # find embreex only inside this Blender profile, not in the venv
+        profile = os.path.realpath(os.environ["BLENDER_USER_RESOURCES"]) + os.sep
+        class OnlyInProfile:
+            def find_spec(self, name, path=None, target=None):
+                if name != "embreex":
+                    return None
+                paths = [p for p in sys.path if os.path.realpath(p).startswith(profile)]
+                spec = importlib.machinery.PathFinder.find_spec(name, paths)
+                if spec is None:
+                    raise ModuleNotFoundError("No module named 'embreex'", name="embreex")
+                return spec
+        sys.meta_path.insert(0, OnlyInProfile())
+    import bpy
+    result = bpy.ops.extensions.package_install_files(
+        filepath=archive, repo="user_default", enable_on_install=True)
+    assert result == {"FINISHED"}, result
+    assert "bl_ext.user_default.whitted" in sys.modules
+    scene = bpy.context.scene  # the startup scene: cube, camera, light
+    scene.render.engine = "WHITTED"
+    scene.render.resolution_x = scene.render.resolution_y = 16
+    scene.render.resolution_percentage = 100
+    scene.render.filepath = image_path
+    bpy.ops.render.render(write_still=True)
+    pixels = bpy.data.images.load(image_path).pixels[:]
+    assert max(pixels) > min(pixels), "the render is one flat colour"
+    import embreex
+    print("EMBREEX", embreex.__file__)
+    print("RENDERED")
+""")
+
+
+def install_and_render(archive: Path, profile: Path, only_bundled_embreex: bool = False):
+    """In a fresh Blender (a bpy subprocess whose user profile is ``profile``), install and
+    enable the extension zip ``archive`` with ``package_install_files``, render the startup scene
+    with WHITTED and print ``EMBREEX <embreex.__file__>`` then ``RENDERED``. With
+    ``only_bundled_embreex``, embreex is importable only from inside ``profile`` (the wheels the
+    zip bundles), not from the venv. Returns the finished subprocess, output captured."""
+    env = {**os.environ, "BLENDER_USER_RESOURCES": str(profile)}
+    args = [str(archive), str(profile.parent / f"{profile.name}-render.png"),
+            "1" if only_bundled_embreex else "0"]
+    return subprocess.run([sys.executable, "-c", INSTALL_AND_RENDER, *args], capture_output=True,
+                          text=True, timeout=180, env=env, check=False)
 
 
 def instance_collection(scene, obj, locations) -> None:

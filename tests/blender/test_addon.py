@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 import textwrap
@@ -10,7 +9,7 @@ import zipfile
 from pathlib import Path
 
 import bpy
-from blender_support import ROOT
+from blender_support import ROOT, install_and_render
 
 
 def test_engine_and_settings_are_registered(addon):
@@ -73,20 +72,7 @@ def test_built_extension_installs_enables_and_renders(tmp_path):
     assert build.returncode == 0, build.stdout + build.stderr
     archive = tmp_path / "whitted-0.1.0.zip"
     names = zipfile.ZipFile(archive).namelist()
-    assert "blender_manifest.toml" in names and not any(n.startswith("tests/") for n in names)
-    script = textwrap.dedent(f"""
-        import sys, bpy
-        result = bpy.ops.extensions.package_install_files(
-            filepath={str(archive)!r}, repo="user_default", enable_on_install=True)
-        assert result == {{"FINISHED"}}, result
-        assert "bl_ext.user_default.whitted" in sys.modules
-        scene = bpy.context.scene  # the startup scene: cube, camera, light
-        scene.render.engine = "WHITTED"
-        scene.render.resolution_x = scene.render.resolution_y = 8
-        bpy.ops.render.render()
-        print("RENDERED")
-    """)
-    env = {**os.environ, "BLENDER_USER_RESOURCES": str(tmp_path / "user")}
-    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
-                         timeout=180, env=env, check=False)
+    assert "blender_manifest.toml" in names
+    assert not any(n.startswith(("tests/", "tools/", "wheels/", "dist/")) for n in names), names
+    run = install_and_render(archive, tmp_path / "user")
     assert "RENDERED" in run.stdout, run.stdout + run.stderr

@@ -10,6 +10,8 @@ from pathlib import Path
 import pytest
 from cli_support import HERE, run_cli
 
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # blender_support, in tests/
+
 
 @pytest.fixture
 def cli(tmp_path: Path) -> Callable[..., subprocess.CompletedProcess[str]]:
