@@ -30,6 +30,7 @@ class Closure:
 
     diffuse: np.ndarray = field(default_factory=_zero)  # Lambert albedo
     specular: np.ndarray = field(default_factory=_zero)  # Blinn-Phong highlight reflectance
+    glossy_albedo: np.ndarray = field(default_factory=_zero)  # the highlight lobe's albedo (Ka)
     shininess: float = 1.0  # Blinn-Phong exponent
     mirror: np.ndarray = field(default_factory=_zero)  # mirror reflectance
     opacity: float = 1.0  # the opaque fraction (what the tracer calls alpha)
@@ -49,10 +50,38 @@ def shininess_from_roughness(roughness: float) -> float:
     return float(np.clip(2.0 / alpha2 - 2.0, MIN_SHININESS, MAX_SHININESS))
 
 
+def blinn_phong_albedo(n: float) -> float:
+    """Directional albedo at normal view of the tracer's lobe (n+8)/(8 pi) (N.H)^n:
+    (n+8) [2 (1 - 2^-(n+4)/2)/(n+4) - (1 - 2^-(n+2)/2)/(n+2)], 1.02 to 1.05 (1 as n grows)."""
+    return (n + 8.0) * (2.0 * (1.0 - 2.0 ** (-(n + 4.0) / 2.0)) / (n + 4.0)
+                        - (1.0 - 2.0 ** (-(n + 2.0) / 2.0)) / (n + 2.0))
+
+
+def layer_albedo(f0: np.ndarray, roughness: float) -> np.ndarray:
+    """Albedo of Cycles' Multiscatter GGX reflection with normal-incidence reflectance f0, as
+    the layer both reflects it and takes it from the diffuse below (docs/materials.md):
+
+        Ew  = 1 - 0.6 r^2.2                    white single-scatter albedo (shadowing loss)
+        F   = f0 + (1-f0) 0.023 (1-r) min(1, f0/0.04)     Fresnel averaged over the lobe
+        Fms = F Ew / (1 - F (1-Ew))             Kulla-Conty multiple-scattering Fresnel
+        E   = F (Ew + Fms (1-Ew))
+
+    fitted to Cycles 5.3 renders at the mean of a surface facing the camera and the
+    cosine-weighted hemispherical mean (within 5% of E for f0 in {0.04, 0.08, 0.5, 0.8, 1}).
+    """
+    r = float(np.clip(roughness, 0.0, 1.0))
+    f0 = np.clip(f0, 0.0, 1.0)
+    ew = 1.0 - 0.6 * r**2.2
+    f = f0 + (1.0 - f0) * 0.023 * (1.0 - r) * np.minimum(1.0, f0 / 0.04)
+    fms = f * ew / (1.0 - f * (1.0 - ew))
+    return f * (ew + fms * (1.0 - ew))
+
+
 def glossy(color: np.ndarray, roughness: float) -> Closure:
     """A glossy lobe: a highlight, plus a mirror ray when it is smooth enough."""
     mirror = color if roughness < MIRROR_ROUGHNESS else _zero()
-    return Closure(specular=color, shininess=shininess_from_roughness(roughness), mirror=mirror)
+    return Closure(specular=color, glossy_albedo=color,
+                   shininess=shininess_from_roughness(roughness), mirror=mirror)
 
 
 def principled(base: np.ndarray, metallic: float, roughness: float, ior: float,
@@ -60,16 +89,23 @@ def principled(base: np.ndarray, metallic: float, roughness: float, ior: float,
                specular_level: float = 0.5, specular_tint: np.ndarray | None = None) -> Closure:
     """The Principled BSDF's diffuse, specular and transmission split.
 
-    Kd = c (1-m)(1-t) a; dielectric F0 = ((ior-1)/(ior+1))^2 * 2 * level * tint, metallic
-    F0 = c; the refracted fraction is a t (1-m) and 1 - a passes straight through.
+    Dielectric F0 = ((ior-1)/(ior+1))^2 * 2 * level * tint, metallic F0 = c, each turned into
+    its layer albedo E (:func:`layer_albedo`); Kd = c (1-m)(1-t) a (1 - max E_dielectric) (the
+    layer takes its albedo from the diffuse below, as Cycles does); the highlight's albedo is
+    (E_dielectric (1-m)(1-t) + E_metal m) a and Ks that albedo over the Blinn-Phong lobe's;
+    the mirror keeps F0. The refracted fraction is a t (1-m); 1 - a passes straight through.
     """
     tint = np.ones(3) if specular_tint is None else specular_tint
     m, t, a = (float(np.clip(v, 0.0, 1.0)) for v in (metallic, transmission, alpha))
     f0_dielectric = ((ior - 1.0) / (ior + 1.0)) ** 2 * 2.0 * specular_level * tint
+    e_dielectric = layer_albedo(f0_dielectric, roughness)
     lobe = glossy((f0_dielectric * (1.0 - m) * (1.0 - t) + base * m) * a, roughness)
+    albedo = (e_dielectric * (1.0 - m) * (1.0 - t) + layer_albedo(base, roughness) * m) * a
     return replace(
         lobe,
-        diffuse=base * (1.0 - m) * (1.0 - t) * a,
+        specular=albedo / blinn_phong_albedo(lobe.shininess),
+        glossy_albedo=albedo,
+        diffuse=base * (1.0 - m) * (1.0 - t) * a * (1.0 - float(np.max(e_dielectric))),
         opacity=a * (1.0 - t * (1.0 - m)),
         refract=a * t * (1.0 - m),
         cutout=1.0 - a,
@@ -108,6 +144,7 @@ def add(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> Closure:
     return Closure(
         diffuse=wa * a.diffuse + wb * b.diffuse,
         specular=wa * a.specular + wb * b.specular,
+        glossy_albedo=wa * a.glossy_albedo + wb * b.glossy_albedo,
         shininess=float(shininess),
         mirror=wa * a.mirror + wb * b.mirror,
         opacity=min(1.0, wa * a.opacity + wb * b.opacity),
@@ -124,14 +161,14 @@ def to_row(closure: Closure, name: str) -> dict:
 
     The tracer applies ``alpha`` to Ka, Kd, Kr and Le, so they are stored divided by the
     opacity; it applies the Blinn-Phong highlight Ks unscaled, so Ks is the effective weight.
-    Ambient Ka = (Kd + Ks) / alpha (a uniform world's light on both lobes) unless the lobe
-    traces mirror rays, which see the world themselves.
+    Ambient Ka = (Kd + the highlight lobe's albedo) / alpha (a uniform world's light on both
+    lobes) unless the lobe traces mirror rays, which see the world themselves.
     """
     alpha = float(np.clip(closure.opacity, 0.0, 1.0))
     scale = 1.0 / alpha if alpha > 1e-6 else 0.0
     kd, ks = closure.diffuse * scale, closure.specular
     mirror = np.clip(closure.mirror * scale, 0.0, 1.0)
-    ka = kd + (ks * scale if not mirror.any() else 0.0)
+    ka = kd + (closure.glossy_albedo * scale if not mirror.any() else 0.0)
     refracts = closure.refract >= closure.cutout and closure.refract > 0.0
     return {
         "name": name,

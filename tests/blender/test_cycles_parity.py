@@ -115,3 +115,34 @@ def test_flat_smooth_and_custom_normals_shade_as_in_cycles(addon, tmp_path):
         w, c, mask = whitted[region][..., 0], cycles[region][..., 0], lit[region]
         error = np.abs(w - c)[mask] / c[mask]
         assert mask.sum() > 20 and error.mean() < 0.02, f"{name}: {error.mean():.4f}"
+
+
+# The default Principled BSDF (Base Color 0.8, Specular IOR Level 0.5, Roughness 0.5): the
+# dielectric layer takes its albedo from the diffuse below and adds its own (see
+# docs/materials.md). The old mapping (Kd = c, Ks = Ka_glossy = F0) was 4-5% too bright on both.
+# Tolerances: (mean per-pixel relative error, overall brightness); per pixel, the point light's
+# Blinn-Phong highlight differs in shape from Cycles' GGX one.
+DEFAULT_PRINCIPLED_LIGHTING = {"point light": (0.03, 0.015), "uniform world": (0.015, 0.01)}
+
+
+@pytest.mark.parametrize("lighting", list(DEFAULT_PRINCIPLED_LIGHTING))
+def test_default_principled_brightness_matches_cycles(addon, tmp_path, lighting):
+    scene = bs.new_scene(size=(32, 32))
+    bs.add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=6.0)
+    material = bs.principled("default", Base_Color=(0.8, 0.8, 0.8, 1), Roughness=0.5,
+                             Specular_IOR_Level=0.5)
+    bs.add_mesh(scene, "plane", material, size=40)
+    if lighting == "point light":
+        bs.add_light(scene, "POINT", (0.5, 0.3, 2.0), energy=100.0, shadow_soft_size=0.0)
+    else:
+        background = scene.world.node_tree.nodes["Background"]
+        background.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+        background.inputs["Strength"].default_value = 1.0
+    scene.whitted.samples = 4
+    whitted, cycles = _both(scene, tmp_path, 16 if lighting == "point light" else 64)
+    w, c = whitted[..., :3].mean(axis=2), cycles[..., :3].mean(axis=2)
+    error = np.abs(w - c) / c
+    per_pixel, overall = DEFAULT_PRINCIPLED_LIGHTING[lighting]
+    assert error.mean() < per_pixel, f"{lighting}: mean relative error {error.mean():.4f}"
+    bias = w.sum() / c.sum() - 1.0
+    assert abs(bias) < overall, f"{lighting}: overall brightness off by {bias:+.4f}"

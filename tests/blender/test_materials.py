@@ -27,6 +27,18 @@ def _nodes(name: str):
     return material, tree, tree.nodes["Material Output"]
 
 
+def _layer(f0: float, roughness: float) -> tuple[float, float]:
+    """(albedo E of the Principled reflection layer, the Blinn-Phong Ks giving that albedo)."""
+    from whitted.engine.sync.closures import (
+        blinn_phong_albedo,
+        layer_albedo,
+        shininess_from_roughness,
+    )
+
+    e = float(layer_albedo(f0, roughness))
+    return e, e / blinn_phong_albedo(shininess_from_roughness(roughness))
+
+
 def test_principled_diffuse_is_base_color_without_metal_or_transmission(addon, row):
     r = row(bs.principled(Base_Color=(0.5, 0.25, 1.0, 1), Roughness=1.0,
                           Specular_IOR_Level=0.0))
@@ -36,9 +48,14 @@ def test_principled_diffuse_is_base_color_without_metal_or_transmission(addon, r
 
 
 def test_principled_dielectric_highlight_follows_ior_and_roughness(addon, row):
-    r = row(bs.principled(Roughness=0.5, IOR=1.5))
+    r = row(bs.principled(Base_Color=(0.8, 0.8, 0.8, 1), Roughness=0.5, IOR=1.5))
     f0 = ((1.5 - 1) / (1.5 + 1)) ** 2  # Specular IOR Level 0.5 leaves F0 unscaled
-    assert r["ks"] == pytest.approx((f0,) * 3)
+    e, ks = _layer(f0, 0.5)
+    assert 0.04 < e < 0.05  # Cycles 5.3: 0.038 facing the camera, 0.054 averaged over a sphere
+    assert r["ks"] == pytest.approx((ks,) * 3)
+    # The layer takes its albedo from the diffuse below; a uniform world sees both.
+    assert r["kd"] == pytest.approx((0.8 * (1 - e),) * 3)
+    assert r["ka"] == pytest.approx((0.8 * (1 - e) + e,) * 3)
     alpha = 0.5**2
     assert r["shininess"] == pytest.approx(2 / alpha**2 - 2)
 
@@ -52,7 +69,10 @@ def test_smooth_metal_is_a_tinted_mirror_without_diffuse(addon, row):
 
 def test_rough_metal_has_no_mirror_ray(addon, row):
     r = row(bs.principled(Metallic=1.0, Roughness=0.6))
-    assert r["mirror"] == (0.0, 0.0, 0.0) and r["ks"] == pytest.approx((0.8,) * 3)
+    e, ks = _layer(0.8, 0.6)
+    assert 0.7 < e < 0.8  # multiple scattering does not make up all of GGX's shadowing loss
+    assert r["mirror"] == (0.0, 0.0, 0.0) and r["ks"] == pytest.approx((ks,) * 3)
+    assert r["kd"] == pytest.approx((0, 0, 0)) and r["ka"] == pytest.approx((e,) * 3)
 
 
 def test_principled_transmission_refracts_with_exact_fresnel(addon, row):
@@ -61,9 +81,11 @@ def test_principled_transmission_refracts_with_exact_fresnel(addon, row):
     r = row(bs.principled(Transmission_Weight=1.0, IOR=1.45))
     assert r["alpha"] == 0.0 and r["ior"] == pytest.approx(1.45)
     assert r["fresnel"] == FresnelMode.EXACT
-    half = row(bs.principled(Base_Color=(0.4, 0.4, 0.4, 1), Transmission_Weight=0.5))
+    half = row(bs.principled(Base_Color=(0.4, 0.4, 0.4, 1), Transmission_Weight=0.5,
+                             Roughness=0.5, IOR=1.5))
     assert half["alpha"] == pytest.approx(0.5)
-    assert half["kd"] == pytest.approx((0.4,) * 3)  # 0.4 * 0.5 effective, divided by alpha
+    e, _ = _layer(0.04, 0.5)  # 0.4 (1 - E) * 0.5 effective, divided by alpha
+    assert half["kd"] == pytest.approx((0.4 * (1 - e),) * 3)
 
 
 def test_principled_alpha_is_a_straight_through_cutout(addon, row):
@@ -124,18 +146,20 @@ def test_unknown_shader_is_the_viewport_colour_with_a_note(addon, row):
     node = tree.nodes.new("ShaderNodeBsdfToon")
     tree.links.new(node.outputs[0], output.inputs["Surface"])
     notes: list[str] = []
-    r = row(material, notes)
-    assert r["kd"] == pytest.approx((0.1, 0.2, 0.3))
+    r = row(material, notes)  # a Principled BSDF with the viewport roughness, IOR 1.5
+    e, _ = _layer(0.04 * 2 * material.specular_intensity, material.roughness)
+    assert r["kd"] == pytest.approx((0.1 * (1 - e), 0.2 * (1 - e), 0.3 * (1 - e)))
     assert any("ShaderNodeBsdfToon" in note for note in notes)
 
 
 def test_texture_input_is_approximated_by_the_socket_value(addon, row):
-    material = bs.principled("textured", Base_Color=(0.3, 0.3, 0.3, 1))
+    material = bs.principled("textured", Base_Color=(0.3, 0.3, 0.3, 1), Roughness=0.5, IOR=1.5)
     tree = material.node_tree
     texture = tree.nodes.new("ShaderNodeTexNoise")
     tree.links.new(texture.outputs["Color"], tree.nodes["Principled BSDF"].inputs["Base Color"])
     notes: list[str] = []
-    assert row(material, notes)["kd"] == pytest.approx((0.3,) * 3)
+    e, _ = _layer(0.04, 0.5)
+    assert row(material, notes)["kd"] == pytest.approx((0.3 * (1 - e),) * 3)
     assert any("ShaderNodeTexNoise" in note for note in notes)
 
 
@@ -207,7 +231,7 @@ def test_principled_alpha_scales_the_highlight_once(addon, row):
     f0 = ((ior - 1) / (ior + 1)) ** 2 * 2 * 0.5  # Specular IOR Level 0.5, white tint
     r = row(material)
     assert r["alpha"] == pytest.approx(0.25)
-    assert r["ks"] == pytest.approx((0.25 * f0,) * 3)
+    assert r["ks"] == pytest.approx((0.25 * _layer(f0, 0.5)[1],) * 3)
 
 
 def test_highlight_of_glossy_mixed_with_transparent_is_its_effective_weight(addon, row):
