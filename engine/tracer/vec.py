@@ -1,8 +1,8 @@
 """Elementwise vector helpers on (n, 3) arrays.
 
-No BLAS and no reductions across rows, so a ray's result never depends on how
-many other rays share its batch: this is what keeps images bit-identical
-across tile sizes and thread counts.
+Written out per component (no BLAS, no reductions), so a ray's result never
+depends on how many other rays share its batch: this is what keeps images
+bit-identical across tile sizes and thread counts.
 """
 
 from __future__ import annotations
@@ -11,12 +11,8 @@ import numpy as np
 
 
 def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise dot product over the last axis, e.g. (n, 3) x (n, 3) -> (n,).
-
-    ``einsum`` computes each row on its own (checked: the same bits for any
-    batch size) and is twice as fast as three products and two sums.
-    """
-    return np.einsum("...i,...i->...", a, b)
+    """Row-wise dot product over the last axis, e.g. (n, 3) x (n, 3) -> (n,)."""
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
