@@ -102,6 +102,12 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("-f", "--frame", type=int, help="frame to compare")
     compare.add_argument("--cycles-samples", type=int, help="Cycles samples per pixel")
     compare.add_argument("--cycles-bounces", type=int, help="Cycles bounces (0 = direct light)")
+    compare.add_argument(
+        "--cycles-whitted-paths",
+        action="store_true",
+        help="limit Cycles to the light paths a Whitted tracer follows: direct light, mirror "
+        "and refraction bounces up to Whitted's max depth, no diffuse bounces, no caustics",
+    )
     compare.set_defaults(start=None, end=None)
     return parser
 
@@ -324,6 +330,20 @@ def save_pixels(bpy: Any, pixels: np.ndarray, path: str) -> None:
     bpy.data.images.remove(image)
 
 
+def whitted_light_paths(scene) -> None:
+    """Cycles settings that follow only the paths Whitted traces, for a like-for-like error."""
+    depth = int(scene.whitted.max_depth)
+    cycles = scene.cycles
+    cycles.max_bounces = depth
+    cycles.diffuse_bounces = 0
+    cycles.glossy_bounces = depth
+    cycles.transmission_bounces = depth
+    cycles.transparent_max_bounces = depth
+    cycles.volume_bounces = 0
+    cycles.caustics_reflective = False
+    cycles.caustics_refractive = False
+
+
 def compare(args: argparse.Namespace) -> str:
     """``whitted compare``: the same frame with Whitted and Cycles, errors and times."""
     if args.output:
@@ -333,6 +353,8 @@ def compare(args: argparse.Namespace) -> str:
         set_setting(scene.cycles, "samples", args.cycles_samples, "cycles-samples")
     if args.cycles_bounces is not None:
         set_setting(scene.cycles, "max_bounces", args.cycles_bounces, "cycles-bounces")
+    if args.cycles_whitted_paths:
+        whitted_light_paths(scene)
     scene.cycles.device = "CPU"
     compare_module = importlib.import_module(f"{ADDON_NAME}.engine.compare")
     with tempfile.TemporaryDirectory() as tmp:

@@ -11,11 +11,13 @@ contribution threshold or past the depth limit.
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 
 import numpy as np
 
 from .accel import NO_HIT, Accelerator
+from .errors import RenderAborted
 from .geometry import SceneGeometry
 from .optics import fresnel_exact, fresnel_schlick, reflect, refract, refraction_cosine
 from .plan import Plan
@@ -136,14 +138,24 @@ class Integrator:
         )
 
     def run(
-        self, rays: Rays, pixel: np.ndarray, sample_index: np.ndarray, stats: Stats
+        self,
+        rays: Rays,
+        pixel: np.ndarray,
+        sample_index: np.ndarray,
+        stats: Stats,
+        abort: threading.Event | None = None,
     ) -> SampleBuffers:
-        """Trace camera ``rays`` (one per sample) to the depth limit."""
+        """Trace camera ``rays`` (one per sample) to the depth limit.
+
+        Raises :class:`RenderAborted` between bounces once ``abort`` is set.
+        """
         s = len(rays)
         buf = SampleBuffers(np.zeros((s, 3)), np.zeros(s), np.full(s, np.nan), np.zeros((s, 3)))
         depth = 0
         live: Rays | None = rays
         while live is not None and len(live):
+            if abort is not None and abort.is_set():
+                raise RenderAborted
             for k, name in enumerate(KIND_NAMES):
                 stats.rays[name] += int(np.count_nonzero(live.kinds == k))
             live = self._bounce(live, depth, buf, pixel, sample_index, stats)

@@ -8,6 +8,7 @@ samples, so the image is bit-identical for any tile size or worker count.
 from __future__ import annotations
 
 import os
+import threading
 import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
@@ -17,6 +18,7 @@ import numpy as np
 
 from .accel import Accelerator
 from .camera import camera_rays, camera_rotation
+from .errors import RenderAborted
 from .film import TileResult, resolve
 from .filters import filter_offsets
 from .geometry import bake
@@ -57,6 +59,7 @@ class Renderer:
         self.scene = scene
         self.settings = settings
         self.stats = Stats()
+        self._abort = threading.Event()  # set when a render is cancelled
         with self.stats.timed("build", wall=True):
             self.geometry = bake(scene)
             self.materials = _with_fallback(scene.materials)
@@ -117,7 +120,7 @@ class Renderer:
                 self.scene.camera, s, px + 0.5 + ox, py + 0.5 + oy
             )
             rays = self._camera_batch(origins, directions, far)
-        buf = self.integrator.run(rays, pixel, sample, tile_stats)
+        buf = self.integrator.run(rays, pixel, sample, tile_stats, self._abort)
         with tile_stats.timed("film"):
             rgba, depth, normal = resolve(buf, w, h, spp, self.scene.world.camera_sees_background)
         tile_stats.add_seconds("tile", time.perf_counter() - start)
@@ -156,10 +159,12 @@ class Renderer:
 
         ``should_stop`` is polled from the caller's thread at least every
         ``STOP_POLL_S`` seconds; once it returns true, tiles not yet started are
-        cancelled and only the running ones (at most one per worker) finish and
-        are yielded. The wall-clock ``trace`` time excludes the time the caller
-        spends with each tile (writing it to Blender, say).
+        cancelled and running ones stop at their next bounce without a result,
+        so only finished tiles are yielded. The wall-clock ``trace`` time
+        excludes the time the caller spends with each tile (writing it to
+        Blender, say).
         """
+        self._abort.clear()
         pending = list(self.tiles() if tiles is None else tiles)
         pending.reverse()
         workers = int(self.settings.threads) or os.cpu_count() or 1
@@ -167,7 +172,8 @@ class Renderer:
         with ThreadPoolExecutor(max_workers=workers) as pool:
             running: set = set()
             while pending or running:
-                if pending and should_stop is not None and should_stop():
+                if not self._abort.is_set() and should_stop is not None and should_stop():
+                    self._abort.set()
                     pending.clear()
                     running = {future for future in running if not future.cancel()}
                 while pending and len(running) < workers + 1:  # one queued: no worker idles
@@ -176,7 +182,10 @@ class Renderer:
                     break
                 done, running = wait(running, timeout=STOP_POLL_S, return_when=FIRST_COMPLETED)
                 for future in done:
-                    result = future.result()
+                    try:
+                        result = future.result()
+                    except RenderAborted:
+                        continue
                     self.stats.add_seconds("trace", time.perf_counter() - clock, wall=True)
                     yield result
                     clock = time.perf_counter()

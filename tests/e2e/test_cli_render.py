@@ -159,3 +159,28 @@ def test_compare_prints_errors_and_times_and_writes_a_difference_image(tmp_path)
     assert set(report["errors"]) == {"rmse", "mean_abs_error", "mean_rel_error", "lit_fraction"}
     assert report["cycles"]["samples"] == 4
     assert read_image(tmp_path / "diff.png").shape[:2] == (24, 32)
+
+
+def test_compare_with_whitted_light_paths_sees_the_mirror_and_glass_cycles_traces(tmp_path):
+    """Cycles limited to direct light renders the mirror and glass spheres black; limited to
+    Whitted's paths (mirror and refraction bounces, no diffuse bounces) it agrees far better."""
+
+    def mean_rel_error(*options: str) -> float:
+        rendered(
+            run_cli_command(
+                "compare",
+                WHITTED_1980,
+                *FAST,
+                "--cycles-samples",
+                "16",
+                *options,
+                "--stats",
+                "c.json",
+                cwd=tmp_path,
+            )
+        )
+        return json.loads((tmp_path / "c.json").read_text())["errors"]["mean_rel_error"]
+
+    direct_only = mean_rel_error("--cycles-bounces", "0")
+    whitted_paths = mean_rel_error("--cycles-whitted-paths")
+    assert whitted_paths < 0.5 * direct_only
