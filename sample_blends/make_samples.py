@@ -181,7 +181,7 @@ def save(name: str) -> None:
 
 def whitted_1980() -> None:
     """Whitted's 1980 picture: checkerboard floor, a glass sphere before a mirror sphere."""
-    new_scene((0.15, 0.35, 0.8))
+    new_scene((0.04, 0.1, 0.3))
     red, yellow = material("Red", (0.8, 0.05, 0.02)), material("Yellow", (0.85, 0.75, 0.05))
     checkerboard("Floor", 12, 12.0, red, yellow)
     for obj in (
