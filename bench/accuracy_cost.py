@@ -2,7 +2,7 @@
 
 For each scene one knob at a time is swept from the engine's defaults (anti-aliasing
 samples, shadow samples, maximum depth, minimum contribution); every render is
-timed (wall clock, all cores) and compared with a high-quality reference of the
+timed (wall clock, all cores, building the scene's BVH included) and compared with a high-quality reference of the
 same scene (RMSE of linear RGB clipped to [0, 1], i.e. what a display shows: a
 sub-pixel highlight far above 1 would otherwise dominate). Prints a table per scene and writes an SVG plot
 of error against time per knob to ``bench/out/accuracy_cost_<scene>.svg``.

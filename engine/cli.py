@@ -101,8 +101,9 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("-o", "--output", help="write the absolute difference image here")
     compare.add_argument("-f", "--frame", type=int, help="frame to compare")
     compare.add_argument("--cycles-samples", type=int, help="Cycles samples per pixel")
-    compare.add_argument("--cycles-bounces", type=int, help="Cycles bounces (0 = direct light)")
-    compare.add_argument(
+    paths = compare.add_mutually_exclusive_group()
+    paths.add_argument("--cycles-bounces", type=int, help="Cycles bounces (0 = direct light)")
+    paths.add_argument(
         "--cycles-whitted-paths",
         action="store_true",
         help="limit Cycles to the light paths a Whitted tracer follows: direct light, mirror "

@@ -55,7 +55,8 @@ def run_tiles(renderer: Renderer, tiles: list[Tile], write: Callable[[TileResult
 
     ``should_stop`` (the engine's ``test_break``) goes to the renderer, which polls it from
     this thread while tiles run; once it says True no new tile starts, the queued ones are
-    cancelled and the ones already running (at most one per worker) finish and are written.
+    cancelled and the ones already running stop at their next bounce and are dropped, so
+    only finished tiles are written.
     ``on_tile(done, total)`` follows each write. Returns the number of tiles written.
     """
     done = 0

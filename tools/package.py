@@ -49,7 +49,7 @@ def wheel_platform(wheel: Path) -> str | None:
     """The Blender platform of a wheel file name (``...-manylinux_2_28_x86_64.whl`` ->
     ``linux-x64``), or None for a platform this add-on does not ship."""
     for tag in wheel.name.removesuffix(".whl").split("-")[-1].split("."):
-        if "linux" in tag and tag.endswith("x86_64"):
+        if tag.startswith("manylinux") and tag.endswith("x86_64"):
             return "linux-x64"
         if tag.startswith("macosx_") and tag.endswith(("_arm64", "_x86_64")):
             return "macos-arm64" if tag.endswith("_arm64") else "macos-x64"
@@ -107,14 +107,16 @@ def staged_manifest(text: str, platforms: list[str], wheels: list[Path]) -> str:
     return text
 
 
-def stage(platforms: list[str], wheels: list[Path], dest: Path) -> Path:
-    """A copy of the add-on in ``dest`` (without dot-files, ./wheels and ./dist), its wheels
-    in ``dest/wheels`` and its manifest listing them."""
+def stage(platforms: list[str], wheels: list[Path], dest: Path, output_dir: Path) -> Path:
+    """A copy of the add-on in ``dest`` (without dot-files, ./wheels, ./dist, the output
+    folder and any zip), its wheels in ``dest/wheels`` and its manifest listing them."""
+    skip_dirs = {(ROOT / "wheels").resolve(), (ROOT / "dist").resolve(), output_dir.resolve()}
 
     def ignore(directory: str, names: list[str]) -> set[str]:
-        top = Path(directory) == ROOT
-        return {name for name in names if name == "__pycache__"
-                or (top and (name.startswith(".") or name in ("wheels", "dist")))}
+        here = Path(directory).resolve()
+        return {name for name in names if name == "__pycache__" or name.endswith(".zip")
+                or (here / name).resolve() in skip_dirs
+                or (here == ROOT.resolve() and name.startswith("."))}
 
     shutil.copytree(ROOT, dest, ignore=ignore)
     (dest / "wheels").mkdir()
@@ -139,12 +141,14 @@ def build(source: Path, output_dir: Path, platforms: list[str]) -> list[Path]:
     """Runs ``blender_ext.py build --split-platforms`` on ``source``; the zips it wrote."""
     manifest = tomllib.loads((source / MANIFEST).read_text())
     output_dir.mkdir(parents=True, exist_ok=True)
+    zips = [output_dir / f"{manifest['id']}-{manifest['version']}-{p.replace('-', '_')}.zip"
+            for p in platforms]
+    for stale in zips:  # a zip left by an earlier run must not pass for this one
+        stale.unlink(missing_ok=True)
     run = subprocess.run(
         [sys.executable, str(extension_builder()), "build", "--source-dir", str(source),
          "--output-dir", str(output_dir), "--split-platforms"],
         capture_output=True, text=True, check=False)
-    zips = [output_dir / f"{manifest['id']}-{manifest['version']}-{p.replace('-', '_')}.zip"
-            for p in platforms]
     if run.returncode != 0 or not all(path.is_file() for path in zips):
         raise PackageError(f"blender_ext.py build failed:\n{run.stdout}{run.stderr}".rstrip())
     return zips
@@ -154,7 +158,7 @@ def package(platforms: list[str], output_dir: Path = DIST, cache: Path = WHEEL_C
     """One zip per platform in ``output_dir`` with the embreex wheels bundled; their paths."""
     wheels = fetch_wheels(platforms, cache)
     with tempfile.TemporaryDirectory(prefix="whitted-package-") as temp:
-        source = stage(platforms, wheels, Path(temp) / "whitted")
+        source = stage(platforms, wheels, Path(temp) / "whitted", output_dir)
         return build(source, output_dir, platforms)
 
 

@@ -52,7 +52,7 @@ def shininess_from_roughness(roughness: float) -> float:
 
 def blinn_phong_albedo(n: float) -> float:
     """Directional albedo at normal view of the tracer's lobe (n+8)/(8 pi) (N.H)^n:
-    (n+8) [2 (1 - 2^-(n+4)/2)/(n+4) - (1 - 2^-(n+2)/2)/(n+2)], 1.02 to 1.05 (1 as n grows)."""
+    (n+8) [2 (1 - 2^-(n+4)/2)/(n+4) - (1 - 2^-(n+2)/2)/(n+2)], at most 1.075 (n = 8), 1 as n grows."""
     return (n + 8.0) * (2.0 * (1.0 - 2.0 ** (-(n + 4.0) / 2.0)) / (n + 4.0)
                         - (1.0 - 2.0 ** (-(n + 2.0) / 2.0)) / (n + 2.0))
 

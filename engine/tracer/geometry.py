@@ -11,6 +11,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .errors import SceneError
 from .scene import Light, Scene
 from .validate import ValidationReport, check_scene, degenerate_mask, triangle_mask
 from .vec import apply_linear, apply_point, cross, dot, normalize
@@ -53,7 +54,7 @@ class SceneGeometry:
     origin: np.ndarray  # world position of the camera, the re-centring offset (float64)
     triangles: Triangles
     spheres: SphereTable
-    lights: list[Light]  # camera-relative
+    lights: list[Light]  # camera-relative, only those that emit
     report: ValidationReport
 
 
@@ -70,6 +71,8 @@ def bake(scene: Scene) -> SceneGeometry:
     spheres = _bake_spheres(scene, origin, n_mat, fallback_material, report)
     lights = []
     for light in scene.lights:
+        if not np.any(np.asarray(light.color, np.float64) * float(light.power_w) != 0.0):
+            continue  # a light animated to zero power costs no rays
         m = np.asarray(light.matrix, np.float64).copy()
         m[:3, 3] -= origin
         lights.append(replace(light, matrix=m))
@@ -147,7 +150,9 @@ def _normal_matrix(m3: np.ndarray) -> np.ndarray:
     """``|det| * inverse-transpose`` of a 3x3 (its cofactors, sign-corrected).
 
     Maps outward normals to outward normals like the inverse transpose, but
-    stays finite for a zero-scale instance (whose triangles are dropped anyway).
+    stays finite for a zero-scale instance: scaled to zero on one axis, the
+    faces that survive get the limit normal along that axis; on two or three
+    axes every triangle is degenerate and dropped.
     """
     a, b, c = m3[:, 0], m3[:, 1], m3[:, 2]
     cofactors = np.stack([np.cross(b, c), np.cross(c, a), np.cross(a, b)], axis=1)
@@ -202,10 +207,14 @@ def _bake_spheres(scene: Scene, origin, n_mat, fallback_material, report) -> Sph
         "reflection": s.visible_to_glossy,
         "refraction": s.visible_to_transmission,
     }
-    visible = {
-        kind: (np.ones(ok.shape[0], bool) if f is None else np.asarray(f, bool).reshape(-1))[ok]
-        for kind, f in flags.items()
-    }
+    visible = {}
+    for kind, flag in flags.items():
+        mask = np.ones(ok.shape[0], bool) if flag is None else np.asarray(flag, bool).reshape(-1)
+        if mask.shape[0] != ok.shape[0]:
+            raise SceneError(
+                f"{mask.shape[0]} {kind} visibility flags for {ok.shape[0]} analytic spheres"
+            )
+        visible[kind] = mask[ok]
     return SphereTable(centers[ok] - origin, radii[ok], mat, visible)
 
 

@@ -47,7 +47,9 @@ class Rays:
     kinds: np.ndarray  # (n,) int8 KIND_* per ray
     origin_sphere: np.ndarray  # (n,) int64, -1 if the ray does not start on a sphere
     media: np.ndarray  # (n, K) stack of indices of refraction, bottom = outermost
-    media_size: np.ndarray  # (n,) int64 entries used (>= 1)
+    # (n,) int64 nesting depth (>= 1); may exceed K, when the innermost entries are not kept
+    # and the deepest kept one stands in for them until the ray climbs back out
+    media_size: np.ndarray
     see_through: np.ndarray  # (n,) bool
 
     def __len__(self) -> int:
@@ -122,6 +124,7 @@ class Integrator:
         settings: RenderSettings,
         plan: Plan,
         camera_forward: np.ndarray,
+        abort: threading.Event,
     ) -> None:
         self.geo = geometry
         self.accel = accel
@@ -133,8 +136,9 @@ class Integrator:
         self.background = np.asarray(world.background, np.float64)
         self.ambient = np.asarray(world.ambient, np.float64)
         transparent = plan.transparent_shadows
+        self.abort = abort  # set when the render is cancelled
         self.shadows = (
-            ShadowTester(geometry, accel, materials, transparent) if plan.shadows else None
+            ShadowTester(geometry, accel, materials, transparent, abort) if plan.shadows else None
         )
 
     def run(
@@ -143,18 +147,18 @@ class Integrator:
         pixel: np.ndarray,
         sample_index: np.ndarray,
         stats: Stats,
-        abort: threading.Event | None = None,
     ) -> SampleBuffers:
         """Trace camera ``rays`` (one per sample) to the depth limit.
 
-        Raises :class:`RenderAborted` between bounces once ``abort`` is set.
+        Raises :class:`RenderAborted` between bounces (and between shadow batches)
+        once the render's abort event is set.
         """
         s = len(rays)
         buf = SampleBuffers(np.zeros((s, 3)), np.zeros(s), np.full(s, np.nan), np.zeros((s, 3)))
         depth = 0
         live: Rays | None = rays
         while live is not None and len(live):
-            if abort is not None and abort.is_set():
+            if self.abort.is_set():
                 raise RenderAborted
             for k, name in enumerate(KIND_NAMES):
                 stats.rays[name] += int(np.count_nonzero(live.kinds == k))
@@ -288,8 +292,10 @@ class Integrator:
         ior = self.mat.ior[mat]
         n = len(r)
         index = np.arange(n)
-        top = r.media[index, r.media_size - 1]
-        below = np.where(r.media_size >= 2, r.media[index, np.maximum(r.media_size - 2, 0)], 1.0)
+        slots = r.media.shape[1]
+        top = r.media[index, np.minimum(r.media_size, slots) - 1]
+        below_slot = np.clip(r.media_size - 1, 1, slots) - 1
+        below = np.where(r.media_size >= 2, r.media[index, below_slot], 1.0)
         n_v = np.where(entering, top, ior)
         n_t = np.where(entering, ior, below)
         eta = n_v / n_t
@@ -350,9 +356,9 @@ class Integrator:
             push, ior = medium
             slots = media.shape[1]
             rows = np.arange(keep.size)
-            can_push = push & (size < slots)
-            media[rows[can_push], size[can_push]] = ior[can_push]
-            size = np.where(can_push, size + 1, np.where(push, size, np.maximum(size - 1, 1)))
+            stored = push & (size < slots)
+            media[rows[stored], size[stored]] = ior[stored]
+            size = np.where(push, size + 1, np.maximum(size - 1, 1))
         return Rays(
             origin,
             direction,

@@ -23,7 +23,6 @@ from .film import TileResult, resolve
 from .filters import filter_offsets
 from .geometry import bake
 from .integrator import KIND_CAMERA, Integrator, Rays
-from .medium import camera_medium_ior
 from .plan import Plan, make_plan
 from .sampling import sample_2d
 from .scene import Materials, Scene, default_material
@@ -32,6 +31,7 @@ from .stats import Stats
 from .validate import ValidationReport
 
 STOP_POLL_S = 0.1  # how often a running render asks whether to stop
+MAX_NESTED_MEDIA = 8  # dielectrics inside dielectrics tracked exactly per ray
 
 
 @dataclass
@@ -71,17 +71,16 @@ class Renderer:
                 visible["shadow_opaque"] = tri.visible["shadow"] & opaque
                 visible["shadow_transmissive"] = tri.visible["shadow"] & ~opaque
             self.accel = Accelerator(tri.vertices32, visible)
-            given = scene.camera.medium_ior
-            self.camera_medium = (
-                float(given)
-                if given is not None
-                else camera_medium_ior(self.geometry, self.accel, self.materials)
-                if self.plan.refraction
-                else 1.0
-            )
         rot = camera_rotation(scene.camera)
         self.integrator = Integrator(
-            self.geometry, self.accel, self.materials, scene.world, settings, self.plan, -rot[:, 2]
+            self.geometry,
+            self.accel,
+            self.materials,
+            scene.world,
+            settings,
+            self.plan,
+            -rot[:, 2],
+            self._abort,
         )
 
     @property
@@ -120,7 +119,7 @@ class Renderer:
                 self.scene.camera, s, px + 0.5 + ox, py + 0.5 + oy
             )
             rays = self._camera_batch(origins, directions, far)
-        buf = self.integrator.run(rays, pixel, sample, tile_stats, self._abort)
+        buf = self.integrator.run(rays, pixel, sample, tile_stats)
         with tile_stats.timed("film"):
             rgba, depth, normal = resolve(buf, w, h, spp, self.scene.world.camera_sees_background)
         tile_stats.add_seconds("tile", time.perf_counter() - start)
@@ -129,11 +128,11 @@ class Renderer:
 
     def _camera_batch(self, origins: np.ndarray, directions: np.ndarray, far: np.ndarray) -> Rays:
         n = origins.shape[0]
-        # One slot per possible entry into a medium, plus the world and the camera's medium.
-        slots = self.settings.max_depth + 2 if self.plan.refraction else 2
+        # Nested media kept per ray (deeper nesting reuses the innermost kept entry).
+        slots = min(self.settings.max_depth, MAX_NESTED_MEDIA) + 2 if self.plan.refraction else 2
         media = np.ones((n, slots))
         size = np.ones(n, np.int64)
-        medium = self.camera_medium
+        medium = float(self.scene.camera.medium_ior)
         if medium != 1.0:
             media[:, 1] = medium
             size[:] = 2
@@ -157,10 +156,11 @@ class Renderer:
     ) -> Iterator[TileResult]:
         """Yield tiles in the caller's thread as workers finish them.
 
-        ``should_stop`` is polled from the caller's thread at least every
-        ``STOP_POLL_S`` seconds; once it returns true, tiles not yet started are
-        cancelled and running ones stop at their next bounce without a result,
-        so only finished tiles are yielded. The wall-clock ``trace`` time
+        ``should_stop`` is polled from the caller's thread every ``STOP_POLL_S``
+        seconds while it waits for tiles; once it returns true, tiles not yet
+        started are cancelled and running ones stop at their next bounce or
+        shadow batch without a result, so only finished tiles are yielded. A
+        caller that stops iterating early stops the running tiles the same way. The wall-clock ``trace`` time
         excludes the time the caller spends with each tile (writing it to
         Blender, say).
         """
@@ -169,8 +169,9 @@ class Renderer:
         pending.reverse()
         workers = int(self.settings.threads) or os.cpu_count() or 1
         clock = time.perf_counter()
-        with ThreadPoolExecutor(max_workers=workers) as pool:
-            running: set = set()
+        pool = ThreadPoolExecutor(max_workers=workers)
+        running: set = set()
+        try:
             while pending or running:
                 if not self._abort.is_set() and should_stop is not None and should_stop():
                     self._abort.set()
@@ -189,6 +190,10 @@ class Renderer:
                     self.stats.add_seconds("trace", time.perf_counter() - clock, wall=True)
                     yield result
                     clock = time.perf_counter()
+        finally:
+            if running:  # left early (the caller stopped iterating, or an error): stop the rest
+                self._abort.set()
+            pool.shutdown(wait=True, cancel_futures=True)
         self.stats.add_seconds("trace", time.perf_counter() - clock, wall=True)
 
     def render_image(self) -> Image:

@@ -213,7 +213,7 @@ class Camera:
     shift_y: float = 0.0
     clip_start: float = 0.1
     clip_end: float = 1000.0
-    medium_ior: float | None = None  # index of refraction at the camera; None = detect
+    medium_ior: float = 1.0  # index of refraction of the medium the camera sits in
 
 
 @dataclass

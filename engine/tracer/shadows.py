@@ -11,9 +11,12 @@ leaves open walk through the transmissive ones.
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 
 from .accel import NO_HIT, Accelerator
+from .errors import RenderAborted
 from .geometry import SceneGeometry
 from .optics import fresnel_exact, fresnel_schlick, refraction_cosine
 from .scene import FresnelMode, Materials
@@ -28,8 +31,14 @@ MAX_SHADOW_CROSSINGS = 16  # surfaces a transparent shadow ray may pass
 
 class ShadowTester:
     def __init__(
-        self, geo: SceneGeometry, accel: Accelerator, materials: Materials, transparent: bool
+        self,
+        geo: SceneGeometry,
+        accel: Accelerator,
+        materials: Materials,
+        transparent: bool,
+        abort: threading.Event,
     ) -> None:
+        self.abort = abort  # set when the render is cancelled: stop before the next batch
         self.geo = geo
         self.accel = accel
         self.mat = materials
@@ -48,7 +57,12 @@ class ShadowTester:
         origin_sphere: np.ndarray,
         stats: Stats,
     ) -> np.ndarray:
-        """Fraction (n,) of light arriving through the segments; counts rays in ``stats``."""
+        """Fraction (n,) of light arriving through the segments; counts rays in ``stats``.
+
+        Raises :class:`RenderAborted` when the render has been cancelled.
+        """
+        if self.abort.is_set():
+            raise RenderAborted
         stats.rays["shadow"] += int(origins.shape[0])
         with stats.timed("shadow"):
             if not self.transparent:

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import threading
-
 import numpy as np
 import pytest
 import scenes
@@ -41,10 +39,25 @@ def test_cancelling_keeps_finished_tiles_and_they_equal_a_full_render(threads):
 
 def test_a_running_tile_stops_at_its_next_bounce_once_aborted():
     renderer = showcase_renderer()
-    aborted = threading.Event()
-    aborted.set()
-    rays = renderer._camera_batch(np.zeros((4, 3)), np.tile([0.0, 0.0, -1.0], (4, 1)), np.ones(4))
+    renderer.integrator.abort.set()  # what a cancel sets while tiles are running
     with pytest.raises(RenderAborted):
-        renderer.integrator.run(
-            rays, np.zeros(4, np.uint64), np.zeros(4, np.uint64), renderer.stats, aborted
-        )
+        renderer.render_tile((0, 0, 8, 8))
+
+
+def test_leaving_the_tile_loop_early_stops_the_tiles_still_running():
+    renderer = showcase_renderer(threads=2)
+    tiles = renderer.render_tiles()
+    next(tiles)
+    tiles.close()
+    assert renderer.integrator.abort.is_set()
+    assert renderer.stats.rays["camera"] < 40 * 30 * 2
+
+
+def test_a_light_with_zero_power_casts_no_shadow_rays():
+    sc = scenes.showcase_scene(soft=False)
+    for light in sc.lights:
+        light.power_w = 0.0
+    renderer = Renderer(sc, settings(16, 12))
+    renderer.render_image()
+    assert renderer.stats.rays["shadow"] == 0
+    assert "shadow rays: off" in renderer.plan.summary()
