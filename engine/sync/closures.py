@@ -78,10 +78,12 @@ def layer_albedo(f0: np.ndarray, roughness: float) -> np.ndarray:
 
 
 def glossy(color: np.ndarray, roughness: float) -> Closure:
-    """A glossy lobe: a highlight, plus a mirror ray when it is smooth enough."""
+    """A glossy lobe of albedo ``color``: a highlight (Ks = color over the Blinn-Phong lobe's
+    own albedo, so the lobe reflects ``color``), plus a mirror ray when it is smooth enough."""
     mirror = color if roughness < MIRROR_ROUGHNESS else _zero()
-    return Closure(specular=color, glossy_albedo=color,
-                   shininess=shininess_from_roughness(roughness), mirror=mirror)
+    n = shininess_from_roughness(roughness)
+    return Closure(specular=color / blinn_phong_albedo(n), glossy_albedo=color, shininess=n,
+                   mirror=mirror)
 
 
 def principled(base: np.ndarray, metallic: float, roughness: float, ior: float,
@@ -99,12 +101,13 @@ def principled(base: np.ndarray, metallic: float, roughness: float, ior: float,
     m, t, a = (float(np.clip(v, 0.0, 1.0)) for v in (metallic, transmission, alpha))
     f0_dielectric = ((ior - 1.0) / (ior + 1.0)) ** 2 * 2.0 * specular_level * tint
     e_dielectric = layer_albedo(f0_dielectric, roughness)
-    lobe = glossy((f0_dielectric * (1.0 - m) * (1.0 - t) + base * m) * a, roughness)
     albedo = (e_dielectric * (1.0 - m) * (1.0 - t) + layer_albedo(base, roughness) * m) * a
+    lobe = glossy(albedo, roughness)
     return replace(
         lobe,
-        specular=albedo / blinn_phong_albedo(lobe.shininess),
-        glossy_albedo=albedo,
+        mirror=(f0_dielectric * (1.0 - m) * (1.0 - t) + base * m) * a
+        if roughness < MIRROR_ROUGHNESS
+        else _zero(),
         diffuse=base * (1.0 - m) * (1.0 - t) * a * (1.0 - float(np.max(e_dielectric))),
         opacity=a * (1.0 - t * (1.0 - m)),
         refract=a * t * (1.0 - m),

@@ -215,13 +215,21 @@ def _mix(name: str, first: str, second: str, factor: float, **first_inputs):
     return material
 
 
+def _lobe_albedo(roughness: float) -> float:
+    """Albedo of the tracer's Blinn-Phong lobe for a roughness (Ks is the effective albedo
+    divided by it, for Glossy and Principled alike)."""
+    from whitted.engine.sync.closures import blinn_phong_albedo, shininess_from_roughness
+
+    return blinn_phong_albedo(shininess_from_roughness(roughness))
+
+
 @pytest.mark.parametrize(("factor", "ks"), [(0.5, 0.4), (0.9, 0.08)])
 def test_highlight_of_glossy_mixed_with_glass_is_its_effective_weight(addon, row, factor, ks):
     # The tracer does not scale the highlight by alpha, so Ks is not divided by the opacity.
     r = row(_mix(f"glossy glass {factor}", "ShaderNodeBsdfGlossy", "ShaderNodeBsdfGlass", factor,
                  Color=(0.8, 0.8, 0.8, 1.0), Roughness=0.5))
     assert r["alpha"] == pytest.approx(1.0 - factor)
-    assert r["ks"] == pytest.approx((ks,) * 3)
+    assert r["ks"] == pytest.approx((ks / _lobe_albedo(0.5),) * 3)
     assert r["mirror"] == (0.0, 0.0, 0.0)
 
 
@@ -238,7 +246,7 @@ def test_highlight_of_glossy_mixed_with_transparent_is_its_effective_weight(addo
     r = row(_mix("glossy transparent", "ShaderNodeBsdfGlossy", "ShaderNodeBsdfTransparent", 0.75,
                  Color=(0.6, 0.6, 0.6, 1.0), Roughness=0.5))
     assert r["alpha"] == pytest.approx(0.25) and r["ior"] == 1.0
-    assert r["ks"] == pytest.approx((0.25 * 0.6,) * 3)
+    assert r["ks"] == pytest.approx((0.25 * 0.6 / _lobe_albedo(0.5),) * 3)
     assert r["ka"] == pytest.approx((0.6,) * 3)  # alpha * Ka = the effective 0.15 under the world
 
 
