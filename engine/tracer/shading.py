@@ -117,10 +117,11 @@ def _visibility(
     """(n, k) fraction of each light sample reaching the point; only ``lit`` samples cast rays."""
     n, k = lit.shape
     visible = np.zeros((n, k))
-    hit_index, sample_index = np.nonzero(lit)
-    if hit_index.size == 0:
+    flat = np.flatnonzero(lit)  # 1-D indices into the (n, k) samples: cheaper than 2-D
+    if flat.size == 0:
         return visible
-    d = direction[hit_index, sample_index]
+    hit_index = flat // k
+    d = direction.reshape(-1, 3)[flat]
     # Offset origins depend on the ray only through the side it leaves: compute them per hit.
     ng, base, error = points.ng, points.shadow_base, points.p_error
     leaves_above = dot(d, ng[hit_index]) >= 0.0
@@ -129,17 +130,19 @@ def _visibility(
         below = offset_origin(base, ng, -ng, error)[hit_index]
         origin = np.where(leaves_above[:, None], origin, below)
     # End just short of the light: distance from the offset origin, shortened.
-    target_dist = distance[hit_index, sample_index]
+    target_dist = distance.reshape(-1)[flat]
     finite = np.isfinite(target_dist)
-    target = points.p[hit_index] + d * np.where(finite, target_dist, 0.0)[:, None]
-    to_target = target - origin
-    reach = np.sqrt(dot(to_target, to_target))
-    d = np.where(finite[:, None], normalize(to_target, fallback=d), d)
-    tfar = np.where(finite, reach * (1.0 - SHADOW_EPSILON), np.inf)
+    if finite.any():
+        to_target = points.p[hit_index] - origin + d * np.where(finite, target_dist, 0.0)[:, None]
+        reach = np.sqrt(dot(to_target, to_target))
+        d = np.where(finite[:, None], normalize(to_target, fallback=d), d)
+        tfar = np.where(finite, reach * (1.0 - SHADOW_EPSILON), np.inf)
+    else:  # a sun: the light is at infinity, the direction needs no correction
+        tfar = target_dist
     sphere = points.sphere[hit_index]
     result = np.zeros(hit_index.size)
     for start in range(0, hit_index.size, SHADOW_BATCH):
         part = slice(start, start + SHADOW_BATCH)
         result[part] = shadows.transmittance(origin[part], d[part], tfar[part], sphere[part], stats)
-    visible[hit_index, sample_index] = result
+    visible.reshape(-1)[flat] = result
     return visible
