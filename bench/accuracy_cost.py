@@ -1,11 +1,13 @@
 """What accuracy costs in time: error against a converged render for each quality knob.
 
 For each scene one knob at a time is swept from the engine's defaults (anti-aliasing
-samples, shadow samples, maximum depth, minimum contribution); every render is
-timed (wall clock, all cores, building the scene's BVH included) and compared with a high-quality reference of the
-same scene (RMSE of linear RGB clipped to [0, 1], i.e. what a display shows: a
-sub-pixel highlight far above 1 would otherwise dominate). Prints a table per scene and writes an SVG plot
-of error against time per knob to ``bench/out/accuracy_cost_<scene>.svg``.
+samples, shadow samples, maximum depth, minimum contribution, and the adaptive
+threshold at 16 samples; adaptive anti-aliasing is off for the other sweeps). Every
+render is timed (wall clock, all cores, building the scene's BVH included) and compared
+with a high-quality reference of the same scene by the RMSE of linear RGB clipped to
+[0, 1], i.e. what a display shows: a sub-pixel highlight far above 1 would otherwise
+dominate. Prints a table per scene and writes an SVG plot of error against time per
+knob to ``bench/out/accuracy_cost_<scene>.svg``.
 
 Run: ./whitted bench   (or .venv/bin/python bench/accuracy_cost.py [--percentage P])
 """
@@ -26,9 +28,18 @@ KNOBS = {
     "shadow_samples": [1, 4, 16, 64],
     "max_depth": [0, 1, 2, 4, 8],
     "min_contribution": [1e-1, 1e-2, 1e-3, 1e-4],
+    "adaptive_threshold": [0.1, 0.03, 0.01, 0.003, 0.0],
 }
-REFERENCE = {"samples": 32, "shadow_samples": 64, "max_depth": 12, "min_contribution": 0.0}
+KNOB_BASE = {"adaptive_threshold": {"samples": 16}}  # adaptive needs more than 4 samples
+REFERENCE = {
+    "samples": 32,
+    "shadow_samples": 64,
+    "max_depth": 12,
+    "min_contribution": 0.0,
+    "adaptive_threshold": 0.0,
+}
 COLORS = {
+    "adaptive_threshold": "#ff7f0e",
     "samples": "#1f77b4",
     "shadow_samples": "#d62728",
     "max_depth": "#2ca02c",
@@ -45,13 +56,13 @@ def render(renderer_mod, scene, settings) -> tuple[np.ndarray, float, int]:
 
 
 def sweep(renderer_mod, scene, base) -> list[dict]:
+    base = dataclasses.replace(base, adaptive_threshold=0.0)
     reference, ref_s, ref_rays = render(renderer_mod, scene, dataclasses.replace(base, **REFERENCE))
     rows = [{"knob": "reference", "value": "", "seconds": ref_s, "rays": ref_rays, "rmse": 0.0}]
     for knob, values in KNOBS.items():
         for value in values:
-            image, seconds, rays = render(
-                renderer_mod, scene, dataclasses.replace(base, **{knob: value})
-            )
+            settings = dataclasses.replace(base, **KNOB_BASE.get(knob, {}), **{knob: value})
+            image, seconds, rays = render(renderer_mod, scene, settings)
             rmse = float(np.sqrt(np.mean((image - reference) ** 2)))
             rows.append(
                 {"knob": knob, "value": value, "seconds": seconds, "rays": rays, "rmse": rmse}

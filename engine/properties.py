@@ -35,6 +35,13 @@ class WhittedSceneSettings(bpy.types.PropertyGroup):
         name="Samples", description="Anti-aliasing samples per pixel", default=4, min=1, max=4096,
         soft_max=64,
     )
+    adaptive_threshold: FloatProperty(
+        name="Adaptive Threshold",
+        description="Pixels whose first 4 samples differ by less than this (displayed colour, "
+        "0-1) from each other and from their neighbours stop there; 0 takes every sample "
+        "everywhere",
+        default=0.03, min=0.0, max=1.0, precision=3,
+    )
     max_depth: IntProperty(
         name="Max Depth",
         description="Reflection and refraction bounces after the camera ray",

@@ -18,6 +18,7 @@ class RENDER_PT_whitted_sampling(WhittedPanel, bpy.types.Panel):
         settings = context.scene.whitted
         col = layout.column(align=True)
         col.prop(settings, "samples")
+        col.prop(settings, "adaptive_threshold")
         col.prop(settings, "shadow_samples")
         layout.prop(settings, "seed")
 

@@ -47,6 +47,7 @@ def sync_render_settings(scene, is_preview: bool = False) -> RenderSettings:
         pixel_aspect_x=float(render.pixel_aspect_x),
         pixel_aspect_y=float(render.pixel_aspect_y),
         samples=int(whitted.samples),
+        adaptive_threshold=float(whitted.adaptive_threshold),
         max_depth=int(whitted.max_depth),
         min_contribution=float(whitted.min_contribution),
         shadow_samples=int(whitted.shadow_samples),

@@ -1,6 +1,7 @@
 """Samples to pixels: every sample has weight one (the filter was importance
 sampled when the camera rays were made), so a pixel is the mean of its own
-samples and tiles never share pixels."""
+samples and tiles never share pixels. With adaptive anti-aliasing a pixel
+takes its remaining samples only when its first ones disagree."""
 
 from __future__ import annotations
 
@@ -34,34 +35,83 @@ class TileResult:
         return self.y1 - self.y0
 
 
-def resolve(
-    buf: SampleBuffers, width: int, height: int, spp: int, opaque_film: bool
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Average ``spp`` consecutive samples per pixel into (h, w, ...) float32 buffers."""
-    n_pix = width * height
-    rad = buf.radiance.reshape(n_pix, spp, 3)
-    transp = buf.transparency.reshape(n_pix, spp)
-    depth = buf.depth.reshape(n_pix, spp)
-    normal = buf.normal.reshape(n_pix, spp, 3)
-    rgb = np.zeros((n_pix, 3))
-    clear = np.zeros(n_pix)
-    depth_sum = np.zeros(n_pix)
-    depth_count = np.zeros(n_pix)
-    normal_sum = np.zeros((n_pix, 3))
-    for j in range(spp):  # a fixed summation order per pixel: identical for any tiling
-        rgb += rad[:, j]
-        clear += transp[:, j]
+@dataclass
+class PixelSums:
+    """Per-pixel sums over the samples taken so far, float64."""
+
+    rgb: np.ndarray  # (p, 3) radiance
+    clear: np.ndarray  # (p,) see-through weight that reached the background
+    depth: np.ndarray  # (p,) sum of first-hit depths
+    hits: np.ndarray  # (p,) samples whose camera ray hit something
+    normal: np.ndarray  # (p, 3)
+    count: np.ndarray  # (p,) samples taken
+
+    def take(self, rows: np.ndarray) -> PixelSums:
+        """The sums of the pixels ``rows`` only."""
+        return PixelSums(
+            self.rgb[rows],
+            self.clear[rows],
+            self.depth[rows],
+            self.hits[rows],
+            self.normal[rows],
+            self.count[rows],
+        )
+
+    def add(self, rows: np.ndarray, other: PixelSums) -> None:
+        """Add ``other`` (sums for the pixels ``rows``) into these sums."""
+        for name in ("rgb", "clear", "depth", "hits", "normal", "count"):
+            getattr(self, name)[rows] += getattr(other, name)
+
+
+def accumulate(buf: SampleBuffers, n_pixels: int, spp: int) -> PixelSums:
+    """Sum ``spp`` consecutive samples per pixel, in a fixed order (identical for any tiling)."""
+    rad = buf.radiance.reshape(n_pixels, spp, 3)
+    transp = buf.transparency.reshape(n_pixels, spp)
+    depth = buf.depth.reshape(n_pixels, spp)
+    normal = buf.normal.reshape(n_pixels, spp, 3)
+    sums = PixelSums(
+        np.zeros((n_pixels, 3)),
+        np.zeros(n_pixels),
+        np.zeros(n_pixels),
+        np.zeros(n_pixels),
+        np.zeros((n_pixels, 3)),
+        np.full(n_pixels, float(spp)),
+    )
+    for j in range(spp):
+        sums.rgb += rad[:, j]
+        sums.clear += transp[:, j]
         hit = np.isfinite(depth[:, j])
-        depth_sum += np.where(hit, depth[:, j], 0.0)
-        depth_count += hit
-        normal_sum += normal[:, j]
-    rgb /= spp
-    alpha = np.ones(n_pix) if opaque_film else np.clip(1.0 - clear / spp, 0.0, 1.0)
+        sums.depth += np.where(hit, depth[:, j], 0.0)
+        sums.hits += hit
+        sums.normal += normal[:, j]
+    return sums
+
+
+def displayed_range(buf: SampleBuffers, n_pixels: int, spp: int) -> np.ndarray:
+    """(p,) largest spread between a pixel's samples, in display terms.
+
+    Radiance is clipped to [0, 1] per channel (what a display can show) and the
+    see-through weight counts as a fourth channel, so edges against a
+    transparent film are refined too.
+    """
+    rgb = np.clip(buf.radiance.reshape(n_pixels, spp, 3), 0.0, 1.0)
+    clear = buf.transparency.reshape(n_pixels, spp, 1)
+    values = np.concatenate([rgb, clear], axis=2)
+    return (values.max(axis=1) - values.min(axis=1)).max(axis=1)
+
+
+def finish(
+    sums: PixelSums, width: int, height: int, opaque_film: bool
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pixel means as (h, w, ...) float32 buffers: RGBA, depth and normal."""
+    count = sums.count
+    rgb = sums.rgb / count[:, None]
+    alpha = np.ones_like(count) if opaque_film else np.clip(1.0 - sums.clear / count, 0.0, 1.0)
     rgba = np.concatenate([rgb, alpha[:, None]], axis=1)
-    z = np.where(depth_count > 0, depth_sum / np.maximum(depth_count, 1), BACKGROUND_DEPTH)
+    z = np.where(sums.hits > 0, sums.depth / np.maximum(sums.hits, 1), BACKGROUND_DEPTH)
     shape = (height, width)
     return (
         rgba.reshape(*shape, 4).astype(np.float32),
         z.reshape(shape).astype(np.float32),
-        (normal_sum / spp).reshape(*shape, 3).astype(np.float32),
+        (sums.normal / count[:, None]).reshape(*shape, 3).astype(np.float32),
     )

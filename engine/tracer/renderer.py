@@ -19,10 +19,10 @@ import numpy as np
 from .accel import Accelerator
 from .camera import camera_rays, camera_rotation
 from .errors import RenderAborted
-from .film import TileResult, resolve
+from .film import PixelSums, TileResult, accumulate, displayed_range, finish
 from .filters import filter_offsets
 from .geometry import bake
-from .integrator import KIND_CAMERA, Integrator, Rays
+from .integrator import KIND_CAMERA, Integrator, Rays, SampleBuffers
 from .plan import Plan, make_plan
 from .sampling import sample_2d
 from .scene import Materials, Scene, default_material
@@ -31,6 +31,7 @@ from .stats import Stats
 from .validate import ValidationReport
 
 STOP_POLL_S = 0.1  # how often a running render asks whether to stop
+ADAPTIVE_FIRST = 4  # samples every pixel takes before adaptive anti-aliasing decides
 MAX_NESTED_MEDIA = 8  # dielectrics inside dielectrics tracked exactly per ray
 
 
@@ -98,33 +99,93 @@ class Renderer:
         ]
 
     def render_tile(self, tile: tuple[int, int, int, int]) -> TileResult:
+        """Render one tile (x0, y0, x1, y1), end-exclusive, rows from the bottom.
+
+        With ``adaptive_threshold > 0`` every pixel first takes ``ADAPTIVE_FIRST``
+        samples, and so does a one-pixel ring around the tile; a pixel takes the
+        rest of its samples when they spread by more than the threshold (displayed
+        colour or coverage) or when its mean differs that much from a neighbour's
+        (an edge its own first samples missed). The ring is traced by both tiles
+        it borders, so the decision does not depend on the tiling.
+        """
         x0, y0, x1, y1 = tile
         s = self.settings
         spp = max(1, int(s.samples))
         w, h = x1 - x0, y1 - y0
         start = time.perf_counter()
         tile_stats = Stats()
-        with tile_stats.timed("camera"):
+        if s.adaptive_threshold > 0.0 and spp > ADAPTIVE_FIRST:
+            sums = self._adaptive_sums(tile, spp, tile_stats)
+        else:
             xs, ys = np.meshgrid(np.arange(x0, x1), np.arange(y0, y1))
-            px = np.repeat(xs.reshape(-1), spp)
-            py = np.repeat(ys.reshape(-1), spp)
-            pixel = (py.astype(np.int64) * s.width + px).astype(np.uint64)
-            sample = np.tile(np.arange(spp, dtype=np.uint64), w * h)
+            buf = self._trace_samples(xs.reshape(-1), ys.reshape(-1), 0, spp, spp, tile_stats)
+            with tile_stats.timed("film"):
+                sums = accumulate(buf, w * h, spp)
+        with tile_stats.timed("film"):
+            rgba, depth, normal = finish(sums, w, h, self.scene.world.camera_sees_background)
+        tile_stats.add_seconds("tile", time.perf_counter() - start)
+        self.stats.merge(tile_stats)
+        return TileResult(x0, y0, x1, y1, rgba, depth, normal)
+
+    def _adaptive_sums(self, tile: tuple[int, int, int, int], spp: int, stats: Stats) -> PixelSums:
+        x0, y0, x1, y1 = tile
+        s = self.settings
+        first = ADAPTIVE_FIRST
+        # The tile and a one-pixel ring around it, inside the image.
+        rx0, ry0 = max(x0 - 1, 0), max(y0 - 1, 0)
+        rx1, ry1 = min(x1 + 1, s.width), min(y1 + 1, s.height)
+        rw, rh = rx1 - rx0, ry1 - ry0
+        xs, ys = np.meshgrid(np.arange(rx0, rx1), np.arange(ry0, ry1))
+        px, py = xs.reshape(-1), ys.reshape(-1)
+        buf = self._trace_samples(px, py, 0, first, spp, stats)
+        with stats.timed("film"):
+            ring = accumulate(buf, rw * rh, first)
+            spread = displayed_range(buf, rw * rh, first).reshape(rh, rw)
+            mean = np.clip(ring.rgb / first, 0.0, 1.0).reshape(rh, rw, 3)
+            step = np.zeros((rh, rw))
+            for a, b in (
+                ((slice(1, None),), (slice(None, -1),)),
+                ((slice(None), slice(1, None)), (slice(None), slice(None, -1))),
+            ):
+                jump = np.abs(mean[a] - mean[b]).max(axis=-1)
+                step[a] = np.maximum(step[a], jump)
+                step[b] = np.maximum(step[b], jump)
+            inside = (slice(y0 - ry0, y1 - ry0), slice(x0 - rx0, x1 - rx0))
+            refine = (np.maximum(spread, step) > s.adaptive_threshold)[inside].reshape(-1)
+            keep = np.zeros((rh, rw), bool)
+            keep[inside] = True
+            sums = ring.take(np.flatnonzero(keep.reshape(-1)))
+        rows = np.flatnonzero(refine)
+        if rows.size:
+            w = x1 - x0
+            more = self._trace_samples(x0 + rows % w, y0 + rows // w, first, spp, spp, stats)
+            with stats.timed("film"):
+                sums.add(rows, accumulate(more, rows.size, spp - first))
+        return sums
+
+    def _trace_samples(
+        self, px: np.ndarray, py: np.ndarray, begin: int, end: int, spp: int, stats: Stats
+    ) -> SampleBuffers:
+        """Samples ``begin..end-1`` of pixels (px, py), consecutive per pixel.
+
+        ``spp`` is the pixel's full sample count: one sample goes through the pixel
+        centre, several are spread by the pixel filter.
+        """
+        s = self.settings
+        n = end - begin
+        with stats.timed("camera"):
+            x = np.repeat(px, n)
+            y = np.repeat(py, n)
+            pixel = (y.astype(np.int64) * s.width + x).astype(np.uint64)
+            sample = np.tile(np.arange(begin, end, dtype=np.uint64), px.shape[0])
             if spp > 1:
                 fu, fv = sample_2d(pixel, sample, 0, s.seed)
                 ox, oy = filter_offsets(fu, fv, s.pixel_filter, s.filter_width_px)
             else:
-                ox = oy = np.zeros(px.shape[0])
-            origins, directions, far = camera_rays(
-                self.scene.camera, s, px + 0.5 + ox, py + 0.5 + oy
-            )
+                ox = oy = np.zeros(x.shape[0])
+            origins, directions, far = camera_rays(self.scene.camera, s, x + 0.5 + ox, y + 0.5 + oy)
             rays = self._camera_batch(origins, directions, far)
-        buf = self.integrator.run(rays, pixel, sample, tile_stats)
-        with tile_stats.timed("film"):
-            rgba, depth, normal = resolve(buf, w, h, spp, self.scene.world.camera_sees_background)
-        tile_stats.add_seconds("tile", time.perf_counter() - start)
-        self.stats.merge(tile_stats)
-        return TileResult(x0, y0, x1, y1, rgba, depth, normal)
+        return self.integrator.run(rays, pixel, sample, stats)
 
     def _camera_batch(self, origins: np.ndarray, directions: np.ndarray, far: np.ndarray) -> Rays:
         n = origins.shape[0]

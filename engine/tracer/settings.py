@@ -24,7 +24,10 @@ class RenderSettings:
     height: int = 480
     pixel_aspect_x: float = 1.0
     pixel_aspect_y: float = 1.0
-    samples: int = 4  # anti-aliasing samples per pixel
+    samples: int = 4  # anti-aliasing samples per pixel (at most, when adaptive)
+    # Adaptive anti-aliasing: pixels whose first samples differ by less than this
+    # (displayed colour in [0, 1], or coverage) stop there; 0 = every pixel takes all.
+    adaptive_threshold: float = 0.0
     max_depth: int = 8  # camera ray = depth 0; reflection/refraction add one
     min_contribution: float = 1e-3  # rays whose weight falls below this end
     shadow_samples: int = 16  # per soft light per hit; hard lights take one

@@ -218,3 +218,13 @@ def test_material_previews_take_few_samples_and_a_low_depth(scene, addon):
     settings = sync_render_settings(scene, is_preview=True)
     assert (settings.samples, settings.max_depth) == (PREVIEW["samples"], PREVIEW["max_depth"])
     assert settings.region is None
+
+
+def test_quality_knobs_reach_the_tracer_settings(scene, sync):
+    knobs = scene.whitted
+    knobs.samples, knobs.adaptive_threshold, knobs.shadow_samples = 16, 0.05, 8
+    knobs.max_depth, knobs.min_contribution = 3, 0.02
+    settings = sync()[1]
+    assert (settings.samples, settings.shadow_samples, settings.max_depth) == (16, 8, 3)
+    assert settings.adaptive_threshold == pytest.approx(0.05)
+    assert settings.min_contribution == pytest.approx(0.02)
