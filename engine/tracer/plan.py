@@ -11,6 +11,8 @@ from .lights import sample_count
 from .scene import FresnelMode, Materials
 from .settings import RenderSettings
 
+ADAPTIVE_FIRST_SAMPLES = 4  # samples every pixel takes before adaptive anti-aliasing decides
+
 
 @dataclass
 class Plan:
@@ -65,8 +67,17 @@ def make_plan(geometry: SceneGeometry, materials: Materials, settings: RenderSet
         f"soft shadows: {soft} light(s) with size take {settings.shadow_samples} samples"
         if soft
         else "soft shadows: off, no light has a size",
-        f"anti-aliasing: {settings.samples} samples per pixel"
-        if settings.samples > 1
-        else "anti-aliasing: off, one ray through each pixel centre",
+        _antialiasing(settings),
     ]
     return Plan(reflection, refraction, shadows, transparent, soft, settings.samples > 1, reasons)
+
+
+def _antialiasing(settings: RenderSettings) -> str:
+    if settings.samples <= 1:
+        return "anti-aliasing: off, one ray through each pixel centre"
+    if settings.adaptive_threshold > 0.0 and settings.samples > ADAPTIVE_FIRST_SAMPLES:
+        return (
+            f"anti-aliasing: {ADAPTIVE_FIRST_SAMPLES} samples per pixel, up to "
+            f"{settings.samples} where pixels differ by more than {settings.adaptive_threshold:g}"
+        )
+    return f"anti-aliasing: {settings.samples} samples per pixel"

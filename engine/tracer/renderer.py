@@ -23,7 +23,7 @@ from .film import PixelSums, TileResult, accumulate, displayed_range, finish
 from .filters import filter_offsets
 from .geometry import bake
 from .integrator import KIND_CAMERA, Integrator, Rays, SampleBuffers
-from .plan import Plan, make_plan
+from .plan import ADAPTIVE_FIRST_SAMPLES, Plan, make_plan
 from .sampling import sample_2d
 from .scene import Materials, Scene, default_material
 from .settings import RenderSettings
@@ -31,7 +31,6 @@ from .stats import Stats
 from .validate import ValidationReport
 
 STOP_POLL_S = 0.1  # how often a running render asks whether to stop
-ADAPTIVE_FIRST = 4  # samples every pixel takes before adaptive anti-aliasing decides
 MAX_NESTED_MEDIA = 8  # dielectrics inside dielectrics tracked exactly per ray
 
 
@@ -101,7 +100,7 @@ class Renderer:
     def render_tile(self, tile: tuple[int, int, int, int]) -> TileResult:
         """Render one tile (x0, y0, x1, y1), end-exclusive, rows from the bottom.
 
-        With ``adaptive_threshold > 0`` every pixel first takes ``ADAPTIVE_FIRST``
+        With ``adaptive_threshold > 0`` every pixel first takes ``ADAPTIVE_FIRST_SAMPLES``
         samples, and so does a one-pixel ring around the tile; a pixel takes the
         rest of its samples when they spread by more than the threshold (displayed
         colour or coverage) or when its mean differs that much from a neighbour's
@@ -114,7 +113,7 @@ class Renderer:
         w, h = x1 - x0, y1 - y0
         start = time.perf_counter()
         tile_stats = Stats()
-        if s.adaptive_threshold > 0.0 and spp > ADAPTIVE_FIRST:
+        if s.adaptive_threshold > 0.0 and spp > ADAPTIVE_FIRST_SAMPLES:
             sums = self._adaptive_sums(tile, spp, tile_stats)
         else:
             xs, ys = np.meshgrid(np.arange(x0, x1), np.arange(y0, y1))
@@ -130,7 +129,7 @@ class Renderer:
     def _adaptive_sums(self, tile: tuple[int, int, int, int], spp: int, stats: Stats) -> PixelSums:
         x0, y0, x1, y1 = tile
         s = self.settings
-        first = ADAPTIVE_FIRST
+        first = ADAPTIVE_FIRST_SAMPLES
         # The tile and a one-pixel ring around it, inside the image.
         rx0, ry0 = max(x0 - 1, 0), max(y0 - 1, 0)
         rx1, ry1 = min(x1 + 1, s.width), min(y1 + 1, s.height)

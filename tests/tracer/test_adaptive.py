@@ -7,7 +7,7 @@ import pytest
 import scenes
 from scenes import box_mesh, diffuse, grid_plane, materials, ortho_down, render, settings, sun_light
 
-from engine.tracer.renderer import ADAPTIVE_FIRST
+from engine.tracer.plan import ADAPTIVE_FIRST_SAMPLES as ADAPTIVE_FIRST
 
 SPP = 16
 
