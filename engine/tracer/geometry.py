@@ -7,12 +7,14 @@ origin float32 keeps its precision where the rays are.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+import threading
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from .errors import SceneError
 from .scene import Light, Scene
+from .spheres import SphereSet
 from .validate import ValidationReport, check_scene, degenerate_mask, triangle_mask
 from .vec import apply_linear, apply_point, cross, dot, normalize
 
@@ -40,10 +42,21 @@ class SphereTable:
     radii: np.ndarray  # (s,)
     material_ids: np.ndarray  # (s,) int32
     visible: dict[str, np.ndarray]  # ray kind -> (s,) bool
+    _sets: dict = field(default_factory=dict, repr=False)
+    _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
     def ids(self, kind: str) -> np.ndarray:
         """Indices of the spheres rays of ``kind`` can hit."""
         return np.flatnonzero(self.visible[kind])
+
+    def subset(self, ids: np.ndarray) -> SphereSet:
+        """The spheres ``ids`` as one :class:`SphereSet`, built once (any thread may ask)."""
+        key = np.asarray(ids, np.int64).tobytes()
+        with self._lock:
+            found = self._sets.get(key)
+            if found is None:
+                found = self._sets[key] = SphereSet(self.centers, self.radii, ids)
+        return found
 
     def __len__(self) -> int:
         return int(self.radii.shape[0])

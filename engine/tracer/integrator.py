@@ -26,7 +26,6 @@ from .settings import RenderSettings
 from .shading import ShadingPoints, shade
 from .shadows import ShadowTester
 from .spawn import offset_origin
-from .spheres import intersect_spheres
 from .stats import Stats
 from .surface import decode
 from .vec import dot, normalize
@@ -196,14 +195,11 @@ class Integrator:
             if ids.size == 0:
                 continue
             sel = np.flatnonzero(np.isin(rays.kinds, kinds))
-            ts, hit = intersect_spheres(
+            ts, hit = spheres.subset(ids).intersect(
                 rays.origin[sel],
                 rays.direction[sel],
                 np.minimum(t[sel], rays.tfar[sel]),
-                spheres.centers,
-                spheres.radii,
                 rays.origin_sphere[sel],
-                ids,
             )
             closer = hit >= 0
             sphere[sel] = hit

@@ -21,7 +21,6 @@ from .geometry import SceneGeometry
 from .optics import fresnel_exact, fresnel_schlick, refraction_cosine
 from .scene import FresnelMode, Materials
 from .spawn import offset_origin
-from .spheres import intersect_spheres
 from .stats import Stats
 from .surface import decode
 from .vec import dot
@@ -81,16 +80,9 @@ class ShadowTester:
 
     def _blocked(self, origins, directions, tfar, origin_sphere, kind, sphere_ids) -> np.ndarray:
         blocked = self.accel.occluded(origins, directions, tfar, kind)
-        ids = sphere_ids
-        if ids.size:
-            _, sphere = intersect_spheres(
-                origins,
-                directions,
-                tfar,
-                self.geo.spheres.centers,
-                self.geo.spheres.radii,
-                origin_sphere,
-                ids,
+        if sphere_ids.size:
+            _, sphere = self.geo.spheres.subset(sphere_ids).intersect(
+                origins, directions, tfar, origin_sphere
             )
             blocked |= sphere >= 0
         return blocked.astype(np.float64)
@@ -107,14 +99,8 @@ class ShadowTester:
             t, prim = hits.t, hits.prim
             sphere = np.full(live.size, -1, np.int64)
             if self.transmissive_spheres.size:
-                ts, sphere = intersect_spheres(
-                    o,
-                    d,
-                    np.minimum(t, far),
-                    self.geo.spheres.centers,
-                    self.geo.spheres.radii,
-                    osph,
-                    self.transmissive_spheres,
+                ts, sphere = self.geo.spheres.subset(self.transmissive_spheres).intersect(
+                    o, d, np.minimum(t, far), osph
                 )
                 t = np.where(sphere >= 0, ts, t)
                 prim = np.where(sphere >= 0, NO_HIT, prim)

@@ -15,9 +15,12 @@ from .vec import dot, length
 
 
 def intersect_one(
-    origins: np.ndarray, directions: np.ndarray, center: np.ndarray, radius: float
+    origins: np.ndarray, directions: np.ndarray, center: np.ndarray, radius: float | np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Both roots ``(t0 <= t1)`` and a hit mask for unit ``directions``; NaN-free."""
+    """Both roots ``(t0 <= t1)`` and a hit mask for unit ``directions``; NaN-free.
+
+    ``center`` (3,) and ``radius`` apply to every ray, or (n, 3) and (n,) one per ray.
+    """
     f = origins - center
     b = dot(f, directions)
     perp = f - b[:, None] * directions
@@ -55,12 +58,121 @@ def intersect_spheres(
     best_t = np.array(tfar, np.float64, copy=True)
     best = np.full(n, -1, np.int64)
     for s in range(radii.shape[0]) if ids is None else ids:
-        t0, t1, hit = intersect_one(origins, directions, centers[s], float(radii[s]))
-        own = origin_sphere == s
-        leaving = dot(origins - centers[s], directions) >= 0.0
-        t = np.where(t0 > 0.0, t0, t1)
-        t = np.where(own, np.where(leaving, np.inf, t1), t)
-        closer = hit & (t > 0.0) & (t < best_t)
+        t = _pair_hit(origins, directions, centers[s], radii[s], origin_sphere == s)
+        closer = t < best_t
         best_t = np.where(closer, t, best_t)
         best = np.where(closer, s, best)
     return np.where(best >= 0, best_t, np.inf), best
+
+
+PROXY_MIN_SPHERES = 16  # from this many spheres on, rays find candidates through Embree
+PROXY_MARGIN = 1.02  # bounding boxes are this much larger than their spheres
+MAX_PEELS = 64  # box faces a ray may cross before it falls back to testing every sphere
+
+_BOX_CORNERS = np.array([[x, y, z] for x in (-1.0, 1.0) for y in (-1.0, 1.0) for z in (-1.0, 1.0)])
+_BOX_TRIANGLES = np.array(
+    [
+        [0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
+        [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3],
+    ]
+)  # fmt: skip
+
+
+class SphereSet:
+    """Some of the scene's analytic spheres (``ids``), intersected together.
+
+    A few spheres are tested one by one against every ray. From
+    ``PROXY_MIN_SPHERES`` on, each sphere also gets a bounding box in an Embree
+    scene and a ray tests only the spheres whose boxes it crosses: it is peeled
+    box face by box face up to ``max(closest hit so far, largest box diagonal)``.
+    Every box the ray's segment touches either has an entry face on the segment
+    or contains the origin, and then its exit face lies within one box diagonal,
+    so no candidate is missed; rays still crossing faces after ``MAX_PEELS`` test
+    every sphere of the set. The cost follows the spheres a ray passes, not the
+    number in the scene (particles rendered as spheres).
+    """
+
+    def __init__(self, centers: np.ndarray, radii: np.ndarray, ids: np.ndarray) -> None:
+        self.centers, self.radii = centers, radii
+        self.ids = np.asarray(ids, np.int64)
+        self.proxies = None
+        if self.ids.size >= PROXY_MIN_SPHERES:
+            from .accel import EmbreeTriangles
+
+            half = radii[self.ids] * PROXY_MARGIN
+            boxes = centers[self.ids][:, None, :] + half[:, None, None] * _BOX_CORNERS[None]
+            triangles = boxes[:, _BOX_TRIANGLES].reshape(-1, 3, 3)
+            local = np.repeat(np.arange(self.ids.size), len(_BOX_TRIANGLES))
+            self.proxies = EmbreeTriangles(triangles.astype(np.float32), local)
+            self.reach = 2.0 * np.sqrt(3.0) * float(half.max())  # largest box diagonal
+            self.skip = 1e-4 * float(half.min())  # step past a face: far less than any box
+
+    def intersect(
+        self,
+        origins: np.ndarray,
+        directions: np.ndarray,
+        tfar: np.ndarray,
+        origin_sphere: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Closest hit in (0, tfar) as ``(t, sphere index or -1)``; see :func:`intersect_spheres`."""
+        if self.proxies is None:
+            return intersect_spheres(
+                origins, directions, tfar, self.centers, self.radii, origin_sphere, self.ids
+            )
+        n = origins.shape[0]
+        far = np.array(tfar, np.float64, copy=True)
+        best_t = far.copy()
+        best = np.full(n, -1, np.int64)
+        probe = np.zeros(n)  # distance along each ray where peeling resumes
+        live = np.arange(n)
+        for _ in range(MAX_PEELS):
+            limit = np.minimum(far[live], np.maximum(best_t[live], self.reach))
+            ahead = limit > probe[live]
+            live = live[ahead]
+            if live.size == 0:
+                break
+            start = origins[live] + probe[live, None] * directions[live]
+            hits = self.proxies.intersect(start, directions[live], limit[ahead] - probe[live])
+            crossed = hits.prim >= 0
+            live, face_t = live[crossed], hits.t[crossed]
+            sphere = self.ids[hits.prim[crossed]]
+            t = _pair_hit(
+                origins[live],
+                directions[live],
+                self.centers[sphere],
+                self.radii[sphere],
+                origin_sphere[live] == sphere,
+            )
+            closer = t < best_t[live]
+            best_t[live[closer]] = t[closer]
+            best[live[closer]] = sphere[closer]
+            probe[live] += face_t + self.skip
+        if live.size:  # rays still crossing faces: test every sphere of the set for them
+            t, sphere = intersect_spheres(
+                origins[live],
+                directions[live],
+                best_t[live],
+                self.centers,
+                self.radii,
+                origin_sphere[live],
+                self.ids,
+            )
+            closer = sphere >= 0
+            best_t[live[closer]], best[live[closer]] = t[closer], sphere[closer]
+        return np.where(best >= 0, best_t, np.inf), best
+
+
+def _pair_hit(
+    origins: np.ndarray,
+    directions: np.ndarray,
+    centers: np.ndarray,
+    radii: np.ndarray | float,
+    own: np.ndarray,
+) -> np.ndarray:
+    """Distance to each ray's candidate sphere in (0, inf), inf on a miss, with the rule of
+    :func:`intersect_spheres` for the sphere a ray starts on."""
+    t0, t1, hit = intersect_one(origins, directions, centers, radii)
+    leaving = dot(origins - centers, directions) >= 0.0
+    t = np.where(t0 > 0.0, t0, t1)
+    t = np.where(own, np.where(leaving, np.inf, t1), t)
+    return np.where(hit & (t > 0.0), t, np.inf)
