@@ -105,7 +105,8 @@ class Renderer:
         rest of its samples when they spread by more than the threshold (displayed
         colour or coverage) or when its mean differs that much from a neighbour's
         (an edge its own first samples missed). The ring is traced by both tiles
-        it borders, so the decision does not depend on the tiling.
+        it borders, so the decision does not depend on the tiling; it costs about
+        4 / tile_size more first samples (6 % at 64 px), counted as camera rays.
         """
         x0, y0, x1, y1 = tile
         s = self.settings
@@ -140,7 +141,9 @@ class Renderer:
         with stats.timed("film"):
             ring = accumulate(buf, rw * rh, first)
             spread = displayed_range(buf, rw * rh, first).reshape(rh, rw)
-            mean = np.clip(ring.rgb / first, 0.0, 1.0).reshape(rh, rw, 3)
+            coverage = (ring.clear / first)[:, None]  # edges on transparent film count too
+            mean = np.concatenate([np.clip(ring.rgb / first, 0.0, 1.0), coverage], axis=1)
+            mean = mean.reshape(rh, rw, 4)
             step = np.zeros((rh, rw))
             for a, b in (
                 ((slice(1, None),), (slice(None, -1),)),
@@ -150,7 +153,9 @@ class Renderer:
                 step[a] = np.maximum(step[a], jump)
                 step[b] = np.maximum(step[b], jump)
             inside = (slice(y0 - ry0, y1 - ry0), slice(x0 - rx0, x1 - rx0))
-            refine = (np.maximum(spread, step) > s.adaptive_threshold)[inside].reshape(-1)
+            # Written as "not within": a non-finite sample makes its pixel refine, not hide.
+            within = np.maximum(spread, step) <= s.adaptive_threshold
+            refine = ~within[inside].reshape(-1)
             keep = np.zeros((rh, rw), bool)
             keep[inside] = True
             sums = ring.take(np.flatnonzero(keep.reshape(-1)))

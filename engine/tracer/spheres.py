@@ -67,6 +67,7 @@ def intersect_spheres(
 
 PROXY_MIN_SPHERES = 16  # from this many spheres on, rays find candidates through Embree
 PROXY_MARGIN = 1.02  # bounding boxes are this much larger than their spheres
+MIN_BOX_ULPS = 64  # a sphere's box must span this many float32 steps of its position
 MAX_PEELS = 64  # box faces a ray may cross before it falls back to testing every sphere
 
 _BOX_CORNERS = np.array([[x, y, z] for x in (-1.0, 1.0) for y in (-1.0, 1.0) for z in (-1.0, 1.0)])
@@ -84,28 +85,46 @@ class SphereSet:
     A few spheres are tested one by one against every ray. From
     ``PROXY_MIN_SPHERES`` on, each sphere also gets a bounding box in an Embree
     scene and a ray tests only the spheres whose boxes it crosses: it is peeled
-    box face by box face up to ``max(closest hit so far, largest box diagonal)``.
-    Every box the ray's segment touches either has an entry face on the segment
-    or contains the origin, and then its exit face lies within one box diagonal,
-    so no candidate is missed; rays still crossing faces after ``MAX_PEELS`` test
-    every sphere of the set. The cost follows the spheres a ray passes, not the
-    number in the scene (particles rendered as spheres).
+    box face by box face up to ``closest hit so far + largest box diagonal``.
+    A box the ray's segment touches either has an entry face on the segment or
+    contains the origin; either way one of its faces lies within that reach, even
+    when the step past a face skipped an entry face. Rays still crossing faces
+    after ``MAX_PEELS`` test every sphere of the set. Spheres too small for a
+    float32 box at their position are always tested directly. The cost follows
+    the spheres a ray passes, not the number in the scene (particles). One
+    difference from testing every sphere: a tie between exactly coincident
+    spheres may go to either of them.
     """
 
     def __init__(self, centers: np.ndarray, radii: np.ndarray, ids: np.ndarray) -> None:
         self.centers, self.radii = centers, radii
         self.ids = np.asarray(ids, np.int64)
+        self.direct = self.ids  # spheres tested against every ray
         self.proxies = None
-        if self.ids.size >= PROXY_MIN_SPHERES:
-            from .accel import EmbreeTriangles
+        if self.ids.size < PROXY_MIN_SPHERES:
+            return
+        from .accel import EmbreeTriangles
 
-            half = radii[self.ids] * PROXY_MARGIN
-            boxes = centers[self.ids][:, None, :] + half[:, None, None] * _BOX_CORNERS[None]
-            triangles = boxes[:, _BOX_TRIANGLES].reshape(-1, 3, 3)
-            local = np.repeat(np.arange(self.ids.size), len(_BOX_TRIANGLES))
-            self.proxies = EmbreeTriangles(triangles.astype(np.float32), local)
-            self.reach = 2.0 * np.sqrt(3.0) * float(half.max())  # largest box diagonal
-            self.skip = 1e-4 * float(half.min())  # step past a face: far less than any box
+        half = radii[self.ids] * PROXY_MARGIN
+        scale = np.abs(centers[self.ids]).max(axis=1) + half
+        boxable = half > MIN_BOX_ULPS * np.spacing(scale.astype(np.float32)).astype(np.float64)
+        self.direct = self.ids[~boxable]
+        boxed, half = self.ids[boxable], half[boxable]
+        if boxed.size == 0:
+            return
+        corners = centers[boxed][:, None, :] + half[:, None, None] * _BOX_CORNERS[None]
+        corners32 = corners.astype(np.float32)
+        for _ in range(4):  # a few float32 steps outward: the rounded box still holds the sphere
+            corners32 = np.where(
+                _BOX_CORNERS[None] > 0.0,
+                np.nextafter(corners32, np.float32(np.inf)),
+                np.nextafter(corners32, np.float32(-np.inf)),
+            )
+        triangles = corners32[:, _BOX_TRIANGLES].reshape(-1, 3, 3)
+        self.boxed = boxed
+        self.proxies = EmbreeTriangles(triangles, np.repeat(np.arange(boxed.size), 12))
+        self.reach = 2.0 * np.sqrt(3.0) * float(half.max())  # largest box diagonal
+        self.min_half = float(half.min())
 
     def intersect(
         self,
@@ -115,27 +134,33 @@ class SphereSet:
         origin_sphere: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Closest hit in (0, tfar) as ``(t, sphere index or -1)``; see :func:`intersect_spheres`."""
-        if self.proxies is None:
-            return intersect_spheres(
-                origins, directions, tfar, self.centers, self.radii, origin_sphere, self.ids
+        best_t = np.array(tfar, np.float64, copy=True)
+        best = np.full(origins.shape[0], -1, np.int64)
+        if self.proxies is not None:
+            self._peel(origins, directions, origin_sphere, best_t, best)
+        if self.direct.size:
+            t, sphere = intersect_spheres(
+                origins, directions, best_t, self.centers, self.radii, origin_sphere, self.direct
             )
-        n = origins.shape[0]
-        far = np.array(tfar, np.float64, copy=True)
-        best_t = far.copy()
-        best = np.full(n, -1, np.int64)
-        probe = np.zeros(n)  # distance along each ray where peeling resumes
-        live = np.arange(n)
+            closer = sphere >= 0
+            best_t[closer], best[closer] = t[closer], sphere[closer]
+        return np.where(best >= 0, best_t, np.inf), best
+
+    def _peel(self, origins, directions, origin_sphere, best_t, best) -> None:
+        """Closest boxed sphere per ray, written into ``best_t`` / ``best`` (in place)."""
+        probe = np.zeros(origins.shape[0])  # distance along each ray where peeling resumes
+        live = np.arange(origins.shape[0])
         for _ in range(MAX_PEELS):
-            limit = np.minimum(far[live], np.maximum(best_t[live], self.reach))
+            limit = best_t[live] + self.reach
             ahead = limit > probe[live]
-            live = live[ahead]
+            live, limit = live[ahead], limit[ahead]
             if live.size == 0:
-                break
+                return
             start = origins[live] + probe[live, None] * directions[live]
-            hits = self.proxies.intersect(start, directions[live], limit[ahead] - probe[live])
+            hits = self.proxies.intersect(start, directions[live], limit - probe[live])
             crossed = hits.prim >= 0
             live, face_t = live[crossed], hits.t[crossed]
-            sphere = self.ids[hits.prim[crossed]]
+            sphere = self.boxed[hits.prim[crossed]]
             t = _pair_hit(
                 origins[live],
                 directions[live],
@@ -143,11 +168,18 @@ class SphereSet:
                 self.radii[sphere],
                 origin_sphere[live] == sphere,
             )
-            closer = t < best_t[live]
+            # Equal distances go to the lower index, as when every sphere is tested in order.
+            closer = (t < best_t[live]) | ((t == best_t[live]) & (sphere < best[live]))
+            closer &= np.isfinite(t)
             best_t[live[closer]] = t[closer]
             best[live[closer]] = sphere[closer]
-            probe[live] += face_t + self.skip
-        if live.size:  # rays still crossing faces: test every sphere of the set for them
+            # Step past the face: a few float32 steps of the position, never a box's size.
+            position = np.abs(start[crossed]).max(axis=1) + face_t
+            step = 8.0 * np.spacing(position.astype(np.float32)).astype(np.float64)
+            probe[live] += face_t + np.minimum(
+                np.maximum(step, 1e-4 * self.min_half), 0.25 * self.min_half
+            )
+        if live.size:  # rays still crossing faces: test every boxed sphere for them
             t, sphere = intersect_spheres(
                 origins[live],
                 directions[live],
@@ -155,11 +187,10 @@ class SphereSet:
                 self.centers,
                 self.radii,
                 origin_sphere[live],
-                self.ids,
+                self.boxed,
             )
             closer = sphere >= 0
             best_t[live[closer]], best[live[closer]] = t[closer], sphere[closer]
-        return np.where(best >= 0, best_t, np.inf), best
 
 
 def _pair_hit(

@@ -8,6 +8,7 @@ import scenes
 from scenes import box_mesh, diffuse, grid_plane, materials, ortho_down, render, settings, sun_light
 
 from engine.tracer.plan import ADAPTIVE_FIRST_SAMPLES as ADAPTIVE_FIRST
+from engine.tracer.scene import World
 
 SPP = 16
 
@@ -47,3 +48,20 @@ def test_adaptive_images_do_not_depend_on_the_tiling(tile_size):
     reference, _ = adaptive(0.01, tile_size=16)
     img, _ = adaptive(0.01, tile_size=tile_size)
     np.testing.assert_array_equal(img.rgba, reference.rgba)
+
+
+def test_edges_of_a_black_object_on_transparent_film_are_refined():
+    """Colour cannot tell a black object from a transparent background: coverage does."""
+    world = World(background=(0, 0, 0), ambient=(0, 0, 0), camera_sees_background=False)
+    sc = scenes.scene(
+        ortho_down((0.0, 0.0), 10.0, 4.0),
+        materials(diffuse((0.0, 0.0, 0.0))),
+        [box_mesh((-0.53, -0.47, 0.0), (0.51, 0.49, 1.0), 0)],
+        world=world,
+    )
+    results = []
+    for threshold in (0.01, 0.0):
+        st = settings(40, 40, samples=SPP)
+        st.adaptive_threshold = threshold
+        results.append(render(sc, st)[0].rgba[..., 3])
+    np.testing.assert_array_equal(results[0], results[1])

@@ -66,3 +66,59 @@ def test_boxes_are_used_only_from_the_threshold_on(count):
     centers, radii = sphere_cloud(count)
     boxed = SphereSet(centers, radii, np.arange(count)).proxies is not None
     assert boxed == (count >= PROXY_MIN_SPHERES)
+
+
+def filler(count: int = PROXY_MIN_SPHERES) -> tuple[np.ndarray, np.ndarray]:
+    """Spheres far from the rays under test, only there to switch the boxes on."""
+    return np.column_stack([np.arange(count) * 3.0 + 100.0, np.zeros(count), np.zeros(count)]), (
+        np.full(count, 0.5)
+    )
+
+
+def boxed_and_reference(centers, radii, origins, directions, tfar):
+    n = len(origins)
+    origin_sphere = np.full(n, -1)
+    far = np.full(n, tfar)
+    sset = SphereSet(centers, radii, np.arange(len(radii)))
+    assert sset.proxies is not None
+    return (
+        sset.intersect(origins, directions, far, origin_sphere),
+        intersect_spheres(origins, directions, far, centers, radii, origin_sphere),
+    )
+
+
+def test_a_ray_starting_inside_a_box_finds_its_sphere_before_a_short_tfar():
+    fc, fr = filler()
+    centers, radii = np.vstack([[0.0, 0.0, 0.0], fc]), np.concatenate([[1.0], fr])
+    (t, hit), (t_ref, hit_ref) = boxed_and_reference(
+        centers, radii, np.array([[0.1, 0.05, -1.01]]), np.array([[0.0, 0.0, 1.0]]), 0.5
+    )
+    assert hit_ref[0] == 0 and hit[0] == 0 and t[0] == t_ref[0]
+
+
+def test_a_box_whose_entry_face_is_shared_with_another_is_not_skipped():
+    fc, fr = filler()
+    for first, second in ((0, 1), (1, 0)):
+        pair = np.array([[0.0, 0.0, 10.0], [0.0, 0.0, 9.49]])[[first, second]]
+        pair_r = np.array([1.0, 0.5])[[first, second]]
+        centers, radii = np.vstack([pair, fc]), np.concatenate([pair_r, fr])
+        (t, hit), (t_ref, hit_ref) = boxed_and_reference(
+            centers, radii, np.array([[0.1, 0.05, 0.0]]), np.array([[0.0, 0.0, 1.0]]), np.inf
+        )
+        assert hit[0] == hit_ref[0] and t[0] == t_ref[0]
+
+
+@pytest.mark.parametrize("distance", [1e4, 1e5])
+def test_small_spheres_far_away_are_still_hit(distance):
+    rng = np.random.default_rng(5)
+    centers = distance * normalize(rng.normal(size=(400, 3)))
+    radii = 10 ** rng.uniform(-4, 0.5, 400)  # the smallest cannot have a float32 box there
+    targets = centers[rng.integers(0, 400, 4000)]
+    directions = normalize(targets)
+    (t, hit), (t_ref, hit_ref) = boxed_and_reference(
+        centers, radii, np.zeros((4000, 3)), directions, np.inf
+    )
+    assert (hit_ref >= 0).all()
+    assert 0 < SphereSet(centers, radii, np.arange(400)).direct.size < 400
+    np.testing.assert_array_equal(hit, hit_ref)
+    np.testing.assert_array_equal(t, t_ref)
