@@ -228,3 +228,14 @@ def test_quality_knobs_reach_the_tracer_settings(scene, sync):
     assert (settings.samples, settings.shadow_samples, settings.max_depth) == (16, 8, 3)
     assert settings.adaptive_threshold == pytest.approx(0.05)
     assert settings.min_contribution == pytest.approx(0.02)
+
+
+def test_motion_blur_and_depth_of_field_are_reported_as_not_simulated(scene, sync):
+    notes: list[str] = []
+    sync(notes)
+    assert not any("motion blur" in n or "depth of field" in n for n in notes)
+    scene.render.use_motion_blur = True
+    scene.camera.data.dof.use_dof = True
+    sync(notes)
+    assert any("motion blur is not simulated" in n for n in notes)
+    assert any("depth of field is not simulated" in n for n in notes)
