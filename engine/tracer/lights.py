@@ -152,8 +152,7 @@ def _area(
         dx, dy = 0.5 * dx, 0.5 * dy
     else:
         dx, dy = u - 0.5, v - 0.5
-    q = light.position + dx[..., None] * ax + dy[..., None] * ay
-    offset = q - p[:, None]
+    offset = (light.position - p)[:, None] + dx[..., None] * ax + dy[..., None] * ay  # to q
     dist = length(offset)
     dist_c = np.maximum(dist, MIN_DISTANCE_M)
     direction = offset / dist_c[..., None]

@@ -69,7 +69,7 @@ def shade(
     alpha = materials.alpha[m][:, None]
     kd = materials.kd[m] * alpha / np.pi
     ks = materials.ks[m]
-    has_spec = ks.max(axis=1) > 0.0
+    spec_rows = np.flatnonzero(ks.max(axis=1) > 0.0)  # hits with a highlight
     e = materials.shininess[m]
     norm = (e + 8.0) / (8.0 * np.pi)
     out = alpha * (materials.ka[m] * ambient + materials.emission[m])
@@ -98,11 +98,12 @@ def shade(
             ratio = diffuse_e / np.where(total > 0.0, total, 1.0)
             diffuse_e = np.where(exact, np.where(exact, ls.exact_polygon, 0.0) * ratio, diffuse_e)
         out += kd * (diffuse_e[:, None] * ls.color)
-        if has_spec.any():
-            h = normalize(ls.direction + points.view[:, None])
-            nh = np.clip(dot(h, points.ns[:, None]), 0.0, 1.0)
-            lobe = np.power(nh, e[:, None]) * norm[:, None]  # (n, k)
-            out += ks * ((visible_irr * lobe).sum(axis=1)[:, None] * ls.color)
+        if spec_rows.size:
+            h = normalize(ls.direction[spec_rows] + points.view[spec_rows, None])
+            nh = np.clip(dot(h, points.ns[spec_rows, None]), 0.0, 1.0)
+            lobe = np.power(nh, e[spec_rows, None]) * norm[spec_rows, None]  # (n_spec, k)
+            highlight = (visible_irr[spec_rows] * lobe).sum(axis=1)[:, None] * ls.color
+            out[spec_rows] += ks[spec_rows] * highlight
     return out
 
 
