@@ -9,7 +9,7 @@ with a high-quality reference of the same scene by the RMSE of linear RGB clippe
 dominate. Prints a table per scene and writes an SVG plot of error against time per
 knob to ``bench/out/accuracy_cost_<scene>.svg``.
 
-Run: ./whitted bench   (or .venv/bin/python bench/accuracy_cost.py [--percentage P])
+Run: ./whitted bench accuracy_cost [--percentage P] [--scenes NAME ...]
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ A floor with N analytic spheres (particles rendered as exact spheres) and a poin
 ``PROXY_MIN_SPHERES`` spheres on) and with every sphere tested against every ray, in the
 same run; prints both times and their ratio.
 
-Run: ./whitted bench   (or .venv/bin/python bench/many_spheres.py)
+Run: ./whitted bench many_spheres
 """
 
 from __future__ import annotations

@@ -7,7 +7,7 @@ bookkeeping cost on top of the ray casts (target: at most 2). Peak memory
 (tracemalloc, numpy buffers included) is measured for two image sizes at two
 tile sizes: it should follow the tile size, not the image size.
 
-Run: ./whitted bench   (or .venv/bin/python bench/tracer_vs_embree.py [--percentage P])
+Run: ./whitted bench tracer_vs_embree [--percentage P] [--scenes NAME ...]
 """
 
 from __future__ import annotations
