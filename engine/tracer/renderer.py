@@ -41,6 +41,12 @@ class Image:
     normal: np.ndarray  # (H, W, 3) float32
 
 
+def _pixels(x0: int, y0: int, x1: int, y1: int) -> tuple[np.ndarray, np.ndarray]:
+    """Pixel coordinates (x, y) of a rectangle, row by row from the bottom."""
+    xs, ys = np.meshgrid(np.arange(x0, x1), np.arange(y0, y1))
+    return xs.reshape(-1), ys.reshape(-1)
+
+
 def _with_fallback(materials: Materials) -> Materials:
     """The materials table plus a last default row, for out-of-range indices."""
     default = Materials.from_rows([default_material()])
@@ -117,8 +123,7 @@ class Renderer:
         if s.adaptive_threshold > 0.0 and spp > ADAPTIVE_FIRST_SAMPLES:
             sums = self._adaptive_sums(tile, spp, tile_stats)
         else:
-            xs, ys = np.meshgrid(np.arange(x0, x1), np.arange(y0, y1))
-            buf = self._trace_samples(xs.reshape(-1), ys.reshape(-1), 0, spp, spp, tile_stats)
+            buf = self._trace_samples(*_pixels(x0, y0, x1, y1), 0, spp, spp, tile_stats)
             with tile_stats.timed("film"):
                 sums = accumulate(buf, w * h, spp)
         with tile_stats.timed("film"):
@@ -135,9 +140,7 @@ class Renderer:
         rx0, ry0 = max(x0 - 1, 0), max(y0 - 1, 0)
         rx1, ry1 = min(x1 + 1, s.width), min(y1 + 1, s.height)
         rw, rh = rx1 - rx0, ry1 - ry0
-        xs, ys = np.meshgrid(np.arange(rx0, rx1), np.arange(ry0, ry1))
-        px, py = xs.reshape(-1), ys.reshape(-1)
-        buf = self._trace_samples(px, py, 0, first, spp, stats)
+        buf = self._trace_samples(*_pixels(rx0, ry0, rx1, ry1), 0, first, spp, stats)
         with stats.timed("film"):
             ring = accumulate(buf, rw * rh, first)
             spread = displayed_range(buf, rw * rh, first).reshape(rh, rw)

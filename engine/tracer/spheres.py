@@ -139,12 +139,23 @@ class SphereSet:
         if self.proxies is not None:
             self._peel(origins, directions, origin_sphere, best_t, best)
         if self.direct.size:
-            t, sphere = intersect_spheres(
-                origins, directions, best_t, self.centers, self.radii, origin_sphere, self.direct
-            )
-            closer = sphere >= 0
-            best_t[closer], best[closer] = t[closer], sphere[closer]
+            rows = np.arange(origins.shape[0])
+            self._test_each(origins, directions, origin_sphere, rows, self.direct, best_t, best)
         return np.where(best >= 0, best_t, np.inf), best
+
+    def _test_each(self, origins, directions, origin_sphere, rows, ids, best_t, best) -> None:
+        """Rays ``rows`` against every sphere ``ids``; closer hits go into ``best_t`` / ``best``."""
+        t, sphere = intersect_spheres(
+            origins[rows],
+            directions[rows],
+            best_t[rows],
+            self.centers,
+            self.radii,
+            origin_sphere[rows],
+            ids,
+        )
+        closer = sphere >= 0
+        best_t[rows[closer]], best[rows[closer]] = t[closer], sphere[closer]
 
     def _peel(self, origins, directions, origin_sphere, best_t, best) -> None:
         """Closest boxed sphere per ray, written into ``best_t`` / ``best`` (in place)."""
@@ -180,17 +191,7 @@ class SphereSet:
                 np.maximum(step, 1e-4 * self.min_half), 0.25 * self.min_half
             )
         if live.size:  # rays still crossing faces: test every boxed sphere for them
-            t, sphere = intersect_spheres(
-                origins[live],
-                directions[live],
-                best_t[live],
-                self.centers,
-                self.radii,
-                origin_sphere[live],
-                self.boxed,
-            )
-            closer = sphere >= 0
-            best_t[live[closer]], best[live[closer]] = t[closer], sphere[closer]
+            self._test_each(origins, directions, origin_sphere, live, self.boxed, best_t, best)
 
 
 def _pair_hit(
