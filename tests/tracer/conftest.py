@@ -1,10 +1,11 @@
-"""Make the repository's ``engine`` package importable for the tracer tests (no bpy needed)."""
+"""Make the repository's ``engine`` package and tests/scenes.py importable (no bpy needed)."""
 
 from __future__ import annotations
 
 import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[2]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
+TESTS = Path(__file__).resolve().parents[1]
+for path in (TESTS.parent, TESTS):
+    if str(path) not in sys.path:
+        sys.path.insert(0, str(path))
