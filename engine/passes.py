@@ -30,8 +30,9 @@ def enabled_passes(view_layer: bpy.types.ViewLayer) -> list[PassSpec]:
     return [p for p in PASSES if p.toggle is None or getattr(view_layer, p.toggle, False)]
 
 
-def register_passes(engine: bpy.types.RenderEngine, scene: bpy.types.Scene,
-                    view_layer: bpy.types.ViewLayer) -> None:
+def register_passes(
+    engine: bpy.types.RenderEngine, scene: bpy.types.Scene, view_layer: bpy.types.ViewLayer
+) -> None:
     """``RenderEngine.update_render_passes``: tell Blender which passes will be written."""
     for spec in enabled_passes(view_layer):
         engine.register_pass(scene, view_layer, spec.name, spec.channels, spec.chan_id, spec.kind)

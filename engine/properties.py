@@ -18,7 +18,11 @@ PIXEL_FILTERS = [
     ("BLACKMAN_HARRIS", "Blackman-Harris", "Smooth filter, as Cycles uses by default"),
 ]
 FRESNEL_MODES = [
-    ("CONSTANT", "Constant", "Transmitted light is all refracted: alpha blends surface and refraction"),
+    (
+        "CONSTANT",
+        "Constant",
+        "Transmitted light is all refracted: alpha blends surface and refraction",
+    ),
     ("EXACT", "Exact", "Unpolarised dielectric Fresnel equations split reflection and refraction"),
     ("SCHLICK", "Schlick", "Schlick's approximation of the Fresnel split"),
 ]
@@ -32,7 +36,11 @@ class WhittedSceneSettings(bpy.types.PropertyGroup):
     """Render settings of the Whitted engine (quality knobs and tiling)."""
 
     samples: IntProperty(
-        name="Samples", description="Anti-aliasing samples per pixel", default=4, min=1, max=4096,
+        name="Samples",
+        description="Anti-aliasing samples per pixel",
+        default=4,
+        min=1,
+        max=4096,
         soft_max=64,
     )
     adaptive_threshold: FloatProperty(
@@ -40,47 +48,75 @@ class WhittedSceneSettings(bpy.types.PropertyGroup):
         description="Pixels whose first 4 samples differ by less than this (displayed colour, "
         "0-1) from each other and from their neighbours stop there; 0 takes every sample "
         "everywhere",
-        default=0.03, min=0.0, max=1.0, precision=3,
+        default=0.03,
+        min=0.0,
+        max=1.0,
+        precision=3,
     )
     max_depth: IntProperty(
         name="Max Depth",
         description="Reflection and refraction bounces after the camera ray",
-        default=8, min=0, max=64,
+        default=8,
+        min=0,
+        max=64,
     )
     min_contribution: FloatProperty(
         name="Min Contribution",
         description="A ray ends when its weight on the pixel falls below this",
-        default=1e-3, min=0.0, max=1.0, precision=4,
+        default=1e-3,
+        min=0.0,
+        max=1.0,
+        precision=4,
     )
     shadow_samples: IntProperty(
         name="Shadow Samples",
         description="Shadow rays per soft light (lights with a size) per hit; hard lights take one",
-        default=16, min=1, max=1024,
+        default=16,
+        min=1,
+        max=1024,
     )
     pixel_filter: EnumProperty(
-        name="Pixel Filter", items=PIXEL_FILTERS, default="BLACKMAN_HARRIS",
+        name="Pixel Filter",
+        items=PIXEL_FILTERS,
+        default="BLACKMAN_HARRIS",
         description="Reconstruction filter that weights samples into pixels",
     )
     filter_width: FloatProperty(
-        name="Filter Width", description="Pixel filter width, in pixels", default=1.5,
-        min=0.01, max=10.0, subtype="PIXEL",
+        name="Filter Width",
+        description="Pixel filter width, in pixels",
+        default=1.5,
+        min=0.01,
+        max=10.0,
+        subtype="PIXEL",
     )
     threads: IntProperty(
         name="Threads",
         description="Worker threads; 0 uses Blender's thread setting (one per core by default)",
-        default=0, min=0, max=1024,
+        default=0,
+        min=0,
+        max=1024,
     )
     tile_size: IntProperty(
-        name="Tile Size", description="Edge of the square tiles, in pixels", default=64,
-        min=8, max=4096, subtype="PIXEL",
+        name="Tile Size",
+        description="Edge of the square tiles, in pixels",
+        default=64,
+        min=8,
+        max=4096,
+        subtype="PIXEL",
     )
     ambient_factor: FloatProperty(
         name="Ambient",
         description="Scale of the ambient term (the world's light on unoccluded surfaces)",
-        default=1.0, min=0.0, soft_max=2.0, max=100.0,
+        default=1.0,
+        min=0.0,
+        soft_max=2.0,
+        max=100.0,
     )
     seed: IntProperty(
-        name="Seed", description="Seed of the deterministic sample pattern", default=0, min=0,
+        name="Seed",
+        description="Seed of the deterministic sample pattern",
+        default=0,
+        min=0,
     )
 
     @classmethod
@@ -97,37 +133,73 @@ class WhittedMaterialSettings(bpy.types.PropertyGroup):
 
     source: EnumProperty(name="Source", items=MATERIAL_SOURCES, default="NODES")
     ka: FloatVectorProperty(
-        name="Ambient", description="Ambient reflectance Ka (multiplies the world's light)",
-        subtype="COLOR", size=3, default=(0.8, 0.8, 0.8), min=0.0, soft_max=1.0,
+        name="Ambient",
+        description="Ambient reflectance Ka (multiplies the world's light)",
+        subtype="COLOR",
+        size=3,
+        default=(0.8, 0.8, 0.8),
+        min=0.0,
+        soft_max=1.0,
     )
     kd: FloatVectorProperty(
-        name="Diffuse", description="Lambert albedo Kd (the BRDF is Kd/pi)",
-        subtype="COLOR", size=3, default=(0.8, 0.8, 0.8), min=0.0, soft_max=1.0,
+        name="Diffuse",
+        description="Lambert albedo Kd (the BRDF is Kd/pi)",
+        subtype="COLOR",
+        size=3,
+        default=(0.8, 0.8, 0.8),
+        min=0.0,
+        soft_max=1.0,
     )
     ks: FloatVectorProperty(
-        name="Specular", description="Blinn-Phong highlight reflectance Ks",
-        subtype="COLOR", size=3, default=(0.04, 0.04, 0.04), min=0.0, soft_max=1.0,
+        name="Specular",
+        description="Blinn-Phong highlight reflectance Ks",
+        subtype="COLOR",
+        size=3,
+        default=(0.04, 0.04, 0.04),
+        min=0.0,
+        soft_max=1.0,
     )
     shininess: FloatProperty(
-        name="Shininess", description="Blinn-Phong exponent of the highlight",
-        default=50.0, min=0.0, max=100000.0, soft_max=1000.0,
+        name="Shininess",
+        description="Blinn-Phong exponent of the highlight",
+        default=50.0,
+        min=0.0,
+        max=100000.0,
+        soft_max=1000.0,
     )
     mirror: FloatVectorProperty(
-        name="Mirror", description="Mirror reflectance Kr of the opaque part",
-        subtype="COLOR", size=3, default=(0.0, 0.0, 0.0), min=0.0, max=1.0,
+        name="Mirror",
+        description="Mirror reflectance Kr of the opaque part",
+        subtype="COLOR",
+        size=3,
+        default=(0.0, 0.0, 0.0),
+        min=0.0,
+        max=1.0,
     )
     alpha: FloatProperty(
-        name="Alpha", description="Opacity: 1 - alpha of the light is transmitted",
-        default=1.0, min=0.0, max=1.0, subtype="FACTOR",
+        name="Alpha",
+        description="Opacity: 1 - alpha of the light is transmitted",
+        default=1.0,
+        min=0.0,
+        max=1.0,
+        subtype="FACTOR",
     )
     ior: FloatProperty(
-        name="IOR", description="Index of refraction of the interior (1 = no bending)",
-        default=1.5, min=1.0, max=10.0,
+        name="IOR",
+        description="Index of refraction of the interior (1 = no bending)",
+        default=1.5,
+        min=1.0,
+        max=10.0,
     )
     fresnel: EnumProperty(name="Fresnel", items=FRESNEL_MODES, default="EXACT")
     emission: FloatVectorProperty(
-        name="Emission", description="Emitted radiance, W/(m^2 sr) per channel",
-        subtype="COLOR", size=3, default=(0.0, 0.0, 0.0), min=0.0, soft_max=1.0,
+        name="Emission",
+        description="Emitted radiance, W/(m^2 sr) per channel",
+        subtype="COLOR",
+        size=3,
+        default=(0.0, 0.0, 0.0),
+        min=0.0,
+        soft_max=1.0,
     )
 
     @classmethod

@@ -48,9 +48,13 @@ def load_renderer() -> type[Renderer]:
     return Renderer
 
 
-def run_tiles(renderer: Renderer, tiles: list[Tile], write: Callable[[TileResult], None],
-              should_stop: Callable[[], bool],
-              on_tile: Callable[[int, int], None] | None = None) -> int:
+def run_tiles(
+    renderer: Renderer,
+    tiles: list[Tile],
+    write: Callable[[TileResult], None],
+    should_stop: Callable[[], bool],
+    on_tile: Callable[[int, int], None] | None = None,
+) -> int:
     """Render ``tiles``, calling ``write(tile)`` for each as it finishes (caller's thread).
 
     ``should_stop`` (the engine's ``test_break``) goes to the renderer, which polls it from
@@ -94,8 +98,10 @@ class RenderSession:
         except Exception as error:  # noqa: BLE001 - a bug: name it in one line, no traceback
             if getattr(getattr(sys.modules.get("bpy"), "app", None), "debug", False):
                 traceback.print_exc()
-            self.engine.report({"ERROR"}, f"Whitted: internal error: {type(error).__name__}: "
-                                          f"{error}".splitlines()[0])
+            self.engine.report(
+                {"ERROR"},
+                f"Whitted: internal error: {type(error).__name__}: {error}".splitlines()[0],
+            )
 
     def _render(self, depsgraph) -> None:
         engine = self.engine
@@ -111,8 +117,9 @@ class RenderSession:
         x0, y0, _, _ = settings.pixel_region()
 
         def write(tile) -> None:
-            result = engine.begin_result(tile.x0 - x0, tile.y0 - y0, tile.x1 - tile.x0,
-                                         tile.y1 - tile.y0, layer=layer)
+            result = engine.begin_result(
+                tile.x0 - x0, tile.y0 - y0, tile.x1 - tile.x0, tile.y1 - tile.y0, layer=layer
+            )
             passes = result.layers[0].passes
             for spec in specs:
                 target = passes.find_by_name(spec.name, "")
@@ -123,8 +130,11 @@ class RenderSession:
         def progress(done: int, total: int) -> None:
             seconds = max(time.perf_counter() - synced, 1e-9)
             engine.update_progress(done / total)
-            engine.update_stats("", f"Whitted | Tile {done}/{total} | "
-                                    f"{total_rays(renderer.stats) / seconds:,.0f} rays/s")
+            engine.update_stats(
+                "",
+                f"Whitted | Tile {done}/{total} | "
+                f"{total_rays(renderer.stats) / seconds:,.0f} rays/s",
+            )
 
         tiles = renderer.tiles()
         done = run_tiles(renderer, tiles, write, engine.test_break, progress)
@@ -133,9 +143,13 @@ class RenderSession:
         seconds.update(sync=synced - started, total=finished - started)
         LAST_STATS.clear()
         LAST_STATS.update(
-            width=settings.width, height=settings.height, samples=settings.samples,
-            rays=dict(renderer.stats.rays), seconds=seconds, tiles=len(tiles),
-            tiles_done=done, plan=renderer.plan.summary(),
+            width=settings.width,
+            height=settings.height,
+            samples=settings.samples,
+            rays=dict(renderer.stats.rays),
+            seconds=seconds,
+            tiles=len(tiles),
+            tiles_done=done,
+            plan=renderer.plan.summary(),
         )
-        engine.update_stats("", f"Whitted | {renderer.plan.summary()} | "
-                                f"{finished - started:.2f} s")
+        engine.update_stats("", f"Whitted | {renderer.plan.summary()} | {finished - started:.2f} s")

@@ -75,19 +75,40 @@ def fetch_wheels(platforms: list[str], cache: Path = WHEEL_CACHE) -> list[Path]:
         for python in PYTHONS:
             wheel = cached_wheel(cache, python, platform)
             if wheel is None:
-                print(f"whitted: downloading {EMBREEX} {EMBREEX_VERSION} for Python {python}, "
-                      f"{platform}", file=sys.stderr)
+                print(
+                    f"whitted: downloading {EMBREEX} {EMBREEX_VERSION} for Python {python}, "
+                    f"{platform}",
+                    file=sys.stderr,
+                )
                 pip = subprocess.run(
-                    [sys.executable, "-m", "pip", "download", f"{EMBREEX}=={EMBREEX_VERSION}",
-                     "--no-deps", "--only-binary=:all:", "--python-version", python,
-                     "--platform", PIP_PLATFORMS[platform], "--dest", str(cache),
-                     "--disable-pip-version-check", "--quiet"],
-                    capture_output=True, text=True, check=False)
+                    [
+                        sys.executable,
+                        "-m",
+                        "pip",
+                        "download",
+                        f"{EMBREEX}=={EMBREEX_VERSION}",
+                        "--no-deps",
+                        "--only-binary=:all:",
+                        "--python-version",
+                        python,
+                        "--platform",
+                        PIP_PLATFORMS[platform],
+                        "--dest",
+                        str(cache),
+                        "--disable-pip-version-check",
+                        "--quiet",
+                    ],
+                    capture_output=True,
+                    text=True,
+                    check=False,
+                )
                 wheel = cached_wheel(cache, python, platform)
                 if wheel is None:
                     detail = (pip.stderr.strip().splitlines() or ["no wheel downloaded"])[-1]
-                    raise DownloadError(f"cannot download the {EMBREEX} {EMBREEX_VERSION} wheel "
-                                        f"for Python {python}, {platform}: {detail}")
+                    raise DownloadError(
+                        f"cannot download the {EMBREEX} {EMBREEX_VERSION} wheel "
+                        f"for Python {python}, {platform}: {detail}"
+                    )
             wheels.append(wheel)
     return wheels
 
@@ -99,8 +120,9 @@ def staged_manifest(text: str, platforms: list[str], wheels: list[Path]) -> str:
         raise PackageError(f"{MANIFEST} already lists wheels; the source manifest must not")
     listed = "".join(f'  "./wheels/{wheel.name}",\n' for wheel in wheels)
     replacement = f"platforms = {json.dumps(platforms)}\nwheels = [\n{listed}]\n"
-    text, count = re.subn(r"^platforms\s*=\s*\[[^\]]*\]\n", lambda _: replacement, text,
-                          count=1, flags=re.MULTILINE)
+    text, count = re.subn(
+        r"^platforms\s*=\s*\[[^\]]*\]\n", lambda _: replacement, text, count=1, flags=re.MULTILINE
+    )
     if count != 1:
         raise PackageError(f"{MANIFEST} has no one-line 'platforms = [...]' to replace")
     tomllib.loads(text)  # still TOML
@@ -114,9 +136,14 @@ def stage(platforms: list[str], wheels: list[Path], dest: Path, output_dir: Path
 
     def ignore(directory: str, names: list[str]) -> set[str]:
         here = Path(directory).resolve()
-        return {name for name in names if name == "__pycache__" or name.endswith(".zip")
-                or (here / name).resolve() in skip_dirs
-                or (here == ROOT.resolve() and name.startswith("."))}
+        return {
+            name
+            for name in names
+            if name == "__pycache__"
+            or name.endswith(".zip")
+            or (here / name).resolve() in skip_dirs
+            or (here == ROOT.resolve() and name.startswith("."))
+        }
 
     shutil.copytree(ROOT, dest, ignore=ignore)
     (dest / "wheels").mkdir()
@@ -141,14 +168,27 @@ def build(source: Path, output_dir: Path, platforms: list[str]) -> list[Path]:
     """Runs ``blender_ext.py build --split-platforms`` on ``source``; the zips it wrote."""
     manifest = tomllib.loads((source / MANIFEST).read_text())
     output_dir.mkdir(parents=True, exist_ok=True)
-    zips = [output_dir / f"{manifest['id']}-{manifest['version']}-{p.replace('-', '_')}.zip"
-            for p in platforms]
+    zips = [
+        output_dir / f"{manifest['id']}-{manifest['version']}-{p.replace('-', '_')}.zip"
+        for p in platforms
+    ]
     for stale in zips:  # a zip left by an earlier run must not pass for this one
         stale.unlink(missing_ok=True)
     run = subprocess.run(
-        [sys.executable, str(extension_builder()), "build", "--source-dir", str(source),
-         "--output-dir", str(output_dir), "--split-platforms"],
-        capture_output=True, text=True, check=False)
+        [
+            sys.executable,
+            str(extension_builder()),
+            "build",
+            "--source-dir",
+            str(source),
+            "--output-dir",
+            str(output_dir),
+            "--split-platforms",
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
     if run.returncode != 0 or not all(path.is_file() for path in zips):
         raise PackageError(f"blender_ext.py build failed:\n{run.stdout}{run.stderr}".rstrip())
     return zips
@@ -166,11 +206,21 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="./whitted package",
         description="Build dist/whitted-<version>-<platform>.zip with embreex bundled as wheels "
-                    "(Python 3.11 for Blender 4.2-5.0 and 3.13 for Blender 5.1+).")
-    parser.add_argument("--platform", choices=[*PIP_PLATFORMS, "all"], default="all",
-                        help="the platform to build for (default: all, one zip each)")
-    parser.add_argument("-o", "--output-dir", type=Path, default=DIST,
-                        help="where to write the zips (default: dist/)")
+        "(Python 3.11 for Blender 4.2-5.0 and 3.13 for Blender 5.1+).",
+    )
+    parser.add_argument(
+        "--platform",
+        choices=[*PIP_PLATFORMS, "all"],
+        default="all",
+        help="the platform to build for (default: all, one zip each)",
+    )
+    parser.add_argument(
+        "-o",
+        "--output-dir",
+        type=Path,
+        default=DIST,
+        help="where to write the zips (default: dist/)",
+    )
     args = parser.parse_args(argv)
     platforms = list(PIP_PLATFORMS) if args.platform == "all" else [args.platform]
     try:

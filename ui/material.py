@@ -10,8 +10,16 @@ from ..engine.tracer.scene import FresnelMode
 from .base import WhittedPanel
 
 CUSTOM_PROPS = ("ka", "kd", "ks", "shininess", "mirror", "alpha", "ior", "fresnel", "emission")
-ROW_LABELS = (("ka", "Ambient"), ("kd", "Diffuse"), ("ks", "Specular"), ("shininess", "Shininess"),
-              ("mirror", "Mirror"), ("alpha", "Alpha"), ("ior", "IOR"), ("emission", "Emission"))
+ROW_LABELS = (
+    ("ka", "Ambient"),
+    ("kd", "Diffuse"),
+    ("ks", "Specular"),
+    ("shininess", "Shininess"),
+    ("mirror", "Mirror"),
+    ("alpha", "Alpha"),
+    ("ior", "IOR"),
+    ("emission", "Emission"),
+)
 
 
 def _format(value) -> str:

@@ -15,8 +15,9 @@ from .render_settings import sync_render_settings
 from .world import sync_world
 
 
-def sync_scene(depsgraph, camera_override=None, is_preview: bool = False,
-               notes: list[str] | None = None) -> tuple[Scene, RenderSettings]:
+def sync_scene(
+    depsgraph, camera_override=None, is_preview: bool = False, notes: list[str] | None = None
+) -> tuple[Scene, RenderSettings]:
     """The tracer scene and settings of an evaluated depsgraph.
 
     ``camera_override`` (an object) replaces the scene camera, as ``RenderEngine.camera_override``
@@ -30,14 +31,17 @@ def sync_scene(depsgraph, camera_override=None, is_preview: bool = False,
         camera_object = camera_object.evaluated_get(depsgraph)
     camera = sync_camera(camera_object)
     if scene.render.use_motion_blur:
-        notes.append("motion blur is not simulated yet: the frame renders as if the shutter were instant")
+        notes.append(
+            "motion blur is not simulated yet: the frame renders as if the shutter were instant"
+        )
     dof = getattr(getattr(camera_object, "data", None), "dof", None)
     if dof is not None and dof.use_dof:
         notes.append("depth of field is not simulated yet: the camera renders as a pinhole")
     table = MaterialTable(notes)
     objects = sync_objects(depsgraph, table)
-    world = sync_world(scene.world, bool(scene.render.film_transparent),
-                       float(scene.whitted.ambient_factor), notes)
+    world = sync_world(
+        scene.world, bool(scene.render.film_transparent), float(scene.whitted.ambient_factor), notes
+    )
     tracer_scene = Scene(
         camera=camera,
         materials=table.materials(),

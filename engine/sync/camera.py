@@ -7,8 +7,11 @@ from ..tracer.scene import Camera, Projection, SensorFit
 from .convert import matrix
 
 PROJECTIONS = {"PERSP": Projection.PERSPECTIVE, "ORTHO": Projection.ORTHOGRAPHIC}
-SENSOR_FITS = {"AUTO": SensorFit.AUTO, "HORIZONTAL": SensorFit.HORIZONTAL,
-               "VERTICAL": SensorFit.VERTICAL}
+SENSOR_FITS = {
+    "AUTO": SensorFit.AUTO,
+    "HORIZONTAL": SensorFit.HORIZONTAL,
+    "VERTICAL": SensorFit.VERTICAL,
+}
 
 
 def sync_camera(camera_object) -> Camera:

@@ -53,8 +53,10 @@ def shininess_from_roughness(roughness: float) -> float:
 def blinn_phong_albedo(n: float) -> float:
     """Directional albedo at normal view of the tracer's lobe (n+8)/(8 pi) (N.H)^n:
     (n+8) [2 (1 - 2^-(n+4)/2)/(n+4) - (1 - 2^-(n+2)/2)/(n+2)], at most 1.075 (n = 8), 1 as n grows."""
-    return (n + 8.0) * (2.0 * (1.0 - 2.0 ** (-(n + 4.0) / 2.0)) / (n + 4.0)
-                        - (1.0 - 2.0 ** (-(n + 2.0) / 2.0)) / (n + 2.0))
+    return (n + 8.0) * (
+        2.0 * (1.0 - 2.0 ** (-(n + 4.0) / 2.0)) / (n + 4.0)
+        - (1.0 - 2.0 ** (-(n + 2.0) / 2.0)) / (n + 2.0)
+    )
 
 
 def layer_albedo(f0: np.ndarray, roughness: float) -> np.ndarray:
@@ -82,13 +84,22 @@ def glossy(color: np.ndarray, roughness: float) -> Closure:
     own albedo, so the lobe reflects ``color``), plus a mirror ray when it is smooth enough."""
     mirror = color if roughness < MIRROR_ROUGHNESS else _zero()
     n = shininess_from_roughness(roughness)
-    return Closure(specular=color / blinn_phong_albedo(n), glossy_albedo=color, shininess=n,
-                   mirror=mirror)
+    return Closure(
+        specular=color / blinn_phong_albedo(n), glossy_albedo=color, shininess=n, mirror=mirror
+    )
 
 
-def principled(base: np.ndarray, metallic: float, roughness: float, ior: float,
-               transmission: float, alpha: float, emission: np.ndarray,
-               specular_level: float = 0.5, specular_tint: np.ndarray | None = None) -> Closure:
+def principled(
+    base: np.ndarray,
+    metallic: float,
+    roughness: float,
+    ior: float,
+    transmission: float,
+    alpha: float,
+    emission: np.ndarray,
+    specular_level: float = 0.5,
+    specular_tint: np.ndarray | None = None,
+) -> Closure:
     """The Principled BSDF's diffuse, specular and transmission split.
 
     Dielectric F0 = ((ior-1)/(ior+1))^2 * 2 * level * tint, metallic F0 = c, each turned into
@@ -141,8 +152,11 @@ def add(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> Closure:
     """wa*a + wb*b: colours and fractions add; the exponent follows the stronger highlight,
     the IOR and Fresnel mode the more refractive part."""
     spec_a, spec_b = wa * _luminance(a.specular), wb * _luminance(b.specular)
-    shininess = ((spec_a * a.shininess + spec_b * b.shininess) / (spec_a + spec_b)
-                 if spec_a + spec_b > 0.0 else max(a.shininess, b.shininess))
+    shininess = (
+        (spec_a * a.shininess + spec_b * b.shininess) / (spec_a + spec_b)
+        if spec_a + spec_b > 0.0
+        else max(a.shininess, b.shininess)
+    )
     refractive = a if wa * a.refract >= wb * b.refract else b
     return Closure(
         diffuse=wa * a.diffuse + wb * b.diffuse,

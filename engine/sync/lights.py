@@ -14,10 +14,18 @@ import numpy as np
 from ..tracer.scene import AreaShape, Light, LightType
 from .convert import matrix, rgb
 
-TYPES = {"POINT": LightType.POINT, "SPOT": LightType.SPOT, "SUN": LightType.SUN,
-         "AREA": LightType.AREA}
-SHAPES = {"SQUARE": AreaShape.SQUARE, "RECTANGLE": AreaShape.RECTANGLE,
-          "DISK": AreaShape.DISK, "ELLIPSE": AreaShape.ELLIPSE}
+TYPES = {
+    "POINT": LightType.POINT,
+    "SPOT": LightType.SPOT,
+    "SUN": LightType.SUN,
+    "AREA": LightType.AREA,
+}
+SHAPES = {
+    "SQUARE": AreaShape.SQUARE,
+    "RECTANGLE": AreaShape.RECTANGLE,
+    "DISK": AreaShape.DISK,
+    "ELLIPSE": AreaShape.ELLIPSE,
+}
 
 
 def light_color(data) -> tuple[float, float, float]:
@@ -68,7 +76,8 @@ def sync_light(light_object, world: np.ndarray | None = None) -> Light | None:
         shape=SHAPES[data.shape] if is_area else AreaShape.SQUARE,
         size_x_m=float(data.size) if is_area else 1.0,
         size_y_m=float(data.size_y if data.shape in ("RECTANGLE", "ELLIPSE") else data.size)
-        if is_area else 1.0,
+        if is_area
+        else 1.0,
         casts_shadows=bool(data.use_shadow),
         name=light_object.name,
     )

@@ -14,8 +14,11 @@ from ..tracer.scene import FresnelMode, Materials, default_material
 from .closures import to_row
 from .shader_nodes import material_closure
 
-FRESNEL = {"CONSTANT": FresnelMode.CONSTANT, "EXACT": FresnelMode.EXACT,
-           "SCHLICK": FresnelMode.SCHLICK}
+FRESNEL = {
+    "CONSTANT": FresnelMode.CONSTANT,
+    "EXACT": FresnelMode.EXACT,
+    "SCHLICK": FresnelMode.SCHLICK,
+}
 
 
 def custom_row(material) -> dict:
@@ -23,10 +26,15 @@ def custom_row(material) -> dict:
     settings = material.whitted
     row = {
         "name": material.name,
-        "ka": tuple(settings.ka), "kd": tuple(settings.kd), "ks": tuple(settings.ks),
-        "shininess": float(settings.shininess), "mirror": tuple(settings.mirror),
-        "alpha": float(settings.alpha), "ior": float(settings.ior),
-        "fresnel": int(FRESNEL[settings.fresnel]), "emission": tuple(settings.emission),
+        "ka": tuple(settings.ka),
+        "kd": tuple(settings.kd),
+        "ks": tuple(settings.ks),
+        "shininess": float(settings.shininess),
+        "mirror": tuple(settings.mirror),
+        "alpha": float(settings.alpha),
+        "ior": float(settings.ior),
+        "fresnel": int(FRESNEL[settings.fresnel]),
+        "emission": tuple(settings.emission),
     }
     for key, value in row.items():
         values = value if isinstance(value, tuple) else (value,)

@@ -21,7 +21,7 @@ class MeshArrays:
         """Distance (object space) from the origin to the farthest vertex."""
         if not len(self.vertices):
             return 0.0
-        return float(np.sqrt((self.vertices ** 2).sum(axis=1).max()))
+        return float(np.sqrt((self.vertices**2).sum(axis=1).max()))
 
 
 def _get(collection, attribute: str, count: int, width: int, dtype) -> np.ndarray:

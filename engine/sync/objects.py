@@ -69,8 +69,10 @@ def _is_analytic_sphere(obj) -> bool:
 
 def _ray_visibility(obj) -> tuple[bool, bool, bool, bool]:
     """Object ray visibility: camera, shadow, glossy (mirror rays), transmission."""
-    return tuple(bool(getattr(obj, name, True)) for name in
-                 ("visible_camera", "visible_shadow", "visible_glossy", "visible_transmission"))
+    return tuple(
+        bool(getattr(obj, name, True))
+        for name in ("visible_camera", "visible_shadow", "visible_glossy", "visible_transmission")
+    )
 
 
 def sync_objects(depsgraph, table: MaterialTable) -> SceneObjects:
@@ -96,35 +98,55 @@ def sync_objects(depsgraph, table: MaterialTable) -> SceneObjects:
         rows = _slot_rows(obj, table)
         if _is_analytic_sphere(obj):
             centers.append(world[:3, 3])
-            radii.append(arrays.bounding_radius * float(np.linalg.norm(world[:3, :3], axis=0).max()))
+            radii.append(
+                arrays.bounding_radius * float(np.linalg.norm(world[:3, :3], axis=0).max())
+            )
             sphere_rows.append(rows[0] if rows else 0)
             sphere_visibility.append(_ray_visibility(obj))
             continue
         visibility = _ray_visibility(obj)
         key = (obj.data.as_pointer(), rows, visibility)
         if key not in shared:
-            shared[key] = _Shared(arrays, _triangle_rows(arrays.material_index, rows),
-                                  obj.data.name, visibility)
+            shared[key] = _Shared(
+                arrays, _triangle_rows(arrays.material_index, rows), obj.data.name, visibility
+            )
         shared[key].instances.append(world)
     meshes = [
-        Mesh(vertices=s.arrays.vertices, triangles=s.arrays.triangles, material_ids=s.material_ids,
-             corner_normals=s.arrays.corner_normals, instances=np.stack(s.instances), name=s.name,
-             visible_to_camera=s.visibility[0], casts_shadows=s.visibility[1],
-             visible_to_glossy=s.visibility[2], visible_to_transmission=s.visibility[3])
+        Mesh(
+            vertices=s.arrays.vertices,
+            triangles=s.arrays.triangles,
+            material_ids=s.material_ids,
+            corner_normals=s.arrays.corner_normals,
+            instances=np.stack(s.instances),
+            name=s.name,
+            visible_to_camera=s.visibility[0],
+            casts_shadows=s.visibility[1],
+            visible_to_glossy=s.visibility[2],
+            visible_to_transmission=s.visibility[3],
+        )
         for s in shared.values()
     ]
     spheres = _spheres(centers, radii, sphere_rows, sphere_visibility)
     return SceneObjects(meshes=meshes, spheres=spheres, lights=lights)
 
 
-def _spheres(centers: list[np.ndarray], radii: list[float], rows: list[int],
-             visibility: list[tuple[bool, bool, bool, bool]]) -> Spheres:
+def _spheres(
+    centers: list[np.ndarray],
+    radii: list[float],
+    rows: list[int],
+    visibility: list[tuple[bool, bool, bool, bool]],
+) -> Spheres:
     """Analytic spheres with their per-sphere ray visibility (camera, shadow, glossy,
     transmission), as for meshes."""
     if not radii:
         return Spheres.empty()
     flags = np.array(visibility, dtype=bool).reshape(-1, 4)
-    return Spheres(np.array(centers).reshape(-1, 3), np.array(radii, np.float64),
-                   np.array(rows, np.int32), visible_to_camera=flags[:, 0],
-                   casts_shadows=flags[:, 1], visible_to_glossy=flags[:, 2],
-                   visible_to_transmission=flags[:, 3])
+    return Spheres(
+        np.array(centers).reshape(-1, 3),
+        np.array(radii, np.float64),
+        np.array(rows, np.int32),
+        visible_to_camera=flags[:, 0],
+        casts_shadows=flags[:, 1],
+        visible_to_glossy=flags[:, 2],
+        visible_to_transmission=flags[:, 3],
+    )

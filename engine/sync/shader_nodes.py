@@ -86,14 +86,19 @@ class _Walker:
             return self.closure(through[0].from_socket, depth + 1) if through else closures.black()
         handler = self.handlers.get(node.bl_idname)
         if handler is None:
-            self.notes.append(f"{self.owner}: {node.bl_idname} '{node.name}' approximated by the "
-                              f"viewport colour as a diffuse surface")
+            self.notes.append(
+                f"{self.owner}: {node.bl_idname} '{node.name}' approximated by the "
+                f"viewport colour as a diffuse surface"
+            )
             return viewport_closure(self.material)
         return handler(node, depth)
 
     def principled(self, node, depth: int) -> Closure:
-        optional = {name: self.value(node, name) for name in
-                    ("Specular IOR Level", "Specular Tint") if has_input(node, name)}
+        optional = {
+            name: self.value(node, name)
+            for name in ("Specular IOR Level", "Specular Tint")
+            if has_input(node, name)
+        }
         tint = optional.get("Specular Tint")
         return closures.principled(
             base=self.color(node, "Base Color"),
@@ -115,8 +120,9 @@ class _Walker:
 
     def _tint_note(self, node) -> None:
         if not np.allclose(self.color(node, "Color"), 1.0):
-            self.notes.append(f"{self.owner}: the colour of {node.name} is ignored "
-                              f"(transmission is untinted)")
+            self.notes.append(
+                f"{self.owner}: the colour of {node.name} is ignored (transmission is untinted)"
+            )
 
     def glass(self, node, depth: int) -> Closure:
         self._tint_note(node)
@@ -140,8 +146,9 @@ class _Walker:
         return closures.add(first, second, 1.0 - fac, fac)
 
     def add(self, node, depth: int) -> Closure:
-        return closures.add(self.closure(node.inputs[0], depth + 1),
-                            self.closure(node.inputs[1], depth + 1))
+        return closures.add(
+            self.closure(node.inputs[0], depth + 1), self.closure(node.inputs[1], depth + 1)
+        )
 
 
 def material_closure(material, notes: list[str]) -> Closure:

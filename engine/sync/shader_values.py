@@ -43,8 +43,10 @@ def input_value(node: bpy.types.Node, name: str, notes: list[str], owner: str) -
         if source.bl_idname in CONSTANT_NODES:
             value = from_socket.default_value
         else:
-            notes.append(f"{owner}: '{name}' of {node.name} is driven by {source.bl_idname}, "
-                         f"approximated by the socket's value")
+            notes.append(
+                f"{owner}: '{name}' of {node.name} is driven by {source.bl_idname}, "
+                f"approximated by the socket's value"
+            )
     result: InputValue
     if isinstance(value, float | int | bool):
         result = float(value)
