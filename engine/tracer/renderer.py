@@ -228,9 +228,9 @@ class Renderer:
         seconds while it waits for tiles; once it returns true, tiles not yet
         started are cancelled and running ones stop at their next bounce or
         shadow batch without a result, so only finished tiles are yielded. A
-        caller that stops iterating early stops the running tiles the same way. The wall-clock ``trace`` time
-        excludes the time the caller spends with each tile (writing it to
-        Blender, say).
+        caller that stops iterating early stops the running tiles the same way.
+        The wall-clock ``trace`` time excludes the time the caller spends with
+        each tile (writing it to Blender, say).
         """
         self._abort.clear()
         pending = list(self.tiles() if tiles is None else tiles)
@@ -259,7 +259,7 @@ class Renderer:
                     yield result
                     clock = time.perf_counter()
         finally:
-            if running:  # left early (the caller stopped iterating, or an error): stop the rest
+            if running or pending:  # left early (the caller stopped iterating, or an error)
                 self._abort.set()
             pool.shutdown(wait=True, cancel_futures=True)
         self.stats.add_seconds("trace", time.perf_counter() - clock, wall=True)

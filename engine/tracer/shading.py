@@ -69,7 +69,10 @@ def shade(
     alpha = materials.alpha[m][:, None]
     kd = materials.kd[m] * alpha / np.pi
     ks = materials.ks[m]
-    spec_rows = np.flatnonzero(ks.max(axis=1) > 0.0)  # hits with a highlight
+    has_highlight = ks.max(axis=1) > 0.0
+    spec_rows = np.flatnonzero(has_highlight)
+    # Only hits that reflect light directly sample lights and cast shadow rays.
+    responds = has_highlight | (kd.max(axis=1) > 0.0)
     e = materials.shininess[m]
     norm = (e + 8.0) / (8.0 * np.pi)
     out = alpha * (materials.ka[m] * ambient + materials.emission[m])
@@ -86,7 +89,7 @@ def shade(
         cos = np.maximum(0.0, dot(ls.direction, points.ns[:, None]))  # (n, k)
         # Irradiance per unit of the light's colour, receiver cosine applied, (n, k).
         irr = ls.weight * cos
-        lit = irr > 0.0
+        lit = (irr > 0.0) & responds[:, None]
         if light.casts_shadows and shadows is not None:
             visible_irr = irr * _visibility(points, ls.direction, ls.distance, lit, shadows, stats)
         else:

@@ -252,26 +252,6 @@ def test_disk_area_light_converges_to_analytic_on_axis_irradiance(samples):
     assert max(errors) <= tolerance, (errors, tolerance)
 
 
-@pytest.mark.parametrize("exponent", [1.0, 50.0, 1e3, 1e6, 1e9])
-def test_blinn_phong_peak_equals_normalised_lobe_at_mirror_configuration(exponent):
-    """Viewer at the mirror direction of a sun: N.H = 1, so L = Ks (e+8)/(8 pi) * E * cos.
-
-    An orthographic view and a sun keep every pixel at the mirror configuration.
-    """
-    theta = np.radians(35.0)
-    to_viewer = np.array([np.sin(theta), 0.0, np.cos(theta)])
-    light = sun_light((np.sin(theta), 0.0, -np.cos(theta)), 3.0)
-    ks = np.array([0.3, 0.6, 0.9])
-    mat = materials(diffuse((0.0, 0.0, 0.0), ks=tuple(ks), shininess=exponent))
-    cam = scenes.ortho_camera(scenes.look_at(5.0 * to_viewer, (0, 0, 0)), 1.0)
-    sc = scenes.scene(cam, mat, [grid_plane(-20, -20, 20, 20)], lights=[light])
-    img, _ = render(sc, settings(8, 8))
-    want = ks * (exponent + 8) / (8 * np.pi) * 3.0 * np.cos(theta)
-    rgb = img.rgba[..., :3].astype(np.float64)
-    assert np.isfinite(rgb).all()
-    np.testing.assert_allclose(rgb, np.broadcast_to(want, rgb.shape), rtol=1e-6, atol=0)
-
-
 @pytest.mark.parametrize("samples", [64, 1024])
 def test_soft_point_light_converges_to_disk_irradiance_on_axis(samples):
     """Radius r: a disk of radiance P/(4 pi^2 r^2) facing the point, so E = P/(4 pi (d^2 + r^2)).

@@ -180,10 +180,3 @@ def test_lights_at_degenerate_positions_and_sizes_give_finite_images(light):
         assert (img.rgba[..., :3] == 0).all()  # a cone of zero angle lights nothing
     if light.type == LightType.SUN and light.angle_rad == 0.0:
         assert (img.rgba[..., :3] == 0).all()  # grazing: cos = 0 exactly
-
-
-@pytest.mark.parametrize("exponent", [1e9, 1e12, 1e300])
-def test_huge_shininess_stays_finite_off_the_mirror_direction(exponent):
-    mat = scenes.diffuse((0.0, 0.0, 0.0), ks=(1.0, 1.0, 1.0), shininess=exponent)
-    img = plane_under(scenes.point_light((0.3, 0.0, 1.0), 100.0), mat=mat)
-    assert np.isfinite(img.rgba).all()

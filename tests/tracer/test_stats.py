@@ -55,6 +55,20 @@ def test_each_hard_light_adds_one_shadow_ray_per_lit_hit():
     assert r.stats.rays["shadow"] == 2 * W * H
 
 
+@pytest.mark.parametrize(
+    "mat",
+    [
+        scenes.emissive((1.0, 0.5, 0.2)),
+        diffuse((0.0, 0.0, 0.0)),
+        diffuse((0.8, 0.8, 0.8), alpha=0.0, ior=1.0),
+    ],
+    ids=["emission_only", "black", "fully_transparent"],
+)
+def test_surfaces_that_reflect_no_direct_light_cast_no_shadow_rays(mat):
+    _, r = render(plane_scene([point_light((0.3, 0.2, 2.0), 100.0)], mat), settings(W, H))
+    assert r.stats.rays["shadow"] == 0
+
+
 def test_spot_light_casts_shadow_rays_only_inside_its_cone():
     size, blend = np.radians(50.0), 0.3
     light = scenes.spot_light((0.2, 0.0, 1.5), (0, 0, -1), 100.0, size, blend)
