@@ -118,6 +118,7 @@ def _bake_mesh(mesh, origin, n_mat, fallback_material, report) -> dict | None:
             bad.sum(),
             f"mesh '{mesh.name}': {bad.sum()} zero-length or non-finite corner normals replaced by face normals",
         )
+        corners[bad] = np.nan  # NaN corners take the face normal when triangles are joined
     obj_tri = verts[tris]  # (m, 3, 3)
     out_v, out_c, out_m = [], [], []
     dropped = 0

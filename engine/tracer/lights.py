@@ -15,7 +15,8 @@ The surface applies ``max(0, N.L)`` and its BRDF. Units follow Cycles
 - area: one-sided radiance ``P/(pi A)`` along the light's -Z.
 
 ``d^2`` is clamped to at least ``MIN_DISTANCE_M^2`` so a light sitting on a
-surface gives a large but finite value.
+surface gives a large but finite value; directions stay unit length (zero only
+where the light point coincides with the shading point).
 """
 
 from __future__ import annotations
@@ -29,6 +30,11 @@ from .scene import AreaShape, Light, LightType
 from .vec import cross, dot, length, normalize, orthonormal_basis
 
 MIN_DISTANCE_M = 1e-10
+
+
+def _unit(offset: np.ndarray, dist: np.ndarray) -> np.ndarray:
+    """``offset / dist`` as unit vectors, zero where ``dist`` is 0."""
+    return offset / np.where(dist > 0.0, dist, 1.0)[..., None]
 
 
 @dataclass
@@ -79,14 +85,14 @@ def _point(light: Light, p: np.ndarray, u: np.ndarray, v: np.ndarray) -> LightSa
         offset = q - p[:, None]  # point -> light sample
         dist = length(offset)
         dist_c = np.maximum(dist, MIN_DISTANCE_M)
-        direction = offset / dist_c[..., None]
+        direction = _unit(offset, dist)
         cos_l = np.clip(dot(-direction, w[:, None]), 0.0, 1.0)
         scale = cos_l / (4.0 * np.pi * dist_c * dist_c * k)
     else:
         offset = -to_point[:, None]
         dist = length(offset)
         dist_c = np.maximum(dist, MIN_DISTANCE_M)
-        direction = offset / dist_c[..., None]
+        direction = _unit(offset, dist)
         scale = 1.0 / (4.0 * np.pi * dist_c * dist_c)
     if light.type == LightType.SPOT:
         scale = scale * spot_factor(light, w)[:, None]
@@ -155,7 +161,7 @@ def _area(
     offset = (light.position - p)[:, None] + dx[..., None] * ax + dy[..., None] * ay  # to q
     dist = length(offset)
     dist_c = np.maximum(dist, MIN_DISTANCE_M)
-    direction = offset / dist_c[..., None]
+    direction = _unit(offset, dist)
     cos_l = np.maximum(0.0, dot(-direction, normal))
     scale = area * cos_l / (dist_c * dist_c * k)
     exact = None

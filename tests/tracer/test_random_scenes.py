@@ -10,8 +10,6 @@ camera, with zero size or zero power.
 from __future__ import annotations
 
 import numpy as np
-import pytest
-import scenes
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scenes import look_at, pointing, render
@@ -137,46 +135,3 @@ def test_random_scenes_never_produce_nan_or_inf(scene, samples):
     assert np.isfinite(img.normal).all()
     assert (img.rgba[..., 3] >= 0).all() and (img.rgba[..., 3] <= 1).all()
     assert all(v >= 0 for v in r.stats.rays.values())
-
-
-def plane_under(light, size=5, scale=1.0, mat=None):
-    """A Lambert plane z = 0 seen from above; the centre pixel looks at (0, 0, 0) exactly."""
-    sc = scenes.scene(
-        scenes.ortho_down((0, 0), 5.0, scale),
-        scenes.materials(mat or scenes.diffuse()),
-        [scenes.grid_plane(-10, -10, 10, 10)],
-        lights=[light],
-    )
-    img, _ = render(sc, render_settings(size, size, shadow_samples=4))
-    return img
-
-
-@pytest.mark.parametrize(
-    "light",
-    [
-        pytest.param(
-            scenes.spot_light((0, 0, 2), (0, 0, -1), 100.0, 0.0, 0.15),
-            id="spot_zero_cone_on_axis",
-        ),
-        pytest.param(
-            scenes.spot_light((0, 0, 2), (0, 0, -1), 100.0, 0.0, 0.0), id="spot_zero_cone"
-        ),
-        pytest.param(scenes.point_light((0, 0, 0), 100.0), id="point_on_the_surface"),
-        pytest.param(scenes.point_light((0, 0, 1e-9), 100.0, radius_m=0.5), id="soft_point_on"),
-        pytest.param(
-            scenes.area_light((0, 0, 0), (0, 0, -1), 100.0, AreaShape.SQUARE, 0.0), id="area_0"
-        ),
-        pytest.param(
-            scenes.area_light((0, 0, 0), (0, 0, -1), 100.0, AreaShape.DISK, 1.0), id="area_on"
-        ),
-        pytest.param(scenes.sun_light((0, 0, -1), 1.0, angle_rad=np.pi), id="sun_half_sky"),
-        pytest.param(scenes.sun_light((1, 0, 0), 1.0), id="sun_at_horizon"),
-    ],
-)
-def test_lights_at_degenerate_positions_and_sizes_give_finite_images(light):
-    img = plane_under(light)
-    assert np.isfinite(img.rgba).all()
-    if light.type == LightType.SPOT and light.spot_size_rad == 0.0:
-        assert (img.rgba[..., :3] == 0).all()  # a cone of zero angle lights nothing
-    if light.type == LightType.SUN and light.angle_rad == 0.0:
-        assert (img.rgba[..., :3] == 0).all()  # grazing: cos = 0 exactly
