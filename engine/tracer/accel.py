@@ -12,30 +12,53 @@ embreex facts this module relies on (checked against embreex 4.4):
 - there is no ``tnear``: a ray starting on a triangle hits it at ``t = 0``
   (see :mod:`engine.tracer.spawn` for the origin offsets that this forces);
 - scenes are built in robust (watertight) mode and committed before any thread
-  can race on the lazy commit inside ``run``.
+  can race on the lazy commit inside ``run``;
+- even robust mode lets a few rays aimed exactly at a shared vertex slip through
+  a closed mesh (0.01-0.5 % of them; Embree issues #174, #181, #188, #381): rays
+  the caller knows must hit something can be re-cast once, see
+  :meth:`Accelerator.intersect`.
 """
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from .errors import SceneError
+from .vec import dot, orthonormal_basis
 
 NO_HIT = -1
+# A missed must-hit ray is re-cast once, turned by this angle (16 float32 ulps of a unit
+# direction, about 1.9e-6 rad). Vertex-aimed rays inside a closed jittered sphere: 4 ulps
+# left 9-15 of 400 000 missed, 16 ulps 0-2.
+RETRY_TURN_RAD = 16 * 2.0**-23
+
+
+_DEVICE_LOCK = threading.Lock()
+_device = None  # the process's one Embree device, made on first use
 
 
 def _embreex():
+    """embreex's scene and mesh modules and the shared Embree device.
+
+    Every scene is built on one device: embreex makes a device per scene
+    otherwise, and crashes once about a thousand of them are alive.
+    """
     try:
-        from embreex import mesh_construction, rtcore_scene
+        from embreex import mesh_construction, rtcore, rtcore_scene
     except ImportError as exc:  # pragma: no cover - depends on the installation
         raise SceneError(
             "the Whitted engine needs the 'embreex' package (Intel Embree); "
             f"it could not be imported: {exc}"
         ) from exc
-    return rtcore_scene, mesh_construction
+    global _device
+    with _DEVICE_LOCK:
+        if _device is None:
+            _device = rtcore.EmbreeDevice()
+    return rtcore_scene, mesh_construction, _device
 
 
 @dataclass
@@ -46,19 +69,49 @@ class Hits:
     prim: np.ndarray  # (n,) int64 triangle index into the baked table
     u: np.ndarray  # (n,) float64 barycentric of vertex 1 (0 on a miss)
     v: np.ndarray  # (n,) float64 barycentric of vertex 2 (0 on a miss)
+    retried: int = 0  # must-hit rays that missed and were re-cast (see Accelerator.intersect)
 
 
 def _as_f32(a: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=np.float32)
 
 
+def turned(directions: np.ndarray, angle: float = RETRY_TURN_RAD) -> np.ndarray:
+    """``directions`` (n, 3) turned by ``angle`` (radians, small) about a fixed perpendicular.
+
+    Lengths are kept (to angle^2 / 2), so distances along the turned ray stay in the
+    caller's units.
+    """
+    d = np.asarray(directions, np.float64)
+    length = np.sqrt(dot(d, d))
+    tangent, _ = orthonormal_basis(d / np.maximum(length, 1e-300)[:, None])
+    return d + (angle * length)[:, None] * tangent
+
+
+def _nearer_where_both_hit(a: Hits, b: Hits) -> Hits:
+    """Per ray the nearer of two hits where both rays hit, a miss elsewhere."""
+    both = (a.prim != NO_HIT) & (b.prim != NO_HIT)
+    take_b = b.t < a.t
+
+    def pick(x: np.ndarray, y: np.ndarray, missing) -> np.ndarray:
+        return np.where(both, np.where(take_b, y, x), missing)
+
+    return Hits(
+        pick(a.t, b.t, np.inf),
+        pick(a.prim, b.prim, NO_HIT),
+        pick(a.u, b.u, 0.0),
+        pick(a.v, b.v, 0.0),
+    )
+
+
 class EmbreeTriangles:
     """One committed robust Embree scene over a set of triangles (float32 vertices)."""
 
     def __init__(self, vertices32: np.ndarray, ids: np.ndarray) -> None:
-        rtcore_scene, mesh_construction = _embreex()
+        rtcore_scene, mesh_construction, device = _embreex()
         self.ids = np.asarray(ids, np.int64)  # local primID -> baked triangle index
-        self.scene = rtcore_scene.EmbreeScene(robust=True)
+        self.robust = True  # watertight mode: Embree's Pluecker test, conservative traversal
+        self.scene = rtcore_scene.EmbreeScene(device, robust=self.robust)
         mesh_construction.TriangleMesh(self.scene, _as_f32(vertices32))
         self.scene.run(np.zeros((1, 3), np.float32), np.ones((1, 3), np.float32), dists=0.0)
 
@@ -92,8 +145,9 @@ class Accelerator:
     Kinds whose visible triangle sets are identical share one scene, so the
     common case (everything visible to every ray) builds a single BVH.
     ``recorder``, when set, receives ``(query, scene, origins, directions, tfar)``
-    for every Embree call, so a benchmark can replay exactly the same rays
-    through raw embreex.
+    for every Embree call (query ``INTERSECT``, ``RETRY`` for re-cast misses, or
+    ``OCCLUDED``), so a benchmark can replay exactly the same rays through raw
+    embreex.
     """
 
     def __init__(self, vertices32: np.ndarray, visible: dict[str, np.ndarray]) -> None:
@@ -112,15 +166,57 @@ class Accelerator:
                 self.by_kind[kind] = scene
 
     def intersect(
-        self, kind: str, origins: np.ndarray, directions: np.ndarray, tfar: np.ndarray
+        self,
+        kind: str,
+        origins: np.ndarray,
+        directions: np.ndarray,
+        tfar: np.ndarray,
+        must_hit: np.ndarray | None = None,
+        seal: np.ndarray | None = None,
     ) -> Hits:
+        """Closest triangle hits of rays of ``kind``.
+
+        Robust Embree still lets a few rays aimed exactly at a shared vertex slip
+        through a mesh; two (n,) bool masks say which misses to check again:
+
+        - ``must_hit``: rays that cannot miss (they travel inside a closed medium).
+          A miss is re-cast once with the direction turned by ``RETRY_TURN_RAD``
+          and the turned ray's hit is taken.
+        - ``seal``: rays whose miss may be a crack (camera rays). A miss is re-cast
+          turned both ways about the same axis and the nearer hit is taken only if
+          both hit: the ray was surrounded by surface. A ray past a silhouette has
+          surface on one side only and stays a miss, so outlines do not move.
+
+        ``Hits.retried`` counts the re-cast rays. Other rays are cast once.
+        """
         scene = self.by_kind.get(kind)
         n = origins.shape[0]
         if scene is None or n == 0:
             z = np.zeros(n)
             return Hits(np.full(n, np.inf), np.full(n, NO_HIT, np.int64), z, z.copy())
+        hits = self._cast(scene, origins, directions, tfar)
+        missed = hits.prim == NO_HIT
+        for mask, both_ways in ((must_hit, False), (seal, True)):
+            if mask is None:
+                continue
+            again = np.flatnonzero(np.asarray(mask, bool) & missed)
+            if again.size == 0:
+                continue
+            o, d = np.asarray(origins)[again], np.asarray(directions)[again]
+            far = np.broadcast_to(np.asarray(tfar, np.float64), (n,))[again]
+            retry = self._cast(scene, o, turned(d), far, "RETRY")
+            hits.retried += int(again.size)
+            if both_ways:
+                other = self._cast(scene, o, turned(d, -RETRY_TURN_RAD), far, "RETRY")
+                hits.retried += int(again.size)
+                retry = _nearer_where_both_hit(retry, other)
+            hits.t[again], hits.prim[again] = retry.t, retry.prim
+            hits.u[again], hits.v[again] = retry.u, retry.v
+        return hits
+
+    def _cast(self, scene: EmbreeTriangles, origins, directions, tfar, query="INTERSECT") -> Hits:
         if self.recorder is not None:
-            self.recorder("INTERSECT", scene.scene, origins, directions, tfar)
+            self.recorder(query, scene.scene, origins, directions, tfar)
         return scene.intersect(origins, directions, tfar)
 
     def occluded(

@@ -166,7 +166,7 @@ class Integrator:
         return buf
 
     def _intersect(
-        self, rays: Rays
+        self, rays: Rays, stats: Stats
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         n = len(rays)
         t = np.full(n, np.inf)
@@ -180,10 +180,17 @@ class Integrator:
                 groups.setdefault(id(scene), []).append(k)
         for kinds in groups.values():
             sel = np.flatnonzero(np.isin(rays.kinds, kinds))
+            # Rays inside a medium cannot miss; a camera ray's miss may be a crack at a vertex.
             hits = self.accel.intersect(
-                KIND_NAMES[kinds[0]], rays.origin[sel], rays.direction[sel], rays.tfar[sel]
+                KIND_NAMES[kinds[0]],
+                rays.origin[sel],
+                rays.direction[sel],
+                rays.tfar[sel],
+                must_hit=rays.media_size[sel] >= 2,
+                seal=rays.kinds[sel] == KIND_CAMERA,
             )
             t[sel], prim[sel], u[sel], v[sel] = hits.t, hits.prim, hits.u, hits.v
+            stats.retried += hits.retried
         sphere = np.full(n, -1, np.int64)
         spheres = self.geo.spheres
         by_ids: dict[bytes, list[int]] = {}
@@ -209,7 +216,7 @@ class Integrator:
 
     def _bounce(self, rays, depth, buf, pixel, sample_index, stats) -> Rays | None:
         with stats.timed("intersect"):
-            t, prim, u, v, sphere = self._intersect(rays)
+            t, prim, u, v, sphere = self._intersect(rays, stats)
         tri_hit = prim != NO_HIT
         sph_hit = sphere >= 0
         miss = ~(tri_hit | sph_hit)

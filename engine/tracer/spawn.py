@@ -47,11 +47,12 @@ def offset_origin(
     d = np.abs(normal[:, 0]) * p_error[:, 0]
     d += np.abs(normal[:, 1]) * p_error[:, 1]
     d += np.abs(normal[:, 2]) * p_error[:, 2]
-    offset = d[:, None] * normal
-    offset = np.where((dot(direction, normal) < 0.0)[:, None], -offset, offset)
-    po = (p + offset).astype(np.float32)
-    po = np.where(offset > 0.0, np.nextafter(po, np.float32(np.inf)), po)
-    po = np.where(offset < 0.0, np.nextafter(po, np.float32(-np.inf)), po)
+    side = np.where((dot(direction, normal) < 0.0)[:, None], -normal, normal)
+    po = (p + d[:, None] * side).astype(np.float32)
+    # The last float32 step follows the normal even where the bound is 0 (a triangle in a
+    # coordinate plane through the camera), so the origin always leaves the surface.
+    po = np.where(side > 0.0, np.nextafter(po, np.float32(np.inf)), po)
+    po = np.where(side < 0.0, np.nextafter(po, np.float32(-np.inf)), po)
     return po.astype(np.float64)
 
 

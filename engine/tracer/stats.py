@@ -17,6 +17,7 @@ class Stats:
     workers the stages can add up to twice the wall-clock trace time)."""
 
     rays: dict[str, int] = field(default_factory=lambda: {k: 0 for k in RAY_KINDS})
+    retried: int = 0  # missed must-hit rays cast a second time (see Accelerator.intersect)
     seconds: dict[str, float] = field(default_factory=dict)
     stage_seconds: dict[str, float] = field(default_factory=dict)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False, compare=False)
@@ -30,6 +31,7 @@ class Stats:
         with self._lock:
             for kind, n in other.rays.items():
                 self.rays[kind] = self.rays.get(kind, 0) + int(n)
+            self.retried += other.retried
             for stage, s in other.stage_seconds.items():
                 self.stage_seconds[stage] = self.stage_seconds.get(stage, 0.0) + s
 
@@ -48,6 +50,7 @@ class Stats:
     def to_dict(self) -> dict:
         return {
             "rays": dict(self.rays),
+            "retried": self.retried,
             "seconds": dict(self.seconds),
             "stage_seconds": dict(self.stage_seconds),
         }
