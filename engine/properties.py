@@ -24,7 +24,11 @@ FRESNEL_MODES = [
         "Transmitted light is all refracted: alpha blends surface and refraction",
     ),
     ("EXACT", "Exact", "Unpolarised dielectric Fresnel equations split reflection and refraction"),
-    ("SCHLICK", "Schlick", "Schlick's approximation of the Fresnel split"),
+    (
+        "SCHLICK",
+        "Schlick",
+        "Schlick's approximation of the Fresnel split (with Lazanyi's error term)",
+    ),
 ]
 MATERIAL_SOURCES = [
     ("NODES", "Nodes", "Read the shader connected to the Material Output, as Cycles renders it"),

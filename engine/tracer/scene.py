@@ -18,7 +18,7 @@ class FresnelMode(enum.IntEnum):
 
     CONSTANT = 0  # foreground*alpha + background*(1-alpha), as the classic slides
     EXACT = 1  # unpolarised dielectric Fresnel equations
-    SCHLICK = 2  # Schlick's approximation, with cos(theta_t) from the denser side
+    SCHLICK = 2  # Schlick with Lazanyi's error term, cosine on the less dense side
 
 
 class LightType(enum.IntEnum):

@@ -21,6 +21,7 @@ import numpy as np
 from .vec import dot
 
 _EPS32 = 2.0**-24
+GAMMA1 = _EPS32 / (1 - _EPS32)
 GAMMA7 = 7 * _EPS32 / (1 - 7 * _EPS32)
 ERROR_SAFETY = 4.0
 SHADOW_EPSILON = 1e-4  # shadow rays end this fraction short of their target
@@ -31,9 +32,15 @@ def triangle_point_error(vertices: np.ndarray, p: np.ndarray) -> np.ndarray:
     return ERROR_SAFETY * GAMMA7 * (np.abs(vertices).max(axis=1) + np.abs(p))
 
 
-def sphere_point_error(p: np.ndarray, radii: np.ndarray) -> np.ndarray:
-    """Error bound (n, 3) of re-projected float64 sphere points once rounded to float32."""
-    return ERROR_SAFETY * GAMMA7 * (np.abs(p) + radii[:, None])
+def sphere_point_error(p: np.ndarray) -> np.ndarray:
+    """Error bound (n, 3) of float64 sphere points ``p`` once rounded to float32.
+
+    The points are exact in float64 (re-projected onto the sphere), so the bound is
+    the rounding itself; a ray never re-hits the sphere it starts on anyway (see
+    :func:`engine.tracer.spheres.intersect_spheres`), and a larger offset would
+    shift refracted rays (the exit point of a glass ball stays within 1e-6 r).
+    """
+    return GAMMA1 * np.abs(p)
 
 
 def offset_origin(

@@ -89,7 +89,7 @@ def decode(
         ng[sph_i] = outward
         if with_shading:
             ns[sph_i] = outward
-        p_err[sph_i] = sphere_point_error(ps, radius)
+        p_err[sph_i] = sphere_point_error(ps)
         mat[sph_i] = spheres.material_ids[sid]
     shadow_base = p
     if lifted_rows.size:

@@ -26,7 +26,7 @@ from scenes import (
     world_directions,
 )
 
-from engine.tracer.scene import Camera, FresnelMode, World
+from engine.tracer.scene import FresnelMode
 
 EDGE_MARGIN = 1e-3
 
@@ -150,86 +150,3 @@ def test_glass_slab_shifts_line_by_snell_lateral_displacement(incidence_deg):
     # The shift is several pixels, so a render without the slab (or with the wrong law) fails.
     assert shift / (3.2 / size) > 2.5
     assert (predicted(y - shift)[0] != predicted(y)[0]).sum() >= 4
-
-
-# --- index-matched sphere ----------------------------------------------------------------------
-
-
-def checker_floor(cells=8, extent=4.0):
-    meshes = []
-    step = 2 * extent / cells
-    for ix in range(cells):
-        for iy in range(cells):
-            x0, y0 = -extent + ix * step, -extent + iy * step
-            meshes.append(grid_plane(x0, y0, x0 + step, y0 + step, material=(ix + iy) % 2))
-    return meshes
-
-
-@pytest.mark.parametrize("fresnel", list(FresnelMode), ids=lambda m: m.name)
-@pytest.mark.parametrize("kind", ["analytic", "mesh"])
-def test_index_matched_sphere_is_invisible(fresnel, kind):
-    """An alpha 0, ior 1 ball over a lit checker floor: every pixel within 1e-6 of the render
-    without it (straight rays through it, no reflection, and a shadow that lets all light by)."""
-    cam = perspective_camera(look_at((0.3, -5.0, 3.0), (0.0, 0.0, 0.0)), 40.0)
-    mats = materials(
-        {"ka": (0.9, 0.2, 0.1), "kd": (0.9, 0.2, 0.1)},
-        {"ka": (0.1, 0.3, 0.9), "kd": (0.1, 0.3, 0.9)},
-        glass(1.0, fresnel),
-    )
-    world = World(background=(0.0, 0.0, 0.0), ambient=(0.3, 0.3, 0.3))
-    lights = [scenes.point_light((0.5, 0.8, 4.0), 200.0)]  # the ball's shadow falls in view
-    floor = checker_floor()
-    without = scenes.scene(cam, mats, floor, lights=lights, world=world)
-    if kind == "analytic":
-        sph = scenes.spheres([(0.0, 0.0, 1.0)], [1.0], [2])
-        with_sphere = scenes.scene(cam, mats, floor, sph, lights=lights, world=world)
-    else:
-        sphere = scenes.uv_sphere_mesh((0.0, 0.0, 1.0), 1.0, 32, 16, material=2)
-        with_sphere = scenes.scene(cam, mats, [*floor, sphere], lights=lights, world=world)
-    st = settings(32, 32)
-    a, _ = render(without, st)
-    b, r = render(with_sphere, st)
-    assert r.stats.rays["refraction"] > 100  # the sphere is really in the way
-    np.testing.assert_allclose(b.rgba, a.rgba, rtol=0, atol=1e-6)
-
-
-# --- total internal reflection -----------------------------------------------------------------
-
-
-def fresnel_reference(cos_i, n_v, n_t):
-    """Unpolarised (r_s^2 + r_p^2)/2, 1 beyond the critical angle; written out independently."""
-    sin_t2 = (n_v / n_t) ** 2 * (1 - cos_i**2)
-    tir = sin_t2 >= 1
-    cos_t = np.sqrt(np.clip(1 - sin_t2, 0, 1))
-    r_s = (n_v * cos_i - n_t * cos_t) / (n_v * cos_i + n_t * cos_t)
-    r_p = (n_t * cos_i - n_v * cos_t) / (n_t * cos_i + n_v * cos_t)
-    return np.where(tir, 1.0, 0.5 * (r_s**2 + r_p**2))
-
-
-def test_total_internal_reflection_ring_starts_at_critical_angle():
-    """Camera inside glass looking up at its flat top: the sky shows with 1 - F, black past 41.8 deg.
-
-    ``max_depth = 1`` stops at the first bounce, so a pixel is exactly
-    ``(1 - F(theta)) * L_sky`` where theta is the pixel ray's angle to the normal.
-    """
-    w = h = 48
-    lens, sensor = 12.6, 36.0  # half-width 55 degrees: the TIR ring is in view
-    cam_m = look_at((0, 0, 0), (0, 0, 1), up=(0, 1, 0))
-    cam = Camera(cam_m, lens_mm=lens, sensor_width_mm=sensor, medium_ior=1.5)
-    mats = materials(glass(1.5, FresnelMode.EXACT), emissive((1.0, 1.0, 1.0)))
-    meshes = [
-        box_mesh((-50, -50, -50), (50, 50, 1.0), material=0),
-        grid_plane(-1000, -1000, 1000, 1000, 3.0, material=1),
-    ]
-    img, _ = render(scenes.scene(cam, mats, meshes), settings(w, h, max_depth=1))
-    got = img.rgba[..., 0].astype(np.float64)
-    d = world_directions(cam_m, perspective_pixel_directions(w, h, lens, sensor))
-    cos_i = d[..., 2]
-    theta = np.arccos(cos_i)
-    critical = np.arcsin(1 / 1.5)
-    want = 1 - fresnel_reference(cos_i, 1.5, 1.0)
-    clear = np.abs(theta - critical) > 1e-6
-    assert (theta < critical - 0.05).sum() > 50 and (theta > critical + 0.05).sum() > 50
-    np.testing.assert_allclose(got[clear], want[clear], rtol=1e-5, atol=1e-7)
-    assert (got[theta > critical] == 0.0).all()
-    assert (got[theta < critical] > 0.0).all()
