@@ -18,6 +18,7 @@ import numpy as np
 
 from .accel import Accelerator
 from .camera import camera_rays, camera_rotation
+from .camera_media import camera_media
 from .errors import RenderAborted
 from .film import PixelSums, TileResult, accumulate, displayed_range, finish
 from .filters import filter_offsets
@@ -77,6 +78,11 @@ class Renderer:
                 visible["shadow_opaque"] = tri.visible["shadow"] & opaque
                 visible["shadow_transmissive"] = tri.visible["shadow"] & ~opaque
             self.accel = Accelerator(tri.vertices32, visible)
+        media = scene.camera.media
+        self.camera_media = camera_media(scene, scene.materials) if media is None else media
+        if self.camera_media:
+            iors = ", ".join(f"{ior:g}" for ior in self.camera_media)
+            self.plan.reasons.append(f"camera inside media of ior {iors} (outermost first)")
         rot = camera_rotation(scene.camera)
         self.integrator = Integrator(
             self.geometry,
@@ -196,14 +202,13 @@ class Renderer:
 
     def _camera_batch(self, origins: np.ndarray, directions: np.ndarray, far: np.ndarray) -> Rays:
         n = origins.shape[0]
-        # Nested media kept per ray (deeper nesting reuses the innermost kept entry).
-        slots = min(self.settings.max_depth, MAX_NESTED_MEDIA) + 2 if self.plan.refraction else 2
-        media = np.ones((n, slots))
-        size = np.ones(n, np.int64)
-        medium = float(self.scene.camera.medium_ior)
-        if medium != 1.0:
-            media[:, 1] = medium
-            size[:] = 2
+        # Air, the camera's media, then the media rays enter (deeper nesting reuses the
+        # innermost kept entry).
+        start = (1.0, *self.camera_media)
+        entered = min(self.settings.max_depth, MAX_NESTED_MEDIA) + 1 if self.plan.refraction else 1
+        media = np.ones((n, len(start) + entered))
+        media[:, : len(start)] = start
+        size = np.full(n, len(start), np.int64)
         return Rays(
             origins,
             directions,

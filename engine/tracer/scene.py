@@ -213,7 +213,10 @@ class Camera:
     shift_y: float = 0.0
     clip_start: float = 0.1
     clip_end: float = 1000.0
-    medium_ior: float = 1.0  # index of refraction of the medium the camera sits in
+    # Indices of refraction of the media around the camera, outermost first (air below
+    # them); None: the closed transmissive objects that enclose the camera, found by
+    # engine.tracer.camera_media.
+    media: tuple[float, ...] | None = None
 
 
 @dataclass

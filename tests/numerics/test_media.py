@@ -30,6 +30,7 @@ from scenes import (
     world_directions,
 )
 
+from engine.tracer.renderer import Renderer
 from engine.tracer.scene import Camera, FresnelMode, Mesh, Projection, Scene, Spheres, World
 
 AS_IF_ABSENT_FRACTION = 0.999  # pixels within 1/255 of the render without the ball (issue 4)
@@ -144,24 +145,30 @@ def bubble_scene(setup: str) -> Scene:
     """An air bubble (exact Fresnel) seen straight down by an orthographic camera, an emissive
     floor below it; both hidden from mirror rays, so a pixel is exactly the light transmitted
     through the bubble. ``block``: the camera looks into a glass block (top face at normal
-    incidence); ``camera-in-glass``: no block, Camera.medium_ior = 1.5."""
+    incidence); ``camera-in-glass``: no block, ``Camera.media = (1.5,)``; ``inside-glass-ball``:
+    camera, bubble and floor inside a glass ball (hidden from mirror rays), the camera's medium
+    found by the renderer."""
     mats = materials(
         glass(AIR, FresnelMode.EXACT), emissive((1.0, 1.0, 1.0)), glass(GLASS, FresnelMode.EXACT)
     )
     a = BLOCK_HALF - 1.0  # inside the block: light leaving through its sides never meets it
     meshes = [hidden_from_mirrors(grid_plane(-a, -a, a, a, EMITTER_Z, material=1))]
     cam = scenes.ortho_down((0.0, 0.0), 5.0, RING_ORTHO, clip_end=100.0)
+    centers, radii = [(0.0, 0.0, 0.0)], [BUBBLE_R]
     if setup == "block":
         meshes += glass_block(material=2)
+    elif setup == "camera-in-glass":
+        cam.media = (GLASS,)
     else:
-        cam.medium_ior = GLASS
-    bubble = Spheres(
-        np.zeros((1, 3)),
-        np.array([BUBBLE_R]),
-        np.zeros(1, np.int32),
-        visible_to_glossy=np.array([False]),
+        centers, radii = [*centers, (0.0, 0.0, 0.0)], [*radii, 50.0]
+    n = len(radii)
+    balls = Spheres(
+        np.array(centers),
+        np.array(radii),
+        np.array([0, 2][:n], np.int32),
+        visible_to_glossy=np.zeros(n, bool),
     )
-    return scenes.scene(cam, mats, meshes, bubble)
+    return scenes.scene(cam, mats, meshes, balls)
 
 
 def bubble_pixel_values(setup: str, rho: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -186,7 +193,7 @@ def bubble_pixel_values(setup: str, rho: np.ndarray) -> tuple[np.ndarray, np.nda
     return value, applies
 
 
-@pytest.mark.parametrize("setup", ["block", "camera-in-glass"])
+@pytest.mark.parametrize("setup", ["block", "camera-in-glass", "inside-glass-ball"])
 def test_air_bubble_in_glass_shows_total_internal_reflection_from_the_critical_angle(setup):
     """The bubble's TIR ring starts at rho = R sin(theta_c) = R / 1.5 within 1 px (no light
     from there to the rim, some everywhere inside), and every pixel clear of the ring edge
@@ -280,7 +287,7 @@ MARKER_Z, MARKER_HALF = 3.0, 2.0
 INSIDE_EYE = np.array([0.05, -0.75, 0.0])
 
 
-def camera_in_ball_scene(medium_ior: float) -> Scene:
+def camera_in_ball_scene(media: tuple[float, ...] | None) -> Scene:
     """Camera inside a glass ball (r = 1) looking up at an emissive square beyond its wall."""
     cam = Camera(
         look_at(INSIDE_EYE, INSIDE_EYE + (0.0, 0.0, 1.0), up=(0.0, 1.0, 0.0)),
@@ -288,7 +295,7 @@ def camera_in_ball_scene(medium_ior: float) -> Scene:
         lens_mm=14.0,
         sensor_width_mm=36.0,
         clip_start=0.01,
-        medium_ior=medium_ior,
+        media=media,
     )
     mats = materials(glass(GLASS, FresnelMode.EXACT), emissive((1.0, 1.0, 1.0)))
     a = MARKER_HALF
@@ -318,13 +325,14 @@ def through_the_wall(directions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np
     return value, clear & (np.abs(sin2_t - 1.0) > 1e-9), tir
 
 
-@pytest.mark.parametrize("medium_ior", [GLASS, AIR], ids=["medium_ior=1.5", "default-1.0"])
-def test_camera_inside_glass_sees_through_the_wall_with_eta_1_5(medium_ior):
+@pytest.mark.parametrize("media", [(GLASS,), None, ()], ids=["given", "found", "air"])
+def test_camera_inside_glass_sees_through_the_wall_with_eta_1_5(media):
     """Camera in a glass ball, ``max_depth = 1``: a pixel is (1 - F) of the marker exactly where
     Snell with n_v = 1.5 sends its ray through the wall, 0 elsewhere (incl. the TIR ring), within
-    1e-6. With the default medium_ior (1.0) the wall, hit from inside, still leaves glass."""
+    1e-6; with the camera's medium given, found by the renderer, or even wrongly given as air
+    (the wall, hit from inside, leaves glass whatever the stack says)."""
     w = h = 64
-    sc = camera_in_ball_scene(medium_ior)
+    sc = camera_in_ball_scene(media)
     image, _ = render_checked(sc, settings(w, h, max_depth=1))
     got = image.rgba[..., 0].astype(np.float64).reshape(-1)
     d = world_directions(sc.camera.matrix, perspective_pixel_directions(w, h, 14.0, 36.0))
@@ -332,3 +340,69 @@ def test_camera_inside_glass_sees_through_the_wall_with_eta_1_5(medium_ior):
     assert_finite(want)
     assert (clear & (want > 0.0)).sum() > 200 and (clear & tir).sum() > 1000
     np.testing.assert_allclose(got[clear], want[clear], rtol=0, atol=PIXEL_VALUE_TOLERANCE)
+
+
+# --- (d) the camera's starting medium is found in the scene ----------------------------------
+
+
+def nested_around_camera(kind: str, media: tuple[float, ...] | None = None) -> Scene:
+    """Water (r = 1) inside glass (r = 2), both centred on the camera, which looks up at an
+    emissive square hidden from mirror rays; ``kind`` says how the balls are modelled."""
+    eye = np.array([0.3, -0.2, 0.1])
+    cam = perspective_camera(look_at(eye, eye + (0.0, 0.0, 1.0), up=(0.0, 1.0, 0.0)), 35.0)
+    cam.clip_start, cam.media = 0.01, media
+    mats = materials(
+        glass(GLASS, FresnelMode.EXACT), glass(WATER, FresnelMode.EXACT), emissive((1.0, 1.0, 1.0))
+    )
+    marker = hidden_from_mirrors(grid_plane(-3.0, -3.0, 3.0, 3.0, 4.0, material=2))
+    marker.vertices = marker.vertices + eye
+    if kind == "analytic":
+        return scenes.scene(cam, mats, [marker], scenes.spheres([eye, eye], [2.0, 1.0], [0, 1]))
+    balls = [scenes.uv_sphere_mesh((0, 0, 0), r, 32, 16, material=m) for r, m in ((2, 0), (1, 1))]
+    if kind == "mesh":
+        balls = [scenes.moved(b, scenes.translation(eye)) for b in balls]
+    else:  # "instanced": object-space balls placed by their object matrix
+        for b in balls:
+            b.instances = scenes.translation(eye)[None]
+    return scenes.scene(cam, mats, [marker, *balls])
+
+
+@pytest.mark.parametrize("kind", ["analytic", "mesh", "instanced"])
+def test_camera_inside_water_inside_glass_starts_in_both_media(kind):
+    renderer = Renderer(nested_around_camera(kind), settings(8, 8))
+    assert renderer.camera_media == (GLASS, WATER)
+    assert "camera inside media of ior 1.5, 1.33" in renderer.plan.summary()
+
+
+def test_camera_at_the_centre_of_water_in_glass_sees_through_both_interfaces():
+    """Every ray leaves the balls at normal incidence: a marker pixel is (1 - F(1.33 | 1.5))
+    (1 - F(1.5 | 1)) within 1e-6 with the stack found in the scene, and wrong with air."""
+    want = (1.0 - reflectance(1.0, WATER, GLASS)) * (1.0 - reflectance(1.0, GLASS, AIR))
+    found, _ = render_checked(nested_around_camera("analytic"), settings(16, 16, max_depth=2))
+    got = found.rgba[..., 0].astype(np.float64)
+    np.testing.assert_allclose(got, want, rtol=0, atol=PIXEL_VALUE_TOLERANCE)
+    in_air, _ = render_checked(nested_around_camera("analytic", ()), settings(16, 16, max_depth=2))
+    assert np.abs(in_air.rgba[..., 0] - want).min() > 1e-2  # water -> air, not water -> glass
+
+
+def around_camera(what: str) -> Scene:
+    eye = np.zeros(3)
+    cam = perspective_camera(look_at(eye, (0.0, 0.0, 1.0), up=(0.0, 1.0, 0.0)), 35.0)
+    mats = materials(glass(GLASS, FresnelMode.EXACT), scenes.diffuse())
+    if what == "open_glass_box":  # a glass box without its top face: not a volume
+        box = box_mesh((-1, -1, -1), (1, 1, 1), material=0)
+        keep = ~(box.vertices[box.triangles][:, :, 2] == 1.0).all(axis=1)
+        meshes = [Mesh(box.vertices, box.triangles[keep], box.material_ids[keep])]
+    elif what == "glass_pane":
+        meshes = [grid_plane(-1, -1, 1, 1, 0.5, material=0)]
+    elif what == "opaque_box":
+        meshes = [box_mesh((-1, -1, -1), (1, 1, 1), material=1)]
+    else:  # "glass_box_beside": a closed glass box that does not contain the camera
+        meshes = [box_mesh((2, -1, -1), (4, 1, 1), material=0)]
+    return scenes.scene(cam, mats, meshes)
+
+
+@pytest.mark.parametrize("what", ["open_glass_box", "glass_pane", "opaque_box", "glass_box_beside"])
+def test_camera_starts_in_air_unless_a_closed_transmissive_object_encloses_it(what):
+    renderer = Renderer(around_camera(what), settings(8, 8))
+    assert renderer.camera_media == ()
