@@ -30,7 +30,6 @@ from scenes import (
     world_directions,
 )
 
-from engine.tracer.renderer import Renderer
 from engine.tracer.scene import Camera, FresnelMode, Mesh, Projection, Scene, Spheres, World
 
 AS_IF_ABSENT_FRACTION = 0.999  # pixels within 1/255 of the render without the ball (issue 4)
@@ -369,7 +368,7 @@ def nested_around_camera(kind: str, media: tuple[float, ...] | None = None) -> S
 
 @pytest.mark.parametrize("kind", ["analytic", "mesh", "instanced"])
 def test_camera_inside_water_inside_glass_starts_in_both_media(kind):
-    renderer = Renderer(nested_around_camera(kind), settings(8, 8))
+    _, renderer = render_checked(nested_around_camera(kind), settings(8, 8))
     assert renderer.camera_media == (GLASS, WATER)
     assert "camera inside media of ior 1.5, 1.33" in renderer.plan.summary()
 
@@ -404,5 +403,5 @@ def around_camera(what: str) -> Scene:
 
 @pytest.mark.parametrize("what", ["open_glass_box", "glass_pane", "opaque_box", "glass_box_beside"])
 def test_camera_starts_in_air_unless_a_closed_transmissive_object_encloses_it(what):
-    renderer = Renderer(around_camera(what), settings(8, 8))
+    _, renderer = render_checked(around_camera(what), settings(8, 8))
     assert renderer.camera_media == ()
