@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 import scenes
 from numerics_support import assert_finite, fraction_within, render_checked
+from oracles import inscribed_radius, line_distance, segment_distance, triangle_hits
 from scenes import (
     diffuse,
     grid_plane,
@@ -94,48 +95,6 @@ def rendered(distance: float, placement: str) -> Image:
     return image
 
 
-def line_distance(origin: np.ndarray, dirs: np.ndarray, centre: np.ndarray) -> np.ndarray:
-    """Distance of the lines origin + t dirs (unit dirs) from ``centre``."""
-    f = centre - origin
-    along = dirs @ f
-    return np.linalg.norm(f - along[..., None] * dirs, axis=-1)
-
-
-def segment_distance(p: np.ndarray, q: np.ndarray, centre: np.ndarray) -> np.ndarray:
-    """Distance of the segments p -> q from ``centre`` (float64)."""
-    d = q - p
-    s = np.clip(((centre - p) * d).sum(-1) / (d * d).sum(-1), 0.0, 1.0)
-    return np.linalg.norm(p + s[..., None] * d - centre, axis=-1)
-
-
-def triangle_hits(
-    origin: np.ndarray, dirs: np.ndarray, tris: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Closest float64 Moller-Trumbore hit of each ray: (t, triangle, smallest barycentric)."""
-    e1, e2 = tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]
-    pv = np.cross(dirs[:, None], e2[None])
-    det = (pv * e1[None]).sum(-1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inv = 1.0 / det
-        s = origin - tris[:, 0]
-        u = (pv * s[None]).sum(-1) * inv
-        qv = np.cross(s, e1)
-        v = (dirs @ qv.T) * inv
-        t = (qv * e2).sum(-1)[None] * inv
-    w = 1.0 - u - v
-    ok = (u >= 0) & (v >= 0) & (w >= 0) & (t > 0) & np.isfinite(t)
-    t = np.where(ok, t, np.inf)
-    k = np.argmin(t, axis=1)
-    rows = np.arange(dirs.shape[0])
-    bary = np.minimum(np.minimum(u, v), w)[rows, k]
-    return t[rows, k], k, bary
-
-
-def inscribed_radius(tris: np.ndarray, centre: np.ndarray) -> float:
-    n = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
-    return float(np.min(np.abs(((tris[:, 0] - centre) * n).sum(1)) / np.linalg.norm(n, axis=1)))
-
-
 @functools.cache
 def expectation() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Per pixel, in the set's frame: surface hit (-1: none), expected value, the value the
@@ -171,9 +130,8 @@ def expectation() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     dist_m = line_distance(EYE, dirs, MESH_CENTRE)
     facet = np.full(n, -1)
     near = np.flatnonzero(dist_m < 1.0 + MARGIN)
-    for rows in np.array_split(near, max(1, near.size // 256)):
-        t[rows, MESH], facet[rows], bary = triangle_hits(EYE, dirs[rows], tris)
-        unsure[rows] |= bary < EDGE_BARY
+    t[near, MESH], facet[near], bary = triangle_hits(EYE, dirs[near], tris)
+    unsure[near] |= bary < EDGE_BARY
     unsure |= (dist_m > r_in - MARGIN) & (dist_m < 1.0 + MARGIN)
 
     surface = np.where(np.isfinite(t).any(1), np.argmin(t, axis=1), -1)

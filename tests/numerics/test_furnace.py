@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 import scenes
 from numerics_support import assert_finite, render_checked
+from oracles import triangle_hits
 from scenes import (
     diffuse,
     look_at,
@@ -78,24 +79,9 @@ def facet_expectation(
 ) -> np.ndarray:
     """Float64 ``Kd/pi * P/(4 pi r^2) * cos`` at the nearest facet hit of each ray from the
     camera (origin); ``triangles`` (m, 3, 3) and ``centre`` are camera-relative."""
-    v0 = triangles[:, 0]
-    e1, e2 = triangles[:, 1] - v0, triangles[:, 2] - v0
-    normal = np.cross(e1, e2)
+    normal = np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
     normal /= np.linalg.norm(normal, axis=1, keepdims=True)
-    best_t = np.full(directions.shape[0], np.inf)
-    best = np.full(directions.shape[0], -1)
-    for i, d in enumerate(directions):  # Moller-Trumbore against every facet
-        pvec = np.cross(d, e2)
-        det = (e1 * pvec).sum(axis=1)
-        inv = 1.0 / det
-        tvec = -v0
-        u = (tvec * pvec).sum(axis=1) * inv
-        qvec = np.cross(tvec, e1)
-        v = (qvec * d).sum(axis=1) * inv
-        t = (e2 * qvec).sum(axis=1) * inv
-        ok = (u >= 0.0) & (v >= 0.0) & (u + v <= 1.0) & (t > 0.0)
-        j = int(np.argmin(np.where(ok, t, np.inf)))
-        best_t[i], best[i] = t[j], j if ok[j] else -1
+    best_t, best, _ = triangle_hits(np.zeros(3), directions, triangles)
     assert (best >= 0).all(), "a pixel ray leaves the closed mesh in float64"
     to_centre = centre - best_t[:, None] * directions
     r2 = (to_centre**2).sum(axis=1)

@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 import scenes
 from numerics_support import assert_finite, render_checked
+from oracles import triangle_hits
 
 from engine.tracer.accel import NO_HIT
 from engine.tracer.camera import camera_rays
@@ -151,26 +152,6 @@ def follow_refraction(sc: Scene, size: int) -> dict:
     }
 
 
-def nearest_triangle_t(origins: np.ndarray, directions: np.ndarray, tri: np.ndarray) -> np.ndarray:
-    """Distance to the nearest triangle in (0, inf) per ray, float64 Moller-Trumbore over all."""
-    v0, e1, e2 = tri[:, 0], tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
-    best = np.full(origins.shape[0], np.inf)
-    for start in range(0, origins.shape[0], 256):
-        o = origins[start : start + 256, None, :]
-        d = directions[start : start + 256, None, :]
-        pvec = np.cross(d, e2)
-        det = np.sum(e1 * pvec, axis=-1)
-        inv = 1.0 / np.where(det == 0.0, 1.0, det)
-        s = o - v0
-        b1 = np.sum(s * pvec, axis=-1) * inv
-        qvec = np.cross(s, e1)
-        b2 = np.sum(d * qvec, axis=-1) * inv
-        t = np.sum(e2 * qvec, axis=-1) * inv
-        ok = (det != 0.0) & (b1 >= 0.0) & (b2 >= 0.0) & (b1 + b2 <= 1.0) & (t > 0.0)
-        best[start : start + 256] = np.where(ok, t, np.inf).min(axis=1)
-    return best
-
-
 def closed_form_exit(o: np.ndarray, d: np.ndarray, center: np.ndarray, radius: float) -> np.ndarray:
     """Exit points of camera rays (o, d) refracted into the ball, long double.
 
@@ -236,7 +217,7 @@ def test_refracted_ray_never_rehits_its_entry_point_and_always_exits(
         same = int(np.count_nonzero(run["prim"] == run["entry_prim"]))
         assert same == 0, f"{same} refraction rays hit their own entry triangle"
         tri = run["renderer"].geometry.triangles.vertices32.astype(np.float64)
-        want = nearest_triangle_t(run["origin"], run["direction"], tri)
+        want, _, _ = triangle_hits(run["origin"], run["direction"], tri)
         assert np.isfinite(want).all()
         err = np.abs(t - want).max() / r
         assert err <= MESH_T_TOLERANCE, f"exit distance off the float64 nearest hit by {err:.3g} r"

@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 import scenes
 from numerics_support import assert_finite, render_checked
+from oracles import inscribed_radius, segment_distance, segment_hits_box
 from scenes import (
     box_mesh,
     diffuse,
@@ -85,29 +86,6 @@ def scaled_scene(scale: float, offset: np.ndarray, placement: str) -> Scene:
     cam_m = translation(offset) @ TILT @ translation(np.array([*CAM_XY, 10.0]) * scale)
     cam = ortho_camera(cam_m, ORTHO * scale, clip_start=0.1 * scale, clip_end=100.0 * scale)
     return scenes.scene(cam, materials(diffuse((KD, KD, KD))), meshes, sph, [light])
-
-
-def segment_hits_box(p: np.ndarray, q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """Whether segments p -> q (..., 3) pass through the open box (slab test, float64)."""
-    d = q - p
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t0 = (lo - p) / d
-        t1 = (hi - p) / d
-    t_near = np.nanmax(np.minimum(t0, t1), axis=-1)
-    t_far = np.nanmin(np.maximum(t0, t1), axis=-1)
-    return (t_near < t_far) & (t_far > 0) & (t_near < 1)
-
-
-def segment_distance(p: np.ndarray, q: np.ndarray, centre: np.ndarray) -> np.ndarray:
-    """Distance of the segments p -> q from ``centre`` (float64)."""
-    d = q - p
-    s = np.clip(((centre - p) * d).sum(-1) / (d * d).sum(-1), 0.0, 1.0)
-    return np.linalg.norm(p + s[..., None] * d - centre, axis=-1)
-
-
-def inscribed_radius(tris: np.ndarray, centre: np.ndarray) -> float:
-    n = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
-    return float(np.min(np.abs(((tris[:, 0] - centre) * n).sum(1)) / np.linalg.norm(n, axis=1)))
 
 
 def surface_at(
