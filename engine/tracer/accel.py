@@ -112,6 +112,8 @@ class EmbreeTriangles:
         self.ids = np.asarray(ids, np.int64)  # local primID -> baked triangle index
         self.robust = True  # watertight mode: Embree's Pluecker test, conservative traversal
         self.scene = rtcore_scene.EmbreeScene(device, robust=self.robust)
+        corners = np.asarray(vertices32, np.float64).reshape(-1, 3)
+        self.lo, self.hi = corners.min(axis=0), corners.max(axis=0)
         mesh_construction.TriangleMesh(self.scene, _as_f32(vertices32))
         self.scene.run(np.zeros((1, 3), np.float32), np.ones((1, 3), np.float32), dists=0.0)
 
@@ -128,6 +130,20 @@ class EmbreeTriangles:
         u = np.where(hit, out["u"].astype(np.float64), 0.0)
         v = np.where(hit, out["v"].astype(np.float64), 0.0)
         return Hits(t, prim, u, v)
+
+    def crosses_bounds(
+        self, origins: np.ndarray, directions: np.ndarray, tfar: np.ndarray
+    ) -> np.ndarray:
+        """(n,) bool: the ray segments meet the triangles' bounding box (slab test, float64,
+        with a margin of a few float32 steps of the box's size)."""
+        margin = 1e-5 * (np.abs(self.lo).max() + np.abs(self.hi).max()) + 1e-30
+        lo, hi = self.lo - margin, self.hi + margin
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inv = 1.0 / directions
+            t0, t1 = (lo - origins) * inv, (hi - origins) * inv
+        near = np.nanmax(np.minimum(t0, t1), axis=1)
+        far = np.nanmin(np.maximum(t0, t1), axis=1)
+        return (near <= far) & (far >= 0.0) & (near <= tfar)
 
     def occluded(self, origins: np.ndarray, directions: np.ndarray, tfar: np.ndarray) -> np.ndarray:
         ids = self.scene.run(
@@ -174,45 +190,81 @@ class Accelerator:
         must_hit: np.ndarray | None = None,
         seal: np.ndarray | None = None,
     ) -> Hits:
-        """Closest triangle hits of rays of ``kind``.
-
-        Robust Embree still lets a few rays aimed exactly at a shared vertex slip
-        through a mesh; two (n,) bool masks say which misses to check again:
-
-        - ``must_hit``: rays that cannot miss (they travel inside a closed medium).
-          A miss is re-cast once with the direction turned by ``RETRY_TURN_RAD``
-          and the turned ray's hit is taken.
-        - ``seal``: rays whose miss may be a crack (camera rays). A miss is re-cast
-          turned both ways about the same axis and the nearer hit is taken only if
-          both hit: the ray was surrounded by surface. A ray past a silhouette has
-          surface on one side only and stays a miss, so outlines do not move.
-
-        ``Hits.retried`` counts the re-cast rays. Other rays are cast once.
-        """
+        """Closest triangle hits of rays of ``kind``; misses flagged in ``must_hit`` or
+        ``seal`` (n,) are re-cast by :meth:`retry_misses`."""
         scene = self.by_kind.get(kind)
         n = origins.shape[0]
         if scene is None or n == 0:
             z = np.zeros(n)
             return Hits(np.full(n, np.inf), np.full(n, NO_HIT, np.int64), z, z.copy())
         hits = self._cast(scene, origins, directions, tfar)
-        missed = hits.prim == NO_HIT
-        for mask, both_ways in ((must_hit, False), (seal, True)):
-            if mask is None:
-                continue
-            again = np.flatnonzero(np.asarray(mask, bool) & missed)
-            if again.size == 0:
-                continue
-            o, d = np.asarray(origins)[again], np.asarray(directions)[again]
-            far = np.broadcast_to(np.asarray(tfar, np.float64), (n,))[again]
-            retry = self._cast(scene, o, turned(d), far, "RETRY")
-            hits.retried += int(again.size)
-            if both_ways:
-                other = self._cast(scene, o, turned(d, -RETRY_TURN_RAD), far, "RETRY")
-                hits.retried += int(again.size)
-                retry = _nearer_where_both_hit(retry, other)
+        flagged = np.zeros(n, bool)
+        for mask in (must_hit, seal):
+            if mask is not None:
+                flagged |= np.asarray(mask, bool)
+        again = np.flatnonzero(flagged & (hits.prim == NO_HIT))
+        if again.size:
+            no = np.zeros(n, bool)
+            retry = self.retry_misses(
+                kind,
+                np.asarray(origins)[again],
+                np.asarray(directions)[again],
+                np.broadcast_to(np.asarray(tfar, np.float64), (n,))[again],
+                (no if must_hit is None else np.asarray(must_hit, bool))[again],
+                (no if seal is None else np.asarray(seal, bool))[again],
+            )
             hits.t[again], hits.prim[again] = retry.t, retry.prim
             hits.u[again], hits.v[again] = retry.u, retry.v
+            hits.retried = retry.retried
         return hits
+
+    def retry_misses(
+        self,
+        kind: str,
+        origins: np.ndarray,
+        directions: np.ndarray,
+        tfar: np.ndarray,
+        must_hit: np.ndarray,
+        seal: np.ndarray,
+    ) -> Hits:
+        """Second casts of rays that missed (every row is a miss).
+
+        Robust Embree still lets a few rays aimed exactly at a shared vertex slip
+        through a mesh; two (n,) bool masks say which misses to check again:
+
+        - ``must_hit``: rays that cannot miss (they travel inside a closed mesh).
+          The ray is cast once more with its direction turned by ``RETRY_TURN_RAD``
+          and the turned ray's hit is taken.
+        - ``seal`` (ignored where ``must_hit``): rays whose miss may be a crack
+          (camera rays). Rays that cross the scene's bounding box are cast again
+          turned both ways about the same axis, and the nearer hit is taken only if
+          both hit: the ray was surrounded by surface. A ray past a silhouette has
+          surface on one side only and stays a miss, so outlines do not move.
+
+        ``Hits.retried`` counts the extra casts.
+        """
+        n = origins.shape[0]
+        z = np.zeros(n)
+        out = Hits(np.full(n, np.inf), np.full(n, NO_HIT, np.int64), z, z.copy())
+        scene = self.by_kind.get(kind)
+        if scene is None or n == 0:
+            return out
+        must_hit = np.asarray(must_hit, bool)
+        sealed = np.asarray(seal, bool) & ~must_hit
+        sealed &= scene.crosses_bounds(origins, directions, tfar)
+        for rows, both_ways in ((np.flatnonzero(must_hit), False), (np.flatnonzero(sealed), True)):
+            if rows.size == 0:
+                continue
+            o, d, far = origins[rows], directions[rows], tfar[rows]
+            retry = self._cast(scene, o, turned(d), far, "RETRY")
+            out.retried += int(rows.size)
+            if both_ways:
+                other = self._cast(scene, o, turned(d, -RETRY_TURN_RAD), far, "RETRY")
+                out.retried += int(rows.size)
+                retry = _nearer_where_both_hit(retry, other)
+            out.t[rows], out.prim[rows] = retry.t, retry.prim
+            out.u[rows], out.v[rows] = retry.u, retry.v
+        return out
 
     def _cast(self, scene: EmbreeTriangles, origins, directions, tfar, query="INTERSECT") -> Hits:
         if self.recorder is not None:

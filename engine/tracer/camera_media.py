@@ -3,123 +3,151 @@
 A camera ray starts inside every closed transmissive object around the camera
 (an aquarium, a glass ball it looks out of), so its stack of media must start
 with them, outermost first, or a bubble in the camera's glass would be seen as
-air in air. Only objects that bound a volume count:
+air in air. Only objects that bound a volume and that camera rays can meet count:
+analytic spheres, and meshes whose every edge is shared by exactly two
+triangles (a one-sided glass pane never counts), both visible to the camera
+and with a material that transmits (alpha < 1).
 
-- analytic spheres whose material transmits (alpha < 1) and that contain the
-  camera position;
-- meshes whose every edge is shared by exactly two triangles (closed) and that
-  contain the camera position by ray parity (odd crossings along at least two
-  of three probe directions). A one-sided glass pane is open and never counts.
-
-Each object's medium is the index of refraction of the material a probe ray
-leaving it crosses first; objects are ordered by the distance to that
-crossing, farthest first, which for nested surfaces around one point is
-outermost first. All in
-float64 world space (metres), on the scene before it is baked.
+The stack is read off a probe ray from the camera position, as the tracer
+itself would: the probe's crossings with those surfaces are walked in order of
+distance; a crossing through a front face enters an object, a crossing through
+a back face leaves either the last object entered along the probe or, if none
+is open, one that encloses the camera. Three probe directions vote, so a probe
+that grazes an edge cannot decide alone. The stack is that of the camera
+position, also for orthographic cameras whose rays start elsewhere on the near
+plane. All in float64 world space (metres), on the scene before it is baked.
 """
 
 from __future__ import annotations
 
+from collections import Counter
+
 import numpy as np
 
+from .geometry import is_closed
 from .scene import Materials, Mesh, Scene, Spheres
 from .vec import cross, dot
 
-# Probe directions for the parity test, deliberately off every axis and diagonal.
+# Probe directions, deliberately off every axis and diagonal.
 PROBES = np.array([[0.5773, 0.5925, 0.5618], [-0.6402, 0.2711, 0.7188], [0.1934, -0.8472, 0.4949]])
 PROBES = PROBES / np.linalg.norm(PROBES, axis=1, keepdims=True)
+
+Crossing = tuple[float, float, bool]  # (distance, index of refraction, leaving)
 
 
 def camera_media(scene: Scene, materials: Materials) -> tuple[float, ...]:
     """Indices of refraction of the media enclosing the camera, outermost first."""
     position = np.asarray(scene.camera.matrix, np.float64)[:3, 3]
-    found: list[tuple[float, float]] = []  # (distance to the boundary, ior)
+    transmits = np.asarray(materials.alpha) < 1.0
+    per_probe: list[list[Crossing]] = [[] for _ in PROBES]
     for mesh in scene.meshes:
-        found += _mesh_media(mesh, materials, position)
-    found += _sphere_media(scene.spheres, materials, position)
-    found.sort(key=lambda item: -item[0])
-    return tuple(ior for _, ior in found)
+        for crossings, found in zip(per_probe, _mesh_crossings(mesh, transmits, position)):
+            crossings += [(t, float(materials.ior[m]), leaving) for t, m, leaving in found]
+    for crossings, found in zip(per_probe, _sphere_crossings(scene.spheres, transmits, position)):
+        crossings += [(t, float(materials.ior[m]), leaving) for t, m, leaving in found]
+    votes = Counter(_enclosing(crossings) for crossings in per_probe)
+    stack, count = votes.most_common(1)[0]
+    return stack if count >= 2 else _enclosing(per_probe[0])
 
 
-def _sphere_media(
-    spheres: Spheres, materials: Materials, position: np.ndarray
-) -> list[tuple[float, float]]:
-    if len(spheres) == 0:
-        return []
-    f = position - spheres.centers
-    inside = dot(f, f) < spheres.radii * spheres.radii
-    rows = np.asarray(spheres.material_ids, np.int64)
-    known = (rows >= 0) & (rows < len(materials))
-    out = []
-    for s in np.flatnonzero(inside & known):
-        m = rows[s]
-        if materials.alpha[m] < 1.0:
-            b = float(f[s] @ PROBES[0])
-            exit_t = -b + np.sqrt(b * b - float(f[s] @ f[s]) + spheres.radii[s] ** 2)
-            out.append((float(exit_t), float(materials.ior[m])))
-    return out
+def _enclosing(crossings: list[Crossing]) -> tuple[float, ...]:
+    """Walk the crossings outward from the camera; the media left without being entered."""
+    entered: list[float] = []
+    enclosing: list[float] = []  # innermost first
+    for _, ior, leaving in sorted(crossings):
+        if not leaving:
+            entered.append(ior)
+        elif entered:
+            entered.pop()
+        else:
+            enclosing.append(ior)
+    return tuple(reversed(enclosing))
 
 
-def _mesh_media(
-    mesh: Mesh, materials: Materials, position: np.ndarray
-) -> list[tuple[float, float]]:
+def _mesh_crossings(
+    mesh: Mesh, transmits: np.ndarray, position: np.ndarray
+) -> list[list[tuple[float, int, bool]]]:
+    """Per probe, the (distance, material, leaving) of its crossings with the mesh's
+    transmissive triangles, for every instance whose bounding box holds the camera."""
+    found: list[list[tuple[float, int, bool]]] = [[] for _ in PROBES]
     tris = np.asarray(mesh.triangles, np.int64).reshape(-1, 3)
     rows = np.asarray(mesh.material_ids, np.int64).reshape(-1)
-    known = (rows >= 0) & (rows < len(materials))
-    transmits = np.zeros(rows.shape, bool)
-    transmits[known] = materials.alpha[rows[known]] < 1.0
-    if not transmits.any() or not _closed(tris):
-        return []
-    vertices = np.asarray(mesh.vertices, np.float64)
-    corners = vertices[tris]
-    if not np.isfinite(corners).all():
-        return []
+    if rows.shape[0] != tris.shape[0]:
+        rows = np.zeros(tris.shape[0], np.int64)  # as the baking step does
+    see_through = np.zeros(rows.shape[0], bool)
+    known = (rows >= 0) & (rows < transmits.shape[0])
+    see_through[known] = transmits[rows[known]]
+    if not (mesh.visible_to_camera and see_through.any()):
+        return found
+    vertices = np.asarray(mesh.vertices, np.float64).reshape(-1, 3)
+    if tris.size == 0 or tris.min() < 0 or tris.max() >= vertices.shape[0]:
+        return found
     lo, hi = vertices.min(axis=0), vertices.max(axis=0)
-    out = []
+    inside_boxes = []
     for matrix in np.asarray(mesh.instances, np.float64).reshape(-1, 4, 4):
-        inverse = np.linalg.inv(matrix)
-        local = inverse[:3, :3] @ position + inverse[:3, 3]
-        if (local < lo).any() or (local > hi).any():
-            continue
-        probes = PROBES @ inverse[:3, :3].T  # object-space directions: t is the same
-        t = _crossings(local, probes, corners)
-        ahead = np.where(t > 0.0, t, np.inf)
-        odd = np.isfinite(ahead).sum(axis=1) % 2 == 1
-        if odd.sum() < 2:
-            continue
-        probe = int(np.flatnonzero(odd)[0])
-        nearest = int(np.argmin(ahead[probe]))
-        if transmits[nearest]:
-            out.append((float(ahead[probe, nearest]), float(materials.ior[rows[nearest]])))
-    return out
+        linear = matrix[:3, :3]
+        if not np.isfinite(matrix).all() or abs(np.linalg.det(linear)) < 1e-300:
+            continue  # a zero-scale instance bounds no volume
+        inverse = np.linalg.inv(linear)
+        local = inverse @ (position - matrix[:3, 3])
+        if (local >= lo).all() and (local <= hi).all():
+            inside_boxes.append((local, inverse))
+    if not inside_boxes or not is_closed(tris):
+        return found
+    corners = vertices[tris[see_through]]
+    mats = rows[see_through]
+    normals = cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    for local, inverse in inside_boxes:
+        for k, probe in enumerate(PROBES):
+            d = inverse @ probe  # object space: the distance along the ray is the same
+            t = _triangle_distances(local, d, corners)
+            for i in np.flatnonzero(np.isfinite(t)):
+                found[k].append((float(t[i]), int(mats[i]), bool(normals[i] @ d > 0.0)))
+    return found
 
 
-def _closed(tris: np.ndarray) -> bool:
-    """Every edge shared by exactly two triangles."""
-    if tris.shape[0] < 4:
-        return False
-    edges = np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]])
-    edges.sort(axis=1)
-    _, counts = np.unique(edges, axis=0, return_counts=True)
-    return bool((counts == 2).all())
+def _sphere_crossings(
+    spheres: Spheres, transmits: np.ndarray, position: np.ndarray
+) -> list[list[tuple[float, int, bool]]]:
+    found: list[list[tuple[float, int, bool]]] = [[] for _ in PROBES]
+    if len(spheres) == 0:
+        return found
+    centers = np.asarray(spheres.centers, np.float64).reshape(-1, 3)
+    radii = np.asarray(spheres.radii, np.float64).reshape(-1)
+    rows = np.asarray(spheres.material_ids, np.int64).reshape(-1)
+    ok = np.isfinite(centers).all(axis=1) & np.isfinite(radii) & (radii > 0.0)
+    ok &= (rows >= 0) & (rows < transmits.shape[0])
+    ok[ok] = transmits[rows[ok]]
+    if spheres.visible_to_camera is not None:
+        ok &= np.asarray(spheres.visible_to_camera, bool)
+    for s in np.flatnonzero(ok):
+        f = position - centers[s]
+        c = float(f @ f) - radii[s] ** 2
+        for k, probe in enumerate(PROBES):
+            b = float(f @ probe)
+            disc = b * b - c
+            if disc <= 0.0:
+                continue
+            root = np.sqrt(disc)
+            for t, leaving in ((-b - root, False), (-b + root, True)):
+                if t > 0.0:
+                    found[k].append((float(t), int(rows[s]), leaving))
+    return found
 
 
-def _crossings(origin: np.ndarray, directions: np.ndarray, corners: np.ndarray) -> np.ndarray:
-    """Distances (p, m) along each probe ray to each triangle, inf on a miss (float64
-    Moller-Trumbore; negative distances are crossings behind the origin)."""
+def _triangle_distances(origin: np.ndarray, d: np.ndarray, corners: np.ndarray) -> np.ndarray:
+    """Distance along ``origin + t d`` to each triangle (m,), inf where the ray misses or
+    the crossing is behind the origin (float64 Moller-Trumbore)."""
     e1 = corners[:, 1] - corners[:, 0]
     e2 = corners[:, 2] - corners[:, 0]
     s = origin - corners[:, 0]
+    pv = cross(np.broadcast_to(d, e2.shape), e2)
+    det = dot(pv, e1)
+    ok = det != 0.0
+    inv = 1.0 / np.where(ok, det, 1.0)
     q = cross(s, e1)
-    t_all = []
-    for d in directions:
-        pv = cross(np.broadcast_to(d, e2.shape), e2)
-        det = dot(pv, e1)
-        ok = det != 0.0
-        inv = 1.0 / np.where(ok, det, 1.0)
-        u = dot(pv, s) * inv
-        v = (q @ d) * inv
-        t = dot(q, e2) * inv
-        hit = ok & (u >= 0.0) & (v >= 0.0) & (u + v <= 1.0)
-        t_all.append(np.where(hit, t, np.inf))
-    return np.stack(t_all)
+    u = dot(pv, s) * inv
+    v = (q @ d) * inv
+    t = dot(q, e2) * inv
+    hit = ok & (u >= 0.0) & (v >= 0.0) & (u + v <= 1.0) & (t > 0.0)
+    return np.where(hit, t, np.inf)

@@ -31,6 +31,9 @@ class Triangles:
     smooth: np.ndarray  # (m,) bool: corner normals differ from the face normal
     material_ids: np.ndarray  # (m,) int32
     visible: dict[str, np.ndarray]  # ray kind -> (m,) bool
+    # (m,) bool: the triangle belongs to a closed transmissive mesh (rays inside it must
+    # leave through it, see Accelerator.retry_misses)
+    closed: np.ndarray
 
     def __len__(self) -> int:
         return int(self.material_ids.shape[0])
@@ -78,7 +81,11 @@ def bake(scene: Scene) -> SceneGeometry:
     origin = np.asarray(scene.camera.matrix, np.float64)[:3, 3].copy()
     n_mat = len(scene.materials)
     fallback_material = n_mat  # a default row appended by the renderer
-    parts = [_bake_mesh(mesh, origin, n_mat, fallback_material, report) for mesh in scene.meshes]
+    transmits = np.asarray(scene.materials.alpha) < 1.0
+    parts = [
+        _bake_mesh(mesh, origin, n_mat, fallback_material, transmits, report)
+        for mesh in scene.meshes
+    ]
     parts = [p for p in parts if p is not None]
     triangles = _concatenate(parts)
     spheres = _bake_spheres(scene, origin, n_mat, fallback_material, report)
@@ -92,7 +99,20 @@ def bake(scene: Scene) -> SceneGeometry:
     return SceneGeometry(origin, triangles, spheres, lights, report)
 
 
-def _bake_mesh(mesh, origin, n_mat, fallback_material, report) -> dict | None:
+def is_closed(triangles: np.ndarray) -> bool:
+    """Whether every edge of the indexed triangles (m, 3) is shared by exactly two of them."""
+    tris = np.asarray(triangles, np.int64).reshape(-1, 3)
+    if tris.shape[0] < 4:
+        return False
+    a = np.concatenate([tris[:, 0], tris[:, 1], tris[:, 2]])
+    b = np.concatenate([tris[:, 1], tris[:, 2], tris[:, 0]])
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    keys = np.sort(lo * (int(hi.max()) + 1) + hi)
+    starts = np.flatnonzero(np.concatenate([[True], keys[1:] != keys[:-1], [True]]))
+    return bool((np.diff(starts) == 2).all())
+
+
+def _bake_mesh(mesh, origin, n_mat, fallback_material, transmits, report) -> dict | None:
     verts = np.asarray(mesh.vertices, np.float64).reshape(-1, 3)
     tris = np.asarray(mesh.triangles, np.int64).reshape(-1, 3)
     if tris.shape[0] == 0:
@@ -109,6 +129,8 @@ def _bake_mesh(mesh, origin, n_mat, fallback_material, report) -> dict | None:
         )
         mat = np.zeros(keep.shape[0], np.int64)
     mat = _remap_materials(mat[keep], n_mat, fallback_material, report, f"mesh '{mesh.name}'")
+    known = mat < n_mat
+    closed = bool(transmits[mat[known]].any()) and is_closed(mesh.triangles)
     corners = None
     if mesh.corner_normals is not None:
         corners = np.asarray(mesh.corner_normals, np.float64).reshape(-1, 3, 3)[keep]
@@ -157,6 +179,7 @@ def _bake_mesh(mesh, origin, n_mat, fallback_material, report) -> dict | None:
         "corners": np.concatenate(out_c) if corners is not None else None,
         "material_ids": np.concatenate(out_m),
         "visible": {k: np.full(vertices.shape[0], bool(v)) for k, v in vis.items()},
+        "closed": closed,
     }
 
 
@@ -183,6 +206,7 @@ def _concatenate(parts: list[dict]) -> Triangles:
             np.zeros(0, bool),
             np.zeros(0, np.int32),
             {k: np.zeros(0, bool) for k in VISIBILITY_KINDS},
+            np.zeros(0, bool),
         )
     v32 = np.concatenate([p["vertices"] for p in parts]).astype(np.float32)
     v64 = v32.astype(np.float64)
@@ -200,7 +224,8 @@ def _concatenate(parts: list[dict]) -> Triangles:
     smooth = ~(np.abs(c - face_n[:, None, :]).max(axis=(1, 2)) < 1e-7)
     visible = {k: np.concatenate([p["visible"][k] for p in parts]) for k in VISIBILITY_KINDS}
     mat = np.concatenate([p["material_ids"] for p in parts]).astype(np.int32)
-    return Triangles(v32, face_n, c, smooth, mat, visible)
+    closed = np.concatenate([np.full(p["vertices"].shape[0], p["closed"]) for p in parts])
+    return Triangles(v32, face_n, c, smooth, mat, visible, closed)
 
 
 def _bake_spheres(scene: Scene, origin, n_mat, fallback_material, report) -> SphereTable:

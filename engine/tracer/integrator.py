@@ -50,6 +50,9 @@ class Rays:
     # and the deepest kept one stands in for them until the ray climbs back out
     media_size: np.ndarray
     see_through: np.ndarray  # (n,) bool
+    # (n,) bool: the ray starts on a closed transmissive mesh and is inside a medium, so it
+    # must hit a triangle (a miss is cast again, see Accelerator.retry_misses)
+    must_hit: np.ndarray
 
     def __len__(self) -> int:
         return int(self.sample.shape[0])
@@ -66,6 +69,7 @@ class Rays:
             self.media[index],
             self.media_size[index],
             self.see_through[index],
+            self.must_hit[index],
         )
 
 
@@ -88,6 +92,7 @@ def concatenate(parts: list[Rays]) -> Rays | None:
         cat("media"),
         cat("media_size"),
         cat("see_through"),
+        cat("must_hit"),
     )
 
 
@@ -180,17 +185,10 @@ class Integrator:
                 groups.setdefault(id(scene), []).append(k)
         for kinds in groups.values():
             sel = np.flatnonzero(np.isin(rays.kinds, kinds))
-            # Rays inside a medium cannot miss; a camera ray's miss may be a crack at a vertex.
             hits = self.accel.intersect(
-                KIND_NAMES[kinds[0]],
-                rays.origin[sel],
-                rays.direction[sel],
-                rays.tfar[sel],
-                must_hit=rays.media_size[sel] >= 2,
-                seal=rays.kinds[sel] == KIND_CAMERA,
+                KIND_NAMES[kinds[0]], rays.origin[sel], rays.direction[sel], rays.tfar[sel]
             )
             t[sel], prim[sel], u[sel], v[sel] = hits.t, hits.prim, hits.u, hits.v
-            stats.retried += hits.retried
         sphere = np.full(n, -1, np.int64)
         spheres = self.geo.spheres
         by_ids: dict[bytes, list[int]] = {}
@@ -212,6 +210,24 @@ class Integrator:
             sphere[sel] = hit
             t[sel] = np.where(closer, ts, t[sel])
             prim[sel] = np.where(closer, NO_HIT, prim[sel])
+        # Rays inside a closed mesh cannot miss; a camera ray's miss may be a crack at a vertex.
+        missed = (prim == NO_HIT) & (sphere < 0)
+        must_hit = missed & rays.must_hit
+        seal = missed & (rays.kinds == KIND_CAMERA)
+        for kinds in groups.values():
+            sel = np.flatnonzero(np.isin(rays.kinds, kinds) & (must_hit | seal))
+            if sel.size == 0:
+                continue
+            hits = self.accel.retry_misses(
+                KIND_NAMES[kinds[0]],
+                rays.origin[sel],
+                rays.direction[sel],
+                rays.tfar[sel],
+                must_hit[sel],
+                seal[sel],
+            )
+            t[sel], prim[sel], u[sel], v[sel] = hits.t, hits.prim, hits.u, hits.v
+            stats.retried += hits.retried
         return t, prim, u, v, sphere
 
     def _bounce(self, rays, depth, buf, pixel, sample_index, stats) -> Rays | None:
@@ -286,10 +302,17 @@ class Integrator:
         if depth >= self.settings.max_depth or not (self.plan.reflection or self.plan.refraction):
             return None
         with stats.timed("spawn"):
-            return self._spawn(r, p, p_err, ng_f, ns_f, view, mat, entering, sh)
+            on_closed = np.zeros(len(r), bool)
+            tri_rows = np.flatnonzero(ph != NO_HIT)
+            on_closed[tri_rows] = self.geo.triangles.closed[ph[tri_rows]]
+            return self._spawn(r, p, p_err, ng_f, ns_f, view, mat, entering, sh, on_closed)
 
-    def _spawn(self, r, p, p_err, ng_f, ns_f, view, mat, entering, sphere) -> Rays | None:
-        """Mirror and refraction rays with their weights; TIR sends all to the mirror."""
+    def _spawn(
+        self, r, p, p_err, ng_f, ns_f, view, mat, entering, sphere, on_closed
+    ) -> Rays | None:
+        """Mirror and refraction rays with their weights; TIR sends all to the mirror.
+
+        ``on_closed`` (n,) marks hits on a closed transmissive mesh."""
         alpha = self.mat.alpha[mat]
         mode = self.mat.fresnel[mat]
         ior = self.mat.ior[mat]
@@ -332,7 +355,9 @@ class Integrator:
             d = _lift_above(d, ng_f[keep])
             origin = offset_origin(p[keep], ng_f[keep], d, p_err[keep])
             children.append(
-                self._child(r, keep, origin, d, refl_w[keep], KIND_REFLECTION, sphere, None)
+                self._child(
+                    r, keep, origin, d, refl_w[keep], KIND_REFLECTION, sphere, on_closed, None
+                )
             )
 
         if self.plan.refraction:
@@ -345,14 +370,22 @@ class Integrator:
             origin = offset_origin(p[keep], ng_f[keep], d, p_err[keep])
             push = entering[keep]
             child = self._child(
-                r, keep, origin, d, refr_w[keep], KIND_REFRACTION, sphere, (push, ior[keep])
+                r,
+                keep,
+                origin,
+                d,
+                refr_w[keep],
+                KIND_REFRACTION,
+                sphere,
+                on_closed,
+                (push, ior[keep]),
             )
             straight = (ior[keep] == 1.0) & (mode[keep] == FresnelMode.CONSTANT)
             child.see_through = r.see_through[keep] & straight
             children.append(child)
         return concatenate(children)
 
-    def _child(self, r, keep, origin, direction, weight, kind, sphere, medium) -> Rays:
+    def _child(self, r, keep, origin, direction, weight, kind, sphere, on_closed, medium) -> Rays:
         media = r.media[keep]
         size = r.media_size[keep]
         if medium is not None:
@@ -373,6 +406,7 @@ class Integrator:
             media,
             size,
             np.zeros(keep.size, bool),
+            on_closed[keep] & (size >= 2),
         )
 
 

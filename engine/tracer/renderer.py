@@ -78,8 +78,9 @@ class Renderer:
                 visible["shadow_opaque"] = tri.visible["shadow"] & opaque
                 visible["shadow_transmissive"] = tri.visible["shadow"] & ~opaque
             self.accel = Accelerator(tri.vertices32, visible)
-        media = scene.camera.media
-        self.camera_media = camera_media(scene, scene.materials) if media is None else media
+            media = scene.camera.media
+            found = camera_media(scene, scene.materials) if media is None else media
+            self.camera_media = tuple(float(ior) for ior in found)
         if self.camera_media:
             iors = ", ".join(f"{ior:g}" for ior in self.camera_media)
             self.plan.reasons.append(f"camera inside media of ior {iors} (outermost first)")
@@ -220,6 +221,7 @@ class Renderer:
             media,
             size,
             np.ones(n, bool),
+            np.zeros(n, bool),
         )
 
     def render_tiles(

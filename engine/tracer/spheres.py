@@ -19,12 +19,11 @@ def intersect_one(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Both roots ``(t0 <= t1)`` and a hit mask for unit ``directions``; NaN-free.
 
-    ``center`` (3,) and ``radius`` apply to every ray, or (n, 3) and (n,) one per ray;
-    rays (n, 1, 3) against spheres (s, 3) and (s,) give (n, s) results.
+    ``center`` (3,) and ``radius`` apply to every ray, or (n, 3) and (n,) one per ray.
     """
     f = origins - center
     b = dot(f, directions)
-    perp = f - b[..., None] * directions
+    perp = f - b[:, None] * directions
     dist = length(perp)
     disc = (radius - dist) * (radius + dist)
     hit = disc >= 0.0
@@ -56,29 +55,16 @@ def intersect_spheres(
     primitive.
     """
     n = origins.shape[0]
-    ids = np.arange(radii.shape[0]) if ids is None else np.asarray(ids, np.int64)
     best_t = np.array(tfar, np.float64, copy=True)
     best = np.full(n, -1, np.int64)
-    rows = np.arange(n)
-    chunk = max(1, PAIRS_PER_PASS // max(n, 1))
-    for start in range(0, ids.size, chunk):
-        part = ids[start : start + chunk]
-        t = _pair_hit(
-            origins[:, None],
-            directions[:, None],
-            centers[part],
-            radii[part],
-            origin_sphere[:, None] == part[None],
-        )
-        first = np.argmin(t, axis=1)  # the lowest index wins a tie, as in a loop over ids
-        t = t[rows, first]
+    for s in range(radii.shape[0]) if ids is None else ids:
+        t = _pair_hit(origins, directions, centers[s], radii[s], origin_sphere == s)
         closer = t < best_t
         best_t = np.where(closer, t, best_t)
-        best = np.where(closer, part[first], best)
+        best = np.where(closer, s, best)
     return np.where(best >= 0, best_t, np.inf), best
 
 
-PAIRS_PER_PASS = 1 << 18  # ray-sphere pairs tested in one numpy pass (bounds the memory)
 PROXY_MIN_SPHERES = 16  # from this many spheres on, rays find candidates through Embree
 PROXY_MARGIN = 1.02  # bounding boxes are this much larger than their spheres
 MIN_BOX_ULPS = 64  # a sphere's box must span this many float32 steps of its position

@@ -396,12 +396,57 @@ def around_camera(what: str) -> Scene:
         meshes = [grid_plane(-1, -1, 1, 1, 0.5, material=0)]
     elif what == "opaque_box":
         meshes = [box_mesh((-1, -1, -1), (1, 1, 1), material=1)]
+    elif what == "hidden_glass_box":  # camera rays never meet it
+        meshes = [box_mesh((-1, -1, -1), (1, 1, 1), material=0)]
+        meshes[0].visible_to_camera = False
+    elif what == "zero_scale_glass_box":  # an instance scaled to nothing bounds no volume
+        meshes = [box_mesh((-1, -1, -1), (1, 1, 1), material=0)]
+        meshes[0].instances = np.diag([1.0, 1.0, 0.0, 1.0])[None]
+    elif what == "dropped_glass_sphere":  # a negative radius: the sphere is dropped
+        return scenes.scene(cam, mats, [], scenes.spheres([eye], [-2.0], [0]))
     else:  # "glass_box_beside": a closed glass box that does not contain the camera
         meshes = [box_mesh((2, -1, -1), (4, 1, 1), material=0)]
     return scenes.scene(cam, mats, meshes)
 
 
-@pytest.mark.parametrize("what", ["open_glass_box", "glass_pane", "opaque_box", "glass_box_beside"])
+@pytest.mark.parametrize(
+    "what",
+    [
+        "open_glass_box",
+        "glass_pane",
+        "opaque_box",
+        "hidden_glass_box",
+        "zero_scale_glass_box",
+        "dropped_glass_sphere",
+        "glass_box_beside",
+    ],
+)
 def test_camera_starts_in_air_unless_a_closed_transmissive_object_encloses_it(what):
     _, renderer = render_checked(around_camera(what), settings(8, 8))
     assert renderer.camera_media == ()
+
+
+def block_with_inclusion(eye) -> Scene:
+    """One mesh: a glass block (half size 2) holding a water inclusion (half size 0.5) as a
+    second closed shell; the camera at ``eye`` looks along +Z."""
+    eye = np.asarray(eye, np.float64)
+    cam = perspective_camera(look_at(eye, eye + (0.0, 0.0, 1.0), up=(0.0, 1.0, 0.0)), 35.0)
+    block = box_mesh((-2, -2, -2), (2, 2, 2), material=0)
+    drop = box_mesh((-0.5, -0.5, -0.5), (0.5, 0.5, 0.5), material=1)
+    mesh = Mesh(
+        np.concatenate([block.vertices, drop.vertices]),
+        np.concatenate([block.triangles, drop.triangles + len(block.vertices)]),
+        np.concatenate([block.material_ids, drop.material_ids]),
+    )
+    mats = materials(glass(GLASS, FresnelMode.EXACT), glass(WATER, FresnelMode.EXACT))
+    return scenes.scene(cam, mats, [mesh])
+
+
+@pytest.mark.parametrize(
+    ("eye", "media"),
+    [((-1.0, -1.0, -1.0), (GLASS,)), ((0.1, 0.0, -0.1), (GLASS, WATER))],
+    ids=["in_the_glass_facing_the_inclusion", "in_the_inclusion"],
+)
+def test_the_shells_of_one_mesh_nest_like_separate_objects(eye, media):
+    _, renderer = render_checked(block_with_inclusion(eye), settings(8, 8))
+    assert renderer.camera_media == media

@@ -59,3 +59,20 @@ def test_a_sealed_miss_past_an_edge_stays_a_miss_and_a_must_hit_ray_takes_the_tu
     assert sealed.prim[0] == NO_HIT and sealed.retried == 2  # surface on one side only
     forced = a.intersect("camera", o, d, far, must_hit=np.ones(1, bool))
     assert forced.prim[0] == 0 and forced.t[0] == pytest.approx(1.0)
+
+
+def test_a_ray_flagged_both_ways_keeps_its_must_hit_retry():
+    a = Accelerator(TRI.astype(np.float32), {"camera": np.ones(1, bool)})
+    o = np.array([[-0.2 * RETRY_TURN_RAD, 0.3, 1.0]])
+    d = np.array([[0.0, 0.0, -1.0]])
+    yes = np.ones(1, bool)
+    hits = a.intersect("camera", o, d, np.full(1, np.inf), must_hit=yes, seal=yes)
+    assert hits.prim[0] == 0 and hits.retried == 1
+
+
+def test_sealed_misses_that_pass_outside_the_scene_bounds_are_not_cast_again():
+    a = Accelerator(TRI.astype(np.float32), {"camera": np.ones(1, bool)})
+    o = np.array([[0.2, 0.2, 1.0], [5.0, 5.0, 1.0]])
+    d = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]])  # away from the triangle; beside it
+    hits = a.intersect("camera", o, d, np.full(2, np.inf), seal=np.ones(2, bool))
+    assert hits.retried == 0 and (hits.prim == NO_HIT).all()

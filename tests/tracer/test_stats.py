@@ -122,3 +122,35 @@ def test_rays_below_the_contribution_threshold_are_not_cast():
     mat = scenes.mirror((1e-4, 1e-4, 1e-4))  # below min_contribution = 1e-3
     _, r = render(plane_scene([], mat=mat), settings(W, H, max_depth=4))
     assert r.plan.reflection and r.stats.rays["reflection"] == 0
+
+
+def glass_scenes():
+    """A glass ball over a floor, and an open glass pane alone: rays through them may miss."""
+    mats = materials(diffuse(), scenes.glass(1.5, FresnelMode.EXACT))
+    floor = grid_plane(-10, -10, 10, 10, cells=2)
+    pane = grid_plane(-1, -1, 1, 1, z=1.0, material=1, name="pane")
+    ball = scenes.spheres([(0.0, 0.0, 1.0)], [0.8], [1])
+    cam = ortho_down((0, 0), 5.0, 4.0)
+    light = [point_light((0.3, 0.2, 3.0), 100.0)]
+    return {
+        "analytic_ball": scenes.scene(cam, mats, [floor], ball, light),
+        "open_pane": scenes.scene(cam, mats, [pane], lights=light),
+        "sky_only": scenes.scene(cam, mats, [grid_plane(20, 20, 21, 21)], lights=light),
+    }
+
+
+@pytest.mark.parametrize("name", ["analytic_ball", "open_pane", "sky_only"])
+def test_misses_that_may_happen_are_not_cast_again(name):
+    _, r = render(glass_scenes()[name], settings(W, H))
+    assert r.stats.retried == 0
+
+
+def test_only_the_triangles_of_closed_transmissive_meshes_are_marked_closed():
+    sc = glass_scenes()["open_pane"]
+    ball = scenes.uv_sphere_mesh((0.0, 0.0, 2.0), 0.5, 16, 8, material=1)
+    box = scenes.box_mesh((2.0, 2.0, 0.0), (3.0, 3.0, 1.0), material=0)  # closed, opaque
+    sc.meshes += [ball, box]
+    _, r = render(sc, settings(W, H))
+    closed = r.geometry.triangles.closed
+    assert closed.sum() == len(ball.triangles)
+    assert closed[-len(box.triangles) - len(ball.triangles) : -len(box.triangles)].all()
