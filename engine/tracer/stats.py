@@ -17,7 +17,7 @@ class Stats:
     workers the stages can add up to twice the wall-clock trace time)."""
 
     rays: dict[str, int] = field(default_factory=lambda: {k: 0 for k in RAY_KINDS})
-    retried: int = 0  # missed must-hit rays cast a second time (see Accelerator.intersect)
+    retried: int = 0  # extra casts of missed rays (see Accelerator.retry_misses)
     seconds: dict[str, float] = field(default_factory=dict)
     stage_seconds: dict[str, float] = field(default_factory=dict)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False, compare=False)
