@@ -69,7 +69,7 @@ class Hits:
     prim: np.ndarray  # (n,) int64 triangle index into the baked table
     u: np.ndarray  # (n,) float64 barycentric of vertex 1 (0 on a miss)
     v: np.ndarray  # (n,) float64 barycentric of vertex 2 (0 on a miss)
-    retried: int = 0  # must-hit rays that missed and were re-cast (see Accelerator.intersect)
+    retried: int = 0  # extra casts of missed rays (see Accelerator.retry_misses)
 
 
 def _as_f32(a: np.ndarray) -> np.ndarray:
