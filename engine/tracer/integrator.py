@@ -28,7 +28,7 @@ from .shadows import ShadowTester
 from .spawn import offset_origin
 from .stats import Stats
 from .surface import decode
-from .vec import dot, normalize
+from .vec import dot, normalize, rows
 
 KIND_CAMERA, KIND_REFLECTION, KIND_REFRACTION = 0, 1, 2
 KIND_NAMES = ("camera", "reflection", "refraction")
@@ -59,14 +59,14 @@ class Rays:
 
     def take(self, index: np.ndarray) -> Rays:
         return Rays(
-            self.origin[index],
-            self.direction[index],
+            rows(self.origin, index),
+            rows(self.direction, index),
             self.tfar[index],
-            self.weight[index],
+            rows(self.weight, index),
             self.sample[index],
             self.kinds[index],
             self.origin_sphere[index],
-            self.media[index],
+            rows(self.media, index),
             self.media_size[index],
             self.see_through[index],
             self.must_hit[index],
@@ -240,7 +240,7 @@ class Integrator:
         # Escaped rays see the world (or nothing, for see-through rays on transparent film).
         if miss.any():
             escaped = np.flatnonzero(miss)
-            sample, weight = rays.sample[escaped], rays.weight[escaped]
+            sample, weight = rays.sample[escaped], rows(rays.weight, escaped)
             see_through = rays.see_through[escaped]
             shows_bg = ~see_through | self.world.camera_sees_background
             _scatter_add(buf.radiance, sample, weight * self.background * shows_bg[:, None])
@@ -333,10 +333,10 @@ class Integrator:
             (FresnelMode.EXACT, fresnel_exact),
             (FresnelMode.SCHLICK, fresnel_schlick),
         ):
-            rows = np.flatnonzero(transmissive & (mode == fresnel_mode))
-            if rows.size:
-                fresnel[rows] = fresnel_of(
-                    cos_i[rows], cos_t[rows], n_v[rows], n_t[rows], tir[rows]
+            uses = np.flatnonzero(transmissive & (mode == fresnel_mode))
+            if uses.size:
+                fresnel[uses] = fresnel_of(
+                    cos_i[uses], cos_t[uses], n_v[uses], n_t[uses], tir[uses]
                 )
         fresnel = np.where(transmissive & tir, 1.0, fresnel)
         opaque = alpha[:, None]
@@ -351,12 +351,12 @@ class Integrator:
             else np.zeros(0, int)
         )
         if keep.size:
-            d = reflect(view[keep], ns_f[keep])
-            d = _lift_above(d, ng_f[keep])
-            origin = offset_origin(p[keep], ng_f[keep], d, p_err[keep])
+            ng_k = rows(ng_f, keep)
+            d = _lift_above(reflect(rows(view, keep), rows(ns_f, keep)), ng_k)
+            origin = offset_origin(rows(p, keep), ng_k, d, rows(p_err, keep))
             children.append(
                 self._child(
-                    r, keep, origin, d, refl_w[keep], KIND_REFLECTION, sphere, on_closed, None
+                    r, keep, origin, d, rows(refl_w, keep), KIND_REFLECTION, sphere, on_closed, None
                 )
             )
 
@@ -365,16 +365,17 @@ class Integrator:
         else:
             keep = np.zeros(0, int)
         if keep.size:
-            d = refract(view[keep], ns_f[keep], eta[keep], cos_t[keep])
-            d = -_lift_above(-d, ng_f[keep])
-            origin = offset_origin(p[keep], ng_f[keep], d, p_err[keep])
+            ng_k = rows(ng_f, keep)
+            d = refract(rows(view, keep), rows(ns_f, keep), eta[keep], cos_t[keep])
+            d = -_lift_above(-d, ng_k)
+            origin = offset_origin(rows(p, keep), ng_k, d, rows(p_err, keep))
             push = entering[keep]
             child = self._child(
                 r,
                 keep,
                 origin,
                 d,
-                refr_w[keep],
+                rows(refr_w, keep),
                 KIND_REFRACTION,
                 sphere,
                 on_closed,
@@ -386,14 +387,13 @@ class Integrator:
         return concatenate(children)
 
     def _child(self, r, keep, origin, direction, weight, kind, sphere, on_closed, medium) -> Rays:
-        media = r.media[keep]
+        media = rows(r.media, keep)
         size = r.media_size[keep]
         if medium is not None:
             push, ior = medium
             slots = media.shape[1]
-            rows = np.arange(keep.size)
-            stored = push & (size < slots)
-            media[rows[stored], size[stored]] = ior[stored]
+            stored = np.flatnonzero(push & (size < slots))
+            media[stored, size[stored]] = ior[stored]
             size = np.where(push, size + 1, np.maximum(size - 1, 1))
         return Rays(
             origin,

@@ -26,7 +26,7 @@ from .scene import Light, Materials
 from .shadows import ShadowTester
 from .spawn import SHADOW_EPSILON, offset_origin
 from .stats import Stats
-from .vec import dot, normalize
+from .vec import dot, normalize, rows
 
 # Sample dimensions: 0-1 pixel filter; lights use pairs from here on.
 LIGHT_DIMENSION_BASE = 8
@@ -67,15 +67,15 @@ def shade(
     """
     m = points.material
     alpha = materials.alpha[m][:, None]
-    kd = materials.kd[m] * alpha / np.pi
-    ks = materials.ks[m]
+    kd = rows(materials.kd, m) * alpha / np.pi
+    ks = rows(materials.ks, m)
     has_highlight = ks.max(axis=1) > 0.0
     spec_rows = np.flatnonzero(has_highlight)
     # Only hits that reflect light directly sample lights and cast shadow rays.
     responds = has_highlight | (kd.max(axis=1) > 0.0)
     e = materials.shininess[m]
     norm = (e + 8.0) / (8.0 * np.pi)
-    out = alpha * (materials.ka[m] * ambient + materials.emission[m])
+    out = alpha * (rows(materials.ka, m) * ambient + rows(materials.emission, m))
     n_lights = len(lights)
     for index, light in enumerate(lights):
         k = sample_count(light, shadow_samples)
@@ -102,7 +102,7 @@ def shade(
             diffuse_e = np.where(exact, np.where(exact, ls.exact_polygon, 0.0) * ratio, diffuse_e)
         out += kd * (diffuse_e[:, None] * ls.color)
         if spec_rows.size:
-            h = normalize(ls.direction[spec_rows] + points.view[spec_rows, None])
+            h = normalize(rows(ls.direction, spec_rows) + rows(points.view, spec_rows)[:, None])
             nh = np.clip(dot(h, points.ns[spec_rows, None]), 0.0, 1.0)
             lobe = np.power(nh, e[spec_rows, None]) * norm[spec_rows, None]  # (n_spec, k)
             highlight = (visible_irr[spec_rows] * lobe).sum(axis=1)[:, None] * ls.color
@@ -125,19 +125,21 @@ def _visibility(
     if flat.size == 0:
         return visible
     hit_index = flat // k
-    d = direction.reshape(-1, 3)[flat]
+    d = rows(direction.reshape(-1, 3), flat)
     # Offset origins depend on the ray only through the side it leaves: compute them per hit.
     ng, base, error = points.ng, points.shadow_base, points.p_error
-    leaves_above = dot(d, ng[hit_index]) >= 0.0
-    origin = offset_origin(base, ng, ng, error)[hit_index]
+    leaves_above = dot(d, rows(ng, hit_index)) >= 0.0
+    origin = rows(offset_origin(base, ng, ng, error), hit_index)
     if not leaves_above.all():
-        below = offset_origin(base, ng, -ng, error)[hit_index]
+        below = rows(offset_origin(base, ng, -ng, error), hit_index)
         origin = np.where(leaves_above[:, None], origin, below)
     # End just short of the light: distance from the offset origin, shortened.
     target_dist = distance.reshape(-1)[flat]
     finite = np.isfinite(target_dist)
     if finite.any():
-        to_target = points.p[hit_index] - origin + d * np.where(finite, target_dist, 0.0)[:, None]
+        to_target = (
+            rows(points.p, hit_index) - origin + d * np.where(finite, target_dist, 0.0)[:, None]
+        )
         reach = np.sqrt(dot(to_target, to_target))
         d = np.where(finite[:, None], normalize(to_target, fallback=d), d)
         tfar = np.where(finite, reach * (1.0 - SHADOW_EPSILON), np.inf)

@@ -9,7 +9,7 @@ import numpy as np
 from .accel import NO_HIT
 from .geometry import SceneGeometry
 from .spawn import sphere_point_error, terminator_lift, triangle_point_error
-from .vec import normalize
+from .vec import normalize, rows
 
 
 @dataclass
@@ -57,22 +57,23 @@ def decode(
     if tri_i.size:
         tri = geo.triangles
         pid = prim[tri_i]
-        verts = tri.vertices32[pid].astype(np.float64)
+        verts = rows(tri.vertices32, pid).astype(np.float64)
         b1, b2 = u[tri_i], v[tri_i]
         bary = np.stack([1.0 - b1 - b2, b1, b2], axis=1)
         pt = bary[:, 0:1] * verts[:, 0] + bary[:, 1:2] * verts[:, 1] + bary[:, 2:3] * verts[:, 2]
         p[tri_i] = pt
-        ng[tri_i] = tri.normal[pid]
+        face_n = rows(tri.normal, pid)
+        ng[tri_i] = face_n
         p_err[tri_i] = triangle_point_error(verts, pt)
         mat[tri_i] = tri.material_ids[pid]
         if with_shading:
-            corners = tri.corner_normals[pid]
+            corners = rows(tri.corner_normals, pid)
             interpolated = (
                 bary[:, 0:1] * corners[:, 0]
                 + bary[:, 1:2] * corners[:, 1]
                 + bary[:, 2:3] * corners[:, 2]
             )
-            ns[tri_i] = normalize(interpolated, fallback=tri.normal[pid])
+            ns[tri_i] = normalize(interpolated, fallback=face_n)
             smooth = np.flatnonzero(tri.smooth[pid])
             lifted_rows = tri_i[smooth]
             lifted = terminator_lift(pt[smooth], verts[smooth], corners[smooth], bary[smooth])
@@ -80,7 +81,7 @@ def decode(
     if sph_i.size:
         spheres = geo.spheres
         sid = sphere[sph_i]
-        c = spheres.centers[sid]
+        c = rows(spheres.centers, sid)
         radius = spheres.radii[sid]
         hit_p = origin[sph_i] + t[sph_i, None] * direction[sph_i]
         outward = normalize(hit_p - c)

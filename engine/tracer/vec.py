@@ -15,6 +15,12 @@ def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
 
 
+def rows(a: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """``a[index]`` for integer ``index`` along the first axis; ``np.take`` copies rows of
+    a 2-D or 3-D array three to four times faster than fancy indexing."""
+    return np.take(a, index, axis=0)
+
+
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.stack(
         [
