@@ -86,7 +86,7 @@ def _point(light: Light, p: np.ndarray, u: np.ndarray, v: np.ndarray) -> LightSa
         dist = length(offset)
         dist_c = np.maximum(dist, MIN_DISTANCE_M)
         direction = _unit(offset, dist)
-        cos_l = np.clip(dot(-direction, w[:, None]), 0.0, 1.0)
+        cos_l = np.clip(-dot(direction, w[:, None]), 0.0, 1.0)
         scale = cos_l / (4.0 * np.pi * dist_c * dist_c * k)
     else:
         offset = -to_point[:, None]
@@ -162,7 +162,7 @@ def _area(
     dist = length(offset)
     dist_c = np.maximum(dist, MIN_DISTANCE_M)
     direction = _unit(offset, dist)
-    cos_l = np.maximum(0.0, dot(-direction, normal))
+    cos_l = np.maximum(0.0, -dot(direction, normal))
     scale = area * cos_l / (dist_c * dist_c * k)
     exact = None
     if n is not None and light.shape in (AreaShape.SQUARE, AreaShape.RECTANGLE):

@@ -40,6 +40,8 @@ def normalize(a: np.ndarray, fallback: np.ndarray | None = None) -> np.ndarray:
     """Unit vectors; zero-length rows become ``fallback`` (default +Z) instead of NaN."""
     n = length(a)
     ok = n > 0.0
+    if ok.all():
+        return a / n[..., None]
     out = a / np.where(ok, n, 1.0)[..., None]
     if fallback is None:
         fallback = np.array([0.0, 0.0, 1.0])
