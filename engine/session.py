@@ -147,6 +147,7 @@ class RenderSession:
             height=settings.height,
             samples=settings.samples,
             rays=dict(renderer.stats.rays),
+            retried_casts=renderer.stats.retried,
             seconds=seconds,
             tiles=len(tiles),
             tiles_done=done,

@@ -138,7 +138,7 @@ class EmbreeTriangles:
         with a margin of a few float32 steps of the box's size)."""
         margin = 1e-5 * (np.abs(self.lo).max() + np.abs(self.hi).max()) + 1e-30
         lo, hi = self.lo - margin, self.hi + margin
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             inv = 1.0 / directions
             t0, t1 = (lo - origins) * inv, (hi - origins) * inv
         near = np.nanmax(np.minimum(t0, t1), axis=1)
