@@ -1,4 +1,4 @@
-"""Float64 reference geometry ("oracles") shared by the numerics tests.
+"""Float64 reference geometry and optics ("oracles") shared by the numerics tests.
 
 Everything here is computed from first principles in float64 numpy, never from the
 tracer's code (nothing under ``engine`` is imported), so a test can hold the renderer's
@@ -100,3 +100,14 @@ def triangle_hits(
         best[rows] = np.where(hit, k, -1)
         bary[rows] = np.where(hit, np.minimum(np.minimum(u, v), w)[each, k], -np.inf)
     return best_t, best, bary
+
+
+def dielectric_reflectance(cos_i: float | np.ndarray, n_v: float, n_t: float) -> np.ndarray:
+    """Unpolarised reflectance ``(r_s^2 + r_p^2) / 2`` from the side of index ``n_v`` at
+    incidence cosine ``cos_i``, in long double; 1 beyond the critical angle."""
+    c = np.asarray(cos_i, np.longdouble)
+    sin2_t = (np.longdouble(n_v) / np.longdouble(n_t)) ** 2 * (1 - c * c)
+    cos_t = np.sqrt(np.clip(1 - sin2_t, 0, 1))
+    r_s = (n_v * c - n_t * cos_t) / (n_v * c + n_t * cos_t)
+    r_p = (n_t * c - n_v * cos_t) / (n_t * c + n_v * cos_t)
+    return np.where(sin2_t >= 1, 1.0, 0.5 * (r_s * r_s + r_p * r_p)).astype(np.float64)

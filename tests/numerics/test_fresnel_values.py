@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from numerics_support import assert_finite
+from oracles import dielectric_reflectance
 
 from engine.tracer.optics import fresnel_exact, fresnel_schlick, refract, refraction_cosine
 
@@ -95,16 +96,6 @@ def transmittance(cos_i: np.ndarray, cos_t: np.ndarray, n_v: float, n_t: float) 
     t_s = 2 * n_v * cos_i / (n_v * cos_i + n_t * cos_t)
     t_p = 2 * n_v * cos_i / (n_t * cos_i + n_v * cos_t)
     return (n_t * cos_t) / (n_v * cos_i) * 0.5 * (t_s**2 + t_p**2)
-
-
-def exact_reference(cos_i: np.ndarray, n_v: float, n_t: float) -> np.ndarray:
-    """Unpolarised (r_s^2 + r_p^2)/2 in long double, 1 beyond the critical angle."""
-    c = np.asarray(cos_i, np.longdouble)
-    sin2_t = (np.longdouble(n_v) / np.longdouble(n_t)) ** 2 * (1 - c * c)
-    cos_t = np.sqrt(np.clip(1 - sin2_t, 0, 1))
-    r_s = (n_v * c - n_t * cos_t) / (n_v * c + n_t * cos_t)
-    r_p = (n_t * c - n_v * cos_t) / (n_t * c + n_v * cos_t)
-    return np.where(sin2_t >= 1, 1.0, 0.5 * (r_s * r_s + r_p * r_p)).astype(np.float64)
 
 
 # --- reference values --------------------------------------------------------------------------
@@ -267,7 +258,7 @@ def test_schlick_stays_within_0_04_of_exact_fresnel(n_v, n_t):
     """max |Schlick - exact| <= 0.04 over 0-90 deg, exact written out in long double."""
     theta = np.linspace(0.0, np.radians(90.0), 20001)
     g = interface(*in_plane(np.cos(theta)), n_v, n_t, np.float64)
-    exact = exact_reference(g["cos_i"], n_v, n_t)
+    exact = dielectric_reflectance(g["cos_i"], n_v, n_t)
     np.testing.assert_allclose(g["exact"], exact, atol=1e-12)
     err = np.abs(g["schlick"] - exact)
     worst = np.degrees(theta[err.argmax()])

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 import scenes
 from numerics_support import ONE_8BIT_STEP, assert_finite, fraction_within, render_checked
+from oracles import dielectric_reflectance
 from scenes import (
     box_mesh,
     emissive,
@@ -43,16 +44,6 @@ PIXEL_VALUE_TOLERANCE = 1e-6  # closed-form pixel values (float32 film, float64 
 BUBBLE_VALUE_TOLERANCE = 1e-5
 EDGE_MARGIN = 1e-3  # predicted rays this close to a marker's edge are left out
 GLASS, WATER, AIR = 1.5, 1.33, 1.0
-
-
-def reflectance(cos_i: float | np.ndarray, n_v: float, n_t: float) -> np.ndarray:
-    """Unpolarised dielectric reflectance, long double; 1 beyond the critical angle."""
-    c = np.asarray(cos_i, np.longdouble)
-    sin2_t = (np.longdouble(n_v) / np.longdouble(n_t)) ** 2 * (1 - c * c)
-    cos_t = np.sqrt(np.clip(1 - sin2_t, 0, 1))
-    r_s = (n_v * c - n_t * cos_t) / (n_v * c + n_t * cos_t)
-    r_p = (n_t * c - n_v * cos_t) / (n_t * c + n_v * cos_t)
-    return np.where(sin2_t >= 1, 1.0, 0.5 * (r_s * r_s + r_p * r_p)).astype(np.float64)
 
 
 def hidden_from_mirrors(mesh: Mesh) -> Mesh:
@@ -178,13 +169,13 @@ def bubble_pixel_values(setup: str, rho: np.ndarray) -> tuple[np.ndarray, np.nda
     critical angle. Outside: T_top. Not applicable where the ray leaving the bubble is bent
     by 80 deg or more (it may not reach the floor; within 0.1 deg of the critical angle).
     """
-    top = 1.0 - reflectance(1.0, AIR, GLASS) if setup == "block" else 1.0
+    top = 1.0 - dielectric_reflectance(1.0, AIR, GLASS) if setup == "block" else 1.0
     s = np.clip(rho / BUBBLE_R, 0.0, 1.0)
     theta = np.arcsin(s)
     sin_t = np.minimum(GLASS / AIR * s, 1.0)
     theta_t = np.arcsin(sin_t)
-    f_in = reflectance(np.cos(theta), GLASS, AIR)
-    f_out = reflectance(np.sqrt(1.0 - sin_t**2), AIR, GLASS)
+    f_in = dielectric_reflectance(np.cos(theta), GLASS, AIR)
+    f_out = dielectric_reflectance(np.sqrt(1.0 - sin_t**2), AIR, GLASS)
     inside = rho < BUBBLE_R
     value = np.where(inside, top * (1.0 - f_in) * (1.0 - f_out), top)
     tir = GLASS * s >= AIR
@@ -319,7 +310,7 @@ def through_the_wall(directions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np
     q = n + s[:, None] * w
     edge = MARKER_HALF - np.abs(q[:, :2]).max(axis=1)
     hits = ~tir & (w[:, 2] > 0) & (edge > 0)
-    value = np.where(hits, 1.0 - reflectance(cos_i, GLASS, AIR), 0.0)
+    value = np.where(hits, 1.0 - dielectric_reflectance(cos_i, GLASS, AIR), 0.0)
     clear = tir | (w[:, 2] <= 0) | (np.abs(edge) > EDGE_MARGIN)
     return value, clear & (np.abs(sin2_t - 1.0) > 1e-9), tir
 
@@ -376,7 +367,9 @@ def test_camera_inside_water_inside_glass_starts_in_both_media(kind):
 def test_camera_at_the_centre_of_water_in_glass_sees_through_both_interfaces():
     """Every ray leaves the balls at normal incidence: a marker pixel is (1 - F(1.33 | 1.5))
     (1 - F(1.5 | 1)) within 1e-6 with the stack found in the scene, and wrong with air."""
-    want = (1.0 - reflectance(1.0, WATER, GLASS)) * (1.0 - reflectance(1.0, GLASS, AIR))
+    want = (1.0 - dielectric_reflectance(1.0, WATER, GLASS)) * (
+        1.0 - dielectric_reflectance(1.0, GLASS, AIR)
+    )
     found, _ = render_checked(nested_around_camera("analytic"), settings(16, 16, max_depth=2))
     got = found.rgba[..., 0].astype(np.float64)
     np.testing.assert_allclose(got, want, rtol=0, atol=PIXEL_VALUE_TOLERANCE)
