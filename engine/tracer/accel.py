@@ -35,6 +35,10 @@ NO_HIT = -1
 # direction, about 1.9e-6 rad). Vertex-aimed rays inside a closed jittered sphere: 4 ulps
 # left 9-15 of 400 000 missed, 16 ulps 0-2.
 RETRY_TURN_RAD = 16 * 2.0**-23
+# Rays starting more than this many bounding-box diagonals from the triangles are moved up to
+# just short of the box (this fraction of a diagonal) before Embree sees them: see approach().
+APPROACH_FACTOR = 16.0
+APPROACH_MARGIN = 1e-2
 
 
 _DEVICE_LOCK = threading.Lock()
@@ -131,6 +135,40 @@ class EmbreeTriangles:
         v = np.where(hit, out["v"].astype(np.float64), 0.0)
         return Hits(t, prim, u, v)
 
+    def approach(self, origins: np.ndarray, directions: np.ndarray, tfar: np.ndarray) -> np.ndarray:
+        """Distance (n,) to move each ray along its direction before casting it.
+
+        Embree's edge tests work on vertex-minus-origin vectors in float32: seen from
+        a million times their size away, facets lose their shape and a few rays slip
+        through a closed mesh (a 64 x 32 UV sphere of radius 1 at 1e5: 3 in 10 000).
+        Rays that start more than ``APPROACH_FACTOR`` box diagonals from the triangles'
+        bounding box therefore start just short of it instead (0 for every other ray,
+        and never past ``tfar``); the caller adds the distance back to ``t``.
+        """
+        diag = float(np.linalg.norm(self.hi - self.lo))
+        step = np.zeros(origins.shape[0])
+        reach = APPROACH_FACTOR * diag / np.sqrt(3.0)  # a cube inside the far-away limit
+        if step.size == 0 or (
+            (origins.min(axis=0) >= self.lo - reach).all()
+            and (origins.max(axis=0) <= self.hi + reach).all()
+        ):
+            return step  # every ray starts near the triangles (all secondary rays do)
+        gap = np.maximum(np.maximum(self.lo - origins, origins - self.hi), 0.0)
+        far = np.flatnonzero(dot(gap, gap) > (APPROACH_FACTOR * diag) ** 2)
+        if far.size:
+            near = self._box_entry(origins[far], directions[far])
+            step[far] = np.clip(near - APPROACH_MARGIN * diag, 0.0, np.asarray(tfar)[far])
+        return step
+
+    def _box_entry(self, origins: np.ndarray, directions: np.ndarray) -> np.ndarray:
+        """Distance along each ray to the bounding box (float64 slab test); inf on a miss."""
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            inv = 1.0 / directions
+            t0, t1 = (self.lo - origins) * inv, (self.hi - origins) * inv
+        near = np.nanmax(np.minimum(t0, t1), axis=1)
+        far = np.nanmin(np.maximum(t0, t1), axis=1)
+        return np.where((near <= far) & (far >= 0.0), near, np.inf)
+
     def crosses_bounds(
         self, origins: np.ndarray, directions: np.ndarray, tfar: np.ndarray
     ) -> np.ndarray:
@@ -197,7 +235,14 @@ class Accelerator:
         if scene is None or n == 0:
             z = np.zeros(n)
             return Hits(np.full(n, np.inf), np.full(n, NO_HIT, np.int64), z, z.copy())
-        hits = self._cast(scene, origins, directions, tfar)
+        tfar = np.broadcast_to(np.asarray(tfar, np.float64), (n,))
+        step = scene.approach(origins, directions, tfar)
+        if step.any():
+            moved = origins + step[:, None] * directions
+            hits = self._cast(scene, moved, directions, tfar - step)
+            hits.t = hits.t + step
+        else:
+            hits = self._cast(scene, origins, directions, tfar)
         flagged = np.zeros(n, bool)
         for mask in (must_hit, seal):
             if mask is not None:
@@ -209,7 +254,7 @@ class Accelerator:
                 kind,
                 np.asarray(origins)[again],
                 np.asarray(directions)[again],
-                np.broadcast_to(np.asarray(tfar, np.float64), (n,))[again],
+                tfar[again],
                 (no if must_hit is None else np.asarray(must_hit, bool))[again],
                 (no if seal is None else np.asarray(seal, bool))[again],
             )

@@ -35,9 +35,10 @@ RAYS = 100_000
 IMAGE_BAND_PX = 0.5  # pixel centres this close to the silhouette (image plane) may go either way
 SIZE, SILHOUETTE_PX = 144, 60.0
 MESH_FLOAT32_STEPS = 8  # the mesh's silhouette band, in units of distance x 2^-24 (float32)
-# The mesh (not required by the case: it is not exact) up to 1e4: at 1e5 its 0.1-unit facets
-# are 1e6 times smaller than their distance and Embree's float32 test lets a few rays through.
-MESH_DISTANCES = (10.0, 1e2, 1e3, 1e4)
+# The mesh too (not required by the case: it is not exact). At 1e5 its 0.1-unit facets are 1e6
+# times smaller than their distance: Embree's float32 test let 3 in 10 000 rays through until
+# rays from far away started at the mesh's bounding box (Accelerator.approach).
+MESH_DISTANCES = DISTANCES
 
 
 def rays_toward_disc(origin: np.ndarray, centre: np.ndarray, n: int, seed: int) -> np.ndarray:

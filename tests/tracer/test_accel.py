@@ -76,3 +76,16 @@ def test_sealed_misses_that_pass_outside_the_scene_bounds_are_not_cast_again():
     d = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]])  # away from the triangle; beside it
     hits = a.intersect("camera", o, d, np.full(2, np.inf), seal=np.ones(2, bool))
     assert hits.retried == 0 and (hits.prim == NO_HIT).all()
+
+
+def test_rays_from_far_away_start_at_the_bounding_box_and_report_the_whole_distance():
+    far_tri = (TRI + [0.0, 0.0, -1e6]).astype(np.float32)
+    a = Accelerator(far_tri, {"camera": np.ones(1, bool)})
+    o = np.array([[0.2, 0.2, 0.0], [0.2, 0.2, -1e6 + 1.0]])
+    d = np.tile([0.0, 0.0, -1.0], (2, 1))
+    far = np.full(2, np.inf)
+    step = a.by_kind["camera"].approach(o, d, far)
+    assert step[0] > 0.999e6 and step[1] == 0.0  # only the far ray is moved
+    hits = a.intersect("camera", o, d, far)
+    assert (hits.prim == 0).all()
+    np.testing.assert_allclose(hits.t, [1e6, 1.0], rtol=1e-7)
