@@ -135,38 +135,55 @@ class EmbreeTriangles:
         v = np.where(hit, out["v"].astype(np.float64), 0.0)
         return Hits(t, prim, u, v)
 
-    def approach(self, origins: np.ndarray, directions: np.ndarray, tfar: np.ndarray) -> np.ndarray:
-        """Distance (n,) to move each ray along its direction before casting it.
+    def approach(
+        self, origins: np.ndarray, directions: np.ndarray, tfar: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Where each ray should start before it is cast: ``(start, step)``.
 
         Embree's edge tests work on vertex-minus-origin vectors in float32: seen from
         a million times their size away, facets lose their shape and a few rays slip
         through a closed mesh (a 64 x 32 UV sphere of radius 1 at 1e5: 3 in 10 000).
         Rays that start more than ``APPROACH_FACTOR`` box diagonals from the triangles'
-        bounding box therefore start just short of it instead (0 for every other ray,
-        and never past ``tfar``); the caller adds the distance back to ``t``.
+        bounding box therefore start just short of it instead, at a float32 point
+        ``step`` along the ray (the caller adds it back to ``t``); every other ray has
+        ``step = 0``. A far ray that cannot reach the box within ``tfar`` gets
+        ``step = inf``: it cannot hit and need not be cast.
         """
-        diag = float(np.linalg.norm(self.hi - self.lo))
         step = np.zeros(origins.shape[0])
+        diag = float(np.linalg.norm(self.hi - self.lo))
         reach = APPROACH_FACTOR * diag / np.sqrt(3.0)  # a cube inside the far-away limit
-        if step.size == 0 or (
-            (origins.min(axis=0) >= self.lo - reach).all()
-            and (origins.max(axis=0) <= self.hi + reach).all()
-        ):
-            return step  # every ray starts near the triangles (all secondary rays do)
+        near_box = step.size == 0 or all(
+            origins[:, k].min() >= self.lo[k] - reach and origins[:, k].max() <= self.hi[k] + reach
+            for k in range(3)
+        )
+        if near_box:
+            return origins, step  # every ray starts near the triangles (all secondary rays do)
         gap = np.maximum(np.maximum(self.lo - origins, origins - self.hi), 0.0)
         far = np.flatnonzero(dot(gap, gap) > (APPROACH_FACTOR * diag) ** 2)
-        if far.size:
-            near = self._box_entry(origins[far], directions[far])
-            step[far] = np.clip(near - APPROACH_MARGIN * diag, 0.0, np.asarray(tfar)[far])
-        return step
+        if far.size == 0:
+            return origins, step
+        o, d = origins[far], directions[far]
+        scale = float(np.abs(np.concatenate([self.lo, self.hi])).max())
+        margin = max(APPROACH_MARGIN * diag, 8.0 * float(np.spacing(np.float32(scale))))
+        ahead = self._box_entry(o, d) - margin
+        reaches = np.isfinite(ahead) & (ahead < tfar[far])
+        ahead = np.where(reaches, np.maximum(ahead, 0.0), 0.0)
+        moved = (o + ahead[:, None] * d).astype(np.float32).astype(np.float64)
+        # The distance to the rounded start, so t stays consistent with the hit point.
+        exact = dot(moved - o, d) / dot(d, d)
+        start = np.array(origins, np.float64, copy=True)
+        start[far] = moved
+        step[far] = np.where(reaches, exact, np.inf)
+        return start, step
 
     def _box_entry(self, origins: np.ndarray, directions: np.ndarray) -> np.ndarray:
         """Distance along each ray to the bounding box (float64 slab test); inf on a miss."""
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             inv = 1.0 / directions
             t0, t1 = (self.lo - origins) * inv, (self.hi - origins) * inv
-        near = np.nanmax(np.minimum(t0, t1), axis=1)
-        far = np.nanmin(np.maximum(t0, t1), axis=1)
+        lo, hi = np.minimum(t0, t1), np.maximum(t0, t1)
+        near = np.fmax(np.fmax(lo[:, 0], lo[:, 1]), lo[:, 2])
+        far = np.fmin(np.fmin(hi[:, 0], hi[:, 1]), hi[:, 2])
         return np.where((near <= far) & (far >= 0.0), near, np.inf)
 
     def crosses_bounds(
@@ -236,13 +253,7 @@ class Accelerator:
             z = np.zeros(n)
             return Hits(np.full(n, np.inf), np.full(n, NO_HIT, np.int64), z, z.copy())
         tfar = np.broadcast_to(np.asarray(tfar, np.float64), (n,))
-        step = scene.approach(origins, directions, tfar)
-        if step.any():
-            moved = origins + step[:, None] * directions
-            hits = self._cast(scene, moved, directions, tfar - step)
-            hits.t = hits.t + step
-        else:
-            hits = self._cast(scene, origins, directions, tfar)
+        hits = self._cast(scene, origins, directions, tfar)
         flagged = np.zeros(n, bool)
         for mask in (must_hit, seal):
             if mask is not None:
@@ -294,27 +305,47 @@ class Accelerator:
         scene = self.by_kind.get(kind)
         if scene is None or n == 0:
             return out
-        must_hit = np.asarray(must_hit, bool)
-        sealed = np.asarray(seal, bool) & ~must_hit
+        # Turn rays from where they would start near the box, so a turn never spans more
+        # than RETRY_TURN_RAD times the scene's size.
+        start, step = scene.approach(origins, directions, tfar)
+        reaches = np.isfinite(step)
+        must_hit = np.asarray(must_hit, bool) & reaches
+        sealed = np.asarray(seal, bool) & ~must_hit & reaches
         sealed &= scene.crosses_bounds(origins, directions, tfar)
         for rows, both_ways in ((np.flatnonzero(must_hit), False), (np.flatnonzero(sealed), True)):
             if rows.size == 0:
                 continue
-            o, d, far = origins[rows], directions[rows], tfar[rows]
+            o, d, far = start[rows], directions[rows], tfar[rows] - step[rows]
             retry = self._cast(scene, o, turned(d), far, "RETRY")
             out.retried += int(rows.size)
             if both_ways:
                 other = self._cast(scene, o, turned(d, -RETRY_TURN_RAD), far, "RETRY")
                 out.retried += int(rows.size)
                 retry = _nearer_where_both_hit(retry, other)
-            out.t[rows], out.prim[rows] = retry.t, retry.prim
+            out.t[rows], out.prim[rows] = retry.t + step[rows], retry.prim
             out.u[rows], out.v[rows] = retry.u, retry.v
         return out
 
     def _cast(self, scene: EmbreeTriangles, origins, directions, tfar, query="INTERSECT") -> Hits:
-        if self.recorder is not None:
-            self.recorder(query, scene.scene, origins, directions, tfar)
-        return scene.intersect(origins, directions, tfar)
+        """One Embree call, rays from far away started at the box (see ``approach``)."""
+        tfar = np.broadcast_to(np.asarray(tfar, np.float64), (origins.shape[0],))
+        start, step = scene.approach(origins, directions, tfar)
+        if not step.any():
+            if self.recorder is not None:
+                self.recorder(query, scene.scene, origins, directions, tfar)
+            return scene.intersect(origins, directions, tfar)
+        n = origins.shape[0]
+        z = np.zeros(n)
+        hits = Hits(np.full(n, np.inf), np.full(n, NO_HIT, np.int64), z, z.copy())
+        live = np.flatnonzero(np.isfinite(step))
+        if live.size:
+            o, d, far = start[live], directions[live], tfar[live] - step[live]
+            if self.recorder is not None:
+                self.recorder(query, scene.scene, o, d, far)
+            part = scene.intersect(o, d, far)
+            hits.t[live], hits.prim[live] = part.t + step[live], part.prim
+            hits.u[live], hits.v[live] = part.u, part.v
+        return hits
 
     def occluded(
         self, origins: np.ndarray, directions: np.ndarray, tfar: np.ndarray, kind: str = "shadow"

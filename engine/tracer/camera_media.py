@@ -9,11 +9,11 @@ triangles (a one-sided glass pane never counts), both visible to the camera
 and with a material that transmits (alpha < 1).
 
 The stack is read off a probe ray from the camera position, as the tracer
-itself would: the probe's crossings with those surfaces are walked in order of
-distance; a crossing through a front face enters an object, a crossing through
-a back face leaves either the last object entered along the probe or, if none
-is open, one that encloses the camera. Three probe directions vote, so a probe
-that grazes an edge cannot decide alone. The stack is that of the camera
+itself would: each object's crossings with the probe are walked in order of
+distance; a crossing through a front face enters one of its shells, a crossing
+through a back face leaves either the shell entered last or, if none is open,
+one that encloses the camera (see ``_enclosing``). Three probe directions vote,
+so a probe that grazes an edge cannot decide alone. The stack is that of the camera
 position, also for orthographic cameras whose rays start elsewhere on the near
 plane. All in float64 world space (metres), on the scene before it is baked.
 """
@@ -32,44 +32,53 @@ from .vec import cross, dot
 PROBES = np.array([[0.5773, 0.5925, 0.5618], [-0.6402, 0.2711, 0.7188], [0.1934, -0.8472, 0.4949]])
 PROBES = PROBES / np.linalg.norm(PROBES, axis=1, keepdims=True)
 
-Crossing = tuple[float, float, bool]  # (distance, index of refraction, leaving)
+Crossing = tuple[float, int, bool]  # (distance, material row, leaving)
 
 
 def camera_media(scene: Scene, materials: Materials) -> tuple[float, ...]:
     """Indices of refraction of the media enclosing the camera, outermost first."""
     position = np.asarray(scene.camera.matrix, np.float64)[:3, 3]
     transmits = np.asarray(materials.alpha) < 1.0
-    per_probe: list[list[Crossing]] = [[] for _ in PROBES]
+    per_probe: list[list[list[Crossing]]] = [[] for _ in PROBES]  # probe -> object -> crossings
     for mesh in scene.meshes:
-        for crossings, found in zip(per_probe, _mesh_crossings(mesh, transmits, position)):
-            crossings += [(t, float(materials.ior[m]), leaving) for t, m, leaving in found]
-    for crossings, found in zip(per_probe, _sphere_crossings(scene.spheres, transmits, position)):
-        crossings += [(t, float(materials.ior[m]), leaving) for t, m, leaving in found]
-    votes = Counter(_enclosing(crossings) for crossings in per_probe)
-    stack, count = votes.most_common(1)[0]
-    return stack if count >= 2 else _enclosing(per_probe[0])
+        for objects, found in zip(per_probe, _mesh_crossings(mesh, transmits, position)):
+            objects += found
+    for objects, found in zip(per_probe, _sphere_crossings(scene.spheres, transmits, position)):
+        objects += found
+    stacks = [_enclosing(objects, materials) for objects in per_probe]
+    stack, count = Counter(stacks).most_common(1)[0]
+    return stack if count >= 2 else stacks[0]
 
 
-def _enclosing(crossings: list[Crossing]) -> tuple[float, ...]:
-    """Walk the crossings outward from the camera; the media left without being entered."""
-    entered: list[float] = []
-    enclosing: list[float] = []  # innermost first
-    for _, ior, leaving in sorted(crossings):
-        if not leaving:
-            entered.append(ior)
-        elif entered:
-            entered.pop()
-        else:
-            enclosing.append(ior)
-    return tuple(reversed(enclosing))
+def _enclosing(objects: list[list[Crossing]], materials: Materials) -> tuple[float, ...]:
+    """The media around the camera, outermost first, from each object's probe crossings.
+
+    Each object is walked on its own, outward from the camera (a crossing that
+    leaves goes first at equal distances): a front face enters one of its shells,
+    a back face leaves the shell entered last or, if none is open, one that
+    encloses the camera. Enclosing shells of all objects are then ordered by the
+    distance at which the probe leaves them, farthest (outermost) first.
+    """
+    enclosing: list[tuple[float, int]] = []
+    for crossings in objects:
+        entered: list[int] = []
+        for t, material, leaving in sorted(crossings, key=lambda c: (c[0], not c[2])):
+            if not leaving:
+                entered.append(material)
+            elif entered:
+                entered.pop()
+            else:
+                enclosing.append((t, material))
+    enclosing.sort(key=lambda item: -item[0])
+    return tuple(float(materials.ior[material]) for _, material in enclosing)
 
 
 def _mesh_crossings(
     mesh: Mesh, transmits: np.ndarray, position: np.ndarray
-) -> list[list[tuple[float, int, bool]]]:
-    """Per probe, the (distance, material, leaving) of its crossings with the mesh's
-    transmissive triangles, for every instance whose bounding box holds the camera."""
-    found: list[list[tuple[float, int, bool]]] = [[] for _ in PROBES]
+) -> list[list[list[Crossing]]]:
+    """Per probe, one list of crossings with the mesh's transmissive triangles for every
+    instance whose bounding box holds the camera."""
+    found: list[list[list[Crossing]]] = [[] for _ in PROBES]
     tris = np.asarray(mesh.triangles, np.int64).reshape(-1, 3)
     rows = np.asarray(mesh.material_ids, np.int64).reshape(-1)
     if rows.shape[0] != tris.shape[0]:
@@ -101,15 +110,16 @@ def _mesh_crossings(
         for k, probe in enumerate(PROBES):
             d = inverse @ probe  # object space: the distance along the ray is the same
             t = _triangle_distances(local, d, corners)
-            for i in np.flatnonzero(np.isfinite(t)):
-                found[k].append((float(t[i]), int(mats[i]), bool(normals[i] @ d > 0.0)))
+            hit = np.flatnonzero(np.isfinite(t))
+            found[k].append([(float(t[i]), int(mats[i]), bool(normals[i] @ d > 0.0)) for i in hit])
     return found
 
 
 def _sphere_crossings(
     spheres: Spheres, transmits: np.ndarray, position: np.ndarray
-) -> list[list[tuple[float, int, bool]]]:
-    found: list[list[tuple[float, int, bool]]] = [[] for _ in PROBES]
+) -> list[list[list[Crossing]]]:
+    """Per probe, one list of crossings for every transmissive sphere the probe meets."""
+    found: list[list[list[Crossing]]] = [[] for _ in PROBES]
     if len(spheres) == 0:
         return found
     centers = np.asarray(spheres.centers, np.float64).reshape(-1, 3)
@@ -129,9 +139,8 @@ def _sphere_crossings(
             if disc <= 0.0:
                 continue
             root = np.sqrt(disc)
-            for t, leaving in ((-b - root, False), (-b + root, True)):
-                if t > 0.0:
-                    found[k].append((float(t), int(rows[s]), leaving))
+            roots = ((-b - root, False), (-b + root, True))
+            found[k].append([(float(t), int(rows[s]), leaving) for t, leaving in roots if t > 0.0])
     return found
 
 

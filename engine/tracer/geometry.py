@@ -130,7 +130,7 @@ def _bake_mesh(mesh, origin, n_mat, fallback_material, transmits, report) -> dic
         mat = np.zeros(keep.shape[0], np.int64)
     mat = _remap_materials(mat[keep], n_mat, fallback_material, report, f"mesh '{mesh.name}'")
     known = mat < n_mat
-    closed = bool(transmits[mat[known]].any()) and is_closed(mesh.triangles)
+    closed = bool(transmits[mat[known]].any()) and is_closed(tris)
     corners = None
     if mesh.corner_normals is not None:
         corners = np.asarray(mesh.corner_normals, np.float64).reshape(-1, 3, 3)[keep]

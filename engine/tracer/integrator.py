@@ -210,8 +210,9 @@ class Integrator:
             sphere[sel] = hit
             t[sel] = np.where(closer, ts, t[sel])
             prim[sel] = np.where(closer, NO_HIT, prim[sel])
-        # Rays inside a closed mesh cannot miss; a camera ray's miss may be a crack at a vertex.
-        missed = (prim == NO_HIT) & (sphere < 0)
+        # Rays inside a closed mesh cannot miss its triangles, and a camera ray's miss may be a
+        # crack at a vertex, also in front of a sphere: cast those again up to what they hit.
+        missed = prim == NO_HIT
         must_hit = missed & rays.must_hit
         seal = missed & (rays.kinds == KIND_CAMERA)
         for kinds in groups.values():
@@ -222,12 +223,15 @@ class Integrator:
                 KIND_NAMES[kinds[0]],
                 rays.origin[sel],
                 rays.direction[sel],
-                rays.tfar[sel],
+                np.minimum(rays.tfar[sel], t[sel]),
                 must_hit[sel],
                 seal[sel],
             )
-            t[sel], prim[sel], u[sel], v[sel] = hits.t, hits.prim, hits.u, hits.v
             stats.retried += hits.retried
+            found = np.flatnonzero(hits.prim != NO_HIT)
+            at = sel[found]
+            t[at], prim[at] = hits.t[found], hits.prim[found]
+            u[at], v[at], sphere[at] = hits.u[found], hits.v[found], -1
         return t, prim, u, v, sphere
 
     def _bounce(self, rays, depth, buf, pixel, sample_index, stats) -> Rays | None:

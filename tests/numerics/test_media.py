@@ -443,3 +443,35 @@ def block_with_inclusion(eye) -> Scene:
 def test_the_shells_of_one_mesh_nest_like_separate_objects(eye, media):
     _, renderer = render_checked(block_with_inclusion(eye), settings(8, 8))
     assert renderer.camera_media == media
+
+
+def flipped(mesh: Mesh) -> Mesh:
+    """The mesh with its winding (and so its front side) reversed."""
+    return Mesh(mesh.vertices, mesh.triangles[:, ::-1].copy(), mesh.material_ids)
+
+
+def overlapping_around_camera(what: str) -> Scene:
+    cam = perspective_camera(look_at((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), up=(0.0, 1.0, 0.0)), 35.0)
+    mats = materials(glass(GLASS, FresnelMode.EXACT), glass(WATER, FresnelMode.EXACT))
+    if what == "water_ball_through_the_glass_box_wall":  # the ball does not hold the camera
+        box = box_mesh((-1, -1, -1), (1, 1, 1), material=0)
+        return scenes.scene(cam, mats, [box], scenes.spheres([(0.2, 0.3, 1.0)], [0.6], [1]))
+    # "water_in_a_glass_shell": the water fills the shell's hollow, walls coincident
+    outer = box_mesh((-2, -2, -2), (2, 2, 2), material=0)
+    hollow = flipped(box_mesh((-1, -1, -1), (1, 1, 1), material=0))
+    shell = Mesh(
+        np.concatenate([outer.vertices, hollow.vertices]),
+        np.concatenate([outer.triangles, hollow.triangles + len(outer.vertices)]),
+        np.concatenate([outer.material_ids, hollow.material_ids]),
+    )
+    water = box_mesh((-1, -1, -1), (1, 1, 1), material=1)
+    return scenes.scene(cam, mats, [shell, water])
+
+
+@pytest.mark.parametrize(
+    ("what", "media"),
+    [("water_ball_through_the_glass_box_wall", (GLASS,)), ("water_in_a_glass_shell", (WATER,))],
+)
+def test_objects_that_overlap_or_touch_give_the_media_that_hold_the_camera(what, media):
+    _, renderer = render_checked(overlapping_around_camera(what), settings(8, 8))
+    assert renderer.camera_media == media

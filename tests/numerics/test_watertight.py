@@ -26,9 +26,11 @@ from numerics_support import assert_finite, render_checked
 
 from engine.tracer.accel import NO_HIT, Hits
 from engine.tracer.camera import camera_rays
+from engine.tracer.integrator import KIND_REFRACTION
 from engine.tracer.renderer import Renderer
 from engine.tracer.scene import Mesh, Scene
 from engine.tracer.settings import RenderSettings
+from engine.tracer.stats import Stats
 
 EMBREE_VERIFY_POSITION = (148376.0, 1234.0, -223423.0)
 POSITIONS = {"origin": (0.0, 0.0, 0.0), "embree_verify": EMBREE_VERIFY_POSITION}
@@ -195,3 +197,29 @@ def test_orthographic_rays_aimed_exactly_at_rotated_grid_points_all_hit(target):
     mesh_construction.TriangleMesh(loose, tri)
     leaked = loose.run(o.astype(np.float32), d.astype(np.float32), output=1)["primID"] < 0
     assert np.count_nonzero(leaked) >= 10, "non-robust Embree leaks here: the test can tell"
+
+
+def test_the_renderer_retries_vertex_aimed_rays_inside_closed_glass_even_with_a_sphere_behind():
+    """Rays inside a closed glass mesh that slip through a vertex and would go on to a sphere
+    around it are cast again by the integrator itself: at most 1e-4 end on the sphere."""
+    mesh = closed_mesh("jittered_sphere", POSITIONS["origin"])
+    glass = scenes.glass(1.5, 1)
+    camera = scenes.perspective_camera(np.eye(4))
+    scene = scenes.scene(
+        camera, scenes.materials(glass), [mesh], scenes.spheres([(0, 0, 0)], [10.0], [0])
+    )
+    renderer = Renderer(scene, scenes.settings())
+    tri = renderer.geometry.triangles.vertices32
+    assert renderer.geometry.triangles.closed.all()
+    rng = np.random.default_rng(64)
+    vertices = np.unique(tri.reshape(-1, 3), axis=0).astype(np.float64)
+    o, d = rays_from_inside(renderer, vertices[rng.integers(0, vertices.shape[0], RAYS)], rng)
+    rays = renderer._camera_batch(o, d, np.full(RAYS, np.inf))
+    rays.kinds[:] = KIND_REFRACTION
+    rays.must_hit[:] = True  # as _spawn sets it for rays entering a closed glass mesh
+    stats = Stats()
+    t, _, u, v, sphere = renderer.integrator._intersect(rays, stats)
+    assert_finite(t, u, v)
+    on_sphere = int(np.count_nonzero(sphere >= 0))
+    assert stats.retried > 0
+    assert on_sphere <= VERTEX_MISS_RATE * RAYS, f"{on_sphere}/{RAYS} rays slipped to the sphere"

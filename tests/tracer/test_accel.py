@@ -84,8 +84,20 @@ def test_rays_from_far_away_start_at_the_bounding_box_and_report_the_whole_dista
     o = np.array([[0.2, 0.2, 0.0], [0.2, 0.2, -1e6 + 1.0]])
     d = np.tile([0.0, 0.0, -1.0], (2, 1))
     far = np.full(2, np.inf)
-    step = a.by_kind["camera"].approach(o, d, far)
+    _, step = a.by_kind["camera"].approach(o, d, far)
     assert step[0] > 0.999e6 and step[1] == 0.0  # only the far ray is moved
     hits = a.intersect("camera", o, d, far)
     assert (hits.prim == 0).all()
     np.testing.assert_allclose(hits.t, [1e6, 1.0], rtol=1e-7)
+
+
+def test_far_rays_that_cannot_reach_the_bounding_box_are_not_cast():
+    far_tri = (TRI + [0.0, 0.0, -1e6]).astype(np.float32)
+    a = Accelerator(far_tri, {"camera": np.ones(1, bool)})
+    calls = []
+    a.recorder = lambda query, scene, o, d, tfar: calls.append((o.copy(), np.array(tfar)))
+    o = np.zeros((2, 3))
+    d = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]])  # away from the box; toward it
+    hits = a.intersect("camera", o, d, np.array([np.inf, 10.0]))  # the second stops short
+    assert (hits.prim == NO_HIT).all() and np.isinf(hits.t).all()
+    assert all(len(o) == 0 or np.isfinite(np.concatenate([o.ravel(), t])).all() for o, t in calls)
