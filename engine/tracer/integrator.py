@@ -50,7 +50,7 @@ class Rays:
     # and the deepest kept one stands in for them until the ray climbs back out
     media_size: np.ndarray
     see_through: np.ndarray  # (n,) bool
-    # (n,) bool: the ray starts on a closed transmissive mesh and is inside a medium, so it
+    # (n,) bool: the ray travels inside the closed transmissive mesh it starts on, so it
     # must hit a triangle (a miss is cast again, see Accelerator.retry_misses)
     must_hit: np.ndarray
 
@@ -360,7 +360,15 @@ class Integrator:
             origin = offset_origin(rows(p, keep), ng_k, d, rows(p_err, keep))
             children.append(
                 self._child(
-                    r, keep, origin, d, rows(refl_w, keep), KIND_REFLECTION, sphere, on_closed, None
+                    r,
+                    keep,
+                    origin,
+                    d,
+                    rows(refl_w, keep),
+                    KIND_REFLECTION,
+                    sphere,
+                    on_closed[keep] & ~entering[keep],  # reflected inside a closed mesh
+                    None,
                 )
             )
 
@@ -382,7 +390,7 @@ class Integrator:
                 rows(refr_w, keep),
                 KIND_REFRACTION,
                 sphere,
-                on_closed,
+                on_closed[keep] & push,  # refracted into a closed mesh
                 (push, ior[keep]),
             )
             straight = (ior[keep] == 1.0) & (mode[keep] == FresnelMode.CONSTANT)
@@ -390,7 +398,9 @@ class Integrator:
             children.append(child)
         return concatenate(children)
 
-    def _child(self, r, keep, origin, direction, weight, kind, sphere, on_closed, medium) -> Rays:
+    def _child(self, r, keep, origin, direction, weight, kind, sphere, must_hit, medium) -> Rays:
+        """Rays ``keep`` of ``r`` continued; ``must_hit`` (len(keep),) marks those travelling
+        inside the closed mesh they start on; ``medium`` = (entering, ior) for refraction."""
         media = rows(r.media, keep)
         size = r.media_size[keep]
         if medium is not None:
@@ -410,7 +420,7 @@ class Integrator:
             media,
             size,
             np.zeros(keep.size, bool),
-            on_closed[keep] & (size >= 2),
+            must_hit,
         )
 
 

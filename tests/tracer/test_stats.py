@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 import scenes
@@ -125,21 +127,28 @@ def test_rays_below_the_contribution_threshold_are_not_cast():
 
 
 def glass_scenes():
-    """A glass ball over a floor, and an open glass pane alone: rays through them may miss."""
+    """A glass ball over a floor, an open glass pane alone, a closed glass slab left into water
+    that has no surface: rays through them may miss."""
     mats = materials(diffuse(), scenes.glass(1.5, FresnelMode.EXACT))
     floor = grid_plane(-10, -10, 10, 10, cells=2)
     pane = grid_plane(-1, -1, 1, 1, z=1.0, material=1, name="pane")
     ball = scenes.spheres([(0.0, 0.0, 1.0)], [0.8], [1])
+    slab = scenes.box_mesh((-5.0, -5.0, -1.0), (5.0, 5.0, 1.0), material=1)  # fills the view
     cam = ortho_down((0, 0), 5.0, 4.0)
     light = [point_light((0.3, 0.2, 3.0), 100.0)]
     return {
         "analytic_ball": scenes.scene(cam, mats, [floor], ball, light),
         "open_pane": scenes.scene(cam, mats, [pane], lights=light),
         "sky_only": scenes.scene(cam, mats, [grid_plane(20, 20, 21, 21)], lights=light),
+        "leaving_a_closed_box_into_water": scenes.scene(
+            replace(cam, media=(1.33,)), mats, [slab], lights=light
+        ),
     }
 
 
-@pytest.mark.parametrize("name", ["analytic_ball", "open_pane", "sky_only"])
+@pytest.mark.parametrize(
+    "name", ["analytic_ball", "open_pane", "sky_only", "leaving_a_closed_box_into_water"]
+)
 def test_misses_that_may_happen_are_not_cast_again(name):
     _, r = render(glass_scenes()[name], settings(W, H))
     assert r.stats.retried == 0
