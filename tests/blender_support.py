@@ -70,10 +70,19 @@ def install_and_render(archive: Path, profile: Path, only_bundled_embreex: bool 
     ``only_bundled_embreex``, embreex is importable only from inside ``profile`` (the wheels the
     zip bundles), not from the venv. Returns the finished subprocess, output captured."""
     env = {**os.environ, "BLENDER_USER_RESOURCES": str(profile)}
-    args = [str(archive), str(profile.parent / f"{profile.name}-render.png"),
-            "1" if only_bundled_embreex else "0"]
-    return subprocess.run([sys.executable, "-c", INSTALL_AND_RENDER, *args], capture_output=True,
-                          text=True, timeout=180, env=env, check=False)
+    args = [
+        str(archive),
+        str(profile.parent / f"{profile.name}-render.png"),
+        "1" if only_bundled_embreex else "0",
+    ]
+    return subprocess.run(
+        [sys.executable, "-c", INSTALL_AND_RENDER, *args],
+        capture_output=True,
+        text=True,
+        timeout=180,
+        env=env,
+        check=False,
+    )
 
 
 def instance_collection(scene, obj, locations) -> None:
@@ -210,8 +219,8 @@ def _exr_header(data: bytes, pos: int) -> tuple[dict[str, bytes], int]:
     while data[pos] != 0:
         name_end = data.index(b"\0", pos)
         type_end = data.index(b"\0", name_end + 1)
-        size = int.from_bytes(data[type_end + 1:type_end + 5], "little")
-        header[data[pos:name_end].decode()] = data[type_end + 5:type_end + 5 + size]
+        size = int.from_bytes(data[type_end + 1 : type_end + 5], "little")
+        header[data[pos:name_end].decode()] = data[type_end + 5 : type_end + 5 + size]
         pos = type_end + 5 + size
     return header, pos + 1
 
@@ -220,7 +229,7 @@ def _exr_channels(chlist: bytes) -> list[str]:
     names, at = [], 0
     while chlist[at] != 0:
         end = chlist.index(b"\0", at)
-        if int.from_bytes(chlist[end + 1:end + 5], "little") != 2:
+        if int.from_bytes(chlist[end + 1 : end + 5], "little") != 2:
             raise ValueError("EXR channel is not 32-bit float")
         names.append(chlist[at:end].decode())
         at = end + 17
@@ -252,8 +261,9 @@ def read_uncompressed_exr(path: Path) -> dict[str, np.ndarray]:
         channels = _exr_channels(header["channels"])
         xmin, _, xmax, _ = np.frombuffer(header["dataWindow"], np.int32)
         width, skip = int(xmax - xmin + 1), 12 if multipart else 8
-        rows = [np.frombuffer(data, np.float32, width * len(channels), int(o) + skip)
-                for o in offsets]
+        rows = [
+            np.frombuffer(data, np.float32, width * len(channels), int(o) + skip) for o in offsets
+        ]
         values = np.stack(rows).reshape(len(rows), len(channels), width)
         for i, name in enumerate(channels):
             result[name] = values[::-1, i, :]
@@ -288,5 +298,5 @@ def edge_pixels(mask: np.ndarray) -> np.ndarray:
     """Pixels whose 3x3 neighbourhood is not uniform in a boolean mask."""
     padded = np.pad(mask, 1, mode="edge")
     h, w = mask.shape
-    windows = [padded[dy:dy + h, dx:dx + w] for dy in range(3) for dx in range(3)]
+    windows = [padded[dy : dy + h, dx : dx + w] for dy in range(3) for dx in range(3)]
     return np.any(np.stack(windows) != mask[None], axis=0)

@@ -54,8 +54,9 @@ def test_addon_registers_without_embreex_and_render_names_it():
         except RuntimeError as error:
             print("REPORTED:", error)
     """)
-    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
-                         timeout=120, check=False)
+    run = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, timeout=120, check=False
+    )
     assert run.returncode == 0, run.stderr
     assert "REPORTED:" in run.stdout and "embreex" in run.stdout
     assert "Traceback" not in run.stdout + run.stderr
@@ -64,11 +65,28 @@ def test_addon_registers_without_embreex_and_render_names_it():
 def test_built_extension_installs_enables_and_renders(tmp_path):
     import bpy as blender
 
-    tool = (Path(blender.utils.system_resource("SCRIPTS")) / "addons_core" / "bl_pkg" / "cli"
-            / "blender_ext.py")
-    build = subprocess.run([sys.executable, str(tool), "build", "--source-dir", str(ROOT),
-                            "--output-dir", str(tmp_path)], capture_output=True, text=True,
-                           timeout=120, check=False)
+    tool = (
+        Path(blender.utils.system_resource("SCRIPTS"))
+        / "addons_core"
+        / "bl_pkg"
+        / "cli"
+        / "blender_ext.py"
+    )
+    build = subprocess.run(
+        [
+            sys.executable,
+            str(tool),
+            "build",
+            "--source-dir",
+            str(ROOT),
+            "--output-dir",
+            str(tmp_path),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
     assert build.returncode == 0, build.stdout + build.stderr
     archive = tmp_path / "whitted-0.1.0.zip"
     names = zipfile.ZipFile(archive).namelist()

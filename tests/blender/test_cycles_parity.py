@@ -10,9 +10,16 @@ import pytest
 
 LIGHTS = {
     "point": ("POINT", (0.5, 0.3, 2.0), {"energy": 100.0, "shadow_soft_size": 0.0}),
-    "spot": ("SPOT", (0.0, 0.0, 2.5),
-             {"energy": 300.0, "spot_size": math.radians(60), "spot_blend": 0.4,
-              "shadow_soft_size": 0.0}),
+    "spot": (
+        "SPOT",
+        (0.0, 0.0, 2.5),
+        {
+            "energy": 300.0,
+            "spot_size": math.radians(60),
+            "spot_blend": 0.4,
+            "shadow_soft_size": 0.0,
+        },
+    ),
     "sun": ("SUN", (0.0, 0.0, 5.0), {"energy": 3.0, "angle": 0.0}),
     "sized point": ("POINT", (0.5, 0.3, 2.0), {"energy": 100.0, "shadow_soft_size": 0.5}),
     "sized sun": ("SUN", (0.0, 0.0, 5.0), {"energy": 3.0, "angle": math.radians(10)}),
@@ -28,8 +35,9 @@ SOFT_SHADOW_CARDS = {"sized point": (0.4, 0.2, 1.0), "sized sun": (0.0, 0.0, 2.5
 def _floor_scene(kind: str, location, data: dict):
     scene = bs.new_scene(engine="WHITTED", size=(32, 32))
     bs.add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=6.0)
-    floor = bs.principled("floor", Base_Color=(0.5, 0.5, 0.5, 1), Roughness=1.0,
-                          Specular_IOR_Level=0.0)
+    floor = bs.principled(
+        "floor", Base_Color=(0.5, 0.5, 0.5, 1), Roughness=1.0, Specular_IOR_Level=0.0
+    )
     bs.add_mesh(scene, "plane", floor, size=40)
     light = bs.add_light(scene, kind, location, **data)
     bs.look_at(light, (0.6, -0.4, 0.0) if kind == "SPOT" else (0.3, 0.2, 0.0))
@@ -66,8 +74,11 @@ def test_light_units_match_cycles_on_a_lambert_floor(addon, tmp_path, name):
 CAMERAS = {
     "perspective shift auto fit": ((48, 32), {"shift_x": 0.1, "shift_y": -0.05}, {}),
     "perspective horizontal fit": ((32, 48), {"sensor_fit": "HORIZONTAL", "lens": 35.0}, {}),
-    "perspective vertical fit": ((48, 32), {"sensor_fit": "VERTICAL", "sensor_height": 20.0,
-                                            "shift_y": 0.1}, {}),
+    "perspective vertical fit": (
+        (48, 32),
+        {"sensor_fit": "VERTICAL", "sensor_height": 20.0, "shift_y": 0.1},
+        {},
+    ),
     "orthographic": ((40, 32), {"type": "ORTHO", "ortho_scale": 6.0, "shift_x": 0.1}, {}),
     "non-square pixels": ((48, 32), {}, {"pixel_aspect_x": 2.0}),
 }
@@ -100,8 +111,9 @@ def test_flat_smooth_and_custom_normals_shade_as_in_cycles(addon, tmp_path):
     bs.add_camera(scene, location=(0, 0, 10), type="ORTHO", ortho_scale=6.0)
     sun = bs.add_light(scene, "SUN", (0, 0, 5), energy=2.0)
     bs.look_at(sun, (1.0, 0.8, -3.0))
-    grey = bs.principled("grey", Base_Color=(0.7, 0.7, 0.7, 1), Roughness=1.0,
-                         Specular_IOR_Level=0.0)
+    grey = bs.principled(
+        "grey", Base_Color=(0.7, 0.7, 0.7, 1), Roughness=1.0, Specular_IOR_Level=0.0
+    )
     bs.add_mesh(scene, "ico_sphere", grey, subdivisions=2, radius=1.0, location=(-1.5, 0.6, 0))
     bs.add_mesh(scene, "ico_sphere", grey, subdivisions=2, radius=1.0, location=(1.5, 0.6, 0))
     bpy.ops.object.shade_smooth()
@@ -129,8 +141,9 @@ DEFAULT_PRINCIPLED_LIGHTING = {"point light": (0.03, 0.015), "uniform world": (0
 def test_default_principled_brightness_matches_cycles(addon, tmp_path, lighting):
     scene = bs.new_scene(size=(32, 32))
     bs.add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=6.0)
-    material = bs.principled("default", Base_Color=(0.8, 0.8, 0.8, 1), Roughness=0.5,
-                             Specular_IOR_Level=0.5)
+    material = bs.principled(
+        "default", Base_Color=(0.8, 0.8, 0.8, 1), Roughness=0.5, Specular_IOR_Level=0.5
+    )
     bs.add_mesh(scene, "plane", material, size=40)
     if lighting == "point light":
         bs.add_light(scene, "POINT", (0.5, 0.3, 2.0), energy=100.0, shadow_soft_size=0.0)

@@ -40,8 +40,7 @@ def _layer(f0: float, roughness: float) -> tuple[float, float]:
 
 
 def test_principled_diffuse_is_base_color_without_metal_or_transmission(addon, row):
-    r = row(bs.principled(Base_Color=(0.5, 0.25, 1.0, 1), Roughness=1.0,
-                          Specular_IOR_Level=0.0))
+    r = row(bs.principled(Base_Color=(0.5, 0.25, 1.0, 1), Roughness=1.0, Specular_IOR_Level=0.0))
     assert r["kd"] == pytest.approx((0.5, 0.25, 1.0)) and r["ka"] == pytest.approx(r["kd"])
     assert r["ks"] == pytest.approx((0, 0, 0)) and r["alpha"] == 1.0
     assert r["mirror"] == (0.0, 0.0, 0.0)
@@ -81,8 +80,11 @@ def test_principled_transmission_refracts_with_exact_fresnel(addon, row):
     r = row(bs.principled(Transmission_Weight=1.0, IOR=1.45))
     assert r["alpha"] == 0.0 and r["ior"] == pytest.approx(1.45)
     assert r["fresnel"] == FresnelMode.EXACT
-    half = row(bs.principled(Base_Color=(0.4, 0.4, 0.4, 1), Transmission_Weight=0.5,
-                             Roughness=0.5, IOR=1.5))
+    half = row(
+        bs.principled(
+            Base_Color=(0.4, 0.4, 0.4, 1), Transmission_Weight=0.5, Roughness=0.5, IOR=1.5
+        )
+    )
     assert half["alpha"] == pytest.approx(0.5)
     e, _ = _layer(0.04, 0.5)  # 0.4 (1 - E) * 0.5 effective, divided by alpha
     assert half["kd"] == pytest.approx((0.4 * (1 - e),) * 3)
@@ -127,9 +129,11 @@ def test_mix_shader_blends_diffuse_and_glossy_by_its_factor(addon, row):
 def test_glass_refraction_and_transparent_bsdfs(addon, row):
     from whitted.engine.tracer.scene import FresnelMode
 
-    expected = {"ShaderNodeBsdfGlass": (1.33, FresnelMode.EXACT),
-                "ShaderNodeBsdfRefraction": (1.33, FresnelMode.CONSTANT),
-                "ShaderNodeBsdfTransparent": (1.0, FresnelMode.CONSTANT)}
+    expected = {
+        "ShaderNodeBsdfGlass": (1.33, FresnelMode.EXACT),
+        "ShaderNodeBsdfRefraction": (1.33, FresnelMode.CONSTANT),
+        "ShaderNodeBsdfTransparent": (1.0, FresnelMode.CONSTANT),
+    }
     for kind, (ior, fresnel) in expected.items():
         material, tree, output = _nodes(kind)
         node = tree.nodes.new(kind)
@@ -226,8 +230,16 @@ def _lobe_albedo(roughness: float) -> float:
 @pytest.mark.parametrize(("factor", "ks"), [(0.5, 0.4), (0.9, 0.08)])
 def test_highlight_of_glossy_mixed_with_glass_is_its_effective_weight(addon, row, factor, ks):
     # The tracer does not scale the highlight by alpha, so Ks is not divided by the opacity.
-    r = row(_mix(f"glossy glass {factor}", "ShaderNodeBsdfGlossy", "ShaderNodeBsdfGlass", factor,
-                 Color=(0.8, 0.8, 0.8, 1.0), Roughness=0.5))
+    r = row(
+        _mix(
+            f"glossy glass {factor}",
+            "ShaderNodeBsdfGlossy",
+            "ShaderNodeBsdfGlass",
+            factor,
+            Color=(0.8, 0.8, 0.8, 1.0),
+            Roughness=0.5,
+        )
+    )
     assert r["alpha"] == pytest.approx(1.0 - factor)
     assert r["ks"] == pytest.approx((ks / _lobe_albedo(0.5),) * 3)
     assert r["mirror"] == (0.0, 0.0, 0.0)
@@ -243,8 +255,16 @@ def test_principled_alpha_scales_the_highlight_once(addon, row):
 
 
 def test_highlight_of_glossy_mixed_with_transparent_is_its_effective_weight(addon, row):
-    r = row(_mix("glossy transparent", "ShaderNodeBsdfGlossy", "ShaderNodeBsdfTransparent", 0.75,
-                 Color=(0.6, 0.6, 0.6, 1.0), Roughness=0.5))
+    r = row(
+        _mix(
+            "glossy transparent",
+            "ShaderNodeBsdfGlossy",
+            "ShaderNodeBsdfTransparent",
+            0.75,
+            Color=(0.6, 0.6, 0.6, 1.0),
+            Roughness=0.5,
+        )
+    )
     assert r["alpha"] == pytest.approx(0.25) and r["ior"] == 1.0
     assert r["ks"] == pytest.approx((0.25 * 0.6 / _lobe_albedo(0.5),) * 3)
     assert r["ka"] == pytest.approx((0.6,) * 3)  # alpha * Ka = the effective 0.15 under the world

@@ -16,8 +16,9 @@ def _floor_under_a_point_light(pixels: int, light_height_m: float):
     scene = bs.new_scene(size=(pixels, pixels))
     bs.add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=4.0)
     bs.add_light(scene, "POINT", (0, 0, light_height_m), energy=100.0, shadow_soft_size=0.0)
-    floor = bs.principled("floor", Base_Color=(0.5, 0.5, 0.5, 1), Roughness=1.0,
-                          Specular_IOR_Level=0.0)
+    floor = bs.principled(
+        "floor", Base_Color=(0.5, 0.5, 0.5, 1), Roughness=1.0, Specular_IOR_Level=0.0
+    )
     bs.add_mesh(scene, "plane", floor, size=20)
     scene.whitted.samples = 1
     return scene
@@ -138,8 +139,7 @@ def sphere_over_floor(addon):
     floor, lit from 4 m straight above: its shadow on the floor (r 0.68 m) reaches past its
     silhouette (r 0.5 m)."""
     scene = _floor_under_a_point_light(64, 4.0)
-    red = bs.principled("red", Base_Color=(1.0, 0.0, 0.0, 1), Roughness=1.0,
-                        Specular_IOR_Level=0.0)
+    red = bs.principled("red", Base_Color=(1.0, 0.0, 0.0, 1), Roughness=1.0, Specular_IOR_Level=0.0)
     sphere = bs.add_mesh(scene, "uv_sphere", red, radius=0.5, location=(0, 0, 1))
     sphere.whitted.analytic_sphere = True
     bs.use_box_filter(scene)
@@ -151,8 +151,9 @@ SPHERE_CENTRE = (31, 31)  # 0.04 m from the axis: the sphere's top, or the floor
 IN_PENUMBRA_RING = (31, 41)  # 0.6 m from the axis: outside the silhouette, inside the shadow
 
 
-def test_camera_invisible_analytic_sphere_is_not_seen_but_casts_its_shadow(sphere_over_floor,
-                                                                          tmp_path):
+def test_camera_invisible_analytic_sphere_is_not_seen_but_casts_its_shadow(
+    sphere_over_floor, tmp_path
+):
     scene, sphere = sphere_over_floor
     shown = bs.render(scene, tmp_path / "shown.exr")["rgba"]
     assert shown[SPHERE_CENTRE][0] > 0.1 and shown[SPHERE_CENTRE][1] == 0.0  # red sphere top
@@ -165,8 +166,7 @@ def test_camera_invisible_analytic_sphere_is_not_seen_but_casts_its_shadow(spher
     assert hidden[31, 60][0] > 0.0  # the floor away from the shadow is lit
 
 
-def test_shadow_invisible_analytic_sphere_is_seen_but_casts_no_shadow(sphere_over_floor,
-                                                                      tmp_path):
+def test_shadow_invisible_analytic_sphere_is_seen_but_casts_no_shadow(sphere_over_floor, tmp_path):
     scene, sphere = sphere_over_floor
     sphere.visible_shadow = False
     rgba = bs.render(scene, tmp_path / "shadow_invisible.exr")["rgba"]

@@ -118,8 +118,9 @@ def test_ray_visibility_flags_reach_each_analytic_sphere(scene, sync):
     for x, flags in ((-2.0, (False, True, False, True)), (2.0, (True, False, True, False))):
         obj = bs.add_mesh(scene, "uv_sphere", radius=0.5, location=(x, 0, 0))
         obj.whitted.analytic_sphere = True
-        (obj.visible_camera, obj.visible_shadow,
-         obj.visible_glossy, obj.visible_transmission) = flags
+        (obj.visible_camera, obj.visible_shadow, obj.visible_glossy, obj.visible_transmission) = (
+            flags
+        )
     spheres = sync()[0].spheres
     order = np.argsort(spheres.centers[:, 0])
     assert spheres.visible_to_camera[order].tolist() == [False, True]
@@ -148,13 +149,29 @@ def test_million_triangle_mesh_syncs_in_about_a_second(scene, sync):
 
 
 def test_lights_carry_cycles_units(scene, sync):
-    bs.add_light(scene, "POINT", (0, 0, 2), energy=100.0, color=(1.0, 0.5, 0.25), exposure=1.0,
-                 shadow_soft_size=0.1)
-    bs.add_light(scene, "SPOT", (0, 0, 2), energy=50.0, spot_size=1.0, spot_blend=0.3,
-                 use_shadow=False)
+    bs.add_light(
+        scene,
+        "POINT",
+        (0, 0, 2),
+        energy=100.0,
+        color=(1.0, 0.5, 0.25),
+        exposure=1.0,
+        shadow_soft_size=0.1,
+    )
+    bs.add_light(
+        scene, "SPOT", (0, 0, 2), energy=50.0, spot_size=1.0, spot_blend=0.3, use_shadow=False
+    )
     bs.add_light(scene, "SUN", (0, 0, 2), energy=3.0, angle=0.1)
-    bs.add_light(scene, "AREA", (0, 0, 2), energy=10.0, shape="RECTANGLE", size=2.0, size_y=0.5,
-                 normalize=False)
+    bs.add_light(
+        scene,
+        "AREA",
+        (0, 0, 2),
+        energy=10.0,
+        shape="RECTANGLE",
+        size=2.0,
+        size_y=0.5,
+        normalize=False,
+    )
     from whitted.engine.tracer.scene import AreaShape, LightType
 
     lights = {light.type: light for light in sync()[0].lights}
@@ -162,7 +179,8 @@ def test_lights_carry_cycles_units(scene, sync):
     assert point.color == pytest.approx((2.0, 1.0, 0.5)) and point.power_w == 100.0
     assert point.radius_m == pytest.approx(0.1)
     assert (spot.spot_size_rad, spot.spot_blend, spot.casts_shadows) == pytest.approx(
-        (1.0, 0.3, False))
+        (1.0, 0.3, False)
+    )
     assert lights[LightType.SUN].power_w == 3.0
     assert lights[LightType.SUN].angle_rad == pytest.approx(0.1)
     area = lights[LightType.AREA]

@@ -24,16 +24,19 @@ def packager():
     return module
 
 
-@pytest.mark.skipif(sys.platform != "linux" or platform.machine() != "x86_64",
-                    reason="installs the linux-x64 zip, so needs a linux-x64 host")
+@pytest.mark.skipif(
+    sys.platform != "linux" or platform.machine() != "x86_64",
+    reason="installs the linux-x64 zip, so needs a linux-x64 host",
+)
 def test_linux_package_bundles_embreex_and_renders_with_it_once_installed(tmp_path):
     tools = packager()
     try:  # the wheels are cached in ./wheels; the first run downloads them
         tools.fetch_wheels(["linux-x64"])
     except tools.DownloadError as error:
         pytest.skip(f"embreex wheels neither in ./wheels nor downloadable: {error}")
-    result = run_cli_command("package", "--platform", "linux-x64", "-o", tmp_path / "dist",
-                             cwd=ROOT)
+    result = run_cli_command(
+        "package", "--platform", "linux-x64", "-o", tmp_path / "dist", cwd=ROOT
+    )
     assert result.returncode == 0, result.stderr
     version = tomllib.loads((ROOT / "blender_manifest.toml").read_text())["version"]
     archive = tmp_path / "dist" / f"whitted-{version}-linux_x64.zip"
