@@ -75,6 +75,11 @@ class Hits:
     v: np.ndarray  # (n,) float64 barycentric of vertex 2 (0 on a miss)
     retried: int = 0  # extra casts of missed rays (see Accelerator.retry_misses)
 
+    @classmethod
+    def misses(cls, n: int) -> Hits:
+        """``n`` rays that hit nothing."""
+        return cls(np.full(n, np.inf), np.full(n, NO_HIT, np.int64), np.zeros(n), np.zeros(n))
+
 
 def _as_f32(a: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=np.float32)
@@ -176,29 +181,28 @@ class EmbreeTriangles:
         step[far] = np.where(reaches, exact, np.inf)
         return start, step
 
-    def _box_entry(self, origins: np.ndarray, directions: np.ndarray) -> np.ndarray:
-        """Distance along each ray to the bounding box (float64 slab test); inf on a miss."""
+    def _box_entry(
+        self, origins: np.ndarray, directions: np.ndarray, margin: float = 0.0
+    ) -> np.ndarray:
+        """Distance along each ray to the bounding box grown by ``margin`` (float64 slab
+        test): negative from inside, inf on a miss."""
+        lo, hi = self.lo - margin, self.hi + margin
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             inv = 1.0 / directions
-            t0, t1 = (self.lo - origins) * inv, (self.hi - origins) * inv
-        lo, hi = np.minimum(t0, t1), np.maximum(t0, t1)
-        near = np.fmax(np.fmax(lo[:, 0], lo[:, 1]), lo[:, 2])
-        far = np.fmin(np.fmin(hi[:, 0], hi[:, 1]), hi[:, 2])
+            t0, t1 = (lo - origins) * inv, (hi - origins) * inv
+        near_k, far_k = np.minimum(t0, t1), np.maximum(t0, t1)
+        near = np.fmax(np.fmax(near_k[:, 0], near_k[:, 1]), near_k[:, 2])
+        far = np.fmin(np.fmin(far_k[:, 0], far_k[:, 1]), far_k[:, 2])
         return np.where((near <= far) & (far >= 0.0), near, np.inf)
 
     def crosses_bounds(
         self, origins: np.ndarray, directions: np.ndarray, tfar: np.ndarray
     ) -> np.ndarray:
-        """(n,) bool: the ray segments meet the triangles' bounding box (slab test, float64,
-        with a margin of a few float32 steps of the box's size)."""
+        """(n,) bool: the ray segments meet the triangles' bounding box (with a margin of
+        a few float32 steps of the box's size)."""
         margin = 1e-5 * (np.abs(self.lo).max() + np.abs(self.hi).max()) + 1e-30
-        lo, hi = self.lo - margin, self.hi + margin
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            inv = 1.0 / directions
-            t0, t1 = (lo - origins) * inv, (hi - origins) * inv
-        near = np.nanmax(np.minimum(t0, t1), axis=1)
-        far = np.nanmin(np.maximum(t0, t1), axis=1)
-        return (near <= far) & (far >= 0.0) & (near <= tfar)
+        entry = self._box_entry(origins, directions, margin)
+        return (entry < np.inf) & (entry <= tfar)
 
     def occluded(self, origins: np.ndarray, directions: np.ndarray, tfar: np.ndarray) -> np.ndarray:
         ids = self.scene.run(
@@ -250,24 +254,20 @@ class Accelerator:
         scene = self.by_kind.get(kind)
         n = origins.shape[0]
         if scene is None or n == 0:
-            z = np.zeros(n)
-            return Hits(np.full(n, np.inf), np.full(n, NO_HIT, np.int64), z, z.copy())
+            return Hits.misses(n)
         tfar = np.broadcast_to(np.asarray(tfar, np.float64), (n,))
         hits = self._cast(scene, origins, directions, tfar)
-        flagged = np.zeros(n, bool)
-        for mask in (must_hit, seal):
-            if mask is not None:
-                flagged |= np.asarray(mask, bool)
-        again = np.flatnonzero(flagged & (hits.prim == NO_HIT))
+        must_hit = np.zeros(n, bool) if must_hit is None else np.asarray(must_hit, bool)
+        seal = np.zeros(n, bool) if seal is None else np.asarray(seal, bool)
+        again = np.flatnonzero((must_hit | seal) & (hits.prim == NO_HIT))
         if again.size:
-            no = np.zeros(n, bool)
             retry = self.retry_misses(
                 kind,
                 np.asarray(origins)[again],
                 np.asarray(directions)[again],
                 tfar[again],
-                (no if must_hit is None else np.asarray(must_hit, bool))[again],
-                (no if seal is None else np.asarray(seal, bool))[again],
+                must_hit[again],
+                seal[again],
             )
             hits.t[again], hits.prim[again] = retry.t, retry.prim
             hits.u[again], hits.v[again] = retry.u, retry.v
@@ -300,8 +300,7 @@ class Accelerator:
         ``Hits.retried`` counts the extra casts.
         """
         n = origins.shape[0]
-        z = np.zeros(n)
-        out = Hits(np.full(n, np.inf), np.full(n, NO_HIT, np.int64), z, z.copy())
+        out = Hits.misses(n)
         scene = self.by_kind.get(kind)
         if scene is None or n == 0:
             return out
@@ -335,8 +334,7 @@ class Accelerator:
                 self.recorder(query, scene.scene, origins, directions, tfar)
             return scene.intersect(origins, directions, tfar)
         n = origins.shape[0]
-        z = np.zeros(n)
-        hits = Hits(np.full(n, np.inf), np.full(n, NO_HIT, np.int64), z, z.copy())
+        hits = Hits.misses(n)
         live = np.flatnonzero(np.isfinite(step))
         if live.size:
             o, d, far = start[live], directions[live], tfar[live] - step[live]

@@ -26,6 +26,7 @@ import numpy as np
 
 from .geometry import is_closed
 from .scene import Materials, Mesh, Scene, Spheres
+from .spheres import intersect_one
 from .vec import cross, dot
 
 # Probe directions, deliberately off every axis and diagonal.
@@ -130,16 +131,11 @@ def _sphere_crossings(
     ok[ok] = transmits[rows[ok]]
     if spheres.visible_to_camera is not None:
         ok &= np.asarray(spheres.visible_to_camera, bool)
+    origins = np.broadcast_to(position, PROBES.shape)
     for s in np.flatnonzero(ok):
-        f = position - centers[s]
-        c = float(f @ f) - radii[s] ** 2
-        for k, probe in enumerate(PROBES):
-            b = float(f @ probe)
-            disc = b * b - c
-            if disc <= 0.0:
-                continue
-            root = np.sqrt(disc)
-            roots = ((-b - root, False), (-b + root, True))
+        t_in, t_out, hit = intersect_one(origins, PROBES, centers[s], radii[s])
+        for k in np.flatnonzero(hit & (t_in < t_out)):  # a grazing probe crosses nothing
+            roots = ((t_in[k], False), (t_out[k], True))
             found[k].append([(float(t), int(rows[s]), leaving) for t, leaving in roots if t > 0.0])
     return found
 

@@ -79,8 +79,9 @@ class Renderer:
                 visible["shadow_transmissive"] = tri.visible["shadow"] & ~opaque
             self.accel = Accelerator(tri.vertices32, visible)
             media = scene.camera.media
-            found = camera_media(scene, scene.materials) if media is None else media
-            self.camera_media = tuple(float(ior) for ior in found)
+            if media is None:  # only refraction rays read the stack
+                media = camera_media(scene, scene.materials) if self.plan.refraction else ()
+            self.camera_media = tuple(float(ior) for ior in media)
         if self.camera_media:
             iors = ", ".join(f"{ior:g}" for ior in self.camera_media)
             self.plan.reasons.append(f"camera inside media of ior {iors} (outermost first)")
