@@ -27,21 +27,33 @@ import numpy as np
 
 from .sampling import concentric_disk
 from .scene import AreaShape, Light, LightType
-from .vec import cross, dot, length, normalize, orthonormal_basis
+from .vec import (
+    components,
+    cross,
+    dot,
+    dot_components,
+    length,
+    normalize,
+    norms,
+    orthonormal_basis,
+)
 
 MIN_DISTANCE_M = 1e-10
 
 
 def _unit(offset: np.ndarray, dist: np.ndarray) -> np.ndarray:
-    """``offset / dist`` as unit vectors, zero where ``dist`` is 0."""
-    return offset / np.where(dist > 0.0, dist, 1.0)[..., None]
+    """``offset / dist`` for component-major offsets (3, ...), zero where ``dist`` is 0."""
+    return offset / np.where(dist > 0.0, dist, 1.0)
 
 
 @dataclass
 class LightSamples:
-    direction: np.ndarray  # (n, k, 3) unit vectors from the point toward the light
-    distance: np.ndarray  # (n, k) distance to the sampled light point; inf for the sun
-    # Irradiance at normal incidence per sample (sum over k) per unit of ``color``, (n, k)
+    """``k`` samples for each of ``n`` points, sample-major: (k, n) arrays, and directions
+    component-major (3, k, n), so every array operation runs over contiguous rows."""
+
+    direction: np.ndarray  # (3, k, n) unit vectors from the point toward the light
+    distance: np.ndarray  # (k, n) distance to the sampled light point; inf for the sun
+    # Irradiance at normal incidence per sample (sum over k) per unit of ``color``, (k, n)
     weight: np.ndarray
     color: np.ndarray  # (3,) the light's RGB colour x power: E = weight * color, W/m^2
     # Exact unshadowed irradiance (per unit of colour) of a polygonal light where known, (n,)
@@ -63,7 +75,7 @@ def sample_light(
 ) -> LightSamples:
     """Samples of ``light`` seen from camera-relative points ``p`` (n, 3).
 
-    ``u, v`` (n, k) are uniform sample values; ``n`` (n, 3) the receiving normals,
+    ``u, v`` (k, n) are uniform sample values; ``n`` (n, 3) the receiving normals,
     used for the exact irradiance of rectangular area lights.
     """
     if light.type == LightType.SUN:
@@ -74,28 +86,30 @@ def sample_light(
 
 
 def _point(light: Light, p: np.ndarray, u: np.ndarray, v: np.ndarray) -> LightSamples:
-    k = u.shape[1]
+    k = u.shape[0]
     centre = light.position
     to_point = p - centre  # (n, 3)
-    w = normalize(to_point)
+    w = components(normalize(to_point))
     if light.radius_m > 0.0:
-        t, s = orthonormal_basis(w)
+        t, s = orthonormal_basis(w.T)
         dx, dy = concentric_disk(u, v)
-        q = centre + light.radius_m * (dx[..., None] * t[:, None] + dy[..., None] * s[:, None])
-        offset = q - p[:, None]  # point -> light sample
-        dist = length(offset)
+        offset = np.empty((3, *u.shape))  # point -> light sample
+        for c in range(3):
+            disk = light.radius_m * (dx * t[:, c] + dy * s[:, c])
+            offset[c] = (centre[c] + disk) - p[:, c]
+        dist = norms(offset)
         dist_c = np.maximum(dist, MIN_DISTANCE_M)
         direction = _unit(offset, dist)
-        cos_l = np.clip(-dot(direction, w[:, None]), 0.0, 1.0)
+        cos_l = np.clip(-dot_components(direction, w), 0.0, 1.0)
         scale = cos_l / (4.0 * np.pi * dist_c * dist_c * k)
     else:
-        offset = -to_point[:, None]
-        dist = length(offset)
+        offset = -components(to_point)[:, None]
+        dist = norms(offset)
         dist_c = np.maximum(dist, MIN_DISTANCE_M)
         direction = _unit(offset, dist)
         scale = 1.0 / (4.0 * np.pi * dist_c * dist_c)
     if light.type == LightType.SPOT:
-        scale = scale * spot_factor(light, w)[:, None]
+        scale = scale * spot_factor(light, w.T)
     return LightSamples(direction, dist, scale, intensity(light))
 
 
@@ -111,27 +125,26 @@ def spot_factor(light: Light, w: np.ndarray) -> np.ndarray:
 
 
 def _sun(light: Light, p: np.ndarray, u: np.ndarray, v: np.ndarray) -> LightSamples:
-    n, k = u.shape
+    k, n = u.shape[0], p.shape[0]
     toward = -light.direction
     per_sample = 1.0 / k
+    direction = np.empty((3, k, n))
     if light.angle_rad > 0.0:
         cos_max = np.cos(0.5 * light.angle_rad)
         cos_t = 1.0 - u * (1.0 - cos_max)
         sin_t = np.sqrt(np.maximum(0.0, 1.0 - cos_t * cos_t))
         phi = 2.0 * np.pi * v
+        along_t, along_s = sin_t * np.cos(phi), sin_t * np.sin(phi)
         t, s = orthonormal_basis(toward[None])
-        direction = (
-            (sin_t * np.cos(phi))[..., None] * t[0]
-            + (sin_t * np.sin(phi))[..., None] * s[0]
-            + cos_t[..., None] * toward
-        )
+        for c in range(3):
+            direction[c] = along_t * t[0, c] + along_s * s[0, c] + cos_t * toward[c]
         # Cycles gives the disk radiance S / (pi sin^2(angle/2)); over uniform cone
         # samples (pdf 1 / (2 pi (1 - cos))) that is S * 2 / (1 + cos) per sample.
         per_sample = per_sample * 2.0 / (1.0 + cos_max)
     else:
-        direction = np.broadcast_to(toward, (n, k, 3)).copy()
-    weight = np.full((n, k), per_sample)
-    return LightSamples(direction, np.full((n, k), np.inf), weight, intensity(light))
+        direction[:] = toward[:, None, None]
+    weight = np.full((k, n), per_sample)
+    return LightSamples(direction, np.full((k, n), np.inf), weight, intensity(light))
 
 
 def area_axes(light: Light) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
@@ -150,7 +163,7 @@ def area_axes(light: Light) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
 def _area(
     light: Light, p: np.ndarray, u: np.ndarray, v: np.ndarray, n: np.ndarray | None
 ) -> LightSamples:
-    k = u.shape[1]
+    k = u.shape[0]
     ax, ay, normal, area = area_axes(light)
     radiance = 1.0 / (np.pi * max(area, 1e-300))  # per unit of colour x power
     if light.shape in (AreaShape.DISK, AreaShape.ELLIPSE):
@@ -158,11 +171,14 @@ def _area(
         dx, dy = 0.5 * dx, 0.5 * dy
     else:
         dx, dy = u - 0.5, v - 0.5
-    offset = (light.position - p)[:, None] + dx[..., None] * ax + dy[..., None] * ay  # to q
-    dist = length(offset)
+    to_centre = light.position - p  # (n, 3)
+    offset = np.empty((3, *u.shape))  # point -> light sample
+    for c in range(3):
+        offset[c] = to_centre[:, c] + dx * ax[c] + dy * ay[c]
+    dist = norms(offset)
     dist_c = np.maximum(dist, MIN_DISTANCE_M)
     direction = _unit(offset, dist)
-    cos_l = np.maximum(0.0, -dot(direction, normal))
+    cos_l = np.maximum(0.0, -dot_components(direction, normal))
     scale = area * cos_l / (dist_c * dist_c * k)
     exact = None
     if n is not None and light.shape in (AreaShape.SQUARE, AreaShape.RECTANGLE):

@@ -40,10 +40,21 @@ def hash_uniform(
     return h.astype(np.float64) * (1.0 / 4294967296.0)
 
 
+def _fraction(x: np.ndarray) -> np.ndarray:
+    """``x mod 1`` for x >= 0, exact like ``np.mod`` and several times faster."""
+    return x - np.floor(x)
+
+
+def _wrap(x: np.ndarray) -> np.ndarray:
+    """``x mod 1`` for x in [0, 2) (a sample plus a rotation), in place, exact."""
+    x -= x >= 1.0
+    return x
+
+
 def r2_points(index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The R2 low-discrepancy sequence at integer indices, two float64 arrays in [0, 1)."""
     i = np.asarray(index, np.float64) + 0.5
-    return np.mod(i * _R2_A1, 1.0), np.mod(i * _R2_A2, 1.0)
+    return _fraction(i * _R2_A1), _fraction(i * _R2_A2)
 
 
 def sample_2d(
@@ -53,21 +64,21 @@ def sample_2d(
     u, v = r2_points(sample)
     ru = hash_uniform(pixel, 0, dimension, seed)
     rv = hash_uniform(pixel, 0, dimension + 1, seed)
-    return np.mod(u + ru, 1.0), np.mod(v + rv, 1.0)
+    return _wrap(u + ru), _wrap(v + rv)
 
 
 def stratified_2d(
     key_pixel: np.ndarray, key_sample: np.ndarray, count: int, dimension: int, seed: int = 0
 ) -> tuple[np.ndarray, np.ndarray]:
-    """``count`` low-discrepancy points for each (pixel, sample) key, shape (n, count).
+    """``count`` low-discrepancy points for each of n (pixel, sample) keys, shape (count, n).
 
     The same R2 point set is rotated per key, so every key gets a well-spread
     pattern (used for soft-shadow samples on a light).
     """
     u, v = r2_points(np.arange(count))
-    ru = hash_uniform(key_pixel, key_sample, dimension, seed)[:, None]
-    rv = hash_uniform(key_pixel, key_sample, dimension + 1, seed)[:, None]
-    return np.mod(u[None, :] + ru, 1.0), np.mod(v[None, :] + rv, 1.0)
+    ru = hash_uniform(key_pixel, key_sample, dimension, seed)
+    rv = hash_uniform(key_pixel, key_sample, dimension + 1, seed)
+    return _wrap(u[:, None] + ru), _wrap(v[:, None] + rv)
 
 
 def concentric_disk(u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

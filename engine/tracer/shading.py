@@ -26,11 +26,14 @@ from .scene import Light, Materials
 from .shadows import ShadowTester
 from .spawn import SHADOW_EPSILON, offset_origin
 from .stats import Stats
-from .vec import dot, normalize, rows
+from .vec import components, dot_components, length, normalize, rows, vectors
 
 # Sample dimensions: 0-1 pixel filter; lights use pairs from here on.
 LIGHT_DIMENSION_BASE = 8
 SHADOW_BATCH = 1 << 18  # shadow rays per Embree call, bounds memory per tile
+# A shadow ray keeps its sampled direction while its origin offset stays below this fraction
+# of the distance by which it stops short of the light.
+MAX_ORIGIN_SHIFT = 0.1
 
 
 @dataclass
@@ -77,6 +80,10 @@ def shade(
     norm = (e + 8.0) / (8.0 * np.pi)
     out = alpha * (rows(materials.ka, m) * ambient + rows(materials.emission, m))
     n_lights = len(lights)
+    n = len(m)
+    normal, view = components(points.ns), components(points.view)
+    if spec_rows.size:
+        n_dot_v = dot_components(normal, view)[spec_rows]
     for index, light in enumerate(lights):
         k = sample_count(light, shadow_samples)
         dim = LIGHT_DIMENSION_BASE + 2 * (points.depth * n_lights + index)
@@ -84,30 +91,42 @@ def shade(
             key = points.sample.astype(np.uint64) * np.uint64(4096) + np.uint64(points.depth)
             u, v = stratified_2d(points.pixel, key, k, dim, seed)
         else:  # a light without size has one exact sample: no random numbers needed
-            u = v = np.full((len(m), 1), 0.5)
+            u = v = np.full((1, n), 0.5)
         ls = sample_light(light, points.p, u, v, points.ns)
-        cos = np.maximum(0.0, dot(ls.direction, points.ns[:, None]))  # (n, k)
-        # Irradiance per unit of the light's colour, receiver cosine applied, (n, k).
-        irr = ls.weight * cos
-        lit = (irr > 0.0) & responds[:, None]
+        n_dot_l = dot_components(ls.direction, normal)  # (k, n)
+        # Irradiance per unit of the light's colour, receiver cosine applied, (k, n).
+        irr = ls.weight * np.maximum(0.0, n_dot_l)
+        lit = (irr > 0.0) & responds
         if light.casts_shadows and shadows is not None:
             visible_irr = irr * _visibility(points, ls.direction, ls.distance, lit, shadows, stats)
         else:
             visible_irr = np.where(lit, irr, 0.0)
-        diffuse_e = visible_irr.sum(axis=1)
+        diffuse_e = visible_irr.sum(axis=0)
         if ls.exact_polygon is not None:
             exact = np.isfinite(ls.exact_polygon)
-            total = irr.sum(axis=1)
+            total = irr.sum(axis=0)
             ratio = diffuse_e / np.where(total > 0.0, total, 1.0)
             diffuse_e = np.where(exact, np.where(exact, ls.exact_polygon, 0.0) * ratio, diffuse_e)
         out += kd * (diffuse_e[:, None] * ls.color)
         if spec_rows.size:
-            h = normalize(rows(ls.direction, spec_rows) + rows(points.view, spec_rows)[:, None])
-            nh = np.clip(dot(h, points.ns[spec_rows, None]), 0.0, 1.0)
-            lobe = np.power(nh, e[spec_rows, None]) * norm[spec_rows, None]  # (n_spec, k)
-            highlight = (visible_irr[spec_rows] * lobe).sum(axis=1)[:, None] * ls.color
+            direction = np.take(ls.direction, spec_rows, axis=2)
+            n_dot_h = _half_vector_cosine(
+                n_dot_l[:, spec_rows], n_dot_v, dot_components(direction, view[:, spec_rows])
+            )
+            lobe = np.power(n_dot_h, e[spec_rows]) * norm[spec_rows]  # (k, n_spec)
+            highlight = (visible_irr[:, spec_rows] * lobe).sum(axis=0)[:, None] * ls.color
             out[spec_rows] += ks[spec_rows] * highlight
     return out
+
+
+def _half_vector_cosine(
+    n_dot_l: np.ndarray, n_dot_v: np.ndarray, l_dot_v: np.ndarray
+) -> np.ndarray:
+    """``N.H`` clamped to [0, 1] for ``H = unit(L + V)``, from dot products alone:
+    ``|L + V| = sqrt(2 + 2 L.V)`` for unit L and V. Zero where L = -V (no half vector)."""
+    sum_length = np.sqrt(np.maximum(2.0 + 2.0 * l_dot_v, 0.0))
+    cosine = (n_dot_l + n_dot_v) / np.where(sum_length > 0.0, sum_length, 1.0)
+    return np.where(sum_length > 0.0, np.clip(cosine, 0.0, 1.0), 0.0)
 
 
 def _visibility(
@@ -118,33 +137,38 @@ def _visibility(
     shadows: ShadowTester,
     stats: Stats,
 ) -> np.ndarray:
-    """(n, k) fraction of each light sample reaching the point; only ``lit`` samples cast rays."""
-    n, k = lit.shape
-    visible = np.zeros((n, k))
-    flat = np.flatnonzero(lit)  # 1-D indices into the (n, k) samples: cheaper than 2-D
+    """(k, n) fraction of each light sample reaching its point; only ``lit`` samples cast rays.
+
+    ``direction`` (3, k, n) and ``distance`` (k, n) are the light samples'."""
+    k, n = lit.shape
+    visible = np.zeros((k, n))
+    flat = np.flatnonzero(lit)  # 1-D indices into the (k, n) samples: cheaper than 2-D
     if flat.size == 0:
         return visible
-    hit_index = flat // k
-    d = rows(direction.reshape(-1, 3), flat)
+    hit_index = flat % n
     # Offset origins depend on the ray only through the side it leaves: compute them per hit.
     ng, base, error = points.ng, points.shadow_base, points.p_error
-    leaves_above = dot(d, rows(ng, hit_index)) >= 0.0
-    origin = rows(offset_origin(base, ng, ng, error), hit_index)
+    leaves_above = (dot_components(direction, components(ng)) >= 0.0).reshape(-1)[flat]
+    d = vectors(np.take(direction.reshape(3, -1), flat, axis=1))
+    above = offset_origin(base, ng, ng, error)
+    origin = rows(above, hit_index)
+    shift = rows(length(above - points.p), hit_index)
     if not leaves_above.all():
-        below = rows(offset_origin(base, ng, -ng, error), hit_index)
-        origin = np.where(leaves_above[:, None], origin, below)
-    # End just short of the light: distance from the offset origin, shortened.
+        below = offset_origin(base, ng, -ng, error)
+        origin = np.where(leaves_above[:, None], origin, rows(below, hit_index))
+        shift = np.where(leaves_above, shift, rows(length(below - points.p), hit_index))
+    # End just short of the light, measured from the offset origin. Where the offset is a
+    # noticeable part of that shortening (a light almost on the surface), aim from the offset
+    # origin at the sampled light point again.
     target_dist = distance.reshape(-1)[flat]
-    finite = np.isfinite(target_dist)
-    if finite.any():
+    tfar = target_dist * (1.0 - SHADOW_EPSILON)
+    aim = np.flatnonzero(shift > MAX_ORIGIN_SHIFT * SHADOW_EPSILON * target_dist)
+    if aim.size:
         to_target = (
-            rows(points.p, hit_index) - origin + d * np.where(finite, target_dist, 0.0)[:, None]
+            rows(points.p, hit_index[aim]) - origin[aim] + rows(d, aim) * target_dist[aim, None]
         )
-        reach = np.sqrt(dot(to_target, to_target))
-        d = np.where(finite[:, None], normalize(to_target, fallback=d), d)
-        tfar = np.where(finite, reach * (1.0 - SHADOW_EPSILON), np.inf)
-    else:  # a sun: the light is at infinity, the direction needs no correction
-        tfar = target_dist
+        tfar[aim] = length(to_target) * (1.0 - SHADOW_EPSILON)
+        d[aim] = normalize(to_target, fallback=rows(d, aim))
     sphere = points.sphere[hit_index]
     result = np.zeros(hit_index.size)
     for start in range(0, hit_index.size, SHADOW_BATCH):

@@ -32,6 +32,31 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     )
 
 
+def components(a: np.ndarray) -> np.ndarray:
+    """Vectors (n, 3) as a contiguous component-major array (3, n).
+
+    Sample batches are kept component-major: an operation between a row of
+    components and a per-point array then runs over one contiguous loop, where
+    the (n, 3) layout would loop over runs of three.
+    """
+    return np.ascontiguousarray(np.asarray(a).T)
+
+
+def vectors(a: np.ndarray) -> np.ndarray:
+    """Component-major vectors (3, n) as a contiguous (n, 3) array."""
+    return np.ascontiguousarray(np.asarray(a).T)
+
+
+def dot_components(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Dot product over the first axis of component-major arrays, e.g. (3, k, n) x (3, n)."""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def norms(a: np.ndarray) -> np.ndarray:
+    """Lengths of component-major vectors (3, ...)."""
+    return np.sqrt(dot_components(a, a))
+
+
 def length(a: np.ndarray) -> np.ndarray:
     return np.sqrt(dot(a, a))
 
