@@ -14,6 +14,7 @@ import numpy as np
 
 from .errors import SceneError
 from .scene import Light, Scene
+from .spawn import vertex_extent
 from .spheres import SphereSet
 from .validate import ValidationReport, check_scene, degenerate_mask, triangle_mask
 from .vec import apply_linear, apply_point, cross, dot, normalize
@@ -26,6 +27,7 @@ class Triangles:
     """All triangle instances in camera-relative world space."""
 
     vertices32: np.ndarray  # (m, 3, 3) float32: exactly what Embree sees
+    extent: np.ndarray  # (m, 3) max_i |v_i| per component, sizes hit-point error bounds
     normal: np.ndarray  # (m, 3) unit geometric normal, winding order (v1-v0)x(v2-v0)
     corner_normals: np.ndarray  # (m, 3, 3) unit shading normals per corner
     smooth: np.ndarray  # (m,) bool: corner normals differ from the face normal
@@ -202,6 +204,7 @@ def _concatenate(parts: list[dict]) -> Triangles:
         return Triangles(
             empty.astype(np.float32),
             np.zeros((0, 3)),
+            np.zeros((0, 3)),
             empty,
             np.zeros(0, bool),
             np.zeros(0, np.int32),
@@ -225,7 +228,7 @@ def _concatenate(parts: list[dict]) -> Triangles:
     visible = {k: np.concatenate([p["visible"][k] for p in parts]) for k in VISIBILITY_KINDS}
     mat = np.concatenate([p["material_ids"] for p in parts]).astype(np.int32)
     closed = np.concatenate([np.full(p["vertices"].shape[0], p["closed"]) for p in parts])
-    return Triangles(v32, face_n, c, smooth, mat, visible, closed)
+    return Triangles(v32, vertex_extent(v32), face_n, c, smooth, mat, visible, closed)
 
 
 def _bake_spheres(scene: Scene, origin, n_mat, fallback_material, report) -> SphereTable:

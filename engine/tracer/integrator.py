@@ -23,7 +23,7 @@ from .optics import fresnel_exact, fresnel_schlick, reflect, refract, refraction
 from .plan import Plan
 from .scene import FresnelMode, Materials, World
 from .settings import RenderSettings
-from .shading import ShadingPoints, shade
+from .shading import MaterialTerms, ShadingPoints, shade
 from .shadows import ShadowTester
 from .spawn import offset_origin
 from .stats import Stats
@@ -138,7 +138,7 @@ class Integrator:
         self.plan = plan
         self.forward = camera_forward
         self.background = np.asarray(world.background, np.float64)
-        self.ambient = np.asarray(world.ambient, np.float64)
+        self.terms = MaterialTerms.of(materials, np.asarray(world.ambient, np.float64))
         transparent = plan.transparent_shadows
         self.abort = abort  # set when the render is cancelled
         self.shadows = (
@@ -293,9 +293,8 @@ class Integrator:
         with stats.timed("shade"):
             local = shade(
                 points,
-                self.mat,
+                self.terms,
                 self.geo.lights,
-                self.ambient,
                 self.shadows,
                 self.settings.shadow_samples,
                 self.settings.seed,

@@ -16,27 +16,29 @@ _PLASTIC = 1.324717957244746
 _R2_A1 = 1.0 / _PLASTIC
 _R2_A2 = 1.0 / _PLASTIC**2
 
-_M32 = np.uint64(0xFFFFFFFF)
-
 
 def _hash32(x: np.ndarray) -> np.ndarray:
-    """Lowbias32 integer hash (Chris Wellons) of uint64 values holding 32 bits."""
-    x = x & _M32
-    x ^= x >> np.uint64(16)
-    x = (x * np.uint64(0x7FEB352D)) & _M32
-    x ^= x >> np.uint64(15)
-    x = (x * np.uint64(0x846CA68B)) & _M32
-    x ^= x >> np.uint64(16)
+    """Lowbias32 integer hash (Chris Wellons) of uint32 values (arithmetic wraps mod 2^32)."""
+    x = x ^ (x >> np.uint32(16))
+    x *= np.uint32(0x7FEB352D)
+    x ^= x >> np.uint32(15)
+    x *= np.uint32(0x846CA68B)
+    x ^= x >> np.uint32(16)
     return x
+
+
+def _uint32(x: np.ndarray | int) -> np.ndarray:
+    """Integer keys as uint32 arrays, modulo 2^32."""
+    return np.atleast_1d(np.asarray(x)).astype(np.uint32)
 
 
 def hash_uniform(
     pixel: np.ndarray, key: np.ndarray | int, dimension: int, seed: int = 0
 ) -> np.ndarray:
     """A uniform value in [0, 1) from (pixel, key, dimension, seed), float64."""
-    h = _hash32(np.asarray(pixel, np.uint64) + np.uint64((seed * 0x9E3779B9) & 0xFFFFFFFF))
-    h = _hash32(h ^ np.asarray(key, np.uint64) * np.uint64(0x85EBCA6B))
-    h = _hash32(h ^ np.uint64((dimension * 0xC2B2AE35 + 0x27D4EB2F) & 0xFFFFFFFF))
+    h = _hash32(_uint32(pixel) + np.uint32((seed * 0x9E3779B9) & 0xFFFFFFFF))
+    h = _hash32(h ^ _uint32(key) * np.uint32(0x85EBCA6B))
+    h = _hash32(h ^ np.uint32((dimension * 0xC2B2AE35 + 0x27D4EB2F) & 0xFFFFFFFF))
     return h.astype(np.float64) * (1.0 / 4294967296.0)
 
 

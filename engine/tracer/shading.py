@@ -53,11 +53,40 @@ class ShadingPoints:
     depth: int  # bounce depth of the rays that made these hits
 
 
+@dataclass(frozen=True)
+class MaterialTerms:
+    """The per-material factors of the formula above, one row per material."""
+
+    constant: np.ndarray  # (M, 3) alpha * (Ka * Ia + Le), W/(m^2 sr)
+    diffuse: np.ndarray  # (M, 3) alpha * Kd / pi, per steradian
+    specular: np.ndarray  # (M, 3) Ks
+    shininess: np.ndarray  # (M,) e
+    lobe_scale: np.ndarray  # (M,) (e + 8) / (8 pi)
+    has_highlight: np.ndarray  # (M,) bool: Ks > 0 in a channel
+    responds: np.ndarray  # (M,) bool: reflects light directly (diffuse or highlight)
+
+    @classmethod
+    def of(cls, materials: Materials, ambient: np.ndarray) -> MaterialTerms:
+        """Terms of ``materials`` under the world's ambient radiance ``ambient`` (3,)."""
+        alpha = materials.alpha[:, None]
+        diffuse = materials.kd * alpha / np.pi
+        has_highlight = materials.ks.max(axis=1) > 0.0
+        e = materials.shininess
+        return cls(
+            alpha * (materials.ka * ambient + materials.emission),
+            diffuse,
+            materials.ks,
+            e,
+            (e + 8.0) / (8.0 * np.pi),
+            has_highlight,
+            has_highlight | (diffuse.max(axis=1) > 0.0),
+        )
+
+
 def shade(
     points: ShadingPoints,
-    materials: Materials,
+    terms: MaterialTerms,
     lights: list[Light],
-    ambient: np.ndarray,
     shadows: ShadowTester | None,
     shadow_samples: int,
     seed: int,
@@ -69,16 +98,15 @@ def shade(
     no shadow rays); ``stats`` counts the shadow rays cast.
     """
     m = points.material
-    alpha = materials.alpha[m][:, None]
-    kd = rows(materials.kd, m) * alpha / np.pi
-    ks = rows(materials.ks, m)
-    has_highlight = ks.max(axis=1) > 0.0
-    spec_rows = np.flatnonzero(has_highlight)
+    kd = rows(terms.diffuse, m)
+    spec_rows = np.flatnonzero(terms.has_highlight[m])
+    if spec_rows.size:
+        ks = rows(terms.specular, m[spec_rows])
+        e = terms.shininess[m[spec_rows]]
+        lobe_scale = terms.lobe_scale[m[spec_rows]]
     # Only hits that reflect light directly sample lights and cast shadow rays.
-    responds = has_highlight | (kd.max(axis=1) > 0.0)
-    e = materials.shininess[m]
-    norm = (e + 8.0) / (8.0 * np.pi)
-    out = alpha * (rows(materials.ka, m) * ambient + rows(materials.emission, m))
+    responds = terms.responds[m]
+    out = rows(terms.constant, m)
     n_lights = len(lights)
     n = len(m)
     normal, view = components(points.ns), components(points.view)
@@ -113,9 +141,9 @@ def shade(
             n_dot_h = _half_vector_cosine(
                 n_dot_l[:, spec_rows], n_dot_v, dot_components(direction, view[:, spec_rows])
             )
-            lobe = np.power(n_dot_h, e[spec_rows]) * norm[spec_rows]  # (k, n_spec)
+            lobe = np.power(n_dot_h, e) * lobe_scale  # (k, n_spec)
             highlight = (visible_irr[:, spec_rows] * lobe).sum(axis=0)[:, None] * ls.color
-            out[spec_rows] += ks[spec_rows] * highlight
+            out[spec_rows] += ks * highlight
     return out
 
 

@@ -27,9 +27,15 @@ ERROR_SAFETY = 4.0
 SHADOW_EPSILON = 1e-4  # shadow rays end this fraction short of their target
 
 
-def triangle_point_error(vertices: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """Per-component error bound (n, 3) of hit points ``p`` on triangles ``vertices`` (n, 3, 3)."""
-    return ERROR_SAFETY * GAMMA7 * (np.abs(vertices).max(axis=1) + np.abs(p))
+def vertex_extent(vertices: np.ndarray) -> np.ndarray:
+    """``max_i |v_i|`` per component (n, 3) of triangles ``vertices`` (n, 3, 3)."""
+    return np.abs(vertices).max(axis=1).astype(np.float64)
+
+
+def triangle_point_error(extent: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Per-component error bound (n, 3) of hit points ``p`` on triangles whose
+    :func:`vertex_extent` is ``extent`` (n, 3)."""
+    return ERROR_SAFETY * GAMMA7 * (extent + np.abs(p))
 
 
 def sphere_point_error(p: np.ndarray) -> np.ndarray:

@@ -58,11 +58,34 @@ def intersect_spheres(
     best_t = np.array(tfar, np.float64, copy=True)
     best = np.full(n, -1, np.int64)
     for s in range(radii.shape[0]) if ids is None else ids:
-        t = _pair_hit(origins, directions, centers[s], radii[s], origin_sphere == s)
-        closer = t < best_t
-        best_t = np.where(closer, t, best_t)
-        best = np.where(closer, s, best)
+        rows = _candidates(origins, directions, centers[s], radii[s])
+        if rows.size == 0:
+            continue
+        t = _pair_hit(
+            origins[rows], directions[rows], centers[s], radii[s], origin_sphere[rows] == s
+        )
+        closer = t < best_t[rows]
+        best_t[rows[closer]] = t[closer]
+        best[rows[closer]] = s
     return np.where(best >= 0, best_t, np.inf), best
+
+
+# Relative slack of the cull below, far above the rounding of |f|^2 - (f.d)^2 (~1e-15 |f|^2).
+CULL_SLACK = 1e-9
+
+
+def _candidates(
+    origins: np.ndarray, directions: np.ndarray, center: np.ndarray, radius: float
+) -> np.ndarray:
+    """Rows of rays that may hit the sphere in t > 0 (a conservative cull, cheaper than the
+    stable test): the line passes within the radius, and the ray starts inside (or on) the
+    sphere or travels toward its centre. ``f = o - c``, ``|f|^2 - (f.d)^2`` is the line's
+    squared distance from the centre for unit ``d``."""
+    f = [origins[:, k] - center[k] for k in range(3)]
+    b = f[0] * directions[:, 0] + f[1] * directions[:, 1] + f[2] * directions[:, 2]
+    ff = f[0] * f[0] + f[1] * f[1] + f[2] * f[2]
+    reach = radius * radius + CULL_SLACK * ff
+    return np.flatnonzero((ff - b * b <= reach) & ((b < 0.0) | (ff <= reach)))
 
 
 PROXY_MIN_SPHERES = 16  # from this many spheres on, rays find candidates through Embree

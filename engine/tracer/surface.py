@@ -59,24 +59,25 @@ def decode(
         pid = prim[tri_i]
         verts = rows(tri.vertices32, pid).astype(np.float64)
         b1, b2 = u[tri_i], v[tri_i]
-        bary = np.stack([1.0 - b1 - b2, b1, b2], axis=1)
-        pt = bary[:, 0:1] * verts[:, 0] + bary[:, 1:2] * verts[:, 1] + bary[:, 2:3] * verts[:, 2]
+        bary = (1.0 - b1 - b2, b1, b2)
+        pt = _interpolate(bary, verts)
         p[tri_i] = pt
         face_n = rows(tri.normal, pid)
         ng[tri_i] = face_n
-        p_err[tri_i] = triangle_point_error(verts, pt)
+        p_err[tri_i] = triangle_point_error(rows(tri.extent, pid), pt)
         mat[tri_i] = tri.material_ids[pid]
         if with_shading:
             corners = rows(tri.corner_normals, pid)
-            interpolated = (
-                bary[:, 0:1] * corners[:, 0]
-                + bary[:, 1:2] * corners[:, 1]
-                + bary[:, 2:3] * corners[:, 2]
-            )
-            ns[tri_i] = normalize(interpolated, fallback=face_n)
+            ns[tri_i] = normalize(_interpolate(bary, corners), fallback=face_n)
             smooth = np.flatnonzero(tri.smooth[pid])
-            lifted_rows = tri_i[smooth]
-            lifted = terminator_lift(pt[smooth], verts[smooth], corners[smooth], bary[smooth])
+            if smooth.size:
+                lifted_rows = tri_i[smooth]
+                lifted = terminator_lift(
+                    pt[smooth],
+                    verts[smooth],
+                    corners[smooth],
+                    np.stack([b[smooth] for b in bary], axis=1),
+                )
     sph_i = np.flatnonzero(~is_tri)
     if sph_i.size:
         spheres = geo.spheres
@@ -97,3 +98,14 @@ def decode(
         shadow_base = p.copy()
         shadow_base[lifted_rows] = lifted
     return Surface(p, ng, ns, p_err, shadow_base, mat, np.where(is_tri, -1, sphere))
+
+
+def _interpolate(
+    bary: tuple[np.ndarray, np.ndarray, np.ndarray], corners: np.ndarray
+) -> np.ndarray:
+    """``b0 c0 + b1 c1 + b2 c2`` per row for barycentrics (3 x (n,)) and corners (n, 3, 3)."""
+    out = np.empty((corners.shape[0], 3))
+    for c in range(3):
+        out[:, c] = bary[0] * corners[:, 0, c] + bary[1] * corners[:, 1, c]
+        out[:, c] += bary[2] * corners[:, 2, c]
+    return out

@@ -21,7 +21,7 @@ from numerics_support import assert_finite
 
 from engine.tracer.accel import NO_HIT, Accelerator, EmbreeTriangles, Hits
 from engine.tracer.renderer import Renderer
-from engine.tracer.spawn import offset_origin, triangle_point_error
+from engine.tracer.spawn import offset_origin, triangle_point_error, vertex_extent
 from engine.tracer.spheres import PROXY_MIN_SPHERES, SphereSet
 
 FLT_EPSILON = 2.0**-23
@@ -165,7 +165,7 @@ def test_a_ray_starting_on_a_triangle_hits_it_at_t_zero_unless_its_origin_is_off
     assert s.occluded(on, d, far).all()  # a shadow ray would be blocked by its own triangle
     verts = np.broadcast_to(tri, (len(d), 3, 3))
     normal = np.tile([0.0, 0.0, 1.0], (len(d), 1))
-    origin = offset_origin(on, normal, d, triangle_point_error(verts, on))
+    origin = offset_origin(on, normal, d, triangle_point_error(vertex_extent(verts), on))
     assert_finite(origin)
     assert (np.sign(origin[:, 2] - height) == np.sign(d[:, 2])).all(), "origin not moved off"
     assert (s.intersect(origin, d, far).prim == NO_HIT).all()
