@@ -19,7 +19,7 @@ import numpy as np
 from .accel import NO_HIT, Accelerator
 from .errors import RenderAborted
 from .geometry import SceneGeometry
-from .optics import fresnel_exact, fresnel_schlick, reflect, refract, refraction_cosine
+from .optics import fresnel_by_mode, reflect, refract, refraction_cosine
 from .plan import Plan
 from .scene import FresnelMode, Materials, World
 from .settings import RenderSettings
@@ -331,16 +331,8 @@ class Integrator:
         cos_i = np.clip(dot(ns_f, view), 0.0, 1.0)
         cos_t, tir = refraction_cosine(cos_i, eta)
         transmissive = alpha < 1.0
-        fresnel = np.zeros(n)
-        for fresnel_mode, fresnel_of in (
-            (FresnelMode.EXACT, fresnel_exact),
-            (FresnelMode.SCHLICK, fresnel_schlick),
-        ):
-            uses = np.flatnonzero(transmissive & (mode == fresnel_mode))
-            if uses.size:
-                fresnel[uses] = fresnel_of(
-                    cos_i[uses], cos_t[uses], n_v[uses], n_t[uses], tir[uses]
-                )
+        split_by = np.where(transmissive, mode, FresnelMode.CONSTANT)
+        fresnel = fresnel_by_mode(split_by, cos_i, cos_t, n_v, n_t, tir)
         fresnel = np.where(transmissive & tir, 1.0, fresnel)
         opaque = alpha[:, None]
         refl_w = r.weight * (opaque * self.mat.mirror[mat] + ((1.0 - alpha) * fresnel)[:, None])

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .scene import FresnelMode
 from .vec import dot, normalize
 
 
@@ -91,3 +92,24 @@ def fresnel_schlick(
     f = f0 + (1.0 - f0) * (1.0 - c) ** 5 - a * c * (1.0 - c) ** 6
     f = np.where(tir, 1.0, np.clip(f, 0.0, 1.0))
     return np.where(n_v == n_t, 0.0, f).astype(dtype, copy=False)
+
+
+def fresnel_by_mode(
+    mode: np.ndarray,
+    cos_i: np.ndarray,
+    cos_t: np.ndarray,
+    n_v: np.ndarray,
+    n_t: np.ndarray,
+    tir: np.ndarray,
+) -> np.ndarray:
+    """Reflectance (n,) by each row's ``FresnelMode``: exact, Schlick, or 0 for CONSTANT
+    (a constant-alpha split reflects nothing). Each formula runs only on its own rows."""
+    f = np.zeros(np.shape(cos_i))
+    for fresnel_mode, fresnel_of in (
+        (FresnelMode.EXACT, fresnel_exact),
+        (FresnelMode.SCHLICK, fresnel_schlick),
+    ):
+        uses = np.flatnonzero(mode == fresnel_mode)
+        if uses.size:
+            f[uses] = fresnel_of(cos_i[uses], cos_t[uses], n_v[uses], n_t[uses], tir[uses])
+    return f

@@ -16,7 +16,7 @@ finite. The highlight is a surface coat, not scaled by ``alpha``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -30,7 +30,7 @@ from .vec import components, dot_components, length, normalize, rows, vectors
 
 # Sample dimensions: 0-1 pixel filter; lights use pairs from here on.
 LIGHT_DIMENSION_BASE = 8
-SHADOW_BATCH = 1 << 18  # shadow rays per Embree call, bounds memory per tile
+SAMPLES_PER_RUN = 1 << 15  # light samples shaded together: (k, n) arrays of 256 KB
 # A shadow ray keeps its sampled direction while its origin offset stays below this fraction
 # of the distance by which it stops short of the light.
 MAX_ORIGIN_SHIFT = 0.1
@@ -51,6 +51,13 @@ class ShadingPoints:
     pixel: np.ndarray  # (n,) global pixel index (sample keys)
     sample: np.ndarray  # (n,) sample index within the pixel
     depth: int  # bounce depth of the rays that made these hits
+
+    def part(self, run: slice) -> ShadingPoints:
+        """The points ``run`` (views, no copies)."""
+        return ShadingPoints(
+            *(getattr(self, f.name)[run] for f in fields(self) if f.name != "depth"),
+            self.depth,
+        )
 
 
 @dataclass(frozen=True)
@@ -95,8 +102,32 @@ def shade(
     """Outgoing radiance (n, 3) toward the viewer from local illumination.
 
     ``shadows`` answers shadow queries (``None``: nothing can cast a shadow, so
-    no shadow rays); ``stats`` counts the shadow rays cast.
+    no shadow rays); ``stats`` counts the shadow rays cast. Points are shaded in
+    runs of at most ``SAMPLES_PER_RUN`` light samples, so the per-sample arrays
+    stay small enough for the CPU cache (every point is shaded on its own, so
+    the result does not depend on the runs).
     """
+    n = len(points.material)
+    most = max((sample_count(light, shadow_samples) for light in lights), default=1)
+    step = max(1, SAMPLES_PER_RUN // most)
+    if n <= step:
+        return _shade_run(points, terms, lights, shadows, shadow_samples, seed, stats)
+    out = np.empty((n, 3))
+    for start in range(0, n, step):
+        run = slice(start, start + step)
+        out[run] = _shade_run(points.part(run), terms, lights, shadows, shadow_samples, seed, stats)
+    return out
+
+
+def _shade_run(
+    points: ShadingPoints,
+    terms: MaterialTerms,
+    lights: list[Light],
+    shadows: ShadowTester | None,
+    shadow_samples: int,
+    seed: int,
+    stats: Stats,
+) -> np.ndarray:
     m = points.material
     kd = rows(terms.diffuse, m)
     spec_rows = np.flatnonzero(terms.has_highlight[m])
@@ -198,9 +229,5 @@ def _visibility(
         tfar[aim] = length(to_target) * (1.0 - SHADOW_EPSILON)
         d[aim] = normalize(to_target, fallback=rows(d, aim))
     sphere = points.sphere[hit_index]
-    result = np.zeros(hit_index.size)
-    for start in range(0, hit_index.size, SHADOW_BATCH):
-        part = slice(start, start + SHADOW_BATCH)
-        result[part] = shadows.transmittance(origin[part], d[part], tfar[part], sphere[part], stats)
-    visible.reshape(-1)[flat] = result
+    visible.reshape(-1)[flat] = shadows.transmittance(origin, d, tfar, sphere, stats)
     return visible

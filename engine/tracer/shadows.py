@@ -18,8 +18,8 @@ import numpy as np
 from .accel import NO_HIT, Accelerator
 from .errors import RenderAborted
 from .geometry import SceneGeometry
-from .optics import fresnel_exact, fresnel_schlick, refraction_cosine
-from .scene import FresnelMode, Materials
+from .optics import fresnel_by_mode, refraction_cosine
+from .scene import Materials
 from .spawn import offset_origin
 from .stats import Stats
 from .surface import decode
@@ -136,11 +136,4 @@ class ShadowTester:
         n_t = np.where(entering, ior, 1.0)
         cos_i = np.abs(cos_d)
         cos_t, tir = refraction_cosine(cos_i, n_v / n_t)
-        f = np.where(
-            mode == FresnelMode.EXACT,
-            fresnel_exact(cos_i, cos_t, n_v, n_t, tir),
-            np.where(
-                mode == FresnelMode.SCHLICK, fresnel_schlick(cos_i, cos_t, n_v, n_t, tir), 0.0
-            ),
-        )
-        return (1.0 - alpha) * (1.0 - f)
+        return (1.0 - alpha) * (1.0 - fresnel_by_mode(mode, cos_i, cos_t, n_v, n_t, tir))

@@ -162,8 +162,11 @@ class SphereSet:
         if self.proxies is not None:
             self._peel(origins, directions, origin_sphere, best_t, best)
         if self.direct.size:
-            rows = np.arange(origins.shape[0])
-            self._test_each(origins, directions, origin_sphere, rows, self.direct, best_t, best)
+            t, sphere = intersect_spheres(
+                origins, directions, best_t, self.centers, self.radii, origin_sphere, self.direct
+            )
+            closer = sphere >= 0
+            best_t[closer], best[closer] = t[closer], sphere[closer]
         return np.where(best >= 0, best_t, np.inf), best
 
     def _test_each(self, origins, directions, origin_sphere, rows, ids, best_t, best) -> None:
