@@ -106,6 +106,12 @@ class SampleBuffers:
     normal: np.ndarray  # (S, 3) shading normal (world orientation) of the first hit
 
 
+def _rows_of_kinds(kinds: np.ndarray, wanted: list[int]) -> np.ndarray | slice:
+    """Rows whose ray kind is one of ``wanted``: a slice (views, no copies) when that is all."""
+    mask = np.isin(kinds, wanted)
+    return slice(None) if mask.all() else np.flatnonzero(mask)
+
+
 def _scatter_add(target: np.ndarray, index: np.ndarray, values: np.ndarray) -> None:
     """``target[index] += values`` with repeated indices, in array order (deterministic)."""
     n = target.shape[0]
@@ -184,7 +190,7 @@ class Integrator:
             if scene is not None and np.any(rays.kinds == k):
                 groups.setdefault(id(scene), []).append(k)
         for kinds in groups.values():
-            sel = np.flatnonzero(np.isin(rays.kinds, kinds))
+            sel = _rows_of_kinds(rays.kinds, kinds)
             hits = self.accel.intersect(
                 KIND_NAMES[kinds[0]], rays.origin[sel], rays.direction[sel], rays.tfar[sel]
             )
@@ -199,7 +205,7 @@ class Integrator:
             ids = spheres.ids(KIND_NAMES[kinds[0]])
             if ids.size == 0:
                 continue
-            sel = np.flatnonzero(np.isin(rays.kinds, kinds))
+            sel = _rows_of_kinds(rays.kinds, kinds)
             ts, hit = spheres.subset(ids).intersect(
                 rays.origin[sel],
                 rays.direction[sel],

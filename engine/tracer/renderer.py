@@ -25,7 +25,7 @@ from .filters import filter_offsets
 from .geometry import bake
 from .integrator import KIND_CAMERA, Integrator, Rays, SampleBuffers
 from .plan import ADAPTIVE_FIRST_SAMPLES, Plan, make_plan
-from .sampling import sample_2d
+from .sampling import pixel_samples_2d
 from .scene import Materials, Scene, default_material
 from .settings import RenderSettings
 from .stats import Stats
@@ -191,10 +191,11 @@ class Renderer:
         with stats.timed("camera"):
             x = np.repeat(px, n)
             y = np.repeat(py, n)
-            pixel = (y.astype(np.int64) * s.width + x).astype(np.uint64)
+            pixel_index = (py.astype(np.int64) * s.width + px).astype(np.uint64)
+            pixel = np.repeat(pixel_index, n)
             sample = np.tile(np.arange(begin, end, dtype=np.uint64), px.shape[0])
             if spp > 1:
-                fu, fv = sample_2d(pixel, sample, 0, s.seed)
+                fu, fv = pixel_samples_2d(pixel_index, begin, end, 0, s.seed)
                 ox, oy = filter_offsets(fu, fv, s.pixel_filter, s.filter_width_px)
             else:
                 ox = oy = np.zeros(x.shape[0])

@@ -59,14 +59,17 @@ def r2_points(index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return _fraction(i * _R2_A1), _fraction(i * _R2_A2)
 
 
-def sample_2d(
-    pixel: np.ndarray, sample: np.ndarray, dimension: int, seed: int = 0
+def pixel_samples_2d(
+    pixel: np.ndarray, begin: int, end: int, dimension: int, seed: int = 0
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Point ``sample`` of the 2-D dimension pair starting at ``dimension`` for ``pixel``."""
-    u, v = r2_points(sample)
-    ru = hash_uniform(pixel, 0, dimension, seed)
-    rv = hash_uniform(pixel, 0, dimension + 1, seed)
-    return _wrap(u + ru), _wrap(v + rv)
+    """Points ``begin..end-1`` of the 2-D dimension pair starting at ``dimension`` for each
+    pixel of ``pixel`` (p,): two arrays (p * (end - begin),), a pixel's samples consecutive."""
+    count = end - begin
+    u, v = r2_points(np.arange(begin, end))
+    ru = np.repeat(hash_uniform(pixel, 0, dimension, seed), count)
+    rv = np.repeat(hash_uniform(pixel, 0, dimension + 1, seed), count)
+    p = np.shape(pixel)[0]
+    return _wrap(np.tile(u, p) + ru), _wrap(np.tile(v, p) + rv)
 
 
 def stratified_2d(

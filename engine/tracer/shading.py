@@ -212,10 +212,13 @@ def _visibility(
     above = offset_origin(base, ng, ng, error)
     origin = rows(above, hit_index)
     shift = rows(length(above - points.p), hit_index)
-    if not leaves_above.all():
-        below = offset_origin(base, ng, -ng, error)
-        origin = np.where(leaves_above[:, None], origin, rows(below, hit_index))
-        shift = np.where(leaves_above, shift, rows(length(below - points.p), hit_index))
+    under = np.flatnonzero(~leaves_above)  # rays leaving below the geometric surface
+    if under.size:
+        at = hit_index[under]
+        ng_at = rows(ng, at)
+        below = offset_origin(rows(base, at), ng_at, -ng_at, rows(error, at))
+        origin[under] = below
+        shift[under] = length(below - rows(points.p, at))
     # End just short of the light, measured from the offset origin. Where the offset is a
     # noticeable part of that shortening (a light almost on the surface), aim from the offset
     # origin at the sampled light point again.

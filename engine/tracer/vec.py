@@ -75,7 +75,11 @@ def normalize(a: np.ndarray, fallback: np.ndarray | None = None) -> np.ndarray:
 
 def apply_linear(m: np.ndarray, v: np.ndarray) -> np.ndarray:
     """``m @ v`` for every row of v, with m a 3x3 (or the 3x3 part of a 4x4)."""
-    return v[..., 0:1] * m[:3, 0] + v[..., 1:2] * m[:3, 1] + v[..., 2:3] * m[:3, 2]
+    v = np.asarray(v)
+    out = np.empty(v.shape, np.result_type(v, m))
+    for c in range(3):
+        out[..., c] = v[..., 0] * m[c, 0] + v[..., 1] * m[c, 1] + v[..., 2] * m[c, 2]
+    return out
 
 
 def apply_point(m: np.ndarray, p: np.ndarray) -> np.ndarray:
