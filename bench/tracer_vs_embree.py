@@ -2,12 +2,13 @@
 
 For each bundled scene the tracer renders single-threaded while every Embree
 call is recorded; the same rays are then cast again through raw embreex in
-the same process. The ratio ``tracer / embree`` is what shading, sampling and
-bookkeeping cost on top of the ray casts (target: at most 2). Peak memory
-(tracemalloc, numpy buffers included) is measured for two image sizes at two
-tile sizes: it should follow the tile size, not the image size.
+the same process, each timed as the best of ``--repeat`` runs. The ratio
+``tracer / embree`` is what shading, sampling and bookkeeping cost on top of
+the ray casts (target: at most 2). Peak memory (tracemalloc, numpy buffers
+included) is measured for four image sizes at two tile sizes: it should follow
+the tile size, not the image size.
 
-Run: ./whitted bench tracer_vs_embree [--percentage P] [--scenes NAME ...]
+Run: ./whitted bench tracer_vs_embree [--percentage P] [--repeat N] [--scenes NAME ...]
 """
 
 from __future__ import annotations
@@ -41,20 +42,22 @@ def tracer_scene(addon, blend: Path, percentage: int):
     return addon.engine.sync.sync_scene(depsgraph)
 
 
-def trace_and_replay(addon, scene, settings) -> dict:
+def trace_and_replay(addon, scene, settings, repeat: int) -> dict:
+    """Best of ``repeat`` tracer renders and best of ``repeat`` replays of its Embree calls."""
     renderer_mod = importlib.import_module(addon.__name__ + ".engine.tracer.renderer")
     settings.threads = 1
-    renderer = renderer_mod.Renderer(scene, settings)
-    calls = []
+    traced, calls = [], []
 
     def record(query, embree_scene, origins, directions, tfar):
         calls.append((query, embree_scene, origins, directions, tfar))  # converted after timing
 
-    renderer.accel.recorder = record
-    start = time.perf_counter()
-    for _ in renderer.render_tiles():
-        pass
-    traced = time.perf_counter() - start
+    for run in range(repeat):
+        renderer = renderer_mod.Renderer(scene, settings)
+        renderer.accel.recorder = record if run == 0 else None
+        start = time.perf_counter()
+        for _ in renderer.render_tiles():
+            pass
+        traced.append(time.perf_counter() - start)
     calls = [
         (
             q,
@@ -65,18 +68,19 @@ def trace_and_replay(addon, scene, settings) -> dict:
         )
         for q, sc, o, d, t in calls
     ]
-    start = time.perf_counter()
-    for query, embree_scene, origins, directions, tfar in calls:
-        if query == "OCCLUDED":
-            embree_scene.run(origins, directions, dists=tfar.copy(), query="OCCLUDED")
-        else:
-            embree_scene.run(origins, directions, dists=tfar.copy(), output=1)
-    embree = time.perf_counter() - start
-    rays = renderer.stats.rays
+    replays = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        for query, embree_scene, origins, directions, tfar in calls:
+            if query == "OCCLUDED":
+                embree_scene.run(origins, directions, dists=tfar.copy(), query="OCCLUDED")
+            else:
+                embree_scene.run(origins, directions, dists=tfar.copy(), output=1)
+        replays.append(time.perf_counter() - start)
     return {
-        "rays": rays,
-        "tracer_s": traced,
-        "embree_s": embree,
+        "rays": renderer.stats.rays,
+        "tracer_s": min(traced),
+        "embree_s": min(replays),
         "embree_rays": sum(len(c[2]) for c in calls),
     }
 
@@ -99,6 +103,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--percentage", type=int, default=50, help="resolution percentage")
     parser.add_argument("--scenes", nargs="*", help="scene names (default: all bundled)")
+    parser.add_argument("--repeat", type=int, default=3, help="runs per scene, the best counts")
     args = parser.parse_args()
     addon = load_addon()
     blends = sorted((ROOT / "sample_blends").glob("*.blend"))
@@ -111,7 +116,7 @@ def main() -> None:
     ratios = []
     for blend in blends:
         scene, settings = tracer_scene(addon, blend, args.percentage)
-        row = trace_and_replay(addon, scene, settings)
+        row = trace_and_replay(addon, scene, settings, args.repeat)
         r = row["rays"]
         total = sum(r.values())
         ratio = row["tracer_s"] / max(row["embree_s"], 1e-9)

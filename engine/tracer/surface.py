@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -45,59 +45,63 @@ def decode(
     ``with_shading=False`` skips the shading normal and the terminator lift
     (shadow rays only need the point, the geometric normal and the material).
     """
+    tri_rows = np.flatnonzero(prim != NO_HIT)
     n = t.shape[0]
-    p = np.empty((n, 3))
-    ng = np.zeros((n, 3))
-    ns = ng if not with_shading else np.zeros((n, 3))
-    p_err = np.zeros((n, 3))
-    mat = np.zeros(n, np.int64)
-    lifted_rows, lifted = np.zeros(0, np.int64), np.zeros((0, 3))
-    is_tri = prim != NO_HIT
-    tri_i = np.flatnonzero(is_tri)
-    if tri_i.size:
-        tri = geo.triangles
-        pid = prim[tri_i]
-        verts = rows(tri.vertices32, pid).astype(np.float64)
-        b1, b2 = u[tri_i], v[tri_i]
-        bary = (1.0 - b1 - b2, b1, b2)
-        pt = _interpolate(bary, verts)
-        p[tri_i] = pt
-        face_n = rows(tri.normal, pid)
-        ng[tri_i] = face_n
-        p_err[tri_i] = triangle_point_error(rows(tri.extent, pid), pt)
-        mat[tri_i] = tri.material_ids[pid]
-        if with_shading:
-            corners = rows(tri.corner_normals, pid)
-            ns[tri_i] = normalize(_interpolate(bary, corners), fallback=face_n)
-            smooth = np.flatnonzero(tri.smooth[pid])
-            if smooth.size:
-                lifted_rows = tri_i[smooth]
-                lifted = terminator_lift(
-                    pt[smooth],
-                    verts[smooth],
-                    corners[smooth],
-                    np.stack([b[smooth] for b in bary], axis=1),
-                )
-    sph_i = np.flatnonzero(~is_tri)
-    if sph_i.size:
-        spheres = geo.spheres
-        sid = sphere[sph_i]
-        c = rows(spheres.centers, sid)
-        radius = spheres.radii[sid]
-        hit_p = origin[sph_i] + t[sph_i, None] * direction[sph_i]
-        outward = normalize(hit_p - c)
-        ps = c + radius[:, None] * outward
-        p[sph_i] = ps
-        ng[sph_i] = outward
-        if with_shading:
-            ns[sph_i] = outward
-        p_err[sph_i] = sphere_point_error(ps)
-        mat[sph_i] = spheres.material_ids[sid]
-    shadow_base = p
-    if lifted_rows.size:
-        shadow_base = p.copy()
-        shadow_base[lifted_rows] = lifted
-    return Surface(p, ng, ns, p_err, shadow_base, mat, np.where(is_tri, -1, sphere))
+    if tri_rows.size == n:
+        return _triangle_hits(geo, prim, u, v, with_shading)
+    sph_rows = np.flatnonzero(prim == NO_HIT)
+    spheres = _sphere_hits(
+        geo, origin[sph_rows], direction[sph_rows], t[sph_rows], sphere[sph_rows]
+    )
+    if tri_rows.size == 0:
+        return spheres
+    triangles = _triangle_hits(geo, prim[tri_rows], u[tri_rows], v[tri_rows], with_shading)
+    merged = {}
+    for f in fields(Surface):
+        part = getattr(triangles, f.name)
+        merged[f.name] = np.empty((n, *part.shape[1:]), part.dtype)
+        merged[f.name][tri_rows] = part
+        merged[f.name][sph_rows] = getattr(spheres, f.name)
+    return Surface(**merged)
+
+
+def _triangle_hits(
+    geo: SceneGeometry, prim: np.ndarray, u: np.ndarray, v: np.ndarray, with_shading: bool
+) -> Surface:
+    """Hits on triangles ``prim`` at barycentrics ``(u, v)``. Flat triangles shade with
+    their face normal; smooth ones interpolate their corner normals and lift their
+    shadow-ray start (see :func:`engine.tracer.spawn.terminator_lift`)."""
+    tri = geo.triangles
+    verts = rows(tri.vertices32, prim).astype(np.float64)
+    bary = (1.0 - u - v, u, v)
+    p = _interpolate(bary, verts)
+    ng = rows(tri.normal, prim)
+    ns, shadow_base = ng, p
+    smooth = np.flatnonzero(tri.smooth[prim]) if with_shading else np.zeros(0, np.int64)
+    if smooth.size:
+        corners = rows(tri.corner_normals, prim[smooth])
+        b_smooth = tuple(b[smooth] for b in bary)
+        ns, shadow_base = ng.copy(), p.copy()
+        ns[smooth] = normalize(_interpolate(b_smooth, corners), fallback=ng[smooth])
+        shadow_base[smooth] = terminator_lift(
+            p[smooth], verts[smooth], corners, np.stack(b_smooth, axis=1)
+        )
+    p_err = triangle_point_error(rows(tri.extent, prim), p)
+    material = tri.material_ids[prim].astype(np.int64)
+    return Surface(p, ng, ns, p_err, shadow_base, material, np.full(prim.shape[0], -1, np.int64))
+
+
+def _sphere_hits(
+    geo: SceneGeometry, origin: np.ndarray, direction: np.ndarray, t: np.ndarray, sid: np.ndarray
+) -> Surface:
+    """Hits on analytic spheres ``sid`` at distance ``t``, re-projected onto the sphere."""
+    spheres = geo.spheres
+    c = rows(spheres.centers, sid)
+    radius = spheres.radii[sid]
+    outward = normalize(origin + t[:, None] * direction - c)
+    p = c + radius[:, None] * outward
+    material = spheres.material_ids[sid].astype(np.int64)
+    return Surface(p, outward, outward, sphere_point_error(p), p, material, sid.astype(np.int64))
 
 
 def _interpolate(
