@@ -108,8 +108,16 @@ class SampleBuffers:
 
 def _rows_of_kinds(kinds: np.ndarray, wanted: list[int]) -> np.ndarray | slice:
     """Rows whose ray kind is one of ``wanted``: a slice (views, no copies) when that is all."""
-    mask = np.isin(kinds, wanted)
+    mask = _kind_mask(kinds, wanted)
     return slice(None) if mask.all() else np.flatnonzero(mask)
+
+
+def _kind_mask(kinds: np.ndarray, wanted: list[int]) -> np.ndarray:
+    """(n,) bool: the ray's kind is one of ``wanted`` (comparisons, much cheaper than isin)."""
+    mask = kinds == wanted[0]
+    for kind in wanted[1:]:
+        mask |= kinds == kind
+    return mask
 
 
 def _scatter_add(target: np.ndarray, index: np.ndarray, values: np.ndarray) -> None:
@@ -222,7 +230,7 @@ class Integrator:
         must_hit = missed & rays.must_hit
         seal = missed & (rays.kinds == KIND_CAMERA)
         for kinds in groups.values():
-            sel = np.flatnonzero(np.isin(rays.kinds, kinds) & (must_hit | seal))
+            sel = np.flatnonzero(_kind_mask(rays.kinds, kinds) & (must_hit | seal))
             if sel.size == 0:
                 continue
             hits = self.accel.retry_misses(

@@ -80,11 +80,12 @@ class ShadowTester:
 
     def _blocked(self, origins, directions, tfar, origin_sphere, kind, sphere_ids) -> np.ndarray:
         blocked = self.accel.occluded(origins, directions, tfar, kind)
-        if sphere_ids.size:
+        open_ = np.flatnonzero(~blocked)
+        if sphere_ids.size and open_.size:
             _, sphere = self.geo.spheres.subset(sphere_ids).intersect(
-                origins, directions, tfar, origin_sphere
+                origins[open_], directions[open_], tfar[open_], origin_sphere[open_]
             )
-            blocked |= sphere >= 0
+            blocked[open_] = sphere >= 0
         return blocked.astype(np.float64)
 
     def _walk(self, origins, directions, tfar, origin_sphere, stats) -> np.ndarray:
