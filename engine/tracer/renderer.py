@@ -23,6 +23,7 @@ from .errors import RenderAborted
 from .film import PixelSums, TileResult, accumulate, displayed_range, finish
 from .filters import filter_offsets
 from .geometry import bake
+from .heap import keep_freed_heap
 from .integrator import KIND_CAMERA, Integrator, Rays, SampleBuffers
 from .plan import ADAPTIVE_FIRST_SAMPLES, Plan, make_plan
 from .sampling import pixel_samples_2d
@@ -63,6 +64,7 @@ class Renderer:
     """Validates and bakes a :class:`Scene` once, then renders any set of tiles."""
 
     def __init__(self, scene: Scene, settings: RenderSettings) -> None:
+        keep_freed_heap()
         self.scene = scene
         self.settings = settings
         self.stats = Stats()
