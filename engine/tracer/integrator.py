@@ -268,14 +268,17 @@ class Integrator:
         hit_index = np.flatnonzero(~miss)
         if hit_index.size == 0:
             return None
-        r = rays.take(hit_index)
-        th, ph, uh, vh, sh = (
-            t[hit_index],
-            prim[hit_index],
-            u[hit_index],
-            v[hit_index],
-            sphere[hit_index],
-        )
+        if hit_index.size == len(rays):  # every ray hit (inside a closed room): no copies
+            r, th, ph, uh, vh, sh = rays, t, prim, u, v, sphere
+        else:
+            r = rays.take(hit_index)
+            th, ph, uh, vh, sh = (
+                t[hit_index],
+                prim[hit_index],
+                u[hit_index],
+                v[hit_index],
+                sphere[hit_index],
+            )
         surf = decode(self.geo, r.origin, r.direction, th, ph, uh, vh, sh)
         p, ng, ns, p_err, mat = surf.p, surf.ng, surf.ns, surf.p_error, surf.material
 
