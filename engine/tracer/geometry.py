@@ -27,7 +27,7 @@ class Triangles:
     """All triangle instances in camera-relative world space."""
 
     vertices32: np.ndarray  # (m, 3, 3) float32: exactly what Embree sees
-    extent: np.ndarray  # (m, 3) max_i |v_i| per component, sizes hit-point error bounds
+    extent: np.ndarray  # (m, 3) float32 max_i |v_i| per component, sizes hit-point error bounds
     normal: np.ndarray  # (m, 3) unit geometric normal, winding order (v1-v0)x(v2-v0)
     corner_normals: np.ndarray  # (m, 3, 3) unit shading normals per corner
     smooth: np.ndarray  # (m,) bool: corner normals differ from the face normal
@@ -203,7 +203,7 @@ def _concatenate(parts: list[dict]) -> Triangles:
         empty = np.zeros((0, 3, 3))
         return Triangles(
             empty.astype(np.float32),
-            np.zeros((0, 3)),
+            np.zeros((0, 3), np.float32),
             np.zeros((0, 3)),
             empty,
             np.zeros(0, bool),

@@ -1,15 +1,21 @@
 """Keep freed heap memory mapped for the next batch of rays (glibc's malloc only).
 
 A wavefront allocates and frees numpy temporaries of 0.1 to 10 MB at every
-bounce. glibc's malloc returns the free top of its heap to the system as soon
-as it exceeds the trim threshold, so the next batch maps the memory again and
-takes a page fault for every 4 KB it touches: about 40 000 faults per render
-of the bundled Cornell box at 160x120, a quarter of its time, and worse with
-two worker threads, which then queue on the kernel's memory-map lock.
-``M_TOP_PAD`` makes malloc keep ``HEAP_PAD_BYTES`` of slack at the top of each
-heap instead, so temporaries reuse pages that are already mapped. The cost is
-up to that much freed memory kept resident per malloc arena the render
-threads use. Elsewhere (macOS, Windows, musl) nothing is changed.
+bounce. Under glibc's defaults such arrays are often mapped and unmapped one
+by one (above the mmap threshold), or the free top of a heap is handed back
+to the system (above the trim threshold), so the next batch maps the memory
+again and takes a page fault for every 4 KB it touches: about 40 000 faults
+per render of the bundled Cornell box at 160x120, a quarter of its time, and
+worse with two worker threads, which then queue on the kernel's memory-map
+lock. Two ``mallopt`` settings keep that memory instead: arrays up to
+``MMAP_THRESHOLD_BYTES`` come from the heap, and ``HEAP_PAD_BYTES`` of slack
+stays at the top of each heap.
+
+The settings are process-wide and stay for the life of the process (glibc
+then stops adapting its mmap threshold, which it would otherwise raise up to
+the same 32 MB by itself). The cost is up to ``HEAP_PAD_BYTES`` of freed
+memory kept resident per malloc arena. Where malloc is not glibc's (macOS,
+Windows, musl, an interposed jemalloc or tcmalloc) nothing changes.
 """
 
 from __future__ import annotations
@@ -18,13 +24,14 @@ import ctypes
 import functools
 import sys
 
-M_TOP_PAD = -2  # glibc's mallopt parameter number (malloc.h)
+M_TOP_PAD, M_MMAP_THRESHOLD = -2, -3  # glibc's mallopt parameter numbers (malloc.h)
 HEAP_PAD_BYTES = 64 << 20
+MMAP_THRESHOLD_BYTES = 32 << 20  # glibc's own upper limit for its adaptive threshold
 
 
 @functools.cache
 def keep_freed_heap() -> bool:
-    """Ask glibc's malloc, once per process, to keep a heap pad; True if it accepted."""
+    """Apply both settings once per process; True if glibc accepted them."""
     if not sys.platform.startswith("linux"):
         return False
     try:
@@ -33,4 +40,5 @@ def keep_freed_heap() -> bool:
         return False
     mallopt.argtypes = (ctypes.c_int, ctypes.c_int)
     mallopt.restype = ctypes.c_int
-    return bool(mallopt(M_TOP_PAD, HEAP_PAD_BYTES))
+    threshold = mallopt(M_MMAP_THRESHOLD, MMAP_THRESHOLD_BYTES)
+    return bool(threshold and mallopt(M_TOP_PAD, HEAP_PAD_BYTES))

@@ -21,6 +21,7 @@ where the light point coincides with the shading point).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,10 +30,9 @@ from .sampling import concentric_disk
 from .scene import AreaShape, Light, LightType
 from .vec import (
     components,
-    cross,
+    cross_components,
     dot,
     dot_components,
-    length,
     normalize,
     norms,
     orthonormal_basis,
@@ -153,8 +153,11 @@ def area_axes(light: Light) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     size_y = light.size_x_m if light.shape in (AreaShape.SQUARE, AreaShape.DISK) else light.size_y_m
     ax = m[:3, 0] * light.size_x_m
     ay = m[:3, 1] * size_y
-    normal = -normalize(m[:3, 2][None])[0]
-    area = float(np.linalg.norm(np.cross(ax, ay)))
+    z = m[:3, 2]
+    z_len = math.sqrt(z[0] * z[0] + z[1] * z[1] + z[2] * z[2])
+    normal = -z / z_len if z_len > 0.0 else np.array([0.0, 0.0, -1.0])
+    c = cross_components(ax, ay)
+    area = math.sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2])
     if light.shape in (AreaShape.DISK, AreaShape.ELLIPSE):
         area *= np.pi / 4.0
     return ax, ay, normal, area
@@ -201,20 +204,21 @@ def rectangle_irradiance(
     plane; NaN elsewhere (the caller then keeps the sampled estimate). Zero
     where ``p`` is behind the emitting side.
     """
+    p_c, n_c = components(p), components(n)
     corners = [
         centre + sx * 0.5 * ax + sy * 0.5 * ay for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))
     ]
-    rel = [c - p for c in corners]
+    rel = [corner[:, None] - p_c for corner in corners]  # (3, n) each
     above = np.ones(p.shape[0], bool)
     for r in rel:
-        above &= dot(r, n) > 0.0
+        above &= dot_components(r, n_c) > 0.0
     total = np.zeros(p.shape[0])
     for j in range(4):
         a, b = rel[j], rel[(j + 1) % 4]
-        c = cross(a, b)
-        c_len = length(c)
-        theta = np.arctan2(c_len, dot(a, b))
-        total += theta * dot(c, n) / np.where(c_len > 0.0, c_len, 1.0)
+        c = cross_components(a, b)
+        c_len = norms(c)
+        theta = np.arctan2(c_len, dot_components(a, b))
+        total += theta * dot_components(c, n_c) / np.where(c_len > 0.0, c_len, 1.0)
     front = dot(p - centre, normal) > 0.0
     value = 0.5 * np.abs(total)
     return np.where(above, np.where(front, value, 0.0), np.nan)

@@ -16,7 +16,7 @@ finite. The highlight is a surface coat, not scaled by ``alpha``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
@@ -26,11 +26,11 @@ from .scene import Light, Materials
 from .shadows import ShadowTester
 from .spawn import SHADOW_EPSILON, offset_origin
 from .stats import Stats
-from .vec import components, dot_components, length, normalize, rows, vectors
+from .vec import components, dot_components, length, normalize, norms, rows
 
 # Sample dimensions: 0-1 pixel filter; lights use pairs from here on.
 LIGHT_DIMENSION_BASE = 8
-SAMPLES_PER_RUN = 1 << 15  # light samples shaded together: (k, n) arrays of 256 KB
+SAMPLES_PER_RUN = 1 << 16  # light samples shaded together: (k, n) arrays of 512 KB
 # A shadow ray keeps its sampled direction while its origin offset stays below this fraction
 # of the distance by which it stops short of the light.
 MAX_ORIGIN_SHIFT = 0.1
@@ -54,10 +54,8 @@ class ShadingPoints:
 
     def part(self, run: slice) -> ShadingPoints:
         """The points ``run`` (views, no copies)."""
-        return ShadingPoints(
-            *(getattr(self, f.name)[run] for f in fields(self) if f.name != "depth"),
-            self.depth,
-        )
+        arrays = {f.name: getattr(self, f.name)[run] for f in fields(self) if f.name != "depth"}
+        return replace(self, **arrays)
 
 
 @dataclass(frozen=True)
@@ -131,18 +129,16 @@ def _shade_run(
     m = points.material
     kd = rows(terms.diffuse, m)
     spec_rows = np.flatnonzero(terms.has_highlight[m])
-    if spec_rows.size:
-        ks = rows(terms.specular, m[spec_rows])
-        e = terms.shininess[m[spec_rows]]
-        lobe_scale = terms.lobe_scale[m[spec_rows]]
+    ks = rows(terms.specular, m[spec_rows])
+    e = terms.shininess[m[spec_rows]]
+    lobe_scale = terms.lobe_scale[m[spec_rows]]
     # Only hits that reflect light directly sample lights and cast shadow rays.
     responds = terms.responds[m]
     out = rows(terms.constant, m)
     n_lights = len(lights)
     n = len(m)
     normal, view = components(points.ns), components(points.view)
-    if spec_rows.size:
-        n_dot_v = dot_components(normal, view)[spec_rows]
+    spec_normal, spec_view = normal[:, spec_rows], view[:, spec_rows]
     for index, light in enumerate(lights):
         k = sample_count(light, shadow_samples)
         dim = LIGHT_DIMENSION_BASE + 2 * (points.depth * n_lights + index)
@@ -160,31 +156,54 @@ def _shade_run(
             visible_irr = irr * _visibility(points, ls.direction, ls.distance, lit, shadows, stats)
         else:
             visible_irr = np.where(lit, irr, 0.0)
-        diffuse_e = visible_irr.sum(axis=0)
+        diffuse_e = _sum_samples(visible_irr)
         if ls.exact_polygon is not None:
             exact = np.isfinite(ls.exact_polygon)
-            total = irr.sum(axis=0)
+            total = _sum_samples(irr)
             ratio = diffuse_e / np.where(total > 0.0, total, 1.0)
             diffuse_e = np.where(exact, np.where(exact, ls.exact_polygon, 0.0) * ratio, diffuse_e)
         out += kd * (diffuse_e[:, None] * ls.color)
         if spec_rows.size:
-            direction = np.take(ls.direction, spec_rows, axis=2)
             n_dot_h = _half_vector_cosine(
-                n_dot_l[:, spec_rows], n_dot_v, dot_components(direction, view[:, spec_rows])
+                np.take(ls.direction, spec_rows, axis=2), spec_normal, spec_view
             )
             lobe = np.power(n_dot_h, e) * lobe_scale  # (k, n_spec)
-            highlight = (visible_irr[:, spec_rows] * lobe).sum(axis=0)[:, None] * ls.color
+            highlight = _sum_samples(visible_irr[:, spec_rows] * lobe)[:, None] * ls.color
             out[spec_rows] += ks * highlight
     return out
 
 
-def _half_vector_cosine(
-    n_dot_l: np.ndarray, n_dot_v: np.ndarray, l_dot_v: np.ndarray
-) -> np.ndarray:
-    """``N.H`` clamped to [0, 1] for ``H = unit(L + V)``, from dot products alone:
-    ``|L + V| = sqrt(2 + 2 L.V)`` for unit L and V. Zero where L = -V (no half vector)."""
+def _sum_samples(values: np.ndarray) -> np.ndarray:
+    """(k, n) -> (n,): each point's samples added one after another, so a point's sum has
+    the same bits however many points share the batch (numpy's ``sum`` switches to
+    pairwise summation when n is 1)."""
+    total = values[0].copy()
+    for row in values[1:]:
+        total += row
+    return total
+
+
+# Below this L.V the dot-product form of N.H loses digits (|L + V| -> 0 cancels).
+OPPOSED_L_DOT_V = -0.5
+
+
+def _half_vector_cosine(light: np.ndarray, normal: np.ndarray, view: np.ndarray) -> np.ndarray:
+    """``N.H`` clamped to [0, 1], (k, n), for ``H = unit(L + V)``; zero where L = -V.
+
+    ``light`` (3, k, n), ``normal`` and ``view`` (3, n) are unit, component-major. Mostly
+    from dot products, ``N.H = (N.L + N.V) / sqrt(2 + 2 L.V)``; where L and V are
+    nearly opposed (L.V < ``OPPOSED_L_DOT_V``) that cancels, so ``L + V`` is formed there.
+    """
+    l_dot_v = dot_components(light, view)
     sum_length = np.sqrt(np.maximum(2.0 + 2.0 * l_dot_v, 0.0))
-    cosine = (n_dot_l + n_dot_v) / np.where(sum_length > 0.0, sum_length, 1.0)
+    n_dot_sum = dot_components(light, normal) + dot_components(normal, view)
+    opposed = np.nonzero(l_dot_v < OPPOSED_L_DOT_V)
+    if opposed[0].size:
+        at = opposed[1]
+        half = light[:, opposed[0], at] + view[:, at]
+        sum_length[opposed] = norms(half)
+        n_dot_sum[opposed] = dot_components(half, normal[:, at])
+    cosine = n_dot_sum / np.where(sum_length > 0.0, sum_length, 1.0)
     return np.where(sum_length > 0.0, np.clip(cosine, 0.0, 1.0), 0.0)
 
 
@@ -208,7 +227,7 @@ def _visibility(
     # Offset origins depend on the ray only through the side it leaves: compute them per hit.
     ng, base, error = points.ng, points.shadow_base, points.p_error
     leaves_above = (dot_components(direction, components(ng)) >= 0.0).reshape(-1)[flat]
-    d = vectors(np.take(direction.reshape(3, -1), flat, axis=1))
+    d = np.ascontiguousarray(np.take(direction.reshape(3, -1), flat, axis=1).T)
     above = offset_origin(base, ng, ng, error)
     origin = rows(above, hit_index)
     shift = rows(length(above - points.p), hit_index)

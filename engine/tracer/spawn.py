@@ -28,8 +28,9 @@ SHADOW_EPSILON = 1e-4  # shadow rays end this fraction short of their target
 
 
 def vertex_extent(vertices: np.ndarray) -> np.ndarray:
-    """``max_i |v_i|`` per component (n, 3) of triangles ``vertices`` (n, 3, 3)."""
-    return np.abs(vertices).max(axis=1).astype(np.float64)
+    """``max_i |v_i|`` per component (n, 3) of triangles ``vertices`` (n, 3, 3), in their dtype
+    (float32 vertices give exact float32 extents)."""
+    return np.abs(vertices).max(axis=1)
 
 
 def triangle_point_error(extent: np.ndarray, p: np.ndarray) -> np.ndarray:

@@ -79,8 +79,9 @@ def _candidates(
 ) -> np.ndarray:
     """Rows of rays that may hit the sphere in t > 0 (a conservative cull, cheaper than the
     stable test): the line passes within the radius, and the ray starts inside (or on) the
-    sphere or travels toward its centre. ``f = o - c``, ``|f|^2 - (f.d)^2`` is the line's
-    squared distance from the centre for unit ``d``."""
+    sphere or travels toward its centre. ``f = o - c``; ``|f|^2 - (f.d)^2`` is the line's
+    squared distance from the centre only for unit ``directions`` (as every ray's is, to
+    ~1e-16; a length off by more than ~1e-10 could cull a hit)."""
     f = [origins[:, k] - center[k] for k in range(3)]
     b = f[0] * directions[:, 0] + f[1] * directions[:, 1] + f[2] * directions[:, 2]
     ff = f[0] * f[0] + f[1] * f[1] + f[2] * f[2]

@@ -42,14 +42,16 @@ def components(a: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(np.asarray(a).T)
 
 
-def vectors(a: np.ndarray) -> np.ndarray:
-    """Component-major vectors (3, n) as a contiguous (n, 3) array."""
-    return np.ascontiguousarray(np.asarray(a).T)
-
-
 def dot_components(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Dot product over the first axis of component-major arrays, e.g. (3, k, n) x (3, n)."""
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def cross_components(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product of component-major vectors (3, ...)."""
+    return np.stack(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
 
 
 def norms(a: np.ndarray) -> np.ndarray:
@@ -76,7 +78,7 @@ def normalize(a: np.ndarray, fallback: np.ndarray | None = None) -> np.ndarray:
 def apply_linear(m: np.ndarray, v: np.ndarray) -> np.ndarray:
     """``m @ v`` for every row of v, with m a 3x3 (or the 3x3 part of a 4x4)."""
     v = np.asarray(v)
-    out = np.empty(v.shape, np.result_type(v, m))
+    out = np.empty((*v.shape[:-1], 3), np.result_type(v, m))
     for c in range(3):
         out[..., c] = v[..., 0] * m[c, 0] + v[..., 1] * m[c, 1] + v[..., 2] * m[c, 2]
     return out

@@ -2,38 +2,80 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
 import scenes
 from scenes import render, settings
 
+from engine.tracer import shading
+from engine.tracer.renderer import Renderer
 from engine.tracer.settings import PixelFilter
+from engine.tracer.stats import Stats
 
 
-@pytest.fixture(scope="module")
-def reference():
-    """Anti-aliased (Blackman-Harris, 4 spp) render with soft lights, one thread, one big tile."""
-    st = settings(40, 30, samples=4, shadow_samples=4, pixel_filter=PixelFilter.BLACKMAN_HARRIS)
+def _settings(shadow_samples: int = 4):
+    """Anti-aliased (Blackman-Harris, 4 spp) 40x30 render settings with soft lights."""
+    return settings(
+        40, 30, samples=4, shadow_samples=shadow_samples, pixel_filter=PixelFilter.BLACKMAN_HARRIS
+    )
+
+
+@functools.cache
+def _reference(shadow_samples: int):
+    """The showcase scene on one thread in one big tile."""
+    st = _settings(shadow_samples)
     st.tile_size, st.threads = 64, 1
     img, r = render(scenes.showcase_scene(), st)
     assert r.plan.soft_shadow_lights == 3 and r.plan.reflection and r.plan.refraction
     return img
 
 
+@pytest.fixture(scope="module")
+def reference():
+    return _reference(4)
+
+
+@pytest.mark.parametrize("shadow_samples", [4, 16])
 @pytest.mark.parametrize("tile_size", [7, 16, 64])
 @pytest.mark.parametrize("threads", [1, 2])
-def test_image_is_bit_identical_across_tile_sizes_and_thread_counts(reference, tile_size, threads):
-    st = settings(40, 30, samples=4, shadow_samples=4, pixel_filter=PixelFilter.BLACKMAN_HARRIS)
+def test_image_is_bit_identical_across_tile_sizes_and_thread_counts(
+    shadow_samples, tile_size, threads
+):
+    st = _settings(shadow_samples)
     st.tile_size, st.threads = tile_size, threads
     img, _ = render(scenes.showcase_scene(), st)
+    reference = _reference(shadow_samples)
     assert np.array_equal(img.rgba, reference.rgba)
     assert np.array_equal(img.depth, reference.depth)
     assert np.array_equal(img.normal, reference.normal)
 
 
+def _sample_radiance(samples_per_run: int) -> np.ndarray:
+    """Float64 radiance of every camera sample of the showcase scene (before the film)."""
+    st = _settings(16)
+    st.threads = 1
+    renderer = Renderer(scenes.showcase_scene(), st)
+    px, py = np.meshgrid(np.arange(st.width), np.arange(st.height))
+    original = shading.SAMPLES_PER_RUN
+    shading.SAMPLES_PER_RUN = samples_per_run
+    try:
+        return renderer._trace_samples(px.ravel(), py.ravel(), 0, 4, 4, Stats()).radiance
+    finally:
+        shading.SAMPLES_PER_RUN = original
+
+
+@pytest.mark.parametrize("samples_per_run", [16, 64, 1000])
+def test_shading_in_shorter_runs_gives_the_same_float64_radiance(samples_per_run):
+    """Runs of 1 to 62 points of 16 shadow samples each, single points included: a point's
+    sums over its samples must not depend on how many points share its run."""
+    assert np.array_equal(_sample_radiance(samples_per_run), _sample_radiance(1 << 16))
+
+
 def test_render_border_pixels_equal_the_same_pixels_of_the_full_render(reference):
     region = (5, 3, 29, 22)  # x0, y0, x1, y1, end-exclusive; y counts from the bottom row
-    st = settings(40, 30, samples=4, shadow_samples=4, pixel_filter=PixelFilter.BLACKMAN_HARRIS)
+    st = _settings()
     st.tile_size, st.threads, st.region = 16, 2, region
     img, r = render(scenes.showcase_scene(), st)
     x0, y0, x1, y1 = region
@@ -44,7 +86,7 @@ def test_render_border_pixels_equal_the_same_pixels_of_the_full_render(reference
 
 
 def test_another_seed_changes_the_sample_pattern(reference):
-    st = settings(40, 30, samples=4, shadow_samples=4, pixel_filter=PixelFilter.BLACKMAN_HARRIS)
+    st = _settings()
     st.seed = 1
     img, _ = render(scenes.showcase_scene(), st)
     assert not np.array_equal(img.rgba, reference.rgba)

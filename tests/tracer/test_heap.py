@@ -1,7 +1,8 @@
-"""The heap pad: freed numpy temporaries are reused without new page faults (glibc)."""
+"""The heap settings: freed numpy temporaries are reused without new page faults (glibc)."""
 
 from __future__ import annotations
 
+import os
 import platform
 import resource
 import sys
@@ -12,44 +13,51 @@ import pytest
 
 from engine.tracer.heap import keep_freed_heap
 
-ON_GLIBC_LINUX = sys.platform.startswith("linux") and platform.libc_ver()[0] == "glibc"
+GLIBC_MALLOC = (
+    sys.platform.startswith("linux")
+    and platform.libc_ver()[0] == "glibc"
+    and "LD_PRELOAD" not in os.environ  # no interposed allocator
+)
 TEMPORARIES_MB = 12  # ten arrays of 1.2 MB, as one bounce of a tile allocates
 ROUNDS = 40
 PAGE_BYTES = resource.getpagesize()
-# Without the pad glibc trims and re-maps the heap on every round (measured: all pages fault
-# again); with it only the first round maps fresh pages.
+# Without the settings glibc maps the arrays afresh in every round (measured: ~all pages fault
+# again); with them only the first round maps new pages.
 MAX_FAULT_FRACTION = 0.2
 
+needs_glibc = pytest.mark.skipif(not GLIBC_MALLOC, reason="mallopt settings of glibc's malloc")
 
-def _faults_while_churning() -> int:
-    """Minor page faults of a worker thread that allocates and frees temporaries in rounds."""
+
+def _churn_faults() -> int:
+    """Minor page faults of the calling thread while it allocates and frees temporaries."""
+    before = resource.getrusage(resource.RUSAGE_THREAD).ru_minflt
+    for _ in range(ROUNDS):
+        batch = [np.empty((50_000, 3)) + 1.0 for _ in range(10)]
+        del batch
+    return resource.getrusage(resource.RUSAGE_THREAD).ru_minflt - before
+
+
+def _worker_faults() -> int:
     faults = []
-
-    def churn() -> None:
-        before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
-        for _ in range(ROUNDS):
-            batch = [np.empty((50_000, 3)) + 1.0 for _ in range(10)]
-            del batch
-        faults.append(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before)
-
-    worker = threading.Thread(target=churn)
+    worker = threading.Thread(target=lambda: faults.append(_churn_faults()))
     worker.start()
     worker.join()
     return faults[0]
 
 
-@pytest.mark.skipif(not ON_GLIBC_LINUX, reason="M_TOP_PAD is a glibc malloc setting")
-def test_glibc_accepts_the_heap_pad_once_per_process():
+@needs_glibc
+def test_glibc_accepts_the_heap_settings_once_per_process():
     assert keep_freed_heap() is True
     assert keep_freed_heap() is True
     assert keep_freed_heap.cache_info().misses == 1
 
 
-@pytest.mark.skipif(not ON_GLIBC_LINUX, reason="M_TOP_PAD is a glibc malloc setting")
-def test_freed_temporaries_are_reused_without_page_faults():
+@needs_glibc
+@pytest.mark.parametrize("where", ["worker thread", "main thread"])
+def test_freed_temporaries_are_reused_without_page_faults(where):
     keep_freed_heap()
     allocated_pages = ROUNDS * TEMPORARIES_MB * 2**20 / PAGE_BYTES
-    faults = _faults_while_churning()
+    faults = _worker_faults() if where == "worker thread" else _churn_faults()
     assert faults < MAX_FAULT_FRACTION * allocated_pages, (
-        f"{faults} page faults for {allocated_pages:.0f} pages allocated in {ROUNDS} rounds"
+        f"{faults} page faults in the {where} for {allocated_pages:.0f} pages in {ROUNDS} rounds"
     )

@@ -122,3 +122,38 @@ def test_small_spheres_far_away_are_still_hit(distance):
     assert 0 < SphereSet(centers, radii, np.arange(400)).direct.size < 400
     np.testing.assert_array_equal(hit, hit_ref)
     np.testing.assert_array_equal(t, t_ref)
+
+
+def _cull_rays(center: np.ndarray, radius: float, n: int, seed: int = 11):
+    """Rays that stress the cull: starting on the sphere (half heading in), inside it,
+    grazing it within 1e-9 of its radius, aimed at it from 1e7 radii away, and from 2 to 20
+    radii away in any direction (most of which miss)."""
+    rng = np.random.default_rng(seed)
+    unit = normalize(rng.normal(size=(n, 3)))
+    d = normalize(rng.normal(size=(n, 3)))
+    group = np.array_split(np.arange(n), 5)
+    on, inside, graze, far, around = group
+    origins = center + radius * unit  # on the sphere
+    origins[inside] = center + radius * rng.uniform(0, 0.999, (inside.size, 1)) * unit[inside]
+    side = normalize(np.cross(d[graze], unit[graze]))  # perpendicular to d
+    offset = radius * (1.0 + rng.uniform(-1e-9, 1e-9, (graze.size, 1)))
+    origins[graze] = center + offset * side - 50.0 * radius * d[graze]
+    origins[far] = center + 1e7 * radius * unit[far]
+    aim = center + radius * rng.uniform(-1.2, 1.2, (far.size, 3))
+    d[far] = normalize(aim - origins[far])
+    origins[around] = center + radius * rng.uniform(2.0, 20.0, (around.size, 1)) * unit[around]
+    own = np.zeros(n, bool)
+    own[on] = True
+    return origins, d, own
+
+
+@pytest.mark.parametrize("radius", [1e-6, 1.0, 1e4])
+def test_the_cull_keeps_every_ray_the_stable_test_hits(radius):
+    center = np.array([0.3, -2.0, 1.7]) * radius * 10.0
+    origins, directions, own = _cull_rays(center, radius, 40_000)
+    t_all = spheres_module._pair_hit(origins, directions, center, radius, own)
+    kept = np.zeros(len(origins), bool)
+    kept[spheres_module._candidates(origins, directions, center, radius)] = True
+    assert np.isfinite(t_all).sum() > len(origins) // 4  # the stress rays do hit
+    assert np.isinf(t_all[~kept]).all(), f"{np.isfinite(t_all[~kept]).sum()} hits culled"
+    assert (~kept).sum() > len(origins) // 8  # and the cull does drop rays
