@@ -64,10 +64,11 @@ def offset_origin(
     side = np.where((dot(direction, normal) < 0.0)[:, None], -normal, normal)
     po = (p + d[:, None] * side).astype(np.float32)
     # The last float32 step follows the normal even where the bound is 0 (a triangle in a
-    # coordinate plane through the camera), so the origin always leaves the surface.
-    po = np.where(side > 0.0, np.nextafter(po, np.float32(np.inf)), po)
-    po = np.where(side < 0.0, np.nextafter(po, np.float32(-np.inf)), po)
-    return po.astype(np.float64)
+    # coordinate plane through the camera), so the origin always leaves the surface; a zero
+    # component of the normal (either sign) leaves its coordinate as it is.
+    inf = np.float32(np.inf)
+    toward = np.where(side > 0.0, inf, np.where(side < 0.0, -inf, po))
+    return np.nextafter(po, toward).astype(np.float64)
 
 
 def terminator_lift(
