@@ -224,11 +224,12 @@ class Integrator:
             sphere[sel] = hit
             t[sel] = np.where(closer, ts, t[sel])
             prim[sel] = np.where(closer, NO_HIT, prim[sel])
-        # Rays inside a closed mesh cannot miss its triangles, and a camera ray's miss may be a
-        # crack at a vertex, also in front of a sphere: cast those again up to what they hit.
+        # Rays inside a closed mesh cannot miss its triangles, and a pixel-centre camera ray's
+        # miss may be a crack at a vertex, also in front of a sphere: cast those again up to
+        # what they hit.
         missed = prim == NO_HIT
         must_hit = missed & rays.must_hit
-        seal = missed & (rays.kinds == KIND_CAMERA)
+        seal = missed & (rays.kinds == KIND_CAMERA) & self.plan.seal_camera_misses
         for kinds in groups.values():
             sel = np.flatnonzero(_kind_mask(rays.kinds, kinds) & (must_hit | seal))
             if sel.size == 0:

@@ -12,6 +12,9 @@ from .scene import FresnelMode, Materials
 from .settings import RenderSettings
 
 ADAPTIVE_FIRST_SAMPLES = 4  # samples every pixel takes before adaptive anti-aliasing decides
+# Camera samples spread over at least this many pixels (the filter's width) land at
+# continuous positions, so none lines up exactly with a mesh vertex.
+MIN_JITTER_PX = 1e-3
 
 
 @dataclass
@@ -22,6 +25,9 @@ class Plan:
     transparent_shadows: bool  # shadow rays pass through transmissive casters
     soft_shadow_lights: int  # lights that take several shadow samples
     antialiasing: bool
+    # camera-ray misses inside the scene's box are re-cast (Accelerator.retry_misses), for
+    # pixel-centre rays that can pass exactly through a vertex
+    seal_camera_misses: bool = True
     reasons: list[str] = field(default_factory=list)
 
     def summary(self) -> str:
@@ -69,7 +75,22 @@ def make_plan(geometry: SceneGeometry, materials: Materials, settings: RenderSet
         else "soft shadows: off, no light has a size",
         _antialiasing(settings),
     ]
-    return Plan(reflection, refraction, shadows, transparent, soft, settings.samples > 1, reasons)
+    jittered = settings.samples > 1 and settings.filter_width_px >= MIN_JITTER_PX
+    reasons.append(
+        "camera crack checks: off, jittered samples cannot line up with a vertex"
+        if jittered
+        else "camera crack checks: on, pixel-centre rays can pass exactly through a vertex"
+    )
+    return Plan(
+        reflection,
+        refraction,
+        shadows,
+        transparent,
+        soft,
+        settings.samples > 1,
+        seal_camera_misses=not jittered,
+        reasons=reasons,
+    )
 
 
 def _antialiasing(settings: RenderSettings) -> str:

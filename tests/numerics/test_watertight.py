@@ -13,7 +13,9 @@ its far float32 coordinates. Rays start inside and are aimed exactly at shared e
   midpoint of a 64 x 64-cell grid plane (axis-aligned and rotated by 0.7 rad about
   (1, 2, 3)) shows no background pixel (the renderer seals camera rays: a miss with
   surface on both sides is re-cast); rays aimed exactly at the rotated grid's float32
-  vertices and edge midpoints all hit.
+  vertices and edge midpoints all hit. Jittered samples (16 per pixel) need no such
+  re-casts: they land at continuous positions, and the same grid shows no background
+  sample without them.
 """
 
 from __future__ import annotations
@@ -172,6 +174,22 @@ def test_orthographic_pixels_through_every_grid_vertex_and_edge_midpoint_show_no
     assert np.count_nonzero(background) == 0, f"{np.count_nonzero(background)} background pixels"
     assert (image.rgba[..., 3] == 1.0).all()
     np.testing.assert_allclose(image.depth, 2.0, rtol=1e-6)  # every pixel saw the grid
+
+
+def test_jittered_samples_show_no_background_on_the_grid_without_crack_checks():
+    """16 Blackman-Harris samples per pixel, no re-cast camera rays: every sample of the
+    interior pixels (the filter reaches 1.5 px past a pixel) lands on the grid."""
+    scene, settings, _ = grid_scene(rotated=True)
+    settings.samples = 16
+    image, renderer = render_checked(scene, settings)
+    assert not renderer.plan.seal_camera_misses
+    assert renderer.stats.retried == 0
+    interior = image.rgba[2:-2, 2:-2, :3]
+    background = ~(interior == np.float32(GRID_EMISSION)).all(axis=-1)
+    samples = interior.shape[0] * interior.shape[1] * settings.samples
+    assert np.count_nonzero(background) == 0, (
+        f"{np.count_nonzero(background)} pixels of {samples} samples saw background"
+    )
 
 
 @pytest.mark.parametrize("target", ["edge_midpoint", "vertex"])
