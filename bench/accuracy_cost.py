@@ -3,13 +3,14 @@
 For each scene one knob at a time is swept from the engine's defaults (anti-aliasing
 samples, shadow samples, maximum depth, minimum contribution, and the adaptive
 threshold at 16 samples; adaptive anti-aliasing is off for the other sweeps). Every
-render is timed (wall clock, all cores, building the scene's BVH included) and compared
+render is timed (wall clock, one worker thread per core unless ``--threads`` says
+otherwise, building the scene's BVH included) and compared
 with a high-quality reference of the same scene by the RMSE of linear RGB clipped to
 [0, 1], i.e. what a display shows: a sub-pixel highlight far above 1 would otherwise
 dominate. Prints a table per scene and writes an SVG plot of error against time per
 knob to ``bench/out/accuracy_cost_<scene>.svg``.
 
-Run: ./whitted bench accuracy_cost [--percentage P] [--scenes NAME ...]
+Run: ./whitted bench accuracy_cost [--percentage P] [--threads N] [--scenes NAME ...]
 """
 
 from __future__ import annotations
@@ -136,17 +137,20 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--percentage", type=int, default=50, help="resolution percentage")
     parser.add_argument("--scenes", nargs="*", default=["whitted_1980", "cornell_box"])
+    parser.add_argument("--threads", type=int, default=0, help="worker threads (0: one per core)")
     args = parser.parse_args()
     addon = load_addon()
     renderer_mod = importlib.import_module(addon.__name__ + ".engine.tracer.renderer")
     OUT.mkdir(parents=True, exist_ok=True)
     for name in args.scenes:
         scene, base = tracer_scene(addon, ROOT / "sample_blends" / f"{name}.blend", args.percentage)
+        base = dataclasses.replace(base, threads=args.threads)
         rows = sweep(renderer_mod, scene, base)
         print(
             f"\n{name} {base.width}x{base.height}; defaults: samples {base.samples}, shadow "
             f"samples {base.shadow_samples}, max depth {base.max_depth}, min contribution "
-            f"{base.min_contribution:g}; reference: {REFERENCE}"
+            f"{base.min_contribution:g}; threads {base.threads or 'one per core'}; reference: "
+            f"{REFERENCE}"
         )
         print(f"{'knob':<18} {'value':>8} {'seconds':>8} {'rays':>10} {'RMSE':>10}")
         for r in rows:
