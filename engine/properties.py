@@ -102,13 +102,9 @@ class WhittedSceneSettings(bpy.types.PropertyGroup):
     )
     tile_size: IntProperty(
         name="Tile Size",
-        description=(
-            "Edge of the square tiles, in pixels; 0 sizes them from the samples (about 65 536 "
-            "samples a tile: 128 px at 4 samples, 64 px at 16). Larger tiles render faster on "
-            "several threads and take more memory per thread"
-        ),
-        default=0,
-        min=0,
+        description="Edge of the square tiles, in pixels",
+        default=64,
+        min=8,
         max=4096,
         subtype="PIXEL",
     )

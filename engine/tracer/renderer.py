@@ -104,10 +104,9 @@ class Renderer:
         return self.geometry.report
 
     def tiles(self) -> list[tuple[int, int, int, int]]:
-        """Square tiles of ``settings.tile_edge()`` pixels covering the render region, bottom
-        row first."""
+        """Square tiles of ``tile_size`` pixels covering the render region, bottom row first."""
         x0, y0, x1, y1 = self.settings.pixel_region()
-        size = self.settings.tile_edge()
+        size = max(1, int(self.settings.tile_size))
         return [
             (x, y, min(x + size, x1), min(y + size, y1))
             for y in range(y0, y1, size)
@@ -123,7 +122,7 @@ class Renderer:
         colour or coverage) or when its mean differs that much from a neighbour's
         (an edge its own first samples missed). The ring is traced by both tiles
         it borders, so the decision does not depend on the tiling; it costs about
-        4 / tile edge more first samples (6 % at 64 px), counted as camera rays.
+        4 / tile_size more first samples (6 % at 64 px), counted as camera rays.
         """
         x0, y0, x1, y1 = tile
         s = self.settings

@@ -3,14 +3,7 @@
 from __future__ import annotations
 
 import enum
-import math
 from dataclasses import dataclass
-
-# With tile_size 0 a tile holds about this many camera samples (128 px at 4 samples): numpy
-# then works on batches large enough that worker threads rarely wait for each other's GIL
-# hand-offs, while memory per worker stays the same whatever the sample count.
-SAMPLES_PER_TILE = 1 << 16
-AUTO_TILE_RANGE_PX = (16, 128)
 
 
 class PixelFilter(enum.IntEnum):
@@ -41,18 +34,9 @@ class RenderSettings:
     pixel_filter: PixelFilter = PixelFilter.BLACKMAN_HARRIS
     filter_width_px: float = 1.5
     threads: int = 0  # 0 = one worker per core
-    tile_size: int = 0  # tile edge in pixels; 0 picks it from the samples (tile_edge)
+    tile_size: int = 64
     seed: int = 0
     region: tuple[int, int, int, int] | None = None
-
-    def tile_edge(self) -> int:
-        """Tile edge in pixels: ``tile_size``, or for 0 the edge whose square holds about
-        ``SAMPLES_PER_TILE`` samples, within ``AUTO_TILE_RANGE_PX`` (64 px at 16 samples)."""
-        if self.tile_size > 0:
-            return int(self.tile_size)
-        low, high = AUTO_TILE_RANGE_PX
-        edge = math.isqrt(SAMPLES_PER_TILE // max(1, int(self.samples)))
-        return min(high, max(low, edge))
 
     def pixel_region(self) -> tuple[int, int, int, int]:
         if self.region is None:
