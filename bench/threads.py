@@ -5,7 +5,7 @@ worker thread and on ``os.cpu_count()`` of them, the best of ``--repeat``
 runs each; the speed-up is what the extra cores buy (numpy and Embree release
 the GIL in their loops, the Python between them does not).
 
-Run: ./whitted bench threads [--percentage P] [--repeat N] [--scenes NAME ...]
+Run: ./whitted bench threads [--percentage P] [--repeat N] [--tile-size T] [--scenes NAME ...]
 """
 
 from __future__ import annotations
@@ -36,6 +36,7 @@ def main() -> None:
     parser.add_argument("--percentage", type=int, default=100, help="resolution percentage")
     parser.add_argument("--repeat", type=int, default=3, help="runs per case, the best counts")
     parser.add_argument("--scenes", nargs="*", help="scene names (default: all bundled)")
+    parser.add_argument("--tile-size", type=int, help="tile edge in pixels (default: the scene's)")
     args = parser.parse_args()
     addon = load_addon()
     cores = os.cpu_count() or 1
@@ -47,6 +48,8 @@ def main() -> None:
     )
     for blend in blends:
         scene, settings = tracer_scene(addon, blend, args.percentage)
+        if args.tile_size:
+            settings.tile_size = args.tile_size
         one = best_seconds(addon, scene, settings, 1, args.repeat)
         many = best_seconds(addon, scene, settings, cores, args.repeat)
         size = f"{settings.width}x{settings.height}"

@@ -5,7 +5,7 @@ call is recorded; the same rays are then cast again through raw embreex in
 the same process, each timed as the best of ``--repeat`` runs. The ratio
 ``tracer / embree`` is what shading, sampling and bookkeeping cost on top of
 the ray casts (target: at most 2). Peak memory (tracemalloc, numpy buffers
-included) is measured for four image sizes at two tile sizes: it should follow
+included) is measured for four image sizes at three tile sizes: it should follow
 the tile size, not the image size.
 
 Run: ./whitted bench tracer_vs_embree [--percentage P] [--repeat N] [--scenes NAME ...]
@@ -130,7 +130,7 @@ def main() -> None:
     print(f"median ratio tracer/embree: {float(np.median(ratios)):.1f} (target <= 2)")
     print("\npeak traced memory (MB) by tile size and image size, whitted_1980:")
     blend = ROOT / "sample_blends" / "whitted_1980.blend"
-    for tile in (32, 64):
+    for tile in (32, 64, 128):
         peaks = []
         for percentage in (50, 100, 200, 400):
             scene, settings = tracer_scene(addon, blend, percentage)
