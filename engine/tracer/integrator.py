@@ -23,7 +23,7 @@ from .optics import fresnel_by_mode, reflect, refract, refraction_cosine
 from .plan import Plan
 from .scene import FresnelMode, Materials, World
 from .settings import RenderSettings
-from .shading import MaterialTerms, ShadingPoints, shade
+from .shading import Lighting, MaterialTerms, ShadingPoints, shade
 from .shadows import ShadowTester
 from .spawn import offset_origin
 from .stats import Stats
@@ -152,11 +152,17 @@ class Integrator:
         self.plan = plan
         self.forward = camera_forward
         self.background = np.asarray(world.background, np.float64)
-        self.terms = MaterialTerms.of(materials, np.asarray(world.ambient, np.float64))
         transparent = plan.transparent_shadows
         self.abort = abort  # set when the render is cancelled
-        self.shadows = (
+        shadows = (
             ShadowTester(geometry, accel, materials, transparent, abort) if plan.shadows else None
+        )
+        self.lighting = Lighting(
+            MaterialTerms.of(materials, np.asarray(world.ambient, np.float64)),
+            geometry.lights,
+            shadows,
+            settings.shadow_samples,
+            settings.seed,
         )
 
     def run(
@@ -309,15 +315,7 @@ class Integrator:
             depth,
         )
         with stats.timed("shade"):
-            local = shade(
-                points,
-                self.terms,
-                self.geo.lights,
-                self.shadows,
-                self.settings.shadow_samples,
-                self.settings.seed,
-                stats,
-            )
+            local = shade(points, self.lighting, stats)
         _scatter_add(buf.radiance, r.sample, r.weight * local)
 
         if depth >= self.settings.max_depth or not (self.plan.reflection or self.plan.refraction):

@@ -88,44 +88,40 @@ class MaterialTerms:
         )
 
 
-def shade(
-    points: ShadingPoints,
-    terms: MaterialTerms,
-    lights: list[Light],
-    shadows: ShadowTester | None,
-    shadow_samples: int,
-    seed: int,
-    stats: Stats,
-) -> np.ndarray:
+@dataclass(frozen=True)
+class Lighting:
+    """Everything shading needs besides the points, fixed for a render."""
+
+    terms: MaterialTerms
+    lights: list[Light]  # camera-relative, only those that emit
+    shadows: ShadowTester | None  # None: nothing can cast a shadow, so no shadow rays
+    shadow_samples: int  # per soft light and hit
+    seed: int
+
+
+def shade(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.ndarray:
     """Outgoing radiance (n, 3) toward the viewer from local illumination.
 
-    ``shadows`` answers shadow queries (``None``: nothing can cast a shadow, so
-    no shadow rays); ``stats`` counts the shadow rays cast. Points are shaded in
-    runs of at most ``SAMPLES_PER_RUN`` light samples, so the per-sample arrays
-    stay small enough for the CPU cache (every point is shaded on its own, so
-    the result does not depend on the runs).
+    ``stats`` counts the shadow rays cast. Points are shaded in runs of at most
+    ``SAMPLES_PER_RUN`` light samples, so the per-sample arrays stay small enough
+    for the CPU cache (every point is shaded on its own, so the result does not
+    depend on the runs).
     """
     n = len(points.material)
-    most = max((sample_count(light, shadow_samples) for light in lights), default=1)
-    step = max(1, SAMPLES_PER_RUN // most)
+    counts = (sample_count(light, lighting.shadow_samples) for light in lighting.lights)
+    step = max(1, SAMPLES_PER_RUN // max(counts, default=1))
     if n <= step:
-        return _shade_run(points, terms, lights, shadows, shadow_samples, seed, stats)
+        return _shade_run(points, lighting, stats)
     out = np.empty((n, 3))
     for start in range(0, n, step):
         run = slice(start, start + step)
-        out[run] = _shade_run(points.part(run), terms, lights, shadows, shadow_samples, seed, stats)
+        out[run] = _shade_run(points.part(run), lighting, stats)
     return out
 
 
-def _shade_run(
-    points: ShadingPoints,
-    terms: MaterialTerms,
-    lights: list[Light],
-    shadows: ShadowTester | None,
-    shadow_samples: int,
-    seed: int,
-    stats: Stats,
-) -> np.ndarray:
+def _shade_run(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.ndarray:
+    terms, lights, shadows = lighting.terms, lighting.lights, lighting.shadows
+    shadow_samples, seed = lighting.shadow_samples, lighting.seed
     m = points.material
     kd = rows(terms.diffuse, m)
     spec_rows = np.flatnonzero(terms.has_highlight[m])
