@@ -13,9 +13,14 @@ stays at the top of each heap.
 
 The settings are process-wide and stay for the life of the process (glibc
 then stops adapting its mmap threshold, which it would otherwise raise up to
-the same 32 MB by itself). The cost is up to ``HEAP_PAD_BYTES`` of freed
-memory kept resident per malloc arena. Where malloc is not glibc's (macOS,
-Windows, musl, an interposed jemalloc or tcmalloc) nothing changes.
+the same 32 MB by itself). The cost is memory: a render thread's heap keeps
+its peak size after the render (measured: a thread that held 48 MB of arrays
+keeps 46 MB resident, against 0.1 MB without the settings), to be reused by
+the next render's threads, so a process holds about its peak per worker
+thread until it ends. Handing it back after every render (``malloc_trim``)
+made small renders 15-30 % slower, as they then map it again. Where malloc is
+not glibc's (macOS, Windows, musl, an interposed jemalloc or tcmalloc)
+nothing changes.
 """
 
 from __future__ import annotations
@@ -30,15 +35,24 @@ MMAP_THRESHOLD_BYTES = 32 << 20  # glibc's own upper limit for its adaptive thre
 
 
 @functools.cache
+def _glibc() -> ctypes.CDLL | None:
+    """The C library when it is glibc's (it has ``mallopt``), else None."""
+    if not sys.platform.startswith("linux"):
+        return None
+    try:
+        libc = ctypes.CDLL(None)
+        libc.mallopt.argtypes = (ctypes.c_int, ctypes.c_int)
+    except (OSError, AttributeError):
+        return None
+    libc.mallopt.restype = ctypes.c_int
+    return libc
+
+
+@functools.cache
 def keep_freed_heap() -> bool:
     """Apply both settings once per process; True if glibc accepted them."""
-    if not sys.platform.startswith("linux"):
+    libc = _glibc()
+    if libc is None:
         return False
-    try:
-        mallopt = ctypes.CDLL(None).mallopt
-    except (OSError, AttributeError):
-        return False
-    mallopt.argtypes = (ctypes.c_int, ctypes.c_int)
-    mallopt.restype = ctypes.c_int
-    threshold = mallopt(M_MMAP_THRESHOLD, MMAP_THRESHOLD_BYTES)
-    return bool(threshold and mallopt(M_TOP_PAD, HEAP_PAD_BYTES))
+    threshold = libc.mallopt(M_MMAP_THRESHOLD, MMAP_THRESHOLD_BYTES)
+    return bool(threshold and libc.mallopt(M_TOP_PAD, HEAP_PAD_BYTES))

@@ -230,9 +230,9 @@ class Integrator:
             sphere[sel] = hit
             t[sel] = np.where(closer, ts, t[sel])
             prim[sel] = np.where(closer, NO_HIT, prim[sel])
-        # Rays inside a closed mesh cannot miss its triangles, and a pixel-centre camera ray's
-        # miss may be a crack at a vertex, also in front of a sphere: cast those again up to
-        # what they hit.
+        # Rays inside a closed mesh cannot miss its triangles, and the miss of a camera ray
+        # through (or near) a pixel centre may be a crack at a vertex, also in front of a
+        # sphere: cast those again up to what they hit.
         missed = prim == NO_HIT
         must_hit = missed & rays.must_hit
         seal = missed & (rays.kinds == KIND_CAMERA) & self.plan.seal_camera_misses

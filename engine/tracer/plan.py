@@ -12,9 +12,11 @@ from .scene import FresnelMode, Materials
 from .settings import RenderSettings
 
 ADAPTIVE_FIRST_SAMPLES = 4  # samples every pixel takes before adaptive anti-aliasing decides
-# Camera samples spread over at least this many pixels (the filter's width) land at
-# continuous positions, so none lines up exactly with a mesh vertex.
-MIN_JITTER_PX = 1e-3
+# Camera samples spread by a filter at least this wide (pixels) almost never line up with a
+# mesh vertex. Narrower filters put many samples on the same few float32 rays (an
+# orthographic view of a vertex grid leaked through vertices at 0.01 px), so their camera
+# misses are checked as pixel-centre rays are.
+MIN_JITTER_PX = 0.5
 
 
 @dataclass
@@ -26,7 +28,7 @@ class Plan:
     soft_shadow_lights: int  # lights that take several shadow samples
     antialiasing: bool
     # camera-ray misses inside the scene's box are re-cast (Accelerator.retry_misses), for
-    # pixel-centre rays that can pass exactly through a vertex
+    # rays through or near pixel centres, which can pass exactly through a vertex
     seal_camera_misses: bool = True
     reasons: list[str] = field(default_factory=list)
 
@@ -75,11 +77,13 @@ def make_plan(geometry: SceneGeometry, materials: Materials, settings: RenderSet
         else "soft shadows: off, no light has a size",
         _antialiasing(settings),
     ]
-    jittered = settings.samples > 1 and settings.filter_width_px >= MIN_JITTER_PX
+    spp = max(1, int(settings.samples))  # what the renderer traces
+    jittered = spp > 1 and settings.filter_width_px >= MIN_JITTER_PX
     reasons.append(
-        "camera crack checks: off, jittered samples cannot line up with a vertex"
+        "camera crack checks: off, jittered samples almost never line up with a vertex"
         if jittered
-        else "camera crack checks: on, pixel-centre rays can pass exactly through a vertex"
+        else "camera crack checks: on, rays through (or near) pixel centres can pass exactly "
+        "through a vertex"
     )
     return Plan(
         reflection,

@@ -185,8 +185,8 @@ class Renderer:
     ) -> SampleBuffers:
         """Samples ``begin..end-1`` of pixels (px, py), consecutive per pixel.
 
-        ``spp`` is the pixel's full sample count: one sample goes through the pixel
-        centre, several are spread by the pixel filter.
+        ``spp`` is the pixel's full sample count: with one sample per pixel it goes
+        through the pixel centre; several are spread by the pixel filter.
         """
         s = self.settings
         n = end - begin

@@ -11,11 +11,11 @@ its far float32 coordinates. Rays start inside and are aimed exactly at shared e
   (raw robust Embree misses 0.01-0.5 %: numerics notes section 3);
 - an orthographic camera whose pixel centres lie on every interior vertex and edge
   midpoint of a 64 x 64-cell grid plane (axis-aligned and rotated by 0.7 rad about
-  (1, 2, 3)) shows no background pixel (the renderer seals camera rays: a miss with
+  (1, 2, 3)) shows no background pixel (the renderer seals pixel-centre camera rays: a miss with
   surface on both sides is re-cast); rays aimed exactly at the rotated grid's float32
-  vertices and edge midpoints all hit. Jittered samples (16 per pixel) need no such
-  re-casts: they land at continuous positions, and the same grid shows no background
-  sample without them.
+  vertices and edge midpoints all hit. Jittered samples (16 per pixel, filter at least
+  0.5 px wide) need no such re-casts: the same grid shows no background sample without
+  them, also from 50 above; narrower filters keep the re-casts.
 """
 
 from __future__ import annotations
@@ -29,9 +29,10 @@ from numerics_support import assert_finite, render_checked
 from engine.tracer.accel import NO_HIT, Hits
 from engine.tracer.camera import camera_rays
 from engine.tracer.integrator import KIND_REFRACTION
+from engine.tracer.plan import MIN_JITTER_PX
 from engine.tracer.renderer import Renderer
 from engine.tracer.scene import Mesh, Scene
-from engine.tracer.settings import RenderSettings
+from engine.tracer.settings import PixelFilter, RenderSettings
 from engine.tracer.stats import Stats
 
 EMBREE_VERIFY_POSITION = (148376.0, 1234.0, -223423.0)
@@ -145,15 +146,15 @@ def test_raw_robust_embree_lets_vertex_aimed_rays_through_so_the_retry_is_needed
     assert misses > VERTEX_MISS_RATE * RAYS, f"only {misses}/{RAYS} raw misses"
 
 
-def grid_scene(rotated: bool) -> tuple[Scene, RenderSettings, np.ndarray]:
-    """Emissive 64 x 64-cell grid over [-1, 1]^2 and an orthographic camera 2 above it.
+def grid_scene(rotated: bool, height: float = 2.0) -> tuple[Scene, RenderSettings, np.ndarray]:
+    """Emissive 64 x 64-cell grid over [-1, 1]^2 and an orthographic camera ``height`` above it.
 
     127 x 127 pixels of 1/64: pixel centres fall on every interior vertex, interior edge
     midpoint and quad centre (the midpoint of its diagonal) of the grid.
     """
     frame = scenes.rotation(*GRID_ROTATION) if rotated else np.eye(4)
     grid = scenes.moved(scenes.grid_plane(-1, -1, 1, 1, cells=GRID_CELLS), frame)
-    camera = scenes.ortho_camera(frame @ scenes.translation((0.0, 0.0, 2.0)), 127 / GRID_CELLS)
+    camera = scenes.ortho_camera(frame @ scenes.translation((0.0, 0.0, height)), 127 / GRID_CELLS)
     mats = scenes.materials(scenes.emissive(GRID_EMISSION))
     return scenes.scene(camera, mats, [grid]), scenes.settings(127, 127), frame
 
@@ -176,25 +177,50 @@ def test_orthographic_pixels_through_every_grid_vertex_and_edge_midpoint_show_no
     np.testing.assert_allclose(image.depth, 2.0, rtol=1e-6)  # every pixel saw the grid
 
 
-def test_jittered_samples_show_no_background_on_the_grid_without_crack_checks():
-    """16 Blackman-Harris samples per pixel, no re-cast camera rays: every sample of the
-    interior pixels (the filter reaches 1.5 px past a pixel) lands on the grid."""
-    scene, settings, _ = grid_scene(rotated=True)
-    settings.samples = 16
+def _background_samples_inside(image, settings) -> tuple[int, int]:
+    """Pixels of the interior (2 px in, where every sample of a 1.5 px filter lands on the
+    grid) that saw background, and the interior's sample count."""
+    interior = image.rgba[2:-2, 2:-2, :3]
+    background = ~(interior == np.float32(GRID_EMISSION)).all(axis=-1)
+    return int(np.count_nonzero(background)), interior.shape[0] * interior.shape[
+        1
+    ] * settings.samples
+
+
+@pytest.mark.parametrize("height", [2.0, 50.0])
+@pytest.mark.parametrize("width", [0.5, 1.5])
+def test_jittered_samples_show_no_background_on_the_grid_without_crack_checks(width, height):
+    """16 Blackman-Harris samples per pixel spread at least MIN_JITTER_PX: no camera ray is
+    re-cast and no sample of the vertex-aligned grid leaks, also from 50 above (coarser
+    float32 origins)."""
+    scene, settings, _ = grid_scene(rotated=True, height=height)
+    settings.samples, settings.filter_width_px = 16, width
+    settings.pixel_filter = PixelFilter.BLACKMAN_HARRIS
+    assert width >= MIN_JITTER_PX
     image, renderer = render_checked(scene, settings)
     assert not renderer.plan.seal_camera_misses
     assert renderer.stats.retried == 0
-    interior = image.rgba[2:-2, 2:-2, :3]
-    background = ~(interior == np.float32(GRID_EMISSION)).all(axis=-1)
-    samples = interior.shape[0] * interior.shape[1] * settings.samples
-    assert np.count_nonzero(background) == 0, (
-        f"{np.count_nonzero(background)} pixels of {samples} samples saw background"
-    )
+    leaked, samples = _background_samples_inside(image, settings)
+    assert leaked == 0, f"{leaked} pixels of {samples} samples saw background"
+
+
+@pytest.mark.parametrize("width", [0.01, 1e-5])
+def test_narrow_filters_keep_the_crack_checks_and_show_no_background(width):
+    """Below MIN_JITTER_PX many samples share a few float32 rays: without the checks this grid
+    50 above the camera leaks through vertices (measured: 40 samples at 1e-3 px), with them
+    it does not."""
+    scene, settings, _ = grid_scene(rotated=True, height=50.0)
+    settings.samples, settings.filter_width_px = 16, width
+    settings.pixel_filter = PixelFilter.BLACKMAN_HARRIS
+    image, renderer = render_checked(scene, settings)
+    assert renderer.plan.seal_camera_misses
+    leaked, samples = _background_samples_inside(image, settings)
+    assert leaked == 0, f"{leaked} pixels of {samples} samples saw background"
 
 
 @pytest.mark.parametrize("target", ["edge_midpoint", "vertex"])
 def test_orthographic_rays_aimed_exactly_at_rotated_grid_points_all_hit(target):
-    """Edge midpoints: cast once. Vertices: sealed as the renderer seals camera rays (robust
+    """Edge midpoints: cast once. Vertices: sealed as the renderer seals pixel-centre camera rays (robust
     Embree alone misses a few)."""
     scene, settings, frame = grid_scene(rotated=True)
     renderer = Renderer(scene, settings)
