@@ -77,8 +77,7 @@ def make_plan(geometry: SceneGeometry, materials: Materials, settings: RenderSet
         else "soft shadows: off, no light has a size",
         _antialiasing(settings),
     ]
-    spp = max(1, int(settings.samples))  # what the renderer traces
-    jittered = spp > 1 and settings.filter_width_px >= MIN_JITTER_PX
+    jittered = settings.pixel_samples > 1 and settings.filter_width_px >= MIN_JITTER_PX
     reasons.append(
         "camera crack checks: off, jittered samples almost never line up with a vertex"
         if jittered
@@ -91,18 +90,18 @@ def make_plan(geometry: SceneGeometry, materials: Materials, settings: RenderSet
         shadows,
         transparent,
         soft,
-        settings.samples > 1,
+        settings.pixel_samples > 1,
         seal_camera_misses=not jittered,
         reasons=reasons,
     )
 
 
 def _antialiasing(settings: RenderSettings) -> str:
-    if settings.samples <= 1:
+    if settings.pixel_samples <= 1:
         return "anti-aliasing: off, one ray through each pixel centre"
-    if settings.adaptive_threshold > 0.0 and settings.samples > ADAPTIVE_FIRST_SAMPLES:
+    if settings.adaptive_threshold > 0.0 and settings.pixel_samples > ADAPTIVE_FIRST_SAMPLES:
         return (
             f"anti-aliasing: {ADAPTIVE_FIRST_SAMPLES} samples per pixel, up to "
-            f"{settings.samples} where pixels differ by more than {settings.adaptive_threshold:g}"
+            f"{settings.pixel_samples} where pixels differ by more than {settings.adaptive_threshold:g}"
         )
-    return f"anti-aliasing: {settings.samples} samples per pixel"
+    return f"anti-aliasing: {settings.pixel_samples} samples per pixel"

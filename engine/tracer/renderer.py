@@ -126,7 +126,7 @@ class Renderer:
         """
         x0, y0, x1, y1 = tile
         s = self.settings
-        spp = max(1, int(s.samples))
+        spp = s.pixel_samples
         w, h = x1 - x0, y1 - y0
         start = time.perf_counter()
         tile_stats = Stats()

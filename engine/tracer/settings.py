@@ -38,6 +38,11 @@ class RenderSettings:
     seed: int = 0
     region: tuple[int, int, int, int] | None = None
 
+    @property
+    def pixel_samples(self) -> int:
+        """Camera samples the renderer traces per pixel (at most, when adaptive): >= 1."""
+        return max(1, int(self.samples))
+
     def pixel_region(self) -> tuple[int, int, int, int]:
         if self.region is None:
             return (0, 0, self.width, self.height)

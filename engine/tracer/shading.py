@@ -135,6 +135,7 @@ def _shade_run(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.nd
     n = len(m)
     normal, view = components(points.ns), components(points.view)
     spec_normal, spec_view = normal[:, spec_rows], view[:, spec_rows]
+    starts = None  # shadow-ray starts, the same for every light: made at the first need
     for index, light in enumerate(lights):
         k = sample_count(light, shadow_samples)
         dim = LIGHT_DIMENSION_BASE + 2 * (points.depth * n_lights + index)
@@ -149,7 +150,11 @@ def _shade_run(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.nd
         irr = ls.weight * np.maximum(0.0, n_dot_l)
         lit = (irr > 0.0) & responds
         if light.casts_shadows and shadows is not None:
-            visible_irr = irr * _visibility(points, ls.direction, ls.distance, lit, shadows, stats)
+            if starts is None:
+                starts = _shadow_starts(points)
+            visible_irr = irr * _visibility(
+                points, starts, ls.direction, ls.distance, lit, shadows, stats
+            )
         else:
             visible_irr = np.where(lit, irr, 0.0)
         diffuse_e = _sum_samples(visible_irr)
@@ -203,8 +208,23 @@ def _half_vector_cosine(light: np.ndarray, normal: np.ndarray, view: np.ndarray)
     return np.where(sum_length > 0.0, np.clip(cosine, 0.0, 1.0), 0.0)
 
 
+@dataclass(frozen=True)
+class ShadowStarts:
+    """Where the points' shadow rays start when they leave above the geometric surface."""
+
+    normal: np.ndarray  # (3, n) geometric normals, component-major, for the side test
+    above: np.ndarray  # (n, 3) offset origins above the surface
+    shift: np.ndarray  # (n,) distance from each point to its offset origin
+
+
+def _shadow_starts(points: ShadingPoints) -> ShadowStarts:
+    above = offset_origin(points.shadow_base, points.ng, points.ng, points.p_error)
+    return ShadowStarts(components(points.ng), above, length(above - points.p))
+
+
 def _visibility(
     points: ShadingPoints,
+    starts: ShadowStarts,
     direction: np.ndarray,
     distance: np.ndarray,
     lit: np.ndarray,
@@ -213,7 +233,9 @@ def _visibility(
 ) -> np.ndarray:
     """(k, n) fraction of each light sample reaching its point; only ``lit`` samples cast rays.
 
-    ``direction`` (3, k, n) and ``distance`` (k, n) are the light samples'."""
+    ``direction`` (3, k, n) and ``distance`` (k, n) are the light samples'; ``starts`` the
+    points' shadow-ray origins above the surface (those below are made here, for the rays
+    that need them)."""
     k, n = lit.shape
     visible = np.zeros((k, n))
     flat = np.flatnonzero(lit)  # 1-D indices into the (k, n) samples: cheaper than 2-D
@@ -222,11 +244,10 @@ def _visibility(
     hit_index = flat % n
     # Offset origins depend on the ray only through the side it leaves: compute them per hit.
     ng, base, error = points.ng, points.shadow_base, points.p_error
-    leaves_above = (dot_components(direction, components(ng)) >= 0.0).reshape(-1)[flat]
+    leaves_above = (dot_components(direction, starts.normal) >= 0.0).reshape(-1)[flat]
     d = np.ascontiguousarray(np.take(direction.reshape(3, -1), flat, axis=1).T)
-    above = offset_origin(base, ng, ng, error)
-    origin = rows(above, hit_index)
-    shift = rows(length(above - points.p), hit_index)
+    origin = rows(starts.above, hit_index)
+    shift = starts.shift[hit_index]
     under = np.flatnonzero(~leaves_above)  # rays leaving below the geometric surface
     if under.size:
         at = hit_index[under]
