@@ -64,23 +64,25 @@ def pixel_samples_2d(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Points ``begin..end-1`` of the 2-D dimension pair starting at ``dimension`` for each
     pixel of ``pixel`` (p,): two arrays (p * (end - begin),), a pixel's samples consecutive."""
-    count = end - begin
-    u, v = r2_points(np.arange(begin, end))
-    ru = np.repeat(hash_uniform(pixel, 0, dimension, seed), count)
-    rv = np.repeat(hash_uniform(pixel, 0, dimension + 1, seed), count)
-    p = np.shape(pixel)[0]
-    return _wrap(np.tile(u, p) + ru), _wrap(np.tile(v, p) + rv)
+    u, v = stratified_2d(pixel, 0, end - begin, dimension, seed, first=begin)
+    return u.T.reshape(-1), v.T.reshape(-1)
 
 
 def stratified_2d(
-    key_pixel: np.ndarray, key_sample: np.ndarray, count: int, dimension: int, seed: int = 0
+    key_pixel: np.ndarray,
+    key_sample: np.ndarray | int,
+    count: int,
+    dimension: int,
+    seed: int = 0,
+    first: int = 0,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """``count`` low-discrepancy points for each of n (pixel, sample) keys, shape (count, n).
+    """Points ``first..first+count-1`` of the R2 set for each of n (pixel, sample) keys,
+    shape (count, n).
 
     The same R2 point set is rotated per key, so every key gets a well-spread
-    pattern (used for soft-shadow samples on a light).
+    pattern (soft-shadow samples on a light, camera samples in a pixel).
     """
-    u, v = r2_points(np.arange(count))
+    u, v = r2_points(np.arange(first, first + count))
     ru = hash_uniform(key_pixel, key_sample, dimension, seed)
     rv = hash_uniform(key_pixel, key_sample, dimension + 1, seed)
     return _wrap(u[:, None] + ru), _wrap(v[:, None] + rv)
