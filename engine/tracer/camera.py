@@ -14,7 +14,7 @@ import numpy as np
 
 from .scene import Camera, Projection, SensorFit
 from .settings import RenderSettings
-from .vec import apply_linear, normalize
+from .vec import normalize
 
 
 @dataclass(frozen=True)
@@ -76,20 +76,28 @@ def camera_rays(
     all float64. Origins start on the near clip plane, as in Blender.
     """
     plane = view_plane(camera, settings)
-    u = plane.left + (plane.right - plane.left) * (np.asarray(x, np.float64) / settings.width)
-    v = plane.bottom + (plane.top - plane.bottom) * (np.asarray(y, np.float64) / settings.height)
+    u = plane.left + (plane.right - plane.left) / settings.width * np.asarray(x, np.float64)
+    v = plane.bottom + (plane.top - plane.bottom) / settings.height * np.asarray(y, np.float64)
     rot = camera_rotation(camera)
     n = u.shape[0]
     if camera.projection == Projection.ORTHOGRAPHIC:
-        origin_cam = np.stack([u, v, np.full(n, -camera.clip_start)], axis=1)
-        dir_cam = np.tile([0.0, 0.0, -1.0], (n, 1))
+        origins = _rotated(rot, u, v, -camera.clip_start)
+        directions = np.broadcast_to(-rot[:, 2], (n, 3)).copy()
         far = np.full(n, camera.clip_end - camera.clip_start)
     else:
-        # Direction with z = -1 so that t is the z-depth; clip planes are z-planes.
-        dir_cam = np.stack([u / plane.distance, v / plane.distance, np.full(n, -1.0)], axis=1)
-        origin_cam = dir_cam * camera.clip_start
-        length = np.sqrt(dir_cam[:, 0] ** 2 + dir_cam[:, 1] ** 2 + 1.0)
-        far = (camera.clip_end - camera.clip_start) * length
-        dir_cam = dir_cam / length[:, None]
-    origins = apply_linear(rot, origin_cam).astype(np.float32).astype(np.float64)
-    return origins, normalize(apply_linear(rot, dir_cam)), far
+        # Camera-space direction (a, b, -1): t along it is the z-depth, clip planes are
+        # z-planes and the near-plane origin is the direction times clip_start.
+        a, b = u / plane.distance, v / plane.distance
+        directions = _rotated(rot, a, b, -1.0)
+        origins = directions * camera.clip_start
+        far = (camera.clip_end - camera.clip_start) * np.sqrt(a * a + b * b + 1.0)
+        directions = normalize(directions)
+    return origins.astype(np.float32).astype(np.float64), directions, far
+
+
+def _rotated(rot: np.ndarray, a: np.ndarray, b: np.ndarray, c: float) -> np.ndarray:
+    """``rot @ (a, b, c)`` for per-ray a, b (n,) and a constant c, as (n, 3)."""
+    out = np.empty((a.shape[0], 3))
+    for row in range(3):
+        out[:, row] = rot[row, 0] * a + rot[row, 1] * b + rot[row, 2] * c
+    return out

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .integrator import SampleBuffers
+from .vec import divide
 
 BACKGROUND_DEPTH = 1e10  # Blender's depth value where nothing was hit
 
@@ -105,7 +106,7 @@ def finish(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Pixel means as (h, w, ...) float32 buffers: RGBA, depth and normal."""
     count = sums.count
-    rgb = sums.rgb / count[:, None]
+    rgb = divide(sums.rgb, count)
     alpha = np.ones_like(count) if opaque_film else np.clip(1.0 - sums.clear / count, 0.0, 1.0)
     rgba = np.concatenate([rgb, alpha[:, None]], axis=1)
     z = np.where(sums.hits > 0, sums.depth / np.maximum(sums.hits, 1), BACKGROUND_DEPTH)
@@ -113,5 +114,5 @@ def finish(
     return (
         rgba.reshape(*shape, 4).astype(np.float32),
         z.reshape(shape).astype(np.float32),
-        (sums.normal / count[:, None]).reshape(*shape, 3).astype(np.float32),
+        divide(sums.normal, count).reshape(*shape, 3).astype(np.float32),
     )

@@ -28,7 +28,7 @@ from .shadows import ShadowTester
 from .spawn import offset_origin
 from .stats import Stats
 from .surface import decode
-from .vec import dot, normalize, rows
+from .vec import dot, normalize, rows, scale
 
 KIND_CAMERA, KIND_REFLECTION, KIND_REFRACTION = 0, 1, 2
 KIND_NAMES = ("camera", "reflection", "refraction")
@@ -291,9 +291,9 @@ class Integrator:
 
         view = -r.direction
         entering = dot(r.direction, ng) < 0.0  # hit the outside of the surface
-        side = np.where(entering, 1.0, -1.0)[:, None]
-        ng_f = ng * side  # geometric normal on the viewer's side
-        ns_f = ns * side
+        side = np.where(entering, 1.0, -1.0)
+        ng_f = scale(ng, side)  # geometric normal on the viewer's side
+        ns_f = scale(ns, side)
 
         # First-hit passes.
         if depth == 0:
@@ -352,7 +352,7 @@ class Integrator:
         fresnel = np.where(transmissive & tir, 1.0, fresnel)
         opaque = alpha[:, None]
         refl_w = r.weight * (opaque * self.mat.mirror[mat] + ((1.0 - alpha) * fresnel)[:, None])
-        refr_w = r.weight * ((1.0 - alpha) * (1.0 - fresnel))[:, None]
+        refr_w = scale(r.weight, (1.0 - alpha) * (1.0 - fresnel))
         threshold = self.settings.min_contribution
         children = []
 
@@ -438,6 +438,9 @@ def _lift_above(d: np.ndarray, ng: np.ndarray) -> np.ndarray:
     Cycles' ``ensure_valid_specular_reflection`` the ray is tilted back up.
     """
     c = dot(d, ng)
-    low = c < MIN_GRAZING_COS
-    fixed = normalize(d + ((MIN_GRAZING_COS - c) * 1.0001)[:, None] * ng)
-    return np.where(low[:, None], fixed, d)
+    low = np.flatnonzero(c < MIN_GRAZING_COS)
+    if low.size == 0:
+        return d
+    lifted = d.copy()
+    lifted[low] = normalize(d[low] + scale(ng[low], (MIN_GRAZING_COS - c[low]) * 1.0001))
+    return lifted

@@ -13,12 +13,12 @@ from __future__ import annotations
 import numpy as np
 
 from .scene import FresnelMode
-from .vec import dot, normalize
+from .vec import dot, normalize, scale
 
 
 def reflect(v: np.ndarray, n: np.ndarray) -> np.ndarray:
     """Mirror direction ``r = -v + 2 (n.v) n`` (the slides' form), (n, 3)."""
-    return -v + 2.0 * dot(n, v)[..., None] * n
+    return scale(n, 2.0 * dot(n, v)) - v
 
 
 def refraction_cosine(cos_i: np.ndarray, eta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -41,9 +41,7 @@ def refract(v: np.ndarray, n: np.ndarray, eta: np.ndarray, cos_t: np.ndarray) ->
     with the square root taken once (``cos_t`` from :func:`refraction_cosine`).
     Rows with total internal reflection must not use the result.
     """
-    cos_i = dot(n, v)[..., None]
-    eta = np.asarray(eta)[..., None]
-    t = (n * cos_i - v) * eta - n * np.asarray(cos_t)[..., None]
+    t = scale(scale(n, dot(n, v)) - v, np.asarray(eta)) - scale(n, np.asarray(cos_t))
     return normalize(t, fallback=-n)
 
 

@@ -26,7 +26,7 @@ from .scene import Light, Materials
 from .shadows import ShadowTester
 from .spawn import SHADOW_EPSILON, offset_origin
 from .stats import Stats
-from .vec import components, dot_components, length, normalize, norms, rows
+from .vec import components, dot_components, length, normalize, norms, rows, scale
 
 # Sample dimensions: 0-1 pixel filter; lights use pairs from here on.
 LIGHT_DIMENSION_BASE = 8
@@ -163,13 +163,13 @@ def _shade_run(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.nd
             total = _sum_samples(irr)
             ratio = diffuse_e / np.where(total > 0.0, total, 1.0)
             diffuse_e = np.where(exact, np.where(exact, ls.exact_polygon, 0.0) * ratio, diffuse_e)
-        out += kd * (diffuse_e[:, None] * ls.color)
+        out += kd * scale(ls.color, diffuse_e)
         if spec_rows.size:
             n_dot_h = _half_vector_cosine(
                 np.take(ls.direction, spec_rows, axis=2), spec_normal, spec_view
             )
             lobe = np.power(n_dot_h, e) * lobe_scale  # (k, n_spec)
-            highlight = _sum_samples(visible_irr[:, spec_rows] * lobe)[:, None] * ls.color
+            highlight = scale(ls.color, _sum_samples(visible_irr[:, spec_rows] * lobe))
             out[spec_rows] += ks * highlight
     return out
 
@@ -263,7 +263,7 @@ def _visibility(
     aim = np.flatnonzero(shift > MAX_ORIGIN_SHIFT * SHADOW_EPSILON * target_dist)
     if aim.size:
         to_target = (
-            rows(points.p, hit_index[aim]) - origin[aim] + rows(d, aim) * target_dist[aim, None]
+            rows(points.p, hit_index[aim]) - origin[aim] + scale(rows(d, aim), target_dist[aim])
         )
         tfar[aim] = length(to_target) * (1.0 - SHADOW_EPSILON)
         d[aim] = normalize(to_target, fallback=rows(d, aim))

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .vec import dot
+from .vec import dot, scale, select
 
 _EPS32 = 2.0**-24
 GAMMA1 = _EPS32 / (1 - _EPS32)
@@ -61,8 +61,8 @@ def offset_origin(
     d = np.abs(normal[:, 0]) * p_error[:, 0]
     d += np.abs(normal[:, 1]) * p_error[:, 1]
     d += np.abs(normal[:, 2]) * p_error[:, 2]
-    side = np.where((dot(direction, normal) < 0.0)[:, None], -normal, normal)
-    po = (p + d[:, None] * side).astype(np.float32)
+    side = select(dot(direction, normal) < 0.0, -normal, normal)
+    po = (p + scale(side, d)).astype(np.float32)
     # The last float32 step follows the normal even where the bound is 0 (a triangle in a
     # coordinate plane through the camera), so the origin always leaves the surface; a zero
     # component of the normal (either sign) leaves its coordinate as it is.
@@ -84,5 +84,5 @@ def terminator_lift(
     lifted = p.copy()
     for i in range(3):
         h = np.minimum(0.0, dot(p - vertices[:, i], corner_normals[:, i]))
-        lifted -= (bary[:, i] * h)[:, None] * corner_normals[:, i]
+        lifted -= scale(corner_normals[:, i], bary[:, i] * h)
     return lifted

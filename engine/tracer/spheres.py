@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .vec import dot, length
+from .vec import dot, length, scale
 
 
 def intersect_one(
@@ -23,7 +23,7 @@ def intersect_one(
     """
     f = origins - center
     b = dot(f, directions)
-    perp = f - b[:, None] * directions
+    perp = f - scale(directions, b)
     dist = length(perp)
     disc = (radius - dist) * (radius + dist)
     hit = disc >= 0.0

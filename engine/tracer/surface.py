@@ -9,7 +9,7 @@ import numpy as np
 from .accel import NO_HIT
 from .geometry import SceneGeometry
 from .spawn import sphere_point_error, terminator_lift, triangle_point_error
-from .vec import normalize, rows
+from .vec import normalize, rows, scale
 
 
 @dataclass
@@ -98,8 +98,8 @@ def _sphere_hits(
     spheres = geo.spheres
     c = rows(spheres.centers, sid)
     radius = spheres.radii[sid]
-    outward = normalize(origin + t[:, None] * direction - c)
-    p = c + radius[:, None] * outward
+    outward = normalize(origin + scale(direction, t) - c)
+    p = c + scale(outward, radius)
     material = spheres.material_ids[sid].astype(np.int64)
     return Surface(p, outward, outward, sphere_point_error(p), p, material, sid.astype(np.int64))
 

@@ -59,6 +59,32 @@ def norms(a: np.ndarray) -> np.ndarray:
     return np.sqrt(dot_components(a, a))
 
 
+def scale(a: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """``a * s[..., None]`` for vectors a (..., 3) (or one vector (3,)) and scalars s (...),
+    one component at a time: the same values, without numpy's inner loops over runs of
+    three."""
+    out = np.empty(np.broadcast_shapes(np.shape(a), (*np.shape(s), 1)), np.result_type(a, s))
+    for c in range(3):
+        np.multiply(a[..., c], s, out=out[..., c])
+    return out
+
+
+def divide(a: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """``a / s[..., None]``, one component at a time (see :func:`scale`)."""
+    out = np.empty(a.shape, np.result_type(a, s))
+    for c in range(3):
+        np.divide(a[..., c], s, out=out[..., c])
+    return out
+
+
+def select(mask: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.where(mask[..., None], a, b)`` for vectors (..., 3), one component at a time."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape), np.result_type(a, b))
+    for c in range(3):
+        out[..., c] = np.where(mask, a[..., c], b[..., c])
+    return out
+
+
 def length(a: np.ndarray) -> np.ndarray:
     return np.sqrt(dot(a, a))
 
@@ -68,11 +94,11 @@ def normalize(a: np.ndarray, fallback: np.ndarray | None = None) -> np.ndarray:
     n = length(a)
     ok = n > 0.0
     if ok.all():
-        return a / n[..., None]
-    out = a / np.where(ok, n, 1.0)[..., None]
+        return divide(a, n)
+    out = divide(a, np.where(ok, n, 1.0))
     if fallback is None:
         fallback = np.array([0.0, 0.0, 1.0])
-    return np.where(ok[..., None], out, fallback)
+    return select(ok, out, np.broadcast_to(fallback, out.shape))
 
 
 def apply_linear(m: np.ndarray, v: np.ndarray) -> np.ndarray:
