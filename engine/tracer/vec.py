@@ -63,7 +63,9 @@ def scale(a: np.ndarray, s: np.ndarray) -> np.ndarray:
     """``a * s[..., None]`` for vectors a (..., 3) (or one vector (3,)) and scalars s (...),
     one component at a time: the same values, without numpy's inner loops over runs of
     three."""
-    out = np.empty(np.broadcast_shapes(np.shape(a), (*np.shape(s), 1)), np.result_type(a, s))
+    a, s = np.asarray(a), np.asarray(s)
+    shape = (*s.shape, 3) if a.ndim == 1 else a.shape  # s matches a's rows or is a scalar
+    out = np.empty(shape, np.result_type(a, s))
     for c in range(3):
         np.multiply(a[..., c], s, out=out[..., c])
     return out
