@@ -302,7 +302,8 @@ def render(args: argparse.Namespace) -> str:
         written = f"{len(recorder.frames)} frames {first} .. {last}"
     else:
         written = scene.render.filepath
-    return f"whitted: wrote {written} ({stats['width']}x{stats['height']}, {seconds:.2f} s)"
+    size = f"{stats['width']}x{stats['height']}"
+    return f"whitted: wrote {written} ({size}, {seconds:.2f} s, {stats['workers']})"
 
 
 def render_pixels(bpy: Any, scene: Any, engine: str, path: Path) -> tuple[np.ndarray, float]:

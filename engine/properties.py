@@ -17,6 +17,32 @@ PIXEL_FILTERS = [
     ("BOX", "Box", "Every sample inside the pixel counts equally"),
     ("BLACKMAN_HARRIS", "Blackman-Harris", "Smooth filter, as Cycles uses by default"),
 ]
+WORKER_KINDS = [
+    (
+        "AUTO",
+        "Automatic",
+        (
+            "Worker processes for renders of a million camera samples or more, threads "
+            "for smaller ones"
+        ),
+    ),
+    (
+        "THREADS",
+        "Threads",
+        (
+            "Threads in Blender's process: no start-up time and no extra memory, but "
+            "Python's global lock keeps them from using many cores"
+        ),
+    ),
+    (
+        "PROCESSES",
+        "Processes",
+        (
+            "One Python process per thread, each with its own copy of the scene: all "
+            "cores work, for about 0.2 s of start-up and one scene's memory per worker"
+        ),
+    ),
+]
 FRESNEL_MODES = [
     (
         "CONSTANT",
@@ -99,6 +125,12 @@ class WhittedSceneSettings(bpy.types.PropertyGroup):
         default=0,
         min=0,
         max=1024,
+    )
+    workers: EnumProperty(
+        name="Workers",
+        description="What renders the tiles when there is more than one thread",
+        items=WORKER_KINDS,
+        default="AUTO",
     )
     tile_size: IntProperty(
         name="Tile Size",

@@ -152,5 +152,10 @@ class RenderSession:
             tiles=len(tiles),
             tiles_done=done,
             plan=renderer.plan.summary(),
+            workers=renderer.stats.workers,
         )
-        engine.update_stats("", f"Whitted | {renderer.plan.summary()} | {finished - started:.2f} s")
+        engine.update_stats(
+            "",
+            f"Whitted | {renderer.plan.summary()} | {renderer.stats.workers} | "
+            f"{finished - started:.2f} s",
+        )

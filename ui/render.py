@@ -58,6 +58,7 @@ class RENDER_PT_whitted_performance(WhittedPanel, bpy.types.Panel):
         layout = self.property_layout()
         settings = context.scene.whitted
         layout.prop(settings, "threads")
+        layout.prop(settings, "workers")
         layout.prop(settings, "tile_size")
 
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..tracer.settings import PixelFilter, RenderSettings
+from ..tracer.settings import PixelFilter, RenderSettings, WorkerKind
 
 PIXEL_FILTERS = {"BOX": PixelFilter.BOX, "BLACKMAN_HARRIS": PixelFilter.BLACKMAN_HARRIS}
 PREVIEW = {"samples": 2, "max_depth": 3, "shadow_samples": 4}  # material preview thumbnails
@@ -54,6 +54,7 @@ def sync_render_settings(scene, is_preview: bool = False) -> RenderSettings:
         pixel_filter=PIXEL_FILTERS[whitted.pixel_filter],
         filter_width_px=float(whitted.filter_width),
         threads=threads(scene),
+        workers=WorkerKind[whitted.workers],
         tile_size=int(whitted.tile_size),
         seed=int(whitted.seed),
         region=None if is_preview else border_region(render, width, height),

@@ -1,17 +1,19 @@
-"""Render a scene tile by tile on a pool of worker threads.
+"""Render a scene tile by tile on a pool of workers: threads, or worker processes.
 
-embreex releases the GIL while it traces and numpy does in most kernels, so
-one worker per core keeps the cores busy. A pixel depends only on its own
-samples, so the image is bit-identical for any tile size or worker count.
+A pixel depends only on its own samples, so the image is bit-identical for any
+tile size, worker count or kind of worker. Small renders run on threads in this
+process; larger ones with more than one worker on processes (see
+:mod:`engine.tracer.processes` for why: the GIL).
 """
 
 from __future__ import annotations
 
 import os
+import queue
 import threading
 import time
+from collections import deque
 from collections.abc import Callable, Iterator
-from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -26,13 +28,15 @@ from .geometry import bake
 from .heap import keep_freed_heap
 from .integrator import KIND_CAMERA, Integrator, Rays, SampleBuffers
 from .plan import ADAPTIVE_FIRST_SAMPLES, Plan, make_plan
+from .processes import ProcessPool, WorkerFailed
 from .sampling import pixel_samples_2d
 from .scene import Materials, Scene, default_material
-from .settings import RenderSettings
+from .settings import PROCESS_MIN_SAMPLES, RenderSettings, WorkerKind
 from .stats import Stats
 from .validate import ValidationReport
 
 STOP_POLL_S = 0.1  # how often a running render asks whether to stop
+_WORKER_DONE = object()  # a worker's last message to render_tiles
 MAX_NESTED_MEDIA = 8  # dielectrics inside dielectrics tracked exactly per ray
 
 
@@ -114,7 +118,14 @@ class Renderer:
         ]
 
     def render_tile(self, tile: tuple[int, int, int, int]) -> TileResult:
-        """Render one tile (x0, y0, x1, y1), end-exclusive, rows from the bottom.
+        """Render one tile (see :meth:`trace_tile`), its counts added to ``stats``."""
+        result, tile_stats = self.trace_tile(tile)
+        self.stats.merge(tile_stats)
+        return result
+
+    def trace_tile(self, tile: tuple[int, int, int, int]) -> tuple[TileResult, Stats]:
+        """One tile (x0, y0, x1, y1), end-exclusive, rows from the bottom, and its own
+        ray counts and stage times.
 
         With ``adaptive_threshold > 0`` every pixel first takes ``ADAPTIVE_FIRST_SAMPLES``
         samples, and so does a one-pixel ring around the tile; a pixel takes the
@@ -139,8 +150,7 @@ class Renderer:
         with tile_stats.timed("film"):
             rgba, depth, normal = finish(sums, w, h, self.scene.world.camera_sees_background)
         tile_stats.add_seconds("tile", time.perf_counter() - start)
-        self.stats.merge(tile_stats)
-        return TileResult(x0, y0, x1, y1, rgba, depth, normal)
+        return TileResult(x0, y0, x1, y1, rgba, depth, normal), tile_stats
 
     def _adaptive_sums(self, tile: tuple[int, int, int, int], spp: int, stats: Stats) -> PixelSums:
         x0, y0, x1, y1 = tile
@@ -236,44 +246,134 @@ class Renderer:
         """Yield tiles in the caller's thread as workers finish them.
 
         ``should_stop`` is polled from the caller's thread every ``STOP_POLL_S``
-        seconds while it waits for tiles; once it returns true, tiles not yet
-        started are cancelled and running ones stop at their next bounce or
-        shadow batch without a result, so only finished tiles are yielded. A
-        caller that stops iterating early stops the running tiles the same way.
+        seconds while it waits for tiles; once it returns true, no tile starts any
+        more and running ones stop without a result (threads at their next bounce or
+        shadow batch, worker processes at once), so only finished tiles are yielded.
+        A caller that stops iterating early stops the running tiles the same way.
         The wall-clock ``trace`` time excludes the time the caller spends with
         each tile (writing it to Blender, say).
         """
         self._abort.clear()
-        pending = list(self.tiles() if tiles is None else tiles)
-        pending.reverse()
-        workers = int(self.settings.threads) or os.cpu_count() or 1
+        pending = deque(self.tiles() if tiles is None else tiles)
+        if should_stop is not None and should_stop():
+            return
+        workers = max(1, min(int(self.settings.threads) or os.cpu_count() or 1, len(pending)))
         clock = time.perf_counter()
-        pool = ThreadPoolExecutor(max_workers=workers)
-        running: set = set()
+        processes = self._start_processes(workers, list(pending))
+        lock = threading.Lock()
+        # Tiles started and not yet yielded: one more than the workers (each process is
+        # also sent its next tile ahead), so no worker waits while the caller writes a
+        # tile, and a stop leaves few finished tiles to yield.
+        slots = threading.Semaphore(workers + 1 if processes is None else 2 * workers)
+
+        def next_tile() -> tuple[int, int, int, int] | None:
+            while not slots.acquire(timeout=STOP_POLL_S):
+                if self._abort.is_set():
+                    return None
+            with lock:
+                if pending and not self._abort.is_set():
+                    return pending.popleft()
+            slots.release()
+            return None
+
+        finished: queue.SimpleQueue = queue.SimpleQueue()  # tiles, errors, and _WORKER_DONE
+        if processes is None:
+            loops = [(self._thread_loop, ()) for _ in range(workers)]
+        else:
+            loops = [(self._process_loop, (index, processes)) for index in range(workers)]
+        threads = [
+            threading.Thread(target=loop, args=(*args, next_tile, finished), daemon=True)
+            for loop, args in loops
+        ]
+        for thread in threads:
+            thread.start()
+        running = len(threads)
         try:
-            while pending or running:
+            while running:
                 if not self._abort.is_set() and should_stop is not None and should_stop():
-                    self._abort.set()
-                    pending.clear()
-                    running = {future for future in running if not future.cancel()}
-                while pending and len(running) < workers + 1:  # one queued: no worker idles
-                    running.add(pool.submit(self.render_tile, pending.pop()))
-                if not running:
-                    break
-                done, running = wait(running, timeout=STOP_POLL_S, return_when=FIRST_COMPLETED)
-                for future in done:
-                    try:
-                        result = future.result()
-                    except RenderAborted:
-                        continue
+                    self._stop(processes)
+                try:
+                    item = finished.get(timeout=STOP_POLL_S)
+                except queue.Empty:
+                    continue
+                if item is _WORKER_DONE:
+                    running -= 1
+                elif isinstance(item, BaseException):
+                    raise item
+                else:
+                    slots.release()
                     self.stats.add_seconds("trace", time.perf_counter() - clock, wall=True)
-                    yield result
+                    yield item
                     clock = time.perf_counter()
         finally:
-            if running or pending:  # left early (the caller stopped iterating, or an error)
-                self._abort.set()
-            pool.shutdown(wait=True, cancel_futures=True)
+            if running:  # left early (the caller stopped iterating, or an error)
+                self._stop(processes)
+            for thread in threads:
+                thread.join()
+            if processes is not None:
+                processes.close()
         self.stats.add_seconds("trace", time.perf_counter() - clock, wall=True)
+
+    def _thread_loop(self, next_tile: Callable, finished: queue.SimpleQueue) -> None:
+        """A worker thread: render tiles here until none is left or the render stops."""
+        try:
+            while (tile := next_tile()) is not None:
+                finished.put(self.render_tile(tile))
+        except RenderAborted:
+            pass
+        except BaseException as error:  # noqa: BLE001 - raised again in the caller's thread
+            self._abort.set()
+            finished.put(error)
+        finally:
+            finished.put(_WORKER_DONE)
+
+    def _process_loop(
+        self, index: int, processes: ProcessPool, next_tile: Callable, finished: queue.SimpleQueue
+    ) -> None:
+        """A thread feeding worker process ``index`` and collecting its tiles."""
+        try:
+            for result, tile_stats in processes.stream(index, next_tile):
+                self.stats.merge(tile_stats)
+                finished.put(result)
+        except RenderAborted:
+            pass
+        except BaseException as error:  # noqa: BLE001 - raised again in the caller's thread
+            self._stop(processes)
+            finished.put(error)
+        finally:
+            finished.put(_WORKER_DONE)
+
+    def _start_processes(
+        self, workers: int, tiles: list[tuple[int, int, int, int]]
+    ) -> ProcessPool | None:
+        """Worker processes for this render, or None to render on threads here; says which
+        in ``stats.workers``."""
+        kind = self.settings.workers
+        samples = sum((x1 - x0) * (y1 - y0) for x0, y0, x1, y1 in tiles)
+        samples *= self.settings.pixel_samples
+        threads = f"{workers} thread{'s' if workers > 1 else ''}"
+        if (
+            workers < 2
+            or kind == WorkerKind.THREADS
+            or (kind == WorkerKind.AUTO and samples < PROCESS_MIN_SAMPLES)
+        ):
+            self.stats.workers = threads
+            return None
+        try:
+            with self.stats.timed("start workers", wall=True):
+                processes = ProcessPool(self.scene, self.settings, workers)
+        except WorkerFailed as error:
+            reason = str(error).strip().splitlines()[-1]
+            self.stats.workers = f"{threads} (worker processes did not start: {reason})"
+            return None
+        self.stats.workers = f"{workers} processes"
+        return processes
+
+    def _stop(self, processes: ProcessPool | None) -> None:
+        """Stop running tiles: threads at their next bounce, processes at once."""
+        self._abort.set()
+        if processes is not None:
+            processes.kill()
 
     def render_image(self) -> Image:
         """The whole region as one image (convenience for tests and the CLI)."""

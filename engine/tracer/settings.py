@@ -11,6 +11,19 @@ class PixelFilter(enum.IntEnum):
     BLACKMAN_HARRIS = 1
 
 
+class WorkerKind(enum.IntEnum):
+    """What renders the tiles when there is more than one worker."""
+
+    AUTO = 0  # processes for renders of at least PROCESS_MIN_SAMPLES camera samples
+    THREADS = 1  # threads in this process (no start-up cost, no extra memory)
+    PROCESSES = 2  # one Python process per worker (see engine.tracer.processes)
+
+
+# Below this many camera samples a render starts no processes: their start-up (about
+# 0.2 s, the scene copied to each) would cost more than the second core gives.
+PROCESS_MIN_SAMPLES = 1 << 20
+
+
 @dataclass
 class RenderSettings:
     """Image and quality settings.
@@ -33,7 +46,8 @@ class RenderSettings:
     shadow_samples: int = 16  # per soft light per hit; hard lights take one
     pixel_filter: PixelFilter = PixelFilter.BLACKMAN_HARRIS
     filter_width_px: float = 1.5
-    threads: int = 0  # 0 = one worker per core
+    threads: int = 0  # workers; 0 = one per core
+    workers: WorkerKind = WorkerKind.AUTO
     tile_size: int = 64
     seed: int = 0
     region: tuple[int, int, int, int] | None = None

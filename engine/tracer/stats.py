@@ -18,9 +18,16 @@ class Stats:
 
     rays: dict[str, int] = field(default_factory=lambda: {k: 0 for k in RAY_KINDS})
     retried: int = 0  # extra casts of missed rays (see Accelerator.retry_misses)
+    workers: str = ""  # what rendered the tiles, e.g. "2 processes"
     seconds: dict[str, float] = field(default_factory=dict)
     stage_seconds: dict[str, float] = field(default_factory=dict)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False, compare=False)
+
+    def __getstate__(self) -> dict:  # pickled to and from worker processes, without the lock
+        return {k: v for k, v in self.__dict__.items() if k != "_lock"}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state, _lock=threading.Lock())
 
     def add_seconds(self, stage: str, seconds: float, wall: bool = False) -> None:
         target = self.seconds if wall else self.stage_seconds
@@ -51,6 +58,7 @@ class Stats:
         return {
             "rays": dict(self.rays),
             "retried": self.retried,
+            "workers": self.workers,
             "seconds": dict(self.seconds),
             "stage_seconds": dict(self.stage_seconds),
         }

@@ -177,6 +177,19 @@ def test_shadow_invisible_analytic_sphere_is_seen_but_casts_no_shadow(sphere_ove
     assert rgba[IN_PENUMBRA_RING][0] == pytest.approx(expected, rel=0.01)
 
 
+def test_worker_processes_render_what_one_thread_renders(lit_floor, tmp_path):
+    """Workers started from Blender's Python import the tracer under the add-on's name."""
+    from whitted.engine.render_engine import LAST_STATS
+
+    lit_floor.whitted.threads, lit_floor.whitted.tile_size = 1, 8
+    one = bs.render(lit_floor, tmp_path / "one.exr")["rgba"]
+    assert LAST_STATS["workers"] == "1 thread"
+    lit_floor.whitted.threads, lit_floor.whitted.workers = 2, "PROCESSES"
+    two = bs.render(lit_floor, tmp_path / "two.exr")["rgba"]
+    assert LAST_STATS["workers"] == "2 processes"
+    np.testing.assert_array_equal(two, one)
+
+
 @pytest.mark.parametrize("workers", [1, 2])
 def test_cancel_stops_new_tiles_and_keeps_the_finished_ones(lit_floor, workers):
     """Esc cannot be pressed headless (test_break is always False in background mode), so
