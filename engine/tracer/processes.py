@@ -3,27 +3,33 @@
 Worker threads share one interpreter: numpy gives up the GIL inside each kernel and
 takes it back after, and the tracer's kernels are short (thousands of rays), so two
 threads spend their time handing the GIL to each other. Measured here
-(``./whitted bench threads``, 2 cores): two threads 0.98-1.33x one thread, two
-processes 1.65-1.99x. Each worker is a Python interpreter started from
-``sys.executable`` (Blender's bundled Python inside Blender) that imports only the
-tracer (numpy and embreex, no bpy), holds its own copy of the scene and its own
-Embree scene, and renders whole tiles with :meth:`Renderer.trace_tile`, so its
-pixels are the in-process ones bit for bit. The cost is memory: about one scene and
-one BVH more per worker.
+(``./whitted bench workers``, 2 cores): two threads 1.07-1.71x one thread, two
+processes 1.22-1.95x, start-up included. Each worker is a Python interpreter started
+from ``sys.executable`` (Blender's bundled Python inside Blender) in isolated mode
+(``-I -S``: no ``PYTHON*`` variables, no site hooks that could print), given the
+parent's ``sys.path``; it imports only the tracer (numpy and embreex, no bpy), holds
+its own copy of the scene and its own Embree scene, and renders whole tiles with
+:meth:`Renderer.trace_tile`, so its pixels are the in-process ones bit for bit. The
+cost is memory: one scene and one BVH more per worker.
 
 Parent and worker exchange pickled frames (an 8-byte little-endian length, then the
-pickle) over the worker's stdin and stdout; the worker moves its own stdout onto
-stderr before importing anything, so a stray print cannot corrupt the channel.
+pickle) over the worker's stdin and stdout, written with ``os.write`` on the raw pipe.
+The worker greets with ``GREETING`` before anything else; after that its own stdout is
+moved onto stderr, so nothing it prints can reach the channel. Threads that write to
+a worker block SIGPIPE first: Blender may leave it at its default action, which would
+end Blender when a worker has died; blocked, the write fails with EPIPE instead.
 """
 
 from __future__ import annotations
 
 import os
 import pickle
+import signal
 import struct
 import subprocess
 import sys
 import threading
+import time
 import traceback
 from collections.abc import Callable, Iterator
 from dataclasses import replace
@@ -35,17 +41,23 @@ from .scene import Scene
 from .settings import RenderSettings
 from .stats import Stats
 
+GREETING = b"whitted1"  # a worker's first bytes on the channel
+START_TIMEOUT_S = 120.0  # a worker not ready by then counts as failed to start
+_POLL_S = 0.05  # how often a starting pool asks whether to stop
 _LENGTH = struct.Struct("<Q")
+_MAX_FRAME = 1 << 40  # a longer length means the channel is corrupt
 _READY, _TILE, _FAILED = "ready", "tile", "failed"
 
-# Run by ``python -c`` in the worker. The parent packages of the tracer are registered
-# as empty packages, so the tracer imports under the parent's module name (pickled
-# scenes and results then name the same classes on both sides) without running the
-# add-on's own ``__init__`` (which imports bpy).
-_BOOTSTRAP = """
+# Run by ``python -I -S -c`` in the worker. The parent packages of the tracer are
+# registered as empty packages, so the tracer imports under the parent's module name
+# (pickled scenes and results then name the same classes on both sides) without running
+# the add-on's own ``__init__`` (which imports bpy).
+_BOOTSTRAP = f"""
 import os, pickle, struct, sys, types, importlib
 channel_in, channel_out = os.fdopen(os.dup(0), "rb"), os.fdopen(os.dup(1), "wb")
 os.dup2(2, 1)
+channel_out.write({GREETING!r})
+channel_out.flush()
 (size,) = struct.unpack("<Q", channel_in.read(8))
 path, package, directory = pickle.loads(channel_in.read(size))
 sys.path[:] = path
@@ -59,22 +71,40 @@ importlib.import_module(package + ".processes").serve(channel_in, channel_out)
 """
 
 
-def _send(stream: IO[bytes], message: Any) -> None:
+def _frame(message: Any) -> bytes:
     data = pickle.dumps(message, protocol=pickle.HIGHEST_PROTOCOL)
-    stream.write(_LENGTH.pack(len(data)))
-    stream.write(data)
+    return _LENGTH.pack(len(data)) + data
+
+
+def _send(stream: IO[bytes], message: Any) -> None:
+    stream.write(_frame(message))
     stream.flush()
 
 
-def _receive(stream: IO[bytes]) -> Any:
-    header = stream.read(_LENGTH.size)
-    if len(header) < _LENGTH.size:
-        raise EOFError("the channel closed")
-    (size,) = _LENGTH.unpack(header)
+def _read_exactly(stream: IO[bytes], size: int) -> bytes:
     data = stream.read(size)
     if len(data) < size:
-        raise EOFError("the channel closed inside a message")
-    return pickle.loads(data)
+        raise EOFError("the channel closed")
+    return data
+
+
+def _receive(stream: IO[bytes]) -> Any:
+    (size,) = _LENGTH.unpack(_read_exactly(stream, _LENGTH.size))
+    if size > _MAX_FRAME:
+        raise EOFError("the channel is corrupt")
+    return pickle.loads(_read_exactly(stream, size))
+
+
+def _write_all(fd: int, data: bytes) -> None:
+    view = memoryview(data)
+    while view:
+        view = view[os.write(fd, view) :]
+
+
+def _block_sigpipe() -> None:
+    """Make this thread's writes to a closed pipe fail with EPIPE instead of a signal."""
+    if hasattr(signal, "pthread_sigmask") and hasattr(signal, "SIGPIPE"):
+        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGPIPE})
 
 
 def serve(channel_in: IO[bytes], channel_out: IO[bytes]) -> None:
@@ -105,34 +135,61 @@ class WorkerFailed(RuntimeError):
     """A worker process could not start, or failed while rendering."""
 
 
+def _failure(text: str) -> WorkerFailed:
+    """The worker's traceback as an error whose first line says what went wrong."""
+    lines = text.strip().splitlines()
+    return WorkerFailed(f"{lines[-1] if lines else 'failed'} (in a worker process)\n{text}")
+
+
+def _stderr() -> int | None:
+    """Where workers print: this process's stderr if it has one (else nowhere)."""
+    try:
+        sys.stderr.fileno()
+    except (AttributeError, OSError, ValueError):
+        return subprocess.DEVNULL
+    return None
+
+
 class _Worker:
     def __init__(self) -> None:
         flags = getattr(subprocess, "CREATE_NO_WINDOW", 0)  # no console window on Windows
         self.process = subprocess.Popen(
-            [sys.executable, "-c", _BOOTSTRAP],
+            [sys.executable, "-I", "-S", "-c", _BOOTSTRAP],
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
+            stderr=_stderr(),
+            bufsize=0,
             creationflags=flags,
         )
+        self.ready: BaseException | bool = False  # True, or why the worker did not start
 
-    def send_setup(self, setup: bytes) -> None:
-        """Write the set-up frames (may block until the worker has read them)."""
+    def start(self, setup: list[bytes]) -> None:
+        """Send the set-up frames and wait for the worker to say it is ready (a thread)."""
+        _block_sigpipe()
         try:
-            self.process.stdin.write(setup)
-            self.process.stdin.flush()
-        except OSError:
-            pass  # the worker ended; its missing reply says so
+            if _read_exactly(self.process.stdout, len(GREETING)) != GREETING:
+                raise EOFError("the worker wrote something other than its greeting")
+            for part in setup:
+                _write_all(self.process.stdin.fileno(), part)
+            self.call()
+            self.ready = True
+        except Exception as error:  # noqa: BLE001 - the pool raises it as WorkerFailed
+            self.ready = error
+
+    def send(self, tile: tuple[int, int, int, int]) -> None:
+        _write_all(self.process.stdin.fileno(), _frame(tile))
 
     def call(self) -> Any:
         """The worker's next reply."""
         kind, value = _receive(self.process.stdout)
         if kind == _FAILED:
-            raise WorkerFailed(f"worker process failed:\n{value}")
+            raise _failure(value)
         return value
 
     def close(self) -> None:
+        """Close the channel and wait for the worker to end (killed after 5 s)."""
         try:
-            self.process.stdin.close()
+            self.process.stdin.close()  # unbuffered: nothing left to write here
         except OSError:
             pass
         try:
@@ -146,58 +203,83 @@ class _Worker:
 class ProcessPool:
     """``count`` worker processes rendering tiles of one scene, each fed by one thread.
 
-    Raises :class:`WorkerFailed` if a worker cannot start (no usable interpreter at
-    ``sys.executable``, or the tracer fails to import there).
+    Raises :class:`WorkerFailed` if a worker cannot start within ``START_TIMEOUT_S``
+    (no usable interpreter at ``sys.executable``, or the tracer fails to import there),
+    and :class:`RenderAborted` if ``should_stop`` says so while they start.
     """
 
-    def __init__(self, scene: Scene, settings: RenderSettings, count: int) -> None:
+    def __init__(
+        self,
+        scene: Scene,
+        settings: RenderSettings,
+        count: int,
+        should_stop: Callable[[], bool] | None = None,
+    ) -> None:
         package = __name__.rpartition(".")[0]
         directory = os.path.dirname(os.path.abspath(__file__))
-        boot = pickle.dumps((list(sys.path), package, directory))
         job = pickle.dumps((scene, replace(settings, threads=1)), pickle.HIGHEST_PROTOCOL)
-        setup = b"".join([_LENGTH.pack(len(boot)), boot, _LENGTH.pack(len(job)), job])
+        setup = [_frame((list(sys.path), package, directory)), _LENGTH.pack(len(job)), job]
         self._killed = threading.Event()
         self._workers: list[_Worker] = []
         try:
             for _ in range(count):
-                self._workers.append(_Worker())
-            writers = [
-                threading.Thread(target=worker.send_setup, args=(setup,), daemon=True)
+                try:
+                    self._workers.append(_Worker())
+                except OSError as error:
+                    raise WorkerFailed(f"cannot run {sys.executable!r}: {error}") from error
+            starters = [
+                threading.Thread(target=worker.start, args=(setup,), daemon=True)
                 for worker in self._workers
             ]
-            for writer in writers:
-                writer.start()
+            for starter in starters:
+                starter.start()
+            deadline = time.monotonic() + START_TIMEOUT_S
+            for starter in starters:
+                while starter.is_alive():
+                    if should_stop is not None and should_stop():
+                        raise RenderAborted
+                    if time.monotonic() > deadline:
+                        raise WorkerFailed(f"not ready within {START_TIMEOUT_S:g} s")
+                    starter.join(_POLL_S)
             for worker in self._workers:
-                worker.call()
-        except (OSError, EOFError, WorkerFailed) as error:
+                if worker.ready is not True:
+                    raise WorkerFailed(str(worker.ready).strip().splitlines()[0])
+        except BaseException:
             self.kill()
             self.close()
-            raise WorkerFailed(f"worker processes did not start: {error}") from error
+            raise
 
     def __len__(self) -> int:
         return len(self._workers)
+
+    @property
+    def processes(self) -> list[subprocess.Popen]:
+        """The workers' processes (to watch them; the pool ends them)."""
+        return [worker.process for worker in self._workers]
 
     def stream(
         self, index: int, next_tile: Callable[[], tuple[int, int, int, int] | None]
     ) -> Iterator[tuple[TileResult, Stats]]:
         """Tiles from ``next_tile`` rendered by worker ``index``, as (result, stats), until
         ``next_tile`` returns None. The next tile is sent before the current one is read
-        back, so the worker never waits for the parent between tiles."""
+        back, so the worker never waits for the parent between tiles. Run it in its own
+        thread."""
+        _block_sigpipe()
         worker = self._workers[index]
         try:
             sent = 0
             while True:
                 while sent < 2 and (tile := next_tile()) is not None:
-                    _send(worker.process.stdin, tile)
+                    worker.send(tile)
                     sent += 1
                 if not sent:
                     return
                 yield worker.call()
                 sent -= 1
-        except (OSError, EOFError) as error:
+        except (OSError, EOFError, pickle.UnpicklingError) as error:
             if self._killed.is_set():
                 raise RenderAborted from error
-            raise WorkerFailed(f"worker process ended: {error}") from error
+            raise WorkerFailed(f"a worker process ended: {error}") from error
 
     def kill(self) -> None:
         """Stop every worker at once (a cancelled render): their streams end in RenderAborted."""

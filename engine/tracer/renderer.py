@@ -77,13 +77,6 @@ class Renderer:
             self.geometry = bake(scene)
             self.materials = _with_fallback(scene.materials)
             self.plan: Plan = make_plan(self.geometry, self.materials, settings)
-            tri = self.geometry.triangles
-            visible = dict(tri.visible)
-            if self.plan.transparent_shadows:
-                opaque = self.materials.alpha[tri.material_ids] >= 1.0
-                visible["shadow_opaque"] = tri.visible["shadow"] & opaque
-                visible["shadow_transmissive"] = tri.visible["shadow"] & ~opaque
-            self.accel = Accelerator(tri.vertices32, visible)
             media = scene.camera.media
             if media is None:  # only refraction rays read the stack
                 media = camera_media(scene, scene.materials) if self.plan.refraction else ()
@@ -91,13 +84,37 @@ class Renderer:
         if self.camera_media:
             iors = ", ".join(f"{ior:g}" for ior in self.camera_media)
             self.plan.reasons.append(f"camera inside media of ior {iors} (outermost first)")
-        rot = camera_rotation(scene.camera)
-        self.integrator = Integrator(
+        self._integrator: Integrator | None = None
+        self._integrator_lock = threading.Lock()
+
+    @property
+    def integrator(self) -> Integrator:
+        """The wavefront tracer with its Embree scenes, built on first use (counted in the
+        ``build`` seconds): a render whose tiles all go to worker processes needs none here."""
+        with self._integrator_lock:
+            if self._integrator is None:
+                with self.stats.timed("build", wall=True):
+                    self._integrator = self._make_integrator()
+            return self._integrator
+
+    @property
+    def accel(self) -> Accelerator:
+        return self.integrator.accel
+
+    def _make_integrator(self) -> Integrator:
+        tri = self.geometry.triangles
+        visible = dict(tri.visible)
+        if self.plan.transparent_shadows:
+            opaque = self.materials.alpha[tri.material_ids] >= 1.0
+            visible["shadow_opaque"] = tri.visible["shadow"] & opaque
+            visible["shadow_transmissive"] = tri.visible["shadow"] & ~opaque
+        rot = camera_rotation(self.scene.camera)
+        return Integrator(
             self.geometry,
-            self.accel,
+            Accelerator(tri.vertices32, visible),
             self.materials,
-            scene.world,
-            settings,
+            self.scene.world,
+            self.settings,
             self.plan,
             -rot[:, 2],
             self._abort,
@@ -258,8 +275,13 @@ class Renderer:
         if should_stop is not None and should_stop():
             return
         workers = max(1, min(int(self.settings.threads) or os.cpu_count() or 1, len(pending)))
+        try:
+            processes = self._start_processes(workers, list(pending), should_stop)
+        except RenderAborted:
+            return
+        if processes is None:
+            _ = self.integrator  # built before the clock starts, not in the first tile
         clock = time.perf_counter()
-        processes = self._start_processes(workers, list(pending))
         lock = threading.Lock()
         # Tiles started and not yet yielded: one more than the workers (each process is
         # also sent its next tile ahead), so no worker waits while the caller writes a
@@ -344,27 +366,29 @@ class Renderer:
             finished.put(_WORKER_DONE)
 
     def _start_processes(
-        self, workers: int, tiles: list[tuple[int, int, int, int]]
+        self,
+        workers: int,
+        tiles: list[tuple[int, int, int, int]],
+        should_stop: Callable[[], bool] | None,
     ) -> ProcessPool | None:
         """Worker processes for this render, or None to render on threads here; says which
-        in ``stats.workers``."""
+        in ``stats.workers``. Raises RenderAborted if ``should_stop`` says so meanwhile."""
         kind = self.settings.workers
         samples = sum((x1 - x0) * (y1 - y0) for x0, y0, x1, y1 in tiles)
         samples *= self.settings.pixel_samples
         threads = f"{workers} thread{'s' if workers > 1 else ''}"
+        self.stats.workers = threads
         if (
             workers < 2
             or kind == WorkerKind.THREADS
             or (kind == WorkerKind.AUTO and samples < PROCESS_MIN_SAMPLES)
         ):
-            self.stats.workers = threads
             return None
         try:
             with self.stats.timed("start workers", wall=True):
-                processes = ProcessPool(self.scene, self.settings, workers)
+                processes = ProcessPool(self.scene, self.settings, workers, should_stop)
         except WorkerFailed as error:
-            reason = str(error).strip().splitlines()[-1]
-            self.stats.workers = f"{threads} (worker processes did not start: {reason})"
+            self.stats.workers = f"{threads} (worker processes did not start: {error})"
             return None
         self.stats.workers = f"{workers} processes"
         return processes

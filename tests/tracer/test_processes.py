@@ -1,10 +1,13 @@
-"""Tiles rendered in worker processes: the same pixels and counts, a clean stop, and threads
-when processes cannot start (issue §11: results do not depend on the workers)."""
+"""Tiles rendered in worker processes: the same pixels and counts, errors that reach the
+caller, a clean stop, and threads when processes cannot start (issue §11: results do not
+depend on the workers)."""
 
 from __future__ import annotations
 
 import shutil
+import subprocess
 import sys
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -12,8 +15,12 @@ import pytest
 import scenes
 from scenes import settings
 
+from engine.tracer.errors import RenderAborted
+from engine.tracer.processes import ProcessPool, WorkerFailed
 from engine.tracer.renderer import Renderer
 from engine.tracer.settings import PROCESS_MIN_SAMPLES, WorkerKind
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def showcase_renderer(
@@ -33,6 +40,12 @@ def child_pids() -> set[int]:
     return pids
 
 
+def tiles_of(renderer: Renderer):
+    """A ``next_tile`` for ProcessPool.stream handing out the renderer's tiles."""
+    tiles = renderer.tiles()
+    return lambda: tiles.pop() if tiles else None
+
+
 def test_worker_processes_render_the_pixels_and_counts_of_one_thread():
     one = showcase_renderer(1, WorkerKind.THREADS)
     image = one.render_image()
@@ -44,6 +57,7 @@ def test_worker_processes_render_the_pixels_and_counts_of_one_thread():
     assert np.isfinite(image_two.rgba).all()
     assert two.stats.rays == one.stats.rays and two.stats.retried == one.stats.retried
     assert two.stats.stage_seconds["tile"] > 0.0
+    assert two._integrator is None, "the parent built no Embree scene of its own"
     assert not child_pids(), "the workers are gone once the render returns"
 
 
@@ -74,20 +88,98 @@ def test_cancelling_a_process_render_keeps_finished_tiles_and_ends_the_workers()
     assert not child_pids(), "a cancelled render leaves no worker behind"
 
 
-def test_leaving_a_process_render_early_ends_the_workers():
+def test_a_render_stopped_while_its_workers_start_yields_nothing():
     renderer = showcase_renderer(2, WorkerKind.PROCESSES)
-    tiles = renderer.render_tiles()
-    next(tiles)
-    tiles.close()
+    asked = {"times": 0}
+
+    def stop_on_second_question() -> bool:  # the first is before anything starts
+        asked["times"] += 1
+        return asked["times"] >= 2
+
+    assert list(renderer.render_tiles(should_stop=stop_on_second_question)) == []
+    assert renderer.stats.total_rays == 0 and not child_pids()
+
+
+def test_killing_the_pool_stops_a_running_tile_at_once():
+    renderer = showcase_renderer(1, WorkerKind.THREADS, 160, 120)
+    pool = ProcessPool(renderer.scene, renderer.settings, 1)
+    stream = pool.stream(0, tiles_of(renderer))
+    next(stream)
+    pool.kill()
+    with pytest.raises(RenderAborted):
+        list(stream)
+    pool.close()
+    assert pool.processes[0].returncode not in (None, 0), "ended by the kill, not by finishing"
+
+
+def test_a_worker_that_dies_mid_render_fails_the_render_without_hanging():
+    renderer = showcase_renderer(1, WorkerKind.THREADS)
+    pool = ProcessPool(renderer.scene, renderer.settings, 1)
+    stream = pool.stream(0, tiles_of(renderer))
+    next(stream)
+    pool.processes[0].kill()  # not a cancel: something else ended it
+    with pytest.raises(WorkerFailed, match="a worker process ended"):
+        list(stream)
+    pool.close()
+
+
+def test_an_error_inside_a_worker_reaches_the_caller_first_line_first():
+    renderer = showcase_renderer(2, WorkerKind.PROCESSES)
+    with pytest.raises(WorkerFailed, match=r"^TypeError: .* \(in a worker process\)"):
+        list(renderer.render_tiles([(0, 0, 8, 8.5), (8, 0, 16, 8)]))
     assert not child_pids()
 
 
-@pytest.mark.parametrize("interpreter", ["/nonexistent/python", shutil.which("false")])
+def test_output_at_interpreter_start_up_cannot_reach_the_channel(tmp_path, monkeypatch):
+    (tmp_path / "sitecustomize.py").write_text("print('hello from sitecustomize')\n")
+    monkeypatch.setenv("PYTHONPATH", str(tmp_path))
+    renderer = showcase_renderer(2, WorkerKind.PROCESSES)
+    image = renderer.render_image()
+    assert renderer.stats.workers == "2 processes"
+    reference = showcase_renderer(1, WorkerKind.THREADS).render_image()
+    np.testing.assert_array_equal(image.rgba, reference.rgba)
+
+
+def test_writing_to_a_dead_worker_does_not_end_a_process_with_default_sigpipe():
+    """Blender may leave SIGPIPE at its default action, which ends the process on a write
+    to a closed pipe; the pool's writing threads block it and get EPIPE instead."""
+    script = textwrap.dedent(
+        f"""
+        import signal, sys
+        sys.path[:0] = [{str(ROOT)!r}, {str(ROOT / "tests")!r}]
+        signal.signal(signal.SIGPIPE, signal.SIG_DFL)
+        import scenes
+        from engine.tracer.processes import ProcessPool, WorkerFailed
+        from engine.tracer.renderer import Renderer
+        renderer = Renderer(scenes.showcase_scene(), scenes.settings(40, 30))
+        pool = ProcessPool(renderer.scene, renderer.settings, 1)
+        pool.processes[0].kill()
+        pool.processes[0].wait()
+        tiles = renderer.tiles()
+        try:
+            list(pool.stream(0, lambda: tiles.pop() if tiles else None))
+        except WorkerFailed as error:
+            print("survived:", error)
+        pool.close()
+        """
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, check=False
+    )
+    assert done.returncode == 0, done.stderr
+    assert "survived: a worker process ended: [Errno 32] Broken pipe" in done.stdout
+
+
+@pytest.mark.parametrize(
+    "interpreter", [p for p in ("/nonexistent/python", shutil.which("false")) if p]
+)
 def test_workers_that_cannot_start_fall_back_to_threads_and_say_why(monkeypatch, interpreter):
     reference = showcase_renderer(1, WorkerKind.THREADS).render_image()
     monkeypatch.setattr(sys, "executable", interpreter)
     renderer = showcase_renderer(2, WorkerKind.PROCESSES)
     image = renderer.render_image()
-    assert renderer.stats.workers.startswith("2 threads (worker processes did not start: ")
+    reason = renderer.stats.workers
+    assert reason.startswith("2 threads (worker processes did not start: ")
+    assert "did not start: worker processes" not in reason
     np.testing.assert_array_equal(image.rgba, reference.rgba)
     assert not child_pids()
