@@ -81,10 +81,15 @@ def _send(stream: IO[bytes], message: Any) -> None:
     stream.flush()
 
 
-def _read_exactly(stream: IO[bytes], size: int) -> bytes:
-    data = stream.read(size)
-    if len(data) < size:
-        raise EOFError("the channel closed")
+def _read_exactly(stream: IO[bytes], size: int) -> bytearray:
+    """``size`` bytes from ``stream``, however many reads a pipe needs for them."""
+    data = bytearray(size)
+    view, done = memoryview(data), 0
+    while done < size:
+        count = stream.readinto(view[done:])
+        if not count:
+            raise EOFError("the channel closed")
+        done += count
     return data
 
 

@@ -61,6 +61,15 @@ def test_worker_processes_render_the_pixels_and_counts_of_one_thread():
     assert not child_pids(), "the workers are gone once the render returns"
 
 
+def test_tiles_larger_than_a_pipe_buffer_arrive_whole():
+    one = showcase_renderer(1, WorkerKind.THREADS, 128, 64)
+    one.settings.tile_size = 64  # 131 kB of pixels per tile, a pipe holds 64 kB
+    image = one.render_image()
+    two = showcase_renderer(2, WorkerKind.PROCESSES, 128, 64)
+    two.settings.tile_size = 64
+    np.testing.assert_array_equal(two.render_image().rgba, image.rgba)
+
+
 def test_automatic_workers_are_threads_below_a_million_samples_and_processes_above():
     small = showcase_renderer(2, WorkerKind.AUTO)
     assert 40 * 30 * 2 < PROCESS_MIN_SAMPLES <= 1024 * 512 * 2
