@@ -22,8 +22,8 @@ WORKER_KINDS = [
         "AUTO",
         "Automatic",
         (
-            "Worker processes for renders of a million camera samples or more, threads "
-            "for smaller ones"
+            "Worker processes for renders of 4 million camera samples or more (1024 x 1024 "
+            "at 4 samples), threads for smaller ones"
         ),
     ),
     (

@@ -191,12 +191,16 @@ class _Worker:
             raise _failure(value)
         return value
 
-    def close(self) -> None:
-        """Close the channel and wait for the worker to end (killed after 5 s)."""
+    def hang_up(self) -> None:
+        """Close the channel to the worker: it ends once it has read everything."""
         try:
             self.process.stdin.close()  # unbuffered: nothing left to write here
         except OSError:
             pass
+
+    def close(self) -> None:
+        """Close the channel and wait for the worker to end (killed after 5 s)."""
+        self.hang_up()
         try:
             self.process.wait(timeout=5.0)
         except subprocess.TimeoutExpired:
@@ -293,6 +297,8 @@ class ProcessPool:
             worker.process.kill()
 
     def close(self) -> None:
-        """End the workers (once no thread reads from them any more)."""
+        """End the workers (once no thread reads from them any more), all at once."""
+        for worker in self._workers:
+            worker.hang_up()
         for worker in self._workers:
             worker.close()

@@ -70,12 +70,12 @@ def test_tiles_larger_than_a_pipe_buffer_arrive_whole():
     np.testing.assert_array_equal(two.render_image().rgba, image.rgba)
 
 
-def test_automatic_workers_are_threads_below_a_million_samples_and_processes_above():
+def test_automatic_workers_are_threads_below_four_million_samples_and_processes_above():
     small = showcase_renderer(2, WorkerKind.AUTO)
-    assert 40 * 30 * 2 < PROCESS_MIN_SAMPLES <= 1024 * 512 * 2
+    assert 40 * 30 * 2 < PROCESS_MIN_SAMPLES <= 2048 * 1024 * 2
     list(small.render_tiles())
     assert small.stats.workers == "2 threads"
-    large = showcase_renderer(2, WorkerKind.AUTO, 1024, 512)
+    large = showcase_renderer(2, WorkerKind.AUTO, 2048, 1024)
     tiles = large.render_tiles()
     next(tiles)
     tiles.close()
