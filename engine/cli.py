@@ -244,7 +244,8 @@ class StatsRecorder:
         result = dict(self.frames[-1])
         if len(self.frames) > 1:
             for key in ("rays", "seconds"):
-                result[key] = {k: sum(f[key][k] for f in self.frames) for k in result[key]}
+                names = {k: None for f in self.frames for k in f[key]}
+                result[key] = {k: sum(f[key].get(k, 0) for f in self.frames) for k in names}
             result["frames"] = self.frames
         return result
 

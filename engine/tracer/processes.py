@@ -3,8 +3,8 @@
 Worker threads share one interpreter: numpy gives up the GIL inside each kernel and
 takes it back after, and the tracer's kernels are short (thousands of rays), so two
 threads spend their time handing the GIL to each other. Measured here
-(``./whitted bench workers``, 2 cores): two threads 1.07-1.71x one thread, two
-processes 1.22-1.95x, start-up included. Each worker is a Python interpreter started
+(``./whitted bench workers --percentage 400``, 1280x960, 2 cores): two threads
+1.15-1.68x one thread, two processes 1.50-1.94x, start-up (about 0.15 s) included. Each worker is a Python interpreter started
 from ``sys.executable`` (Blender's bundled Python inside Blender) in isolated mode
 (``-I -S``: no ``PYTHON*`` variables, no site hooks that could print), given the
 parent's ``sys.path``; it imports only the tracer (numpy and embreex, no bpy), holds
