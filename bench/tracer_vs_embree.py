@@ -33,6 +33,12 @@ def load_addon():
     return cli.load_addon()
 
 
+def bundled_blends(names: list[str] | None = None) -> list[Path]:
+    """The sample scenes, or those of them named in ``names``."""
+    blends = sorted((ROOT / "sample_blends").glob("*.blend"))
+    return [b for b in blends if b.stem in names] if names else blends
+
+
 def tracer_scene(addon, blend: Path, percentage: int):
     import bpy
 
@@ -106,9 +112,7 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3, help="runs per scene, the best counts")
     args = parser.parse_args()
     addon = load_addon()
-    blends = sorted((ROOT / "sample_blends").glob("*.blend"))
-    if args.scenes:
-        blends = [b for b in blends if b.stem in args.scenes]
+    blends = bundled_blends(args.scenes)
     print(
         f"{'scene':<18} {'size':>9} {'camera':>8} {'shadow':>8} {'refl':>8} {'refr':>8} "
         f"{'tracer s':>9} {'embree s':>9} {'ratio':>6} {'Mrays/s':>8}"

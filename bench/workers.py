@@ -17,7 +17,7 @@ import importlib
 import os
 import time
 
-from tracer_vs_embree import ROOT, load_addon, tracer_scene
+from tracer_vs_embree import bundled_blends, load_addon, tracer_scene
 
 
 def best_seconds(addon, scene, settings, threads: int, kind: str, repeat: int):
@@ -46,9 +46,7 @@ def main() -> None:
     args = parser.parse_args()
     addon = load_addon()
     cores = os.cpu_count() or 1
-    blends = sorted((ROOT / "sample_blends").glob("*.blend"))
-    if args.scenes:
-        blends = [b for b in blends if b.stem in args.scenes]
+    blends = bundled_blends(args.scenes)
     print(
         f"{'scene':<18} {'size':>9} {'1 thread s':>11} {f'{cores} threads s':>12} "
         f"{'speed-up':>9} {f'{cores} processes s':>14} {'start s':>8} {'speed-up':>9}"
