@@ -32,6 +32,8 @@ def best_seconds(addon, scene, settings, threads: int, kind: str, repeat: int):
         for _ in renderer.render_tiles():
             pass
         seconds = time.perf_counter() - start
+        if kind == "PROCESSES" and renderer.stats.workers != f"{threads} processes":
+            raise SystemExit(f"worker processes did not run: {renderer.stats.workers}")
         if seconds < best[0]:
             best = (seconds, renderer.stats.seconds.get("start workers", 0.0))
     return best

@@ -22,8 +22,8 @@ WORKER_KINDS = [
         "AUTO",
         "Automatic",
         (
-            "Worker processes for renders of 4 million camera samples or more (1024 x 1024 "
-            "at 4 samples), threads for smaller ones"
+            "Worker processes for renders of 4 million camera samples or more (1080p at 2 "
+            "samples, 1000 x 1000 at 4), threads for smaller ones"
         ),
     ),
     (
@@ -39,7 +39,8 @@ WORKER_KINDS = [
         "Processes",
         (
             "One Python process per thread, each with its own copy of the scene: all "
-            "cores work, for about 0.2 s of start-up and one scene's memory per worker"
+            "cores work, for about 0.2 s of start-up and the memory of one scene and its "
+            "BVH per worker"
         ),
     ),
 ]

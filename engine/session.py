@@ -58,9 +58,9 @@ def run_tiles(
     """Render ``tiles``, calling ``write(tile)`` for each as it finishes (caller's thread).
 
     ``should_stop`` (the engine's ``test_break``) goes to the renderer, which polls it from
-    this thread while tiles run; once it says True no new tile starts, the queued ones are
-    cancelled and the ones already running stop at their next bounce and are dropped, so
-    only finished tiles are written.
+    this thread while tiles run; once it says True no new tile starts and the ones already
+    running are dropped (threads stop at their next bounce, worker processes are ended at
+    once), so only finished tiles are written.
     ``on_tile(done, total)`` follows each write. Returns the number of tiles written.
     """
     done = 0

@@ -4,7 +4,7 @@ Worker threads share one interpreter: numpy gives up the GIL inside each kernel 
 takes it back after, and the tracer's kernels are short (thousands of rays), so two
 threads spend their time handing the GIL to each other. Measured here
 (``./whitted bench workers --percentage 400``, 1280x960, 2 cores): two threads
-1.15-1.68x one thread, two processes 1.50-1.94x, start-up (about 0.15 s) included. Each worker is a Python interpreter started
+1.15-1.68x one thread, two processes 1.50-1.94x, start-up (0.15-0.2 s) included. Each worker is a Python interpreter started
 from ``sys.executable`` (Blender's bundled Python inside Blender) in isolated mode
 (``-I -S``: no ``PYTHON*`` variables, no site hooks that could print), given the
 parent's ``sys.path``; it imports only the tracer (numpy and embreex, no bpy), holds
@@ -13,7 +13,7 @@ its own copy of the scene and its own Embree scene, and renders whole tiles with
 cost is memory: one scene and one BVH more per worker.
 
 Parent and worker exchange pickled frames (an 8-byte little-endian length, then the
-pickle) over the worker's stdin and stdout, written with ``os.write`` on the raw pipe.
+pickle) over the worker's stdin and stdout, written with unbuffered writes on the pipe.
 The worker greets with ``GREETING`` before anything else; after that its own stdout is
 moved onto stderr, so nothing it prints can reach the channel. Threads that write to
 a worker block SIGPIPE first: Blender may leave it at its default action, which would
@@ -67,7 +67,15 @@ for depth in range(1, len(parts)):
     module = types.ModuleType(name)
     module.__path__ = [os.path.dirname(directory)] if depth == len(parts) - 1 else []
     sys.modules[name] = module
-importlib.import_module(package + ".processes").serve(channel_in, channel_out)
+try:
+    serve = importlib.import_module(package + ".processes").serve
+except BaseException:
+    import traceback
+    reply = pickle.dumps(("failed", traceback.format_exc()))
+    channel_out.write(struct.pack("<Q", len(reply)) + reply)
+    channel_out.flush()
+    raise SystemExit(1)
+serve(channel_in, channel_out)
 """
 
 
@@ -100,10 +108,11 @@ def _receive(stream: IO[bytes]) -> Any:
     return pickle.loads(_read_exactly(stream, size))
 
 
-def _write_all(fd: int, data: bytes) -> None:
+def _write_all(stream: IO[bytes], data: bytes) -> None:
+    """All of ``data`` into an unbuffered ``stream`` (raw writes may take part of it)."""
     view = memoryview(data)
     while view:
-        view = view[os.write(fd, view) :]
+        view = view[stream.write(view) :]
 
 
 def _block_sigpipe() -> None:
@@ -120,6 +129,7 @@ def serve(channel_in: IO[bytes], channel_out: IO[bytes]) -> None:
     try:
         scene, settings = _receive(channel_in)
         renderer = Renderer(scene, settings)
+        _ = renderer.integrator  # the Embree scene too, before saying ready
     except Exception:  # noqa: BLE001 - whatever failed, the parent gets the traceback
         _send(channel_out, (_FAILED, traceback.format_exc()))
         return
@@ -138,6 +148,12 @@ def serve(channel_in: IO[bytes], channel_out: IO[bytes]) -> None:
 
 class WorkerFailed(RuntimeError):
     """A worker process could not start, or failed while rendering."""
+
+
+def first_line(error: BaseException | str) -> str:
+    """An error's first line, or its type's name when it has no message."""
+    lines = str(error).strip().splitlines()
+    return lines[0] if lines else type(error).__name__
 
 
 def _failure(text: str) -> WorkerFailed:
@@ -175,14 +191,14 @@ class _Worker:
             if _read_exactly(self.process.stdout, len(GREETING)) != GREETING:
                 raise EOFError("the worker wrote something other than its greeting")
             for part in setup:
-                _write_all(self.process.stdin.fileno(), part)
+                _write_all(self.process.stdin, part)
             self.call()
             self.ready = True
         except Exception as error:  # noqa: BLE001 - the pool raises it as WorkerFailed
             self.ready = error
 
     def send(self, tile: tuple[int, int, int, int]) -> None:
-        _write_all(self.process.stdin.fileno(), _frame(tile))
+        _write_all(self.process.stdin, _frame(tile))
 
     def call(self) -> Any:
         """The worker's next reply."""
@@ -230,6 +246,7 @@ class ProcessPool:
         setup = [_frame((list(sys.path), package, directory)), _LENGTH.pack(len(job)), job]
         self._killed = threading.Event()
         self._workers: list[_Worker] = []
+        starters: list[threading.Thread] = []
         try:
             for _ in range(count):
                 try:
@@ -252,9 +269,11 @@ class ProcessPool:
                     starter.join(_POLL_S)
             for worker in self._workers:
                 if worker.ready is not True:
-                    raise WorkerFailed(str(worker.ready).strip().splitlines()[0])
+                    raise WorkerFailed(first_line(worker.ready))
         except BaseException:
             self.kill()
+            for starter in starters:  # none may write to a closed pipe's reused descriptor
+                starter.join()
             self.close()
             raise
 
@@ -285,7 +304,7 @@ class ProcessPool:
                     return
                 yield worker.call()
                 sent -= 1
-        except (OSError, EOFError, pickle.UnpicklingError) as error:
+        except (OSError, ValueError, EOFError, pickle.UnpicklingError) as error:
             if self._killed.is_set():
                 raise RenderAborted from error
             raise WorkerFailed(f"a worker process ended: {error}") from error

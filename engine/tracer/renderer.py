@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import queue
+import sys
 import threading
 import time
 from collections import deque
@@ -28,7 +29,7 @@ from .geometry import bake
 from .heap import keep_freed_heap
 from .integrator import KIND_CAMERA, Integrator, Rays, SampleBuffers
 from .plan import ADAPTIVE_FIRST_SAMPLES, Plan, make_plan
-from .processes import ProcessPool, WorkerFailed
+from .processes import ProcessPool, WorkerFailed, first_line
 from .sampling import pixel_samples_2d
 from .scene import Materials, Scene, default_material
 from .settings import PROCESS_MIN_SAMPLES, RenderSettings, WorkerKind
@@ -307,10 +308,11 @@ class Renderer:
             threading.Thread(target=loop, args=(*args, next_tile, finished), daemon=True)
             for loop, args in loops
         ]
-        for thread in threads:
-            thread.start()
-        running = len(threads)
+        running = 0  # threads started and not yet done
         try:
+            for thread in threads:
+                thread.start()
+                running += 1
             while running:
                 if not self._abort.is_set() and should_stop is not None and should_stop():
                     self._stop(processes)
@@ -330,8 +332,10 @@ class Renderer:
         finally:
             if running:  # left early (the caller stopped iterating, or an error)
                 self._stop(processes)
-            for thread in threads:
-                thread.join()
+            if not sys.is_finalizing():  # at interpreter exit daemon threads never finish
+                for thread in threads:
+                    if thread.ident is not None:
+                        thread.join()
             if processes is not None:
                 processes.close()
         self.stats.add_seconds("trace", time.perf_counter() - clock, wall=True)
@@ -387,8 +391,11 @@ class Renderer:
         try:
             with self.stats.timed("start workers", wall=True):
                 processes = ProcessPool(self.scene, self.settings, workers, should_stop)
+        except RenderAborted:
+            self.stats.workers = "none (stopped while worker processes started)"
+            raise
         except WorkerFailed as error:
-            self.stats.workers = f"{threads} (worker processes did not start: {error})"
+            self.stats.workers = f"{threads} (worker processes did not start: {first_line(error)})"
             return None
         self.stats.workers = f"{workers} processes"
         return processes

@@ -19,12 +19,12 @@ class WorkerKind(enum.IntEnum):
     PROCESSES = 2  # one Python process per worker (see engine.tracer.processes)
 
 
-# Below this many camera samples (1024 x 1024 at 4 samples) a render starts no processes:
-# their start-up (about 0.2 s, and a copy of the scene each) can cost more than the other
-# cores give. Measured on 2 cores (./whitted bench workers --percentage 200): at 1.2 million
-# samples processes won for whitted_1980 (1.04 s against 1.30 s on threads) and lost for
-# light_point (0.58 s against 0.54 s).
-PROCESS_MIN_SAMPLES = 1 << 22
+# Below this many camera samples (1920 x 1080 at 2 samples, 1000 x 1000 at 4) a render
+# starts no processes: their start-up (about 0.2 s, and a copy of the scene each) can cost
+# more than the other cores give. Measured on 2 cores (./whitted bench workers
+# --percentage 200): at 1.2 million samples processes won for whitted_1980 (1.04 s against
+# 1.30 s on threads) and lost for light_point (0.58 s against 0.54 s).
+PROCESS_MIN_SAMPLES = 4_000_000
 
 
 @dataclass

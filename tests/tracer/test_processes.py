@@ -68,6 +68,7 @@ def test_tiles_larger_than_a_pipe_buffer_arrive_whole():
     two = showcase_renderer(2, WorkerKind.PROCESSES, 128, 64)
     two.settings.tile_size = 64
     np.testing.assert_array_equal(two.render_image().rgba, image.rgba)
+    assert two.stats.workers == "2 processes"
 
 
 def test_automatic_workers_are_threads_below_four_million_samples_and_processes_above():
@@ -106,7 +107,11 @@ def test_a_render_stopped_while_its_workers_start_yields_nothing():
         return asked["times"] >= 2
 
     assert list(renderer.render_tiles(should_stop=stop_on_second_question)) == []
+    assert renderer.stats.workers == "none (stopped while worker processes started)"
     assert renderer.stats.total_rays == 0 and not child_pids()
+    with pytest.raises(RenderAborted):
+        ProcessPool(renderer.scene, renderer.settings, 2, should_stop=lambda: True)
+    assert not child_pids()
 
 
 def test_killing_the_pool_stops_a_running_tile_at_once():
@@ -137,6 +142,62 @@ def test_an_error_inside_a_worker_reaches_the_caller_first_line_first():
     with pytest.raises(WorkerFailed, match=r"^TypeError: .* \(in a worker process\)"):
         list(renderer.render_tiles([(0, 0, 8, 8.5), (8, 0, 16, 8)]))
     assert not child_pids()
+
+
+class PrintsWhenUnpickled:
+    """Rides along in a scene: prints in the worker while the worker reads the scene."""
+
+    def __getstate__(self) -> dict:
+        return {"words": "hello from a worker, after its greeting"}
+
+    def __setstate__(self, state: dict) -> None:
+        print(state["words"], flush=True)
+
+
+def test_output_of_a_worker_cannot_reach_the_channel():
+    renderer = showcase_renderer(2, WorkerKind.PROCESSES)
+    renderer.scene.passenger = PrintsWhenUnpickled()
+    image = renderer.render_image()
+    assert renderer.stats.workers == "2 processes"
+    reference = showcase_renderer(1, WorkerKind.THREADS).render_image()
+    np.testing.assert_array_equal(image.rgba, reference.rgba)
+
+
+def test_a_tracer_that_fails_to_import_in_the_worker_says_why(tmp_path, monkeypatch):
+    (tmp_path / "numpy").mkdir()
+    (tmp_path / "numpy" / "__init__.py").write_text("raise ImportError('no numpy here')\n")
+    monkeypatch.syspath_prepend(str(tmp_path))  # this process has numpy already
+    renderer = showcase_renderer(2, WorkerKind.PROCESSES)
+    renderer.render_image()
+    assert renderer.stats.workers == (
+        "2 threads (worker processes did not start: ImportError: no numpy here "
+        "(in a worker process))"
+    )
+    assert not child_pids()
+
+
+@pytest.mark.parametrize("workers", ["THREADS", "PROCESSES"])
+def test_a_render_left_unfinished_at_interpreter_exit_lets_the_interpreter_exit(workers):
+    script = textwrap.dedent(
+        f"""
+        import sys
+        sys.path[:0] = [{str(ROOT)!r}, {str(ROOT / "tests")!r}]
+        import scenes
+        from engine.tracer.renderer import Renderer
+        from engine.tracer.settings import WorkerKind
+        settings = scenes.settings(40, 30)
+        settings.tile_size, settings.threads = 8, 2
+        settings.workers = WorkerKind.{workers}
+        tiles = Renderer(scenes.showcase_scene(), settings).render_tiles()
+        next(tiles)
+        print("leaving with tiles unfinished")
+        """
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, check=False, timeout=60
+    )
+    assert done.returncode == 0, done.stderr
+    assert "leaving with tiles unfinished" in done.stdout
 
 
 def test_output_at_interpreter_start_up_cannot_reach_the_channel(tmp_path, monkeypatch):
