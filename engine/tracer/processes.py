@@ -277,9 +277,6 @@ class ProcessPool:
             self.close()
             raise
 
-    def __len__(self) -> int:
-        return len(self._workers)
-
     @property
     def processes(self) -> list[subprocess.Popen]:
         """The workers' processes (to watch them; the pool ends them)."""
