@@ -42,6 +42,13 @@ from .settings import RenderSettings
 from .stats import Stats
 
 GREETING = b"whitted1"  # a worker's first bytes on the channel
+# What a worker process holds, for the memory check (measured with a grid of 0, 0.18 and
+# 0.98 million triangles, 64 px tiles at 4 samples: peaks of 76, 143 and 623 MB for
+# scene pickles of 0, 5.1 and 27.5 MB).
+WORKER_BASE_BYTES = 100 << 20  # interpreter, numpy, embreex, tracer
+WORKER_SCENE_FACTOR = 24  # baked scene and BVH, per byte of the pickled scene
+WORKER_SAMPLE_BYTES = 3 << 10  # per camera sample of the tile being traced
+MEMORY_SHARE = 0.5  # of the memory available, what the workers together may take
 START_TIMEOUT_S = 120.0  # a worker not ready by then counts as failed to start
 _POLL_S = 0.05  # how often a starting pool asks whether to stop
 _LENGTH = struct.Struct("<Q")
@@ -162,6 +169,47 @@ def _failure(text: str) -> WorkerFailed:
     return WorkerFailed(f"{lines[-1] if lines else 'failed'} (in a worker process)\n{text}")
 
 
+def available_memory() -> int | None:
+    """Bytes of memory available to new processes, or None where that is unknown: Linux's
+    MemAvailable, Windows' available physical memory, else the physical memory."""
+    try:
+        if sys.platform.startswith("linux"):
+            with open("/proc/meminfo") as meminfo:
+                for line in meminfo:
+                    if line.startswith("MemAvailable:"):
+                        return int(line.split()[1]) * 1024
+        elif sys.platform == "win32":
+            import ctypes
+
+            class _Status(ctypes.Structure):
+                _fields_ = [("length", ctypes.c_ulong), ("load", ctypes.c_ulong)] + [
+                    (name, ctypes.c_ulonglong)
+                    for name in ("total", "available", "page_total", "page_free")
+                    + ("virtual_total", "virtual_free", "extended")
+                ]
+
+            status = _Status(length=ctypes.sizeof(_Status))
+            if ctypes.windll.kernel32.GlobalMemoryStatusEx(ctypes.byref(status)):
+                return int(status.available)
+        else:
+            return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError, AttributeError):
+        pass
+    return None
+
+
+def affordable_workers(
+    count: int, scene_bytes: int, tile_samples: int, available: int | None
+) -> int:
+    """How many of ``count`` workers fit in ``MEMORY_SHARE`` of ``available`` bytes, each
+    holding a scene pickled to ``scene_bytes`` and tracing tiles of ``tile_samples``."""
+    if available is None:
+        return count
+    worker = WORKER_BASE_BYTES + WORKER_SCENE_FACTOR * scene_bytes
+    worker += WORKER_SAMPLE_BYTES * tile_samples
+    return max(0, min(count, int(MEMORY_SHARE * available // worker)))
+
+
 def _stderr() -> int | None:
     """Where workers print: this process's stderr if it has one (else nowhere)."""
     try:
@@ -228,9 +276,11 @@ class _Worker:
 class ProcessPool:
     """``count`` worker processes rendering tiles of one scene, each fed by one thread.
 
-    Raises :class:`WorkerFailed` if a worker cannot start within ``START_TIMEOUT_S``
-    (no usable interpreter at ``sys.executable``, or the tracer fails to import there),
-    and :class:`RenderAborted` if ``should_stop`` says so while they start.
+    Fewer than ``count`` start when memory allows fewer (:func:`affordable_workers`).
+    Raises :class:`WorkerFailed` if fewer than two fit (of two or more), or a worker cannot start within
+    ``START_TIMEOUT_S`` (no usable interpreter at ``sys.executable``, or the tracer fails
+    to import there), and :class:`RenderAborted` if ``should_stop`` says so while they
+    start.
     """
 
     def __init__(
@@ -244,6 +294,12 @@ class ProcessPool:
         directory = os.path.dirname(os.path.abspath(__file__))
         job = pickle.dumps((scene, replace(settings, threads=1)), pickle.HIGHEST_PROTOCOL)
         setup = [_frame((list(sys.path), package, directory)), _LENGTH.pack(len(job)), job]
+        tile_samples = int(settings.tile_size) ** 2 * settings.pixel_samples
+        fit = affordable_workers(count, len(job), tile_samples, available_memory())
+        if fit < min(count, 2):  # one worker process is no better than a thread here
+            raise WorkerFailed(f"memory for {fit} worker process{'es' * (fit != 1)} only")
+        self.memory_limited = fit < count
+        count = fit
         self._killed = threading.Event()
         self._workers: list[_Worker] = []
         starters: list[threading.Thread] = []

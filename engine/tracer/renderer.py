@@ -282,6 +282,8 @@ class Renderer:
             return
         if processes is None:
             _ = self.integrator  # built before the clock starts, not in the first tile
+        else:
+            workers = len(processes.processes)  # fewer where memory allows fewer
         clock = time.perf_counter()
         lock = threading.Lock()
         # Tiles started and not yet yielded: one more than the workers (each process is
@@ -397,7 +399,9 @@ class Renderer:
         except WorkerFailed as error:
             self.stats.workers = f"{threads} (worker processes did not start: {first_line(error)})"
             return None
-        self.stats.workers = f"{workers} processes"
+        count = len(processes.processes)
+        limited = f" (memory allows {count} of {workers})" if processes.memory_limited else ""
+        self.stats.workers = f"{count} processes{limited}"
         return processes
 
     def _stop(self, processes: ProcessPool | None) -> None:

@@ -4,6 +4,7 @@ depend on the workers)."""
 
 from __future__ import annotations
 
+import pickle
 import shutil
 import subprocess
 import sys
@@ -15,6 +16,7 @@ import pytest
 import scenes
 from scenes import settings
 
+from engine.tracer import processes
 from engine.tracer.errors import RenderAborted
 from engine.tracer.processes import ProcessPool, WorkerFailed
 from engine.tracer.renderer import Renderer
@@ -251,5 +253,35 @@ def test_workers_that_cannot_start_fall_back_to_threads_and_say_why(monkeypatch,
     reason = renderer.stats.workers
     assert reason.startswith("2 threads (worker processes did not start: ")
     assert "did not start: worker processes" not in reason
+    np.testing.assert_array_equal(image.rgba, reference.rgba)
+    assert not child_pids()
+
+
+def test_workers_are_as_many_as_half_the_available_memory_holds():
+    worker = processes.WORKER_BASE_BYTES + 24 * 1000 + processes.WORKER_SAMPLE_BYTES * 4096
+    assert processes.WORKER_SCENE_FACTOR == 24
+    assert processes.affordable_workers(8, 1000, 4096, None) == 8  # unknown: no limit
+    assert processes.affordable_workers(8, 1000, 4096, 2 * 3 * worker) == 3
+    assert processes.affordable_workers(8, 1000, 4096, 2 * 3 * worker - 1) == 2
+    assert processes.affordable_workers(8, 1000, 4096, 10**15) == 8
+    assert processes.affordable_workers(8, 1000, 4096, 0) == 0
+    available = processes.available_memory()
+    assert available is not None and 2**26 < available < 2**50
+
+
+@pytest.mark.parametrize("fit", [1, 2])
+def test_a_render_starts_only_the_workers_memory_allows(monkeypatch, fit):
+    renderer = showcase_renderer(3, WorkerKind.PROCESSES)
+    job = len(pickle.dumps((renderer.scene, renderer.settings), pickle.HIGHEST_PROTOCOL))
+    worker = processes.WORKER_BASE_BYTES + processes.WORKER_SCENE_FACTOR * job
+    worker += processes.WORKER_SAMPLE_BYTES * 8 * 8 * 2
+    monkeypatch.setattr(processes, "available_memory", lambda: int(2 * (fit + 0.5) * worker))
+    image = renderer.render_image()
+    expected = {
+        1: "3 threads (worker processes did not start: memory for 1 worker process only)",
+        2: "2 processes (memory allows 2 of 3)",
+    }
+    assert renderer.stats.workers == expected[fit]
+    reference = showcase_renderer(1, WorkerKind.THREADS).render_image()
     np.testing.assert_array_equal(image.rgba, reference.rgba)
     assert not child_pids()
