@@ -57,6 +57,11 @@ INSTALL_AND_RENDER = textwrap.dedent("""
     bpy.ops.render.render(write_still=True)
     pixels = bpy.data.images.load(image_path).pixels[:]
     assert max(pixels) > min(pixels), "the render is one flat colour"
+    scene.whitted.threads, scene.whitted.workers, scene.whitted.tile_size = 2, "PROCESSES", 8
+    bpy.ops.render.render(write_still=True)
+    stats = sys.modules["bl_ext.user_default.whitted.engine.render_engine"].LAST_STATS
+    assert stats["workers"] == "2 processes", stats["workers"]
+    assert bpy.data.images.load(image_path).pixels[:] == pixels, "processes rendered otherwise"
     import embreex
     print("EMBREEX", embreex.__file__)
     print("RENDERED")
@@ -66,7 +71,8 @@ INSTALL_AND_RENDER = textwrap.dedent("""
 def install_and_render(archive: Path, profile: Path, only_bundled_embreex: bool = False):
     """In a fresh Blender (a bpy subprocess whose user profile is ``profile``), install and
     enable the extension zip ``archive`` with ``package_install_files``, render the startup scene
-    with WHITTED and print ``EMBREEX <embreex.__file__>`` then ``RENDERED``. With
+    with WHITTED, again on two worker processes (the same pixels), and print
+    ``EMBREEX <embreex.__file__>`` then ``RENDERED``. With
     ``only_bundled_embreex``, embreex is importable only from inside ``profile`` (the wheels the
     zip bundles), not from the venv. Returns the finished subprocess, output captured."""
     env = {**os.environ, "BLENDER_USER_RESOURCES": str(profile)}
