@@ -214,21 +214,32 @@ def _concatenate(parts: list[dict]) -> Triangles:
     v32 = np.concatenate([p["vertices"] for p in parts]).astype(np.float32)
     v64 = v32.astype(np.float64)
     face_n = normalize(cross(v64[:, 1] - v64[:, 0], v64[:, 2] - v64[:, 0]))
-    corners = []
+    c = np.empty((v32.shape[0], 3, 3))
+    c[:] = face_n[:, None, :]  # flat triangles shade with their face normal
+    smooth = np.zeros(v32.shape[0], bool)
+    start = 0
     for p in parts:
-        n = p["vertices"].shape[0]
-        corners.append(p["corners"] if p["corners"] is not None else np.full((n, 3, 3), np.nan))
-    c = np.concatenate(corners)
-    c_len = np.sqrt(np.sum(c * c, axis=2))
-    valid = np.isfinite(c).all(axis=2) & (c_len > 0.0)
-    c = np.where(valid[..., None], c / np.where(valid, c_len, 1.0)[..., None], face_n[:, None, :])
-    # A corner normal on the far side of the face would turn shading inside out.
-    c = np.where((dot(c, face_n[:, None, :]) < 0.0)[..., None], -c, c)
-    smooth = ~(np.abs(c - face_n[:, None, :]).max(axis=(1, 2)) < 1e-7)
+        rows = slice(start, start + p["vertices"].shape[0])
+        start = rows.stop
+        if p["corners"] is not None:
+            c[rows], smooth[rows] = _corner_normals(p["corners"], face_n[rows])
     visible = {k: np.concatenate([p["visible"][k] for p in parts]) for k in VISIBILITY_KINDS}
     mat = np.concatenate([p["material_ids"] for p in parts]).astype(np.int32)
     closed = np.concatenate([np.full(p["vertices"].shape[0], p["closed"]) for p in parts])
     return Triangles(v32, vertex_extent(v32), face_n, c, smooth, mat, visible, closed)
+
+
+def _corner_normals(corners: np.ndarray, face_n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unit corner normals (n, 3, 3) on the side of their faces' normals ``face_n`` (n, 3),
+    the face normal where a corner's is missing or zero, and which triangles are smooth
+    (a corner normal more than 1e-7 from the face normal)."""
+    c_len = np.sqrt(np.sum(corners * corners, axis=2))
+    valid = np.isfinite(corners).all(axis=2) & (c_len > 0.0)
+    unit = corners / np.where(valid, c_len, 1.0)[..., None]
+    c = np.where(valid[..., None], unit, face_n[:, None, :])
+    # A corner normal on the far side of the face would turn shading inside out.
+    c = np.where((dot(c, face_n[:, None, :]) < 0.0)[..., None], -c, c)
+    return c, ~(np.abs(c - face_n[:, None, :]).max(axis=(1, 2)) < 1e-7)
 
 
 def _bake_spheres(scene: Scene, origin, n_mat, fallback_material, report) -> SphereTable:
