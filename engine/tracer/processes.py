@@ -42,12 +42,12 @@ from .settings import RenderSettings
 from .stats import Stats
 
 GREETING = b"whitted1"  # a worker's first bytes on the channel
-# What a worker process holds, for the memory check (measured with a grid of 0, 0.18 and
-# 0.98 million triangles, 64 px tiles at 4 samples: peaks of 76, 143 and 623 MB for
-# scene pickles of 0, 5.1 and 27.5 MB).
+# What a worker process holds, for the memory check. Measured peaks: 76, 143 and 623 MB
+# for flat grids of 0, 0.18 and 0.98 million triangles (64 px tiles, 4 samples); 4.5 GB
+# for 9.9 million triangles instanced from one 4k-triangle mesh (a review's scratch test).
 WORKER_BASE_BYTES = 100 << 20  # interpreter, numpy, embreex, tracer
-WORKER_SCENE_FACTOR = 24  # baked scene and BVH, per byte of the pickled scene
-WORKER_SAMPLE_BYTES = 3 << 10  # per camera sample of the tile being traced
+WORKER_TRIANGLE_BYTES = 600  # per baked triangle (instances count): geometry and BVH
+WORKER_SAMPLE_BYTES = 3 << 10  # per camera sample of the largest tile being traced
 MEMORY_SHARE = 0.5  # of the memory available, what the workers together may take
 START_TIMEOUT_S = 120.0  # a worker not ready by then counts as failed to start
 _POLL_S = 0.05  # how often a starting pool asks whether to stop
@@ -171,42 +171,63 @@ def _failure(text: str) -> WorkerFailed:
 
 def available_memory() -> int | None:
     """Bytes of memory available to new processes, or None where that is unknown: Linux's
-    MemAvailable, Windows' available physical memory, else the physical memory."""
+    MemAvailable (or what a cgroup limit leaves, if less), Windows' available physical
+    memory, elsewhere (macOS) the physical memory."""
     try:
         if sys.platform.startswith("linux"):
-            with open("/proc/meminfo") as meminfo:
-                for line in meminfo:
-                    if line.startswith("MemAvailable:"):
-                        return int(line.split()[1]) * 1024
-        elif sys.platform == "win32":
-            import ctypes
-
-            class _Status(ctypes.Structure):
-                _fields_ = [("length", ctypes.c_ulong), ("load", ctypes.c_ulong)] + [
-                    (name, ctypes.c_ulonglong)
-                    for name in ("total", "available", "page_total", "page_free")
-                    + ("virtual_total", "virtual_free", "extended")
-                ]
-
-            status = _Status(length=ctypes.sizeof(_Status))
-            if ctypes.windll.kernel32.GlobalMemoryStatusEx(ctypes.byref(status)):
-                return int(status.available)
-        else:
-            return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (OSError, ValueError, AttributeError):
-        pass
-    return None
+            return _linux_available()
+        if sys.platform == "win32":
+            return _windows_available()
+        return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except Exception:  # noqa: BLE001 - unknown memory only lifts the limit
+        return None
 
 
-def affordable_workers(
-    count: int, scene_bytes: int, tile_samples: int, available: int | None
-) -> int:
-    """How many of ``count`` workers fit in ``MEMORY_SHARE`` of ``available`` bytes, each
-    holding a scene pickled to ``scene_bytes`` and tracing tiles of ``tile_samples``."""
+def _linux_available() -> int | None:
+    with open("/proc/meminfo") as meminfo:
+        fields = dict(line.split(":", 1) for line in meminfo if ":" in line)
+    available = int(fields["MemAvailable"].split()[0]) * 1024
+    cgroup = "/sys/fs/cgroup/"
+    if os.path.exists(cgroup + "memory.max"):
+        with open(cgroup + "memory.max") as limit, open(cgroup + "memory.current") as used:
+            cap = limit.read().strip()
+            if cap != "max":
+                available = min(available, int(cap) - int(used.read()))
+    return available
+
+
+def _windows_available() -> int | None:
+    import ctypes
+
+    class MemoryStatus(ctypes.Structure):  # MEMORYSTATUSEX
+        _fields_ = [("length", ctypes.c_ulong), ("load", ctypes.c_ulong)] + [
+            (name, ctypes.c_ulonglong)
+            for name in ("total", "available", "page_total", "page_free")
+            + ("virtual_total", "virtual_free", "extended")
+        ]
+
+    status = MemoryStatus(length=ctypes.sizeof(MemoryStatus))
+    if not ctypes.windll.kernel32.GlobalMemoryStatusEx(ctypes.byref(status)):
+        return None
+    return int(status.available)
+
+
+def worker_bytes(triangles: int, scene_bytes: int, tile_samples: int) -> int:
+    """Estimated peak memory of one worker: ``triangles`` baked (instances counted), the
+    scene pickled to ``scene_bytes`` (received, then unpickled), tiles of ``tile_samples``."""
+    return (
+        WORKER_BASE_BYTES
+        + WORKER_TRIANGLE_BYTES * triangles
+        + 2 * scene_bytes
+        + WORKER_SAMPLE_BYTES * tile_samples
+    )
+
+
+def affordable_workers(count: int, worker: int, available: int | None) -> int:
+    """How many of ``count`` workers of ``worker`` bytes each fit in ``MEMORY_SHARE`` of
+    ``available`` bytes (all of them when that is unknown)."""
     if available is None:
         return count
-    worker = WORKER_BASE_BYTES + WORKER_SCENE_FACTOR * scene_bytes
-    worker += WORKER_SAMPLE_BYTES * tile_samples
     return max(0, min(count, int(MEMORY_SHARE * available // worker)))
 
 
@@ -276,7 +297,8 @@ class _Worker:
 class ProcessPool:
     """``count`` worker processes rendering tiles of one scene, each fed by one thread.
 
-    Fewer than ``count`` start when memory allows fewer (:func:`affordable_workers`).
+    Fewer than ``count`` start when memory allows fewer (:func:`affordable_workers` of
+    :func:`worker_bytes` for ``triangles`` baked and tiles of ``tile_samples``).
     Raises :class:`WorkerFailed` if fewer than two fit (of two or more), or a worker cannot start within
     ``START_TIMEOUT_S`` (no usable interpreter at ``sys.executable``, or the tracer fails
     to import there), and :class:`RenderAborted` if ``should_stop`` says so while they
@@ -289,15 +311,17 @@ class ProcessPool:
         settings: RenderSettings,
         count: int,
         should_stop: Callable[[], bool] | None = None,
+        triangles: int = 0,
+        tile_samples: int = 0,
     ) -> None:
         package = __name__.rpartition(".")[0]
         directory = os.path.dirname(os.path.abspath(__file__))
         job = pickle.dumps((scene, replace(settings, threads=1)), pickle.HIGHEST_PROTOCOL)
         setup = [_frame((list(sys.path), package, directory)), _LENGTH.pack(len(job)), job]
-        tile_samples = int(settings.tile_size) ** 2 * settings.pixel_samples
-        fit = affordable_workers(count, len(job), tile_samples, available_memory())
+        worker = worker_bytes(triangles, len(job), tile_samples)
+        fit = affordable_workers(count, worker, available_memory())
         if fit < min(count, 2):  # one worker process is no better than a thread here
-            raise WorkerFailed(f"memory for {fit} worker process{'es' * (fit != 1)} only")
+            raise WorkerFailed(f"not enough memory for 2 (about {worker / 2**30:.1f} GB each)")
         self.memory_limited = fit < count
         count = fit
         self._killed = threading.Event()

@@ -392,7 +392,15 @@ class Renderer:
             return None
         try:
             with self.stats.timed("start workers", wall=True):
-                processes = ProcessPool(self.scene, self.settings, workers, should_stop)
+                processes = ProcessPool(
+                    self.scene,
+                    self.settings,
+                    workers,
+                    should_stop,
+                    triangles=self.geometry.triangles.vertices32.shape[0],
+                    tile_samples=max((x1 - x0 + 2) * (y1 - y0 + 2) for x0, y0, x1, y1 in tiles)
+                    * self.settings.pixel_samples,  # with the adaptive ring
+                )
         except RenderAborted:
             self.stats.workers = "none (stopped while worker processes started)"
             raise

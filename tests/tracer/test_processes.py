@@ -9,6 +9,7 @@ import shutil
 import subprocess
 import sys
 import textwrap
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -258,13 +259,13 @@ def test_workers_that_cannot_start_fall_back_to_threads_and_say_why(monkeypatch,
 
 
 def test_workers_are_as_many_as_half_the_available_memory_holds():
-    worker = processes.WORKER_BASE_BYTES + 24 * 1000 + processes.WORKER_SAMPLE_BYTES * 4096
-    assert processes.WORKER_SCENE_FACTOR == 24
-    assert processes.affordable_workers(8, 1000, 4096, None) == 8  # unknown: no limit
-    assert processes.affordable_workers(8, 1000, 4096, 2 * 3 * worker) == 3
-    assert processes.affordable_workers(8, 1000, 4096, 2 * 3 * worker - 1) == 2
-    assert processes.affordable_workers(8, 1000, 4096, 10**15) == 8
-    assert processes.affordable_workers(8, 1000, 4096, 0) == 0
+    worker = processes.worker_bytes(10**6, 27_500_000, 4096)
+    assert worker == (100 << 20) + 600 * 10**6 + 55_000_000 + 3 * 1024 * 4096  # ~0.8 GB
+    assert processes.affordable_workers(8, worker, None) == 8  # unknown: no limit
+    assert processes.affordable_workers(8, worker, 2 * 3 * worker) == 3
+    assert processes.affordable_workers(8, worker, 2 * 3 * worker - 1) == 2
+    assert processes.affordable_workers(8, worker, 10**15) == 8
+    assert processes.affordable_workers(8, worker, 0) == 0
     available = processes.available_memory()
     assert available is not None and 2**26 < available < 2**50
 
@@ -272,13 +273,17 @@ def test_workers_are_as_many_as_half_the_available_memory_holds():
 @pytest.mark.parametrize("fit", [1, 2])
 def test_a_render_starts_only_the_workers_memory_allows(monkeypatch, fit):
     renderer = showcase_renderer(3, WorkerKind.PROCESSES)
-    job = len(pickle.dumps((renderer.scene, renderer.settings), pickle.HIGHEST_PROTOCOL))
-    worker = processes.WORKER_BASE_BYTES + processes.WORKER_SCENE_FACTOR * job
-    worker += processes.WORKER_SAMPLE_BYTES * 8 * 8 * 2
+    job = (renderer.scene, replace(renderer.settings, threads=1))
+    worker = processes.worker_bytes(
+        renderer.geometry.triangles.vertices32.shape[0],
+        len(pickle.dumps(job, pickle.HIGHEST_PROTOCOL)),
+        (8 + 2) * (8 + 2) * 2,  # the largest tile with its adaptive ring, 2 samples
+    )
     monkeypatch.setattr(processes, "available_memory", lambda: int(2 * (fit + 0.5) * worker))
     image = renderer.render_image()
     expected = {
-        1: "3 threads (worker processes did not start: memory for 1 worker process only)",
+        1: "3 threads (worker processes did not start: not enough memory for 2 "
+        f"(about {worker / 2**30:.1f} GB each))",
         2: "2 processes (memory allows 2 of 3)",
     }
     assert renderer.stats.workers == expected[fit]
