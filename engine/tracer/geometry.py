@@ -167,6 +167,8 @@ def _bake_mesh(mesh, origin, n_mat, fallback_material, transmits, report) -> dic
         dropped,
         f"mesh '{mesh.name}': {dropped} zero-area triangles dropped",
     )
+    if not out_v:  # no instances
+        return None
     vertices = np.concatenate(out_v)
     if vertices.shape[0] == 0:
         return None

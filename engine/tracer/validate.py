@@ -62,6 +62,8 @@ def triangle_mask(
         f"mesh '{name}': {(~in_range).sum()} triangles with vertex indices out of range dropped",
     )
     keep &= in_range
+    if not keep.any():  # also a mesh without vertices: nothing left to index
+        return keep
     safe = np.where(in_range[:, None], triangles, 0)
     finite_vertex = np.isfinite(vertices).all(axis=1)
     finite = finite_vertex[safe].all(axis=1)

@@ -43,6 +43,22 @@ def test_bad_spheres_are_counted_dropped_and_bad_material_falls_back():
     assert np.array_equal(got.rgba, want.rgba)
 
 
+@pytest.mark.parametrize("empty", ["no vertices", "no instances"])
+def test_a_mesh_without_vertices_or_instances_renders_as_if_absent(empty):
+    st = settings(24, 20)
+    want, _ = render(scenes.scene(CAMERA, materials(*ROWS), [grid()], None, LIGHTS), st)
+    broken = grid()
+    if empty == "no vertices":
+        broken.vertices = np.zeros((0, 3))
+    else:
+        broken.instances = np.zeros((0, 4, 4))
+    got, r = render(scenes.scene(CAMERA, materials(*ROWS), [grid(), broken], None, LIGHTS), st)
+    assert np.isfinite(got.rgba).all()
+    assert np.array_equal(got.rgba, want.rgba)
+    expected = {"no vertices": {"bad_index": 8}, "no instances": {}}
+    assert r.validation.counts == expected[empty]
+
+
 @pytest.mark.parametrize("clip_start,clip_end", [(1.0, 1.0), (1.0, 0.5), (0.1, -1.0)])
 def test_camera_with_clip_end_not_beyond_clip_start_raises_scene_error(clip_start, clip_end):
     cam = Camera(CAMERA.matrix, clip_start=clip_start, clip_end=clip_end)
