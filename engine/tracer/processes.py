@@ -4,13 +4,16 @@ Worker threads share one interpreter: numpy gives up the GIL inside each kernel 
 takes it back after, and the tracer's kernels are short (thousands of rays), so two
 threads spend their time handing the GIL to each other. Measured here
 (``./whitted bench workers --percentage 400``, 1280x960, 2 cores): two threads
-1.15-1.68x one thread, two processes 1.50-1.94x, start-up (0.15-0.2 s) included. Each worker is a Python interpreter started
-from ``sys.executable`` (Blender's bundled Python inside Blender) in isolated mode
-(``-I -S``: no ``PYTHON*`` variables, no site hooks that could print), given the
-parent's ``sys.path``; it imports only the tracer (numpy and embreex, no bpy), holds
-its own copy of the scene and its own Embree scene, and renders whole tiles with
-:meth:`Renderer.trace_tile`, so its pixels are the in-process ones bit for bit. The
-cost is memory: one scene and one BVH more per worker.
+1.15-1.68x one thread, two processes 1.50-1.94x, start-up (0.15-0.2 s) included.
+
+Each worker is a Python interpreter started from ``sys.executable`` (Blender's
+bundled Python inside Blender) in isolated mode (``-I -S``: no ``PYTHON*``
+variables, no site hooks that could print), given the parent's ``sys.path``; it
+imports only the tracer (numpy and embreex, no bpy), holds its own copy of the
+scene and its own Embree scene, and renders whole tiles with
+:meth:`Renderer.trace_tile`, so its pixels are the in-process ones bit for bit.
+The cost is memory: one scene and one BVH more per worker, hence the memory check
+(:func:`affordable_workers`).
 
 Parent and worker exchange pickled frames (an 8-byte little-endian length, then the
 pickle) over the worker's stdin and stdout, written with unbuffered writes on the pipe.
@@ -299,10 +302,10 @@ class ProcessPool:
 
     Fewer than ``count`` start when memory allows fewer (:func:`affordable_workers` of
     :func:`worker_bytes` for ``triangles`` baked and tiles of ``tile_samples``).
-    Raises :class:`WorkerFailed` if fewer than two fit (of two or more), or a worker cannot start within
-    ``START_TIMEOUT_S`` (no usable interpreter at ``sys.executable``, or the tracer fails
-    to import there), and :class:`RenderAborted` if ``should_stop`` says so while they
-    start.
+    Raises :class:`WorkerFailed` if fewer than two fit (of two or more), or a worker
+    cannot start within ``START_TIMEOUT_S`` (no usable interpreter at ``sys.executable``,
+    or the tracer fails to import there), and :class:`RenderAborted` if ``should_stop``
+    says so while they start.
     """
 
     def __init__(
