@@ -42,6 +42,8 @@ FORMATS = {
     ".webp": "WEBP",
 }
 FILTERS = {"box": "BOX", "blackman-harris": "BLACKMAN_HARRIS"}
+WORKERS = {"auto": "AUTO", "threads": "THREADS", "processes": "PROCESSES"}
+CHOICES = {"filter": FILTERS, "workers": WORKERS}  # option -> its values' property items
 # option name -> (settings owner under the scene, property)
 SETTINGS = {
     "samples": ("whitted", "samples"),
@@ -49,6 +51,8 @@ SETTINGS = {
     "filter": ("whitted", "pixel_filter"),
     "filter_width": ("whitted", "filter_width"),
     "percentage": ("render", "resolution_percentage"),
+    "threads": ("whitted", "threads"),
+    "workers": ("whitted", "workers"),
 }
 
 
@@ -77,6 +81,10 @@ def _scene_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--filter", choices=sorted(FILTERS), help="pixel filter")
     parser.add_argument("--filter-width", type=float, help="pixel filter width in pixels")
     parser.add_argument("--percentage", type=int, help="resolution percentage")
+    parser.add_argument("--threads", type=int, help="workers (0 = one per core, the default)")
+    parser.add_argument(
+        "--workers", choices=list(WORKERS), help="threads, processes, or by render size (auto)"
+    )
     parser.add_argument("--stats", type=Path, help="write statistics to this JSON file")
     parser.add_argument(
         "--enable-autoexec", action="store_true", help="allow Python scripts stored in the .blend"
@@ -176,7 +184,7 @@ def apply_options(scene: Any, args: argparse.Namespace) -> None:
     for name, (owner_name, prop) in SETTINGS.items():
         value = getattr(args, name)
         if value is not None:
-            value = FILTERS.get(value, value) if name == "filter" else value
+            value = CHOICES[name][value] if name in CHOICES else value
             set_setting(getattr(scene, owner_name), prop, value, name.replace("_", "-"))
     if args.frame is not None:
         set_setting(scene, "frame_current", args.frame, "frame")

@@ -68,7 +68,13 @@ def test_engine_errors_reach_the_user_as_one_line(cli, make_blend, tmp_path):
 
 @pytest.mark.parametrize(
     ("option", "value"),
-    [("--samples", "0"), ("--max-depth", "-1"), ("--filter-width", "0"), ("--percentage", "0")],
+    [
+        ("--samples", "0"),
+        ("--max-depth", "-1"),
+        ("--filter-width", "0"),
+        ("--percentage", "0"),
+        ("--threads", "-1"),
+    ],
 )
 def test_out_of_range_values_name_the_option_and_range(cli, option, value):
     assert_one_line_error(

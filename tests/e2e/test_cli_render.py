@@ -184,3 +184,18 @@ def test_compare_with_whitted_light_paths_sees_the_mirror_and_glass_cycles_trace
     direct_only = mean_rel_error("--cycles-bounces", "0")
     whitted_paths = mean_rel_error("--cycles-whitted-paths")
     assert whitted_paths < 0.5 * direct_only
+
+
+@pytest.mark.parametrize(
+    ("options", "workers"),
+    [
+        (("--threads", "1"), "1 thread"),
+        (("--threads", "2", "--workers", "threads"), "2 threads"),
+        (("--threads", "2", "--workers", "processes"), "2 processes"),
+    ],
+)
+def test_threads_and_workers_options_choose_what_renders(cli, tmp_path, options, workers):
+    four_tiles = ("--percentage", "30", "--samples", "1")  # 96x72 pixels, 64 px tiles
+    result = rendered(cli(LIGHT, "-o", "out.png", *four_tiles, *options, "--stats", "stats.json"))
+    assert json.loads((tmp_path / "stats.json").read_text())["workers"] == workers
+    assert f", {workers})" in result.stdout
