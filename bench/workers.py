@@ -1,7 +1,7 @@
 """Render time on one worker, on one thread per core and on one process per core.
 
 Each scene renders (its own samples and settings, ``--percentage`` of its size)
-on one worker thread, on ``os.cpu_count()`` threads and on as many worker
+on one worker thread, on one thread per usable core and on as many worker
 processes, the best of ``--repeat`` runs each. The process times include
 starting the processes (printed apart as ``start s``). The speed-ups are what
 the extra cores buy: threads share one interpreter (numpy and Embree release
@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import os
 import time
 
 from tracer_vs_embree import bundled_blends, load_addon, tracer_scene
@@ -47,7 +46,7 @@ def main() -> None:
     parser.add_argument("--tile-size", type=int, help="tile edge in pixels (default: the scene's)")
     args = parser.parse_args()
     addon = load_addon()
-    cores = os.cpu_count() or 1
+    cores = importlib.import_module(addon.__name__ + ".engine.tracer.renderer").usable_cores()
     blends = bundled_blends(args.scenes)
     print(
         f"{'scene':<18} {'size':>9} {'1 thread s':>11} {f'{cores} threads s':>12} "

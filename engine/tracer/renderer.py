@@ -48,6 +48,13 @@ class Image:
     normal: np.ndarray  # (H, W, 3) float32
 
 
+def usable_cores() -> int:
+    """Cores this process may run on (its CPU affinity where Python can read it, as a farm
+    node's ``taskset`` sets it), at least 1."""
+    count = getattr(os, "process_cpu_count", os.cpu_count)()  # Python 3.13+, else all
+    return max(1, count or 1)
+
+
 def _pixels(x0: int, y0: int, x1: int, y1: int) -> tuple[np.ndarray, np.ndarray]:
     """Pixel coordinates (x, y) of a rectangle, row by row from the bottom."""
     xs, ys = np.meshgrid(np.arange(x0, x1), np.arange(y0, y1))
@@ -275,7 +282,7 @@ class Renderer:
         pending = deque(self.tiles() if tiles is None else tiles)
         if should_stop is not None and should_stop():
             return
-        workers = max(1, min(int(self.settings.threads) or os.cpu_count() or 1, len(pending)))
+        workers = max(1, min(int(self.settings.threads) or usable_cores(), len(pending)))
         try:
             processes = self._start_processes(workers, list(pending), should_stop)
         except RenderAborted:

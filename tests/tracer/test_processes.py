@@ -290,3 +290,26 @@ def test_a_render_starts_only_the_workers_memory_allows(monkeypatch, fit):
     reference = showcase_renderer(1, WorkerKind.THREADS).render_image()
     np.testing.assert_array_equal(image.rgba, reference.rgba)
     assert not child_pids()
+
+
+def test_one_worker_per_core_counts_only_the_cores_the_process_may_use():
+    """A farm node pins a render to some cores (``taskset``); one per core means those."""
+    script = textwrap.dedent(
+        f"""
+        import os, sys
+        sys.path[:0] = [{str(ROOT)!r}, {str(ROOT / "tests")!r}]
+        os.sched_setaffinity(0, {{min(os.sched_getaffinity(0))}})
+        import scenes
+        from engine.tracer.renderer import Renderer
+        settings = scenes.settings(40, 30)
+        settings.tile_size, settings.threads = 8, 0
+        renderer = Renderer(scenes.showcase_scene(), settings)
+        list(renderer.render_tiles())
+        print("workers:", renderer.stats.workers)
+        """
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, check=False, timeout=60
+    )
+    assert done.returncode == 0, done.stderr
+    assert "workers: 1 thread" in done.stdout
