@@ -81,7 +81,7 @@ try:
     serve = importlib.import_module(package + ".processes").serve
 except BaseException:
     import traceback
-    reply = pickle.dumps(("failed", traceback.format_exc()))
+    reply = pickle.dumps(({_FAILED!r}, traceback.format_exc()))
     channel_out.write(struct.pack("<Q", len(reply)) + reply)
     channel_out.flush()
     raise SystemExit(1)
@@ -325,7 +325,6 @@ class ProcessPool:
         fit = affordable_workers(count, worker, available_memory())
         if fit < min(count, 2):  # one worker process is no better than a thread here
             raise WorkerFailed(f"not enough memory for 2 (about {worker / 2**30:.1f} GB each)")
-        self.memory_limited = fit < count
         count = fit
         self._killed = threading.Event()
         self._workers: list[_Worker] = []

@@ -404,7 +404,7 @@ class Renderer:
                     self.settings,
                     workers,
                     should_stop,
-                    triangles=self.geometry.triangles.vertices32.shape[0],
+                    triangles=len(self.geometry.triangles),
                     tile_samples=max((x1 - x0 + 2) * (y1 - y0 + 2) for x0, y0, x1, y1 in tiles)
                     * self.settings.pixel_samples,  # with the adaptive ring
                 )
@@ -415,7 +415,7 @@ class Renderer:
             self.stats.workers = f"{threads} (worker processes did not start: {first_line(error)})"
             return None
         count = len(processes.processes)
-        limited = f" (memory allows {count} of {workers})" if processes.memory_limited else ""
+        limited = f" (memory allows {count} of {workers})" if count < workers else ""
         self.stats.workers = f"{count} processes{limited}"
         return processes
 

@@ -100,7 +100,7 @@ def normalize(a: np.ndarray, fallback: np.ndarray | None = None) -> np.ndarray:
     out = divide(a, np.where(ok, n, 1.0))
     if fallback is None:
         fallback = np.array([0.0, 0.0, 1.0])
-    return select(ok, out, np.broadcast_to(fallback, out.shape))
+    return select(ok, out, fallback)
 
 
 def apply_linear(m: np.ndarray, v: np.ndarray) -> np.ndarray:
