@@ -43,6 +43,21 @@ def child_pids() -> set[int]:
     return pids
 
 
+def run_python(code: str) -> str:
+    """Run ``code`` in a fresh interpreter that can import the tracer and the test scenes;
+    its output, once it has exited cleanly (within 60 s)."""
+    preamble = f"import sys\nsys.path[:0] = [{str(ROOT)!r}, {str(ROOT / 'tests')!r}]\n"
+    done = subprocess.run(
+        [sys.executable, "-c", preamble + textwrap.dedent(code)],
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=60,
+    )
+    assert done.returncode == 0, done.stderr
+    return done.stdout
+
+
 def tiles_of(renderer: Renderer):
     """A ``next_tile`` for ProcessPool.stream handing out the renderer's tiles."""
     tiles = renderer.tiles()
@@ -181,10 +196,8 @@ def test_a_tracer_that_fails_to_import_in_the_worker_says_why(tmp_path, monkeypa
 
 @pytest.mark.parametrize("workers", ["THREADS", "PROCESSES"])
 def test_a_render_left_unfinished_at_interpreter_exit_lets_the_interpreter_exit(workers):
-    script = textwrap.dedent(
+    output = run_python(
         f"""
-        import sys
-        sys.path[:0] = [{str(ROOT)!r}, {str(ROOT / "tests")!r}]
         import scenes
         from engine.tracer.renderer import Renderer
         from engine.tracer.settings import WorkerKind
@@ -196,11 +209,7 @@ def test_a_render_left_unfinished_at_interpreter_exit_lets_the_interpreter_exit(
         print("leaving with tiles unfinished")
         """
     )
-    done = subprocess.run(
-        [sys.executable, "-c", script], capture_output=True, text=True, check=False, timeout=60
-    )
-    assert done.returncode == 0, done.stderr
-    assert "leaving with tiles unfinished" in done.stdout
+    assert "leaving with tiles unfinished" in output
 
 
 def test_output_at_interpreter_start_up_cannot_reach_the_channel(tmp_path, monkeypatch):
@@ -216,10 +225,9 @@ def test_output_at_interpreter_start_up_cannot_reach_the_channel(tmp_path, monke
 def test_writing_to_a_dead_worker_does_not_end_a_process_with_default_sigpipe():
     """Blender may leave SIGPIPE at its default action, which ends the process on a write
     to a closed pipe; the pool's writing threads block it and get EPIPE instead."""
-    script = textwrap.dedent(
-        f"""
-        import signal, sys
-        sys.path[:0] = [{str(ROOT)!r}, {str(ROOT / "tests")!r}]
+    output = run_python(
+        """
+        import signal
         signal.signal(signal.SIGPIPE, signal.SIG_DFL)
         import scenes
         from engine.tracer.processes import ProcessPool, WorkerFailed
@@ -236,11 +244,7 @@ def test_writing_to_a_dead_worker_does_not_end_a_process_with_default_sigpipe():
         pool.close()
         """
     )
-    done = subprocess.run(
-        [sys.executable, "-c", script], capture_output=True, text=True, check=False
-    )
-    assert done.returncode == 0, done.stderr
-    assert "survived: a worker process ended: [Errno 32] Broken pipe" in done.stdout
+    assert "survived: a worker process ended: [Errno 32] Broken pipe" in output
 
 
 @pytest.mark.parametrize(
@@ -294,11 +298,10 @@ def test_a_render_starts_only_the_workers_memory_allows(monkeypatch, fit):
 
 def test_one_worker_per_core_counts_only_the_cores_the_process_may_use():
     """A farm node pins a render to some cores (``taskset``); one per core means those."""
-    script = textwrap.dedent(
-        f"""
-        import os, sys
-        sys.path[:0] = [{str(ROOT)!r}, {str(ROOT / "tests")!r}]
-        os.sched_setaffinity(0, {{min(os.sched_getaffinity(0))}})
+    output = run_python(
+        """
+        import os
+        os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
         import scenes
         from engine.tracer.renderer import Renderer
         settings = scenes.settings(40, 30)
@@ -308,8 +311,4 @@ def test_one_worker_per_core_counts_only_the_cores_the_process_may_use():
         print("workers:", renderer.stats.workers)
         """
     )
-    done = subprocess.run(
-        [sys.executable, "-c", script], capture_output=True, text=True, check=False, timeout=60
-    )
-    assert done.returncode == 0, done.stderr
-    assert "workers: 1 thread" in done.stdout
+    assert "workers: 1 thread" in output
