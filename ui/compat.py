@@ -42,6 +42,8 @@ PANELS = (
     "DATA_PT_lens",
     "DATA_PT_camera",
     "CAMERA_PT_presets",
+    "DATA_PT_camera_dof",
+    "DATA_PT_camera_dof_aperture",
     "DATA_PT_camera_stereoscopy",
     "DATA_PT_camera_safe_areas",
     "CAMERA_PT_safe_areas_presets",

@@ -29,14 +29,11 @@ def sync_scene(
     camera_object = camera_override if camera_override is not None else scene.camera
     if camera_object is not None and not camera_object.is_evaluated:
         camera_object = camera_object.evaluated_get(depsgraph)
-    camera = sync_camera(camera_object)
+    camera = sync_camera(camera_object, depsgraph, notes)
     if scene.render.use_motion_blur:
         notes.append(
             "motion blur is not simulated yet: the frame renders as if the shutter were instant"
         )
-    dof = getattr(getattr(camera_object, "data", None), "dof", None)
-    if dof is not None and dof.use_dof:
-        notes.append("depth of field is not simulated yet: the camera renders as a pinhole")
     table = MaterialTable(notes)
     objects = sync_objects(depsgraph, table)
     world = sync_world(

@@ -12,9 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .scene import Camera, Projection, SensorFit
+from .sampling import concentric_disk, regular_polygon
+from .scene import Camera, DepthOfField, Projection, SensorFit
 from .settings import RenderSettings
-from .vec import normalize
+from .vec import normalize, scale
 
 
 @dataclass(frozen=True)
@@ -68,31 +69,72 @@ def camera_rays(
     settings: RenderSettings,
     x: np.ndarray,
     y: np.ndarray,
+    lens: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Rays through image positions ``(x, y)`` in pixels (pixel i's centre is i + 0.5).
 
-    Returns camera-relative origins (n, 3) rounded to float32 values, unit
-    directions (n, 3) and the distance to the far clip along each ray (n,),
-    all float64. Origins start on the near clip plane, as in Blender.
+    ``lens`` holds uniform samples in [0, 1)^2 that pick each ray's point on the
+    aperture when the camera has depth of field (see :class:`DepthOfField`); a
+    pinhole camera ignores them. Returns camera-relative origins (n, 3) rounded to
+    float32 values, unit directions (n, 3) and the distance to the far clip along
+    each ray (n,), all float64. Origins start on the near clip plane, as in Blender
+    (with depth of field: where the pinhole ray would, measured along the lens ray,
+    as in Cycles).
     """
     plane = view_plane(camera, settings)
     u = plane.left + (plane.right - plane.left) / settings.width * np.asarray(x, np.float64)
     v = plane.bottom + (plane.top - plane.bottom) / settings.height * np.asarray(y, np.float64)
     rot = camera_rotation(camera)
     n = u.shape[0]
+    dof = camera.depth_of_field
+    aperture = None
+    if dof is not None and dof.radius > 0.0 and lens is not None:
+        aperture = aperture_points(dof, *lens)
     if camera.projection == Projection.ORTHOGRAPHIC:
-        origins = _rotated(rot, u, v, -camera.clip_start)
-        directions = np.broadcast_to(-rot[:, 2], (n, 3)).copy()
         far = np.full(n, camera.clip_end - camera.clip_start)
+        if aperture is None:
+            origins = _rotated(rot, u, v, -camera.clip_start)
+            directions = np.broadcast_to(-rot[:, 2], (n, 3)).copy()
+        else:
+            # From the aperture point beside the pixel's ray to its point on the plane of
+            # focus; the origin moves along that ray to the near clip plane.
+            ax, ay = aperture
+            along = camera.clip_start / dof.focus_distance
+            origins = _rotated(
+                rot, u + ax * (1.0 - along), v + ay * (1.0 - along), -camera.clip_start
+            )
+            directions = normalize(_rotated(rot, -ax, -ay, -dof.focus_distance))
     else:
         # Camera-space direction (a, b, -1): t along it is the z-depth, clip planes are
         # z-planes and the near-plane origin is the direction times clip_start.
         a, b = u / plane.distance, v / plane.distance
-        directions = _rotated(rot, a, b, -1.0)
-        origins = directions * camera.clip_start
-        far = (camera.clip_end - camera.clip_start) * np.sqrt(a * a + b * b + 1.0)
-        directions = normalize(directions)
+        stretch = np.sqrt(a * a + b * b + 1.0)  # length of (a, b, -1)
+        far = (camera.clip_end - camera.clip_start) * stretch
+        if aperture is None:
+            directions = _rotated(rot, a, b, -1.0)
+            origins = directions * camera.clip_start
+            directions = normalize(directions)
+        else:
+            # From the aperture point to where the pinhole ray meets the plane of focus
+            # (z = -focus_distance); the origin then moves as far along the new ray as the
+            # pinhole ray travels to the near clip plane.
+            ax, ay = aperture
+            focus = dof.focus_distance
+            directions = normalize(_rotated(rot, a * focus - ax, b * focus - ay, -focus))
+            origins = _rotated(rot, ax, ay, 0.0) + scale(directions, camera.clip_start * stretch)
     return origins.astype(np.float32).astype(np.float64), directions, far
+
+
+def aperture_points(
+    dof: DepthOfField, u: np.ndarray, v: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Points (x, y) of the aperture in camera space, metres, for uniform (u, v) in [0, 1)^2:
+    uniform over the disk or blade polygon, X divided by the anamorphic ratio."""
+    if dof.blades >= 3:
+        x, y = regular_polygon(u, v, dof.blades, dof.rotation)
+    else:
+        x, y = concentric_disk(u, v)
+    return x * (dof.radius / dof.ratio), y * dof.radius
 
 
 def _rotated(rot: np.ndarray, a: np.ndarray, b: np.ndarray, c: float) -> np.ndarray:

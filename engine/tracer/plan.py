@@ -8,7 +8,7 @@ import numpy as np
 
 from .geometry import SceneGeometry
 from .lights import sample_count
-from .scene import FresnelMode, Materials
+from .scene import Camera, DepthOfField, FresnelMode, Materials
 from .settings import RenderSettings
 
 ADAPTIVE_FIRST_SAMPLES = 4  # samples every pixel takes before adaptive anti-aliasing decides
@@ -27,6 +27,7 @@ class Plan:
     transparent_shadows: bool  # shadow rays pass through transmissive casters
     soft_shadow_lights: int  # lights that take several shadow samples
     antialiasing: bool
+    depth_of_field: bool = False  # camera rays leave from points of the aperture
     # camera-ray misses inside the scene's box are re-cast (Accelerator.retry_misses), for
     # rays through or near pixel centres, which can pass exactly through a vertex
     seal_camera_misses: bool = True
@@ -36,7 +37,9 @@ class Plan:
         return "; ".join(self.reasons)
 
 
-def make_plan(geometry: SceneGeometry, materials: Materials, settings: RenderSettings) -> Plan:
+def make_plan(
+    geometry: SceneGeometry, materials: Materials, camera: Camera, settings: RenderSettings
+) -> Plan:
     """Turn on only what the scene uses: no rays for effects nothing shows."""
     used = np.unique(
         np.concatenate([geometry.triangles.material_ids, geometry.spheres.material_ids])
@@ -76,6 +79,7 @@ def make_plan(geometry: SceneGeometry, materials: Materials, settings: RenderSet
         if soft
         else "soft shadows: off, no light has a size",
         _antialiasing(settings),
+        _depth_of_field(camera.depth_of_field),
     ]
     jittered = settings.pixel_samples > 1 and settings.filter_width_px >= MIN_JITTER_PX
     reasons.append(
@@ -91,6 +95,7 @@ def make_plan(geometry: SceneGeometry, materials: Materials, settings: RenderSet
         transparent,
         soft,
         settings.pixel_samples > 1,
+        depth_of_field=_has_aperture(camera.depth_of_field),
         seal_camera_misses=not jittered,
         reasons=reasons,
     )
@@ -105,3 +110,16 @@ def _antialiasing(settings: RenderSettings) -> str:
             f"{settings.pixel_samples} where pixels differ by more than {settings.adaptive_threshold:g}"
         )
     return f"anti-aliasing: {settings.pixel_samples} samples per pixel"
+
+
+def _has_aperture(dof: DepthOfField | None) -> bool:
+    return dof is not None and dof.radius > 0.0
+
+
+def _depth_of_field(dof: DepthOfField | None) -> str:
+    if not _has_aperture(dof):
+        return "depth of field: off, pinhole camera"
+    return (
+        f"depth of field: on, aperture radius {dof.radius:.4g} m, "
+        f"in focus at {dof.focus_distance:.4g} m"
+    )

@@ -30,7 +30,7 @@ from .heap import keep_freed_heap
 from .integrator import KIND_CAMERA, Integrator, Rays, SampleBuffers
 from .plan import ADAPTIVE_FIRST_SAMPLES, Plan, make_plan
 from .processes import ProcessPool, WorkerFailed, first_line
-from .sampling import pixel_samples_2d
+from .sampling import FILTER_DIMENSION, LENS_DIMENSION, LENS_GENERATORS, pixel_samples_2d
 from .scene import Materials, Scene, default_material
 from .settings import PROCESS_MIN_SAMPLES, RenderSettings, WorkerKind
 from .stats import Stats
@@ -84,7 +84,7 @@ class Renderer:
         with self.stats.timed("build", wall=True):
             self.geometry = bake(scene)
             self.materials = _with_fallback(scene.materials)
-            self.plan: Plan = make_plan(self.geometry, self.materials, settings)
+            self.plan: Plan = make_plan(self.geometry, self.materials, scene.camera, settings)
             media = scene.camera.media
             if media is None:  # only refraction rays read the stack
                 media = camera_media(scene, scene.materials) if self.plan.refraction else ()
@@ -232,11 +232,18 @@ class Renderer:
             pixel = np.repeat(pixel_index, n)
             sample = np.tile(np.arange(begin, end, dtype=np.uint64), px.shape[0])
             if spp > 1:
-                fu, fv = pixel_samples_2d(pixel_index, begin, end, 0, s.seed)
+                fu, fv = pixel_samples_2d(pixel_index, begin, end, FILTER_DIMENSION, s.seed)
                 ox, oy = filter_offsets(fu, fv, s.pixel_filter, s.filter_width_px)
             else:
                 ox = oy = np.zeros(x.shape[0])
-            origins, directions, far = camera_rays(self.scene.camera, s, x + 0.5 + ox, y + 0.5 + oy)
+            lens = None
+            if self.plan.depth_of_field:
+                lens = pixel_samples_2d(
+                    pixel_index, begin, end, LENS_DIMENSION, s.seed, LENS_GENERATORS
+                )
+            origins, directions, far = camera_rays(
+                self.scene.camera, s, x + 0.5 + ox, y + 0.5 + oy, lens
+            )
             rays = self._camera_batch(origins, directions, far)
         return self.integrator.run(rays, pixel, sample, stats)
 

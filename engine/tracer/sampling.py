@@ -11,10 +11,23 @@ from __future__ import annotations
 
 import numpy as np
 
+# Sample dimensions, each a pair: the pixel filter's offset, the point on the lens, then
+# one pair per (bounce depth, light) from LIGHT_DIMENSION_BASE on.
+FILTER_DIMENSION = 0
+LENS_DIMENSION = 2
+LIGHT_DIMENSION_BASE = 8
+
 # The plastic number's powers give the R2 sequence's generators.
 _PLASTIC = 1.324717957244746
 _R2_A1 = 1.0 / _PLASTIC
 _R2_A2 = 1.0 / _PLASTIC**2
+R2_GENERATORS = (_R2_A1, _R2_A2)
+# Points on the lens come from the third and fourth coordinates of Roberts' R4 sequence
+# (generators 1/phi^k, phi the positive root of x^5 = x + 1). With the pixel filter's R2
+# points they form a well-spread 4-D set (L2-star discrepancy below that of random points
+# at 4 to 64 samples); taking R2 points again would repeat the filter's pattern, shifted.
+_R4_PHI = 1.1673039782614187
+LENS_GENERATORS = (_R4_PHI**-3, _R4_PHI**-4)
 
 
 def _hash32(x: np.ndarray) -> np.ndarray:
@@ -53,18 +66,26 @@ def _wrap(x: np.ndarray) -> np.ndarray:
     return x
 
 
-def r2_points(index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The R2 low-discrepancy sequence at integer indices, two float64 arrays in [0, 1)."""
+def r2_points(
+    index: np.ndarray, generators: tuple[float, float] = R2_GENERATORS
+) -> tuple[np.ndarray, np.ndarray]:
+    """The R2 low-discrepancy sequence at integer indices, two float64 arrays in [0, 1)
+    (or the Kronecker sequence of other ``generators``)."""
     i = np.asarray(index, np.float64) + 0.5
-    return _fraction(i * _R2_A1), _fraction(i * _R2_A2)
+    return _fraction(i * generators[0]), _fraction(i * generators[1])
 
 
 def pixel_samples_2d(
-    pixel: np.ndarray, begin: int, end: int, dimension: int, seed: int = 0
+    pixel: np.ndarray,
+    begin: int,
+    end: int,
+    dimension: int,
+    seed: int = 0,
+    generators: tuple[float, float] = R2_GENERATORS,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Points ``begin..end-1`` of the 2-D dimension pair starting at ``dimension`` for each
     pixel of ``pixel`` (p,): two arrays (p * (end - begin),), a pixel's samples consecutive."""
-    u, v = stratified_2d(pixel, 0, end - begin, dimension, seed, first=begin)
+    u, v = stratified_2d(pixel, 0, end - begin, dimension, seed, first=begin, generators=generators)
     return u.T.reshape(-1), v.T.reshape(-1)
 
 
@@ -75,6 +96,7 @@ def stratified_2d(
     dimension: int,
     seed: int = 0,
     first: int = 0,
+    generators: tuple[float, float] = R2_GENERATORS,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Points ``first..first+count-1`` of the R2 set for each of n (pixel, sample) keys,
     shape (count, n).
@@ -82,7 +104,7 @@ def stratified_2d(
     The same R2 point set is rotated per key, so every key gets a well-spread
     pattern (soft-shadow samples on a light, camera samples in a pixel).
     """
-    u, v = r2_points(np.arange(first, first + count))
+    u, v = r2_points(np.arange(first, first + count), generators)
     ru = hash_uniform(key_pixel, key_sample, dimension, seed)
     rv = hash_uniform(key_pixel, key_sample, dimension + 1, seed)
     return _wrap(u[:, None] + ru), _wrap(v[:, None] + rv)
@@ -99,3 +121,21 @@ def concentric_disk(u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarra
     phi = np.where(use_a, (np.pi / 4) * (b / safe_a), (np.pi / 2) - (np.pi / 4) * (a / safe_b))
     phi = np.where((a == 0.0) & (b == 0.0), 0.0, phi)
     return r * np.cos(phi), r * np.sin(phi)
+
+
+def regular_polygon(
+    u: np.ndarray, v: np.ndarray, corners: int, rotation: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Map the unit square uniformly onto the regular polygon with ``corners`` corners
+    inscribed in the unit circle, a corner at angle ``rotation + pi / corners`` (as Cycles'
+    ``regular_polygon_sample``): ``u`` picks the wedge between the centre and one edge and
+    then, with ``v``, a point of that triangle."""
+    scaled = np.asarray(u, np.float64) * corners
+    corner = np.minimum(np.floor(scaled), corners - 1)
+    root = np.sqrt(scaled - corner)  # uniform triangle weights: 1 - root, v * root
+    a, b = 1.0 - root, v * root
+    half = np.pi / corners
+    x, y = (a + b) * np.cos(half), (a - b) * np.sin(half)
+    turn = rotation + corner * (2.0 * half)
+    c, s = np.cos(turn), np.sin(turn)
+    return c * x - s * y, s * x + c * y

@@ -194,6 +194,25 @@ class Light:
         return True
 
 
+@dataclass(frozen=True)
+class DepthOfField:
+    """A thin lens in Cycles' terms: rays leave a point of the aperture and meet the
+    pinhole ray on the plane of focus, so only that plane is sharp.
+
+    The aperture lies in the camera's XY plane, centred on the camera: a disk of
+    ``radius`` (metres; Blender's ``lens / (2 * f-stop)``, lens in metres, or
+    ``1 / (2 * f-stop)`` for an orthographic camera) or, with 3 or more ``blades``,
+    the regular polygon inscribed in that disk, turned by ``rotation`` (radians). The
+    aperture's X extent is divided by ``ratio`` (anamorphic bokeh).
+    """
+
+    radius: float
+    focus_distance: float  # metres along the view axis to the plane of focus
+    blades: int = 0  # 0 (or fewer than 3): round aperture
+    rotation: float = 0.0
+    ratio: float = 1.0
+
+
 @dataclass
 class Camera:
     """A Blender camera: looks down its local -Z with +Y up.
@@ -217,6 +236,7 @@ class Camera:
     # them); None: the closed transmissive objects that enclose the camera, found by
     # engine.tracer.camera_media.
     media: tuple[float, ...] | None = None
+    depth_of_field: DepthOfField | None = None  # None: a pinhole camera
 
 
 @dataclass

@@ -21,15 +21,13 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 
 from .lights import sample_count, sample_light
-from .sampling import stratified_2d
+from .sampling import LIGHT_DIMENSION_BASE, stratified_2d
 from .scene import Light, Materials
 from .shadows import ShadowTester
 from .spawn import SHADOW_EPSILON, offset_origin
 from .stats import Stats
 from .vec import components, dot_components, length, normalize, norms, rows, scale
 
-# Sample dimensions: 0-1 pixel filter; lights use pairs from here on.
-LIGHT_DIMENSION_BASE = 8
 SAMPLES_PER_RUN = 1 << 16  # light samples shaded together: (k, n) arrays of 512 KB
 # A shadow ray keeps its sampled direction while its origin offset stays below this fraction
 # of the distance by which it stops short of the light.

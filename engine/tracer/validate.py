@@ -37,6 +37,16 @@ def check_scene(scene: Scene) -> None:
         raise SceneError("perspective camera needs a positive focal length and clip start")
     if cam.projection == Projection.ORTHOGRAPHIC and not cam.ortho_scale > 0:
         raise SceneError("orthographic camera needs a positive orthographic scale")
+    dof = cam.depth_of_field
+    if dof is not None:
+        if not (np.isfinite(dof.radius) and dof.radius >= 0.0):
+            raise SceneError(f"depth of field: aperture radius {dof.radius} must be 0 or more")
+        if dof.radius > 0.0 and not (np.isfinite(dof.focus_distance) and dof.focus_distance > 0):
+            raise SceneError(
+                f"depth of field: focus distance {dof.focus_distance} must be positive"
+            )
+        if not (np.isfinite(dof.ratio) and dof.ratio > 0.0 and np.isfinite(dof.rotation)):
+            raise SceneError("depth of field: aperture ratio must be positive, rotation finite")
     if len(scene.materials) == 0:
         raise SceneError("the materials table is empty")
     for light in scene.lights:

@@ -25,6 +25,7 @@ def test_engine_and_settings_are_registered(addon):
 def test_blender_panels_are_shared_and_released_on_unregister(addon):
     assert "WHITTED" in bpy.types.RENDER_PT_format.COMPAT_ENGINES
     assert "WHITTED" in bpy.types.EEVEE_MATERIAL_PT_surface.COMPAT_ENGINES
+    assert "WHITTED" in bpy.types.DATA_PT_camera_dof_aperture.COMPAT_ENGINES  # simulated
     addon.unregister()
     try:
         assert "WHITTED" not in bpy.types.RENDER_PT_format.COMPAT_ENGINES

@@ -159,3 +159,40 @@ def test_default_principled_brightness_matches_cycles(addon, tmp_path, lighting)
     assert error.mean() < per_pixel, f"{lighting}: mean relative error {error.mean():.4f}"
     bias = w.sum() / c.sum() - 1.0
     assert abs(bias) < overall, f"{lighting}: overall brightness off by {bias:+.4f}"
+
+
+def _bokeh_moments(image: np.ndarray) -> tuple[float, np.ndarray, np.ndarray, complex]:
+    """Total intensity, centroid (x, y), variance along x and y, and the fifth complex
+    moment (its angle is five times the orientation of a five-fold shape)."""
+    w = image[..., 0].astype(np.float64)
+    j, i = np.mgrid[0 : w.shape[0], 0 : w.shape[1]] + 0.5
+    total = w.sum()
+    cx, cy = (w * i).sum() / total, (w * j).sum() / total
+    variance = np.array([(w * (i - cx) ** 2).sum(), (w * (j - cy) ** 2).sum()]) / total
+    fifth = (w * ((i - cx) + 1j * (j - cy)) ** 5).sum() / total
+    return total, np.array([cx, cy]), variance, fifth
+
+
+def test_depth_of_field_blurs_a_near_point_into_cycles_bokeh(addon, tmp_path):
+    """A glowing bead 0.5 m away, in focus at 10 m, through a five-bladed anamorphic lens
+    at f/0.5: a turned, squeezed pentagon about 6 px across, upside down (in front of
+    the plane of focus)."""
+    scene = bs.new_scene(size=(48, 48))
+    dof = bs.add_camera(scene, location=(0.0, 0.0, 0.0)).data.dof
+    dof.use_dof, dof.focus_distance, dof.aperture_fstop = True, 10.0, 0.5
+    dof.aperture_blades, dof.aperture_rotation, dof.aperture_ratio = 5, 0.3, 1.5
+    glow = bs.principled(
+        "glow", Base_Color=(0, 0, 0, 1), Emission_Color=(1, 1, 1, 1), Emission_Strength=1.0
+    )
+    bs.add_mesh(scene, "uv_sphere", glow, radius=0.008, location=(0.0, 0.0, -0.5))
+    scene.world.color = (0.0, 0.0, 0.0)
+    scene.whitted.samples, scene.whitted.adaptive_threshold = 256, 0.0
+    whitted, cycles = _both(scene, tmp_path, 256)
+    total_w, centre_w, variance_w, fifth_w = _bokeh_moments(whitted)
+    total_c, centre_c, variance_c, fifth_c = _bokeh_moments(cycles)
+    assert total_w == pytest.approx(total_c, rel=0.05)
+    np.testing.assert_allclose(centre_w, centre_c, atol=0.2)
+    assert variance_c[1] > 1.8 * variance_c[0]  # squeezed in x by the ratio
+    np.testing.assert_allclose(variance_w, variance_c, rtol=0.08)
+    turn = np.degrees(np.angle(fifth_w / fifth_c))  # 5x the pentagons' relative turn
+    assert abs(turn) < 15.0, f"bokeh turned by {turn / 5:.1f} degrees against Cycles'"

@@ -248,12 +248,39 @@ def test_quality_knobs_reach_the_tracer_settings(scene, sync):
     assert settings.min_contribution == pytest.approx(0.02)
 
 
-def test_motion_blur_and_depth_of_field_are_reported_as_not_simulated(scene, sync):
+def test_motion_blur_is_reported_as_not_simulated(scene, sync):
     notes: list[str] = []
     sync(notes)
-    assert not any("motion blur" in n or "depth of field" in n for n in notes)
+    assert not any("motion blur" in n for n in notes)
     scene.render.use_motion_blur = True
-    scene.camera.data.dof.use_dof = True
     sync(notes)
     assert any("motion blur is not simulated" in n for n in notes)
-    assert any("depth of field is not simulated" in n for n in notes)
+
+
+def test_depth_of_field_follows_the_cameras_f_stop_and_focus_distance(scene, sync):
+    camera = scene.camera.data
+    assert sync()[0].camera.depth_of_field is None
+    camera.dof.use_dof = True
+    camera.lens, camera.dof.aperture_fstop, camera.dof.focus_distance = 85.0, 2.0, 3.5
+    camera.dof.aperture_blades, camera.dof.aperture_rotation = 6, 0.25
+    camera.dof.aperture_ratio = 1.5
+    dof = sync()[0].camera.depth_of_field
+    assert dof.radius == pytest.approx(0.085 / (2 * 2.0))  # Cycles: lens in metres / 2N
+    assert dof.focus_distance == pytest.approx(3.5)
+    assert (dof.blades, dof.rotation, dof.ratio) == (6, pytest.approx(0.25), pytest.approx(1.5))
+    camera.type, camera.dof.aperture_fstop = "ORTHO", 4.0
+    assert sync()[0].camera.depth_of_field.radius == pytest.approx(1 / 8)
+
+
+def test_a_focus_object_sets_the_focus_at_its_distance_along_the_view_axis(scene, sync):
+    scene.camera.location, scene.camera.rotation_euler = (1.0, 2.0, 10.0), (0.0, 0.0, 0.0)
+    target = bpy.data.objects.new("target", None)
+    scene.collection.objects.link(target)
+    target.location = (4.0, -3.0, 2.5)  # 7.5 m below the camera, off its axis
+    camera = scene.camera.data
+    camera.dof.use_dof, camera.dof.focus_object, camera.dof.focus_distance = True, target, 1.0
+    assert sync()[0].camera.depth_of_field.focus_distance == pytest.approx(7.5)
+    notes: list[str] = []
+    target.location = (1.0, 2.0, 10.0)  # at the camera: raised to a tiny distance, said so
+    assert sync(notes)[0].camera.depth_of_field.focus_distance > 0.0
+    assert any("focus distance" in n for n in notes)
