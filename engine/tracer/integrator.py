@@ -105,6 +105,18 @@ class SampleBuffers:
     depth: np.ndarray  # (S,) camera z-depth of the first hit, nan on a miss
     normal: np.ndarray  # (S, 3) shading normal (world orientation) of the first hit
 
+    @classmethod
+    def zeros(cls, s: int) -> SampleBuffers:
+        """Buffers for ``s`` samples before anything was traced (depth nan: no hit)."""
+        return cls(np.zeros((s, 3)), np.zeros(s), np.full(s, np.nan), np.zeros((s, 3)))
+
+    def put(self, rows: np.ndarray, part: SampleBuffers) -> None:
+        """Copy ``part`` (the buffers of the samples ``rows``) into these buffers."""
+        self.radiance[rows] = part.radiance
+        self.transparency[rows] = part.transparency
+        self.depth[rows] = part.depth
+        self.normal[rows] = part.normal
+
 
 def _rows_of_kinds(kinds: np.ndarray, wanted: list[int]) -> np.ndarray | slice:
     """Rows whose ray kind is one of ``wanted``: a slice (views, no copies) when that is all."""
@@ -178,7 +190,7 @@ class Integrator:
         once the render's abort event is set.
         """
         s = len(rays)
-        buf = SampleBuffers(np.zeros((s, 3)), np.zeros(s), np.full(s, np.nan), np.zeros((s, 3)))
+        buf = SampleBuffers.zeros(s)
         depth = 0
         live: Rays | None = rays
         while live is not None and len(live):

@@ -310,7 +310,7 @@ class ProcessPool:
 
     def __init__(
         self,
-        scene: Scene,
+        scene: Scene | list[Scene],
         settings: RenderSettings,
         count: int,
         should_stop: Callable[[], bool] | None = None,

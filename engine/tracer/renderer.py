@@ -14,31 +14,30 @@ import sys
 import threading
 import time
 from collections import deque
-from collections.abc import Callable, Iterator
-from dataclasses import dataclass, fields
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
 from .accel import Accelerator
-from .camera import camera_rays, camera_rotation
-from .camera_media import camera_media
-from .errors import RenderAborted
+from .errors import RenderAborted, SceneError
 from .film import PixelSums, TileResult, accumulate, displayed_range, finish
 from .filters import filter_offsets
-from .geometry import bake
+from .geometry import SceneGeometry
 from .heap import keep_freed_heap
-from .integrator import KIND_CAMERA, Integrator, Rays, SampleBuffers
-from .plan import ADAPTIVE_FIRST_SAMPLES, Plan, make_plan
+from .integrator import Integrator, SampleBuffers
+from .moment import Moment
+from .plan import ADAPTIVE_FIRST_SAMPLES, Plan
 from .processes import ProcessPool, WorkerFailed, first_line
 from .sampling import FILTER_DIMENSION, LENS_DIMENSION, LENS_GENERATORS, pixel_samples_2d
-from .scene import Materials, Scene, default_material
+from .scene import Materials, Scene
 from .settings import PROCESS_MIN_SAMPLES, RenderSettings, WorkerKind
+from .shutter import shutter_instants
 from .stats import Stats
 from .validate import ValidationReport
 
 STOP_POLL_S = 0.1  # how often a running render asks whether to stop
 _WORKER_DONE = object()  # a worker's last message to render_tiles
-MAX_NESTED_MEDIA = 8  # dielectrics inside dielectrics tracked exactly per ray
 
 
 @dataclass
@@ -61,72 +60,59 @@ def _pixels(x0: int, y0: int, x1: int, y1: int) -> tuple[np.ndarray, np.ndarray]
     return xs.reshape(-1), ys.reshape(-1)
 
 
-def _with_fallback(materials: Materials) -> Materials:
-    """The materials table plus a last default row, for out-of-range indices."""
-    default = Materials.from_rows([default_material()])
-    columns = {
-        f.name: np.concatenate([getattr(materials, f.name), getattr(default, f.name)])
-        for f in fields(Materials)
-        if f.name != "names"
-    }
-    return Materials(**columns, names=[*materials.names, "default"])
-
-
 class Renderer:
     """Validates and bakes a :class:`Scene` once, then renders any set of tiles."""
 
-    def __init__(self, scene: Scene, settings: RenderSettings) -> None:
+    def __init__(self, scene: Scene | Sequence[Scene], settings: RenderSettings) -> None:
+        """``scene``, or the scene at the instants of the shutter for motion blur (see
+        :mod:`engine.tracer.shutter`; the first instant stands for the render in
+        :attr:`plan` and the other per-render attributes)."""
         keep_freed_heap()
-        self.scene = scene
+        scenes = [scene] if isinstance(scene, Scene) else list(scene)
+        if not scenes:
+            raise SceneError("no scene to render: the shutter has no instants")
+        self.scenes = scenes
         self.settings = settings
         self.stats = Stats()
         self._abort = threading.Event()  # set when a render is cancelled
         with self.stats.timed("build", wall=True):
-            self.geometry = bake(scene)
-            self.materials = _with_fallback(scene.materials)
-            self.plan: Plan = make_plan(self.geometry, self.materials, scene.camera, settings)
-            media = scene.camera.media
-            if media is None:  # only refraction rays read the stack
-                media = camera_media(scene, scene.materials) if self.plan.refraction else ()
-            self.camera_media = tuple(float(ior) for ior in media)
-        if self.camera_media:
-            iors = ", ".join(f"{ior:g}" for ior in self.camera_media)
-            self.plan.reasons.append(f"camera inside media of ior {iors} (outermost first)")
-        self._integrator: Integrator | None = None
-        self._integrator_lock = threading.Lock()
+            self.moments = [Moment(s, settings, self._abort, self.stats) for s in scenes]
+        self.plan.reasons.append(
+            f"motion blur: on, {len(scenes)} instants of the shutter"
+            if len(scenes) > 1
+            else "motion blur: off, one instant"
+        )
+        self._lens = any(m.plan.depth_of_field for m in self.moments)
+
+    @property
+    def scene(self) -> Scene:
+        return self.moments[0].scene
+
+    @property
+    def geometry(self) -> SceneGeometry:
+        return self.moments[0].geometry
+
+    @property
+    def materials(self) -> Materials:
+        return self.moments[0].materials
+
+    @property
+    def plan(self) -> Plan:
+        return self.moments[0].plan
+
+    @property
+    def camera_media(self) -> tuple[float, ...]:
+        return self.moments[0].camera_media
 
     @property
     def integrator(self) -> Integrator:
-        """The wavefront tracer with its Embree scenes, built on first use (counted in the
-        ``build`` seconds): a render whose tiles all go to worker processes needs none here."""
-        with self._integrator_lock:
-            if self._integrator is None:
-                with self.stats.timed("build", wall=True):
-                    self._integrator = self._make_integrator()
-            return self._integrator
+        """The first instant's wavefront tracer with its Embree scenes, built on first use
+        (counted in the ``build`` seconds)."""
+        return self.moments[0].integrator
 
     @property
     def accel(self) -> Accelerator:
         return self.integrator.accel
-
-    def _make_integrator(self) -> Integrator:
-        tri = self.geometry.triangles
-        visible = dict(tri.visible)
-        if self.plan.transparent_shadows:
-            opaque = self.materials.alpha[tri.material_ids] >= 1.0
-            visible["shadow_opaque"] = tri.visible["shadow"] & opaque
-            visible["shadow_transmissive"] = tri.visible["shadow"] & ~opaque
-        rot = camera_rotation(self.scene.camera)
-        return Integrator(
-            self.geometry,
-            Accelerator(tri.vertices32, visible),
-            self.materials,
-            self.scene.world,
-            self.settings,
-            self.plan,
-            -rot[:, 2],
-            self._abort,
-        )
 
     @property
     def validation(self) -> ValidationReport:
@@ -226,49 +212,32 @@ class Renderer:
         s = self.settings
         n = end - begin
         with stats.timed("camera"):
-            x = np.repeat(px, n)
-            y = np.repeat(py, n)
+            x = np.repeat(px, n) + 0.5
+            y = np.repeat(py, n) + 0.5
             pixel_index = (py.astype(np.int64) * s.width + px).astype(np.uint64)
             pixel = np.repeat(pixel_index, n)
             sample = np.tile(np.arange(begin, end, dtype=np.uint64), px.shape[0])
             if spp > 1:
                 fu, fv = pixel_samples_2d(pixel_index, begin, end, FILTER_DIMENSION, s.seed)
                 ox, oy = filter_offsets(fu, fv, s.pixel_filter, s.filter_width_px)
-            else:
-                ox = oy = np.zeros(x.shape[0])
+                x += ox
+                y += oy
             lens = None
-            if self.plan.depth_of_field:
+            if self._lens:
                 lens = pixel_samples_2d(
                     pixel_index, begin, end, LENS_DIMENSION, s.seed, LENS_GENERATORS
                 )
-            origins, directions, far = camera_rays(
-                self.scene.camera, s, x + 0.5 + ox, y + 0.5 + oy, lens
-            )
-            rays = self._camera_batch(origins, directions, far)
-        return self.integrator.run(rays, pixel, sample, stats)
-
-    def _camera_batch(self, origins: np.ndarray, directions: np.ndarray, far: np.ndarray) -> Rays:
-        n = origins.shape[0]
-        # Air, the camera's media, then the media rays enter (deeper nesting reuses the
-        # innermost kept entry).
-        start = (1.0, *self.camera_media)
-        entered = min(self.settings.max_depth, MAX_NESTED_MEDIA) + 1 if self.plan.refraction else 1
-        media = np.ones((n, len(start) + entered))
-        media[:, : len(start)] = start
-        size = np.full(n, len(start), np.int64)
-        return Rays(
-            origins,
-            directions,
-            far,
-            np.ones((n, 3)),
-            np.arange(n),
-            np.full(n, KIND_CAMERA, np.int8),
-            np.full(n, -1, np.int64),
-            media,
-            size,
-            np.ones(n, bool),
-            np.zeros(n, bool),
-        )
+        if len(self.moments) == 1:
+            return self.moments[0].trace(x, y, lens, pixel, sample, stats)
+        instant = shutter_instants(pixel, sample, len(self.moments), s.seed)
+        buf = SampleBuffers.zeros(len(pixel))
+        for k, moment in enumerate(self.moments):
+            rows = np.flatnonzero(instant == k)
+            if rows.size:
+                part_lens = None if lens is None else (lens[0][rows], lens[1][rows])
+                part = moment.trace(x[rows], y[rows], part_lens, pixel[rows], sample[rows], stats)
+                buf.put(rows, part)
+        return buf
 
     def render_tiles(
         self,
@@ -295,7 +264,8 @@ class Renderer:
         except RenderAborted:
             return
         if processes is None:
-            _ = self.integrator  # built before the clock starts, not in the first tile
+            for moment in self.moments:  # built before the clock starts, not in a tile
+                _ = moment.integrator
         else:
             workers = len(processes.processes)  # fewer where memory allows fewer
         clock = time.perf_counter()
@@ -407,11 +377,11 @@ class Renderer:
         try:
             with self.stats.timed("start workers", wall=True):
                 processes = ProcessPool(
-                    self.scene,
+                    self.scenes,
                     self.settings,
                     workers,
                     should_stop,
-                    triangles=len(self.geometry.triangles),
+                    triangles=sum(len(m.geometry.triangles) for m in self.moments),
                     tile_samples=max((x1 - x0 + 2) * (y1 - y0 + 2) for x0, y0, x1, y1 in tiles)
                     * self.settings.pixel_samples,  # with the adaptive ring
                 )

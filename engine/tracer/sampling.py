@@ -11,10 +11,12 @@ from __future__ import annotations
 
 import numpy as np
 
-# Sample dimensions, each a pair: the pixel filter's offset, the point on the lens, then
-# one pair per (bounce depth, light) from LIGHT_DIMENSION_BASE on.
+# Sample dimensions: pairs for the pixel filter's offset and the point on the lens, one for
+# the instant of the shutter, then one pair per (bounce depth, light) from
+# LIGHT_DIMENSION_BASE on.
 FILTER_DIMENSION = 0
 LENS_DIMENSION = 2
+TIME_DIMENSION = 4
 LIGHT_DIMENSION_BASE = 8
 
 # The plastic number's powers give the R2 sequence's generators.

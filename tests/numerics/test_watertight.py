@@ -258,7 +258,7 @@ def test_the_renderer_retries_vertex_aimed_rays_inside_closed_glass_even_with_a_
     rng = np.random.default_rng(64)
     vertices = np.unique(tri.reshape(-1, 3), axis=0).astype(np.float64)
     o, d = rays_from_inside(renderer, vertices[rng.integers(0, vertices.shape[0], RAYS)], rng)
-    rays = renderer._camera_batch(o, d, np.full(RAYS, np.inf))
+    rays = renderer.moments[0]._camera_batch(o, d, np.full(RAYS, np.inf))
     rays.kinds[:] = KIND_REFRACTION
     rays.must_hit[:] = True  # as _spawn sets it for rays entering a closed glass mesh
     stats = Stats()

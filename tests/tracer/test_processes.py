@@ -75,7 +75,7 @@ def test_worker_processes_render_the_pixels_and_counts_of_one_thread():
     assert np.isfinite(image_two.rgba).all()
     assert two.stats.rays == one.stats.rays and two.stats.retried == one.stats.retried
     assert two.stats.stage_seconds["tile"] > 0.0
-    assert two._integrator is None, "the parent built no Embree scene of its own"
+    assert two.moments[0]._integrator is None, "the parent built no Embree scene of its own"
     assert not child_pids(), "the workers are gone once the render returns"
 
 

@@ -1,0 +1,129 @@
+"""One instant of the scene baked for tracing, and the camera samples that see it.
+
+A render without motion blur has one; with motion blur, one per instant of the
+shutter (see :mod:`engine.tracer.shutter`), each with its own geometry, plan and
+Embree scenes.
+"""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import fields
+
+import numpy as np
+
+from .accel import Accelerator
+from .camera import camera_rays, camera_rotation
+from .camera_media import camera_media
+from .geometry import bake
+from .integrator import KIND_CAMERA, Integrator, Rays, SampleBuffers
+from .plan import make_plan
+from .scene import Materials, Scene, default_material
+from .settings import RenderSettings
+from .stats import Stats
+
+MAX_NESTED_MEDIA = 8  # dielectrics inside dielectrics tracked exactly per ray
+
+
+def _with_fallback(materials: Materials) -> Materials:
+    """The materials table plus a last default row, for out-of-range indices."""
+    default = Materials.from_rows([default_material()])
+    columns = {
+        f.name: np.concatenate([getattr(materials, f.name), getattr(default, f.name)])
+        for f in fields(Materials)
+        if f.name != "names"
+    }
+    return Materials(**columns, names=[*materials.names, "default"])
+
+
+class Moment:
+    """``scene`` validated, baked and planned; its integrator is built on first use (timed
+    as ``build`` in ``stats``): a render whose tiles all go to worker processes needs none
+    in this process."""
+
+    def __init__(
+        self, scene: Scene, settings: RenderSettings, abort: threading.Event, stats: Stats
+    ) -> None:
+        self.scene = scene
+        self.settings = settings
+        self.geometry = bake(scene)
+        self.materials = _with_fallback(scene.materials)
+        self.plan = make_plan(self.geometry, self.materials, scene.camera, settings)
+        media = scene.camera.media
+        if media is None:  # only refraction rays read the stack
+            media = camera_media(scene, scene.materials) if self.plan.refraction else ()
+        self.camera_media = tuple(float(ior) for ior in media)
+        if self.camera_media:
+            iors = ", ".join(f"{ior:g}" for ior in self.camera_media)
+            self.plan.reasons.append(f"camera inside media of ior {iors} (outermost first)")
+        self._abort = abort
+        self._stats = stats
+        self._integrator: Integrator | None = None
+        self._lock = threading.Lock()
+
+    @property
+    def integrator(self) -> Integrator:
+        """The wavefront tracer with its Embree scenes."""
+        with self._lock:
+            if self._integrator is None:
+                with self._stats.timed("build", wall=True):
+                    self._integrator = self._make_integrator()
+            return self._integrator
+
+    def _make_integrator(self) -> Integrator:
+        tri = self.geometry.triangles
+        visible = dict(tri.visible)
+        if self.plan.transparent_shadows:
+            opaque = self.materials.alpha[tri.material_ids] >= 1.0
+            visible["shadow_opaque"] = tri.visible["shadow"] & opaque
+            visible["shadow_transmissive"] = tri.visible["shadow"] & ~opaque
+        rot = camera_rotation(self.scene.camera)
+        return Integrator(
+            self.geometry,
+            Accelerator(tri.vertices32, visible),
+            self.materials,
+            self.scene.world,
+            self.settings,
+            self.plan,
+            -rot[:, 2],
+            self._abort,
+        )
+
+    def trace(
+        self,
+        x: np.ndarray,
+        y: np.ndarray,
+        lens: tuple[np.ndarray, np.ndarray] | None,
+        pixel: np.ndarray,
+        sample: np.ndarray,
+        stats: Stats,
+    ) -> SampleBuffers:
+        """Camera samples through image positions (x, y) in pixels, ``lens`` their points on
+        the aperture (see :func:`camera_rays`), keyed by global ``pixel`` and ``sample``."""
+        with stats.timed("camera"):
+            origins, directions, far = camera_rays(self.scene.camera, self.settings, x, y, lens)
+            rays = self._camera_batch(origins, directions, far)
+        return self.integrator.run(rays, pixel, sample, stats)
+
+    def _camera_batch(self, origins: np.ndarray, directions: np.ndarray, far: np.ndarray) -> Rays:
+        n = origins.shape[0]
+        # Air, the camera's media, then the media rays enter (deeper nesting reuses the
+        # innermost kept entry).
+        start = (1.0, *self.camera_media)
+        entered = min(self.settings.max_depth, MAX_NESTED_MEDIA) + 1 if self.plan.refraction else 1
+        media = np.ones((n, len(start) + entered))
+        media[:, : len(start)] = start
+        size = np.full(n, len(start), np.int64)
+        return Rays(
+            origins,
+            directions,
+            far,
+            np.ones((n, 3)),
+            np.arange(n),
+            np.full(n, KIND_CAMERA, np.int8),
+            np.full(n, -1, np.int64),
+            media,
+            size,
+            np.ones(n, bool),
+            np.zeros(n, bool),
+        )

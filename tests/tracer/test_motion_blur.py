@@ -1,0 +1,169 @@
+"""Motion blur: the scene at instants of the shutter, each camera sample seeing one.
+
+A glowing bead that moves by ``d`` during the shutter is seen at the T instants'
+positions, the centres of T equal parts of its path: the image is their average,
+so light is neither gained nor lost, the centroid is the path's midpoint and the
+spread along the motion grows by the variance of T evenly spaced points,
+``d^2 (T^2 - 1) / (12 T^2)``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+import scenes
+
+from engine.tracer.errors import SceneError
+from engine.tracer.renderer import Renderer
+from engine.tracer.scene import DepthOfField
+from engine.tracer.settings import PixelFilter, WorkerKind
+from engine.tracer.shutter import (
+    instant_times,
+    radical_inverse_2,
+    scenes_match,
+    shutter_instants,
+)
+
+
+def test_radical_inverse_mirrors_the_bits_about_the_binary_point():
+    index = np.array([0, 1, 2, 3, 4, 5, 6, 7, 12345, 2**32 - 1], np.uint64)
+    want = [int(f"{int(i):032b}"[::-1], 2) / 2**32 for i in index]
+    np.testing.assert_array_equal(radical_inverse_2(index), want)
+
+
+def test_each_pixel_sees_every_instant_once_in_as_many_samples():
+    pixels = np.repeat(np.arange(500, dtype=np.uint64), 8)
+    samples = np.tile(np.arange(8, dtype=np.uint64), 500)
+    instants = shutter_instants(pixels, samples, 8, seed=3).reshape(500, 8)
+    assert (np.sort(instants, axis=1) == np.arange(8)).all()
+    # fewer samples than instants still spread over the whole shutter: 4 samples two apart
+    gaps = np.diff(np.sort(instants[:, :4], axis=1), axis=1)
+    assert (gaps == 2).all()
+    # and neighbouring pixels start at different instants
+    counts = np.bincount(instants[:, 0], minlength=8)
+    assert counts.min() > 40
+
+
+def test_instants_are_the_centres_of_equal_parts_of_the_shutter():
+    assert instant_times(10.0, 10.5, 4) == pytest.approx([10.0625, 10.1875, 10.3125, 10.4375])
+
+
+WIDTH, HEIGHT = 64, 32
+ORTHO_SCALE = 8.0  # 8 m across 64 px: 8 px per metre
+
+
+def bead_scene(x: float, camera_x: float = 0.0):
+    """A glowing bead at (x, 0, 0) seen from above by an orthographic camera."""
+    camera = scenes.ortho_down((camera_x, 0.0), 5.0, ORTHO_SCALE)
+    mats = scenes.materials(scenes.emissive((1.0, 1.0, 1.0)))
+    return scenes.scene(camera, mats, sph=scenes.spheres([(x, 0.0, 0.0)], [0.15], [0]))
+
+
+def sweep(start: float, distance: float, count: int, **kw) -> list:
+    """The bead at the ``count`` instants of a shutter during which it moves ``distance``."""
+    return [bead_scene(start + distance * (k + 0.5) / count, **kw) for k in range(count)]
+
+
+def bead_settings(samples: int = 256):
+    st = scenes.settings(WIDTH, HEIGHT, samples=samples, pixel_filter=PixelFilter.BOX)
+    st.filter_width_px, st.adaptive_threshold = 1.0, 0.0
+    return st
+
+
+def moments_x(image):
+    """Total intensity, centroid x and variance along x (pixels)."""
+    w = image.rgba[..., 0].astype(np.float64)
+    i = np.arange(w.shape[1]) + 0.5
+    total = w.sum()
+    cx = (w.sum(axis=0) * i).sum() / total
+    return total, cx, (w.sum(axis=0) * (i - cx) ** 2).sum() / total
+
+
+@pytest.mark.parametrize("count", [4, 16])
+def test_a_moving_bead_smears_evenly_along_its_path(count):
+    distance = 2.5  # metres: 20 px
+    blurred = Renderer(sweep(-1.25, distance, count), bead_settings()).render_image()
+    sharp = Renderer(bead_scene(0.0), bead_settings()).render_image()
+    total, centre, spread = moments_x(blurred)
+    sharp_total, sharp_centre, sharp_spread = moments_x(sharp)
+    path_px = distance * WIDTH / ORTHO_SCALE
+    assert total == pytest.approx(sharp_total, rel=0.02)
+    assert centre == pytest.approx(sharp_centre, abs=0.1)
+    want = path_px**2 * (count**2 - 1) / (12 * count**2) + sharp_spread
+    assert spread == pytest.approx(want, rel=0.03)
+
+
+def test_a_moving_camera_blurs_what_it_sees():
+    blurred = Renderer(
+        [bead_scene(0.0, camera_x=c) for c in (-0.75, -0.25, 0.25, 0.75)], bead_settings()
+    ).render_image()
+    sharp = Renderer(bead_scene(0.0), bead_settings()).render_image()
+    # instants 0.5 m apart: the centres of four parts of a 2 m (16 px) path
+    want = 16.0**2 * 15 / (12 * 16) + moments_x(sharp)[2]
+    assert moments_x(blurred)[2] == pytest.approx(want, rel=0.03)
+
+
+def test_motion_blur_casts_the_rays_of_a_still_frame_and_says_so():
+    moving = Renderer(sweep(-1.0, 2.0, 8), bead_settings(8))
+    still = Renderer(bead_scene(0.0), bead_settings(8))
+    moving.render_image()
+    still.render_image()
+    assert moving.stats.rays == still.stats.rays
+    assert "motion blur: on, 8 instants" in moving.plan.summary()
+    assert "motion blur: off" in still.plan.summary()
+
+
+@pytest.mark.parametrize(
+    "tile, threads, workers",
+    [(8, 1, WorkerKind.THREADS), (64, 2, WorkerKind.THREADS), (16, 2, WorkerKind.PROCESSES)],
+)
+def test_motion_blur_images_do_not_depend_on_tiles_threads_or_processes(tile, threads, workers):
+    def render(tile, threads, workers):
+        instants = []
+        for k in range(4):
+            sc = scenes.showcase_scene()  # its analytic spheres move, the rest stays
+            sc.spheres = dataclasses.replace(
+                sc.spheres, centers=sc.spheres.centers + [0.1 * k, 0, 0]
+            )
+            sc.camera = dataclasses.replace(
+                sc.camera, depth_of_field=DepthOfField(radius=0.02, focus_distance=4.0)
+            )
+            instants.append(sc)
+        st = scenes.settings(40, 30, samples=4, tile_size=tile, threads=threads)
+        st.workers = workers
+        renderer = Renderer(instants, st)
+        return renderer.render_image(), renderer
+
+    reference, _ = render(64, 1, WorkerKind.THREADS)
+    image, renderer = render(tile, threads, workers)
+    if workers == WorkerKind.PROCESSES:
+        assert renderer.stats.workers == "2 processes"
+    for name in ("rgba", "depth", "normal"):
+        np.testing.assert_array_equal(getattr(image, name), getattr(reference, name))
+
+
+def test_instants_that_differ_are_told_apart():
+    still = bead_scene(0.0)
+    assert scenes_match(still, bead_scene(0.0))
+    assert not scenes_match(still, bead_scene(0.01))
+    assert not scenes_match(still, bead_scene(0.0, camera_x=0.01))
+    lit = dataclasses.replace(still, lights=[scenes.point_light((0, 0, 2), 10.0)])
+    moved_light = dataclasses.replace(still, lights=[scenes.point_light((0, 0, 2.5), 10.0)])
+    assert scenes_match(
+        lit, dataclasses.replace(still, lights=[scenes.point_light((0, 0, 2), 10.0)])
+    )
+    assert not scenes_match(lit, moved_light)
+    plane = scenes.grid_plane(-1, -1, 1, 1)
+    with_plane = dataclasses.replace(still, meshes=[plane])
+    assert scenes_match(with_plane, dataclasses.replace(still, meshes=[plane]))
+    assert not scenes_match(
+        with_plane,
+        dataclasses.replace(still, meshes=[scenes.moved(plane, scenes.translation((0, 0, 0.1)))]),
+    )
+
+
+def test_a_shutter_without_instants_is_refused():
+    with pytest.raises(SceneError, match="no instants"):
+        Renderer([], bead_settings())
