@@ -120,6 +120,15 @@ class WhittedSceneSettings(bpy.types.PropertyGroup):
         max=10.0,
         subtype="PIXEL",
     )
+    shutter_instants: IntProperty(
+        name="Shutter Instants",
+        description="Motion blur: moments of the shutter interval the scene is evaluated at "
+        "(each anti-aliasing sample sees one); more follow fast motion smoothly, each costs "
+        "one scene sync and BVH",
+        default=8,
+        min=2,
+        max=64,
+    )
     threads: IntProperty(
         name="Threads",
         description="Worker threads; 0 uses Blender's thread setting (one per core by default)",

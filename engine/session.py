@@ -16,6 +16,7 @@ import numpy as np
 
 from .passes import enabled_passes
 from .sync import sync_scene
+from .sync.motion import sync_shutter
 from .tracer.errors import SceneError
 
 if TYPE_CHECKING:  # annotations only: the renderer needs embreex, which may be missing
@@ -108,8 +109,20 @@ class RenderSession:
         started = time.perf_counter()
         notes: list[str] = []
         scene, settings = sync_scene(depsgraph, engine.camera_override, engine.is_preview, notes)
+        scenes = [scene]
+        blender_scene = depsgraph.scene
+        if blender_scene.render.use_motion_blur and not engine.is_preview:
+            scenes = sync_shutter(
+                engine.frame_set,
+                lambda: sync_scene(depsgraph, engine.camera_override, engine.is_preview)[0],
+                blender_scene.render,
+                blender_scene.frame_current + blender_scene.frame_subframe,
+                blender_scene.whitted.shutter_instants,
+                scene,
+                notes,
+            )
         synced = time.perf_counter()
-        renderer = load_renderer()(scene, settings)
+        renderer = load_renderer()(scenes, settings)
         for message in [*notes, *renderer.validation.messages]:
             engine.report({"INFO"}, f"Whitted: {message}")
         layer = depsgraph.view_layer.name

@@ -139,6 +139,20 @@ def add_camera(scene, location=(0.0, 0.0, 10.0), rotation=(0.0, 0.0, 0.0), **dat
     return obj
 
 
+def key_linearly(obj, path: str, values: dict[float, tuple]) -> None:
+    """Keyframes of ``obj.<path>`` at frame -> value, linearly interpolated (Blender 4.4+
+    layered actions)."""
+    for frame, value in values.items():
+        setattr(obj, path, value)
+        obj.keyframe_insert(path, frame=frame)
+    action = obj.animation_data.action
+    for layer in action.layers:
+        for strip in layer.strips:
+            for fcurve in strip.channelbag(action.slots[0]).fcurves:
+                for key in fcurve.keyframe_points:
+                    key.interpolation = "LINEAR"
+
+
 def add_light(scene, kind: str, location, rotation=(0.0, 0.0, 0.0), **data):
     import bpy
 

@@ -49,6 +49,24 @@ class RENDER_PT_whitted_film(WhittedPanel, bpy.types.Panel):
         layout.prop(context.scene.render, "film_transparent", text="Transparent")
 
 
+class RENDER_PT_whitted_motion_blur(WhittedPanel, bpy.types.Panel):
+    bl_label = "Motion Blur"
+    bl_context = "render"
+    bl_options: ClassVar[set[str]] = {"DEFAULT_CLOSED"}
+
+    def draw_header(self, context) -> None:
+        self.layout.prop(context.scene.render, "use_motion_blur", text="")
+
+    def draw(self, context) -> None:
+        layout = self.property_layout()
+        render = context.scene.render
+        layout.active = render.use_motion_blur
+        col = layout.column()
+        col.prop(render, "motion_blur_position", text="Position")
+        col.prop(render, "motion_blur_shutter")
+        col.prop(context.scene.whitted, "shutter_instants")
+
+
 class RENDER_PT_whitted_performance(WhittedPanel, bpy.types.Panel):
     bl_label = "Performance"
     bl_context = "render"
@@ -79,6 +97,7 @@ CLASSES = (
     RENDER_PT_whitted_sampling,
     RENDER_PT_whitted_rays,
     RENDER_PT_whitted_film,
+    RENDER_PT_whitted_motion_blur,
     RENDER_PT_whitted_performance,
     VIEWLAYER_PT_whitted_passes,
 )

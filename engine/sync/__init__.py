@@ -30,10 +30,6 @@ def sync_scene(
     if camera_object is not None and not camera_object.is_evaluated:
         camera_object = camera_object.evaluated_get(depsgraph)
     camera = sync_camera(camera_object, depsgraph, notes)
-    if scene.render.use_motion_blur:
-        notes.append(
-            "motion blur is not simulated yet: the frame renders as if the shutter were instant"
-        )
     table = MaterialTable(notes)
     objects = sync_objects(depsgraph, table)
     world = sync_world(

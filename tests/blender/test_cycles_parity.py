@@ -196,3 +196,48 @@ def test_depth_of_field_blurs_a_near_point_into_cycles_bokeh(addon, tmp_path):
     np.testing.assert_allclose(variance_w, variance_c, rtol=0.08)
     turn = np.degrees(np.angle(fifth_w / fifth_c))  # 5x the pentagons' relative turn
     assert abs(turn) < 15.0, f"bokeh turned by {turn / 5:.1f} degrees against Cycles'"
+
+
+def _moving_bead_scene(position: str):
+    """A glowing bead crossing an orthographic view at 2 m (16 px) per frame, keyed
+    linearly, rendered at frame 1 with a half-frame shutter at ``position``."""
+    scene = bs.new_scene(size=(64, 32))
+    bs.add_camera(scene, location=(0.0, 0.0, 5.0), type="ORTHO", ortho_scale=8.0)
+    glow = bs.principled(
+        "glow", Base_Color=(0, 0, 0, 1), Emission_Color=(1, 1, 1, 1), Emission_Strength=1.0
+    )
+    bead = bs.add_mesh(scene, "uv_sphere", glow, radius=0.15)
+    bs.key_linearly(bead, "location", {0: (-2.0, 0.0, 0.0), 2: (2.0, 0.0, 0.0)})
+    scene.frame_set(1)
+    scene.world.color = (0.0, 0.0, 0.0)
+    scene.render.use_motion_blur = True
+    scene.render.motion_blur_shutter, scene.render.motion_blur_position = 0.5, position
+    scene.whitted.samples, scene.whitted.adaptive_threshold = 256, 0.0
+    return scene
+
+
+def _streak(image: np.ndarray) -> tuple[float, float, float]:
+    """Total intensity, centroid x and variance along x, in pixels."""
+    column = image[..., 0].astype(np.float64).sum(axis=0)
+    i = np.arange(column.shape[0]) + 0.5
+    total = column.sum()
+    centre = (column * i).sum() / total
+    return total, centre, (column * (i - centre) ** 2).sum() / total
+
+
+@pytest.mark.parametrize("position, centre_px", [("CENTER", 32.0), ("START", 36.0), ("END", 28.0)])
+def test_motion_blur_streaks_a_keyed_object_as_cycles_does(addon, tmp_path, position, centre_px):
+    """The shutter sees 1 m (8 px) of the path: centred on the frame's position, or
+    starting there; Whitted's 8 instants spread it with variance 8^2 * 63 / (12 * 64)."""
+    scene = _moving_bead_scene(position)
+    scene.render.use_motion_blur = False
+    sharp = _streak(bs.render(scene, tmp_path / "sharp.exr")["rgba"])
+    scene.render.use_motion_blur = True
+    whitted, cycles = _both(scene, tmp_path, 256)
+    whitted, cycles = _streak(whitted), _streak(cycles)
+    assert whitted[0] == pytest.approx(sharp[0], rel=0.04)  # no light gained or lost
+    assert whitted[1] == pytest.approx(centre_px, abs=0.1)
+    assert cycles[1] == pytest.approx(centre_px, abs=0.1)
+    instants = 8.0**2 * 63 / (12 * 64)
+    assert whitted[2] - sharp[2] == pytest.approx(instants, rel=0.05)
+    assert whitted[2] == pytest.approx(cycles[2], rel=0.05)

@@ -123,6 +123,45 @@ def test_the_frame_being_rendered_places_animated_objects(addon, tmp_path):
     assert alpha[28] == 1.0 and alpha[4] == 0.0
 
 
+def _keyed_cube_scene(moves: bool):
+    """A cube keyed from x = -1 at frame 0 to x = 1 (or to -1 again) at frame 2, at frame 1
+    with motion blur on."""
+    scene = bs.new_scene(size=(32, 8))
+    scene.render.film_transparent = True
+    bs.add_camera(scene, location=(0, 0, 10), type="ORTHO", ortho_scale=8.0)
+    cube = bs.add_mesh(scene, "cube", size=1.0)
+    bs.key_linearly(cube, "location", {0: (-1.0, 0, 0), 2: (1.0 if moves else -1.0, 0, 0)})
+    scene.frame_set(1)
+    scene.render.use_motion_blur = True
+    scene.whitted.samples, scene.whitted.shutter_instants = 16, 4
+    bs.use_box_filter(scene)
+    return scene, cube
+
+
+def test_motion_blur_renders_the_instants_and_returns_to_the_frame(addon, tmp_path):
+    from whitted.engine.session import LAST_STATS
+
+    scene, cube = _keyed_cube_scene(moves=True)
+    alpha = bs.render(scene, tmp_path / "blurred.exr")["rgba"][4, :, 3]
+    assert "motion blur: on, 4 instants of the shutter" in LAST_STATS["plan"]
+    # 4 px per metre: the 1 m cube sweeps 0.5 m (2 px) during the half-frame shutter,
+    # seen at 4 instants 0.125 m apart; it always covers pixels 15 and 16, pixels 13 to
+    # 18 part of the time, never 12 or 19.
+    assert (alpha[15:17] == 1.0).all()
+    assert all(0.0 < alpha[i] < 1.0 for i in (13, 14, 17, 18))
+    assert alpha[12] == 0.0 and alpha[19] == 0.0
+    assert scene.frame_current == 1 and scene.frame_subframe == 0.0
+    assert cube.matrix_world.translation.x == pytest.approx(0.0)
+
+
+def test_motion_blur_takes_one_instant_when_nothing_moves(addon, tmp_path):
+    from whitted.engine.session import LAST_STATS
+
+    scene, _ = _keyed_cube_scene(moves=False)
+    bs.render(scene, tmp_path / "still.exr")
+    assert "motion blur: off, one instant" in LAST_STATS["plan"]
+
+
 def test_the_active_camera_is_the_one_rendered(addon, tmp_path):
     scene = bs.new_scene(size=(16, 16))
     scene.render.film_transparent = True

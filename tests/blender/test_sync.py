@@ -248,13 +248,14 @@ def test_quality_knobs_reach_the_tracer_settings(scene, sync):
     assert settings.min_contribution == pytest.approx(0.02)
 
 
-def test_motion_blur_is_reported_as_not_simulated(scene, sync):
-    notes: list[str] = []
-    sync(notes)
-    assert not any("motion blur" in n for n in notes)
-    scene.render.use_motion_blur = True
-    sync(notes)
-    assert any("motion blur is not simulated" in n for n in notes)
+@pytest.mark.parametrize(
+    "position, interval", [("START", (10.0, 10.4)), ("CENTER", (9.8, 10.2)), ("END", (9.6, 10.0))]
+)
+def test_the_shutter_opens_around_the_frame_as_blender_places_it(scene, position, interval):
+    from whitted.engine.sync.motion import shutter_interval
+
+    scene.render.motion_blur_shutter, scene.render.motion_blur_position = 0.4, position
+    assert shutter_interval(scene.render, 10.0) == pytest.approx(interval)
 
 
 def test_depth_of_field_follows_the_cameras_f_stop_and_focus_distance(scene, sync):

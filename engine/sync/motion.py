@@ -1,0 +1,57 @@
+"""Motion blur: the scene synced at the instants of the shutter (see tracer.shutter).
+
+Blender's shutter: ``motion_blur_shutter`` frames long, starting at the frame
+(START), centred on it (CENTER) or ending there (END), as Cycles reads it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+from ..tracer.scene import Scene
+from ..tracer.shutter import instant_times, scenes_match
+
+POSITIONS = {"START": 0.0, "CENTER": 0.5, "END": 1.0}  # where the frame is in the shutter
+
+
+def shutter_interval(render, frame: float) -> tuple[float, float]:
+    """(open, close) of the shutter around ``frame``, in frames."""
+    length = max(float(render.motion_blur_shutter), 0.0)
+    open_frame = frame - POSITIONS[render.motion_blur_position] * length
+    return open_frame, open_frame + length
+
+
+def sync_shutter(
+    frame_set: Callable[[int, float], None],
+    sync_at: Callable[[], Scene],
+    render,
+    frame: float,
+    count: int,
+    at_frame: Scene,
+    notes: list[str],
+) -> list[Scene]:
+    """The scene at ``count`` instants of the shutter around ``frame``, or ``[at_frame]``
+    alone when nothing moves (the first, middle and last instants match it).
+
+    ``frame_set(frame, subframe)`` moves Blender's evaluation to a time (the render
+    engine's ``frame_set``), ``sync_at()`` syncs the scene there; the evaluation is put
+    back at ``frame`` before returning.
+    """
+    times = instant_times(*shutter_interval(render, frame), count)
+
+    def at(time: float) -> Scene:
+        whole = math.floor(time)
+        frame_set(int(whole), time - whole)
+        return sync_at()
+
+    try:
+        probes = sorted({0, count // 2, count - 1})
+        probed = {k: at(times[k]) for k in probes}
+        if all(scenes_match(at_frame, scene) for scene in probed.values()):
+            notes.append("motion blur: nothing moves while the shutter is open")
+            return [at_frame]
+        return [probed[k] if k in probed else at(times[k]) for k in range(count)]
+    finally:
+        whole = math.floor(frame)
+        frame_set(int(whole), frame - whole)
