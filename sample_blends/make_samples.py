@@ -273,6 +273,46 @@ def smooth_instances() -> None:
     save("smooth_instances")
 
 
+def key_linearly(obj: bpy.types.Object, path: str, values: dict[int, Color]) -> None:
+    """Keyframes of ``obj.<path>`` at frame -> value, linearly interpolated."""
+    for frame, value in values.items():
+        setattr(obj, path, value)
+        obj.keyframe_insert(path, frame=frame)
+    action = obj.animation_data.action
+    for layer in action.layers:
+        for strip in layer.strips:
+            for fcurve in strip.channelbag(action.slots[0]).fcurves:
+                for key in fcurve.keyframe_points:
+                    key.interpolation = "LINEAR"
+
+
+def focus_and_motion() -> None:
+    """Depth of field and motion blur: three balls receding along a checkerboard, the camera
+    focused on the middle one at f/0.3 (50 mm), a red ball rolling across behind it."""
+    new_scene((0.3, 0.35, 0.45), 0.6)
+    scene = bpy.context.scene
+    ivory, slate = material("Ivory", (0.8, 0.78, 0.7)), material("Slate", (0.1, 0.12, 0.15))
+    checkerboard("Floor", 16, 24.0, ivory, slate)
+    coral, gold = material("Coral", (0.85, 0.3, 0.2), 0.0, 0.3), material("Gold", (0.9, 0.65, 0.1))
+    sphere("NearBall", 0.5, (-1.1, -4.2, 0.5), coral)
+    middle = sphere("FocusBall", 0.5, (0.0, 0.0, 0.5), gold)
+    sphere("FarBall", 0.5, (2.2, 6.0, 0.5), material("Teal", (0.05, 0.5, 0.45), 0.0, 0.3))
+    rolling = sphere("RollingBall", 0.35, (0.0, 0.0, 0.35), material("Red", (0.8, 0.05, 0.05)))
+    key_linearly(rolling, "location", {0: (-2.6, 1.8, 0.35), 2: (0.2, 1.8, 0.35)})
+    scene.frame_set(1)
+    cam = camera((0.6, -8.0, 1.2), (0.1, 0.0, 0.6), lens_mm=50.0)
+    cam.data.dof.use_dof = True
+    cam.data.dof.focus_object = middle
+    cam.data.dof.aperture_fstop = 0.3
+    cam.data.dof.aperture_blades = 6
+    scene.render.use_motion_blur = True
+    scene.render.motion_blur_shutter = 0.5
+    scene.whitted.samples, scene.whitted.shutter_instants = 16, 32
+    light("SUN", (3, -4, 6), (0, 0, 0), energy=3.0, angle=math.radians(3.0))
+    light("POINT", (-3.0, -4.0, 3.0), energy=400.0, shadow_soft_size=0.2)
+    save("focus_and_motion")
+
+
 def main() -> None:
     load_addon()
     whitted_1980()
@@ -284,6 +324,7 @@ def main() -> None:
     light_scene("SUN", energy=3.0, angle=0.0)
     light_scene("AREA", energy=200.0, shape="RECTANGLE", size=1.5, size_y=0.75)
     smooth_instances()
+    focus_and_motion()
 
 
 if __name__ == "__main__":
