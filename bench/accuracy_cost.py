@@ -2,7 +2,9 @@
 
 For each scene one knob at a time is swept from the engine's defaults (anti-aliasing
 samples, shadow samples, maximum depth, minimum contribution, and the adaptive
-threshold at 16 samples; adaptive anti-aliasing is off for the other sweeps). Every
+threshold at 16 samples; adaptive anti-aliasing is off for the other sweeps). Scenes
+with motion blur also sweep the shutter instants at 64 samples against 64 instants
+(their time includes syncing the scene at each instant). Every
 render is timed (wall clock, one worker thread per core unless ``--threads`` says
 otherwise, building the scene's BVH included) and compared
 with a high-quality reference of the same scene by the RMSE of linear RGB clipped to
@@ -45,7 +47,11 @@ COLORS = {
     "shadow_samples": "#d62728",
     "max_depth": "#2ca02c",
     "min_contribution": "#9467bd",
+    "shutter_instants": "#8c564b",
 }
+INSTANTS = [1, 2, 4, 8, 16, 32]
+INSTANTS_REFERENCE = 64
+INSTANTS_SAMPLES = 64  # every pixel sees each of up to 64 instants once
 
 
 def render(renderer_mod, scene, settings) -> tuple[np.ndarray, float, int]:
@@ -68,6 +74,51 @@ def sweep(renderer_mod, scene, base) -> list[dict]:
             rows.append(
                 {"knob": knob, "value": value, "seconds": seconds, "rays": rays, "rmse": rmse}
             )
+    return rows
+
+
+def shutter_scenes(addon, count: int) -> tuple[list, float]:
+    """The open file's scene at ``count`` instants of its shutter (one when nothing moves),
+    and the seconds the syncs took."""
+    import bpy
+
+    sync = importlib.import_module(addon.__name__ + ".engine.sync")
+    motion = importlib.import_module(addon.__name__ + ".engine.sync.motion")
+    scene = bpy.context.scene
+    frame = scene.frame_current + scene.frame_subframe
+    start = time.perf_counter()
+    at_frame = sync.sync_scene(bpy.context.evaluated_depsgraph_get())[0]
+    scenes = motion.sync_shutter(
+        lambda whole, sub: scene.frame_set(whole, subframe=sub),
+        lambda: sync.sync_scene(bpy.context.evaluated_depsgraph_get())[0],
+        scene.render,
+        frame,
+        count,
+        at_frame,
+        [],
+    )
+    return scenes, time.perf_counter() - start
+
+
+def shutter_sweep(addon, renderer_mod, base) -> list[dict]:
+    """Rows for the shutter instants knob, against ``INSTANTS_REFERENCE`` instants."""
+    base = dataclasses.replace(base, adaptive_threshold=0.0, samples=INSTANTS_SAMPLES)
+    scenes, _ = shutter_scenes(addon, INSTANTS_REFERENCE)
+    reference, _, _ = render(renderer_mod, scenes, base)
+    rows = []
+    for count in INSTANTS:
+        scenes, sync_s = shutter_scenes(addon, count)
+        image, seconds, rays = render(renderer_mod, scenes, base)
+        rmse = float(np.sqrt(np.mean((image - reference) ** 2)))
+        rows.append(
+            {
+                "knob": "shutter_instants",
+                "value": count,
+                "seconds": sync_s + seconds,
+                "rays": rays,
+                "rmse": rmse,
+            }
+        )
     return rows
 
 
@@ -140,18 +191,27 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=0, help="worker threads (0: one per core)")
     args = parser.parse_args()
     addon = load_addon()
+    import bpy
+
     renderer_mod = importlib.import_module(addon.__name__ + ".engine.tracer.renderer")
     OUT.mkdir(parents=True, exist_ok=True)
     for name in args.scenes:
         scene, base = tracer_scene(addon, ROOT / "sample_blends" / f"{name}.blend", args.percentage)
         base = dataclasses.replace(base, threads=args.threads)
         rows = sweep(renderer_mod, scene, base)
+        if bpy.context.scene.render.use_motion_blur:
+            rows += shutter_sweep(addon, renderer_mod, base)
         print(
             f"\n{name} {base.width}x{base.height}; defaults: samples {base.samples}, shadow "
             f"samples {base.shadow_samples}, max depth {base.max_depth}, min contribution "
             f"{base.min_contribution:g}; threads {base.threads or 'one per core'}; reference: "
             f"{REFERENCE}"
         )
+        if bpy.context.scene.render.use_motion_blur:
+            print(
+                f"shutter_instants at {INSTANTS_SAMPLES} samples against "
+                f"{INSTANTS_REFERENCE} instants; seconds include syncing each instant"
+            )
         print(f"{'knob':<18} {'value':>8} {'seconds':>8} {'rays':>10} {'RMSE':>10}")
         for r in rows:
             print(
