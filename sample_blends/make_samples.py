@@ -273,19 +273,6 @@ def smooth_instances() -> None:
     save("smooth_instances")
 
 
-def key_linearly(obj: bpy.types.Object, path: str, values: dict[int, Color]) -> None:
-    """Keyframes of ``obj.<path>`` at frame -> value, linearly interpolated."""
-    for frame, value in values.items():
-        setattr(obj, path, value)
-        obj.keyframe_insert(path, frame=frame)
-    action = obj.animation_data.action
-    for layer in action.layers:
-        for strip in layer.strips:
-            for fcurve in strip.channelbag(action.slots[0]).fcurves:
-                for key in fcurve.keyframe_points:
-                    key.interpolation = "LINEAR"
-
-
 def focus_and_motion() -> None:
     """Depth of field and motion blur: three balls receding along a checkerboard, the camera
     focused on the middle one at f/0.3 (50 mm), a red ball rolling across behind it."""
@@ -298,7 +285,9 @@ def focus_and_motion() -> None:
     middle = sphere("FocusBall", 0.5, (0.0, 0.0, 0.5), gold)
     sphere("FarBall", 0.5, (2.2, 6.0, 0.5), material("Teal", (0.05, 0.5, 0.45), 0.0, 0.3))
     rolling = sphere("RollingBall", 0.35, (0.0, 0.0, 0.35), material("Red", (0.8, 0.05, 0.05)))
-    key_linearly(rolling, "location", {0: (-2.6, 1.8, 0.35), 2: (0.2, 1.8, 0.35)})
+    for frame, x in ((0, -2.6), (2, 0.2)):  # Bezier keys, as an artist's would be
+        rolling.location = (x, 1.8, 0.35)
+        rolling.keyframe_insert("location", frame=frame)
     scene.frame_set(1)
     cam = camera((0.6, -8.0, 1.2), (0.1, 0.0, 0.6), lens_mm=50.0)
     cam.data.dof.use_dof = True
