@@ -17,7 +17,7 @@ import numpy as np
 from .passes import enabled_passes
 from .sync import sync_scene
 from .sync.motion import sync_shutter
-from .tracer.errors import SceneError
+from .tracer.errors import RenderAborted, SceneError
 
 if TYPE_CHECKING:  # annotations only: the renderer needs embreex, which may be missing
     from .tracer.film import TileResult
@@ -112,15 +112,21 @@ class RenderSession:
         scenes = [scene]
         blender_scene = depsgraph.scene
         if blender_scene.render.use_motion_blur and not engine.is_preview:
-            scenes = sync_shutter(
-                engine.frame_set,
-                lambda: sync_scene(depsgraph, engine.camera_override, engine.is_preview)[0],
-                blender_scene.render,
-                blender_scene.frame_current + blender_scene.frame_subframe,
-                blender_scene.whitted.shutter_instants,
-                scene,
-                notes,
-            )
+            # The frame's camera throughout: frame_set would follow camera markers.
+            camera = engine.camera_override or blender_scene.camera
+            try:
+                scenes = sync_shutter(
+                    engine.frame_set,
+                    lambda: sync_scene(depsgraph, camera, engine.is_preview)[0],
+                    blender_scene.render,
+                    blender_scene.frame_current + blender_scene.frame_subframe,
+                    blender_scene.whitted.shutter_instants,
+                    scene,
+                    notes,
+                    engine.test_break,
+                )
+            except RenderAborted:
+                return
         synced = time.perf_counter()
         renderer = load_renderer()(scenes, settings)
         for message in [*notes, *renderer.validation.messages]:

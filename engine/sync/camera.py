@@ -2,14 +2,19 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ..tracer.errors import SceneError
 from ..tracer.scene import Camera, DepthOfField, Projection, SensorFit
 from .convert import matrix
 
+if TYPE_CHECKING:
+    import bpy
+
 MIN_FSTOP = 1e-5  # Cycles' floor for the f-stop
-MIN_FOCUS_DISTANCE = 1e-6  # metres: a focus distance of 0 would aim every lens ray sideways
+MIN_FOCUS_DISTANCE = 1e-5  # metres, Cycles' floor: at 0 every lens ray would aim sideways
 
 PROJECTIONS = {"PERSP": Projection.PERSPECTIVE, "ORTHO": Projection.ORTHOGRAPHIC}
 SENSOR_FITS = {
@@ -19,7 +24,11 @@ SENSOR_FITS = {
 }
 
 
-def sync_camera(camera_object, depsgraph=None, notes: list[str] | None = None) -> Camera:
+def sync_camera(
+    camera_object: bpy.types.Object | None,
+    depsgraph: bpy.types.Depsgraph | None = None,
+    notes: list[str] | None = None,
+) -> Camera:
     """The tracer camera for an evaluated camera object (its world matrix, metres).
 
     An object of another type used as the scene camera looks down its -Z with Blender's
@@ -82,13 +91,15 @@ def _depth_of_field(camera_object, depsgraph, notes: list[str] | None) -> DepthO
 
 
 def _focus_distance(camera_object, dof, depsgraph) -> float:
+    """Metres to the plane of focus: the focus distance, or the focus object's (or its
+    bone's head's) distance from the camera along the camera's view axis."""
     target = dof.focus_object
     if target is None:
         return float(dof.focus_distance)
     if depsgraph is not None:
         target = target.evaluated_get(depsgraph)
     place = matrix(target.matrix_world)
-    bone_name = getattr(dof, "focus_subtarget", "")
+    bone_name = dof.focus_subtarget
     if target.pose is not None and bone_name and bone_name in target.pose.bones:
         place = place @ matrix(target.pose.bones[bone_name].matrix)
     camera = matrix(camera_object.matrix_world)

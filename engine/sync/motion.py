@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import replace
 
+from ..tracer.errors import RenderAborted
 from ..tracer.scene import Scene
 from ..tracer.shutter import instant_times, scenes_match
 
@@ -30,20 +32,26 @@ def sync_shutter(
     count: int,
     at_frame: Scene,
     notes: list[str],
+    should_stop: Callable[[], bool] | None = None,
 ) -> list[Scene]:
     """The scene at ``count`` instants of the shutter around ``frame``, or ``[at_frame]``
     alone when nothing moves (the first, middle and last instants match it).
 
     ``frame_set(frame, subframe)`` moves Blender's evaluation to a time (the render
     engine's ``frame_set``), ``sync_at()`` syncs the scene there; the evaluation is put
-    back at ``frame`` before returning.
+    back at ``frame`` before returning. The lens keeps its focus at the frame's, as in
+    Cycles. Raises :class:`RenderAborted` when ``should_stop`` says so between instants.
     """
     times = instant_times(*shutter_interval(render, frame), count)
+    lens = at_frame.camera.depth_of_field
 
     def at(time: float) -> Scene:
+        if should_stop is not None and should_stop():
+            raise RenderAborted
         whole = math.floor(time)
         frame_set(int(whole), time - whole)
-        return sync_at()
+        scene = sync_at()
+        return replace(scene, camera=replace(scene.camera, depth_of_field=lens))
 
     try:
         probes = sorted({0, count // 2, count - 1})
@@ -51,7 +59,17 @@ def sync_shutter(
         if all(scenes_match(at_frame, scene) for scene in probed.values()):
             notes.append("motion blur: nothing moves while the shutter is open")
             return [at_frame]
+        if _shaped(render.motion_blur_shutter_curve):
+            notes.append(
+                "motion blur: the shutter curve is not simulated (the shutter is open fully throughout)"
+            )
         return [probed[k] if k in probed else at(times[k]) for k in range(count)]
     finally:
         whole = math.floor(frame)
         frame_set(int(whole), frame - whole)
+
+
+def _shaped(curve_mapping) -> bool:
+    """Whether the shutter curve departs from Blender's default, fully open throughout."""
+    heights = [point.location[1] for point in curve_mapping.curves[0].points]
+    return max(heights) - min(heights) > 1e-6

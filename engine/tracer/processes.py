@@ -34,7 +34,7 @@ import sys
 import threading
 import time
 import traceback
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import replace
 from typing import IO, Any
 
@@ -139,7 +139,8 @@ def serve(channel_in: IO[bytes], channel_out: IO[bytes]) -> None:
     try:
         scene, settings = _receive(channel_in)
         renderer = Renderer(scene, settings)
-        _ = renderer.integrator  # the Embree scene too, before saying ready
+        for moment in renderer.moments:  # every instant's Embree scene, before saying ready
+            _ = moment.integrator
     except Exception:  # noqa: BLE001 - whatever failed, the parent gets the traceback
         _send(channel_out, (_FAILED, traceback.format_exc()))
         return
@@ -310,7 +311,7 @@ class ProcessPool:
 
     def __init__(
         self,
-        scene: Scene | list[Scene],
+        scene: Scene | Sequence[Scene],
         settings: RenderSettings,
         count: int,
         should_stop: Callable[[], bool] | None = None,

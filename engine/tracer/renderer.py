@@ -265,6 +265,8 @@ class Renderer:
             return
         if processes is None:
             for moment in self.moments:  # built before the clock starts, not in a tile
+                if should_stop is not None and should_stop():
+                    return
                 _ = moment.integrator
         else:
             workers = len(processes.processes)  # fewer where memory allows fewer

@@ -100,10 +100,10 @@ def stratified_2d(
     first: int = 0,
     generators: tuple[float, float] = R2_GENERATORS,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Points ``first..first+count-1`` of the R2 set for each of n (pixel, sample) keys,
-    shape (count, n).
+    """Points ``first..first+count-1`` of the R2 set (or the Kronecker set of other
+    ``generators``) for each of n (pixel, sample) keys, shape (count, n).
 
-    The same R2 point set is rotated per key, so every key gets a well-spread
+    The same point set is rotated per key, so every key gets a well-spread
     pattern (soft-shadow samples on a light, camera samples in a pixel).
     """
     u, v = r2_points(np.arange(first, first + count), generators)

@@ -173,21 +173,31 @@ def _bokeh_moments(image: np.ndarray) -> tuple[float, np.ndarray, np.ndarray, co
     return total, np.array([cx, cy]), variance, fifth
 
 
-def test_depth_of_field_blurs_a_near_point_into_cycles_bokeh(addon, tmp_path):
-    """A glowing bead 0.5 m away, in focus at 10 m, through a five-bladed anamorphic lens
-    at f/0.5: a turned, squeezed pentagon about 6 px across, upside down (in front of
-    the plane of focus)."""
+BOKEH_CAMERAS = {
+    # f/0.5 at 50 mm: a 5 cm aperture radius
+    "perspective": ({"type": "PERSP"}, 0.5, 0.008),
+    # orthographic: 1 / (2 f-stop) = 12.5 cm, 48 px per metre
+    "orthographic": ({"type": "ORTHO", "ortho_scale": 1.0}, 4.0, 0.027),
+}
+
+
+@pytest.mark.parametrize("camera", list(BOKEH_CAMERAS))
+def test_depth_of_field_blurs_a_near_point_into_cycles_bokeh(addon, tmp_path, camera):
+    """A glowing bead 0.5 m away, in focus at 10 m, through a five-bladed anamorphic lens:
+    a turned, squeezed pentagon about 6 px across, upside down (in front of the plane of
+    focus)."""
+    camera_data, fstop, bead_radius = BOKEH_CAMERAS[camera]
     scene = bs.new_scene(size=(48, 48))
-    dof = bs.add_camera(scene, location=(0.0, 0.0, 0.0)).data.dof
-    dof.use_dof, dof.focus_distance, dof.aperture_fstop = True, 10.0, 0.5
+    dof = bs.add_camera(scene, location=(0.0, 0.0, 0.0), **camera_data).data.dof
+    dof.use_dof, dof.focus_distance, dof.aperture_fstop = True, 10.0, fstop
     dof.aperture_blades, dof.aperture_rotation, dof.aperture_ratio = 5, 0.3, 1.5
     glow = bs.principled(
         "glow", Base_Color=(0, 0, 0, 1), Emission_Color=(1, 1, 1, 1), Emission_Strength=1.0
     )
-    bs.add_mesh(scene, "uv_sphere", glow, radius=0.008, location=(0.0, 0.0, -0.5))
+    bs.add_mesh(scene, "uv_sphere", glow, radius=bead_radius, location=(0.0, 0.0, -0.5))
     scene.world.color = (0.0, 0.0, 0.0)
-    scene.whitted.samples, scene.whitted.adaptive_threshold = 256, 0.0
-    whitted, cycles = _both(scene, tmp_path, 256)
+    scene.whitted.samples, scene.whitted.adaptive_threshold = 512, 0.0
+    whitted, cycles = _both(scene, tmp_path, 512)
     total_w, centre_w, variance_w, fifth_w = _bokeh_moments(whitted)
     total_c, centre_c, variance_c, fifth_c = _bokeh_moments(cycles)
     assert total_w == pytest.approx(total_c, rel=0.05)
@@ -195,7 +205,9 @@ def test_depth_of_field_blurs_a_near_point_into_cycles_bokeh(addon, tmp_path):
     assert variance_c[1] > 1.8 * variance_c[0]  # squeezed in x by the ratio
     np.testing.assert_allclose(variance_w, variance_c, rtol=0.08)
     turn = np.degrees(np.angle(fifth_w / fifth_c))  # 5x the pentagons' relative turn
-    assert abs(turn) < 15.0, f"bokeh turned by {turn / 5:.1f} degrees against Cycles'"
+    # 30 degrees: 6 of the aperture's turn (noise of 512 samples); a mirrored or inverted
+    # pentagon turns by 36
+    assert abs(turn) < 30.0, f"bokeh turned by {turn / 5:.1f} degrees against Cycles'"
 
 
 def _moving_bead_scene(position: str):

@@ -162,6 +162,24 @@ def test_motion_blur_takes_one_instant_when_nothing_moves(addon, tmp_path):
     assert "motion blur: off, one instant" in LAST_STATS["plan"]
 
 
+def test_motion_blur_keeps_the_frames_camera_where_markers_switch_cameras(addon, tmp_path):
+    from whitted.engine.session import LAST_STATS
+
+    scene = bs.new_scene(size=(16, 16))
+    bs.add_mesh(scene, "cube", size=1.0, location=(2.0, 0.0, 0.0))
+    left = bs.add_camera(scene, location=(-2.0, 0.0, 10.0), type="ORTHO", ortho_scale=3.0)
+    right = bs.add_camera(scene, location=(2.0, 0.0, 10.0), type="ORTHO", ortho_scale=3.0)
+    for frame, camera in ((1, left), (10, right)):
+        scene.timeline_markers.new(camera.name, frame=frame).camera = camera
+    scene.frame_set(10)
+    assert scene.camera == right
+    sharp = bs.render(scene, tmp_path / "sharp.exr")["rgba"]
+    scene.render.use_motion_blur, scene.render.motion_blur_shutter = True, 1.0
+    blurred = bs.render(scene, tmp_path / "blurred.exr")["rgba"]
+    assert "motion blur: off, one instant" in LAST_STATS["plan"]  # nothing moves
+    np.testing.assert_array_equal(blurred, sharp)
+
+
 def test_the_active_camera_is_the_one_rendered(addon, tmp_path):
     scene = bs.new_scene(size=(16, 16))
     scene.render.film_transparent = True

@@ -282,6 +282,118 @@ def test_a_focus_object_sets_the_focus_at_its_distance_along_the_view_axis(scene
     camera.dof.use_dof, camera.dof.focus_object, camera.dof.focus_distance = True, target, 1.0
     assert sync()[0].camera.depth_of_field.focus_distance == pytest.approx(7.5)
     notes: list[str] = []
-    target.location = (1.0, 2.0, 10.0)  # at the camera: raised to a tiny distance, said so
-    assert sync(notes)[0].camera.depth_of_field.focus_distance > 0.0
+    target.location = (1.0, 2.0, 10.0)  # at the camera: raised to Cycles' floor, said so
+    assert sync(notes)[0].camera.depth_of_field.focus_distance == pytest.approx(1e-5)
     assert any("focus distance" in n for n in notes)
+
+
+def test_a_focus_bone_sets_the_focus_at_its_head(scene, sync):
+    armature = bpy.data.armatures.new("rig")
+    rig = bpy.data.objects.new("rig", armature)
+    scene.collection.objects.link(rig)
+    rig.location = (0.0, 0.0, 4.0)  # 6 m below the camera at z = 10
+    bpy.context.view_layer.objects.active = rig
+    bpy.ops.object.mode_set(mode="EDIT")
+    bone = armature.edit_bones.new("aim")
+    bone.head, bone.tail = (0.0, 0.0, -2.0), (0.0, 0.0, -1.0)  # head 2 m lower still
+    bpy.ops.object.mode_set(mode="OBJECT")
+    dof = scene.camera.data.dof
+    dof.use_dof, dof.focus_object, dof.focus_subtarget = True, rig, "aim"
+    assert sync()[0].camera.depth_of_field.focus_distance == pytest.approx(8.0)
+    dof.focus_subtarget = ""
+    assert sync()[0].camera.depth_of_field.focus_distance == pytest.approx(6.0)
+
+
+def _tracer_scene_at(x: float):
+    """A tracer scene whose one sphere sits at (x, 0, 0)."""
+    from whitted.engine.tracer.scene import Camera, Materials, Scene, Spheres, default_material
+
+    spheres = Spheres(np.array([[x, 0.0, 0.0]]), np.array([0.5]), np.zeros(1, np.int32))
+    return Scene(Camera(np.eye(4)), Materials.from_rows([default_material()]), spheres=spheres)
+
+
+class _Timeline:
+    """frame_set and sync_at for sync_shutter over a sphere at x = position(time)."""
+
+    def __init__(self, position):
+        self.position, self.time, self.visited = position, 0.0, []
+
+    def frame_set(self, frame: int, subframe: float) -> None:
+        self.time = frame + subframe
+        self.visited.append(self.time)
+
+    def sync_at(self):
+        return _tracer_scene_at(self.position(self.time))
+
+
+@pytest.mark.parametrize(
+    "moving, instants",
+    [
+        (lambda t: 0.0, 1),  # still: the frame's scene alone
+        (lambda t: max(0.0, 9.9 - t), 8),  # moves only as the shutter opens
+        (lambda t: max(0.0, t - 10.1), 8),  # only as it closes
+        (lambda t: 0.2 * t, 8),
+    ],
+)
+def test_the_shutter_is_synced_at_every_instant_unless_nothing_moves(scene, moving, instants):
+    from whitted.engine.sync.motion import sync_shutter
+
+    scene.render.motion_blur_shutter, scene.render.motion_blur_position = 0.5, "CENTER"
+    timeline = _Timeline(moving)
+    at_frame = _tracer_scene_at(moving(10.0))
+    notes: list[str] = []
+    scenes = sync_shutter(
+        timeline.frame_set, timeline.sync_at, scene.render, 10.0, 8, at_frame, notes
+    )
+    assert len(scenes) == instants
+    assert timeline.visited[-1] == 10.0  # the evaluation is back at the frame
+    if instants == 1:
+        assert scenes[0] is at_frame and any("nothing moves" in n for n in notes)
+    else:
+        centres = [s.spheres.centers[0, 0] for s in scenes]
+        want = [moving(9.75 + 0.5 * (k + 0.5) / 8) for k in range(8)]
+        np.testing.assert_allclose(centres, want)
+
+
+def test_the_shutter_keeps_the_frames_focus_and_can_be_stopped(scene):
+    import dataclasses
+
+    from whitted.engine.sync.motion import sync_shutter
+    from whitted.engine.tracer.errors import RenderAborted
+    from whitted.engine.tracer.scene import DepthOfField
+
+    timeline = _Timeline(lambda t: t)
+    at_frame = _tracer_scene_at(10.0)
+    focus = DepthOfField(radius=0.01, focus_distance=3.0)
+    at_frame.camera = dataclasses.replace(at_frame.camera, depth_of_field=focus)
+    scenes = sync_shutter(timeline.frame_set, timeline.sync_at, scene.render, 10.0, 4, at_frame, [])
+    assert all(s.camera.depth_of_field == focus for s in scenes)  # Cycles: the frame's focus
+    calls = iter([False, False, True])
+    with pytest.raises(RenderAborted):
+        sync_shutter(
+            timeline.frame_set,
+            timeline.sync_at,
+            scene.render,
+            10.0,
+            4,
+            at_frame,
+            [],
+            lambda: next(calls),
+        )
+    assert timeline.visited[-1] == 10.0
+
+
+def test_a_shaped_shutter_curve_is_reported_as_not_simulated(scene):
+    from whitted.engine.sync.motion import sync_shutter
+
+    timeline = _Timeline(lambda t: t)
+    notes: list[str] = []
+    sync_shutter(
+        timeline.frame_set, timeline.sync_at, scene.render, 1.0, 2, _tracer_scene_at(1.0), notes
+    )
+    assert not any("shutter curve" in n for n in notes)
+    scene.render.motion_blur_shutter_curve.curves[0].points[1].location = (0.5, 0.3)
+    sync_shutter(
+        timeline.frame_set, timeline.sync_at, scene.render, 1.0, 2, _tracer_scene_at(1.0), notes
+    )
+    assert any("shutter curve is not simulated" in n for n in notes)

@@ -19,31 +19,32 @@ from engine.tracer.errors import SceneError
 from engine.tracer.renderer import Renderer
 from engine.tracer.scene import DepthOfField
 from engine.tracer.settings import PixelFilter, WorkerKind
-from engine.tracer.shutter import (
-    instant_times,
-    radical_inverse_2,
-    scenes_match,
-    shutter_instants,
-)
+from engine.tracer.shutter import instant_times, scenes_match, shutter_instants
 
 
-def test_radical_inverse_mirrors_the_bits_about_the_binary_point():
-    index = np.array([0, 1, 2, 3, 4, 5, 6, 7, 12345, 2**32 - 1], np.uint64)
-    want = [int(f"{int(i):032b}"[::-1], 2) / 2**32 for i in index]
-    np.testing.assert_array_equal(radical_inverse_2(index), want)
-
-
-def test_each_pixel_sees_every_instant_once_in_as_many_samples():
-    pixels = np.repeat(np.arange(500, dtype=np.uint64), 8)
-    samples = np.tile(np.arange(8, dtype=np.uint64), 500)
-    instants = shutter_instants(pixels, samples, 8, seed=3).reshape(500, 8)
-    assert (np.sort(instants, axis=1) == np.arange(8)).all()
-    # fewer samples than instants still spread over the whole shutter: 4 samples two apart
-    gaps = np.diff(np.sort(instants[:, :4], axis=1), axis=1)
-    assert (gaps == 2).all()
+def test_a_pixels_samples_spread_evenly_over_the_instants():
+    pixels = np.repeat(np.arange(500, dtype=np.uint64), 64)
+    samples = np.tile(np.arange(64, dtype=np.uint64), 500)
+    instants = shutter_instants(pixels, samples, 8, seed=3).reshape(500, 64)
+    for n in (8, 16, 64):  # each instant n/8 times, give or take what a Kronecker set allows
+        counts = np.stack([np.bincount(row[:n], minlength=8) for row in instants])
+        assert np.abs(counts - n / 8).max() <= 3
+    # four samples of eight instants still reach both halves of the shutter
+    assert ((instants[:, :4] < 4).any(axis=1) & (instants[:, :4] >= 4).any(axis=1)).all()
     # and neighbouring pixels start at different instants
-    counts = np.bincount(instants[:, 0], minlength=8)
-    assert counts.min() > 40
+    assert np.bincount(instants[:, 0], minlength=8).min() > 40
+
+
+def test_the_instant_is_not_tied_to_the_pixel_filters_offset():
+    """Samples of one instant must spread over the whole pixel: the filter's x offsets
+    (R2's first coordinate) of each instant's samples cover every quarter of [0, 1)."""
+    samples = np.arange(64, dtype=np.uint64)
+    x = ((samples + 0.5) / 1.324717957244746) % 1.0
+    for pixel in range(50):
+        instants = shutter_instants(np.full(64, pixel, np.uint64), samples, 8, seed=0)
+        for k in range(8):
+            quarters = np.unique((x[instants == k] * 4).astype(int))
+            assert quarters.size >= 3, (pixel, k)
 
 
 def test_instants_are_the_centres_of_equal_parts_of_the_shutter():

@@ -312,3 +312,20 @@ def test_one_worker_per_core_counts_only_the_cores_the_process_may_use():
         """
     )
     assert "workers: 1 thread" in output
+
+
+def test_the_memory_estimate_counts_every_instant_of_the_shutter(monkeypatch):
+    """Each worker bakes every instant: four instants need four times the triangles."""
+    st = settings(40, 30, samples=2, shadow_samples=4)
+    st.tile_size, st.threads, st.workers = 8, 2, WorkerKind.PROCESSES
+    renderer = Renderer([scenes.showcase_scene()] * 4, st)
+    triangles = renderer.geometry.triangles.vertices32.shape[0]
+    job = pickle.dumps((renderer.scenes, replace(st, threads=1)), pickle.HIGHEST_PROTOCOL)
+    tile = (8 + 2) * (8 + 2) * 2
+    one_instant = processes.worker_bytes(triangles, len(job), tile)
+    every_instant = processes.worker_bytes(4 * triangles, len(job), tile)
+    # room for two workers of one instant each, not for two of all four
+    monkeypatch.setattr(processes, "available_memory", lambda: 2 * (one_instant + every_instant))
+    assert 2 * 2 * every_instant > 2 * (one_instant + every_instant)
+    renderer.render_image()
+    assert renderer.stats.workers.startswith("2 threads (worker processes did not start")

@@ -57,3 +57,19 @@ def test_stratified_points_are_sample_major_and_in_the_unit_square():
     r2u, _ = r2_points(np.arange(16))
     ru = hash_uniform(pixel, pixel * np.uint64(3), 8, 0)
     np.testing.assert_array_equal(u, (r2u[:, None] + ru[None, :]) % 1.0)
+
+
+def test_sample_dimensions_never_share_a_hash():
+    """Filter (pair), lens (pair) and shutter instant (one) each have their own dimensions,
+    below the first light's pair: a shared dimension would tie one to another."""
+    from engine.tracer.sampling import (
+        FILTER_DIMENSION,
+        LENS_DIMENSION,
+        LIGHT_DIMENSION_BASE,
+        TIME_DIMENSION,
+    )
+
+    used = [FILTER_DIMENSION, FILTER_DIMENSION + 1, LENS_DIMENSION, LENS_DIMENSION + 1]
+    used.append(TIME_DIMENSION)
+    assert len(set(used)) == len(used)
+    assert max(used) < LIGHT_DIMENSION_BASE
