@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .sampling import concentric_disk
+from .sampling import concentric_disk, cos_sin
 from .scene import AreaShape, Light, LightType
 from .vec import (
     components,
@@ -134,7 +134,8 @@ def _sun(light: Light, p: np.ndarray, u: np.ndarray, v: np.ndarray) -> LightSamp
         cos_t = 1.0 - u * (1.0 - cos_max)
         sin_t = np.sqrt(np.maximum(0.0, 1.0 - cos_t * cos_t))
         phi = 2.0 * np.pi * v
-        along_t, along_s = sin_t * np.cos(phi), sin_t * np.sin(phi)
+        cos_phi, sin_phi = cos_sin(phi)
+        along_t, along_s = sin_t * cos_phi, sin_t * sin_phi
         t, s = orthonormal_basis(toward[None])
         for c in range(3):
             direction[c] = along_t * t[0, c] + along_s * s[0, c] + cos_t * toward[c]
