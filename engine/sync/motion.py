@@ -11,8 +11,9 @@ from collections.abc import Callable
 from dataclasses import replace
 
 from ..tracer.errors import RenderAborted
+from ..tracer.memory import BAKED_TRIANGLE_BYTES, available_memory
 from ..tracer.scene import Scene
-from ..tracer.shutter import instant_times, scenes_match
+from ..tracer.shutter import affordable_instants, instant_times, scene_triangles, scenes_match
 
 POSITIONS = {"START": 0.0, "CENTER": 0.5, "END": 1.0}  # where the frame is in the shutter
 
@@ -35,7 +36,8 @@ def sync_shutter(
     should_stop: Callable[[], bool] | None = None,
 ) -> list[Scene]:
     """The scene at ``count`` instants of the shutter around ``frame``, or ``[at_frame]``
-    alone when nothing moves (the first, middle and last instants match it).
+    alone when nothing moves (the first, middle and last instants match it). Fewer
+    instants when memory holds fewer copies of the baked scene (each bakes its own).
 
     ``frame_set(frame, subframe)`` moves Blender's evaluation to a time (the render
     engine's ``frame_set``), ``sync_at()`` syncs the scene there; the evaluation is put
@@ -61,8 +63,18 @@ def sync_shutter(
             return [at_frame]
         if _shaped(render.motion_blur_shutter_curve):
             notes.append(
-                "motion blur: the shutter curve is not simulated (the shutter is open fully throughout)"
+                "motion blur: the shutter curve is not simulated (the shutter is open fully "
+                "throughout)"
             )
+        fit = affordable_instants(count, scene_triangles(at_frame), available_memory())
+        if fit < count:
+            size = BAKED_TRIANGLE_BYTES * scene_triangles(at_frame) / 2**30
+            held = f"as many as memory holds (about {size:.1f} GB each)"
+            if fit < 2:
+                notes.append(f"motion blur: off, one shutter instant, {held}")
+                return [at_frame]
+            notes.append(f"motion blur: {fit} of {count} shutter instants, {held}")
+            return [at(time) for time in instant_times(*shutter_interval(render, frame), fit)]
         return [probed[k] if k in probed else at(times[k]) for k in range(count)]
     finally:
         whole = math.floor(frame)

@@ -40,6 +40,7 @@ from typing import IO, Any
 
 from .errors import RenderAborted
 from .film import TileResult
+from .memory import BAKED_TRIANGLE_BYTES, MEMORY_SHARE, available_memory
 from .scene import Scene
 from .settings import RenderSettings
 from .stats import Stats
@@ -49,9 +50,8 @@ GREETING = b"whitted1"  # a worker's first bytes on the channel
 # for flat grids of 0, 0.18 and 0.98 million triangles (64 px tiles, 4 samples); 4.5 GB
 # for 9.9 million triangles instanced from one 4k-triangle mesh (a review's scratch test).
 WORKER_BASE_BYTES = 100 << 20  # interpreter, numpy, embreex, tracer
-WORKER_TRIANGLE_BYTES = 600  # per baked triangle (instances count): geometry and BVH
+WORKER_TRIANGLE_BYTES = BAKED_TRIANGLE_BYTES
 WORKER_SAMPLE_BYTES = 3 << 10  # per camera sample of the largest tile being traced
-MEMORY_SHARE = 0.5  # of the memory available, what the workers together may take
 START_TIMEOUT_S = 120.0  # a worker not ready by then counts as failed to start
 _POLL_S = 0.05  # how often a starting pool asks whether to stop
 _LENGTH = struct.Struct("<Q")
@@ -171,49 +171,6 @@ def _failure(text: str) -> WorkerFailed:
     """The worker's traceback as an error whose first line says what went wrong."""
     lines = text.strip().splitlines()
     return WorkerFailed(f"{lines[-1] if lines else 'failed'} (in a worker process)\n{text}")
-
-
-def available_memory() -> int | None:
-    """Bytes of memory available to new processes, or None where that is unknown: Linux's
-    MemAvailable (or what a cgroup limit leaves, if less), Windows' available physical
-    memory, elsewhere (macOS) the physical memory."""
-    try:
-        if sys.platform.startswith("linux"):
-            return _linux_available()
-        if sys.platform == "win32":
-            return _windows_available()
-        return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except Exception:  # noqa: BLE001 - unknown memory only lifts the limit
-        return None
-
-
-def _linux_available() -> int | None:
-    with open("/proc/meminfo") as meminfo:
-        fields = dict(line.split(":", 1) for line in meminfo if ":" in line)
-    available = int(fields["MemAvailable"].split()[0]) * 1024
-    cgroup = "/sys/fs/cgroup/"
-    if os.path.exists(cgroup + "memory.max"):
-        with open(cgroup + "memory.max") as limit, open(cgroup + "memory.current") as used:
-            cap = limit.read().strip()
-            if cap != "max":
-                available = min(available, int(cap) - int(used.read()))
-    return available
-
-
-def _windows_available() -> int | None:
-    import ctypes
-
-    class MemoryStatus(ctypes.Structure):  # MEMORYSTATUSEX
-        _fields_ = [("length", ctypes.c_ulong), ("load", ctypes.c_ulong)] + [
-            (name, ctypes.c_ulonglong)
-            for name in ("total", "available", "page_total", "page_free")
-            + ("virtual_total", "virtual_free", "extended")
-        ]
-
-    status = MemoryStatus(length=ctypes.sizeof(MemoryStatus))
-    if not ctypes.windll.kernel32.GlobalMemoryStatusEx(ctypes.byref(status)):
-        return None
-    return int(status.available)
 
 
 def worker_bytes(triangles: int, scene_bytes: int, tile_samples: int) -> int:

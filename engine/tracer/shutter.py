@@ -23,6 +23,7 @@ from dataclasses import fields
 
 import numpy as np
 
+from .memory import BAKED_TRIANGLE_BYTES, MEMORY_SHARE
 from .sampling import TIME_DIMENSION, hash_uniform
 from .scene import Camera, Scene
 
@@ -45,6 +46,21 @@ def instant_times(open_frame: float, close_frame: float, count: int) -> list[flo
     of the shutter interval [open_frame, close_frame]."""
     step = (close_frame - open_frame) / count
     return [open_frame + (k + 0.5) * step for k in range(count)]
+
+
+def scene_triangles(scene: Scene) -> int:
+    """Triangles the scene bakes into, every instance counted."""
+    return sum(len(mesh.triangles) * len(mesh.instances) for mesh in scene.meshes)
+
+
+def affordable_instants(count: int, triangles: int, available: int | None) -> int:
+    """How many of ``count`` instants, each baking ``triangles`` triangles with its own BVH,
+    fit in ``MEMORY_SHARE`` of ``available`` bytes (all of them when that is unknown);
+    at least 1."""
+    if available is None or triangles == 0:
+        return count
+    per_instant = BAKED_TRIANGLE_BYTES * triangles
+    return max(1, min(count, int(MEMORY_SHARE * available // per_instant)))
 
 
 def scenes_match(a: Scene, b: Scene) -> bool:

@@ -397,3 +397,45 @@ def test_a_shaped_shutter_curve_is_reported_as_not_simulated(scene):
         timeline.frame_set, timeline.sync_at, scene.render, 1.0, 2, _tracer_scene_at(1.0), notes
     )
     assert any("shutter curve is not simulated" in n for n in notes)
+
+
+@pytest.mark.parametrize("memory_instants, instants", [(100, 8), (5, 5), (1.5, 1)])
+def test_the_shutter_takes_only_the_instants_memory_holds(
+    scene, monkeypatch, memory_instants, instants
+):
+    from whitted.engine.sync import motion
+    from whitted.engine.tracer.memory import BAKED_TRIANGLE_BYTES, MEMORY_SHARE
+    from whitted.engine.tracer.shutter import scene_triangles
+
+    def with_plane(x):
+        import dataclasses
+
+        from whitted.engine.tracer.scene import Mesh
+
+        plane = Mesh(
+            np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], float),
+            np.array([[0, 1, 2]], np.int32),
+            np.zeros(1, np.int32),
+            instances=np.stack([np.eye(4)] * 1000),
+        )
+        return dataclasses.replace(_tracer_scene_at(x), meshes=[plane])
+
+    at_frame = with_plane(10.0)
+    per_instant = BAKED_TRIANGLE_BYTES * scene_triangles(at_frame)
+    assert scene_triangles(at_frame) == 1000
+    available = int(memory_instants * per_instant / MEMORY_SHARE)
+    monkeypatch.setattr(motion, "available_memory", lambda: available)
+    timeline = _Timeline(lambda t: t)
+    timeline.sync_at = lambda: with_plane(timeline.time)
+    notes: list[str] = []
+    scenes = motion.sync_shutter(
+        timeline.frame_set, timeline.sync_at, scene.render, 10.0, 8, at_frame, notes
+    )
+    assert len(scenes) == instants
+    if instants < 8:
+        assert any("as many as memory holds" in n for n in notes)
+        if instants > 1:  # spread over the whole shutter, not its first instants
+            np.testing.assert_allclose(
+                [s.spheres.centers[0, 0] for s in scenes],
+                [9.75 + 0.5 * (k + 0.5) / instants for k in range(instants)],
+            )

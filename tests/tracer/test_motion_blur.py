@@ -168,3 +168,16 @@ def test_instants_that_differ_are_told_apart():
 def test_a_shutter_without_instants_is_refused():
     with pytest.raises(SceneError, match="no instants"):
         Renderer([], bead_settings())
+
+
+def test_instants_are_as_many_as_half_the_available_memory_holds():
+    from engine.tracer.memory import BAKED_TRIANGLE_BYTES
+    from engine.tracer.shutter import affordable_instants, scene_triangles
+
+    assert scene_triangles(scenes.showcase_scene()) > 0
+    per_instant = BAKED_TRIANGLE_BYTES * 10**6
+    assert affordable_instants(8, 10**6, None) == 8  # unknown memory: no limit
+    assert affordable_instants(8, 10**6, 2 * 3 * per_instant) == 3
+    assert affordable_instants(8, 10**6, 2 * 3 * per_instant - 1) == 2
+    assert affordable_instants(8, 10**6, 0) == 1  # the frame itself always renders
+    assert affordable_instants(8, 0, 0) == 8  # spheres only: nothing to count
