@@ -61,7 +61,8 @@ def _pixels(x0: int, y0: int, x1: int, y1: int) -> tuple[np.ndarray, np.ndarray]
 
 
 class Renderer:
-    """Validates and bakes a :class:`Scene` once, then renders any set of tiles."""
+    """Validates and bakes a :class:`Scene` (or one per instant of the shutter) once, then
+    renders any set of tiles."""
 
     def __init__(self, scene: Scene | Sequence[Scene], settings: RenderSettings) -> None:
         """``scene``, or the scene at the instants of the shutter for motion blur (see
