@@ -16,6 +16,7 @@ from ..tracer.scene import Scene
 from ..tracer.shutter import affordable_instants, instant_times, scene_triangles, scenes_match
 
 POSITIONS = {"START": 0.0, "CENTER": 0.5, "END": 1.0}  # where the frame is in the shutter
+SHUTTER_CURVE_STEPS = 16  # evaluations of the shutter curve per instant
 
 
 def shutter_interval(render, frame: float) -> tuple[float, float]:
@@ -61,11 +62,6 @@ def sync_shutter(
         if all(scenes_match(at_frame, scene) for scene in probed.values()):
             notes.append("motion blur: nothing moves while the shutter is open")
             return [at_frame]
-        if _shaped(render.motion_blur_shutter_curve):
-            notes.append(
-                "motion blur: the shutter curve is not simulated (the shutter is open fully "
-                "throughout)"
-            )
         fit = affordable_instants(count, scene_triangles(at_frame), available_memory())
         if fit < count:
             size = BAKED_TRIANGLE_BYTES * scene_triangles(at_frame) / 2**30
@@ -81,7 +77,17 @@ def sync_shutter(
         frame_set(int(whole), frame - whole)
 
 
-def _shaped(curve_mapping) -> bool:
-    """Whether the shutter curve departs from Blender's default, fully open throughout."""
-    heights = [point.location[1] for point in curve_mapping.curves[0].points]
-    return max(heights) - min(heights) > 1e-6
+def shutter_weights(curve_mapping, count: int) -> tuple[float, ...]:
+    """How far Blender's shutter curve opens the shutter at each of ``count`` instants: its
+    mean over each instant's part of the shutter (Cycles samples time in proportion to the
+    curve); () for the default curve, open fully throughout, or a curve that never opens."""
+    curve_mapping.initialize()
+    curve = curve_mapping.curves[0]
+    steps = SHUTTER_CURVE_STEPS
+    weights = []
+    for k in range(count):
+        xs = [(k + (j + 0.5) / steps) / count for j in range(steps)]
+        weights.append(max(0.0, sum(curve_mapping.evaluate(curve, x) for x in xs) / steps))
+    if max(weights) <= 0.0 or max(weights) - min(weights) <= 1e-6 * max(weights):
+        return ()
+    return tuple(weights)

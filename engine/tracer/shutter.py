@@ -23,6 +23,7 @@ from dataclasses import fields
 
 import numpy as np
 
+from .errors import SceneError
 from .memory import BAKED_TRIANGLE_BYTES, MEMORY_SHARE
 from .sampling import TIME_DIMENSION, hash_uniform
 from .scene import Camera, Scene
@@ -31,14 +32,36 @@ _R3_PHI = 1.2207440846057596
 TIME_GENERATOR = 1.0 / _R3_PHI
 
 
-def shutter_instants(pixel: np.ndarray, sample: np.ndarray, count: int, seed: int) -> np.ndarray:
+def shutter_instants(
+    pixel: np.ndarray,
+    sample: np.ndarray,
+    count: int,
+    seed: int,
+    weights: tuple[float, ...] = (),
+) -> np.ndarray:
     """Which of ``count`` instants each camera sample (global pixel index, sample index)
-    sees, int64 in [0, count)."""
+    sees, int64 in [0, count): each equally often, or in proportion to ``weights`` (the
+    shutter's openness at each instant, see :func:`check_weights`)."""
     u = (np.asarray(sample, np.float64) + 0.5) * TIME_GENERATOR
     u -= np.floor(u)
     u += hash_uniform(pixel, 0, TIME_DIMENSION, seed)
     u -= u >= 1.0
+    if weights:
+        share = np.cumsum(np.asarray(weights, np.float64))
+        return np.minimum(np.searchsorted(share / share[-1], u, side="right"), count - 1)
     return np.minimum((u * count).astype(np.int64), count - 1)
+
+
+def check_weights(weights: tuple[float, ...], count: int) -> None:
+    """Raise :class:`SceneError` unless ``weights`` is empty or ``count`` finite,
+    non-negative values that are not all zero."""
+    if not weights:
+        return
+    w = np.asarray(weights, np.float64)
+    if w.shape != (count,) or not np.isfinite(w).all() or (w < 0).any() or w.sum() <= 0:
+        raise SceneError(
+            f"shutter weights must be {count} non-negative numbers, not all zero: {weights}"
+        )
 
 
 def instant_times(open_frame: float, close_frame: float, count: int) -> list[float]:

@@ -253,3 +253,18 @@ def test_motion_blur_streaks_a_keyed_object_as_cycles_does(addon, tmp_path, posi
     instants = 8.0**2 * 63 / (12 * 64)
     assert whitted[2] - sharp[2] == pytest.approx(instants, rel=0.05)
     assert whitted[2] == pytest.approx(cycles[2], rel=0.05)
+
+
+def test_a_shaped_shutter_curve_streaks_as_in_cycles(addon, tmp_path):
+    """A shutter open at its ends and shut mid-way (Blender's shutter curve) shows the bead
+    mostly where the path starts and ends: a wider spread than the open shutter's."""
+    scene = _moving_bead_scene("CENTER")
+    curve = scene.render.motion_blur_shutter_curve
+    curve.curves[0].points[1].location = (0.5, 0.0)
+    curve.update()
+    scene.whitted.shutter_instants = 16
+    whitted, cycles = _both(scene, tmp_path, 256)
+    whitted, cycles = _streak(whitted), _streak(cycles)
+    open_shutter = 8.0**2 / 12  # the 8 px path with the shutter open throughout
+    assert cycles[2] > 1.3 * open_shutter
+    assert whitted[2] == pytest.approx(cycles[2], rel=0.05)

@@ -383,20 +383,17 @@ def test_the_shutter_keeps_the_frames_focus_and_can_be_stopped(scene):
     assert timeline.visited[-1] == 10.0
 
 
-def test_a_shaped_shutter_curve_is_reported_as_not_simulated(scene):
-    from whitted.engine.sync.motion import sync_shutter
+def test_the_shutter_curve_weights_the_instants(scene):
+    from whitted.engine.sync.motion import shutter_weights
 
-    timeline = _Timeline(lambda t: t)
-    notes: list[str] = []
-    sync_shutter(
-        timeline.frame_set, timeline.sync_at, scene.render, 1.0, 2, _tracer_scene_at(1.0), notes
-    )
-    assert not any("shutter curve" in n for n in notes)
-    scene.render.motion_blur_shutter_curve.curves[0].points[1].location = (0.5, 0.3)
-    sync_shutter(
-        timeline.frame_set, timeline.sync_at, scene.render, 1.0, 2, _tracer_scene_at(1.0), notes
-    )
-    assert any("shutter curve is not simulated" in n for n in notes)
+    curve = scene.render.motion_blur_shutter_curve
+    assert shutter_weights(curve, 8) == ()  # Blender's default: open fully throughout
+    curve.curves[0].points[1].location = (0.5, 0.0)  # closed at mid-shutter
+    curve.update()
+    weights = np.array(shutter_weights(curve, 8))
+    assert weights.shape == (8,) and weights.min() >= 0.0
+    np.testing.assert_allclose(weights, weights[::-1], atol=1e-6)  # symmetric, as the curve
+    assert weights[0] > 0.5 and weights[3] < 0.1  # open at the ends, nearly shut mid-way
 
 
 @pytest.mark.parametrize("memory_instants, instants", [(100, 8), (5, 5), (1.5, 1)])

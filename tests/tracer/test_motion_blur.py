@@ -181,3 +181,30 @@ def test_instants_are_as_many_as_half_the_available_memory_holds():
     assert affordable_instants(8, 10**6, 2 * 3 * per_instant - 1) == 2
     assert affordable_instants(8, 10**6, 0) == 1  # the frame itself always renders
     assert affordable_instants(8, 0, 0) == 8  # spheres only: nothing to count
+
+
+def test_shutter_weights_share_the_samples_between_instants():
+    pixels = np.repeat(np.arange(400, dtype=np.uint64), 64)
+    samples = np.tile(np.arange(64, dtype=np.uint64), 400)
+    counts = np.bincount(shutter_instants(pixels, samples, 4, 0, (1.0, 0.0, 0.0, 3.0)), minlength=4)
+    assert counts[1] == counts[2] == 0  # a closed shutter sees nothing
+    assert counts[3] / counts.sum() == pytest.approx(0.75, abs=0.01)
+
+
+def test_a_shutter_open_only_at_its_ends_shows_the_bead_there():
+    st = bead_settings()
+    st.shutter_weights = (1.0, 0.0, 0.0, 1.0)
+    blurred = Renderer(sweep(-1.25, 2.5, 4), st).render_image()
+    sharp_spread = moments_x(Renderer(bead_scene(0.0), bead_settings()).render_image())[2]
+    # the instants at 1/8 and 7/8 of a 20 px path: 15 px apart
+    assert moments_x(blurred)[2] == pytest.approx(7.5**2 + sharp_spread, rel=0.03)
+
+
+@pytest.mark.parametrize(
+    "weights", [(1.0, 2.0), (1.0, -1.0, 1.0), (0.0, 0.0, 0.0), (1.0, float("nan"), 1.0)]
+)
+def test_impossible_shutter_weights_are_refused(weights):
+    st = bead_settings()
+    st.shutter_weights = weights
+    with pytest.raises(SceneError, match="shutter weights"):
+        Renderer(sweep(0.0, 1.0, 3), st)
