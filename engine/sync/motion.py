@@ -42,8 +42,8 @@ def sync_shutter(
 
     ``frame_set(frame, subframe)`` moves Blender's evaluation to a time (the render
     engine's ``frame_set``), ``sync_at()`` syncs the scene there; the evaluation is put
-    back at ``frame`` before returning. The lens keeps its focus at the frame's, as in
-    Cycles. Raises :class:`RenderAborted` when ``should_stop`` says so between instants.
+    back at ``frame`` before returning. As in Cycles, the lens keeps the frame's focus and
+    lights the frame's placement (Cycles does not blur lights). Raises :class:`RenderAborted` when ``should_stop`` says so between instants.
     """
     times = instant_times(*shutter_interval(render, frame), count)
     lens = at_frame.camera.depth_of_field
@@ -54,7 +54,8 @@ def sync_shutter(
         whole = math.floor(time)
         frame_set(int(whole), time - whole)
         scene = sync_at()
-        return replace(scene, camera=replace(scene.camera, depth_of_field=lens))
+        camera = replace(scene.camera, depth_of_field=lens)
+        return replace(scene, camera=camera, lights=at_frame.lights)
 
     try:
         probes = sorted({0, count // 2, count - 1})

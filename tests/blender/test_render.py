@@ -180,6 +180,19 @@ def test_motion_blur_keeps_the_frames_camera_where_markers_switch_cameras(addon,
     np.testing.assert_array_equal(blurred, sharp)
 
 
+def test_lights_do_not_blur_as_in_cycles(lit_floor, tmp_path):
+    from whitted.engine.session import LAST_STATS
+
+    light = next(o for o in lit_floor.objects if o.type == "LIGHT")
+    bs.key_linearly(light, "location", {0: (-4.0, 0.0, 2.0), 2: (4.0, 0.0, 2.0)})
+    lit_floor.frame_set(1)
+    still = bs.render(lit_floor, tmp_path / "still.exr")["rgba"]
+    lit_floor.render.use_motion_blur, lit_floor.render.motion_blur_shutter = True, 1.0
+    blurred = bs.render(lit_floor, tmp_path / "blurred.exr")["rgba"]
+    assert "motion blur: off, one instant" in LAST_STATS["plan"]
+    np.testing.assert_array_equal(blurred, still)
+
+
 def test_the_active_camera_is_the_one_rendered(addon, tmp_path):
     scene = bs.new_scene(size=(16, 16))
     scene.render.film_transparent = True

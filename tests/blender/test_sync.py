@@ -368,6 +368,7 @@ def test_the_shutter_keeps_the_frames_focus_and_can_be_stopped(scene):
     at_frame.camera = dataclasses.replace(at_frame.camera, depth_of_field=focus)
     scenes = sync_shutter(timeline.frame_set, timeline.sync_at, scene.render, 10.0, 4, at_frame, [])
     assert all(s.camera.depth_of_field == focus for s in scenes)  # Cycles: the frame's focus
+    assert all(s.lights is at_frame.lights for s in scenes)  # and the frame's lights
     calls = iter([False, False, True])
     with pytest.raises(RenderAborted):
         sync_shutter(
