@@ -145,7 +145,7 @@ def key_linearly(obj, path: str, values: dict[float, tuple]) -> None:
     for frame, value in values.items():
         setattr(obj, path, value)
         obj.keyframe_insert(path, frame=frame)
-    action = obj.animation_data.action
+    action = obj.id_data.animation_data.action  # the object, or the Key of a shape key
     for layer in action.layers:
         for strip in layer.strips:
             for fcurve in strip.channelbag(action.slots[0]).fcurves:

@@ -10,18 +10,23 @@ from ..tracer.scene import Scene
 from ..tracer.settings import RenderSettings
 from .camera import sync_camera
 from .materials import MaterialTable
-from .objects import sync_objects
+from .objects import FrameHold, sync_objects
 from .render_settings import sync_render_settings
 from .world import sync_world
 
 
 def sync_scene(
-    depsgraph, camera_override=None, is_preview: bool = False, notes: list[str] | None = None
+    depsgraph,
+    camera_override=None,
+    is_preview: bool = False,
+    notes: list[str] | None = None,
+    hold: FrameHold | None = None,
 ) -> tuple[Scene, RenderSettings]:
     """The tracer scene and settings of an evaluated depsgraph.
 
     ``camera_override`` (an object) replaces the scene camera, as ``RenderEngine.camera_override``
-    asks. Approximations made along the way are appended to ``notes``. Raises
+    asks. Approximations made along the way are appended to ``notes``; ``hold`` records (at
+    the frame) or supplies (at shutter instants) the objects that do not blur. Raises
     ``tracer.errors.SceneError`` (one-line message) for what cannot be rendered.
     """
     notes = [] if notes is None else notes
@@ -31,7 +36,7 @@ def sync_scene(
         camera_object = camera_object.evaluated_get(depsgraph)
     camera = sync_camera(camera_object, depsgraph, notes)
     table = MaterialTable(notes)
-    objects = sync_objects(depsgraph, table)
+    objects = sync_objects(depsgraph, table, hold)
     world = sync_world(
         scene.world, bool(scene.render.film_transparent), float(scene.whitted.ambient_factor), notes
     )

@@ -28,6 +28,37 @@ class _Shared:
 
 
 @dataclass
+class FrameHold:
+    """What objects that Cycles would not blur keep from the frame at every shutter instant.
+
+    Cycles' Object Properties > Motion Blur: with *Motion Blur* off an object keeps the
+    frame's placement and shape, with *Deformation* off the frame's shape. The frame's sync
+    records them (``recording``); the instants' syncs read them back.
+    """
+
+    recording: bool = True
+    placements: dict[tuple, np.ndarray] = field(default_factory=dict)  # (object, instance) id
+    shapes: dict[str, MeshArrays | None] = field(default_factory=dict)  # object name -> arrays
+
+    def hold(self, instance, world: np.ndarray, arrays: MeshArrays | None):
+        """The placement and shape the object instance renders with."""
+        original = instance.object.original
+        settings = getattr(original, "cycles", None)
+        moves = bool(getattr(settings, "use_motion_blur", True))
+        deforms = moves and bool(getattr(settings, "use_deform_motion", True))
+        if moves and deforms:
+            return world, arrays
+        key = (original.name, tuple(instance.persistent_id))
+        if self.recording:
+            self.placements[key] = world
+            self.shapes[original.name] = arrays
+            return world, arrays
+        if not moves:
+            world = self.placements.get(key, world)
+        return world, self.shapes.get(original.name, arrays)
+
+
+@dataclass
 class SceneObjects:
     meshes: list[Mesh]
     spheres: Spheres
@@ -75,8 +106,9 @@ def _ray_visibility(obj) -> tuple[bool, bool, bool, bool]:
     )
 
 
-def sync_objects(depsgraph, table: MaterialTable) -> SceneObjects:
-    """Meshes (one per unique evaluated mesh, materials and visibility), spheres, lights."""
+def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None) -> SceneObjects:
+    """Meshes (one per unique evaluated mesh, materials and visibility), spheres, lights;
+    objects that do not blur take their placement and shape from ``hold``."""
     arrays_cache: dict[int, MeshArrays | None] = {}
     shared: dict[tuple, _Shared] = {}
     centers, radii, sphere_rows, sphere_visibility, lights = [], [], [], [], []
@@ -93,6 +125,8 @@ def sync_objects(depsgraph, table: MaterialTable) -> SceneObjects:
         if obj.type not in GEOMETRY_TYPES or obj.data is None:
             continue
         arrays = _object_arrays(obj, arrays_cache)
+        if hold is not None:
+            world, arrays = hold.hold(instance, world, arrays)
         if arrays is None:
             continue
         rows = _slot_rows(obj, table)
@@ -105,7 +139,7 @@ def sync_objects(depsgraph, table: MaterialTable) -> SceneObjects:
             sphere_visibility.append(_ray_visibility(obj))
             continue
         visibility = _ray_visibility(obj)
-        key = (obj.data.as_pointer(), rows, visibility)
+        key = (id(arrays), rows, visibility)  # arrays: one per evaluated mesh, or held
         if key not in shared:
             shared[key] = _Shared(
                 arrays, _triangle_rows(arrays.material_index, rows), obj.data.name, visibility

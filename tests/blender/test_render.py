@@ -180,6 +180,44 @@ def test_motion_blur_keeps_the_frames_camera_where_markers_switch_cameras(addon,
     np.testing.assert_array_equal(blurred, sharp)
 
 
+def _partly_covered(alpha: np.ndarray) -> int:
+    """Pixels neither empty nor fully covered: the blurred ones."""
+    return int(((alpha > 0.0) & (alpha < 1.0)).sum())
+
+
+def test_an_object_with_cycles_motion_blur_off_stays_sharp(addon, tmp_path):
+    scene, cube = _keyed_cube_scene(moves=True)
+    cube.cycles.use_motion_blur = False
+    alpha = bs.render(scene, tmp_path / "held.exr")["rgba"][4, :, 3]
+    assert _partly_covered(alpha) == 0 and alpha.sum() == 4.0  # 4 px, at the frame's place
+    assert (alpha[14:18] == 1.0).all()
+    cube.cycles.use_motion_blur = True
+    assert _partly_covered(bs.render(scene, tmp_path / "blur.exr")["rgba"][4, :, 3]) >= 4
+
+
+def test_deformation_blur_follows_the_objects_deformation_switch(addon, tmp_path):
+    """A cube widened by an animated shape key (1 m to 2 m over two frames) blurs at its
+    sides; with Cycles' Deformation off it keeps the frame's shape, sharp."""
+    scene = bs.new_scene(size=(32, 8))
+    scene.render.film_transparent = True
+    bs.add_camera(scene, location=(0, 0, 10), type="ORTHO", ortho_scale=8.0)
+    cube = bs.add_mesh(scene, "cube", size=1.0)
+    cube.shape_key_add(name="basis")
+    wide = cube.shape_key_add(name="wide")
+    for point in wide.data:
+        point.co.x *= 2.0
+    bs.key_linearly(wide, "value", {0: 0.0, 2: 1.0})
+    scene.frame_set(1)
+    scene.render.use_motion_blur = True
+    scene.whitted.samples, scene.whitted.shutter_instants = 16, 4
+    bs.use_box_filter(scene)
+    blurred = bs.render(scene, tmp_path / "deformed.exr")["rgba"][4, :, 3]
+    assert _partly_covered(blurred) >= 2
+    cube.cycles.use_deform_motion = False
+    held = bs.render(scene, tmp_path / "held.exr")["rgba"][4, :, 3]
+    assert _partly_covered(held) == 0 and held.sum() == 6.0  # 1.5 m: 6 px, sharp
+
+
 def test_lights_do_not_blur_as_in_cycles(lit_floor, tmp_path):
     from whitted.engine.session import LAST_STATS
 
