@@ -16,7 +16,7 @@ import numpy as np
 
 from .passes import enabled_passes
 from .sync import sync_scene
-from .sync.motion import shutter_weights, sync_shutter
+from .sync.motion import sync_shutter
 from .sync.objects import FrameHold
 from .tracer.errors import RenderAborted, SceneError
 
@@ -133,9 +133,6 @@ class RenderSession:
                 )
             except RenderAborted:
                 return
-            if len(scenes) > 1:
-                curve = blender_scene.render.motion_blur_shutter_curve
-                settings.shutter_weights = shutter_weights(curve, len(scenes))
         synced = time.perf_counter()
         renderer = load_renderer()(scenes, settings)
         for message in [*notes, *renderer.validation.messages]:

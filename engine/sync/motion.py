@@ -10,13 +10,15 @@ import math
 from collections.abc import Callable
 from dataclasses import replace
 
+import numpy as np
+
 from ..tracer.errors import RenderAborted
 from ..tracer.memory import BAKED_TRIANGLE_BYTES, available_memory
 from ..tracer.scene import Scene
 from ..tracer.shutter import affordable_instants, instant_times, scene_triangles, scenes_match
 
 POSITIONS = {"START": 0.0, "CENTER": 0.5, "END": 1.0}  # where the frame is in the shutter
-SHUTTER_CURVE_STEPS = 16  # evaluations of the shutter curve per instant
+SHUTTER_CURVE_SAMPLES = 257  # evaluations of the shutter curve over the shutter
 
 
 def shutter_interval(render, frame: float) -> tuple[float, float]:
@@ -24,6 +26,24 @@ def shutter_interval(render, frame: float) -> tuple[float, float]:
     length = max(float(render.motion_blur_shutter), 0.0)
     open_frame = frame - POSITIONS[render.motion_blur_position] * length
     return open_frame, open_frame + length
+
+
+def shutter_openness(curve_mapping) -> np.ndarray | None:
+    """Blender's shutter curve sampled evenly over the shutter, or None for the default
+    curve (open fully throughout). ``update`` first, as Cycles does: a script may have moved
+    the points without it."""
+    curve_mapping.update()
+    curve = curve_mapping.curves[0]
+    xs = np.linspace(0.0, 1.0, SHUTTER_CURVE_SAMPLES)
+    openness = np.array([curve_mapping.evaluate(curve, float(x)) for x in xs])
+    return None if np.all(openness == openness[0]) and openness[0] > 0 else openness
+
+
+def shutter_times(render, frame: float, count: int) -> list[float]:
+    """Frame times of ``count`` instants of the shutter around ``frame`` (see
+    :func:`instant_times`), following the shutter curve."""
+    openness = shutter_openness(render.motion_blur_shutter_curve)
+    return instant_times(*shutter_interval(render, frame), count, openness)
 
 
 def sync_shutter(
@@ -45,7 +65,7 @@ def sync_shutter(
     back at ``frame`` before returning. As in Cycles, the lens keeps the frame's focus and
     lights the frame's placement (Cycles does not blur lights). Raises :class:`RenderAborted` when ``should_stop`` says so between instants.
     """
-    times = instant_times(*shutter_interval(render, frame), count)
+    times = shutter_times(render, frame, count)
     lens = at_frame.camera.depth_of_field
 
     def at(time: float) -> Scene:
@@ -65,30 +85,14 @@ def sync_shutter(
             return [at_frame]
         fit = affordable_instants(count, scene_triangles(at_frame), available_memory())
         if fit < count:
-            size = BAKED_TRIANGLE_BYTES * scene_triangles(at_frame) / 2**30
-            held = f"as many as memory holds (about {size:.1f} GB each)"
+            size = BAKED_TRIANGLE_BYTES * scene_triangles(at_frame) / 2**20
+            share = f"half the available memory holds {fit} (about {size:,.0f} MB each)"
             if fit < 2:
-                notes.append(f"motion blur: off, one shutter instant, {held}")
+                notes.append(f"motion blur: off, {share}")
                 return [at_frame]
-            notes.append(f"motion blur: {fit} of {count} shutter instants, {held}")
-            return [at(time) for time in instant_times(*shutter_interval(render, frame), fit)]
+            notes.append(f"motion blur: {fit} of {count} shutter instants, {share}")
+            return [at(time) for time in shutter_times(render, frame, fit)]
         return [probed[k] if k in probed else at(times[k]) for k in range(count)]
     finally:
         whole = math.floor(frame)
         frame_set(int(whole), frame - whole)
-
-
-def shutter_weights(curve_mapping, count: int) -> tuple[float, ...]:
-    """How far Blender's shutter curve opens the shutter at each of ``count`` instants: its
-    mean over each instant's part of the shutter (Cycles samples time in proportion to the
-    curve); () for the default curve, open fully throughout, or a curve that never opens."""
-    curve_mapping.initialize()
-    curve = curve_mapping.curves[0]
-    steps = SHUTTER_CURVE_STEPS
-    weights = []
-    for k in range(count):
-        xs = [(k + (j + 0.5) / steps) / count for j in range(steps)]
-        weights.append(max(0.0, sum(curve_mapping.evaluate(curve, x) for x in xs) / steps))
-    if max(weights) <= 0.0 or max(weights) - min(weights) <= 1e-6 * max(weights):
-        return ()
-    return tuple(weights)

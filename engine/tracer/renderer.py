@@ -32,7 +32,7 @@ from .processes import ProcessPool, WorkerFailed, first_line
 from .sampling import FILTER_DIMENSION, LENS_DIMENSION, LENS_GENERATORS, pixel_samples_2d
 from .scene import Materials, Scene
 from .settings import PROCESS_MIN_SAMPLES, RenderSettings, WorkerKind
-from .shutter import check_weights, shutter_instants
+from .shutter import shutter_instants
 from .stats import Stats
 from .validate import ValidationReport
 
@@ -72,7 +72,6 @@ class Renderer:
         scenes = [scene] if isinstance(scene, Scene) else list(scene)
         if not scenes:
             raise SceneError("no scene to render: the shutter has no instants")
-        check_weights(settings.shutter_weights, len(scenes))
         self.scenes = scenes
         self.settings = settings
         self.stats = Stats()
@@ -231,7 +230,7 @@ class Renderer:
                 )
         if len(self.moments) == 1:
             return self.moments[0].trace(x, y, lens, pixel, sample, stats)
-        instant = shutter_instants(pixel, sample, len(self.moments), s.seed, s.shutter_weights)
+        instant = shutter_instants(pixel, sample, len(self.moments), s.seed)
         buf = SampleBuffers.zeros(len(pixel))
         for k, moment in enumerate(self.moments):
             rows = np.flatnonzero(instant == k)

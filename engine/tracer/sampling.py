@@ -113,12 +113,15 @@ def stratified_2d(
 
 
 def cos_sin(angle: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Cosine and sine of sample angles (radians), computed in float32 and returned as
-    float64. numpy's float32 kernels are vectorised and here 25 times faster than its
-    float64 ones (65 536 cosines: 35 against 886 us); a sample angle only places a sample
-    point, for which float32's 1e-7 relative precision is plenty."""
+    """Cosine and sine of sample angles (radians), computed in float32, returned as float64
+    and scaled to a unit pair (so points stay on the unit circle, directions unit).
+    numpy's float32 kernels are vectorised and here 25 times faster than its float64 ones
+    (65 536 cosines: 35 against 886 us); a sample angle only places a sample point, for
+    which float32's 1e-7 relative precision is plenty."""
     angle32 = np.asarray(angle, np.float32)
-    return np.cos(angle32).astype(np.float64), np.sin(angle32).astype(np.float64)
+    c, s = np.cos(angle32).astype(np.float64), np.sin(angle32).astype(np.float64)
+    length = np.sqrt(c * c + s * s)
+    return c / length, s / length
 
 
 def concentric_disk(u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -54,9 +54,6 @@ class RenderSettings:
     tile_size: int = 64
     seed: int = 0
     region: tuple[int, int, int, int] | None = None
-    # Motion blur: how far the shutter is open at each instant (relative weights, one per
-    # scene given to the renderer); () = fully open throughout
-    shutter_weights: tuple[float, ...] = ()
 
     @property
     def pixel_samples(self) -> int:

@@ -23,7 +23,6 @@ from dataclasses import fields
 
 import numpy as np
 
-from .errors import SceneError
 from .memory import BAKED_TRIANGLE_BYTES, MEMORY_SHARE
 from .sampling import TIME_DIMENSION, hash_uniform
 from .scene import Camera, Scene
@@ -32,48 +31,43 @@ _R3_PHI = 1.2207440846057596
 TIME_GENERATOR = 1.0 / _R3_PHI
 
 
-def shutter_instants(
-    pixel: np.ndarray,
-    sample: np.ndarray,
-    count: int,
-    seed: int,
-    weights: tuple[float, ...] = (),
-) -> np.ndarray:
+def shutter_instants(pixel: np.ndarray, sample: np.ndarray, count: int, seed: int) -> np.ndarray:
     """Which of ``count`` instants each camera sample (global pixel index, sample index)
-    sees, int64 in [0, count): each equally often, or in proportion to ``weights`` (the
-    shutter's openness at each instant, see :func:`check_weights`)."""
+    sees, int64 in [0, count), each equally often."""
     u = (np.asarray(sample, np.float64) + 0.5) * TIME_GENERATOR
     u -= np.floor(u)
     u += hash_uniform(pixel, 0, TIME_DIMENSION, seed)
     u -= u >= 1.0
-    if weights:
-        share = np.cumsum(np.asarray(weights, np.float64))
-        return np.minimum(np.searchsorted(share / share[-1], u, side="right"), count - 1)
     return np.minimum((u * count).astype(np.int64), count - 1)
 
 
-def check_weights(weights: tuple[float, ...], count: int) -> None:
-    """Raise :class:`SceneError` unless ``weights`` is empty or ``count`` finite,
-    non-negative values that are not all zero."""
-    if not weights:
-        return
-    w = np.asarray(weights, np.float64)
-    if w.shape != (count,) or not np.isfinite(w).all() or (w < 0).any() or w.sum() <= 0:
-        raise SceneError(
-            f"shutter weights must be {count} non-negative numbers, not all zero: {weights}"
-        )
+def instant_times(
+    open_frame: float, close_frame: float, count: int, openness: np.ndarray | None = None
+) -> list[float]:
+    """Frame times (fractional) of ``count`` instants of the shutter [open_frame, close_frame]:
+    the centres of equal parts of it, or, with ``openness`` (the shutter curve sampled
+    evenly over the interval, how far the shutter is open), the quantiles that split the
+    exposure into equal parts, as Cycles draws time through the curve's inverse CDF."""
+    fractions = (np.arange(count) + 0.5) / count
+    if openness is not None:
+        weight = np.abs(np.asarray(openness, np.float64))
+        steps = np.concatenate([[0.0], np.cumsum(0.5 * (weight[1:] + weight[:-1]))])
+        if steps[-1] > 0.0:
+            grid = np.linspace(0.0, 1.0, weight.size)
+            fractions = np.interp(fractions, steps / steps[-1], grid)
+        else:  # a shutter that never opens: Cycles takes every sample at its close
+            fractions = np.ones(count)
+    return [float(open_frame + f * (close_frame - open_frame)) for f in fractions]
 
 
-def instant_times(open_frame: float, close_frame: float, count: int) -> list[float]:
-    """Frame times (frames, fractional) of ``count`` instants: the centres of equal parts
-    of the shutter interval [open_frame, close_frame]."""
-    step = (close_frame - open_frame) / count
-    return [open_frame + (k + 0.5) * step for k in range(count)]
+SPHERE_PROXY_TRIANGLES = 12  # the bounding boxes Embree finds many analytic spheres by
 
 
 def scene_triangles(scene: Scene) -> int:
-    """Triangles the scene bakes into, every instance counted."""
-    return sum(len(mesh.triangles) * len(mesh.instances) for mesh in scene.meshes)
+    """Triangles the scene bakes into, every instance counted (and each analytic sphere's
+    proxy box)."""
+    meshes = sum(len(mesh.triangles) * len(mesh.instances) for mesh in scene.meshes)
+    return meshes + SPHERE_PROXY_TRIANGLES * len(scene.spheres.radii)
 
 
 def affordable_instants(count: int, triangles: int, available: int | None) -> int:

@@ -255,16 +255,26 @@ def test_motion_blur_streaks_a_keyed_object_as_cycles_does(addon, tmp_path, posi
     assert whitted[2] == pytest.approx(cycles[2], rel=0.05)
 
 
-def test_a_shaped_shutter_curve_streaks_as_in_cycles(addon, tmp_path):
-    """A shutter open at its ends and shut mid-way (Blender's shutter curve) shows the bead
-    mostly where the path starts and ends: a wider spread than the open shutter's."""
+@pytest.mark.parametrize("curve", ["open at the ends", "closing"])
+def test_a_shaped_shutter_curve_streaks_as_in_cycles(addon, tmp_path, curve):
+    """Blender's shutter curve: open at its ends and shut mid-way (a wider streak than the
+    open shutter's), or closing as time runs (the streak's weight moves back along the path,
+    which a curve read backwards would move forwards)."""
     scene = _moving_bead_scene("CENTER")
-    curve = scene.render.motion_blur_shutter_curve
-    curve.curves[0].points[1].location = (0.5, 0.0)
-    curve.update()
+    points = scene.render.motion_blur_shutter_curve.curves[0].points
+    if curve == "open at the ends":
+        points[1].location = (0.5, 0.0)
+    else:
+        points[2].location = (1.0, 0.0)
+        points.remove(points[1])
     scene.whitted.shutter_instants = 16
     whitted, cycles = _both(scene, tmp_path, 256)
     whitted, cycles = _streak(whitted), _streak(cycles)
     open_shutter = 8.0**2 / 12  # the 8 px path with the shutter open throughout
-    assert cycles[2] > 1.3 * open_shutter
+    if curve == "open at the ends":
+        assert cycles[2] > 1.3 * open_shutter
+        assert whitted[1] == pytest.approx(32.0, abs=0.1)  # symmetric about the frame
+    else:
+        assert cycles[1] < 32.0 - 1.0  # the bead moves +x: the weight stays behind
+        assert whitted[1] == pytest.approx(cycles[1], abs=0.2)
     assert whitted[2] == pytest.approx(cycles[2], rel=0.05)

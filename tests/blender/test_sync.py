@@ -384,17 +384,19 @@ def test_the_shutter_keeps_the_frames_focus_and_can_be_stopped(scene):
     assert timeline.visited[-1] == 10.0
 
 
-def test_the_shutter_curve_weights_the_instants(scene):
-    from whitted.engine.sync.motion import shutter_weights
+def test_the_shutter_curve_places_the_instants(scene):
+    from whitted.engine.sync.motion import shutter_times
 
-    curve = scene.render.motion_blur_shutter_curve
-    assert shutter_weights(curve, 8) == ()  # Blender's default: open fully throughout
-    curve.curves[0].points[1].location = (0.5, 0.0)  # closed at mid-shutter
-    curve.update()
-    weights = np.array(shutter_weights(curve, 8))
-    assert weights.shape == (8,) and weights.min() >= 0.0
-    np.testing.assert_allclose(weights, weights[::-1], atol=1e-6)  # symmetric, as the curve
-    assert weights[0] > 0.5 and weights[3] < 0.1  # open at the ends, nearly shut mid-way
+    render = scene.render
+    render.motion_blur_shutter, render.motion_blur_position = 1.0, "START"
+    assert shutter_times(render, 10.0, 4) == pytest.approx([10.125, 10.375, 10.625, 10.875])
+    points = render.motion_blur_shutter_curve.curves[0].points
+    points[0].location, points[2].location = (0.0, 1.0), (1.0, 0.0)  # closing as time runs
+    points.remove(points[1])
+    # no update() here: the sync calls it, as Cycles does
+    times = shutter_times(render, 10.0, 4)
+    assert times == sorted(times) and times[-1] < 10.75  # crowded towards the opening
+    assert times[0] - 10.0 < 0.1
 
 
 @pytest.mark.parametrize("memory_instants, instants", [(100, 8), (5, 5), (1.5, 1)])
@@ -420,7 +422,7 @@ def test_the_shutter_takes_only_the_instants_memory_holds(
 
     at_frame = with_plane(10.0)
     per_instant = BAKED_TRIANGLE_BYTES * scene_triangles(at_frame)
-    assert scene_triangles(at_frame) == 1000
+    assert scene_triangles(at_frame) == 1000 + 12  # the plane 1000 times, the sphere's box
     available = int(memory_instants * per_instant / MEMORY_SHARE)
     monkeypatch.setattr(motion, "available_memory", lambda: available)
     timeline = _Timeline(lambda t: t)
@@ -431,7 +433,7 @@ def test_the_shutter_takes_only_the_instants_memory_holds(
     )
     assert len(scenes) == instants
     if instants < 8:
-        assert any("as many as memory holds" in n for n in notes)
+        assert any("half the available memory holds" in n for n in notes)
         if instants > 1:  # spread over the whole shutter, not its first instants
             np.testing.assert_allclose(
                 [s.spheres.centers[0, 0] for s in scenes],

@@ -2,8 +2,8 @@
 
 Lens rays start off the camera's centre (by up to the aperture radius) and each
 shutter instant is re-centred on its own camera, so the showcase scene with a
-wide aperture and moving spheres must render the same image 1e3 and 1e5 units
-from the world origin, camera included, as at the origin; and lens settings at
+wide aperture, moving spheres and a moving camera must render the same image 1e3
+and 1e5 units from the world origin, camera included, as at the origin; and lens settings at
 their limits (a needle-thin or huge aperture, focus at the near clip or very far,
 an extreme anamorphic ratio) must stay finite.
 """
@@ -22,16 +22,18 @@ from engine.tracer.scene import DepthOfField, Projection
 SAME_IMAGE_FRACTION = 0.999  # pixels within one 8-bit step of the render at the origin
 
 
-def shutter(offset: float, dof: DepthOfField) -> list:
-    """Four instants of the showcase scene at ``offset`` along x: its analytic spheres move
-    by 0.1 per instant, seen through ``dof``."""
+def shutter(offset: float, dof: DepthOfField | None) -> list:
+    """Four instants of the showcase scene at ``offset``: its analytic spheres move by 0.1
+    and the camera by 0.03 per instant, seen through ``dof``."""
     instants = []
     for k in range(4):
         sc = scenes.showcase_scene(offset=(offset, 0.3 * offset, -0.2 * offset))
         sc.spheres = dataclasses.replace(
             sc.spheres, centers=sc.spheres.centers + [0.1 * k, 0.0, 0.0]
         )
-        sc.camera = dataclasses.replace(sc.camera, depth_of_field=dof)
+        matrix = sc.camera.matrix.copy()
+        matrix[:3, 3] += [0.0, 0.03 * k, 0.0]
+        sc.camera = dataclasses.replace(sc.camera, matrix=matrix, depth_of_field=dof)
         instants.append(sc)
     return instants
 
@@ -42,6 +44,15 @@ WIDE = DepthOfField(radius=0.08, focus_distance=5.0, blades=6, rotation=0.2)
 @functools.cache
 def at_origin():
     return render_checked(shutter(0.0, WIDE), scenes.settings(48, 36, samples=8))[0]
+
+
+def test_the_lens_and_the_shutter_show_in_the_image():
+    """The far-from-origin comparison below is only worth something if both effects show."""
+    st = scenes.settings(48, 36, samples=8)
+    pinhole = render_checked(shutter(0.0, None), st)[0]
+    still = render_checked(shutter(0.0, WIDE)[:1], st)[0]
+    assert fraction_within(at_origin().rgba, pinhole.rgba) < 0.9
+    assert fraction_within(at_origin().rgba, still.rgba) < 0.9
 
 
 @pytest.mark.parametrize("offset", [1e3, 1e5])

@@ -183,28 +183,14 @@ def test_instants_are_as_many_as_half_the_available_memory_holds():
     assert affordable_instants(8, 0, 0) == 8  # spheres only: nothing to count
 
 
-def test_shutter_weights_share_the_samples_between_instants():
-    pixels = np.repeat(np.arange(400, dtype=np.uint64), 64)
-    samples = np.tile(np.arange(64, dtype=np.uint64), 400)
-    counts = np.bincount(shutter_instants(pixels, samples, 4, 0, (1.0, 0.0, 0.0, 3.0)), minlength=4)
-    assert counts[1] == counts[2] == 0  # a closed shutter sees nothing
-    assert counts[3] / counts.sum() == pytest.approx(0.75, abs=0.01)
-
-
-def test_a_shutter_open_only_at_its_ends_shows_the_bead_there():
-    st = bead_settings()
-    st.shutter_weights = (1.0, 0.0, 0.0, 1.0)
-    blurred = Renderer(sweep(-1.25, 2.5, 4), st).render_image()
-    sharp_spread = moments_x(Renderer(bead_scene(0.0), bead_settings()).render_image())[2]
-    # the instants at 1/8 and 7/8 of a 20 px path: 15 px apart
-    assert moments_x(blurred)[2] == pytest.approx(7.5**2 + sharp_spread, rel=0.03)
-
-
-@pytest.mark.parametrize(
-    "weights", [(1.0, 2.0), (1.0, -1.0, 1.0), (0.0, 0.0, 0.0), (1.0, float("nan"), 1.0)]
-)
-def test_impossible_shutter_weights_are_refused(weights):
-    st = bead_settings()
-    st.shutter_weights = weights
-    with pytest.raises(SceneError, match="shutter weights"):
-        Renderer(sweep(0.0, 1.0, 3), st)
+def test_a_shutter_curve_places_the_instants_at_its_quantiles():
+    """Equal parts of the exposure: a shutter opening linearly (curve t) over [0, 1] has
+    exposure t^2, so instant k of n sits at sqrt((k + 0.5) / n)."""
+    ramp = np.linspace(0.0, 1.0, 1025)
+    times = instant_times(0.0, 1.0, 4, ramp)
+    np.testing.assert_allclose(times, np.sqrt((np.arange(4) + 0.5) / 4), atol=1e-4)
+    assert instant_times(2.0, 4.0, 4, np.ones(5)) == pytest.approx([2.25, 2.75, 3.25, 3.75])
+    # where the curve dips below zero (clipping off), Cycles weights by its magnitude
+    assert instant_times(0.0, 1.0, 4, -ramp) == pytest.approx(times)
+    # a shutter that never opens: every instant at its close, as Cycles
+    assert instant_times(0.0, 1.0, 3, np.zeros(9)) == [1.0, 1.0, 1.0]
