@@ -134,7 +134,10 @@ class RenderSession:
             except RenderAborted:
                 return
         synced = time.perf_counter()
-        renderer = load_renderer()(scenes, settings)
+        try:
+            renderer = load_renderer()(scenes, settings, engine.test_break)
+        except RenderAborted:
+            return
         for message in [*notes, *renderer.validation.messages]:
             engine.report({"INFO"}, f"Whitted: {message}")
         layer = depsgraph.view_layer.name

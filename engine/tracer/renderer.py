@@ -64,10 +64,16 @@ class Renderer:
     """Validates and bakes a :class:`Scene` (or one per instant of the shutter) once, then
     renders any set of tiles."""
 
-    def __init__(self, scene: Scene | Sequence[Scene], settings: RenderSettings) -> None:
+    def __init__(
+        self,
+        scene: Scene | Sequence[Scene],
+        settings: RenderSettings,
+        should_stop: Callable[[], bool] | None = None,
+    ) -> None:
         """``scene``, or the scene at the instants of the shutter for motion blur (see
         :mod:`engine.tracer.shutter`; the first instant stands for the render in
-        :attr:`plan` and the other per-render attributes)."""
+        :attr:`plan` and the other per-render attributes). Raises :class:`RenderAborted`
+        when ``should_stop`` says so between the instants' bakes."""
         keep_freed_heap()
         scenes = [scene] if isinstance(scene, Scene) else list(scene)
         if not scenes:
@@ -76,8 +82,12 @@ class Renderer:
         self.settings = settings
         self.stats = Stats()
         self._abort = threading.Event()  # set when a render is cancelled
+        self.moments: list[Moment] = []
         with self.stats.timed("build", wall=True):
-            self.moments = [Moment(s, settings, self._abort, self.stats) for s in scenes]
+            for instant in scenes:
+                if self.moments and should_stop is not None and should_stop():
+                    raise RenderAborted
+                self.moments.append(Moment(instant, settings, self._abort, self.stats))
         self.plan.reasons.append(
             f"motion blur: on, {len(scenes)} instants of the shutter"
             if len(scenes) > 1

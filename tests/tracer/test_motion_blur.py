@@ -194,3 +194,17 @@ def test_a_shutter_curve_places_the_instants_at_its_quantiles():
     assert instant_times(0.0, 1.0, 4, -ramp) == pytest.approx(times)
     # a shutter that never opens: every instant at its close, as Cycles
     assert instant_times(0.0, 1.0, 3, np.zeros(9)) == [1.0, 1.0, 1.0]
+
+
+def test_a_stop_between_the_instants_bakes_ends_the_render():
+    from engine.tracer.errors import RenderAborted
+
+    asked = []
+
+    def stop() -> bool:
+        asked.append(True)
+        return len(asked) >= 2
+
+    with pytest.raises(RenderAborted):
+        Renderer(sweep(0.0, 1.0, 4), bead_settings(4), should_stop=stop)
+    assert len(asked) == 2  # asked before the second and third instants, not the first
