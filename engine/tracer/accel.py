@@ -113,32 +113,12 @@ def _nearer_where_both_hit(a: Hits, b: Hits) -> Hits:
     )
 
 
-class EmbreeTriangles:
-    """One committed robust Embree scene over a set of triangles (float32 vertices)."""
+class _Bounded:
+    """Triangles inside an axis-aligned box ``lo``, ``hi`` (float64): where rays from far
+    away should start, and which rays can reach them."""
 
-    def __init__(self, vertices32: np.ndarray, ids: np.ndarray) -> None:
-        rtcore_scene, mesh_construction, device = _embreex()
-        self.ids = np.asarray(ids, np.int64)  # local primID -> baked triangle index
-        self.robust = True  # watertight mode: Embree's Pluecker test, conservative traversal
-        self.scene = rtcore_scene.EmbreeScene(device, robust=self.robust)
-        corners = np.asarray(vertices32, np.float64).reshape(-1, 3)
-        self.lo, self.hi = corners.min(axis=0), corners.max(axis=0)
-        mesh_construction.TriangleMesh(self.scene, _as_f32(vertices32))
-        self.scene.run(np.zeros((1, 3), np.float32), np.ones((1, 3), np.float32), dists=0.0)
-
-    def intersect(self, origins: np.ndarray, directions: np.ndarray, tfar: np.ndarray) -> Hits:
-        n = origins.shape[0]
-        out = self.scene.run(
-            _as_f32(origins), _as_f32(directions), dists=np.array(tfar, np.float32), output=1
-        )
-        local = out["primID"].astype(np.int64)
-        hit = local >= 0
-        prim = np.full(n, NO_HIT, np.int64)
-        prim[hit] = self.ids[local[hit]]
-        t = np.where(hit, out["tfar"].astype(np.float64), np.inf)
-        u = np.where(hit, out["u"].astype(np.float64), 0.0)
-        v = np.where(hit, out["v"].astype(np.float64), 0.0)
-        return Hits(t, prim, u, v)
+    lo: np.ndarray
+    hi: np.ndarray
 
     def approach(
         self, origins: np.ndarray, directions: np.ndarray, tfar: np.ndarray
@@ -204,6 +184,34 @@ class EmbreeTriangles:
         entry = self._box_entry(origins, directions, margin)
         return (entry < np.inf) & (entry <= tfar)
 
+
+class EmbreeTriangles(_Bounded):
+    """One committed robust Embree scene over a set of triangles (float32 vertices)."""
+
+    def __init__(self, vertices32: np.ndarray, ids: np.ndarray) -> None:
+        rtcore_scene, mesh_construction, device = _embreex()
+        self.ids = np.asarray(ids, np.int64)  # local primID -> baked triangle index
+        self.robust = True  # watertight mode: Embree's Pluecker test, conservative traversal
+        self.scene = rtcore_scene.EmbreeScene(device, robust=self.robust)
+        corners = np.asarray(vertices32, np.float64).reshape(-1, 3)
+        self.lo, self.hi = corners.min(axis=0), corners.max(axis=0)
+        mesh_construction.TriangleMesh(self.scene, _as_f32(vertices32))
+        self.scene.run(np.zeros((1, 3), np.float32), np.ones((1, 3), np.float32), dists=0.0)
+
+    def intersect(self, origins: np.ndarray, directions: np.ndarray, tfar: np.ndarray) -> Hits:
+        n = origins.shape[0]
+        out = self.scene.run(
+            _as_f32(origins), _as_f32(directions), dists=np.array(tfar, np.float32), output=1
+        )
+        local = out["primID"].astype(np.int64)
+        hit = local >= 0
+        prim = np.full(n, NO_HIT, np.int64)
+        prim[hit] = self.ids[local[hit]]
+        t = np.where(hit, out["tfar"].astype(np.float64), np.inf)
+        u = np.where(hit, out["u"].astype(np.float64), 0.0)
+        v = np.where(hit, out["v"].astype(np.float64), 0.0)
+        return Hits(t, prim, u, v)
+
     def occluded(self, origins: np.ndarray, directions: np.ndarray, tfar: np.ndarray) -> np.ndarray:
         ids = self.scene.run(
             _as_f32(origins),
@@ -214,29 +222,71 @@ class EmbreeTriangles:
         return ids >= 0
 
 
+class TriangleSet(_Bounded):
+    """The Embree scenes that together hold the triangles one kind of ray can hit: one
+    scene, or with motion blur a scene of what stays still (shared by every instant of
+    the shutter) and one of what moves."""
+
+    def __init__(self, parts: tuple[EmbreeTriangles, ...]) -> None:
+        self.parts = parts
+        self.lo = np.min([part.lo for part in parts], axis=0)
+        self.hi = np.max([part.hi for part in parts], axis=0)
+        self.robust = all(part.robust for part in parts)
+
+
+def _nearer(a: Hits, b: Hits) -> Hits:
+    """Per ray the nearer of two hits (``a`` at equal distances)."""
+    take_b = (b.prim != NO_HIT) & (b.t < a.t)
+    return Hits(
+        np.where(take_b, b.t, a.t),
+        np.where(take_b, b.prim, a.prim),
+        np.where(take_b, b.u, a.u),
+        np.where(take_b, b.v, a.v),
+    )
+
+
 class Accelerator:
     """Embree scenes per ray kind (camera, shadow, reflection, refraction).
 
     Kinds whose visible triangle sets are identical share one scene, so the
-    common case (everything visible to every ray) builds a single BVH.
+    common case (everything visible to every ray) builds a single BVH. With
+    ``static_count`` the first that many triangles are the same in every instant of
+    the shutter: their Embree scenes come from (and go into) ``shared``, keyed by the
+    triangles they hold, so each instant builds only what moves.
     ``recorder``, when set, receives ``(query, scene, origins, directions, tfar)``
     for every Embree call (query ``INTERSECT``, ``RETRY`` for re-cast misses, or
     ``OCCLUDED``), so a benchmark can replay exactly the same rays through raw
     embreex.
     """
 
-    def __init__(self, vertices32: np.ndarray, visible: dict[str, np.ndarray]) -> None:
+    def __init__(
+        self,
+        vertices32: np.ndarray,
+        visible: dict[str, np.ndarray],
+        static_count: int = 0,
+        shared: dict[bytes, EmbreeTriangles] | None = None,
+    ) -> None:
         self.recorder: Callable[..., None] | None = None
-        self.by_kind: dict[str, EmbreeTriangles | None] = {}
-        built: list[tuple[np.ndarray, EmbreeTriangles | None]] = []
+        self.by_kind: dict[str, TriangleSet | None] = {}
+        shared = {} if shared is None else shared
+        built: list[tuple[np.ndarray, TriangleSet | None]] = []
         for kind, mask in visible.items():
             for other_mask, scene in built:
                 if np.array_equal(mask, other_mask):
                     self.by_kind[kind] = scene
                     break
             else:
-                ids = np.flatnonzero(mask)
-                scene = EmbreeTriangles(vertices32[ids], ids) if ids.size else None
+                parts = []
+                still = np.flatnonzero(mask[:static_count])
+                if still.size:
+                    key = still.tobytes()
+                    if key not in shared:
+                        shared[key] = EmbreeTriangles(vertices32[still], still)
+                    parts.append(shared[key])
+                moving = np.flatnonzero(mask[static_count:]) + static_count
+                if moving.size:
+                    parts.append(EmbreeTriangles(vertices32[moving], moving))
+                scene = TriangleSet(tuple(parts)) if parts else None
                 built.append((mask, scene))
                 self.by_kind[kind] = scene
 
@@ -325,7 +375,17 @@ class Accelerator:
             out.u[rows], out.v[rows] = retry.u, retry.v
         return out
 
-    def _cast(self, scene: EmbreeTriangles, origins, directions, tfar, query="INTERSECT") -> Hits:
+    def _cast(self, scene: TriangleSet, origins, directions, tfar, query="INTERSECT") -> Hits:
+        """The nearest hit over the set's Embree scenes."""
+        hits = None
+        for part in scene.parts:
+            found = self._cast_part(part, origins, directions, tfar, query)
+            hits = found if hits is None else _nearer(hits, found)
+        return hits
+
+    def _cast_part(
+        self, scene: EmbreeTriangles, origins, directions, tfar, query="INTERSECT"
+    ) -> Hits:
         """One Embree call, rays from far away started at the box (see ``approach``)."""
         tfar = np.broadcast_to(np.asarray(tfar, np.float64), (origins.shape[0],))
         start, step = scene.approach(origins, directions, tfar)
@@ -349,8 +409,18 @@ class Accelerator:
         self, origins: np.ndarray, directions: np.ndarray, tfar: np.ndarray, kind: str = "shadow"
     ) -> np.ndarray:
         scene = self.by_kind.get(kind)
+        blocked = np.zeros(origins.shape[0], bool)
         if scene is None or origins.shape[0] == 0:
-            return np.zeros(origins.shape[0], bool)
-        if self.recorder is not None:
-            self.recorder("OCCLUDED", scene.scene, origins, directions, tfar)
-        return scene.occluded(origins, directions, tfar)
+            return blocked
+        for index, part in enumerate(scene.parts):
+            if index == 0:  # every ray; then only those still unblocked
+                rows, o, d, far = slice(None), origins, directions, tfar
+            else:
+                rows = np.flatnonzero(~blocked)
+                if rows.size == 0:
+                    break
+                o, d, far = origins[rows], directions[rows], np.asarray(tfar)[rows]
+            if self.recorder is not None:
+                self.recorder("OCCLUDED", part.scene, o, d, far)
+            blocked[rows] = part.occluded(o, d, far)
+        return blocked

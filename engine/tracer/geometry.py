@@ -69,18 +69,23 @@ class SphereTable:
 
 @dataclass
 class SceneGeometry:
-    origin: np.ndarray  # world position of the camera, the re-centring offset (float64)
+    origin: np.ndarray  # world position subtracted from everything: the camera's (float64)
     triangles: Triangles
     spheres: SphereTable
     lights: list[Light]  # camera-relative, only those that emit
     report: ValidationReport
+    # baked triangles of each of the scene's meshes, in order (0 for a mesh dropped whole)
+    mesh_triangles: tuple[int, ...] = ()
 
 
-def bake(scene: Scene) -> SceneGeometry:
-    """Validate ``scene`` and bake it into camera-relative primitive tables."""
+def bake(scene: Scene, origin: np.ndarray | None = None) -> SceneGeometry:
+    """Validate ``scene`` and bake it into primitive tables relative to ``origin`` (world
+    position; default the camera's)."""
     check_scene(scene)
     report = ValidationReport()
-    origin = np.asarray(scene.camera.matrix, np.float64)[:3, 3].copy()
+    if origin is None:
+        origin = np.asarray(scene.camera.matrix, np.float64)[:3, 3]
+    origin = np.array(origin, np.float64)
     n_mat = len(scene.materials)
     fallback_material = n_mat  # a default row appended by the renderer
     transmits = np.asarray(scene.materials.alpha) < 1.0
@@ -88,6 +93,7 @@ def bake(scene: Scene) -> SceneGeometry:
         _bake_mesh(mesh, origin, n_mat, fallback_material, transmits, report)
         for mesh in scene.meshes
     ]
+    counts = tuple(0 if p is None else int(p["vertices"].shape[0]) for p in parts)
     parts = [p for p in parts if p is not None]
     triangles = _concatenate(parts)
     spheres = _bake_spheres(scene, origin, n_mat, fallback_material, report)
@@ -98,7 +104,7 @@ def bake(scene: Scene) -> SceneGeometry:
         m = np.asarray(light.matrix, np.float64).copy()
         m[:3, 3] -= origin
         lights.append(replace(light, matrix=m))
-    return SceneGeometry(origin, triangles, spheres, lights, report)
+    return SceneGeometry(origin, triangles, spheres, lights, report, counts)
 
 
 def is_closed(triangles: np.ndarray) -> bool:

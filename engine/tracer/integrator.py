@@ -155,7 +155,10 @@ class Integrator:
         plan: Plan,
         camera_forward: np.ndarray,
         abort: threading.Event,
+        eye: np.ndarray | None = None,
     ) -> None:
+        """``eye``: the camera relative to the geometry's origin (zero unless the geometry
+        is shared between instants of a moving camera), for depth."""
         self.geo = geometry
         self.accel = accel
         self.mat = materials
@@ -163,6 +166,7 @@ class Integrator:
         self.settings = settings
         self.plan = plan
         self.forward = camera_forward
+        self.eye_depth = 0.0 if eye is None else float(np.dot(eye, camera_forward))
         self.background = np.asarray(world.background, np.float64)
         transparent = plan.transparent_shadows
         self.abort = abort  # set when the render is cancelled
@@ -309,7 +313,7 @@ class Integrator:
 
         # First-hit passes.
         if depth == 0:
-            buf.depth[r.sample] = dot(p, self.forward)
+            buf.depth[r.sample] = dot(p, self.forward) - self.eye_depth
             buf.normal[r.sample] = ns
 
         # Local illumination.

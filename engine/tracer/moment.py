@@ -39,14 +39,30 @@ def _with_fallback(materials: Materials) -> Materials:
 class Moment:
     """``scene`` validated, baked and planned; its integrator is built on first use (timed
     as ``build`` in ``stats``): a render whose tiles all go to worker processes needs none
-    in this process."""
+    in this process.
+
+    Instants of one shutter bake around one ``origin`` (the first instant's camera), so
+    the triangles of their first ``still_meshes`` meshes, which do not move, are the same
+    in each and share their Embree scenes through ``shared``; camera rays start at
+    ``eye``, this instant's camera relative to that origin.
+    """
 
     def __init__(
-        self, scene: Scene, settings: RenderSettings, abort: threading.Event, stats: Stats
+        self,
+        scene: Scene,
+        settings: RenderSettings,
+        abort: threading.Event,
+        stats: Stats,
+        origin: np.ndarray | None = None,
+        still_meshes: int = 0,
+        shared: dict | None = None,
     ) -> None:
         self.scene = scene
         self.settings = settings
-        self.geometry = bake(scene)
+        self.geometry = bake(scene, origin)
+        self.eye = np.asarray(scene.camera.matrix, np.float64)[:3, 3] - self.geometry.origin
+        self.still_triangles = sum(self.geometry.mesh_triangles[:still_meshes])
+        self._shared = shared
         self.materials = _with_fallback(scene.materials)
         self.plan = make_plan(self.geometry, self.materials, scene.camera, settings)
         media = scene.camera.media
@@ -80,13 +96,14 @@ class Moment:
         rot = camera_rotation(self.scene.camera)
         return Integrator(
             self.geometry,
-            Accelerator(tri.vertices32, visible),
+            Accelerator(tri.vertices32, visible, self.still_triangles, self._shared),
             self.materials,
             self.scene.world,
             self.settings,
             self.plan,
             -rot[:, 2],
             self._abort,
+            self.eye,
         )
 
     def trace(
@@ -102,6 +119,8 @@ class Moment:
         the aperture (see :func:`camera_rays`), keyed by global ``pixel`` and ``sample``."""
         with stats.timed("camera"):
             origins, directions, far = camera_rays(self.scene.camera, self.settings, x, y, lens)
+            if self.eye.any():  # an instant whose camera is not at the shared origin
+                origins = (origins + self.eye).astype(np.float32).astype(np.float64)
             rays = self._camera_batch(origins, directions, far)
         return self.integrator.run(rays, pixel, sample, stats)
 

@@ -32,7 +32,7 @@ from .processes import ProcessPool, WorkerFailed, first_line
 from .sampling import FILTER_DIMENSION, LENS_DIMENSION, LENS_GENERATORS, pixel_samples_2d
 from .scene import Materials, Scene
 from .settings import PROCESS_MIN_SAMPLES, RenderSettings, WorkerKind
-from .shutter import shutter_instants
+from .shutter import shutter_instants, still_first
 from .stats import Stats
 from .validate import ValidationReport
 
@@ -82,12 +82,17 @@ class Renderer:
         self.settings = settings
         self.stats = Stats()
         self._abort = threading.Event()  # set when a render is cancelled
+        # Instants bake around the first one's camera; what does not move shares its BVH.
+        scenes, still = still_first(scenes)
+        origin = np.asarray(scenes[0].camera.matrix, np.float64)[:3, 3]
+        shared: dict = {}
         self.moments: list[Moment] = []
         with self.stats.timed("build", wall=True):
             for instant in scenes:
                 if self.moments and should_stop is not None and should_stop():
                     raise RenderAborted
-                self.moments.append(Moment(instant, settings, self._abort, self.stats))
+                moment = Moment(instant, settings, self._abort, self.stats, origin, still, shared)
+                self.moments.append(moment)
         self.plan.reasons.append(
             f"motion blur: on, {len(scenes)} instants of the shutter"
             if len(scenes) > 1

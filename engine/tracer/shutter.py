@@ -19,13 +19,13 @@ sample), never on tiles or threads.
 
 from __future__ import annotations
 
-from dataclasses import fields
+from dataclasses import fields, replace
 
 import numpy as np
 
 from .memory import BAKED_TRIANGLE_BYTES, MEMORY_SHARE
 from .sampling import TIME_DIMENSION, hash_uniform
-from .scene import Camera, Scene
+from .scene import Camera, Mesh, Scene
 
 _R3_PHI = 1.2207440846057596
 TIME_GENERATOR = 1.0 / _R3_PHI
@@ -90,20 +90,45 @@ def scenes_match(a: Scene, b: Scene) -> bool:
         return False
     if len(a.meshes) != len(b.meshes) or len(a.lights) != len(b.lights):
         return False
-    for ma, mb in zip(a.meshes, b.meshes, strict=True):
-        if not (
-            _same_arrays(ma.vertices, mb.vertices)
-            and _same_arrays(ma.triangles, mb.triangles)
-            and _same_arrays(ma.instances, mb.instances)
-            and _same_arrays(ma.corner_normals, mb.corner_normals)
-        ):
-            return False
+    if not all(meshes_match(ma, mb) for ma, mb in zip(a.meshes, b.meshes, strict=True)):
+        return False
     sa, sb = a.spheres, b.spheres
     if not (_same_arrays(sa.centers, sb.centers) and _same_arrays(sa.radii, sb.radii)):
         return False
     return all(
         np.array_equal(la.matrix, lb.matrix) for la, lb in zip(a.lights, b.lights, strict=True)
     )
+
+
+def meshes_match(a: Mesh, b: Mesh) -> bool:
+    """Whether two meshes bake into the same triangles: vertices, triangles, materials,
+    normals, placements and ray visibility all equal."""
+    flags = ("visible_to_camera", "casts_shadows", "visible_to_glossy", "visible_to_transmission")
+    return (
+        _same_arrays(a.vertices, b.vertices)
+        and _same_arrays(a.triangles, b.triangles)
+        and _same_arrays(a.material_ids, b.material_ids)
+        and _same_arrays(a.instances, b.instances)
+        and _same_arrays(a.corner_normals, b.corner_normals)
+        and all(getattr(a, flag) == getattr(b, flag) for flag in flags)
+    )
+
+
+def still_first(instants: list[Scene]) -> tuple[list[Scene], int]:
+    """The instants with the meshes that are the same in all of them moved to the front
+    (in order, then the moving ones), and how many those are; 0 when the instants hold
+    different numbers of meshes."""
+    counts = {len(scene.meshes) for scene in instants}
+    if len(instants) < 2 or len(counts) != 1:
+        return list(instants), 0
+    first = instants[0].meshes
+    still = [
+        all(meshes_match(mesh, other.meshes[i]) for other in instants[1:])
+        for i, mesh in enumerate(first)
+    ]
+    order = [i for i, s in enumerate(still) if s] + [i for i, s in enumerate(still) if not s]
+    ordered = [replace(scene, meshes=[scene.meshes[i] for i in order]) for scene in instants]
+    return ordered, sum(still)
 
 
 def _same_arrays(a: np.ndarray | None, b: np.ndarray | None) -> bool:

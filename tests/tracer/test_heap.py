@@ -34,7 +34,8 @@ def _churn_faults() -> int:
     """Minor page faults of the calling thread while it allocates and frees temporaries."""
     before = resource.getrusage(resource.RUSAGE_THREAD).ru_minflt
     for _ in range(ROUNDS):
-        batch = [np.empty((50_000, 3)) + 1.0 for _ in range(10)]
+        with np.errstate(invalid="ignore"):  # reused memory may hold NaN bit patterns
+            batch = [np.empty((50_000, 3)) + 1.0 for _ in range(10)]
         del batch
     return resource.getrusage(resource.RUSAGE_THREAD).ru_minflt - before
 

@@ -208,3 +208,41 @@ def test_a_stop_between_the_instants_bakes_ends_the_render():
     with pytest.raises(RenderAborted):
         Renderer(sweep(0.0, 1.0, 4), bead_settings(4), should_stop=stop)
     assert len(asked) == 2  # asked before the second and third instants, not the first
+
+
+def floor_and_bead(bead_x: float, camera_height: float = 5.0):
+    """A lit floor (its own mesh, 8 x 8 quads) and a moving mesh bead seen from above."""
+    camera = scenes.ortho_down((0.0, 0.0), camera_height, ORTHO_SCALE)
+    mats = scenes.materials(scenes.diffuse((0.6, 0.6, 0.6)), scenes.emissive((1.0, 0.5, 0.2)))
+    floor = scenes.grid_plane(-5, -5, 5, 5, cells=8, material=0, name="floor")
+    bead = scenes.uv_sphere_mesh((bead_x, 0.0, 0.5), 0.4, 16, 8, material=1, name="bead")
+    light = scenes.point_light((1.0, -1.0, 4.0), 400.0)
+    return scenes.scene(camera, mats, meshes=[bead, floor], lights=[light])
+
+
+def test_what_stays_still_is_built_once_for_every_instant(monkeypatch):
+    import engine.tracer.renderer as renderer_module
+
+    instants = [floor_and_bead(x) for x in (-1.0, -0.5, 0.0, 0.5)]
+    shared = Renderer(instants, bead_settings(8))
+    image = shared.render_image()
+    still = [m.integrator.accel.by_kind["camera"].parts for m in shared.moments]
+    assert all(len(parts) == 2 for parts in still)  # the floor's scene and the bead's
+    assert all(parts[0] is still[0][0] for parts in still)  # one floor BVH for all four
+    assert len({id(parts[1]) for parts in still}) == 4
+    # the same pixels as when every instant builds everything
+    monkeypatch.setattr(renderer_module, "still_first", lambda scenes: (list(scenes), 0))
+    alone = Renderer(instants, bead_settings(8))
+    assert all(len(m.integrator.accel.by_kind["camera"].parts) == 1 for m in alone.moments)
+    np.testing.assert_array_equal(alone.render_image().rgba, image.rgba)
+
+
+def test_a_camera_moving_along_its_axis_averages_the_depths_it_sees():
+    """Instants of a camera 5 and 6 m above the floor share one geometry origin; each
+    measures depth from where it is."""
+    instants = [floor_and_bead(9.0, height) for height in (5.0, 6.0)]  # the bead out of view
+    depth = Renderer(instants, bead_settings(8)).render_image().depth.astype(np.float64)
+    seen_at_6 = (depth - 5.0) * 8  # of each pixel's 8 samples, those from 6 m
+    np.testing.assert_allclose(seen_at_6, np.round(seen_at_6), atol=1e-4)
+    assert seen_at_6.min() >= 0 and seen_at_6.max() <= 8
+    assert depth.mean() == pytest.approx(5.5, abs=0.02)
