@@ -42,6 +42,7 @@ APPROACH_MARGIN = 1e-2
 
 
 _DEVICE_LOCK = threading.Lock()
+_SHARED_LOCK = threading.Lock()  # guards the still parts shared between instants
 _device = None  # the process's one Embree device, made on first use
 
 
@@ -280,9 +281,10 @@ class Accelerator:
                 still = np.flatnonzero(mask[:static_count])
                 if still.size:
                     key = still.tobytes()
-                    if key not in shared:
-                        shared[key] = EmbreeTriangles(vertices32[still], still)
-                    parts.append(shared[key])
+                    with _SHARED_LOCK:  # instants' integrators may be built concurrently
+                        if key not in shared:
+                            shared[key] = EmbreeTriangles(vertices32[still], still)
+                        parts.append(shared[key])
                 moving = np.flatnonzero(mask[static_count:]) + static_count
                 if moving.size:
                     parts.append(EmbreeTriangles(vertices32[moving], moving))
@@ -379,8 +381,11 @@ class Accelerator:
         """The nearest hit over the set's Embree scenes."""
         hits = None
         for part in scene.parts:
-            found = self._cast_part(part, origins, directions, tfar, query)
-            hits = found if hits is None else _nearer(hits, found)
+            if hits is None:
+                hits = self._cast_part(part, origins, directions, tfar, query)
+            else:  # only what is nearer than the hits so far
+                nearer = np.minimum(tfar, hits.t)
+                hits = _nearer(hits, self._cast_part(part, origins, directions, nearer, query))
         return hits
 
     def _cast_part(

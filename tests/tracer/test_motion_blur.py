@@ -211,38 +211,59 @@ def test_a_stop_between_the_instants_bakes_ends_the_render():
 
 
 def floor_and_bead(bead_x: float, camera_height: float = 5.0):
-    """A lit floor (its own mesh, 8 x 8 quads) and a moving mesh bead seen from above."""
+    """A lit floor (its own mesh, 8 x 8 quads) and a moving mesh bead seen from above, under
+    two still cards: one in front of the bead's path, one seen only by shadow rays."""
     camera = scenes.ortho_down((0.0, 0.0), camera_height, ORTHO_SCALE)
-    mats = scenes.materials(scenes.diffuse((0.6, 0.6, 0.6)), scenes.emissive((1.0, 0.5, 0.2)))
+    mats = scenes.materials(
+        scenes.diffuse((0.6, 0.6, 0.6)),
+        scenes.emissive((1.0, 0.5, 0.2)),
+        scenes.diffuse((0.2, 0.3, 0.8)),
+    )
     floor = scenes.grid_plane(-5, -5, 5, 5, cells=8, material=0, name="floor")
     bead = scenes.uv_sphere_mesh((bead_x, 0.0, 0.5), 0.4, 16, 8, material=1, name="bead")
+    card = scenes.grid_plane(-0.3, -0.2, 0.3, 0.2, z=1.5, material=2, name="card")
+    blocker = scenes.grid_plane(1.5, 1.0, 2.5, 2.0, z=2.0, material=2, name="blocker")
+    blocker.visible_to_camera = False
     light = scenes.point_light((1.0, -1.0, 4.0), 400.0)
-    return scenes.scene(camera, mats, meshes=[bead, floor], lights=[light])
+    return scenes.scene(camera, mats, meshes=[card, bead, floor, blocker], lights=[light])
 
 
-def test_what_stays_still_is_built_once_for_every_instant(monkeypatch):
+def one_bvh_per_instant(monkeypatch, instants) -> np.ndarray:
+    """The image when no instant shares an Embree scene with another."""
     import engine.tracer.renderer as renderer_module
 
-    instants = [floor_and_bead(x) for x in (-1.0, -0.5, 0.0, 0.5)]
-    shared = Renderer(instants, bead_settings(8))
-    image = shared.render_image()
-    still = [m.integrator.accel.by_kind["camera"].parts for m in shared.moments]
-    assert all(len(parts) == 2 for parts in still)  # the floor's scene and the bead's
-    assert all(parts[0] is still[0][0] for parts in still)  # one floor BVH for all four
-    assert len({id(parts[1]) for parts in still}) == 4
-    # the same pixels as when every instant builds everything
     monkeypatch.setattr(renderer_module, "still_first", lambda scenes: (list(scenes), 0))
     alone = Renderer(instants, bead_settings(8))
     assert all(len(m.integrator.accel.by_kind["camera"].parts) == 1 for m in alone.moments)
-    np.testing.assert_array_equal(alone.render_image().rgba, image.rgba)
+    return alone.render_image().rgba
 
 
-def test_a_camera_moving_along_its_axis_averages_the_depths_it_sees():
+def test_what_stays_still_is_built_once_for_every_instant(monkeypatch):
+    instants = [floor_and_bead(x) for x in (-1.0, -0.5, 0.0, 0.5)]
+    shared = Renderer(instants, bead_settings(8))
+    image = shared.render_image()
+    for kind in ("camera", "shadow"):  # different still triangles: the blocker casts only
+        parts = [m.integrator.accel.by_kind[kind].parts for m in shared.moments]
+        assert all(len(p) == 2 for p in parts)  # the still scene and the bead's
+        assert all(p[0] is parts[0][0] for p in parts)  # one still BVH for all four
+        assert len({id(p[1]) for p in parts}) == 4
+    camera_still = shared.moments[0].integrator.accel.by_kind["camera"].parts[0]
+    assert camera_still is not shared.moments[0].integrator.accel.by_kind["shadow"].parts[0]
+    # the card hides the bead's middle, the blocker shadows the floor: the same pixels as
+    # when every instant builds everything
+    np.testing.assert_array_equal(one_bvh_per_instant(monkeypatch, instants), image.rgba)
+
+
+def test_a_camera_moving_along_its_axis_sees_its_own_depths(monkeypatch):
     """Instants of a camera 5 and 6 m above the floor share one geometry origin; each
-    measures depth from where it is."""
+    measures depth from where it is, and shadows and shading are those of one BVH per
+    instant."""
     instants = [floor_and_bead(9.0, height) for height in (5.0, 6.0)]  # the bead out of view
-    depth = Renderer(instants, bead_settings(8)).render_image().depth.astype(np.float64)
-    seen_at_6 = (depth - 5.0) * 8  # of each pixel's 8 samples, those from 6 m
+    image = Renderer(instants, bead_settings(8)).render_image()
+    ground = np.zeros(image.depth.shape, bool)
+    ground[:, :20] = True  # x < -1.5 m: only the floor, well away from the card
+    seen_at_6 = (image.depth[ground].astype(np.float64) - 5.0) * 8  # samples from 6 m
     np.testing.assert_allclose(seen_at_6, np.round(seen_at_6), atol=1e-4)
     assert seen_at_6.min() >= 0 and seen_at_6.max() <= 8
-    assert depth.mean() == pytest.approx(5.5, abs=0.02)
+    assert image.depth[ground].mean() == pytest.approx(5.5, abs=0.02)
+    np.testing.assert_array_equal(one_bvh_per_instant(monkeypatch, instants), image.rgba)
