@@ -83,19 +83,12 @@ def shutter_scenes(addon, count: int) -> tuple[list, float]:
     import bpy
 
     sync = importlib.import_module(addon.__name__ + ".engine.sync")
-    motion = importlib.import_module(addon.__name__ + ".engine.sync.motion")
     scene = bpy.context.scene
-    frame = scene.frame_current + scene.frame_subframe
     start = time.perf_counter()
-    at_frame = sync.sync_scene(bpy.context.evaluated_depsgraph_get())[0]
-    scenes = motion.sync_shutter(
+    scenes, _ = sync.sync_render(
+        bpy.context.evaluated_depsgraph_get(),
         lambda whole, sub: scene.frame_set(whole, subframe=sub),
-        lambda: sync.sync_scene(bpy.context.evaluated_depsgraph_get())[0],
-        scene.render,
-        frame,
-        count,
-        at_frame,
-        [],
+        instants=count,
     )
     return scenes, time.perf_counter() - start
 

@@ -15,9 +15,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .passes import enabled_passes
-from .sync import sync_scene
-from .sync.motion import sync_shutter
-from .sync.objects import FrameHold
+from .sync import sync_render
 from .tracer.errors import RenderAborted, SceneError
 
 if TYPE_CHECKING:  # annotations only: the renderer needs embreex, which may be missing
@@ -109,30 +107,17 @@ class RenderSession:
         engine = self.engine
         started = time.perf_counter()
         notes: list[str] = []
-        blender_scene = depsgraph.scene
-        blurs = blender_scene.render.use_motion_blur and not engine.is_preview
-        hold = FrameHold() if blurs else None
-        scene, settings = sync_scene(
-            depsgraph, engine.camera_override, engine.is_preview, notes, hold
-        )
-        scenes = [scene]
-        if blurs:
-            hold.recording = False
-            # The frame's camera throughout: frame_set would follow camera markers.
-            camera = engine.camera_override or blender_scene.camera
-            try:
-                scenes = sync_shutter(
-                    engine.frame_set,
-                    lambda: sync_scene(depsgraph, camera, engine.is_preview, None, hold)[0],
-                    blender_scene.render,
-                    blender_scene.frame_current + blender_scene.frame_subframe,
-                    blender_scene.whitted.shutter_instants,
-                    scene,
-                    notes,
-                    engine.test_break,
-                )
-            except RenderAborted:
-                return
+        try:
+            scenes, settings = sync_render(
+                depsgraph,
+                engine.frame_set,
+                engine.camera_override,
+                engine.is_preview,
+                notes,
+                engine.test_break,
+            )
+        except RenderAborted:
+            return
         synced = time.perf_counter()
         try:
             renderer = load_renderer()(scenes, settings, engine.test_break)

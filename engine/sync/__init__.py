@@ -6,10 +6,13 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from ..tracer.scene import Scene
 from ..tracer.settings import RenderSettings
 from .camera import sync_camera
 from .materials import MaterialTable
+from .motion import sync_shutter
 from .objects import FrameHold, sync_objects
 from .render_settings import sync_render_settings
 from .world import sync_world
@@ -49,3 +52,43 @@ def sync_scene(
         world=world,
     )
     return tracer_scene, sync_render_settings(scene, is_preview)
+
+
+def sync_render(
+    depsgraph,
+    frame_set: Callable[[int, float], None],
+    camera_override=None,
+    is_preview: bool = False,
+    notes: list[str] | None = None,
+    should_stop: Callable[[], bool] | None = None,
+    instants: int | None = None,
+) -> tuple[list[Scene], RenderSettings]:
+    """What a render traces: the frame's scene, or with motion blur (not in previews) the
+    scene at ``instants`` instants of the shutter (default: the scene's Shutter Instants;
+    see :func:`motion.sync_shutter`), and the render settings.
+
+    ``frame_set(frame, subframe)`` moves the evaluation (the render engine's). The frame's
+    camera is kept throughout (``frame_set`` would follow camera markers), and objects whose
+    motion blur is off keep the frame's placement and shape. Raises ``RenderAborted`` when
+    ``should_stop`` says so between instants.
+    """
+    notes = [] if notes is None else notes
+    scene = depsgraph.scene
+    blurs = scene.render.use_motion_blur and not is_preview
+    hold = FrameHold() if blurs else None
+    at_frame, settings = sync_scene(depsgraph, camera_override, is_preview, notes, hold)
+    if not blurs:
+        return [at_frame], settings
+    hold.recording = False
+    camera = camera_override or scene.camera
+    scenes = sync_shutter(
+        frame_set,
+        lambda: sync_scene(depsgraph, camera, is_preview, None, hold)[0],
+        scene.render,
+        scene.frame_current + scene.frame_subframe,
+        scene.whitted.shutter_instants if instants is None else instants,
+        at_frame,
+        notes,
+        should_stop,
+    )
+    return scenes, settings

@@ -56,11 +56,13 @@ def sync_camera(
         shift_y=float(data.shift_y),
         clip_start=float(data.clip_start),
         clip_end=float(data.clip_end),
-        depth_of_field=_depth_of_field(camera_object, depsgraph, notes),
+        depth_of_field=_depth_of_field(camera_object, world, depsgraph, notes),
     )
 
 
-def _depth_of_field(camera_object, depsgraph, notes: list[str] | None) -> DepthOfField | None:
+def _depth_of_field(
+    camera_object, world: np.ndarray, depsgraph, notes: list[str] | None
+) -> DepthOfField | None:
     """The lens of Cycles' Blender sync: aperture radius ``lens / (2 * f-stop)`` with the
     lens in metres (``1 / (2 * f-stop)`` for orthographic cameras), in focus at the focus
     distance or at the focus object's (or its bone's) distance along the view axis."""
@@ -73,7 +75,7 @@ def _depth_of_field(camera_object, depsgraph, notes: list[str] | None) -> DepthO
         radius = 1.0 / (2.0 * fstop)
     else:
         radius = float(data.lens) * 1e-3 / (2.0 * fstop)
-    focus = _focus_distance(camera_object, dof, depsgraph)
+    focus = _focus_distance(world, dof, depsgraph)
     if focus < MIN_FOCUS_DISTANCE:
         if notes is not None:
             notes.append(
@@ -90,9 +92,9 @@ def _depth_of_field(camera_object, depsgraph, notes: list[str] | None) -> DepthO
     )
 
 
-def _focus_distance(camera_object, dof, depsgraph) -> float:
+def _focus_distance(camera: np.ndarray, dof, depsgraph) -> float:
     """Metres to the plane of focus: the focus distance, or the focus object's (or its
-    bone's head's) distance from the camera along the camera's view axis."""
+    bone's head's) distance from the camera (world matrix ``camera``) along its view axis."""
     target = dof.focus_object
     if target is None:
         return float(dof.focus_distance)
@@ -102,6 +104,5 @@ def _focus_distance(camera_object, dof, depsgraph) -> float:
     bone_name = dof.focus_subtarget
     if target.pose is not None and bone_name and bone_name in target.pose.bones:
         place = place @ matrix(target.pose.bones[bone_name].matrix)
-    camera = matrix(camera_object.matrix_world)
     axis = camera[:3, 2] / max(np.linalg.norm(camera[:3, 2]), 1e-300)
     return float(abs(np.dot(axis, camera[:3, 3] - place[:3, 3])))

@@ -58,12 +58,14 @@ def sync_shutter(
 ) -> list[Scene]:
     """The scene at ``count`` instants of the shutter around ``frame``, or ``[at_frame]``
     alone when nothing moves (the first, middle and last instants match it). Fewer
-    instants when memory holds fewer copies of the baked scene (each bakes its own).
+    instants when memory holds fewer baked copies of the scene (see
+    :func:`affordable_instants`).
 
     ``frame_set(frame, subframe)`` moves Blender's evaluation to a time (the render
     engine's ``frame_set``), ``sync_at()`` syncs the scene there; the evaluation is put
     back at ``frame`` before returning. As in Cycles, the lens keeps the frame's focus and
-    lights the frame's placement (Cycles does not blur lights). Raises :class:`RenderAborted` when ``should_stop`` says so between instants.
+    lights the frame's placement (Cycles does not blur lights). Raises
+    :class:`RenderAborted` when ``should_stop`` says so between instants.
     """
     times = shutter_times(render, frame, count)
     lens = at_frame.camera.depth_of_field
@@ -83,9 +85,10 @@ def sync_shutter(
         if all(scenes_match(at_frame, scene) for scene in probed.values()):
             notes.append("motion blur: nothing moves while the shutter is open")
             return [at_frame]
-        fit = affordable_instants(count, scene_triangles(at_frame), available_memory())
+        triangles = scene_triangles(at_frame)
+        fit = affordable_instants(count, triangles, available_memory())
         if fit < count:
-            size = BAKED_TRIANGLE_BYTES * scene_triangles(at_frame) / 2**20
+            size = BAKED_TRIANGLE_BYTES * triangles / 2**20
             share = f"half the available memory holds {fit} (about {size:,.0f} MB each)"
             if fit < 2:
                 notes.append(f"motion blur: off, {share}")

@@ -98,20 +98,25 @@ def turned(directions: np.ndarray, angle: float = RETRY_TURN_RAD) -> np.ndarray:
     return d + (angle * length)[:, None] * tangent
 
 
+def _pick(take_b: np.ndarray, a: Hits, b: Hits) -> Hits:
+    """Per ray ``b``'s hit where ``take_b``, ``a``'s elsewhere."""
+    return Hits(
+        np.where(take_b, b.t, a.t),
+        np.where(take_b, b.prim, a.prim),
+        np.where(take_b, b.u, a.u),
+        np.where(take_b, b.v, a.v),
+    )
+
+
+def _nearer(a: Hits, b: Hits) -> Hits:
+    """Per ray the nearer of two hits (``a`` at equal distances)."""
+    return _pick((b.prim != NO_HIT) & (b.t < a.t), a, b)
+
+
 def _nearer_where_both_hit(a: Hits, b: Hits) -> Hits:
     """Per ray the nearer of two hits where both rays hit, a miss elsewhere."""
     both = (a.prim != NO_HIT) & (b.prim != NO_HIT)
-    take_b = b.t < a.t
-
-    def pick(x: np.ndarray, y: np.ndarray, missing) -> np.ndarray:
-        return np.where(both, np.where(take_b, y, x), missing)
-
-    return Hits(
-        pick(a.t, b.t, np.inf),
-        pick(a.prim, b.prim, NO_HIT),
-        pick(a.u, b.u, 0.0),
-        pick(a.v, b.v, 0.0),
-    )
+    return _pick(~both, _nearer(a, b), Hits.misses(a.t.shape[0]))
 
 
 class _Bounded:
@@ -233,17 +238,6 @@ class TriangleSet(_Bounded):
         self.lo = np.min([part.lo for part in parts], axis=0)
         self.hi = np.max([part.hi for part in parts], axis=0)
         self.robust = all(part.robust for part in parts)
-
-
-def _nearer(a: Hits, b: Hits) -> Hits:
-    """Per ray the nearer of two hits (``a`` at equal distances)."""
-    take_b = (b.prim != NO_HIT) & (b.t < a.t)
-    return Hits(
-        np.where(take_b, b.t, a.t),
-        np.where(take_b, b.prim, a.prim),
-        np.where(take_b, b.u, a.u),
-        np.where(take_b, b.v, a.v),
-    )
 
 
 class Accelerator:

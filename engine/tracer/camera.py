@@ -86,9 +86,9 @@ def camera_rays(
     v = plane.bottom + (plane.top - plane.bottom) / settings.height * np.asarray(y, np.float64)
     rot = camera_rotation(camera)
     n = u.shape[0]
-    dof = camera.depth_of_field
+    dof = camera.aperture
     aperture = None
-    if dof is not None and dof.radius > 0.0 and lens is not None:
+    if dof is not None and lens is not None:
         aperture = aperture_points(dof, *lens)
     if camera.projection == Projection.ORTHOGRAPHIC:
         far = np.full(n, camera.clip_end - camera.clip_start)

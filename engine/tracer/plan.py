@@ -79,7 +79,7 @@ def make_plan(
         if soft
         else "soft shadows: off, no light has a size",
         _antialiasing(settings),
-        _depth_of_field(camera.depth_of_field),
+        _depth_of_field(camera.aperture),
     ]
     jittered = settings.pixel_samples > 1 and settings.filter_width_px >= MIN_JITTER_PX
     reasons.append(
@@ -95,7 +95,7 @@ def make_plan(
         transparent,
         soft,
         settings.pixel_samples > 1,
-        depth_of_field=_has_aperture(camera.depth_of_field),
+        depth_of_field=camera.aperture is not None,
         seal_camera_misses=not jittered,
         reasons=reasons,
     )
@@ -112,12 +112,9 @@ def _antialiasing(settings: RenderSettings) -> str:
     return f"anti-aliasing: {settings.pixel_samples} samples per pixel"
 
 
-def _has_aperture(dof: DepthOfField | None) -> bool:
-    return dof is not None and dof.radius > 0.0
-
-
 def _depth_of_field(dof: DepthOfField | None) -> str:
-    if not _has_aperture(dof):
+    """The plan's line for the camera's open aperture ``dof`` (None: a pinhole)."""
+    if dof is None:
         return "depth of field: off, pinhole camera"
     return (
         f"depth of field: on, aperture radius {dof.radius:.4g} m, "

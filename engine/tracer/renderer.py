@@ -30,7 +30,7 @@ from .moment import Moment
 from .plan import ADAPTIVE_FIRST_SAMPLES, Plan
 from .processes import ProcessPool, WorkerFailed, first_line
 from .sampling import FILTER_DIMENSION, LENS_DIMENSION, LENS_GENERATORS, pixel_samples_2d
-from .scene import Materials, Scene
+from .scene import Scene
 from .settings import PROCESS_MIN_SAMPLES, RenderSettings, WorkerKind
 from .shutter import shutter_instants, still_first
 from .stats import Stats
@@ -107,10 +107,6 @@ class Renderer:
     @property
     def geometry(self) -> SceneGeometry:
         return self.moments[0].geometry
-
-    @property
-    def materials(self) -> Materials:
-        return self.moments[0].materials
 
     @property
     def plan(self) -> Plan:

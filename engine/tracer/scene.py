@@ -238,6 +238,12 @@ class Camera:
     media: tuple[float, ...] | None = None
     depth_of_field: DepthOfField | None = None  # None: a pinhole camera
 
+    @property
+    def aperture(self) -> DepthOfField | None:
+        """The depth of field when its aperture is open (radius > 0), else None: a pinhole."""
+        dof = self.depth_of_field
+        return dof if dof is not None and dof.radius > 0.0 else None
+
 
 @dataclass
 class World:

@@ -71,9 +71,9 @@ def scene_triangles(scene: Scene) -> int:
 
 
 def affordable_instants(count: int, triangles: int, available: int | None) -> int:
-    """How many of ``count`` instants, each baking ``triangles`` triangles with its own BVH,
-    fit in ``MEMORY_SHARE`` of ``available`` bytes (all of them when that is unknown);
-    at least 1."""
+    """How many of ``count`` instants, each baking ``triangles`` triangles, fit in
+    ``MEMORY_SHARE`` of ``available`` bytes (all of them when that is unknown); at least 1.
+    Each is counted with a BVH of its own, an upper bound where still geometry shares one."""
     if available is None or triangles == 0:
         return count
     per_instant = BAKED_TRIANGLE_BYTES * triangles
