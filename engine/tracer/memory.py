@@ -53,3 +53,11 @@ def _windows_available() -> int | None:
     if not ctypes.windll.kernel32.GlobalMemoryStatusEx(ctypes.byref(status)):
         return None
     return int(status.available)
+
+
+def affordable(count: int, each: int, available: int | None) -> int:
+    """How many of ``count`` copies of ``each`` bytes fit in ``MEMORY_SHARE`` of
+    ``available`` bytes (all of them when that is unknown)."""
+    if available is None:
+        return count
+    return max(0, min(count, int(MEMORY_SHARE * available // each)))

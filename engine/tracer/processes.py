@@ -13,7 +13,7 @@ imports only the tracer (numpy and embreex, no bpy), holds its own copy of the
 scene and its own Embree scene, and renders whole tiles with
 :meth:`Renderer.trace_tile`, so its pixels are the in-process ones bit for bit.
 The cost is memory: one scene and one BVH more per worker, hence the memory check
-(:func:`affordable_workers`).
+(:func:`memory.affordable`).
 
 Parent and worker exchange pickled frames (an 8-byte little-endian length, then the
 pickle) over the worker's stdin and stdout, written with unbuffered writes on the pipe.
@@ -40,7 +40,7 @@ from typing import IO, Any
 
 from .errors import RenderAborted
 from .film import TileResult
-from .memory import BAKED_TRIANGLE_BYTES, MEMORY_SHARE, available_memory
+from .memory import BAKED_TRIANGLE_BYTES, affordable, available_memory
 from .scene import Scene
 from .settings import RenderSettings
 from .stats import Stats
@@ -184,14 +184,6 @@ def worker_bytes(triangles: int, scene_bytes: int, tile_samples: int) -> int:
     )
 
 
-def affordable_workers(count: int, worker: int, available: int | None) -> int:
-    """How many of ``count`` workers of ``worker`` bytes each fit in ``MEMORY_SHARE`` of
-    ``available`` bytes (all of them when that is unknown)."""
-    if available is None:
-        return count
-    return max(0, min(count, int(MEMORY_SHARE * available // worker)))
-
-
 def _stderr() -> int | None:
     """Where workers print: this process's stderr if it has one (else nowhere)."""
     try:
@@ -258,7 +250,7 @@ class _Worker:
 class ProcessPool:
     """``count`` worker processes rendering tiles of one scene, each fed by one thread.
 
-    Fewer than ``count`` start when memory allows fewer (:func:`affordable_workers` of
+    Fewer than ``count`` start when memory allows fewer (:func:`memory.affordable` of
     :func:`worker_bytes` for ``triangles`` baked and tiles of ``tile_samples``).
     Raises :class:`WorkerFailed` if fewer than two fit (of two or more), or a worker
     cannot start within ``START_TIMEOUT_S`` (no usable interpreter at ``sys.executable``,
@@ -280,7 +272,7 @@ class ProcessPool:
         job = pickle.dumps((scene, replace(settings, threads=1)), pickle.HIGHEST_PROTOCOL)
         setup = [_frame((list(sys.path), package, directory)), _LENGTH.pack(len(job)), job]
         worker = worker_bytes(triangles, len(job), tile_samples)
-        fit = affordable_workers(count, worker, available_memory())
+        fit = affordable(count, worker, available_memory())
         if fit < min(count, 2):  # one worker process is no better than a thread here
             raise WorkerFailed(f"not enough memory for 2 (about {worker / 2**30:.1f} GB each)")
         count = fit

@@ -23,7 +23,7 @@ from dataclasses import fields, replace
 
 import numpy as np
 
-from .memory import BAKED_TRIANGLE_BYTES, MEMORY_SHARE
+from .memory import BAKED_TRIANGLE_BYTES, affordable
 from .sampling import TIME_DIMENSION, hash_uniform
 from .scene import Camera, Mesh, Scene
 
@@ -74,10 +74,9 @@ def affordable_instants(count: int, triangles: int, available: int | None) -> in
     """How many of ``count`` instants, each baking ``triangles`` triangles, fit in
     ``MEMORY_SHARE`` of ``available`` bytes (all of them when that is unknown); at least 1.
     Each is counted with a BVH of its own, an upper bound where still geometry shares one."""
-    if available is None or triangles == 0:
+    if triangles == 0:
         return count
-    per_instant = BAKED_TRIANGLE_BYTES * triangles
-    return max(1, min(count, int(MEMORY_SHARE * available // per_instant)))
+    return max(1, affordable(count, BAKED_TRIANGLE_BYTES * triangles, available))
 
 
 def scenes_match(a: Scene, b: Scene) -> bool:

@@ -17,7 +17,7 @@ import pytest
 import scenes
 from scenes import settings
 
-from engine.tracer import processes
+from engine.tracer import memory, processes
 from engine.tracer.errors import RenderAborted
 from engine.tracer.processes import ProcessPool, WorkerFailed
 from engine.tracer.renderer import Renderer
@@ -265,12 +265,12 @@ def test_workers_that_cannot_start_fall_back_to_threads_and_say_why(monkeypatch,
 def test_workers_are_as_many_as_half_the_available_memory_holds():
     worker = processes.worker_bytes(10**6, 27_500_000, 4096)
     assert worker == (100 << 20) + 600 * 10**6 + 55_000_000 + 3 * 1024 * 4096  # ~0.8 GB
-    assert processes.affordable_workers(8, worker, None) == 8  # unknown: no limit
-    assert processes.affordable_workers(8, worker, 2 * 3 * worker) == 3
-    assert processes.affordable_workers(8, worker, 2 * 3 * worker - 1) == 2
-    assert processes.affordable_workers(8, worker, 10**15) == 8
-    assert processes.affordable_workers(8, worker, 0) == 0
-    available = processes.available_memory()
+    assert memory.affordable(8, worker, None) == 8  # unknown: no limit
+    assert memory.affordable(8, worker, 2 * 3 * worker) == 3
+    assert memory.affordable(8, worker, 2 * 3 * worker - 1) == 2
+    assert memory.affordable(8, worker, 10**15) == 8
+    assert memory.affordable(8, worker, 0) == 0
+    available = memory.available_memory()
     assert available is not None and 2**26 < available < 2**50
 
 
