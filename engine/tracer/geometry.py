@@ -16,6 +16,7 @@ from .errors import SceneError
 from .scene import Light, Scene
 from .spawn import vertex_extent
 from .spheres import SphereSet
+from .texcoords import corner_coordinates, kinds_read
 from .validate import ValidationReport, check_scene, degenerate_mask, triangle_mask
 from .vec import apply_linear, apply_point, cross, dot, normalize
 
@@ -36,6 +37,9 @@ class Triangles:
     # (m,) bool: the triangle belongs to a closed transmissive mesh (rays inside it must
     # leave through it, see Accelerator.retry_misses)
     closed: np.ndarray
+    # texture coordinate kind -> (m, 3, 3) float32 per corner, only the kinds a texture
+    # reads (zero on triangles whose materials read none)
+    texcoords: dict = field(default_factory=dict)
 
     def __len__(self) -> int:
         return int(self.material_ids.shape[0])
@@ -90,7 +94,7 @@ def bake(scene: Scene, origin: np.ndarray | None = None) -> SceneGeometry:
     fallback_material = n_mat  # a default row appended by the renderer
     transmits = np.asarray(scene.materials.alpha) < 1.0
     parts = [
-        _bake_mesh(mesh, origin, n_mat, fallback_material, transmits, report)
+        _bake_mesh(mesh, origin, n_mat, fallback_material, transmits, report, scene)
         for mesh in scene.meshes
     ]
     counts = tuple(0 if p is None else int(p["vertices"].shape[0]) for p in parts)
@@ -120,7 +124,7 @@ def is_closed(triangles: np.ndarray) -> bool:
     return bool((np.diff(starts) == 2).all())
 
 
-def _bake_mesh(mesh, origin, n_mat, fallback_material, transmits, report) -> dict | None:
+def _bake_mesh(mesh, origin, n_mat, fallback_material, transmits, report, scene) -> dict | None:
     verts = np.asarray(mesh.vertices, np.float64).reshape(-1, 3)
     tris = np.asarray(mesh.triangles, np.int64).reshape(-1, 3)
     if tris.shape[0] == 0:
@@ -149,8 +153,11 @@ def _bake_mesh(mesh, origin, n_mat, fallback_material, transmits, report) -> dic
             f"mesh '{mesh.name}': {bad.sum()} zero-length or non-finite corner normals replaced by face normals",
         )
         corners[bad] = np.nan  # NaN corners take the face normal when triangles are joined
+    kinds = kinds_read(mat[known], scene.materials, scene.textures)
+    coords = {kind: corner_coordinates(mesh, kind, tris, keep) for kind in kinds}
     obj_tri = verts[tris]  # (m, 3, 3)
     out_v, out_c, out_m = [], [], []
+    out_t: dict = {kind: [] for kind in kinds}
     dropped = 0
     for matrix in np.asarray(mesh.instances, np.float64).reshape(-1, 4, 4):
         m = matrix.copy()
@@ -164,6 +171,8 @@ def _bake_mesh(mesh, origin, n_mat, fallback_material, transmits, report) -> dic
         dropped += int((~placed).sum())
         out_v.append(world[placed])
         out_m.append(mat[placed])
+        for kind, corner in coords.items():
+            out_t[kind].append((corner[:, [0, 2, 1]] if mirrored else corner)[placed])
         if corners is not None:
             normal_matrix = _normal_matrix(m[:3, :3])
             c = apply_linear(normal_matrix, corners.reshape(-1, 3)).reshape(-1, 3, 3)
@@ -190,6 +199,7 @@ def _bake_mesh(mesh, origin, n_mat, fallback_material, transmits, report) -> dic
         "material_ids": np.concatenate(out_m),
         "visible": {k: np.full(vertices.shape[0], bool(v)) for k, v in vis.items()},
         "closed": closed,
+        "texcoords": {kind: np.concatenate(parts) for kind, parts in out_t.items()},
     }
 
 
@@ -234,7 +244,21 @@ def _concatenate(parts: list[dict]) -> Triangles:
     visible = {k: np.concatenate([p["visible"][k] for p in parts]) for k in VISIBILITY_KINDS}
     mat = np.concatenate([p["material_ids"] for p in parts]).astype(np.int32)
     closed = np.concatenate([np.full(p["vertices"].shape[0], p["closed"]) for p in parts])
-    return Triangles(v32, vertex_extent(v32), face_n, c, smooth, mat, visible, closed)
+    texcoords = _texcoords(parts, v32.shape[0])
+    return Triangles(v32, vertex_extent(v32), face_n, c, smooth, mat, visible, closed, texcoords)
+
+
+def _texcoords(parts: list[dict], count: int) -> dict:
+    """Each coordinate kind some mesh carries, over all ``count`` triangles (zero elsewhere)."""
+    kinds = {kind for p in parts for kind in p["texcoords"]}
+    out = {kind: np.zeros((count, 3, 3), np.float32) for kind in kinds}
+    start = 0
+    for p in parts:
+        rows = slice(start, start + p["vertices"].shape[0])
+        start = rows.stop
+        for kind, corner in p["texcoords"].items():
+            out[kind][rows] = corner
+    return out
 
 
 def _corner_normals(corners: np.ndarray, face_n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

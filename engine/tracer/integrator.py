@@ -28,6 +28,8 @@ from .shadows import ShadowTester
 from .spawn import offset_origin
 from .stats import Stats
 from .surface import decode
+from .texcoords import hit_tint
+from .textures import Texture
 from .vec import dot, normalize, rows, scale
 
 KIND_CAMERA, KIND_REFLECTION, KIND_REFRACTION = 0, 1, 2
@@ -156,9 +158,11 @@ class Integrator:
         camera_forward: np.ndarray,
         abort: threading.Event,
         eye: np.ndarray | None = None,
+        textures: list[Texture] | None = None,
     ) -> None:
         """``eye``: the camera relative to the geometry's origin (zero unless the geometry
-        is shared between instants of a moving camera), for depth."""
+        is shared between instants of a moving camera), for depth; ``textures`` those the
+        materials refer to."""
         self.geo = geometry
         self.accel = accel
         self.mat = materials
@@ -168,6 +172,7 @@ class Integrator:
         self.forward = camera_forward
         self.eye_depth = 0.0 if eye is None else float(np.dot(eye, camera_forward))
         self.background = np.asarray(world.background, np.float64)
+        self.textures = list(textures or ())
         transparent = plan.transparent_shadows
         self.abort = abort  # set when the render is cancelled
         shadows = (
@@ -329,6 +334,7 @@ class Integrator:
             pixel[r.sample],
             sample_index[r.sample],
             depth,
+            self._tint(mat, ph, uh, vh, ng) if self.plan.textures else None,
         )
         with stats.timed("shade"):
             local = shade(points, self.lighting, stats)
@@ -341,6 +347,19 @@ class Integrator:
             tri_rows = np.flatnonzero(ph != NO_HIT)
             on_closed[tri_rows] = self.geo.triangles.closed[ph[tri_rows]]
             return self._spawn(r, p, p_err, ng_f, ns_f, view, mat, entering, sh, on_closed)
+
+    def _tint(self, material, prim, u, v, outward) -> np.ndarray | None:
+        """Texture colours (n, 3) at hits, or None where none is textured."""
+        return hit_tint(
+            self.textures,
+            self.mat.texture,
+            self.geo.triangles.texcoords,
+            material,
+            prim,
+            u,
+            v,
+            outward,
+        )
 
     def _spawn(
         self, r, p, p_err, ng_f, ns_f, view, mat, entering, sphere, on_closed

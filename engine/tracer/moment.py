@@ -104,6 +104,7 @@ class Moment:
             -rot[:, 2],
             self._abort,
             self.eye,
+            self.scene.textures,
         )
 
     def trace(

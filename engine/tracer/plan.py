@@ -28,6 +28,7 @@ class Plan:
     soft_shadow_lights: int  # lights that take several shadow samples
     antialiasing: bool
     depth_of_field: bool = False  # camera rays leave from points of the aperture
+    textures: bool = False  # a material seen by rays has a texture, looked up at its hits
     # camera-ray misses inside the scene's box are re-cast (Accelerator.retry_misses), for
     # rays through or near pixel centres, which can pass exactly through a vertex
     seal_camera_misses: bool = True
@@ -81,6 +82,13 @@ def make_plan(
         _antialiasing(settings),
         _depth_of_field(camera.aperture),
     ]
+    textured = np.unique(materials.texture[used])
+    textured = textured[textured >= 0]
+    reasons.append(
+        f"textures: {textured.size} looked up where rays hit their materials"
+        if textured.size
+        else "textures: off, no material has one"
+    )
     jittered = settings.pixel_samples > 1 and settings.filter_width_px >= MIN_JITTER_PX
     reasons.append(
         "camera crack checks: off, jittered samples almost never line up with a vertex"
@@ -96,6 +104,7 @@ def make_plan(
         soft,
         settings.pixel_samples > 1,
         depth_of_field=camera.aperture is not None,
+        textures=bool(textured.size),
         seal_camera_misses=not jittered,
         reasons=reasons,
     )

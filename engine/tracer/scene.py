@@ -12,6 +12,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .textures import Texture
+
 
 class FresnelMode(enum.IntEnum):
     """How a transmissive surface splits light between reflection and refraction."""
@@ -53,7 +55,9 @@ class Materials:
     Colours are linear RGB, shape (n, 3). The response of a surface is
     ``alpha * (local + mirror * L_reflected) + (1 - alpha) * transmitted``, where
     ``local`` is ambient + Lambert + Blinn-Phong + emission and ``transmitted``
-    is refracted light split from reflected light by ``fresnel``.
+    is refracted light split from reflected light by ``fresnel``. A material with a
+    ``texture`` (an index into ``Scene.textures``; -1 for none) multiplies its Ka and Kd
+    by the texture's colour where a ray hits it.
     """
 
     ka: np.ndarray  # ambient reflectance, multiplies the world's ambient radiance
@@ -65,7 +69,12 @@ class Materials:
     ior: np.ndarray  # index of refraction of the material's interior, shape (n,)
     fresnel: np.ndarray  # FresnelMode per material, int8, shape (n,)
     emission: np.ndarray  # emitted radiance, W/(m^2 sr) per channel
+    texture: np.ndarray | None = None  # (n,) int32 texture per material, -1 for none
     names: list[str] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        if self.texture is None:
+            self.texture = np.full(self.kd.shape[0], -1, np.int32)
 
     def __len__(self) -> int:
         return int(self.kd.shape[0])
@@ -89,6 +98,7 @@ class Materials:
             ior=col("ior"),
             fresnel=col("fresnel", np.int8),
             emission=col("emission").reshape(-1, 3),
+            texture=col("texture", np.int32),
             names=[str(r.get("name", f"material{i}")) for i, r in enumerate(get)],
         )
 
@@ -106,6 +116,7 @@ def default_material() -> dict:
         "ior": 1.5,
         "fresnel": int(FresnelMode.EXACT),
         "emission": (0.0, 0.0, 0.0),
+        "texture": -1,
     }
 
 
@@ -122,6 +133,10 @@ class Mesh:
     triangles: np.ndarray  # (m, 3) int32 indices into vertices
     material_ids: np.ndarray  # (m,) int32 rows of the materials table
     corner_normals: np.ndarray | None = None  # (m, 3, 3) float64, object space
+    corner_uvs: np.ndarray | None = None  # (m, 3, 2) UV map per triangle corner
+    # Texture space (location, half size), object space: generated coordinates map
+    # location - size .. location + size to [0, 1]; None: the vertices' bounding box.
+    texture_space: tuple[np.ndarray, np.ndarray] | None = None
     instances: np.ndarray = field(default_factory=lambda: np.eye(4)[None])  # (k, 4, 4)
     name: str = "mesh"
     visible_to_camera: bool = True
@@ -262,3 +277,4 @@ class Scene:
     spheres: Spheres = field(default_factory=Spheres.empty)
     lights: list[Light] = field(default_factory=list)
     world: World = field(default_factory=World)
+    textures: list[Texture] = field(default_factory=list)  # see Materials.texture

@@ -3,9 +3,11 @@
 For a hit with shading normal N, view vector V and a light sample of
 irradiance E (at normal incidence) from direction L, visibility S in {0, 1}:
 
-    L_o = alpha * (Ka * Ia + Le)
-        + sum_lights sum_samples [alpha * Kd/pi + Ks * (e + 8)/(8 pi) * max(0, N.H)^e]
+    L_o = alpha * (C Ka * Ia + Le)
+        + sum_lights sum_samples [alpha * C Kd/pi + Ks * (e + 8)/(8 pi) * max(0, N.H)^e]
                                  * E * max(0, N.L) * S,        H = unit(L + V)
+
+where C is the colour of the material's texture at the hit (1 without one).
 
 ``(e + 8)/(8 pi)`` is the Blinn-Phong normalisation that keeps the energy of the
 highlight constant as the exponent e changes (Akenine-Moller et al., Real-Time
@@ -49,10 +51,15 @@ class ShadingPoints:
     pixel: np.ndarray  # (n,) global pixel index (sample keys)
     sample: np.ndarray  # (n,) sample index within the pixel
     depth: int  # bounce depth of the rays that made these hits
+    tint: np.ndarray | None = None  # (n, 3) texture colour C; None: no point is textured
 
     def part(self, run: slice) -> ShadingPoints:
         """The points ``run`` (views, no copies)."""
-        arrays = {f.name: getattr(self, f.name)[run] for f in fields(self) if f.name != "depth"}
+        arrays = {
+            f.name: getattr(self, f.name)[run]
+            for f in fields(self)
+            if f.name != "depth" and getattr(self, f.name) is not None
+        }
         return replace(self, **arrays)
 
 
@@ -61,6 +68,7 @@ class MaterialTerms:
     """The per-material factors of the formula above, one row per material."""
 
     constant: np.ndarray  # (M, 3) alpha * (Ka * Ia + Le), W/(m^2 sr)
+    ambient: np.ndarray  # (M, 3) alpha * Ka * Ia, the part of ``constant`` a texture tints
     diffuse: np.ndarray  # (M, 3) alpha * Kd / pi, per steradian
     specular: np.ndarray  # (M, 3) Ks
     shininess: np.ndarray  # (M,) e
@@ -77,6 +85,7 @@ class MaterialTerms:
         e = materials.shininess
         return cls(
             alpha * (materials.ka * ambient + materials.emission),
+            alpha * materials.ka * ambient,
             diffuse,
             materials.ks,
             e,
@@ -122,13 +131,16 @@ def _shade_run(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.nd
     shadow_samples, seed = lighting.shadow_samples, lighting.seed
     m = points.material
     kd = rows(terms.diffuse, m)
+    out = rows(terms.constant, m)
+    if points.tint is not None:
+        kd *= points.tint
+        out += rows(terms.ambient, m) * (points.tint - 1.0)
     spec_rows = np.flatnonzero(terms.has_highlight[m])
     ks = rows(terms.specular, m[spec_rows])
     e = terms.shininess[m[spec_rows]]
     lobe_scale = terms.lobe_scale[m[spec_rows]]
     # Only hits that reflect light directly sample lights and cast shadow rays.
     responds = terms.responds[m]
-    out = rows(terms.constant, m)
     n_lights = len(lights)
     n = len(m)
     normal, view = components(points.ns), components(points.view)

@@ -8,6 +8,7 @@ import numpy as np
 
 from .errors import SceneError
 from .scene import Projection, Scene
+from .textures import CheckerTexture
 
 
 @dataclass
@@ -49,9 +50,32 @@ def check_scene(scene: Scene) -> None:
             raise SceneError("depth of field: aperture ratio must be positive, rotation finite")
     if len(scene.materials) == 0:
         raise SceneError("the materials table is empty")
+    _check_textures(scene)
     for light in scene.lights:
         if not np.isfinite(np.asarray(light.matrix, np.float64)).all():
             raise SceneError(f"light '{light.name}' has a non-finite transform")
+
+
+def _check_textures(scene: Scene) -> None:
+    """Raise :class:`SceneError` for a texture that cannot be looked up, or a material that
+    refers to a texture the scene does not have."""
+    texture = np.asarray(scene.materials.texture).reshape(-1)
+    count = len(scene.textures)
+    bad = (texture < -1) | (texture >= count)
+    if texture.shape[0] != len(scene.materials) or bad.any():
+        raise SceneError(f"a material refers to a texture the scene's {count} do not include")
+    for tex in scene.textures:
+        mapping = np.asarray(tex.mapping, np.float64)
+        if mapping.shape != (4, 4) or not np.isfinite(mapping).all():
+            raise SceneError(f"texture '{tex.name}': mapping is not a finite 4x4 matrix")
+        if isinstance(tex, CheckerTexture):
+            values = np.array([*tex.color1, *tex.color2, tex.scale], np.float64)
+        else:
+            values = np.asarray(tex.pixels)
+            if values.ndim != 3 or values.shape[2] != 3 or 0 in values.shape:
+                raise SceneError(f"texture '{tex.name}': pixels must be (h, w, 3), h, w >= 1")
+        if not np.isfinite(values).all():
+            raise SceneError(f"texture '{tex.name}' holds values that are not finite numbers")
 
 
 def triangle_mask(

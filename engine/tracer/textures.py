@@ -1,0 +1,133 @@
+"""Colour textures evaluated at hits, in Cycles' conventions: images and checkers.
+
+A texture maps a texture-space point (x, y, z) to linear RGB. Where the point comes
+from is the texture's ``coordinates`` (a mesh's UV map, its generated coordinates or
+its object-space position, see :mod:`engine.tracer.texcoords`), moved by ``mapping`` (a
+4x4 affine, a Mapping node) before the lookup. A material with a texture multiplies its
+Ka and Kd by the texture's colour (see :class:`engine.tracer.scene.Materials`).
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .vec import apply_point
+
+
+class TextureCoordinates(enum.IntEnum):
+    UV = 0  # the mesh's UV map: (u, v, 0)
+    GENERATED = 1  # the mesh's texture space (by default its bounding box) mapped to [0, 1]^3
+    OBJECT = 2  # object-space position (metres of the object's own axes)
+
+
+class Interpolation(enum.IntEnum):
+    CLOSEST = 0  # the texel the point falls in
+    LINEAR = 1  # bilinear between the four nearest texel centres
+
+
+class Extension(enum.IntEnum):
+    """What an image shows outside [0, 1]^2."""
+
+    REPEAT = 0  # tiles
+    EXTEND = 1  # the edge texels stretch outward
+    CLIP = 2  # black
+    MIRROR = 3  # tiles, every other tile flipped
+
+
+def _identity() -> np.ndarray:
+    return np.eye(4)
+
+
+@dataclass(frozen=True, eq=False)
+class ImageTexture:
+    """An image, ``pixels`` (h, w, 3) float32 linear RGB, row 0 at the bottom (as
+    Blender stores images and as v = 0 is the bottom of UV space)."""
+
+    pixels: np.ndarray
+    interpolation: Interpolation = Interpolation.LINEAR
+    extension: Extension = Extension.REPEAT
+    coordinates: TextureCoordinates = TextureCoordinates.UV
+    mapping: np.ndarray = field(default_factory=_identity)  # (4, 4), texture space <- coords
+    name: str = "image"
+
+
+@dataclass(frozen=True, eq=False)
+class CheckerTexture:
+    """Cycles' Checker Texture: cubes of edge ``1 / scale`` alternate between two colours."""
+
+    color1: tuple[float, float, float]
+    color2: tuple[float, float, float]
+    scale: float = 5.0
+    coordinates: TextureCoordinates = TextureCoordinates.GENERATED
+    mapping: np.ndarray = field(default_factory=_identity)
+    name: str = "checker"
+
+
+Texture = ImageTexture | CheckerTexture
+
+# Cycles nudges checker coordinates so faces lying exactly on a cell border (a unit cube's
+# generated coordinates) fall on one side: p -> (p + 1e-6) * 0.999999.
+CHECKER_NUDGE = 1e-6
+
+
+def evaluate(texture: Texture, coords: np.ndarray) -> np.ndarray:
+    """Linear RGB (n, 3) float64 of ``texture`` at texture coordinates ``coords`` (n, 3)."""
+    point = apply_point(np.asarray(texture.mapping, np.float64), coords)
+    if isinstance(texture, CheckerTexture):
+        return _checker(texture, point)
+    return _image(texture, point[:, 0], point[:, 1])
+
+
+def _checker(texture: CheckerTexture, point: np.ndarray) -> np.ndarray:
+    """Cycles' ``svm_checker``: colour 1 where the parities of the cell indices |floor(p)|
+    satisfy (x even == y even) == z odd, colour 2 elsewhere."""
+    p = (point * texture.scale + CHECKER_NUDGE) * (1.0 - CHECKER_NUDGE)
+    with np.errstate(invalid="ignore"):
+        odd = np.abs(np.floor(p)) % 2.0 == 1.0
+    first = (odd[:, 0] == odd[:, 1]) == odd[:, 2]
+    return np.where(
+        first[:, None],
+        np.asarray(texture.color1, np.float64),
+        np.asarray(texture.color2, np.float64),
+    )
+
+
+def _texel_index(i: np.ndarray, size: int, extension: Extension) -> np.ndarray:
+    """Integer texel indices ``i`` brought into [0, size) by the extension mode."""
+    if extension == Extension.REPEAT:
+        return np.mod(i, size)
+    if extension == Extension.MIRROR:
+        period = np.mod(i, 2 * size)
+        return np.where(period < size, period, 2 * size - 1 - period)
+    return np.clip(i, 0, size - 1)
+
+
+def _image(texture: ImageTexture, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Image lookup at (u, v): texel (i, j) covers [i/w, (i+1)/w) x [j/h, (j+1)/h), its
+    centre at ((i + 0.5)/w, (j + 0.5)/h), as Cycles' image kernel."""
+    pixels = texture.pixels
+    h, w = pixels.shape[:2]
+    finite = np.isfinite(u) & np.isfinite(v)
+    u, v = np.where(finite, u, 0.0), np.where(finite, v, 0.0)
+    ext = texture.extension
+    if texture.interpolation == Interpolation.CLOSEST:
+        i = _texel_index(np.floor(u * w).astype(np.int64), w, ext)
+        j = _texel_index(np.floor(v * h).astype(np.int64), h, ext)
+        color = pixels[j, i].astype(np.float64)
+    else:
+        x, y = u * w - 0.5, v * h - 0.5
+        x0, y0 = np.floor(x), np.floor(y)
+        fx, fy = (x - x0)[:, None], (y - y0)[:, None]
+        i0, j0 = x0.astype(np.int64), y0.astype(np.int64)
+        i = (_texel_index(i0, w, ext), _texel_index(i0 + 1, w, ext))
+        j = (_texel_index(j0, h, ext), _texel_index(j0 + 1, h, ext))
+        bottom = pixels[j[0], i[0]] * (1.0 - fx) + pixels[j[0], i[1]] * fx
+        top = pixels[j[1], i[0]] * (1.0 - fx) + pixels[j[1], i[1]] * fx
+        color = bottom * (1.0 - fy) + top * fy
+    inside = finite
+    if ext == Extension.CLIP:
+        inside = inside & (u >= 0.0) & (u <= 1.0) & (v >= 0.0) & (v <= 1.0)
+    return np.where(inside[:, None], color, 0.0)

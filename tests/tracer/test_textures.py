@@ -1,0 +1,243 @@
+"""Textures against their definitions: what each pixel centre of a textured plane shows.
+
+A plane z = 0 lit by a sun straight above (E = strength) is seen by an orthographic
+camera looking down, so pixel (i, j) shows the known world point (x_i, y_j, 0)
+(tests/scenes.py). A Lambert surface there has radiance C Kd/pi E, C the texture's
+colour at that point, computed here from Cycles' definitions of the textures.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import scenes
+from scenes import (
+    diffuse,
+    grid_plane,
+    materials,
+    ortho_down,
+    ortho_pixel_offsets,
+    render,
+    settings,
+    sun_light,
+)
+
+from engine.tracer.errors import SceneError
+from engine.tracer.renderer import Renderer
+from engine.tracer.scene import World
+from engine.tracer.texcoords import sphere_coordinates
+from engine.tracer.textures import (
+    CheckerTexture,
+    Extension,
+    ImageTexture,
+    Interpolation,
+    TextureCoordinates,
+    evaluate,
+)
+
+SIZE = 32
+SCALE = 4.0  # the camera sees [-2, 2]^2
+HALF = 3.0  # the plane spans [-3, 3]^2
+STRENGTH = 2.0
+KD = 0.5
+RTOL = 1e-5
+
+
+def uv_plane(material: int = 0, half: float = HALF):
+    """The plane [-half, half]^2 with UV (0, 0) at (-half, -half) and (1, 1) at (half, half)."""
+    mesh = grid_plane(-half, -half, half, half, cells=1, material=material)
+    uv = (mesh.vertices[:, :2] + half) / (2.0 * half)
+    return replace(mesh, corner_uvs=uv[mesh.triangles])
+
+
+def render_textured(texture, mesh=None, world=None, **st):
+    """RGB (h, w, 3) of the lit plane with ``texture`` on its material, the points seen
+    (h, w, 3) and the renderer."""
+    mats = materials(diffuse((KD, KD, KD), texture=0))
+    sc = scenes.scene(
+        ortho_down((0.0, 0.0), 5.0, SCALE),
+        mats,
+        [uv_plane() if mesh is None else mesh],
+        lights=[sun_light((0.0, 0.0, -1.0), STRENGTH)],
+        world=world,
+    )
+    sc.textures = [texture]
+    img, renderer = render(sc, settings(SIZE, SIZE, **st))
+    x, y = ortho_pixel_offsets(SIZE, SIZE, SCALE)
+    points = np.stack([x, y, np.zeros_like(x)], axis=-1)
+    return img.rgba[..., :3].astype(np.float64), points, renderer
+
+
+def lit(color: np.ndarray) -> np.ndarray:
+    return color * KD / np.pi * STRENGTH
+
+
+def checker_reference(p: np.ndarray, scale: float, c1, c2) -> np.ndarray:
+    """Cycles' checker: nudge, cell parities, colour 1 where (x even == y even) == z odd."""
+    q = (p * scale + 1e-6) * 0.999999
+    parity = np.abs(np.floor(q)).astype(np.int64) % 2
+    first = (parity[..., 0] == parity[..., 1]) == (parity[..., 2] == 1)
+    return np.where(first[..., None], c1, c2)
+
+
+def test_checker_on_generated_coordinates_follows_cycles_cell_parity():
+    c1, c2 = np.array([0.9, 0.2, 0.1]), np.array([0.1, 0.3, 0.8])
+    rgb, p, _ = render_textured(CheckerTexture(tuple(c1), tuple(c2), scale=5.0))
+    generated = (p + HALF) / (2.0 * HALF)  # the plane's bounding box
+    generated[..., 2] = 0.5  # a flat box: zero half size maps to 0.5
+    np.testing.assert_allclose(rgb, lit(checker_reference(generated, 5.0, c1, c2)), rtol=RTOL)
+    assert len(np.unique(rgb.reshape(-1, 3), axis=0)) == 2
+
+
+def test_checker_on_object_coordinates_with_a_mapping_scale():
+    c1, c2 = (1.0, 1.0, 1.0), (0.0, 0.5, 0.0)
+    mapping = np.diag([2.0, 2.0, 2.0, 1.0])
+    texture = CheckerTexture(c1, c2, 1.0, TextureCoordinates.OBJECT, mapping)
+    rgb, p, _ = render_textured(texture)
+    np.testing.assert_allclose(rgb, lit(checker_reference(2.0 * p, 1.0, c1, c2)), rtol=RTOL)
+
+
+def image_4x4() -> np.ndarray:
+    """A 4x4 image whose texels all differ: red = column, green = row (from the bottom)."""
+    j, i = np.mgrid[0:4, 0:4]
+    return np.stack([(i + 1) / 4.0, (j + 1) / 4.0, np.full((4, 4), 0.5)], -1).astype(np.float32)
+
+
+def test_closest_image_shows_the_texel_each_uv_falls_in():
+    pixels = image_4x4()
+    rgb, p, _ = render_textured(ImageTexture(pixels, Interpolation.CLOSEST))
+    uv = (p[..., :2] + HALF) / (2.0 * HALF)
+    i, j = np.floor(uv[..., 0] * 4).astype(int), np.floor(uv[..., 1] * 4).astype(int)
+    np.testing.assert_allclose(rgb, lit(pixels[j, i].astype(np.float64)), rtol=RTOL)
+
+
+def test_linear_image_interpolates_between_texel_centres():
+    pixels = image_4x4()
+    rgb, p, _ = render_textured(ImageTexture(pixels, Interpolation.LINEAR, Extension.EXTEND))
+    uv = (p[..., :2] + HALF) / (2.0 * HALF)
+    # Red rises by 1/4 per texel and green likewise: linear in u and v between the first
+    # and last texel centres, constant (EXTEND) beyond them.
+    x = np.clip(uv[..., 0] * 4 - 0.5, 0.0, 3.0)
+    y = np.clip(uv[..., 1] * 4 - 0.5, 0.0, 3.0)
+    expected = np.stack([(x + 1) / 4, (y + 1) / 4, np.full_like(x, 0.5)], -1)
+    np.testing.assert_allclose(rgb, lit(expected), rtol=RTOL)
+
+
+@pytest.mark.parametrize(
+    ("extension", "expected"),
+    [
+        (Extension.REPEAT, [0.25, 1.0, 0.25, 1.0]),
+        (Extension.EXTEND, [0.25, 1.0, 1.0, 1.0]),
+        (Extension.CLIP, [0.25, 1.0, 0.0, 0.0]),
+        (Extension.MIRROR, [0.25, 1.0, 1.0, 0.25]),
+    ],
+)
+def test_image_extension_modes_outside_the_unit_square(extension, expected):
+    """Texel columns' red is (i + 1)/4; u = 0.1, 0.9 inside, 1.1 and 1.9 outside."""
+    texture = ImageTexture(image_4x4(), Interpolation.CLOSEST, extension)
+    u = np.array([0.1, 0.9, 1.1, 1.9])
+    coords = np.stack([u, np.full(4, 0.6), np.zeros(4)], axis=1)
+    np.testing.assert_allclose(evaluate(texture, coords)[:, 0], expected)
+
+
+def test_texture_tints_ambient_and_diffuse_but_not_the_highlight_or_emission():
+    color = np.array([0.2, 0.6, 1.0])
+    texture = ImageTexture(np.broadcast_to(color, (1, 1, 3)).astype(np.float32))
+    ambient = np.array([0.3, 0.3, 0.3])
+    row = diffuse((KD, KD, KD), ka=(0.4, 0.4, 0.4), emission=(0.05, 0.0, 0.0), texture=0)
+    sc = scenes.scene(
+        ortho_down((0.0, 0.0), 5.0, SCALE),
+        materials(row),
+        [uv_plane()],
+        world=World(background=(0, 0, 0), ambient=tuple(ambient)),
+    )
+    sc.textures = [texture]
+    img, _ = render(sc, settings(8, 8))
+    expected = color * 0.4 * ambient + np.array([0.05, 0.0, 0.0])
+    np.testing.assert_allclose(img.rgba[..., :3], np.broadcast_to(expected, (8, 8, 3)), rtol=RTOL)
+
+
+def test_a_mirrored_instance_shows_the_texture_mirrored():
+    pixels = image_4x4()
+    flip = np.diag([-1.0, 1.0, 1.0, 1.0])  # x -> -x: det < 0, winding swapped in the bake
+    mesh = replace(uv_plane(), instances=flip[None])
+    rgb, p, _ = render_textured(ImageTexture(pixels, Interpolation.CLOSEST), mesh)
+    uv = (np.stack([-p[..., 0], p[..., 1]], -1) + HALF) / (2.0 * HALF)
+    i, j = np.floor(uv[..., 0] * 4).astype(int), np.floor(uv[..., 1] * 4).astype(int)
+    np.testing.assert_allclose(rgb, lit(pixels[j, i].astype(np.float64)), rtol=RTOL)
+
+
+def test_textures_cast_no_rays_and_say_so_in_the_plan():
+    texture = CheckerTexture((1.0, 1.0, 1.0), (0.0, 0.0, 0.0))
+    _, _, textured = render_textured(texture)
+    untextured = replace(textured.scene.materials, texture=None)  # None: -1 for every row
+    plain = Renderer(replace(textured.scene, materials=untextured, textures=[]), textured.settings)
+    plain.render_image()
+    assert textured.stats.rays == plain.stats.rays
+    assert "textures: 1 looked up" in textured.plan.summary()
+    assert "textures: off" in plain.plan.summary()
+    assert not plain.geometry.triangles.texcoords  # no coordinates baked without a texture
+
+
+def test_textured_images_do_not_depend_on_tiles_or_threads():
+    texture = ImageTexture(image_4x4(), Interpolation.LINEAR)
+    a, _, _ = render_textured(texture, samples=4, tile_size=8, threads=2)
+    b, _, _ = render_textured(texture, samples=4, tile_size=64, threads=1)
+    np.testing.assert_array_equal(a, b)
+
+
+def test_sphere_coordinates_at_the_poles_and_the_equator():
+    d = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    uv = sphere_coordinates(TextureCoordinates.UV, d)
+    np.testing.assert_allclose(uv[:, 1], [1.0, 0.0, 0.5, 0.5])
+    np.testing.assert_allclose(uv[2:, 0], [0.5, 0.75])
+    generated = sphere_coordinates(TextureCoordinates.GENERATED, d)
+    np.testing.assert_allclose(generated[0], [0.5, 0.5, 1.0])
+
+
+def test_a_checker_on_an_analytic_sphere_splits_it_by_hemisphere():
+    """Generated coordinates (d + 1)/2, mapped by (x, y, z) -> (0, 0, 2z): cell z = 1 (odd,
+    colour 1) above the equator, 0 (colour 2) below it."""
+    c1, c2 = (1.0, 0.0, 0.0), (0.0, 0.0, 1.0)
+    mats = materials(diffuse((KD, KD, KD), texture=0))
+    cam = scenes.ortho_camera(scenes.look_at((5.0, 0.0, 0.0), (0.0, 0.0, 0.0)), 3.0)
+    sc = scenes.scene(
+        cam,
+        mats,
+        sph=scenes.spheres([(0.0, 0.0, 0.0)], [1.0], [0]),
+        lights=[sun_light((-1.0, 0.0, 0.0), STRENGTH)],
+    )
+    sc.textures = [CheckerTexture(c1, c2, 1.0, mapping=np.diag([0.0, 0.0, 2.0, 1.0]))]
+    img, _ = render(sc, settings(16, 16))
+    rgb = img.rgba[..., :3]
+    top, bottom = rgb[11, 8], rgb[4, 8]  # rows from the bottom
+    assert top[0] > 0.0 and top[2] == 0.0
+    assert bottom[2] > 0.0 and bottom[0] == 0.0
+
+
+@pytest.mark.parametrize(
+    "texture",
+    [
+        ImageTexture(np.zeros((0, 4, 3), np.float32)),
+        ImageTexture(np.full((2, 2, 3), np.nan, np.float32)),
+        CheckerTexture((1.0, 1.0, 1.0), (0.0, 0.0, 0.0), scale=np.inf),
+        ImageTexture(np.ones((2, 2, 3), np.float32), mapping=np.eye(3)),
+    ],
+)
+def test_textures_that_cannot_be_looked_up_are_refused(texture):
+    sc = scenes.scene(
+        ortho_down((0.0, 0.0), 5.0, SCALE), materials(diffuse(texture=0)), [uv_plane()]
+    )
+    sc.textures = [texture]
+    with pytest.raises(SceneError):
+        Renderer(sc, settings(4, 4))
+
+
+def test_a_material_referring_to_a_missing_texture_is_refused():
+    sc = scenes.scene(
+        ortho_down((0.0, 0.0), 5.0, SCALE), materials(diffuse(texture=2)), [uv_plane()]
+    )
+    with pytest.raises(SceneError, match="texture"):
+        Renderer(sc, settings(4, 4))
