@@ -5,6 +5,7 @@ from __future__ import annotations
 import bpy
 
 from ..engine.sync.materials import material_row
+from ..engine.sync.textures import NoPixels
 from ..engine.tracer.errors import SceneError
 from ..engine.tracer.scene import FresnelMode
 from .base import WhittedPanel
@@ -53,7 +54,7 @@ class MATERIAL_PT_whitted(WhittedPanel, bpy.types.Panel):
         """The coefficients the node tree resolves to, read-only."""
         notes: list[str] = []
         try:
-            row = material_row(material, notes)
+            row = material_row(material, notes, NoPixels())
         except SceneError as error:
             layout.label(text=str(error), icon="ERROR")
             return
@@ -66,6 +67,11 @@ class MATERIAL_PT_whitted(WhittedPanel, bpy.types.Panel):
         split = col.split(factor=0.35)
         split.label(text="Fresnel")
         split.label(text=FresnelMode(row["fresnel"]).name.title())
+        if row.get("texture") is not None:
+            texture = row["texture"][1]
+            split = col.split(factor=0.35)
+            split.label(text="Texture")
+            split.label(text=f"{texture.name} ({texture.coordinates.name.title()}) x Ka, Kd")
         for note in notes:
             box.label(text=note.split(": ", 1)[-1], icon="INFO")
 

@@ -15,6 +15,7 @@ from .materials import MaterialTable
 from .motion import sync_shutter
 from .objects import FrameHold, sync_objects
 from .render_settings import sync_render_settings
+from .textures import ImageCache
 from .world import sync_world
 
 
@@ -24,12 +25,14 @@ def sync_scene(
     is_preview: bool = False,
     notes: list[str] | None = None,
     hold: FrameHold | None = None,
+    images: ImageCache | None = None,
 ) -> tuple[Scene, RenderSettings]:
     """The tracer scene and settings of an evaluated depsgraph.
 
     ``camera_override`` (an object) replaces the scene camera, as ``RenderEngine.camera_override``
     asks. Approximations made along the way are appended to ``notes``; ``hold`` records (at
-    the frame) or supplies (at shutter instants) the objects that do not blur. Raises
+    the frame) or supplies (at shutter instants) the objects that do not blur; ``images``
+    holds the pixels of images already read (shared between instants). Raises
     ``tracer.errors.SceneError`` (one-line message) for what cannot be rendered.
     """
     notes = [] if notes is None else notes
@@ -38,7 +41,7 @@ def sync_scene(
     if camera_object is not None and not camera_object.is_evaluated:
         camera_object = camera_object.evaluated_get(depsgraph)
     camera = sync_camera(camera_object, depsgraph, notes)
-    table = MaterialTable(notes)
+    table = MaterialTable(notes, images)
     objects = sync_objects(depsgraph, table, hold)
     world = sync_world(
         scene.world, bool(scene.render.film_transparent), float(scene.whitted.ambient_factor), notes
@@ -50,6 +53,7 @@ def sync_scene(
         spheres=objects.spheres,
         lights=objects.lights,
         world=world,
+        textures=table.textures,
     )
     return tracer_scene, sync_render_settings(scene, is_preview)
 
@@ -76,14 +80,15 @@ def sync_render(
     scene = depsgraph.scene
     blurs = scene.render.use_motion_blur and not is_preview
     hold = FrameHold() if blurs else None
-    at_frame, settings = sync_scene(depsgraph, camera_override, is_preview, notes, hold)
+    images = ImageCache()
+    at_frame, settings = sync_scene(depsgraph, camera_override, is_preview, notes, hold, images)
     if not blurs:
         return [at_frame], settings
     hold.recording = False
     camera = camera_override or scene.camera
     scenes = sync_shutter(
         frame_set,
-        lambda: sync_scene(depsgraph, camera, is_preview, None, hold)[0],
+        lambda: sync_scene(depsgraph, camera, is_preview, None, hold, images)[0],
         scene.render,
         scene.frame_current + scene.frame_subframe,
         scene.whitted.shutter_instants if instants is None else instants,

@@ -39,6 +39,8 @@ class Closure:
     ior: float = 1.5
     fresnel: FresnelMode = FresnelMode.EXACT
     emission: np.ndarray = field(default_factory=_zero)  # radiance, W/(m^2 sr)
+    # (key, tracer texture) whose colour multiplies ``diffuse`` at hits; None: untextured
+    texture: tuple | None = None
 
 
 def shininess_from_roughness(roughness: float) -> float:
@@ -99,6 +101,7 @@ def principled(
     emission: np.ndarray,
     specular_level: float = 0.5,
     specular_tint: np.ndarray | None = None,
+    texture: tuple | None = None,
 ) -> Closure:
     """The Principled BSDF's diffuse, specular and transmission split.
 
@@ -107,6 +110,8 @@ def principled(
     layer takes its albedo from the diffuse below, as Cycles does); the highlight's albedo is
     (E_dielectric (1-m)(1-t) + E_metal m) a and Ks that albedo over the Blinn-Phong lobe's;
     the mirror keeps F0. The refracted fraction is a t (1-m); 1 - a passes straight through.
+    With a ``texture`` on the base colour the diffuse part is made with c = 1 and the
+    texture's colour multiplies it at hits (the metallic parts keep ``base``).
     """
     tint = np.ones(3) if specular_tint is None else specular_tint
     m, t, a = (float(np.clip(v, 0.0, 1.0)) for v in (metallic, transmission, alpha))
@@ -119,12 +124,14 @@ def principled(
         mirror=(f0_dielectric * (1.0 - m) * (1.0 - t) + base * m) * a
         if roughness < MIRROR_ROUGHNESS
         else _zero(),
-        diffuse=base * (1.0 - m) * (1.0 - t) * a * (1.0 - float(np.max(e_dielectric))),
+        diffuse=(np.ones(3) if texture is not None else base)
+        * ((1.0 - m) * (1.0 - t) * a * (1.0 - float(np.max(e_dielectric)))),
         opacity=a * (1.0 - t * (1.0 - m)),
         refract=a * t * (1.0 - m),
         cutout=1.0 - a,
         ior=ior,
         emission=emission * a,
+        texture=texture,
     )
 
 
@@ -170,7 +177,24 @@ def add(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> Closure:
         ior=refractive.ior,
         fresnel=refractive.fresnel,
         emission=wa * a.emission + wb * b.emission,
+        texture=diffuse_texture(a, b, wa, wb),
     )
+
+
+def diffuse_texture(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> tuple | None:
+    """The texture of wa*a + wb*b: the textured part's, or the one with more diffuse light
+    when both are textured (one texture tints the whole diffuse part of a material)."""
+    if a.texture is None or b.texture is None:
+        return a.texture if b.texture is None else b.texture
+    return a.texture if wa * _luminance(a.diffuse) >= wb * _luminance(b.diffuse) else b.texture
+
+
+def mixes_textures(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> bool:
+    """Whether wa*a + wb*b mixes diffuse parts of different tints (one of them textured),
+    which one texture over the whole diffuse part only approximates."""
+    both_diffuse = wa * _luminance(a.diffuse) > 0.0 and wb * _luminance(b.diffuse) > 0.0
+    keys = {None if c.texture is None else c.texture[0] for c in (a, b)}
+    return both_diffuse and len(keys) > 1
 
 
 def to_row(closure: Closure, name: str) -> dict:
@@ -198,4 +222,5 @@ def to_row(closure: Closure, name: str) -> dict:
         "ior": float(closure.ior) if refracts else 1.0,
         "fresnel": int(closure.fresnel if refracts else FresnelMode.CONSTANT),
         "emission": tuple((closure.emission * scale).tolist()),
+        "texture": closure.texture,
     }

@@ -13,6 +13,7 @@ from ..tracer.errors import SceneError
 from ..tracer.scene import FresnelMode, Materials, default_material
 from .closures import to_row
 from .shader_nodes import material_closure
+from .textures import ImageCache
 
 FRESNEL = {
     "CONSTANT": FresnelMode.CONSTANT,
@@ -43,21 +44,25 @@ def custom_row(material) -> dict:
     return row
 
 
-def material_row(material, notes: list[str]) -> dict:
-    """The tracer row for one material (CUSTOM settings or its resolved shader nodes)."""
+def material_row(material, notes: list[str], images: ImageCache | None = None) -> dict:
+    """The tracer row for one material (CUSTOM settings or its resolved shader nodes); its
+    ``texture`` is the resolved (key, texture) or None."""
     settings = getattr(material, "whitted", None)
     if settings is not None and settings.source == "CUSTOM":
         return custom_row(material)
-    return to_row(material_closure(material, notes), material.name)
+    return to_row(material_closure(material, notes, images), material.name)
 
 
 class MaterialTable:
     """Collects the materials a scene uses; each Blender material gets one row."""
 
-    def __init__(self, notes: list[str]) -> None:
+    def __init__(self, notes: list[str], images: ImageCache | None = None) -> None:
         self.notes = notes
+        self.images = ImageCache() if images is None else images
         self.rows: list[dict] = [default_material()]
         self.index: dict[int, int] = {}
+        self.textures: list = []  # the tracer textures the rows' ``texture`` indices name
+        self._texture_index: dict[int, int] = {}  # texture key -> index
 
     def row_of(self, material) -> int:
         """Row of a (possibly evaluated) material; 0 for None."""
@@ -66,8 +71,25 @@ class MaterialTable:
         key = material.original.as_pointer()
         if key not in self.index:
             self.index[key] = len(self.rows)
-            self.rows.append(material_row(material, self.notes))
+            row = material_row(material, self.notes, self.images)
+            row["texture"] = self._number(row.get("texture"))
+            self.rows.append(row)
         return self.index[key]
+
+    def _number(self, texture: tuple | None) -> int:
+        """The index of a resolved (key, texture) in :attr:`textures`; -1 for None."""
+        if texture is None:
+            return -1
+        key, tracer_texture = texture
+        if key not in self._texture_index:
+            self._texture_index[key] = len(self.textures)
+            self.textures.append(tracer_texture)
+        return self._texture_index[key]
+
+    def texture_coordinates(self, row: int):
+        """The coordinate kind the texture of materials-table ``row`` reads, or None."""
+        texture = self.rows[row].get("texture", -1)
+        return None if texture < 0 else self.textures[texture].coordinates
 
     def materials(self) -> Materials:
         return Materials.from_rows(self.rows)

@@ -15,6 +15,9 @@ class MeshArrays:
     triangles: np.ndarray  # (m, 3) int32
     material_index: np.ndarray  # (m,) int32 material slot per triangle
     corner_normals: np.ndarray | None  # (m, 3, 3) float64 unit normals, None = flat
+    corner_uvs: np.ndarray | None = None  # (m, 3, 2) float32 render UV map, when asked for
+    # (location, half size) of the mesh's texture space (generated coordinates), object space
+    texture_space: tuple[np.ndarray, np.ndarray] | None = None
 
     @property
     def bounding_radius(self) -> float:
@@ -30,8 +33,9 @@ def _get(collection, attribute: str, count: int, width: int, dtype) -> np.ndarra
     return flat.reshape(count, width) if width > 1 else flat
 
 
-def mesh_arrays(mesh) -> MeshArrays:
-    """Arrays of an (evaluated) Mesh: positions, loop triangles, material slots and normals.
+def mesh_arrays(mesh, with_uvs: bool = False) -> MeshArrays:
+    """Arrays of an (evaluated) Mesh: positions, loop triangles, material slots, normals,
+    its texture space and, ``with_uvs``, the render UV map per triangle corner.
 
     Normals follow ``mesh.normals_domain`` as Cycles does: FACE is flat (None), POINT uses
     vertex normals, CORNER uses corner normals, which carry sharp edges, smooth-by-angle and
@@ -50,9 +54,16 @@ def mesh_arrays(mesh) -> MeshArrays:
         loops = _get(mesh.loop_triangles, "loops", m, 3, np.int32)
         corners = _get(mesh.corner_normals, "vector", len(mesh.corner_normals), 3, np.float32)
         normals = corners[loops]
+    uv_layer = mesh.uv_layers.active_render if with_uvs and m else None
+    corner_uvs = None
+    if uv_layer is not None:
+        loops = _get(mesh.loop_triangles, "loops", m, 3, np.int32)
+        corner_uvs = _get(uv_layer.uv, "vector", len(uv_layer.uv), 2, np.float32)[loops]
     return MeshArrays(
         vertices=vertices,
         triangles=triangles,
         material_index=material_index,
         corner_normals=None if normals is None else normals.astype(np.float64),
+        corner_uvs=corner_uvs,
+        texture_space=(np.array(mesh.texspace_location), np.array(mesh.texspace_size)),
     )

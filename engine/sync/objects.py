@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..tracer.scene import Light, Mesh, Spheres
+from ..tracer.textures import TextureCoordinates
 from .convert import matrix
 from .lights import sync_light
 from .materials import MaterialTable
@@ -65,16 +66,17 @@ class SceneObjects:
     lights: list[Light]
 
 
-def _object_arrays(obj, cache: dict[int, MeshArrays | None]) -> MeshArrays | None:
-    """Arrays of an evaluated geometry object, extracted once per evaluated data block."""
-    key = obj.data.as_pointer()
+def _object_arrays(obj, cache: dict, with_uvs: bool) -> MeshArrays | None:
+    """Arrays of an evaluated geometry object, extracted once per evaluated data block (and
+    with or without its UV map)."""
+    key = (obj.data.as_pointer(), with_uvs)
     if key not in cache:
         if obj.type == "MESH":
-            cache[key] = mesh_arrays(obj.data)
+            cache[key] = mesh_arrays(obj.data, with_uvs)
         else:
             mesh = obj.to_mesh()
             try:
-                cache[key] = mesh_arrays(mesh) if mesh is not None else None
+                cache[key] = mesh_arrays(mesh, with_uvs) if mesh is not None else None
             finally:
                 obj.to_mesh_clear()
     arrays = cache[key]
@@ -109,7 +111,7 @@ def _ray_visibility(obj) -> tuple[bool, bool, bool, bool]:
 def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None) -> SceneObjects:
     """Meshes (one per unique evaluated mesh, materials and visibility), spheres, lights;
     objects that do not blur take their placement and shape from ``hold``."""
-    arrays_cache: dict[int, MeshArrays | None] = {}
+    arrays_cache: dict[tuple, MeshArrays | None] = {}
     shared: dict[tuple, _Shared] = {}
     centers, radii, sphere_rows, sphere_visibility, lights = [], [], [], [], []
     for instance in depsgraph.object_instances:
@@ -124,12 +126,13 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
             continue
         if obj.type not in GEOMETRY_TYPES or obj.data is None:
             continue
-        arrays = _object_arrays(obj, arrays_cache)
+        rows = _slot_rows(obj, table)
+        reads = {table.texture_coordinates(row) for row in rows or (0,)}
+        arrays = _object_arrays(obj, arrays_cache, TextureCoordinates.UV in reads)
         if hold is not None:
             world, arrays = hold.hold(instance, world, arrays)
         if arrays is None:
             continue
-        rows = _slot_rows(obj, table)
         if _is_analytic_sphere(obj):
             centers.append(world[:3, 3])
             radii.append(
@@ -151,6 +154,8 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
             triangles=s.arrays.triangles,
             material_ids=s.material_ids,
             corner_normals=s.arrays.corner_normals,
+            corner_uvs=s.arrays.corner_uvs,
+            texture_space=s.arrays.texture_space,
             instances=np.stack(s.instances),
             name=s.name,
             visible_to_camera=s.visibility[0],

@@ -2,7 +2,9 @@
 
 Known shaders: Principled, Diffuse, Glossy (and Anisotropic), Glass, Refraction,
 Transparent, Emission, Holdout, and Mix / Add Shader of these. Anything else is approximated
-by the material's viewport colour as a diffuse surface, and noted.
+by the material's viewport colour as a diffuse surface, and noted. An Image or Checker
+Texture on the Principled Base Color or the Diffuse Color tints the diffuse part at hits
+(see textures.py); other inputs take their constant value.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import numpy as np
 from . import closures
 from .closures import Closure
 from .shader_values import has_input, input_value, shader_source
+from .textures import ImageCache, color_texture
 
 MAX_NESTING = 64  # deeper Mix/Add trees than this are cut off (and noted)
 
@@ -41,9 +44,10 @@ class _Walker:
     reuses its closure, so the walk costs one visit per node, not one per path.
     """
 
-    def __init__(self, material, notes: list[str]) -> None:
+    def __init__(self, material, notes: list[str], images: ImageCache) -> None:
         self.material = material
         self.notes = notes
+        self.images = images
         self.owner = f"material '{material.name}'"
         self.reduced: dict[int, Closure] = {}  # node.as_pointer() -> its closure
         self.handlers: dict[str, Callable] = {
@@ -65,6 +69,17 @@ class _Walker:
 
     def color(self, node, name: str) -> np.ndarray:
         return np.array(self.value(node, name), dtype=np.float64)
+
+    def texture(self, node, name: str) -> tuple | None:
+        """The (key, texture) driving colour input ``name``, or None."""
+        return color_texture(node, name, self.notes, self.owner, self.images)
+
+    def textured_color(self, node, name: str) -> tuple[np.ndarray, tuple | None]:
+        """A colour input's value and the texture driving it (None: its value is used)."""
+        texture = self.texture(node, name)
+        if texture is None:
+            return self.color(node, name), None
+        return np.array(node.inputs[name].default_value[:3], np.float64), texture
 
     def closure(self, socket, depth: int = 0) -> Closure:
         """The closure arriving at a shader socket; black when nothing is connected."""
@@ -100,9 +115,16 @@ class _Walker:
             if has_input(node, name)
         }
         tint = optional.get("Specular Tint")
+        base, texture = self.textured_color(node, "Base Color")
+        metallic = self.value(node, "Metallic")
+        if texture is not None and metallic > 0.0:
+            self.notes.append(
+                f"{self.owner}: the metallic part of {node.name} takes the Base Color's own "
+                "value; its texture tints the diffuse part"
+            )
         return closures.principled(
-            base=self.color(node, "Base Color"),
-            metallic=self.value(node, "Metallic"),
+            base=base,
+            metallic=metallic,
             roughness=self.value(node, "Roughness"),
             ior=self.value(node, "IOR"),
             transmission=self.value(node, "Transmission Weight"),
@@ -110,10 +132,14 @@ class _Walker:
             emission=self.color(node, "Emission Color") * self.value(node, "Emission Strength"),
             specular_level=optional.get("Specular IOR Level", 0.5),
             specular_tint=None if tint is None else np.array(tint),
+            texture=texture,
         )
 
     def diffuse(self, node, depth: int) -> Closure:
-        return Closure(diffuse=self.color(node, "Color"))
+        texture = self.texture(node, "Color")
+        if texture is None:
+            return Closure(diffuse=self.color(node, "Color"))
+        return Closure(diffuse=np.ones(3), texture=texture)
 
     def glossy(self, node, depth: int) -> Closure:
         return closures.glossy(self.color(node, "Color"), self.value(node, "Roughness"))
@@ -143,15 +169,22 @@ class _Walker:
         fac = float(np.clip(self.value(node, "Fac"), 0.0, 1.0))
         first = self.closure(node.inputs[1], depth + 1)
         second = self.closure(node.inputs[2], depth + 1)
-        return closures.add(first, second, 1.0 - fac, fac)
+        return self._combined(node, first, second, 1.0 - fac, fac)
 
     def add(self, node, depth: int) -> Closure:
-        return closures.add(
-            self.closure(node.inputs[0], depth + 1), self.closure(node.inputs[1], depth + 1)
-        )
+        first = self.closure(node.inputs[0], depth + 1)
+        return self._combined(node, first, self.closure(node.inputs[1], depth + 1), 1.0, 1.0)
+
+    def _combined(self, node, a: Closure, b: Closure, wa: float, wb: float) -> Closure:
+        if closures.mixes_textures(a, b, wa, wb):
+            self.notes.append(
+                f"{self.owner}: {node.name} mixes diffuse parts of different textures; "
+                "the stronger one's texture tints both"
+            )
+        return closures.add(a, b, wa, wb)
 
 
-def material_closure(material, notes: list[str]) -> Closure:
+def material_closure(material, notes: list[str], images: ImageCache | None = None) -> Closure:
     """The closure of a material as Cycles would shade it (linear RGB, effective weights).
 
     Without a node tree or an active Material Output the viewport colour is used; an
@@ -164,4 +197,5 @@ def material_closure(material, notes: list[str]) -> Closure:
     output = tree.get_output_node("CYCLES") if tree is not None else None
     if output is None:
         return viewport_closure(material)
-    return _Walker(material, notes).closure(output.inputs["Surface"])
+    walker = _Walker(material, notes, ImageCache() if images is None else images)
+    return walker.closure(output.inputs["Surface"])

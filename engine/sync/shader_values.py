@@ -14,7 +14,7 @@ CONSTANT_NODES = {"ShaderNodeRGB", "ShaderNodeValue"}
 InputValue = float | tuple[float, float, float]  # a scalar, or linear RGB of a colour socket
 
 
-def _linked_node(
+def linked_node(
     socket: bpy.types.NodeSocket,
 ) -> tuple[bpy.types.Node | None, bpy.types.NodeSocket | None]:
     """The node feeding ``socket`` through valid, unmuted links and reroutes (or None)."""
@@ -38,7 +38,7 @@ def input_value(node: bpy.types.Node, name: str, notes: list[str], owner: str) -
     """
     socket = node.inputs[name]
     value = socket.default_value
-    source, from_socket = _linked_node(socket)
+    source, from_socket = linked_node(socket)
     if source is not None:
         if source.bl_idname in CONSTANT_NODES:
             value = from_socket.default_value
@@ -65,5 +65,5 @@ def has_input(node: bpy.types.Node, name: str) -> bool:
 
 def shader_source(socket: bpy.types.NodeSocket) -> bpy.types.Node | None:
     """The shader node whose output feeds ``socket`` (following reroutes), or None."""
-    node, _ = _linked_node(socket)
+    node, _ = linked_node(socket)
     return node

@@ -43,8 +43,9 @@ def _identity() -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class ImageTexture:
-    """An image, ``pixels`` (h, w, 3) float32 linear RGB, row 0 at the bottom (as
-    Blender stores images and as v = 0 is the bottom of UV space)."""
+    """An image, ``pixels`` (h, w, 3) float32 RGB, row 0 at the bottom (as Blender stores
+    images and as v = 0 is the bottom of UV space): linear, or with ``srgb_encoded`` the
+    sRGB encoding of 8-bit images, decoded after interpolation as Cycles does."""
 
     pixels: np.ndarray
     interpolation: Interpolation = Interpolation.LINEAR
@@ -52,6 +53,7 @@ class ImageTexture:
     coordinates: TextureCoordinates = TextureCoordinates.UV
     mapping: np.ndarray = field(default_factory=_identity)  # (4, 4), texture space <- coords
     name: str = "image"
+    srgb_encoded: bool = False
 
 
 @dataclass(frozen=True, eq=False)
@@ -95,6 +97,11 @@ def _checker(texture: CheckerTexture, point: np.ndarray) -> np.ndarray:
     )
 
 
+def srgb_to_linear(c: np.ndarray) -> np.ndarray:
+    """The sRGB transfer function's inverse (IEC 61966-2-1), per channel."""
+    return np.where(c <= 0.04045, c / 12.92, ((np.maximum(c, 0.04045) + 0.055) / 1.055) ** 2.4)
+
+
 def _texel_index(i: np.ndarray, size: int, extension: Extension) -> np.ndarray:
     """Integer texel indices ``i`` brought into [0, size) by the extension mode."""
     if extension == Extension.REPEAT:
@@ -127,6 +134,8 @@ def _image(texture: ImageTexture, u: np.ndarray, v: np.ndarray) -> np.ndarray:
         bottom = pixels[j[0], i[0]] * (1.0 - fx) + pixels[j[0], i[1]] * fx
         top = pixels[j[1], i[0]] * (1.0 - fx) + pixels[j[1], i[1]] * fx
         color = bottom * (1.0 - fy) + top * fy
+    if texture.srgb_encoded:
+        color = srgb_to_linear(color)
     inside = finite
     if ext == Extension.CLIP:
         inside = inside & (u >= 0.0) & (u <= 1.0) & (v >= 0.0) & (v <= 1.0)

@@ -27,6 +27,7 @@ from scenes import (
 from engine.tracer.errors import SceneError
 from engine.tracer.renderer import Renderer
 from engine.tracer.scene import World
+from engine.tracer.settings import WorkerKind
 from engine.tracer.texcoords import sphere_coordinates
 from engine.tracer.textures import (
     CheckerTexture,
@@ -142,6 +143,17 @@ def test_image_extension_modes_outside_the_unit_square(extension, expected):
     np.testing.assert_allclose(evaluate(texture, coords)[:, 0], expected)
 
 
+def test_srgb_encoded_images_interpolate_the_encoding_then_decode():
+    """Cycles keeps 8-bit sRGB images encoded and decodes after interpolating: halfway
+    between encoded 0 and 1 is decode(0.5) = ((0.5 + 0.055)/1.055)^2.4, not 0.5."""
+    pixels = np.array([[[0.0] * 3, [1.0] * 3]], np.float32)  # two texels, one row
+    texture = ImageTexture(pixels, Interpolation.LINEAR, Extension.EXTEND, srgb_encoded=True)
+    coords = np.array([[0.5, 0.5, 0.0], [0.25, 0.5, 0.0], [0.75, 0.5, 0.0]])
+    np.testing.assert_allclose(
+        evaluate(texture, coords)[:, 0], [((0.5 + 0.055) / 1.055) ** 2.4, 0.0, 1.0], rtol=1e-12
+    )
+
+
 def test_texture_tints_ambient_and_diffuse_but_not_the_highlight_or_emission():
     color = np.array([0.2, 0.6, 1.0])
     texture = ImageTexture(np.broadcast_to(color, (1, 1, 3)).astype(np.float32))
@@ -181,11 +193,15 @@ def test_textures_cast_no_rays_and_say_so_in_the_plan():
     assert not plain.geometry.triangles.texcoords  # no coordinates baked without a texture
 
 
-def test_textured_images_do_not_depend_on_tiles_or_threads():
+def test_textured_images_do_not_depend_on_tiles_threads_or_processes():
     texture = ImageTexture(image_4x4(), Interpolation.LINEAR)
     a, _, _ = render_textured(texture, samples=4, tile_size=8, threads=2)
     b, _, _ = render_textured(texture, samples=4, tile_size=64, threads=1)
+    c, _, _ = render_textured(
+        texture, samples=4, tile_size=16, threads=2, workers=WorkerKind.PROCESSES
+    )
     np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(a, c)
 
 
 def test_sphere_coordinates_at_the_poles_and_the_equator():

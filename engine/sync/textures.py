@@ -1,0 +1,208 @@
+"""Texture nodes -> tracer textures: an Image or Checker Texture feeding a colour input.
+
+The texture's Vector input may come, through Mapping nodes, from a Texture Coordinate
+node (UV, Generated, Object) or a UV Map node; unlinked, an image reads the UV map and
+a checker the generated coordinates, as in Cycles. Anything else is noted and read as
+the default. Image pixels are read once per image and render (``ImageCache``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from mathutils import Euler
+
+from ..tracer.textures import (
+    CheckerTexture,
+    Extension,
+    ImageTexture,
+    Interpolation,
+    Texture,
+    TextureCoordinates,
+)
+from .shader_values import input_value, linked_node
+
+TEXTURE_NODES = {"ShaderNodeTexImage", "ShaderNodeTexChecker"}
+COORDINATE_OUTPUTS = {
+    "UV": TextureCoordinates.UV,
+    "Generated": TextureCoordinates.GENERATED,
+    "Object": TextureCoordinates.OBJECT,
+}
+INTERPOLATION = {"Closest": Interpolation.CLOSEST, "Linear": Interpolation.LINEAR}
+EXTENSION = {
+    "REPEAT": Extension.REPEAT,
+    "EXTEND": Extension.EXTEND,
+    "CLIP": Extension.CLIP,
+    "MIRROR": Extension.MIRROR,
+}
+LINEAR_COLOR_SPACES = {"Non-Color", "Linear Rec.709", "Linear CIE-XYZ E", "Linear CIE-XYZ D65"}
+MISSING_IMAGE = (1.0, 0.0, 1.0)  # Cycles' colour for an image it cannot load
+
+
+class ImageCache:
+    """Pixels per image (see :func:`image_pixels`), read once per render and shared by the
+    textures (and shutter instants) that show the image."""
+
+    def __init__(self) -> None:
+        self.pixels: dict[tuple, tuple[np.ndarray, bool]] = {}
+
+    def of(self, image, notes: list[str]) -> tuple[np.ndarray, bool]:
+        key = (image.as_pointer(), image.colorspace_settings.name, tuple(image.size))
+        if key not in self.pixels:
+            self.pixels[key] = image_pixels(image, notes)
+        return self.pixels[key]
+
+
+class NoPixels(ImageCache):
+    """Resolves textures without reading any image (one black texel each): for panels,
+    which redraw often and only show what drives a material."""
+
+    def of(self, image, notes: list[str]) -> tuple[np.ndarray, bool]:
+        return np.zeros((1, 1, 3), np.float32), False
+
+
+def image_pixels(image, notes: list[str]) -> tuple[np.ndarray, bool]:
+    """An image's pixels (h, w, 3) float32, bottom row first, and whether they are
+    sRGB-encoded.
+
+    Float images are scene-linear. Byte images hold their colour space's encoding: the
+    linear spaces are used as they are, sRGB (and, noted, other spaces) stays encoded and
+    is decoded after interpolation, as Cycles does with 8-bit sRGB images. An image
+    without data shows Cycles' magenta.
+    """
+    owner = f"image '{image.name}'"
+    width, height = image.size
+    if not image.has_data and width * height > 0:
+        _ = len(image.pixels)  # loads the file
+    width, height = image.size
+    channels = image.channels
+    if width * height == 0 or channels == 0:
+        notes.append(f"{owner}: no pixels (missing file?), shown magenta as Cycles does")
+        return np.array([[MISSING_IMAGE]], np.float32), False
+    flat = np.empty(width * height * channels, np.float32)
+    image.pixels.foreach_get(flat)
+    values = flat.reshape(height, width, channels)
+    rgb = values[..., :3] if channels >= 3 else np.repeat(values[..., :1], 3, axis=2)
+    space = image.colorspace_settings.name
+    encoded = not image.is_float and space not in LINEAR_COLOR_SPACES
+    if encoded and space != "sRGB":
+        notes.append(f"{owner}: colour space {space} decoded as sRGB")
+    if image.source not in {"FILE", "GENERATED"}:
+        notes.append(f"{owner}: {image.source} image, only its current frame or first tile")
+    finite = np.isfinite(rgb)
+    if not finite.all():
+        notes.append(f"{owner}: {int((~finite).sum())} non-finite values shown as 0")
+        rgb = np.where(finite, rgb, 0.0)
+    return np.ascontiguousarray(rgb, np.float32), encoded
+
+
+def color_texture(
+    node, name: str, notes: list[str], owner: str, images: ImageCache
+) -> tuple[int, Texture] | None:
+    """The texture feeding colour input ``name`` of ``node``, keyed by its node, or None
+    when that input is not driven by a texture's colour."""
+    source, from_socket = linked_node(node.inputs[name])
+    if source is None or source.bl_idname not in TEXTURE_NODES:
+        return None
+    if from_socket.name not in {"Color"}:
+        return None
+    if source.bl_idname == "ShaderNodeTexChecker":
+        return source.as_pointer(), _checker(source, notes, owner)
+    return source.as_pointer(), _image(source, notes, owner, images)
+
+
+def _checker(node, notes: list[str], owner: str) -> CheckerTexture:
+    kind, mapping = _coordinates(node, TextureCoordinates.GENERATED, notes, owner)
+    return CheckerTexture(
+        input_value(node, "Color1", notes, owner),
+        input_value(node, "Color2", notes, owner),
+        input_value(node, "Scale", notes, owner),
+        kind,
+        mapping,
+        node.name,
+    )
+
+
+def _image(node, notes: list[str], owner: str, images: ImageCache) -> ImageTexture:
+    kind, mapping = _coordinates(node, TextureCoordinates.UV, notes, owner)
+    image = node.image
+    if image is None:
+        notes.append(f"{owner}: {node.name} has no image, shown black")
+        pixels, encoded = np.zeros((1, 1, 3), np.float32), False
+    else:
+        pixels, encoded = images.of(image, notes)
+    interpolation = INTERPOLATION.get(node.interpolation)
+    if interpolation is None:
+        notes.append(f"{owner}: {node.name}'s {node.interpolation} interpolation read as Linear")
+        interpolation = Interpolation.LINEAR
+    if node.projection != "FLAT":
+        notes.append(f"{owner}: {node.name}'s {node.projection} projection read as Flat")
+    return ImageTexture(
+        pixels,
+        interpolation,
+        EXTENSION.get(node.extension, Extension.REPEAT),
+        kind,
+        mapping,
+        node.name if image is None else image.name,
+        encoded,
+    )
+
+
+def _coordinates(
+    node, default: TextureCoordinates, notes: list[str], owner: str
+) -> tuple[TextureCoordinates, np.ndarray]:
+    """The coordinate kind feeding ``node``'s Vector input and the mappings on the way,
+    composed into one matrix (texture space <- coordinates)."""
+    mapping = np.eye(4)
+    socket = node.inputs["Vector"]
+    mapped = False
+    while True:
+        source, from_socket = linked_node(socket)
+        if source is None:
+            if mapped:
+                notes.append(f"{owner}: an unlinked Mapping vector read as {default.name}")
+            return default, mapping
+        if source.bl_idname == "ShaderNodeMapping":
+            mapped = True
+            mapping = mapping @ _mapping_matrix(source, notes, owner)
+            socket = source.inputs["Vector"]
+            continue
+        if source.bl_idname == "ShaderNodeUVMap":
+            if source.uv_map:
+                notes.append(f"{owner}: UV Map '{source.uv_map}' read as the render UV map")
+            return TextureCoordinates.UV, mapping
+        kind = COORDINATE_OUTPUTS.get(from_socket.name)
+        if source.bl_idname == "ShaderNodeTexCoord" and kind is not None:
+            if kind == TextureCoordinates.OBJECT and source.object is not None:
+                notes.append(f"{owner}: Object coordinates of '{source.object.name}' read as own")
+            return kind, mapping
+        notes.append(
+            f"{owner}: {source.bl_idname} {from_socket.name} coordinates read as {default.name}"
+        )
+        return default, mapping
+
+
+def _mapping_matrix(node, notes: list[str], owner: str) -> np.ndarray:
+    """The Mapping node's transform as a 4x4 (Cycles: Point = T R S, Texture its inverse,
+    Vector = R S; Normal is not a point mapping and reads as identity)."""
+    kind = node.vector_type
+
+    def vector(name: str, fallback: tuple) -> np.ndarray:
+        has = node.inputs.get(name) is not None and node.inputs[name].enabled
+        return np.array(input_value(node, name, notes, owner) if has else fallback)
+
+    location = vector("Location", (0.0, 0.0, 0.0))
+    rotation = np.array(Euler(vector("Rotation", (0.0, 0.0, 0.0)), "XYZ").to_matrix())
+    scale = vector("Scale", (1.0, 1.0, 1.0))
+    m = np.eye(4)
+    m[:3, :3] = rotation @ np.diag(scale)
+    if kind == "NORMAL":
+        notes.append(f"{owner}: Normal mapping {node.name} read as identity")
+        return np.eye(4)
+    if kind in {"POINT", "TEXTURE"}:
+        m[:3, 3] = location
+    if kind == "TEXTURE":
+        if abs(np.linalg.det(m[:3, :3])) < 1e-300:
+            notes.append(f"{owner}: Texture mapping {node.name} with a zero scale read as identity")
+            return np.eye(4)
+        return np.linalg.inv(m)
+    return m

@@ -1,0 +1,189 @@
+"""Textured materials render as in Cycles: checker and image textures on a lit floor."""
+
+from __future__ import annotations
+
+import math
+
+import blender_support as bs
+import numpy as np
+import pytest
+
+SIZE = 48
+
+
+def _lit_floor(*textured_args, size=(SIZE, SIZE)):
+    """A new scene: a 4 m floor filling an orthographic top view, lit by a sun from straight
+    above, its material made by :func:`_textured` from ``textured_args``. Returns the scene,
+    the floor and the texture node."""
+    scene = bs.new_scene(engine="WHITTED", size=size)
+    bs.add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=4.0)
+    bs.add_light(scene, "SUN", (0, 0, 5), energy=3.0, angle=0.0)
+    material, texture = _textured(*textured_args)
+    floor = bs.add_mesh(scene, "plane", material, size=4.0)
+    scene.whitted.samples = 16
+    return scene, floor, texture
+
+
+def _both(scene, tmp_path) -> tuple[np.ndarray, np.ndarray]:
+    bs.use_box_filter(scene)
+    whitted = bs.render(scene, tmp_path / "whitted.exr")["rgba"][..., :3]
+    bs.use_cycles(scene, 16)
+    cycles = bs.render(scene, tmp_path / "cycles.exr")["rgba"][..., :3]
+    return whitted, cycles
+
+
+def _textured(texture_type: str, bsdf: str = "ShaderNodeBsdfPrincipled", vector=None):
+    """A material whose BSDF colour comes from a new texture node of ``texture_type``; the
+    texture's Vector input from ``vector(nodes, links)`` when given."""
+    import bpy
+
+    material = bpy.data.materials.new(texture_type)
+    nodes, links = material.node_tree.nodes, material.node_tree.links
+    nodes.remove(nodes["Principled BSDF"])
+    shader = nodes.new(bsdf)
+    if bsdf == "ShaderNodeBsdfPrincipled":
+        shader.inputs["Roughness"].default_value = 1.0
+        shader.inputs["Specular IOR Level"].default_value = 0.0
+    texture = nodes.new(texture_type)
+    color = shader.inputs["Base Color" if "Base Color" in shader.inputs else "Color"]
+    links.new(texture.outputs["Color"], color)
+    links.new(shader.outputs[0], nodes["Material Output"].inputs["Surface"])
+    if vector is not None:
+        links.new(vector(nodes, links), texture.inputs["Vector"])
+    return material, texture
+
+
+def _agree_away_from_edges(whitted, cycles, rtol=0.02):
+    """Per-pixel agreement where a pixel's neighbours share its colour in Cycles' image
+    (texel and cell borders are anti-aliasing, not texture lookups)."""
+    key = np.round(cycles.sum(axis=2), 2)
+    interior = np.ones(key.shape, bool)
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            interior &= np.roll(key, (dy, dx), axis=(0, 1)) == key
+    interior[[0, -1], :] = interior[:, [0, -1]] = False
+    assert interior.sum() > 0.3 * interior.size
+    error = np.abs(whitted - cycles)[interior] / np.maximum(cycles[interior], 1e-3)
+    assert error.max() < rtol, f"max relative error {error.max():.4f}"
+
+
+def test_checker_texture_on_generated_coordinates_matches_cycles(addon, tmp_path):
+    scene, _, checker = _lit_floor("ShaderNodeTexChecker")
+    checker.inputs["Scale"].default_value = 3.0
+    checker.inputs["Color1"].default_value = (0.8, 0.1, 0.1, 1.0)
+    checker.inputs["Color2"].default_value = (0.1, 0.2, 0.7, 1.0)
+    whitted, cycles = _both(scene, tmp_path)
+    _agree_away_from_edges(whitted, cycles)
+
+
+def test_checker_through_object_coordinates_and_a_mapping_matches_cycles(addon, tmp_path):
+    def mapped(nodes, links):
+        coords, mapping = nodes.new("ShaderNodeTexCoord"), nodes.new("ShaderNodeMapping")
+        mapping.inputs["Location"].default_value = (0.3, 0.1, 0.0)
+        mapping.inputs["Rotation"].default_value = (0.0, 0.0, math.radians(30))
+        mapping.inputs["Scale"].default_value = (1.5, 0.75, 1.0)
+        links.new(coords.outputs["Object"], mapping.inputs["Vector"])
+        return mapping.outputs["Vector"]
+
+    scene, _, checker = _lit_floor("ShaderNodeTexChecker", "ShaderNodeBsdfDiffuse", mapped)
+    checker.inputs["Scale"].default_value = 1.0
+    whitted, cycles = _both(scene, tmp_path)
+    _agree_away_from_edges(whitted, cycles)
+
+
+def _save_image(tmp_path, pixels: np.ndarray, file_format: str):
+    """``pixels`` (h, w, 4) written as a PNG (8-bit sRGB) or OpenEXR (float, linear) and
+    loaded back, as an artist's image file would be."""
+    import bpy
+
+    h, w = pixels.shape[:2]
+    image = bpy.data.images.new("source", w, h, float_buffer=file_format == "OPEN_EXR")
+    image.pixels.foreach_set(pixels.astype(np.float32).ravel())
+    path = tmp_path / ("texture.png" if file_format == "PNG" else "texture.exr")
+    image.filepath_raw, image.file_format = str(path), file_format
+    image.save()
+    bpy.data.images.remove(image)
+    return bpy.data.images.load(str(path))
+
+
+@pytest.mark.parametrize(
+    ("file_format", "interpolation"),
+    [("PNG", "Closest"), ("PNG", "Linear"), ("OPEN_EXR", "Closest")],
+)
+def test_image_texture_on_the_uv_map_matches_cycles(addon, tmp_path, file_format, interpolation):
+    rng = np.random.default_rng(7)
+    pixels = np.concatenate([rng.uniform(0.05, 1.0, (6, 6, 3)), np.ones((6, 6, 1))], axis=2)
+    scene, _, node = _lit_floor("ShaderNodeTexImage")
+    node.image = _save_image(tmp_path, pixels, file_format)
+    node.interpolation = interpolation
+    whitted, cycles = _both(scene, tmp_path)
+    if interpolation == "Closest":
+        _agree_away_from_edges(whitted, cycles)
+    else:  # smooth everywhere: the whole image agrees
+        error = np.abs(whitted - cycles) / np.maximum(cycles, 1e-3)
+        assert error.mean() < 0.01, f"mean relative error {error.mean():.4f}"
+
+
+def test_only_meshes_with_uv_textures_carry_their_uv_map(addon, tmp_path):
+    import bpy
+
+    scene, floor, node = _lit_floor("ShaderNodeTexImage")
+    node.image = _save_image(tmp_path, np.ones((2, 2, 4)), "PNG")
+    floor.name = "textured"
+    plain = bs.add_mesh(scene, "cube", bs.principled("plain"), size=0.5, location=(0, 0, 1))
+    plain.name = "plain"
+    traced, _ = addon.engine.sync.sync_scene(bpy.context.evaluated_depsgraph_get())
+    uvs = {mesh.name: mesh.corner_uvs for mesh in traced.meshes}
+    assert uvs[floor.data.name] is not None and uvs[floor.data.name].shape[1:] == (3, 2)
+    assert uvs[plain.data.name] is None
+    assert len(traced.textures) == 1
+
+
+def test_unsupported_texture_inputs_are_noted_and_use_the_socket_value(addon):
+    import bpy
+
+    _lit_floor("ShaderNodeTexNoise")
+    notes: list[str] = []
+    traced, _ = addon.engine.sync.sync_scene(bpy.context.evaluated_depsgraph_get(), notes=notes)
+    assert not traced.textures
+    assert any("ShaderNodeTexNoise" in note for note in notes)
+
+
+def test_a_missing_image_renders_magenta_as_in_cycles(addon, tmp_path):
+    import bpy
+
+    _, _, node = _lit_floor("ShaderNodeTexImage", size=(8, 8))
+    node.image = _save_image(tmp_path, np.ones((2, 2, 4)), "PNG")
+    node.image.filepath = str(tmp_path / "moved_away.png")
+    node.image.reload()
+    notes: list[str] = []
+    traced, _ = addon.engine.sync.sync_scene(bpy.context.evaluated_depsgraph_get(), notes=notes)
+    np.testing.assert_array_equal(traced.textures[0].pixels.reshape(-1, 3), [[1.0, 0.0, 1.0]])
+    assert any("magenta" in note for note in notes)
+
+
+def test_shutter_instants_share_one_copy_of_an_image(addon, tmp_path):
+    import bpy
+
+    scene, floor, node = _lit_floor("ShaderNodeTexImage", size=(8, 8))
+    node.image = _save_image(tmp_path, np.ones((4, 4, 4)), "PNG")
+    bs.key_linearly(floor, "location", {1: (0.0, 0.0, 0.0), 2: (1.0, 0.0, 0.0)})
+    scene.render.use_motion_blur = True
+    scene.frame_set(1)
+    scenes, _ = addon.engine.sync.sync_render(
+        bpy.context.evaluated_depsgraph_get(),
+        lambda frame, subframe: scene.frame_set(frame, subframe=subframe),
+        instants=4,
+    )
+    assert len(scenes) == 4
+    assert all(s.textures[0].pixels is scenes[0].textures[0].pixels for s in scenes)
+
+
+def test_the_material_panel_names_the_texture(addon):
+    from whitted.engine.sync.materials import material_row
+    from whitted.engine.sync.textures import NoPixels
+
+    _, floor, _ = _lit_floor("ShaderNodeTexChecker")
+    row = material_row(floor.active_material, [], NoPixels())
+    assert row["texture"][1].name == "Checker Texture"
+    assert row["kd"] == pytest.approx((1.0, 1.0, 1.0))
