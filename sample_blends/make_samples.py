@@ -101,11 +101,15 @@ def mesh_from_bmesh(name: str, build: Callable[[bmesh.types.BMesh], None]) -> bp
     return mesh
 
 
-def sphere_mesh(name: str, radius: float) -> bpy.types.Mesh:
-    """A smooth-shaded 32x16 UV sphere."""
-    mesh = mesh_from_bmesh(
-        name, lambda bm: bmesh.ops.create_uvsphere(bm, u_segments=32, v_segments=16, radius=radius)
-    )
+def sphere_mesh(name: str, radius: float, uvs: bool = False) -> bpy.types.Mesh:
+    """A smooth-shaded 32x16 UV sphere, with its UV map when ``uvs``."""
+
+    def build(bm: bmesh.types.BMesh) -> None:
+        if uvs:
+            bm.loops.layers.uv.new("UVMap")
+        bmesh.ops.create_uvsphere(bm, u_segments=32, v_segments=16, radius=radius, calc_uvs=uvs)
+
+    mesh = mesh_from_bmesh(name, build)
     mesh.shade_smooth()
     return mesh
 
@@ -120,8 +124,10 @@ def with_material(mesh: bpy.types.Mesh, *materials: bpy.types.Material) -> bpy.t
     return mesh
 
 
-def sphere(name: str, radius: float, location: Color, mat: bpy.types.Material) -> bpy.types.Object:
-    return add_object(name, with_material(sphere_mesh(name, radius), mat), location)
+def sphere(
+    name: str, radius: float, location: Color, mat: bpy.types.Material, uvs: bool = False
+) -> bpy.types.Object:
+    return add_object(name, with_material(sphere_mesh(name, radius, uvs), mat), location)
 
 
 def plane(name: str, size: float, location: Color, mat: bpy.types.Material) -> bpy.types.Object:
@@ -302,6 +308,43 @@ def focus_and_motion() -> None:
     save("focus_and_motion")
 
 
+def textured_material(name: str, texture_type: str, roughness: float = 0.5):
+    """A Principled BSDF whose Base Color comes from a new texture node; returns both."""
+    mat = material(name, (0.8, 0.8, 0.8), roughness=roughness)
+    nodes = mat.node_tree.nodes
+    texture = nodes.new(texture_type)
+    mat.node_tree.links.new(texture.outputs["Color"], nodes["Principled BSDF"].inputs["Base Color"])
+    return mat, texture
+
+
+def textured() -> None:
+    """Textures: a checker-textured floor (object coordinates through a turned Mapping), an
+    image-textured globe (Blender's generated colour grid on its UV map) and a mirror ball
+    that shows both."""
+    new_scene((0.25, 0.28, 0.33), 0.5)
+    floor_mat, checker = textured_material("CheckerFloor", "ShaderNodeTexChecker", 0.8)
+    checker.inputs["Color1"].default_value = (0.75, 0.72, 0.65, 1.0)
+    checker.inputs["Color2"].default_value = (0.12, 0.2, 0.3, 1.0)
+    checker.inputs["Scale"].default_value = 1.0
+    nodes, links = floor_mat.node_tree.nodes, floor_mat.node_tree.links
+    coords, mapping = nodes.new("ShaderNodeTexCoord"), nodes.new("ShaderNodeMapping")
+    mapping.inputs["Rotation"].default_value = (0.0, 0.0, math.radians(20.0))
+    links.new(coords.outputs["Object"], mapping.inputs["Vector"])
+    links.new(mapping.outputs["Vector"], checker.inputs["Vector"])
+    plane("Floor", 16.0, (0, 0, 0), floor_mat)
+    globe_mat, image_node = textured_material("Globe", "ShaderNodeTexImage", 0.4)
+    grid = bpy.data.images.new("ColorGrid", 1024, 512)
+    grid.generated_type = "COLOR_GRID"
+    image_node.image = grid
+    sphere("Globe", 1.0, (-0.9, 0.0, 1.0), globe_mat, uvs=True)
+    sphere("MirrorBall", 0.7, (1.2, 0.9, 0.7), mirror())
+    camera((1.0, -6.5, 2.6), (0.0, 0.3, 0.8), lens_mm=40.0)
+    light("SUN", (3, -4, 6), (0, 0, 0), energy=3.0, angle=math.radians(2.0))
+    light("POINT", (-3.0, -3.0, 3.0), energy=300.0, shadow_soft_size=0.1)
+    bpy.context.scene.whitted.samples = 16
+    save("textured")
+
+
 def main() -> None:
     load_addon()
     whitted_1980()
@@ -314,6 +357,7 @@ def main() -> None:
     light_scene("AREA", energy=200.0, shape="RECTANGLE", size=1.5, size_y=0.75)
     smooth_instances()
     focus_and_motion()
+    textured()
 
 
 if __name__ == "__main__":
