@@ -44,7 +44,11 @@ def sync_scene(
     table = MaterialTable(notes, images)
     objects = sync_objects(depsgraph, table, hold)
     world = sync_world(
-        scene.world, bool(scene.render.film_transparent), float(scene.whitted.ambient_factor), notes
+        scene.world,
+        bool(scene.render.film_transparent),
+        float(scene.whitted.ambient_factor),
+        notes,
+        table.images,
     )
     tracer_scene = Scene(
         camera=camera,

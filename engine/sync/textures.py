@@ -110,6 +110,41 @@ def color_texture(
     return source.as_pointer(), _image(source, notes, owner, images)
 
 
+def environment_texture(
+    node, name: str, notes: list[str], owner: str, images: ImageCache
+) -> ImageTexture | None:
+    """The Environment Texture feeding colour input ``name`` of a world's ``node``, or None.
+
+    Its Vector input, unlinked or Generated coordinates through Mapping nodes, is the
+    view direction; a Mirror Ball projection is noted and read as equirectangular."""
+    source, from_socket = linked_node(node.inputs[name])
+    if source is None or source.bl_idname != "ShaderNodeTexEnvironment":
+        return None
+    if from_socket.name != "Color":
+        return None
+    kind, mapping = _coordinates(source, TextureCoordinates.GENERATED, notes, owner)
+    if kind != TextureCoordinates.GENERATED:
+        notes.append(f"{owner}: {source.name}'s {kind.name} coordinates read as the direction")
+    if source.projection != "EQUIRECTANGULAR":
+        notes.append(
+            f"{owner}: {source.name}'s {source.projection} projection read as equirectangular"
+        )
+    if source.image is None:
+        notes.append(f"{owner}: {source.name} has no image, shown black")
+        pixels, encoded = np.zeros((1, 1, 3), np.float32), False
+    else:
+        pixels, encoded = images.of(source.image, notes)
+    return ImageTexture(
+        pixels,
+        INTERPOLATION.get(source.interpolation, Interpolation.LINEAR),
+        Extension.REPEAT,
+        TextureCoordinates.GENERATED,
+        mapping,
+        source.name if source.image is None else source.image.name,
+        encoded,
+    )
+
+
 def _checker(node, notes: list[str], owner: str) -> CheckerTexture:
     kind, mapping = _coordinates(node, TextureCoordinates.GENERATED, notes, owner)
     return CheckerTexture(

@@ -1,31 +1,45 @@
-"""Blender world -> tracer World (background radiance and the ambient term Ia)."""
+"""Blender world -> tracer World (background radiance, an environment map, the ambient Ia)."""
 
 from __future__ import annotations
 
 from ..tracer.scene import World
+from ..tracer.textures import ImageTexture, environment_mean
 from .convert import rgb
 from .shader_values import input_value
+from .textures import ImageCache, environment_texture
+
+Color = tuple[float, float, float]
 
 
-def background_radiance(world, notes: list[str]) -> tuple[float, float, float]:
+def background_radiance(
+    world, notes: list[str], images: ImageCache | None = None
+) -> tuple[Color, ImageTexture | None]:
     """Radiance (W/(m^2 sr) per channel) of the world: its Background node's Color x
-    Strength, or ``world.color`` without a node tree; black without a world (as Cycles)."""
+    Strength, or ``world.color`` without a node tree; black without a world (as Cycles).
+    With an Environment Texture on the Color, the factor (Strength) its colour is
+    multiplied by, and the map."""
     if world is None:
-        return (0.0, 0.0, 0.0)
+        return (0.0, 0.0, 0.0), None
     tree = world.node_tree
     output = tree.get_output_node("CYCLES") if tree is not None else None
     if output is None:
-        return rgb(world.color)
+        return rgb(world.color), None
     surface = output.inputs.get("Surface")
     if surface is None or not surface.is_linked:
-        return (0.0, 0.0, 0.0)
+        return (0.0, 0.0, 0.0), None
     node = surface.links[0].from_node
+    owner = f"world '{world.name}'"
     if node.bl_idname != "ShaderNodeBackground":
-        notes.append(f"world '{world.name}': {node.bl_idname} approximated by the world colour")
-        return rgb(world.color)
-    color = input_value(node, "Color", notes, owner=f"world '{world.name}'")
-    strength = input_value(node, "Strength", notes, owner=f"world '{world.name}'")
-    return (color[0] * strength, color[1] * strength, color[2] * strength)
+        notes.append(f"{owner}: {node.bl_idname} approximated by the world colour")
+        return rgb(world.color), None
+    strength = input_value(node, "Strength", notes, owner=owner)
+    texture = environment_texture(
+        node, "Color", notes, owner, ImageCache() if images is None else images
+    )
+    if texture is not None:
+        return (strength, strength, strength), texture
+    color = input_value(node, "Color", notes, owner=owner)
+    return (color[0] * strength, color[1] * strength, color[2] * strength), None
 
 
 def lights_diffuse(world) -> bool:
@@ -34,13 +48,22 @@ def lights_diffuse(world) -> bool:
     return bool(getattr(visibility, "diffuse", True))
 
 
-def sync_world(world, film_transparent: bool, ambient_factor: float, notes: list[str]) -> World:
-    """The tracer world; the ambient term is the background radiance x ``ambient_factor``,
-    zero when the world's diffuse ray visibility is off."""
-    background = background_radiance(world, notes)
+def sync_world(
+    world,
+    film_transparent: bool,
+    ambient_factor: float,
+    notes: list[str],
+    images: ImageCache | None = None,
+) -> World:
+    """The tracer world; the ambient term is the background radiance (an environment map's
+    mean over all directions) x ``ambient_factor``, zero when the world's diffuse ray
+    visibility is off."""
+    background, texture = background_radiance(world, notes, images)
     scale = ambient_factor if world is None or lights_diffuse(world) else 0.0
+    mean = (1.0, 1.0, 1.0) if texture is None else tuple(environment_mean(texture).tolist())
     return World(
         background=background,
-        ambient=(background[0] * scale, background[1] * scale, background[2] * scale),
+        ambient=tuple(background[c] * mean[c] * scale for c in range(3)),
         camera_sees_background=not film_transparent,
+        background_texture=texture,
     )

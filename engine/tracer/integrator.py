@@ -29,7 +29,7 @@ from .spawn import offset_origin
 from .stats import Stats
 from .surface import decode
 from .texcoords import hit_tint
-from .textures import Texture
+from .textures import Texture, environment
 from .vec import dot, normalize, rows, scale
 
 KIND_CAMERA, KIND_REFLECTION, KIND_REFRACTION = 0, 1, 2
@@ -289,7 +289,11 @@ class Integrator:
             sample, weight = rays.sample[escaped], rows(rays.weight, escaped)
             see_through = rays.see_through[escaped]
             shows_bg = ~see_through | self.world.camera_sees_background
-            _scatter_add(buf.radiance, sample, weight * self.background * shows_bg[:, None])
+            background = self.background
+            if self.world.background_texture is not None:
+                seen = environment(self.world.background_texture, rows(rays.direction, escaped))
+                background = background * seen
+            _scatter_add(buf.radiance, sample, weight * background * shows_bg[:, None])
             if see_through.any():
                 _scatter_add(buf.transparency, sample, see_through * weight.mean(axis=1))
 

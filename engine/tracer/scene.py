@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .textures import Texture
+from .textures import ImageTexture, Texture
 
 
 class FresnelMode(enum.IntEnum):
@@ -262,11 +262,17 @@ class Camera:
 
 @dataclass
 class World:
-    """What rays see when they escape, and the ambient light on surfaces."""
+    """What rays see when they escape, and the ambient light on surfaces.
 
-    background: tuple[float, float, float] = (0.05, 0.05, 0.05)  # radiance
+    With a ``background_texture`` (an equirectangular map, see
+    :func:`engine.tracer.textures.environment`) an escaped ray sees ``background`` times the
+    map's colour in its direction; the ambient term stays the constant ``ambient``.
+    """
+
+    background: tuple[float, float, float] = (0.05, 0.05, 0.05)  # radiance, or map factor
     ambient: tuple[float, float, float] = (0.05, 0.05, 0.05)  # Ia, radiance
     camera_sees_background: bool = True  # False for film transparent
+    background_texture: ImageTexture | None = None
 
 
 @dataclass

@@ -83,6 +83,29 @@ def evaluate(texture: Texture, coords: np.ndarray) -> np.ndarray:
     return _image(texture, point[:, 0], point[:, 1])
 
 
+def environment(texture: ImageTexture, directions: np.ndarray) -> np.ndarray:
+    """Linear RGB (n, 3) of an equirectangular map seen along world ``directions`` (n, 3),
+    moved by the texture's mapping first (Cycles' Environment Texture):
+    u = 1/2 - atan2(y, x) / (2 pi) (+X at the centre, +Y a quarter to the left),
+    v = 1/2 + atan2(z, |(x, y)|) / pi (+Z at the top)."""
+    d = apply_point(np.asarray(texture.mapping, np.float64), directions)
+    u = 0.5 - np.arctan2(d[:, 1], d[:, 0]) / (2.0 * np.pi)
+    v = 0.5 + np.arctan2(d[:, 2], np.hypot(d[:, 0], d[:, 1])) / np.pi
+    return _image(texture, u, v)
+
+
+def environment_mean(texture: ImageTexture) -> np.ndarray:
+    """The mean linear RGB (3,) of an equirectangular map over all directions (rows weighted
+    by the solid angle they cover, cos of their latitude), mapping ignored."""
+    pixels = np.asarray(texture.pixels, np.float64)
+    if texture.srgb_encoded:
+        pixels = srgb_to_linear(pixels)
+    h = pixels.shape[0]
+    latitude = ((np.arange(h) + 0.5) / h - 0.5) * np.pi
+    weights = np.cos(latitude)
+    return (pixels.mean(axis=1) * weights[:, None]).sum(axis=0) / weights.sum()
+
+
 def _checker(texture: CheckerTexture, point: np.ndarray) -> np.ndarray:
     """Cycles' ``svm_checker``: colour 1 where the parities of the cell indices |floor(p)|
     satisfy (x even == y even) == z odd, colour 2 elsewhere."""

@@ -64,7 +64,8 @@ def _check_textures(scene: Scene) -> None:
     bad = (texture < -1) | (texture >= count)
     if texture.shape[0] != len(scene.materials) or bad.any():
         raise SceneError(f"a material refers to a texture the scene's {count} do not include")
-    for tex in scene.textures:
+    world_texture = scene.world.background_texture
+    for tex in [*scene.textures, *([world_texture] if world_texture is not None else [])]:
         mapping = np.asarray(tex.mapping, np.float64)
         if mapping.shape != (4, 4) or not np.isfinite(mapping).all():
             raise SceneError(f"texture '{tex.name}': mapping is not a finite 4x4 matrix")

@@ -187,3 +187,57 @@ def test_the_material_panel_names_the_texture(addon):
     row = material_row(floor.active_material, [], NoPixels())
     assert row["texture"][1].name == "Checker Texture"
     assert row["kd"] == pytest.approx((1.0, 1.0, 1.0))
+
+
+def _environment_scene(tmp_path, file_format: str):
+    """A perspective view of the sky over an environment map (a smooth random image) and a
+    mirror ball reflecting it."""
+    import bpy
+
+    scene = bs.new_scene(engine="WHITTED", size=(48, 32))
+    camera = bs.add_camera(scene, location=(-4.0, -1.0, 0.5), lens=20.0)
+    bs.look_at(camera, (0.0, 0.0, 0.3))
+    rng = np.random.default_rng(11)
+    coarse = rng.uniform(0.1, 1.0, (4, 8, 3))
+    pixels = np.repeat(np.repeat(coarse, 8, axis=0), 8, axis=1)  # 32 x 64, 8-texel blocks
+    image = _save_image(tmp_path, np.concatenate([pixels, np.ones((32, 64, 1))], 2), file_format)
+    nodes, links = scene.world.node_tree.nodes, scene.world.node_tree.links
+    environment = nodes.new("ShaderNodeTexEnvironment")
+    environment.image, environment.interpolation = image, "Closest"
+    coords, mapping = nodes.new("ShaderNodeTexCoord"), nodes.new("ShaderNodeMapping")
+    mapping.inputs["Rotation"].default_value = (0.0, 0.0, math.radians(40.0))
+    links.new(coords.outputs["Generated"], mapping.inputs["Vector"])
+    links.new(mapping.outputs["Vector"], environment.inputs["Vector"])
+    links.new(environment.outputs["Color"], nodes["Background"].inputs["Color"])
+    nodes["Background"].inputs["Strength"].default_value = 1.5
+    mirror = bs.principled("mirror", Metallic=1.0, Roughness=0.0, Base_Color=(1, 1, 1, 1))
+    bs.add_mesh(scene, "uv_sphere", mirror, radius=0.8, segments=64, ring_count=32)
+    bpy.ops.object.shade_smooth()
+    scene.whitted.samples = 16
+    return scene
+
+
+@pytest.mark.parametrize("file_format", ["OPEN_EXR", "PNG"])
+def test_environment_map_seen_by_the_camera_and_in_a_mirror_matches_cycles(
+    addon, tmp_path, file_format
+):
+    scene = _environment_scene(tmp_path, file_format)
+    bs.use_box_filter(scene)
+    whitted = bs.render(scene, tmp_path / "whitted.exr")["rgba"][..., :3]
+    bs.use_cycles(scene, 16)
+    scene.cycles.max_bounces, scene.cycles.glossy_bounces = 1, 1  # the mirror's one bounce
+    cycles = bs.render(scene, tmp_path / "cycles.exr")["rgba"][..., :3]
+    _agree_away_from_edges(whitted, cycles, rtol=0.03)
+
+
+def test_an_environment_maps_mean_is_the_ambient_light(addon, tmp_path):
+    import bpy
+
+    scene = _environment_scene(tmp_path, "OPEN_EXR")
+    scene.whitted.ambient_factor = 0.5
+    traced, _ = addon.engine.sync.sync_scene(bpy.context.evaluated_depsgraph_get())
+    texture = traced.world.background_texture
+    weights = np.cos(((np.arange(32) + 0.5) / 32 - 0.5) * np.pi)
+    mean = (texture.pixels.mean(axis=1) * weights[:, None]).sum(0) / weights.sum()
+    np.testing.assert_allclose(traced.world.ambient, 1.5 * 0.5 * mean, rtol=1e-5)
+    np.testing.assert_allclose(traced.world.background, (1.5, 1.5, 1.5))

@@ -35,6 +35,8 @@ from engine.tracer.textures import (
     ImageTexture,
     Interpolation,
     TextureCoordinates,
+    environment,
+    environment_mean,
     evaluate,
 )
 
@@ -257,3 +259,39 @@ def test_a_material_referring_to_a_missing_texture_is_refused():
     )
     with pytest.raises(SceneError, match="texture"):
         Renderer(sc, settings(4, 4))
+
+
+def test_environment_map_directions_follow_cycles_equirectangular_layout():
+    """+X is the map's centre, +Y a quarter to the left of it, -Y a quarter to the right,
+    +Z the top row; the elevation rises linearly in v."""
+    pixels = np.zeros((64, 128, 3), np.float32)
+    j, i = np.mgrid[0:64, 0:128]
+    pixels[..., 0], pixels[..., 1] = (i + 0.5) / 128, (j + 0.5) / 64  # red = u, green = v
+    texture = ImageTexture(pixels, Interpolation.LINEAR, Extension.REPEAT)
+    d = np.array([[1.0, 0, 0], [0, 1.0, 0], [0, -1.0, 0], [1.0, 0, np.tan(0.3)]])
+    seen = environment(texture, d)
+    np.testing.assert_allclose(seen[:3, 0], [0.5, 0.25, 0.75], atol=1e-6)
+    np.testing.assert_allclose(seen[:, 1], [0.5, 0.5, 0.5, 0.5 + 0.3 / np.pi], atol=1e-6)
+
+
+def test_environment_mean_weights_rows_by_solid_angle():
+    constant = ImageTexture(np.full((8, 16, 3), 0.25, np.float32))
+    np.testing.assert_allclose(environment_mean(constant), [0.25] * 3, rtol=1e-12)
+    bright_top = np.zeros((64, 8, 3), np.float32)
+    bright_top[48:] = 1.0  # latitudes above 45 degrees: (1 - sin 45)/2 = 15 % of the sphere
+    mean = environment_mean(ImageTexture(bright_top))
+    np.testing.assert_allclose(mean, [(1 - np.sqrt(0.5)) / 2] * 3, rtol=1e-3)
+
+
+def test_camera_rays_that_escape_see_the_environment_map_in_their_direction():
+    pixels = np.random.default_rng(3).uniform(0.0, 1.0, (32, 64, 3)).astype(np.float32)
+    texture = ImageTexture(pixels, Interpolation.LINEAR)
+    camera = scenes.perspective_camera(scenes.look_at((0, 0, 0), (1.0, 0.3, 0.2)), 20.0)
+    world = World(background=(2.0, 2.0, 2.0), ambient=(0, 0, 0), background_texture=texture)
+    sc = scenes.scene(camera, materials(diffuse()), world=world)
+    img, _ = render(sc, settings(16, 12))
+    directions = scenes.world_directions(
+        camera.matrix, scenes.perspective_pixel_directions(16, 12, 20.0, 36.0)
+    )
+    expected = 2.0 * environment(texture, directions.reshape(-1, 3)).reshape(12, 16, 3)
+    np.testing.assert_allclose(img.rgba[..., :3], expected, rtol=1e-5, atol=1e-6)
