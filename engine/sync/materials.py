@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from ..tracer.errors import SceneError
 from ..tracer.scene import FresnelMode, Materials, default_material
 from .closures import to_row
@@ -85,6 +87,12 @@ class MaterialTable:
             self._texture_index[key] = len(self.textures)
             self.textures.append(tracer_texture)
         return self._texture_index[key]
+
+    def radiance(self, row: int) -> np.ndarray:
+        """The emitted radiance (3,) of materials-table ``row``, W/(m^2 sr): the emission
+        the tracer shows (the row's emission times its opacity)."""
+        values = self.rows[row]
+        return np.asarray(values["emission"], np.float64) * float(values["alpha"])
 
     def texture_coordinates(self, row: int):
         """The coordinate kind the texture of materials-table ``row`` reads, or None."""

@@ -7,8 +7,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..tracer.scene import Light, Mesh, Spheres
+from ..tracer.scene import Light, LightType, Mesh, Spheres
 from ..tracer.textures import TextureCoordinates
+from ..tracer.vec import apply_point
 from .convert import matrix
 from .lights import sync_light
 from .materials import MaterialTable
@@ -134,6 +135,10 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
         if arrays is None:
             continue
         if _is_analytic_sphere(obj):
+            if rows and table.radiance(rows[0]).any():
+                table.notes.append(
+                    f"object '{obj.name}': an emissive analytic sphere glows but lights nothing"
+                )
             centers.append(world[:3, 3])
             radii.append(
                 arrays.bounding_radius * float(np.linalg.norm(world[:3, :3], axis=0).max())
@@ -166,7 +171,33 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
         for s in shared.values()
     ]
     spheres = _spheres(centers, radii, sphere_rows, sphere_visibility)
+    lights.extend(_mesh_lights(list(shared.values()), table))
     return SceneObjects(meshes=meshes, spheres=spheres, lights=lights)
+
+
+def _mesh_lights(shared: list[_Shared], table: MaterialTable) -> list[Light]:
+    """Cycles lights the scene with emissive surfaces: one mesh light per emissive
+    material, holding the world-space triangles of every instance that uses it."""
+    parts: dict[int, list[np.ndarray]] = {}
+    for mesh in shared:
+        for row in np.unique(mesh.material_ids):
+            if not table.radiance(int(row)).any():
+                continue
+            corners = mesh.arrays.vertices[mesh.arrays.triangles[mesh.material_ids == row]]
+            for world in mesh.instances:
+                placed = apply_point(world, corners.reshape(-1, 3)).reshape(-1, 3, 3)
+                parts.setdefault(int(row), []).append(placed)
+    return [
+        Light(
+            LightType.MESH,
+            tuple(table.radiance(row).tolist()),
+            1.0,
+            np.eye(4),
+            name=f"{table.rows[row]['name']} (emission)",
+            triangles=np.concatenate(triangles),
+        )
+        for row, triangles in parts.items()
+    ]
 
 
 def _spheres(

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .errors import SceneError
-from .scene import Light, Scene
+from .scene import Light, LightType, Scene
 from .spawn import vertex_extent
 from .spheres import SphereSet
 from .texcoords import corner_coordinates, kinds_read
@@ -107,8 +107,30 @@ def bake(scene: Scene, origin: np.ndarray | None = None) -> SceneGeometry:
             continue  # a light animated to zero power costs no rays
         m = np.asarray(light.matrix, np.float64).copy()
         m[:3, 3] -= origin
-        lights.append(replace(light, matrix=m))
+        moved = replace(light, matrix=m)
+        if light.type == LightType.MESH:
+            emitting = _emitting_triangles(light, report) - origin
+            if emitting.shape[0] == 0:
+                continue
+            moved = replace(moved, triangles=emitting)
+        lights.append(moved)
     return SceneGeometry(origin, triangles, spheres, lights, report, counts)
+
+
+def _emitting_triangles(light: Light, report: ValidationReport) -> np.ndarray:
+    """A mesh light's triangles (k, 3, 3) without the non-finite and zero-area ones."""
+    triangles = np.asarray(
+        np.zeros((0, 3, 3)) if light.triangles is None else light.triangles, np.float64
+    ).reshape(-1, 3, 3)
+    with np.errstate(invalid="ignore", over="ignore"):
+        area2 = np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
+        keep = np.isfinite(triangles).all(axis=(1, 2)) & (np.abs(area2).max(axis=1) > 0.0)
+    report.add(
+        "bad_emitter",
+        (~keep).sum(),
+        f"light '{light.name}': {(~keep).sum()} non-finite or zero-area emitting triangles dropped",
+    )
+    return triangles[keep]
 
 
 def is_closed(triangles: np.ndarray) -> bool:

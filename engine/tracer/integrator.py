@@ -19,9 +19,10 @@ import numpy as np
 from .accel import NO_HIT, Accelerator
 from .errors import RenderAborted
 from .geometry import SceneGeometry
+from .lights import Emitter
 from .optics import fresnel_by_mode, reflect, refract, refraction_cosine
 from .plan import Plan
-from .scene import FresnelMode, Materials, World
+from .scene import FresnelMode, LightType, Materials, World
 from .settings import RenderSettings
 from .shading import Lighting, MaterialTerms, ShadingPoints, shade
 from .shadows import ShadowTester
@@ -184,6 +185,10 @@ class Integrator:
             shadows,
             settings.shadow_samples,
             settings.seed,
+            tuple(
+                Emitter.of(light.triangles) if light.type == LightType.MESH else None
+                for light in geometry.lights
+            ),
         )
 
     def run(

@@ -12,7 +12,9 @@ The surface applies ``max(0, N.L)`` and its BRDF. Units follow Cycles
 - spot: the point light times ``smoothstep((cos a - cos(size/2)) / ((1 - cos(size/2)) blend))``;
 - sun: ``E = strength`` W/m^2 at normal incidence, from a disk of angular
   diameter ``angle`` and radiance ``strength / (pi sin^2(angle/2))``;
-- area: one-sided radiance ``P/(pi A)`` along the light's -Z.
+- area: one-sided radiance ``P/(pi A)`` along the light's -Z;
+- mesh: each triangle emits radiance ``L`` from both sides; samples pick a triangle by
+  area and a uniform point on it, ``E = L A_total |cos_l| / d^2`` per sample.
 
 ``d^2`` is clamped to at least ``MIN_DISTANCE_M^2`` so a light sitting on a
 surface gives a large but finite value; directions stay unit length (zero only
@@ -70,14 +72,41 @@ def intensity(light: Light) -> np.ndarray:
     return np.asarray(light.color, np.float64) * float(light.power_w)
 
 
+@dataclass(frozen=True)
+class Emitter:
+    """A mesh light's triangles prepared for sampling by area (camera-relative)."""
+
+    corners: np.ndarray  # (k, 3, 3)
+    normal: np.ndarray  # (k, 3) unit
+    area: np.ndarray  # (k,) m^2
+    cumulative: np.ndarray  # (k,) running sum of ``area``
+
+    @classmethod
+    def of(cls, triangles: np.ndarray) -> Emitter:
+        c = cross_components(
+            components(triangles[:, 1] - triangles[:, 0]),
+            components(triangles[:, 2] - triangles[:, 0]),
+        )
+        twice_area = norms(c)
+        return cls(triangles, (c / twice_area).T, 0.5 * twice_area, np.cumsum(0.5 * twice_area))
+
+
 def sample_light(
-    light: Light, p: np.ndarray, u: np.ndarray, v: np.ndarray, n: np.ndarray | None = None
+    light: Light,
+    p: np.ndarray,
+    u: np.ndarray,
+    v: np.ndarray,
+    n: np.ndarray | None = None,
+    emitter: Emitter | None = None,
 ) -> LightSamples:
     """Samples of ``light`` seen from camera-relative points ``p`` (n, 3).
 
     ``u, v`` (k, n) are uniform sample values; ``n`` (n, 3) the receiving normals,
-    used for the exact irradiance of rectangular area lights.
+    used for the exact irradiance of rectangular area lights; ``emitter`` a mesh
+    light's prepared triangles.
     """
+    if light.type == LightType.MESH:
+        return _mesh(light, emitter or Emitter.of(light.triangles), p, u, v)
     if light.type == LightType.SUN:
         return _sun(light, p, u, v)
     if light.type == LightType.AREA:
@@ -146,6 +175,36 @@ def _sun(light: Light, p: np.ndarray, u: np.ndarray, v: np.ndarray) -> LightSamp
         direction[:] = toward[:, None, None]
     weight = np.full((k, n), per_sample)
     return LightSamples(direction, np.full((k, n), np.inf), weight, intensity(light))
+
+
+def _mesh(light: Light, emitter: Emitter, p: np.ndarray, u: np.ndarray, v: np.ndarray):
+    """Samples on a mesh light: ``u`` picks a triangle by area and, rescaled within it, with
+    ``v`` a uniform point of it (barycentrics 1 - sqrt(u'), sqrt(u') (1 - v), sqrt(u') v)."""
+    k = u.shape[0]
+    total = float(emitter.cumulative[-1])
+    x = u * total
+    tri = np.minimum(np.searchsorted(emitter.cumulative, x, side="right"), len(emitter.area) - 1)
+    below = np.where(tri > 0, emitter.cumulative[np.maximum(tri - 1, 0)], 0.0)
+    within = np.clip((x - below) / emitter.area[tri], 0.0, 1.0)
+    root = np.sqrt(within)
+    weights = (1.0 - root, root * (1.0 - v), root * v)
+    offset = np.empty((3, *u.shape))  # point -> light sample
+    for c in range(3):
+        corner = emitter.corners[:, :, c]
+        offset[c] = (
+            weights[0] * corner[tri, 0] + weights[1] * corner[tri, 1] + weights[2] * corner[tri, 2]
+        ) - p[:, c]
+    dist = norms(offset)
+    dist_c = np.maximum(dist, MIN_DISTANCE_M)
+    direction = _unit(offset, dist)
+    normal = emitter.normal[tri]  # (k, n, 3)
+    cos_l = np.abs(
+        direction[0] * normal[..., 0]
+        + direction[1] * normal[..., 1]
+        + direction[2] * normal[..., 2]
+    )
+    weight = total * cos_l / (dist_c * dist_c * k)
+    return LightSamples(direction, dist, weight, intensity(light))
 
 
 def area_axes(light: Light) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:

@@ -28,6 +28,7 @@ class LightType(enum.IntEnum):
     SPOT = 1
     SUN = 2
     AREA = 3
+    MESH = 4  # emissive triangles (Cycles' mesh lights)
 
 
 class AreaShape(enum.IntEnum):
@@ -173,6 +174,8 @@ class Light:
     Strength for the sun (irradiance, W/m^2). ``color`` multiplies it per
     channel (Blender's colour x 2^exposure). ``matrix`` is the light's
     object-to-world transform: it emits along its local -Z (spot, sun, area).
+    A MESH light is the world-space ``triangles`` of emissive surfaces, each side of
+    each triangle emitting radiance ``color * power_w`` (W/(m^2 sr)), as in Cycles.
     """
 
     type: LightType
@@ -188,6 +191,7 @@ class Light:
     size_y_m: float = 1.0  # area: along local Y (RECTANGLE, ELLIPSE)
     casts_shadows: bool = True
     name: str = "light"
+    triangles: np.ndarray | None = None  # MESH: (k, 3, 3) float64, world space
 
     @property
     def position(self) -> np.ndarray:
@@ -206,7 +210,7 @@ class Light:
             return self.radius_m > 0.0
         if self.type == LightType.SUN:
             return self.angle_rad > 0.0
-        return True
+        return True  # area and mesh lights
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,7 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from .lights import sample_count, sample_light
+from .lights import Emitter, sample_count, sample_light
 from .sampling import LIGHT_DIMENSION_BASE, stratified_2d
 from .scene import Light, Materials
 from .shadows import ShadowTester
@@ -104,6 +104,7 @@ class Lighting:
     shadows: ShadowTester | None  # None: nothing can cast a shadow, so no shadow rays
     shadow_samples: int  # per soft light and hit
     seed: int
+    emitters: tuple[Emitter | None, ...] = ()  # per light: a mesh light's prepared triangles
 
 
 def shade(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.ndarray:
@@ -154,7 +155,8 @@ def _shade_run(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.nd
             u, v = stratified_2d(points.pixel, key, k, dim, seed)
         else:  # a light without size has one exact sample: no random numbers needed
             u = v = np.full((1, n), 0.5)
-        ls = sample_light(light, points.p, u, v, points.ns)
+        emitter = lighting.emitters[index] if lighting.emitters else None
+        ls = sample_light(light, points.p, u, v, points.ns, emitter)
         n_dot_l = dot_components(ls.direction, normal)  # (k, n)
         # Irradiance per unit of the light's colour, receiver cosine applied, (k, n).
         irr = ls.weight * np.maximum(0.0, n_dot_l)

@@ -278,3 +278,35 @@ def test_a_shaped_shutter_curve_streaks_as_in_cycles(addon, tmp_path, curve):
         assert cycles[1] < 32.0 - 1.0  # the bead moves +x: the weight stays behind
         assert whitted[1] == pytest.approx(cycles[1], abs=0.2)
     assert whitted[2] == pytest.approx(cycles[2], rel=0.05)
+
+
+def _emission(strength: float, color=(1.0, 0.8, 0.6, 1.0)):
+    import bpy
+
+    material = bpy.data.materials.new("emission")
+    nodes = material.node_tree.nodes
+    nodes.remove(nodes["Principled BSDF"])
+    shader = nodes.new("ShaderNodeEmission")
+    shader.inputs["Strength"].default_value, shader.inputs["Color"].default_value = strength, color
+    material.node_tree.links.new(shader.outputs[0], nodes["Material Output"].inputs["Surface"])
+    return material
+
+
+@pytest.mark.parametrize("facing", ["down", "up"])
+def test_an_emissive_mesh_lights_the_floor_as_in_cycles(addon, tmp_path, facing):
+    """Cycles lights the scene with emissive surfaces, from both of their sides."""
+    scene = bs.new_scene(engine="WHITTED", size=(32, 32))
+    bs.add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=6.0)
+    floor = bs.principled(
+        "floor", Base_Color=(0.5, 0.5, 0.5, 1), Roughness=1.0, Specular_IOR_Level=0.0
+    )
+    bs.add_mesh(scene, "plane", floor, size=40)
+    panel = bs.add_mesh(scene, "plane", _emission(4.0), size=1.5, location=(0.4, -0.2, 1.2))
+    panel.rotation_euler = (math.radians(180.0 if facing == "down" else 20.0), 0.0, 0.3)
+    panel.visible_camera = False
+    scene.whitted.samples, scene.whitted.shadow_samples = 16, 64
+    whitted, cycles = _both(scene, tmp_path, 256)
+    lit = cycles[..., 0] > 1e-3
+    error = np.abs(whitted[..., :3] - cycles[..., :3])[lit] / cycles[..., :3][lit]
+    assert lit.sum() > 500
+    assert error.mean() < 0.03, f"mean relative error {error.mean():.4f}"

@@ -1,0 +1,118 @@
+"""Mesh lights (emissive triangles) against closed forms: Lambert's polygon formula.
+
+A plane z = 0 (Kd, black world) seen from straight above, lit by emissive triangles of
+radiance L emitting from both sides, as Cycles' mesh lights do: E = L * E/L(polygon).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import scenes
+from scenes import area_light, diffuse, grid_plane, materials, ortho_down, render, settings
+from test_direct_lighting import KD, lambert, polygon_irradiance_factor, render_plane
+
+from engine.tracer.scene import AreaShape, Light, LightType
+
+RADIANCE = 3.0
+SQUARE = np.array([[-1.0, -1.0, 2.0], [1.0, -1.0, 2.0], [1.0, 1.0, 2.0], [-1.0, 1.0, 2.0]])
+
+
+def mesh_light(triangles, radiance=RADIANCE, **kw) -> Light:
+    return Light(LightType.MESH, (1.0, 1.0, 1.0), radiance, np.eye(4), triangles=triangles, **kw)
+
+
+def square_triangles(corners=SQUARE, flip=False) -> np.ndarray:
+    a, b, c, d = corners
+    tris = np.array([[a, b, c], [a, c, d]])
+    return tris[:, [0, 2, 1]] if flip else tris
+
+
+def test_an_emissive_square_gives_lamberts_polygon_irradiance():
+    """1024 stratified samples: within 2 % per pixel, 0.3 % on average (the sampled estimate
+    has a relative standard deviation of about 0.15 here, so 3 sigma / 32 = 1.4 %)."""
+    got, p = render_plane(mesh_light(square_triangles()), shadow_samples=1024, size=16, scale=3.0)
+    want = lambert(RADIANCE * polygon_irradiance_factor(SQUARE, p))
+    error = np.abs(got / want - 1.0)
+    assert error.max() < 0.02 and error.mean() < 0.003, (error.max(), error.mean())
+
+
+def test_mesh_lights_emit_from_both_sides():
+    """Facing the floor or facing away, the square gives the same light (to sampling noise:
+    turned triangles place their samples differently)."""
+    front, _ = render_plane(mesh_light(square_triangles()), shadow_samples=1024, size=8)
+    back, _ = render_plane(mesh_light(square_triangles(flip=True)), shadow_samples=1024, size=8)
+    assert np.abs(back / front - 1.0).max() < 0.02
+
+
+def test_triangles_are_picked_by_area():
+    """A 2 x 2 square and a small far triangle: the sum of both polygons' irradiance."""
+    small = np.array([[3.0, 3.0, 1.0], [3.5, 3.0, 1.0], [3.0, 3.5, 1.0]])
+    tris = np.concatenate([square_triangles(), small[None]])
+    got, p = render_plane(mesh_light(tris), shadow_samples=1024, size=16, scale=6.0)
+    want = lambert(
+        RADIANCE * (polygon_irradiance_factor(SQUARE, p) + polygon_irradiance_factor(small, p))
+    )
+    error = np.abs(got / want - 1.0)
+    assert error.mean() < 0.005, error.mean()
+
+
+def test_a_mesh_light_matches_the_area_light_of_the_same_radiance():
+    """Cycles: an area light of power P emits L = P / (pi A); the same square as triangles of
+    radiance L lights the floor alike (to sampling noise, the area light being exact)."""
+    area = area_light(
+        (0.0, 0.0, 2.0), (0.0, 0.0, -1.0), RADIANCE * np.pi * 4.0, AreaShape.SQUARE, 2.0
+    )
+    a, _ = render_plane(area, size=16, scale=3.0)
+    m, _ = render_plane(mesh_light(square_triangles()), shadow_samples=1024, size=16, scale=3.0)
+    assert np.abs(m / a - 1.0).mean() < 0.003
+
+
+def test_a_closed_emitter_lights_the_floor_below_it_with_its_bottom_face_only():
+    """An emissive cube above the floor's centre: from there the cube's own bottom face hides
+    its sides and top (the cube casts shadows), so the floor gets the bottom square's light,
+    to sampling noise; seen through (no shadows) the rest adds more than 10 %."""
+    box = scenes.box_mesh((-0.5, -0.5, 1.0), (0.5, 0.5, 2.0))
+    light = mesh_light(box.vertices[box.triangles])
+    corners = np.array([[-0.5, -0.5, 1.0], [0.5, -0.5, 1.0], [0.5, 0.5, 1.0], [-0.5, 0.5, 1.0]])
+    bottom = lambert(RADIANCE * polygon_irradiance_factor(corners, np.zeros((1, 3))))[0]
+
+    def centre(casts_shadows: bool) -> np.ndarray:
+        cube = replace(box, visible_to_camera=False, casts_shadows=casts_shadows)
+        floor = grid_plane(-9, -9, 9, 9)
+        sc = scenes.scene(
+            ortho_down((0.0, 0.0), 5.0, 0.2),
+            materials(diffuse(tuple(KD))),
+            [floor, cube],
+            lights=[light],
+        )
+        img, _ = render(sc, settings(3, 3, shadow_samples=4096))
+        return img.rgba[1, 1, :3]
+
+    assert np.abs(centre(True) / bottom - 1.0).max() < 0.03
+    assert (centre(False) > 1.1 * bottom).all()
+
+
+def test_zero_area_and_non_finite_emitting_triangles_are_dropped_and_counted():
+    bad = np.array(
+        [[[0, 0, 2.0], [1, 0, 2.0], [2, 0, 2.0]], [[np.nan, 0, 2], [1, 0, 2], [0, 1, 2]]]
+    )
+    tris = np.concatenate([square_triangles(), bad])
+    sc = scenes.scene(
+        ortho_down((0.0, 0.0), 5.0, 3.0), materials(diffuse()), [grid_plane(-9, -9, 9, 9)]
+    )
+    sc.lights = [mesh_light(tris)]
+    img, renderer = render(sc, settings(4, 4))
+    assert renderer.validation.counts["bad_emitter"] == 2
+    assert np.isfinite(img.rgba).all() and img.rgba[..., 0].min() > 0.0
+
+
+def test_a_mesh_light_without_triangles_costs_no_rays():
+    sc = scenes.scene(
+        ortho_down((0.0, 0.0), 5.0, 3.0), materials(diffuse()), [grid_plane(-9, -9, 9, 9)]
+    )
+    sc.lights = [mesh_light(np.zeros((0, 3, 3)))]
+    _, renderer = render(sc, settings(4, 4))
+    assert renderer.stats.rays["shadow"] == 0
+    assert replace(sc.lights[0]).is_soft
