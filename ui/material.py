@@ -8,6 +8,7 @@ from ..engine.sync.materials import material_row
 from ..engine.sync.textures import NoPixels
 from ..engine.tracer.errors import SceneError
 from ..engine.tracer.scene import FresnelMode
+from ..engine.tracer.textures import Texture, TextureCoordinates
 from .base import WhittedPanel
 
 CUSTOM_PROPS = ("ka", "kd", "ks", "shininess", "mirror", "alpha", "ior", "fresnel", "emission")
@@ -68,12 +69,23 @@ class MATERIAL_PT_whitted(WhittedPanel, bpy.types.Panel):
         split.label(text="Fresnel")
         split.label(text=FresnelMode(row["fresnel"]).name.title())
         if row.get("texture") is not None:
-            texture = row["texture"][1]
             split = col.split(factor=0.35)
             split.label(text="Texture")
-            split.label(text=f"{texture.name} ({texture.coordinates.name.title()}) x Ka, Kd")
+            split.label(text=texture_label(row["texture"].texture))
         for note in notes:
             box.label(text=note.split(": ", 1)[-1], icon="INFO")
+
+
+COORDINATE_LABELS = {
+    TextureCoordinates.UV: "UV",
+    TextureCoordinates.GENERATED: "Generated",
+    TextureCoordinates.OBJECT: "Object",
+}
+
+
+def texture_label(texture: Texture) -> str:
+    """What the panel shows for a material's texture: its name, coordinates and what it tints."""
+    return f"{texture.name} ({COORDINATE_LABELS[texture.coordinates]}) x Kd, Ka"
 
 
 CLASSES = (MATERIAL_PT_whitted,)

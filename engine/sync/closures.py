@@ -14,6 +14,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ..tracer.scene import FresnelMode
+from .textures import TextureRef
 
 MIRROR_ROUGHNESS = 0.1  # below this roughness a glossy lobe also traces a mirror ray
 MAX_SHININESS = 10000.0
@@ -39,8 +40,8 @@ class Closure:
     ior: float = 1.5
     fresnel: FresnelMode = FresnelMode.EXACT
     emission: np.ndarray = field(default_factory=_zero)  # radiance, W/(m^2 sr)
-    # (key, tracer texture) whose colour multiplies ``diffuse`` at hits; None: untextured
-    texture: tuple | None = None
+    # the texture whose colour multiplies ``diffuse`` at hits; None: untextured
+    texture: TextureRef | None = None
 
 
 def shininess_from_roughness(roughness: float) -> float:
@@ -101,7 +102,7 @@ def principled(
     emission: np.ndarray,
     specular_level: float = 0.5,
     specular_tint: np.ndarray | None = None,
-    texture: tuple | None = None,
+    texture: TextureRef | None = None,
 ) -> Closure:
     """The Principled BSDF's diffuse, specular and transmission split.
 
@@ -181,7 +182,7 @@ def add(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> Closure:
     )
 
 
-def diffuse_texture(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> tuple | None:
+def diffuse_texture(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> TextureRef | None:
     """The texture of wa*a + wb*b: the textured part's, or the one with more diffuse light
     when both are textured (one texture tints the whole diffuse part of a material)."""
     if a.texture is None or b.texture is None:
@@ -193,7 +194,7 @@ def mixes_textures(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> 
     """Whether wa*a + wb*b mixes diffuse parts of different tints (one of them textured),
     which one texture over the whole diffuse part only approximates."""
     both_diffuse = wa * _luminance(a.diffuse) > 0.0 and wb * _luminance(b.diffuse) > 0.0
-    keys = {None if c.texture is None else c.texture[0] for c in (a, b)}
+    keys = {None if c.texture is None else c.texture.key for c in (a, b)}
     return both_diffuse and len(keys) > 1
 
 

@@ -13,6 +13,7 @@ import numpy as np
 
 from ..tracer.errors import SceneError
 from ..tracer.scene import FresnelMode, Materials, default_material
+from ..tracer.textures import Texture
 from .closures import to_row
 from .shader_nodes import material_closure
 from .textures import ImageCache
@@ -63,7 +64,7 @@ class MaterialTable:
         self.images = ImageCache() if images is None else images
         self.rows: list[dict] = [default_material()]
         self.index: dict[int, int] = {}
-        self.textures: list = []  # the tracer textures the rows' ``texture`` indices name
+        self.textures: list[Texture] = []  # what the rows' ``texture`` indices name
         self._texture_index: dict[int, int] = {}  # texture key -> index
 
     def row_of(self, material) -> int:

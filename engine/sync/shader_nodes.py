@@ -17,7 +17,7 @@ import numpy as np
 from . import closures
 from .closures import Closure
 from .shader_values import has_input, input_value, shader_source
-from .textures import ImageCache, color_texture
+from .textures import ImageCache, TextureRef, color_texture
 
 MAX_NESTING = 64  # deeper Mix/Add trees than this are cut off (and noted)
 
@@ -70,11 +70,11 @@ class _Walker:
     def color(self, node, name: str) -> np.ndarray:
         return np.array(self.value(node, name), dtype=np.float64)
 
-    def texture(self, node, name: str) -> tuple | None:
-        """The (key, texture) driving colour input ``name``, or None."""
+    def texture(self, node, name: str) -> TextureRef | None:
+        """The texture driving colour input ``name``, or None."""
         return color_texture(node, name, self.notes, self.owner, self.images)
 
-    def textured_color(self, node, name: str) -> tuple[np.ndarray, tuple | None]:
+    def textured_color(self, node, name: str) -> tuple[np.ndarray, TextureRef | None]:
         """A colour input's value and the texture driving it (None: its value is used)."""
         texture = self.texture(node, name)
         if texture is None:

@@ -8,6 +8,8 @@ the default. Image pixels are read once per image and render (``ImageCache``).
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from mathutils import Euler
 
@@ -34,8 +36,18 @@ EXTENSION = {
     "CLIP": Extension.CLIP,
     "MIRROR": Extension.MIRROR,
 }
-LINEAR_COLOR_SPACES = {"Non-Color", "Linear Rec.709", "Linear CIE-XYZ E", "Linear CIE-XYZ D65"}
+# Byte images in these colour spaces hold linear values (no transfer curve to undo); the
+# gamut of those other than Rec.709 is not converted (noted).
+REC709_LINEAR_SPACES = {"Non-Color", "Linear Rec.709", "scene_linear"}
+OTHER_LINEAR_SPACES = ("Linear ", "ACEScg", "ACES2065-1")
 MISSING_IMAGE = (1.0, 0.0, 1.0)  # Cycles' colour for an image it cannot load
+
+
+class TextureRef(NamedTuple):
+    """A resolved texture and the key (its node) that tells textures apart."""
+
+    key: int
+    texture: Texture
 
 
 class ImageCache:
@@ -46,6 +58,7 @@ class ImageCache:
         self.pixels: dict[tuple, tuple[np.ndarray, bool]] = {}
 
     def of(self, image, notes: list[str]) -> tuple[np.ndarray, bool]:
+        """The image's pixels (h, w, 3) float32 and whether they are sRGB-encoded."""
         key = (image.as_pointer(), image.colorspace_settings.name, tuple(image.size))
         if key not in self.pixels:
             self.pixels[key] = image_pixels(image, notes)
@@ -83,9 +96,12 @@ def image_pixels(image, notes: list[str]) -> tuple[np.ndarray, bool]:
     values = flat.reshape(height, width, channels)
     rgb = values[..., :3] if channels >= 3 else np.repeat(values[..., :1], 3, axis=2)
     space = image.colorspace_settings.name
-    encoded = not image.is_float and space not in LINEAR_COLOR_SPACES
+    linear = space in REC709_LINEAR_SPACES or space.startswith(OTHER_LINEAR_SPACES)
+    encoded = not image.is_float and not linear
     if encoded and space != "sRGB":
         notes.append(f"{owner}: colour space {space} decoded as sRGB")
+    if not image.is_float and linear and space not in REC709_LINEAR_SPACES:
+        notes.append(f"{owner}: colour space {space} read as linear Rec.709")
     if image.source not in {"FILE", "GENERATED"}:
         notes.append(f"{owner}: {image.source} image, only its current frame or first tile")
     finite = np.isfinite(rgb)
@@ -97,17 +113,17 @@ def image_pixels(image, notes: list[str]) -> tuple[np.ndarray, bool]:
 
 def color_texture(
     node, name: str, notes: list[str], owner: str, images: ImageCache
-) -> tuple[int, Texture] | None:
+) -> TextureRef | None:
     """The texture feeding colour input ``name`` of ``node``, keyed by its node, or None
     when that input is not driven by a texture's colour."""
     source, from_socket = linked_node(node.inputs[name])
     if source is None or source.bl_idname not in TEXTURE_NODES:
         return None
-    if from_socket.name not in {"Color"}:
+    if from_socket.name != "Color":
         return None
     if source.bl_idname == "ShaderNodeTexChecker":
-        return source.as_pointer(), _checker(source, notes, owner)
-    return source.as_pointer(), _image(source, notes, owner, images)
+        return TextureRef(source.as_pointer(), _checker(source, notes, owner))
+    return TextureRef(source.as_pointer(), _image(source, notes, owner, images))
 
 
 def environment_texture(
@@ -217,9 +233,13 @@ def _coordinates(
 
 
 def _mapping_matrix(node, notes: list[str], owner: str) -> np.ndarray:
-    """The Mapping node's transform as a 4x4 (Cycles: Point = T R S, Texture its inverse,
-    Vector = R S; Normal is not a point mapping and reads as identity)."""
+    """The Mapping node's transform as a 4x4, as Cycles applies it: Point = T R S, Vector =
+    R S, Texture = S^-1 R^T T^-1 (a zero scale gives 0 on its axis, Cycles' safe divide);
+    Normal is not a point mapping and reads as identity."""
     kind = node.vector_type
+    if kind == "NORMAL":
+        notes.append(f"{owner}: Normal mapping {node.name} read as identity")
+        return np.eye(4)
 
     def vector(name: str, fallback: tuple) -> np.ndarray:
         has = node.inputs.get(name) is not None and node.inputs[name].enabled
@@ -229,15 +249,12 @@ def _mapping_matrix(node, notes: list[str], owner: str) -> np.ndarray:
     rotation = np.array(Euler(vector("Rotation", (0.0, 0.0, 0.0)), "XYZ").to_matrix())
     scale = vector("Scale", (1.0, 1.0, 1.0))
     m = np.eye(4)
-    m[:3, :3] = rotation @ np.diag(scale)
-    if kind == "NORMAL":
-        notes.append(f"{owner}: Normal mapping {node.name} read as identity")
-        return np.eye(4)
-    if kind in {"POINT", "TEXTURE"}:
-        m[:3, 3] = location
     if kind == "TEXTURE":
-        if abs(np.linalg.det(m[:3, :3])) < 1e-300:
-            notes.append(f"{owner}: Texture mapping {node.name} with a zero scale read as identity")
-            return np.eye(4)
-        return np.linalg.inv(m)
+        inverse_scale = np.where(scale != 0.0, 1.0 / np.where(scale != 0.0, scale, 1.0), 0.0)
+        m[:3, :3] = np.diag(inverse_scale) @ rotation.T
+        m[:3, 3] = -m[:3, :3] @ location
+        return m
+    m[:3, :3] = rotation @ np.diag(scale)
+    if kind == "POINT":
+        m[:3, 3] = location
     return m

@@ -17,6 +17,7 @@ from .scene import Light, LightType, Scene
 from .spawn import vertex_extent
 from .spheres import SphereSet
 from .texcoords import corner_coordinates, kinds_read
+from .textures import TextureCoordinates
 from .validate import ValidationReport, check_scene, degenerate_mask, triangle_mask
 from .vec import apply_linear, apply_point, cross, dot, normalize
 
@@ -39,7 +40,7 @@ class Triangles:
     closed: np.ndarray
     # texture coordinate kind -> (m, 3, 3) float32 per corner, only the kinds a texture
     # reads (zero on triangles whose materials read none)
-    texcoords: dict = field(default_factory=dict)
+    texcoords: dict[TextureCoordinates, np.ndarray] = field(default_factory=dict)
 
     def __len__(self) -> int:
         return int(self.material_ids.shape[0])
@@ -270,7 +271,7 @@ def _concatenate(parts: list[dict]) -> Triangles:
     return Triangles(v32, vertex_extent(v32), face_n, c, smooth, mat, visible, closed, texcoords)
 
 
-def _texcoords(parts: list[dict], count: int) -> dict:
+def _texcoords(parts: list[dict], count: int) -> dict[TextureCoordinates, np.ndarray]:
     """Each coordinate kind some mesh carries, over all ``count`` triangles (zero elsewhere)."""
     kinds = {kind for p in parts for kind in p["texcoords"]}
     out = {kind: np.zeros((count, 3, 3), np.float32) for kind in kinds}

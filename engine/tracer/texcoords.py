@@ -16,7 +16,9 @@ from .scene import Materials, Mesh
 from .textures import Texture, TextureCoordinates, evaluate
 
 
-def kinds_read(mesh_materials: np.ndarray, materials: Materials, textures: list[Texture]) -> set:
+def kinds_read(
+    mesh_materials: np.ndarray, materials: Materials, textures: list[Texture]
+) -> set[TextureCoordinates]:
     """The coordinate kinds the textures of the materials ``mesh_materials`` read."""
     texture_ids = materials.texture[np.unique(mesh_materials)]
     return {textures[t].coordinates for t in texture_ids[texture_ids >= 0]}
@@ -92,7 +94,7 @@ def hit_coordinates(
 def hit_tint(
     textures: list[Texture],
     material_texture: np.ndarray,
-    corners: dict,
+    corners: dict[TextureCoordinates, np.ndarray],
     material: np.ndarray,
     prim: np.ndarray,
     u: np.ndarray,

@@ -18,6 +18,8 @@ from .vec import apply_point
 
 
 class TextureCoordinates(enum.IntEnum):
+    """Where a texture's lookup point comes from."""
+
     UV = 0  # the mesh's UV map: (u, v, 0)
     GENERATED = 1  # the mesh's texture space (by default its bounding box) mapped to [0, 1]^3
     OBJECT = 2  # object-space position (metres of the object's own axes)
@@ -126,7 +128,8 @@ def srgb_to_linear(c: np.ndarray) -> np.ndarray:
 
 
 def _texel_index(i: np.ndarray, size: int, extension: Extension) -> np.ndarray:
-    """Integer texel indices ``i`` brought into [0, size) by the extension mode."""
+    """Integer texel indices ``i`` brought into [0, size) by the extension mode (CLIP clamps
+    here; :func:`_inside` then drops what lies outside)."""
     if extension == Extension.REPEAT:
         return np.mod(i, size)
     if extension == Extension.MIRROR:
@@ -135,31 +138,39 @@ def _texel_index(i: np.ndarray, size: int, extension: Extension) -> np.ndarray:
     return np.clip(i, 0, size - 1)
 
 
+def _inside(i: np.ndarray, size: int, extension: Extension) -> np.ndarray:
+    """(n, 1) weight 1 for texels that exist, 0 for CLIP's texels outside the image."""
+    if extension != Extension.CLIP:
+        return np.ones((i.shape[0], 1))
+    return ((i >= 0) & (i < size)).astype(np.float64)[:, None]
+
+
 def _image(texture: ImageTexture, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Image lookup at (u, v): texel (i, j) covers [i/w, (i+1)/w) x [j/h, (j+1)/h), its
-    centre at ((i + 0.5)/w, (j + 0.5)/h), as Cycles' image kernel."""
+    centre at ((i + 0.5)/w, (j + 0.5)/h), as Cycles' image kernel. CLIP shows black
+    outside the image; with Linear interpolation the texels beyond the border count as
+    black, so the image fades out over half a texel."""
     pixels = texture.pixels
     h, w = pixels.shape[:2]
     finite = np.isfinite(u) & np.isfinite(v)
     u, v = np.where(finite, u, 0.0), np.where(finite, v, 0.0)
     ext = texture.extension
     if texture.interpolation == Interpolation.CLOSEST:
-        i = _texel_index(np.floor(u * w).astype(np.int64), w, ext)
-        j = _texel_index(np.floor(v * h).astype(np.int64), h, ext)
-        color = pixels[j, i].astype(np.float64)
+        i, j = np.floor(u * w).astype(np.int64), np.floor(v * h).astype(np.int64)
+        weight = _inside(i, w, ext) * _inside(j, h, ext)
+        color = pixels[_texel_index(j, h, ext), _texel_index(i, w, ext)] * weight
     else:
         x, y = u * w - 0.5, v * h - 0.5
         x0, y0 = np.floor(x), np.floor(y)
         fx, fy = (x - x0)[:, None], (y - y0)[:, None]
         i0, j0 = x0.astype(np.int64), y0.astype(np.int64)
-        i = (_texel_index(i0, w, ext), _texel_index(i0 + 1, w, ext))
-        j = (_texel_index(j0, h, ext), _texel_index(j0 + 1, h, ext))
-        bottom = pixels[j[0], i[0]] * (1.0 - fx) + pixels[j[0], i[1]] * fx
-        top = pixels[j[1], i[0]] * (1.0 - fx) + pixels[j[1], i[1]] * fx
-        color = bottom * (1.0 - fy) + top * fy
+        color = np.zeros((u.shape[0], 3))
+        for di, wx in ((0, 1.0 - fx), (1, fx)):
+            i = i0 + di
+            for dj, wy in ((0, 1.0 - fy), (1, fy)):
+                j = j0 + dj
+                weight = wx * wy * _inside(i, w, ext) * _inside(j, h, ext)
+                color += pixels[_texel_index(j, h, ext), _texel_index(i, w, ext)] * weight
     if texture.srgb_encoded:
         color = srgb_to_linear(color)
-    inside = finite
-    if ext == Extension.CLIP:
-        inside = inside & (u >= 0.0) & (u <= 1.0) & (v >= 0.0) & (v <= 1.0)
-    return np.where(inside[:, None], color, 0.0)
+    return np.where(finite[:, None], color, 0.0)

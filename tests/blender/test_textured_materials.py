@@ -184,8 +184,10 @@ def test_the_material_panel_names_the_texture(addon):
     from whitted.engine.sync.textures import NoPixels
 
     _, floor, _ = _lit_floor("ShaderNodeTexChecker")
+    from whitted.ui.material import texture_label
+
     row = material_row(floor.active_material, [], NoPixels())
-    assert row["texture"][1].name == "Checker Texture"
+    assert texture_label(row["texture"].texture) == "Checker Texture (Generated) x Kd, Ka"
     assert row["kd"] == pytest.approx((1.0, 1.0, 1.0))
 
 

@@ -145,6 +145,32 @@ def test_image_extension_modes_outside_the_unit_square(extension, expected):
     np.testing.assert_allclose(evaluate(texture, coords)[:, 0], expected)
 
 
+@pytest.mark.parametrize(
+    ("extension", "expected"),
+    [
+        (Extension.REPEAT, [0.625, 0.625, 0.25 * 1.0 + 0.75 * 0.25, 0.25]),
+        (Extension.EXTEND, [0.25, 1.0, 1.0, 1.0]),
+        (Extension.CLIP, [0.125, 0.5, 0.25, 0.0]),
+        (Extension.MIRROR, [0.25, 1.0, 1.0, 1.0]),
+    ],
+)
+def test_linear_interpolation_across_the_image_border(extension, expected):
+    """Texel columns' red is (i + 1)/4, centres at u = (i + 0.5)/4. At u = 0 and 1 the two
+    nearest texels are the border texels (REPEAT: the first and the last; EXTEND, MIRROR:
+    the border one twice; CLIP: the border one and black). u = 1 + 1/16 lies a quarter texel
+    beyond the last centre, u = 1 + 1/8 half a texel beyond it."""
+    texture = ImageTexture(image_4x4(), Interpolation.LINEAR, extension)
+    u = np.array([0.0, 1.0, 1.0 + 1.0 / 16.0, 1.0 + 1.0 / 8.0])
+    coords = np.stack([u, np.full(4, 0.6), np.zeros(4)], axis=1)
+    np.testing.assert_allclose(evaluate(texture, coords)[:, 0], expected)
+
+
+def test_closest_repeat_wraps_negative_coordinates():
+    texture = ImageTexture(image_4x4(), Interpolation.CLOSEST, Extension.REPEAT)
+    coords = np.array([[-0.1, 0.6, 0.0], [-1.9, 0.6, 0.0]])  # texel 3, then texel 0
+    np.testing.assert_allclose(evaluate(texture, coords)[:, 0], [1.0, 0.25])
+
+
 def test_srgb_encoded_images_interpolate_the_encoding_then_decode():
     """Cycles keeps 8-bit sRGB images encoded and decodes after interpolating: halfway
     between encoded 0 and 1 is decode(0.5) = ((0.5 + 0.055)/1.055)^2.4, not 0.5."""
