@@ -85,7 +85,7 @@ COORDINATE_LABELS = {
 
 def texture_label(texture: Texture) -> str:
     """What the panel shows for a material's texture: its name, coordinates and what it tints."""
-    return f"{texture.name} ({COORDINATE_LABELS[texture.coordinates]}) x Kd, Ka"
+    return f"{texture.name} ({COORDINATE_LABELS[texture.coordinates]}) x Kd"
 
 
 CLASSES = (MATERIAL_PT_whitted,)

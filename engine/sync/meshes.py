@@ -18,6 +18,7 @@ class MeshArrays:
     corner_uvs: np.ndarray | None = None  # (m, 3, 2) float32 render UV map, when asked for
     # (location, half size) of the mesh's texture space (generated coordinates), object space
     texture_space: tuple[np.ndarray, np.ndarray] | None = None
+    undeformed: np.ndarray | None = None  # (n, 3) float64 original positions, when asked for
 
     @property
     def bounding_radius(self) -> float:
@@ -33,9 +34,13 @@ def _get(collection, attribute: str, count: int, width: int, dtype) -> np.ndarra
     return flat.reshape(count, width) if width > 1 else flat
 
 
-def mesh_arrays(mesh, with_uvs: bool = False) -> MeshArrays:
+def mesh_arrays(mesh, with_uvs: bool = False, original=None) -> MeshArrays:
     """Arrays of an (evaluated) Mesh: positions, loop triangles, material slots, normals,
     its texture space and, ``with_uvs``, the render UV map per triangle corner.
+
+    With the ``original`` (undeformed) Mesh, generated coordinates come from it, as in
+    Cycles: its texture space, and its positions when the vertices still correspond (shape
+    keys, armatures and other deformations keep the count).
 
     Normals follow ``mesh.normals_domain`` as Cycles does: FACE is flat (None), POINT uses
     vertex normals, CORNER uses corner normals, which carry sharp edges, smooth-by-angle and
@@ -59,11 +64,16 @@ def mesh_arrays(mesh, with_uvs: bool = False) -> MeshArrays:
     if uv_layer is not None:
         loops = _get(mesh.loop_triangles, "loops", m, 3, np.int32)
         corner_uvs = _get(uv_layer.uv, "vector", len(uv_layer.uv), 2, np.float32)[loops]
+    space_of = mesh if original is None else original
+    undeformed = None
+    if original is not None and len(original.vertices) == n:
+        undeformed = _get(original.vertices, "co", n, 3, np.float32).astype(np.float64)
     return MeshArrays(
         vertices=vertices,
         triangles=triangles,
         material_index=material_index,
         corner_normals=None if normals is None else normals.astype(np.float64),
         corner_uvs=corner_uvs,
-        texture_space=(np.array(mesh.texspace_location), np.array(mesh.texspace_size)),
+        texture_space=(np.array(space_of.texspace_location), np.array(space_of.texspace_size)),
+        undeformed=undeformed,
     )

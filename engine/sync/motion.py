@@ -14,7 +14,7 @@ import numpy as np
 
 from ..tracer.errors import RenderAborted
 from ..tracer.memory import BAKED_TRIANGLE_BYTES, available_memory
-from ..tracer.scene import Scene
+from ..tracer.scene import LightType, Scene
 from ..tracer.shutter import affordable_instants, instant_times, scene_triangles, scenes_match
 
 POSITIONS = {"START": 0.0, "CENTER": 0.5, "END": 1.0}  # where the frame is in the shutter
@@ -63,8 +63,9 @@ def sync_shutter(
 
     ``frame_set(frame, subframe)`` moves Blender's evaluation to a time (the render
     engine's ``frame_set``), ``sync_at()`` syncs the scene there; the evaluation is put
-    back at ``frame`` before returning. As in Cycles, the lens keeps the frame's focus and
-    lights the frame's placement (Cycles does not blur lights). Raises
+    back at ``frame`` before returning. As in Cycles, the lens keeps the frame's focus,
+    lights the frame's placement (Cycles does not blur lights; emissive surfaces, being
+    geometry, move), and shaders and the world the frame's values. Raises
     :class:`RenderAborted` when ``should_stop`` says so between instants.
     """
     times = shutter_times(render, frame, count)
@@ -77,7 +78,14 @@ def sync_shutter(
         frame_set(int(whole), time - whole)
         scene = sync_at()
         camera = replace(scene.camera, depth_of_field=lens)
-        return replace(scene, camera=camera, lights=at_frame.lights)
+        lamps = [light for light in at_frame.lights if light.type != LightType.MESH]
+        emitters = [light for light in scene.lights if light.type == LightType.MESH]
+        shaders = {}
+        if scene.materials.names == at_frame.materials.names:  # the same rows in the same order
+            shaders = {"materials": at_frame.materials, "textures": at_frame.textures}
+        return replace(
+            scene, camera=camera, lights=lamps + emitters, world=at_frame.world, **shaders
+        )
 
     try:
         probes = sorted({0, count // 2, count - 1})

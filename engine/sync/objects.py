@@ -67,13 +67,21 @@ class SceneObjects:
     lights: list[Light]
 
 
-def _object_arrays(obj, cache: dict, with_uvs: bool) -> MeshArrays | None:
-    """Arrays of an evaluated geometry object, extracted once per evaluated data block (and
-    with or without its UV map)."""
-    key = (obj.data.as_pointer(), with_uvs)
+def _object_arrays(obj, cache: dict, reads: set, notes: list[str]) -> MeshArrays | None:
+    """Arrays of an evaluated geometry object, extracted once per evaluated data block and
+    texture coordinates read (``reads``: the UV map, the undeformed mesh for generated)."""
+    with_uvs = TextureCoordinates.UV in reads
+    generated = TextureCoordinates.GENERATED in reads
+    key = (obj.data.as_pointer(), with_uvs, generated)
     if key not in cache:
         if obj.type == "MESH":
-            cache[key] = mesh_arrays(obj.data, with_uvs)
+            original = obj.original.data if generated else None
+            cache[key] = mesh_arrays(obj.data, with_uvs, original)
+            if original is not None and cache[key].undeformed is None:
+                notes.append(
+                    f"object '{obj.name}': its modifiers change the vertices, so generated "
+                    "coordinates follow the modified mesh"
+                )
         else:
             mesh = obj.to_mesh()
             try:
@@ -115,6 +123,7 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
     arrays_cache: dict[tuple, MeshArrays | None] = {}
     shared: dict[tuple, _Shared] = {}
     centers, radii, sphere_rows, sphere_visibility, lights = [], [], [], [], []
+    sphere_frames = []  # (object matrix, texture space) per sphere
     for instance in depsgraph.object_instances:
         obj = instance.object
         if not instance.show_self:
@@ -129,7 +138,7 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
             continue
         rows = _slot_rows(obj, table)
         reads = {table.texture_coordinates(row) for row in rows or (0,)}
-        arrays = _object_arrays(obj, arrays_cache, TextureCoordinates.UV in reads)
+        arrays = _object_arrays(obj, arrays_cache, reads, table.notes)
         if hold is not None:
             world, arrays = hold.hold(instance, world, arrays)
         if arrays is None:
@@ -145,6 +154,7 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
             )
             sphere_rows.append(rows[0] if rows else 0)
             sphere_visibility.append(_ray_visibility(obj))
+            sphere_frames.append((world, np.stack(arrays.texture_space)))
             continue
         visibility = _ray_visibility(obj)
         key = (id(arrays), rows, visibility)  # arrays: one per evaluated mesh, or held
@@ -161,6 +171,7 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
             corner_normals=s.arrays.corner_normals,
             corner_uvs=s.arrays.corner_uvs,
             texture_space=s.arrays.texture_space,
+            undeformed=s.arrays.undeformed,
             instances=np.stack(s.instances),
             name=s.name,
             visible_to_camera=s.visibility[0],
@@ -170,7 +181,7 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
         )
         for s in shared.values()
     ]
-    spheres = _spheres(centers, radii, sphere_rows, sphere_visibility)
+    spheres = _spheres(centers, radii, sphere_rows, sphere_visibility, sphere_frames)
     lights.extend(_mesh_lights(list(shared.values()), table))
     return SceneObjects(meshes=meshes, spheres=spheres, lights=lights)
 
@@ -205,9 +216,10 @@ def _spheres(
     radii: list[float],
     rows: list[int],
     visibility: list[tuple[bool, bool, bool, bool]],
+    frames: list[tuple[np.ndarray, np.ndarray]],
 ) -> Spheres:
     """Analytic spheres with their per-sphere ray visibility (camera, shadow, glossy,
-    transmission), as for meshes."""
+    transmission), as for meshes, and their objects' matrices and texture spaces."""
     if not radii:
         return Spheres.empty()
     flags = np.array(visibility, dtype=bool).reshape(-1, 4)
@@ -219,4 +231,6 @@ def _spheres(
         casts_shadows=flags[:, 1],
         visible_to_glossy=flags[:, 2],
         visible_to_transmission=flags[:, 3],
+        object_matrices=np.stack([m for m, _ in frames]),
+        texture_spaces=np.stack([space for _, space in frames]),
     )

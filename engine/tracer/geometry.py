@@ -52,6 +52,8 @@ class SphereTable:
     radii: np.ndarray  # (s,)
     material_ids: np.ndarray  # (s,) int32
     visible: dict[str, np.ndarray]  # ray kind -> (s,) bool
+    to_object: np.ndarray  # (s, 4, 4) camera-relative world -> object space
+    texture_space: np.ndarray  # (s, 2, 3) location and half size, object space
     _sets: dict = field(default_factory=dict, repr=False)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
@@ -323,7 +325,35 @@ def _bake_spheres(scene: Scene, origin, n_mat, fallback_material, report) -> Sph
                 f"{mask.shape[0]} {kind} visibility flags for {ok.shape[0]} analytic spheres"
             )
         visible[kind] = mask[ok]
-    return SphereTable(centers[ok] - origin, radii[ok], mat, visible)
+    to_object, spaces = _sphere_frames(s, centers, radii, origin)
+    return SphereTable(centers[ok] - origin, radii[ok], mat, visible, to_object[ok], spaces[ok])
+
+
+def _sphere_frames(
+    s, centers: np.ndarray, radii: np.ndarray, origin: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Camera-relative world-to-object matrices (k, 4, 4) and texture spaces (k, 2, 3) of the
+    spheres: their objects' where given and invertible, else centre and radius, unit cube."""
+    k = radii.shape[0]
+    matrices = np.tile(np.eye(4), (k, 1, 1))
+    matrices[:, :3, :3] *= np.where(np.isfinite(radii) & (radii > 0.0), radii, 1.0)[:, None, None]
+    matrices[:, :3, 3] = np.where(np.isfinite(centers), centers, 0.0)
+    if s.object_matrices is not None:
+        given = np.asarray(s.object_matrices, np.float64).reshape(-1, 4, 4)
+        if given.shape[0] != k:
+            raise SceneError(f"{given.shape[0]} object matrices for {k} analytic spheres")
+        with np.errstate(invalid="ignore", over="ignore"):
+            usable = np.isfinite(given).all(axis=(1, 2)) & (
+                np.abs(np.linalg.det(np.where(np.isfinite(given), given, 0.0)[:, :3, :3])) > 1e-300
+            )
+        matrices[usable] = given[usable]
+    matrices[:, :3, 3] -= origin
+    spaces = np.tile(np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]]), (k, 1, 1))
+    if s.texture_spaces is not None:
+        spaces = np.asarray(s.texture_spaces, np.float64).reshape(-1, 2, 3)
+        if spaces.shape[0] != k:
+            raise SceneError(f"{spaces.shape[0]} texture spaces for {k} analytic spheres")
+    return np.linalg.inv(matrices), spaces
 
 
 def _remap_materials(mat, n_mat, fallback_material, report, what: str) -> np.ndarray:

@@ -343,7 +343,7 @@ class Integrator:
             pixel[r.sample],
             sample_index[r.sample],
             depth,
-            self._tint(mat, ph, uh, vh, ng) if self.plan.textures else None,
+            self._tint(mat, ph, sh, uh, vh, p) if self.plan.textures else None,
         )
         with stats.timed("shade"):
             local = shade(points, self.lighting, stats)
@@ -357,17 +357,19 @@ class Integrator:
             on_closed[tri_rows] = self.geo.triangles.closed[ph[tri_rows]]
             return self._spawn(r, p, p_err, ng_f, ns_f, view, mat, entering, sh, on_closed)
 
-    def _tint(self, material, prim, u, v, outward) -> np.ndarray | None:
+    def _tint(self, material, prim, sphere, u, v, p) -> np.ndarray | None:
         """Texture colours (n, 3) at hits, or None where none is textured."""
         return hit_tint(
             self.textures,
             self.mat.texture,
             self.geo.triangles.texcoords,
+            self.geo.spheres,
             material,
             prim,
+            sphere,
             u,
             v,
-            outward,
+            p,
         )
 
     def _spawn(

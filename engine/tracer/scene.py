@@ -57,8 +57,8 @@ class Materials:
     ``alpha * (local + mirror * L_reflected) + (1 - alpha) * transmitted``, where
     ``local`` is ambient + Lambert + Blinn-Phong + emission and ``transmitted``
     is refracted light split from reflected light by ``fresnel``. A material with a
-    ``texture`` (an index into ``Scene.textures``; -1 for none) multiplies its Ka and Kd
-    by the texture's colour where a ray hits it.
+    ``texture`` (an index into ``Scene.textures``; -1 for none) multiplies its Kd, and the
+    diffuse share of its Ka (``min(Ka, Kd)``), by the texture's colour where a ray hits it.
     """
 
     ka: np.ndarray  # ambient reflectance, multiplies the world's ambient radiance
@@ -138,6 +138,9 @@ class Mesh:
     # Texture space (location, half size), object space: generated coordinates map
     # location - size .. location + size to [0, 1]; None: the vertices' bounding box.
     texture_space: tuple[np.ndarray, np.ndarray] | None = None
+    # (n, 3) vertex positions before deformation (shape keys, armatures), object space:
+    # what generated coordinates are made from; None: ``vertices``
+    undeformed: np.ndarray | None = None
     instances: np.ndarray = field(default_factory=lambda: np.eye(4)[None])  # (k, 4, 4)
     name: str = "mesh"
     visible_to_camera: bool = True
@@ -157,6 +160,11 @@ class Spheres:
     casts_shadows: np.ndarray | None = None  # (s,) bool
     visible_to_glossy: np.ndarray | None = None  # (s,) bool, seen by mirror reflection rays
     visible_to_transmission: np.ndarray | None = None  # (s,) bool, seen by refraction rays
+    # Texture coordinates: each sphere's object-to-world matrix (object coordinates are the
+    # hit point mapped back by it; None: the centre, scaled by the radius) and its object's
+    # texture space (location, half size) for generated coordinates (None: the unit cube).
+    object_matrices: np.ndarray | None = None  # (s, 4, 4)
+    texture_spaces: np.ndarray | None = None  # (s, 2, 3)
 
     def __len__(self) -> int:
         return int(self.radii.shape[0])

@@ -3,11 +3,13 @@
 For a hit with shading normal N, view vector V and a light sample of
 irradiance E (at normal incidence) from direction L, visibility S in {0, 1}:
 
-    L_o = alpha * (C Ka * Ia + Le)
+    L_o = alpha * ((Ka + (C - 1) min(Ka, Kd)) * Ia + Le)
         + sum_lights sum_samples [alpha * C Kd/pi + Ks * (e + 8)/(8 pi) * max(0, N.H)^e]
                                  * E * max(0, N.L) * S,        H = unit(L + V)
 
-where C is the colour of the material's texture at the hit (1 without one).
+where C is the colour of the material's texture at the hit (1 without one): it tints Kd and
+the diffuse share of Ka, min(Ka, Kd) per channel (all of Ka when Ka <= Kd; for a Principled
+material, whose Ka is Kd plus the highlight lobe's albedo, just the Kd part).
 
 ``(e + 8)/(8 pi)`` is the Blinn-Phong normalisation that keeps the energy of the
 highlight constant as the exponent e changes (Akenine-Moller et al., Real-Time
@@ -68,7 +70,7 @@ class MaterialTerms:
     """The per-material factors of the formula above, one row per material."""
 
     constant: np.ndarray  # (M, 3) alpha * (Ka * Ia + Le), W/(m^2 sr)
-    ambient: np.ndarray  # (M, 3) alpha * Ka * Ia, the part of ``constant`` a texture tints
+    ambient: np.ndarray  # (M, 3) alpha * min(Ka, Kd) * Ia: the part of ``constant`` a texture tints
     diffuse: np.ndarray  # (M, 3) alpha * Kd / pi, per steradian
     specular: np.ndarray  # (M, 3) Ks
     shininess: np.ndarray  # (M,) e
@@ -85,7 +87,7 @@ class MaterialTerms:
         e = materials.shininess
         return cls(
             alpha * (materials.ka * ambient + materials.emission),
-            alpha * materials.ka * ambient,
+            alpha * np.minimum(materials.ka, materials.kd) * ambient,
             diffuse,
             materials.ks,
             e,

@@ -101,7 +101,7 @@ def scenes_match(a: Scene, b: Scene) -> bool:
 
 def meshes_match(a: Mesh, b: Mesh) -> bool:
     """Whether two meshes bake into the same triangles: vertices, triangles, materials,
-    normals, placements and ray visibility all equal."""
+    normals, texture coordinates, placements and ray visibility all equal."""
     flags = ("visible_to_camera", "casts_shadows", "visible_to_glossy", "visible_to_transmission")
     return (
         _same_arrays(a.vertices, b.vertices)
@@ -109,6 +109,9 @@ def meshes_match(a: Mesh, b: Mesh) -> bool:
         and _same_arrays(a.material_ids, b.material_ids)
         and _same_arrays(a.instances, b.instances)
         and _same_arrays(a.corner_normals, b.corner_normals)
+        and _same_arrays(a.corner_uvs, b.corner_uvs)
+        and _same_arrays(a.undeformed, b.undeformed)
+        and _same_spaces(a.texture_space, b.texture_space)
         and all(getattr(a, flag) == getattr(b, flag) for flag in flags)
     )
 
@@ -128,6 +131,13 @@ def still_first(instants: list[Scene]) -> tuple[list[Scene], int]:
     order = [i for i, s in enumerate(still) if s] + [i for i, s in enumerate(still) if not s]
     ordered = [replace(scene, meshes=[scene.meshes[i] for i in order]) for scene in instants]
     return ordered, sum(still)
+
+
+def _same_spaces(a: tuple | None, b: tuple | None) -> bool:
+    """Whether two texture spaces (location, size) are equal (or both None)."""
+    if a is None or b is None:
+        return a is b
+    return all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
 
 
 def _same_arrays(a: np.ndarray | None, b: np.ndarray | None) -> bool:

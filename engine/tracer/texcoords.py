@@ -3,17 +3,23 @@
 Triangles carry the coordinates of each kind a texture of their materials reads (UV,
 generated, object; see :class:`engine.tracer.textures.TextureCoordinates`), nothing for
 kinds no texture reads. A hit interpolates its triangle's corners with the hit's
-barycentrics. Analytic spheres have no mesh data: a hit's unit direction d from the
-centre (world axes) gives object coordinates d, generated coordinates (d + 1) / 2 and
-UV (longitude / 2 pi + 1/2, latitude / pi + 1/2), the layout of Blender's UV sphere.
+barycentrics. Analytic spheres have no mesh data: a hit point mapped into its sphere's
+object space, p, is the object coordinate; generated coordinates map the object's texture
+space to [0, 1]; UV is (longitude / 2 pi + 1/2, latitude / pi + 1/2) of p, the layout of
+Blender's UV sphere.
 """
 
 from __future__ import annotations
+
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .scene import Materials, Mesh
 from .textures import Texture, TextureCoordinates, evaluate
+
+if TYPE_CHECKING:
+    from .geometry import SphereTable
 
 
 def kinds_read(
@@ -34,9 +40,10 @@ def corner_coordinates(
     if kind == TextureCoordinates.OBJECT:
         return verts[tris]
     if kind == TextureCoordinates.GENERATED:
+        if mesh.undeformed is not None:
+            verts = np.asarray(mesh.undeformed, np.float64).reshape(-1, 3)
         location, size = texture_space(mesh, verts)
-        half = np.where(size != 0.0, 0.5 / np.where(size != 0.0, size, 1.0), 0.0)
-        return (verts[tris] - location) * half + 0.5
+        return generated(verts[tris], location, size)
     out = np.zeros((tris.shape[0], 3, 3))
     if mesh.corner_uvs is not None:
         out[:, :, :2] = np.asarray(mesh.corner_uvs, np.float64).reshape(-1, 3, 2)[keep]
@@ -44,7 +51,8 @@ def corner_coordinates(
 
 
 def texture_space(mesh: Mesh, verts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(location, half size) of the mesh's texture space, object space."""
+    """(location, half size) of the mesh's texture space, object space (by default the
+    bounding box of ``verts``)."""
     if mesh.texture_space is not None:
         location, size = mesh.texture_space
         return np.asarray(location, np.float64), np.asarray(size, np.float64)
@@ -55,29 +63,44 @@ def texture_space(mesh: Mesh, verts: np.ndarray) -> tuple[np.ndarray, np.ndarray
     return (low + high) * 0.5, (high - low) * 0.5
 
 
-def sphere_coordinates(kind: TextureCoordinates, outward: np.ndarray) -> np.ndarray:
-    """Coordinates (n, 3) on analytic spheres at unit outward directions ``outward`` (n, 3)."""
+def generated(points: np.ndarray, location: np.ndarray, size: np.ndarray) -> np.ndarray:
+    """Object-space ``points`` (..., 3) in a texture space (location, half size; both
+    broadcastable): location - size .. location + size -> [0, 1], 1/2 on a zero-size axis."""
+    half = np.where(size != 0.0, 0.5 / np.where(size != 0.0, size, 1.0), 0.0)
+    return (points - location) * half + 0.5
+
+
+def sphere_coordinates(
+    kind: TextureCoordinates, points: np.ndarray, spaces: np.ndarray | None = None
+) -> np.ndarray:
+    """Coordinates (n, 3) at object-space points ``points`` (n, 3) on analytic spheres whose
+    objects have texture spaces ``spaces`` (n, 2, 3) (None: the unit cube)."""
     if kind == TextureCoordinates.OBJECT:
-        return outward.copy()
+        return points.copy()
     if kind == TextureCoordinates.GENERATED:
-        return outward * 0.5 + 0.5
-    x, y, z = outward[:, 0], outward[:, 1], outward[:, 2]
-    out = np.zeros_like(outward)
+        if spaces is None:
+            return generated(points, np.zeros(3), np.ones(3))
+        return generated(points, spaces[:, 0], spaces[:, 1])
+    x, y, z = points[:, 0], points[:, 1], points[:, 2]
+    out = np.zeros_like(points)
     out[:, 0] = np.arctan2(y, x) / (2.0 * np.pi) + 0.5
-    out[:, 1] = np.arcsin(np.clip(z, -1.0, 1.0)) / np.pi + 0.5
+    out[:, 1] = np.arctan2(z, np.hypot(x, y)) / np.pi + 0.5
     return out
 
 
 def hit_coordinates(
     corners: np.ndarray | None,
+    spheres: SphereTable,
     prim: np.ndarray,
+    sphere: np.ndarray,
     u: np.ndarray,
     v: np.ndarray,
-    outward: np.ndarray,
+    p: np.ndarray,
     kind: TextureCoordinates,
 ) -> np.ndarray:
     """Coordinates (n, 3) of hits: triangles ``prim`` (-1 for a sphere hit) at barycentrics
-    (u, v) interpolate ``corners`` (m, 3, 3); sphere hits use their ``outward`` normal."""
+    (u, v) interpolate ``corners`` (m, 3, 3); hits on analytic spheres ``sphere`` map their
+    camera-relative points ``p`` into the sphere's object space."""
     out = np.empty((prim.shape[0], 3))
     on_tri = prim >= 0
     tri = np.flatnonzero(on_tri)
@@ -87,7 +110,10 @@ def hit_coordinates(
         out[tri] = c[:, 0] * (1.0 - b1 - b2) + c[:, 1] * b1 + c[:, 2] * b2
     sph = np.flatnonzero(~on_tri)
     if sph.size:
-        out[sph] = sphere_coordinates(kind, outward[sph])
+        ids = sphere[sph]
+        frames = spheres.to_object[ids]
+        local = np.einsum("nij,nj->ni", frames[:, :3, :3], p[sph]) + frames[:, :3, 3]
+        out[sph] = sphere_coordinates(kind, local, spheres.texture_space[ids])
     return out
 
 
@@ -95,15 +121,17 @@ def hit_tint(
     textures: list[Texture],
     material_texture: np.ndarray,
     corners: dict[TextureCoordinates, np.ndarray],
+    spheres: SphereTable,
     material: np.ndarray,
     prim: np.ndarray,
+    sphere: np.ndarray,
     u: np.ndarray,
     v: np.ndarray,
-    outward: np.ndarray,
+    p: np.ndarray,
 ) -> np.ndarray | None:
-    """The colour (n, 3) that multiplies Ka and Kd at each hit (1 where untextured), or None
-    when no hit has a textured material. ``corners`` maps a coordinate kind to the
-    triangles' corner coordinates."""
+    """The texture colour (n, 3) at each hit (1 where untextured), or None when no hit has
+    a textured material. ``corners`` maps a coordinate kind to the triangles' corner
+    coordinates; ``p`` are the camera-relative hit points."""
     texture_of_hit = material_texture[material]
     textured = np.flatnonzero(texture_of_hit >= 0)
     if textured.size == 0:
@@ -114,10 +142,12 @@ def hit_tint(
         texture = textures[int(texture_id)]
         coords = hit_coordinates(
             corners.get(texture.coordinates),
+            spheres,
             prim[at],
+            sphere[at],
             u[at],
             v[at],
-            outward[at],
+            p[at],
             texture.coordinates,
         )
         tint[at] = evaluate(texture, coords)

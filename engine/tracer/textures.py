@@ -4,7 +4,8 @@ A texture maps a texture-space point (x, y, z) to linear RGB. Where the point co
 from is the texture's ``coordinates`` (a mesh's UV map, its generated coordinates or
 its object-space position, see :mod:`engine.tracer.texcoords`), moved by ``mapping`` (a
 4x4 affine, a Mapping node) before the lookup. A material with a texture multiplies its
-Ka and Kd by the texture's colour (see :class:`engine.tracer.scene.Materials`).
+Kd and the diffuse share of its Ka by the texture's colour (see
+:class:`engine.tracer.scene.Materials`).
 """
 
 from __future__ import annotations

@@ -368,7 +368,10 @@ def test_the_shutter_keeps_the_frames_focus_and_can_be_stopped(scene):
     at_frame.camera = dataclasses.replace(at_frame.camera, depth_of_field=focus)
     scenes = sync_shutter(timeline.frame_set, timeline.sync_at, scene.render, 10.0, 4, at_frame, [])
     assert all(s.camera.depth_of_field == focus for s in scenes)  # Cycles: the frame's focus
-    assert all(s.lights is at_frame.lights for s in scenes)  # and the frame's lights
+    for s in scenes:  # the frame's lights, world and shaders (no emitters here)
+        assert len(s.lights) == len(at_frame.lights)
+        assert all(a is b for a, b in zip(s.lights, at_frame.lights, strict=True))
+        assert s.world is at_frame.world and s.materials is at_frame.materials
     calls = iter([False, False, True])
     with pytest.raises(RenderAborted):
         sync_shutter(
@@ -439,3 +442,55 @@ def test_the_shutter_takes_only_the_instants_memory_holds(
                 [s.spheres.centers[0, 0] for s in scenes],
                 [9.75 + 0.5 * (k + 0.5) / instants for k in range(instants)],
             )
+
+
+def test_emissive_surfaces_become_one_mesh_light_per_material(scene, sync):
+    """Two instances of an emissive plane and an emissive cube sharing one material: one
+    light with all their triangles, radiance = colour x strength; none for the floor."""
+    from whitted.engine.tracer.scene import LightType
+
+    glow = bpy.data.materials.new("glow")
+    nodes = glow.node_tree.nodes
+    nodes.remove(nodes["Principled BSDF"])
+    emission = nodes.new("ShaderNodeEmission")
+    emission.inputs["Color"].default_value, emission.inputs["Strength"].default_value = (
+        (1.0, 0.5, 0.25, 1.0),
+        2.0,
+    )
+    glow.node_tree.links.new(emission.outputs[0], nodes["Material Output"].inputs["Surface"])
+    bs.add_mesh(scene, "plane", bs.principled("floor"), size=10.0)
+    panel = bs.add_mesh(scene, "plane", glow, size=1.0, location=(0.0, 0.0, 2.0))
+    twin = panel.copy()
+    twin.location = (2.0, 0.0, 2.0)
+    scene.collection.objects.link(twin)
+    bs.add_mesh(scene, "cube", glow, size=0.5, location=(-2.0, 0.0, 1.0))
+    lights = [light for light in sync()[0].lights if light.type == LightType.MESH]
+    assert len(lights) == 1
+    np.testing.assert_allclose(np.multiply(lights[0].color, lights[0].power_w), (2.0, 1.0, 0.5))
+    assert lights[0].triangles.shape == (2 + 2 + 12, 3, 3)
+    centres = lights[0].triangles.mean(axis=1)
+    assert np.isclose(centres[:, 0], 2.0, atol=0.5).sum() == 2  # the twin, placed
+
+
+def test_shutter_instants_take_emitters_where_their_surfaces_are(scene):
+    """Lamps keep the frame's placement; an emissive surface is geometry and moves."""
+    from whitted.engine.sync import sync_render
+    from whitted.engine.tracer.scene import LightType
+
+    glow = bs.principled("glow", Emission_Color=(1, 1, 1, 1), Emission_Strength=5.0)
+    panel = bs.add_mesh(scene, "plane", glow, size=1.0, location=(0.0, 0.0, 2.0))
+    bs.key_linearly(panel, "location", {1: (0.0, 0.0, 2.0), 2: (1.0, 0.0, 2.0)})
+    scene.render.use_motion_blur, scene.render.motion_blur_shutter = True, 1.0
+    scene.render.motion_blur_position = "START"
+    scene.frame_set(1)
+    scenes, _ = sync_render(
+        bpy.context.evaluated_depsgraph_get(),
+        lambda frame, subframe: scene.frame_set(frame, subframe=subframe),
+        instants=4,
+    )
+    for instant in scenes:
+        (emitter,) = [light for light in instant.lights if light.type == LightType.MESH]
+        placed = instant.meshes[0].instances[0][:3, 3]
+        np.testing.assert_allclose(emitter.triangles.mean(axis=(0, 1))[:2], placed[:2], atol=1e-6)
+    xs = [s.meshes[0].instances[0][0, 3] for s in scenes]
+    assert len(set(np.round(xs, 6))) == 4

@@ -24,10 +24,10 @@ def _lit_floor(*textured_args, size=(SIZE, SIZE)):
     return scene, floor, texture
 
 
-def _both(scene, tmp_path) -> tuple[np.ndarray, np.ndarray]:
+def _both(scene, tmp_path, cycles_samples: int = 16) -> tuple[np.ndarray, np.ndarray]:
     bs.use_box_filter(scene)
     whitted = bs.render(scene, tmp_path / "whitted.exr")["rgba"][..., :3]
-    bs.use_cycles(scene, 16)
+    bs.use_cycles(scene, cycles_samples)
     cycles = bs.render(scene, tmp_path / "cycles.exr")["rgba"][..., :3]
     return whitted, cycles
 
@@ -187,7 +187,7 @@ def test_the_material_panel_names_the_texture(addon):
     from whitted.ui.material import texture_label
 
     row = material_row(floor.active_material, [], NoPixels())
-    assert texture_label(row["texture"].texture) == "Checker Texture (Generated) x Kd, Ka"
+    assert texture_label(row["texture"].texture) == "Checker Texture (Generated) x Kd"
     assert row["kd"] == pytest.approx((1.0, 1.0, 1.0))
 
 
@@ -243,3 +243,75 @@ def test_an_environment_maps_mean_is_the_ambient_light(addon, tmp_path):
     mean = (texture.pixels.mean(axis=1) * weights[:, None]).sum(0) / weights.sum()
     np.testing.assert_allclose(traced.world.ambient, 1.5 * 0.5 * mean, rtol=1e-5)
     np.testing.assert_allclose(traced.world.background, (1.5, 1.5, 1.5))
+
+
+def test_a_checker_under_world_light_keeps_the_highlights_ambient_untinted(addon, tmp_path):
+    """A uniform world lights the floor: Cycles returns C Kd Ia + G Ia (G the glossy lobe's
+    albedo), so black cells keep the glossy part and white cells both. White cells agree
+    within 5 %; on black ones the fitted G is 20 % above Cycles' here (the Principled
+    mapping's error for a black dielectric facing the camera), where tinting all of Ka
+    would give 0."""
+    scene, _, checker = _lit_floor("ShaderNodeTexChecker")
+    for obj in [o for o in scene.objects if o.type == "LIGHT"]:
+        scene.collection.objects.unlink(obj)
+    checker.inputs["Color1"].default_value = (1.0, 1.0, 1.0, 1.0)
+    checker.inputs["Color2"].default_value = (0.0, 0.0, 0.0, 1.0)
+    shader = scene.objects["Plane"].active_material.node_tree.nodes["Principled BSDF"]
+    shader.inputs["Roughness"].default_value = 0.5
+    shader.inputs["Specular IOR Level"].default_value = 0.5
+    background = scene.world.node_tree.nodes["Background"]
+    background.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+    background.inputs["Strength"].default_value = 1.0
+    whitted, cycles = _both(scene, tmp_path, 256)
+    brightness = whitted.sum(axis=2)
+    interior = ~bs.edge_pixels(brightness > 0.5 * brightness.max())
+    white, black = brightness > 0.5 * brightness.max(), brightness < 0.5 * brightness.max()
+    mean = {
+        name: (whitted[cells & interior].mean(), cycles[cells & interior].mean())
+        for name, cells in (("white", white), ("black", black))
+    }
+    assert mean["white"][0] == pytest.approx(mean["white"][1], rel=0.05)
+    assert mean["black"][0] == pytest.approx(mean["black"][1], rel=0.25)
+
+
+def test_a_turned_textured_analytic_sphere_matches_cycles_uv_sphere(addon, tmp_path):
+    """A UV sphere turned 30 degrees about Z and 90 about X with an image on its UV map:
+    the analytic sphere maps the texture through its object's turn as the mesh does."""
+    import bpy
+
+    scene = bs.new_scene(engine="WHITTED", size=(40, 40))
+    bs.add_camera(scene, location=(0, -6, 0), rotation=(math.radians(90), 0, 0), lens=50.0)
+    bs.add_light(scene, "SUN", (0, -5, 0), rotation=(math.radians(90), 0, 0), energy=3.0)
+    material, node = _textured("ShaderNodeTexImage")
+    rng = np.random.default_rng(5)
+    pixels = np.concatenate([rng.uniform(0.05, 1.0, (4, 8, 3)), np.ones((4, 8, 1))], axis=2)
+    node.image = _save_image(tmp_path, pixels, "OPEN_EXR")
+    node.interpolation = "Closest"
+    ball = bs.add_mesh(scene, "uv_sphere", material, radius=1.5, segments=128, ring_count=64)
+    ball.rotation_euler = (math.radians(90), 0.0, math.radians(30))
+    bpy.ops.object.shade_smooth()
+    scene.whitted.samples = 16
+    bs.use_box_filter(scene)
+    bs.use_cycles(scene, 16)
+    cycles = bs.render(scene, tmp_path / "cycles.exr")["rgba"][..., :3]
+    scene.render.engine = "WHITTED"
+    ball.whitted.analytic_sphere = True
+    whitted = bs.render(scene, tmp_path / "whitted.exr")["rgba"][..., :3]
+    # Shading varies over the ball, so texel borders cannot be told from flat regions:
+    # the median over the ball's pixels (texel borders are a minority) must agree.
+    ball_pixels = cycles.sum(axis=2) > 1e-3
+    assert ball_pixels.sum() > 400
+    error = np.abs(whitted - cycles)[ball_pixels] / cycles[ball_pixels]
+    assert np.median(error) < 0.02, f"median relative error {np.median(error):.4f}"
+
+
+def test_generated_coordinates_stay_on_a_shape_keyed_mesh_as_in_cycles(addon, tmp_path):
+    scene, floor, checker = _lit_floor("ShaderNodeTexChecker")
+    checker.inputs["Scale"].default_value = 3.0
+    floor.shape_key_add(name="Basis")
+    moved = floor.shape_key_add(name="Moved")
+    for point in moved.data:
+        point.co.x += 0.3 + 0.1 * point.co.y
+    moved.value = 1.0
+    whitted, cycles = _both(scene, tmp_path)
+    _agree_away_from_edges(whitted, cycles)

@@ -182,11 +182,14 @@ def test_srgb_encoded_images_interpolate_the_encoding_then_decode():
     )
 
 
-def test_texture_tints_ambient_and_diffuse_but_not_the_highlight_or_emission():
+@pytest.mark.parametrize(("ka", "tinted"), [(0.4, 0.4), (0.7, KD)])
+def test_texture_tints_the_diffuse_share_of_ambient_but_not_the_highlight_or_emission(ka, tinted):
+    """Ka below Kd is tinted whole; above it (a Principled row: Kd + the highlight lobe's
+    albedo) only its Kd part."""
     color = np.array([0.2, 0.6, 1.0])
     texture = ImageTexture(np.broadcast_to(color, (1, 1, 3)).astype(np.float32))
     ambient = np.array([0.3, 0.3, 0.3])
-    row = diffuse((KD, KD, KD), ka=(0.4, 0.4, 0.4), emission=(0.05, 0.0, 0.0), texture=0)
+    row = diffuse((KD, KD, KD), ka=(ka, ka, ka), emission=(0.05, 0.0, 0.0), texture=0)
     sc = scenes.scene(
         ortho_down((0.0, 0.0), 5.0, SCALE),
         materials(row),
@@ -195,7 +198,7 @@ def test_texture_tints_ambient_and_diffuse_but_not_the_highlight_or_emission():
     )
     sc.textures = [texture]
     img, _ = render(sc, settings(8, 8))
-    expected = color * 0.4 * ambient + np.array([0.05, 0.0, 0.0])
+    expected = (color * tinted + (ka - tinted)) * ambient + np.array([0.05, 0.0, 0.0])
     np.testing.assert_allclose(img.rgba[..., :3], np.broadcast_to(expected, (8, 8, 3)), rtol=RTOL)
 
 
@@ -225,9 +228,10 @@ def test_textured_images_do_not_depend_on_tiles_threads_or_processes():
     texture = ImageTexture(image_4x4(), Interpolation.LINEAR)
     a, _, _ = render_textured(texture, samples=4, tile_size=8, threads=2)
     b, _, _ = render_textured(texture, samples=4, tile_size=64, threads=1)
-    c, _, _ = render_textured(
+    c, _, in_processes = render_textured(
         texture, samples=4, tile_size=16, threads=2, workers=WorkerKind.PROCESSES
     )
+    assert in_processes.stats.workers == "2 processes"
     np.testing.assert_array_equal(a, b)
     np.testing.assert_array_equal(a, c)
 
@@ -321,3 +325,72 @@ def test_camera_rays_that_escape_see_the_environment_map_in_their_direction():
     )
     expected = 2.0 * environment(texture, directions.reshape(-1, 3)).reshape(12, 16, 3)
     np.testing.assert_allclose(img.rgba[..., :3], expected, rtol=1e-5, atol=1e-6)
+
+
+def test_a_turned_analytic_sphere_carries_its_texture_with_it():
+    """The sphere's object is turned 90 degrees about X, so its +Z axis points along world
+    -Y: the hemisphere split of the previous test now runs down the image, colour 1 (object
+    z > 0) on the left (the camera on +X sees +Y on its right)."""
+    c1, c2 = (1.0, 0.0, 0.0), (0.0, 0.0, 1.0)
+    spheres = scenes.spheres([(0.0, 0.0, 0.0)], [1.0], [0])
+    spheres.object_matrices = scenes.rotation((1.0, 0.0, 0.0), np.pi / 2)[None]
+    cam = scenes.ortho_camera(scenes.look_at((5.0, 0.0, 0.0), (0.0, 0.0, 0.0)), 3.0)
+    sc = scenes.scene(
+        cam,
+        materials(diffuse((KD, KD, KD), texture=0)),
+        sph=spheres,
+        lights=[sun_light((-1.0, 0.0, 0.0), STRENGTH)],
+    )
+    sc.textures = [CheckerTexture(c1, c2, 1.0, mapping=np.diag([0.0, 0.0, 2.0, 1.0]))]
+    img, _ = render(sc, settings(16, 16))
+    left, right = img.rgba[8, 4, :3], img.rgba[8, 11, :3]
+    assert left[0] > 0.0 and left[2] == 0.0
+    assert right[2] > 0.0 and right[0] == 0.0
+
+
+def test_object_coordinates_on_a_sphere_undo_its_objects_scale_and_place():
+    """Object coordinates are the hit point in the object's own space: a sphere of radius 2
+    (object scale 2, mesh radius 1) at (0, 0, 3) seen from above shows (x/2, y/2, 1) at the
+    world point (x, y, 3 + ...) on its top."""
+    matrix = scenes.translation((0.0, 0.0, 3.0)) @ np.diag([2.0, 2.0, 2.0, 1.0])
+    spheres = scenes.spheres([(0.0, 0.0, 3.0)], [2.0], [0])
+    spheres.object_matrices = matrix[None]
+    pixels = np.zeros((1, 2, 3), np.float32)
+    pixels[0, 1] = 1.0  # u >= 0.5 white: object x >= 0 with a mapping u = x/2 + 1/2
+    texture = ImageTexture(
+        pixels,
+        Interpolation.CLOSEST,
+        Extension.EXTEND,
+        TextureCoordinates.OBJECT,
+        mapping=scenes.translation((0.5, 0.0, 0.0)) @ np.diag([0.5, 1.0, 1.0, 1.0]),
+    )
+    sc = scenes.scene(
+        ortho_down((0.0, 0.0), 10.0, 2.0),
+        materials(diffuse((KD, KD, KD), texture=0)),
+        sph=spheres,
+        lights=[sun_light((0.0, 0.0, -1.0), STRENGTH)],
+    )
+    sc.textures = [texture]
+    img, _ = render(sc, settings(8, 8))
+    x, _ = ortho_pixel_offsets(8, 8, 2.0)
+    white = img.rgba[..., 0] > 0.0
+    np.testing.assert_array_equal(white, x >= 0.0)
+
+
+def test_generated_coordinates_come_from_the_undeformed_mesh_and_its_texture_space():
+    """A mesh deformed (shape keys, armatures) keeps the texture where its undeformed
+    vertices put it: here the plane is drawn shifted by +1 in x, but a checker on generated
+    coordinates follows the undeformed plane, and an explicit texture space sets the cells."""
+    plane = uv_plane()
+    moved = replace(
+        plane,
+        vertices=plane.vertices + (1.0, 0.0, 0.0),
+        undeformed=plane.vertices,
+        texture_space=(np.zeros(3), np.array([HALF, HALF, 1.0])),
+    )
+    c1, c2 = np.array([1.0, 1.0, 1.0]), np.array([0.0, 0.0, 0.0])
+    rgb, p, _ = render_textured(CheckerTexture(tuple(c1), tuple(c2), scale=2.0), moved)
+    undeformed = p - (1.0, 0.0, 0.0)  # the undeformed point each pixel's surface point had
+    generated = (undeformed + (HALF, HALF, 0.0)) / (2.0 * HALF)
+    generated[..., 2] = 0.5
+    np.testing.assert_allclose(rgb, lit(checker_reference(generated, 2.0, c1, c2)), rtol=RTOL)
