@@ -58,7 +58,7 @@ class ImageCache:
         self.pixels: dict[tuple, tuple[np.ndarray, bool]] = {}
 
     def of(self, image, notes: list[str]) -> tuple[np.ndarray, bool]:
-        """The image's pixels (h, w, 3) float32 and whether they are sRGB-encoded."""
+        """The image's pixels (h, w, 3) and whether they are sRGB-encoded."""
         key = (image.as_pointer(), image.colorspace_settings.name, tuple(image.size))
         if key not in self.pixels:
             self.pixels[key] = image_pixels(image, notes)
@@ -74,8 +74,8 @@ class NoPixels(ImageCache):
 
 
 def image_pixels(image, notes: list[str]) -> tuple[np.ndarray, bool]:
-    """An image's pixels (h, w, 3) float32, bottom row first, and whether they are
-    sRGB-encoded.
+    """An image's pixels (h, w, 3), bottom row first (uint8 for 8-bit images, float32 for
+    float ones), and whether they are sRGB-encoded.
 
     Float images are scene-linear. Byte images hold their colour space's encoding: the
     linear spaces are used as they are, sRGB (and, noted, other spaces) stays encoded and
@@ -104,6 +104,8 @@ def image_pixels(image, notes: list[str]) -> tuple[np.ndarray, bool]:
         notes.append(f"{owner}: colour space {space} read as linear Rec.709")
     if image.source not in {"FILE", "GENERATED"}:
         notes.append(f"{owner}: {image.source} image, only its current frame or first tile")
+    if not image.is_float:  # 8-bit values, kept in a quarter of the memory
+        return np.round(np.clip(rgb, 0.0, 1.0) * 255.0).astype(np.uint8), encoded
     finite = np.isfinite(rgb)
     if not finite.all():
         notes.append(f"{owner}: {int((~finite).sum())} non-finite values shown as 0")

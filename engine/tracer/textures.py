@@ -46,9 +46,10 @@ def _identity() -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class ImageTexture:
-    """An image, ``pixels`` (h, w, 3) float32 RGB, row 0 at the bottom (as Blender stores
-    images and as v = 0 is the bottom of UV space): linear, or with ``srgb_encoded`` the
-    sRGB encoding of 8-bit images, decoded after interpolation as Cycles does."""
+    """An image, ``pixels`` (h, w, 3) RGB, row 0 at the bottom (as Blender stores images and
+    as v = 0 is the bottom of UV space): float32, or uint8 for 8-bit images (value / 255).
+    Linear, or with ``srgb_encoded`` the sRGB encoding, decoded after interpolation as
+    Cycles does with 8-bit sRGB images."""
 
     pixels: np.ndarray
     interpolation: Interpolation = Interpolation.LINEAR
@@ -100,7 +101,7 @@ def environment(texture: ImageTexture, directions: np.ndarray) -> np.ndarray:
 def environment_mean(texture: ImageTexture) -> np.ndarray:
     """The mean linear RGB (3,) of an equirectangular map over all directions (rows weighted
     by the solid angle they cover, cos of their latitude), mapping ignored."""
-    pixels = np.asarray(texture.pixels, np.float64)
+    pixels = np.asarray(texture.pixels, np.float64) * _unit(texture.pixels)
     if texture.srgb_encoded:
         pixels = srgb_to_linear(pixels)
     h = pixels.shape[0]
@@ -146,6 +147,11 @@ def _inside(i: np.ndarray, size: int, extension: Extension) -> np.ndarray:
     return ((i >= 0) & (i < size)).astype(np.float64)[:, None]
 
 
+def _unit(pixels: np.ndarray) -> float:
+    """What one step of the pixels' type is worth: 1/255 for 8-bit images, else 1."""
+    return 1.0 / 255.0 if pixels.dtype == np.uint8 else 1.0
+
+
 def _image(texture: ImageTexture, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Image lookup at (u, v): texel (i, j) covers [i/w, (i+1)/w) x [j/h, (j+1)/h), its
     centre at ((i + 0.5)/w, (j + 0.5)/h), as Cycles' image kernel. CLIP shows black
@@ -159,18 +165,19 @@ def _image(texture: ImageTexture, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     if texture.interpolation == Interpolation.CLOSEST:
         i, j = np.floor(u * w).astype(np.int64), np.floor(v * h).astype(np.int64)
         weight = _inside(i, w, ext) * _inside(j, h, ext)
-        color = pixels[_texel_index(j, h, ext), _texel_index(i, w, ext)] * weight
+        color = pixels[_texel_index(j, h, ext), _texel_index(i, w, ext)] * (weight * _unit(pixels))
     else:
         x, y = u * w - 0.5, v * h - 0.5
         x0, y0 = np.floor(x), np.floor(y)
         fx, fy = (x - x0)[:, None], (y - y0)[:, None]
         i0, j0 = x0.astype(np.int64), y0.astype(np.int64)
         color = np.zeros((u.shape[0], 3))
+        unit = _unit(pixels)
         for di, wx in ((0, 1.0 - fx), (1, fx)):
             i = i0 + di
             for dj, wy in ((0, 1.0 - fy), (1, fy)):
                 j = j0 + dj
-                weight = wx * wy * _inside(i, w, ext) * _inside(j, h, ext)
+                weight = (wx * wy * unit) * _inside(i, w, ext) * _inside(j, h, ext)
                 color += pixels[_texel_index(j, h, ext), _texel_index(i, w, ext)] * weight
     if texture.srgb_encoded:
         color = srgb_to_linear(color)

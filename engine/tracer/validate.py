@@ -75,6 +75,8 @@ def _check_textures(scene: Scene) -> None:
             values = np.asarray(tex.pixels)
             if values.ndim != 3 or values.shape[2] != 3 or 0 in values.shape:
                 raise SceneError(f"texture '{tex.name}': pixels must be (h, w, 3), h, w >= 1")
+            if values.dtype not in (np.float32, np.float64, np.uint8):
+                raise SceneError(f"texture '{tex.name}': pixels must be float or uint8")
         if not np.isfinite(values).all():
             raise SceneError(f"texture '{tex.name}' holds values that are not finite numbers")
 

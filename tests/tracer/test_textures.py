@@ -394,3 +394,13 @@ def test_generated_coordinates_come_from_the_undeformed_mesh_and_its_texture_spa
     generated = (undeformed + (HALF, HALF, 0.0)) / (2.0 * HALF)
     generated[..., 2] = 0.5
     np.testing.assert_allclose(rgb, lit(checker_reference(generated, 2.0, c1, c2)), rtol=RTOL)
+
+
+def test_8_bit_images_look_up_as_their_values_over_255():
+    as_float = image_4x4()
+    as_bytes = np.round(as_float * 255.0).astype(np.uint8)
+    coords = np.random.default_rng(2).uniform(-0.5, 1.5, (500, 3))
+    for interpolation in Interpolation:
+        got = evaluate(ImageTexture(as_bytes, interpolation), coords)
+        want = evaluate(ImageTexture(as_bytes.astype(np.float32) / 255.0, interpolation), coords)
+        np.testing.assert_allclose(got, want, rtol=1e-6)
