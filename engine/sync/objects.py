@@ -187,27 +187,31 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
 
 
 def _mesh_lights(shared: list[_Shared], table: MaterialTable) -> list[Light]:
-    """Cycles lights the scene with emissive surfaces: one mesh light per emissive
-    material, holding the world-space triangles of every instance that uses it."""
-    parts: dict[int, list[np.ndarray]] = {}
+    """Cycles lights the scene with emissive surfaces: one mesh light holding the
+    world-space triangles of every instance of every emitting material, each with its
+    material's radiance, so shadow rays go to them by power, not one set per material."""
+    corners, radiances = [], []
     for mesh in shared:
         for row in np.unique(mesh.material_ids):
-            if not table.radiance(int(row)).any():
+            radiance = table.radiance(int(row))
+            if not radiance.any():
                 continue
-            corners = mesh.arrays.vertices[mesh.arrays.triangles[mesh.material_ids == row]]
+            local = mesh.arrays.vertices[mesh.arrays.triangles[mesh.material_ids == row]]
             for world in mesh.instances:
-                placed = apply_point(world, corners.reshape(-1, 3)).reshape(-1, 3, 3)
-                parts.setdefault(int(row), []).append(placed)
+                corners.append(apply_point(world, local.reshape(-1, 3)).reshape(-1, 3, 3))
+                radiances.append(np.broadcast_to(radiance, (local.shape[0], 3)))
+    if not corners:
+        return []
     return [
         Light(
             LightType.MESH,
-            tuple(table.radiance(row).tolist()),
+            (1.0, 1.0, 1.0),
             1.0,
             np.eye(4),
-            name=f"{table.rows[row]['name']} (emission)",
-            triangles=np.concatenate(triangles),
+            name="emissive surfaces",
+            triangles=np.concatenate(corners),
+            triangle_radiance=np.concatenate(radiances),
         )
-        for row, triangles in parts.items()
     ]
 
 

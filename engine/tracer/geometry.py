@@ -112,28 +112,42 @@ def bake(scene: Scene, origin: np.ndarray | None = None) -> SceneGeometry:
         m[:3, 3] -= origin
         moved = replace(light, matrix=m)
         if light.type == LightType.MESH:
-            emitting = _emitting_triangles(light, report) - origin
+            emitting, radiance = _emitting_triangles(light, report)
             if emitting.shape[0] == 0:
                 continue
-            moved = replace(moved, triangles=emitting)
+            moved = replace(moved, triangles=emitting - origin, triangle_radiance=radiance)
         lights.append(moved)
     return SceneGeometry(origin, triangles, spheres, lights, report, counts)
 
 
-def _emitting_triangles(light: Light, report: ValidationReport) -> np.ndarray:
-    """A mesh light's triangles (k, 3, 3) without the non-finite and zero-area ones."""
+def _emitting_triangles(
+    light: Light, report: ValidationReport
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """A mesh light's triangles (k, 3, 3) and per-triangle radiance (k, 3) (or None) without
+    the non-finite, zero-area and dark triangles."""
     triangles = np.asarray(
         np.zeros((0, 3, 3)) if light.triangles is None else light.triangles, np.float64
     ).reshape(-1, 3, 3)
+    radiance = light.triangle_radiance
     with np.errstate(invalid="ignore", over="ignore"):
         area2 = np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
         keep = np.isfinite(triangles).all(axis=(1, 2)) & (np.abs(area2).max(axis=1) > 0.0)
+    if radiance is not None:
+        radiance = np.asarray(radiance, np.float64).reshape(-1, 3)
+        if radiance.shape[0] != triangles.shape[0]:
+            raise SceneError(
+                f"light '{light.name}': {radiance.shape[0]} radiances for "
+                f"{triangles.shape[0]} triangles"
+            )
+        bright = np.isfinite(radiance).all(axis=1) & (radiance >= 0.0).all(axis=1)
+        keep &= bright & (radiance.max(axis=1) > 0.0)
     report.add(
         "bad_emitter",
         (~keep).sum(),
-        f"light '{light.name}': {(~keep).sum()} non-finite or zero-area emitting triangles dropped",
+        f"light '{light.name}': {(~keep).sum()} non-finite, zero-area or dark emitting "
+        "triangles dropped",
     )
-    return triangles[keep]
+    return triangles[keep], None if radiance is None else radiance[keep]
 
 
 def is_closed(triangles: np.ndarray) -> bool:

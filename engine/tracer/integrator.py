@@ -186,7 +186,9 @@ class Integrator:
             settings.shadow_samples,
             settings.seed,
             tuple(
-                Emitter.of(light.triangles) if light.type == LightType.MESH else None
+                Emitter.of(light.triangles, light.triangle_radiance)
+                if light.type == LightType.MESH
+                else None
                 for light in geometry.lights
             ),
         )

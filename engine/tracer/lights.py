@@ -13,8 +13,9 @@ The surface applies ``max(0, N.L)`` and its BRDF. Units follow Cycles
 - sun: ``E = strength`` W/m^2 at normal incidence, from a disk of angular
   diameter ``angle`` and radiance ``strength / (pi sin^2(angle/2))``;
 - area: one-sided radiance ``P/(pi A)`` along the light's -Z;
-- mesh: each triangle emits radiance ``L`` from both sides; samples pick a triangle by
-  area and a uniform point on it, ``E = L A_total |cos_l| / d^2`` per sample.
+- mesh: each triangle emits radiance ``L_i`` from both sides; samples pick a triangle by
+  its power, area times mean radiance ``A_i Lbar_i``, and a uniform point on it:
+  ``E = (L_i / Lbar_i) sum_j(A_j Lbar_j) |cos_l| / d^2`` per sample.
 
 ``d^2`` is clamped to at least ``MIN_DISTANCE_M^2`` so a light sitting on a
 surface gives a large but finite value; directions stay unit length (zero only
@@ -60,6 +61,8 @@ class LightSamples:
     color: np.ndarray  # (3,) the light's RGB colour x power: E = weight * color, W/m^2
     # Exact unshadowed irradiance (per unit of colour) of a polygonal light where known, (n,)
     exact_polygon: np.ndarray | None = None
+    # (3, k, n) per-sample factor of ``color`` (mesh lights of several colours); None: 1
+    tint: np.ndarray | None = None
 
 
 def sample_count(light: Light, shadow_samples: int) -> int:
@@ -74,21 +77,34 @@ def intensity(light: Light) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Emitter:
-    """A mesh light's triangles prepared for sampling by area (camera-relative)."""
+    """A mesh light's triangles prepared for sampling by power (camera-relative)."""
 
     corners: np.ndarray  # (k, 3, 3)
     normal: np.ndarray  # (k, 3) unit
-    area: np.ndarray  # (k,) m^2
-    cumulative: np.ndarray  # (k,) running sum of ``area``
+    power: np.ndarray  # (k,) area (m^2) x mean radiance factor (area alone for one colour)
+    cumulative: np.ndarray  # (k,) running sum of ``power``
+    tint: np.ndarray | None  # (3, k) radiance over its mean per triangle; None: one colour
 
     @classmethod
-    def of(cls, triangles: np.ndarray) -> Emitter:
+    def of(cls, triangles: np.ndarray, radiance: np.ndarray | None = None) -> Emitter:
         c = cross_components(
             components(triangles[:, 1] - triangles[:, 0]),
             components(triangles[:, 2] - triangles[:, 0]),
         )
         twice_area = norms(c)
-        return cls(triangles, (c / twice_area).T, 0.5 * twice_area, np.cumsum(0.5 * twice_area))
+        power, tint = 0.5 * twice_area, None
+        if radiance is not None and not (radiance == radiance[:1]).all():
+            mean = radiance.mean(axis=1)
+            power, tint = power * mean, (radiance / mean[:, None]).T
+        return cls(triangles, (c / twice_area).T, power, np.cumsum(power), tint)
+
+    def color(self, light: Light) -> np.ndarray:
+        """What the samples' weights multiply: the light's colour x power, times the
+        triangles' radiance factor when they share one (``tint`` carries it otherwise)."""
+        radiance = light.triangle_radiance
+        if radiance is None or self.tint is not None:
+            return intensity(light)
+        return intensity(light) * np.asarray(radiance[0], np.float64)
 
 
 def sample_light(
@@ -106,7 +122,8 @@ def sample_light(
     light's prepared triangles.
     """
     if light.type == LightType.MESH:
-        return _mesh(light, emitter or Emitter.of(light.triangles), p, u, v)
+        prepared = emitter or Emitter.of(light.triangles, light.triangle_radiance)
+        return _mesh(light, prepared, p, u, v)
     if light.type == LightType.SUN:
         return _sun(light, p, u, v)
     if light.type == LightType.AREA:
@@ -178,14 +195,16 @@ def _sun(light: Light, p: np.ndarray, u: np.ndarray, v: np.ndarray) -> LightSamp
 
 
 def _mesh(light: Light, emitter: Emitter, p: np.ndarray, u: np.ndarray, v: np.ndarray):
-    """Samples on a mesh light: ``u`` picks a triangle by area and, rescaled within it, with
-    ``v`` a uniform point of it (barycentrics 1 - sqrt(u'), sqrt(u') (1 - v), sqrt(u') v)."""
+    """Samples on a mesh light: ``u`` picks a triangle by power and, rescaled within its
+    share, with ``v`` a uniform point of it (barycentrics 1 - sqrt(u'), sqrt(u') (1 - v),
+    sqrt(u') v)."""
     k = u.shape[0]
     total = float(emitter.cumulative[-1])
     x = u * total
-    tri = np.minimum(np.searchsorted(emitter.cumulative, x, side="right"), len(emitter.area) - 1)
+    last = len(emitter.power) - 1
+    tri = np.minimum(np.searchsorted(emitter.cumulative, x, side="right"), last)
     below = np.where(tri > 0, emitter.cumulative[np.maximum(tri - 1, 0)], 0.0)
-    within = np.clip((x - below) / emitter.area[tri], 0.0, 1.0)
+    within = np.clip((x - below) / emitter.power[tri], 0.0, 1.0)
     root = np.sqrt(within)
     weights = (1.0 - root, root * (1.0 - v), root * v)
     offset = np.empty((3, *u.shape))  # point -> light sample
@@ -204,7 +223,8 @@ def _mesh(light: Light, emitter: Emitter, p: np.ndarray, u: np.ndarray, v: np.nd
         + direction[2] * normal[..., 2]
     )
     weight = total * cos_l / (dist_c * dist_c * k)
-    return LightSamples(direction, dist, weight, intensity(light))
+    tint = None if emitter.tint is None else emitter.tint[:, tri]
+    return LightSamples(direction, dist, weight, emitter.color(light), tint=tint)
 
 
 def area_axes(light: Light) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:

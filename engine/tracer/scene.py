@@ -183,7 +183,8 @@ class Light:
     channel (Blender's colour x 2^exposure). ``matrix`` is the light's
     object-to-world transform: it emits along its local -Z (spot, sun, area).
     A MESH light is the world-space ``triangles`` of emissive surfaces, each side of
-    each triangle emitting radiance ``color * power_w`` (W/(m^2 sr)), as in Cycles.
+    each triangle emitting radiance ``color * power_w`` (W/(m^2 sr)) times its row of
+    ``triangle_radiance`` when given, as in Cycles.
     """
 
     type: LightType
@@ -200,6 +201,7 @@ class Light:
     casts_shadows: bool = True
     name: str = "light"
     triangles: np.ndarray | None = None  # MESH: (k, 3, 3) float64, world space
+    triangle_radiance: np.ndarray | None = None  # MESH: (k, 3) per-triangle factor, >= 0
 
     @property
     def position(self) -> np.ndarray:

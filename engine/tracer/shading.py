@@ -177,15 +177,28 @@ def _shade_run(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.nd
             total = _sum_samples(irr)
             ratio = diffuse_e / np.where(total > 0.0, total, 1.0)
             diffuse_e = np.where(exact, np.where(exact, ls.exact_polygon, 0.0) * ratio, diffuse_e)
-        out += kd * scale(ls.color, diffuse_e)
+        if ls.tint is None:
+            out += kd * scale(ls.color, diffuse_e)
+        else:
+            out += kd * _tinted_sum(visible_irr, ls.tint, ls.color)
         if spec_rows.size:
             n_dot_h = _half_vector_cosine(
                 np.take(ls.direction, spec_rows, axis=2), spec_normal, spec_view
             )
             lobe = np.power(n_dot_h, e) * lobe_scale  # (k, n_spec)
-            highlight = scale(ls.color, _sum_samples(visible_irr[:, spec_rows] * lobe))
+            lit_lobe = visible_irr[:, spec_rows] * lobe
+            if ls.tint is None:
+                highlight = scale(ls.color, _sum_samples(lit_lobe))
+            else:
+                highlight = _tinted_sum(lit_lobe, ls.tint[:, :, spec_rows], ls.color)
             out[spec_rows] += ks * highlight
     return out
+
+
+def _tinted_sum(values: np.ndarray, tint: np.ndarray, color: np.ndarray) -> np.ndarray:
+    """(n, 3): per channel c, ``color[c] * sum_k values * tint[c]`` for samples of several
+    colours (``values`` (k, n), ``tint`` (3, k, n))."""
+    return np.stack([color[c] * _sum_samples(values * tint[c]) for c in range(3)], axis=1)
 
 
 def _sum_samples(values: np.ndarray) -> np.ndarray:

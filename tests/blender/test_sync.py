@@ -444,9 +444,10 @@ def test_the_shutter_takes_only_the_instants_memory_holds(
             )
 
 
-def test_emissive_surfaces_become_one_mesh_light_per_material(scene, sync):
-    """Two instances of an emissive plane and an emissive cube sharing one material: one
-    light with all their triangles, radiance = colour x strength; none for the floor."""
+def test_emissive_surfaces_become_one_mesh_light(scene, sync):
+    """Two instances of an emissive plane and an emissive cube sharing one material, and a
+    dimmer emissive plane: one light with all their triangles, each with its material's
+    radiance (colour x strength); none for the floor."""
     from whitted.engine.tracer.scene import LightType
 
     glow = bpy.data.materials.new("glow")
@@ -464,11 +465,13 @@ def test_emissive_surfaces_become_one_mesh_light_per_material(scene, sync):
     twin.location = (2.0, 0.0, 2.0)
     scene.collection.objects.link(twin)
     bs.add_mesh(scene, "cube", glow, size=0.5, location=(-2.0, 0.0, 1.0))
-    lights = [light for light in sync()[0].lights if light.type == LightType.MESH]
-    assert len(lights) == 1
-    np.testing.assert_allclose(np.multiply(lights[0].color, lights[0].power_w), (2.0, 1.0, 0.5))
-    assert lights[0].triangles.shape == (2 + 2 + 12, 3, 3)
-    centres = lights[0].triangles.mean(axis=1)
+    dim = bs.principled("dim", Emission_Color=(1, 1, 1, 1), Emission_Strength=0.5)
+    bs.add_mesh(scene, "plane", dim, size=1.0, location=(0.0, 3.0, 2.0))
+    (light,) = [light for light in sync()[0].lights if light.type == LightType.MESH]
+    assert light.triangles.shape == (2 + 2 + 12 + 2, 3, 3)
+    by_radiance = {tuple(r) for r in np.round(light.triangle_radiance, 6).tolist()}
+    assert by_radiance == {(2.0, 1.0, 0.5), (0.5, 0.5, 0.5)}
+    centres = light.triangles.mean(axis=1)
     assert np.isclose(centres[:, 0], 2.0, atol=0.5).sum() == 2  # the twin, placed
 
 

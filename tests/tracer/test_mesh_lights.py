@@ -116,3 +116,32 @@ def test_a_mesh_light_without_triangles_costs_no_rays():
     _, renderer = render(sc, settings(4, 4))
     assert renderer.stats.rays["shadow"] == 0
     assert replace(sc.lights[0]).is_soft
+
+
+def test_emitters_of_several_colours_share_one_light_picked_by_power():
+    """A red square and a dimmer blue one in one mesh light: each channel gets its own
+    square's polygon irradiance (samples go to the squares by power, tinted per triangle;
+    the blue square, 6 % of the power, gets about 250 of 4096 samples)."""
+    left = SQUARE + (-1.5, 0.0, 0.0)
+    right = SQUARE * (0.5, 0.5, 1.0) + (1.5, 0.0, 0.0)
+    tris = np.concatenate([square_triangles(left), square_triangles(right)])
+    red, blue = np.array([4.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0])
+    radiance = np.array([red, red, blue, blue])
+    light = mesh_light(tris, radiance=1.0, triangle_radiance=radiance)
+    got, p = render_plane(light, shadow_samples=4096, size=8, scale=6.0)
+    want = np.zeros_like(got)
+    want[..., 0] = KD[0] / np.pi * 4.0 * polygon_irradiance_factor(left, p)
+    want[..., 2] = KD[2] / np.pi * 1.0 * polygon_irradiance_factor(right, p)
+    assert got[..., 1].max() == 0.0
+    for c in (0, 2):
+        error = np.abs(got[..., c] / want[..., c] - 1.0)
+        assert error.mean() < 0.01, (c, error.mean())
+
+
+def test_one_radiance_for_all_triangles_is_the_plain_colour():
+    radiance = np.full((2, 3), 0.5) * (1.0, 2.0, 4.0)
+    tinted, _ = render_plane(mesh_light(square_triangles(), 1.0, triangle_radiance=radiance))
+    plain = mesh_light(square_triangles(), 1.0)
+    plain.color = (0.5, 1.0, 2.0)
+    expected, _ = render_plane(plain)
+    np.testing.assert_allclose(tinted, expected, rtol=1e-12)
