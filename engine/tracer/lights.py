@@ -42,6 +42,10 @@ from .vec import (
 )
 
 MIN_DISTANCE_M = 1e-10
+# Mesh lights of one colour with at most this many triangles (an emissive panel, a few
+# cards) get their exact unshadowed irradiance, like rectangular area lights: the samples
+# then only estimate the visible fraction. Each triangle costs some 40 array passes per point.
+MAX_EXACT_TRIANGLES = 8
 
 
 def _unit(offset: np.ndarray, dist: np.ndarray) -> np.ndarray:
@@ -123,7 +127,7 @@ def sample_light(
     """
     if light.type == LightType.MESH:
         prepared = emitter or Emitter.of(light.triangles, light.triangle_radiance)
-        return _mesh(light, prepared, p, u, v)
+        return _mesh(light, prepared, p, u, v, n)
     if light.type == LightType.SUN:
         return _sun(light, p, u, v)
     if light.type == LightType.AREA:
@@ -194,10 +198,18 @@ def _sun(light: Light, p: np.ndarray, u: np.ndarray, v: np.ndarray) -> LightSamp
     return LightSamples(direction, np.full((k, n), np.inf), weight, intensity(light))
 
 
-def _mesh(light: Light, emitter: Emitter, p: np.ndarray, u: np.ndarray, v: np.ndarray):
+def _mesh(
+    light: Light,
+    emitter: Emitter,
+    p: np.ndarray,
+    u: np.ndarray,
+    v: np.ndarray,
+    n: np.ndarray | None,
+) -> LightSamples:
     """Samples on a mesh light: ``u`` picks a triangle by power and, rescaled within its
     share, with ``v`` a uniform point of it (barycentrics 1 - sqrt(u'), sqrt(u') (1 - v),
-    sqrt(u') v)."""
+    sqrt(u') v). A light of one colour with few triangles also gives its exact unshadowed
+    irradiance at points with normals ``n`` (Lambert's formula per triangle)."""
     k = u.shape[0]
     total = float(emitter.cumulative[-1])
     x = u * total
@@ -224,7 +236,12 @@ def _mesh(light: Light, emitter: Emitter, p: np.ndarray, u: np.ndarray, v: np.nd
     )
     weight = total * cos_l / (dist_c * dist_c * k)
     tint = None if emitter.tint is None else emitter.tint[:, tri]
-    return LightSamples(direction, dist, weight, emitter.color(light), tint=tint)
+    exact = None
+    if n is not None and emitter.tint is None and len(emitter.power) <= MAX_EXACT_TRIANGLES:
+        exact = np.zeros(p.shape[0])
+        for corners in emitter.corners:
+            exact += polygon_irradiance(list(corners), p, n)
+    return LightSamples(direction, dist, weight, emitter.color(light), exact, tint)
 
 
 def area_axes(light: Light) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
@@ -277,28 +294,34 @@ def rectangle_irradiance(
     p: np.ndarray,
     n: np.ndarray,
 ) -> np.ndarray:
-    """Exact unshadowed irradiance factor ``E / L`` of a one-sided rectangle (Lambert's formula).
-
-    ``E/L = 1/2 sum_edges theta_j (n . unit(a_j x b_j))`` over the edges seen from
-    ``p``. Valid where the whole rectangle lies above the receiver's tangent
-    plane; NaN elsewhere (the caller then keeps the sampled estimate). Zero
-    where ``p`` is behind the emitting side.
-    """
-    p_c, n_c = components(p), components(n)
+    """Exact unshadowed irradiance factor ``E / L`` of a one-sided rectangle emitting along
+    ``normal``: :func:`polygon_irradiance` of its corners, zero where ``p`` is behind it."""
     corners = [
         centre + sx * 0.5 * ax + sy * 0.5 * ay for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))
     ]
+    front = dot(p - centre, normal) > 0.0
+    value = polygon_irradiance(corners, p, n)
+    return np.where(front | np.isnan(value), value, 0.0)
+
+
+def polygon_irradiance(corners: list[np.ndarray], p: np.ndarray, n: np.ndarray) -> np.ndarray:
+    """Exact unshadowed irradiance factor ``E / L`` of a planar polygon emitting from both
+    sides (Lambert's formula), at points ``p`` (n, 3) with normals ``n`` (n, 3).
+
+    ``E/L = 1/2 |sum_edges theta_j (n . unit(a_j x b_j))|`` over the edges seen from
+    ``p``. Valid where the whole polygon lies above the receiver's tangent plane; NaN
+    elsewhere (the caller then keeps the sampled estimate).
+    """
+    p_c, n_c = components(p), components(n)
     rel = [corner[:, None] - p_c for corner in corners]  # (3, n) each
     above = np.ones(p.shape[0], bool)
     for r in rel:
         above &= dot_components(r, n_c) > 0.0
     total = np.zeros(p.shape[0])
-    for j in range(4):
-        a, b = rel[j], rel[(j + 1) % 4]
+    for j in range(len(rel)):
+        a, b = rel[j], rel[(j + 1) % len(rel)]
         c = cross_components(a, b)
         c_len = norms(c)
         theta = np.arctan2(c_len, dot_components(a, b))
         total += theta * dot_components(c, n_c) / np.where(c_len > 0.0, c_len, 1.0)
-    front = dot(p - centre, normal) > 0.0
-    value = 0.5 * np.abs(total)
-    return np.where(above, np.where(front, value, 0.0), np.nan)
+    return np.where(above, 0.5 * np.abs(total), np.nan)

@@ -81,7 +81,8 @@ CHECKER_NUDGE = 1e-6
 
 def evaluate(texture: Texture, coords: np.ndarray) -> np.ndarray:
     """Linear RGB (n, 3) float64 of ``texture`` at texture coordinates ``coords`` (n, 3)."""
-    point = apply_point(np.asarray(texture.mapping, np.float64), coords)
+    with np.errstate(invalid="ignore"):  # non-finite coordinates (broken UVs) give NaN
+        point = apply_point(np.asarray(texture.mapping, np.float64), coords)
     if isinstance(texture, CheckerTexture):
         return _checker(texture, point)
     return _image(texture, point[:, 0], point[:, 1])
@@ -147,6 +148,17 @@ def _inside(i: np.ndarray, size: int, extension: Extension) -> np.ndarray:
     return ((i >= 0) & (i < size)).astype(np.float64)[:, None]
 
 
+def _reduced(u: np.ndarray, extension: Extension) -> np.ndarray:
+    """Coordinates brought into one period of the extension ([0, 1) repeating, [0, 2)
+    mirrored, [-1, 2] otherwise, which shows the same texels), so texel indices of huge
+    coordinates stay exact integers."""
+    if extension == Extension.REPEAT:
+        return u - np.floor(u)
+    if extension == Extension.MIRROR:
+        return u - 2.0 * np.floor(0.5 * u)
+    return np.clip(u, -1.0, 2.0)
+
+
 def _unit(pixels: np.ndarray) -> float:
     """What one step of the pixels' type is worth: 1/255 for 8-bit images, else 1."""
     return 1.0 / 255.0 if pixels.dtype == np.uint8 else 1.0
@@ -160,8 +172,8 @@ def _image(texture: ImageTexture, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     pixels = texture.pixels
     h, w = pixels.shape[:2]
     finite = np.isfinite(u) & np.isfinite(v)
-    u, v = np.where(finite, u, 0.0), np.where(finite, v, 0.0)
     ext = texture.extension
+    u, v = _reduced(np.where(finite, u, 0.0), ext), _reduced(np.where(finite, v, 0.0), ext)
     if texture.interpolation == Interpolation.CLOSEST:
         i, j = np.floor(u * w).astype(np.int64), np.floor(v * h).astype(np.int64)
         weight = _inside(i, w, ext) * _inside(j, h, ext)
