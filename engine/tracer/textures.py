@@ -115,8 +115,8 @@ def _checker(texture: CheckerTexture, point: np.ndarray) -> np.ndarray:
     """Cycles' ``svm_checker``: colour 1 where the parities of the cell indices |floor(p)|
     satisfy (x even == y even) == z odd, colour 2 elsewhere."""
     p = (point * texture.scale + CHECKER_NUDGE) * (1.0 - CHECKER_NUDGE)
-    with np.errstate(invalid="ignore"):
-        odd = np.abs(np.floor(p)) % 2.0 == 1.0
+    cell = np.floor(p)
+    odd = cell != 2.0 * np.floor(0.5 * cell)  # |cell| odd; several times cheaper than %
     first = (odd[:, 0] == odd[:, 1]) == odd[:, 2]
     return np.where(
         first[:, None],
