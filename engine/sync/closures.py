@@ -201,8 +201,9 @@ def mixes_textures(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> 
 def to_row(closure: Closure, name: str) -> dict:
     """The tracer's materials row for a closure.
 
-    The tracer applies ``alpha`` to Ka, Kd, Kr and Le, so they are stored divided by the
-    opacity; it applies the Blinn-Phong highlight Ks unscaled, so Ks is the effective weight.
+    The tracer applies ``alpha`` to Ka, Kd and Kr, so they are stored divided by the
+    opacity; it applies the Blinn-Phong highlight Ks and the emission Le unscaled, so they
+    are the effective weights.
     Ambient Ka = (Kd + the highlight lobe's albedo) / alpha (a uniform world's light on both
     lobes) unless the lobe traces mirror rays, which see the world themselves.
     """
@@ -222,6 +223,6 @@ def to_row(closure: Closure, name: str) -> dict:
         "alpha": alpha,
         "ior": float(closure.ior) if refracts else 1.0,
         "fresnel": int(closure.fresnel if refracts else FresnelMode.CONSTANT),
-        "emission": tuple((closure.emission * scale).tolist()),
+        "emission": tuple(closure.emission.tolist()),
         "texture": closure.texture,
     }

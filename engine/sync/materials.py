@@ -90,10 +90,8 @@ class MaterialTable:
         return self._texture_index[key]
 
     def radiance(self, row: int) -> np.ndarray:
-        """The emitted radiance (3,) of materials-table ``row``, W/(m^2 sr): the emission
-        the tracer shows (the row's emission times its opacity)."""
-        values = self.rows[row]
-        return np.asarray(values["emission"], np.float64) * float(values["alpha"])
+        """The emitted radiance (3,) of materials-table ``row``, W/(m^2 sr)."""
+        return np.asarray(self.rows[row]["emission"], np.float64)
 
     def texture_coordinates(self, row: int):
         """The coordinate kind the texture of materials-table ``row`` reads, or None."""

@@ -83,6 +83,13 @@ def sync_shutter(
         shaders = {}
         if scene.materials.names == at_frame.materials.names:  # the same rows in the same order
             shaders = {"materials": at_frame.materials, "textures": at_frame.textures}
+            emission = at_frame.materials.emission
+            emitters = [
+                replace(light, triangle_radiance=emission[light.triangle_material])
+                if light.triangle_material is not None
+                else light
+                for light in emitters
+            ]
         return replace(
             scene, camera=camera, lights=lamps + emitters, world=at_frame.world, **shaders
         )

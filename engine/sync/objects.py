@@ -26,6 +26,7 @@ class _Shared:
     material_ids: np.ndarray
     name: str
     visibility: tuple[bool, bool, bool, bool]  # camera, shadow, glossy, transmission
+    lights_scene: bool = True  # its emission may light others (see _lights_others)
     instances: list[np.ndarray] = field(default_factory=list)
 
 
@@ -109,6 +110,15 @@ def _is_analytic_sphere(obj) -> bool:
     return bool(getattr(settings, "analytic_sphere", False)) and obj.type == "MESH"
 
 
+def _lights_others(obj) -> bool:
+    """Whether Cycles would use the object's emission as a light: it is seen by diffuse,
+    glossy or transmission rays (Object Properties > Visibility > Ray Visibility)."""
+    return any(
+        bool(getattr(obj, name, True))
+        for name in ("visible_diffuse", "visible_glossy", "visible_transmission")
+    )
+
+
 def _ray_visibility(obj) -> tuple[bool, bool, bool, bool]:
     """Object ray visibility: camera, shadow, glossy (mirror rays), transmission."""
     return tuple(
@@ -157,10 +167,15 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
             sphere_frames.append((world, np.stack(arrays.texture_space)))
             continue
         visibility = _ray_visibility(obj)
-        key = (id(arrays), rows, visibility)  # arrays: one per evaluated mesh, or held
+        lights_scene = _lights_others(obj)
+        key = (id(arrays), rows, visibility, lights_scene)  # arrays: per evaluated mesh, or held
         if key not in shared:
             shared[key] = _Shared(
-                arrays, _triangle_rows(arrays.material_index, rows), obj.data.name, visibility
+                arrays,
+                _triangle_rows(arrays.material_index, rows),
+                obj.data.name,
+                visibility,
+                lights_scene,
             )
         shared[key].instances.append(world)
     meshes = [
@@ -190,8 +205,8 @@ def _mesh_lights(shared: list[_Shared], table: MaterialTable) -> list[Light]:
     """Cycles lights the scene with emissive surfaces: one mesh light holding the
     world-space triangles of every instance of every emitting material, each with its
     material's radiance, so shadow rays go to them by power, not one set per material."""
-    corners, radiances = [], []
-    for mesh in shared:
+    corners, radiances, rows = [], [], []
+    for mesh in (m for m in shared if m.lights_scene):
         for row in np.unique(mesh.material_ids):
             radiance = table.radiance(int(row))
             if not radiance.any():
@@ -200,6 +215,7 @@ def _mesh_lights(shared: list[_Shared], table: MaterialTable) -> list[Light]:
             for world in mesh.instances:
                 corners.append(apply_point(world, local.reshape(-1, 3)).reshape(-1, 3, 3))
                 radiances.append(np.broadcast_to(radiance, (local.shape[0], 3)))
+                rows.append(np.full(local.shape[0], row, np.int32))
     if not corners:
         return []
     return [
@@ -211,6 +227,7 @@ def _mesh_lights(shared: list[_Shared], table: MaterialTable) -> list[Light]:
             name="emissive surfaces",
             triangles=np.concatenate(corners),
             triangle_radiance=np.concatenate(radiances),
+            triangle_material=np.concatenate(rows),
         )
     ]
 

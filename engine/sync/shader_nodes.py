@@ -14,6 +14,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from ..tracer.textures import texture_mean
 from . import closures
 from .closures import Closure
 from .shader_values import has_input, input_value, shader_source
@@ -74,6 +75,18 @@ class _Walker:
         """The texture driving colour input ``name``, or None."""
         return color_texture(node, name, self.notes, self.owner, self.images)
 
+    def emission_color(self, node, name: str) -> np.ndarray:
+        """An emission colour input's value; driven by a texture, that texture's mean colour
+        (a surface glows, and lights others, by one radiance)."""
+        ref = self.texture(node, name)
+        if ref is None:
+            return self.color(node, name)
+        self.notes.append(
+            f"{self.owner}: the emission texture {ref.texture.name} of {node.name} is taken "
+            "as its mean colour"
+        )
+        return texture_mean(ref.texture)
+
     def textured_color(self, node, name: str) -> tuple[np.ndarray, TextureRef | None]:
         """A colour input's value and the texture driving it (None: its value is used)."""
         texture = self.texture(node, name)
@@ -129,7 +142,8 @@ class _Walker:
             ior=self.value(node, "IOR"),
             transmission=self.value(node, "Transmission Weight"),
             alpha=self.value(node, "Alpha"),
-            emission=self.color(node, "Emission Color") * self.value(node, "Emission Strength"),
+            emission=self.emission_color(node, "Emission Color")
+            * self.value(node, "Emission Strength"),
             specular_level=optional.get("Specular IOR Level", 0.5),
             specular_tint=None if tint is None else np.array(tint),
             texture=texture,
@@ -163,7 +177,7 @@ class _Walker:
         return closures.transparent()
 
     def emission(self, node, depth: int) -> Closure:
-        return Closure(emission=self.color(node, "Color") * self.value(node, "Strength"))
+        return Closure(emission=self.emission_color(node, "Color") * self.value(node, "Strength"))
 
     def mix(self, node, depth: int) -> Closure:
         fac = float(np.clip(self.value(node, "Fac"), 0.0, 1.0))

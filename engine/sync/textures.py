@@ -20,6 +20,7 @@ from ..tracer.textures import (
     Interpolation,
     Texture,
     TextureCoordinates,
+    environment_mean,
 )
 from .shader_values import input_value, linked_node
 
@@ -56,12 +57,21 @@ class ImageCache:
 
     def __init__(self) -> None:
         self.pixels: dict[tuple, tuple[np.ndarray, bool]] = {}
+        self.means: dict[int, np.ndarray] = {}  # id of a cached pixel array -> its mean
 
-    def of(self, image, notes: list[str]) -> tuple[np.ndarray, bool]:
-        """The image's pixels (h, w, 3) and whether they are sRGB-encoded."""
-        key = (image.as_pointer(), image.colorspace_settings.name, tuple(image.size))
+    def environment_mean(self, texture: ImageTexture) -> np.ndarray:
+        """:func:`tracer.textures.environment_mean` of a map, computed once per image."""
+        key = id(texture.pixels)
+        if key not in self.means:
+            self.means[key] = environment_mean(texture)
+        return self.means[key]
+
+    def of(self, image, notes: list[str], premultiply: bool = True) -> tuple[np.ndarray, bool]:
+        """The image's pixels (h, w, 3) and whether they are sRGB-encoded (see
+        :func:`image_pixels`)."""
+        key = (image.as_pointer(), image.colorspace_settings.name, tuple(image.size), premultiply)
         if key not in self.pixels:
-            self.pixels[key] = image_pixels(image, notes)
+            self.pixels[key] = image_pixels(image, notes, premultiply)
         return self.pixels[key]
 
 
@@ -69,13 +79,17 @@ class NoPixels(ImageCache):
     """Resolves textures without reading any image (one black texel each): for panels,
     which redraw often and only show what drives a material."""
 
-    def of(self, image, notes: list[str]) -> tuple[np.ndarray, bool]:
+    def of(self, image, notes: list[str], premultiply: bool = True) -> tuple[np.ndarray, bool]:
         return np.zeros((1, 1, 3), np.float32), False
 
 
-def image_pixels(image, notes: list[str]) -> tuple[np.ndarray, bool]:
+def image_pixels(image, notes: list[str], premultiply: bool = True) -> tuple[np.ndarray, bool]:
     """An image's pixels (h, w, 3), bottom row first (uint8 for 8-bit images, float32 for
     float ones), and whether they are sRGB-encoded.
+
+    With ``premultiply`` (a texture whose Alpha output is unused), colours of an image with
+    straight alpha are multiplied by it, as Cycles' Color output is (for 8-bit images, the
+    encoded values, as Cycles does).
 
     Float images are scene-linear. Byte images hold their colour space's encoding: the
     linear spaces are used as they are, sRGB (and, noted, other spaces) stays encoded and
@@ -95,6 +109,8 @@ def image_pixels(image, notes: list[str]) -> tuple[np.ndarray, bool]:
     image.pixels.foreach_get(flat)
     values = flat.reshape(height, width, channels)
     rgb = values[..., :3] if channels >= 3 else np.repeat(values[..., :1], 3, axis=2)
+    if premultiply and channels == 4 and image.alpha_mode == "STRAIGHT":
+        rgb = rgb * values[..., 3:4]
     space = image.colorspace_settings.name
     linear = space in REC709_LINEAR_SPACES or space.startswith(OTHER_LINEAR_SPACES)
     encoded = not image.is_float and not linear
@@ -182,7 +198,8 @@ def _image(node, notes: list[str], owner: str, images: ImageCache) -> ImageTextu
         notes.append(f"{owner}: {node.name} has no image, shown black")
         pixels, encoded = np.zeros((1, 1, 3), np.float32), False
     else:
-        pixels, encoded = images.of(image, notes)
+        premultiply = not node.outputs["Alpha"].is_linked
+        pixels, encoded = images.of(image, notes, premultiply)
     interpolation = INTERPOLATION.get(node.interpolation)
     if interpolation is None:
         notes.append(f"{owner}: {node.name}'s {node.interpolation} interpolation read as Linear")

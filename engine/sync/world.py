@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..tracer.scene import World
-from ..tracer.textures import ImageTexture, environment_mean
+from ..tracer.textures import ImageTexture
 from .convert import rgb
 from .shader_values import input_value
 from .textures import ImageCache, environment_texture
@@ -33,9 +33,7 @@ def background_radiance(
         notes.append(f"{owner}: {node.bl_idname} approximated by the world colour")
         return rgb(world.color), None
     strength = input_value(node, "Strength", notes, owner=owner)
-    texture = environment_texture(
-        node, "Color", notes, owner, ImageCache() if images is None else images
-    )
+    texture = environment_texture(node, "Color", notes, owner, images or ImageCache())
     if texture is not None:
         return (strength, strength, strength), texture
     color = input_value(node, "Color", notes, owner=owner)
@@ -58,9 +56,10 @@ def sync_world(
     """The tracer world; the ambient term is the background radiance (an environment map's
     mean over all directions) x ``ambient_factor``, zero when the world's diffuse ray
     visibility is off."""
+    images = ImageCache() if images is None else images
     background, texture = background_radiance(world, notes, images)
     scale = ambient_factor if world is None or lights_diffuse(world) else 0.0
-    mean = (1.0, 1.0, 1.0) if texture is None else tuple(environment_mean(texture).tolist())
+    mean = (1.0, 1.0, 1.0) if texture is None else tuple(images.environment_mean(texture).tolist())
     return World(
         background=background,
         ambient=tuple(background[c] * mean[c] * scale for c in range(3)),

@@ -115,23 +115,35 @@ def bake(scene: Scene, origin: np.ndarray | None = None) -> SceneGeometry:
             emitting, radiance = _emitting_triangles(light, report)
             if emitting.shape[0] == 0:
                 continue
-            moved = replace(moved, triangles=emitting - origin, triangle_radiance=radiance)
+            moved = replace(  # the source rows are the sync's business, not the tracer's
+                moved,
+                triangles=emitting - origin,
+                triangle_radiance=radiance,
+                triangle_material=None,
+            )
         lights.append(moved)
     return SceneGeometry(origin, triangles, spheres, lights, report, counts)
+
+
+MAX_EMITTER_AREA = 1e30  # m^2 (twice the area): larger triangles are dropped, as are
+MAX_RADIANCE = 1e30  # W/(m^2 sr): brighter ones, so sums of power stay finite
 
 
 def _emitting_triangles(
     light: Light, report: ValidationReport
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """A mesh light's triangles (k, 3, 3) and per-triangle radiance (k, 3) (or None) without
-    the non-finite, zero-area and dark triangles."""
+    the non-finite, zero-area, dark and absurd (area or radiance beyond any scene's, where
+    the sampling's running power sum would overflow) triangles."""
     triangles = np.asarray(
         np.zeros((0, 3, 3)) if light.triangles is None else light.triangles, np.float64
     ).reshape(-1, 3, 3)
     radiance = light.triangle_radiance
-    with np.errstate(invalid="ignore", over="ignore"):
+    with np.errstate(invalid="ignore", over="ignore", under="ignore"):
         area2 = np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
-        keep = np.isfinite(triangles).all(axis=(1, 2)) & (np.abs(area2).max(axis=1) > 0.0)
+        twice_area = np.sqrt((area2 * area2).sum(axis=1))  # as Emitter.of measures it
+        finite = np.isfinite(triangles).all(axis=(1, 2)) & np.isfinite(twice_area)
+        keep = finite & (twice_area > 0.0) & (twice_area < MAX_EMITTER_AREA)
     if radiance is not None:
         radiance = np.asarray(radiance, np.float64).reshape(-1, 3)
         if radiance.shape[0] != triangles.shape[0]:
@@ -139,8 +151,8 @@ def _emitting_triangles(
                 f"light '{light.name}': {radiance.shape[0]} radiances for "
                 f"{triangles.shape[0]} triangles"
             )
-        bright = np.isfinite(radiance).all(axis=1) & (radiance >= 0.0).all(axis=1)
-        keep &= bright & (radiance.max(axis=1) > 0.0)
+        sane = np.isfinite(radiance).all(axis=1) & (radiance >= 0.0).all(axis=1)
+        keep &= sane & (radiance.max(axis=1) > 0.0) & (radiance.max(axis=1) < MAX_RADIANCE)
     report.add(
         "bad_emitter",
         (~keep).sum(),

@@ -54,9 +54,10 @@ class Materials:
     """Materials table, one row per material (struct of arrays).
 
     Colours are linear RGB, shape (n, 3). The response of a surface is
-    ``alpha * (local + mirror * L_reflected) + (1 - alpha) * transmitted``, where
-    ``local`` is ambient + Lambert + Blinn-Phong + emission and ``transmitted``
-    is refracted light split from reflected light by ``fresnel``. A material with a
+    ``emission + alpha * (local + mirror * L_reflected) + (1 - alpha) * transmitted``,
+    where ``local`` is ambient + Lambert + Blinn-Phong and ``transmitted`` is refracted
+    light split from reflected light by ``fresnel``; emission is added whatever the
+    opacity (a glowing glass still glows). A material with a
     ``texture`` (an index into ``Scene.textures``; -1 for none) multiplies its Kd, and the
     diffuse share of its Ka (``min(Ka, Kd)``), by the texture's colour where a ray hits it.
     """
@@ -202,6 +203,7 @@ class Light:
     name: str = "light"
     triangles: np.ndarray | None = None  # MESH: (k, 3, 3) float64, world space
     triangle_radiance: np.ndarray | None = None  # MESH: (k, 3) per-triangle factor, >= 0
+    triangle_material: np.ndarray | None = None  # MESH: (k,) materials row it came from
 
     @property
     def position(self) -> np.ndarray:

@@ -3,7 +3,7 @@
 For a hit with shading normal N, view vector V and a light sample of
 irradiance E (at normal incidence) from direction L, visibility S in {0, 1}:
 
-    L_o = alpha * ((Ka + (C - 1) min(Ka, Kd)) * Ia + Le)
+    L_o = Le + alpha * (Ka + (C - 1) min(Ka, Kd)) * Ia
         + sum_lights sum_samples [alpha * C Kd/pi + Ks * (e + 8)/(8 pi) * max(0, N.H)^e]
                                  * E * max(0, N.L) * S,        H = unit(L + V)
 
@@ -24,9 +24,9 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from .lights import Emitter, sample_count, sample_light
+from .lights import Emitter, LightSamples, sample_count, sample_light
 from .sampling import LIGHT_DIMENSION_BASE, stratified_2d
-from .scene import Light, Materials
+from .scene import Light, LightType, Materials
 from .shadows import ShadowTester
 from .spawn import SHADOW_EPSILON, offset_origin
 from .stats import Stats
@@ -69,7 +69,7 @@ class ShadingPoints:
 class MaterialTerms:
     """The per-material factors of the formula above, one row per material."""
 
-    constant: np.ndarray  # (M, 3) alpha * (Ka * Ia + Le), W/(m^2 sr)
+    constant: np.ndarray  # (M, 3) alpha * Ka * Ia + Le, W/(m^2 sr)
     ambient: np.ndarray  # (M, 3) alpha * min(Ka, Kd) * Ia: the part of ``constant`` a texture tints
     diffuse: np.ndarray  # (M, 3) alpha * Kd / pi, per steradian
     specular: np.ndarray  # (M, 3) Ks
@@ -86,7 +86,7 @@ class MaterialTerms:
         has_highlight = materials.ks.max(axis=1) > 0.0
         e = materials.shininess
         return cls(
-            alpha * (materials.ka * ambient + materials.emission),
+            alpha * materials.ka * ambient + materials.emission,
             alpha * np.minimum(materials.ka, materials.kd) * ambient,
             diffuse,
             materials.ks,
@@ -162,6 +162,8 @@ def _shade_run(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.nd
         n_dot_l = dot_components(ls.direction, normal)  # (k, n)
         # Irradiance per unit of the light's colour, receiver cosine applied, (k, n).
         irr = ls.weight * np.maximum(0.0, n_dot_l)
+        if light.type == LightType.MESH:
+            irr *= _above_surface(ls, points)
         lit = (irr > 0.0) & responds
         if light.casts_shadows and shadows is not None:
             if starts is None:
@@ -199,6 +201,21 @@ def _tinted_sum(values: np.ndarray, tint: np.ndarray, color: np.ndarray) -> np.n
     """(n, 3): per channel c, ``color[c] * sum_k values * tint[c]`` for samples of several
     colours (``values`` (k, n), ``tint`` (3, k, n))."""
     return np.stack([color[c] * _sum_samples(values * tint[c]) for c in range(3)], axis=1)
+
+
+# Mesh-light samples must lie this many error bounds above the hit's geometric plane.
+PLANE_ERRORS = 4.0
+
+
+def _above_surface(ls: LightSamples, points: ShadingPoints) -> np.ndarray:
+    """(k, n) 1 where a mesh-light sample lies above the hit's geometric plane by more than
+    its error bound, else 0. An emissive surface's own triangle (and coplanar neighbours)
+    would otherwise light it: a hit point rounded just below its plane sees that plane fill
+    its sky. Samples below the plane (a smooth surface's neighbouring facets) would reach
+    the point only through the surface, as Cycles also rejects them."""
+    height = dot_components(ls.direction, components(points.ng)) * ls.distance
+    tolerance = PLANE_ERRORS * (np.abs(points.p_error) * np.abs(points.ng)).sum(axis=1)
+    return (height > tolerance).astype(np.float64)
 
 
 def _sum_samples(values: np.ndarray) -> np.ndarray:

@@ -102,13 +102,40 @@ def environment(texture: ImageTexture, directions: np.ndarray) -> np.ndarray:
 def environment_mean(texture: ImageTexture) -> np.ndarray:
     """The mean linear RGB (3,) of an equirectangular map over all directions (rows weighted
     by the solid angle they cover, cos of their latitude), mapping ignored."""
-    pixels = np.asarray(texture.pixels, np.float64) * _unit(texture.pixels)
-    if texture.srgb_encoded:
-        pixels = srgb_to_linear(pixels)
-    h = pixels.shape[0]
-    latitude = ((np.arange(h) + 0.5) / h - 0.5) * np.pi
-    weights = np.cos(latitude)
-    return (pixels.mean(axis=1) * weights[:, None]).sum(axis=0) / weights.sum()
+    rows = _row_means(texture)
+    h = rows.shape[0]
+    weights = np.cos(((np.arange(h) + 0.5) / h - 0.5) * np.pi)
+    return (rows * weights[:, None]).sum(axis=0) / weights.sum()
+
+
+def texture_mean(texture: Texture) -> np.ndarray:
+    """The mean linear RGB (3,) of a texture over its image (a checker: of its colours)."""
+    if isinstance(texture, CheckerTexture):
+        return 0.5 * (np.asarray(texture.color1, np.float64) + np.asarray(texture.color2))
+    return _row_means(texture).mean(axis=0)
+
+
+ROWS_PER_BLOCK = 64  # image rows decoded at once by _row_means (bounded memory)
+
+
+def _row_means(texture: ImageTexture) -> np.ndarray:
+    """Mean linear RGB of each image row (h, 3), decoded a block of rows at a time (an 8-bit
+    image through a 256-entry table), so an 8K map needs no full-size float copy."""
+    pixels = texture.pixels
+    table = None
+    if pixels.dtype == np.uint8:
+        table = np.arange(256) / 255.0
+        table = srgb_to_linear(table) if texture.srgb_encoded else table
+    means = np.empty((pixels.shape[0], 3))
+    for start in range(0, pixels.shape[0], ROWS_PER_BLOCK):
+        block = pixels[start : start + ROWS_PER_BLOCK]
+        if table is not None:
+            linear = table[block]
+        else:
+            linear = np.asarray(block, np.float64)
+            linear = srgb_to_linear(linear) if texture.srgb_encoded else linear
+        means[start : start + ROWS_PER_BLOCK] = linear.mean(axis=1)
+    return means
 
 
 def _checker(texture: CheckerTexture, point: np.ndarray) -> np.ndarray:

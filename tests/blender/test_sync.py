@@ -476,13 +476,18 @@ def test_emissive_surfaces_become_one_mesh_light(scene, sync):
 
 
 def test_shutter_instants_take_emitters_where_their_surfaces_are(scene):
-    """Lamps keep the frame's placement; an emissive surface is geometry and moves."""
+    """Lamps keep the frame's placement; an emissive surface is geometry and moves, with the
+    frame's emission (Cycles does not blur shaders)."""
     from whitted.engine.sync import sync_render
     from whitted.engine.tracer.scene import LightType
 
     glow = bs.principled("glow", Emission_Color=(1, 1, 1, 1), Emission_Strength=5.0)
     panel = bs.add_mesh(scene, "plane", glow, size=1.0, location=(0.0, 0.0, 2.0))
     bs.key_linearly(panel, "location", {1: (0.0, 0.0, 2.0), 2: (1.0, 0.0, 2.0)})
+    strength = glow.node_tree.nodes["Principled BSDF"].inputs["Emission Strength"]
+    for frame, value in ((1, 5.0), (2, 10.0)):  # shaders are not blurred: the frame's 5
+        strength.default_value = value
+        strength.keyframe_insert("default_value", frame=frame)
     scene.render.use_motion_blur, scene.render.motion_blur_shutter = True, 1.0
     scene.render.motion_blur_position = "START"
     scene.frame_set(1)
@@ -495,5 +500,52 @@ def test_shutter_instants_take_emitters_where_their_surfaces_are(scene):
         (emitter,) = [light for light in instant.lights if light.type == LightType.MESH]
         placed = instant.meshes[0].instances[0][:3, 3]
         np.testing.assert_allclose(emitter.triangles.mean(axis=(0, 1))[:2], placed[:2], atol=1e-6)
+        np.testing.assert_allclose(emitter.triangle_radiance, 5.0)
     xs = [s.meshes[0].instances[0][0, 3] for s in scenes]
     assert len(set(np.round(xs, 6))) == 4
+
+
+def _emitters(sync, notes=None):
+    from whitted.engine.tracer.scene import LightType
+
+    return [light for light in sync(notes)[0].lights if light.type == LightType.MESH]
+
+
+def test_an_emitter_hidden_from_diffuse_glossy_and_transmission_rays_lights_nothing(scene, sync):
+    """Cycles uses an emissive object as a light only if one of those rays can see it."""
+    glow = bs.principled("glow", Emission_Color=(1, 1, 1, 1), Emission_Strength=5.0)
+    panel = bs.add_mesh(scene, "plane", glow, size=1.0, location=(0.0, 0.0, 2.0))
+    assert len(_emitters(sync)) == 1
+    panel.visible_diffuse = panel.visible_glossy = panel.visible_transmission = False
+    assert _emitters(sync) == []
+    panel.visible_glossy = True
+    assert len(_emitters(sync)) == 1
+
+
+def test_glowing_glass_emits(scene, sync):
+    """Emission is added whatever the opacity: a transmissive Principled still glows."""
+    glow = bs.principled(
+        "glass", Transmission_Weight=1.0, Emission_Color=(1, 0.5, 0.25, 1), Emission_Strength=4.0
+    )
+    bs.add_mesh(scene, "plane", glow, size=1.0, location=(0.0, 0.0, 2.0))
+    (light,) = _emitters(sync)
+    np.testing.assert_allclose(light.triangle_radiance, [[4.0, 2.0, 1.0]] * 2)
+    materials = sync()[0].materials
+    np.testing.assert_allclose(materials.emission[materials.names.index("glass")], (4, 2, 1))
+
+
+def test_a_textured_emission_glows_and_lights_with_its_mean_colour(scene, sync):
+    """A checker of red and blue on the emission: one radiance, its mean, and a note."""
+    material = bs.principled("screen", Emission_Strength=2.0)
+    nodes = material.node_tree.nodes
+    checker = nodes.new("ShaderNodeTexChecker")
+    checker.inputs["Color1"].default_value = (1.0, 0.0, 0.0, 1.0)
+    checker.inputs["Color2"].default_value = (0.0, 0.0, 1.0, 1.0)
+    material.node_tree.links.new(
+        checker.outputs["Color"], nodes["Principled BSDF"].inputs["Emission Color"]
+    )
+    bs.add_mesh(scene, "plane", material, size=1.0, location=(0.0, 0.0, 2.0))
+    notes: list[str] = []
+    (light,) = _emitters(sync, notes)
+    np.testing.assert_allclose(light.triangle_radiance, [[1.0, 0.0, 1.0]] * 2)
+    assert any("taken as its mean colour" in note for note in notes)

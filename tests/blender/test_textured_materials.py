@@ -315,3 +315,21 @@ def test_generated_coordinates_stay_on_a_shape_keyed_mesh_as_in_cycles(addon, tm
     moved.value = 1.0
     whitted, cycles = _both(scene, tmp_path)
     _agree_away_from_edges(whitted, cycles)
+
+
+@pytest.mark.parametrize("use", ["material", "world"])
+def test_an_image_with_straight_alpha_is_premultiplied_as_in_cycles(addon, tmp_path, use):
+    """Cycles' Color output of an image with alpha is its colour times the alpha (on the
+    8-bit encoding): 0.8 at alpha 0.25 is encoded 0.2, not 0.8."""
+    pixels = np.concatenate([np.full((4, 4, 3), (0.8, 0.4, 0.2)), np.full((4, 4, 1), 0.25)], 2)
+    if use == "material":
+        scene, _, node = _lit_floor("ShaderNodeTexImage", size=(8, 8))
+        node.image = _save_image(tmp_path, pixels, "PNG")
+    else:
+        scene = _environment_scene(tmp_path, "PNG")
+        nodes = scene.world.node_tree.nodes
+        environment = next(n for n in nodes if n.bl_idname == "ShaderNodeTexEnvironment")
+        environment.image = _save_image(tmp_path, pixels, "PNG")
+    whitted, cycles = _both(scene, tmp_path, 16)
+    seen = cycles.sum(axis=2) > 1e-4
+    np.testing.assert_allclose(whitted[seen], cycles[seen], rtol=0.03, atol=1e-4)

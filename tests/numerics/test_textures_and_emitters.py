@@ -144,3 +144,27 @@ def test_object_coordinates_far_from_the_origin_keep_the_checker():
         return render_checked(sc, settings(32, 32))[0].rgba
 
     assert fraction_within(render(1e5), render(0.0)) > 0.999
+
+
+def test_emitting_triangles_too_small_or_too_bright_to_sample_are_dropped_and_counted():
+    """Edges of 1e-150 m pass a cross-product test but their area underflows to zero; a
+    radiance of 1e308 overflows the running power sum. Both would make the image NaN."""
+    good = emitter_square(0.5, 1.0)
+    tiny = emitter_square(1e-150, 1.0)
+    bright = emitter_square(0.5, 1.5)
+    radiance = np.array([[1.0] * 3] * 4 + [[1e308] * 3] * 2)
+    light = Light(
+        LightType.MESH,
+        (1.0, 1.0, 1.0),
+        1.0,
+        np.eye(4),
+        triangles=np.concatenate([good, tiny, bright]),
+        triangle_radiance=radiance,
+    )
+    sc = scenes.scene(
+        ortho_down((0, 0), 5.0, 4.0), materials(diffuse()), [grid_plane(-3, -3, 3, 3)]
+    )
+    sc.lights = [light]
+    image, renderer = render_checked(sc, settings(8, 8, shadow_samples=16))
+    assert renderer.validation.counts["bad_emitter"] == 4
+    assert image.rgba[..., 0].max() > 0.0

@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
+import pytest
 import scenes
 from scenes import area_light, diffuse, grid_plane, materials, ortho_down, render, settings
 from test_direct_lighting import KD, lambert, polygon_irradiance_factor, render_plane
@@ -145,3 +146,21 @@ def test_one_radiance_for_all_triangles_is_the_plain_colour():
     plain.color = (0.5, 1.0, 2.0)
     expected, _ = render_plane(plain)
     np.testing.assert_allclose(tinted, expected, rtol=1e-12)
+
+
+@pytest.mark.parametrize("cells", [1, 3])
+@pytest.mark.parametrize("tilt_deg", [0.0, 37.0, 66.0])
+def test_an_emissive_diffuse_surface_does_not_light_itself(tilt_deg, cells):
+    """A tilted emissive plane with a diffuse colour, alone: it shows its emission only. Its
+    own triangles (and coplanar ones) are in its plane, where rounding puts hit points a
+    hair below it and would make them fill its sky (a single quad tilted 37 degrees showed
+    1.8 on one of its two triangles before samples had to lie above the hit's plane)."""
+    turn = scenes.rotation((1.0, 0.3, 0.0), np.radians(tilt_deg))
+    plane = scenes.moved(grid_plane(-2, -2, 2, 2, cells=cells), turn)
+    light = mesh_light(plane.vertices[plane.triangles], radiance=1.0)
+    row = diffuse((0.8, 0.8, 0.8), emission=(1.0, 1.0, 1.0))
+    eye = turn[:3, :3] @ np.array([0.0, 0.0, 5.0])
+    cam = scenes.ortho_camera(scenes.look_at(eye, (0, 0, 0), up=(0, 1, 0.2)), 3.0)
+    sc = scenes.scene(cam, materials(row), [plane], lights=[light])
+    img, _ = render(sc, settings(32, 32, shadow_samples=64))
+    np.testing.assert_allclose(img.rgba[..., :3], 1.0, rtol=1e-6)
