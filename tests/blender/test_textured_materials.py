@@ -219,17 +219,28 @@ def _environment_scene(tmp_path, file_format: str):
     return scene
 
 
-@pytest.mark.parametrize("file_format", ["OPEN_EXR", "PNG"])
+@pytest.mark.parametrize(
+    ("file_format", "interpolation"),
+    [("OPEN_EXR", "Closest"), ("PNG", "Closest"), ("PNG", "Linear")],
+)
 def test_environment_map_seen_by_the_camera_and_in_a_mirror_matches_cycles(
-    addon, tmp_path, file_format
+    addon, tmp_path, file_format, interpolation
 ):
     scene = _environment_scene(tmp_path, file_format)
+    nodes = scene.world.node_tree.nodes
+    next(
+        n for n in nodes if n.bl_idname == "ShaderNodeTexEnvironment"
+    ).interpolation = interpolation
     bs.use_box_filter(scene)
     whitted = bs.render(scene, tmp_path / "whitted.exr")["rgba"][..., :3]
     bs.use_cycles(scene, 16)
     scene.cycles.max_bounces, scene.cycles.glossy_bounces = 1, 1  # the mirror's one bounce
     cycles = bs.render(scene, tmp_path / "cycles.exr")["rgba"][..., :3]
-    _agree_away_from_edges(whitted, cycles, rtol=0.03)
+    if interpolation == "Closest":
+        _agree_away_from_edges(whitted, cycles, rtol=0.03)
+    else:  # smooth everywhere (the seam behind the camera and the poles included)
+        error = np.abs(whitted - cycles) / np.maximum(cycles, 1e-3)
+        assert np.median(error) < 0.01 and error.mean() < 0.03, (np.median(error), error.mean())
 
 
 def test_an_environment_maps_mean_is_the_ambient_light(addon, tmp_path):
