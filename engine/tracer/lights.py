@@ -42,9 +42,9 @@ from .vec import (
 )
 
 MIN_DISTANCE_M = 1e-10
-# Mesh lights of one colour with at most this many triangles (an emissive panel, a few
-# cards) get their exact unshadowed irradiance, like rectangular area lights: the samples
-# then only estimate the visible fraction. Each triangle costs some 40 array passes per point.
+# Mesh lights with at most this many triangles (an emissive panel, a few cards) get their
+# exact unshadowed irradiance, like rectangular area lights: the samples then only estimate
+# the visible fraction. Each triangle costs some 40 array passes per point.
 MAX_EXACT_TRIANGLES = 8
 
 
@@ -63,7 +63,8 @@ class LightSamples:
     # Irradiance at normal incidence per sample (sum over k) per unit of ``color``, (k, n)
     weight: np.ndarray
     color: np.ndarray  # (3,) the light's RGB colour x power: E = weight * color, W/m^2
-    # Exact unshadowed irradiance (per unit of colour) of a polygonal light where known, (n,)
+    # Exact unshadowed irradiance (per unit of colour) of a polygonal light where known, (n,);
+    # (n, 3) per channel for a light of several colours (``tint`` set)
     exact_polygon: np.ndarray | None = None
     # (3, k, n) per-sample factor of ``color`` (mesh lights of several colours); None: 1
     tint: np.ndarray | None = None
@@ -88,6 +89,7 @@ class Emitter:
     power: np.ndarray  # (k,) area (m^2) x mean radiance factor (area alone for one colour)
     cumulative: np.ndarray  # (k,) running sum of ``power``
     tint: np.ndarray | None  # (3, k) radiance over its mean per triangle; None: one colour
+    radiance: np.ndarray | None  # (k, 3) per-triangle radiance factor where ``tint`` is set
 
     @classmethod
     def of(cls, triangles: np.ndarray, radiance: np.ndarray | None = None) -> Emitter:
@@ -96,11 +98,11 @@ class Emitter:
             components(triangles[:, 2] - triangles[:, 0]),
         )
         twice_area = norms(c)
-        power, tint = 0.5 * twice_area, None
+        power, tint, several = 0.5 * twice_area, None, None
         if radiance is not None and not (radiance == radiance[:1]).all():
             mean = radiance.mean(axis=1)
-            power, tint = power * mean, (radiance / mean[:, None]).T
-        return cls(triangles, (c / twice_area).T, power, np.cumsum(power), tint)
+            power, tint, several = power * mean, (radiance / mean[:, None]).T, radiance
+        return cls(triangles, (c / twice_area).T, power, np.cumsum(power), tint, several)
 
     def color(self, light: Light) -> np.ndarray:
         """What the samples' weights multiply: the light's colour x power, times the
@@ -208,8 +210,9 @@ def _mesh(
 ) -> LightSamples:
     """Samples on a mesh light: ``u`` picks a triangle by power and, rescaled within its
     share, with ``v`` a uniform point of it (barycentrics 1 - sqrt(u'), sqrt(u') (1 - v),
-    sqrt(u') v). A light of one colour with few triangles also gives its exact unshadowed
-    irradiance at points with normals ``n`` (Lambert's formula per triangle)."""
+    sqrt(u') v). A light with few triangles also gives its exact unshadowed irradiance at
+    points with normals ``n`` (Lambert's formula per triangle, per channel for several
+    colours)."""
     k = u.shape[0]
     total = float(emitter.cumulative[-1])
     x = u * total
@@ -237,10 +240,11 @@ def _mesh(
     weight = total * cos_l / (dist_c * dist_c * k)
     tint = None if emitter.tint is None else emitter.tint[:, tri]
     exact = None
-    if n is not None and emitter.tint is None and len(emitter.power) <= MAX_EXACT_TRIANGLES:
-        exact = np.zeros(p.shape[0])
-        for corners in emitter.corners:
-            exact += polygon_irradiance(list(corners), p, n)
+    if n is not None and len(emitter.power) <= MAX_EXACT_TRIANGLES:
+        exact = np.zeros(p.shape[0] if emitter.radiance is None else (p.shape[0], 3))
+        for t, corners in enumerate(emitter.corners):
+            factor = polygon_irradiance(list(corners), p, n)
+            exact += factor if emitter.radiance is None else factor[:, None] * emitter.radiance[t]
     return LightSamples(direction, dist, weight, emitter.color(light), exact, tint)
 
 

@@ -173,16 +173,17 @@ def _shade_run(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.nd
             )
         else:
             visible_irr = np.where(lit, irr, 0.0)
-        diffuse_e = _sum_samples(visible_irr)
-        if ls.exact_polygon is not None:
-            exact = np.isfinite(ls.exact_polygon)
-            total = _sum_samples(irr)
-            ratio = diffuse_e / np.where(total > 0.0, total, 1.0)
-            diffuse_e = np.where(exact, np.where(exact, ls.exact_polygon, 0.0) * ratio, diffuse_e)
         if ls.tint is None:
-            out += kd * scale(ls.color, diffuse_e)
+            diffuse = _sum_samples(visible_irr)
+            if ls.exact_polygon is not None:
+                diffuse = _exact_times_visible(ls.exact_polygon, diffuse, _sum_samples(irr))
+            out += kd * scale(ls.color, diffuse)
         else:
-            out += kd * _tinted_sum(visible_irr, ls.tint, ls.color)
+            diffuse = _tinted_sum(visible_irr, ls.tint, ls.color)
+            if ls.exact_polygon is not None:
+                total = _tinted_sum(irr, ls.tint, ls.color)
+                diffuse = _exact_times_visible(ls.exact_polygon * ls.color, diffuse, total)
+            out += kd * diffuse
         if spec_rows.size:
             n_dot_h = _half_vector_cosine(
                 np.take(ls.direction, spec_rows, axis=2), spec_normal, spec_view
@@ -195,6 +196,19 @@ def _shade_run(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.nd
                 highlight = _tinted_sum(lit_lobe, ls.tint[:, :, spec_rows], ls.color)
             out[spec_rows] += ks * highlight
     return out
+
+
+def _exact_times_visible(exact: np.ndarray, visible: np.ndarray, total: np.ndarray) -> np.ndarray:
+    """The exact unshadowed irradiance times the sampled visible fraction ``visible /
+    total``, where the exact value is known (finite); the sampled ``visible`` elsewhere.
+    Per channel ((n, 3) arrays, a light of several colours), a channel no sample reached
+    takes the fraction of all channels together."""
+    known = np.isfinite(exact)
+    ratio = visible / np.where(total > 0.0, total, 1.0)
+    if exact.ndim == 2:
+        overall = visible.sum(axis=1) / np.maximum(total.sum(axis=1), np.finfo(float).tiny)
+        ratio = np.where(total > 0.0, ratio, overall[:, None])
+    return np.where(known, np.where(known, exact, 0.0) * ratio, visible)
 
 
 def _tinted_sum(values: np.ndarray, tint: np.ndarray, color: np.ndarray) -> np.ndarray:

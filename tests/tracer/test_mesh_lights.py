@@ -119,24 +119,39 @@ def test_a_mesh_light_without_triangles_costs_no_rays():
     assert replace(sc.lights[0]).is_soft
 
 
-def test_emitters_of_several_colours_share_one_light_picked_by_power():
+def split_square(corners: np.ndarray, cells: int) -> np.ndarray:
+    """The square ``corners`` (4, 3) as 2 cells^2 triangles."""
+    a, b, _, d = corners
+    tris = []
+    for i in range(cells):
+        for j in range(cells):
+            p00 = a + (b - a) * i / cells + (d - a) * j / cells
+            p10, p01 = p00 + (b - a) / cells, p00 + (d - a) / cells
+            p11 = p10 + (d - a) / cells
+            tris += [[p00, p10, p11], [p00, p11, p01]]
+    return np.array(tris)
+
+
+@pytest.mark.parametrize("cells", [1, 3])
+def test_emitters_of_several_colours_share_one_light_picked_by_power(cells):
     """A red square and a dimmer blue one in one mesh light: each channel gets its own
-    square's polygon irradiance (samples go to the squares by power, tinted per triangle;
-    the blue square, 6 % of the power, gets about 250 of 4096 samples)."""
+    square's polygon irradiance. With 4 triangles the light is exact (Lambert's formula per
+    triangle and channel); with 36 the samples pick triangles by power (the blue square, 6 %
+    of the power, gets about 250 of 4096 samples), within 1 % on average."""
     left = SQUARE + (-1.5, 0.0, 0.0)
     right = SQUARE * (0.5, 0.5, 1.0) + (1.5, 0.0, 0.0)
-    tris = np.concatenate([square_triangles(left), square_triangles(right)])
-    red, blue = np.array([4.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0])
-    radiance = np.array([red, red, blue, blue])
+    reds, blues = split_square(left, cells), split_square(right, cells)
+    tris = np.concatenate([reds, blues])
+    radiance = np.array([[4.0, 0.0, 0.0]] * len(reds) + [[0.0, 0.0, 1.0]] * len(blues))
     light = mesh_light(tris, radiance=1.0, triangle_radiance=radiance)
-    got, p = render_plane(light, shadow_samples=4096, size=8, scale=6.0)
+    got, p = render_plane(light, shadow_samples=4096 if cells > 1 else 16, size=8, scale=6.0)
     want = np.zeros_like(got)
     want[..., 0] = KD[0] / np.pi * 4.0 * polygon_irradiance_factor(left, p)
     want[..., 2] = KD[2] / np.pi * 1.0 * polygon_irradiance_factor(right, p)
     assert got[..., 1].max() == 0.0
     for c in (0, 2):
         error = np.abs(got[..., c] / want[..., c] - 1.0)
-        assert error.mean() < 0.01, (c, error.mean())
+        assert error.mean() < (0.01 if cells > 1 else 1e-6), (c, error.mean())
 
 
 def test_one_radiance_for_all_triangles_is_the_plain_colour():
