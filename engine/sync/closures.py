@@ -2,9 +2,9 @@
 
 A :class:`Closure` holds *effective* weights as Cycles would apply them (e.g. the diffuse
 part of a half-transmissive Principled BSDF is ``c * 0.5``); they mix linearly, as the Mix
-and Add shaders do. :func:`to_row` divides the opaque terms (Ka, Kd, Kr, Le) by the
-opacity, because the tracer multiplies them by ``alpha``; the highlight Ks is stored as it is,
-because the tracer does not scale it (a surface coat). See docs/materials.md.
+and Add shaders do. :func:`to_row` divides the opaque terms (Ka, Kd, Kr) by the opacity,
+because the tracer multiplies them by ``alpha``; the highlight Ks and the emission Le are
+stored as they are, because the tracer scales neither. See docs/materials.md.
 """
 
 from __future__ import annotations

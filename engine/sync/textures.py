@@ -57,14 +57,15 @@ class ImageCache:
 
     def __init__(self) -> None:
         self.pixels: dict[tuple, tuple[np.ndarray, bool]] = {}
-        self.means: dict[int, np.ndarray] = {}  # id of a cached pixel array -> its mean
+        # id of a pixel array -> (the array, kept so its id stays its own; its mean)
+        self.means: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
     def environment_mean(self, texture: ImageTexture) -> np.ndarray:
         """:func:`tracer.textures.environment_mean` of a map, computed once per image."""
         key = id(texture.pixels)
         if key not in self.means:
-            self.means[key] = environment_mean(texture)
-        return self.means[key]
+            self.means[key] = (texture.pixels, environment_mean(texture))
+        return self.means[key][1]
 
     def of(self, image, notes: list[str], premultiply: bool = True) -> tuple[np.ndarray, bool]:
         """The image's pixels (h, w, 3) and whether they are sRGB-encoded (see
@@ -87,9 +88,9 @@ def image_pixels(image, notes: list[str], premultiply: bool = True) -> tuple[np.
     """An image's pixels (h, w, 3), bottom row first (uint8 for 8-bit images, float32 for
     float ones), and whether they are sRGB-encoded.
 
-    With ``premultiply`` (a texture whose Alpha output is unused), colours of an image with
-    straight alpha are multiplied by it, as Cycles' Color output is (for 8-bit images, the
-    encoded values, as Cycles does).
+    With ``premultiply`` (a texture whose Alpha output is unused), colours of an 8-bit image
+    with alpha are multiplied by it (the encoded values), as Cycles' Color output is; float
+    images come premultiplied from Blender.
 
     Float images are scene-linear. Byte images hold their colour space's encoding: the
     linear spaces are used as they are, sRGB (and, noted, other spaces) stays encoded and
@@ -109,7 +110,10 @@ def image_pixels(image, notes: list[str], premultiply: bool = True) -> tuple[np.
     image.pixels.foreach_get(flat)
     values = flat.reshape(height, width, channels)
     rgb = values[..., :3] if channels >= 3 else np.repeat(values[..., :1], 3, axis=2)
-    if premultiply and channels == 4 and image.alpha_mode == "STRAIGHT":
+    # Blender's float buffers are premultiplied already; 8-bit pixels read straight, also
+    # for Premultiplied images (Blender divides them by alpha), which Cycles uses as stored.
+    straight = channels == 4 and not image.is_float and image.alpha_mode in {"STRAIGHT", "PREMUL"}
+    if premultiply and straight:
         rgb = rgb * values[..., 3:4]
     space = image.colorspace_settings.name
     linear = space in REC709_LINEAR_SPACES or space.startswith(OTHER_LINEAR_SPACES)

@@ -81,6 +81,19 @@ def intensity(light: Light) -> np.ndarray:
 
 
 @dataclass(frozen=True)
+class SurfacePlane:
+    """The geometric planes of shading points: a point x is above the plane of point i
+    when ``(x - p_i) . normal_i > tolerance_i``."""
+
+    normal: np.ndarray  # (n, 3) unit geometric normals on the viewer's side
+    tolerance: np.ndarray  # (n,) metres: the points' error bound along their normal
+
+    def above(self, offset: np.ndarray) -> np.ndarray:
+        """Whether component-major offsets (3, ..., n) from the points rise above the plane."""
+        return dot_components(offset, components(self.normal)) > self.tolerance
+
+
+@dataclass(frozen=True)
 class Emitter:
     """A mesh light's triangles prepared for sampling by power (camera-relative)."""
 
@@ -120,16 +133,18 @@ def sample_light(
     v: np.ndarray,
     n: np.ndarray | None = None,
     emitter: Emitter | None = None,
+    plane: SurfacePlane | None = None,
 ) -> LightSamples:
     """Samples of ``light`` seen from camera-relative points ``p`` (n, 3).
 
     ``u, v`` (k, n) are uniform sample values; ``n`` (n, 3) the receiving normals,
-    used for the exact irradiance of rectangular area lights; ``emitter`` a mesh
-    light's prepared triangles.
+    used for the exact irradiance of rectangular area and mesh lights; ``emitter`` a
+    mesh light's prepared triangles, ``plane`` the points' geometric planes (a mesh
+    light's exact irradiance counts only triangles wholly above them).
     """
     if light.type == LightType.MESH:
         prepared = emitter or Emitter.of(light.triangles, light.triangle_radiance)
-        return _mesh(light, prepared, p, u, v, n)
+        return _mesh(light, prepared, p, u, v, n, plane)
     if light.type == LightType.SUN:
         return _sun(light, p, u, v)
     if light.type == LightType.AREA:
@@ -207,6 +222,7 @@ def _mesh(
     u: np.ndarray,
     v: np.ndarray,
     n: np.ndarray | None,
+    plane: SurfacePlane | None = None,
 ) -> LightSamples:
     """Samples on a mesh light: ``u`` picks a triangle by power and, rescaled within its
     share, with ``v`` a uniform point of it (barycentrics 1 - sqrt(u'), sqrt(u') (1 - v),
@@ -244,6 +260,9 @@ def _mesh(
         exact = np.zeros(p.shape[0] if emitter.radiance is None else (p.shape[0], 3))
         for t, corners in enumerate(emitter.corners):
             factor = polygon_irradiance(list(corners), p, n)
+            if plane is not None:  # a triangle not wholly above the surface: only sampled
+                rises = [plane.above(corner[:, None] - components(p)) for corner in corners]
+                factor = np.where(rises[0] & rises[1] & rises[2], factor, np.nan)
             exact += factor if emitter.radiance is None else factor[:, None] * emitter.radiance[t]
     return LightSamples(direction, dist, weight, emitter.color(light), exact, tint)
 

@@ -24,7 +24,7 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from .lights import Emitter, LightSamples, sample_count, sample_light
+from .lights import Emitter, SurfacePlane, sample_count, sample_light
 from .sampling import LIGHT_DIMENSION_BASE, stratified_2d
 from .scene import Light, LightType, Materials
 from .shadows import ShadowTester
@@ -149,6 +149,7 @@ def _shade_run(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.nd
     normal, view = components(points.ns), components(points.view)
     spec_normal, spec_view = normal[:, spec_rows], view[:, spec_rows]
     starts = None  # shadow-ray starts, the same for every light: made at the first need
+    plane = None  # the points' geometric planes, for mesh lights: made at the first need
     for index, light in enumerate(lights):
         k = sample_count(light, shadow_samples)
         dim = LIGHT_DIMENSION_BASE + 2 * (points.depth * n_lights + index)
@@ -158,12 +159,14 @@ def _shade_run(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.nd
         else:  # a light without size has one exact sample: no random numbers needed
             u = v = np.full((1, n), 0.5)
         emitter = lighting.emitters[index] if lighting.emitters else None
-        ls = sample_light(light, points.p, u, v, points.ns, emitter)
+        if light.type == LightType.MESH and plane is None:
+            plane = _surface_plane(points)
+        ls = sample_light(light, points.p, u, v, points.ns, emitter, plane)
         n_dot_l = dot_components(ls.direction, normal)  # (k, n)
         # Irradiance per unit of the light's colour, receiver cosine applied, (k, n).
         irr = ls.weight * np.maximum(0.0, n_dot_l)
         if light.type == LightType.MESH:
-            irr *= _above_surface(ls, points)
+            irr *= plane.above(ls.direction * ls.distance)
         lit = (irr > 0.0) & responds
         if light.casts_shadows and shadows is not None:
             if starts is None:
@@ -217,19 +220,16 @@ def _tinted_sum(values: np.ndarray, tint: np.ndarray, color: np.ndarray) -> np.n
     return np.stack([color[c] * _sum_samples(values * tint[c]) for c in range(3)], axis=1)
 
 
-# Mesh-light samples must lie this many error bounds above the hit's geometric plane.
-PLANE_ERRORS = 4.0
+def _surface_plane(points: ShadingPoints) -> SurfacePlane:
+    """The points' geometric planes, raised by their error bound along the normal.
 
-
-def _above_surface(ls: LightSamples, points: ShadingPoints) -> np.ndarray:
-    """(k, n) 1 where a mesh-light sample lies above the hit's geometric plane by more than
-    its error bound, else 0. An emissive surface's own triangle (and coplanar neighbours)
-    would otherwise light it: a hit point rounded just below its plane sees that plane fill
-    its sky. Samples below the plane (a smooth surface's neighbouring facets) would reach
-    the point only through the surface, as Cycles also rejects them."""
-    height = dot_components(ls.direction, components(points.ng)) * ls.distance
-    tolerance = PLANE_ERRORS * (np.abs(points.p_error) * np.abs(points.ng)).sum(axis=1)
-    return (height > tolerance).astype(np.float64)
+    Mesh-light samples must lie above them: an emissive surface's own triangle (and
+    coplanar neighbours) would otherwise light it, as a hit point rounded a hair below its
+    plane sees that plane fill its sky; samples below the plane (a smooth emitter's
+    neighbouring facets) would reach the point only through the surface, and Cycles
+    rejects them too."""
+    tolerance = (np.abs(points.p_error) * np.abs(points.ng)).sum(axis=1)
+    return SurfacePlane(points.ng, tolerance)
 
 
 def _sum_samples(values: np.ndarray) -> np.ndarray:

@@ -328,19 +328,31 @@ def test_generated_coordinates_stay_on_a_shape_keyed_mesh_as_in_cycles(addon, tm
     _agree_away_from_edges(whitted, cycles)
 
 
-@pytest.mark.parametrize("use", ["material", "world"])
-def test_an_image_with_straight_alpha_is_premultiplied_as_in_cycles(addon, tmp_path, use):
-    """Cycles' Color output of an image with alpha is its colour times the alpha (on the
-    8-bit encoding): 0.8 at alpha 0.25 is encoded 0.2, not 0.8."""
+@pytest.mark.parametrize(
+    ("use", "file_format", "alpha_mode"),
+    [
+        ("material", "PNG", "STRAIGHT"),
+        ("world", "PNG", "STRAIGHT"),
+        ("material", "OPEN_EXR", "STRAIGHT"),
+        ("material", "PNG", "PREMUL"),
+    ],
+)
+def test_an_image_with_alpha_is_premultiplied_as_in_cycles(
+    addon, tmp_path, use, file_format, alpha_mode
+):
+    """Cycles' Color output of an image with alpha is its colour times the alpha (8-bit
+    images on their encoding: 0.8 at alpha 0.25 is encoded 0.2, not 0.8). Blender hands
+    float images over premultiplied already, and 8-bit Premultiplied ones divided by alpha."""
     pixels = np.concatenate([np.full((4, 4, 3), (0.8, 0.4, 0.2)), np.full((4, 4, 1), 0.25)], 2)
     if use == "material":
         scene, _, node = _lit_floor("ShaderNodeTexImage", size=(8, 8))
-        node.image = _save_image(tmp_path, pixels, "PNG")
     else:
         scene = _environment_scene(tmp_path, "PNG")
         nodes = scene.world.node_tree.nodes
-        environment = next(n for n in nodes if n.bl_idname == "ShaderNodeTexEnvironment")
-        environment.image = _save_image(tmp_path, pixels, "PNG")
+        node = next(n for n in nodes if n.bl_idname == "ShaderNodeTexEnvironment")
+    node.image = _save_image(tmp_path, pixels, file_format)
+    node.image.alpha_mode = alpha_mode
     whitted, cycles = _both(scene, tmp_path, 16)
     seen = cycles.sum(axis=2) > 1e-4
+    assert seen.sum() > 40
     np.testing.assert_allclose(whitted[seen], cycles[seen], rtol=0.03, atol=1e-4)

@@ -179,3 +179,36 @@ def test_an_emissive_diffuse_surface_does_not_light_itself(tilt_deg, cells):
     sc = scenes.scene(cam, materials(row), [plane], lights=[light])
     img, _ = render(sc, settings(32, 32, shadow_samples=64))
     np.testing.assert_allclose(img.rgba[..., :3], 1.0, rtol=1e-6)
+
+
+def test_a_triangle_below_the_geometric_plane_adds_no_exact_light():
+    """A smooth receiver (shading normal tilted 40 degrees off its geometric one) under a
+    blue square, with a red triangle below its geometric plane but above its shading plane:
+    the red triangle reaches the point only through the surface, so neither the samples nor
+    the exact formula may count it (the exact path falls back to the samples there)."""
+    from engine.tracer.shading import Lighting, MaterialTerms, ShadingPoints, shade
+    from engine.tracer.stats import Stats
+
+    below = np.array([[[1.0, -1.0, -0.2], [1.0, 1.0, -0.2], [1.5, 0.0, -0.6]]])
+    tris = np.concatenate([below, square_triangles()])
+    radiance = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 1.0]])
+    light = mesh_light(tris, radiance=1.0, triangle_radiance=radiance)
+    row = materials(diffuse((1.0, 1.0, 1.0)))
+    lighting = Lighting(MaterialTerms.of(row, np.zeros(3)), [light], None, 256, 1)
+    tilt = np.radians(40.0)
+    one = np.zeros((1, 3))
+    points = ShadingPoints(
+        p=one,
+        shadow_base=one,
+        p_error=np.full((1, 3), 1e-7),
+        ng=np.array([[0.0, 0.0, 1.0]]),
+        ns=np.array([[np.sin(tilt), 0.0, np.cos(tilt)]]),
+        view=np.array([[0.0, 0.0, 1.0]]),
+        material=np.zeros(1, np.int64),
+        sphere=np.full(1, -1),
+        pixel=np.zeros(1, np.int64),
+        sample=np.zeros(1, np.int64),
+        depth=0,
+    )
+    radiance_out = shade(points, lighting, Stats())[0]
+    assert radiance_out[0] == 0.0 and radiance_out[2] > 0.0
