@@ -41,6 +41,9 @@ class Triangles:
     # texture coordinate kind -> (m, 3, 3) float32 per corner, only the kinds a texture
     # reads (zero on triangles whose materials read none)
     texcoords: dict[TextureCoordinates, np.ndarray] = field(default_factory=dict)
+    # (m, 3, 4) float32 corner tangents and bitangent signs, camera-relative world
+    # orientation, where a material has a normal map (None: no normal maps)
+    tangents: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.material_ids.shape[0])
@@ -206,6 +209,8 @@ def _bake_mesh(mesh, origin, n_mat, fallback_material, transmits, report, scene)
         corners[bad] = np.nan  # NaN corners take the face normal when triangles are joined
     kinds = kinds_read(mat[known], scene.materials, scene.textures)
     coords = {kind: corner_coordinates(mesh, kind, tris, keep) for kind in kinds}
+    tangents = _kept_tangents(mesh, mat[known], scene.materials, keep)
+    out_g: list[np.ndarray] = []
     obj_tri = verts[tris]  # (m, 3, 3)
     out_v, out_c, out_m = [], [], []
     out_t: dict = {kind: [] for kind in kinds}
@@ -224,6 +229,8 @@ def _bake_mesh(mesh, origin, n_mat, fallback_material, transmits, report, scene)
         out_m.append(mat[placed])
         for kind, corner in coords.items():
             out_t[kind].append((corner[:, [0, 2, 1]] if mirrored else corner)[placed])
+        if tangents is not None:
+            out_g.append(_placed_tangents(tangents, m[:3, :3], mirrored)[placed])
         if corners is not None:
             normal_matrix = _normal_matrix(m[:3, :3])
             c = apply_linear(normal_matrix, corners.reshape(-1, 3)).reshape(-1, 3, 3)
@@ -251,6 +258,7 @@ def _bake_mesh(mesh, origin, n_mat, fallback_material, transmits, report, scene)
         "visible": {k: np.full(vertices.shape[0], bool(v)) for k, v in vis.items()},
         "closed": closed,
         "texcoords": {kind: np.concatenate(parts) for kind, parts in out_t.items()},
+        "tangents": np.concatenate(out_g) if out_g else None,
     }
 
 
@@ -296,7 +304,37 @@ def _concatenate(parts: list[dict]) -> Triangles:
     mat = np.concatenate([p["material_ids"] for p in parts]).astype(np.int32)
     closed = np.concatenate([np.full(p["vertices"].shape[0], p["closed"]) for p in parts])
     texcoords = _texcoords(parts, v32.shape[0])
-    return Triangles(v32, vertex_extent(v32), face_n, c, smooth, mat, visible, closed, texcoords)
+    tangents = None
+    if any(p["tangents"] is not None for p in parts):
+        tangents = np.zeros((v32.shape[0], 3, 4), np.float32)
+        start = 0
+        for p in parts:
+            rows = slice(start, start + p["vertices"].shape[0])
+            start = rows.stop
+            if p["tangents"] is not None:
+                tangents[rows] = p["tangents"]
+    return Triangles(
+        v32, vertex_extent(v32), face_n, c, smooth, mat, visible, closed, texcoords, tangents
+    )
+
+
+def _kept_tangents(mesh, mesh_materials, materials, keep) -> np.ndarray | None:
+    """The kept triangles' corner tangents (m, 3, 4) when a material of the mesh has a
+    normal map (zeros where the mesh has none: such hits keep their normal), else None."""
+    if not (materials.normal_texture[np.unique(mesh_materials)] >= 0).any():
+        return None
+    if mesh.corner_tangents is None:
+        return np.zeros((int(keep.sum()), 3, 4))
+    return np.asarray(mesh.corner_tangents, np.float64).reshape(-1, 3, 4)[keep]
+
+
+def _placed_tangents(tangents: np.ndarray, m3: np.ndarray, mirrored: bool) -> np.ndarray:
+    """Corner tangents (m, 3, 4) of one instance: directions by its linear part, the
+    bitangent's sign flipped (and the corners reordered) where it mirrors."""
+    placed = np.empty_like(tangents)
+    placed[..., :3] = apply_linear(m3, tangents[..., :3].reshape(-1, 3)).reshape(-1, 3, 3)
+    placed[..., 3] = -tangents[..., 3] if mirrored else tangents[..., 3]
+    return placed[:, [0, 2, 1]] if mirrored else placed
 
 
 def _texcoords(parts: list[dict], count: int) -> dict[TextureCoordinates, np.ndarray]:

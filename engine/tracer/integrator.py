@@ -20,6 +20,7 @@ from .accel import NO_HIT, Accelerator
 from .errors import RenderAborted
 from .geometry import SceneGeometry
 from .lights import Emitter
+from .normal_maps import mapped_normals
 from .optics import fresnel_by_mode, reflect, refract, refraction_cosine
 from .plan import Plan
 from .scene import FresnelMode, LightType, Materials, World
@@ -320,6 +321,8 @@ class Integrator:
             )
         surf = decode(self.geo, r.origin, r.direction, th, ph, uh, vh, sh)
         p, ng, ns, p_err, mat = surf.p, surf.ng, surf.ns, surf.p_error, surf.material
+        if self.plan.normal_maps:
+            ns = self._normal_mapped(ns, mat, ph, sh, uh, vh, p)
 
         view = -r.direction
         entering = dot(r.direction, ng) < 0.0  # hit the outside of the surface
@@ -359,11 +362,12 @@ class Integrator:
             on_closed[tri_rows] = self.geo.triangles.closed[ph[tri_rows]]
             return self._spawn(r, p, p_err, ng_f, ns_f, view, mat, entering, sh, on_closed)
 
-    def _tint(self, material, prim, sphere, u, v, p) -> np.ndarray | None:
-        """Texture colours (n, 3) at hits, or None where none is textured."""
+    def _tint(self, material, prim, sphere, u, v, p, column=None) -> np.ndarray | None:
+        """Colours (n, 3) at hits of the textures the materials' ``column`` names (the
+        colour textures by default; 1 where none), or None where no hit has one."""
         return hit_tint(
             self.textures,
-            self.mat.texture,
+            self.mat.texture if column is None else column,
             self.geo.triangles.texcoords,
             self.geo.spheres,
             material,
@@ -373,6 +377,21 @@ class Integrator:
             v,
             p,
         )
+
+    def _normal_mapped(self, ns, material, prim, sphere, u, v, p) -> np.ndarray:
+        """Shading normals with the materials' normal maps applied at triangle hits."""
+        tangents = self.geo.triangles.tangents
+        at = np.flatnonzero((self.mat.normal_texture[material] >= 0) & (prim != NO_HIT))
+        if at.size == 0 or tangents is None:
+            return ns
+        color = self._tint(
+            material[at], prim[at], sphere[at], u[at], v[at], p[at], self.mat.normal_texture
+        )
+        mapped = ns.copy()
+        mapped[at] = mapped_normals(
+            ns[at], tangents, prim[at], u[at], v[at], color, self.mat.normal_strength[material[at]]
+        )
+        return mapped
 
     def _spawn(
         self, r, p, p_err, ng_f, ns_f, view, mat, entering, sphere, on_closed

@@ -29,6 +29,7 @@ class Plan:
     antialiasing: bool
     depth_of_field: bool = False  # camera rays leave from points of the aperture
     textures: bool = False  # a material seen by rays has a texture, looked up at its hits
+    normal_maps: bool = False  # a material seen by rays has a normal map
     # camera-ray misses inside the scene's box are re-cast (Accelerator.retry_misses), for
     # rays through or near pixel centres, which can pass exactly through a vertex
     seal_camera_misses: bool = True
@@ -89,6 +90,12 @@ def make_plan(
         if textured.size
         else "textures: off, no material has one"
     )
+    normal_mapped = int((materials.normal_texture[used] >= 0).sum())
+    reasons.append(
+        f"normal maps: on, {normal_mapped} material(s) bend their shading normals"
+        if normal_mapped
+        else "normal maps: off, no material has one"
+    )
     jittered = settings.pixel_samples > 1 and settings.filter_width_px >= MIN_JITTER_PX
     reasons.append(
         "camera crack checks: off, jittered samples almost never line up with a vertex"
@@ -105,6 +112,7 @@ def make_plan(
         settings.pixel_samples > 1,
         depth_of_field=camera.aperture is not None,
         textures=bool(textured.size),
+        normal_maps=bool(normal_mapped),
         seal_camera_misses=not jittered,
         reasons=reasons,
     )

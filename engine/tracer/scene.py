@@ -72,11 +72,20 @@ class Materials:
     fresnel: np.ndarray  # FresnelMode per material, int8, shape (n,)
     emission: np.ndarray  # emitted radiance, W/(m^2 sr) per channel
     texture: np.ndarray | None = None  # (n,) int32 texture per material, -1 for none
+    # (n,) int32 tangent-space normal map (a texture index) per material, -1 for none, and
+    # its strength (n,): see engine.tracer.normal_maps
+    normal_texture: np.ndarray | None = None
+    normal_strength: np.ndarray | None = None
     names: list[str] = field(default_factory=list)
 
     def __post_init__(self) -> None:
+        rows = self.kd.shape[0]
         if self.texture is None:
-            self.texture = np.full(self.kd.shape[0], -1, np.int32)
+            self.texture = np.full(rows, -1, np.int32)
+        if self.normal_texture is None:
+            self.normal_texture = np.full(rows, -1, np.int32)
+        if self.normal_strength is None:
+            self.normal_strength = np.ones(rows)
 
     def __len__(self) -> int:
         return int(self.kd.shape[0])
@@ -101,6 +110,8 @@ class Materials:
             fresnel=col("fresnel", np.int8),
             emission=col("emission").reshape(-1, 3),
             texture=col("texture", np.int32),
+            normal_texture=col("normal_texture", np.int32),
+            normal_strength=col("normal_strength"),
             names=[str(r.get("name", f"material{i}")) for i, r in enumerate(get)],
         )
 
@@ -119,6 +130,8 @@ def default_material() -> dict:
         "fresnel": int(FresnelMode.EXACT),
         "emission": (0.0, 0.0, 0.0),
         "texture": -1,
+        "normal_texture": -1,
+        "normal_strength": 1.0,
     }
 
 
@@ -136,6 +149,9 @@ class Mesh:
     material_ids: np.ndarray  # (m,) int32 rows of the materials table
     corner_normals: np.ndarray | None = None  # (m, 3, 3) float64, object space
     corner_uvs: np.ndarray | None = None  # (m, 3, 2) UV map per triangle corner
+    # (m, 3, 4) per corner: the UV map's unit tangent (object space) and the bitangent's
+    # sign, as Blender's MikkTSpace gives them; read by tangent-space normal maps
+    corner_tangents: np.ndarray | None = None
     # Texture space (location, half size), object space: generated coordinates map
     # location - size .. location + size to [0, 1]; None: the vertices' bounding box.
     texture_space: tuple[np.ndarray, np.ndarray] | None = None

@@ -25,8 +25,10 @@ if TYPE_CHECKING:
 def kinds_read(
     mesh_materials: np.ndarray, materials: Materials, textures: list[Texture]
 ) -> set[TextureCoordinates]:
-    """The coordinate kinds the textures of the materials ``mesh_materials`` read."""
-    texture_ids = materials.texture[np.unique(mesh_materials)]
+    """The coordinate kinds the textures (colour and normal maps) of the materials
+    ``mesh_materials`` read."""
+    rows = np.unique(mesh_materials)
+    texture_ids = np.concatenate([materials.texture[rows], materials.normal_texture[rows]])
     return {textures[t].coordinates for t in texture_ids[texture_ids >= 0]}
 
 

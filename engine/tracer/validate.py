@@ -59,11 +59,14 @@ def check_scene(scene: Scene) -> None:
 def _check_textures(scene: Scene) -> None:
     """Raise :class:`SceneError` for a texture that cannot be looked up, or a material that
     refers to a texture the scene does not have."""
-    texture = np.asarray(scene.materials.texture).reshape(-1)
     count = len(scene.textures)
-    bad = (texture < -1) | (texture >= count)
-    if texture.shape[0] != len(scene.materials) or bad.any():
-        raise SceneError(f"a material refers to a texture the scene's {count} do not include")
+    for column in (scene.materials.texture, scene.materials.normal_texture):
+        texture = np.asarray(column).reshape(-1)
+        bad = (texture < -1) | (texture >= count)
+        if texture.shape[0] != len(scene.materials) or bad.any():
+            raise SceneError(f"a material refers to a texture the scene's {count} do not include")
+    if not np.isfinite(np.asarray(scene.materials.normal_strength, np.float64)).all():
+        raise SceneError("a material's normal map strength is not a finite number")
     world_texture = scene.world.background_texture
     for tex in [*scene.textures, *([world_texture] if world_texture is not None else [])]:
         mapping = np.asarray(tex.mapping, np.float64)

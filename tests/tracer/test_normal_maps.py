@@ -1,0 +1,97 @@
+"""Tangent-space normal maps against their definition on a sun-lit plane.
+
+The plane z = 0 has UV u along +x and v along +y, so its tangent is +x, its bitangent +y
+and its normal +Z. A one-texel normal map of colour (m + 1)/2 turns the shading normal to
+unit(m) (Cycles' Normal Map node), which a sun along -L then lights by Kd/pi E max(0, N'.L).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import scenes
+from scenes import diffuse, grid_plane, materials, ortho_down, render, settings, sun_light
+
+from engine.tracer.textures import ImageTexture, Interpolation
+
+KD, STRENGTH = 0.5, 2.0
+TILT = np.radians(35.0)
+
+
+def plane(tangents: bool = True):
+    mesh = grid_plane(-3, -3, 3, 3, cells=2)
+    uv = (mesh.vertices[:, :2] + 3.0) / 6.0
+    corner = np.zeros((len(mesh.triangles), 3, 4))
+    corner[..., 0], corner[..., 3] = 1.0, 1.0  # tangent +x, bitangent sign +1
+    return replace(
+        mesh, corner_uvs=uv[mesh.triangles], corner_tangents=corner if tangents else None
+    )
+
+
+def normal_map(m) -> ImageTexture:
+    m = np.asarray(m, np.float64) / np.linalg.norm(m)
+    return ImageTexture(
+        ((m + 1.0) / 2.0).reshape(1, 1, 3).astype(np.float32), Interpolation.CLOSEST
+    )
+
+
+def lit(mesh, texture, light_direction, strength=1.0) -> np.ndarray:
+    """The plane's pixels under a sun shining along ``light_direction``."""
+    row = diffuse((KD, KD, KD), normal_texture=0, normal_strength=strength)
+    sc = scenes.scene(
+        ortho_down((0.0, 0.0), 5.0, 4.0),
+        materials(row),
+        [mesh],
+        lights=[sun_light(light_direction, STRENGTH)],
+    )
+    sc.textures = [texture]
+    img, renderer = render(sc, settings(8, 8))
+    assert "normal maps: on" in renderer.plan.summary()
+    return img.rgba[..., :3].astype(np.float64)
+
+
+def lambert(normal, toward_light) -> float:
+    n = np.asarray(normal, np.float64) / np.linalg.norm(normal)
+    l_dir = np.asarray(toward_light, np.float64) / np.linalg.norm(toward_light)
+    return KD / np.pi * STRENGTH * max(0.0, float(n @ l_dir))
+
+
+@pytest.mark.parametrize("toward_light", [(0.0, 0.0, 1.0), (0.5, 0.0, 1.0), (-0.3, 0.6, 1.0)])
+@pytest.mark.parametrize(
+    "m", [(np.sin(TILT), 0.0, np.cos(TILT)), (0.0, -np.sin(TILT), np.cos(TILT))]
+)
+def test_a_normal_map_turns_the_shading_normal_along_tangent_and_bitangent(m, toward_light):
+    got = lit(plane(), normal_map(m), -np.asarray(toward_light))
+    np.testing.assert_allclose(got, lambert(m, toward_light), rtol=1e-5)
+
+
+def test_strength_blends_the_mapped_normal_with_the_surfaces():
+    m = np.array([np.sin(TILT), 0.0, np.cos(TILT)])
+    blended = np.array([0.0, 0.0, 1.0]) + (m - np.array([0.0, 0.0, 1.0])) * 0.4
+    toward = (0.5, 0.0, 1.0)
+    got = lit(plane(), normal_map(m), -np.asarray(toward), strength=0.4)
+    np.testing.assert_allclose(got, lambert(blended, toward), rtol=1e-5)
+
+
+def test_a_flat_normal_map_changes_nothing_and_a_mesh_without_tangents_keeps_its_normal():
+    toward = (0.5, 0.2, 1.0)
+    flat = lit(plane(), normal_map((0.0, 0.0, 1.0)), -np.asarray(toward))
+    untangented = lit(plane(tangents=False), normal_map((1.0, 0.0, 1.0)), -np.asarray(toward))
+    expected = lambert((0.0, 0.0, 1.0), toward)
+    np.testing.assert_allclose(flat, expected, rtol=1e-5)
+    np.testing.assert_allclose(untangented, expected, rtol=1e-6)
+
+
+def test_a_mirrored_instance_mirrors_the_tangent_but_keeps_the_bitangent():
+    """Mirrored across x: an x tilt turns toward -x, a y tilt stays toward +y."""
+    flip = np.diag([-1.0, 1.0, 1.0, 1.0])
+    mirrored = replace(plane(), instances=flip[None])
+    toward = (0.5, 0.5, 1.0)
+    x_tilt = (np.sin(TILT), 0.0, np.cos(TILT))
+    y_tilt = (0.0, np.sin(TILT), np.cos(TILT))
+    got_x = lit(mirrored, normal_map(x_tilt), -np.asarray(toward))
+    got_y = lit(mirrored, normal_map(y_tilt), -np.asarray(toward))
+    np.testing.assert_allclose(got_x, lambert((-x_tilt[0], 0.0, x_tilt[2]), toward), rtol=1e-5)
+    np.testing.assert_allclose(got_y, lambert(y_tilt, toward), rtol=1e-5)
