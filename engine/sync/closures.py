@@ -14,7 +14,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ..tracer.scene import FresnelMode
-from .textures import TextureRef
+from .textures import NormalMapRef, TextureRef
 
 MIRROR_ROUGHNESS = 0.1  # below this roughness a glossy lobe also traces a mirror ray
 MAX_SHININESS = 10000.0
@@ -42,6 +42,7 @@ class Closure:
     emission: np.ndarray = field(default_factory=_zero)  # radiance, W/(m^2 sr)
     # the texture whose colour multiplies ``diffuse`` at hits; None: untextured
     texture: TextureRef | None = None
+    normal_map: NormalMapRef | None = None  # bends the shading normal at hits
 
 
 def shininess_from_roughness(roughness: float) -> float:
@@ -179,6 +180,7 @@ def add(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> Closure:
         fresnel=refractive.fresnel,
         emission=wa * a.emission + wb * b.emission,
         texture=diffuse_texture(a, b, wa, wb),
+        normal_map=a.normal_map if a.normal_map is not None else b.normal_map,
     )
 
 
@@ -225,4 +227,6 @@ def to_row(closure: Closure, name: str) -> dict:
         "fresnel": int(closure.fresnel if refracts else FresnelMode.CONSTANT),
         "emission": tuple(closure.emission.tolist()),
         "texture": closure.texture,
+        "normal_texture": None if closure.normal_map is None else closure.normal_map.texture,
+        "normal_strength": 1.0 if closure.normal_map is None else closure.normal_map.strength,
     }

@@ -13,10 +13,10 @@ import numpy as np
 
 from ..tracer.errors import SceneError
 from ..tracer.scene import FresnelMode, Materials, default_material
-from ..tracer.textures import Texture
+from ..tracer.textures import Texture, TextureCoordinates
 from .closures import to_row
 from .shader_nodes import material_closure
-from .textures import ImageCache
+from .textures import ImageCache, TextureRef
 
 FRESNEL = {
     "CONSTANT": FresnelMode.CONSTANT,
@@ -76,27 +76,33 @@ class MaterialTable:
             self.index[key] = len(self.rows)
             row = material_row(material, self.notes, self.images)
             row["texture"] = self._number(row.get("texture"))
+            row["normal_texture"] = self._number(row.get("normal_texture"))
             self.rows.append(row)
         return self.index[key]
 
-    def _number(self, texture: tuple | None) -> int:
-        """The index of a resolved (key, texture) in :attr:`textures`; -1 for None."""
-        if texture is None:
+    def _number(self, ref: TextureRef | None) -> int:
+        """The index of a resolved texture in :attr:`textures`; -1 for None."""
+        if ref is None:
             return -1
-        key, tracer_texture = texture
-        if key not in self._texture_index:
-            self._texture_index[key] = len(self.textures)
-            self.textures.append(tracer_texture)
-        return self._texture_index[key]
+        if ref.key not in self._texture_index:
+            self._texture_index[ref.key] = len(self.textures)
+            self.textures.append(ref.texture)
+        return self._texture_index[ref.key]
 
     def radiance(self, row: int) -> np.ndarray:
         """The emitted radiance (3,) of materials-table ``row``, W/(m^2 sr)."""
         return np.asarray(self.rows[row]["emission"], np.float64)
 
-    def texture_coordinates(self, row: int):
-        """The coordinate kind the texture of materials-table ``row`` reads, or None."""
-        texture = self.rows[row].get("texture", -1)
-        return None if texture < 0 else self.textures[texture].coordinates
+    def texture_coordinates(self, row: int) -> set[TextureCoordinates]:
+        """The coordinate kinds the textures (colour, normal map) of materials-table ``row``
+        read."""
+        values = self.rows[row]
+        ids = [values.get("texture", -1), values.get("normal_texture", -1)]
+        return {self.textures[t].coordinates for t in ids if t >= 0}
+
+    def normal_mapped(self, row: int) -> bool:
+        """Whether materials-table ``row`` has a normal map (its meshes need tangents)."""
+        return self.rows[row].get("normal_texture", -1) >= 0
 
     def materials(self) -> Materials:
         return Materials.from_rows(self.rows)

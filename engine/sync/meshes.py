@@ -19,6 +19,7 @@ class MeshArrays:
     # (location, half size) of the mesh's texture space (generated coordinates), object space
     texture_space: tuple[np.ndarray, np.ndarray] | None = None
     undeformed: np.ndarray | None = None  # (n, 3) float64 original positions, when asked for
+    corner_tangents: np.ndarray | None = None  # (m, 3, 4) tangent + bitangent sign, when asked
 
     @property
     def bounding_radius(self) -> float:
@@ -34,13 +35,20 @@ def _get(collection, attribute: str, count: int, width: int, dtype) -> np.ndarra
     return flat.reshape(count, width) if width > 1 else flat
 
 
-def mesh_arrays(mesh, with_uvs: bool = False, original=None) -> MeshArrays:
+def mesh_arrays(
+    mesh,
+    with_uvs: bool = False,
+    original=None,
+    with_tangents: bool = False,
+    notes: list[str] | None = None,
+) -> MeshArrays:
     """Arrays of an (evaluated) Mesh: positions, loop triangles, material slots, normals,
     its texture space and, ``with_uvs``, the render UV map per triangle corner.
 
     With the ``original`` (undeformed) Mesh, generated coordinates come from it, as in
     Cycles: its texture space, and its positions when the vertices still correspond (shape
-    keys, armatures and other deformations keep the count).
+    keys, armatures and other deformations keep the count). ``with_tangents`` adds the
+    render UV map's tangents per corner (see :func:`corner_tangents`).
 
     Normals follow ``mesh.normals_domain`` as Cycles does: FACE is flat (None), POINT uses
     vertex normals, CORNER uses corner normals, which carry sharp edges, smooth-by-angle and
@@ -68,12 +76,63 @@ def mesh_arrays(mesh, with_uvs: bool = False, original=None) -> MeshArrays:
     undeformed = None
     if original is not None and len(original.vertices) == n:
         undeformed = _get(original.vertices, "co", n, 3, np.float32).astype(np.float64)
+    tangents = None
+    if with_tangents and uv_layer is not None:
+        tangents = corner_tangents(mesh, uv_layer, vertices, triangles, corner_uvs, notes)
     return MeshArrays(
         vertices=vertices,
         triangles=triangles,
         material_index=material_index,
         corner_normals=None if normals is None else normals.astype(np.float64),
         corner_uvs=corner_uvs,
+        corner_tangents=tangents,
         texture_space=(np.array(space_of.texspace_location), np.array(space_of.texspace_size)),
         undeformed=undeformed,
     )
+
+
+def corner_tangents(
+    mesh,
+    uv_layer,
+    vertices: np.ndarray,
+    triangles: np.ndarray,
+    corner_uvs: np.ndarray,
+    notes: list[str] | None,
+) -> np.ndarray:
+    """Tangents of the UV map per triangle corner (m, 3, 4): unit tangent and bitangent
+    sign, object space. Blender's MikkTSpace tangents (what Cycles uses) where the mesh has
+    only triangles and quads; otherwise each triangle's own, from its UV derivatives."""
+    m = len(triangles)
+    loops = _get(mesh.loop_triangles, "loops", m, 3, np.int32)
+    try:
+        mesh.calc_tangents(uvmap=uv_layer.name)
+    except RuntimeError as error:  # n-gons: MikkTSpace needs triangles and quads
+        if notes is not None:
+            notes.append(f"mesh '{mesh.name}': per-triangle tangents for its normal map ({error})")
+        return face_tangents(vertices, triangles, corner_uvs)
+    count = len(mesh.loops)
+    tangent = _get(mesh.loops, "tangent", count, 3, np.float32)
+    sign = _get(mesh.loops, "bitangent_sign", count, 1, np.float32)
+    out = np.empty((m, 3, 4))
+    out[..., :3], out[..., 3] = tangent[loops], sign[loops]
+    return out
+
+
+def face_tangents(vertices: np.ndarray, triangles: np.ndarray, uvs: np.ndarray) -> np.ndarray:
+    """Each triangle's tangent (d position / d u) and bitangent sign (whether d position /
+    d v lies on the normal's left of it), repeated at its corners (m, 3, 4)."""
+    p = vertices[triangles]
+    e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    d1, d2 = uvs[:, 1] - uvs[:, 0], uvs[:, 2] - uvs[:, 0]
+    det = d1[:, 0] * d2[:, 1] - d2[:, 0] * d1[:, 1]
+    safe = np.where(det != 0.0, det, 1.0)[:, None]
+    tangent = (e1 * d2[:, 1:2] - e2 * d1[:, 1:2]) / safe
+    bitangent = (e2 * d1[:, 0:1] - e1 * d2[:, 0:1]) / safe
+    length = np.linalg.norm(tangent, axis=1, keepdims=True)
+    tangent = np.where(length > 0.0, tangent / np.where(length > 0.0, length, 1.0), 0.0)
+    normal = np.cross(e1, e2)
+    sign = np.where((np.cross(normal, tangent) * bitangent).sum(axis=1) < 0.0, -1.0, 1.0)
+    out = np.zeros((len(triangles), 3, 4))
+    out[..., :3] = tangent[:, None, :]
+    out[..., 3] = sign[:, None]
+    return out

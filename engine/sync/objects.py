@@ -68,16 +68,19 @@ class SceneObjects:
     lights: list[Light]
 
 
-def _object_arrays(obj, cache: dict, reads: set, notes: list[str]) -> MeshArrays | None:
+def _object_arrays(
+    obj, cache: dict, reads: set, tangents: bool, notes: list[str]
+) -> MeshArrays | None:
     """Arrays of an evaluated geometry object, extracted once per evaluated data block and
-    texture coordinates read (``reads``: the UV map, the undeformed mesh for generated)."""
-    with_uvs = TextureCoordinates.UV in reads
+    texture coordinates read (``reads``: the UV map, the undeformed mesh for generated;
+    ``tangents`` for normal maps)."""
+    with_uvs = TextureCoordinates.UV in reads or tangents
     generated = TextureCoordinates.GENERATED in reads
-    key = (obj.data.as_pointer(), with_uvs, generated)
+    key = (obj.data.as_pointer(), with_uvs, generated, tangents)
     if key not in cache:
         if obj.type == "MESH":
             original = obj.original.data if generated else None
-            cache[key] = mesh_arrays(obj.data, with_uvs, original)
+            cache[key] = mesh_arrays(obj.data, with_uvs, original, tangents, notes)
             if original is not None and cache[key].undeformed is None:
                 notes.append(
                     f"object '{obj.name}': its modifiers change the vertices, so generated "
@@ -86,7 +89,9 @@ def _object_arrays(obj, cache: dict, reads: set, notes: list[str]) -> MeshArrays
         else:
             mesh = obj.to_mesh()
             try:
-                cache[key] = mesh_arrays(mesh, with_uvs) if mesh is not None else None
+                cache[key] = (
+                    mesh_arrays(mesh, with_uvs, None, tangents, notes) if mesh is not None else None
+                )
             finally:
                 obj.to_mesh_clear()
     arrays = cache[key]
@@ -147,8 +152,9 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
         if obj.type not in GEOMETRY_TYPES or obj.data is None:
             continue
         rows = _slot_rows(obj, table)
-        reads = {table.texture_coordinates(row) for row in rows or (0,)}
-        arrays = _object_arrays(obj, arrays_cache, reads, table.notes)
+        reads = set().union(*(table.texture_coordinates(row) for row in rows or (0,)))
+        tangents = any(table.normal_mapped(row) for row in rows)
+        arrays = _object_arrays(obj, arrays_cache, reads, tangents, table.notes)
         if hold is not None:
             world, arrays = hold.hold(instance, world, arrays)
         if arrays is None:
@@ -185,6 +191,7 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
             material_ids=s.material_ids,
             corner_normals=s.arrays.corner_normals,
             corner_uvs=s.arrays.corner_uvs,
+            corner_tangents=s.arrays.corner_tangents,
             texture_space=s.arrays.texture_space,
             undeformed=s.arrays.undeformed,
             instances=np.stack(s.instances),

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 
@@ -18,7 +19,7 @@ from ..tracer.textures import texture_mean
 from . import closures
 from .closures import Closure
 from .shader_values import has_input, input_value, shader_source
-from .textures import ImageCache, TextureRef, color_texture
+from .textures import ImageCache, NormalMapRef, TextureRef, color_texture, normal_map
 
 MAX_NESTING = 64  # deeper Mix/Add trees than this are cut off (and noted)
 
@@ -135,7 +136,7 @@ class _Walker:
                 f"{self.owner}: the metallic part of {node.name} takes the Base Color's own "
                 "value; its texture tints the diffuse part"
             )
-        return closures.principled(
+        closure = closures.principled(
             base=base,
             metallic=metallic,
             roughness=self.value(node, "Roughness"),
@@ -148,15 +149,22 @@ class _Walker:
             specular_tint=None if tint is None else np.array(tint),
             texture=texture,
         )
+        return replace(closure, normal_map=self.normal_map(node))
 
     def diffuse(self, node, depth: int) -> Closure:
         texture = self.texture(node, "Color")
+        normal = self.normal_map(node)
         if texture is None:
-            return Closure(diffuse=self.color(node, "Color"))
-        return Closure(diffuse=np.ones(3), texture=texture)
+            return Closure(diffuse=self.color(node, "Color"), normal_map=normal)
+        return Closure(diffuse=np.ones(3), texture=texture, normal_map=normal)
 
     def glossy(self, node, depth: int) -> Closure:
-        return closures.glossy(self.color(node, "Color"), self.value(node, "Roughness"))
+        closure = closures.glossy(self.color(node, "Color"), self.value(node, "Roughness"))
+        return replace(closure, normal_map=self.normal_map(node))
+
+    def normal_map(self, node) -> NormalMapRef | None:
+        """The tangent-space normal map on the shader's Normal input, or None."""
+        return normal_map(node, self.notes, self.owner, self.images)
 
     def _tint_note(self, node) -> None:
         if not np.allclose(self.color(node, "Color"), 1.0):
@@ -190,6 +198,11 @@ class _Walker:
         return self._combined(node, first, self.closure(node.inputs[1], depth + 1), 1.0, 1.0)
 
     def _combined(self, node, a: Closure, b: Closure, wa: float, wb: float) -> Closure:
+        maps = {ref.texture.key for ref in (a.normal_map, b.normal_map) if ref is not None}
+        if len(maps) > 1:
+            self.notes.append(
+                f"{self.owner}: {node.name} mixes different normal maps; the first one is used"
+            )
         if closures.mixes_textures(a, b, wa, wb):
             self.notes.append(
                 f"{self.owner}: {node.name} mixes diffuse parts of different textures; "

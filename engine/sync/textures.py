@@ -51,6 +51,13 @@ class TextureRef(NamedTuple):
     texture: Texture
 
 
+class NormalMapRef(NamedTuple):
+    """A tangent-space normal map: its texture and the Normal Map node's strength."""
+
+    texture: TextureRef
+    strength: float
+
+
 class ImageCache:
     """Pixels per image (see :func:`image_pixels`), read once per render and shared by the
     textures (and shutter instants) that show the image."""
@@ -181,6 +188,28 @@ def environment_texture(
         source.name if source.image is None else source.image.name,
         encoded,
     )
+
+
+def normal_map(node, notes: list[str], owner: str, images: ImageCache) -> NormalMapRef | None:
+    """The tangent-space normal map feeding ``node``'s Normal input (a Normal Map node whose
+    Color comes from an Image Texture), or None; other normal inputs are noted."""
+    if node.inputs.get("Normal") is None:
+        return None
+    source, _ = linked_node(node.inputs["Normal"])
+    if source is None:
+        return None
+    if source.bl_idname != "ShaderNodeNormalMap":
+        notes.append(f"{owner}: {source.bl_idname} on the Normal of {node.name} is ignored")
+        return None
+    if source.space != "TANGENT":
+        notes.append(f"{owner}: {source.name}'s {source.space} space is ignored (tangent only)")
+        return None
+    if source.uv_map:
+        notes.append(f"{owner}: {source.name}'s UV map '{source.uv_map}' read as the render map")
+    texture = color_texture(source, "Color", notes, owner, images)
+    if texture is None:
+        return None
+    return NormalMapRef(texture, float(input_value(source, "Strength", notes, owner)))
 
 
 def _checker(node, notes: list[str], owner: str) -> CheckerTexture:

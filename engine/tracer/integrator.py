@@ -321,8 +321,9 @@ class Integrator:
             )
         surf = decode(self.geo, r.origin, r.direction, th, ph, uh, vh, sh)
         p, ng, ns, p_err, mat = surf.p, surf.ng, surf.ns, surf.p_error, surf.material
+        unbent = None
         if self.plan.normal_maps:
-            ns = self._normal_mapped(ns, mat, ph, sh, uh, vh, p)
+            ns, unbent = self._normal_mapped(ns, mat, ph, sh, uh, vh, p)
 
         view = -r.direction
         entering = dot(r.direction, ng) < 0.0  # hit the outside of the surface
@@ -349,6 +350,7 @@ class Integrator:
             sample_index[r.sample],
             depth,
             self._tint(mat, ph, sh, uh, vh, p) if self.plan.textures else None,
+            None if unbent is None else scale(unbent, side),
         )
         with stats.timed("shade"):
             local = shade(points, self.lighting, stats)
@@ -378,12 +380,13 @@ class Integrator:
             p,
         )
 
-    def _normal_mapped(self, ns, material, prim, sphere, u, v, p) -> np.ndarray:
-        """Shading normals with the materials' normal maps applied at triangle hits."""
+    def _normal_mapped(self, ns, material, prim, sphere, u, v, p) -> tuple:
+        """Shading normals with the materials' normal maps applied at triangle hits, and the
+        normals before (None where no hit has a normal map)."""
         tangents = self.geo.triangles.tangents
         at = np.flatnonzero((self.mat.normal_texture[material] >= 0) & (prim != NO_HIT))
         if at.size == 0 or tangents is None:
-            return ns
+            return ns, None
         color = self._tint(
             material[at], prim[at], sphere[at], u[at], v[at], p[at], self.mat.normal_texture
         )
@@ -391,7 +394,7 @@ class Integrator:
         mapped[at] = mapped_normals(
             ns[at], tangents, prim[at], u[at], v[at], color, self.mat.normal_strength[material[at]]
         )
-        return mapped
+        return mapped, ns
 
     def _spawn(
         self, r, p, p_err, ng_f, ns_f, view, mat, entering, sphere, on_closed

@@ -54,6 +54,9 @@ class ShadingPoints:
     sample: np.ndarray  # (n,) sample index within the pixel
     depth: int  # bounce depth of the rays that made these hits
     tint: np.ndarray | None = None  # (n, 3) texture colour C; None: no point is textured
+    # (n, 3) the shading normals before normal maps bent them (viewer's side), for
+    # _bump_shadowing; None: no point is normal-mapped
+    unbent: np.ndarray | None = None
 
     def part(self, run: slice) -> ShadingPoints:
         """The points ``run`` (views, no copies)."""
@@ -165,6 +168,8 @@ def _shade_run(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.nd
         n_dot_l = dot_components(ls.direction, normal)  # (k, n)
         # Irradiance per unit of the light's colour, receiver cosine applied, (k, n).
         irr = ls.weight * np.maximum(0.0, n_dot_l)
+        if points.unbent is not None:
+            irr *= _bump_shadowing(ls.direction, points)
         if light.type == LightType.MESH:
             irr *= plane.above(ls.direction * ls.distance)
         lit = (irr > 0.0) & responds
@@ -218,6 +223,26 @@ def _tinted_sum(values: np.ndarray, tint: np.ndarray, color: np.ndarray) -> np.n
     """(n, 3): per channel c, ``color[c] * sum_k values * tint[c]`` for samples of several
     colours (``values`` (k, n), ``tint`` (3, k, n))."""
     return np.stack([color[c] * _sum_samples(values * tint[c]) for c in range(3)], axis=1)
+
+
+def _bump_shadowing(direction: np.ndarray, points: ShadingPoints) -> np.ndarray:
+    """(k, n) Cycles' shadowing term for bent normals, the microfacet-based one of Conty
+    Estevez et al. ("A Microfacet-Based Shadowing Function to Solve the Bump Terminator
+    Problem", Ray Tracing Gems, 2019): with N0 the normal before the normal map and N after
+    it, alpha^2 = tan^2(N0, N) / 8 (at most 1) and the light at angle i from N0,
+
+        G = 2 / (1 + sqrt(1 + alpha^2 tan^2 i)),   0 for light below N0's plane,
+
+    1 where N = N0. It darkens a bent normal's light toward the terminator; checked against
+    Cycles 5.3 on a plane tilted 35 degrees by its normal map (0.989, 0.957, 0.846 and 0.498
+    of Lambert's value with the sun 40, 60, 75 and 85 degrees from the zenith)."""
+    unbent = components(points.unbent)
+    cos_d = np.minimum(dot_components(unbent, components(points.ns)), 1.0)
+    alpha2 = np.clip(0.125 * (1.0 - cos_d * cos_d) / np.maximum(cos_d * cos_d, 1e-12), 0.0, 1.0)
+    cos_i = dot_components(direction, unbent)
+    cos2 = np.maximum(cos_i * cos_i, 1e-12)
+    shadowing = 2.0 / (1.0 + np.sqrt(1.0 + alpha2 * (1.0 - cos2) / cos2))
+    return np.where(cos_i > 0.0, shadowing, 0.0)
 
 
 def _surface_plane(points: ShadingPoints) -> SurfacePlane:

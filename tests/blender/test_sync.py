@@ -549,3 +549,49 @@ def test_a_textured_emission_glows_and_lights_with_its_mean_colour(scene, sync):
     (light,) = _emitters(sync, notes)
     np.testing.assert_allclose(light.triangle_radiance, [[1.0, 0.0, 1.0]] * 2)
     assert any("taken as its mean colour" in note for note in notes)
+
+
+def _normal_mapped(name: str, space: str = "TANGENT", node: str = "ShaderNodeNormalMap"):
+    material = bs.principled(name)
+    nodes, links = material.node_tree.nodes, material.node_tree.links
+    image = nodes.new("ShaderNodeTexImage")
+    image.image = bpy.data.images.new(name, 4, 4)
+    bend = nodes.new(node)
+    if node == "ShaderNodeNormalMap":
+        bend.space = space
+        links.new(image.outputs["Color"], bend.inputs["Color"])
+    links.new(bend.outputs["Normal"], nodes["Principled BSDF"].inputs["Normal"])
+    return material
+
+
+def test_only_normal_mapped_meshes_carry_tangents(scene, sync):
+    bs.add_mesh(scene, "uv_sphere", _normal_mapped("bumpy"))
+    bs.add_mesh(scene, "cube", bs.principled("plain"), location=(3, 0, 0))
+    traced = sync()[0]
+    tangents = {mesh.name: mesh.corner_tangents for mesh in traced.meshes}
+    bumpy = next(t for name, t in tangents.items() if name.startswith("Sphere"))
+    plain = next(t for name, t in tangents.items() if name.startswith("Cube"))
+    assert plain is None and bumpy.shape[1:] == (3, 4)
+    np.testing.assert_allclose(np.linalg.norm(bumpy[..., :3], axis=-1), 1.0, atol=1e-5)
+    assert set(np.unique(bumpy[..., 3])) <= {-1.0, 1.0}
+    materials = traced.materials
+    assert materials.normal_texture[materials.names.index("bumpy")] >= 0
+
+
+def test_a_mesh_with_ngons_gets_per_triangle_tangents_and_a_note(scene, sync):
+    bs.add_mesh(scene, "circle", _normal_mapped("disc"), fill_type="NGON", vertices=12)
+    notes: list[str] = []
+    (mesh,) = sync(notes)[0].meshes
+    assert any("per-triangle tangents" in note for note in notes)
+    np.testing.assert_allclose(np.linalg.norm(mesh.corner_tangents[..., :3], axis=-1), 1.0)
+
+
+@pytest.mark.parametrize(
+    ("space", "node"), [("OBJECT", "ShaderNodeNormalMap"), ("", "ShaderNodeBump")]
+)
+def test_other_normal_inputs_are_noted_and_ignored(scene, sync, space, node):
+    bs.add_mesh(scene, "plane", _normal_mapped("other", space or "TANGENT", node))
+    notes: list[str] = []
+    traced = sync(notes)[0]
+    assert (traced.materials.normal_texture == -1).all()
+    assert any("ignored" in note for note in notes)

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import struct
+import zlib
 
 import blender_support as bs
 import numpy as np
@@ -356,3 +358,78 @@ def test_an_image_with_alpha_is_premultiplied_as_in_cycles(
     seen = cycles.sum(axis=2) > 1e-4
     assert seen.sum() > 40
     np.testing.assert_allclose(whitted[seen], cycles[seen], rtol=0.03, atol=1e-4)
+
+
+def _write_png(path, rgba: np.ndarray) -> None:
+    """An 8-bit RGBA PNG of exactly these bytes (h, w, 4), rows from the top, written
+    directly: Blender's own save colour-manages the values of a new image first."""
+    h, w, _ = rgba.shape
+    raw = b"".join(b"\x00" + rgba[y].astype(np.uint8).tobytes() for y in range(h))
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        crc = zlib.crc32(kind + data) & 0xFFFFFFFF
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", crc)
+
+    header = struct.pack(">IIBBBBB", w, h, 8, 6, 0, 0, 0)
+    path.write_bytes(
+        b"\x89PNG\r\n\x1a\n"
+        + chunk(b"IHDR", header)
+        + chunk(b"IDAT", zlib.compress(raw))
+        + chunk(b"IEND", b"")
+    )
+
+
+def _normal_mapped_material(tmp_path, strength: float = 1.0):
+    """A grey Principled BSDF whose Normal comes from a tangent-space Normal Map node fed by
+    a Non-Color PNG of ridges along u and a tilt along v."""
+    import bpy
+
+    material = bpy.data.materials.new("bumpy")
+    nodes, links = material.node_tree.nodes, material.node_tree.links
+    shader = nodes["Principled BSDF"]
+    shader.inputs["Roughness"].default_value = 1.0
+    shader.inputs["Specular IOR Level"].default_value = 0.0
+    u = (np.arange(32) + 0.5) / 32
+    x = 0.6 * np.sin(2 * np.pi * 3 * u)[None, :].repeat(16, axis=0)
+    y = np.full((16, 32), 0.25)
+    normal = np.stack([x, y, np.ones_like(x)], -1)
+    normal /= np.linalg.norm(normal, axis=-1, keepdims=True)
+    rgba = np.concatenate([np.round((normal + 1) / 2 * 255), np.full((16, 32, 1), 255)], -1)
+    _write_png(tmp_path / "normal.png", rgba)
+    image_node = nodes.new("ShaderNodeTexImage")
+    image_node.image = bpy.data.images.load(str(tmp_path / "normal.png"))
+    image_node.image.colorspace_settings.name = "Non-Color"
+    normal_map = nodes.new("ShaderNodeNormalMap")
+    normal_map.inputs["Strength"].default_value = strength
+    links.new(image_node.outputs["Color"], normal_map.inputs["Color"])
+    links.new(normal_map.outputs["Normal"], shader.inputs["Normal"])
+    return material
+
+
+@pytest.mark.parametrize(
+    ("shape", "strength"), [("plane", 1.0), ("plane", 0.5), ("uv_sphere", 1.0)]
+)
+def test_a_tangent_space_normal_map_shades_as_in_cycles(addon, tmp_path, shape, strength):
+    import bpy
+
+    scene = bs.new_scene(engine="WHITTED", size=(48, 48))
+    bs.add_camera(scene, location=(0, -6, 4), lens=50.0)
+    bs.look_at(scene.camera, (0, 0, 0))
+    sun = bs.add_light(scene, "SUN", (0, 0, 5), energy=3.0, angle=0.0)
+    bs.look_at(sun, (-1.5, 1.0, -3.0))
+    material = _normal_mapped_material(tmp_path, strength)
+    if shape == "plane":
+        obj = bs.add_mesh(scene, "plane", material, size=3.0)
+        obj.rotation_euler = (0.0, 0.0, math.radians(25.0))
+    else:
+        obj = bs.add_mesh(scene, "uv_sphere", material, radius=1.3, segments=64, ring_count=32)
+        bpy.ops.object.shade_smooth()
+    scene.whitted.samples = 16
+    whitted, cycles = _both(scene, tmp_path, 64)
+    seen = cycles.sum(axis=2) > 1e-3
+    seen &= ~bs.edge_pixels(seen)  # silhouettes are anti-aliasing, not shading
+    assert seen.sum() > 300
+    error = np.abs(whitted - cycles)[seen] / cycles[seen]
+    # the median stays within 1 %; 90 % of pixels within 5 % (ridges between texels, noise)
+    assert np.median(error) < 0.01, f"median relative error {np.median(error):.4f}"
+    assert np.percentile(error, 90) < 0.05, f"90th percentile {np.percentile(error, 90):.4f}"

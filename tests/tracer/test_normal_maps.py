@@ -53,12 +53,23 @@ def lit(mesh, texture, light_direction, strength=1.0) -> np.ndarray:
 
 
 def lambert(normal, toward_light) -> float:
+    """Kd/pi E max(0, N.L) times the bump shadowing of Conty Estevez et al. (2019), as Cycles
+    applies it, for the plane's unbent normal +Z: alpha^2 = tan^2(N0, N)/8,
+    G = 2 / (1 + sqrt(1 + alpha^2 tan^2 i)), i the light's angle from +Z."""
     n = np.asarray(normal, np.float64) / np.linalg.norm(normal)
     l_dir = np.asarray(toward_light, np.float64) / np.linalg.norm(toward_light)
-    return KD / np.pi * STRENGTH * max(0.0, float(n @ l_dir))
+    cos = float(n @ l_dir)
+    if cos <= 0.0 or l_dir[2] <= 0.0:
+        return 0.0
+    alpha2 = min(1.0, (1.0 - n[2] ** 2) / n[2] ** 2 / 8.0)
+    tan2_i = (1.0 - l_dir[2] ** 2) / l_dir[2] ** 2
+    shadowing = 2.0 / (1.0 + np.sqrt(1.0 + alpha2 * tan2_i))
+    return KD / np.pi * STRENGTH * cos * shadowing
 
 
-@pytest.mark.parametrize("toward_light", [(0.0, 0.0, 1.0), (0.5, 0.0, 1.0), (-0.3, 0.6, 1.0)])
+@pytest.mark.parametrize(
+    "toward_light", [(0.0, 0.0, 1.0), (0.5, 0.0, 1.0), (-0.3, 0.6, 1.0), (-1.5, 0.0, 0.4)]
+)
 @pytest.mark.parametrize(
     "m", [(np.sin(TILT), 0.0, np.cos(TILT)), (0.0, -np.sin(TILT), np.cos(TILT))]
 )
