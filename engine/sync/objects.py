@@ -164,6 +164,11 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
                 table.notes.append(
                     f"object '{obj.name}': an emissive analytic sphere glows but lights nothing"
                 )
+            if rows and table.normal_mapped(rows[0]):
+                table.notes.append(
+                    f"object '{obj.name}': an analytic sphere has no tangents; its normal map "
+                    "is ignored"
+                )
             centers.append(world[:3, 3])
             radii.append(
                 arrays.bounding_radius * float(np.linalg.norm(world[:3, :3], axis=0).max())
