@@ -125,11 +125,14 @@ def face_tangents(vertices: np.ndarray, triangles: np.ndarray, uvs: np.ndarray) 
     e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
     d1, d2 = uvs[:, 1] - uvs[:, 0], uvs[:, 2] - uvs[:, 0]
     det = d1[:, 0] * d2[:, 1] - d2[:, 0] * d1[:, 1]
-    safe = np.where(det != 0.0, det, 1.0)[:, None]
+    scale = np.linalg.norm(d1, axis=1) * np.linalg.norm(d2, axis=1)
+    mapped = np.abs(det) > 1e-9 * scale  # collinear UVs give no frame: the normal stays
+    safe = np.where(mapped, det, 1.0)[:, None]
     tangent = (e1 * d2[:, 1:2] - e2 * d1[:, 1:2]) / safe
     bitangent = (e2 * d1[:, 0:1] - e1 * d2[:, 0:1]) / safe
     length = np.linalg.norm(tangent, axis=1, keepdims=True)
-    tangent = np.where(length > 0.0, tangent / np.where(length > 0.0, length, 1.0), 0.0)
+    usable = mapped[:, None] & (length > 0.0)
+    tangent = np.where(usable, tangent / np.where(usable, length, 1.0), 0.0)
     normal = np.cross(e1, e2)
     sign = np.where((np.cross(normal, tangent) * bitangent).sum(axis=1) < 0.0, -1.0, 1.0)
     out = np.zeros((len(triangles), 3, 4))

@@ -198,10 +198,11 @@ class _Walker:
         return self._combined(node, first, self.closure(node.inputs[1], depth + 1), 1.0, 1.0)
 
     def _combined(self, node, a: Closure, b: Closure, wa: float, wb: float) -> Closure:
-        maps = {ref.texture.key for ref in (a.normal_map, b.normal_map) if ref is not None}
+        maps = {None if ref is None else ref.texture.key for ref in (a.normal_map, b.normal_map)}
         if len(maps) > 1:
             self.notes.append(
-                f"{self.owner}: {node.name} mixes different normal maps; the first one is used"
+                f"{self.owner}: {node.name} mixes shaders with different normals; the first "
+                "normal map bends both"
             )
         if closures.mixes_textures(a, b, wa, wb):
             self.notes.append(

@@ -41,8 +41,8 @@ class Triangles:
     # texture coordinate kind -> (m, 3, 3) float32 per corner, only the kinds a texture
     # reads (zero on triangles whose materials read none)
     texcoords: dict[TextureCoordinates, np.ndarray] = field(default_factory=dict)
-    # (m, 3, 4) float32 corner tangents and bitangent signs, camera-relative world
-    # orientation, where a material has a normal map (None: no normal maps)
+    # (m, 3, 6) float32 corner tangent T and bitangent B (world orientation, see
+    # _placed_frames), where a material has a normal map (None: no normal maps)
     tangents: np.ndarray | None = None
 
     def __len__(self) -> int:
@@ -209,9 +209,9 @@ def _bake_mesh(mesh, origin, n_mat, fallback_material, transmits, report, scene)
         corners[bad] = np.nan  # NaN corners take the face normal when triangles are joined
     kinds = kinds_read(mat[known], scene.materials, scene.textures)
     coords = {kind: corner_coordinates(mesh, kind, tris, keep) for kind in kinds}
-    tangents = _kept_tangents(mesh, mat[known], scene.materials, keep)
-    out_g: list[np.ndarray] = []
     obj_tri = verts[tris]  # (m, 3, 3)
+    frames = _tangent_frames(mesh, mat[known], scene.materials, keep, obj_tri, corners)
+    out_g: list[np.ndarray] = []
     out_v, out_c, out_m = [], [], []
     out_t: dict = {kind: [] for kind in kinds}
     dropped = 0
@@ -229,8 +229,8 @@ def _bake_mesh(mesh, origin, n_mat, fallback_material, transmits, report, scene)
         out_m.append(mat[placed])
         for kind, corner in coords.items():
             out_t[kind].append((corner[:, [0, 2, 1]] if mirrored else corner)[placed])
-        if tangents is not None:
-            out_g.append(_placed_tangents(tangents, m[:3, :3], mirrored)[placed])
+        if frames is not None:
+            out_g.append(_placed_frames(frames, m[:3, :3], mirrored)[placed])
         if corners is not None:
             normal_matrix = _normal_matrix(m[:3, :3])
             c = apply_linear(normal_matrix, corners.reshape(-1, 3)).reshape(-1, 3, 3)
@@ -306,7 +306,7 @@ def _concatenate(parts: list[dict]) -> Triangles:
     texcoords = _texcoords(parts, v32.shape[0])
     tangents = None
     if any(p["tangents"] is not None for p in parts):
-        tangents = np.zeros((v32.shape[0], 3, 4), np.float32)
+        tangents = np.zeros((v32.shape[0], 3, 6), np.float32)
         start = 0
         for p in parts:
             rows = slice(start, start + p["vertices"].shape[0])
@@ -318,22 +318,40 @@ def _concatenate(parts: list[dict]) -> Triangles:
     )
 
 
-def _kept_tangents(mesh, mesh_materials, materials, keep) -> np.ndarray | None:
-    """The kept triangles' corner tangents (m, 3, 4) when a material of the mesh has a
-    normal map (zeros where the mesh has none: such hits keep their normal), else None."""
+def _tangent_frames(mesh, mesh_materials, materials, keep, obj_tri, corners) -> np.ndarray | None:
+    """Object-space corner frames (m, 3, 9) of the kept triangles when a material of the
+    mesh has a normal map, else None: tangent T, bitangent B = s (N x T) and normal N (the
+    corner normal, or the face normal where flat). Zero T and B where the mesh has no
+    tangents: such hits keep their normal."""
     if not (materials.normal_texture[np.unique(mesh_materials)] >= 0).any():
         return None
-    if mesh.corner_tangents is None:
-        return np.zeros((int(keep.sum()), 3, 4))
-    return np.asarray(mesh.corner_tangents, np.float64).reshape(-1, 3, 4)[keep]
+    face = np.cross(obj_tri[:, 1] - obj_tri[:, 0], obj_tri[:, 2] - obj_tri[:, 0])
+    normal = np.repeat(normalize(face)[:, None, :], 3, axis=1)
+    if corners is not None:
+        normal = np.where(np.isfinite(corners), corners, normal)
+    frames = np.zeros((obj_tri.shape[0], 3, 9))
+    frames[..., 6:] = normal
+    if mesh.corner_tangents is not None:
+        given = np.asarray(mesh.corner_tangents, np.float64).reshape(-1, 3, 4)[keep]
+        frames[..., :3] = given[..., :3]
+        frames[..., 3:6] = given[..., 3:4] * np.cross(normal, given[..., :3])
+    return frames
 
 
-def _placed_tangents(tangents: np.ndarray, m3: np.ndarray, mirrored: bool) -> np.ndarray:
-    """Corner tangents (m, 3, 4) of one instance: directions by its linear part, the
-    bitangent's sign flipped (and the corners reordered) where it mirrors."""
-    placed = np.empty_like(tangents)
-    placed[..., :3] = apply_linear(m3, tangents[..., :3].reshape(-1, 3)).reshape(-1, 3, 3)
-    placed[..., 3] = -tangents[..., 3] if mirrored else tangents[..., 3]
+def _placed_frames(frames: np.ndarray, m3: np.ndarray, mirrored: bool) -> np.ndarray:
+    """One instance's corner frames (m, 3, 6): T and B carried by its normal matrix, as
+    Cycles transforms a normal-mapped normal built in object space, and divided by the
+    length the corner normal gets, so that with the unit world normal they still combine
+    into the transformed object-space normal (scale and shear included)."""
+    normal_matrix = _normal_matrix(m3)
+    n = frames.shape[0]
+    moved = [
+        apply_linear(normal_matrix, frames[..., k : k + 3].reshape(-1, 3)).reshape(n, 3, 3)
+        for k in (0, 3, 6)
+    ]
+    length = np.sqrt((moved[2] * moved[2]).sum(axis=2, keepdims=True))
+    safe = np.where(length > 0.0, length, 1.0)
+    placed = np.concatenate([moved[0] / safe, moved[1] / safe], axis=2)
     return placed[:, [0, 2, 1]] if mirrored else placed
 
 

@@ -168,8 +168,10 @@ def _shade_run(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.nd
         n_dot_l = dot_components(ls.direction, normal)  # (k, n)
         # Irradiance per unit of the light's colour, receiver cosine applied, (k, n).
         irr = ls.weight * np.maximum(0.0, n_dot_l)
+        softening = None  # the diffuse part's shadowing of bent normals (Cycles')
         if points.unbent is not None:
-            irr *= _bump_shadowing(ls.direction, points)
+            softening = _bump_shadowing(ls.direction, points)
+            irr *= softening > 0.0  # no light from below the unbent surface, for any lobe
         if light.type == LightType.MESH:
             irr *= plane.above(ls.direction * ls.distance)
         lit = (irr > 0.0) & responds
@@ -181,13 +183,14 @@ def _shade_run(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.nd
             )
         else:
             visible_irr = np.where(lit, irr, 0.0)
+        diffuse_irr = visible_irr if softening is None else visible_irr * softening
         if ls.tint is None:
-            diffuse = _sum_samples(visible_irr)
+            diffuse = _sum_samples(diffuse_irr)
             if ls.exact_polygon is not None:
                 diffuse = _exact_times_visible(ls.exact_polygon, diffuse, _sum_samples(irr))
             out += kd * scale(ls.color, diffuse)
         else:
-            diffuse = _tinted_sum(visible_irr, ls.tint, ls.color)
+            diffuse = _tinted_sum(diffuse_irr, ls.tint, ls.color)
             if ls.exact_polygon is not None:
                 total = _tinted_sum(irr, ls.tint, ls.color)
                 diffuse = _exact_times_visible(ls.exact_polygon * ls.color, diffuse, total)
@@ -233,7 +236,8 @@ def _bump_shadowing(direction: np.ndarray, points: ShadingPoints) -> np.ndarray:
 
         G = 2 / (1 + sqrt(1 + alpha^2 tan^2 i)),   0 for light below N0's plane,
 
-    1 where N = N0. It darkens a bent normal's light toward the terminator; checked against
+    1 where N = N0. It darkens a bent normal's diffuse light toward the terminator (Cycles
+    softens only diffuse lobes; glossy ones only lose light from below N0); checked against
     Cycles 5.3 on a plane tilted 35 degrees by its normal map (0.989, 0.957, 0.846 and 0.498
     of Lambert's value with the sun 40, 60, 75 and 85 degrees from the zenith)."""
     unbent = components(points.unbent)

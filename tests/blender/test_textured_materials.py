@@ -407,9 +407,18 @@ def _normal_mapped_material(tmp_path, strength: float = 1.0):
 
 
 @pytest.mark.parametrize(
-    ("shape", "strength"), [("plane", 1.0), ("plane", 0.5), ("uv_sphere", 1.0)]
+    ("shape", "strength", "scale"),
+    [
+        ("plane", 1.0, (1.0, 1.0, 1.0)),
+        ("plane", 2.0, (1.0, 1.0, 1.0)),
+        ("plane", 1.0, (2.0, 2.0, 2.0)),
+        ("plane", 1.0, (1.6, 0.8, 1.0)),
+        ("uv_sphere", 1.0, (1.0, 1.0, 1.0)),
+    ],
 )
-def test_a_tangent_space_normal_map_shades_as_in_cycles(addon, tmp_path, shape, strength):
+def test_a_tangent_space_normal_map_shades_as_in_cycles(addon, tmp_path, shape, strength, scale):
+    """Strength 2 tells Cycles' tangent-space strength (m.xy *= k) from a blend of normals;
+    scaled objects carry the mapped normal by the normal matrix."""
     import bpy
 
     scene = bs.new_scene(engine="WHITTED", size=(48, 48))
@@ -419,8 +428,9 @@ def test_a_tangent_space_normal_map_shades_as_in_cycles(addon, tmp_path, shape, 
     bs.look_at(sun, (-1.5, 1.0, -3.0))
     material = _normal_mapped_material(tmp_path, strength)
     if shape == "plane":
-        obj = bs.add_mesh(scene, "plane", material, size=3.0)
+        obj = bs.add_mesh(scene, "plane", material, size=3.0 / min(scale))
         obj.rotation_euler = (0.0, 0.0, math.radians(25.0))
+        obj.scale = scale
     else:
         obj = bs.add_mesh(scene, "uv_sphere", material, radius=1.3, segments=64, ring_count=32)
         bpy.ops.object.shade_smooth()

@@ -106,3 +106,55 @@ def test_a_mirrored_instance_mirrors_the_tangent_but_keeps_the_bitangent():
     got_y = lit(mirrored, normal_map(y_tilt), -np.asarray(toward))
     np.testing.assert_allclose(got_x, lambert((-x_tilt[0], 0.0, x_tilt[2]), toward), rtol=1e-5)
     np.testing.assert_allclose(got_y, lambert(y_tilt, toward), rtol=1e-5)
+
+
+def test_a_strength_above_1_scales_the_tangent_part_as_cycles():
+    """Cycles in tangent space: m.xy *= k and m.z = 1 + (m.z - 1) min(k, 1), so k = 2
+    doubles the tilt's tangent part and keeps m.z."""
+    m = np.array([np.sin(TILT), 0.0, np.cos(TILT)])
+    bent = np.array([2.0 * m[0], 0.0, m[2]])
+    toward = (0.5, 0.0, 1.0)
+    got = lit(plane(), normal_map(m), -np.asarray(toward), strength=2.0)
+    np.testing.assert_allclose(got, lambert(bent, toward), rtol=1e-5)
+
+
+@pytest.mark.parametrize("scale", [(2.0, 2.0, 2.0), (2.0, 1.0, 1.0), (1.0, 0.7, 3.0)])
+def test_an_instances_scale_bends_the_mapped_normal_as_a_normal(scale):
+    """The mapped normal is built in object space and carried to the world by the normal
+    matrix (inverse transpose), as Cycles does: unit(M^-T (m.x T + m.y B + m.z N))."""
+    matrix = np.diag([*scale, 1.0])
+    scaled = replace(plane(), instances=matrix[None])
+    m = np.array([np.sin(TILT), 0.3, np.cos(TILT)])
+    m /= np.linalg.norm(m)
+    world = np.linalg.inv(matrix[:3, :3]).T @ m
+    toward = (0.5, 0.2, 1.0)
+    sc = scenes.scene(
+        ortho_down((0.0, 0.0), 5.0, 4.0),
+        materials(diffuse((KD, KD, KD), normal_texture=0)),
+        [scaled],
+        lights=[sun_light(-np.asarray(toward), STRENGTH)],
+    )
+    sc.textures = [normal_map(m)]
+    img, _ = render(sc, settings(8, 8))
+    np.testing.assert_allclose(img.rgba[..., :3], lambert(world, toward), rtol=1e-5)
+
+
+def test_the_highlight_of_a_bent_normal_is_not_softened():
+    """Cycles softens only diffuse light on bent normals: a pure Blinn-Phong surface keeps
+    Ks (e + 8)/(8 pi) (N'.H)^e E (N'.L), H between the light and the view (+Z)."""
+    m = np.array([np.sin(TILT), 0.0, np.cos(TILT)])
+    toward = np.array([np.sin(np.radians(75.0)), 0.0, np.cos(np.radians(75.0))])
+    e, ks = 20.0, 0.5
+    row = {"kd": (0.0, 0.0, 0.0), "ka": (0.0, 0.0, 0.0), "ks": (ks, ks, ks), "shininess": e}
+    row.update(mirror=(0.0, 0.0, 0.0), normal_texture=0)
+    sc = scenes.scene(
+        ortho_down((0.0, 0.0), 5.0, 4.0),
+        materials(row),
+        [plane()],
+        lights=[sun_light(-toward, STRENGTH)],
+    )
+    sc.textures = [normal_map(m)]
+    img, _ = render(sc, settings(8, 8))
+    half = (toward + np.array([0.0, 0.0, 1.0])) / np.linalg.norm(toward + np.array([0, 0, 1.0]))
+    expected = ks * (e + 8) / (8 * np.pi) * (m @ half) ** e * STRENGTH * (m @ toward)
+    np.testing.assert_allclose(img.rgba[..., :3], expected, rtol=1e-5)
