@@ -13,12 +13,11 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ..tracer.lobes import blinn_phong_albedo, shininess_from_roughness
 from ..tracer.scene import FresnelMode
 from .textures import NormalMapRef, TextureRef
 
 MIRROR_ROUGHNESS = 0.1  # below this roughness a glossy lobe also traces a mirror ray
-MAX_SHININESS = 10000.0
-MIN_SHININESS = 1.0
 
 
 def _zero() -> np.ndarray:
@@ -43,24 +42,7 @@ class Closure:
     # the texture whose colour multiplies ``diffuse`` at hits; None: untextured
     texture: TextureRef | None = None
     normal_map: NormalMapRef | None = None  # bends the shading normal at hits
-
-
-def shininess_from_roughness(roughness: float) -> float:
-    """Blinn-Phong exponent matching a GGX lobe of roughness r: n = 2/alpha^2 - 2,
-    alpha = r^2, clamped to [1, 10000]."""
-    alpha2 = max(roughness, 0.0) ** 4
-    if alpha2 <= 2.0 / (MAX_SHININESS + 2.0):
-        return MAX_SHININESS
-    return float(np.clip(2.0 / alpha2 - 2.0, MIN_SHININESS, MAX_SHININESS))
-
-
-def blinn_phong_albedo(n: float) -> float:
-    """Directional albedo at normal view of the tracer's lobe (n+8)/(8 pi) (N.H)^n:
-    (n+8) [2 (1 - 2^-(n+4)/2)/(n+4) - (1 - 2^-(n+2)/2)/(n+2)], at most 1.075 (n = 8), 1 as n grows."""
-    return (n + 8.0) * (
-        2.0 * (1.0 - 2.0 ** (-(n + 4.0) / 2.0)) / (n + 4.0)
-        - (1.0 - 2.0 ** (-(n + 2.0) / 2.0)) / (n + 2.0)
-    )
+    roughness_texture: TextureRef | None = None  # the highlight's roughness at hits
 
 
 def layer_albedo(f0: np.ndarray, roughness: float) -> np.ndarray:
@@ -87,9 +69,12 @@ def glossy(color: np.ndarray, roughness: float) -> Closure:
     """A glossy lobe of albedo ``color``: a highlight (Ks = color over the Blinn-Phong lobe's
     own albedo, so the lobe reflects ``color``), plus a mirror ray when it is smooth enough."""
     mirror = color if roughness < MIRROR_ROUGHNESS else _zero()
-    n = shininess_from_roughness(roughness)
+    n = float(shininess_from_roughness(roughness))
     return Closure(
-        specular=color / blinn_phong_albedo(n), glossy_albedo=color, shininess=n, mirror=mirror
+        specular=color / float(blinn_phong_albedo(n)),
+        glossy_albedo=color,
+        shininess=n,
+        mirror=mirror,
     )
 
 
@@ -181,6 +166,7 @@ def add(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> Closure:
         emission=wa * a.emission + wb * b.emission,
         texture=diffuse_texture(a, b, wa, wb),
         normal_map=a.normal_map if a.normal_map is not None else b.normal_map,
+        roughness_texture=a.roughness_texture or b.roughness_texture,
     )
 
 
@@ -229,4 +215,5 @@ def to_row(closure: Closure, name: str) -> dict:
         "texture": closure.texture,
         "normal_texture": None if closure.normal_map is None else closure.normal_map.texture,
         "normal_strength": 1.0 if closure.normal_map is None else closure.normal_map.strength,
+        "roughness_texture": closure.roughness_texture,
     }

@@ -77,6 +77,7 @@ class MaterialTable:
             row = material_row(material, self.notes, self.images)
             row["texture"] = self._number(row.get("texture"))
             row["normal_texture"] = self._number(row.get("normal_texture"))
+            row["roughness_texture"] = self._number(row.get("roughness_texture"))
             self.rows.append(row)
         return self.index[key]
 
@@ -94,10 +95,10 @@ class MaterialTable:
         return np.asarray(self.rows[row]["emission"], np.float64)
 
     def texture_coordinates(self, row: int) -> set[TextureCoordinates]:
-        """The coordinate kinds the textures (colour, normal map) of materials-table ``row``
-        read."""
+        """The coordinate kinds the textures (colour, normal map, roughness) of
+        materials-table ``row`` read."""
         values = self.rows[row]
-        ids = [values.get("texture", -1), values.get("normal_texture", -1)]
+        ids = [values.get(k, -1) for k in ("texture", "normal_texture", "roughness_texture")]
         return {self.textures[t].coordinates for t in ids if t >= 0}
 
     def normal_mapped(self, row: int) -> bool:

@@ -88,6 +88,19 @@ class _Walker:
         )
         return texture_mean(ref.texture)
 
+    def roughness(self, node) -> tuple[float, TextureRef | None]:
+        """The Roughness input's value and the texture driving it (None: the value is all).
+        A texture sets the highlight's exponent at hits; the mirror decision and the layer
+        albedo take the socket's own value (noted)."""
+        ref = self.texture(node, "Roughness")
+        if ref is None:
+            return self.value(node, "Roughness"), None
+        self.notes.append(
+            f"{self.owner}: the Roughness texture of {node.name} sets the highlight per hit; "
+            "its mirror and layer take the socket's value"
+        )
+        return float(node.inputs["Roughness"].default_value), ref
+
     def textured_color(self, node, name: str) -> tuple[np.ndarray, TextureRef | None]:
         """A colour input's value and the texture driving it (None: its value is used)."""
         texture = self.texture(node, name)
@@ -130,6 +143,7 @@ class _Walker:
         }
         tint = optional.get("Specular Tint")
         base, texture = self.textured_color(node, "Base Color")
+        roughness, roughness_texture = self.roughness(node)
         metallic = self.value(node, "Metallic")
         if texture is not None and metallic > 0.0:
             self.notes.append(
@@ -139,7 +153,7 @@ class _Walker:
         closure = closures.principled(
             base=base,
             metallic=metallic,
-            roughness=self.value(node, "Roughness"),
+            roughness=roughness,
             ior=self.value(node, "IOR"),
             transmission=self.value(node, "Transmission Weight"),
             alpha=self.value(node, "Alpha"),
@@ -149,7 +163,9 @@ class _Walker:
             specular_tint=None if tint is None else np.array(tint),
             texture=texture,
         )
-        return replace(closure, normal_map=self.normal_map(node))
+        return replace(
+            closure, normal_map=self.normal_map(node), roughness_texture=roughness_texture
+        )
 
     def diffuse(self, node, depth: int) -> Closure:
         texture = self.texture(node, "Color")
@@ -159,8 +175,11 @@ class _Walker:
         return Closure(diffuse=np.ones(3), texture=texture, normal_map=normal)
 
     def glossy(self, node, depth: int) -> Closure:
-        closure = closures.glossy(self.color(node, "Color"), self.value(node, "Roughness"))
-        return replace(closure, normal_map=self.normal_map(node))
+        roughness, roughness_texture = self.roughness(node)
+        closure = closures.glossy(self.color(node, "Color"), roughness)
+        return replace(
+            closure, normal_map=self.normal_map(node), roughness_texture=roughness_texture
+        )
 
     def normal_map(self, node) -> NormalMapRef | None:
         """The tangent-space normal map on the shader's Normal input, or None."""

@@ -351,6 +351,7 @@ class Integrator:
             depth,
             self._tint(mat, ph, sh, uh, vh, p) if self.plan.textures else None,
             None if unbent is None else scale(unbent, side),
+            self._roughness(mat, ph, sh, uh, vh, p) if self.plan.textures else None,
         )
         with stats.timed("shade"):
             local = shade(points, self.lighting, stats)
@@ -379,6 +380,16 @@ class Integrator:
             v,
             p,
         )
+
+    def _roughness(self, material, prim, sphere, u, v, p) -> np.ndarray | None:
+        """GGX roughness (n,) at hits from the materials' roughness textures (their
+        luminance), NaN where a material has none; None where no hit has one."""
+        column = self.mat.roughness_texture
+        color = self._tint(material, prim, sphere, u, v, p, column)
+        if color is None:
+            return None
+        luminance = color @ np.array([0.2126, 0.7152, 0.0722])
+        return np.where(column[material] >= 0, np.clip(luminance, 0.0, 1.0), np.nan)
 
     def _normal_mapped(self, ns, material, prim, sphere, u, v, p) -> tuple:
         """Shading normals with the materials' normal maps applied at triangle hits, and the

@@ -83,7 +83,8 @@ def make_plan(
         _antialiasing(settings),
         _depth_of_field(camera.aperture),
     ]
-    textured = np.unique(materials.texture[used])
+    columns = (materials.texture, materials.normal_texture, materials.roughness_texture)
+    textured = np.unique(np.concatenate([column[used] for column in columns]))
     textured = textured[textured >= 0]
     reasons.append(
         f"textures: {textured.size} looked up where rays hit their materials"

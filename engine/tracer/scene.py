@@ -76,6 +76,9 @@ class Materials:
     # its strength (n,): see engine.tracer.normal_maps
     normal_texture: np.ndarray | None = None
     normal_strength: np.ndarray | None = None
+    # (n,) int32 texture whose luminance is a GGX roughness r at hits, -1 for none: the
+    # highlight takes the exponent of r and keeps its albedo (see engine.tracer.lobes)
+    roughness_texture: np.ndarray | None = None
     names: list[str] = field(default_factory=list)
 
     def __post_init__(self) -> None:
@@ -86,6 +89,8 @@ class Materials:
             self.normal_texture = np.full(rows, -1, np.int32)
         if self.normal_strength is None:
             self.normal_strength = np.ones(rows)
+        if self.roughness_texture is None:
+            self.roughness_texture = np.full(rows, -1, np.int32)
 
     def __len__(self) -> int:
         return int(self.kd.shape[0])
@@ -112,6 +117,7 @@ class Materials:
             texture=col("texture", np.int32),
             normal_texture=col("normal_texture", np.int32),
             normal_strength=col("normal_strength"),
+            roughness_texture=col("roughness_texture", np.int32),
             names=[str(r.get("name", f"material{i}")) for i, r in enumerate(get)],
         )
 
@@ -132,6 +138,7 @@ def default_material() -> dict:
         "texture": -1,
         "normal_texture": -1,
         "normal_strength": 1.0,
+        "roughness_texture": -1,
     }
 
 

@@ -25,6 +25,7 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 
 from .lights import Emitter, SurfacePlane, sample_count, sample_light
+from .lobes import blinn_phong_albedo, shininess_from_roughness
 from .sampling import LIGHT_DIMENSION_BASE, stratified_2d
 from .scene import Light, LightType, Materials
 from .shadows import ShadowTester
@@ -57,6 +58,9 @@ class ShadingPoints:
     # (n, 3) the shading normals before normal maps bent them (viewer's side), for
     # _bump_shadowing; None: no point is normal-mapped
     unbent: np.ndarray | None = None
+    # (n,) GGX roughness from the material's roughness texture, NaN where it has none;
+    # None: no point has one
+    roughness: np.ndarray | None = None
 
     def part(self, run: slice) -> ShadingPoints:
         """The points ``run`` (views, no copies)."""
@@ -145,6 +149,8 @@ def _shade_run(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.nd
     ks = rows(terms.specular, m[spec_rows])
     e = terms.shininess[m[spec_rows]]
     lobe_scale = terms.lobe_scale[m[spec_rows]]
+    if points.roughness is not None:
+        ks, e, lobe_scale = _rough_lobes(points.roughness[spec_rows], ks, e, lobe_scale)
     # Only hits that reflect light directly sample lights and cast shadow rays.
     responds = terms.responds[m]
     n_lights = len(lights)
@@ -226,6 +232,21 @@ def _tinted_sum(values: np.ndarray, tint: np.ndarray, color: np.ndarray) -> np.n
     """(n, 3): per channel c, ``color[c] * sum_k values * tint[c]`` for samples of several
     colours (``values`` (k, n), ``tint`` (3, k, n))."""
     return np.stack([color[c] * _sum_samples(values * tint[c]) for c in range(3)], axis=1)
+
+
+def _rough_lobes(
+    roughness: np.ndarray, ks: np.ndarray, e: np.ndarray, lobe_scale: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Highlight terms (Ks, exponent, normalisation) at points whose roughness texture gave
+    ``roughness`` (NaN: none): the exponent of that roughness, and Ks rescaled so the lobe
+    keeps its albedo, Ks rho(e) = Ks' rho(e') (rho: engine.tracer.lobes.blinn_phong_albedo)."""
+    textured = np.isfinite(roughness)
+    if not textured.any():
+        return ks, e, lobe_scale
+    own = shininess_from_roughness(np.where(textured, roughness, 1.0))
+    new_e = np.where(textured, own, e)
+    ratio = np.where(textured, blinn_phong_albedo(e) / blinn_phong_albedo(new_e), 1.0)
+    return ks * ratio[:, None], new_e, (new_e + 8.0) / (8.0 * np.pi)
 
 
 def _bump_shadowing(direction: np.ndarray, points: ShadingPoints) -> np.ndarray:

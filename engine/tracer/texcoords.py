@@ -28,7 +28,8 @@ def kinds_read(
     """The coordinate kinds the textures (colour and normal maps) of the materials
     ``mesh_materials`` read."""
     rows = np.unique(mesh_materials)
-    texture_ids = np.concatenate([materials.texture[rows], materials.normal_texture[rows]])
+    columns = (materials.texture, materials.normal_texture, materials.roughness_texture)
+    texture_ids = np.concatenate([column[rows] for column in columns])
     return {textures[t].coordinates for t in texture_ids[texture_ids >= 0]}
 
 

@@ -60,7 +60,8 @@ def _check_textures(scene: Scene) -> None:
     """Raise :class:`SceneError` for a texture that cannot be looked up, or a material that
     refers to a texture the scene does not have."""
     count = len(scene.textures)
-    for column in (scene.materials.texture, scene.materials.normal_texture):
+    materials = scene.materials
+    for column in (materials.texture, materials.normal_texture, materials.roughness_texture):
         texture = np.asarray(column).reshape(-1)
         bad = (texture < -1) | (texture >= count)
         if texture.shape[0] != len(scene.materials) or bad.any():

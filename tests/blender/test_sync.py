@@ -595,3 +595,20 @@ def test_other_normal_inputs_are_noted_and_ignored(scene, sync, space, node):
     traced = sync(notes)[0]
     assert (traced.materials.normal_texture == -1).all()
     assert any("ignored" in note for note in notes)
+
+
+def test_a_roughness_texture_reaches_the_tracer_with_a_note(scene, sync):
+    material = bs.principled("scratched", Roughness=0.3)
+    nodes = material.node_tree.nodes
+    image = nodes.new("ShaderNodeTexImage")
+    image.image = bpy.data.images.new("rough", 4, 4)
+    material.node_tree.links.new(
+        image.outputs["Color"], nodes["Principled BSDF"].inputs["Roughness"]
+    )
+    bs.add_mesh(scene, "plane", material)
+    notes: list[str] = []
+    traced = sync(notes)[0]
+    row = traced.materials.names.index("scratched")
+    assert traced.materials.roughness_texture[row] >= 0
+    assert traced.meshes[0].corner_uvs is not None  # the texture reads the UV map
+    assert any("Roughness texture" in note for note in notes)

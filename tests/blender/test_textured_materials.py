@@ -443,3 +443,30 @@ def test_a_tangent_space_normal_map_shades_as_in_cycles(addon, tmp_path, shape, 
     # the median stays within 1 %; 90 % of pixels within 5 % (ridges between texels, noise)
     assert np.median(error) < 0.01, f"median relative error {np.median(error):.4f}"
     assert np.percentile(error, 90) < 0.05, f"90th percentile {np.percentile(error, 90):.4f}"
+
+
+def test_a_roughness_checker_gives_smooth_cells_a_sharper_highlight(addon, tmp_path):
+    """A checker of roughness 0.2 and 0.6 on a glossy floor under a sun mirrored into the
+    camera: the smooth cells' highlight peaks higher, in Whitted as in Cycles."""
+    scene = bs.new_scene(engine="WHITTED", size=(32, 32))
+    bs.add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=4.0)
+    bs.add_light(scene, "SUN", (0, 0, 5), energy=3.0, angle=0.0)
+    material = bs.principled("glossy", Base_Color=(0.05, 0.05, 0.05, 1.0))
+    nodes = material.node_tree.nodes
+    checker = nodes.new("ShaderNodeTexChecker")
+    checker.inputs["Scale"].default_value = 2.0
+    checker.inputs["Color1"].default_value = (0.2, 0.2, 0.2, 1.0)
+    checker.inputs["Color2"].default_value = (0.6, 0.6, 0.6, 1.0)
+    material.node_tree.links.new(
+        checker.outputs["Color"], nodes["Principled BSDF"].inputs["Roughness"]
+    )
+    bs.add_mesh(scene, "plane", material, size=4.0)
+    scene.whitted.samples = 4
+    whitted, cycles = _both(scene, tmp_path, 64)
+    for image in (whitted, cycles):
+        values = np.unique(np.round(image[4:-4, 4:-4, 0], 3))
+        assert len(values) >= 2 and values.max() > 1.5 * values.min()
+    smooth = whitted[..., 0] > np.median(whitted[..., 0])
+    np.testing.assert_array_equal(
+        smooth[8:-8, 8:-8], (cycles[..., 0] > np.median(cycles[..., 0]))[8:-8, 8:-8]
+    )

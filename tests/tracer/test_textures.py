@@ -404,3 +404,34 @@ def test_8_bit_images_look_up_as_their_values_over_255():
         got = evaluate(ImageTexture(as_bytes, interpolation), coords)
         want = evaluate(ImageTexture(as_bytes.astype(np.float32) / 255.0, interpolation), coords)
         np.testing.assert_allclose(got, want, rtol=1e-6)
+
+
+@pytest.mark.parametrize("roughness", [0.2, 0.5, 0.8])
+def test_a_roughness_texture_sets_the_highlights_exponent_and_keeps_its_albedo(roughness):
+    """A grey texel of value r (luminance r) on a highlight-only plane under a tilted sun:
+    the highlight is Ks' (n+8)/(8 pi) (N.H)^n E (N.L) with n = 2/r^4 - 2 and
+    Ks' = Ks rho(e)/rho(n), rho the lobe's directional albedo (e the material's exponent)."""
+    from engine.tracer.lobes import blinn_phong_albedo
+
+    e, ks = 50.0, 0.4
+    row = {
+        "kd": (0.0,) * 3,
+        "ka": (0.0,) * 3,
+        "ks": (ks,) * 3,
+        "shininess": e,
+        "mirror": (0.0,) * 3,
+    }
+    sc = scenes.scene(
+        ortho_down((0.0, 0.0), 5.0, SCALE),
+        materials({**row, "roughness_texture": 0}),
+        [uv_plane()],
+        lights=[sun_light((-0.3, 0.0, -1.0), STRENGTH)],
+    )
+    sc.textures = [ImageTexture(np.full((1, 1, 3), roughness, np.float32))]
+    img, _ = render(sc, settings(4, 4))
+    n = 2.0 / roughness**4 - 2.0
+    toward = np.array([0.3, 0.0, 1.0]) / np.linalg.norm([0.3, 0.0, 1.0])
+    half = (toward + (0, 0, 1)) / np.linalg.norm(toward + (0, 0, 1))
+    ks_hit = ks * blinn_phong_albedo(e) / blinn_phong_albedo(n)
+    expected = ks_hit * (n + 8) / (8 * np.pi) * half[2] ** n * STRENGTH * toward[2]
+    np.testing.assert_allclose(img.rgba[..., :3], expected, rtol=1e-5)
