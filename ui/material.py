@@ -68,10 +68,11 @@ class MATERIAL_PT_whitted(WhittedPanel, bpy.types.Panel):
         split = col.split(factor=0.35)
         split.label(text="Fresnel")
         split.label(text=FresnelMode(row["fresnel"]).name.title())
-        if row.get("texture") is not None:
-            split = col.split(factor=0.35)
-            split.label(text="Texture")
-            split.label(text=texture_label(row["texture"].texture))
+        for key, label in TEXTURE_LABELS:
+            if row.get(key) is not None:
+                split = col.split(factor=0.35)
+                split.label(text=label)
+                split.label(text=texture_label(row[key].texture))
         for note in notes:
             box.label(text=note.split(": ", 1)[-1], icon="INFO")
 
@@ -83,9 +84,17 @@ COORDINATE_LABELS = {
 }
 
 
+# the resolved row's textures, with what each drives
+TEXTURE_LABELS = (
+    ("texture", "Texture x Kd"),
+    ("roughness_texture", "Roughness"),
+    ("normal_texture", "Normal Map"),
+)
+
+
 def texture_label(texture: Texture) -> str:
-    """What the panel shows for a material's texture: its name, coordinates and what it tints."""
-    return f"{texture.name} ({COORDINATE_LABELS[texture.coordinates]}) x Kd"
+    """What the panel shows for a texture: its name and the coordinates it reads."""
+    return f"{texture.name} ({COORDINATE_LABELS[texture.coordinates]})"
 
 
 CLASSES = (MATERIAL_PT_whitted,)

@@ -166,8 +166,17 @@ def add(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> Closure:
         emission=wa * a.emission + wb * b.emission,
         texture=diffuse_texture(a, b, wa, wb),
         normal_map=a.normal_map if a.normal_map is not None else b.normal_map,
-        roughness_texture=a.roughness_texture or b.roughness_texture,
+        roughness_texture=_stronger(a.roughness_texture, b.roughness_texture, spec_a, spec_b),
     )
+
+
+def _stronger(a, b, weight_a: float, weight_b: float):
+    """Of ``a`` and ``b`` (either may be None), the set one of the larger positive weight;
+    None when no set one has weight (a part mixed in at 0 gives it nothing)."""
+    candidates = [
+        (w, ref) for w, ref in ((weight_a, a), (weight_b, b)) if ref is not None and w > 0
+    ]
+    return max(candidates, key=lambda pair: pair[0])[1] if candidates else None
 
 
 def diffuse_texture(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> TextureRef | None:

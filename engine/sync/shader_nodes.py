@@ -22,6 +22,7 @@ from .shader_values import has_input, input_value, shader_source
 from .textures import ImageCache, NormalMapRef, TextureRef, color_texture, normal_map
 
 MAX_NESTING = 64  # deeper Mix/Add trees than this are cut off (and noted)
+LUMINANCE = np.array([0.2126, 0.7152, 0.0722])  # Rec.709: a colour linked to a value
 
 
 def viewport_closure(material) -> Closure:
@@ -91,15 +92,16 @@ class _Walker:
     def roughness(self, node) -> tuple[float, TextureRef | None]:
         """The Roughness input's value and the texture driving it (None: the value is all).
         A texture sets the highlight's exponent at hits; the mirror decision and the layer
-        albedo take the socket's own value (noted)."""
+        albedo take the texture's mean roughness (noted)."""
         ref = self.texture(node, "Roughness")
         if ref is None:
             return self.value(node, "Roughness"), None
+        mean = float(np.clip(texture_mean(ref.texture) @ LUMINANCE, 0.0, 1.0))
         self.notes.append(
             f"{self.owner}: the Roughness texture of {node.name} sets the highlight per hit; "
-            "its mirror and layer take the socket's value"
+            f"the mirror and the layer take its mean roughness {mean:.2f}"
         )
-        return float(node.inputs["Roughness"].default_value), ref
+        return mean, ref
 
     def textured_color(self, node, name: str) -> tuple[np.ndarray, TextureRef | None]:
         """A colour input's value and the texture driving it (None: its value is used)."""
@@ -222,6 +224,14 @@ class _Walker:
             self.notes.append(
                 f"{self.owner}: {node.name} mixes shaders with different normals; the first "
                 "normal map bends both"
+            )
+        roughness = {ref.key for ref in (a.roughness_texture, b.roughness_texture) if ref}
+        if len(roughness) > 1 or (
+            len(roughness) == 1 and (a.roughness_texture is None) != (b.roughness_texture is None)
+        ):
+            self.notes.append(
+                f"{self.owner}: {node.name} mixes highlights of different roughness; the "
+                "stronger one's roughness texture sets both"
             )
         if closures.mixes_textures(a, b, wa, wb):
             self.notes.append(

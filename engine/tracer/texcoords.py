@@ -25,8 +25,8 @@ if TYPE_CHECKING:
 def kinds_read(
     mesh_materials: np.ndarray, materials: Materials, textures: list[Texture]
 ) -> set[TextureCoordinates]:
-    """The coordinate kinds the textures (colour and normal maps) of the materials
-    ``mesh_materials`` read."""
+    """The coordinate kinds the textures (colour, normal and roughness maps) of the
+    materials ``mesh_materials`` read."""
     rows = np.unique(mesh_materials)
     columns = (materials.texture, materials.normal_texture, materials.roughness_texture)
     texture_ids = np.concatenate([column[rows] for column in columns])

@@ -612,3 +612,31 @@ def test_a_roughness_texture_reaches_the_tracer_with_a_note(scene, sync):
     assert traced.materials.roughness_texture[row] >= 0
     assert traced.meshes[0].corner_uvs is not None  # the texture reads the UV map
     assert any("Roughness texture" in note for note in notes)
+
+
+def test_a_mix_gives_the_roughness_texture_to_the_stronger_highlight(scene, sync):
+    """Mix at Fac 1 of a checker-rough Glossy and a plain Glossy: only the plain one shows,
+    so no roughness texture; the mirror decision of a textured one takes the mean."""
+    material = bpy.data.materials.new("mixed")
+    nodes, links = material.node_tree.nodes, material.node_tree.links
+    nodes.remove(nodes["Principled BSDF"])
+    textured, plain = nodes.new("ShaderNodeBsdfGlossy"), nodes.new("ShaderNodeBsdfGlossy")
+    plain.inputs["Roughness"].default_value = 0.7
+    textured.inputs["Roughness"].default_value = 0.05  # hidden by the link: not the mirror's
+    checker = nodes.new("ShaderNodeTexChecker")
+    checker.inputs["Color1"].default_value = (0.4, 0.4, 0.4, 1.0)
+    checker.inputs["Color2"].default_value = (0.6, 0.6, 0.6, 1.0)
+    links.new(checker.outputs["Color"], textured.inputs["Roughness"])
+    mix = nodes.new("ShaderNodeMixShader")
+    links.new(textured.outputs[0], mix.inputs[1])
+    links.new(plain.outputs[0], mix.inputs[2])
+    links.new(mix.outputs[0], nodes["Material Output"].inputs["Surface"])
+    bs.add_mesh(scene, "plane", material)
+    mix.inputs["Fac"].default_value = 1.0
+    traced = sync()[0]
+    row = traced.materials.names.index("mixed")
+    assert traced.materials.roughness_texture[row] == -1
+    mix.inputs["Fac"].default_value = 0.0
+    traced = sync()[0]
+    assert traced.materials.roughness_texture[row] >= 0
+    assert not traced.materials.mirror[row].any()  # mean roughness 0.5, not the socket's 0.05

@@ -189,7 +189,7 @@ def test_the_material_panel_names_the_texture(addon):
     from whitted.ui.material import texture_label
 
     row = material_row(floor.active_material, [], NoPixels())
-    assert texture_label(row["texture"].texture) == "Checker Texture (Generated) x Kd"
+    assert texture_label(row["texture"].texture) == "Checker Texture (Generated)"
     assert row["kd"] == pytest.approx((1.0, 1.0, 1.0))
 
 
