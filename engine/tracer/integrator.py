@@ -20,7 +20,7 @@ from .accel import NO_HIT, Accelerator
 from .errors import RenderAborted
 from .geometry import SceneGeometry
 from .lights import Emitter
-from .normal_maps import mapped_normals
+from .normal_maps import mapped_normals, valid_reflection_normals
 from .optics import fresnel_by_mode, reflect, refract, refraction_cosine
 from .plan import Plan
 from .scene import FresnelMode, LightType, Materials, World
@@ -352,6 +352,7 @@ class Integrator:
             self._tint(mat, ph, sh, uh, vh, p) if self.plan.textures else None,
             None if unbent is None else scale(unbent, side),
             self._roughness(mat, ph, sh, uh, vh, p) if self.plan.textures else None,
+            None if unbent is None else valid_reflection_normals(ng_f, view, ns_f),
         )
         with stats.timed("shade"):
             local = shade(points, self.lighting, stats)
@@ -363,7 +364,11 @@ class Integrator:
             on_closed = np.zeros(len(r), bool)
             tri_rows = np.flatnonzero(ph != NO_HIT)
             on_closed[tri_rows] = self.geo.triangles.closed[ph[tri_rows]]
-            return self._spawn(r, p, p_err, ng_f, ns_f, view, mat, entering, sh, on_closed)
+            # bent normals reflect as Cycles' bump map correction has them (none bent: ns_f)
+            mirror_ns = ns_f if unbent is None else points.glossy_normal
+            return self._spawn(
+                r, p, p_err, ng_f, ns_f, view, mat, entering, sh, on_closed, mirror_ns
+            )
 
     def _tint(self, material, prim, sphere, u, v, p, column=None) -> np.ndarray | None:
         """Colours (n, 3) at hits of the textures the materials' ``column`` names (the
@@ -408,7 +413,7 @@ class Integrator:
         return mapped, ns
 
     def _spawn(
-        self, r, p, p_err, ng_f, ns_f, view, mat, entering, sphere, on_closed
+        self, r, p, p_err, ng_f, ns_f, view, mat, entering, sphere, on_closed, mirror_ns
     ) -> Rays | None:
         """Mirror and refraction rays with their weights; TIR sends all to the mirror.
 
@@ -444,7 +449,7 @@ class Integrator:
         )
         if keep.size:
             ng_k = rows(ng_f, keep)
-            d = _lift_above(reflect(rows(view, keep), rows(ns_f, keep)), ng_k)
+            d = _lift_above(reflect(rows(view, keep), rows(mirror_ns, keep)), ng_k)
             origin = offset_origin(rows(p, keep), ng_k, d, rows(p_err, keep))
             children.append(
                 self._child(

@@ -42,3 +42,31 @@ def mapped_normals(
     mz = 1.0 + (m[:, 2:3] - 1.0) * np.clip(k, 0.0, 1.0)
     mapped = normalize(tangent * mx + bitangent * my + normal * mz, fallback=normal)
     return np.where(has_tangent[:, None], mapped, normal)
+
+
+def valid_reflection_normals(ng: np.ndarray, view: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    """Normals (n, 3) for the glossy lobes of bent hits, as Cycles' bump map correction
+    (``ensure_valid_specular_reflection``) makes them: where the mirror reflection of the
+    view about ``normal`` would leave less than t = min(0.9 I.Ng, 0.01) above the geometric
+    surface, the normal turns toward ``ng`` (in the plane of the two) just until it leaves
+    at t. All arrays (n, 3), unit, on the viewer's side.
+
+    With X the unit part of N across Ng and N' = x X + z Ng, the reflection's height is
+    2 (N'.I) z - I.z = t; squaring gives 4 a z^4 - 2 b z^2 + c = 0 with a = I.x^2 + I.z^2,
+    b = 2 (a + I.z t), c = (I.z + t)^2, whose valid root is the larger one when I.x < 0."""
+    i_z = dot(view, ng)
+    reflected = 2.0 * dot(normal, view)[:, None] * normal - view
+    threshold = np.minimum(0.9 * i_z, 0.01)
+    low = dot(reflected, ng) < threshold
+    if not low.any():
+        return normal
+    x_axis = normalize(normal - dot(normal, ng)[:, None] * ng, fallback=normal)
+    i_x = dot(view, x_axis)
+    a = i_x * i_x + i_z * i_z
+    b = 2.0 * (a + i_z * threshold)
+    c = (threshold + i_z) ** 2
+    root = np.sqrt(np.maximum(b * b - 4.0 * a * c, 0.0))
+    safe_a = np.where(a > 0.0, a, 1.0)
+    z2 = np.clip(np.where(i_x < 0.0, b + root, b - root) * 0.25 / safe_a, 0.0, 1.0)
+    lifted = np.sqrt(1.0 - z2)[:, None] * x_axis + np.sqrt(z2)[:, None] * ng
+    return np.where(low[:, None], lifted, normal)

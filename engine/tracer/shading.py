@@ -61,6 +61,9 @@ class ShadingPoints:
     # (n,) GGX roughness from the material's roughness texture, NaN where it has none;
     # None: no point has one
     roughness: np.ndarray | None = None
+    # (n, 3) normals of the glossy lobes (Cycles' bump map correction of bent normals);
+    # None: the shading normals
+    glossy_normal: np.ndarray | None = None
 
     def part(self, run: slice) -> ShadingPoints:
         """The points ``run`` (views, no copies)."""
@@ -156,7 +159,8 @@ def _shade_run(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.nd
     n_lights = len(lights)
     n = len(m)
     normal, view = components(points.ns), components(points.view)
-    spec_normal, spec_view = normal[:, spec_rows], view[:, spec_rows]
+    glossy = normal if points.glossy_normal is None else components(points.glossy_normal)
+    spec_normal, spec_view = glossy[:, spec_rows], view[:, spec_rows]
     starts = None  # shadow-ray starts, the same for every light: made at the first need
     plane = None  # the points' geometric planes, for mesh lights: made at the first need
     for index, light in enumerate(lights):

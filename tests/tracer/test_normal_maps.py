@@ -158,3 +158,32 @@ def test_the_highlight_of_a_bent_normal_is_not_softened():
     half = (toward + np.array([0.0, 0.0, 1.0])) / np.linalg.norm(toward + np.array([0, 0, 1.0]))
     expected = ks * (e + 8) / (8 * np.pi) * (m @ half) ** e * STRENGTH * (m @ toward)
     np.testing.assert_allclose(img.rgba[..., :3], expected, rtol=1e-5)
+
+
+def test_bent_normals_reflect_above_the_surface_as_cycles_bump_map_correction():
+    """Where a bent normal would mirror the view below t = min(0.9 I.Ng, 0.01) over the
+    geometric surface, the corrected normal (unit, in the plane of N and Ng) reflects it
+    exactly at t; elsewhere the normal is kept."""
+    from engine.tracer.normal_maps import valid_reflection_normals
+
+    rng = np.random.default_rng(4)
+    ng = np.tile([0.0, 0.0, 1.0], (2000, 1))
+    view = rng.normal(size=(2000, 3))
+    view[:, 2] = np.abs(view[:, 2]) + 0.02
+    view /= np.linalg.norm(view, axis=1, keepdims=True)
+    normal = rng.normal(size=(2000, 3))
+    normal[:, 2] = np.abs(normal[:, 2]) + 0.05
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    fixed = valid_reflection_normals(ng, view, normal)
+
+    def height(n):
+        return ((2.0 * (n * view).sum(1)[:, None] * n - view) * ng).sum(1)
+
+    threshold = np.minimum(0.9 * view[:, 2], 0.01)
+    low = height(normal) < threshold
+    assert 100 < low.sum() < 1900
+    np.testing.assert_array_equal(fixed[~low], normal[~low])
+    np.testing.assert_allclose(np.linalg.norm(fixed, axis=1), 1.0, atol=1e-12)
+    np.testing.assert_allclose(height(fixed)[low], threshold[low], atol=1e-9)
+    in_plane = (np.cross(normal[low], ng[low]) * fixed[low]).sum(1)
+    np.testing.assert_allclose(in_plane, 0.0, atol=1e-12)
