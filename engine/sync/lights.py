@@ -51,14 +51,23 @@ def cycles_area(data, world: np.ndarray) -> float:
     return float(area * (math.pi / 4.0 if data.shape in ("DISK", "ELLIPSE") else 1.0))
 
 
-def sync_light(light_object, world: np.ndarray | None = None) -> Light | None:
+def sync_light(
+    light_object, world: np.ndarray | None = None, notes: list[str] | None = None
+) -> Light | None:
     """The tracer light for an evaluated light object; None for an unknown light type.
 
-    ``world`` overrides the object's matrix (for instances), object-to-world, metres.
+    ``world`` overrides the object's matrix (for instances), object-to-world, metres;
+    settings the tracer does not simulate are appended to ``notes``.
     """
     data = light_object.data
     if data.type not in TYPES:
         return None
+    spread = getattr(data, "spread", math.pi)
+    if notes is not None and data.type == "AREA" and spread < math.pi - 1e-6:
+        notes.append(
+            f"light '{light_object.name}': a spread of {math.degrees(spread):.0f} degrees is "
+            "not simulated (it emits over the full hemisphere)"
+        )
     world = matrix(light_object.matrix_world) if world is None else world
     power = float(data.energy)
     if not getattr(data, "normalize", True):

@@ -145,7 +145,7 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
             continue
         world = matrix(instance.matrix_world)
         if obj.type == "LIGHT":
-            light = sync_light(obj, world)
+            light = sync_light(obj, world, table.notes)
             if light is not None:
                 lights.append(light)
             continue
