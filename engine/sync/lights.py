@@ -62,12 +62,6 @@ def sync_light(
     data = light_object.data
     if data.type not in TYPES:
         return None
-    spread = getattr(data, "spread", math.pi)
-    if notes is not None and data.type == "AREA" and spread < math.pi - 1e-6:
-        notes.append(
-            f"light '{light_object.name}': a spread of {math.degrees(spread):.0f} degrees is "
-            "not simulated (it emits over the full hemisphere)"
-        )
     world = matrix(light_object.matrix_world) if world is None else world
     power = float(data.energy)
     if not getattr(data, "normalize", True):
@@ -87,6 +81,7 @@ def sync_light(
         size_y_m=float(data.size_y if data.shape in ("RECTANGLE", "ELLIPSE") else data.size)
         if is_area
         else 1.0,
+        spread_rad=float(getattr(data, "spread", math.pi)) if is_area else math.pi,
         casts_shadows=bool(data.use_shadow),
         name=light_object.name,
     )

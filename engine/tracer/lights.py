@@ -12,7 +12,8 @@ The surface applies ``max(0, N.L)`` and its BRDF. Units follow Cycles
 - spot: the point light times ``smoothstep((cos a - cos(size/2)) / ((1 - cos(size/2)) blend))``;
 - sun: ``E = strength`` W/m^2 at normal incidence, from a disk of angular
   diameter ``angle`` and radiance ``strength / (pi sin^2(angle/2))``;
-- area: one-sided radiance ``P/(pi A)`` along the light's -Z;
+- area: one-sided radiance ``P/(pi A)`` along the light's -Z, narrowed by a Spread below
+  180 degrees into Cycles' soft box (:func:`spread_factor`);
 - mesh: each triangle emits radiance ``L_i`` from both sides; samples pick a triangle by
   its power, area times mean radiance ``A_i Lbar_i``, and a uniform point on it:
   ``E = (L_i / Lbar_i) sum_j(A_j Lbar_j) |cos_l| / d^2`` per sample.
@@ -303,10 +304,29 @@ def _area(
     direction = _unit(offset, dist)
     cos_l = np.maximum(0.0, -dot_components(direction, normal))
     scale = area * cos_l / (dist_c * dist_c * k)
+    spread = light.spread_rad < np.pi
+    if spread:
+        scale = scale * spread_factor(cos_l, light.spread_rad)
     exact = None
-    if n is not None and light.shape in (AreaShape.SQUARE, AreaShape.RECTANGLE):
+    if n is not None and not spread and light.shape in (AreaShape.SQUARE, AreaShape.RECTANGLE):
         exact = rectangle_irradiance(light.position, ax, ay, normal, p, n) * radiance
     return LightSamples(direction, dist, scale * radiance, intensity(light), exact)
+
+
+def spread_factor(cos_l: np.ndarray, spread_rad: float) -> np.ndarray:
+    """Cycles' soft-box grid for an area light's Spread s < 180 degrees (h = s/2): light
+    leaving at angle a from the light's normal is scaled by ``max(0, (tan h - tan a) /
+    (tan h - h))``, which keeps the light's power (the integral of cos x (1 - tan x / tan h)
+    sin x over [0, h] against the open hemisphere's), 3 / h^3 for h <= 0.05; a zero spread
+    sends everything along the normal."""
+    half = 0.5 * spread_rad
+    if half <= 0.0:
+        return np.where(cos_l > 0.9999997, np.pi, 0.0)
+    tan_half = np.tan(half)
+    normalize = 1.0 / (tan_half - half) if half > 0.05 else 3.0 / half**3
+    sin_l = np.sqrt(np.maximum(0.0, 1.0 - cos_l * cos_l))
+    tan_l = sin_l / np.where(cos_l > 0.0, cos_l, 1.0)
+    return np.where(cos_l > 0.0, np.maximum((tan_half - tan_l) * normalize, 0.0), 0.0)
 
 
 def rectangle_irradiance(

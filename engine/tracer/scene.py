@@ -222,6 +222,7 @@ class Light:
     shape: AreaShape = AreaShape.SQUARE
     size_x_m: float = 1.0  # area: size (or diameter) along local X
     size_y_m: float = 1.0  # area: along local Y (RECTANGLE, ELLIPSE)
+    spread_rad: float = np.pi  # area: Blender's Spread, the soft box's full opening angle
     casts_shadows: bool = True
     name: str = "light"
     triangles: np.ndarray | None = None  # MESH: (k, 3, 3) float64, world space

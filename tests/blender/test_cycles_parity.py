@@ -310,3 +310,22 @@ def test_an_emissive_mesh_lights_the_floor_as_in_cycles(addon, tmp_path, facing)
     error = np.abs(whitted[..., :3] - cycles[..., :3])[lit] / cycles[..., :3][lit]
     assert lit.sum() > 500
     assert error.mean() < 0.03, f"mean relative error {error.mean():.4f}"
+
+
+@pytest.mark.parametrize("spread_deg", [120.0, 60.0, 30.0])
+def test_an_area_lights_spread_matches_cycles_on_a_lambert_floor(addon, tmp_path, spread_deg):
+    """Spread narrows an area light into a soft box (Cycles' slatted grid), brighter below it
+    and dark beyond its opening. Per pixel both engines are noisy under the steep angular cut
+    (about 5 % here), so the test compares the light on the floor, its brighter half and the
+    lit footprint."""
+    scene = _floor_scene("AREA", (0.0, 0.0, 1.5), {"energy": 60.0, "size": 1.0})
+    light = next(o for o in scene.objects if o.type == "LIGHT")
+    light.data.spread = math.radians(spread_deg)
+    scene.whitted.shadow_samples = 256
+    whitted, cycles = _both(scene, tmp_path, 1024)
+    w, c = whitted[..., 0], cycles[..., 0]
+    assert w.sum() == pytest.approx(c.sum(), rel=0.02)
+    bright = c > 0.5 * c.max()
+    assert w[bright].sum() == pytest.approx(c[bright].sum(), rel=0.02)
+    lit_w, lit_c = w > 1e-3, c > 1e-3
+    assert not np.any((lit_w != lit_c) & ~bs.edge_pixels(lit_c))

@@ -640,13 +640,3 @@ def test_a_mix_gives_the_roughness_texture_to_the_stronger_highlight(scene, sync
     traced = sync()[0]
     assert traced.materials.roughness_texture[row] >= 0
     assert not traced.materials.mirror[row].any()  # mean roughness 0.5, not the socket's 0.05
-
-
-def test_an_area_lights_spread_is_noted_as_not_simulated(scene, sync):
-    light = bs.add_light(scene, "AREA", (0, 0, 2), energy=10.0, size=1.0)
-    notes: list[str] = []
-    sync(notes)
-    assert not any("spread" in note for note in notes)
-    light.data.spread = math.radians(60.0)
-    sync(notes)
-    assert any("spread of 60 degrees" in note for note in notes)

@@ -295,3 +295,16 @@ def test_area_light_emits_from_its_front_side_only():
     light = area_light((0.0, 0.0, 1.0), (0.0, 0.0, 1.0), 100.0, AreaShape.DISK, 1.0)
     got, _ = render_plane(light)
     assert (got == 0.0).all()
+
+
+@pytest.mark.parametrize("spread_deg", [170.0, 90.0, 30.0, 5.0, 2.0])
+def test_an_area_lights_spread_narrows_its_light_and_keeps_its_power(spread_deg):
+    """Cycles' soft box: the factor on light leaving at angle a, integrated against cos a
+    over the hemisphere, keeps the open light's pi; it is 0 beyond half the spread."""
+    from engine.tracer.lights import spread_factor
+
+    a = np.linspace(0.0, np.pi / 2, 200001)[:-1] + np.pi / 4 / 200000
+    factor = spread_factor(np.cos(a), np.radians(spread_deg))
+    power = np.sum(2 * np.pi * np.cos(a) * np.sin(a) * factor) * (np.pi / 2 / 200000)
+    assert power == pytest.approx(np.pi, rel=2e-3)
+    assert (factor[a > np.radians(spread_deg) / 2 + 1e-6] == 0.0).all()
