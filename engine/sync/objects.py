@@ -115,6 +115,21 @@ def _is_analytic_sphere(obj) -> bool:
     return bool(getattr(settings, "analytic_sphere", False)) and obj.type == "MESH"
 
 
+UNSUPPORTED_FLAGS = {
+    "is_shadow_catcher": "a shadow catcher renders as an ordinary object",
+    "is_holdout": "a holdout renders as an ordinary object",
+}
+
+
+def _note_unsupported_flags(obj, notes: list[str]) -> None:
+    """Notes for Cycles object settings the tracer does not simulate."""
+    for flag, what in UNSUPPORTED_FLAGS.items():
+        if getattr(obj.original, flag, False):
+            note = f"object '{obj.original.name}': {what}"
+            if note not in notes:
+                notes.append(note)
+
+
 def _lights_others(obj) -> bool:
     """Whether Cycles would use the object's emission as a light: it is seen by diffuse,
     glossy or transmission rays (Object Properties > Visibility > Ray Visibility)."""
@@ -151,6 +166,7 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
             continue
         if obj.type not in GEOMETRY_TYPES or obj.data is None:
             continue
+        _note_unsupported_flags(obj, table.notes)
         rows = _slot_rows(obj, table)
         reads = set().union(*(table.texture_coordinates(row) for row in rows or (0,)))
         tangents = any(table.normal_mapped(row) for row in rows)
