@@ -176,10 +176,6 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
         if arrays is None:
             continue
         if _is_analytic_sphere(obj):
-            if rows and table.radiance(rows[0]).any():
-                table.notes.append(
-                    f"object '{obj.name}': an emissive analytic sphere glows but lights nothing"
-                )
             if rows and table.normal_mapped(rows[0]):
                 table.notes.append(
                     f"object '{obj.name}': an analytic sphere has no tangents; its normal map "
@@ -192,6 +188,9 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
             sphere_rows.append(rows[0] if rows else 0)
             sphere_visibility.append(_ray_visibility(obj))
             sphere_frames.append((world, np.stack(arrays.texture_space)))
+            radiance = table.radiance(sphere_rows[-1])
+            if radiance.any() and _lights_others(obj):
+                lights.append(_sphere_light(world[:3, 3], radii[-1], radiance, obj.name))
             continue
         visibility = _ray_visibility(obj)
         lights_scene = _lights_others(obj)
@@ -227,6 +226,21 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
     spheres = _spheres(centers, radii, sphere_rows, sphere_visibility, sphere_frames)
     lights.extend(_mesh_lights(list(shared.values()), table))
     return SceneObjects(meshes=meshes, spheres=spheres, lights=lights)
+
+
+def _sphere_light(centre: np.ndarray, radius: float, radiance: np.ndarray, name: str) -> Light:
+    """An emissive analytic sphere as a light of its radiance (both sides of a mesh
+    sphere's faces emit in Cycles; the outside is what other objects see)."""
+    placed = np.eye(4)
+    placed[:3, 3] = centre
+    return Light(
+        LightType.SPHERE,
+        tuple(radiance.tolist()),
+        1.0,
+        placed,
+        radius_m=float(radius),
+        name=f"{name} (emission)",
+    )
 
 
 def _mesh_lights(shared: list[_Shared], table: MaterialTable) -> list[Light]:

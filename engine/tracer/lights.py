@@ -43,6 +43,9 @@ from .vec import (
 )
 
 MIN_DISTANCE_M = 1e-10
+# Sphere-light samples stay this fraction of the sine of the cone inside its rim (losing
+# about twice that of the sampled light, none where the exact irradiance is known).
+SPHERE_RIM = 1e-3
 # Mesh lights with at most this many triangles (an emissive panel, a few cards) get their
 # exact unshadowed irradiance, like rectangular area lights: the samples then only estimate
 # the visible fraction. Each triangle costs some 40 array passes per point.
@@ -146,11 +149,53 @@ def sample_light(
     if light.type == LightType.MESH:
         prepared = emitter or Emitter.of(light.triangles, light.triangle_radiance)
         return _mesh(light, prepared, p, u, v, n, plane)
+    if light.type == LightType.SPHERE:
+        return _sphere(light, p, u, v, n)
     if light.type == LightType.SUN:
         return _sun(light, p, u, v)
     if light.type == LightType.AREA:
         return _area(light, p, u, v, n)
     return _point(light, p, u, v)
+
+
+def _sphere(
+    light: Light, p: np.ndarray, u: np.ndarray, v: np.ndarray, n: np.ndarray | None
+) -> LightSamples:
+    """An emissive sphere of radiance L seen from outside it: directions uniform over the
+    cone it subtends (half angle asin(r/d), less SPHERE_RIM), each worth
+    ``L 2 pi (1 - cos) / k``, and aimed at the sphere's near surface. Points on or inside it get nothing. Where the whole sphere
+    is above a receiver of normal ``n``, the exact unshadowed irradiance is
+    ``pi L (r/d)^2 cos`` (cos of the angle to the centre)."""
+    k = u.shape[0]
+    to_centre = light.position - p  # (n, 3)
+    d = np.sqrt((to_centre * to_centre).sum(axis=1))
+    r = light.radius_m
+    outside = d > r * (1.0 + 1e-9)
+    safe_d = np.where(outside, d, 1.0)
+    w = components(to_centre / safe_d[:, None])  # (3, n) unit, toward the centre
+    sin_max = np.where(outside, r / safe_d, 0.0)
+    # Samples keep SPHERE_RIM inside the silhouette: a ray grazing the sphere would enter it,
+    # after float32 rounding, before the shadow ray's end (the sphere would shadow itself).
+    sin_cone = sin_max * (1.0 - SPHERE_RIM)
+    cos_max = np.sqrt(np.maximum(0.0, 1.0 - sin_cone * sin_cone))
+    cos_t = 1.0 - u * (1.0 - cos_max)
+    sin_t = np.sqrt(np.maximum(0.0, 1.0 - cos_t * cos_t))
+    cos_phi, sin_phi = cos_sin(2.0 * np.pi * v)
+    t, s = orthonormal_basis(w.T)
+    direction = np.empty((3, *u.shape))
+    for c in range(3):
+        direction[c] = sin_t * (cos_phi * t[:, c] + sin_phi * s[:, c]) + cos_t * w[c]
+    # distance to the sphere's near surface along each direction (the shadow ray's end)
+    along = d * cos_t
+    dist = along - np.sqrt(np.maximum(0.0, r * r - (d * d) * (1.0 - cos_t * cos_t)))
+    weight = np.where(outside, 2.0 * np.pi * (1.0 - cos_max) / k, 0.0) * np.ones_like(u)
+    exact = None
+    if n is not None:
+        cos_n = dot_components(w, components(n))
+        above = outside & (cos_n >= sin_max)
+        exact = np.where(above, np.pi * sin_max * sin_max * cos_n, np.nan)
+        exact = np.where(outside, exact, 0.0)
+    return LightSamples(direction, np.maximum(dist, 0.0), weight, intensity(light), exact)
 
 
 def _point(light: Light, p: np.ndarray, u: np.ndarray, v: np.ndarray) -> LightSamples:

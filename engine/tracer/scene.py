@@ -29,6 +29,7 @@ class LightType(enum.IntEnum):
     SUN = 2
     AREA = 3
     MESH = 4  # emissive triangles (Cycles' mesh lights)
+    SPHERE = 5  # an emissive analytic sphere: radius_m, radiance color * power_w
 
 
 class AreaShape(enum.IntEnum):
@@ -242,7 +243,7 @@ class Light:
     @property
     def is_soft(self) -> bool:
         """Whether the light has a size, so its shadows take several samples."""
-        if self.type in (LightType.POINT, LightType.SPOT):
+        if self.type in (LightType.POINT, LightType.SPOT, LightType.SPHERE):
             return self.radius_m > 0.0
         if self.type == LightType.SUN:
             return self.angle_rad > 0.0

@@ -329,3 +329,34 @@ def test_an_area_lights_spread_matches_cycles_on_a_lambert_floor(addon, tmp_path
     assert w[bright].sum() == pytest.approx(c[bright].sum(), rel=0.02)
     lit_w, lit_c = w > 1e-3, c > 1e-3
     assert not np.any((lit_w != lit_c) & ~bs.edge_pixels(lit_c))
+
+
+def test_an_emissive_analytic_sphere_lights_the_floor_as_cycles_mesh_sphere(addon, tmp_path):
+    """Cycles renders the emissive UV sphere as a mesh light; Whitted traces it as an exact
+    sphere of the same radiance."""
+    import bpy
+
+    scene = bs.new_scene(engine="WHITTED", size=(32, 32))
+    bs.add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=6.0)
+    floor = bs.principled(
+        "floor", Base_Color=(0.5, 0.5, 0.5, 1), Roughness=1.0, Specular_IOR_Level=0.0
+    )
+    bs.add_mesh(scene, "plane", floor, size=40)
+    ball = bs.add_mesh(
+        scene,
+        "uv_sphere",
+        _emission(5.0),
+        radius=0.5,
+        segments=96,
+        ring_count=48,
+        location=(0.3, -0.2, 1.5),
+    )
+    bpy.ops.object.shade_smooth()
+    ball.visible_camera = False
+    ball.whitted.analytic_sphere = True
+    scene.whitted.samples, scene.whitted.shadow_samples = 16, 64
+    whitted, cycles = _both(scene, tmp_path, 256)
+    lit = cycles[..., 0] > 1e-3
+    error = np.abs(whitted[..., :3] - cycles[..., :3])[lit] / cycles[..., :3][lit]
+    assert lit.sum() > 500
+    assert error.mean() < 0.03, f"mean relative error {error.mean():.4f}"

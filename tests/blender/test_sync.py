@@ -652,3 +652,15 @@ def test_shadow_catchers_and_holdouts_are_noted_once_per_object(scene, sync, fla
     notes: list[str] = []
     sync(notes)
     assert sum("renders as an ordinary object" in note for note in notes) == 2
+
+
+def test_an_emissive_analytic_sphere_becomes_a_sphere_light(scene, sync):
+    from whitted.engine.tracer.scene import LightType
+
+    glow = bs.principled("glow", Emission_Color=(1, 0.5, 0.25, 1), Emission_Strength=2.0)
+    ball = bs.add_mesh(scene, "uv_sphere", glow, radius=0.5, location=(1.0, 2.0, 3.0))
+    ball.whitted.analytic_sphere = True
+    (light,) = [light for light in sync()[0].lights if light.type == LightType.SPHERE]
+    np.testing.assert_allclose(light.position, (1.0, 2.0, 3.0))
+    assert light.radius_m == pytest.approx(0.5, rel=1e-3)
+    np.testing.assert_allclose(np.multiply(light.color, light.power_w), (2.0, 1.0, 0.5))

@@ -212,3 +212,31 @@ def test_a_triangle_below_the_geometric_plane_adds_no_exact_light():
     )
     radiance_out = shade(points, lighting, Stats())[0]
     assert radiance_out[0] == 0.0 and radiance_out[2] > 0.0
+
+
+@pytest.mark.parametrize("with_geometry", [False, True])
+def test_an_emissive_sphere_gives_the_closed_form_irradiance(with_geometry):
+    """A sphere of radiance L and radius r at height h lights the floor point below it at
+    distance d (from the centre) with E = pi L (r/d)^2 cos, the whole sphere above the
+    horizon; the analytic sphere itself, in the scene, must not shadow its own light."""
+    h, r, radiance = 2.0, 0.5, 3.0
+    light = Light(
+        LightType.SPHERE, (1.0, 1.0, 1.0), radiance, scenes.translation((0.0, 0.0, h)), radius_m=r
+    )
+    sph = None
+    if with_geometry:  # a caster, hidden from the camera (which looks down through it)
+        sph = replace(
+            scenes.spheres([(0.0, 0.0, h)], [r], [0]), visible_to_camera=np.zeros(1, bool)
+        )
+    cam = ortho_down((0.0, 0.0), 5.0, 3.0)
+    sc = scenes.scene(
+        cam, materials(diffuse(tuple(KD))), [grid_plane(-9, -9, 9, 9)], sph=sph, lights=[light]
+    )
+    size = 16
+    img, renderer = render(sc, settings(size, size, shadow_samples=16))
+    x, y = scenes.ortho_pixel_offsets(size, size, 3.0)
+    d2 = x * x + y * y + h * h
+    cos = h / np.sqrt(d2)
+    want = KD[None, None, :] / np.pi * (np.pi * radiance * r * r / d2 * cos)[..., None]
+    np.testing.assert_allclose(img.rgba[..., :3], want, rtol=1e-5)
+    assert renderer.stats.rays["shadow"] > 0
