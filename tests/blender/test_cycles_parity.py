@@ -304,6 +304,12 @@ def test_an_emissive_mesh_lights_the_floor_as_in_cycles(addon, tmp_path, facing)
     panel = bs.add_mesh(scene, "plane", _emission(4.0), size=1.5, location=(0.4, -0.2, 1.2))
     panel.rotation_euler = (math.radians(180.0 if facing == "down" else 20.0), 0.0, 0.3)
     panel.visible_camera = False
+    _assert_emitter_lights_the_floor_alike(scene, tmp_path)
+
+
+def _assert_emitter_lights_the_floor_alike(scene, tmp_path) -> None:
+    """Whitted (16 samples, 64 shadow samples) and Cycles (256 samples) agree within 3 % on
+    average over the floor the emitter lights."""
     scene.whitted.samples, scene.whitted.shadow_samples = 16, 64
     whitted, cycles = _both(scene, tmp_path, 256)
     lit = cycles[..., 0] > 1e-3
@@ -354,9 +360,4 @@ def test_an_emissive_analytic_sphere_lights_the_floor_as_cycles_mesh_sphere(addo
     bpy.ops.object.shade_smooth()
     ball.visible_camera = False
     ball.whitted.analytic_sphere = True
-    scene.whitted.samples, scene.whitted.shadow_samples = 16, 64
-    whitted, cycles = _both(scene, tmp_path, 256)
-    lit = cycles[..., 0] > 1e-3
-    error = np.abs(whitted[..., :3] - cycles[..., :3])[lit] / cycles[..., :3][lit]
-    assert lit.sum() > 500
-    assert error.mean() < 0.03, f"mean relative error {error.mean():.4f}"
+    _assert_emitter_lights_the_floor_alike(scene, tmp_path)
