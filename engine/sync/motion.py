@@ -46,6 +46,10 @@ def shutter_times(render, frame: float, count: int) -> list[float]:
     return instant_times(*shutter_interval(render, frame), count, openness)
 
 
+# Lights that are emissive geometry: they move with their surfaces at each instant.
+SURFACE_LIGHTS = (LightType.MESH, LightType.SPHERE)
+
+
 def sync_shutter(
     frame_set: Callable[[int, float], None],
     sync_at: Callable[[], Scene],
@@ -78,8 +82,8 @@ def sync_shutter(
         frame_set(int(whole), time - whole)
         scene = sync_at()
         camera = replace(scene.camera, depth_of_field=lens)
-        lamps = [light for light in at_frame.lights if light.type != LightType.MESH]
-        emitters = [light for light in scene.lights if light.type == LightType.MESH]
+        lamps = [light for light in at_frame.lights if light.type not in SURFACE_LIGHTS]
+        emitters = [light for light in scene.lights if light.type in SURFACE_LIGHTS]
         shaders = {}
         if scene.materials.names == at_frame.materials.names:  # the same rows in the same order
             shaders = {"materials": at_frame.materials, "textures": at_frame.textures}

@@ -664,3 +664,25 @@ def test_an_emissive_analytic_sphere_becomes_a_sphere_light(scene, sync):
     np.testing.assert_allclose(light.position, (1.0, 2.0, 3.0))
     assert light.radius_m == pytest.approx(0.5, rel=1e-3)
     np.testing.assert_allclose(np.multiply(light.color, light.power_w), (2.0, 1.0, 0.5))
+
+
+def test_shutter_instants_take_sphere_lights_where_their_spheres_are(scene):
+    from whitted.engine.sync import sync_render
+    from whitted.engine.tracer.scene import LightType
+
+    glow = bs.principled("glow", Emission_Color=(1, 1, 1, 1), Emission_Strength=5.0)
+    ball = bs.add_mesh(scene, "uv_sphere", glow, radius=0.3, location=(0.0, 0.0, 2.0))
+    ball.whitted.analytic_sphere = True
+    bs.key_linearly(ball, "location", {1: (0.0, 0.0, 2.0), 2: (1.0, 0.0, 2.0)})
+    scene.render.use_motion_blur, scene.render.motion_blur_shutter = True, 1.0
+    scene.render.motion_blur_position = "START"
+    scene.frame_set(1)
+    scenes, _ = sync_render(
+        bpy.context.evaluated_depsgraph_get(),
+        lambda frame, subframe: scene.frame_set(frame, subframe=subframe),
+        instants=3,
+    )
+    for instant in scenes:
+        (light,) = [light for light in instant.lights if light.type == LightType.SPHERE]
+        np.testing.assert_allclose(light.position, instant.spheres.centers[0])
+    assert len({round(float(s.spheres.centers[0][0]), 6) for s in scenes}) == 3
