@@ -114,6 +114,17 @@ def bake(scene: Scene, origin: np.ndarray | None = None) -> SceneGeometry:
         m = np.asarray(light.matrix, np.float64).copy()
         m[:3, 3] -= origin
         moved = replace(light, matrix=m)
+        if light.type == LightType.SPHERE:
+            sane = np.isfinite(light.radius_m) and light.radius_m > 0.0
+            sane = sane and np.isfinite(np.asarray(light.color, np.float64) * light.power_w).all()
+            if not sane:
+                report.add(
+                    "bad_light",
+                    1,
+                    f"light '{light.name}': a sphere light's radius or "
+                    "radiance is not a positive finite number; dropped",
+                )
+                continue
         if light.type == LightType.MESH:
             emitting, radiance = _emitting_triangles(light, report)
             if emitting.shape[0] == 0:

@@ -168,3 +168,17 @@ def test_emitting_triangles_too_small_or_too_bright_to_sample_are_dropped_and_co
     image, renderer = render_checked(sc, settings(8, 8, shadow_samples=16))
     assert renderer.validation.counts["bad_emitter"] == 4
     assert image.rgba[..., 0].max() > 0.0
+
+
+@pytest.mark.parametrize("radius", [0.0, -0.5, np.nan, np.inf])
+def test_a_sphere_light_with_a_bad_radius_is_dropped_and_counted(radius):
+    light = Light(
+        LightType.SPHERE, (1.0, 1.0, 1.0), 1.0, scenes.translation((0, 0, 2)), radius_m=radius
+    )
+    sc = scenes.scene(
+        ortho_down((0, 0), 5.0, 4.0), materials(diffuse()), [grid_plane(-3, -3, 3, 3)]
+    )
+    sc.lights = [light]
+    _, renderer = render_checked(sc, settings(4, 4))
+    assert renderer.validation.counts["bad_light"] == 1
+    assert renderer.stats.rays["shadow"] == 0

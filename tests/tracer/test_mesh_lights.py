@@ -240,3 +240,39 @@ def test_an_emissive_sphere_gives_the_closed_form_irradiance(with_geometry):
     want = KD[None, None, :] / np.pi * (np.pi * radiance * r * r / d2 * cos)[..., None]
     np.testing.assert_allclose(img.rgba[..., :3], want, rtol=1e-5)
     assert renderer.stats.rays["shadow"] > 0
+
+
+def test_a_sphere_lights_samples_estimate_a_partly_hidden_sphere():
+    """A receiver whose horizon cuts through the sphere (no exact value: NaN) takes the
+    sampled estimate, sum of weight max(0, N.L): it must match L times the integral of
+    max(0, N.w) over the cone the sphere subtends (a fine (theta, phi) grid here)."""
+    from engine.tracer.lights import SPHERE_RIM, sample_light
+    from engine.tracer.sampling import stratified_2d
+
+    r, radiance = 0.5, 1.0
+    light = Light(
+        LightType.SPHERE, (1.0, 1.0, 1.0), radiance, scenes.translation((0, 0, 1.0)), radius_m=r
+    )
+    p = np.array([[2.0, 0.0, 0.8]])
+    n = np.array([[0.0, 0.0, 1.0]])
+    u, v = stratified_2d(np.zeros(1, np.int64), 0, 8192, 8)
+    ls = sample_light(light, p, u, v, n)
+    assert np.isnan(ls.exact_polygon[0])
+    estimate = float((ls.weight * np.maximum(0.0, ls.direction[2])).sum())
+    to_centre = np.array([-2.0, 0.0, 0.2])
+    d = np.linalg.norm(to_centre)
+    w = to_centre / d
+    half = np.arcsin(r / d * (1.0 - SPHERE_RIM))
+    theta = (np.arange(2000) + 0.5) / 2000 * half
+    phi = (np.arange(2000) + 0.5) / 2000 * 2 * np.pi
+    t_axis = np.cross(w, [0.0, 1.0, 0.0])
+    t_axis /= np.linalg.norm(t_axis)
+    s_axis = np.cross(w, t_axis)
+    tt, pp = np.meshgrid(theta, phi, indexing="ij")
+    dirs = (
+        np.sin(tt)[..., None] * (np.cos(pp)[..., None] * t_axis + np.sin(pp)[..., None] * s_axis)
+        + np.cos(tt)[..., None] * w
+    )
+    d_omega = np.sin(tt) * (half / 2000) * (2 * np.pi / 2000)
+    reference = radiance * float((np.maximum(0.0, dirs[..., 2]) * d_omega).sum())
+    assert estimate == pytest.approx(reference, rel=0.01)
