@@ -475,10 +475,24 @@ def test_emissive_surfaces_become_one_mesh_light(scene, sync):
     assert np.isclose(centres[:, 0], 2.0, atol=0.5).sum() == 2  # the twin, placed
 
 
+def _full_shutter_instants(scene, instants: int) -> list:
+    """The scene synced at ``instants`` instants of a shutter open from frame 1 to 2."""
+    from whitted.engine.sync import sync_render
+
+    scene.render.use_motion_blur, scene.render.motion_blur_shutter = True, 1.0
+    scene.render.motion_blur_position = "START"
+    scene.frame_set(1)
+    scenes, _ = sync_render(
+        bpy.context.evaluated_depsgraph_get(),
+        lambda frame, subframe: scene.frame_set(frame, subframe=subframe),
+        instants=instants,
+    )
+    return scenes
+
+
 def test_shutter_instants_take_emitters_where_their_surfaces_are(scene):
     """Lamps keep the frame's placement; an emissive surface is geometry and moves, with the
     frame's emission (Cycles does not blur shaders)."""
-    from whitted.engine.sync import sync_render
     from whitted.engine.tracer.scene import LightType
 
     glow = bs.principled("glow", Emission_Color=(1, 1, 1, 1), Emission_Strength=5.0)
@@ -488,14 +502,7 @@ def test_shutter_instants_take_emitters_where_their_surfaces_are(scene):
     for frame, value in ((1, 5.0), (2, 10.0)):  # shaders are not blurred: the frame's 5
         strength.default_value = value
         strength.keyframe_insert("default_value", frame=frame)
-    scene.render.use_motion_blur, scene.render.motion_blur_shutter = True, 1.0
-    scene.render.motion_blur_position = "START"
-    scene.frame_set(1)
-    scenes, _ = sync_render(
-        bpy.context.evaluated_depsgraph_get(),
-        lambda frame, subframe: scene.frame_set(frame, subframe=subframe),
-        instants=4,
-    )
+    scenes = _full_shutter_instants(scene, 4)
     for instant in scenes:
         (emitter,) = [light for light in instant.lights if light.type == LightType.MESH]
         placed = instant.meshes[0].instances[0][:3, 3]
@@ -667,21 +674,13 @@ def test_an_emissive_analytic_sphere_becomes_a_sphere_light(scene, sync):
 
 
 def test_shutter_instants_take_sphere_lights_where_their_spheres_are(scene):
-    from whitted.engine.sync import sync_render
     from whitted.engine.tracer.scene import LightType
 
     glow = bs.principled("glow", Emission_Color=(1, 1, 1, 1), Emission_Strength=5.0)
     ball = bs.add_mesh(scene, "uv_sphere", glow, radius=0.3, location=(0.0, 0.0, 2.0))
     ball.whitted.analytic_sphere = True
     bs.key_linearly(ball, "location", {1: (0.0, 0.0, 2.0), 2: (1.0, 0.0, 2.0)})
-    scene.render.use_motion_blur, scene.render.motion_blur_shutter = True, 1.0
-    scene.render.motion_blur_position = "START"
-    scene.frame_set(1)
-    scenes, _ = sync_render(
-        bpy.context.evaluated_depsgraph_get(),
-        lambda frame, subframe: scene.frame_set(frame, subframe=subframe),
-        instants=3,
-    )
+    scenes = _full_shutter_instants(scene, 3)
     for instant in scenes:
         (light,) = [light for light in instant.lights if light.type == LightType.SPHERE]
         np.testing.assert_allclose(light.position, instant.spheres.centers[0])
