@@ -19,7 +19,7 @@ from .spheres import SphereSet
 from .texcoords import corner_coordinates, kinds_read
 from .textures import TextureCoordinates
 from .validate import ValidationReport, check_scene, degenerate_mask, triangle_mask
-from .vec import apply_linear, apply_point, cross, dot, normalize
+from .vec import apply_linear, apply_point, cross, dot, length, normalize
 
 VISIBILITY_KINDS = ("camera", "shadow", "reflection", "refraction")
 
@@ -154,8 +154,9 @@ def _emitting_triangles(
     ).reshape(-1, 3, 3)
     radiance = light.triangle_radiance
     with np.errstate(invalid="ignore", over="ignore", under="ignore"):
-        area2 = np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
-        twice_area = np.sqrt((area2 * area2).sum(axis=1))  # as Emitter.of measures it
+        twice_area = length(
+            cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
+        )
         finite = np.isfinite(triangles).all(axis=(1, 2)) & np.isfinite(twice_area)
         keep = finite & (twice_area > 0.0) & (twice_area < MAX_EMITTER_AREA)
     if radiance is not None:
@@ -240,10 +241,10 @@ def _bake_mesh(mesh, origin, n_mat, fallback_material, transmits, report, scene)
         out_m.append(mat[placed])
         for kind, corner in coords.items():
             out_t[kind].append((corner[:, [0, 2, 1]] if mirrored else corner)[placed])
+        normal_matrix = _normal_matrix(m[:3, :3])
         if frames is not None:
-            out_g.append(_placed_frames(frames, m[:3, :3], mirrored)[placed])
+            out_g.append(_placed_frames(frames, normal_matrix, mirrored)[placed])
         if corners is not None:
-            normal_matrix = _normal_matrix(m[:3, :3])
             c = apply_linear(normal_matrix, corners.reshape(-1, 3)).reshape(-1, 3, 3)
             out_c.append((c[:, [0, 2, 1]] if mirrored else c)[placed])
     report.add(
@@ -305,25 +306,16 @@ def _concatenate(parts: list[dict]) -> Triangles:
     c = np.empty((v32.shape[0], 3, 3))
     c[:] = face_n[:, None, :]  # flat triangles shade with their face normal
     smooth = np.zeros(v32.shape[0], bool)
-    start = 0
-    for p in parts:
-        rows = slice(start, start + p["vertices"].shape[0])
-        start = rows.stop
+    spans = _spans(parts)
+    for p, rows in zip(parts, spans, strict=True):
         if p["corners"] is not None:
             c[rows], smooth[rows] = _corner_normals(p["corners"], face_n[rows])
     visible = {k: np.concatenate([p["visible"][k] for p in parts]) for k in VISIBILITY_KINDS}
     mat = np.concatenate([p["material_ids"] for p in parts]).astype(np.int32)
     closed = np.concatenate([np.full(p["vertices"].shape[0], p["closed"]) for p in parts])
-    texcoords = _texcoords(parts, v32.shape[0])
-    tangents = None
-    if any(p["tangents"] is not None for p in parts):
-        tangents = np.zeros((v32.shape[0], 3, 6), np.float32)
-        start = 0
-        for p in parts:
-            rows = slice(start, start + p["vertices"].shape[0])
-            start = rows.stop
-            if p["tangents"] is not None:
-                tangents[rows] = p["tangents"]
+    kinds = {kind for p in parts for kind in p["texcoords"]}
+    texcoords = {kind: _joined([p["texcoords"].get(kind) for p in parts], spans) for kind in kinds}
+    tangents = _joined([p["tangents"] for p in parts], spans)
     return Triangles(
         v32, vertex_extent(v32), face_n, c, smooth, mat, visible, closed, texcoords, tangents
     )
@@ -336,7 +328,7 @@ def _tangent_frames(mesh, mesh_materials, materials, keep, obj_tri, corners) -> 
     tangents: such hits keep their normal."""
     if not (materials.normal_texture[np.unique(mesh_materials)] >= 0).any():
         return None
-    face = np.cross(obj_tri[:, 1] - obj_tri[:, 0], obj_tri[:, 2] - obj_tri[:, 0])
+    face = cross(obj_tri[:, 1] - obj_tri[:, 0], obj_tri[:, 2] - obj_tri[:, 0])
     normal = np.repeat(normalize(face)[:, None, :], 3, axis=1)
     if corners is not None:
         normal = np.where(np.isfinite(corners), corners, normal)
@@ -345,37 +337,42 @@ def _tangent_frames(mesh, mesh_materials, materials, keep, obj_tri, corners) -> 
     if mesh.corner_tangents is not None:
         given = np.asarray(mesh.corner_tangents, np.float64).reshape(-1, 3, 4)[keep]
         frames[..., :3] = given[..., :3]
-        frames[..., 3:6] = given[..., 3:4] * np.cross(normal, given[..., :3])
+        frames[..., 3:6] = given[..., 3:4] * cross(normal, given[..., :3])
     return frames
 
 
-def _placed_frames(frames: np.ndarray, m3: np.ndarray, mirrored: bool) -> np.ndarray:
-    """One instance's corner frames (m, 3, 6): T and B carried by its normal matrix, as
+def _placed_frames(frames: np.ndarray, normal_matrix: np.ndarray, mirrored: bool) -> np.ndarray:
+    """One instance's corner frames (m, 3, 6): T and B carried by its ``normal_matrix``, as
     Cycles transforms a normal-mapped normal built in object space, and divided by the
     length the corner normal gets, so that with the unit world normal they still combine
     into the transformed object-space normal (scale and shear included)."""
-    normal_matrix = _normal_matrix(m3)
     n = frames.shape[0]
     moved = [
         apply_linear(normal_matrix, frames[..., k : k + 3].reshape(-1, 3)).reshape(n, 3, 3)
         for k in (0, 3, 6)
     ]
-    length = np.sqrt((moved[2] * moved[2]).sum(axis=2, keepdims=True))
-    safe = np.where(length > 0.0, length, 1.0)
+    stretch = length(moved[2])[..., None]
+    safe = np.where(stretch > 0.0, stretch, 1.0)
     placed = np.concatenate([moved[0] / safe, moved[1] / safe], axis=2)
     return placed[:, [0, 2, 1]] if mirrored else placed
 
 
-def _texcoords(parts: list[dict], count: int) -> dict[TextureCoordinates, np.ndarray]:
-    """Each coordinate kind some mesh carries, over all ``count`` triangles (zero elsewhere)."""
-    kinds = {kind for p in parts for kind in p["texcoords"]}
-    out = {kind: np.zeros((count, 3, 3), np.float32) for kind in kinds}
-    start = 0
-    for p in parts:
-        rows = slice(start, start + p["vertices"].shape[0])
-        start = rows.stop
-        for kind, corner in p["texcoords"].items():
-            out[kind][rows] = corner
+def _spans(parts: list[dict]) -> list[slice]:
+    """The rows of the joined triangle table each baked mesh takes, in order."""
+    ends = np.cumsum([p["vertices"].shape[0] for p in parts])
+    return [slice(int(end - p["vertices"].shape[0]), int(end)) for p, end in zip(parts, ends)]
+
+
+def _joined(blocks: list[np.ndarray | None], spans: list[slice]) -> np.ndarray | None:
+    """Per-triangle blocks of the meshes that have one, in one float32 table over all the
+    triangles (zero on the rows of meshes without); None when no mesh has one."""
+    present = [block for block in blocks if block is not None]
+    if not present:
+        return None
+    out = np.zeros((spans[-1].stop, *present[0].shape[1:]), np.float32)
+    for block, rows in zip(blocks, spans, strict=True):
+        if block is not None:
+            out[rows] = block
     return out
 
 

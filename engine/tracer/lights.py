@@ -37,6 +37,7 @@ from .vec import (
     cross_components,
     dot,
     dot_components,
+    length,
     normalize,
     norms,
     orthonormal_basis,
@@ -89,12 +90,12 @@ class SurfacePlane:
     """The geometric planes of shading points: a point x is above the plane of point i
     when ``(x - p_i) . normal_i > tolerance_i``."""
 
-    normal: np.ndarray  # (n, 3) unit geometric normals on the viewer's side
+    normal: np.ndarray  # (3, n) unit geometric normals on the viewer's side, component-major
     tolerance: np.ndarray  # (n,) metres: the points' error bound along their normal
 
     def above(self, offset: np.ndarray) -> np.ndarray:
         """Whether component-major offsets (3, ..., n) from the points rise above the plane."""
-        return dot_components(offset, components(self.normal)) > self.tolerance
+        return dot_components(offset, self.normal) > self.tolerance
 
 
 @dataclass(frozen=True)
@@ -102,7 +103,7 @@ class Emitter:
     """A mesh light's triangles prepared for sampling by power (camera-relative)."""
 
     corners: np.ndarray  # (k, 3, 3)
-    normal: np.ndarray  # (k, 3) unit
+    normal: np.ndarray  # (3, k) unit, component-major
     power: np.ndarray  # (k,) area (m^2) x mean radiance factor (area alone for one colour)
     cumulative: np.ndarray  # (k,) running sum of ``power``
     tint: np.ndarray | None  # (3, k) radiance over its mean per triangle; None: one colour
@@ -119,7 +120,7 @@ class Emitter:
         if radiance is not None and not (radiance == radiance[:1]).all():
             mean = radiance.mean(axis=1)
             power, tint, several = power * mean, (radiance / mean[:, None]).T, radiance
-        return cls(triangles, (c / twice_area).T, power, np.cumsum(power), tint, several)
+        return cls(triangles, c / twice_area, power, np.cumsum(power), tint, several)
 
     def color(self, light: Light) -> np.ndarray:
         """What the samples' weights multiply: the light's colour x power, times the
@@ -168,7 +169,7 @@ def _sphere(
     ``pi L (r/d)^2 cos`` (cos of the angle to the centre)."""
     k = u.shape[0]
     to_centre = light.position - p  # (n, 3)
-    d = np.sqrt((to_centre * to_centre).sum(axis=1))
+    d = length(to_centre)
     r = light.radius_m
     outside = d > r * (1.0 + 1e-9)
     safe_d = np.where(outside, d, 1.0)
@@ -293,21 +294,19 @@ def _mesh(
     dist = norms(offset)
     dist_c = np.maximum(dist, MIN_DISTANCE_M)
     direction = _unit(offset, dist)
-    normal = emitter.normal[tri]  # (k, n, 3)
-    cos_l = np.abs(
-        direction[0] * normal[..., 0]
-        + direction[1] * normal[..., 1]
-        + direction[2] * normal[..., 2]
-    )
+    cos_l = np.abs(dot_components(direction, emitter.normal[:, tri]))
     weight = total * cos_l / (dist_c * dist_c * k)
+    if plane is not None:
+        weight = weight * plane.above(direction * dist)
     tint = None if emitter.tint is None else emitter.tint[:, tri]
     exact = None
     if n is not None and len(emitter.power) <= MAX_EXACT_TRIANGLES:
         exact = np.zeros(p.shape[0] if emitter.radiance is None else (p.shape[0], 3))
+        p_c = components(p)
         for t, corners in enumerate(emitter.corners):
             factor = polygon_irradiance(list(corners), p, n)
             if plane is not None:  # a triangle not wholly above the surface: only sampled
-                rises = [plane.above(corner[:, None] - components(p)) for corner in corners]
+                rises = [plane.above(corner[:, None] - p_c) for corner in corners]
                 factor = np.where(rises[0] & rises[1] & rises[2], factor, np.nan)
             exact += factor if emitter.radiance is None else factor[:, None] * emitter.radiance[t]
     return LightSamples(direction, dist, weight, emitter.color(light), exact, tint)

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .vec import dot, normalize, rows
+from .vec import dot, interpolate, normalize, rows
 
 
 def mapped_normals(
@@ -31,9 +31,7 @@ def mapped_normals(
     """Normals (n, 3) of triangle hits ``prim`` at barycentrics (u, v) with shading normals
     ``normal`` (n, 3), the triangles' corner frames (m, 3, 6: T, B), normal-map colours
     ``color`` (n, 3) and strengths ``strength`` (n,)."""
-    corners = rows(corner_frames, prim).astype(np.float64)
-    b0, b1, b2 = (1.0 - u - v)[:, None], u[:, None], v[:, None]
-    blended = corners[:, 0] * b0 + corners[:, 1] * b1 + corners[:, 2] * b2
+    blended = interpolate((1.0 - u - v, u, v), rows(corner_frames, prim).astype(np.float64))
     tangent, bitangent = blended[:, :3], blended[:, 3:]
     has_tangent = dot(tangent, tangent) > 0.0
     k = strength[:, None]

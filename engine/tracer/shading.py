@@ -101,7 +101,7 @@ class MaterialTerms:
             diffuse,
             materials.ks,
             e,
-            (e + 8.0) / (8.0 * np.pi),
+            _lobe_scale(e),
             has_highlight,
             has_highlight | (diffuse.max(axis=1) > 0.0),
         )
@@ -163,6 +163,7 @@ def _shade_run(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.nd
     spec_normal, spec_view = glossy[:, spec_rows], view[:, spec_rows]
     starts = None  # shadow-ray starts, the same for every light: made at the first need
     plane = None  # the points' geometric planes, for mesh lights: made at the first need
+    bend = None if points.unbent is None else _bend(points)
     for index, light in enumerate(lights):
         k = sample_count(light, shadow_samples)
         dim = LIGHT_DIMENSION_BASE + 2 * (points.depth * n_lights + index)
@@ -179,11 +180,9 @@ def _shade_run(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.nd
         # Irradiance per unit of the light's colour, receiver cosine applied, (k, n).
         irr = ls.weight * np.maximum(0.0, n_dot_l)
         softening = None  # the diffuse part's shadowing of bent normals (Cycles')
-        if points.unbent is not None:
-            softening = _bump_shadowing(ls.direction, points)
+        if bend is not None:
+            softening = _bump_shadowing(ls.direction, *bend)
             irr *= softening > 0.0  # no light from below the unbent surface, for any lobe
-        if light.type == LightType.MESH:
-            irr *= plane.above(ls.direction * ls.distance)
         lit = (irr > 0.0) & responds
         if light.casts_shadows and shadows is not None:
             if starts is None:
@@ -250,14 +249,29 @@ def _rough_lobes(
     own = shininess_from_roughness(np.where(textured, roughness, 1.0))
     new_e = np.where(textured, own, e)
     ratio = np.where(textured, blinn_phong_albedo(e) / blinn_phong_albedo(new_e), 1.0)
-    return ks * ratio[:, None], new_e, (new_e + 8.0) / (8.0 * np.pi)
+    return ks * ratio[:, None], new_e, _lobe_scale(new_e)
 
 
-def _bump_shadowing(direction: np.ndarray, points: ShadingPoints) -> np.ndarray:
+def _lobe_scale(e: np.ndarray) -> np.ndarray:
+    """The Blinn-Phong normalisation (e + 8) / (8 pi) of exponents ``e``."""
+    return (e + 8.0) / (8.0 * np.pi)
+
+
+def _bend(points: ShadingPoints) -> tuple[np.ndarray, np.ndarray]:
+    """The points' unbent normals, component-major (3, n), and the alpha^2 of their bend
+    (n,), for :func:`_bump_shadowing`: alpha^2 = tan^2(N0, N) / 8, at most 1."""
+    unbent = components(points.unbent)
+    cos_d = np.minimum(dot_components(unbent, components(points.ns)), 1.0)
+    alpha2 = np.clip(0.125 * (1.0 - cos_d * cos_d) / np.maximum(cos_d * cos_d, 1e-12), 0.0, 1.0)
+    return unbent, alpha2
+
+
+def _bump_shadowing(direction: np.ndarray, unbent: np.ndarray, alpha2: np.ndarray) -> np.ndarray:
     """(k, n) Cycles' shadowing term for bent normals, the microfacet-based one of Conty
     Estevez et al. ("A Microfacet-Based Shadowing Function to Solve the Bump Terminator
     Problem", Ray Tracing Gems, 2019): with N0 the normal before the normal map and N after
-    it, alpha^2 = tan^2(N0, N) / 8 (at most 1) and the light at angle i from N0,
+    it, alpha^2 = tan^2(N0, N) / 8 (at most 1, see :func:`_bend`) and the light at angle i
+    from N0,
 
         G = 2 / (1 + sqrt(1 + alpha^2 tan^2 i)),   0 for light below N0's plane,
 
@@ -265,9 +279,6 @@ def _bump_shadowing(direction: np.ndarray, points: ShadingPoints) -> np.ndarray:
     softens only diffuse lobes; glossy ones only lose light from below N0); checked against
     Cycles 5.3 on a plane tilted 35 degrees by its normal map (0.989, 0.957, 0.846 and 0.498
     of Lambert's value with the sun 40, 60, 75 and 85 degrees from the zenith)."""
-    unbent = components(points.unbent)
-    cos_d = np.minimum(dot_components(unbent, components(points.ns)), 1.0)
-    alpha2 = np.clip(0.125 * (1.0 - cos_d * cos_d) / np.maximum(cos_d * cos_d, 1e-12), 0.0, 1.0)
     cos_i = dot_components(direction, unbent)
     cos2 = np.maximum(cos_i * cos_i, 1e-12)
     shadowing = 2.0 / (1.0 + np.sqrt(1.0 + alpha2 * (1.0 - cos2) / cos2))
@@ -283,7 +294,7 @@ def _surface_plane(points: ShadingPoints) -> SurfacePlane:
     neighbouring facets) would reach the point only through the surface, and Cycles
     rejects them too."""
     tolerance = (np.abs(points.p_error) * np.abs(points.ng)).sum(axis=1)
-    return SurfacePlane(points.ng, tolerance)
+    return SurfacePlane(components(points.ng), tolerance)
 
 
 def _sum_samples(values: np.ndarray) -> np.ndarray:

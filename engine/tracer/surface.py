@@ -9,7 +9,7 @@ import numpy as np
 from .accel import NO_HIT
 from .geometry import SceneGeometry
 from .spawn import sphere_point_error, terminator_lift, triangle_point_error
-from .vec import normalize, rows, scale
+from .vec import interpolate, normalize, rows, scale
 
 
 @dataclass
@@ -74,7 +74,7 @@ def _triangle_hits(
     tri = geo.triangles
     verts = rows(tri.vertices32, prim).astype(np.float64)
     bary = (1.0 - u - v, u, v)
-    p = _interpolate(bary, verts)
+    p = interpolate(bary, verts)
     ng = rows(tri.normal, prim)
     ns, shadow_base = ng, p
     smooth = np.flatnonzero(tri.smooth[prim]) if with_shading else np.zeros(0, np.int64)
@@ -82,7 +82,7 @@ def _triangle_hits(
         corners = rows(tri.corner_normals, prim[smooth])
         b_smooth = tuple(b[smooth] for b in bary)
         ns, shadow_base = ng.copy(), p.copy()
-        ns[smooth] = normalize(_interpolate(b_smooth, corners), fallback=ng[smooth])
+        ns[smooth] = normalize(interpolate(b_smooth, corners), fallback=ng[smooth])
         shadow_base[smooth] = terminator_lift(
             p[smooth], verts[smooth], corners, np.stack(b_smooth, axis=1)
         )
@@ -102,14 +102,3 @@ def _sphere_hits(
     p = c + scale(outward, radius)
     material = spheres.material_ids[sid].astype(np.int64)
     return Surface(p, outward, outward, sphere_point_error(p), p, material, sid.astype(np.int64))
-
-
-def _interpolate(
-    bary: tuple[np.ndarray, np.ndarray, np.ndarray], corners: np.ndarray
-) -> np.ndarray:
-    """``b0 c0 + b1 c1 + b2 c2`` per row for barycentrics (3 x (n,)) and corners (n, 3, 3)."""
-    out = np.empty((corners.shape[0], 3))
-    for c in range(3):
-        out[:, c] = bary[0] * corners[:, 0, c] + bary[1] * corners[:, 1, c]
-        out[:, c] += bary[2] * corners[:, 2, c]
-    return out

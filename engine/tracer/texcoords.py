@@ -17,6 +17,7 @@ import numpy as np
 
 from .scene import Materials, Mesh
 from .textures import Texture, TextureCoordinates, evaluate
+from .vec import interpolate, rows
 
 if TYPE_CHECKING:
     from .geometry import SphereTable
@@ -108,9 +109,8 @@ def hit_coordinates(
     on_tri = prim >= 0
     tri = np.flatnonzero(on_tri)
     if tri.size:
-        c = corners[prim[tri]].astype(np.float64)
-        b1, b2 = u[tri, None], v[tri, None]
-        out[tri] = c[:, 0] * (1.0 - b1 - b2) + c[:, 1] * b1 + c[:, 2] * b2
+        bary = (1.0 - u[tri] - v[tri], u[tri], v[tri])
+        out[tri] = interpolate(bary, rows(corners, prim[tri]).astype(np.float64))
     sph = np.flatnonzero(~on_tri)
     if sph.size:
         ids = sphere[sph]

@@ -125,3 +125,13 @@ def orthonormal_basis(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     t = np.stack([1.0 + sign * n[..., 0] ** 2 * a, sign * b, -sign * n[..., 0]], axis=-1)
     s = np.stack([b, sign + n[..., 1] ** 2 * a, -n[..., 1]], axis=-1)
     return t, s
+
+
+def interpolate(bary: tuple[np.ndarray, np.ndarray, np.ndarray], corners: np.ndarray) -> np.ndarray:
+    """``b0 c0 + b1 c1 + b2 c2`` per row for barycentrics (3 x (n,)) and per-corner values
+    (n, 3, k): (n, k), float64."""
+    out = np.empty((corners.shape[0], corners.shape[2]))
+    for c in range(corners.shape[2]):
+        out[:, c] = bary[0] * corners[:, 0, c] + bary[1] * corners[:, 1, c]
+        out[:, c] += bary[2] * corners[:, 2, c]
+    return out
