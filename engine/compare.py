@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from .tracer.textures import LUMINANCE
+
 LIT = 1e-3  # reference luminance below which a pixel counts as unlit (no relative error there)
-LUMINANCE = np.array([0.2126, 0.7152, 0.0722])  # Rec. 709 weights of linear RGB
 
 
 def image_errors(image: np.ndarray, reference: np.ndarray) -> dict[str, float]:

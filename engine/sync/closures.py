@@ -15,6 +15,7 @@ import numpy as np
 
 from ..tracer.lobes import blinn_phong_albedo, shininess_from_roughness
 from ..tracer.scene import FresnelMode
+from ..tracer.textures import LUMINANCE
 from .textures import NormalMapRef, TextureRef
 
 MIRROR_ROUGHNESS = 0.1  # below this roughness a glossy lobe also traces a mirror ray
@@ -138,14 +139,15 @@ def black() -> Closure:
     return Closure()
 
 
-def _luminance(c: np.ndarray) -> float:
-    return float(np.dot(c, (0.2126, 0.7152, 0.0722)))
+def luminance(c: np.ndarray) -> float:
+    """Rec.709 luminance of a linear RGB colour."""
+    return float(np.dot(c, LUMINANCE))
 
 
 def add(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> Closure:
     """wa*a + wb*b: colours and fractions add; the exponent follows the stronger highlight,
     the IOR and Fresnel mode the more refractive part."""
-    spec_a, spec_b = wa * _luminance(a.specular), wb * _luminance(b.specular)
+    spec_a, spec_b = wa * luminance(a.specular), wb * luminance(b.specular)
     shininess = (
         (spec_a * a.shininess + spec_b * b.shininess) / (spec_a + spec_b)
         if spec_a + spec_b > 0.0
@@ -184,13 +186,13 @@ def diffuse_texture(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) ->
     when both are textured (one texture tints the whole diffuse part of a material)."""
     if a.texture is None or b.texture is None:
         return a.texture if b.texture is None else b.texture
-    return a.texture if wa * _luminance(a.diffuse) >= wb * _luminance(b.diffuse) else b.texture
+    return a.texture if wa * luminance(a.diffuse) >= wb * luminance(b.diffuse) else b.texture
 
 
 def mixes_textures(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> bool:
     """Whether wa*a + wb*b mixes diffuse parts of different tints (one of them textured),
     which one texture over the whole diffuse part only approximates."""
-    both_diffuse = wa * _luminance(a.diffuse) > 0.0 and wb * _luminance(b.diffuse) > 0.0
+    both_diffuse = wa * luminance(a.diffuse) > 0.0 and wb * luminance(b.diffuse) > 0.0
     keys = {None if c.texture is None else c.texture.key for c in (a, b)}
     return both_diffuse and len(keys) > 1
 

@@ -18,11 +18,11 @@ import numpy as np
 from ..tracer.textures import texture_mean
 from . import closures
 from .closures import Closure
+from .convert import rgb
 from .shader_values import has_input, input_value, shader_source
 from .textures import ImageCache, NormalMapRef, TextureRef, color_texture, normal_map
 
 MAX_NESTING = 64  # deeper Mix/Add trees than this are cut off (and noted)
-LUMINANCE = np.array([0.2126, 0.7152, 0.0722])  # Rec.709: a colour linked to a value
 
 
 def viewport_closure(material) -> Closure:
@@ -96,7 +96,7 @@ class _Walker:
         ref = self.texture(node, "Roughness")
         if ref is None:
             return self.value(node, "Roughness"), None
-        mean = float(np.clip(texture_mean(ref.texture) @ LUMINANCE, 0.0, 1.0))
+        mean = float(np.clip(closures.luminance(texture_mean(ref.texture)), 0.0, 1.0))
         self.notes.append(
             f"{self.owner}: the Roughness texture of {node.name} sets the highlight per hit; "
             f"the mirror and the layer take its mean roughness {mean:.2f}"
@@ -108,7 +108,7 @@ class _Walker:
         texture = self.texture(node, name)
         if texture is None:
             return self.color(node, name), None
-        return np.array(node.inputs[name].default_value[:3], np.float64), texture
+        return np.array(rgb(node.inputs[name].default_value)), texture
 
     def closure(self, socket, depth: int = 0) -> Closure:
         """The closure arriving at a shader socket; black when nothing is connected."""
@@ -225,10 +225,10 @@ class _Walker:
                 f"{self.owner}: {node.name} mixes shaders with different normals; the first "
                 "normal map bends both"
             )
-        roughness = {ref.key for ref in (a.roughness_texture, b.roughness_texture) if ref}
-        if len(roughness) > 1 or (
-            len(roughness) == 1 and (a.roughness_texture is None) != (b.roughness_texture is None)
-        ):
+        roughness = {
+            None if r is None else r.key for r in (a.roughness_texture, b.roughness_texture)
+        }
+        if len(roughness) > 1:
             self.notes.append(
                 f"{self.owner}: {node.name} mixes highlights of different roughness; the "
                 "stronger one's roughness texture sets both"

@@ -31,7 +31,7 @@ from .spawn import offset_origin
 from .stats import Stats
 from .surface import decode
 from .texcoords import hit_tint
-from .textures import Texture, environment
+from .textures import LUMINANCE, Texture, environment
 from .vec import dot, normalize, rows, scale
 
 KIND_CAMERA, KIND_REFLECTION, KIND_REFRACTION = 0, 1, 2
@@ -393,7 +393,7 @@ class Integrator:
         color = self._tint(material, prim, sphere, u, v, p, column)
         if color is None:
             return None
-        luminance = color @ np.array([0.2126, 0.7152, 0.0722])
+        luminance = color @ LUMINANCE
         return np.where(column[material] >= 0, np.clip(luminance, 0.0, 1.0), np.nan)
 
     def _normal_mapped(self, ns, material, prim, sphere, u, v, p) -> tuple:

@@ -17,6 +17,10 @@ import numpy as np
 
 from .vec import apply_point
 
+# Rec.709 luminance of linear RGB: how a colour becomes a value (a texture's colour on a
+# roughness input, say), as Blender converts a colour socket linked to a value socket.
+LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
+
 
 class TextureCoordinates(enum.IntEnum):
     """Where a texture's lookup point comes from."""
@@ -212,12 +216,18 @@ def _image(texture: ImageTexture, u: np.ndarray, v: np.ndarray) -> np.ndarray:
         i0, j0 = x0.astype(np.int64), y0.astype(np.int64)
         color = np.zeros((u.shape[0], 3))
         unit = _unit(pixels)
-        for di, wx in ((0, 1.0 - fx), (1, fx)):
-            i = i0 + di
-            for dj, wy in ((0, 1.0 - fy), (1, fy)):
-                j = j0 + dj
-                weight = (wx * wy * unit) * _inside(i, w, ext) * _inside(j, h, ext)
-                color += pixels[_texel_index(j, h, ext), _texel_index(i, w, ext)] * weight
+        # the two texel columns and rows the point lies between: (index, exists, weight)
+        columns = [
+            (_texel_index(i0 + d, w, ext), _inside(i0 + d, w, ext), f)
+            for d, f in ((0, 1.0 - fx), (1, fx))
+        ]
+        rows = [
+            (_texel_index(j0 + d, h, ext), _inside(j0 + d, h, ext), f)
+            for d, f in ((0, 1.0 - fy), (1, fy))
+        ]
+        for i, i_in, wx in columns:
+            for j, j_in, wy in rows:
+                color += pixels[j, i] * ((wx * wy * unit) * i_in * j_in)
     if texture.srgb_encoded:
         color = srgb_to_linear(color)
     return np.where(finite[:, None], color, 0.0)
