@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from ..tracer.scene import Scene
+from ..tracer.scene import Scene, World
 from ..tracer.settings import RenderSettings
 from .camera import sync_camera
 from .materials import MaterialTable
@@ -26,13 +26,15 @@ def sync_scene(
     notes: list[str] | None = None,
     hold: FrameHold | None = None,
     images: ImageCache | None = None,
+    world: World | None = None,
 ) -> tuple[Scene, RenderSettings]:
     """The tracer scene and settings of an evaluated depsgraph.
 
     ``camera_override`` (an object) replaces the scene camera, as ``RenderEngine.camera_override``
     asks. Approximations made along the way are appended to ``notes``; ``hold`` records (at
     the frame) or supplies (at shutter instants) the objects that do not blur; ``images``
-    holds the pixels of images already read (shared between instants). Raises
+    holds the pixels of images already read (shared between instants); a given ``world``
+    is used as it is (the frame's, at shutter instants: Cycles does not blur it). Raises
     ``tracer.errors.SceneError`` (one-line message) for what cannot be rendered.
     """
     notes = [] if notes is None else notes
@@ -43,13 +45,14 @@ def sync_scene(
     camera = sync_camera(camera_object, depsgraph, notes)
     table = MaterialTable(notes, images)
     objects = sync_objects(depsgraph, table, hold)
-    world = sync_world(
-        scene.world,
-        bool(scene.render.film_transparent),
-        float(scene.whitted.ambient_factor),
-        notes,
-        table.images,
-    )
+    if world is None:
+        world = sync_world(
+            scene.world,
+            bool(scene.render.film_transparent),
+            float(scene.whitted.ambient_factor),
+            notes,
+            table.images,
+        )
     tracer_scene = Scene(
         camera=camera,
         materials=table.materials(),
@@ -92,7 +95,7 @@ def sync_render(
     camera = camera_override or scene.camera
     scenes = sync_shutter(
         frame_set,
-        lambda: sync_scene(depsgraph, camera, is_preview, None, hold, images)[0],
+        lambda: sync_scene(depsgraph, camera, is_preview, None, hold, images, at_frame.world)[0],
         scene.render,
         scene.frame_current + scene.frame_subframe,
         scene.whitted.shutter_instants if instants is None else instants,

@@ -18,6 +18,9 @@ from .closures import to_row
 from .shader_nodes import material_closure
 from .textures import ImageCache, TextureRef
 
+# a row's texture indices: the colour (Kd), the normal map and the roughness map
+TEXTURE_COLUMNS = ("texture", "normal_texture", "roughness_texture")
+
 FRESNEL = {
     "CONSTANT": FresnelMode.CONSTANT,
     "EXACT": FresnelMode.EXACT,
@@ -75,9 +78,8 @@ class MaterialTable:
         if key not in self.index:
             self.index[key] = len(self.rows)
             row = material_row(material, self.notes, self.images)
-            row["texture"] = self._number(row.get("texture"))
-            row["normal_texture"] = self._number(row.get("normal_texture"))
-            row["roughness_texture"] = self._number(row.get("roughness_texture"))
+            for column in TEXTURE_COLUMNS:
+                row[column] = self._number(row.get(column))
             self.rows.append(row)
         return self.index[key]
 
@@ -98,7 +100,7 @@ class MaterialTable:
         """The coordinate kinds the textures (colour, normal map, roughness) of
         materials-table ``row`` read."""
         values = self.rows[row]
-        ids = [values.get(k, -1) for k in ("texture", "normal_texture", "roughness_texture")]
+        ids = [values.get(column, -1) for column in TEXTURE_COLUMNS]
         return {self.textures[t].coordinates for t in ids if t >= 0}
 
     def normal_mapped(self, row: int) -> bool:

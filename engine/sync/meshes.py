@@ -59,18 +59,20 @@ def mesh_arrays(
     triangles = _get(mesh.loop_triangles, "vertices", m, 3, np.int32)
     material_index = _get(mesh.loop_triangles, "material_index", m, 1, np.int32)
     domain = getattr(mesh, "normals_domain", "CORNER")
+    uv_layer = mesh.uv_layers.active_render if with_uvs and m else None
+    by_corner = m > 0 and domain not in {"FACE", "POINT"}
+    loops = None  # each triangle's corners (loops), read once where normals or UVs need them
+    if by_corner or uv_layer is not None:
+        loops = _get(mesh.loop_triangles, "loops", m, 3, np.int32)
     if domain == "FACE" or m == 0:
         normals = None
     elif domain == "POINT":
         normals = _get(mesh.vertex_normals, "vector", n, 3, np.float32)[triangles]
     else:
-        loops = _get(mesh.loop_triangles, "loops", m, 3, np.int32)
         corners = _get(mesh.corner_normals, "vector", len(mesh.corner_normals), 3, np.float32)
         normals = corners[loops]
-    uv_layer = mesh.uv_layers.active_render if with_uvs and m else None
     corner_uvs = None
     if uv_layer is not None:
-        loops = _get(mesh.loop_triangles, "loops", m, 3, np.int32)
         corner_uvs = _get(uv_layer.uv, "vector", len(uv_layer.uv), 2, np.float32)[loops]
     space_of = mesh if original is None else original
     undeformed = None
@@ -78,7 +80,7 @@ def mesh_arrays(
         undeformed = _get(original.vertices, "co", n, 3, np.float32).astype(np.float64)
     tangents = None
     if with_tangents and uv_layer is not None:
-        tangents = corner_tangents(mesh, uv_layer, vertices, triangles, corner_uvs, notes)
+        tangents = corner_tangents(mesh, uv_layer, loops, vertices, triangles, corner_uvs, notes)
     return MeshArrays(
         vertices=vertices,
         triangles=triangles,
@@ -94,6 +96,7 @@ def mesh_arrays(
 def corner_tangents(
     mesh,
     uv_layer,
+    loops: np.ndarray,
     vertices: np.ndarray,
     triangles: np.ndarray,
     corner_uvs: np.ndarray,
@@ -101,9 +104,9 @@ def corner_tangents(
 ) -> np.ndarray:
     """Tangents of the UV map per triangle corner (m, 3, 4): unit tangent and bitangent
     sign, object space. Blender's MikkTSpace tangents (what Cycles uses) where the mesh has
-    only triangles and quads; otherwise each triangle's own, from its UV derivatives."""
+    only triangles and quads; otherwise each triangle's own, from its UV derivatives.
+    ``loops`` (m, 3) are the triangles' corners."""
     m = len(triangles)
-    loops = _get(mesh.loop_triangles, "loops", m, 3, np.int32)
     try:
         mesh.calc_tangents(uvmap=uv_layer.name)
     except RuntimeError as error:  # n-gons: MikkTSpace needs triangles and quads

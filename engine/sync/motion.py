@@ -74,6 +74,8 @@ def sync_shutter(
     """
     times = shutter_times(render, frame, count)
     lens = at_frame.camera.depth_of_field
+    lamps = [light for light in at_frame.lights if light.type not in SURFACE_LIGHTS]
+    emission = at_frame.materials.emission
 
     def at(time: float) -> Scene:
         if should_stop is not None and should_stop():
@@ -82,12 +84,10 @@ def sync_shutter(
         frame_set(int(whole), time - whole)
         scene = sync_at()
         camera = replace(scene.camera, depth_of_field=lens)
-        lamps = [light for light in at_frame.lights if light.type not in SURFACE_LIGHTS]
         emitters = [light for light in scene.lights if light.type in SURFACE_LIGHTS]
         shaders = {}
         if scene.materials.names == at_frame.materials.names:  # the same rows in the same order
             shaders = {"materials": at_frame.materials, "textures": at_frame.textures}
-            emission = at_frame.materials.emission
             emitters = [
                 replace(light, triangle_radiance=emission[light.triangle_material])
                 if light.triangle_material is not None

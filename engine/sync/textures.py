@@ -20,7 +20,6 @@ from ..tracer.textures import (
     Interpolation,
     Texture,
     TextureCoordinates,
-    environment_mean,
 )
 from .shader_values import input_value, linked_node
 
@@ -64,15 +63,6 @@ class ImageCache:
 
     def __init__(self) -> None:
         self.pixels: dict[tuple, tuple[np.ndarray, bool]] = {}
-        # id of a pixel array -> (the array, kept so its id stays its own; its mean)
-        self.means: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-
-    def environment_mean(self, texture: ImageTexture) -> np.ndarray:
-        """:func:`tracer.textures.environment_mean` of a map, computed once per image."""
-        key = id(texture.pixels)
-        if key not in self.means:
-            self.means[key] = (texture.pixels, environment_mean(texture))
-        return self.means[key][1]
 
     def of(self, image, notes: list[str], premultiply: bool = True) -> tuple[np.ndarray, bool]:
         """The image's pixels (h, w, 3) and whether they are sRGB-encoded (see
@@ -174,18 +164,14 @@ def environment_texture(
         notes.append(
             f"{owner}: {source.name}'s {source.projection} projection read as equirectangular"
         )
-    if source.image is None:
-        notes.append(f"{owner}: {source.name} has no image, shown black")
-        pixels, encoded = np.zeros((1, 1, 3), np.float32), False
-    else:
-        pixels, encoded = images.of(source.image, notes)
+    pixels, encoded, name = _pixels(source, notes, owner, images, premultiply=True)
     return ImageTexture(
         pixels,
         INTERPOLATION.get(source.interpolation, Interpolation.LINEAR),
         Extension.REPEAT,
         TextureCoordinates.GENERATED,
         mapping,
-        source.name if source.image is None else source.image.name,
+        name,
         encoded,
     )
 
@@ -226,13 +212,8 @@ def _checker(node, notes: list[str], owner: str) -> CheckerTexture:
 
 def _image(node, notes: list[str], owner: str, images: ImageCache) -> ImageTexture:
     kind, mapping = _coordinates(node, TextureCoordinates.UV, notes, owner)
-    image = node.image
-    if image is None:
-        notes.append(f"{owner}: {node.name} has no image, shown black")
-        pixels, encoded = np.zeros((1, 1, 3), np.float32), False
-    else:
-        premultiply = not node.outputs["Alpha"].is_linked
-        pixels, encoded = images.of(image, notes, premultiply)
+    premultiply = not node.outputs["Alpha"].is_linked
+    pixels, encoded, name = _pixels(node, notes, owner, images, premultiply)
     interpolation = INTERPOLATION.get(node.interpolation)
     if interpolation is None:
         notes.append(f"{owner}: {node.name}'s {node.interpolation} interpolation read as Linear")
@@ -245,9 +226,21 @@ def _image(node, notes: list[str], owner: str, images: ImageCache) -> ImageTextu
         EXTENSION.get(node.extension, Extension.REPEAT),
         kind,
         mapping,
-        node.name if image is None else image.name,
+        name,
         encoded,
     )
+
+
+def _pixels(
+    node, notes: list[str], owner: str, images: ImageCache, premultiply: bool
+) -> tuple[np.ndarray, bool, str]:
+    """An image node's pixels, whether they are sRGB-encoded, and the texture's name (the
+    image's); one black texel, noted, when the node has no image."""
+    if node.image is None:
+        notes.append(f"{owner}: {node.name} has no image, shown black")
+        return np.zeros((1, 1, 3), np.float32), False, node.name
+    pixels, encoded = images.of(node.image, notes, premultiply)
+    return pixels, encoded, node.image.name
 
 
 def _coordinates(

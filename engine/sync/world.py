@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..tracer.scene import World
-from ..tracer.textures import ImageTexture
+from ..tracer.textures import ImageTexture, environment_mean
 from .convert import rgb
 from .shader_values import input_value
 from .textures import ImageCache, environment_texture
@@ -12,7 +12,7 @@ Color = tuple[float, float, float]
 
 
 def background_radiance(
-    world, notes: list[str], images: ImageCache | None = None
+    world, notes: list[str], images: ImageCache
 ) -> tuple[Color, ImageTexture | None]:
     """Radiance (W/(m^2 sr) per channel) of the world: its Background node's Color x
     Strength, or ``world.color`` without a node tree; black without a world (as Cycles).
@@ -33,7 +33,7 @@ def background_radiance(
         notes.append(f"{owner}: {node.bl_idname} approximated by the world colour")
         return rgb(world.color), None
     strength = input_value(node, "Strength", notes, owner=owner)
-    texture = environment_texture(node, "Color", notes, owner, images or ImageCache())
+    texture = environment_texture(node, "Color", notes, owner, images)
     if texture is not None:
         return (strength, strength, strength), texture
     color = input_value(node, "Color", notes, owner=owner)
@@ -59,7 +59,7 @@ def sync_world(
     images = ImageCache() if images is None else images
     background, texture = background_radiance(world, notes, images)
     scale = ambient_factor if world is None or lights_diffuse(world) else 0.0
-    mean = (1.0, 1.0, 1.0) if texture is None else tuple(images.environment_mean(texture).tolist())
+    mean = (1.0, 1.0, 1.0) if texture is None else tuple(environment_mean(texture).tolist())
     return World(
         background=background,
         ambient=tuple(background[c] * mean[c] * scale for c in range(3)),
