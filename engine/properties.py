@@ -230,6 +230,16 @@ class WhittedMaterialSettings(bpy.types.PropertyGroup):
         max=1.0,
         subtype="FACTOR",
     )
+    transmission: FloatVectorProperty(
+        name="Transmission",
+        description="Colour Kt of the transmitted light, applied at every crossing of the "
+        "surface (camera, mirror and shadow rays)",
+        subtype="COLOR",
+        size=3,
+        default=(1.0, 1.0, 1.0),
+        min=0.0,
+        max=1.0,
+    )
     ior: FloatProperty(
         name="IOR",
         description="Index of refraction of the interior (1 = no bending)",

@@ -11,7 +11,18 @@ from ..engine.tracer.scene import FresnelMode
 from ..engine.tracer.textures import Texture, TextureCoordinates
 from .base import WhittedPanel
 
-CUSTOM_PROPS = ("ka", "kd", "ks", "shininess", "mirror", "alpha", "ior", "fresnel", "emission")
+CUSTOM_PROPS = (
+    "ka",
+    "kd",
+    "ks",
+    "shininess",
+    "mirror",
+    "alpha",
+    "transmission",
+    "ior",
+    "fresnel",
+    "emission",
+)
 ROW_LABELS = (
     ("ka", "Ambient"),
     ("kd", "Diffuse"),
@@ -19,6 +30,7 @@ ROW_LABELS = (
     ("shininess", "Shininess"),
     ("mirror", "Mirror"),
     ("alpha", "Alpha"),
+    ("transmission", "Transmission"),
     ("ior", "IOR"),
     ("emission", "Emission"),
 )

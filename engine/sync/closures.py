@@ -37,6 +37,12 @@ class Closure:
     opacity: float = 1.0  # the opaque fraction (what the tracer calls alpha)
     refract: float = 0.0  # fraction refracted with ``ior`` (Fresnel-split)
     cutout: float = 0.0  # fraction passing straight through (ior 1)
+    # sum over the parts of each one's transmitted fraction (refract + cutout) x the colour
+    # it tints the light with at a crossing
+    transmitted: np.ndarray = field(default_factory=_zero)
+    # sum over the refracting parts of each one's refract x the colour of its Fresnel
+    # reflection (a Glass BSDF's colour; white for the Principled BSDF's glass)
+    refract_reflection: np.ndarray = field(default_factory=_zero)
     ior: float = 1.5
     fresnel: FresnelMode = FresnelMode.EXACT
     emission: np.ndarray = field(default_factory=_zero)  # radiance, W/(m^2 sr)
@@ -93,6 +99,8 @@ def principled(
 ) -> Closure:
     """The Principled BSDF's diffuse, specular and transmission split.
 
+    The glass part tints the light it refracts by sqrt(c) at each crossing (Cycles: a ray
+    through a slab or a solid leaves with c) and its reflection by the specular tint.
     Dielectric F0 = ((ior-1)/(ior+1))^2 * 2 * level * tint, metallic F0 = c, each turned into
     its layer albedo E (:func:`layer_albedo`); Kd = c (1-m)(1-t) a (1 - max E_dielectric) (the
     layer takes its albedo from the diffuse below, as Cycles does); the highlight's albedo is
@@ -117,22 +125,44 @@ def principled(
         opacity=a * (1.0 - t * (1.0 - m)),
         refract=a * t * (1.0 - m),
         cutout=1.0 - a,
+        transmitted=a * t * (1.0 - m) * np.sqrt(np.clip(base, 0.0, None)) + (1.0 - a),
+        refract_reflection=a * t * (1.0 - m) * tint,
         ior=ior,
         emission=emission * a,
         texture=texture,
     )
 
 
-def glass(ior: float) -> Closure:
-    return Closure(opacity=0.0, refract=1.0, ior=ior, fresnel=FresnelMode.EXACT)
+def glass(color: np.ndarray, ior: float) -> Closure:
+    """Cycles' Glass BSDF: ``color`` tints both its Fresnel reflection and its refraction,
+    at every crossing."""
+    return Closure(
+        opacity=0.0,
+        refract=1.0,
+        transmitted=color,
+        refract_reflection=color,
+        ior=ior,
+        fresnel=FresnelMode.EXACT,
+    )
 
 
-def refraction(ior: float) -> Closure:
-    return Closure(opacity=0.0, refract=1.0, ior=ior, fresnel=FresnelMode.CONSTANT)
+def refraction(color: np.ndarray, ior: float) -> Closure:
+    """Cycles' Refraction BSDF: all light refracted, tinted by ``color`` at every crossing."""
+    return Closure(
+        opacity=0.0,
+        refract=1.0,
+        transmitted=color,
+        refract_reflection=color,
+        ior=ior,
+        fresnel=FresnelMode.CONSTANT,
+    )
 
 
-def transparent() -> Closure:
-    return Closure(opacity=0.0, cutout=1.0, ior=1.0, fresnel=FresnelMode.CONSTANT)
+def transparent(color: np.ndarray) -> Closure:
+    """Cycles' Transparent BSDF: light passes straight through, tinted by ``color``."""
+    return Closure(
+        opacity=0.0, cutout=1.0, transmitted=color, ior=1.0, fresnel=FresnelMode.CONSTANT
+    )
 
 
 def black() -> Closure:
@@ -163,6 +193,8 @@ def add(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> Closure:
         opacity=min(1.0, wa * a.opacity + wb * b.opacity),
         refract=wa * a.refract + wb * b.refract,
         cutout=wa * a.cutout + wb * b.cutout,
+        transmitted=wa * a.transmitted + wb * b.transmitted,
+        refract_reflection=wa * a.refract_reflection + wb * b.refract_reflection,
         ior=refractive.ior,
         fresnel=refractive.fresnel,
         emission=wa * a.emission + wb * b.emission,
@@ -212,6 +244,9 @@ def to_row(closure: Closure, name: str) -> dict:
     mirror = np.clip(closure.mirror * scale, 0.0, 1.0)
     ka = kd + (closure.glossy_albedo * scale if not mirror.any() else 0.0)
     refracts = closure.refract >= closure.cutout and closure.refract > 0.0
+    passing = closure.refract + closure.cutout
+    transmission = closure.transmitted / passing if passing > 1e-6 else np.ones(3)
+    reflection = closure.refract_reflection / closure.refract if refracts else np.ones(3)
     return {
         "name": name,
         "ka": tuple(ka.tolist()),
@@ -223,6 +258,8 @@ def to_row(closure: Closure, name: str) -> dict:
         "ior": float(closure.ior) if refracts else 1.0,
         "fresnel": int(closure.fresnel if refracts else FresnelMode.CONSTANT),
         "emission": tuple(closure.emission.tolist()),
+        "transmission": tuple(np.maximum(transmission, 0.0).tolist()),
+        "reflection_tint": tuple(np.maximum(reflection, 0.0).tolist()),
         "texture": closure.texture,
         "normal_texture": None if closure.normal_map is None else closure.normal_map.texture,
         "normal_strength": 1.0 if closure.normal_map is None else closure.normal_map.strength,

@@ -39,6 +39,7 @@ def custom_row(material) -> dict:
         "shininess": float(settings.shininess),
         "mirror": tuple(settings.mirror),
         "alpha": float(settings.alpha),
+        "transmission": tuple(settings.transmission),
         "ior": float(settings.ior),
         "fresnel": int(FRESNEL[settings.fresnel]),
         "emission": tuple(settings.emission),

@@ -147,17 +147,19 @@ class _Walker:
         base, texture = self.textured_color(node, "Base Color")
         roughness, roughness_texture = self.roughness(node)
         metallic = self.value(node, "Metallic")
-        if texture is not None and metallic > 0.0:
-            self.notes.append(
-                f"{self.owner}: the metallic part of {node.name} takes the Base Color's own "
-                "value; its texture tints the diffuse part"
-            )
+        transmission = self.value(node, "Transmission Weight")
+        for part, weight in (("metallic", metallic), ("glass", transmission)):
+            if texture is not None and weight > 0.0:
+                self.notes.append(
+                    f"{self.owner}: the {part} part of {node.name} takes the Base Color's "
+                    "own value; its texture tints the diffuse part"
+                )
         closure = closures.principled(
             base=base,
             metallic=metallic,
             roughness=roughness,
             ior=self.value(node, "IOR"),
-            transmission=self.value(node, "Transmission Weight"),
+            transmission=transmission,
             alpha=self.value(node, "Alpha"),
             emission=self.emission_color(node, "Emission Color")
             * self.value(node, "Emission Strength"),
@@ -187,23 +189,14 @@ class _Walker:
         """The tangent-space normal map on the shader's Normal input, or None."""
         return normal_map(node, self.notes, self.owner, self.images)
 
-    def _tint_note(self, node) -> None:
-        if not np.allclose(self.color(node, "Color"), 1.0):
-            self.notes.append(
-                f"{self.owner}: the colour of {node.name} is ignored (transmission is untinted)"
-            )
-
     def glass(self, node, depth: int) -> Closure:
-        self._tint_note(node)
-        return closures.glass(self.value(node, "IOR"))
+        return closures.glass(self.color(node, "Color"), self.value(node, "IOR"))
 
     def refraction(self, node, depth: int) -> Closure:
-        self._tint_note(node)
-        return closures.refraction(self.value(node, "IOR"))
+        return closures.refraction(self.color(node, "Color"), self.value(node, "IOR"))
 
     def transparent(self, node, depth: int) -> Closure:
-        self._tint_note(node)
-        return closures.transparent()
+        return closures.transparent(self.color(node, "Color"))
 
     def emission(self, node, depth: int) -> Closure:
         return Closure(emission=self.emission_color(node, "Color") * self.value(node, "Strength"))

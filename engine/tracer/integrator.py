@@ -175,10 +175,18 @@ class Integrator:
         self.eye_depth = 0.0 if eye is None else float(np.dot(eye, camera_forward))
         self.background = np.asarray(world.background, np.float64)
         self.textures = list(textures or ())
-        transparent = plan.transparent_shadows
         self.abort = abort  # set when the render is cancelled
         shadows = (
-            ShadowTester(geometry, accel, materials, transparent, abort) if plan.shadows else None
+            ShadowTester(
+                geometry,
+                accel,
+                materials,
+                plan.transparent_shadows,
+                plan.coloured_shadows,
+                abort,
+            )
+            if plan.shadows
+            else None
         )
         self.lighting = Lighting(
             MaterialTerms.of(materials, np.asarray(world.ambient, np.float64)),
@@ -437,8 +445,9 @@ class Integrator:
         fresnel = fresnel_by_mode(split_by, cos_i, cos_t, n_v, n_t, tir)
         fresnel = np.where(transmissive & tir, 1.0, fresnel)
         opaque = alpha[:, None]
-        refl_w = r.weight * (opaque * self.mat.mirror[mat] + ((1.0 - alpha) * fresnel)[:, None])
-        refr_w = scale(r.weight, (1.0 - alpha) * (1.0 - fresnel))
+        split = ((1.0 - alpha) * fresnel)[:, None] * self.mat.reflection_tint[mat]
+        refl_w = r.weight * (opaque * self.mat.mirror[mat] + split)
+        refr_w = r.weight * ((1.0 - alpha) * (1.0 - fresnel))[:, None] * self.mat.transmission[mat]
         threshold = self.settings.min_contribution
         children = []
 

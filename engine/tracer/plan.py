@@ -25,6 +25,7 @@ class Plan:
     refraction: bool
     shadows: bool
     transparent_shadows: bool  # shadow rays pass through transmissive casters
+    coloured_shadows: bool  # ... and one of them tints them: shadows carry RGB
     soft_shadow_lights: int  # lights that take several shadow samples
     antialiasing: bool
     depth_of_field: bool = False  # camera rays leave from points of the aperture
@@ -60,7 +61,10 @@ def make_plan(
     caster_mats = geometry.triangles.material_ids[geometry.triangles.visible["shadow"]]
     sphere_mats = geometry.spheres.material_ids[geometry.spheres.visible["shadow"]]
     casters = np.unique(np.concatenate([caster_mats, sphere_mats]))
-    transparent = shadows and bool((materials.alpha[casters.astype(np.int64)] < 1.0).any())
+    caster_rows = casters.astype(np.int64)
+    transmissive_casters = caster_rows[materials.alpha[caster_rows] < 1.0]
+    transparent = shadows and transmissive_casters.size > 0
+    coloured = transparent and bool((materials.transmission[transmissive_casters] != 1.0).any())
     soft = sum(1 for light in shadowing if sample_count(light, settings.shadow_samples) > 1)
     reasons = [
         "reflection rays: "
@@ -75,7 +79,9 @@ def make_plan(
         ),
         "transparent shadows: "
         + (
-            "on, a shadow caster transmits" if transparent else "off, every shadow caster is opaque"
+            ("on, a shadow caster transmits" + (" and tints them" if coloured else ""))
+            if transparent
+            else "off, every shadow caster is opaque"
         ),
         f"soft shadows: {soft} light(s) with size take {settings.shadow_samples} samples"
         if soft
@@ -109,6 +115,7 @@ def make_plan(
         refraction,
         shadows,
         transparent,
+        coloured,
         soft,
         settings.pixel_samples > 1,
         depth_of_field=camera.aperture is not None,

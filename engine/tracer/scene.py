@@ -56,9 +56,11 @@ class Materials:
 
     Colours are linear RGB, shape (n, 3). The response of a surface is
     ``emission + alpha * (local + mirror * L_reflected) + (1 - alpha) * transmitted``,
-    where ``local`` is ambient + Lambert + Blinn-Phong and ``transmitted`` is refracted
-    light split from reflected light by ``fresnel``; emission is added whatever the
-    opacity (a glowing glass still glows). A material with a
+    where ``local`` is ambient + Lambert + Blinn-Phong and ``transmitted`` is
+    ``reflection_tint * F * L_reflected + transmission * (1 - F) * L_refracted``, the split
+    by ``fresnel``; emission is added whatever the opacity (a glowing glass still glows).
+    ``transmission`` tints the light at every crossing, so a ray through a glass slab of
+    colour C leaves with C^2, and shadow rays through it too. A material with a
     ``texture`` (an index into ``Scene.textures``; -1 for none) multiplies its Kd, and the
     diffuse share of its Ka (``min(Ka, Kd)``), by the texture's colour where a ray hits it.
     """
@@ -72,6 +74,10 @@ class Materials:
     ior: np.ndarray  # index of refraction of the material's interior, shape (n,)
     fresnel: np.ndarray  # FresnelMode per material, int8, shape (n,)
     emission: np.ndarray  # emitted radiance, W/(m^2 sr) per channel
+    # (n, 3) per-channel factor on light refracted or passed through, at each crossing
+    transmission: np.ndarray | None = None
+    # (n, 3) per-channel factor on the Fresnel-reflected share of the transmissive part
+    reflection_tint: np.ndarray | None = None
     texture: np.ndarray | None = None  # (n,) int32 texture per material, -1 for none
     # (n,) int32 tangent-space normal map (a texture index) per material, -1 for none, and
     # its strength (n,): see engine.tracer.normal_maps
@@ -84,6 +90,10 @@ class Materials:
 
     def __post_init__(self) -> None:
         rows = self.kd.shape[0]
+        if self.transmission is None:
+            self.transmission = np.ones((rows, 3))
+        if self.reflection_tint is None:
+            self.reflection_tint = np.ones((rows, 3))
         if self.texture is None:
             self.texture = np.full(rows, -1, np.int32)
         if self.normal_texture is None:
@@ -115,6 +125,8 @@ class Materials:
             ior=col("ior"),
             fresnel=col("fresnel", np.int8),
             emission=col("emission").reshape(-1, 3),
+            transmission=col("transmission").reshape(-1, 3),
+            reflection_tint=col("reflection_tint").reshape(-1, 3),
             texture=col("texture", np.int32),
             normal_texture=col("normal_texture", np.int32),
             normal_strength=col("normal_strength"),
@@ -136,6 +148,8 @@ def default_material() -> dict:
         "ior": 1.5,
         "fresnel": int(FresnelMode.EXACT),
         "emission": (0.0, 0.0, 0.0),
+        "transmission": (1.0, 1.0, 1.0),
+        "reflection_tint": (1.0, 1.0, 1.0),
         "texture": -1,
         "normal_texture": -1,
         "normal_strength": 1.0,

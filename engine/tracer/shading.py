@@ -184,25 +184,30 @@ def _shade_run(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.nd
             softening = _bump_shadowing(ls.direction, *bend)
             irr *= softening > 0.0  # no light from below the unbent surface, for any lobe
         lit = (irr > 0.0) & responds
+        tint = ls.tint  # (3, k, n) colour of each sample's light as it arrives, or None
         if light.casts_shadows and shadows is not None:
             if starts is None:
                 starts = _shadow_starts(points)
-            visible_irr = irr * _visibility(
-                points, starts, ls.direction, ls.distance, lit, shadows, stats
-            )
+            visible = _visibility(points, starts, ls.direction, ls.distance, lit, shadows, stats)
+            if visible.ndim == 3:  # through coloured glass: the colour joins the tint
+                tint = visible if tint is None else tint * visible
+                visible_irr = irr
+            else:
+                visible_irr = irr * visible
         else:
             visible_irr = np.where(lit, irr, 0.0)
         diffuse_irr = visible_irr if softening is None else visible_irr * softening
-        if ls.tint is None:
+        if tint is None:
             diffuse = _sum_samples(diffuse_irr)
             if ls.exact_polygon is not None:
                 diffuse = _exact_times_visible(ls.exact_polygon, diffuse, _sum_samples(irr))
             out += kd * scale(ls.color, diffuse)
         else:
-            diffuse = _tinted_sum(diffuse_irr, ls.tint, ls.color)
+            diffuse = _tinted_sum(diffuse_irr, tint, ls.color)
             if ls.exact_polygon is not None:
                 total = _tinted_sum(irr, ls.tint, ls.color)
-                diffuse = _exact_times_visible(ls.exact_polygon * ls.color, diffuse, total)
+                exact = ls.exact_polygon if ls.tint is not None else ls.exact_polygon[:, None]
+                diffuse = _exact_times_visible(exact * ls.color, diffuse, total)
             out += kd * diffuse
         if spec_rows.size:
             n_dot_h = _half_vector_cosine(
@@ -210,10 +215,10 @@ def _shade_run(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.nd
             )
             lobe = np.power(n_dot_h, e) * lobe_scale  # (k, n_spec)
             lit_lobe = visible_irr[:, spec_rows] * lobe
-            if ls.tint is None:
+            if tint is None:
                 highlight = scale(ls.color, _sum_samples(lit_lobe))
             else:
-                highlight = _tinted_sum(lit_lobe, ls.tint[:, :, spec_rows], ls.color)
+                highlight = _tinted_sum(lit_lobe, tint[:, :, spec_rows], ls.color)
             out[spec_rows] += ks * highlight
     return out
 
@@ -231,9 +236,11 @@ def _exact_times_visible(exact: np.ndarray, visible: np.ndarray, total: np.ndarr
     return np.where(known, np.where(known, exact, 0.0) * ratio, visible)
 
 
-def _tinted_sum(values: np.ndarray, tint: np.ndarray, color: np.ndarray) -> np.ndarray:
+def _tinted_sum(values: np.ndarray, tint: np.ndarray | None, color: np.ndarray) -> np.ndarray:
     """(n, 3): per channel c, ``color[c] * sum_k values * tint[c]`` for samples of several
-    colours (``values`` (k, n), ``tint`` (3, k, n))."""
+    colours (``values`` (k, n), ``tint`` (3, k, n); None: all samples white)."""
+    if tint is None:
+        return scale(color, _sum_samples(values))
     return np.stack([color[c] * _sum_samples(values * tint[c]) for c in range(3)], axis=1)
 
 
@@ -354,13 +361,14 @@ def _visibility(
     shadows: ShadowTester,
     stats: Stats,
 ) -> np.ndarray:
-    """(k, n) fraction of each light sample reaching its point; only ``lit`` samples cast rays.
+    """(k, n) fraction of each light sample reaching its point, per channel (3, k, n) where
+    coloured glass casts shadows; only ``lit`` samples cast rays.
 
     ``direction`` (3, k, n) and ``distance`` (k, n) are the light samples'; ``starts`` the
     points' shadow-ray origins above the surface (those below are made here, for the rays
     that need them)."""
     k, n = lit.shape
-    visible = np.zeros((k, n))
+    visible = np.zeros((3, k, n) if shadows.coloured else (k, n))
     flat = np.flatnonzero(lit)  # 1-D indices into the (k, n) samples: cheaper than 2-D
     if flat.size == 0:
         return visible
@@ -391,5 +399,9 @@ def _visibility(
         tfar[aim] = length(to_target) * (1.0 - SHADOW_EPSILON)
         d[aim] = normalize(to_target, fallback=rows(d, aim))
     sphere = points.sphere[hit_index]
-    visible.reshape(-1)[flat] = shadows.transmittance(origin, d, tfar, sphere, stats)
+    arriving = shadows.transmittance(origin, d, tfar, sphere, stats)
+    if shadows.coloured:
+        visible.reshape(3, -1)[:, flat] = arriving.T
+    else:
+        visible.reshape(-1)[flat] = arriving
     return visible

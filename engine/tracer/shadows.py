@@ -2,9 +2,10 @@
 
 Opaque scenes need one occlusion query per shadow ray. Where a shadow-casting
 material transmits (alpha < 1), shadow rays instead walk through the surfaces
-they cross and keep ``(1 - alpha)(1 - F)`` at each (F by the material's Fresnel
-mode at the crossing angle, 0 for CONSTANT): glass casts a lighter shadow,
-a cut-out none. Refraction does not bend shadow rays (no caustics). One
+they cross and keep ``(1 - alpha)(1 - F) transmission`` at each (F by the material's
+Fresnel mode at the crossing angle, 0 for CONSTANT; ``transmission`` its per-channel
+tint): glass casts a lighter shadow, coloured glass a coloured one, a cut-out none.
+Refraction does not bend shadow rays (no caustics). One
 occlusion query against the opaque casters comes first; only the rays it
 leaves open walk through the transmissive ones.
 """
@@ -35,6 +36,7 @@ class ShadowTester:
         accel: Accelerator,
         materials: Materials,
         transparent: bool,
+        coloured: bool,
         abort: threading.Event,
     ) -> None:
         self.abort = abort  # set when the render is cancelled: stop before the next batch
@@ -47,6 +49,7 @@ class ShadowTester:
         self.shadow_spheres = np.flatnonzero(casts)
         self.opaque_spheres = np.flatnonzero(casts & opaque)
         self.transmissive_spheres = np.flatnonzero(casts & ~opaque)
+        self.coloured = coloured  # a transmissive caster tints: transmittance per channel
 
     def transmittance(
         self,
@@ -56,7 +59,8 @@ class ShadowTester:
         origin_sphere: np.ndarray,
         stats: Stats,
     ) -> np.ndarray:
-        """Fraction (n,) of light arriving through the segments; counts rays in ``stats``.
+        """Fraction (n,) of light arriving through the segments, per channel (n, 3) when
+        :attr:`coloured`; counts rays in ``stats``.
 
         Raises :class:`RenderAborted` when the render has been cancelled.
         """
@@ -68,10 +72,11 @@ class ShadowTester:
                 return 1.0 - self._blocked(
                     origins, directions, tfar, origin_sphere, "shadow", self.shadow_spheres
                 )
-            result = 1.0 - self._blocked(
+            clear = 1.0 - self._blocked(
                 origins, directions, tfar, origin_sphere, "shadow_opaque", self.opaque_spheres
             )
-            open_ = np.flatnonzero(result > 0.0)
+            open_ = np.flatnonzero(clear > 0.0)
+            result = np.repeat(clear[:, None], 3, axis=1) if self.coloured else clear
             if open_.size:
                 result[open_] = self._walk(
                     origins[open_], directions[open_], tfar[open_], origin_sphere[open_], stats
@@ -90,7 +95,7 @@ class ShadowTester:
 
     def _walk(self, origins, directions, tfar, origin_sphere, stats) -> np.ndarray:
         n = origins.shape[0]
-        result = np.ones(n)
+        result = np.ones((n, 3) if self.coloured else n)
         live = np.arange(n)
         o, d, far, osph = origins, directions, tfar.astype(np.float64), origin_sphere
         for crossing in range(MAX_SHADOW_CROSSINGS):
@@ -113,7 +118,8 @@ class ShadowTester:
                 self.geo, o[h], d[h], t[h], prim[h], hits.u[h], hits.v[h], sphere[h], False
             )
             result[live[h]] *= self._crossing_transmission(d[h], surf.ng, surf.material)
-            go_on = result[live[h]] > 0.0
+            kept = result[live[h]]
+            go_on = (kept.max(axis=1) if self.coloured else kept) > 0.0
             h, surf_keep = h[go_on], np.flatnonzero(go_on)
             if h.size == 0:
                 break
@@ -137,4 +143,5 @@ class ShadowTester:
         n_t = np.where(entering, ior, 1.0)
         cos_i = np.abs(cos_d)
         cos_t, tir = refraction_cosine(cos_i, n_v / n_t)
-        return (1.0 - alpha) * (1.0 - fresnel_by_mode(mode, cos_i, cos_t, n_v, n_t, tir))
+        kept = (1.0 - alpha) * (1.0 - fresnel_by_mode(mode, cos_i, cos_t, n_v, n_t, tir))
+        return kept[:, None] * self.mat.transmission[mat] if self.coloured else kept

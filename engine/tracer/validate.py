@@ -50,6 +50,10 @@ def check_scene(scene: Scene) -> None:
             raise SceneError("depth of field: aperture ratio must be positive, rotation finite")
     if len(scene.materials) == 0:
         raise SceneError("the materials table is empty")
+    for name in ("transmission", "reflection_tint"):
+        tint = np.asarray(getattr(scene.materials, name), np.float64)
+        if tint.shape != (len(scene.materials), 3) or not (np.isfinite(tint) & (tint >= 0)).all():
+            raise SceneError(f"a material's {name} is not a finite, non-negative colour")
     _check_textures(scene)
     for light in scene.lights:
         if not np.isfinite(np.asarray(light.matrix, np.float64)).all():

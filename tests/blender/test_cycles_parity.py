@@ -361,3 +361,85 @@ def test_an_emissive_analytic_sphere_lights_the_floor_as_cycles_mesh_sphere(addo
     ball.visible_camera = False
     ball.whitted.analytic_sphere = True
     _assert_emitter_lights_the_floor_alike(scene, tmp_path)
+
+
+TINT = (0.8, 0.4, 0.2, 1.0)
+
+
+def _tinted(kind: str):
+    """A material of one transmissive shader of colour TINT (Principled: Base Color)."""
+    import bpy
+
+    material = bpy.data.materials.new(kind)
+    tree = material.node_tree
+    tree.nodes.remove(tree.nodes["Principled BSDF"])
+    node = tree.nodes.new(kind)
+    if kind == "ShaderNodeBsdfPrincipled":
+        node.inputs["Base Color"].default_value = TINT
+        node.inputs["Transmission Weight"].default_value = 1.0
+    else:
+        node.inputs["Color"].default_value = TINT
+    if "Roughness" in node.inputs:
+        node.inputs["Roughness"].default_value = 0.0
+    tree.links.new(node.outputs[0], tree.nodes["Material Output"].inputs["Surface"])
+    return material
+
+
+@pytest.mark.parametrize(
+    "kind",
+    [
+        "ShaderNodeBsdfPrincipled",
+        "ShaderNodeBsdfGlass",
+        "ShaderNodeBsdfRefraction",
+        "ShaderNodeBsdfTransparent",
+    ],
+)
+def test_coloured_glass_tints_the_view_through_it_as_in_cycles(addon, tmp_path, kind):
+    """A 0.2 m slab in front of a white emitter: Cycles tints at every crossing (the Glass,
+    Refraction and Transparent colour c twice, c^2; the Principled glass once, c). Measured at
+    the centre, where the slab is seen face on: within 2 % per channel (512 Cycles samples)."""
+    import bpy
+
+    scene = bs.new_scene(engine="WHITTED", size=(8, 8))
+    bs.add_camera(scene, location=(0, 0, 10), lens=200)
+    glow = bpy.data.materials.new("glow")
+    tree = glow.node_tree
+    tree.nodes.remove(tree.nodes["Principled BSDF"])
+    emission = tree.nodes.new("ShaderNodeEmission")
+    tree.links.new(emission.outputs[0], tree.nodes["Material Output"].inputs["Surface"])
+    bs.add_mesh(scene, "plane", glow, size=20)
+    bs.add_mesh(scene, "cube", _tinted(kind), location=(0, 0, 5), scale=(3, 3, 0.1))
+    scene.whitted.samples = 4
+    whitted = bs.render(scene, tmp_path / "whitted.exr")["rgba"][3:5, 3:5, :3]
+    bs.use_cycles(scene, 512)
+    cycles = scene.cycles
+    cycles.max_bounces = cycles.transmission_bounces = cycles.glossy_bounces = 16
+    cycles.transparent_max_bounces = 16
+    reference = bs.render(scene, tmp_path / "cycles.exr")["rgba"][3:5, 3:5, :3]
+    colour = np.array(TINT[:3])
+    expected_tint = colour if kind == "ShaderNodeBsdfPrincipled" else colour**2
+    assert reference.mean(axis=(0, 1)) / expected_tint == pytest.approx(np.full(3, 0.93), abs=0.08)
+    np.testing.assert_allclose(whitted, reference, rtol=0.02)
+
+
+def test_a_transparent_shaders_colour_tints_its_shadow_as_in_cycles(addon, tmp_path):
+    """Cycles' shadow rays pass through a Transparent BSDF, tinted by its colour, and so do
+    Whitted's: a sun-lit floor seen through a tinted card over its left half is c (view)
+    times c (shadow) of the open floor. Within 2 % per pixel (Cycles' own noise reaches
+    1.3 % at 64 samples) and 0.5 % on average."""
+    scene = _floor_scene("SUN", (0.0, 0.0, 5.0), {"energy": 3.0, "angle": 0.0})
+    sun = next(o for o in scene.objects if o.type == "LIGHT")
+    sun.rotation_euler = (0.0, 0.0, 0.0)
+    bs.add_mesh(
+        scene, "plane", _tinted("ShaderNodeBsdfTransparent"), size=6.0, location=(-3.0, 0, 1)
+    )
+    whitted, cycles = _both(scene, tmp_path, 64)
+    card = cycles[:, :12, :3]  # x < -1: under the card, away from its edge
+    np.testing.assert_allclose(whitted[:, :12, :3], card, rtol=0.02)
+    np.testing.assert_allclose(
+        whitted[:, :12, :3].mean(axis=(0, 1)), card.mean(axis=(0, 1)), rtol=0.005
+    )
+    open_floor = cycles[:, 20:, :3]
+    np.testing.assert_allclose(
+        card.mean(axis=(0, 1)), open_floor.mean(axis=(0, 1)) * np.square(TINT[:3]), rtol=0.01
+    )

@@ -144,6 +144,70 @@ def test_glass_refraction_and_transparent_bsdfs(addon, row):
         assert (r["alpha"], r["ior"], r["fresnel"]) == (0.0, pytest.approx(ior), fresnel), kind
 
 
+@pytest.mark.parametrize(
+    "kind, reflection_tinted",
+    [
+        ("ShaderNodeBsdfGlass", True),
+        ("ShaderNodeBsdfRefraction", True),
+        ("ShaderNodeBsdfTransparent", False),
+    ],
+)
+def test_glass_refraction_and_transparent_colours_tint_what_passes(
+    addon, row, kind, reflection_tinted
+):
+    """Cycles applies the colour at every crossing; the Glass BSDF's Fresnel reflection
+    takes it too (a Transparent BSDF reflects nothing, its reflection tint stays white)."""
+    material, tree, output = _nodes(kind)
+    node = tree.nodes.new(kind)
+    node.inputs["Color"].default_value = (0.8, 0.4, 0.2, 1.0)
+    tree.links.new(node.outputs[0], output.inputs["Surface"])
+    notes: list[str] = []
+    r = row(material, notes)
+    assert r["transmission"] == pytest.approx((0.8, 0.4, 0.2))
+    assert r["reflection_tint"] == pytest.approx(
+        (0.8, 0.4, 0.2) if reflection_tinted else (1, 1, 1)
+    )
+    assert notes == []
+
+
+def test_principled_glass_tints_each_crossing_by_the_root_of_its_base_colour(addon, row):
+    """A ray through a Principled glass solid leaves with the Base Color (two crossings of
+    sqrt(c)); its reflection takes the Specular Tint; the alpha cutout passes untinted."""
+    r = row(
+        bs.principled(
+            Base_Color=(0.64, 0.25, 0.04, 1),
+            Transmission_Weight=1.0,
+            Roughness=0.0,
+            Specular_Tint=(1.0, 0.5, 1.0, 1.0),
+        )
+    )
+    assert r["transmission"] == pytest.approx((0.8, 0.5, 0.2))
+    assert r["reflection_tint"] == pytest.approx((1.0, 0.5, 1.0))
+    half = row(bs.principled(Base_Color=(0.64, 0.25, 0.04, 1), Transmission_Weight=1.0, Alpha=0.5))
+    assert half["transmission"] == pytest.approx(((0.8 + 1) / 2, (0.5 + 1) / 2, (0.2 + 1) / 2))
+
+
+def test_mixed_transmissive_shaders_tint_by_their_weighted_colours(addon, row):
+    material = _mix(
+        "mixed glass",
+        "ShaderNodeBsdfGlass",
+        "ShaderNodeBsdfTransparent",
+        0.25,
+        Color=(1.0, 0.0, 0.0, 1.0),
+    )
+    r = row(material)
+    assert r["transmission"] == pytest.approx((0.75 + 0.25, 0.25, 0.25))
+    assert r["reflection_tint"] == pytest.approx((1.0, 0.0, 0.0))  # only the glass reflects
+    assert r["ior"] == pytest.approx(1.5)
+
+
+def test_opaque_materials_keep_white_transmission(addon, row):
+    r = row(bs.principled(Base_Color=(0.2, 0.3, 0.4, 1)))
+    assert r["transmission"] == pytest.approx((1, 1, 1)) and r["reflection_tint"] == pytest.approx(
+        (1, 1, 1)
+    )
+
+
 def test_unknown_shader_is_the_viewport_colour_with_a_note(addon, row):
     material, tree, output = _nodes("toon")
     material.diffuse_color = (0.1, 0.2, 0.3, 1.0)

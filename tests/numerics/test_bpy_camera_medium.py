@@ -84,8 +84,9 @@ def bubble_scene(enclosure: str) -> bpy.types.Scene:
     camera = bs.add_camera(scene, location=(0.0, -EYE_DISTANCE, 0.0))
     camera.data.angle = FIELD_OF_VIEW
     bs.look_at(camera, (0.0, 0.0, 0.0))
-    glass = bs.principled("glass", IOR=GLASS, Transmission_Weight=1.0, Roughness=0.0)
-    air = bs.principled("air", IOR=AIR, Transmission_Weight=1.0, Roughness=0.0)
+    clear = {"Base_Color": (1.0, 1.0, 1.0, 1.0), "Transmission_Weight": 1.0, "Roughness": 0.0}
+    glass = bs.principled("glass", IOR=GLASS, **clear)  # white: the glass does not tint
+    air = bs.principled("air", IOR=AIR, **clear)
     bubble = bs.add_mesh(scene, "uv_sphere", air, radius=BUBBLE_R, segments=64, ring_count=32)
     bubble.data.shade_smooth()
     emitter = bs.add_mesh(
