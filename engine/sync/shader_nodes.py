@@ -1,7 +1,8 @@
 """Walk a material's shader nodes from the active Material Output into a Closure.
 
 Known shaders: Principled, Diffuse, Glossy (and Anisotropic), Glass, Refraction,
-Transparent, Emission, Holdout, and Mix / Add Shader of these. Anything else is approximated
+Transparent, Emission, Holdout, and Mix / Add Shader of these, also inside node groups
+(links are followed into and out of groups, see shader_values.py). Anything else is approximated
 by the material's viewport colour as a diffuse surface, and noted. An Image or Checker
 Texture on the Principled Base Color or the Diffuse Color tints the diffuse part at hits
 (see textures.py); other inputs take their constant value.
@@ -19,7 +20,7 @@ from ..tracer.textures import texture_mean
 from . import closures
 from .closures import Closure
 from .convert import rgb
-from .shader_values import has_input, input_value, shader_source
+from .shader_values import Groups, group_key, has_input, input_value, upstream
 from .textures import ImageCache, NormalMapRef, TextureRef, color_texture, normal_map
 
 MAX_NESTING = 64  # deeper Mix/Add trees than this are cut off (and noted)
@@ -44,7 +45,9 @@ class _Walker:
     """Turns one material's node graph into a closure, collecting approximation notes.
 
     Each node is reduced once: a node feeding several Mix/Add inputs (a shared sub-graph)
-    reuses its closure, so the walk costs one visit per node, not one per path.
+    reuses its closure, so the walk costs one visit per node, not one per path. Nodes
+    inside node groups are told apart by the group nodes around them (:attr:`groups`, those
+    of the node being reduced), since each use of a group has its own inputs.
     """
 
     def __init__(self, material, notes: list[str], images: ImageCache) -> None:
@@ -52,7 +55,8 @@ class _Walker:
         self.notes = notes
         self.images = images
         self.owner = f"material '{material.name}'"
-        self.reduced: dict[int, Closure] = {}  # node.as_pointer() -> its closure
+        self.reduced: dict[tuple[int, ...], Closure] = {}  # group_key -> the node's closure
+        self.groups: Groups = ()  # the group nodes around the node being reduced
         self.handlers: dict[str, Callable] = {
             "ShaderNodeBsdfPrincipled": self.principled,
             "ShaderNodeBsdfDiffuse": self.diffuse,
@@ -68,14 +72,14 @@ class _Walker:
         }
 
     def value(self, node, name: str):
-        return input_value(node, name, self.notes, self.owner)
+        return input_value(node, name, self.notes, self.owner, self.groups)
 
     def color(self, node, name: str) -> np.ndarray:
         return np.array(self.value(node, name), dtype=np.float64)
 
     def texture(self, node, name: str) -> TextureRef | None:
         """The texture driving colour input ``name``, or None."""
-        return color_texture(node, name, self.notes, self.owner, self.images)
+        return color_texture(node, name, self.notes, self.owner, self.images, self.groups)
 
     def emission_color(self, node, name: str) -> np.ndarray:
         """An emission colour input's value; driven by a texture, that texture's mean colour
@@ -112,12 +116,16 @@ class _Walker:
 
     def closure(self, socket, depth: int = 0) -> Closure:
         """The closure arriving at a shader socket; black when nothing is connected."""
-        node = shader_source(socket)
-        if node is None:
+        source = upstream(socket, self.groups)
+        if source.node is None:
             return closures.black()
-        key = node.as_pointer()
+        key = group_key(source.node, source.groups)
         if key not in self.reduced:
-            self.reduced[key] = self._reduce(node, depth)
+            outer, self.groups = self.groups, source.groups
+            try:
+                self.reduced[key] = self._reduce(source.node, depth)
+            finally:
+                self.groups = outer
         return self.reduced[key]
 
     def _reduce(self, node, depth: int) -> Closure:
@@ -187,7 +195,7 @@ class _Walker:
 
     def normal_map(self, node) -> NormalMapRef | None:
         """The tangent-space normal map on the shader's Normal input, or None."""
-        return normal_map(node, self.notes, self.owner, self.images)
+        return normal_map(node, self.notes, self.owner, self.images, self.groups)
 
     def glass(self, node, depth: int) -> Closure:
         return closures.glass(self.color(node, "Color"), self.value(node, "IOR"))

@@ -1,69 +1,131 @@
-"""Values of shader node inputs: the socket's own value, or a constant node linked to it."""
+"""Values of shader node inputs: the socket's own value, or a constant node linked to it.
+
+Links are followed through reroutes and node groups: a group node's output leads to the
+socket of its Group Output inside, and a Group Input there back out to the group node's
+input. A node inside groups is named with the group nodes around it (``Groups``, outermost
+first), because one group can be used several times with different inputs.
+"""
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from ..tracer.errors import SceneError
+from ..tracer.textures import LUMINANCE
 
 if TYPE_CHECKING:
     import bpy
 
 CONSTANT_NODES = {"ShaderNodeRGB", "ShaderNodeValue"}
+MAX_GROUP_NESTING = 32  # groups deeper than this are not entered (Blender forbids cycles)
 InputValue = float | tuple[float, float, float]  # a scalar, or linear RGB of a colour socket
+Groups = tuple  # the group nodes (bpy.types.ShaderNodeGroup) around a node, outermost first
 
 
-def linked_node(
-    socket: bpy.types.NodeSocket,
-) -> tuple[bpy.types.Node | None, bpy.types.NodeSocket | None]:
-    """The node feeding ``socket`` through valid, unmuted links and reroutes (or None)."""
-    while socket.is_linked:
+@dataclass(frozen=True)
+class Upstream:
+    """What feeds an input socket, through reroutes and node groups."""
+
+    node: bpy.types.Node | None  # the node whose output feeds it; None: no node does
+    output: bpy.types.NodeSocket | None  # that node's output socket
+    groups: Groups  # the group nodes around ``node`` (or around ``socket``)
+    socket: bpy.types.NodeSocket  # the input reached last: its own value counts if no node
+
+
+def upstream(socket: bpy.types.NodeSocket, groups: Groups = ()) -> Upstream:
+    """The node feeding ``socket`` (which sits inside ``groups``) through valid, unmuted links,
+    reroutes, group nodes and Group Inputs."""
+    while True:
+        if not socket.is_linked:
+            return Upstream(None, None, groups, socket)
         link = socket.links[0]
         if link.is_muted or not link.is_valid:
-            return None, None
-        node = link.from_node
-        if node.bl_idname != "NodeReroute":
-            return node, link.from_socket
-        socket = node.inputs[0]
-    return None, None
+            return Upstream(None, None, groups, socket)
+        node, output = link.from_node, link.from_socket
+        if node.bl_idname == "NodeReroute":
+            socket = node.inputs[0]
+            continue
+        if node.bl_idname == "NodeGroupInput":
+            outer = _by_identifier(groups[-1].inputs, output.identifier) if groups else None
+            if outer is None:  # a Group Input outside any group feeds nothing
+                return Upstream(None, None, groups, socket)
+            socket, groups = outer, groups[:-1]
+            continue
+        if node.bl_idname == "ShaderNodeGroup" and not node.mute:
+            inner = _group_output_socket(node, output.identifier)
+            if inner is None or len(groups) >= MAX_GROUP_NESTING:
+                return Upstream(None, None, groups, socket)
+            socket, groups = inner, (*groups, node)
+            continue
+        return Upstream(node, output, groups, socket)
 
 
-def input_value(node: bpy.types.Node, name: str, notes: list[str], owner: str) -> InputValue:
-    """Value of input ``name`` of ``node``: a float, or an RGB tuple for colour sockets.
+def _by_identifier(sockets, identifier: str):
+    return next((s for s in sockets if s.identifier == identifier), None)
 
-    A link from an RGB or Value node gives that node's value; any other link (a texture,
-    a math node) is approximated by the socket's own value and noted. Raises SceneError
-    for values that are not finite numbers.
+
+def _group_output_socket(group: bpy.types.Node, identifier: str):
+    """The input of the group's active Group Output that its output ``identifier`` shows."""
+    tree = group.node_tree
+    if tree is None:
+        return None
+    outputs = [n for n in tree.nodes if n.bl_idname == "NodeGroupOutput"]
+    active = next((n for n in outputs if n.is_active_output), outputs[0] if outputs else None)
+    return None if active is None else _by_identifier(active.inputs, identifier)
+
+
+def group_key(node: bpy.types.Node, groups: Groups) -> tuple[int, ...]:
+    """A key telling a node apart from the same node reached through other group nodes."""
+    return (node.as_pointer(), *(group.as_pointer() for group in groups))
+
+
+def input_value(
+    node: bpy.types.Node, name: str, notes: list[str], owner: str, groups: Groups = ()
+) -> InputValue:
+    """Value of input ``name`` of ``node`` (inside ``groups``): a float, or an RGB tuple for
+    colour and vector sockets.
+
+    A link from an RGB or Value node gives that node's value, through groups the value of
+    the group socket it comes from; any other link (a texture, a math node) is approximated
+    by the value of the socket it arrives at, and noted. Raises SceneError for values that
+    are not finite numbers.
     """
     socket = node.inputs[name]
-    value = socket.default_value
-    source, from_socket = linked_node(socket)
-    if source is not None:
-        if source.bl_idname in CONSTANT_NODES:
-            value = from_socket.default_value
+    source = upstream(socket, groups)
+    value = source.socket.default_value
+    if source.node is not None:
+        if source.node.bl_idname in CONSTANT_NODES:
+            value = source.output.default_value
         else:
             notes.append(
-                f"{owner}: '{name}' of {node.name} is driven by {source.bl_idname}, "
+                f"{owner}: '{name}' of {node.name} is driven by {source.node.bl_idname}, "
                 f"approximated by the socket's value"
             )
-    result: InputValue
-    if isinstance(value, float | int | bool):
-        result = float(value)
-        values = (result,)
-    else:
-        result = (float(value[0]), float(value[1]), float(value[2]))
-        values = result
+    result = _as_socket_type(value, socket)
+    values = result if isinstance(result, tuple) else (result,)
     if not all(math.isfinite(v) for v in values):
         raise SceneError(f"{owner}: '{name}' of node '{node.name}' is not a finite number")
     return result
 
 
+def _as_socket_type(value, socket: bpy.types.NodeSocket) -> InputValue:
+    """``value`` converted as Blender converts between the sockets of a link: a scalar into
+    a colour or vector gives it in every channel; a colour into a scalar its luminance, a
+    vector the mean of its components."""
+    scalar = isinstance(value, float | int | bool)
+    wants_scalar = isinstance(socket.default_value, float | int | bool)
+    if scalar:
+        v = float(value)
+        return v if wants_scalar else (v, v, v)
+    rgb = (float(value[0]), float(value[1]), float(value[2]))
+    if not wants_scalar:
+        return rgb
+    if len(value) == 4:  # a colour socket (RGBA)
+        return float(sum(w * c for w, c in zip(LUMINANCE, rgb, strict=True)))
+    return sum(rgb) / 3.0
+
+
 def has_input(node: bpy.types.Node, name: str) -> bool:
     return node.inputs.get(name) is not None
-
-
-def shader_source(socket: bpy.types.NodeSocket) -> bpy.types.Node | None:
-    """The shader node whose output feeds ``socket`` (following reroutes), or None."""
-    node, _ = linked_node(socket)
-    return node

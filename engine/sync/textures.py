@@ -21,7 +21,7 @@ from ..tracer.textures import (
     Texture,
     TextureCoordinates,
 )
-from .shader_values import input_value, linked_node
+from .shader_values import Groups, group_key, input_value, upstream
 
 TEXTURE_NODES = {"ShaderNodeTexImage", "ShaderNodeTexChecker"}
 COORDINATE_OUTPUTS = {
@@ -46,7 +46,7 @@ MISSING_IMAGE = (1.0, 0.0, 1.0)  # Cycles' colour for an image it cannot load
 class TextureRef(NamedTuple):
     """A resolved texture and the key (its node) that tells textures apart."""
 
-    key: int
+    key: tuple[int, ...]  # shader_values.group_key of its node
     texture: Texture
 
 
@@ -131,33 +131,37 @@ def image_pixels(image, notes: list[str], premultiply: bool = True) -> tuple[np.
 
 
 def color_texture(
-    node, name: str, notes: list[str], owner: str, images: ImageCache
+    node, name: str, notes: list[str], owner: str, images: ImageCache, groups: Groups = ()
 ) -> TextureRef | None:
-    """The texture feeding colour input ``name`` of ``node``, keyed by its node, or None
-    when that input is not driven by a texture's colour."""
-    source, from_socket = linked_node(node.inputs[name])
+    """The texture feeding colour input ``name`` of ``node`` (inside ``groups``), keyed by
+    its node and the groups around it, or None when that input is not driven by a
+    texture's colour."""
+    up = upstream(node.inputs[name], groups)
+    source = up.node
     if source is None or source.bl_idname not in TEXTURE_NODES:
         return None
-    if from_socket.name != "Color":
+    if up.output.name != "Color":
         return None
+    key = group_key(source, up.groups)
     if source.bl_idname == "ShaderNodeTexChecker":
-        return TextureRef(source.as_pointer(), _checker(source, notes, owner))
-    return TextureRef(source.as_pointer(), _image(source, notes, owner, images))
+        return TextureRef(key, _checker(source, notes, owner, up.groups))
+    return TextureRef(key, _image(source, notes, owner, images, up.groups))
 
 
 def environment_texture(
-    node, name: str, notes: list[str], owner: str, images: ImageCache
+    node, name: str, notes: list[str], owner: str, images: ImageCache, groups: Groups = ()
 ) -> ImageTexture | None:
     """The Environment Texture feeding colour input ``name`` of a world's ``node``, or None.
 
     Its Vector input, unlinked or Generated coordinates through Mapping nodes, is the
     view direction; a Mirror Ball projection is noted and read as equirectangular."""
-    source, from_socket = linked_node(node.inputs[name])
+    up = upstream(node.inputs[name], groups)
+    source = up.node
     if source is None or source.bl_idname != "ShaderNodeTexEnvironment":
         return None
-    if from_socket.name != "Color":
+    if up.output.name != "Color":
         return None
-    kind, mapping = _coordinates(source, TextureCoordinates.GENERATED, notes, owner)
+    kind, mapping = _coordinates(source, TextureCoordinates.GENERATED, notes, owner, up.groups)
     if kind != TextureCoordinates.GENERATED:
         notes.append(f"{owner}: {source.name}'s {kind.name} coordinates read as the direction")
     if source.projection != "EQUIRECTANGULAR":
@@ -176,12 +180,16 @@ def environment_texture(
     )
 
 
-def normal_map(node, notes: list[str], owner: str, images: ImageCache) -> NormalMapRef | None:
+def normal_map(
+    node, notes: list[str], owner: str, images: ImageCache, groups: Groups = ()
+) -> NormalMapRef | None:
     """The tangent-space normal map feeding ``node``'s Normal input (a Normal Map node whose
-    Color comes from an Image Texture), or None; other normal inputs are noted."""
+    Color comes from an Image Texture; ``node`` inside ``groups``), or None; other normal
+    inputs are noted."""
     if node.inputs.get("Normal") is None:
         return None
-    source, _ = linked_node(node.inputs["Normal"])
+    up = upstream(node.inputs["Normal"], groups)
+    source = up.node
     if source is None:
         return None
     if source.bl_idname != "ShaderNodeNormalMap":
@@ -192,26 +200,29 @@ def normal_map(node, notes: list[str], owner: str, images: ImageCache) -> Normal
         return None
     if source.uv_map:
         notes.append(f"{owner}: {source.name}'s UV map '{source.uv_map}' read as the render map")
-    texture = color_texture(source, "Color", notes, owner, images)
+    texture = color_texture(source, "Color", notes, owner, images, up.groups)
     if texture is None:
         return None
-    return NormalMapRef(texture, float(input_value(source, "Strength", notes, owner)))
+    strength = input_value(source, "Strength", notes, owner, up.groups)
+    return NormalMapRef(texture, float(strength))
 
 
-def _checker(node, notes: list[str], owner: str) -> CheckerTexture:
-    kind, mapping = _coordinates(node, TextureCoordinates.GENERATED, notes, owner)
+def _checker(node, notes: list[str], owner: str, groups: Groups) -> CheckerTexture:
+    kind, mapping = _coordinates(node, TextureCoordinates.GENERATED, notes, owner, groups)
     return CheckerTexture(
-        input_value(node, "Color1", notes, owner),
-        input_value(node, "Color2", notes, owner),
-        input_value(node, "Scale", notes, owner),
+        input_value(node, "Color1", notes, owner, groups),
+        input_value(node, "Color2", notes, owner, groups),
+        input_value(node, "Scale", notes, owner, groups),
         kind,
         mapping,
         node.name,
     )
 
 
-def _image(node, notes: list[str], owner: str, images: ImageCache) -> ImageTexture:
-    kind, mapping = _coordinates(node, TextureCoordinates.UV, notes, owner)
+def _image(
+    node, notes: list[str], owner: str, images: ImageCache, groups: Groups
+) -> ImageTexture:
+    kind, mapping = _coordinates(node, TextureCoordinates.UV, notes, owner, groups)
     premultiply = not node.outputs["Alpha"].is_linked
     pixels, encoded, name = _pixels(node, notes, owner, images, premultiply)
     interpolation = INTERPOLATION.get(node.interpolation)
@@ -244,22 +255,23 @@ def _pixels(
 
 
 def _coordinates(
-    node, default: TextureCoordinates, notes: list[str], owner: str
+    node, default: TextureCoordinates, notes: list[str], owner: str, groups: Groups
 ) -> tuple[TextureCoordinates, np.ndarray]:
-    """The coordinate kind feeding ``node``'s Vector input and the mappings on the way,
-    composed into one matrix (texture space <- coordinates)."""
+    """The coordinate kind feeding ``node``'s Vector input (``node`` inside ``groups``) and
+    the mappings on the way, composed into one matrix (texture space <- coordinates)."""
     mapping = np.eye(4)
     socket = node.inputs["Vector"]
     mapped = False
     while True:
-        source, from_socket = linked_node(socket)
+        up = upstream(socket, groups)
+        source, from_socket, groups = up.node, up.output, up.groups
         if source is None:
             if mapped:
                 notes.append(f"{owner}: an unlinked Mapping vector read as {default.name}")
             return default, mapping
         if source.bl_idname == "ShaderNodeMapping":
             mapped = True
-            mapping = mapping @ _mapping_matrix(source, notes, owner)
+            mapping = mapping @ _mapping_matrix(source, notes, owner, groups)
             socket = source.inputs["Vector"]
             continue
         if source.bl_idname == "ShaderNodeUVMap":
@@ -277,7 +289,7 @@ def _coordinates(
         return default, mapping
 
 
-def _mapping_matrix(node, notes: list[str], owner: str) -> np.ndarray:
+def _mapping_matrix(node, notes: list[str], owner: str, groups: Groups) -> np.ndarray:
     """The Mapping node's transform as a 4x4, as Cycles applies it: Point = T R S, Vector =
     R S, Texture = S^-1 R^T T^-1 (a zero scale gives 0 on its axis, Cycles' safe divide);
     Normal is not a point mapping and reads as identity."""
@@ -288,7 +300,7 @@ def _mapping_matrix(node, notes: list[str], owner: str) -> np.ndarray:
 
     def vector(name: str, fallback: tuple) -> np.ndarray:
         has = node.inputs.get(name) is not None and node.inputs[name].enabled
-        return np.array(input_value(node, name, notes, owner) if has else fallback)
+        return np.array(input_value(node, name, notes, owner, groups) if has else fallback)
 
     location = vector("Location", (0.0, 0.0, 0.0))
     rotation = np.array(Euler(vector("Rotation", (0.0, 0.0, 0.0)), "XYZ").to_matrix())

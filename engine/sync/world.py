@@ -5,7 +5,7 @@ from __future__ import annotations
 from ..tracer.scene import World
 from ..tracer.textures import ImageTexture, environment_mean
 from .convert import rgb
-from .shader_values import input_value
+from .shader_values import input_value, upstream
 from .textures import ImageCache, environment_texture
 
 Color = tuple[float, float, float]
@@ -25,18 +25,19 @@ def background_radiance(
     if output is None:
         return rgb(world.color), None
     surface = output.inputs.get("Surface")
-    if surface is None or not surface.is_linked:
+    source = None if surface is None else upstream(surface)
+    if source is None or source.node is None:
         return (0.0, 0.0, 0.0), None
-    node = surface.links[0].from_node
+    node, groups = source.node, source.groups
     owner = f"world '{world.name}'"
     if node.bl_idname != "ShaderNodeBackground":
         notes.append(f"{owner}: {node.bl_idname} approximated by the world colour")
         return rgb(world.color), None
-    strength = input_value(node, "Strength", notes, owner=owner)
-    texture = environment_texture(node, "Color", notes, owner, images)
+    strength = input_value(node, "Strength", notes, owner, groups)
+    texture = environment_texture(node, "Color", notes, owner, images, groups)
     if texture is not None:
         return (strength, strength, strength), texture
-    color = input_value(node, "Color", notes, owner=owner)
+    color = input_value(node, "Color", notes, owner, groups)
     return (color[0] * strength, color[1] * strength, color[2] * strength), None
 
 
