@@ -219,9 +219,7 @@ def _checker(node, notes: list[str], owner: str, groups: Groups) -> CheckerTextu
     )
 
 
-def _image(
-    node, notes: list[str], owner: str, images: ImageCache, groups: Groups
-) -> ImageTexture:
+def _image(node, notes: list[str], owner: str, images: ImageCache, groups: Groups) -> ImageTexture:
     kind, mapping = _coordinates(node, TextureCoordinates.UV, notes, owner, groups)
     premultiply = not node.outputs["Alpha"].is_linked
     pixels, encoded, name = _pixels(node, notes, owner, images, premultiply)
