@@ -101,6 +101,7 @@ TEXTURE_LABELS = (
     ("texture", "Texture x Kd"),
     ("roughness_texture", "Roughness"),
     ("normal_texture", "Normal Map"),
+    ("alpha_texture", "Alpha Mask"),
 )
 
 

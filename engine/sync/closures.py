@@ -50,6 +50,7 @@ class Closure:
     texture: TextureRef | None = None
     normal_map: NormalMapRef | None = None  # bends the shading normal at hits
     roughness_texture: TextureRef | None = None  # the highlight's roughness at hits
+    alpha_texture: TextureRef | None = None  # a mask whose luminance scales the opacity
 
 
 def layer_albedo(f0: np.ndarray, roughness: float) -> np.ndarray:
@@ -169,6 +170,19 @@ def black() -> Closure:
     return Closure()
 
 
+def is_clear(closure: Closure) -> bool:
+    """Whether the closure lets all light straight through untinted (a white Transparent
+    BSDF) and adds nothing of its own."""
+    return (
+        closure.opacity == 0.0
+        and closure.refract == 0.0
+        and closure.cutout >= 1.0 - 1e-6
+        and np.allclose(closure.transmitted, 1.0)
+        and not closure.emission.any()
+        and closure.alpha_texture is None
+    )
+
+
 def luminance(c: np.ndarray) -> float:
     """Rec.709 luminance of a linear RGB colour."""
     return float(np.dot(c, LUMINANCE))
@@ -201,6 +215,7 @@ def add(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> Closure:
         texture=diffuse_texture(a, b, wa, wb),
         normal_map=a.normal_map if a.normal_map is not None else b.normal_map,
         roughness_texture=_stronger(a.roughness_texture, b.roughness_texture, spec_a, spec_b),
+        alpha_texture=a.alpha_texture if a.alpha_texture is not None else b.alpha_texture,
     )
 
 
@@ -264,4 +279,5 @@ def to_row(closure: Closure, name: str) -> dict:
         "normal_texture": None if closure.normal_map is None else closure.normal_map.texture,
         "normal_strength": 1.0 if closure.normal_map is None else closure.normal_map.strength,
         "roughness_texture": closure.roughness_texture,
+        "alpha_texture": closure.alpha_texture,
     }

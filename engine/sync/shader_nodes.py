@@ -21,7 +21,14 @@ from . import closures
 from .closures import Closure
 from .convert import rgb
 from .shader_values import Groups, group_key, has_input, input_value, upstream
-from .textures import ImageCache, NormalMapRef, TextureRef, color_texture, normal_map
+from .textures import (
+    ImageCache,
+    NormalMapRef,
+    TextureRef,
+    color_texture,
+    mask_texture,
+    normal_map,
+)
 
 MAX_NESTING = 64  # deeper Mix/Add trees than this are cut off (and noted)
 
@@ -156,6 +163,7 @@ class _Walker:
         roughness, roughness_texture = self.roughness(node)
         metallic = self.value(node, "Metallic")
         transmission = self.value(node, "Transmission Weight")
+        mask = mask_texture(node, "Alpha", self.notes, self.owner, self.images, self.groups)
         for part, weight in (("metallic", metallic), ("glass", transmission)):
             if texture is not None and weight > 0.0:
                 self.notes.append(
@@ -168,7 +176,7 @@ class _Walker:
             roughness=roughness,
             ior=self.value(node, "IOR"),
             transmission=transmission,
-            alpha=self.value(node, "Alpha"),
+            alpha=1.0 if mask is not None else self.value(node, "Alpha"),
             emission=self.emission_color(node, "Emission Color")
             * self.value(node, "Emission Strength"),
             specular_level=optional.get("Specular IOR Level", 0.5),
@@ -176,7 +184,10 @@ class _Walker:
             texture=texture,
         )
         return replace(
-            closure, normal_map=self.normal_map(node), roughness_texture=roughness_texture
+            closure,
+            normal_map=self.normal_map(node),
+            roughness_texture=roughness_texture,
+            alpha_texture=mask,
         )
 
     def diffuse(self, node, depth: int) -> Closure:
@@ -210,9 +221,17 @@ class _Walker:
         return Closure(emission=self.emission_color(node, "Color") * self.value(node, "Strength"))
 
     def mix(self, node, depth: int) -> Closure:
-        fac = float(np.clip(self.value(node, "Fac"), 0.0, 1.0))
         first = self.closure(node.inputs[1], depth + 1)
         second = self.closure(node.inputs[2], depth + 1)
+        mask = mask_texture(node, "Fac", self.notes, self.owner, self.images, self.groups)
+        if mask is not None and closures.is_clear(first) and second.alpha_texture is None:
+            return replace(second, alpha_texture=mask)  # a cut-out: Fac is the opacity
+        if mask is not None:
+            self.notes.append(
+                f"{self.owner}: the texture on {node.name}'s Fac cuts out only a shader mixed "
+                "with a white Transparent BSDF in its first input; its socket value is used"
+            )
+        fac = float(np.clip(self.value(node, "Fac"), 0.0, 1.0))
         return self._combined(node, first, second, 1.0 - fac, fac)
 
     def add(self, node, depth: int) -> Closure:
@@ -233,6 +252,11 @@ class _Walker:
             self.notes.append(
                 f"{self.owner}: {node.name} mixes highlights of different roughness; the "
                 "stronger one's roughness texture sets both"
+            )
+        if (a.alpha_texture is None) != (b.alpha_texture is None) and wa > 0.0 and wb > 0.0:
+            self.notes.append(
+                f"{self.owner}: {node.name} mixes a shader with an alpha mask and one without; "
+                "the mask cuts out both"
             )
         if closures.mixes_textures(a, b, wa, wb):
             self.notes.append(

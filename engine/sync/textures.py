@@ -1,4 +1,6 @@
-"""Texture nodes -> tracer textures: an Image or Checker Texture feeding a colour input.
+"""Texture nodes -> tracer textures: an Image or Checker Texture feeding a colour input, or
+an opacity (an alpha mask: an image's Alpha, a checker's Fac, or a texture's colour read as
+its luminance).
 
 The texture's Vector input may come, through Mapping nodes, from a Texture Coordinate
 node (UV, Generated, Object) or a UV Map node; unlinked, an image reads the UV map and
@@ -8,6 +10,7 @@ the default. Image pixels are read once per image and render (``ImageCache``).
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import NamedTuple
 
 import numpy as np
@@ -41,6 +44,7 @@ EXTENSION = {
 REC709_LINEAR_SPACES = {"Non-Color", "Linear Rec.709", "scene_linear"}
 OTHER_LINEAR_SPACES = ("Linear ", "ACEScg", "ACES2065-1")
 MISSING_IMAGE = (1.0, 0.0, 1.0)  # Cycles' colour for an image it cannot load
+ALPHA_KEY = -1  # appended to a texture node's key for the texture of its Alpha output
 
 
 class TextureRef(NamedTuple):
@@ -64,12 +68,15 @@ class ImageCache:
     def __init__(self) -> None:
         self.pixels: dict[tuple, tuple[np.ndarray, bool]] = {}
 
-    def of(self, image, notes: list[str], premultiply: bool = True) -> tuple[np.ndarray, bool]:
-        """The image's pixels (h, w, 3) and whether they are sRGB-encoded (see
-        :func:`image_pixels`)."""
-        key = (image.as_pointer(), image.colorspace_settings.name, tuple(image.size), premultiply)
+    def of(
+        self, image, notes: list[str], premultiply: bool = True, alpha: bool = False
+    ) -> tuple[np.ndarray, bool]:
+        """The image's pixels (h, w, 3), or its alpha channel in all three, and whether
+        they are sRGB-encoded (see :func:`image_pixels`)."""
+        space = image.colorspace_settings.name
+        key = (image.as_pointer(), space, tuple(image.size), premultiply, alpha)
         if key not in self.pixels:
-            self.pixels[key] = image_pixels(image, notes, premultiply)
+            self.pixels[key] = image_pixels(image, notes, premultiply, alpha)
         return self.pixels[key]
 
 
@@ -77,13 +84,18 @@ class NoPixels(ImageCache):
     """Resolves textures without reading any image (one black texel each): for panels,
     which redraw often and only show what drives a material."""
 
-    def of(self, image, notes: list[str], premultiply: bool = True) -> tuple[np.ndarray, bool]:
+    def of(
+        self, image, notes: list[str], premultiply: bool = True, alpha: bool = False
+    ) -> tuple[np.ndarray, bool]:
         return np.zeros((1, 1, 3), np.float32), False
 
 
-def image_pixels(image, notes: list[str], premultiply: bool = True) -> tuple[np.ndarray, bool]:
+def image_pixels(
+    image, notes: list[str], premultiply: bool = True, alpha: bool = False
+) -> tuple[np.ndarray, bool]:
     """An image's pixels (h, w, 3), bottom row first (uint8 for 8-bit images, float32 for
-    float ones), and whether they are sRGB-encoded.
+    float ones), and whether they are sRGB-encoded. With ``alpha``, its alpha channel (1
+    without one) in all three channels, linear, as Cycles' Alpha output gives it.
 
     With ``premultiply`` (a texture whose Alpha output is unused), colours of an 8-bit image
     with alpha are multiplied by it (the encoded values), as Cycles' Color output is; float
@@ -102,10 +114,13 @@ def image_pixels(image, notes: list[str], premultiply: bool = True) -> tuple[np.
     channels = image.channels
     if width * height == 0 or channels == 0:
         notes.append(f"{owner}: no pixels (missing file?), shown magenta as Cycles does")
-        return np.array([[MISSING_IMAGE]], np.float32), False
+        return np.array([[(1.0, 1.0, 1.0) if alpha else MISSING_IMAGE]], np.float32), False
     flat = np.empty(width * height * channels, np.float32)
     image.pixels.foreach_get(flat)
     values = flat.reshape(height, width, channels)
+    if alpha:
+        opacity = values[..., 3:4] if channels == 4 else np.ones((height, width, 1), np.float32)
+        return _stored(np.repeat(opacity, 3, axis=2), image, notes, owner), False
     rgb = values[..., :3] if channels >= 3 else np.repeat(values[..., :1], 3, axis=2)
     # Blender's float buffers are premultiplied already; 8-bit pixels read straight, also
     # for Premultiplied images (Blender divides them by alpha), which Cycles uses as stored.
@@ -121,13 +136,19 @@ def image_pixels(image, notes: list[str], premultiply: bool = True) -> tuple[np.
         notes.append(f"{owner}: colour space {space} read as linear Rec.709")
     if image.source not in {"FILE", "GENERATED"}:
         notes.append(f"{owner}: {image.source} image, only its current frame or first tile")
-    if not image.is_float:  # 8-bit values, kept in a quarter of the memory
-        return np.round(np.clip(rgb, 0.0, 1.0) * 255.0).astype(np.uint8), encoded
-    finite = np.isfinite(rgb)
+    return _stored(rgb, image, notes, owner), encoded
+
+
+def _stored(values: np.ndarray, image, notes: list[str], owner: str) -> np.ndarray:
+    """Texel values as kept for lookups: uint8 for 8-bit images (a quarter of the memory),
+    float32 with non-finite values made 0 (noted) for float ones."""
+    if not image.is_float:
+        return np.round(np.clip(values, 0.0, 1.0) * 255.0).astype(np.uint8)
+    finite = np.isfinite(values)
     if not finite.all():
         notes.append(f"{owner}: {int((~finite).sum())} non-finite values shown as 0")
-        rgb = np.where(finite, rgb, 0.0)
-    return np.ascontiguousarray(rgb, np.float32), encoded
+        values = np.where(finite, values, 0.0)
+    return np.ascontiguousarray(values, np.float32)
 
 
 def color_texture(
@@ -146,6 +167,26 @@ def color_texture(
     if source.bl_idname == "ShaderNodeTexChecker":
         return TextureRef(key, _checker(source, notes, owner, up.groups))
     return TextureRef(key, _image(source, notes, owner, images, up.groups))
+
+
+def mask_texture(
+    node, name: str, notes: list[str], owner: str, images: ImageCache, groups: Groups = ()
+) -> TextureRef | None:
+    """The texture feeding scalar input ``name`` of ``node`` (an opacity, a mix factor),
+    whose luminance at a hit is that input's value: an Image Texture's Alpha (its alpha
+    channel), a Checker's Fac (1 in Color1's cells), or a texture's Color (converted to a
+    scalar as Blender does, by luminance). None when no texture drives the input."""
+    up = upstream(node.inputs[name], groups)
+    source = up.node
+    if source is None or source.bl_idname not in TEXTURE_NODES:
+        return None
+    if up.output.name == "Color":
+        return color_texture(node, name, notes, owner, images, groups)
+    key = (*group_key(source, up.groups), ALPHA_KEY)
+    if source.bl_idname == "ShaderNodeTexChecker":  # its Fac
+        checker = _checker(source, notes, owner, up.groups)
+        return TextureRef(key, replace(checker, color1=(1.0, 1.0, 1.0), color2=(0.0, 0.0, 0.0)))
+    return TextureRef(key, _image(source, notes, owner, images, up.groups, alpha=True))
 
 
 def environment_texture(
@@ -219,10 +260,13 @@ def _checker(node, notes: list[str], owner: str, groups: Groups) -> CheckerTextu
     )
 
 
-def _image(node, notes: list[str], owner: str, images: ImageCache, groups: Groups) -> ImageTexture:
+def _image(
+    node, notes: list[str], owner: str, images: ImageCache, groups: Groups, alpha: bool = False
+) -> ImageTexture:
+    """The texture of ``node``'s Color output, or with ``alpha`` of its Alpha output."""
     kind, mapping = _coordinates(node, TextureCoordinates.UV, notes, owner, groups)
     premultiply = not node.outputs["Alpha"].is_linked
-    pixels, encoded, name = _pixels(node, notes, owner, images, premultiply)
+    pixels, encoded, name = _pixels(node, notes, owner, images, premultiply, alpha)
     interpolation = INTERPOLATION.get(node.interpolation)
     if interpolation is None:
         notes.append(f"{owner}: {node.name}'s {node.interpolation} interpolation read as Linear")
@@ -241,15 +285,16 @@ def _image(node, notes: list[str], owner: str, images: ImageCache, groups: Group
 
 
 def _pixels(
-    node, notes: list[str], owner: str, images: ImageCache, premultiply: bool
+    node, notes: list[str], owner: str, images: ImageCache, premultiply: bool, alpha: bool = False
 ) -> tuple[np.ndarray, bool, str]:
-    """An image node's pixels, whether they are sRGB-encoded, and the texture's name (the
-    image's); one black texel, noted, when the node has no image."""
+    """An image node's pixels (or its alpha, see :func:`image_pixels`), whether they are
+    sRGB-encoded, and the texture's name (the image's); one black texel, noted, when the
+    node has no image."""
     if node.image is None:
         notes.append(f"{owner}: {node.name} has no image, shown black")
         return np.zeros((1, 1, 3), np.float32), False, node.name
-    pixels, encoded = images.of(node.image, notes, premultiply)
-    return pixels, encoded, node.image.name
+    pixels, encoded = images.of(node.image, notes, premultiply, alpha)
+    return pixels, encoded, node.image.name + (" alpha" if alpha else "")
 
 
 def _coordinates(

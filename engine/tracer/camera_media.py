@@ -39,7 +39,7 @@ Crossing = tuple[float, int, bool]  # (distance, material row, leaving)
 def camera_media(scene: Scene, materials: Materials) -> tuple[float, ...]:
     """Indices of refraction of the media enclosing the camera, outermost first."""
     position = np.asarray(scene.camera.matrix, np.float64)[:3, 3]
-    transmits = np.asarray(materials.alpha) < 1.0
+    transmits = materials.transmits
     per_probe: list[list[list[Crossing]]] = [[] for _ in PROBES]  # probe -> object -> crossings
     for mesh in scene.meshes:
         for objects, found in zip(per_probe, _mesh_crossings(mesh, transmits, position)):

@@ -98,7 +98,7 @@ def bake(scene: Scene, origin: np.ndarray | None = None) -> SceneGeometry:
     origin = np.array(origin, np.float64)
     n_mat = len(scene.materials)
     fallback_material = n_mat  # a default row appended by the renderer
-    transmits = np.asarray(scene.materials.alpha) < 1.0
+    transmits = scene.materials.transmits
     parts = [
         _bake_mesh(mesh, origin, n_mat, fallback_material, transmits, report, scene)
         for mesh in scene.meshes

@@ -26,7 +26,7 @@ from .plan import Plan
 from .scene import FresnelMode, LightType, Materials, World
 from .settings import RenderSettings
 from .shading import Lighting, MaterialTerms, ShadingPoints, shade
-from .shadows import ShadowTester
+from .shadows import ShadowTester, alpha_coverage
 from .spawn import offset_origin
 from .stats import Stats
 from .surface import decode
@@ -36,6 +36,8 @@ from .vec import dot, normalize, rows, scale
 
 KIND_CAMERA, KIND_REFLECTION, KIND_REFRACTION = 0, 1, 2
 KIND_NAMES = ("camera", "reflection", "refraction")
+# Cycles' pass alpha threshold: clearer cut-outs leave the passes to what is seen through them
+PASS_ALPHA = 0.5
 # Rays bent at least this far above (or below) the geometric surface, as a cosine.
 MIN_GRAZING_COS = 1e-4
 
@@ -184,6 +186,7 @@ class Integrator:
                 plan.transparent_shadows,
                 plan.coloured_shadows,
                 abort,
+                self.textures,
             )
             if plan.shadows
             else None
@@ -338,11 +341,16 @@ class Integrator:
         side = np.where(entering, 1.0, -1.0)
         ng_f = scale(ng, side)  # geometric normal on the viewer's side
         ns_f = scale(ns, side)
+        coverage = (
+            alpha_coverage(self.textures, self.mat, self.geo, mat, ph, sh, uh, vh, p)
+            if self.plan.alpha_masks
+            else None
+        )
 
-        # First-hit passes.
-        if depth == 0:
-            buf.depth[r.sample] = dot(p, self.forward) - self.eye_depth
-            buf.normal[r.sample] = ns
+        if depth == 0 or self.plan.alpha_masks:
+            passes = self._pass_rows(r, depth, mat, coverage, buf)
+            buf.depth[r.sample[passes]] = dot(p[passes], self.forward) - self.eye_depth
+            buf.normal[r.sample[passes]] = ns[passes]
 
         # Local illumination.
         points = ShadingPoints(
@@ -361,6 +369,7 @@ class Integrator:
             None if unbent is None else scale(unbent, side),
             self._roughness(mat, ph, sh, uh, vh, p) if self.plan.textures else None,
             None if unbent is None else valid_reflection_normals(ng_f, view, ns_f),
+            coverage,
         )
         with stats.timed("shade"):
             local = shade(points, self.lighting, stats)
@@ -375,8 +384,20 @@ class Integrator:
             # bent normals reflect as Cycles' bump map correction has them (none bent: ns_f)
             mirror_ns = ns_f if unbent is None else points.glossy_normal
             return self._spawn(
-                r, p, p_err, ng_f, ns_f, view, mat, entering, sh, on_closed, mirror_ns
+                r, p, p_err, ng_f, ns_f, view, mat, entering, sh, on_closed, mirror_ns, coverage
             )
+
+    def _pass_rows(self, r, depth, mat, coverage, buf) -> np.ndarray | slice:
+        """Rows of ``r`` whose hits write the first-hit passes (depth, normal): each camera
+        sample's first hit, except on the clear part of a cut-out (an alpha mask's opacity
+        under Cycles' pass alpha threshold), where what is seen through it writes them."""
+        if not self.plan.alpha_masks:
+            return slice(None)
+        first = r.see_through & np.isnan(buf.depth[r.sample]) if depth else np.ones(len(r), bool)
+        if coverage is not None:
+            masked = self.mat.alpha_texture[mat] >= 0
+            first &= ~masked | (self.mat.alpha[mat] * coverage >= PASS_ALPHA)
+        return np.flatnonzero(first)
 
     def _tint(self, material, prim, sphere, u, v, p, column=None) -> np.ndarray | None:
         """Colours (n, 3) at hits of the textures the materials' ``column`` names (the
@@ -421,12 +442,13 @@ class Integrator:
         return mapped, ns
 
     def _spawn(
-        self, r, p, p_err, ng_f, ns_f, view, mat, entering, sphere, on_closed, mirror_ns
+        self, r, p, p_err, ng_f, ns_f, view, mat, entering, sphere, on_closed, mirror_ns, coverage
     ) -> Rays | None:
         """Mirror and refraction rays with their weights; TIR sends all to the mirror.
 
-        ``on_closed`` (n,) marks hits on a closed transmissive mesh."""
-        alpha = self.mat.alpha[mat]
+        ``on_closed`` (n,) marks hits on a closed transmissive mesh; ``coverage`` (n,) is the
+        alpha masks' opacity factor at the hits (None: no mask)."""
+        alpha = self.mat.alpha[mat] if coverage is None else self.mat.alpha[mat] * coverage
         mode = self.mat.fresnel[mat]
         ior = self.mat.ior[mat]
         n = len(r)

@@ -90,7 +90,7 @@ class Moment:
         tri = self.geometry.triangles
         visible = dict(tri.visible)
         if self.plan.transparent_shadows:
-            opaque = self.materials.alpha[tri.material_ids] >= 1.0
+            opaque = ~self.materials.transmits[tri.material_ids]
             visible["shadow_opaque"] = tri.visible["shadow"] & opaque
             visible["shadow_transmissive"] = tri.visible["shadow"] & ~opaque
         rot = camera_rotation(self.scene.camera)

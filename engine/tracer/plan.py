@@ -31,6 +31,7 @@ class Plan:
     depth_of_field: bool = False  # camera rays leave from points of the aperture
     textures: bool = False  # a material seen by rays has a texture, looked up at its hits
     normal_maps: bool = False  # a material seen by rays has a normal map
+    alpha_masks: bool = False  # a material seen by rays has a cut-out mask (alpha texture)
     # camera-ray misses inside the scene's box are re-cast (Accelerator.retry_misses), for
     # rays through or near pixel centres, which can pass exactly through a vertex
     seal_camera_misses: bool = True
@@ -47,9 +48,8 @@ def make_plan(
     used = np.unique(
         np.concatenate([geometry.triangles.material_ids, geometry.spheres.material_ids])
     ).astype(np.int64)
-    alpha = materials.alpha[used]
     mirror = materials.mirror[used].max(axis=1) if used.size else np.zeros(0)
-    transmissive = alpha < 1.0
+    transmissive = materials.transmits[used]
     fresnel_reflects = transmissive & (materials.fresnel[used] != FresnelMode.CONSTANT)
     reflection = settings.max_depth > 0 and bool((mirror > 0.0).any() or fresnel_reflects.any())
     refraction = settings.max_depth > 0 and bool(transmissive.any())
@@ -62,7 +62,7 @@ def make_plan(
     sphere_mats = geometry.spheres.material_ids[geometry.spheres.visible["shadow"]]
     casters = np.unique(np.concatenate([caster_mats, sphere_mats]))
     caster_rows = casters.astype(np.int64)
-    transmissive_casters = caster_rows[materials.alpha[caster_rows] < 1.0]
+    transmissive_casters = caster_rows[materials.transmits[caster_rows]]
     transparent = shadows and transmissive_casters.size > 0
     coloured = transparent and bool((materials.transmission[transmissive_casters] != 1.0).any())
     soft = sum(1 for light in shadowing if sample_count(light, settings.shadow_samples) > 1)
@@ -89,8 +89,7 @@ def make_plan(
         _antialiasing(settings),
         _depth_of_field(camera.aperture),
     ]
-    columns = (materials.texture, materials.normal_texture, materials.roughness_texture)
-    textured = np.unique(np.concatenate([column[used] for column in columns]))
+    textured = np.unique(np.concatenate([column[used] for column in materials.texture_columns()]))
     textured = textured[textured >= 0]
     reasons.append(
         f"textures: {textured.size} looked up where rays hit their materials"
@@ -102,6 +101,12 @@ def make_plan(
         f"normal maps: on, {normal_mapped} material(s) bend their shading normals"
         if normal_mapped
         else "normal maps: off, no material has one"
+    )
+    masked = int((materials.alpha_texture[used] >= 0).sum())
+    reasons.append(
+        f"alpha masks: on, {masked} material(s) cut out by a texture"
+        if masked
+        else "alpha masks: off, no material has one"
     )
     jittered = settings.pixel_samples > 1 and settings.filter_width_px >= MIN_JITTER_PX
     reasons.append(
@@ -121,6 +126,7 @@ def make_plan(
         depth_of_field=camera.aperture is not None,
         textures=bool(textured.size),
         normal_maps=bool(normal_mapped),
+        alpha_masks=bool(masked),
         seal_camera_misses=not jittered,
         reasons=reasons,
     )

@@ -86,6 +86,9 @@ class Materials:
     # (n,) int32 texture whose luminance is a GGX roughness r at hits, -1 for none: the
     # highlight takes the exponent of r and keeps its albedo (see engine.tracer.lobes)
     roughness_texture: np.ndarray | None = None
+    # (n,) int32 texture whose luminance multiplies ``alpha`` at hits (a cut-out mask: leaves,
+    # decals), -1 for none
+    alpha_texture: np.ndarray | None = None
     names: list[str] = field(default_factory=list)
 
     def __post_init__(self) -> None:
@@ -102,9 +105,20 @@ class Materials:
             self.normal_strength = np.ones(rows)
         if self.roughness_texture is None:
             self.roughness_texture = np.full(rows, -1, np.int32)
+        if self.alpha_texture is None:
+            self.alpha_texture = np.full(rows, -1, np.int32)
 
     def __len__(self) -> int:
         return int(self.kd.shape[0])
+
+    def texture_columns(self) -> tuple[np.ndarray, ...]:
+        """The (n,) texture-index columns: colour, normal map, roughness, alpha mask."""
+        return (self.texture, self.normal_texture, self.roughness_texture, self.alpha_texture)
+
+    @property
+    def transmits(self) -> np.ndarray:
+        """(n,) bool: the material lets light through somewhere (alpha < 1, or a mask)."""
+        return (np.asarray(self.alpha) < 1.0) | (np.asarray(self.alpha_texture) >= 0)
 
     @classmethod
     def from_rows(cls, rows: list[dict]) -> Materials:
@@ -131,6 +145,7 @@ class Materials:
             normal_texture=col("normal_texture", np.int32),
             normal_strength=col("normal_strength"),
             roughness_texture=col("roughness_texture", np.int32),
+            alpha_texture=col("alpha_texture", np.int32),
             names=[str(r.get("name", f"material{i}")) for i, r in enumerate(get)],
         )
 
@@ -154,6 +169,7 @@ def default_material() -> dict:
         "normal_texture": -1,
         "normal_strength": 1.0,
         "roughness_texture": -1,
+        "alpha_texture": -1,
     }
 
 

@@ -15,7 +15,9 @@ material, whose Ka is Kd plus the highlight lobe's albedo, just the Kd part).
 highlight constant as the exponent e changes (Akenine-Moller et al., Real-Time
 Rendering, "normalized Blinn-Phong"): raising e makes it narrower and brighter,
 not darker. ``N.H`` is clamped to [0, 1] before the power so even e = 1e9 stays
-finite. The highlight is a surface coat, not scaled by ``alpha``.
+finite. The highlight is a surface coat, not scaled by ``alpha``. Where a material has an
+alpha mask of opacity factor M at the hit (a cut-out), the whole L_o is scaled by M, and
+points with M = 0 sample no light.
 """
 
 from __future__ import annotations
@@ -64,6 +66,9 @@ class ShadingPoints:
     # (n, 3) normals of the glossy lobes (Cycles' bump map correction of bent normals);
     # None: the shading normals
     glossy_normal: np.ndarray | None = None
+    # (n,) opacity factor of the material's alpha mask (the whole response scales by it,
+    # and points it makes fully clear sample no light); None: no point has a mask
+    coverage: np.ndarray | None = None
 
     def part(self, run: slice) -> ShadingPoints:
         """The points ``run`` (views, no copies)."""
@@ -156,6 +161,8 @@ def _shade_run(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.nd
         ks, e, lobe_scale = _rough_lobes(points.roughness[spec_rows], ks, e, lobe_scale)
     # Only hits that reflect light directly sample lights and cast shadow rays.
     responds = terms.responds[m]
+    if points.coverage is not None:
+        responds = responds & (points.coverage > 0.0)
     n_lights = len(lights)
     n = len(m)
     normal, view = components(points.ns), components(points.view)
@@ -220,7 +227,7 @@ def _shade_run(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.nd
             else:
                 highlight = _tinted_sum(lit_lobe, tint[:, :, spec_rows], ls.color)
             out[spec_rows] += ks * highlight
-    return out
+    return out if points.coverage is None else out * points.coverage[:, None]
 
 
 def _exact_times_visible(exact: np.ndarray, visible: np.ndarray, total: np.ndarray) -> np.ndarray:

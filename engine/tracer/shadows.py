@@ -4,7 +4,8 @@ Opaque scenes need one occlusion query per shadow ray. Where a shadow-casting
 material transmits (alpha < 1), shadow rays instead walk through the surfaces
 they cross and keep ``(1 - alpha)(1 - F) transmission`` at each (F by the material's
 Fresnel mode at the crossing angle, 0 for CONSTANT; ``transmission`` its per-channel
-tint): glass casts a lighter shadow, coloured glass a coloured one, a cut-out none.
+tint; alpha times the material's mask texture where it has one): glass casts a lighter
+shadow, coloured glass a coloured one, a cut-out none.
 Refraction does not bend shadow rays (no caustics). One
 occlusion query against the opaque casters comes first; only the rays it
 leaves open walk through the transmissive ones.
@@ -24,6 +25,8 @@ from .scene import Materials
 from .spawn import offset_origin
 from .stats import Stats
 from .surface import decode
+from .texcoords import hit_tint
+from .textures import LUMINANCE, Texture
 from .vec import dot
 
 MAX_SHADOW_CROSSINGS = 16  # surfaces a transparent shadow ray may pass
@@ -38,14 +41,16 @@ class ShadowTester:
         transparent: bool,
         coloured: bool,
         abort: threading.Event,
+        textures: list[Texture] | None = None,
     ) -> None:
         self.abort = abort  # set when the render is cancelled: stop before the next batch
         self.geo = geo
         self.accel = accel
         self.mat = materials
         self.transparent = transparent
+        self.textures = list(textures or ())  # what the materials' alpha masks name
         casts = geo.spheres.visible["shadow"]
-        opaque = materials.alpha[geo.spheres.material_ids] >= 1.0
+        opaque = ~materials.transmits[geo.spheres.material_ids]
         self.shadow_spheres = np.flatnonzero(casts)
         self.opaque_spheres = np.flatnonzero(casts & opaque)
         self.transmissive_spheres = np.flatnonzero(casts & ~opaque)
@@ -117,7 +122,10 @@ class ShadowTester:
             surf = decode(
                 self.geo, o[h], d[h], t[h], prim[h], hits.u[h], hits.v[h], sphere[h], False
             )
-            result[live[h]] *= self._crossing_transmission(d[h], surf.ng, surf.material)
+            coverage = self._coverage(
+                surf.material, prim[h], sphere[h], hits.u[h], hits.v[h], surf.p
+            )
+            result[live[h]] *= self._crossing_transmission(d[h], surf.ng, surf.material, coverage)
             kept = result[live[h]]
             go_on = (kept.max(axis=1) if self.coloured else kept) > 0.0
             h, surf_keep = h[go_on], np.flatnonzero(go_on)
@@ -133,8 +141,12 @@ class ShadowTester:
             result[live] = 0.0  # still crossing surfaces: treat as blocked
         return result
 
-    def _crossing_transmission(self, d, ng, mat) -> np.ndarray:
-        alpha = self.mat.alpha[mat]
+    def _coverage(self, mat, prim, sphere, u, v, p) -> np.ndarray | None:
+        """Opacity factors (n,) of the crossed surfaces' alpha masks; None: no mask."""
+        return alpha_coverage(self.textures, self.mat, self.geo, mat, prim, sphere, u, v, p)
+
+    def _crossing_transmission(self, d, ng, mat, coverage) -> np.ndarray:
+        alpha = self.mat.alpha[mat] if coverage is None else self.mat.alpha[mat] * coverage
         mode = self.mat.fresnel[mat]
         ior = self.mat.ior[mat]
         cos_d = dot(d, ng)
@@ -145,3 +157,31 @@ class ShadowTester:
         cos_t, tir = refraction_cosine(cos_i, n_v / n_t)
         kept = (1.0 - alpha) * (1.0 - fresnel_by_mode(mode, cos_i, cos_t, n_v, n_t, tir))
         return kept[:, None] * self.mat.transmission[mat] if self.coloured else kept
+
+
+def alpha_coverage(
+    textures: list[Texture],
+    materials: Materials,
+    geo: SceneGeometry,
+    material: np.ndarray,
+    prim: np.ndarray,
+    sphere: np.ndarray,
+    u: np.ndarray,
+    v: np.ndarray,
+    p: np.ndarray,
+) -> np.ndarray | None:
+    """The opacity factor (n,) in [0, 1] of hits on materials with an alpha mask: the
+    mask's luminance (1 where a material has none); None where no hit has a mask."""
+    color = hit_tint(
+        textures,
+        materials.alpha_texture,
+        geo.triangles.texcoords,
+        geo.spheres,
+        material,
+        prim,
+        sphere,
+        u,
+        v,
+        p,
+    )
+    return None if color is None else np.clip(color @ LUMINANCE, 0.0, 1.0)

@@ -26,11 +26,10 @@ if TYPE_CHECKING:
 def kinds_read(
     mesh_materials: np.ndarray, materials: Materials, textures: list[Texture]
 ) -> set[TextureCoordinates]:
-    """The coordinate kinds the textures (colour, normal and roughness maps) of the
+    """The coordinate kinds the textures (colour, normal, roughness and alpha maps) of the
     materials ``mesh_materials`` read."""
     rows = np.unique(mesh_materials)
-    columns = (materials.texture, materials.normal_texture, materials.roughness_texture)
-    texture_ids = np.concatenate([column[rows] for column in columns])
+    texture_ids = np.concatenate([column[rows] for column in materials.texture_columns()])
     return {textures[t].coordinates for t in texture_ids[texture_ids >= 0]}
 
 

@@ -65,7 +65,7 @@ def _check_textures(scene: Scene) -> None:
     refers to a texture the scene does not have."""
     count = len(scene.textures)
     materials = scene.materials
-    for column in (materials.texture, materials.normal_texture, materials.roughness_texture):
+    for column in materials.texture_columns():
         texture = np.asarray(column).reshape(-1)
         bad = (texture < -1) | (texture >= count)
         if texture.shape[0] != len(scene.materials) or bad.any():
