@@ -101,7 +101,8 @@ def principled(
     """The Principled BSDF's diffuse, specular and transmission split.
 
     The glass part tints the light it refracts by sqrt(c) at each crossing (Cycles: a ray
-    through a slab or a solid leaves with c) and its reflection by the specular tint.
+    through a slab or a solid leaves with c, c clamped to 1) and its reflection by the
+    specular tint.
     Dielectric F0 = ((ior-1)/(ior+1))^2 * 2 * level * tint, metallic F0 = c, each turned into
     its layer albedo E (:func:`layer_albedo`); Kd = c (1-m)(1-t) a (1 - max E_dielectric) (the
     layer takes its albedo from the diffuse below, as Cycles does); the highlight's albedo is
@@ -126,7 +127,7 @@ def principled(
         opacity=a * (1.0 - t * (1.0 - m)),
         refract=a * t * (1.0 - m),
         cutout=1.0 - a,
-        transmitted=a * t * (1.0 - m) * np.sqrt(np.clip(base, 0.0, None)) + (1.0 - a),
+        transmitted=a * t * (1.0 - m) * np.sqrt(np.clip(base, 0.0, 1.0)) + (1.0 - a),
         refract_reflection=a * t * (1.0 - m) * tint,
         ior=ior,
         emission=emission * a,
@@ -260,7 +261,8 @@ def to_row(closure: Closure, name: str) -> dict:
     ka = kd + (closure.glossy_albedo * scale if not mirror.any() else 0.0)
     refracts = closure.refract >= closure.cutout and closure.refract > 0.0
     passing = closure.refract + closure.cutout
-    transmission = closure.transmitted / passing if passing > 1e-6 else np.ones(3)
+    clear = passing > 1e-6 and alpha < 1.0
+    transmission = closure.transmitted / passing if clear else np.ones(3)
     reflection = closure.refract_reflection / closure.refract if refracts else np.ones(3)
     return {
         "name": name,

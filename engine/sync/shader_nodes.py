@@ -164,7 +164,8 @@ class _Walker:
         metallic = self.value(node, "Metallic")
         transmission = self.value(node, "Transmission Weight")
         mask = mask_texture(node, "Alpha", self.notes, self.owner, self.images, self.groups)
-        for part, weight in (("metallic", metallic), ("glass", transmission)):
+        glass = transmission * (1.0 - metallic)
+        for part, weight in (("metallic", metallic), ("glass", glass)):
             if texture is not None and weight > 0.0:
                 self.notes.append(
                     f"{self.owner}: the {part} part of {node.name} takes the Base Color's "

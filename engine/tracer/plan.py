@@ -64,7 +64,8 @@ def make_plan(
     caster_rows = casters.astype(np.int64)
     transmissive_casters = caster_rows[materials.transmits[caster_rows]]
     transparent = shadows and transmissive_casters.size > 0
-    coloured = transparent and bool((materials.transmission[transmissive_casters] != 1.0).any())
+    tints = materials.transmission[transmissive_casters]
+    coloured = transparent and bool((tints != tints[:, :1]).any())  # grey tints stay scalar
     soft = sum(1 for light in shadowing if sample_count(light, settings.shadow_samples) > 1)
     reasons = [
         "reflection rays: "

@@ -1,7 +1,8 @@
 """Local illumination: ambient + Lambert + normalised Blinn-Phong, with shadow rays.
 
 For a hit with shading normal N, view vector V and a light sample of
-irradiance E (at normal incidence) from direction L, visibility S in {0, 1}:
+irradiance E (at normal incidence) from direction L, visibility S in [0, 1] (per channel
+behind coloured glass):
 
     L_o = Le + alpha * (Ka + (C - 1) min(Ka, Kd)) * Ia
         + sum_lights sum_samples [alpha * C Kd/pi + Ks * (e + 8)/(8 pi) * max(0, N.H)^e]

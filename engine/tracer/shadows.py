@@ -54,7 +54,9 @@ class ShadowTester:
         self.shadow_spheres = np.flatnonzero(casts)
         self.opaque_spheres = np.flatnonzero(casts & opaque)
         self.transmissive_spheres = np.flatnonzero(casts & ~opaque)
-        self.coloured = coloured  # a transmissive caster tints: transmittance per channel
+        # a transmissive caster tints in colour: transmittance per channel (grey tints scale
+        # the one value)
+        self.coloured = coloured and transparent
 
     def transmittance(
         self,
@@ -156,7 +158,8 @@ class ShadowTester:
         cos_i = np.abs(cos_d)
         cos_t, tir = refraction_cosine(cos_i, n_v / n_t)
         kept = (1.0 - alpha) * (1.0 - fresnel_by_mode(mode, cos_i, cos_t, n_v, n_t, tir))
-        return kept[:, None] * self.mat.transmission[mat] if self.coloured else kept
+        tint = self.mat.transmission[mat]
+        return kept[:, None] * tint if self.coloured else kept * tint[:, 0]
 
 
 def alpha_coverage(

@@ -185,6 +185,10 @@ def test_principled_glass_tints_each_crossing_by_the_root_of_its_base_colour(add
     assert r["reflection_tint"] == pytest.approx((1.0, 0.5, 1.0))
     half = row(bs.principled(Base_Color=(0.64, 0.25, 0.04, 1), Transmission_Weight=1.0, Alpha=0.5))
     assert half["transmission"] == pytest.approx(((0.8 + 1) / 2, (0.5 + 1) / 2, (0.2 + 1) / 2))
+    partly = row(bs.principled(Base_Color=(0.64, 0.25, 0.04, 1), Transmission_Weight=0.5))
+    assert partly["transmission"] == pytest.approx((0.8, 0.5, 0.2))  # per refracted light
+    bright = row(bs.principled(Base_Color=(4.0, 0.25, 0.04, 1), Transmission_Weight=1.0))
+    assert bright["transmission"] == pytest.approx((1.0, 0.5, 0.2))  # Cycles clamps c to 1
 
 
 def test_mixed_transmissive_shaders_tint_by_their_weighted_colours(addon, row):
@@ -255,10 +259,12 @@ def test_custom_source_uses_the_panel_coefficients(addon, row):
     settings.kd, settings.ka, settings.ks = (0.1, 0.2, 0.3), (0.0, 0.0, 0.1), (0.5, 0.5, 0.5)
     settings.shininess, settings.mirror, settings.alpha = 200.0, (0.2, 0.2, 0.2), 0.5
     settings.ior, settings.fresnel = 1.7, "SCHLICK"
+    settings.transmission = (0.9, 0.5, 0.1)
     r = row(material)
     assert r["kd"] == pytest.approx((0.1, 0.2, 0.3)) and r["ka"] == pytest.approx((0, 0, 0.1))
     assert (r["shininess"], r["alpha"], r["fresnel"]) == (200.0, 0.5, FresnelMode.SCHLICK)
     assert r["ior"] == pytest.approx(1.7)
+    assert r["transmission"] == pytest.approx((0.9, 0.5, 0.1))
 
 
 def test_non_finite_input_is_a_scene_error_naming_the_material(addon, row):

@@ -63,8 +63,8 @@ def test_a_tinted_slab_colours_what_is_seen_through_it_once_per_crossing():
 
 
 def test_exact_fresnel_keeps_its_split_under_a_tint():
-    """Normal incidence on ior 1.5: (1 - 0.04)^2 C^2, and inner reflections add
-    0.04^2 0.96^2 C^4 + ... (under 2e-3)."""
+    """Normal incidence on ior 1.5: (1 - 0.04)^2 C^2, and inner reflections (untinted
+    reflection, two more crossings' worth of paths) add 0.04^2 0.96^2 C^2 + ... (under 2e-3)."""
     got, xs = slab_over(emissive((1.0, 1.0, 1.0)), tinted_glass(FresnelMode.EXACT))
     inside = np.abs(xs) < 0.9
     want = 0.96**2 * np.square(TINT)
@@ -151,15 +151,42 @@ def test_a_transmission_colour_must_be_finite_and_non_negative(bad):
         render(sc, settings(4, 4))
 
 
-@pytest.mark.parametrize("tint, coloured", [(TINT, True), ((1.0, 1.0, 1.0), False)])
-def test_shadows_carry_colour_only_when_a_caster_tints(tint, coloured):
-    """Untinted glass keeps one shadow value per ray; the plan says which."""
-    sc = scenes.scene(
-        ortho_down((0.0, 0.0), 5.0, 4.0),
-        materials(diffuse(), {**glass(1.5, FresnelMode.CONSTANT), "transmission": tint}),
-        [grid_plane(-20, -20, 20, 20, material=0), box_mesh(*SLAB, material=1)],
-        lights=[sun_light((0.0, 0.0, -1.0), 3.0)],
+@pytest.mark.parametrize(
+    "tint, coloured", [(TINT, True), ((0.8, 0.8, 0.8), False), ((1.0, 1.0, 1.0), False)]
+)
+def test_shadows_carry_colour_only_when_a_caster_tints_in_colour(tint, coloured):
+    """White and grey glass keep one shadow value per ray (a grey tint scales it); the plan
+    says which. Under the slab the floor is C^4 of its open value either way."""
+    floor = diffuse((0.5, 0.5, 0.5))
+    slab = {**glass(1.5, FresnelMode.CONSTANT), "transmission": tint}
+    sun = [sun_light((0.0, 0.0, -1.0), 3.0)]
+    got, xs = slab_over(floor, slab, sun)
+    _, renderer = render(
+        scenes.scene(
+            ortho_down((0.0, 0.0), 5.0, 4.0),
+            materials(floor, slab),
+            [grid_plane(-20, -20, 20, 20, material=0), box_mesh(*SLAB, material=1)],
+            lights=sun,
+        ),
+        settings(4, 4),
     )
-    _, renderer = render(sc, settings(4, 4))
     assert renderer.plan.transparent_shadows and renderer.plan.coloured_shadows == coloured
     assert ("transmits and tints them" in renderer.plan.summary()) == coloured
+    want = lambert_floor(3.0) * np.power(tint, 4)
+    np.testing.assert_allclose(
+        got[:, np.abs(xs) < 0.9], np.broadcast_to(want, (16, 8, 3)), rtol=1e-5
+    )
+
+
+def test_highlights_behind_coloured_glass_are_tinted_as_the_diffuse_light():
+    """A glossy floor (Ks 0.3, exponent 20) under a point light: C^4 of the unshadowed
+    floor, highlight included."""
+    floor = {**diffuse((0.5, 0.5, 0.5)), "ks": (0.3, 0.3, 0.3), "shininess": 20.0}
+    light = [scenes.point_light((0.2, 0.1, 3.0), 200.0)]
+    got, xs = slab_over(floor, tinted_glass(), light)
+    unshadowed, _ = slab_over(floor, tinted_glass(), light, x=50.0)
+    plain, _ = slab_over(diffuse((0.5, 0.5, 0.5)), tinted_glass(), light, x=50.0)
+    inside = np.abs(xs) < 0.9
+    assert (unshadowed[:, inside] > 1.05 * plain[:, inside]).any()  # the highlight shows
+    want = unshadowed[:, inside] * np.power(TINT, 4)
+    np.testing.assert_allclose(got[:, inside], want, rtol=1e-5)
