@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .tracer.textures import LUMINANCE
+from .tracer.color_nodes import LUMINANCE
 
 LIT = 1e-3  # reference luminance below which a pixel counts as unlit (no relative error there)
 

@@ -13,9 +13,9 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ..tracer.color_nodes import LUMINANCE
 from ..tracer.lobes import blinn_phong_albedo, shininess_from_roughness
 from ..tracer.scene import FresnelMode
-from ..tracer.textures import LUMINANCE
 from .textures import NormalMapRef, TextureRef
 
 MIRROR_ROUGHNESS = 0.1  # below this roughness a glossy lobe also traces a mirror ray

@@ -12,8 +12,8 @@ import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+from ..tracer.color_nodes import LUMINANCE
 from ..tracer.errors import SceneError
-from ..tracer.textures import LUMINANCE
 
 if TYPE_CHECKING:
     import bpy
@@ -84,15 +84,22 @@ def group_key(node: bpy.types.Node, groups: Groups) -> tuple[int, ...]:
 def input_value(
     node: bpy.types.Node, name: str, notes: list[str], owner: str, groups: Groups = ()
 ) -> InputValue:
-    """Value of input ``name`` of ``node`` (inside ``groups``): a float, or an RGB tuple for
-    colour and vector sockets.
+    """Value of input ``name`` of ``node`` (inside ``groups``): see :func:`socket_value`."""
+    return socket_value(node.inputs[name], notes, owner, groups)
+
+
+def socket_value(
+    socket: bpy.types.NodeSocket, notes: list[str], owner: str, groups: Groups = ()
+) -> InputValue:
+    """Value of an input socket (inside ``groups``): a float, or an RGB tuple for colour and
+    vector sockets.
 
     A link from an RGB or Value node gives that node's value, through groups the value of
     the group socket it comes from; any other link (a texture, a math node) is approximated
     by the value of the socket it arrives at, and noted. Raises SceneError for values that
     are not finite numbers.
     """
-    socket = node.inputs[name]
+    node, name = socket.node, socket.name
     source = upstream(socket, groups)
     value = source.socket.default_value
     if source.node is not None:

@@ -16,17 +16,31 @@ from typing import NamedTuple
 import numpy as np
 from mathutils import Euler
 
+from ..tracer.color_nodes import BLENDS, ColorNode
 from ..tracer.textures import (
     CheckerTexture,
+    ColorOp,
     Extension,
     ImageTexture,
     Interpolation,
     Texture,
     TextureCoordinates,
 )
-from .shader_values import Groups, group_key, input_value, upstream
+from .shader_values import Groups, group_key, input_value, socket_value, upstream
 
 TEXTURE_NODES = {"ShaderNodeTexImage", "ShaderNodeTexChecker"}
+# colour nodes applied at hits to a texture's colour (engine.tracer.textures.ColorOp)
+COLOR_NODES = {
+    "ShaderNodeMix",
+    "ShaderNodeMixRGB",
+    "ShaderNodeInvert",
+    "ShaderNodeGamma",
+    "ShaderNodeBrightContrast",
+    "ShaderNodeHueSaturation",
+    "ShaderNodeValToRGB",
+}
+MAX_COLOR_NODES = 32  # longer chains of colour nodes are cut off
+RAMP_SIZE = 256  # entries of a Color Ramp's table, as Cycles bakes it
 COORDINATE_OUTPUTS = {
     "UV": TextureCoordinates.UV,
     "Generated": TextureCoordinates.GENERATED,
@@ -156,17 +170,8 @@ def color_texture(
 ) -> TextureRef | None:
     """The texture feeding colour input ``name`` of ``node`` (inside ``groups``), keyed by
     its node and the groups around it, or None when that input is not driven by a
-    texture's colour."""
-    up = upstream(node.inputs[name], groups)
-    source = up.node
-    if source is None or source.bl_idname not in TEXTURE_NODES:
-        return None
-    if up.output.name != "Color":
-        return None
-    key = group_key(source, up.groups)
-    if source.bl_idname == "ShaderNodeTexChecker":
-        return TextureRef(key, _checker(source, notes, owner, up.groups))
-    return TextureRef(key, _image(source, notes, owner, images, up.groups))
+    texture's colour (directly or through colour nodes)."""
+    return _texture_at(node.inputs[name], _Context(notes, owner, images), groups)
 
 
 def mask_texture(
@@ -174,19 +179,116 @@ def mask_texture(
 ) -> TextureRef | None:
     """The texture feeding scalar input ``name`` of ``node`` (an opacity, a mix factor),
     whose luminance at a hit is that input's value: an Image Texture's Alpha (its alpha
-    channel), a Checker's Fac (1 in Color1's cells), or a texture's Color (converted to a
-    scalar as Blender does, by luminance). None when no texture drives the input."""
-    up = upstream(node.inputs[name], groups)
+    channel), a Checker's Fac (1 in Color1's cells), or a colour (converted to a scalar as
+    Blender does, by luminance). None when no texture drives the input."""
+    return _value_texture_at(node.inputs[name], _Context(notes, owner, images), groups)
+
+
+class _Context(NamedTuple):
+    notes: list[str]
+    owner: str
+    images: ImageCache
+
+
+def _texture_at(socket, ctx: _Context, groups: Groups, depth: int = 0) -> TextureRef | None:
+    """The texture whose colour feeds ``socket``: a texture node, or a colour node applied
+    to one."""
+    up = upstream(socket, groups)
     source = up.node
-    if source is None or source.bl_idname not in TEXTURE_NODES:
+    if source is None or up.output.name not in {"Color", "Result"}:
         return None
-    if up.output.name == "Color":
-        return color_texture(node, name, notes, owner, images, groups)
+    key = group_key(source, up.groups)
+    if source.bl_idname == "ShaderNodeTexChecker":
+        return TextureRef(key, _checker(source, ctx.notes, ctx.owner, up.groups))
+    if source.bl_idname == "ShaderNodeTexImage":
+        return TextureRef(key, _image(source, ctx.notes, ctx.owner, ctx.images, up.groups))
+    if source.bl_idname in COLOR_NODES and depth < MAX_COLOR_NODES:
+        op = _color_node(source, ctx, up.groups, depth + 1)
+        return None if op is None else TextureRef(key, op)
+    return None
+
+
+def _value_texture_at(socket, ctx: _Context, groups: Groups, depth: int = 0):
+    """The texture whose luminance feeds scalar ``socket`` (see :func:`mask_texture`)."""
+    up = upstream(socket, groups)
+    source = up.node
+    if source is None:
+        return None
+    if source.bl_idname not in TEXTURE_NODES or up.output.name in {"Color", "Result"}:
+        return _texture_at(socket, ctx, groups, depth)
     key = (*group_key(source, up.groups), ALPHA_KEY)
     if source.bl_idname == "ShaderNodeTexChecker":  # its Fac
-        checker = _checker(source, notes, owner, up.groups)
+        checker = _checker(source, ctx.notes, ctx.owner, up.groups)
         return TextureRef(key, replace(checker, color1=(1.0, 1.0, 1.0), color2=(0.0, 0.0, 0.0)))
-    return TextureRef(key, _image(source, notes, owner, images, up.groups, alpha=True))
+    image = _image(source, ctx.notes, ctx.owner, ctx.images, up.groups, alpha=True)
+    return TextureRef(key, image)
+
+
+def _color_node(node, ctx: _Context, groups: Groups, depth: int) -> ColorOp | None:
+    """The colour node ``node`` applied to the texture on its colour input; None when no
+    texture feeds it (its inputs then take their socket values, as its output does)."""
+    kind = node.bl_idname
+    notes, owner = ctx.notes, ctx.owner
+
+    def value(socket):
+        return socket_value(socket, notes, owner, groups)
+
+    def applied(source: TextureRef | None, color_node: ColorNode, *params, **extra):
+        if source is None:
+            return None
+        name = f"{node.name} of {source.texture.name}"
+        return ColorOp(color_node, source.texture, tuple(params), name=name, **extra)
+
+    if kind == "ShaderNodeValToRGB":
+        ramp = node.color_ramp
+        table = np.array([ramp.evaluate(i / (RAMP_SIZE - 1))[:3] for i in range(RAMP_SIZE)])
+        source = _value_texture_at(node.inputs["Fac"], ctx, groups, depth)
+        interpolate = float(ramp.interpolation != "CONSTANT")
+        return applied(source, ColorNode.RAMP, interpolate, table=table)
+    if kind in {"ShaderNodeMix", "ShaderNodeMixRGB"}:
+        return _mix_node(node, ctx, groups, depth)
+    color = _texture_at(node.inputs["Color"], ctx, groups, depth)
+    if kind == "ShaderNodeInvert":
+        return applied(color, ColorNode.INVERT, value(node.inputs["Fac"]))
+    if kind == "ShaderNodeGamma":
+        return applied(color, ColorNode.GAMMA, value(node.inputs["Gamma"]))
+    if kind == "ShaderNodeBrightContrast":
+        params = (value(node.inputs["Bright"]), value(node.inputs["Contrast"]))
+        return applied(color, ColorNode.BRIGHT_CONTRAST, *params)
+    params = tuple(value(node.inputs[n]) for n in ("Hue", "Saturation", "Value", "Fac"))
+    return applied(color, ColorNode.HUE_SATURATION, *params)
+
+
+def _mix_node(node, ctx: _Context, groups: Groups, depth: int) -> ColorOp | None:
+    """A colour Mix (or legacy MixRGB) node with a texture on one of its colour inputs; the
+    other input and the factor take their socket values (noted when textured too)."""
+    if node.bl_idname == "ShaderNodeMix":
+        if node.data_type != "RGBA":
+            return None
+        sockets = {s.identifier: s for s in node.inputs}
+        a, b, fac = sockets["A_Color"], sockets["B_Color"], sockets["Factor_Float"]
+        clamp, clamp_factor = node.clamp_result, node.clamp_factor
+    else:
+        a, b, fac = node.inputs["Color1"], node.inputs["Color2"], node.inputs["Fac"]
+        clamp, clamp_factor = node.use_clamp, True
+    texture_a = _texture_at(a, ctx, groups, depth)
+    texture_b = None if texture_a is not None else _texture_at(b, ctx, groups, depth)
+    source = texture_a or texture_b
+    if source is None:
+        return None
+    if node.blend_type not in BLENDS:
+        ctx.notes.append(f"{ctx.owner}: {node.name}'s {node.blend_type} blend read as Mix")
+    other = b if texture_a is not None else a
+    t = float(socket_value(fac, ctx.notes, ctx.owner, groups))
+    return ColorOp(
+        ColorNode.MIX,
+        source.texture,
+        (float(np.clip(t, 0.0, 1.0)) if clamp_factor else t, float(clamp)),
+        color=socket_value(other, ctx.notes, ctx.owner, groups),
+        blend=node.blend_type if node.blend_type in BLENDS else "MIX",
+        source_is_b=texture_a is None,
+        name=f"{node.name} of {source.texture.name}",
+    )
 
 
 def environment_texture(

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .accel import NO_HIT, Accelerator
+from .color_nodes import LUMINANCE
 from .errors import RenderAborted
 from .geometry import SceneGeometry
 from .lights import Emitter
@@ -31,7 +32,7 @@ from .spawn import offset_origin
 from .stats import Stats
 from .surface import decode
 from .texcoords import hit_tint
-from .textures import LUMINANCE, Texture, environment
+from .textures import Texture, environment
 from .vec import dot, normalize, rows, scale
 
 KIND_CAMERA, KIND_REFLECTION, KIND_REFRACTION = 0, 1, 2

@@ -18,6 +18,7 @@ import threading
 import numpy as np
 
 from .accel import NO_HIT, Accelerator
+from .color_nodes import LUMINANCE
 from .errors import RenderAborted
 from .geometry import SceneGeometry
 from .optics import fresnel_by_mode, refraction_cosine
@@ -26,7 +27,7 @@ from .spawn import offset_origin
 from .stats import Stats
 from .surface import decode
 from .texcoords import hit_tint
-from .textures import LUMINANCE, Texture
+from .textures import Texture
 from .vec import dot
 
 MAX_SHADOW_CROSSINGS = 16  # surfaces a transparent shadow ray may pass

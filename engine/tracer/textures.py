@@ -1,4 +1,6 @@
-"""Colour textures evaluated at hits, in Cycles' conventions: images and checkers.
+"""Colour textures evaluated at hits, in Cycles' conventions: images and checkers, and
+colour nodes (Mix, Invert, Gamma, Brightness/Contrast, Hue/Saturation, Color Ramp) applied
+to their colour (:class:`ColorOp`, formulas in :mod:`engine.tracer.color_nodes`).
 
 A texture maps a texture-space point (x, y, z) to linear RGB. Where the point comes
 from is the texture's ``coordinates`` (a mesh's UV map, its generated coordinates or
@@ -15,11 +17,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import color_nodes
+from .color_nodes import ColorNode
 from .vec import apply_point
-
-# Rec.709 luminance of linear RGB: how a colour becomes a value (a texture's colour on a
-# roughness input, say), as Blender converts a colour socket linked to a value socket.
-LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
 
 
 class TextureCoordinates(enum.IntEnum):
@@ -76,7 +76,54 @@ class CheckerTexture:
     name: str = "checker"
 
 
-Texture = ImageTexture | CheckerTexture
+@dataclass(frozen=True, eq=False)
+class ColorOp:
+    """A colour node applied at each hit to the colour of ``source`` (see
+    :class:`engine.tracer.color_nodes.ColorNode` for what ``params`` hold per kind). A Mix
+    blends the source with the constant ``color`` (the source is input A unless
+    ``source_is_b``); a Color Ramp reads ``table`` at the source's luminance."""
+
+    kind: ColorNode
+    source: ImageTexture | CheckerTexture | ColorOp
+    params: tuple[float, ...] = ()
+    color: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    blend: str = "MIX"
+    source_is_b: bool = False
+    table: np.ndarray | None = None  # (size, 3) linear RGB over the ramp's [0, 1]
+    name: str = "colour node"
+
+    @property
+    def coordinates(self) -> TextureCoordinates:
+        return self.source.coordinates
+
+    def apply(self, c: np.ndarray) -> np.ndarray:
+        """The node's output (n, 3) for source colours ``c`` (n, 3)."""
+        p = self.params
+        if self.kind == ColorNode.MIX:
+            other = np.broadcast_to(np.asarray(self.color, np.float64), c.shape)
+            a, b = (other, c) if self.source_is_b else (c, other)
+            out = color_nodes.mix(a, b, p[0], self.blend)
+            return np.clip(out, 0.0, 1.0) if p[1] else out
+        if self.kind == ColorNode.INVERT:
+            return color_nodes.invert(c, p[0])
+        if self.kind == ColorNode.GAMMA:
+            return color_nodes.gamma(c, p[0])
+        if self.kind == ColorNode.BRIGHT_CONTRAST:
+            return color_nodes.bright_contrast(c, p[0], p[1])
+        if self.kind == ColorNode.HUE_SATURATION:
+            return color_nodes.hue_saturation(c, *p)
+        return color_nodes.ramp(c, np.asarray(self.table, np.float64), bool(p[0]))
+
+
+Texture = ImageTexture | CheckerTexture | ColorOp
+
+
+def base_texture(texture: Texture) -> ImageTexture | CheckerTexture:
+    """The image or checker a chain of colour nodes starts from."""
+    while isinstance(texture, ColorOp):
+        texture = texture.source
+    return texture
+
 
 # Cycles nudges checker coordinates so faces lying exactly on a cell border (a unit cube's
 # generated coordinates) fall on one side: p -> (p + 1e-6) * 0.999999.
@@ -85,6 +132,8 @@ CHECKER_NUDGE = 1e-6
 
 def evaluate(texture: Texture, coords: np.ndarray) -> np.ndarray:
     """Linear RGB (n, 3) float64 of ``texture`` at texture coordinates ``coords`` (n, 3)."""
+    if isinstance(texture, ColorOp):
+        return texture.apply(evaluate(texture.source, coords))
     with np.errstate(invalid="ignore"):  # non-finite coordinates (broken UVs) give NaN
         point = apply_point(np.asarray(texture.mapping, np.float64), coords)
     if isinstance(texture, CheckerTexture):
@@ -113,7 +162,10 @@ def environment_mean(texture: ImageTexture) -> np.ndarray:
 
 
 def texture_mean(texture: Texture) -> np.ndarray:
-    """The mean linear RGB (3,) of a texture over its image (a checker: of its colours)."""
+    """The mean linear RGB (3,) of a texture over its image (a checker: of its colours; a
+    colour node: its output at its source's mean)."""
+    if isinstance(texture, ColorOp):
+        return texture.apply(texture_mean(texture.source)[None])[0]
     if isinstance(texture, CheckerTexture):
         return 0.5 * (np.asarray(texture.color1, np.float64) + np.asarray(texture.color2))
     return _row_means(texture).mean(axis=0)

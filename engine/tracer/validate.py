@@ -6,9 +6,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .color_nodes import BLENDS, ColorNode
 from .errors import SceneError
 from .scene import Projection, Scene
-from .textures import CheckerTexture
+from .textures import CheckerTexture, ColorOp, base_texture
 
 
 @dataclass
@@ -73,7 +74,9 @@ def _check_textures(scene: Scene) -> None:
     if not np.isfinite(np.asarray(scene.materials.normal_strength, np.float64)).all():
         raise SceneError("a material's normal map strength is not a finite number")
     world_texture = scene.world.background_texture
-    for tex in [*scene.textures, *([world_texture] if world_texture is not None else [])]:
+    for node in [*scene.textures, *([world_texture] if world_texture is not None else [])]:
+        _check_color_nodes(node)
+        tex = base_texture(node)
         mapping = np.asarray(tex.mapping, np.float64)
         if mapping.shape != (4, 4) or not np.isfinite(mapping).all():
             raise SceneError(f"texture '{tex.name}': mapping is not a finite 4x4 matrix")
@@ -87,6 +90,22 @@ def _check_textures(scene: Scene) -> None:
                 raise SceneError(f"texture '{tex.name}': pixels must be float or uint8")
         if not np.isfinite(values).all():
             raise SceneError(f"texture '{tex.name}' holds values that are not finite numbers")
+
+
+def _check_color_nodes(texture) -> None:
+    """Raise :class:`SceneError` for a colour node with values that are not finite."""
+    while isinstance(texture, ColorOp):
+        values = [*texture.params, *texture.color]
+        if texture.kind == ColorNode.RAMP:
+            table = np.asarray(texture.table, np.float64)
+            if table.ndim != 2 or table.shape[1] != 3 or table.shape[0] < 2:
+                raise SceneError(f"colour node '{texture.name}': ramp table must be (n >= 2, 3)")
+            values += table.ravel().tolist()
+        if texture.kind == ColorNode.MIX and texture.blend not in BLENDS:
+            raise SceneError(f"colour node '{texture.name}': unknown blend {texture.blend}")
+        if not np.isfinite(np.asarray(values, np.float64)).all():
+            raise SceneError(f"colour node '{texture.name}' holds values that are not finite")
+        texture = texture.source
 
 
 def triangle_mask(

@@ -1,0 +1,129 @@
+"""Colour nodes between a texture and a BSDF (Mix, Invert, Gamma, Brightness/Contrast,
+Hue/Saturation, Color Ramp) are applied at hits as Cycles applies them."""
+
+from __future__ import annotations
+
+import blender_support as bs
+import bpy
+import numpy as np
+import pytest
+from test_textured_materials import _agree_away_from_edges, _both, _write_png
+
+SIZE = 48
+
+
+def _palette(tmp_path):
+    """An 8 x 8 PNG of seeded random colours (every hue sector, dark to bright), Closest."""
+    rng = np.random.default_rng(7)
+    rgba = np.concatenate([rng.integers(0, 256, (8, 8, 3)), np.full((8, 8, 1), 255)], -1)
+    _write_png(tmp_path / "palette.png", rgba)
+    return bpy.data.images.load(str(tmp_path / "palette.png"))
+
+
+def _set(node, **inputs):
+    for key, value in inputs.items():
+        node.inputs[key].default_value = value
+
+
+def _ramp(node):
+    ramp = node.color_ramp
+    ramp.elements[0].color = (0.1, 0.0, 0.4, 1.0)
+    ramp.elements[1].position = 0.7
+    ramp.elements[1].color = (1.0, 0.9, 0.2, 1.0)
+    middle = ramp.elements.new(0.3)
+    middle.color = (0.0, 0.6, 0.3, 1.0)
+
+
+NODES = {
+    "multiply": (
+        "ShaderNodeMix",
+        "A_Color",
+        "Result_Color",
+        "MULTIPLY",
+        {"B_Color": (0.2, 0.9, 0.5, 1)},
+    ),
+    "overlay, texture as B": (
+        "ShaderNodeMix",
+        "B_Color",
+        "Result_Color",
+        "OVERLAY",
+        {"A_Color": (0.3, 0.6, 0.9, 1), "Factor_Float": 0.7},
+    ),
+    "legacy screen": (
+        "ShaderNodeMixRGB",
+        "Color1",
+        "Color",
+        "SCREEN",
+        {"Color2": (0.5, 0.1, 0.3, 1), "Fac": 0.6},
+    ),
+    "invert": ("ShaderNodeInvert", "Color", "Color", None, {"Fac": 0.7}),
+    "gamma": ("ShaderNodeGamma", "Color", "Color", None, {"Gamma": 2.2}),
+    "brightness contrast": (
+        "ShaderNodeBrightContrast",
+        "Color",
+        "Color",
+        None,
+        {"Bright": 0.1, "Contrast": 0.4},
+    ),
+    "hue saturation": (
+        "ShaderNodeHueSaturation",
+        "Color",
+        "Color",
+        None,
+        {"Hue": 0.3, "Saturation": 1.5, "Value": 0.8},
+    ),
+    "color ramp": ("ShaderNodeValToRGB", "Fac", "Color", None, {}),
+}
+
+
+def _through(kind: str, texture_input: str, output: str, blend, inputs: dict, tmp_path):
+    """A floor material: palette image -> the colour node -> Principled Base Color."""
+    material = bpy.data.materials.new(kind)
+    nodes, links = material.node_tree.nodes, material.node_tree.links
+    shader = nodes["Principled BSDF"]
+    _set(shader, Roughness=1.0, **{"Specular IOR Level": 0.0})
+    texture = nodes.new("ShaderNodeTexImage")
+    texture.image, texture.interpolation = _palette(tmp_path), "Closest"
+    node = nodes.new(kind)
+    if kind == "ShaderNodeMix":
+        node.data_type = "RGBA"
+    if blend is not None:
+        node.blend_type = blend
+    if kind == "ShaderNodeValToRGB":
+        _ramp(node)
+    sockets = {s.identifier: s for s in node.inputs}
+    for key, value in inputs.items():
+        sockets[key].default_value = value
+    links.new(texture.outputs["Color"], sockets[texture_input])
+    out = {s.identifier: s for s in node.outputs}[output]
+    links.new(out, shader.inputs["Base Color"])
+    return material
+
+
+@pytest.mark.parametrize("case", sorted(NODES))
+def test_a_colour_node_on_a_texture_matches_cycles(addon, tmp_path, case):
+    scene = bs.new_scene(engine="WHITTED", size=(SIZE, SIZE))
+    bs.add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=4.0)
+    bs.add_light(scene, "SUN", (0, 0, 5), energy=3.0, angle=0.0)
+    material = _through(*NODES[case], tmp_path)
+    bs.add_mesh(scene, "plane", material, size=4.0)
+    scene.whitted.samples = 16
+    notes: list[str] = []
+    from whitted.engine.sync.materials import material_row
+
+    assert material_row(material, notes)["texture"] is not None and notes == []
+    whitted, cycles = _both(scene, tmp_path)
+    assert len(np.unique(np.round(cycles[..., 0], 2))) > 10  # the palette shows
+    _agree_away_from_edges(whitted, cycles)
+
+
+def test_a_colour_node_without_a_texture_keeps_its_socket_value_with_a_note(addon):
+    from whitted.engine.sync.materials import material_row
+
+    material = bpy.data.materials.new("constant invert")
+    nodes, links = material.node_tree.nodes, material.node_tree.links
+    invert = nodes.new("ShaderNodeInvert")
+    links.new(invert.outputs["Color"], nodes["Principled BSDF"].inputs["Base Color"])
+    notes: list[str] = []
+    assert material_row(material, notes)["texture"] is None
+    assert any("ShaderNodeInvert" in note for note in notes)
