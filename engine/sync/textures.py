@@ -16,7 +16,7 @@ from typing import NamedTuple
 import numpy as np
 from mathutils import Euler
 
-from ..tracer.color_nodes import BLENDS, ColorNode
+from ..tracer.color_nodes import BLENDS, MAP_RANGE_MODES, MATH_OPERATIONS, ColorNode
 from ..tracer.textures import (
     CheckerTexture,
     ColorOp,
@@ -38,7 +38,10 @@ COLOR_NODES = {
     "ShaderNodeBrightContrast",
     "ShaderNodeHueSaturation",
     "ShaderNodeValToRGB",
+    "ShaderNodeMath",
+    "ShaderNodeMapRange",
 }
+OUTPUTS = {"Color", "Result", "Value"}  # the outputs of texture and colour nodes read
 MAX_COLOR_NODES = 32  # longer chains of colour nodes are cut off
 RAMP_SIZE = 256  # entries of a Color Ramp's table, as Cycles bakes it
 COORDINATE_OUTPUTS = {
@@ -195,7 +198,7 @@ def _texture_at(socket, ctx: _Context, groups: Groups, depth: int = 0) -> Textur
     to one."""
     up = upstream(socket, groups)
     source = up.node
-    if source is None or up.output.name not in {"Color", "Result"}:
+    if source is None or up.output.name not in OUTPUTS:
         return None
     key = group_key(source, up.groups)
     if source.bl_idname == "ShaderNodeTexChecker":
@@ -214,7 +217,7 @@ def _value_texture_at(socket, ctx: _Context, groups: Groups, depth: int = 0):
     source = up.node
     if source is None:
         return None
-    if source.bl_idname not in TEXTURE_NODES or up.output.name in {"Color", "Result"}:
+    if source.bl_idname not in TEXTURE_NODES or up.output.name in OUTPUTS:
         return _texture_at(socket, ctx, groups, depth)
     key = (*group_key(source, up.groups), ALPHA_KEY)
     if source.bl_idname == "ShaderNodeTexChecker":  # its Fac
@@ -247,6 +250,19 @@ def _color_node(node, ctx: _Context, groups: Groups, depth: int) -> ColorOp | No
         return applied(source, ColorNode.RAMP, interpolate, table=table)
     if kind in {"ShaderNodeMix", "ShaderNodeMixRGB"}:
         return _mix_node(node, ctx, groups, depth)
+    if kind == "ShaderNodeMath":
+        return _math_node(node, ctx, groups, depth)
+    if kind == "ShaderNodeMapRange":
+        if node.data_type != "FLOAT" or node.interpolation_type not in MAP_RANGE_MODES:
+            notes.append(f"{owner}: {node.name}'s {node.data_type} mapping is not evaluated")
+            return None
+        sockets = {s.identifier: s for s in node.inputs}  # Steps is hidden unless Stepped
+        names = ("From Min", "From Max", "To Min", "To Max", "Steps")
+        params = [value(sockets[name]) for name in names]
+        source = _value_texture_at(node.inputs["Value"], ctx, groups, depth)
+        return applied(
+            source, ColorNode.MAP_RANGE, *params, float(node.clamp), blend=node.interpolation_type
+        )
     color = _texture_at(node.inputs["Color"], ctx, groups, depth)
     if kind == "ShaderNodeInvert":
         return applied(color, ColorNode.INVERT, value(node.inputs["Fac"]))
@@ -257,6 +273,35 @@ def _color_node(node, ctx: _Context, groups: Groups, depth: int) -> ColorOp | No
         return applied(color, ColorNode.BRIGHT_CONTRAST, *params)
     params = tuple(value(node.inputs[n]) for n in ("Hue", "Saturation", "Value", "Fac"))
     return applied(color, ColorNode.HUE_SATURATION, *params)
+
+
+def _math_node(node, ctx: _Context, groups: Groups, depth: int) -> ColorOp | None:
+    """A Math node with a texture on its first or second input; the others take their
+    socket values. Operations other than those of engine.tracer.color_nodes are noted."""
+    if node.operation not in MATH_OPERATIONS:
+        ctx.notes.append(f"{ctx.owner}: {node.name}'s {node.operation} is not evaluated")
+        return None
+    first, second, third = (node.inputs[i] for i in range(3))
+    source = _value_texture_at(first, ctx, groups, depth)
+    is_b = source is None and node.operation not in {"ABSOLUTE", "SQRT"}
+    if is_b:
+        source = _value_texture_at(second, ctx, groups, depth)
+    if source is None:
+        return None
+    other = first if is_b else second
+    params = (
+        float(socket_value(other, ctx.notes, ctx.owner, groups)),
+        float(socket_value(third, ctx.notes, ctx.owner, groups)),
+        float(node.use_clamp),
+    )
+    return ColorOp(
+        ColorNode.MATH,
+        source.texture,
+        params,
+        blend=node.operation,
+        source_is_b=is_b,
+        name=f"{node.name} of {source.texture.name}",
+    )
 
 
 def _mix_node(node, ctx: _Context, groups: Groups, depth: int) -> ColorOp | None:

@@ -1,8 +1,10 @@
-"""Colour nodes applied at hits to a texture's colour, as Cycles' SVM nodes compute them.
+"""Colour and value nodes applied at hits to a texture's colour, as Cycles' SVM nodes
+compute them.
 
-Each function maps linear RGB (n, 3) float64 to linear RGB (n, 3). The formulas follow
-Cycles (``svm_mix``, ``svm_invert``, ``svm_gamma``, ``svm_brightness_contrast``,
-``svm_hsv``, ``rgb_ramp_lookup``); the tests check them against Cycles renders.
+Colour functions map linear RGB (n, 3) float64 to linear RGB (n, 3); value functions (Math,
+Map Range) map values (n,) to values. The formulas follow Cycles (``svm_mix``,
+``svm_invert``, ``svm_gamma``, ``svm_brightness_contrast``, ``svm_hsv``,
+``rgb_ramp_lookup``, ``svm_math``, ``svm_map_range``); the tests check them against Cycles.
 """
 
 from __future__ import annotations
@@ -21,6 +23,8 @@ class ColorNode(enum.IntEnum):
     BRIGHT_CONTRAST = 3  # params: brightness, contrast
     HUE_SATURATION = 4  # params: hue, saturation, value, factor
     RAMP = 5  # params: interpolate (0/1); a (size, 3) table over [0, 1] of the value
+    MATH = 6  # params: the other two inputs, clamp (0/1); with an operation
+    MAP_RANGE = 7  # params: from min, from max, to min, to max, steps, clamp (0/1)
 
 
 BLENDS = (
@@ -35,6 +39,23 @@ BLENDS = (
     "LIGHTEN",
     "OVERLAY",
 )
+
+
+MATH_OPERATIONS = (
+    "ADD",
+    "SUBTRACT",
+    "MULTIPLY",
+    "DIVIDE",
+    "MULTIPLY_ADD",
+    "POWER",
+    "MINIMUM",
+    "MAXIMUM",
+    "LESS_THAN",
+    "GREATER_THAN",
+    "ABSOLUTE",
+    "SQRT",
+)
+MAP_RANGE_MODES = ("LINEAR", "STEPPED", "SMOOTHSTEP", "SMOOTHERSTEP")
 
 
 def mix(a: np.ndarray, b: np.ndarray, t: float, blend: str) -> np.ndarray:
@@ -124,3 +145,65 @@ def _hsv_to_rgb(h: np.ndarray, s: np.ndarray, v: np.ndarray) -> np.ndarray:
     )
     weight = np.clip(np.minimum(k, 4.0 - k), 0.0, 1.0)
     return v[:, None] * (1.0 - s[:, None] * weight)
+
+
+def math(a: np.ndarray, b: np.ndarray, c: np.ndarray, operation: str) -> np.ndarray:
+    """Cycles' Math node on values (n,) (or scalars): safe division and square root give 0,
+    a negative base with a fractional exponent too."""
+    if operation == "ADD":
+        return a + b
+    if operation == "SUBTRACT":
+        return a - b
+    if operation == "MULTIPLY":
+        return a * b
+    if operation == "DIVIDE":
+        return np.where(b != 0.0, a / np.where(b != 0.0, b, 1.0), 0.0)
+    if operation == "MULTIPLY_ADD":
+        return a * b + c
+    if operation == "POWER":
+        allowed = (a >= 0.0) | (np.floor(b) == b)
+        with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+            out = np.power(np.where(allowed, a, 0.0), b)
+        return np.where(allowed & np.isfinite(out), out, 0.0)
+    if operation == "MINIMUM":
+        return np.minimum(a, b)
+    if operation == "MAXIMUM":
+        return np.maximum(a, b)
+    if operation == "LESS_THAN":
+        return (a < b).astype(np.float64)
+    if operation == "GREATER_THAN":
+        return (a > b).astype(np.float64)
+    if operation == "ABSOLUTE":
+        return np.abs(a)
+    if operation == "SQRT":
+        return np.where(a > 0.0, np.sqrt(np.maximum(a, 0.0)), 0.0)
+    raise ValueError(f"unknown math operation {operation}")
+
+
+def map_range(
+    v: np.ndarray,
+    from_min: float,
+    from_max: float,
+    to_min: float,
+    to_max: float,
+    steps: float,
+    clamp: bool,
+    mode: str,
+) -> np.ndarray:
+    """Cycles' Map Range (Float): ``v`` from [from_min, from_max] to [to_min, to_max]
+    (a zero-width source range gives factor 0), Linear, Stepped, Smoothstep or
+    Smootherstep; clamped to the target range when ``clamp`` (Linear and Stepped)."""
+    width = from_max - from_min
+    factor = (v - from_min) / width if width != 0.0 else np.zeros_like(v)
+    if mode == "STEPPED":
+        factor = np.floor(factor * (steps + 1.0)) / steps if steps > 0.0 else np.zeros_like(v)
+    elif mode == "SMOOTHSTEP":
+        t = np.clip(factor, 0.0, 1.0)
+        factor = t * t * (3.0 - 2.0 * t)
+    elif mode == "SMOOTHERSTEP":
+        t = np.clip(factor, 0.0, 1.0)
+        factor = t * t * t * (t * (t * 6.0 - 15.0) + 10.0)
+    out = to_min + factor * (to_max - to_min)
+    if clamp and mode in {"LINEAR", "STEPPED"}:
+        out = np.clip(out, min(to_min, to_max), max(to_min, to_max))
+    return out

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import color_nodes
-from .color_nodes import ColorNode
+from .color_nodes import LUMINANCE, ColorNode
 from .vec import apply_point
 
 
@@ -87,7 +87,7 @@ class ColorOp:
     source: ImageTexture | CheckerTexture | ColorOp
     params: tuple[float, ...] = ()
     color: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    blend: str = "MIX"
+    blend: str = "MIX"  # a Mix's blend, a Math operation or a Map Range's interpolation
     source_is_b: bool = False
     table: np.ndarray | None = None  # (size, 3) linear RGB over the ramp's [0, 1]
     name: str = "colour node"
@@ -112,7 +112,16 @@ class ColorOp:
             return color_nodes.bright_contrast(c, p[0], p[1])
         if self.kind == ColorNode.HUE_SATURATION:
             return color_nodes.hue_saturation(c, *p)
-        return color_nodes.ramp(c, np.asarray(self.table, np.float64), bool(p[0]))
+        if self.kind == ColorNode.RAMP:
+            return color_nodes.ramp(c, np.asarray(self.table, np.float64), bool(p[0]))
+        value = c @ LUMINANCE  # a value node reads the colour as Blender converts it
+        if self.kind == ColorNode.MATH:
+            a, b = (p[0], value) if self.source_is_b else (value, p[0])
+            out = color_nodes.math(np.asarray(a), np.asarray(b), np.asarray(p[1]), self.blend)
+            out = np.clip(out, 0.0, 1.0) if p[2] else out
+        else:
+            out = color_nodes.map_range(value, *p[:5], bool(p[5]), self.blend)
+        return np.repeat(np.broadcast_to(out, value.shape)[:, None], 3, axis=1)
 
 
 Texture = ImageTexture | CheckerTexture | ColorOp

@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .color_nodes import BLENDS, ColorNode
+from .color_nodes import BLENDS, MAP_RANGE_MODES, MATH_OPERATIONS, ColorNode
 from .errors import SceneError
 from .scene import Projection, Scene
 from .textures import CheckerTexture, ColorOp, base_texture
@@ -101,8 +101,13 @@ def _check_color_nodes(texture) -> None:
             if table.ndim != 2 or table.shape[1] != 3 or table.shape[0] < 2:
                 raise SceneError(f"colour node '{texture.name}': ramp table must be (n >= 2, 3)")
             values += table.ravel().tolist()
-        if texture.kind == ColorNode.MIX and texture.blend not in BLENDS:
-            raise SceneError(f"colour node '{texture.name}': unknown blend {texture.blend}")
+        known = {
+            ColorNode.MIX: BLENDS,
+            ColorNode.MATH: MATH_OPERATIONS,
+            ColorNode.MAP_RANGE: MAP_RANGE_MODES,
+        }.get(texture.kind)
+        if known is not None and texture.blend not in known:
+            raise SceneError(f"colour node '{texture.name}': unknown operation {texture.blend}")
         if not np.isfinite(np.asarray(values, np.float64)).all():
             raise SceneError(f"colour node '{texture.name}' holds values that are not finite")
         texture = texture.source

@@ -34,50 +34,86 @@ def _ramp(node):
     middle.color = (0.0, 0.6, 0.3, 1.0)
 
 
+# case -> (node type, the input the texture feeds, the output read, node attributes, inputs)
 NODES = {
     "multiply": (
         "ShaderNodeMix",
         "A_Color",
         "Result_Color",
-        "MULTIPLY",
+        {"data_type": "RGBA", "blend_type": "MULTIPLY"},
         {"B_Color": (0.2, 0.9, 0.5, 1)},
     ),
     "overlay, texture as B": (
         "ShaderNodeMix",
         "B_Color",
         "Result_Color",
-        "OVERLAY",
+        {"data_type": "RGBA", "blend_type": "OVERLAY"},
         {"A_Color": (0.3, 0.6, 0.9, 1), "Factor_Float": 0.7},
     ),
     "legacy screen": (
         "ShaderNodeMixRGB",
         "Color1",
         "Color",
-        "SCREEN",
+        {"blend_type": "SCREEN"},
         {"Color2": (0.5, 0.1, 0.3, 1), "Fac": 0.6},
     ),
-    "invert": ("ShaderNodeInvert", "Color", "Color", None, {"Fac": 0.7}),
-    "gamma": ("ShaderNodeGamma", "Color", "Color", None, {"Gamma": 2.2}),
+    "invert": ("ShaderNodeInvert", "Color", "Color", {}, {"Fac": 0.7}),
+    "gamma": ("ShaderNodeGamma", "Color", "Color", {}, {"Gamma": 2.2}),
     "brightness contrast": (
         "ShaderNodeBrightContrast",
         "Color",
         "Color",
-        None,
+        {},
         {"Bright": 0.1, "Contrast": 0.4},
     ),
     "hue saturation": (
         "ShaderNodeHueSaturation",
         "Color",
         "Color",
-        None,
+        {},
         {"Hue": 0.3, "Saturation": 1.5, "Value": 0.8},
     ),
-    "color ramp": ("ShaderNodeValToRGB", "Fac", "Color", None, {}),
+    "color ramp": ("ShaderNodeValToRGB", "Fac", "Color", {}, {}),
+    "math power, texture as exponent": (
+        "ShaderNodeMath",
+        "Value_001",
+        "Value",
+        {"operation": "POWER"},
+        {"Value": 0.5},
+    ),
+    "math multiply add, clamped": (
+        "ShaderNodeMath",
+        "Value",
+        "Value",
+        {"operation": "MULTIPLY_ADD", "use_clamp": True},
+        {"Value_001": 1.8, "Value_002": -0.1},
+    ),
+    "math greater than": (
+        "ShaderNodeMath",
+        "Value",
+        "Value",
+        {"operation": "GREATER_THAN"},
+        {"Value_001": 0.4},
+    ),
+    "map range linear": (
+        "ShaderNodeMapRange",
+        "Value",
+        "Result",
+        {},
+        {"From Min": 0.2, "From Max": 0.7, "To Min": 0.1, "To Max": 0.9},
+    ),
+    "map range smootherstep": (
+        "ShaderNodeMapRange",
+        "Value",
+        "Result",
+        {"interpolation_type": "SMOOTHERSTEP"},
+        {"From Min": 0.1, "From Max": 0.6},
+    ),
 }
 
 
-def _through(kind: str, texture_input: str, output: str, blend, inputs: dict, tmp_path):
-    """A floor material: palette image -> the colour node -> Principled Base Color."""
+def _through(kind: str, texture_input: str, output: str, attributes: dict, inputs: dict, tmp_path):
+    """A floor material: palette image -> the node -> Principled Base Color."""
     material = bpy.data.materials.new(kind)
     nodes, links = material.node_tree.nodes, material.node_tree.links
     shader = nodes["Principled BSDF"]
@@ -85,10 +121,8 @@ def _through(kind: str, texture_input: str, output: str, blend, inputs: dict, tm
     texture = nodes.new("ShaderNodeTexImage")
     texture.image, texture.interpolation = _palette(tmp_path), "Closest"
     node = nodes.new(kind)
-    if kind == "ShaderNodeMix":
-        node.data_type = "RGBA"
-    if blend is not None:
-        node.blend_type = blend
+    for key, value in attributes.items():
+        setattr(node, key, value)
     if kind == "ShaderNodeValToRGB":
         _ramp(node)
     sockets = {s.identifier: s for s in node.inputs}
@@ -113,7 +147,7 @@ def test_a_colour_node_on_a_texture_matches_cycles(addon, tmp_path, case):
 
     assert material_row(material, notes)["texture"] is not None and notes == []
     whitted, cycles = _both(scene, tmp_path)
-    assert len(np.unique(np.round(cycles[..., 0], 2))) > 10  # the palette shows
+    assert len(np.unique(np.round(cycles[..., 0], 2))) > 1  # the texture shows
     _agree_away_from_edges(whitted, cycles)
 
 

@@ -82,3 +82,20 @@ def test_a_colour_node_that_cannot_be_applied_is_a_scene_error(op):
     sc.textures = [op]
     with pytest.raises(SceneError, match="colour node"):
         render(sc, settings(4, 4))
+
+
+def test_math_is_safe_where_cycles_is():
+    a, b = np.array([1.0, -8.0, 4.0]), np.array([0.0, 0.5, 2.0])
+    assert color_nodes.math(a, b, 0.0, "DIVIDE") == pytest.approx([0.0, -16.0, 2.0])
+    assert color_nodes.math(a, b, 0.0, "POWER") == pytest.approx([1.0, 0.0, 16.0])
+    assert color_nodes.math(np.array([-4.0, 9.0]), 0.0, 0.0, "SQRT") == pytest.approx([0, 3])
+
+
+def test_map_range_maps_linearly_clamps_and_steps():
+    v = np.array([0.0, 0.5, 1.5])
+    linear = color_nodes.map_range(v, 0.0, 1.0, 10.0, 20.0, 4.0, True, "LINEAR")
+    assert linear == pytest.approx([10.0, 15.0, 20.0])
+    stepped = color_nodes.map_range(np.array([0.3, 0.6]), 0.0, 1.0, 0.0, 1.0, 4.0, True, "STEPPED")
+    assert stepped == pytest.approx([0.25, 0.75])
+    flat = color_nodes.map_range(v, 1.0, 1.0, 2.0, 3.0, 4.0, False, "LINEAR")
+    assert flat == pytest.approx([2.0, 2.0, 2.0])
