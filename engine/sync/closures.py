@@ -97,6 +97,7 @@ def principled(
     specular_level: float = 0.5,
     specular_tint: np.ndarray | None = None,
     texture: TextureRef | None = None,
+    coat: Coat | None = None,
 ) -> Closure:
     """The Principled BSDF's diffuse, specular and transmission split.
 
@@ -109,7 +110,8 @@ def principled(
     (E_dielectric (1-m)(1-t) + E_metal m) a and Ks that albedo over the Blinn-Phong lobe's;
     the mirror keeps F0. The refracted fraction is a t (1-m); 1 - a passes straight through.
     With a ``texture`` on the base colour the diffuse part is made with c = 1 and the
-    texture's colour multiplies it at hits (the metallic parts keep ``base``).
+    texture's colour multiplies it at hits (the metallic parts keep ``base``). A ``coat``
+    is layered on top (see :func:`coated`).
     """
     tint = np.ones(3) if specular_tint is None else specular_tint
     m, t, a = (float(np.clip(v, 0.0, 1.0)) for v in (metallic, transmission, alpha))
@@ -117,7 +119,7 @@ def principled(
     e_dielectric = layer_albedo(f0_dielectric, roughness)
     albedo = (e_dielectric * (1.0 - m) * (1.0 - t) + layer_albedo(base, roughness) * m) * a
     lobe = glossy(albedo, roughness)
-    return replace(
+    closure = replace(
         lobe,
         mirror=(f0_dielectric * (1.0 - m) * (1.0 - t) + base * m) * a
         if roughness < MIRROR_ROUGHNESS
@@ -133,6 +135,44 @@ def principled(
         emission=emission * a,
         texture=texture,
     )
+    return closure if coat is None or coat.weight <= 0.0 else coated(closure, coat, a)
+
+
+@dataclass(frozen=True)
+class Coat:
+    """The Principled BSDF's coat: a clear dielectric layer on top of the base."""
+
+    weight: float
+    roughness: float
+    ior: float
+    tint: np.ndarray  # linear RGB
+
+
+def coated(base: Closure, coat: Coat, alpha: float) -> Closure:
+    """``base`` under a coat, as Cycles 5.3 layers it (measured head-on): the coat
+    reflects ``w E(F0, r)`` (F0 = ((ior-1)/(ior+1))^2, E the layer albedo, a mirror of
+    ``w F0`` below roughness 0.1) and the base's reflection is scaled by what passes the
+    coat, ``(1 - w) + w tint (1 - F0)`` (for w = 0.5 and a tint of 0.2: 0.596 in Cycles,
+    seen face on; Cycles darkens the base more toward grazing views). The base's
+    transmission and emission are not changed."""
+    w = float(np.clip(coat.weight, 0.0, 1.0))
+    f0 = ((coat.ior - 1.0) / (coat.ior + 1.0)) ** 2
+    e_coat = layer_albedo(np.full(3, f0), coat.roughness)
+    under = (1.0 - w) + w * np.clip(coat.tint, 0.0, None) * (1.0 - f0)
+    layer = glossy(w * alpha * e_coat, coat.roughness)
+    layer = replace(
+        layer,
+        mirror=np.full(3, w * alpha * f0) if coat.roughness < MIRROR_ROUGHNESS else _zero(),
+        opacity=0.0,
+    )
+    lowered = replace(
+        base,
+        diffuse=base.diffuse * under,
+        specular=base.specular * under,
+        glossy_albedo=base.glossy_albedo * under,
+        mirror=base.mirror * under,
+    )
+    return add(lowered, layer)
 
 
 def glass(color: np.ndarray, ior: float) -> Closure:

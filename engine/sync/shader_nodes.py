@@ -183,12 +183,30 @@ class _Walker:
             specular_level=optional.get("Specular IOR Level", 0.5),
             specular_tint=None if tint is None else np.array(tint),
             texture=texture,
+            coat=self.coat(node),
         )
         return replace(
             closure,
             normal_map=self.normal_map(node),
             roughness_texture=roughness_texture,
             alpha_texture=mask,
+        )
+
+    def coat(self, node) -> closures.Coat | None:
+        """The Principled BSDF's coat, or None without one (weight 0, or Blender 4.0's
+        inputs); its Normal input is noted when linked."""
+        if not has_input(node, "Coat Weight"):
+            return None
+        weight = self.value(node, "Coat Weight")
+        if weight <= 0.0:
+            return None
+        if node.inputs["Coat Normal"].is_linked:
+            self.notes.append(f"{self.owner}: the Coat Normal of {node.name} is ignored")
+        return closures.Coat(
+            weight,
+            self.value(node, "Coat Roughness"),
+            self.value(node, "Coat IOR"),
+            self.color(node, "Coat Tint"),
         )
 
     def diffuse(self, node, depth: int) -> Closure:

@@ -443,3 +443,55 @@ def test_a_transparent_shaders_colour_tints_its_shadow_as_in_cycles(addon, tmp_p
     np.testing.assert_allclose(
         card.mean(axis=(0, 1)), open_floor.mean(axis=(0, 1)) * np.square(TINT[:3]), rtol=0.01
     )
+
+
+def _coated_floor(weight: float, tint, roughness: float, lit_by: str):
+    """A grey Lambert floor (Specular IOR Level 0) under a coat, seen from straight above:
+    lit by a sun 40 degrees off the view (its diffuse light), or only mirroring a white
+    world the floor's diffuse part does not see."""
+    import bpy
+
+    scene = bs.new_scene(engine="WHITTED", size=(8, 8))
+    bs.add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=1.0)
+    floor = bs.principled("coated", Base_Color=(0.5, 0.5, 0.5, 1), Roughness=1.0)
+    node = floor.node_tree.nodes["Principled BSDF"]
+    node.inputs["Specular IOR Level"].default_value = 0.0
+    node.inputs["Coat Weight"].default_value = weight
+    node.inputs["Coat Roughness"].default_value = roughness
+    node.inputs["Coat Tint"].default_value = tint
+    bs.add_mesh(scene, "plane", floor, size=4.0)
+    if lit_by == "sun":
+        sun = bs.add_light(scene, "SUN", (0, 0, 5), energy=3.0, angle=0.0)
+        sun.rotation_euler = (math.radians(40.0), 0.0, 0.0)
+    else:
+        background = scene.world.node_tree.nodes["Background"]
+        background.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+        background.inputs["Strength"].default_value = 1.0
+        scene.world.cycles_visibility.diffuse = False
+    del bpy
+    return scene
+
+
+@pytest.mark.parametrize(
+    "weight, tint, roughness, lit_by, rtol",
+    [
+        (1.0, (1.0, 1.0, 1.0, 1.0), 0.03, "sun", 0.01),
+        (1.0, (1.0, 0.5, 0.25, 1.0), 0.03, "sun", 0.01),
+        (0.5, (0.2, 0.6, 1.0, 1.0), 0.03, "sun", 0.01),
+        (1.0, (1.0, 1.0, 1.0, 1.0), 0.03, "world", 0.03),
+        (0.5, (1.0, 1.0, 1.0, 1.0), 0.03, "world", 0.03),
+    ],
+)
+def test_a_principled_coat_layers_over_the_base_as_in_cycles(
+    addon, tmp_path, weight, tint, roughness, lit_by, rtol
+):
+    """The coat darkens and tints the light of the base below it (sun) and reflects the
+    world itself, as a mirror when smooth (world): the mean over the view against Cycles
+    (256 samples)."""
+    scene = _coated_floor(weight, tint, roughness, lit_by)
+    scene.whitted.samples = 4
+    whitted = bs.render(scene, tmp_path / "whitted.exr")["rgba"][..., :3].mean(axis=(0, 1))
+    bs.use_cycles(scene, 256)
+    scene.cycles.max_bounces = scene.cycles.glossy_bounces = 4
+    cycles = bs.render(scene, tmp_path / "cycles.exr")["rgba"][..., :3].mean(axis=(0, 1))
+    np.testing.assert_allclose(whitted, cycles, rtol=rtol)
