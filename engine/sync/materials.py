@@ -11,9 +11,10 @@ import math
 
 import numpy as np
 
+from ..tracer.color_nodes import LUMINANCE
 from ..tracer.errors import SceneError
 from ..tracer.scene import FresnelMode, Materials, default_material
-from ..tracer.textures import Texture, TextureCoordinates
+from ..tracer.textures import Texture, TextureCoordinates, texture_mean
 from .closures import to_row
 from .shader_nodes import material_closure
 from .textures import ImageCache, TextureRef
@@ -60,6 +61,20 @@ def material_row(material, notes: list[str], images: ImageCache | None = None) -
     return to_row(material_closure(material, notes, images), material.name)
 
 
+def mask_mean(texture: Texture) -> float:
+    """The mean opacity of an alpha mask (its mean colour's luminance, within [0, 1])."""
+    return float(np.clip(texture_mean(texture) @ LUMINANCE, 0.0, 1.0))
+
+
+def lighting_radiance(materials: Materials, textures: list[Texture]) -> np.ndarray:
+    """(n, 3) the radiance each material lights the scene with: its emission, times its
+    alpha mask's mean opacity (a cut-out glows only where it is opaque)."""
+    radiance = np.array(materials.emission, np.float64)
+    for row in np.flatnonzero(materials.alpha_texture >= 0):
+        radiance[row] *= mask_mean(textures[int(materials.alpha_texture[row])])
+    return radiance
+
+
 class MaterialTable:
     """Collects the materials a scene uses; each Blender material gets one row."""
 
@@ -94,8 +109,11 @@ class MaterialTable:
         return self._texture_index[ref.key]
 
     def radiance(self, row: int) -> np.ndarray:
-        """The emitted radiance (3,) of materials-table ``row``, W/(m^2 sr)."""
-        return np.asarray(self.rows[row]["emission"], np.float64)
+        """The radiance (3,) materials-table ``row`` lights the scene with, W/(m^2 sr): its
+        emission, times its alpha mask's mean opacity where it has one."""
+        mask = self.rows[row].get("alpha_texture", -1)
+        emission = np.asarray(self.rows[row]["emission"], np.float64)
+        return emission * (mask_mean(self.textures[mask]) if mask >= 0 else 1.0)
 
     def texture_coordinates(self, row: int) -> set[TextureCoordinates]:
         """The coordinate kinds the textures (colour, normal map, roughness) of

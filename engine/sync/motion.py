@@ -16,6 +16,7 @@ from ..tracer.errors import RenderAborted
 from ..tracer.memory import BAKED_TRIANGLE_BYTES, available_memory
 from ..tracer.scene import LightType, Scene
 from ..tracer.shutter import affordable_instants, instant_times, scene_triangles, scenes_match
+from .materials import lighting_radiance
 
 POSITIONS = {"START": 0.0, "CENTER": 0.5, "END": 1.0}  # where the frame is in the shutter
 SHUTTER_CURVE_SAMPLES = 257  # evaluations of the shutter curve over the shutter
@@ -75,7 +76,7 @@ def sync_shutter(
     times = shutter_times(render, frame, count)
     lens = at_frame.camera.depth_of_field
     lamps = [light for light in at_frame.lights if light.type not in SURFACE_LIGHTS]
-    emission = at_frame.materials.emission
+    emission = lighting_radiance(at_frame.materials, at_frame.textures)
 
     def at(time: float) -> Scene:
         if should_stop is not None and should_stop():

@@ -20,7 +20,7 @@ from ..tracer.textures import texture_mean
 from . import closures
 from .closures import Closure
 from .convert import rgb
-from .shader_values import Groups, group_key, has_input, input_value, upstream
+from .shader_values import Groups, group_key, has_input, input_value, reached_outputs, upstream
 from .textures import (
     ImageCache,
     NormalMapRef,
@@ -57,13 +57,16 @@ class _Walker:
     of the node being reduced), since each use of a group has its own inputs.
     """
 
-    def __init__(self, material, notes: list[str], images: ImageCache) -> None:
+    def __init__(
+        self, material, notes: list[str], images: ImageCache, reached: frozenset | None = None
+    ) -> None:
         self.material = material
         self.notes = notes
         self.images = images
         self.owner = f"material '{material.name}'"
         self.reduced: dict[tuple[int, ...], Closure] = {}  # group_key -> the node's closure
         self.groups: Groups = ()  # the group nodes around the node being reduced
+        self.reached = reached  # the node outputs the material uses (reached_outputs)
         self.handlers: dict[str, Callable] = {
             "ShaderNodeBsdfPrincipled": self.principled,
             "ShaderNodeBsdfDiffuse": self.diffuse,
@@ -86,7 +89,15 @@ class _Walker:
 
     def texture(self, node, name: str) -> TextureRef | None:
         """The texture driving colour input ``name``, or None."""
-        return color_texture(node, name, self.notes, self.owner, self.images, self.groups)
+        return color_texture(
+            node, name, self.notes, self.owner, self.images, self.groups, self.reached
+        )
+
+    def mask(self, node, name: str) -> TextureRef | None:
+        """The texture whose luminance drives scalar input ``name``, or None."""
+        return mask_texture(
+            node, name, self.notes, self.owner, self.images, self.groups, self.reached
+        )
 
     def emission_color(self, node, name: str) -> np.ndarray:
         """An emission colour input's value; driven by a texture, that texture's mean colour
@@ -163,7 +174,7 @@ class _Walker:
         roughness, roughness_texture = self.roughness(node)
         metallic = self.value(node, "Metallic")
         transmission = self.value(node, "Transmission Weight")
-        mask = mask_texture(node, "Alpha", self.notes, self.owner, self.images, self.groups)
+        mask = self.mask(node, "Alpha")
         glass = transmission * (1.0 - metallic)
         for part, weight in (("metallic", metallic), ("glass", glass)):
             if texture is not None and weight > 0.0:
@@ -185,11 +196,10 @@ class _Walker:
             texture=texture,
             coat=self.coat(node),
         )
-        return replace(
-            closure,
-            normal_map=self.normal_map(node),
-            roughness_texture=roughness_texture,
-            alpha_texture=mask,
+        return self._masked(
+            node,
+            replace(closure, normal_map=self.normal_map(node), roughness_texture=roughness_texture),
+            mask,
         )
 
     def coat(self, node) -> closures.Coat | None:
@@ -225,7 +235,7 @@ class _Walker:
 
     def normal_map(self, node) -> NormalMapRef | None:
         """The tangent-space normal map on the shader's Normal input, or None."""
-        return normal_map(node, self.notes, self.owner, self.images, self.groups)
+        return normal_map(node, self.notes, self.owner, self.images, self.groups, self.reached)
 
     def glass(self, node, depth: int) -> Closure:
         return closures.glass(self.color(node, "Color"), self.value(node, "IOR"))
@@ -242,9 +252,9 @@ class _Walker:
     def mix(self, node, depth: int) -> Closure:
         first = self.closure(node.inputs[1], depth + 1)
         second = self.closure(node.inputs[2], depth + 1)
-        mask = mask_texture(node, "Fac", self.notes, self.owner, self.images, self.groups)
+        mask = self.mask(node, "Fac")
         if mask is not None and closures.is_clear(first) and second.alpha_texture is None:
-            return replace(second, alpha_texture=mask)  # a cut-out: Fac is the opacity
+            return self._masked(node, second, mask)  # a cut-out: Fac is the opacity
         if mask is not None:
             self.notes.append(
                 f"{self.owner}: the texture on {node.name}'s Fac cuts out only a shader mixed "
@@ -256,6 +266,24 @@ class _Walker:
     def add(self, node, depth: int) -> Closure:
         first = self.closure(node.inputs[0], depth + 1)
         return self._combined(node, first, self.closure(node.inputs[1], depth + 1), 1.0, 1.0)
+
+    def _masked(self, node, closure: Closure, mask: TextureRef | None) -> Closure:
+        """``closure`` cut out by ``mask`` (None: as it is), with notes where the cut-out is
+        approximate: a glowing surface lights others with the mask's mean opacity, and
+        a refracting one refracts in its clear texels too."""
+        if mask is None:
+            return closure
+        if closure.emission.any():
+            self.notes.append(
+                f"{self.owner}: {node.name}'s emission lights the scene with its alpha mask's "
+                "mean opacity"
+            )
+        if closure.refract > 0.0:
+            self.notes.append(
+                f"{self.owner}: the alpha mask of {node.name} cuts out its opaque part only; "
+                "its glass refracts also where the mask is clear"
+            )
+        return replace(closure, alpha_texture=mask)
 
     def _combined(self, node, a: Closure, b: Closure, wa: float, wb: float) -> Closure:
         maps = {None if ref is None else ref.texture.key for ref in (a.normal_map, b.normal_map)}
@@ -298,5 +326,6 @@ def material_closure(material, notes: list[str], images: ImageCache | None = Non
     output = tree.get_output_node("CYCLES") if tree is not None else None
     if output is None:
         return viewport_closure(material)
-    walker = _Walker(material, notes, ImageCache() if images is None else images)
-    return walker.closure(output.inputs["Surface"])
+    surface = output.inputs["Surface"]
+    images = ImageCache() if images is None else images
+    return _Walker(material, notes, images, reached_outputs(surface)).closure(surface)

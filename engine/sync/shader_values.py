@@ -76,6 +76,30 @@ def _group_output_socket(group: bpy.types.Node, identifier: str):
     return None if active is None else _by_identifier(active.inputs, identifier)
 
 
+def reached_outputs(socket: bpy.types.NodeSocket, groups: Groups = ()) -> frozenset:
+    """The node outputs whose values reach ``socket`` (through groups, reroutes and muted
+    nodes' pass-throughs), as (group_key of the node, output identifier): what Cycles keeps
+    of a node tree once it drops the nodes nothing uses."""
+    seen: set[tuple] = set()
+    stack = [(socket, groups)]
+    while stack:
+        source = upstream(*stack.pop())
+        if source.node is None:
+            continue
+        key = (group_key(source.node, source.groups), source.output.identifier)
+        if key in seen:
+            continue
+        seen.add(key)
+        node = source.node
+        inputs = (
+            [link.from_socket for link in node.internal_links if link.to_socket == source.output]
+            if node.mute
+            else list(node.inputs)
+        )
+        stack += [(inp, source.groups) for inp in inputs]
+    return frozenset(seen)
+
+
 def group_key(node: bpy.types.Node, groups: Groups) -> tuple[int, ...]:
     """A key telling a node apart from the same node reached through other group nodes."""
     return (node.as_pointer(), *(group.as_pointer() for group in groups))

@@ -169,28 +169,49 @@ def _stored(values: np.ndarray, image, notes: list[str], owner: str) -> np.ndarr
 
 
 def color_texture(
-    node, name: str, notes: list[str], owner: str, images: ImageCache, groups: Groups = ()
+    node,
+    name: str,
+    notes: list[str],
+    owner: str,
+    images: ImageCache,
+    groups: Groups = (),
+    reached: frozenset | None = None,
 ) -> TextureRef | None:
     """The texture feeding colour input ``name`` of ``node`` (inside ``groups``), keyed by
     its node and the groups around it, or None when that input is not driven by a
-    texture's colour (directly or through colour nodes)."""
-    return _texture_at(node.inputs[name], _Context(notes, owner, images), groups)
+    texture's colour (directly or through colour nodes). ``reached`` holds the node
+    outputs the material uses (shader_values.reached_outputs): an image's colour is
+    premultiplied unless its Alpha output is one of them (without it: unless linked)."""
+    return _texture_at(node.inputs[name], _Context(notes, owner, images, reached), groups)
 
 
 def mask_texture(
-    node, name: str, notes: list[str], owner: str, images: ImageCache, groups: Groups = ()
+    node,
+    name: str,
+    notes: list[str],
+    owner: str,
+    images: ImageCache,
+    groups: Groups = (),
+    reached: frozenset | None = None,
 ) -> TextureRef | None:
     """The texture feeding scalar input ``name`` of ``node`` (an opacity, a mix factor),
     whose luminance at a hit is that input's value: an Image Texture's Alpha (its alpha
     channel), a Checker's Fac (1 in Color1's cells), or a colour (converted to a scalar as
     Blender does, by luminance). None when no texture drives the input."""
-    return _value_texture_at(node.inputs[name], _Context(notes, owner, images), groups)
+    return _value_texture_at(node.inputs[name], _Context(notes, owner, images, reached), groups)
 
 
 class _Context(NamedTuple):
     notes: list[str]
     owner: str
     images: ImageCache
+    reached: frozenset | None = None  # the node outputs the material uses
+
+    def premultiplies(self, node, groups: Groups) -> bool:
+        """Whether an image node's colour is premultiplied: its Alpha output unused."""
+        if self.reached is None:
+            return not node.outputs["Alpha"].is_linked
+        return (group_key(node, groups), "Alpha") not in self.reached
 
 
 def _texture_at(socket, ctx: _Context, groups: Groups, depth: int = 0) -> TextureRef | None:
@@ -200,11 +221,18 @@ def _texture_at(socket, ctx: _Context, groups: Groups, depth: int = 0) -> Textur
     source = up.node
     if source is None or up.output.name not in OUTPUTS:
         return None
+    if source.mute:  # a muted colour node passes its input on; a muted texture gives nothing
+        through = [link for link in source.internal_links if link.to_socket == up.output]
+        if not through or source.bl_idname in TEXTURE_NODES or depth >= MAX_COLOR_NODES:
+            return None
+        return _texture_at(through[0].from_socket, ctx, up.groups, depth + 1)
     key = group_key(source, up.groups)
     if source.bl_idname == "ShaderNodeTexChecker":
         return TextureRef(key, _checker(source, ctx.notes, ctx.owner, up.groups))
     if source.bl_idname == "ShaderNodeTexImage":
-        return TextureRef(key, _image(source, ctx.notes, ctx.owner, ctx.images, up.groups))
+        premultiply = ctx.premultiplies(source, up.groups)
+        image = _image(source, ctx.notes, ctx.owner, ctx.images, up.groups, premultiply)
+        return TextureRef(key, image)
     if source.bl_idname in COLOR_NODES and depth < MAX_COLOR_NODES:
         op = _color_node(source, ctx, up.groups, depth + 1)
         return None if op is None else TextureRef(key, op)
@@ -215,7 +243,7 @@ def _value_texture_at(socket, ctx: _Context, groups: Groups, depth: int = 0):
     """The texture whose luminance feeds scalar ``socket`` (see :func:`mask_texture`)."""
     up = upstream(socket, groups)
     source = up.node
-    if source is None:
+    if source is None or (source.mute and source.bl_idname in TEXTURE_NODES):
         return None
     if source.bl_idname not in TEXTURE_NODES or up.output.name in OUTPUTS:
         return _texture_at(socket, ctx, groups, depth)
@@ -223,7 +251,7 @@ def _value_texture_at(socket, ctx: _Context, groups: Groups, depth: int = 0):
     if source.bl_idname == "ShaderNodeTexChecker":  # its Fac
         checker = _checker(source, ctx.notes, ctx.owner, up.groups)
         return TextureRef(key, replace(checker, color1=(1.0, 1.0, 1.0), color2=(0.0, 0.0, 0.0)))
-    image = _image(source, ctx.notes, ctx.owner, ctx.images, up.groups, alpha=True)
+    image = _image(source, ctx.notes, ctx.owner, ctx.images, up.groups, False, alpha=True)
     return TextureRef(key, image)
 
 
@@ -369,7 +397,12 @@ def environment_texture(
 
 
 def normal_map(
-    node, notes: list[str], owner: str, images: ImageCache, groups: Groups = ()
+    node,
+    notes: list[str],
+    owner: str,
+    images: ImageCache,
+    groups: Groups = (),
+    reached: frozenset | None = None,
 ) -> NormalMapRef | None:
     """The tangent-space normal map feeding ``node``'s Normal input (a Normal Map node whose
     Color comes from an Image Texture; ``node`` inside ``groups``), or None; other normal
@@ -388,7 +421,7 @@ def normal_map(
         return None
     if source.uv_map:
         notes.append(f"{owner}: {source.name}'s UV map '{source.uv_map}' read as the render map")
-    texture = color_texture(source, "Color", notes, owner, images, up.groups)
+    texture = color_texture(source, "Color", notes, owner, images, up.groups, reached)
     if texture is None:
         return None
     strength = input_value(source, "Strength", notes, owner, up.groups)
@@ -408,11 +441,17 @@ def _checker(node, notes: list[str], owner: str, groups: Groups) -> CheckerTextu
 
 
 def _image(
-    node, notes: list[str], owner: str, images: ImageCache, groups: Groups, alpha: bool = False
+    node,
+    notes: list[str],
+    owner: str,
+    images: ImageCache,
+    groups: Groups,
+    premultiply: bool,
+    alpha: bool = False,
 ) -> ImageTexture:
-    """The texture of ``node``'s Color output, or with ``alpha`` of its Alpha output."""
+    """The texture of ``node``'s Color output (``premultiply``: by its alpha), or with
+    ``alpha`` of its Alpha output."""
     kind, mapping = _coordinates(node, TextureCoordinates.UV, notes, owner, groups)
-    premultiply = not node.outputs["Alpha"].is_linked
     pixels, encoded, name = _pixels(node, notes, owner, images, premultiply, alpha)
     interpolation = INTERPOLATION.get(node.interpolation)
     if interpolation is None:
@@ -435,11 +474,12 @@ def _pixels(
     node, notes: list[str], owner: str, images: ImageCache, premultiply: bool, alpha: bool = False
 ) -> tuple[np.ndarray, bool, str]:
     """An image node's pixels (or its alpha, see :func:`image_pixels`), whether they are
-    sRGB-encoded, and the texture's name (the image's); one black texel, noted, when the
-    node has no image."""
+    sRGB-encoded, and the texture's name (the image's); without an image, as Cycles 5.3:
+    one magenta texel, opaque for the alpha (noted)."""
     if node.image is None:
-        notes.append(f"{owner}: {node.name} has no image, shown black")
-        return np.zeros((1, 1, 3), np.float32), False, node.name
+        notes.append(f"{owner}: {node.name} has no image, shown magenta as Cycles does")
+        texel = (1.0, 1.0, 1.0) if alpha else MISSING_IMAGE
+        return np.array([[texel]], np.float32), False, node.name
     pixels, encoded = images.of(node.image, notes, premultiply, alpha)
     return pixels, encoded, node.image.name + (" alpha" if alpha else "")
 

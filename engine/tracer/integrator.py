@@ -39,6 +39,9 @@ KIND_CAMERA, KIND_REFLECTION, KIND_REFRACTION = 0, 1, 2
 KIND_NAMES = ("camera", "reflection", "refraction")
 # Cycles' pass alpha threshold: clearer cut-outs leave the passes to what is seen through them
 PASS_ALPHA = 0.5
+# Cut-out layers (straight-through transmission) a ray still passes beyond Max Depth, as
+# Cycles counts them apart (its Transparent bounces, 8 by default)
+STRAIGHT_LAYERS = 8
 # Rays bent at least this far above (or below) the geometric surface, as a cosine.
 MIN_GRAZING_COS = 1e-4
 
@@ -348,7 +351,7 @@ class Integrator:
             else None
         )
 
-        if depth == 0 or self.plan.alpha_masks:
+        if depth == 0 or self.plan.cut_outs:
             passes = self._pass_rows(r, depth, mat, coverage, buf)
             buf.depth[r.sample[passes]] = dot(p[passes], self.forward) - self.eye_depth
             buf.normal[r.sample[passes]] = ns[passes]
@@ -376,7 +379,12 @@ class Integrator:
             local = shade(points, self.lighting, stats)
         _scatter_add(buf.radiance, r.sample, r.weight * local)
 
-        if depth >= self.settings.max_depth or not (self.plan.reflection or self.plan.refraction):
+        if not (self.plan.reflection or self.plan.refraction):
+            return None
+        beyond = depth >= self.settings.max_depth  # only cut-outs let rays on from here
+        if beyond and not (
+            self.plan.cut_outs and depth < self.settings.max_depth + STRAIGHT_LAYERS
+        ):
             return None
         with stats.timed("spawn"):
             on_closed = np.zeros(len(r), bool)
@@ -385,20 +393,31 @@ class Integrator:
             # bent normals reflect as Cycles' bump map correction has them (none bent: ns_f)
             mirror_ns = ns_f if unbent is None else points.glossy_normal
             return self._spawn(
-                r, p, p_err, ng_f, ns_f, view, mat, entering, sh, on_closed, mirror_ns, coverage
+                r,
+                p,
+                p_err,
+                ng_f,
+                ns_f,
+                view,
+                mat,
+                entering,
+                sh,
+                on_closed,
+                mirror_ns,
+                coverage,
+                straight_only=beyond,
             )
 
     def _pass_rows(self, r, depth, mat, coverage, buf) -> np.ndarray | slice:
         """Rows of ``r`` whose hits write the first-hit passes (depth, normal): each camera
-        sample's first hit, except on the clear part of a cut-out (an alpha mask's opacity
-        under Cycles' pass alpha threshold), where what is seen through it writes them."""
-        if not self.plan.alpha_masks:
+        sample's first hit, except on a cut-out (straight-through transmission) less opaque
+        than Cycles' pass alpha threshold, where what is seen through it writes them."""
+        if not self.plan.cut_outs:
             return slice(None)
         first = r.see_through & np.isnan(buf.depth[r.sample]) if depth else np.ones(len(r), bool)
-        if coverage is not None:
-            masked = self.mat.alpha_texture[mat] >= 0
-            first &= ~masked | (self.mat.alpha[mat] * coverage >= PASS_ALPHA)
-        return np.flatnonzero(first)
+        alpha = self.mat.alpha[mat] if coverage is None else self.mat.alpha[mat] * coverage
+        straight = (self.mat.ior[mat] == 1.0) & (self.mat.fresnel[mat] == FresnelMode.CONSTANT)
+        return np.flatnonzero(first & ~(straight & (alpha < PASS_ALPHA)))
 
     def _tint(self, material, prim, sphere, u, v, p, column=None) -> np.ndarray | None:
         """Colours (n, 3) at hits of the textures the materials' ``column`` names (the
@@ -443,12 +462,26 @@ class Integrator:
         return mapped, ns
 
     def _spawn(
-        self, r, p, p_err, ng_f, ns_f, view, mat, entering, sphere, on_closed, mirror_ns, coverage
+        self,
+        r,
+        p,
+        p_err,
+        ng_f,
+        ns_f,
+        view,
+        mat,
+        entering,
+        sphere,
+        on_closed,
+        mirror_ns,
+        coverage,
+        straight_only=False,
     ) -> Rays | None:
         """Mirror and refraction rays with their weights; TIR sends all to the mirror.
 
         ``on_closed`` (n,) marks hits on a closed transmissive mesh; ``coverage`` (n,) is the
-        alpha masks' opacity factor at the hits (None: no mask)."""
+        alpha masks' opacity factor at the hits (None: no mask). With ``straight_only``
+        (beyond Max Depth) only light passing straight through cut-outs goes on."""
         alpha = self.mat.alpha[mat] if coverage is None else self.mat.alpha[mat] * coverage
         mode = self.mat.fresnel[mat]
         ior = self.mat.ior[mat]
@@ -476,7 +509,7 @@ class Integrator:
 
         keep = (
             np.flatnonzero(refl_w.max(axis=1) >= threshold)
-            if self.plan.reflection
+            if self.plan.reflection and not straight_only
             else np.zeros(0, int)
         )
         if keep.size:
@@ -498,7 +531,10 @@ class Integrator:
             )
 
         if self.plan.refraction:
-            keep = np.flatnonzero((refr_w.max(axis=1) >= threshold) & ~tir)
+            passes = (refr_w.max(axis=1) >= threshold) & ~tir
+            if straight_only:
+                passes &= (ior == 1.0) & (mode == FresnelMode.CONSTANT)
+            keep = np.flatnonzero(passes)
         else:
             keep = np.zeros(0, int)
         if keep.size:

@@ -32,6 +32,10 @@ class Plan:
     textures: bool = False  # a material seen by rays has a texture, looked up at its hits
     normal_maps: bool = False  # a material seen by rays has a normal map
     alpha_masks: bool = False  # a material seen by rays has a cut-out mask (alpha texture)
+    # a material seen by rays lets light straight through (ior 1, no Fresnel: a Transparent
+    # BSDF, an Alpha below 1, a mask): the passes look through it where it is mostly clear,
+    # and rays pass it beyond Max Depth (see engine.tracer.integrator.STRAIGHT_LAYERS)
+    cut_outs: bool = False
     # camera-ray misses inside the scene's box are re-cast (Accelerator.retry_misses), for
     # rays through or near pixel centres, which can pass exactly through a vertex
     seal_camera_misses: bool = True
@@ -50,9 +54,11 @@ def make_plan(
     ).astype(np.int64)
     mirror = materials.mirror[used].max(axis=1) if used.size else np.zeros(0)
     transmissive = materials.transmits[used]
+    straight = (materials.ior[used] == 1.0) & (materials.fresnel[used] == FresnelMode.CONSTANT)
+    cut_outs = bool((transmissive & straight).any())
     fresnel_reflects = transmissive & (materials.fresnel[used] != FresnelMode.CONSTANT)
     reflection = settings.max_depth > 0 and bool((mirror > 0.0).any() or fresnel_reflects.any())
-    refraction = settings.max_depth > 0 and bool(transmissive.any())
+    refraction = (settings.max_depth > 0 or cut_outs) and bool(transmissive.any())
     shadowing = [light for light in geometry.lights if light.casts_shadows]
     has_occluders = bool(
         geometry.triangles.visible["shadow"].any() or geometry.spheres.visible["shadow"].any()
@@ -128,6 +134,7 @@ def make_plan(
         textures=bool(textured.size),
         normal_maps=bool(normal_mapped),
         alpha_masks=bool(masked),
+        cut_outs=cut_outs,
         seal_camera_misses=not jittered,
         reasons=reasons,
     )

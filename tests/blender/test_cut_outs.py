@@ -118,3 +118,68 @@ def test_a_transparent_bsdf_in_the_second_input_keeps_the_socket_factor_and_says
     row = material_row(material, notes)
     assert row["alpha_texture"] is None and row["alpha"] == pytest.approx(0.5)
     assert any("Fac cuts out only" in note for note in notes)
+
+
+def test_a_glowing_cut_out_lights_the_floor_with_its_mean_opacity_as_in_cycles(addon, tmp_path):
+    """A checker-masked emissive panel (half its cells glow) facing a floor from 1.2 m: the
+    light on the floor in all within 2 % of Cycles' (it was twice Cycles' with the whole
+    panel glowing), 5 % per pixel on average (Whitted spreads the glow evenly over the
+    panel, so the cells' faint pattern on the floor is missing)."""
+    from test_cycles_parity import _both
+
+    scene = bs.new_scene(engine="WHITTED", size=(32, 32))
+    bs.add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=6.0)
+    floor = bs.principled("floor", Base_Color=(0.5, 0.5, 0.5, 1), Roughness=1.0)
+    floor.node_tree.nodes["Principled BSDF"].inputs["Specular IOR Level"].default_value = 0.0
+    bs.add_mesh(scene, "plane", floor, size=40)
+    material = bpy.data.materials.new("glowing cut-out")
+    nodes, links = material.node_tree.nodes, material.node_tree.links
+    nodes.remove(nodes["Principled BSDF"])
+    checker, mix = nodes.new("ShaderNodeTexChecker"), nodes.new("ShaderNodeMixShader")
+    checker.inputs["Scale"].default_value = 8.0
+    glow = nodes.new("ShaderNodeEmission")
+    glow.inputs["Strength"].default_value = 4.0
+    links.new(checker.outputs["Fac"], mix.inputs["Fac"])
+    links.new(nodes.new("ShaderNodeBsdfTransparent").outputs[0], mix.inputs[1])
+    links.new(glow.outputs[0], mix.inputs[2])
+    links.new(mix.outputs[0], nodes["Material Output"].inputs["Surface"])
+    panel = bs.add_mesh(scene, "plane", material, size=1.5, location=(0.4, -0.2, 1.2))
+    panel.rotation_euler = (math.pi, 0.0, 0.3)
+    panel.visible_camera = False
+    scene.whitted.samples, scene.whitted.shadow_samples = 16, 64
+    whitted, cycles = _both(scene, tmp_path, 256)
+    lit = cycles[..., 0] > 1e-3
+    assert whitted[lit, 0].sum() == pytest.approx(cycles[lit, 0].sum(), rel=0.02)
+    error = np.abs(whitted[lit, 0] - cycles[lit, 0]) / cycles[lit, 0]
+    assert error.mean() < 0.05, error.mean()
+
+
+def test_muted_nodes_pass_a_texture_on_or_drop_it_as_cycles(addon):
+    """A muted Invert passes the texture's colour on; a muted image gives the input's own
+    value."""
+    from whitted.engine.sync.materials import material_row
+
+    material = bpy.data.materials.new("muted")
+    nodes, links = material.node_tree.nodes, material.node_tree.links
+    checker, invert = nodes.new("ShaderNodeTexChecker"), nodes.new("ShaderNodeInvert")
+    links.new(checker.outputs["Color"], invert.inputs["Color"])
+    links.new(invert.outputs["Color"], nodes["Principled BSDF"].inputs["Base Color"])
+    invert.mute = True
+    assert material_row(material, [])["texture"].texture.name == checker.name
+    checker.mute = True
+    assert material_row(material, [])["texture"] is None
+
+
+def test_an_image_node_without_an_image_is_magenta_and_opaque_as_in_cycles(addon):
+    from whitted.engine.sync.materials import MaterialTable
+
+    material = bpy.data.materials.new("no image")
+    nodes, links = material.node_tree.nodes, material.node_tree.links
+    image = nodes.new("ShaderNodeTexImage")
+    links.new(image.outputs["Color"], nodes["Principled BSDF"].inputs["Base Color"])
+    links.new(image.outputs["Alpha"], nodes["Principled BSDF"].inputs["Alpha"])
+    table = MaterialTable([])
+    row = table.rows[table.row_of(material)]
+    color, mask = table.textures[row["texture"]], table.textures[row["alpha_texture"]]
+    assert color.pixels[0, 0].tolist() == [1.0, 0.0, 1.0]
+    assert mask.pixels[0, 0].tolist() == [1.0, 1.0, 1.0]

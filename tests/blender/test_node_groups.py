@@ -154,3 +154,33 @@ def test_a_texture_inside_a_group_is_one_texture_per_use(addon, row):
     first, second = row(small)["texture"], row(large)["texture"]
     assert first.key != second.key
     assert (first.texture.scale, second.texture.scale) == (2.0, 8.0)
+
+
+def test_an_images_colour_is_premultiplied_unless_its_alpha_reaches_the_output(addon, tmp_path):
+    """Cycles premultiplies an image's Color unless its Alpha is used: an Alpha passed out
+    of a group but left unused, or linked to a dangling Math node, does not count."""
+    from test_textured_materials import _write_png
+    from whitted.engine.sync.materials import MaterialTable
+
+    _write_png(tmp_path / "faint.png", np.array([[[255, 255, 255, 64]]]))
+    group = bpy.data.node_groups.new("image", "ShaderNodeTree")
+    group.interface.new_socket("Color", in_out="OUTPUT", socket_type="NodeSocketColor")
+    group.interface.new_socket("Alpha", in_out="OUTPUT", socket_type="NodeSocketFloat")
+    image, group_out = group.nodes.new("ShaderNodeTexImage"), group.nodes.new("NodeGroupOutput")
+    image.image = bpy.data.images.load(str(tmp_path / "faint.png"))
+    group.links.new(image.outputs["Color"], group_out.inputs["Color"])
+    group.links.new(image.outputs["Alpha"], group_out.inputs["Alpha"])
+    material = bpy.data.materials.new("faint")
+    nodes, links = material.node_tree.nodes, material.node_tree.links
+    use = nodes.new("ShaderNodeGroup")
+    use.node_tree = group
+    links.new(use.outputs["Color"], nodes["Principled BSDF"].inputs["Base Color"])
+    links.new(use.outputs["Alpha"], nodes.new("ShaderNodeMath").inputs[0])
+
+    def first_texel():
+        table = MaterialTable([])
+        return int(table.textures[table.rows[table.row_of(material)]["texture"]].pixels[0, 0, 0])
+
+    assert first_texel() == 64  # premultiplied: the Alpha goes nowhere the output sees
+    links.new(use.outputs["Alpha"], nodes["Principled BSDF"].inputs["Alpha"])
+    assert first_texel() == 255  # the Alpha is used: the colour stays straight

@@ -99,6 +99,9 @@ def test_clear_texels_cost_no_light_samples_and_opaque_ones_no_continuation():
     _, renderer = card_scene(diffuse(), diffuse(), checker_mask(), [sun_light((0, 0, -1), SUN)])
     clear = int((~opaque_cells()).sum())
     assert renderer.stats.rays["refraction"] == clear
+    # the card's opaque points, the floor's points seen through the clear cells, and those
+    # floor points' shadow rays once more after crossing the card's clear cells
+    assert renderer.stats.rays["shadow"] == (SIZE * SIZE - clear) + 2 * clear
     assert renderer.plan.alpha_masks
     assert "alpha masks: on, 1 material(s) cut out by a texture" in renderer.plan.summary()
 
@@ -131,3 +134,45 @@ def test_the_depth_pass_sees_through_clear_cells_to_the_floor():
     opaque = opaque_cells()
     np.testing.assert_allclose(img.depth[opaque], 4.0, rtol=1e-6)
     np.testing.assert_allclose(img.depth[~opaque], 5.0, rtol=1e-6)
+
+
+def test_cut_outs_stay_clear_at_max_depth_zero():
+    """Rays pass cut-outs beyond Max Depth (as Cycles counts transparent bounces apart)."""
+    sc = scenes.scene(
+        ortho_down((0.0, 0.0), 5.0, SCALE),
+        materials(emissive(GREEN), {**emissive(RED), **CUT_OUT}),
+        [grid_plane(-20, -20, 20, 20, material=0), grid_plane(-2, -2, 2, 2, 1.0, material=1)],
+    )
+    sc.textures = [checker_mask()]
+    img, _ = render(sc, settings(SIZE, SIZE, max_depth=0))
+    clear = ~opaque_cells()
+    np.testing.assert_array_equal(img.rgba[clear][:, :3], np.broadcast_to(GREEN, (clear.sum(), 3)))
+
+
+@pytest.mark.parametrize("alpha, seen_depth", [(0.25, 5.0), (0.75, 4.0)])
+def test_the_passes_look_through_a_mostly_clear_cut_out_without_a_mask(alpha, seen_depth):
+    """Cycles' pass alpha threshold (0.5) holds for any straight-through transparency."""
+    card = {**diffuse(), "alpha": alpha, "ior": 1.0, "fresnel": int(FresnelMode.CONSTANT)}
+    sc = scenes.scene(
+        ortho_down((0.0, 0.0), 5.0, SCALE),
+        materials(diffuse(), card),
+        [grid_plane(-20, -20, 20, 20, material=0), grid_plane(-3, -3, 3, 3, 1.0, material=1)],
+        lights=[sun_light((0, 0, -1), SUN)],
+    )
+    img, _ = render(sc, settings(8, 8, max_depth=4))
+    np.testing.assert_allclose(img.depth, seen_depth, rtol=1e-6)
+
+
+def test_a_masked_analytic_sphere_casts_a_partial_shadow():
+    """A uniform 0.25 mask on a sphere: a shadow ray crosses it twice, 0.75^2 of the sun."""
+    sc = scenes.scene(
+        ortho_down((0.0, 0.0), 5.0, 0.2),
+        materials(diffuse(), {**diffuse(), **CUT_OUT}),
+        [grid_plane(-20, -20, 20, 20, material=0)],
+        scenes.spheres([(0.0, 0.0, 2.0)], [0.5], [1]),
+        lights=[sun_light((0, 0, -1), SUN)],
+    )
+    sc.spheres.visible_to_camera = np.zeros(1, bool)
+    sc.textures = [ImageTexture(np.full((1, 1, 3), 0.25, np.float32))]
+    img, _ = render(sc, settings(4, 4))
+    np.testing.assert_allclose(img.rgba[..., :3], 0.75**2 * 0.5 / np.pi * SUN, rtol=1e-5)
