@@ -334,9 +334,15 @@ def _area(
     k = u.shape[0]
     ax, ay, normal, area = area_axes(light)
     radiance = 1.0 / (np.pi * max(area, 1e-300))  # per unit of colour x power
+    spread = light.spread_rad < np.pi
+    sampled_area = area
     if light.shape in (AreaShape.DISK, AreaShape.ELLIPSE):
         dx, dy = concentric_disk(u, v)
         dx, dy = 0.5 * dx, 0.5 * dy
+    elif spread and abs(float(np.dot(ax, ay))) <= 1e-9 * float(np.dot(ax, ax) + np.dot(ay, ay)):
+        (x0, x1), (y0, y1) = spread_window(light, ax, ay, normal, p)
+        dx, dy = x0 + u * (x1 - x0), y0 + v * (y1 - y0)
+        sampled_area = area * (x1 - x0) * (y1 - y0)
     else:
         dx, dy = u - 0.5, v - 0.5
     to_centre = light.position - p  # (n, 3)
@@ -347,14 +353,36 @@ def _area(
     dist_c = np.maximum(dist, MIN_DISTANCE_M)
     direction = _unit(offset, dist)
     cos_l = np.maximum(0.0, -dot_components(direction, normal))
-    scale = area * cos_l / (dist_c * dist_c * k)
-    spread = light.spread_rad < np.pi
+    scale = sampled_area * cos_l / (dist_c * dist_c * k)
     if spread:
         scale = scale * spread_factor(cos_l, light.spread_rad)
     exact = None
     if n is not None and not spread and light.shape in (AreaShape.SQUARE, AreaShape.RECTANGLE):
         exact = rectangle_irradiance(light.position, ax, ay, normal, p, n) * radiance
     return LightSamples(direction, dist, scale * radiance, intensity(light), exact)
+
+
+def spread_window(
+    light: Light, ax: np.ndarray, ay: np.ndarray, normal: np.ndarray, p: np.ndarray
+) -> tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
+    """The part of a rectangular light a spread lets reach each point, as Cycles clamps
+    it: the light's own [-1/2, 1/2]^2 (in units of its edges, which must be at right
+    angles) cut to the square around
+    the point's foot on the light plane of half side ``height tan(spread / 2)``, outside
+    which the soft box sends the point nothing. Empty (zero width) behind the light.
+    Returns ((x0, x1), (y0, y1)), each (n,)."""
+    rel = p - light.position
+    height = dot(rel, normal)
+    reach = np.maximum(height, 0.0) * math.tan(min(0.5 * light.spread_rad, 0.5 * np.pi - 1e-9))
+    windows = []
+    for edge in (ax, ay):
+        length2 = float(np.dot(edge, edge))
+        foot = dot(rel, edge) / max(length2, 1e-300)
+        half = reach / max(math.sqrt(length2), 1e-300)
+        lo = np.clip(foot - half, -0.5, 0.5)
+        hi = np.clip(foot + half, -0.5, 0.5)
+        windows.append((lo, np.maximum(hi, lo)))
+    return windows[0], windows[1]
 
 
 def spread_factor(cos_l: np.ndarray, spread_rad: float) -> np.ndarray:
