@@ -16,7 +16,7 @@ import numpy as np
 from ..tracer.color_nodes import LUMINANCE
 from ..tracer.lobes import blinn_phong_albedo, shininess_from_roughness
 from ..tracer.scene import FresnelMode
-from .textures import NormalMapRef, TextureRef
+from .textures import BumpRef, NormalMapRef, TextureRef
 
 MIRROR_ROUGHNESS = 0.1  # below this roughness a glossy lobe also traces a mirror ray
 
@@ -49,6 +49,7 @@ class Closure:
     # the texture whose colour multiplies ``diffuse`` at hits; None: untextured
     texture: TextureRef | None = None
     normal_map: NormalMapRef | None = None  # bends the shading normal at hits
+    bump: BumpRef | None = None  # then bends it by a height texture
     roughness_texture: TextureRef | None = None  # the highlight's roughness at hits
     alpha_texture: TextureRef | None = None  # a mask whose luminance scales the opacity
 
@@ -255,6 +256,7 @@ def add(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> Closure:
         emission=wa * a.emission + wb * b.emission,
         texture=diffuse_texture(a, b, wa, wb),
         normal_map=a.normal_map if a.normal_map is not None else b.normal_map,
+        bump=a.bump if a.bump is not None else b.bump,
         roughness_texture=_stronger(a.roughness_texture, b.roughness_texture, spec_a, spec_b),
         alpha_texture=a.alpha_texture if a.alpha_texture is not None else b.alpha_texture,
     )
@@ -320,6 +322,9 @@ def to_row(closure: Closure, name: str) -> dict:
         "texture": closure.texture,
         "normal_texture": None if closure.normal_map is None else closure.normal_map.texture,
         "normal_strength": 1.0 if closure.normal_map is None else closure.normal_map.strength,
+        "bump_texture": None if closure.bump is None else closure.bump.texture,
+        "bump_strength": 1.0 if closure.bump is None else closure.bump.strength,
+        "bump_distance": 1.0 if closure.bump is None else closure.bump.distance,
         "roughness_texture": closure.roughness_texture,
         "alpha_texture": closure.alpha_texture,
     }

@@ -19,8 +19,14 @@ from .closures import to_row
 from .shader_nodes import material_closure
 from .textures import ImageCache, TextureRef
 
-# a row's texture indices: the colour (Kd), the normal map, the roughness map, the alpha mask
-TEXTURE_COLUMNS = ("texture", "normal_texture", "roughness_texture", "alpha_texture")
+# a row's texture indices: the colour (Kd), normal map, roughness map, alpha mask, bump height
+TEXTURE_COLUMNS = (
+    "texture",
+    "normal_texture",
+    "roughness_texture",
+    "alpha_texture",
+    "bump_texture",
+)
 
 FRESNEL = {
     "CONSTANT": FresnelMode.CONSTANT,

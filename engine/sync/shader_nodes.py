@@ -22,9 +22,11 @@ from .closures import Closure
 from .convert import rgb
 from .shader_values import Groups, group_key, has_input, input_value, reached_outputs, upstream
 from .textures import (
+    BumpRef,
     ImageCache,
     NormalMapRef,
     TextureRef,
+    bump_map,
     color_texture,
     mask_texture,
     normal_map,
@@ -198,7 +200,12 @@ class _Walker:
         )
         return self._masked(
             node,
-            replace(closure, normal_map=self.normal_map(node), roughness_texture=roughness_texture),
+            replace(
+                closure,
+                normal_map=self.normal_map(node),
+                bump=self.bump(node),
+                roughness_texture=roughness_texture,
+            ),
             mask,
         )
 
@@ -221,17 +228,24 @@ class _Walker:
 
     def diffuse(self, node, depth: int) -> Closure:
         texture = self.texture(node, "Color")
-        normal = self.normal_map(node)
+        bends = {"normal_map": self.normal_map(node), "bump": self.bump(node)}
         if texture is None:
-            return Closure(diffuse=self.color(node, "Color"), normal_map=normal)
-        return Closure(diffuse=np.ones(3), texture=texture, normal_map=normal)
+            return Closure(diffuse=self.color(node, "Color"), **bends)
+        return Closure(diffuse=np.ones(3), texture=texture, **bends)
 
     def glossy(self, node, depth: int) -> Closure:
         roughness, roughness_texture = self.roughness(node)
         closure = closures.glossy(self.color(node, "Color"), roughness)
         return replace(
-            closure, normal_map=self.normal_map(node), roughness_texture=roughness_texture
+            closure,
+            normal_map=self.normal_map(node),
+            bump=self.bump(node),
+            roughness_texture=roughness_texture,
         )
+
+    def bump(self, node) -> BumpRef | None:
+        """The Bump node with a height texture on the shader's Normal input, or None."""
+        return bump_map(node, self.notes, self.owner, self.images, self.groups, self.reached)
 
     def normal_map(self, node) -> NormalMapRef | None:
         """The tangent-space normal map on the shader's Normal input, or None."""
@@ -286,7 +300,10 @@ class _Walker:
         return replace(closure, alpha_texture=mask)
 
     def _combined(self, node, a: Closure, b: Closure, wa: float, wb: float) -> Closure:
-        maps = {None if ref is None else ref.texture.key for ref in (a.normal_map, b.normal_map)}
+        maps = {
+            tuple(None if ref is None else ref.texture.key for ref in (c.normal_map, c.bump))
+            for c in (a, b)
+        }
         if len(maps) > 1:
             self.notes.append(
                 f"{self.owner}: {node.name} mixes shaders with different normals; the first "

@@ -78,6 +78,15 @@ class NormalMapRef(NamedTuple):
     strength: float
 
 
+class BumpRef(NamedTuple):
+    """A Bump node: its height texture (luminance), strength and distance (negative when
+    inverted)."""
+
+    texture: TextureRef
+    strength: float
+    distance: float
+
+
 class ImageCache:
     """Pixels per image (see :func:`image_pixels`), read once per render and shared by the
     textures (and shutter instants) that show the image."""
@@ -410,6 +419,8 @@ def normal_map(
     if node.inputs.get("Normal") is None:
         return None
     up = upstream(node.inputs["Normal"], groups)
+    if _is_bump(up.node):  # the normal the bump starts from
+        up = upstream(up.node.inputs["Normal"], up.groups)
     source = up.node
     if source is None:
         return None
@@ -426,6 +437,34 @@ def normal_map(
         return None
     strength = input_value(source, "Strength", notes, owner, up.groups)
     return NormalMapRef(texture, float(strength))
+
+
+def bump_map(
+    node,
+    notes: list[str],
+    owner: str,
+    images: ImageCache,
+    groups: Groups = (),
+    reached: frozenset | None = None,
+) -> BumpRef | None:
+    """The Bump node on ``node``'s Normal input (inside ``groups``) with a texture on its
+    Height, or None (a height without a texture is flat)."""
+    if node.inputs.get("Normal") is None:
+        return None
+    up = upstream(node.inputs["Normal"], groups)
+    if not _is_bump(up.node):
+        return None
+    bump, ctx = up.node, _Context(notes, owner, images, reached)
+    height = _value_texture_at(bump.inputs["Height"], ctx, up.groups)
+    if height is None:
+        return None
+    strength = float(socket_value(bump.inputs["Strength"], notes, owner, up.groups))
+    distance = float(socket_value(bump.inputs["Distance"], notes, owner, up.groups))
+    return BumpRef(height, strength, -distance if bump.invert else distance)
+
+
+def _is_bump(node) -> bool:
+    return node is not None and node.bl_idname == "ShaderNodeBump" and not node.mute
 
 
 def _checker(node, notes: list[str], owner: str, groups: Groups) -> CheckerTexture:

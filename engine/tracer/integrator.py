@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .accel import NO_HIT, Accelerator
+from .bump import BARYCENTRIC_STEP, bumped_normals
 from .color_nodes import LUMINANCE
 from .errors import RenderAborted
 from .geometry import SceneGeometry
@@ -446,20 +447,37 @@ class Integrator:
         return np.where(column[material] >= 0, np.clip(luminance, 0.0, 1.0), np.nan)
 
     def _normal_mapped(self, ns, material, prim, sphere, u, v, p) -> tuple:
-        """Shading normals with the materials' normal maps applied at triangle hits, and the
-        normals before (None where no hit has a normal map)."""
+        """Shading normals with the materials' normal maps, then their bump maps, applied at
+        triangle hits, and the normals before (None where no hit has either)."""
+        mapped = None
         tangents = self.geo.triangles.tangents
         at = np.flatnonzero((self.mat.normal_texture[material] >= 0) & (prim != NO_HIT))
-        if at.size == 0 or tangents is None:
-            return ns, None
-        color = self._tint(
-            material[at], prim[at], sphere[at], u[at], v[at], p[at], self.mat.normal_texture
-        )
-        mapped = ns.copy()
-        mapped[at] = mapped_normals(
-            ns[at], tangents, prim[at], u[at], v[at], color, self.mat.normal_strength[material[at]]
-        )
-        return mapped, ns
+        if at.size and tangents is not None:
+            color = self._tint(
+                material[at], prim[at], sphere[at], u[at], v[at], p[at], self.mat.normal_texture
+            )
+            mapped = ns.copy()
+            strength = self.mat.normal_strength[material[at]]
+            mapped[at] = mapped_normals(ns[at], tangents, prim[at], u[at], v[at], color, strength)
+        at = np.flatnonzero((self.mat.bump_texture[material] >= 0) & (prim != NO_HIT))
+        if at.size:
+            mapped = ns.copy() if mapped is None else mapped
+            m, tri = material[at], prim[at]
+            step = BARYCENTRIC_STEP
+            heights = tuple(
+                self._tint(m, tri, sphere[at], uu, vv, p[at], self.mat.bump_texture) @ LUMINANCE
+                for uu, vv in ((u[at], v[at]), (u[at] + step, v[at]), (u[at], v[at] + step))
+            )
+            corners = self.geo.triangles.vertices32[tri].astype(np.float64)
+            mapped[at] = bumped_normals(
+                mapped[at],
+                corners[:, 1] - corners[:, 0],
+                corners[:, 2] - corners[:, 0],
+                heights,
+                self.mat.bump_strength[m],
+                self.mat.bump_distance[m],
+            )
+        return (ns, None) if mapped is None else (mapped, ns)
 
     def _spawn(
         self,

@@ -30,7 +30,7 @@ class Plan:
     antialiasing: bool
     depth_of_field: bool = False  # camera rays leave from points of the aperture
     textures: bool = False  # a material seen by rays has a texture, looked up at its hits
-    normal_maps: bool = False  # a material seen by rays has a normal map
+    normal_maps: bool = False  # a material seen by rays has a normal or bump map
     alpha_masks: bool = False  # a material seen by rays has a cut-out mask (alpha texture)
     # a material seen by rays lets light straight through (ior 1, no Fresnel: a Transparent
     # BSDF, an Alpha below 1, a mask): the passes look through it where it is mostly clear,
@@ -103,7 +103,8 @@ def make_plan(
         if textured.size
         else "textures: off, no material has one"
     )
-    normal_mapped = int((materials.normal_texture[used] >= 0).sum())
+    bent = (materials.normal_texture[used] >= 0) | (materials.bump_texture[used] >= 0)
+    normal_mapped = int(bent.sum())
     reasons.append(
         f"normal maps: on, {normal_mapped} material(s) bend their shading normals"
         if normal_mapped

@@ -89,6 +89,11 @@ class Materials:
     # (n,) int32 texture whose luminance multiplies ``alpha`` at hits (a cut-out mask: leaves,
     # decals), -1 for none
     alpha_texture: np.ndarray | None = None
+    # (n,) int32 height texture (its luminance) of a bump map, -1 for none, with its
+    # strength and distance (n,; negative distance: inverted), see engine.tracer.bump
+    bump_texture: np.ndarray | None = None
+    bump_strength: np.ndarray | None = None
+    bump_distance: np.ndarray | None = None
     names: list[str] = field(default_factory=list)
 
     def __post_init__(self) -> None:
@@ -107,13 +112,25 @@ class Materials:
             self.roughness_texture = np.full(rows, -1, np.int32)
         if self.alpha_texture is None:
             self.alpha_texture = np.full(rows, -1, np.int32)
+        if self.bump_texture is None:
+            self.bump_texture = np.full(rows, -1, np.int32)
+        if self.bump_strength is None:
+            self.bump_strength = np.ones(rows)
+        if self.bump_distance is None:
+            self.bump_distance = np.ones(rows)
 
     def __len__(self) -> int:
         return int(self.kd.shape[0])
 
     def texture_columns(self) -> tuple[np.ndarray, ...]:
-        """The (n,) texture-index columns: colour, normal map, roughness, alpha mask."""
-        return (self.texture, self.normal_texture, self.roughness_texture, self.alpha_texture)
+        """The (n,) texture-index columns: colour, normal map, roughness, alpha mask, bump."""
+        return (
+            self.texture,
+            self.normal_texture,
+            self.roughness_texture,
+            self.alpha_texture,
+            self.bump_texture,
+        )
 
     @property
     def transmits(self) -> np.ndarray:
@@ -146,6 +163,9 @@ class Materials:
             normal_strength=col("normal_strength"),
             roughness_texture=col("roughness_texture", np.int32),
             alpha_texture=col("alpha_texture", np.int32),
+            bump_texture=col("bump_texture", np.int32),
+            bump_strength=col("bump_strength"),
+            bump_distance=col("bump_distance"),
             names=[str(r.get("name", f"material{i}")) for i, r in enumerate(get)],
         )
 
@@ -170,6 +190,9 @@ def default_material() -> dict:
         "normal_strength": 1.0,
         "roughness_texture": -1,
         "alpha_texture": -1,
+        "bump_texture": -1,
+        "bump_strength": 1.0,
+        "bump_distance": 1.0,
     }
 
 

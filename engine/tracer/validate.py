@@ -71,8 +71,9 @@ def _check_textures(scene: Scene) -> None:
         bad = (texture < -1) | (texture >= count)
         if texture.shape[0] != len(scene.materials) or bad.any():
             raise SceneError(f"a material refers to a texture the scene's {count} do not include")
-    if not np.isfinite(np.asarray(scene.materials.normal_strength, np.float64)).all():
-        raise SceneError("a material's normal map strength is not a finite number")
+    strengths = (materials.normal_strength, materials.bump_strength, materials.bump_distance)
+    if not all(np.isfinite(np.asarray(s, np.float64)).all() for s in strengths):
+        raise SceneError("a material's normal or bump map strength is not a finite number")
     world_texture = scene.world.background_texture
     for node in [*scene.textures, *([world_texture] if world_texture is not None else [])]:
         _check_color_nodes(node)

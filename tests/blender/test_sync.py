@@ -593,15 +593,27 @@ def test_a_mesh_with_ngons_gets_per_triangle_tangents_and_a_note(scene, sync):
     np.testing.assert_allclose(np.linalg.norm(mesh.corner_tangents[..., :3], axis=-1), 1.0)
 
 
-@pytest.mark.parametrize(
-    ("space", "node"), [("OBJECT", "ShaderNodeNormalMap"), ("", "ShaderNodeBump")]
-)
-def test_other_normal_inputs_are_noted_and_ignored(scene, sync, space, node):
-    bs.add_mesh(scene, "plane", _normal_mapped("other", space or "TANGENT", node))
+@pytest.mark.parametrize("space", ["OBJECT", "WORLD"])
+def test_other_normal_map_spaces_are_noted_and_ignored(scene, sync, space):
+    bs.add_mesh(scene, "plane", _normal_mapped("other", space))
     notes: list[str] = []
     traced = sync(notes)[0]
     assert (traced.materials.normal_texture == -1).all()
     assert any("ignored" in note for note in notes)
+
+
+def test_a_bump_of_a_height_texture_reaches_the_tracer_and_a_flat_one_does_not(scene, sync):
+    bumpy = _normal_mapped("bumpy", node="ShaderNodeBump")
+    nodes, links = bumpy.node_tree.nodes, bumpy.node_tree.links
+    links.new(nodes["Image Texture"].outputs["Color"], nodes["Bump"].inputs["Height"])
+    bs.add_mesh(scene, "plane", bumpy)
+    bs.add_mesh(scene, "cube", _normal_mapped("flat", node="ShaderNodeBump"), location=(3, 0, 0))
+    traced = sync()[0]
+    rows = {name: i for i, name in enumerate(traced.materials.names)}
+    assert traced.materials.bump_texture[rows["bumpy"]] >= 0
+    assert traced.materials.bump_texture[rows["flat"]] == -1
+    bumped = next(mesh for mesh in traced.meshes if mesh.name.startswith("Plane"))
+    assert bumped.corner_uvs is not None  # the height image reads the UV map
 
 
 def test_a_roughness_texture_reaches_the_tracer_with_a_note(scene, sync):
