@@ -52,6 +52,10 @@ class Closure:
     bump: BumpRef | None = None  # then bends it by a height texture
     roughness_texture: TextureRef | None = None  # the highlight's roughness at hits
     alpha_texture: TextureRef | None = None  # a mask whose luminance scales the opacity
+    # the texture whose colour the emission shows at hits, and its mean colour (``emission``
+    # is made with the mean: what the surface lights the scene with)
+    emission_texture: TextureRef | None = None
+    emission_mean: np.ndarray = field(default_factory=lambda: np.ones(3))
 
 
 def layer_albedo(f0: np.ndarray, roughness: float) -> np.ndarray:
@@ -240,6 +244,7 @@ def add(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> Closure:
         else max(a.shininess, b.shininess)
     )
     refractive = a if wa * a.refract >= wb * b.refract else b
+    glow = _textured_glow(a, b, wa, wb)
     return Closure(
         diffuse=wa * a.diffuse + wb * b.diffuse,
         specular=wa * a.specular + wb * b.specular,
@@ -259,7 +264,17 @@ def add(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> Closure:
         bump=a.bump if a.bump is not None else b.bump,
         roughness_texture=_stronger(a.roughness_texture, b.roughness_texture, spec_a, spec_b),
         alpha_texture=a.alpha_texture if a.alpha_texture is not None else b.alpha_texture,
+        emission_texture=glow.emission_texture,
+        emission_mean=glow.emission_mean,
     )
+
+
+def _textured_glow(a: Closure, b: Closure, wa: float, wb: float) -> Closure:
+    """Of two mixed closures, the one whose emission texture the mix shows: the textured
+    one, or the brighter of two textured ones."""
+    if a.emission_texture is None or b.emission_texture is None:
+        return a if b.emission_texture is None else b
+    return a if wa * luminance(a.emission) >= wb * luminance(b.emission) else b
 
 
 def _stronger(a, b, weight_a: float, weight_b: float):
@@ -327,4 +342,6 @@ def to_row(closure: Closure, name: str) -> dict:
         "bump_distance": 1.0 if closure.bump is None else closure.bump.distance,
         "roughness_texture": closure.roughness_texture,
         "alpha_texture": closure.alpha_texture,
+        "emission_texture": closure.emission_texture,
+        "emission_mean": tuple(np.asarray(closure.emission_mean, np.float64).tolist()),
     }

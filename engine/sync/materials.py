@@ -19,13 +19,14 @@ from .closures import to_row
 from .shader_nodes import material_closure
 from .textures import ImageCache, TextureRef
 
-# a row's texture indices: the colour (Kd), normal map, roughness map, alpha mask, bump height
+# a row's texture indices: colour (Kd), normal map, roughness, alpha mask, bump height, emission
 TEXTURE_COLUMNS = (
     "texture",
     "normal_texture",
     "roughness_texture",
     "alpha_texture",
     "bump_texture",
+    "emission_texture",
 )
 
 FRESNEL = {

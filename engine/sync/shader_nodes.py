@@ -77,7 +77,7 @@ class _Walker:
             "ShaderNodeBsdfGlass": self.glass,
             "ShaderNodeBsdfRefraction": self.refraction,
             "ShaderNodeBsdfTransparent": self.transparent,
-            "ShaderNodeEmission": self.emission,
+            "ShaderNodeEmission": self.emission_shader,
             "ShaderNodeHoldout": lambda node, depth: closures.black(),
             "ShaderNodeMixShader": self.mix,
             "ShaderNodeAddShader": self.add,
@@ -101,17 +101,22 @@ class _Walker:
             node, name, self.notes, self.owner, self.images, self.groups, self.reached
         )
 
-    def emission_color(self, node, name: str) -> np.ndarray:
-        """An emission colour input's value; driven by a texture, that texture's mean colour
-        (a surface glows, and lights others, by one radiance)."""
-        ref = self.texture(node, name)
+    def emission(self, node, color: str, strength: str) -> Closure:
+        """The emission of colour input x strength input: with a texture on the colour,
+        the surface glows with the texture at hits and lights others with its mean colour
+        (noted)."""
+        power = self.value(node, strength)
+        ref = self.texture(node, color)
         if ref is None:
-            return self.color(node, name)
+            return Closure(emission=self.color(node, color) * power)
+        mean = texture_mean(ref.texture)
+        if not (mean * power).any():
+            return Closure(emission=mean * power)
         self.notes.append(
-            f"{self.owner}: the emission texture {ref.texture.name} of {node.name} is taken "
-            "as its mean colour"
+            f"{self.owner}: the emission texture {ref.texture.name} of {node.name} lights the "
+            "scene with its mean colour"
         )
-        return texture_mean(ref.texture)
+        return Closure(emission=mean * power, emission_texture=ref, emission_mean=mean)
 
     def roughness(self, node) -> tuple[float, TextureRef | None]:
         """The Roughness input's value and the texture driving it (None: the value is all).
@@ -176,6 +181,7 @@ class _Walker:
         roughness, roughness_texture = self.roughness(node)
         metallic = self.value(node, "Metallic")
         transmission = self.value(node, "Transmission Weight")
+        glow = self.emission(node, "Emission Color", "Emission Strength")
         mask = self.mask(node, "Alpha")
         glass = transmission * (1.0 - metallic)
         for part, weight in (("metallic", metallic), ("glass", glass)):
@@ -191,8 +197,7 @@ class _Walker:
             ior=self.value(node, "IOR"),
             transmission=transmission,
             alpha=1.0 if mask is not None else self.value(node, "Alpha"),
-            emission=self.emission_color(node, "Emission Color")
-            * self.value(node, "Emission Strength"),
+            emission=glow.emission,
             specular_level=optional.get("Specular IOR Level", 0.5),
             specular_tint=None if tint is None else np.array(tint),
             texture=texture,
@@ -205,6 +210,8 @@ class _Walker:
                 normal_map=self.normal_map(node),
                 bump=self.bump(node),
                 roughness_texture=roughness_texture,
+                emission_texture=glow.emission_texture,
+                emission_mean=glow.emission_mean,
             ),
             mask,
         )
@@ -260,8 +267,8 @@ class _Walker:
     def transparent(self, node, depth: int) -> Closure:
         return closures.transparent(self.color(node, "Color"))
 
-    def emission(self, node, depth: int) -> Closure:
-        return Closure(emission=self.emission_color(node, "Color") * self.value(node, "Strength"))
+    def emission_shader(self, node, depth: int) -> Closure:
+        return self.emission(node, "Color", "Strength")
 
     def mix(self, node, depth: int) -> Closure:
         first = self.closure(node.inputs[1], depth + 1)

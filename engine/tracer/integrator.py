@@ -378,6 +378,11 @@ class Integrator:
         )
         with stats.timed("shade"):
             local = shade(points, self.lighting, stats)
+            if self.plan.textures:
+                glow = self._glow(mat, ph, sh, uh, vh, p)
+                if glow is not None:  # textured emission: the texture's colour, not its mean
+                    seen = rows(self.mat.emission, mat) * glow
+                    local += seen if coverage is None else seen * coverage[:, None]
         _scatter_add(buf.radiance, r.sample, r.weight * local)
 
         if not (self.plan.reflection or self.plan.refraction):
@@ -419,6 +424,19 @@ class Integrator:
         alpha = self.mat.alpha[mat] if coverage is None else self.mat.alpha[mat] * coverage
         straight = (self.mat.ior[mat] == 1.0) & (self.mat.fresnel[mat] == FresnelMode.CONSTANT)
         return np.flatnonzero(first & ~(straight & (alpha < PASS_ALPHA)))
+
+    def _glow(self, material, prim, sphere, u, v, p) -> np.ndarray | None:
+        """(n, 3) ``C / mean(C) - 1`` of the emission textures at hits (0 where a material
+        has none), what turns the emission (the texture's mean) into the texture's colour;
+        None where no hit has one."""
+        column = self.mat.emission_texture
+        ids = column[material]
+        if not (ids >= 0).any():
+            return None
+        color = self._tint(material, prim, sphere, u, v, p, column)
+        mean = self.mat.emission_mean[material]
+        ratio = np.where(mean > 0.0, color / np.where(mean > 0.0, mean, 1.0), 0.0)
+        return np.where((ids >= 0)[:, None], ratio - 1.0, 0.0)
 
     def _tint(self, material, prim, sphere, u, v, p, column=None) -> np.ndarray | None:
         """Colours (n, 3) at hits of the textures the materials' ``column`` names (the

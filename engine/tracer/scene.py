@@ -94,6 +94,10 @@ class Materials:
     bump_texture: np.ndarray | None = None
     bump_strength: np.ndarray | None = None
     bump_distance: np.ndarray | None = None
+    # (n,) int32 texture of the emission, -1 for none, and its mean colour (n, 3): a hit glows
+    # with emission x C / mean (``emission`` is what the surface lights the scene with)
+    emission_texture: np.ndarray | None = None
+    emission_mean: np.ndarray | None = None
     names: list[str] = field(default_factory=list)
 
     def __post_init__(self) -> None:
@@ -114,6 +118,10 @@ class Materials:
             self.alpha_texture = np.full(rows, -1, np.int32)
         if self.bump_texture is None:
             self.bump_texture = np.full(rows, -1, np.int32)
+        if self.emission_texture is None:
+            self.emission_texture = np.full(rows, -1, np.int32)
+        if self.emission_mean is None:
+            self.emission_mean = np.ones((rows, 3))
         if self.bump_strength is None:
             self.bump_strength = np.ones(rows)
         if self.bump_distance is None:
@@ -123,13 +131,15 @@ class Materials:
         return int(self.kd.shape[0])
 
     def texture_columns(self) -> tuple[np.ndarray, ...]:
-        """The (n,) texture-index columns: colour, normal map, roughness, alpha mask, bump."""
+        """The (n,) texture-index columns: colour, normal map, roughness, alpha mask, bump,
+        emission."""
         return (
             self.texture,
             self.normal_texture,
             self.roughness_texture,
             self.alpha_texture,
             self.bump_texture,
+            self.emission_texture,
         )
 
     @property
@@ -166,6 +176,8 @@ class Materials:
             bump_texture=col("bump_texture", np.int32),
             bump_strength=col("bump_strength"),
             bump_distance=col("bump_distance"),
+            emission_texture=col("emission_texture", np.int32),
+            emission_mean=col("emission_mean").reshape(-1, 3),
             names=[str(r.get("name", f"material{i}")) for i, r in enumerate(get)],
         )
 
@@ -193,6 +205,8 @@ def default_material() -> dict:
         "bump_texture": -1,
         "bump_strength": 1.0,
         "bump_distance": 1.0,
+        "emission_texture": -1,
+        "emission_mean": (1.0, 1.0, 1.0),
     }
 
 

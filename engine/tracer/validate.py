@@ -51,7 +51,7 @@ def check_scene(scene: Scene) -> None:
             raise SceneError("depth of field: aperture ratio must be positive, rotation finite")
     if len(scene.materials) == 0:
         raise SceneError("the materials table is empty")
-    for name in ("transmission", "reflection_tint"):
+    for name in ("transmission", "reflection_tint", "emission_mean"):
         tint = np.asarray(getattr(scene.materials, name), np.float64)
         if tint.shape != (len(scene.materials), 3) or not (np.isfinite(tint) & (tint >= 0)).all():
             raise SceneError(f"a material's {name} is not a finite, non-negative colour")

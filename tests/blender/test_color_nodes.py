@@ -161,3 +161,31 @@ def test_a_colour_node_without_a_texture_keeps_its_socket_value_with_a_note(addo
     notes: list[str] = []
     assert material_row(material, notes)["texture"] is None
     assert any("ShaderNodeInvert" in note for note in notes)
+
+
+@pytest.mark.parametrize("shader", ["ShaderNodeEmission", "ShaderNodeBsdfPrincipled"])
+def test_a_textured_emission_glows_with_its_texture_as_in_cycles(addon, tmp_path, shader):
+    """A screen showing the palette: each texel glows with its own colour (the scene is lit
+    by the mean), within 2 % of Cycles away from texel borders."""
+    scene = bs.new_scene(engine="WHITTED", size=(SIZE, SIZE))
+    bs.add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=4.0)
+    material = bpy.data.materials.new("screen")
+    nodes, links = material.node_tree.nodes, material.node_tree.links
+    nodes.remove(nodes["Principled BSDF"])
+    glow = nodes.new(shader)
+    texture = nodes.new("ShaderNodeTexImage")
+    texture.image, texture.interpolation = _palette(tmp_path), "Closest"
+    if shader == "ShaderNodeEmission":
+        glow.inputs["Strength"].default_value = 2.0
+        links.new(texture.outputs["Color"], glow.inputs["Color"])
+    else:
+        glow.inputs["Base Color"].default_value = (0.0, 0.0, 0.0, 1.0)
+        glow.inputs["Specular IOR Level"].default_value = 0.0
+        glow.inputs["Emission Strength"].default_value = 2.0
+        links.new(texture.outputs["Color"], glow.inputs["Emission Color"])
+    links.new(glow.outputs[0], nodes["Material Output"].inputs["Surface"])
+    bs.add_mesh(scene, "plane", material, size=4.0)
+    scene.whitted.samples = 16
+    whitted, cycles = _both(scene, tmp_path)
+    assert len(np.unique(np.round(cycles[..., 0], 2))) > 10
+    _agree_away_from_edges(whitted, cycles)

@@ -555,7 +555,7 @@ def test_a_textured_emission_glows_and_lights_with_its_mean_colour(scene, sync):
     notes: list[str] = []
     (light,) = _emitters(sync, notes)
     np.testing.assert_allclose(light.triangle_radiance, [[1.0, 0.0, 1.0]] * 2)
-    assert any("taken as its mean colour" in note for note in notes)
+    assert any("lights the scene with its mean colour" in note for note in notes)
 
 
 def _normal_mapped(name: str, space: str = "TANGENT", node: str = "ShaderNodeNormalMap"):
