@@ -3,7 +3,7 @@ spheres and lights. Objects hidden for render never appear in the walk."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -11,6 +11,7 @@ from ..tracer.scene import Light, LightType, Mesh, Spheres
 from ..tracer.textures import TextureCoordinates
 from ..tracer.vec import apply_point
 from .convert import matrix
+from .light_linking import LinkedObjects, uses_light_linking
 from .lights import sync_light
 from .materials import MaterialTable
 from .meshes import MeshArrays, mesh_arrays
@@ -28,6 +29,7 @@ class _Shared:
     visibility: tuple[bool, bool, bool, bool]  # camera, shadow, glossy, transmission
     lights_scene: bool = True  # its emission may light others (see _lights_others)
     instances: list[np.ndarray] = field(default_factory=list)
+    objects: list[int] = field(default_factory=list)  # light-linking number per instance
 
 
 @dataclass
@@ -153,7 +155,9 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
     arrays_cache: dict[tuple, MeshArrays | None] = {}
     shared: dict[tuple, _Shared] = {}
     centers, radii, sphere_rows, sphere_visibility, lights = [], [], [], [], []
-    sphere_frames = []  # (object matrix, texture space) per sphere
+    sphere_frames, sphere_objects = [], []  # (object matrix, texture space), link number
+    linked = LinkedObjects(uses_light_linking(depsgraph))
+    lamps = []  # (light, its object): receivers are resolved once every object is numbered
     for instance in depsgraph.object_instances:
         obj = instance.object
         if not instance.show_self:
@@ -162,11 +166,13 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
         if obj.type == "LIGHT":
             light = sync_light(obj, world, table.notes)
             if light is not None:
-                lights.append(light)
+                lamps.append((light, obj))
             continue
         if obj.type not in GEOMETRY_TYPES or obj.data is None:
             continue
         _note_unsupported_flags(obj, table.notes)
+        if linked.active and getattr(obj.light_linking, "receiver_collection", None):
+            table.notes.append(f"object '{obj.name}': light linking of emitting objects is ignored")
         rows = _slot_rows(obj, table)
         reads = set().union(*(table.texture_coordinates(row) for row in rows or (0,)))
         tangents = any(table.normal_mapped(row) for row in rows)
@@ -188,6 +194,7 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
             sphere_rows.append(rows[0] if rows else 0)
             sphere_visibility.append(_ray_visibility(obj))
             sphere_frames.append((world, np.stack(arrays.texture_space)))
+            sphere_objects.append(linked.id_of(obj))
             radiance = table.radiance(sphere_rows[-1])
             if radiance.any() and _lights_others(obj):
                 lights.append(_sphere_light(world[:3, 3], radii[-1], radiance, obj.name))
@@ -204,6 +211,7 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
                 lights_scene,
             )
         shared[key].instances.append(world)
+        shared[key].objects.append(linked.id_of(obj))
     meshes = [
         Mesh(
             vertices=s.arrays.vertices,
@@ -220,11 +228,18 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
             casts_shadows=s.visibility[1],
             visible_to_glossy=s.visibility[2],
             visible_to_transmission=s.visibility[3],
+            instance_objects=np.array(s.objects, np.int32) if linked.active else None,
         )
         for s in shared.values()
     ]
     spheres = _spheres(centers, radii, sphere_rows, sphere_visibility, sphere_frames)
-    lights.extend(_mesh_lights(list(shared.values()), table))
+    if linked.active:
+        spheres.objects = np.array(sphere_objects, np.int32)
+    resolved = []
+    for light, obj in lamps:
+        receivers = linked.receivers(obj, table.notes)
+        resolved.append(light if receivers is None else replace(light, receivers=receivers))
+    lights = resolved + lights + _mesh_lights(list(shared.values()), table)
     return SceneObjects(meshes=meshes, spheres=spheres, lights=lights)
 
 

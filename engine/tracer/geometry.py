@@ -44,6 +44,7 @@ class Triangles:
     # (m, 3, 6) float32 corner tangent T and bitangent B (world orientation, see
     # _placed_frames), where a material has a normal map (None: no normal maps)
     tangents: np.ndarray | None = None
+    objects: np.ndarray | None = None  # (m,) int32 light-linking object, -1: none
 
     def __len__(self) -> int:
         return int(self.material_ids.shape[0])
@@ -57,6 +58,7 @@ class SphereTable:
     visible: dict[str, np.ndarray]  # ray kind -> (s,) bool
     to_object: np.ndarray  # (s, 4, 4) camera-relative world -> object space
     texture_space: np.ndarray  # (s, 2, 3) location and half size, object space
+    objects: np.ndarray | None = None  # (s,) int32 light-linking object, -1: none
     _sets: dict = field(default_factory=dict, repr=False)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
@@ -224,10 +226,17 @@ def _bake_mesh(mesh, origin, n_mat, fallback_material, transmits, report, scene)
     obj_tri = verts[tris]  # (m, 3, 3)
     frames = _tangent_frames(mesh, mat[known], scene.materials, keep, obj_tri, corners)
     out_g: list[np.ndarray] = []
-    out_v, out_c, out_m = [], [], []
+    out_v, out_c, out_m, out_o = [], [], [], []
+    instance_objects = (
+        np.full(len(np.asarray(mesh.instances).reshape(-1, 4, 4)), -1, np.int32)
+        if mesh.instance_objects is None
+        else np.asarray(mesh.instance_objects, np.int32).reshape(-1)
+    )
     out_t: dict = {kind: [] for kind in kinds}
     dropped = 0
-    for matrix in np.asarray(mesh.instances, np.float64).reshape(-1, 4, 4):
+    for matrix, linked in zip(
+        np.asarray(mesh.instances, np.float64).reshape(-1, 4, 4), instance_objects, strict=True
+    ):
         m = matrix.copy()
         m[:3, 3] -= origin
         world = apply_point(m, obj_tri.reshape(-1, 3)).reshape(-1, 3, 3)
@@ -239,6 +248,7 @@ def _bake_mesh(mesh, origin, n_mat, fallback_material, transmits, report, scene)
         dropped += int((~placed).sum())
         out_v.append(world[placed])
         out_m.append(mat[placed])
+        out_o.append(np.full(int(placed.sum()), linked, np.int32))
         for kind, corner in coords.items():
             out_t[kind].append((corner[:, [0, 2, 1]] if mirrored else corner)[placed])
         normal_matrix = _normal_matrix(m[:3, :3])
@@ -271,6 +281,7 @@ def _bake_mesh(mesh, origin, n_mat, fallback_material, transmits, report, scene)
         "closed": closed,
         "texcoords": {kind: np.concatenate(parts) for kind, parts in out_t.items()},
         "tangents": np.concatenate(out_g) if out_g else None,
+        "objects": np.concatenate(out_o),
     }
 
 
@@ -316,8 +327,19 @@ def _concatenate(parts: list[dict]) -> Triangles:
     kinds = {kind for p in parts for kind in p["texcoords"]}
     texcoords = {kind: _joined([p["texcoords"].get(kind) for p in parts], spans) for kind in kinds}
     tangents = _joined([p["tangents"] for p in parts], spans)
+    objects = np.concatenate([p["objects"] for p in parts])
     return Triangles(
-        v32, vertex_extent(v32), face_n, c, smooth, mat, visible, closed, texcoords, tangents
+        v32,
+        vertex_extent(v32),
+        face_n,
+        c,
+        smooth,
+        mat,
+        visible,
+        closed,
+        texcoords,
+        tangents,
+        objects if (objects >= 0).any() else None,
     )
 
 
@@ -416,7 +438,10 @@ def _bake_spheres(scene: Scene, origin, n_mat, fallback_material, report) -> Sph
             )
         visible[kind] = mask[ok]
     to_object, spaces = _sphere_frames(s, centers, radii, origin)
-    return SphereTable(centers[ok] - origin, radii[ok], mat, visible, to_object[ok], spaces[ok])
+    objects = None if s.objects is None else np.asarray(s.objects, np.int32).reshape(-1)[ok]
+    return SphereTable(
+        centers[ok] - origin, radii[ok], mat, visible, to_object[ok], spaces[ok], objects
+    )
 
 
 def _sphere_frames(

@@ -375,6 +375,7 @@ class Integrator:
             self._roughness(mat, ph, sh, uh, vh, p) if self.plan.textures else None,
             None if unbent is None else valid_reflection_normals(ng_f, view, ns_f),
             coverage,
+            self._linked_objects(ph, sh) if self.plan.light_linking else None,
         )
         with stats.timed("shade"):
             local = shade(points, self.lighting, stats)
@@ -424,6 +425,18 @@ class Integrator:
         alpha = self.mat.alpha[mat] if coverage is None else self.mat.alpha[mat] * coverage
         straight = (self.mat.ior[mat] == 1.0) & (self.mat.fresnel[mat] == FresnelMode.CONSTANT)
         return np.flatnonzero(first & ~(straight & (alpha < PASS_ALPHA)))
+
+    def _linked_objects(self, prim: np.ndarray, sphere: np.ndarray) -> np.ndarray:
+        """(n,) the light-linking object of each hit (triangle or sphere), -1 for none."""
+        out = np.full(prim.shape[0], -1, np.int32)
+        tri, sph = self.geo.triangles.objects, self.geo.spheres.objects
+        on_tri = np.flatnonzero(prim != NO_HIT)
+        if tri is not None and on_tri.size:
+            out[on_tri] = tri[prim[on_tri]]
+        on_sphere = np.flatnonzero(sphere >= 0)
+        if sph is not None and on_sphere.size:
+            out[on_sphere] = sph[sphere[on_sphere]]
+        return out
 
     def _glow(self, material, prim, sphere, u, v, p) -> np.ndarray | None:
         """(n, 3) ``C / mean(C) - 1`` of the emission textures at hits (0 where a material

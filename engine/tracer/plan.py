@@ -36,6 +36,7 @@ class Plan:
     # BSDF, an Alpha below 1, a mask): the passes look through it where it is mostly clear,
     # and rays pass it beyond Max Depth (see engine.tracer.integrator.STRAIGHT_LAYERS)
     cut_outs: bool = False
+    light_linking: bool = False  # a light reaches only some objects (Blender's light linking)
     # camera-ray misses inside the scene's box are re-cast (Accelerator.retry_misses), for
     # rays through or near pixel centres, which can pass exactly through a vertex
     seal_camera_misses: bool = True
@@ -116,6 +117,12 @@ def make_plan(
         if masked
         else "alpha masks: off, no material has one"
     )
+    linked = sum(1 for light in geometry.lights if light.receivers is not None)
+    reasons.append(
+        f"light linking: {linked} light(s) light only their receivers"
+        if linked
+        else "light linking: off, every light reaches every surface"
+    )
     jittered = settings.pixel_samples > 1 and settings.filter_width_px >= MIN_JITTER_PX
     reasons.append(
         "camera crack checks: off, jittered samples almost never line up with a vertex"
@@ -136,6 +143,7 @@ def make_plan(
         normal_maps=bool(normal_mapped),
         alpha_masks=bool(masked),
         cut_outs=cut_outs,
+        light_linking=bool(linked),
         seal_camera_misses=not jittered,
         reasons=reasons,
     )

@@ -234,6 +234,8 @@ class Mesh:
     # what generated coordinates are made from; None: ``vertices``
     undeformed: np.ndarray | None = None
     instances: np.ndarray = field(default_factory=lambda: np.eye(4)[None])  # (k, 4, 4)
+    # (k,) int32 light-linking object of each instance (see Light.receivers); None: none
+    instance_objects: np.ndarray | None = None
     name: str = "mesh"
     visible_to_camera: bool = True
     casts_shadows: bool = True
@@ -257,6 +259,7 @@ class Spheres:
     # texture space (location, half size) for generated coordinates (None: the unit cube).
     object_matrices: np.ndarray | None = None  # (s, 4, 4)
     texture_spaces: np.ndarray | None = None  # (s, 2, 3)
+    objects: np.ndarray | None = None  # (s,) int32 light-linking object (see Light.receivers)
 
     def __len__(self) -> int:
         return int(self.radii.shape[0])
@@ -296,6 +299,9 @@ class Light:
     triangles: np.ndarray | None = None  # MESH: (k, 3, 3) float64, world space
     triangle_radiance: np.ndarray | None = None  # MESH: (k, 3) per-triangle factor, >= 0
     triangle_material: np.ndarray | None = None  # MESH: (k,) materials row it came from
+    # (objects,) bool: which light-linking objects (Mesh.instance_objects, Spheres.objects)
+    # receive this light, Blender's light linking; None: every surface does
+    receivers: np.ndarray | None = None
 
     @property
     def position(self) -> np.ndarray:

@@ -70,6 +70,8 @@ class ShadingPoints:
     # (n,) opacity factor of the material's alpha mask (the whole response scales by it,
     # and points it makes fully clear sample no light); None: no point has a mask
     coverage: np.ndarray | None = None
+    # (n,) int32 light-linking object the point lies on (-1: none); None: no light is linked
+    objects: np.ndarray | None = None
 
     def part(self, run: slice) -> ShadingPoints:
         """The points ``run`` (views, no copies)."""
@@ -192,6 +194,8 @@ def _shade_run(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.nd
             softening = _bump_shadowing(ls.direction, *bend)
             irr *= softening > 0.0  # no light from below the unbent surface, for any lobe
         lit = (irr > 0.0) & responds
+        if light.receivers is not None and points.objects is not None:
+            lit &= _receives(light.receivers, points.objects)
         tint = ls.tint  # (3, k, n) colour of each sample's light as it arrives, or None
         if light.casts_shadows and shadows is not None:
             if starts is None:
@@ -229,6 +233,13 @@ def _shade_run(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.nd
                 highlight = _tinted_sum(lit_lobe, tint[:, :, spec_rows], ls.color)
             out[spec_rows] += ks * highlight
     return out if points.coverage is None else out * points.coverage[:, None]
+
+
+def _receives(receivers: np.ndarray, objects: np.ndarray) -> np.ndarray:
+    """(n,) whether points on light-linking ``objects`` (-1: not linked) receive a light
+    that reaches the objects ``receivers`` (bool, per object)."""
+    known = (objects >= 0) & (objects < receivers.shape[0])
+    return np.where(known, receivers[np.where(known, objects, 0)], True)
 
 
 def _exact_times_visible(exact: np.ndarray, visible: np.ndarray, total: np.ndarray) -> np.ndarray:

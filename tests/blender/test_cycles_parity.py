@@ -495,3 +495,31 @@ def test_a_principled_coat_layers_over_the_base_as_in_cycles(
     scene.cycles.max_bounces = scene.cycles.glossy_bounces = 4
     cycles = bs.render(scene, tmp_path / "cycles.exr")["rgba"][..., :3].mean(axis=(0, 1))
     np.testing.assert_allclose(whitted, cycles, rtol=rtol)
+
+
+@pytest.mark.parametrize("state", ["INCLUDE", "EXCLUDE"])
+def test_light_linking_lights_the_receivers_as_in_cycles(addon, tmp_path, state):
+    """Two floor halves under two suns: one sun links the left half (included: only it is
+    lit by that sun; excluded: all but it). The halves' light within 1 % of Cycles'."""
+    import bpy
+
+    scene = bs.new_scene(engine="WHITTED", size=(32, 16))
+    bs.add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=4.0)
+    grey = bs.principled("grey", Base_Color=(0.5, 0.5, 0.5, 1), Roughness=1.0)
+    grey.node_tree.nodes["Principled BSDF"].inputs["Specular IOR Level"].default_value = 0.0
+    left = bs.add_mesh(scene, "plane", grey, size=2.0, location=(-1, 0, 0))
+    bs.add_mesh(scene, "plane", grey, size=2.0, location=(1, 0, 0))
+    linked = bs.add_light(scene, "SUN", (0, 0, 5), energy=3.0, angle=0.0)
+    bs.add_light(scene, "SUN", (0, 0, 5), energy=1.0, angle=0.0, color=(0.2, 0.4, 1.0))
+    receivers = bpy.data.collections.new("receivers")
+    receivers.objects.link(left)
+    receivers.collection_objects[0].light_linking.link_state = state
+    linked.light_linking.receiver_collection = receivers
+    whitted, cycles = _both(scene, tmp_path, 16)
+    for half in (slice(2, 14), slice(18, 30)):
+        np.testing.assert_allclose(
+            whitted[4:12, half, :3].mean(axis=(0, 1)),
+            cycles[4:12, half, :3].mean(axis=(0, 1)),
+            rtol=0.01,
+        )
+    assert not np.allclose(cycles[8, 8, :3], cycles[8, 24, :3], rtol=0.1)  # the link shows

@@ -697,3 +697,34 @@ def test_shutter_instants_take_sphere_lights_where_their_spheres_are(scene):
         (light,) = [light for light in instant.lights if light.type == LightType.SPHERE]
         np.testing.assert_allclose(light.position, instant.spheres.centers[0])
     assert len({round(float(s.spheres.centers[0][0]), 6) for s in scenes}) == 3
+
+
+def test_light_linking_includes_a_child_collection_minus_an_excluded_object(scene, sync):
+    """Included and excluded together: the included child collection's objects minus the
+    excluded one; an unlinked light reaches all; shadow linking is noted."""
+    a = bs.add_mesh(scene, "cube", location=(-3, 0, 0))
+    b = bs.add_mesh(scene, "cube", location=(0, 0, 0))
+    c = bs.add_mesh(scene, "cube", location=(3, 0, 0))
+    linked = bs.add_light(scene, "POINT", (0, 0, 5))
+    bs.add_light(scene, "POINT", (0, 0, 6))
+    group = bpy.data.collections.new("group")
+    for obj in (a, b):
+        group.objects.link(obj)
+    receivers = bpy.data.collections.new("receivers")
+    receivers.children.link(group)
+    receivers.objects.link(b)
+    receivers.collection_objects[0].light_linking.link_state = "EXCLUDE"
+    linked.light_linking.receiver_collection = receivers
+    linked.light_linking.blocker_collection = group
+    notes: list[str] = []
+    traced = sync(notes)[0]
+    number = {
+        mesh.name: int(mesh.instance_objects[0]) for mesh in traced.meshes
+    }  # one instance each
+    lights = {light.name: light for light in traced.lights}
+    mask = lights[linked.name].receivers
+    reached = {name for name, n in number.items() if mask[n]}
+    assert reached == {a.data.name}
+    assert sum(light.receivers is None for light in traced.lights) == 1
+    assert any("shadow linking is ignored" in note for note in notes)
+    assert c.data.name in number
