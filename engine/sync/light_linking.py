@@ -1,9 +1,9 @@
-"""Blender's light linking (a light's receiver collection) -> which objects a light reaches.
+"""Blender's light and shadow linking (a light's receiver and blocker collections) -> which
+objects a light reaches, and which cast its shadows.
 
-As Blender's manual states it: with only included objects the light reaches those alone,
-with only excluded ones all but those, with both the included minus the excluded. Objects
-of a child collection take that collection's link state. Shadow linking (blocker
-collections) is not simulated and is noted.
+As Blender's manual states it: with only included objects the light reaches (or is blocked
+by) those alone, with only excluded ones all but those, with both the included minus the
+excluded. Objects of a child collection take that collection's link state.
 """
 
 from __future__ import annotations
@@ -25,16 +25,14 @@ class LinkedObjects:
             return -1
         return self.ids.setdefault(obj.original.name, len(self.ids))
 
-    def receivers(self, light_object, notes: list[str]) -> np.ndarray | None:
-        """(objects,) bool: which numbered objects ``light_object`` reaches; None: all."""
+    def linked(self, light_object, collection: str) -> np.ndarray | None:
+        """(objects,) bool: which numbered objects the light's ``collection`` (its
+        "receiver_collection" or "blocker_collection") links; None without one: all."""
         linking = getattr(light_object, "light_linking", None)
-        if linking is None:
+        chosen = None if linking is None else getattr(linking, collection, None)
+        if chosen is None:
             return None
-        if linking.blocker_collection is not None:
-            notes.append(f"light '{light_object.name}': shadow linking is ignored")
-        if linking.receiver_collection is None:
-            return None
-        include, exclude = link_states(linking.receiver_collection)
+        include, exclude = link_states(chosen)
         mask = np.zeros(len(self.ids), bool)
         for name, number in self.ids.items():
             mask[number] = (name in include if include else True) and name not in exclude
@@ -42,9 +40,10 @@ class LinkedObjects:
 
 
 def uses_light_linking(depsgraph) -> bool:
-    """Whether a light of the scene has a receiver collection."""
+    """Whether a light of the scene has a receiver or blocker collection."""
     return any(
-        obj.type == "LIGHT" and getattr(obj.light_linking, "receiver_collection", None)
+        obj.type == "LIGHT"
+        and (obj.light_linking.receiver_collection or obj.light_linking.blocker_collection)
         for obj in depsgraph.objects
     )
 

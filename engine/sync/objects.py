@@ -235,10 +235,14 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
     spheres = _spheres(centers, radii, sphere_rows, sphere_visibility, sphere_frames)
     if linked.active:
         spheres.objects = np.array(sphere_objects, np.int32)
-    resolved = []
-    for light, obj in lamps:
-        receivers = linked.receivers(obj, table.notes)
-        resolved.append(light if receivers is None else replace(light, receivers=receivers))
+    resolved = [
+        replace(
+            light,
+            receivers=linked.linked(obj, "receiver_collection"),
+            blockers=linked.linked(obj, "blocker_collection"),
+        )
+        for light, obj in lamps
+    ]
     lights = resolved + lights + _mesh_lights(list(shared.values()), table)
     return SceneObjects(meshes=meshes, spheres=spheres, lights=lights)
 

@@ -20,6 +20,7 @@ from .integrator import KIND_CAMERA, Integrator, Rays, SampleBuffers
 from .plan import make_plan
 from .scene import Materials, Scene, default_material
 from .settings import RenderSettings
+from .shadows import linked_casters, linked_kind
 from .stats import Stats
 
 MAX_NESTED_MEDIA = 8  # dielectrics inside dielectrics tracked exactly per ray
@@ -89,10 +90,17 @@ class Moment:
     def _make_integrator(self) -> Integrator:
         tri = self.geometry.triangles
         visible = dict(tri.visible)
-        if self.plan.transparent_shadows:
-            opaque = ~self.materials.transmits[tri.material_ids]
-            visible["shadow_opaque"] = tri.visible["shadow"] & opaque
-            visible["shadow_transmissive"] = tri.visible["shadow"] & ~opaque
+        opaque = ~self.materials.transmits[tri.material_ids]
+        for index, light in [(None, None), *enumerate(self.geometry.lights)]:
+            if index is not None and light.blockers is None:
+                continue
+            casts = tri.visible["shadow"]
+            if light is not None:
+                casts = casts & linked_casters(tri.objects, light.blockers, len(tri))
+                visible[linked_kind("shadow", index)] = casts
+            if self.plan.transparent_shadows:
+                visible[linked_kind("shadow_opaque", index)] = casts & opaque
+                visible[linked_kind("shadow_transmissive", index)] = casts & ~opaque
         rot = camera_rotation(self.scene.camera)
         return Integrator(
             self.geometry,

@@ -302,6 +302,8 @@ class Light:
     # (objects,) bool: which light-linking objects (Mesh.instance_objects, Spheres.objects)
     # receive this light, Blender's light linking; None: every surface does
     receivers: np.ndarray | None = None
+    # (objects,) bool: which of them cast its shadows, Blender's shadow linking; None: all
+    blockers: np.ndarray | None = None
 
     @property
     def position(self) -> np.ndarray:

@@ -200,7 +200,10 @@ def _shade_run(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.nd
         if light.casts_shadows and shadows is not None:
             if starts is None:
                 starts = _shadow_starts(points)
-            visible = _visibility(points, starts, ls.direction, ls.distance, lit, shadows, stats)
+            linked = index if light.blockers is not None else None
+            visible = _visibility(
+                points, starts, ls.direction, ls.distance, lit, shadows, stats, linked
+            )
             if visible.ndim == 3:  # through coloured glass: the colour joins the tint
                 tint = visible if tint is None else tint * visible
                 visible_irr = irr
@@ -379,9 +382,11 @@ def _visibility(
     lit: np.ndarray,
     shadows: ShadowTester,
     stats: Stats,
+    light: int | None = None,
 ) -> np.ndarray:
     """(k, n) fraction of each light sample reaching its point, per channel (3, k, n) where
-    coloured glass casts shadows; only ``lit`` samples cast rays.
+    coloured glass casts shadows; only ``lit`` samples cast rays (toward light ``light``'s
+    own casters when it has shadow linking).
 
     ``direction`` (3, k, n) and ``distance`` (k, n) are the light samples'; ``starts`` the
     points' shadow-ray origins above the surface (those below are made here, for the rays
@@ -418,7 +423,7 @@ def _visibility(
         tfar[aim] = length(to_target) * (1.0 - SHADOW_EPSILON)
         d[aim] = normalize(to_target, fallback=rows(d, aim))
     sphere = points.sphere[hit_index]
-    arriving = shadows.transmittance(origin, d, tfar, sphere, stats)
+    arriving = shadows.transmittance(origin, d, tfar, sphere, stats, light)
     if shadows.coloured:
         visible.reshape(3, -1)[:, flat] = arriving.T
     else:

@@ -31,6 +31,22 @@ from .textures import Texture
 from .vec import dot
 
 MAX_SHADOW_CROSSINGS = 16  # surfaces a transparent shadow ray may pass
+SHADOW_KINDS = ("shadow", "shadow_opaque", "shadow_transmissive")
+
+
+def linked_kind(kind: str, light: int | None) -> str:
+    """The Accelerator kind of shadow rays ``kind`` toward light ``light`` when it has
+    shadow linking (its own casters), else ``kind``."""
+    return kind if light is None else f"{kind} of light {light}"
+
+
+def linked_casters(objects: np.ndarray | None, blockers: np.ndarray, count: int) -> np.ndarray:
+    """(count,) bool: primitives of light-linking ``objects`` (-1: not linked; None: none
+    numbered) that a light of shadow linking ``blockers`` lets cast its shadows."""
+    if objects is None:
+        return np.ones(count, bool)
+    known = (objects >= 0) & (objects < blockers.shape[0])
+    return np.where(known, blockers[np.where(known, objects, 0)], True)
 
 
 class ShadowTester:
@@ -50,11 +66,10 @@ class ShadowTester:
         self.mat = materials
         self.transparent = transparent
         self.textures = list(textures or ())  # what the materials' alpha masks name
-        casts = geo.spheres.visible["shadow"]
-        opaque = ~materials.transmits[geo.spheres.material_ids]
-        self.shadow_spheres = np.flatnonzero(casts)
-        self.opaque_spheres = np.flatnonzero(casts & opaque)
-        self.transmissive_spheres = np.flatnonzero(casts & ~opaque)
+        self.spheres = {None: self._sphere_casters(None)}  # light (None: unlinked) -> ids
+        for index, light in enumerate(geo.lights):
+            if light.blockers is not None:
+                self.spheres[index] = self._sphere_casters(light.blockers)
         # a transmissive caster tints in colour: transmittance per channel (grey tints scale
         # the one value)
         self.coloured = coloured and transparent
@@ -66,30 +81,47 @@ class ShadowTester:
         tfar: np.ndarray,
         origin_sphere: np.ndarray,
         stats: Stats,
+        light: int | None = None,
     ) -> np.ndarray:
         """Fraction (n,) of light arriving through the segments, per channel (n, 3) when
-        :attr:`coloured`; counts rays in ``stats``.
+        :attr:`coloured`; counts rays in ``stats``. ``light``: the index of a light with
+        shadow linking (only its casters block it), None for the others.
 
         Raises :class:`RenderAborted` when the render has been cancelled.
         """
         if self.abort.is_set():
             raise RenderAborted
         stats.rays["shadow"] += int(origins.shape[0])
+        casters, opaque, transmissive = self.spheres[light]
         with stats.timed("shadow"):
             if not self.transparent:
-                return 1.0 - self._blocked(
-                    origins, directions, tfar, origin_sphere, "shadow", self.shadow_spheres
-                )
-            clear = 1.0 - self._blocked(
-                origins, directions, tfar, origin_sphere, "shadow_opaque", self.opaque_spheres
-            )
+                kind = linked_kind("shadow", light)
+                return 1.0 - self._blocked(origins, directions, tfar, origin_sphere, kind, casters)
+            kind = linked_kind("shadow_opaque", light)
+            clear = 1.0 - self._blocked(origins, directions, tfar, origin_sphere, kind, opaque)
             open_ = np.flatnonzero(clear > 0.0)
             result = np.repeat(clear[:, None], 3, axis=1) if self.coloured else clear
             if open_.size:
                 result[open_] = self._walk(
-                    origins[open_], directions[open_], tfar[open_], origin_sphere[open_], stats
+                    origins[open_],
+                    directions[open_],
+                    tfar[open_],
+                    origin_sphere[open_],
+                    stats,
+                    linked_kind("shadow_transmissive", light),
+                    transmissive,
                 )
             return result
+
+    def _sphere_casters(self, blockers: np.ndarray | None) -> tuple[np.ndarray, ...]:
+        """Ids of the spheres casting shadows (all, opaque, transmissive) toward a light of
+        shadow linking ``blockers`` (None: every caster)."""
+        spheres = self.geo.spheres
+        casts = spheres.visible["shadow"]
+        if blockers is not None:
+            casts = casts & linked_casters(spheres.objects, blockers, len(spheres))
+        opaque = ~self.mat.transmits[spheres.material_ids]
+        return tuple(np.flatnonzero(casts & part) for part in (True, opaque, ~opaque))
 
     def _blocked(self, origins, directions, tfar, origin_sphere, kind, sphere_ids) -> np.ndarray:
         blocked = self.accel.occluded(origins, directions, tfar, kind)
@@ -101,7 +133,7 @@ class ShadowTester:
             blocked[open_] = sphere >= 0
         return blocked.astype(np.float64)
 
-    def _walk(self, origins, directions, tfar, origin_sphere, stats) -> np.ndarray:
+    def _walk(self, origins, directions, tfar, origin_sphere, stats, kind, spheres) -> np.ndarray:
         n = origins.shape[0]
         result = np.ones((n, 3) if self.coloured else n)
         live = np.arange(n)
@@ -109,11 +141,11 @@ class ShadowTester:
         for crossing in range(MAX_SHADOW_CROSSINGS):
             if crossing:
                 stats.rays["shadow"] += int(live.size)
-            hits = self.accel.intersect("shadow_transmissive", o, d, far)
+            hits = self.accel.intersect(kind, o, d, far)
             t, prim = hits.t, hits.prim
             sphere = np.full(live.size, -1, np.int64)
-            if self.transmissive_spheres.size:
-                ts, sphere = self.geo.spheres.subset(self.transmissive_spheres).intersect(
+            if spheres.size:
+                ts, sphere = self.geo.spheres.subset(spheres).intersect(
                     o, d, np.minimum(t, far), osph
                 )
                 t = np.where(sphere >= 0, ts, t)

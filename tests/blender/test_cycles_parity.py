@@ -523,3 +523,26 @@ def test_light_linking_lights_the_receivers_as_in_cycles(addon, tmp_path, state)
             rtol=0.01,
         )
     assert not np.allclose(cycles[8, 8, :3], cycles[8, 24, :3], rtol=0.1)  # the link shows
+
+
+def test_shadow_linking_lets_only_the_blockers_shadow_as_in_cycles(addon, tmp_path):
+    """Two cards above a floor, hidden from the camera; the sun's blocker collection
+    excludes the left card: only the right one shadows, in both engines (within 1 %)."""
+    import bpy
+
+    scene = bs.new_scene(engine="WHITTED", size=(32, 16))
+    bs.add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=4.0)
+    grey = bs.principled("grey", Base_Color=(0.5, 0.5, 0.5, 1), Roughness=1.0)
+    grey.node_tree.nodes["Principled BSDF"].inputs["Specular IOR Level"].default_value = 0.0
+    bs.add_mesh(scene, "plane", grey, size=8.0)
+    cards = [bs.add_mesh(scene, "plane", grey, size=1.5, location=(x, 0, 1)) for x in (-1, 1)]
+    for card in cards:
+        card.visible_camera = False
+    sun = bs.add_light(scene, "SUN", (0, 0, 5), energy=3.0, angle=0.0)
+    blockers = bpy.data.collections.new("blockers")
+    blockers.objects.link(cards[0])
+    blockers.collection_objects[0].light_linking.link_state = "EXCLUDE"
+    sun.light_linking.blocker_collection = blockers
+    whitted, cycles = _both(scene, tmp_path, 16)
+    np.testing.assert_allclose(whitted[6:10, :, 0], cycles[6:10, :, 0], rtol=0.01, atol=1e-4)
+    assert cycles[8, 8, 0] > 0.3 and cycles[8, 24, 0] < 1e-3  # left lit through, right shadowed

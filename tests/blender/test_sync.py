@@ -701,7 +701,7 @@ def test_shutter_instants_take_sphere_lights_where_their_spheres_are(scene):
 
 def test_light_linking_includes_a_child_collection_minus_an_excluded_object(scene, sync):
     """Included and excluded together: the included child collection's objects minus the
-    excluded one; an unlinked light reaches all; shadow linking is noted."""
+    excluded one; an unlinked light reaches all; a blocker collection names the casters."""
     a = bs.add_mesh(scene, "cube", location=(-3, 0, 0))
     b = bs.add_mesh(scene, "cube", location=(0, 0, 0))
     c = bs.add_mesh(scene, "cube", location=(3, 0, 0))
@@ -726,5 +726,6 @@ def test_light_linking_includes_a_child_collection_minus_an_excluded_object(scen
     reached = {name for name, n in number.items() if mask[n]}
     assert reached == {a.data.name}
     assert sum(light.receivers is None for light in traced.lights) == 1
-    assert any("shadow linking is ignored" in note for note in notes)
+    blockers = lights[linked.name].blockers  # the group, included: a and b cast its shadows
+    assert {name for name, n in number.items() if blockers[n]} == {a.data.name, b.data.name}
     assert c.data.name in number

@@ -50,3 +50,24 @@ def test_a_linked_sphere_is_lit_or_not_by_its_own_object():
     lit, _ = two_halves(np.array([True, True]), sphere_object=0)
     centre = (4, 12)  # the pixel under the sphere's middle
     assert dark[centre] == 0.0 and lit[centre] > 0.0
+
+
+def test_shadow_linking_lets_only_the_blockers_cast_the_lights_shadow():
+    """A card (object 2) over the left half: with blockers that leave it out, the sun lights
+    the floor under it; with blockers that name it, it shadows."""
+    card = replace(grid_plane(-2, -1, 0, 1, z=1.0), instance_objects=np.array([2], np.int32))
+    card.visible_to_camera = False
+
+    def render_with(blockers):
+        left = replace(grid_plane(-2, -1, 0, 1), instance_objects=np.array([0], np.int32))
+        sun = replace(sun_light((0.0, 0.0, -1.0), SUN), blockers=blockers)
+        sc = scenes.scene(
+            ortho_down((0.0, 0.0), 5.0, 4.0), materials(diffuse()), [left, card], lights=[sun]
+        )
+        img, _ = render(sc, settings(16, 8))
+        return img.rgba[..., 0].astype(np.float64)[:, :8]
+
+    open_ = render_with(np.array([True, True, False]))
+    blocked = render_with(np.array([False, False, True]))
+    np.testing.assert_allclose(open_, LIT, rtol=1e-6)
+    np.testing.assert_array_equal(blocked, 0.0)
