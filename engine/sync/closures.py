@@ -194,15 +194,9 @@ def glass(color: np.ndarray, ior: float) -> Closure:
 
 
 def refraction(color: np.ndarray, ior: float) -> Closure:
-    """Cycles' Refraction BSDF: all light refracted, tinted by ``color`` at every crossing."""
-    return Closure(
-        opacity=0.0,
-        refract=1.0,
-        transmitted=color,
-        refract_reflection=color,
-        ior=ior,
-        fresnel=FresnelMode.CONSTANT,
-    )
+    """Cycles' Refraction BSDF: all light refracted (no Fresnel split), tinted by ``color``
+    at every crossing."""
+    return replace(glass(color, ior), fresnel=FresnelMode.CONSTANT)
 
 
 def transparent(color: np.ndarray) -> Closure:
