@@ -32,6 +32,9 @@ class Closure:
     diffuse: np.ndarray = field(default_factory=_zero)  # Lambert albedo
     specular: np.ndarray = field(default_factory=_zero)  # Blinn-Phong highlight reflectance
     glossy_albedo: np.ndarray = field(default_factory=_zero)  # the highlight lobe's albedo (Ka)
+    # the part of ``glossy_albedo`` of lobes that also trace mirror rays: those see the world
+    # through them, so the ambient Ka leaves it out
+    mirrored: np.ndarray = field(default_factory=_zero)
     shininess: float = 1.0  # Blinn-Phong exponent
     mirror: np.ndarray = field(default_factory=_zero)  # mirror reflectance
     opacity: float = 1.0  # the opaque fraction (what the tracer calls alpha)
@@ -86,6 +89,7 @@ def glossy(color: np.ndarray, roughness: float) -> Closure:
     return Closure(
         specular=color / float(blinn_phong_albedo(n)),
         glossy_albedo=color,
+        mirrored=mirror,
         shininess=n,
         mirror=mirror,
     )
@@ -155,27 +159,38 @@ class Coat:
 
 def coated(base: Closure, coat: Coat, alpha: float) -> Closure:
     """``base`` under a coat, as Cycles 5.3 layers it (measured head-on): the coat
-    reflects ``w E(F0, r)`` (F0 = ((ior-1)/(ior+1))^2, E the layer albedo, a mirror of
-    ``w F0`` below roughness 0.1) and the base's reflection is scaled by what passes the
-    coat, ``(1 - w) + w tint (1 - F0)`` (for w = 0.5 and a tint of 0.2: 0.596 in Cycles,
-    seen face on; Cycles darkens the base more toward grazing views). The base's
-    transmission and emission are not changed."""
+    reflects ``w E(F0, r)`` (F0 = ((ior-1)/(ior+1))^2, E the layer albedo) and the base's
+    reflection and emission are scaled by what passes the coat, ``(1 - w) + w tint (1 -
+    F0)`` (for w = 0.5 and a tint of 0.2: 0.596 in Cycles, seen face on; Cycles darkens
+    the base more toward grazing views); light refracted through it by
+    ``(1 - w) + w sqrt(tint) (1 - F0)`` at each crossing (the tint once through a solid).
+
+    A smooth coat (roughness below 0.1) is a mirror of ``w F0``: with one highlight lobe per
+    material, the base keeps its own highlight and the coat adds only its mirror (the
+    coat's glint of lights is left out) unless the base has no highlight."""
     w = float(np.clip(coat.weight, 0.0, 1.0))
     f0 = ((coat.ior - 1.0) / (coat.ior + 1.0)) ** 2
     e_coat = layer_albedo(np.full(3, f0), coat.roughness)
-    under = (1.0 - w) + w * np.clip(coat.tint, 0.0, None) * (1.0 - f0)
-    layer = glossy(w * alpha * e_coat, coat.roughness)
-    layer = replace(
-        layer,
-        mirror=np.full(3, w * alpha * f0) if coat.roughness < MIRROR_ROUGHNESS else _zero(),
-        opacity=0.0,
-    )
+    tint = np.clip(coat.tint, 0.0, None)
+    under = (1.0 - w) + w * tint * (1.0 - f0)
+    smooth = coat.roughness < MIRROR_ROUGHNESS
+    if smooth and base.specular.any():
+        layer = Closure(mirror=np.full(3, w * alpha * f0), opacity=0.0)
+    else:
+        layer = replace(
+            glossy(w * alpha * e_coat, coat.roughness),
+            mirror=np.full(3, w * alpha * f0) if smooth else _zero(),
+            opacity=0.0,
+        )
     lowered = replace(
         base,
         diffuse=base.diffuse * under,
         specular=base.specular * under,
         glossy_albedo=base.glossy_albedo * under,
+        mirrored=base.mirrored * under,
         mirror=base.mirror * under,
+        emission=base.emission * under,
+        transmitted=base.transmitted * ((1.0 - w) + w * np.sqrt(tint) * (1.0 - f0)),
     )
     return add(lowered, layer)
 
@@ -243,6 +258,7 @@ def add(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> Closure:
         diffuse=wa * a.diffuse + wb * b.diffuse,
         specular=wa * a.specular + wb * b.specular,
         glossy_albedo=wa * a.glossy_albedo + wb * b.glossy_albedo,
+        mirrored=wa * a.mirrored + wb * b.mirrored,
         shininess=float(shininess),
         mirror=wa * a.mirror + wb * b.mirror,
         opacity=min(1.0, wa * a.opacity + wb * b.opacity),
@@ -309,7 +325,7 @@ def to_row(closure: Closure, name: str) -> dict:
     scale = 1.0 / alpha if alpha > 1e-6 else 0.0
     kd, ks = closure.diffuse * scale, closure.specular
     mirror = np.clip(closure.mirror * scale, 0.0, 1.0)
-    ka = kd + (closure.glossy_albedo * scale if not mirror.any() else 0.0)
+    ka = kd + np.maximum(closure.glossy_albedo - closure.mirrored, 0.0) * scale
     refracts = closure.refract >= closure.cutout and closure.refract > 0.0
     passing = closure.refract + closure.cutout
     clear = passing > 1e-6 and alpha < 1.0

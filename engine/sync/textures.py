@@ -43,7 +43,7 @@ COLOR_NODES = {
 }
 OUTPUTS = {"Color", "Result", "Value"}  # the outputs of texture and colour nodes read
 MAX_COLOR_NODES = 32  # longer chains of colour nodes are cut off
-RAMP_SIZE = 256  # entries of a Color Ramp's table, as Cycles bakes it
+RAMP_SIZE = 257  # entries of a Color Ramp's table, at i / 256, as Cycles bakes it
 COORDINATE_OUTPUTS = {
     "UV": TextureCoordinates.UV,
     "Generated": TextureCoordinates.GENERATED,
@@ -457,6 +457,8 @@ def bump_map(
     bump, ctx = up.node, _Context(notes, owner, images, reached)
     height = _value_texture_at(bump.inputs["Height"], ctx, up.groups)
     if height is None:
+        if bump.inputs["Height"].is_linked:
+            notes.append(f"{owner}: the Height of {bump.name} is not a texture read here; ignored")
         return None
     strength = float(socket_value(bump.inputs["Strength"], notes, owner, up.groups))
     distance = float(socket_value(bump.inputs["Distance"], notes, owner, up.groups))

@@ -19,7 +19,10 @@ import numpy as np
 
 from .vec import cross, dot, normalize, scale
 
-BARYCENTRIC_STEP = 1e-3  # h: the finite-difference step of the heights, barycentric
+# h: the finite-difference step of the heights, barycentric. Small against a texel even on
+# a floor of two triangles under a 4k image (a step of 1e-3 spanned texels there and made
+# the gradient depend on the triangulation); float64 keeps the differences exact enough.
+BARYCENTRIC_STEP = 1e-5
 
 
 def bumped_normals(

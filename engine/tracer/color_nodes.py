@@ -92,7 +92,10 @@ def invert(c: np.ndarray, factor: float) -> np.ndarray:
 
 
 def gamma(c: np.ndarray, exponent: float) -> np.ndarray:
-    """``c ** gamma`` where c > 0 (Cycles leaves other values as they are)."""
+    """``c ** gamma`` where c > 0 (Cycles leaves other values as they are; a gamma of 0
+    gives white everywhere)."""
+    if exponent == 0.0:
+        return np.ones_like(c)
     positive = c > 0.0
     return np.where(positive, np.power(np.where(positive, c, 1.0), exponent), c)
 
@@ -116,7 +119,8 @@ def hue_saturation(
 
 def ramp(c: np.ndarray, table: np.ndarray, interpolate: bool) -> np.ndarray:
     """A Color Ramp read at the luminance of ``c`` (clamped to [0, 1]) from its ``table``
-    of evenly spaced entries, linearly between them unless the ramp is Constant."""
+    of evenly spaced entries (Cycles bakes 257, at i / 256), linearly between them unless
+    the ramp is Constant, where the entry below is read."""
     size = table.shape[0]
     f = np.clip(np.nan_to_num(c @ LUMINANCE), 0.0, 1.0) * (size - 1)
     i = np.clip(np.floor(f).astype(np.int64), 0, size - 1)

@@ -44,6 +44,8 @@ from .vec import (
 )
 
 MIN_DISTANCE_M = 1e-10
+# a light whose axes meet within this cosine of right angles gets the spread window
+SQUARE_FRAME_COS = 1e-5
 # Sphere-light samples stay this fraction of the sine of the cone inside its rim (losing
 # about twice that of the sampled light, none where the exact irradiance is known).
 SPHERE_RIM = 1e-3
@@ -339,7 +341,7 @@ def _area(
     if light.shape in (AreaShape.DISK, AreaShape.ELLIPSE):
         dx, dy = concentric_disk(u, v)
         dx, dy = 0.5 * dx, 0.5 * dy
-    elif spread and abs(float(np.dot(ax, ay))) <= 1e-9 * float(np.dot(ax, ax) + np.dot(ay, ay)):
+    elif spread and _square_frame(ax, ay, normal):
         (x0, x1), (y0, y1) = spread_window(light, ax, ay, normal, p)
         dx, dy = x0 + u * (x1 - x0), y0 + v * (y1 - y0)
         sampled_area = area * (x1 - x0) * (y1 - y0)
@@ -360,6 +362,17 @@ def _area(
     if n is not None and not spread and light.shape in (AreaShape.SQUARE, AreaShape.RECTANGLE):
         exact = rectangle_irradiance(light.position, ax, ay, normal, p, n) * radiance
     return LightSamples(direction, dist, scale * radiance, intensity(light), exact)
+
+
+def _square_frame(ax: np.ndarray, ay: np.ndarray, normal: np.ndarray) -> bool:
+    """Whether a light's edges and emission normal are at right angles to each other (to
+    float32 rounding of Blender's matrices), as :func:`spread_window` needs."""
+    ux, uy = (
+        ax / max(float(np.linalg.norm(ax)), 1e-300),
+        ay / max(float(np.linalg.norm(ay)), 1e-300),
+    )
+    cosines = (np.dot(ux, uy), np.dot(ux, normal), np.dot(uy, normal))
+    return max(abs(float(c)) for c in cosines) <= SQUARE_FRAME_COS
 
 
 def spread_window(

@@ -171,21 +171,29 @@ def environment_mean(texture: ImageTexture) -> np.ndarray:
 
 
 def texture_mean(texture: Texture) -> np.ndarray:
-    """The mean linear RGB (3,) of a texture over its image (a checker: of its colours; a
-    colour node: its output at its source's mean)."""
-    if isinstance(texture, ColorOp):
-        return texture.apply(texture_mean(texture.source)[None])[0]
-    if isinstance(texture, CheckerTexture):
-        return 0.5 * (np.asarray(texture.color1, np.float64) + np.asarray(texture.color2))
-    return _row_means(texture).mean(axis=0)
+    """The mean linear RGB (3,) of a texture over its image (a checker: of its colours),
+    colour nodes applied to every texel before the mean."""
+    base = base_texture(texture)
+    if isinstance(base, CheckerTexture):
+        colors = np.array([base.color1, base.color2], np.float64)
+        return _through_nodes(texture, colors).mean(axis=0)
+    return _row_means(base, lambda linear: _through_nodes(texture, linear)).mean(axis=0)
+
+
+def _through_nodes(texture: Texture, colors: np.ndarray) -> np.ndarray:
+    """``colors`` (n, 3) of the base texture passed through ``texture``'s colour nodes."""
+    if not isinstance(texture, ColorOp):
+        return colors
+    return texture.apply(_through_nodes(texture.source, colors))
 
 
 ROWS_PER_BLOCK = 64  # image rows decoded at once by _row_means (bounded memory)
 
 
-def _row_means(texture: ImageTexture) -> np.ndarray:
+def _row_means(texture: ImageTexture, through=None) -> np.ndarray:
     """Mean linear RGB of each image row (h, 3), decoded a block of rows at a time (an 8-bit
-    image through a 256-entry table), so an 8K map needs no full-size float copy."""
+    image through a 256-entry table), so an 8K map needs no full-size float copy; each
+    block's texels (n, 3) first go ``through`` a function when given."""
     pixels = texture.pixels
     table = None
     if pixels.dtype == np.uint8:
@@ -199,6 +207,8 @@ def _row_means(texture: ImageTexture) -> np.ndarray:
         else:
             linear = np.asarray(block, np.float64)
             linear = srgb_to_linear(linear) if texture.srgb_encoded else linear
+        if through is not None:
+            linear = through(linear.reshape(-1, 3)).reshape(linear.shape)
         means[start : start + ROWS_PER_BLOCK] = linear.mean(axis=1)
     return means
 

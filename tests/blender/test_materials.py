@@ -7,6 +7,7 @@ import time
 
 import blender_support as bs
 import bpy
+import numpy as np
 import pytest
 
 
@@ -359,3 +360,28 @@ def test_a_shared_sub_graph_is_reduced_once_not_once_per_path(addon, row):
     assert time.perf_counter() - started < 1.0
     assert r["kd"] == pytest.approx((0.2, 0.4, 0.6))
     assert len(notes) == 1 and "ShaderNodeTexNoise" in notes[0]
+
+
+def test_a_smooth_coat_over_a_rough_base_adds_its_mirror_and_keeps_the_base_lobe(addon, row):
+    """One highlight per material: the base's own exponent and ambient stay, the coat adds a
+    mirror of w F0 (0.04 for IOR 1.5), and the base's light and emission dim to what passes
+    the coat, (1 - w) + w tint (1 - F0)."""
+    inputs = {"Base_Color": (0.9, 0.5, 0.2, 1), "Metallic": 1.0, "Roughness": 0.5}
+    plain = row(bs.principled("rough metal", **inputs))
+    coated = row(
+        bs.principled(
+            "coated metal",
+            **inputs,
+            Coat_Weight=1.0,
+            Coat_Roughness=0.03,
+            Coat_Tint=(1.0, 0.5, 0.5, 1.0),
+            Emission_Color=(1.0, 1.0, 1.0, 1.0),
+            Emission_Strength=1.0,
+        )
+    )
+    under = np.array([1.0, 0.5, 0.5]) * 0.96
+    assert coated["shininess"] == pytest.approx(plain["shininess"])
+    assert coated["ks"] == pytest.approx(tuple(np.array(plain["ks"]) * under))
+    assert coated["ka"] == pytest.approx(tuple(np.array(plain["ka"]) * under))
+    assert coated["mirror"] == pytest.approx((0.04, 0.04, 0.04))
+    assert coated["emission"] == pytest.approx(tuple(under))

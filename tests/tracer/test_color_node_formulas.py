@@ -99,3 +99,16 @@ def test_map_range_maps_linearly_clamps_and_steps():
     assert stepped == pytest.approx([0.25, 0.75])
     flat = color_nodes.map_range(v, 1.0, 1.0, 2.0, 3.0, 4.0, False, "LINEAR")
     assert flat == pytest.approx([2.0, 2.0, 2.0])
+
+
+def test_a_colour_node_chains_mean_is_the_mean_of_its_output_per_texel():
+    """A checker of 0.2 / 0.8 through Greater Than 0.5 is half white (not f of the mean
+    0.5, which is 0), and an image through Gamma 4 the mean of the powers."""
+    from engine.tracer.textures import ImageTexture, texture_mean
+
+    checker = CheckerTexture((0.2, 0.2, 0.2), (0.8, 0.8, 0.8))
+    above = ColorOp(ColorNode.MATH, checker, (0.5, 0.0, 0.0), blend="GREATER_THAN")
+    assert texture_mean(above) == pytest.approx(np.full(3, 0.5))
+    pixels = np.array([[[0.2] * 3, [0.8] * 3]], np.float32)
+    powered = ColorOp(ColorNode.GAMMA, ImageTexture(pixels), (4.0,))
+    assert texture_mean(powered) == pytest.approx(np.full(3, (0.2**4 + 0.8**4) / 2), rel=1e-5)

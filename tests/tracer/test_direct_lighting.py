@@ -312,38 +312,43 @@ def test_an_area_lights_spread_narrows_its_light_and_keeps_its_power(spread_deg)
     assert (factor[a > np.radians(spread_deg) / 2 + 1e-6] == 0.0).all()
 
 
-def spread_irradiance_grid(light_z: float, size: float, spread_rad: float, p: np.ndarray):
-    """E / L on the floor below a downward square light with a spread, by a 1000 x 1000
+def spread_irradiance_grid(light, p: np.ndarray) -> np.ndarray:
+    """E / L on the floor (normal +Z) below an area light with a spread, by a 1000 x 1000
     midpoint grid over the light: sum of spread(cos_l) cos_l cos_r / d^2 dA."""
-    from engine.tracer.lights import spread_factor
+    from engine.tracer.lights import area_axes, spread_factor
 
+    ax, ay, normal, area = area_axes(light)
     cells = 1000
-    s = (np.arange(cells) + 0.5) / cells * size - size / 2
+    s = (np.arange(cells) + 0.5) / cells - 0.5
     gx, gy = np.meshgrid(s, s, indexing="ij")
+    grid = light.position + gx[..., None] * ax + gy[..., None] * ay
     out = []
     for point in p:
-        d = np.stack([gx - point[0], gy - point[1], np.full_like(gx, light_z - point[2])], -1)
+        d = grid - point
         r2 = (d * d).sum(-1)
-        cos = d[..., 2] / np.sqrt(r2)  # light faces down, floor faces up: the same cosine
-        out.append((spread_factor(cos, spread_rad) * cos * cos / r2).sum() * (size / cells) ** 2)
+        cos_r = d[..., 2] / np.sqrt(r2)
+        cos_l = np.maximum(-(d @ normal) / np.sqrt(r2), 0.0)
+        factor = spread_factor(cos_l, light.spread_rad)
+        out.append((factor * cos_l * np.maximum(cos_r, 0.0) / r2).sum() * area / cells**2)
     return np.array(out)
 
 
-def test_a_narrow_spread_is_sampled_where_its_light_can_reach():
-    """A 10 degree soft box, 1 m square at 1.5 m: only a 0.26 m wide part of the light
-    reaches a floor point, and the samples go there (as Cycles clamps them), so 64 shadow
-    samples give the fine-grid integral within 5 % per pixel and 1.5 % on average (uniform
-    samples over the whole light were up to 32 % off)."""
+@pytest.mark.parametrize(
+    "direction", [(0.0, 0.0, -1.0), (0.2, 0.1, -1.0)], ids=["straight down", "tilted"]
+)
+def test_a_narrow_spread_is_sampled_where_its_light_can_reach(direction):
+    """A 10 degree soft box, 1 m square at 1.5 m (straight down, or tilted and so turned
+    off the world axes): only a 0.26 m wide part of the light reaches a floor point, and the
+    samples go there (as Cycles clamps them), so 64 shadow samples give the fine-grid
+    integral within 5 % per pixel and 1.5 % on average (uniform samples over the whole light
+    were up to 32 % off)."""
     spread = np.radians(10.0)
-    light = area_light((0.0, 0.0, 1.5), (0.0, 0.0, -1.0), 100.0, AreaShape.SQUARE, 1.0)
-    light = replace(light, spread_rad=spread)
+    light = area_light((0.0, 0.0, 1.5), direction, 100.0, AreaShape.SQUARE, 1.0)
+    # Blender's matrices are float32: the axes meet at right angles only to its rounding
+    light = replace(light, spread_rad=spread, matrix=light.matrix.astype(np.float32) * 1.0)
     got, p = render_plane(light, shadow_samples=64, size=6, scale=0.8)
-    area = 1.0
-    want = (
-        KD
-        / np.pi
-        * (100.0 / (np.pi * area))
-        * spread_irradiance_grid(1.5, 1.0, spread, p.reshape(-1, 3)).reshape(p.shape[:2])[..., None]
-    )
-    error = np.abs(got / want - 1.0)
+    factor = spread_irradiance_grid(light, p.reshape(-1, 3)).reshape(p.shape[:2])
+    want = KD / np.pi * (100.0 / np.pi) * factor[..., None]
+    lit = want[..., 0] > 1e-3 * want.max()
+    error = np.abs(got[lit] / want[lit] - 1.0)
     assert error.max() < 0.05 and error.mean() < 0.015, (error.max(), error.mean())
