@@ -342,8 +342,9 @@ def _math_node(node, ctx: _Context, groups: Groups, depth: int) -> ColorOp | Non
 
 
 def _mix_node(node, ctx: _Context, groups: Groups, depth: int) -> ColorOp | None:
-    """A colour Mix (or legacy MixRGB) node with a texture on one of its colour inputs; the
-    other input and the factor take their socket values (noted when textured too)."""
+    """A colour Mix (or legacy MixRGB) node with a texture on one of its colour inputs (the
+    other input and the factor take their socket values, noted when textured too), or with
+    constant colours blended by a texture on its factor."""
     if node.bl_idname == "ShaderNodeMix":
         if node.data_type != "RGBA":
             return None
@@ -356,10 +357,21 @@ def _mix_node(node, ctx: _Context, groups: Groups, depth: int) -> ColorOp | None
     texture_a = _texture_at(a, ctx, groups, depth)
     texture_b = None if texture_a is not None else _texture_at(b, ctx, groups, depth)
     source = texture_a or texture_b
-    if source is None:
-        return None
     if node.blend_type not in BLENDS:
         ctx.notes.append(f"{ctx.owner}: {node.name}'s {node.blend_type} blend read as Mix")
+    if source is None:
+        mask = _value_texture_at(fac, ctx, groups, depth)
+        if mask is None:
+            return None
+        return ColorOp(
+            ColorNode.MIX_BY_FACTOR,
+            mask.texture,
+            (float(clamp_factor), float(clamp)),
+            color=socket_value(a, ctx.notes, ctx.owner, groups),
+            color_b=socket_value(b, ctx.notes, ctx.owner, groups),
+            blend=node.blend_type if node.blend_type in BLENDS else "MIX",
+            name=f"{node.name} by {mask.texture.name}",
+        )
     other = b if texture_a is not None else a
     t = float(socket_value(fac, ctx.notes, ctx.owner, groups))
     return ColorOp(

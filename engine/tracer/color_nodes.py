@@ -25,6 +25,9 @@ class ColorNode(enum.IntEnum):
     RAMP = 5  # params: interpolate (0/1); a (size, 3) table over [0, 1] of the value
     MATH = 6  # params: the other two inputs, clamp (0/1); with an operation
     MAP_RANGE = 7  # params: from min, from max, to min, to max, steps, clamp (0/1)
+    MIX_BY_FACTOR = (
+        8  # params: clamp factor (0/1), clamp (0/1); two colours, the texture the factor
+    )
 
 
 BLENDS = (

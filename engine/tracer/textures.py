@@ -81,12 +81,14 @@ class ColorOp:
     """A colour node applied at each hit to the colour of ``source`` (see
     :class:`engine.tracer.color_nodes.ColorNode` for what ``params`` hold per kind). A Mix
     blends the source with the constant ``color`` (the source is input A unless
-    ``source_is_b``); a Color Ramp reads ``table`` at the source's luminance."""
+    ``source_is_b``), a Mix by factor blends ``color`` and ``color_b`` by the source's
+    luminance; a Color Ramp reads ``table`` at the source's luminance."""
 
     kind: ColorNode
     source: ImageTexture | CheckerTexture | ColorOp
     params: tuple[float, ...] = ()
     color: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    color_b: tuple[float, float, float] = (0.0, 0.0, 0.0)  # a Mix by factor's second colour
     blend: str = "MIX"  # a Mix's blend, a Math operation or a Map Range's interpolation
     source_is_b: bool = False
     table: np.ndarray | None = None  # (size, 3) linear RGB over the ramp's [0, 1]
@@ -115,6 +117,11 @@ class ColorOp:
         if self.kind == ColorNode.RAMP:
             return color_nodes.ramp(c, np.asarray(self.table, np.float64), bool(p[0]))
         value = c @ LUMINANCE  # a value node reads the colour as Blender converts it
+        if self.kind == ColorNode.MIX_BY_FACTOR:
+            t = (np.clip(value, 0.0, 1.0) if p[0] else value)[:, None]
+            a = np.broadcast_to(np.asarray(self.color, np.float64), c.shape)
+            out = color_nodes.mix(a, np.asarray(self.color_b, np.float64), t, self.blend)
+            return np.clip(out, 0.0, 1.0) if p[1] else out
         if self.kind == ColorNode.MATH:
             a, b = (p[0], value) if self.source_is_b else (value, p[0])
             out = color_nodes.math(np.asarray(a), np.asarray(b), np.asarray(p[1]), self.blend)

@@ -96,7 +96,7 @@ def _check_textures(scene: Scene) -> None:
 def _check_color_nodes(texture) -> None:
     """Raise :class:`SceneError` for a colour node with values that are not finite."""
     while isinstance(texture, ColorOp):
-        values = [*texture.params, *texture.color]
+        values = [*texture.params, *texture.color, *texture.color_b]
         if texture.kind == ColorNode.RAMP:
             table = np.asarray(texture.table, np.float64)
             if table.ndim != 2 or table.shape[1] != 3 or table.shape[0] < 2:
@@ -104,6 +104,7 @@ def _check_color_nodes(texture) -> None:
             values += table.ravel().tolist()
         known = {
             ColorNode.MIX: BLENDS,
+            ColorNode.MIX_BY_FACTOR: BLENDS,
             ColorNode.MATH: MATH_OPERATIONS,
             ColorNode.MAP_RANGE: MAP_RANGE_MODES,
         }.get(texture.kind)

@@ -57,6 +57,20 @@ NODES = {
         {"blend_type": "SCREEN"},
         {"Color2": (0.5, 0.1, 0.3, 1), "Fac": 0.6},
     ),
+    "two colours by a textured factor": (
+        "ShaderNodeMix",
+        "Factor_Float",
+        "Result_Color",
+        {"data_type": "RGBA"},
+        {"A_Color": (0.9, 0.2, 0.1, 1), "B_Color": (0.1, 0.3, 0.8, 1)},
+    ),
+    "multiply by a textured factor": (
+        "ShaderNodeMix",
+        "Factor_Float",
+        "Result_Color",
+        {"data_type": "RGBA", "blend_type": "MULTIPLY"},
+        {"A_Color": (0.9, 0.8, 0.7, 1), "B_Color": (0.2, 0.5, 0.9, 1)},
+    ),
     "invert": ("ShaderNodeInvert", "Color", "Color", {}, {"Fac": 0.7}),
     "gamma": ("ShaderNodeGamma", "Color", "Color", {}, {"Gamma": 2.2}),
     "brightness contrast": (
