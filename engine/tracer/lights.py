@@ -337,14 +337,19 @@ def _area(
     ax, ay, normal, area = area_axes(light)
     radiance = 1.0 / (np.pi * max(area, 1e-300))  # per unit of colour x power
     spread = light.spread_rad < np.pi
+    round_light = light.shape in (AreaShape.DISK, AreaShape.ELLIPSE)
     sampled_area = area
-    if light.shape in (AreaShape.DISK, AreaShape.ELLIPSE):
-        dx, dy = concentric_disk(u, v)
-        dx, dy = 0.5 * dx, 0.5 * dy
-    elif spread and _square_frame(ax, ay, normal):
+    outside = None  # samples of a round light's window that miss the light
+    if spread and _square_frame(ax, ay, normal):
         (x0, x1), (y0, y1) = spread_window(light, ax, ay, normal, p)
         dx, dy = x0 + u * (x1 - x0), y0 + v * (y1 - y0)
-        sampled_area = area * (x1 - x0) * (y1 - y0)
+        square = area * 4.0 / np.pi if round_light else area  # the light's bounding square
+        sampled_area = square * (x1 - x0) * (y1 - y0)
+        if round_light:  # uniform over the window, those off the ellipse give nothing
+            outside = 4.0 * (dx * dx + dy * dy) > 1.0
+    elif round_light:
+        dx, dy = concentric_disk(u, v)
+        dx, dy = 0.5 * dx, 0.5 * dy
     else:
         dx, dy = u - 0.5, v - 0.5
     to_centre = light.position - p  # (n, 3)
@@ -358,6 +363,8 @@ def _area(
     scale = sampled_area * cos_l / (dist_c * dist_c * k)
     if spread:
         scale = scale * spread_factor(cos_l, light.spread_rad)
+    if outside is not None:
+        scale = np.where(outside, 0.0, scale)
     exact = None
     if n is not None and not spread and light.shape in (AreaShape.SQUARE, AreaShape.RECTANGLE):
         exact = rectangle_irradiance(light.position, ax, ay, normal, p, n) * radiance
@@ -378,8 +385,8 @@ def _square_frame(ax: np.ndarray, ay: np.ndarray, normal: np.ndarray) -> bool:
 def spread_window(
     light: Light, ax: np.ndarray, ay: np.ndarray, normal: np.ndarray, p: np.ndarray
 ) -> tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
-    """The part of a rectangular light a spread lets reach each point, as Cycles clamps
-    it: the light's own [-1/2, 1/2]^2 (in units of its edges, which must be at right
+    """The part of an area light a spread lets reach each point, as Cycles clamps it for
+    rectangles: the light's own (for a disk, bounding) [-1/2, 1/2]^2 (in units of its edges, which must be at right
     angles) cut to the square around
     the point's foot on the light plane of half side ``height tan(spread / 2)``, outside
     which the soft box sends the point nothing. Empty (zero width) behind the light.
