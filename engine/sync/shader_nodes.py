@@ -25,6 +25,7 @@ from .textures import (
     BumpRef,
     ImageCache,
     NormalMapRef,
+    TextureContext,
     TextureRef,
     bump_map,
     color_texture,
@@ -64,11 +65,10 @@ class _Walker:
     ) -> None:
         self.material = material
         self.notes = notes
-        self.images = images
         self.owner = f"material '{material.name}'"
         self.reduced: dict[tuple[int, ...], Closure] = {}  # group_key -> the node's closure
         self.groups: Groups = ()  # the group nodes around the node being reduced
-        self.reached = reached  # the node outputs the material uses (reached_outputs)
+        self.textures = TextureContext(notes, self.owner, images, reached)
         self.handlers: dict[str, Callable] = {
             "ShaderNodeBsdfPrincipled": self.principled,
             "ShaderNodeBsdfDiffuse": self.diffuse,
@@ -91,15 +91,11 @@ class _Walker:
 
     def texture(self, node, name: str) -> TextureRef | None:
         """The texture driving colour input ``name``, or None."""
-        return color_texture(
-            node, name, self.notes, self.owner, self.images, self.groups, self.reached
-        )
+        return color_texture(node, name, self.textures, self.groups)
 
     def mask(self, node, name: str) -> TextureRef | None:
         """The texture whose luminance drives scalar input ``name``, or None."""
-        return mask_texture(
-            node, name, self.notes, self.owner, self.images, self.groups, self.reached
-        )
+        return mask_texture(node, name, self.textures, self.groups)
 
     def emission(self, node, color: str, strength: str) -> Closure:
         """The emission of colour input x strength input: with a texture on the colour,
@@ -252,11 +248,11 @@ class _Walker:
 
     def bump(self, node) -> BumpRef | None:
         """The Bump node with a height texture on the shader's Normal input, or None."""
-        return bump_map(node, self.notes, self.owner, self.images, self.groups, self.reached)
+        return bump_map(node, self.textures, self.groups)
 
     def normal_map(self, node) -> NormalMapRef | None:
         """The tangent-space normal map on the shader's Normal input, or None."""
-        return normal_map(node, self.notes, self.owner, self.images, self.groups, self.reached)
+        return normal_map(node, self.textures, self.groups)
 
     def glass(self, node, depth: int) -> Closure:
         return closures.glass(self.color(node, "Color"), self.value(node, "IOR"))

@@ -177,44 +177,31 @@ def _stored(values: np.ndarray, image, notes: list[str], owner: str) -> np.ndarr
     return np.ascontiguousarray(values, np.float32)
 
 
-def color_texture(
-    node,
-    name: str,
-    notes: list[str],
-    owner: str,
-    images: ImageCache,
-    groups: Groups = (),
-    reached: frozenset | None = None,
-) -> TextureRef | None:
+def color_texture(node, name: str, ctx: TextureContext, groups: Groups = ()) -> TextureRef | None:
     """The texture feeding colour input ``name`` of ``node`` (inside ``groups``), keyed by
     its node and the groups around it, or None when that input is not driven by a
-    texture's colour (directly or through colour nodes). ``reached`` holds the node
-    outputs the material uses (shader_values.reached_outputs): an image's colour is
-    premultiplied unless its Alpha output is one of them (without it: unless linked)."""
-    return _texture_at(node.inputs[name], _Context(notes, owner, images, reached), groups)
+    texture's colour (directly or through colour nodes)."""
+    return _texture_at(node.inputs[name], ctx, groups)
 
 
-def mask_texture(
-    node,
-    name: str,
-    notes: list[str],
-    owner: str,
-    images: ImageCache,
-    groups: Groups = (),
-    reached: frozenset | None = None,
-) -> TextureRef | None:
+def mask_texture(node, name: str, ctx: TextureContext, groups: Groups = ()) -> TextureRef | None:
     """The texture feeding scalar input ``name`` of ``node`` (an opacity, a mix factor),
     whose luminance at a hit is that input's value: an Image Texture's Alpha (its alpha
     channel), a Checker's Fac (1 in Color1's cells), or a colour (converted to a scalar as
     Blender does, by luminance). None when no texture drives the input."""
-    return _value_texture_at(node.inputs[name], _Context(notes, owner, images, reached), groups)
+    return _value_texture_at(node.inputs[name], ctx, groups)
 
 
-class _Context(NamedTuple):
+class TextureContext(NamedTuple):
+    """What reading a material's (or world's) textures needs: where notes go and whom they
+    name, the image cache, and ``reached``, the node outputs the material uses
+    (shader_values.reached_outputs): an image's colour is premultiplied unless its Alpha
+    output is one of them (without it: unless the output is linked)."""
+
     notes: list[str]
     owner: str
     images: ImageCache
-    reached: frozenset | None = None  # the node outputs the material uses
+    reached: frozenset | None = None
 
     def premultiplies(self, node, groups: Groups) -> bool:
         """Whether an image node's colour is premultiplied: its Alpha output unused."""
@@ -223,7 +210,7 @@ class _Context(NamedTuple):
         return (group_key(node, groups), "Alpha") not in self.reached
 
 
-def _texture_at(socket, ctx: _Context, groups: Groups, depth: int = 0) -> TextureRef | None:
+def _texture_at(socket, ctx: TextureContext, groups: Groups, depth: int = 0) -> TextureRef | None:
     """The texture whose colour feeds ``socket``: a texture node, or a colour node applied
     to one."""
     up = upstream(socket, groups)
@@ -248,7 +235,7 @@ def _texture_at(socket, ctx: _Context, groups: Groups, depth: int = 0) -> Textur
     return None
 
 
-def _value_texture_at(socket, ctx: _Context, groups: Groups, depth: int = 0):
+def _value_texture_at(socket, ctx: TextureContext, groups: Groups, depth: int = 0):
     """The texture whose luminance feeds scalar ``socket`` (see :func:`mask_texture`)."""
     up = upstream(socket, groups)
     source = up.node
@@ -264,7 +251,7 @@ def _value_texture_at(socket, ctx: _Context, groups: Groups, depth: int = 0):
     return TextureRef(key, image)
 
 
-def _color_node(node, ctx: _Context, groups: Groups, depth: int) -> ColorOp | None:
+def _color_node(node, ctx: TextureContext, groups: Groups, depth: int) -> ColorOp | None:
     """The colour node ``node`` applied to the texture on its colour input; None when no
     texture feeds it (its inputs then take their socket values, as its output does)."""
     kind = node.bl_idname
@@ -312,7 +299,7 @@ def _color_node(node, ctx: _Context, groups: Groups, depth: int) -> ColorOp | No
     return applied(color, ColorNode.HUE_SATURATION, *params)
 
 
-def _math_node(node, ctx: _Context, groups: Groups, depth: int) -> ColorOp | None:
+def _math_node(node, ctx: TextureContext, groups: Groups, depth: int) -> ColorOp | None:
     """A Math node with a texture on its first or second input; the others take their
     socket values. Operations other than those of engine.tracer.color_nodes are noted."""
     if node.operation not in MATH_OPERATIONS:
@@ -341,7 +328,7 @@ def _math_node(node, ctx: _Context, groups: Groups, depth: int) -> ColorOp | Non
     )
 
 
-def _mix_node(node, ctx: _Context, groups: Groups, depth: int) -> ColorOp | None:
+def _mix_node(node, ctx: TextureContext, groups: Groups, depth: int) -> ColorOp | None:
     """A colour Mix (or legacy MixRGB) node with a texture on one of its colour inputs (the
     other input and the factor take their socket values, noted when textured too), or with
     constant colours blended by a texture on its factor."""
@@ -386,12 +373,13 @@ def _mix_node(node, ctx: _Context, groups: Groups, depth: int) -> ColorOp | None
 
 
 def environment_texture(
-    node, name: str, notes: list[str], owner: str, images: ImageCache, groups: Groups = ()
+    node, name: str, ctx: TextureContext, groups: Groups = ()
 ) -> ImageTexture | None:
     """The Environment Texture feeding colour input ``name`` of a world's ``node``, or None.
 
     Its Vector input, unlinked or Generated coordinates through Mapping nodes, is the
     view direction; a Mirror Ball projection is noted and read as equirectangular."""
+    notes, owner = ctx.notes, ctx.owner
     up = upstream(node.inputs[name], groups)
     source = up.node
     if source is None or source.bl_idname != "ShaderNodeTexEnvironment":
@@ -405,7 +393,7 @@ def environment_texture(
         notes.append(
             f"{owner}: {source.name}'s {source.projection} projection read as equirectangular"
         )
-    pixels, encoded, name = _pixels(source, notes, owner, images, premultiply=True)
+    pixels, encoded, name = _pixels(source, notes, owner, ctx.images, premultiply=True)
     return ImageTexture(
         pixels,
         INTERPOLATION.get(source.interpolation, Interpolation.LINEAR),
@@ -417,19 +405,13 @@ def environment_texture(
     )
 
 
-def normal_map(
-    node,
-    notes: list[str],
-    owner: str,
-    images: ImageCache,
-    groups: Groups = (),
-    reached: frozenset | None = None,
-) -> NormalMapRef | None:
+def normal_map(node, ctx: TextureContext, groups: Groups = ()) -> NormalMapRef | None:
     """The tangent-space normal map feeding ``node``'s Normal input (a Normal Map node whose
     Color comes from an Image Texture; ``node`` inside ``groups``), or None; other normal
     inputs are noted."""
     if node.inputs.get("Normal") is None:
         return None
+    notes, owner = ctx.notes, ctx.owner
     up = upstream(node.inputs["Normal"], groups)
     if _is_bump(up.node):  # the normal the bump starts from
         up = upstream(up.node.inputs["Normal"], up.groups)
@@ -444,21 +426,14 @@ def normal_map(
         return None
     if source.uv_map:
         notes.append(f"{owner}: {source.name}'s UV map '{source.uv_map}' read as the render map")
-    texture = color_texture(source, "Color", notes, owner, images, up.groups, reached)
+    texture = color_texture(source, "Color", ctx, up.groups)
     if texture is None:
         return None
     strength = input_value(source, "Strength", notes, owner, up.groups)
     return NormalMapRef(texture, float(strength))
 
 
-def bump_map(
-    node,
-    notes: list[str],
-    owner: str,
-    images: ImageCache,
-    groups: Groups = (),
-    reached: frozenset | None = None,
-) -> BumpRef | None:
+def bump_map(node, ctx: TextureContext, groups: Groups = ()) -> BumpRef | None:
     """The Bump node on ``node``'s Normal input (inside ``groups``) with a texture on its
     Height, or None (a height without a texture is flat)."""
     if node.inputs.get("Normal") is None:
@@ -466,7 +441,7 @@ def bump_map(
     up = upstream(node.inputs["Normal"], groups)
     if not _is_bump(up.node):
         return None
-    bump, ctx = up.node, _Context(notes, owner, images, reached)
+    bump, notes, owner = up.node, ctx.notes, ctx.owner
     height = _value_texture_at(bump.inputs["Height"], ctx, up.groups)
     if height is None:
         if bump.inputs["Height"].is_linked:

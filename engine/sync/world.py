@@ -6,7 +6,7 @@ from ..tracer.scene import World
 from ..tracer.textures import ImageTexture, environment_mean
 from .convert import rgb
 from .shader_values import input_value, upstream
-from .textures import ImageCache, environment_texture
+from .textures import ImageCache, TextureContext, environment_texture
 
 Color = tuple[float, float, float]
 
@@ -34,7 +34,7 @@ def background_radiance(
         notes.append(f"{owner}: {node.bl_idname} approximated by the world colour")
         return rgb(world.color), None
     strength = input_value(node, "Strength", notes, owner, groups)
-    texture = environment_texture(node, "Color", notes, owner, images, groups)
+    texture = environment_texture(node, "Color", TextureContext(notes, owner, images), groups)
     if texture is not None:
         return (strength, strength, strength), texture
     color = input_value(node, "Color", notes, owner, groups)
