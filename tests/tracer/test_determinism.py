@@ -90,3 +90,42 @@ def test_another_seed_changes_the_sample_pattern(reference):
     st.seed = 1
     img, _ = render(scenes.showcase_scene(), st)
     assert not np.array_equal(img.rgba, reference.rgba)
+
+
+def _featured_scene():
+    """The showcase scene with this tracer's per-hit features on: tinted glass (RGB shadows),
+    a cut-out checker on the box, a bump on the floor, a coloured node chain on the mirror
+    ball's texture, and a light linked to everything but the box."""
+    from dataclasses import replace as changed
+
+    from engine.tracer.color_nodes import ColorNode
+    from engine.tracer.textures import CheckerTexture, ColorOp, TextureCoordinates
+
+    sc = scenes.showcase_scene()
+    m = sc.materials
+    m.transmission[3] = (0.8, 0.5, 0.3)
+    m.alpha_texture[1], m.ior[1], m.fresnel[1] = 0, 1.0, 0  # a CONSTANT cut-out
+    m.bump_texture[0], m.bump_distance[0] = 1, 0.05
+    checker = CheckerTexture((1, 1, 1), (0, 0, 0), 3.0, TextureCoordinates.OBJECT)
+    waves = ColorOp(ColorNode.GAMMA, CheckerTexture((0.2,) * 3, (0.9,) * 3, 5.0), (2.0,))
+    sc.textures = [checker, waves]
+    sc.meshes = [
+        changed(mesh, instance_objects=np.array([i], np.int32)) for i, mesh in enumerate(sc.meshes)
+    ]
+    sc.spheres.objects = np.array([3, 4], np.int32)
+    sc.lights[1] = changed(sc.lights[1], receivers=np.array([True, False, True, True, True]))
+    return sc
+
+
+@pytest.mark.parametrize("tile_size, threads", [(7, 2), (16, 1)])
+def test_per_hit_features_stay_bit_identical_across_tiles_and_threads(tile_size, threads):
+    st = _settings(4)
+    st.tile_size, st.threads = 64, 1
+    reference, renderer = render(_featured_scene(), st)
+    plan = renderer.plan
+    assert plan.coloured_shadows and plan.alpha_masks and plan.normal_maps and plan.light_linking
+    st.tile_size, st.threads = tile_size, threads
+    img, _ = render(_featured_scene(), st)
+    assert np.array_equal(img.rgba, reference.rgba)
+    assert np.array_equal(img.depth, reference.depth)
+    assert np.array_equal(img.normal, reference.normal)
