@@ -89,12 +89,7 @@ def sync_shutter(
         shaders = {}
         if scene.materials.names == at_frame.materials.names:  # the same rows in the same order
             shaders = {"materials": at_frame.materials, "textures": at_frame.textures}
-            emitters = [
-                replace(light, triangle_radiance=emission[light.triangle_material])
-                if light.triangle_material is not None
-                else light
-                for light in emitters
-            ]
+            emitters = [_frame_emission(light, emission) for light in emitters]
         return replace(
             scene, camera=camera, lights=lamps + emitters, world=at_frame.world, **shaders
         )
@@ -119,3 +114,14 @@ def sync_shutter(
     finally:
         whole = math.floor(frame)
         frame_set(int(whole), frame - whole)
+
+
+def _frame_emission(light, emission: np.ndarray):
+    """A surface light of a shutter instant with the frame's emission (``emission`` (n, 3)
+    per materials row): per triangle for a mesh light, its sphere's for a sphere light."""
+    rows = light.triangle_material
+    if rows is None:
+        return light
+    if light.type == LightType.SPHERE:
+        return replace(light, color=tuple(emission[int(rows[0])].tolist()))
+    return replace(light, triangle_radiance=emission[rows])

@@ -197,7 +197,8 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
             sphere_objects.append(linked.id_of(obj))
             radiance = table.radiance(sphere_rows[-1])
             if radiance.any() and _lights_others(obj):
-                lights.append(_sphere_light(world[:3, 3], radii[-1], radiance, obj.name))
+                light = _sphere_light(world[:3, 3], radii[-1], radiance, obj.name)
+                lights.append(replace(light, triangle_material=np.array([sphere_rows[-1]])))
             continue
         visibility = _ray_visibility(obj)
         lights_scene = _lights_others(obj)

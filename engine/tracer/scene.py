@@ -298,7 +298,8 @@ class Light:
     name: str = "light"
     triangles: np.ndarray | None = None  # MESH: (k, 3, 3) float64, world space
     triangle_radiance: np.ndarray | None = None  # MESH: (k, 3) per-triangle factor, >= 0
-    triangle_material: np.ndarray | None = None  # MESH: (k,) materials row it came from
+    # MESH: (k,) the materials row each triangle came from; SPHERE: (1,) its sphere's row
+    triangle_material: np.ndarray | None = None
     # (objects,) bool: which light-linking objects (Mesh.instance_objects, Spheres.objects)
     # receive this light, Blender's light linking; None: every surface does
     receivers: np.ndarray | None = None

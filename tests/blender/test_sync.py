@@ -512,6 +512,24 @@ def test_shutter_instants_take_emitters_where_their_surfaces_are(scene):
     assert len(set(np.round(xs, 6))) == 4
 
 
+def test_shutter_instants_keep_the_frames_emission_for_sphere_lights(scene):
+    """An emissive analytic sphere moving with animated emission: every instant's sphere
+    light glows with the frame's strength, as its mesh twin would."""
+    from whitted.engine.tracer.scene import LightType
+
+    glow = bs.principled("glow", Emission_Color=(1, 1, 1, 1), Emission_Strength=5.0)
+    ball = bs.add_mesh(scene, "uv_sphere", glow, radius=0.5, location=(0.0, 0.0, 2.0))
+    ball.whitted.analytic_sphere = True
+    bs.key_linearly(ball, "location", {1: (0.0, 0.0, 2.0), 2: (1.0, 0.0, 2.0)})
+    strength = glow.node_tree.nodes["Principled BSDF"].inputs["Emission Strength"]
+    for frame, value in ((1, 5.0), (2, 10.0)):
+        strength.default_value = value
+        strength.keyframe_insert("default_value", frame=frame)
+    for instant in _full_shutter_instants(scene, 4):
+        (sphere,) = [light for light in instant.lights if light.type == LightType.SPHERE]
+        np.testing.assert_allclose(sphere.color, 5.0)
+
+
 def _emitters(sync, notes=None):
     from whitted.engine.tracer.scene import LightType
 
