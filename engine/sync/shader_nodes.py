@@ -320,10 +320,11 @@ class _Walker:
                 f"{self.owner}: {node.name} mixes highlights of different roughness; the "
                 "stronger one's roughness texture sets both"
             )
-        if (a.alpha_texture is None) != (b.alpha_texture is None) and wa > 0.0 and wb > 0.0:
+        masks = {None if c.alpha_texture is None else c.alpha_texture.key for c in (a, b)}
+        if len(masks) > 1 and wa > 0.0 and wb > 0.0:
             self.notes.append(
-                f"{self.owner}: {node.name} mixes a shader with an alpha mask and one without; "
-                "the mask cuts out both"
+                f"{self.owner}: {node.name} mixes shaders with different alpha masks (or one "
+                "without); the first mask cuts out both"
             )
         if closures.mixes_textures(a, b, wa, wb):
             self.notes.append(
