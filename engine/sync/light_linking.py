@@ -1,61 +1,73 @@
 """Blender's light and shadow linking (a light's receiver and blocker collections) -> which
 objects a light reaches, and which cast its shadows.
 
-As Blender's manual states it: with only included objects the light reaches (or is blocked
-by) those alone, with only excluded ones all but those, with both the included minus the
-excluded. Objects of a child collection take that collection's link state.
+As Blender resolves a linking collection: its child collections' objects take the child's
+link state, then its own objects their own, the last state of an object winning; if any
+object ends included, the light reaches (or is blocked by) the included ones only, else
+all but the excluded. An instance follows its instancer when the instancer is in one of
+the scene's linking collections (as Cycles checks the instancer first), else its own
+object. Objects are told apart by their full names (library included).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+INCLUDE, EXCLUDE = "INCLUDE", "EXCLUDE"
+COLLECTIONS = ("receiver_collection", "blocker_collection")
+
 
 class LinkedObjects:
-    """Gives every geometry object a light-linking number (by its original object's name, so
-    instances of one object share it), and turns receiver collections into masks."""
+    """Numbers the geometry of a sync for light linking: one number per pair of keys (the
+    object, or its instancer, that decides its receiving and its blocking), and turns each
+    light's collections into masks over the numbers."""
 
-    def __init__(self, active: bool) -> None:
-        self.active = active  # a light in the scene links receivers
-        self.ids: dict[str, int] = {}
+    def __init__(self, depsgraph) -> None:
+        # the objects named by any light's linking collections, per collection kind
+        self.named = {kind: set() for kind in COLLECTIONS}
+        for obj in depsgraph.objects:
+            if obj.type == "LIGHT":
+                for kind in COLLECTIONS:
+                    collection = getattr(obj.light_linking, kind, None)
+                    if collection is not None:
+                        self.named[kind].update(link_states(collection))
+        self.ids: dict[tuple[str, str], int] = {}
 
-    def id_of(self, obj) -> int:
-        """The object's number; -1 when no light links receivers."""
-        if not self.active:
-            return -1
-        return self.ids.setdefault(obj.original.name, len(self.ids))
+    def id_of(self, instance) -> int:
+        """The number of a geometry instance (a depsgraph ObjectInstance)."""
+        own = instance.object.original.name_full
+        parent = instance.parent.original.name_full if instance.is_instance else None
+        keys = tuple(
+            parent if parent is not None and parent in self.named[kind] else own
+            for kind in COLLECTIONS
+        )
+        return self.ids.setdefault(keys, len(self.ids))
 
-    def linked(self, light_object, collection: str) -> np.ndarray | None:
-        """(objects,) bool: which numbered objects the light's ``collection`` (its
-        "receiver_collection" or "blocker_collection") links; None without one: all."""
+    def linked(self, light_object, kind: str) -> np.ndarray | None:
+        """(objects,) bool: which numbered objects the light's ``kind`` collection
+        ("receiver_collection" or "blocker_collection") links; None without one: all."""
         linking = getattr(light_object, "light_linking", None)
-        chosen = None if linking is None else getattr(linking, collection, None)
-        if chosen is None:
+        collection = None if linking is None else getattr(linking, kind, None)
+        if collection is None:
             return None
-        include, exclude = link_states(chosen)
+        states = link_states(collection)
+        include_mode = INCLUDE in states.values()
+        position = COLLECTIONS.index(kind)
         mask = np.zeros(len(self.ids), bool)
-        for name, number in self.ids.items():
-            mask[number] = (name in include if include else True) and name not in exclude
+        for keys, number in self.ids.items():
+            state = states.get(keys[position])
+            mask[number] = state == INCLUDE if include_mode else state != EXCLUDE
         return mask
 
 
-def uses_light_linking(depsgraph) -> bool:
-    """Whether a light of the scene has a receiver or blocker collection."""
-    return any(
-        obj.type == "LIGHT"
-        and (obj.light_linking.receiver_collection or obj.light_linking.blocker_collection)
-        for obj in depsgraph.objects
-    )
-
-
-def link_states(collection) -> tuple[set[str], set[str]]:
-    """The names of the objects a linking collection includes and excludes (objects of its
-    child collections, at any depth, with the state of the child at the top)."""
-    include: set[str] = set()
-    exclude: set[str] = set()
-    for obj, link in zip(collection.objects, collection.collection_objects, strict=True):
-        (include if link.light_linking.link_state == "INCLUDE" else exclude).add(obj.name)
+def link_states(collection) -> dict[str, str]:
+    """Full object name -> link state in a linking collection: each child collection's
+    objects (at any depth) take the child's state, then the collection's own objects
+    theirs, later entries overriding earlier ones, as Blender resolves them."""
+    states: dict[str, str] = {}
     for child, link in zip(collection.children, collection.collection_children, strict=True):
-        names = {obj.name for obj in child.all_objects}
-        (include if link.light_linking.link_state == "INCLUDE" else exclude).update(names)
-    return include, exclude
+        for obj in child.all_objects:
+            states[obj.name_full] = link.light_linking.link_state
+    for obj, link in zip(collection.objects, collection.collection_objects, strict=True):
+        states[obj.name_full] = link.light_linking.link_state
+    return states

@@ -86,12 +86,14 @@ def sync_shutter(
         scene = sync_at()
         camera = replace(scene.camera, depth_of_field=lens)
         emitters = [light for light in scene.lights if light.type in SURFACE_LIGHTS]
+        own = [light for light in scene.lights if light.type not in SURFACE_LIGHTS]
+        placed = _linked_like(lamps, own)
         shaders = {}
         if scene.materials.names == at_frame.materials.names:  # the same rows in the same order
             shaders = {"materials": at_frame.materials, "textures": at_frame.textures}
             emitters = [_frame_emission(light, emission) for light in emitters]
         return replace(
-            scene, camera=camera, lights=lamps + emitters, world=at_frame.world, **shaders
+            scene, camera=camera, lights=placed + emitters, world=at_frame.world, **shaders
         )
 
     try:
@@ -125,3 +127,15 @@ def _frame_emission(light, emission: np.ndarray):
     if light.type == LightType.SPHERE:
         return replace(light, color=tuple(emission[int(rows[0])].tolist()))
     return replace(light, triangle_radiance=emission[rows])
+
+
+def _linked_like(lamps: list, own: list) -> list:
+    """The frame's lamps (their placement) with the light and shadow linking of the
+    instant's own lamps: an instant numbers its objects itself, so masks over the frame's
+    numbers would name other objects. Lamps pair by order (the same depsgraph walk)."""
+    if len(own) != len(lamps):
+        return lamps
+    return [
+        replace(lamp, receivers=mine.receivers, blockers=mine.blockers)
+        for lamp, mine in zip(lamps, own, strict=True)
+    ]

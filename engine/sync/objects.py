@@ -11,7 +11,7 @@ from ..tracer.scene import Light, LightType, Mesh, Spheres
 from ..tracer.textures import TextureCoordinates
 from ..tracer.vec import apply_point
 from .convert import matrix
-from .light_linking import LinkedObjects, uses_light_linking
+from .light_linking import COLLECTIONS, LinkedObjects
 from .lights import sync_light
 from .materials import MaterialTable
 from .meshes import MeshArrays, mesh_arrays
@@ -156,7 +156,7 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
     shared: dict[tuple, _Shared] = {}
     centers, radii, sphere_rows, sphere_visibility, lights = [], [], [], [], []
     sphere_frames, sphere_objects = [], []  # (object matrix, texture space), link number
-    linked = LinkedObjects(uses_light_linking(depsgraph))
+    linked = LinkedObjects(depsgraph)
     lamps = []  # (light, its object): receivers are resolved once every object is numbered
     for instance in depsgraph.object_instances:
         obj = instance.object
@@ -171,9 +171,8 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
         if obj.type not in GEOMETRY_TYPES or obj.data is None:
             continue
         _note_unsupported_flags(obj, table.notes)
-        if linked.active and getattr(obj.light_linking, "receiver_collection", None):
-            table.notes.append(f"object '{obj.name}': light linking of emitting objects is ignored")
         rows = _slot_rows(obj, table)
+        _note_emitter_linking(obj, rows, table)
         reads = set().union(*(table.texture_coordinates(row) for row in rows or (0,)))
         tangents = any(table.normal_mapped(row) for row in rows)
         arrays = _object_arrays(obj, arrays_cache, reads, tangents, table.notes)
@@ -194,7 +193,7 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
             sphere_rows.append(rows[0] if rows else 0)
             sphere_visibility.append(_ray_visibility(obj))
             sphere_frames.append((world, np.stack(arrays.texture_space)))
-            sphere_objects.append(linked.id_of(obj))
+            sphere_objects.append(linked.id_of(instance))
             radiance = table.radiance(sphere_rows[-1])
             if radiance.any() and _lights_others(obj):
                 light = _sphere_light(world[:3, 3], radii[-1], radiance, obj.name)
@@ -212,7 +211,7 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
                 lights_scene,
             )
         shared[key].instances.append(world)
-        shared[key].objects.append(linked.id_of(obj))
+        shared[key].objects.append(linked.id_of(instance))
     meshes = [
         Mesh(
             vertices=s.arrays.vertices,
@@ -229,12 +228,12 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
             casts_shadows=s.visibility[1],
             visible_to_glossy=s.visibility[2],
             visible_to_transmission=s.visibility[3],
-            instance_objects=np.array(s.objects, np.int32) if linked.active else None,
+            instance_objects=np.array(s.objects, np.int32),
         )
         for s in shared.values()
     ]
     spheres = _spheres(centers, radii, sphere_rows, sphere_visibility, sphere_frames)
-    if linked.active:
+    if radii:
         spheres.objects = np.array(sphere_objects, np.int32)
     resolved = [
         replace(
@@ -246,6 +245,19 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
     ]
     lights = resolved + lights + _mesh_lights(list(shared.values()), table)
     return SceneObjects(meshes=meshes, spheres=spheres, lights=lights)
+
+
+def _note_emitter_linking(obj, rows: tuple[int, ...], table: MaterialTable) -> None:
+    """Note, once per object, an emitting object's own light or shadow linking, which the
+    tracer does not simulate (its emission lights and is blocked by everything)."""
+    linking = getattr(obj, "light_linking", None)
+    if linking is None or not any(getattr(linking, kind, None) for kind in COLLECTIONS):
+        return
+    if not any(table.radiance(row).any() for row in rows):
+        return
+    note = f"object '{obj.name}': the light and shadow linking of emitting objects is ignored"
+    if note not in table.notes:
+        table.notes.append(note)
 
 
 def _sphere_light(centre: np.ndarray, radius: float, radiance: np.ndarray, name: str) -> Light:

@@ -97,7 +97,8 @@ class Moment:
             casts = tri.visible["shadow"]
             if light is not None:
                 casts = casts & linked_casters(tri.objects, light.blockers, len(tri))
-                visible[linked_kind("shadow", index)] = casts
+                if not self.plan.transparent_shadows:  # else the two kinds below serve
+                    visible[linked_kind("shadow", index)] = casts
             if self.plan.transparent_shadows:
                 visible[linked_kind("shadow_opaque", index)] = casts & opaque
                 visible[linked_kind("shadow_transmissive", index)] = casts & ~opaque

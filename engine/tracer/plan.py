@@ -123,6 +123,12 @@ def make_plan(
         if linked
         else "light linking: off, every light reaches every surface"
     )
+    blocked = sum(1 for light in geometry.lights if light.blockers is not None)
+    reasons.append(
+        f"shadow linking: {blocked} light(s) shadowed by their own casters (their own BVHs)"
+        if blocked
+        else "shadow linking: off, every caster shadows every light"
+    )
     jittered = settings.pixel_samples > 1 and settings.filter_width_px >= MIN_JITTER_PX
     reasons.append(
         "camera crack checks: off, jittered samples almost never line up with a vertex"

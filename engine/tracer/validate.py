@@ -56,6 +56,7 @@ def check_scene(scene: Scene) -> None:
         if tint.shape != (len(scene.materials), 3) or not (np.isfinite(tint) & (tint >= 0)).all():
             raise SceneError(f"a material's {name} is not a finite, non-negative colour")
     _check_textures(scene)
+    _check_linking(scene)
     for light in scene.lights:
         if not np.isfinite(np.asarray(light.matrix, np.float64)).all():
             raise SceneError(f"light '{light.name}' has a non-finite transform")
@@ -91,6 +92,23 @@ def _check_textures(scene: Scene) -> None:
                 raise SceneError(f"texture '{tex.name}': pixels must be float or uint8")
         if not np.isfinite(values).all():
             raise SceneError(f"texture '{tex.name}' holds values that are not finite numbers")
+
+
+def _check_linking(scene: Scene) -> None:
+    """Raise :class:`SceneError` for light-linking numbers or masks of the wrong shape."""
+    for mesh in scene.meshes:
+        if mesh.instance_objects is not None:
+            numbers = np.asarray(mesh.instance_objects).reshape(-1)
+            if numbers.shape[0] != np.asarray(mesh.instances).reshape(-1, 4, 4).shape[0]:
+                raise SceneError(f"mesh '{mesh.name}': one light-linking number per instance")
+    spheres = scene.spheres.objects
+    if spheres is not None and np.asarray(spheres).reshape(-1).shape[0] != len(scene.spheres):
+        raise SceneError("analytic spheres: one light-linking number per sphere")
+    for light in scene.lights:
+        for name in ("receivers", "blockers"):
+            mask = getattr(light, name)
+            if mask is not None and np.asarray(mask).dtype != np.bool_:
+                raise SceneError(f"light '{light.name}': {name} must be a boolean mask")
 
 
 def _check_color_nodes(texture) -> None:

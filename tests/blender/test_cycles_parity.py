@@ -571,3 +571,30 @@ def test_a_smooth_coat_over_rough_metal_under_a_white_world_matches_cycles(addon
     scene.cycles.max_bounces = scene.cycles.glossy_bounces = 4
     cycles = bs.render(scene, tmp_path / "cycles.exr")["rgba"][..., :3].mean(axis=(0, 1))
     np.testing.assert_allclose(whitted, cycles, rtol=0.03)
+
+
+def test_light_linking_follows_an_instancer_as_in_cycles(addon, tmp_path):
+    """A collection of one tile instanced twice; the linked sun's receivers include the
+    first instancer: only its instance is lit by that sun, in both engines."""
+    import bpy
+
+    scene = bs.new_scene(engine="WHITTED", size=(32, 16))
+    bs.add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=4.0)
+    grey = bs.principled("grey", Base_Color=(0.5, 0.5, 0.5, 1), Roughness=1.0)
+    grey.node_tree.nodes["Principled BSDF"].inputs["Specular IOR Level"].default_value = 0.0
+    tile = bs.add_mesh(scene, "plane", grey, size=2.0)
+    bs.instance_collection(scene, tile, [(-1.0, 0.0, 0.0), (1.0, 0.0, 0.0)])
+    first = next(o for o in scene.objects if o.name.endswith("instance 0"))
+    sun = bs.add_light(scene, "SUN", (0, 0, 5), energy=3.0, angle=0.0)
+    bs.add_light(scene, "SUN", (0, 0, 5), energy=1.0, angle=0.0, color=(0.2, 0.4, 1.0))
+    receivers = bpy.data.collections.new("receivers")
+    receivers.objects.link(first)
+    sun.light_linking.receiver_collection = receivers
+    whitted, cycles = _both(scene, tmp_path, 16)
+    for half in (slice(2, 14), slice(18, 30)):
+        np.testing.assert_allclose(
+            whitted[4:12, half, :3].mean(axis=(0, 1)),
+            cycles[4:12, half, :3].mean(axis=(0, 1)),
+            rtol=0.01,
+        )
+    assert cycles[8, 8, 0] > 3 * cycles[8, 24, 0]  # the first instance alone gets the sun

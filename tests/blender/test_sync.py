@@ -747,3 +747,35 @@ def test_light_linking_includes_a_child_collection_minus_an_excluded_object(scen
     blockers = lights[linked.name].blockers  # the group, included: a and b cast its shadows
     assert {name for name, n in number.items() if blockers[n]} == {a.data.name, b.data.name}
     assert c.data.name in number
+
+
+def test_link_states_resolve_in_blenders_order(scene, sync):
+    """A child collection excluding a and b, then a included directly: a is included (the
+    later state wins), so the light reaches a only (include mode)."""
+    a = bs.add_mesh(scene, "cube", location=(-3, 0, 0))
+    b = bs.add_mesh(scene, "cube", location=(3, 0, 0))
+    light = bs.add_light(scene, "POINT", (0, 0, 5))
+    group = bpy.data.collections.new("group")
+    for obj in (a, b):
+        group.objects.link(obj)
+    receivers = bpy.data.collections.new("receivers")
+    receivers.children.link(group)
+    receivers.collection_children[0].light_linking.link_state = "EXCLUDE"
+    receivers.objects.link(a)
+    light.light_linking.receiver_collection = receivers
+    traced = sync()[0]
+    number = {mesh.name: int(mesh.instance_objects[0]) for mesh in traced.meshes}
+    (linked,) = traced.lights
+    assert {name for name, n in number.items() if linked.receivers[n]} == {a.data.name}
+
+
+def test_a_linked_light_placed_by_a_collection_instance_syncs(scene, sync):
+    """A light inside an instanced collection keeps its receivers (it once crashed)."""
+    cube = bs.add_mesh(scene, "cube")
+    light = bs.add_light(scene, "POINT", (0, 0, 5))
+    receivers = bpy.data.collections.new("receivers")
+    receivers.objects.link(cube)
+    light.light_linking.receiver_collection = receivers
+    bs.instance_collection(scene, light, [(0.0, 0.0, 0.0)])
+    (placed,) = sync()[0].lights
+    assert placed.receivers is not None and placed.receivers.any()
