@@ -497,16 +497,35 @@ def test_a_principled_coat_layers_over_the_base_as_in_cycles(
     np.testing.assert_allclose(whitted, cycles, rtol=rtol)
 
 
+def _linking_scene():
+    """A 32 x 16 view from above (4 m wide) and a grey Lambert material for its surfaces."""
+    scene = bs.new_scene(engine="WHITTED", size=(32, 16))
+    bs.add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=4.0)
+    grey = bs.principled("grey", Base_Color=(0.5, 0.5, 0.5, 1), Roughness=1.0)
+    grey.node_tree.nodes["Principled BSDF"].inputs["Specular IOR Level"].default_value = 0.0
+    return scene, grey
+
+
+def _assert_halves_alike(scene, tmp_path) -> np.ndarray:
+    """Whitted and Cycles (16 samples) agree within 1 % on the mean of each half of the
+    view; returns Cycles' image."""
+    whitted, cycles = _both(scene, tmp_path, 16)
+    for half in (slice(2, 14), slice(18, 30)):
+        np.testing.assert_allclose(
+            whitted[4:12, half, :3].mean(axis=(0, 1)),
+            cycles[4:12, half, :3].mean(axis=(0, 1)),
+            rtol=0.01,
+        )
+    return cycles
+
+
 @pytest.mark.parametrize("state", ["INCLUDE", "EXCLUDE"])
 def test_light_linking_lights_the_receivers_as_in_cycles(addon, tmp_path, state):
     """Two floor halves under two suns: one sun links the left half (included: only it is
     lit by that sun; excluded: all but it). The halves' light within 1 % of Cycles'."""
     import bpy
 
-    scene = bs.new_scene(engine="WHITTED", size=(32, 16))
-    bs.add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=4.0)
-    grey = bs.principled("grey", Base_Color=(0.5, 0.5, 0.5, 1), Roughness=1.0)
-    grey.node_tree.nodes["Principled BSDF"].inputs["Specular IOR Level"].default_value = 0.0
+    scene, grey = _linking_scene()
     left = bs.add_mesh(scene, "plane", grey, size=2.0, location=(-1, 0, 0))
     bs.add_mesh(scene, "plane", grey, size=2.0, location=(1, 0, 0))
     linked = bs.add_light(scene, "SUN", (0, 0, 5), energy=3.0, angle=0.0)
@@ -515,13 +534,7 @@ def test_light_linking_lights_the_receivers_as_in_cycles(addon, tmp_path, state)
     receivers.objects.link(left)
     receivers.collection_objects[0].light_linking.link_state = state
     linked.light_linking.receiver_collection = receivers
-    whitted, cycles = _both(scene, tmp_path, 16)
-    for half in (slice(2, 14), slice(18, 30)):
-        np.testing.assert_allclose(
-            whitted[4:12, half, :3].mean(axis=(0, 1)),
-            cycles[4:12, half, :3].mean(axis=(0, 1)),
-            rtol=0.01,
-        )
+    cycles = _assert_halves_alike(scene, tmp_path)
     assert not np.allclose(cycles[8, 8, :3], cycles[8, 24, :3], rtol=0.1)  # the link shows
 
 
@@ -530,10 +543,7 @@ def test_shadow_linking_lets_only_the_blockers_shadow_as_in_cycles(addon, tmp_pa
     excludes the left card: only the right one shadows, in both engines (within 1 %)."""
     import bpy
 
-    scene = bs.new_scene(engine="WHITTED", size=(32, 16))
-    bs.add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=4.0)
-    grey = bs.principled("grey", Base_Color=(0.5, 0.5, 0.5, 1), Roughness=1.0)
-    grey.node_tree.nodes["Principled BSDF"].inputs["Specular IOR Level"].default_value = 0.0
+    scene, grey = _linking_scene()
     bs.add_mesh(scene, "plane", grey, size=8.0)
     cards = [bs.add_mesh(scene, "plane", grey, size=1.5, location=(x, 0, 1)) for x in (-1, 1)]
     for card in cards:
@@ -578,10 +588,7 @@ def test_light_linking_follows_an_instancer_as_in_cycles(addon, tmp_path):
     first instancer: only its instance is lit by that sun, in both engines."""
     import bpy
 
-    scene = bs.new_scene(engine="WHITTED", size=(32, 16))
-    bs.add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=4.0)
-    grey = bs.principled("grey", Base_Color=(0.5, 0.5, 0.5, 1), Roughness=1.0)
-    grey.node_tree.nodes["Principled BSDF"].inputs["Specular IOR Level"].default_value = 0.0
+    scene, grey = _linking_scene()
     tile = bs.add_mesh(scene, "plane", grey, size=2.0)
     bs.instance_collection(scene, tile, [(-1.0, 0.0, 0.0), (1.0, 0.0, 0.0)])
     first = next(o for o in scene.objects if o.name.endswith("instance 0"))
@@ -590,11 +597,5 @@ def test_light_linking_follows_an_instancer_as_in_cycles(addon, tmp_path):
     receivers = bpy.data.collections.new("receivers")
     receivers.objects.link(first)
     sun.light_linking.receiver_collection = receivers
-    whitted, cycles = _both(scene, tmp_path, 16)
-    for half in (slice(2, 14), slice(18, 30)):
-        np.testing.assert_allclose(
-            whitted[4:12, half, :3].mean(axis=(0, 1)),
-            cycles[4:12, half, :3].mean(axis=(0, 1)),
-            rtol=0.01,
-        )
+    cycles = _assert_halves_alike(scene, tmp_path)
     assert cycles[8, 8, 0] > 3 * cycles[8, 24, 0]  # the first instance alone gets the sun
