@@ -14,6 +14,9 @@ import numpy as np
 from ..tracer.scene import AreaShape, Light, LightType
 from .convert import matrix, rgb
 
+# Spreads below a degree render as a degree: a soft box that narrow is a beam Cycles also
+# renders (a spread of 0 gave 3 % less light than 1 degree there, 64 samples), not nothing.
+MIN_SPREAD_RAD = math.radians(1.0)
 TYPES = {
     "POINT": LightType.POINT,
     "SPOT": LightType.SPOT,
@@ -81,7 +84,9 @@ def sync_light(
         size_y_m=float(data.size_y if data.shape in ("RECTANGLE", "ELLIPSE") else data.size)
         if is_area
         else 1.0,
-        spread_rad=float(getattr(data, "spread", math.pi)) if is_area else math.pi,
+        spread_rad=max(float(getattr(data, "spread", math.pi)), MIN_SPREAD_RAD)
+        if is_area
+        else math.pi,
         casts_shadows=bool(data.use_shadow),
         name=light_object.name,
     )

@@ -599,3 +599,14 @@ def test_light_linking_follows_an_instancer_as_in_cycles(addon, tmp_path):
     sun.light_linking.receiver_collection = receivers
     cycles = _assert_halves_alike(scene, tmp_path)
     assert cycles[8, 8, 0] > 3 * cycles[8, 24, 0]  # the first instance alone gets the sun
+
+
+def test_a_zero_spread_lights_as_a_narrow_beam_as_in_cycles(addon, tmp_path):
+    """Spread 0 (allowed by Blender) is a beam in Cycles; Whitted renders it as 1 degree:
+    the light on the floor within 5 % of Cycles' (64 samples)."""
+    scene = _floor_scene("AREA", (0.0, 0.0, 1.5), {"energy": 60.0, "size": 1.0})
+    next(o for o in scene.objects if o.type == "LIGHT").data.spread = 0.0
+    scene.whitted.shadow_samples = 256
+    whitted, cycles = _both(scene, tmp_path, 64)
+    assert cycles[..., 0].sum() > 0.0
+    assert whitted[..., 0].sum() == pytest.approx(cycles[..., 0].sum(), rel=0.05)
