@@ -255,10 +255,19 @@ class _Walker:
         return normal_map(node, self.textures, self.groups)
 
     def glass(self, node, depth: int) -> Closure:
+        self._smooth_note(node)
         return closures.glass(self.color(node, "Color"), self.value(node, "IOR"))
 
     def refraction(self, node, depth: int) -> Closure:
+        self._smooth_note(node)
         return closures.refraction(self.color(node, "Color"), self.value(node, "IOR"))
+
+    def _smooth_note(self, node) -> None:
+        """Note a linked Normal on a refracting shader: glass refracts about the surface's
+        own shading normal."""
+        normal = node.inputs.get("Normal")
+        if normal is not None and upstream(normal, self.groups).node is not None:
+            self.notes.append(f"{self.owner}: the Normal of {node.name} is ignored")
 
     def transparent(self, node, depth: int) -> Closure:
         return closures.transparent(self.color(node, "Color"))

@@ -264,12 +264,11 @@ class Accelerator:
         self.recorder: Callable[..., None] | None = None
         self.by_kind: dict[str, TriangleSet | None] = {}
         shared = {} if shared is None else shared
-        built: list[tuple[np.ndarray, TriangleSet | None]] = []
+        built: dict[bytes, TriangleSet | None] = {}  # packed mask -> its scene
         for kind, mask in visible.items():
-            for other_mask, scene in built:
-                if np.array_equal(mask, other_mask):
-                    self.by_kind[kind] = scene
-                    break
+            packed = np.packbits(np.asarray(mask, bool)).tobytes()
+            if packed in built:
+                self.by_kind[kind] = built[packed]
             else:
                 parts = []
                 still = np.flatnonzero(mask[:static_count])
@@ -283,7 +282,7 @@ class Accelerator:
                 if moving.size:
                     parts.append(EmbreeTriangles(vertices32[moving], moving))
                 scene = TriangleSet(tuple(parts)) if parts else None
-                built.append((mask, scene))
+                built[packed] = scene
                 self.by_kind[kind] = scene
 
     def intersect(

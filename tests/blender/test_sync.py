@@ -779,3 +779,19 @@ def test_a_linked_light_placed_by_a_collection_instance_syncs(scene, sync):
     bs.instance_collection(scene, light, [(0.0, 0.0, 0.0)])
     (placed,) = sync()[0].lights
     assert placed.receivers is not None and placed.receivers.any()
+
+
+def test_shutter_instants_link_lights_by_their_own_numbering(scene):
+    """Under motion blur each instant numbers its objects itself; its lamps' receivers name
+    the same object at every instant."""
+    a = bs.add_mesh(scene, "cube", location=(-3, 0, 0))
+    b = bs.add_mesh(scene, "cube", location=(3, 0, 0))
+    bs.key_linearly(b, "location", {1: (3.0, 0.0, 0.0), 2: (4.0, 0.0, 0.0)})
+    light = bs.add_light(scene, "POINT", (0, 0, 5))
+    receivers = bpy.data.collections.new("receivers")
+    receivers.objects.link(a)
+    light.light_linking.receiver_collection = receivers
+    for instant in _full_shutter_instants(scene, 4):
+        number = {mesh.name: int(mesh.instance_objects[0]) for mesh in instant.meshes}
+        (lamp,) = instant.lights
+        assert lamp.receivers[number[a.data.name]] and not lamp.receivers[number[b.data.name]]
