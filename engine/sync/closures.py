@@ -174,14 +174,11 @@ def coated(base: Closure, coat: Coat, alpha: float) -> Closure:
     tint = np.clip(coat.tint, 0.0, None)
     under = (1.0 - w) + w * tint * (1.0 - f0)
     smooth = coat.roughness < MIRROR_ROUGHNESS
+    mirror = np.full(3, w * alpha * f0) if smooth else _zero()
     if smooth and base.specular.any():
-        layer = Closure(mirror=np.full(3, w * alpha * f0), opacity=0.0)
+        layer = Closure(mirror=mirror, opacity=0.0)
     else:
-        layer = replace(
-            glossy(w * alpha * e_coat, coat.roughness),
-            mirror=np.full(3, w * alpha * f0) if smooth else _zero(),
-            opacity=0.0,
-        )
+        layer = replace(glossy(w * alpha * e_coat, coat.roughness), mirror=mirror, opacity=0.0)
     lowered = replace(
         base,
         diffuse=base.diffuse * under,

@@ -89,6 +89,7 @@ class MaterialTable:
         self.notes = notes
         self.images = ImageCache() if images is None else images
         self.rows: list[dict] = [default_material()]
+        self.lighting: list[np.ndarray] = [np.zeros(3)]  # per row: see :meth:`radiance`
         self.index: dict[int, int] = {}
         self.textures: list[Texture] = []  # what the rows' ``texture`` indices name
         self._texture_index: dict[int, int] = {}  # texture key -> index
@@ -104,6 +105,9 @@ class MaterialTable:
             for column in TEXTURE_COLUMNS:
                 row[column] = self._number(row.get(column))
             self.rows.append(row)
+            mask = row.get("alpha_texture", -1)
+            glow = np.asarray(row["emission"], np.float64)
+            self.lighting.append(glow * (mask_mean(self.textures[mask]) if mask >= 0 else 1.0))
         return self.index[key]
 
     def _number(self, ref: TextureRef | None) -> int:
@@ -117,10 +121,9 @@ class MaterialTable:
 
     def radiance(self, row: int) -> np.ndarray:
         """The radiance (3,) materials-table ``row`` lights the scene with, W/(m^2 sr): its
-        emission, times its alpha mask's mean opacity where it has one."""
-        mask = self.rows[row].get("alpha_texture", -1)
-        emission = np.asarray(self.rows[row]["emission"], np.float64)
-        return emission * (mask_mean(self.textures[mask]) if mask >= 0 else 1.0)
+        emission, times its alpha mask's mean opacity where it has one (taken once, when
+        the row is made, not per object or instance that uses it)."""
+        return self.lighting[row]
 
     def texture_coordinates(self, row: int) -> set[TextureCoordinates]:
         """The coordinate kinds the textures (colour, normal map, roughness) of

@@ -18,7 +18,6 @@ import numpy as np
 
 from .accel import NO_HIT, Accelerator
 from .bump import BARYCENTRIC_STEP, bumped_normals
-from .color_nodes import LUMINANCE
 from .errors import RenderAborted
 from .geometry import SceneGeometry
 from .lights import Emitter
@@ -32,7 +31,7 @@ from .shadows import ShadowTester, alpha_coverage
 from .spawn import offset_origin
 from .stats import Stats
 from .surface import decode
-from .texcoords import hit_tint
+from .texcoords import hit_luminance, hit_tint
 from .textures import Texture, environment
 from .vec import dot, normalize, rows, scale
 
@@ -454,28 +453,17 @@ class Integrator:
     def _tint(self, material, prim, sphere, u, v, p, column=None) -> np.ndarray | None:
         """Colours (n, 3) at hits of the textures the materials' ``column`` names (the
         colour textures by default; 1 where none), or None where no hit has one."""
-        return hit_tint(
-            self.textures,
-            self.mat.texture if column is None else column,
-            self.geo.triangles.texcoords,
-            self.geo.spheres,
-            material,
-            prim,
-            sphere,
-            u,
-            v,
-            p,
-        )
+        column = self.mat.texture if column is None else column
+        return hit_tint(self.textures, column, self.geo, material, prim, sphere, u, v, p)
 
     def _roughness(self, material, prim, sphere, u, v, p) -> np.ndarray | None:
         """GGX roughness (n,) at hits from the materials' roughness textures (their
         luminance), NaN where a material has none; None where no hit has one."""
         column = self.mat.roughness_texture
-        color = self._tint(material, prim, sphere, u, v, p, column)
-        if color is None:
+        value = hit_luminance(self.textures, column, self.geo, material, prim, sphere, u, v, p)
+        if value is None:
             return None
-        luminance = color @ LUMINANCE
-        return np.where(column[material] >= 0, np.clip(luminance, 0.0, 1.0), np.nan)
+        return np.where(column[material] >= 0, np.clip(value, 0.0, 1.0), np.nan)
 
     def _normal_mapped(self, ns, material, prim, sphere, u, v, p) -> tuple:
         """Shading normals with the materials' normal maps, then their bump maps, applied at
@@ -495,8 +483,9 @@ class Integrator:
             mapped = ns.copy() if mapped is None else mapped
             m, tri = material[at], prim[at]
             step = BARYCENTRIC_STEP
+            column = self.mat.bump_texture
             heights = tuple(
-                self._tint(m, tri, sphere[at], uu, vv, p[at], self.mat.bump_texture) @ LUMINANCE
+                hit_luminance(self.textures, column, self.geo, m, tri, sphere[at], uu, vv, p[at])
                 for uu, vv in ((u[at], v[at]), (u[at] + step, v[at]), (u[at], v[at] + step))
             )
             corners = self.geo.triangles.vertices32[tri].astype(np.float64)

@@ -20,7 +20,7 @@ from .integrator import KIND_CAMERA, Integrator, Rays, SampleBuffers
 from .plan import make_plan
 from .scene import Materials, Scene, default_material
 from .settings import RenderSettings
-from .shadows import linked_casters, linked_kind
+from .shadows import linked_kind, linked_to
 from .stats import Stats
 
 MAX_NESTED_MEDIA = 8  # dielectrics inside dielectrics tracked exactly per ray
@@ -96,7 +96,7 @@ class Moment:
                 continue
             casts = tri.visible["shadow"]
             if light is not None:
-                casts = casts & linked_casters(tri.objects, light.blockers, len(tri))
+                casts = casts & linked_to(light.blockers, tri.objects, len(tri))
                 if not self.plan.transparent_shadows:  # else the two kinds below serve
                     visible[linked_kind("shadow", index)] = casts
             if self.plan.transparent_shadows:

@@ -31,7 +31,7 @@ from .lights import Emitter, SurfacePlane, sample_count, sample_light
 from .lobes import blinn_phong_albedo, shininess_from_roughness
 from .sampling import LIGHT_DIMENSION_BASE, stratified_2d
 from .scene import Light, LightType, Materials
-from .shadows import ShadowTester
+from .shadows import ShadowTester, linked_to
 from .spawn import SHADOW_EPSILON, offset_origin
 from .stats import Stats
 from .vec import components, dot_components, length, normalize, norms, rows, scale
@@ -195,7 +195,7 @@ def _shade_run(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.nd
             irr *= softening > 0.0  # no light from below the unbent surface, for any lobe
         lit = (irr > 0.0) & responds
         if light.receivers is not None and points.objects is not None:
-            lit &= _receives(light.receivers, points.objects)
+            lit &= linked_to(light.receivers, points.objects, n)
         tint = ls.tint  # (3, k, n) colour of each sample's light as it arrives, or None
         if light.casts_shadows and shadows is not None:
             if starts is None:
@@ -236,13 +236,6 @@ def _shade_run(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.nd
                 highlight = _tinted_sum(lit_lobe, tint[:, :, spec_rows], ls.color)
             out[spec_rows] += ks * highlight
     return out if points.coverage is None else out * points.coverage[:, None]
-
-
-def _receives(receivers: np.ndarray, objects: np.ndarray) -> np.ndarray:
-    """(n,) whether points on light-linking ``objects`` (-1: not linked) receive a light
-    that reaches the objects ``receivers`` (bool, per object)."""
-    known = (objects >= 0) & (objects < receivers.shape[0])
-    return np.where(known, receivers[np.where(known, objects, 0)], True)
 
 
 def _exact_times_visible(exact: np.ndarray, visible: np.ndarray, total: np.ndarray) -> np.ndarray:

@@ -18,7 +18,6 @@ import threading
 import numpy as np
 
 from .accel import NO_HIT, Accelerator
-from .color_nodes import LUMINANCE
 from .errors import RenderAborted
 from .geometry import SceneGeometry
 from .optics import fresnel_by_mode, refraction_cosine
@@ -26,7 +25,7 @@ from .scene import Materials
 from .spawn import offset_origin
 from .stats import Stats
 from .surface import decode
-from .texcoords import hit_tint
+from .texcoords import hit_luminance
 from .textures import Texture
 from .vec import dot
 
@@ -40,13 +39,15 @@ def linked_kind(kind: str, light: int | None) -> str:
     return kind if light is None else f"{kind} of light {light}"
 
 
-def linked_casters(objects: np.ndarray | None, blockers: np.ndarray, count: int) -> np.ndarray:
-    """(count,) bool: primitives of light-linking ``objects`` (-1: not linked; None: none
-    numbered) that a light of shadow linking ``blockers`` lets cast its shadows."""
+def linked_to(mask: np.ndarray, objects: np.ndarray | None, count: int) -> np.ndarray:
+    """(count,) bool: a light's linking ``mask`` (its receivers or blockers, per light-linking
+    object) read at each of ``count`` primitives or points on ``objects`` (-1: not
+    numbered; None: nothing numbered), True where nothing is known (not linked: all count).
+    """
     if objects is None:
         return np.ones(count, bool)
-    known = (objects >= 0) & (objects < blockers.shape[0])
-    return np.where(known, blockers[np.where(known, objects, 0)], True)
+    known = (objects >= 0) & (objects < mask.shape[0])
+    return np.where(known, mask[np.where(known, objects, 0)], True)
 
 
 class ShadowTester:
@@ -119,7 +120,7 @@ class ShadowTester:
         spheres = self.geo.spheres
         casts = spheres.visible["shadow"]
         if blockers is not None:
-            casts = casts & linked_casters(spheres.objects, blockers, len(spheres))
+            casts = casts & linked_to(blockers, spheres.objects, len(spheres))
         opaque = ~self.mat.transmits[spheres.material_ids]
         return tuple(np.flatnonzero(casts & part) for part in (True, opaque, ~opaque))
 
@@ -208,16 +209,5 @@ def alpha_coverage(
 ) -> np.ndarray | None:
     """The opacity factor (n,) in [0, 1] of hits on materials with an alpha mask: the
     mask's luminance (1 where a material has none); None where no hit has a mask."""
-    color = hit_tint(
-        textures,
-        materials.alpha_texture,
-        geo.triangles.texcoords,
-        geo.spheres,
-        material,
-        prim,
-        sphere,
-        u,
-        v,
-        p,
-    )
-    return None if color is None else np.clip(color @ LUMINANCE, 0.0, 1.0)
+    value = hit_luminance(textures, materials.alpha_texture, geo, material, prim, sphere, u, v, p)
+    return None if value is None else np.clip(value, 0.0, 1.0)

@@ -15,12 +15,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .color_nodes import LUMINANCE
 from .scene import Materials, Mesh
 from .textures import Texture, TextureCoordinates, evaluate
 from .vec import interpolate, rows
 
 if TYPE_CHECKING:
-    from .geometry import SphereTable
+    from .geometry import SceneGeometry, SphereTable
 
 
 def kinds_read(
@@ -122,8 +123,7 @@ def hit_coordinates(
 def hit_tint(
     textures: list[Texture],
     material_texture: np.ndarray,
-    corners: dict[TextureCoordinates, np.ndarray],
-    spheres: SphereTable,
+    geo: SceneGeometry,
     material: np.ndarray,
     prim: np.ndarray,
     sphere: np.ndarray,
@@ -131,9 +131,11 @@ def hit_tint(
     v: np.ndarray,
     p: np.ndarray,
 ) -> np.ndarray | None:
-    """The texture colour (n, 3) at each hit (1 where untextured), or None when no hit has
-    a textured material. ``corners`` maps a coordinate kind to the triangles' corner
-    coordinates; ``p`` are the camera-relative hit points."""
+    """The colour (n, 3) at each hit (triangle ``prim`` at barycentrics (u, v), or analytic
+    ``sphere``) of the texture its material names in the column ``material_texture`` (1
+    where it names none), or None when no hit's material has one; ``p`` are the
+    camera-relative hit points."""
+    corners, spheres = geo.triangles.texcoords, geo.spheres
     texture_of_hit = material_texture[material]
     textured = np.flatnonzero(texture_of_hit >= 0)
     if textured.size == 0:
@@ -154,3 +156,20 @@ def hit_tint(
         )
         tint[at] = evaluate(texture, coords)
     return tint
+
+
+def hit_luminance(
+    textures: list[Texture],
+    material_texture: np.ndarray,
+    geo: SceneGeometry,
+    material: np.ndarray,
+    prim: np.ndarray,
+    sphere: np.ndarray,
+    u: np.ndarray,
+    v: np.ndarray,
+    p: np.ndarray,
+) -> np.ndarray | None:
+    """The luminance (n,) of :func:`hit_tint`'s colours: a texture read as a value (a
+    roughness, a mask, a height), as Blender converts a colour; None as there."""
+    color = hit_tint(textures, material_texture, geo, material, prim, sphere, u, v, p)
+    return None if color is None else color @ LUMINANCE
