@@ -16,18 +16,28 @@ class PassSpec:
     chan_id: str
     kind: str  # register_pass type
     toggle: str | None  # ViewLayer property that asks for it; None = always
+    aov: str | None = None  # the tracer's pass (engine.tracer.aovs); None: always traced
 
 
 PASSES = (
     PassSpec("Combined", 4, "RGBA", "COLOR", None),
     PassSpec("Depth", 1, "Z", "VALUE", "use_pass_z"),
+    PassSpec("Mist", 1, "Z", "VALUE", "use_pass_mist", "mist"),
+    PassSpec("Position", 3, "XYZ", "VECTOR", "use_pass_position", "position"),
     PassSpec("Normal", 3, "XYZ", "VECTOR", "use_pass_normal"),
+    PassSpec("Object Index", 1, "X", "VALUE", "use_pass_object_index", "object_index"),
+    PassSpec("Material Index", 1, "X", "VALUE", "use_pass_material_index", "material_index"),
 )
 
 
 def enabled_passes(view_layer: bpy.types.ViewLayer) -> list[PassSpec]:
-    """The passes a view layer asks for: Combined always, Depth and Normal by their toggles."""
+    """The passes a view layer asks for: Combined always, the others by their toggles."""
     return [p for p in PASSES if p.toggle is None or getattr(view_layer, p.toggle, False)]
+
+
+def traced_passes(view_layer: bpy.types.ViewLayer) -> tuple[str, ...]:
+    """The tracer passes (``RenderSettings.passes``) the view layer's toggles ask for."""
+    return tuple(p.aov for p in enabled_passes(view_layer) if p.aov is not None)
 
 
 def register_passes(

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .passes import enabled_passes
+from .passes import PASSES, enabled_passes
 from .sync import sync_render
 from .tracer.errors import RenderAborted, SceneError
 
@@ -24,6 +24,9 @@ if TYPE_CHECKING:  # annotations only: the renderer needs embreex, which may be 
     from .tracer.stats import Stats
 
 Tile = tuple[int, int, int, int]  # x0, y0, x1, y1 in pixels of the full frame
+PASS_AOVS = {
+    spec.name: spec.aov for spec in PASSES if spec.aov is not None
+}  # Blender's -> tracer's
 
 LAST_STATS: dict = {}  # statistics of the last finished render (read by the command line)
 
@@ -74,7 +77,8 @@ def run_tiles(
 
 def tile_pixels(tile: TileResult, name: str) -> np.ndarray:
     """Flattened float32 pixels of one pass of a tile (rows bottom-up, as Blender wants)."""
-    data = {"Combined": tile.rgba, "Depth": tile.depth, "Normal": tile.normal}[name]
+    core = {"Combined": tile.rgba, "Depth": tile.depth, "Normal": tile.normal}
+    data = core[name] if name in core else tile.aovs[PASS_AOVS[name]]
     return np.ascontiguousarray(data, dtype=np.float32).ravel()
 
 

@@ -56,12 +56,14 @@ PANELS = (
     # World
     "WORLD_PT_context_world",
     "EEVEE_WORLD_PT_surface",
+    "EEVEE_WORLD_PT_mist",
     "WORLD_PT_animation",
     "WORLD_PT_custom_props",
     # Material
     "MATERIAL_PT_preview",
     "EEVEE_MATERIAL_PT_context_material",
     "EEVEE_MATERIAL_PT_surface",
+    "EEVEE_MATERIAL_PT_settings",  # Pass Index
     "MATERIAL_PT_animation",
     "MATERIAL_PT_custom_props",
     # Light

@@ -90,7 +90,12 @@ class VIEWLAYER_PT_whitted_passes(WhittedPanel, bpy.types.Panel):
         col = layout.column(heading="Include", align=True)
         col.prop(view_layer, "use_pass_combined")
         col.prop(view_layer, "use_pass_z")
+        col.prop(view_layer, "use_pass_mist")
+        col.prop(view_layer, "use_pass_position")
         col.prop(view_layer, "use_pass_normal")
+        col = layout.column(heading="Indexes", align=True)
+        col.prop(view_layer, "use_pass_object_index")
+        col.prop(view_layer, "use_pass_material_index")
 
 
 CLASSES = (

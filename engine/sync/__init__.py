@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+from ..passes import traced_passes
 from ..tracer.scene import Scene, World
 from ..tracer.settings import RenderSettings
 from .camera import sync_camera
@@ -62,7 +63,10 @@ def sync_scene(
         world=world,
         textures=table.textures,
     )
-    return tracer_scene, sync_render_settings(scene, is_preview)
+    settings = sync_render_settings(scene, is_preview)
+    if not is_preview:
+        settings.passes = traced_passes(depsgraph.view_layer)
+    return tracer_scene, settings
 
 
 def sync_render(

@@ -64,8 +64,11 @@ def material_row(material, notes: list[str], images: ImageCache | None = None) -
     ``texture`` is the resolved (key, texture) or None."""
     settings = getattr(material, "whitted", None)
     if settings is not None and settings.source == "CUSTOM":
-        return custom_row(material)
-    return to_row(material_closure(material, notes, images), material.name)
+        row = custom_row(material)
+    else:
+        row = to_row(material_closure(material, notes, images), material.name)
+    row["pass_index"] = int(getattr(material, "pass_index", 0))
+    return row
 
 
 def mask_mean(texture: Texture) -> float:

@@ -30,6 +30,7 @@ class _Shared:
     lights_scene: bool = True  # its emission may light others (see _lights_others)
     instances: list[np.ndarray] = field(default_factory=list)
     objects: list[int] = field(default_factory=list)  # light-linking number per instance
+    pass_indices: list[int] = field(default_factory=list)  # object pass index per instance
 
 
 @dataclass
@@ -156,6 +157,7 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
     shared: dict[tuple, _Shared] = {}
     centers, radii, sphere_rows, sphere_visibility, lights = [], [], [], [], []
     sphere_frames, sphere_objects = [], []  # (object matrix, texture space), link number
+    sphere_pass_indices = []
     linked = LinkedObjects(depsgraph)
     lamps = []  # (light, its object): receivers are resolved once every object is numbered
     for instance in depsgraph.object_instances:
@@ -194,6 +196,7 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
             sphere_visibility.append(_ray_visibility(obj))
             sphere_frames.append((world, np.stack(arrays.texture_space)))
             sphere_objects.append(linked.id_of(instance))
+            sphere_pass_indices.append(int(obj.pass_index))
             radiance = table.radiance(sphere_rows[-1])
             if radiance.any() and _lights_others(obj):
                 light = _sphere_light(world[:3, 3], radii[-1], radiance, obj.name)
@@ -212,6 +215,7 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
             )
         shared[key].instances.append(world)
         shared[key].objects.append(linked.id_of(instance))
+        shared[key].pass_indices.append(int(obj.pass_index))  # the instanced object's, as Cycles
     meshes = [
         Mesh(
             vertices=s.arrays.vertices,
@@ -229,12 +233,14 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
             visible_to_glossy=s.visibility[2],
             visible_to_transmission=s.visibility[3],
             instance_objects=np.array(s.objects, np.int32),
+            instance_pass_index=np.array(s.pass_indices, np.int32),
         )
         for s in shared.values()
     ]
     spheres = _spheres(centers, radii, sphere_rows, sphere_visibility, sphere_frames)
     if radii:
         spheres.objects = np.array(sphere_objects, np.int32)
+        spheres.pass_index = np.array(sphere_pass_indices, np.int32)
     resolved = [
         replace(
             light,

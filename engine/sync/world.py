@@ -66,4 +66,18 @@ def sync_world(
         ambient=tuple(background[c] * mean[c] * scale for c in range(3)),
         camera_sees_background=not film_transparent,
         background_texture=texture,
+        mist=mist_settings(world),
     )
+
+
+# Blender's mist falloff -> the exponent of Cycles' mist pass
+MIST_FALLOFF = {"QUADRATIC": 2.0, "LINEAR": 1.0, "INVERSE_QUADRATIC": 0.5}
+
+
+def mist_settings(world) -> tuple[float, float, float]:
+    """The world's Mist Pass panel: start and depth (m) and the falloff's exponent
+    (Blender's defaults without a world)."""
+    mist = getattr(world, "mist_settings", None)
+    if mist is None:
+        return World.mist
+    return (float(mist.start), float(mist.depth), MIST_FALLOFF.get(mist.falloff, 2.0))

@@ -5,10 +5,11 @@ takes its remaining samples only when its first ones disagree."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from .aovs import AOVS, Reduce
 from .integrator import SampleBuffers
 from .vec import divide
 
@@ -26,6 +27,8 @@ class TileResult:
     rgba: np.ndarray  # (h, w, 4) float32 linear RGB, premultiplied alpha
     depth: np.ndarray  # (h, w) float32 camera z-depth, BACKGROUND_DEPTH on a miss
     normal: np.ndarray  # (h, w, 3) float32 world-space shading normal, 0 on a miss
+    # the render passes asked for (engine.tracer.aovs), name -> (h, w) or (h, w, c) float32
+    aovs: dict[str, np.ndarray] = field(default_factory=dict)
 
     @property
     def width(self) -> int:
@@ -42,10 +45,11 @@ class PixelSums:
 
     rgb: np.ndarray  # (p, 3) radiance
     clear: np.ndarray  # (p,) see-through weight that reached the background
-    depth: np.ndarray  # (p,) sum of first-hit depths
-    hits: np.ndarray  # (p,) samples whose camera ray hit something
+    depth: np.ndarray  # (p,) sample 0's first-hit depth (0 where it hit nothing)
+    hits: np.ndarray  # (p,) 1 where sample 0 hit something
     normal: np.ndarray  # (p, 3)
     count: np.ndarray  # (p,) samples taken
+    aovs: dict[str, np.ndarray]  # render pass -> (p,) or (p, c) sums (FIRST: sample 0's)
 
     def take(self, rows: np.ndarray) -> PixelSums:
         """The sums of the pixels ``rows`` only."""
@@ -56,16 +60,21 @@ class PixelSums:
             self.hits[rows],
             self.normal[rows],
             self.count[rows],
+            {name: values[rows] for name, values in self.aovs.items()},
         )
 
     def add(self, rows: np.ndarray, other: PixelSums) -> None:
         """Add ``other`` (sums for the pixels ``rows``) into these sums."""
         for name in ("rgb", "clear", "depth", "hits", "normal", "count"):
             getattr(self, name)[rows] += getattr(other, name)
+        for name, values in other.aovs.items():
+            self.aovs[name][rows] += values
 
 
-def accumulate(buf: SampleBuffers, n_pixels: int, spp: int) -> PixelSums:
-    """Sum ``spp`` consecutive samples per pixel, in a fixed order (identical for any tiling)."""
+def accumulate(buf: SampleBuffers, n_pixels: int, spp: int, begin: int = 0) -> PixelSums:
+    """Sum ``spp`` consecutive samples per pixel, samples ``begin..begin+spp-1``, in a fixed
+    order (identical for any tiling). The depth is sample 0's, as in Cycles: through the
+    pixel centre, and never a blend of two surfaces' depths at an edge."""
     rad = buf.radiance.reshape(n_pixels, spp, 3)
     transp = buf.transparency.reshape(n_pixels, spp)
     depth = buf.depth.reshape(n_pixels, spp)
@@ -77,14 +86,22 @@ def accumulate(buf: SampleBuffers, n_pixels: int, spp: int) -> PixelSums:
         np.zeros(n_pixels),
         np.zeros((n_pixels, 3)),
         np.full(n_pixels, float(spp)),
+        {},
     )
     for j in range(spp):
         sums.rgb += rad[:, j]
         sums.clear += transp[:, j]
-        hit = np.isfinite(depth[:, j])
-        sums.depth += np.where(hit, depth[:, j], 0.0)
-        sums.hits += hit
         sums.normal += normal[:, j]
+    if begin == 0:
+        hit = np.isfinite(depth[:, 0])
+        sums.depth += np.where(hit, depth[:, 0], 0.0)
+        sums.hits += hit
+    for name, values in buf.aovs.items():
+        per_pixel = values.reshape(n_pixels, spp, -1)
+        total = per_pixel[:, 0].copy()
+        for j in range(1, spp):  # FIRST passes hold zeros past sample 0: the sum is sample 0
+            total += per_pixel[:, j]
+        sums.aovs[name] = total if values.ndim == 2 else total[:, 0]
     return sums
 
 
@@ -103,16 +120,27 @@ def displayed_range(buf: SampleBuffers, n_pixels: int, spp: int) -> np.ndarray:
 
 def finish(
     sums: PixelSums, width: int, height: int, opaque_film: bool
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Pixel means as (h, w, ...) float32 buffers: RGBA, depth and normal."""
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+    """Pixel means as (h, w, ...) float32 buffers: RGBA, depth, normal and the render
+    passes asked for."""
     count = sums.count
     rgb = divide(sums.rgb, count)
     alpha = np.ones_like(count) if opaque_film else np.clip(1.0 - sums.clear / count, 0.0, 1.0)
     rgba = np.concatenate([rgb, alpha[:, None]], axis=1)
     z = np.where(sums.hits > 0, sums.depth / np.maximum(sums.hits, 1), BACKGROUND_DEPTH)
     shape = (height, width)
+    passes = {}
+    for name, total in sums.aovs.items():
+        spec = AOVS[name]
+        value = total
+        if spec.reduce == Reduce.MEAN:
+            value = total / count if total.ndim == 1 else divide(total, count)
+        if spec.complement:
+            value = 1.0 - value
+        passes[name] = value.reshape(*shape, *total.shape[1:]).astype(np.float32)
     return (
         rgba.reshape(*shape, 4).astype(np.float32),
         z.reshape(shape).astype(np.float32),
         divide(sums.normal, count).reshape(*shape, 3).astype(np.float32),
+        passes,
     )

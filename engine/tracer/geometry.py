@@ -45,6 +45,7 @@ class Triangles:
     # _placed_frames), where a material has a normal map (None: no normal maps)
     tangents: np.ndarray | None = None
     objects: np.ndarray | None = None  # (m,) int32 light-linking object, -1: none
+    pass_index: np.ndarray | None = None  # (m,) int32 object pass index; None: all 0
 
     def __len__(self) -> int:
         return int(self.material_ids.shape[0])
@@ -59,6 +60,7 @@ class SphereTable:
     to_object: np.ndarray  # (s, 4, 4) camera-relative world -> object space
     texture_space: np.ndarray  # (s, 2, 3) location and half size, object space
     objects: np.ndarray | None = None  # (s,) int32 light-linking object, -1: none
+    pass_index: np.ndarray | None = None  # (s,) int32 object pass index; None: all 0
     _sets: dict = field(default_factory=dict, repr=False)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
@@ -226,16 +228,17 @@ def _bake_mesh(mesh, origin, n_mat, fallback_material, transmits, report, scene)
     obj_tri = verts[tris]  # (m, 3, 3)
     frames = _tangent_frames(mesh, mat[known], scene.materials, keep, obj_tri, corners)
     out_g: list[np.ndarray] = []
-    out_v, out_c, out_m, out_o = [], [], [], []
-    instance_objects = (
-        np.full(len(np.asarray(mesh.instances).reshape(-1, 4, 4)), -1, np.int32)
-        if mesh.instance_objects is None
-        else np.asarray(mesh.instance_objects, np.int32).reshape(-1)
-    )
+    out_v, out_c, out_m, out_o, out_i = [], [], [], [], []
+    count = len(np.asarray(mesh.instances).reshape(-1, 4, 4))
+    instance_objects = _per_instance(mesh.instance_objects, count, -1)
+    pass_indices = _per_instance(mesh.instance_pass_index, count, 0)
     out_t: dict = {kind: [] for kind in kinds}
     dropped = 0
-    for matrix, linked in zip(
-        np.asarray(mesh.instances, np.float64).reshape(-1, 4, 4), instance_objects, strict=True
+    for matrix, linked, pass_index in zip(
+        np.asarray(mesh.instances, np.float64).reshape(-1, 4, 4),
+        instance_objects,
+        pass_indices,
+        strict=True,
     ):
         m = matrix.copy()
         m[:3, 3] -= origin
@@ -249,6 +252,7 @@ def _bake_mesh(mesh, origin, n_mat, fallback_material, transmits, report, scene)
         out_v.append(world[placed])
         out_m.append(mat[placed])
         out_o.append(np.full(int(placed.sum()), linked, np.int32))
+        out_i.append(np.full(int(placed.sum()), pass_index, np.int32))
         for kind, corner in coords.items():
             out_t[kind].append((corner[:, [0, 2, 1]] if mirrored else corner)[placed])
         normal_matrix = _normal_matrix(m[:3, :3])
@@ -282,7 +286,15 @@ def _bake_mesh(mesh, origin, n_mat, fallback_material, transmits, report, scene)
         "texcoords": {kind: np.concatenate(parts) for kind, parts in out_t.items()},
         "tangents": np.concatenate(out_g) if out_g else None,
         "objects": np.concatenate(out_o),
+        "pass_index": np.concatenate(out_i),
     }
+
+
+def _per_instance(values: np.ndarray | None, count: int, default: int) -> np.ndarray:
+    """(count,) int32 per-instance numbers, ``default`` for each where none are given."""
+    if values is None:
+        return np.full(count, default, np.int32)
+    return np.asarray(values, np.int32).reshape(-1)
 
 
 def _normal_matrix(m3: np.ndarray) -> np.ndarray:
@@ -328,6 +340,7 @@ def _concatenate(parts: list[dict]) -> Triangles:
     texcoords = {kind: _joined([p["texcoords"].get(kind) for p in parts], spans) for kind in kinds}
     tangents = _joined([p["tangents"] for p in parts], spans)
     objects = np.concatenate([p["objects"] for p in parts])
+    pass_index = np.concatenate([p["pass_index"] for p in parts])
     return Triangles(
         v32,
         vertex_extent(v32),
@@ -340,6 +353,7 @@ def _concatenate(parts: list[dict]) -> Triangles:
         texcoords,
         tangents,
         objects if (objects >= 0).any() else None,
+        pass_index if pass_index.any() else None,
     )
 
 
@@ -439,8 +453,16 @@ def _bake_spheres(scene: Scene, origin, n_mat, fallback_material, report) -> Sph
         visible[kind] = mask[ok]
     to_object, spaces = _sphere_frames(s, centers, radii, origin)
     objects = None if s.objects is None else np.asarray(s.objects, np.int32).reshape(-1)[ok]
+    pass_index = _per_instance(s.pass_index, ok.shape[0], 0)[ok]
     return SphereTable(
-        centers[ok] - origin, radii[ok], mat, visible, to_object[ok], spaces[ok], objects
+        centers[ok] - origin,
+        radii[ok],
+        mat,
+        visible,
+        to_object[ok],
+        spaces[ok],
+        objects,
+        pass_index if pass_index.any() else None,
     )
 
 

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import aovs
 from .accel import NO_HIT, Accelerator
 from .bump import BARYCENTRIC_STEP, bumped_normals
 from .errors import RenderAborted
@@ -33,7 +34,7 @@ from .stats import Stats
 from .surface import decode
 from .texcoords import hit_luminance, hit_tint
 from .textures import Texture, environment
-from .vec import dot, normalize, rows, scale
+from .vec import dot, length, normalize, rows, scale
 
 KIND_CAMERA, KIND_REFLECTION, KIND_REFRACTION = 0, 1, 2
 KIND_NAMES = ("camera", "reflection", "refraction")
@@ -114,11 +115,19 @@ class SampleBuffers:
     transparency: np.ndarray  # (S,) weight of see-through rays that escaped
     depth: np.ndarray  # (S,) camera z-depth of the first hit, nan on a miss
     normal: np.ndarray  # (S, 3) shading normal (world orientation) of the first hit
+    # the render passes asked for, name -> (S,) or (S, channels) (see engine.tracer.aovs)
+    aovs: dict[str, np.ndarray]
 
     @classmethod
-    def zeros(cls, s: int) -> SampleBuffers:
+    def zeros(cls, s: int, passes: tuple[str, ...] = ()) -> SampleBuffers:
         """Buffers for ``s`` samples before anything was traced (depth nan: no hit)."""
-        return cls(np.zeros((s, 3)), np.zeros(s), np.full(s, np.nan), np.zeros((s, 3)))
+        return cls(
+            np.zeros((s, 3)),
+            np.zeros(s),
+            np.full(s, np.nan),
+            np.zeros((s, 3)),
+            aovs.zeros(passes, s),
+        )
 
     def put(self, rows: np.ndarray, part: SampleBuffers) -> None:
         """Copy ``part`` (the buffers of the samples ``rows``) into these buffers."""
@@ -126,6 +135,28 @@ class SampleBuffers:
         self.transparency[rows] = part.transparency
         self.depth[rows] = part.depth
         self.normal[rows] = part.normal
+        for name, values in part.aovs.items():
+            self.aovs[name][rows] = values
+
+
+@dataclass(frozen=True)
+class CameraView:
+    """Where the camera is for the passes: its position relative to the geometry's origin
+    (zero unless the geometry is shared between instants of a moving camera), its unit
+    view direction, and whether it is orthographic."""
+
+    eye: np.ndarray  # (3,)
+    forward: np.ndarray  # (3,)
+    orthographic: bool = False
+
+    def depth(self, p: np.ndarray) -> np.ndarray:
+        """(n,) camera z-depth of points (n, 3), m along the view axis."""
+        return dot(p - self.eye, self.forward)
+
+    def distance(self, p: np.ndarray) -> np.ndarray:
+        """(n,) Cycles' camera distance of points: from the camera position for a
+        perspective camera, the z-depth for an orthographic one."""
+        return self.depth(p) if self.orthographic else length(p - self.eye)
 
 
 def _rows_of_kinds(kinds: np.ndarray, wanted: list[int]) -> np.ndarray | slice:
@@ -163,22 +194,19 @@ class Integrator:
         world: World,
         settings: RenderSettings,
         plan: Plan,
-        camera_forward: np.ndarray,
+        view: CameraView,
         abort: threading.Event,
-        eye: np.ndarray | None = None,
         textures: list[Texture] | None = None,
     ) -> None:
-        """``eye``: the camera relative to the geometry's origin (zero unless the geometry
-        is shared between instants of a moving camera), for depth; ``textures`` those the
-        materials refer to."""
+        """``view``: the camera, for the passes; ``textures`` those the materials refer
+        to."""
         self.geo = geometry
         self.accel = accel
         self.mat = materials
         self.world = world
         self.settings = settings
         self.plan = plan
-        self.forward = camera_forward
-        self.eye_depth = 0.0 if eye is None else float(np.dot(eye, camera_forward))
+        self.view = view
         self.background = np.asarray(world.background, np.float64)
         self.textures = list(textures or ())
         self.abort = abort  # set when the render is cancelled
@@ -222,7 +250,7 @@ class Integrator:
         once the render's abort event is set.
         """
         s = len(rays)
-        buf = SampleBuffers.zeros(s)
+        buf = SampleBuffers.zeros(s, self.settings.passes)
         depth = 0
         live: Rays | None = rays
         while live is not None and len(live):
@@ -235,8 +263,10 @@ class Integrator:
         return buf
 
     def _intersect(
-        self, rays: Rays, stats: Stats
+        self, rays: Rays, stats: Stats, centred: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Closest hits of ``rays``; ``centred`` (n,) marks camera rays through pixel
+        centres, whose misses are checked for cracks whatever the plan says."""
         n = len(rays)
         t = np.full(n, np.inf)
         prim = np.full(n, NO_HIT, np.int64)
@@ -279,7 +309,9 @@ class Integrator:
         # sphere: cast those again up to what they hit.
         missed = prim == NO_HIT
         must_hit = missed & rays.must_hit
-        seal = missed & (rays.kinds == KIND_CAMERA) & self.plan.seal_camera_misses
+        seal = missed & (rays.kinds == KIND_CAMERA)
+        if not self.plan.seal_camera_misses:
+            seal &= False if centred is None else centred
         for kinds in groups.values():
             sel = np.flatnonzero(_kind_mask(rays.kinds, kinds) & (must_hit | seal))
             if sel.size == 0:
@@ -301,7 +333,8 @@ class Integrator:
 
     def _bounce(self, rays, depth, buf, pixel, sample_index, stats) -> Rays | None:
         with stats.timed("intersect"):
-            t, prim, u, v, sphere = self._intersect(rays, stats)
+            centred = sample_index[rays.sample] == 0 if depth == 0 else None
+            t, prim, u, v, sphere = self._intersect(rays, stats, centred)
         tri_hit = prim != NO_HIT
         sph_hit = sphere >= 0
         miss = ~(tri_hit | sph_hit)
@@ -353,8 +386,12 @@ class Integrator:
 
         if depth == 0 or self.plan.cut_outs:
             passes = self._pass_rows(r, depth, mat, coverage, buf)
-            buf.depth[r.sample[passes]] = dot(p[passes], self.forward) - self.eye_depth
+            buf.depth[r.sample[passes]] = self.view.depth(p[passes])
             buf.normal[r.sample[passes]] = ns[passes]
+            if buf.aovs:
+                first = np.arange(len(r))[passes]
+                first = first[sample_index[r.sample[first]] == 0]
+                self._write_aovs(buf, r, first, p, mat, ph, sh, coverage)
 
         # Local illumination.
         points = ShadingPoints(
@@ -413,6 +450,38 @@ class Integrator:
                 coverage,
                 straight_only=beyond,
             )
+
+    def _write_aovs(self, buf, r, first, p, mat, prim, sphere, coverage) -> None:
+        """The render passes of hits: mist where see-through rays (camera rays and what
+        passes straight through cut-outs) meet a surface, weighted by the surface's
+        opacity as in Cycles; index and position passes at the rows ``first`` (the hits
+        that write the depth pass, of each pixel's sample 0)."""
+        out = buf.aovs
+        if "mist" in out:
+            seen = np.flatnonzero(r.see_through)
+            fog = aovs.mist_factor(self.view.distance(p[seen]), *self.world.mist)
+            straight = (self.mat.ior[mat[seen]] == 1.0) & (
+                self.mat.fresnel[mat[seen]] == FresnelMode.CONSTANT
+            )
+            opacity = np.where(straight, self.mat.alpha[mat[seen]], 1.0)
+            if coverage is not None:
+                opacity = opacity * coverage[seen]
+            visible = (1.0 - fog) * r.weight[seen].mean(axis=1) * opacity
+            _scatter_add(out["mist"], r.sample[seen], visible)
+        at = r.sample[first]
+        if "object_index" in out:
+            index = np.zeros(first.size)
+            tri, sph = self.geo.triangles.pass_index, self.geo.spheres.pass_index
+            on_tri = prim[first] != NO_HIT
+            if tri is not None:
+                index[on_tri] = tri[prim[first][on_tri]]
+            if sph is not None:
+                index[~on_tri] = sph[sphere[first][~on_tri]]
+            out["object_index"][at] = index
+        if "material_index" in out:
+            out["material_index"][at] = self.mat.pass_index[mat[first]]
+        if "position" in out:
+            out["position"][at] = p[first] + self.geo.origin
 
     def _pass_rows(self, r, depth, mat, coverage, buf) -> np.ndarray | slice:
         """Rows of ``r`` whose hits write the first-hit passes (depth, normal): each camera

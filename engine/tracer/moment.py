@@ -16,9 +16,9 @@ from .accel import Accelerator
 from .camera import camera_rays, camera_rotation
 from .camera_media import camera_media
 from .geometry import bake
-from .integrator import KIND_CAMERA, Integrator, Rays, SampleBuffers
+from .integrator import KIND_CAMERA, CameraView, Integrator, Rays, SampleBuffers
 from .plan import make_plan
-from .scene import Materials, Scene, default_material
+from .scene import Materials, Projection, Scene, default_material
 from .settings import RenderSettings
 from .shadows import linked_kind, linked_to
 from .stats import Stats
@@ -102,7 +102,10 @@ class Moment:
             if self.plan.transparent_shadows:
                 visible[linked_kind("shadow_opaque", index)] = casts & opaque
                 visible[linked_kind("shadow_transmissive", index)] = casts & ~opaque
-        rot = camera_rotation(self.scene.camera)
+        camera = self.scene.camera
+        view = CameraView(
+            self.eye, -camera_rotation(camera)[:, 2], camera.projection == Projection.ORTHOGRAPHIC
+        )
         return Integrator(
             self.geometry,
             Accelerator(tri.vertices32, visible, self.still_triangles, self._shared),
@@ -110,9 +113,8 @@ class Moment:
             self.scene.world,
             self.settings,
             self.plan,
-            -rot[:, 2],
+            view,
             self._abort,
-            self.eye,
             self.scene.textures,
         )
 

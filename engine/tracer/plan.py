@@ -131,7 +131,8 @@ def make_plan(
     )
     jittered = settings.pixel_samples > 1 and settings.filter_width_px >= MIN_JITTER_PX
     reasons.append(
-        "camera crack checks: off, jittered samples almost never line up with a vertex"
+        "camera crack checks: at pixel centres only (each pixel's sample 0), jittered "
+        "samples almost never line up with a vertex"
         if jittered
         else "camera crack checks: on, rays through (or near) pixel centres can pass exactly "
         "through a vertex"

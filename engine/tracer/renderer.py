@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .accel import Accelerator
+from .aovs import AOVS, check_names
 from .errors import RenderAborted, SceneError
 from .film import PixelSums, TileResult, accumulate, displayed_range, finish
 from .filters import filter_offsets
@@ -45,6 +46,7 @@ class Image:
     rgba: np.ndarray  # (H, W, 4) float32, row 0 = bottom
     depth: np.ndarray  # (H, W) float32
     normal: np.ndarray  # (H, W, 3) float32
+    aovs: dict[str, np.ndarray]  # render passes asked for, (H, W) or (H, W, c) float32
 
 
 def usable_cores() -> int:
@@ -79,6 +81,7 @@ class Renderer:
         if not scenes:
             raise SceneError("no scene to render: the shutter has no instants")
         self.scenes = scenes
+        check_names(tuple(settings.passes))
         self.settings = settings
         self.stats = Stats()
         self._abort = threading.Event()  # set when a render is cancelled
@@ -171,9 +174,11 @@ class Renderer:
             with tile_stats.timed("film"):
                 sums = accumulate(buf, w * h, spp)
         with tile_stats.timed("film"):
-            rgba, depth, normal = finish(sums, w, h, self.scene.world.camera_sees_background)
+            rgba, depth, normal, passes = finish(
+                sums, w, h, self.scene.world.camera_sees_background
+            )
         tile_stats.add_seconds("tile", time.perf_counter() - start)
-        return TileResult(x0, y0, x1, y1, rgba, depth, normal), tile_stats
+        return TileResult(x0, y0, x1, y1, rgba, depth, normal, passes), tile_stats
 
     def _adaptive_sums(self, tile: tuple[int, int, int, int], spp: int, stats: Stats) -> PixelSums:
         x0, y0, x1, y1 = tile
@@ -210,7 +215,7 @@ class Renderer:
             w = x1 - x0
             more = self._trace_samples(x0 + rows % w, y0 + rows // w, first, spp, spp, stats)
             with stats.timed("film"):
-                sums.add(rows, accumulate(more, rows.size, spp - first))
+                sums.add(rows, accumulate(more, rows.size, spp - first, first))
         return sums
 
     def _trace_samples(
@@ -218,8 +223,9 @@ class Renderer:
     ) -> SampleBuffers:
         """Samples ``begin..end-1`` of pixels (px, py), consecutive per pixel.
 
-        ``spp`` is the pixel's full sample count: with one sample per pixel it goes
-        through the pixel centre; several are spread by the pixel filter.
+        ``spp`` is the pixel's full sample count. Sample 0 goes through the pixel centre (as
+        in Cycles, so the passes taken from it are not jittered); the others are spread by
+        the pixel filter.
         """
         s = self.settings
         n = end - begin
@@ -232,6 +238,8 @@ class Renderer:
             if spp > 1:
                 fu, fv = pixel_samples_2d(pixel_index, begin, end, FILTER_DIMENSION, s.seed)
                 ox, oy = filter_offsets(fu, fv, s.pixel_filter, s.filter_width_px)
+                centre = sample == 0  # as in Cycles: unjittered first-sample passes
+                ox[centre], oy[centre] = 0.0, 0.0
                 x += ox
                 y += oy
             lens = None
@@ -242,7 +250,7 @@ class Renderer:
         if len(self.moments) == 1:
             return self.moments[0].trace(x, y, lens, pixel, sample, stats)
         instant = shutter_instants(pixel, sample, len(self.moments), s.seed)
-        buf = SampleBuffers.zeros(len(pixel))
+        buf = SampleBuffers.zeros(len(pixel), s.passes)
         for k, moment in enumerate(self.moments):
             rows = np.flatnonzero(instant == k)
             if rows.size:
@@ -423,7 +431,15 @@ class Renderer:
         rgba = np.zeros((h, w, 4), np.float32)
         depth = np.zeros((h, w), np.float32)
         normal = np.zeros((h, w, 3), np.float32)
+        passes = {
+            name: np.zeros(
+                (h, w) if AOVS[name].channels == 1 else (h, w, AOVS[name].channels), np.float32
+            )
+            for name in self.settings.passes
+        }
         for t in self.render_tiles():
             sl = (slice(t.y0 - y0, t.y1 - y0), slice(t.x0 - x0, t.x1 - x0))
             rgba[sl], depth[sl], normal[sl] = t.rgba, t.depth, t.normal
-        return Image(rgba, depth, normal)
+            for name, values in t.aovs.items():
+                passes[name][sl] = values
+        return Image(rgba, depth, normal, passes)

@@ -98,6 +98,7 @@ class Materials:
     # with emission x C / mean (``emission`` is what the surface lights the scene with)
     emission_texture: np.ndarray | None = None
     emission_mean: np.ndarray | None = None
+    pass_index: np.ndarray | None = None  # (n,) int32 Blender's material pass index
     names: list[str] = field(default_factory=list)
 
     def __post_init__(self) -> None:
@@ -126,6 +127,8 @@ class Materials:
             self.bump_strength = np.ones(rows)
         if self.bump_distance is None:
             self.bump_distance = np.ones(rows)
+        if self.pass_index is None:
+            self.pass_index = np.zeros(rows, np.int32)
 
     def __len__(self) -> int:
         return int(self.kd.shape[0])
@@ -178,6 +181,7 @@ class Materials:
             bump_distance=col("bump_distance"),
             emission_texture=col("emission_texture", np.int32),
             emission_mean=col("emission_mean").reshape(-1, 3),
+            pass_index=col("pass_index", np.int32),
             names=[str(r.get("name", f"material{i}")) for i, r in enumerate(get)],
         )
 
@@ -207,6 +211,7 @@ def default_material() -> dict:
         "bump_distance": 1.0,
         "emission_texture": -1,
         "emission_mean": (1.0, 1.0, 1.0),
+        "pass_index": 0,
     }
 
 
@@ -236,6 +241,8 @@ class Mesh:
     instances: np.ndarray = field(default_factory=lambda: np.eye(4)[None])  # (k, 4, 4)
     # (k,) int32 light-linking object of each instance (see Light.receivers); None: none
     instance_objects: np.ndarray | None = None
+    # (k,) int32 each instance's object pass index (Blender's Object Index pass); None: 0
+    instance_pass_index: np.ndarray | None = None
     name: str = "mesh"
     visible_to_camera: bool = True
     casts_shadows: bool = True
@@ -260,6 +267,7 @@ class Spheres:
     object_matrices: np.ndarray | None = None  # (s, 4, 4)
     texture_spaces: np.ndarray | None = None  # (s, 2, 3)
     objects: np.ndarray | None = None  # (s,) int32 light-linking object (see Light.receivers)
+    pass_index: np.ndarray | None = None  # (s,) int32 object pass index; None: 0
 
     def __len__(self) -> int:
         return int(self.radii.shape[0])
@@ -390,6 +398,8 @@ class World:
     ambient: tuple[float, float, float] = (0.05, 0.05, 0.05)  # Ia, radiance
     camera_sees_background: bool = True  # False for film transparent
     background_texture: ImageTexture | None = None
+    # The mist pass (engine.tracer.aovs.mist_factor): start and depth (m) and falloff exponent
+    mist: tuple[float, float, float] = (5.0, 25.0, 2.0)
 
 
 @dataclass

@@ -54,6 +54,8 @@ class RenderSettings:
     tile_size: int = 64
     seed: int = 0
     region: tuple[int, int, int, int] | None = None
+    # Render passes beyond Combined, Depth and Normal (names of engine.tracer.aovs.AOVS)
+    passes: tuple[str, ...] = ()
 
     @property
     def pixel_samples(self) -> int:

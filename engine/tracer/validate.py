@@ -95,15 +95,17 @@ def _check_textures(scene: Scene) -> None:
 
 
 def _check_linking(scene: Scene) -> None:
-    """Raise :class:`SceneError` for light-linking numbers or masks of the wrong shape."""
-    for mesh in scene.meshes:
-        if mesh.instance_objects is not None:
-            numbers = np.asarray(mesh.instance_objects).reshape(-1)
-            if numbers.shape[0] != np.asarray(mesh.instances).reshape(-1, 4, 4).shape[0]:
-                raise SceneError(f"mesh '{mesh.name}': one light-linking number per instance")
-    spheres = scene.spheres.objects
-    if spheres is not None and np.asarray(spheres).reshape(-1).shape[0] != len(scene.spheres):
-        raise SceneError("analytic spheres: one light-linking number per sphere")
+    """Raise :class:`SceneError` for light-linking numbers, pass indices or masks of the
+    wrong shape."""
+    for what, field_name in (("light-linking number", "objects"), ("pass index", "pass_index")):
+        for mesh in scene.meshes:
+            numbers = getattr(mesh, f"instance_{field_name}")
+            count = np.asarray(mesh.instances).reshape(-1, 4, 4).shape[0]
+            if numbers is not None and np.asarray(numbers).reshape(-1).shape[0] != count:
+                raise SceneError(f"mesh '{mesh.name}': one {what} per instance")
+        spheres = getattr(scene.spheres, field_name)
+        if spheres is not None and np.asarray(spheres).reshape(-1).shape[0] != len(scene.spheres):
+            raise SceneError(f"analytic spheres: one {what} per sphere")
     for light in scene.lights:
         for name in ("receivers", "blockers"):
             mask = getattr(light, name)

@@ -189,17 +189,18 @@ def _background_samples_inside(image, settings) -> tuple[int, int]:
 
 @pytest.mark.parametrize("height", [2.0, 50.0])
 @pytest.mark.parametrize("width", [0.5, 1.5])
-def test_jittered_samples_show_no_background_on_the_grid_without_crack_checks(width, height):
-    """16 Blackman-Harris samples per pixel spread at least MIN_JITTER_PX: no camera ray is
-    re-cast and no sample of the vertex-aligned grid leaks, also from 50 above (coarser
-    float32 origins)."""
+def test_jittered_samples_show_no_background_on_the_grid_with_checks_only_at_centres(width, height):
+    """16 Blackman-Harris samples per pixel spread at least MIN_JITTER_PX: only each pixel's
+    sample 0, through its centre, is checked for cracks (at most two more casts each), and
+    no sample of the vertex-aligned grid leaks, also from 50 above (coarser float32
+    origins)."""
     scene, settings, _ = grid_scene(rotated=True, height=height)
     settings.samples, settings.filter_width_px = 16, width
     settings.pixel_filter = PixelFilter.BLACKMAN_HARRIS
     assert width >= MIN_JITTER_PX
     image, renderer = render_checked(scene, settings)
     assert not renderer.plan.seal_camera_misses
-    assert renderer.stats.retried == 0
+    assert renderer.stats.retried <= 2 * settings.width * settings.height
     leaked, samples = _background_samples_inside(image, settings)
     assert leaked == 0, f"{leaked} pixels of {samples} samples saw background"
 

@@ -35,7 +35,10 @@ def test_flat_pixels_stop_after_their_first_samples_and_edges_take_all():
     refined = (r.stats.rays["camera"] - ADAPTIVE_FIRST * pixels) // (SPP - ADAPTIVE_FIRST)
     assert 0 < refined < 0.2 * pixels  # the box's outline, not the floor
     assert r.stats.rays["camera"] == ADAPTIVE_FIRST * pixels + (SPP - ADAPTIVE_FIRST) * refined
-    np.testing.assert_allclose(img.rgba, full.rgba, atol=0.02)  # within the threshold's reach
+    # Within one sample's worth of the outline's contrast (floor 0.5 and box blue 0.1 under
+    # a sun of 3 W/m^2): a pixel whose first samples all missed the outline's sliver.
+    contrast = (0.5 - 0.1) * 3.0 / np.pi
+    np.testing.assert_allclose(img.rgba, full.rgba, atol=contrast / SPP + 1e-6)
 
 
 def test_a_zero_threshold_takes_every_sample_everywhere():
