@@ -27,6 +27,20 @@ PASSES = (
     PassSpec("Normal", 3, "XYZ", "VECTOR", "use_pass_normal"),
     PassSpec("Object Index", 1, "X", "VALUE", "use_pass_object_index", "object_index"),
     PassSpec("Material Index", 1, "X", "VALUE", "use_pass_material_index", "material_index"),
+    *(
+        PassSpec(
+            f"{lobe.title()} {part.title()}",
+            3,
+            "RGB",
+            "COLOR",
+            f"use_pass_{lobe}_{part}",
+            f"{lobe}_{part}",
+        )
+        for lobe in ("diffuse", "glossy", "transmission")
+        for part in ("direct", "indirect", "color")
+    ),
+    PassSpec("Emission", 3, "RGB", "COLOR", "use_pass_emit", "emission"),
+    PassSpec("Environment", 3, "RGB", "COLOR", "use_pass_environment", "environment"),
 )
 
 

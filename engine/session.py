@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .passes import PASSES, enabled_passes
+from .passes import PassSpec, enabled_passes
 from .sync import sync_render
 from .tracer.errors import RenderAborted, SceneError
 
@@ -24,9 +24,6 @@ if TYPE_CHECKING:  # annotations only: the renderer needs embreex, which may be 
     from .tracer.stats import Stats
 
 Tile = tuple[int, int, int, int]  # x0, y0, x1, y1 in pixels of the full frame
-PASS_AOVS = {
-    spec.name: spec.aov for spec in PASSES if spec.aov is not None
-}  # Blender's -> tracer's
 
 LAST_STATS: dict = {}  # statistics of the last finished render (read by the command line)
 
@@ -75,10 +72,10 @@ def run_tiles(
     return done
 
 
-def tile_pixels(tile: TileResult, name: str) -> np.ndarray:
+def tile_pixels(tile: TileResult, spec: PassSpec) -> np.ndarray:
     """Flattened float32 pixels of one pass of a tile (rows bottom-up, as Blender wants)."""
     core = {"Combined": tile.rgba, "Depth": tile.depth, "Normal": tile.normal}
-    data = core[name] if name in core else tile.aovs[PASS_AOVS[name]]
+    data = core[spec.name] if spec.aov is None else tile.aovs[spec.aov]
     return np.ascontiguousarray(data, dtype=np.float32).ravel()
 
 
@@ -141,7 +138,7 @@ class RenderSession:
             for spec in specs:
                 target = passes.find_by_name(spec.name, "")
                 if target is not None:
-                    target.rect.foreach_set(tile_pixels(tile, spec.name))
+                    target.rect.foreach_set(tile_pixels(tile, spec))
             engine.end_result(result)
 
         def progress(done: int, total: int) -> None:

@@ -96,6 +96,14 @@ class VIEWLAYER_PT_whitted_passes(WhittedPanel, bpy.types.Panel):
         col = layout.column(heading="Indexes", align=True)
         col.prop(view_layer, "use_pass_object_index")
         col.prop(view_layer, "use_pass_material_index")
+        for lobe in ("diffuse", "glossy", "transmission"):
+            col = layout.column(heading=lobe.title(), align=True)
+            col.prop(view_layer, f"use_pass_{lobe}_direct", text="Direct")
+            col.prop(view_layer, f"use_pass_{lobe}_indirect", text="Indirect")
+            col.prop(view_layer, f"use_pass_{lobe}_color", text="Color")
+        col = layout.column(heading="Other", align=True)
+        col.prop(view_layer, "use_pass_emit", text="Emission")
+        col.prop(view_layer, "use_pass_environment")
 
 
 CLASSES = (

@@ -7,6 +7,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 
 from ..passes import traced_passes
 from ..tracer.scene import Scene, World
@@ -64,8 +65,7 @@ def sync_scene(
         textures=table.textures,
     )
     settings = sync_render_settings(scene, is_preview)
-    if not is_preview:
-        settings.passes = traced_passes(depsgraph.view_layer)
+    settings.passes = traced_passes(depsgraph.view_layer)
     return tracer_scene, settings
 
 
@@ -107,4 +107,4 @@ def sync_render(
         notes,
         should_stop,
     )
-    return scenes, settings
+    return [replace(s, pass_camera=at_frame.camera) for s in scenes], settings

@@ -351,4 +351,6 @@ def to_row(closure: Closure, name: str) -> dict:
         "alpha_texture": closure.alpha_texture,
         "emission_texture": closure.emission_texture,
         "emission_mean": tuple(np.asarray(closure.emission_mean, np.float64).tolist()),
+        # A smooth lobe's highlight is the glint of what its mirror ray traces: lamps only.
+        "mirrored_highlight": bool(closure.mirrored.max() > 0.0 and mirror.max() > 0.0),
     }

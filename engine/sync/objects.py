@@ -215,7 +215,7 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
             )
         shared[key].instances.append(world)
         shared[key].objects.append(linked.id_of(instance))
-        shared[key].pass_indices.append(int(obj.pass_index))  # the instanced object's, as Cycles
+        shared[key].pass_indices.append(int(obj.pass_index))  # the instance's object, as Cycles
     meshes = [
         Mesh(
             vertices=s.arrays.vertices,

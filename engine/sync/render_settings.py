@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..tracer.settings import PixelFilter, RenderSettings, WorkerKind
 
 PIXEL_FILTERS = {"BOX": PixelFilter.BOX, "BLACKMAN_HARRIS": PixelFilter.BLACKMAN_HARRIS}
@@ -17,13 +19,18 @@ def image_size(render) -> tuple[int, int]:
 def border_region(render, width: int, height: int) -> tuple[int, int, int, int] | None:
     """The render border as an end-exclusive pixel rectangle (y = 0 at the bottom), or None.
 
-    Blender truncates ``border * size`` to whole pixels; the render result then covers
-    exactly this rectangle (cropped or not).
+    Blender truncates ``border * size``, a float32 product, to whole pixels (0.7 x 40 is
+    28 in float32, 27.9999995 in float64); the render result then covers exactly this
+    rectangle (cropped or not).
     """
     if not render.use_border:
         return None
-    x0, x1 = int(render.border_min_x * width), int(render.border_max_x * width)
-    y0, y1 = int(render.border_min_y * height), int(render.border_max_y * height)
+
+    def pixel(border: float, size: int) -> int:
+        return int(np.float32(border) * np.float32(size))
+
+    x0, x1 = pixel(render.border_min_x, width), pixel(render.border_max_x, width)
+    y0, y1 = pixel(render.border_min_y, height), pixel(render.border_max_y, height)
     if (x0, y0, x1, y1) == (0, 0, width, height):
         return None
     return (x0, y0, x1, y1)

@@ -74,10 +74,13 @@ def sync_world(
 MIST_FALLOFF = {"QUADRATIC": 2.0, "LINEAR": 1.0, "INVERSE_QUADRATIC": 0.5}
 
 
+# Cycles' mist without a world: from the camera over 100 m, linear
+NO_WORLD_MIST = (0.0, 100.0, 1.0)
+
+
 def mist_settings(world) -> tuple[float, float, float]:
-    """The world's Mist Pass panel: start and depth (m) and the falloff's exponent
-    (Blender's defaults without a world)."""
+    """The world's Mist Pass panel: start and depth (m) and the falloff's exponent."""
     mist = getattr(world, "mist_settings", None)
     if mist is None:
-        return World.mist
+        return NO_WORLD_MIST
     return (float(mist.start), float(mist.depth), MIST_FALLOFF.get(mist.falloff, 2.0))

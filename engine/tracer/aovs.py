@@ -3,9 +3,27 @@
 Each pass is a buffer per camera sample, filled by the integrator where the sample's path
 meets a surface, and reduced to pixels by the film as Cycles reduces it:
 
-- ``MEAN`` passes average the pixel's samples (mist);
+- ``MEAN`` passes average the pixel's samples (mist, colours, emission, environment);
 - ``FIRST`` passes keep what the pixel's sample 0 saw (object and material index,
   position), since indices and positions do not average across an edge.
+
+Light passes split the Combined image by the path's first surface and by bounces, as
+Cycles does. *Direct* is light one step from that surface: what lamps give it (Lambert
+into Diffuse, the highlight into Glossy), and the emission or world its mirror (Glossy) or
+refraction (Transmission) ray meets first. *Indirect* is the rest of what those rays bring
+back: lamp light on the surfaces they reach, and whatever lies further bounces away.
+Whitted's ambient term, its stand-in for light bounced between surfaces, is Diffuse
+Indirect. Light seen straight through cut-outs counts as seen by the camera, and passing
+straight through counts as no bounce. *Color* passes hold the surface's albedos, and
+direct and indirect are stored divided by them (a ratio of the pixel's sums, as Cycles
+divides), so the compositor's recombination
+
+    (DiffDir + DiffInd) DiffCol + (GlossDir + GlossInd) GlossCol
+        + (TransDir + TransInd) TransCol + Emission + Environment = Combined
+
+holds per pixel. Whitted's glass has no highlight of its own, so Transmission Direct holds
+only the emission and world seen through one refracting surface (a solid's far side is a
+second bounce: Transmission Indirect).
 
 Passes cast no rays: they read hits the image traces anyway.
 """
@@ -31,6 +49,34 @@ class AovSpec:
     # The film writes 1 - mean: the buffer holds what Cycles accumulates for mist, the
     # visible share of each layer not yet fogged, so a miss needs no write.
     complement: bool = False
+    # The colour pass the film divides this one by (per channel, 0 where it is 0)
+    divide_by: str | None = None
+
+
+# What a sample's path is, for the light passes: still the camera's (camera rays and what
+# passes straight through cut-outs), or after its first surface's mirror or refraction,
+# with BOUNCED set once it has met a further surface that bent it.
+CAMERA_PATH, GLOSSY_PATH, TRANSMISSION_PATH, BOUNCED = 0, 1, 2, 4
+
+LIGHT_PASSES = (
+    "diffuse_direct",
+    "diffuse_indirect",
+    "diffuse_color",
+    "glossy_direct",
+    "glossy_indirect",
+    "glossy_color",
+    "transmission_direct",
+    "transmission_indirect",
+    "transmission_color",
+    "emission",
+    "environment",
+)
+
+
+def _light_pass(name: str) -> AovSpec:
+    lobe, _, part = name.rpartition("_")
+    divisor = f"{lobe}_color" if part in ("direct", "indirect") else None
+    return AovSpec(name, 3, Reduce.MEAN, divide_by=divisor)
 
 
 AOVS = {
@@ -40,16 +86,24 @@ AOVS = {
         AovSpec("object_index", 1, Reduce.FIRST),
         AovSpec("material_index", 1, Reduce.FIRST),
         AovSpec("position", 3, Reduce.FIRST),
+        *(_light_pass(name) for name in LIGHT_PASSES),
     )
 }
 
 
 def check_names(names: tuple[str, ...]) -> tuple[str, ...]:
-    """``names`` if each is a known pass, else ValueError naming the unknown ones."""
+    """``names`` with the colour passes their direct and indirect passes are divided by,
+    or ValueError naming the unknown ones."""
     unknown = [name for name in names if name not in AOVS]
     if unknown:
         raise ValueError(f"unknown render passes {unknown}; known: {sorted(AOVS)}")
-    return names
+    divisors = [AOVS[name].divide_by for name in names if AOVS[name].divide_by is not None]
+    return tuple(dict.fromkeys([*names, *divisors]))
+
+
+def wants_light(names: tuple[str, ...]) -> bool:
+    """Whether any of ``names`` is a light pass."""
+    return any(name in LIGHT_PASSES for name in names)
 
 
 def zeros(names: tuple[str, ...], samples: int) -> dict[str, np.ndarray]:

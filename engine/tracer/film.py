@@ -98,9 +98,12 @@ def accumulate(buf: SampleBuffers, n_pixels: int, spp: int, begin: int = 0) -> P
         sums.hits += hit
     for name, values in buf.aovs.items():
         per_pixel = values.reshape(n_pixels, spp, -1)
-        total = per_pixel[:, 0].copy()
-        for j in range(1, spp):  # FIRST passes hold zeros past sample 0: the sum is sample 0
-            total += per_pixel[:, j]
+        if AOVS[name].reduce == Reduce.FIRST:  # written at sample 0 only
+            total = per_pixel[:, 0].copy() if begin == 0 else np.zeros_like(per_pixel[:, 0])
+        else:
+            total = per_pixel[:, 0].copy()
+            for j in range(1, spp):
+                total += per_pixel[:, j]
         sums.aovs[name] = total if values.ndim == 2 else total[:, 0]
     return sums
 
@@ -133,7 +136,10 @@ def finish(
     for name, total in sums.aovs.items():
         spec = AOVS[name]
         value = total
-        if spec.reduce == Reduce.MEAN:
+        if spec.divide_by is not None:  # a ratio of sums, as Cycles divides its light passes
+            albedo = sums.aovs[spec.divide_by]
+            value = np.where(albedo > 0.0, total / np.where(albedo > 0.0, albedo, 1.0), 0.0)
+        elif spec.reduce == Reduce.MEAN:
             value = total / count if total.ndim == 1 else divide(total, count)
         if spec.complement:
             value = 1.0 - value

@@ -64,6 +64,9 @@ class Rays:
     # (n,) bool: the ray travels inside the closed transmissive mesh it starts on, so it
     # must hit a triangle (a miss is cast again, see Accelerator.retry_misses)
     must_hit: np.ndarray
+    # (n,) int8 aovs.CAMERA_PATH, or GLOSSY_PATH or TRANSMISSION_PATH with aovs.BOUNCED:
+    # which light pass the ray's light goes to
+    path_class: np.ndarray
 
     def __len__(self) -> int:
         return int(self.sample.shape[0])
@@ -81,6 +84,7 @@ class Rays:
             self.media_size[index],
             self.see_through[index],
             self.must_hit[index],
+            self.path_class[index],
         )
 
 
@@ -104,6 +108,7 @@ def concatenate(parts: list[Rays]) -> Rays | None:
         cat("media_size"),
         cat("see_through"),
         cat("must_hit"),
+        cat("path_class"),
     )
 
 
@@ -183,6 +188,19 @@ def _scatter_add(target: np.ndarray, index: np.ndarray, values: np.ndarray) -> N
         target[:, c] += np.bincount(index, weights=values[:, c], minlength=n)
 
 
+@dataclass
+class Split:
+    """How hits divide what arrives along their rays: the per-channel factors (n, 3) of the
+    mirror and refraction rays' weights, and the refraction's geometry."""
+
+    reflect: np.ndarray
+    refract: np.ndarray
+    eta: np.ndarray  # (n,) n_incident / n_transmitted
+    cos_t: np.ndarray  # (n,) cosine of the refracted direction
+    tir: np.ndarray  # (n,) bool: total internal reflection
+    straight: np.ndarray  # (n,) bool: light passes straight through (ior 1, constant split)
+
+
 class Integrator:
     """Runs the wavefront for batches of camera rays of one tile."""
 
@@ -207,6 +225,7 @@ class Integrator:
         self.settings = settings
         self.plan = plan
         self.view = view
+        self.light_passes = aovs.wants_light(settings.passes)
         self.background = np.asarray(world.background, np.float64)
         self.textures = list(textures or ())
         self.abort = abort  # set when the render is cancelled
@@ -349,7 +368,12 @@ class Integrator:
             if self.world.background_texture is not None:
                 seen = environment(self.world.background_texture, rows(rays.direction, escaped))
                 background = background * seen
-            _scatter_add(buf.radiance, sample, weight * background * shows_bg[:, None])
+            seen = weight * background * shows_bg[:, None]
+            _scatter_add(buf.radiance, sample, seen)
+            if self.light_passes:
+                _write_by_path(
+                    buf.aovs, rays.path_class[escaped], sample, seen, seen, "environment"
+                )
             if see_through.any():
                 _scatter_add(buf.transparency, sample, see_through * weight.mean(axis=1))
 
@@ -413,8 +437,10 @@ class Integrator:
             coverage,
             self._linked_objects(ph, sh) if self.plan.light_linking else None,
         )
+        highlights = np.zeros((len(r), 3)) if self.light_passes else None
+        glow = None
         with stats.timed("shade"):
-            local = shade(points, self.lighting, stats)
+            local = shade(points, self.lighting, stats, highlights)
             if self.plan.textures:
                 glow = self._glow(mat, ph, sh, uh, vh, p)
                 if glow is not None:  # textured emission: the texture's colour, not its mean
@@ -422,6 +448,10 @@ class Integrator:
                     local += seen if coverage is None else seen * coverage[:, None]
         _scatter_add(buf.radiance, r.sample, r.weight * local)
 
+        split = None
+        if self.light_passes:
+            split = self._split_at(r, mat, coverage, entering, ns_f, view)
+            self._write_light(buf.aovs, r, local, highlights, glow, points, split)
         if not (self.plan.reflection or self.plan.refraction):
             return None
         beyond = depth >= self.settings.max_depth  # only cut-outs let rays on from here
@@ -430,6 +460,8 @@ class Integrator:
         ):
             return None
         with stats.timed("spawn"):
+            if split is None:
+                split = self._split_at(r, mat, coverage, entering, ns_f, view)
             on_closed = np.zeros(len(r), bool)
             tri_rows = np.flatnonzero(ph != NO_HIT)
             on_closed[tri_rows] = self.geo.triangles.closed[ph[tri_rows]]
@@ -447,9 +479,52 @@ class Integrator:
                 sh,
                 on_closed,
                 mirror_ns,
-                coverage,
+                split,
                 straight_only=beyond,
             )
+
+    def _write_light(self, out, r, local, highlights, glow, points, split) -> None:
+        """The light passes of the hits of ``r`` (see :mod:`engine.tracer.aovs`): on the
+        camera's path, the local light split into direct diffuse, the highlight (direct
+        glossy), the ambient term (diffuse indirect) and emission, and the albedos; on
+        mirror and refraction paths, all of it to that path's indirect pass."""
+        m, coverage, weight = points.material, points.coverage, r.weight
+        emitted = rows(self.mat.emission, m)
+        if glow is not None:
+            emitted = emitted * (1.0 + glow)
+        terms = self.lighting.terms
+        ambient = rows(terms.constant, m) - rows(self.mat.emission, m)
+        if points.tint is not None:
+            ambient += rows(terms.ambient, m) * (points.tint - 1.0)
+        if coverage is not None:
+            emitted, ambient = emitted * coverage[:, None], ambient * coverage[:, None]
+        on_path = np.flatnonzero(r.path_class == aovs.CAMERA_PATH)
+        at, w = r.sample[on_path], rows(weight, on_path)
+        parts = {
+            "emission": emitted,
+            "diffuse_indirect": ambient,
+            "glossy_direct": highlights,
+            "diffuse_direct": local - emitted - ambient - highlights,
+        }
+        for name, values in parts.items():
+            if name in out:
+                _scatter_add(out[name], at, w * rows(values, on_path))
+        cover = np.ones(len(m)) if coverage is None else coverage
+        if "diffuse_color" in out:
+            kd, ka = rows(self.mat.kd, m), rows(self.mat.ka, m)
+            if points.tint is not None:
+                kd = kd * points.tint
+            albedo = np.where(kd > 0.0, kd, ka) * (self.mat.alpha[m] * cover)[:, None]
+            _scatter_add(out["diffuse_color"], at, w * rows(albedo, on_path))
+        if "glossy_color" in out:
+            albedo = np.where(
+                split.reflect > 0.0, split.reflect, rows(terms.specular, m) * cover[:, None]
+            )
+            _scatter_add(out["glossy_color"], at, w * rows(albedo, on_path))
+        if "transmission_color" in out:
+            albedo = np.where(split.straight[:, None], 0.0, split.refract)
+            _scatter_add(out["transmission_color"], at, w * rows(albedo, on_path))
+        _write_by_path(out, r.path_class, r.sample, weight * emitted, weight * local, None)
 
     def _write_aovs(self, buf, r, first, p, mat, prim, sphere, coverage) -> None:
         """The render passes of hits: mist where see-through rays (camera rays and what
@@ -460,10 +535,7 @@ class Integrator:
         if "mist" in out:
             seen = np.flatnonzero(r.see_through)
             fog = aovs.mist_factor(self.view.distance(p[seen]), *self.world.mist)
-            straight = (self.mat.ior[mat[seen]] == 1.0) & (
-                self.mat.fresnel[mat[seen]] == FresnelMode.CONSTANT
-            )
-            opacity = np.where(straight, self.mat.alpha[mat[seen]], 1.0)
+            opacity = np.where(self.mat.straight[mat[seen]], self.mat.alpha[mat[seen]], 1.0)
             if coverage is not None:
                 opacity = opacity * coverage[seen]
             visible = (1.0 - fog) * r.weight[seen].mean(axis=1) * opacity
@@ -491,7 +563,7 @@ class Integrator:
             return slice(None)
         first = r.see_through & np.isnan(buf.depth[r.sample]) if depth else np.ones(len(r), bool)
         alpha = self.mat.alpha[mat] if coverage is None else self.mat.alpha[mat] * coverage
-        straight = (self.mat.ior[mat] == 1.0) & (self.mat.fresnel[mat] == FresnelMode.CONSTANT)
+        straight = self.mat.straight[mat]
         return np.flatnonzero(first & ~(straight & (alpha < PASS_ALPHA)))
 
     def _linked_objects(self, prim: np.ndarray, sphere: np.ndarray) -> np.ndarray:
@@ -568,32 +640,14 @@ class Integrator:
             )
         return (ns, None) if mapped is None else (mapped, ns)
 
-    def _spawn(
-        self,
-        r,
-        p,
-        p_err,
-        ng_f,
-        ns_f,
-        view,
-        mat,
-        entering,
-        sphere,
-        on_closed,
-        mirror_ns,
-        coverage,
-        straight_only=False,
-    ) -> Rays | None:
-        """Mirror and refraction rays with their weights; TIR sends all to the mirror.
-
-        ``on_closed`` (n,) marks hits on a closed transmissive mesh; ``coverage`` (n,) is the
-        alpha masks' opacity factor at the hits (None: no mask). With ``straight_only``
-        (beyond Max Depth) only light passing straight through cut-outs goes on."""
+    def _split_at(self, r, mat, coverage, entering, ns_f, view) -> Split:
+        """How the hits of ``r`` divide what arrives along the rays between mirror and
+        refraction (TIR sends all to the mirror); ``coverage`` (n,) is the alpha masks'
+        opacity factor at the hits (None: no mask)."""
         alpha = self.mat.alpha[mat] if coverage is None else self.mat.alpha[mat] * coverage
         mode = self.mat.fresnel[mat]
         ior = self.mat.ior[mat]
-        n = len(r)
-        index = np.arange(n)
+        index = np.arange(len(r))
         slots = r.media.shape[1]
         top = r.media[index, np.minimum(r.media_size, slots) - 1]
         below_slot = np.clip(r.media_size - 1, 1, slots) - 1
@@ -607,10 +661,39 @@ class Integrator:
         split_by = np.where(transmissive, mode, FresnelMode.CONSTANT)
         fresnel = fresnel_by_mode(split_by, cos_i, cos_t, n_v, n_t, tir)
         fresnel = np.where(transmissive & tir, 1.0, fresnel)
-        opaque = alpha[:, None]
-        split = ((1.0 - alpha) * fresnel)[:, None] * self.mat.reflection_tint[mat]
-        refl_w = r.weight * (opaque * self.mat.mirror[mat] + split)
-        refr_w = r.weight * ((1.0 - alpha) * (1.0 - fresnel))[:, None] * self.mat.transmission[mat]
+        shared = ((1.0 - alpha) * fresnel)[:, None] * self.mat.reflection_tint[mat]
+        return Split(
+            alpha[:, None] * self.mat.mirror[mat] + shared,
+            ((1.0 - alpha) * (1.0 - fresnel))[:, None] * self.mat.transmission[mat],
+            eta,
+            cos_t,
+            tir,
+            self.mat.straight[mat],
+        )
+
+    def _spawn(
+        self,
+        r,
+        p,
+        p_err,
+        ng_f,
+        ns_f,
+        view,
+        mat,
+        entering,
+        sphere,
+        on_closed,
+        mirror_ns,
+        split,
+        straight_only=False,
+    ) -> Rays | None:
+        """Mirror and refraction rays with their weights, as ``split`` divides them.
+
+        ``on_closed`` (n,) marks hits on a closed transmissive mesh. With ``straight_only``
+        (beyond Max Depth) only light passing straight through cut-outs goes on."""
+        tir, eta, cos_t = split.tir, split.eta, split.cos_t
+        refl_w = r.weight * split.reflect
+        refr_w = r.weight * split.refract
         threshold = self.settings.min_contribution
         children = []
 
@@ -636,11 +719,13 @@ class Integrator:
                     None,
                 )
             )
+            reflected = children[-1]
+            reflected.path_class = _bounced(reflected.path_class, aovs.GLOSSY_PATH)
 
         if self.plan.refraction:
             passes = (refr_w.max(axis=1) >= threshold) & ~tir
             if straight_only:
-                passes &= (ior == 1.0) & (mode == FresnelMode.CONSTANT)
+                passes &= split.straight
             keep = np.flatnonzero(passes)
         else:
             keep = np.zeros(0, int)
@@ -659,10 +744,13 @@ class Integrator:
                 KIND_REFRACTION,
                 sphere,
                 on_closed[keep] & push,  # refracted into a closed mesh
-                (push, ior[keep]),
+                (push, self.mat.ior[mat[keep]]),
             )
-            straight = (ior[keep] == 1.0) & (mode[keep] == FresnelMode.CONSTANT)
+            straight = split.straight[keep]
             child.see_through = r.see_through[keep] & straight
+            # The camera's path goes on through cut-outs; glass makes it a refraction path.
+            bent = _bounced(child.path_class, aovs.TRANSMISSION_PATH)
+            child.path_class = np.where(straight, child.path_class, bent).astype(np.int8)
             children.append(child)
         return concatenate(children)
 
@@ -689,7 +777,41 @@ class Integrator:
             size,
             np.zeros(keep.size, bool),
             must_hit,
+            r.path_class[keep],
         )
+
+
+def _bounced(path_class: np.ndarray, lobe: int) -> np.ndarray:
+    """The paths of rays sent on by a mirror or refraction (``lobe``): the camera's path
+    takes that lobe; any other path has now bounced again."""
+    return np.where(path_class == aovs.CAMERA_PATH, lobe, path_class | aovs.BOUNCED).astype(np.int8)
+
+
+def _write_by_path(
+    out: dict[str, np.ndarray],
+    path_class: np.ndarray,
+    sample: np.ndarray,
+    direct: np.ndarray,
+    light: np.ndarray,
+    camera_pass: str | None,
+) -> None:
+    """Add ``light`` (n, 3), reaching the samples ``sample`` along paths of ``path_class``,
+    to the Glossy and Transmission passes, or on the camera's path to ``camera_pass``. On a
+    path not yet bounced, the ``direct`` part of it (emission and world, one step from the
+    first surface) is direct light and the rest indirect; after a bounce, all is indirect."""
+    camera = np.flatnonzero(path_class == aovs.CAMERA_PATH)
+    if camera_pass in out and camera.size:
+        _scatter_add(out[camera_pass], sample[camera], rows(light, camera))
+    for lobe, name in ((aovs.GLOSSY_PATH, "glossy"), (aovs.TRANSMISSION_PATH, "transmission")):
+        first = np.flatnonzero(path_class == lobe)
+        if first.size and f"{name}_direct" in out:
+            _scatter_add(out[f"{name}_direct"], sample[first], rows(direct, first))
+        if first.size and f"{name}_indirect" in out:
+            rest = rows(light, first) - rows(direct, first)
+            _scatter_add(out[f"{name}_indirect"], sample[first], rest)
+        later = np.flatnonzero(path_class == lobe | aovs.BOUNCED)
+        if later.size and f"{name}_indirect" in out:
+            _scatter_add(out[f"{name}_indirect"], sample[later], rows(light, later))
 
 
 def _lift_above(d: np.ndarray, ng: np.ndarray) -> np.ndarray:

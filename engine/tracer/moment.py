@@ -102,9 +102,11 @@ class Moment:
             if self.plan.transparent_shadows:
                 visible[linked_kind("shadow_opaque", index)] = casts & opaque
                 visible[linked_kind("shadow_transmissive", index)] = casts & ~opaque
-        camera = self.scene.camera
+        camera = self.scene.pass_camera or self.scene.camera
         view = CameraView(
-            self.eye, -camera_rotation(camera)[:, 2], camera.projection == Projection.ORTHOGRAPHIC
+            np.asarray(camera.matrix, np.float64)[:3, 3] - self.geometry.origin,
+            -camera_rotation(camera)[:, 2],
+            camera.projection == Projection.ORTHOGRAPHIC,
         )
         return Integrator(
             self.geometry,
@@ -157,4 +159,5 @@ class Moment:
             size,
             np.ones(n, bool),
             np.zeros(n, bool),
+            np.zeros(n, np.int8),  # aovs.CAMERA_PATH
         )

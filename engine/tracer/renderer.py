@@ -15,7 +15,7 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -81,7 +81,7 @@ class Renderer:
         if not scenes:
             raise SceneError("no scene to render: the shutter has no instants")
         self.scenes = scenes
-        check_names(tuple(settings.passes))
+        settings = replace(settings, passes=check_names(tuple(settings.passes)))
         self.settings = settings
         self.stats = Stats()
         self._abort = threading.Event()  # set when a render is cancelled

@@ -99,6 +99,9 @@ class Materials:
     emission_texture: np.ndarray | None = None
     emission_mean: np.ndarray | None = None
     pass_index: np.ndarray | None = None  # (n,) int32 Blender's material pass index
+    # (n,) bool: the highlight is the glint of the lobe the mirror ray traces, so emissive
+    # surfaces (which mirror rays see) add none to it, only lamps (which rays never meet)
+    mirrored_highlight: np.ndarray | None = None
     names: list[str] = field(default_factory=list)
 
     def __post_init__(self) -> None:
@@ -129,6 +132,8 @@ class Materials:
             self.bump_distance = np.ones(rows)
         if self.pass_index is None:
             self.pass_index = np.zeros(rows, np.int32)
+        if self.mirrored_highlight is None:
+            self.mirrored_highlight = np.zeros(rows, bool)
 
     def __len__(self) -> int:
         return int(self.kd.shape[0])
@@ -144,6 +149,12 @@ class Materials:
             self.bump_texture,
             self.emission_texture,
         )
+
+    @property
+    def straight(self) -> np.ndarray:
+        """(n,) bool: what passes the material goes straight on (ior 1, constant split), as
+        through a cut-out or a Transparent BSDF."""
+        return (np.asarray(self.ior) == 1.0) & (np.asarray(self.fresnel) == FresnelMode.CONSTANT)
 
     @property
     def transmits(self) -> np.ndarray:
@@ -182,6 +193,7 @@ class Materials:
             emission_texture=col("emission_texture", np.int32),
             emission_mean=col("emission_mean").reshape(-1, 3),
             pass_index=col("pass_index", np.int32),
+            mirrored_highlight=col("mirrored_highlight", bool),
             names=[str(r.get("name", f"material{i}")) for i, r in enumerate(get)],
         )
 
@@ -212,6 +224,7 @@ def default_material() -> dict:
         "emission_texture": -1,
         "emission_mean": (1.0, 1.0, 1.0),
         "pass_index": 0,
+        "mirrored_highlight": False,
     }
 
 
@@ -411,3 +424,6 @@ class Scene:
     lights: list[Light] = field(default_factory=list)
     world: World = field(default_factory=World)
     textures: list[Texture] = field(default_factory=list)  # see Materials.texture
+    # The camera the depth and mist passes measure from: the frame's at every instant of a
+    # blurred shutter, as Cycles measures them; None: ``camera``
+    pass_camera: Camera | None = None

@@ -18,7 +18,10 @@ Rendering, "normalized Blinn-Phong"): raising e makes it narrower and brighter,
 not darker. ``N.H`` is clamped to [0, 1] before the power so even e = 1e9 stays
 finite. The highlight is a surface coat, not scaled by ``alpha``. Where a material has an
 alpha mask of opacity factor M at the hit (a cut-out), the whole L_o is scaled by M, and
-points with M = 0 sample no light.
+points with M = 0 sample no light. A highlight that is the glint of the lobe the material's
+mirror ray traces (``Materials.mirrored_highlight``: smooth Principled and Glossy lobes) is
+summed over lamps only: emissive surfaces, which the mirror ray meets, would otherwise show
+twice in it, the second time as sparse samples of a needle-sharp lobe.
 """
 
 from __future__ import annotations
@@ -36,6 +39,8 @@ from .spawn import SHADOW_EPSILON, offset_origin
 from .stats import Stats
 from .vec import components, dot_components, length, normalize, norms, rows, scale
 
+# Lights that are surfaces rays can meet: a mirror ray sees them, so mirrored highlights skip them
+EMISSIVE_GEOMETRY = (LightType.MESH, LightType.SPHERE)
 SAMPLES_PER_RUN = 1 << 16  # light samples shaded together: (k, n) arrays of 512 KB
 # A shadow ray keeps its sampled direction while its origin offset stays below this fraction
 # of the distance by which it stops short of the light.
@@ -94,6 +99,7 @@ class MaterialTerms:
     shininess: np.ndarray  # (M,) e
     lobe_scale: np.ndarray  # (M,) (e + 8) / (8 pi)
     has_highlight: np.ndarray  # (M,) bool: Ks > 0 in a channel
+    lamp_glint: np.ndarray  # (M,) bool: the highlight is of lamps only (mirrored_highlight)
     responds: np.ndarray  # (M,) bool: reflects light directly (diffuse or highlight)
 
     @classmethod
@@ -111,6 +117,7 @@ class MaterialTerms:
             e,
             _lobe_scale(e),
             has_highlight,
+            np.asarray(materials.mirrored_highlight, bool),
             has_highlight | (diffuse.max(axis=1) > 0.0),
         )
 
@@ -127,27 +134,36 @@ class Lighting:
     emitters: tuple[Emitter | None, ...] = ()  # per light: a mesh light's prepared triangles
 
 
-def shade(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.ndarray:
+def shade(
+    points: ShadingPoints,
+    lighting: Lighting,
+    stats: Stats,
+    highlights: np.ndarray | None = None,
+) -> np.ndarray:
     """Outgoing radiance (n, 3) toward the viewer from local illumination.
 
     ``stats`` counts the shadow rays cast. Points are shaded in runs of at most
     ``SAMPLES_PER_RUN`` light samples, so the per-sample arrays stay small enough
     for the CPU cache (every point is shaded on its own, so the result does not
-    depend on the runs).
+    depend on the runs). ``highlights`` (n, 3), when given, receives the Blinn-Phong
+    highlights' share of the result (for the light passes).
     """
     n = len(points.material)
     counts = (sample_count(light, lighting.shadow_samples) for light in lighting.lights)
     step = max(1, SAMPLES_PER_RUN // max(counts, default=1))
     if n <= step:
-        return _shade_run(points, lighting, stats)
+        return _shade_run(points, lighting, stats, highlights)
     out = np.empty((n, 3))
     for start in range(0, n, step):
         run = slice(start, start + step)
-        out[run] = _shade_run(points.part(run), lighting, stats)
+        part = None if highlights is None else highlights[run]
+        out[run] = _shade_run(points.part(run), lighting, stats, part)
     return out
 
 
-def _shade_run(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.ndarray:
+def _shade_run(
+    points: ShadingPoints, lighting: Lighting, stats: Stats, highlights: np.ndarray | None
+) -> np.ndarray:
     terms, lights, shadows = lighting.terms, lighting.lights, lighting.shadows
     shadow_samples, seed = lighting.shadow_samples, lighting.seed
     m = points.material
@@ -160,6 +176,8 @@ def _shade_run(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.nd
     ks = rows(terms.specular, m[spec_rows])
     e = terms.shininess[m[spec_rows]]
     lobe_scale = terms.lobe_scale[m[spec_rows]]
+    lamp_glint = terms.lamp_glint[m[spec_rows]]
+    glinting = (~lamp_glint).astype(np.float64) if lamp_glint.any() else None
     if points.roughness is not None:
         ks, e, lobe_scale = _rough_lobes(points.roughness[spec_rows], ks, e, lobe_scale)
     # Only hits that reflect light directly sample lights and cast shadow rays.
@@ -229,13 +247,21 @@ def _shade_run(points: ShadingPoints, lighting: Lighting, stats: Stats) -> np.nd
                 np.take(ls.direction, spec_rows, axis=2), spec_normal, spec_view
             )
             lobe = np.power(n_dot_h, e) * lobe_scale  # (k, n_spec)
+            if light.type in EMISSIVE_GEOMETRY and glinting is not None:
+                lobe *= glinting  # a mirror ray already sees this light
             lit_lobe = visible_irr[:, spec_rows] * lobe
             if tint is None:
                 highlight = scale(ls.color, _sum_samples(lit_lobe))
             else:
                 highlight = _tinted_sum(lit_lobe, tint[:, :, spec_rows], ls.color)
             out[spec_rows] += ks * highlight
-    return out if points.coverage is None else out * points.coverage[:, None]
+            if highlights is not None:
+                highlights[spec_rows] += ks * highlight
+    if points.coverage is None:
+        return out
+    if highlights is not None:
+        highlights *= points.coverage[:, None]
+    return out * points.coverage[:, None]
 
 
 def _exact_times_visible(exact: np.ndarray, visible: np.ndarray, total: np.ndarray) -> np.ndarray:

@@ -3,6 +3,8 @@ Cycles 5.3 rendering the same scene."""
 
 from __future__ import annotations
 
+import importlib
+
 import blender_support as bs
 import numpy as np
 import pytest
@@ -10,7 +12,7 @@ import pytest
 PASSES = ("Mist.Z", "Object Index.X", "Material Index.X", "Position.X", "Position.Y", "Position.Z")
 
 
-def fogged_scene(engine: str):
+def fogged_scene(engine: str, falloff: str = "QUADRATIC"):
     """A floor (object index 3, material index 5) 10 m below a perspective camera and a
     half-transparent cube (object index 7) 5 to 7 m from it; mist from 5 m over 10 m."""
     import bpy
@@ -26,7 +28,7 @@ def fogged_scene(engine: str):
     bs.add_mesh(scene, "cube", half, size=2.0, location=(-3.0, 0.0, 4.0)).pass_index = 7
     bs.add_light(scene, "SUN", (0.0, 0.0, 5.0))
     mist = scene.world.mist_settings
-    mist.start, mist.depth, mist.falloff = 5.0, 10.0, "QUADRATIC"
+    mist.start, mist.depth, mist.falloff = 5.0, 10.0, falloff
     layer = scene.view_layers[0]
     for toggle in ("mist", "object_index", "material_index", "position"):
         setattr(layer, f"use_pass_{toggle}", True)
@@ -72,7 +74,77 @@ def test_data_passes_are_written_only_when_the_view_layer_asks(addon, tmp_path):
     assert not any(name.startswith(("ViewLayer.Mist", "ViewLayer.Object")) for name in channels)
     layer.use_pass_mist = True
     channels = bs.render_passes(scene, tmp_path / "mist.exr")
-    assert "ViewLayer.Mist.Z" in channels and "ViewLayer.Position.X" not in channels
+    assert "ViewLayer.Mist.Z" in channels
+    assert not any(
+        name.startswith(("ViewLayer.Position", "ViewLayer.Material")) for name in channels
+    )
+
+
+@pytest.mark.parametrize("falloff", ["LINEAR", "INVERSE_QUADRATIC"])
+def test_every_mist_falloff_matches_cycles_on_the_floor(addon, tmp_path, falloff):
+    passes = {
+        engine: bs.render_passes(fogged_scene(engine, falloff), tmp_path / f"{engine}.exr")
+        for engine in ("CYCLES", "WHITTED")
+    }
+    index = passes["WHITTED"]["ViewLayer.Object Index.X"]
+    floor = ~bs.edge_pixels(index == 7.0) & (index == 3.0)
+    ours, theirs = passes["WHITTED"]["ViewLayer.Mist.Z"], passes["CYCLES"]["ViewLayer.Mist.Z"]
+    np.testing.assert_allclose(ours[floor], theirs[floor], atol=0.01)
+
+
+def test_without_a_world_mist_runs_linearly_over_100_m_from_the_camera_as_in_cycles(
+    addon, tmp_path
+):
+    scene = fogged_scene("WHITTED")
+    scene.world = None
+    mist = bs.render_passes(scene, tmp_path / "no_world.exr")["ViewLayer.Mist.Z"]
+    assert abs(float(mist[10, 20]) - 10.0 / 100.0) < 1e-3  # the floor 10 m below, face on
+
+
+def test_a_moving_camera_measures_depth_and_mist_from_where_it_is_at_the_frame(addon, tmp_path):
+    """Cycles blurs neither pass: they are measured from the frame's camera."""
+    scene = fogged_scene("WHITTED")
+    scene.frame_set(1)
+    bs.key_linearly(scene.camera, "location", {0: (0.0, 0.0, 9.0), 2: (0.0, 0.0, 11.0)})
+    scene.render.use_motion_blur, scene.render.motion_blur_shutter = True, 1.0
+    scene.view_layers[0].use_pass_z = True
+    passes = bs.render_passes(scene, tmp_path / "moving.exr")
+    index = passes["ViewLayer.Object Index.X"]
+    outline = bs.edge_pixels(index == 7.0)
+    floor = ~(outline | bs.edge_pixels(outline)) & (index == 3.0)  # 2 px from the cube
+    # Pixel centres on the 36 mm sensor (0.9 mm per pixel), 50 mm from the lens.
+    sensor_mm = np.hypot(*np.meshgrid((np.arange(40) - 19.5) * 0.9, (np.arange(20) - 9.5) * 0.9))
+    np.testing.assert_allclose(passes["ViewLayer.Depth.Z"][floor], 10.0, rtol=1e-5)
+    distance = 10.0 * np.hypot(1.0, sensor_mm / 50.0)
+    expected = np.clip((distance - 5.0) / 10.0, 0.0, 1.0) ** 2
+    mist = passes["ViewLayer.Mist.Z"][floor]  # the mean of jittered samples: near the centre's
+    np.testing.assert_allclose(mist, expected[floor], atol=5e-3)
+    assert abs(float((mist - expected[floor]).mean())) < 1e-3
+
+
+def test_material_previews_trace_the_passes_their_view_layer_asks_for(addon):
+    import bpy
+
+    scene = fogged_scene("WHITTED")
+    sync = importlib.import_module(addon.__name__ + ".engine.sync")
+    _, settings = sync.sync_scene(bpy.context.evaluated_depsgraph_get(), is_preview=True)
+    assert set(settings.passes) == {"mist", "object_index", "material_index", "position"}
+    assert scene.view_layers[0].use_pass_mist
+
+
+def test_a_cropped_border_covers_the_pixels_blender_gives_it(addon, tmp_path):
+    """0.7 x 40 px is 28 in Blender's float32 arithmetic (27.9999995 in float64): the last
+    column of the cropped result is rendered, not left empty."""
+    scene = bs.new_scene(size=(40, 20))
+    bs.add_camera(scene, location=(0, 0, 10), type="ORTHO", ortho_scale=1.0)
+    bs.add_mesh(scene, "plane", size=4.0)
+    render = scene.render
+    render.use_border, render.use_crop_to_border = True, True
+    render.border_min_x, render.border_max_x = 0.3, 0.7
+    render.border_min_y, render.border_max_y = 0.0, 1.0
+    rgba = bs.render(scene, tmp_path / "cropped.exr")["rgba"]
+    assert rgba.shape[1] == 16
+    assert (rgba[..., 3] == 1.0).all()
 
 
 def test_instances_take_the_instanced_objects_pass_index_as_in_cycles(addon, tmp_path):

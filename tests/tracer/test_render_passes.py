@@ -26,6 +26,7 @@ from scenes import (
 from engine.tracer.renderer import Renderer
 from engine.tracer.scene import FresnelMode
 from engine.tracer.settings import PixelFilter
+from engine.tracer.textures import CheckerTexture, TextureCoordinates
 
 ALL = ("mist", "object_index", "material_index", "position")
 HEIGHT = 10.0  # camera above the floor, m
@@ -188,7 +189,7 @@ def test_depth_is_the_first_samples_so_edges_hold_one_surfaces_depth():
 
 def test_motion_blur_passes_come_from_the_instant_the_first_sample_sees():
     """A box moving 2 m across the shutter: its index marks the pixels whose first sample's
-    instant saw it, still whole numbers; the mist is averaged over all instants."""
+    instant saw it, still whole numbers."""
 
     def instant(x: float):
         sc = two_boxes_and_a_sphere()
@@ -200,6 +201,42 @@ def test_motion_blur_passes_come_from_the_instant_the_first_sample_sees():
     img = Renderer([instant(x) for x in (-1.0, -0.5, 0.0, 0.5)], st).render_image()
     assert set(np.unique(img.aovs["object_index"])) <= {0.0, 3.0, 5.0, 7.0}
     assert (img.aovs["object_index"] == 3.0).sum() > 0
+
+
+def test_a_moving_camera_measures_depth_and_mist_from_the_frames_camera():
+    """As Cycles: the instants' cameras move 2 m along the view axis, the passes still see
+    the floor from where the camera is at the frame (10 m)."""
+    frame = ortho_down((0.0, 0.0), HEIGHT, 20.0)
+    instants = []
+    for height in (9.0, 9.5, 10.5, 11.0):
+        sc = floor_scene(1.0, ortho_down((0.0, 0.0), height, 20.0))
+        sc.pass_camera = frame
+        instants.append(sc)
+    st = settings(16, 16, samples=8, pixel_filter=PixelFilter.BOX, passes=("mist",))
+    img = Renderer(instants, st).render_image()
+    np.testing.assert_allclose(img.depth, HEIGHT, rtol=1e-6)
+    np.testing.assert_allclose(img.aovs["mist"], expected_mist(np.array(HEIGHT), 1.0), atol=1e-6)
+
+
+def test_mist_through_an_alpha_mask_follows_its_opacity():
+    """A card whose mask is half clear (a grey texture of 0.5) 4 m from the camera over the
+    floor 10 m away: as a half-transparent card would."""
+    sc = floor_scene(1.0, ortho_down((0.0, 0.0), HEIGHT, 20.0))
+    sc.textures = [CheckerTexture((0.5, 0.5, 0.5), (0.5, 0.5, 0.5), 1.0, TextureCoordinates.OBJECT)]
+    card = {**diffuse(), "alpha_texture": 0, "ior": 1.0, "fresnel": int(FresnelMode.CONSTANT)}
+    sc.materials = materials(diffuse(), card)
+    sc.meshes.append(grid_plane(-40, -40, 40, 40, z=HEIGHT - 4.0, material=1))
+    img, _ = render(sc, settings(8, 8, passes=("mist",)))
+    card_mist, floor_mist = expected_mist(np.array(4.0), 1.0), expected_mist(np.array(HEIGHT), 1.0)
+    expected = 1.0 - (0.5 * (1.0 - card_mist) + 0.5 * (1.0 - floor_mist))
+    np.testing.assert_allclose(img.aovs["mist"], expected, atol=2e-6)
+
+
+def test_adaptive_sampling_keeps_the_first_samples_depth():
+    st = settings(32, 32, samples=16, pixel_filter=PixelFilter.BLACKMAN_HARRIS)
+    full, _ = render(two_boxes_and_a_sphere(), st)
+    adaptive, _ = render(two_boxes_and_a_sphere(), dataclasses.replace(st, adaptive_threshold=0.01))
+    np.testing.assert_array_equal(adaptive.depth, full.depth)
 
 
 def test_unknown_pass_names_are_refused_before_anything_renders():
