@@ -17,6 +17,7 @@ class PassSpec:
     kind: str  # register_pass type
     toggle: str | None  # ViewLayer property that asks for it; None = always
     aov: str | None = None  # the tracer's pass (engine.tracer.aovs); None: always traced
+    offset: int = 0  # the first of the tracer pass's channels this one holds
 
 
 PASSES = (
@@ -44,14 +45,33 @@ PASSES = (
 )
 
 
+CRYPTOMATTE = {"Object": "object", "Material": "material", "Asset": "asset"}
+
+
+def crypto_levels(view_layer: bpy.types.ViewLayer) -> int:
+    """(id, coverage) pairs the Cryptomatte passes hold: the view layer's Levels, at most 16,
+    rounded up to whole RGBA passes of two pairs (as Cycles lays them out)."""
+    return 2 * ((min(16, int(getattr(view_layer, "pass_cryptomatte_depth", 6))) + 1) // 2)
+
+
 def enabled_passes(view_layer: bpy.types.ViewLayer) -> list[PassSpec]:
     """The passes a view layer asks for: Combined always, the others by their toggles."""
-    return [p for p in PASSES if p.toggle is None or getattr(view_layer, p.toggle, False)]
+    specs = [p for p in PASSES if p.toggle is None or getattr(view_layer, p.toggle, False)]
+    for label, kind in CRYPTOMATTE.items():
+        toggle = f"use_pass_cryptomatte_{kind}"
+        if getattr(view_layer, toggle, False):
+            specs += [
+                PassSpec(
+                    f"Crypto{label}{i:02d}", 4, "rgba", "COLOR", toggle, f"crypto_{kind}", 4 * i
+                )
+                for i in range(crypto_levels(view_layer) // 2)
+            ]
+    return specs
 
 
 def traced_passes(view_layer: bpy.types.ViewLayer) -> tuple[str, ...]:
     """The tracer passes (``RenderSettings.passes``) the view layer's toggles ask for."""
-    return tuple(p.aov for p in enabled_passes(view_layer) if p.aov is not None)
+    return tuple(dict.fromkeys(p.aov for p in enabled_passes(view_layer) if p.aov is not None))
 
 
 def register_passes(

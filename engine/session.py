@@ -16,6 +16,8 @@ import numpy as np
 
 from .passes import PassSpec, enabled_passes
 from .sync import sync_render
+from .sync.cryptomatte import KINDS, manifests, stamp_manifests
+from .sync.objects import GEOMETRY_TYPES
 from .tracer.errors import RenderAborted, SceneError
 
 if TYPE_CHECKING:  # annotations only: the renderer needs embreex, which may be missing
@@ -76,6 +78,8 @@ def tile_pixels(tile: TileResult, spec: PassSpec) -> np.ndarray:
     """Flattened float32 pixels of one pass of a tile (rows bottom-up, as Blender wants)."""
     core = {"Combined": tile.rgba, "Depth": tile.depth, "Normal": tile.normal}
     data = core[spec.name] if spec.aov is None else tile.aovs[spec.aov]
+    if data.ndim == 3:  # a Cryptomatte pass is one RGBA of the tracer's pairs
+        data = data[..., spec.offset : spec.offset + spec.channels]
     return np.ascontiguousarray(data, dtype=np.float32).ravel()
 
 
@@ -152,6 +156,10 @@ class RenderSession:
 
         tiles = renderer.tiles()
         done = run_tiles(renderer, tiles, write, engine.test_break, progress)
+        kinds = [kind for kind in KINDS if f"crypto_{kind}" in settings.passes]
+        if kinds and done:
+            found = manifests(depsgraph, GEOMETRY_TYPES)
+            stamp_manifests(engine.get_result(), layer, kinds, found)
         finished = time.perf_counter()
         seconds = dict(renderer.stats.seconds)
         seconds.update(sync=synced - started, total=finished - started)

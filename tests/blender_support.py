@@ -245,6 +245,12 @@ def _exr_header(data: bytes, pos: int) -> tuple[dict[str, bytes], int]:
     return header, pos + 1
 
 
+def exr_attributes(path: Path) -> dict[str, bytes]:
+    """The first header of an OpenEXR file: attribute name -> raw value (a string
+    attribute's value is its bytes)."""
+    return _exr_header(Path(path).read_bytes(), 8)[0]
+
+
 def _exr_channels(chlist: bytes) -> list[str]:
     names, at = [], 0
     while chlist[at] != 0:

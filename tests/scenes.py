@@ -338,6 +338,24 @@ def render(sc: Scene, st: RenderSettings) -> tuple[Image, Renderer]:
     return r.render_image(), r
 
 
+def two_boxes_and_a_sphere():
+    """Boxes with object pass indices 3 and 7 (materials 2 and 4), a sphere of index 5,
+    on a floor of index 0, seen from 10 m above (8 m across)."""
+    left = box_mesh((-3.0, -1.0, 0.0), (-1.0, 1.0, 2.0), material=1)
+    left.instance_pass_index = np.array([3])
+    right = box_mesh((1.0, -1.0, 0.0), (3.0, 1.0, 2.0), material=2)
+    right.instance_pass_index = np.array([7])
+    sph = spheres([(0.0, 2.5, 1.0)], [1.0], [2])
+    sph.pass_index = np.array([5])
+    return scene(
+        ortho_down((0.0, 0.0), 10.0, 8.0),
+        materials(diffuse(), diffuse(pass_index=2), diffuse(pass_index=4)),
+        [grid_plane(-9, -9, 9, 9, material=0), left, right],
+        sph,
+        lights=[sun_light((0.0, 0.0, -1.0), 1.0)],
+    )
+
+
 def showcase_scene(offset=(0.0, 0.0, 0.0), soft=True, placement="baked") -> Scene:
     """Plane, box, analytic and mesh spheres, a mirror and a glass ball; hard and soft lights.
 

@@ -37,6 +37,7 @@ PANELS = (
     # View layer
     "VIEWLAYER_PT_context_layer",
     "VIEWLAYER_PT_layer",
+    "VIEWLAYER_PT_layer_passes_cryptomatte",
     # Camera
     "DATA_PT_context_camera",
     "DATA_PT_lens",

@@ -9,7 +9,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import replace
 
-from ..passes import traced_passes
+from ..passes import crypto_levels, traced_passes
 from ..tracer.scene import Scene, World
 from ..tracer.settings import RenderSettings
 from .camera import sync_camera
@@ -46,7 +46,8 @@ def sync_scene(
         camera_object = camera_object.evaluated_get(depsgraph)
     camera = sync_camera(camera_object, depsgraph, notes)
     table = MaterialTable(notes, images)
-    objects = sync_objects(depsgraph, table, hold)
+    passes = traced_passes(depsgraph.view_layer)
+    objects = sync_objects(depsgraph, table, hold, any(p.startswith("crypto_") for p in passes))
     if world is None:
         world = sync_world(
             scene.world,
@@ -65,7 +66,8 @@ def sync_scene(
         textures=table.textures,
     )
     settings = sync_render_settings(scene, is_preview)
-    settings.passes = traced_passes(depsgraph.view_layer)
+    settings.passes = passes
+    settings.crypto_levels = crypto_levels(depsgraph.view_layer)
     return tracer_scene, settings
 
 

@@ -12,10 +12,12 @@ import math
 import numpy as np
 
 from ..tracer.color_nodes import LUMINANCE
+from ..tracer.cryptomatte import name_id
 from ..tracer.errors import SceneError
 from ..tracer.scene import FresnelMode, Materials, default_material
 from ..tracer.textures import Texture, TextureCoordinates, texture_mean
 from .closures import to_row
+from .cryptomatte import DEFAULT_SURFACE
 from .shader_nodes import material_closure
 from .textures import ImageCache, TextureRef
 
@@ -140,4 +142,7 @@ class MaterialTable:
         return self.rows[row].get("normal_texture", -1) >= 0
 
     def materials(self) -> Materials:
-        return Materials.from_rows(self.rows)
+        table = Materials.from_rows(self.rows)
+        names = [DEFAULT_SURFACE, *(row["name"] for row in self.rows[1:])]  # row 0: no material
+        table.crypto = np.array([name_id(name) for name in names], np.float32)
+        return table

@@ -11,6 +11,7 @@ from ..tracer.scene import Light, LightType, Mesh, Spheres
 from ..tracer.textures import TextureCoordinates
 from ..tracer.vec import apply_point
 from .convert import matrix
+from .cryptomatte import object_ids
 from .light_linking import COLLECTIONS, LinkedObjects
 from .lights import sync_light
 from .materials import MaterialTable
@@ -31,6 +32,7 @@ class _Shared:
     instances: list[np.ndarray] = field(default_factory=list)
     objects: list[int] = field(default_factory=list)  # light-linking number per instance
     pass_indices: list[int] = field(default_factory=list)  # object pass index per instance
+    crypto: list[tuple[float, float]] = field(default_factory=list)  # Cryptomatte ids per instance
 
 
 @dataclass
@@ -150,14 +152,17 @@ def _ray_visibility(obj) -> tuple[bool, bool, bool, bool]:
     )
 
 
-def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None) -> SceneObjects:
+def sync_objects(
+    depsgraph, table: MaterialTable, hold: FrameHold | None = None, crypto: bool = False
+) -> SceneObjects:
     """Meshes (one per unique evaluated mesh, materials and visibility), spheres, lights;
-    objects that do not blur take their placement and shape from ``hold``."""
+    objects that do not blur take their placement and shape from ``hold``. With ``crypto``
+    every instance carries its Cryptomatte object and asset ids."""
     arrays_cache: dict[tuple, MeshArrays | None] = {}
     shared: dict[tuple, _Shared] = {}
     centers, radii, sphere_rows, sphere_visibility, lights = [], [], [], [], []
     sphere_frames, sphere_objects = [], []  # (object matrix, texture space), link number
-    sphere_pass_indices = []
+    sphere_pass_indices, sphere_crypto = [], []
     linked = LinkedObjects(depsgraph)
     lamps = []  # (light, its object): receivers are resolved once every object is numbered
     for instance in depsgraph.object_instances:
@@ -197,6 +202,7 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
             sphere_frames.append((world, np.stack(arrays.texture_space)))
             sphere_objects.append(linked.id_of(instance))
             sphere_pass_indices.append(int(obj.pass_index))
+            sphere_crypto.append(object_ids(obj))
             radiance = table.radiance(sphere_rows[-1])
             if radiance.any() and _lights_others(obj):
                 light = _sphere_light(world[:3, 3], radii[-1], radiance, obj.name)
@@ -216,6 +222,7 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
         shared[key].instances.append(world)
         shared[key].objects.append(linked.id_of(instance))
         shared[key].pass_indices.append(int(obj.pass_index))  # the instance's object, as Cycles
+        shared[key].crypto.append(object_ids(obj))
     meshes = [
         Mesh(
             vertices=s.arrays.vertices,
@@ -234,6 +241,7 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
             visible_to_transmission=s.visibility[3],
             instance_objects=np.array(s.objects, np.int32),
             instance_pass_index=np.array(s.pass_indices, np.int32),
+            instance_crypto=np.array(s.crypto, np.float32) if crypto else None,
         )
         for s in shared.values()
     ]
@@ -241,6 +249,7 @@ def sync_objects(depsgraph, table: MaterialTable, hold: FrameHold | None = None)
     if radii:
         spheres.objects = np.array(sphere_objects, np.int32)
         spheres.pass_index = np.array(sphere_pass_indices, np.int32)
+        spheres.crypto = np.array(sphere_crypto, np.float32) if crypto else None
     resolved = [
         replace(
             light,

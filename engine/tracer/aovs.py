@@ -39,6 +39,7 @@ import numpy as np
 class Reduce(enum.Enum):
     MEAN = "mean"  # average over the pixel's samples
     FIRST = "first"  # the pixel's sample 0
+    RANKED = "ranked"  # ids ranked by coverage (engine.tracer.cryptomatte)
 
 
 @dataclass(frozen=True)
@@ -87,6 +88,8 @@ AOVS = {
         AovSpec("material_index", 1, Reduce.FIRST),
         AovSpec("position", 3, Reduce.FIRST),
         *(_light_pass(name) for name in LIGHT_PASSES),
+        # (id, coverage) pairs, 2 x RenderSettings.crypto_levels channels
+        *(AovSpec(f"crypto_{kind}", 0, Reduce.RANKED) for kind in ("object", "material", "asset")),
     )
 }
 
@@ -107,11 +110,18 @@ def wants_light(names: tuple[str, ...]) -> bool:
 
 
 def zeros(names: tuple[str, ...], samples: int) -> dict[str, np.ndarray]:
-    """Per-sample buffers of the passes ``names``: (samples,) or (samples, channels)."""
+    """Per-sample buffers of the passes ``names`` but the ranked ones: (samples,) or
+    (samples, channels)."""
     return {
         name: np.zeros(samples if AOVS[name].channels == 1 else (samples, AOVS[name].channels))
         for name in names
+        if AOVS[name].reduce != Reduce.RANKED
     }
+
+
+def ranked_names(names: tuple[str, ...]) -> tuple[str, ...]:
+    """The ranked (Cryptomatte) passes among ``names``."""
+    return tuple(name for name in names if AOVS[name].reduce == Reduce.RANKED)
 
 
 def mist_factor(distance: np.ndarray, start: float, depth: float, falloff: float) -> np.ndarray:

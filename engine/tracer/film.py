@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .aovs import AOVS, Reduce
+from .cryptomatte import ranked
 from .integrator import SampleBuffers
 from .vec import divide
 
@@ -50,9 +51,17 @@ class PixelSums:
     normal: np.ndarray  # (p, 3)
     count: np.ndarray  # (p,) samples taken
     aovs: dict[str, np.ndarray]  # render pass -> (p,) or (p, c) sums (FIRST: sample 0's)
+    # ranked pass -> its hits as (pixel, id, weight) arrays, ranked when the pixel is done
+    crypto: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = field(default_factory=dict)
 
     def take(self, rows: np.ndarray) -> PixelSums:
         """The sums of the pixels ``rows`` only."""
+        position = np.full(self.count.shape[0], -1, np.int64)
+        position[rows] = np.arange(len(rows))
+        crypto = {}
+        for name, (pixel, ids, weight) in self.crypto.items():
+            keep = np.flatnonzero(position[pixel] >= 0)
+            crypto[name] = (position[pixel[keep]], ids[keep], weight[keep])
         return PixelSums(
             self.rgb[rows],
             self.clear[rows],
@@ -61,6 +70,7 @@ class PixelSums:
             self.normal[rows],
             self.count[rows],
             {name: values[rows] for name, values in self.aovs.items()},
+            crypto,
         )
 
     def add(self, rows: np.ndarray, other: PixelSums) -> None:
@@ -69,6 +79,13 @@ class PixelSums:
             getattr(self, name)[rows] += getattr(other, name)
         for name, values in other.aovs.items():
             self.aovs[name][rows] += values
+        for name, (pixel, ids, weight) in other.crypto.items():
+            mine = self.crypto[name]
+            self.crypto[name] = (
+                np.concatenate([mine[0], rows[pixel]]),
+                np.concatenate([mine[1], ids]),
+                np.concatenate([mine[2], weight]),
+            )
 
 
 def accumulate(buf: SampleBuffers, n_pixels: int, spp: int, begin: int = 0) -> PixelSums:
@@ -105,6 +122,11 @@ def accumulate(buf: SampleBuffers, n_pixels: int, spp: int, begin: int = 0) -> P
             for j in range(1, spp):
                 total += per_pixel[:, j]
         sums.aovs[name] = total if values.ndim == 2 else total[:, 0]
+    for name, hits in buf.crypto.items():
+        sample = np.concatenate([h[0] for h in hits]) if hits else np.zeros(0, np.int64)
+        ids = np.concatenate([h[1] for h in hits]) if hits else np.zeros(0, np.float32)
+        weight = np.concatenate([h[2] for h in hits]) if hits else np.zeros(0)
+        sums.crypto[name] = (sample // spp, ids, weight)  # a pixel's samples are consecutive
     return sums
 
 
@@ -122,10 +144,10 @@ def displayed_range(buf: SampleBuffers, n_pixels: int, spp: int) -> np.ndarray:
 
 
 def finish(
-    sums: PixelSums, width: int, height: int, opaque_film: bool
+    sums: PixelSums, width: int, height: int, opaque_film: bool, crypto_levels: int = 6
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, np.ndarray]]:
     """Pixel means as (h, w, ...) float32 buffers: RGBA, depth, normal and the render
-    passes asked for."""
+    passes asked for (Cryptomatte ones as ``crypto_levels`` (id, coverage) pairs)."""
     count = sums.count
     rgb = divide(sums.rgb, count)
     alpha = np.ones_like(count) if opaque_film else np.clip(1.0 - sums.clear / count, 0.0, 1.0)
@@ -144,6 +166,9 @@ def finish(
         if spec.complement:
             value = 1.0 - value
         passes[name] = value.reshape(*shape, *total.shape[1:]).astype(np.float32)
+    for name, (pixel, ids, weight) in sums.crypto.items():
+        pairs = ranked(pixel, ids, weight, count, crypto_levels)
+        passes[name] = pairs.reshape(*shape, 2 * crypto_levels)
     return (
         rgba.reshape(*shape, 4).astype(np.float32),
         z.reshape(shape).astype(np.float32),

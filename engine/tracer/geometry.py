@@ -46,6 +46,7 @@ class Triangles:
     tangents: np.ndarray | None = None
     objects: np.ndarray | None = None  # (m,) int32 light-linking object, -1: none
     pass_index: np.ndarray | None = None  # (m,) int32 object pass index; None: all 0
+    crypto: np.ndarray | None = None  # (m, 2) float32 Cryptomatte object, asset ids; None: 0
 
     def __len__(self) -> int:
         return int(self.material_ids.shape[0])
@@ -61,6 +62,7 @@ class SphereTable:
     texture_space: np.ndarray  # (s, 2, 3) location and half size, object space
     objects: np.ndarray | None = None  # (s,) int32 light-linking object, -1: none
     pass_index: np.ndarray | None = None  # (s,) int32 object pass index; None: all 0
+    crypto: np.ndarray | None = None  # (s, 2) float32 Cryptomatte object, asset ids; None: 0
     _sets: dict = field(default_factory=dict, repr=False)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
@@ -228,16 +230,18 @@ def _bake_mesh(mesh, origin, n_mat, fallback_material, transmits, report, scene)
     obj_tri = verts[tris]  # (m, 3, 3)
     frames = _tangent_frames(mesh, mat[known], scene.materials, keep, obj_tri, corners)
     out_g: list[np.ndarray] = []
-    out_v, out_c, out_m, out_o, out_i = [], [], [], [], []
+    out_v, out_c, out_m, out_o, out_i, out_k = [], [], [], [], [], []
     count = len(np.asarray(mesh.instances).reshape(-1, 4, 4))
     instance_objects = _per_instance(mesh.instance_objects, count, -1)
     pass_indices = _per_instance(mesh.instance_pass_index, count, 0)
+    crypto = _crypto_ids(mesh.instance_crypto, count)
     out_t: dict = {kind: [] for kind in kinds}
     dropped = 0
-    for matrix, linked, pass_index in zip(
+    for matrix, linked, pass_index, ids in zip(
         np.asarray(mesh.instances, np.float64).reshape(-1, 4, 4),
         instance_objects,
         pass_indices,
+        crypto,
         strict=True,
     ):
         m = matrix.copy()
@@ -253,6 +257,7 @@ def _bake_mesh(mesh, origin, n_mat, fallback_material, transmits, report, scene)
         out_m.append(mat[placed])
         out_o.append(np.full(int(placed.sum()), linked, np.int32))
         out_i.append(np.full(int(placed.sum()), pass_index, np.int32))
+        out_k.append(np.broadcast_to(ids, (int(placed.sum()), 2)))
         for kind, corner in coords.items():
             out_t[kind].append((corner[:, [0, 2, 1]] if mirrored else corner)[placed])
         normal_matrix = _normal_matrix(m[:3, :3])
@@ -287,7 +292,15 @@ def _bake_mesh(mesh, origin, n_mat, fallback_material, transmits, report, scene)
         "tangents": np.concatenate(out_g) if out_g else None,
         "objects": np.concatenate(out_o),
         "pass_index": np.concatenate(out_i),
+        "crypto": np.concatenate(out_k),
     }
+
+
+def _crypto_ids(values: np.ndarray | None, count: int) -> np.ndarray:
+    """(count, 2) float32 Cryptomatte object and asset ids per instance (0 where none)."""
+    if values is None:
+        return np.zeros((count, 2), np.float32)
+    return np.asarray(values, np.float32).reshape(-1, 2)
 
 
 def _per_instance(values: np.ndarray | None, count: int, default: int) -> np.ndarray:
@@ -341,6 +354,7 @@ def _concatenate(parts: list[dict]) -> Triangles:
     tangents = _joined([p["tangents"] for p in parts], spans)
     objects = np.concatenate([p["objects"] for p in parts])
     pass_index = np.concatenate([p["pass_index"] for p in parts])
+    crypto = np.concatenate([p["crypto"] for p in parts])
     return Triangles(
         v32,
         vertex_extent(v32),
@@ -354,6 +368,7 @@ def _concatenate(parts: list[dict]) -> Triangles:
         tangents,
         objects if (objects >= 0).any() else None,
         pass_index if pass_index.any() else None,
+        crypto if crypto.any() else None,
     )
 
 
@@ -454,6 +469,7 @@ def _bake_spheres(scene: Scene, origin, n_mat, fallback_material, report) -> Sph
     to_object, spaces = _sphere_frames(s, centers, radii, origin)
     objects = None if s.objects is None else np.asarray(s.objects, np.int32).reshape(-1)[ok]
     pass_index = _per_instance(s.pass_index, ok.shape[0], 0)[ok]
+    crypto = _crypto_ids(s.crypto, ok.shape[0])[ok]
     return SphereTable(
         centers[ok] - origin,
         radii[ok],
@@ -463,6 +479,7 @@ def _bake_spheres(scene: Scene, origin, n_mat, fallback_material, report) -> Sph
         spaces[ok],
         objects,
         pass_index if pass_index.any() else None,
+        crypto if crypto.any() else None,
     )
 
 

@@ -122,6 +122,9 @@ class SampleBuffers:
     normal: np.ndarray  # (S, 3) shading normal (world orientation) of the first hit
     # the render passes asked for, name -> (S,) or (S, channels) (see engine.tracer.aovs)
     aovs: dict[str, np.ndarray]
+    # the ranked (Cryptomatte) passes asked for: name -> the hits on camera paths, as
+    # (sample, id, weight) arrays
+    crypto: dict[str, list[tuple[np.ndarray, np.ndarray, np.ndarray]]]
 
     @classmethod
     def zeros(cls, s: int, passes: tuple[str, ...] = ()) -> SampleBuffers:
@@ -132,6 +135,7 @@ class SampleBuffers:
             np.full(s, np.nan),
             np.zeros((s, 3)),
             aovs.zeros(passes, s),
+            {name: [] for name in aovs.ranked_names(passes)},
         )
 
     def put(self, rows: np.ndarray, part: SampleBuffers) -> None:
@@ -142,6 +146,8 @@ class SampleBuffers:
         self.normal[rows] = part.normal
         for name, values in part.aovs.items():
             self.aovs[name][rows] = values
+        for name, hits in part.crypto.items():
+            self.crypto[name] += [(rows[sample], ids, weight) for sample, ids, weight in hits]
 
 
 @dataclass(frozen=True)
@@ -412,7 +418,7 @@ class Integrator:
             passes = self._pass_rows(r, depth, mat, coverage, buf)
             buf.depth[r.sample[passes]] = self.view.depth(p[passes])
             buf.normal[r.sample[passes]] = ns[passes]
-            if buf.aovs:
+            if buf.aovs or buf.crypto:
                 first = np.arange(len(r))[passes]
                 first = first[sample_index[r.sample[first]] == 0]
                 self._write_aovs(buf, r, first, p, mat, ph, sh, coverage)
@@ -527,29 +533,40 @@ class Integrator:
         _write_by_path(out, r.path_class, r.sample, weight * emitted, weight * local, None)
 
     def _write_aovs(self, buf, r, first, p, mat, prim, sphere, coverage) -> None:
-        """The render passes of hits: mist where see-through rays (camera rays and what
-        passes straight through cut-outs) meet a surface, weighted by the surface's
-        opacity as in Cycles; index and position passes at the rows ``first`` (the hits
-        that write the depth pass, of each pixel's sample 0)."""
+        """The render passes of hits: mist and Cryptomatte where rays on the camera's path
+        (camera rays and what passes straight through cut-outs) meet a surface, weighted by
+        what reaches it and its opacity as in Cycles; index and position passes at the rows
+        ``first`` (the hits that write the depth pass, of each pixel's sample 0)."""
         out = buf.aovs
-        if "mist" in out:
-            seen = np.flatnonzero(r.see_through)
-            fog = aovs.mist_factor(self.view.distance(p[seen]), *self.world.mist)
-            opacity = np.where(self.mat.straight[mat[seen]], self.mat.alpha[mat[seen]], 1.0)
+        if "mist" in out or buf.crypto:
+            seen = np.flatnonzero(r.path_class == aovs.CAMERA_PATH)
+            m = mat[seen]
+            opacity = np.where(self.mat.straight[m], self.mat.alpha[m], 1.0)
             if coverage is not None:
                 opacity = opacity * coverage[seen]
-            visible = (1.0 - fog) * r.weight[seen].mean(axis=1) * opacity
-            _scatter_add(out["mist"], r.sample[seen], visible)
+            visible = r.weight[seen].mean(axis=1) * opacity
+            if "mist" in out:
+                fog = aovs.mist_factor(self.view.distance(p[seen]), *self.world.mist)
+                _scatter_add(out["mist"], r.sample[seen], (1.0 - fog) * visible)
+            for name, hits in buf.crypto.items():
+                if name == "crypto_material":
+                    ids = self.mat.crypto[m]
+                else:
+                    column = 0 if name == "crypto_object" else 1  # the asset's
+                    tri, sph = self.geo.triangles.crypto, self.geo.spheres.crypto
+                    ids = _per_object(
+                        None if tri is None else tri[:, column],
+                        None if sph is None else sph[:, column],
+                        prim[seen],
+                        sphere[seen],
+                        0.0,
+                    ).astype(np.float32)
+                named = np.flatnonzero(ids != 0.0)  # 0: no name, nothing to pick
+                hits.append((r.sample[seen][named], ids[named], visible[named]))
         at = r.sample[first]
         if "object_index" in out:
-            index = np.zeros(first.size)
             tri, sph = self.geo.triangles.pass_index, self.geo.spheres.pass_index
-            on_tri = prim[first] != NO_HIT
-            if tri is not None:
-                index[on_tri] = tri[prim[first][on_tri]]
-            if sph is not None:
-                index[~on_tri] = sph[sphere[first][~on_tri]]
-            out["object_index"][at] = index
+            out["object_index"][at] = _per_object(tri, sph, prim[first], sphere[first], 0)
         if "material_index" in out:
             out["material_index"][at] = self.mat.pass_index[mat[first]]
         if "position" in out:
@@ -568,15 +585,8 @@ class Integrator:
 
     def _linked_objects(self, prim: np.ndarray, sphere: np.ndarray) -> np.ndarray:
         """(n,) the light-linking object of each hit (triangle or sphere), -1 for none."""
-        out = np.full(prim.shape[0], -1, np.int32)
         tri, sph = self.geo.triangles.objects, self.geo.spheres.objects
-        on_tri = np.flatnonzero(prim != NO_HIT)
-        if tri is not None and on_tri.size:
-            out[on_tri] = tri[prim[on_tri]]
-        on_sphere = np.flatnonzero(sphere >= 0)
-        if sph is not None and on_sphere.size:
-            out[on_sphere] = sph[sphere[on_sphere]]
-        return out
+        return _per_object(tri, sph, prim, sphere, -1).astype(np.int32)
 
     def _glow(self, material, prim, sphere, u, v, p) -> np.ndarray | None:
         """(n, 3) ``C / mean(C) - 1`` of the emission textures at hits (0 where a material
@@ -779,6 +789,24 @@ class Integrator:
             must_hit,
             r.path_class[keep],
         )
+
+
+def _per_object(
+    on_triangles: np.ndarray | None,
+    on_spheres: np.ndarray | None,
+    prim: np.ndarray,
+    sphere: np.ndarray,
+    fill: float,
+) -> np.ndarray:
+    """(n,) the per-triangle or per-sphere value (None: all ``fill``) of each hit."""
+    out = np.full(prim.shape[0], fill, np.float64)
+    on_tri = np.flatnonzero(prim != NO_HIT)
+    if on_triangles is not None and on_tri.size:
+        out[on_tri] = on_triangles[prim[on_tri]]
+    on_sphere = np.flatnonzero(sphere >= 0)
+    if on_spheres is not None and on_sphere.size:
+        out[on_sphere] = on_spheres[sphere[on_sphere]]
+    return out
 
 
 def _bounced(path_class: np.ndarray, lobe: int) -> np.ndarray:

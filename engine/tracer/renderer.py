@@ -20,7 +20,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .accel import Accelerator
-from .aovs import AOVS, check_names
+from .aovs import AOVS, Reduce, check_names
 from .errors import RenderAborted, SceneError
 from .film import PixelSums, TileResult, accumulate, displayed_range, finish
 from .filters import filter_offsets
@@ -175,7 +175,7 @@ class Renderer:
                 sums = accumulate(buf, w * h, spp)
         with tile_stats.timed("film"):
             rgba, depth, normal, passes = finish(
-                sums, w, h, self.scene.world.camera_sees_background
+                sums, w, h, self.scene.world.camera_sees_background, s.crypto_levels
             )
         tile_stats.add_seconds("tile", time.perf_counter() - start)
         return TileResult(x0, y0, x1, y1, rgba, depth, normal, passes), tile_stats
@@ -431,12 +431,13 @@ class Renderer:
         rgba = np.zeros((h, w, 4), np.float32)
         depth = np.zeros((h, w), np.float32)
         normal = np.zeros((h, w, 3), np.float32)
-        passes = {
-            name: np.zeros(
-                (h, w) if AOVS[name].channels == 1 else (h, w, AOVS[name].channels), np.float32
+        passes = {}
+        for name in self.settings.passes:
+            spec = AOVS[name]
+            channels = (
+                2 * self.settings.crypto_levels if spec.reduce == Reduce.RANKED else spec.channels
             )
-            for name in self.settings.passes
-        }
+            passes[name] = np.zeros((h, w) if channels == 1 else (h, w, channels), np.float32)
         for t in self.render_tiles():
             sl = (slice(t.y0 - y0, t.y1 - y0), slice(t.x0 - x0, t.x1 - x0))
             rgba[sl], depth[sl], normal[sl] = t.rgba, t.depth, t.normal

@@ -99,6 +99,7 @@ class Materials:
     emission_texture: np.ndarray | None = None
     emission_mean: np.ndarray | None = None
     pass_index: np.ndarray | None = None  # (n,) int32 Blender's material pass index
+    crypto: np.ndarray | None = None  # (n,) float32 Cryptomatte id of the name (0: none)
     # (n,) bool: the highlight is the glint of the lobe the mirror ray traces, so emissive
     # surfaces (which mirror rays see) add none to it, only lamps (which rays never meet)
     mirrored_highlight: np.ndarray | None = None
@@ -134,6 +135,8 @@ class Materials:
             self.pass_index = np.zeros(rows, np.int32)
         if self.mirrored_highlight is None:
             self.mirrored_highlight = np.zeros(rows, bool)
+        if self.crypto is None:
+            self.crypto = np.zeros(rows, np.float32)
 
     def __len__(self) -> int:
         return int(self.kd.shape[0])
@@ -256,6 +259,8 @@ class Mesh:
     instance_objects: np.ndarray | None = None
     # (k,) int32 each instance's object pass index (Blender's Object Index pass); None: 0
     instance_pass_index: np.ndarray | None = None
+    # (k, 2) float32 each instance's Cryptomatte object and asset ids; None: 0
+    instance_crypto: np.ndarray | None = None
     name: str = "mesh"
     visible_to_camera: bool = True
     casts_shadows: bool = True
@@ -281,6 +286,7 @@ class Spheres:
     texture_spaces: np.ndarray | None = None  # (s, 2, 3)
     objects: np.ndarray | None = None  # (s,) int32 light-linking object (see Light.receivers)
     pass_index: np.ndarray | None = None  # (s,) int32 object pass index; None: 0
+    crypto: np.ndarray | None = None  # (s, 2) float32 Cryptomatte object, asset ids; None: 0
 
     def __len__(self) -> int:
         return int(self.radii.shape[0])

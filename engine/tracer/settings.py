@@ -56,6 +56,7 @@ class RenderSettings:
     region: tuple[int, int, int, int] | None = None
     # Render passes beyond Combined, Depth and Normal (names of engine.tracer.aovs.AOVS)
     passes: tuple[str, ...] = ()
+    crypto_levels: int = 6  # (id, coverage) pairs the Cryptomatte passes keep per pixel
 
     @property
     def pixel_samples(self) -> int:

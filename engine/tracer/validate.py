@@ -97,14 +97,19 @@ def _check_textures(scene: Scene) -> None:
 def _check_linking(scene: Scene) -> None:
     """Raise :class:`SceneError` for light-linking numbers, pass indices or masks of the
     wrong shape."""
-    for what, field_name in (("light-linking number", "objects"), ("pass index", "pass_index")):
+    fields = (
+        ("light-linking number", "objects", 1),
+        ("pass index", "pass_index", 1),
+        ("pair of Cryptomatte ids", "crypto", 2),
+    )
+    for what, field_name, width in fields:
         for mesh in scene.meshes:
             numbers = getattr(mesh, f"instance_{field_name}")
             count = np.asarray(mesh.instances).reshape(-1, 4, 4).shape[0]
-            if numbers is not None and np.asarray(numbers).reshape(-1).shape[0] != count:
+            if numbers is not None and np.asarray(numbers).size != count * width:
                 raise SceneError(f"mesh '{mesh.name}': one {what} per instance")
         spheres = getattr(scene.spheres, field_name)
-        if spheres is not None and np.asarray(spheres).reshape(-1).shape[0] != len(scene.spheres):
+        if spheres is not None and np.asarray(spheres).size != len(scene.spheres) * width:
             raise SceneError(f"analytic spheres: one {what} per sphere")
     for light in scene.lights:
         for name in ("receivers", "blockers"):

@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 import scenes
 from scenes import (
-    box_mesh,
     diffuse,
     glass,
     grid_plane,
@@ -21,6 +20,7 @@ from scenes import (
     settings,
     sun_light,
     translation,
+    two_boxes_and_a_sphere,
 )
 
 from engine.tracer.renderer import Renderer
@@ -90,24 +90,6 @@ def test_pixels_that_see_only_background_have_full_mist_and_zero_indices_and_pos
     assert (img.aovs["mist"] == 1.0).all()
     for name in ("object_index", "material_index", "position"):
         assert (img.aovs[name] == 0.0).all()
-
-
-def two_boxes_and_a_sphere():
-    """Boxes with object pass indices 3 and 7 (materials 2 and 4), a sphere of index 5,
-    on a floor of index 0, seen from above."""
-    left = box_mesh((-3.0, -1.0, 0.0), (-1.0, 1.0, 2.0), material=1)
-    left.instance_pass_index = np.array([3])
-    right = box_mesh((1.0, -1.0, 0.0), (3.0, 1.0, 2.0), material=2)
-    right.instance_pass_index = np.array([7])
-    sph = scenes.spheres([(0.0, 2.5, 1.0)], [1.0], [2])
-    sph.pass_index = np.array([5])
-    return scenes.scene(
-        ortho_down((0.0, 0.0), HEIGHT, 8.0),
-        materials(diffuse(), diffuse(pass_index=2), diffuse(pass_index=4)),
-        [grid_plane(-9, -9, 9, 9, material=0), left, right],
-        sph,
-        lights=[sun_light((0.0, 0.0, -1.0), 1.0)],
-    )
 
 
 def test_indices_are_whole_numbers_of_what_each_pixels_centre_sees():
