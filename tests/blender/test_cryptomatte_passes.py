@@ -3,6 +3,7 @@ and the manifests Blender's compositor reads from the EXR header."""
 
 from __future__ import annotations
 
+import importlib
 import json
 
 import blender_support as bs
@@ -21,7 +22,7 @@ def named_scene(engine: str):
     bs.add_camera(scene, location=(0, 0, 10), type="ORTHO", ortho_scale=8.0)
     left = bs.add_mesh(scene, "cube", bs.principled("Red"), size=2.0, location=(-2, 0, 0))
     right = bs.add_mesh(scene, "cube", bs.principled("Blue"), size=2.0, location=(2, 0, 0))
-    child = bs.add_mesh(scene, "cube", size=1.0, location=(0, 0, 1.2))
+    child = bs.add_mesh(scene, "cube", size=0.5, location=(0, 0, 1.2))
     left.name, right.name, child.name = "Cube.Left", "Cube.Right", "Child"
     child.parent = right
     bs.instance_collection(scene, left, [(0.0, 2.5, 0.0)])
@@ -88,3 +89,29 @@ def test_levels_set_the_number_of_cryptomatte_passes(addon, tmp_path):
     channels = bs.render_passes(scene, tmp_path / "levels.exr")
     assert "ViewLayer.CryptoObject01.r" in channels
     assert "ViewLayer.CryptoObject02.r" not in channels
+
+
+def test_the_compositors_cryptomatte_node_picks_a_matte_by_name(addon, tmp_path):
+    """End to end: Blender's Cryptomatte node reads Whitted's passes and manifest, and its
+    matte of Cube.Right covers that cube but not its child."""
+    import bpy
+
+    scene = named_scene("WHITTED")
+    tree = bpy.data.node_groups.new("compositor", "CompositorNodeTree")
+    scene.compositing_node_group = tree
+    matte = tree.nodes.new("CompositorNodeCryptomatteV2")
+    matte.source, matte.scene, matte.matte_id = "RENDER", scene, "Cube.Right"
+    tree.interface.new_socket("Image", in_out="OUTPUT", socket_type="NodeSocketColor")
+    tree.links.new(matte.outputs["Matte"], tree.nodes.new("NodeGroupOutput").inputs[0])
+    scene.render.use_compositing = True
+    picked = bs.render(scene, tmp_path / "matte.exr")["rgba"][..., 0]
+    first = bs.render_passes(named_scene("WHITTED"), tmp_path / "ids.exr")[
+        "ViewLayer.CryptoObject00.r"
+    ]
+    name_id = importlib.import_module(addon.__name__ + ".engine.tracer.cryptomatte").name_id
+    outlines = bs.edge_pixels(first.view(np.uint32).astype(np.int64) % 7919 + 1)
+    whole = ~(outlines | bs.edge_pixels(outlines))
+    cube = first == np.float32(name_id("Cube.Right"))
+    assert (cube & whole).sum() > 20 and ((~cube) & whole).sum() > 20
+    np.testing.assert_allclose(picked[cube & whole], 1.0, atol=1e-5)
+    np.testing.assert_allclose(picked[~cube & whole], 0.0, atol=1e-5)
