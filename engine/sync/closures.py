@@ -309,6 +309,13 @@ def mixes_textures(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> 
     return both_diffuse and len(keys) > 1
 
 
+def _mirrored_share(closure: Closure) -> float:
+    """The share of the highlight lobe's albedo in lobes that also trace mirror rays (by
+    luminance): all of a smooth lobe, half of an even mix of a smooth and a rough one."""
+    total = float(closure.glossy_albedo @ LUMINANCE)
+    return float(np.clip(closure.mirrored @ LUMINANCE / total, 0.0, 1.0)) if total > 0.0 else 0.0
+
+
 def to_row(closure: Closure, name: str) -> dict:
     """The tracer's materials row for a closure.
 
@@ -351,6 +358,6 @@ def to_row(closure: Closure, name: str) -> dict:
         "alpha_texture": closure.alpha_texture,
         "emission_texture": closure.emission_texture,
         "emission_mean": tuple(np.asarray(closure.emission_mean, np.float64).tolist()),
-        # A smooth lobe's highlight is the glint of what its mirror ray traces: lamps only.
-        "mirrored_highlight": bool(closure.mirrored.max() > 0.0 and mirror.max() > 0.0),
+        # The share of the highlight that is the glint of what the mirror ray traces.
+        "mirrored_highlight": _mirrored_share(closure) if mirror.max() > 0.0 else 0.0,
     }

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..tracer.errors import RenderAborted
 from ..tracer.memory import BAKED_TRIANGLE_BYTES, available_memory
-from ..tracer.scene import LightType, Scene
+from ..tracer.scene import SURFACE_LIGHTS, LightType, Scene
 from ..tracer.shutter import affordable_instants, instant_times, scene_triangles, scenes_match
 from .materials import lighting_radiance
 
@@ -45,10 +45,6 @@ def shutter_times(render, frame: float, count: int) -> list[float]:
     :func:`instant_times`), following the shutter curve."""
     openness = shutter_openness(render.motion_blur_shutter_curve)
     return instant_times(*shutter_interval(render, frame), count, openness)
-
-
-# Lights that are emissive geometry: they move with their surfaces at each instant.
-SURFACE_LIGHTS = (LightType.MESH, LightType.SPHERE)
 
 
 def sync_shutter(

@@ -8,13 +8,15 @@ meets a surface, and reduced to pixels by the film as Cycles reduces it:
   position), since indices and positions do not average across an edge.
 
 Light passes split the Combined image by the path's first surface and by bounces, as
-Cycles does. *Direct* is light one step from that surface: what lamps give it (Lambert
-into Diffuse, the highlight into Glossy), and the emission or world its mirror (Glossy) or
-refraction (Transmission) ray meets first. *Indirect* is the rest of what those rays bring
-back: lamp light on the surfaces they reach, and whatever lies further bounces away.
-Whitted's ambient term, its stand-in for light bounced between surfaces, is Diffuse
-Indirect. Light seen straight through cut-outs counts as seen by the camera, and passing
-straight through counts as no bounce. *Color* passes hold the surface's albedos, and
+Cycles does. *Direct* is light one step from that surface: what lamps and the world give
+it (Lambert and the ambient term's share of Kd into Diffuse; the highlight and the ambient
+term's share beyond Kd, a Principled lobe's albedo, into Glossy), and the emission or
+world its mirror (Glossy) or refraction (Transmission) ray meets first. *Indirect* is the
+rest of what those rays bring back: lamp light on the surfaces they reach, and whatever
+lies further bounces away. Diffuse Indirect stays black: no light bounces between diffuse
+surfaces in Whitted's model. Light seen straight through cut-outs counts as seen by the
+camera, and passing straight through counts as no bounce. Environment holds the world the
+camera sees, also on transparent film (as in Cycles, so it can be composited back). *Color* passes hold the surface's albedos, and
 direct and indirect are stored divided by them (a ratio of the pixel's sums, as Cycles
 divides), so the compositor's recombination
 

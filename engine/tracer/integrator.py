@@ -374,9 +374,9 @@ class Integrator:
             if self.world.background_texture is not None:
                 seen = environment(self.world.background_texture, rows(rays.direction, escaped))
                 background = background * seen
-            seen = weight * background * shows_bg[:, None]
-            _scatter_add(buf.radiance, sample, seen)
-            if self.light_passes:
+            _scatter_add(buf.radiance, sample, weight * background * shows_bg[:, None])
+            if self.light_passes:  # the world, also behind transparent film (as Cycles)
+                seen = weight * background
                 _write_by_path(
                     buf.aovs, rays.path_class[escaped], sample, seen, seen, "environment"
                 )
@@ -490,42 +490,43 @@ class Integrator:
             )
 
     def _write_light(self, out, r, local, highlights, glow, points, split) -> None:
-        """The light passes of the hits of ``r`` (see :mod:`engine.tracer.aovs`): on the
-        camera's path, the local light split into direct diffuse, the highlight (direct
-        glossy), the ambient term (diffuse indirect) and emission, and the albedos; on
-        mirror and refraction paths, all of it to that path's indirect pass."""
-        m, coverage, weight = points.material, points.coverage, r.weight
+        """The light passes of the hits of ``r`` (see :mod:`engine.tracer.aovs`). On the
+        camera's path: the local light split into emission and diffuse and glossy direct
+        light (the lamps', and the ambient term's diffuse and glossy shares, the world's
+        light, which Cycles counts as direct), and the albedos. On mirror and refraction
+        paths: emission is direct light a step from the first surface, the rest indirect."""
+        m, weight = points.material, r.weight
+        cover = (np.ones(len(m)) if points.coverage is None else points.coverage)[:, None]
+        terms = self.lighting.terms
         emitted = rows(self.mat.emission, m)
         if glow is not None:
             emitted = emitted * (1.0 + glow)
-        terms = self.lighting.terms
-        ambient = rows(terms.constant, m) - rows(self.mat.emission, m)
-        if points.tint is not None:
-            ambient += rows(terms.ambient, m) * (points.tint - 1.0)
-        if coverage is not None:
-            emitted, ambient = emitted * coverage[:, None], ambient * coverage[:, None]
+        emitted = emitted * cover
+        world = rows(terms.constant, m) - rows(self.mat.emission, m)  # alpha Ka Ia
+        glossy_world = (world - rows(terms.ambient, m)) * cover  # beyond min(Ka, Kd)
+        glossy = highlights + glossy_world
         on_path = np.flatnonzero(r.path_class == aovs.CAMERA_PATH)
         at, w = r.sample[on_path], rows(weight, on_path)
         parts = {
             "emission": emitted,
-            "diffuse_indirect": ambient,
-            "glossy_direct": highlights,
-            "diffuse_direct": local - emitted - ambient - highlights,
+            "glossy_direct": glossy,
+            "diffuse_direct": local - emitted - glossy,
         }
         for name, values in parts.items():
             if name in out:
                 _scatter_add(out[name], at, w * rows(values, on_path))
-        cover = np.ones(len(m)) if coverage is None else coverage
+        alpha = self.mat.alpha[m][:, None]
         if "diffuse_color" in out:
-            kd, ka = rows(self.mat.kd, m), rows(self.mat.ka, m)
+            kd = rows(self.mat.kd, m)
             if points.tint is not None:
                 kd = kd * points.tint
-            albedo = np.where(kd > 0.0, kd, ka) * (self.mat.alpha[m] * cover)[:, None]
-            _scatter_add(out["diffuse_color"], at, w * rows(albedo, on_path))
+            _scatter_add(out["diffuse_color"], at, w * rows(alpha * kd * cover, on_path))
         if "glossy_color" in out:
-            albedo = np.where(
-                split.reflect > 0.0, split.reflect, rows(terms.specular, m) * cover[:, None]
-            )
+            # the mirror's reflectance and the highlight lobe's albedo (Ka beyond Kd);
+            # a CUSTOM highlight without either takes its Ks
+            lobe = alpha * np.maximum(rows(self.mat.ka, m) - rows(self.mat.kd, m), 0.0)
+            albedo = split.reflect + lobe * cover
+            albedo = np.where(albedo > 0.0, albedo, rows(terms.specular, m) * cover)
             _scatter_add(out["glossy_color"], at, w * rows(albedo, on_path))
         if "transmission_color" in out:
             albedo = np.where(split.straight[:, None], 0.0, split.refract)

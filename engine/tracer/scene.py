@@ -32,6 +32,10 @@ class LightType(enum.IntEnum):
     SPHERE = 5  # an emissive analytic sphere: radius_m, radiance color * power_w
 
 
+# Lights that are surfaces rays can meet (a mirror ray sees them)
+SURFACE_LIGHTS = (LightType.MESH, LightType.SPHERE)
+
+
 class AreaShape(enum.IntEnum):
     SQUARE = 0
     RECTANGLE = 1
@@ -100,8 +104,9 @@ class Materials:
     emission_mean: np.ndarray | None = None
     pass_index: np.ndarray | None = None  # (n,) int32 Blender's material pass index
     crypto: np.ndarray | None = None  # (n,) float32 Cryptomatte id of the name (0: none)
-    # (n,) bool: the highlight is the glint of the lobe the mirror ray traces, so emissive
-    # surfaces (which mirror rays see) add none to it, only lamps (which rays never meet)
+    # (n,) in [0, 1]: the share of the highlight that is the glint of the lobe the mirror ray
+    # traces; emissive surfaces (which mirror rays see) add to the rest only, lamps (which
+    # rays never meet) to all of it
     mirrored_highlight: np.ndarray | None = None
     names: list[str] = field(default_factory=list)
 
@@ -134,7 +139,7 @@ class Materials:
         if self.pass_index is None:
             self.pass_index = np.zeros(rows, np.int32)
         if self.mirrored_highlight is None:
-            self.mirrored_highlight = np.zeros(rows, bool)
+            self.mirrored_highlight = np.zeros(rows)
         if self.crypto is None:
             self.crypto = np.zeros(rows, np.float32)
 
@@ -196,7 +201,7 @@ class Materials:
             emission_texture=col("emission_texture", np.int32),
             emission_mean=col("emission_mean").reshape(-1, 3),
             pass_index=col("pass_index", np.int32),
-            mirrored_highlight=col("mirrored_highlight", bool),
+            mirrored_highlight=col("mirrored_highlight"),
             names=[str(r.get("name", f"material{i}")) for i, r in enumerate(get)],
         )
 
@@ -227,7 +232,7 @@ def default_material() -> dict:
         "emission_texture": -1,
         "emission_mean": (1.0, 1.0, 1.0),
         "pass_index": 0,
-        "mirrored_highlight": False,
+        "mirrored_highlight": 0.0,
     }
 
 

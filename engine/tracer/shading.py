@@ -18,10 +18,10 @@ Rendering, "normalized Blinn-Phong"): raising e makes it narrower and brighter,
 not darker. ``N.H`` is clamped to [0, 1] before the power so even e = 1e9 stays
 finite. The highlight is a surface coat, not scaled by ``alpha``. Where a material has an
 alpha mask of opacity factor M at the hit (a cut-out), the whole L_o is scaled by M, and
-points with M = 0 sample no light. A highlight that is the glint of the lobe the material's
-mirror ray traces (``Materials.mirrored_highlight``: smooth Principled and Glossy lobes) is
-summed over lamps only: emissive surfaces, which the mirror ray meets, would otherwise show
-twice in it, the second time as sparse samples of a needle-sharp lobe.
+points with M = 0 sample no light. The share of a highlight that is the glint of the lobe
+the material's mirror ray traces (``Materials.mirrored_highlight``: smooth Principled and
+Glossy lobes) is summed over lamps only: emissive surfaces, which the mirror ray meets,
+would otherwise show twice in it, the second time as sparse samples of a needle-sharp lobe.
 """
 
 from __future__ import annotations
@@ -33,14 +33,12 @@ import numpy as np
 from .lights import Emitter, SurfacePlane, sample_count, sample_light
 from .lobes import blinn_phong_albedo, shininess_from_roughness
 from .sampling import LIGHT_DIMENSION_BASE, stratified_2d
-from .scene import Light, LightType, Materials
+from .scene import SURFACE_LIGHTS, Light, LightType, Materials
 from .shadows import ShadowTester, linked_to
 from .spawn import SHADOW_EPSILON, offset_origin
 from .stats import Stats
 from .vec import components, dot_components, length, normalize, norms, rows, scale
 
-# Lights that are surfaces rays can meet: a mirror ray sees them, so mirrored highlights skip them
-EMISSIVE_GEOMETRY = (LightType.MESH, LightType.SPHERE)
 SAMPLES_PER_RUN = 1 << 16  # light samples shaded together: (k, n) arrays of 512 KB
 # A shadow ray keeps its sampled direction while its origin offset stays below this fraction
 # of the distance by which it stops short of the light.
@@ -99,7 +97,7 @@ class MaterialTerms:
     shininess: np.ndarray  # (M,) e
     lobe_scale: np.ndarray  # (M,) (e + 8) / (8 pi)
     has_highlight: np.ndarray  # (M,) bool: Ks > 0 in a channel
-    lamp_glint: np.ndarray  # (M,) bool: the highlight is of lamps only (mirrored_highlight)
+    mirrored_share: np.ndarray  # (M,) share of the highlight its mirror ray traces
     responds: np.ndarray  # (M,) bool: reflects light directly (diffuse or highlight)
 
     @classmethod
@@ -117,7 +115,7 @@ class MaterialTerms:
             e,
             _lobe_scale(e),
             has_highlight,
-            np.asarray(materials.mirrored_highlight, bool),
+            np.clip(np.asarray(materials.mirrored_highlight, np.float64), 0.0, 1.0),
             has_highlight | (diffuse.max(axis=1) > 0.0),
         )
 
@@ -176,8 +174,8 @@ def _shade_run(
     ks = rows(terms.specular, m[spec_rows])
     e = terms.shininess[m[spec_rows]]
     lobe_scale = terms.lobe_scale[m[spec_rows]]
-    lamp_glint = terms.lamp_glint[m[spec_rows]]
-    glinting = (~lamp_glint).astype(np.float64) if lamp_glint.any() else None
+    mirrored = terms.mirrored_share[m[spec_rows]]
+    unmirrored = 1.0 - mirrored if mirrored.any() else None
     if points.roughness is not None:
         ks, e, lobe_scale = _rough_lobes(points.roughness[spec_rows], ks, e, lobe_scale)
     # Only hits that reflect light directly sample lights and cast shadow rays.
@@ -247,8 +245,8 @@ def _shade_run(
                 np.take(ls.direction, spec_rows, axis=2), spec_normal, spec_view
             )
             lobe = np.power(n_dot_h, e) * lobe_scale  # (k, n_spec)
-            if light.type in EMISSIVE_GEOMETRY and glinting is not None:
-                lobe *= glinting  # a mirror ray already sees this light
+            if light.type in SURFACE_LIGHTS and unmirrored is not None:
+                lobe *= unmirrored  # the mirror ray already sees that share of this light
             lit_lobe = visible_irr[:, spec_rows] * lobe
             if tint is None:
                 highlight = scale(ls.color, _sum_samples(lit_lobe))

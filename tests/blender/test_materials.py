@@ -127,6 +127,30 @@ def test_mix_shader_blends_diffuse_and_glossy_by_its_factor(addon, row):
     assert r["mirror"] == pytest.approx((0.25, 0.25, 0.25))
 
 
+@pytest.mark.parametrize(
+    ("roughness_a", "roughness_b", "share"),
+    [(0.02, 0.02, 1.0), (0.5, 0.5, 0.0), (0.02, 0.5, None)],
+    ids=["smooth", "rough", "smooth_and_rough"],
+)
+def test_the_mirrored_share_of_a_highlight_is_its_smooth_lobes_albedo(
+    addon, row, roughness_a, roughness_b, share
+):
+    """Emissive surfaces skip the highlight's mirrored share (engine.tracer.shading): all
+    of a smooth lobe, none of a rough one, the smooth lobe's part of an even mix."""
+    material, tree, output = _nodes("lobes")
+    mix = tree.nodes.new("ShaderNodeMixShader")
+    for slot, roughness in ((1, roughness_a), (2, roughness_b)):
+        glossy = tree.nodes.new("ShaderNodeBsdfGlossy")
+        glossy.inputs["Roughness"].default_value = roughness
+        tree.links.new(glossy.outputs[0], mix.inputs[slot])
+    tree.links.new(mix.outputs[0], output.inputs["Surface"])
+    mirrored = row(material)["mirrored_highlight"]
+    if share is None:
+        assert 0.2 < mirrored < 0.8
+    else:
+        assert mirrored == pytest.approx(share)
+
+
 def test_glass_refraction_and_transparent_bsdfs(addon, row):
     from whitted.engine.tracer.scene import FresnelMode
 

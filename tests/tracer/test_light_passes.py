@@ -88,26 +88,33 @@ def test_diffuse_direct_is_the_irradiance_over_pi_and_the_colour_the_albedo():
         assert (img.aovs[name] == 0.0).all(), name
 
 
-def test_the_ambient_term_is_diffuse_indirect_light():
-    """Whitted's stand-in for light bounced between surfaces: Ka Ia, stored over the
-    albedo (Ka = Kd here, so the pass is Ia)."""
-    kd, ia = (0.2, 0.5, 0.8), (0.3, 0.2, 0.1)
-    img, _ = render(sunlit_floor(kd, ia, ka=kd), settings(8, 8, passes=LIGHT_PASSES))
-    np.testing.assert_allclose(
-        img.aovs["diffuse_indirect"], np.broadcast_to(ia, (8, 8, 3)), rtol=1e-6
+def test_the_ambient_world_light_is_direct_light_of_the_lobe_it_lights():
+    """Whitted's ambient term is the world's mean light, which Cycles counts as direct:
+    Kd's share (min(Ka, Kd)) goes to Diffuse Direct, what Ka holds beyond Kd (a Principled
+    highlight lobe's albedo) to Glossy Direct, whose colour it is."""
+    kd, ia = np.array([0.2, 0.5, 0.8]), np.array([0.3, 0.2, 0.1])
+    ka = kd + 0.1
+    img, _ = render(
+        sunlit_floor(tuple(kd), tuple(ia), ka=tuple(ka)), settings(8, 8, passes=LIGHT_PASSES)
     )
+    e_cos = 2.0 * np.cos(np.radians(60.0))
+    np.testing.assert_allclose(
+        img.aovs["diffuse_direct"], np.broadcast_to(e_cos / np.pi + ia, (8, 8, 3)), rtol=1e-6
+    )
+    np.testing.assert_allclose(img.aovs["glossy_color"], 0.1, rtol=1e-6)
+    np.testing.assert_allclose(img.aovs["glossy_direct"], np.broadcast_to(ia, (8, 8, 3)), rtol=1e-6)
+    assert (img.aovs["diffuse_indirect"] == 0.0).all()  # no light bounces between surfaces
 
 
-def test_the_highlight_is_glossy_direct_over_its_specular_colour():
-    """A Blinn-Phong lobe seen from its mirror direction: glossy colour Ks, and direct
-    glossy x colour the highlight's radiance Ks (e + 8) / (8 pi) E cos."""
-    ks = (0.3, 0.2, 0.1)
-    sc = sunlit_floor((0.0, 0.0, 0.0), ks=ks, shininess=20.0)
-    sc.lights = [sun_light((0.0, 0.0, -1.0), 2.0)]
+def test_a_metals_world_light_is_glossy_and_its_diffuse_colour_black():
+    """Ka without Kd (a rough metal's lobe albedo): all of the world's light is glossy."""
+    ka, ia = (0.6, 0.5, 0.4), (0.3, 0.2, 0.1)
+    sc = sunlit_floor((0.0, 0.0, 0.0), ia, ka=ka)
+    sc.lights = []
     img, _ = render(sc, settings(8, 8, passes=LIGHT_PASSES))
-    np.testing.assert_allclose(img.aovs["glossy_color"], np.broadcast_to(ks, (8, 8, 3)), rtol=1e-6)
-    lobe = (20.0 + 8.0) / (8.0 * np.pi) * 2.0  # N.H = 1, cos = 1
-    np.testing.assert_allclose(img.aovs["glossy_direct"], lobe, rtol=1e-6)
+    assert (img.aovs["diffuse_color"] == 0.0).all() and (img.aovs["diffuse_direct"] == 0.0).all()
+    np.testing.assert_allclose(img.aovs["glossy_color"], np.broadcast_to(ka, (8, 8, 3)), rtol=1e-6)
+    np.testing.assert_allclose(img.aovs["glossy_direct"], np.broadcast_to(ia, (8, 8, 3)), rtol=1e-6)
 
 
 def mirror_facing_a_wall(wall: dict, reflectance=(0.9, 0.6, 0.3), lights=()):
@@ -121,18 +128,15 @@ def mirror_facing_a_wall(wall: dict, reflectance=(0.9, 0.6, 0.3), lights=()):
     return scenes.scene(ortho_down((0.0, 0.0), 5.0, 1.0), mats, [floor, wall_mesh], lights=lights)
 
 
-def test_a_glow_seen_in_a_mirror_is_glossy_direct_light():
-    """As in Cycles, emission one bounce from the first surface is direct light."""
-    reflectance = np.array([0.9, 0.6, 0.3])
-    sc = mirror_facing_a_wall(emissive((2.0, 1.0, 0.5)), tuple(reflectance))
+def test_a_world_seen_in_a_mirror_is_glossy_direct_light():
+    sc = mirror_facing_a_wall(diffuse())
+    sc.meshes = sc.meshes[:1]  # no wall: the mirror shows the world
+    sc.world = World(background=(0.1, 0.2, 0.3), ambient=(0.0, 0.0, 0.0))
     img, _ = render(sc, settings(8, 8, passes=LIGHT_PASSES))
-    seen = np.broadcast_to(reflectance * (2.0, 1.0, 0.5), (8, 8, 3))
-    np.testing.assert_allclose(img.rgba[..., :3], seen, rtol=1e-6)
-    np.testing.assert_allclose(img.aovs["glossy_color"], np.broadcast_to(reflectance, (8, 8, 3)))
-    glow = np.broadcast_to((2.0, 1.0, 0.5), (8, 8, 3))
-    np.testing.assert_allclose(img.aovs["glossy_direct"], glow, rtol=1e-6)
-    assert (img.aovs["glossy_indirect"] == 0.0).all()
-    assert (img.aovs["emission"] == 0.0).all()  # the glow is seen in the mirror, not directly
+    np.testing.assert_allclose(
+        img.aovs["glossy_direct"], np.broadcast_to((0.1, 0.2, 0.3), (8, 8, 3)), rtol=1e-6
+    )
+    assert (img.aovs["glossy_indirect"] == 0.0).all() and (img.aovs["environment"] == 0.0).all()
 
 
 @pytest.mark.parametrize("mirrored", [True, False])
@@ -205,7 +209,9 @@ def test_emission_and_background_seen_directly_are_emission_and_environment():
     assert (img.aovs["environment"][inside] == 0.0).all()
 
 
-def test_on_transparent_film_the_background_is_in_no_pass():
+def test_on_transparent_film_the_environment_pass_still_holds_the_world():
+    """As in Cycles: the film is clear where the world is seen, the Environment pass is not
+    (so a compositor can put the world back)."""
     sc = scenes.scene(
         ortho_down((0.0, 0.0), 5.0, 4.0),
         materials(diffuse()),
@@ -213,7 +219,8 @@ def test_on_transparent_film_the_background_is_in_no_pass():
         world=World(background=(0.1, 0.2, 0.3), camera_sees_background=False),
     )
     img, _ = render(sc, settings(8, 8, passes=LIGHT_PASSES))
-    assert (img.aovs["environment"] == 0.0).all() and (img.rgba == 0.0).all()
+    assert (img.rgba == 0.0).all()
+    np.testing.assert_allclose(img.aovs["environment"], np.broadcast_to((0.1, 0.2, 0.3), (8, 8, 3)))
 
 
 def test_what_glass_shows_is_transmission_indirect_light_over_its_transmittance():
