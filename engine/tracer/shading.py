@@ -5,18 +5,23 @@ irradiance E (at normal incidence) from direction L, visibility S in [0, 1] (per
 behind coloured glass):
 
     L_o = Le + alpha * (Ka + (C - 1) min(Ka, Kd)) * Ia
-        + sum_lights sum_samples [alpha * C Kd/pi + Ks * (e + 8)/(8 pi) * max(0, N.H)^e]
+        + sum_lights sum_samples [alpha * C Kd/pi + Ks * (e + 2)/(8 pi) * max(0, N.H)^e / (L.H)^2]
                                  * E * max(0, N.L) * S,        H = unit(L + V)
 
 where C is the colour of the material's texture at the hit (1 without one): it tints Kd and
 the diffuse share of Ka, min(Ka, Kd) per channel (all of Ka when Ka <= Kd; for a Principled
 material, whose Ka is Kd plus the highlight lobe's albedo, just the Kd part).
 
-``(e + 8)/(8 pi)`` is the Blinn-Phong normalisation that keeps the energy of the
-highlight constant as the exponent e changes (Akenine-Moller et al., Real-Time
-Rendering, "normalized Blinn-Phong"): raising e makes it narrower and brighter,
-not darker. ``N.H`` is clamped to [0, 1] before the power so even e = 1e9 stays
-finite. The highlight is a surface coat, not scaled by ``alpha``. Where a material has an
+The highlight is the Blinn-Phong distribution D = (e + 2)/(2 pi) (N.H)^e as a microfacet
+lobe, D / (4 (L.H)^2), with Kelemen and Szirmay-Kalos' stand-in for the shadowing and
+foreshortening terms G / (N.L N.V) ("A Microfacet Based Coupled Specular-Matte BRDF Model
+with Importance Sampling", 2001). D keeps the highlight's energy as e changes (raising e
+makes it narrower and brighter, not darker), and the 1/(L.H)^2 keeps it as the view turns
+away from the normal: the lobe (e + 8)/(8 pi) (N.H)^e of "normalized Blinn-Phong"
+(Real-Time Rendering) reflects only about cos^2 of the view angle of it (measured: 0.55 of
+the light at 45 degrees, e = 50), where Cycles' GGX keeps nearly all. (L.H)^2 is kept
+above ``MIN_L_DOT_H2``, where light and view are almost opposed at grazing angles. ``N.H``
+is clamped to [0, 1] before the power so even e = 1e9 stays finite. The highlight is a surface coat, not scaled by ``alpha``. Where a material has an
 alpha mask of opacity factor M at the hit (a cut-out), the whole L_o is scaled by M, and
 points with M = 0 sample no light. The share of a highlight that is the glint of the lobe
 the material's mirror ray traces (``Materials.mirrored_highlight``: smooth Principled and
@@ -95,7 +100,7 @@ class MaterialTerms:
     diffuse: np.ndarray  # (M, 3) alpha * Kd / pi, per steradian
     specular: np.ndarray  # (M, 3) Ks
     shininess: np.ndarray  # (M,) e
-    lobe_scale: np.ndarray  # (M,) (e + 8) / (8 pi)
+    lobe_scale: np.ndarray  # (M,) (e + 2) / (8 pi)
     has_highlight: np.ndarray  # (M,) bool: Ks > 0 in a channel
     mirrored_share: np.ndarray  # (M,) share of the highlight its mirror ray traces
     responds: np.ndarray  # (M,) bool: reflects light directly (diffuse or highlight)
@@ -241,10 +246,10 @@ def _shade_run(
                 diffuse = _exact_times_visible(exact * ls.color, diffuse, total)
             out += kd * diffuse
         if spec_rows.size:
-            n_dot_h = _half_vector_cosine(
+            n_dot_h, l_dot_h2 = _half_vector_cosines(
                 np.take(ls.direction, spec_rows, axis=2), spec_normal, spec_view
             )
-            lobe = np.power(n_dot_h, e) * lobe_scale  # (k, n_spec)
+            lobe = np.power(n_dot_h, e) * lobe_scale / np.maximum(l_dot_h2, MIN_L_DOT_H2)
             if light.type in SURFACE_LIGHTS and unmirrored is not None:
                 lobe *= unmirrored  # the mirror ray already sees that share of this light
             lit_lobe = visible_irr[:, spec_rows] * lobe
@@ -299,8 +304,9 @@ def _rough_lobes(
 
 
 def _lobe_scale(e: np.ndarray) -> np.ndarray:
-    """The Blinn-Phong normalisation (e + 8) / (8 pi) of exponents ``e``."""
-    return (e + 8.0) / (8.0 * np.pi)
+    """The factor (e + 2) / (8 pi) of the highlight lobe of exponents ``e``: the Blinn-Phong
+    distribution's normalisation (e + 2) / (2 pi) over the microfacet lobe's 4."""
+    return (e + 2.0) / (8.0 * np.pi)
 
 
 def _bend(points: ShadingPoints) -> tuple[np.ndarray, np.ndarray]:
@@ -353,12 +359,17 @@ def _sum_samples(values: np.ndarray) -> np.ndarray:
     return total
 
 
+# (L.H)^2 below this (light and view more than 168 degrees apart) counts as this.
+MIN_L_DOT_H2 = 0.01
 # Below this L.V the dot-product form of N.H loses digits (|L + V| -> 0 cancels).
 OPPOSED_L_DOT_V = -0.5
 
 
-def _half_vector_cosine(light: np.ndarray, normal: np.ndarray, view: np.ndarray) -> np.ndarray:
-    """``N.H`` clamped to [0, 1], (k, n), for ``H = unit(L + V)``; zero where L = -V.
+def _half_vector_cosines(
+    light: np.ndarray, normal: np.ndarray, view: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """``N.H`` clamped to [0, 1] (zero where L = -V) and ``(L.H)^2``, each (k, n), for
+    ``H = unit(L + V)``: ``L.H = |L + V| / 2``.
 
     ``light`` (3, k, n), ``normal`` and ``view`` (3, n) are unit, component-major. Mostly
     from dot products, ``N.H = (N.L + N.V) / sqrt(2 + 2 L.V)``; where L and V are
@@ -374,7 +385,7 @@ def _half_vector_cosine(light: np.ndarray, normal: np.ndarray, view: np.ndarray)
         sum_length[opposed] = norms(half)
         n_dot_sum[opposed] = dot_components(half, normal[:, at])
     cosine = n_dot_sum / np.where(sum_length > 0.0, sum_length, 1.0)
-    return np.where(sum_length > 0.0, np.clip(cosine, 0.0, 1.0), 0.0)
+    return np.where(sum_length > 0.0, np.clip(cosine, 0.0, 1.0), 0.0), 0.25 * sum_length**2
 
 
 @dataclass(frozen=True)

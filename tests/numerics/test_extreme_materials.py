@@ -47,9 +47,9 @@ BLACK = (0.0, 0.0, 0.0)
 BACKGROUND = (0.1, 0.2, 0.3)
 
 
-def lobe_peak(ks: np.ndarray, e: float, irradiance_cos: float) -> np.ndarray:
-    """Closed-form normalised Blinn-Phong at N.H = 1: ``Ks (e + 8)/(8 pi) * E cos``."""
-    return np.asarray(ks, np.float64) * (e + 8.0) / (8.0 * np.pi) * irradiance_cos
+def lobe_peak(ks: np.ndarray, e: float, irradiance_cos: float, l_dot_h: float) -> np.ndarray:
+    """Closed-form microfacet Blinn-Phong at N.H = 1: ``Ks (e + 2)/(8 pi) / (L.H)^2 * E cos``."""
+    return np.asarray(ks, np.float64) * (e + 2.0) / (8.0 * np.pi) / l_dot_h**2 * irradiance_cos
 
 
 def rgb(image) -> np.ndarray:
@@ -72,7 +72,7 @@ def test_point_lit_highlight_equals_the_normalised_peak_at_the_mirror_pixel(shin
     plane = grid_plane(-4.25, -3.4, 5.75, 6.6, cells=20)
     sc = scenes.scene(cam, mat, [plane], lights=[point_light((3.0, 0.0, 4.0), power)])
     image, _ = render_checked(sc, settings(9, 9))
-    want = lobe_peak(ks, shininess, power / (4.0 * np.pi * 25.0) * 0.8)
+    want = lobe_peak(ks, shininess, power / (4.0 * np.pi * 25.0) * 0.8, 0.8)  # H = N
     got = rgb(image)[4, 4]
     np.testing.assert_allclose(got, want, rtol=PEAK_RTOL, atol=0.0)
 
@@ -103,7 +103,7 @@ def sun_highlight(shininess: float, toward_sun: np.ndarray, ks=SUN_KS, kd=BLACK)
 def test_sun_lit_highlight_equals_the_normalised_peak_in_every_pixel(shininess):
     """Sun at the mirror direction of an orthographic view: N.H = 1 in every pixel."""
     image = sun_highlight(shininess, toward(VIEW_ANGLE))
-    want = lobe_peak(SUN_KS, shininess, SUN_STRENGTH * np.cos(VIEW_ANGLE))
+    want = lobe_peak(SUN_KS, shininess, SUN_STRENGTH * np.cos(VIEW_ANGLE), np.cos(VIEW_ANGLE))
     got = rgb(image)
     np.testing.assert_allclose(got, np.broadcast_to(want, got.shape), rtol=PEAK_RTOL, atol=0.0)
 
@@ -111,13 +111,15 @@ def test_sun_lit_highlight_equals_the_normalised_peak_in_every_pixel(shininess):
 @pytest.mark.parametrize("shininess", [*SHININESS, 1e12, 1e300])
 def test_highlight_1e_4_rad_off_the_peak_is_finite_below_it_and_on_the_lobe(shininess):
     """The sun turned 2e-4 rad past the mirror direction tilts H by 1e-4 rad off N: the pixel
-    is ``Ks (e + 8)/(8 pi) cos(1e-4)^e E cos(theta + 2e-4)`` (exp(-5) of the peak at e = 1e9,
-    0 at 1e12 and 1e300) and never above the peak."""
+    is ``Ks (e + 2)/(8 pi) cos(1e-4)^e E cos(theta + 2e-4) / cos(theta + 1e-4)^2`` (H halves
+    the angle between L and V; exp(-5) of the peak at e = 1e9, 0 at 1e12 and 1e300) and
+    never above the lobe's peak."""
     light_angle = VIEW_ANGLE + 2.0 * OFF_PEAK_RAD
     got = rgb(sun_highlight(shininess, toward(light_angle)))
     # cos(d)^e = exp(e log1p(-2 sin^2(d/2))), accurate where cos(d) - 1 would cancel.
     falloff = np.exp(shininess * np.log1p(-2.0 * np.sin(0.5 * OFF_PEAK_RAD) ** 2))
-    peak = lobe_peak(SUN_KS, shininess, SUN_STRENGTH * np.cos(light_angle))
+    l_dot_h = np.cos(VIEW_ANGLE + OFF_PEAK_RAD)
+    peak = lobe_peak(SUN_KS, shininess, SUN_STRENGTH * np.cos(light_angle), l_dot_h)
     want = peak * falloff
     # float32 pixels: round-to-nearest may lift a value by half an ulp, 2^-24 relative.
     assert (got <= peak * (1.0 + 0.5 * FLOAT32_ULP)).all(), (got.max(), peak)
@@ -193,9 +195,10 @@ def diffuse_and_highlight() -> tuple[np.ndarray, np.ndarray]:
     d2 = (to_light**2).sum(axis=-1)
     d = np.sqrt(d2)
     irradiance_cos = POWER / (4.0 * np.pi * d2) * to_light[..., 2] / d
-    half = to_light / d[..., None] + np.array([0.0, 0.0, 1.0])
+    half = to_light / d[..., None] + np.array([0.0, 0.0, 1.0])  # L + V
     n_dot_h = half[..., 2] / np.linalg.norm(half, axis=-1)
-    lobe = (TERM_SHININESS + 8.0) / (8.0 * np.pi) * n_dot_h**TERM_SHININESS
+    l_dot_h2 = (half**2).sum(axis=-1) / 4.0
+    lobe = (TERM_SHININESS + 2.0) / (8.0 * np.pi) * n_dot_h**TERM_SHININESS / l_dot_h2
     return irradiance_cos / np.pi, lobe * irradiance_cos
 
 

@@ -106,6 +106,18 @@ def test_the_ambient_world_light_is_direct_light_of_the_lobe_it_lights():
     assert (img.aovs["diffuse_indirect"] == 0.0).all()  # no light bounces between surfaces
 
 
+def test_the_highlight_is_glossy_direct_over_its_specular_colour():
+    """A Blinn-Phong lobe seen from its mirror direction (L = V = N): glossy colour Ks, and
+    direct glossy x colour the highlight's radiance Ks (e + 2) / (8 pi) E."""
+    ks = (0.3, 0.2, 0.1)
+    sc = sunlit_floor((0.0, 0.0, 0.0), ks=ks, shininess=20.0)
+    sc.lights = [sun_light((0.0, 0.0, -1.0), 2.0)]
+    img, _ = render(sc, settings(8, 8, passes=LIGHT_PASSES))
+    np.testing.assert_allclose(img.aovs["glossy_color"], np.broadcast_to(ks, (8, 8, 3)), rtol=1e-6)
+    lobe = (20.0 + 2.0) / (8.0 * np.pi) * 2.0  # N.H = L.H = 1
+    np.testing.assert_allclose(img.aovs["glossy_direct"], lobe, rtol=1e-6)
+
+
 def test_a_metals_world_light_is_glossy_and_its_diffuse_colour_black():
     """Ka without Kd (a rough metal's lobe albedo): all of the world's light is glossy."""
     ka, ia = (0.6, 0.5, 0.4), (0.3, 0.2, 0.1)

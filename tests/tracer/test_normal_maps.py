@@ -141,7 +141,7 @@ def test_an_instances_scale_bends_the_mapped_normal_as_a_normal(scale):
 
 def test_the_highlight_of_a_bent_normal_is_not_softened():
     """Cycles softens only diffuse light on bent normals: a pure Blinn-Phong surface keeps
-    Ks (e + 8)/(8 pi) (N'.H)^e E (N'.L), H between the light and the view (+Z)."""
+    Ks (e + 2)/(8 pi) (N'.H)^e / (L.H)^2 E (N'.L), H between the light and the view (+Z)."""
     m = np.array([np.sin(TILT), 0.0, np.cos(TILT)])
     toward = np.array([np.sin(np.radians(75.0)), 0.0, np.cos(np.radians(75.0))])
     e, ks = 20.0, 0.5
@@ -156,7 +156,8 @@ def test_the_highlight_of_a_bent_normal_is_not_softened():
     sc.textures = [normal_map(m)]
     img, _ = render(sc, settings(8, 8))
     half = (toward + np.array([0.0, 0.0, 1.0])) / np.linalg.norm(toward + np.array([0, 0, 1.0]))
-    expected = ks * (e + 8) / (8 * np.pi) * (m @ half) ** e * STRENGTH * (m @ toward)
+    lobe = (e + 2) / (8 * np.pi) * (m @ half) ** e / (toward @ half) ** 2
+    expected = ks * lobe * STRENGTH * (m @ toward)
     np.testing.assert_allclose(img.rgba[..., :3], expected, rtol=1e-5)
 
 

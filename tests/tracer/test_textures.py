@@ -433,5 +433,6 @@ def test_a_roughness_texture_sets_the_highlights_exponent_and_keeps_its_albedo(r
     toward = np.array([0.3, 0.0, 1.0]) / np.linalg.norm([0.3, 0.0, 1.0])
     half = (toward + (0, 0, 1)) / np.linalg.norm(toward + (0, 0, 1))
     ks_hit = ks * blinn_phong_albedo(e) / blinn_phong_albedo(n)
-    expected = ks_hit * (n + 8) / (8 * np.pi) * half[2] ** n * STRENGTH * toward[2]
+    lobe = (n + 2) / (8 * np.pi) * half[2] ** n / (toward @ half) ** 2
+    expected = ks_hit * lobe * STRENGTH * toward[2]
     np.testing.assert_allclose(img.rgba[..., :3], expected, rtol=1e-5)
