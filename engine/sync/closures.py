@@ -49,6 +49,7 @@ class Closure:
     ior: float = 1.5
     fresnel: FresnelMode = FresnelMode.EXACT
     emission: np.ndarray = field(default_factory=_zero)  # radiance, W/(m^2 sr)
+    holdout: float = 0.0  # the Holdout shader's share: the camera sees the film clear there
     # the texture whose colour multiplies ``diffuse`` at hits; None: untextured
     texture: TextureRef | None = None
     normal_map: NormalMapRef | None = None  # bends the shading normal at hits
@@ -222,6 +223,11 @@ def black() -> Closure:
     return Closure()
 
 
+def holdout() -> Closure:
+    """The Holdout shader: black and opaque, and clear film where the camera sees it."""
+    return Closure(holdout=1.0)
+
+
 def is_clear(closure: Closure) -> bool:
     """Whether the closure lets all light straight through untinted (a white Transparent
     BSDF) and adds nothing of its own."""
@@ -266,6 +272,7 @@ def add(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> Closure:
         ior=refractive.ior,
         fresnel=refractive.fresnel,
         emission=wa * a.emission + wb * b.emission,
+        holdout=wa * a.holdout + wb * b.holdout,
         texture=diffuse_texture(a, b, wa, wb),
         normal_map=a.normal_map if a.normal_map is not None else b.normal_map,
         bump=a.bump if a.bump is not None else b.bump,
@@ -346,6 +353,7 @@ def to_row(closure: Closure, name: str) -> dict:
         "ior": float(closure.ior) if refracts else 1.0,
         "fresnel": int(closure.fresnel if refracts else FresnelMode.CONSTANT),
         "emission": tuple(closure.emission.tolist()),
+        "holdout": float(np.clip(closure.holdout, 0.0, 1.0)),
         "transmission": tuple(np.maximum(transmission, 0.0).tolist()),
         "reflection_tint": tuple(np.maximum(reflection, 0.0).tolist()),
         "texture": closure.texture,

@@ -90,6 +90,8 @@ def lighting_radiance(materials: Materials, textures: list[Texture]) -> np.ndarr
 class MaterialTable:
     """Collects the materials a scene uses; each Blender material gets one row."""
 
+    HOLDOUT = "holdout"  # the index key of the holdout row (materials are keyed by pointer)
+
     def __init__(self, notes: list[str], images: ImageCache | None = None) -> None:
         self.notes = notes
         self.images = ImageCache() if images is None else images
@@ -140,6 +142,23 @@ class MaterialTable:
     def normal_mapped(self, row: int) -> bool:
         """Whether materials-table ``row`` has a normal map (its meshes need tangents)."""
         return self.rows[row].get("normal_texture", -1) >= 0
+
+    def holdout_row(self) -> int:
+        """The row of holdout objects (Object Properties > Visibility > Holdout, or a view
+        layer's holdout collection): black, opaque, all holdout, whatever their materials."""
+        if self.HOLDOUT not in self.index:
+            self.index[self.HOLDOUT] = len(self.rows)
+            self.rows.append(
+                {
+                    **default_material(),
+                    "name": "holdout",
+                    "ka": (0.0, 0.0, 0.0),
+                    "kd": (0.0, 0.0, 0.0),
+                    "holdout": 1.0,
+                }
+            )
+            self.lighting.append(np.zeros(3))
+        return self.index[self.HOLDOUT]
 
     def materials(self) -> Materials:
         table = Materials.from_rows(self.rows)

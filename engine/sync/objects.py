@@ -122,8 +122,20 @@ def _is_analytic_sphere(obj) -> bool:
 
 UNSUPPORTED_FLAGS = {
     "is_shadow_catcher": "a shadow catcher renders as an ordinary object",
-    "is_holdout": "a holdout renders as an ordinary object",
 }
+
+
+def _is_holdout(obj, view_layer) -> bool:
+    """The object is held out: its own Holdout flag, or a holdout collection of the view
+    layer (Blender's ``holdout_get``; instanced objects outside the layer have only the
+    flag)."""
+    original = obj.original
+    if getattr(original, "is_holdout", False):
+        return True
+    try:
+        return bool(original.holdout_get(view_layer=view_layer))
+    except (RuntimeError, TypeError):
+        return False
 
 
 def _note_unsupported_flags(obj, notes: list[str]) -> None:
@@ -179,6 +191,8 @@ def sync_objects(
             continue
         _note_unsupported_flags(obj, table.notes)
         rows = _slot_rows(obj, table)
+        if _is_holdout(obj, depsgraph.view_layer):
+            rows = (table.holdout_row(),) * max(1, len(rows))
         _note_emitter_linking(obj, rows, table)
         reads = set().union(*(table.texture_coordinates(row) for row in rows or (0,)))
         tangents = any(table.normal_mapped(row) for row in rows)

@@ -78,7 +78,7 @@ class _Walker:
             "ShaderNodeBsdfRefraction": self.refraction,
             "ShaderNodeBsdfTransparent": self.transparent,
             "ShaderNodeEmission": self.emission_shader,
-            "ShaderNodeHoldout": lambda node, depth: closures.black(),
+            "ShaderNodeHoldout": lambda node, depth: closures.holdout(),
             "ShaderNodeMixShader": self.mix,
             "ShaderNodeAddShader": self.add,
         }

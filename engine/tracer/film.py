@@ -46,6 +46,7 @@ class PixelSums:
 
     rgb: np.ndarray  # (p, 3) radiance
     clear: np.ndarray  # (p,) see-through weight that reached the background
+    held_out: np.ndarray  # (p,) weight of camera paths that met a holdout
     depth: np.ndarray  # (p,) sample 0's first-hit depth (0 where it hit nothing)
     hits: np.ndarray  # (p,) 1 where sample 0 hit something
     normal: np.ndarray  # (p, 3)
@@ -65,6 +66,7 @@ class PixelSums:
         return PixelSums(
             self.rgb[rows],
             self.clear[rows],
+            self.held_out[rows],
             self.depth[rows],
             self.hits[rows],
             self.normal[rows],
@@ -75,7 +77,7 @@ class PixelSums:
 
     def add(self, rows: np.ndarray, other: PixelSums) -> None:
         """Add ``other`` (sums for the pixels ``rows``) into these sums."""
-        for name in ("rgb", "clear", "depth", "hits", "normal", "count"):
+        for name in ("rgb", "clear", "held_out", "depth", "hits", "normal", "count"):
             getattr(self, name)[rows] += getattr(other, name)
         for name, values in other.aovs.items():
             self.aovs[name][rows] += values
@@ -94,10 +96,12 @@ def accumulate(buf: SampleBuffers, n_pixels: int, spp: int, begin: int = 0) -> P
     pixel centre, and never a blend of two surfaces' depths at an edge."""
     rad = buf.radiance.reshape(n_pixels, spp, 3)
     transp = buf.transparency.reshape(n_pixels, spp)
+    held = buf.holdout.reshape(n_pixels, spp)
     depth = buf.depth.reshape(n_pixels, spp)
     normal = buf.normal.reshape(n_pixels, spp, 3)
     sums = PixelSums(
         np.zeros((n_pixels, 3)),
+        np.zeros(n_pixels),
         np.zeros(n_pixels),
         np.zeros(n_pixels),
         np.zeros(n_pixels),
@@ -108,6 +112,7 @@ def accumulate(buf: SampleBuffers, n_pixels: int, spp: int, begin: int = 0) -> P
     for j in range(spp):
         sums.rgb += rad[:, j]
         sums.clear += transp[:, j]
+        sums.held_out += held[:, j]
         sums.normal += normal[:, j]
     if begin == 0:
         hit = np.isfinite(depth[:, 0])
@@ -134,11 +139,11 @@ def displayed_range(buf: SampleBuffers, n_pixels: int, spp: int) -> np.ndarray:
     """(p,) largest spread between a pixel's samples, in display terms.
 
     Radiance is clipped to [0, 1] per channel (what a display can show) and the
-    see-through weight counts as a fourth channel, so edges against a
-    transparent film are refined too.
+    see-through and held-out weights count as a fourth channel, so edges against a
+    transparent film or a holdout are refined too.
     """
     rgb = np.clip(buf.radiance.reshape(n_pixels, spp, 3), 0.0, 1.0)
-    clear = buf.transparency.reshape(n_pixels, spp, 1)
+    clear = (buf.transparency + buf.holdout).reshape(n_pixels, spp, 1)
     values = np.concatenate([rgb, clear], axis=2)
     return (values.max(axis=1) - values.min(axis=1)).max(axis=1)
 
@@ -150,7 +155,8 @@ def finish(
     passes asked for (Cryptomatte ones as ``crypto_levels`` (id, coverage) pairs)."""
     count = sums.count
     rgb = divide(sums.rgb, count)
-    alpha = np.ones_like(count) if opaque_film else np.clip(1.0 - sums.clear / count, 0.0, 1.0)
+    clear = sums.held_out if opaque_film else sums.clear + sums.held_out  # holdouts: any film
+    alpha = np.clip(1.0 - clear / count, 0.0, 1.0)
     rgba = np.concatenate([rgb, alpha[:, None]], axis=1)
     z = np.where(sums.hits > 0, sums.depth / np.maximum(sums.hits, 1), BACKGROUND_DEPTH)
     shape = (height, width)

@@ -118,6 +118,7 @@ class SampleBuffers:
 
     radiance: np.ndarray  # (S, 3)
     transparency: np.ndarray  # (S,) weight of see-through rays that escaped
+    holdout: np.ndarray  # (S,) weight of camera paths that met a holdout (clear on any film)
     depth: np.ndarray  # (S,) camera z-depth of the first hit, nan on a miss
     normal: np.ndarray  # (S, 3) shading normal (world orientation) of the first hit
     # the render passes asked for, name -> (S,) or (S, channels) (see engine.tracer.aovs)
@@ -132,6 +133,7 @@ class SampleBuffers:
         return cls(
             np.zeros((s, 3)),
             np.zeros(s),
+            np.zeros(s),
             np.full(s, np.nan),
             np.zeros((s, 3)),
             aovs.zeros(passes, s),
@@ -142,6 +144,7 @@ class SampleBuffers:
         """Copy ``part`` (the buffers of the samples ``rows``) into these buffers."""
         self.radiance[rows] = part.radiance
         self.transparency[rows] = part.transparency
+        self.holdout[rows] = part.holdout
         self.depth[rows] = part.depth
         self.normal[rows] = part.normal
         for name, values in part.aovs.items():
@@ -422,6 +425,13 @@ class Integrator:
                 first = np.arange(len(r))[passes]
                 first = first[sample_index[r.sample[first]] == 0]
                 self._write_aovs(buf, r, first, p, mat, ph, sh, coverage)
+
+        if self.plan.holdouts:  # the camera sees the film clear through holdouts
+            camera = np.flatnonzero(r.path_class == aovs.CAMERA_PATH)
+            share = self.mat.holdout[mat[camera]]
+            if coverage is not None:
+                share = share * coverage[camera]
+            _scatter_add(buf.holdout, r.sample[camera], r.weight[camera].mean(axis=1) * share)
 
         # Local illumination.
         points = ShadingPoints(

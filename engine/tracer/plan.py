@@ -37,6 +37,7 @@ class Plan:
     # and rays pass it beyond Max Depth (see engine.tracer.integrator.STRAIGHT_LAYERS)
     cut_outs: bool = False
     light_linking: bool = False  # a light reaches only some objects (Blender's light linking)
+    holdouts: bool = False  # a material seen by rays is (partly) a holdout
     # camera-ray misses inside the scene's box are re-cast (Accelerator.retry_misses), for
     # rays through or near pixel centres, which can pass exactly through a vertex
     seal_camera_misses: bool = True
@@ -151,6 +152,7 @@ def make_plan(
         alpha_masks=bool(masked),
         cut_outs=cut_outs,
         light_linking=bool(linked),
+        holdouts=bool((materials.holdout[used] > 0.0).any()),
         seal_camera_misses=not jittered,
         reasons=reasons,
     )

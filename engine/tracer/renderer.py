@@ -192,7 +192,8 @@ class Renderer:
         with stats.timed("film"):
             ring = accumulate(buf, rw * rh, first)
             spread = displayed_range(buf, rw * rh, first).reshape(rh, rw)
-            coverage = (ring.clear / first)[:, None]  # edges on transparent film count too
+            # edges on transparent film and around holdouts count too
+            coverage = ((ring.clear + ring.held_out) / first)[:, None]
             mean = np.concatenate([np.clip(ring.rgb / first, 0.0, 1.0), coverage], axis=1)
             mean = mean.reshape(rh, rw, 4)
             step = np.zeros((rh, rw))

@@ -104,6 +104,9 @@ class Materials:
     emission_mean: np.ndarray | None = None
     pass_index: np.ndarray | None = None  # (n,) int32 Blender's material pass index
     crypto: np.ndarray | None = None  # (n,) float32 Cryptomatte id of the name (0: none)
+    # (n,) in [0, 1]: the share of the surface that is a holdout (a Holdout shader or a
+    # holdout object): seen by the camera it makes the film clear there, as in Cycles
+    holdout: np.ndarray | None = None
     # (n,) in [0, 1]: the share of the highlight that is the glint of the lobe the mirror ray
     # traces; emissive surfaces (which mirror rays see) add to the rest only, lamps (which
     # rays never meet) to all of it
@@ -142,6 +145,8 @@ class Materials:
             self.mirrored_highlight = np.zeros(rows)
         if self.crypto is None:
             self.crypto = np.zeros(rows, np.float32)
+        if self.holdout is None:
+            self.holdout = np.zeros(rows)
 
     def __len__(self) -> int:
         return int(self.kd.shape[0])
@@ -202,6 +207,7 @@ class Materials:
             emission_mean=col("emission_mean").reshape(-1, 3),
             pass_index=col("pass_index", np.int32),
             mirrored_highlight=col("mirrored_highlight"),
+            holdout=col("holdout"),
             names=[str(r.get("name", f"material{i}")) for i, r in enumerate(get)],
         )
 
@@ -233,6 +239,7 @@ def default_material() -> dict:
         "emission_mean": (1.0, 1.0, 1.0),
         "pass_index": 0,
         "mirrored_highlight": 0.0,
+        "holdout": 0.0,
     }
 
 

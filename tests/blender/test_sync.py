@@ -679,13 +679,11 @@ def test_a_mix_gives_the_roughness_texture_to_the_stronger_highlight(scene, sync
     assert not traced.materials.mirror[row].any()  # mean roughness 0.5, not the socket's 0.05
 
 
-@pytest.mark.parametrize("flag", ["is_shadow_catcher", "is_holdout"])
-def test_shadow_catchers_and_holdouts_are_noted_once_per_object(scene, sync, flag):
+def test_shadow_catchers_are_noted_once_per_object(scene, sync):
     obj = bs.add_mesh(scene, "plane")
     twin = obj.copy()
     scene.collection.objects.link(twin)
-    setattr(obj, flag, True)
-    setattr(twin, flag, True)
+    obj.is_shadow_catcher = twin.is_shadow_catcher = True
     notes: list[str] = []
     sync(notes)
     assert sum("renders as an ordinary object" in note for note in notes) == 2
