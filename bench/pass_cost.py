@@ -12,12 +12,11 @@ Run: ./whitted bench pass_cost [--percentage P] [--repeat N] [--scenes NAME ...]
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import importlib
 import time
 
-from tracer_vs_embree import bundled_blends, load_addon, tracer_scene
+from tracer_vs_embree import bundled_blends, load_addon, scene_arguments, tracer_scene
 
 GROUPS = {
     "none": (),
@@ -46,11 +45,7 @@ def best_time(renderer_mod, scene, settings, repeat: int) -> tuple[float, dict]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--percentage", type=int, default=50, help="resolution percentage")
-    parser.add_argument("--scenes", nargs="*", help="scene names (default: all bundled)")
-    parser.add_argument("--repeat", type=int, default=3, help="runs per variant, the best counts")
-    args = parser.parse_args()
+    args = scene_arguments(__doc__.splitlines()[0])
     addon = load_addon()
     renderer_mod = importlib.import_module(addon.__name__ + ".engine.tracer.renderer")
     print(f"{'scene':<18} " + " ".join(f"{g + ' s':>9} {'x':>5}" for g in GROUPS) + "  rays")

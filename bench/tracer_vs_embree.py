@@ -105,12 +105,17 @@ def peak_memory_mb(addon, scene, settings, tile: int) -> float:
     return peak / 2**20
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def scene_arguments(description: str) -> argparse.Namespace:
+    """The benchmarks' common options: resolution percentage, scenes, repeats."""
+    parser = argparse.ArgumentParser(description=description)
     parser.add_argument("--percentage", type=int, default=50, help="resolution percentage")
     parser.add_argument("--scenes", nargs="*", help="scene names (default: all bundled)")
-    parser.add_argument("--repeat", type=int, default=3, help="runs per scene, the best counts")
-    args = parser.parse_args()
+    parser.add_argument("--repeat", type=int, default=3, help="runs of each, the best counts")
+    return parser.parse_args()
+
+
+def main() -> None:
+    args = scene_arguments(__doc__.splitlines()[0])
     addon = load_addon()
     blends = bundled_blends(args.scenes)
     print(
