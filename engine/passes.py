@@ -26,6 +26,7 @@ PASSES = (
     PassSpec("Mist", 1, "Z", "VALUE", "use_pass_mist", "mist"),
     PassSpec("Position", 3, "XYZ", "VECTOR", "use_pass_position", "position"),
     PassSpec("Normal", 3, "XYZ", "VECTOR", "use_pass_normal"),
+    PassSpec("UV", 3, "UVA", "VECTOR", "use_pass_uv", "uv"),
     PassSpec("Object Index", 1, "X", "VALUE", "use_pass_object_index", "object_index"),
     PassSpec("Material Index", 1, "X", "VALUE", "use_pass_material_index", "material_index"),
     *(

@@ -93,6 +93,7 @@ class VIEWLAYER_PT_whitted_passes(WhittedPanel, bpy.types.Panel):
         col.prop(view_layer, "use_pass_mist")
         col.prop(view_layer, "use_pass_position")
         col.prop(view_layer, "use_pass_normal")
+        col.prop(view_layer, "use_pass_uv")
         col = layout.column(heading="Indexes", align=True)
         col.prop(view_layer, "use_pass_object_index")
         col.prop(view_layer, "use_pass_material_index")

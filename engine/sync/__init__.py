@@ -47,7 +47,7 @@ def sync_scene(
     camera = sync_camera(camera_object, depsgraph, notes)
     table = MaterialTable(notes, images)
     passes = traced_passes(depsgraph.view_layer)
-    objects = sync_objects(depsgraph, table, hold, any(p.startswith("crypto_") for p in passes))
+    objects = sync_objects(depsgraph, table, hold, passes)
     if world is None:
         world = sync_world(
             scene.world,

@@ -165,11 +165,14 @@ def _ray_visibility(obj) -> tuple[bool, bool, bool, bool]:
 
 
 def sync_objects(
-    depsgraph, table: MaterialTable, hold: FrameHold | None = None, crypto: bool = False
+    depsgraph, table: MaterialTable, hold: FrameHold | None = None, passes: tuple[str, ...] = ()
 ) -> SceneObjects:
     """Meshes (one per unique evaluated mesh, materials and visibility), spheres, lights;
-    objects that do not blur take their placement and shape from ``hold``. With ``crypto``
-    every instance carries its Cryptomatte object and asset ids."""
+    objects that do not blur take their placement and shape from ``hold``. The render
+    ``passes`` (engine.tracer.aovs) decide what else instances carry: Cryptomatte ids, the
+    UV map."""
+    crypto = any(name.startswith("crypto_") for name in passes)
+    uv_pass = {TextureCoordinates.UV} if "uv" in passes else set()
     arrays_cache: dict[tuple, MeshArrays | None] = {}
     shared: dict[tuple, _Shared] = {}
     centers, radii, sphere_rows, sphere_visibility, lights = [], [], [], [], []
@@ -194,7 +197,7 @@ def sync_objects(
         if _is_holdout(obj, depsgraph.view_layer):
             rows = (table.holdout_row(),) * max(1, len(rows))
         _note_emitter_linking(obj, rows, table)
-        reads = set().union(*(table.texture_coordinates(row) for row in rows or (0,)))
+        reads = uv_pass.union(*(table.texture_coordinates(row) for row in rows or (0,)))
         tangents = any(table.normal_mapped(row) for row in rows)
         arrays = _object_arrays(obj, arrays_cache, reads, tangents, table.notes)
         if hold is not None:

@@ -89,6 +89,9 @@ AOVS = {
         AovSpec("object_index", 1, Reduce.FIRST),
         AovSpec("material_index", 1, Reduce.FIRST),
         AovSpec("position", 3, Reduce.FIRST),
+        # (u, v, 1) of the UV map at each sample's first hit, averaged: the third channel
+        # is the share of samples that saw a surface, as in Cycles
+        AovSpec("uv", 3, Reduce.MEAN),
         *(_light_pass(name) for name in LIGHT_PASSES),
         # (id, coverage) pairs, 2 x RenderSettings.crypto_levels channels
         *(AovSpec(f"crypto_{kind}", 0, Reduce.RANKED) for kind in ("object", "material", "asset")),

@@ -94,9 +94,14 @@ class SceneGeometry:
     mesh_triangles: tuple[int, ...] = ()
 
 
-def bake(scene: Scene, origin: np.ndarray | None = None) -> SceneGeometry:
+def bake(
+    scene: Scene,
+    origin: np.ndarray | None = None,
+    coordinates: frozenset[TextureCoordinates] = frozenset(),
+) -> SceneGeometry:
     """Validate ``scene`` and bake it into primitive tables relative to ``origin`` (world
-    position; default the camera's)."""
+    position; default the camera's), with the texture coordinates its textures read and
+    ``coordinates`` (what a render pass reads) on every triangle."""
     check_scene(scene)
     report = ValidationReport()
     if origin is None:
@@ -106,7 +111,7 @@ def bake(scene: Scene, origin: np.ndarray | None = None) -> SceneGeometry:
     fallback_material = n_mat  # a default row appended by the renderer
     transmits = scene.materials.transmits
     parts = [
-        _bake_mesh(mesh, origin, n_mat, fallback_material, transmits, report, scene)
+        _bake_mesh(mesh, origin, n_mat, fallback_material, transmits, report, scene, coordinates)
         for mesh in scene.meshes
     ]
     counts = tuple(0 if p is None else int(p["vertices"].shape[0]) for p in parts)
@@ -196,7 +201,9 @@ def is_closed(triangles: np.ndarray) -> bool:
     return bool((np.diff(starts) == 2).all())
 
 
-def _bake_mesh(mesh, origin, n_mat, fallback_material, transmits, report, scene) -> dict | None:
+def _bake_mesh(
+    mesh, origin, n_mat, fallback_material, transmits, report, scene, coordinates
+) -> dict | None:
     verts = np.asarray(mesh.vertices, np.float64).reshape(-1, 3)
     tris = np.asarray(mesh.triangles, np.int64).reshape(-1, 3)
     if tris.shape[0] == 0:
@@ -225,7 +232,7 @@ def _bake_mesh(mesh, origin, n_mat, fallback_material, transmits, report, scene)
             f"mesh '{mesh.name}': {bad.sum()} zero-length or non-finite corner normals replaced by face normals",
         )
         corners[bad] = np.nan  # NaN corners take the face normal when triangles are joined
-    kinds = kinds_read(mat[known], scene.materials, scene.textures)
+    kinds = kinds_read(mat[known], scene.materials, scene.textures) | coordinates
     coords = {kind: corner_coordinates(mesh, kind, tris, keep) for kind in kinds}
     obj_tri = verts[tris]  # (m, 3, 3)
     frames = _tangent_frames(mesh, mat[known], scene.materials, keep, obj_tri, corners)

@@ -32,8 +32,8 @@ from .shadows import ShadowTester, alpha_coverage
 from .spawn import offset_origin
 from .stats import Stats
 from .surface import decode
-from .texcoords import hit_luminance, hit_tint
-from .textures import Texture, environment
+from .texcoords import hit_coordinates, hit_luminance, hit_tint
+from .textures import Texture, TextureCoordinates, environment
 from .vec import dot, length, normalize, rows, scale
 
 KIND_CAMERA, KIND_REFLECTION, KIND_REFRACTION = 0, 1, 2
@@ -422,9 +422,9 @@ class Integrator:
             buf.depth[r.sample[passes]] = self.view.depth(p[passes])
             buf.normal[r.sample[passes]] = ns[passes]
             if buf.aovs or buf.crypto:
-                first = np.arange(len(r))[passes]
-                first = first[sample_index[r.sample[first]] == 0]
-                self._write_aovs(buf, r, first, p, mat, ph, sh, coverage)
+                seen = np.arange(len(r))[passes]
+                first = seen[sample_index[r.sample[seen]] == 0]
+                self._write_aovs(buf, r, seen, first, p, mat, (ph, sh, uh, vh), coverage)
 
         if self.plan.holdouts:  # the camera sees the film clear through holdouts
             camera = np.flatnonzero(r.path_class == aovs.CAMERA_PATH)
@@ -543,12 +543,32 @@ class Integrator:
             _scatter_add(out["transmission_color"], at, w * rows(albedo, on_path))
         _write_by_path(out, r.path_class, r.sample, weight * emitted, weight * local, None)
 
-    def _write_aovs(self, buf, r, first, p, mat, prim, sphere, coverage) -> None:
+    def _write_aovs(self, buf, r, seen, first, p, mat, hit, coverage) -> None:
         """The render passes of hits: mist and Cryptomatte where rays on the camera's path
         (camera rays and what passes straight through cut-outs) meet a surface, weighted by
-        what reaches it and its opacity as in Cycles; index and position passes at the rows
-        ``first`` (the hits that write the depth pass, of each pixel's sample 0)."""
+        what reaches it and its opacity as in Cycles; UV at the rows ``seen`` (the hits that
+        write the depth pass), index and position passes at the rows ``first`` (those of
+        each pixel's sample 0). ``hit`` is (prim, sphere, u, v) of the hits."""
         out = buf.aovs
+        prim, sphere, u, v = hit
+        if "uv" in out:
+            corners = self.geo.triangles.texcoords.get(TextureCoordinates.UV)
+            uv = np.zeros((seen.size, 3))
+            known = np.flatnonzero((sphere[seen] >= 0) | (corners is not None))
+            if known.size:
+                at = seen[known]
+                uv[known] = hit_coordinates(
+                    corners,
+                    self.geo.spheres,
+                    prim[at],
+                    sphere[at],
+                    u[at],
+                    v[at],
+                    p[at],
+                    TextureCoordinates.UV,
+                )
+            uv[:, 2] = 1.0  # the share of samples that saw a surface
+            out["uv"][r.sample[seen]] = uv
         if "mist" in out or buf.crypto:
             seen = np.flatnonzero(r.path_class == aovs.CAMERA_PATH)
             m = mat[seen]

@@ -22,6 +22,7 @@ from .scene import Materials, Projection, Scene, default_material
 from .settings import RenderSettings
 from .shadows import linked_kind, linked_to
 from .stats import Stats
+from .textures import TextureCoordinates
 
 MAX_NESTED_MEDIA = 8  # dielectrics inside dielectrics tracked exactly per ray
 
@@ -60,7 +61,8 @@ class Moment:
     ) -> None:
         self.scene = scene
         self.settings = settings
-        self.geometry = bake(scene, origin)
+        uv = frozenset({TextureCoordinates.UV}) if "uv" in settings.passes else frozenset()
+        self.geometry = bake(scene, origin, uv)
         self.eye = np.asarray(scene.camera.matrix, np.float64)[:3, 3] - self.geometry.origin
         self.still_triangles = sum(self.geometry.mesh_triangles[:still_meshes])
         self._shared = shared

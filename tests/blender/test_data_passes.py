@@ -170,3 +170,29 @@ def test_custom_materials_keep_their_material_pass_index(addon, tmp_path):
     scene.view_layers[0].use_pass_material_index = True
     channels = bs.render_passes(scene, tmp_path / "custom.exr")
     assert (channels["ViewLayer.Material Index.X"] == 4.0).all()
+
+
+def test_the_uv_pass_matches_cycles(addon, tmp_path):
+    """The active UV map at each sample's first hit, (u, v, 1) averaged, as in Cycles: the
+    third channel is the share of samples that saw a surface."""
+
+    def uv_scene(engine: str):
+        scene = bs.new_scene(engine, (32, 32))
+        if engine == "CYCLES":
+            bs.use_cycles(scene, 16)
+        bs.add_camera(scene, location=(0, 0, 10), type="ORTHO", ortho_scale=3.0)
+        plane = bs.add_mesh(scene, "plane", size=2.0)
+        plane.rotation_euler = (0.0, 0.0, 0.3)
+        scene.view_layers[0].use_pass_uv = True
+        return scene
+
+    ours = bs.render_passes(uv_scene("WHITTED"), tmp_path / "w.exr")
+    theirs = bs.render_passes(uv_scene("CYCLES"), tmp_path / "c.exr")
+    seen = theirs["ViewLayer.UV.A"] > 0.5
+    inside = seen & ~bs.edge_pixels(seen)
+    for channel in "UVA":  # means of differently jittered samples: U, V change 0.05 a pixel
+        name = f"ViewLayer.UV.{channel}"
+        np.testing.assert_allclose(ours[name][inside], theirs[name][inside], atol=0.02)
+        assert abs(float((ours[name][inside] - theirs[name][inside]).mean())) < 2e-3
+    assert np.ptp(ours["ViewLayer.UV.U"][inside]) > 0.5  # the map varies across the plane
+    assert (ours["ViewLayer.UV.A"][~seen & ~bs.edge_pixels(seen)] == 0.0).all()
