@@ -19,9 +19,12 @@ with Importance Sampling", 2001). D keeps the highlight's energy as e changes (r
 makes it narrower and brighter, not darker), and the 1/(L.H)^2 keeps it as the view turns
 away from the normal: the lobe (e + 8)/(8 pi) (N.H)^e of "normalized Blinn-Phong"
 (Real-Time Rendering) reflects only about cos^2 of the view angle of it (measured: 0.55 of
-the light at 45 degrees, e = 50), where Cycles' GGX keeps nearly all. (L.H)^2 is kept
-above ``MIN_L_DOT_H2``, where light and view are almost opposed at grazing angles. ``N.H``
-is clamped to [0, 1] before the power so even e = 1e9 stays finite. The highlight is a surface coat, not scaled by ``alpha``. Where a material has an
+the light at 45 degrees, e = 50), where Cycles' GGX keeps nearly all. What is left of the
+view's effect on the lobe's albedo (more for rough lobes toward grazing views, as nothing
+shadows them; less for sharp ones cut by the clamp) is divided out per point
+(``engine.tracer.lobes.view_albedo_ratio``), so Ks rho(e) is reflected from every view.
+(L.H)^2 is kept above ``MIN_L_DOT_H2``, where light and view are almost opposed at grazing
+angles. ``N.H`` is clamped to [0, 1] before the power so even e = 1e9 stays finite. The highlight is a surface coat, not scaled by ``alpha``. Where a material has an
 alpha mask of opacity factor M at the hit (a cut-out), the whole L_o is scaled by M, and
 points with M = 0 sample no light. The share of a highlight that is the glint of the lobe
 the material's mirror ray traces (``Materials.mirrored_highlight``: smooth Principled and
@@ -36,7 +39,7 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 
 from .lights import Emitter, SurfacePlane, sample_count, sample_light
-from .lobes import blinn_phong_albedo, shininess_from_roughness
+from .lobes import MIN_L_DOT_H2, blinn_phong_albedo, shininess_from_roughness, view_albedo_ratio
 from .sampling import LIGHT_DIMENSION_BASE, stratified_2d
 from .scene import SURFACE_LIGHTS, Light, LightType, Materials
 from .shadows import ShadowTester, linked_to
@@ -192,6 +195,8 @@ def _shade_run(
     normal, view = components(points.ns), components(points.view)
     glossy = normal if points.glossy_normal is None else components(points.glossy_normal)
     spec_normal, spec_view = glossy[:, spec_rows], view[:, spec_rows]
+    if spec_rows.size:  # the same share of light reflected from every view
+        ks = ks * view_albedo_ratio(e, dot_components(spec_normal, spec_view))[:, None]
     starts = None  # shadow-ray starts, the same for every light: made at the first need
     plane = None  # the points' geometric planes, for mesh lights: made at the first need
     bend = None if points.unbent is None else _bend(points)
@@ -359,8 +364,6 @@ def _sum_samples(values: np.ndarray) -> np.ndarray:
     return total
 
 
-# (L.H)^2 below this (light and view more than 168 degrees apart) counts as this.
-MIN_L_DOT_H2 = 0.01
 # Below this L.V the dot-product form of N.H loses digits (|L + V| -> 0 cancels).
 OPPOSED_L_DOT_V = -0.5
 

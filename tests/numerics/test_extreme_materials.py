@@ -1,7 +1,7 @@
 """Issue 4, case 12: extreme materials through the renderer's normal pipeline.
 
 Blinn-Phong shininess 1 to 1e9 is finite and equals the closed-form normalised
-peak ``Ks (e + 8)/(8 pi) * E * cos`` (engine/tracer/shading.py) where the
+peak ``Ks (e + 2)/(8 pi) / (L.H)^2 * E * cos`` (engine/tracer/shading.py) where the
 half-vector is the normal, stays finite and below the peak 1e-4 rad off it, and
 is exactly 0 once the light is at or below the horizon. Kd, Ks and mirror at 0
 and 1 add up to the diffuse and highlight closed forms plus a render of what
@@ -31,6 +31,7 @@ from scenes import (
     sun_light,
 )
 
+from engine.tracer.lobes import view_albedo_ratio
 from engine.tracer.scene import Camera, FresnelMode, Projection, World
 
 SHININESS = [1.0, 10.0, 1e3, 1e6, 1e9]
@@ -47,9 +48,15 @@ BLACK = (0.0, 0.0, 0.0)
 BACKGROUND = (0.1, 0.2, 0.3)
 
 
-def lobe_peak(ks: np.ndarray, e: float, irradiance_cos: float, l_dot_h: float) -> np.ndarray:
-    """Closed-form microfacet Blinn-Phong at N.H = 1: ``Ks (e + 2)/(8 pi) / (L.H)^2 * E cos``."""
-    return np.asarray(ks, np.float64) * (e + 2.0) / (8.0 * np.pi) / l_dot_h**2 * irradiance_cos
+def lobe_peak(
+    ks: np.ndarray, e: float, irradiance_cos: float, l_dot_h: float, n_dot_v: float
+) -> np.ndarray:
+    """Microfacet Blinn-Phong at N.H = 1: ``Ks r (e + 2)/(8 pi) / (L.H)^2 * E cos``, with r
+    the lobe's view albedo ratio at N.V (checked against quadrature in test_lobes.py)."""
+    ratio = float(view_albedo_ratio(np.array(e), np.array(n_dot_v)))
+    return (
+        np.asarray(ks, np.float64) * ratio * (e + 2.0) / (8.0 * np.pi) / l_dot_h**2 * irradiance_cos
+    )
 
 
 def rgb(image) -> np.ndarray:
@@ -72,7 +79,7 @@ def test_point_lit_highlight_equals_the_normalised_peak_at_the_mirror_pixel(shin
     plane = grid_plane(-4.25, -3.4, 5.75, 6.6, cells=20)
     sc = scenes.scene(cam, mat, [plane], lights=[point_light((3.0, 0.0, 4.0), power)])
     image, _ = render_checked(sc, settings(9, 9))
-    want = lobe_peak(ks, shininess, power / (4.0 * np.pi * 25.0) * 0.8, 0.8)  # H = N
+    want = lobe_peak(ks, shininess, power / (4.0 * np.pi * 25.0) * 0.8, 0.8, 0.8)  # H = N
     got = rgb(image)[4, 4]
     np.testing.assert_allclose(got, want, rtol=PEAK_RTOL, atol=0.0)
 
@@ -103,7 +110,8 @@ def sun_highlight(shininess: float, toward_sun: np.ndarray, ks=SUN_KS, kd=BLACK)
 def test_sun_lit_highlight_equals_the_normalised_peak_in_every_pixel(shininess):
     """Sun at the mirror direction of an orthographic view: N.H = 1 in every pixel."""
     image = sun_highlight(shininess, toward(VIEW_ANGLE))
-    want = lobe_peak(SUN_KS, shininess, SUN_STRENGTH * np.cos(VIEW_ANGLE), np.cos(VIEW_ANGLE))
+    cos_v = np.cos(VIEW_ANGLE)
+    want = lobe_peak(SUN_KS, shininess, SUN_STRENGTH * cos_v, cos_v, cos_v)
     got = rgb(image)
     np.testing.assert_allclose(got, np.broadcast_to(want, got.shape), rtol=PEAK_RTOL, atol=0.0)
 
@@ -119,7 +127,9 @@ def test_highlight_1e_4_rad_off_the_peak_is_finite_below_it_and_on_the_lobe(shin
     # cos(d)^e = exp(e log1p(-2 sin^2(d/2))), accurate where cos(d) - 1 would cancel.
     falloff = np.exp(shininess * np.log1p(-2.0 * np.sin(0.5 * OFF_PEAK_RAD) ** 2))
     l_dot_h = np.cos(VIEW_ANGLE + OFF_PEAK_RAD)
-    peak = lobe_peak(SUN_KS, shininess, SUN_STRENGTH * np.cos(light_angle), l_dot_h)
+    peak = lobe_peak(
+        SUN_KS, shininess, SUN_STRENGTH * np.cos(light_angle), l_dot_h, np.cos(VIEW_ANGLE)
+    )
     want = peak * falloff
     # float32 pixels: round-to-nearest may lift a value by half an ulp, 2^-24 relative.
     assert (got <= peak * (1.0 + 0.5 * FLOAT32_ULP)).all(), (got.max(), peak)

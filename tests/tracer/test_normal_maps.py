@@ -14,6 +14,7 @@ import pytest
 import scenes
 from scenes import diffuse, grid_plane, materials, ortho_down, render, settings, sun_light
 
+from engine.tracer.lobes import view_albedo_ratio
 from engine.tracer.textures import ImageTexture, Interpolation
 
 KD, STRENGTH = 0.5, 2.0
@@ -141,7 +142,8 @@ def test_an_instances_scale_bends_the_mapped_normal_as_a_normal(scale):
 
 def test_the_highlight_of_a_bent_normal_is_not_softened():
     """Cycles softens only diffuse light on bent normals: a pure Blinn-Phong surface keeps
-    Ks (e + 2)/(8 pi) (N'.H)^e / (L.H)^2 E (N'.L), H between the light and the view (+Z)."""
+    Ks r (e + 2)/(8 pi) (N'.H)^e / (L.H)^2 E (N'.L), H between the light and the view (+Z),
+    r the lobe's view albedo ratio at N'.V."""
     m = np.array([np.sin(TILT), 0.0, np.cos(TILT)])
     toward = np.array([np.sin(np.radians(75.0)), 0.0, np.cos(np.radians(75.0))])
     e, ks = 20.0, 0.5
@@ -157,7 +159,8 @@ def test_the_highlight_of_a_bent_normal_is_not_softened():
     img, _ = render(sc, settings(8, 8))
     half = (toward + np.array([0.0, 0.0, 1.0])) / np.linalg.norm(toward + np.array([0, 0, 1.0]))
     lobe = (e + 2) / (8 * np.pi) * (m @ half) ** e / (toward @ half) ** 2
-    expected = ks * lobe * STRENGTH * (m @ toward)
+    ratio = view_albedo_ratio(np.array(e), np.array(m[2]))  # N'.V, the view being +Z
+    expected = ks * ratio * lobe * STRENGTH * (m @ toward)
     np.testing.assert_allclose(img.rgba[..., :3], expected, rtol=1e-5)
 
 

@@ -409,7 +409,7 @@ def test_8_bit_images_look_up_as_their_values_over_255():
 @pytest.mark.parametrize("roughness", [0.2, 0.5, 0.8])
 def test_a_roughness_texture_sets_the_highlights_exponent_and_keeps_its_albedo(roughness):
     """A grey texel of value r (luminance r) on a highlight-only plane under a tilted sun:
-    the highlight is Ks' (n+8)/(8 pi) (N.H)^n E (N.L) with n = 2/r^4 - 2 and
+    the highlight is Ks' (n+2)/(8 pi) (N.H)^n / (L.H)^2 E (N.L) with n = 2/r^4 - 2 and
     Ks' = Ks rho(e)/rho(n), rho the lobe's directional albedo (e the material's exponent)."""
     from engine.tracer.lobes import blinn_phong_albedo
 

@@ -1,0 +1,49 @@
+"""The highlight lobe's albedo (engine.tracer.lobes) against a quadrature written here,
+over light directions rather than the module's half vectors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from engine.tracer.lobes import MIN_L_DOT_H2, blinn_phong_albedo, view_albedo_ratio
+
+
+def lobe_albedo(n: float, view_deg: float, steps: int = 700) -> float:
+    """Directional albedo of (n + 2)/(8 pi) (N.H)^n / max((L.H)^2, MIN) over the hemisphere of
+    light directions L, seen from ``view_deg`` off the normal (midpoint rule in the light's
+    polar angle and azimuth)."""
+    theta = (np.arange(steps) + 0.5) * (0.5 * np.pi / steps)
+    phi = (np.arange(2 * steps) + 0.5) * (np.pi / (2 * steps))  # half a turn, doubled
+    t, p = np.meshgrid(theta, phi, indexing="ij")
+    light = np.stack([np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)])
+    a = np.radians(view_deg)
+    view = np.array([np.sin(a), 0.0, np.cos(a)])[:, None, None]
+    half = light + view
+    length = np.sqrt((half**2).sum(axis=0))
+    n_dot_h = np.clip(half[2] / length, 0.0, 1.0)
+    l_dot_h2 = (length / 2.0) ** 2
+    lobe = (n + 2.0) / (8.0 * np.pi) * n_dot_h**n / np.maximum(l_dot_h2, MIN_L_DOT_H2)
+    cell = (0.5 * np.pi / steps) * (np.pi / (2 * steps))
+    return float(2.0 * (lobe * np.cos(t) * np.sin(t)).sum() * cell)
+
+
+@pytest.mark.parametrize("n", [1.0, 3.0, 10.0, 50.0, 300.0])
+def test_the_normal_view_albedo_formula_is_the_lobes_integral(n):
+    assert float(blinn_phong_albedo(n)) == pytest.approx(lobe_albedo(n, 0.0), rel=2e-3)
+
+
+@pytest.mark.parametrize("view_deg", [30.0, 60.0, 75.0])
+@pytest.mark.parametrize("n", [1.0, 3.0, 10.0, 50.0])
+def test_the_view_ratio_gives_the_normal_view_albedo_from_every_view(n, view_deg):
+    """Rough lobes reflect more toward grazing views, without shadowing; the ratio scales
+    Ks so that what the highlight reflects is the same from every view."""
+    ratio = float(view_albedo_ratio(np.array(n), np.array(np.cos(np.radians(view_deg)))))
+    assert ratio * lobe_albedo(n, view_deg) == pytest.approx(float(blinn_phong_albedo(n)), rel=0.02)
+
+
+def test_the_view_ratio_is_one_along_the_normal_and_bounded_toward_grazing():
+    n = np.array([1.0, 10.0, 1e3, 1e4])
+    np.testing.assert_allclose(view_albedo_ratio(n, np.ones(4)), 1.0, rtol=1e-12)
+    grazing = view_albedo_ratio(n, np.zeros(4))
+    assert np.isfinite(grazing).all() and (grazing > 0.0).all() and (grazing <= 4.0).all()
