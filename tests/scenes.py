@@ -302,6 +302,30 @@ def world_directions(camera_matrix: np.ndarray, directions_cam: np.ndarray) -> n
     return directions_cam @ rot.T
 
 
+# --- reference formulas ------------------------------------------------------------------------
+
+
+def highlight_lobe(n: float, n_dot_h, n_dot_l, n_dot_v):
+    """The highlight per unit Ks and irradiance E N.L, written from its definition: the
+    Blinn-Phong distribution (n + 2)/(2 pi) (N.H)^n over 4, with Smith's G1 of the Beckmann
+    surface alpha = sqrt(2/(n + 2)) by Walter et al.'s (2007) rational fit, G1(L) G1(V) /
+    (N.L N.V)."""
+
+    def g1_over_cos(c):
+        c = np.asarray(c, np.float64)
+        a = c / (np.sqrt(2.0 / (n + 2.0)) * np.sqrt(np.maximum(1.0 - c * c, 1e-300)))
+        g = np.where(a < 1.6, (3.535 * a + 2.181 * a**2) / (1 + 2.276 * a + 2.577 * a**2), 1.0)
+        return np.where(c > 0.0, g / np.maximum(c, 1e-300), 0.0)
+
+    return (
+        (n + 2.0)
+        / (8.0 * np.pi)
+        * np.power(n_dot_h, n)
+        * g1_over_cos(n_dot_l)
+        * g1_over_cos(n_dot_v)
+    )
+
+
 # --- rendering ---------------------------------------------------------------------------------
 
 

@@ -5,26 +5,25 @@ irradiance E (at normal incidence) from direction L, visibility S in [0, 1] (per
 behind coloured glass):
 
     L_o = Le + alpha * (Ka + (C - 1) min(Ka, Kd)) * Ia
-        + sum_lights sum_samples [alpha * C Kd/pi + Ks * (e + 2)/(8 pi) * max(0, N.H)^e / (L.H)^2]
-                                 * E * max(0, N.L) * S,        H = unit(L + V)
+        + sum_lights sum_samples [alpha * C Kd/pi + Ks r(e, N.V) * (e + 2)/(8 pi) * max(0, N.H)^e
+                                  * G1(L)/N.L * G1(V)/N.V] * E * max(0, N.L) * S,
+                                                               H = unit(L + V)
 
 where C is the colour of the material's texture at the hit (1 without one): it tints Kd and
 the diffuse share of Ka, min(Ka, Kd) per channel (all of Ka when Ka <= Kd; for a Principled
 material, whose Ka is Kd plus the highlight lobe's albedo, just the Kd part).
 
 The highlight is the Blinn-Phong distribution D = (e + 2)/(2 pi) (N.H)^e as a microfacet
-lobe, D / (4 (L.H)^2), with Kelemen and Szirmay-Kalos' stand-in for the shadowing and
-foreshortening terms G / (N.L N.V) ("A Microfacet Based Coupled Specular-Matte BRDF Model
-with Importance Sampling", 2001). D keeps the highlight's energy as e changes (raising e
-makes it narrower and brighter, not darker), and the 1/(L.H)^2 keeps it as the view turns
-away from the normal: the lobe (e + 8)/(8 pi) (N.H)^e of "normalized Blinn-Phong"
-(Real-Time Rendering) reflects only about cos^2 of the view angle of it (measured: 0.55 of
-the light at 45 degrees, e = 50), where Cycles' GGX keeps nearly all. What is left of the
-view's effect on the lobe's albedo (more for rough lobes toward grazing views, as nothing
-shadows them; less for sharp ones cut by the clamp) is divided out per point
-(``engine.tracer.lobes.view_albedo_ratio``), so Ks rho(e) is reflected from every view.
-(L.H)^2 is kept above ``MIN_L_DOT_H2``, where light and view are almost opposed at grazing
-angles. ``N.H`` is clamped to [0, 1] before the power so even e = 1e9 stays finite. The highlight is a surface coat, not scaled by ``alpha``. Where a material has an
+lobe D G1(L) G1(V) / (4 N.L N.V), G1 Smith's shadowing of the matching Beckmann surface
+(engine.tracer.lobes). D keeps the highlight's energy as e changes (raising e makes it
+narrower and brighter, not darker); the microfacet form keeps it as the view turns away
+from the normal, where the lobe (e + 8)/(8 pi) (N.H)^e of "normalized Blinn-Phong"
+(Real-Time Rendering) reflects only about cos^2 of the view angle of it (measured: 0.55
+of the light at 45 degrees, e = 50), and the shadowing darkens grazing light and view as
+Cycles' GGX does. What shadowing and masking take from the lobe's albedo is given back per
+point by r(e, N.V) (``engine.tracer.lobes.view_albedo_ratio``), as Cycles' multiple
+scattering does, so Ks rho(e) is reflected from every view. ``N.H`` is clamped to [0, 1]
+before the power so even e = 1e9 stays finite. The highlight is a surface coat, not scaled by ``alpha``. Where a material has an
 alpha mask of opacity factor M at the hit (a cut-out), the whole L_o is scaled by M, and
 points with M = 0 sample no light. The share of a highlight that is the glint of the lobe
 the material's mirror ray traces (``Materials.mirrored_highlight``: smooth Principled and
@@ -39,7 +38,12 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 
 from .lights import Emitter, SurfacePlane, sample_count, sample_light
-from .lobes import MIN_L_DOT_H2, blinn_phong_albedo, shininess_from_roughness, view_albedo_ratio
+from .lobes import (
+    blinn_phong_albedo,
+    shadowing_over_cosine,
+    shininess_from_roughness,
+    view_albedo_ratio,
+)
 from .sampling import LIGHT_DIMENSION_BASE, stratified_2d
 from .scene import SURFACE_LIGHTS, Light, LightType, Materials
 from .shadows import ShadowTester, linked_to
@@ -196,7 +200,9 @@ def _shade_run(
     glossy = normal if points.glossy_normal is None else components(points.glossy_normal)
     spec_normal, spec_view = glossy[:, spec_rows], view[:, spec_rows]
     if spec_rows.size:  # the same share of light reflected from every view
-        ks = ks * view_albedo_ratio(e, dot_components(spec_normal, spec_view))[:, None]
+        spec_n_dot_v = dot_components(spec_normal, spec_view)
+        ks = ks * view_albedo_ratio(e, spec_n_dot_v)[:, None]
+        masking = shadowing_over_cosine(spec_n_dot_v, e)  # G1(V) / N.V
     starts = None  # shadow-ray starts, the same for every light: made at the first need
     plane = None  # the points' geometric planes, for mesh lights: made at the first need
     bend = None if points.unbent is None else _bend(points)
@@ -251,10 +257,10 @@ def _shade_run(
                 diffuse = _exact_times_visible(exact * ls.color, diffuse, total)
             out += kd * diffuse
         if spec_rows.size:
-            n_dot_h, l_dot_h2 = _half_vector_cosines(
-                np.take(ls.direction, spec_rows, axis=2), spec_normal, spec_view
-            )
-            lobe = np.power(n_dot_h, e) * lobe_scale / np.maximum(l_dot_h2, MIN_L_DOT_H2)
+            spec_light = np.take(ls.direction, spec_rows, axis=2)
+            n_dot_h = _half_vector_cosine(spec_light, spec_normal, spec_view)
+            shadowing = shadowing_over_cosine(dot_components(spec_light, spec_normal), e)
+            lobe = np.power(n_dot_h, e) * lobe_scale * shadowing * masking
             if light.type in SURFACE_LIGHTS and unmirrored is not None:
                 lobe *= unmirrored  # the mirror ray already sees that share of this light
             lit_lobe = visible_irr[:, spec_rows] * lobe
@@ -368,11 +374,8 @@ def _sum_samples(values: np.ndarray) -> np.ndarray:
 OPPOSED_L_DOT_V = -0.5
 
 
-def _half_vector_cosines(
-    light: np.ndarray, normal: np.ndarray, view: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """``N.H`` clamped to [0, 1] (zero where L = -V) and ``(L.H)^2``, each (k, n), for
-    ``H = unit(L + V)``: ``L.H = |L + V| / 2``.
+def _half_vector_cosine(light: np.ndarray, normal: np.ndarray, view: np.ndarray) -> np.ndarray:
+    """``N.H`` clamped to [0, 1], (k, n), for ``H = unit(L + V)``; zero where L = -V.
 
     ``light`` (3, k, n), ``normal`` and ``view`` (3, n) are unit, component-major. Mostly
     from dot products, ``N.H = (N.L + N.V) / sqrt(2 + 2 L.V)``; where L and V are
@@ -388,7 +391,7 @@ def _half_vector_cosines(
         sum_length[opposed] = norms(half)
         n_dot_sum[opposed] = dot_components(half, normal[:, at])
     cosine = n_dot_sum / np.where(sum_length > 0.0, sum_length, 1.0)
-    return np.where(sum_length > 0.0, np.clip(cosine, 0.0, 1.0), 0.0), 0.25 * sum_length**2
+    return np.where(sum_length > 0.0, np.clip(cosine, 0.0, 1.0), 0.0)
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,7 @@
 """Issue 4, case 12: extreme materials through the renderer's normal pipeline.
 
 Blinn-Phong shininess 1 to 1e9 is finite and equals the closed-form normalised
-peak ``Ks (e + 2)/(8 pi) / (L.H)^2 * E * cos`` (engine/tracer/shading.py) where the
+peak ``Ks r lobe E cos`` (scenes.highlight_lobe) (engine/tracer/shading.py) where the
 half-vector is the normal, stays finite and below the peak 1e-4 rad off it, and
 is exactly 0 once the light is at or below the horizon. Kd, Ks and mirror at 0
 and 1 add up to the diffuse and highlight closed forms plus a render of what
@@ -20,6 +20,7 @@ from scenes import (
     diffuse,
     emissive,
     grid_plane,
+    highlight_lobe,
     look_at,
     materials,
     ortho_camera,
@@ -49,14 +50,13 @@ BACKGROUND = (0.1, 0.2, 0.3)
 
 
 def lobe_peak(
-    ks: np.ndarray, e: float, irradiance_cos: float, l_dot_h: float, n_dot_v: float
+    ks: np.ndarray, e: float, irradiance_cos: float, n_dot_l: float, n_dot_v: float
 ) -> np.ndarray:
-    """Microfacet Blinn-Phong at N.H = 1: ``Ks r (e + 2)/(8 pi) / (L.H)^2 * E cos``, with r
+    """The microfacet highlight at N.H = 1, ``Ks r lobe E cos`` (scenes.highlight_lobe), r
     the lobe's view albedo ratio at N.V (checked against quadrature in test_lobes.py)."""
     ratio = float(view_albedo_ratio(np.array(e), np.array(n_dot_v)))
-    return (
-        np.asarray(ks, np.float64) * ratio * (e + 2.0) / (8.0 * np.pi) / l_dot_h**2 * irradiance_cos
-    )
+    lobe = float(highlight_lobe(e, 1.0, n_dot_l, n_dot_v))
+    return np.asarray(ks, np.float64) * ratio * lobe * irradiance_cos
 
 
 def rgb(image) -> np.ndarray:
@@ -119,17 +119,14 @@ def test_sun_lit_highlight_equals_the_normalised_peak_in_every_pixel(shininess):
 @pytest.mark.parametrize("shininess", [*SHININESS, 1e12, 1e300])
 def test_highlight_1e_4_rad_off_the_peak_is_finite_below_it_and_on_the_lobe(shininess):
     """The sun turned 2e-4 rad past the mirror direction tilts H by 1e-4 rad off N: the pixel
-    is ``Ks (e + 2)/(8 pi) cos(1e-4)^e E cos(theta + 2e-4) / cos(theta + 1e-4)^2`` (H halves
-    the angle between L and V; exp(-5) of the peak at e = 1e9, 0 at 1e12 and 1e300) and
-    never above the lobe's peak."""
+    is the lobe's value at N.H = 1 for that light and view times ``cos(1e-4)^e`` (exp(-5)
+    at e = 1e9, 0 at 1e12 and 1e300) and never above it."""
     light_angle = VIEW_ANGLE + 2.0 * OFF_PEAK_RAD
     got = rgb(sun_highlight(shininess, toward(light_angle)))
     # cos(d)^e = exp(e log1p(-2 sin^2(d/2))), accurate where cos(d) - 1 would cancel.
     falloff = np.exp(shininess * np.log1p(-2.0 * np.sin(0.5 * OFF_PEAK_RAD) ** 2))
-    l_dot_h = np.cos(VIEW_ANGLE + OFF_PEAK_RAD)
-    peak = lobe_peak(
-        SUN_KS, shininess, SUN_STRENGTH * np.cos(light_angle), l_dot_h, np.cos(VIEW_ANGLE)
-    )
+    cos_l, cos_v = np.cos(light_angle), np.cos(VIEW_ANGLE)
+    peak = lobe_peak(SUN_KS, shininess, SUN_STRENGTH * cos_l, cos_l, cos_v)
     want = peak * falloff
     # float32 pixels: round-to-nearest may lift a value by half an ulp, 2^-24 relative.
     assert (got <= peak * (1.0 + 0.5 * FLOAT32_ULP)).all(), (got.max(), peak)
@@ -207,8 +204,7 @@ def diffuse_and_highlight() -> tuple[np.ndarray, np.ndarray]:
     irradiance_cos = POWER / (4.0 * np.pi * d2) * to_light[..., 2] / d
     half = to_light / d[..., None] + np.array([0.0, 0.0, 1.0])  # L + V
     n_dot_h = half[..., 2] / np.linalg.norm(half, axis=-1)
-    l_dot_h2 = (half**2).sum(axis=-1) / 4.0
-    lobe = (TERM_SHININESS + 2.0) / (8.0 * np.pi) * n_dot_h**TERM_SHININESS / l_dot_h2
+    lobe = highlight_lobe(TERM_SHININESS, n_dot_h, to_light[..., 2] / d, 1.0)  # V = N
     return irradiance_cos / np.pi, lobe * irradiance_cos
 
 

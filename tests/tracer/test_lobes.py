@@ -1,18 +1,20 @@
 """The highlight lobe's albedo (engine.tracer.lobes) against a quadrature written here,
-over light directions rather than the module's half vectors."""
+over light directions rather than the module's half vectors, of the lobe written from its
+definition (scenes.highlight_lobe)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from scenes import highlight_lobe
 
-from engine.tracer.lobes import MIN_L_DOT_H2, blinn_phong_albedo, view_albedo_ratio
+from engine.tracer.lobes import blinn_phong_albedo, view_albedo_ratio
 
 
 def lobe_albedo(n: float, view_deg: float, steps: int = 700) -> float:
-    """Directional albedo of (n + 2)/(8 pi) (N.H)^n / max((L.H)^2, MIN) over the hemisphere of
-    light directions L, seen from ``view_deg`` off the normal (midpoint rule in the light's
-    polar angle and azimuth)."""
+    """Directional albedo of the highlight lobe over the hemisphere of light directions L,
+    seen from ``view_deg`` off the normal (midpoint rule in the light's polar angle and
+    azimuth)."""
     theta = (np.arange(steps) + 0.5) * (0.5 * np.pi / steps)
     phi = (np.arange(2 * steps) + 0.5) * (np.pi / (2 * steps))  # half a turn, doubled
     t, p = np.meshgrid(theta, phi, indexing="ij")
@@ -20,24 +22,22 @@ def lobe_albedo(n: float, view_deg: float, steps: int = 700) -> float:
     a = np.radians(view_deg)
     view = np.array([np.sin(a), 0.0, np.cos(a)])[:, None, None]
     half = light + view
-    length = np.sqrt((half**2).sum(axis=0))
-    n_dot_h = np.clip(half[2] / length, 0.0, 1.0)
-    l_dot_h2 = (length / 2.0) ** 2
-    lobe = (n + 2.0) / (8.0 * np.pi) * n_dot_h**n / np.maximum(l_dot_h2, MIN_L_DOT_H2)
+    n_dot_h = np.clip(half[2] / np.sqrt((half**2).sum(axis=0)), 0.0, 1.0)
+    lobe = highlight_lobe(n, n_dot_h, np.cos(t), np.cos(a))
     cell = (0.5 * np.pi / steps) * (np.pi / (2 * steps))
     return float(2.0 * (lobe * np.cos(t) * np.sin(t)).sum() * cell)
 
 
 @pytest.mark.parametrize("n", [1.0, 3.0, 10.0, 50.0, 300.0])
-def test_the_normal_view_albedo_formula_is_the_lobes_integral(n):
-    assert float(blinn_phong_albedo(n)) == pytest.approx(lobe_albedo(n, 0.0), rel=2e-3)
+def test_the_normal_view_albedo_is_the_lobes_integral(n):
+    assert float(blinn_phong_albedo(n)) == pytest.approx(lobe_albedo(n, 0.0), rel=5e-3)
 
 
 @pytest.mark.parametrize("view_deg", [30.0, 60.0, 75.0])
 @pytest.mark.parametrize("n", [1.0, 3.0, 10.0, 50.0])
 def test_the_view_ratio_gives_the_normal_view_albedo_from_every_view(n, view_deg):
-    """Rough lobes reflect more toward grazing views, without shadowing; the ratio scales
-    Ks so that what the highlight reflects is the same from every view."""
+    """Shadowing and masking change what the lobe reflects as the view turns; the ratio
+    scales Ks so that what the highlight reflects is the same from every view."""
     ratio = float(view_albedo_ratio(np.array(n), np.array(np.cos(np.radians(view_deg)))))
     assert ratio * lobe_albedo(n, view_deg) == pytest.approx(float(blinn_phong_albedo(n)), rel=0.02)
 

@@ -142,8 +142,8 @@ def test_an_instances_scale_bends_the_mapped_normal_as_a_normal(scale):
 
 def test_the_highlight_of_a_bent_normal_is_not_softened():
     """Cycles softens only diffuse light on bent normals: a pure Blinn-Phong surface keeps
-    Ks r (e + 2)/(8 pi) (N'.H)^e / (L.H)^2 E (N'.L), H between the light and the view (+Z),
-    r the lobe's view albedo ratio at N'.V."""
+    Ks r lobe(N'.H, N'.L, N'.V) E (N'.L) (scenes.highlight_lobe), H between the light and
+    the view (+Z), r the lobe's view albedo ratio at N'.V."""
     m = np.array([np.sin(TILT), 0.0, np.cos(TILT)])
     toward = np.array([np.sin(np.radians(75.0)), 0.0, np.cos(np.radians(75.0))])
     e, ks = 20.0, 0.5
@@ -158,8 +158,8 @@ def test_the_highlight_of_a_bent_normal_is_not_softened():
     sc.textures = [normal_map(m)]
     img, _ = render(sc, settings(8, 8))
     half = (toward + np.array([0.0, 0.0, 1.0])) / np.linalg.norm(toward + np.array([0, 0, 1.0]))
-    lobe = (e + 2) / (8 * np.pi) * (m @ half) ** e / (toward @ half) ** 2
-    ratio = view_albedo_ratio(np.array(e), np.array(m[2]))  # N'.V, the view being +Z
+    lobe = scenes.highlight_lobe(e, m @ half, m @ toward, m[2])  # the view is +Z
+    ratio = view_albedo_ratio(np.array(e), np.array(m[2]))
     expected = ks * ratio * lobe * STRENGTH * (m @ toward)
     np.testing.assert_allclose(img.rgba[..., :3], expected, rtol=1e-5)
 

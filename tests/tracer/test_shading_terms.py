@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from engine.tracer.shading import _half_vector_cosines, _sum_samples
+from engine.tracer.shading import _half_vector_cosine, _sum_samples
 from engine.tracer.vec import components, normalize
 
 # N.H within this of the long-double value for float64 unit inputs (the old dot-product-only
@@ -28,22 +28,16 @@ def test_half_vector_cosine_stays_accurate_as_light_and_view_become_opposed(sepa
     view = normalize(rng.normal(size=(n, 3)))
     normal = normalize(view + rng.normal(size=(n, 3)))  # facing the viewer, any tilt
     light = normalize(-view + separation * normalize(rng.normal(size=(n, 3))))
-    got, l_dot_h2 = _half_vector_cosines(
-        components(light)[:, None], components(normal), components(view)
-    )
+    got = _half_vector_cosine(components(light)[:, None], components(normal), components(view))
     assert got.shape == (1, n) and np.isfinite(got).all()
     error = np.abs(got[0] - _oracle(light, normal, view).astype(np.float64))
     assert error.max() <= N_DOT_H_TOLERANCE, f"max error {error.max():.3g}"
-    half = light + view  # L.H = |L + V| / 2
-    np.testing.assert_allclose(l_dot_h2[0], (half * half).sum(axis=1) / 4.0, rtol=1e-6, atol=1e-30)
 
 
 def test_half_vector_cosine_is_zero_when_light_and_view_are_exactly_opposed():
     view = normalize(np.array([[0.3, -0.2, 0.9]]))
-    got, l_dot_h2 = _half_vector_cosines(
-        components(-view)[:, None], components(view), components(view)
-    )
-    assert got[0, 0] == 0.0 and l_dot_h2[0, 0] == 0.0
+    got = _half_vector_cosine(components(-view)[:, None], components(view), components(view))
+    assert got[0, 0] == 0.0
 
 
 @pytest.mark.parametrize("samples", [4, 16, 64])

@@ -409,7 +409,7 @@ def test_8_bit_images_look_up_as_their_values_over_255():
 @pytest.mark.parametrize("roughness", [0.2, 0.5, 0.8])
 def test_a_roughness_texture_sets_the_highlights_exponent_and_keeps_its_albedo(roughness):
     """A grey texel of value r (luminance r) on a highlight-only plane under a tilted sun:
-    the highlight is Ks' (n+2)/(8 pi) (N.H)^n / (L.H)^2 E (N.L) with n = 2/r^4 - 2 and
+    the highlight is Ks' lobe(n) E (N.L) (scenes.highlight_lobe) with n = 2/r^4 - 2 and
     Ks' = Ks rho(e)/rho(n), rho the lobe's directional albedo (e the material's exponent)."""
     from engine.tracer.lobes import blinn_phong_albedo
 
@@ -433,6 +433,6 @@ def test_a_roughness_texture_sets_the_highlights_exponent_and_keeps_its_albedo(r
     toward = np.array([0.3, 0.0, 1.0]) / np.linalg.norm([0.3, 0.0, 1.0])
     half = (toward + (0, 0, 1)) / np.linalg.norm(toward + (0, 0, 1))
     ks_hit = ks * blinn_phong_albedo(e) / blinn_phong_albedo(n)
-    lobe = (n + 2) / (8 * np.pi) * half[2] ** n / (toward @ half) ** 2
+    lobe = scenes.highlight_lobe(n, half[2], toward[2], 1.0)
     expected = ks_hit * lobe * STRENGTH * toward[2]
     np.testing.assert_allclose(img.rgba[..., :3], expected, rtol=1e-5)
