@@ -10,9 +10,14 @@ through Rough Surfaces", 2007):
 see :func:`lobe` and engine.tracer.shading. A Principled roughness r picks the exponent
 whose lobe matches a GGX lobe of that roughness, and Ks is the lobe's albedo over the
 lobe's own directional albedo seen along the normal, so the lobe reflects what it should
-whatever n is. Seen from elsewhere the lobe reflects less (shadowing and masking); shading
-divides that out (:func:`view_albedo_ratio`), as Cycles' multiple-scattering GGX gives the
-light back, so a highlight's albedo is Ks rho(n) from every view.
+whatever n is. Seen from elsewhere the lobe reflects a different share: less for sharp
+lobes, which shadowing and masking darken toward grazing views, more for rough ones (below
+n of about 15: a Blinn-Phong distribution with the Beckmann surface's shadowing is not
+exactly normalised, its bare albedo reaches 1.25 at grazing views for n = 1). Shading
+divides that out (:func:`view_albedo_ratio`), as Cycles' multiple-scattering GGX gives
+shadowed light back, so a highlight's albedo is Ks rho(n) from every view. Seen at grazing
+angles a sharp lobe's peak grows about as the square root of n (106x the head-on peak at
+n = 1e4, 89.7 degrees): the light it reflects is right, concentrated, as a near-mirror's is.
 """
 
 from __future__ import annotations
@@ -27,6 +32,8 @@ MIN_SHININESS = 1.0
 # evenly, and the most a highlight is raised for a view that reflects little of it.
 TABLE_EXPONENTS, TABLE_COSINES = 40, 33
 MAX_VIEW_RATIO = 4.0
+MAX_LOBE = 1e150  # the lobe's largest value, so absurd exponents (1e300) stay finite
+QUADRATURE_STEPS = (32, 64)  # azimuth and polar steps of the table's quadrature
 
 
 def shininess_from_roughness(roughness):
@@ -57,13 +64,15 @@ def lobe(n, n_dot_h, n_dot_l, n_dot_v):
     """The highlight per unit of Ks and of irradiance E N.L: (n + 2)/(8 pi) (N.H)^n
     G1(L)/N.L G1(V)/N.V (arrays broadcasting together)."""
     n = np.asarray(n, np.float64)
-    return (
-        (n + 2.0)
-        / (8.0 * np.pi)
-        * np.power(np.clip(n_dot_h, 0.0, 1.0), n)
-        * shadowing_over_cosine(n_dot_l, n)
-        * shadowing_over_cosine(n_dot_v, n)
-    )
+    with np.errstate(over="ignore"):  # an absurd exponent's peak: inf, then MAX_LOBE
+        value = (
+            (n + 2.0)
+            / (8.0 * np.pi)
+            * np.power(np.clip(n_dot_h, 0.0, 1.0), n)
+            * shadowing_over_cosine(n_dot_l, n)
+            * shadowing_over_cosine(n_dot_v, n)
+        )
+    return np.minimum(value, MAX_LOBE)
 
 
 @functools.cache
@@ -76,7 +85,7 @@ def _albedo_table() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     sin_v = np.sqrt(1.0 - cosines**2)[:, None, None]
     cos_v = np.maximum(cosines, 1e-4)[:, None, None]  # the grazing column: just above
     albedo = np.empty((TABLE_EXPONENTS, TABLE_COSINES))
-    phi_steps, theta_steps = 64, 128
+    phi_steps, theta_steps = QUADRATURE_STEPS
     phi = (np.arange(phi_steps) + 0.5) * np.pi / phi_steps
     for i, n in enumerate(np.expm1(log_n)):
         top = min(0.5 * np.pi, 8.0 / np.sqrt(n + 1.0))

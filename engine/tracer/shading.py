@@ -20,10 +20,11 @@ narrower and brighter, not darker); the microfacet form keeps it as the view tur
 from the normal, where the lobe (e + 8)/(8 pi) (N.H)^e of "normalized Blinn-Phong"
 (Real-Time Rendering) reflects only about cos^2 of the view angle of it (measured: 0.55
 of the light at 45 degrees, e = 50), and the shadowing darkens grazing light and view as
-Cycles' GGX does. What shadowing and masking take from the lobe's albedo is given back per
-point by r(e, N.V) (``engine.tracer.lobes.view_albedo_ratio``), as Cycles' multiple
-scattering does, so Ks rho(e) is reflected from every view. ``N.H`` is clamped to [0, 1]
-before the power so even e = 1e9 stays finite. The highlight is a surface coat, not scaled by ``alpha``. Where a material has an
+Cycles' GGX does. How the view changes the lobe's albedo (less for sharp lobes, which
+shadowing darkens; more for rough ones, see engine.tracer.lobes) is divided out per point
+by r(e, N.V) (``engine.tracer.lobes.view_albedo_ratio``), so Ks rho(e) is reflected from
+every view. ``N.H`` is clamped to [0, 1]
+before the power and the lobe is at most ``lobes.MAX_LOBE``, so even e = 1e300 stays finite. The highlight is a surface coat, not scaled by ``alpha``. Where a material has an
 alpha mask of opacity factor M at the hit (a cut-out), the whole L_o is scaled by M, and
 points with M = 0 sample no light. The share of a highlight that is the glint of the lobe
 the material's mirror ray traces (``Materials.mirrored_highlight``: smooth Principled and
@@ -38,12 +39,8 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 
 from .lights import Emitter, SurfacePlane, sample_count, sample_light
-from .lobes import (
-    blinn_phong_albedo,
-    shadowing_over_cosine,
-    shininess_from_roughness,
-    view_albedo_ratio,
-)
+from .lobes import blinn_phong_albedo, shininess_from_roughness, view_albedo_ratio
+from .lobes import lobe as highlight_lobe
 from .sampling import LIGHT_DIMENSION_BASE, stratified_2d
 from .scene import SURFACE_LIGHTS, Light, LightType, Materials
 from .shadows import ShadowTester, linked_to
@@ -107,7 +104,6 @@ class MaterialTerms:
     diffuse: np.ndarray  # (M, 3) alpha * Kd / pi, per steradian
     specular: np.ndarray  # (M, 3) Ks
     shininess: np.ndarray  # (M,) e
-    lobe_scale: np.ndarray  # (M,) (e + 2) / (8 pi)
     has_highlight: np.ndarray  # (M,) bool: Ks > 0 in a channel
     mirrored_share: np.ndarray  # (M,) share of the highlight its mirror ray traces
     responds: np.ndarray  # (M,) bool: reflects light directly (diffuse or highlight)
@@ -125,7 +121,6 @@ class MaterialTerms:
             diffuse,
             materials.ks,
             e,
-            _lobe_scale(e),
             has_highlight,
             np.clip(np.asarray(materials.mirrored_highlight, np.float64), 0.0, 1.0),
             has_highlight | (diffuse.max(axis=1) > 0.0),
@@ -185,11 +180,10 @@ def _shade_run(
     spec_rows = np.flatnonzero(terms.has_highlight[m])
     ks = rows(terms.specular, m[spec_rows])
     e = terms.shininess[m[spec_rows]]
-    lobe_scale = terms.lobe_scale[m[spec_rows]]
     mirrored = terms.mirrored_share[m[spec_rows]]
     unmirrored = 1.0 - mirrored if mirrored.any() else None
     if points.roughness is not None:
-        ks, e, lobe_scale = _rough_lobes(points.roughness[spec_rows], ks, e, lobe_scale)
+        ks, e = _rough_lobes(points.roughness[spec_rows], ks, e)
     # Only hits that reflect light directly sample lights and cast shadow rays.
     responds = terms.responds[m]
     if points.coverage is not None:
@@ -202,7 +196,6 @@ def _shade_run(
     if spec_rows.size:  # the same share of light reflected from every view
         spec_n_dot_v = dot_components(spec_normal, spec_view)
         ks = ks * view_albedo_ratio(e, spec_n_dot_v)[:, None]
-        masking = shadowing_over_cosine(spec_n_dot_v, e)  # G1(V) / N.V
     starts = None  # shadow-ray starts, the same for every light: made at the first need
     plane = None  # the points' geometric planes, for mesh lights: made at the first need
     bend = None if points.unbent is None else _bend(points)
@@ -259,8 +252,8 @@ def _shade_run(
         if spec_rows.size:
             spec_light = np.take(ls.direction, spec_rows, axis=2)
             n_dot_h = _half_vector_cosine(spec_light, spec_normal, spec_view)
-            shadowing = shadowing_over_cosine(dot_components(spec_light, spec_normal), e)
-            lobe = np.power(n_dot_h, e) * lobe_scale * shadowing * masking
+            n_dot_l = dot_components(spec_light, spec_normal)
+            lobe = highlight_lobe(e, n_dot_h, n_dot_l, spec_n_dot_v)  # (k, n_spec)
             if light.type in SURFACE_LIGHTS and unmirrored is not None:
                 lobe *= unmirrored  # the mirror ray already sees that share of this light
             lit_lobe = visible_irr[:, spec_rows] * lobe
@@ -300,24 +293,18 @@ def _tinted_sum(values: np.ndarray, tint: np.ndarray | None, color: np.ndarray) 
 
 
 def _rough_lobes(
-    roughness: np.ndarray, ks: np.ndarray, e: np.ndarray, lobe_scale: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Highlight terms (Ks, exponent, normalisation) at points whose roughness texture gave
+    roughness: np.ndarray, ks: np.ndarray, e: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Highlight terms (Ks, exponent) at points whose roughness texture gave
     ``roughness`` (NaN: none): the exponent of that roughness, and Ks rescaled so the lobe
     keeps its albedo, Ks rho(e) = Ks' rho(e') (rho: engine.tracer.lobes.blinn_phong_albedo)."""
     textured = np.isfinite(roughness)
     if not textured.any():
-        return ks, e, lobe_scale
+        return ks, e
     own = shininess_from_roughness(np.where(textured, roughness, 1.0))
     new_e = np.where(textured, own, e)
     ratio = np.where(textured, blinn_phong_albedo(e) / blinn_phong_albedo(new_e), 1.0)
-    return ks * ratio[:, None], new_e, _lobe_scale(new_e)
-
-
-def _lobe_scale(e: np.ndarray) -> np.ndarray:
-    """The factor (e + 2) / (8 pi) of the highlight lobe of exponents ``e``: the Blinn-Phong
-    distribution's normalisation (e + 2) / (2 pi) over the microfacet lobe's 4."""
-    return (e + 2.0) / (8.0 * np.pi)
+    return ks * ratio[:, None], new_e
 
 
 def _bend(points: ShadingPoints) -> tuple[np.ndarray, np.ndarray]:

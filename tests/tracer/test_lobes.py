@@ -47,3 +47,13 @@ def test_the_view_ratio_is_one_along_the_normal_and_bounded_toward_grazing():
     np.testing.assert_allclose(view_albedo_ratio(n, np.ones(4)), 1.0, rtol=1e-12)
     grazing = view_albedo_ratio(n, np.zeros(4))
     assert np.isfinite(grazing).all() and (grazing > 0.0).all() and (grazing <= 4.0).all()
+
+
+@pytest.mark.parametrize("n", [0.0, 1.0, 1e4, 1e9, 1e300])
+def test_the_lobe_is_finite_at_its_peak_seen_and_lit_at_grazing_angles(n):
+    from engine.tracer.lobes import lobe
+
+    cosines = np.array([1.0, 0.06, 1e-3, 1e-6, 0.0])
+    values = lobe(n, 1.0, cosines[:, None], cosines[None, :])
+    assert np.isfinite(values).all() and (values >= 0.0).all()
+    assert (values[-1] == 0.0).all() and (values[:, -1] == 0.0).all()  # at the horizon: none
