@@ -125,9 +125,33 @@ def blinn_phong_albedo(n):
     return _bilinear(n, np.ones_like(np.asarray(n, np.float64)))[1]
 
 
+def view_ratio_rows(n) -> np.ndarray:
+    """(len(n), TABLE_COSINES) the lobe's albedo for exponents ``n`` (m,) at the table's view
+    cosines, for :func:`view_ratio_of_rows` (the last column is the albedo along the normal)."""
+    n = np.asarray(n, np.float64).reshape(-1, 1)
+    shape = (n.shape[0], TABLE_COSINES)
+    cosines = np.broadcast_to(np.linspace(0.0, 1.0, TABLE_COSINES)[None, :], shape)
+    return _bilinear(np.broadcast_to(n, shape), cosines)[0]
+
+
+def view_ratio_of_rows(rows: np.ndarray, which: np.ndarray, cos_view: np.ndarray) -> np.ndarray:
+    """:func:`view_albedo_ratio` at ``cos_view`` (k,) for the exponents of ``rows[which]``
+    (``rows`` from :func:`view_ratio_rows`): the same values, the albedo being linear in the
+    cosine between the table's at a given exponent."""
+    y = np.clip(cos_view, 0.0, 1.0) * (TABLE_COSINES - 1)
+    j = np.minimum(y.astype(np.int64), TABLE_COSINES - 2)
+    t = y - j
+    flat, first = rows.reshape(-1), np.asarray(which, np.int64) * TABLE_COSINES
+    albedo = flat[first + j] * (1.0 - t) + flat[first + j + 1] * t
+    return _ratio(albedo, flat[first + TABLE_COSINES - 1])
+
+
 def view_albedo_ratio(n, cos_view):
     """rho(n) seen along the normal over the albedo of the lobe of exponents ``n`` seen at
     ``cos_view`` (arrays of one shape), at most MAX_VIEW_RATIO: what Ks is scaled by so the
     highlight reflects the same share of light from every view."""
-    at, normal = _bilinear(n, cos_view)
-    return np.minimum(normal / np.maximum(at, normal / MAX_VIEW_RATIO), MAX_VIEW_RATIO)
+    return _ratio(*_bilinear(n, cos_view))
+
+
+def _ratio(albedo: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    return np.minimum(normal / np.maximum(albedo, normal / MAX_VIEW_RATIO), MAX_VIEW_RATIO)

@@ -39,7 +39,13 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 
 from .lights import Emitter, SurfacePlane, sample_count, sample_light
-from .lobes import blinn_phong_albedo, shininess_from_roughness, view_albedo_ratio
+from .lobes import (
+    blinn_phong_albedo,
+    shininess_from_roughness,
+    view_albedo_ratio,
+    view_ratio_of_rows,
+    view_ratio_rows,
+)
 from .lobes import lobe as highlight_lobe
 from .sampling import LIGHT_DIMENSION_BASE, stratified_2d
 from .scene import SURFACE_LIGHTS, Light, LightType, Materials
@@ -106,6 +112,7 @@ class MaterialTerms:
     shininess: np.ndarray  # (M,) e
     has_highlight: np.ndarray  # (M,) bool: Ks > 0 in a channel
     mirrored_share: np.ndarray  # (M,) share of the highlight its mirror ray traces
+    view_ratios: np.ndarray  # (M, cosines) the lobe's view albedo ratios (lobes.view_ratio_rows)
     responds: np.ndarray  # (M,) bool: reflects light directly (diffuse or highlight)
 
     @classmethod
@@ -123,6 +130,7 @@ class MaterialTerms:
             e,
             has_highlight,
             np.clip(np.asarray(materials.mirrored_highlight, np.float64), 0.0, 1.0),
+            view_ratio_rows(e),
             has_highlight | (diffuse.max(axis=1) > 0.0),
         )
 
@@ -182,8 +190,9 @@ def _shade_run(
     e = terms.shininess[m[spec_rows]]
     mirrored = terms.mirrored_share[m[spec_rows]]
     unmirrored = 1.0 - mirrored if mirrored.any() else None
+    textured_lobes = None
     if points.roughness is not None:
-        ks, e = _rough_lobes(points.roughness[spec_rows], ks, e)
+        ks, e, textured_lobes = _rough_lobes(points.roughness[spec_rows], ks, e)
     # Only hits that reflect light directly sample lights and cast shadow rays.
     responds = terms.responds[m]
     if points.coverage is not None:
@@ -195,7 +204,11 @@ def _shade_run(
     spec_normal, spec_view = glossy[:, spec_rows], view[:, spec_rows]
     if spec_rows.size:  # the same share of light reflected from every view
         spec_n_dot_v = dot_components(spec_normal, spec_view)
-        ks = ks * view_albedo_ratio(e, spec_n_dot_v)[:, None]
+        ratio = view_ratio_of_rows(terms.view_ratios, m[spec_rows], spec_n_dot_v)
+        if textured_lobes is not None:  # a roughness texture set its own exponent
+            at = textured_lobes
+            ratio[at] = view_albedo_ratio(e[at], spec_n_dot_v[at])
+        ks = ks * ratio[:, None]
     starts = None  # shadow-ray starts, the same for every light: made at the first need
     plane = None  # the points' geometric planes, for mesh lights: made at the first need
     bend = None if points.unbent is None else _bend(points)
@@ -294,17 +307,18 @@ def _tinted_sum(values: np.ndarray, tint: np.ndarray | None, color: np.ndarray) 
 
 def _rough_lobes(
     roughness: np.ndarray, ks: np.ndarray, e: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """Highlight terms (Ks, exponent) at points whose roughness texture gave
     ``roughness`` (NaN: none): the exponent of that roughness, and Ks rescaled so the lobe
-    keeps its albedo, Ks rho(e) = Ks' rho(e') (rho: engine.tracer.lobes.blinn_phong_albedo)."""
+    keeps its albedo, Ks rho(e) = Ks' rho(e') (rho: engine.tracer.lobes.blinn_phong_albedo);
+    and the rows of those points (None: none)."""
     textured = np.isfinite(roughness)
     if not textured.any():
-        return ks, e
+        return ks, e, None
     own = shininess_from_roughness(np.where(textured, roughness, 1.0))
     new_e = np.where(textured, own, e)
     ratio = np.where(textured, blinn_phong_albedo(e) / blinn_phong_albedo(new_e), 1.0)
-    return ks * ratio[:, None], new_e
+    return ks * ratio[:, None], new_e, np.flatnonzero(textured)
 
 
 def _bend(points: ShadingPoints) -> tuple[np.ndarray, np.ndarray]:

@@ -57,3 +57,18 @@ def test_the_lobe_is_finite_at_its_peak_seen_and_lit_at_grazing_angles(n):
     values = lobe(n, 1.0, cosines[:, None], cosines[None, :])
     assert np.isfinite(values).all() and (values >= 0.0).all()
     assert (values[-1] == 0.0).all() and (values[:, -1] == 0.0).all()  # at the horizon: none
+
+
+def test_per_material_rows_give_the_same_view_ratios_as_the_full_lookup():
+    from engine.tracer.lobes import view_ratio_of_rows, view_ratio_rows
+
+    rng = np.random.default_rng(3)
+    exponents = np.array([1.0, 20.0, 800.0, 1e4])
+    cosines = np.concatenate([rng.uniform(0.0, 1.0, 500), [0.0, 1.0]])
+    which = rng.integers(0, exponents.size, cosines.size)
+    rows = view_ratio_rows(exponents)
+    np.testing.assert_allclose(
+        view_ratio_of_rows(rows, which, cosines),
+        view_albedo_ratio(exponents[which], cosines),
+        rtol=1e-12,
+    )
