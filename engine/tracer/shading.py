@@ -40,6 +40,7 @@ import numpy as np
 
 from .lights import Emitter, SurfacePlane, sample_count, sample_light
 from .lobes import (
+    TABLE_COSINES,
     blinn_phong_albedo,
     shininess_from_roughness,
     view_albedo_ratio,
@@ -122,6 +123,10 @@ class MaterialTerms:
         diffuse = materials.kd * alpha / np.pi
         has_highlight = materials.ks.max(axis=1) > 0.0
         e = materials.shininess
+        # only highlights look their ratios up: no quadrature table for a scene without one
+        view_ratios = np.ones((e.shape[0], TABLE_COSINES))
+        if has_highlight.any():
+            view_ratios[has_highlight] = view_ratio_rows(e[has_highlight])
         return cls(
             alpha * materials.ka * ambient + materials.emission,
             alpha * np.minimum(materials.ka, materials.kd) * ambient,
@@ -130,7 +135,7 @@ class MaterialTerms:
             e,
             has_highlight,
             np.clip(np.asarray(materials.mirrored_highlight, np.float64), 0.0, 1.0),
-            view_ratio_rows(e),
+            view_ratios,
             has_highlight | (diffuse.max(axis=1) > 0.0),
         )
 
