@@ -60,39 +60,74 @@ class Closure:
     # is made with the mean: what the surface lights the scene with)
     emission_texture: TextureRef | None = None
     emission_mean: np.ndarray = field(default_factory=lambda: np.ones(3))
+    # Fresnel's rise toward grazing views (engine.tracer.grazing): what ``glossy_albedo``,
+    # ``mirror``, ``specular`` and ``diffuse`` gain (the diffuse: lose) seen at grazing, and
+    # the rise's shape: the share ``grazing_dielectric`` of it exact Fresnel of index ratio
+    # ``grazing_eta``, the rest Schlick's
+    glossy_rise: np.ndarray = field(default_factory=_zero)
+    mirror_rise: np.ndarray = field(default_factory=_zero)
+    specular_rise: np.ndarray = field(default_factory=_zero)
+    diffuse_rise: np.ndarray = field(default_factory=_zero)
+    grazing_eta: float = 1.0
+    grazing_dielectric: float = 0.0
 
 
 def layer_albedo(f0: np.ndarray, roughness: float) -> np.ndarray:
-    """Albedo of Cycles' Multiscatter GGX reflection with normal-incidence reflectance f0, as
-    the layer both reflects it and takes it from the diffuse below (docs/materials.md):
+    """Albedo seen head on of Cycles' Multiscatter GGX reflection with normal-incidence
+    reflectance f0, as the layer both reflects it and takes it from the diffuse below
+    (docs/materials.md):
 
-        Ew  = 1 - 0.6 r^2.2                    white single-scatter albedo (shadowing loss)
-        F   = f0 + (1-f0) 0.023 (1-r) min(1, f0/0.04)     Fresnel averaged over the lobe
-        Fms = F Ew / (1 - F (1-Ew))             Kulla-Conty multiple-scattering Fresnel
-        E   = F (Ew + Fms (1-Ew))
+        Ew  = 1 - 0.67 r^2.5                   white single-scatter albedo (shadowing loss)
+        Fms = f0 Ew / (1 - f0 (1-Ew))           Kulla-Conty multiple-scattering Fresnel
+        E   = f0 (Ew + Fms (1-Ew))
 
-    fitted to Cycles 5.3 renders at the mean of a surface facing the camera and the
-    cosine-weighted hemispherical mean (within 5% of E for f0 in {0.04, 0.08, 0.5, 0.8, 1}).
+    (fitted to Cycles 5.3 head on: within 5% for f0 in {0.02, 0.04, 0.08, 0.5, 0.9},
+    roughness 0 to 1).
+    Toward grazing views E rises, by :func:`layer_rise`.
     """
     r = float(np.clip(roughness, 0.0, 1.0))
     f0 = np.clip(f0, 0.0, 1.0)
-    ew = 1.0 - 0.6 * r**2.2
-    f = f0 + (1.0 - f0) * 0.023 * (1.0 - r) * np.minimum(1.0, f0 / 0.04)
-    fms = f * ew / (1.0 - f * (1.0 - ew))
-    return f * (ew + fms * (1.0 - ew))
+    ew = 1.0 - 0.67 * r**2.5
+    fms = f0 * ew / (1.0 - f0 * (1.0 - ew))
+    return f0 * (ew + fms * (1.0 - ew))
 
 
-def glossy(color: np.ndarray, roughness: float) -> Closure:
+def layer_rise(f0: np.ndarray, roughness: float) -> np.ndarray:
+    """What the layer albedo of :func:`layer_albedo` gains from head on to grazing views,
+    per channel: Fresnel's rise ``1 - f0`` kept as the layer keeps its f0, ``E / f0`` (Cycles
+    5.3: the rise of a rough layer is its smooth rise times that share, the lobe's own
+    damping aside, within 3% over f0 0.02 to 0.08); 0 where f0 = 0, a layer that is not
+    there."""
+    f0 = np.clip(np.asarray(f0, np.float64), 0.0, 1.0)
+    safe = np.maximum(f0, 1e-6)
+    return np.where(f0 > 0.0, layer_albedo(safe, roughness) / safe * (1.0 - f0), 0.0)
+
+
+def dielectric_eta(f0: float) -> float:
+    """The index ratio whose normal-incidence Fresnel reflectance is ``f0``:
+    (1 + sqrt f0) / (1 - sqrt f0) (1 for f0 = 0: no reflection at any angle)."""
+    root = float(np.sqrt(np.clip(f0, 0.0, 0.99)))
+    return (1.0 + root) / (1.0 - root)
+
+
+def glossy(color: np.ndarray, roughness: float, rise: np.ndarray | None = None) -> Closure:
     """A glossy lobe of albedo ``color``: a highlight (Ks = color over the Blinn-Phong lobe's
-    own albedo, so the lobe reflects ``color``), plus a mirror ray when it is smooth enough."""
-    mirror = color if roughness < MIRROR_ROUGHNESS else _zero()
+    own albedo, so the lobe reflects ``color``), plus a mirror ray when it is smooth enough;
+    ``rise`` (None: none) is what its albedo gains toward grazing views."""
+    smooth = roughness < MIRROR_ROUGHNESS
+    mirror = color if smooth else _zero()
+    rise = _zero() if rise is None else rise
     n = float(shininess_from_roughness(roughness))
+    rho = float(blinn_phong_albedo(n))
     return Closure(
-        specular=color / float(blinn_phong_albedo(n)),
+        specular=color / rho,
         glossy_albedo=color,
         mirrored=mirror,
         shininess=n,
         mirror=mirror,
+        glossy_rise=rise,
+        mirror_rise=rise if smooth else _zero(),
+        specular_rise=rise / rho,
     )
 
 
@@ -125,17 +160,29 @@ def principled(
     """
     tint = np.ones(3) if specular_tint is None else specular_tint
     m, t, a = (float(np.clip(v, 0.0, 1.0)) for v in (metallic, transmission, alpha))
-    f0_dielectric = ((ior - 1.0) / (ior + 1.0)) ** 2 * 2.0 * specular_level * tint
+    f0_level = ((ior - 1.0) / (ior + 1.0)) ** 2 * 2.0 * specular_level
+    f0_dielectric = f0_level * tint
     e_dielectric = layer_albedo(f0_dielectric, roughness)
-    albedo = (e_dielectric * (1.0 - m) * (1.0 - t) + layer_albedo(base, roughness) * m) * a
-    lobe = glossy(albedo, roughness)
+    dielectric, metal = (1.0 - m) * (1.0 - t) * a, m * a
+    albedo = e_dielectric * dielectric + layer_albedo(base, roughness) * metal
+    # toward grazing views the dielectric layer rises by exact Fresnel to white (times the
+    # tint only head on), the metal by Schlick's
+    rise_dielectric = layer_rise(f0_dielectric, roughness) * dielectric
+    rise = rise_dielectric + layer_rise(base, roughness) * metal
+    lobe = glossy(albedo, roughness, rise)
+    if roughness < MIRROR_ROUGHNESS:  # the mirror's own Fresnel: all of 1 - F0
+        lobe = replace(lobe, mirror_rise=(1.0 - f0_dielectric) * dielectric + (1.0 - base) * metal)
+    diffuse_base = np.ones(3) if texture is not None else base
     closure = replace(
         lobe,
         mirror=(f0_dielectric * (1.0 - m) * (1.0 - t) + base * m) * a
         if roughness < MIRROR_ROUGHNESS
         else _zero(),
-        diffuse=(np.ones(3) if texture is not None else base)
-        * ((1.0 - m) * (1.0 - t) * a * (1.0 - float(np.max(e_dielectric)))),
+        diffuse=diffuse_base * (dielectric * (1.0 - float(np.max(e_dielectric)))),
+        # the diffuse keeps what the layer above leaves it, 1 - max E, at every view
+        diffuse_rise=-diffuse_base * (float(np.max(rise_dielectric))),
+        grazing_eta=dielectric_eta(f0_level),
+        grazing_dielectric=_share(luminance(rise_dielectric), luminance(rise)),
         opacity=a * (1.0 - t * (1.0 - m)),
         refract=a * t * (1.0 - m),
         cutout=1.0 - a,
@@ -172,14 +219,26 @@ def coated(base: Closure, coat: Coat, alpha: float) -> Closure:
     w = float(np.clip(coat.weight, 0.0, 1.0))
     f0 = ((coat.ior - 1.0) / (coat.ior + 1.0)) ** 2
     e_coat = layer_albedo(np.full(3, f0), coat.roughness)
+    rise = w * alpha * layer_rise(np.full(3, f0), coat.roughness)
     tint = np.clip(coat.tint, 0.0, None)
     under = (1.0 - w) + w * tint * (1.0 - f0)
     smooth = coat.roughness < MIRROR_ROUGHNESS
     mirror = np.full(3, w * alpha * f0) if smooth else _zero()
+    mirror_rise = np.full(3, w * alpha * (1.0 - f0)) if smooth else _zero()
     if smooth and base.specular.any():
-        layer = Closure(mirror=mirror, opacity=0.0)
+        layer = Closure(
+            mirror=mirror, mirror_rise=mirror_rise, glossy_rise=mirror_rise, opacity=0.0
+        )
     else:
-        layer = replace(glossy(w * alpha * e_coat, coat.roughness), mirror=mirror, opacity=0.0)
+        layer = replace(
+            glossy(w * alpha * e_coat, coat.roughness, rise),
+            mirror=mirror,
+            mirror_rise=mirror_rise,
+            opacity=0.0,
+        )
+    layer = replace(layer, grazing_eta=dielectric_eta(f0), grazing_dielectric=1.0)
+    # what the coat reflects more toward grazing views, the base loses (the tinted share)
+    fall = w * tint * (1.0 - f0)
     lowered = replace(
         base,
         diffuse=base.diffuse * under,
@@ -189,6 +248,10 @@ def coated(base: Closure, coat: Coat, alpha: float) -> Closure:
         mirror=base.mirror * under,
         emission=base.emission * under,
         transmitted=base.transmitted * ((1.0 - w) + w * np.sqrt(tint) * (1.0 - f0)),
+        glossy_rise=base.glossy_rise * under - base.glossy_albedo * fall,
+        mirror_rise=base.mirror_rise * under - base.mirror * fall,
+        specular_rise=base.specular_rise * under - base.specular * fall,
+        diffuse_rise=base.diffuse_rise * under - base.diffuse * fall,
     )
     return add(lowered, layer)
 
@@ -257,6 +320,8 @@ def add(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> Closure:
     )
     refractive = a if wa * a.refract >= wb * b.refract else b
     glow = _textured_glow(a, b, wa, wb)
+    rise_a, rise_b = wa * _rise_weight(a), wb * _rise_weight(b)
+    dielectric_a, dielectric_b = rise_a * a.grazing_dielectric, rise_b * b.grazing_dielectric
     return Closure(
         diffuse=wa * a.diffuse + wb * b.diffuse,
         specular=wa * a.specular + wb * b.specular,
@@ -280,7 +345,28 @@ def add(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> Closure:
         alpha_texture=a.alpha_texture if a.alpha_texture is not None else b.alpha_texture,
         emission_texture=glow.emission_texture,
         emission_mean=glow.emission_mean,
+        glossy_rise=wa * a.glossy_rise + wb * b.glossy_rise,
+        mirror_rise=wa * a.mirror_rise + wb * b.mirror_rise,
+        specular_rise=wa * a.specular_rise + wb * b.specular_rise,
+        diffuse_rise=wa * a.diffuse_rise + wb * b.diffuse_rise,
+        grazing_eta=(
+            (dielectric_a * a.grazing_eta + dielectric_b * b.grazing_eta)
+            / (dielectric_a + dielectric_b)
+            if dielectric_a + dielectric_b > 0.0
+            else 1.0
+        ),
+        grazing_dielectric=_share(dielectric_a + dielectric_b, rise_a + rise_b),
     )
+
+
+def _rise_weight(closure: Closure) -> float:
+    """How much of a closure changes toward grazing views (by luminance), to weigh the
+    shapes of two mixed rises."""
+    return luminance(np.abs(closure.glossy_rise)) + luminance(np.abs(closure.diffuse_rise))
+
+
+def _share(part: float, whole: float) -> float:
+    return float(np.clip(part / whole, 0.0, 1.0)) if whole > 0.0 else 0.0
 
 
 def _textured_glow(a: Closure, b: Closure, wa: float, wb: float) -> Closure:
@@ -337,6 +423,8 @@ def to_row(closure: Closure, name: str) -> dict:
     kd, ks = closure.diffuse * scale, closure.specular
     mirror = np.clip(closure.mirror * scale, 0.0, 1.0)
     ka = kd + np.maximum(closure.glossy_albedo - closure.mirrored, 0.0) * scale
+    kd_rise = closure.diffuse_rise * scale
+    ka_rise = kd_rise + (closure.glossy_rise - closure.mirror_rise) * scale
     refracts = closure.refract >= closure.cutout and closure.refract > 0.0
     passing = closure.refract + closure.cutout
     clear = passing > 1e-6 and alpha < 1.0
@@ -368,4 +456,10 @@ def to_row(closure: Closure, name: str) -> dict:
         "emission_mean": tuple(np.asarray(closure.emission_mean, np.float64).tolist()),
         # The share of the highlight that is the glint of what the mirror ray traces.
         "mirrored_highlight": _mirrored_share(closure) if mirror.max() > 0.0 else 0.0,
+        "mirror_rise": tuple(np.clip(closure.mirror_rise * scale, 0.0, 1.0 - mirror).tolist()),
+        "ks_rise": tuple(closure.specular_rise.tolist()),
+        "ka_rise": tuple(ka_rise.tolist()),
+        "kd_rise": tuple(kd_rise.tolist()),
+        "grazing_eta": float(closure.grazing_eta),
+        "grazing_dielectric": float(closure.grazing_dielectric),
     }

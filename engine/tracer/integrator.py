@@ -27,7 +27,7 @@ from .optics import fresnel_by_mode, reflect, refract, refraction_cosine
 from .plan import Plan
 from .scene import FresnelMode, LightType, Materials, World
 from .settings import RenderSettings
-from .shading import Lighting, MaterialTerms, ShadingPoints, shade
+from .shading import Lighting, MaterialTerms, ShadingPoints, ambient_terms, shade, view_rise
 from .shadows import ShadowTester, alpha_coverage
 from .spawn import offset_origin
 from .stats import Stats
@@ -452,6 +452,7 @@ class Integrator:
             None if unbent is None else valid_reflection_normals(ng_f, view, ns_f),
             coverage,
             self._linked_objects(ph, sh) if self.plan.light_linking else None,
+            view_rise(self.lighting.terms, mat, dot(ns_f, view)) if self.plan.grazing else None,
         )
         highlights = np.zeros((len(r), 3)) if self.light_passes else None
         glow = None
@@ -466,7 +467,7 @@ class Integrator:
 
         split = None
         if self.light_passes:
-            split = self._split_at(r, mat, coverage, entering, ns_f, view)
+            split = self._split_at(r, mat, coverage, entering, ns_f, view, points.rise)
             self._write_light(buf.aovs, r, local, highlights, glow, points, split)
         if not (self.plan.reflection or self.plan.refraction):
             return None
@@ -477,7 +478,7 @@ class Integrator:
             return None
         with stats.timed("spawn"):
             if split is None:
-                split = self._split_at(r, mat, coverage, entering, ns_f, view)
+                split = self._split_at(r, mat, coverage, entering, ns_f, view, points.rise)
             on_closed = np.zeros(len(r), bool)
             tri_rows = np.flatnonzero(ph != NO_HIT)
             on_closed[tri_rows] = self.geo.triangles.closed[ph[tri_rows]]
@@ -512,8 +513,13 @@ class Integrator:
         if glow is not None:
             emitted = emitted * (1.0 + glow)
         emitted = emitted * cover
-        world = rows(terms.constant, m) - rows(self.mat.emission, m)  # alpha Ka Ia
-        glossy_world = (world - rows(terms.ambient, m)) * cover  # beyond min(Ka, Kd)
+        constant, ambient = ambient_terms(terms, m, points.rise)
+        world = constant - rows(self.mat.emission, m)  # alpha Ka Ia
+        glossy_world = (world - ambient) * cover  # beyond min(Ka, Kd)
+        ka, kd = rows(self.mat.ka, m), rows(self.mat.kd, m)
+        if points.rise is not None:
+            ka += rows(self.mat.ka_rise, m) * points.rise[:, None]
+            kd += rows(self.mat.kd_rise, m) * points.rise[:, None]
         glossy = highlights + glossy_world
         on_path = np.flatnonzero(r.path_class == aovs.CAMERA_PATH)
         at, w = r.sample[on_path], rows(weight, on_path)
@@ -527,14 +533,12 @@ class Integrator:
                 _scatter_add(out[name], at, w * rows(values, on_path))
         alpha = self.mat.alpha[m][:, None]
         if "diffuse_color" in out:
-            kd = rows(self.mat.kd, m)
-            if points.tint is not None:
-                kd = kd * points.tint
-            _scatter_add(out["diffuse_color"], at, w * rows(alpha * kd * cover, on_path))
+            tinted = kd if points.tint is None else kd * points.tint
+            _scatter_add(out["diffuse_color"], at, w * rows(alpha * tinted * cover, on_path))
         if "glossy_color" in out:
             # the mirror's reflectance and the highlight lobe's albedo (Ka beyond Kd);
             # a CUSTOM highlight without either takes its Ks
-            lobe = alpha * np.maximum(rows(self.mat.ka, m) - rows(self.mat.kd, m), 0.0)
+            lobe = alpha * np.maximum(ka - kd, 0.0)
             albedo = split.reflect + lobe * cover
             albedo = np.where(albedo > 0.0, albedo, rows(terms.specular, m) * cover)
             _scatter_add(out["glossy_color"], at, w * rows(albedo, on_path))
@@ -681,10 +685,11 @@ class Integrator:
             )
         return (ns, None) if mapped is None else (mapped, ns)
 
-    def _split_at(self, r, mat, coverage, entering, ns_f, view) -> Split:
+    def _split_at(self, r, mat, coverage, entering, ns_f, view, rise) -> Split:
         """How the hits of ``r`` divide what arrives along the rays between mirror and
         refraction (TIR sends all to the mirror); ``coverage`` (n,) is the alpha masks'
-        opacity factor at the hits (None: no mask)."""
+        opacity factor at the hits (None: no mask), ``rise`` (n,) Fresnel's rise of the
+        mirror toward grazing views (None: none)."""
         alpha = self.mat.alpha[mat] if coverage is None else self.mat.alpha[mat] * coverage
         mode = self.mat.fresnel[mat]
         ior = self.mat.ior[mat]
@@ -703,8 +708,11 @@ class Integrator:
         fresnel = fresnel_by_mode(split_by, cos_i, cos_t, n_v, n_t, tir)
         fresnel = np.where(transmissive & tir, 1.0, fresnel)
         shared = ((1.0 - alpha) * fresnel)[:, None] * self.mat.reflection_tint[mat]
+        mirror = self.mat.mirror[mat]
+        if rise is not None:
+            mirror = mirror + self.mat.mirror_rise[mat] * rise[:, None]
         return Split(
-            alpha[:, None] * self.mat.mirror[mat] + shared,
+            alpha[:, None] * mirror + shared,
             ((1.0 - alpha) * (1.0 - fresnel))[:, None] * self.mat.transmission[mat],
             eta,
             cos_t,

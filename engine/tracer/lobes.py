@@ -76,15 +76,17 @@ def lobe(n, n_dot_h, n_dot_l, n_dot_v):
 
 
 @functools.cache
-def _albedo_table() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(log(1 + n) grid, view cosine grid, albedo (exponents, cosines)) of :func:`lobe`, by
-    midpoint quadrature over half vectors H (polar angle up to where (N.H)^n is below
-    e^-32, azimuth over half a turn by symmetry): light L = 2 (V.H) H - V, dL = 4 (V.H) dH."""
+def _albedo_table() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(log(1 + n) grid, view cosine grid, albedo (exponents, cosines) of :func:`lobe`, the
+    same weighted by Schlick's (1 - V.H)^5), by midpoint quadrature over half vectors H
+    (polar angle up to where (N.H)^n is below e^-32, azimuth over half a turn by symmetry):
+    light L = 2 (V.H) H - V, dL = 4 (V.H) dH."""
     log_n = np.linspace(0.0, np.log1p(MAX_SHININESS), TABLE_EXPONENTS)
     cosines = np.linspace(0.0, 1.0, TABLE_COSINES)
     sin_v = np.sqrt(1.0 - cosines**2)[:, None, None]
     cos_v = np.maximum(cosines, 1e-4)[:, None, None]  # the grazing column: just above
     albedo = np.empty((TABLE_EXPONENTS, TABLE_COSINES))
+    schlick = np.empty((TABLE_EXPONENTS, TABLE_COSINES))
     phi_steps, theta_steps = QUADRATURE_STEPS
     phi = (np.arange(phi_steps) + 0.5) * np.pi / phi_steps
     for i, n in enumerate(np.expm1(log_n)):
@@ -94,16 +96,18 @@ def _albedo_table() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         v_dot_h = sin_v * sin_h * np.cos(phi)[None, None, :] + cos_v * cos_h
         n_dot_l = 2.0 * v_dot_h * cos_h - cos_v
         value = lobe(n, cos_h, n_dot_l, cos_v) * n_dot_l * 4.0 * v_dot_h
-        integrand = np.where((v_dot_h > 0.0) & (n_dot_l > 0.0), value, 0.0)
+        integrand = np.where((v_dot_h > 0.0) & (n_dot_l > 0.0), value, 0.0) * sin_h
         step = (top / theta_steps) * (np.pi / phi_steps)
-        albedo[i] = 2.0 * (integrand * sin_h).sum(axis=(1, 2)) * step
-    return log_n, cosines, albedo
+        albedo[i] = 2.0 * integrand.sum(axis=(1, 2)) * step
+        rise = (1.0 - np.clip(v_dot_h, 0.0, 1.0)) ** 5
+        schlick[i] = 2.0 * (integrand * rise).sum(axis=(1, 2)) * step
+    return log_n, cosines, albedo, schlick
 
 
 def _bilinear(n, cos_view) -> tuple[np.ndarray, np.ndarray]:
     """The table's albedo at (n, cos_view) and along the normal at n, bilinear in
     log(1 + n) and the cosine (arrays of one shape)."""
-    log_n, cosines, albedo = _albedo_table()
+    log_n, cosines, albedo, _ = _albedo_table()
     x = np.clip(np.log1p(np.asarray(n, np.float64)), 0.0, log_n[-1]) / log_n[-1]
     y = np.clip(np.asarray(cos_view, np.float64), 0.0, 1.0)
     fx, fy = x * (log_n.size - 1), y * (cosines.size - 1)
@@ -134,16 +138,42 @@ def view_ratio_rows(n) -> np.ndarray:
     return _bilinear(np.broadcast_to(n, shape), cosines)[0]
 
 
-def view_ratio_of_rows(rows: np.ndarray, which: np.ndarray, cos_view: np.ndarray) -> np.ndarray:
-    """:func:`view_albedo_ratio` at ``cos_view`` (k,) for the exponents of ``rows[which]``
-    (``rows`` from :func:`view_ratio_rows`): the same values, the albedo being linear in the
-    cosine between the table's at a given exponent."""
+def grazing_damping_rows(n) -> np.ndarray:
+    """(len(n), TABLE_COSINES) how much of Fresnel's rise toward grazing views the lobes of
+    exponents ``n`` (m,) keep, at the table's view cosines c: Schlick's (1 - V.H)^5 averaged
+    over the lobe, over (1 - c)^5, at most 1. Sharp lobes keep all of it; a rough lobe's
+    half vectors face the viewer more than its normal does, so it keeps less (0.35 at n = 13
+    and 80 degrees). The sharpest lobes, n >= MAX_SHININESS (a mirror's), keep exactly all
+    of it. Interpolate with :func:`of_rows`."""
+    log_n, cosines, albedo, schlick = _albedo_table()
+    x = np.clip(np.log1p(np.asarray(n, np.float64)), 0.0, log_n[-1]) / log_n[-1]
+    fx = x * (log_n.size - 1)
+    i = np.minimum(fx.astype(np.int64), log_n.size - 2)
+    tx = (fx - i)[:, None]
+    mean = schlick / np.maximum(albedo, 1e-30)
+    lobe_mean = mean[i] * (1.0 - tx) + mean[i + 1] * tx
+    facing = (1.0 - cosines) ** 5
+    kept = np.where(facing > 0.0, np.minimum(lobe_mean / np.maximum(facing, 1e-30), 1.0), 1.0)
+    sharpest = np.asarray(n, np.float64).reshape(-1) >= MAX_SHININESS
+    return np.where(sharpest[:, None], 1.0, kept)
+
+
+def of_rows(rows: np.ndarray, which: np.ndarray, cos_view: np.ndarray) -> np.ndarray:
+    """``rows[which]`` (rows over the table's view cosines) at ``cos_view`` (k,), linear
+    between the table's cosines."""
     y = np.clip(cos_view, 0.0, 1.0) * (TABLE_COSINES - 1)
     j = np.minimum(y.astype(np.int64), TABLE_COSINES - 2)
     t = y - j
     flat, first = rows.reshape(-1), np.asarray(which, np.int64) * TABLE_COSINES
-    albedo = flat[first + j] * (1.0 - t) + flat[first + j + 1] * t
-    return _ratio(albedo, flat[first + TABLE_COSINES - 1])
+    return flat[first + j] * (1.0 - t) + flat[first + j + 1] * t
+
+
+def view_ratio_of_rows(rows: np.ndarray, which: np.ndarray, cos_view: np.ndarray) -> np.ndarray:
+    """:func:`view_albedo_ratio` at ``cos_view`` (k,) for the exponents of ``rows[which]``
+    (``rows`` from :func:`view_ratio_rows`): the same values, the albedo being linear in the
+    cosine between the table's at a given exponent."""
+    normal = rows[np.asarray(which, np.int64), TABLE_COSINES - 1]
+    return _ratio(of_rows(rows, which, cos_view), normal)
 
 
 def view_albedo_ratio(n, cos_view):

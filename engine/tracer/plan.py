@@ -38,6 +38,9 @@ class Plan:
     cut_outs: bool = False
     light_linking: bool = False  # a light reaches only some objects (Blender's light linking)
     holdouts: bool = False  # a material seen by rays is (partly) a holdout
+    # a material seen by rays reflects more toward grazing views (Fresnel's rise, see
+    # engine.tracer.grazing): its terms are evaluated at each hit's view
+    grazing: bool = False
     # camera-ray misses inside the scene's box are re-cast (Accelerator.retry_misses), for
     # rays through or near pixel centres, which can pass exactly through a vertex
     seal_camera_misses: bool = True
@@ -130,6 +133,12 @@ def make_plan(
         if blocked
         else "shadow linking: off, every caster shadows every light"
     )
+    rising = int(materials.rises[used].sum())
+    reasons.append(
+        f"grazing Fresnel: on, {rising} material(s) reflect more toward grazing views"
+        if rising
+        else "grazing Fresnel: off, every material reflects the same from every view"
+    )
     jittered = settings.pixel_samples > 1 and settings.filter_width_px >= MIN_JITTER_PX
     reasons.append(
         "camera crack checks: at pixel centres only (each pixel's sample 0), jittered "
@@ -153,6 +162,7 @@ def make_plan(
         cut_outs=cut_outs,
         light_linking=bool(linked),
         holdouts=bool((materials.holdout[used] > 0.0).any()),
+        grazing=bool(rising),
         seal_camera_misses=not jittered,
         reasons=reasons,
     )

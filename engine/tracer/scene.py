@@ -111,6 +111,17 @@ class Materials:
     # traces; emissive surfaces (which mirror rays see) add to the rest only, lamps (which
     # rays never meet) to all of it
     mirrored_highlight: np.ndarray | None = None
+    # Fresnel's rise toward grazing views (engine.tracer.grazing): seen at view cosine c, a
+    # term X is X + X_rise S(c), S 0 facing the surface and 1 at grazing, shaped by exact
+    # Fresnel of index ratio ``grazing_eta`` for the share ``grazing_dielectric`` and by
+    # Schlick's (1 - c)^5 for the rest; the highlight's S is taken at each light's V.H.
+    # (n, 3) each, 0: the term does not change with the view (the classic Whitted terms).
+    mirror_rise: np.ndarray | None = None
+    ks_rise: np.ndarray | None = None
+    ka_rise: np.ndarray | None = None
+    kd_rise: np.ndarray | None = None
+    grazing_eta: np.ndarray | None = None  # (n,) >= 1; 1: no dielectric rise
+    grazing_dielectric: np.ndarray | None = None  # (n,) in [0, 1]
     names: list[str] = field(default_factory=list)
 
     def __post_init__(self) -> None:
@@ -147,9 +158,22 @@ class Materials:
             self.crypto = np.zeros(rows, np.float32)
         if self.holdout is None:
             self.holdout = np.zeros(rows)
+        for rise in ("mirror_rise", "ks_rise", "ka_rise", "kd_rise"):
+            if getattr(self, rise) is None:
+                setattr(self, rise, np.zeros((rows, 3)))
+        if self.grazing_eta is None:
+            self.grazing_eta = np.ones(rows)
+        if self.grazing_dielectric is None:
+            self.grazing_dielectric = np.zeros(rows)
 
     def __len__(self) -> int:
         return int(self.kd.shape[0])
+
+    @property
+    def rises(self) -> np.ndarray:
+        """(n,) bool: some term of the material changes toward grazing views."""
+        columns = (self.mirror_rise, self.ks_rise, self.ka_rise, self.kd_rise)
+        return np.any([np.abs(c).max(axis=1) > 0.0 for c in columns], axis=0)
 
     def texture_columns(self) -> tuple[np.ndarray, ...]:
         """The (n,) texture-index columns: colour, normal map, roughness, alpha mask, bump,
@@ -208,6 +232,12 @@ class Materials:
             pass_index=col("pass_index", np.int32),
             mirrored_highlight=col("mirrored_highlight"),
             holdout=col("holdout"),
+            mirror_rise=col("mirror_rise").reshape(-1, 3),
+            ks_rise=col("ks_rise").reshape(-1, 3),
+            ka_rise=col("ka_rise").reshape(-1, 3),
+            kd_rise=col("kd_rise").reshape(-1, 3),
+            grazing_eta=col("grazing_eta"),
+            grazing_dielectric=col("grazing_dielectric"),
             names=[str(r.get("name", f"material{i}")) for i, r in enumerate(get)],
         )
 
@@ -240,6 +270,12 @@ def default_material() -> dict:
         "pass_index": 0,
         "mirrored_highlight": 0.0,
         "holdout": 0.0,
+        "mirror_rise": (0.0, 0.0, 0.0),
+        "ks_rise": (0.0, 0.0, 0.0),
+        "ka_rise": (0.0, 0.0, 0.0),
+        "kd_rise": (0.0, 0.0, 0.0),
+        "grazing_eta": 1.0,
+        "grazing_dielectric": 0.0,
     }
 
 

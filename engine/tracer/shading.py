@@ -30,6 +30,11 @@ points with M = 0 sample no light. The share of a highlight that is the glint of
 the material's mirror ray traces (``Materials.mirrored_highlight``: smooth Principled and
 Glossy lobes) is summed over lamps only: emissive surfaces, which the mirror ray meets,
 would otherwise show twice in it, the second time as sparse samples of a needle-sharp lobe.
+
+Materials with Fresnel's rise toward grazing views (``Materials.ka_rise`` and the others,
+engine.tracer.grazing) shade with Ka + Ka_rise R, Kd + Kd_rise R, where R is the point's
+rise (:func:`view_rise`: the shape at N.V times the share the lobe keeps), and with
+Ks + Ks_rise S(V.H) per light sample: Fresnel of the microfacet the light reflects from.
 """
 
 from __future__ import annotations
@@ -38,10 +43,13 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
+from .grazing import rise_shape
 from .lights import Emitter, SurfacePlane, sample_count, sample_light
 from .lobes import (
     TABLE_COSINES,
     blinn_phong_albedo,
+    grazing_damping_rows,
+    of_rows,
     shininess_from_roughness,
     view_albedo_ratio,
     view_ratio_of_rows,
@@ -91,6 +99,9 @@ class ShadingPoints:
     coverage: np.ndarray | None = None
     # (n,) int32 light-linking object the point lies on (-1: none); None: no light is linked
     objects: np.ndarray | None = None
+    # (n,) Fresnel's rise toward grazing views at the points (:func:`view_rise`); None: no
+    # point's material has one
+    rise: np.ndarray | None = None
 
     def part(self, run: slice) -> ShadingPoints:
         """The points ``run`` (views, no copies)."""
@@ -115,6 +126,17 @@ class MaterialTerms:
     mirrored_share: np.ndarray  # (M,) share of the highlight its mirror ray traces
     view_ratios: np.ndarray  # (M, cosines) the lobe's view albedo ratios (lobes.view_ratio_rows)
     responds: np.ndarray  # (M,) bool: reflects light directly (diffuse or highlight)
+    # Fresnel's rise toward grazing views (engine.tracer.grazing), the terms above gain
+    # X_rise S at a point of rise S (:func:`view_rise`):
+    rises: np.ndarray  # (M,) bool: the material has a rise
+    constant_rise: np.ndarray  # (M, 3) alpha * Ka_rise * Ia
+    ambient_rise: np.ndarray  # (M, 3) alpha * Kd_rise * Ia: the part a texture tints
+    diffuse_rise: np.ndarray  # (M, 3) alpha * Kd_rise / pi
+    specular_rise: np.ndarray  # (M, 3) Ks_rise, times S at each light's V.H
+    grazing_eta: np.ndarray  # (M,) index ratio shaping the dielectric share of the rise
+    grazing_dielectric: np.ndarray  # (M,) that share
+    # (M, cosines) share of the rise the lobe keeps seen at each cosine (lobes.grazing_damping_rows)
+    grazing_damping: np.ndarray
 
     @classmethod
     def of(cls, materials: Materials, ambient: np.ndarray) -> MaterialTerms:
@@ -127,6 +149,10 @@ class MaterialTerms:
         view_ratios = np.ones((e.shape[0], TABLE_COSINES))
         if has_highlight.any():
             view_ratios[has_highlight] = view_ratio_rows(e[has_highlight])
+        rises = materials.rises
+        damping = np.ones((e.shape[0], TABLE_COSINES))
+        if rises.any():
+            damping[rises] = grazing_damping_rows(e[rises])
         return cls(
             alpha * materials.ka * ambient + materials.emission,
             alpha * np.minimum(materials.ka, materials.kd) * ambient,
@@ -137,7 +163,44 @@ class MaterialTerms:
             np.clip(np.asarray(materials.mirrored_highlight, np.float64), 0.0, 1.0),
             view_ratios,
             has_highlight | (diffuse.max(axis=1) > 0.0),
+            rises,
+            alpha * materials.ka_rise * ambient,
+            alpha * materials.kd_rise * ambient,
+            materials.kd_rise * alpha / np.pi,
+            materials.ks_rise,
+            np.asarray(materials.grazing_eta, np.float64),
+            np.asarray(materials.grazing_dielectric, np.float64),
+            damping,
         )
+
+
+def view_rise(
+    terms: MaterialTerms, material: np.ndarray, cos_view: np.ndarray
+) -> np.ndarray | None:
+    """(n,) the rise S toward grazing views at points of materials ``material`` seen at
+    ``cos_view`` (N.V): Fresnel's shape (engine.tracer.grazing) times the share of it the
+    material's lobe keeps at that view; 0 for materials without a rise, None when no point
+    has one."""
+    rising = np.flatnonzero(terms.rises[material])
+    if rising.size == 0:
+        return None
+    m, c = material[rising], cos_view[rising]
+    rise = np.zeros(len(material))
+    shape = rise_shape(c, terms.grazing_eta[m], terms.grazing_dielectric[m])
+    rise[rising] = shape * of_rows(terms.grazing_damping, m, c)
+    return rise
+
+
+def ambient_terms(
+    terms: MaterialTerms, material: np.ndarray, rise: np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """(n, 3) each: ``terms.constant`` and ``terms.ambient`` of the points' materials at
+    their rise ``rise`` (:func:`view_rise`)."""
+    constant, ambient = rows(terms.constant, material), rows(terms.ambient, material)
+    if rise is not None:
+        constant += rows(terms.constant_rise, material) * rise[:, None]
+        ambient += rows(terms.ambient_rise, material) * rise[:, None]
+    return constant, ambient
 
 
 @dataclass(frozen=True)
@@ -186,10 +249,12 @@ def _shade_run(
     shadow_samples, seed = lighting.shadow_samples, lighting.seed
     m = points.material
     kd = rows(terms.diffuse, m)
-    out = rows(terms.constant, m)
+    out, ambient = ambient_terms(terms, m, points.rise)
+    if points.rise is not None:
+        kd += rows(terms.diffuse_rise, m) * points.rise[:, None]
     if points.tint is not None:
         kd *= points.tint
-        out += rows(terms.ambient, m) * (points.tint - 1.0)
+        out += ambient * (points.tint - 1.0)
     spec_rows = np.flatnonzero(terms.has_highlight[m])
     ks = rows(terms.specular, m[spec_rows])
     e = terms.shininess[m[spec_rows]]
@@ -214,6 +279,12 @@ def _shade_run(
             at = textured_lobes
             ratio[at] = view_albedo_ratio(e[at], spec_n_dot_v[at])
         ks = ks * ratio[:, None]
+    ks_rise = grazing = None  # Fresnel's rise of the highlights that have one, at each V.H
+    rising = terms.rises[m[spec_rows]]
+    if rising.any():
+        ks_rise = rows(terms.specular_rise, m[spec_rows]) * ratio[:, None]
+        spec_m = m[spec_rows]
+        grazing = (terms.grazing_eta[spec_m], terms.grazing_dielectric[spec_m])
     starts = None  # shadow-ray starts, the same for every light: made at the first need
     plane = None  # the points' geometric planes, for mesh lights: made at the first need
     bend = None if points.unbent is None else _bend(points)
@@ -275,13 +346,18 @@ def _shade_run(
             if light.type in SURFACE_LIGHTS and unmirrored is not None:
                 lobe *= unmirrored  # the mirror ray already sees that share of this light
             lit_lobe = visible_irr[:, spec_rows] * lobe
-            if tint is None:
-                highlight = scale(ls.color, _sum_samples(lit_lobe))
-            else:
-                highlight = _tinted_sum(lit_lobe, tint[:, :, spec_rows], ls.color)
-            out[spec_rows] += ks * highlight
+            spec_tint = None if tint is None else tint[:, :, spec_rows]
+            highlight = ks * _tinted_sum(lit_lobe, spec_tint, ls.color)
+            if ks_rise is not None:
+                # Fresnel at the half vector: V.H = sqrt((1 + L.V) / 2)
+                v_dot_h = np.sqrt(
+                    np.maximum(0.5 + 0.5 * dot_components(spec_light, spec_view), 0.0)
+                )
+                shape = rise_shape(v_dot_h, *grazing)
+                highlight += ks_rise * _tinted_sum(lit_lobe * shape, spec_tint, ls.color)
+            out[spec_rows] += highlight
             if highlights is not None:
-                highlights[spec_rows] += ks * highlight
+                highlights[spec_rows] += highlight
     if points.coverage is None:
         return out
     if highlights is not None:

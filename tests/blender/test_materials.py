@@ -51,13 +51,64 @@ def test_principled_dielectric_highlight_follows_ior_and_roughness(addon, row):
     r = row(bs.principled(Base_Color=(0.8, 0.8, 0.8, 1), Roughness=0.5, IOR=1.5))
     f0 = ((1.5 - 1) / (1.5 + 1)) ** 2  # Specular IOR Level 0.5 leaves F0 unscaled
     e, ks = _layer(f0, 0.5)
-    assert 0.04 < e < 0.05  # Cycles 5.3: 0.038 facing the camera, 0.054 averaged over a sphere
+    assert 0.034 < e < 0.04  # Cycles 5.3 facing the camera: 0.038 (r 0.45), 0.034 (r 0.6)
     assert r["ks"] == pytest.approx((ks,) * 3)
     # The layer takes its albedo from the diffuse below; a uniform world sees both.
     assert r["kd"] == pytest.approx((0.8 * (1 - e),) * 3)
     assert r["ka"] == pytest.approx((0.8 * (1 - e) + e,) * 3)
     alpha = 0.5**2
     assert r["shininess"] == pytest.approx(2 / alpha**2 - 2)
+
+
+def test_principled_dielectric_rises_toward_grazing_views_by_its_ior(addon, row):
+    """The layer gains (1 - F0) E/F0 toward grazing views, shaped by exact Fresnel of ior
+    1.5; the diffuse loses as much per unit of Base Color, and the world's light on both
+    follows; a rough lobe traces no mirror ray, so its mirror has no rise."""
+    from whitted.engine.sync.closures import blinn_phong_albedo, shininess_from_roughness
+
+    r = row(bs.principled(Base_Color=(0.8, 0.8, 0.8, 1), Roughness=0.5, IOR=1.5))
+    f0 = 0.04
+    e, _ = _layer(f0, 0.5)
+    rise = (1 - f0) * e / f0
+    rho = blinn_phong_albedo(shininess_from_roughness(0.5))
+    assert r["ks_rise"] == pytest.approx((rise / rho,) * 3)
+    assert r["kd_rise"] == pytest.approx((-0.8 * rise,) * 3)
+    assert r["ka_rise"] == pytest.approx((-0.8 * rise + rise,) * 3)
+    assert r["mirror_rise"] == (0.0, 0.0, 0.0)
+    assert r["grazing_eta"] == pytest.approx(1.5) and r["grazing_dielectric"] == 1.0
+
+
+def test_smooth_plastic_mirror_rises_to_white_and_sees_the_world_itself(addon, row):
+    r = row(bs.principled(Base_Color=(0.5, 0.5, 0.5, 1), Roughness=0.0, IOR=1.33))
+    f0 = (0.33 / 2.33) ** 2
+    assert r["mirror"] == pytest.approx((f0,) * 3)
+    assert r["mirror_rise"] == pytest.approx((1 - f0,) * 3)
+    assert r["ka_rise"] == pytest.approx(r["kd_rise"])  # the mirror ray sees the world
+    assert r["grazing_eta"] == pytest.approx(1.33)
+
+
+def test_specular_ior_level_zero_has_no_fresnel_rise(addon, row):
+    r = row(bs.principled(Base_Color=(0.5, 0.5, 0.5, 1), Roughness=0.0, Specular_IOR_Level=0.0))
+    assert r["grazing_eta"] == pytest.approx(1.0)
+    assert r["kd_rise"] == pytest.approx((0, 0, 0))
+
+
+def test_smooth_metal_rises_by_schlick_toward_white(addon, row):
+    r = row(bs.principled(Base_Color=(0.9, 0.6, 0.3, 1), Metallic=1.0, Roughness=0.0))
+    assert r["mirror_rise"] == pytest.approx((0.1, 0.4, 0.7))
+    assert r["grazing_dielectric"] == 0.0
+
+
+def test_a_smooth_coat_rises_and_the_base_under_it_loses_what_it_gains(addon, row):
+    plain = row(bs.principled(Base_Color=(0.8, 0.8, 0.8, 1), Roughness=0.5))
+    coated = row(
+        bs.principled(
+            Base_Color=(0.8, 0.8, 0.8, 1), Roughness=0.5, Coat_Weight=1.0, Coat_Roughness=0.0
+        )
+    )
+    f0 = 0.04  # the coat's ior 1.5
+    assert coated["mirror_rise"] == pytest.approx((1 - f0,) * 3, rel=1e-6)
+    assert coated["kd_rise"][0] < plain["kd_rise"][0] * (1 - f0)  # the base dims more
 
 
 def test_smooth_metal_is_a_tinted_mirror_without_diffuse(addon, row):

@@ -1,0 +1,85 @@
+"""Principled surfaces seen toward grazing angles reflect more, as in Cycles: Fresnel's rise
+of the mirror, of the highlight and of the world's light, and the diffuse below losing
+what the layer gains (engine.tracer.grazing)."""
+
+from __future__ import annotations
+
+import math
+
+import blender_support as bs
+import numpy as np
+import pytest
+
+
+def _plane_at(engine: str, angle_deg: float, inputs: dict, tmp_path, light=None) -> float:
+    """Mean of a 16x12 orthographic view of a large Principled plane seen ``angle_deg`` off
+    its normal, under a white world of radiance 1 (``light``: a point light at the mirror
+    position of the camera and a black world instead)."""
+    scene = bs.new_scene(engine, (16, 12))
+    bs.use_box_filter(scene)
+    if engine == "CYCLES":
+        bs.use_cycles(scene, 64)
+    a = math.radians(angle_deg)
+    cam = bs.add_camera(
+        scene, location=(-6 * math.sin(a), 0, 6 * math.cos(a)), type="ORTHO", ortho_scale=1.0
+    )
+    bs.look_at(cam)
+    bs.add_mesh(scene, "plane", bs.principled("m", **inputs), size=60.0)
+    if light is None:
+        background = scene.world.node_tree.nodes["Background"]
+        background.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+        background.inputs["Strength"].default_value = 1.0
+    else:
+        location = (6 * math.sin(a), 0, 6 * math.cos(a))
+        bs.add_light(scene, "POINT", location, energy=light, shadow_soft_size=0.0)
+    rgba = bs.render(scene, tmp_path / f"{engine}.exr")["rgba"]
+    return float(rgba[..., :3].astype(np.float64).mean())
+
+
+@pytest.mark.parametrize("angle_deg", [0.0, 70.0, 85.0])
+@pytest.mark.parametrize("base", [0.0, 0.8])
+def test_a_smooth_plastic_plane_under_a_white_world_matches_cycles_at_every_angle(
+    addon, tmp_path, angle_deg, base
+):
+    """Black: exact Fresnel of ior 1.5 (0.04 head on, 0.61 at 85 degrees); grey: the
+    diffuse below keeps 1 - F of the view, so the sum rises only from 0.81 to 0.92."""
+    inputs = {"Base_Color": (base, base, base, 1.0), "Roughness": 0.0}
+    whitted = _plane_at("WHITTED", angle_deg, inputs, tmp_path)
+    cycles = _plane_at("CYCLES", angle_deg, inputs, tmp_path)
+    assert whitted == pytest.approx(cycles, rel=0.02)
+
+
+@pytest.mark.parametrize("angle_deg", [0.0, 80.0])
+def test_a_smooth_metal_rises_toward_white_as_in_cycles(addon, tmp_path, angle_deg):
+    inputs = {"Base_Color": (0.5, 0.5, 0.5, 1.0), "Roughness": 0.0, "Metallic": 1.0}
+    whitted = _plane_at("WHITTED", angle_deg, inputs, tmp_path)
+    cycles = _plane_at("CYCLES", angle_deg, inputs, tmp_path)
+    assert whitted == pytest.approx(cycles, rel=0.02)
+
+
+@pytest.mark.parametrize("angle_deg", [0.0, 45.0, 70.0])
+def test_a_rough_plastic_highlight_keeps_cycles_brightness_toward_grazing(
+    addon, tmp_path, angle_deg
+):
+    """The whole highlight of a point light at the mirror position, roughness 0.3: within
+    25 % of Cycles from head on to 70 degrees (measured 1.21x at 70 degrees; without the
+    rise it fell to 0.36x there)."""
+    inputs = {"Base_Color": (0.0, 0.0, 0.0, 1.0), "Roughness": 0.3}
+    whitted = _plane_at("WHITTED", angle_deg, inputs, tmp_path, light=1000.0)
+    cycles = _plane_at("CYCLES", angle_deg, inputs, tmp_path, light=1000.0)
+    assert cycles > 0.0
+    assert whitted == pytest.approx(cycles, rel=0.25)
+
+
+def test_a_rough_plastic_reflects_more_of_the_world_toward_grazing(addon, tmp_path):
+    """Roughness 0.45 under a white world: 0.038 head on and 0.21 at 85 degrees in Cycles;
+    Whitted's is 0.29 there (1.4x: its lobe keeps more of the rise than Cycles' shadowed
+    GGX), against 0.036 at every angle without the rise."""
+    inputs = {"Base_Color": (0.0, 0.0, 0.0, 1.0), "Roughness": 0.45}
+    head_on = _plane_at("WHITTED", 0.0, inputs, tmp_path)
+    grazing = _plane_at("WHITTED", 85.0, inputs, tmp_path)
+    cycles_head_on = _plane_at("CYCLES", 0.0, inputs, tmp_path)
+    cycles_grazing = _plane_at("CYCLES", 85.0, inputs, tmp_path)
+    assert head_on == pytest.approx(cycles_head_on, rel=0.1)
+    assert grazing == pytest.approx(cycles_grazing, rel=0.5)
+    assert grazing > 4.0 * head_on
