@@ -43,7 +43,7 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from .grazing import rise_shape
+from .grazing import SHAPE_NODES, shape_of_rows, shape_rows
 from .lights import Emitter, SurfacePlane, sample_count, sample_light
 from .lobes import (
     TABLE_COSINES,
@@ -133,8 +133,7 @@ class MaterialTerms:
     ambient_rise: np.ndarray  # (M, 3) alpha * Kd_rise * Ia: the part a texture tints
     diffuse_rise: np.ndarray  # (M, 3) alpha * Kd_rise / pi
     specular_rise: np.ndarray  # (M, 3) Ks_rise, times S at each light's V.H
-    grazing_eta: np.ndarray  # (M,) index ratio shaping the dielectric share of the rise
-    grazing_dielectric: np.ndarray  # (M,) that share
+    grazing_shapes: np.ndarray  # (M, nodes) the rise's shape (grazing.shape_rows), 0 without
     # (M, cosines) share of the rise the lobe keeps seen at each cosine (lobes.grazing_damping_rows)
     grazing_damping: np.ndarray
 
@@ -151,8 +150,12 @@ class MaterialTerms:
             view_ratios[has_highlight] = view_ratio_rows(e[has_highlight])
         rises = materials.rises
         damping = np.ones((e.shape[0], TABLE_COSINES))
+        shapes = np.zeros((e.shape[0], SHAPE_NODES))
         if rises.any():
             damping[rises] = grazing_damping_rows(e[rises])
+            shapes[rises] = shape_rows(
+                materials.grazing_eta[rises], materials.grazing_dielectric[rises]
+            )
         return cls(
             alpha * materials.ka * ambient + materials.emission,
             alpha * np.minimum(materials.ka, materials.kd) * ambient,
@@ -168,8 +171,7 @@ class MaterialTerms:
             alpha * materials.kd_rise * ambient,
             materials.kd_rise * alpha / np.pi,
             materials.ks_rise,
-            np.asarray(materials.grazing_eta, np.float64),
-            np.asarray(materials.grazing_dielectric, np.float64),
+            shapes,
             damping,
         )
 
@@ -186,7 +188,7 @@ def view_rise(
         return None
     m, c = material[rising], cos_view[rising]
     rise = np.zeros(len(material))
-    shape = rise_shape(c, terms.grazing_eta[m], terms.grazing_dielectric[m])
+    shape = shape_of_rows(terms.grazing_shapes, m, c)
     rise[rising] = shape * of_rows(terms.grazing_damping, m, c)
     return rise
 
@@ -279,12 +281,9 @@ def _shade_run(
             at = textured_lobes
             ratio[at] = view_albedo_ratio(e[at], spec_n_dot_v[at])
         ks = ks * ratio[:, None]
-    ks_rise = grazing = None  # Fresnel's rise of the highlights that have one, at each V.H
-    rising = terms.rises[m[spec_rows]]
-    if rising.any():
+    ks_rise = None  # Fresnel's rise of the highlights that have one, at each V.H
+    if terms.rises[m[spec_rows]].any():
         ks_rise = rows(terms.specular_rise, m[spec_rows]) * ratio[:, None]
-        spec_m = m[spec_rows]
-        grazing = (terms.grazing_eta[spec_m], terms.grazing_dielectric[spec_m])
     starts = None  # shadow-ray starts, the same for every light: made at the first need
     plane = None  # the points' geometric planes, for mesh lights: made at the first need
     bend = None if points.unbent is None else _bend(points)
@@ -353,7 +352,7 @@ def _shade_run(
                 v_dot_h = np.sqrt(
                     np.maximum(0.5 + 0.5 * dot_components(spec_light, spec_view), 0.0)
                 )
-                shape = rise_shape(v_dot_h, *grazing)
+                shape = shape_of_rows(terms.grazing_shapes, m[spec_rows], v_dot_h)
                 highlight += ks_rise * _tinted_sum(lit_lobe * shape, spec_tint, ls.color)
             out[spec_rows] += highlight
             if highlights is not None:

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import scenes
 
-from engine.tracer.grazing import rise_shape
+from engine.tracer.grazing import rise_shape, shape_of_rows, shape_rows
 from engine.tracer.optics import fresnel_exact, refraction_cosine
 from engine.tracer.plan import make_plan
 from engine.tracer.renderer import Renderer
@@ -112,7 +112,8 @@ def test_the_ambient_term_rises_with_the_view():
     for angle in (0.0, 75.0):
         seen, _ = _plane_seen_at(angle, material, world=world)
         s = float(rise_shape(np.array(math.cos(math.radians(angle))), 1.5, 1.0))
-        assert seen == pytest.approx([(ka + rise * s) * ia] * 3, rel=1e-6)
+        # the tracer's shape is tabulated (grazing.SHAPE_NODES): within 1e-4 of exact
+        assert seen == pytest.approx([(ka + rise * s) * ia] * 3, rel=1e-4)
 
 
 @pytest.mark.parametrize(
@@ -146,3 +147,12 @@ def test_materials_without_a_rise_leave_it_out_of_the_plan():
     sc.materials.mirror_rise[0] = 0.5
     plan = make_plan(Renderer(sc, st).geometry, sc.materials, sc.camera, st)
     assert plan.grazing and "grazing Fresnel: on, 1 material(s)" in plan.summary()
+
+
+@pytest.mark.parametrize("eta", [1.05, 1.33, 1.5, 2.5])
+def test_the_tabulated_shape_is_within_3e_4_of_the_exact_one(eta):
+    cosines = np.linspace(0.0, 1.0, 10001)
+    rows = shape_rows(np.array([1.0, eta]), np.array([0.0, 0.7]))
+    tabulated = shape_of_rows(rows, np.ones(cosines.size, np.int64), cosines)
+    assert np.abs(tabulated - rise_shape(cosines, eta, 0.7)).max() < 3e-4
+    assert shape_of_rows(rows, np.array([1]), np.array([1.0]))[0] == pytest.approx(0.0, abs=1e-15)
