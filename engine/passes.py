@@ -15,7 +15,7 @@ class PassSpec:
     channels: int
     chan_id: str
     kind: str  # register_pass type
-    toggle: str | None  # ViewLayer property that asks for it; None = always
+    toggle: str | None  # ViewLayer property (a dotted path) that asks for it; None = always
     aov: str | None = None  # the tracer's pass (engine.tracer.aovs); None: always traced
     offset: int = 0  # the first of the tracer pass's channels this one holds
 
@@ -43,7 +43,20 @@ PASSES = (
     ),
     PassSpec("Emission", 3, "RGB", "COLOR", "use_pass_emit", "emission"),
     PassSpec("Environment", 3, "RGB", "COLOR", "use_pass_environment", "environment"),
+    PassSpec(
+        "Shadow Catcher", 3, "RGB", "COLOR", "cycles.use_pass_shadow_catcher", "shadow_catcher"
+    ),
 )
+
+
+def _toggled(view_layer: bpy.types.ViewLayer, toggle: str) -> bool:
+    """The view layer's property at the dotted path ``toggle`` (False where it is missing:
+    ``cycles.*`` without the Cycles add-on)."""
+    owner = view_layer
+    *path, name = toggle.split(".")
+    for part in path:
+        owner = getattr(owner, part, None)
+    return bool(getattr(owner, name, False))
 
 
 CRYPTOMATTE = {"Object": "object", "Material": "material", "Asset": "asset"}
@@ -57,7 +70,7 @@ def crypto_levels(view_layer: bpy.types.ViewLayer) -> int:
 
 def enabled_passes(view_layer: bpy.types.ViewLayer) -> list[PassSpec]:
     """The passes a view layer asks for: Combined always, the others by their toggles."""
-    specs = [p for p in PASSES if p.toggle is None or getattr(view_layer, p.toggle, False)]
+    specs = [p for p in PASSES if p.toggle is None or _toggled(view_layer, p.toggle)]
     for label, kind in CRYPTOMATTE.items():
         toggle = f"use_pass_cryptomatte_{kind}"
         if getattr(view_layer, toggle, False):

@@ -1,4 +1,4 @@
-"""Object panel: ray visibility and the analytic-sphere option."""
+"""Object panel: ray visibility, shadow catcher and holdout, and the analytic-sphere option."""
 
 from __future__ import annotations
 
@@ -24,6 +24,9 @@ class OBJECT_PT_whitted(WhittedPanel, bpy.types.Panel):
         col.prop(obj, "visible_shadow", text="Shadow")
         col.prop(obj, "visible_glossy", text="Glossy")
         col.prop(obj, "visible_transmission", text="Transmission")
+        col = layout.column(heading="Mask")
+        col.prop(obj, "is_shadow_catcher")
+        col.prop(obj, "is_holdout")
         if obj.type == "MESH":
             layout.prop(obj.whitted, "analytic_sphere")
 

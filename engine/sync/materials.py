@@ -97,7 +97,7 @@ class MaterialTable:
         self.images = ImageCache() if images is None else images
         self.rows: list[dict] = [default_material()]
         self.lighting: list[np.ndarray] = [np.zeros(3)]  # per row: see :meth:`radiance`
-        self.index: dict[int, int] = {}
+        self.index: dict[int | str | tuple[str, int], int] = {}  # pointer, or a special row
         self.textures: list[Texture] = []  # what the rows' ``texture`` indices name
         self._texture_index: dict[int, int] = {}  # texture key -> index
 
@@ -159,6 +159,16 @@ class MaterialTable:
             )
             self.lighting.append(np.zeros(3))
         return self.index[self.HOLDOUT]
+
+    def catcher_row(self, row: int) -> int:
+        """The row of a shadow catcher (Object Properties > Visibility > Shadow Catcher) with
+        the material of ``row``: the same terms, marked as a catcher's (one per material)."""
+        key = ("catcher", row)
+        if key not in self.index:
+            self.index[key] = len(self.rows)
+            self.rows.append({**self.rows[row], "shadow_catcher": True})
+            self.lighting.append(self.lighting[row])
+        return self.index[key]
 
     def materials(self) -> Materials:
         table = Materials.from_rows(self.rows)

@@ -120,11 +120,6 @@ def _is_analytic_sphere(obj) -> bool:
     return bool(getattr(settings, "analytic_sphere", False)) and obj.type == "MESH"
 
 
-UNSUPPORTED_FLAGS = {
-    "is_shadow_catcher": "a shadow catcher renders as an ordinary object",
-}
-
-
 def _is_holdout(obj, view_layer) -> bool:
     """The object is held out: its own Holdout flag, or a holdout collection of the view
     layer (Blender's ``holdout_get``; instanced objects outside the layer have only the
@@ -136,15 +131,6 @@ def _is_holdout(obj, view_layer) -> bool:
         return bool(original.holdout_get(view_layer=view_layer))
     except (RuntimeError, TypeError):
         return False
-
-
-def _note_unsupported_flags(obj, notes: list[str]) -> None:
-    """Notes for Cycles object settings the tracer does not simulate."""
-    for flag, what in UNSUPPORTED_FLAGS.items():
-        if getattr(obj.original, flag, False):
-            note = f"object '{obj.original.name}': {what}"
-            if note not in notes:
-                notes.append(note)
 
 
 def _lights_others(obj) -> bool:
@@ -192,10 +178,11 @@ def sync_objects(
             continue
         if obj.type not in GEOMETRY_TYPES or obj.data is None:
             continue
-        _note_unsupported_flags(obj, table.notes)
         rows = _slot_rows(obj, table)
         if _is_holdout(obj, depsgraph.view_layer):
             rows = (table.holdout_row(),) * max(1, len(rows))
+        elif getattr(obj.original, "is_shadow_catcher", False):
+            rows = tuple(table.catcher_row(row) for row in rows or (0,))
         _note_emitter_linking(obj, rows, table)
         reads = uv_pass.union(*(table.texture_coordinates(row) for row in rows or (0,)))
         tangents = any(table.normal_mapped(row) for row in rows)

@@ -210,6 +210,29 @@ class Split:
     straight: np.ndarray  # (n,) bool: light passes straight through (ior 1, constant split)
 
 
+def shadow_ratio(lit: np.ndarray, unshadowed: np.ndarray) -> np.ndarray:
+    """(n, 3) what shadows leave of a shadow catcher's light: lit / unshadowed per channel
+    (a channel without light is not shadowed), in [0, 1]. As in Cycles, the catcher seen by
+    the camera is clear film darkened by 1 - its mean over channels."""
+    ratio = np.where(unshadowed > 0.0, lit / np.where(unshadowed > 0.0, unshadowed, 1.0), 1.0)
+    return np.clip(ratio, 0.0, 1.0)
+
+
+def _through_catchers(split: Split, catching, shadowed, ns_f, view) -> Split:
+    """``split`` with the camera rays at shadow catchers' rows ``catching`` going straight
+    on, weighted by what the shadows there leave, ``1 - shadowed``, and reflecting nothing."""
+    reflect, refract = split.reflect.copy(), split.refract.copy()
+    eta, cos_t = split.eta.copy(), split.cos_t.copy()
+    tir, straight = split.tir.copy(), split.straight.copy()
+    reflect[catching] = 0.0
+    refract[catching] = (1.0 - shadowed)[:, None]
+    eta[catching] = 1.0
+    cos_t[catching] = np.clip(dot(rows(ns_f, catching), rows(view, catching)), 0.0, 1.0)
+    tir[catching] = False
+    straight[catching] = True
+    return Split(reflect, refract, eta, cos_t, tir, straight)
+
+
 class Integrator:
     """Runs the wavefront for batches of camera rays of one tile."""
 
@@ -456,18 +479,41 @@ class Integrator:
         )
         highlights = np.zeros((len(r), 3)) if self.light_passes else None
         glow = None
+        catching, unshadowed = None, None
+        if self.plan.shadow_catchers:  # the camera sees only the shadows on a catcher
+            camera = r.path_class == aovs.CAMERA_PATH
+            catching = np.flatnonzero(self.mat.shadow_catcher[mat] & camera)
+            unshadowed = np.zeros((len(r), 3)) if catching.size else None
         with stats.timed("shade"):
-            local = shade(points, self.lighting, stats, highlights)
+            local = shade(points, self.lighting, stats, highlights, unshadowed)
             if self.plan.textures:
                 glow = self._glow(mat, ph, sh, uh, vh, p)
                 if glow is not None:  # textured emission: the texture's colour, not its mean
                     seen = rows(self.mat.emission, mat) * glow
                     local += seen if coverage is None else seen * coverage[:, None]
+        shadowed = None  # (len(catching),) the share of a catcher's light its shadows take
+        if unshadowed is not None:
+            ratio = shadow_ratio(local[catching], unshadowed[catching])
+            shadowed = np.clip(1.0 - ratio.mean(axis=1), 0.0, 1.0)
+            if "shadow_catcher" in buf.aovs:
+                # the pass holds the shadows; Combined is clear there on any film, as Cycles
+                # leaves it for the compositor to put the plate behind
+                seen = r.weight[catching].mean(axis=1)
+                _scatter_add(
+                    buf.aovs["shadow_catcher"], r.sample[catching], seen[:, None] * (1.0 - ratio)
+                )
+                _scatter_add(buf.holdout, r.sample[catching], seen)
+                shadowed = np.ones(catching.size)  # nothing goes on
+            local[catching] = 0.0
+            if highlights is not None:
+                highlights[catching] = 0.0
         _scatter_add(buf.radiance, r.sample, r.weight * local)
 
         split = None
         if self.light_passes:
             split = self._split_at(r, mat, coverage, entering, ns_f, view, points.rise)
+            if shadowed is not None:
+                split = _through_catchers(split, catching, shadowed, ns_f, view)
             self._write_light(buf.aovs, r, local, highlights, glow, points, split)
         if not (self.plan.reflection or self.plan.refraction):
             return None
@@ -479,6 +525,8 @@ class Integrator:
         with stats.timed("spawn"):
             if split is None:
                 split = self._split_at(r, mat, coverage, entering, ns_f, view, points.rise)
+                if shadowed is not None:
+                    split = _through_catchers(split, catching, shadowed, ns_f, view)
             on_closed = np.zeros(len(r), bool)
             tri_rows = np.flatnonzero(ph != NO_HIT)
             on_closed[tri_rows] = self.geo.triangles.closed[ph[tri_rows]]

@@ -41,6 +41,9 @@ class Plan:
     # a material seen by rays reflects more toward grazing views (Fresnel's rise, see
     # engine.tracer.grazing): its terms are evaluated at each hit's view
     grazing: bool = False
+    # a material seen by rays is a shadow catcher's: camera rays pass through it, dimmed by
+    # its shadows, and its shading is also summed unshadowed
+    shadow_catchers: bool = False
     # camera-ray misses inside the scene's box are re-cast (Accelerator.retry_misses), for
     # rays through or near pixel centres, which can pass exactly through a vertex
     seal_camera_misses: bool = True
@@ -63,7 +66,11 @@ def make_plan(
     cut_outs = bool((transmissive & straight).any())
     fresnel_reflects = transmissive & (materials.fresnel[used] != FresnelMode.CONSTANT)
     reflection = settings.max_depth > 0 and bool((mirror > 0.0).any() or fresnel_reflects.any())
-    refraction = (settings.max_depth > 0 or cut_outs) and bool(transmissive.any())
+    catchers = int(materials.shadow_catcher[used].sum())
+    # camera rays go on through shadow catchers as through a cut-out
+    refraction = bool(catchers) or (
+        (settings.max_depth > 0 or cut_outs) and bool(transmissive.any())
+    )
     shadowing = [light for light in geometry.lights if light.casts_shadows]
     has_occluders = bool(
         geometry.triangles.visible["shadow"].any() or geometry.spheres.visible["shadow"].any()
@@ -82,7 +89,11 @@ def make_plan(
         "reflection rays: "
         + ("on, a material reflects" if reflection else "off, no material reflects"),
         "refraction rays: "
-        + ("on, a material transmits" if refraction else "off, every material is opaque"),
+        + (
+            ("on, a material transmits" if transmissive.any() else "on, through shadow catchers")
+            if refraction
+            else "off, every material is opaque"
+        ),
         "shadow rays: "
         + (
             f"on, {len(shadowing)} light(s) cast shadows"
@@ -139,6 +150,11 @@ def make_plan(
         if rising
         else "grazing Fresnel: off, every material reflects the same from every view"
     )
+    reasons.append(
+        f"shadow catchers: on, {catchers} material row(s) show only their shadows to the camera"
+        if catchers
+        else "shadow catchers: off, no object is one"
+    )
     jittered = settings.pixel_samples > 1 and settings.filter_width_px >= MIN_JITTER_PX
     reasons.append(
         "camera crack checks: at pixel centres only (each pixel's sample 0), jittered "
@@ -163,6 +179,7 @@ def make_plan(
         light_linking=bool(linked),
         holdouts=bool((materials.holdout[used] > 0.0).any()),
         grazing=bool(rising),
+        shadow_catchers=bool(catchers),
         seal_camera_misses=not jittered,
         reasons=reasons,
     )

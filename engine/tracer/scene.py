@@ -122,6 +122,10 @@ class Materials:
     kd_rise: np.ndarray | None = None
     grazing_eta: np.ndarray | None = None  # (n,) >= 1; 1: no dielectric rise
     grazing_dielectric: np.ndarray | None = None  # (n,) in [0, 1]
+    # (n,) bool: a shadow catcher's row (Blender's Object > Visibility > Shadow Catcher):
+    # seen by the camera it shows only the shadows on it, as clear film darkened by the share
+    # of its light the shadows take; other rays see the material itself
+    shadow_catcher: np.ndarray | None = None
     names: list[str] = field(default_factory=list)
 
     def __post_init__(self) -> None:
@@ -165,6 +169,8 @@ class Materials:
             self.grazing_eta = np.ones(rows)
         if self.grazing_dielectric is None:
             self.grazing_dielectric = np.zeros(rows)
+        if self.shadow_catcher is None:
+            self.shadow_catcher = np.zeros(rows, bool)
 
     def __len__(self) -> int:
         return int(self.kd.shape[0])
@@ -238,6 +244,7 @@ class Materials:
             kd_rise=col("kd_rise").reshape(-1, 3),
             grazing_eta=col("grazing_eta"),
             grazing_dielectric=col("grazing_dielectric"),
+            shadow_catcher=col("shadow_catcher", bool),
             names=[str(r.get("name", f"material{i}")) for i, r in enumerate(get)],
         )
 
@@ -276,6 +283,7 @@ def default_material() -> dict:
         "kd_rise": (0.0, 0.0, 0.0),
         "grazing_eta": 1.0,
         "grazing_dielectric": 0.0,
+        "shadow_catcher": False,
     }
 
 

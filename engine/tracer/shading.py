@@ -222,6 +222,7 @@ def shade(
     lighting: Lighting,
     stats: Stats,
     highlights: np.ndarray | None = None,
+    unshadowed: np.ndarray | None = None,
 ) -> np.ndarray:
     """Outgoing radiance (n, 3) toward the viewer from local illumination.
 
@@ -229,23 +230,28 @@ def shade(
     ``SAMPLES_PER_RUN`` light samples, so the per-sample arrays stay small enough
     for the CPU cache (every point is shaded on its own, so the result does not
     depend on the runs). ``highlights`` (n, 3), when given, receives the Blinn-Phong
-    highlights' share of the result (for the light passes).
+    highlights' share of the result (for the light passes); ``unshadowed`` (n, 3) the
+    result as it would be with every shadow ray reaching its light (for shadow catchers).
     """
     n = len(points.material)
     counts = (sample_count(light, lighting.shadow_samples) for light in lighting.lights)
     step = max(1, SAMPLES_PER_RUN // max(counts, default=1))
     if n <= step:
-        return _shade_run(points, lighting, stats, highlights)
+        return _shade_run(points, lighting, stats, highlights, unshadowed)
     out = np.empty((n, 3))
     for start in range(0, n, step):
         run = slice(start, start + step)
-        part = None if highlights is None else highlights[run]
-        out[run] = _shade_run(points.part(run), lighting, stats, part)
+        parts = (None if a is None else a[run] for a in (highlights, unshadowed))
+        out[run] = _shade_run(points.part(run), lighting, stats, *parts)
     return out
 
 
 def _shade_run(
-    points: ShadingPoints, lighting: Lighting, stats: Stats, highlights: np.ndarray | None
+    points: ShadingPoints,
+    lighting: Lighting,
+    stats: Stats,
+    highlights: np.ndarray | None,
+    unshadowed: np.ndarray | None,
 ) -> np.ndarray:
     terms, lights, shadows = lighting.terms, lighting.lights, lighting.shadows
     shadow_samples, seed = lighting.shadow_samples, lighting.seed
@@ -257,6 +263,8 @@ def _shade_run(
     if points.tint is not None:
         kd *= points.tint
         out += ambient * (points.tint - 1.0)
+    if unshadowed is not None:
+        unshadowed[:] = out
     spec_rows = np.flatnonzero(terms.has_highlight[m])
     ks = rows(terms.specular, m[spec_rows])
     e = terms.shininess[m[spec_rows]]
@@ -325,6 +333,16 @@ def _shade_run(
         else:
             visible_irr = np.where(lit, irr, 0.0)
         diffuse_irr = visible_irr if softening is None else visible_irr * softening
+        open_irr = None  # the irradiance with every shadow ray through, for shadow catchers
+        if unshadowed is not None:
+            open_irr = np.where(lit, irr, 0.0)
+            reached = open_irr if softening is None else open_irr * softening
+            open_diffuse = _tinted_sum(reached, ls.tint, ls.color)
+            if ls.exact_polygon is not None:
+                total = _tinted_sum(irr, ls.tint, ls.color)
+                exact = ls.exact_polygon if ls.tint is not None else ls.exact_polygon[:, None]
+                open_diffuse = _exact_times_visible(exact * ls.color, open_diffuse, total)
+            unshadowed += kd * open_diffuse
         if tint is None:
             diffuse = _sum_samples(diffuse_irr)
             if ls.exact_polygon is not None:
@@ -344,24 +362,47 @@ def _shade_run(
             lobe = highlight_lobe(e, n_dot_h, n_dot_l, spec_n_dot_v)  # (k, n_spec)
             if light.type in SURFACE_LIGHTS and unmirrored is not None:
                 lobe *= unmirrored  # the mirror ray already sees that share of this light
-            lit_lobe = visible_irr[:, spec_rows] * lobe
-            spec_tint = None if tint is None else tint[:, :, spec_rows]
-            highlight = ks * _tinted_sum(lit_lobe, spec_tint, ls.color)
+            shape = None
             if ks_rise is not None:
                 # Fresnel at the half vector: V.H = sqrt((1 + L.V) / 2)
                 v_dot_h = np.sqrt(
                     np.maximum(0.5 + 0.5 * dot_components(spec_light, spec_view), 0.0)
                 )
                 shape = shape_of_rows(terms.grazing_shapes, m[spec_rows], v_dot_h)
-                highlight += ks_rise * _tinted_sum(lit_lobe * shape, spec_tint, ls.color)
+            spec_tint = None if tint is None else tint[:, :, spec_rows]
+            lit_lobe = visible_irr[:, spec_rows] * lobe
+            highlight = _highlight(lit_lobe, spec_tint, ls.color, ks, ks_rise, shape)
             out[spec_rows] += highlight
             if highlights is not None:
                 highlights[spec_rows] += highlight
+            if open_irr is not None:
+                light_tint = None if ls.tint is None else ls.tint[:, :, spec_rows]
+                open_lobe = open_irr[:, spec_rows] * lobe
+                unshadowed[spec_rows] += _highlight(
+                    open_lobe, light_tint, ls.color, ks, ks_rise, shape
+                )
     if points.coverage is None:
         return out
-    if highlights is not None:
-        highlights *= points.coverage[:, None]
+    for part in (highlights, unshadowed):
+        if part is not None:
+            part *= points.coverage[:, None]
     return out * points.coverage[:, None]
+
+
+def _highlight(
+    lit_lobe: np.ndarray,
+    tint: np.ndarray | None,
+    color: np.ndarray,
+    ks: np.ndarray,
+    ks_rise: np.ndarray | None,
+    shape: np.ndarray | None,
+) -> np.ndarray:
+    """(n, 3) one light's highlight: Ks times the lobe's light ``lit_lobe`` (k, n) summed
+    over its samples, plus Ks_rise times it weighted by the rise's shape at each sample."""
+    highlight = ks * _tinted_sum(lit_lobe, tint, color)
+    if ks_rise is not None:
+        highlight += ks_rise * _tinted_sum(lit_lobe * shape, tint, color)
+    return highlight
 
 
 def _exact_times_visible(exact: np.ndarray, visible: np.ndarray, total: np.ndarray) -> np.ndarray:

@@ -679,14 +679,24 @@ def test_a_mix_gives_the_roughness_texture_to_the_stronger_highlight(scene, sync
     assert not traced.materials.mirror[row].any()  # mean roughness 0.5, not the socket's 0.05
 
 
-def test_shadow_catchers_are_noted_once_per_object(scene, sync):
-    obj = bs.add_mesh(scene, "plane")
+def test_shadow_catchers_take_one_catcher_row_of_their_material(scene, sync):
+    floor = bs.principled("floor", Base_Color=(0.3, 0.6, 0.9, 1))
+    obj = bs.add_mesh(scene, "plane", floor)
     twin = obj.copy()
     scene.collection.objects.link(twin)
     obj.is_shadow_catcher = twin.is_shadow_catcher = True
+    bs.add_mesh(scene, "plane", floor, location=(0.0, 0.0, 1.0))  # an ordinary one
     notes: list[str] = []
-    sync(notes)
-    assert sum("renders as an ordinary object" in note for note in notes) == 2
+    synced = sync(notes)[0]
+    materials = synced.materials
+    (catcher,) = np.flatnonzero(materials.shadow_catcher)
+    (plain,) = [i for i, name in enumerate(materials.names) if name == "floor" and i != catcher]
+    np.testing.assert_array_equal(materials.kd[catcher], materials.kd[plain])
+    used = sorted({int(r) for mesh in synced.meshes for r in np.unique(mesh.material_ids)})
+    assert used == sorted([catcher, plain])
+    instances = {int(mesh.material_ids[0]): len(mesh.instances) for mesh in synced.meshes}
+    assert instances[catcher] == 2 and instances[plain] == 1
+    assert not any("catcher" in note for note in notes)
 
 
 def test_an_emissive_analytic_sphere_becomes_a_sphere_light(scene, sync):
