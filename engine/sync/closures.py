@@ -70,6 +70,9 @@ class Closure:
     diffuse_rise: np.ndarray = field(default_factory=_zero)
     grazing_eta: float = 1.0
     grazing_dielectric: float = 0.0
+    # the exponent of the lobes whose rise the world's light and the diffuse follow (the
+    # rough ones': a mirror's rise is its own), for the share of the rise a lobe keeps
+    grazing_shininess: float = 1.0
 
 
 def layer_albedo(f0: np.ndarray, roughness: float) -> np.ndarray:
@@ -96,11 +99,12 @@ def layer_rise(f0: np.ndarray, roughness: float) -> np.ndarray:
     """What the layer albedo of :func:`layer_albedo` gains from head on to grazing views,
     per channel: Fresnel's rise ``1 - f0`` kept as the layer keeps its f0, ``E / f0`` (Cycles
     5.3: the rise of a rough layer is its smooth rise times that share, the lobe's own
-    damping aside, within 3% over f0 0.02 to 0.08); 0 where f0 = 0, a layer that is not
-    there."""
+    damping aside, within 3% over f0 0.02 to 0.08). A channel of f0 = 0 still rises to
+    white, as a black metal or a black Specular Tint's channel does in Cycles; a layer
+    that is not there (Specular IOR Level 0) is the caller's to leave out."""
     f0 = np.clip(np.asarray(f0, np.float64), 0.0, 1.0)
     safe = np.maximum(f0, 1e-6)
-    return np.where(f0 > 0.0, layer_albedo(safe, roughness) / safe * (1.0 - f0), 0.0)
+    return layer_albedo(safe, roughness) / safe * (1.0 - f0)
 
 
 def dielectric_eta(f0: float) -> float:
@@ -128,6 +132,7 @@ def glossy(color: np.ndarray, roughness: float, rise: np.ndarray | None = None) 
         glossy_rise=rise,
         mirror_rise=rise if smooth else _zero(),
         specular_rise=rise / rho,
+        grazing_shininess=n,
     )
 
 
@@ -165,22 +170,27 @@ def principled(
     e_dielectric = layer_albedo(f0_dielectric, roughness)
     dielectric, metal = (1.0 - m) * (1.0 - t) * a, m * a
     albedo = e_dielectric * dielectric + layer_albedo(base, roughness) * metal
-    # toward grazing views the dielectric layer rises by exact Fresnel to white (times the
-    # tint only head on), the metal by Schlick's
-    rise_dielectric = layer_rise(f0_dielectric, roughness) * dielectric
-    rise = rise_dielectric + layer_rise(base, roughness) * metal
+    # toward grazing views the dielectric layer rises by exact Fresnel to white (the tint
+    # only tints it head on), the metal by Schlick's; Specular IOR Level 0 has no layer
+    # (a mirror's own Fresnel rises by all of 1 - F0)
+    present = 1.0 if f0_level > 0.0 else 0.0
+    smooth = roughness < MIRROR_ROUGHNESS
+    unit_rise = (1.0 - f0_dielectric if smooth else layer_rise(f0_dielectric, roughness)) * present
+    metal_rise = 1.0 - np.clip(base, 0.0, 1.0) if smooth else layer_rise(base, roughness)
+    rise_dielectric = unit_rise * dielectric
+    rise = rise_dielectric + metal_rise * metal
     lobe = glossy(albedo, roughness, rise)
-    if roughness < MIRROR_ROUGHNESS:  # the mirror's own Fresnel: all of 1 - F0
-        lobe = replace(lobe, mirror_rise=(1.0 - f0_dielectric) * dielectric + (1.0 - base) * metal)
     diffuse_base = np.ones(3) if texture is not None else base
+    # the diffuse keeps what the layer above leaves it, 1 - max E, at every view: linear in
+    # the rise between head on and grazing (where E + rise <= 1)
+    diffuse = diffuse_base * (dielectric * (1.0 - float(np.max(e_dielectric))))
+    grazing = float(min(1.0, np.max(e_dielectric + unit_rise)))
+    diffuse_grazing = diffuse_base * (dielectric * (1.0 - grazing))
     closure = replace(
         lobe,
-        mirror=(f0_dielectric * (1.0 - m) * (1.0 - t) + base * m) * a
-        if roughness < MIRROR_ROUGHNESS
-        else _zero(),
-        diffuse=diffuse_base * (dielectric * (1.0 - float(np.max(e_dielectric)))),
-        # the diffuse keeps what the layer above leaves it, 1 - max E, at every view
-        diffuse_rise=-diffuse_base * (float(np.max(rise_dielectric))),
+        mirror=(f0_dielectric * (1.0 - m) * (1.0 - t) + base * m) * a if smooth else _zero(),
+        diffuse=diffuse,
+        diffuse_rise=diffuse_grazing - diffuse,
         grazing_eta=dielectric_eta(f0_level),
         grazing_dielectric=_share(luminance(rise_dielectric), luminance(rise)),
         opacity=a * (1.0 - t * (1.0 - m)),
@@ -219,12 +229,14 @@ def coated(base: Closure, coat: Coat, alpha: float) -> Closure:
     w = float(np.clip(coat.weight, 0.0, 1.0))
     f0 = ((coat.ior - 1.0) / (coat.ior + 1.0)) ** 2
     e_coat = layer_albedo(np.full(3, f0), coat.roughness)
-    rise = w * alpha * layer_rise(np.full(3, f0), coat.roughness)
+    unit_rise = layer_rise(np.full(3, f0), coat.roughness) if f0 > 0.0 else _zero()
+    rise = w * alpha * unit_rise
     tint = np.clip(coat.tint, 0.0, None)
     under = (1.0 - w) + w * tint * (1.0 - f0)
     smooth = coat.roughness < MIRROR_ROUGHNESS
+    coat_n = float(shininess_from_roughness(coat.roughness))
     mirror = np.full(3, w * alpha * f0) if smooth else _zero()
-    mirror_rise = np.full(3, w * alpha * (1.0 - f0)) if smooth else _zero()
+    mirror_rise = np.full(3, w * alpha * (1.0 - f0)) * (f0 > 0.0) if smooth else _zero()
     if smooth and base.specular.any():
         layer = Closure(
             mirror=mirror, mirror_rise=mirror_rise, glossy_rise=mirror_rise, opacity=0.0
@@ -236,22 +248,50 @@ def coated(base: Closure, coat: Coat, alpha: float) -> Closure:
             mirror_rise=mirror_rise,
             opacity=0.0,
         )
-    layer = replace(layer, grazing_eta=dielectric_eta(f0), grazing_dielectric=1.0)
-    # what the coat reflects more toward grazing views, the base loses (the tinted share)
-    fall = w * tint * (1.0 - f0)
+    layer = replace(
+        layer,
+        grazing_eta=dielectric_eta(f0),
+        grazing_dielectric=1.0,
+        grazing_shininess=coat_n,
+    )
+    # what the coat reflects more toward grazing views, the base loses: under what passes
+    # the coat there, (1 - w) + w tint (1 - f0 - its gain), a term X + X_rise S seen through
+    # it is its product with what passes, taken linear in S between head on and grazing
+    coat_gain = np.full(3, 1.0 - f0) * (f0 > 0.0) if smooth else unit_rise  # toward grazing
+    grazing_under = np.maximum(under - w * tint * coat_gain, 0.0)
+
+    def through(value: np.ndarray, value_rise: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return value * under, (value + value_rise) * grazing_under - value * under
+
+    diffuse, diffuse_rise = through(base.diffuse, base.diffuse_rise)
+    specular, specular_rise = through(base.specular, base.specular_rise)
+    glossy_albedo, glossy_rise = through(base.glossy_albedo, base.glossy_rise)
+    mirror, mirror_rise_base = through(base.mirror, base.mirror_rise)
+    # the base's rise under the coat is its own, dimmed, plus its fall by the coat's rise:
+    # its world light and diffuse follow the damping of the larger of the two
+    own = luminance(np.abs(base.glossy_rise) + np.abs(base.diffuse_rise)) * float(
+        np.max(grazing_under)
+    )
+    fallen = luminance((base.glossy_albedo + base.diffuse) * np.abs(under - grazing_under))
+    lowered_n = (
+        (own * base.grazing_shininess + fallen * coat_n) / (own + fallen)
+        if own + fallen > 0.0
+        else base.grazing_shininess
+    )
     lowered = replace(
         base,
-        diffuse=base.diffuse * under,
-        specular=base.specular * under,
-        glossy_albedo=base.glossy_albedo * under,
+        grazing_shininess=lowered_n,
+        diffuse=diffuse,
+        specular=specular,
+        glossy_albedo=glossy_albedo,
         mirrored=base.mirrored * under,
-        mirror=base.mirror * under,
+        mirror=mirror,
         emission=base.emission * under,
         transmitted=base.transmitted * ((1.0 - w) + w * np.sqrt(tint) * (1.0 - f0)),
-        glossy_rise=base.glossy_rise * under - base.glossy_albedo * fall,
-        mirror_rise=base.mirror_rise * under - base.mirror * fall,
-        specular_rise=base.specular_rise * under - base.specular * fall,
-        diffuse_rise=base.diffuse_rise * under - base.diffuse * fall,
+        glossy_rise=glossy_rise,
+        mirror_rise=mirror_rise_base,
+        specular_rise=specular_rise,
+        diffuse_rise=diffuse_rise,
     )
     return add(lowered, layer)
 
@@ -356,7 +396,18 @@ def add(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> Closure:
             else 1.0
         ),
         grazing_dielectric=_share(dielectric_a + dielectric_b, rise_a + rise_b),
+        grazing_shininess=_rough_rise_exponent(a, b, wa, wb),
     )
+
+
+def _rough_rise_exponent(a: Closure, b: Closure, wa: float, wb: float) -> float:
+    """The exponent whose damping the mix's world light and diffuse follow: weighed by the
+    rise of each part's world light and diffuse (a mirror's rise is its own, undamped)."""
+    rough_a = wa * luminance(np.abs(a.glossy_rise - a.mirror_rise) + np.abs(a.diffuse_rise))
+    rough_b = wb * luminance(np.abs(b.glossy_rise - b.mirror_rise) + np.abs(b.diffuse_rise))
+    if rough_a + rough_b <= 0.0:
+        return max(a.grazing_shininess, b.grazing_shininess)
+    return (rough_a * a.grazing_shininess + rough_b * b.grazing_shininess) / (rough_a + rough_b)
 
 
 def _rise_weight(closure: Closure) -> float:
@@ -456,10 +507,11 @@ def to_row(closure: Closure, name: str) -> dict:
         "emission_mean": tuple(np.asarray(closure.emission_mean, np.float64).tolist()),
         # The share of the highlight that is the glint of what the mirror ray traces.
         "mirrored_highlight": _mirrored_share(closure) if mirror.max() > 0.0 else 0.0,
-        "mirror_rise": tuple(np.clip(closure.mirror_rise * scale, 0.0, 1.0 - mirror).tolist()),
+        "mirror_rise": tuple(np.clip(closure.mirror_rise * scale, -mirror, 1.0 - mirror).tolist()),
         "ks_rise": tuple(closure.specular_rise.tolist()),
         "ka_rise": tuple(ka_rise.tolist()),
         "kd_rise": tuple(kd_rise.tolist()),
         "grazing_eta": float(closure.grazing_eta),
         "grazing_dielectric": float(closure.grazing_dielectric),
+        "grazing_shininess": float(closure.grazing_shininess),
     }

@@ -511,7 +511,7 @@ class Integrator:
 
         split = None
         if self.light_passes:
-            split = self._split_at(r, mat, coverage, entering, ns_f, view, points.rise)
+            split = self._split_at(r, mat, coverage, entering, ns_f, view)
             if shadowed is not None:
                 split = _through_catchers(split, catching, shadowed, ns_f, view)
             self._write_light(buf.aovs, r, local, highlights, glow, points, split)
@@ -524,7 +524,7 @@ class Integrator:
             return None
         with stats.timed("spawn"):
             if split is None:
-                split = self._split_at(r, mat, coverage, entering, ns_f, view, points.rise)
+                split = self._split_at(r, mat, coverage, entering, ns_f, view)
                 if shadowed is not None:
                     split = _through_catchers(split, catching, shadowed, ns_f, view)
             on_closed = np.zeros(len(r), bool)
@@ -733,11 +733,11 @@ class Integrator:
             )
         return (ns, None) if mapped is None else (mapped, ns)
 
-    def _split_at(self, r, mat, coverage, entering, ns_f, view, rise) -> Split:
+    def _split_at(self, r, mat, coverage, entering, ns_f, view) -> Split:
         """How the hits of ``r`` divide what arrives along the rays between mirror and
-        refraction (TIR sends all to the mirror); ``coverage`` (n,) is the alpha masks'
-        opacity factor at the hits (None: no mask), ``rise`` (n,) Fresnel's rise of the
-        mirror toward grazing views (None: none)."""
+        refraction (TIR sends all to the mirror, mirrors rise by Fresnel toward grazing
+        views); ``coverage`` (n,) is the alpha masks' opacity factor at the hits (None: no
+        mask)."""
         alpha = self.mat.alpha[mat] if coverage is None else self.mat.alpha[mat] * coverage
         mode = self.mat.fresnel[mat]
         ior = self.mat.ior[mat]
@@ -757,6 +757,9 @@ class Integrator:
         fresnel = np.where(transmissive & tir, 1.0, fresnel)
         shared = ((1.0 - alpha) * fresnel)[:, None] * self.mat.reflection_tint[mat]
         mirror = self.mat.mirror[mat]
+        rise = (
+            view_rise(self.lighting.terms, mat, cos_i, damped=False) if self.plan.grazing else None
+        )
         if rise is not None:
             mirror = mirror + self.mat.mirror_rise[mat] * rise[:, None]
         return Split(

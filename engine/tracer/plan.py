@@ -60,7 +60,11 @@ def make_plan(
     used = np.unique(
         np.concatenate([geometry.triangles.material_ids, geometry.spheres.material_ids])
     ).astype(np.int64)
-    mirror = materials.mirror[used].max(axis=1) if used.size else np.zeros(0)
+    # a mirror that only Fresnel's rise makes (a black metal) reflects too
+    mirrors = np.maximum(
+        materials.mirror[used], materials.mirror[used] + materials.mirror_rise[used]
+    )
+    mirror = mirrors.max(axis=1) if used.size else np.zeros(0)
     transmissive = materials.transmits[used]
     straight = (materials.ior[used] == 1.0) & (materials.fresnel[used] == FresnelMode.CONSTANT)
     cut_outs = bool((transmissive & straight).any())

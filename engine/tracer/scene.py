@@ -122,6 +122,9 @@ class Materials:
     kd_rise: np.ndarray | None = None
     grazing_eta: np.ndarray | None = None  # (n,) >= 1; 1: no dielectric rise
     grazing_dielectric: np.ndarray | None = None  # (n,) in [0, 1]
+    # (n,) the exponent of the lobe whose share of the rise Ka and Kd keep (a mix's rough
+    # lobe; lobes.grazing_damping_rows); the mirror's rise is never damped
+    grazing_shininess: np.ndarray | None = None
     # (n,) bool: a shadow catcher's row (Blender's Object > Visibility > Shadow Catcher):
     # seen by the camera it shows only the shadows on it, as clear film darkened by the share
     # of its light the shadows take; other rays see the material itself
@@ -169,6 +172,8 @@ class Materials:
             self.grazing_eta = np.ones(rows)
         if self.grazing_dielectric is None:
             self.grazing_dielectric = np.zeros(rows)
+        if self.grazing_shininess is None:
+            self.grazing_shininess = np.asarray(self.shininess, np.float64).copy()
         if self.shadow_catcher is None:
             self.shadow_catcher = np.zeros(rows, bool)
 
@@ -244,6 +249,9 @@ class Materials:
             kd_rise=col("kd_rise").reshape(-1, 3),
             grazing_eta=col("grazing_eta"),
             grazing_dielectric=col("grazing_dielectric"),
+            grazing_shininess=np.array(
+                [r.get("grazing_shininess", r["shininess"]) for r in get], np.float64
+            ),
             shadow_catcher=col("shadow_catcher", bool),
             names=[str(r.get("name", f"material{i}")) for i, r in enumerate(get)],
         )

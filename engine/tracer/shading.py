@@ -130,7 +130,11 @@ class MaterialTerms:
     # X_rise S at a point of rise S (:func:`view_rise`):
     rises: np.ndarray  # (M,) bool: the material has a rise
     constant_rise: np.ndarray  # (M, 3) alpha * Ka_rise * Ia
-    ambient_rise: np.ndarray  # (M, 3) alpha * Kd_rise * Ia: the part a texture tints
+    # (M, 3) alpha * Ka * Ia, alpha * Kd * Ia and alpha * Kd_rise * Ia: the textured share
+    # ``ambient``, min(Ka, Kd), of a risen point is taken of its risen Ka and Kd
+    ka_world: np.ndarray
+    kd_world: np.ndarray
+    kd_world_rise: np.ndarray
     diffuse_rise: np.ndarray  # (M, 3) alpha * Kd_rise / pi
     specular_rise: np.ndarray  # (M, 3) Ks_rise, times S at each light's V.H
     grazing_shapes: np.ndarray  # (M, nodes) the rise's shape (grazing.shape_rows), 0 without
@@ -152,7 +156,7 @@ class MaterialTerms:
         damping = np.ones((e.shape[0], TABLE_COSINES))
         shapes = np.zeros((e.shape[0], SHAPE_NODES))
         if rises.any():
-            damping[rises] = grazing_damping_rows(e[rises])
+            damping[rises] = grazing_damping_rows(materials.grazing_shininess[rises])
             shapes[rises] = shape_rows(
                 materials.grazing_eta[rises], materials.grazing_dielectric[rises]
             )
@@ -168,6 +172,8 @@ class MaterialTerms:
             has_highlight | (diffuse.max(axis=1) > 0.0),
             rises,
             alpha * materials.ka_rise * ambient,
+            alpha * materials.ka * ambient,
+            alpha * materials.kd * ambient,
             alpha * materials.kd_rise * ambient,
             materials.kd_rise * alpha / np.pi,
             materials.ks_rise,
@@ -177,19 +183,20 @@ class MaterialTerms:
 
 
 def view_rise(
-    terms: MaterialTerms, material: np.ndarray, cos_view: np.ndarray
+    terms: MaterialTerms, material: np.ndarray, cos_view: np.ndarray, damped: bool = True
 ) -> np.ndarray | None:
     """(n,) the rise S toward grazing views at points of materials ``material`` seen at
-    ``cos_view`` (N.V): Fresnel's shape (engine.tracer.grazing) times the share of it the
-    material's lobe keeps at that view; 0 for materials without a rise, None when no point
-    has one."""
+    ``cos_view`` (N.V): Fresnel's shape (engine.tracer.grazing), with ``damped`` times the
+    share of it the material's rough lobe keeps at that view (for Ka and Kd; a mirror's is
+    undamped); 0 for materials without a rise, None when no point has one."""
     rising = np.flatnonzero(terms.rises[material])
     if rising.size == 0:
         return None
     m, c = material[rising], cos_view[rising]
     rise = np.zeros(len(material))
-    shape = shape_of_rows(terms.grazing_shapes, m, c)
-    rise[rising] = shape * of_rows(terms.grazing_damping, m, c)
+    rise[rising] = shape_of_rows(terms.grazing_shapes, m, c)
+    if damped:
+        rise[rising] *= of_rows(terms.grazing_damping, m, c)
     return rise
 
 
@@ -199,9 +206,14 @@ def ambient_terms(
     """(n, 3) each: ``terms.constant`` and ``terms.ambient`` of the points' materials at
     their rise ``rise`` (:func:`view_rise`)."""
     constant, ambient = rows(terms.constant, material), rows(terms.ambient, material)
-    if rise is not None:
-        constant += rows(terms.constant_rise, material) * rise[:, None]
-        ambient += rows(terms.ambient_rise, material) * rise[:, None]
+    if rise is None:
+        return constant, ambient
+    at = np.flatnonzero(terms.rises[material])
+    m, r = material[at], rise[at, None]
+    ka_rise = rows(terms.constant_rise, m) * r
+    constant[at] += ka_rise
+    kd = rows(terms.kd_world, m) + rows(terms.kd_world_rise, m) * r
+    ambient[at] = np.minimum(rows(terms.ka_world, m) + ka_rise, kd)
     return constant, ambient
 
 
@@ -270,9 +282,10 @@ def _shade_run(
     e = terms.shininess[m[spec_rows]]
     mirrored = terms.mirrored_share[m[spec_rows]]
     unmirrored = 1.0 - mirrored if mirrored.any() else None
-    textured_lobes = None
+    textured_lobes, lobe_scale = None, None
     if points.roughness is not None:
-        ks, e, textured_lobes = _rough_lobes(points.roughness[spec_rows], ks, e)
+        lobe_scale, e, textured_lobes = _rough_lobes(points.roughness[spec_rows], e)
+        ks = ks * lobe_scale[:, None]
     # Only hits that reflect light directly sample lights and cast shadow rays.
     responds = terms.responds[m]
     if points.coverage is not None:
@@ -292,6 +305,8 @@ def _shade_run(
     ks_rise = None  # Fresnel's rise of the highlights that have one, at each V.H
     if terms.rises[m[spec_rows]].any():
         ks_rise = rows(terms.specular_rise, m[spec_rows]) * ratio[:, None]
+        if lobe_scale is not None:
+            ks_rise *= lobe_scale[:, None]
     starts = None  # shadow-ray starts, the same for every light: made at the first need
     plane = None  # the points' geometric planes, for mesh lights: made at the first need
     bend = None if points.unbent is None else _bend(points)
@@ -427,19 +442,19 @@ def _tinted_sum(values: np.ndarray, tint: np.ndarray | None, color: np.ndarray) 
 
 
 def _rough_lobes(
-    roughness: np.ndarray, ks: np.ndarray, e: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-    """Highlight terms (Ks, exponent) at points whose roughness texture gave
-    ``roughness`` (NaN: none): the exponent of that roughness, and Ks rescaled so the lobe
-    keeps its albedo, Ks rho(e) = Ks' rho(e') (rho: engine.tracer.lobes.blinn_phong_albedo);
-    and the rows of those points (None: none)."""
+    roughness: np.ndarray, e: np.ndarray
+) -> tuple[np.ndarray | None, np.ndarray, np.ndarray | None]:
+    """Highlights at points whose roughness texture gave ``roughness`` (NaN: none): the
+    factor on Ks (and Ks_rise) that keeps the lobe's albedo, Ks rho(e) = Ks' rho(e') (rho:
+    engine.tracer.lobes.blinn_phong_albedo), the exponent of that roughness, and the rows
+    of those points (None, e, None: none)."""
     textured = np.isfinite(roughness)
     if not textured.any():
-        return ks, e, None
+        return None, e, None
     own = shininess_from_roughness(np.where(textured, roughness, 1.0))
     new_e = np.where(textured, own, e)
     ratio = np.where(textured, blinn_phong_albedo(e) / blinn_phong_albedo(new_e), 1.0)
-    return ks * ratio[:, None], new_e, np.flatnonzero(textured)
+    return ratio, new_e, np.flatnonzero(textured)
 
 
 def _bend(points: ShadingPoints) -> tuple[np.ndarray, np.ndarray]:

@@ -11,10 +11,13 @@ import numpy as np
 import pytest
 
 
-def _plane_at(engine: str, angle_deg: float, inputs: dict, tmp_path, light=None) -> float:
-    """Mean of a 16x12 orthographic view of a large Principled plane seen ``angle_deg`` off
-    its normal, under a white world of radiance 1 (``light``: a point light at the mirror
-    position of the camera and a black world instead)."""
+def _plane_at(
+    engine: str, angle_deg: float, inputs: dict, tmp_path, light=None, make_material=None
+) -> float:
+    """Mean of a 16x12 orthographic view of a large Principled plane (or ``make_material()``) seen
+    ``angle_deg`` off its normal, under a white world of radiance 1 (``light``: a point
+    light of that power at the mirror position of the camera, or "sun": a sun of 3 W/m^2
+    along the normal, and a black world instead)."""
     scene = bs.new_scene(engine, (16, 12))
     bs.use_box_filter(scene)
     if engine == "CYCLES":
@@ -24,8 +27,11 @@ def _plane_at(engine: str, angle_deg: float, inputs: dict, tmp_path, light=None)
         scene, location=(-6 * math.sin(a), 0, 6 * math.cos(a)), type="ORTHO", ortho_scale=1.0
     )
     bs.look_at(cam)
-    bs.add_mesh(scene, "plane", bs.principled("m", **inputs), size=60.0)
-    if light is None:
+    material = make_material() if make_material else bs.principled("m", **inputs)
+    bs.add_mesh(scene, "plane", material, size=60.0)
+    if light == "sun":
+        bs.add_light(scene, "SUN", (0, 0, 5), energy=3.0, angle=0.0)
+    elif light is None:
         background = scene.world.node_tree.nodes["Background"]
         background.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
         background.inputs["Strength"].default_value = 1.0
@@ -83,3 +89,42 @@ def test_a_rough_plastic_reflects_more_of_the_world_toward_grazing(addon, tmp_pa
     assert head_on == pytest.approx(cycles_head_on, rel=0.1)
     assert grazing == pytest.approx(cycles_grazing, rel=0.5)
     assert grazing > 4.0 * head_on
+
+
+@pytest.mark.parametrize("angle_deg", [75.0, 85.0])
+def test_a_smooth_coat_over_a_diffuse_base_takes_its_light_from_the_base_toward_grazing(
+    addon, tmp_path, angle_deg
+):
+    """Coat 1 over Base 0.8, Roughness 1: what the coat reflects more toward grazing views
+    the base loses, as in Cycles (a white world: 0.86 and 0.93; a sun along the normal:
+    0.56 and 0.29, where before the rise Whitted gave 0.73 at both)."""
+    inputs = {"Base_Color": (0.8, 0.8, 0.8, 1.0), "Roughness": 1.0, "Coat_Weight": 1.0}
+    world = [_plane_at(e, angle_deg, inputs, tmp_path) for e in ("WHITTED", "CYCLES")]
+    sun = [_plane_at(e, angle_deg, inputs, tmp_path, light="sun") for e in ("WHITTED", "CYCLES")]
+    assert world[0] == pytest.approx(world[1], rel=0.02)
+    assert sun[0] == pytest.approx(sun[1], rel=0.1)
+
+
+def test_a_mix_of_a_smooth_and_a_rough_plastic_rises_as_in_cycles(addon, tmp_path):
+    """Each half keeps its own rise: the mirror's undamped, the rough lobe's damped."""
+    import bpy
+
+    def make_mix():
+        material = bpy.data.materials.new("mix")
+        nodes, links = material.node_tree.nodes, material.node_tree.links
+        smooth = nodes["Principled BSDF"]
+        smooth.inputs["Base Color"].default_value = (0.0, 0.0, 0.0, 1.0)
+        smooth.inputs["Roughness"].default_value = 0.0
+        rough = nodes.new("ShaderNodeBsdfPrincipled")
+        rough.inputs["Base Color"].default_value = (0.0, 0.0, 0.0, 1.0)
+        rough.inputs["Roughness"].default_value = 0.8
+        mix = nodes.new("ShaderNodeMixShader")
+        links.new(smooth.outputs[0], mix.inputs[1])
+        links.new(rough.outputs[0], mix.inputs[2])
+        links.new(mix.outputs[0], nodes["Material Output"].inputs["Surface"])
+        return material
+
+    for angle_deg in (0.0, 85.0):
+        whitted = _plane_at("WHITTED", angle_deg, {}, tmp_path, make_material=make_mix)
+        cycles = _plane_at("CYCLES", angle_deg, {}, tmp_path, make_material=make_mix)
+        assert whitted == pytest.approx(cycles, rel=0.05), angle_deg

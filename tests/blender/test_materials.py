@@ -460,3 +460,75 @@ def test_a_smooth_coat_over_a_rough_base_adds_its_mirror_and_keeps_the_base_lobe
     assert coated["ka"] == pytest.approx(tuple(np.array(plain["ka"]) * under))
     assert coated["mirror"] == pytest.approx((0.04, 0.04, 0.04))
     assert coated["emission"] == pytest.approx(tuple(under))
+
+
+def _closure_grid():
+    """Principled closures over bases, metallic, roughness, IOR, Specular IOR Level and
+    Tint, coats, and 50/50 mixes of a smooth and a rough one."""
+    import itertools
+
+    from whitted.engine.sync import closures
+
+    bases = [np.zeros(3), np.full(3, 0.5), np.array([1.0, 0.2, 0.0])]
+    tints = [np.ones(3), np.array([1.0, 1.0, 0.0]), np.array([1.0, 0.01, 0.01])]
+    coats = [
+        None,
+        closures.Coat(1.0, 0.0, 1.5, np.ones(3)),
+        closures.Coat(0.5, 0.3, 1.5, np.ones(3)),
+    ]
+    for base, metallic, roughness, ior, level, tint, coat in itertools.product(
+        bases,
+        (0.0, 0.5, 1.0),
+        (0.0, 0.05, 0.3, 1.0),
+        (1.0, 1.5, 3.0),
+        (0.0, 0.5, 1.0),
+        tints,
+        coats,
+    ):
+        yield closures.principled(
+            base, metallic, roughness, ior, 0.0, 1.0, np.zeros(3), level, tint, coat=coat
+        )
+    for base, roughness in itertools.product(bases, (0.3, 0.8)):
+        smooth = closures.principled(base, 0.0, 0.0, 1.5, 0.0, 1.0, np.zeros(3))
+        rough = closures.principled(base, 0.0, roughness, 1.5, 0.0, 1.0, np.zeros(3))
+        yield closures.add(smooth, rough, 0.5, 0.5)
+
+
+def test_fresnels_rise_keeps_every_term_physical_from_head_on_to_grazing(addon):
+    """Over the grid, head on and at grazing (rise 1): Kd and Ka stay >= 0, the mirror in
+    [0, 1], and what a white world gives back (Ka plus the mirror) at most 1 (within 1e-4)."""
+    from whitted.engine.sync.closures import to_row
+
+    for closure in _closure_grid():
+        row = to_row(closure, "m")
+        for s in (0.0, 1.0):
+            kd = np.add(row["kd"], np.multiply(row["kd_rise"], s))
+            ka = np.add(row["ka"], np.multiply(row["ka_rise"], s))
+            mirror = np.add(row["mirror"], np.multiply(row["mirror_rise"], s))
+            assert kd.min() >= -1e-9 and ka.min() >= -1e-9, (closure, s, kd, ka)
+            assert 0.0 <= mirror.min() and mirror.max() <= 1.0 + 1e-9, (closure, s, mirror)
+            assert (ka + mirror).max() <= 1.0 + 1e-4, (closure, s, ka + mirror)
+
+
+# Cycles 5.3's albedo of a Principled plane facing an orthographic camera under a white
+# world (bench/grazing_parity.py's set-up, 128 samples): (F0, roughness) -> albedo.
+CYCLES_HEAD_ON = {
+    (0.04, 0.0): 0.0400,
+    (0.04, 0.3): 0.0397,
+    (0.04, 0.6): 0.0341,
+    (0.04, 1.0): 0.0138,
+    (0.08, 0.3): 0.0795,
+    (0.08, 0.6): 0.0682,
+    (0.5, 0.4): 0.4922,
+    (0.5, 1.0): 0.2610,
+    (0.9, 0.7): 0.8650,
+    (0.9, 1.0): 0.7724,
+}
+
+
+@pytest.mark.parametrize(("f0", "roughness"), sorted(CYCLES_HEAD_ON))
+def test_the_head_on_layer_albedo_is_within_5_percent_of_cycles(addon, f0, roughness):
+    from whitted.engine.sync.closures import layer_albedo
+
+    value = float(layer_albedo(np.array(f0), roughness))
+    assert value == pytest.approx(CYCLES_HEAD_ON[(f0, roughness)], rel=0.05)

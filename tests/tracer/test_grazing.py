@@ -156,3 +156,28 @@ def test_the_tabulated_shape_is_within_3e_4_of_the_exact_one(eta):
     tabulated = shape_of_rows(rows, np.ones(cosines.size, np.int64), cosines)
     assert np.abs(tabulated - rise_shape(cosines, eta, 0.7)).max() < 3e-4
     assert shape_of_rows(rows, np.array([1]), np.array([1.0]))[0] == pytest.approx(0.0, abs=1e-15)
+
+
+def test_the_light_passes_recombine_with_materials_that_rise():
+    """The showcase scene with every material given a rise (a smooth plastic's mirror, a
+    highlight's and ambient's rise, a falling diffuse): the compositor's recombination of
+    the light passes is still Combined, and the rise changes what the passes hold."""
+    from test_light_passes import aa_settings, recombined
+
+    plain = scenes.showcase_scene()
+    rising = scenes.showcase_scene()
+    m = rising.materials
+    m.mirror_rise[:] = (
+        np.clip(1.0 - m.mirror - 0.5, 0.0, None) * (m.mirror.max(axis=1) > 0)[:, None]
+    )
+    m.ks_rise[:] = 0.5
+    m.ka_rise[:] = 0.1
+    m.kd_rise[:] = -0.5 * m.kd
+    m.grazing_eta[:] = 1.5
+    m.grazing_dielectric[:] = 1.0
+    img, renderer = scenes.render(rising, aa_settings())
+    assert renderer.plan.grazing
+    np.testing.assert_allclose(recombined(img.aovs), img.rgba[..., :3], rtol=1e-5, atol=1e-6)
+    before, _ = scenes.render(plain, aa_settings())
+    assert np.abs(img.aovs["diffuse_color"] - before.aovs["diffuse_color"]).max() > 0.01
+    assert np.abs(img.aovs["glossy_color"] - before.aovs["glossy_color"]).max() > 0.01
