@@ -27,7 +27,15 @@ from .optics import fresnel_by_mode, reflect, refract, refraction_cosine
 from .plan import Plan
 from .scene import FresnelMode, LightType, Materials, World
 from .settings import RenderSettings
-from .shading import Lighting, MaterialTerms, ShadingPoints, ambient_terms, shade, view_rise
+from .shading import (
+    Lighting,
+    MaterialTerms,
+    ShadingPoints,
+    shade,
+    textured_world_light,
+    view_rise,
+    world_light,
+)
 from .shadows import ShadowTester, alpha_coverage
 from .spawn import offset_origin
 from .stats import Stats
@@ -561,9 +569,10 @@ class Integrator:
         if glow is not None:
             emitted = emitted * (1.0 + glow)
         emitted = emitted * cover
-        constant, ambient = ambient_terms(terms, m, points.rise)
-        world = constant - rows(self.mat.emission, m)  # alpha Ka Ia
-        glossy_world = (world - ambient) * cover  # beyond min(Ka, Kd)
+        world = world_light(terms, m, points.rise) - rows(self.mat.emission, m)  # alpha Ka Ia
+        glossy_world = (
+            world - textured_world_light(terms, m, points.rise)
+        ) * cover  # > min(Ka, Kd)
         ka, kd = rows(self.mat.ka, m), rows(self.mat.kd, m)
         if points.rise is not None:
             ka += rows(self.mat.ka_rise, m) * points.rise[:, None]

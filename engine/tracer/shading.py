@@ -129,17 +129,18 @@ class MaterialTerms:
     # Fresnel's rise toward grazing views (engine.tracer.grazing), the terms above gain
     # X_rise S at a point of rise S (:func:`view_rise`):
     rises: np.ndarray  # (M,) bool: the material has a rise
-    constant_rise: np.ndarray  # (M, 3) alpha * Ka_rise * Ia
-    # (M, 3) alpha * Ka * Ia, alpha * Kd * Ia and alpha * Kd_rise * Ia: the textured share
-    # ``ambient``, min(Ka, Kd), of a risen point is taken of its risen Ka and Kd
+    # (M, 3) each, alpha * (Ka_rise, Ka, Kd, Kd_rise) * Ia: a risen point's ``constant``, and
+    # its textured share ``ambient``, min(Ka, Kd), taken of its risen Ka and Kd
+    ka_world_rise: np.ndarray
     ka_world: np.ndarray
     kd_world: np.ndarray
     kd_world_rise: np.ndarray
     diffuse_rise: np.ndarray  # (M, 3) alpha * Kd_rise / pi
     specular_rise: np.ndarray  # (M, 3) Ks_rise, times S at each light's V.H
     grazing_shapes: np.ndarray  # (M, nodes) the rise's shape (grazing.shape_rows), 0 without
-    # (M, cosines) share of the rise the lobe keeps seen at each cosine (lobes.grazing_damping_rows)
-    grazing_damping: np.ndarray
+    # (M, nodes) the same times the share of it the material's rough lobe keeps at each
+    # cosine (lobes.grazing_damping_rows), for Ka and Kd
+    damped_shapes: np.ndarray
 
     @classmethod
     def of(cls, materials: Materials, ambient: np.ndarray) -> MaterialTerms:
@@ -153,13 +154,17 @@ class MaterialTerms:
         if has_highlight.any():
             view_ratios[has_highlight] = view_ratio_rows(e[has_highlight])
         rises = materials.rises
-        damping = np.ones((e.shape[0], TABLE_COSINES))
         shapes = np.zeros((e.shape[0], SHAPE_NODES))
+        damped = np.zeros((e.shape[0], SHAPE_NODES))
         if rises.any():
-            damping[rises] = grazing_damping_rows(materials.grazing_shininess[rises])
             shapes[rises] = shape_rows(
                 materials.grazing_eta[rises], materials.grazing_dielectric[rises]
             )
+            kept = grazing_damping_rows(materials.grazing_shininess[rises])
+            nodes = np.linspace(0.0, 1.0, SHAPE_NODES)
+            which = np.repeat(np.arange(kept.shape[0]), SHAPE_NODES)
+            at_nodes = of_rows(kept, which, np.tile(nodes, kept.shape[0]))
+            damped[rises] = shapes[rises] * at_nodes.reshape(-1, SHAPE_NODES)
         return cls(
             alpha * materials.ka * ambient + materials.emission,
             alpha * np.minimum(materials.ka, materials.kd) * ambient,
@@ -171,14 +176,12 @@ class MaterialTerms:
             view_ratios,
             has_highlight | (diffuse.max(axis=1) > 0.0),
             rises,
-            alpha * materials.ka_rise * ambient,
-            alpha * materials.ka * ambient,
-            alpha * materials.kd * ambient,
+            *(alpha * k * ambient for k in (materials.ka_rise, materials.ka, materials.kd)),
             alpha * materials.kd_rise * ambient,
             materials.kd_rise * alpha / np.pi,
             materials.ks_rise,
             shapes,
-            damping,
+            damped,
         )
 
 
@@ -189,32 +192,31 @@ def view_rise(
     ``cos_view`` (N.V): Fresnel's shape (engine.tracer.grazing), with ``damped`` times the
     share of it the material's rough lobe keeps at that view (for Ka and Kd; a mirror's is
     undamped); 0 for materials without a rise, None when no point has one."""
-    rising = np.flatnonzero(terms.rises[material])
-    if rising.size == 0:
+    if not terms.rises[material].any():
         return None
-    m, c = material[rising], cos_view[rising]
-    rise = np.zeros(len(material))
-    rise[rising] = shape_of_rows(terms.grazing_shapes, m, c)
-    if damped:
-        rise[rising] *= of_rows(terms.grazing_damping, m, c)
-    return rise
+    shapes = terms.damped_shapes if damped else terms.grazing_shapes  # rows of 0 without
+    return shape_of_rows(shapes, material, cos_view)
 
 
-def ambient_terms(
+def world_light(terms: MaterialTerms, material: np.ndarray, rise: np.ndarray | None) -> np.ndarray:
+    """(n, 3) ``terms.constant`` of the points' materials at their rise ``rise``
+    (:func:`view_rise`; None: none)."""
+    constant = rows(terms.constant, material)
+    if rise is not None:
+        constant += rows(terms.ka_world_rise, material) * rise[:, None]
+    return constant
+
+
+def textured_world_light(
     terms: MaterialTerms, material: np.ndarray, rise: np.ndarray | None
-) -> tuple[np.ndarray, np.ndarray]:
-    """(n, 3) each: ``terms.constant`` and ``terms.ambient`` of the points' materials at
-    their rise ``rise`` (:func:`view_rise`)."""
-    constant, ambient = rows(terms.constant, material), rows(terms.ambient, material)
+) -> np.ndarray:
+    """(n, 3) ``terms.ambient``, the share of the world's light a texture tints, of the
+    points' materials at their rise ``rise`` (None: none): min(Ka, Kd) of the risen terms."""
     if rise is None:
-        return constant, ambient
-    at = np.flatnonzero(terms.rises[material])
-    m, r = material[at], rise[at, None]
-    ka_rise = rows(terms.constant_rise, m) * r
-    constant[at] += ka_rise
-    kd = rows(terms.kd_world, m) + rows(terms.kd_world_rise, m) * r
-    ambient[at] = np.minimum(rows(terms.ka_world, m) + ka_rise, kd)
-    return constant, ambient
+        return rows(terms.ambient, material)
+    r = rise[:, None]
+    ka = rows(terms.ka_world, material) + rows(terms.ka_world_rise, material) * r
+    return np.minimum(ka, rows(terms.kd_world, material) + rows(terms.kd_world_rise, material) * r)
 
 
 @dataclass(frozen=True)
@@ -269,12 +271,12 @@ def _shade_run(
     shadow_samples, seed = lighting.shadow_samples, lighting.seed
     m = points.material
     kd = rows(terms.diffuse, m)
-    out, ambient = ambient_terms(terms, m, points.rise)
+    out = world_light(terms, m, points.rise)
     if points.rise is not None:
         kd += rows(terms.diffuse_rise, m) * points.rise[:, None]
     if points.tint is not None:
         kd *= points.tint
-        out += ambient * (points.tint - 1.0)
+        out += textured_world_light(terms, m, points.rise) * (points.tint - 1.0)
     if unshadowed is not None:
         unshadowed[:] = out
     spec_rows = np.flatnonzero(terms.has_highlight[m])
