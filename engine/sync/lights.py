@@ -88,5 +88,9 @@ def sync_light(
         if is_area
         else math.pi,
         casts_shadows=bool(data.use_shadow),
+        visible_to_camera=bool(getattr(light_object, "visible_camera", True)),
+        visible_to_diffuse=bool(getattr(light_object, "visible_diffuse", True)),
+        visible_to_glossy=bool(getattr(light_object, "visible_glossy", True)),
+        visible_to_transmission=bool(getattr(light_object, "visible_transmission", True)),
         name=light_object.name,
     )

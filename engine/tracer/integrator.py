@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import aovs
+from . import aovs, lamps
 from .accel import NO_HIT, Accelerator
 from .bump import BARYCENTRIC_STEP, bumped_normals
 from .errors import RenderAborted
@@ -45,6 +45,8 @@ from .textures import Texture, TextureCoordinates, environment
 from .vec import dot, length, normalize, rows, scale
 
 KIND_CAMERA, KIND_REFLECTION, KIND_REFRACTION = 0, 1, 2
+# The Ray Visibility a ray needs to see a lamp: on the camera's path, mirror, refraction
+LAMP_VISIBILITY = (lamps.CAMERA, lamps.GLOSSY, lamps.TRANSMISSION)
 KIND_NAMES = ("camera", "reflection", "refraction")
 # Cycles' pass alpha threshold: clearer cut-outs leave the passes to what is seen through them
 PASS_ALPHA = 0.5
@@ -397,6 +399,8 @@ class Integrator:
         tri_hit = prim != NO_HIT
         sph_hit = sphere >= 0
         miss = ~(tri_hit | sph_hit)
+        if self.plan.lamps_seen:
+            self._see_lamps(rays, t, buf)
 
         # Escaped rays see the world (or nothing, for see-through rays on transparent film).
         if miss.any():
@@ -555,6 +559,28 @@ class Integrator:
                 split,
                 straight_only=beyond,
             )
+
+    def _see_lamps(self, rays, t, buf) -> None:
+        """Add the radiance of the lamps with a size that ``rays`` meet before their hits at
+        ``t`` (inf: they escape), by each lamp's Ray Visibility: rays on the camera's path
+        need Camera, mirror rays Glossy, refraction rays Transmission. Lamps block nothing."""
+        camera = rays.path_class == aovs.CAMERA_PATH
+        needs = np.where(camera, 0, np.where(rays.kinds == KIND_REFLECTION, 1, 2))
+        for light in self.lighting.lights:
+            allowed = np.array([lamps.seen_by(light, kind) for kind in LAMP_VISIBILITY])
+            able = np.flatnonzero(allowed[needs])
+            if able.size == 0:
+                continue
+            hit, radiance = lamps.seen_radiance(
+                light, rows(rays.origin, able), rows(rays.direction, able), t[able]
+            )
+            at = able[hit]
+            seen = rows(rays.weight, at) * radiance
+            _scatter_add(buf.radiance, rays.sample[at], seen)
+            if self.light_passes:  # as an emitting surface would be
+                _write_by_path(
+                    buf.aovs, rays.path_class[at], rays.sample[at], seen, seen, "emission"
+                )
 
     def _write_light(self, out, r, local, highlights, glow, points, split) -> None:
         """The light passes of the hits of ``r`` (see :mod:`engine.tracer.aovs`). On the

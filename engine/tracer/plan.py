@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .geometry import SceneGeometry
+from .lamps import CAMERA, GLOSSY, TRANSMISSION, seen_by
 from .lights import sample_count
 from .scene import Camera, DepthOfField, FresnelMode, Materials
 from .settings import RenderSettings
@@ -41,6 +42,8 @@ class Plan:
     # a material seen by rays reflects more toward grazing views (Fresnel's rise, see
     # engine.tracer.grazing): its terms are evaluated at each hit's view
     grazing: bool = False
+    # a lamp with a size is visible to rays the plan traces (engine.tracer.lamps)
+    lamps_seen: bool = False
     # a material seen by rays is a shadow catcher's: camera rays pass through it, dimmed by
     # its shadows, and its shading is also summed unshadowed
     shadow_catchers: bool = False
@@ -159,6 +162,18 @@ def make_plan(
         if catchers
         else "shadow catchers: off, no object is one"
     )
+    seen = [
+        light
+        for light in geometry.lights
+        if seen_by(light, CAMERA)
+        or (reflection and seen_by(light, GLOSSY))
+        or (refraction and seen_by(light, TRANSMISSION))
+    ]
+    reasons.append(
+        f"lamps seen by rays: {len(seen)} lamp(s) with a size show where rays meet them"
+        if seen
+        else "lamps seen by rays: off, no lamp with a size is visible to the rays traced"
+    )
     jittered = settings.pixel_samples > 1 and settings.filter_width_px >= MIN_JITTER_PX
     reasons.append(
         "camera crack checks: at pixel centres only (each pixel's sample 0), jittered "
@@ -184,6 +199,7 @@ def make_plan(
         holdouts=bool((materials.holdout[used] > 0.0).any()),
         grazing=bool(rising),
         shadow_catchers=bool(catchers),
+        lamps_seen=bool(seen),
         seal_camera_misses=not jittered,
         reasons=reasons,
     )

@@ -386,6 +386,13 @@ class Light:
     size_y_m: float = 1.0  # area: along local Y (RECTANGLE, ELLIPSE)
     spread_rad: float = np.pi  # area: Blender's Spread, the soft box's full opening angle
     casts_shadows: bool = True
+    # Ray Visibility, as in Cycles: a lamp with a size is seen by camera, mirror (glossy)
+    # and refraction (transmission) rays (engine.tracer.lamps); a light not visible to
+    # diffuse (glossy) lights no diffuse part (no highlight)
+    visible_to_camera: bool = True
+    visible_to_diffuse: bool = True
+    visible_to_glossy: bool = True
+    visible_to_transmission: bool = True
     name: str = "light"
     triangles: np.ndarray | None = None  # MESH: (k, 3, 3) float64, world space
     triangle_radiance: np.ndarray | None = None  # MESH: (k, 3) per-triangle factor, >= 0

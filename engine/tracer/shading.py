@@ -44,6 +44,7 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 
 from .grazing import SHAPE_NODES, shape_of_rows, shape_rows
+from .lamps import mirrors_see
 from .lights import Emitter, SurfacePlane, sample_count, sample_light
 from .lobes import (
     TABLE_COSINES,
@@ -57,7 +58,7 @@ from .lobes import (
 )
 from .lobes import lobe as highlight_lobe
 from .sampling import LIGHT_DIMENSION_BASE, stratified_2d
-from .scene import SURFACE_LIGHTS, Light, LightType, Materials
+from .scene import Light, LightType, Materials
 from .shadows import ShadowTester, linked_to
 from .spawn import SHADOW_EPSILON, offset_origin
 from .stats import Stats
@@ -313,6 +314,8 @@ def _shade_run(
     plane = None  # the points' geometric planes, for mesh lights: made at the first need
     bend = None if points.unbent is None else _bend(points)
     for index, light in enumerate(lights):
+        if not (light.visible_to_diffuse or light.visible_to_glossy):
+            continue  # its Ray Visibility lets it light nothing (as in Cycles)
         k = sample_count(light, shadow_samples)
         dim = LIGHT_DIMENSION_BASE + 2 * (points.depth * n_lights + index)
         if light.is_soft:
@@ -359,25 +362,16 @@ def _shade_run(
                 total = _tinted_sum(irr, ls.tint, ls.color)
                 exact = ls.exact_polygon if ls.tint is not None else ls.exact_polygon[:, None]
                 open_diffuse = _exact_times_visible(exact * ls.color, open_diffuse, total)
-            unshadowed += kd * open_diffuse
-        if tint is None:
-            diffuse = _sum_samples(diffuse_irr)
-            if ls.exact_polygon is not None:
-                diffuse = _exact_times_visible(ls.exact_polygon, diffuse, _sum_samples(irr))
-            out += kd * scale(ls.color, diffuse)
-        else:
-            diffuse = _tinted_sum(diffuse_irr, tint, ls.color)
-            if ls.exact_polygon is not None:
-                total = _tinted_sum(irr, ls.tint, ls.color)
-                exact = ls.exact_polygon if ls.tint is not None else ls.exact_polygon[:, None]
-                diffuse = _exact_times_visible(exact * ls.color, diffuse, total)
-            out += kd * diffuse
-        if spec_rows.size:
+            if light.visible_to_diffuse:
+                unshadowed += kd * open_diffuse
+        if light.visible_to_diffuse:
+            out += kd * _diffuse_light(diffuse_irr, irr, tint, ls)
+        if spec_rows.size and light.visible_to_glossy:
             spec_light = np.take(ls.direction, spec_rows, axis=2)
             n_dot_h = _half_vector_cosine(spec_light, spec_normal, spec_view)
             n_dot_l = dot_components(spec_light, spec_normal)
             lobe = highlight_lobe(e, n_dot_h, n_dot_l, spec_n_dot_v)  # (k, n_spec)
-            if light.type in SURFACE_LIGHTS and unmirrored is not None:
+            if unmirrored is not None and mirrors_see(light):
                 lobe *= unmirrored  # the mirror ray already sees that share of this light
             shape = None
             if ks_rise is not None:
@@ -404,6 +398,25 @@ def _shade_run(
         if part is not None:
             part *= points.coverage[:, None]
     return out * points.coverage[:, None]
+
+
+def _diffuse_light(
+    diffuse_irr: np.ndarray, irr: np.ndarray, tint: np.ndarray | None, ls
+) -> np.ndarray:
+    """(n, 3) one light's irradiance on the diffuse lobe: the visible ``diffuse_irr`` (k, n)
+    summed over samples in the light's colour and ``tint``, made exact where the light's
+    unshadowed polygon irradiance is known (times the visible share of ``irr``)."""
+    if tint is None:
+        diffuse = _sum_samples(diffuse_irr)
+        if ls.exact_polygon is not None:
+            diffuse = _exact_times_visible(ls.exact_polygon, diffuse, _sum_samples(irr))
+        return scale(ls.color, diffuse)
+    diffuse = _tinted_sum(diffuse_irr, tint, ls.color)
+    if ls.exact_polygon is not None:
+        total = _tinted_sum(irr, ls.tint, ls.color)
+        exact = ls.exact_polygon if ls.tint is not None else ls.exact_polygon[:, None]
+        diffuse = _exact_times_visible(exact * ls.color, diffuse, total)
+    return diffuse
 
 
 def _highlight(

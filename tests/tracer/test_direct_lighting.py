@@ -9,6 +9,7 @@ at that point and compares.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import replace
 
 import numpy as np
@@ -37,8 +38,10 @@ RTOL = 1e-4
 
 
 def render_plane(light, shadow_samples=16, seed=0, size=SIZE, scale=ORTHO_SCALE, camera_xy=(0, 0)):
-    """Render the lit plane; returns (rgb (h, w, 3), world points (h, w, 3))."""
+    """Render the lit plane; returns (rgb (h, w, 3), world points (h, w, 3)). The light is
+    hidden from the camera, whose view of the plane its surface would otherwise cover."""
     cam = ortho_down(camera_xy, 5.0, scale)
+    light = dataclasses.replace(light, visible_to_camera=False)
     sc = scenes.scene(
         cam, materials(diffuse(tuple(KD))), [grid_plane(-20, -20, 20, 20, cells=4)], lights=[light]
     )

@@ -1,0 +1,109 @@
+"""Lamps that rays see: sized point and spot lights, area lights and suns with an angle.
+
+In Cycles a lamp with a size is a surface to the rays its Ray Visibility lets see it
+(camera, glossy, transmission): a point or spot light of radius r is a sphere of radiance
+P/(4 pi^2 r^2) (a spot's times its cone attenuation toward the viewer), an area light a
+one-sided rectangle, square, disk or ellipse of radiance P/(pi A) (times its Spread's
+soft-box factor), a sun of angular diameter 2h a disk in the sky of radiance
+S/(pi sin^2 h). Lamps do not block the rays that see them: what lies behind adds on
+(measured in Cycles 5.3: a mirror seen through a visible sized point light shows both).
+A lamp without size has no surface to see, as in Cycles. Positions are camera-relative
+metres, as every light the tracer shades with.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .lights import area_axes, intensity, spot_factor, spread_factor
+from .scene import SURFACE_LIGHTS, AreaShape, Light, LightType
+from .vec import dot
+
+# Which Ray Visibility a ray needs to see a lamp, by the kind of ray
+CAMERA, GLOSSY, TRANSMISSION = "camera", "glossy", "transmission"
+
+
+def has_surface(light: Light) -> bool:
+    """Whether rays can meet the lamp: a sized point or spot, an area light, a sun with an
+    angle (mesh and sphere lights are surfaces of the scene already)."""
+    if light.type in (LightType.POINT, LightType.SPOT):
+        return light.radius_m > 0.0
+    if light.type == LightType.SUN:
+        return light.angle_rad > 0.0
+    return light.type == LightType.AREA
+
+
+def seen_by(light: Light, visibility: str) -> bool:
+    """Whether rays that need ``visibility`` (CAMERA, GLOSSY, TRANSMISSION) see the lamp."""
+    return has_surface(light) and bool(getattr(light, f"visible_to_{visibility}"))
+
+
+def mirrors_see(light: Light) -> bool:
+    """Whether mirror rays meet the light: a surface of the scene (mesh and sphere lights) or
+    a lamp with a size visible to glossy rays. A smooth lobe's glint of it is what its mirror
+    ray sees, so shading leaves that share out of the highlight."""
+    return light.type in SURFACE_LIGHTS or seen_by(light, GLOSSY)
+
+
+def seen_radiance(
+    light: Light, origins: np.ndarray, directions: np.ndarray, t_max: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """(rows, radiance): the rays among ``origins`` and unit ``directions`` (n, 3) that meet
+    the lamp before ``t_max`` (n,) (inf: rays that escape), and the radiance (k, 3) each
+    sees on it, W/(m^2 sr)."""
+    if light.type == LightType.SUN:
+        return _sun(light, directions, t_max)
+    if light.type == LightType.AREA:
+        return _area(light, origins, directions, t_max)
+    return _sphere(light, origins, directions, t_max)
+
+
+def _sphere(light, origins, directions, t_max):
+    centre, radius = light.position, light.radius_m
+    to_centre = centre - origins
+    along = dot(to_centre, directions)
+    # the squared distance of the line from the centre, from the component across the ray
+    # (stable for distant lamps, where |to_centre|^2 - along^2 would cancel)
+    across = to_centre - directions * along[:, None]
+    miss2 = dot(across, across)
+    half = np.sqrt(np.maximum(radius * radius - miss2, 0.0))
+    t = along - half
+    inside = dot(to_centre, to_centre) < radius * radius  # a ray from within sees no face
+    hit = np.flatnonzero((miss2 < radius * radius) & (t > 0.0) & (t < t_max) & ~inside)
+    radiance = intensity(light) / (4.0 * np.pi * np.pi * radius * radius)
+    value = np.broadcast_to(radiance, (hit.size, 3))
+    if light.type == LightType.SPOT:
+        toward = origins[hit] - centre
+        toward /= np.maximum(np.linalg.norm(toward, axis=1), 1e-300)[:, None]
+        value = value * spot_factor(light, toward)[:, None]
+    return hit, np.array(value)
+
+
+def _area(light, origins, directions, t_max):
+    ax, ay, normal, area = area_axes(light)
+    facing = -(directions @ normal)  # > 0: the ray meets the emitting side
+    offset = light.position - origins
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = -(offset @ normal) / np.where(facing > 0.0, facing, 1.0)
+    candidates = np.flatnonzero((facing > 0.0) & (t > 0.0) & (t < t_max))
+    local = origins[candidates] + directions[candidates] * t[candidates, None] - light.position
+    u = (local @ ax) / (ax @ ax)
+    v = (local @ ay) / (ay @ ay)
+    if light.shape in (AreaShape.DISK, AreaShape.ELLIPSE):
+        inside = u * u + v * v <= 0.25
+    else:
+        inside = (np.abs(u) <= 0.5) & (np.abs(v) <= 0.5)
+    hit = candidates[inside]
+    radiance = intensity(light) / (np.pi * max(area, 1e-300))
+    value = np.broadcast_to(radiance, (hit.size, 3))
+    if light.spread_rad < np.pi:
+        value = value * spread_factor(facing[hit], light.spread_rad)[:, None]
+    return hit, np.array(value)
+
+
+def _sun(light, directions, t_max):
+    half = 0.5 * light.angle_rad
+    toward = -light.direction
+    hit = np.flatnonzero(np.isinf(t_max) & (directions @ toward >= np.cos(half)))
+    radiance = intensity(light) / (np.pi * np.sin(half) ** 2)
+    return hit, np.array(np.broadcast_to(radiance, (hit.size, 3)))

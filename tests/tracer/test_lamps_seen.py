@@ -1,0 +1,134 @@
+"""Lamps with a size seen by rays (engine.tracer.lamps), against closed forms: a mirror
+floor under an orthographic camera looking straight down reflects every ray straight up,
+so pixel (x, y) shows what lies above (x, y)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+import scenes
+
+from engine.tracer.scene import AreaShape
+
+BLACK = (0.0, 0.0, 0.0)
+SIZE, SCALE, HEIGHT = 32, 4.0, 2.0  # pixels, ortho scale (m), the lamps' height (m)
+
+
+def _seen_from_above(light, floor=None, camera_sees=False, **settings):
+    """(rgb (h, w, 3), pixel x (h, w), pixel y (h, w)) of a floor (a perfect mirror unless
+    given) seen from 5 m straight above."""
+    light = dataclasses.replace(light, visible_to_camera=camera_sees)
+    material = scenes.mirror() if floor is None else floor
+    sc = scenes.scene(
+        scenes.ortho_down((0.0, 0.0), 5.0, SCALE),
+        scenes.materials(material),
+        [scenes.grid_plane(-20, -20, 20, 20)],
+        lights=[light],
+    )
+    image, renderer = scenes.render(sc, scenes.settings(SIZE, SIZE, **settings))
+    x, y = scenes.ortho_pixel_offsets(SIZE, SIZE, SCALE)
+    return image.rgba[..., :3].astype(np.float64), x, y, renderer
+
+
+def test_a_mirror_shows_a_sized_point_light_as_a_sphere_of_its_radiance():
+    power, radius = 100.0, 0.6
+    light = scenes.point_light((0.0, 0.0, HEIGHT), power, radius_m=radius)
+    rgb, x, y, renderer = _seen_from_above(light)
+    inside = x * x + y * y < (radius - 0.1) ** 2
+    outside = x * x + y * y > (radius + 0.1) ** 2
+    expected = power / (4.0 * math.pi**2 * radius**2)
+    assert rgb[inside] == pytest.approx(np.full((inside.sum(), 3), expected), rel=1e-6)
+    assert (rgb[outside] == 0.0).all()
+    assert renderer.plan.lamps_seen and renderer.stats.rays["shadow"] == 0  # no rays for it
+
+
+@pytest.mark.parametrize("shape", [AreaShape.SQUARE, AreaShape.DISK])
+def test_a_mirror_shows_an_area_light_as_its_shape_of_radiance_p_over_pi_a(shape):
+    power, size = 50.0, 1.5
+    light = scenes.area_light((0.0, 0.0, HEIGHT), (0.0, 0.0, -1.0), power, shape, size)
+    rgb, x, y, _ = _seen_from_above(light)
+    if shape == AreaShape.SQUARE:
+        inside = (np.abs(x) < size / 2 - 0.1) & (np.abs(y) < size / 2 - 0.1)
+        outside = (np.abs(x) > size / 2 + 0.1) | (np.abs(y) > size / 2 + 0.1)
+        area = size * size
+    else:
+        inside = x * x + y * y < (size / 2 - 0.1) ** 2
+        outside = x * x + y * y > (size / 2 + 0.1) ** 2
+        area = math.pi * size * size / 4.0
+    assert rgb[inside] == pytest.approx(np.full((inside.sum(), 3), power / (math.pi * area)))
+    assert (rgb[outside] == 0.0).all()
+
+
+def test_an_area_light_is_seen_from_its_emitting_side_only():
+    """Facing up, the camera sees its light directly and the mirror its dark back."""
+    power, size = 50.0, 1.5
+    light = scenes.area_light((0.0, 0.0, HEIGHT), (0.0, 0.0, 1.0), power, AreaShape.SQUARE, size)
+    hidden, *_ = _seen_from_above(light)
+    assert (hidden == 0.0).all()
+    direct, x, y, _ = _seen_from_above(light, camera_sees=True)
+    inside = (np.abs(x) < size / 2 - 0.1) & (np.abs(y) < size / 2 - 0.1)
+    assert direct[inside] == pytest.approx(np.full((inside.sum(), 3), power / (math.pi * size**2)))
+
+
+def test_a_sun_with_an_angle_is_a_disk_of_radiance_strength_over_pi_sin2_half_angle():
+    strength, angle = 3.0, math.radians(10.0)
+    sun = scenes.sun_light((0.0, 0.0, -1.0), strength, angle_rad=angle)
+    rgb, *_ = _seen_from_above(sun)
+    expected = strength / (math.pi * math.sin(angle / 2) ** 2)
+    assert rgb == pytest.approx(np.full(rgb.shape, expected), rel=1e-6)
+
+
+def test_a_spot_light_shows_only_toward_where_its_cone_points():
+    power, radius = 100.0, 0.6
+    down = scenes.spot_light((0.0, 0.0, HEIGHT), (0.0, 0.0, -1.0), power, math.radians(60), 0.0)
+    up = scenes.spot_light((0.0, 0.0, HEIGHT), (0.0, 0.0, 1.0), power, math.radians(60), 0.0)
+    lit, x, y, _ = _seen_from_above(dataclasses.replace(down, radius_m=radius))
+    dark, *_ = _seen_from_above(dataclasses.replace(up, radius_m=radius))
+    centre = x * x + y * y < 0.1
+    assert lit[centre] == pytest.approx(
+        np.full((centre.sum(), 3), power / (4.0 * math.pi**2 * radius**2))
+    )
+    assert (dark == 0.0).all()
+
+
+def test_lamps_follow_their_ray_visibility_and_lamps_without_size_are_never_seen():
+    light = scenes.point_light((0.0, 0.0, HEIGHT), 100.0, radius_m=0.6)
+    unseen, *_, renderer = _seen_from_above(dataclasses.replace(light, visible_to_glossy=False))
+    assert (unseen == 0.0).all() and not renderer.plan.lamps_seen
+    point, *_, renderer = _seen_from_above(dataclasses.replace(light, radius_m=0.0))
+    assert (point == 0.0).all() and not renderer.plan.lamps_seen
+    assert "lamps seen by rays: off" in renderer.plan.summary()
+
+
+def test_a_lamp_does_not_block_what_lies_behind_it():
+    """The camera sees the sphere and, through it, the floor it lights: the sum."""
+    power, radius, kd = 100.0, 0.6, 0.5
+    light = scenes.point_light((0.0, 0.0, HEIGHT), power, radius_m=radius)
+    floor = scenes.diffuse((kd,) * 3)
+    behind, x, y, _ = _seen_from_above(light, floor=floor, shadow_samples=64)
+    both, *_ = _seen_from_above(light, floor=floor, camera_sees=True, shadow_samples=64)
+    centre = x * x + y * y < 0.1
+    lamp = power / (4.0 * math.pi**2 * radius**2)
+    assert both[centre] == pytest.approx(behind[centre] + lamp, rel=1e-6)  # float32 film
+
+
+def test_a_smooth_lobes_glint_of_a_lamp_its_mirror_sees_is_left_out():
+    """A smooth plastic (mirror F0, its highlight all the glint of the mirror's lobe) shows
+    the lamp once, by its mirror: F0 times the lamp's radiance, no highlight on top."""
+    power, radius, f0 = 100.0, 0.6, 0.04
+    light = scenes.point_light((0.0, 0.0, HEIGHT), power, radius_m=radius)
+    plastic = {
+        "kd": BLACK,
+        "ka": BLACK,
+        "ks": (1.0,) * 3,
+        "shininess": 10000.0,
+        "mirror": (f0,) * 3,
+        "mirrored_highlight": 1.0,
+    }
+    rgb, x, y, _ = _seen_from_above(light, floor=plastic)
+    inside = x * x + y * y < (radius - 0.1) ** 2
+    expected = f0 * power / (4.0 * math.pi**2 * radius**2)
+    assert rgb[inside] == pytest.approx(np.full((inside.sum(), 3), expected), rel=1e-6)
