@@ -93,9 +93,13 @@ AOVS = {
         # is the share of samples that saw a surface, as in Cycles
         AovSpec("uv", 3, Reduce.MEAN),
         *(_light_pass(name) for name in LIGHT_PASSES),
-        # what shadows leave of a shadow catcher's light, per channel (1 where the camera
-        # sees no catcher): the buffer holds what they take, weighted as mist is
-        AovSpec("shadow_catcher", 3, Reduce.MEAN, complement=True),
+        # what shadows leave of a shadow catcher's light, per channel, averaged over the
+        # samples that reach a catcher by their weight (1 where the camera sees none): the
+        # buffer holds what they take, divided by the weight that reached a catcher
+        AovSpec(
+            "shadow_catcher", 3, Reduce.MEAN, complement=True, divide_by="shadow_catcher_weight"
+        ),
+        AovSpec("shadow_catcher_weight", 3, Reduce.MEAN),
         # (id, coverage) pairs, 2 x RenderSettings.crypto_levels channels
         *(AovSpec(f"crypto_{kind}", 0, Reduce.RANKED) for kind in ("object", "material", "asset")),
     )

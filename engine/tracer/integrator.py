@@ -12,7 +12,7 @@ contribution threshold or past the depth limit.
 from __future__ import annotations
 
 import threading
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -228,19 +228,12 @@ def shadow_ratio(lit: np.ndarray, unshadowed: np.ndarray) -> np.ndarray:
     return np.clip(ratio, 0.0, 1.0)
 
 
-def _through_catchers(split: Split, catching, shadowed, ns_f, view) -> Split:
-    """``split`` with the camera rays at shadow catchers' rows ``catching`` going straight
-    on, weighted by what the shadows there leave, ``1 - shadowed``, and reflecting nothing."""
+def _stopped_at(split: Split, stop: np.ndarray) -> Split:
+    """``split`` with the rows ``stop`` sending no ray on."""
     reflect, refract = split.reflect.copy(), split.refract.copy()
-    eta, cos_t = split.eta.copy(), split.cos_t.copy()
-    tir, straight = split.tir.copy(), split.straight.copy()
-    reflect[catching] = 0.0
-    refract[catching] = (1.0 - shadowed)[:, None]
-    eta[catching] = 1.0
-    cos_t[catching] = np.clip(dot(rows(ns_f, catching), rows(view, catching)), 0.0, 1.0)
-    tir[catching] = False
-    straight[catching] = True
-    return Split(reflect, refract, eta, cos_t, tir, straight)
+    reflect[stop] = 0.0
+    refract[stop] = 0.0
+    return replace(split, reflect=reflect, refract=refract)
 
 
 class Integrator:
@@ -333,13 +326,16 @@ class Integrator:
         prim = np.full(n, NO_HIT, np.int64)
         u = np.zeros(n)
         v = np.zeros(n)
+        # what a ray sees follows its kind, except that what passes straight through
+        # cut-outs stays on the camera's path and sees what the camera sees (as in Cycles)
+        seeing = np.where(rays.path_class == aovs.CAMERA_PATH, KIND_CAMERA, rays.kinds)
         groups: dict[int, list[int]] = {}
         for k, name in enumerate(KIND_NAMES):
             scene = self.accel.by_kind.get(name)
-            if scene is not None and np.any(rays.kinds == k):
+            if scene is not None and np.any(seeing == k):
                 groups.setdefault(id(scene), []).append(k)
         for kinds in groups.values():
-            sel = _rows_of_kinds(rays.kinds, kinds)
+            sel = _rows_of_kinds(seeing, kinds)
             hits = self.accel.intersect(
                 KIND_NAMES[kinds[0]], rays.origin[sel], rays.direction[sel], rays.tfar[sel]
             )
@@ -348,13 +344,13 @@ class Integrator:
         spheres = self.geo.spheres
         by_ids: dict[bytes, list[int]] = {}
         for k, name in enumerate(KIND_NAMES):
-            if len(spheres) and np.any(rays.kinds == k):
+            if len(spheres) and np.any(seeing == k):
                 by_ids.setdefault(spheres.visible[name].tobytes(), []).append(k)
         for kinds in by_ids.values():
             ids = spheres.ids(KIND_NAMES[kinds[0]])
             if ids.size == 0:
                 continue
-            sel = _rows_of_kinds(rays.kinds, kinds)
+            sel = _rows_of_kinds(seeing, kinds)
             ts, hit = spheres.subset(ids).intersect(
                 rays.origin[sel],
                 rays.direction[sel],
@@ -374,7 +370,7 @@ class Integrator:
         if not self.plan.seal_camera_misses:
             seal &= False if centred is None else centred
         for kinds in groups.values():
-            sel = np.flatnonzero(_kind_mask(rays.kinds, kinds) & (must_hit | seal))
+            sel = np.flatnonzero(_kind_mask(seeing, kinds) & (must_hit | seal))
             if sel.size == 0:
                 continue
             hits = self.accel.retry_misses(
@@ -405,21 +401,14 @@ class Integrator:
         # Escaped rays see the world (or nothing, for see-through rays on transparent film).
         if miss.any():
             escaped = np.flatnonzero(miss)
-            sample, weight = rays.sample[escaped], rows(rays.weight, escaped)
-            see_through = rays.see_through[escaped]
-            shows_bg = ~see_through | self.world.camera_sees_background
-            background = self.background
-            if self.world.background_texture is not None:
-                seen = environment(self.world.background_texture, rows(rays.direction, escaped))
-                background = background * seen
-            _scatter_add(buf.radiance, sample, weight * background * shows_bg[:, None])
-            if self.light_passes:  # the world, also behind transparent film (as Cycles)
-                seen = weight * background
-                _write_by_path(
-                    buf.aovs, rays.path_class[escaped], sample, seen, seen, "environment"
-                )
-            if see_through.any():
-                _scatter_add(buf.transparency, sample, see_through * weight.mean(axis=1))
+            self._see_world(
+                buf,
+                rays.sample[escaped],
+                rows(rays.direction, escaped),
+                rows(rays.weight, escaped),
+                rays.see_through[escaped],
+                rays.path_class[escaped],
+            )
 
         hit_index = np.flatnonzero(~miss)
         if hit_index.size == 0:
@@ -502,20 +491,12 @@ class Integrator:
                 glow = self._glow(mat, ph, sh, uh, vh, p)
                 if glow is not None:  # textured emission: the texture's colour, not its mean
                     seen = rows(self.mat.emission, mat) * glow
-                    local += seen if coverage is None else seen * coverage[:, None]
-        shadowed = None  # (len(catching),) the share of a catcher's light its shadows take
+                    seen = seen if coverage is None else seen * coverage[:, None]
+                    local += seen
+                    if unshadowed is not None:
+                        unshadowed += seen
         if unshadowed is not None:
-            ratio = shadow_ratio(local[catching], unshadowed[catching])
-            shadowed = np.clip(1.0 - ratio.mean(axis=1), 0.0, 1.0)
-            if "shadow_catcher" in buf.aovs:
-                # the pass holds the shadows; Combined is clear there on any film, as Cycles
-                # leaves it for the compositor to put the plate behind
-                seen = r.weight[catching].mean(axis=1)
-                _scatter_add(
-                    buf.aovs["shadow_catcher"], r.sample[catching], seen[:, None] * (1.0 - ratio)
-                )
-                _scatter_add(buf.holdout, r.sample[catching], seen)
-                shadowed = np.ones(catching.size)  # nothing goes on
+            self._catch_shadows(buf, r, catching, local[catching], unshadowed[catching])
             local[catching] = 0.0
             if highlights is not None:
                 highlights[catching] = 0.0
@@ -524,9 +505,9 @@ class Integrator:
         split = None
         if self.light_passes:
             split = self._split_at(r, mat, coverage, entering, ns_f, view)
-            if shadowed is not None:
-                split = _through_catchers(split, catching, shadowed, ns_f, view)
-            self._write_light(buf.aovs, r, local, highlights, glow, points, split)
+            if unshadowed is not None:
+                split = _stopped_at(split, catching)
+            self._write_light(buf.aovs, r, local, highlights, glow, points, split, catching)
         if not (self.plan.reflection or self.plan.refraction):
             return None
         beyond = depth >= self.settings.max_depth  # only cut-outs let rays on from here
@@ -537,8 +518,8 @@ class Integrator:
         with stats.timed("spawn"):
             if split is None:
                 split = self._split_at(r, mat, coverage, entering, ns_f, view)
-                if shadowed is not None:
-                    split = _through_catchers(split, catching, shadowed, ns_f, view)
+                if unshadowed is not None:
+                    split = _stopped_at(split, catching)
             on_closed = np.zeros(len(r), bool)
             tri_rows = np.flatnonzero(ph != NO_HIT)
             on_closed[tri_rows] = self.geo.triangles.closed[ph[tri_rows]]
@@ -559,6 +540,21 @@ class Integrator:
                 split,
                 straight_only=beyond,
             )
+
+    def _see_world(self, buf, sample, direction, weight, see_through, path_class) -> None:
+        """The world seen along ``direction`` (k, 3) by rays of ``weight`` (k, 3) reaching
+        ``sample``: its radiance, or on transparent film for see-through rays nothing (the
+        film clear by their weight); the Environment pass holds it on any film."""
+        shows_bg = ~see_through | self.world.camera_sees_background
+        background = self.background
+        if self.world.background_texture is not None:
+            background = background * environment(self.world.background_texture, direction)
+        _scatter_add(buf.radiance, sample, weight * background * shows_bg[:, None])
+        if self.light_passes:  # the world, also behind transparent film (as Cycles)
+            seen = weight * background
+            _write_by_path(buf.aovs, path_class, sample, seen, seen, "environment")
+        if see_through.any():
+            _scatter_add(buf.transparency, sample, see_through * weight.mean(axis=1))
 
     def _see_lamps(self, rays, t, buf) -> None:
         """Add the radiance of the lamps with a size that ``rays`` meet before their hits at
@@ -582,7 +578,33 @@ class Integrator:
                     buf.aovs, rays.path_class[at], rays.sample[at], seen, seen, "emission"
                 )
 
-    def _write_light(self, out, r, local, highlights, glow, points, split) -> None:
+    def _catch_shadows(self, buf, r, catching, lit, unshadowed) -> None:
+        """Camera rays ``catching`` of ``r`` at shadow catchers, whose light is ``lit`` with
+        shadows and ``unshadowed`` without (k, 3): as in Cycles the catcher shows the world
+        behind it (nothing else: not what lies behind the catcher, not another catcher)
+        darkened by 1 - the ratio's mean, or with the Shadow Catcher pass the ratio goes to
+        the pass, averaged over the samples that reach a catcher by their weight, and the
+        film is clear there on any film for the compositor to put the plate behind."""
+        ratio = shadow_ratio(lit, unshadowed)
+        weight = rows(r.weight, catching)
+        sample = r.sample[catching]
+        if "shadow_catcher" in buf.aovs:
+            reach = np.repeat(weight.mean(axis=1)[:, None], 3, axis=1)
+            _scatter_add(buf.aovs["shadow_catcher"], sample, reach * (1.0 - ratio))
+            _scatter_add(buf.aovs["shadow_catcher_weight"], sample, reach)
+            _scatter_add(buf.holdout, sample, reach[:, 0])
+            return
+        kept = weight * ratio.mean(axis=1)[:, None]
+        self._see_world(
+            buf,
+            sample,
+            rows(r.direction, catching),
+            kept,
+            r.see_through[catching],
+            r.path_class[catching],
+        )
+
+    def _write_light(self, out, r, local, highlights, glow, points, split, catching) -> None:
         """The light passes of the hits of ``r`` (see :mod:`engine.tracer.aovs`). On the
         camera's path: the local light split into emission and diffuse and glossy direct
         light (the lamps', and the ambient term's diffuse and glossy shares, the world's
@@ -604,6 +626,9 @@ class Integrator:
             ka += rows(self.mat.ka_rise, m) * points.rise[:, None]
             kd += rows(self.mat.kd_rise, m) * points.rise[:, None]
         glossy = highlights + glossy_world
+        if catching is not None:  # shadow catchers seen by the camera add no light of theirs
+            emitted[catching] = 0.0
+            glossy[catching] = 0.0
         on_path = np.flatnonzero(r.path_class == aovs.CAMERA_PATH)
         at, w = r.sample[on_path], rows(weight, on_path)
         parts = {

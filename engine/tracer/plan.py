@@ -44,8 +44,8 @@ class Plan:
     grazing: bool = False
     # a lamp with a size is visible to rays the plan traces (engine.tracer.lamps)
     lamps_seen: bool = False
-    # a material seen by rays is a shadow catcher's: camera rays pass through it, dimmed by
-    # its shadows, and its shading is also summed unshadowed
+    # a material seen by rays is a shadow catcher's: camera rays that meet it see the world
+    # behind it dimmed by its shadows, and its shading is also summed unshadowed
     shadow_catchers: bool = False
     # camera-ray misses inside the scene's box are re-cast (Accelerator.retry_misses), for
     # rays through or near pixel centres, which can pass exactly through a vertex
@@ -74,10 +74,7 @@ def make_plan(
     fresnel_reflects = transmissive & (materials.fresnel[used] != FresnelMode.CONSTANT)
     reflection = settings.max_depth > 0 and bool((mirror > 0.0).any() or fresnel_reflects.any())
     catchers = int(materials.shadow_catcher[used].sum())
-    # camera rays go on through shadow catchers as through a cut-out
-    refraction = bool(catchers) or (
-        (settings.max_depth > 0 or cut_outs) and bool(transmissive.any())
-    )
+    refraction = (settings.max_depth > 0 or cut_outs) and bool(transmissive.any())
     shadowing = [light for light in geometry.lights if light.casts_shadows]
     has_occluders = bool(
         geometry.triangles.visible["shadow"].any() or geometry.spheres.visible["shadow"].any()
@@ -96,11 +93,7 @@ def make_plan(
         "reflection rays: "
         + ("on, a material reflects" if reflection else "off, no material reflects"),
         "refraction rays: "
-        + (
-            ("on, a material transmits" if transmissive.any() else "on, through shadow catchers")
-            if refraction
-            else "off, every material is opaque"
-        ),
+        + ("on, a material transmits" if refraction else "off, every material is opaque"),
         "shadow rays: "
         + (
             f"on, {len(shadowing)} light(s) cast shadows"

@@ -76,3 +76,31 @@ def test_the_shadow_catcher_pass_holds_the_ratio_and_combined_is_clear(addon, tm
     np.testing.assert_allclose(ratio_w[LIT], ratio_c[LIT], atol=0.01)
     np.testing.assert_allclose(ratio_w[CUBE], [1.0] * 3, atol=1e-6)
     np.testing.assert_allclose(ratio_w[SHADOWED], ratio_c[SHADOWED], atol=0.02)
+
+
+def test_what_lies_below_a_catcher_is_hidden_at_any_max_depth(addon, tmp_path):
+    """A red cube sunk below the catcher floor: Cycles' camera ray goes from the catcher to
+    the background only; so does Whitted's, even with Max Depth 0."""
+    out = {}
+    for engine in ("WHITTED", "CYCLES"):
+        scene = _scene(engine, transparent=False)
+        red = bs.principled("sunk", Base_Color=(0.8, 0.1, 0.1, 1))
+        bs.add_mesh(scene, "cube", red, size=1.0, location=(-1.0, 0, -1.0))
+        if engine == "WHITTED":
+            scene.whitted.max_depth = 0
+        out[engine] = _rgba(bs.render_passes(scene, tmp_path / f"{engine}.exr"))
+    np.testing.assert_allclose(out["WHITTED"][LIT], out["CYCLES"][LIT], atol=2e-3)
+
+
+def test_a_catcher_without_materials_takes_the_default_materials_catcher_row(addon, tmp_path):
+    scene = bs.new_scene("WHITTED", (8, 8))
+    bs.use_box_filter(scene)
+    bs.add_camera(scene, location=(0, 0, 6), type="ORTHO", ortho_scale=4.0)
+    bs.add_mesh(scene, "plane", size=10.0).is_shadow_catcher = True
+    card = bs.add_mesh(scene, "plane", size=1.0, location=(0, 0, 1.0))
+    card.visible_camera = False
+    bs.add_light(scene, "SUN", (0, 0, 5), energy=3.0, angle=0.0)
+    scene.render.film_transparent = True
+    alpha = bs.render(scene, tmp_path / "w.exr")["rgba"][..., 3]
+    assert alpha[4, 4] == pytest.approx(1.0, abs=1e-6)  # the card's shadow, all of the light
+    assert alpha[0, 0] == pytest.approx(0.0, abs=1e-6)

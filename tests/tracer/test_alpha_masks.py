@@ -176,3 +176,20 @@ def test_a_masked_analytic_sphere_casts_a_partial_shadow():
     sc.textures = [ImageTexture(np.full((1, 1, 3), 0.25, np.float32))]
     img, _ = render(sc, settings(4, 4))
     np.testing.assert_allclose(img.rgba[..., :3], 0.75**2 * 0.5 / np.pi * SUN, rtol=1e-5)
+
+
+def test_what_the_camera_does_not_see_stays_unseen_through_a_cut_out():
+    """An emitter hidden from the camera below a half-transparent card: the rays passing the
+    card are still the camera's (as in Cycles), so they miss it and see the world."""
+    card = {**diffuse(BLACK), "alpha": 0.5, "ior": 1.0, "fresnel": int(FresnelMode.CONSTANT)}
+    marker = grid_plane(-2.0, -2.0, 2.0, 2.0, z=0.0, material=1, name="marker")
+    marker.visible_to_camera = False
+    world = scenes.World(background=(0.2, 0.2, 0.2), ambient=BLACK)
+    sc = scenes.scene(
+        ortho_down((0.0, 0.0), 5.0, 2.0),
+        materials(card, emissive((5.0, 5.0, 5.0))),
+        [grid_plane(-2.0, -2.0, 2.0, 2.0, z=1.0, material=0, name="card"), marker],
+        world=world,
+    )
+    image, _ = render(sc, settings(4, 4))
+    assert image.rgba[..., :3] == pytest.approx(np.full((4, 4, 3), 0.5 * 0.2), abs=1e-6)

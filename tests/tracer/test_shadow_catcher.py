@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import scenes
 
-from engine.tracer.scene import World
+from engine.tracer.scene import FresnelMode, World
 
 BLACK = (0.0, 0.0, 0.0)
 BACKGROUND = (0.2, 0.4, 0.8)
@@ -58,7 +58,7 @@ def test_a_catcher_on_opaque_film_shows_the_background_darkened_by_its_shadows()
     seen = _columns(image.rgba)
     assert seen["lit"] == pytest.approx([*BACKGROUND, 1.0], abs=1e-6)
     assert seen["shadowed"] == pytest.approx([0.0, 0.0, 0.0, 1.0], abs=1e-6)  # all light gone
-    assert renderer.plan.shadow_catchers and renderer.plan.refraction
+    assert renderer.plan.shadow_catchers and not renderer.plan.refraction  # no ray goes on
 
 
 def test_a_catcher_on_transparent_film_is_clear_but_for_its_shadows():
@@ -103,3 +103,115 @@ def test_scenes_without_a_catcher_leave_it_out_of_the_plan():
     _, renderer = scenes.render(scenes.two_boxes_and_a_sphere(), scenes.settings(8, 8))
     assert not renderer.plan.shadow_catchers
     assert "shadow catchers: off" in renderer.plan.summary()
+
+
+def _transparent_alpha(sc, **settings):
+    image, renderer = scenes.render(sc, scenes.settings(32, 8, **settings))
+    return _columns(image.rgba), image, renderer
+
+
+def test_a_catcher_needs_no_ray_beyond_it_even_at_max_depth_0():
+    for depth in (0, 1):
+        image, _ = scenes.render(_catcher_scene(), scenes.settings(32, 8, max_depth=depth))
+        seen = _columns(image.rgba)
+        assert seen["lit"] == pytest.approx([*BACKGROUND, 1.0], abs=1e-6), depth
+        assert seen["shadowed"] == pytest.approx([0.0, 0.0, 0.0, 1.0], abs=1e-6), depth
+
+
+def test_what_lies_behind_a_catcher_is_hidden_and_a_second_catcher_too():
+    """A red box below the floor and a second catcher floor below it: the camera sees the
+    world behind the first catcher only (as Cycles sends its ray to the background)."""
+    sc = _catcher_scene()
+    red = len(sc.materials)
+    sc.materials = scenes.materials(
+        *[
+            {
+                "kd": tuple(sc.materials.kd[i]),
+                "ka": tuple(sc.materials.ka[i]),
+                "ks": BLACK,
+                "mirror": BLACK,
+                "shadow_catcher": bool(sc.materials.shadow_catcher[i]),
+            }
+            for i in range(red)
+        ],
+        scenes.emissive((1.0, 0.0, 0.0)),
+    )
+    sc.meshes.append(scenes.box_mesh((-3.5, -0.5, -1.0), (-1.5, 0.5, -0.2), material=red))
+    sc.meshes.append(scenes.grid_plane(-4.0, -1.0, 4.0, 1.0, z=-2.0, material=0, name="under"))
+    image, _ = scenes.render(sc, scenes.settings(32, 8))
+    row = image.rgba[4]
+    assert row[4] == pytest.approx([*BACKGROUND, 1.0], abs=1e-6)  # above the red box
+    assert row[24] == pytest.approx([0.0, 0.0, 0.0, 1.0], abs=1e-6)  # one shadow, not two
+
+
+def test_a_closed_catcher_shows_nothing_where_it_is_not_shadowed():
+    """A catcher box under the sun, alone: only its top is seen, unshadowed: clear film."""
+    catcher = {**scenes.diffuse((KD,) * 3), "ka": (KD,) * 3, "shadow_catcher": True}
+    sc = scenes.scene(
+        scenes.ortho_down((0.0, 0.0), 6.0, 8.0),
+        scenes.materials(catcher),
+        [scenes.box_mesh((-2.0, -1.0, 0.0), (2.0, 1.0, 1.0))],
+        lights=[scenes.sun_light((0.0, 0.0, -1.0), SUN)],
+        world=World(background=BACKGROUND, ambient=BLACK, camera_sees_background=False),
+    )
+    image, _ = scenes.render(sc, scenes.settings(32, 8))
+    assert image.rgba[..., 3].max() == pytest.approx(0.0, abs=1e-6)
+
+
+def test_a_catchers_highlight_counts_in_what_its_shadows_take():
+    """A glossy catcher facing the sun and the camera: lit Ka Ia + Kd/pi E + Ks (n+2)/(8 pi) E
+    without shadows, Ka Ia in them."""
+    ia, ks, n = np.array([0.1, 0.3, 0.6]), 0.5, 20.0
+    sc = _catcher_scene(ambient=tuple(ia), transparent=True)
+    sc.materials.ks[0] = ks
+    sc.materials.shininess[0] = n
+    seen = _columns(scenes.render(sc, scenes.settings(32, 8))[0].rgba)
+    unshadowed = KD * ia + KD / math.pi * SUN + ks * (n + 2.0) / (8.0 * math.pi) * SUN
+    assert seen["shadowed"][3] == pytest.approx(1.0 - (KD * ia / unshadowed).mean(), rel=1e-5)
+
+
+def test_the_pass_behind_a_half_transparent_card_holds_the_catchers_own_ratio():
+    """The samples that reach the catcher weigh its ratio; those the card stops do not
+    count it as 1."""
+    ia = np.array([0.1, 0.3, 0.6])
+    sc = _catcher_scene(ambient=tuple(ia))
+    glass = len(sc.materials)
+    rows = [
+        {
+            "kd": tuple(sc.materials.kd[i]),
+            "ka": tuple(sc.materials.ka[i]),
+            "ks": BLACK,
+            "mirror": BLACK,
+            "shadow_catcher": bool(sc.materials.shadow_catcher[i]),
+        }
+        for i in range(glass)
+    ]
+    veil = {**scenes.diffuse(BLACK), "alpha": 0.5, "ior": 1.0, "fresnel": int(FresnelMode.CONSTANT)}
+    sc.materials = scenes.materials(*rows, veil)
+    card = scenes.grid_plane(-4.0, -1.0, 4.0, 1.0, z=3.0, material=glass, name="veil")
+    card.casts_shadows = False
+    sc.meshes.append(card)
+    image, _ = scenes.render(sc, scenes.settings(32, 8, passes=("shadow_catcher",)))
+    ratio = KD * ia / (KD * ia + KD / math.pi * SUN)
+    assert _columns(image.aovs["shadow_catcher"])["shadowed"] == pytest.approx(ratio, rel=1e-5)
+
+
+def test_a_catcher_adds_no_light_of_its_own_to_the_light_passes():
+    from test_light_passes import recombined
+
+    from engine.tracer.aovs import LIGHT_PASSES
+
+    ia = np.array([0.1, 0.3, 0.6])
+    sc = _catcher_scene(ambient=tuple(ia))
+    sc.materials.ks[0] = 0.5
+    image, _ = scenes.render(sc, scenes.settings(32, 8, passes=LIGHT_PASSES))
+    for name in ("diffuse_direct", "glossy_direct", "emission"):
+        assert np.abs(image.aovs[name]).max() == pytest.approx(0.0, abs=1e-7), name
+    np.testing.assert_allclose(recombined(image.aovs), image.rgba[..., :3], rtol=1e-5, atol=1e-6)
+
+
+def test_a_mirror_catcher_reflects_nothing_to_the_camera():
+    sc = _catcher_scene(mirror_above=True)
+    sc.materials.mirror[0] = 1.0
+    seen = _columns(scenes.render(sc, scenes.settings(32, 8))[0].rgba)
+    assert seen["lit"] == pytest.approx([*BACKGROUND, 1.0], abs=1e-6)
