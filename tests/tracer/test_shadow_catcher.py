@@ -19,18 +19,19 @@ KD, SUN = 0.8, 3.0
 CARD = (1.0, 3.0)  # the card's x extent, 1 m above the floor: its shadow under the sun
 
 
-def _catcher_scene(ambient=BLACK, transparent=False, mirror_above=False):
+def _catcher_scene(ambient=BLACK, transparent=False, mirror_above=False, extra=()):
     """A catcher floor (x in [-4, 4]) under a sun straight down, a card above x in [1, 3]
-    that the camera does not see, seen from above by an orthographic camera 8 m wide."""
+    that the camera does not see, seen from above by an orthographic camera 8 m wide;
+    materials rows 0 (the catcher) and 1 (the card), then ``extra`` from row 2 on."""
     catcher = {**scenes.diffuse((KD,) * 3), "ka": (KD,) * 3, "shadow_catcher": True}
     card = scenes.diffuse((0.5,) * 3)
     floor = scenes.grid_plane(-4.0, -1.0, 4.0, 1.0, material=0, name="floor")
     blocker = scenes.grid_plane(*(CARD[0], -1.0, CARD[1], 1.0), z=1.0, material=1, name="card")
     meshes = [floor, blocker]
-    mats = [catcher, card]
+    mats = [catcher, card, *extra]
     if mirror_above:  # over the left half, at 45 degrees: it shows the floor to a view along +Y
         mats.append(scenes.mirror())
-        quad = scenes.grid_plane(-4.0, -1.0, -1.0, 1.0, material=2, name="mirror")
+        quad = scenes.grid_plane(-4.0, -1.0, -1.0, 1.0, material=len(mats) - 1, name="mirror")
         tilt = scenes.translation((0.0, 0.0, 1.0)) @ scenes.rotation((1, 0, 0), math.radians(135))
         mirror = scenes.moved(quad, tilt)  # normal (0, -1, -1) / sqrt 2
         mirror.casts_shadows = False
@@ -121,21 +122,8 @@ def test_a_catcher_needs_no_ray_beyond_it_even_at_max_depth_0():
 def test_what_lies_behind_a_catcher_is_hidden_and_a_second_catcher_too():
     """A red box below the floor and a second catcher floor below it: the camera sees the
     world behind the first catcher only (as Cycles sends its ray to the background)."""
-    sc = _catcher_scene()
-    red = len(sc.materials)
-    sc.materials = scenes.materials(
-        *[
-            {
-                "kd": tuple(sc.materials.kd[i]),
-                "ka": tuple(sc.materials.ka[i]),
-                "ks": BLACK,
-                "mirror": BLACK,
-                "shadow_catcher": bool(sc.materials.shadow_catcher[i]),
-            }
-            for i in range(red)
-        ],
-        scenes.emissive((1.0, 0.0, 0.0)),
-    )
+    sc = _catcher_scene(extra=[scenes.emissive((1.0, 0.0, 0.0))])
+    red = 2
     sc.meshes.append(scenes.box_mesh((-3.5, -0.5, -1.0), (-1.5, 0.5, -0.2), material=red))
     sc.meshes.append(scenes.grid_plane(-4.0, -1.0, 4.0, 1.0, z=-2.0, material=0, name="under"))
     image, _ = scenes.render(sc, scenes.settings(32, 8))
@@ -174,20 +162,9 @@ def test_the_pass_behind_a_half_transparent_card_holds_the_catchers_own_ratio():
     """The samples that reach the catcher weigh its ratio; those the card stops do not
     count it as 1."""
     ia = np.array([0.1, 0.3, 0.6])
-    sc = _catcher_scene(ambient=tuple(ia))
-    glass = len(sc.materials)
-    rows = [
-        {
-            "kd": tuple(sc.materials.kd[i]),
-            "ka": tuple(sc.materials.ka[i]),
-            "ks": BLACK,
-            "mirror": BLACK,
-            "shadow_catcher": bool(sc.materials.shadow_catcher[i]),
-        }
-        for i in range(glass)
-    ]
     veil = {**scenes.diffuse(BLACK), "alpha": 0.5, "ior": 1.0, "fresnel": int(FresnelMode.CONSTANT)}
-    sc.materials = scenes.materials(*rows, veil)
+    sc = _catcher_scene(ambient=tuple(ia), extra=[veil])
+    glass = 2
     card = scenes.grid_plane(-4.0, -1.0, 4.0, 1.0, z=3.0, material=glass, name="veil")
     card.casts_shadows = False
     sc.meshes.append(card)
