@@ -77,6 +77,9 @@ class Rays:
     # (n,) int8 aovs.CAMERA_PATH, or GLOSSY_PATH or TRANSMISSION_PATH with aovs.BOUNCED:
     # which light pass the ray's light goes to
     path_class: np.ndarray
+    # (n,) int32 the material whose mirror sent the ray (-1: none): the share of a lamp its
+    # highlight's glint already drew is left out where the ray meets the lamp
+    mirrored_by: np.ndarray
 
     def __len__(self) -> int:
         return int(self.sample.shape[0])
@@ -95,6 +98,7 @@ class Rays:
             self.see_through[index],
             self.must_hit[index],
             self.path_class[index],
+            self.mirrored_by[index],
         )
 
 
@@ -119,6 +123,7 @@ def concatenate(parts: list[Rays]) -> Rays | None:
         cat("see_through"),
         cat("must_hit"),
         cat("path_class"),
+        cat("mirrored_by"),
     )
 
 
@@ -572,6 +577,15 @@ class Integrator:
             )
             at = able[hit]
             seen = rows(rays.weight, at) * radiance
+            by = rays.mirrored_by[at]
+            glinted = np.flatnonzero(by >= 0)
+            if glinted.size:  # what the mirror's highlight drew of the lamp already
+                terms = self.lighting.terms
+                m = by[glinted]
+                share = terms.mirrored_share[m] * lamps.glint_weight(
+                    light, rows(rays.origin, at[glinted]), terms.shininess[m]
+                )
+                seen[glinted] *= (1.0 - share)[:, None]
             _scatter_add(buf.radiance, rays.sample[at], seen)
             if self.light_passes:  # as an emitting surface would be
                 _write_by_path(
@@ -877,6 +891,7 @@ class Integrator:
                     sphere,
                     on_closed[keep] & ~entering[keep],  # reflected inside a closed mesh
                     None,
+                    mat[keep].astype(np.int32),
                 )
             )
             reflected = children[-1]
@@ -914,7 +929,9 @@ class Integrator:
             children.append(child)
         return concatenate(children)
 
-    def _child(self, r, keep, origin, direction, weight, kind, sphere, must_hit, medium) -> Rays:
+    def _child(
+        self, r, keep, origin, direction, weight, kind, sphere, must_hit, medium, mirrored_by=None
+    ) -> Rays:
         """Rays ``keep`` of ``r`` continued; ``must_hit`` (len(keep),) marks those travelling
         inside the closed mesh they start on; ``medium`` = (entering, ior) for refraction."""
         media = rows(r.media, keep)
@@ -938,6 +955,7 @@ class Integrator:
             np.zeros(keep.size, bool),
             must_hit,
             r.path_class[keep],
+            np.full(keep.size, -1, np.int32) if mirrored_by is None else mirrored_by,
         )
 
 

@@ -45,6 +45,41 @@ def mirrors_see(light: Light) -> bool:
     return light.type in SURFACE_LIGHTS or seen_by(light, GLOSSY)
 
 
+def angular_radius(light: Light, p: np.ndarray) -> np.ndarray:
+    """(n,) the angle (radians) the lamp spans seen from points ``p`` (n, 3): a sphere's
+    half-angle, an area light's as a disk of its area, a sun's half angle; 0 for lights
+    that are surfaces of the scene (mesh, sphere lights)."""
+    if light.type == LightType.SUN:
+        return np.full(p.shape[0], 0.5 * light.angle_rad)
+    if light.type == LightType.AREA:
+        size = np.sqrt(area_axes(light)[3] / np.pi)
+    elif light.type in (LightType.POINT, LightType.SPOT):
+        size = light.radius_m
+    else:
+        return np.zeros(p.shape[0])
+    distance = np.linalg.norm(p - light.position, axis=1)
+    return np.arctan2(size, np.maximum(distance, 1e-300))
+
+
+def glint_weight(light: Light, p: np.ndarray, shininess: np.ndarray) -> np.ndarray:
+    """(n,) the share of a lamp a smooth lobe of exponent ``shininess`` at points ``p``
+    reflects as its highlight's glint rather than by its mirror ray meeting the lamp:
+    w^4 / (w^4 + a^4) for the lobe's width w = sqrt(2 / (n + 2)) and the lamp's angular
+    radius a: Veach's power heuristic between sampling the lamp (density 1 / (pi a^2) over
+    its solid angle) and sampling the lobe (about 1 / (pi w^2)), the mirror ray standing in
+    for the lobe's own samples (0.5 where a = w, below 1e-3 from a = 6 w).
+    A lamp small against the lobe (a 1 cm bulb in a chrome ball 2 m away) is drawn by the
+    glint, which light sampling reaches at every point; a large one (a softbox) by the
+    mirror rays, which show its shape without the glint's sampling noise. The two add up
+    to the lamp's reflection whatever the split. 0 for mesh and sphere lights, which the
+    mirror rays alone draw."""
+    if light.type in SURFACE_LIGHTS:
+        return np.zeros(p.shape[0])
+    width2 = 2.0 / (np.asarray(shininess, np.float64) + 2.0)
+    a2 = angular_radius(light, p) ** 2
+    return width2 * width2 / (width2 * width2 + a2 * a2)
+
+
 def seen_radiance(
     light: Light, origins: np.ndarray, directions: np.ndarray, t_max: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:

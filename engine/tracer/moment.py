@@ -162,4 +162,5 @@ class Moment:
             np.ones(n, bool),
             np.zeros(n, bool),
             np.zeros(n, np.int8),  # aovs.CAMERA_PATH
+            np.full(n, -1, np.int32),
         )

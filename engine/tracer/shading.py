@@ -43,6 +43,7 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
+from . import lamps
 from .grazing import SHAPE_NODES, shape_of_rows, shape_rows
 from .lamps import mirrors_see
 from .lights import Emitter, SurfacePlane, sample_count, sample_light
@@ -284,7 +285,7 @@ def _shade_run(
     ks = rows(terms.specular, m[spec_rows])
     e = terms.shininess[m[spec_rows]]
     mirrored = terms.mirrored_share[m[spec_rows]]
-    unmirrored = 1.0 - mirrored if mirrored.any() else None
+    any_mirrored = bool(mirrored.any())
     textured_lobes, lobe_scale = None, None
     if points.roughness is not None:
         lobe_scale, e, textured_lobes = _rough_lobes(points.roughness[spec_rows], e)
@@ -371,8 +372,11 @@ def _shade_run(
             n_dot_h = _half_vector_cosine(spec_light, spec_normal, spec_view)
             n_dot_l = dot_components(spec_light, spec_normal)
             lobe = highlight_lobe(e, n_dot_h, n_dot_l, spec_n_dot_v)  # (k, n_spec)
-            if unmirrored is not None and mirrors_see(light):
-                lobe *= unmirrored  # the mirror ray already sees that share of this light
+            if any_mirrored and mirrors_see(light):
+                # the mirror ray sees that share of the light; of a lamp small against the
+                # lobe it draws only what the glint leaves (lamps.glint_weight)
+                kept = lamps.glint_weight(light, points.p[spec_rows], e)
+                lobe *= 1.0 - mirrored * (1.0 - kept)
             shape = None
             if ks_rise is not None:
                 # Fresnel at the half vector: V.H = sqrt((1 + L.V) / 2)

@@ -11,25 +11,25 @@ import numpy as np
 import pytest
 import scenes
 
-from engine.tracer.scene import AreaShape
+from engine.tracer.scene import AreaShape, LightType
 
 BLACK = (0.0, 0.0, 0.0)
 SIZE, SCALE, HEIGHT = 32, 4.0, 2.0  # pixels, ortho scale (m), the lamps' height (m)
 
 
-def _seen_from_above(light, floor=None, camera_sees=False, **settings):
+def _seen_from_above(light, floor=None, camera_sees=False, scale=SCALE, **settings):
     """(rgb (h, w, 3), pixel x (h, w), pixel y (h, w)) of a floor (a perfect mirror unless
-    given) seen from 5 m straight above."""
+    given) seen from 5 m straight above by a view ``scale`` metres wide."""
     light = dataclasses.replace(light, visible_to_camera=camera_sees)
     material = scenes.mirror() if floor is None else floor
     sc = scenes.scene(
-        scenes.ortho_down((0.0, 0.0), 5.0, SCALE),
+        scenes.ortho_down((0.0, 0.0), 5.0, scale),
         scenes.materials(material),
         [scenes.grid_plane(-20, -20, 20, 20)],
         lights=[light],
     )
     image, renderer = scenes.render(sc, scenes.settings(SIZE, SIZE, **settings))
-    x, y = scenes.ortho_pixel_offsets(SIZE, SIZE, SCALE)
+    x, y = scenes.ortho_pixel_offsets(SIZE, SIZE, scale)
     return image.rgba[..., :3].astype(np.float64), x, y, renderer
 
 
@@ -115,15 +115,16 @@ def test_a_lamp_does_not_block_what_lies_behind_it():
     assert both[centre] == pytest.approx(behind[centre] + lamp, rel=1e-6)  # float32 film
 
 
-def test_a_smooth_lobes_glint_of_a_lamp_its_mirror_sees_is_left_out():
-    """A smooth plastic (mirror F0, its highlight all the glint of the mirror's lobe) shows
-    the lamp once, by its mirror: F0 times the lamp's radiance, no highlight on top."""
+def test_a_smooth_lobes_glint_of_a_large_lamp_is_left_to_its_mirror():
+    """A smooth plastic (mirror F0, its highlight the glint of the mirror's lobe, Ks = F0)
+    under a lamp far wider than the lobe shows the lamp once, by its mirror: F0 times its
+    radiance (the glint keeps 5e-6 of it, lamps.glint_weight)."""
     power, radius, f0 = 100.0, 0.6, 0.04
     light = scenes.point_light((0.0, 0.0, HEIGHT), power, radius_m=radius)
     plastic = {
         "kd": BLACK,
         "ka": BLACK,
-        "ks": (1.0,) * 3,
+        "ks": (f0,) * 3,
         "shininess": 10000.0,
         "mirror": (f0,) * 3,
         "mirrored_highlight": 1.0,
@@ -131,4 +132,33 @@ def test_a_smooth_lobes_glint_of_a_lamp_its_mirror_sees_is_left_out():
     rgb, x, y, _ = _seen_from_above(light, floor=plastic)
     inside = x * x + y * y < (radius - 0.1) ** 2
     expected = f0 * power / (4.0 * math.pi**2 * radius**2)
-    assert rgb[inside] == pytest.approx(np.full((inside.sum(), 3), expected), rel=1e-6)
+    assert rgb[inside] == pytest.approx(np.full((inside.sum(), 3), expected), rel=0.03)
+
+
+def test_the_glint_draws_lamps_small_against_its_lobe_and_mirror_rays_the_large_ones():
+    from engine.tracer.lamps import glint_weight
+
+    p = np.array([[0.0, 0.0, 0.0]])
+    n = np.array([10000.0])
+    width = math.sqrt(2.0 / (n[0] + 2.0))  # the lobe's angular width
+    for radius, expected in ((1e-5, 1.0), (math.tan(width) * 2.0, 0.5), (1.0, 0.0)):
+        light = scenes.point_light((0.0, 0.0, 2.0), 100.0, radius_m=radius)
+        assert float(glint_weight(light, p, n)[0]) == pytest.approx(expected, abs=2e-3)
+    glow = dataclasses.replace(light, type=LightType.SPHERE)
+    assert float(glint_weight(glow, p, n)[0]) == 0.0  # mesh and sphere lights: mirror rays
+
+
+@pytest.mark.parametrize("radius", [0.005, 0.028, 0.1])
+def test_a_lamps_reflection_is_the_same_light_whichever_draws_it(radius):
+    """A chrome floor of exponent 10000 (lobe width 0.014 rad) under bulbs of 0.18, 1 and 3.5
+    lobe widths seen from 2 m: the glint draws 99.9 %, 50 % and 0.6 % of each. The light the
+    floor reflects (the image's sum, 1 px box filter, 16 samples) is the bulb's I = P/(4 pi)
+    whichever draws it, within 3 %."""
+    power, width = 100.0, 0.6
+    light = scenes.point_light((0.0, 0.0, HEIGHT), power, radius_m=radius)
+    chrome = {**scenes.mirror(), "ks": (1.0,) * 3, "shininess": 10000.0, "mirrored_highlight": 1.0}
+    rgb, *_ = _seen_from_above(
+        light, floor=chrome, scale=width, samples=16, shadow_samples=16, filter_width_px=1.0
+    )
+    reflected = rgb[..., 0].sum() * (width / SIZE) ** 2
+    assert reflected == pytest.approx(power / (4.0 * math.pi), rel=0.03)
