@@ -43,6 +43,7 @@ PASSES = (
     ),
     PassSpec("Emission", 3, "RGB", "COLOR", "use_pass_emit", "emission"),
     PassSpec("Environment", 3, "RGB", "COLOR", "use_pass_environment", "environment"),
+    PassSpec("Ambient Occlusion", 3, "RGB", "COLOR", "use_pass_ambient_occlusion", "ao"),
     PassSpec(
         "Shadow Catcher", 3, "RGB", "COLOR", "cycles.use_pass_shadow_catcher", "shadow_catcher"
     ),

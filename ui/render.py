@@ -105,6 +105,7 @@ class VIEWLAYER_PT_whitted_passes(WhittedPanel, bpy.types.Panel):
         col = layout.column(heading="Other", align=True)
         col.prop(view_layer, "use_pass_emit", text="Emission")
         col.prop(view_layer, "use_pass_environment")
+        col.prop(view_layer, "use_pass_ambient_occlusion", text="Ambient Occlusion")
         if hasattr(view_layer, "cycles"):  # Cycles keeps the Shadow Catcher pass's toggle
             col.prop(view_layer.cycles, "use_pass_shadow_catcher")
 

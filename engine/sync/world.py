@@ -67,7 +67,15 @@ def sync_world(
         camera_sees_background=not film_transparent,
         background_texture=texture,
         mist=mist_settings(world),
+        ao_distance=ao_distance(world),
     )
+
+
+def ao_distance(world) -> float:
+    """The Ambient Occlusion pass's distance (World > Light Settings > Distance, m); 10 m
+    without a world, Blender's default."""
+    settings = getattr(world, "light_settings", None)
+    return float(getattr(settings, "distance", 10.0)) if settings is not None else 10.0
 
 
 # Blender's mist falloff -> the exponent of Cycles' mist pass

@@ -93,6 +93,9 @@ AOVS = {
         # is the share of samples that saw a surface, as in Cycles
         AovSpec("uv", 3, Reduce.MEAN),
         *(_light_pass(name) for name in LIGHT_PASSES),
+        # the share of the hemisphere (cosine-weighted) nothing hides within World.ao_distance
+        # at each sample's first hit, grey (0 where the sample sees the world), as Cycles
+        AovSpec("ao", 3, Reduce.MEAN),
         # what shadows leave of a shadow catcher's light, per channel, averaged over the
         # samples that reach a catcher by their weight (1 where the camera sees none): the
         # buffer holds what they take, divided by the weight that reached a catcher

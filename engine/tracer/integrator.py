@@ -25,12 +25,14 @@ from .lights import Emitter
 from .normal_maps import mapped_normals, valid_reflection_normals
 from .optics import fresnel_by_mode, reflect, refract, refraction_cosine
 from .plan import Plan
+from .sampling import OCCLUSION_DIMENSION, concentric_disk, per_sample_2d
 from .scene import FresnelMode, LightType, Materials, World
 from .settings import RenderSettings
 from .shading import (
     Lighting,
     MaterialTerms,
     ShadingPoints,
+    occlusion_visibility,
     shade,
     textured_world_light,
     view_rise,
@@ -42,7 +44,7 @@ from .stats import Stats
 from .surface import decode
 from .texcoords import hit_coordinates, hit_luminance, hit_tint
 from .textures import Texture, TextureCoordinates, environment
-from .vec import dot, length, normalize, rows, scale
+from .vec import dot, length, normalize, orthonormal_basis, rows, scale
 
 KIND_CAMERA, KIND_REFLECTION, KIND_REFRACTION = 0, 1, 2
 # The Ray Visibility a ray needs to see a lamp: on the camera's path, mirror, refraction
@@ -279,7 +281,7 @@ class Integrator:
                 abort,
                 self.textures,
             )
-            if plan.shadows
+            if plan.shadows or "ao" in settings.passes  # occlusion rays ask the same
             else None
         )
         self.lighting = Lighting(
@@ -446,6 +448,7 @@ class Integrator:
             else None
         )
 
+        passes = None  # the rows whose hits write the first-hit passes
         if depth == 0 or self.plan.cut_outs:
             passes = self._pass_rows(r, depth, mat, coverage, buf)
             buf.depth[r.sample[passes]] = self.view.depth(p[passes])
@@ -483,6 +486,8 @@ class Integrator:
             self._linked_objects(ph, sh) if self.plan.light_linking else None,
             view_rise(self.lighting.terms, mat, dot(ns_f, view)) if self.plan.grazing else None,
         )
+        if passes is not None and "ao" in buf.aovs:
+            self._occlusion(buf, r, points, passes, stats)
         highlights = np.zeros((len(r), 3)) if self.light_passes else None
         glow = None
         catching, unshadowed = None, None
@@ -545,6 +550,31 @@ class Integrator:
                 split,
                 straight_only=beyond,
             )
+
+    def _occlusion(self, buf, r, points, first, stats) -> None:
+        """The Ambient Occlusion pass at the hits ``first`` (indices or a slice) of ``r``: one
+        cosine-weighted ray per sample about the shading normal, cast up to the world's AO
+        distance; the pass holds 1 where it escapes (counted as shadow rays)."""
+        n = len(r)
+        lit = np.zeros((1, n), bool)
+        lit[0, first] = True
+        open_sky = np.zeros(n)
+        if self.lighting.shadows is None:  # nothing casts shadows: nothing occludes
+            open_sky[first] = 1.0
+        else:
+            u, v = per_sample_2d(
+                points.pixel, points.sample, OCCLUSION_DIMENSION, self.settings.seed
+            )
+            x, y = concentric_disk(u, v)
+            z = np.sqrt(np.maximum(1.0 - x * x - y * y, 0.0))
+            t, b = orthonormal_basis(points.ns)
+            direction = (t * x[:, None] + b * y[:, None] + points.ns * z[:, None]).T[:, None]
+            distance = np.full((1, n), self.world.ao_distance)
+            seen = occlusion_visibility(
+                points, direction, distance, lit, self.lighting.shadows, stats
+            )
+            open_sky = seen.mean(axis=0)[0] if seen.ndim == 3 else seen[0]
+        buf.aovs["ao"][r.sample[first]] = np.repeat(open_sky[first][:, None], 3, axis=1)
 
     def _see_world(self, buf, sample, direction, weight, see_through, path_class) -> None:
         """The world seen along ``direction`` (k, 3) by rays of ``weight`` (k, 3) reaching

@@ -17,6 +17,7 @@ import numpy as np
 FILTER_DIMENSION = 0
 LENS_DIMENSION = 2
 TIME_DIMENSION = 4
+OCCLUSION_DIMENSION = 6  # the Ambient Occlusion pass's direction at a sample's first hit
 LIGHT_DIMENSION_BASE = 8
 
 # The plastic number's powers give the R2 sequence's generators.
@@ -89,6 +90,17 @@ def pixel_samples_2d(
     pixel of ``pixel`` (p,): two arrays (p * (end - begin),), a pixel's samples consecutive."""
     u, v = stratified_2d(pixel, 0, end - begin, dimension, seed, first=begin, generators=generators)
     return u.T.reshape(-1), v.T.reshape(-1)
+
+
+def per_sample_2d(
+    pixel: np.ndarray, sample: np.ndarray, dimension: int, seed: int = 0
+) -> tuple[np.ndarray, np.ndarray]:
+    """Point ``sample`` (n,) of the R2 set rotated per pixel ``pixel`` (n,): a pixel's
+    samples spread over the square as its camera samples spread over the pixel."""
+    u, v = r2_points(np.asarray(sample))
+    ru = hash_uniform(pixel, 0, dimension, seed)
+    rv = hash_uniform(pixel, 0, dimension + 1, seed)
+    return _wrap(u + ru), _wrap(v + rv)
 
 
 def stratified_2d(

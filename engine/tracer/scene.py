@@ -490,6 +490,8 @@ class World:
     background_texture: ImageTexture | None = None
     # The mist pass (engine.tracer.aovs.mist_factor): start and depth (m) and falloff exponent
     mist: tuple[float, float, float] = (5.0, 25.0, 2.0)
+    # The Ambient Occlusion pass: what lies nearer than this (m) occludes a point
+    ao_distance: float = 10.0
 
 
 @dataclass

@@ -559,6 +559,20 @@ class ShadowStarts:
     shift: np.ndarray  # (n,) distance from each point to its offset origin
 
 
+def occlusion_visibility(
+    points: ShadingPoints,
+    direction: np.ndarray,
+    distance: np.ndarray,
+    cast: np.ndarray,
+    shadows: ShadowTester,
+    stats: Stats,
+) -> np.ndarray:
+    """(k, n) (or (3, k, n) behind coloured glass) share of rays along ``direction``
+    (3, k, n) from the points that nothing stops within ``distance`` (k, n), for the rays
+    ``cast`` (k, n) bool, as shadow rays go (the Ambient Occlusion pass)."""
+    return _visibility(points, _shadow_starts(points), direction, distance, cast, shadows, stats)
+
+
 def _shadow_starts(points: ShadingPoints) -> ShadowStarts:
     above = offset_origin(points.shadow_base, points.ng, points.ng, points.p_error)
     return ShadowStarts(components(points.ng), above, length(above - points.p))
