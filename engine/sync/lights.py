@@ -65,6 +65,8 @@ def sync_light(
     data = light_object.data
     if data.type not in TYPES:
         return None
+    if getattr(getattr(data, "cycles", None), "is_portal", False):
+        return None  # a portal guides Cycles' sampling of the world: it emits nothing
     world = matrix(light_object.matrix_world) if world is None else world
     power = float(data.energy)
     if not getattr(data, "normalize", True):

@@ -82,6 +82,9 @@ class Rays:
     # (n,) int32 the material whose mirror sent the ray (-1: none): the share of a lamp its
     # highlight's glint already drew is left out where the ray meets the lamp
     mirrored_by: np.ndarray
+    # (n,) int8 KIND_* whose Ray Visibility the ray has: its last bend's (what passes
+    # straight through cut-outs keeps it, as in Cycles)
+    sees: np.ndarray
 
     def __len__(self) -> int:
         return int(self.sample.shape[0])
@@ -101,6 +104,7 @@ class Rays:
             self.must_hit[index],
             self.path_class[index],
             self.mirrored_by[index],
+            self.sees[index],
         )
 
 
@@ -126,6 +130,7 @@ def concatenate(parts: list[Rays]) -> Rays | None:
         cat("must_hit"),
         cat("path_class"),
         cat("mirrored_by"),
+        cat("sees"),
     )
 
 
@@ -333,9 +338,7 @@ class Integrator:
         prim = np.full(n, NO_HIT, np.int64)
         u = np.zeros(n)
         v = np.zeros(n)
-        # what a ray sees follows its kind, except that what passes straight through
-        # cut-outs stays on the camera's path and sees what the camera sees (as in Cycles)
-        seeing = np.where(rays.path_class == aovs.CAMERA_PATH, KIND_CAMERA, rays.kinds)
+        seeing = rays.sees  # what passes straight through cut-outs sees as before them
         groups: dict[int, list[int]] = {}
         for k, name in enumerate(KIND_NAMES):
             scene = self.accel.by_kind.get(name)
@@ -485,6 +488,7 @@ class Integrator:
             coverage,
             self._linked_objects(ph, sh) if self.plan.light_linking else None,
             view_rise(self.lighting.terms, mat, dot(ns_f, view)) if self.plan.grazing else None,
+            self.plan.reflection and depth < self.settings.max_depth,
         )
         if passes is not None and "ao" in buf.aovs:
             self._occlusion(buf, r, points, passes, stats)
@@ -593,17 +597,17 @@ class Integrator:
 
     def _see_lamps(self, rays, t, buf) -> None:
         """Add the radiance of the lamps with a size that ``rays`` meet before their hits at
-        ``t`` (inf: they escape), by each lamp's Ray Visibility: rays on the camera's path
-        need Camera, mirror rays Glossy, refraction rays Transmission. Lamps block nothing."""
-        camera = rays.path_class == aovs.CAMERA_PATH
-        needs = np.where(camera, 0, np.where(rays.kinds == KIND_REFLECTION, 1, 2))
+        ``t`` (inf: they escape) and their ends, by each lamp's Ray Visibility and the
+        visibility each ray has (``Rays.sees``: camera, glossy, transmission). Lamps block
+        nothing."""
+        reach = np.minimum(t, rays.tfar)  # the hit, or the camera's clip end
         for light in self.lighting.lights:
             allowed = np.array([lamps.seen_by(light, kind) for kind in LAMP_VISIBILITY])
-            able = np.flatnonzero(allowed[needs])
+            able = np.flatnonzero(allowed[rays.sees])
             if able.size == 0:
                 continue
             hit, radiance = lamps.seen_radiance(
-                light, rows(rays.origin, able), rows(rays.direction, able), t[able]
+                light, rows(rays.origin, able), rows(rays.direction, able), reach[able]
             )
             at = able[hit]
             seen = rows(rays.weight, at) * radiance
@@ -953,6 +957,7 @@ class Integrator:
             )
             straight = split.straight[keep]
             child.see_through = r.see_through[keep] & straight
+            child.sees = np.where(straight, r.sees[keep], KIND_REFRACTION).astype(np.int8)
             # The camera's path goes on through cut-outs; glass makes it a refraction path.
             bent = _bounced(child.path_class, aovs.TRANSMISSION_PATH)
             child.path_class = np.where(straight, child.path_class, bent).astype(np.int8)
@@ -986,6 +991,7 @@ class Integrator:
             must_hit,
             r.path_class[keep],
             np.full(keep.size, -1, np.int32) if mirrored_by is None else mirrored_by,
+            np.full(keep.size, kind, np.int8),
         )
 
 

@@ -7,7 +7,10 @@ one-sided rectangle, square, disk or ellipse of radiance P/(pi A) (times its Spr
 soft-box factor), a sun of angular diameter 2h a disk in the sky of radiance
 S/(pi sin^2 h). Lamps do not block the rays that see them: what lies behind adds on
 (measured in Cycles 5.3: a mirror seen through a visible sized point light shows both).
-A lamp without size has no surface to see, as in Cycles. Positions are camera-relative
+A lamp without size has no surface to see, as in Cycles. A point or spot light is the
+sphere Cycles intersects with Soft Falloff off; with it on (Blender's default) Cycles sees
+a disk facing the viewer instead (measured in review: 14 % less light seen from three radii
+away, 5 % in tests/blender/test_lamps_seen_parity.py's set-up). Positions are camera-relative
 metres, as every light the tracer shades with.
 """
 
@@ -107,15 +110,16 @@ def _sphere(light, origins, directions, t_max):
     hit = np.flatnonzero((miss2 < radius * radius) & (t > 0.0) & (t < t_max) & ~inside)
     radiance = intensity(light) / (4.0 * np.pi * np.pi * radius * radius)
     value = np.broadcast_to(radiance, (hit.size, 3))
-    if light.type == LightType.SPOT:
-        toward = origins[hit] - centre
-        toward /= np.maximum(np.linalg.norm(toward, axis=1), 1e-300)[:, None]
-        value = value * spot_factor(light, toward)[:, None]
+    if light.type == LightType.SPOT:  # the cone toward the ray's own direction, as Cycles
+        value = value * spot_factor(light, -directions[hit])[:, None]
     return hit, np.array(value)
 
 
 def _area(light, origins, directions, t_max):
     ax, ay, normal, area = area_axes(light)
+    m = np.asarray(light.matrix, np.float64)[:3, :3]
+    if not area > 0.0 or not np.linalg.norm(m[:, 2]) > 0.0:  # flat to nothing: unseen
+        return np.zeros(0, np.int64), np.zeros((0, 3))
     facing = -(directions @ normal)  # > 0: the ray meets the emitting side
     offset = light.position - origins
     with np.errstate(divide="ignore", invalid="ignore"):

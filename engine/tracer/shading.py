@@ -104,13 +104,16 @@ class ShadingPoints:
     # (n,) Fresnel's rise toward grazing views at the points (:func:`view_rise`); None: no
     # point's material has one
     rise: np.ndarray | None = None
+    # mirror rays go on from these points: what they see of a light is left out of the
+    # glints of smooth lobes (Materials.mirrored_highlight); at the depth limit it is not
+    mirrors_traced: bool = True
 
     def part(self, run: slice) -> ShadingPoints:
         """The points ``run`` (views, no copies)."""
         arrays = {
             f.name: getattr(self, f.name)[run]
             for f in fields(self)
-            if f.name != "depth" and getattr(self, f.name) is not None
+            if f.name not in ("depth", "mirrors_traced") and getattr(self, f.name) is not None
         }
         return replace(self, **arrays)
 
@@ -285,7 +288,7 @@ def _shade_run(
     ks = rows(terms.specular, m[spec_rows])
     e = terms.shininess[m[spec_rows]]
     mirrored = terms.mirrored_share[m[spec_rows]]
-    any_mirrored = bool(mirrored.any())
+    any_mirrored = points.mirrors_traced and bool(mirrored.any())
     textured_lobes, lobe_scale = None, None
     if points.roughness is not None:
         lobe_scale, e, textured_lobes = _rough_lobes(points.roughness[spec_rows], e)

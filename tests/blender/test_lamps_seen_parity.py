@@ -65,3 +65,10 @@ def test_the_camera_sees_a_sized_point_light_and_the_floor_through_it(addon, tmp
     lamp = 100.0 / (4.0 * math.pi**2 * 0.25)  # P / (4 pi^2 r^2), seen twice
     np.testing.assert_allclose(cycles[centre], 2.0 * lamp, rtol=0.01)
     np.testing.assert_allclose(whitted[centre], cycles[centre], rtol=0.01)
+
+
+def test_a_portal_area_light_neither_shows_nor_lights(addon, tmp_path):
+    """A portal only guides Cycles' sampling of the world: nothing of it is seen or lit."""
+    scene = _chrome_floor("WHITTED", "area")
+    next(o for o in scene.objects if o.type == "LIGHT").data.cycles.is_portal = True
+    assert bs.render(scene, tmp_path / "w.exr")["rgba"][..., :3].max() == 0.0

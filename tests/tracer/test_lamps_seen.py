@@ -162,3 +162,71 @@ def test_a_lamps_reflection_is_the_same_light_whichever_draws_it(radius):
     )
     reflected = rgb[..., 0].sum() * (width / SIZE) ** 2
     assert reflected == pytest.approx(power / (4.0 * math.pi), rel=0.03)
+
+
+@pytest.mark.parametrize("aim_deg", [0.0, 20.0, 28.0, 40.0])
+def test_a_spots_cone_is_taken_along_each_ray_that_sees_it(aim_deg):
+    """A sized spot (60 degrees, blend 0.5) aimed ``aim_deg`` off straight up, seen in the
+    mirror along +Z: every reflected ray sees it at the cone factor of its own direction,
+    as Cycles evaluates it (not from the mirror point)."""
+    from engine.tracer.lights import spot_factor
+
+    power, radius = 100.0, 0.6
+    a = math.radians(aim_deg)
+    direction = (math.sin(a), 0.0, -math.cos(a))  # the cone's axis, down at the mirror
+    spot = scenes.spot_light((0.0, 0.0, HEIGHT), direction, power, math.radians(60), 0.5)
+    spot = dataclasses.replace(spot, radius_m=radius)
+    rgb, x, y, _ = _seen_from_above(dataclasses.replace(spot))
+    inside = x * x + y * y < (radius - 0.1) ** 2
+    factor = float(spot_factor(spot, np.array([[0.0, 0.0, -1.0]]))[0])  # toward -ray
+    assert (factor > 0.0) == (aim_deg < 30.0)
+    expected = factor * power / (4.0 * math.pi**2 * radius**2)
+    assert rgb[inside] == pytest.approx(np.full((inside.sum(), 3), expected), rel=1e-6, abs=1e-9)
+
+
+def test_lamps_beyond_the_cameras_clip_end_are_not_seen():
+    light = scenes.point_light((0.0, 0.0, 2.0), 100.0, radius_m=0.6)
+    sc = scenes.scene(
+        scenes.ortho_camera(scenes.look_at((0.0, 0.0, -2.0), (0.0, 0.0, 2.0)), 4.0, 0.1, 3.0),
+        scenes.materials(scenes.diffuse()),
+        [],
+        lights=[light],
+    )
+    image, _ = scenes.render(sc, scenes.settings(8, 8))
+    assert (image.rgba[..., :3] == 0.0).all()
+    near = dataclasses.replace(sc, camera=scenes.ortho_camera(sc.camera.matrix, 4.0, 0.1, 10.0))
+    assert scenes.render(near, scenes.settings(8, 8))[0].rgba[..., :3].max() > 1.0
+
+
+def test_mirror_rays_through_a_cut_out_keep_their_glossy_visibility():
+    """A mirror floor under a half-transparent veil: the reflected rays that pass the veil
+    see a lamp visible to glossy rays only, at half of its radiance."""
+    power, radius = 100.0, 0.6
+    light = scenes.point_light(
+        (0.0, 0.0, HEIGHT), power, radius_m=radius, visible_to_transmission=False
+    )
+    veil = {**scenes.diffuse(BLACK), "alpha": 0.5, "ior": 1.0, "fresnel": 0}
+    floor = scenes.grid_plane(-20, -20, 20, 20, material=0)
+    cover = scenes.grid_plane(-20, -20, 20, 20, z=1.0, material=1, name="veil")
+    cover.visible_to_camera = False
+    sc = scenes.scene(
+        scenes.ortho_down((0.0, 0.0), 5.0, SCALE),
+        scenes.materials(scenes.mirror(), veil),
+        [floor, cover],
+        lights=[dataclasses.replace(light, visible_to_camera=False)],
+    )
+    image, _ = scenes.render(sc, scenes.settings(SIZE, SIZE))
+    x, y = scenes.ortho_pixel_offsets(SIZE, SIZE, SCALE)
+    inside = x * x + y * y < (radius - 0.1) ** 2
+    expected = 0.5 * power / (4.0 * math.pi**2 * radius**2)
+    assert image.rgba[..., :3][inside] == pytest.approx(np.full((inside.sum(), 3), expected))
+
+
+def test_at_the_depth_limit_a_smooth_lobe_keeps_its_glint_of_a_lamp():
+    """No mirror ray goes on at Max Depth 0: the chrome floor still shows the lamp, by the
+    glint of its lobe (Cycles at no bounces: the lamp by light sampling)."""
+    light = scenes.point_light((0.0, 0.0, HEIGHT), 100.0, radius_m=0.6)
+    chrome = {**scenes.mirror(), "ks": (1.0,) * 3, "shininess": 10000.0, "mirrored_highlight": 1.0}
+    traced, *_ = _seen_from_above(light, floor=chrome, shadow_samples=64)
+    limited, *_ = _seen_from_above(light, floor=chrome, shadow_samples=64, max_depth=0)
+    assert limited.sum() > 0.5 * traced.sum() > 0.0
