@@ -125,6 +125,20 @@ def new_scene(engine: str = "WHITTED", size: tuple[int, int] = (32, 32)):
     return scene
 
 
+def engine_scene(engine: str, size: tuple[int, int], cycles_samples: int, whitted_samples: int):
+    """A :func:`new_scene` for ``engine`` with the box filter, Cycles at ``cycles_samples``
+    or Whitted at ``whitted_samples`` (adaptive anti-aliasing off: passes are sampled as
+    Combined is)."""
+    scene = new_scene(engine, size)
+    use_box_filter(scene)
+    if engine == "CYCLES":
+        use_cycles(scene, cycles_samples)
+    else:
+        scene.whitted.samples = whitted_samples
+        scene.whitted.adaptive_threshold = 0.0
+    return scene
+
+
 def add_camera(scene, location=(0.0, 0.0, 10.0), rotation=(0.0, 0.0, 0.0), **data):
     """A camera object (made the scene camera) with camera-data attributes ``data``."""
     import bpy

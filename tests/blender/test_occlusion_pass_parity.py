@@ -9,13 +9,7 @@ import pytest
 
 
 def _occlusion(engine: str, distance: float, tmp_path) -> np.ndarray:
-    scene = bs.new_scene(engine, (32, 8))
-    bs.use_box_filter(scene)
-    if engine == "CYCLES":
-        bs.use_cycles(scene, 256)
-    else:
-        scene.whitted.samples = 64
-        scene.whitted.adaptive_threshold = 0.0  # the pass is sampled as Combined is
+    scene = bs.engine_scene(engine, (32, 8), cycles_samples=256, whitted_samples=64)
     bs.add_camera(scene, location=(0, 0, 6), type="ORTHO", ortho_scale=8.0)
     bs.add_mesh(scene, "plane", bs.principled("floor"), size=6.0)
     card = bs.add_mesh(scene, "plane", bs.principled("card"), size=2.0, location=(2, 0, 1.0))

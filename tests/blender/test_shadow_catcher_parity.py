@@ -15,12 +15,7 @@ LIT, SHADOWED, CUBE = (4, 12), (4, 24), (4, 4)  # (row, column) of the 32x8 imag
 def _scene(engine: str, transparent: bool, catcher_pass: bool = False):
     """A catcher floor under a sun straight down and a dim blue world; a card the camera
     does not see shadows x in [1.5, 2.5]; a red cube stands on the floor at x = -3."""
-    scene = bs.new_scene(engine, (32, 8))
-    bs.use_box_filter(scene)
-    if engine == "CYCLES":
-        bs.use_cycles(scene, 64)
-    else:
-        scene.whitted.samples = 4
+    scene = bs.engine_scene(engine, (32, 8), cycles_samples=64, whitted_samples=4)
     background = scene.world.node_tree.nodes["Background"]
     background.inputs["Color"].default_value = (0.2, 0.4, 0.8, 1.0)
     background.inputs["Strength"].default_value = 0.1
