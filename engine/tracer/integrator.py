@@ -38,7 +38,7 @@ from .shading import (
     view_rise,
     world_light,
 )
-from .shadows import ShadowTester, alpha_coverage
+from .shadows import ShadowTester, alpha_coverage, linked_to
 from .spawn import offset_origin
 from .stats import Stats
 from .surface import decode
@@ -85,6 +85,9 @@ class Rays:
     # (n,) int8 KIND_* whose Ray Visibility the ray has: its last bend's (what passes
     # straight through cut-outs keeps it, as in Cycles)
     sees: np.ndarray
+    # (n,) int32 the light-linking object the ray last bent at (-1: none, the camera's): a
+    # lamp it meets shows only if that object receives the lamp's light
+    from_object: np.ndarray
 
     def __len__(self) -> int:
         return int(self.sample.shape[0])
@@ -105,6 +108,7 @@ class Rays:
             self.path_class[index],
             self.mirrored_by[index],
             self.sees[index],
+            self.from_object[index],
         )
 
 
@@ -131,6 +135,7 @@ def concatenate(parts: list[Rays]) -> Rays | None:
         cat("path_class"),
         cat("mirrored_by"),
         cat("sees"),
+        cat("from_object"),
     )
 
 
@@ -553,6 +558,7 @@ class Integrator:
                 mirror_ns,
                 split,
                 straight_only=beyond,
+                objects=points.objects,
             )
 
     def _occlusion(self, buf, r, points, first, stats) -> None:
@@ -609,6 +615,9 @@ class Integrator:
             hit, radiance = lamps.seen_radiance(
                 light, rows(rays.origin, able), rows(rays.direction, able), reach[able]
             )
+            if light.receivers is not None:  # only rays from the light's receivers see it
+                linked = linked_to(light.receivers, rays.from_object[able[hit]], hit.size)
+                hit, radiance = hit[linked], radiance[linked]
             at = able[hit]
             seen = rows(rays.weight, at) * radiance
             by = rays.mirrored_by[at]
@@ -894,6 +903,7 @@ class Integrator:
         mirror_ns,
         split,
         straight_only=False,
+        objects=None,
     ) -> Rays | None:
         """Mirror and refraction rays with their weights, as ``split`` divides them.
 
@@ -926,6 +936,7 @@ class Integrator:
                     on_closed[keep] & ~entering[keep],  # reflected inside a closed mesh
                     None,
                     mat[keep].astype(np.int32),
+                    objects,
                 )
             )
             reflected = children[-1]
@@ -954,10 +965,12 @@ class Integrator:
                 sphere,
                 on_closed[keep] & push,  # refracted into a closed mesh
                 (push, self.mat.ior[mat[keep]]),
+                objects=objects,
             )
             straight = split.straight[keep]
             child.see_through = r.see_through[keep] & straight
             child.sees = np.where(straight, r.sees[keep], KIND_REFRACTION).astype(np.int8)
+            child.from_object = np.where(straight, r.from_object[keep], child.from_object)
             # The camera's path goes on through cut-outs; glass makes it a refraction path.
             bent = _bounced(child.path_class, aovs.TRANSMISSION_PATH)
             child.path_class = np.where(straight, child.path_class, bent).astype(np.int8)
@@ -965,7 +978,18 @@ class Integrator:
         return concatenate(children)
 
     def _child(
-        self, r, keep, origin, direction, weight, kind, sphere, must_hit, medium, mirrored_by=None
+        self,
+        r,
+        keep,
+        origin,
+        direction,
+        weight,
+        kind,
+        sphere,
+        must_hit,
+        medium,
+        mirrored_by=None,
+        objects=None,
     ) -> Rays:
         """Rays ``keep`` of ``r`` continued; ``must_hit`` (len(keep),) marks those travelling
         inside the closed mesh they start on; ``medium`` = (entering, ior) for refraction."""
@@ -992,6 +1016,7 @@ class Integrator:
             r.path_class[keep],
             np.full(keep.size, -1, np.int32) if mirrored_by is None else mirrored_by,
             np.full(keep.size, kind, np.int8),
+            r.from_object[keep] if objects is None else objects[keep],
         )
 
 

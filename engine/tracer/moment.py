@@ -164,4 +164,5 @@ class Moment:
             np.zeros(n, np.int8),  # aovs.CAMERA_PATH
             np.full(n, -1, np.int32),
             np.full(n, KIND_CAMERA, np.int8),
+            np.full(n, -1, np.int32),
         )

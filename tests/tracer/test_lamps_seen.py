@@ -230,3 +230,24 @@ def test_at_the_depth_limit_a_smooth_lobe_keeps_its_glint_of_a_lamp():
     traced, *_ = _seen_from_above(light, floor=chrome, shadow_samples=64)
     limited, *_ = _seen_from_above(light, floor=chrome, shadow_samples=64, max_depth=0)
     assert limited.sum() > 0.5 * traced.sum() > 0.0
+
+
+@pytest.mark.parametrize("receives", [True, False])
+def test_a_mirror_shows_a_linked_lamp_only_if_it_receives_the_lamps_light(receives):
+    """Light linking: rays from a mirror the lamp does not light do not see the lamp
+    either (Cycles 5.3: 0 in a chrome floor left out of the light's receivers)."""
+    power, radius = 100.0, 0.6
+    light = scenes.point_light(
+        (0.0, 0.0, HEIGHT), power, radius_m=radius, receivers=np.array([receives, True])
+    )
+    floor = dataclasses.replace(
+        scenes.grid_plane(-20, -20, 20, 20), instance_objects=np.array([0], np.int32)
+    )
+    sc = scenes.scene(
+        scenes.ortho_down((0.0, 0.0), 5.0, SCALE),
+        scenes.materials(scenes.mirror()),
+        [floor],
+        lights=[dataclasses.replace(light, visible_to_camera=False)],
+    )
+    image, _ = scenes.render(sc, scenes.settings(SIZE, SIZE))
+    assert (image.rgba[..., :3].max() > 1.0) == receives
