@@ -495,8 +495,8 @@ class Integrator:
             view_rise(self.lighting.terms, mat, dot(ns_f, view)) if self.plan.grazing else None,
             self.plan.reflection and depth < self.settings.max_depth,
         )
-        if passes is not None and "ao" in buf.aovs:
-            self._occlusion(buf, r, points, passes, stats)
+        if "ao" in buf.aovs:
+            self._occlusion(buf, r, points, mat, coverage, stats)
         highlights = np.zeros((len(r), 3)) if self.light_passes else None
         glow = None
         catching, unshadowed = None, None
@@ -561,17 +561,20 @@ class Integrator:
                 objects=points.objects,
             )
 
-    def _occlusion(self, buf, r, points, first, stats) -> None:
-        """The Ambient Occlusion pass at the hits ``first`` (indices or a slice) of ``r``: one
-        cosine-weighted ray per sample about the shading normal, cast up to the world's AO
-        distance; the pass holds 1 where it escapes (counted as shadow rays)."""
+    def _occlusion(self, buf, r, points, mat, coverage, stats) -> None:
+        """The Ambient Occlusion pass at the hits of ``r`` on the camera's path: one
+        cosine-weighted ray per hit about the shading normal, cast up to the world's AO
+        distance (counted as shadow rays), 1 where it escapes; weighted, as Cycles blends
+        it, by what reaches the hit and the opacity of a cut-out there (mist's weights), so
+        a surface behind a cut-out shows through it by the cut-out's transparency."""
+        seen = np.flatnonzero(r.path_class == aovs.CAMERA_PATH)
+        if seen.size == 0:
+            return
         n = len(r)
-        lit = np.zeros((1, n), bool)
-        lit[0, first] = True
-        open_sky = np.zeros(n)
-        if self.lighting.shadows is None:  # nothing casts shadows: nothing occludes
-            open_sky[first] = 1.0
-        else:
+        cast = np.zeros((1, n), bool)
+        cast[0, seen] = True
+        open_sky = np.ones(n)
+        if self.lighting.shadows is not None:  # else nothing casts shadows: nothing occludes
             u, v = per_sample_2d(
                 points.pixel, points.sample, OCCLUSION_DIMENSION, self.settings.seed
             )
@@ -580,11 +583,16 @@ class Integrator:
             t, b = orthonormal_basis(points.ns)
             direction = (t * x[:, None] + b * y[:, None] + points.ns * z[:, None]).T[:, None]
             distance = np.full((1, n), self.world.ao_distance)
-            seen = occlusion_visibility(
-                points, direction, distance, lit, self.lighting.shadows, stats
+            reached = occlusion_visibility(
+                points, direction, distance, cast, self.lighting.shadows, stats
             )
-            open_sky = seen.mean(axis=0)[0] if seen.ndim == 3 else seen[0]
-        buf.aovs["ao"][r.sample[first]] = np.repeat(open_sky[first][:, None], 3, axis=1)
+            open_sky = reached.mean(axis=0)[0] if reached.ndim == 3 else reached[0]
+        m = mat[seen]
+        opacity = np.where(self.mat.straight[m], self.mat.alpha[m], 1.0)
+        if coverage is not None:
+            opacity = opacity * coverage[seen]
+        share = r.weight[seen].mean(axis=1) * opacity * open_sky[seen]
+        _scatter_add(buf.aovs["ao"], r.sample[seen], np.repeat(share[:, None], 3, axis=1))
 
     def _see_world(self, buf, sample, direction, weight, see_through, path_class) -> None:
         """The world seen along ``direction`` (k, 3) by rays of ``weight`` (k, 3) reaching

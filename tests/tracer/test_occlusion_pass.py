@@ -69,3 +69,25 @@ def test_without_the_pass_no_occlusion_ray_is_cast():
     )
     _, renderer = scenes.render(sc, scenes.settings(4, 4, samples=4))
     assert renderer.stats.rays["shadow"] == 0
+
+
+def test_behind_a_cut_out_the_pass_blends_both_surfaces_by_its_opacity():
+    """A half-transparent veil (casting no shadow) over the floor under the card: half the
+    veil's own 1 and half the floor's 1 - F, as Cycles blends along the camera's path."""
+    from engine.tracer.scene import FresnelMode
+
+    floor = scenes.grid_plane(-4.0, -4.0, 4.0, 4.0, material=0, name="floor")
+    card = scenes.grid_plane(-1.0, -1.0, 1.0, 1.0, z=1.0, material=0, name="card")
+    card.visible_to_camera = False
+    veil = scenes.grid_plane(-4.0, -4.0, 4.0, 4.0, z=3.0, material=1, name="veil")
+    veil.casts_shadows = False
+    half = {**scenes.diffuse(), "alpha": 0.5, "ior": 1.0, "fresnel": int(FresnelMode.CONSTANT)}
+    sc = scenes.scene(
+        scenes.ortho_down((0.0, 0.0), 5.0, 0.02),
+        scenes.materials(scenes.diffuse(), half),
+        [floor, card, veil],
+        world=World(background=(0.0, 0.0, 0.0), ambient=(0.0, 0.0, 0.0)),
+    )
+    image, _ = scenes.render(sc, scenes.settings(2, 2, samples=1024, passes=("ao",)))
+    expected = 0.5 * 1.0 + 0.5 * _unhidden_below_square(1.0, 1.0)
+    assert image.aovs["ao"][..., 0] == pytest.approx(np.full((2, 2), expected), rel=0.03)
