@@ -85,7 +85,9 @@ def make_plan(
     casters = np.unique(np.concatenate([caster_mats, sphere_mats]))
     caster_rows = casters.astype(np.int64)
     transmissive_casters = caster_rows[materials.transmits[caster_rows]]
-    transparent = shadows and transmissive_casters.size > 0
+    # the Ambient Occlusion pass casts shadow rays too, also in a scene without lights
+    occlusion = "ao" in settings.passes and has_occluders
+    transparent = (shadows or occlusion) and transmissive_casters.size > 0
     tints = materials.transmission[transmissive_casters]
     coloured = transparent and bool((tints != tints[:, :1]).any())  # grey tints stay scalar
     soft = sum(1 for light in shadowing if sample_count(light, settings.shadow_samples) > 1)

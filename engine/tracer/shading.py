@@ -572,8 +572,10 @@ def occlusion_visibility(
 ) -> np.ndarray:
     """(k, n) (or (3, k, n) behind coloured glass) share of rays along ``direction``
     (3, k, n) from the points that nothing stops within ``distance`` (k, n), for the rays
-    ``cast`` (k, n) bool, as shadow rays go (the Ambient Occlusion pass)."""
-    return _visibility(points, _shadow_starts(points), direction, distance, cast, shadows, stats)
+    ``cast`` (k, n) bool, as shadow rays go but stopped by refracting glass (the Ambient
+    Occlusion pass, as Cycles')."""
+    starts = _shadow_starts(points)
+    return _visibility(points, starts, direction, distance, cast, shadows, stats, None, True)
 
 
 def _shadow_starts(points: ShadingPoints) -> ShadowStarts:
@@ -590,10 +592,12 @@ def _visibility(
     shadows: ShadowTester,
     stats: Stats,
     light: int | None = None,
+    straight_only: bool = False,
 ) -> np.ndarray:
     """(k, n) fraction of each light sample reaching its point, per channel (3, k, n) where
     coloured glass casts shadows; only ``lit`` samples cast rays (toward light ``light``'s
-    own casters when it has shadow linking).
+    own casters when it has shadow linking; with ``straight_only`` glass blocks them, see
+    ShadowTester.transmittance).
 
     ``direction`` (3, k, n) and ``distance`` (k, n) are the light samples'; ``starts`` the
     points' shadow-ray origins above the surface (those below are made here, for the rays
@@ -630,7 +634,7 @@ def _visibility(
         tfar[aim] = length(to_target) * (1.0 - SHADOW_EPSILON)
         d[aim] = normalize(to_target, fallback=rows(d, aim))
     sphere = points.sphere[hit_index]
-    arriving = shadows.transmittance(origin, d, tfar, sphere, stats, light)
+    arriving = shadows.transmittance(origin, d, tfar, sphere, stats, light, straight_only)
     if shadows.coloured:
         visible.reshape(3, -1)[:, flat] = arriving.T
     else:

@@ -83,10 +83,13 @@ class ShadowTester:
         origin_sphere: np.ndarray,
         stats: Stats,
         light: int | None = None,
+        straight_only: bool = False,
     ) -> np.ndarray:
         """Fraction (n,) of light arriving through the segments, per channel (n, 3) when
         :attr:`coloured`; counts rays in ``stats``. ``light``: the index of a light with
-        shadow linking (only its casters block it), None for the others.
+        shadow linking (only its casters block it), None for the others. With
+        ``straight_only`` only what lets light straight through (cut-outs, Transparent
+        BSDFs) passes it, refracting glass blocks (Cycles' ambient occlusion).
 
         Raises :class:`RenderAborted` when the render has been cancelled.
         """
@@ -111,6 +114,7 @@ class ShadowTester:
                     stats,
                     linked_kind("shadow_transmissive", light),
                     transmissive,
+                    straight_only,
                 )
             return result
 
@@ -134,7 +138,9 @@ class ShadowTester:
             blocked[open_] = sphere >= 0
         return blocked.astype(np.float64)
 
-    def _walk(self, origins, directions, tfar, origin_sphere, stats, kind, spheres) -> np.ndarray:
+    def _walk(
+        self, origins, directions, tfar, origin_sphere, stats, kind, spheres, straight_only
+    ) -> np.ndarray:
         n = origins.shape[0]
         result = np.ones((n, 3) if self.coloured else n)
         live = np.arange(n)
@@ -161,7 +167,11 @@ class ShadowTester:
             coverage = self._coverage(
                 surf.material, prim[h], sphere[h], hits.u[h], hits.v[h], surf.p
             )
-            result[live[h]] *= self._crossing_transmission(d[h], surf.ng, surf.material, coverage)
+            passing = self._crossing_transmission(d[h], surf.ng, surf.material, coverage)
+            if straight_only:  # refracting surfaces stop the ray
+                straight = self.mat.straight[surf.material]
+                passing = passing * (straight[:, None] if passing.ndim == 2 else straight)
+            result[live[h]] *= passing
             kept = result[live[h]]
             go_on = (kept.max(axis=1) if self.coloured else kept) > 0.0
             h, surf_keep = h[go_on], np.flatnonzero(go_on)

@@ -91,3 +91,29 @@ def test_behind_a_cut_out_the_pass_blends_both_surfaces_by_its_opacity():
     image, _ = scenes.render(sc, scenes.settings(2, 2, samples=1024, passes=("ao",)))
     expected = 0.5 * 1.0 + 0.5 * _unhidden_below_square(1.0, 1.0)
     assert image.aovs["ao"][..., 0] == pytest.approx(np.full((2, 2), expected), rel=0.03)
+
+
+@pytest.mark.parametrize(("card_kind", "passes_half"), [("cut-out", True), ("glass", False)])
+def test_a_cut_out_lets_occlusion_rays_through_and_glass_stops_them(card_kind, passes_half):
+    """Without any light: under a half-transparent card the pass is 1 - F/2 (half of what
+    the card covers shows through it); under glass 1 - F, as Cycles' AO stops at glass."""
+    from engine.tracer.scene import FresnelMode
+
+    floor = scenes.grid_plane(-4.0, -4.0, 4.0, 4.0, material=0, name="floor")
+    card = scenes.grid_plane(-1.0, -1.0, 1.0, 1.0, z=1.0, material=1, name="card")
+    card.visible_to_camera = False
+    if card_kind == "cut-out":
+        cover = {**scenes.diffuse(), "alpha": 0.5, "ior": 1.0, "fresnel": int(FresnelMode.CONSTANT)}
+    else:
+        cover = scenes.glass(1.5, FresnelMode.EXACT)
+    sc = scenes.scene(
+        scenes.ortho_down((0.0, 0.0), 5.0, 0.02),
+        scenes.materials(scenes.diffuse(), cover),
+        [floor, card],
+        world=World(background=(0.0, 0.0, 0.0), ambient=(0.0, 0.0, 0.0)),
+    )
+    image, renderer = scenes.render(sc, scenes.settings(2, 2, samples=1024, passes=("ao",)))
+    covered = 1.0 - _unhidden_below_square(1.0, 1.0)
+    expected = 1.0 - covered * (0.5 if passes_half else 1.0)
+    assert image.aovs["ao"][..., 0] == pytest.approx(np.full((2, 2), expected), rel=0.03)
+    assert renderer.plan.transparent_shadows  # the pass's rays walk through transmissive casters
