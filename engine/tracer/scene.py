@@ -108,8 +108,8 @@ class Materials:
     # holdout object): seen by the camera it makes the film clear there, as in Cycles
     holdout: np.ndarray | None = None
     # (n,) in [0, 1]: the share of the highlight that is the glint of the lobe the mirror ray
-    # traces; emissive surfaces (which mirror rays see) add to the rest only, lamps (which
-    # rays never meet) to all of it
+    # traces; emissive surfaces (which mirror rays see) add to the rest only, lamps with a
+    # size by the share their glint draws (engine.tracer.lamps), lamps without to all of it
     mirrored_highlight: np.ndarray | None = None
     # Fresnel's rise toward grazing views (engine.tracer.grazing): seen at view cosine c, a
     # term X is X + X_rise S(c), S 0 facing the surface and 1 at grazing, shaped by exact

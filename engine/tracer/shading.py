@@ -28,8 +28,10 @@ before the power and the lobe is at most ``lobes.MAX_LOBE``, so even e = 1e300 s
 alpha mask of opacity factor M at the hit (a cut-out), the whole L_o is scaled by M, and
 points with M = 0 sample no light. The share of a highlight that is the glint of the lobe
 the material's mirror ray traces (``Materials.mirrored_highlight``: smooth Principled and
-Glossy lobes) is summed over lamps only: emissive surfaces, which the mirror ray meets,
-would otherwise show twice in it, the second time as sparse samples of a needle-sharp lobe.
+Glossy lobes) leaves out what that mirror ray sees where one goes on: emissive surfaces
+entirely, which would otherwise show twice, the second time as sparse samples of a
+needle-sharp lobe; lamps with a size by their share that the mirror rays draw
+(engine.tracer.lamps.glint_weight); lamps without size not at all.
 
 Materials with Fresnel's rise toward grazing views (``Materials.ka_rise`` and the others,
 engine.tracer.grazing) shade with Ka + Ka_rise R, Kd + Kd_rise R, where R is the point's
