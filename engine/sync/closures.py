@@ -68,6 +68,7 @@ class Closure:
     mirror_rise: np.ndarray = field(default_factory=_zero)
     specular_rise: np.ndarray = field(default_factory=_zero)
     diffuse_rise: np.ndarray = field(default_factory=_zero)
+    emission_rise: np.ndarray = field(default_factory=_zero)  # a coat's fall of what glows below
     grazing_eta: float = 1.0
     grazing_dielectric: float = 0.0
     # the exponent of the lobes whose rise the world's light and the diffuse follow (the
@@ -267,12 +268,15 @@ def coated(base: Closure, coat: Coat, alpha: float) -> Closure:
     specular, specular_rise = through(base.specular, base.specular_rise)
     glossy_albedo, glossy_rise = through(base.glossy_albedo, base.glossy_rise)
     mirror, mirror_rise_base = through(base.mirror, base.mirror_rise)
+    emission, emission_rise = through(base.emission, base.emission_rise)
     # the base's rise under the coat is its own, dimmed, plus its fall by the coat's rise:
     # its world light and diffuse follow the damping of the larger of the two
     own = luminance(np.abs(base.glossy_rise) + np.abs(base.diffuse_rise)) * float(
         np.max(grazing_under)
     )
-    fallen = luminance((base.glossy_albedo + base.diffuse) * np.abs(under - grazing_under))
+    fallen = luminance(
+        (base.glossy_albedo + base.diffuse + base.emission) * np.abs(under - grazing_under)
+    )
     lowered_n = (
         (own * base.grazing_shininess + fallen * coat_n) / (own + fallen)
         if own + fallen > 0.0
@@ -286,7 +290,8 @@ def coated(base: Closure, coat: Coat, alpha: float) -> Closure:
         glossy_albedo=glossy_albedo,
         mirrored=base.mirrored * under,
         mirror=mirror,
-        emission=base.emission * under,
+        emission=emission,
+        emission_rise=emission_rise,
         transmitted=base.transmitted * ((1.0 - w) + w * np.sqrt(tint) * (1.0 - f0)),
         glossy_rise=glossy_rise,
         mirror_rise=mirror_rise_base,
@@ -389,6 +394,7 @@ def add(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> Closure:
         mirror_rise=wa * a.mirror_rise + wb * b.mirror_rise,
         specular_rise=wa * a.specular_rise + wb * b.specular_rise,
         diffuse_rise=wa * a.diffuse_rise + wb * b.diffuse_rise,
+        emission_rise=wa * a.emission_rise + wb * b.emission_rise,
         grazing_eta=(
             (dielectric_a * a.grazing_eta + dielectric_b * b.grazing_eta)
             / (dielectric_a + dielectric_b)
@@ -511,6 +517,7 @@ def to_row(closure: Closure, name: str) -> dict:
         "ks_rise": tuple(closure.specular_rise.tolist()),
         "ka_rise": tuple(ka_rise.tolist()),
         "kd_rise": tuple(kd_rise.tolist()),
+        "emission_rise": tuple(closure.emission_rise.tolist()),
         "grazing_eta": float(closure.grazing_eta),
         "grazing_dielectric": float(closure.grazing_dielectric),
         "grazing_shininess": float(closure.grazing_shininess),

@@ -509,7 +509,7 @@ class Integrator:
             if self.plan.textures:
                 glow = self._glow(mat, ph, sh, uh, vh, p)
                 if glow is not None:  # textured emission: the texture's colour, not its mean
-                    seen = rows(self.mat.emission, mat) * glow
+                    seen = self._emission(mat, points.rise) * glow
                     seen = seen if coverage is None else seen * coverage[:, None]
                     local += seen
                     if unshadowed is not None:
@@ -643,6 +643,13 @@ class Integrator:
                     buf.aovs, rays.path_class[at], rays.sample[at], seen, seen, "emission"
                 )
 
+    def _emission(self, material: np.ndarray, rise: np.ndarray | None) -> np.ndarray:
+        """(n, 3) the emitted radiance of materials ``material`` at their points' rise."""
+        emission = rows(self.mat.emission, material)
+        if rise is not None:
+            emission += rows(self.mat.emission_rise, material) * rise[:, None]
+        return emission
+
     def _catch_shadows(self, buf, r, catching, lit, unshadowed) -> None:
         """Camera rays ``catching`` of ``r`` at shadow catchers, whose light is ``lit`` with
         shadows and ``unshadowed`` without (k, 3): as in Cycles the catcher shows the world
@@ -678,11 +685,10 @@ class Integrator:
         m, weight = points.material, r.weight
         cover = (np.ones(len(m)) if points.coverage is None else points.coverage)[:, None]
         terms = self.lighting.terms
-        emitted = rows(self.mat.emission, m)
-        if glow is not None:
-            emitted = emitted * (1.0 + glow)
+        glowing = self._emission(m, points.rise)
+        emitted = glowing if glow is None else glowing * (1.0 + glow)
         emitted = emitted * cover
-        world = world_light(terms, m, points.rise) - rows(self.mat.emission, m)  # alpha Ka Ia
+        world = world_light(terms, m, points.rise) - glowing  # alpha Ka Ia
         glossy_world = (
             world - textured_world_light(terms, m, points.rise)
         ) * cover  # > min(Ka, Kd)

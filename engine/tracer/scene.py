@@ -120,6 +120,8 @@ class Materials:
     ks_rise: np.ndarray | None = None
     ka_rise: np.ndarray | None = None
     kd_rise: np.ndarray | None = None
+    # (n, 3) what the emission gains toward grazing views (a coat's fall: < 0), as the rest
+    emission_rise: np.ndarray | None = None
     grazing_eta: np.ndarray | None = None  # (n,) >= 1; 1: no dielectric rise
     grazing_dielectric: np.ndarray | None = None  # (n,) in [0, 1]
     # (n,) the exponent of the lobe whose share of the rise Ka and Kd keep (a mix's rough
@@ -165,7 +167,7 @@ class Materials:
             self.crypto = np.zeros(rows, np.float32)
         if self.holdout is None:
             self.holdout = np.zeros(rows)
-        for rise in ("mirror_rise", "ks_rise", "ka_rise", "kd_rise"):
+        for rise in ("mirror_rise", "ks_rise", "ka_rise", "kd_rise", "emission_rise"):
             if getattr(self, rise) is None:
                 setattr(self, rise, np.zeros((rows, 3)))
         if self.grazing_eta is None:
@@ -183,7 +185,7 @@ class Materials:
     @property
     def rises(self) -> np.ndarray:
         """(n,) bool: some term of the material changes toward grazing views."""
-        columns = (self.mirror_rise, self.ks_rise, self.ka_rise, self.kd_rise)
+        columns = (self.mirror_rise, self.ks_rise, self.ka_rise, self.kd_rise, self.emission_rise)
         return np.any([np.abs(c).max(axis=1) > 0.0 for c in columns], axis=0)
 
     def texture_columns(self) -> tuple[np.ndarray, ...]:
@@ -247,6 +249,7 @@ class Materials:
             ks_rise=col("ks_rise").reshape(-1, 3),
             ka_rise=col("ka_rise").reshape(-1, 3),
             kd_rise=col("kd_rise").reshape(-1, 3),
+            emission_rise=col("emission_rise").reshape(-1, 3),
             grazing_eta=col("grazing_eta"),
             grazing_dielectric=col("grazing_dielectric"),
             grazing_shininess=np.array(
@@ -289,6 +292,7 @@ def default_material() -> dict:
         "ks_rise": (0.0, 0.0, 0.0),
         "ka_rise": (0.0, 0.0, 0.0),
         "kd_rise": (0.0, 0.0, 0.0),
+        "emission_rise": (0.0, 0.0, 0.0),
         "grazing_eta": 1.0,
         "grazing_dielectric": 0.0,
         "shadow_catcher": False,

@@ -136,8 +136,10 @@ class MaterialTerms:
     # Fresnel's rise toward grazing views (engine.tracer.grazing), the terms above gain
     # X_rise S at a point of rise S (:func:`view_rise`):
     rises: np.ndarray  # (M,) bool: the material has a rise
-    # (M, 3) each, alpha * (Ka_rise, Ka, Kd, Kd_rise) * Ia: a risen point's ``constant``, and
-    # its textured share ``ambient``, min(Ka, Kd), taken of its risen Ka and Kd
+    # (M, 3) each, alpha * (Ka_rise, Ka, Kd, Kd_rise) * Ia: a risen point's ``constant`` (with
+    # the emission's rise, ``constant_rise``), and its textured share ``ambient``, min(Ka,
+    # Kd), taken of its risen Ka and Kd
+    constant_rise: np.ndarray
     ka_world_rise: np.ndarray
     ka_world: np.ndarray
     kd_world: np.ndarray
@@ -183,6 +185,7 @@ class MaterialTerms:
             view_ratios,
             has_highlight | (diffuse.max(axis=1) > 0.0),
             rises,
+            alpha * materials.ka_rise * ambient + materials.emission_rise,
             *(alpha * k * ambient for k in (materials.ka_rise, materials.ka, materials.kd)),
             alpha * materials.kd_rise * ambient,
             materials.kd_rise * alpha / np.pi,
@@ -210,7 +213,7 @@ def world_light(terms: MaterialTerms, material: np.ndarray, rise: np.ndarray | N
     (:func:`view_rise`; None: none)."""
     constant = rows(terms.constant, material)
     if rise is not None:
-        constant += rows(terms.ka_world_rise, material) * rise[:, None]
+        constant += rows(terms.constant_rise, material) * rise[:, None]
     return constant
 
 

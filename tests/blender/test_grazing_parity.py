@@ -16,8 +16,8 @@ def _plane_at(
 ) -> float:
     """Mean of a 16x12 orthographic view of a large Principled plane (or ``make_material()``) seen
     ``angle_deg`` off its normal, under a white world of radiance 1 (``light``: a point
-    light of that power at the mirror position of the camera, or "sun": a sun of 3 W/m^2
-    along the normal, and a black world instead)."""
+    light of that power at the mirror position of the camera, "sun": a sun of 3 W/m^2
+    along the normal, or "dark": no light, each with a black world instead)."""
     scene = bs.new_scene(engine, (16, 12))
     bs.use_box_filter(scene)
     if engine == "CYCLES":
@@ -31,6 +31,8 @@ def _plane_at(
     bs.add_mesh(scene, "plane", material, size=60.0)
     if light == "sun":
         bs.add_light(scene, "SUN", (0, 0, 5), energy=3.0, angle=0.0)
+    elif light == "dark":  # no light, a black world
+        pass
     elif light is None:
         background = scene.world.node_tree.nodes["Background"]
         background.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
@@ -128,3 +130,20 @@ def test_a_mix_of_a_smooth_and_a_rough_plastic_rises_as_in_cycles(addon, tmp_pat
         whitted = _plane_at("WHITTED", angle_deg, {}, tmp_path, make_material=make_mix)
         cycles = _plane_at("CYCLES", angle_deg, {}, tmp_path, make_material=make_mix)
         assert whitted == pytest.approx(cycles, rel=0.05), angle_deg
+
+
+@pytest.mark.parametrize("angle_deg", [0.0, 75.0, 85.0])
+def test_what_glows_under_a_coat_dims_toward_grazing_as_in_cycles(addon, tmp_path, angle_deg):
+    """An emitting black base under Coat 1 seen in the dark: 0.96, 0.75 and 0.39 of its
+    glow pass the coat (Cycles 5.3: 0.960 / 0.747 / 0.388; Whitted before: 0.96 at all)."""
+    inputs = {
+        "Base_Color": (0.0, 0.0, 0.0, 1.0),
+        "Roughness": 0.5,
+        "Coat_Weight": 1.0,
+        "Emission_Color": (1.0, 1.0, 1.0, 1.0),
+        "Emission_Strength": 1.0,
+        "Specular_IOR_Level": 0.0,
+    }
+    whitted = _plane_at("WHITTED", angle_deg, inputs, tmp_path, light="dark")
+    cycles = _plane_at("CYCLES", angle_deg, inputs, tmp_path, light="dark")
+    assert whitted == pytest.approx(cycles, rel=0.02)
