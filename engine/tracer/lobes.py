@@ -60,17 +60,20 @@ def shadowing_over_cosine(cosine, n):
     return np.where(cosine > 0.0, g / c, 0.0)
 
 
-def lobe(n, n_dot_h, n_dot_l, n_dot_v):
+def lobe(n, n_dot_h, n_dot_l, n_dot_v=None, view_shadowing=None):
     """The highlight per unit of Ks and of irradiance E N.L: (n + 2)/(8 pi) (N.H)^n
-    G1(L)/N.L G1(V)/N.V (arrays broadcasting together)."""
+    G1(L)/N.L G1(V)/N.V (arrays broadcasting together); ``view_shadowing`` is G1(V)/N.V
+    when the caller has it already (it depends on the point only, not on the light)."""
     n = np.asarray(n, np.float64)
+    if view_shadowing is None:
+        view_shadowing = shadowing_over_cosine(n_dot_v, n)
     with np.errstate(over="ignore"):  # an absurd exponent's peak: inf, then MAX_LOBE
         value = (
             (n + 2.0)
             / (8.0 * np.pi)
             * np.power(np.clip(n_dot_h, 0.0, 1.0), n)
             * shadowing_over_cosine(n_dot_l, n)
-            * shadowing_over_cosine(n_dot_v, n)
+            * view_shadowing
         )
     return np.minimum(value, MAX_LOBE)
 

@@ -54,6 +54,7 @@ from .lobes import (
     blinn_phong_albedo,
     grazing_damping_rows,
     of_rows,
+    shadowing_over_cosine,
     shininess_from_roughness,
     view_albedo_ratio,
     view_ratio_of_rows,
@@ -309,6 +310,7 @@ def _shade_run(
     spec_normal, spec_view = glossy[:, spec_rows], view[:, spec_rows]
     if spec_rows.size:  # the same share of light reflected from every view
         spec_n_dot_v = dot_components(spec_normal, spec_view)
+        view_shadowing = shadowing_over_cosine(spec_n_dot_v, e)  # G1(V)/N.V, for every light
         ratio = view_ratio_of_rows(terms.view_ratios, m[spec_rows], spec_n_dot_v)
         if textured_lobes is not None:  # a roughness texture set its own exponent
             at = textured_lobes
@@ -379,7 +381,7 @@ def _shade_run(
             spec_light = np.take(ls.direction, spec_rows, axis=2)
             n_dot_h = _half_vector_cosine(spec_light, spec_normal, spec_view)
             n_dot_l = dot_components(spec_light, spec_normal)
-            lobe = highlight_lobe(e, n_dot_h, n_dot_l, spec_n_dot_v)  # (k, n_spec)
+            lobe = highlight_lobe(e, n_dot_h, n_dot_l, view_shadowing=view_shadowing)  # (k, n)
             if any_mirrored and mirrors_see(light):
                 # the mirror ray sees that share of the light; of a lamp small against the
                 # lobe it draws only what the glint leaves (lamps.glint_weight)
