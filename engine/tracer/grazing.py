@@ -46,18 +46,8 @@ SHAPE_NODES = 257
 
 def shape_rows(eta: np.ndarray, dielectric: np.ndarray) -> np.ndarray:
     """(m, SHAPE_NODES) :func:`rise_shape` of materials of index ratios ``eta`` (m,) and
-    dielectric shares ``dielectric`` (m,) at SHAPE_NODES cosines evenly over [0, 1]."""
+    dielectric shares ``dielectric`` (m,) at SHAPE_NODES cosines evenly over [0, 1], looked
+    up with :func:`engine.tracer.vec.of_rows`."""
     cosines = np.linspace(0.0, 1.0, SHAPE_NODES)[None, :]
     eta = np.asarray(eta, np.float64).reshape(-1, 1)
     return rise_shape(cosines, eta, np.asarray(dielectric, np.float64).reshape(-1, 1))
-
-
-def shape_of_rows(rows: np.ndarray, which: np.ndarray, cosine: np.ndarray) -> np.ndarray:
-    """S of the materials ``rows[which]`` (``which`` (n,)) at ``cosine`` ((n,) or (k, n)),
-    linear between the rows' cosines."""
-    x = np.clip(cosine, 0.0, 1.0) * (SHAPE_NODES - 1)
-    j = np.minimum(x.astype(np.int64), SHAPE_NODES - 2)
-    t = x - j
-    at = np.asarray(which, np.int64) * SHAPE_NODES + j
-    flat = rows.reshape(-1)
-    return flat[at] * (1.0 - t) + flat[at + 1] * t

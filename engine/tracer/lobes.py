@@ -26,6 +26,8 @@ import functools
 
 import numpy as np
 
+from .vec import of_rows
+
 MAX_SHININESS = 10000.0
 MIN_SHININESS = 1.0
 # The table of albedos: exponents 0..MAX_SHININESS evenly in log(1 + n), view cosines 0..1
@@ -147,7 +149,7 @@ def grazing_damping_rows(n) -> np.ndarray:
     over the lobe, over (1 - c)^5, at most 1. Sharp lobes keep all of it; a rough lobe's
     half vectors face the viewer more than its normal does, so it keeps less (0.35 at n = 13
     and 80 degrees). The sharpest lobes, n >= MAX_SHININESS (a mirror's), keep exactly all
-    of it. Interpolate with :func:`of_rows`."""
+    of it. Interpolate with :func:`engine.tracer.vec.of_rows`."""
     log_n, cosines, albedo, schlick = _albedo_table()
     x = np.clip(np.log1p(np.asarray(n, np.float64)), 0.0, log_n[-1]) / log_n[-1]
     fx = x * (log_n.size - 1)
@@ -159,16 +161,6 @@ def grazing_damping_rows(n) -> np.ndarray:
     kept = np.where(facing > 0.0, np.minimum(lobe_mean / np.maximum(facing, 1e-30), 1.0), 1.0)
     sharpest = np.asarray(n, np.float64).reshape(-1) >= MAX_SHININESS
     return np.where(sharpest[:, None], 1.0, kept)
-
-
-def of_rows(rows: np.ndarray, which: np.ndarray, cos_view: np.ndarray) -> np.ndarray:
-    """``rows[which]`` (rows over the table's view cosines) at ``cos_view`` (k,), linear
-    between the table's cosines."""
-    y = np.clip(cos_view, 0.0, 1.0) * (TABLE_COSINES - 1)
-    j = np.minimum(y.astype(np.int64), TABLE_COSINES - 2)
-    t = y - j
-    flat, first = rows.reshape(-1), np.asarray(which, np.int64) * TABLE_COSINES
-    return flat[first + j] * (1.0 - t) + flat[first + j + 1] * t
 
 
 def view_ratio_of_rows(rows: np.ndarray, which: np.ndarray, cos_view: np.ndarray) -> np.ndarray:

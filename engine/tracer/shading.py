@@ -46,14 +46,13 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 
 from . import lamps
-from .grazing import SHAPE_NODES, shape_of_rows, shape_rows
+from .grazing import SHAPE_NODES, shape_rows
 from .lamps import mirrors_see
 from .lights import Emitter, SurfacePlane, sample_count, sample_light
 from .lobes import (
     TABLE_COSINES,
     blinn_phong_albedo,
     grazing_damping_rows,
-    of_rows,
     shadowing_over_cosine,
     shininess_from_roughness,
     view_albedo_ratio,
@@ -66,7 +65,7 @@ from .scene import Light, LightType, Materials
 from .shadows import ShadowTester, linked_to
 from .spawn import SHADOW_EPSILON, offset_origin
 from .stats import Stats
-from .vec import components, dot_components, length, normalize, norms, rows, scale
+from .vec import components, dot_components, length, normalize, norms, of_rows, rows, scale
 
 SAMPLES_PER_RUN = 1 << 16  # light samples shaded together: (k, n) arrays of 512 KB
 # A shadow ray keeps its sampled direction while its origin offset stays below this fraction
@@ -206,7 +205,7 @@ def view_rise(
     if not terms.rises[material].any():
         return None
     shapes = terms.damped_shapes if damped else terms.grazing_shapes  # rows of 0 without
-    return shape_of_rows(shapes, material, cos_view)
+    return of_rows(shapes, material, cos_view)
 
 
 def world_light(terms: MaterialTerms, material: np.ndarray, rise: np.ndarray | None) -> np.ndarray:
@@ -393,7 +392,7 @@ def _shade_run(
                 v_dot_h = np.sqrt(
                     np.maximum(0.5 + 0.5 * dot_components(spec_light, spec_view), 0.0)
                 )
-                shape = shape_of_rows(terms.grazing_shapes, m[spec_rows], v_dot_h)
+                shape = of_rows(terms.grazing_shapes, m[spec_rows], v_dot_h)
             spec_tint = None if tint is None else tint[:, :, spec_rows]
             lit_lobe = visible_irr[:, spec_rows] * lobe
             highlight = _highlight(lit_lobe, spec_tint, ls.color, ks, ks_rise, shape)

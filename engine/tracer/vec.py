@@ -135,3 +135,15 @@ def interpolate(bary: tuple[np.ndarray, np.ndarray, np.ndarray], corners: np.nda
         out[:, c] = bary[0] * corners[:, 0, c] + bary[1] * corners[:, 1, c]
         out[:, c] += bary[2] * corners[:, 2, c]
     return out
+
+
+def of_rows(rows: np.ndarray, which: np.ndarray, cosine: np.ndarray) -> np.ndarray:
+    """``rows[which]`` (rows of values at cosines evenly over [0, 1], ``which`` (n,)) at
+    ``cosine`` ((n,) or (k, n)), linear between the rows' cosines."""
+    nodes = rows.shape[1]
+    x = np.clip(cosine, 0.0, 1.0) * (nodes - 1)
+    j = np.minimum(x.astype(np.int64), nodes - 2)
+    t = x - j
+    at = np.asarray(which, np.int64) * nodes + j
+    flat = rows.reshape(-1)
+    return flat[at] * (1.0 - t) + flat[at + 1] * t

@@ -10,11 +10,12 @@ import numpy as np
 import pytest
 import scenes
 
-from engine.tracer.grazing import rise_shape, shape_of_rows, shape_rows
+from engine.tracer.grazing import rise_shape, shape_rows
 from engine.tracer.optics import fresnel_exact, refraction_cosine
 from engine.tracer.plan import make_plan
 from engine.tracer.renderer import Renderer
 from engine.tracer.scene import World
+from engine.tracer.vec import of_rows
 
 BLACK = (0.0, 0.0, 0.0)
 F0_GLASS = 0.04  # ((1.5 - 1) / (1.5 + 1))^2
@@ -153,9 +154,9 @@ def test_materials_without_a_rise_leave_it_out_of_the_plan():
 def test_the_tabulated_shape_is_within_3e_4_of_the_exact_one(eta):
     cosines = np.linspace(0.0, 1.0, 10001)
     rows = shape_rows(np.array([1.0, eta]), np.array([0.0, 0.7]))
-    tabulated = shape_of_rows(rows, np.ones(cosines.size, np.int64), cosines)
+    tabulated = of_rows(rows, np.ones(cosines.size, np.int64), cosines)
     assert np.abs(tabulated - rise_shape(cosines, eta, 0.7)).max() < 3e-4
-    assert shape_of_rows(rows, np.array([1]), np.array([1.0]))[0] == pytest.approx(0.0, abs=1e-15)
+    assert of_rows(rows, np.array([1]), np.array([1.0]))[0] == pytest.approx(0.0, abs=1e-15)
 
 
 def test_the_light_passes_recombine_with_materials_that_rise():
