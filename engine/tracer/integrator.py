@@ -12,7 +12,7 @@ contribution threshold or past the depth limit.
 from __future__ import annotations
 
 import threading
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -245,14 +245,6 @@ def shadow_ratio(lit: np.ndarray, unshadowed: np.ndarray) -> np.ndarray:
     return np.clip(ratio, 0.0, 1.0)
 
 
-def _stopped_at(split: Split, stop: np.ndarray) -> Split:
-    """``split`` with the rows ``stop`` sending no ray on."""
-    reflect, refract = split.reflect.copy(), split.refract.copy()
-    reflect[stop] = 0.0
-    refract[stop] = 0.0
-    return replace(split, reflect=reflect, refract=refract)
-
-
 class Integrator:
     """Runs the wavefront for batches of camera rays of one tile."""
 
@@ -336,21 +328,21 @@ class Integrator:
     def _intersect(
         self, rays: Rays, stats: Stats, centred: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Closest hits of ``rays``; ``centred`` (n,) marks camera rays through pixel
-        centres, whose misses are checked for cracks whatever the plan says."""
+        """Closest hits of ``rays`` among what their Ray Visibility (``Rays.sees``) lets
+        them see; ``centred`` (n,) marks camera rays through pixel centres, whose misses are
+        checked for cracks whatever the plan says."""
         n = len(rays)
         t = np.full(n, np.inf)
         prim = np.full(n, NO_HIT, np.int64)
         u = np.zeros(n)
         v = np.zeros(n)
-        seeing = rays.sees  # what passes straight through cut-outs sees as before them
         groups: dict[int, list[int]] = {}
         for k, name in enumerate(KIND_NAMES):
             scene = self.accel.by_kind.get(name)
-            if scene is not None and np.any(seeing == k):
+            if scene is not None and np.any(rays.sees == k):
                 groups.setdefault(id(scene), []).append(k)
         for kinds in groups.values():
-            sel = _rows_of_kinds(seeing, kinds)
+            sel = _rows_of_kinds(rays.sees, kinds)
             hits = self.accel.intersect(
                 KIND_NAMES[kinds[0]], rays.origin[sel], rays.direction[sel], rays.tfar[sel]
             )
@@ -359,13 +351,13 @@ class Integrator:
         spheres = self.geo.spheres
         by_ids: dict[bytes, list[int]] = {}
         for k, name in enumerate(KIND_NAMES):
-            if len(spheres) and np.any(seeing == k):
+            if len(spheres) and np.any(rays.sees == k):
                 by_ids.setdefault(spheres.visible[name].tobytes(), []).append(k)
         for kinds in by_ids.values():
             ids = spheres.ids(KIND_NAMES[kinds[0]])
             if ids.size == 0:
                 continue
-            sel = _rows_of_kinds(seeing, kinds)
+            sel = _rows_of_kinds(rays.sees, kinds)
             ts, hit = spheres.subset(ids).intersect(
                 rays.origin[sel],
                 rays.direction[sel],
@@ -385,7 +377,7 @@ class Integrator:
         if not self.plan.seal_camera_misses:
             seal &= False if centred is None else centred
         for kinds in groups.values():
-            sel = np.flatnonzero(_kind_mask(seeing, kinds) & (must_hit | seal))
+            sel = np.flatnonzero(_kind_mask(rays.sees, kinds) & (must_hit | seal))
             if sel.size == 0:
                 continue
             hits = self.accel.retry_misses(
@@ -523,9 +515,7 @@ class Integrator:
 
         split = None
         if self.light_passes:
-            split = self._split_at(r, mat, coverage, entering, ns_f, view)
-            if unshadowed is not None:
-                split = _stopped_at(split, catching)
+            split = self._split_at(r, mat, coverage, entering, ns_f, view, catching)
             self._write_light(buf.aovs, r, local, highlights, glow, points, split, catching)
         if not (self.plan.reflection or self.plan.refraction):
             return None
@@ -536,9 +526,7 @@ class Integrator:
             return None
         with stats.timed("spawn"):
             if split is None:
-                split = self._split_at(r, mat, coverage, entering, ns_f, view)
-                if unshadowed is not None:
-                    split = _stopped_at(split, catching)
+                split = self._split_at(r, mat, coverage, entering, ns_f, view, catching)
             on_closed = np.zeros(len(r), bool)
             tri_rows = np.flatnonzero(ph != NO_HIT)
             on_closed[tri_rows] = self.geo.triangles.closed[ph[tri_rows]]
@@ -864,11 +852,12 @@ class Integrator:
             )
         return (ns, None) if mapped is None else (mapped, ns)
 
-    def _split_at(self, r, mat, coverage, entering, ns_f, view) -> Split:
+    def _split_at(self, r, mat, coverage, entering, ns_f, view, stop=None) -> Split:
         """How the hits of ``r`` divide what arrives along the rays between mirror and
         refraction (TIR sends all to the mirror, mirrors rise by Fresnel toward grazing
         views); ``coverage`` (n,) is the alpha masks' opacity factor at the hits (None: no
-        mask)."""
+        mask); the rows ``stop`` (None: none; shadow catchers seen by the camera) send no
+        ray on."""
         alpha = self.mat.alpha[mat] if coverage is None else self.mat.alpha[mat] * coverage
         mode = self.mat.fresnel[mat]
         ior = self.mat.ior[mat]
@@ -893,9 +882,14 @@ class Integrator:
         )
         if rise is not None:
             mirror = mirror + self.mat.mirror_rise[mat] * rise[:, None]
+        reflect = alpha[:, None] * mirror + shared
+        refract = ((1.0 - alpha) * (1.0 - fresnel))[:, None] * self.mat.transmission[mat]
+        if stop is not None:
+            reflect[stop] = 0.0
+            refract[stop] = 0.0
         return Split(
-            alpha[:, None] * mirror + shared,
-            ((1.0 - alpha) * (1.0 - fresnel))[:, None] * self.mat.transmission[mat],
+            reflect,
+            refract,
             eta,
             cos_t,
             tir,

@@ -366,14 +366,9 @@ def _shade_run(
         open_irr = None  # the irradiance with every shadow ray through, for shadow catchers
         if unshadowed is not None:
             open_irr = np.where(lit, irr, 0.0)
-            reached = open_irr if softening is None else open_irr * softening
-            open_diffuse = _tinted_sum(reached, ls.tint, ls.color)
-            if ls.exact_polygon is not None:
-                total = _tinted_sum(irr, ls.tint, ls.color)
-                exact = ls.exact_polygon if ls.tint is not None else ls.exact_polygon[:, None]
-                open_diffuse = _exact_times_visible(exact * ls.color, open_diffuse, total)
             if light.visible_to_diffuse:
-                unshadowed += kd * open_diffuse
+                reached = open_irr if softening is None else open_irr * softening
+                unshadowed += kd * _diffuse_light(reached, irr, ls.tint, ls)
         if light.visible_to_diffuse:
             out += kd * _diffuse_light(diffuse_irr, irr, tint, ls)
         if spec_rows.size and light.visible_to_glossy:
