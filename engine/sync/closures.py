@@ -236,8 +236,10 @@ def coated(base: Closure, coat: Coat, alpha: float) -> Closure:
     under = (1.0 - w) + w * tint * (1.0 - f0)
     smooth = coat.roughness < MIRROR_ROUGHNESS
     coat_n = float(shininess_from_roughness(coat.roughness))
+    # what the coat's reflectance gains toward grazing views (a mirror's all of 1 - f0)
+    coat_gain = np.full(3, 1.0 - f0) * (f0 > 0.0) if smooth else unit_rise
     mirror = np.full(3, w * alpha * f0) if smooth else _zero()
-    mirror_rise = np.full(3, w * alpha * (1.0 - f0)) * (f0 > 0.0) if smooth else _zero()
+    mirror_rise = w * alpha * coat_gain if smooth else _zero()
     if smooth and base.specular.any():
         layer = Closure(
             mirror=mirror, mirror_rise=mirror_rise, glossy_rise=mirror_rise, opacity=0.0
@@ -258,7 +260,6 @@ def coated(base: Closure, coat: Coat, alpha: float) -> Closure:
     # what the coat reflects more toward grazing views, the base loses: under what passes
     # the coat there, (1 - w) + w tint (1 - f0 - its gain), a term X + X_rise S seen through
     # it is its product with what passes, taken linear in S between head on and grazing
-    coat_gain = np.full(3, 1.0 - f0) * (f0 > 0.0) if smooth else unit_rise  # toward grazing
     grazing_under = np.maximum(under - w * tint * coat_gain, 0.0)
 
     def through(value: np.ndarray, value_rise: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -462,8 +463,7 @@ def mixes_textures(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> 
 def _mirrored_share(closure: Closure) -> float:
     """The share of the highlight lobe's albedo in lobes that also trace mirror rays (by
     luminance): all of a smooth lobe, half of an even mix of a smooth and a rough one."""
-    total = float(closure.glossy_albedo @ LUMINANCE)
-    return float(np.clip(closure.mirrored @ LUMINANCE / total, 0.0, 1.0)) if total > 0.0 else 0.0
+    return _share(luminance(closure.mirrored), luminance(closure.glossy_albedo))
 
 
 def to_row(closure: Closure, name: str) -> dict:
