@@ -74,6 +74,15 @@ class WhittedSceneSettings(bpy.types.PropertyGroup):
         max=4096,
         soft_max=64,
     )
+    viewport_samples: IntProperty(
+        name="Viewport Samples",
+        description="Anti-aliasing samples per pixel the viewport's Rendered shading "
+        "refines to (coarse blocks first, then pass after pass)",
+        default=16,
+        min=1,
+        max=4096,
+        soft_max=256,
+    )
     adaptive_threshold: FloatProperty(
         name="Adaptive Threshold",
         description="Pixels whose first 4 samples differ by less than this (displayed colour, "

@@ -17,7 +17,8 @@ class RENDER_PT_whitted_sampling(WhittedPanel, bpy.types.Panel):
         layout = self.property_layout()
         settings = context.scene.whitted
         col = layout.column(align=True)
-        col.prop(settings, "samples")
+        col.prop(settings, "samples", text="Render Samples")
+        col.prop(settings, "viewport_samples")
         col.prop(settings, "adaptive_threshold")
         col.prop(settings, "shadow_samples")
         layout.prop(settings, "seed")

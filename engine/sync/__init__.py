@@ -10,7 +10,7 @@ from collections.abc import Callable
 from dataclasses import replace
 
 from ..passes import crypto_levels, traced_passes
-from ..tracer.scene import Scene, World
+from ..tracer.scene import Camera, Scene, World
 from ..tracer.settings import RenderSettings
 from .camera import sync_camera
 from .materials import MaterialTable
@@ -29,11 +29,12 @@ def sync_scene(
     hold: FrameHold | None = None,
     images: ImageCache | None = None,
     world: World | None = None,
+    camera: Camera | None = None,
 ) -> tuple[Scene, RenderSettings]:
     """The tracer scene and settings of an evaluated depsgraph.
 
     ``camera_override`` (an object) replaces the scene camera, as ``RenderEngine.camera_override``
-    asks. Approximations made along the way are appended to ``notes``; ``hold`` records (at
+    asks; a given ``camera`` (the viewport's view) is used as it is, with no camera object. Approximations made along the way are appended to ``notes``; ``hold`` records (at
     the frame) or supplies (at shutter instants) the objects that do not blur; ``images``
     holds the pixels of images already read (shared between instants); a given ``world``
     is used as it is (the frame's, at shutter instants: Cycles does not blur it). Raises
@@ -41,10 +42,11 @@ def sync_scene(
     """
     notes = [] if notes is None else notes
     scene = depsgraph.scene
-    camera_object = camera_override if camera_override is not None else scene.camera
-    if camera_object is not None and not camera_object.is_evaluated:
-        camera_object = camera_object.evaluated_get(depsgraph)
-    camera = sync_camera(camera_object, depsgraph, notes)
+    if camera is None:
+        camera_object = camera_override if camera_override is not None else scene.camera
+        if camera_object is not None and not camera_object.is_evaluated:
+            camera_object = camera_object.evaluated_get(depsgraph)
+        camera = sync_camera(camera_object, depsgraph, notes)
     table = MaterialTable(notes, images)
     passes = traced_passes(depsgraph.view_layer)
     objects = sync_objects(depsgraph, table, hold, passes)

@@ -58,6 +58,39 @@ def view_plane(camera: Camera, settings: RenderSettings) -> ViewPlane:
     )
 
 
+def camera_from_projection(view_to_world: np.ndarray, projection: np.ndarray) -> Camera:
+    """The camera of a view given as OpenGL matrices, as Blender's viewport keeps them
+    (``RegionView3D.view_matrix`` inverted, ``window_matrix``): the same frustum as a
+    horizontally fitted 36 mm sensor with lens, shift and clipping, square pixels.
+
+    A perspective ``projection`` maps camera-space (x, y, z) to x_ndc = (p00 x + p02 z)
+    / -z: the image is 2 / p00 wide at distance 1, centred on (p02 / p00, p12 / p11);
+    its near and far planes are p23 / (p22 -+ 1). An orthographic one is 2 / p00 wide,
+    centred on (-p03 / p00, -p13 / p11), clipped at (p23 +- 1) / p22.
+    """
+    p = np.asarray(projection, np.float64)
+    sensor = 36.0
+    width = 2.0 / p[0, 0]  # at distance 1 (perspective), or in metres (orthographic)
+    if p[3, 3] == 0.0:
+        centre_x, centre_y = p[0, 2] / p[0, 0], p[1, 2] / p[1, 1]
+        near, far = p[2, 3] / (p[2, 2] - 1.0), p[2, 3] / (p[2, 2] + 1.0)
+        framing = {"projection": Projection.PERSPECTIVE, "lens_mm": sensor / width}
+    else:
+        centre_x, centre_y = -p[0, 3] / p[0, 0], -p[1, 3] / p[1, 1]
+        near, far = (p[2, 3] + 1.0) / p[2, 2], (p[2, 3] - 1.0) / p[2, 2]
+        framing = {"projection": Projection.ORTHOGRAPHIC, "ortho_scale": width}
+    return Camera(
+        matrix=np.asarray(view_to_world, np.float64),
+        sensor_width_mm=sensor,
+        sensor_fit=SensorFit.HORIZONTAL,
+        shift_x=centre_x / width,
+        shift_y=centre_y / width,
+        clip_start=float(near),
+        clip_end=float(far),
+        **framing,
+    )
+
+
 def camera_rotation(camera: Camera) -> np.ndarray:
     """The camera's 3x3 rotation (columns = camera X, Y, Z in world), scale removed."""
     m = np.asarray(camera.matrix, np.float64)[:3, :3]

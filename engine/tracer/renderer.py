@@ -143,15 +143,24 @@ class Renderer:
             for x in range(x0, x1, size)
         ]
 
-    def render_tile(self, tile: tuple[int, int, int, int]) -> TileResult:
+    def render_tile(
+        self, tile: tuple[int, int, int, int], samples: tuple[int, int] | None = None
+    ) -> TileResult:
         """Render one tile (see :meth:`trace_tile`), its counts added to ``stats``."""
-        result, tile_stats = self.trace_tile(tile)
+        result, tile_stats = self.trace_tile(tile, samples)
         self.stats.merge(tile_stats)
         return result
 
-    def trace_tile(self, tile: tuple[int, int, int, int]) -> tuple[TileResult, Stats]:
+    def trace_tile(
+        self, tile: tuple[int, int, int, int], samples: tuple[int, int] | None = None
+    ) -> tuple[TileResult, Stats]:
         """One tile (x0, y0, x1, y1), end-exclusive, rows from the bottom, and its own
         ray counts and stage times.
+
+        ``samples`` = (begin, end) traces only those of each pixel's samples (of the
+        ``pixel_samples`` a full render takes), every pixel all of them: a progressive
+        render's pass; the mean of the passes' pixels, weighted by their sample counts,
+        is the full render's.
 
         With ``adaptive_threshold > 0`` every pixel first takes ``ADAPTIVE_FIRST_SAMPLES``
         samples, and so does a one-pixel ring around the tile; a pixel takes the
@@ -167,18 +176,30 @@ class Renderer:
         w, h = x1 - x0, y1 - y0
         start = time.perf_counter()
         tile_stats = Stats()
-        if s.adaptive_threshold > 0.0 and spp > ADAPTIVE_FIRST_SAMPLES:
+        if samples is None and s.adaptive_threshold > 0.0 and spp > ADAPTIVE_FIRST_SAMPLES:
             sums = self._adaptive_sums(tile, spp, tile_stats)
         else:
-            buf = self._trace_samples(*_pixels(x0, y0, x1, y1), 0, spp, spp, tile_stats)
+            begin, end = (0, spp) if samples is None else samples
+            buf = self._trace_samples(*_pixels(x0, y0, x1, y1), begin, end, spp, tile_stats)
             with tile_stats.timed("film"):
-                sums = accumulate(buf, w * h, spp)
+                sums = accumulate(buf, w * h, end - begin, begin)
         with tile_stats.timed("film"):
             rgba, depth, normal, passes = finish(
                 sums, w, h, self.scene.world.camera_sees_background, s.crypto_levels
             )
         tile_stats.add_seconds("tile", time.perf_counter() - start)
         return TileResult(x0, y0, x1, y1, rgba, depth, normal, passes), tile_stats
+
+    def trace_pixels(self, px: np.ndarray, py: np.ndarray) -> np.ndarray:
+        """(n, 4) float32 RGBA of pixels (px, py) from their first sample alone (through
+        the pixel centre): a quick coarse look, traced in the caller's thread."""
+        stats = Stats()
+        buf = self._trace_samples(px, py, 0, 1, self.settings.pixel_samples, stats)
+        rgba, _, _, _ = finish(
+            accumulate(buf, len(px), 1), len(px), 1, self.scene.world.camera_sees_background
+        )
+        self.stats.merge(stats)
+        return rgba.reshape(-1, 4)
 
     def _adaptive_sums(self, tile: tuple[int, int, int, int], spp: int, stats: Stats) -> PixelSums:
         x0, y0, x1, y1 = tile
@@ -264,8 +285,12 @@ class Renderer:
         self,
         tiles: list[tuple[int, int, int, int]] | None = None,
         should_stop: Callable[[], bool] | None = None,
+        samples: tuple[int, int] | None = None,
     ) -> Iterator[TileResult]:
         """Yield tiles in the caller's thread as workers finish them.
+
+        ``samples`` = (begin, end) renders only those samples of every pixel (see
+        :meth:`trace_tile`), on threads.
 
         ``should_stop`` is polled from the caller's thread every ``STOP_POLL_S``
         seconds while it waits for tiles; once it returns true, no tile starts any
@@ -281,7 +306,11 @@ class Renderer:
             return
         workers = max(1, min(int(self.settings.threads) or usable_cores(), len(pending)))
         try:
-            processes = self._start_processes(workers, list(pending), should_stop)
+            processes = (
+                None
+                if samples is not None
+                else self._start_processes(workers, list(pending), should_stop)
+            )
         except RenderAborted:
             return
         if processes is None:
@@ -310,7 +339,7 @@ class Renderer:
 
         finished: queue.SimpleQueue = queue.SimpleQueue()  # tiles, errors, and _WORKER_DONE
         if processes is None:
-            loops = [(self._thread_loop, ()) for _ in range(workers)]
+            loops = [(self._thread_loop, (samples,)) for _ in range(workers)]
         else:
             loops = [(self._process_loop, (index, processes)) for index in range(workers)]
         threads = [
@@ -349,11 +378,16 @@ class Renderer:
                 processes.close()
         self.stats.add_seconds("trace", time.perf_counter() - clock, wall=True)
 
-    def _thread_loop(self, next_tile: Callable, finished: queue.SimpleQueue) -> None:
+    def _thread_loop(
+        self,
+        samples: tuple[int, int] | None,
+        next_tile: Callable,
+        finished: queue.SimpleQueue,
+    ) -> None:
         """A worker thread: render tiles here until none is left or the render stops."""
         try:
             while (tile := next_tile()) is not None:
-                finished.put(self.render_tile(tile))
+                finished.put(self.render_tile(tile, samples))
         except RenderAborted:
             pass
         except BaseException as error:  # noqa: BLE001 - raised again in the caller's thread

@@ -1,0 +1,228 @@
+"""Rendered shading in the viewport: the view's image, restarts, and drawing it on the GPU.
+
+Background Blender has no 3D viewport, so these build the View a viewport would give
+(its matrices from the camera's own ``calc_matrix_camera``) and drive the session as
+``view_update`` and ``view_draw`` do.
+"""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+import textwrap
+import time
+
+import blender_support as bs
+import bpy
+import numpy as np
+import pytest
+from mathutils import Matrix
+
+
+def _scene(samples: int = 4):
+    scene = bs.engine_scene("WHITTED", (48, 32), 0, samples)
+    scene.whitted.viewport_samples = samples
+    floor = bs.add_mesh(scene, "plane", bs.principled("floor", Base_Color=(0.8, 0.5, 0.3, 1)))
+    floor.scale = (6.0, 6.0, 1.0)
+    bs.add_mesh(
+        scene,
+        "uv_sphere",
+        bs.principled("ball", Metallic=1.0, Roughness=0.0),
+        location=(0.0, 0.0, 1.0),
+    )
+    bs.add_light(scene, "POINT", (2.0, -2.0, 4.0), energy=800.0)
+    camera = bs.add_camera(scene, (6.0, -6.0, 4.0), lens=40.0, shift_x=0.05)
+    bs.look_at(camera, (0.0, 0.0, 0.7))
+    return scene
+
+
+def _view(viewport, scene, through_camera: bool = True):
+    """The View of a viewport whose region shows exactly the scene camera's frame."""
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    camera = scene.camera.evaluated_get(depsgraph)
+    width, height = scene.render.resolution_x, scene.render.resolution_y
+    projection = camera.calc_matrix_camera(depsgraph, x=width, y=height)
+    view_to_world = camera.matrix_world.normalized()
+    return viewport.View(
+        viewport.flat_matrix(view_to_world),
+        viewport.flat_matrix(projection),
+        width,
+        height,
+        through_camera,
+    )
+
+
+def _finished(session, view, timeout_s: float = 120.0):
+    session.draw(view)
+    deadline = time.monotonic() + timeout_s
+    while session.refining and time.monotonic() < deadline:
+        time.sleep(0.01)
+        session.draw(view)
+    assert not session.refining
+    return session.draw(view)
+
+
+def _session(addon):
+    from whitted.engine import viewport
+
+    return viewport, viewport.ViewportSession()
+
+
+def test_viewport_through_the_camera_shows_the_final_render(addon, tmp_path):
+    scene = _scene()
+    scene.camera.data.dof.use_dof = True
+    scene.camera.data.dof.focus_distance, scene.camera.data.dof.aperture_fstop = 8.0, 1.4
+    final = bs.render(scene, tmp_path / "final.exr")["rgba"]
+    viewport, session = _session(addon)
+    session.update(bpy.context.evaluated_depsgraph_get(), scene.camera)
+    snapshot = _finished(session, _view(viewport, scene))
+    assert snapshot.error is None and snapshot.samples == 4
+    assert session.status() == "Whitted | Sample 4/4"
+    difference = np.abs(snapshot.rgba - final)
+    assert final[..., :3].std() > 0.05  # an image, not a flat colour
+    # Blender's projection matrix is float32: a ray may graze an edge the other way
+    assert np.mean(difference.max(axis=-1) < 1e-4) > 0.995
+    assert difference.mean() < 1e-4
+
+
+def test_viewport_away_from_the_camera_has_no_depth_of_field(addon):
+    scene = _scene()
+    viewport, session = _session(addon)
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    session.update(depsgraph, scene.camera)
+    sharp = _finished(session, _view(viewport, scene)).rgba
+    scene.camera.data.dof.use_dof = True
+    scene.camera.data.dof.focus_distance, scene.camera.data.dof.aperture_fstop = 1.0, 0.5
+    session.update(bpy.context.evaluated_depsgraph_get(), scene.camera)
+    assert np.array_equal(_finished(session, _view(viewport, scene, False)).rgba, sharp)
+    blurred = _finished(session, _view(viewport, scene, True)).rgba
+    assert np.abs(blurred - sharp).max() > 0.1
+
+
+def test_viewport_renders_a_scene_without_a_camera(addon):
+    scene = _scene()
+    viewport, session = _session(addon)
+    view = _view(viewport, scene)
+    session.update(bpy.context.evaluated_depsgraph_get(), scene.camera)
+    with_camera = _finished(session, view).rgba
+    bpy.data.objects.remove(scene.camera)
+    session.update(bpy.context.evaluated_depsgraph_get(), None)
+    assert session.error is None
+    assert np.array_equal(_finished(session, view).rgba, with_camera)
+
+
+def _orthographic(viewport, near: float, far: float) -> object:
+    """A side view 4 m wide centred on the ball's centre, looking along +Y."""
+    view_to_world = Matrix.Translation((0.0, 0.0, 1.0)) @ Matrix.Rotation(math.pi / 2, 4, "X")
+    projection = Matrix(
+        (
+            (0.5, 0, 0, 0),
+            (0, 0.75, 0, 0),
+            (0, 0, -2 / (far - near), -(far + near) / (far - near)),
+            (0, 0, 0, 1),
+        )
+    )
+    return viewport.View(
+        viewport.flat_matrix(view_to_world), viewport.flat_matrix(projection), 48, 32, False
+    )
+
+
+def test_orthographic_view_sees_what_lies_behind_its_centre(addon):
+    _scene()
+    bpy.data.objects["Sphere"].data.materials[0] = bs.principled("red", Base_Color=(1, 0, 0, 1))
+    viewport, session = _session(addon)
+    session.update(bpy.context.evaluated_depsgraph_get(), None)
+    # Blender's orthographic viewport clips from -clip_end / 2 to clip_end / 2 around the
+    # view's centre: here the ball's centre, so its lit front lies behind the centre
+    outside = _finished(session, _orthographic(viewport, -50.0, 50.0)).rgba[16, 24]
+    assert outside[0] > 0.1 and outside[1] < 0.2 * outside[0] and outside[3] == 1.0
+    # clipped at the centre, the rays start inside the ball and see its unlit far side
+    inside = _finished(session, _orthographic(viewport, 0.0, 50.0)).rgba[16, 24]
+    assert inside[0] < 0.01 and inside[3] == 1.0
+
+
+def test_only_changes_to_what_is_traced_restart_the_viewport(addon):
+    scene = _scene()
+    viewport, session = _session(addon)
+    session.update(bpy.context.evaluated_depsgraph_get(), scene.camera)
+    view = _view(viewport, scene)
+    session.draw(view)
+    assert session.restarts == 1
+    session.draw(view)
+    bpy.data.objects["Sphere"].select_set(True)
+    session.update(bpy.context.evaluated_depsgraph_get(), scene.camera)
+    assert session.restarts == 1  # selecting traces nothing new
+    bpy.data.objects["Sphere"].location.x += 0.5
+    session.update(bpy.context.evaluated_depsgraph_get(), scene.camera)
+    assert session.restarts == 2
+    scene.whitted.viewport_samples = 8
+    session.update(bpy.context.evaluated_depsgraph_get(), scene.camera)
+    assert session.restarts == 3
+    moved = viewport.View(view.view_to_world, view.projection, 40, 32, True)
+    session.draw(moved)
+    assert session.restarts == 4
+    assert _finished(session, moved).rgba.shape == (32, 40, 4)
+
+
+def test_viewport_reports_a_scene_it_cannot_sync(addon):
+    scene = _scene()
+    viewport, session = _session(addon)
+    view = _view(viewport, scene)
+    session.update(bpy.context.evaluated_depsgraph_get(), scene.camera)
+    _finished(session, view)
+    scene.camera.data.type = "PANO"
+    session.update(bpy.context.evaluated_depsgraph_get(), scene.camera)
+    assert "panoramic" in session.status()
+    assert session.draw(view) is None and not session.refining
+
+
+DRAW = textwrap.dedent("""
+    import sys
+    sys.path.insert(0, sys.argv[1])
+    import bpy, gpu, numpy as np
+    import blender_support
+    from mathutils import Matrix
+    try:
+        gpu.init()
+    except SystemError as error:
+        print("NO GPU", error)
+        raise SystemExit(0)
+    blender_support.load_addon()
+    from whitted.engine.display import Display
+    from whitted.engine.tracer.progressive import Snapshot
+
+    rgba = np.random.default_rng(1).uniform(0.0, 4.0, (6, 10, 4)).astype(np.float32)
+    rgba[..., 3] = 1.0
+    rgba[0, 0] = (0.25, 0.5, 0.75, 0.5)  # premultiplied: drawn over black as it is
+    display = Display()
+    for scale in (1, 3):
+        height, width = 6 * scale, 10 * scale
+        offscreen = gpu.types.GPUOffScreen(width, height, format="RGBA32F")
+        with offscreen.bind():
+            gpu.state.active_framebuffer_get().clear(color=(0.0, 0.0, 0.0, 0.0))
+            with gpu.matrix.push_pop():
+                gpu.matrix.load_matrix(Matrix.Identity(4))
+                gpu.matrix.load_projection_matrix(Matrix(((2 / width, 0, 0, -1),
+                    (0, 2 / height, 0, -1), (0, 0, 1, 0), (0, 0, 0, 1))))
+                display.draw(Snapshot(1, rgba, 1, 1), width, height)
+            drawn = np.array(offscreen.texture_color.read().to_list(), np.float32)
+        offscreen.free()
+        drawn = drawn.reshape(height, width, 4)
+        centres = drawn[scale // 2 :: scale, scale // 2 :: scale]
+        assert np.allclose(centres, rgba, atol=1e-5), np.abs(centres - rgba).max()
+    print("DRAWN")
+""")
+
+
+def test_viewport_image_is_drawn_scene_linear_over_the_region(addon):
+    run = subprocess.run(
+        [sys.executable, "-c", DRAW, str(bs.ROOT / "tests")],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    if "NO GPU" in run.stdout:
+        pytest.skip(f"this machine cannot start Blender's GPU module: {run.stdout.strip()}")
+    assert run.returncode == 0 and "DRAWN" in run.stdout, run.stdout + run.stderr
