@@ -13,6 +13,7 @@ from blender_support import ROOT, install_and_render
 
 
 def test_engine_and_settings_are_registered(addon):
+    bpy.ops.wm.read_factory_settings(use_empty=True)  # the defaults, whatever ran before
     scene = bpy.context.scene
     scene.render.engine = "WHITTED"
     assert scene.render.engine == "WHITTED"
