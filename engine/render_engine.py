@@ -10,6 +10,8 @@ from .viewport import ViewportSession, view_of
 
 __all__ = ["LAST_STATS", "WhittedRenderEngine", "register", "unregister"]
 
+REDRAW_POLL_S = 0.05  # how often the viewport looks for a newer image while it refines
+
 
 class WhittedRenderEngine(bpy.types.RenderEngine):
     bl_idname = "WHITTED"
@@ -22,10 +24,12 @@ class WhittedRenderEngine(bpy.types.RenderEngine):
         self.session = RenderSession(self)
         self.viewport = ViewportSession()
         self.display = None  # the viewport's texture, made in the first view_draw
+        self.drawn_version = -1  # of the viewport image last drawn
+        self.polling = False  # a timer watches for newer viewport images
 
     def __del__(self) -> None:
         try:
-            self.viewport.stop()
+            self.viewport.close()
         except (AttributeError, ReferenceError):  # never built, or Blender freed it first
             pass
 
@@ -51,11 +55,27 @@ class WhittedRenderEngine(bpy.types.RenderEngine):
             self.display.draw(snapshot, region.width, region.height)
             self.unbind_display_space_shader()
         self.update_stats("", self.viewport.status())
-        if self.viewport.refining:
-            self.tag_redraw()  # polled: the render thread never touches Blender
+        self.drawn_version = -1 if snapshot is None else snapshot.version
+        if self.viewport.refining and not self.polling:
+            self.polling = True
+            bpy.app.timers.register(self._redraw_if_new, first_interval=REDRAW_POLL_S)
+
+    def _redraw_if_new(self) -> float | None:
+        """A timer on Blender's main thread (the render thread never touches Blender): a
+        redraw when the viewport has a newer image than the one drawn."""
+        try:
+            newer = self.viewport.version != self.drawn_version
+            if newer:
+                self.tag_redraw()
+            if newer or self.viewport.refining:
+                return REDRAW_POLL_S
+            self.polling = False
+        except ReferenceError:  # Blender freed the engine
+            pass
+        return None
 
     def view_pause(self, context) -> None:
-        self.viewport.stop()
+        self.viewport.pause()
 
     def view_resume(self, context) -> None:
         self.viewport.resume()

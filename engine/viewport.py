@@ -2,9 +2,9 @@
 progressively in a thread of the tracer's own (:mod:`engine.tracer.progressive`).
 
 ``view_update`` syncs the scene (only a change in what is traced restarts the render:
-selecting an object does not); ``view_draw`` reads the view and restarts the render
-when it moved. The worker never touches Blender data; the engine polls it from
-``view_draw``.
+selecting an object does not; an update of scene settings alone syncs only the world
+and the settings); ``view_draw`` reads the view and restarts the render when it moved,
+reusing the scene's Embree scenes. The worker never touches Blender data.
 """
 
 from __future__ import annotations
@@ -18,6 +18,9 @@ import numpy as np
 from .session import MissingDependency, load_renderer
 from .sync import sync_scene
 from .sync.camera import sync_camera
+from .sync.render_settings import sync_render_settings
+from .sync.textures import ImageCache
+from .sync.world import sync_world
 from .tracer.camera import camera_from_projection
 from .tracer.errors import SceneError
 from .tracer.scene import Camera, DepthOfField, Scene
@@ -25,8 +28,11 @@ from .tracer.settings import RenderSettings, WorkerKind
 
 if TYPE_CHECKING:  # the progressive render needs embreex, which may be missing
     from .tracer.progressive import ProgressiveRender, Snapshot
+    from .tracer.renderer import SharedBVH
 
 NO_CAMERA = Camera(matrix=np.eye(4))  # stands in for the view's camera while syncing
+# Passes of few samples trace few rays per tile: larger tiles keep numpy's batches long.
+VIEWPORT_TILE_PX = 128
 
 
 @dataclass(frozen=True)
@@ -39,6 +45,10 @@ class View:
     width: int
     height: int
     through_camera: bool  # looking through the scene's camera (its depth of field shows)
+
+    def sized(self, settings: RenderSettings) -> RenderSettings:
+        """``settings`` at this view's size."""
+        return replace(settings, width=self.width, height=self.height)
 
     def camera(self, lens: DepthOfField | None) -> Camera:
         view_to_world = np.array(self.view_to_world, np.float64).reshape(4, 4)
@@ -65,20 +75,25 @@ def flat_matrix(matrix) -> tuple[float, ...]:
     return tuple(float(matrix[row][col]) for row in range(4) for col in range(4))
 
 
-def viewport_settings(settings: RenderSettings, samples: int, view: View) -> RenderSettings:
-    """A final render's settings for a view: its size in full, ``samples`` samples, every
-    pixel all of them, Combined only, on threads."""
+def viewport_settings(settings: RenderSettings, samples: int) -> RenderSettings:
+    """A final render's settings as the viewport traces them (at a view's size, see
+    :meth:`View.sized`): ``samples`` samples, every pixel all of them, Combined only, on
+    threads, in tiles of at least VIEWPORT_TILE_PX; what only final renders read is
+    reset, so changing it restarts nothing."""
+    defaults = RenderSettings()
     return replace(
         settings,
-        width=view.width,
-        height=view.height,
+        width=defaults.width,
+        height=defaults.height,
         pixel_aspect_x=1.0,
         pixel_aspect_y=1.0,
         samples=samples,
         adaptive_threshold=0.0,
         region=None,
         passes=(),
+        crypto_levels=defaults.crypto_levels,
         workers=WorkerKind.THREADS,
+        tile_size=VIEWPORT_TILE_PX,
     )
 
 
@@ -99,12 +114,18 @@ def same(a, b) -> bool:
 
 @dataclass(frozen=True)
 class Synced:
-    """A scene as the viewport traces it, but for the view's camera."""
+    """A scene as the viewport traces it, but for the view's camera and size."""
 
     scene: Scene
-    settings: RenderSettings
-    samples: int
+    settings: RenderSettings  # viewport_settings
     lens: DepthOfField | None  # the scene camera's depth of field, seen through it
+    lens_error: str | None = None  # why the scene camera could not be read
+
+
+def _scene_settings_only(depsgraph) -> bool:
+    """Whether the depsgraph's updates are all of the scene itself (its settings, or
+    the selection), none of objects, materials, worlds or images."""
+    return all(update.id.id_type == "SCENE" for update in depsgraph.updates)
 
 
 class ViewportSession:
@@ -114,35 +135,73 @@ class ViewportSession:
         self.synced: Synced | None = None
         self.error: str | None = None  # why the scene could not be synced
         self.restarts = 0  # renders started so far
+        self.paused = False
         self._view: View | None = None
         self._render: ProgressiveRender | None = None
+        self._shared: SharedBVH | None = None  # the synced meshes' Embree scenes
+        self._stale = False  # something changed while paused
+        self._images = ImageCache()  # the pixels the last full sync read
 
     def update(self, depsgraph, camera_object=None) -> None:
         """Sync the evaluated ``depsgraph`` (main thread); ``camera_object`` is the one the
         view may look through. Restarts the render when what it traces changed."""
-        try:
-            scene, settings = sync_scene(depsgraph, camera=NO_CAMERA)
-            lens = None
-            if camera_object is not None:
-                lens = sync_camera(camera_object.evaluated_get(depsgraph), depsgraph).aperture
-        except SceneError as error:
-            self.error, self.synced = str(error), None
-            self._restart()
-            return
-        synced = Synced(scene, settings, int(depsgraph.scene.whitted.viewport_samples), lens)
+        if self.synced is not None and _scene_settings_only(depsgraph):
+            synced = self._resync_settings(depsgraph, camera_object)
+        else:
+            try:
+                self._images = ImageCache()
+                scene, settings = sync_scene(
+                    depsgraph, images=self._images, camera=NO_CAMERA, passes=()
+                )
+            except SceneError as error:
+                self.error, self.synced = str(error), None
+                self._restart()
+                return
+            samples = int(depsgraph.scene.whitted.viewport_samples)
+            synced = Synced(
+                scene, viewport_settings(settings, samples), *_lens(depsgraph, camera_object)
+            )
         self.error = None
         if self.synced is not None and same(synced, self.synced):
             return
+        if self.synced is None or not same(synced.scene.meshes, self.synced.scene.meshes):
+            self._shared = None  # other geometry: other Embree scenes
         self.synced = synced
         self._restart()
 
+    def _resync_settings(self, depsgraph, camera_object) -> Synced:
+        """The last sync with the scene's settings, world and camera lens read again."""
+        scene = depsgraph.scene
+        world = sync_world(
+            scene.world,
+            bool(scene.render.film_transparent),
+            float(scene.whitted.ambient_factor),
+            [],
+            self._images,  # no image changed since they were read
+        )
+        settings = viewport_settings(
+            sync_render_settings(scene), int(scene.whitted.viewport_samples)
+        )
+        traced = replace(self.synced.scene, world=world)
+        return Synced(traced, settings, *_lens(depsgraph, camera_object))
+
     def draw(self, view: View) -> Snapshot | None:
-        """The image to show for ``view`` now (None before the first sync); a new view
+        """The image to show for ``view`` now (None before the first one); a new view
         restarts the render."""
         if view != self._view:
             self._view = view
             self._restart()
         return None if self._render is None else self._render.snapshot()
+
+    @property
+    def version(self) -> int:
+        """Of the latest image (see :class:`Snapshot`); -1 before any render."""
+        return -1 if self._render is None else self._render.snapshot().version
+
+    @property
+    def refining(self) -> bool:
+        """Whether the image will change without a new view or sync (poll for it)."""
+        return self._render is not None and self._render.refining
 
     def status(self) -> str:
         """One line for the viewport's header."""
@@ -153,39 +212,69 @@ class ViewportSession:
             return "Whitted"
         if snapshot.error is not None:
             return f"Whitted: {snapshot.error}"
-        if snapshot.samples == 0:
-            return "Whitted | Preview"
-        return f"Whitted | Sample {snapshot.samples}/{snapshot.total}"
+        text = "Whitted | Preview"
+        if snapshot.samples:
+            text = f"Whitted | Sample {snapshot.samples}/{snapshot.total}"
+        if self.paused:
+            text += " | Paused"
+        lens_error = None if self.synced is None else self.synced.lens_error
+        if lens_error is not None and self._view is not None and self._view.through_camera:
+            text += f" | {lens_error}"
+        return text
 
-    @property
-    def refining(self) -> bool:
-        """Whether the image will change without a new view or sync (poll for it)."""
-        return self._render is not None and self._render.refining
-
-    def stop(self) -> None:
-        """Stop the running render (it ends at its next bounce; nothing waits). Its last
-        image stays on show."""
+    def pause(self) -> None:
+        """Stop rendering until :meth:`resume`; what changes meanwhile waits."""
+        self.paused = True
         if self._render is not None:
-            self._render.stop(wait=False)
+            self._stale = self._stale or self._render.refining
+            self._render.stop()
 
     def resume(self) -> None:
-        """Render again after :meth:`stop` (the image starts over)."""
-        self._restart()
+        """Render again what changed, or was not finished, while paused."""
+        self.paused = False
+        if self._stale:
+            self._restart()
+
+    def close(self) -> None:
+        """End the render thread (it ends at its next bounce; nothing waits)."""
+        if self._render is not None:
+            self._render.close()
 
     def _restart(self) -> None:
-        self.stop()
+        if self.paused:
+            self._stale = True
+            return
+        self._stale = False
         if self.synced is None or self._view is None:
+            if self._render is not None:
+                self._render.close()
             self._render = None
             return
         try:
             load_renderer()
         except MissingDependency as error:
-            self.error, self._render = str(error), None
+            self.error = str(error)
             return
         from .tracer.progressive import ProgressiveRender
+        from .tracer.renderer import SharedBVH
 
         synced, view = self.synced, self._view
-        scene = replace(synced.scene, camera=view.camera(synced.lens))
-        settings = viewport_settings(synced.settings, synced.samples, view)
-        self._render = ProgressiveRender(scene, settings).start()
+        camera = view.camera(synced.lens)
+        if self._shared is None:
+            self._shared = SharedBVH(np.asarray(camera.matrix, np.float64)[:3, 3].copy())
+        if self._render is None:
+            self._render = ProgressiveRender()
+        scene = replace(synced.scene, camera=camera)
+        self._render.request(scene, view.sized(synced.settings), self._shared)
         self.restarts += 1
+
+
+def _lens(depsgraph, camera_object) -> tuple[DepthOfField | None, str | None]:
+    """The depth of field of the camera a view may look through, or why it has none."""
+    if camera_object is None:
+        return None, None
+    try:
+        camera = sync_camera(camera_object.evaluated_get(depsgraph), depsgraph)
+    except SceneError as error:
+        return None, str(error)
+    return camera.aperture, None

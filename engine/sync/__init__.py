@@ -30,11 +30,13 @@ def sync_scene(
     images: ImageCache | None = None,
     world: World | None = None,
     camera: Camera | None = None,
+    passes: tuple[str, ...] | None = None,
 ) -> tuple[Scene, RenderSettings]:
     """The tracer scene and settings of an evaluated depsgraph.
 
     ``camera_override`` (an object) replaces the scene camera, as ``RenderEngine.camera_override``
-    asks; a given ``camera`` (the viewport's view) is used as it is, with no camera object. Approximations made along the way are appended to ``notes``; ``hold`` records (at
+    asks; a given ``camera`` (the viewport's view) is used as it is, with no camera object.
+    ``passes`` are the render passes to trace (default: those the view layer asks for). Approximations made along the way are appended to ``notes``; ``hold`` records (at
     the frame) or supplies (at shutter instants) the objects that do not blur; ``images``
     holds the pixels of images already read (shared between instants); a given ``world``
     is used as it is (the frame's, at shutter instants: Cycles does not blur it). Raises
@@ -48,7 +50,7 @@ def sync_scene(
             camera_object = camera_object.evaluated_get(depsgraph)
         camera = sync_camera(camera_object, depsgraph, notes)
     table = MaterialTable(notes, images)
-    passes = traced_passes(depsgraph.view_layer)
+    passes = traced_passes(depsgraph.view_layer) if passes is None else passes
     objects = sync_objects(depsgraph, table, hold, passes)
     if world is None:
         world = sync_world(

@@ -15,7 +15,7 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -62,6 +62,16 @@ def _pixels(x0: int, y0: int, x1: int, y1: int) -> tuple[np.ndarray, np.ndarray]
     return xs.reshape(-1), ys.reshape(-1)
 
 
+@dataclass
+class SharedBVH:
+    """What renders of one scene from different cameras (the viewport's views) share:
+    they bake around one ``origin`` (metres, world space), so every mesh keeps its
+    Embree scenes in ``scenes`` from one render to the next."""
+
+    origin: np.ndarray
+    scenes: dict = field(default_factory=dict)
+
+
 class Renderer:
     """Validates and bakes a :class:`Scene` (or one per instant of the shutter) once, then
     renders any set of tiles."""
@@ -71,11 +81,14 @@ class Renderer:
         scene: Scene | Sequence[Scene],
         settings: RenderSettings,
         should_stop: Callable[[], bool] | None = None,
+        shared: SharedBVH | None = None,
     ) -> None:
         """``scene``, or the scene at the instants of the shutter for motion blur (see
         :mod:`engine.tracer.shutter`; the first instant stands for the render in
         :attr:`plan` and the other per-render attributes). Raises :class:`RenderAborted`
-        when ``should_stop`` says so between the instants' bakes."""
+        when ``should_stop`` says so between the instants' bakes. With ``shared``, one
+        scene whose meshes are those of every render given the same ``shared`` (only the
+        camera differs) reuses their Embree scenes."""
         keep_freed_heap()
         scenes = [scene] if isinstance(scene, Scene) else list(scene)
         if not scenes:
@@ -86,15 +99,20 @@ class Renderer:
         self.stats = Stats()
         self._abort = threading.Event()  # set when a render is cancelled
         # Instants bake around the first one's camera; what does not move shares its BVH.
-        scenes, still = still_first(scenes)
-        origin = np.asarray(scenes[0].camera.matrix, np.float64)[:3, 3]
-        shared: dict = {}
+        if shared is None:
+            scenes, still = still_first(scenes)
+            origin = np.asarray(scenes[0].camera.matrix, np.float64)[:3, 3]
+            bvhs: dict = {}
+        else:
+            if len(scenes) != 1:
+                raise SceneError("shared Embree scenes serve one instant, not a shutter")
+            still, origin, bvhs = len(scenes[0].meshes), shared.origin, shared.scenes
         self.moments: list[Moment] = []
         with self.stats.timed("build", wall=True):
             for instant in scenes:
                 if self.moments and should_stop is not None and should_stop():
                     raise RenderAborted
-                moment = Moment(instant, settings, self._abort, self.stats, origin, still, shared)
+                moment = Moment(instant, settings, self._abort, self.stats, origin, still, bvhs)
                 self.moments.append(moment)
         self.plan.reasons.append(
             f"motion blur: on, {len(scenes)} instants of the shutter"

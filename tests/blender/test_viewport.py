@@ -63,6 +63,22 @@ def _finished(session, view, timeout_s: float = 120.0):
     return session.draw(view)
 
 
+def _updated(session, camera_object) -> None:
+    """Evaluate the changes made since the last evaluation and hand them to the session as
+    Blender's ``view_update`` does: with the depsgraph whose ``updates`` list them."""
+
+    def view_update(_scene, depsgraph) -> None:
+        session.update(depsgraph, camera_object)
+
+    bpy.app.handlers.depsgraph_update_post.append(view_update)
+    # Editing a setting in the UI tags the scene; setting it from Python here does not
+    bpy.context.scene.update_tag()
+    try:
+        bpy.context.evaluated_depsgraph_get().update()
+    finally:
+        bpy.app.handlers.depsgraph_update_post.remove(view_update)
+
+
 def _session(addon):
     from whitted.engine import viewport
 
@@ -107,7 +123,7 @@ def test_viewport_renders_a_scene_without_a_camera(addon):
     session.update(bpy.context.evaluated_depsgraph_get(), scene.camera)
     with_camera = _finished(session, view).rgba
     bpy.data.objects.remove(scene.camera)
-    session.update(bpy.context.evaluated_depsgraph_get(), None)
+    _updated(session, None)
     assert session.error is None
     assert np.array_equal(_finished(session, view).rgba, with_camera)
 
@@ -151,13 +167,13 @@ def test_only_changes_to_what_is_traced_restart_the_viewport(addon):
     assert session.restarts == 1
     session.draw(view)
     bpy.data.objects["Sphere"].select_set(True)
-    session.update(bpy.context.evaluated_depsgraph_get(), scene.camera)
+    _updated(session, scene.camera)
     assert session.restarts == 1  # selecting traces nothing new
     bpy.data.objects["Sphere"].location.x += 0.5
-    session.update(bpy.context.evaluated_depsgraph_get(), scene.camera)
+    _updated(session, scene.camera)
     assert session.restarts == 2
     scene.whitted.viewport_samples = 8
-    session.update(bpy.context.evaluated_depsgraph_get(), scene.camera)
+    _updated(session, scene.camera)
     assert session.restarts == 3
     moved = viewport.View(view.view_to_world, view.projection, 40, 32, True)
     session.draw(moved)
@@ -165,16 +181,69 @@ def test_only_changes_to_what_is_traced_restart_the_viewport(addon):
     assert _finished(session, moved).rgba.shape == (32, 40, 4)
 
 
-def test_viewport_reports_a_scene_it_cannot_sync(addon):
+def test_settings_only_final_renders_read_restart_nothing(addon):
+    scene = _scene()
+    viewport, session = _session(addon)
+    session.update(bpy.context.evaluated_depsgraph_get(), scene.camera)
+    session.draw(_view(viewport, scene))
+    scene.render.resolution_x, scene.whitted.samples, scene.whitted.tile_size = 64, 9, 16
+    scene.render.use_border = True
+    bpy.context.view_layer.use_pass_cryptomatte_object = True
+    _updated(session, scene.camera)
+    assert session.restarts == 1
+    scene.whitted.max_depth = 2  # traced: restarts, from the settings alone
+    _updated(session, scene.camera)
+    assert session.restarts == 2 and session.synced.settings.max_depth == 2
+    scene.render.film_transparent = True  # the world, read again with the settings
+    _updated(session, scene.camera)
+    assert session.restarts == 3 and not session.synced.scene.world.camera_sees_background
+
+
+def test_a_panoramic_scene_camera_leaves_the_free_view_rendering(addon):
+    scene = _scene()
+    scene.camera.data.type = "PANO"
+    viewport, session = _session(addon)
+    session.update(bpy.context.evaluated_depsgraph_get(), scene.camera)
+    free = _finished(session, _view(viewport, scene, through_camera=False))
+    assert free.rgba is not None and free.error is None
+    assert session.status() == "Whitted | Sample 4/4"
+    _finished(session, _view(viewport, scene, through_camera=True))
+    assert "panoramic cameras are not supported" in session.status()
+
+
+def test_a_paused_viewport_renders_what_changed_when_it_resumes(addon):
     scene = _scene()
     viewport, session = _session(addon)
     view = _view(viewport, scene)
     session.update(bpy.context.evaluated_depsgraph_get(), scene.camera)
-    _finished(session, view)
-    scene.camera.data.type = "PANO"
+    before = _finished(session, view).rgba
+    session.pause()
+    session.resume()
+    assert session.restarts == 1  # finished and unchanged: nothing to do
+    session.pause()
+    bpy.data.objects["Sphere"].location.z += 1.0
+    _updated(session, scene.camera)
+    assert not session.refining and session.restarts == 1
+    assert "Paused" in session.status()
+    session.resume()
+    assert session.restarts == 2
+    assert np.abs(_finished(session, view).rgba - before).max() > 0.1
+
+
+def test_a_new_view_keeps_the_last_image_until_its_own_comes(addon):
+    scene = _scene()
+    scene.whitted.viewport_samples = 4096
+    viewport, session = _session(addon)
+    view = _view(viewport, scene)
     session.update(bpy.context.evaluated_depsgraph_get(), scene.camera)
-    assert "panoramic" in session.status()
-    assert session.draw(view) is None and not session.refining
+    session.draw(view)
+    deadline = time.monotonic() + 60
+    while session.draw(view).rgba is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    shown = session.draw(view).rgba
+    moved = viewport.View(view.view_to_world, view.projection, 40, 32, True)
+    assert session.draw(moved).rgba is shown
+    session.close()
 
 
 DRAW = textwrap.dedent("""

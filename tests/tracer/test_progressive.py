@@ -16,7 +16,7 @@ from engine.tracer.progressive import (
     coarse_pixels,
     pass_sizes,
 )
-from engine.tracer.renderer import Renderer
+from engine.tracer.renderer import Renderer, SharedBVH
 from engine.tracer.scene import Camera, Projection, SensorFit
 from engine.tracer.settings import PixelFilter
 
@@ -27,22 +27,29 @@ def _settings(samples: int):
     )
 
 
-def _finished(scene, st) -> np.ndarray:
-    progressive = ProgressiveRender(scene, st).start()
-    assert progressive.join(timeout=120)
+def _finished(progressive, scene, st, shared=None) -> np.ndarray:
+    progressive.request(scene, st, shared)
+    assert progressive.wait(timeout=120)
     snapshot = progressive.snapshot()
     assert snapshot.error is None and snapshot.done and not progressive.refining
     assert snapshot.samples == snapshot.total == st.samples
     return snapshot.rgba
 
 
+@pytest.fixture
+def progressive():
+    render = ProgressiveRender()
+    yield render
+    render.close(wait=True)
+
+
 @pytest.mark.parametrize("samples", [1, 6, 13])
-def test_progressive_image_converges_to_the_final_render_at_its_samples(samples):
+def test_progressive_image_converges_to_the_final_render_at_its_samples(progressive, samples):
     st = _settings(samples)
     st.adaptive_threshold = 0.0
     final, renderer = render(scenes.showcase_scene(), st)
     assert renderer.plan.reflection and renderer.plan.refraction
-    image = _finished(scenes.showcase_scene(), replace(st, threads=2, tile_size=16))
+    image = _finished(progressive, scenes.showcase_scene(), replace(st, threads=2, tile_size=16))
     assert image.shape == final.rgba.shape
     assert np.allclose(image, final.rgba, rtol=1e-6, atol=1e-6)
 
@@ -72,21 +79,50 @@ def test_coarse_blocks_show_the_first_sample_of_their_centre_pixel():
         assert np.array_equal(image, final[cy, cx])
 
 
-def test_stopping_ends_the_render_before_its_last_sample():
-    st = settings(64, 48, samples=4096, shadow_samples=16)
-    progressive = ProgressiveRender(scenes.showcase_scene(), st).start()
-    progressive.stop()
-    assert progressive.join(timeout=0)
+def test_a_new_request_stops_the_running_one_and_keeps_its_image_until_its_own(progressive):
+    scene = scenes.showcase_scene()
+    first = _finished(progressive, scene, settings(24, 16, samples=2))
+    shown = progressive.snapshot().version
+    slow = settings(64, 48, samples=4096, shadow_samples=16)
+    progressive.request(scene, slow, None)
     snapshot = progressive.snapshot()
-    assert snapshot.samples < 4096 and snapshot.error is None
-    assert not progressive.refining
+    assert snapshot.version == shown and snapshot.rgba is first  # the old image, still
+    assert snapshot.samples == 0 and snapshot.total == 4096 and progressive.refining
+    wider = settings(30, 16, samples=1)
+    image = _finished(progressive, scene, wider)  # the slow one stopped: no 4096 samples
+    assert image.shape == (16, 30, 4)
 
 
-def test_a_scene_that_cannot_render_reports_one_line_and_is_done():
+def test_stop_ends_the_render_before_its_last_sample(progressive):
+    progressive.request(scenes.showcase_scene(), settings(64, 48, samples=4096), None)
+    progressive.stop()
+    assert progressive.wait(timeout=60)
+    snapshot = progressive.snapshot()
+    assert snapshot.samples < 4096 and snapshot.error is None and not progressive.refining
+
+
+def test_views_sharing_embree_scenes_render_as_renders_of_their_own(progressive):
+    scene = scenes.showcase_scene()
+    st = settings(24, 16, samples=2)
+    matrix = np.asarray(scene.camera.matrix, np.float64)
+    shared = SharedBVH(matrix[:3, 3].copy())
+    _finished(progressive, scene, st, shared)
+    assert shared.scenes  # the first view built them
+    built = dict(shared.scenes)
+    moved = replace(
+        scene, camera=replace(scene.camera, matrix=scenes.translation((0.3, -0.2, 0.5)) @ matrix)
+    )
+    image = _finished(progressive, moved, st, shared)
+    assert all(shared.scenes[key] is bvh for key, bvh in built.items())  # reused, not rebuilt
+    alone, _ = render(moved, st)
+    assert np.allclose(image, alone.rgba, atol=1e-5)
+
+
+def test_a_scene_that_cannot_render_reports_one_line_and_is_done(progressive):
     scene = scenes.showcase_scene()
     broken = replace(scene, camera=replace(scene.camera, clip_start=5.0, clip_end=1.0))
-    progressive = ProgressiveRender(broken, settings(8, 8)).start()
-    assert progressive.join(timeout=60)
+    progressive.request(broken, settings(8, 8), None)
+    assert progressive.wait(timeout=60)
     snapshot = progressive.snapshot()
     assert snapshot.done and "clip end" in snapshot.error and "\n" not in snapshot.error
 
