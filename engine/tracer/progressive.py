@@ -14,17 +14,18 @@ from __future__ import annotations
 
 import itertools
 import threading
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 
 from .errors import RenderAborted, SceneError
-from .renderer import Renderer, SharedBVH
+from .renderer import Renderer, SharedBVH, usable_cores
 from .scene import Scene
 from .settings import RenderSettings
 
 COARSE_BLOCK_PX = 16  # side of the first look's blocks; then 8, 4, 2, then every pixel
-COARSE_CHUNK = 16384  # coarse pixels traced between two looks at whether to stop
+COARSE_CHUNK = 16384  # coarse pixels per task of the worker threads (each asks to stop)
 PASS_SAMPLES_MAX = 8  # samples of one pass at most (passes double from 1 up to this)
 _VERSIONS = itertools.count(1)  # of the images published, in every ProgressiveRender
 
@@ -176,18 +177,22 @@ class ProgressiveRender:
     def _render(self, scene, settings, shared, stopped, generation: int) -> None:
         renderer = Renderer(scene, settings, stopped, shared)
         width, height = settings.width, settings.height
-        block = COARSE_BLOCK_PX
-        while block > 1:
-            px, py = coarse_pixels(width, height, block)
-            parts = []
-            for start in range(0, len(px), COARSE_CHUNK):
+        workers = int(settings.threads) or usable_cores()
+        with ThreadPoolExecutor(workers, thread_name_prefix="whitted-coarse") as pool:
+            block = COARSE_BLOCK_PX
+            while block > 1:
+                px, py = coarse_pixels(width, height, block)
+
+                def trace(start: int, px=px, py=py) -> np.ndarray | None:
+                    chunk = slice(start, start + COARSE_CHUNK)
+                    return None if stopped() else renderer.trace_pixels(px[chunk], py[chunk])
+
+                parts = list(pool.map(trace, range(0, len(px), COARSE_CHUNK)))
                 if stopped():
                     return
-                chunk = slice(start, start + COARSE_CHUNK)
-                parts.append(renderer.trace_pixels(px[chunk], py[chunk]))
-            image = blocks_to_image(np.concatenate(parts), width, height, block)
-            self._publish(generation, image, 0)
-            block //= 2
+                image = blocks_to_image(np.concatenate(parts), width, height, block)
+                self._publish(generation, image, 0)
+                block //= 2
         sums = np.zeros((height, width, 4))
         for begin, end in pass_sizes(settings.pixel_samples):
             for tile in renderer.render_tiles(should_stop=stopped, samples=(begin, end)):
