@@ -34,6 +34,7 @@ from .textures import (
 )
 
 MAX_NESTING = 64  # deeper Mix/Add trees than this are cut off (and noted)
+EMISSION_MEAN_FLOOR = 1e-6  # an emission texture's mean colour, at least (per channel)
 
 
 def viewport_closure(material) -> Closure:
@@ -105,9 +106,12 @@ class _Walker:
         ref = self.texture(node, color)
         if ref is None:
             return Closure(emission=self.color(node, color) * power)
-        mean = texture_mean(ref.texture)
-        if not (mean * power).any():
-            return Closure(emission=mean * power)
+        # A channel averaging at or below 0 (a noise that is not normalized) lights nothing
+        # but still glows with the texture: the floor keeps colour / mean finite.
+        average = texture_mean(ref.texture)
+        if not (average * power).any():
+            return Closure(emission=average * power)
+        mean = np.maximum(average, EMISSION_MEAN_FLOOR)
         self.notes.append(
             f"{self.owner}: the emission texture {ref.texture.name} of {node.name} lights the "
             "scene with its mean colour"

@@ -1,6 +1,6 @@
-"""Texture nodes -> tracer textures: an Image or Checker Texture feeding a colour input, or
-an opacity (an alpha mask: an image's Alpha, a checker's Fac, or a texture's colour read as
-its luminance).
+"""Texture nodes -> tracer textures: an Image, Checker or Noise Texture feeding a colour
+input, or an opacity (an alpha mask: an image's Alpha, a checker's Fac, a noise's Factor, or
+a texture's colour read as its luminance).
 
 The texture's Vector input may come, through Mapping nodes, from a Texture Coordinate
 node (UV, Generated, Object) or a UV Map node; unlinked, an image reads the UV map and
@@ -23,12 +23,13 @@ from ..tracer.textures import (
     Extension,
     ImageTexture,
     Interpolation,
+    NoiseTexture,
     Texture,
     TextureCoordinates,
 )
 from .shader_values import Groups, group_key, input_value, socket_value, upstream
 
-TEXTURE_NODES = {"ShaderNodeTexImage", "ShaderNodeTexChecker"}
+TEXTURE_NODES = {"ShaderNodeTexImage", "ShaderNodeTexChecker", "ShaderNodeTexNoise"}
 # colour nodes applied at hits to a texture's colour (engine.tracer.textures.ColorOp)
 COLOR_NODES = {
     "ShaderNodeMix",
@@ -62,6 +63,7 @@ REC709_LINEAR_SPACES = {"Non-Color", "Linear Rec.709", "scene_linear"}
 OTHER_LINEAR_SPACES = ("Linear ", "ACEScg", "ACES2065-1")
 MISSING_IMAGE = (1.0, 0.0, 1.0)  # Cycles' colour for an image it cannot load
 ALPHA_KEY = -1  # appended to a texture node's key for the texture of its Alpha output
+FACTOR_KEY = -2  # appended to a Noise Texture's key for the texture of its Factor output
 
 
 class TextureRef(NamedTuple):
@@ -215,7 +217,7 @@ def _texture_at(socket, ctx: TextureContext, groups: Groups, depth: int = 0) -> 
     to one."""
     up = upstream(socket, groups)
     source = up.node
-    if source is None or up.output.name not in OUTPUTS:
+    if source is None or (up.output.name not in OUTPUTS and not _noise_factor(source, up.output)):
         return None
     if source.mute:  # a muted colour node passes its input on; a muted texture gives nothing
         through = [link for link in source.internal_links if link.to_socket == up.output]
@@ -225,6 +227,10 @@ def _texture_at(socket, ctx: TextureContext, groups: Groups, depth: int = 0) -> 
     key = group_key(source, up.groups)
     if source.bl_idname == "ShaderNodeTexChecker":
         return TextureRef(key, _checker(source, ctx.notes, ctx.owner, up.groups))
+    if source.bl_idname == "ShaderNodeTexNoise":
+        factor = _noise_factor(source, up.output)
+        noise = _noise(source, ctx.notes, ctx.owner, up.groups, factor)
+        return TextureRef((*key, FACTOR_KEY) if factor else key, noise)
     if source.bl_idname == "ShaderNodeTexImage":
         premultiply = ctx.premultiplies(source, up.groups)
         image = _image(source, ctx.notes, ctx.owner, ctx.images, up.groups, premultiply)
@@ -241,7 +247,8 @@ def _value_texture_at(socket, ctx: TextureContext, groups: Groups, depth: int = 
     source = up.node
     if source is None or (source.mute and source.bl_idname in TEXTURE_NODES):
         return None
-    if source.bl_idname not in TEXTURE_NODES or up.output.name in OUTPUTS:
+    noise = source.bl_idname == "ShaderNodeTexNoise"  # either output, through _texture_at
+    if source.bl_idname not in TEXTURE_NODES or up.output.name in OUTPUTS or noise:
         return _texture_at(socket, ctx, groups, depth)
     key = (*group_key(source, up.groups), ALPHA_KEY)
     if source.bl_idname == "ShaderNodeTexChecker":  # its Fac
@@ -465,6 +472,37 @@ def _checker(node, notes: list[str], owner: str, groups: Groups) -> CheckerTextu
         kind,
         mapping,
         node.name,
+    )
+
+
+def _noise_factor(node, output) -> bool:
+    """Whether ``output`` is a Noise Texture's Factor (a grey colour where a colour is read)."""
+    return node.bl_idname == "ShaderNodeTexNoise" and output.identifier == "Fac"
+
+
+def _noise(node, notes: list[str], owner: str, groups: Groups, factor: bool) -> NoiseTexture:
+    """A Noise Texture node's Color, or with ``factor`` its Factor; other dimensions and
+    types than 3D fBm are read as 3D fBm (noted)."""
+    if node.noise_dimensions != "3D" or node.noise_type != "FBM":
+        notes.append(
+            f"{owner}: {node.name}'s {node.noise_dimensions} {node.noise_type} noise read as 3D fBm"
+        )
+    kind, mapping = _coordinates(node, TextureCoordinates.GENERATED, notes, owner, groups)
+
+    def value(name: str) -> float:
+        return float(input_value(node, name, notes, owner, groups))
+
+    return NoiseTexture(
+        scale=value("Scale"),
+        detail=value("Detail"),
+        roughness=value("Roughness"),
+        lacunarity=value("Lacunarity"),
+        distortion=value("Distortion"),
+        normalize=bool(node.normalize),
+        factor=factor,
+        coordinates=kind,
+        mapping=mapping,
+        name=node.name,
     )
 
 

@@ -1,4 +1,4 @@
-"""Colour textures evaluated at hits, in Cycles' conventions: images and checkers, and
+"""Colour textures evaluated at hits, in Cycles' conventions: images, checkers and noise, and
 colour nodes (Mix, Invert, Gamma, Brightness/Contrast, Hue/Saturation, Color Ramp) applied
 to their colour (:class:`ColorOp`, formulas in :mod:`engine.tracer.color_nodes`).
 
@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import color_nodes
+from . import color_nodes, noise
 from .color_nodes import LUMINANCE, ColorNode
 from .vec import apply_point
 
@@ -77,6 +77,23 @@ class CheckerTexture:
 
 
 @dataclass(frozen=True, eq=False)
+class NoiseTexture:
+    """Cycles' Noise Texture, 3D fBm (:func:`engine.tracer.noise.noise_texture`): its Color,
+    or with ``factor`` its Factor in all three channels, at the point times ``scale``."""
+
+    scale: float = 5.0
+    detail: float = 2.0
+    roughness: float = 0.5
+    lacunarity: float = 2.0
+    distortion: float = 0.0
+    normalize: bool = True
+    factor: bool = False
+    coordinates: TextureCoordinates = TextureCoordinates.GENERATED
+    mapping: np.ndarray = field(default_factory=_identity)
+    name: str = "noise"
+
+
+@dataclass(frozen=True, eq=False)
 class ColorOp:
     """A colour node applied at each hit to the colour of ``source`` (see
     :class:`engine.tracer.color_nodes.ColorNode` for what ``params`` hold per kind). A Mix
@@ -85,7 +102,7 @@ class ColorOp:
     luminance; a Color Ramp reads ``table`` at the source's luminance."""
 
     kind: ColorNode
-    source: ImageTexture | CheckerTexture | ColorOp
+    source: ImageTexture | CheckerTexture | NoiseTexture | ColorOp
     params: tuple[float, ...] = ()
     color: tuple[float, float, float] = (0.0, 0.0, 0.0)
     color_b: tuple[float, float, float] = (0.0, 0.0, 0.0)  # a Mix by factor's second colour
@@ -131,11 +148,12 @@ class ColorOp:
         return np.repeat(np.broadcast_to(out, value.shape)[:, None], 3, axis=1)
 
 
-Texture = ImageTexture | CheckerTexture | ColorOp
+Texture = ImageTexture | CheckerTexture | NoiseTexture | ColorOp
+NOISE_MEAN_POINTS = 4096  # points a noise texture's mean is taken over
 
 
-def base_texture(texture: Texture) -> ImageTexture | CheckerTexture:
-    """The image or checker a chain of colour nodes starts from."""
+def base_texture(texture: Texture) -> ImageTexture | CheckerTexture | NoiseTexture:
+    """The image, checker or noise a chain of colour nodes starts from."""
     while isinstance(texture, ColorOp):
         texture = texture.source
     return texture
@@ -154,7 +172,20 @@ def evaluate(texture: Texture, coords: np.ndarray) -> np.ndarray:
         point = apply_point(np.asarray(texture.mapping, np.float64), coords)
     if isinstance(texture, CheckerTexture):
         return _checker(texture, point)
+    if isinstance(texture, NoiseTexture):
+        return _noise(texture, point)
     return _image(texture, point[:, 0], point[:, 1])
+
+
+def _noise(texture: NoiseTexture, point: np.ndarray) -> np.ndarray:
+    t = texture
+    finite = np.isfinite(point).all(axis=1)
+    p = np.where(finite[:, None], point, 0.0) * t.scale
+    value = noise.noise_texture(
+        p, t.detail, t.roughness, t.lacunarity, t.distortion, t.normalize, not t.factor
+    )
+    color = np.repeat(value[:, None], 3, axis=1) if t.factor else value
+    return np.where(finite[:, None], color, 0.0)
 
 
 def environment(texture: ImageTexture, directions: np.ndarray) -> np.ndarray:
@@ -178,12 +209,16 @@ def environment_mean(texture: ImageTexture) -> np.ndarray:
 
 
 def texture_mean(texture: Texture) -> np.ndarray:
-    """The mean linear RGB (3,) of a texture over its image (a checker: of its colours),
+    """The mean linear RGB (3,) of a texture over its image (a checker: of its colours; a
+    noise: over points spread across 8 of its texture-space units, times its scale),
     colour nodes applied to every texel before the mean."""
     base = base_texture(texture)
     if isinstance(base, CheckerTexture):
         colors = np.array([base.color1, base.color2], np.float64)
         return _through_nodes(texture, colors).mean(axis=0)
+    if isinstance(base, NoiseTexture):  # over a fixed spread of points, mapping ignored
+        points = np.random.default_rng(0).uniform(-4.0, 4.0, (NOISE_MEAN_POINTS, 3))
+        return _through_nodes(texture, _noise(base, points)).mean(axis=0)
     return _row_means(base, lambda linear: _through_nodes(texture, linear)).mean(axis=0)
 
 

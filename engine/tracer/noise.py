@@ -1,0 +1,154 @@
+"""Blender's Noise Texture (3D, fBm), as Cycles evaluates it, vectorised over points.
+
+Perlin gradient noise on the integer lattice, each corner's gradient picked by Bob
+Jenkins' lookup3 hash of the cell (``hash_uint3``), blended by the quintic fade
+6t^5 - 15t^4 + 10t^3 and scaled by 0.982 into about [-1, 1] (``snoise``). The fractal
+sums ``int(detail) + 1`` octaves, each ``lacunarity`` times finer and ``roughness``
+times weaker, blending in one more octave by the fraction of ``detail``; normalised it
+maps into [0, 1]. Distortion moves the point by noise at offsets seeded by hashes of
+floats, and the Color output takes the fractal at two more such offsets. Coordinates
+repeat every 1e5 on each side of 0 (Cycles' precision guard, a C fmod). Integer arithmetic is uint32, as in Cycles;
+the rest float64 (Cycles computes in float32: values agree to about 1e-6).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+_U32 = np.uint32
+NOISE_SCALE_3D = 0.9820  # remaps 3D Perlin noise to about [-1, 1] (OSL's measured factor)
+PERIOD = 100000.0  # noise repeats every this many units on each axis
+MAX_DETAIL = 15.0  # Cycles clamps Detail to [0, 15]
+
+
+def _rot(x: np.ndarray, k: int) -> np.ndarray:
+    return (x << _U32(k)) | (x >> _U32(32 - k))
+
+
+def _final(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """lookup3's final mix of three uint32 words; returns c."""
+    c = (c ^ b) - _rot(b, 14)
+    a = (a ^ c) - _rot(c, 11)
+    b = (b ^ a) - _rot(a, 25)
+    c = (c ^ b) - _rot(b, 16)
+    a = (a ^ c) - _rot(c, 4)
+    b = (b ^ a) - _rot(a, 14)
+    return (c ^ b) - _rot(b, 24)
+
+
+def hash_uint2(kx: np.ndarray, ky: np.ndarray) -> np.ndarray:
+    """lookup3 of two uint32 words (Cycles' ``hash_uint2``)."""
+    start = _U32(0xDEADBEEF + (2 << 2) + 13)
+    with np.errstate(over="ignore"):
+        a = np.asarray(kx, _U32) + start
+        b = np.asarray(ky, _U32) + start
+        return _final(a, b, np.full_like(a, start))
+
+
+def hash_uint3(kx: np.ndarray, ky: np.ndarray, kz: np.ndarray) -> np.ndarray:
+    """lookup3 of three uint32 words (Cycles' ``hash_uint3``)."""
+    start = _U32(0xDEADBEEF + (3 << 2) + 13)
+    with np.errstate(over="ignore"):
+        a = np.asarray(kx, _U32) + start
+        b = np.asarray(ky, _U32) + start
+        c = np.asarray(kz, _U32) + start
+        return _final(a, b, c)
+
+
+def hash_float2_to_float(x: float, y: float) -> float:
+    """Cycles' ``hash_float2_to_float``: the hash of two float32s' bits, in [0, 1]."""
+    bits = np.array([x, y], np.float32).view(_U32)
+    return float(hash_uint2(bits[:1], bits[1:])[0]) / float(0xFFFFFFFF)
+
+
+def seed_offset(seed: float) -> np.ndarray:
+    """Cycles' ``random_float3_offset``: a point in [100, 200]^3 picked by ``seed``."""
+    return np.array([100.0 + hash_float2_to_float(seed, float(i)) * 100.0 for i in range(3)])
+
+
+def _gradient(h: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """Perlin's 12 edge gradients (16 with repeats) dotted with the offset (x, y, z)."""
+    h = h & _U32(15)
+    u = np.where(h < 8, x, y)
+    v = np.where(h < 4, y, np.where((h == 12) | (h == 14), x, z))
+    return np.where(h & 1, -u, u) + np.where(h & 2, -v, v)
+
+
+def _fade(t: np.ndarray) -> np.ndarray:
+    return t * t * t * (t * (t * 6.0 - 15.0) + 10.0)
+
+
+def perlin(p: np.ndarray) -> np.ndarray:
+    """3D Perlin noise (n,) at points ``p`` (n, 3), unscaled."""
+    cell = np.floor(p)
+    f = p - cell
+    corner = cell.astype(np.int64).astype(_U32)  # two's complement, as Cycles' int -> uint
+    fade = _fade(f)
+    result = np.zeros(p.shape[0])
+    for dx in (0, 1):
+        wx = fade[:, 0] if dx else 1.0 - fade[:, 0]
+        for dy in (0, 1):
+            wy = fade[:, 1] if dy else 1.0 - fade[:, 1]
+            for dz in (0, 1):
+                wz = fade[:, 2] if dz else 1.0 - fade[:, 2]
+                with np.errstate(over="ignore"):
+                    h = hash_uint3(
+                        corner[:, 0] + _U32(dx), corner[:, 1] + _U32(dy), corner[:, 2] + _U32(dz)
+                    )
+                g = _gradient(h, f[:, 0] - dx, f[:, 1] - dy, f[:, 2] - dz)
+                result += (wx * wy * wz) * g
+    return result
+
+
+def signed_noise(p: np.ndarray) -> np.ndarray:
+    """Cycles' ``snoise_3d``: noise in about [-1, 1], repeating every PERIOD."""
+    correction = 0.5 * (np.abs(p) >= 1e6)
+    p = np.fmod(p, PERIOD) + correction
+    return NOISE_SCALE_3D * perlin(p)
+
+
+def fbm(
+    p: np.ndarray, detail: float, roughness: float, lacunarity: float, normalize: bool
+) -> np.ndarray:
+    """Fractal Brownian motion of :func:`signed_noise` (n,) at points ``p`` (n, 3)."""
+    detail = float(np.clip(detail, 0.0, MAX_DETAIL))
+    roughness = max(float(roughness), 0.0)
+    scale, amplitude, total_amplitude = 1.0, 1.0, 0.0
+    total = np.zeros(p.shape[0])
+    for _ in range(int(detail) + 1):
+        total += amplitude * signed_noise(scale * p)
+        total_amplitude += amplitude
+        amplitude *= roughness
+        scale *= lacunarity
+    fraction = detail - np.floor(detail)
+    if fraction == 0.0:
+        return 0.5 * total / total_amplitude + 0.5 if normalize else total
+    finer = total + amplitude * signed_noise(scale * p)
+    if normalize:
+        coarse = 0.5 * total / total_amplitude + 0.5
+        finer = 0.5 * finer / (total_amplitude + amplitude) + 0.5
+        return (1.0 - fraction) * coarse + fraction * finer
+    return (1.0 - fraction) * total + fraction * finer
+
+
+def noise_texture(
+    p: np.ndarray,
+    detail: float,
+    roughness: float,
+    lacunarity: float,
+    distortion: float,
+    normalize: bool,
+    color: bool,
+) -> np.ndarray:
+    """The Noise Texture's Fac (n,) or, with ``color``, its Color (n, 3) at points ``p``
+    (n, 3), already multiplied by the node's Scale."""
+    if distortion != 0.0:
+        moved = [signed_noise(p + seed_offset(float(i))) * distortion for i in range(3)]
+        p = p + np.stack(moved, axis=1)
+    value = fbm(p, detail, roughness, lacunarity, normalize)
+    if not color:
+        return value
+    channels = [value] + [
+        fbm(p + seed_offset(seed), detail, roughness, lacunarity, normalize) for seed in (3.0, 4.0)
+    ]
+    return np.stack(channels, axis=1)

@@ -1,0 +1,80 @@
+"""The Noise Texture against Cycles 5.3: an emitting plane seen head-on through an
+orthographic camera shows the texture itself at every pixel centre (Cycles: one sample
+within a 0.01-pixel box, Whitted: one sample at the centre)."""
+
+from __future__ import annotations
+
+import blender_support as bs
+import bpy
+import numpy as np
+import pytest
+
+
+def _noise_plane(engine: str, output: str, socket: str, coordinates: str | None, **inputs):
+    scene = bs.engine_scene(engine, (64, 48), 1, 1)
+    scene.cycles.filter_width = scene.whitted.filter_width = 0.01
+    scene.render.film_transparent = True
+    material = bs.principled(
+        "noise",
+        Base_Color=(0, 0, 0, 1),
+        Specular_IOR_Level=0.0,
+        Emission_Strength=1.0,
+        Emission_Color=(1, 1, 1, 1),
+    )
+    tree = material.node_tree
+    texture = tree.nodes.new("ShaderNodeTexNoise")
+    for name, value in inputs.items():
+        if name == "normalize":
+            texture.normalize = value
+        else:
+            texture.inputs[name].default_value = value
+    if coordinates is not None:
+        coords = tree.nodes.new("ShaderNodeTexCoord")
+        tree.links.new(coords.outputs[coordinates], texture.inputs["Vector"])
+    tree.links.new(texture.outputs[output], tree.nodes["Principled BSDF"].inputs[socket])
+    bs.add_mesh(scene, "plane", material, size=8.0, rotation=(0.0, 0.0, 0.3))
+    bs.add_camera(scene, (0.5, -0.2, 5.0), type="ORTHO", ortho_scale=7.0)
+    return scene
+
+
+CASES = {
+    "colour, object coordinates": (
+        "Color",
+        "Emission Color",
+        "Object",
+        {"Scale": 3.7, "Detail": 2.5, "Roughness": 0.6, "Lacunarity": 2.2, "Distortion": 0.4},
+    ),
+    "factor, generated coordinates": ("Fac", "Emission Color", None, {"Scale": 2.0}),
+    "colour, not normalized, UV": (
+        "Color",
+        "Emission Color",
+        "UV",
+        {"Scale": 1.3, "Detail": 3.0, "Roughness": 0.45, "Lacunarity": 1.7, "normalize": False},
+    ),
+    "factor as opacity": ("Fac", "Alpha", "Object", {"Scale": 1.5, "Detail": 0.0}),
+}
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_noise_texture_matches_cycles_at_pixel_centres(addon, tmp_path, case):
+    output, socket, coordinates, inputs = CASES[case]
+    images = {}
+    for engine in ("CYCLES", "WHITTED"):
+        scene = _noise_plane(engine, output, socket, coordinates, **inputs)
+        images[engine] = bs.render(scene, tmp_path / f"{engine}.exr")["rgba"]
+    cycles, whitted = images["CYCLES"], images["WHITTED"]
+    channel = slice(3, 4) if socket == "Alpha" else slice(0, 3)
+    assert cycles[..., channel].std() > 0.05  # a texture, not a flat colour
+    difference = np.abs(whitted[..., channel] - cycles[..., channel])
+    # Cycles' sample lies within 0.005 px of the centre, and it computes in float32
+    assert difference.max() < 2e-3 and difference.mean() < 3e-4
+
+
+def test_noise_types_other_than_3d_fbm_are_noted(addon):
+    from whitted.engine.sync import sync_scene
+
+    _noise_plane("WHITTED", "Color", "Emission Color", None)
+    bpy.data.materials["noise"].node_tree.nodes["Noise Texture"].noise_dimensions = "2D"
+    notes: list[str] = []
+    sync_scene(bpy.context.evaluated_depsgraph_get(), notes=notes)
+    assert any("2D FBM noise read as 3D fBm" in note for note in notes)
