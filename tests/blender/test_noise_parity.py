@@ -78,3 +78,33 @@ def test_noise_types_other_than_3d_fbm_are_noted(addon):
     notes: list[str] = []
     sync_scene(bpy.context.evaluated_depsgraph_get(), notes=notes)
     assert any("2D FBM noise read as 3D fBm" in note for note in notes)
+
+
+def _bumped_floor(engine: str):
+    """A sun-lit rough floor whose Bump node takes its height from a smooth noise."""
+    scene = bs.engine_scene(engine, (64, 48), 64, 4)
+    material = bs.principled("bumped", Roughness=1.0, Specular_IOR_Level=0.0)
+    tree = material.node_tree
+    texture = tree.nodes.new("ShaderNodeTexNoise")
+    texture.inputs["Scale"].default_value, texture.inputs["Detail"].default_value = 1.0, 0.0
+    coords = tree.nodes.new("ShaderNodeTexCoord")
+    tree.links.new(coords.outputs["Object"], texture.inputs["Vector"])
+    bump = tree.nodes.new("ShaderNodeBump")
+    bump.inputs["Distance"].default_value = 0.3
+    tree.links.new(texture.outputs["Fac"], bump.inputs["Height"])
+    tree.links.new(bump.outputs["Normal"], tree.nodes["Principled BSDF"].inputs["Normal"])
+    bs.add_mesh(scene, "plane", material, size=8.0)
+    bs.add_camera(scene, (0.0, 0.0, 5.0), type="ORTHO", ortho_scale=8.0)
+    bs.add_light(scene, "SUN", (0.0, 0.0, 5.0), rotation=(0.6, 0.3, 0.0), energy=3.0)
+    return scene
+
+
+def test_noise_as_bump_height_shades_as_in_cycles(addon, tmp_path):
+    images = {
+        e: bs.render(_bumped_floor(e), tmp_path / f"{e}.exr")["rgba"][..., :3]
+        for e in ("CYCLES", "WHITTED")
+    }
+    cycles, whitted = images["CYCLES"], images["WHITTED"]
+    assert cycles.std() > 0.03  # the bump shows
+    difference = np.abs(whitted - cycles)
+    assert difference.mean() < 0.005 and np.quantile(difference, 0.99) < 0.02
