@@ -20,6 +20,8 @@ class MeshArrays:
     texture_space: tuple[np.ndarray, np.ndarray] | None = None
     undeformed: np.ndarray | None = None  # (n, 3) float64 original positions, when asked for
     corner_tangents: np.ndarray | None = None  # (m, 3, 4) tangent + bitangent sign, when asked
+    # (m, 3, 3) float32 linear RGB of the render colour attribute, when asked for and present
+    corner_colors: np.ndarray | None = None
 
     @property
     def bounding_radius(self) -> float:
@@ -41,6 +43,7 @@ def mesh_arrays(
     original=None,
     with_tangents: bool = False,
     notes: list[str] | None = None,
+    with_colors: bool = False,
 ) -> MeshArrays:
     """Arrays of an (evaluated) Mesh: positions, loop triangles, material slots, normals,
     its texture space and, ``with_uvs``, the render UV map per triangle corner.
@@ -48,7 +51,8 @@ def mesh_arrays(
     With the ``original`` (undeformed) Mesh, generated coordinates come from it, as in
     Cycles: its texture space, and its positions when the vertices still correspond (shape
     keys, armatures and other deformations keep the count). ``with_tangents`` adds the
-    render UV map's tangents per corner (see :func:`corner_tangents`).
+    render UV map's tangents per corner (see :func:`corner_tangents`), ``with_colors`` the
+    render colour attribute per corner (its linear colours, of points or of corners).
 
     Normals follow ``mesh.normals_domain`` as Cycles does: FACE is flat (None), POINT uses
     vertex normals, CORNER uses corner normals, which carry sharp edges, smooth-by-angle and
@@ -60,9 +64,10 @@ def mesh_arrays(
     material_index = _get(mesh.loop_triangles, "material_index", m, 1, np.int32)
     domain = getattr(mesh, "normals_domain", "CORNER")
     uv_layer = mesh.uv_layers.active_render if with_uvs and m else None
+    colors = _render_colors(mesh) if with_colors and m else None
     by_corner = m > 0 and domain not in {"FACE", "POINT"}
     loops = None  # each triangle's corners (loops), read once where normals or UVs need them
-    if by_corner or uv_layer is not None:
+    if by_corner or uv_layer is not None or colors is not None:
         loops = _get(mesh.loop_triangles, "loops", m, 3, np.int32)
     if domain == "FACE" or m == 0:
         normals = None
@@ -74,6 +79,10 @@ def mesh_arrays(
     corner_uvs = None
     if uv_layer is not None:
         corner_uvs = _get(uv_layer.uv, "vector", len(uv_layer.uv), 2, np.float32)[loops]
+    corner_colors = None
+    if colors is not None:
+        rgba = _get(colors.data, "color", len(colors.data), 4, np.float32)[:, :3]
+        corner_colors = rgba[triangles if colors.domain == "POINT" else loops]
     space_of = mesh if original is None else original
     undeformed = None
     if original is not None and len(original.vertices) == n:
@@ -88,9 +97,20 @@ def mesh_arrays(
         corner_normals=None if normals is None else normals.astype(np.float64),
         corner_uvs=corner_uvs,
         corner_tangents=tangents,
+        corner_colors=corner_colors,
         texture_space=(np.array(space_of.texspace_location), np.array(space_of.texspace_size)),
         undeformed=undeformed,
     )
+
+
+def _render_colors(mesh):
+    """The mesh's render colour attribute on points or corners, or None."""
+    attributes = mesh.color_attributes
+    index = attributes.render_color_index
+    if not 0 <= index < len(attributes):
+        return None
+    colors = attributes[index]
+    return colors if colors.domain in {"POINT", "CORNER"} else None
 
 
 def corner_tangents(

@@ -77,15 +77,16 @@ def _object_arrays(
     obj, cache: dict, reads: set, tangents: bool, notes: list[str]
 ) -> MeshArrays | None:
     """Arrays of an evaluated geometry object, extracted once per evaluated data block and
-    texture coordinates read (``reads``: the UV map, the undeformed mesh for generated;
-    ``tangents`` for normal maps)."""
+    texture coordinates read (``reads``: the UV map, the undeformed mesh for generated, the
+    colour attribute; ``tangents`` for normal maps)."""
     with_uvs = TextureCoordinates.UV in reads or tangents
     generated = TextureCoordinates.GENERATED in reads
-    key = (obj.data.as_pointer(), with_uvs, generated, tangents)
+    colors = TextureCoordinates.COLOR in reads
+    key = (obj.data.as_pointer(), with_uvs, generated, tangents, colors)
     if key not in cache:
         if obj.type == "MESH":
             original = obj.original.data if generated else None
-            cache[key] = mesh_arrays(obj.data, with_uvs, original, tangents, notes)
+            cache[key] = mesh_arrays(obj.data, with_uvs, original, tangents, notes, colors)
             if original is not None and cache[key].undeformed is None:
                 notes.append(
                     f"object '{obj.name}': its modifiers change the vertices, so generated "
@@ -95,7 +96,9 @@ def _object_arrays(
             mesh = obj.to_mesh()
             try:
                 cache[key] = (
-                    mesh_arrays(mesh, with_uvs, None, tangents, notes) if mesh is not None else None
+                    mesh_arrays(mesh, with_uvs, None, tangents, notes, colors)
+                    if mesh is not None
+                    else None
                 )
             finally:
                 obj.to_mesh_clear()
@@ -234,6 +237,7 @@ def sync_objects(
             material_ids=s.material_ids,
             corner_normals=s.arrays.corner_normals,
             corner_uvs=s.arrays.corner_uvs,
+            corner_colors=s.arrays.corner_colors,
             corner_tangents=s.arrays.corner_tangents,
             texture_space=s.arrays.texture_space,
             undeformed=s.arrays.undeformed,

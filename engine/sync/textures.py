@@ -18,6 +18,7 @@ from mathutils import Euler
 
 from ..tracer.color_nodes import BLENDS, MAP_RANGE_MODES, MATH_OPERATIONS, ColorNode
 from ..tracer.textures import (
+    AttributeTexture,
     CheckerTexture,
     ColorOp,
     Extension,
@@ -29,7 +30,12 @@ from ..tracer.textures import (
 )
 from .shader_values import Groups, group_key, input_value, socket_value, upstream
 
-TEXTURE_NODES = {"ShaderNodeTexImage", "ShaderNodeTexChecker", "ShaderNodeTexNoise"}
+TEXTURE_NODES = {
+    "ShaderNodeTexImage",
+    "ShaderNodeTexChecker",
+    "ShaderNodeTexNoise",
+    "ShaderNodeVertexColor",
+}
 # colour nodes applied at hits to a texture's colour (engine.tracer.textures.ColorOp)
 COLOR_NODES = {
     "ShaderNodeMix",
@@ -227,6 +233,13 @@ def _texture_at(socket, ctx: TextureContext, groups: Groups, depth: int = 0) -> 
     key = group_key(source, up.groups)
     if source.bl_idname == "ShaderNodeTexChecker":
         return TextureRef(key, _checker(source, ctx.notes, ctx.owner, up.groups))
+    if source.bl_idname == "ShaderNodeVertexColor":
+        if source.layer_name:
+            ctx.notes.append(
+                f"{ctx.owner}: {source.name}'s colour attribute '{source.layer_name}' read as "
+                "each mesh's render colour attribute"
+            )
+        return TextureRef(key, AttributeTexture(name=source.name))
     if source.bl_idname == "ShaderNodeTexNoise":
         factor = _noise_factor(source, up.output)
         noise = _noise(source, ctx.notes, ctx.owner, up.groups, factor)
@@ -250,6 +263,9 @@ def _value_texture_at(socket, ctx: TextureContext, groups: Groups, depth: int = 
     noise = source.bl_idname == "ShaderNodeTexNoise"  # either output, through _texture_at
     if source.bl_idname not in TEXTURE_NODES or up.output.name in OUTPUTS or noise:
         return _texture_at(socket, ctx, groups, depth)
+    if source.bl_idname == "ShaderNodeVertexColor":  # its Alpha: not read
+        ctx.notes.append(f"{ctx.owner}: {source.name}'s Alpha is not read")
+        return None
     key = (*group_key(source, up.groups), ALPHA_KEY)
     if source.bl_idname == "ShaderNodeTexChecker":  # its Fac
         checker = _checker(source, ctx.notes, ctx.owner, up.groups)

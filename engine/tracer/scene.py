@@ -313,6 +313,8 @@ class Mesh:
     material_ids: np.ndarray  # (m,) int32 rows of the materials table
     corner_normals: np.ndarray | None = None  # (m, 3, 3) float64, object space
     corner_uvs: np.ndarray | None = None  # (m, 3, 2) UV map per triangle corner
+    # (m, 3, 3) linear RGB of the render colour attribute per triangle corner
+    corner_colors: np.ndarray | None = None
     # (m, 3, 4) per corner: the UV map's unit tangent (object space) and the bitangent's
     # sign, as Blender's MikkTSpace gives them; read by tangent-space normal maps
     corner_tangents: np.ndarray | None = None

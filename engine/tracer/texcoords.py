@@ -39,7 +39,8 @@ def corner_coordinates(
 ) -> np.ndarray:
     """Coordinates (m, 3, 3) of kind ``kind`` at the corners of ``mesh``'s kept triangles:
     ``keep`` (the mesh's triangles, bool) selects them, ``tris`` (m, 3) are their vertex
-    indices. A mesh without a UV map has UV (0, 0), as in Cycles."""
+    indices. A mesh without a UV map has UV (0, 0), one without a colour attribute black, as
+    in Cycles."""
     verts = np.asarray(mesh.vertices, np.float64).reshape(-1, 3)
     if kind == TextureCoordinates.OBJECT:
         return verts[tris]
@@ -49,6 +50,10 @@ def corner_coordinates(
         location, size = texture_space(mesh, verts)
         return generated(verts[tris], location, size)
     out = np.zeros((tris.shape[0], 3, 3))
+    if kind == TextureCoordinates.COLOR:
+        if mesh.corner_colors is not None:
+            out[:] = np.asarray(mesh.corner_colors, np.float64).reshape(-1, 3, 3)[keep]
+        return out
     if mesh.corner_uvs is not None:
         out[:, :, :2] = np.asarray(mesh.corner_uvs, np.float64).reshape(-1, 3, 2)[keep]
     return out
@@ -85,6 +90,8 @@ def sphere_coordinates(
         if spaces is None:
             return generated(points, np.zeros(3), np.ones(3))
         return generated(points, spaces[:, 0], spaces[:, 1])
+    if kind == TextureCoordinates.COLOR:  # an analytic sphere keeps no mesh attributes
+        return np.zeros_like(points)
     x, y, z = points[:, 0], points[:, 1], points[:, 2]
     out = np.zeros_like(points)
     out[:, 0] = np.arctan2(y, x) / (2.0 * np.pi) + 0.5

@@ -28,6 +28,7 @@ class TextureCoordinates(enum.IntEnum):
     UV = 0  # the mesh's UV map: (u, v, 0)
     GENERATED = 1  # the mesh's texture space (by default its bounding box) mapped to [0, 1]^3
     OBJECT = 2  # object-space position (metres of the object's own axes)
+    COLOR = 3  # the mesh's render colour attribute, linear RGB (black where it has none)
 
 
 class Interpolation(enum.IntEnum):
@@ -94,6 +95,16 @@ class NoiseTexture:
 
 
 @dataclass(frozen=True, eq=False)
+class AttributeTexture:
+    """A mesh's colour attribute (a Color Attribute or Attribute node): the colour
+    interpolated from the hit triangle's corners."""
+
+    coordinates: TextureCoordinates = TextureCoordinates.COLOR
+    mapping: np.ndarray = field(default_factory=_identity)
+    name: str = "colour attribute"
+
+
+@dataclass(frozen=True, eq=False)
 class ColorOp:
     """A colour node applied at each hit to the colour of ``source`` (see
     :class:`engine.tracer.color_nodes.ColorNode` for what ``params`` hold per kind). A Mix
@@ -102,7 +113,7 @@ class ColorOp:
     luminance; a Color Ramp reads ``table`` at the source's luminance."""
 
     kind: ColorNode
-    source: ImageTexture | CheckerTexture | NoiseTexture | ColorOp
+    source: ImageTexture | CheckerTexture | NoiseTexture | AttributeTexture | ColorOp
     params: tuple[float, ...] = ()
     color: tuple[float, float, float] = (0.0, 0.0, 0.0)
     color_b: tuple[float, float, float] = (0.0, 0.0, 0.0)  # a Mix by factor's second colour
@@ -148,12 +159,13 @@ class ColorOp:
         return np.repeat(np.broadcast_to(out, value.shape)[:, None], 3, axis=1)
 
 
-Texture = ImageTexture | CheckerTexture | NoiseTexture | ColorOp
+Texture = ImageTexture | CheckerTexture | NoiseTexture | AttributeTexture | ColorOp
+BaseTexture = ImageTexture | CheckerTexture | NoiseTexture | AttributeTexture
 NOISE_MEAN_POINTS = 4096  # points a noise texture's mean is taken over
 
 
-def base_texture(texture: Texture) -> ImageTexture | CheckerTexture | NoiseTexture:
-    """The image, checker or noise a chain of colour nodes starts from."""
+def base_texture(texture: Texture) -> BaseTexture:
+    """The image, checker, noise or attribute a chain of colour nodes starts from."""
     while isinstance(texture, ColorOp):
         texture = texture.source
     return texture
@@ -168,6 +180,8 @@ def evaluate(texture: Texture, coords: np.ndarray) -> np.ndarray:
     """Linear RGB (n, 3) float64 of ``texture`` at texture coordinates ``coords`` (n, 3)."""
     if isinstance(texture, ColorOp):
         return texture.apply(evaluate(texture.source, coords))
+    if isinstance(texture, AttributeTexture):  # the coordinates are the colour
+        return np.where(np.isfinite(coords), coords, 0.0)
     with np.errstate(invalid="ignore"):  # non-finite coordinates (broken UVs) give NaN
         point = apply_point(np.asarray(texture.mapping, np.float64), coords)
     if isinstance(texture, CheckerTexture):
@@ -210,12 +224,14 @@ def environment_mean(texture: ImageTexture) -> np.ndarray:
 
 def texture_mean(texture: Texture) -> np.ndarray:
     """The mean linear RGB (3,) of a texture over its image (a checker: of its colours; a
-    noise: over points spread across 8 of its texture-space units, times its scale),
-    colour nodes applied to every texel before the mean."""
+    noise: over points spread across 8 of its texture-space units, times its scale; a
+    colour attribute: grey 0.5), colour nodes applied to every texel before the mean."""
     base = base_texture(texture)
     if isinstance(base, CheckerTexture):
         colors = np.array([base.color1, base.color2], np.float64)
         return _through_nodes(texture, colors).mean(axis=0)
+    if isinstance(base, AttributeTexture):  # unknown before the meshes: a mid grey
+        return _through_nodes(texture, np.full((1, 3), 0.5)).mean(axis=0)
     if isinstance(base, NoiseTexture):  # over a fixed spread of points, mapping ignored
         points = np.random.default_rng(0).uniform(-4.0, 4.0, (NOISE_MEAN_POINTS, 3))
         return _through_nodes(texture, _noise(base, points)).mean(axis=0)

@@ -1,0 +1,63 @@
+"""The Color Attribute node against Cycles 5.3: byte and float colours on points and
+corners, as emission and as a sun-lit base colour."""
+
+from __future__ import annotations
+
+import blender_support as bs
+import bpy
+import numpy as np
+import pytest
+
+
+def _painted_grid(engine: str, domain: str, data_type: str, socket: str, layer: str = ""):
+    scene = bs.engine_scene(engine, (48, 48), 64, 16)
+    material = bs.principled(
+        "painted", Base_Color=(0, 0, 0, 1), Specular_IOR_Level=0.0, Emission_Strength=1.0
+    )
+    tree = material.node_tree
+    node = tree.nodes.new("ShaderNodeVertexColor")
+    node.layer_name = layer
+    tree.links.new(node.outputs["Color"], tree.nodes["Principled BSDF"].inputs[socket])
+    if socket == "Base Color":
+        tree.nodes["Principled BSDF"].inputs["Emission Strength"].default_value = 0.0
+        bs.add_light(scene, "SUN", (0.0, 0.0, 5.0), rotation=(0.3, 0.2, 0.0), energy=3.0)
+    grid = bs.add_mesh(scene, "grid", material, size=4.0, x_subdivisions=4, y_subdivisions=3)
+    colors = grid.data.color_attributes.new("paint", data_type, domain)
+    rgb = np.random.default_rng(1).uniform(0.0, 1.0, (len(colors.data), 3))
+    rgba = np.concatenate([rgb, np.ones((len(rgb), 1))], axis=1).astype(np.float32)
+    colors.data.foreach_set("color", rgba.ravel())
+    bs.add_camera(scene, (0.0, 0.0, 5.0), type="ORTHO", ortho_scale=4.0)
+    return scene
+
+
+@pytest.mark.parametrize(
+    ("domain", "data_type", "socket"),
+    [
+        ("POINT", "BYTE_COLOR", "Emission Color"),
+        ("CORNER", "FLOAT_COLOR", "Emission Color"),
+        ("POINT", "FLOAT_COLOR", "Base Color"),
+    ],
+)
+def test_colour_attribute_matches_cycles(addon, tmp_path, domain, data_type, socket):
+    images = {
+        engine: bs.render(_painted_grid(engine, domain, data_type, socket), tmp_path / "i.exr")[
+            "rgba"
+        ][..., :3]
+        for engine in ("CYCLES", "WHITTED")
+    }
+    cycles, whitted = images["CYCLES"], images["WHITTED"]
+    assert cycles.std() > 0.1  # painted, not flat
+    difference = np.abs(whitted - cycles)
+    # colours change within a pixel (and jump across face edges): 16 samples against 64
+    assert np.quantile(difference, 0.99) < 0.01 and difference.mean() < 0.003
+    assert difference.max() < 0.05
+
+
+def test_a_named_colour_attribute_is_read_as_the_render_one_and_noted(addon):
+    from whitted.engine.sync import sync_scene
+
+    _painted_grid("WHITTED", "POINT", "FLOAT_COLOR", "Emission Color", layer="paint")
+    notes: list[str] = []
+    scene, _ = sync_scene(bpy.context.evaluated_depsgraph_get(), notes=notes)
+    assert any("'paint' read as each mesh's render colour attribute" in n for n in notes)
+    assert scene.meshes[0].corner_colors is not None
