@@ -106,12 +106,12 @@ class _Walker:
         ref = self.texture(node, color)
         if ref is None:
             return Closure(emission=self.color(node, color) * power)
-        # A channel averaging at or below 0 (a noise that is not normalized) lights nothing
-        # but still glows with the texture: the floor keeps colour / mean finite.
+        # A channel averaging below 0 (a noise that is not normalized) lights (next to)
+        # nothing but still glows with the texture: the floor keeps colour / mean finite.
         average = texture_mean(ref.texture)
         if not (average * power).any():
             return Closure(emission=average * power)
-        mean = np.maximum(average, EMISSION_MEAN_FLOOR)
+        mean = np.where(average < 0.0, EMISSION_MEAN_FLOOR, average)
         self.notes.append(
             f"{self.owner}: the emission texture {ref.texture.name} of {node.name} lights the "
             "scene with its mean colour"
