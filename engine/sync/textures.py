@@ -1,6 +1,7 @@
-"""Texture nodes -> tracer textures: an Image, Checker or Noise Texture feeding a colour
-input, or an opacity (an alpha mask: an image's Alpha, a checker's Fac, a noise's Factor, or
-a texture's colour read as its luminance).
+"""Texture nodes -> tracer textures: an Image, Checker, Noise or Voronoi Texture or a Color
+Attribute feeding a colour input, or an opacity (an alpha mask: an image's Alpha, a
+checker's Fac, a noise's Factor, a Voronoi's Distance, or a texture's colour read as its
+luminance).
 
 The texture's Vector input may come, through Mapping nodes, from a Texture Coordinate
 node (UV, Generated, Object) or a UV Map node; unlinked, an image reads the UV map and
@@ -27,6 +28,7 @@ from ..tracer.textures import (
     NoiseTexture,
     Texture,
     TextureCoordinates,
+    VoronoiTexture,
 )
 from .shader_values import Groups, group_key, input_value, socket_value, upstream
 
@@ -34,8 +36,11 @@ TEXTURE_NODES = {
     "ShaderNodeTexImage",
     "ShaderNodeTexChecker",
     "ShaderNodeTexNoise",
+    "ShaderNodeTexVoronoi",
     "ShaderNodeVertexColor",
 }
+# outputs of procedural textures read as a grey colour (and as a value for masks)
+VALUE_OUTPUTS = {"ShaderNodeTexNoise": "Fac", "ShaderNodeTexVoronoi": "Distance"}
 # colour nodes applied at hits to a texture's colour (engine.tracer.textures.ColorOp)
 COLOR_NODES = {
     "ShaderNodeMix",
@@ -69,7 +74,7 @@ REC709_LINEAR_SPACES = {"Non-Color", "Linear Rec.709", "scene_linear"}
 OTHER_LINEAR_SPACES = ("Linear ", "ACEScg", "ACES2065-1")
 MISSING_IMAGE = (1.0, 0.0, 1.0)  # Cycles' colour for an image it cannot load
 ALPHA_KEY = -1  # appended to a texture node's key for the texture of its Alpha output
-FACTOR_KEY = -2  # appended to a Noise Texture's key for the texture of its Factor output
+FACTOR_KEY = -2  # appended to a procedural texture's key for the texture of its value
 
 
 class TextureRef(NamedTuple):
@@ -223,7 +228,7 @@ def _texture_at(socket, ctx: TextureContext, groups: Groups, depth: int = 0) -> 
     to one."""
     up = upstream(socket, groups)
     source = up.node
-    if source is None or (up.output.name not in OUTPUTS and not _noise_factor(source, up.output)):
+    if source is None or (up.output.name not in OUTPUTS and not _grey_output(source, up.output)):
         return None
     if source.mute:  # a muted colour node passes its input on; a muted texture gives nothing
         through = [link for link in source.internal_links if link.to_socket == up.output]
@@ -240,10 +245,11 @@ def _texture_at(socket, ctx: TextureContext, groups: Groups, depth: int = 0) -> 
                 "each mesh's render colour attribute"
             )
         return TextureRef(key, AttributeTexture(name=source.name))
-    if source.bl_idname == "ShaderNodeTexNoise":
-        factor = _noise_factor(source, up.output)
-        noise = _noise(source, ctx.notes, ctx.owner, up.groups, factor)
-        return TextureRef((*key, FACTOR_KEY) if factor else key, noise)
+    if source.bl_idname in VALUE_OUTPUTS:
+        grey = _grey_output(source, up.output)
+        make = _noise if source.bl_idname == "ShaderNodeTexNoise" else _voronoi
+        texture = make(source, ctx.notes, ctx.owner, up.groups, grey)
+        return TextureRef((*key, FACTOR_KEY) if grey else key, texture)
     if source.bl_idname == "ShaderNodeTexImage":
         premultiply = ctx.premultiplies(source, up.groups)
         image = _image(source, ctx.notes, ctx.owner, ctx.images, up.groups, premultiply)
@@ -260,8 +266,8 @@ def _value_texture_at(socket, ctx: TextureContext, groups: Groups, depth: int = 
     source = up.node
     if source is None or (source.mute and source.bl_idname in TEXTURE_NODES):
         return None
-    noise = source.bl_idname == "ShaderNodeTexNoise"  # either output, through _texture_at
-    if source.bl_idname not in TEXTURE_NODES or up.output.name in OUTPUTS or noise:
+    procedural = source.bl_idname in VALUE_OUTPUTS  # either output, through _texture_at
+    if source.bl_idname not in TEXTURE_NODES or up.output.name in OUTPUTS or procedural:
         return _texture_at(socket, ctx, groups, depth)
     if source.bl_idname == "ShaderNodeVertexColor":  # its Alpha: not read
         ctx.notes.append(f"{ctx.owner}: {source.name}'s Alpha is not read")
@@ -491,9 +497,31 @@ def _checker(node, notes: list[str], owner: str, groups: Groups) -> CheckerTextu
     )
 
 
-def _noise_factor(node, output) -> bool:
-    """Whether ``output`` is a Noise Texture's Factor (a grey colour where a colour is read)."""
-    return node.bl_idname == "ShaderNodeTexNoise" and output.identifier == "Fac"
+def _grey_output(node, output) -> bool:
+    """Whether ``output`` is a procedural texture's value (a Noise's Factor, a Voronoi's
+    Distance: a grey colour where a colour is read)."""
+    return VALUE_OUTPUTS.get(node.bl_idname) == output.identifier
+
+
+def _voronoi(node, notes: list[str], owner: str, groups: Groups, distance: bool) -> VoronoiTexture:
+    """A Voronoi Texture node's Color, or with ``distance`` its Distance; other dimensions,
+    features, metrics, a Detail above 0 or Normalize are read as 3D F1 Euclidean (noted)."""
+    detail = float(input_value(node, "Detail", notes, owner, groups))
+    kind = (node.voronoi_dimensions, node.feature, node.distance)
+    if kind != ("3D", "F1", "EUCLIDEAN") or detail > 0.0 or node.normalize:
+        notes.append(
+            f"{owner}: {node.name}'s {' '.join(kind)} Voronoi (Detail {detail:g}"
+            f"{', normalized' if node.normalize else ''}) read as 3D F1 Euclidean of Detail 0"
+        )
+    coordinates, mapping = _coordinates(node, TextureCoordinates.GENERATED, notes, owner, groups)
+    return VoronoiTexture(
+        scale=float(input_value(node, "Scale", notes, owner, groups)),
+        randomness=float(input_value(node, "Randomness", notes, owner, groups)),
+        distance=distance,
+        coordinates=coordinates,
+        mapping=mapping,
+        name=node.name,
+    )
 
 
 def _noise(node, notes: list[str], owner: str, groups: Groups, factor: bool) -> NoiseTexture:

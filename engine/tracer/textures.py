@@ -1,6 +1,7 @@
-"""Colour textures evaluated at hits, in Cycles' conventions: images, checkers and noise, and
-colour nodes (Mix, Invert, Gamma, Brightness/Contrast, Hue/Saturation, Color Ramp) applied
-to their colour (:class:`ColorOp`, formulas in :mod:`engine.tracer.color_nodes`).
+"""Colour textures evaluated at hits, in Cycles' conventions: images, checkers, noise,
+Voronoi cells and colour attributes, and colour nodes (Mix, Invert, Gamma,
+Brightness/Contrast, Hue/Saturation, Color Ramp) applied to their colour
+(:class:`ColorOp`, formulas in :mod:`engine.tracer.color_nodes`).
 
 A texture maps a texture-space point (x, y, z) to linear RGB. Where the point comes
 from is the texture's ``coordinates`` (a mesh's UV map, its generated coordinates or
@@ -17,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import color_nodes, noise
+from . import color_nodes, noise, voronoi
 from .color_nodes import LUMINANCE, ColorNode
 from .vec import apply_point
 
@@ -95,6 +96,20 @@ class NoiseTexture:
 
 
 @dataclass(frozen=True, eq=False)
+class VoronoiTexture:
+    """Cycles' Voronoi Texture, 3D F1 Euclidean (:func:`engine.tracer.voronoi.voronoi_f1`):
+    its Color, or with ``distance`` its Distance in all three channels, at the point times
+    ``scale``."""
+
+    scale: float = 5.0
+    randomness: float = 1.0
+    distance: bool = False
+    coordinates: TextureCoordinates = TextureCoordinates.GENERATED
+    mapping: np.ndarray = field(default_factory=_identity)
+    name: str = "voronoi"
+
+
+@dataclass(frozen=True, eq=False)
 class AttributeTexture:
     """A mesh's colour attribute (a Color Attribute or Attribute node): the colour
     interpolated from the hit triangle's corners."""
@@ -113,7 +128,9 @@ class ColorOp:
     luminance; a Color Ramp reads ``table`` at the source's luminance."""
 
     kind: ColorNode
-    source: ImageTexture | CheckerTexture | NoiseTexture | AttributeTexture | ColorOp
+    source: (
+        ImageTexture | CheckerTexture | NoiseTexture | VoronoiTexture | AttributeTexture | ColorOp
+    )
     params: tuple[float, ...] = ()
     color: tuple[float, float, float] = (0.0, 0.0, 0.0)
     color_b: tuple[float, float, float] = (0.0, 0.0, 0.0)  # a Mix by factor's second colour
@@ -159,8 +176,8 @@ class ColorOp:
         return np.repeat(np.broadcast_to(out, value.shape)[:, None], 3, axis=1)
 
 
-Texture = ImageTexture | CheckerTexture | NoiseTexture | AttributeTexture | ColorOp
-BaseTexture = ImageTexture | CheckerTexture | NoiseTexture | AttributeTexture
+BaseTexture = ImageTexture | CheckerTexture | NoiseTexture | VoronoiTexture | AttributeTexture
+Texture = BaseTexture | ColorOp
 NOISE_MEAN_POINTS = 4096  # points a noise texture's mean is taken over
 
 
@@ -188,7 +205,17 @@ def evaluate(texture: Texture, coords: np.ndarray) -> np.ndarray:
         return _checker(texture, point)
     if isinstance(texture, NoiseTexture):
         return _noise(texture, point)
+    if isinstance(texture, VoronoiTexture):
+        return _voronoi(texture, point)
     return _image(texture, point[:, 0], point[:, 1])
+
+
+def _voronoi(texture: VoronoiTexture, point: np.ndarray) -> np.ndarray:
+    finite = np.isfinite(point).all(axis=1)
+    p = np.where(finite[:, None], point, 0.0) * texture.scale
+    distance, color = voronoi.voronoi_f1(p, texture.randomness)
+    out = np.repeat(distance[:, None], 3, axis=1) if texture.distance else color
+    return np.where(finite[:, None], out, 0.0)
 
 
 def _noise(texture: NoiseTexture, point: np.ndarray) -> np.ndarray:
@@ -224,7 +251,8 @@ def environment_mean(texture: ImageTexture) -> np.ndarray:
 
 def texture_mean(texture: Texture) -> np.ndarray:
     """The mean linear RGB (3,) of a texture over its image (a checker: of its colours; a
-    noise: over points spread across 8 of its texture-space units, times its scale; a
+    noise or Voronoi: over points spread across 8 of its texture-space units, times its
+    scale, mapping included; a
     colour attribute: grey 0.5), colour nodes applied to every texel before the mean."""
     base = base_texture(texture)
     if isinstance(base, CheckerTexture):
@@ -232,9 +260,9 @@ def texture_mean(texture: Texture) -> np.ndarray:
         return _through_nodes(texture, colors).mean(axis=0)
     if isinstance(base, AttributeTexture):  # unknown before the meshes: a mid grey
         return _through_nodes(texture, np.full((1, 3), 0.5)).mean(axis=0)
-    if isinstance(base, NoiseTexture):  # over a fixed spread of points, mapping ignored
+    if isinstance(base, NoiseTexture | VoronoiTexture):  # over a spread of points
         points = np.random.default_rng(0).uniform(-4.0, 4.0, (NOISE_MEAN_POINTS, 3))
-        return _through_nodes(texture, _noise(base, points)).mean(axis=0)
+        return _through_nodes(texture, evaluate(base, points)).mean(axis=0)
     return _row_means(base, lambda linear: _through_nodes(texture, linear)).mean(axis=0)
 
 

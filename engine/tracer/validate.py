@@ -9,7 +9,14 @@ import numpy as np
 from .color_nodes import BLENDS, MAP_RANGE_MODES, MATH_OPERATIONS, ColorNode
 from .errors import SceneError
 from .scene import Projection, Scene
-from .textures import AttributeTexture, CheckerTexture, ColorOp, NoiseTexture, base_texture
+from .textures import (
+    AttributeTexture,
+    CheckerTexture,
+    ColorOp,
+    NoiseTexture,
+    VoronoiTexture,
+    base_texture,
+)
 
 
 @dataclass
@@ -86,6 +93,8 @@ def _check_textures(scene: Scene) -> None:
             values = np.array([*tex.color1, *tex.color2, tex.scale], np.float64)
         elif isinstance(tex, AttributeTexture):
             values = np.zeros(1)  # its colours are the meshes'
+        elif isinstance(tex, VoronoiTexture):
+            values = np.array([tex.scale, tex.randomness])
         elif isinstance(tex, NoiseTexture):
             values = np.array(
                 [tex.scale, tex.detail, tex.roughness, tex.lacunarity, tex.distortion]

@@ -1,6 +1,6 @@
-"""The Noise Texture against Cycles 5.3: an emitting plane seen head-on through an
-orthographic camera shows the texture itself at every pixel centre (Cycles: one sample
-within a 0.01-pixel box, Whitted: one sample at the centre)."""
+"""Procedural textures (Noise, Voronoi) against Cycles 5.3: an emitting plane seen head-on
+through an orthographic camera shows the texture itself at every pixel centre (Cycles: one
+sample within a 0.01-pixel box, Whitted: one sample at the centre)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,14 @@ import numpy as np
 import pytest
 
 
-def _noise_plane(engine: str, output: str, socket: str, coordinates: str | None, **inputs):
+def _noise_plane(
+    engine: str,
+    output: str,
+    socket: str,
+    coordinates: str | None,
+    node: str = "ShaderNodeTexNoise",
+    **inputs,
+):
     scene = bs.engine_scene(engine, (64, 48), 1, 1)
     scene.cycles.filter_width = scene.whitted.filter_width = 0.01
     scene.render.film_transparent = True
@@ -22,7 +29,7 @@ def _noise_plane(engine: str, output: str, socket: str, coordinates: str | None,
         Emission_Color=(1, 1, 1, 1),
     )
     tree = material.node_tree
-    texture = tree.nodes.new("ShaderNodeTexNoise")
+    texture = tree.nodes.new(node)
     for name, value in inputs.items():
         if name == "normalize":
             texture.normalize = value
@@ -55,19 +62,55 @@ CASES = {
 }
 
 
+def _both(folder, output, socket, coordinates, node="ShaderNodeTexNoise", **inputs):
+    """Cycles' and Whitted's renders of the plane (RGB, or alpha for Alpha), as EXRs in
+    ``folder``."""
+    images = {}
+    for engine in ("CYCLES", "WHITTED"):
+        scene = _noise_plane(engine, output, socket, coordinates, node, **inputs)
+        images[engine] = bs.render(scene, folder / f"{engine}.exr")["rgba"]
+    channel = slice(3, 4) if socket == "Alpha" else slice(0, 3)
+    return images["CYCLES"][..., channel], images["WHITTED"][..., channel]
+
+
 @pytest.mark.parametrize("case", CASES)
 def test_noise_texture_matches_cycles_at_pixel_centres(addon, tmp_path, case):
     output, socket, coordinates, inputs = CASES[case]
-    images = {}
-    for engine in ("CYCLES", "WHITTED"):
-        scene = _noise_plane(engine, output, socket, coordinates, **inputs)
-        images[engine] = bs.render(scene, tmp_path / f"{engine}.exr")["rgba"]
-    cycles, whitted = images["CYCLES"], images["WHITTED"]
-    channel = slice(3, 4) if socket == "Alpha" else slice(0, 3)
-    assert cycles[..., channel].std() > 0.05  # a texture, not a flat colour
-    difference = np.abs(whitted[..., channel] - cycles[..., channel])
+    cycles, whitted = _both(tmp_path, output, socket, coordinates, **inputs)
+    assert cycles.std() > 0.05  # a texture, not a flat colour
+    difference = np.abs(whitted - cycles)
     # Cycles' sample lies within 0.005 px of the centre, and it computes in float32
     assert difference.max() < 2e-3 and difference.mean() < 3e-4
+
+
+VORONOI = {
+    "colour": ("Color", "Emission Color", "Object", {"Scale": 1.7, "Randomness": 0.8}),
+    "distance, generated coordinates": ("Distance", "Emission Color", None, {"Scale": 3.0}),
+    "distance as opacity": ("Distance", "Alpha", "UV", {"Scale": 4.0, "Randomness": 1.0}),
+}
+
+
+@pytest.mark.parametrize("case", VORONOI)
+def test_voronoi_texture_matches_cycles_at_pixel_centres(addon, tmp_path, case):
+    output, socket, coordinates, inputs = VORONOI[case]
+    voronoi = "ShaderNodeTexVoronoi"
+    cycles, whitted = _both(tmp_path, output, socket, coordinates, voronoi, **inputs)
+    assert cycles.std() > 0.05
+    difference = np.abs(whitted - cycles).max(axis=-1)
+    # a cell's colour jumps at its border: a sample 0.005 px off may fall on the other side
+    assert np.mean(difference > 1e-3) < 0.01 and np.median(difference) < 1e-4
+    if output == "Distance":  # continuous: close everywhere
+        assert difference.max() < 2e-3
+
+
+def test_voronoi_features_other_than_3d_f1_are_noted(addon):
+    from whitted.engine.sync import sync_scene
+
+    _noise_plane("WHITTED", "Color", "Emission Color", None, "ShaderNodeTexVoronoi")
+    bpy.data.materials["noise"].node_tree.nodes["Voronoi Texture"].feature = "F2"
+    notes: list[str] = []
+    sync_scene(bpy.context.evaluated_depsgraph_get(), notes=notes)
+    assert any("3D F2 EUCLIDEAN Voronoi (Detail 0) read as 3D F1" in note for note in notes)
 
 
 def test_noise_types_other_than_3d_fbm_are_noted(addon):
