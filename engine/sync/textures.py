@@ -1,5 +1,5 @@
-"""Texture nodes -> tracer textures: an Image, Checker, Noise or Voronoi Texture or a Color
-Attribute feeding a colour input, or an opacity (an alpha mask: an image's Alpha, a
+"""Texture nodes -> tracer textures: an Image, Checker, Noise, Voronoi or Gradient Texture
+or a Color Attribute feeding a colour input, or an opacity (an alpha mask: an image's Alpha, a
 checker's Fac, a noise's Factor, a Voronoi's Distance, or a texture's colour read as its
 luminance).
 
@@ -23,6 +23,7 @@ from ..tracer.textures import (
     CheckerTexture,
     ColorOp,
     Extension,
+    GradientTexture,
     ImageTexture,
     Interpolation,
     NoiseTexture,
@@ -37,10 +38,15 @@ TEXTURE_NODES = {
     "ShaderNodeTexChecker",
     "ShaderNodeTexNoise",
     "ShaderNodeTexVoronoi",
+    "ShaderNodeTexGradient",
     "ShaderNodeVertexColor",
 }
 # outputs of procedural textures read as a grey colour (and as a value for masks)
-VALUE_OUTPUTS = {"ShaderNodeTexNoise": "Fac", "ShaderNodeTexVoronoi": "Distance"}
+VALUE_OUTPUTS = {
+    "ShaderNodeTexNoise": "Fac",
+    "ShaderNodeTexVoronoi": "Distance",
+    "ShaderNodeTexGradient": "Fac",
+}
 # colour nodes applied at hits to a texture's colour (engine.tracer.textures.ColorOp)
 COLOR_NODES = {
     "ShaderNodeMix",
@@ -247,6 +253,8 @@ def _texture_at(socket, ctx: TextureContext, groups: Groups, depth: int = 0) -> 
         return TextureRef(key, AttributeTexture(name=source.name))
     if source.bl_idname in VALUE_OUTPUTS:
         grey = _grey_output(source, up.output)
+        if source.bl_idname == "ShaderNodeTexGradient":  # Color and Factor are one grey
+            return TextureRef(key, _gradient(source, ctx.notes, ctx.owner, up.groups))
         make = _noise if source.bl_idname == "ShaderNodeTexNoise" else _voronoi
         texture = make(source, ctx.notes, ctx.owner, up.groups, grey)
         return TextureRef((*key, FACTOR_KEY) if grey else key, texture)
@@ -501,6 +509,11 @@ def _grey_output(node, output) -> bool:
     """Whether ``output`` is a procedural texture's value (a Noise's Factor, a Voronoi's
     Distance: a grey colour where a colour is read)."""
     return VALUE_OUTPUTS.get(node.bl_idname) == output.identifier
+
+
+def _gradient(node, notes: list[str], owner: str, groups: Groups) -> GradientTexture:
+    coordinates, mapping = _coordinates(node, TextureCoordinates.GENERATED, notes, owner, groups)
+    return GradientTexture(node.gradient_type, coordinates, mapping, node.name)
 
 
 def _voronoi(node, notes: list[str], owner: str, groups: Groups, distance: bool) -> VoronoiTexture:

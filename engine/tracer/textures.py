@@ -1,5 +1,5 @@
 """Colour textures evaluated at hits, in Cycles' conventions: images, checkers, noise,
-Voronoi cells and colour attributes, and colour nodes (Mix, Invert, Gamma,
+Voronoi cells, gradients and colour attributes, and colour nodes (Mix, Invert, Gamma,
 Brightness/Contrast, Hue/Saturation, Color Ramp) applied to their colour
 (:class:`ColorOp`, formulas in :mod:`engine.tracer.color_nodes`).
 
@@ -110,6 +110,17 @@ class VoronoiTexture:
 
 
 @dataclass(frozen=True, eq=False)
+class GradientTexture:
+    """Cycles' Gradient Texture: a grey ramp of the point, ``kind`` one of GRADIENT_KINDS,
+    clamped to [0, 1] (:func:`gradient`)."""
+
+    kind: str = "LINEAR"
+    coordinates: TextureCoordinates = TextureCoordinates.GENERATED
+    mapping: np.ndarray = field(default_factory=_identity)
+    name: str = "gradient"
+
+
+@dataclass(frozen=True, eq=False)
 class AttributeTexture:
     """A mesh's colour attribute (a Color Attribute or Attribute node): the colour
     interpolated from the hit triangle's corners."""
@@ -117,6 +128,16 @@ class AttributeTexture:
     coordinates: TextureCoordinates = TextureCoordinates.COLOR
     mapping: np.ndarray = field(default_factory=_identity)
     name: str = "colour attribute"
+
+
+BaseTexture = (
+    ImageTexture
+    | CheckerTexture
+    | NoiseTexture
+    | VoronoiTexture
+    | GradientTexture
+    | AttributeTexture
+)
 
 
 @dataclass(frozen=True, eq=False)
@@ -176,9 +197,8 @@ class ColorOp:
         return np.repeat(np.broadcast_to(out, value.shape)[:, None], 3, axis=1)
 
 
-BaseTexture = ImageTexture | CheckerTexture | NoiseTexture | VoronoiTexture | AttributeTexture
 Texture = BaseTexture | ColorOp
-NOISE_MEAN_POINTS = 4096  # points a noise texture's mean is taken over
+MEAN_POINTS = 4096  # points a procedural texture's mean is taken over
 
 
 def base_texture(texture: Texture) -> BaseTexture:
@@ -207,7 +227,42 @@ def evaluate(texture: Texture, coords: np.ndarray) -> np.ndarray:
         return _noise(texture, point)
     if isinstance(texture, VoronoiTexture):
         return _voronoi(texture, point)
+    if isinstance(texture, GradientTexture):
+        value = np.clip(gradient(point, texture.kind), 0.0, 1.0)
+        return np.repeat(np.where(np.isfinite(value), value, 0.0)[:, None], 3, axis=1)
     return _image(texture, point[:, 0], point[:, 1])
+
+
+GRADIENT_KINDS = (
+    "LINEAR",
+    "QUADRATIC",
+    "EASING",
+    "DIAGONAL",
+    "SPHERICAL",
+    "QUADRATIC_SPHERE",
+    "RADIAL",
+)
+SPHERE_BIAS = 0.999999  # Cycles' radius bias: exactly 0 on a unit sphere
+
+
+def gradient(point: np.ndarray, kind: str) -> np.ndarray:
+    """Cycles' ``gradient_texture`` (n,) of points (n, 3), before the clamp: linear x,
+    quadratic max(x, 0)^2, easing 3r^2 - 2r^3 of r = x in [0, 1], diagonal (x + y) / 2,
+    radial atan2(y, x) / 2 pi + 1/2, spherical r = max(0.999999 - |p|, 0) (or r^2)."""
+    x, y, z = point[:, 0], point[:, 1], point[:, 2]
+    if kind == "LINEAR":
+        return x
+    if kind == "QUADRATIC":
+        return np.maximum(x, 0.0) ** 2
+    if kind == "EASING":
+        r = np.clip(x, 0.0, 1.0)
+        return 3.0 * r * r - 2.0 * r * r * r
+    if kind == "DIAGONAL":
+        return (x + y) * 0.5
+    if kind == "RADIAL":
+        return np.arctan2(y, x) / (2.0 * np.pi) + 0.5
+    r = np.maximum(SPHERE_BIAS - np.sqrt(x * x + y * y + z * z), 0.0)
+    return r * r if kind == "QUADRATIC_SPHERE" else r
 
 
 def _voronoi(texture: VoronoiTexture, point: np.ndarray) -> np.ndarray:
@@ -251,8 +306,8 @@ def environment_mean(texture: ImageTexture) -> np.ndarray:
 
 def texture_mean(texture: Texture) -> np.ndarray:
     """The mean linear RGB (3,) of a texture over its image (a checker: of its colours; a
-    noise or Voronoi: over points spread across 8 of its texture-space units, times its
-    scale, mapping included; a
+    noise, Voronoi or gradient: over points spread across the unit cube of its coordinates,
+    [-1, 1]^3 for object coordinates, mapping included; a
     colour attribute: grey 0.5), colour nodes applied to every texel before the mean."""
     base = base_texture(texture)
     if isinstance(base, CheckerTexture):
@@ -260,8 +315,9 @@ def texture_mean(texture: Texture) -> np.ndarray:
         return _through_nodes(texture, colors).mean(axis=0)
     if isinstance(base, AttributeTexture):  # unknown before the meshes: a mid grey
         return _through_nodes(texture, np.full((1, 3), 0.5)).mean(axis=0)
-    if isinstance(base, NoiseTexture | VoronoiTexture):  # over a spread of points
-        points = np.random.default_rng(0).uniform(-4.0, 4.0, (NOISE_MEAN_POINTS, 3))
+    if isinstance(base, NoiseTexture | VoronoiTexture | GradientTexture):  # over points
+        low = -1.0 if base.coordinates == TextureCoordinates.OBJECT else 0.0
+        points = np.random.default_rng(0).uniform(low, 1.0, (MEAN_POINTS, 3))
         return _through_nodes(texture, evaluate(base, points)).mean(axis=0)
     return _row_means(base, lambda linear: _through_nodes(texture, linear)).mean(axis=0)
 

@@ -13,6 +13,7 @@ from .textures import (
     AttributeTexture,
     CheckerTexture,
     ColorOp,
+    GradientTexture,
     NoiseTexture,
     VoronoiTexture,
     base_texture,
@@ -91,8 +92,8 @@ def _check_textures(scene: Scene) -> None:
             raise SceneError(f"texture '{tex.name}': mapping is not a finite 4x4 matrix")
         if isinstance(tex, CheckerTexture):
             values = np.array([*tex.color1, *tex.color2, tex.scale], np.float64)
-        elif isinstance(tex, AttributeTexture):
-            values = np.zeros(1)  # its colours are the meshes'
+        elif isinstance(tex, AttributeTexture | GradientTexture):
+            values = np.zeros(1)  # nothing to check: its colours are the meshes' or a ramp
         elif isinstance(tex, VoronoiTexture):
             values = np.array([tex.scale, tex.randomness])
         elif isinstance(tex, NoiseTexture):

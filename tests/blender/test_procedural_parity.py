@@ -1,4 +1,4 @@
-"""Procedural textures (Noise, Voronoi) against Cycles 5.3: an emitting plane seen head-on
+"""Procedural textures (Noise, Voronoi, Gradient) against Cycles 5.3: an emitting plane seen head-on
 through an orthographic camera shows the texture itself at every pixel centre (Cycles: one
 sample within a 0.01-pixel box, Whitted: one sample at the centre)."""
 
@@ -30,11 +30,11 @@ def _noise_plane(
     )
     tree = material.node_tree
     texture = tree.nodes.new(node)
-    for name, value in inputs.items():
-        if name == "normalize":
-            texture.normalize = value
-        else:
+    for name, value in inputs.items():  # an input's value, or a property of the node
+        if name in texture.inputs:
             texture.inputs[name].default_value = value
+        else:
+            setattr(texture, name, value)
     if coordinates is not None:
         coords = tree.nodes.new("ShaderNodeTexCoord")
         tree.links.new(coords.outputs[coordinates], texture.inputs["Vector"])
@@ -101,6 +101,20 @@ def test_voronoi_texture_matches_cycles_at_pixel_centres(addon, tmp_path, case):
     assert np.mean(difference > 1e-3) < 0.01 and np.median(difference) < 1e-4
     if output == "Distance":  # continuous: close everywhere
         assert difference.max() < 2e-3
+
+
+@pytest.mark.parametrize(
+    "kind",
+    ["LINEAR", "QUADRATIC", "EASING", "DIAGONAL", "SPHERICAL", "QUADRATIC_SPHERE", "RADIAL"],
+)
+def test_gradient_texture_matches_cycles_at_pixel_centres(addon, tmp_path, kind):
+    gradient = "ShaderNodeTexGradient"
+    cycles, whitted = _both(
+        tmp_path, "Color", "Emission Color", "Object", gradient, gradient_type=kind
+    )
+    assert cycles.std() > 0.05
+    difference = np.abs(whitted - cycles)
+    assert difference.max() < 2e-3 and difference.mean() < 3e-4
 
 
 def test_voronoi_features_other_than_3d_f1_are_noted(addon):
