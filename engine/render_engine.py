@@ -27,12 +27,6 @@ class WhittedRenderEngine(bpy.types.RenderEngine):
         self.drawn_version = -1  # of the viewport image last drawn
         self.polling = False  # a timer watches for newer viewport images
 
-    def __del__(self) -> None:
-        try:
-            self.viewport.close()
-        except (AttributeError, ReferenceError):  # never built, or Blender freed it first
-            pass
-
     def render(self, depsgraph) -> None:
         self.session.render(depsgraph)
 
@@ -56,18 +50,20 @@ class WhittedRenderEngine(bpy.types.RenderEngine):
             self.unbind_display_space_shader()
         self.update_stats("", self.viewport.status())
         self.drawn_version = -1 if snapshot is None else snapshot.version
-        if self.viewport.refining and not self.polling:
+        refining = self.viewport.refining  # before the version: a last image is then seen
+        if (refining or self.viewport.version != self.drawn_version) and not self.polling:
             self.polling = True
             bpy.app.timers.register(self._redraw_if_new, first_interval=REDRAW_POLL_S)
 
     def _redraw_if_new(self) -> float | None:
         """A timer on Blender's main thread (the render thread never touches Blender): a
-        redraw when the viewport has a newer image than the one drawn."""
+        redraw when the viewport has a newer image than the one drawn; it ends with the
+        render, after asking once for the last image."""
         try:
-            newer = self.viewport.version != self.drawn_version
-            if newer:
+            refining = self.viewport.refining  # before the version, as in view_draw
+            if self.viewport.version != self.drawn_version:
                 self.tag_redraw()
-            if newer or self.viewport.refining:
+            if refining:
                 return REDRAW_POLL_S
             self.polling = False
         except ReferenceError:  # Blender freed the engine

@@ -10,6 +10,8 @@ reusing the scene's Embree scenes. The worker never touches Blender data.
 from __future__ import annotations
 
 import dataclasses
+import functools
+import weakref
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
@@ -18,6 +20,7 @@ import numpy as np
 from .session import MissingDependency, load_renderer
 from .sync import sync_scene
 from .sync.camera import sync_camera
+from .sync.objects import instances_signature
 from .sync.render_settings import sync_render_settings
 from .sync.textures import ImageCache
 from .sync.world import sync_world
@@ -121,10 +124,49 @@ class Synced:
     lens: DepthOfField | None  # the scene camera's depth of field, seen through it
     lens_error: str | None = None  # why the scene camera could not be read
 
+    @functools.cached_property
+    def bounds(self) -> np.ndarray:
+        """(2, 3) world-space corners of the box around the scene's meshes and spheres."""
+        return scene_bounds(self.scene)
+
+
+def scene_bounds(scene: Scene) -> np.ndarray:
+    """(2, 3) low and high world-space corners around every mesh instance and analytic
+    sphere (zeros for an empty scene), metres."""
+    points = []
+    for mesh in scene.meshes:
+        vertices = np.asarray(mesh.vertices, np.float64).reshape(-1, 3)
+        vertices = vertices[np.isfinite(vertices).all(axis=1)]
+        if len(vertices):
+            low, high = vertices.min(axis=0), vertices.max(axis=0)
+            corners = np.array([[(low, high)[(i >> a) & 1][a] for a in range(3)] for i in range(8)])
+            instances = np.asarray(mesh.instances, np.float64).reshape(-1, 4, 4)
+            moved = np.einsum("kij,cj->kci", instances[:, :3, :3], corners)
+            points.append((moved + instances[:, None, :3, 3]).reshape(-1, 3))
+    if len(scene.spheres):
+        centers = np.asarray(scene.spheres.centers, np.float64).reshape(-1, 3)
+        radii = np.asarray(scene.spheres.radii, np.float64).reshape(-1, 1)
+        points += [centers - radii, centers + radii]
+    found = np.concatenate(points) if points else np.zeros((0, 3))
+    found = found[np.isfinite(found).all(axis=1)]
+    if not len(found):
+        return np.zeros((2, 3))
+    return np.stack([found.min(axis=0), found.max(axis=0)])
+
+
+def _near_enough(origin: np.ndarray, eye: np.ndarray, bounds: np.ndarray) -> bool:
+    """Whether geometry baked around ``origin`` keeps its float32 precision seen from
+    ``eye``: the origin lies no farther from the eye than the scene's box does, or than
+    the box is wide (so views inside a room never rebuild)."""
+    distance_to_box = np.linalg.norm(eye - np.clip(eye, bounds[0], bounds[1]))
+    diagonal = np.linalg.norm(bounds[1] - bounds[0])
+    return bool(np.linalg.norm(eye - origin) <= max(distance_to_box, diagonal))
+
 
 def _scene_settings_only(depsgraph) -> bool:
-    """Whether the depsgraph's updates are all of the scene itself (its settings, or
-    the selection), none of objects, materials, worlds or images."""
+    """Whether the depsgraph's updates are all of the scene itself (its settings, the
+    selection, or what shows: see :func:`instances_signature`), none of objects,
+    materials, worlds or images."""
     return all(update.id.id_type == "SCENE" for update in depsgraph.updates)
 
 
@@ -141,11 +183,15 @@ class ViewportSession:
         self._shared: SharedBVH | None = None  # the synced meshes' Embree scenes
         self._stale = False  # something changed while paused
         self._images = ImageCache()  # the pixels the last full sync read
+        self._signature: tuple = ()  # the last update's instances_signature
 
     def update(self, depsgraph, camera_object=None) -> None:
         """Sync the evaluated ``depsgraph`` (main thread); ``camera_object`` is the one the
         view may look through. Restarts the render when what it traces changed."""
-        if self.synced is not None and _scene_settings_only(depsgraph):
+        signature = instances_signature(depsgraph)
+        settings_only = _scene_settings_only(depsgraph) and signature == self._signature
+        self._signature = signature
+        if self.synced is not None and settings_only:
             synced = self._resync_settings(depsgraph, camera_object)
         else:
             try:
@@ -260,10 +306,14 @@ class ViewportSession:
 
         synced, view = self.synced, self._view
         camera = view.camera(synced.lens)
-        if self._shared is None:
-            self._shared = SharedBVH(np.asarray(camera.matrix, np.float64)[:3, 3].copy())
+        eye = np.asarray(camera.matrix, np.float64)[:3, 3].copy()
+        if self._shared is None or not _near_enough(self._shared.origin, eye, synced.bounds):
+            self._shared = SharedBVH(eye)
         if self._render is None:
             self._render = ProgressiveRender()
+            # Blender frees the engine before Python collects it, so no __del__ can reach
+            # the session then: the render thread ends when the session is collected.
+            weakref.finalize(self, self._render.close)
         scene = replace(synced.scene, camera=camera)
         self._render.request(scene, view.sized(synced.settings), self._shared)
         self.restarts += 1

@@ -123,7 +123,7 @@ def _is_analytic_sphere(obj) -> bool:
     return bool(getattr(settings, "analytic_sphere", False)) and obj.type == "MESH"
 
 
-def _is_holdout(obj, view_layer) -> bool:
+def is_held_out(obj, view_layer) -> bool:
     """The object is held out: its own Holdout flag, or a holdout collection of the view
     layer (Blender's ``holdout_get``; instanced objects outside the layer have only the
     flag)."""
@@ -134,6 +134,22 @@ def _is_holdout(obj, view_layer) -> bool:
         return bool(original.holdout_get(view_layer=view_layer))
     except (RuntimeError, TypeError):
         return False
+
+
+def instances_signature(depsgraph) -> tuple:
+    """What of the view layer's objects shows, cheaply: each instance's object, persistent
+    id, whether it shows itself and whether it is held out. Hiding an object, a
+    collection's visibility or its holdout change it; selecting does not."""
+    layer = depsgraph.view_layer
+    return tuple(
+        (
+            instance.object.original.as_pointer(),
+            tuple(instance.persistent_id),
+            instance.show_self,
+            is_held_out(instance.object, layer),
+        )
+        for instance in depsgraph.object_instances
+    )
 
 
 def _lights_others(obj) -> bool:
@@ -182,7 +198,7 @@ def sync_objects(
         if obj.type not in GEOMETRY_TYPES or obj.data is None:
             continue
         rows = _slot_rows(obj, table)
-        if _is_holdout(obj, depsgraph.view_layer):
+        if is_held_out(obj, depsgraph.view_layer):
             rows = (table.holdout_row(),) * max(1, len(rows))
         elif getattr(obj.original, "is_shadow_catcher", False):
             rows = tuple(table.catcher_row(row) for row in rows or (0,))

@@ -107,6 +107,7 @@ class ProgressiveRender:
         with self._lock:
             self._generation += 1
             self._request = None
+            self._lock.notify_all()
 
     def close(self, wait: bool = False) -> None:
         """Stop, and end the thread (with ``wait``, until it has ended)."""
@@ -155,6 +156,7 @@ class ProgressiveRender:
                 message = f"internal error: {type(error).__name__}: {error}".splitlines()[0]
                 self._publish(generation, None, 0, message)
             finally:
+                scene = settings = shared = None  # hold nothing while idle
                 with self._lock:
                     self._busy = False
                     self._lock.notify_all()

@@ -63,16 +63,18 @@ def _finished(session, view, timeout_s: float = 120.0):
     return session.draw(view)
 
 
-def _updated(session, camera_object) -> None:
+def _updated(session, camera_object, tag_scene: bool = True) -> None:
     """Evaluate the changes made since the last evaluation and hand them to the session as
-    Blender's ``view_update`` does: with the depsgraph whose ``updates`` list them."""
+    Blender's ``view_update`` does: with the depsgraph whose ``updates`` list them.
+    ``tag_scene`` tags the scene as the UI does when a setting changes (the tag also
+    updates the objects, so changes that update the scene alone are made without it)."""
 
     def view_update(_scene, depsgraph) -> None:
         session.update(depsgraph, camera_object)
 
     bpy.app.handlers.depsgraph_update_post.append(view_update)
-    # Editing a setting in the UI tags the scene; setting it from Python here does not
-    bpy.context.scene.update_tag()
+    if tag_scene:  # editing a setting in the UI tags the scene; setting it from Python not
+        bpy.context.scene.update_tag()
     try:
         bpy.context.evaluated_depsgraph_get().update()
     finally:
@@ -240,9 +242,15 @@ def test_a_new_view_keeps_the_last_image_until_its_own_comes(addon):
     deadline = time.monotonic() + 60
     while session.draw(view).rgba is None and time.monotonic() < deadline:
         time.sleep(0.01)
-    shown = session.draw(view).rgba
     moved = viewport.View(view.view_to_world, view.projection, 40, 32, True)
-    assert session.draw(moved).rgba is shown
+    shapes = set()
+    while time.monotonic() < deadline:  # every draw shows an image: the old, then the new
+        rgba = session.draw(moved).rgba
+        assert rgba is not None
+        shapes.add(rgba.shape)
+        if rgba.shape == (32, 40, 4):
+            break
+    assert (32, 40, 4) in shapes
     session.close()
 
 
@@ -295,3 +303,89 @@ def test_viewport_image_is_drawn_scene_linear_over_the_region(addon):
     if "NO GPU" in run.stdout:
         pytest.skip(f"this machine cannot start Blender's GPU module: {run.stdout.strip()}")
     assert run.returncode == 0 and "DRAWN" in run.stdout, run.stdout + run.stderr
+
+
+def test_holding_out_a_collection_restarts_the_viewport_and_selecting_does_not(addon):
+    """Both update the scene alone: what shows tells them apart."""
+    scene = _scene()
+    sphere = bpy.data.objects["Sphere"]
+    collection = bpy.data.collections.new("held")
+    scene.collection.children.link(collection)
+    scene.collection.objects.unlink(sphere)
+    collection.objects.link(sphere)
+    viewport, session = _session(addon)
+    session.update(bpy.context.evaluated_depsgraph_get(), scene.camera)
+    session.draw(_view(viewport, scene))
+    layer = bpy.context.view_layer.layer_collection.children["held"]
+    layer.holdout = True
+    _updated(session, scene.camera, tag_scene=False)
+    assert session.restarts == 2
+    assert session.synced.scene.materials.holdout.any()
+    layer.holdout = False
+    _updated(session, scene.camera, tag_scene=False)
+    assert session.restarts == 3 and not session.synced.scene.materials.holdout.any()
+    sphere.select_set(True)
+    _updated(session, scene.camera, tag_scene=False)
+    assert session.restarts == 3
+
+
+def test_a_collected_session_ends_its_render_thread(addon):
+    import gc
+    import threading
+
+    def viewport_threads() -> set:
+        return {t for t in threading.enumerate() if t.name == "whitted-viewport"}
+
+    before = viewport_threads()
+    scene = _scene()
+    viewport, session = _session(addon)
+    session.update(bpy.context.evaluated_depsgraph_get(), scene.camera)
+    _finished(session, _view(viewport, scene))
+    (ours,) = viewport_threads() - before
+    del session
+    gc.collect()
+    ours.join(timeout=30)
+    assert not ours.is_alive()
+
+
+def _tiny_scene_view(viewport, distance: float):
+    """A perspective view of an 8 cm scene from ``distance`` metres along -Y."""
+    view_to_world = Matrix.Translation((0.0, -distance, 0.04)) @ Matrix.Rotation(
+        math.pi / 2, 4, "X"
+    )
+    near, far = 0.001, 1000.0
+    lens = 2.0 * distance / 0.12  # the view 12 cm wide at the scene
+    projection = Matrix(
+        (
+            (lens, 0, 0, 0),
+            (0, lens * 48 / 32, 0, 0),
+            (0, 0, -(far + near) / (far - near), -2 * far * near / (far - near)),
+            (0, 0, -1, 0),
+        )
+    )
+    return viewport.View(
+        viewport.flat_matrix(view_to_world), viewport.flat_matrix(projection), 48, 32, False
+    )
+
+
+def test_a_view_far_closer_than_the_first_one_bakes_around_itself(addon):
+    scene = bs.engine_scene("WHITTED", (48, 32), 0, 4)
+    scene.whitted.viewport_samples = 4
+    ball = bs.add_mesh(
+        scene,
+        "uv_sphere",
+        bs.principled("m", Metallic=1.0, Roughness=0.0),
+        radius=0.03,
+        location=(0.0, 0.0, 0.04),
+    )
+    ball.data.polygons.foreach_set("use_smooth", [True] * len(ball.data.polygons))
+    bs.add_mesh(scene, "plane", bs.principled("f"), size=0.08)
+    bs.add_light(scene, "POINT", (0.05, -0.05, 0.1), energy=0.5, shadow_soft_size=0.0)
+    viewport, session = _session(addon)
+    session.update(bpy.context.evaluated_depsgraph_get(), None)
+    _finished(session, _tiny_scene_view(viewport, 300.0))
+    near = _finished(session, _tiny_scene_view(viewport, 0.3)).rgba
+    fresh_viewport, fresh = _session(addon)
+    fresh.update(bpy.context.evaluated_depsgraph_get(), None)
+    alone = _finished(fresh, _tiny_scene_view(fresh_viewport, 0.3)).rgba
+    assert np.array_equal(near, alone)

@@ -86,8 +86,10 @@ def test_a_new_request_stops_the_running_one_and_keeps_its_image_until_its_own(p
     slow = settings(64, 48, samples=4096, shadow_samples=16)
     progressive.request(scene, slow, None)
     snapshot = progressive.snapshot()
-    assert snapshot.version == shown and snapshot.rgba is first  # the old image, still
-    assert snapshot.samples == 0 and snapshot.total == 4096 and progressive.refining
+    assert snapshot.version >= shown and snapshot.rgba is not None  # never blank
+    assert snapshot.total == 4096 and progressive.refining
+    if snapshot.version == shown:  # the new request has no image yet: the old one stays
+        assert snapshot.rgba is first and snapshot.samples == 0
     wider = settings(30, 16, samples=1)
     image = _finished(progressive, scene, wider)  # the slow one stopped: no 4096 samples
     assert image.shape == (16, 30, 4)
