@@ -81,10 +81,14 @@ def _updated(session, camera_object, tag_scene: bool = True) -> None:
         bpy.app.handlers.depsgraph_update_post.remove(view_update)
 
 
-def _session(addon):
+def _session(addon, camera_object):
+    """The viewport module and a new session synced with the current scene, as the first
+    ``view_update`` syncs it (the view may look through ``camera_object``)."""
     from whitted.engine import viewport
 
-    return viewport, viewport.ViewportSession()
+    session = viewport.ViewportSession()
+    session.update(bpy.context.evaluated_depsgraph_get(), camera_object)
+    return viewport, session
 
 
 def test_viewport_through_the_camera_shows_the_final_render(addon, tmp_path):
@@ -92,8 +96,7 @@ def test_viewport_through_the_camera_shows_the_final_render(addon, tmp_path):
     scene.camera.data.dof.use_dof = True
     scene.camera.data.dof.focus_distance, scene.camera.data.dof.aperture_fstop = 8.0, 1.4
     final = bs.render(scene, tmp_path / "final.exr")["rgba"]
-    viewport, session = _session(addon)
-    session.update(bpy.context.evaluated_depsgraph_get(), scene.camera)
+    viewport, session = _session(addon, scene.camera)
     snapshot = _finished(session, _view(viewport, scene))
     assert snapshot.error is None and snapshot.samples == 4
     assert session.status() == "Whitted | Sample 4/4"
@@ -106,9 +109,7 @@ def test_viewport_through_the_camera_shows_the_final_render(addon, tmp_path):
 
 def test_viewport_away_from_the_camera_has_no_depth_of_field(addon):
     scene = _scene()
-    viewport, session = _session(addon)
-    depsgraph = bpy.context.evaluated_depsgraph_get()
-    session.update(depsgraph, scene.camera)
+    viewport, session = _session(addon, scene.camera)
     sharp = _finished(session, _view(viewport, scene)).rgba
     scene.camera.data.dof.use_dof = True
     scene.camera.data.dof.focus_distance, scene.camera.data.dof.aperture_fstop = 1.0, 0.5
@@ -120,9 +121,8 @@ def test_viewport_away_from_the_camera_has_no_depth_of_field(addon):
 
 def test_viewport_renders_a_scene_without_a_camera(addon):
     scene = _scene()
-    viewport, session = _session(addon)
+    viewport, session = _session(addon, scene.camera)
     view = _view(viewport, scene)
-    session.update(bpy.context.evaluated_depsgraph_get(), scene.camera)
     with_camera = _finished(session, view).rgba
     bpy.data.objects.remove(scene.camera)
     _updated(session, None)
@@ -149,8 +149,7 @@ def _orthographic(viewport, near: float, far: float) -> object:
 def test_orthographic_view_sees_what_lies_behind_its_centre(addon):
     _scene()
     bpy.data.objects["Sphere"].data.materials[0] = bs.principled("red", Base_Color=(1, 0, 0, 1))
-    viewport, session = _session(addon)
-    session.update(bpy.context.evaluated_depsgraph_get(), None)
+    viewport, session = _session(addon, None)
     # Blender's orthographic viewport clips from -clip_end / 2 to clip_end / 2 around the
     # view's centre: here the ball's centre, so its lit front lies behind the centre
     outside = _finished(session, _orthographic(viewport, -50.0, 50.0)).rgba[16, 24]
@@ -162,8 +161,7 @@ def test_orthographic_view_sees_what_lies_behind_its_centre(addon):
 
 def test_only_changes_to_what_is_traced_restart_the_viewport(addon):
     scene = _scene()
-    viewport, session = _session(addon)
-    session.update(bpy.context.evaluated_depsgraph_get(), scene.camera)
+    viewport, session = _session(addon, scene.camera)
     view = _view(viewport, scene)
     session.draw(view)
     assert session.restarts == 1
@@ -185,8 +183,7 @@ def test_only_changes_to_what_is_traced_restart_the_viewport(addon):
 
 def test_settings_only_final_renders_read_restart_nothing(addon):
     scene = _scene()
-    viewport, session = _session(addon)
-    session.update(bpy.context.evaluated_depsgraph_get(), scene.camera)
+    viewport, session = _session(addon, scene.camera)
     session.draw(_view(viewport, scene))
     scene.render.resolution_x, scene.whitted.samples, scene.whitted.tile_size = 64, 9, 16
     scene.render.use_border = True
@@ -204,8 +201,7 @@ def test_settings_only_final_renders_read_restart_nothing(addon):
 def test_a_panoramic_scene_camera_leaves_the_free_view_rendering(addon):
     scene = _scene()
     scene.camera.data.type = "PANO"
-    viewport, session = _session(addon)
-    session.update(bpy.context.evaluated_depsgraph_get(), scene.camera)
+    viewport, session = _session(addon, scene.camera)
     free = _finished(session, _view(viewport, scene, through_camera=False))
     assert free.rgba is not None and free.error is None
     assert session.status() == "Whitted | Sample 4/4"
@@ -215,9 +211,8 @@ def test_a_panoramic_scene_camera_leaves_the_free_view_rendering(addon):
 
 def test_a_paused_viewport_renders_what_changed_when_it_resumes(addon):
     scene = _scene()
-    viewport, session = _session(addon)
+    viewport, session = _session(addon, scene.camera)
     view = _view(viewport, scene)
-    session.update(bpy.context.evaluated_depsgraph_get(), scene.camera)
     before = _finished(session, view).rgba
     session.pause()
     session.resume()
@@ -235,9 +230,8 @@ def test_a_paused_viewport_renders_what_changed_when_it_resumes(addon):
 def test_a_new_view_keeps_the_last_image_until_its_own_comes(addon):
     scene = _scene()
     scene.whitted.viewport_samples = 4096
-    viewport, session = _session(addon)
+    viewport, session = _session(addon, scene.camera)
     view = _view(viewport, scene)
-    session.update(bpy.context.evaluated_depsgraph_get(), scene.camera)
     session.draw(view)
     deadline = time.monotonic() + 60
     while session.draw(view).rgba is None and time.monotonic() < deadline:
@@ -313,8 +307,7 @@ def test_holding_out_a_collection_restarts_the_viewport_and_selecting_does_not(a
     scene.collection.children.link(collection)
     scene.collection.objects.unlink(sphere)
     collection.objects.link(sphere)
-    viewport, session = _session(addon)
-    session.update(bpy.context.evaluated_depsgraph_get(), scene.camera)
+    viewport, session = _session(addon, scene.camera)
     session.draw(_view(viewport, scene))
     layer = bpy.context.view_layer.layer_collection.children["held"]
     layer.holdout = True
@@ -338,8 +331,7 @@ def test_a_collected_session_ends_its_render_thread(addon):
 
     before = viewport_threads()
     scene = _scene()
-    viewport, session = _session(addon)
-    session.update(bpy.context.evaluated_depsgraph_get(), scene.camera)
+    viewport, session = _session(addon, scene.camera)
     _finished(session, _view(viewport, scene))
     (ours,) = viewport_threads() - before
     del session
@@ -381,11 +373,9 @@ def test_a_view_far_closer_than_the_first_one_bakes_around_itself(addon):
     ball.data.polygons.foreach_set("use_smooth", [True] * len(ball.data.polygons))
     bs.add_mesh(scene, "plane", bs.principled("f"), size=0.08)
     bs.add_light(scene, "POINT", (0.05, -0.05, 0.1), energy=0.5, shadow_soft_size=0.0)
-    viewport, session = _session(addon)
-    session.update(bpy.context.evaluated_depsgraph_get(), None)
+    viewport, session = _session(addon, None)
     _finished(session, _tiny_scene_view(viewport, 300.0))
     near = _finished(session, _tiny_scene_view(viewport, 0.3)).rgba
-    fresh_viewport, fresh = _session(addon)
-    fresh.update(bpy.context.evaluated_depsgraph_get(), None)
+    fresh_viewport, fresh = _session(addon, None)
     alone = _finished(fresh, _tiny_scene_view(fresh_viewport, 0.3)).rgba
     assert np.array_equal(near, alone)
