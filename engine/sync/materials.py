@@ -15,7 +15,13 @@ from ..tracer.color_nodes import LUMINANCE
 from ..tracer.cryptomatte import name_id
 from ..tracer.errors import SceneError
 from ..tracer.scene import FresnelMode, Materials, default_material
-from ..tracer.textures import Texture, TextureCoordinates, texture_mean
+from ..tracer.textures import (
+    AttributeTexture,
+    Texture,
+    TextureCoordinates,
+    base_texture,
+    texture_mean,
+)
 from .closures import to_row
 from .cryptomatte import DEFAULT_SURFACE
 from .shader_nodes import material_closure
@@ -138,6 +144,18 @@ class MaterialTable:
         values = self.rows[row]
         ids = [values.get(column, -1) for column in TEXTURE_COLUMNS]
         return {self.textures[t].coordinates for t in ids if t >= 0}
+
+    def color_layer(self, row: int) -> str:
+        """The colour attribute the Color Attribute nodes of materials-table ``row`` name
+        ("" for the render one, and for rows without such a node)."""
+        values = self.rows[row]
+        for column in TEXTURE_COLUMNS:
+            texture = values.get(column, -1)
+            if texture >= 0:
+                base = base_texture(self.textures[texture])
+                if isinstance(base, AttributeTexture) and base.layer:
+                    return base.layer
+        return ""
 
     def normal_mapped(self, row: int) -> bool:
         """Whether materials-table ``row`` has a normal map (its meshes need tangents)."""

@@ -43,7 +43,7 @@ def mesh_arrays(
     original=None,
     with_tangents: bool = False,
     notes: list[str] | None = None,
-    with_colors: bool = False,
+    colors: str | None = None,
 ) -> MeshArrays:
     """Arrays of an (evaluated) Mesh: positions, loop triangles, material slots, normals,
     its texture space and, ``with_uvs``, the render UV map per triangle corner.
@@ -51,8 +51,9 @@ def mesh_arrays(
     With the ``original`` (undeformed) Mesh, generated coordinates come from it, as in
     Cycles: its texture space, and its positions when the vertices still correspond (shape
     keys, armatures and other deformations keep the count). ``with_tangents`` adds the
-    render UV map's tangents per corner (see :func:`corner_tangents`), ``with_colors`` the
-    render colour attribute per corner (its linear colours, of points or of corners).
+    render UV map's tangents per corner (see :func:`corner_tangents`), ``colors`` (a name,
+    or "" for the render one) a colour attribute per corner (its linear colours, of points,
+    corners or faces; none when the mesh has no such attribute).
 
     Normals follow ``mesh.normals_domain`` as Cycles does: FACE is flat (None), POINT uses
     vertex normals, CORNER uses corner normals, which carry sharp edges, smooth-by-angle and
@@ -64,7 +65,7 @@ def mesh_arrays(
     material_index = _get(mesh.loop_triangles, "material_index", m, 1, np.int32)
     domain = getattr(mesh, "normals_domain", "CORNER")
     uv_layer = mesh.uv_layers.active_render if with_uvs and m else None
-    colors = _render_colors(mesh) if with_colors and m else None
+    colors = _color_attribute(mesh, colors) if colors is not None and m else None
     by_corner = m > 0 and domain not in {"FACE", "POINT"}
     loops = None  # each triangle's corners (loops), read once where normals or UVs need them
     if by_corner or uv_layer is not None or colors is not None:
@@ -82,7 +83,13 @@ def mesh_arrays(
     corner_colors = None
     if colors is not None:
         rgba = _get(colors.data, "color", len(colors.data), 4, np.float32)[:, :3]
-        corner_colors = rgba[triangles if colors.domain == "POINT" else loops]
+        if colors.domain == "POINT":
+            corner_colors = rgba[triangles]
+        elif colors.domain == "FACE":
+            faces = _get(mesh.loop_triangles, "polygon_index", m, 1, np.int32)
+            corner_colors = np.repeat(rgba[faces][:, None], 3, axis=1)
+        else:
+            corner_colors = rgba[loops]
     space_of = mesh if original is None else original
     undeformed = None
     if original is not None and len(original.vertices) == n:
@@ -103,14 +110,21 @@ def mesh_arrays(
     )
 
 
-def _render_colors(mesh):
-    """The mesh's render colour attribute on points or corners, or None."""
-    attributes = mesh.color_attributes
-    index = attributes.render_color_index
-    if not 0 <= index < len(attributes):
+COLOR_TYPES = {"FLOAT_COLOR", "BYTE_COLOR"}
+
+
+def _color_attribute(mesh, name: str):
+    """The mesh's colour attribute ``name`` ("" for its render colour attribute) on
+    points, corners or faces, or None."""
+    if name:
+        colors = mesh.attributes.get(name)
+    else:
+        attributes = mesh.color_attributes
+        index = attributes.render_color_index
+        colors = attributes[index] if 0 <= index < len(attributes) else None
+    if colors is None or colors.data_type not in COLOR_TYPES:
         return None
-    colors = attributes[index]
-    return colors if colors.domain in {"POINT", "CORNER"} else None
+    return colors if colors.domain in {"POINT", "CORNER", "FACE"} else None
 
 
 def corner_tangents(

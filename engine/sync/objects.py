@@ -73,19 +73,29 @@ class SceneObjects:
     lights: list[Light]
 
 
+def _original_mesh(obj):
+    """The undeformed mesh of an evaluated mesh object, or None: a curve or text object
+    has none, nor has a mesh instanced by another object's geometry nodes (its original
+    object's data is the host's)."""
+    data = getattr(obj.original, "data", None)
+    if obj.original.type != "MESH" or data is None or data.name != obj.data.name:
+        return None
+    return data
+
+
 def _object_arrays(
-    obj, cache: dict, reads: set, tangents: bool, notes: list[str]
+    obj, cache: dict, reads: set, tangents: bool, notes: list[str], colors: str | None = None
 ) -> MeshArrays | None:
     """Arrays of an evaluated geometry object, extracted once per evaluated data block and
-    texture coordinates read (``reads``: the UV map, the undeformed mesh for generated, the
-    colour attribute; ``tangents`` for normal maps)."""
+    texture coordinates read (``reads``: the UV map, the undeformed mesh for generated;
+    ``colors`` the colour attribute, by name or "" for the render one; ``tangents`` for
+    normal maps)."""
     with_uvs = TextureCoordinates.UV in reads or tangents
     generated = TextureCoordinates.GENERATED in reads
-    colors = TextureCoordinates.COLOR in reads
     key = (obj.data.as_pointer(), with_uvs, generated, tangents, colors)
     if key not in cache:
         if obj.type == "MESH":
-            original = obj.original.data if generated else None
+            original = _original_mesh(obj) if generated else None
             cache[key] = mesh_arrays(obj.data, with_uvs, original, tangents, notes, colors)
             if original is not None and cache[key].undeformed is None:
                 notes.append(
@@ -205,7 +215,10 @@ def sync_objects(
         _note_emitter_linking(obj, rows, table)
         reads = uv_pass.union(*(table.texture_coordinates(row) for row in rows or (0,)))
         tangents = any(table.normal_mapped(row) for row in rows)
-        arrays = _object_arrays(obj, arrays_cache, reads, tangents, table.notes)
+        colors = None
+        if TextureCoordinates.COLOR in reads:
+            colors = next((table.color_layer(r) for r in rows if table.color_layer(r)), "")
+        arrays = _object_arrays(obj, arrays_cache, reads, tangents, table.notes, colors)
         if hold is not None:
             world, arrays = hold.hold(instance, world, arrays)
         if arrays is None:

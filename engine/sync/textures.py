@@ -245,12 +245,7 @@ def _texture_at(socket, ctx: TextureContext, groups: Groups, depth: int = 0) -> 
     if source.bl_idname == "ShaderNodeTexChecker":
         return TextureRef(key, _checker(source, ctx.notes, ctx.owner, up.groups))
     if source.bl_idname == "ShaderNodeVertexColor":
-        if source.layer_name:
-            ctx.notes.append(
-                f"{ctx.owner}: {source.name}'s colour attribute '{source.layer_name}' read as "
-                "each mesh's render colour attribute"
-            )
-        return TextureRef(key, AttributeTexture(name=source.name))
+        return TextureRef(key, AttributeTexture(source.layer_name, name=source.name))
     if source.bl_idname in VALUE_OUTPUTS:
         grey = _grey_output(source, up.output)
         if source.bl_idname == "ShaderNodeTexGradient":  # Color and Factor are one grey
@@ -613,7 +608,10 @@ def _coordinates(
     """The coordinate kind feeding ``node``'s Vector input (``node`` inside ``groups``) and
     the mappings on the way, composed into one matrix (texture space <- coordinates)."""
     mapping = np.eye(4)
-    socket = node.inputs["Vector"]
+    socket = node.inputs.get("Vector")
+    if socket is None or not socket.enabled:  # a 1D noise or Voronoi reads W alone
+        notes.append(f"{owner}: {node.name} has no Vector input here: read at {default.name}")
+        return default, mapping
     mapped = False
     while True:
         up = upstream(socket, groups)

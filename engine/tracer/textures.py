@@ -122,9 +122,10 @@ class GradientTexture:
 
 @dataclass(frozen=True, eq=False)
 class AttributeTexture:
-    """A mesh's colour attribute (a Color Attribute or Attribute node): the colour
-    interpolated from the hit triangle's corners."""
+    """A mesh's colour attribute (a Color Attribute node): the colour interpolated from
+    the hit triangle's corners; ``layer`` names the attribute ("": the render one)."""
 
+    layer: str = ""
     coordinates: TextureCoordinates = TextureCoordinates.COLOR
     mapping: np.ndarray = field(default_factory=_identity)
     name: str = "colour attribute"

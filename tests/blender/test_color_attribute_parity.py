@@ -53,11 +53,17 @@ def test_colour_attribute_matches_cycles(addon, tmp_path, domain, data_type, soc
     assert difference.max() < 0.05
 
 
-def test_a_named_colour_attribute_is_read_as_the_render_one_and_noted(addon):
-    from whitted.engine.sync import sync_scene
-
-    _painted_grid("WHITTED", "POINT", "FLOAT_COLOR", "Emission Color", layer="paint")
-    notes: list[str] = []
-    scene, _ = sync_scene(bpy.context.evaluated_depsgraph_get(), notes=notes)
-    assert any("'paint' read as each mesh's render colour attribute" in n for n in notes)
-    assert scene.meshes[0].corner_colors is not None
+@pytest.mark.parametrize("domain", ["POINT", "FACE"])
+def test_a_named_colour_attribute_is_read_not_the_render_one(addon, tmp_path, domain):
+    images = {}
+    for engine in ("CYCLES", "WHITTED"):
+        scene = _painted_grid(engine, "POINT", "FLOAT_COLOR", "Emission Color", layer="other")
+        grid = bpy.data.objects["Grid"]
+        other = grid.data.color_attributes.new("other", "FLOAT_COLOR", domain)
+        rgb = np.random.default_rng(5).uniform(0.0, 1.0, (len(other.data), 3))
+        rgba = np.concatenate([rgb, np.ones((len(rgb), 1))], axis=1).astype(np.float32)
+        other.data.foreach_set("color", rgba.ravel())
+        grid.data.color_attributes.render_color_index = 0  # "paint" stays the render one
+        images[engine] = bs.render(scene, tmp_path / f"{engine}.exr")["rgba"][..., :3]
+    difference = np.abs(images["WHITTED"] - images["CYCLES"])
+    assert np.quantile(difference, 0.99) < 0.01 and difference.mean() < 0.003

@@ -165,3 +165,66 @@ def test_noise_as_bump_height_shades_as_in_cycles(addon, tmp_path):
     assert cycles.std() > 0.03  # the bump shows
     difference = np.abs(whitted - cycles)
     assert difference.mean() < 0.005 and np.quantile(difference, 0.99) < 0.02
+
+
+@pytest.mark.parametrize("node", ["ShaderNodeTexNoise", "ShaderNodeTexVoronoi"])
+def test_a_1d_texture_renders_read_as_3d_and_noted(addon, tmp_path, node):
+    from whitted.engine.sync import sync_scene
+
+    scene = _noise_plane("WHITTED", "Color", "Emission Color", None, node)
+    texture = next(n for n in bpy.data.materials["noise"].node_tree.nodes if n.bl_idname == node)
+    setattr(texture, "noise_dimensions" if "Noise" in node else "voronoi_dimensions", "1D")
+    notes: list[str] = []
+    sync_scene(bpy.context.evaluated_depsgraph_get(), notes=notes)
+    assert any("has no Vector input here" in note for note in notes)
+    image = bs.render(scene, tmp_path / "one.exr")["rgba"]
+    assert np.isfinite(image).all() and image[..., :3].std() > 0.01
+
+
+def test_text_objects_take_procedural_textures_on_generated_coordinates(addon, tmp_path):
+    images = {}
+    for engine in ("CYCLES", "WHITTED"):
+        scene = _noise_plane(engine, "Color", "Emission Color", None)
+        material = bpy.data.materials["noise"]
+        bpy.data.objects.remove(bpy.data.objects["Plane"])
+        text = bpy.data.objects.new("text", bpy.data.curves.new("text", "FONT"))
+        text.data.body, text.data.size = "Wh", 3.0
+        text.data.materials.append(material)
+        text.location = (-2.5, -1.0, 0.0)
+        scene.collection.objects.link(text)
+        images[engine] = bs.render(scene, tmp_path / f"{engine}.exr")["rgba"]
+    cycles, whitted = images["CYCLES"], images["WHITTED"]
+    covered = cycles[..., 3] > 0.999
+    assert covered.mean() > 0.05  # the letters' insides
+    difference = np.abs(whitted - cycles)[covered & (whitted[..., 3] > 0.999)][:, :3]
+    assert np.median(difference) < 2e-3
+
+
+def test_geometry_nodes_instances_keep_their_own_texture_space(addon, tmp_path):
+    images = {}
+    for engine in ("CYCLES", "WHITTED"):
+        scene = _noise_plane(engine, "Color", "Emission Color", None, Scale=3.0)
+        material = bpy.data.materials["noise"]
+        bpy.data.objects.remove(bpy.data.objects["Plane"])
+        host = bs.add_mesh(scene, "grid", None, size=5.0, x_subdivisions=4, y_subdivisions=4)
+        bs.add_mesh(scene, "ico_sphere", material, radius=0.6, location=(0.0, 0.0, 40.0))
+        ball = bpy.context.object
+        ball.hide_render = True  # seen only through its instances
+        tree = bpy.data.node_groups.new("scatter", "GeometryNodeTree")
+        tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
+        tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+        source, sink = tree.nodes.new("NodeGroupInput"), tree.nodes.new("NodeGroupOutput")
+        points = tree.nodes.new("GeometryNodeMeshToPoints")
+        info = tree.nodes.new("GeometryNodeObjectInfo")
+        info.inputs["Object"].default_value = ball
+        scatter = tree.nodes.new("GeometryNodeInstanceOnPoints")
+        tree.links.new(source.outputs[0], points.inputs["Mesh"])
+        tree.links.new(points.outputs["Points"], scatter.inputs["Points"])
+        tree.links.new(info.outputs["Geometry"], scatter.inputs["Instance"])
+        tree.links.new(scatter.outputs["Instances"], sink.inputs[0])
+        host.modifiers.new("scatter", "NODES").node_group = tree
+        images[engine] = bs.render(scene, tmp_path / f"{engine}.exr")["rgba"]
+    cycles, whitted = images["CYCLES"], images["WHITTED"]
+    covered = (cycles[..., 3] > 0.999) & (whitted[..., 3] > 0.999)
+    assert covered.mean() > 0.05
+    assert np.median(np.abs(whitted - cycles)[covered][:, :3]) < 2e-3
