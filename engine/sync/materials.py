@@ -145,6 +145,14 @@ class MaterialTable:
         ids = [values.get(column, -1) for column in TEXTURE_COLUMNS]
         return {self.textures[t].coordinates for t in ids if t >= 0}
 
+    def attribute_emission(self, row: int) -> Texture | None:
+        """The emission texture of materials-table ``row`` when it shows a colour
+        attribute (its light is then the meshes' colours, see objects._mesh_lights)."""
+        texture = self.rows[row].get("emission_texture", -1)
+        if texture < 0 or not isinstance(base_texture(self.textures[texture]), AttributeTexture):
+            return None
+        return self.textures[texture]
+
     def color_layer(self, row: int) -> str:
         """The colour attribute the Color Attribute nodes of materials-table ``row`` name
         ("" for the render one, and for rows without such a node)."""

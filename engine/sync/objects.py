@@ -8,7 +8,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ..tracer.scene import Light, LightType, Mesh, Spheres
-from ..tracer.textures import TextureCoordinates
+from ..tracer.textures import Texture, TextureCoordinates, texture_mean, through_nodes
 from ..tracer.vec import apply_point
 from .convert import matrix
 from .cryptomatte import object_ids
@@ -240,6 +240,8 @@ def sync_objects(
             sphere_pass_indices.append(int(obj.pass_index))
             sphere_crypto.append(object_ids(obj))
             radiance = table.radiance(sphere_rows[-1])
+            if table.attribute_emission(sphere_rows[-1]) is not None:
+                radiance = np.zeros(3)  # an analytic sphere has no colour attribute: black
             if radiance.any() and _lights_others(obj):
                 light = _sphere_light(world[:3, 3], radii[-1], radiance, obj.name)
                 lights.append(replace(light, triangle_material=np.array([sphere_rows[-1]])))
@@ -312,6 +314,21 @@ def _note_emitter_linking(obj, rows: tuple[int, ...], table: MaterialTable) -> N
         table.notes.append(note)
 
 
+def _attribute_radiance(
+    texture: Texture, radiance: np.ndarray, arrays: MeshArrays, picked: np.ndarray
+) -> np.ndarray:
+    """Radiance (t, 3) of the ``picked`` triangles of a mesh whose emission shows a colour
+    attribute: the row's radiance (made for a mid-grey attribute) rescaled to what the
+    texture shows at each triangle's mean corner colour (black without the attribute)."""
+    count = int(picked.sum())
+    if arrays.corner_colors is None:
+        return np.zeros((count, 3))
+    shown = through_nodes(texture, arrays.corner_colors[picked].mean(axis=1).astype(np.float64))
+    grey = texture_mean(texture)
+    scale = np.where(grey > 0.0, radiance / np.where(grey > 0.0, grey, 1.0), 0.0)
+    return np.maximum(shown * scale, 0.0)
+
+
 def _sphere_light(centre: np.ndarray, radius: float, radiance: np.ndarray, name: str) -> Light:
     """An emissive analytic sphere as a light of its radiance (both sides of a mesh
     sphere's faces emit in Cycles; the outside is what other objects see)."""
@@ -337,10 +354,19 @@ def _mesh_lights(shared: list[_Shared], table: MaterialTable) -> list[Light]:
             radiance = table.radiance(int(row))
             if not radiance.any():
                 continue
-            local = mesh.arrays.vertices[mesh.arrays.triangles[mesh.material_ids == row]]
+            picked = mesh.material_ids == row
+            per_triangle = np.broadcast_to(radiance, (int(picked.sum()), 3))
+            attribute = table.attribute_emission(int(row))
+            if attribute is not None:  # each triangle glows with its corners' mean colour
+                per_triangle = _attribute_radiance(attribute, radiance, mesh.arrays, picked)
+                picked[picked] = per_triangle.any(axis=1)
+                per_triangle = per_triangle[per_triangle.any(axis=1)]
+                if not picked.any():
+                    continue
+            local = mesh.arrays.vertices[mesh.arrays.triangles[picked]]
             for world in mesh.instances:
                 corners.append(apply_point(world, local.reshape(-1, 3)).reshape(-1, 3, 3))
-                radiances.append(np.broadcast_to(radiance, (local.shape[0], 3)))
+                radiances.append(per_triangle)
                 rows.append(np.full(local.shape[0], row, np.int32))
     if not corners:
         return []

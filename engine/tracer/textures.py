@@ -150,9 +150,7 @@ class ColorOp:
     luminance; a Color Ramp reads ``table`` at the source's luminance."""
 
     kind: ColorNode
-    source: (
-        ImageTexture | CheckerTexture | NoiseTexture | VoronoiTexture | AttributeTexture | ColorOp
-    )
+    source: BaseTexture | ColorOp
     params: tuple[float, ...] = ()
     color: tuple[float, float, float] = (0.0, 0.0, 0.0)
     color_b: tuple[float, float, float] = (0.0, 0.0, 0.0)  # a Mix by factor's second colour
@@ -200,6 +198,7 @@ class ColorOp:
 
 Texture = BaseTexture | ColorOp
 MEAN_POINTS = 4096  # points a procedural texture's mean is taken over
+ATTRIBUTE_MEAN = 0.5  # the grey a colour attribute stands for before the meshes are read
 
 
 def base_texture(texture: Texture) -> BaseTexture:
@@ -313,21 +312,22 @@ def texture_mean(texture: Texture) -> np.ndarray:
     base = base_texture(texture)
     if isinstance(base, CheckerTexture):
         colors = np.array([base.color1, base.color2], np.float64)
-        return _through_nodes(texture, colors).mean(axis=0)
+        return through_nodes(texture, colors).mean(axis=0)
     if isinstance(base, AttributeTexture):  # unknown before the meshes: a mid grey
-        return _through_nodes(texture, np.full((1, 3), 0.5)).mean(axis=0)
+        return through_nodes(texture, np.full((1, 3), ATTRIBUTE_MEAN)).mean(axis=0)
     if isinstance(base, NoiseTexture | VoronoiTexture | GradientTexture):  # over points
         low = -1.0 if base.coordinates == TextureCoordinates.OBJECT else 0.0
         points = np.random.default_rng(0).uniform(low, 1.0, (MEAN_POINTS, 3))
-        return _through_nodes(texture, evaluate(base, points)).mean(axis=0)
-    return _row_means(base, lambda linear: _through_nodes(texture, linear)).mean(axis=0)
+        return through_nodes(texture, evaluate(base, points)).mean(axis=0)
+    return _row_means(base, lambda linear: through_nodes(texture, linear)).mean(axis=0)
 
 
-def _through_nodes(texture: Texture, colors: np.ndarray) -> np.ndarray:
-    """``colors`` (n, 3) of the base texture passed through ``texture``'s colour nodes."""
+def through_nodes(texture: Texture, colors: np.ndarray) -> np.ndarray:
+    """``colors`` (n, 3) of the base texture passed through ``texture``'s colour nodes
+    (the colour a texture shows where its base shows ``colors``)."""
     if not isinstance(texture, ColorOp):
         return colors
-    return texture.apply(_through_nodes(texture.source, colors))
+    return texture.apply(through_nodes(texture.source, colors))
 
 
 ROWS_PER_BLOCK = 64  # image rows decoded at once by _row_means (bounded memory)

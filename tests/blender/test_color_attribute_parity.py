@@ -67,3 +67,40 @@ def test_a_named_colour_attribute_is_read_not_the_render_one(addon, tmp_path, do
         images[engine] = bs.render(scene, tmp_path / f"{engine}.exr")["rgba"][..., :3]
     difference = np.abs(images["WHITTED"] - images["CYCLES"])
     assert np.quantile(difference, 0.99) < 0.01 and difference.mean() < 0.003
+
+
+def _lit_by_painted_panel(engine: str, painted: bool):
+    """A white floor under a panel that glows with its colour attribute (red, or absent)."""
+    scene = bs.engine_scene(engine, (48, 32), 64, 4)
+    glow = bs.principled(
+        "glow", Base_Color=(0, 0, 0, 1), Specular_IOR_Level=0.0, Emission_Strength=4.0
+    )
+    tree = glow.node_tree
+    node = tree.nodes.new("ShaderNodeVertexColor")
+    tree.links.new(node.outputs["Color"], tree.nodes["Principled BSDF"].inputs["Emission Color"])
+    panel = bs.add_mesh(scene, "plane", glow, size=2.0, location=(0.0, 0.0, 1.0))
+    panel.rotation_euler = (np.pi, 0.0, 0.0)  # glowing downwards
+    if painted:
+        colors = panel.data.color_attributes.new("paint", "FLOAT_COLOR", "POINT")
+        red = np.tile([1.0, 0.0, 0.0, 1.0], len(colors.data)).astype(np.float32)
+        colors.data.foreach_set("color", red)
+    bs.add_mesh(scene, "plane", bs.principled("floor", Specular_IOR_Level=0.0), size=10.0)
+    camera = bs.add_camera(scene, (0.0, -6.0, 0.6), lens=35.0)
+    bs.look_at(camera, (0.0, 0.0, 0.0))
+    return scene
+
+
+@pytest.mark.parametrize("painted", [True, False])
+def test_a_painted_emitter_lights_with_its_colours(addon, tmp_path, painted):
+    images = {
+        engine: bs.render(_lit_by_painted_panel(engine, painted), tmp_path / "lit.exr")["rgba"]
+        for engine in ("CYCLES", "WHITTED")
+    }
+    floor = slice(8, 17)  # the rows that show the floor under the panel
+    cycles = images["CYCLES"][floor, :, :3].mean(axis=(0, 1))
+    whitted = images["WHITTED"][floor, :, :3].mean(axis=(0, 1))
+    if painted:
+        assert cycles[0] > 0.05 and cycles[1] < 0.01 * cycles[0]  # red light, only
+        assert abs(whitted[0] / cycles[0] - 1.0) < 0.1 and whitted[1] < 0.01 * whitted[0]
+    else:
+        assert cycles.max() < 1e-3 and whitted.max() < 1e-3  # a black panel lights nothing
