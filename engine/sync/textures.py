@@ -1,5 +1,5 @@
-"""Texture nodes -> tracer textures: an Image, Checker, Noise, Voronoi or Gradient Texture
-or a Color Attribute feeding a colour input, or an opacity (an alpha mask: an image's Alpha, a
+"""Texture nodes -> tracer textures: an Image, Checker, Noise, Voronoi, Gradient or Wave
+Texture or a Color Attribute feeding a colour input, or an opacity (an alpha mask: an image's Alpha, a
 checker's Fac, a noise's Factor, a Voronoi's Distance, or a texture's colour read as its
 luminance).
 
@@ -30,6 +30,7 @@ from ..tracer.textures import (
     Texture,
     TextureCoordinates,
     VoronoiTexture,
+    WaveTexture,
 )
 from .shader_values import Groups, group_key, input_value, socket_value, upstream
 
@@ -39,6 +40,7 @@ TEXTURE_NODES = {
     "ShaderNodeTexNoise",
     "ShaderNodeTexVoronoi",
     "ShaderNodeTexGradient",
+    "ShaderNodeTexWave",
     "ShaderNodeVertexColor",
 }
 # outputs of procedural textures read as a grey colour (and as a value for masks)
@@ -46,6 +48,7 @@ VALUE_OUTPUTS = {
     "ShaderNodeTexNoise": "Fac",
     "ShaderNodeTexVoronoi": "Distance",
     "ShaderNodeTexGradient": "Fac",
+    "ShaderNodeTexWave": "Fac",
 }
 # colour nodes applied at hits to a texture's colour (engine.tracer.textures.ColorOp)
 COLOR_NODES = {
@@ -250,6 +253,8 @@ def _texture_at(socket, ctx: TextureContext, groups: Groups, depth: int = 0) -> 
         grey = _grey_output(source, up.output)
         if source.bl_idname == "ShaderNodeTexGradient":  # Color and Factor are one grey
             return TextureRef(key, _gradient(source, ctx.notes, ctx.owner, up.groups))
+        if source.bl_idname == "ShaderNodeTexWave":  # so are a wave's
+            return TextureRef(key, _wave(source, ctx.notes, ctx.owner, up.groups))
         make = _noise if source.bl_idname == "ShaderNodeTexNoise" else _voronoi
         texture = make(source, ctx.notes, ctx.owner, up.groups, grey)
         return TextureRef((*key, FACTOR_KEY) if grey else key, texture)
@@ -509,6 +514,29 @@ def _grey_output(node, output) -> bool:
 def _gradient(node, notes: list[str], owner: str, groups: Groups) -> GradientTexture:
     coordinates, mapping = _coordinates(node, TextureCoordinates.GENERATED, notes, owner, groups)
     return GradientTexture(node.gradient_type, coordinates, mapping, node.name)
+
+
+def _wave(node, notes: list[str], owner: str, groups: Groups) -> WaveTexture:
+    coordinates, mapping = _coordinates(node, TextureCoordinates.GENERATED, notes, owner, groups)
+
+    def value(name: str) -> float:
+        return float(input_value(node, name, notes, owner, groups))
+
+    bands = node.wave_type == "BANDS"
+    return WaveTexture(
+        scale=value("Scale"),
+        kind=node.wave_type,
+        direction=node.bands_direction if bands else node.rings_direction,
+        profile=node.wave_profile,
+        phase=value("Phase Offset"),
+        distortion=value("Distortion"),
+        detail=value("Detail"),
+        detail_scale=value("Detail Scale"),
+        detail_roughness=value("Detail Roughness"),
+        coordinates=coordinates,
+        mapping=mapping,
+        name=node.name,
+    )
 
 
 def _voronoi(node, notes: list[str], owner: str, groups: Groups, distance: bool) -> VoronoiTexture:

@@ -1,4 +1,5 @@
-"""Blender's Noise Texture (3D, fBm), as Cycles evaluates it, vectorised over points.
+"""Blender's Noise Texture (3D, fBm) and Wave Texture, as Cycles evaluates them,
+vectorised over points.
 
 Perlin gradient noise on the integer lattice, each corner's gradient picked by Bob
 Jenkins' lookup3 hash of the cell (``hash_uint3``), blended by the quintic fade
@@ -152,3 +153,46 @@ def noise_texture(
         fbm(p + seed_offset(seed), detail, roughness, lacunarity, normalize) for seed in (3.0, 4.0)
     ]
     return np.stack(channels, axis=1)
+
+
+WAVE_NUDGE = 1e-6  # Cycles moves wave coordinates by (p + 1e-6) * (1 - 1e-6)
+BANDS_AXES = {"X": (1, 0, 0), "Y": (0, 1, 0), "Z": (0, 0, 1)}
+RINGS_KEPT = {"X": (0, 1, 1), "Y": (1, 0, 1), "Z": (1, 1, 0), "SPHERICAL": (1, 1, 1)}
+
+
+def wave(
+    p: np.ndarray,
+    kind: str,
+    direction: str,
+    profile: str,
+    phase: float,
+    distortion: float,
+    detail: float,
+    detail_scale: float,
+    detail_roughness: float,
+) -> np.ndarray:
+    """Cycles' Wave Texture (n,) at points ``p`` (n, 3), already multiplied by the Scale.
+
+    Bands run 20 units of phase per unit along an axis (10 along the diagonal x + y + z);
+    rings 20 per unit of distance from an axis (or from the origin). Distortion adds
+    ``distortion`` times a normalised fBm of the point in [-1, 1] (lacunarity 2); the
+    profile maps the phase to 1/2 - cos(n)/2, a saw n / 2 pi mod 1, or a triangle."""
+    p = (p + WAVE_NUDGE) * (1.0 - WAVE_NUDGE)
+    if kind == "BANDS":
+        if direction == "DIAGONAL":
+            n = p.sum(axis=1) * 10.0
+        else:
+            n = p @ np.asarray(BANDS_AXES[direction], np.float64) * 20.0
+    else:
+        kept = p * np.asarray(RINGS_KEPT[direction], np.float64)
+        n = np.sqrt((kept * kept).sum(axis=1)) * 20.0
+    n = n + phase
+    if distortion != 0.0:
+        turbulence = fbm(p * detail_scale, detail, detail_roughness, 2.0, normalize=True)
+        n = n + distortion * (turbulence * 2.0 - 1.0)
+    if profile == "SIN":
+        return 0.5 + 0.5 * np.sin(n - 0.5 * np.pi)
+    n = n / (2.0 * np.pi)
+    if profile == "SAW":
+        return n - np.floor(n)
+    return np.abs(n - np.floor(n + 0.5)) * 2.0

@@ -1,5 +1,5 @@
 """Colour textures evaluated at hits, in Cycles' conventions: images, checkers, noise,
-Voronoi cells, gradients and colour attributes, and colour nodes (Mix, Invert, Gamma,
+Voronoi cells, gradients, waves and colour attributes, and colour nodes (Mix, Invert, Gamma,
 Brightness/Contrast, Hue/Saturation, Color Ramp) applied to their colour
 (:class:`ColorOp`, formulas in :mod:`engine.tracer.color_nodes`).
 
@@ -121,6 +121,25 @@ class GradientTexture:
 
 
 @dataclass(frozen=True, eq=False)
+class WaveTexture:
+    """Cycles' Wave Texture (:func:`engine.tracer.noise.wave`): a grey of bands or rings,
+    its Color and Factor alike, at the point times ``scale``."""
+
+    scale: float = 5.0
+    kind: str = "BANDS"  # or RINGS
+    direction: str = "X"  # X, Y, Z, DIAGONAL (bands); X, Y, Z, SPHERICAL (rings)
+    profile: str = "SIN"  # SIN, SAW, TRI
+    phase: float = 0.0
+    distortion: float = 0.0
+    detail: float = 2.0
+    detail_scale: float = 1.0
+    detail_roughness: float = 0.5
+    coordinates: TextureCoordinates = TextureCoordinates.GENERATED
+    mapping: np.ndarray = field(default_factory=_identity)
+    name: str = "wave"
+
+
+@dataclass(frozen=True, eq=False)
 class AttributeTexture:
     """A mesh's colour attribute (a Color Attribute node): the colour interpolated from
     the hit triangle's corners; ``layer`` names the attribute ("": the render one)."""
@@ -137,6 +156,7 @@ BaseTexture = (
     | NoiseTexture
     | VoronoiTexture
     | GradientTexture
+    | WaveTexture
     | AttributeTexture
 )
 
@@ -230,6 +250,8 @@ def evaluate(texture: Texture, coords: np.ndarray) -> np.ndarray:
     if isinstance(texture, GradientTexture):
         value = np.clip(gradient(point, texture.kind), 0.0, 1.0)
         return np.repeat(np.where(np.isfinite(value), value, 0.0)[:, None], 3, axis=1)
+    if isinstance(texture, WaveTexture):
+        return _wave(texture, point)
     return _image(texture, point[:, 0], point[:, 1])
 
 
@@ -263,6 +285,24 @@ def gradient(point: np.ndarray, kind: str) -> np.ndarray:
         return np.arctan2(y, x) / (2.0 * np.pi) + 0.5
     r = np.maximum(SPHERE_BIAS - np.sqrt(x * x + y * y + z * z), 0.0)
     return r * r if kind == "QUADRATIC_SPHERE" else r
+
+
+def _wave(texture: WaveTexture, point: np.ndarray) -> np.ndarray:
+    t = texture
+    finite = np.isfinite(point).all(axis=1)
+    p = np.where(finite[:, None], point, 0.0) * t.scale
+    value = noise.wave(
+        p,
+        t.kind,
+        t.direction,
+        t.profile,
+        t.phase,
+        t.distortion,
+        t.detail,
+        t.detail_scale,
+        t.detail_roughness,
+    )
+    return np.repeat(np.where(finite, value, 0.0)[:, None], 3, axis=1)
 
 
 def _voronoi(texture: VoronoiTexture, point: np.ndarray) -> np.ndarray:
@@ -306,7 +346,7 @@ def environment_mean(texture: ImageTexture) -> np.ndarray:
 
 def texture_mean(texture: Texture) -> np.ndarray:
     """The mean linear RGB (3,) of a texture over its image (a checker: of its colours; a
-    noise, Voronoi or gradient: over points spread across the unit cube of its coordinates,
+    procedural texture: over points spread across the unit cube of its coordinates,
     [-1, 1]^3 for object coordinates, mapping included; a
     colour attribute: grey 0.5), colour nodes applied to every texel before the mean."""
     base = base_texture(texture)
@@ -315,7 +355,7 @@ def texture_mean(texture: Texture) -> np.ndarray:
         return through_nodes(texture, colors).mean(axis=0)
     if isinstance(base, AttributeTexture):  # unknown before the meshes: a mid grey
         return through_nodes(texture, np.full((1, 3), ATTRIBUTE_MEAN)).mean(axis=0)
-    if isinstance(base, NoiseTexture | VoronoiTexture | GradientTexture):  # over points
+    if isinstance(base, NoiseTexture | VoronoiTexture | GradientTexture | WaveTexture):
         low = -1.0 if base.coordinates == TextureCoordinates.OBJECT else 0.0
         points = np.random.default_rng(0).uniform(low, 1.0, (MEAN_POINTS, 3))
         return through_nodes(texture, evaluate(base, points)).mean(axis=0)

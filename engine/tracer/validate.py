@@ -16,6 +16,7 @@ from .textures import (
     GradientTexture,
     NoiseTexture,
     VoronoiTexture,
+    WaveTexture,
     base_texture,
 )
 
@@ -96,6 +97,8 @@ def _check_textures(scene: Scene) -> None:
             values = np.zeros(1)  # nothing to check: its colours are the meshes' or a ramp
         elif isinstance(tex, VoronoiTexture):
             values = np.array([tex.scale, tex.randomness])
+        elif isinstance(tex, WaveTexture):
+            values = np.array([tex.scale, tex.phase, tex.distortion, tex.detail, tex.detail_scale])
         elif isinstance(tex, NoiseTexture):
             values = np.array(
                 [tex.scale, tex.detail, tex.roughness, tex.lacunarity, tex.distortion]

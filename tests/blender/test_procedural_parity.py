@@ -1,4 +1,4 @@
-"""Procedural textures (Noise, Voronoi, Gradient) against Cycles 5.3: an emitting plane seen head-on
+"""Procedural textures (Noise, Voronoi, Gradient, Wave) against Cycles 5.3: an emitting plane seen head-on
 through an orthographic camera shows the texture itself at every pixel centre (Cycles: one
 sample within a 0.01-pixel box, Whitted: one sample at the centre)."""
 
@@ -115,6 +115,38 @@ def test_gradient_texture_matches_cycles_at_pixel_centres(addon, tmp_path, kind)
     assert cycles.std() > 0.05
     difference = np.abs(whitted - cycles)
     assert difference.max() < 2e-3 and difference.mean() < 3e-4
+
+
+WAVES = {
+    "sine bands along X": {"wave_type": "BANDS", "bands_direction": "X"},
+    "saw bands, diagonal": {"bands_direction": "DIAGONAL", "wave_profile": "SAW"},
+    "triangle rings round the origin": {
+        "wave_type": "RINGS",
+        "rings_direction": "SPHERICAL",
+        "wave_profile": "TRI",
+    },
+    "distorted rings round Z": {"wave_type": "RINGS", "rings_direction": "Z", "Distortion": 3.0},
+    "distorted triangle bands along Y": {
+        "bands_direction": "Y",
+        "wave_profile": "TRI",
+        "Distortion": 1.5,
+        "Detail": 3.5,
+        "Detail Scale": 1.7,
+        "Detail Roughness": 0.6,
+    },
+}
+
+
+@pytest.mark.parametrize("case", WAVES)
+def test_wave_texture_matches_cycles_at_pixel_centres(addon, tmp_path, case):
+    settings = {"Scale": 0.3, "Phase Offset": 0.7, **WAVES[case]}
+    cycles, whitted = _both(
+        tmp_path, "Fac", "Emission Color", "Object", "ShaderNodeTexWave", **settings
+    )
+    assert cycles.std() > 0.05
+    difference = np.abs(whitted - cycles)
+    # a saw or triangle jumps: a sample 0.005 px off may fall on the other side there
+    assert np.quantile(difference, 0.99) < 2e-3 and np.median(difference) < 3e-4
 
 
 def test_voronoi_features_other_than_3d_f1_are_noted(addon):
