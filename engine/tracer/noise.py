@@ -67,38 +67,51 @@ def seed_offset(seed: float) -> np.ndarray:
     return np.array([100.0 + hash_float2_to_float(seed, float(i)) * 100.0 for i in range(3)])
 
 
-def _gradient(h: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
-    """Perlin's 12 edge gradients (16 with repeats) dotted with the offset (x, y, z)."""
-    h = h & _U32(15)
-    u = np.where(h < 8, x, y)
-    v = np.where(h < 4, y, np.where((h == 12) | (h == 14), x, z))
-    return np.where(h & 1, -u, u) + np.where(h & 2, -v, v)
+def _gradient_table() -> np.ndarray:
+    """Perlin's gradients as Cycles' ``grad3`` picks them by the low 4 bits of a hash h:
+    +-1 on u's axis (x for h < 8, else y) plus +-1 on v's (y for h < 4, x for h 12 and
+    14, else z), negative where bits 0 and 1 say. (3, 16) float64, one row per axis."""
+    table = np.zeros((3, 16))
+    for h in range(16):
+        u = 0 if h < 8 else 1
+        v = 1 if h < 4 else (0 if h in (12, 14) else 2)
+        table[u, h] += -1.0 if h & 1 else 1.0
+        table[v, h] += -1.0 if h & 2 else 1.0
+    return table
+
+
+GRADIENTS = _gradient_table()
 
 
 def _fade(t: np.ndarray) -> np.ndarray:
     return t * t * t * (t * (t * 6.0 - 15.0) + 10.0)
 
 
+def _lerp(a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.ndarray:
+    return a + t * (b - a)
+
+
 def perlin(p: np.ndarray) -> np.ndarray:
-    """3D Perlin noise (n,) at points ``p`` (n, 3), unscaled."""
+    """3D Perlin noise (n,) at points ``p`` (n, 3), unscaled: the eight corners' gradients
+    dotted with the offsets to them, blended by the faded fractions (x, then y, then z)."""
     cell = np.floor(p)
-    f = p - cell
-    corner = cell.astype(np.int64).astype(_U32)  # two's complement, as Cycles' int -> uint
-    fade = _fade(f)
-    result = np.zeros(p.shape[0])
-    for dx in (0, 1):
-        wx = fade[:, 0] if dx else 1.0 - fade[:, 0]
-        for dy in (0, 1):
-            wy = fade[:, 1] if dy else 1.0 - fade[:, 1]
-            for dz in (0, 1):
-                wz = fade[:, 2] if dz else 1.0 - fade[:, 2]
-                with np.errstate(over="ignore"):
-                    h = hash_uint3(
-                        corner[:, 0] + _U32(dx), corner[:, 1] + _U32(dy), corner[:, 2] + _U32(dz)
-                    )
-                g = _gradient(h, f[:, 0] - dx, f[:, 1] - dy, f[:, 2] - dz)
-                result += (wx * wy * wz) * g
-    return result
+    f = [np.ascontiguousarray(p[:, a] - cell[:, a]) for a in range(3)]
+    low = [np.ascontiguousarray(cell[:, a]).astype(np.int64).astype(_U32) for a in range(3)]
+    with np.errstate(over="ignore"):
+        ends = [(c, c + _U32(1)) for c in low]  # two's complement, as Cycles' int -> uint
+    offsets = [(fa, fa - 1.0) for fa in f]
+    gx, gy, gz = GRADIENTS
+
+    def corner(dx: int, dy: int, dz: int) -> np.ndarray:
+        h = hash_uint3(ends[0][dx], ends[1][dy], ends[2][dz]) & _U32(15)
+        return gx[h] * offsets[0][dx] + gy[h] * offsets[1][dy] + gz[h] * offsets[2][dz]
+
+    u, v, w = (_fade(fa) for fa in f)
+    planes = []
+    for dz in (0, 1):
+        rows = [_lerp(corner(0, dy, dz), corner(1, dy, dz), u) for dy in (0, 1)]
+        planes.append(_lerp(rows[0], rows[1], v))
+    return _lerp(planes[0], planes[1], w)
 
 
 def signed_noise(p: np.ndarray) -> np.ndarray:
