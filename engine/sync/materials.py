@@ -93,6 +93,20 @@ def lighting_radiance(materials: Materials, textures: list[Texture]) -> np.ndarr
     return radiance
 
 
+def attribute_rows(materials: Materials, textures: list[Texture]) -> np.ndarray:
+    """Materials rows whose emission texture shows a colour attribute (their light is
+    per triangle)."""
+    ids = np.asarray(materials.emission_texture)
+    return np.array(
+        [
+            row
+            for row in np.flatnonzero(ids >= 0)
+            if isinstance(base_texture(textures[int(ids[row])]), AttributeTexture)
+        ],
+        np.int64,
+    )
+
+
 class MaterialTable:
     """Collects the materials a scene uses; each Blender material gets one row."""
 
@@ -144,6 +158,12 @@ class MaterialTable:
         values = self.rows[row]
         ids = [values.get(column, -1) for column in TEXTURE_COLUMNS]
         return {self.textures[t].coordinates for t in ids if t >= 0}
+
+    def emission_scale(self, row: int) -> np.ndarray:
+        """(3,) what lights the scene per unit of the emission texture's colour: the
+        row's radiance over its texture's (floored) mean colour."""
+        mean = np.asarray(self.rows[row].get("emission_mean", (1.0, 1.0, 1.0)), np.float64)
+        return self.radiance(row) / np.where(mean > 0.0, mean, 1.0)
 
     def attribute_emission(self, row: int) -> Texture | None:
         """The emission texture of materials-table ``row`` when it shows a colour

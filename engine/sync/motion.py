@@ -16,7 +16,7 @@ from ..tracer.errors import RenderAborted
 from ..tracer.memory import BAKED_TRIANGLE_BYTES, available_memory
 from ..tracer.scene import SURFACE_LIGHTS, LightType, Scene
 from ..tracer.shutter import affordable_instants, instant_times, scene_triangles, scenes_match
-from .materials import lighting_radiance
+from .materials import attribute_rows, lighting_radiance
 
 POSITIONS = {"START": 0.0, "CENTER": 0.5, "END": 1.0}  # where the frame is in the shutter
 SHUTTER_CURVE_SAMPLES = 257  # evaluations of the shutter curve over the shutter
@@ -73,6 +73,7 @@ def sync_shutter(
     lens = at_frame.camera.depth_of_field
     lamps = [light for light in at_frame.lights if light.type not in SURFACE_LIGHTS]
     emission = lighting_radiance(at_frame.materials, at_frame.textures)
+    own_light = attribute_rows(at_frame.materials, at_frame.textures)
 
     def at(time: float) -> Scene:
         if should_stop is not None and should_stop():
@@ -87,7 +88,7 @@ def sync_shutter(
         shaders = {}
         if scene.materials.names == at_frame.materials.names:  # the same rows in the same order
             shaders = {"materials": at_frame.materials, "textures": at_frame.textures}
-            emitters = [_frame_emission(light, emission) for light in emitters]
+            emitters = [_frame_emission(light, emission, own_light) for light in emitters]
         return replace(
             scene, camera=camera, lights=placed + emitters, world=at_frame.world, **shaders
         )
@@ -114,15 +115,20 @@ def sync_shutter(
         frame_set(int(whole), frame - whole)
 
 
-def _frame_emission(light, emission: np.ndarray):
+def _frame_emission(light, emission: np.ndarray, own_light: np.ndarray):
     """A surface light of a shutter instant with the frame's emission (``emission`` (n, 3)
-    per materials row): per triangle for a mesh light, its sphere's for a sphere light."""
+    per materials row): per triangle for a mesh light, its sphere's for a sphere light.
+    Rows in ``own_light`` (a colour attribute's emission, per triangle) keep the light's."""
     rows = light.triangle_material
     if rows is None:
         return light
     if light.type == LightType.SPHERE:
+        if np.isin(rows[:1], own_light).all():
+            return light
         return replace(light, color=tuple(emission[int(rows[0])].tolist()))
-    return replace(light, triangle_radiance=emission[rows])
+    keep = np.isin(rows, own_light)[:, None]
+    given = np.asarray(light.triangle_radiance, np.float64)
+    return replace(light, triangle_radiance=np.where(keep, given, emission[rows]))
 
 
 def _linked_like(lamps: list, own: list) -> list:

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ..tracer.scene import Light, LightType, Mesh, Spheres
-from ..tracer.textures import Texture, TextureCoordinates, texture_mean, through_nodes
+from ..tracer.textures import Texture, TextureCoordinates, through_nodes
 from ..tracer.vec import apply_point
 from .convert import matrix
 from .cryptomatte import object_ids
@@ -240,8 +240,10 @@ def sync_objects(
             sphere_pass_indices.append(int(obj.pass_index))
             sphere_crypto.append(object_ids(obj))
             radiance = table.radiance(sphere_rows[-1])
-            if table.attribute_emission(sphere_rows[-1]) is not None:
-                radiance = np.zeros(3)  # an analytic sphere has no colour attribute: black
+            attribute = table.attribute_emission(sphere_rows[-1])
+            if attribute is not None:  # an analytic sphere has no colour attribute: black
+                shown = through_nodes(attribute, np.zeros((1, 3)))[0]
+                radiance = np.maximum(shown, 0.0) * table.emission_scale(sphere_rows[-1])
             if radiance.any() and _lights_others(obj):
                 light = _sphere_light(world[:3, 3], radii[-1], radiance, obj.name)
                 lights.append(replace(light, triangle_material=np.array([sphere_rows[-1]])))
@@ -315,18 +317,18 @@ def _note_emitter_linking(obj, rows: tuple[int, ...], table: MaterialTable) -> N
 
 
 def _attribute_radiance(
-    texture: Texture, radiance: np.ndarray, arrays: MeshArrays, picked: np.ndarray
+    texture: Texture, scale: np.ndarray, arrays: MeshArrays, picked: np.ndarray
 ) -> np.ndarray:
     """Radiance (t, 3) of the ``picked`` triangles of a mesh whose emission shows a colour
-    attribute: the row's radiance (made for a mid-grey attribute) rescaled to what the
-    texture shows at each triangle's mean corner colour (black without the attribute)."""
+    attribute: ``scale`` (see MaterialTable.emission_scale) times what the texture shows
+    at each triangle's mean corner colour (black without the attribute, then the colour
+    nodes), none below 0."""
     count = int(picked.sum())
     if arrays.corner_colors is None:
-        return np.zeros((count, 3))
-    shown = through_nodes(texture, arrays.corner_colors[picked].mean(axis=1).astype(np.float64))
-    grey = texture_mean(texture)
-    scale = np.where(grey > 0.0, radiance / np.where(grey > 0.0, grey, 1.0), 0.0)
-    return np.maximum(shown * scale, 0.0)
+        colors = np.zeros((count, 3))
+    else:
+        colors = arrays.corner_colors[picked].mean(axis=1).astype(np.float64)
+    return np.maximum(through_nodes(texture, colors), 0.0) * scale
 
 
 def _sphere_light(centre: np.ndarray, radius: float, radiance: np.ndarray, name: str) -> Light:
@@ -358,7 +360,8 @@ def _mesh_lights(shared: list[_Shared], table: MaterialTable) -> list[Light]:
             per_triangle = np.broadcast_to(radiance, (int(picked.sum()), 3))
             attribute = table.attribute_emission(int(row))
             if attribute is not None:  # each triangle glows with its corners' mean colour
-                per_triangle = _attribute_radiance(attribute, radiance, mesh.arrays, picked)
+                scale = table.emission_scale(int(row))
+                per_triangle = _attribute_radiance(attribute, scale, mesh.arrays, picked)
                 picked[picked] = per_triangle.any(axis=1)
                 per_triangle = per_triangle[per_triangle.any(axis=1)]
                 if not picked.any():

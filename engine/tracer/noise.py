@@ -122,11 +122,19 @@ def signed_noise(p: np.ndarray) -> np.ndarray:
 
 
 def fbm(
-    p: np.ndarray, detail: float, roughness: float, lacunarity: float, normalize: bool
+    p: np.ndarray,
+    detail: float,
+    roughness: float,
+    lacunarity: float,
+    normalize: bool,
+    clamp: bool = True,
 ) -> np.ndarray:
-    """Fractal Brownian motion of :func:`signed_noise` (n,) at points ``p`` (n, 3)."""
-    detail = float(np.clip(detail, 0.0, MAX_DETAIL))
-    roughness = max(float(roughness), 0.0)
+    """Fractal Brownian motion of :func:`signed_noise` (n,) at points ``p`` (n, 3). With
+    ``clamp`` (the Noise node's), Detail is held to [0, 15] and Roughness to >= 0; the
+    Wave node's distortion takes them as they are, as Cycles does."""
+    if clamp:
+        detail = float(np.clip(detail, 0.0, MAX_DETAIL))
+        roughness = max(float(roughness), 0.0)
     scale, amplitude, total_amplitude = 1.0, 1.0, 0.0
     total = np.zeros(p.shape[0])
     for _ in range(int(detail) + 1):
@@ -135,12 +143,14 @@ def fbm(
         amplitude *= roughness
         scale *= lacunarity
     fraction = detail - np.floor(detail)
-    if fraction == 0.0:
-        return 0.5 * total / total_amplitude + 0.5 if normalize else total
+    with np.errstate(divide="ignore", invalid="ignore"):  # no octave (Detail < 0): NaN
+        if fraction == 0.0:
+            return 0.5 * total / total_amplitude + 0.5 if normalize else total
     finer = total + amplitude * signed_noise(scale * p)
     if normalize:
-        coarse = 0.5 * total / total_amplitude + 0.5
-        finer = 0.5 * finer / (total_amplitude + amplitude) + 0.5
+        with np.errstate(divide="ignore", invalid="ignore"):
+            coarse = 0.5 * total / total_amplitude + 0.5
+            finer = 0.5 * finer / (total_amplitude + amplitude) + 0.5
         return (1.0 - fraction) * coarse + fraction * finer
     return (1.0 - fraction) * total + fraction * finer
 
@@ -201,7 +211,7 @@ def wave(
         n = np.sqrt((kept * kept).sum(axis=1)) * 20.0
     n = n + phase
     if distortion != 0.0:
-        turbulence = fbm(p * detail_scale, detail, detail_roughness, 2.0, normalize=True)
+        turbulence = fbm(p * detail_scale, detail, detail_roughness, 2.0, True, clamp=False)
         n = n + distortion * (turbulence * 2.0 - 1.0)
     if profile == "SIN":
         return 0.5 + 0.5 * np.sin(n - 0.5 * np.pi)

@@ -302,7 +302,8 @@ def _wave(texture: WaveTexture, point: np.ndarray) -> np.ndarray:
         t.detail_scale,
         t.detail_roughness,
     )
-    return np.repeat(np.where(finite, value, 0.0)[:, None], 3, axis=1)
+    shown = finite & np.isfinite(value)  # a Detail below 0 has no octave: black, as Cycles
+    return np.repeat(np.where(shown, value, 0.0)[:, None], 3, axis=1)
 
 
 def _voronoi(texture: VoronoiTexture, point: np.ndarray) -> np.ndarray:

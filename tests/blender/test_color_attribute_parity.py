@@ -69,38 +69,67 @@ def test_a_named_colour_attribute_is_read_not_the_render_one(addon, tmp_path, do
     assert np.quantile(difference, 0.99) < 0.01 and difference.mean() < 0.003
 
 
-def _lit_by_painted_panel(engine: str, painted: bool):
-    """A white floor under a panel that glows with its colour attribute (red, or absent)."""
+def _lit_by_painted_panel(engine: str, painted, between: str = "", moving: bool = False):
+    """A white floor under a panel that glows with its colour attribute (``painted``: an
+    RGB, or None for no attribute), through a colour node ``between`` (Invert, or a Color
+    Ramp black below 0.6), moving while the shutter is open."""
     scene = bs.engine_scene(engine, (48, 32), 64, 4)
     glow = bs.principled(
         "glow", Base_Color=(0, 0, 0, 1), Specular_IOR_Level=0.0, Emission_Strength=4.0
     )
     tree = glow.node_tree
     node = tree.nodes.new("ShaderNodeVertexColor")
-    tree.links.new(node.outputs["Color"], tree.nodes["Principled BSDF"].inputs["Emission Color"])
+    color = node.outputs["Color"]
+    if between == "invert":
+        invert = tree.nodes.new("ShaderNodeInvert")
+        tree.links.new(color, invert.inputs["Color"])
+        color = invert.outputs["Color"]
+    elif between == "ramp":
+        ramp = tree.nodes.new("ShaderNodeValToRGB")
+        ramp.color_ramp.interpolation = "CONSTANT"
+        ramp.color_ramp.elements[1].position = 0.6
+        tree.links.new(color, ramp.inputs["Fac"])
+        color = ramp.outputs["Color"]
+    tree.links.new(color, tree.nodes["Principled BSDF"].inputs["Emission Color"])
     panel = bs.add_mesh(scene, "plane", glow, size=2.0, location=(0.0, 0.0, 1.0))
     panel.rotation_euler = (np.pi, 0.0, 0.0)  # glowing downwards
-    if painted:
+    if painted is not None:
         colors = panel.data.color_attributes.new("paint", "FLOAT_COLOR", "POINT")
-        red = np.tile([1.0, 0.0, 0.0, 1.0], len(colors.data)).astype(np.float32)
-        colors.data.foreach_set("color", red)
+        rgba = np.tile([*painted, 1.0], len(colors.data)).astype(np.float32)
+        colors.data.foreach_set("color", rgba)
+    if moving:
+        scene.render.use_motion_blur = True
+        bs.key_linearly(panel, "location", {0: (-0.1, 0.0, 1.0), 2: (0.1, 0.0, 1.0)})
+        scene.frame_set(1)
     bs.add_mesh(scene, "plane", bs.principled("floor", Specular_IOR_Level=0.0), size=10.0)
     camera = bs.add_camera(scene, (0.0, -6.0, 0.6), lens=35.0)
     bs.look_at(camera, (0.0, 0.0, 0.0))
     return scene
 
 
-@pytest.mark.parametrize("painted", [True, False])
-def test_a_painted_emitter_lights_with_its_colours(addon, tmp_path, painted):
-    images = {
-        engine: bs.render(_lit_by_painted_panel(engine, painted), tmp_path / "lit.exr")["rgba"]
-        for engine in ("CYCLES", "WHITTED")
-    }
+PANELS = {
+    "red": ((1.0, 0.0, 0.0), "", False),
+    "red, moving": ((1.0, 0.0, 0.0), "", True),
+    "white through a ramp black at grey": ((1.0, 1.0, 1.0), "ramp", False),
+    "unpainted, inverted": (None, "invert", False),
+    "unpainted": (None, "", False),
+}
+
+
+@pytest.mark.parametrize("case", PANELS)
+def test_a_painted_emitter_lights_with_its_colours(addon, tmp_path, case):
+    painted, between, moving = PANELS[case]
+    images = {}
+    for engine in ("CYCLES", "WHITTED"):
+        scene = _lit_by_painted_panel(engine, painted, between, moving)
+        images[engine] = bs.render(scene, tmp_path / "lit.exr")["rgba"]
     floor = slice(8, 17)  # the rows that show the floor under the panel
     cycles = images["CYCLES"][floor, :, :3].mean(axis=(0, 1))
     whitted = images["WHITTED"][floor, :, :3].mean(axis=(0, 1))
-    if painted:
-        assert cycles[0] > 0.05 and cycles[1] < 0.01 * cycles[0]  # red light, only
-        assert abs(whitted[0] / cycles[0] - 1.0) < 0.1 and whitted[1] < 0.01 * whitted[0]
-    else:
-        assert cycles.max() < 1e-3 and whitted.max() < 1e-3  # a black panel lights nothing
+    if cycles.max() < 1e-3:  # a black panel lights nothing
+        assert whitted.max() < 1e-3
+        return
+    assert cycles.max() > 0.05
+    lit = cycles > 0.01 * cycles.max()
+    assert np.all(np.abs(whitted[lit] / cycles[lit] - 1.0) < 0.1)
+    assert np.all(whitted[~lit] < 0.01 * whitted.max())

@@ -47,3 +47,11 @@ def test_the_texture_scales_its_point_and_is_grey():
     expected = noise.wave(0.4 * POINTS, "BANDS", "X", "SAW", 0.0, 0.0, 2.0, 1.0, 0.5)
     assert np.array_equal(grey, np.repeat(expected[:, None], 3, axis=1))
     assert not evaluate(texture, np.array([[np.inf, 0.0, 0.0]])).any()
+
+
+def test_distortion_detail_is_not_clamped_and_no_octave_is_black():
+    many = noise.wave(POINTS, "BANDS", "X", "SIN", 0.0, 2.0, 20.0, 1.0, 1.0)
+    fifteen = noise.wave(POINTS, "BANDS", "X", "SIN", 0.0, 2.0, 15.0, 1.0, 1.0)
+    assert not np.allclose(many, fifteen)  # Detail 20 takes 21 octaves (Noise's stop at 15)
+    texture = WaveTexture(scale=1.0, distortion=2.0, detail=-1.0)
+    assert not evaluate(texture, POINTS).any()  # Cycles: NaN, shown black
