@@ -1,5 +1,5 @@
-"""Texture nodes -> tracer textures: an Image, Checker, Noise, Voronoi, Gradient or Wave
-Texture or a Color Attribute feeding a colour input, or an opacity (an alpha mask: an image's Alpha, a
+"""Texture nodes -> tracer textures: an Image, Checker, Noise, Voronoi, Gradient, Wave or
+Brick Texture or a Color Attribute feeding a colour input, or an opacity (an alpha mask: an image's Alpha, a
 checker's Fac, a noise's Factor, a Voronoi's Distance, or a texture's colour read as its
 luminance).
 
@@ -20,6 +20,7 @@ from mathutils import Euler
 from ..tracer.color_nodes import BLENDS, MAP_RANGE_MODES, MATH_OPERATIONS, ColorNode
 from ..tracer.textures import (
     AttributeTexture,
+    BrickTexture,
     CheckerTexture,
     ColorOp,
     Extension,
@@ -41,6 +42,7 @@ TEXTURE_NODES = {
     "ShaderNodeTexVoronoi",
     "ShaderNodeTexGradient",
     "ShaderNodeTexWave",
+    "ShaderNodeTexBrick",
     "ShaderNodeVertexColor",
 }
 # outputs of procedural textures read as a grey colour (and as a value for masks)
@@ -49,6 +51,7 @@ VALUE_OUTPUTS = {
     "ShaderNodeTexVoronoi": "Distance",
     "ShaderNodeTexGradient": "Fac",
     "ShaderNodeTexWave": "Fac",
+    "ShaderNodeTexBrick": "Fac",
 }
 # colour nodes applied at hits to a texture's colour (engine.tracer.textures.ColorOp)
 COLOR_NODES = {
@@ -255,6 +258,9 @@ def _texture_at(socket, ctx: TextureContext, groups: Groups, depth: int = 0) -> 
             return TextureRef(key, _gradient(source, ctx.notes, ctx.owner, up.groups))
         if source.bl_idname == "ShaderNodeTexWave":  # so are a wave's
             return TextureRef(key, _wave(source, ctx.notes, ctx.owner, up.groups))
+        if source.bl_idname == "ShaderNodeTexBrick":
+            texture = _brick(source, ctx.notes, ctx.owner, up.groups, grey)
+            return TextureRef((*key, FACTOR_KEY) if grey else key, texture)
         make = _noise if source.bl_idname == "ShaderNodeTexNoise" else _voronoi
         texture = make(source, ctx.notes, ctx.owner, up.groups, grey)
         return TextureRef((*key, FACTOR_KEY) if grey else key, texture)
@@ -514,6 +520,35 @@ def _grey_output(node, output) -> bool:
 def _gradient(node, notes: list[str], owner: str, groups: Groups) -> GradientTexture:
     coordinates, mapping = _coordinates(node, TextureCoordinates.GENERATED, notes, owner, groups)
     return GradientTexture(node.gradient_type, coordinates, mapping, node.name)
+
+
+def _brick(node, notes: list[str], owner: str, groups: Groups, factor: bool) -> BrickTexture:
+    """A Brick Texture node's Color, or with ``factor`` its mortar Factor; textures on its
+    colour inputs take their socket values (noted)."""
+    coordinates, mapping = _coordinates(node, TextureCoordinates.GENERATED, notes, owner, groups)
+
+    def value(name: str):
+        return input_value(node, name, notes, owner, groups)
+
+    return BrickTexture(
+        color1=tuple(value("Color1")),
+        color2=tuple(value("Color2")),
+        mortar=tuple(value("Mortar")),
+        scale=float(value("Scale")),
+        mortar_size=float(value("Mortar Size")),
+        mortar_smooth=float(value("Mortar Smooth")),
+        bias=float(value("Bias")),
+        brick_width=float(value("Brick Width")),
+        row_height=float(value("Row Height")),
+        offset=float(node.offset),
+        offset_frequency=int(node.offset_frequency),
+        squash=float(node.squash),
+        squash_frequency=int(node.squash_frequency),
+        factor=factor,
+        coordinates=coordinates,
+        mapping=mapping,
+        name=node.name,
+    )
 
 
 def _wave(node, notes: list[str], owner: str, groups: Groups) -> WaveTexture:

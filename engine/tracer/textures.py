@@ -1,5 +1,5 @@
 """Colour textures evaluated at hits, in Cycles' conventions: images, checkers, noise,
-Voronoi cells, gradients, waves and colour attributes, and colour nodes (Mix, Invert, Gamma,
+Voronoi cells, gradients, waves, bricks and colour attributes, and colour nodes (Mix, Invert, Gamma,
 Brightness/Contrast, Hue/Saturation, Color Ramp) applied to their colour
 (:class:`ColorOp`, formulas in :mod:`engine.tracer.color_nodes`).
 
@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import color_nodes, noise, voronoi
+from . import brick, color_nodes, noise, voronoi
 from .color_nodes import LUMINANCE, ColorNode
 from .vec import apply_point
 
@@ -140,6 +140,31 @@ class WaveTexture:
 
 
 @dataclass(frozen=True, eq=False)
+class BrickTexture:
+    """Cycles' Brick Texture (:func:`engine.tracer.brick.brick`): bricks tinted between
+    ``color1`` and ``color2``, mixed into ``mortar`` by the mortar factor; with ``factor``
+    that factor in all three channels. At the point times ``scale``."""
+
+    color1: tuple[float, float, float] = (0.8, 0.8, 0.8)
+    color2: tuple[float, float, float] = (0.2, 0.2, 0.2)
+    mortar: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    scale: float = 5.0
+    mortar_size: float = 0.02
+    mortar_smooth: float = 0.1
+    bias: float = 0.0
+    brick_width: float = 0.5
+    row_height: float = 0.25
+    offset: float = 0.5
+    offset_frequency: int = 2
+    squash: float = 1.0
+    squash_frequency: int = 2
+    factor: bool = False
+    coordinates: TextureCoordinates = TextureCoordinates.GENERATED
+    mapping: np.ndarray = field(default_factory=_identity)
+    name: str = "brick"
+
+
+@dataclass(frozen=True, eq=False)
 class AttributeTexture:
     """A mesh's colour attribute (a Color Attribute node): the colour interpolated from
     the hit triangle's corners; ``layer`` names the attribute ("": the render one)."""
@@ -157,6 +182,7 @@ BaseTexture = (
     | VoronoiTexture
     | GradientTexture
     | WaveTexture
+    | BrickTexture
     | AttributeTexture
 )
 
@@ -252,6 +278,8 @@ def evaluate(texture: Texture, coords: np.ndarray) -> np.ndarray:
         return np.repeat(np.where(np.isfinite(value), value, 0.0)[:, None], 3, axis=1)
     if isinstance(texture, WaveTexture):
         return _wave(texture, point)
+    if isinstance(texture, BrickTexture):
+        return _brick(texture, point)
     return _image(texture, point[:, 0], point[:, 1])
 
 
@@ -285,6 +313,36 @@ def gradient(point: np.ndarray, kind: str) -> np.ndarray:
         return np.arctan2(y, x) / (2.0 * np.pi) + 0.5
     r = np.maximum(SPHERE_BIAS - np.sqrt(x * x + y * y + z * z), 0.0)
     return r * r if kind == "QUADRATIC_SPHERE" else r
+
+
+def _brick(texture: BrickTexture, point: np.ndarray) -> np.ndarray:
+    t = texture
+    finite = np.isfinite(point).all(axis=1)
+    p = np.where(finite[:, None], point, 0.0) * t.scale
+    tint, mortar = brick.brick(
+        p,
+        t.mortar_size,
+        t.mortar_smooth,
+        t.bias,
+        t.brick_width,
+        t.row_height,
+        t.offset,
+        t.offset_frequency,
+        t.squash,
+        t.squash_frequency,
+    )
+    if t.factor:
+        out = np.repeat(mortar[:, None], 3, axis=1)
+    else:
+        bricks = _mix_rows(t.color1, t.color2, tint)
+        out = bricks + mortar[:, None] * (np.asarray(t.mortar, np.float64) - bricks)
+    return np.where((finite & np.isfinite(out).all(axis=1))[:, None], out, 0.0)
+
+
+def _mix_rows(a, b, t: np.ndarray) -> np.ndarray:
+    """(n, 3) colours ``a`` + t (``b`` - ``a``) for constant RGB ``a``, ``b``."""
+    a, b = np.asarray(a, np.float64), np.asarray(b, np.float64)
+    return a + t[:, None] * (b - a)
 
 
 def _wave(texture: WaveTexture, point: np.ndarray) -> np.ndarray:
@@ -356,7 +414,8 @@ def texture_mean(texture: Texture) -> np.ndarray:
         return through_nodes(texture, colors).mean(axis=0)
     if isinstance(base, AttributeTexture):  # unknown before the meshes: a mid grey
         return through_nodes(texture, np.full((1, 3), ATTRIBUTE_MEAN)).mean(axis=0)
-    if isinstance(base, NoiseTexture | VoronoiTexture | GradientTexture | WaveTexture):
+    procedural = NoiseTexture | VoronoiTexture | GradientTexture | WaveTexture | BrickTexture
+    if isinstance(base, procedural):
         low = -1.0 if base.coordinates == TextureCoordinates.OBJECT else 0.0
         points = np.random.default_rng(0).uniform(low, 1.0, (MEAN_POINTS, 3))
         return through_nodes(texture, evaluate(base, points)).mean(axis=0)

@@ -11,6 +11,7 @@ from .errors import SceneError
 from .scene import Projection, Scene
 from .textures import (
     AttributeTexture,
+    BrickTexture,
     CheckerTexture,
     ColorOp,
     GradientTexture,
@@ -97,6 +98,12 @@ def _check_textures(scene: Scene) -> None:
             values = np.zeros(1)  # nothing to check: its colours are the meshes' or a ramp
         elif isinstance(tex, VoronoiTexture):
             values = np.array([tex.scale, tex.randomness])
+        elif isinstance(tex, BrickTexture):
+            values = np.array(
+                [*tex.color1, *tex.color2, *tex.mortar, tex.scale, tex.mortar_size]
+                + [tex.mortar_smooth, tex.bias, tex.brick_width, tex.row_height, tex.offset]
+                + [tex.squash]
+            )
         elif isinstance(tex, WaveTexture):
             values = np.array([tex.scale, tex.phase, tex.distortion, tex.detail, tex.detail_scale])
         elif isinstance(tex, NoiseTexture):

@@ -1,4 +1,4 @@
-"""Procedural textures (Noise, Voronoi, Gradient, Wave) against Cycles 5.3: an emitting plane seen head-on
+"""Procedural textures (Noise, Voronoi, Gradient, Wave, Brick) against Cycles 5.3: an emitting plane seen head-on
 through an orthographic camera shows the texture itself at every pixel centre (Cycles: one
 sample within a 0.01-pixel box, Whitted: one sample at the centre)."""
 
@@ -147,6 +147,38 @@ def test_wave_texture_matches_cycles_at_pixel_centres(addon, tmp_path, case):
     difference = np.abs(whitted - cycles)
     # a saw or triangle jumps: a sample 0.005 px off may fall on the other side there
     assert np.quantile(difference, 0.99) < 2e-3 and np.median(difference) < 3e-4
+
+
+BRICKS = {
+    "default bricks": ("Color", {}),
+    "smooth tinted mortar, squashed rows": (
+        "Color",
+        {
+            "Mortar Smooth": 1.0,
+            "Mortar": (0.9, 0.1, 0.3, 1.0),
+            "Bias": 0.1,
+            "Mortar Size": 0.05,
+            "offset": 0.3,
+            "squash": 0.7,
+            "squash_frequency": 3,
+        },
+    ),
+    "mortar factor": ("Fac", {"Mortar Size": 0.04, "Mortar Smooth": 0.5}),
+}
+
+
+@pytest.mark.parametrize("case", BRICKS)
+def test_brick_texture_matches_cycles_at_pixel_centres(addon, tmp_path, case):
+    output, settings = BRICKS[case]
+    cycles, whitted = _both(
+        tmp_path, output, "Emission Color", "Object", "ShaderNodeTexBrick", Scale=0.8, **settings
+    )
+    assert cycles.std() > 0.05
+    difference = np.abs(whitted - cycles).max(axis=-1)
+    # the mortar's ramps are steep (the default eases over 0.002 units): Cycles' sample,
+    # up to 0.005 px off the centre, reads them elsewhere
+    assert np.median(difference) < 1e-4 and difference.mean() < 5e-4
+    assert np.quantile(difference, 0.99) < 0.01 and difference.max() < 0.05
 
 
 def test_voronoi_features_other_than_3d_f1_are_noted(addon):
