@@ -1,5 +1,5 @@
-"""Texture nodes -> tracer textures: an Image, Checker, Noise, Voronoi, Gradient, Wave or
-Brick Texture or a Color Attribute feeding a colour input, or an opacity (an alpha mask: an image's Alpha, a
+"""Texture nodes -> tracer textures: an Image, Checker, Noise, Voronoi, Gradient, Wave,
+Brick or Magic Texture or a Color Attribute feeding a colour input, or an opacity (an alpha mask: an image's Alpha, a
 checker's Fac, a noise's Factor, a Voronoi's Distance, or a texture's colour read as its
 luminance).
 
@@ -27,6 +27,7 @@ from ..tracer.textures import (
     GradientTexture,
     ImageTexture,
     Interpolation,
+    MagicTexture,
     NoiseTexture,
     Texture,
     TextureCoordinates,
@@ -43,6 +44,7 @@ TEXTURE_NODES = {
     "ShaderNodeTexGradient",
     "ShaderNodeTexWave",
     "ShaderNodeTexBrick",
+    "ShaderNodeTexMagic",
     "ShaderNodeVertexColor",
 }
 # outputs of procedural textures read as a grey colour (and as a value for masks)
@@ -52,6 +54,7 @@ VALUE_OUTPUTS = {
     "ShaderNodeTexGradient": "Fac",
     "ShaderNodeTexWave": "Fac",
     "ShaderNodeTexBrick": "Fac",
+    "ShaderNodeTexMagic": "Fac",
 }
 # colour nodes applied at hits to a texture's colour (engine.tracer.textures.ColorOp)
 COLOR_NODES = {
@@ -260,6 +263,9 @@ def _texture_at(socket, ctx: TextureContext, groups: Groups, depth: int = 0) -> 
             return TextureRef(key, _wave(source, ctx.notes, ctx.owner, up.groups))
         if source.bl_idname == "ShaderNodeTexBrick":
             texture = _brick(source, ctx.notes, ctx.owner, up.groups, grey)
+            return TextureRef((*key, FACTOR_KEY) if grey else key, texture)
+        if source.bl_idname == "ShaderNodeTexMagic":
+            texture = _magic(source, ctx.notes, ctx.owner, up.groups, grey)
             return TextureRef((*key, FACTOR_KEY) if grey else key, texture)
         make = _noise if source.bl_idname == "ShaderNodeTexNoise" else _voronoi
         texture = make(source, ctx.notes, ctx.owner, up.groups, grey)
@@ -520,6 +526,19 @@ def _grey_output(node, output) -> bool:
 def _gradient(node, notes: list[str], owner: str, groups: Groups) -> GradientTexture:
     coordinates, mapping = _coordinates(node, TextureCoordinates.GENERATED, notes, owner, groups)
     return GradientTexture(node.gradient_type, coordinates, mapping, node.name)
+
+
+def _magic(node, notes: list[str], owner: str, groups: Groups, factor: bool) -> MagicTexture:
+    coordinates, mapping = _coordinates(node, TextureCoordinates.GENERATED, notes, owner, groups)
+    return MagicTexture(
+        scale=float(input_value(node, "Scale", notes, owner, groups)),
+        depth=int(node.turbulence_depth),
+        distortion=float(input_value(node, "Distortion", notes, owner, groups)),
+        factor=factor,
+        coordinates=coordinates,
+        mapping=mapping,
+        name=node.name,
+    )
 
 
 def _brick(node, notes: list[str], owner: str, groups: Groups, factor: bool) -> BrickTexture:

@@ -1,5 +1,5 @@
 """Colour textures evaluated at hits, in Cycles' conventions: images, checkers, noise,
-Voronoi cells, gradients, waves, bricks and colour attributes, and colour nodes (Mix, Invert, Gamma,
+Voronoi cells, gradients, waves, bricks, magic and colour attributes, and colour nodes (Mix, Invert, Gamma,
 Brightness/Contrast, Hue/Saturation, Color Ramp) applied to their colour
 (:class:`ColorOp`, formulas in :mod:`engine.tracer.color_nodes`).
 
@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import brick, color_nodes, noise, voronoi
+from . import brick, color_nodes, magic, noise, voronoi
 from .color_nodes import LUMINANCE, ColorNode
 from .vec import apply_point
 
@@ -165,6 +165,21 @@ class BrickTexture:
 
 
 @dataclass(frozen=True, eq=False)
+class MagicTexture:
+    """Cycles' Magic Texture (:func:`engine.tracer.magic.magic`): its Color, or with
+    ``factor`` its Factor (the mean of the colour) in all three channels, at the point
+    times ``scale``."""
+
+    scale: float = 5.0
+    depth: int = 2
+    distortion: float = 1.0
+    factor: bool = False
+    coordinates: TextureCoordinates = TextureCoordinates.GENERATED
+    mapping: np.ndarray = field(default_factory=_identity)
+    name: str = "magic"
+
+
+@dataclass(frozen=True, eq=False)
 class AttributeTexture:
     """A mesh's colour attribute (a Color Attribute node): the colour interpolated from
     the hit triangle's corners; ``layer`` names the attribute ("": the render one)."""
@@ -183,6 +198,7 @@ BaseTexture = (
     | GradientTexture
     | WaveTexture
     | BrickTexture
+    | MagicTexture
     | AttributeTexture
 )
 
@@ -280,6 +296,8 @@ def evaluate(texture: Texture, coords: np.ndarray) -> np.ndarray:
         return _wave(texture, point)
     if isinstance(texture, BrickTexture):
         return _brick(texture, point)
+    if isinstance(texture, MagicTexture):
+        return _magic(texture, point)
     return _image(texture, point[:, 0], point[:, 1])
 
 
@@ -313,6 +331,15 @@ def gradient(point: np.ndarray, kind: str) -> np.ndarray:
         return np.arctan2(y, x) / (2.0 * np.pi) + 0.5
     r = np.maximum(SPHERE_BIAS - np.sqrt(x * x + y * y + z * z), 0.0)
     return r * r if kind == "QUADRATIC_SPHERE" else r
+
+
+def _magic(texture: MagicTexture, point: np.ndarray) -> np.ndarray:
+    finite = np.isfinite(point).all(axis=1)
+    p = np.where(finite[:, None], point, 0.0) * texture.scale
+    color = magic.magic(p, texture.depth, texture.distortion)
+    if texture.factor:
+        color = np.repeat(color.mean(axis=1, keepdims=True), 3, axis=1)
+    return np.where((finite & np.isfinite(color).all(axis=1))[:, None], color, 0.0)
 
 
 def _brick(texture: BrickTexture, point: np.ndarray) -> np.ndarray:
@@ -414,7 +441,9 @@ def texture_mean(texture: Texture) -> np.ndarray:
         return through_nodes(texture, colors).mean(axis=0)
     if isinstance(base, AttributeTexture):  # unknown before the meshes: a mid grey
         return through_nodes(texture, np.full((1, 3), ATTRIBUTE_MEAN)).mean(axis=0)
-    procedural = NoiseTexture | VoronoiTexture | GradientTexture | WaveTexture | BrickTexture
+    procedural = (
+        NoiseTexture | VoronoiTexture | GradientTexture | WaveTexture | BrickTexture | MagicTexture
+    )
     if isinstance(base, procedural):
         low = -1.0 if base.coordinates == TextureCoordinates.OBJECT else 0.0
         points = np.random.default_rng(0).uniform(low, 1.0, (MEAN_POINTS, 3))

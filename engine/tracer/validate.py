@@ -15,6 +15,7 @@ from .textures import (
     CheckerTexture,
     ColorOp,
     GradientTexture,
+    MagicTexture,
     NoiseTexture,
     VoronoiTexture,
     WaveTexture,
@@ -98,6 +99,8 @@ def _check_textures(scene: Scene) -> None:
             values = np.zeros(1)  # nothing to check: its colours are the meshes' or a ramp
         elif isinstance(tex, VoronoiTexture):
             values = np.array([tex.scale, tex.randomness])
+        elif isinstance(tex, MagicTexture):
+            values = np.array([tex.scale, tex.distortion])
         elif isinstance(tex, BrickTexture):
             values = np.array(
                 [*tex.color1, *tex.color2, *tex.mortar, tex.scale, tex.mortar_size]

@@ -1,4 +1,4 @@
-"""Procedural textures (Noise, Voronoi, Gradient, Wave, Brick) against Cycles 5.3: an emitting plane seen head-on
+"""Procedural textures (Noise, Voronoi, Gradient, Wave, Brick, Magic) against Cycles 5.3: an emitting plane seen head-on
 through an orthographic camera shows the texture itself at every pixel centre (Cycles: one
 sample within a 0.01-pixel box, Whitted: one sample at the centre)."""
 
@@ -179,6 +179,25 @@ def test_brick_texture_matches_cycles_at_pixel_centres(addon, tmp_path, case):
     # up to 0.005 px off the centre, reads them elsewhere
     assert np.median(difference) < 1e-4 and difference.mean() < 5e-4
     assert np.quantile(difference, 0.99) < 0.01 and difference.max() < 0.05
+
+
+MAGIC = {
+    "depth 2": ("Color", {"Scale": 0.2, "turbulence_depth": 2}),
+    "depth 5, distortion 1.7": ("Color", {"Scale": 0.15, "turbulence_depth": 5, "Distortion": 1.7}),
+    "depth 0": ("Color", {"Scale": 0.3, "turbulence_depth": 0}),
+    "factor at depth 9": ("Fac", {"Scale": 0.1, "turbulence_depth": 9, "Distortion": 0.8}),
+}
+
+
+@pytest.mark.parametrize("case", MAGIC)
+def test_magic_texture_matches_cycles_at_pixel_centres(addon, tmp_path, case):
+    output, settings = MAGIC[case]
+    cycles, whitted = _both(
+        tmp_path, output, "Emission Color", "Object", "ShaderNodeTexMagic", **settings
+    )
+    assert cycles.std() > 0.05
+    difference = np.abs(whitted - cycles)
+    assert np.quantile(difference, 0.99) < 2e-3 and np.median(difference) < 3e-4
 
 
 def test_voronoi_features_other_than_3d_f1_are_noted(addon):
