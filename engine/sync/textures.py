@@ -523,73 +523,84 @@ def _grey_output(node, output) -> bool:
     return VALUE_OUTPUTS.get(node.bl_idname) == output.identifier
 
 
-def _gradient(node, notes: list[str], owner: str, groups: Groups) -> GradientTexture:
+def _procedural(
+    texture_type, node, notes: list[str], owner: str, groups: Groups, inputs: dict, **fields
+):
+    """A procedural texture of ``texture_type`` made of ``fields`` and of the values of
+    ``node``'s inputs (``inputs``: field -> input name; floats, colours as RGB tuples). It
+    is read at the coordinates, through the mappings, that feed ``node``'s Vector input
+    (generated coordinates when unlinked)."""
     coordinates, mapping = _coordinates(node, TextureCoordinates.GENERATED, notes, owner, groups)
-    return GradientTexture(node.gradient_type, coordinates, mapping, node.name)
+    for field, name in inputs.items():
+        value = input_value(node, name, notes, owner, groups)
+        fields[field] = tuple(value) if isinstance(value, tuple) else float(value)
+    return texture_type(**fields, coordinates=coordinates, mapping=mapping, name=node.name)
+
+
+def _gradient(node, notes: list[str], owner: str, groups: Groups) -> GradientTexture:
+    return _procedural(GradientTexture, node, notes, owner, groups, {}, kind=node.gradient_type)
 
 
 def _magic(node, notes: list[str], owner: str, groups: Groups, factor: bool) -> MagicTexture:
-    coordinates, mapping = _coordinates(node, TextureCoordinates.GENERATED, notes, owner, groups)
-    return MagicTexture(
-        scale=float(input_value(node, "Scale", notes, owner, groups)),
+    return _procedural(
+        MagicTexture,
+        node,
+        notes,
+        owner,
+        groups,
+        {"scale": "Scale", "distortion": "Distortion"},
         depth=int(node.turbulence_depth),
-        distortion=float(input_value(node, "Distortion", notes, owner, groups)),
         factor=factor,
-        coordinates=coordinates,
-        mapping=mapping,
-        name=node.name,
     )
 
 
 def _brick(node, notes: list[str], owner: str, groups: Groups, factor: bool) -> BrickTexture:
     """A Brick Texture node's Color, or with ``factor`` its mortar Factor; textures on its
     colour inputs take their socket values (noted)."""
-    coordinates, mapping = _coordinates(node, TextureCoordinates.GENERATED, notes, owner, groups)
-
-    def value(name: str):
-        return input_value(node, name, notes, owner, groups)
-
-    return BrickTexture(
-        color1=tuple(value("Color1")),
-        color2=tuple(value("Color2")),
-        mortar=tuple(value("Mortar")),
-        scale=float(value("Scale")),
-        mortar_size=float(value("Mortar Size")),
-        mortar_smooth=float(value("Mortar Smooth")),
-        bias=float(value("Bias")),
-        brick_width=float(value("Brick Width")),
-        row_height=float(value("Row Height")),
+    return _procedural(
+        BrickTexture,
+        node,
+        notes,
+        owner,
+        groups,
+        {
+            "color1": "Color1",
+            "color2": "Color2",
+            "mortar": "Mortar",
+            "scale": "Scale",
+            "mortar_size": "Mortar Size",
+            "mortar_smooth": "Mortar Smooth",
+            "bias": "Bias",
+            "brick_width": "Brick Width",
+            "row_height": "Row Height",
+        },
         offset=float(node.offset),
         offset_frequency=int(node.offset_frequency),
         squash=float(node.squash),
         squash_frequency=int(node.squash_frequency),
         factor=factor,
-        coordinates=coordinates,
-        mapping=mapping,
-        name=node.name,
     )
 
 
 def _wave(node, notes: list[str], owner: str, groups: Groups) -> WaveTexture:
-    coordinates, mapping = _coordinates(node, TextureCoordinates.GENERATED, notes, owner, groups)
-
-    def value(name: str) -> float:
-        return float(input_value(node, name, notes, owner, groups))
-
     bands = node.wave_type == "BANDS"
-    return WaveTexture(
-        scale=value("Scale"),
+    return _procedural(
+        WaveTexture,
+        node,
+        notes,
+        owner,
+        groups,
+        {
+            "scale": "Scale",
+            "phase": "Phase Offset",
+            "distortion": "Distortion",
+            "detail": "Detail",
+            "detail_scale": "Detail Scale",
+            "detail_roughness": "Detail Roughness",
+        },
         kind=node.wave_type,
         direction=node.bands_direction if bands else node.rings_direction,
         profile=node.wave_profile,
-        phase=value("Phase Offset"),
-        distortion=value("Distortion"),
-        detail=value("Detail"),
-        detail_scale=value("Detail Scale"),
-        detail_roughness=value("Detail Roughness"),
-        coordinates=coordinates,
-        mapping=mapping,
-        name=node.name,
     )
 
 
@@ -603,14 +614,14 @@ def _voronoi(node, notes: list[str], owner: str, groups: Groups, distance: bool)
             f"{owner}: {node.name}'s {' '.join(kind)} Voronoi (Detail {detail:g}"
             f"{', normalized' if node.normalize else ''}) read as 3D F1 Euclidean of Detail 0"
         )
-    coordinates, mapping = _coordinates(node, TextureCoordinates.GENERATED, notes, owner, groups)
-    return VoronoiTexture(
-        scale=float(input_value(node, "Scale", notes, owner, groups)),
-        randomness=float(input_value(node, "Randomness", notes, owner, groups)),
+    return _procedural(
+        VoronoiTexture,
+        node,
+        notes,
+        owner,
+        groups,
+        {"scale": "Scale", "randomness": "Randomness"},
         distance=distance,
-        coordinates=coordinates,
-        mapping=mapping,
-        name=node.name,
     )
 
 
@@ -621,22 +632,21 @@ def _noise(node, notes: list[str], owner: str, groups: Groups, factor: bool) -> 
         notes.append(
             f"{owner}: {node.name}'s {node.noise_dimensions} {node.noise_type} noise read as 3D fBm"
         )
-    kind, mapping = _coordinates(node, TextureCoordinates.GENERATED, notes, owner, groups)
-
-    def value(name: str) -> float:
-        return float(input_value(node, name, notes, owner, groups))
-
-    return NoiseTexture(
-        scale=value("Scale"),
-        detail=value("Detail"),
-        roughness=value("Roughness"),
-        lacunarity=value("Lacunarity"),
-        distortion=value("Distortion"),
+    return _procedural(
+        NoiseTexture,
+        node,
+        notes,
+        owner,
+        groups,
+        {
+            "scale": "Scale",
+            "detail": "Detail",
+            "roughness": "Roughness",
+            "lacunarity": "Lacunarity",
+            "distortion": "Distortion",
+        },
         normalize=bool(node.normalize),
         factor=factor,
-        coordinates=kind,
-        mapping=mapping,
-        name=node.name,
     )
 
 
