@@ -275,6 +275,11 @@ def base_texture(texture: Texture) -> BaseTexture:
 CHECKER_NUDGE = 1e-6
 
 
+def shows_attribute(texture: Texture) -> bool:
+    """Whether a texture shows a mesh's colour attribute (through its colour nodes)."""
+    return isinstance(base_texture(texture), AttributeTexture)
+
+
 def evaluate(texture: Texture, coords: np.ndarray) -> np.ndarray:
     """Linear RGB (n, 3) float64 of ``texture`` at texture coordinates ``coords`` (n, 3)."""
     if isinstance(texture, ColorOp):
@@ -285,20 +290,21 @@ def evaluate(texture: Texture, coords: np.ndarray) -> np.ndarray:
         point = apply_point(np.asarray(texture.mapping, np.float64), coords)
     if isinstance(texture, CheckerTexture):
         return _checker(texture, point)
-    if isinstance(texture, NoiseTexture):
-        return _noise(texture, point)
-    if isinstance(texture, VoronoiTexture):
-        return _voronoi(texture, point)
-    if isinstance(texture, GradientTexture):
-        value = np.clip(gradient(point, texture.kind), 0.0, 1.0)
-        return np.repeat(np.where(np.isfinite(value), value, 0.0)[:, None], 3, axis=1)
-    if isinstance(texture, WaveTexture):
-        return _wave(texture, point)
-    if isinstance(texture, BrickTexture):
-        return _brick(texture, point)
-    if isinstance(texture, MagicTexture):
-        return _magic(texture, point)
-    return _image(texture, point[:, 0], point[:, 1])
+    if isinstance(texture, ImageTexture):
+        return _image(texture, point[:, 0], point[:, 1])
+    return _procedural(texture, point)
+
+
+def _procedural(texture: BaseTexture, point: np.ndarray) -> np.ndarray:
+    """(n, 3) of a procedural texture at mapped points ``point`` (n, 3): its kernel's
+    colour, or its value as a grey, at the points times the texture's Scale (a gradient
+    has none); black where a point or the result is not finite."""
+    finite = np.isfinite(point).all(axis=1)
+    scale = getattr(texture, "scale", 1.0)
+    out = _KERNELS[type(texture)](texture, np.where(finite[:, None], point, 0.0) * scale)
+    if out.ndim == 1:
+        out = np.repeat(out[:, None], 3, axis=1)
+    return np.where((finite & np.isfinite(out).all(axis=1))[:, None], out, 0.0)
 
 
 GRADIENT_KINDS = (
@@ -333,19 +339,12 @@ def gradient(point: np.ndarray, kind: str) -> np.ndarray:
     return r * r if kind == "QUADRATIC_SPHERE" else r
 
 
-def _magic(texture: MagicTexture, point: np.ndarray) -> np.ndarray:
-    finite = np.isfinite(point).all(axis=1)
-    p = np.where(finite[:, None], point, 0.0) * texture.scale
-    color = magic.magic(p, texture.depth, texture.distortion)
-    if texture.factor:
-        color = np.repeat(color.mean(axis=1, keepdims=True), 3, axis=1)
-    return np.where((finite & np.isfinite(color).all(axis=1))[:, None], color, 0.0)
+def _magic(t: MagicTexture, p: np.ndarray) -> np.ndarray:
+    color = magic.magic(p, t.depth, t.distortion)
+    return color.mean(axis=1) if t.factor else color
 
 
-def _brick(texture: BrickTexture, point: np.ndarray) -> np.ndarray:
-    t = texture
-    finite = np.isfinite(point).all(axis=1)
-    p = np.where(finite[:, None], point, 0.0) * t.scale
+def _brick(t: BrickTexture, p: np.ndarray) -> np.ndarray:
     tint, mortar = brick.brick(
         p,
         t.mortar_size,
@@ -359,24 +358,15 @@ def _brick(texture: BrickTexture, point: np.ndarray) -> np.ndarray:
         t.squash_frequency,
     )
     if t.factor:
-        out = np.repeat(mortar[:, None], 3, axis=1)
-    else:
-        bricks = _mix_rows(t.color1, t.color2, tint)
-        out = bricks + mortar[:, None] * (np.asarray(t.mortar, np.float64) - bricks)
-    return np.where((finite & np.isfinite(out).all(axis=1))[:, None], out, 0.0)
+        return mortar
+    color1, color2 = np.asarray(t.color1, np.float64), np.asarray(t.color2, np.float64)
+    bricks = color1 + tint[:, None] * (color2 - color1)
+    return bricks + mortar[:, None] * (np.asarray(t.mortar, np.float64) - bricks)
 
 
-def _mix_rows(a, b, t: np.ndarray) -> np.ndarray:
-    """(n, 3) colours ``a`` + t (``b`` - ``a``) for constant RGB ``a``, ``b``."""
-    a, b = np.asarray(a, np.float64), np.asarray(b, np.float64)
-    return a + t[:, None] * (b - a)
-
-
-def _wave(texture: WaveTexture, point: np.ndarray) -> np.ndarray:
-    t = texture
-    finite = np.isfinite(point).all(axis=1)
-    p = np.where(finite[:, None], point, 0.0) * t.scale
-    value = noise.wave(
+def _wave(t: WaveTexture, p: np.ndarray) -> np.ndarray:
+    # a Detail below 0 has no octave: NaN, shown black as Cycles shows it
+    return noise.wave(
         p,
         t.kind,
         t.direction,
@@ -387,27 +377,32 @@ def _wave(texture: WaveTexture, point: np.ndarray) -> np.ndarray:
         t.detail_scale,
         t.detail_roughness,
     )
-    shown = finite & np.isfinite(value)  # a Detail below 0 has no octave: black, as Cycles
-    return np.repeat(np.where(shown, value, 0.0)[:, None], 3, axis=1)
 
 
-def _voronoi(texture: VoronoiTexture, point: np.ndarray) -> np.ndarray:
-    finite = np.isfinite(point).all(axis=1)
-    p = np.where(finite[:, None], point, 0.0) * texture.scale
-    distance, color = voronoi.voronoi_f1(p, texture.randomness)
-    out = np.repeat(distance[:, None], 3, axis=1) if texture.distance else color
-    return np.where(finite[:, None], out, 0.0)
+def _voronoi(t: VoronoiTexture, p: np.ndarray) -> np.ndarray:
+    distance, color = voronoi.voronoi_f1(p, t.randomness)
+    return distance if t.distance else color
 
 
-def _noise(texture: NoiseTexture, point: np.ndarray) -> np.ndarray:
-    t = texture
-    finite = np.isfinite(point).all(axis=1)
-    p = np.where(finite[:, None], point, 0.0) * t.scale
-    value = noise.noise_texture(
+def _noise(t: NoiseTexture, p: np.ndarray) -> np.ndarray:
+    return noise.noise_texture(
         p, t.detail, t.roughness, t.lacunarity, t.distortion, t.normalize, not t.factor
     )
-    color = np.repeat(value[:, None], 3, axis=1) if t.factor else value
-    return np.where(finite[:, None], color, 0.0)
+
+
+def _gradient(t: GradientTexture, p: np.ndarray) -> np.ndarray:
+    return np.clip(gradient(p, t.kind), 0.0, 1.0)
+
+
+# each procedural texture's kernel: (texture, scaled points (n, 3)) -> (n, 3) or a grey (n,)
+_KERNELS = {
+    NoiseTexture: _noise,
+    VoronoiTexture: _voronoi,
+    GradientTexture: _gradient,
+    WaveTexture: _wave,
+    BrickTexture: _brick,
+    MagicTexture: _magic,
+}
 
 
 def environment(texture: ImageTexture, directions: np.ndarray) -> np.ndarray:
@@ -441,14 +436,11 @@ def texture_mean(texture: Texture) -> np.ndarray:
         return through_nodes(texture, colors).mean(axis=0)
     if isinstance(base, AttributeTexture):  # unknown before the meshes: a mid grey
         return through_nodes(texture, np.full((1, 3), ATTRIBUTE_MEAN)).mean(axis=0)
-    procedural = (
-        NoiseTexture | VoronoiTexture | GradientTexture | WaveTexture | BrickTexture | MagicTexture
-    )
-    if isinstance(base, procedural):
-        low = -1.0 if base.coordinates == TextureCoordinates.OBJECT else 0.0
-        points = np.random.default_rng(0).uniform(low, 1.0, (MEAN_POINTS, 3))
-        return through_nodes(texture, evaluate(base, points)).mean(axis=0)
-    return _row_means(base, lambda linear: through_nodes(texture, linear)).mean(axis=0)
+    if isinstance(base, ImageTexture):
+        return _row_means(base, lambda linear: through_nodes(texture, linear)).mean(axis=0)
+    low = -1.0 if base.coordinates == TextureCoordinates.OBJECT else 0.0
+    points = np.random.default_rng(0).uniform(low, 1.0, (MEAN_POINTS, 3))
+    return through_nodes(texture, evaluate(base, points)).mean(axis=0)
 
 
 def through_nodes(texture: Texture, colors: np.ndarray) -> np.ndarray:

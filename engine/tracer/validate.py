@@ -2,25 +2,15 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import enum
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
 from .color_nodes import BLENDS, MAP_RANGE_MODES, MATH_OPERATIONS, ColorNode
 from .errors import SceneError
 from .scene import Projection, Scene
-from .textures import (
-    AttributeTexture,
-    BrickTexture,
-    CheckerTexture,
-    ColorOp,
-    GradientTexture,
-    MagicTexture,
-    NoiseTexture,
-    VoronoiTexture,
-    WaveTexture,
-    base_texture,
-)
+from .textures import ColorOp, ImageTexture, base_texture
 
 
 @dataclass
@@ -93,34 +83,29 @@ def _check_textures(scene: Scene) -> None:
         mapping = np.asarray(tex.mapping, np.float64)
         if mapping.shape != (4, 4) or not np.isfinite(mapping).all():
             raise SceneError(f"texture '{tex.name}': mapping is not a finite 4x4 matrix")
-        if isinstance(tex, CheckerTexture):
-            values = np.array([*tex.color1, *tex.color2, tex.scale], np.float64)
-        elif isinstance(tex, AttributeTexture | GradientTexture):
-            values = np.zeros(1)  # nothing to check: its colours are the meshes' or a ramp
-        elif isinstance(tex, VoronoiTexture):
-            values = np.array([tex.scale, tex.randomness])
-        elif isinstance(tex, MagicTexture):
-            values = np.array([tex.scale, tex.distortion])
-        elif isinstance(tex, BrickTexture):
-            values = np.array(
-                [*tex.color1, *tex.color2, *tex.mortar, tex.scale, tex.mortar_size]
-                + [tex.mortar_smooth, tex.bias, tex.brick_width, tex.row_height, tex.offset]
-                + [tex.squash]
-            )
-        elif isinstance(tex, WaveTexture):
-            values = np.array([tex.scale, tex.phase, tex.distortion, tex.detail, tex.detail_scale])
-        elif isinstance(tex, NoiseTexture):
-            values = np.array(
-                [tex.scale, tex.detail, tex.roughness, tex.lacunarity, tex.distortion]
-            )
-        else:
+        if isinstance(tex, ImageTexture):
             values = np.asarray(tex.pixels)
             if values.ndim != 3 or values.shape[2] != 3 or 0 in values.shape:
                 raise SceneError(f"texture '{tex.name}': pixels must be (h, w, 3), h, w >= 1")
             if values.dtype not in (np.float32, np.float64, np.uint8):
                 raise SceneError(f"texture '{tex.name}': pixels must be float or uint8")
+        else:
+            values = _parameters(tex)
         if not np.isfinite(values).all():
             raise SceneError(f"texture '{tex.name}' holds values that are not finite numbers")
+
+
+def _parameters(texture) -> np.ndarray:
+    """The numbers a checker's or procedural texture's parameters hold (its colours and
+    scalars; not its flags, coordinate kind or mapping), float64."""
+    numbers = []
+    for item in fields(texture):
+        value = getattr(texture, item.name)
+        if isinstance(value, tuple):
+            numbers += value
+        elif isinstance(value, (int, float)) and not isinstance(value, (bool, enum.Enum)):
+            numbers.append(value)
+    return np.array(numbers, np.float64)
 
 
 def _check_linking(scene: Scene) -> None:
