@@ -36,26 +36,8 @@ from ..tracer.textures import (
 )
 from .shader_values import Groups, group_key, input_value, socket_value, upstream
 
-TEXTURE_NODES = {
-    "ShaderNodeTexImage",
-    "ShaderNodeTexChecker",
-    "ShaderNodeTexNoise",
-    "ShaderNodeTexVoronoi",
-    "ShaderNodeTexGradient",
-    "ShaderNodeTexWave",
-    "ShaderNodeTexBrick",
-    "ShaderNodeTexMagic",
-    "ShaderNodeVertexColor",
-}
-# outputs of procedural textures read as a grey colour (and as a value for masks)
-VALUE_OUTPUTS = {
-    "ShaderNodeTexNoise": "Fac",
-    "ShaderNodeTexVoronoi": "Distance",
-    "ShaderNodeTexGradient": "Fac",
-    "ShaderNodeTexWave": "Fac",
-    "ShaderNodeTexBrick": "Fac",
-    "ShaderNodeTexMagic": "Fac",
-}
+# procedural textures whose Color and value outputs are one grey: one texture serves both
+ONE_GREY = {"ShaderNodeTexGradient", "ShaderNodeTexWave"}
 # colour nodes applied at hits to a texture's colour (engine.tracer.textures.ColorOp)
 COLOR_NODES = {
     "ShaderNodeMix",
@@ -255,20 +237,10 @@ def _texture_at(socket, ctx: TextureContext, groups: Groups, depth: int = 0) -> 
         return TextureRef(key, _checker(source, ctx.notes, ctx.owner, up.groups))
     if source.bl_idname == "ShaderNodeVertexColor":
         return TextureRef(key, AttributeTexture(source.layer_name, name=source.name))
-    if source.bl_idname in VALUE_OUTPUTS:
-        grey = _grey_output(source, up.output)
-        if source.bl_idname == "ShaderNodeTexGradient":  # Color and Factor are one grey
-            return TextureRef(key, _gradient(source, ctx.notes, ctx.owner, up.groups))
-        if source.bl_idname == "ShaderNodeTexWave":  # so are a wave's
-            return TextureRef(key, _wave(source, ctx.notes, ctx.owner, up.groups))
-        if source.bl_idname == "ShaderNodeTexBrick":
-            texture = _brick(source, ctx.notes, ctx.owner, up.groups, grey)
-            return TextureRef((*key, FACTOR_KEY) if grey else key, texture)
-        if source.bl_idname == "ShaderNodeTexMagic":
-            texture = _magic(source, ctx.notes, ctx.owner, up.groups, grey)
-            return TextureRef((*key, FACTOR_KEY) if grey else key, texture)
-        make = _noise if source.bl_idname == "ShaderNodeTexNoise" else _voronoi
-        texture = make(source, ctx.notes, ctx.owner, up.groups, grey)
+    if source.bl_idname in PROCEDURAL_NODES:
+        grey = _grey_output(source, up.output) and source.bl_idname not in ONE_GREY
+        read = PROCEDURAL_NODES[source.bl_idname][1]
+        texture = read(source, ctx.notes, ctx.owner, up.groups, grey)
         return TextureRef((*key, FACTOR_KEY) if grey else key, texture)
     if source.bl_idname == "ShaderNodeTexImage":
         premultiply = ctx.premultiplies(source, up.groups)
@@ -286,7 +258,7 @@ def _value_texture_at(socket, ctx: TextureContext, groups: Groups, depth: int = 
     source = up.node
     if source is None or (source.mute and source.bl_idname in TEXTURE_NODES):
         return None
-    procedural = source.bl_idname in VALUE_OUTPUTS  # either output, through _texture_at
+    procedural = source.bl_idname in PROCEDURAL_NODES  # either output, through _texture_at
     if source.bl_idname not in TEXTURE_NODES or up.output.name in OUTPUTS or procedural:
         return _texture_at(socket, ctx, groups, depth)
     if source.bl_idname == "ShaderNodeVertexColor":  # its Alpha: not read
@@ -520,7 +492,7 @@ def _checker(node, notes: list[str], owner: str, groups: Groups) -> CheckerTextu
 def _grey_output(node, output) -> bool:
     """Whether ``output`` is a procedural texture's value (a Noise's Factor, a Voronoi's
     Distance: a grey colour where a colour is read)."""
-    return VALUE_OUTPUTS.get(node.bl_idname) == output.identifier
+    return PROCEDURAL_NODES.get(node.bl_idname, ("",))[0] == output.identifier
 
 
 def _procedural(
@@ -537,7 +509,8 @@ def _procedural(
     return texture_type(**fields, coordinates=coordinates, mapping=mapping, name=node.name)
 
 
-def _gradient(node, notes: list[str], owner: str, groups: Groups) -> GradientTexture:
+def _gradient(node, notes: list[str], owner: str, groups: Groups, _grey: bool) -> GradientTexture:
+    """A Gradient Texture node's grey (its Color and Factor alike)."""
     return _procedural(GradientTexture, node, notes, owner, groups, {}, kind=node.gradient_type)
 
 
@@ -582,7 +555,8 @@ def _brick(node, notes: list[str], owner: str, groups: Groups, factor: bool) -> 
     )
 
 
-def _wave(node, notes: list[str], owner: str, groups: Groups) -> WaveTexture:
+def _wave(node, notes: list[str], owner: str, groups: Groups, _grey: bool) -> WaveTexture:
+    """A Wave Texture node's grey (its Color and Factor alike)."""
     bands = node.wave_type == "BANDS"
     return _procedural(
         WaveTexture,
@@ -648,6 +622,24 @@ def _noise(node, notes: list[str], owner: str, groups: Groups, factor: bool) -> 
         normalize=bool(node.normalize),
         factor=factor,
     )
+
+
+# each procedural texture node: the output read as a grey colour (and as a value for
+# masks), and its reader (node, notes, owner, groups, that output asked for) -> texture
+PROCEDURAL_NODES = {
+    "ShaderNodeTexNoise": ("Fac", _noise),
+    "ShaderNodeTexVoronoi": ("Distance", _voronoi),
+    "ShaderNodeTexGradient": ("Fac", _gradient),
+    "ShaderNodeTexWave": ("Fac", _wave),
+    "ShaderNodeTexBrick": ("Fac", _brick),
+    "ShaderNodeTexMagic": ("Fac", _magic),
+}
+TEXTURE_NODES = {
+    "ShaderNodeTexImage",
+    "ShaderNodeTexChecker",
+    "ShaderNodeVertexColor",
+    *PROCEDURAL_NODES,
+}
 
 
 def _image(
