@@ -20,6 +20,7 @@ from ..tracer.textures import (
     Texture,
     TextureCoordinates,
     base_texture,
+    shows_attribute,
     texture_mean,
 )
 from .closures import to_row
@@ -97,14 +98,8 @@ def attribute_rows(materials: Materials, textures: list[Texture]) -> np.ndarray:
     """Materials rows whose emission texture shows a colour attribute (their light is
     per triangle)."""
     ids = np.asarray(materials.emission_texture)
-    return np.array(
-        [
-            row
-            for row in np.flatnonzero(ids >= 0)
-            if isinstance(base_texture(textures[int(ids[row])]), AttributeTexture)
-        ],
-        np.int64,
-    )
+    rows = [row for row in np.flatnonzero(ids >= 0) if shows_attribute(textures[ids[row]])]
+    return np.array(rows, np.int64)
 
 
 class MaterialTable:
@@ -169,7 +164,7 @@ class MaterialTable:
         """The emission texture of materials-table ``row`` when it shows a colour
         attribute (its light is then the meshes' colours, see objects._mesh_lights)."""
         texture = self.rows[row].get("emission_texture", -1)
-        if texture < 0 or not isinstance(base_texture(self.textures[texture]), AttributeTexture):
+        if texture < 0 or not shows_attribute(self.textures[texture]):
             return None
         return self.textures[texture]
 

@@ -217,7 +217,7 @@ def sync_objects(
         tangents = any(table.normal_mapped(row) for row in rows)
         colors = None
         if TextureCoordinates.COLOR in reads:
-            colors = next((table.color_layer(r) for r in rows if table.color_layer(r)), "")
+            colors = next(filter(None, map(table.color_layer, rows)), "")
         arrays = _object_arrays(obj, arrays_cache, reads, tangents, table.notes, colors)
         if hold is not None:
             world, arrays = hold.hold(instance, world, arrays)
@@ -362,8 +362,8 @@ def _mesh_lights(shared: list[_Shared], table: MaterialTable) -> list[Light]:
             if attribute is not None:  # each triangle glows with its corners' mean colour
                 scale = table.emission_scale(int(row))
                 per_triangle = _attribute_radiance(attribute, scale, mesh.arrays, picked)
-                picked[picked] = per_triangle.any(axis=1)
-                per_triangle = per_triangle[per_triangle.any(axis=1)]
+                lit = per_triangle.any(axis=1)
+                picked[picked], per_triangle = lit, per_triangle[lit]
                 if not picked.any():
                     continue
             local = mesh.arrays.vertices[mesh.arrays.triangles[picked]]

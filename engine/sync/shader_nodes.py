@@ -16,7 +16,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..tracer.textures import AttributeTexture, base_texture, texture_mean
+from ..tracer.textures import shows_attribute, texture_mean
 from . import closures
 from .closures import Closure
 from .convert import rgb
@@ -111,12 +111,11 @@ class _Walker:
         average = texture_mean(ref.texture)
         # a colour attribute's light is the meshes' colours (objects._mesh_lights), not
         # this mean: keep it whatever the mean, as long as it glows at all
-        attribute = isinstance(base_texture(ref.texture), AttributeTexture)
+        attribute = shows_attribute(ref.texture)
         if not (average * power).any() and not (attribute and np.any(power)):
             return Closure(emission=average * power)
-        mean = np.where(
-            average < 0.0 if not attribute else average <= 0.0, EMISSION_MEAN_FLOOR, average
-        )
+        dark = average <= 0.0 if attribute else average < 0.0
+        mean = np.where(dark, EMISSION_MEAN_FLOOR, average)
         self.notes.append(
             f"{self.owner}: the emission texture {ref.texture.name} of {node.name} lights the "
             "scene with its mean colour"
