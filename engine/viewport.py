@@ -23,7 +23,7 @@ from .sync.camera import sync_camera
 from .sync.objects import instances_signature
 from .sync.render_settings import sync_render_settings
 from .sync.textures import ImageCache
-from .sync.world import sync_world
+from .sync.world import scene_world
 from .tracer.camera import camera_from_projection
 from .tracer.errors import SceneError
 from .tracer.scene import Camera, DepthOfField, Scene
@@ -137,12 +137,12 @@ def scene_bounds(scene: Scene) -> np.ndarray:
     for mesh in scene.meshes:
         vertices = np.asarray(mesh.vertices, np.float64).reshape(-1, 3)
         vertices = vertices[np.isfinite(vertices).all(axis=1)]
-        if len(vertices):
+        if len(vertices):  # each instance's box: its centre moved, its half-size |M| h
             low, high = vertices.min(axis=0), vertices.max(axis=0)
-            corners = np.array([[(low, high)[(i >> a) & 1][a] for a in range(3)] for i in range(8)])
             instances = np.asarray(mesh.instances, np.float64).reshape(-1, 4, 4)
-            moved = np.einsum("kij,cj->kci", instances[:, :3, :3], corners)
-            points.append((moved + instances[:, None, :3, 3]).reshape(-1, 3))
+            centre = instances[:, :3, :3] @ ((low + high) * 0.5) + instances[:, :3, 3]
+            half = np.abs(instances[:, :3, :3]) @ ((high - low) * 0.5)
+            points += [centre - half, centre + half]
     if len(scene.spheres):
         centers = np.asarray(scene.spheres.centers, np.float64).reshape(-1, 3)
         radii = np.asarray(scene.spheres.radii, np.float64).reshape(-1, 1)
@@ -218,13 +218,7 @@ class ViewportSession:
     def _resync_settings(self, depsgraph, camera_object) -> Synced:
         """The last sync with the scene's settings, world and camera lens read again."""
         scene = depsgraph.scene
-        world = sync_world(
-            scene.world,
-            bool(scene.render.film_transparent),
-            float(scene.whitted.ambient_factor),
-            [],
-            self._images,  # no image changed since they were read
-        )
+        world = scene_world(scene, [], self._images)  # no image changed since they were read
         settings = viewport_settings(
             sync_render_settings(scene), int(scene.whitted.viewport_samples)
         )

@@ -18,7 +18,7 @@ from .motion import sync_shutter
 from .objects import FrameHold, sync_objects
 from .render_settings import sync_render_settings
 from .textures import ImageCache
-from .world import sync_world
+from .world import scene_world
 
 
 def sync_scene(
@@ -53,13 +53,7 @@ def sync_scene(
     passes = traced_passes(depsgraph.view_layer) if passes is None else passes
     objects = sync_objects(depsgraph, table, hold, passes)
     if world is None:
-        world = sync_world(
-            scene.world,
-            bool(scene.render.film_transparent),
-            float(scene.whitted.ambient_factor),
-            notes,
-            table.images,
-        )
+        world = scene_world(scene, notes, table.images)
     tracer_scene = Scene(
         camera=camera,
         materials=table.materials(),

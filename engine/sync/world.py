@@ -92,3 +92,15 @@ def mist_settings(world) -> tuple[float, float, float]:
     if mist is None:
         return NO_WORLD_MIST
     return (float(mist.start), float(mist.depth), MIST_FALLOFF.get(mist.falloff, 2.0))
+
+
+def scene_world(scene, notes: list[str], images: ImageCache | None = None) -> World:
+    """The tracer world of a Blender scene: its world, under its film's transparency and
+    Whitted's ambient factor (see :func:`sync_world`)."""
+    return sync_world(
+        scene.world,
+        bool(scene.render.film_transparent),
+        float(scene.whitted.ambient_factor),
+        notes,
+        images,
+    )
