@@ -19,7 +19,8 @@ from ..tracer.textures import (
     AttributeTexture,
     Texture,
     TextureCoordinates,
-    base_texture,
+    coordinate_kinds,
+    leaves,
     shows_attribute,
     texture_mean,
 )
@@ -152,7 +153,7 @@ class MaterialTable:
         materials-table ``row`` read."""
         values = self.rows[row]
         ids = [values.get(column, -1) for column in TEXTURE_COLUMNS]
-        return {self.textures[t].coordinates for t in ids if t >= 0}
+        return set().union(*(coordinate_kinds(self.textures[t]) for t in ids if t >= 0))
 
     def emission_scale(self, row: int) -> np.ndarray:
         """(3,) what lights the scene per unit of the emission texture's colour: the
@@ -175,9 +176,9 @@ class MaterialTable:
         for column in TEXTURE_COLUMNS:
             texture = values.get(column, -1)
             if texture >= 0:
-                base = base_texture(self.textures[texture])
-                if isinstance(base, AttributeTexture) and base.layer:
-                    return base.layer
+                for leaf in leaves(self.textures[texture]):
+                    if isinstance(leaf, AttributeTexture) and leaf.layer:
+                        return leaf.layer
         return ""
 
     def normal_mapped(self, row: int) -> bool:

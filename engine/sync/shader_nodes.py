@@ -69,7 +69,7 @@ class _Walker:
         self.owner = f"material '{material.name}'"
         self.reduced: dict[tuple[int, ...], Closure] = {}  # group_key -> the node's closure
         self.groups: Groups = ()  # the group nodes around the node being reduced
-        self.textures = TextureContext(notes, self.owner, images, reached)
+        self.textures = TextureContext(notes, self.owner, images, reached, {})
         self.handlers: dict[str, Callable] = {
             "ShaderNodeBsdfPrincipled": self.principled,
             "ShaderNodeBsdfDiffuse": self.diffuse,

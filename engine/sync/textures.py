@@ -1,7 +1,8 @@
 """Texture nodes -> tracer textures: an Image, Checker, Noise, Voronoi, Gradient, Wave,
-Brick or Magic Texture or a Color Attribute feeding a colour input, or an opacity (an alpha mask: an image's Alpha, a
-checker's Fac, a noise's Factor, a Voronoi's Distance, or a texture's colour read as its
-luminance).
+Brick or Magic Texture or a Color Attribute feeding a colour input, or an opacity (an alpha
+mask: an image's Alpha, a checker's Fac, a noise's Factor, a Voronoi's Distance, or a
+texture's colour read as its luminance), and graphs of colour and value nodes over them
+(``COLOR_NODES``; every input may be a texture).
 
 The texture's Vector input may come, through Mapping nodes, from a Texture Coordinate
 node (UV, Generated, Object) or a UV Map node; unlinked, an image reads the UV map and
@@ -17,7 +18,13 @@ from typing import NamedTuple
 import numpy as np
 from mathutils import Euler
 
-from ..tracer.color_nodes import BLENDS, MAP_RANGE_MODES, MATH_OPERATIONS, ColorNode
+from ..tracer.color_nodes import (
+    BLENDS,
+    COLOR_INPUTS,
+    MAP_RANGE_MODES,
+    MATH_OPERATIONS,
+    ColorNode,
+)
 from ..tracer.textures import (
     AttributeTexture,
     BrickTexture,
@@ -38,20 +45,11 @@ from .shader_values import Groups, group_key, input_value, socket_value, upstrea
 
 # procedural textures whose Color and value outputs are one grey: one texture serves both
 ONE_GREY = {"ShaderNodeTexGradient", "ShaderNodeTexWave"}
-# colour nodes applied at hits to a texture's colour (engine.tracer.textures.ColorOp)
-COLOR_NODES = {
-    "ShaderNodeMix",
-    "ShaderNodeMixRGB",
-    "ShaderNodeInvert",
-    "ShaderNodeGamma",
-    "ShaderNodeBrightContrast",
-    "ShaderNodeHueSaturation",
-    "ShaderNodeValToRGB",
-    "ShaderNodeMath",
-    "ShaderNodeMapRange",
-}
 OUTPUTS = {"Color", "Result", "Value"}  # the outputs of texture and colour nodes read
-MAX_COLOR_NODES = 32  # longer chains of colour nodes are cut off
+# the channel each output of a Separate Color or Separate XYZ node gives
+CHANNEL_OUTPUTS = {"Red": 0, "Green": 1, "Blue": 2, "X": 0, "Y": 1, "Z": 2}
+SEPARATE_NODES = {"ShaderNodeSeparateColor", "ShaderNodeSeparateXYZ"}
+MAX_COLOR_NODES = 32  # deeper graphs of colour nodes are cut off
 RAMP_SIZE = 257  # entries of a Color Ramp's table, at i / 256, as Cycles bakes it
 COORDINATE_OUTPUTS = {
     "UV": TextureCoordinates.UV,
@@ -72,6 +70,7 @@ OTHER_LINEAR_SPACES = ("Linear ", "ACEScg", "ACES2065-1")
 MISSING_IMAGE = (1.0, 0.0, 1.0)  # Cycles' colour for an image it cannot load
 ALPHA_KEY = -1  # appended to a texture node's key for the texture of its Alpha output
 FACTOR_KEY = -2  # appended to a procedural texture's key for the texture of its value
+CHANNEL_KEY = -3  # minus the channel, appended to a Separate node's key per output
 
 
 class TextureRef(NamedTuple):
@@ -212,6 +211,7 @@ class TextureContext(NamedTuple):
     owner: str
     images: ImageCache
     reached: frozenset | None = None
+    made: dict | None = None  # key -> TextureRef already read (a node feeding several inputs)
 
     def premultiplies(self, node, groups: Groups) -> bool:
         """Whether an image node's colour is premultiplied: its Alpha output unused."""
@@ -222,17 +222,46 @@ class TextureContext(NamedTuple):
 
 def _texture_at(socket, ctx: TextureContext, groups: Groups, depth: int = 0) -> TextureRef | None:
     """The texture whose colour feeds ``socket``: a texture node, or a colour node applied
-    to one."""
+    to textures. A node reached again (feeding several inputs) gives the same texture."""
     up = upstream(socket, groups)
     source = up.node
-    if source is None or (up.output.name not in OUTPUTS and not _grey_output(source, up.output)):
+    if source is None or not _read_output(source, up.output):
         return None
+    key = _output_key(source, up)
+    if ctx.made is not None and key in ctx.made:
+        return ctx.made[key]
+    ref = _new_texture_at(up, ctx, depth)
+    if ctx.made is not None:
+        ctx.made[key] = ref
+    return ref
+
+
+def _read_output(node, output) -> bool:
+    """Whether ``output`` of ``node`` is one a texture is read from."""
+    if node.bl_idname in SEPARATE_NODES:
+        return output.name in CHANNEL_OUTPUTS
+    return output.name in OUTPUTS or _grey_output(node, output)
+
+
+def _output_key(node, up) -> tuple[int, ...]:
+    """The key of the texture ``node``'s output (upstream ``up``) gives."""
+    key = group_key(node, up.groups)
+    if node.bl_idname in SEPARATE_NODES:
+        return (*key, CHANNEL_KEY - CHANNEL_OUTPUTS[up.output.name])
+    if _grey_output(node, up.output) and node.bl_idname not in ONE_GREY:
+        return (*key, FACTOR_KEY)
+    return key
+
+
+def _new_texture_at(up, ctx: TextureContext, depth: int) -> TextureRef | None:
+    """The texture the output ``up`` gives (see :func:`_texture_at`), read afresh."""
+    source = up.node
     if source.mute:  # a muted colour node passes its input on; a muted texture gives nothing
         through = [link for link in source.internal_links if link.to_socket == up.output]
         if not through or source.bl_idname in TEXTURE_NODES or depth >= MAX_COLOR_NODES:
             return None
         return _texture_at(through[0].from_socket, ctx, up.groups, depth + 1)
-    key = group_key(source, up.groups)
+    key = _output_key(source, up)
     if source.bl_idname == "ShaderNodeTexChecker":
         return TextureRef(key, _checker(source, ctx.notes, ctx.owner, up.groups))
     if source.bl_idname == "ShaderNodeVertexColor":
@@ -240,14 +269,13 @@ def _texture_at(socket, ctx: TextureContext, groups: Groups, depth: int = 0) -> 
     if source.bl_idname in PROCEDURAL_NODES:
         grey = _grey_output(source, up.output) and source.bl_idname not in ONE_GREY
         read = PROCEDURAL_NODES[source.bl_idname][1]
-        texture = read(source, ctx.notes, ctx.owner, up.groups, grey)
-        return TextureRef((*key, FACTOR_KEY) if grey else key, texture)
+        return TextureRef(key, read(source, ctx.notes, ctx.owner, up.groups, grey))
     if source.bl_idname == "ShaderNodeTexImage":
         premultiply = ctx.premultiplies(source, up.groups)
         image = _image(source, ctx.notes, ctx.owner, ctx.images, up.groups, premultiply)
         return TextureRef(key, image)
     if source.bl_idname in COLOR_NODES and depth < MAX_COLOR_NODES:
-        op = _color_node(source, ctx, up.groups, depth + 1)
+        op = _color_node(source, up.output, ctx, up.groups, depth + 1)
         return None if op is None else TextureRef(key, op)
     return None
 
@@ -272,125 +300,155 @@ def _value_texture_at(socket, ctx: TextureContext, groups: Groups, depth: int = 
     return TextureRef(key, image)
 
 
-def _color_node(node, ctx: TextureContext, groups: Groups, depth: int) -> ColorOp | None:
-    """The colour node ``node`` applied to the texture on its colour input; None when no
-    texture feeds it (its inputs then take their socket values, as its output does)."""
-    kind = node.bl_idname
-    notes, owner = ctx.notes, ctx.owner
+class NodeSpec(NamedTuple):
+    """How a colour node is read: its kind, its input sockets in the kind's order, its
+    settings and operation."""
 
-    def value(socket):
-        return socket_value(socket, notes, owner, groups)
-
-    def applied(source: TextureRef | None, color_node: ColorNode, *params, **extra):
-        if source is None:
-            return None
-        name = f"{node.name} of {source.texture.name}"
-        return ColorOp(color_node, source.texture, tuple(params), name=name, **extra)
-
-    if kind == "ShaderNodeValToRGB":
-        ramp = node.color_ramp
-        table = np.array([ramp.evaluate(i / (RAMP_SIZE - 1))[:3] for i in range(RAMP_SIZE)])
-        source = _value_texture_at(node.inputs["Fac"], ctx, groups, depth)
-        interpolate = float(ramp.interpolation != "CONSTANT")
-        return applied(source, ColorNode.RAMP, interpolate, table=table)
-    if kind in {"ShaderNodeMix", "ShaderNodeMixRGB"}:
-        return _mix_node(node, ctx, groups, depth)
-    if kind == "ShaderNodeMath":
-        return _math_node(node, ctx, groups, depth)
-    if kind == "ShaderNodeMapRange":
-        if node.data_type != "FLOAT" or node.interpolation_type not in MAP_RANGE_MODES:
-            notes.append(f"{owner}: {node.name}'s {node.data_type} mapping is not evaluated")
-            return None
-        sockets = {s.identifier: s for s in node.inputs}  # Steps is hidden unless Stepped
-        names = ("From Min", "From Max", "To Min", "To Max", "Steps")
-        params = [value(sockets[name]) for name in names]
-        source = _value_texture_at(node.inputs["Value"], ctx, groups, depth)
-        return applied(
-            source, ColorNode.MAP_RANGE, *params, float(node.clamp), blend=node.interpolation_type
-        )
-    color = _texture_at(node.inputs["Color"], ctx, groups, depth)
-    if kind == "ShaderNodeInvert":
-        return applied(color, ColorNode.INVERT, value(node.inputs["Fac"]))
-    if kind == "ShaderNodeGamma":
-        return applied(color, ColorNode.GAMMA, value(node.inputs["Gamma"]))
-    if kind == "ShaderNodeBrightContrast":
-        params = (value(node.inputs["Bright"]), value(node.inputs["Contrast"]))
-        return applied(color, ColorNode.BRIGHT_CONTRAST, *params)
-    params = tuple(value(node.inputs[n]) for n in ("Hue", "Saturation", "Value", "Fac"))
-    return applied(color, ColorNode.HUE_SATURATION, *params)
+    kind: ColorNode
+    sockets: tuple
+    params: tuple[float, ...] = ()
+    blend: str = "MIX"
+    table: np.ndarray | None = None
 
 
-def _math_node(node, ctx: TextureContext, groups: Groups, depth: int) -> ColorOp | None:
-    """A Math node with a texture on its first or second input; the others take their
-    socket values. Operations other than those of engine.tracer.color_nodes are noted."""
-    if node.operation not in MATH_OPERATIONS:
-        ctx.notes.append(f"{ctx.owner}: {node.name}'s {node.operation} is not evaluated")
+def _color_node(node, output, ctx: TextureContext, groups: Groups, depth: int) -> ColorOp | None:
+    """The colour node ``node`` (its ``output`` read) over the textures on its inputs (the
+    others take their socket values); None when no texture feeds it, or when it is set up
+    in a way not evaluated (noted): its output then takes its socket value."""
+    spec = COLOR_NODES[node.bl_idname](node, output, ctx.notes, ctx.owner)
+    if spec is None:
         return None
-    first, second, third = (node.inputs[i] for i in range(3))
-    source = _value_texture_at(first, ctx, groups, depth)
-    is_b = source is None and node.operation not in {"ABSOLUTE", "SQRT"}
-    if is_b:
-        source = _value_texture_at(second, ctx, groups, depth)
-    if source is None:
+    inputs, textured = [], []
+    for socket, is_colour in zip(spec.sockets, COLOR_INPUTS[spec.kind], strict=True):
+        read = _texture_at if is_colour else _value_texture_at
+        ref = read(socket, ctx, groups, depth)
+        if ref is None:
+            inputs.append(socket_value(socket, ctx.notes, ctx.owner, groups))
+        else:
+            inputs.append(ref.texture)
+            textured.append(ref.texture.name)
+    if not textured:
         return None
-    other = first if is_b else second
-    params = (
-        float(socket_value(other, ctx.notes, ctx.owner, groups)),
-        float(socket_value(third, ctx.notes, ctx.owner, groups)),
-        float(node.use_clamp),
-    )
-    return ColorOp(
-        ColorNode.MATH,
-        source.texture,
-        params,
-        blend=node.operation,
-        source_is_b=is_b,
-        name=f"{node.name} of {source.texture.name}",
-    )
+    name = f"{node.name} of {' and '.join(dict.fromkeys(textured))}"
+    return ColorOp(spec.kind, tuple(inputs), spec.params, spec.blend, spec.table, name)
 
 
-def _mix_node(node, ctx: TextureContext, groups: Groups, depth: int) -> ColorOp | None:
-    """A colour Mix (or legacy MixRGB) node with a texture on one of its colour inputs (the
-    other input and the factor take their socket values, noted when textured too), or with
-    constant colours blended by a texture on its factor."""
-    if node.bl_idname == "ShaderNodeMix":
-        if node.data_type != "RGBA":
-            return None
-        sockets = {s.identifier: s for s in node.inputs}
-        a, b, fac = sockets["A_Color"], sockets["B_Color"], sockets["Factor_Float"]
+def _by_identifier(node) -> dict:
+    return {s.identifier: s for s in node.inputs}
+
+
+def _mix_spec(node, _output, notes: list[str], owner: str) -> NodeSpec | None:
+    """A Mix node of colours or values (vectors are noted), or a legacy MixRGB node."""
+    if node.bl_idname == "ShaderNodeMixRGB":
+        sockets = (node.inputs["Fac"], node.inputs["Color1"], node.inputs["Color2"])
+        clamp, clamp_factor = node.use_clamp, True
+    elif node.data_type == "FLOAT":
+        s = _by_identifier(node)
+        sockets = (s["Factor_Float"], s["A_Float"], s["B_Float"])
+        return NodeSpec(ColorNode.MIX_VALUE, sockets, (float(node.clamp_factor),))
+    elif node.data_type == "RGBA":
+        s = _by_identifier(node)
+        sockets = (s["Factor_Float"], s["A_Color"], s["B_Color"])
         clamp, clamp_factor = node.clamp_result, node.clamp_factor
     else:
-        a, b, fac = node.inputs["Color1"], node.inputs["Color2"], node.inputs["Fac"]
-        clamp, clamp_factor = node.use_clamp, True
-    texture_a = _texture_at(a, ctx, groups, depth)
-    texture_b = None if texture_a is not None else _texture_at(b, ctx, groups, depth)
-    source = texture_a or texture_b
-    if node.blend_type not in BLENDS:
-        ctx.notes.append(f"{ctx.owner}: {node.name}'s {node.blend_type} blend read as Mix")
-    if source is None:
-        mask = _value_texture_at(fac, ctx, groups, depth)
-        if mask is None:
-            return None
-        return ColorOp(
-            ColorNode.MIX_BY_FACTOR,
-            mask.texture,
-            (float(clamp_factor), float(clamp)),
-            color=socket_value(a, ctx.notes, ctx.owner, groups),
-            color_b=socket_value(b, ctx.notes, ctx.owner, groups),
-            blend=node.blend_type if node.blend_type in BLENDS else "MIX",
-            name=f"{node.name} by {mask.texture.name}",
-        )
-    other = b if texture_a is not None else a
-    t = float(socket_value(fac, ctx.notes, ctx.owner, groups))
-    return ColorOp(
-        ColorNode.MIX,
-        source.texture,
-        (float(np.clip(t, 0.0, 1.0)) if clamp_factor else t, float(clamp)),
-        color=socket_value(other, ctx.notes, ctx.owner, groups),
-        blend=node.blend_type if node.blend_type in BLENDS else "MIX",
-        source_is_b=texture_a is None,
-        name=f"{node.name} of {source.texture.name}",
-    )
+        notes.append(f"{owner}: {node.name}'s {node.data_type} mix is not evaluated")
+        return None
+    blend = node.blend_type
+    if blend not in BLENDS:
+        notes.append(f"{owner}: {node.name}'s {blend} blend read as Mix")
+        blend = "MIX"
+    return NodeSpec(ColorNode.MIX, sockets, (float(clamp_factor), float(clamp)), blend)
+
+
+def _math_spec(node, _output, notes: list[str], owner: str) -> NodeSpec | None:
+    if node.operation not in MATH_OPERATIONS:
+        notes.append(f"{owner}: {node.name}'s {node.operation} is not evaluated")
+        return None
+    sockets = tuple(node.inputs[i] for i in range(3))
+    return NodeSpec(ColorNode.MATH, sockets, (float(node.use_clamp),), node.operation)
+
+
+def _map_range_spec(node, _output, notes: list[str], owner: str) -> NodeSpec | None:
+    if node.data_type != "FLOAT" or node.interpolation_type not in MAP_RANGE_MODES:
+        notes.append(f"{owner}: {node.name}'s {node.data_type} mapping is not evaluated")
+        return None
+    s = _by_identifier(node)  # Steps is hidden unless Stepped
+    names = ("Value", "From Min", "From Max", "To Min", "To Max", "Steps")
+    sockets = tuple(s[name] for name in names)
+    return NodeSpec(ColorNode.MAP_RANGE, sockets, (float(node.clamp),), node.interpolation_type)
+
+
+def _ramp_spec(node, _output, _notes: list[str], _owner: str) -> NodeSpec:
+    ramp = node.color_ramp
+    table = np.array([ramp.evaluate(i / (RAMP_SIZE - 1))[:3] for i in range(RAMP_SIZE)])
+    interpolate = float(ramp.interpolation != "CONSTANT")
+    return NodeSpec(ColorNode.RAMP, (node.inputs["Fac"],), (interpolate,), table=table)
+
+
+def _curves_spec(node, _output, _notes: list[str], _owner: str) -> NodeSpec:
+    """RGB Curves baked as Cycles bakes them (``curvemapping_color_to_array``): 257 entries
+    over the x range of all four curves, each channel's curve of the combined curve."""
+    mapping = node.mapping
+    mapping.update()
+    low = min(curve.points[0].location[0] for curve in mapping.curves)
+    high = max(curve.points[-1].location[0] for curve in mapping.curves)
+    combined = mapping.curves[3]
+    table = np.empty((RAMP_SIZE, 3))
+    for i in range(RAMP_SIZE):
+        x = mapping.evaluate(combined, low + i / (RAMP_SIZE - 1) * (high - low))
+        table[i] = [mapping.evaluate(mapping.curves[c], x) for c in range(3)]
+    extrapolate = float(mapping.extend == "EXTRAPOLATED")
+    sockets = (node.inputs["Fac"], node.inputs["Color"])
+    return NodeSpec(ColorNode.CURVES, sockets, (low, high, extrapolate), table=table)
+
+
+def _clamp_spec(node, _output, _notes: list[str], _owner: str) -> NodeSpec:
+    sockets = (node.inputs["Value"], node.inputs["Min"], node.inputs["Max"])
+    return NodeSpec(ColorNode.CLAMP, sockets, blend=node.clamp_type)
+
+
+def _separate_spec(node, output, _notes: list[str], _owner: str) -> NodeSpec:
+    """A Separate Color (its mode) or Separate XYZ (a colour read as a vector is the same
+    three numbers) node, one channel per output."""
+    mode = node.mode if node.bl_idname == "ShaderNodeSeparateColor" else "RGB"
+    channel = float(CHANNEL_OUTPUTS[output.name])
+    return NodeSpec(ColorNode.SEPARATE, (node.inputs[0],), (channel,), mode)
+
+
+def _combine_spec(node, _output, _notes: list[str], _owner: str) -> NodeSpec:
+    return NodeSpec(ColorNode.COMBINE, tuple(node.inputs[i] for i in range(3)), blend=node.mode)
+
+
+def _one_colour_spec(kind: ColorNode, *names: str):
+    """A reader for a node whose inputs are ``names`` in the kind's order."""
+
+    def spec(node, _output, _notes: list[str], _owner: str) -> NodeSpec:
+        return NodeSpec(kind, tuple(node.inputs[name] for name in names))
+
+    return spec
+
+
+# colour and value nodes evaluated at hits (engine.tracer.textures.ColorOp): node -> reader
+COLOR_NODES = {
+    "ShaderNodeMix": _mix_spec,
+    "ShaderNodeMixRGB": _mix_spec,
+    "ShaderNodeInvert": _one_colour_spec(ColorNode.INVERT, "Fac", "Color"),
+    "ShaderNodeGamma": _one_colour_spec(ColorNode.GAMMA, "Color", "Gamma"),
+    "ShaderNodeBrightContrast": _one_colour_spec(
+        ColorNode.BRIGHT_CONTRAST, "Color", "Bright", "Contrast"
+    ),
+    "ShaderNodeHueSaturation": _one_colour_spec(
+        ColorNode.HUE_SATURATION, "Hue", "Saturation", "Value", "Fac", "Color"
+    ),
+    "ShaderNodeValToRGB": _ramp_spec,
+    "ShaderNodeRGBCurve": _curves_spec,
+    "ShaderNodeMath": _math_spec,
+    "ShaderNodeMapRange": _map_range_spec,
+    "ShaderNodeClamp": _clamp_spec,
+    "ShaderNodeSeparateColor": _separate_spec,
+    "ShaderNodeSeparateXYZ": _separate_spec,
+    "ShaderNodeCombineColor": _combine_spec,
+}
 
 
 def environment_texture(

@@ -1,10 +1,12 @@
-"""Colour and value nodes applied at hits to a texture's colour, as Cycles' SVM nodes
+"""Colour and value nodes evaluated at hits on textures' colours, as Cycles' SVM nodes
 compute them.
 
-Colour functions map linear RGB (n, 3) float64 to linear RGB (n, 3); value functions (Math,
-Map Range) map values (n,) to values. The formulas follow Cycles (``svm_mix``,
-``svm_invert``, ``svm_gamma``, ``svm_brightness_contrast``, ``svm_hsv``,
-``rgb_ramp_lookup``, ``svm_math``, ``svm_map_range``); the tests check them against Cycles.
+Colours are linear RGB (n, 3) float64 (or a constant (3,)); values are (n,) (or a float).
+Every input of a node may vary per hit, so the formulas broadcast. They follow Cycles
+(``svm_mix``, ``svm_invert``, ``svm_gamma``, ``svm_brightness_contrast``, ``svm_hsv``,
+``rgb_ramp_lookup``, ``svm_node_curves``, ``svm_math``, ``svm_map_range``,
+``svm_node_clamp``, ``svm_separate_color``, ``svm_combine_color``); the tests check them
+against Cycles.
 """
 
 from __future__ import annotations
@@ -17,17 +19,48 @@ LUMINANCE = np.array([0.2126, 0.7152, 0.0722])  # colour -> value, as Blender co
 
 
 class ColorNode(enum.IntEnum):
-    MIX = 0  # params: factor, clamp (0/1); with a blend mode and the other input's colour
-    INVERT = 1  # params: factor
-    GAMMA = 2  # params: gamma
-    BRIGHT_CONTRAST = 3  # params: brightness, contrast
-    HUE_SATURATION = 4  # params: hue, saturation, value, factor
-    RAMP = 5  # params: interpolate (0/1); a (size, 3) table over [0, 1] of the value
-    MATH = 6  # params: the other two inputs, clamp (0/1); with an operation
-    MAP_RANGE = 7  # params: from min, from max, to min, to max, steps, clamp (0/1)
-    MIX_BY_FACTOR = (
-        8  # params: clamp factor (0/1), clamp (0/1); two colours, the texture the factor
-    )
+    """A node kind; the comment lists its inputs in order (each a texture or a constant;
+    ``COLOR_INPUTS`` tells colours from values) and the settings ``params`` holds."""
+
+    MIX = 0  # factor, A, B; params: clamp factor (0/1), clamp result (0/1); a blend
+    INVERT = 1  # factor, colour
+    GAMMA = 2  # colour, gamma
+    BRIGHT_CONTRAST = 3  # colour, brightness, contrast
+    HUE_SATURATION = 4  # hue, saturation, value, factor, colour
+    RAMP = 5  # factor; params: interpolate (0/1); a (size, 3) table over [0, 1]
+    MATH = 6  # the three values; params: clamp (0/1); an operation
+    MAP_RANGE = 7  # value, from min, from max, to min, to max, steps; params: clamp; a mode
+    CURVES = 8  # factor, colour; params: min x, max x, extrapolate (0/1); a (size, 3) table
+    CLAMP = 9  # value, min, max; a clamp type (MINMAX, RANGE)
+    SEPARATE = 10  # colour; params: channel (0, 1, 2); a mode (RGB, HSV, HSL)
+    COMBINE = 11  # the three channels; a mode (RGB, HSV, HSL)
+    MIX_VALUE = 12  # factor, A, B (values); params: clamp factor (0/1)
+
+
+# per kind, which inputs are colours (the others are values)
+COLOR_INPUTS = {
+    ColorNode.MIX: (False, True, True),
+    ColorNode.INVERT: (False, True),
+    ColorNode.GAMMA: (True, False),
+    ColorNode.BRIGHT_CONTRAST: (True, False, False),
+    ColorNode.HUE_SATURATION: (False, False, False, False, True),
+    ColorNode.RAMP: (False,),
+    ColorNode.MATH: (False, False, False),
+    ColorNode.MAP_RANGE: (False,) * 6,
+    ColorNode.CURVES: (False, True),
+    ColorNode.CLAMP: (False, False, False),
+    ColorNode.SEPARATE: (True,),
+    ColorNode.COMBINE: (False, False, False),
+    ColorNode.MIX_VALUE: (False, False, False),
+}
+# kinds whose output is a value (a grey where a colour is read)
+VALUE_OUTPUTS = {
+    ColorNode.MATH,
+    ColorNode.MAP_RANGE,
+    ColorNode.CLAMP,
+    ColorNode.SEPARATE,
+    ColorNode.MIX_VALUE,
+}
 
 
 BLENDS = (
@@ -59,10 +92,19 @@ MATH_OPERATIONS = (
     "SQRT",
 )
 MAP_RANGE_MODES = ("LINEAR", "STEPPED", "SMOOTHSTEP", "SMOOTHERSTEP")
+CLAMP_TYPES = ("MINMAX", "RANGE")
+COLOR_MODES = ("RGB", "HSV", "HSL")
 
 
-def mix(a: np.ndarray, b: np.ndarray, t: float, blend: str) -> np.ndarray:
-    """Cycles' Mix (colour) node: ``a`` blended with ``b`` by factor ``t``, per channel."""
+def column(x):
+    """A value input (n,) as a column (n, 1) that broadcasts over colours; floats as they are."""
+    x = np.asarray(x, np.float64)
+    return x[:, None] if x.ndim == 1 else x
+
+
+def mix(a: np.ndarray, b: np.ndarray, t, blend: str) -> np.ndarray:
+    """Cycles' Mix (colour) node: ``a`` blended with ``b`` by factor ``t`` (a float or an
+    (n, 1) column), per channel."""
     s = 1.0 - t
     if blend == "MIX":
         return s * a + t * b
@@ -90,51 +132,101 @@ def mix(a: np.ndarray, b: np.ndarray, t: float, blend: str) -> np.ndarray:
     raise ValueError(f"unknown blend {blend}")
 
 
-def invert(c: np.ndarray, factor: float) -> np.ndarray:
+def invert(c: np.ndarray, factor) -> np.ndarray:
     return (1.0 - factor) * c + factor * (1.0 - c)
 
 
-def gamma(c: np.ndarray, exponent: float) -> np.ndarray:
+def gamma(c: np.ndarray, exponent) -> np.ndarray:
     """``c ** gamma`` where c > 0 (Cycles leaves other values as they are; a gamma of 0
-    gives white everywhere)."""
-    if exponent == 0.0:
-        return np.ones_like(c)
+    gives white)."""
     positive = c > 0.0
-    return np.where(positive, np.power(np.where(positive, c, 1.0), exponent), c)
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+        powered = np.where(positive, np.power(np.where(positive, c, 1.0), exponent), c)
+    return np.where(exponent == 0.0, 1.0, powered)
 
 
-def bright_contrast(c: np.ndarray, brightness: float, contrast: float) -> np.ndarray:
+def bright_contrast(c: np.ndarray, brightness, contrast) -> np.ndarray:
     """``max(0, (1 + contrast) c + brightness - contrast / 2)``."""
     return np.maximum((1.0 + contrast) * c + (brightness - 0.5 * contrast), 0.0)
 
 
-def hue_saturation(
-    c: np.ndarray, hue: float, saturation: float, value: float, factor: float
-) -> np.ndarray:
+def hue_saturation(c: np.ndarray, hue, saturation, value, factor) -> np.ndarray:
     """Hue turned by ``hue - 0.5``, saturation (clamped to [0, 1]) and value scaled, the
-    result mixed with ``c`` by ``factor`` and kept non-negative."""
-    h, s, v = _rgb_to_hsv(c)
+    result mixed with ``c`` by ``factor`` and kept non-negative (the four are floats or
+    (n,) values)."""
+    h, s, v = rgb_to_hsv(c)
     h = np.mod(h + hue + 0.5, 1.0)
     s = np.clip(s * saturation, 0.0, 1.0)
-    out = _hsv_to_rgb(h, s, v * value)
+    out = hsv_to_rgb(h, s, v * value)
+    factor = column(factor)
     return np.maximum(factor * out + (1.0 - factor) * c, 0.0)
 
 
-def ramp(c: np.ndarray, table: np.ndarray, interpolate: bool) -> np.ndarray:
-    """A Color Ramp read at the luminance of ``c`` (clamped to [0, 1]) from its ``table``
-    of evenly spaced entries (Cycles bakes 257, at i / 256), linearly between them unless
-    the ramp is Constant, where the entry below is read."""
+def ramp(f: np.ndarray, table: np.ndarray, interpolate: bool) -> np.ndarray:
+    """A Color Ramp (n, 3) read at values ``f`` (n,) (clamped to [0, 1]) from its
+    ``table`` of evenly spaced entries (Cycles bakes 257, at i / 256), linearly between
+    them unless the ramp is Constant, where the entry below is read."""
     size = table.shape[0]
-    f = np.clip(np.nan_to_num(c @ LUMINANCE), 0.0, 1.0) * (size - 1)
+    f = np.clip(np.nan_to_num(np.asarray(f, np.float64)), 0.0, 1.0) * (size - 1)
     i = np.clip(np.floor(f).astype(np.int64), 0, size - 1)
     out = table[i]
     if interpolate:
-        t = (f - i)[:, None]
+        t = (f - i)[..., None]
         out = (1.0 - t) * out + t * table[np.minimum(i + 1, size - 1)]
     return out
 
 
-def _rgb_to_hsv(c: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def curves(
+    c: np.ndarray, factor, table: np.ndarray, low: float, high: float, extrapolate: bool
+) -> np.ndarray:
+    """RGB Curves: each channel of ``c`` (n, 3) read from its column of ``table`` (size, 3),
+    the baked curves (the combined curve, then the channel's) at evenly spaced x from
+    ``low`` to ``high``, linearly between entries and, where ``extrapolate``, along the end
+    segments beyond them (else the end values); mixed with ``c`` by ``factor``."""
+    size = table.shape[0]
+    x = (c - low) / (high - low)
+    f = np.clip(np.nan_to_num(x), 0.0, 1.0) * (size - 1)
+    i = np.clip(np.floor(f).astype(np.int64), 0, size - 2)
+    t = f - i
+    channels = np.arange(3)
+    inside = (1.0 - t) * table[i, channels] + t * table[i + 1, channels]
+    if extrapolate:
+        below = table[0] + (table[0] - table[1]) * (-x * (size - 1))
+        above = table[-1] + (table[-1] - table[-2]) * ((x - 1.0) * (size - 1))
+        inside = np.where(x < 0.0, below, np.where(x > 1.0, above, inside))
+    factor = column(factor)
+    return (1.0 - factor) * c + factor * inside
+
+
+def clamp(v, low, high, kind: str):
+    """Cycles' Clamp node: ``v`` into [low, high]; a Range clamp swaps reversed bounds."""
+    if kind == "RANGE":
+        low, high = np.minimum(low, high), np.maximum(low, high)
+    return np.minimum(np.maximum(v, low), high)
+
+
+def separate(c: np.ndarray, mode: str) -> np.ndarray:
+    """``c`` (n, 3) as RGB, HSV or HSL channels (n, 3), as Cycles' Separate Color gives them."""
+    if mode == "HSV":
+        return np.stack(rgb_to_hsv(c), axis=-1)
+    if mode == "HSL":
+        return _rgb_to_hsl(c)
+    return c
+
+
+def combine(x, y, z, mode: str) -> np.ndarray:
+    """Colours (n, 3) from channels (floats or (n,)) in RGB, HSV or HSL, as Cycles' Combine
+    Color makes them (hue outside [0, 1] too)."""
+    x, y, z = np.broadcast_arrays(*(np.atleast_1d(np.asarray(a, np.float64)) for a in (x, y, z)))
+    if mode == "HSV":
+        return hsv_to_rgb(x, y, z)
+    if mode == "HSL":
+        return _hsl_to_rgb(x, y, z)
+    return np.stack([x, y, z], axis=-1)
+
+
+def rgb_to_hsv(c: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Hue, saturation and value (each (n,)) of colours ``c`` (n, 3), as Cycles' rgb_to_hsv."""
     r, g, b = c[:, 0], c[:, 1], c[:, 2]
     top = np.maximum(np.maximum(r, g), b)
     low = np.minimum(np.minimum(r, g), b)
@@ -146,12 +238,45 @@ def _rgb_to_hsv(c: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return h, s, top
 
 
-def _hsv_to_rgb(h: np.ndarray, s: np.ndarray, v: np.ndarray) -> np.ndarray:
-    k = np.stack(
-        [np.mod(5.0 + 6.0 * h, 6.0), np.mod(3.0 + 6.0 * h, 6.0), np.mod(1.0 + 6.0 * h, 6.0)], 1
+def hsv_to_rgb(h: np.ndarray, s: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Colours (n, 3) of hue, saturation and value (each (n,)): Cycles' hsv_to_rgb branch by branch: a hue outside [0, 1) falls in the last sector
+    (or the first, for exactly 1), as there."""
+    h = np.where(h == 1.0, 0.0, h) * 6.0
+    sector = np.floor(h)
+    f = h - sector
+    p, q, t = v * (1.0 - s), v * (1.0 - s * f), v * (1.0 - s * (1.0 - f))
+    choices = [(v, t, p), (q, v, p), (p, v, t), (p, q, v), (t, p, v)]
+    conditions = [sector == float(i) for i in range(5)]
+    out = np.stack(
+        [np.select(conditions, [c[k] for c in choices], (v, p, q)[k]) for k in range(3)], -1
     )
-    weight = np.clip(np.minimum(k, 4.0 - k), 0.0, 1.0)
-    return v[:, None] * (1.0 - s[:, None] * weight)
+    return np.where((s != 0.0)[..., None], out, v[..., None])
+
+
+def _rgb_to_hsl(c: np.ndarray) -> np.ndarray:
+    r, g, b = c[:, 0], c[:, 1], c[:, 2]
+    top = np.maximum(np.maximum(r, g), b)
+    low = np.minimum(np.minimum(r, g), b)
+    lightness = np.minimum(1.0, (top + low) / 2.0)
+    delta = top - low
+    grey = delta == 0.0
+    d = np.where(grey, 1.0, delta)
+    under = np.where(lightness > 0.5, 2.0 - top - low, top + low)
+    s = np.where(grey, 0.0, delta / np.where(under != 0.0, under, 1.0))
+    h = np.where(
+        r == top,
+        (g - b) / d + np.where(g < b, 6.0, 0.0),
+        np.where(g == top, (b - r) / d + 2.0, (r - g) / d + 4.0),
+    )
+    return np.stack([np.where(grey, 0.0, h) / 6.0, s, lightness], axis=-1)
+
+
+def _hsl_to_rgb(h: np.ndarray, s: np.ndarray, lightness: np.ndarray) -> np.ndarray:
+    n = np.stack(
+        [np.abs(h * 6.0 - 3.0) - 1.0, 2.0 - np.abs(h * 6.0 - 2.0), 2.0 - np.abs(h * 6.0 - 4.0)], -1
+    )
+    chroma = (1.0 - np.abs(2.0 * lightness - 1.0)) * s
+    return (np.clip(n, 0.0, 1.0) - 0.5) * chroma[..., None] + lightness[..., None]
 
 
 def math(a: np.ndarray, b: np.ndarray, c: np.ndarray, operation: str) -> np.ndarray:
@@ -201,10 +326,12 @@ def map_range(
     (a zero-width source range gives factor 0), Linear, Stepped, Smoothstep or
     Smootherstep; clamped to the target range when ``clamp`` (Linear and Stepped)."""
     width = from_max - from_min
-    factor = (v - from_min) / width if width != 0.0 else np.zeros_like(v)
-    if mode == "STEPPED":
-        factor = np.floor(factor * (steps + 1.0)) / steps if steps > 0.0 else np.zeros_like(v)
-    elif mode == "SMOOTHSTEP":
+    with np.errstate(divide="ignore", invalid="ignore"):
+        factor = np.where(width != 0.0, (v - from_min) / np.where(width != 0.0, width, 1.0), 0.0)
+        if mode == "STEPPED":
+            stepped = np.floor(factor * (steps + 1.0)) / np.where(steps > 0.0, steps, 1.0)
+            factor = np.where(steps > 0.0, stepped, 0.0)
+    if mode == "SMOOTHSTEP":
         t = np.clip(factor, 0.0, 1.0)
         factor = t * t * (3.0 - 2.0 * t)
     elif mode == "SMOOTHERSTEP":
@@ -212,5 +339,5 @@ def map_range(
         factor = t * t * t * (t * (t * 6.0 - 15.0) + 10.0)
     out = to_min + factor * (to_max - to_min)
     if clamp and mode in {"LINEAR", "STEPPED"}:
-        out = np.clip(out, min(to_min, to_max), max(to_min, to_max))
+        out = np.clip(out, np.minimum(to_min, to_max), np.maximum(to_min, to_max))
     return out

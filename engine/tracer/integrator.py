@@ -478,7 +478,7 @@ class Integrator:
             pixel[r.sample],
             sample_index[r.sample],
             depth,
-            self._tint(mat, ph, sh, uh, vh, p) if self.plan.textures else None,
+            self._base_tint(mat, ph, sh, uh, vh, p) if self.plan.textures else None,
             None if unbent is None else scale(unbent, side),
             self._roughness(mat, ph, sh, uh, vh, p) if self.plan.textures else None,
             None if unbent is None else valid_reflection_normals(ng_f, view, ns_f),
@@ -803,11 +803,16 @@ class Integrator:
         ratio = np.where(mean > 0.0, color / np.where(mean > 0.0, mean, 1.0), 0.0)
         return np.where((ids >= 0)[:, None], ratio - 1.0, 0.0)
 
-    def _tint(self, material, prim, sphere, u, v, p, column=None) -> np.ndarray | None:
-        """Colours (n, 3) at hits of the textures the materials' ``column`` names (the
-        colour textures by default; 1 where none), or None where no hit has one."""
-        column = self.mat.texture if column is None else column
+    def _tint(self, material, prim, sphere, u, v, p, column) -> np.ndarray | None:
+        """Colours (n, 3) at hits of the textures the materials' ``column`` names (1 where
+        none), or None where no hit has one."""
         return hit_tint(self.textures, column, self.geo, material, prim, sphere, u, v, p)
+
+    def _base_tint(self, material, prim, sphere, u, v, p) -> np.ndarray | None:
+        """The colour textures' colours (n, 3) at hits (see :meth:`_tint`), none below 0:
+        Cycles clamps a base colour there (colour nodes can go negative)."""
+        tint = self._tint(material, prim, sphere, u, v, p, self.mat.texture)
+        return None if tint is None else np.maximum(tint, 0.0)
 
     def _roughness(self, material, prim, sphere, u, v, p) -> np.ndarray | None:
         """GGX roughness (n,) at hits from the materials' roughness textures (their

@@ -17,7 +17,7 @@ import numpy as np
 
 from .color_nodes import LUMINANCE
 from .scene import Materials, Mesh
-from .textures import Texture, TextureCoordinates, evaluate
+from .textures import Texture, TextureCoordinates, coordinate_kinds, evaluate
 from .vec import interpolate, rows
 
 if TYPE_CHECKING:
@@ -31,7 +31,7 @@ def kinds_read(
     materials ``mesh_materials`` read."""
     rows = np.unique(mesh_materials)
     texture_ids = np.concatenate([column[rows] for column in materials.texture_columns()])
-    return {textures[t].coordinates for t in texture_ids[texture_ids >= 0]}
+    return set().union(*(coordinate_kinds(textures[t]) for t in texture_ids[texture_ids >= 0]))
 
 
 def corner_coordinates(
@@ -150,18 +150,16 @@ def hit_tint(
     tint = np.ones((material.shape[0], 3))
     for texture_id in np.unique(texture_of_hit[textured]):
         at = textured[texture_of_hit[textured] == texture_id]
-        texture = textures[int(texture_id)]
-        coords = hit_coordinates(
-            corners.get(texture.coordinates),
-            spheres,
-            prim[at],
-            sphere[at],
-            u[at],
-            v[at],
-            p[at],
-            texture.coordinates,
-        )
-        tint[at] = evaluate(texture, coords)
+        coords: dict[TextureCoordinates, np.ndarray] = {}
+
+        def coords_of(kind: TextureCoordinates, at=at, coords=coords) -> np.ndarray:
+            if kind not in coords:
+                coords[kind] = hit_coordinates(
+                    corners.get(kind), spheres, prim[at], sphere[at], u[at], v[at], p[at], kind
+                )
+            return coords[kind]
+
+        tint[at] = evaluate(textures[int(texture_id)], coords_of)
     return tint
 
 

@@ -1,12 +1,14 @@
 """Colour textures evaluated at hits, in Cycles' conventions: images, checkers, noise,
-Voronoi cells, gradients, waves, bricks, magic and colour attributes, and colour nodes (Mix, Invert, Gamma,
-Brightness/Contrast, Hue/Saturation, Color Ramp) applied to their colour
-(:class:`ColorOp`, formulas in :mod:`engine.tracer.color_nodes`).
+Voronoi cells, gradients, waves, bricks, magic and colour attributes, and graphs of colour
+and value nodes over them (Mix, Invert, Gamma, Brightness/Contrast, Hue/Saturation, Color
+Ramp, RGB Curves, Math, Map Range, Clamp, Separate and Combine Color; :class:`ColorOp`,
+formulas in :mod:`engine.tracer.color_nodes`).
 
-A texture maps a texture-space point (x, y, z) to linear RGB. Where the point comes
+A base texture maps a texture-space point (x, y, z) to linear RGB. Where the point comes
 from is the texture's ``coordinates`` (a mesh's UV map, its generated coordinates or
 its object-space position, see :mod:`engine.tracer.texcoords`), moved by ``mapping`` (a
-4x4 affine, a Mapping node) before the lookup. A material with a texture multiplies its
+4x4 affine, a Mapping node) before the lookup. A graph's leaves are base textures, each
+read at its own coordinates. A material with a texture multiplies its
 Kd and the diffuse share of its Ka by the texture's colour (see
 :class:`engine.tracer.scene.Materials`).
 """
@@ -14,12 +16,13 @@ Kd and the diffuse share of its Ka by the texture's colour (see
 from __future__ import annotations
 
 import enum
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import brick, color_nodes, magic, noise, voronoi
-from .color_nodes import LUMINANCE, ColorNode
+from .color_nodes import COLOR_INPUTS, LUMINANCE, VALUE_OUTPUTS, ColorNode
 from .vec import apply_point
 
 
@@ -205,69 +208,85 @@ BaseTexture = (
 
 @dataclass(frozen=True, eq=False)
 class ColorOp:
-    """A colour node applied at each hit to the colour of ``source`` (see
-    :class:`engine.tracer.color_nodes.ColorNode` for what ``params`` hold per kind). A Mix
-    blends the source with the constant ``color`` (the source is input A unless
-    ``source_is_b``), a Mix by factor blends ``color`` and ``color_b`` by the source's
-    luminance; a Color Ramp reads ``table`` at the source's luminance."""
+    """A colour or value node evaluated at each hit. ``inputs`` are its inputs in the order
+    :class:`engine.tracer.color_nodes.ColorNode` lists for its kind, each a texture (a
+    base texture or another node, evaluated at the hit) or a constant: a float for a value
+    input, an RGB tuple for a colour input. A texture on a value input is read by its
+    luminance, as Blender converts a colour. ``params`` holds the node's settings,
+    ``blend`` its blend, operation or mode, ``table`` a Color Ramp's or RGB Curves' baked
+    (size, 3) table."""
 
     kind: ColorNode
-    source: BaseTexture | ColorOp
+    inputs: tuple[Texture | float | tuple[float, float, float], ...]
     params: tuple[float, ...] = ()
-    color: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    color_b: tuple[float, float, float] = (0.0, 0.0, 0.0)  # a Mix by factor's second colour
-    blend: str = "MIX"  # a Mix's blend, a Math operation or a Map Range's interpolation
-    source_is_b: bool = False
-    table: np.ndarray | None = None  # (size, 3) linear RGB over the ramp's [0, 1]
+    blend: str = "MIX"
+    table: np.ndarray | None = None
     name: str = "colour node"
 
-    @property
-    def coordinates(self) -> TextureCoordinates:
-        return self.source.coordinates
-
-    def apply(self, c: np.ndarray) -> np.ndarray:
-        """The node's output (n, 3) for source colours ``c`` (n, 3)."""
-        p = self.params
-        if self.kind == ColorNode.MIX:
-            other = np.broadcast_to(np.asarray(self.color, np.float64), c.shape)
-            a, b = (other, c) if self.source_is_b else (c, other)
-            out = color_nodes.mix(a, b, p[0], self.blend)
+    def apply(self, x: list) -> np.ndarray:
+        """The node's output for evaluated inputs ``x`` (colours (n, 3) or (3,), values (n,)
+        or floats): a colour, or a value (kinds in ``VALUE_OUTPUTS``)."""
+        p, kind = self.params, self.kind
+        column = color_nodes.column
+        if kind == ColorNode.MIX:
+            t = np.clip(x[0], 0.0, 1.0) if p[0] else x[0]
+            out = color_nodes.mix(x[1], x[2], column(t), self.blend)
             return np.clip(out, 0.0, 1.0) if p[1] else out
-        if self.kind == ColorNode.INVERT:
-            return color_nodes.invert(c, p[0])
-        if self.kind == ColorNode.GAMMA:
-            return color_nodes.gamma(c, p[0])
-        if self.kind == ColorNode.BRIGHT_CONTRAST:
-            return color_nodes.bright_contrast(c, p[0], p[1])
-        if self.kind == ColorNode.HUE_SATURATION:
-            return color_nodes.hue_saturation(c, *p)
-        if self.kind == ColorNode.RAMP:
-            return color_nodes.ramp(c, np.asarray(self.table, np.float64), bool(p[0]))
-        value = c @ LUMINANCE  # a value node reads the colour as Blender converts it
-        if self.kind == ColorNode.MIX_BY_FACTOR:
-            t = (np.clip(value, 0.0, 1.0) if p[0] else value)[:, None]
-            a = np.broadcast_to(np.asarray(self.color, np.float64), c.shape)
-            out = color_nodes.mix(a, np.asarray(self.color_b, np.float64), t, self.blend)
-            return np.clip(out, 0.0, 1.0) if p[1] else out
-        if self.kind == ColorNode.MATH:
-            a, b = (p[0], value) if self.source_is_b else (value, p[0])
-            out = color_nodes.math(np.asarray(a), np.asarray(b), np.asarray(p[1]), self.blend)
-            out = np.clip(out, 0.0, 1.0) if p[2] else out
-        else:
-            out = color_nodes.map_range(value, *p[:5], bool(p[5]), self.blend)
-        return np.repeat(np.broadcast_to(out, value.shape)[:, None], 3, axis=1)
+        if kind == ColorNode.MIX_VALUE:
+            t = np.clip(x[0], 0.0, 1.0) if p[0] else x[0]
+            return (1.0 - t) * x[1] + t * x[2]
+        if kind == ColorNode.INVERT:
+            return color_nodes.invert(x[1], column(x[0]))
+        if kind == ColorNode.GAMMA:
+            return color_nodes.gamma(x[0], column(x[1]))
+        if kind == ColorNode.BRIGHT_CONTRAST:
+            return color_nodes.bright_contrast(x[0], column(x[1]), column(x[2]))
+        if kind == ColorNode.HUE_SATURATION:
+            return color_nodes.hue_saturation(x[4], *x[:4])
+        if kind == ColorNode.RAMP:
+            return color_nodes.ramp(x[0], np.asarray(self.table, np.float64), bool(p[0]))
+        if kind == ColorNode.CURVES:
+            table = np.asarray(self.table, np.float64)
+            return color_nodes.curves(x[1], x[0], table, p[0], p[1], bool(p[2]))
+        if kind == ColorNode.MATH:
+            out = color_nodes.math(*(np.asarray(v, np.float64) for v in x), self.blend)
+            return np.clip(out, 0.0, 1.0) if p[0] else out
+        if kind == ColorNode.MAP_RANGE:
+            return color_nodes.map_range(*x, bool(p[0]), self.blend)
+        if kind == ColorNode.CLAMP:
+            return color_nodes.clamp(*x, self.blend)
+        if kind == ColorNode.SEPARATE:
+            c = np.atleast_2d(np.asarray(x[0], np.float64))
+            return color_nodes.separate(c, self.blend)[:, int(p[0])]
+        return color_nodes.combine(*x, self.blend)
 
 
 Texture = BaseTexture | ColorOp
+CoordinateSource = np.ndarray | Callable[[TextureCoordinates], np.ndarray]
 MEAN_POINTS = 4096  # points a procedural texture's mean is taken over
 ATTRIBUTE_MEAN = 0.5  # the grey a colour attribute stands for before the meshes are read
 
 
-def base_texture(texture: Texture) -> BaseTexture:
-    """The image, checker, noise or attribute a chain of colour nodes starts from."""
-    while isinstance(texture, ColorOp):
-        texture = texture.source
-    return texture
+def leaves(texture: Texture) -> list[BaseTexture]:
+    """The base textures a texture (graph) reads, each once, in the order first reached."""
+    found: list[BaseTexture] = []
+    seen: set[int] = set()
+    pending = [texture]
+    while pending:
+        node = pending.pop()
+        if id(node) in seen:
+            continue
+        seen.add(id(node))
+        if isinstance(node, ColorOp):
+            pending += [x for x in reversed(node.inputs) if isinstance(x, Texture)]
+        else:
+            found.append(node)
+    return found
+
+
+def coordinate_kinds(texture: Texture) -> frozenset[TextureCoordinates]:
+    """The coordinate kinds a texture's leaves read."""
+    return frozenset(leaf.coordinates for leaf in leaves(texture))
 
 
 # Cycles nudges checker coordinates so faces lying exactly on a cell border (a unit cube's
@@ -276,14 +295,54 @@ CHECKER_NUDGE = 1e-6
 
 
 def shows_attribute(texture: Texture) -> bool:
-    """Whether a texture shows a mesh's colour attribute (through its colour nodes)."""
-    return isinstance(base_texture(texture), AttributeTexture)
+    """Whether a texture shows a mesh's colour attribute and nothing else (through its
+    colour nodes): its colour at a hit follows from the attribute's alone."""
+    found = leaves(texture)
+    return len(found) == 1 and isinstance(found[0], AttributeTexture)
 
 
-def evaluate(texture: Texture, coords: np.ndarray) -> np.ndarray:
-    """Linear RGB (n, 3) float64 of ``texture`` at texture coordinates ``coords`` (n, 3)."""
-    if isinstance(texture, ColorOp):
-        return texture.apply(evaluate(texture.source, coords))
+def evaluate(texture: Texture, coords: CoordinateSource) -> np.ndarray:
+    """Linear RGB (n, 3) float64 of ``texture`` at texture coordinates ``coords``: (n, 3)
+    for every leaf, or a function giving the (n, 3) coordinates of each kind."""
+    coords_of = coords if callable(coords) else (lambda _kind: coords)
+    return _graph(texture, lambda leaf: _base(leaf, coords_of(leaf.coordinates)))
+
+
+def _graph(texture: Texture, leaf: Callable[[BaseTexture], np.ndarray]) -> np.ndarray:
+    """(n, 3) of a texture graph whose leaves show ``leaf(base texture)`` (n, 3); every
+    node and leaf is evaluated once however many inputs it feeds. Black where a node's
+    result is not finite (a huge power)."""
+    done: dict[int, np.ndarray] = {}
+
+    def colour(node: Texture) -> np.ndarray:
+        if id(node) not in done:
+            if isinstance(node, ColorOp):
+                out = node.apply(
+                    [read(x, c) for x, c in zip(node.inputs, COLOR_INPUTS[node.kind], strict=True)]
+                )
+                if node.kind in VALUE_OUTPUTS:
+                    out = np.asarray(out, np.float64)[..., None] * np.ones(3)
+                done[id(node)] = out
+            else:
+                done[id(node)] = leaf(node)
+        return done[id(node)]
+
+    def read(x, is_colour: bool):
+        if isinstance(x, Texture):
+            c = colour(x)
+            return c if is_colour else c @ LUMINANCE
+        if is_colour:
+            return np.broadcast_to(np.asarray(x, np.float64), (3,))
+        return float(x)
+
+    rows = colour(leaves(texture)[0]).shape[0]
+    with np.errstate(invalid="ignore", over="ignore"):
+        out = np.array(np.broadcast_to(colour(texture), (rows, 3)), np.float64)
+    return np.where(np.isfinite(out).all(axis=1)[:, None], out, 0.0)
+
+
+def _base(texture: BaseTexture, coords: np.ndarray) -> np.ndarray:
+    """Linear RGB (n, 3) float64 of a base texture at its coordinates ``coords`` (n, 3)."""
     if isinstance(texture, AttributeTexture):  # the coordinates are the colour
         return np.where(np.isfinite(coords), coords, 0.0)
     with np.errstate(invalid="ignore"):  # non-finite coordinates (broken UVs) give NaN
@@ -426,29 +485,36 @@ def environment_mean(texture: ImageTexture) -> np.ndarray:
 
 
 def texture_mean(texture: Texture) -> np.ndarray:
-    """The mean linear RGB (3,) of a texture over its image (a checker: of its colours; a
-    procedural texture: over points spread across the unit cube of its coordinates,
-    [-1, 1]^3 for object coordinates, mapping included; a
-    colour attribute: grey 0.5), colour nodes applied to every texel before the mean."""
-    base = base_texture(texture)
-    if isinstance(base, CheckerTexture):
+    """The mean linear RGB (3,) of a texture: with one leaf, over that leaf's image (a
+    checker: of its colours; a colour attribute: grey 0.5) with the nodes applied to every
+    texel before the mean; otherwise (a procedural leaf, or several leaves) over points
+    spread across the unit cube of each leaf's coordinates ([-1, 1]^3 for object
+    coordinates, a grey 0.5 for colour attributes), mapping included."""
+    found = leaves(texture)
+    base = found[0]
+    if len(found) == 1 and isinstance(base, CheckerTexture):
         colors = np.array([base.color1, base.color2], np.float64)
         return through_nodes(texture, colors).mean(axis=0)
-    if isinstance(base, AttributeTexture):  # unknown before the meshes: a mid grey
+    if len(found) == 1 and isinstance(base, AttributeTexture):  # unknown before the meshes
         return through_nodes(texture, np.full((1, 3), ATTRIBUTE_MEAN)).mean(axis=0)
-    if isinstance(base, ImageTexture):
+    if len(found) == 1 and isinstance(base, ImageTexture):
         return _row_means(base, lambda linear: through_nodes(texture, linear)).mean(axis=0)
-    low = -1.0 if base.coordinates == TextureCoordinates.OBJECT else 0.0
-    points = np.random.default_rng(0).uniform(low, 1.0, (MEAN_POINTS, 3))
-    return through_nodes(texture, evaluate(base, points)).mean(axis=0)
+    points = np.random.default_rng(0).uniform(0.0, 1.0, (MEAN_POINTS, 3))
+
+    def spread(kind: TextureCoordinates) -> np.ndarray:
+        if kind == TextureCoordinates.OBJECT:
+            return 2.0 * points - 1.0
+        if kind == TextureCoordinates.COLOR:
+            return np.full_like(points, ATTRIBUTE_MEAN)
+        return points
+
+    return evaluate(texture, spread).mean(axis=0)
 
 
 def through_nodes(texture: Texture, colors: np.ndarray) -> np.ndarray:
-    """``colors`` (n, 3) of the base texture passed through ``texture``'s colour nodes
-    (the colour a texture shows where its base shows ``colors``)."""
-    if not isinstance(texture, ColorOp):
-        return colors
-    return texture.apply(through_nodes(texture.source, colors))
+    """The colour (n, 3) a texture shows where its leaves show ``colors`` (n, 3) (meant for
+    a texture of one leaf: its nodes applied to that leaf's colours)."""
+    return _graph(texture, lambda _leaf: colors)
 
 
 ROWS_PER_BLOCK = 64  # image rows decoded at once by _row_means (bounded memory)

@@ -7,10 +7,18 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from .color_nodes import BLENDS, MAP_RANGE_MODES, MATH_OPERATIONS, ColorNode
+from .color_nodes import (
+    BLENDS,
+    CLAMP_TYPES,
+    COLOR_INPUTS,
+    COLOR_MODES,
+    MAP_RANGE_MODES,
+    MATH_OPERATIONS,
+    ColorNode,
+)
 from .errors import SceneError
 from .scene import Projection, Scene
-from .textures import ColorOp, ImageTexture, base_texture
+from .textures import ColorOp, ImageTexture, Texture, leaves
 
 
 @dataclass
@@ -79,20 +87,26 @@ def _check_textures(scene: Scene) -> None:
     world_texture = scene.world.background_texture
     for node in [*scene.textures, *([world_texture] if world_texture is not None else [])]:
         _check_color_nodes(node)
-        tex = base_texture(node)
-        mapping = np.asarray(tex.mapping, np.float64)
-        if mapping.shape != (4, 4) or not np.isfinite(mapping).all():
-            raise SceneError(f"texture '{tex.name}': mapping is not a finite 4x4 matrix")
-        if isinstance(tex, ImageTexture):
-            values = np.asarray(tex.pixels)
-            if values.ndim != 3 or values.shape[2] != 3 or 0 in values.shape:
-                raise SceneError(f"texture '{tex.name}': pixels must be (h, w, 3), h, w >= 1")
-            if values.dtype not in (np.float32, np.float64, np.uint8):
-                raise SceneError(f"texture '{tex.name}': pixels must be float or uint8")
-        else:
-            values = _parameters(tex)
-        if not np.isfinite(values).all():
-            raise SceneError(f"texture '{tex.name}' holds values that are not finite numbers")
+        for tex in leaves(node):
+            _check_base_texture(tex)
+
+
+def _check_base_texture(tex) -> None:
+    """Raise :class:`SceneError` for an image, checker or procedural texture that cannot be
+    looked up."""
+    mapping = np.asarray(tex.mapping, np.float64)
+    if mapping.shape != (4, 4) or not np.isfinite(mapping).all():
+        raise SceneError(f"texture '{tex.name}': mapping is not a finite 4x4 matrix")
+    if isinstance(tex, ImageTexture):
+        values = np.asarray(tex.pixels)
+        if values.ndim != 3 or values.shape[2] != 3 or 0 in values.shape:
+            raise SceneError(f"texture '{tex.name}': pixels must be (h, w, 3), h, w >= 1")
+        if values.dtype not in (np.float32, np.float64, np.uint8):
+            raise SceneError(f"texture '{tex.name}': pixels must be float or uint8")
+    else:
+        values = _parameters(tex)
+    if not np.isfinite(values).all():
+        raise SceneError(f"texture '{tex.name}' holds values that are not finite numbers")
 
 
 def _parameters(texture) -> np.ndarray:
@@ -132,26 +146,44 @@ def _check_linking(scene: Scene) -> None:
                 raise SceneError(f"light '{light.name}': {name} must be a boolean mask")
 
 
-def _check_color_nodes(texture) -> None:
-    """Raise :class:`SceneError` for a colour node with values that are not finite."""
-    while isinstance(texture, ColorOp):
-        values = [*texture.params, *texture.color, *texture.color_b]
-        if texture.kind == ColorNode.RAMP:
-            table = np.asarray(texture.table, np.float64)
+# the operations or modes each kind's ``blend`` may name
+KNOWN_OPERATIONS = {
+    ColorNode.MIX: BLENDS,
+    ColorNode.MATH: MATH_OPERATIONS,
+    ColorNode.MAP_RANGE: MAP_RANGE_MODES,
+    ColorNode.CLAMP: CLAMP_TYPES,
+    ColorNode.SEPARATE: COLOR_MODES,
+    ColorNode.COMBINE: COLOR_MODES,
+}
+TABLE_KINDS = {ColorNode.RAMP, ColorNode.CURVES}  # kinds reading a (size >= 2, 3) table
+
+
+def _check_color_nodes(texture: Texture) -> None:
+    """Raise :class:`SceneError` for a colour node with the wrong inputs, an unknown
+    operation or values that are not finite, anywhere in a texture graph."""
+    if not leaves(texture):
+        raise SceneError("a texture graph reads no texture")
+    pending, seen = [texture], set()
+    while pending:
+        node = pending.pop()
+        if not isinstance(node, ColorOp) or id(node) in seen:
+            continue
+        seen.add(id(node))
+        if len(node.inputs) != len(COLOR_INPUTS[node.kind]):
+            raise SceneError(f"colour node '{node.name}': {len(node.inputs)} inputs for its kind")
+        constants = [x for x in node.inputs if not isinstance(x, Texture)]
+        values = [float(v) for c in constants for v in np.ravel(c)] + list(node.params)
+        if node.kind in TABLE_KINDS:
+            table = np.asarray(node.table, np.float64)
             if table.ndim != 2 or table.shape[1] != 3 or table.shape[0] < 2:
-                raise SceneError(f"colour node '{texture.name}': ramp table must be (n >= 2, 3)")
+                raise SceneError(f"colour node '{node.name}': its table must be (n >= 2, 3)")
             values += table.ravel().tolist()
-        known = {
-            ColorNode.MIX: BLENDS,
-            ColorNode.MIX_BY_FACTOR: BLENDS,
-            ColorNode.MATH: MATH_OPERATIONS,
-            ColorNode.MAP_RANGE: MAP_RANGE_MODES,
-        }.get(texture.kind)
-        if known is not None and texture.blend not in known:
-            raise SceneError(f"colour node '{texture.name}': unknown operation {texture.blend}")
+        known = KNOWN_OPERATIONS.get(node.kind)
+        if known is not None and node.blend not in known:
+            raise SceneError(f"colour node '{node.name}': unknown operation {node.blend}")
         if not np.isfinite(np.asarray(values, np.float64)).all():
-            raise SceneError(f"colour node '{texture.name}' holds values that are not finite")
-        texture = texture.source
+            raise SceneError(f"colour node '{node.name}' holds values that are not finite")
+        pending += [x for x in node.inputs if isinstance(x, ColorOp)]
 
 
 def triangle_mask(

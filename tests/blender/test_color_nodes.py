@@ -1,5 +1,6 @@
-"""Colour nodes between a texture and a BSDF (Mix, Invert, Gamma, Brightness/Contrast,
-Hue/Saturation, Color Ramp) are applied at hits as Cycles applies them."""
+"""Colour and value nodes between a texture and a BSDF (Mix, Invert, Gamma,
+Brightness/Contrast, Hue/Saturation, Color Ramp, RGB Curves, Math, Map Range, Clamp,
+Separate and Combine Color, Separate XYZ) are applied at hits as Cycles applies them."""
 
 from __future__ import annotations
 
@@ -32,6 +33,19 @@ def _ramp(node):
     ramp.elements[1].color = (1.0, 0.9, 0.2, 1.0)
     middle = ramp.elements.new(0.3)
     middle.color = (0.0, 0.6, 0.3, 1.0)
+
+
+def _curves(node, ends=(0.0, 1.0), extend="EXTRAPOLATED"):
+    """Bends every curve of an RGB Curves node (the combined one too), its points from
+    ``ends[0]`` to ``ends[1]`` in x."""
+    mapping = node.mapping
+    mapping.extend = extend
+    bends = ((0.3, 0.6), (0.6, 0.3), (0.7, 0.2), (0.5, 0.65))  # red, green, blue, combined
+    for curve, (x, y) in zip(mapping.curves, bends, strict=True):
+        curve.points[0].location = (ends[0], 0.05)
+        curve.points[-1].location = (ends[1], 0.95)
+        curve.points.new(x, y)
+    mapping.update()
 
 
 # case -> (node type, the input the texture feeds, the output read, node attributes, inputs)
@@ -116,6 +130,56 @@ NODES = {
         {},
         {"From Min": 0.2, "From Max": 0.7, "To Min": 0.1, "To Max": 0.9},
     ),
+    "rgb curves": ("ShaderNodeRGBCurve", "Color", "Color", {}, {"Fac": 0.9}),
+    "rgb curves past their ends, extrapolated": (
+        "ShaderNodeRGBCurve",
+        "Color",
+        "Color",
+        {"ends": (0.2, 0.8)},
+        {},
+    ),
+    "rgb curves past their ends, held": (
+        "ShaderNodeRGBCurve",
+        "Color",
+        "Color",
+        {"ends": (0.2, 0.8), "extend": "HORIZONTAL"},
+        {},
+    ),
+    "clamp": ("ShaderNodeClamp", "Value", "Result", {}, {"Min": 0.3, "Max": 0.6}),
+    "clamp, reversed range": (
+        "ShaderNodeClamp",
+        "Value",
+        "Result",
+        {"clamp_type": "RANGE"},
+        {"Min": 0.6, "Max": 0.3},
+    ),
+    "separate rgb": ("ShaderNodeSeparateColor", "Color", "Blue", {}, {}),
+    "separate hsv hue": ("ShaderNodeSeparateColor", "Color", "Red", {"mode": "HSV"}, {}),
+    "separate hsl saturation": ("ShaderNodeSeparateColor", "Color", "Green", {"mode": "HSL"}, {}),
+    "separate hsl lightness": ("ShaderNodeSeparateColor", "Color", "Blue", {"mode": "HSL"}, {}),
+    "separate xyz": ("ShaderNodeSeparateXYZ", "Vector", "Y", {}, {}),
+    "combine hsv, texture as hue": (
+        "ShaderNodeCombineColor",
+        "Red",
+        "Color",
+        {"mode": "HSV"},
+        {"Green": 0.8, "Blue": 0.9},
+    ),
+    "combine hsl, texture as lightness": (
+        "ShaderNodeCombineColor",
+        "Blue",
+        "Color",
+        {"mode": "HSL"},
+        {"Red": 0.3, "Green": 0.7},
+    ),
+    "combine rgb": ("ShaderNodeCombineColor", "Red", "Color", {}, {"Green": 0.2, "Blue": 0.6}),
+    "mix of values": (
+        "ShaderNodeMix",
+        "A_Float",
+        "Result_Float",
+        {"data_type": "FLOAT"},
+        {"B_Float": 0.9, "Factor_Float": 0.3},
+    ),
     "map range smootherstep": (
         "ShaderNodeMapRange",
         "Value",
@@ -135,10 +199,14 @@ def _through(kind: str, texture_input: str, output: str, attributes: dict, input
     texture = nodes.new("ShaderNodeTexImage")
     texture.image, texture.interpolation = _palette(tmp_path), "Closest"
     node = nodes.new(kind)
+    curve_settings = {k: attributes[k] for k in ("ends", "extend") if k in attributes}
     for key, value in attributes.items():
-        setattr(node, key, value)
+        if key not in curve_settings:
+            setattr(node, key, value)
     if kind == "ShaderNodeValToRGB":
         _ramp(node)
+    if kind == "ShaderNodeRGBCurve":
+        _curves(node, **curve_settings)
     sockets = {s.identifier: s for s in node.inputs}
     for key, value in inputs.items():
         sockets[key].default_value = value

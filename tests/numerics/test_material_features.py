@@ -21,7 +21,7 @@ SUN = 3.0
 def test_a_bump_on_tiny_and_huge_triangles_stays_finite_and_matches_across_scales(size):
     """A checker of heights (zero gradient inside its cells) on planes of 1 um to 10 km,
     seen whole: the shading stays the flat value inside cells at every scale."""
-    height = ColorOp(ColorNode.GAMMA, CheckerTexture((0.2,) * 3, (0.8,) * 3, 4.0), (2.0,))
+    height = ColorOp(ColorNode.GAMMA, (CheckerTexture((0.2,) * 3, (0.8,) * 3, 4.0), 2.0))
     floor = diffuse(bump_texture=0, bump_distance=0.1)
     sc = scenes.scene(
         ortho_down((0.0, 0.0), 5.0 * size, 2.0 * size, clip_start=0.1 * size, clip_end=10 * size),
@@ -70,28 +70,35 @@ def test_masks_of_exactly_zero_and_one_are_clear_and_opaque(value):
     np.testing.assert_allclose(img.rgba[..., 0], albedo / np.pi * SUN, rtol=1e-5)
 
 
+def _cells(color1, color2) -> CheckerTexture:
+    return CheckerTexture(color1, color2, 2.0, TextureCoordinates.OBJECT)
+
+
 @pytest.mark.parametrize(
     "op",
     [
         ColorOp(
-            ColorNode.MATH, CheckerTexture((0, 0, 0), (-1, -1, -1)), (0.0, 0.0, 0.0), blend="DIVIDE"
+            ColorNode.MATH, (0.0, _cells((0, 0, 0), (-1, -1, -1)), 0.0), (0.0,), blend="DIVIDE"
         ),
-        ColorOp(
-            ColorNode.MATH, CheckerTexture((-2, -2, -2), (0, 0, 0)), (0.5, 0.0, 0.0), blend="POWER"
-        ),
-        ColorOp(
-            ColorNode.MATH, CheckerTexture((-4, -4, -4), (0, 0, 0)), (0.0, 0.0, 0.0), blend="SQRT"
-        ),
+        ColorOp(ColorNode.MATH, (_cells((-2,) * 3, (0,) * 3), 0.5, 0.0), (0.0,), blend="POWER"),
+        ColorOp(ColorNode.MATH, (_cells((-4,) * 3, (0,) * 3), 0.0, 0.0), (0.0,), blend="SQRT"),
         ColorOp(
             ColorNode.MAP_RANGE,
-            CheckerTexture((0.5,) * 3, (2,) * 3),
-            (1, 1, 0, 1, 0, 0),
+            (_cells((0.5,) * 3, (2,) * 3), 1.0, 1.0, 0.0, 1.0, 0.0),
+            (0.0,),
             blend="STEPPED",
         ),
+        ColorOp(ColorNode.HUE_SATURATION, (0.5, 1.0, 1.0, 1.0, _cells((0,) * 3, (1e30,) * 3))),
+        ColorOp(ColorNode.GAMMA, (_cells((0,) * 3, (-1,) * 3), -2.0)),
+        ColorOp(ColorNode.GAMMA, (_cells((0,) * 3, (1e30,) * 3), _cells((0,) * 3, (40,) * 3))),
         ColorOp(
-            ColorNode.HUE_SATURATION, CheckerTexture((0, 0, 0), (1e30,) * 3), (0.5, 1.0, 1.0, 1.0)
+            ColorNode.CURVES,
+            (1.0, _cells((-1e30,) * 3, (1e30,) * 3)),
+            (0.0, 1.0, 1.0),
+            table=np.linspace(0.0, 1.0, 257)[:, None] * np.ones(3),
         ),
-        ColorOp(ColorNode.GAMMA, CheckerTexture((0, 0, 0), (-1, -1, -1)), (-2.0,)),
+        ColorOp(ColorNode.COMBINE, (_cells((1e30,) * 3, (-1e30,) * 3), 1.0, 1.0), blend="HSV"),
+        ColorOp(ColorNode.SEPARATE, (_cells((0,) * 3, (1e-300,) * 3),), (1.0,), blend="HSL"),
     ],
     ids=[
         "divide by zero",
@@ -100,6 +107,10 @@ def test_masks_of_exactly_zero_and_one_are_clear_and_opaque(value):
         "zero-width map",
         "huge hue",
         "negative gamma",
+        "textured huge exponent",
+        "curves far outside their range",
+        "huge hue combined",
+        "tiny colours separated",
     ],
 )
 def test_colour_nodes_at_their_singular_inputs_give_finite_colours(op):
@@ -109,12 +120,5 @@ def test_colour_nodes_at_their_singular_inputs_give_finite_colours(op):
         [grid_plane(-20, -20, 20, 20)],
         lights=[sun_light((0.0, 0.0, -1.0), SUN)],
     )
-    sc.textures = [
-        ColorOp(
-            op.kind,
-            CheckerTexture(op.source.color1, op.source.color2, 2.0, TextureCoordinates.OBJECT),
-            op.params,
-            blend=op.blend,
-        )
-    ]
+    sc.textures = [op]
     render_checked(sc, settings(8, 8))

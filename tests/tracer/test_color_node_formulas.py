@@ -1,5 +1,5 @@
-"""Colour nodes' formulas at values where Cycles' result is known in closed form, and the
-chain of a texture through colour nodes (no bpy; tests/blender/test_color_nodes.py compares
+"""Colour nodes' formulas at values where Cycles' result is known in closed form, and
+graphs of colour nodes over textures (no bpy; tests/blender/test_color_nodes.py compares
 every node with Cycles renders)."""
 
 from __future__ import annotations
@@ -7,12 +7,20 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scenes
-from scenes import grid_plane, materials, ortho_down, render, settings
+from scenes import grid_plane, materials, ortho_down, render, settings, sun_light
 
 from engine.tracer import color_nodes
 from engine.tracer.color_nodes import ColorNode
 from engine.tracer.errors import SceneError
-from engine.tracer.textures import CheckerTexture, ColorOp, TextureCoordinates, evaluate
+from engine.tracer.textures import (
+    CheckerTexture,
+    ColorOp,
+    ImageTexture,
+    TextureCoordinates,
+    coordinate_kinds,
+    evaluate,
+    texture_mean,
+)
 
 GREY = np.array([[0.25, 0.5, 0.75]])
 
@@ -44,34 +52,48 @@ def test_hue_turns_a_full_circle_back_to_its_colour():
 
 
 @pytest.mark.parametrize("interpolate, want", [(True, 0.5), (False, 0.0)])
-def test_a_ramp_reads_its_table_at_the_luminance(interpolate, want):
+def test_a_ramp_reads_its_table_at_the_value(interpolate, want):
     table = np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]])
-    mid = np.full((1, 3), 0.5)
-    assert color_nodes.ramp(mid, table, interpolate) == pytest.approx(np.full((1, 3), want))
+    assert color_nodes.ramp(np.array([0.5]), table, interpolate) == pytest.approx(
+        np.full((1, 3), want)
+    )
 
 
 def test_colour_nodes_chain_over_a_texture_at_hits():
     """Invert then gamma over a checker of 0.2 / 0.6, read through the renderer's lookup."""
     checker = CheckerTexture((0.2, 0.2, 0.2), (0.6, 0.6, 0.6), 1.0, TextureCoordinates.OBJECT)
-    inverted = ColorOp(ColorNode.INVERT, checker, (1.0,))
-    squared = ColorOp(ColorNode.GAMMA, inverted, (2.0,))
+    inverted = ColorOp(ColorNode.INVERT, (1.0, checker))
+    squared = ColorOp(ColorNode.GAMMA, (inverted, 2.0))
     coords = np.array([[0.5, 0.5, 0.5], [1.5, 0.5, 0.5]])
     assert evaluate(squared, coords)[:, 0] == pytest.approx(
         (1 - evaluate(checker, coords)[:, 0]) ** 2
     )
-    assert squared.coordinates == TextureCoordinates.OBJECT
+    assert coordinate_kinds(squared) == {TextureCoordinates.OBJECT}
+
+
+CHECKER = CheckerTexture((1, 1, 1), (0, 0, 0))
 
 
 @pytest.mark.parametrize(
     "op",
     [
-        ColorOp(ColorNode.MIX, CheckerTexture((1, 1, 1), (0, 0, 0)), (0.5, 0.0), blend="HUE"),
-        ColorOp(ColorNode.GAMMA, CheckerTexture((1, 1, 1), (0, 0, 0)), (float("nan"),)),
-        ColorOp(
-            ColorNode.RAMP, CheckerTexture((1, 1, 1), (0, 0, 0)), (1.0,), table=np.ones((1, 3))
-        ),
+        ColorOp(ColorNode.MIX, (0.5, CHECKER, (0, 0, 0)), (1.0, 0.0), blend="HUE"),
+        ColorOp(ColorNode.GAMMA, (CHECKER, float("nan"))),
+        ColorOp(ColorNode.RAMP, (CHECKER,), (1.0,), table=np.ones((1, 3))),
+        ColorOp(ColorNode.CURVES, (1.0, CHECKER), (0.0, 1.0, 0.0), table=np.ones((4, 2))),
+        ColorOp(ColorNode.INVERT, (CHECKER,)),
+        ColorOp(ColorNode.SEPARATE, (CHECKER,), (0.0,), blend="CMYK"),
+        ColorOp(ColorNode.INVERT, (1.0, (0.5, 0.5, 0.5))),
     ],
-    ids=["unknown blend", "nan parameter", "one-entry ramp"],
+    ids=[
+        "unknown blend",
+        "nan input",
+        "one-entry ramp",
+        "two-channel curves",
+        "missing input",
+        "unknown mode",
+        "no texture",
+    ],
 )
 def test_a_colour_node_that_cannot_be_applied_is_a_scene_error(op):
     sc = scenes.scene(
@@ -80,7 +102,7 @@ def test_a_colour_node_that_cannot_be_applied_is_a_scene_error(op):
         [grid_plane(-1, -1, 1, 1)],
     )
     sc.textures = [op]
-    with pytest.raises(SceneError, match="colour node"):
+    with pytest.raises(SceneError, match="colour node|texture graph"):
         render(sc, settings(4, 4))
 
 
@@ -104,11 +126,137 @@ def test_map_range_maps_linearly_clamps_and_steps():
 def test_a_colour_node_chains_mean_is_the_mean_of_its_output_per_texel():
     """A checker of 0.2 / 0.8 through Greater Than 0.5 is half white (not f of the mean
     0.5, which is 0), and an image through Gamma 4 the mean of the powers."""
-    from engine.tracer.textures import ImageTexture, texture_mean
-
     checker = CheckerTexture((0.2, 0.2, 0.2), (0.8, 0.8, 0.8))
-    above = ColorOp(ColorNode.MATH, checker, (0.5, 0.0, 0.0), blend="GREATER_THAN")
+    above = ColorOp(ColorNode.MATH, (checker, 0.5, 0.0), (0.0,), blend="GREATER_THAN")
     assert texture_mean(above) == pytest.approx(np.full(3, 0.5))
     pixels = np.array([[[0.2] * 3, [0.8] * 3]], np.float32)
-    powered = ColorOp(ColorNode.GAMMA, ImageTexture(pixels), (4.0,))
+    powered = ColorOp(ColorNode.GAMMA, (ImageTexture(pixels), 4.0))
     assert texture_mean(powered) == pytest.approx(np.full(3, (0.2**4 + 0.8**4) / 2), rel=1e-5)
+
+
+def test_rgb_curves_read_each_channel_from_its_column_and_extrapolate_past_the_ends():
+    """A table whose red doubles, green halves, blue is constant 0.3, over x in [0, 1]."""
+    x = np.linspace(0.0, 1.0, 257)
+    table = np.stack([2.0 * x, 0.5 * x, np.full_like(x, 0.3)], axis=1)
+    c = np.array([[0.25, 0.5, 0.9], [1.5, -0.5, 2.0]])
+    out = color_nodes.curves(c, 1.0, table, 0.0, 1.0, True)
+    assert out == pytest.approx(np.array([[0.5, 0.25, 0.3], [3.0, -0.25, 0.3]]))
+    held = color_nodes.curves(c, 1.0, table, 0.0, 1.0, False)
+    assert held[1] == pytest.approx([2.0, 0.0, 0.3])
+    assert color_nodes.curves(c, 0.25, table, 0.0, 1.0, True)[0] == pytest.approx(
+        0.75 * c[0] + 0.25 * np.array([0.5, 0.25, 0.3])
+    )
+
+
+def test_rgb_curves_map_their_x_range_onto_the_table():
+    x = np.linspace(-1.0, 3.0, 257)
+    table = np.stack([x, x, x], axis=1)  # the identity over x in [-1, 3]
+    c = np.array([[-0.5, 0.7, 2.5]])
+    assert color_nodes.curves(c, 1.0, table, -1.0, 3.0, False) == pytest.approx(c)
+
+
+def test_clamp_range_swaps_reversed_bounds_and_min_max_does_not():
+    v = np.array([-1.0, 0.5, 2.0])
+    assert color_nodes.clamp(v, 0.0, 1.0, "MINMAX") == pytest.approx([0.0, 0.5, 1.0])
+    assert color_nodes.clamp(v, 1.0, 0.0, "RANGE") == pytest.approx([0.0, 0.5, 1.0])
+    assert color_nodes.clamp(v, 1.0, 0.0, "MINMAX") == pytest.approx([0.0, 0.0, 0.0])
+
+
+@pytest.mark.parametrize("mode", ["RGB", "HSV", "HSL"])
+def test_separate_then_combine_gives_back_the_colour(mode):
+    rng = np.random.default_rng(3)
+    c = rng.uniform(0.0, 1.0, (64, 3))
+    channels = color_nodes.separate(c, mode)
+    assert color_nodes.combine(*channels.T, mode) == pytest.approx(c)
+
+
+def test_hsv_and_hsl_channels_of_known_colours():
+    orange = np.array([[1.0, 0.5, 0.0]])
+    assert color_nodes.separate(orange, "HSV")[0] == pytest.approx([30 / 360, 1.0, 1.0])
+    assert color_nodes.separate(orange, "HSL")[0] == pytest.approx([30 / 360, 1.0, 0.5])
+    grey = np.array([[0.4, 0.4, 0.4]])
+    assert color_nodes.separate(grey, "HSV")[0] == pytest.approx([0.0, 0.0, 0.4])
+    assert color_nodes.separate(grey, "HSL")[0] == pytest.approx([0.0, 0.0, 0.4])
+
+
+def test_combine_hsv_puts_hues_outside_the_circle_in_cycles_last_sector():
+    """Cycles' hsv_to_rgb: hue 1 is red, hue 1.5 and -0.2 fall in the magenta-to-red
+    sector's branch (v, p, q) computed from the unwrapped hue."""
+    h = np.array([1.0, 1.5, -0.2])
+    out = color_nodes.combine(h, 1.0, 1.0, "HSV")
+    assert out[0] == pytest.approx([1.0, 0.0, 0.0])
+    f = h * 6.0 - np.floor(h * 6.0)
+    assert out[1:, 0] == pytest.approx([1.0, 1.0])
+    assert out[1:, 1] == pytest.approx([0.0, 0.0])
+    assert out[1:, 2] == pytest.approx(1.0 - f[1:])
+
+
+def test_a_graph_mixes_two_textures_by_a_third_each_at_its_own_coordinates():
+    """Checkers on object and generated coordinates mixed by an image on UV: each leaf reads
+    the coordinates of its own kind, and the result is the mix formula of the three."""
+    object_checker = CheckerTexture((1, 0, 0), (0, 0, 1), 1.0, TextureCoordinates.OBJECT)
+    generated = CheckerTexture((0, 1, 0), (0, 0, 0), 1.0, TextureCoordinates.GENERATED)
+    ramp_image = ImageTexture(np.array([[[0.0] * 3, [1.0] * 3]], np.float32))
+    mixed = ColorOp(ColorNode.MIX, (ramp_image, object_checker, generated), (1.0, 0.0))
+    coords = {
+        TextureCoordinates.OBJECT: np.array([[0.5, 0.5, 0.5], [1.5, 0.5, 0.5]]),
+        TextureCoordinates.GENERATED: np.array([[1.5, 0.5, 0.5], [0.5, 0.5, 0.5]]),
+        TextureCoordinates.UV: np.array([[0.25, 0.5, 0.0], [0.75, 0.5, 0.0]]),
+    }
+    asked = []
+
+    def coords_of(kind):
+        asked.append(kind)
+        return coords[kind]
+
+    out = evaluate(mixed, coords_of)
+    a = evaluate(object_checker, coords[TextureCoordinates.OBJECT])
+    b = evaluate(generated, coords[TextureCoordinates.GENERATED])
+    t = evaluate(ramp_image, coords[TextureCoordinates.UV]) @ color_nodes.LUMINANCE
+    assert out == pytest.approx((1 - t)[:, None] * a + t[:, None] * b)
+    assert sorted(asked) == sorted(coords)  # each kind once
+    assert coordinate_kinds(mixed) == set(coords)
+
+
+def test_a_node_feeding_several_inputs_is_evaluated_once():
+    calls = []
+    checker = CheckerTexture((0.2, 0.2, 0.2), (0.6, 0.6, 0.6))
+    squared = ColorOp(ColorNode.MATH, (checker, checker, 0.0), (0.0,), blend="MULTIPLY")
+    doubled = ColorOp(ColorNode.MATH, (squared, squared, 0.0), (0.0,), blend="ADD")
+    coords = np.array([[0.5, 0.5, 0.5], [1.5, 0.5, 0.5]])
+
+    def coords_of(kind):
+        calls.append(kind)
+        return coords
+
+    value = evaluate(checker, coords)[:, 0]
+    assert evaluate(doubled, coords_of)[:, 0] == pytest.approx(2 * value**2)
+    assert len(calls) == 1
+
+
+def test_the_mean_of_a_graph_of_several_textures_is_taken_over_spread_points():
+    """Two checkers of opposite cells multiplied: where one is 1 the other is 0, so the
+    product (and its mean) is 0, not the product of the means (0.25)."""
+    a = CheckerTexture((1, 1, 1), (0, 0, 0), 4.0)
+    b = CheckerTexture((0, 0, 0), (1, 1, 1), 4.0)
+    product = ColorOp(ColorNode.MIX, (1.0, a, b), (1.0, 0.0), blend="MULTIPLY")
+    assert texture_mean(product) == pytest.approx(np.zeros(3), abs=1e-12)
+    summed = ColorOp(ColorNode.MIX, (1.0, a, b), (1.0, 0.0), blend="ADD")
+    assert texture_mean(summed) == pytest.approx(np.ones(3))
+
+
+def test_a_colour_texture_below_zero_shades_black_as_a_clamped_base_colour():
+    """0.2 minus 0.5 is -0.3 in every channel: the floor is black, not negative light."""
+    sc = scenes.scene(
+        ortho_down((0.0, 0.0), 5.0, 4.0),
+        materials(scenes.diffuse((1.0, 1.0, 1.0), texture=0)),
+        [grid_plane(-20, -20, 20, 20)],
+        lights=[sun_light((0.0, 0.0, -1.0), 3.0)],
+    )
+    grey = CheckerTexture((0.2,) * 3, (0.2,) * 3)
+    sc.textures = [
+        ColorOp(ColorNode.MIX, (1.0, grey, (0.5, 0.5, 0.5)), (1.0, 0.0), blend="SUBTRACT")
+    ]
+    assert (render(sc, settings(4, 4))[0].rgba[..., :3] == 0.0).all()
+    sc.textures = [grey]
+    assert render(sc, settings(4, 4))[0].rgba[..., 0] == pytest.approx(0.2 / np.pi * 3.0)

@@ -107,7 +107,7 @@ def _featured_scene():
     m.alpha_texture[1], m.ior[1], m.fresnel[1] = 0, 1.0, 0  # a CONSTANT cut-out
     m.bump_texture[0], m.bump_distance[0] = 1, 0.05
     checker = CheckerTexture((1, 1, 1), (0, 0, 0), 3.0, TextureCoordinates.OBJECT)
-    waves = ColorOp(ColorNode.GAMMA, CheckerTexture((0.2,) * 3, (0.9,) * 3, 5.0), (2.0,))
+    waves = ColorOp(ColorNode.GAMMA, (CheckerTexture((0.2,) * 3, (0.9,) * 3, 5.0), 2.0))
     sc.textures = [checker, waves]
     sc.meshes = [
         changed(mesh, instance_objects=np.array([i], np.int32)) for i, mesh in enumerate(sc.meshes)
