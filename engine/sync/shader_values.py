@@ -12,14 +12,17 @@ import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from ..tracer.color_nodes import LUMINANCE
+from ..tracer.color_nodes import LUMINANCE, VALUE_OUTPUTS
 from ..tracer.errors import SceneError
+from ..tracer.textures import ColorOp, constant_color
+from .node_specs import COLOR_NODES
 
 if TYPE_CHECKING:
     import bpy
 
 CONSTANT_NODES = {"ShaderNodeRGB", "ShaderNodeValue"}
 MAX_GROUP_NESTING = 32  # groups deeper than this are not entered (Blender forbids cycles)
+MAX_FOLDED_NODES = 32  # deeper graphs of constant colour nodes are not folded
 InputValue = float | tuple[float, float, float]  # a scalar, or linear RGB of a colour socket
 Groups = tuple  # the group nodes (bpy.types.ShaderNodeGroup) around a node, outermost first
 
@@ -119,16 +122,22 @@ def socket_value(
     vector sockets.
 
     A link from an RGB or Value node gives that node's value, through groups the value of
-    the group socket it comes from; any other link (a texture, a math node) is approximated
-    by the value of the socket it arrives at, and noted. Raises SceneError for values that
-    are not finite numbers.
+    the group socket it comes from; a colour or value node fed only by such constants
+    (node_specs.COLOR_NODES: Mix, Math, ...) gives what it computes from them. Any other link
+    (a texture) is approximated by the value of the socket it arrives at, and noted. Raises
+    SceneError for values that are not finite numbers.
     """
     node, name = socket.node, socket.name
     source = upstream(socket, groups)
     value = source.socket.default_value
     if source.node is not None:
+        folded = None
+        if source.node.bl_idname in COLOR_NODES:
+            folded = _folded(source, notes, owner)
         if source.node.bl_idname in CONSTANT_NODES:
             value = source.output.default_value
+        elif folded is not None:
+            value = folded
         else:
             notes.append(
                 f"{owner}: '{name}' of {node.name} is driven by {source.node.bl_idname}, "
@@ -139,6 +148,34 @@ def socket_value(
     if not all(math.isfinite(v) for v in values):
         raise SceneError(f"{owner}: '{name}' of node '{node.name}' is not a finite number")
     return result
+
+
+def _folded(source: Upstream, notes: list[str], owner: str, depth: int = 0):
+    """What a colour or value node's output (``source``) computes when only constants feed
+    it (unlinked sockets, RGB and Value nodes, other such nodes): a float for a value, an
+    RGBA tuple for a colour; None when anything else feeds it (or it is muted)."""
+    node = source.node
+    spec = None if node.mute else COLOR_NODES[node.bl_idname](node, source.output, notes, owner)
+    if spec is None or depth >= MAX_FOLDED_NODES:
+        return None
+    inputs = []
+    for socket in spec.sockets:
+        up = upstream(socket, source.groups)
+        value = up.socket.default_value
+        if up.node is not None and up.node.bl_idname in CONSTANT_NODES:
+            value = up.output.default_value
+        elif up.node is not None:
+            if up.node.bl_idname not in COLOR_NODES:
+                return None
+            value = _folded(up, notes, owner, depth + 1)
+            if value is None:
+                return None
+        inputs.append(_as_socket_type(value, socket))
+    op = ColorOp(spec.kind, tuple(inputs), spec.params, spec.blend, spec.table, node.name)
+    color = constant_color(op)
+    if spec.kind in VALUE_OUTPUTS:
+        return float(color[0])
+    return (*(float(c) for c in color), 1.0)
 
 
 def _as_socket_type(value, socket: bpy.types.NodeSocket) -> InputValue:

@@ -18,13 +18,7 @@ from typing import NamedTuple
 import numpy as np
 from mathutils import Euler
 
-from ..tracer.color_nodes import (
-    BLENDS,
-    COLOR_INPUTS,
-    MAP_RANGE_MODES,
-    MATH_OPERATIONS,
-    ColorNode,
-)
+from ..tracer.color_nodes import COLOR_INPUTS
 from ..tracer.textures import (
     AttributeTexture,
     BrickTexture,
@@ -41,16 +35,13 @@ from ..tracer.textures import (
     VoronoiTexture,
     WaveTexture,
 )
+from .node_specs import CHANNEL_OUTPUTS, COLOR_NODES, SEPARATE_NODES
 from .shader_values import Groups, group_key, input_value, socket_value, upstream
 
 # procedural textures whose Color and value outputs are one grey: one texture serves both
 ONE_GREY = {"ShaderNodeTexGradient", "ShaderNodeTexWave"}
 OUTPUTS = {"Color", "Result", "Value"}  # the outputs of texture and colour nodes read
-# the channel each output of a Separate Color or Separate XYZ node gives
-CHANNEL_OUTPUTS = {"Red": 0, "Green": 1, "Blue": 2, "X": 0, "Y": 1, "Z": 2}
-SEPARATE_NODES = {"ShaderNodeSeparateColor", "ShaderNodeSeparateXYZ"}
 MAX_COLOR_NODES = 32  # deeper graphs of colour nodes are cut off
-RAMP_SIZE = 257  # entries of a Color Ramp's table, at i / 256, as Cycles bakes it
 COORDINATE_OUTPUTS = {
     "UV": TextureCoordinates.UV,
     "Generated": TextureCoordinates.GENERATED,
@@ -300,17 +291,6 @@ def _value_texture_at(socket, ctx: TextureContext, groups: Groups, depth: int = 
     return TextureRef(key, image)
 
 
-class NodeSpec(NamedTuple):
-    """How a colour node is read: its kind, its input sockets in the kind's order, its
-    settings and operation."""
-
-    kind: ColorNode
-    sockets: tuple
-    params: tuple[float, ...] = ()
-    blend: str = "MIX"
-    table: np.ndarray | None = None
-
-
 def _color_node(node, output, ctx: TextureContext, groups: Groups, depth: int) -> ColorOp | None:
     """The colour node ``node`` (its ``output`` read) over the textures on its inputs (the
     others take their socket values); None when no texture feeds it, or when it is set up
@@ -331,124 +311,6 @@ def _color_node(node, output, ctx: TextureContext, groups: Groups, depth: int) -
         return None
     name = f"{node.name} of {' and '.join(dict.fromkeys(textured))}"
     return ColorOp(spec.kind, tuple(inputs), spec.params, spec.blend, spec.table, name)
-
-
-def _by_identifier(node) -> dict:
-    return {s.identifier: s for s in node.inputs}
-
-
-def _mix_spec(node, _output, notes: list[str], owner: str) -> NodeSpec | None:
-    """A Mix node of colours or values (vectors are noted), or a legacy MixRGB node."""
-    if node.bl_idname == "ShaderNodeMixRGB":
-        sockets = (node.inputs["Fac"], node.inputs["Color1"], node.inputs["Color2"])
-        clamp, clamp_factor = node.use_clamp, True
-    elif node.data_type == "FLOAT":
-        s = _by_identifier(node)
-        sockets = (s["Factor_Float"], s["A_Float"], s["B_Float"])
-        return NodeSpec(ColorNode.MIX_VALUE, sockets, (float(node.clamp_factor),))
-    elif node.data_type == "RGBA":
-        s = _by_identifier(node)
-        sockets = (s["Factor_Float"], s["A_Color"], s["B_Color"])
-        clamp, clamp_factor = node.clamp_result, node.clamp_factor
-    else:
-        notes.append(f"{owner}: {node.name}'s {node.data_type} mix is not evaluated")
-        return None
-    blend = node.blend_type
-    if blend not in BLENDS:
-        notes.append(f"{owner}: {node.name}'s {blend} blend read as Mix")
-        blend = "MIX"
-    return NodeSpec(ColorNode.MIX, sockets, (float(clamp_factor), float(clamp)), blend)
-
-
-def _math_spec(node, _output, notes: list[str], owner: str) -> NodeSpec | None:
-    if node.operation not in MATH_OPERATIONS:
-        notes.append(f"{owner}: {node.name}'s {node.operation} is not evaluated")
-        return None
-    sockets = tuple(node.inputs[i] for i in range(3))
-    return NodeSpec(ColorNode.MATH, sockets, (float(node.use_clamp),), node.operation)
-
-
-def _map_range_spec(node, _output, notes: list[str], owner: str) -> NodeSpec | None:
-    if node.data_type != "FLOAT" or node.interpolation_type not in MAP_RANGE_MODES:
-        notes.append(f"{owner}: {node.name}'s {node.data_type} mapping is not evaluated")
-        return None
-    s = _by_identifier(node)  # Steps is hidden unless Stepped
-    names = ("Value", "From Min", "From Max", "To Min", "To Max", "Steps")
-    sockets = tuple(s[name] for name in names)
-    return NodeSpec(ColorNode.MAP_RANGE, sockets, (float(node.clamp),), node.interpolation_type)
-
-
-def _ramp_spec(node, _output, _notes: list[str], _owner: str) -> NodeSpec:
-    ramp = node.color_ramp
-    table = np.array([ramp.evaluate(i / (RAMP_SIZE - 1))[:3] for i in range(RAMP_SIZE)])
-    interpolate = float(ramp.interpolation != "CONSTANT")
-    return NodeSpec(ColorNode.RAMP, (node.inputs["Fac"],), (interpolate,), table=table)
-
-
-def _curves_spec(node, _output, _notes: list[str], _owner: str) -> NodeSpec:
-    """RGB Curves baked as Cycles bakes them (``curvemapping_color_to_array``): 257 entries
-    over the x range of all four curves, each channel's curve of the combined curve."""
-    mapping = node.mapping
-    mapping.update()
-    low = min(curve.points[0].location[0] for curve in mapping.curves)
-    high = max(curve.points[-1].location[0] for curve in mapping.curves)
-    combined = mapping.curves[3]
-    table = np.empty((RAMP_SIZE, 3))
-    for i in range(RAMP_SIZE):
-        x = mapping.evaluate(combined, low + i / (RAMP_SIZE - 1) * (high - low))
-        table[i] = [mapping.evaluate(mapping.curves[c], x) for c in range(3)]
-    extrapolate = float(mapping.extend == "EXTRAPOLATED")
-    sockets = (node.inputs["Fac"], node.inputs["Color"])
-    return NodeSpec(ColorNode.CURVES, sockets, (low, high, extrapolate), table=table)
-
-
-def _clamp_spec(node, _output, _notes: list[str], _owner: str) -> NodeSpec:
-    sockets = (node.inputs["Value"], node.inputs["Min"], node.inputs["Max"])
-    return NodeSpec(ColorNode.CLAMP, sockets, blend=node.clamp_type)
-
-
-def _separate_spec(node, output, _notes: list[str], _owner: str) -> NodeSpec:
-    """A Separate Color (its mode) or Separate XYZ (a colour read as a vector is the same
-    three numbers) node, one channel per output."""
-    mode = node.mode if node.bl_idname == "ShaderNodeSeparateColor" else "RGB"
-    channel = float(CHANNEL_OUTPUTS[output.name])
-    return NodeSpec(ColorNode.SEPARATE, (node.inputs[0],), (channel,), mode)
-
-
-def _combine_spec(node, _output, _notes: list[str], _owner: str) -> NodeSpec:
-    return NodeSpec(ColorNode.COMBINE, tuple(node.inputs[i] for i in range(3)), blend=node.mode)
-
-
-def _one_colour_spec(kind: ColorNode, *names: str):
-    """A reader for a node whose inputs are ``names`` in the kind's order."""
-
-    def spec(node, _output, _notes: list[str], _owner: str) -> NodeSpec:
-        return NodeSpec(kind, tuple(node.inputs[name] for name in names))
-
-    return spec
-
-
-# colour and value nodes evaluated at hits (engine.tracer.textures.ColorOp): node -> reader
-COLOR_NODES = {
-    "ShaderNodeMix": _mix_spec,
-    "ShaderNodeMixRGB": _mix_spec,
-    "ShaderNodeInvert": _one_colour_spec(ColorNode.INVERT, "Fac", "Color"),
-    "ShaderNodeGamma": _one_colour_spec(ColorNode.GAMMA, "Color", "Gamma"),
-    "ShaderNodeBrightContrast": _one_colour_spec(
-        ColorNode.BRIGHT_CONTRAST, "Color", "Bright", "Contrast"
-    ),
-    "ShaderNodeHueSaturation": _one_colour_spec(
-        ColorNode.HUE_SATURATION, "Hue", "Saturation", "Value", "Fac", "Color"
-    ),
-    "ShaderNodeValToRGB": _ramp_spec,
-    "ShaderNodeRGBCurve": _curves_spec,
-    "ShaderNodeMath": _math_spec,
-    "ShaderNodeMapRange": _map_range_spec,
-    "ShaderNodeClamp": _clamp_spec,
-    "ShaderNodeSeparateColor": _separate_spec,
-    "ShaderNodeSeparateXYZ": _separate_spec,
-    "ShaderNodeCombineColor": _combine_spec,
-}
 
 
 def environment_texture(

@@ -226,8 +226,9 @@ def combine(x, y, z, mode: str) -> np.ndarray:
 
 
 def rgb_to_hsv(c: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Hue, saturation and value (each (n,)) of colours ``c`` (n, 3), as Cycles' rgb_to_hsv."""
-    r, g, b = c[:, 0], c[:, 1], c[:, 2]
+    """Hue, saturation and value (each (n,)) of colours ``c`` (n, 3) (or (3,): floats), as
+    Cycles' rgb_to_hsv."""
+    r, g, b = c[..., 0], c[..., 1], c[..., 2]
     top = np.maximum(np.maximum(r, g), b)
     low = np.minimum(np.minimum(r, g), b)
     delta = top - low
@@ -254,7 +255,7 @@ def hsv_to_rgb(h: np.ndarray, s: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 
 def _rgb_to_hsl(c: np.ndarray) -> np.ndarray:
-    r, g, b = c[:, 0], c[:, 1], c[:, 2]
+    r, g, b = c[..., 0], c[..., 1], c[..., 2]
     top = np.maximum(np.maximum(r, g), b)
     low = np.minimum(np.minimum(r, g), b)
     lightness = np.minimum(1.0, (top + low) / 2.0)

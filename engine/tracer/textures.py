@@ -316,16 +316,19 @@ def _graph(texture: Texture, leaf: Callable[[BaseTexture], np.ndarray]) -> np.nd
 
     def colour(node: Texture) -> np.ndarray:
         if id(node) not in done:
-            if isinstance(node, ColorOp):
-                out = node.apply(
-                    [read(x, c) for x, c in zip(node.inputs, COLOR_INPUTS[node.kind], strict=True)]
-                )
-                if node.kind in VALUE_OUTPUTS:
-                    out = np.asarray(out, np.float64)[..., None] * np.ones(3)
-                done[id(node)] = out
-            else:
-                done[id(node)] = leaf(node)
+            done[id(node)] = _output(node, colour) if isinstance(node, ColorOp) else leaf(node)
         return done[id(node)]
+
+    rows = colour(leaves(texture)[0]).shape[0]
+    with np.errstate(invalid="ignore", over="ignore"):
+        out = np.array(np.broadcast_to(colour(texture), (rows, 3)), np.float64)
+    return np.where(np.isfinite(out).all(axis=1)[:, None], out, 0.0)
+
+
+def _output(node: ColorOp, colour: Callable[[Texture], np.ndarray]) -> np.ndarray:
+    """A node's output as a colour ((n, 3) or (3,); a value as a grey), its texture inputs
+    read through ``colour`` (texture -> (n, 3)), colours by their luminance where the
+    input is a value."""
 
     def read(x, is_colour: bool):
         if isinstance(x, Texture):
@@ -335,10 +338,24 @@ def _graph(texture: Texture, leaf: Callable[[BaseTexture], np.ndarray]) -> np.nd
             return np.broadcast_to(np.asarray(x, np.float64), (3,))
         return float(x)
 
-    rows = colour(leaves(texture)[0]).shape[0]
-    with np.errstate(invalid="ignore", over="ignore"):
-        out = np.array(np.broadcast_to(colour(texture), (rows, 3)), np.float64)
-    return np.where(np.isfinite(out).all(axis=1)[:, None], out, 0.0)
+    out = node.apply(
+        [read(x, c) for x, c in zip(node.inputs, COLOR_INPUTS[node.kind], strict=True)]
+    )
+    if node.kind in VALUE_OUTPUTS:
+        return np.asarray(out, np.float64)[..., None] * np.ones(3)
+    return np.asarray(out, np.float64)
+
+
+def constant_color(node: ColorOp) -> np.ndarray:
+    """The output (3,) of a node whose inputs are all constants (a value as a grey); black
+    where it is not finite, as at hits."""
+
+    def no_texture(texture: Texture) -> np.ndarray:
+        raise ValueError(f"'{node.name}' reads the texture '{texture.name}'")
+
+    with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+        out = np.broadcast_to(_output(node, no_texture), (1, 3))[0]
+    return out if np.isfinite(out).all() else np.zeros(3)
 
 
 def _base(texture: BaseTexture, coords: np.ndarray) -> np.ndarray:

@@ -233,12 +233,56 @@ def test_a_colour_node_on_a_texture_matches_cycles(addon, tmp_path, case):
     _agree_away_from_edges(whitted, cycles)
 
 
-def test_a_colour_node_without_a_texture_keeps_its_socket_value_with_a_note(addon):
+def test_colour_nodes_fed_only_by_constants_give_what_they_compute_as_in_cycles(addon, tmp_path):
+    """An RGB node through Hue/Saturation and a Mix with a Value-driven factor as the base
+    colour, a Value through Math and Map Range as the roughness: Whitted folds them to the
+    colour and roughness Cycles computes, without a note."""
     from whitted.engine.sync.materials import material_row
 
-    material = bpy.data.materials.new("constant invert")
+    scene = bs.new_scene(engine="WHITTED", size=(SIZE, SIZE))
+    bs.add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=4.0)
+    bs.add_light(scene, "SUN", (0, 0, 5), energy=3.0, angle=0.0)
+    material = bpy.data.materials.new("constant graph")
+    nodes, links = material.node_tree.nodes, material.node_tree.links
+    shader = nodes["Principled BSDF"]
+    shader.inputs["Specular IOR Level"].default_value = 0.0
+    rgb, value = nodes.new("ShaderNodeRGB"), nodes.new("ShaderNodeValue")
+    rgb.outputs[0].default_value = (0.7, 0.2, 0.1, 1.0)
+    value.outputs[0].default_value = 0.3
+    hue = nodes.new("ShaderNodeHueSaturation")
+    hue.inputs["Hue"].default_value = 0.7
+    links.new(rgb.outputs[0], hue.inputs["Color"])
+    mix = nodes.new("ShaderNodeMix")
+    mix.data_type, mix.blend_type = "RGBA", "SCREEN"
+    sockets = {s.identifier: s for s in mix.inputs}
+    links.new(hue.outputs["Color"], sockets["A_Color"])
+    sockets["B_Color"].default_value = (0.1, 0.3, 0.2, 1.0)
+    links.new(value.outputs[0], sockets["Factor_Float"])
+    result = {s.identifier: s for s in mix.outputs}["Result_Color"]
+    links.new(result, shader.inputs["Base Color"])
+    math_node, map_range = nodes.new("ShaderNodeMath"), nodes.new("ShaderNodeMapRange")
+    math_node.operation = "MULTIPLY"
+    math_node.inputs[1].default_value = 2.0
+    links.new(value.outputs[0], math_node.inputs[0])
+    links.new(math_node.outputs[0], map_range.inputs["Value"])
+    map_range.inputs["To Min"].default_value = 0.8
+    links.new(map_range.outputs["Result"], shader.inputs["Roughness"])
+    notes: list[str] = []
+    row = material_row(material, notes)
+    assert notes == [] and row["texture"] is None
+    bs.add_mesh(scene, "plane", material, size=4.0)
+    scene.whitted.samples = 16
+    whitted, cycles = _both(scene, tmp_path)
+    np.testing.assert_allclose(whitted.mean(axis=(0, 1)), cycles.mean(axis=(0, 1)), rtol=0.02)
+
+
+def test_a_colour_node_fed_by_an_unread_node_keeps_its_socket_value_with_a_note(addon):
+    from whitted.engine.sync.materials import material_row
+
+    material = bpy.data.materials.new("invert of white noise")
     nodes, links = material.node_tree.nodes, material.node_tree.links
     invert = nodes.new("ShaderNodeInvert")
+    links.new(nodes.new("ShaderNodeTexWhiteNoise").outputs["Color"], invert.inputs["Color"])
     links.new(invert.outputs["Color"], nodes["Principled BSDF"].inputs["Base Color"])
     notes: list[str] = []
     assert material_row(material, notes)["texture"] is None

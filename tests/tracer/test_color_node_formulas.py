@@ -17,6 +17,7 @@ from engine.tracer.textures import (
     ColorOp,
     ImageTexture,
     TextureCoordinates,
+    constant_color,
     coordinate_kinds,
     evaluate,
     texture_mean,
@@ -260,3 +261,27 @@ def test_a_colour_texture_below_zero_shades_black_as_a_clamped_base_colour():
     assert (render(sc, settings(4, 4))[0].rgba[..., :3] == 0.0).all()
     sc.textures = [grey]
     assert render(sc, settings(4, 4))[0].rgba[..., 0] == pytest.approx(0.2 / np.pi * 3.0)
+
+
+def test_a_constant_colour_input_broadcasts_against_textured_value_inputs():
+    """Hue/Saturation of a constant colour with a checker as its Hue: each hit turns the
+    constant by its own hue."""
+    checker = CheckerTexture((0.2,) * 3, (0.7,) * 3, 1.0, TextureCoordinates.OBJECT)
+    op = ColorOp(ColorNode.HUE_SATURATION, (checker, 1.0, 1.0, 1.0, (0.7, 0.2, 0.1)))
+    coords = np.array([[0.5, 0.5, 0.5], [1.5, 0.5, 0.5]])
+    hues = evaluate(checker, coords)[:, 0]
+    color = np.array([[0.7, 0.2, 0.1]])
+    want = [color_nodes.hue_saturation(color, h, 1.0, 1.0, 1.0)[0] for h in hues]
+    assert evaluate(op, coords) == pytest.approx(np.array(want))
+    assert len({tuple(np.round(row, 6)) for row in want}) == 2
+
+
+def test_a_node_of_constants_gives_its_constant_output():
+    multiply = ColorOp(ColorNode.MATH, (0.3, 2.0, 0.0), (0.0,), "MULTIPLY")
+    assert constant_color(multiply) == pytest.approx([0.6] * 3)
+    red = ColorOp(ColorNode.COMBINE, (0.0, 1.0, 1.0), blend="HSV")
+    assert constant_color(red) == pytest.approx([1.0, 0.0, 0.0])
+    huge = ColorOp(ColorNode.MATH, (10.0, 1000.0, 0.0), (0.0,), "POWER")
+    assert constant_color(huge) == pytest.approx([0.0] * 3)  # not finite: black, as at hits
+    with pytest.raises(ValueError, match="reads the texture"):
+        constant_color(ColorOp(ColorNode.INVERT, (1.0, CHECKER)))
