@@ -8,7 +8,7 @@ from ..engine.sync.materials import material_row
 from ..engine.sync.textures import NoPixels
 from ..engine.tracer.errors import SceneError
 from ..engine.tracer.scene import FresnelMode
-from ..engine.tracer.textures import Texture, TextureCoordinates
+from ..engine.tracer.textures import Texture, TextureCoordinates, coordinate_kinds
 from .base import WhittedPanel
 
 CUSTOM_PROPS = (
@@ -93,6 +93,7 @@ COORDINATE_LABELS = {
     TextureCoordinates.UV: "UV",
     TextureCoordinates.GENERATED: "Generated",
     TextureCoordinates.OBJECT: "Object",
+    TextureCoordinates.COLOR: "Color Attribute",
 }
 
 
@@ -107,7 +108,8 @@ TEXTURE_LABELS = (
 
 def texture_label(texture: Texture) -> str:
     """What the panel shows for a texture: its name and the coordinates it reads."""
-    return f"{texture.name} ({COORDINATE_LABELS[texture.coordinates]})"
+    kinds = ", ".join(COORDINATE_LABELS[kind] for kind in sorted(coordinate_kinds(texture)))
+    return f"{texture.name} ({kinds})"
 
 
 CLASSES = (MATERIAL_PT_whitted,)

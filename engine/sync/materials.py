@@ -11,7 +11,6 @@ import math
 
 import numpy as np
 
-from ..tracer.color_nodes import LUMINANCE
 from ..tracer.cryptomatte import name_id
 from ..tracer.errors import SceneError
 from ..tracer.scene import FresnelMode, Materials, default_material
@@ -22,7 +21,7 @@ from ..tracer.textures import (
     coordinate_kinds,
     leaves,
     shows_attribute,
-    texture_mean,
+    value_mean,
 )
 from .closures import to_row
 from .cryptomatte import DEFAULT_SURFACE
@@ -83,7 +82,7 @@ def material_row(material, notes: list[str], images: ImageCache | None = None) -
 
 def mask_mean(texture: Texture) -> float:
     """The mean opacity of an alpha mask (its mean colour's luminance, within [0, 1])."""
-    return float(np.clip(texture_mean(texture) @ LUMINANCE, 0.0, 1.0))
+    return float(np.clip(value_mean(texture), 0.0, 1.0))
 
 
 def lighting_radiance(materials: Materials, textures: list[Texture]) -> np.ndarray:
@@ -173,13 +172,20 @@ class MaterialTable:
         """The colour attribute the Color Attribute nodes of materials-table ``row`` name
         ("" for the render one, and for rows without such a node)."""
         values = self.rows[row]
-        for column in TEXTURE_COLUMNS:
-            texture = values.get(column, -1)
-            if texture >= 0:
-                for leaf in leaves(self.textures[texture]):
-                    if isinstance(leaf, AttributeTexture) and leaf.layer:
-                        return leaf.layer
-        return ""
+        layers = [
+            leaf.layer
+            for column in TEXTURE_COLUMNS
+            if values.get(column, -1) >= 0
+            for leaf in leaves(self.textures[values[column]])
+            if isinstance(leaf, AttributeTexture) and leaf.layer
+        ]
+        named = list(dict.fromkeys(layers))
+        if len(named) > 1:
+            owner = f"material '{values.get('name', row)}'"
+            note = f"{owner}: colour attributes {', '.join(named[1:])} read as {named[0]}"
+            if note not in self.notes:
+                self.notes.append(note)
+        return named[0] if named else ""
 
     def normal_mapped(self, row: int) -> bool:
         """Whether materials-table ``row`` has a normal map (its meshes need tangents)."""

@@ -9,7 +9,13 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..tracer.color_nodes import BLENDS, MAP_RANGE_MODES, MATH_OPERATIONS, ColorNode
+from ..tracer.color_nodes import (
+    BLENDS,
+    MAP_RANGE_MODES,
+    MATH_OPERATIONS,
+    VECTOR_OPERATIONS,
+    ColorNode,
+)
 
 RAMP_SIZE = 257  # entries of a Color Ramp's or RGB Curves' table, at i / 256, as Cycles bakes it
 # the channel each output of a Separate Color or Separate XYZ node gives
@@ -33,7 +39,8 @@ def _by_identifier(node) -> dict:
 
 
 def _mix_spec(node, _output, notes: list[str], owner: str) -> NodeSpec | None:
-    """A Mix node of colours or values (vectors are noted), or a legacy MixRGB node."""
+    """A Mix node of colours, values or vectors (by one factor; a factor per component is
+    noted), or a legacy MixRGB node."""
     if node.bl_idname == "ShaderNodeMixRGB":
         sockets = (node.inputs["Fac"], node.inputs["Color1"], node.inputs["Color2"])
         clamp, clamp_factor = node.use_clamp, True
@@ -41,12 +48,17 @@ def _mix_spec(node, _output, notes: list[str], owner: str) -> NodeSpec | None:
         s = _by_identifier(node)
         sockets = (s["Factor_Float"], s["A_Float"], s["B_Float"])
         return NodeSpec(ColorNode.MIX_VALUE, sockets, (float(node.clamp_factor),))
+    elif node.data_type == "VECTOR" and node.factor_mode == "UNIFORM":
+        s = _by_identifier(node)
+        sockets = (s["Factor_Float"], s["A_Vector"], s["B_Vector"])
+        return NodeSpec(ColorNode.MIX_VECTOR, sockets, (float(node.clamp_factor),))
     elif node.data_type == "RGBA":
         s = _by_identifier(node)
         sockets = (s["Factor_Float"], s["A_Color"], s["B_Color"])
         clamp, clamp_factor = node.clamp_result, node.clamp_factor
     else:
-        notes.append(f"{owner}: {node.name}'s {node.data_type} mix is not evaluated")
+        mode = f" {node.factor_mode.lower()}" if node.data_type == "VECTOR" else ""
+        notes.append(f"{owner}: {node.name}'s{mode} {node.data_type} mix is not evaluated")
         return None
     blend = node.blend_type
     if blend not in BLENDS:
@@ -114,6 +126,25 @@ def _combine_spec(node, _output, _notes: list[str], _owner: str) -> NodeSpec:
     return NodeSpec(ColorNode.COMBINE, tuple(node.inputs[i] for i in range(3)), blend=node.mode)
 
 
+def _vector_math_spec(node, _output, notes: list[str], owner: str) -> NodeSpec | None:
+    if node.operation not in VECTOR_OPERATIONS:
+        notes.append(f"{owner}: {node.name}'s {node.operation} is not evaluated")
+        return None
+    s = _by_identifier(node)
+    sockets = (s["Vector"], s["Vector_001"], s["Vector_002"], s["Scale"])
+    return NodeSpec(ColorNode.VECTOR_MATH, sockets, blend=node.operation)
+
+
+def _mapping_spec(node, _output, _notes: list[str], _owner: str) -> NodeSpec:
+    """A Mapping node, its Location, Rotation and Scale read at each hit too."""
+    sockets = tuple(node.inputs[name] for name in ("Vector", "Location", "Rotation", "Scale"))
+    return NodeSpec(ColorNode.MAPPING, sockets, blend=node.vector_type)
+
+
+def _combine_xyz_spec(node, _output, _notes: list[str], _owner: str) -> NodeSpec:
+    return NodeSpec(ColorNode.COMBINE, tuple(node.inputs[i] for i in range(3)), blend="XYZ")
+
+
 def _one_colour_spec(kind: ColorNode, *names: str):
     """A reader for a node whose inputs are ``names`` in the kind's order."""
 
@@ -143,4 +174,7 @@ COLOR_NODES = {
     "ShaderNodeSeparateColor": _separate_spec,
     "ShaderNodeSeparateXYZ": _separate_spec,
     "ShaderNodeCombineColor": _combine_spec,
+    "ShaderNodeCombineXYZ": _combine_xyz_spec,
+    "ShaderNodeVectorMath": _vector_math_spec,
+    "ShaderNodeMapping": _mapping_spec,
 }

@@ -16,7 +16,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..tracer.textures import shows_attribute, texture_mean
+from ..tracer.textures import shows_attribute, texture_mean, value_mean
 from . import closures
 from .closures import Closure
 from .convert import rgb
@@ -129,7 +129,7 @@ class _Walker:
         ref = self.texture(node, "Roughness")
         if ref is None:
             return self.value(node, "Roughness"), None
-        mean = float(np.clip(closures.luminance(texture_mean(ref.texture)), 0.0, 1.0))
+        mean = float(np.clip(value_mean(ref.texture), 0.0, 1.0))
         self.notes.append(
             f"{self.owner}: the Roughness texture of {node.name} sets the highlight per hit; "
             f"the mirror and the layer take its mean roughness {mean:.2f}"

@@ -16,14 +16,15 @@ from dataclasses import replace
 from typing import NamedTuple
 
 import numpy as np
-from mathutils import Euler
 
+from ..tracer import color_nodes
 from ..tracer.color_nodes import COLOR_INPUTS
 from ..tracer.textures import (
     AttributeTexture,
     BrickTexture,
     CheckerTexture,
     ColorOp,
+    CoordinateTexture,
     Extension,
     GradientTexture,
     ImageTexture,
@@ -34,13 +35,14 @@ from ..tracer.textures import (
     TextureCoordinates,
     VoronoiTexture,
     WaveTexture,
+    leaves,
 )
 from .node_specs import CHANNEL_OUTPUTS, COLOR_NODES, SEPARATE_NODES
 from .shader_values import Groups, group_key, input_value, socket_value, upstream
 
 # procedural textures whose Color and value outputs are one grey: one texture serves both
 ONE_GREY = {"ShaderNodeTexGradient", "ShaderNodeTexWave"}
-OUTPUTS = {"Color", "Result", "Value"}  # the outputs of texture and colour nodes read
+OUTPUTS = {"Color", "Result", "Value", "Vector"}  # the outputs of texture and colour nodes read
 MAX_COLOR_NODES = 32  # deeper graphs of colour nodes are cut off
 COORDINATE_OUTPUTS = {
     "UV": TextureCoordinates.UV,
@@ -62,6 +64,8 @@ MISSING_IMAGE = (1.0, 0.0, 1.0)  # Cycles' colour for an image it cannot load
 ALPHA_KEY = -1  # appended to a texture node's key for the texture of its Alpha output
 FACTOR_KEY = -2  # appended to a procedural texture's key for the texture of its value
 CHANNEL_KEY = -3  # minus the channel, appended to a Separate node's key per output
+COORDINATE_KEY = -7  # minus the kind, appended to a coordinate node's key per output
+COORDINATE_NODES = {"ShaderNodeTexCoord", "ShaderNodeUVMap"}
 
 
 class TextureRef(NamedTuple):
@@ -202,7 +206,9 @@ class TextureContext(NamedTuple):
     owner: str
     images: ImageCache
     reached: frozenset | None = None
-    made: dict | None = None  # key -> TextureRef already read (a node feeding several inputs)
+    made: dict | None = (
+        None  # key -> (depth, TextureRef) read before (a node feeding several inputs)
+    )
 
     def premultiplies(self, node, groups: Groups) -> bool:
         """Whether an image node's colour is premultiplied: its Alpha output unused."""
@@ -219,11 +225,11 @@ def _texture_at(socket, ctx: TextureContext, groups: Groups, depth: int = 0) -> 
     if source is None or not _read_output(source, up.output):
         return None
     key = _output_key(source, up)
-    if ctx.made is not None and key in ctx.made:
-        return ctx.made[key]
+    if ctx.made is not None and key in ctx.made and ctx.made[key][0] <= depth:
+        return ctx.made[key][1]  # read before with at least as much depth left
     ref = _new_texture_at(up, ctx, depth)
     if ctx.made is not None:
-        ctx.made[key] = ref
+        ctx.made[key] = (depth, ref)
     return ref
 
 
@@ -231,6 +237,8 @@ def _read_output(node, output) -> bool:
     """Whether ``output`` of ``node`` is one a texture is read from."""
     if node.bl_idname in SEPARATE_NODES:
         return output.name in CHANNEL_OUTPUTS
+    if node.bl_idname in COORDINATE_NODES:
+        return node.bl_idname == "ShaderNodeUVMap" or output.name in COORDINATE_OUTPUTS
     return output.name in OUTPUTS or _grey_output(node, output)
 
 
@@ -239,6 +247,8 @@ def _output_key(node, up) -> tuple[int, ...]:
     key = group_key(node, up.groups)
     if node.bl_idname in SEPARATE_NODES:
         return (*key, CHANNEL_KEY - CHANNEL_OUTPUTS[up.output.name])
+    if node.bl_idname in COORDINATE_NODES:
+        return (*key, COORDINATE_KEY - COORDINATE_OUTPUTS.get(up.output.name, 0))
     if _grey_output(node, up.output) and node.bl_idname not in ONE_GREY:
         return (*key, FACTOR_KEY)
     return key
@@ -253,17 +263,20 @@ def _new_texture_at(up, ctx: TextureContext, depth: int) -> TextureRef | None:
             return None
         return _texture_at(through[0].from_socket, ctx, up.groups, depth + 1)
     key = _output_key(source, up)
+    if source.bl_idname in COORDINATE_NODES:
+        kind = _coordinate_kind(source, up.output, ctx.notes, ctx.owner)
+        return TextureRef(key, CoordinateTexture(kind, name=source.name))
     if source.bl_idname == "ShaderNodeTexChecker":
-        return TextureRef(key, _checker(source, ctx.notes, ctx.owner, up.groups))
+        return TextureRef(key, _checker(source, ctx, up.groups))
     if source.bl_idname == "ShaderNodeVertexColor":
         return TextureRef(key, AttributeTexture(source.layer_name, name=source.name))
     if source.bl_idname in PROCEDURAL_NODES:
         grey = _grey_output(source, up.output) and source.bl_idname not in ONE_GREY
         read = PROCEDURAL_NODES[source.bl_idname][1]
-        return TextureRef(key, read(source, ctx.notes, ctx.owner, up.groups, grey))
+        return TextureRef(key, read(source, ctx, up.groups, grey))
     if source.bl_idname == "ShaderNodeTexImage":
         premultiply = ctx.premultiplies(source, up.groups)
-        image = _image(source, ctx.notes, ctx.owner, ctx.images, up.groups, premultiply)
+        image = _image(source, ctx, up.groups, premultiply)
         return TextureRef(key, image)
     if source.bl_idname in COLOR_NODES and depth < MAX_COLOR_NODES:
         op = _color_node(source, up.output, ctx, up.groups, depth + 1)
@@ -285,9 +298,9 @@ def _value_texture_at(socket, ctx: TextureContext, groups: Groups, depth: int = 
         return None
     key = (*group_key(source, up.groups), ALPHA_KEY)
     if source.bl_idname == "ShaderNodeTexChecker":  # its Fac
-        checker = _checker(source, ctx.notes, ctx.owner, up.groups)
+        checker = _checker(source, ctx, up.groups)
         return TextureRef(key, replace(checker, color1=(1.0, 1.0, 1.0), color2=(0.0, 0.0, 0.0)))
-    image = _image(source, ctx.notes, ctx.owner, ctx.images, up.groups, False, alpha=True)
+    image = _image(source, ctx, up.groups, False, alpha=True)
     return TextureRef(key, image)
 
 
@@ -298,18 +311,18 @@ def _color_node(node, output, ctx: TextureContext, groups: Groups, depth: int) -
     spec = COLOR_NODES[node.bl_idname](node, output, ctx.notes, ctx.owner)
     if spec is None:
         return None
-    inputs, textured = [], []
+    inputs = []
     for socket, is_colour in zip(spec.sockets, COLOR_INPUTS[spec.kind], strict=True):
         read = _texture_at if is_colour else _value_texture_at
         ref = read(socket, ctx, groups, depth)
-        if ref is None:
-            inputs.append(socket_value(socket, ctx.notes, ctx.owner, groups))
-        else:
-            inputs.append(ref.texture)
-            textured.append(ref.texture.name)
+        inputs.append(
+            socket_value(socket, ctx.notes, ctx.owner, groups) if ref is None else ref.texture
+        )
+    textured = [x for x in inputs if isinstance(x, Texture)]
     if not textured:
         return None
-    name = f"{node.name} of {' and '.join(dict.fromkeys(textured))}"
+    names = dict.fromkeys(leaf.name for x in textured for leaf in leaves(x))
+    name = f"{node.name} of {' and '.join(names)}"  # named by its textures, not its nodes
     return ColorOp(spec.kind, tuple(inputs), spec.params, spec.blend, spec.table, name)
 
 
@@ -327,8 +340,8 @@ def environment_texture(
         return None
     if up.output.name != "Color":
         return None
-    kind, mapping = _coordinates(source, TextureCoordinates.GENERATED, notes, owner, up.groups)
-    if kind != TextureCoordinates.GENERATED:
+    kind, mapping, vector = _coordinates(source, TextureCoordinates.GENERATED, ctx, up.groups)
+    if kind != TextureCoordinates.GENERATED or vector is not None:
         notes.append(f"{owner}: {source.name}'s {kind.name} coordinates read as the direction")
     if source.projection != "EQUIRECTANGULAR":
         notes.append(
@@ -342,7 +355,7 @@ def environment_texture(
         TextureCoordinates.GENERATED,
         mapping,
         name,
-        encoded,
+        srgb_encoded=encoded,
     )
 
 
@@ -397,8 +410,9 @@ def _is_bump(node) -> bool:
     return node is not None and node.bl_idname == "ShaderNodeBump" and not node.mute
 
 
-def _checker(node, notes: list[str], owner: str, groups: Groups) -> CheckerTexture:
-    kind, mapping = _coordinates(node, TextureCoordinates.GENERATED, notes, owner, groups)
+def _checker(node, ctx: TextureContext, groups: Groups) -> CheckerTexture:
+    kind, mapping, vector = _coordinates(node, TextureCoordinates.GENERATED, ctx, groups)
+    notes, owner = ctx.notes, ctx.owner
     return CheckerTexture(
         input_value(node, "Color1", notes, owner, groups),
         input_value(node, "Color2", notes, owner, groups),
@@ -406,6 +420,7 @@ def _checker(node, notes: list[str], owner: str, groups: Groups) -> CheckerTextu
         kind,
         mapping,
         node.name,
+        vector,
     )
 
 
@@ -415,31 +430,28 @@ def _grey_output(node, output) -> bool:
     return PROCEDURAL_NODES.get(node.bl_idname, ("",))[0] == output.identifier
 
 
-def _procedural(
-    texture_type, node, notes: list[str], owner: str, groups: Groups, inputs: dict, **fields
-):
+def _procedural(texture_type, node, ctx: TextureContext, groups: Groups, inputs: dict, **fields):
     """A procedural texture of ``texture_type`` made of ``fields`` and of the values of
     ``node``'s inputs (``inputs``: field -> input name; floats, colours as RGB tuples). It
     is read at the coordinates, through the mappings, that feed ``node``'s Vector input
     (generated coordinates when unlinked)."""
-    coordinates, mapping = _coordinates(node, TextureCoordinates.GENERATED, notes, owner, groups)
+    kind, mapping, vector = _coordinates(node, TextureCoordinates.GENERATED, ctx, groups)
     for field, name in inputs.items():
-        value = input_value(node, name, notes, owner, groups)
+        value = input_value(node, name, ctx.notes, ctx.owner, groups)
         fields[field] = tuple(value) if isinstance(value, tuple) else float(value)
-    return texture_type(**fields, coordinates=coordinates, mapping=mapping, name=node.name)
+    return texture_type(**fields, coordinates=kind, mapping=mapping, vector=vector, name=node.name)
 
 
-def _gradient(node, notes: list[str], owner: str, groups: Groups, _grey: bool) -> GradientTexture:
+def _gradient(node, ctx: TextureContext, groups: Groups, _grey: bool) -> GradientTexture:
     """A Gradient Texture node's grey (its Color and Factor alike)."""
-    return _procedural(GradientTexture, node, notes, owner, groups, {}, kind=node.gradient_type)
+    return _procedural(GradientTexture, node, ctx, groups, {}, kind=node.gradient_type)
 
 
-def _magic(node, notes: list[str], owner: str, groups: Groups, factor: bool) -> MagicTexture:
+def _magic(node, ctx: TextureContext, groups: Groups, factor: bool) -> MagicTexture:
     return _procedural(
         MagicTexture,
         node,
-        notes,
-        owner,
+        ctx,
         groups,
         {"scale": "Scale", "distortion": "Distortion"},
         depth=int(node.turbulence_depth),
@@ -447,14 +459,13 @@ def _magic(node, notes: list[str], owner: str, groups: Groups, factor: bool) -> 
     )
 
 
-def _brick(node, notes: list[str], owner: str, groups: Groups, factor: bool) -> BrickTexture:
+def _brick(node, ctx: TextureContext, groups: Groups, factor: bool) -> BrickTexture:
     """A Brick Texture node's Color, or with ``factor`` its mortar Factor; textures on its
     colour inputs take their socket values (noted)."""
     return _procedural(
         BrickTexture,
         node,
-        notes,
-        owner,
+        ctx,
         groups,
         {
             "color1": "Color1",
@@ -475,14 +486,13 @@ def _brick(node, notes: list[str], owner: str, groups: Groups, factor: bool) -> 
     )
 
 
-def _wave(node, notes: list[str], owner: str, groups: Groups, _grey: bool) -> WaveTexture:
+def _wave(node, ctx: TextureContext, groups: Groups, _grey: bool) -> WaveTexture:
     """A Wave Texture node's grey (its Color and Factor alike)."""
     bands = node.wave_type == "BANDS"
     return _procedural(
         WaveTexture,
         node,
-        notes,
-        owner,
+        ctx,
         groups,
         {
             "scale": "Scale",
@@ -498,9 +508,10 @@ def _wave(node, notes: list[str], owner: str, groups: Groups, _grey: bool) -> Wa
     )
 
 
-def _voronoi(node, notes: list[str], owner: str, groups: Groups, distance: bool) -> VoronoiTexture:
+def _voronoi(node, ctx: TextureContext, groups: Groups, distance: bool) -> VoronoiTexture:
     """A Voronoi Texture node's Color, or with ``distance`` its Distance; other dimensions,
     features, metrics, a Detail above 0 or Normalize are read as 3D F1 Euclidean (noted)."""
+    notes, owner = ctx.notes, ctx.owner
     detail = float(input_value(node, "Detail", notes, owner, groups))
     kind = (node.voronoi_dimensions, node.feature, node.distance)
     if kind != ("3D", "F1", "EUCLIDEAN") or detail > 0.0 or node.normalize:
@@ -511,26 +522,24 @@ def _voronoi(node, notes: list[str], owner: str, groups: Groups, distance: bool)
     return _procedural(
         VoronoiTexture,
         node,
-        notes,
-        owner,
+        ctx,
         groups,
         {"scale": "Scale", "randomness": "Randomness"},
         distance=distance,
     )
 
 
-def _noise(node, notes: list[str], owner: str, groups: Groups, factor: bool) -> NoiseTexture:
+def _noise(node, ctx: TextureContext, groups: Groups, factor: bool) -> NoiseTexture:
     """A Noise Texture node's Color, or with ``factor`` its Factor; other dimensions and
     types than 3D fBm are read as 3D fBm (noted)."""
     if node.noise_dimensions != "3D" or node.noise_type != "FBM":
-        notes.append(
-            f"{owner}: {node.name}'s {node.noise_dimensions} {node.noise_type} noise read as 3D fBm"
+        ctx.notes.append(
+            f"{ctx.owner}: {node.name}'s {node.noise_dimensions} {node.noise_type} noise read as 3D fBm"
         )
     return _procedural(
         NoiseTexture,
         node,
-        notes,
-        owner,
+        ctx,
         groups,
         {
             "scale": "Scale",
@@ -545,7 +554,7 @@ def _noise(node, notes: list[str], owner: str, groups: Groups, factor: bool) -> 
 
 
 # each procedural texture node: the output read as a grey colour (and as a value for
-# masks), and its reader (node, notes, owner, groups, that output asked for) -> texture
+# masks), and its reader (node, context, groups, that output asked for) -> texture
 PROCEDURAL_NODES = {
     "ShaderNodeTexNoise": ("Fac", _noise),
     "ShaderNodeTexVoronoi": ("Distance", _voronoi),
@@ -563,18 +572,13 @@ TEXTURE_NODES = {
 
 
 def _image(
-    node,
-    notes: list[str],
-    owner: str,
-    images: ImageCache,
-    groups: Groups,
-    premultiply: bool,
-    alpha: bool = False,
+    node, ctx: TextureContext, groups: Groups, premultiply: bool, alpha: bool = False
 ) -> ImageTexture:
     """The texture of ``node``'s Color output (``premultiply``: by its alpha), or with
     ``alpha`` of its Alpha output."""
-    kind, mapping = _coordinates(node, TextureCoordinates.UV, notes, owner, groups)
-    pixels, encoded, name = _pixels(node, notes, owner, images, premultiply, alpha)
+    kind, mapping, vector = _coordinates(node, TextureCoordinates.UV, ctx, groups)
+    notes, owner = ctx.notes, ctx.owner
+    pixels, encoded, name = _pixels(node, notes, owner, ctx.images, premultiply, alpha)
     interpolation = INTERPOLATION.get(node.interpolation)
     if interpolation is None:
         notes.append(f"{owner}: {node.name}'s {node.interpolation} interpolation read as Linear")
@@ -588,7 +592,8 @@ def _image(
         kind,
         mapping,
         name,
-        encoded,
+        srgb_encoded=encoded,
+        vector=vector,
     )
 
 
@@ -606,48 +611,72 @@ def _pixels(
     return pixels, encoded, node.image.name + (" alpha" if alpha else "")
 
 
+class Coordinates(NamedTuple):
+    """Where a texture node reads its point: a coordinate kind through a mapping (texture
+    space <- coordinates), or, where a graph of nodes drives its Vector input, that
+    graph's output through the mapping."""
+
+    kind: TextureCoordinates
+    mapping: np.ndarray
+    vector: Texture | None = None
+
+
 def _coordinates(
-    node, default: TextureCoordinates, notes: list[str], owner: str, groups: Groups
-) -> tuple[TextureCoordinates, np.ndarray]:
-    """The coordinate kind feeding ``node``'s Vector input (``node`` inside ``groups``) and
-    the mappings on the way, composed into one matrix (texture space <- coordinates)."""
+    node, default: TextureCoordinates, ctx: TextureContext, groups: Groups
+) -> Coordinates:
+    """Where ``node`` (inside ``groups``) reads its point: the coordinate kind feeding its
+    Vector input, with the Mapping nodes on the way composed into one matrix, or the graph
+    of nodes (a texture's colour, Vector Math, ...) that drives it after them."""
+    notes, owner = ctx.notes, ctx.owner
     mapping = np.eye(4)
     socket = node.inputs.get("Vector")
     if socket is None or not socket.enabled:  # a 1D noise or Voronoi reads W alone
         notes.append(f"{owner}: {node.name} has no Vector input here: read at {default.name}")
-        return default, mapping
+        return Coordinates(default, mapping)
     mapped = False
     while True:
         up = upstream(socket, groups)
-        source, from_socket, groups = up.node, up.output, up.groups
+        source, from_socket = up.node, up.output
         if source is None:
             if mapped:
                 notes.append(f"{owner}: an unlinked Mapping vector read as {default.name}")
-            return default, mapping
-        if source.bl_idname == "ShaderNodeMapping":
+            return Coordinates(default, mapping)
+        if source.bl_idname == "ShaderNodeMapping" and not source.mute:
             mapped = True
-            mapping = mapping @ _mapping_matrix(source, notes, owner, groups)
-            socket = source.inputs["Vector"]
+            mapping = mapping @ _mapping_matrix(source, notes, owner, up.groups)
+            socket, groups = source.inputs["Vector"], up.groups
             continue
-        if source.bl_idname == "ShaderNodeUVMap":
-            if source.uv_map:
-                notes.append(f"{owner}: UV Map '{source.uv_map}' read as the render UV map")
-            return TextureCoordinates.UV, mapping
-        kind = COORDINATE_OUTPUTS.get(from_socket.name)
-        if source.bl_idname == "ShaderNodeTexCoord" and kind is not None:
-            if kind == TextureCoordinates.OBJECT and source.object is not None:
-                notes.append(f"{owner}: Object coordinates of '{source.object.name}' read as own")
-            return kind, mapping
+        kind = _coordinate_kind(source, from_socket, notes, owner)
+        if kind is not None:
+            return Coordinates(kind, mapping)
+        graph = _texture_at(socket, ctx, groups)
+        if graph is not None:
+            return Coordinates(default, mapping, graph.texture)
         notes.append(
             f"{owner}: {source.bl_idname} {from_socket.name} coordinates read as {default.name}"
         )
-        return default, mapping
+        return Coordinates(default, mapping)
+
+
+def _coordinate_kind(source, output, notes: list[str], owner: str) -> TextureCoordinates | None:
+    """The coordinate kind a UV Map node or a Texture Coordinate node's ``output`` gives;
+    None for other nodes and outputs."""
+    if source.bl_idname == "ShaderNodeUVMap":
+        if source.uv_map:
+            notes.append(f"{owner}: UV Map '{source.uv_map}' read as the render UV map")
+        return TextureCoordinates.UV
+    kind = COORDINATE_OUTPUTS.get(output.name)
+    if source.bl_idname == "ShaderNodeTexCoord" and kind is not None:
+        if kind == TextureCoordinates.OBJECT and source.object is not None:
+            notes.append(f"{owner}: Object coordinates of '{source.object.name}' read as own")
+        return kind
+    return None
 
 
 def _mapping_matrix(node, notes: list[str], owner: str, groups: Groups) -> np.ndarray:
-    """The Mapping node's transform as a 4x4, as Cycles applies it: Point = T R S, Vector =
-    R S, Texture = S^-1 R^T T^-1 (a zero scale gives 0 on its axis, Cycles' safe divide);
-    Normal is not a point mapping and reads as identity."""
+    """The Mapping node's transform as a 4x4, as Cycles applies it (Point, Texture, Vector:
+    engine.tracer.color_nodes.mapping, affine in the vector); Normal is not a point mapping
+    and reads as identity."""
     kind = node.vector_type
     if kind == "NORMAL":
         notes.append(f"{owner}: Normal mapping {node.name} read as identity")
@@ -658,15 +687,11 @@ def _mapping_matrix(node, notes: list[str], owner: str, groups: Groups) -> np.nd
         return np.array(input_value(node, name, notes, owner, groups) if has else fallback)
 
     location = vector("Location", (0.0, 0.0, 0.0))
-    rotation = np.array(Euler(vector("Rotation", (0.0, 0.0, 0.0)), "XYZ").to_matrix())
+    rotation = vector("Rotation", (0.0, 0.0, 0.0))
     scale = vector("Scale", (1.0, 1.0, 1.0))
+    points = np.vstack([np.zeros(3), np.eye(3)])  # the origin and the three axes
+    moved = color_nodes.mapping(points, location, rotation, scale, kind)
     m = np.eye(4)
-    if kind == "TEXTURE":
-        inverse_scale = np.where(scale != 0.0, 1.0 / np.where(scale != 0.0, scale, 1.0), 0.0)
-        m[:3, :3] = np.diag(inverse_scale) @ rotation.T
-        m[:3, 3] = -m[:3, :3] @ location
-        return m
-    m[:3, :3] = rotation @ np.diag(scale)
-    if kind == "POINT":
-        m[:3, 3] = location
+    m[:3, :3] = (moved[1:] - moved[0]).T
+    m[:3, 3] = moved[0]
     return m

@@ -35,6 +35,9 @@ class ColorNode(enum.IntEnum):
     SEPARATE = 10  # colour; params: channel (0, 1, 2); a mode (RGB, HSV, HSL)
     COMBINE = 11  # the three channels; a mode (RGB, HSV, HSL)
     MIX_VALUE = 12  # factor, A, B (values); params: clamp factor (0/1)
+    VECTOR_MATH = 13  # A, B, C (vectors), scale; an operation
+    MAPPING = 14  # vector, location, rotation (XYZ Euler, radians), scale; a vector type
+    MIX_VECTOR = 15  # factor, A, B (vectors); params: clamp factor (0/1)
 
 
 # per kind, which inputs are colours (the others are values)
@@ -52,6 +55,9 @@ COLOR_INPUTS = {
     ColorNode.SEPARATE: (True,),
     ColorNode.COMBINE: (False, False, False),
     ColorNode.MIX_VALUE: (False, False, False),
+    ColorNode.VECTOR_MATH: (True, True, True, False),
+    ColorNode.MAPPING: (True, True, True, True),
+    ColorNode.MIX_VECTOR: (False, True, True),
 }
 # kinds whose output is a value (a grey where a colour is read)
 VALUE_OUTPUTS = {
@@ -94,6 +100,31 @@ MATH_OPERATIONS = (
 MAP_RANGE_MODES = ("LINEAR", "STEPPED", "SMOOTHSTEP", "SMOOTHERSTEP")
 CLAMP_TYPES = ("MINMAX", "RANGE")
 COLOR_MODES = ("RGB", "HSV", "HSL")
+MAPPING_TYPES = ("POINT", "TEXTURE", "VECTOR", "NORMAL")
+COMBINE_MODES = (*COLOR_MODES, "XYZ")  # XYZ: a Combine XYZ node (its output a vector)
+VECTOR_VALUE_OPERATIONS = ("DOT_PRODUCT", "DISTANCE", "LENGTH")  # whose output is a value
+VECTOR_OPERATIONS = (
+    "ADD",
+    "SUBTRACT",
+    "MULTIPLY",
+    "DIVIDE",
+    "MULTIPLY_ADD",
+    "CROSS_PRODUCT",
+    "SCALE",
+    "NORMALIZE",
+    "ABSOLUTE",
+    "MINIMUM",
+    "MAXIMUM",
+    "FLOOR",
+    "CEIL",
+    "FRACTION",
+    "MODULO",
+    "SNAP",
+    "SINE",
+    "COSINE",
+    "TANGENT",
+    *VECTOR_VALUE_OPERATIONS,
+)
 
 
 def column(x):
@@ -341,4 +372,93 @@ def map_range(
     out = to_min + factor * (to_max - to_min)
     if clamp and mode in {"LINEAR", "STEPPED"}:
         out = np.clip(out, np.minimum(to_min, to_max), np.maximum(to_min, to_max))
+    return out
+
+
+def vector_math(a: np.ndarray, b: np.ndarray, c: np.ndarray, scale, operation: str):
+    """Cycles' Vector Math node on vectors (n, 3) (or (3,)): a vector, or for Dot Product,
+    Distance and Length a value (n,). Division, Modulo, Snap and Normalize are safe (0
+    where Cycles gives 0)."""
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        if operation in {"ADD", "SUBTRACT", "MULTIPLY", "MINIMUM", "MAXIMUM"}:
+            return {
+                "ADD": np.add,
+                "SUBTRACT": np.subtract,
+                "MULTIPLY": np.multiply,
+                "MINIMUM": np.minimum,
+                "MAXIMUM": np.maximum,
+            }[operation](a, b)
+        if operation == "DIVIDE":
+            return np.where(b != 0.0, a / np.where(b != 0.0, b, 1.0), 0.0)
+        if operation == "MULTIPLY_ADD":
+            return a * b + c
+        if operation == "CROSS_PRODUCT":
+            a, b = np.broadcast_arrays(a, b)
+            return np.cross(a, b)
+        if operation == "SCALE":
+            return a * column(scale)
+        if operation == "NORMALIZE":
+            length = np.sqrt(np.sum(a * a, axis=-1, keepdims=True))
+            return np.where(length != 0.0, a / np.where(length != 0.0, length, 1.0), a)
+        if operation == "ABSOLUTE":
+            return np.abs(a)
+        if operation == "FLOOR":
+            return np.floor(a)
+        if operation == "CEIL":
+            return np.ceil(a)
+        if operation == "FRACTION":
+            return a - np.floor(a)
+        if operation == "MODULO":
+            return np.where(b != 0.0, np.fmod(a, np.where(b != 0.0, b, 1.0)), 0.0)
+        if operation == "SNAP":
+            ratio = np.where(b != 0.0, a / np.where(b != 0.0, b, 1.0), 0.0)
+            return np.floor(ratio) * b
+        if operation == "SINE":
+            return np.sin(a)
+        if operation == "COSINE":
+            return np.cos(a)
+        if operation == "TANGENT":
+            return np.tan(a)
+        if operation == "DOT_PRODUCT":
+            return np.sum(a * b, axis=-1)
+        if operation == "DISTANCE":
+            return np.sqrt(np.sum((a - b) ** 2, axis=-1))
+        if operation == "LENGTH":
+            return np.sqrt(np.sum(a * a, axis=-1))
+    raise ValueError(f"unknown vector math operation {operation}")
+
+
+def mapping(v: np.ndarray, location, rotation, scale, kind: str) -> np.ndarray:
+    """Cycles' Mapping node on vectors (n, 3) (or (3,)): Point R (S v) + L, Texture
+    R^T (v - L) / S, Vector R (S v), Normal unit(R (v / S)), with R the XYZ Euler rotation
+    (radians) and divisions by a zero scale giving 0."""
+    if kind == "POINT":
+        return _rotated(v * scale, rotation) + location
+    if kind == "TEXTURE":
+        return _divided(_rotated(v - location, rotation, inverse=True), scale)
+    if kind == "VECTOR":
+        return _rotated(v * scale, rotation)
+    return vector_math(_rotated(_divided(v, scale), rotation), 0.0, 0.0, 1.0, "NORMALIZE")
+
+
+def _divided(a, b):
+    b = np.asarray(b, np.float64)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(b != 0.0, a / np.where(b != 0.0, b, 1.0), 0.0)
+
+
+def _rotated(v, angles, inverse: bool = False) -> np.ndarray:
+    """Vectors ``v`` turned about X, then Y, then Z by ``angles`` (an XYZ Euler: R = Rz Ry Rx),
+    or with ``inverse`` by R^T (Z, Y, X turned back)."""
+    v = np.asarray(v, np.float64)
+    angles = np.asarray(angles, np.float64)
+    out = np.broadcast_to(v, np.broadcast_shapes(v.shape, angles.shape)).copy()
+    axes = (2, 1, 0) if inverse else (0, 1, 2)
+    for axis in axes:
+        angle = -angles[..., axis] if inverse else angles[..., axis]
+        cos, sin = np.cos(angle), np.sin(angle)
+        i, j = [(1, 2), (2, 0), (0, 1)][axis]  # the plane turned, right-handed
+        a, b = out[..., i].copy(), out[..., j].copy()
+        out[..., i] = cos * a - sin * b
+        out[..., j] = sin * a + cos * b
     return out

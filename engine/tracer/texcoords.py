@@ -17,7 +17,7 @@ import numpy as np
 
 from .color_nodes import LUMINANCE
 from .scene import Materials, Mesh
-from .textures import Texture, TextureCoordinates, coordinate_kinds, evaluate
+from .textures import Texture, TextureCoordinates, coordinate_kinds, evaluate, is_vector
 from .vec import interpolate, rows
 
 if TYPE_CHECKING:
@@ -137,11 +137,13 @@ def hit_tint(
     u: np.ndarray,
     v: np.ndarray,
     p: np.ndarray,
+    values: bool = False,
 ) -> np.ndarray | None:
     """The colour (n, 3) at each hit (triangle ``prim`` at barycentrics (u, v), or analytic
     ``sphere``) of the texture its material names in the column ``material_texture`` (1
     where it names none), or None when no hit's material has one; ``p`` are the
-    camera-relative hit points."""
+    camera-relative hit points. With ``values``, a texture whose output is a vector gives
+    the grey of its components' mean, what a value input reads of it."""
     corners, spheres = geo.triangles.texcoords, geo.spheres
     texture_of_hit = material_texture[material]
     textured = np.flatnonzero(texture_of_hit >= 0)
@@ -159,7 +161,10 @@ def hit_tint(
                 )
             return coords[kind]
 
-        tint[at] = evaluate(textures[int(texture_id)], coords_of)
+        texture = textures[int(texture_id)]
+        tint[at] = evaluate(texture, coords_of)
+        if values and is_vector(texture):
+            tint[at] = tint[at].mean(axis=1, keepdims=True)
     return tint
 
 
@@ -175,6 +180,7 @@ def hit_luminance(
     p: np.ndarray,
 ) -> np.ndarray | None:
     """The luminance (n,) of :func:`hit_tint`'s colours: a texture read as a value (a
-    roughness, a mask, a height), as Blender converts a colour; None as there."""
-    color = hit_tint(textures, material_texture, geo, material, prim, sphere, u, v, p)
+    roughness, a mask, a height), as Blender converts a colour (a vector: the mean of its
+    components); None as there."""
+    color = hit_tint(textures, material_texture, geo, material, prim, sphere, u, v, p, True)
     return None if color is None else color @ LUMINANCE

@@ -22,7 +22,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import brick, color_nodes, magic, noise, voronoi
-from .color_nodes import COLOR_INPUTS, LUMINANCE, VALUE_OUTPUTS, ColorNode
+from .color_nodes import (
+    COLOR_INPUTS,
+    LUMINANCE,
+    VALUE_OUTPUTS,
+    VECTOR_VALUE_OPERATIONS,
+    ColorNode,
+)
 from .vec import apply_point
 
 
@@ -67,6 +73,7 @@ class ImageTexture:
     mapping: np.ndarray = field(default_factory=_identity)  # (4, 4), texture space <- coords
     name: str = "image"
     srgb_encoded: bool = False
+    vector: Texture | None = None  # a graph giving the lookup point, else ``coordinates``
 
 
 @dataclass(frozen=True, eq=False)
@@ -79,6 +86,7 @@ class CheckerTexture:
     coordinates: TextureCoordinates = TextureCoordinates.GENERATED
     mapping: np.ndarray = field(default_factory=_identity)
     name: str = "checker"
+    vector: Texture | None = None  # a graph giving the lookup point, else ``coordinates``
 
 
 @dataclass(frozen=True, eq=False)
@@ -96,6 +104,7 @@ class NoiseTexture:
     coordinates: TextureCoordinates = TextureCoordinates.GENERATED
     mapping: np.ndarray = field(default_factory=_identity)
     name: str = "noise"
+    vector: Texture | None = None  # a graph giving the lookup point, else ``coordinates``
 
 
 @dataclass(frozen=True, eq=False)
@@ -110,6 +119,7 @@ class VoronoiTexture:
     coordinates: TextureCoordinates = TextureCoordinates.GENERATED
     mapping: np.ndarray = field(default_factory=_identity)
     name: str = "voronoi"
+    vector: Texture | None = None  # a graph giving the lookup point, else ``coordinates``
 
 
 @dataclass(frozen=True, eq=False)
@@ -121,6 +131,7 @@ class GradientTexture:
     coordinates: TextureCoordinates = TextureCoordinates.GENERATED
     mapping: np.ndarray = field(default_factory=_identity)
     name: str = "gradient"
+    vector: Texture | None = None  # a graph giving the lookup point, else ``coordinates``
 
 
 @dataclass(frozen=True, eq=False)
@@ -140,6 +151,7 @@ class WaveTexture:
     coordinates: TextureCoordinates = TextureCoordinates.GENERATED
     mapping: np.ndarray = field(default_factory=_identity)
     name: str = "wave"
+    vector: Texture | None = None  # a graph giving the lookup point, else ``coordinates``
 
 
 @dataclass(frozen=True, eq=False)
@@ -165,6 +177,7 @@ class BrickTexture:
     coordinates: TextureCoordinates = TextureCoordinates.GENERATED
     mapping: np.ndarray = field(default_factory=_identity)
     name: str = "brick"
+    vector: Texture | None = None  # a graph giving the lookup point, else ``coordinates``
 
 
 @dataclass(frozen=True, eq=False)
@@ -180,6 +193,7 @@ class MagicTexture:
     coordinates: TextureCoordinates = TextureCoordinates.GENERATED
     mapping: np.ndarray = field(default_factory=_identity)
     name: str = "magic"
+    vector: Texture | None = None  # a graph giving the lookup point, else ``coordinates``
 
 
 @dataclass(frozen=True, eq=False)
@@ -193,6 +207,16 @@ class AttributeTexture:
     name: str = "colour attribute"
 
 
+@dataclass(frozen=True, eq=False)
+class CoordinateTexture:
+    """A Texture Coordinate (or UV Map) node's output as a vector: the hit's coordinates of
+    kind ``coordinates``, moved by ``mapping``."""
+
+    coordinates: TextureCoordinates = TextureCoordinates.GENERATED
+    mapping: np.ndarray = field(default_factory=_identity)
+    name: str = "texture coordinates"
+
+
 BaseTexture = (
     ImageTexture
     | CheckerTexture
@@ -203,6 +227,7 @@ BaseTexture = (
     | BrickTexture
     | MagicTexture
     | AttributeTexture
+    | CoordinateTexture
 )
 
 
@@ -258,7 +283,36 @@ class ColorOp:
         if kind == ColorNode.SEPARATE:
             c = np.atleast_2d(np.asarray(x[0], np.float64))
             return color_nodes.separate(c, self.blend)[:, int(p[0])]
+        if kind == ColorNode.VECTOR_MATH:
+            return color_nodes.vector_math(*x, self.blend)
+        if kind == ColorNode.MAPPING:
+            return color_nodes.mapping(*x, self.blend)
+        if kind == ColorNode.MIX_VECTOR:
+            t = np.clip(x[0], 0.0, 1.0) if p[0] else x[0]
+            return (1.0 - column(t)) * x[1] + column(t) * x[2]
         return color_nodes.combine(*x, self.blend)
+
+    @property
+    def value_output(self) -> bool:
+        """Whether the node gives a value (a grey where a colour or vector is read)."""
+        if self.kind == ColorNode.VECTOR_MATH:
+            return self.blend in VECTOR_VALUE_OPERATIONS
+        return self.kind in VALUE_OUTPUTS
+
+
+VECTOR_KINDS = {ColorNode.VECTOR_MATH, ColorNode.MAPPING, ColorNode.MIX_VECTOR}
+
+
+def is_vector(texture: Texture) -> bool:
+    """Whether a texture's output is a vector (read as a value by the mean of its
+    components, as Blender converts a vector; a colour by its luminance)."""
+    if isinstance(texture, CoordinateTexture):
+        return True
+    if not isinstance(texture, ColorOp) or texture.value_output:
+        return False
+    return texture.kind in VECTOR_KINDS or (
+        texture.kind == ColorNode.COMBINE and texture.blend == "XYZ"
+    )
 
 
 Texture = BaseTexture | ColorOp
@@ -267,9 +321,10 @@ MEAN_POINTS = 4096  # points a procedural texture's mean is taken over
 ATTRIBUTE_MEAN = 0.5  # the grey a colour attribute stands for before the meshes are read
 
 
-def leaves(texture: Texture) -> list[BaseTexture]:
-    """The base textures a texture (graph) reads, each once, in the order first reached."""
-    found: list[BaseTexture] = []
+def nodes(texture: Texture) -> list[Texture]:
+    """Every node of a texture graph (colour nodes, base textures and the graphs giving
+    base textures their points), each once, in the order first reached."""
+    found: list[Texture] = []
     seen: set[int] = set()
     pending = [texture]
     while pending:
@@ -277,16 +332,25 @@ def leaves(texture: Texture) -> list[BaseTexture]:
         if id(node) in seen:
             continue
         seen.add(id(node))
+        found.append(node)
         if isinstance(node, ColorOp):
             pending += [x for x in reversed(node.inputs) if isinstance(x, Texture)]
-        else:
-            found.append(node)
+        elif getattr(node, "vector", None) is not None:
+            pending.append(node.vector)
     return found
 
 
+def leaves(texture: Texture) -> list[BaseTexture]:
+    """The base textures a texture graph reads, each once, in the order first reached."""
+    return [node for node in nodes(texture) if not isinstance(node, ColorOp)]
+
+
 def coordinate_kinds(texture: Texture) -> frozenset[TextureCoordinates]:
-    """The coordinate kinds a texture's leaves read."""
-    return frozenset(leaf.coordinates for leaf in leaves(texture))
+    """The coordinate kinds a texture graph reads (base textures whose point comes from a
+    vector graph read none of their own)."""
+    return frozenset(
+        leaf.coordinates for leaf in leaves(texture) if getattr(leaf, "vector", None) is None
+    )
 
 
 # Cycles nudges checker coordinates so faces lying exactly on a cell border (a unit cube's
@@ -316,12 +380,21 @@ def _graph(texture: Texture, leaf: Callable[[BaseTexture], np.ndarray]) -> np.nd
 
     def colour(node: Texture) -> np.ndarray:
         if id(node) not in done:
-            done[id(node)] = _output(node, colour) if isinstance(node, ColorOp) else leaf(node)
+            if isinstance(node, ColorOp):
+                done[id(node)] = _output(node, colour)
+            elif getattr(node, "vector", None) is not None:
+                points = np.broadcast_to(colour(node.vector), (rows(), 3))
+                done[id(node)] = _base(node, np.asarray(points, np.float64))
+            else:
+                done[id(node)] = leaf(node)
         return done[id(node)]
 
-    rows = colour(leaves(texture)[0]).shape[0]
+    def rows() -> int:
+        first = next(n for n in leaves(texture) if getattr(n, "vector", None) is None)
+        return colour(first).shape[0]
+
     with np.errstate(invalid="ignore", over="ignore"):
-        out = np.array(np.broadcast_to(colour(texture), (rows, 3)), np.float64)
+        out = np.array(np.broadcast_to(colour(texture), (rows(), 3)), np.float64)
     return np.where(np.isfinite(out).all(axis=1)[:, None], out, 0.0)
 
 
@@ -333,7 +406,9 @@ def _output(node: ColorOp, colour: Callable[[Texture], np.ndarray]) -> np.ndarra
     def read(x, is_colour: bool):
         if isinstance(x, Texture):
             c = colour(x)
-            return c if is_colour else c @ LUMINANCE
+            if is_colour:
+                return c
+            return c.mean(axis=-1) if is_vector(x) else c @ LUMINANCE
         if is_colour:
             return np.broadcast_to(np.asarray(x, np.float64), (3,))
         return float(x)
@@ -341,7 +416,7 @@ def _output(node: ColorOp, colour: Callable[[Texture], np.ndarray]) -> np.ndarra
     out = node.apply(
         [read(x, c) for x, c in zip(node.inputs, COLOR_INPUTS[node.kind], strict=True)]
     )
-    if node.kind in VALUE_OUTPUTS:
+    if node.value_output:
         return np.asarray(out, np.float64)[..., None] * np.ones(3)
     return np.asarray(out, np.float64)
 
@@ -364,6 +439,8 @@ def _base(texture: BaseTexture, coords: np.ndarray) -> np.ndarray:
         return np.where(np.isfinite(coords), coords, 0.0)
     with np.errstate(invalid="ignore"):  # non-finite coordinates (broken UVs) give NaN
         point = apply_point(np.asarray(texture.mapping, np.float64), coords)
+    if isinstance(texture, CoordinateTexture):
+        return point
     if isinstance(texture, CheckerTexture):
         return _checker(texture, point)
     if isinstance(texture, ImageTexture):
@@ -526,6 +603,13 @@ def texture_mean(texture: Texture) -> np.ndarray:
         return points
 
     return evaluate(texture, spread).mean(axis=0)
+
+
+def value_mean(texture: Texture) -> float:
+    """The mean of a texture read as a value (a mask, a roughness): its mean colour's
+    luminance, or for a vector the mean of its components."""
+    mean = texture_mean(texture)
+    return float(mean.mean() if is_vector(texture) else mean @ LUMINANCE)
 
 
 def through_nodes(texture: Texture, colors: np.ndarray) -> np.ndarray:

@@ -12,13 +12,16 @@ from .color_nodes import (
     CLAMP_TYPES,
     COLOR_INPUTS,
     COLOR_MODES,
+    COMBINE_MODES,
     MAP_RANGE_MODES,
+    MAPPING_TYPES,
     MATH_OPERATIONS,
+    VECTOR_OPERATIONS,
     ColorNode,
 )
 from .errors import SceneError
 from .scene import Projection, Scene
-from .textures import ColorOp, ImageTexture, Texture, leaves
+from .textures import ColorOp, ImageTexture, Texture, leaves, nodes
 
 
 @dataclass
@@ -153,7 +156,9 @@ KNOWN_OPERATIONS = {
     ColorNode.MAP_RANGE: MAP_RANGE_MODES,
     ColorNode.CLAMP: CLAMP_TYPES,
     ColorNode.SEPARATE: COLOR_MODES,
-    ColorNode.COMBINE: COLOR_MODES,
+    ColorNode.COMBINE: COMBINE_MODES,
+    ColorNode.VECTOR_MATH: VECTOR_OPERATIONS,
+    ColorNode.MAPPING: MAPPING_TYPES,
 }
 TABLE_KINDS = {ColorNode.RAMP, ColorNode.CURVES}  # kinds reading a (size >= 2, 3) table
 
@@ -161,14 +166,11 @@ TABLE_KINDS = {ColorNode.RAMP, ColorNode.CURVES}  # kinds reading a (size >= 2, 
 def _check_color_nodes(texture: Texture) -> None:
     """Raise :class:`SceneError` for a colour node with the wrong inputs, an unknown
     operation or values that are not finite, anywhere in a texture graph."""
-    if not leaves(texture):
+    if all(getattr(leaf, "vector", None) is not None for leaf in leaves(texture)):
         raise SceneError("a texture graph reads no texture")
-    pending, seen = [texture], set()
-    while pending:
-        node = pending.pop()
-        if not isinstance(node, ColorOp) or id(node) in seen:
+    for node in nodes(texture):
+        if not isinstance(node, ColorOp):
             continue
-        seen.add(id(node))
         if len(node.inputs) != len(COLOR_INPUTS[node.kind]):
             raise SceneError(f"colour node '{node.name}': {len(node.inputs)} inputs for its kind")
         constants = [x for x in node.inputs if not isinstance(x, Texture)]
@@ -183,7 +185,6 @@ def _check_color_nodes(texture: Texture) -> None:
             raise SceneError(f"colour node '{node.name}': unknown operation {node.blend}")
         if not np.isfinite(np.asarray(values, np.float64)).all():
             raise SceneError(f"colour node '{node.name}' holds values that are not finite")
-        pending += [x for x in node.inputs if isinstance(x, ColorOp)]
 
 
 def triangle_mask(

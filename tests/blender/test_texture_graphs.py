@@ -72,7 +72,11 @@ def test_a_mix_of_an_image_and_a_checker_by_a_third_texture_matches_cycles(addon
     links.new(_image(nodes, _stripes(tmp_path)).outputs["Color"], sockets["Factor_Float"])
     result = {s.identifier: s for s in mix.outputs}["Result_Color"]
     links.new(result, shader.inputs["Base Color"])
-    assert len(_row(material).inputs) == 3
+    from whitted.ui.material import texture_label
+
+    graph = _row(material)
+    assert len(graph.inputs) == 3
+    assert texture_label(graph).endswith("(UV, Generated)")  # what the material panel shows
     _matches_cycles(scene, material, tmp_path)
 
 
@@ -129,3 +133,161 @@ def test_one_texture_feeding_several_inputs_is_one_node_of_the_graph(addon, tmp_
     factor, a, _b = _row(material).inputs
     assert factor is a
     _matches_cycles(scene, material, tmp_path)
+
+
+def _coordinates(nodes, output: str = "Generated"):
+    return nodes.new("ShaderNodeTexCoord").outputs[output]
+
+
+def _close_to_cycles(scene, material, tmp_path, mean: float = 0.005, worst: float = 0.05):
+    """For smooth textures: Whitted within ``mean`` of Cycles on average, ``worst`` at
+    every pixel (Cycles' 16 jittered samples against Whitted's)."""
+    bs.add_mesh(scene, "plane", material, size=4.0)
+    whitted, cycles = _both(scene, tmp_path)
+    difference = np.abs(whitted - cycles)
+    assert cycles.std() > 0.05  # the texture shows
+    assert difference.mean() < mean and difference.max() < worst, (
+        f"mean {difference.mean():.4f}, max {difference.max():.4f}"
+    )
+
+
+def test_a_checker_distorted_by_a_noise_on_its_vector_matches_cycles(addon, tmp_path):
+    """Generated coordinates mixed with a Noise's colour (the usual distortion set-up) feed
+    a Checker's Vector: the cells' borders wander as in Cycles."""
+    scene = _floor_scene()
+    material, nodes, links, shader = _material("distorted checker")
+    noise = nodes.new("ShaderNodeTexNoise")
+    noise.inputs["Scale"].default_value = 3.0
+    mix = nodes.new("ShaderNodeMix")
+    mix.data_type = "VECTOR"
+    sockets = {s.identifier: s for s in mix.inputs}
+    sockets["Factor_Float"].default_value = 0.3
+    links.new(_coordinates(nodes), sockets["A_Vector"])
+    links.new(noise.outputs["Color"], sockets["B_Vector"])
+    checker = nodes.new("ShaderNodeTexChecker")
+    checker.inputs["Scale"].default_value = 4.0
+    links.new({s.identifier: s for s in mix.outputs}["Result_Vector"], checker.inputs["Vector"])
+    links.new(checker.outputs["Color"], shader.inputs["Base Color"])
+    assert _row(material).vector is not None
+    _matches_cycles(scene, material, tmp_path)
+
+
+def test_snapped_object_coordinates_through_a_mapping_give_noise_cells_as_in_cycles(
+    addon, tmp_path
+):
+    """Object coordinates snapped to 0.5 m by Vector Math, then turned and scaled by a
+    Mapping node, feed a Noise: one noise value per cell."""
+    scene = _floor_scene()
+    material, nodes, links, shader = _material("noise cells")
+    snap = nodes.new("ShaderNodeVectorMath")
+    snap.operation = "SNAP"
+    snap.inputs[1].default_value = (0.5, 0.5, 0.5)
+    links.new(_coordinates(nodes, "Object"), snap.inputs[0])
+    mapping = nodes.new("ShaderNodeMapping")
+    mapping.inputs["Rotation"].default_value = (0.2, 0.0, 0.5)
+    mapping.inputs["Scale"].default_value = (1.5, 2.0, 1.0)
+    mapping.inputs["Location"].default_value = (0.3, -0.2, 0.1)
+    links.new(snap.outputs["Vector"], mapping.inputs["Vector"])
+    noise = nodes.new("ShaderNodeTexNoise")
+    links.new(mapping.outputs["Vector"], noise.inputs["Vector"])
+    links.new(noise.outputs["Color"], shader.inputs["Base Color"])
+    _matches_cycles(scene, material, tmp_path)
+
+
+def test_texture_coordinates_shown_as_a_colour_match_cycles(addon, tmp_path):
+    """Generated coordinates straight into the Base Color: the floor shows its own texture
+    space as red and green ramps."""
+    scene = _floor_scene()
+    material, nodes, links, shader = _material("coordinates as colour")
+    links.new(_coordinates(nodes), shader.inputs["Base Color"])
+    _close_to_cycles(scene, material, tmp_path)
+
+
+def test_a_vector_read_as_a_value_is_the_mean_of_its_components_as_in_cycles(addon, tmp_path):
+    """Generated coordinates into a Math node (a value input): (x + y + z) / 3 per hit, a
+    grey ramp, as Blender converts a vector to a value; through Vector Math Length too."""
+    scene = _floor_scene()
+    material, nodes, links, shader = _material("vector as value")
+    add = nodes.new("ShaderNodeMath")
+    add.inputs[1].default_value = 0.1
+    links.new(_coordinates(nodes), add.inputs[0])
+    length = nodes.new("ShaderNodeVectorMath")
+    length.operation = "LENGTH"
+    links.new(_coordinates(nodes, "Object"), length.inputs[0])
+    combine = nodes.new("ShaderNodeCombineColor")
+    links.new(add.outputs["Value"], combine.inputs["Red"])
+    links.new(length.outputs["Value"], combine.inputs["Green"])
+    links.new(combine.outputs["Color"], shader.inputs["Base Color"])
+    _close_to_cycles(scene, material, tmp_path)
+
+
+def test_a_vector_on_a_value_input_of_the_material_is_read_by_its_mean_as_in_cycles(
+    addon, tmp_path
+):
+    """Generated coordinates straight into the Principled Alpha: the floor fades with
+    (x + y + z) / 3 of its texture space over a grey world, as in Cycles."""
+    scene = _floor_scene()
+    scene.world.node_tree.nodes["Background"].inputs["Color"].default_value = (0.2, 0.3, 0.4, 1)
+    material, nodes, links, shader = _material("vector alpha")
+    shader.inputs["Base Color"].default_value = (0.9, 0.6, 0.1, 1.0)
+    links.new(_coordinates(nodes), shader.inputs["Alpha"])
+    _close_to_cycles(scene, material, tmp_path)
+
+
+def test_a_deep_graph_sharing_its_nodes_syncs_with_a_short_name(addon, tmp_path):
+    """30 Math nodes, each reading the three before it (a ladder whose paths double at
+    every rung): the graph holds each node once and its name stays short."""
+    from whitted.engine.tracer.textures import ColorOp, nodes
+
+    _floor_scene()
+    material, tree_nodes, links, shader = _material("ladder")
+    rungs = [_image(tree_nodes, _palette(tmp_path)).outputs["Color"]] * 3
+    for _ in range(30):
+        node = tree_nodes.new("ShaderNodeMath")
+        node.operation = "MULTIPLY_ADD"
+        for i, source in enumerate(rungs[-3:]):
+            links.new(source, node.inputs[i])
+        rungs.append(node.outputs["Value"])
+    links.new(rungs[-1], shader.inputs["Base Color"])
+    graph = _row(material)
+    assert sum(isinstance(n, ColorOp) for n in nodes(graph)) == 30
+    assert len(graph.name) < 100
+
+
+def test_a_node_reached_past_the_depth_limit_still_drives_a_nearer_input(addon, tmp_path):
+    """An image through 33 Gamma nodes to the Base Color (cut off after 32), the first
+    Gamma also straight to the Emission Color: the emission still reads the texture."""
+    from whitted.engine.sync.materials import material_row
+
+    material, nodes, links, shader = _material("deep chain")
+    source = _image(nodes, _palette(tmp_path)).outputs["Color"]
+    first = None
+    for _ in range(33):
+        gamma = nodes.new("ShaderNodeGamma")
+        links.new(source, gamma.inputs["Color"])
+        source = gamma.outputs["Color"]
+        first = first or gamma
+    links.new(source, shader.inputs["Base Color"])
+    links.new(first.outputs["Color"], shader.inputs["Emission Color"])
+    shader.inputs["Emission Strength"].default_value = 1.0
+    row = material_row(material, [])
+    assert row["emission_texture"] is not None
+
+
+def test_two_colour_attributes_of_one_material_are_noted_where_one_is_read(addon):
+    from whitted.engine.sync import sync_scene
+
+    scene = _floor_scene()
+    material, nodes, links, shader = _material("two layers")
+    a, b = nodes.new("ShaderNodeVertexColor"), nodes.new("ShaderNodeVertexColor")
+    a.layer_name, b.layer_name = "one", "two"
+    mix = nodes.new("ShaderNodeMixRGB")
+    links.new(a.outputs["Color"], mix.inputs["Color1"])
+    links.new(b.outputs["Color"], mix.inputs["Color2"])
+    links.new(mix.outputs["Color"], shader.inputs["Base Color"])
+    plane = bs.add_mesh(scene, "plane", material, size=4.0)
+    for name in ("one", "two"):
+        plane.data.color_attributes.new(name, "FLOAT_COLOR", "CORNER")
+    notes: list[str] = []
+    sync_scene(bpy.context.evaluated_depsgraph_get(), notes=notes)
+    assert any("colour attributes two read as one" in note for note in notes)

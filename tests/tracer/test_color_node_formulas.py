@@ -15,6 +15,7 @@ from engine.tracer.errors import SceneError
 from engine.tracer.textures import (
     CheckerTexture,
     ColorOp,
+    CoordinateTexture,
     ImageTexture,
     TextureCoordinates,
     constant_color,
@@ -285,3 +286,65 @@ def test_a_node_of_constants_gives_its_constant_output():
     assert constant_color(huge) == pytest.approx([0.0] * 3)  # not finite: black, as at hits
     with pytest.raises(ValueError, match="reads the texture"):
         constant_color(ColorOp(ColorNode.INVERT, (1.0, CHECKER)))
+
+
+def test_vector_math_follows_cycles_safe_forms():
+    a, b = np.array([[1.0, -2.0, 3.0]]), np.array([[0.0, 4.0, -1.5]])
+    assert color_nodes.vector_math(a, b, 0, 1, "DIVIDE") == pytest.approx(
+        np.array([[0.0, -0.5, -2.0]])
+    )
+    assert color_nodes.vector_math(a, b, 0, 1, "MODULO") == pytest.approx(
+        np.array([[0.0, -2.0, 0.0]])
+    )
+    assert color_nodes.vector_math(a, b, 0, 1, "SNAP") == pytest.approx(
+        np.array([[0.0, -4.0, 3.0]])
+    )
+    assert color_nodes.vector_math(a, b, 0, 1, "CROSS_PRODUCT") == pytest.approx(np.cross(a, b))
+    assert color_nodes.vector_math(a, b, 0, 1, "DOT_PRODUCT") == pytest.approx([-12.5])
+    assert color_nodes.vector_math(a, 0, 0, 1, "LENGTH") == pytest.approx([np.sqrt(14.0)])
+    zero = np.zeros((1, 3))
+    assert color_nodes.vector_math(zero, 0, 0, 1, "NORMALIZE") == pytest.approx(zero)
+    assert color_nodes.vector_math(a, 0, 0, 2.5, "SCALE") == pytest.approx(2.5 * a)
+
+
+def test_mapping_types_turn_scale_and_move_as_cycles_defines_them():
+    """A quarter turn about Z takes x to y; Texture undoes Point; Vector ignores Location;
+    Normal divides by the scale and normalises; a zero scale divides to 0."""
+    v = np.array([[1.0, 0.0, 0.0]])
+    turn, move, scale = (0.0, 0.0, np.pi / 2), np.array([1.0, 2.0, 3.0]), np.array([2.0, 1, 1])
+    point = color_nodes.mapping(v, move, turn, scale, "POINT")
+    assert point == pytest.approx(np.array([[1.0, 4.0, 3.0]]))
+    assert color_nodes.mapping(point, move, turn, scale, "TEXTURE") == pytest.approx(v)
+    assert color_nodes.mapping(v, move, turn, scale, "VECTOR") == pytest.approx(
+        np.array([[0, 2.0, 0]])
+    )
+    assert color_nodes.mapping(v, move, turn, scale, "NORMAL") == pytest.approx(
+        np.array([[0, 1.0, 0]])
+    )
+    flat = color_nodes.mapping(v, move, turn, np.array([0.0, 1, 1]), "TEXTURE")
+    assert np.isfinite(flat).all() and flat[0, 0] == 0.0
+
+
+def test_a_texture_reads_its_point_from_the_vector_graph_on_its_input():
+    """A checker on object coordinates shifted by half a cell through Vector Math reads the
+    cells of the shifted points; it reads no generated coordinates of its own."""
+    shifted = ColorOp(
+        ColorNode.VECTOR_MATH,
+        (CoordinateTexture(TextureCoordinates.OBJECT), (0.5, 0.0, 0.0), (0, 0, 0), 1.0),
+        blend="ADD",
+    )
+    checker = CheckerTexture((1, 1, 1), (0, 0, 0), 1.0, vector=shifted)
+    plain = CheckerTexture((1, 1, 1), (0, 0, 0), 1.0)
+    points = np.array([[0.25, 0.5, 0.5], [0.75, 0.5, 0.5]])
+    coords = {TextureCoordinates.OBJECT: points}
+    assert evaluate(checker, coords.__getitem__) == pytest.approx(
+        evaluate(plain, points + [0.5, 0.0, 0.0])
+    )
+    assert coordinate_kinds(checker) == {TextureCoordinates.OBJECT}
+
+
+def test_a_vector_read_by_a_value_input_is_the_mean_of_its_components():
+    coordinates = CoordinateTexture(TextureCoordinates.GENERATED)
+    doubled = ColorOp(ColorNode.MATH, (coordinates, 2.0, 0.0), (0.0,), "MULTIPLY")
+    points = np.array([[0.1, 0.2, 0.9], [0.6, 0.0, 0.0]])
+    assert evaluate(doubled, points)[:, 0] == pytest.approx(2.0 * points.mean(axis=1))
