@@ -16,6 +16,7 @@ from .light_linking import COLLECTIONS, LinkedObjects
 from .lights import sync_light
 from .materials import MaterialTable
 from .meshes import MeshArrays, mesh_arrays
+from .object_info import object_info
 
 GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
 
@@ -33,6 +34,7 @@ class _Shared:
     objects: list[int] = field(default_factory=list)  # light-linking number per instance
     pass_indices: list[int] = field(default_factory=list)  # object pass index per instance
     crypto: list[tuple[float, float]] = field(default_factory=list)  # Cryptomatte ids per instance
+    info: list[tuple[float, ...]] = field(default_factory=list)  # Object Info per instance
 
 
 @dataclass
@@ -192,7 +194,7 @@ def sync_objects(
     shared: dict[tuple, _Shared] = {}
     centers, radii, sphere_rows, sphere_visibility, lights = [], [], [], [], []
     sphere_frames, sphere_objects = [], []  # (object matrix, texture space), link number
-    sphere_pass_indices, sphere_crypto = [], []
+    sphere_pass_indices, sphere_crypto, sphere_info = [], [], []
     linked = LinkedObjects(depsgraph)
     lamps = []  # (light, its object): receivers are resolved once every object is numbered
     for instance in depsgraph.object_instances:
@@ -239,6 +241,7 @@ def sync_objects(
             sphere_objects.append(linked.id_of(instance))
             sphere_pass_indices.append(int(obj.pass_index))
             sphere_crypto.append(object_ids(obj))
+            sphere_info.append(object_info(instance))
             radiance = table.radiance(sphere_rows[-1])
             attribute = table.attribute_emission(sphere_rows[-1])
             if attribute is not None:  # an analytic sphere has no colour attribute: black
@@ -263,6 +266,7 @@ def sync_objects(
         shared[key].objects.append(linked.id_of(instance))
         shared[key].pass_indices.append(int(obj.pass_index))  # the instance's object, as Cycles
         shared[key].crypto.append(object_ids(obj))
+        shared[key].info.append(object_info(instance))
     meshes = [
         Mesh(
             vertices=s.arrays.vertices,
@@ -283,6 +287,7 @@ def sync_objects(
             instance_objects=np.array(s.objects, np.int32),
             instance_pass_index=np.array(s.pass_indices, np.int32),
             instance_crypto=np.array(s.crypto, np.float32) if crypto else None,
+            instance_info=np.array(s.info, np.float64),
         )
         for s in shared.values()
     ]
@@ -291,6 +296,7 @@ def sync_objects(
         spheres.objects = np.array(sphere_objects, np.int32)
         spheres.pass_index = np.array(sphere_pass_indices, np.int32)
         spheres.crypto = np.array(sphere_crypto, np.float32) if crypto else None
+        spheres.info = np.array(sphere_info, np.float64)
     resolved = [
         replace(
             light,

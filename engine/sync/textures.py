@@ -65,7 +65,12 @@ ALPHA_KEY = -1  # appended to a texture node's key for the texture of its Alpha 
 FACTOR_KEY = -2  # appended to a procedural texture's key for the texture of its value
 CHANNEL_KEY = -3  # minus the channel, appended to a Separate node's key per output
 COORDINATE_KEY = -7  # minus the kind, appended to a coordinate node's key per output
-COORDINATE_NODES = {"ShaderNodeTexCoord", "ShaderNodeUVMap"}
+COORDINATE_NODES = {"ShaderNodeTexCoord", "ShaderNodeUVMap", "ShaderNodeObjectInfo"}
+OBJECT_INFO_OUTPUTS = {
+    "Random": TextureCoordinates.RANDOM,
+    "Color": TextureCoordinates.OBJECT_COLOR,
+    "Location": TextureCoordinates.LOCATION,
+}
 
 
 class TextureRef(NamedTuple):
@@ -237,6 +242,8 @@ def _read_output(node, output) -> bool:
     """Whether ``output`` of ``node`` is one a texture is read from."""
     if node.bl_idname in SEPARATE_NODES:
         return output.name in CHANNEL_OUTPUTS
+    if node.bl_idname == "ShaderNodeObjectInfo":
+        return output.name in OBJECT_INFO_OUTPUTS
     if node.bl_idname in COORDINATE_NODES:
         return node.bl_idname == "ShaderNodeUVMap" or output.name in COORDINATE_OUTPUTS
     return output.name in OUTPUTS or _grey_output(node, output)
@@ -248,7 +255,8 @@ def _output_key(node, up) -> tuple[int, ...]:
     if node.bl_idname in SEPARATE_NODES:
         return (*key, CHANNEL_KEY - CHANNEL_OUTPUTS[up.output.name])
     if node.bl_idname in COORDINATE_NODES:
-        return (*key, COORDINATE_KEY - COORDINATE_OUTPUTS.get(up.output.name, 0))
+        kind = _coordinate_kind(node, up.output, [], "")
+        return (*key, COORDINATE_KEY - (0 if kind is None else int(kind)))
     if _grey_output(node, up.output) and node.bl_idname not in ONE_GREY:
         return (*key, FACTOR_KEY)
     return key
@@ -659,8 +667,10 @@ def _coordinates(
 
 
 def _coordinate_kind(source, output, notes: list[str], owner: str) -> TextureCoordinates | None:
-    """The coordinate kind a UV Map node or a Texture Coordinate node's ``output`` gives;
-    None for other nodes and outputs."""
+    """The coordinate kind a UV Map node's, a Texture Coordinate node's or an Object Info
+    node's ``output`` gives; None for other nodes and outputs."""
+    if source.bl_idname == "ShaderNodeObjectInfo":
+        return OBJECT_INFO_OUTPUTS.get(output.name)
     if source.bl_idname == "ShaderNodeUVMap":
         if source.uv_map:
             notes.append(f"{owner}: UV Map '{source.uv_map}' read as the render UV map")

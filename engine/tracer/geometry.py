@@ -16,8 +16,8 @@ from .errors import SceneError
 from .scene import Light, LightType, Scene
 from .spawn import vertex_extent
 from .spheres import SphereSet
-from .texcoords import corner_coordinates, kinds_read
-from .textures import TextureCoordinates
+from .texcoords import NO_INFO, corner_coordinates, kinds_read, per_object
+from .textures import PER_OBJECT, TextureCoordinates
 from .validate import ValidationReport, check_scene, degenerate_mask, triangle_mask
 from .vec import apply_linear, apply_point, cross, dot, length, normalize
 
@@ -63,6 +63,8 @@ class SphereTable:
     objects: np.ndarray | None = None  # (s,) int32 light-linking object, -1: none
     pass_index: np.ndarray | None = None  # (s,) int32 object pass index; None: all 0
     crypto: np.ndarray | None = None  # (s, 2) float32 Cryptomatte object, asset ids; None: 0
+    info: np.ndarray | None = None  # (s, 4) Object Info: random number, colour
+    locations: np.ndarray | None = None  # (s, 3) world-space object locations
     _sets: dict = field(default_factory=dict, repr=False)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
@@ -233,7 +235,7 @@ def _bake_mesh(
         )
         corners[bad] = np.nan  # NaN corners take the face normal when triangles are joined
     kinds = kinds_read(mat[known], scene.materials, scene.textures) | coordinates
-    coords = {kind: corner_coordinates(mesh, kind, tris, keep) for kind in kinds}
+    coords = {kind: corner_coordinates(mesh, kind, tris, keep) for kind in kinds - PER_OBJECT}
     obj_tri = verts[tris]  # (m, 3, 3)
     frames = _tangent_frames(mesh, mat[known], scene.materials, keep, obj_tri, corners)
     out_g: list[np.ndarray] = []
@@ -242,13 +244,15 @@ def _bake_mesh(
     instance_objects = _per_instance(mesh.instance_objects, count, -1)
     pass_indices = _per_instance(mesh.instance_pass_index, count, 0)
     crypto = _crypto_ids(mesh.instance_crypto, count)
+    infos = _object_info(mesh.instance_info, count)
     out_t: dict = {kind: [] for kind in kinds}
     dropped = 0
-    for matrix, linked, pass_index, ids in zip(
+    for matrix, linked, pass_index, ids, info in zip(
         np.asarray(mesh.instances, np.float64).reshape(-1, 4, 4),
         instance_objects,
         pass_indices,
         crypto,
+        infos,
         strict=True,
     ):
         m = matrix.copy()
@@ -267,6 +271,9 @@ def _bake_mesh(
         out_k.append(np.broadcast_to(ids, (int(placed.sum()), 2)))
         for kind, corner in coords.items():
             out_t[kind].append((corner[:, [0, 2, 1]] if mirrored else corner)[placed])
+        for kind in kinds & PER_OBJECT:  # one value over the whole instance
+            value = per_object(kind, info[None], matrix[None, :3, 3])[0]
+            out_t[kind].append(np.broadcast_to(value, (int(placed.sum()), 3, 3)))
         normal_matrix = _normal_matrix(m[:3, :3])
         if frames is not None:
             out_g.append(_placed_frames(frames, normal_matrix, mirrored)[placed])
@@ -308,6 +315,13 @@ def _crypto_ids(values: np.ndarray | None, count: int) -> np.ndarray:
     if values is None:
         return np.zeros((count, 2), np.float32)
     return np.asarray(values, np.float32).reshape(-1, 2)
+
+
+def _object_info(values: np.ndarray | None, count: int) -> np.ndarray:
+    """(count, 4) Object Info rows (random number, colour), 0 and white where none."""
+    if values is None:
+        return np.broadcast_to(NO_INFO, (count, 4))
+    return np.asarray(values, np.float64).reshape(-1, 4)
 
 
 def _per_instance(values: np.ndarray | None, count: int, default: int) -> np.ndarray:
@@ -477,6 +491,7 @@ def _bake_spheres(scene: Scene, origin, n_mat, fallback_material, report) -> Sph
     objects = None if s.objects is None else np.asarray(s.objects, np.int32).reshape(-1)[ok]
     pass_index = _per_instance(s.pass_index, ok.shape[0], 0)[ok]
     crypto = _crypto_ids(s.crypto, ok.shape[0])[ok]
+    info = _object_info(s.info, ok.shape[0])[ok]
     return SphereTable(
         centers[ok] - origin,
         radii[ok],
@@ -487,6 +502,8 @@ def _bake_spheres(scene: Scene, origin, n_mat, fallback_material, report) -> Sph
         objects,
         pass_index if pass_index.any() else None,
         crypto if crypto.any() else None,
+        np.array(info),
+        centers[ok],
     )
 
 

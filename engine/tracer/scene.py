@@ -331,6 +331,9 @@ class Mesh:
     instance_pass_index: np.ndarray | None = None
     # (k, 2) float32 each instance's Cryptomatte object and asset ids; None: 0
     instance_crypto: np.ndarray | None = None
+    # (k, 4) each instance's Object Info: random number in [0, 1], object colour (linear
+    # RGB); None: 0 and white
+    instance_info: np.ndarray | None = None
     name: str = "mesh"
     visible_to_camera: bool = True
     casts_shadows: bool = True
@@ -357,6 +360,7 @@ class Spheres:
     objects: np.ndarray | None = None  # (s,) int32 light-linking object (see Light.receivers)
     pass_index: np.ndarray | None = None  # (s,) int32 object pass index; None: 0
     crypto: np.ndarray | None = None  # (s, 2) float32 Cryptomatte object, asset ids; None: 0
+    info: np.ndarray | None = None  # (s, 4) Object Info: random number, colour; None: 0, white
 
     def __len__(self) -> int:
         return int(self.radii.shape[0])

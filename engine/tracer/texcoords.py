@@ -17,7 +17,14 @@ import numpy as np
 
 from .color_nodes import LUMINANCE
 from .scene import Materials, Mesh
-from .textures import Texture, TextureCoordinates, coordinate_kinds, evaluate, is_vector
+from .textures import (
+    PER_OBJECT,
+    Texture,
+    TextureCoordinates,
+    coordinate_kinds,
+    evaluate,
+    is_vector,
+)
 from .vec import interpolate, rows
 
 if TYPE_CHECKING:
@@ -57,6 +64,19 @@ def corner_coordinates(
     if mesh.corner_uvs is not None:
         out[:, :, :2] = np.asarray(mesh.corner_uvs, np.float64).reshape(-1, 3, 2)[keep]
     return out
+
+
+NO_INFO = np.array([0.0, 1.0, 1.0, 1.0])  # Object Info without data: random 0, white
+
+
+def per_object(kind: TextureCoordinates, info: np.ndarray, location: np.ndarray) -> np.ndarray:
+    """(n, 3) values of a per-object kind (``PER_OBJECT``) for objects of Object Info
+    ``info`` (n, 4: random number, colour) at world locations ``location`` (n, 3)."""
+    if kind == TextureCoordinates.RANDOM:
+        return np.repeat(info[:, :1], 3, axis=1)
+    if kind == TextureCoordinates.OBJECT_COLOR:
+        return info[:, 1:4].copy()
+    return location.copy()
 
 
 def texture_space(mesh: Mesh, verts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -119,7 +139,10 @@ def hit_coordinates(
         bary = (1.0 - u[tri] - v[tri], u[tri], v[tri])
         out[tri] = interpolate(bary, rows(corners, prim[tri]).astype(np.float64))
     sph = np.flatnonzero(~on_tri)
-    if sph.size:
+    if sph.size and kind in PER_OBJECT:
+        ids = sphere[sph]
+        out[sph] = per_object(kind, spheres.info[ids], spheres.locations[ids])
+    elif sph.size:
         ids = sphere[sph]
         frames = spheres.to_object[ids]
         local = np.einsum("nij,nj->ni", frames[:, :3, :3], p[sph]) + frames[:, :3, 3]

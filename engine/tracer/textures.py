@@ -39,6 +39,24 @@ class TextureCoordinates(enum.IntEnum):
     GENERATED = 1  # the mesh's texture space (by default its bounding box) mapped to [0, 1]^3
     OBJECT = 2  # object-space position (metres of the object's own axes)
     COLOR = 3  # the mesh's render colour attribute, linear RGB (black where it has none)
+    # per object (instance), constant over its surface: an Object Info node's outputs
+    RANDOM = 4  # the object's random number in [0, 1] in every component
+    OBJECT_COLOR = 5  # the object's colour (Object Properties > Viewport Display), linear
+    LOCATION = 6  # the object's location, world space (metres)
+
+
+PER_OBJECT = {
+    TextureCoordinates.RANDOM,
+    TextureCoordinates.OBJECT_COLOR,
+    TextureCoordinates.LOCATION,
+}
+# coordinate kinds that are vectors (read as a value by their mean); the others are colours
+VECTOR_COORDINATES = {
+    TextureCoordinates.UV,
+    TextureCoordinates.GENERATED,
+    TextureCoordinates.OBJECT,
+    TextureCoordinates.LOCATION,
+}
 
 
 class Interpolation(enum.IntEnum):
@@ -209,7 +227,7 @@ class AttributeTexture:
 
 @dataclass(frozen=True, eq=False)
 class CoordinateTexture:
-    """A Texture Coordinate (or UV Map) node's output as a vector: the hit's coordinates of
+    """A Texture Coordinate, UV Map or Object Info node's output: the hit's coordinates of
     kind ``coordinates``, moved by ``mapping``."""
 
     coordinates: TextureCoordinates = TextureCoordinates.GENERATED
@@ -307,7 +325,7 @@ def is_vector(texture: Texture) -> bool:
     """Whether a texture's output is a vector (read as a value by the mean of its
     components, as Blender converts a vector; a colour by its luminance)."""
     if isinstance(texture, CoordinateTexture):
-        return True
+        return texture.coordinates in VECTOR_COORDINATES
     if not isinstance(texture, ColorOp) or texture.value_output:
         return False
     return texture.kind in VECTOR_KINDS or (

@@ -126,12 +126,13 @@ def _parameters(texture) -> np.ndarray:
 
 
 def _check_linking(scene: Scene) -> None:
-    """Raise :class:`SceneError` for light-linking numbers, pass indices or masks of the
-    wrong shape."""
+    """Raise :class:`SceneError` for light-linking numbers, pass indices, Cryptomatte ids,
+    Object Info rows or masks of the wrong shape, or not finite."""
     fields = (
         ("light-linking number", "objects", 1),
         ("pass index", "pass_index", 1),
         ("pair of Cryptomatte ids", "crypto", 2),
+        ("Object Info row", "info", 4),
     )
     for what, field_name, width in fields:
         for mesh in scene.meshes:
@@ -139,9 +140,13 @@ def _check_linking(scene: Scene) -> None:
             count = np.asarray(mesh.instances).reshape(-1, 4, 4).shape[0]
             if numbers is not None and np.asarray(numbers).size != count * width:
                 raise SceneError(f"mesh '{mesh.name}': one {what} per instance")
+            if numbers is not None and not np.isfinite(np.asarray(numbers, np.float64)).all():
+                raise SceneError(f"mesh '{mesh.name}': a {what} is not a finite number")
         spheres = getattr(scene.spheres, field_name)
         if spheres is not None and np.asarray(spheres).size != len(scene.spheres) * width:
             raise SceneError(f"analytic spheres: one {what} per sphere")
+        if spheres is not None and not np.isfinite(np.asarray(spheres, np.float64)).all():
+            raise SceneError(f"analytic spheres: a {what} is not a finite number")
     for light in scene.lights:
         for name in ("receivers", "blockers"):
             mask = getattr(light, name)

@@ -1,0 +1,133 @@
+"""The Object Info node's Random, Color and Location at hits, per object and per instance
+of a collection, on meshes and analytic spheres, as Cycles gives them."""
+
+from __future__ import annotations
+
+import blender_support as bs
+import bpy
+import numpy as np
+import pytest
+from test_textured_materials import _agree_away_from_edges, _both
+
+SIZE = 64
+
+
+def _scene():
+    scene = bs.new_scene(engine="WHITTED", size=(SIZE, SIZE))
+    bs.add_camera(scene, location=(0, 0, 10), type="ORTHO", ortho_scale=8.0)
+    bs.add_light(scene, "SUN", (0, 0, 5), energy=3.0, angle=0.0)
+    scene.whitted.samples = 16
+    return scene
+
+
+def _material(output: str, through=None):
+    """A rough Principled material whose Base Color is the Object Info ``output`` (through
+    a node made by ``through(nodes, links, socket) -> socket`` when given)."""
+    material = bpy.data.materials.new(f"object {output}")
+    nodes, links = material.node_tree.nodes, material.node_tree.links
+    shader = nodes["Principled BSDF"]
+    shader.inputs["Roughness"].default_value = 1.0
+    shader.inputs["Specular IOR Level"].default_value = 0.0
+    socket = nodes.new("ShaderNodeObjectInfo").outputs[output]
+    if through is not None:
+        socket = through(nodes, links, socket)
+    links.new(socket, shader.inputs["Base Color"])
+    return material
+
+
+def _ramp(nodes, links, socket):
+    ramp = nodes.new("ShaderNodeValToRGB")
+    ramp.color_ramp.elements[0].color = (0.0, 0.1, 0.9, 1.0)
+    ramp.color_ramp.elements[1].color = (1.0, 0.6, 0.0, 1.0)
+    links.new(socket, ramp.inputs["Fac"])
+    return ramp.outputs["Color"]
+
+
+def _tiles(material, count: int = 4):
+    """``count`` x ``count`` small planes, each its own object with its own name."""
+    for i in range(count):
+        for j in range(count):
+            tile = bs.add_mesh(
+                bpy.context.scene, "plane", material, size=1.6, location=(2 * i - 3, 2 * j - 3, 0)
+            )
+            tile.name = f"tile {i} {j}"
+
+
+def test_each_objects_random_number_matches_cycles(addon, tmp_path):
+    scene = _scene()
+    _tiles(_material("Random", _ramp))
+    whitted, cycles = _both(scene, tmp_path)
+    assert len(np.unique(np.round(cycles[..., 0], 2))) > 8  # the tiles differ
+    _agree_away_from_edges(whitted, cycles)
+
+
+def test_each_instances_random_number_matches_cycles(addon, tmp_path):
+    """Sixteen empties instancing one collection of a plane: one random number each."""
+    scene = _scene()
+    material = _material("Random", _ramp)
+    tile = bs.add_mesh(scene, "plane", material, size=1.6)
+    source = bpy.data.collections.new("tile source")
+    scene.collection.children.link(source)
+    for collection in tile.users_collection:
+        collection.objects.unlink(tile)
+    source.objects.link(tile)
+    bpy.context.view_layer.layer_collection.children[source.name].exclude = True
+    for i in range(4):
+        for j in range(4):
+            empty = bpy.data.objects.new(f"instance {i} {j}", None)
+            empty.instance_type, empty.instance_collection = "COLLECTION", source
+            empty.location = (2 * i - 3, 2 * j - 3, 0)
+            scene.collection.objects.link(empty)
+    whitted, cycles = _both(scene, tmp_path)
+    assert len(np.unique(np.round(cycles[..., 0], 2))) > 8
+    _agree_away_from_edges(whitted, cycles)
+
+
+def test_object_colours_and_locations_match_cycles(addon, tmp_path):
+    """Each tile's Viewport Display colour times a Checker read at the object's location."""
+
+    def colour_by_location(nodes, links, socket):
+        checker = nodes.new("ShaderNodeTexChecker")
+        checker.inputs["Scale"].default_value = 0.3
+        links.new(nodes["Object Info"].outputs["Location"], checker.inputs["Vector"])
+        mix = nodes.new("ShaderNodeMixRGB")
+        mix.blend_type, mix.inputs["Fac"].default_value = "MULTIPLY", 1.0
+        links.new(socket, mix.inputs["Color1"])
+        links.new(checker.outputs["Color"], mix.inputs["Color2"])
+        return mix.outputs["Color"]
+
+    scene = _scene()
+    _tiles(_material("Color", colour_by_location))
+    rng = np.random.default_rng(5)
+    for obj in scene.objects:
+        if obj.type == "MESH":
+            obj.color = (*rng.uniform(0.1, 1.0, 3), 1.0)
+    whitted, cycles = _both(scene, tmp_path)
+    assert len(np.unique(np.round(cycles[..., 0], 2))) > 8
+    _agree_away_from_edges(whitted, cycles)
+
+
+@pytest.mark.parametrize("output", ["Random", "Color"])
+def test_analytic_spheres_carry_their_objects_info_as_their_meshes_do(addon, tmp_path, output):
+    """Three balls, each its own colour and name: as analytic spheres their tops show
+    the colour their UV-sphere meshes show (same Object Info)."""
+    scene = _scene()
+    material = _material(output, _ramp if output == "Random" else None)
+    rng = np.random.default_rng(2)
+    balls = []
+    for i in range(3):
+        ball = bs.add_mesh(
+            scene, "uv_sphere", material, radius=1.0, location=(3 * i - 3, 0, 0), segments=64
+        )
+        ball.color = (*rng.uniform(0.1, 1.0, 3), 1.0)
+        balls.append(ball)
+    bs.use_box_filter(scene)
+    meshes = bs.render(scene, tmp_path / "meshes.exr")["rgba"][..., :3]
+    for ball in balls:
+        ball.whitted.analytic_sphere = True
+    spheres = bs.render(scene, tmp_path / "spheres.exr")["rgba"][..., :3]
+    tops = [(SIZE // 2, int(SIZE / 2 + (3 * i - 3) * SIZE / 8)) for i in range(3)]
+    mesh_tops = np.array([meshes[y, x] for y, x in tops])
+    sphere_tops = np.array([spheres[y, x] for y, x in tops])
+    assert len(np.unique(np.round(mesh_tops.sum(axis=1), 3))) == 3  # the balls differ
+    np.testing.assert_allclose(sphere_tops, mesh_tops, rtol=0.02, atol=1e-3)
