@@ -16,22 +16,43 @@ from ..tracer.color_nodes import (
     VECTOR_OPERATIONS,
     ColorNode,
 )
+from ..tracer.textures import CoordinateTexture, TextureCoordinates
 
 RAMP_SIZE = 257  # entries of a Color Ramp's or RGB Curves' table, at i / 256, as Cycles bakes it
 # the channel each output of a Separate Color or Separate XYZ node gives
 CHANNEL_OUTPUTS = {"Red": 0, "Green": 1, "Blue": 2, "X": 0, "Y": 1, "Z": 2}
 SEPARATE_NODES = {"ShaderNodeSeparateColor", "ShaderNodeSeparateXYZ"}
+OUTPUTS = {"Color", "Result", "Value", "Vector"}  # the outputs of colour nodes read
+# nodes whose other outputs are read, and those outputs
+OTHER_OUTPUTS = {
+    "ShaderNodeSeparateColor": set(CHANNEL_OUTPUTS),
+    "ShaderNodeSeparateXYZ": set(CHANNEL_OUTPUTS),
+    "ShaderNodeLayerWeight": {"Fresnel", "Facing"},
+    "ShaderNodeFresnel": {"Factor"},
+}
+# what the hit shows a Layer Weight or Fresnel node besides its own inputs
+INCOMING = CoordinateTexture(TextureCoordinates.INCOMING, name="incoming")
+BACKFACING = CoordinateTexture(TextureCoordinates.BACKFACING, name="backfacing")
+SHADING_NORMAL = CoordinateTexture(TextureCoordinates.NORMAL, name="normal")
+
+
+def reads_output(node, output) -> bool:
+    """Whether ``output`` of the colour node ``node`` is one the tracer evaluates."""
+    return output.name in OTHER_OUTPUTS.get(node.bl_idname, OUTPUTS)
 
 
 class NodeSpec(NamedTuple):
-    """How a colour node is read: its kind, its input sockets in the kind's order, its
-    settings and operation."""
+    """How a colour node is read: its kind, its inputs in the kind's order (input sockets,
+    or textures the hit gives, such as the view), its settings and operation. ``defaults``
+    stand for inputs left unlinked (input index -> texture: a Normal input reads the
+    shading normal)."""
 
     kind: ColorNode
     sockets: tuple
     params: tuple[float, ...] = ()
     blend: str = "MIX"
     table: np.ndarray | None = None
+    defaults: dict | None = None
 
 
 def _by_identifier(node) -> dict:
@@ -136,9 +157,23 @@ def _vector_math_spec(node, _output, notes: list[str], owner: str) -> NodeSpec |
 
 
 def _mapping_spec(node, _output, _notes: list[str], _owner: str) -> NodeSpec:
-    """A Mapping node, its Location, Rotation and Scale read at each hit too."""
-    sockets = tuple(node.inputs[name] for name in ("Vector", "Location", "Rotation", "Scale"))
+    """A Mapping node, its Location, Rotation and Scale read at each hit too (by
+    identifier: Vector and Normal mappings hide their Location)."""
+    s = _by_identifier(node)
+    sockets = tuple(s[name] for name in ("Vector", "Location", "Rotation", "Scale"))
     return NodeSpec(ColorNode.MAPPING, sockets, blend=node.vector_type)
+
+
+def _layer_weight_spec(node, output, _notes: list[str], _owner: str) -> NodeSpec:
+    """A Layer Weight node's Fresnel or Facing, at the hit's view and (unlinked) normal."""
+    sockets = (node.inputs["Blend"], node.inputs["Normal"], INCOMING, BACKFACING)
+    kind = ColorNode.LAYER_WEIGHT
+    return NodeSpec(kind, sockets, blend=output.name.upper(), defaults={1: SHADING_NORMAL})
+
+
+def _fresnel_spec(node, _output, _notes: list[str], _owner: str) -> NodeSpec:
+    sockets = (node.inputs["IOR"], node.inputs["Normal"], INCOMING, BACKFACING)
+    return NodeSpec(ColorNode.FRESNEL, sockets, defaults={1: SHADING_NORMAL})
 
 
 def _combine_xyz_spec(node, _output, _notes: list[str], _owner: str) -> NodeSpec:
@@ -177,4 +212,6 @@ COLOR_NODES = {
     "ShaderNodeCombineXYZ": _combine_xyz_spec,
     "ShaderNodeVectorMath": _vector_math_spec,
     "ShaderNodeMapping": _mapping_spec,
+    "ShaderNodeLayerWeight": _layer_weight_spec,
+    "ShaderNodeFresnel": _fresnel_spec,
 }

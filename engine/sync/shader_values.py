@@ -12,10 +12,10 @@ import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from ..tracer.color_nodes import LUMINANCE, VALUE_OUTPUTS
+from ..tracer.color_nodes import LUMINANCE
 from ..tracer.errors import SceneError
-from ..tracer.textures import ColorOp, constant_color
-from .node_specs import COLOR_NODES
+from ..tracer.textures import ColorOp, constant_color, is_vector
+from .node_specs import COLOR_NODES, reads_output
 
 if TYPE_CHECKING:
     import bpy
@@ -150,16 +150,34 @@ def socket_value(
     return result
 
 
-def _folded(source: Upstream, notes: list[str], owner: str, depth: int = 0):
+def _folded(source: Upstream, notes: list[str], owner: str) -> InputValue | None:
     """What a colour or value node's output (``source``) computes when only constants feed
     it (unlinked sockets, RGB and Value nodes, other such nodes): a float for a value, an
-    RGBA tuple for a colour; None when anything else feeds it (or it is muted)."""
+    RGBA tuple for a colour, an XYZ tuple for a vector; None when anything else feeds it
+    (or a node on the way is muted). A result that is not a finite number is 0, as at hits."""
+    value = _fold(source, notes, owner, {}, 0)
+    if value is None or not isinstance(value, tuple):
+        return value if value is None or math.isfinite(value) else 0.0
+    rgb = value[:3] if all(math.isfinite(v) for v in value[:3]) else (0.0, 0.0, 0.0)
+    return (*rgb, *value[3:])
+
+
+def _fold(source: Upstream, notes: list[str], owner: str, done: dict, depth: int):
+    """:func:`_folded` before the finite check, each node folded once (``done``)."""
     node = source.node
-    spec = None if node.mute else COLOR_NODES[node.bl_idname](node, source.output, notes, owner)
-    if spec is None or depth >= MAX_FOLDED_NODES:
+    key = (*group_key(node, source.groups), source.output.identifier)
+    if key in done:
+        return done[key]
+    done[key] = None
+    if node.mute or depth >= MAX_FOLDED_NODES or not reads_output(node, source.output):
+        return None
+    spec = COLOR_NODES[node.bl_idname](node, source.output, notes, owner)
+    if spec is None:
         return None
     inputs = []
-    for socket in spec.sockets:
+    for index, socket in enumerate(spec.sockets):
+        if not hasattr(socket, "default_value"):  # what a hit gives (the view): no constant
+            return None
         up = upstream(socket, source.groups)
         value = up.socket.default_value
         if up.node is not None and up.node.bl_idname in CONSTANT_NODES:
@@ -167,15 +185,21 @@ def _folded(source: Upstream, notes: list[str], owner: str, depth: int = 0):
         elif up.node is not None:
             if up.node.bl_idname not in COLOR_NODES:
                 return None
-            value = _folded(up, notes, owner, depth + 1)
+            value = _fold(up, notes, owner, done, depth + 1)
             if value is None:
                 return None
+        elif spec.defaults and index in spec.defaults:
+            return None  # an unlinked Normal reads the hit's
         inputs.append(_as_socket_type(value, socket))
     op = ColorOp(spec.kind, tuple(inputs), spec.params, spec.blend, spec.table, node.name)
     color = constant_color(op)
-    if spec.kind in VALUE_OUTPUTS:
-        return float(color[0])
-    return (*(float(c) for c in color), 1.0)
+    if op.value_output:
+        done[key] = float(color[0])
+    elif is_vector(op):
+        done[key] = tuple(float(c) for c in color)
+    else:
+        done[key] = (*(float(c) for c in color), 1.0)
+    return done[key]
 
 
 def _as_socket_type(value, socket: bpy.types.NodeSocket) -> InputValue:

@@ -37,12 +37,11 @@ from ..tracer.textures import (
     WaveTexture,
     leaves,
 )
-from .node_specs import CHANNEL_OUTPUTS, COLOR_NODES, SEPARATE_NODES
+from .node_specs import COLOR_NODES, OUTPUTS, reads_output
 from .shader_values import Groups, group_key, input_value, socket_value, upstream
 
 # procedural textures whose Color and value outputs are one grey: one texture serves both
 ONE_GREY = {"ShaderNodeTexGradient", "ShaderNodeTexWave"}
-OUTPUTS = {"Color", "Result", "Value", "Vector"}  # the outputs of texture and colour nodes read
 MAX_COLOR_NODES = 32  # deeper graphs of colour nodes are cut off
 COORDINATE_OUTPUTS = {
     "UV": TextureCoordinates.UV,
@@ -63,20 +62,34 @@ OTHER_LINEAR_SPACES = ("Linear ", "ACEScg", "ACES2065-1")
 MISSING_IMAGE = (1.0, 0.0, 1.0)  # Cycles' colour for an image it cannot load
 ALPHA_KEY = -1  # appended to a texture node's key for the texture of its Alpha output
 FACTOR_KEY = -2  # appended to a procedural texture's key for the texture of its value
-CHANNEL_KEY = -3  # minus the channel, appended to a Separate node's key per output
-COORDINATE_KEY = -7  # minus the kind, appended to a coordinate node's key per output
-COORDINATE_NODES = {"ShaderNodeTexCoord", "ShaderNodeUVMap", "ShaderNodeObjectInfo"}
-OBJECT_INFO_OUTPUTS = {
-    "Random": TextureCoordinates.RANDOM,
-    "Color": TextureCoordinates.OBJECT_COLOR,
-    "Location": TextureCoordinates.LOCATION,
+# nodes whose outputs are per-hit values (engine.tracer.textures.CoordinateTexture): the
+# kind each output gives (the UV Map node's one output: UV)
+COORDINATE_NODES = {
+    "ShaderNodeTexCoord": {
+        "UV": TextureCoordinates.UV,
+        "Generated": TextureCoordinates.GENERATED,
+        "Object": TextureCoordinates.OBJECT,
+    },
+    "ShaderNodeUVMap": {"UV": TextureCoordinates.UV},
+    "ShaderNodeObjectInfo": {
+        "Random": TextureCoordinates.RANDOM,
+        "Color": TextureCoordinates.OBJECT_COLOR,
+        "Location": TextureCoordinates.LOCATION,
+    },
+    "ShaderNodeNewGeometry": {
+        "Position": TextureCoordinates.POSITION,
+        "Normal": TextureCoordinates.NORMAL,
+        "True Normal": TextureCoordinates.TRUE_NORMAL,
+        "Incoming": TextureCoordinates.INCOMING,
+        "Backfacing": TextureCoordinates.BACKFACING,
+    },
 }
 
 
 class TextureRef(NamedTuple):
     """A resolved texture and the key (its node) that tells textures apart."""
 
-    key: tuple[int, ...]  # shader_values.group_key of its node
+    key: tuple  # shader_values.group_key of its node, and what of it is read
     texture: Texture
 
 
@@ -240,23 +253,18 @@ def _texture_at(socket, ctx: TextureContext, groups: Groups, depth: int = 0) -> 
 
 def _read_output(node, output) -> bool:
     """Whether ``output`` of ``node`` is one a texture is read from."""
-    if node.bl_idname in SEPARATE_NODES:
-        return output.name in CHANNEL_OUTPUTS
-    if node.bl_idname == "ShaderNodeObjectInfo":
-        return output.name in OBJECT_INFO_OUTPUTS
     if node.bl_idname in COORDINATE_NODES:
-        return node.bl_idname == "ShaderNodeUVMap" or output.name in COORDINATE_OUTPUTS
+        return output.name in COORDINATE_NODES[node.bl_idname]
+    if node.bl_idname in COLOR_NODES:
+        return reads_output(node, output)
     return output.name in OUTPUTS or _grey_output(node, output)
 
 
-def _output_key(node, up) -> tuple[int, ...]:
+def _output_key(node, up) -> tuple:
     """The key of the texture ``node``'s output (upstream ``up``) gives."""
     key = group_key(node, up.groups)
-    if node.bl_idname in SEPARATE_NODES:
-        return (*key, CHANNEL_KEY - CHANNEL_OUTPUTS[up.output.name])
-    if node.bl_idname in COORDINATE_NODES:
-        kind = _coordinate_kind(node, up.output, [], "")
-        return (*key, COORDINATE_KEY - (0 if kind is None else int(kind)))
+    if node.bl_idname in COLOR_NODES or node.bl_idname in COORDINATE_NODES:
+        return (*key, up.output.identifier)  # its outputs differ (channels, coordinates)
     if _grey_output(node, up.output) and node.bl_idname not in ONE_GREY:
         return (*key, FACTOR_KEY)
     return key
@@ -320,7 +328,15 @@ def _color_node(node, output, ctx: TextureContext, groups: Groups, depth: int) -
     if spec is None:
         return None
     inputs = []
-    for socket, is_colour in zip(spec.sockets, COLOR_INPUTS[spec.kind], strict=True):
+    for index, (socket, is_colour) in enumerate(
+        zip(spec.sockets, COLOR_INPUTS[spec.kind], strict=True)
+    ):
+        if isinstance(socket, Texture):  # what the hit gives (the view)
+            inputs.append(socket)
+            continue
+        if spec.defaults and index in spec.defaults and upstream(socket, groups).node is None:
+            inputs.append(spec.defaults[index])
+            continue
         read = _texture_at if is_colour else _value_texture_at
         ref = read(socket, ctx, groups, depth)
         inputs.append(
@@ -649,7 +665,7 @@ def _coordinates(
             if mapped:
                 notes.append(f"{owner}: an unlinked Mapping vector read as {default.name}")
             return Coordinates(default, mapping)
-        if source.bl_idname == "ShaderNodeMapping" and not source.mute:
+        if source.bl_idname == "ShaderNodeMapping" and _fixed_mapping(source, ctx, up.groups):
             mapped = True
             mapping = mapping @ _mapping_matrix(source, notes, owner, up.groups)
             socket, groups = source.inputs["Vector"], up.groups
@@ -666,31 +682,32 @@ def _coordinates(
         return Coordinates(default, mapping)
 
 
+def _fixed_mapping(node, ctx: TextureContext, groups: Groups) -> bool:
+    """Whether a Mapping node is one affine map for every hit (composed into a texture's
+    matrix): not muted, not a Normal mapping, no texture on its Location, Rotation or
+    Scale. Otherwise it is evaluated per hit, as a node of the texture's vector graph."""
+    if node.mute or node.vector_type == "NORMAL":
+        return False
+    names = ("Location", "Rotation", "Scale")
+    sockets = [s for s in node.inputs if s.identifier in names and s.enabled]
+    return all(_texture_at(socket, ctx, groups) is None for socket in sockets)
+
+
 def _coordinate_kind(source, output, notes: list[str], owner: str) -> TextureCoordinates | None:
-    """The coordinate kind a UV Map node's, a Texture Coordinate node's or an Object Info
-    node's ``output`` gives; None for other nodes and outputs."""
-    if source.bl_idname == "ShaderNodeObjectInfo":
-        return OBJECT_INFO_OUTPUTS.get(output.name)
-    if source.bl_idname == "ShaderNodeUVMap":
-        if source.uv_map:
-            notes.append(f"{owner}: UV Map '{source.uv_map}' read as the render UV map")
-        return TextureCoordinates.UV
-    kind = COORDINATE_OUTPUTS.get(output.name)
-    if source.bl_idname == "ShaderNodeTexCoord" and kind is not None:
-        if kind == TextureCoordinates.OBJECT and source.object is not None:
-            notes.append(f"{owner}: Object coordinates of '{source.object.name}' read as own")
-        return kind
-    return None
+    """The per-hit kind ``output`` of a coordinate node (``COORDINATE_NODES``) gives;
+    None for other nodes and outputs."""
+    kind = COORDINATE_NODES.get(source.bl_idname, {}).get(output.name)
+    if source.bl_idname == "ShaderNodeUVMap" and source.uv_map:
+        notes.append(f"{owner}: UV Map '{source.uv_map}' read as the render UV map")
+    if kind == TextureCoordinates.OBJECT and source.object is not None:
+        notes.append(f"{owner}: Object coordinates of '{source.object.name}' read as own")
+    return kind
 
 
 def _mapping_matrix(node, notes: list[str], owner: str, groups: Groups) -> np.ndarray:
-    """The Mapping node's transform as a 4x4, as Cycles applies it (Point, Texture, Vector:
-    engine.tracer.color_nodes.mapping, affine in the vector); Normal is not a point mapping
-    and reads as identity."""
+    """A Point, Texture or Vector Mapping node's transform as a 4x4, as Cycles applies it
+    (engine.tracer.color_nodes.mapping, affine in the vector)."""
     kind = node.vector_type
-    if kind == "NORMAL":
-        notes.append(f"{owner}: Normal mapping {node.name} read as identity")
-        return np.eye(4)
 
     def vector(name: str, fallback: tuple) -> np.ndarray:
         has = node.inputs.get(name) is not None and node.inputs[name].enabled

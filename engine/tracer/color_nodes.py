@@ -38,6 +38,8 @@ class ColorNode(enum.IntEnum):
     VECTOR_MATH = 13  # A, B, C (vectors), scale; an operation
     MAPPING = 14  # vector, location, rotation (XYZ Euler, radians), scale; a vector type
     MIX_VECTOR = 15  # factor, A, B (vectors); params: clamp factor (0/1)
+    LAYER_WEIGHT = 16  # blend, normal, incoming, backfacing; an output (FRESNEL, FACING)
+    FRESNEL = 17  # IOR, normal, incoming, backfacing
 
 
 # per kind, which inputs are colours (the others are values)
@@ -58,6 +60,8 @@ COLOR_INPUTS = {
     ColorNode.VECTOR_MATH: (True, True, True, False),
     ColorNode.MAPPING: (True, True, True, True),
     ColorNode.MIX_VECTOR: (False, True, True),
+    ColorNode.LAYER_WEIGHT: (False, True, True, False),
+    ColorNode.FRESNEL: (False, True, True, False),
 }
 # kinds whose output is a value (a grey where a colour is read)
 VALUE_OUTPUTS = {
@@ -66,6 +70,8 @@ VALUE_OUTPUTS = {
     ColorNode.CLAMP,
     ColorNode.SEPARATE,
     ColorNode.MIX_VALUE,
+    ColorNode.LAYER_WEIGHT,
+    ColorNode.FRESNEL,
 }
 
 
@@ -101,6 +107,7 @@ MAP_RANGE_MODES = ("LINEAR", "STEPPED", "SMOOTHSTEP", "SMOOTHERSTEP")
 CLAMP_TYPES = ("MINMAX", "RANGE")
 COLOR_MODES = ("RGB", "HSV", "HSL")
 MAPPING_TYPES = ("POINT", "TEXTURE", "VECTOR", "NORMAL")
+LAYER_WEIGHT_OUTPUTS = ("FRESNEL", "FACING")
 COMBINE_MODES = (*COLOR_MODES, "XYZ")  # XYZ: a Combine XYZ node (its output a vector)
 VECTOR_VALUE_OPERATIONS = ("DOT_PRODUCT", "DISTANCE", "LENGTH")  # whose output is a value
 VECTOR_OPERATIONS = (
@@ -313,7 +320,8 @@ def _hsl_to_rgb(h: np.ndarray, s: np.ndarray, lightness: np.ndarray) -> np.ndarr
 
 def math(a: np.ndarray, b: np.ndarray, c: np.ndarray, operation: str) -> np.ndarray:
     """Cycles' Math node on values (n,) (or scalars): safe division and square root give 0,
-    a negative base with a fractional exponent too."""
+    a negative base with a fractional exponent too; an overflowing power is infinite (a
+    texture graph's result that is not finite is black, engine.tracer.textures)."""
     if operation == "ADD":
         return a + b
     if operation == "SUBTRACT":
@@ -328,7 +336,7 @@ def math(a: np.ndarray, b: np.ndarray, c: np.ndarray, operation: str) -> np.ndar
         allowed = (a >= 0.0) | (np.floor(b) == b)
         with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
             out = np.power(np.where(allowed, a, 0.0), b)
-        return np.where(allowed & np.isfinite(out), out, 0.0)
+        return np.where(allowed, out, 0.0)  # overflow stays infinite, as in Cycles
     if operation == "MINIMUM":
         return np.minimum(a, b)
     if operation == "MAXIMUM":
@@ -462,3 +470,42 @@ def _rotated(v, angles, inverse: bool = False) -> np.ndarray:
         out[..., i] = cos * a - sin * b
         out[..., j] = sin * a + cos * b
     return out
+
+
+def fresnel_dielectric_cos(cos_i, eta):
+    """Cycles' ``fresnel_dielectric_cos``: the unpolarised Fresnel reflectance at incidence
+    cosine ``cos_i`` (its magnitude) for relative index ``eta``; 1 under total internal
+    reflection."""
+    c = np.abs(cos_i)
+    g = eta * eta - 1.0 + c * c
+    root = np.sqrt(np.maximum(g, 0.0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a = (root - c) / (root + c)
+        b = (c * (root + c) - 1.0) / (c * (root - c) + 1.0)
+        f = 0.5 * a * a * (1.0 + b * b)
+    return np.where(g > 0.0, np.nan_to_num(f, nan=1.0), 1.0)
+
+
+def fresnel(ior, normal, incoming, backfacing) -> np.ndarray:
+    """Cycles' Fresnel node: the dielectric reflectance for IOR ``ior`` (at least 1e-5;
+    its inverse seen from the back) at the angle between ``incoming`` and ``normal``."""
+    eta = np.maximum(ior, 1e-5)
+    eta = np.where(np.asarray(backfacing) > 0.5, 1.0 / eta, eta)
+    return fresnel_dielectric_cos(np.sum(incoming * normal, axis=-1), eta)
+
+
+def layer_weight(blend, normal, incoming, backfacing, output: str) -> np.ndarray:
+    """Cycles' Layer Weight node: Fresnel, the reflectance of a dielectric of
+    1 / max(1 - blend, 1e-5) (inverted seen from the back), or Facing, 1 - |I.N|^b with
+    b = 2 blend below 1/2 and 1 / (2 (1 - blend)) above (blend clamped to [0, 1))."""
+    cos = np.sum(incoming * normal, axis=-1)
+    if output == "FRESNEL":
+        eta = np.maximum(1.0 - np.asarray(blend, np.float64), 1e-5)
+        eta = np.where(np.asarray(backfacing) > 0.5, eta, 1.0 / eta)
+        return fresnel_dielectric_cos(cos, eta)
+    b = np.clip(blend, 0.0, 1.0 - 1e-5)
+    exponent = np.where(b < 0.5, 2.0 * b, 0.5 / (1.0 - b))
+    facing = np.abs(cos)
+    with np.errstate(divide="ignore"):
+        powered = np.where(np.asarray(blend) != 0.5, np.power(facing, exponent), facing)
+    return 1.0 - powered

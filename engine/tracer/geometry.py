@@ -17,7 +17,7 @@ from .scene import Light, LightType, Scene
 from .spawn import vertex_extent
 from .spheres import SphereSet
 from .texcoords import NO_INFO, corner_coordinates, kinds_read, per_object
-from .textures import PER_OBJECT, TextureCoordinates
+from .textures import PER_HIT, PER_OBJECT, TextureCoordinates
 from .validate import ValidationReport, check_scene, degenerate_mask, triangle_mask
 from .vec import apply_linear, apply_point, cross, dot, length, normalize
 
@@ -235,6 +235,7 @@ def _bake_mesh(
         )
         corners[bad] = np.nan  # NaN corners take the face normal when triangles are joined
     kinds = kinds_read(mat[known], scene.materials, scene.textures) | coordinates
+    kinds -= PER_HIT  # read from the hits themselves, nothing to bake
     coords = {kind: corner_coordinates(mesh, kind, tris, keep) for kind in kinds - PER_OBJECT}
     obj_tri = verts[tris]  # (m, 3, 3)
     frames = _tangent_frames(mesh, mat[known], scene.materials, keep, obj_tri, corners)

@@ -42,7 +42,7 @@ from .shadows import ShadowTester, alpha_coverage, linked_to
 from .spawn import offset_origin
 from .stats import Stats
 from .surface import decode
-from .texcoords import hit_coordinates, hit_luminance, hit_tint
+from .texcoords import HitFrame, hit_coordinates, hit_luminance, hit_tint
 from .textures import Texture, TextureCoordinates, environment
 from .vec import dot, length, normalize, orthonormal_basis, rows, scale
 
@@ -433,17 +433,17 @@ class Integrator:
             )
         surf = decode(self.geo, r.origin, r.direction, th, ph, uh, vh, sh)
         p, ng, ns, p_err, mat = surf.p, surf.ng, surf.ns, surf.p_error, surf.material
-        unbent = None
-        if self.plan.normal_maps:
-            ns, unbent = self._normal_mapped(ns, mat, ph, sh, uh, vh, p)
-
         view = -r.direction
         entering = dot(r.direction, ng) < 0.0  # hit the outside of the surface
         side = np.where(entering, 1.0, -1.0)
         ng_f = scale(ng, side)  # geometric normal on the viewer's side
+        frame = HitFrame(scale(ns, side), ng_f, view, ~entering) if self.plan.textures else None
+        unbent = None
+        if self.plan.normal_maps:
+            ns, unbent = self._normal_mapped(ns, mat, ph, sh, uh, vh, p, frame)
         ns_f = scale(ns, side)
         coverage = (
-            alpha_coverage(self.textures, self.mat, self.geo, mat, ph, sh, uh, vh, p)
+            alpha_coverage(self.textures, self.mat, self.geo, mat, ph, sh, uh, vh, p, frame)
             if self.plan.alpha_masks
             else None
         )
@@ -478,9 +478,9 @@ class Integrator:
             pixel[r.sample],
             sample_index[r.sample],
             depth,
-            self._base_tint(mat, ph, sh, uh, vh, p) if self.plan.textures else None,
+            self._base_tint(mat, ph, sh, uh, vh, p, frame) if self.plan.textures else None,
             None if unbent is None else scale(unbent, side),
-            self._roughness(mat, ph, sh, uh, vh, p) if self.plan.textures else None,
+            self._roughness(mat, ph, sh, uh, vh, p, frame) if self.plan.textures else None,
             None if unbent is None else valid_reflection_normals(ng_f, view, ns_f),
             coverage,
             self._linked_objects(ph, sh) if self.plan.light_linking else None,
@@ -499,7 +499,7 @@ class Integrator:
         with stats.timed("shade"):
             local = shade(points, self.lighting, stats, highlights, unshadowed)
             if self.plan.textures:
-                glow = self._glow(mat, ph, sh, uh, vh, p)
+                glow = self._glow(mat, ph, sh, uh, vh, p, frame)
                 if glow is not None:  # textured emission: the texture's colour, not its mean
                     seen = self._emission(mat, points.rise) * glow
                     seen = seen if coverage is None else seen * coverage[:, None]
@@ -790,7 +790,7 @@ class Integrator:
         tri, sph = self.geo.triangles.objects, self.geo.spheres.objects
         return _per_object(tri, sph, prim, sphere, -1).astype(np.int32)
 
-    def _glow(self, material, prim, sphere, u, v, p) -> np.ndarray | None:
+    def _glow(self, material, prim, sphere, u, v, p, frame) -> np.ndarray | None:
         """(n, 3) ``C / mean(C) - 1`` of the emission textures at hits (0 where a material
         has none), what turns the emission (the texture's mean) into the texture's colour;
         None where no hit has one."""
@@ -798,32 +798,34 @@ class Integrator:
         ids = column[material]
         if not (ids >= 0).any():
             return None
-        color = self._tint(material, prim, sphere, u, v, p, column)
+        color = self._tint(material, prim, sphere, u, v, p, column, frame)
         mean = self.mat.emission_mean[material]
         ratio = np.where(mean > 0.0, color / np.where(mean > 0.0, mean, 1.0), 0.0)
         return np.where((ids >= 0)[:, None], ratio - 1.0, 0.0)
 
-    def _tint(self, material, prim, sphere, u, v, p, column) -> np.ndarray | None:
-        """Colours (n, 3) at hits of the textures the materials' ``column`` names (1 where
-        none), or None where no hit has one."""
-        return hit_tint(self.textures, column, self.geo, material, prim, sphere, u, v, p)
+    def _tint(self, material, prim, sphere, u, v, p, column, frame) -> np.ndarray | None:
+        """Colours (n, 3) at hits (seen as ``frame`` says) of the textures the materials'
+        ``column`` names (1 where none), or None where no hit has one."""
+        geo = self.geo
+        return hit_tint(self.textures, column, geo, material, prim, sphere, u, v, p, frame=frame)
 
-    def _base_tint(self, material, prim, sphere, u, v, p) -> np.ndarray | None:
+    def _base_tint(self, material, prim, sphere, u, v, p, frame) -> np.ndarray | None:
         """The colour textures' colours (n, 3) at hits (see :meth:`_tint`), none below 0:
         Cycles clamps a base colour there (colour nodes can go negative)."""
-        tint = self._tint(material, prim, sphere, u, v, p, self.mat.texture)
+        tint = self._tint(material, prim, sphere, u, v, p, self.mat.texture, frame)
         return None if tint is None else np.maximum(tint, 0.0)
 
-    def _roughness(self, material, prim, sphere, u, v, p) -> np.ndarray | None:
+    def _roughness(self, material, prim, sphere, u, v, p, frame) -> np.ndarray | None:
         """GGX roughness (n,) at hits from the materials' roughness textures (their
         luminance), NaN where a material has none; None where no hit has one."""
         column = self.mat.roughness_texture
-        value = hit_luminance(self.textures, column, self.geo, material, prim, sphere, u, v, p)
+        geo = self.geo
+        value = hit_luminance(self.textures, column, geo, material, prim, sphere, u, v, p, frame)
         if value is None:
             return None
         return np.where(column[material] >= 0, np.clip(value, 0.0, 1.0), np.nan)
 
-    def _normal_mapped(self, ns, material, prim, sphere, u, v, p) -> tuple:
+    def _normal_mapped(self, ns, material, prim, sphere, u, v, p, frame) -> tuple:
         """Shading normals with the materials' normal maps, then their bump maps, applied at
         triangle hits, and the normals before (None where no hit has either)."""
         mapped = None
@@ -831,7 +833,14 @@ class Integrator:
         at = np.flatnonzero((self.mat.normal_texture[material] >= 0) & (prim != NO_HIT))
         if at.size and tangents is not None:
             color = self._tint(
-                material[at], prim[at], sphere[at], u[at], v[at], p[at], self.mat.normal_texture
+                material[at],
+                prim[at],
+                sphere[at],
+                u[at],
+                v[at],
+                p[at],
+                self.mat.normal_texture,
+                None if frame is None else frame.take(at),
             )
             mapped = ns.copy()
             strength = self.mat.normal_strength[material[at]]
@@ -842,15 +851,21 @@ class Integrator:
             m, tri = material[at], prim[at]
             step = BARYCENTRIC_STEP
             column = self.mat.bump_texture
-            heights = tuple(
-                hit_luminance(self.textures, column, self.geo, m, tri, sphere[at], uu, vv, p[at])
-                for uu, vv in ((u[at], v[at]), (u[at] + step, v[at]), (u[at], v[at] + step))
-            )
             corners = self.geo.triangles.vertices32[tri].astype(np.float64)
+            du, dv = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
+            seen = None if frame is None else frame.take(at)
+            heights = tuple(
+                hit_luminance(self.textures, column, self.geo, m, tri, sphere[at], uu, vv, pp, seen)
+                for uu, vv, pp in (
+                    (u[at], v[at], p[at]),
+                    (u[at] + step, v[at], p[at] + step * du),
+                    (u[at], v[at] + step, p[at] + step * dv),
+                )
+            )
             mapped[at] = bumped_normals(
                 mapped[at],
-                corners[:, 1] - corners[:, 0],
-                corners[:, 2] - corners[:, 0],
+                du,
+                dv,
                 heights,
                 self.mat.bump_strength[m],
                 self.mat.bump_distance[m],

@@ -25,7 +25,7 @@ from .scene import Materials
 from .spawn import offset_origin
 from .stats import Stats
 from .surface import decode
-from .texcoords import hit_luminance
+from .texcoords import HitFrame, hit_luminance
 from .textures import Texture
 from .vec import dot
 
@@ -165,7 +165,7 @@ class ShadowTester:
                 self.geo, o[h], d[h], t[h], prim[h], hits.u[h], hits.v[h], sphere[h], False
             )
             coverage = self._coverage(
-                surf.material, prim[h], sphere[h], hits.u[h], hits.v[h], surf.p
+                surf.material, prim[h], sphere[h], hits.u[h], hits.v[h], surf, d[h]
             )
             passing = self._crossing_transmission(d[h], surf.ng, surf.material, coverage)
             if straight_only:  # refracting surfaces stop the ray
@@ -187,9 +187,16 @@ class ShadowTester:
             result[live] = 0.0  # still crossing surfaces: treat as blocked
         return result
 
-    def _coverage(self, mat, prim, sphere, u, v, p) -> np.ndarray | None:
-        """Opacity factors (n,) of the crossed surfaces' alpha masks; None: no mask."""
-        return alpha_coverage(self.textures, self.mat, self.geo, mat, prim, sphere, u, v, p)
+    def _coverage(self, mat, prim, sphere, u, v, surf, d) -> np.ndarray | None:
+        """Opacity factors (n,) of the crossed surfaces ``surf`` (hit along directions
+        ``d``) where they have alpha masks; None where none has."""
+        if not (self.mat.alpha_texture[mat] >= 0).any():
+            return None
+        back = dot(d, surf.ng) > 0.0  # the shadow ray meets the surface's back
+        facing = np.where(back, -1.0, 1.0)[:, None]
+        frame = HitFrame(surf.ns * facing, surf.ng * facing, -d, back)
+        geo, p = self.geo, surf.p
+        return alpha_coverage(self.textures, self.mat, geo, mat, prim, sphere, u, v, p, frame)
 
     def _crossing_transmission(self, d, ng, mat, coverage) -> np.ndarray:
         alpha = self.mat.alpha[mat] if coverage is None else self.mat.alpha[mat] * coverage
@@ -216,8 +223,11 @@ def alpha_coverage(
     u: np.ndarray,
     v: np.ndarray,
     p: np.ndarray,
+    frame: HitFrame | None = None,
 ) -> np.ndarray | None:
-    """The opacity factor (n,) in [0, 1] of hits on materials with an alpha mask: the
-    mask's luminance (1 where a material has none); None where no hit has a mask."""
-    value = hit_luminance(textures, materials.alpha_texture, geo, material, prim, sphere, u, v, p)
+    """The opacity factor (n,) in [0, 1] of hits (seen as ``frame`` says) on materials with
+    an alpha mask: the mask's luminance (1 where a material has none); None where no hit
+    has a mask."""
+    column = materials.alpha_texture
+    value = hit_luminance(textures, column, geo, material, prim, sphere, u, v, p, frame)
     return None if value is None else np.clip(value, 0.0, 1.0)

@@ -11,6 +11,7 @@ Blender's UV sphere.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -18,6 +19,7 @@ import numpy as np
 from .color_nodes import LUMINANCE
 from .scene import Materials, Mesh
 from .textures import (
+    PER_HIT,
     PER_OBJECT,
     Texture,
     TextureCoordinates,
@@ -67,6 +69,37 @@ def corner_coordinates(
 
 
 NO_INFO = np.array([0.0, 1.0, 1.0, 1.0])  # Object Info without data: random 0, white
+
+
+@dataclass(frozen=True)
+class HitFrame:
+    """What hits show shader nodes besides their coordinates (a Geometry node), world-space
+    unit vectors facing the viewer: the shading normal before normal maps and bumps, the
+    geometric normal and the direction back along the ray; and where the ray met the
+    surface's back."""
+
+    normal: np.ndarray  # (n, 3)
+    true_normal: np.ndarray  # (n, 3)
+    incoming: np.ndarray  # (n, 3)
+    backfacing: np.ndarray  # (n,) bool
+
+    def take(self, index: np.ndarray) -> HitFrame:
+        return HitFrame(
+            self.normal[index],
+            self.true_normal[index],
+            self.incoming[index],
+            self.backfacing[index],
+        )
+
+    def values(self, kind: TextureCoordinates) -> np.ndarray:
+        """(n, 3) of a per-hit kind other than the position."""
+        if kind == TextureCoordinates.NORMAL:
+            return self.normal
+        if kind == TextureCoordinates.TRUE_NORMAL:
+            return self.true_normal
+        if kind == TextureCoordinates.INCOMING:
+            return self.incoming
+        return np.repeat(self.backfacing.astype(np.float64)[:, None], 3, axis=1)
 
 
 def per_object(kind: TextureCoordinates, info: np.ndarray, location: np.ndarray) -> np.ndarray:
@@ -161,12 +194,14 @@ def hit_tint(
     v: np.ndarray,
     p: np.ndarray,
     values: bool = False,
+    frame: HitFrame | None = None,
 ) -> np.ndarray | None:
     """The colour (n, 3) at each hit (triangle ``prim`` at barycentrics (u, v), or analytic
     ``sphere``) of the texture its material names in the column ``material_texture`` (1
     where it names none), or None when no hit's material has one; ``p`` are the
-    camera-relative hit points. With ``values``, a texture whose output is a vector gives
-    the grey of its components' mean, what a value input reads of it."""
+    camera-relative hit points, ``frame`` what a Geometry node reads there (needed where a
+    texture reads it). With ``values``, a texture whose output is a vector gives the grey
+    of its components' mean, what a value input reads of it."""
     corners, spheres = geo.triangles.texcoords, geo.spheres
     texture_of_hit = material_texture[material]
     textured = np.flatnonzero(texture_of_hit >= 0)
@@ -178,7 +213,15 @@ def hit_tint(
         coords: dict[TextureCoordinates, np.ndarray] = {}
 
         def coords_of(kind: TextureCoordinates, at=at, coords=coords) -> np.ndarray:
-            if kind not in coords:
+            if kind in coords:
+                return coords[kind]
+            if kind == TextureCoordinates.POSITION:
+                coords[kind] = p[at] + geo.origin
+            elif kind in PER_HIT:
+                if frame is None:
+                    raise ValueError(f"a texture reads the hits' {kind.name.lower()}")
+                coords[kind] = frame.values(kind)[at]
+            else:
                 coords[kind] = hit_coordinates(
                     corners.get(kind), spheres, prim[at], sphere[at], u[at], v[at], p[at], kind
                 )
@@ -201,9 +244,10 @@ def hit_luminance(
     u: np.ndarray,
     v: np.ndarray,
     p: np.ndarray,
+    frame: HitFrame | None = None,
 ) -> np.ndarray | None:
     """The luminance (n,) of :func:`hit_tint`'s colours: a texture read as a value (a
     roughness, a mask, a height), as Blender converts a colour (a vector: the mean of its
     components); None as there."""
-    color = hit_tint(textures, material_texture, geo, material, prim, sphere, u, v, p, True)
+    color = hit_tint(textures, material_texture, geo, material, prim, sphere, u, v, p, True, frame)
     return None if color is None else color @ LUMINANCE

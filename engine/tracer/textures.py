@@ -43,6 +43,12 @@ class TextureCoordinates(enum.IntEnum):
     RANDOM = 4  # the object's random number in [0, 1] in every component
     OBJECT_COLOR = 5  # the object's colour (Object Properties > Viewport Display), linear
     LOCATION = 6  # the object's location, world space (metres)
+    # per hit, from the ray and the surface (a Geometry node's outputs), world space
+    POSITION = 7  # the hit point (metres)
+    NORMAL = 8  # the shading normal before normal maps and bumps, facing the viewer
+    TRUE_NORMAL = 9  # the geometric normal, facing the viewer
+    INCOMING = 10  # unit vector back along the ray, toward where it came from
+    BACKFACING = 11  # 1 where the ray hit the back of the surface, else 0, in every component
 
 
 PER_OBJECT = {
@@ -50,12 +56,23 @@ PER_OBJECT = {
     TextureCoordinates.OBJECT_COLOR,
     TextureCoordinates.LOCATION,
 }
+PER_HIT = {
+    TextureCoordinates.POSITION,
+    TextureCoordinates.NORMAL,
+    TextureCoordinates.TRUE_NORMAL,
+    TextureCoordinates.INCOMING,
+    TextureCoordinates.BACKFACING,
+}
 # coordinate kinds that are vectors (read as a value by their mean); the others are colours
 VECTOR_COORDINATES = {
     TextureCoordinates.UV,
     TextureCoordinates.GENERATED,
     TextureCoordinates.OBJECT,
     TextureCoordinates.LOCATION,
+    TextureCoordinates.POSITION,
+    TextureCoordinates.NORMAL,
+    TextureCoordinates.TRUE_NORMAL,
+    TextureCoordinates.INCOMING,
 }
 
 
@@ -308,6 +325,10 @@ class ColorOp:
         if kind == ColorNode.MIX_VECTOR:
             t = np.clip(x[0], 0.0, 1.0) if p[0] else x[0]
             return (1.0 - column(t)) * x[1] + column(t) * x[2]
+        if kind == ColorNode.LAYER_WEIGHT:
+            return color_nodes.layer_weight(*x, self.blend)
+        if kind == ColorNode.FRESNEL:
+            return color_nodes.fresnel(*x)
         return color_nodes.combine(*x, self.blend)
 
     @property
@@ -440,15 +461,14 @@ def _output(node: ColorOp, colour: Callable[[Texture], np.ndarray]) -> np.ndarra
 
 
 def constant_color(node: ColorOp) -> np.ndarray:
-    """The output (3,) of a node whose inputs are all constants (a value as a grey); black
-    where it is not finite, as at hits."""
+    """The output (3,) of a node whose inputs are all constants (a value as a grey), finite
+    or not (a node fed by it may still give a number, as an infinity compared is)."""
 
     def no_texture(texture: Texture) -> np.ndarray:
         raise ValueError(f"'{node.name}' reads the texture '{texture.name}'")
 
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
-        out = np.broadcast_to(_output(node, no_texture), (1, 3))[0]
-    return out if np.isfinite(out).all() else np.zeros(3)
+        return np.array(np.broadcast_to(_output(node, no_texture), (1, 3))[0])
 
 
 def _base(texture: BaseTexture, coords: np.ndarray) -> np.ndarray:
@@ -601,7 +621,8 @@ def texture_mean(texture: Texture) -> np.ndarray:
     checker: of its colours; a colour attribute: grey 0.5) with the nodes applied to every
     texel before the mean; otherwise (a procedural leaf, or several leaves) over points
     spread across the unit cube of each leaf's coordinates ([-1, 1]^3 for object
-    coordinates, a grey 0.5 for colour attributes), mapping included."""
+    coordinates and positions, a grey 0.5 for colour attributes, a surface seen face-on for
+    normals and the view), mapping included."""
     found = leaves(texture)
     base = found[0]
     if len(found) == 1 and isinstance(base, CheckerTexture):
@@ -614,10 +635,14 @@ def texture_mean(texture: Texture) -> np.ndarray:
     points = np.random.default_rng(0).uniform(0.0, 1.0, (MEAN_POINTS, 3))
 
     def spread(kind: TextureCoordinates) -> np.ndarray:
-        if kind == TextureCoordinates.OBJECT:
+        if kind in {TextureCoordinates.OBJECT, TextureCoordinates.POSITION}:
             return 2.0 * points - 1.0
         if kind == TextureCoordinates.COLOR:
             return np.full_like(points, ATTRIBUTE_MEAN)
+        if kind == TextureCoordinates.BACKFACING:
+            return np.zeros_like(points)
+        if kind in PER_HIT:  # normals and the view: seen face-on
+            return np.broadcast_to(np.array([0.0, 0.0, 1.0]), points.shape)
         return points
 
     return evaluate(texture, spread).mean(axis=0)

@@ -8,6 +8,7 @@ from __future__ import annotations
 import blender_support as bs
 import bpy
 import numpy as np
+import pytest
 from test_color_nodes import SIZE, _palette
 from test_textured_materials import _agree_away_from_edges, _both, _write_png
 
@@ -291,3 +292,116 @@ def test_two_colour_attributes_of_one_material_are_noted_where_one_is_read(addon
     notes: list[str] = []
     sync_scene(bpy.context.evaluated_depsgraph_get(), notes=notes)
     assert any("colour attributes two read as one" in note for note in notes)
+
+
+def test_mappings_of_every_type_inside_a_vector_graph_match_cycles(addon, tmp_path):
+    """Object coordinates through a Vector mapping (no Location: Blender hides it), a
+    Normal mapping and a Texture mapping, summed by Vector Math, feed a Checker."""
+    scene = _floor_scene()
+    material, nodes, links, shader = _material("mappings")
+    source, total = _coordinates(nodes, "Object"), None
+    for kind in ("VECTOR", "NORMAL", "TEXTURE"):
+        mapping = nodes.new("ShaderNodeMapping")
+        mapping.vector_type = kind
+        mapping.inputs["Rotation"].default_value = (0.3, 0.2, 0.6)
+        mapping.inputs["Scale"].default_value = (1.5, 0.8, 1.2)
+        links.new(source, mapping.inputs["Vector"])
+        if total is None:
+            total = mapping.outputs["Vector"]
+            continue
+        add = nodes.new("ShaderNodeVectorMath")
+        links.new(total, add.inputs[0])
+        links.new(mapping.outputs["Vector"], add.inputs[1])
+        total = add.outputs["Vector"]
+    checker = nodes.new("ShaderNodeTexChecker")
+    checker.inputs["Scale"].default_value = 0.4
+    links.new(total, checker.inputs["Vector"])
+    links.new(checker.outputs["Color"], shader.inputs["Base Color"])
+    _matches_cycles(scene, material, tmp_path)
+
+
+def test_a_mapping_moved_by_a_texture_is_evaluated_per_hit_as_in_cycles(addon, tmp_path):
+    """Generated coordinates through a Mapping whose Location is a Noise's colour, straight
+    into a Checker's Vector (no node between): the cells shift with the noise."""
+    scene = _floor_scene()
+    material, nodes, links, shader = _material("noisy mapping")
+    mapping = nodes.new("ShaderNodeMapping")
+    noise = nodes.new("ShaderNodeTexNoise")
+    noise.inputs["Scale"].default_value = 2.0
+    links.new(_coordinates(nodes), mapping.inputs["Vector"])
+    links.new(noise.outputs["Color"], mapping.inputs["Location"])
+    checker = nodes.new("ShaderNodeTexChecker")
+    checker.inputs["Scale"].default_value = 3.0
+    links.new(mapping.outputs["Vector"], checker.inputs["Vector"])
+    links.new(checker.outputs["Color"], shader.inputs["Base Color"])
+    _matches_cycles(scene, material, tmp_path)
+
+
+def _folded_row(name: str, build):
+    """``material_row`` of a material whose ``build(nodes, links, shader)`` wires constant
+    nodes into the Principled BSDF; the notes must stay empty."""
+    from whitted.engine.sync.materials import material_row
+
+    material, nodes, links, shader = _material(name)
+    build(nodes, links, shader)
+    notes: list[str] = []
+    row = material_row(material, notes)
+    return row, notes
+
+
+def test_a_folded_vector_on_a_value_input_is_the_mean_of_its_components(addon):
+    def build(nodes, links, shader):
+        combine = nodes.new("ShaderNodeCombineXYZ")
+        combine.inputs["X"].default_value = 0.9
+        links.new(combine.outputs["Vector"], shader.inputs["Alpha"])
+
+    row, notes = _folded_row("folded vector", build)
+    assert notes == [] and row["alpha"] == pytest.approx(0.3)
+
+
+def test_folding_a_graph_whose_paths_double_at_every_node_visits_each_node_once(addon):
+    """A Value of 1 squared by 30 Math nodes in turn (2^30 paths) is 1."""
+
+    def build(nodes, links, shader):
+        value = nodes.new("ShaderNodeValue")
+        value.outputs[0].default_value = 1.0
+        source = value.outputs[0]
+        for _ in range(30):
+            square = nodes.new("ShaderNodeMath")
+            square.operation = "MULTIPLY"
+            links.new(source, square.inputs[0])
+            links.new(source, square.inputs[1])
+            source = square.outputs["Value"]
+        links.new(source, shader.inputs["Alpha"])
+
+    row, notes = _folded_row("squares", build)
+    assert notes == [] and row["alpha"] == pytest.approx(1.0)
+
+
+def test_an_infinity_folded_on_the_way_compares_as_in_cycles(addon):
+    """10^400 is infinite in float32: Less Than 1 gives 0 (Cycles), not 1."""
+
+    def build(nodes, links, shader):
+        power = nodes.new("ShaderNodeMath")
+        power.operation = "POWER"
+        power.inputs[0].default_value, power.inputs[1].default_value = 10.0, 400.0
+        less = nodes.new("ShaderNodeMath")
+        less.operation = "LESS_THAN"
+        less.inputs[1].default_value = 1.0
+        links.new(power.outputs[0], less.inputs[0])
+        links.new(less.outputs[0], shader.inputs["Alpha"])
+
+    row, notes = _folded_row("infinity", build)
+    assert notes == [] and row["alpha"] == pytest.approx(0.0)
+
+
+def test_a_ramps_alpha_output_is_not_read_as_its_colour(addon):
+    def build(nodes, links, shader):
+        ramp = nodes.new("ShaderNodeValToRGB")
+        for element in ramp.color_ramp.elements:
+            element.color = (0.0, 1.0, 0.0, 0.1)
+        links.new(ramp.outputs["Alpha"], shader.inputs["Alpha"])
+
+    row, notes = _folded_row("ramp alpha", build)
+    assert row["alpha"] != pytest.approx(0.7152)  # not green's luminance
+    assert any("ShaderNodeValToRGB" in note for note in notes)

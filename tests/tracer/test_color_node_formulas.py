@@ -283,7 +283,7 @@ def test_a_node_of_constants_gives_its_constant_output():
     red = ColorOp(ColorNode.COMBINE, (0.0, 1.0, 1.0), blend="HSV")
     assert constant_color(red) == pytest.approx([1.0, 0.0, 0.0])
     huge = ColorOp(ColorNode.MATH, (10.0, 1000.0, 0.0), (0.0,), "POWER")
-    assert constant_color(huge) == pytest.approx([0.0] * 3)  # not finite: black, as at hits
+    assert np.isinf(constant_color(huge)).all()  # kept: a node it feeds may compare it
     with pytest.raises(ValueError, match="reads the texture"):
         constant_color(ColorOp(ColorNode.INVERT, (1.0, CHECKER)))
 
@@ -348,3 +348,47 @@ def test_a_vector_read_by_a_value_input_is_the_mean_of_its_components():
     doubled = ColorOp(ColorNode.MATH, (coordinates, 2.0, 0.0), (0.0,), "MULTIPLY")
     points = np.array([[0.1, 0.2, 0.9], [0.6, 0.0, 0.0]])
     assert evaluate(doubled, points)[:, 0] == pytest.approx(2.0 * points.mean(axis=1))
+
+
+def test_the_fresnel_node_gives_the_exact_dielectric_reflectance():
+    """IOR 1.5: 0.04 head-on, 0.387704354691473 at 80 degrees; seen from the back the
+    relative index inverts (total internal reflection past the critical angle)."""
+    normal = np.array([[0.0, 0.0, 1.0]] * 3)
+    angles = np.radians([0.0, 80.0, 60.0])
+    incoming = np.stack([np.sin(angles), np.zeros(3), np.cos(angles)], axis=1)
+    front = color_nodes.fresnel(1.5, normal, incoming, np.zeros(3))
+    assert front[:2] == pytest.approx([0.04, 0.387704354691473])
+    back = color_nodes.fresnel(1.5, normal, incoming, np.ones(3))
+    assert back[0] == pytest.approx(0.04) and back[2] == 1.0  # 60 > 41.8 degrees
+
+
+def test_layer_weight_facing_bends_the_view_cosine_by_its_blend():
+    normal = np.array([[0.0, 0.0, 1.0]])
+    incoming = np.array([[0.6, 0.0, 0.8]])
+    facing = [
+        color_nodes.layer_weight(b, normal, incoming, 0.0, "FACING")[0] for b in (0.25, 0.5, 0.75)
+    ]
+    assert facing == pytest.approx([1 - 0.8**0.5, 1 - 0.8, 1 - 0.8**2])
+    fresnel = color_nodes.layer_weight(0.5, normal, incoming, 0.0, "FRESNEL")[0]
+    assert fresnel == pytest.approx(color_nodes.fresnel(2.0, normal, incoming, 0.0)[0])
+
+
+def test_a_texture_reading_the_view_without_a_hit_frame_is_an_error_not_a_guess():
+    from engine.tracer.texcoords import hit_tint
+
+    facing = ColorOp(
+        ColorNode.LAYER_WEIGHT,
+        (
+            0.5,
+            CoordinateTexture(TextureCoordinates.NORMAL),
+            CoordinateTexture(TextureCoordinates.INCOMING),
+            CoordinateTexture(TextureCoordinates.BACKFACING),
+        ),
+        blend="FACING",
+    )
+    from types import SimpleNamespace
+
+    geo = SimpleNamespace(triangles=SimpleNamespace(texcoords={}), spheres=None, origin=0.0)
+    one = np.zeros(1, np.int64)
+    with pytest.raises(ValueError, match="normal|incoming"):
+        hit_tint([facing], one, geo, one, one, one - 1, np.zeros(1), np.zeros(1), np.zeros((1, 3)))
