@@ -180,6 +180,16 @@ def _combine_xyz_spec(node, _output, _notes: list[str], _owner: str) -> NodeSpec
     return NodeSpec(ColorNode.COMBINE, tuple(node.inputs[i] for i in range(3)), blend="XYZ")
 
 
+def _white_noise_spec(node, output, _notes: list[str], _owner: str) -> NodeSpec:
+    """A White Noise Texture node, a function of its Vector and W (an unlinked Vector is
+    (0, 0, 0) in Cycles, a constant: Blender's viewport reads the position there)."""
+    s = _by_identifier(node)
+    dimensions = float(node.noise_dimensions[0])
+    return NodeSpec(
+        ColorNode.WHITE_NOISE, (s["Vector"], s["W"]), (dimensions,), output.name.upper()
+    )
+
+
 def _one_colour_spec(kind: ColorNode, *names: str):
     """A reader for a node whose inputs are ``names`` in the kind's order."""
 
@@ -214,4 +224,5 @@ COLOR_NODES = {
     "ShaderNodeMapping": _mapping_spec,
     "ShaderNodeLayerWeight": _layer_weight_spec,
     "ShaderNodeFresnel": _fresnel_spec,
+    "ShaderNodeTexWhiteNoise": _white_noise_spec,
 }

@@ -40,6 +40,7 @@ class ColorNode(enum.IntEnum):
     MIX_VECTOR = 15  # factor, A, B (vectors); params: clamp factor (0/1)
     LAYER_WEIGHT = 16  # blend, normal, incoming, backfacing; an output (FRESNEL, FACING)
     FRESNEL = 17  # IOR, normal, incoming, backfacing
+    WHITE_NOISE = 18  # vector, W; params: dimensions (1 to 4); an output (VALUE, COLOR)
 
 
 # per kind, which inputs are colours (the others are values)
@@ -62,6 +63,7 @@ COLOR_INPUTS = {
     ColorNode.MIX_VECTOR: (False, True, True),
     ColorNode.LAYER_WEIGHT: (False, True, True, False),
     ColorNode.FRESNEL: (False, True, True, False),
+    ColorNode.WHITE_NOISE: (True, False),
 }
 # kinds whose output is a value (a grey where a colour is read)
 VALUE_OUTPUTS = {
@@ -108,6 +110,7 @@ CLAMP_TYPES = ("MINMAX", "RANGE")
 COLOR_MODES = ("RGB", "HSV", "HSL")
 MAPPING_TYPES = ("POINT", "TEXTURE", "VECTOR", "NORMAL")
 LAYER_WEIGHT_OUTPUTS = ("FRESNEL", "FACING")
+WHITE_NOISE_OUTPUTS = ("VALUE", "COLOR")
 COMBINE_MODES = (*COLOR_MODES, "XYZ")  # XYZ: a Combine XYZ node (its output a vector)
 VECTOR_VALUE_OPERATIONS = ("DOT_PRODUCT", "DISTANCE", "LENGTH")  # whose output is a value
 VECTOR_OPERATIONS = (

@@ -37,6 +37,42 @@ def _final(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
     return (c ^ b) - _rot(b, 24)
 
 
+def _mix(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> tuple:
+    """lookup3's mix of three uint32 words."""
+    a = (a - c) ^ _rot(c, 4)
+    c = c + b
+    b = (b - a) ^ _rot(a, 6)
+    a = a + c
+    c = (c - b) ^ _rot(b, 8)
+    b = b + a
+    a = (a - c) ^ _rot(c, 16)
+    c = c + b
+    b = (b - a) ^ _rot(a, 19)
+    a = a + c
+    c = (c - b) ^ _rot(b, 4)
+    b = b + a
+    return a, b, c
+
+
+def hash_uint(kx: np.ndarray) -> np.ndarray:
+    """lookup3 of one uint32 word (Cycles' ``hash_uint``)."""
+    start = _U32(0xDEADBEEF + (1 << 2) + 13)
+    with np.errstate(over="ignore"):
+        a = np.asarray(kx, _U32) + start
+        return _final(a, np.full_like(a, start), np.full_like(a, start))
+
+
+def hash_uint4(kx: np.ndarray, ky: np.ndarray, kz: np.ndarray, kw: np.ndarray) -> np.ndarray:
+    """lookup3 of four uint32 words (Cycles' ``hash_uint4``)."""
+    start = _U32(0xDEADBEEF + (4 << 2) + 13)
+    with np.errstate(over="ignore"):
+        a = np.asarray(kx, _U32) + start
+        b = np.asarray(ky, _U32) + start
+        c = np.asarray(kz, _U32) + start
+        a, b, c = _mix(a, b, c)
+        return _final(a + np.asarray(kw, _U32), b, c)
+
+
 def hash_uint2(kx: np.ndarray, ky: np.ndarray) -> np.ndarray:
     """lookup3 of two uint32 words (Cycles' ``hash_uint2``)."""
     start = _U32(0xDEADBEEF + (2 << 2) + 13)

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import brick, color_nodes, magic, noise, voronoi
+from . import brick, color_nodes, magic, noise, voronoi, white_noise
 from .color_nodes import (
     COLOR_INPUTS,
     LUMINANCE,
@@ -329,6 +329,9 @@ class ColorOp:
             return color_nodes.layer_weight(*x, self.blend)
         if kind == ColorNode.FRESNEL:
             return color_nodes.fresnel(*x)
+        if kind == ColorNode.WHITE_NOISE:
+            point = np.atleast_2d(np.asarray(x[0], np.float64))
+            return white_noise.white_noise(point, x[1], int(p[0]), self.blend == "COLOR")
         return color_nodes.combine(*x, self.blend)
 
     @property
@@ -336,6 +339,8 @@ class ColorOp:
         """Whether the node gives a value (a grey where a colour or vector is read)."""
         if self.kind == ColorNode.VECTOR_MATH:
             return self.blend in VECTOR_VALUE_OPERATIONS
+        if self.kind == ColorNode.WHITE_NOISE:
+            return self.blend == "VALUE"
         return self.kind in VALUE_OUTPUTS
 
 
@@ -621,8 +626,9 @@ def texture_mean(texture: Texture) -> np.ndarray:
     checker: of its colours; a colour attribute: grey 0.5) with the nodes applied to every
     texel before the mean; otherwise (a procedural leaf, or several leaves) over points
     spread across the unit cube of each leaf's coordinates ([-1, 1]^3 for object
-    coordinates and positions, a grey 0.5 for colour attributes, a surface seen face-on for
-    normals and the view), mapping included."""
+    coordinates and positions, a grey 0.5 for colour attributes; for normals and the view,
+    a ball seen from afar: the view +Z, the normals uniform over its disk), mapping
+    included."""
     found = leaves(texture)
     base = found[0]
     if len(found) == 1 and isinstance(base, CheckerTexture):
@@ -641,8 +647,12 @@ def texture_mean(texture: Texture) -> np.ndarray:
             return np.full_like(points, ATTRIBUTE_MEAN)
         if kind == TextureCoordinates.BACKFACING:
             return np.zeros_like(points)
-        if kind in PER_HIT:  # normals and the view: seen face-on
+        if kind == TextureCoordinates.INCOMING:
             return np.broadcast_to(np.array([0.0, 0.0, 1.0]), points.shape)
+        if kind in PER_HIT:  # the normals of a ball seen from +Z: uniform over its disk
+            radius, angle = np.sqrt(points[:, 0]), 2.0 * np.pi * points[:, 1]
+            rim = np.sqrt(1.0 - radius * radius)
+            return np.stack([radius * np.cos(angle), radius * np.sin(angle), rim], axis=1)
         return points
 
     return evaluate(texture, spread).mean(axis=0)

@@ -13,10 +13,12 @@ from .color_nodes import (
     COLOR_INPUTS,
     COLOR_MODES,
     COMBINE_MODES,
+    LAYER_WEIGHT_OUTPUTS,
     MAP_RANGE_MODES,
     MAPPING_TYPES,
     MATH_OPERATIONS,
     VECTOR_OPERATIONS,
+    WHITE_NOISE_OUTPUTS,
     ColorNode,
 )
 from .errors import SceneError
@@ -164,6 +166,8 @@ KNOWN_OPERATIONS = {
     ColorNode.COMBINE: COMBINE_MODES,
     ColorNode.VECTOR_MATH: VECTOR_OPERATIONS,
     ColorNode.MAPPING: MAPPING_TYPES,
+    ColorNode.LAYER_WEIGHT: LAYER_WEIGHT_OUTPUTS,
+    ColorNode.WHITE_NOISE: WHITE_NOISE_OUTPUTS,
 }
 TABLE_KINDS = {ColorNode.RAMP, ColorNode.CURVES}  # kinds reading a (size >= 2, 3) table
 

@@ -131,3 +131,58 @@ def test_analytic_spheres_carry_their_objects_info_as_their_meshes_do(addon, tmp
     sphere_tops = np.array([spheres[y, x] for y, x in tops])
     assert len(np.unique(np.round(mesh_tops.sum(axis=1), 3))) == 3  # the balls differ
     np.testing.assert_allclose(sphere_tops, mesh_tops, rtol=0.02, atol=1e-3)
+
+
+@pytest.mark.parametrize("dimensions", ["1D", "2D", "3D", "4D"])
+def test_white_noise_of_each_objects_location_matches_cycles_exactly(addon, tmp_path, dimensions):
+    """The hash of a float32 point: the tiles' locations (and random numbers as W) give each
+    tile Cycles' own noise colour, bit for bit of the input."""
+
+    def noise_of_location(nodes, links, socket):
+        noise = nodes.new("ShaderNodeTexWhiteNoise")
+        noise.noise_dimensions = dimensions
+        inputs = {s.identifier: s for s in noise.inputs}  # by name, hidden ones are skipped
+        links.new(nodes["Object Info"].outputs["Location"], inputs["Vector"])
+        links.new(socket, inputs["W"])
+        return noise.outputs["Color"]
+
+    scene = _scene()
+    _tiles(_material("Random", noise_of_location))
+    whitted, cycles = _both(scene, tmp_path)
+    assert len(np.unique(np.round(cycles[..., 0], 2))) > 8
+    _agree_away_from_edges(whitted, cycles)
+
+
+def _white_noise_floor(vector=None):
+    """A floor whose Base Color is a White Noise's Value, its Vector from ``vector(nodes)``."""
+    scene = _scene()
+    material = bpy.data.materials.new("white noise")
+    nodes, links = material.node_tree.nodes, material.node_tree.links
+    shader = nodes["Principled BSDF"]
+    shader.inputs["Roughness"].default_value = 1.0
+    shader.inputs["Specular IOR Level"].default_value = 0.0
+    noise = nodes.new("ShaderNodeTexWhiteNoise")
+    if vector is not None:
+        links.new(vector(nodes), noise.inputs["Vector"])
+    links.new(noise.outputs["Value"], shader.inputs["Base Color"])
+    bs.add_mesh(scene, "plane", material, size=8.0)
+    return scene
+
+
+def test_unlinked_white_noise_is_cycles_constant(addon, tmp_path):
+    """Cycles reads an unlinked Vector as (0, 0, 0): one hash, the same grey everywhere."""
+    whitted, cycles = _both(_white_noise_floor(), tmp_path)
+    assert cycles.std() < 1e-6
+    np.testing.assert_allclose(whitted, cycles, rtol=0.01)
+
+
+def test_white_noise_of_the_position_has_cycles_statistics(addon, tmp_path):
+    """Per-pixel noise cannot match point for point (any jitter changes the hash): its
+    mean and spread over the floor match Cycles'."""
+    scene = _white_noise_floor(lambda nodes: nodes.new("ShaderNodeNewGeometry").outputs[0])
+    scene.whitted.samples = 1
+    whitted, cycles = _both(scene, tmp_path, cycles_samples=1)
+    for image in (whitted, cycles):
+        assert image.std() > 0.1  # noise, not a constant
+    np.testing.assert_allclose(whitted.mean(), cycles.mean(), rtol=0.05)
+    np.testing.assert_allclose(whitted.std(), cycles.std(), rtol=0.1)

@@ -392,3 +392,18 @@ def test_a_texture_reading_the_view_without_a_hit_frame_is_an_error_not_a_guess(
     one = np.zeros(1, np.int64)
     with pytest.raises(ValueError, match="normal|incoming"):
         hit_tint([facing], one, geo, one, one, one - 1, np.zeros(1), np.zeros(1), np.zeros((1, 3)))
+
+
+def test_the_mean_of_a_view_dependent_texture_is_that_of_a_ball_seen_from_afar():
+    """Layer Weight Facing at blend 0.5 is 1 - |N.I|: over a ball's disk, 1 - 2/3."""
+    facing = ColorOp(
+        ColorNode.LAYER_WEIGHT,
+        (
+            0.5,
+            CoordinateTexture(TextureCoordinates.NORMAL),
+            CoordinateTexture(TextureCoordinates.INCOMING),
+            CoordinateTexture(TextureCoordinates.BACKFACING),
+        ),
+        blend="FACING",
+    )
+    assert texture_mean(facing) == pytest.approx(np.full(3, 1.0 / 3.0), abs=0.01)
