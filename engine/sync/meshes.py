@@ -82,7 +82,7 @@ def mesh_arrays(
         corner_uvs = _get(uv_layer.uv, "vector", len(uv_layer.uv), 2, np.float32)[loops]
     corner_colors = None
     if colors is not None:
-        rgba = _get(colors.data, "color", len(colors.data), 4, np.float32)[:, :3]
+        rgba = _attribute_rgb(colors)
         if colors.domain == "POINT":
             corner_colors = rgba[triangles]
         elif colors.domain == "FACE":
@@ -111,20 +111,40 @@ def mesh_arrays(
 
 
 COLOR_TYPES = {"FLOAT_COLOR", "BYTE_COLOR"}
+# attribute data types read as colours (an Attribute node): the property holding each
+# element's value and its width; a float is a grey, a 2D vector (x, y, 0)
+ATTRIBUTE_VALUES = {
+    "FLOAT_COLOR": ("color", 4),
+    "BYTE_COLOR": ("color", 4),
+    "FLOAT_VECTOR": ("vector", 3),
+    "FLOAT2": ("vector", 2),
+    "FLOAT": ("value", 1),
+}
 
 
 def _color_attribute(mesh, name: str):
-    """The mesh's colour attribute ``name`` ("" for its render colour attribute) on
-    points, corners or faces, or None."""
+    """The mesh's attribute ``name`` ("" for its render colour attribute) of a type read as
+    a colour (``ATTRIBUTE_VALUES``) on points, corners or faces, or None."""
     if name:
         colors = mesh.attributes.get(name)
     else:
         attributes = mesh.color_attributes
         index = attributes.render_color_index
         colors = attributes[index] if 0 <= index < len(attributes) else None
-    if colors is None or colors.data_type not in COLOR_TYPES:
+    if colors is None or colors.data_type not in ATTRIBUTE_VALUES:
         return None
     return colors if colors.domain in {"POINT", "CORNER", "FACE"} else None
+
+
+def _attribute_rgb(attribute) -> np.ndarray:
+    """(k, 3) float32 of an attribute's elements as colours: RGB, XYZ, (x, y, 0) or a grey."""
+    prop, width = ATTRIBUTE_VALUES[attribute.data_type]
+    values = _get(attribute.data, prop, len(attribute.data), width, np.float32)
+    if width == 1:
+        return np.repeat(values.reshape(-1, 1), 3, axis=1)
+    if width == 2:
+        return np.concatenate([values, np.zeros((len(values), 1), np.float32)], axis=1)
+    return values[:, :3]
 
 
 def corner_tangents(

@@ -12,10 +12,10 @@ UINT32 = 0xFFFFFFFF
 
 
 def name_hash(name: str) -> int:
-    """Cycles' ``hash_string``: i = 37 i + c over the name's bytes (as signed chars), uint32."""
+    """Cycles' ``hash_string``: i = 37 i + c over the name's UTF-8 bytes, uint32."""
     value = 0
     for byte in name.encode("utf-8"):
-        value = (value * 37 + (byte if byte < 128 else byte - 256)) & UINT32
+        value = (value * 37 + byte) & UINT32
     return value
 
 

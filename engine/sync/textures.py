@@ -18,7 +18,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..tracer import color_nodes
-from ..tracer.color_nodes import COLOR_INPUTS
+from ..tracer.color_nodes import COLOR_INPUTS, ColorNode
 from ..tracer.textures import (
     AttributeTexture,
     BrickTexture,
@@ -62,6 +62,7 @@ OTHER_LINEAR_SPACES = ("Linear ", "ACEScg", "ACES2065-1")
 MISSING_IMAGE = (1.0, 0.0, 1.0)  # Cycles' colour for an image it cannot load
 ALPHA_KEY = -1  # appended to a texture node's key for the texture of its Alpha output
 FACTOR_KEY = -2  # appended to a procedural texture's key for the texture of its value
+ATTRIBUTE_OUTPUTS = {"Color", "Vector", "Factor"}  # an Attribute node's outputs read
 # nodes whose outputs are per-hit values (engine.tracer.textures.CoordinateTexture): the
 # kind each output gives (the UV Map node's one output: UV)
 COORDINATE_NODES = {
@@ -251,8 +252,13 @@ def _texture_at(socket, ctx: TextureContext, groups: Groups, depth: int = 0) -> 
     return ref
 
 
+OUTPUT_KEYED = {*COLOR_NODES, *COORDINATE_NODES, "ShaderNodeAttribute"}  # keyed per output
+
+
 def _read_output(node, output) -> bool:
     """Whether ``output`` of ``node`` is one a texture is read from."""
+    if node.bl_idname == "ShaderNodeAttribute":
+        return output.name in ATTRIBUTE_OUTPUTS
     if node.bl_idname in COORDINATE_NODES:
         return output.name in COORDINATE_NODES[node.bl_idname]
     if node.bl_idname in COLOR_NODES:
@@ -263,7 +269,7 @@ def _read_output(node, output) -> bool:
 def _output_key(node, up) -> tuple:
     """The key of the texture ``node``'s output (upstream ``up``) gives."""
     key = group_key(node, up.groups)
-    if node.bl_idname in COLOR_NODES or node.bl_idname in COORDINATE_NODES:
+    if node.bl_idname in OUTPUT_KEYED:
         return (*key, up.output.identifier)  # its outputs differ (channels, coordinates)
     if _grey_output(node, up.output) and node.bl_idname not in ONE_GREY:
         return (*key, FACTOR_KEY)
@@ -286,6 +292,8 @@ def _new_texture_at(up, ctx: TextureContext, depth: int) -> TextureRef | None:
         return TextureRef(key, _checker(source, ctx, up.groups))
     if source.bl_idname == "ShaderNodeVertexColor":
         return TextureRef(key, AttributeTexture(source.layer_name, name=source.name))
+    if source.bl_idname == "ShaderNodeAttribute":
+        return _attribute_node(source, up.output, ctx, key)
     if source.bl_idname in PROCEDURAL_NODES:
         grey = _grey_output(source, up.output) and source.bl_idname not in ONE_GREY
         read = PROCEDURAL_NODES[source.bl_idname][1]
@@ -298,6 +306,28 @@ def _new_texture_at(up, ctx: TextureContext, depth: int) -> TextureRef | None:
         op = _color_node(source, up.output, ctx, up.groups, depth + 1)
         return None if op is None else TextureRef(key, op)
     return None
+
+
+def _attribute_node(node, output, ctx: TextureContext, key: tuple) -> TextureRef | None:
+    """An Attribute node of a mesh attribute (Geometry type): its Color and Vector (a colour,
+    vector, float as a grey, 2D vector as (x, y, 0)), or its Factor, their mean; other types
+    and an empty name are noted and read as the socket value."""
+    if node.attribute_type != "GEOMETRY" or not node.attribute_name:
+        ctx.notes.append(
+            f"{ctx.owner}: {node.name}'s {node.attribute_type.lower()} attribute "
+            f"'{node.attribute_name}' is not read"
+        )
+        return None
+    attribute = AttributeTexture(node.attribute_name, name=f"attribute {node.attribute_name}")
+    if output.name != "Factor":
+        return TextureRef(key, attribute)
+    mean = ColorOp(
+        ColorNode.VECTOR_MATH,
+        (attribute, (1.0 / 3.0,) * 3, (0.0,) * 3, 1.0),
+        blend="DOT_PRODUCT",
+        name=f"{node.name}'s factor",
+    )  # Cycles' Fac: the mean of the attribute's three components
+    return TextureRef(key, mean)
 
 
 def _value_texture_at(socket, ctx: TextureContext, groups: Groups, depth: int = 0):
@@ -339,6 +369,14 @@ def _color_node(node, output, ctx: TextureContext, groups: Groups, depth: int) -
             continue
         read = _texture_at if is_colour else _value_texture_at
         ref = read(socket, ctx, groups, depth)
+        if ref is None and spec.defaults and index in spec.defaults:  # a Bump, a Normal Map
+            source = upstream(socket, groups).node
+            ctx.notes.append(
+                f"{ctx.owner}: the {socket.name} of {node.name} from {source.name} "
+                "read as the shading normal before bumps"
+            )
+            inputs.append(spec.defaults[index])
+            continue
         inputs.append(
             socket_value(socket, ctx.notes, ctx.owner, groups) if ref is None else ref.texture
         )

@@ -24,7 +24,7 @@ from .optics import fresnel_by_mode, refraction_cosine
 from .scene import Materials
 from .spawn import offset_origin
 from .stats import Stats
-from .surface import decode
+from .surface import decode, smooth_normals
 from .texcoords import HitFrame, hit_luminance
 from .textures import Texture
 from .vec import dot
@@ -194,7 +194,8 @@ class ShadowTester:
             return None
         back = dot(d, surf.ng) > 0.0  # the shadow ray meets the surface's back
         facing = np.where(back, -1.0, 1.0)[:, None]
-        frame = HitFrame(surf.ns * facing, surf.ng * facing, -d, back)
+        normal = smooth_normals(self.geo, prim, u, v, surf.ng)  # as camera rays see it
+        frame = HitFrame(normal * facing, surf.ng * facing, -d, back)
         geo, p = self.geo, surf.p
         return alpha_coverage(self.textures, self.mat, geo, mat, prim, sphere, u, v, p, frame)
 

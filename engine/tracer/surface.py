@@ -81,14 +81,30 @@ def _triangle_hits(
     if smooth.size:
         corners = rows(tri.corner_normals, prim[smooth])
         b_smooth = tuple(b[smooth] for b in bary)
-        ns, shadow_base = ng.copy(), p.copy()
-        ns[smooth] = normalize(interpolate(b_smooth, corners), fallback=ng[smooth])
+        ns, shadow_base = smooth_normals(geo, prim, u, v, ng), p.copy()
         shadow_base[smooth] = terminator_lift(
             p[smooth], verts[smooth], corners, np.stack(b_smooth, axis=1)
         )
     p_err = triangle_point_error(rows(tri.extent, prim), p)
     material = tri.material_ids[prim].astype(np.int64)
     return Surface(p, ng, ns, p_err, shadow_base, material, np.full(prim.shape[0], -1, np.int64))
+
+
+def smooth_normals(
+    geo: SceneGeometry, prim: np.ndarray, u: np.ndarray, v: np.ndarray, ng: np.ndarray
+) -> np.ndarray:
+    """Shading normals (n, 3) of hits on triangles ``prim`` (NO_HIT rows: analytic spheres)
+    at barycentrics ``(u, v)``: smooth triangles interpolate their corner normals, the
+    others (and spheres) keep ``ng``."""
+    tri = geo.triangles
+    on = prim != NO_HIT
+    smooth = np.flatnonzero(on & tri.smooth[np.where(on, prim, 0)])
+    ns = ng.copy()
+    if smooth.size:
+        corners = rows(tri.corner_normals, prim[smooth])
+        bary = (1.0 - u[smooth] - v[smooth], u[smooth], v[smooth])
+        ns[smooth] = normalize(interpolate(bary, corners), fallback=ng[smooth])
+    return ns
 
 
 def _sphere_hits(

@@ -627,8 +627,8 @@ def texture_mean(texture: Texture) -> np.ndarray:
     texel before the mean; otherwise (a procedural leaf, or several leaves) over points
     spread across the unit cube of each leaf's coordinates ([-1, 1]^3 for object
     coordinates and positions, a grey 0.5 for colour attributes; for normals and the view,
-    a ball seen from afar: the view +Z, the normals uniform over its disk), mapping
-    included."""
+    a ball seen from afar: the view +Z, the normals uniform over its disk, half the points
+    seen from behind), mapping included."""
     found = leaves(texture)
     base = found[0]
     if len(found) == 1 and isinstance(base, CheckerTexture):
@@ -645,8 +645,8 @@ def texture_mean(texture: Texture) -> np.ndarray:
             return 2.0 * points - 1.0
         if kind == TextureCoordinates.COLOR:
             return np.full_like(points, ATTRIBUTE_MEAN)
-        if kind == TextureCoordinates.BACKFACING:
-            return np.zeros_like(points)
+        if kind == TextureCoordinates.BACKFACING:  # half the surfaces seen from behind
+            return np.repeat((points[:, 2:] < 0.5).astype(np.float64), 3, axis=1)
         if kind == TextureCoordinates.INCOMING:
             return np.broadcast_to(np.array([0.0, 0.0, 1.0]), points.shape)
         if kind in PER_HIT:  # the normals of a ball seen from +Z: uniform over its disk

@@ -138,3 +138,71 @@ def test_backfacing_tells_the_two_sides_of_a_plane_apart_as_in_cycles(addon, tmp
             whitted[rows, half].mean(axis=(0, 1)), cycles[rows, half].mean(axis=(0, 1)), rtol=0.03
         )
     assert abs(cycles[rows, left, 2].mean() - cycles[rows, right, 2].mean()) > 0.05
+
+
+def test_a_cut_out_reading_the_view_casts_the_shadow_cycles_casts(addon, tmp_path):
+    """A coarse smooth ball hidden from the camera, cut out by Layer Weight Facing: shadow
+    rays read the mask at the ball's smooth normals (not its facets) and their own view."""
+    scene = bs.new_scene(engine="WHITTED", size=(SIZE, SIZE))
+    bs.add_camera(scene, location=(0, 0, 10), type="ORTHO", ortho_scale=3.0)
+    bs.add_light(scene, "SUN", (0, 0, 5), energy=3.0, angle=0.0)
+    scene.whitted.samples = 16
+    floor = bs.principled("floor", Roughness=1.0, Specular_IOR_Level=0.0)
+    bs.add_mesh(scene, "plane", floor, size=10)
+    material = bpy.data.materials.new("facing mask")
+    nodes, links = material.node_tree.nodes, material.node_tree.links
+    weight = nodes.new("ShaderNodeLayerWeight")
+    mix = nodes.new("ShaderNodeMixShader")
+    links.new(weight.outputs["Facing"], mix.inputs["Fac"])
+    links.new(nodes.new("ShaderNodeBsdfTransparent").outputs[0], mix.inputs[1])
+    links.new(nodes["Principled BSDF"].outputs[0], mix.inputs[2])
+    links.new(mix.outputs[0], nodes["Material Output"].inputs["Surface"])
+    ball = bs.add_mesh(
+        scene, "uv_sphere", material, radius=1.0, location=(0, 0, 2), segments=12, ring_count=6
+    )
+    bpy.ops.object.shade_smooth()
+    ball.visible_camera = False
+    whitted, cycles = _both(scene, tmp_path, 64)
+    shadow = cycles[..., 0] < cycles[..., 0].max() * 0.98
+    assert shadow.sum() > 0.2 * shadow.size
+    difference = np.abs(whitted - cycles)[shadow]
+    assert difference.mean() < 0.015, f"mean {difference.mean():.4f}"
+
+
+def test_a_rim_glow_shows_as_in_cycles(addon, tmp_path):
+    """Layer Weight Facing as the emission colour of a ball: it glows at its rim (the
+    emission's mean is taken over a ball seen from afar, not face-on, so it is kept)."""
+
+    def build(nodes, links):
+        weight = nodes.new("ShaderNodeLayerWeight")
+        weight.inputs["Blend"].default_value = 0.4
+        shader = nodes["Principled BSDF"]
+        shader.inputs["Base Color"].default_value = (0.0, 0.0, 0.0, 1.0)
+        shader.inputs["Emission Strength"].default_value = 2.0
+        links.new(weight.outputs["Facing"], shader.inputs["Emission Color"])
+        black = nodes.new("ShaderNodeRGB").outputs[0]
+        black.default_value = (0.0, 0.0, 0.0, 1.0)
+        return black
+
+    scene, _ = _sphere_scene(build)
+    for light in (obj for obj in scene.objects if obj.type == "LIGHT"):
+        light.data.energy = 0.0
+    _agree_inside(*_both(scene, tmp_path))
+
+
+def test_a_layer_weight_on_a_bumped_normal_reads_the_shading_normal_with_a_note(addon, tmp_path):
+    """A Bump node on the Layer Weight's Normal is read as the shading normal before bumps
+    (noted): with no height, the same image as Cycles."""
+    from whitted.engine.sync.materials import material_row
+
+    def build(nodes, links):
+        weight = nodes.new("ShaderNodeLayerWeight")
+        weight.inputs["Blend"].default_value = 0.3
+        links.new(nodes.new("ShaderNodeBump").outputs["Normal"], weight.inputs["Normal"])
+        return _two_colours(nodes, links, weight.outputs["Facing"])
+
+    scene, ball = _sphere_scene(build)
+    notes: list[str] = []
+    material_row(ball.active_material, notes)
+    assert any("shading normal before bumps" in note for note in notes)
+    _agree_inside(*_both(scene, tmp_path))

@@ -43,14 +43,15 @@ def _ramp(nodes, links, socket):
     return ramp.outputs["Color"]
 
 
-def _tiles(material, count: int = 4):
-    """``count`` x ``count`` small planes, each its own object with its own name."""
+def _tiles(material, count: int = 4, names=None):
+    """``count`` x ``count`` small planes, each its own object with its own name (from
+    ``names`` when given)."""
     for i in range(count):
         for j in range(count):
             tile = bs.add_mesh(
                 bpy.context.scene, "plane", material, size=1.6, location=(2 * i - 3, 2 * j - 3, 0)
             )
-            tile.name = f"tile {i} {j}"
+            tile.name = f"tile {i} {j}" if names is None else names[i * count + j]
 
 
 def test_each_objects_random_number_matches_cycles(addon, tmp_path):
@@ -58,6 +59,20 @@ def test_each_objects_random_number_matches_cycles(addon, tmp_path):
     _tiles(_material("Random", _ramp))
     whitted, cycles = _both(scene, tmp_path)
     assert len(np.unique(np.round(cycles[..., 0], 2))) > 8  # the tiles differ
+    _agree_away_from_edges(whitted, cycles)
+
+
+def test_random_numbers_of_objects_named_beyond_ascii_match_cycles(addon, tmp_path):
+    """Cycles hashes a name's UTF-8 bytes: accents, Greek, Cyrillic, kana and emoji."""
+    names = ["Würfel", "タイル", "Ωmega", "naïve", "плита", "é", "🙂x", "Ünï"]
+    scene = _scene()
+    _tiles(_material("Random", _ramp), count=2, names=names[:4])
+    whitted, cycles = _both(scene, tmp_path)
+    assert len(np.unique(np.round(cycles[..., 0], 2))) >= 4
+    _agree_away_from_edges(whitted, cycles)
+    for obj, name in zip([o for o in scene.objects if o.type == "MESH"], names[4:], strict=True):
+        obj.name = name
+    whitted, cycles = _both(scene, tmp_path)
     _agree_away_from_edges(whitted, cycles)
 
 
