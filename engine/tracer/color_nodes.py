@@ -91,20 +91,6 @@ BLENDS = (
 )
 
 
-MATH_OPERATIONS = (
-    "ADD",
-    "SUBTRACT",
-    "MULTIPLY",
-    "DIVIDE",
-    "MULTIPLY_ADD",
-    "POWER",
-    "MINIMUM",
-    "MAXIMUM",
-    "LESS_THAN",
-    "GREATER_THAN",
-    "ABSOLUTE",
-    "SQRT",
-)
 MAP_RANGE_MODES = ("LINEAR", "STEPPED", "SMOOTHSTEP", "SMOOTHERSTEP")
 CLAMP_TYPES = ("MINMAX", "RANGE")
 COLOR_MODES = ("RGB", "HSV", "HSL")
@@ -133,6 +119,13 @@ VECTOR_OPERATIONS = (
     "SINE",
     "COSINE",
     "TANGENT",
+    "PROJECT",
+    "REFLECT",
+    "REFRACT",
+    "FACEFORWARD",
+    "WRAP",
+    "POWER",
+    "SIGN",
     *VECTOR_VALUE_OPERATIONS,
 )
 
@@ -321,38 +314,97 @@ def _hsl_to_rgb(h: np.ndarray, s: np.ndarray, lightness: np.ndarray) -> np.ndarr
     return (np.clip(n, 0.0, 1.0) - 0.5) * chroma[..., None] + lightness[..., None]
 
 
+def _safe_divide(a, b):
+    return np.where(b != 0.0, a / np.where(b != 0.0, b, 1.0), 0.0)
+
+
+def _smooth_min(a, b, k):
+    """Cycles' smoothminf: the minimum rounded over a distance ``k`` (k = 0: the minimum)."""
+    safe_k = np.where(k != 0.0, k, 1.0)
+    h = np.maximum(safe_k - np.abs(a - b), 0.0) / safe_k
+    return np.where(k != 0.0, np.minimum(a, b) - h * h * h * safe_k / 6.0, np.minimum(a, b))
+
+
+def _power(a, b):
+    """Cycles' safe_powf: 0 for a negative base with a fractional exponent."""
+    allowed = (a >= 0.0) | (np.floor(b) == b)
+    return np.where(allowed, np.power(np.where(allowed, a, 0.0), b), 0.0)
+
+
+def _wrap(a, high, low):
+    span = high - low
+    safe = np.where(span != 0.0, span, 1.0)
+    return np.where(span != 0.0, a - span * np.floor((a - low) / safe), low)
+
+
+def _pingpong(a, b):
+    safe = np.where(b != 0.0, b, 1.0)
+    t = (a - b) / (safe * 2.0)
+    return np.where(b != 0.0, np.abs((t - np.floor(t)) * safe * 2.0 - safe), 0.0)
+
+
+# Cycles' svm_math, each operation of its values a, b, c (safe forms give 0 where Cycles does)
+MATH = {
+    "ADD": lambda a, b, c: a + b,
+    "SUBTRACT": lambda a, b, c: a - b,
+    "MULTIPLY": lambda a, b, c: a * b,
+    "DIVIDE": lambda a, b, c: _safe_divide(a, b),
+    "MULTIPLY_ADD": lambda a, b, c: a * b + c,
+    "POWER": lambda a, b, c: _power(a, b),
+    "LOGARITHM": lambda a, b, c: np.where(
+        (a > 0.0) & (b > 0.0),
+        _safe_divide(np.log(np.where(a > 0.0, a, 1.0)), np.log(np.where(b > 0.0, b, 1.0))),
+        0.0,
+    ),
+    "SQRT": lambda a, b, c: np.where(a > 0.0, np.sqrt(np.maximum(a, 0.0)), 0.0),
+    "INVERSE_SQRT": lambda a, b, c: np.where(
+        a > 0.0, 1.0 / np.sqrt(np.where(a > 0.0, a, 1.0)), 0.0
+    ),
+    "ABSOLUTE": lambda a, b, c: np.abs(a),
+    "EXPONENT": lambda a, b, c: np.exp(a),
+    "MINIMUM": lambda a, b, c: np.minimum(a, b),
+    "MAXIMUM": lambda a, b, c: np.maximum(a, b),
+    "LESS_THAN": lambda a, b, c: (a < b).astype(np.float64),
+    "GREATER_THAN": lambda a, b, c: (a > b).astype(np.float64),
+    "SIGN": lambda a, b, c: np.sign(a),
+    "COMPARE": lambda a, b, c: (
+        (a == b) | (np.abs(a - b) <= np.maximum(c, np.finfo(np.float32).eps))
+    ).astype(np.float64),
+    "SMOOTH_MIN": lambda a, b, c: _smooth_min(a, b, c),
+    "SMOOTH_MAX": lambda a, b, c: -_smooth_min(-a, -b, c),
+    "ROUND": lambda a, b, c: np.floor(a + 0.5),
+    "FLOOR": lambda a, b, c: np.floor(a),
+    "CEIL": lambda a, b, c: np.ceil(a),
+    "TRUNC": lambda a, b, c: np.trunc(a),
+    "FRACT": lambda a, b, c: a - np.floor(a),
+    "MODULO": lambda a, b, c: np.where(b != 0.0, np.fmod(a, np.where(b != 0.0, b, 1.0)), 0.0),
+    "FLOORED_MODULO": lambda a, b, c: np.where(b != 0.0, a - np.floor(_safe_divide(a, b)) * b, 0.0),
+    "WRAP": lambda a, b, c: _wrap(a, b, c),
+    "SNAP": lambda a, b, c: np.floor(_safe_divide(a, b)) * b,
+    "PINGPONG": lambda a, b, c: _pingpong(a, b),
+    "SINE": lambda a, b, c: np.sin(a),
+    "COSINE": lambda a, b, c: np.cos(a),
+    "TANGENT": lambda a, b, c: np.tan(a),
+    "ARCSINE": lambda a, b, c: np.arcsin(np.clip(a, -1.0, 1.0)),
+    "ARCCOSINE": lambda a, b, c: np.arccos(np.clip(a, -1.0, 1.0)),
+    "ARCTANGENT": lambda a, b, c: np.arctan(a),
+    "ARCTAN2": lambda a, b, c: np.arctan2(a, b),
+    "SINH": lambda a, b, c: np.sinh(a),
+    "COSH": lambda a, b, c: np.cosh(a),
+    "TANH": lambda a, b, c: np.tanh(a),
+    "RADIANS": lambda a, b, c: a * (np.pi / 180.0),
+    "DEGREES": lambda a, b, c: a * (180.0 / np.pi),
+}
+MATH_OPERATIONS = tuple(MATH)
+
+
 def math(a: np.ndarray, b: np.ndarray, c: np.ndarray, operation: str) -> np.ndarray:
-    """Cycles' Math node on values (n,) (or scalars): safe division and square root give 0,
-    a negative base with a fractional exponent too; an overflowing power is infinite (a
-    texture graph's result that is not finite is black, engine.tracer.textures)."""
-    if operation == "ADD":
-        return a + b
-    if operation == "SUBTRACT":
-        return a - b
-    if operation == "MULTIPLY":
-        return a * b
-    if operation == "DIVIDE":
-        return np.where(b != 0.0, a / np.where(b != 0.0, b, 1.0), 0.0)
-    if operation == "MULTIPLY_ADD":
-        return a * b + c
-    if operation == "POWER":
-        allowed = (a >= 0.0) | (np.floor(b) == b)
-        with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
-            out = np.power(np.where(allowed, a, 0.0), b)
-        return np.where(allowed, out, 0.0)  # overflow stays infinite, as in Cycles
-    if operation == "MINIMUM":
-        return np.minimum(a, b)
-    if operation == "MAXIMUM":
-        return np.maximum(a, b)
-    if operation == "LESS_THAN":
-        return (a < b).astype(np.float64)
-    if operation == "GREATER_THAN":
-        return (a > b).astype(np.float64)
-    if operation == "ABSOLUTE":
-        return np.abs(a)
-    if operation == "SQRT":
-        return np.where(a > 0.0, np.sqrt(np.maximum(a, 0.0)), 0.0)
-    raise ValueError(f"unknown math operation {operation}")
+    """Cycles' Math node on values (n,) (or scalars): safe division, roots and logarithms
+    give 0, a negative base with a fractional exponent too; an overflowing power or
+    exponent is infinite (a texture graph's result that is not finite is black,
+    engine.tracer.textures)."""
+    with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+        return np.asarray(MATH[operation](a, b, c), np.float64)
 
 
 def map_range(
@@ -400,7 +452,7 @@ def vector_math(a: np.ndarray, b: np.ndarray, c: np.ndarray, scale, operation: s
                 "MAXIMUM": np.maximum,
             }[operation](a, b)
         if operation == "DIVIDE":
-            return np.where(b != 0.0, a / np.where(b != 0.0, b, 1.0), 0.0)
+            return _safe_divide(a, b)
         if operation == "MULTIPLY_ADD":
             return a * b + c
         if operation == "CROSS_PRODUCT":
@@ -424,6 +476,30 @@ def vector_math(a: np.ndarray, b: np.ndarray, c: np.ndarray, scale, operation: s
         if operation == "SNAP":
             ratio = np.where(b != 0.0, a / np.where(b != 0.0, b, 1.0), 0.0)
             return np.floor(ratio) * b
+        if operation == "PROJECT":
+            square = np.sum(b * b, axis=-1, keepdims=True)
+            along = np.sum(a * b, axis=-1, keepdims=True) / np.where(square != 0.0, square, 1.0)
+            return np.where(square != 0.0, along * b, 0.0)
+        if operation in {"REFLECT", "REFRACT"}:
+            n = vector_math(b, 0.0, 0.0, 1.0, "NORMALIZE")
+            cos = np.sum(a * n, axis=-1, keepdims=True)
+            if operation == "REFLECT":
+                return a - 2.0 * cos * n
+            eta = column(scale)
+            k = 1.0 - eta * eta * (1.0 - cos * cos)
+            bent = eta * a - (eta * cos + np.sqrt(np.maximum(k, 0.0))) * n
+            return np.where(k < 0.0, 0.0, bent)
+        if operation == "FACEFORWARD":
+            facing = np.sum(c * b, axis=-1, keepdims=True) < 0.0
+            return np.where(facing, a, -a)
+        if operation == "WRAP":
+            span = b - c
+            safe = np.where(span != 0.0, span, 1.0)
+            return np.where(span != 0.0, a - span * np.floor((a - c) / safe), c)
+        if operation == "POWER":
+            return _power(a, b)
+        if operation == "SIGN":
+            return np.sign(a)
         if operation == "SINE":
             return np.sin(a)
         if operation == "COSINE":

@@ -405,3 +405,49 @@ def test_a_ramps_alpha_output_is_not_read_as_its_colour(addon):
     row, notes = _folded_row("ramp alpha", build)
     assert row["alpha"] != pytest.approx(0.7152)  # not green's luminance
     assert any("ShaderNodeValToRGB" in note for note in notes)
+
+
+MATH_NODE_OPERATIONS = [
+    item.identifier for item in bpy.types.ShaderNodeMath.bl_rna.properties["operation"].enum_items
+]
+
+
+@pytest.mark.parametrize("operation", MATH_NODE_OPERATIONS)
+def test_every_math_operation_on_a_texture_matches_cycles(addon, tmp_path, operation):
+    """The palette's value as the Math node's first input (0.7 and 0.3 the others), the
+    result as a grey Base Color."""
+    scene = _floor_scene()
+    material, nodes, links, shader = _material(f"math {operation}")
+    node = nodes.new("ShaderNodeMath")
+    node.operation = operation
+    node.inputs[1].default_value, node.inputs[2].default_value = 0.7, 0.3
+    links.new(_image(nodes, _palette(tmp_path)).outputs["Color"], node.inputs[0])
+    links.new(node.outputs["Value"], shader.inputs["Base Color"])
+    assert _row(material) is not None
+    bs.add_mesh(scene, "plane", material, size=4.0)
+    whitted, cycles = _both(scene, tmp_path)
+    _agree_away_from_edges(whitted, cycles)
+
+
+@pytest.mark.parametrize(
+    "operation", ["PROJECT", "REFLECT", "REFRACT", "FACEFORWARD", "WRAP", "POWER", "SIGN"]
+)
+def test_more_vector_math_operations_match_cycles(addon, tmp_path, operation):
+    """Object coordinates and a constant vector through the operation into a Checker."""
+    scene = _floor_scene()
+    material, nodes, links, shader = _material(f"vector {operation}")
+    node = nodes.new("ShaderNodeVectorMath")
+    node.operation = operation
+    wide = operation == "WRAP"  # a wrap range of a few cells
+    node.inputs[1].default_value = (2.5, 1.5, 2.0) if wide else (0.6, -0.3, 0.8)
+    node.inputs[2].default_value = (-1.0, -0.5, 0.0) if wide else (-0.2, 0.4, 0.5)
+    {s.identifier: s for s in node.inputs}["Scale"].default_value = 0.7
+    links.new(_coordinates(nodes, "Object"), node.inputs[0])
+    checker = nodes.new("ShaderNodeTexChecker")
+    checker.inputs["Scale"].default_value = 0.6
+    links.new(node.outputs["Vector"], checker.inputs["Vector"])
+    links.new(checker.outputs["Color"], shader.inputs["Base Color"])
+    bs.add_mesh(scene, "plane", material, size=4.0)
+    whitted, cycles = _both(scene, tmp_path)
+    assert len(np.unique(np.round(cycles[..., 0], 2))) > 1  # both cell colours show
+    _agree_away_from_edges(whitted, cycles)
