@@ -103,6 +103,7 @@ TEXTURE_LABELS = (
     ("roughness_texture", "Roughness"),
     ("normal_texture", "Normal Map"),
     ("alpha_texture", "Alpha Mask"),
+    ("mix_texture", "Shader Mix"),
 )
 
 

@@ -60,6 +60,9 @@ class Closure:
     # is made with the mean: what the surface lights the scene with)
     emission_texture: TextureRef | None = None
     emission_mean: np.ndarray = field(default_factory=lambda: np.ones(3))
+    # a Mix Shader whose factor varies per hit: (first, second, the factor's texture); the
+    # rest of the closure is the mix at the socket's factor (shadows, passes, emitted light)
+    mix: tuple | None = None
     # Fresnel's rise toward grazing views (engine.tracer.grazing): what ``glossy_albedo``,
     # ``mirror``, ``specular`` and ``diffuse`` gain (the diffuse: lose) seen at grazing, and
     # the rise's shape: the share ``grazing_dielectric`` of it exact Fresnel of index ratio
@@ -510,6 +513,7 @@ def to_row(closure: Closure, name: str) -> dict:
         "roughness_texture": closure.roughness_texture,
         "alpha_texture": closure.alpha_texture,
         "emission_texture": closure.emission_texture,
+        "mix": closure.mix,
         "emission_mean": tuple(np.asarray(closure.emission_mean, np.float64).tolist()),
         # The share of the highlight that is the glint of what the mirror ray traces.
         "mirrored_highlight": _mirrored_share(closure) if mirror.max() > 0.0 else 0.0,

@@ -36,6 +36,7 @@ TEXTURE_COLUMNS = (
     "alpha_texture",
     "bump_texture",
     "emission_texture",
+    "mix_texture",
 )
 
 FRESNEL = {
@@ -122,15 +123,40 @@ class MaterialTable:
             return 0
         key = material.original.as_pointer()
         if key not in self.index:
-            self.index[key] = len(self.rows)
-            row = material_row(material, self.notes, self.images)
-            for column in TEXTURE_COLUMNS:
-                row[column] = self._number(row.get(column))
-            self.rows.append(row)
-            mask = row.get("alpha_texture", -1)
-            glow = np.asarray(row["emission"], np.float64)
-            self.lighting.append(glow * (mask_mean(self.textures[mask]) if mask >= 0 else 1.0))
+            self.index[key] = self._add(material_row(material, self.notes, self.images))
         return self.index[key]
+
+    def _add(self, row: dict) -> int:
+        """Append ``row`` (its textures numbered), and for a per-hit Mix Shader the rows of
+        the two shaders it mixes after it; its index."""
+        index = len(self.rows)
+        mix = row.pop("mix", None)
+        for column in TEXTURE_COLUMNS:
+            row[column] = self._number(row.get(column))
+        self.rows.append(row)
+        mask = row.get("alpha_texture", -1)
+        glow = np.asarray(row["emission"], np.float64)
+        self.lighting.append(glow * (mask_mean(self.textures[mask]) if mask >= 0 else 1.0))
+        if mix is not None:
+            first, second, factor = mix
+            name = row["name"]
+            shaders = (to_row(first, f"{name} (first)"), to_row(second, f"{name} (second)"))
+            rows = tuple(
+                self._add({**shader, "pass_index": row["pass_index"]}) for shader in shaders
+            )
+            self.rows[index]["mix_texture"] = self._number(factor)
+            self.rows[index]["mix_rows"] = rows
+        return index
+
+    def _mixed(self, row: int) -> list[int]:
+        """``row`` and the rows its per-hit Mix Shaders mix, however deep."""
+        found, pending = [], [row]
+        while pending:
+            current = pending.pop()
+            found.append(current)
+            if self.rows[current].get("mix_texture", -1) >= 0:
+                pending += list(self.rows[current]["mix_rows"])
+        return found
 
     def _number(self, ref: TextureRef | None) -> int:
         """The index of a resolved texture in :attr:`textures`; -1 for None."""
@@ -150,8 +176,7 @@ class MaterialTable:
     def texture_coordinates(self, row: int) -> set[TextureCoordinates]:
         """The coordinate kinds the textures (colour, normal map, roughness) of
         materials-table ``row`` read."""
-        values = self.rows[row]
-        ids = [values.get(column, -1) for column in TEXTURE_COLUMNS]
+        ids = [self.rows[r].get(column, -1) for r in self._mixed(row) for column in TEXTURE_COLUMNS]
         return set().union(*(coordinate_kinds(self.textures[t]) for t in ids if t >= 0))
 
     def emission_scale(self, row: int) -> np.ndarray:
@@ -174,9 +199,10 @@ class MaterialTable:
         values = self.rows[row]
         layers = [
             leaf.layer
+            for mixed in self._mixed(row)
             for column in TEXTURE_COLUMNS
-            if values.get(column, -1) >= 0
-            for leaf in leaves(self.textures[values[column]])
+            if self.rows[mixed].get(column, -1) >= 0
+            for leaf in leaves(self.textures[self.rows[mixed][column]])
             if isinstance(leaf, AttributeTexture) and leaf.layer
         ]
         named = list(dict.fromkeys(layers))

@@ -16,7 +16,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..tracer.textures import shows_attribute, texture_mean, value_mean
+from ..tracer.color_nodes import ColorNode
+from ..tracer.textures import ColorOp, shows_attribute, texture_mean, value_mean
 from . import closures
 from .closures import Closure
 from .convert import rgb
@@ -289,17 +290,30 @@ class _Walker:
         mask = self.mask(node, "Fac")
         if mask is not None and closures.is_clear(first) and second.alpha_texture is None:
             return self._masked(node, second, mask)  # a cut-out: Fac is the opacity
-        if mask is not None:
-            self.notes.append(
-                f"{self.owner}: the texture on {node.name}'s Fac cuts out only a shader mixed "
-                "with a white Transparent BSDF in its first input; its socket value is used"
-            )
+        if mask is not None and closures.is_clear(second) and first.alpha_texture is None:
+            return self._masked(node, first, _inverted(mask))  # a cut-out: 1 - Fac is
+        if mask is not None:  # both shaded at each hit, weighted by the texture there
+            fac = float(np.clip(value_mean(mask.texture), 0.0, 1.0))
+            mixed = self._combined(node, first, second, 1.0 - fac, fac)
+            return replace(mixed, mix=(first, second, mask))
         fac = float(np.clip(self.value(node, "Fac"), 0.0, 1.0))
+        self._note_fixed_mixes(node, first, second)
         return self._combined(node, first, second, 1.0 - fac, fac)
 
     def add(self, node, depth: int) -> Closure:
         first = self.closure(node.inputs[0], depth + 1)
-        return self._combined(node, first, self.closure(node.inputs[1], depth + 1), 1.0, 1.0)
+        second = self.closure(node.inputs[1], depth + 1)
+        self._note_fixed_mixes(node, first, second)
+        return self._combined(node, first, second, 1.0, 1.0)
+
+    def _note_fixed_mixes(self, node, *parts: Closure) -> None:
+        """Note per-hit Mix Shaders that ``node`` (an Add, or a Mix at a constant factor)
+        combines with others: they are read at their factor textures' means there."""
+        if any(part.mix is not None for part in parts):
+            self.notes.append(
+                f"{self.owner}: {node.name} combines a Mix Shader whose factor is a texture; "
+                "there it mixes at the texture's mean"
+            )
 
     def _masked(self, node, closure: Closure, mask: TextureRef | None) -> Closure:
         """``closure`` cut out by ``mask`` (None: as it is), with notes where the cut-out is
@@ -367,3 +381,10 @@ def material_closure(material, notes: list[str], images: ImageCache | None = Non
     surface = output.inputs["Surface"]
     images = ImageCache() if images is None else images
     return _Walker(material, notes, images, reached_outputs(surface)).closure(surface)
+
+
+def _inverted(mask: TextureRef) -> TextureRef:
+    """The mask 1 - ``mask`` (an opacity from the factor of a Mix Shader whose second input
+    is the clear one)."""
+    opacity = ColorOp(ColorNode.INVERT, (1.0, mask.texture), name=f"1 - {mask.texture.name}")
+    return TextureRef((*mask.key, "inverted"), opacity)

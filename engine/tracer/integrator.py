@@ -12,7 +12,7 @@ contribution threshold or past the depth limit.
 from __future__ import annotations
 
 import threading
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -26,7 +26,7 @@ from .normal_maps import mapped_normals, valid_reflection_normals
 from .optics import fresnel_by_mode, reflect, refract, refraction_cosine
 from .plan import Plan
 from .sampling import OCCLUSION_DIMENSION, concentric_disk, per_sample_2d
-from .scene import FresnelMode, LightType, Materials, World
+from .scene import MAX_MIX_DEPTH, FresnelMode, LightType, Materials, World
 from .settings import RenderSettings
 from .shading import (
     Lighting,
@@ -465,16 +465,39 @@ class Integrator:
                 share = share * coverage[camera]
             _scatter_add(buf.holdout, r.sample[camera], r.weight[camera].mean(axis=1) * share)
 
+        shadow_base, on_sphere = surf.shadow_base, surf.sphere
+        if self.plan.mixes:  # per-hit Mix Shaders: a hit shades as each row it mixes
+            index, mat, share = self._unmix(mat, ph, sh, uh, vh, p, frame)
+            if index is not None:
+                r = replace(r.take(index), weight=r.weight[index] * share[:, None])
+                p, p_err, ng_f, ns_f, view = (
+                    p[index],
+                    p_err[index],
+                    ng_f[index],
+                    ns_f[index],
+                    view[index],
+                )
+                side, entering, shadow_base, on_sphere = (
+                    side[index],
+                    entering[index],
+                    shadow_base[index],
+                    on_sphere[index],
+                )
+                ph, sh, uh, vh = ph[index], sh[index], uh[index], vh[index]
+                unbent = None if unbent is None else unbent[index]
+                coverage = None if coverage is None else coverage[index]
+                frame = None if frame is None else frame.take(index)
+
         # Local illumination.
         points = ShadingPoints(
             p,
-            surf.shadow_base,
+            shadow_base,
             p_err,
             ng_f,
             ns_f,
             view,
             mat,
-            surf.sphere,
+            on_sphere,
             pixel[r.sample],
             sample_index[r.sample],
             depth,
@@ -784,6 +807,43 @@ class Integrator:
         alpha = self.mat.alpha[mat] if coverage is None else self.mat.alpha[mat] * coverage
         straight = self.mat.straight[mat]
         return np.flatnonzero(first & ~(straight & (alpha < PASS_ALPHA)))
+
+    def _unmix(self, mat, prim, sphere, u, v, p, frame) -> tuple:
+        """Hits on per-hit Mix Shaders as hits on the rows they mix (nested mixes too, up to
+        scene.MAX_MIX_DEPTH): for each resulting row, the hit it copies, its material and the
+        factor its weight takes (1 - f for the first row, f for the second; rows of weight 0
+        are dropped). (None, ``mat``, None) where no hit mixes."""
+        index, material, share = np.arange(mat.shape[0]), mat, np.ones(mat.shape[0])
+        column = self.mat.mix_texture
+        if not (column[mat] >= 0).any():
+            return None, mat, None
+        for _ in range(MAX_MIX_DEPTH):
+            mixed = column[material] >= 0
+            if not mixed.any():
+                break
+            at, keep = np.flatnonzero(mixed), np.flatnonzero(~mixed)
+            hits = index[at]
+            seen = None if frame is None else frame.take(hits)
+            f = hit_luminance(
+                self.textures,
+                column,
+                self.geo,
+                material[at],
+                prim[hits],
+                sphere[hits],
+                u[hits],
+                v[hits],
+                p[hits],
+                seen,
+            )
+            f = np.clip(np.nan_to_num(f), 0.0, 1.0)
+            first, second = self.mat.mix_rows[material[at]].T
+            index = np.concatenate([index[keep], hits, hits])
+            material = np.concatenate([material[keep], first, second]).astype(mat.dtype)
+            share = np.concatenate([share[keep], share[at] * (1.0 - f), share[at] * f])
+            alive = np.flatnonzero(share > 0.0)
+            index, material, share = index[alive], material[alive], share[alive]
+        return index, material, share
 
     def _linked_objects(self, prim: np.ndarray, sphere: np.ndarray) -> np.ndarray:
         """(n,) the light-linking object of each hit (triangle or sphere), -1 for none."""

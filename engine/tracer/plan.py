@@ -50,6 +50,8 @@ class Plan:
     # camera-ray misses inside the scene's box are re-cast (Accelerator.retry_misses), for
     # rays through or near pixel centres, which can pass exactly through a vertex
     seal_camera_misses: bool = True
+    # a material seen by rays mixes two shaders by a texture: its hits shade as both rows
+    mixes: bool = False
     reasons: list[str] = field(default_factory=list)
 
     def summary(self) -> str:
@@ -60,9 +62,9 @@ def make_plan(
     geometry: SceneGeometry, materials: Materials, camera: Camera, settings: RenderSettings
 ) -> Plan:
     """Turn on only what the scene uses: no rays for effects nothing shows."""
-    used = np.unique(
-        np.concatenate([geometry.triangles.material_ids, geometry.spheres.material_ids])
-    ).astype(np.int64)
+    hit_rows = np.concatenate([geometry.triangles.material_ids, geometry.spheres.material_ids])
+    used = materials.with_mixed(hit_rows)  # and the rows their per-hit Mix Shaders mix
+    mixing = int((materials.mix_texture[used] >= 0).sum())
     # a mirror that only Fresnel's rise makes (a black metal) reflects too
     mirrors = np.maximum(
         materials.mirror[used], materials.mirror[used] + materials.mirror_rise[used]
@@ -157,6 +159,11 @@ def make_plan(
         if catchers
         else "shadow catchers: off, no object is one"
     )
+    reasons.append(
+        f"per-hit shader mixes: {mixing} material(s) mix two shaders by a texture"
+        if mixing
+        else "per-hit shader mixes: off, no Mix Shader's factor varies"
+    )
     seen = [
         light
         for light in geometry.lights
@@ -195,6 +202,7 @@ def make_plan(
         grazing=bool(rising),
         shadow_catchers=bool(catchers),
         lamps_seen=bool(seen),
+        mixes=bool(mixing),
         seal_camera_misses=not jittered,
         reasons=reasons,
     )

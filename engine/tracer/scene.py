@@ -54,6 +54,9 @@ class SensorFit(enum.IntEnum):
     VERTICAL = 2
 
 
+MAX_MIX_DEPTH = 8  # Mix Shaders nested deeper than this (per hit) shade as their own row
+
+
 @dataclass
 class Materials:
     """Materials table, one row per material (struct of arrays).
@@ -131,6 +134,13 @@ class Materials:
     # seen by the camera it shows only the shadows on it, as clear film darkened by the share
     # of its light the shadows take; other rays see the material itself
     shadow_catcher: np.ndarray | None = None
+    # (n,) int32 texture whose luminance (clamped to [0, 1]) is the factor of a Mix Shader
+    # that varies per hit, -1 for none, and (n, 2) int32 the rows it mixes: a hit on such a
+    # row shades as the first row with weight 1 - f plus the second with weight f (rows
+    # may mix further rows); the row's own terms (a mix at the socket's factor) serve shadow
+    # rays, passes and the light it emits
+    mix_texture: np.ndarray | None = None
+    mix_rows: np.ndarray | None = None
     names: list[str] = field(default_factory=list)
 
     def __post_init__(self) -> None:
@@ -178,6 +188,10 @@ class Materials:
             self.grazing_shininess = np.asarray(self.shininess, np.float64).copy()
         if self.shadow_catcher is None:
             self.shadow_catcher = np.zeros(rows, bool)
+        if self.mix_texture is None:
+            self.mix_texture = np.full(rows, -1, np.int32)
+        if self.mix_rows is None:
+            self.mix_rows = np.repeat(np.arange(rows, dtype=np.int32)[:, None], 2, axis=1)
 
     def __len__(self) -> int:
         return int(self.kd.shape[0])
@@ -190,7 +204,7 @@ class Materials:
 
     def texture_columns(self) -> tuple[np.ndarray, ...]:
         """The (n,) texture-index columns: colour, normal map, roughness, alpha mask, bump,
-        emission."""
+        emission, mix factor."""
         return (
             self.texture,
             self.normal_texture,
@@ -198,7 +212,19 @@ class Materials:
             self.alpha_texture,
             self.bump_texture,
             self.emission_texture,
+            self.mix_texture,
         )
+
+    def with_mixed(self, rows: np.ndarray) -> np.ndarray:
+        """``rows`` and every row their per-hit Mix Shaders mix, however deep."""
+        found = np.unique(np.asarray(rows, np.int64))
+        for _ in range(MAX_MIX_DEPTH):
+            mixed = found[self.mix_texture[found] >= 0]
+            grown = np.union1d(found, self.mix_rows[mixed].ravel())
+            if grown.size == found.size:
+                break
+            found = grown
+        return found
 
     @property
     def straight(self) -> np.ndarray:
@@ -256,6 +282,10 @@ class Materials:
                 [r.get("grazing_shininess", r["shininess"]) for r in get], np.float64
             ),
             shadow_catcher=col("shadow_catcher", bool),
+            mix_texture=col("mix_texture", np.int32),
+            mix_rows=np.array(
+                [r.get("mix_rows", (i, i)) for i, r in enumerate(get)], np.int32
+            ).reshape(-1, 2),
             names=[str(r.get("name", f"material{i}")) for i, r in enumerate(get)],
         )
 
@@ -296,6 +326,7 @@ def default_material() -> dict:
         "grazing_eta": 1.0,
         "grazing_dielectric": 0.0,
         "shadow_catcher": False,
+        "mix_texture": -1,
     }
 
 

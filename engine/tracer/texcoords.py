@@ -38,7 +38,7 @@ def kinds_read(
 ) -> set[TextureCoordinates]:
     """The coordinate kinds the textures (colour, normal, roughness and alpha maps) of the
     materials ``mesh_materials`` read."""
-    rows = np.unique(mesh_materials)
+    rows = materials.with_mixed(mesh_materials)
     texture_ids = np.concatenate([column[rows] for column in materials.texture_columns()])
     return set().union(*(coordinate_kinds(textures[t]) for t in texture_ids[texture_ids >= 0]))
 

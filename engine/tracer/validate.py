@@ -86,6 +86,9 @@ def _check_textures(scene: Scene) -> None:
         bad = (texture < -1) | (texture >= count)
         if texture.shape[0] != len(scene.materials) or bad.any():
             raise SceneError(f"a material refers to a texture the scene's {count} do not include")
+    mixed = np.asarray(materials.mix_rows)
+    if mixed.shape != (len(materials), 2) or ((mixed < 0) | (mixed >= len(materials))).any():
+        raise SceneError("a material mixes rows the materials table does not have")
     strengths = (materials.normal_strength, materials.bump_strength, materials.bump_distance)
     if not all(np.isfinite(np.asarray(s, np.float64)).all() for s in strengths):
         raise SceneError("a material's normal or bump map strength is not a finite number")

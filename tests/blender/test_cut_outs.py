@@ -103,7 +103,7 @@ def test_a_checker_fac_cuts_out_its_second_colours_cells(addon):
     assert (mask.color1, mask.color2) == ((1.0, 1.0, 1.0), (0.0, 0.0, 0.0))
 
 
-def test_a_transparent_bsdf_in_the_second_input_keeps_the_socket_factor_and_says_so(addon):
+def test_a_transparent_bsdf_in_the_second_input_cuts_out_by_one_minus_the_factor(addon):
     from whitted.engine.sync.materials import material_row
 
     material = bpy.data.materials.new("inverted")
@@ -116,8 +116,11 @@ def test_a_transparent_bsdf_in_the_second_input_keeps_the_socket_factor_and_says
     links.new(mix.outputs[0], nodes["Material Output"].inputs["Surface"])
     notes: list[str] = []
     row = material_row(material, notes)
-    assert row["alpha_texture"] is None and row["alpha"] == pytest.approx(0.5)
-    assert any("Fac cuts out only" in note for note in notes)
+    from whitted.engine.tracer.color_nodes import ColorNode
+
+    mask = row["alpha_texture"].texture
+    assert mask.kind == ColorNode.INVERT and mask.inputs[1].name == checker.name
+    assert row["mix"] is None and not any("Fac" in note for note in notes)
 
 
 def test_a_glowing_cut_out_lights_the_floor_with_its_mean_opacity_as_in_cycles(addon, tmp_path):
