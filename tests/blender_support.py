@@ -179,6 +179,29 @@ def add_light(scene, kind: str, location, rotation=(0.0, 0.0, 0.0), **data):
     return obj
 
 
+def top_view_scene(size: int, ortho_scale: float, height: float = 5.0):
+    """A Whitted scene of ``size`` x ``size`` pixels seen straight down by an orthographic
+    camera ``ortho_scale`` wide at ``height``, lit by a sun from above, 16 samples."""
+    scene = new_scene(engine="WHITTED", size=(size, size))
+    add_camera(scene, location=(0, 0, height), type="ORTHO", ortho_scale=ortho_scale)
+    add_light(scene, "SUN", (0, 0, 5), energy=3.0, angle=0.0)
+    scene.whitted.samples = 16
+    return scene
+
+
+def rough_principled(name: str):
+    """A node material with a rough, specular-free Principled BSDF (a Lambert surface
+    under a sun): (material, nodes, links, the BSDF node)."""
+    import bpy
+
+    material = bpy.data.materials.new(name)
+    nodes, links = material.node_tree.nodes, material.node_tree.links
+    shader = nodes["Principled BSDF"]
+    shader.inputs["Roughness"].default_value = 1.0
+    shader.inputs["Specular IOR Level"].default_value = 0.0
+    return material, nodes, links, shader
+
+
 def principled(name: str = "material", **inputs):
     """A node material whose Principled BSDF has the given inputs (names with spaces as _)."""
     import bpy

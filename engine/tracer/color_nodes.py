@@ -99,35 +99,6 @@ LAYER_WEIGHT_OUTPUTS = ("FRESNEL", "FACING")
 WHITE_NOISE_OUTPUTS = ("VALUE", "COLOR")
 COMBINE_MODES = (*COLOR_MODES, "XYZ")  # XYZ: a Combine XYZ node (its output a vector)
 VECTOR_VALUE_OPERATIONS = ("DOT_PRODUCT", "DISTANCE", "LENGTH")  # whose output is a value
-VECTOR_OPERATIONS = (
-    "ADD",
-    "SUBTRACT",
-    "MULTIPLY",
-    "DIVIDE",
-    "MULTIPLY_ADD",
-    "CROSS_PRODUCT",
-    "SCALE",
-    "NORMALIZE",
-    "ABSOLUTE",
-    "MINIMUM",
-    "MAXIMUM",
-    "FLOOR",
-    "CEIL",
-    "FRACTION",
-    "MODULO",
-    "SNAP",
-    "SINE",
-    "COSINE",
-    "TANGENT",
-    "PROJECT",
-    "REFLECT",
-    "REFRACT",
-    "FACEFORWARD",
-    "WRAP",
-    "POWER",
-    "SIGN",
-    *VECTOR_VALUE_OPERATIONS,
-)
 
 
 def column(x):
@@ -438,81 +409,84 @@ def map_range(
     return out
 
 
+def _normalize(a: np.ndarray) -> np.ndarray:
+    """Unit vectors of ``a`` (zero stays zero), Cycles' safe_normalize."""
+    length = np.sqrt(np.sum(a * a, axis=-1, keepdims=True))
+    return np.where(length != 0.0, a / np.where(length != 0.0, length, 1.0), a)
+
+
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.sum(a * b, axis=-1)
+
+
+def _project(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    square = _dot(b, b)[..., None]
+    return np.where(
+        square != 0.0, _dot(a, b)[..., None] / np.where(square != 0.0, square, 1.0) * b, 0.0
+    )
+
+
+def _reflect(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    n = _normalize(b)
+    return a - 2.0 * _dot(a, n)[..., None] * n
+
+
+def _refract(a: np.ndarray, b: np.ndarray, eta) -> np.ndarray:
+    """``a`` refracted at the plane of normal ``b`` with index ratio ``eta``; 0 under
+    total internal reflection."""
+    n, eta = _normalize(b), column(eta)
+    cos = _dot(a, n)[..., None]
+    k = 1.0 - eta * eta * (1.0 - cos * cos)
+    return np.where(k < 0.0, 0.0, eta * a - (eta * cos + np.sqrt(np.maximum(k, 0.0))) * n)
+
+
+# Vector Math operations that are the Math operation of the same meaning per component
+COMPONENTWISE = {
+    name: name
+    for name in (
+        "ADD",
+        "SUBTRACT",
+        "MULTIPLY",
+        "DIVIDE",
+        "MULTIPLY_ADD",
+        "MINIMUM",
+        "MAXIMUM",
+        "ABSOLUTE",
+        "FLOOR",
+        "CEIL",
+        "MODULO",
+        "SNAP",
+        "WRAP",
+        "POWER",
+        "SIGN",
+        "SINE",
+        "COSINE",
+        "TANGENT",
+    )
+} | {"FRACTION": "FRACT"}
+# Cycles' svm_vector_math, each operation of its vectors a, b, c and scale s
+VECTOR_MATH = {
+    **{name: (lambda a, b, c, s, op=op: MATH[op](a, b, c)) for name, op in COMPONENTWISE.items()},
+    "CROSS_PRODUCT": lambda a, b, c, s: np.cross(*np.broadcast_arrays(a, b)),
+    "PROJECT": lambda a, b, c, s: _project(a, b),
+    "REFLECT": lambda a, b, c, s: _reflect(a, b),
+    "REFRACT": lambda a, b, c, s: _refract(a, b, s),
+    "FACEFORWARD": lambda a, b, c, s: np.where((_dot(c, b) < 0.0)[..., None], a, -a),
+    "SCALE": lambda a, b, c, s: a * column(s),
+    "NORMALIZE": lambda a, b, c, s: _normalize(a),
+    "DOT_PRODUCT": lambda a, b, c, s: _dot(a, b),
+    "DISTANCE": lambda a, b, c, s: np.sqrt(_dot(a - b, a - b)),
+    "LENGTH": lambda a, b, c, s: np.sqrt(_dot(a, a)),
+}
+VECTOR_OPERATIONS = tuple(VECTOR_MATH)
+
+
 def vector_math(a: np.ndarray, b: np.ndarray, c: np.ndarray, scale, operation: str):
     """Cycles' Vector Math node on vectors (n, 3) (or (3,)): a vector, or for Dot Product,
-    Distance and Length a value (n,). Division, Modulo, Snap and Normalize are safe (0
-    where Cycles gives 0)."""
+    Distance and Length a value (n,). Division, Modulo, Snap, Wrap, Power and Normalize are
+    safe (0 where Cycles gives 0)."""
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        if operation in {"ADD", "SUBTRACT", "MULTIPLY", "MINIMUM", "MAXIMUM"}:
-            return {
-                "ADD": np.add,
-                "SUBTRACT": np.subtract,
-                "MULTIPLY": np.multiply,
-                "MINIMUM": np.minimum,
-                "MAXIMUM": np.maximum,
-            }[operation](a, b)
-        if operation == "DIVIDE":
-            return _safe_divide(a, b)
-        if operation == "MULTIPLY_ADD":
-            return a * b + c
-        if operation == "CROSS_PRODUCT":
-            a, b = np.broadcast_arrays(a, b)
-            return np.cross(a, b)
-        if operation == "SCALE":
-            return a * column(scale)
-        if operation == "NORMALIZE":
-            length = np.sqrt(np.sum(a * a, axis=-1, keepdims=True))
-            return np.where(length != 0.0, a / np.where(length != 0.0, length, 1.0), a)
-        if operation == "ABSOLUTE":
-            return np.abs(a)
-        if operation == "FLOOR":
-            return np.floor(a)
-        if operation == "CEIL":
-            return np.ceil(a)
-        if operation == "FRACTION":
-            return a - np.floor(a)
-        if operation == "MODULO":
-            return np.where(b != 0.0, np.fmod(a, np.where(b != 0.0, b, 1.0)), 0.0)
-        if operation == "SNAP":
-            ratio = np.where(b != 0.0, a / np.where(b != 0.0, b, 1.0), 0.0)
-            return np.floor(ratio) * b
-        if operation == "PROJECT":
-            square = np.sum(b * b, axis=-1, keepdims=True)
-            along = np.sum(a * b, axis=-1, keepdims=True) / np.where(square != 0.0, square, 1.0)
-            return np.where(square != 0.0, along * b, 0.0)
-        if operation in {"REFLECT", "REFRACT"}:
-            n = vector_math(b, 0.0, 0.0, 1.0, "NORMALIZE")
-            cos = np.sum(a * n, axis=-1, keepdims=True)
-            if operation == "REFLECT":
-                return a - 2.0 * cos * n
-            eta = column(scale)
-            k = 1.0 - eta * eta * (1.0 - cos * cos)
-            bent = eta * a - (eta * cos + np.sqrt(np.maximum(k, 0.0))) * n
-            return np.where(k < 0.0, 0.0, bent)
-        if operation == "FACEFORWARD":
-            facing = np.sum(c * b, axis=-1, keepdims=True) < 0.0
-            return np.where(facing, a, -a)
-        if operation == "WRAP":
-            span = b - c
-            safe = np.where(span != 0.0, span, 1.0)
-            return np.where(span != 0.0, a - span * np.floor((a - c) / safe), c)
-        if operation == "POWER":
-            return _power(a, b)
-        if operation == "SIGN":
-            return np.sign(a)
-        if operation == "SINE":
-            return np.sin(a)
-        if operation == "COSINE":
-            return np.cos(a)
-        if operation == "TANGENT":
-            return np.tan(a)
-        if operation == "DOT_PRODUCT":
-            return np.sum(a * b, axis=-1)
-        if operation == "DISTANCE":
-            return np.sqrt(np.sum((a - b) ** 2, axis=-1))
-        if operation == "LENGTH":
-            return np.sqrt(np.sum(a * a, axis=-1))
-    raise ValueError(f"unknown vector math operation {operation}")
+        return VECTOR_MATH[operation](a, b, c, scale)
 
 
 def mapping(v: np.ndarray, location, rotation, scale, kind: str) -> np.ndarray:
@@ -522,16 +496,10 @@ def mapping(v: np.ndarray, location, rotation, scale, kind: str) -> np.ndarray:
     if kind == "POINT":
         return _rotated(v * scale, rotation) + location
     if kind == "TEXTURE":
-        return _divided(_rotated(v - location, rotation, inverse=True), scale)
+        return _safe_divide(_rotated(v - location, rotation, inverse=True), scale)
     if kind == "VECTOR":
         return _rotated(v * scale, rotation)
-    return vector_math(_rotated(_divided(v, scale), rotation), 0.0, 0.0, 1.0, "NORMALIZE")
-
-
-def _divided(a, b):
-    b = np.asarray(b, np.float64)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(b != 0.0, a / np.where(b != 0.0, b, 1.0), 0.0)
+    return _normalize(_rotated(_safe_divide(v, scale), rotation))
 
 
 def _rotated(v, angles, inverse: bool = False) -> np.ndarray:

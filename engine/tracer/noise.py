@@ -38,19 +38,12 @@ def _final(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
 
 
 def _mix(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> tuple:
-    """lookup3's mix of three uint32 words."""
-    a = (a - c) ^ _rot(c, 4)
-    c = c + b
-    b = (b - a) ^ _rot(a, 6)
-    a = a + c
-    c = (c - b) ^ _rot(b, 8)
-    b = b + a
-    a = (a - c) ^ _rot(c, 16)
-    c = c + b
-    b = (b - a) ^ _rot(a, 19)
-    a = a + c
-    c = (c - b) ^ _rot(b, 4)
-    b = b + a
+    """lookup3's mix of three uint32 words: six rounds of x = (x - z) ^ rot(z, k), z += y,
+    the words' roles turning by one each round (back where they began after six)."""
+    for k in (4, 6, 8, 16, 19, 4):
+        a = (a - c) ^ _rot(c, k)
+        c = c + b
+        a, b, c = b, c, a
     return a, b, c
 
 

@@ -45,15 +45,8 @@ CASES = [
 
 @pytest.mark.parametrize("name, output", CASES)
 def test_an_attribute_node_reads_the_named_attribute_as_cycles(addon, tmp_path, name, output):
-    scene = bs.new_scene(engine="WHITTED", size=(SIZE, SIZE))
-    bs.add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=4.0)
-    bs.add_light(scene, "SUN", (0, 0, 5), energy=3.0, angle=0.0)
-    scene.whitted.samples = 16
-    material = bpy.data.materials.new(f"attribute {name}")
-    nodes, links = material.node_tree.nodes, material.node_tree.links
-    shader = nodes["Principled BSDF"]
-    shader.inputs["Roughness"].default_value = 1.0
-    shader.inputs["Specular IOR Level"].default_value = 0.0
+    scene = bs.top_view_scene(SIZE, 4.0)
+    material, nodes, links, shader = bs.rough_principled(f"attribute {name}")
     node = nodes.new("ShaderNodeAttribute")
     node.attribute_name = name
     links.new(node.outputs[output], shader.inputs["Base Color"])

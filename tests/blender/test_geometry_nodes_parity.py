@@ -26,11 +26,7 @@ def _sphere_scene(build):
         0,
     )
     scene.whitted.samples = 16
-    material = bpy.data.materials.new("hit nodes")
-    nodes, links = material.node_tree.nodes, material.node_tree.links
-    shader = nodes["Principled BSDF"]
-    shader.inputs["Roughness"].default_value = 1.0
-    shader.inputs["Specular IOR Level"].default_value = 0.0
+    material, nodes, links, shader = bs.rough_principled("hit nodes")
     links.new(build(nodes, links), shader.inputs["Base Color"])
     ball = bs.add_mesh(scene, "uv_sphere", material, radius=1.2, segments=96, ring_count=48)
     bpy.ops.object.shade_smooth()
@@ -121,11 +117,7 @@ def test_backfacing_tells_the_two_sides_of_a_plane_apart_as_in_cycles(addon, tmp
     bs.add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=4.4)
     bs.add_light(scene, "SUN", (0, 0, 5), energy=3.0, angle=0.0)
     scene.whitted.samples = 16
-    material = bpy.data.materials.new("two sides")
-    nodes, links = material.node_tree.nodes, material.node_tree.links
-    shader = nodes["Principled BSDF"]
-    shader.inputs["Roughness"].default_value = 1.0
-    shader.inputs["Specular IOR Level"].default_value = 0.0
+    material, nodes, links, shader = bs.rough_principled("two sides")
     back = nodes.new("ShaderNodeNewGeometry").outputs["Backfacing"]
     links.new(_two_colours(nodes, links, back), shader.inputs["Base Color"])
     bs.add_mesh(scene, "plane", material, size=2.0, location=(-1.1, 0, 0))

@@ -13,21 +13,13 @@ SIZE = 64
 
 
 def _scene():
-    scene = bs.new_scene(engine="WHITTED", size=(SIZE, SIZE))
-    bs.add_camera(scene, location=(0, 0, 10), type="ORTHO", ortho_scale=8.0)
-    bs.add_light(scene, "SUN", (0, 0, 5), energy=3.0, angle=0.0)
-    scene.whitted.samples = 16
-    return scene
+    return bs.top_view_scene(SIZE, 8.0, height=10.0)
 
 
 def _material(output: str, through=None):
     """A rough Principled material whose Base Color is the Object Info ``output`` (through
     a node made by ``through(nodes, links, socket) -> socket`` when given)."""
-    material = bpy.data.materials.new(f"object {output}")
-    nodes, links = material.node_tree.nodes, material.node_tree.links
-    shader = nodes["Principled BSDF"]
-    shader.inputs["Roughness"].default_value = 1.0
-    shader.inputs["Specular IOR Level"].default_value = 0.0
+    material, nodes, links, shader = bs.rough_principled(f"object {output}")
     socket = nodes.new("ShaderNodeObjectInfo").outputs[output]
     if through is not None:
         socket = through(nodes, links, socket)
@@ -171,11 +163,7 @@ def test_white_noise_of_each_objects_location_matches_cycles_exactly(addon, tmp_
 def _white_noise_floor(vector=None):
     """A floor whose Base Color is a White Noise's Value, its Vector from ``vector(nodes)``."""
     scene = _scene()
-    material = bpy.data.materials.new("white noise")
-    nodes, links = material.node_tree.nodes, material.node_tree.links
-    shader = nodes["Principled BSDF"]
-    shader.inputs["Roughness"].default_value = 1.0
-    shader.inputs["Specular IOR Level"].default_value = 0.0
+    material, nodes, links, shader = bs.rough_principled("white noise")
     noise = nodes.new("ShaderNodeTexWhiteNoise")
     if vector is not None:
         links.new(vector(nodes), noise.inputs["Vector"])

@@ -14,21 +14,10 @@ from test_textured_materials import _agree_away_from_edges, _both, _write_png
 
 
 def _floor_scene():
-    scene = bs.new_scene(engine="WHITTED", size=(SIZE, SIZE))
-    bs.add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=4.0)
-    bs.add_light(scene, "SUN", (0, 0, 5), energy=3.0, angle=0.0)
-    scene.whitted.samples = 16
-    return scene
+    return bs.top_view_scene(SIZE, 4.0)
 
 
-def _material(name: str):
-    """A rough, specular-free Principled material and its node tree."""
-    material = bpy.data.materials.new(name)
-    tree = material.node_tree
-    shader = tree.nodes["Principled BSDF"]
-    shader.inputs["Roughness"].default_value = 1.0
-    shader.inputs["Specular IOR Level"].default_value = 0.0
-    return material, tree.nodes, tree.links, shader
+_material = bs.rough_principled
 
 
 def _image(nodes, image):

@@ -373,20 +373,26 @@ def test_layer_weight_facing_bends_the_view_cosine_by_its_blend():
     assert fresnel == pytest.approx(color_nodes.fresnel(2.0, normal, incoming, 0.0)[0])
 
 
-def test_a_texture_reading_the_view_without_a_hit_frame_is_an_error_not_a_guess():
-    from engine.tracer.texcoords import hit_tint
-
-    facing = ColorOp(
+def _facing(blend: float = 0.5) -> ColorOp:
+    """Layer Weight's Facing at the hit's normal and view."""
+    return ColorOp(
         ColorNode.LAYER_WEIGHT,
         (
-            0.5,
+            blend,
             CoordinateTexture(TextureCoordinates.NORMAL),
             CoordinateTexture(TextureCoordinates.INCOMING),
             CoordinateTexture(TextureCoordinates.BACKFACING),
         ),
         blend="FACING",
     )
+
+
+def test_a_texture_reading_the_view_without_a_hit_frame_is_an_error_not_a_guess():
     from types import SimpleNamespace
+
+    from engine.tracer.texcoords import hit_tint
+
+    facing = _facing()
 
     geo = SimpleNamespace(triangles=SimpleNamespace(texcoords={}), spheres=None, origin=0.0)
     one = np.zeros(1, np.int64)
@@ -396,14 +402,4 @@ def test_a_texture_reading_the_view_without_a_hit_frame_is_an_error_not_a_guess(
 
 def test_the_mean_of_a_view_dependent_texture_is_that_of_a_ball_seen_from_afar():
     """Layer Weight Facing at blend 0.5 is 1 - |N.I|: over a ball's disk, 1 - 2/3."""
-    facing = ColorOp(
-        ColorNode.LAYER_WEIGHT,
-        (
-            0.5,
-            CoordinateTexture(TextureCoordinates.NORMAL),
-            CoordinateTexture(TextureCoordinates.INCOMING),
-            CoordinateTexture(TextureCoordinates.BACKFACING),
-        ),
-        blend="FACING",
-    )
-    assert texture_mean(facing) == pytest.approx(np.full(3, 1.0 / 3.0), abs=0.01)
+    assert texture_mean(_facing()) == pytest.approx(np.full(3, 1.0 / 3.0), abs=0.01)
