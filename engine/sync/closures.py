@@ -514,6 +514,7 @@ def to_row(closure: Closure, name: str) -> dict:
         "alpha_texture": closure.alpha_texture,
         "emission_texture": closure.emission_texture,
         "mix": closure.mix,
+        "mix_texture": None if closure.mix is None else closure.mix[2],
         "emission_mean": tuple(np.asarray(closure.emission_mean, np.float64).tolist()),
         # The share of the highlight that is the glint of what the mirror ray traces.
         "mirrored_highlight": _mirrored_share(closure) if mirror.max() > 0.0 else 0.0,

@@ -138,13 +138,12 @@ class MaterialTable:
         glow = np.asarray(row["emission"], np.float64)
         self.lighting.append(glow * (mask_mean(self.textures[mask]) if mask >= 0 else 1.0))
         if mix is not None:
-            first, second, factor = mix
+            first, second, _factor = mix  # the factor is the row's mix_texture, numbered
             name = row["name"]
             shaders = (to_row(first, f"{name} (first)"), to_row(second, f"{name} (second)"))
             rows = tuple(
                 self._add({**shader, "pass_index": row["pass_index"]}) for shader in shaders
             )
-            self.rows[index]["mix_texture"] = self._number(factor)
             self.rows[index]["mix_rows"] = rows
         return index
 

@@ -458,17 +458,11 @@ class Integrator:
                 first = seen[sample_index[r.sample[seen]] == 0]
                 self._write_aovs(buf, r, seen, first, p, mat, (ph, sh, uh, vh), coverage)
 
-        if self.plan.holdouts:  # the camera sees the film clear through holdouts
-            camera = np.flatnonzero(r.path_class == aovs.CAMERA_PATH)
-            share = self.mat.holdout[mat[camera]]
-            if coverage is not None:
-                share = share * coverage[camera]
-            _scatter_add(buf.holdout, r.sample[camera], r.weight[camera].mean(axis=1) * share)
-
-        shadow_base, on_sphere = surf.shadow_base, surf.sphere
+        shadow_base, on_sphere, hit_mat = surf.shadow_base, surf.sphere, mat
         if self.plan.mixes:  # per-hit Mix Shaders: a hit shades as each row it mixes
             index, mat, share = self._unmix(mat, ph, sh, uh, vh, p, frame)
             if index is not None:
+                hit_mat = hit_mat[index]  # the row the ray met (a shadow catcher's, say)
                 r = replace(r.take(index), weight=r.weight[index] * share[:, None])
                 p, p_err, ng_f, ns_f, view = (
                     p[index],
@@ -487,6 +481,13 @@ class Integrator:
                 unbent = None if unbent is None else unbent[index]
                 coverage = None if coverage is None else coverage[index]
                 frame = None if frame is None else frame.take(index)
+
+        if self.plan.holdouts:  # the camera sees the film clear through holdouts
+            camera = np.flatnonzero(r.path_class == aovs.CAMERA_PATH)
+            share = self.mat.holdout[mat[camera]]
+            if coverage is not None:
+                share = share * coverage[camera]
+            _scatter_add(buf.holdout, r.sample[camera], r.weight[camera].mean(axis=1) * share)
 
         # Local illumination.
         points = ShadingPoints(
@@ -517,7 +518,7 @@ class Integrator:
         catching, unshadowed = None, None
         if self.plan.shadow_catchers:  # the camera sees only the shadows on a catcher
             camera = r.path_class == aovs.CAMERA_PATH
-            catching = np.flatnonzero(self.mat.shadow_catcher[mat] & camera)
+            catching = np.flatnonzero(self.mat.shadow_catcher[hit_mat] & camera)
             unshadowed = np.zeros((len(r), 3)) if catching.size else None
         with stats.timed("shade"):
             local = shade(points, self.lighting, stats, highlights, unshadowed)

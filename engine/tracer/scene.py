@@ -54,7 +54,9 @@ class SensorFit(enum.IntEnum):
     VERTICAL = 2
 
 
-MAX_MIX_DEPTH = 8  # Mix Shaders nested deeper than this (per hit) shade as their own row
+# Mix Shaders by a texture nested deeper than this shade as their own row (a mix at the
+# factor's mean): at most 2^3 rows per hit, each tracing its own rays
+MAX_MIX_DEPTH = 3
 
 
 @dataclass

@@ -61,9 +61,13 @@ def test_two_diffuse_shaders_mixed_by_a_checker_match_cycles(addon, tmp_path):
     scene = _floor_scene()
     material = _mix_material(_diffuse((0.8, 0.1, 0.1)), _diffuse((0.1, 0.2, 0.9)), _checker)
     from whitted.engine.sync.materials import material_row
+    from whitted.ui.material import TEXTURE_LABELS, texture_label
 
     notes: list[str] = []
-    assert material_row(material, notes)["mix"] is not None and notes == []
+    row = material_row(material, notes)
+    assert row["mix"] is not None and notes == []
+    assert ("mix_texture", "Shader Mix") in TEXTURE_LABELS  # what the material panel lists
+    assert texture_label(row["mix_texture"].texture).startswith("Checker Texture")
     bs.add_mesh(scene, "plane", material, size=4.0)
     whitted, cycles = _both(scene, tmp_path)
     assert len(np.unique(np.round(cycles[..., 2], 2))) >= 2

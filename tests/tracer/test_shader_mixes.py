@@ -88,3 +88,42 @@ def test_a_mix_of_rows_the_table_does_not_have_is_a_scene_error():
     sc = _floor(diffuse((0.5,) * 3, mix_texture=0, mix_rows=(1, 7)), diffuse(RED))
     with pytest.raises(SceneError, match="mixes rows"):
         render(sc, settings(4, 4))
+
+
+def test_a_shadow_catcher_whose_material_mixes_per_hit_still_catches():
+    """The catcher's row mixes two diffuse rows by a checker: the camera sees the
+    background where the floor is lit, as for an unmixed catcher."""
+    from test_shadow_catcher import BACKGROUND, _catcher_scene, _columns
+
+    red, blue = diffuse(RED), diffuse(BLUE)
+    sc = _catcher_scene(extra=(red, blue))
+    catcher = sc.materials
+    catcher.mix_texture[0], catcher.mix_rows[0] = 0, (2, 3)
+    sc.textures = [CheckerTexture((1, 1, 1), (0, 0, 0), 2.0, TextureCoordinates.OBJECT)]
+    image, renderer = render(sc, settings(32, 8))
+    assert renderer.plan.mixes
+    assert _columns(image.rgba)["lit"] == pytest.approx([*BACKGROUND, 1.0], abs=1e-6)
+
+
+def test_a_holdout_mixed_by_a_checker_clears_the_film_cell_by_cell():
+    """A diffuse row and a holdout row mixed by a checker: alpha 1 in one cell kind, 0 in
+    the other (not the mean 0.5 everywhere)."""
+    holdout = {**diffuse((0.0,) * 3), "holdout": 1.0}
+    sc = _floor(diffuse((0.5,) * 3, mix_texture=0, mix_rows=(1, 2)), diffuse(RED), holdout)
+    image, _ = render(sc, settings(16, 16))
+    assert sorted(np.unique(np.round(image.rgba[..., 3], 6))) == [0.0, 1.0]
+
+
+def test_mixes_nested_deeper_than_the_limit_shade_as_their_own_row():
+    """A chain of four mixes: the fourth level shades as its row's own terms (its mix at
+    the factor's mean), so no hit shades more than 2^3 rows."""
+    from engine.tracer.scene import MAX_MIX_DEPTH
+
+    grey = CheckerTexture((0.5,) * 3, (0.5,) * 3)
+    rows = [diffuse((0.1 * (i + 1),) * 3, mix_texture=0, mix_rows=(i + 1, i + 1)) for i in range(5)]
+    rows.append(diffuse(BLUE))
+    sc = _floor(*rows, texture=grey)
+    image, _ = render(sc, settings(4, 4))
+    # rows 0..2 mix into themselves' successors; row MAX_MIX_DEPTH shades as itself
+    want = np.array([0.1 * (MAX_MIX_DEPTH + 1)] * 3) / np.pi * SUN
+    assert image.rgba[0, 0, :3] == pytest.approx(want)
