@@ -77,6 +77,18 @@ COORDINATE_NODES = {
         "Color": TextureCoordinates.OBJECT_COLOR,
         "Location": TextureCoordinates.LOCATION,
     },
+    "ShaderNodeLightPath": {
+        "Is Camera Ray": TextureCoordinates.IS_CAMERA_RAY,
+        "Is Shadow Ray": TextureCoordinates.IS_SHADOW_RAY,
+        "Is Diffuse Ray": TextureCoordinates.IS_DIFFUSE_RAY,
+        "Is Volume Scatter Ray": TextureCoordinates.IS_DIFFUSE_RAY,  # none traced: 0 too
+        "Is Glossy Ray": TextureCoordinates.IS_REFLECTION_RAY,
+        "Is Reflection Ray": TextureCoordinates.IS_REFLECTION_RAY,
+        "Is Transmission Ray": TextureCoordinates.IS_TRANSMISSION_RAY,
+        "Is Singular Ray": TextureCoordinates.IS_SINGULAR_RAY,
+        "Ray Length": TextureCoordinates.RAY_LENGTH,
+        "Ray Depth": TextureCoordinates.RAY_DEPTH,
+    },
     "ShaderNodeNewGeometry": {
         "Position": TextureCoordinates.POSITION,
         "Normal": TextureCoordinates.NORMAL,

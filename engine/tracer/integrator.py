@@ -42,11 +42,19 @@ from .shadows import ShadowTester, alpha_coverage, linked_to
 from .spawn import offset_origin
 from .stats import Stats
 from .surface import decode
-from .texcoords import HitFrame, hit_coordinates, hit_luminance, hit_tint
+from .texcoords import (
+    RAY_CAMERA,
+    RAY_REFLECTION,
+    RAY_REFRACTION,
+    HitFrame,
+    hit_coordinates,
+    hit_luminance,
+    hit_tint,
+)
 from .textures import Texture, TextureCoordinates, environment
 from .vec import dot, length, normalize, orthonormal_basis, rows, scale
 
-KIND_CAMERA, KIND_REFLECTION, KIND_REFRACTION = 0, 1, 2
+KIND_CAMERA, KIND_REFLECTION, KIND_REFRACTION = RAY_CAMERA, RAY_REFLECTION, RAY_REFRACTION
 # The Ray Visibility a ray needs to see a lamp: on the camera's path, mirror, refraction
 LAMP_VISIBILITY = (lamps.CAMERA, lamps.GLOSSY, lamps.TRANSMISSION)
 KIND_NAMES = ("camera", "reflection", "refraction")
@@ -437,7 +445,9 @@ class Integrator:
         entering = dot(r.direction, ng) < 0.0  # hit the outside of the surface
         side = np.where(entering, 1.0, -1.0)
         ng_f = scale(ng, side)  # geometric normal on the viewer's side
-        frame = HitFrame(scale(ns, side), ng_f, view, ~entering) if self.plan.textures else None
+        frame = None
+        if self.plan.textures:  # what shader nodes read of the hits and the rays meeting them
+            frame = HitFrame(scale(ns, side), ng_f, view, ~entering, r.kinds, th, depth)
         unbent = None
         if self.plan.normal_maps:
             ns, unbent = self._normal_mapped(ns, mat, ph, sh, uh, vh, p, frame)

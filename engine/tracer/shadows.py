@@ -25,7 +25,7 @@ from .scene import Materials
 from .spawn import offset_origin
 from .stats import Stats
 from .surface import decode, smooth_normals
-from .texcoords import HitFrame, hit_luminance
+from .texcoords import RAY_SHADOW, HitFrame, hit_luminance
 from .textures import Texture
 from .vec import dot
 
@@ -165,12 +165,15 @@ class ShadowTester:
                 self.geo, o[h], d[h], t[h], prim[h], hits.u[h], hits.v[h], sphere[h], False
             )
             coverage = self._coverage(
-                surf.material, prim[h], sphere[h], hits.u[h], hits.v[h], surf, d[h]
+                surf.material, prim[h], sphere[h], hits.u[h], hits.v[h], surf, d[h], t[h]
             )
-            passing = self._crossing_transmission(d[h], surf.ng, surf.material, coverage)
+            passing = self._crossing_transmission(d[h], surf.ng, surf.material)
             if straight_only:  # refracting surfaces stop the ray
                 straight = self.mat.straight[surf.material]
                 passing = passing * (straight[:, None] if passing.ndim == 2 else straight)
+            if coverage is not None:  # a cut-out's clear share passes straight, untinted
+                c = coverage[:, None] if passing.ndim == 2 else coverage
+                passing = (1.0 - c) + c * passing
             result[live[h]] *= passing
             kept = result[live[h]]
             go_on = (kept.max(axis=1) if self.coloured else kept) > 0.0
@@ -187,20 +190,23 @@ class ShadowTester:
             result[live] = 0.0  # still crossing surfaces: treat as blocked
         return result
 
-    def _coverage(self, mat, prim, sphere, u, v, surf, d) -> np.ndarray | None:
+    def _coverage(self, mat, prim, sphere, u, v, surf, d, t) -> np.ndarray | None:
         """Opacity factors (n,) of the crossed surfaces ``surf`` (hit along directions
-        ``d``) where they have alpha masks; None where none has."""
+        ``d`` at distances ``t``) where they have alpha masks; None where none has."""
         if not (self.mat.alpha_texture[mat] >= 0).any():
             return None
         back = dot(d, surf.ng) > 0.0  # the shadow ray meets the surface's back
         facing = np.where(back, -1.0, 1.0)[:, None]
         normal = smooth_normals(self.geo, prim, u, v, surf.ng)  # as camera rays see it
-        frame = HitFrame(normal * facing, surf.ng * facing, -d, back)
+        ray = np.full(d.shape[0], RAY_SHADOW, np.int8)
+        frame = HitFrame(normal * facing, surf.ng * facing, -d, back, ray, t)
         geo, p = self.geo, surf.p
         return alpha_coverage(self.textures, self.mat, geo, mat, prim, sphere, u, v, p, frame)
 
-    def _crossing_transmission(self, d, ng, mat, coverage) -> np.ndarray:
-        alpha = self.mat.alpha[mat] if coverage is None else self.mat.alpha[mat] * coverage
+    def _crossing_transmission(self, d, ng, mat) -> np.ndarray:
+        """What of the light passes a crossing of materials ``mat`` (their cut-out masks
+        aside): the transmitted share (1 - alpha) past Fresnel, times the tint."""
+        alpha = self.mat.alpha[mat]
         mode = self.mat.fresnel[mat]
         ior = self.mat.ior[mat]
         cos_d = dot(d, ng)

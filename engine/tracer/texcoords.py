@@ -69,6 +69,16 @@ def corner_coordinates(
 
 
 NO_INFO = np.array([0.0, 1.0, 1.0, 1.0])  # Object Info without data: random 0, white
+RAY_CAMERA, RAY_REFLECTION, RAY_REFRACTION, RAY_SHADOW = 0, 1, 2, 3  # HitFrame.ray
+# the ray kinds each Light Path flag is 1 for
+RAYS_OF = {
+    TextureCoordinates.IS_CAMERA_RAY: (RAY_CAMERA,),
+    TextureCoordinates.IS_SHADOW_RAY: (RAY_SHADOW,),
+    TextureCoordinates.IS_DIFFUSE_RAY: (),
+    TextureCoordinates.IS_REFLECTION_RAY: (RAY_REFLECTION,),
+    TextureCoordinates.IS_TRANSMISSION_RAY: (RAY_REFRACTION,),
+    TextureCoordinates.IS_SINGULAR_RAY: (RAY_REFLECTION, RAY_REFRACTION),
+}
 
 
 @dataclass(frozen=True)
@@ -82,6 +92,9 @@ class HitFrame:
     true_normal: np.ndarray  # (n, 3)
     incoming: np.ndarray  # (n, 3)
     backfacing: np.ndarray  # (n,) bool
+    ray: np.ndarray | None = None  # (n,) int8 the ray kind: RAY_* (None: camera rays)
+    length: np.ndarray | None = None  # (n,) metres from the ray's start (None: 0)
+    depth: int = 0  # bounces before the hits
 
     def take(self, index: np.ndarray) -> HitFrame:
         return HitFrame(
@@ -89,6 +102,9 @@ class HitFrame:
             self.true_normal[index],
             self.incoming[index],
             self.backfacing[index],
+            None if self.ray is None else self.ray[index],
+            None if self.length is None else self.length[index],
+            self.depth,
         )
 
     def values(self, kind: TextureCoordinates) -> np.ndarray:
@@ -99,7 +115,17 @@ class HitFrame:
             return self.true_normal
         if kind == TextureCoordinates.INCOMING:
             return self.incoming
-        return np.repeat(self.backfacing.astype(np.float64)[:, None], 3, axis=1)
+        n = self.backfacing.shape[0]
+        if kind == TextureCoordinates.BACKFACING:
+            value = self.backfacing.astype(np.float64)
+        elif kind == TextureCoordinates.RAY_LENGTH:
+            value = np.zeros(n) if self.length is None else self.length
+        elif kind == TextureCoordinates.RAY_DEPTH:
+            value = np.full(n, float(self.depth))
+        else:
+            ray = np.full(n, RAY_CAMERA, np.int8) if self.ray is None else self.ray
+            value = np.isin(ray, RAYS_OF[kind]).astype(np.float64)
+        return np.repeat(value[:, None], 3, axis=1)
 
 
 def per_object(kind: TextureCoordinates, info: np.ndarray, location: np.ndarray) -> np.ndarray:

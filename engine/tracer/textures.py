@@ -49,6 +49,15 @@ class TextureCoordinates(enum.IntEnum):
     TRUE_NORMAL = 9  # the geometric normal, facing the viewer
     INCOMING = 10  # unit vector back along the ray, toward where it came from
     BACKFACING = 11  # 1 where the ray hit the back of the surface, else 0, in every component
+    # per hit, what kind of ray met it (a Light Path node's outputs): 1 or 0 in every component
+    IS_CAMERA_RAY = 12
+    IS_SHADOW_RAY = 13
+    IS_DIFFUSE_RAY = 14  # always 0: Whitted traces no diffuse bounces
+    IS_REFLECTION_RAY = 15  # a mirror's ray: Cycles' glossy and reflection rays
+    IS_TRANSMISSION_RAY = 16
+    IS_SINGULAR_RAY = 17  # a mirror's or a refraction's ray (every Whitted bounce is sharp)
+    RAY_LENGTH = 18  # metres from the ray's start to the hit
+    RAY_DEPTH = 19  # bounces before the hit (0 for camera and shadow rays)
 
 
 PER_OBJECT = {
@@ -56,12 +65,23 @@ PER_OBJECT = {
     TextureCoordinates.OBJECT_COLOR,
     TextureCoordinates.LOCATION,
 }
+LIGHT_PATH = {
+    TextureCoordinates.IS_CAMERA_RAY,
+    TextureCoordinates.IS_SHADOW_RAY,
+    TextureCoordinates.IS_DIFFUSE_RAY,
+    TextureCoordinates.IS_REFLECTION_RAY,
+    TextureCoordinates.IS_TRANSMISSION_RAY,
+    TextureCoordinates.IS_SINGULAR_RAY,
+    TextureCoordinates.RAY_LENGTH,
+    TextureCoordinates.RAY_DEPTH,
+}
 PER_HIT = {
     TextureCoordinates.POSITION,
     TextureCoordinates.NORMAL,
     TextureCoordinates.TRUE_NORMAL,
     TextureCoordinates.INCOMING,
     TextureCoordinates.BACKFACING,
+    *LIGHT_PATH,
 }
 # coordinate kinds that are vectors (read as a value by their mean); the others are colours
 VECTOR_COORDINATES = {
@@ -647,6 +667,8 @@ def texture_mean(texture: Texture) -> np.ndarray:
             return np.full_like(points, ATTRIBUTE_MEAN)
         if kind == TextureCoordinates.BACKFACING:  # half the surfaces seen from behind
             return np.repeat((points[:, 2:] < 0.5).astype(np.float64), 3, axis=1)
+        if kind in LIGHT_PATH:  # as the light a surface sends others is reached: not by
+            return np.zeros_like(points)  # the camera, no bounce, no length
         if kind == TextureCoordinates.INCOMING:
             return np.broadcast_to(np.array([0.0, 0.0, 1.0]), points.shape)
         if kind in PER_HIT:  # the normals of a ball seen from +Z: uniform over its disk
