@@ -17,7 +17,14 @@ from dataclasses import replace
 import numpy as np
 
 from ..tracer.color_nodes import ColorNode
-from ..tracer.textures import ColorOp, shows_attribute, texture_mean, value_mean
+from ..tracer.textures import (
+    PER_HIT,
+    ColorOp,
+    coordinate_kinds,
+    shows_attribute,
+    texture_mean,
+    value_mean,
+)
 from . import closures
 from .closures import Closure
 from .convert import rgb
@@ -110,12 +117,14 @@ class _Walker:
         # A channel averaging below 0 (a noise that is not normalized) lights (next to)
         # nothing but still glows with the texture: the floor keeps colour / mean finite.
         average = texture_mean(ref.texture)
-        # a colour attribute's light is the meshes' colours (objects._mesh_lights), not
-        # this mean: keep it whatever the mean, as long as it glows at all
+        # a colour attribute's light is the meshes' colours (objects._mesh_lights), and a
+        # texture of the hit or the ray (a Light Path's Is Camera Ray) may glow where its
+        # mean is 0: keep them whatever the mean, as long as they glow at all
         attribute = shows_attribute(ref.texture)
-        if not (average * power).any() and not (attribute and np.any(power)):
+        kept = attribute or bool(coordinate_kinds(ref.texture) & PER_HIT)
+        if not (average * power).any() and not (kept and np.any(power)):
             return Closure(emission=average * power)
-        dark = average <= 0.0 if attribute else average < 0.0
+        dark = average <= 0.0 if kept else average < 0.0
         mean = np.where(dark, EMISSION_MEAN_FLOOR, average)
         self.notes.append(
             f"{self.owner}: the emission texture {ref.texture.name} of {node.name} lights the "

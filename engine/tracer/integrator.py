@@ -447,7 +447,10 @@ class Integrator:
         ng_f = scale(ng, side)  # geometric normal on the viewer's side
         frame = None
         if self.plan.textures:  # what shader nodes read of the hits and the rays meeting them
-            frame = HitFrame(scale(ns, side), ng_f, view, ~entering, r.kinds, th, depth)
+            # rays straight through cut-outs keep the kind they had (``sees``), as in Cycles;
+            # camera rays count no bounces there (the depth of others counts them all)
+            bounces = np.where(r.sees == KIND_CAMERA, 0, depth)
+            frame = HitFrame(scale(ns, side), ng_f, view, ~entering, r.sees, th, bounces)
         unbent = None
         if self.plan.normal_maps:
             ns, unbent = self._normal_mapped(ns, mat, ph, sh, uh, vh, p, frame)

@@ -94,7 +94,7 @@ class HitFrame:
     backfacing: np.ndarray  # (n,) bool
     ray: np.ndarray | None = None  # (n,) int8 the ray kind: RAY_* (None: camera rays)
     length: np.ndarray | None = None  # (n,) metres from the ray's start (None: 0)
-    depth: int = 0  # bounces before the hits
+    depth: np.ndarray | int = 0  # (n,) or one for all: bounces before the hits
 
     def take(self, index: np.ndarray) -> HitFrame:
         return HitFrame(
@@ -104,7 +104,7 @@ class HitFrame:
             self.backfacing[index],
             None if self.ray is None else self.ray[index],
             None if self.length is None else self.length[index],
-            self.depth,
+            self.depth[index] if np.ndim(self.depth) else self.depth,
         )
 
     def values(self, kind: TextureCoordinates) -> np.ndarray:
@@ -121,7 +121,7 @@ class HitFrame:
         elif kind == TextureCoordinates.RAY_LENGTH:
             value = np.zeros(n) if self.length is None else self.length
         elif kind == TextureCoordinates.RAY_DEPTH:
-            value = np.full(n, float(self.depth))
+            value = np.broadcast_to(np.asarray(self.depth, np.float64), (n,))
         else:
             ray = np.full(n, RAY_CAMERA, np.int8) if self.ray is None else self.ray
             value = np.isin(ray, RAYS_OF[kind]).astype(np.float64)

@@ -9,6 +9,7 @@ import math
 import blender_support as bs
 import bpy
 import numpy as np
+import pytest
 from test_textured_materials import _both
 
 SIZE = 48
@@ -87,3 +88,36 @@ def test_a_glass_ball_mixed_with_transparent_for_shadow_rays_casts_no_shadow(add
     assert shadow.sum() > 20  # an opaque ball's shadow shows beside it
     np.testing.assert_allclose(whitted[shadow].mean(axis=0), lit, rtol=0.02)
     np.testing.assert_allclose(cycles[shadow].mean(axis=0), lit, rtol=0.05)
+
+
+def _glowing_by(output: str):
+    """A material glowing with the Light Path node's ``output`` as its colour."""
+    material = bpy.data.materials.new(f"glow by {output}")
+    nodes, links = material.node_tree.nodes, material.node_tree.links
+    nodes.remove(nodes["Principled BSDF"])
+    glow = nodes.new("ShaderNodeEmission")
+    links.new(nodes.new("ShaderNodeLightPath").outputs[output], glow.inputs["Color"])
+    links.new(glow.outputs[0], nodes["Material Output"].inputs["Surface"])
+    return material
+
+
+@pytest.mark.parametrize("behind_a_cut_out", [False, True])
+@pytest.mark.parametrize("output", ["Is Camera Ray", "Is Transmission Ray", "Ray Depth"])
+def test_a_glow_coloured_by_the_light_path_shows_as_in_cycles(
+    addon, tmp_path, output, behind_a_cut_out
+):
+    """Seen by the camera, also through a Transparent BSDF (rays passing it keep their
+    kind and count no bounce, as in Cycles)."""
+    scene = bs.new_scene(engine="WHITTED", size=(8, 8))
+    bs.add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=1.0)
+    scene.whitted.samples = 1
+    bs.add_mesh(scene, "plane", _glowing_by(output), size=10.0)
+    if behind_a_cut_out:
+        clear = bpy.data.materials.new("clear")
+        nodes, links = clear.node_tree.nodes, clear.node_tree.links
+        nodes.remove(nodes["Principled BSDF"])
+        shader = nodes.new("ShaderNodeBsdfTransparent").outputs[0]
+        links.new(shader, nodes["Material Output"].inputs["Surface"])
+        bs.add_mesh(scene, "plane", clear, size=10.0, location=(0, 0, 2))
+    whitted, cycles = _both(scene, tmp_path, cycles_samples=4)
+    np.testing.assert_allclose(whitted.mean(axis=(0, 1)), cycles.mean(axis=(0, 1)), atol=1e-3)
