@@ -100,18 +100,27 @@ def viewport_settings(settings: RenderSettings, samples: int) -> RenderSettings:
     )
 
 
-def same(a, b) -> bool:
-    """Whether two synced values (dataclasses, arrays, sequences, numbers) are equal."""
+def same(a, b, compared: dict | None = None) -> bool:
+    """Whether two synced values (dataclasses, arrays, sequences, numbers) are equal; each
+    pair of dataclasses is compared once (``compared``), so texture graphs sharing nodes
+    cost their nodes, not their paths."""
+    compared = {} if compared is None else compared
     if type(a) is not type(b):
         return False
     if isinstance(a, np.ndarray):
         return a.shape == b.shape and a.dtype == b.dtype and np.array_equal(a, b, equal_nan=True)
     if dataclasses.is_dataclass(a):
-        return all(same(getattr(a, f.name), getattr(b, f.name)) for f in dataclasses.fields(a))
+        key = (id(a), id(b))
+        if key not in compared:
+            compared[key] = all(
+                same(getattr(a, f.name), getattr(b, f.name), compared)
+                for f in dataclasses.fields(a)
+            )
+        return compared[key]
     if isinstance(a, (list, tuple)):
-        return len(a) == len(b) and all(same(x, y) for x, y in zip(a, b, strict=True))
+        return len(a) == len(b) and all(same(x, y, compared) for x, y in zip(a, b, strict=True))
     if isinstance(a, dict):
-        return a.keys() == b.keys() and all(same(a[k], b[k]) for k in a)
+        return a.keys() == b.keys() and all(same(a[k], b[k], compared) for k in a)
     return a == b
 
 

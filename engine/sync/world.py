@@ -3,21 +3,21 @@
 from __future__ import annotations
 
 from ..tracer.scene import World
-from ..tracer.textures import ImageTexture, environment_mean
+from ..tracer.textures import Texture, environment_mean
 from .convert import rgb
 from .shader_values import input_value, upstream
-from .textures import ImageCache, TextureContext, environment_texture
+from .textures import ImageCache, TextureContext, color_texture, environment_texture
 
 Color = tuple[float, float, float]
 
 
 def background_radiance(
     world, notes: list[str], images: ImageCache
-) -> tuple[Color, ImageTexture | None]:
+) -> tuple[Color, Texture | None]:
     """Radiance (W/(m^2 sr) per channel) of the world: its Background node's Color x
     Strength, or ``world.color`` without a node tree; black without a world (as Cycles).
-    With an Environment Texture on the Color, the factor (Strength) its colour is
-    multiplied by, and the map."""
+    With an Environment Texture on the Color (or a graph of textures, read along the
+    direction), the factor (Strength) its colour is multiplied by, and the texture."""
     if world is None:
         return (0.0, 0.0, 0.0), None
     tree = world.node_tree
@@ -34,7 +34,11 @@ def background_radiance(
         notes.append(f"{owner}: {node.bl_idname} approximated by the world colour")
         return rgb(world.color), None
     strength = input_value(node, "Strength", notes, owner, groups)
-    texture = environment_texture(node, "Color", TextureContext(notes, owner, images), groups)
+    ctx = TextureContext(notes, owner, images, None, {})
+    texture = environment_texture(node, "Color", ctx, groups)
+    if texture is None:  # a graph of textures on the direction (a sky's gradient)
+        ref = color_texture(node, "Color", ctx, groups)
+        texture = None if ref is None else ref.texture
     if texture is not None:
         return (strength, strength, strength), texture
     color = input_value(node, "Color", notes, owner, groups)

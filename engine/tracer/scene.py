@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .textures import ImageTexture, Texture
+from .textures import Texture
 
 
 class FresnelMode(enum.IntEnum):
@@ -522,15 +522,16 @@ class Camera:
 class World:
     """What rays see when they escape, and the ambient light on surfaces.
 
-    With a ``background_texture`` (an equirectangular map, see
-    :func:`engine.tracer.textures.environment`) an escaped ray sees ``background`` times the
-    map's colour in its direction; the ambient term stays the constant ``ambient``.
+    With a ``background_texture`` (an equirectangular map, or a texture graph read along
+    the direction, see :func:`engine.tracer.textures.environment`) an escaped ray sees
+    ``background`` times its colour in its direction; the ambient term stays the constant
+    ``ambient``.
     """
 
     background: tuple[float, float, float] = (0.05, 0.05, 0.05)  # radiance, or map factor
     ambient: tuple[float, float, float] = (0.05, 0.05, 0.05)  # Ia, radiance
     camera_sees_background: bool = True  # False for film transparent
-    background_texture: ImageTexture | None = None
+    background_texture: Texture | None = None
     # The mist pass (engine.tracer.aovs.mist_factor): start and depth (m) and falloff exponent
     mist: tuple[float, float, float] = (5.0, 25.0, 2.0)
     # The Ambient Occlusion pass: what lies nearer than this (m) occludes a point

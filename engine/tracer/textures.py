@@ -621,20 +621,32 @@ _KERNELS = {
 }
 
 
-def environment(texture: ImageTexture, directions: np.ndarray) -> np.ndarray:
-    """Linear RGB (n, 3) of an equirectangular map seen along world ``directions`` (n, 3),
-    moved by the texture's mapping first (Cycles' Environment Texture):
-    u = 1/2 - atan2(y, x) / (2 pi) (+X at the centre, +Y a quarter to the left),
-    v = 1/2 + atan2(z, |(x, y)|) / pi (+Z at the top)."""
+def environment(texture: Texture, directions: np.ndarray) -> np.ndarray:
+    """Linear RGB (n, 3) of the world seen along world ``directions`` (n, 3, unit): an
+    equirectangular map (an ImageTexture, Cycles' Environment Texture) moved by its
+    mapping first, u = 1/2 - atan2(y, x) / (2 pi) (+X at the centre, +Y a quarter to the
+    left), v = 1/2 + atan2(z, |(x, y)|) / pi (+Z at the top); or a texture graph, whose
+    coordinates of every kind are the direction, as a world shader's are in Cycles."""
+    if not isinstance(texture, ImageTexture):
+        return evaluate(texture, directions)
     d = apply_point(np.asarray(texture.mapping, np.float64), directions)
     u = 0.5 - np.arctan2(d[:, 1], d[:, 0]) / (2.0 * np.pi)
     v = 0.5 + np.arctan2(d[:, 2], np.hypot(d[:, 0], d[:, 1])) / np.pi
     return _image(texture, u, v)
 
 
-def environment_mean(texture: ImageTexture) -> np.ndarray:
-    """The mean linear RGB (3,) of an equirectangular map over all directions (rows weighted
-    by the solid angle they cover, cos of their latitude), mapping ignored."""
+def environment_mean(texture: Texture) -> np.ndarray:
+    """The mean linear RGB (3,) of the world over all directions: of an equirectangular map,
+    its rows weighted by the solid angle they cover (cos of their latitude), mapping
+    ignored; of a graph, over directions spread evenly on the sphere (a Fibonacci lattice
+    of ``MEAN_POINTS``)."""
+    if not isinstance(texture, ImageTexture):
+        i = np.arange(MEAN_POINTS) + 0.5
+        z = 1.0 - 2.0 * i / MEAN_POINTS
+        angle = np.pi * (3.0 - np.sqrt(5.0)) * i
+        ring = np.sqrt(1.0 - z * z)
+        directions = np.stack([ring * np.cos(angle), ring * np.sin(angle), z], axis=1)
+        return evaluate(texture, directions).mean(axis=0)
     rows = _row_means(texture)
     h = rows.shape[0]
     weights = np.cos(((np.arange(h) + 0.5) / h - 0.5) * np.pi)
