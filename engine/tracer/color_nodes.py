@@ -452,6 +452,7 @@ COMPONENTWISE = {
         "MINIMUM",
         "MAXIMUM",
         "ABSOLUTE",
+        "ROUND",
         "FLOOR",
         "CEIL",
         "MODULO",

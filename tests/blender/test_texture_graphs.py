@@ -419,7 +419,8 @@ def test_every_math_operation_on_a_texture_matches_cycles(addon, tmp_path, opera
 
 
 @pytest.mark.parametrize(
-    "operation", ["PROJECT", "REFLECT", "REFRACT", "FACEFORWARD", "WRAP", "POWER", "SIGN"]
+    "operation",
+    ["PROJECT", "REFLECT", "REFRACT", "FACEFORWARD", "WRAP", "POWER", "SIGN", "ROUND"],
 )
 def test_more_vector_math_operations_match_cycles(addon, tmp_path, operation):
     """Object coordinates and a constant vector through the operation into a Checker."""
