@@ -513,7 +513,7 @@ def to_row(closure: Closure, name: str) -> dict:
         "roughness_texture": closure.roughness_texture,
         "alpha_texture": closure.alpha_texture,
         "emission_texture": closure.emission_texture,
-        "mix": closure.mix,
+        "mix": None if closure.mix is None else closure.mix[:2],  # the shaders mixed
         "mix_texture": None if closure.mix is None else closure.mix[2],
         "emission_mean": tuple(np.asarray(closure.emission_mean, np.float64).tolist()),
         # The share of the highlight that is the glint of what the mirror ray traces.

@@ -138,7 +138,7 @@ class MaterialTable:
         glow = np.asarray(row["emission"], np.float64)
         self.lighting.append(glow * (mask_mean(self.textures[mask]) if mask >= 0 else 1.0))
         if mix is not None:
-            first, second, _factor = mix  # the factor is the row's mix_texture, numbered
+            first, second = mix  # by the row's mix_texture
             name = row["name"]
             shaders = (to_row(first, f"{name} (first)"), to_row(second, f"{name} (second)"))
             rows = tuple(

@@ -110,7 +110,6 @@ def mesh_arrays(
     )
 
 
-COLOR_TYPES = {"FLOAT_COLOR", "BYTE_COLOR"}
 # attribute data types read as colours (an Attribute node): the property holding each
 # element's value and its width; a float is a grey, a 2D vector (x, y, 0)
 ATTRIBUTE_VALUES = {

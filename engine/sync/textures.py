@@ -237,9 +237,8 @@ class TextureContext(NamedTuple):
     owner: str
     images: ImageCache
     reached: frozenset | None = None
-    made: dict | None = (
-        None  # key -> (depth, TextureRef) read before (a node feeding several inputs)
-    )
+    # key -> (depth, TextureRef) read before (a node feeding several inputs)
+    made: dict | None = None
 
     def premultiplies(self, node, groups: Groups) -> bool:
         """Whether an image node's colour is premultiplied: its Alpha output unused."""
@@ -258,7 +257,7 @@ def _texture_at(socket, ctx: TextureContext, groups: Groups, depth: int = 0) -> 
     key = _output_key(source, up)
     if ctx.made is not None and key in ctx.made and ctx.made[key][0] <= depth:
         return ctx.made[key][1]  # read before with at least as much depth left
-    ref = _new_texture_at(up, ctx, depth)
+    ref = _new_texture_at(up, key, ctx, depth)
     if ctx.made is not None:
         ctx.made[key] = (depth, ref)
     return ref
@@ -288,15 +287,15 @@ def _output_key(node, up) -> tuple:
     return key
 
 
-def _new_texture_at(up, ctx: TextureContext, depth: int) -> TextureRef | None:
-    """The texture the output ``up`` gives (see :func:`_texture_at`), read afresh."""
+def _new_texture_at(up, key: tuple, ctx: TextureContext, depth: int) -> TextureRef | None:
+    """The texture the output ``up`` gives (see :func:`_texture_at`), keyed ``key``, read
+    afresh."""
     source = up.node
     if source.mute:  # a muted colour node passes its input on; a muted texture gives nothing
         through = [link for link in source.internal_links if link.to_socket == up.output]
         if not through or source.bl_idname in TEXTURE_NODES or depth >= MAX_COLOR_NODES:
             return None
         return _texture_at(through[0].from_socket, ctx, up.groups, depth + 1)
-    key = _output_key(source, up)
     if source.bl_idname in COORDINATE_NODES:
         kind = _coordinate_kind(source, up.output, ctx.notes, ctx.owner)
         return TextureRef(key, CoordinateTexture(kind, name=source.name))
@@ -376,17 +375,15 @@ def _color_node(node, output, ctx: TextureContext, groups: Groups, depth: int) -
         if isinstance(socket, Texture):  # what the hit gives (the view)
             inputs.append(socket)
             continue
-        if spec.defaults and index in spec.defaults and upstream(socket, groups).node is None:
-            inputs.append(spec.defaults[index])
-            continue
         read = _texture_at if is_colour else _value_texture_at
         ref = read(socket, ctx, groups, depth)
-        if ref is None and spec.defaults and index in spec.defaults:  # a Bump, a Normal Map
+        if ref is None and spec.defaults and index in spec.defaults:
             source = upstream(socket, groups).node
-            ctx.notes.append(
-                f"{ctx.owner}: the {socket.name} of {node.name} from {source.name} "
-                "read as the shading normal before bumps"
-            )
+            if source is not None:  # a Bump, a Normal Map: not followed
+                ctx.notes.append(
+                    f"{ctx.owner}: the {socket.name} of {node.name} from {source.name} "
+                    "read as the shading normal before bumps"
+                )
             inputs.append(spec.defaults[index])
             continue
         inputs.append(

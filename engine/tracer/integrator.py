@@ -477,18 +477,9 @@ class Integrator:
             if index is not None:
                 hit_mat = hit_mat[index]  # the row the ray met (a shadow catcher's, say)
                 r = replace(r.take(index), weight=r.weight[index] * share[:, None])
-                p, p_err, ng_f, ns_f, view = (
-                    p[index],
-                    p_err[index],
-                    ng_f[index],
-                    ns_f[index],
-                    view[index],
-                )
-                side, entering, shadow_base, on_sphere = (
-                    side[index],
-                    entering[index],
-                    shadow_base[index],
-                    on_sphere[index],
+                per_hit = (p, p_err, ng_f, ns_f, view, side, entering, shadow_base, on_sphere)
+                p, p_err, ng_f, ns_f, view, side, entering, shadow_base, on_sphere = (
+                    x[index] for x in per_hit
                 )
                 ph, sh, uh, vh = ph[index], sh[index], uh[index], vh[index]
                 unbent = None if unbent is None else unbent[index]

@@ -81,7 +81,8 @@ def _triangle_hits(
     if smooth.size:
         corners = rows(tri.corner_normals, prim[smooth])
         b_smooth = tuple(b[smooth] for b in bary)
-        ns, shadow_base = smooth_normals(geo, prim, u, v, ng), p.copy()
+        ns, shadow_base = ng.copy(), p.copy()
+        ns[smooth] = normalize(interpolate(b_smooth, corners), fallback=ng[smooth])
         shadow_base[smooth] = terminator_lift(
             p[smooth], verts[smooth], corners, np.stack(b_smooth, axis=1)
         )

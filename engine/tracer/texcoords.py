@@ -198,14 +198,14 @@ def hit_coordinates(
         bary = (1.0 - u[tri] - v[tri], u[tri], v[tri])
         out[tri] = interpolate(bary, rows(corners, prim[tri]).astype(np.float64))
     sph = np.flatnonzero(~on_tri)
-    if sph.size and kind in PER_OBJECT:
+    if sph.size:
         ids = sphere[sph]
-        out[sph] = per_object(kind, spheres.info[ids], spheres.locations[ids])
-    elif sph.size:
-        ids = sphere[sph]
-        frames = spheres.to_object[ids]
-        local = np.einsum("nij,nj->ni", frames[:, :3, :3], p[sph]) + frames[:, :3, 3]
-        out[sph] = sphere_coordinates(kind, local, spheres.texture_space[ids])
+        if kind in PER_OBJECT:
+            out[sph] = per_object(kind, spheres.info[ids], spheres.locations[ids])
+        else:
+            frames = spheres.to_object[ids]
+            local = np.einsum("nij,nj->ni", frames[:, :3, :3], p[sph]) + frames[:, :3, 3]
+            out[sph] = sphere_coordinates(kind, local, spheres.texture_space[ids])
     return out
 
 

@@ -441,6 +441,8 @@ def _graph(texture: Texture, leaf: Callable[[BaseTexture], np.ndarray]) -> np.nd
     node and leaf is evaluated once however many inputs it feeds. Black where a node's
     result is not finite (a huge power)."""
     done: dict[int, np.ndarray] = {}
+    # a leaf reading its own coordinates: its rows are the hits'
+    first = next(n for n in leaves(texture) if getattr(n, "vector", None) is None)
 
     def colour(node: Texture) -> np.ndarray:
         if id(node) not in done:
@@ -454,7 +456,6 @@ def _graph(texture: Texture, leaf: Callable[[BaseTexture], np.ndarray]) -> np.nd
         return done[id(node)]
 
     def rows() -> int:
-        first = next(n for n in leaves(texture) if getattr(n, "vector", None) is None)
         return colour(first).shape[0]
 
     with np.errstate(invalid="ignore", over="ignore"):
