@@ -102,6 +102,8 @@ TEXTURE_LABELS = (
     ("texture", "Texture x Kd"),
     ("roughness_texture", "Roughness"),
     ("normal_texture", "Normal Map"),
+    ("bump_texture", "Bump"),
+    ("displacement_texture", "Displacement (as bump)"),
     ("alpha_texture", "Alpha Mask"),
     ("mix_texture", "Shader Mix"),
 )

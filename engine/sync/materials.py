@@ -25,16 +25,19 @@ from ..tracer.textures import (
 )
 from .closures import to_row
 from .cryptomatte import DEFAULT_SURFACE
+from .displacement import displacement_row, material_displacement
 from .shader_nodes import material_closure
 from .textures import ImageCache, TextureRef
 
-# a row's texture indices: colour (Kd), normal map, roughness, alpha mask, bump height, emission
+# a row's texture indices: colour (Kd), normal map, roughness, alpha mask, bump height,
+# displacement height, emission, mix factor
 TEXTURE_COLUMNS = (
     "texture",
     "normal_texture",
     "roughness_texture",
     "alpha_texture",
     "bump_texture",
+    "displacement_texture",
     "emission_texture",
     "mix_texture",
 )
@@ -76,7 +79,9 @@ def material_row(material, notes: list[str], images: ImageCache | None = None) -
     if settings is not None and settings.source == "CUSTOM":
         row = custom_row(material)
     else:
+        images = ImageCache() if images is None else images
         row = to_row(material_closure(material, notes, images), material.name)
+        row.update(displacement_row(material_displacement(material, notes, images)))
     row["pass_index"] = int(getattr(material, "pass_index", 0))
     return row
 

@@ -380,16 +380,21 @@ def material_closure(material, notes: list[str], images: ImageCache | None = Non
     Without a node tree or an active Material Output the viewport colour is used; an
     output with nothing connected to Surface is black, as in Cycles.
     """
-    with warnings.catch_warnings():  # use_nodes is deprecated in 5.x, meaningful in 4.x
-        warnings.simplefilter("ignore", DeprecationWarning)
-        use_nodes = bool(getattr(material, "use_nodes", True))
-    tree = material.node_tree if use_nodes else None
-    output = tree.get_output_node("CYCLES") if tree is not None else None
+    output = active_output(material)
     if output is None:
         return viewport_closure(material)
     surface = output.inputs["Surface"]
     images = ImageCache() if images is None else images
     return _Walker(material, notes, images, reached_outputs(surface)).closure(surface)
+
+
+def active_output(material):
+    """The material's Material Output node Cycles renders, or None (no node tree in use)."""
+    with warnings.catch_warnings():  # use_nodes is deprecated in 5.x, meaningful in 4.x
+        warnings.simplefilter("ignore", DeprecationWarning)
+        use_nodes = bool(getattr(material, "use_nodes", True))
+    tree = material.node_tree if use_nodes else None
+    return tree.get_output_node("CYCLES") if tree is not None else None
 
 
 def _inverted(mask: TextureRef) -> TextureRef:

@@ -47,6 +47,10 @@ class Triangles:
     objects: np.ndarray | None = None  # (m,) int32 light-linking object, -1: none
     pass_index: np.ndarray | None = None  # (m,) int32 object pass index; None: all 0
     crypto: np.ndarray | None = None  # (m, 2) float32 Cryptomatte object, asset ids; None: 0
+    # (m,) float32 |M^T n| for the instance's object-to-world matrix M and the world face
+    # normal n: the world length an object-space displacement of 1 along the normal takes
+    # (as Cycles' Displacement node in object space); None: no material displaces so
+    normal_scale: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.material_ids.shape[0])
@@ -239,7 +243,10 @@ def _bake_mesh(
     coords = {kind: corner_coordinates(mesh, kind, tris, keep) for kind in kinds - PER_OBJECT}
     obj_tri = verts[tris]  # (m, 3, 3)
     frames = _tangent_frames(mesh, mat[known], scene.materials, keep, obj_tri, corners)
+    displaced = scene.materials.displacement_texture[mat[known]] >= 0
+    object_space = bool((displaced & scene.materials.displacement_object[mat[known]]).any())
     out_g: list[np.ndarray] = []
+    out_s: list[np.ndarray] = []
     out_v, out_c, out_m, out_o, out_i, out_k = [], [], [], [], [], []
     count = len(np.asarray(mesh.instances).reshape(-1, 4, 4))
     instance_objects = _per_instance(mesh.instance_objects, count, -1)
@@ -275,6 +282,9 @@ def _bake_mesh(
         for kind in kinds & PER_OBJECT:  # one value over the whole instance
             value = per_object(kind, info[None], matrix[None, :3, 3])[0]
             out_t[kind].append(np.broadcast_to(value, (int(placed.sum()), 3, 3)))
+        if object_space:
+            face = normalize(cross(world[:, 1] - world[:, 0], world[:, 2] - world[:, 0]))
+            out_s.append(length(face @ m[:3, :3])[placed])
         normal_matrix = _normal_matrix(m[:3, :3])
         if frames is not None:
             out_g.append(_placed_frames(frames, normal_matrix, mirrored)[placed])
@@ -305,6 +315,7 @@ def _bake_mesh(
         "closed": closed,
         "texcoords": {kind: np.concatenate(parts) for kind, parts in out_t.items()},
         "tangents": np.concatenate(out_g) if out_g else None,
+        "normal_scale": np.concatenate(out_s) if out_s else None,
         "objects": np.concatenate(out_o),
         "pass_index": np.concatenate(out_i),
         "crypto": np.concatenate(out_k),
@@ -374,6 +385,7 @@ def _concatenate(parts: list[dict]) -> Triangles:
     kinds = {kind for p in parts for kind in p["texcoords"]}
     texcoords = {kind: _joined([p["texcoords"].get(kind) for p in parts], spans) for kind in kinds}
     tangents = _joined([p["tangents"] for p in parts], spans)
+    normal_scale = _joined([p["normal_scale"] for p in parts], spans)
     objects = np.concatenate([p["objects"] for p in parts])
     pass_index = np.concatenate([p["pass_index"] for p in parts])
     crypto = np.concatenate([p["crypto"] for p in parts])
@@ -391,6 +403,7 @@ def _concatenate(parts: list[dict]) -> Triangles:
         objects if (objects >= 0).any() else None,
         pass_index if pass_index.any() else None,
         crypto if crypto.any() else None,
+        normal_scale,
     )
 
 

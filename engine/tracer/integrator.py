@@ -453,7 +453,7 @@ class Integrator:
             frame = HitFrame(scale(ns, side), ng_f, view, ~entering, r.sees, th, bounces)
         unbent = None
         if self.plan.normal_maps:
-            ns, unbent = self._normal_mapped(ns, mat, ph, sh, uh, vh, p, frame)
+            ns, unbent, frame = self._normal_mapped(ns, mat, ph, sh, uh, vh, p, frame)
         ns_f = scale(ns, side)
         coverage = (
             alpha_coverage(self.textures, self.mat, self.geo, mat, ph, sh, uh, vh, p, frame)
@@ -891,11 +891,44 @@ class Integrator:
         return np.where(column[material] >= 0, np.clip(value, 0.0, 1.0), np.nan)
 
     def _normal_mapped(self, ns, material, prim, sphere, u, v, p, frame) -> tuple:
-        """Shading normals with the materials' normal maps, then their bump maps, applied at
-        triangle hits, and the normals before (None where no hit has either)."""
+        """Shading normals bent at triangle hits: by the materials' displacements (which
+        every shader starts from, as Cycles' Bump Only displacement sets the normal), then
+        by their normal maps (made from the unbent normal, as in Cycles), then their bump
+        maps; with the normals before the normal and bump maps (None where no hit has one)
+        and ``frame`` with the displaced normals."""
+        on_triangle = prim != NO_HIT
+        mat = self.mat
+        at = np.flatnonzero((mat.displacement_texture[material] >= 0) & on_triangle)
+        if at.size:
+            distance = mat.displacement_scale[material[at]]
+            if self.geo.triangles.normal_scale is not None:
+                grows = mat.displacement_object[material[at]]
+                distance = np.where(
+                    grows, distance * self.geo.triangles.normal_scale[prim[at]], distance
+                )
+            displaced = ns.copy()
+            displaced[at] = self._bumped(
+                ns[at],
+                mat.displacement_texture,
+                1.0,
+                distance,
+                at,
+                material,
+                prim,
+                sphere,
+                u,
+                v,
+                p,
+                frame,
+            )
+            if frame is not None:
+                side = np.where(frame.backfacing, -1.0, 1.0)
+                frame = replace(frame, normal=scale(displaced, side))
+        else:
+            displaced = ns
         mapped = None
         tangents = self.geo.triangles.tangents
-        at = np.flatnonzero((self.mat.normal_texture[material] >= 0) & (prim != NO_HIT))
+        at = np.flatnonzero((mat.normal_texture[material] >= 0) & on_triangle)
         if at.size and tangents is not None:
             color = self._tint(
                 material[at],
@@ -904,38 +937,52 @@ class Integrator:
                 u[at],
                 v[at],
                 p[at],
-                self.mat.normal_texture,
+                mat.normal_texture,
                 None if frame is None else frame.take(at),
             )
-            mapped = ns.copy()
-            strength = self.mat.normal_strength[material[at]]
+            mapped = displaced.copy()
+            strength = mat.normal_strength[material[at]]
             mapped[at] = mapped_normals(ns[at], tangents, prim[at], u[at], v[at], color, strength)
-        at = np.flatnonzero((self.mat.bump_texture[material] >= 0) & (prim != NO_HIT))
+        at = np.flatnonzero((mat.bump_texture[material] >= 0) & on_triangle)
         if at.size:
-            mapped = ns.copy() if mapped is None else mapped
-            m, tri = material[at], prim[at]
-            step = BARYCENTRIC_STEP
-            column = self.mat.bump_texture
-            corners = self.geo.triangles.vertices32[tri].astype(np.float64)
-            du, dv = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
-            seen = None if frame is None else frame.take(at)
-            heights = tuple(
-                hit_luminance(self.textures, column, self.geo, m, tri, sphere[at], uu, vv, pp, seen)
-                for uu, vv, pp in (
-                    (u[at], v[at], p[at]),
-                    (u[at] + step, v[at], p[at] + step * du),
-                    (u[at], v[at] + step, p[at] + step * dv),
-                )
-            )
-            mapped[at] = bumped_normals(
+            mapped = displaced.copy() if mapped is None else mapped
+            m = material[at]
+            mapped[at] = self._bumped(
                 mapped[at],
-                du,
-                dv,
-                heights,
-                self.mat.bump_strength[m],
-                self.mat.bump_distance[m],
+                mat.bump_texture,
+                mat.bump_strength[m],
+                mat.bump_distance[m],
+                at,
+                material,
+                prim,
+                sphere,
+                u,
+                v,
+                p,
+                frame,
             )
-        return (ns, None) if mapped is None else (mapped, ns)
+        return (displaced, None, frame) if mapped is None else (mapped, displaced, frame)
+
+    def _bumped(
+        self, base, column, strength, distance, at, material, prim, sphere, u, v, p, frame
+    ) -> np.ndarray:
+        """Normals ``base`` (k, 3) of the triangle hits ``at`` bent by the heights of the
+        textures ``column`` names (their luminance), of ``strength`` and ``distance`` (one
+        or (k,) each; see engine.tracer.bump)."""
+        m, tri = material[at], prim[at]
+        step = BARYCENTRIC_STEP
+        corners = self.geo.triangles.vertices32[tri].astype(np.float64)
+        du, dv = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
+        seen = None if frame is None else frame.take(at)
+        heights = tuple(
+            hit_luminance(self.textures, column, self.geo, m, tri, sphere[at], uu, vv, pp, seen)
+            for uu, vv, pp in (
+                (u[at], v[at], p[at]),
+                (u[at] + step, v[at], p[at] + step * du),
+                (u[at], v[at] + step, p[at] + step * dv),
+            )
+        )
+        return bumped_normals(base, du, dv, heights, strength, distance)
 
     def _split_at(self, r, mat, coverage, entering, ns_f, view, stop=None) -> Split:
         """How the hits of ``r`` divide what arrives along the rays between mirror and

@@ -31,7 +31,7 @@ class Plan:
     antialiasing: bool
     depth_of_field: bool = False  # camera rays leave from points of the aperture
     textures: bool = False  # a material seen by rays has a texture, looked up at its hits
-    normal_maps: bool = False  # a material seen by rays has a normal or bump map
+    normal_maps: bool = False  # a material seen by rays has a normal or bump map, a displacement
     alpha_masks: bool = False  # a material seen by rays has a cut-out mask (alpha texture)
     # a material seen by rays lets light straight through (ior 1, no Fresnel: a Transparent
     # BSDF, an Alpha below 1, a mask): the passes look through it where it is mostly clear,
@@ -123,7 +123,11 @@ def make_plan(
         if textured.size
         else "textures: off, no material has one"
     )
-    bent = (materials.normal_texture[used] >= 0) | (materials.bump_texture[used] >= 0)
+    bent = (
+        (materials.normal_texture[used] >= 0)
+        | (materials.bump_texture[used] >= 0)
+        | (materials.displacement_texture[used] >= 0)
+    )
     normal_mapped = int(bent.sum())
     reasons.append(
         f"normal maps: on, {normal_mapped} material(s) bend their shading normals"

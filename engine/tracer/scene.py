@@ -103,6 +103,15 @@ class Materials:
     bump_texture: np.ndarray | None = None
     bump_strength: np.ndarray | None = None
     bump_distance: np.ndarray | None = None
+    # (n,) int32 height texture (its luminance) of the material's displacement, -1 for none:
+    # Blender's Material Output > Displacement from a Displacement node, rendered as Cycles'
+    # Bump Only method renders it (a bump of distance ``displacement_scale``, strength 1,
+    # before the shaders' own normal and bump maps, which start from it); (n,) its scale,
+    # metres per unit of height, and (n,) bool whether that is in object space (then it
+    # grows with the object's scale along the normal, Triangles.normal_scale)
+    displacement_texture: np.ndarray | None = None
+    displacement_scale: np.ndarray | None = None
+    displacement_object: np.ndarray | None = None
     # (n,) int32 texture of the emission, -1 for none, and its mean colour (n, 3): a hit glows
     # with emission x C / mean (``emission`` is what the surface lights the scene with)
     emission_texture: np.ndarray | None = None
@@ -171,6 +180,12 @@ class Materials:
             self.bump_strength = np.ones(rows)
         if self.bump_distance is None:
             self.bump_distance = np.ones(rows)
+        if self.displacement_texture is None:
+            self.displacement_texture = np.full(rows, -1, np.int32)
+        if self.displacement_scale is None:
+            self.displacement_scale = np.zeros(rows)
+        if self.displacement_object is None:
+            self.displacement_object = np.zeros(rows, bool)
         if self.pass_index is None:
             self.pass_index = np.zeros(rows, np.int32)
         if self.mirrored_highlight is None:
@@ -206,13 +221,14 @@ class Materials:
 
     def texture_columns(self) -> tuple[np.ndarray, ...]:
         """The (n,) texture-index columns: colour, normal map, roughness, alpha mask, bump,
-        emission, mix factor."""
+        displacement, emission, mix factor."""
         return (
             self.texture,
             self.normal_texture,
             self.roughness_texture,
             self.alpha_texture,
             self.bump_texture,
+            self.displacement_texture,
             self.emission_texture,
             self.mix_texture,
         )
@@ -268,6 +284,9 @@ class Materials:
             bump_texture=col("bump_texture", np.int32),
             bump_strength=col("bump_strength"),
             bump_distance=col("bump_distance"),
+            displacement_texture=col("displacement_texture", np.int32),
+            displacement_scale=col("displacement_scale"),
+            displacement_object=col("displacement_object", bool),
             emission_texture=col("emission_texture", np.int32),
             emission_mean=col("emission_mean").reshape(-1, 3),
             pass_index=col("pass_index", np.int32),
@@ -315,6 +334,9 @@ def default_material() -> dict:
         "bump_texture": -1,
         "bump_strength": 1.0,
         "bump_distance": 1.0,
+        "displacement_texture": -1,
+        "displacement_scale": 0.0,
+        "displacement_object": False,
         "emission_texture": -1,
         "emission_mean": (1.0, 1.0, 1.0),
         "pass_index": 0,

@@ -89,9 +89,16 @@ def _check_textures(scene: Scene) -> None:
     mixed = np.asarray(materials.mix_rows)
     if mixed.shape != (len(materials), 2) or ((mixed < 0) | (mixed >= len(materials))).any():
         raise SceneError("a material mixes rows the materials table does not have")
-    strengths = (materials.normal_strength, materials.bump_strength, materials.bump_distance)
+    strengths = (
+        materials.normal_strength,
+        materials.bump_strength,
+        materials.bump_distance,
+        materials.displacement_scale,
+    )
     if not all(np.isfinite(np.asarray(s, np.float64)).all() for s in strengths):
-        raise SceneError("a material's normal or bump map strength is not a finite number")
+        raise SceneError(
+            "a material's normal or bump map strength or displacement scale is not a finite number"
+        )
     world_texture = scene.world.background_texture
     for node in [*scene.textures, *([world_texture] if world_texture is not None else [])]:
         _check_color_nodes(node)

@@ -1,0 +1,70 @@
+"""A material's displacement (Material Output > Displacement) as Cycles renders it.
+
+Cycles' default method, Bump Only, turns the displacement into a bump of the shading
+normal that every shader of the material starts from: a Bump node of strength 1 and
+distance 1 on the height dot(D, N), where a Displacement node's D is
+(Height - Midlevel) x Scale along the normal (in object space: through the object's
+matrix). The midlevel shifts all three bump samples alike, so the bump is the Height's,
+at distance Scale. The other methods move the mesh itself, which Whitted does not: they
+render as Bump Only, with a note.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+from .shader_nodes import active_output
+from .shader_values import socket_value, upstream
+from .textures import ImageCache, TextureContext, TextureRef, mask_texture
+
+
+class DisplacementRef(NamedTuple):
+    """A Displacement node's height texture, its scale (metres per unit of height) and
+    whether that scale is in object space."""
+
+    texture: TextureRef
+    scale: float
+    object_space: bool
+
+
+def material_displacement(material, notes: list[str], images: ImageCache) -> DisplacementRef | None:
+    """The displacement of ``material``'s active output, or None (none, or flat)."""
+    output = active_output(material)
+    if output is None or output.inputs.get("Displacement") is None:
+        return None
+    up = upstream(output.inputs["Displacement"])
+    node, owner = up.node, f"material '{material.name}'"
+    if node is None:
+        return None
+    if node.bl_idname != "ShaderNodeDisplacement" or node.mute:
+        notes.append(f"{owner}: the displacement from {node.name} is not read")
+        return None
+    if material.displacement_method != "BUMP":
+        notes.append(
+            f"{owner}: displacement method {material.displacement_method} renders as Bump "
+            "Only (the mesh is not displaced)"
+        )
+    normal = node.inputs["Normal"]
+    if upstream(normal, up.groups).node is not None:
+        notes.append(f"{owner}: the Normal of {node.name} is ignored")
+    ctx = TextureContext(notes, owner, images, None, {})
+    height = mask_texture(node, "Height", ctx, up.groups)
+    if height is None:
+        if upstream(node.inputs["Height"], up.groups).node is not None:
+            notes.append(f"{owner}: the Height of {node.name} is not a texture read here")
+        return None
+    scale = float(socket_value(node.inputs["Scale"], notes, owner, up.groups))
+    if scale == 0.0:
+        return None
+    return DisplacementRef(height, scale, node.space == "OBJECT")
+
+
+def displacement_row(displacement: DisplacementRef | None) -> dict:
+    """The materials-table columns of a displacement (engine.tracer.scene.Materials)."""
+    if displacement is None:
+        return {}
+    return {
+        "displacement_texture": displacement.texture,
+        "displacement_scale": displacement.scale,
+        "displacement_object": displacement.object_space,
+    }
