@@ -1,30 +1,39 @@
 """A material's displacement (Material Output > Displacement) as Cycles renders it.
 
-Cycles' default method, Bump Only, turns the displacement into a bump of the shading
+Bump Only, Cycles' default method, turns the displacement into a bump of the shading
 normal that every shader of the material starts from: a Bump node of strength 1 and
 distance 1 on the height dot(D, N), where a Displacement node's D is
 (Height - Midlevel) x Scale along the normal (in object space: through the object's
 matrix). The midlevel shifts all three bump samples alike, so the bump is the Height's,
-at distance Scale. The other methods move the mesh itself, which Whitted does not: they
-render as Bump Only, with a note.
+at distance Scale. Displacement Only moves the mesh's vertices by D (engine.tracer.displace),
+Displacement and Bump both moves them and bends the normal.
 """
 
 from __future__ import annotations
 
 from typing import NamedTuple
 
+from ..tracer.scene import DisplacementMethod
 from .shader_nodes import active_output
 from .shader_values import socket_value, upstream
 from .textures import ImageCache, TextureContext, TextureRef, mask_texture
 
+METHODS = {  # Material > Settings > Displacement
+    "BUMP": DisplacementMethod.BUMP,
+    "DISPLACEMENT": DisplacementMethod.TRUE,
+    "BOTH": DisplacementMethod.BOTH,
+}
+
 
 class DisplacementRef(NamedTuple):
     """A Displacement node's height texture, its scale (metres per unit of height) and
-    whether that scale is in object space."""
+    midlevel, whether that scale is in object space, and the material's method."""
 
     texture: TextureRef
     scale: float
+    midlevel: float
     object_space: bool
+    method: DisplacementMethod
 
 
 def material_displacement(material, notes: list[str], images: ImageCache) -> DisplacementRef | None:
@@ -39,11 +48,6 @@ def material_displacement(material, notes: list[str], images: ImageCache) -> Dis
     if node.bl_idname != "ShaderNodeDisplacement" or node.mute:
         notes.append(f"{owner}: the displacement from {node.name} is not read")
         return None
-    if material.displacement_method != "BUMP":
-        notes.append(
-            f"{owner}: displacement method {material.displacement_method} renders as Bump "
-            "Only (the mesh is not displaced)"
-        )
     normal = node.inputs["Normal"]
     if upstream(normal, up.groups).node is not None:
         notes.append(f"{owner}: the Normal of {node.name} is ignored")
@@ -56,7 +60,9 @@ def material_displacement(material, notes: list[str], images: ImageCache) -> Dis
     scale = float(socket_value(node.inputs["Scale"], notes, owner, up.groups))
     if scale == 0.0:
         return None
-    return DisplacementRef(height, scale, node.space == "OBJECT")
+    midlevel = float(socket_value(node.inputs["Midlevel"], notes, owner, up.groups))
+    method = METHODS[material.displacement_method]
+    return DisplacementRef(height, scale, midlevel, node.space == "OBJECT", method)
 
 
 def displacement_row(displacement: DisplacementRef | None) -> dict:
@@ -66,5 +72,7 @@ def displacement_row(displacement: DisplacementRef | None) -> dict:
     return {
         "displacement_texture": displacement.texture,
         "displacement_scale": displacement.scale,
+        "displacement_midlevel": displacement.midlevel,
         "displacement_object": displacement.object_space,
+        "displacement_method": int(displacement.method),
     }

@@ -22,6 +22,9 @@ class MeshArrays:
     corner_tangents: np.ndarray | None = None  # (m, 3, 4) tangent + bitangent sign, when asked
     # (m, 3, 3) float32 linear RGB of the render colour attribute, when asked for and present
     corner_colors: np.ndarray | None = None
+    # (m,) bool the triangle's face is shaded smooth, where the mesh has normals and some
+    # face is flat (None: all smooth, or no normals)
+    smooth: np.ndarray | None = None
 
     @property
     def bounding_radius(self) -> float:
@@ -77,6 +80,10 @@ def mesh_arrays(
     else:
         corners = _get(mesh.corner_normals, "vector", len(mesh.corner_normals), 3, np.float32)
         normals = corners[loops]
+    smooth = None
+    if normals is not None:
+        smooth = _get(mesh.loop_triangles, "use_smooth", m, 1, bool)
+        smooth = None if smooth.all() else smooth
     corner_uvs = None
     if uv_layer is not None:
         corner_uvs = _get(uv_layer.uv, "vector", len(uv_layer.uv), 2, np.float32)[loops]
@@ -105,6 +112,7 @@ def mesh_arrays(
         corner_uvs=corner_uvs,
         corner_tangents=tangents,
         corner_colors=corner_colors,
+        smooth=smooth,
         texture_space=(np.array(space_of.texspace_location), np.array(space_of.texspace_size)),
         undeformed=undeformed,
     )

@@ -231,6 +231,11 @@ def sync_objects(
                     f"object '{obj.name}': an analytic sphere has no tangents; its normal map "
                     "is ignored"
                 )
+            if rows and table.rows[rows[0]].get("displacement_texture", -1) >= 0:
+                table.notes.append(
+                    f"object '{obj.name}': an analytic sphere has no vertices or edges; its "
+                    "displacement is ignored"
+                )
             centers.append(world[:3, 3])
             radii.append(
                 arrays.bounding_radius * float(np.linalg.norm(world[:3, :3], axis=0).max())
@@ -273,6 +278,7 @@ def sync_objects(
             triangles=s.arrays.triangles,
             material_ids=s.material_ids,
             corner_normals=s.arrays.corner_normals,
+            smooth=s.arrays.smooth,
             corner_uvs=s.arrays.corner_uvs,
             corner_colors=s.arrays.corner_colors,
             corner_tangents=s.arrays.corner_tangents,

@@ -12,14 +12,15 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from .displace import displaced_mesh
 from .errors import SceneError
-from .scene import Light, LightType, Scene
+from .scene import DisplacementMethod, Light, LightType, Scene
 from .spawn import vertex_extent
 from .spheres import SphereSet
 from .texcoords import NO_INFO, corner_coordinates, kinds_read, per_object
 from .textures import PER_HIT, PER_OBJECT, TextureCoordinates
 from .validate import ValidationReport, check_scene, degenerate_mask, triangle_mask
-from .vec import apply_linear, apply_point, cross, dot, length, normalize
+from .vec import apply_linear, apply_point, cofactor_matrix, cross, dot, length, normalize
 
 VISIBILITY_KINDS = ("camera", "shadow", "reflection", "refraction")
 
@@ -51,6 +52,10 @@ class Triangles:
     # normal n: the world length an object-space displacement of 1 along the normal takes
     # (as Cycles' Displacement node in object space); None: no material displaces so
     normal_scale: np.ndarray | None = None
+    # (m, 2, 3) float32 the edges v1 - v0, v2 - v0 of each triangle before true displacement
+    # (world orientation), read by the bump of Displacement and Bump, which Cycles makes on
+    # the undisplaced surface; None: no material displaces so (zero on other meshes' rows)
+    bump_edges: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.material_ids.shape[0])
@@ -117,7 +122,16 @@ def bake(
     fallback_material = n_mat  # a default row appended by the renderer
     transmits = scene.materials.transmits
     parts = [
-        _bake_mesh(mesh, origin, n_mat, fallback_material, transmits, report, scene, coordinates)
+        _bake_mesh(
+            *displaced_mesh(mesh, scene.materials, scene.textures),
+            origin,
+            n_mat,
+            fallback_material,
+            transmits,
+            report,
+            scene,
+            coordinates,
+        )
         for mesh in scene.meshes
     ]
     counts = tuple(0 if p is None else int(p["vertices"].shape[0]) for p in parts)
@@ -208,7 +222,7 @@ def is_closed(triangles: np.ndarray) -> bool:
 
 
 def _bake_mesh(
-    mesh, origin, n_mat, fallback_material, transmits, report, scene, coordinates
+    mesh, undisplaced, origin, n_mat, fallback_material, transmits, report, scene, coordinates
 ) -> dict | None:
     verts = np.asarray(mesh.vertices, np.float64).reshape(-1, 3)
     tris = np.asarray(mesh.triangles, np.int64).reshape(-1, 3)
@@ -243,10 +257,17 @@ def _bake_mesh(
     coords = {kind: corner_coordinates(mesh, kind, tris, keep) for kind in kinds - PER_OBJECT}
     obj_tri = verts[tris]  # (m, 3, 3)
     frames = _tangent_frames(mesh, mat[known], scene.materials, keep, obj_tri, corners)
-    displaced = scene.materials.displacement_texture[mat[known]] >= 0
-    object_space = bool((displaced & scene.materials.displacement_object[mat[known]]).any())
+    displaced = scene.materials.bends_by_displacement[mat[known]]
+    both = scene.materials.displacement_method[mat[known]] == DisplacementMethod.BOTH
+    # how far the object's scale carries a height along the normal: read by object-space
+    # displacement, and by Displacement and Bump, whose bump Cycles makes in object space
+    scaled = bool((displaced & (scene.materials.displacement_object[mat[known]] | both)).any())
+    before = None  # the triangles before true displacement, object space
+    if undisplaced is not None and (displaced & both).any():
+        before = undisplaced[tris]
     out_g: list[np.ndarray] = []
     out_s: list[np.ndarray] = []
+    out_e: list[np.ndarray] = []
     out_v, out_c, out_m, out_o, out_i, out_k = [], [], [], [], [], []
     count = len(np.asarray(mesh.instances).reshape(-1, 4, 4))
     instance_objects = _per_instance(mesh.instance_objects, count, -1)
@@ -282,10 +303,16 @@ def _bake_mesh(
         for kind in kinds & PER_OBJECT:  # one value over the whole instance
             value = per_object(kind, info[None], matrix[None, :3, 3])[0]
             out_t[kind].append(np.broadcast_to(value, (int(placed.sum()), 3, 3)))
-        if object_space:
-            face = normalize(cross(world[:, 1] - world[:, 0], world[:, 2] - world[:, 0]))
+        surface = world  # the surface the bump is made on: before true displacement
+        if before is not None:
+            surface = apply_linear(m, before.reshape(-1, 3)).reshape(-1, 3, 3)
+            if mirrored:
+                surface = surface[:, [0, 2, 1]]
+            out_e.append((surface[:, 1:] - surface[:, :1])[placed])
+        if scaled:
+            face = normalize(cross(surface[:, 1] - surface[:, 0], surface[:, 2] - surface[:, 0]))
             out_s.append(length(face @ m[:3, :3])[placed])
-        normal_matrix = _normal_matrix(m[:3, :3])
+        normal_matrix = cofactor_matrix(m[:3, :3])
         if frames is not None:
             out_g.append(_placed_frames(frames, normal_matrix, mirrored)[placed])
         if corners is not None:
@@ -316,6 +343,7 @@ def _bake_mesh(
         "texcoords": {kind: np.concatenate(parts) for kind, parts in out_t.items()},
         "tangents": np.concatenate(out_g) if out_g else None,
         "normal_scale": np.concatenate(out_s) if out_s else None,
+        "bump_edges": np.concatenate(out_e) if out_e else None,
         "objects": np.concatenate(out_o),
         "pass_index": np.concatenate(out_i),
         "crypto": np.concatenate(out_k),
@@ -341,19 +369,6 @@ def _per_instance(values: np.ndarray | None, count: int, default: int) -> np.nda
     if values is None:
         return np.full(count, default, np.int32)
     return np.asarray(values, np.int32).reshape(-1)
-
-
-def _normal_matrix(m3: np.ndarray) -> np.ndarray:
-    """``|det| * inverse-transpose`` of a 3x3 (its cofactors, sign-corrected).
-
-    Maps outward normals to outward normals like the inverse transpose, but
-    stays finite for a zero-scale instance: scaled to zero on one axis, the
-    faces that survive get the limit normal along that axis; on two or three
-    axes every triangle is degenerate and dropped.
-    """
-    a, b, c = m3[:, 0], m3[:, 1], m3[:, 2]
-    cofactors = np.stack([np.cross(b, c), np.cross(c, a), np.cross(a, b)], axis=1)
-    return cofactors * (-1.0 if np.linalg.det(m3) < 0.0 else 1.0)
 
 
 def _concatenate(parts: list[dict]) -> Triangles:
@@ -386,6 +401,7 @@ def _concatenate(parts: list[dict]) -> Triangles:
     texcoords = {kind: _joined([p["texcoords"].get(kind) for p in parts], spans) for kind in kinds}
     tangents = _joined([p["tangents"] for p in parts], spans)
     normal_scale = _joined([p["normal_scale"] for p in parts], spans)
+    bump_edges = _joined([p["bump_edges"] for p in parts], spans)
     objects = np.concatenate([p["objects"] for p in parts])
     pass_index = np.concatenate([p["pass_index"] for p in parts])
     crypto = np.concatenate([p["crypto"] for p in parts])
@@ -404,6 +420,7 @@ def _concatenate(parts: list[dict]) -> Triangles:
         pass_index if pass_index.any() else None,
         crypto if crypto.any() else None,
         normal_scale,
+        bump_edges,
     )
 
 

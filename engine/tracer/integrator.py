@@ -26,7 +26,7 @@ from .normal_maps import mapped_normals, valid_reflection_normals
 from .optics import fresnel_by_mode, reflect, refract, refraction_cosine
 from .plan import Plan
 from .sampling import OCCLUSION_DIMENSION, concentric_disk, per_sample_2d
-from .scene import MAX_MIX_DEPTH, FresnelMode, LightType, Materials, World
+from .scene import MAX_MIX_DEPTH, DisplacementMethod, FresnelMode, LightType, Materials, World
 from .settings import RenderSettings
 from .shading import (
     Lighting,
@@ -898,14 +898,18 @@ class Integrator:
         and ``frame`` with the displaced normals."""
         on_triangle = prim != NO_HIT
         mat = self.mat
-        at = np.flatnonzero((mat.displacement_texture[material] >= 0) & on_triangle)
+        at = np.flatnonzero(mat.bends_by_displacement[material] & on_triangle)
         if at.size:
-            distance = mat.displacement_scale[material[at]]
+            row = material[at]
+            distance = mat.displacement_scale[row]
+            both = mat.displacement_method[row] == DisplacementMethod.BOTH
             if self.geo.triangles.normal_scale is not None:
-                grows = mat.displacement_object[material[at]]
-                distance = np.where(
-                    grows, distance * self.geo.triangles.normal_scale[prim[at]], distance
-                )
+                # object space grows with the object's scale along the normal; Cycles makes
+                # the bump of Displacement and Bump in object space, which grows it again
+                stretch = self.geo.triangles.normal_scale[prim[at]]
+                distance = np.where(mat.displacement_object[row], distance * stretch, distance)
+                distance = np.where(both, distance * stretch, distance)
+            undisplaced = both if self.geo.triangles.bump_edges is not None else None
             displaced = ns.copy()
             displaced[at] = self._bumped(
                 ns[at],
@@ -920,6 +924,7 @@ class Integrator:
                 v,
                 p,
                 frame,
+                undisplaced,
             )
             if frame is not None:
                 side = np.where(frame.backfacing, -1.0, 1.0)
@@ -964,15 +969,33 @@ class Integrator:
         return (displaced, None, frame) if mapped is None else (mapped, displaced, frame)
 
     def _bumped(
-        self, base, column, strength, distance, at, material, prim, sphere, u, v, p, frame
+        self,
+        base,
+        column,
+        strength,
+        distance,
+        at,
+        material,
+        prim,
+        sphere,
+        u,
+        v,
+        p,
+        frame,
+        undisplaced=None,
     ) -> np.ndarray:
         """Normals ``base`` (k, 3) of the triangle hits ``at`` bent by the heights of the
         textures ``column`` names (their luminance), of ``strength`` and ``distance`` (one
-        or (k,) each; see engine.tracer.bump)."""
+        or (k,) each; see engine.tracer.bump); the hits ``undisplaced`` (k,) bool (None:
+        none) take their triangles' edges before true displacement (Triangles.bump_edges),
+        as Cycles' bump of Displacement and Bump does."""
         m, tri = material[at], prim[at]
         step = BARYCENTRIC_STEP
         corners = self.geo.triangles.vertices32[tri].astype(np.float64)
         du, dv = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
+        if undisplaced is not None and undisplaced.any():
+            before = self.geo.triangles.bump_edges[tri[undisplaced]].astype(np.float64)
+            du[undisplaced], dv[undisplaced] = before[:, 0], before[:, 1]
         seen = None if frame is None else frame.take(at)
         heights = tuple(
             hit_luminance(self.textures, column, self.geo, m, tri, sphere[at], uu, vv, pp, seen)

@@ -126,7 +126,7 @@ def make_plan(
     bent = (
         (materials.normal_texture[used] >= 0)
         | (materials.bump_texture[used] >= 0)
-        | (materials.displacement_texture[used] >= 0)
+        | materials.bends_by_displacement[used]
     )
     normal_mapped = int(bent.sum())
     reasons.append(

@@ -23,6 +23,14 @@ class FresnelMode(enum.IntEnum):
     SCHLICK = 2  # Schlick with Lazanyi's error term, cosine on the less dense side
 
 
+class DisplacementMethod(enum.IntEnum):
+    """How a material's displacement shows, as Blender's Material > Settings > Displacement."""
+
+    BUMP = 0  # Bump Only: the shading normal is bent, the mesh stays
+    TRUE = 1  # Displacement Only: the mesh's vertices move, their normals follow
+    BOTH = 2  # Displacement and Bump: the vertices move, the normal is bent as by BUMP
+
+
 class LightType(enum.IntEnum):
     POINT = 0
     SPOT = 1
@@ -104,14 +112,18 @@ class Materials:
     bump_strength: np.ndarray | None = None
     bump_distance: np.ndarray | None = None
     # (n,) int32 height texture (its luminance) of the material's displacement, -1 for none:
-    # Blender's Material Output > Displacement from a Displacement node, rendered as Cycles'
-    # Bump Only method renders it (a bump of distance ``displacement_scale``, strength 1,
-    # before the shaders' own normal and bump maps, which start from it); (n,) its scale,
-    # metres per unit of height, and (n,) bool whether that is in object space (then it
-    # grows with the object's scale along the normal, Triangles.normal_scale)
+    # Blender's Material Output > Displacement from a Displacement node, which moves the
+    # vertices of its meshes along their normals by (height - midlevel) x scale and/or bends
+    # the shading normal by a bump of distance ``displacement_scale``, strength 1, before
+    # the shaders' own normal and bump maps, which start from it (``displacement_method``,
+    # int8 DisplacementMethod); (n,) its scale, metres per unit of height, and midlevel;
+    # (n,) bool whether the scale is in object space (then it grows with the object's scale
+    # along the normal, Triangles.normal_scale)
     displacement_texture: np.ndarray | None = None
     displacement_scale: np.ndarray | None = None
+    displacement_midlevel: np.ndarray | None = None
     displacement_object: np.ndarray | None = None
+    displacement_method: np.ndarray | None = None
     # (n,) int32 texture of the emission, -1 for none, and its mean colour (n, 3): a hit glows
     # with emission x C / mean (``emission`` is what the surface lights the scene with)
     emission_texture: np.ndarray | None = None
@@ -186,6 +198,10 @@ class Materials:
             self.displacement_scale = np.zeros(rows)
         if self.displacement_object is None:
             self.displacement_object = np.zeros(rows, bool)
+        if self.displacement_midlevel is None:
+            self.displacement_midlevel = np.zeros(rows)
+        if self.displacement_method is None:
+            self.displacement_method = np.full(rows, DisplacementMethod.BUMP, np.int8)
         if self.pass_index is None:
             self.pass_index = np.zeros(rows, np.int32)
         if self.mirrored_highlight is None:
@@ -245,6 +261,18 @@ class Materials:
         return found
 
     @property
+    def moves_vertices(self) -> np.ndarray:
+        """(n,) bool: the material's displacement moves its meshes' vertices."""
+        method = np.asarray(self.displacement_method)
+        return (np.asarray(self.displacement_texture) >= 0) & (method != DisplacementMethod.BUMP)
+
+    @property
+    def bends_by_displacement(self) -> np.ndarray:
+        """(n,) bool: the material's displacement bends the shading normal (a bump)."""
+        method = np.asarray(self.displacement_method)
+        return (np.asarray(self.displacement_texture) >= 0) & (method != DisplacementMethod.TRUE)
+
+    @property
     def straight(self) -> np.ndarray:
         """(n,) bool: what passes the material goes straight on (ior 1, constant split), as
         through a cut-out or a Transparent BSDF."""
@@ -287,6 +315,8 @@ class Materials:
             displacement_texture=col("displacement_texture", np.int32),
             displacement_scale=col("displacement_scale"),
             displacement_object=col("displacement_object", bool),
+            displacement_midlevel=col("displacement_midlevel"),
+            displacement_method=col("displacement_method", np.int8),
             emission_texture=col("emission_texture", np.int32),
             emission_mean=col("emission_mean").reshape(-1, 3),
             pass_index=col("pass_index", np.int32),
@@ -337,6 +367,8 @@ def default_material() -> dict:
         "displacement_texture": -1,
         "displacement_scale": 0.0,
         "displacement_object": False,
+        "displacement_midlevel": 0.0,
+        "displacement_method": int(DisplacementMethod.BUMP),
         "emission_texture": -1,
         "emission_mean": (1.0, 1.0, 1.0),
         "pass_index": 0,
@@ -367,6 +399,10 @@ class Mesh:
     triangles: np.ndarray  # (m, 3) int32 indices into vertices
     material_ids: np.ndarray  # (m,) int32 rows of the materials table
     corner_normals: np.ndarray | None = None  # (m, 3, 3) float64, object space
+    # (m,) bool the triangle is shaded smooth (Blender's face flag; a flat face's corner
+    # normals are its face normal), read by true displacement, which recomputes smooth
+    # normals; None: every triangle is smooth where ``corner_normals`` is given
+    smooth: np.ndarray | None = None
     corner_uvs: np.ndarray | None = None  # (m, 3, 2) UV map per triangle corner
     # (m, 3, 3) linear RGB of the render colour attribute per triangle corner
     corner_colors: np.ndarray | None = None

@@ -70,6 +70,7 @@ def corner_coordinates(
 
 NO_INFO = np.array([0.0, 1.0, 1.0, 1.0])  # Object Info without data: random 0, white
 RAY_CAMERA, RAY_REFLECTION, RAY_REFRACTION, RAY_SHADOW = 0, 1, 2, 3  # HitFrame.ray
+RAY_NONE = -1  # HitFrame.ray where no ray meets the point (a displacement's vertex)
 # the ray kinds each Light Path flag is 1 for
 RAYS_OF = {
     TextureCoordinates.IS_CAMERA_RAY: (RAY_CAMERA,),

@@ -147,3 +147,16 @@ def of_rows(rows: np.ndarray, which: np.ndarray, cosine: np.ndarray) -> np.ndarr
     at = np.asarray(which, np.int64) * nodes + j
     flat = rows.reshape(-1)
     return flat[at] * (1.0 - t) + flat[at + 1] * t
+
+
+def cofactor_matrix(m3: np.ndarray) -> np.ndarray:
+    """``|det| * inverse-transpose`` of a 3x3 (its cofactors, sign-corrected).
+
+    Maps outward normals to outward normals like the inverse transpose, but
+    stays finite for a zero-scale instance: scaled to zero on one axis, the
+    faces that survive get the limit normal along that axis; on two or three
+    axes every triangle is degenerate and dropped.
+    """
+    a, b, c = m3[:, 0], m3[:, 1], m3[:, 2]
+    cofactors = np.stack([np.cross(b, c), np.cross(c, a), np.cross(a, b)], axis=1)
+    return cofactors * (-1.0 if np.linalg.det(m3) < 0.0 else 1.0)

@@ -139,16 +139,43 @@ def test_a_displacement_reads_as_a_height_texture_with_its_scale_and_space(addon
     assert row["displacement_scale"] == pytest.approx(0.3) and not row["displacement_object"]
 
 
-def test_a_flat_or_unread_displacement_is_left_out_and_other_methods_noted(addon, tmp_path):
+def test_a_flat_displacement_is_left_out_and_an_unread_one_noted(addon, tmp_path):
     from whitted.engine.sync.materials import MaterialTable
 
     flat, nodes, _, _ = bs.rough_principled("flat")
     node = nodes.new("ShaderNodeDisplacement")
     flat.node_tree.links.new(node.outputs[0], nodes["Material Output"].inputs["Displacement"])
-    true = _displaced(tmp_path, 0.2)
-    true.displacement_method = "DISPLACEMENT"
+    vector, nodes, _, _ = bs.rough_principled("vector")
+    node = nodes.new("ShaderNodeVectorDisplacement")
+    vector.node_tree.links.new(node.outputs[0], nodes["Material Output"].inputs["Displacement"])
     notes: list[str] = []
     table = MaterialTable(notes)
     assert table.rows[table.row_of(flat)]["displacement_texture"] == -1
-    assert table.rows[table.row_of(true)]["displacement_texture"] >= 0
-    assert any("DISPLACEMENT renders as Bump Only" in note for note in notes), notes
+    assert table.rows[table.row_of(vector)]["displacement_texture"] == -1
+    assert any("displacement from Vector Displacement is not read" in n for n in notes), notes
+
+
+@pytest.mark.parametrize("method, code", [("BUMP", 0), ("DISPLACEMENT", 1), ("BOTH", 2)])
+def test_the_displacement_method_and_midlevel_are_read(addon, tmp_path, method, code):
+    from whitted.engine.sync.materials import MaterialTable
+
+    material = _displaced(tmp_path, 0.2)
+    material.displacement_method = method
+    material.node_tree.nodes["Displacement"].inputs["Midlevel"].default_value = 0.3
+    table = MaterialTable([])
+    row = table.rows[table.row_of(material)]
+    assert row["displacement_method"] == code
+    assert row["displacement_midlevel"] == pytest.approx(0.3)
+
+
+def test_an_analytic_sphere_notes_that_it_is_not_displaced(addon, tmp_path):
+    from whitted.engine.sync import sync_scene
+
+    scene = bs.new_scene(size=(16, 16))
+    bs.add_camera(scene)
+    ball = bs.add_mesh(scene, "uv_sphere", _displaced(tmp_path, 0.2))
+    ball.whitted.analytic_sphere = True
+    notes: list[str] = []
+    synced, _ = sync_scene(bpy.context.evaluated_depsgraph_get(), notes=notes)
+    assert len(synced.spheres.radii) == 1
+    assert any("displacement is ignored" in note for note in notes), notes

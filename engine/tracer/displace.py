@@ -1,0 +1,149 @@
+"""True displacement: a mesh's vertices moved by its materials' displacement, as Cycles
+moves them for the methods Displacement Only and Displacement and Bump.
+
+Each vertex takes the displacement of the first corner that meets it on a triangle whose
+material displaces so (triangles in order, corners in order: Cycles' ``fill_shader_input``),
+evaluated there: the height texture's luminance h at the corner's texture coordinates and
+normal n (the corner's normal, the face's where flat), then
+
+    object space:  v' = v + unit(n) (h - midlevel) scale
+    world space:   v' = v + M^-1 unit(M^-T n) (h - midlevel) scale
+
+in object space, with M the first instance's object-to-world matrix (Cycles takes the
+first object using the mesh). Smooth triangles of Displacement Only get new corner
+normals, each vertex's the normalised sum of the unit normals of the displaced triangles
+around it; flat ones their new face normal. Displacement and Bump keeps the smooth
+normals (its bump bends them, and recomputing them would count the slope twice).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from .color_nodes import LUMINANCE
+from .scene import DisplacementMethod, Materials, Mesh
+from .texcoords import NO_INFO, RAY_NONE, HitFrame, corner_coordinates, per_object
+from .textures import PER_HIT, PER_OBJECT, Texture, TextureCoordinates, evaluate, is_vector
+from .vec import apply_linear, apply_point, cofactor_matrix, cross, normalize
+
+
+def displaced_mesh(
+    mesh: Mesh, materials: Materials, textures: list[Texture]
+) -> tuple[Mesh, np.ndarray | None]:
+    """``mesh`` with its vertices (and normals) moved by the true displacement of its
+    materials, and its vertices (n, 3) before; ``mesh`` itself and None where none moves
+    them."""
+    tris = np.asarray(mesh.triangles, np.int64).reshape(-1, 3)
+    rows = np.asarray(mesh.material_ids, np.int64).reshape(-1)
+    if tris.shape[0] == 0 or rows.shape[0] != tris.shape[0]:
+        return mesh, None
+    method = np.full(tris.shape[0], -1)
+    known = (rows >= 0) & (rows < len(materials))
+    method[known] = np.where(
+        materials.moves_vertices[rows[known]], materials.displacement_method[rows[known]], -1
+    )
+    moving = method >= 0
+    if not moving.any():
+        return mesh, None
+    verts = np.asarray(mesh.vertices, np.float64).reshape(-1, 3)
+    face = normalize(_face_normals(verts, tris))
+    corner_normals = _corners(mesh, face)
+    # The first displaced corner at each vertex: its triangle and corner.
+    candidates = np.flatnonzero(moving)
+    vertex, first = np.unique(tris[candidates].ravel(), return_index=True)
+    tri, corner = candidates[first // 3], first % 3
+    row = rows[tri]
+    normal = normalize(corner_normals[tri, corner])
+    matrix = np.asarray(mesh.instances, np.float64).reshape(-1, 4, 4)[0]
+    world_normal = normalize(apply_linear(cofactor_matrix(matrix[:3, :3]), normal))
+    heights = _heights(mesh, materials, textures, row, (tri, corner), world_normal, matrix)
+    amount = (heights - materials.displacement_midlevel[row]) * materials.displacement_scale[row]
+    offset = normal * amount[:, None]
+    in_world = ~materials.displacement_object[row]
+    if in_world.any():  # along the world normal, carried back into object space
+        to_object = np.linalg.pinv(matrix[:3, :3])
+        offset[in_world] = apply_linear(to_object, world_normal[in_world] * amount[in_world, None])
+    moved = verts.copy()
+    moved[vertex] += np.where(np.isfinite(offset), offset, 0.0)
+    both = method == DisplacementMethod.BOTH
+    if mesh.corner_normals is None and not both.any():  # flat: the faces give the normals
+        return replace(mesh, vertices=moved), verts
+    # flat everywhere but kept for Displacement and Bump: corner normals of the faces
+    smooth = np.zeros(tris.shape[0], bool) if mesh.corner_normals is None else mesh.smooth
+    if smooth is None:
+        smooth = np.ones(tris.shape[0], bool)
+    normals = _moved_normals(tris, moved, corner_normals, np.asarray(smooth, bool), method)
+    return replace(mesh, vertices=moved, corner_normals=normals, smooth=smooth), verts
+
+
+def _moved_normals(tris, moved, corner_normals, smooth, method) -> np.ndarray:
+    """(m, 3, 3) corner normals after the move. Displacement and Bump keeps the normals
+    from before (its bump bends them to the displaced surface's: Cycles' bump starts from
+    the undisplaced normals, flat or smooth). Of the rest, flat triangles take their new
+    face normal and ``smooth`` ones (m,) of Displacement Only the normalised sum of the new
+    unit normals of the displaced triangles at each vertex."""
+    new_face = normalize(_face_normals(moved, tris))
+    normals = corner_normals.copy()
+    recomputed = (method == DisplacementMethod.TRUE) & smooth
+    if recomputed.any():
+        true = method == DisplacementMethod.TRUE
+        summed = np.zeros_like(moved)
+        np.add.at(summed, tris[true].ravel(), np.repeat(new_face[true], 3, axis=0))
+        normals[recomputed] = normalize(summed)[tris[recomputed]]
+    refaced = ~smooth & (method != DisplacementMethod.BOTH)
+    normals[refaced] = new_face[refaced][:, None, :]
+    return normals
+
+
+def _face_normals(verts: np.ndarray, tris: np.ndarray) -> np.ndarray:
+    """(m, 3) un-normalised face normals, winding order."""
+    corners = verts[tris]
+    return cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+
+
+def _corners(mesh: Mesh, face: np.ndarray) -> np.ndarray:
+    """(m, 3, 3) the corner normals, the face normal where there are none or they are
+    unusable (zero, not finite)."""
+    out = np.repeat(face[:, None, :], 3, axis=1)
+    if mesh.corner_normals is None:
+        return out
+    given = np.asarray(mesh.corner_normals, np.float64).reshape(-1, 3, 3)
+    usable = np.isfinite(given).all(axis=2) & (np.abs(given).max(axis=2) > 0.0)
+    return np.where(usable[..., None], given, out)
+
+
+def _heights(mesh, materials, textures, rows, corners, world_normal, matrix) -> np.ndarray:
+    """(k,) the height textures' luminance at the ``corners`` (triangle, corner index) of
+    rows ``rows`` (a vector graph: the mean of its components, as a value input reads it).
+    Nodes reading the hit see the corner's world position and normal, no ray (Light Path
+    flags 0) and the first instance's Object Info, as Cycles' displacement does."""
+    tri, corner = corners
+    tris = np.asarray(mesh.triangles, np.int64).reshape(-1, 3)
+    points = np.asarray(mesh.vertices, np.float64).reshape(-1, 3)[tris[tri, corner]]
+    info = NO_INFO if mesh.instance_info is None else np.asarray(mesh.instance_info)[0]
+    n = rows.shape[0]
+    frame = HitFrame(
+        world_normal, world_normal, np.zeros((n, 3)), np.zeros(n, bool), np.full(n, RAY_NONE)
+    )
+    heights = np.zeros(n)
+    column = materials.displacement_texture[rows]
+    for texture_id in np.unique(column):
+        at = np.flatnonzero(column == texture_id)
+        texture = textures[int(texture_id)]
+
+        def coords_of(kind: TextureCoordinates, at=at) -> np.ndarray:
+            if kind == TextureCoordinates.POSITION:
+                return apply_point(matrix, points[at])
+            if kind in PER_HIT:
+                return frame.values(kind)[at]
+            if kind in PER_OBJECT:
+                location = np.broadcast_to(matrix[:3, 3], (at.size, 3))
+                return per_object(kind, np.broadcast_to(info, (at.size, 4)), location)
+            picked = corner_coordinates(mesh, kind, tris[tri[at]], tri[at])
+            return picked[np.arange(at.size), corner[at]]
+
+        color = evaluate(texture, coords_of)
+        heights[at] = color.mean(axis=1) if is_vector(texture) else color @ LUMINANCE
+    return heights

@@ -1,0 +1,104 @@
+"""True displacement against Cycles: Displacement Only and Displacement and Bump move a
+subdivided mesh's vertices as Cycles does, and shade it as Cycles shades it."""
+
+from __future__ import annotations
+
+import math
+
+import blender_support as bs
+import bpy
+import numpy as np
+import pytest
+from test_displacement_bump import _displaced
+
+
+def _grid_scene(tmp_path, method: str, space: str, smooth: bool, scale):
+    """A 48 x 48 grid displaced by the waves (scale 0.3), turned 30 degrees and scaled by
+    ``scale``, seen at a slant under a sun 40 degrees off the vertical."""
+    scene = bs.new_scene(engine="WHITTED", size=(64, 48))
+    camera = bs.add_camera(scene, location=(0, -6, 2.5))
+    bs.look_at(camera, (0, 0, 0))
+    sun = bs.add_light(scene, "SUN", (0, 0, 5), energy=3.0, angle=0.0)
+    sun.rotation_euler = (0.0, math.radians(40.0), 0.0)
+    material = _displaced(tmp_path, 0.3, space)
+    material.displacement_method = method
+    bpy.ops.mesh.primitive_grid_add(x_subdivisions=48, y_subdivisions=48, size=4.0)
+    grid = bpy.context.object
+    grid.data.materials.append(material)
+    grid.rotation_euler = (0.0, 0.0, math.radians(30.0))
+    grid.scale = scale
+    if smooth:
+        bpy.ops.object.shade_smooth()
+    scene.whitted.samples = 16
+    bs.use_box_filter(scene)
+    return scene
+
+
+def _renders(scene, tmp_path) -> tuple[np.ndarray, np.ndarray]:
+    whitted = bs.render(scene, tmp_path / "whitted.exr")["rgba"]
+    bs.use_cycles(scene, 64)
+    return whitted, bs.render(scene, tmp_path / "cycles.exr")["rgba"]
+
+
+@pytest.mark.parametrize(
+    "method, space, smooth, scale",
+    [
+        ("DISPLACEMENT", "OBJECT", True, (1.0, 1.0, 1.0)),
+        ("DISPLACEMENT", "OBJECT", True, (1.0, 1.0, 1.5)),
+        ("DISPLACEMENT", "WORLD", True, (1.0, 1.0, 1.5)),
+        ("DISPLACEMENT", "OBJECT", False, (1.0, 1.0, 1.5)),
+        ("BOTH", "OBJECT", True, (1.0, 1.0, 1.0)),
+        ("BOTH", "OBJECT", False, (1.0, 1.0, 1.0)),
+        ("BOTH", "OBJECT", True, (1.0, 1.0, 1.5)),  # Cycles bends it in object space
+        ("BOTH", "WORLD", True, (1.0, 1.0, 1.5)),
+    ],
+)
+def test_a_displaced_grid_shades_as_in_cycles(addon, tmp_path, method, space, smooth, scale):
+    """The lit slopes and the shadows the waves cast on each other: the mean within 1 %,
+    90 % of pixels within 4 % (of at least 0.01)."""
+    whitted, cycles = _renders(_grid_scene(tmp_path, method, space, smooth, scale), tmp_path)
+    w, c = whitted[..., 0], cycles[..., 0]
+    assert (c < 0.01).mean() > 0.2 and np.ptp(c) > 0.5  # shadows and slopes show
+    error = np.abs(w - c) / np.maximum(c, 0.01)
+    assert abs(w.mean() - c.mean()) < 0.01 * c.mean(), (w.mean(), c.mean())
+    assert np.quantile(error, 0.9) < 0.04, np.quantile(error, 0.9)
+
+
+def test_a_displaced_sphere_shows_cycles_silhouette(addon, tmp_path):
+    """An icosphere displaced by a noise of its object coordinates: its outline (alpha on
+    transparent film) and its shading agree with Cycles; the lit side within 4 % (90 % of
+    pixels), everywhere within 0.02 (90 %). Near the terminator (below 0.1) the bumps'
+    shadows on each other differ more: Cycles lifts shadow rays off smooth faceted surfaces
+    by its own shadow-terminator offset."""
+    scene = bs.new_scene(engine="WHITTED", size=(64, 64))
+    scene.render.film_transparent = True
+    camera = bs.add_camera(scene, location=(0, -6, 0.5))
+    bs.look_at(camera, (0, 0, 0))
+    sun = bs.add_light(scene, "SUN", (0, 0, 5), energy=3.0, angle=0.0)
+    sun.rotation_euler = (math.radians(30.0), math.radians(40.0), 0.0)
+    material, nodes, links, _ = bs.rough_principled("bumpy")
+    noise = nodes.new("ShaderNodeTexNoise")
+    noise.inputs["Scale"].default_value = 3.0
+    coordinates = nodes.new("ShaderNodeTexCoord")
+    links.new(coordinates.outputs["Object"], noise.inputs["Vector"])
+    displacement = nodes.new("ShaderNodeDisplacement")
+    displacement.inputs["Scale"].default_value = 0.4
+    links.new(noise.outputs["Fac"], displacement.inputs["Height"])
+    links.new(displacement.outputs[0], nodes["Material Output"].inputs["Displacement"])
+    material.displacement_method = "DISPLACEMENT"
+    bpy.ops.mesh.primitive_ico_sphere_add(subdivisions=5, radius=1.0)
+    sphere = bpy.context.object
+    sphere.data.materials.append(material)
+    bpy.ops.object.shade_smooth()
+    sphere.rotation_euler = (0.3, 0.2, 0.1)
+    scene.whitted.samples = 16
+    bs.use_box_filter(scene)
+    whitted, cycles = _renders(scene, tmp_path)
+    outline = np.abs(whitted[..., 3] - cycles[..., 3])
+    assert outline.sum() < 0.02 * cycles[..., 3].sum(), (outline.sum(), cycles[..., 3].sum())
+    inside = (whitted[..., 3] > 0.99) & (cycles[..., 3] > 0.99)
+    w, c = whitted[..., 0][inside], cycles[..., 0][inside]
+    assert abs(w.mean() - c.mean()) < 0.01 * c.mean(), (w.mean(), c.mean())
+    lit = c >= 0.1
+    assert np.quantile(np.abs(w - c)[lit] / c[lit], 0.9) < 0.04
+    assert np.quantile(np.abs(w - c), 0.9) < 0.02
