@@ -1,6 +1,6 @@
 """Walk a material's shader nodes from the active Material Output into a Closure.
 
-Known shaders: Principled, Diffuse, Glossy (and Anisotropic), Glass, Refraction,
+Known shaders: Principled, Diffuse, Glossy (and Anisotropic), Metallic, Glass, Refraction,
 Transparent, Emission, Holdout, and Mix / Add Shader of these, also inside node groups
 (links are followed into and out of groups, see shader_values.py). Anything else is approximated
 by the material's viewport colour as a diffuse surface, and noted. An Image or Checker
@@ -83,6 +83,7 @@ class _Walker:
             "ShaderNodeBsdfDiffuse": self.diffuse,
             "ShaderNodeBsdfGlossy": self.glossy,
             "ShaderNodeBsdfAnisotropic": self.glossy,
+            "ShaderNodeBsdfMetallic": self.metallic,
             "ShaderNodeBsdfGlass": self.glass,
             "ShaderNodeBsdfRefraction": self.refraction,
             "ShaderNodeBsdfTransparent": self.transparent,
@@ -257,6 +258,33 @@ class _Walker:
     def glossy(self, node, depth: int) -> Closure:
         roughness, roughness_texture = self.roughness(node)
         closure = closures.glossy(self.color(node, "Color"), roughness)
+        return replace(
+            closure,
+            normal_map=self.normal_map(node),
+            bump=self.bump(node),
+            roughness_texture=roughness_texture,
+        )
+
+    def metallic(self, node, depth: int) -> Closure:
+        """The Metallic BSDF as the Principled BSDF's metal of reflectance F0 facing the
+        view: its Base Color (F82 Tint; the Edge Tint, which only lowers the reflectance
+        near grazing views, is left out), or for a Physical Conductor of complex index
+        n + ik, per channel ((n - 1)^2 + k^2) / ((n + 1)^2 + k^2)."""
+        if node.fresnel_type == "PHYSICAL_CONDUCTOR":
+            n, k = self.color(node, "IOR"), self.color(node, "Extinction")
+            f0 = ((n - 1.0) ** 2 + k * k) / np.maximum((n + 1.0) ** 2 + k * k, 1e-12)
+        else:
+            f0 = self.color(node, "Base Color")
+        roughness, roughness_texture = self.roughness(node)
+        closure = closures.principled(
+            base=np.clip(f0, 0.0, 1.0),
+            metallic=1.0,
+            roughness=roughness,
+            ior=1.5,
+            transmission=0.0,
+            alpha=1.0,
+            emission=np.zeros(3),
+        )
         return replace(
             closure,
             normal_map=self.normal_map(node),
