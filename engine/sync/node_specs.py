@@ -29,6 +29,7 @@ OTHER_OUTPUTS = {
     "ShaderNodeSeparateXYZ": set(CHANNEL_OUTPUTS),
     "ShaderNodeLayerWeight": {"Fresnel", "Facing"},
     "ShaderNodeFresnel": {"Factor"},
+    "ShaderNodeRGBToBW": {"Val"},
 }
 # what the hit shows a Layer Weight or Fresnel node besides its own inputs
 INCOMING = CoordinateTexture(TextureCoordinates.INCOMING, name="incoming")
@@ -190,6 +191,27 @@ def _white_noise_spec(node, output, _notes: list[str], _owner: str) -> NodeSpec:
     )
 
 
+def _vector_rotate_spec(node, _output, _notes: list[str], _owner: str) -> NodeSpec:
+    """A Vector Rotate node (by identifier: each type hides the inputs it does not read)."""
+    s = _by_identifier(node)
+    sockets = tuple(s[name] for name in ("Vector", "Center", "Axis", "Angle", "Rotation"))
+    return NodeSpec(ColorNode.VECTOR_ROTATE, sockets, (float(node.invert),), node.rotation_type)
+
+
+def _float_curve_spec(node, _output, _notes: list[str], _owner: str) -> NodeSpec:
+    """A Float Curve baked as Cycles bakes it (``curvemapping_float_to_array``): 257
+    entries over its curve's x range, in each of the table's three columns."""
+    mapping = node.mapping
+    mapping.update()
+    curve = mapping.curves[0]
+    low, high = curve.points[0].location[0], curve.points[-1].location[0]
+    xs = low + np.arange(RAMP_SIZE) / (RAMP_SIZE - 1) * (high - low)
+    table = np.repeat(np.array([mapping.evaluate(curve, x) for x in xs])[:, None], 3, axis=1)
+    extrapolate = float(mapping.extend == "EXTRAPOLATED")
+    sockets = (node.inputs["Factor"], node.inputs["Value"])
+    return NodeSpec(ColorNode.FLOAT_CURVE, sockets, (low, high, extrapolate), table=table)
+
+
 def _one_colour_spec(kind: ColorNode, *names: str):
     """A reader for a node whose inputs are ``names`` in the kind's order."""
 
@@ -225,4 +247,7 @@ COLOR_NODES = {
     "ShaderNodeLayerWeight": _layer_weight_spec,
     "ShaderNodeFresnel": _fresnel_spec,
     "ShaderNodeTexWhiteNoise": _white_noise_spec,
+    "ShaderNodeRGBToBW": _one_colour_spec(ColorNode.GREY, "Color"),
+    "ShaderNodeVectorRotate": _vector_rotate_spec,
+    "ShaderNodeFloatCurve": _float_curve_spec,
 }

@@ -41,6 +41,12 @@ class ColorNode(enum.IntEnum):
     LAYER_WEIGHT = 16  # blend, normal, incoming, backfacing; an output (FRESNEL, FACING)
     FRESNEL = 17  # IOR, normal, incoming, backfacing
     WHITE_NOISE = 18  # vector, W; params: dimensions (1 to 4); an output (VALUE, COLOR)
+    GREY = 19  # colour: its luminance (an RGB to BW node)
+    # vector, center, axis, angle, rotation (XYZ Euler, radians); params: invert (0/1); a type
+    VECTOR_ROTATE = 20
+    # factor, value; params: min x, max x, extrapolate (0/1); a (size, 3) table, the baked
+    # curve in each column (a Float Curve node)
+    FLOAT_CURVE = 21
 
 
 # per kind, which inputs are colours (the others are values)
@@ -64,6 +70,9 @@ COLOR_INPUTS = {
     ColorNode.LAYER_WEIGHT: (False, True, True, False),
     ColorNode.FRESNEL: (False, True, True, False),
     ColorNode.WHITE_NOISE: (True, False),
+    ColorNode.GREY: (True,),
+    ColorNode.VECTOR_ROTATE: (True, True, True, False, True),
+    ColorNode.FLOAT_CURVE: (False, False),
 }
 # kinds whose output is a value (a grey where a colour is read)
 VALUE_OUTPUTS = {
@@ -74,6 +83,8 @@ VALUE_OUTPUTS = {
     ColorNode.MIX_VALUE,
     ColorNode.LAYER_WEIGHT,
     ColorNode.FRESNEL,
+    ColorNode.GREY,
+    ColorNode.FLOAT_CURVE,
 }
 
 
@@ -97,6 +108,7 @@ COLOR_MODES = ("RGB", "HSV", "HSL")
 MAPPING_TYPES = ("POINT", "TEXTURE", "VECTOR", "NORMAL")
 LAYER_WEIGHT_OUTPUTS = ("FRESNEL", "FACING")
 WHITE_NOISE_OUTPUTS = ("VALUE", "COLOR")
+ROTATE_TYPES = ("AXIS_ANGLE", "X_AXIS", "Y_AXIS", "Z_AXIS", "EULER_XYZ")
 COMBINE_MODES = (*COLOR_MODES, "XYZ")  # XYZ: a Combine XYZ node (its output a vector)
 VECTOR_VALUE_OPERATIONS = ("DOT_PRODUCT", "DISTANCE", "LENGTH")  # whose output is a value
 
@@ -501,6 +513,29 @@ def mapping(v: np.ndarray, location, rotation, scale, kind: str) -> np.ndarray:
     if kind == "VECTOR":
         return _rotated(v * scale, rotation)
     return _normalize(_rotated(_safe_divide(v, scale), rotation))
+
+
+def vector_rotate(v, center, axis, angle, rotation, kind: str, invert: bool) -> np.ndarray:
+    """Cycles' Vector Rotate node: vectors ``v`` (n, 3) (or (3,)) turned about ``center``
+    by an XYZ Euler ``rotation`` (R = Rz Ry Rx; inverted: R^T), or by ``angle`` (radians,
+    negated when inverted) about the X, Y or Z axis or the unit ``axis`` (a zero axis
+    leaves ``v`` as it is), right-handed."""
+    v = np.asarray(v, np.float64)
+    offset = v - center
+    if kind == "EULER_XYZ":
+        return _rotated(offset, rotation, inverse=invert) + center
+    if kind == "AXIS_ANGLE":
+        axis = np.asarray(axis, np.float64)
+        size = np.sqrt(np.sum(axis * axis, axis=-1, keepdims=True))
+        unit = axis / np.where(size > 0.0, size, 1.0)
+    else:
+        unit = np.eye(3)[("X_AXIS", "Y_AXIS", "Z_AXIS").index(kind)]
+        size = np.ones(1)
+    angle = -column(angle) if invert else column(angle)
+    cos, sin = np.cos(angle), np.sin(angle)
+    along = np.sum(unit * offset, axis=-1, keepdims=True) * unit
+    turned = cos * offset + sin * np.cross(unit, offset) + (1.0 - cos) * along + center
+    return np.where(size > 0.0, turned, v)
 
 
 def _rotated(v, angles, inverse: bool = False) -> np.ndarray:

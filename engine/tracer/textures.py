@@ -352,6 +352,14 @@ class ColorOp:
         if kind == ColorNode.WHITE_NOISE:
             point = np.atleast_2d(np.asarray(x[0], np.float64))
             return white_noise.white_noise(point, x[1], int(p[0]), self.blend == "COLOR")
+        if kind == ColorNode.GREY:
+            return np.asarray(x[0], np.float64) @ color_nodes.LUMINANCE
+        if kind == ColorNode.FLOAT_CURVE:
+            grey = np.repeat(np.asarray(x[1], np.float64)[..., None], 3, axis=-1)
+            table = np.asarray(self.table, np.float64)
+            return color_nodes.curves(grey, x[0], table, p[0], p[1], bool(p[2]))[..., 0]
+        if kind == ColorNode.VECTOR_ROTATE:
+            return color_nodes.vector_rotate(*x, self.blend, bool(p[0]))
         return color_nodes.combine(*x, self.blend)
 
     @property
@@ -364,7 +372,12 @@ class ColorOp:
         return self.kind in VALUE_OUTPUTS
 
 
-VECTOR_KINDS = {ColorNode.VECTOR_MATH, ColorNode.MAPPING, ColorNode.MIX_VECTOR}
+VECTOR_KINDS = {
+    ColorNode.VECTOR_MATH,
+    ColorNode.MAPPING,
+    ColorNode.MIX_VECTOR,
+    ColorNode.VECTOR_ROTATE,
+}
 
 
 def is_vector(texture: Texture) -> bool:

@@ -17,6 +17,7 @@ from .color_nodes import (
     MAP_RANGE_MODES,
     MAPPING_TYPES,
     MATH_OPERATIONS,
+    ROTATE_TYPES,
     VECTOR_OPERATIONS,
     WHITE_NOISE_OUTPUTS,
     ColorNode,
@@ -178,8 +179,10 @@ KNOWN_OPERATIONS = {
     ColorNode.MAPPING: MAPPING_TYPES,
     ColorNode.LAYER_WEIGHT: LAYER_WEIGHT_OUTPUTS,
     ColorNode.WHITE_NOISE: WHITE_NOISE_OUTPUTS,
+    ColorNode.VECTOR_ROTATE: ROTATE_TYPES,
 }
-TABLE_KINDS = {ColorNode.RAMP, ColorNode.CURVES}  # kinds reading a (size >= 2, 3) table
+# kinds reading a (size >= 2, 3) table
+TABLE_KINDS = {ColorNode.RAMP, ColorNode.CURVES, ColorNode.FLOAT_CURVE}
 
 
 def _check_color_nodes(texture: Texture) -> None:

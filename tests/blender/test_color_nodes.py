@@ -48,8 +48,36 @@ def _curves(node, ends=(0.0, 1.0), extend="EXTRAPOLATED"):
     mapping.update()
 
 
+def _float_curve(node, ends=(0.0, 1.0), extend="EXTRAPOLATED"):
+    """Bends a Float Curve node's curve through (0.35, 0.7), its points from ``ends[0]``
+    to ``ends[1]`` in x."""
+    mapping = node.mapping
+    mapping.extend = extend
+    curve = mapping.curves[0]
+    curve.points[0].location = (ends[0], 0.1)
+    curve.points[-1].location = (ends[1], 0.9)
+    curve.points.new(0.35, 0.7)
+    mapping.update()
+
+
 # case -> (node type, the input the texture feeds, the output read, node attributes, inputs)
 NODES = {
+    "rgb to bw": ("ShaderNodeRGBToBW", "Color", "Val", {}, {}),
+    "float curve": ("ShaderNodeFloatCurve", "Value", "Value", {}, {"Factor": 0.8}),
+    "float curve extrapolated past a narrow range": (
+        "ShaderNodeFloatCurve",
+        "Value",
+        "Value",
+        {"ends": (0.2, 0.6)},
+        {},
+    ),
+    "float curve held past a narrow range": (
+        "ShaderNodeFloatCurve",
+        "Value",
+        "Value",
+        {"ends": (0.2, 0.6), "extend": "HORIZONTAL"},
+        {},
+    ),
     "multiply": (
         "ShaderNodeMix",
         "A_Color",
@@ -207,6 +235,8 @@ def _through(kind: str, texture_input: str, output: str, attributes: dict, input
         _ramp(node)
     if kind == "ShaderNodeRGBCurve":
         _curves(node, **curve_settings)
+    if kind == "ShaderNodeFloatCurve":
+        _float_curve(node, **curve_settings)
     sockets = {s.identifier: s for s in node.inputs}
     for key, value in inputs.items():
         sockets[key].default_value = value
@@ -274,6 +304,46 @@ def test_colour_nodes_fed_only_by_constants_give_what_they_compute_as_in_cycles(
     scene.whitted.samples = 16
     whitted, cycles = _both(scene, tmp_path)
     np.testing.assert_allclose(whitted.mean(axis=(0, 1)), cycles.mean(axis=(0, 1)), rtol=0.02)
+
+
+def test_rgb_to_bw_float_curve_and_vector_rotate_fold_their_constants_as_cycles(addon, tmp_path):
+    """Base Color = (RGB to BW of an RGB node, a Float Curve of 0.3, the X of a turned
+    vector), combined: folded to the colour Cycles computes, without a note."""
+    from whitted.engine.sync.materials import material_row
+
+    scene = bs.new_scene(engine="WHITTED", size=(SIZE, SIZE))
+    bs.add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=4.0)
+    bs.add_light(scene, "SUN", (0, 0, 5), energy=3.0, angle=0.0)
+    material = bpy.data.materials.new("constant channels")
+    nodes, links = material.node_tree.nodes, material.node_tree.links
+    shader = nodes["Principled BSDF"]
+    shader.inputs["Specular IOR Level"].default_value = 0.0
+    rgb = nodes.new("ShaderNodeRGB")
+    rgb.outputs[0].default_value = (0.7, 0.2, 0.1, 1.0)
+    grey = nodes.new("ShaderNodeRGBToBW")
+    links.new(rgb.outputs[0], grey.inputs["Color"])
+    curve = nodes.new("ShaderNodeFloatCurve")
+    _float_curve(curve)
+    curve.inputs["Value"].default_value = 0.3
+    turn = nodes.new("ShaderNodeVectorRotate")
+    turn.rotation_type = "Z_AXIS"
+    sockets = {socket.identifier: socket for socket in turn.inputs}
+    sockets["Vector"].default_value = (0.6, 0.2, 0.0)
+    sockets["Angle"].default_value = 0.5
+    x = nodes.new("ShaderNodeSeparateXYZ")
+    links.new(turn.outputs["Vector"], x.inputs["Vector"])
+    combine = nodes.new("ShaderNodeCombineColor")
+    links.new(grey.outputs["Val"], combine.inputs["Red"])
+    links.new(curve.outputs["Value"], combine.inputs["Green"])
+    links.new(x.outputs["X"], combine.inputs["Blue"])
+    links.new(combine.outputs["Color"], shader.inputs["Base Color"])
+    notes: list[str] = []
+    row = material_row(material, notes)
+    assert notes == [] and row["texture"] is None
+    bs.add_mesh(scene, "plane", material, size=4.0)
+    scene.whitted.samples = 16
+    whitted, cycles = _both(scene, tmp_path)
+    np.testing.assert_allclose(whitted.mean(axis=(0, 1)), cycles.mean(axis=(0, 1)), rtol=0.01)
 
 
 def test_a_colour_node_fed_by_an_unread_node_keeps_its_socket_value_with_a_note(addon):

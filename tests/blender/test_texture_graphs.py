@@ -309,6 +309,40 @@ def test_mappings_of_every_type_inside_a_vector_graph_match_cycles(addon, tmp_pa
     _matches_cycles(scene, material, tmp_path)
 
 
+@pytest.mark.parametrize(
+    "rotation_type, invert",
+    [
+        ("AXIS_ANGLE", False),
+        ("AXIS_ANGLE", True),
+        ("X_AXIS", False),
+        ("Y_AXIS", True),
+        ("Z_AXIS", False),
+        ("EULER_XYZ", False),
+        ("EULER_XYZ", True),
+    ],
+)
+def test_a_vector_rotate_of_every_type_turns_a_checker_as_in_cycles(
+    addon, tmp_path, rotation_type, invert
+):
+    """Object coordinates turned about a centre off the origin by a Vector Rotate, then
+    into a Checker."""
+    scene = _floor_scene()
+    material, nodes, links, shader = _material("turned")
+    turn = nodes.new("ShaderNodeVectorRotate")
+    turn.rotation_type, turn.invert = rotation_type, invert
+    sockets = {socket.identifier: socket for socket in turn.inputs}  # hidden ones too
+    sockets["Center"].default_value = (0.4, -0.3, 0.2)
+    sockets["Axis"].default_value = (1.0, 2.0, 3.0)
+    sockets["Angle"].default_value = 0.7
+    sockets["Rotation"].default_value = (0.3, 0.5, 0.9)
+    links.new(_coordinates(nodes, "Object"), sockets["Vector"])
+    checker = nodes.new("ShaderNodeTexChecker")
+    checker.inputs["Scale"].default_value = 0.6
+    links.new(turn.outputs["Vector"], checker.inputs["Vector"])
+    links.new(checker.outputs["Color"], shader.inputs["Base Color"])
+    _matches_cycles(scene, material, tmp_path)
+
+
 def test_a_mapping_moved_by_a_texture_is_evaluated_per_hit_as_in_cycles(addon, tmp_path):
     """Generated coordinates through a Mapping whose Location is a Noise's colour, straight
     into a Checker's Vector (no node between): the cells shift with the noise."""

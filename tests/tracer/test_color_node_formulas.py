@@ -403,3 +403,46 @@ def test_a_texture_reading_the_view_without_a_hit_frame_is_an_error_not_a_guess(
 def test_the_mean_of_a_view_dependent_texture_is_that_of_a_ball_seen_from_afar():
     """Layer Weight Facing at blend 0.5 is 1 - |N.I|: over a ball's disk, 1 - 2/3."""
     assert texture_mean(_facing()) == pytest.approx(np.full(3, 1.0 / 3.0), abs=0.01)
+
+
+def _turn(axis, angle: float) -> np.ndarray:
+    """The right-handed rotation matrix about unit ``axis`` by ``angle`` (Rodrigues)."""
+    a = np.asarray(axis, np.float64) / np.linalg.norm(axis)
+    k = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+    return np.eye(3) + np.sin(angle) * k + (1.0 - np.cos(angle)) * k @ k
+
+
+@pytest.mark.parametrize(
+    "kind, axis", [("AXIS_ANGLE", (1.0, 2.0, 3.0)), ("X_AXIS", (1, 0, 0)), ("Z_AXIS", (0, 0, 1))]
+)
+@pytest.mark.parametrize("invert", [False, True])
+def test_vector_rotate_turns_about_its_centre_by_the_axis_and_angle(kind, axis, invert):
+    v = np.array([[0.3, -0.7, 1.1], [2.0, 0.5, -0.4]])
+    center = np.array([0.4, 0.1, -0.2])
+    got = color_nodes.vector_rotate(v, center, (1.0, 2.0, 3.0), 0.8, (0, 0, 0), kind, invert)
+    turn = _turn(axis, -0.8 if invert else 0.8)
+    np.testing.assert_allclose(got, (v - center) @ turn.T + center, atol=1e-12)
+
+
+def test_vector_rotate_by_euler_angles_turns_as_a_mapping_and_back_when_inverted():
+    v = np.array([[0.3, -0.7, 1.1]])
+    angles = np.array([0.3, 0.5, 0.9])
+    r = _turn((0, 0, 1), 0.9) @ _turn((0, 1, 0), 0.5) @ _turn((1, 0, 0), 0.3)
+    turned = color_nodes.vector_rotate(v, 0.0, (0, 0, 1), 0.0, angles, "EULER_XYZ", False)
+    np.testing.assert_allclose(turned, v @ r.T, atol=1e-12)
+    back = color_nodes.vector_rotate(turned, 0.0, (0, 0, 1), 0.0, angles, "EULER_XYZ", True)
+    np.testing.assert_allclose(back, v, atol=1e-12)
+
+
+def test_vector_rotate_about_a_zero_axis_leaves_the_vector():
+    v = np.array([[0.3, -0.7, 1.1]])
+    out = color_nodes.vector_rotate(v, 0.5, (0.0, 0.0, 0.0), 1.0, (0, 0, 0), "AXIS_ANGLE", False)
+    np.testing.assert_array_equal(out, v)
+
+
+def test_rgb_to_bw_gives_the_luminance_and_a_float_curve_reads_its_table():
+    grey = ColorOp(ColorNode.GREY, ((0.7, 0.2, 0.1),))
+    assert constant_color(grey)[0] == pytest.approx(0.2126 * 0.7 + 0.7152 * 0.2 + 0.0722 * 0.1)
+    table = np.repeat(np.linspace(0.0, 1.0, 5)[:, None] ** 2, 3, axis=1)  # x^2 at 0, 1/4 ..
+    curve = ColorOp(ColorNode.FLOAT_CURVE, (0.5, 0.5), (0.0, 1.0, 0.0), table=table)
+    assert constant_color(curve)[0] == pytest.approx(0.5 * 0.5 + 0.5 * 0.25)  # mixed by 1/2
