@@ -9,7 +9,7 @@ import numpy as np
 from .accel import NO_HIT
 from .geometry import SceneGeometry
 from .spawn import sphere_point_error, terminator_lift, triangle_point_error
-from .vec import interpolate, normalize, rows, scale
+from .vec import dot, interpolate, normalize, rows, scale
 
 
 @dataclass
@@ -48,14 +48,16 @@ def decode(
     tri_rows = np.flatnonzero(prim != NO_HIT)
     n = t.shape[0]
     if tri_rows.size == n:
-        return _triangle_hits(geo, prim, u, v, with_shading)
+        return _triangle_hits(geo, prim, u, v, direction, with_shading)
     sph_rows = np.flatnonzero(prim == NO_HIT)
     spheres = _sphere_hits(
         geo, origin[sph_rows], direction[sph_rows], t[sph_rows], sphere[sph_rows]
     )
     if tri_rows.size == 0:
         return spheres
-    triangles = _triangle_hits(geo, prim[tri_rows], u[tri_rows], v[tri_rows], with_shading)
+    triangles = _triangle_hits(
+        geo, prim[tri_rows], u[tri_rows], v[tri_rows], direction[tri_rows], with_shading
+    )
     merged = {}
     for f in fields(Surface):
         part = getattr(triangles, f.name)
@@ -66,11 +68,18 @@ def decode(
 
 
 def _triangle_hits(
-    geo: SceneGeometry, prim: np.ndarray, u: np.ndarray, v: np.ndarray, with_shading: bool
+    geo: SceneGeometry,
+    prim: np.ndarray,
+    u: np.ndarray,
+    v: np.ndarray,
+    direction: np.ndarray,
+    with_shading: bool,
 ) -> Surface:
-    """Hits on triangles ``prim`` at barycentrics ``(u, v)``. Flat triangles shade with
-    their face normal; smooth ones interpolate their corner normals and lift their
-    shadow-ray start (see :func:`engine.tracer.spawn.terminator_lift`)."""
+    """Hits on triangles ``prim`` at barycentrics ``(u, v)`` of rays along ``direction``.
+    Flat triangles shade with their face normal; smooth ones interpolate their corner
+    normals and lift their shadow-ray start on the side the ray met (see
+    :func:`engine.tracer.spawn.terminator_lift`): a surface seen from its back (a plane
+    from below, a mirrored instance lit from inside its winding) is lifted off its back."""
     tri = geo.triangles
     verts = rows(tri.vertices32, prim).astype(np.float64)
     bary = (1.0 - u - v, u, v)
@@ -83,8 +92,9 @@ def _triangle_hits(
         b_smooth = tuple(b[smooth] for b in bary)
         ns, shadow_base = ng.copy(), p.copy()
         ns[smooth] = normalize(interpolate(b_smooth, corners), fallback=ng[smooth])
+        side = np.where(dot(direction[smooth], ng[smooth]) < 0.0, 1.0, -1.0)
         shadow_base[smooth] = terminator_lift(
-            p[smooth], verts[smooth], corners, np.stack(b_smooth, axis=1)
+            p[smooth], verts[smooth], corners * side[:, None, None], np.stack(b_smooth, axis=1)
         )
     p_err = triangle_point_error(rows(tri.extent, prim), p)
     material = tri.material_ids[prim].astype(np.int64)

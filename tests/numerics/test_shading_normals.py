@@ -256,3 +256,28 @@ def test_every_refracted_ray_the_renderer_casts_crosses_the_facet_it_starts_on(d
         raw = -eta[:, None] * v + (eta * cos_i - cos_t)[:, None] * n
         stays = ((raw * b.ng[parent]).sum(axis=1) >= 0.0) & (sin2_t < 1.0)
         assert stays.sum() > 0
+
+
+@pytest.mark.parametrize("light", SIDE_LIGHTS.values(), ids=SIDE_LIGHTS.keys())
+def test_a_smooth_sphere_seen_from_the_back_of_its_faces_shades_as_from_their_front(light):
+    """The coarse sphere with its winding and normals turned inward (a mirrored instance's
+    faces, a plane seen from below): the camera and the light meet the back of every face,
+    and the shadow rays' terminator lift must take that side, not leave below it."""
+    front = smooth_sphere()
+    back = Mesh(
+        front.vertices,
+        front.triangles[:, ::-1].copy(),
+        front.material_ids,
+        corner_normals=-front.corner_normals[:, ::-1],
+    )
+    cam = scenes.ortho_camera(look_at(EYE, CENTRE), 2.4 * RADIUS)
+    images = []
+    for mesh in (front, back):
+        sc = scenes.scene(
+            cam, materials(diffuse((KD,) * 3)), [mesh], lights=[point_light(light, POWER_W)]
+        )
+        images.append(render_recording(sc, settings(WIDTH, WIDTH, tile_size=WIDTH))[0])
+    want, got = (image.rgba[..., :3].astype(np.float64) for image in images)
+    lit = want > 1e-3 * want.max()
+    assert lit.sum() > 100
+    np.testing.assert_allclose(got[lit], want[lit], rtol=1e-4)
