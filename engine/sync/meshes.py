@@ -25,6 +25,9 @@ class MeshArrays:
     # (m,) bool the triangle's face is shaded smooth, where the mesh has normals and some
     # face is flat (None: all smooth, or no normals)
     smooth: np.ndarray | None = None
+    # the normals are Blender's per face corner (its Corner domain: sharp edges, smooth by
+    # angle, custom normals), not one per vertex
+    split_normals: bool = False
 
     @property
     def bounding_radius(self) -> float:
@@ -113,6 +116,7 @@ def mesh_arrays(
         corner_tangents=tangents,
         corner_colors=corner_colors,
         smooth=smooth,
+        split_normals=normals is not None and domain not in {"FACE", "POINT"},
         texture_space=(np.array(space_of.texspace_location), np.array(space_of.texspace_size)),
         undeformed=undeformed,
     )

@@ -279,6 +279,7 @@ def sync_objects(
             material_ids=s.material_ids,
             corner_normals=s.arrays.corner_normals,
             smooth=s.arrays.smooth,
+            split_normals=s.arrays.split_normals,
             corner_uvs=s.arrays.corner_uvs,
             corner_colors=s.arrays.corner_colors,
             corner_tangents=s.arrays.corner_tangents,

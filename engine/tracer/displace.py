@@ -10,10 +10,18 @@ normal n (the corner's normal, the face's where flat), then
     world space:   v' = v + M^-1 unit(M^-T n) (h - midlevel) scale
 
 in object space, with M the first instance's object-to-world matrix (Cycles takes the
-first object using the mesh). Smooth triangles of Displacement Only get new corner
-normals, each vertex's the normalised sum of the unit normals of the displaced triangles
-around it; flat ones their new face normal. Displacement and Bump keeps the smooth
-normals (its bump bends them, and recomputing them would count the slope twice).
+first object using the mesh). Normals follow as Cycles 5 recomputes them:
+
+- split corner normals (sharp edges, smooth by angle, custom normals) each move by the
+  change of their vertex's normal, the normalised sum of the unit normals of all the faces
+  at it; flat faces take their new face normal (for either moving method);
+- one normal per vertex: the vertices of Displacement Only triangles take the normalised
+  sum of those triangles' new unit normals; Displacement and Bump keeps them (its bump
+  bends them, and recomputing them would count the slope twice);
+- flat meshes shade with their new faces, but Displacement and Bump keeps the faces'
+  normals from before.
+
+Generated coordinates keep the surface before the move.
 """
 
 from __future__ import annotations
@@ -35,6 +43,8 @@ def displaced_mesh(
     """``mesh`` with its vertices (and normals) moved by the true displacement of its
     materials, and its vertices (n, 3) before; ``mesh`` itself and None where none moves
     them."""
+    if not materials.moves_vertices.any():  # the usual scene: nothing to look at
+        return mesh, None
     tris = np.asarray(mesh.triangles, np.int64).reshape(-1, 3)
     rows = np.asarray(mesh.material_ids, np.int64).reshape(-1)
     if tris.shape[0] == 0 or rows.shape[0] != tris.shape[0]:
@@ -67,34 +77,57 @@ def displaced_mesh(
         offset[in_world] = apply_linear(to_object, world_normal[in_world] * amount[in_world, None])
     moved = verts.copy()
     moved[vertex] += np.where(np.isfinite(offset), offset, 0.0)
+    # generated coordinates stay those of the surface before the move, as Cycles keeps them
+    undeformed = verts if mesh.undeformed is None else mesh.undeformed
+    moved_mesh = replace(mesh, vertices=moved, undeformed=undeformed)
     both = method == DisplacementMethod.BOTH
-    if mesh.corner_normals is None and not both.any():  # flat: the faces give the normals
-        return replace(mesh, vertices=moved), verts
-    # flat everywhere but kept for Displacement and Bump: corner normals of the faces
-    smooth = np.zeros(tris.shape[0], bool) if mesh.corner_normals is None else mesh.smooth
-    if smooth is None:
-        smooth = np.ones(tris.shape[0], bool)
-    normals = _moved_normals(tris, moved, corner_normals, np.asarray(smooth, bool), method)
-    return replace(mesh, vertices=moved, corner_normals=normals, smooth=smooth), verts
+    if mesh.corner_normals is None:  # flat: the new faces give the normals
+        if not both.any():
+            return moved_mesh, verts
+        # Displacement and Bump keeps the faces' normals from before: as corner normals
+        normals = np.where(both[:, None, None], corner_normals, _unit_faces(moved, tris)[:, None])
+        return replace(moved_mesh, corner_normals=normals, smooth=np.zeros(len(tris), bool)), verts
+    smooth = np.ones(len(tris), bool) if mesh.smooth is None else np.asarray(mesh.smooth, bool)
+    if mesh.split_normals:
+        normals = _shifted_normals(tris, verts, moved, corner_normals, smooth)
+    else:
+        normals = _vertex_normals(tris, moved, corner_normals, method)
+    return replace(moved_mesh, corner_normals=normals), verts
 
 
-def _moved_normals(tris, moved, corner_normals, smooth, method) -> np.ndarray:
-    """(m, 3, 3) corner normals after the move. Displacement and Bump keeps the normals
-    from before (its bump bends them to the displaced surface's: Cycles' bump starts from
-    the undisplaced normals, flat or smooth). Of the rest, flat triangles take their new
-    face normal and ``smooth`` ones (m,) of Displacement Only the normalised sum of the new
-    unit normals of the displaced triangles at each vertex."""
-    new_face = normalize(_face_normals(moved, tris))
-    normals = corner_normals.copy()
-    recomputed = (method == DisplacementMethod.TRUE) & smooth
-    if recomputed.any():
-        true = method == DisplacementMethod.TRUE
-        summed = np.zeros_like(moved)
-        np.add.at(summed, tris[true].ravel(), np.repeat(new_face[true], 3, axis=0))
-        normals[recomputed] = normalize(summed)[tris[recomputed]]
-    refaced = ~smooth & (method != DisplacementMethod.BOTH)
-    normals[refaced] = new_face[refaced][:, None, :]
-    return normals
+def _shifted_normals(tris, verts, moved, corner_normals, smooth) -> np.ndarray:
+    """Split corner normals after the move, as Cycles keeps sharp edges and custom
+    normals: each smooth corner's plus the change of its vertex's normal (the normalised
+    sum of the unit normals of all the faces at it), flat faces their new face normal."""
+    before = _summed_vertex_normals(tris, verts, np.ones(len(tris), bool))
+    after = _summed_vertex_normals(tris, moved, np.ones(len(tris), bool))
+    shifted = normalize(corner_normals + (after - before)[tris])
+    return np.where(smooth[:, None, None], shifted, _unit_faces(moved, tris)[:, None])
+
+
+def _vertex_normals(tris, moved, corner_normals, method) -> np.ndarray:
+    """One normal per vertex after the move: the vertices of Displacement Only triangles
+    take the normalised sum of those triangles' new unit normals, at every corner that
+    shares them (Displacement and Bump keeps the normals from before)."""
+    true = method == DisplacementMethod.TRUE
+    if not true.any():
+        return corner_normals
+    summed = _summed_vertex_normals(tris, moved, true)
+    touched = np.zeros(len(moved), bool)
+    touched[tris[true].ravel()] = True
+    return np.where(touched[tris][..., None], summed[tris], corner_normals)
+
+
+def _summed_vertex_normals(tris, verts, which) -> np.ndarray:
+    """(n, 3) per vertex the normalised sum of the unit normals of the triangles ``which``
+    (m,) bool at it (zero where none)."""
+    summed = np.zeros_like(verts)
+    np.add.at(summed, tris[which].ravel(), np.repeat(_unit_faces(verts, tris)[which], 3, axis=0))
+    return normalize(summed, fallback=np.zeros(3))
+
+
+def _unit_faces(verts: np.ndarray, tris: np.ndarray) -> np.ndarray:
+    return normalize(_face_normals(verts, tris))
 
 
 def _face_normals(verts: np.ndarray, tris: np.ndarray) -> np.ndarray:

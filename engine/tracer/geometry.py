@@ -52,10 +52,12 @@ class Triangles:
     # normal n: the world length an object-space displacement of 1 along the normal takes
     # (as Cycles' Displacement node in object space); None: no material displaces so
     normal_scale: np.ndarray | None = None
-    # (m, 2, 3) float32 the edges v1 - v0, v2 - v0 of each triangle before true displacement
-    # (world orientation), read by the bump of Displacement and Bump, which Cycles makes on
-    # the undisplaced surface; None: no material displaces so (zero on other meshes' rows)
-    bump_edges: np.ndarray | None = None
+    # (m, 3, 3) float32 each triangle's corners before true displacement (camera-relative
+    # world space), and their object coordinates: what the bump of Displacement and Bump
+    # reads, made on the undisplaced surface as in Cycles; None: no material displaces so
+    # (zero on other meshes' rows), or no texture reads object coordinates
+    undisplaced: np.ndarray | None = None
+    undisplaced_object: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.material_ids.shape[0])
@@ -257,17 +259,22 @@ def _bake_mesh(
     coords = {kind: corner_coordinates(mesh, kind, tris, keep) for kind in kinds - PER_OBJECT}
     obj_tri = verts[tris]  # (m, 3, 3)
     frames = _tangent_frames(mesh, mat[known], scene.materials, keep, obj_tri, corners)
-    displaced = scene.materials.bends_by_displacement[mat[known]]
-    both = scene.materials.displacement_method[mat[known]] == DisplacementMethod.BOTH
-    # how far the object's scale carries a height along the normal: read by object-space
-    # displacement, and by Displacement and Bump, whose bump Cycles makes in object space
-    scaled = bool((displaced & (scene.materials.displacement_object[mat[known]] | both)).any())
-    before = None  # the triangles before true displacement, object space
-    if undisplaced is not None and (displaced & both).any():
-        before = undisplaced[tris]
+    displacing = scene.materials.bends_by_displacement[mat[known]]
+    scaled, before = False, None  # only where a material bends normals by displacement
+    if displacing.any():
+        both = displacing & (
+            scene.materials.displacement_method[mat[known]] == DisplacementMethod.BOTH
+        )
+        # how far the object's scale carries a height along the normal: read by object-space
+        # displacement, and by Displacement and Bump, whose bump Cycles makes in object space
+        scaled = bool((displacing & scene.materials.displacement_object[mat[known]]).any())
+        scaled = scaled or bool(both.any())
+        if undisplaced is not None and both.any():
+            before = undisplaced[tris]  # the triangles before true displacement, object space
     out_g: list[np.ndarray] = []
     out_s: list[np.ndarray] = []
-    out_e: list[np.ndarray] = []
+    out_u: list[np.ndarray] = []
+    out_uo: list[np.ndarray] = []
     out_v, out_c, out_m, out_o, out_i, out_k = [], [], [], [], [], []
     count = len(np.asarray(mesh.instances).reshape(-1, 4, 4))
     instance_objects = _per_instance(mesh.instance_objects, count, -1)
@@ -305,10 +312,12 @@ def _bake_mesh(
             out_t[kind].append(np.broadcast_to(value, (int(placed.sum()), 3, 3)))
         surface = world  # the surface the bump is made on: before true displacement
         if before is not None:
-            surface = apply_linear(m, before.reshape(-1, 3)).reshape(-1, 3, 3)
-            if mirrored:
-                surface = surface[:, [0, 2, 1]]
-            out_e.append((surface[:, 1:] - surface[:, :1])[placed])
+            surface = apply_point(m, before.reshape(-1, 3)).reshape(-1, 3, 3)
+            swap = [0, 2, 1] if mirrored else [0, 1, 2]
+            surface = surface[:, swap]
+            out_u.append(surface[placed])
+            if TextureCoordinates.OBJECT in coords:
+                out_uo.append(before[:, swap][placed])
         if scaled:
             face = normalize(cross(surface[:, 1] - surface[:, 0], surface[:, 2] - surface[:, 0]))
             out_s.append(length(face @ m[:3, :3])[placed])
@@ -343,7 +352,8 @@ def _bake_mesh(
         "texcoords": {kind: np.concatenate(parts) for kind, parts in out_t.items()},
         "tangents": np.concatenate(out_g) if out_g else None,
         "normal_scale": np.concatenate(out_s) if out_s else None,
-        "bump_edges": np.concatenate(out_e) if out_e else None,
+        "undisplaced": np.concatenate(out_u) if out_u else None,
+        "undisplaced_object": np.concatenate(out_uo) if out_uo else None,
         "objects": np.concatenate(out_o),
         "pass_index": np.concatenate(out_i),
         "crypto": np.concatenate(out_k),
@@ -401,7 +411,8 @@ def _concatenate(parts: list[dict]) -> Triangles:
     texcoords = {kind: _joined([p["texcoords"].get(kind) for p in parts], spans) for kind in kinds}
     tangents = _joined([p["tangents"] for p in parts], spans)
     normal_scale = _joined([p["normal_scale"] for p in parts], spans)
-    bump_edges = _joined([p["bump_edges"] for p in parts], spans)
+    undisplaced = _joined([p["undisplaced"] for p in parts], spans)
+    undisplaced_object = _joined([p["undisplaced_object"] for p in parts], spans)
     objects = np.concatenate([p["objects"] for p in parts])
     pass_index = np.concatenate([p["pass_index"] for p in parts])
     crypto = np.concatenate([p["crypto"] for p in parts])
@@ -420,7 +431,8 @@ def _concatenate(parts: list[dict]) -> Triangles:
         pass_index if pass_index.any() else None,
         crypto if crypto.any() else None,
         normal_scale,
-        bump_edges,
+        undisplaced,
+        undisplaced_object,
     )
 
 

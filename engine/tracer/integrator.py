@@ -52,7 +52,7 @@ from .texcoords import (
     hit_tint,
 )
 from .textures import Texture, TextureCoordinates, environment
-from .vec import dot, length, normalize, orthonormal_basis, rows, scale
+from .vec import dot, interpolate, length, normalize, orthonormal_basis, rows, scale
 
 KIND_CAMERA, KIND_REFLECTION, KIND_REFRACTION = RAY_CAMERA, RAY_REFLECTION, RAY_REFRACTION
 # The Ray Visibility a ray needs to see a lamp: on the camera's path, mirror, refraction
@@ -909,23 +909,26 @@ class Integrator:
                 stretch = self.geo.triangles.normal_scale[prim[at]]
                 distance = np.where(mat.displacement_object[row], distance * stretch, distance)
                 distance = np.where(both, distance * stretch, distance)
-            undisplaced = both if self.geo.triangles.bump_edges is not None else None
+            # Displacement and Bump makes its bump on the surface before the move
+            before = both & (self.geo.triangles.undisplaced is not None)
             displaced = ns.copy()
-            displaced[at] = self._bumped(
-                ns[at],
-                mat.displacement_texture,
-                1.0,
-                distance,
-                at,
-                material,
-                prim,
-                sphere,
-                u,
-                v,
-                p,
-                frame,
-                undisplaced,
-            )
+            for part, undisplaced in ((~before, False), (before, True)):
+                if part.any():
+                    displaced[at[part]] = self._bumped(
+                        ns[at[part]],
+                        mat.displacement_texture,
+                        1.0,
+                        distance[part],
+                        at[part],
+                        material,
+                        prim,
+                        sphere,
+                        u,
+                        v,
+                        p,
+                        frame,
+                        undisplaced,
+                    )
             if frame is not None:
                 side = np.where(frame.backfacing, -1.0, 1.0)
                 frame = replace(frame, normal=scale(displaced, side))
@@ -982,27 +985,34 @@ class Integrator:
         v,
         p,
         frame,
-        undisplaced=None,
+        undisplaced: bool = False,
     ) -> np.ndarray:
         """Normals ``base`` (k, 3) of the triangle hits ``at`` bent by the heights of the
         textures ``column`` names (their luminance), of ``strength`` and ``distance`` (one
-        or (k,) each; see engine.tracer.bump); the hits ``undisplaced`` (k,) bool (None:
-        none) take their triangles' edges before true displacement (Triangles.bump_edges),
-        as Cycles' bump of Displacement and Bump does."""
+        or (k,) each; see engine.tracer.bump); ``undisplaced``: on the triangles before true
+        displacement (their edges, points and object coordinates), as Cycles makes the bump
+        of Displacement and Bump."""
         m, tri = material[at], prim[at]
         step = BARYCENTRIC_STEP
-        corners = self.geo.triangles.vertices32[tri].astype(np.float64)
+        triangles, geo, points = self.geo.triangles, self.geo, p[at]
+        corners = (triangles.undisplaced if undisplaced else triangles.vertices32)[tri]
+        corners = corners.astype(np.float64)
         du, dv = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
-        if undisplaced is not None and undisplaced.any():
-            before = self.geo.triangles.bump_edges[tri[undisplaced]].astype(np.float64)
-            du[undisplaced], dv[undisplaced] = before[:, 0], before[:, 1]
+        if undisplaced:
+            points = interpolate((1.0 - u[at] - v[at], u[at], v[at]), corners)
+            if triangles.undisplaced_object is not None:
+                before = {
+                    **triangles.texcoords,
+                    TextureCoordinates.OBJECT: triangles.undisplaced_object,
+                }
+                geo = replace(geo, triangles=replace(triangles, texcoords=before))
         seen = None if frame is None else frame.take(at)
         heights = tuple(
-            hit_luminance(self.textures, column, self.geo, m, tri, sphere[at], uu, vv, pp, seen)
+            hit_luminance(self.textures, column, geo, m, tri, sphere[at], uu, vv, pp, seen)
             for uu, vv, pp in (
-                (u[at], v[at], p[at]),
-                (u[at] + step, v[at], p[at] + step * du),
-                (u[at], v[at] + step, p[at] + step * dv),
+                (u[at], v[at], points),
+                (u[at] + step, v[at], points + step * du),
+                (u[at], v[at] + step, points + step * dv),
             )
         )
         return bumped_normals(base, du, dv, heights, strength, distance)

@@ -403,6 +403,10 @@ class Mesh:
     # normals are its face normal), read by true displacement, which recomputes smooth
     # normals; None: every triangle is smooth where ``corner_normals`` is given
     smooth: np.ndarray | None = None
+    # the corner normals are split per face corner (sharp edges, custom normals: Blender's
+    # Corner domain), not one per vertex; true displacement moves them by the change of
+    # the vertex normals, as Cycles does
+    split_normals: bool = False
     corner_uvs: np.ndarray | None = None  # (m, 3, 2) UV map per triangle corner
     # (m, 3, 3) linear RGB of the render colour attribute per triangle corner
     corner_colors: np.ndarray | None = None

@@ -102,3 +102,44 @@ def test_a_displaced_sphere_shows_cycles_silhouette(addon, tmp_path):
     lit = c >= 0.1
     assert np.quantile(np.abs(w - c)[lit] / c[lit], 0.9) < 0.04
     assert np.quantile(np.abs(w - c), 0.9) < 0.02
+
+
+@pytest.mark.parametrize("shading, worst", [("flat", 0.04), ("smooth", 0.02), ("by_angle", 0.02)])
+def test_a_displaced_cube_keeps_its_sharp_edges_as_in_cycles(addon, tmp_path, shading, worst):
+    """A cube cut 15 times, displaced by a noise of its object coordinates: flat, smooth
+    (one normal per vertex) and smooth by angle (split normals keep the cube's edges
+    sharp) shade as in Cycles: the mean within 1 %, 90 % of pixels within 0.02 (0.04 when
+    flat: facets a pixel or two wide alias differently under the two samplers)."""
+    scene = bs.new_scene(engine="WHITTED", size=(64, 64))
+    scene.render.film_transparent = True
+    camera = bs.add_camera(scene, location=(4, -5, 3.5))
+    bs.look_at(camera, (0, 0, 0))
+    sun = bs.add_light(scene, "SUN", (0, 0, 5), energy=3.0, angle=0.0)
+    sun.rotation_euler = (math.radians(30.0), math.radians(40.0), 0.0)
+    material, nodes, links, _ = bs.rough_principled("noisy")
+    noise = nodes.new("ShaderNodeTexNoise")
+    noise.inputs["Scale"].default_value = 3.0
+    links.new(nodes.new("ShaderNodeTexCoord").outputs["Object"], noise.inputs["Vector"])
+    displacement = nodes.new("ShaderNodeDisplacement")
+    displacement.inputs["Scale"].default_value = 0.3
+    links.new(noise.outputs["Fac"], displacement.inputs["Height"])
+    links.new(displacement.outputs[0], nodes["Material Output"].inputs["Displacement"])
+    material.displacement_method = "DISPLACEMENT"
+    bpy.ops.mesh.primitive_cube_add(size=2)
+    cube = bpy.context.object
+    bpy.ops.object.mode_set(mode="EDIT")
+    bpy.ops.mesh.subdivide(number_cuts=15)
+    bpy.ops.object.mode_set(mode="OBJECT")
+    cube.data.materials.append(material)
+    if shading == "smooth":
+        bpy.ops.object.shade_smooth()
+    elif shading == "by_angle":
+        bpy.ops.object.shade_smooth_by_angle(angle=math.radians(30.0))
+    scene.whitted.samples = 16
+    bs.use_box_filter(scene)
+    whitted, cycles = _renders(scene, tmp_path)
+    assert np.abs(whitted[..., 3] - cycles[..., 3]).sum() < 0.02 * cycles[..., 3].sum()
+    inside = (whitted[..., 3] > 0.99) & (cycles[..., 3] > 0.99)
+    w, c = whitted[..., 0][inside], cycles[..., 0][inside]
+    assert abs(w.mean() - c.mean()) < 0.01 * c.mean(), (w.mean(), c.mean())
+    assert np.quantile(np.abs(w - c), 0.9) < worst, np.quantile(np.abs(w - c), 0.9)

@@ -100,8 +100,8 @@ def test_displacement_and_bump_keeps_the_normals_from_before_flat_or_smooth():
 def test_flat_triangles_of_displacement_only_keep_their_face_normals():
     out, _ = moved(uv_grid(), displacing(TRUE))
     assert out.corner_normals is None  # the baked faces give the normals
-    smooth = replace(uv_grid(smooth=True), smooth=np.zeros(128, bool))
-    out, _ = moved(smooth, displacing(TRUE))
+    split = replace(uv_grid(smooth=True), smooth=np.zeros(128, bool), split_normals=True)
+    out, _ = moved(split, displacing(TRUE))
     corners = out.vertices[out.triangles]
     face = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
     face /= np.linalg.norm(face, axis=1, keepdims=True)
@@ -150,3 +150,36 @@ def test_a_displaced_plane_is_seen_at_its_new_height_without_bending_its_normals
         img.depth[:, linear], np.broadcast_to(want, (size, linear.sum())), rtol=1e-6
     )
     assert "normal maps: off" in renderer.plan.summary()
+
+
+def _vertex_sums(mesh_vertices, triangles) -> np.ndarray:
+    """Per vertex the normalised sum of the unit normals of the triangles at it (a loop)."""
+    sums = np.zeros_like(mesh_vertices)
+    for tri in triangles:
+        a, b, c = mesh_vertices[tri]
+        n = np.cross(b - a, c - a)
+        sums[tri] += n / np.linalg.norm(n)
+    return sums / np.linalg.norm(sums, axis=1, keepdims=True)
+
+
+@pytest.mark.parametrize("method", [TRUE, BOTH])
+def test_split_normals_move_by_the_change_of_their_vertex_normals(method):
+    """Custom (split) corner normals, each tilted its own way: after the move each smooth
+    corner is unit(its normal + the change of its vertex's normal), Cycles' way of keeping
+    sharp edges and custom normals, for either moving method."""
+    mesh = uv_grid(smooth=True)
+    rng = np.random.default_rng(7)
+    tilted = np.array([0.0, 0.0, 1.0]) + 0.2 * rng.standard_normal((128, 3, 3))
+    tilted /= np.linalg.norm(tilted, axis=2, keepdims=True)
+    mesh = replace(mesh, corner_normals=tilted, split_normals=True)
+    out, _ = moved(mesh, displacing(method))
+    change = _vertex_sums(out.vertices, out.triangles) - _vertex_sums(mesh.vertices, mesh.triangles)
+    want = tilted + change[mesh.triangles]
+    want /= np.linalg.norm(want, axis=2, keepdims=True)
+    np.testing.assert_allclose(out.corner_normals, want, atol=1e-12)
+
+
+def test_generated_coordinates_keep_the_surface_before_the_move():
+    mesh = uv_grid()
+    out, before = moved(mesh, displacing(TRUE))
+    np.testing.assert_array_equal(out.undeformed, before)
