@@ -13,7 +13,7 @@ import numpy as np
 
 from ..tracer.cryptomatte import name_id
 from ..tracer.errors import SceneError
-from ..tracer.scene import FresnelMode, Materials, default_material
+from ..tracer.scene import DisplacementMethod, FresnelMode, Materials, default_material
 from ..tracer.textures import (
     AttributeTexture,
     Texture,
@@ -216,6 +216,15 @@ class MaterialTable:
             if note not in self.notes:
                 self.notes.append(note)
         return named[0] if named else ""
+
+    def moves_vertices(self, rows: np.ndarray) -> bool:
+        """Whether a materials-table row of ``rows`` moves its meshes' vertices (a true
+        displacement, engine.tracer.scene.Materials.moves_vertices)."""
+        return any(
+            self.rows[row].get("displacement_texture", -1) >= 0
+            and self.rows[row].get("displacement_method", 0) != DisplacementMethod.BUMP
+            for row in np.unique(rows)
+        )
 
     def normal_mapped(self, row: int) -> bool:
         """Whether materials-table ``row`` has a normal map (its meshes need tangents)."""

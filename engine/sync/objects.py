@@ -7,6 +7,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ..tracer.displace import displaced_mesh
 from ..tracer.scene import Light, LightType, Mesh, Spheres
 from ..tracer.textures import Texture, TextureCoordinates, through_nodes
 from ..tracer.vec import apply_point
@@ -312,7 +313,7 @@ def sync_objects(
         )
         for light, obj in lamps
     ]
-    lights = resolved + lights + _mesh_lights(list(shared.values()), table)
+    lights = resolved + lights + _mesh_lights(list(shared.values()), meshes, table)
     return SceneObjects(meshes=meshes, spheres=spheres, lights=lights)
 
 
@@ -359,12 +360,21 @@ def _sphere_light(centre: np.ndarray, radius: float, radiance: np.ndarray, name:
     )
 
 
-def _mesh_lights(shared: list[_Shared], table: MaterialTable) -> list[Light]:
+def _mesh_lights(shared: list[_Shared], meshes: list[Mesh], table: MaterialTable) -> list[Light]:
     """Cycles lights the scene with emissive surfaces: one mesh light holding the
     world-space triangles of every instance of every emitting material, each with its
-    material's radiance, so shadow rays go to them by power, not one set per material."""
+    material's radiance, so shadow rays go to them by power, not one set per material.
+    ``meshes`` are the tracer's meshes of ``shared``: a true displacement moves the light's
+    triangles with the surface (engine.tracer.displace)."""
     corners, radiances, rows = [], [], []
-    for mesh in (m for m in shared if m.lights_scene):
+    materials = None  # the materials table, made once where a displacement moves vertices
+    for mesh, tracer_mesh in zip(shared, meshes, strict=True):
+        if not mesh.lights_scene:
+            continue
+        vertices = mesh.arrays.vertices
+        if table.moves_vertices(mesh.material_ids):
+            materials = table.materials() if materials is None else materials
+            vertices = displaced_mesh(tracer_mesh, materials, table.textures)[0].vertices
         for row in np.unique(mesh.material_ids):
             radiance = table.radiance(int(row))
             if not radiance.any():
@@ -379,7 +389,7 @@ def _mesh_lights(shared: list[_Shared], table: MaterialTable) -> list[Light]:
                 picked[picked], per_triangle = lit, per_triangle[lit]
                 if not picked.any():
                     continue
-            local = mesh.arrays.vertices[mesh.arrays.triangles[picked]]
+            local = vertices[mesh.arrays.triangles[picked]]
             for world in mesh.instances:
                 corners.append(apply_point(world, local.reshape(-1, 3)).reshape(-1, 3, 3))
                 radiances.append(per_triangle)

@@ -143,3 +143,33 @@ def test_a_displaced_cube_keeps_its_sharp_edges_as_in_cycles(addon, tmp_path, sh
     w, c = whitted[..., 0][inside], cycles[..., 0][inside]
     assert abs(w.mean() - c.mean()) < 0.01 * c.mean(), (w.mean(), c.mean())
     assert np.quantile(np.abs(w - c), 0.9) < worst, np.quantile(np.abs(w - c), 0.9)
+
+
+def test_a_displaced_emitter_lights_the_floor_from_where_it_was_moved_as_in_cycles(addon, tmp_path):
+    """A glowing grid facing down 2 m over a floor, hidden from the camera, its vertices
+    moved up to 1 m down by the waves: the floor under it is lit as in Cycles (the
+    emitter's light triangles move with it; left where they were, its own surface would
+    block them)."""
+    scene = bs.new_scene(engine="WHITTED", size=(48, 48))
+    bs.add_camera(scene, location=(0, 0, 6), type="ORTHO", ortho_scale=6.0)
+    bs.add_mesh(scene, "plane", bs.rough_principled("floor")[0], size=6.0)
+    glow = _displaced(tmp_path, 1.0)
+    glow.displacement_method = "DISPLACEMENT"
+    glow.node_tree.nodes["Displacement"].inputs["Midlevel"].default_value = 0.0
+    shader = glow.node_tree.nodes["Principled BSDF"]
+    shader.inputs["Emission Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+    shader.inputs["Emission Strength"].default_value = 5.0
+    shader.inputs["Base Color"].default_value = (0.0, 0.0, 0.0, 1.0)
+    bpy.ops.mesh.primitive_grid_add(
+        x_subdivisions=32, y_subdivisions=32, size=1.0, location=(0, 0, 2), rotation=(math.pi, 0, 0)
+    )
+    emitter = bpy.context.object
+    emitter.data.materials.append(glow)
+    emitter.visible_camera = False
+    scene.whitted.samples = 64
+    bs.use_box_filter(scene)
+    whitted, cycles = _renders(scene, tmp_path)
+    w, c = whitted[..., 0], cycles[..., 0]
+    assert abs(w.mean() - c.mean()) < 0.02 * c.mean(), (w.mean(), c.mean())
+    centre = (slice(20, 28), slice(20, 28))
+    assert abs(w[centre].mean() - c[centre].mean()) < 0.02 * c[centre].mean()
