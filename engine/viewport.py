@@ -124,6 +124,32 @@ def same(a, b, compared: dict | None = None) -> bool:
     return a == b
 
 
+def same_geometry(a: Scene, b: Scene) -> bool:
+    """Whether two synced scenes build the same triangles: the same meshes and, where a
+    material moves vertices (a true displacement), the same displacements."""
+    if not same(a.meshes, b.meshes):
+        return False
+    if not (a.materials.moves_vertices.any() or b.materials.moves_vertices.any()):
+        return True
+    return same(_displacements(a), _displacements(b))
+
+
+def _displacements(scene: Scene) -> tuple:
+    """What moves the vertices of ``scene``'s meshes: the moving rows' displacement
+    columns and height textures."""
+    m = scene.materials
+    rows = np.flatnonzero(m.moves_vertices)
+    columns = (
+        m.displacement_texture,
+        m.displacement_scale,
+        m.displacement_midlevel,
+        m.displacement_object,
+        m.displacement_method,
+    )
+    heights = [scene.textures[int(t)] for t in m.displacement_texture[rows]]
+    return (rows, *(column[rows] for column in columns), heights)
+
+
 @dataclass(frozen=True)
 class Synced:
     """A scene as the viewport traces it, but for the view's camera and size."""
@@ -219,7 +245,7 @@ class ViewportSession:
         self.error = None
         if self.synced is not None and same(synced, self.synced):
             return
-        if self.synced is None or not same(synced.scene.meshes, self.synced.scene.meshes):
+        if self.synced is None or not same_geometry(synced.scene, self.synced.scene):
             self._shared = None  # other geometry: other Embree scenes
         self.synced = synced
         self._restart()

@@ -173,3 +173,26 @@ def test_a_displaced_emitter_lights_the_floor_from_where_it_was_moved_as_in_cycl
     assert abs(w.mean() - c.mean()) < 0.02 * c.mean(), (w.mean(), c.mean())
     centre = (slice(20, 28), slice(20, 28))
     assert abs(w[centre].mean() - c[centre].mean()) < 0.02 * c[centre].mean()
+
+
+def test_the_viewport_builds_new_triangles_when_a_displacement_changes(addon, tmp_path):
+    """The viewport keeps its Embree scenes while the meshes stay the same; a displacement
+    that moves vertices is part of the geometry too: a new Scale is other triangles, a
+    new base colour is not."""
+    from whitted.engine.sync import sync_scene
+    from whitted.engine.viewport import same_geometry
+
+    scene = _grid_scene(tmp_path, "DISPLACEMENT", "OBJECT", True, (1.0, 1.0, 1.0))
+    material = bpy.data.materials["displaced"]
+
+    def synced():
+        scene.update_tag()
+        return sync_scene(bpy.context.evaluated_depsgraph_get())[0]
+
+    before = synced()
+    material.node_tree.nodes["Principled BSDF"].inputs["Base Color"].default_value = (1, 0, 0, 1)
+    recoloured = synced()
+    material.node_tree.nodes["Displacement"].inputs["Scale"].default_value = 0.8
+    rescaled = synced()
+    assert same_geometry(recoloured, before)
+    assert not same_geometry(rescaled, recoloured)
