@@ -18,6 +18,14 @@ from .shader_nodes import active_output
 from .shader_values import socket_value, upstream
 from .textures import ImageCache, TextureContext, TextureRef, mask_texture
 
+# a row's displacement columns (engine.tracer.scene.Materials), in DisplacementRef's order
+DISPLACEMENT_COLUMNS = (
+    "displacement_texture",
+    "displacement_scale",
+    "displacement_midlevel",
+    "displacement_object",
+    "displacement_method",
+)
 METHODS = {  # Material > Settings > Displacement
     "BUMP": DisplacementMethod.BUMP,
     "DISPLACEMENT": DisplacementMethod.TRUE,
@@ -52,16 +60,20 @@ def material_displacement(material, notes: list[str], images: ImageCache) -> Dis
     if upstream(normal, up.groups).node is not None:
         notes.append(f"{owner}: the Normal of {node.name} is ignored")
     ctx = TextureContext(notes, owner, images, None, {})
-    height = mask_texture(node, "Height", ctx, up.groups)
-    if height is None:
-        if upstream(node.inputs["Height"], up.groups).node is not None:
-            notes.append(f"{owner}: the Height of {node.name} is not a texture read here")
-        return None
+    method = METHODS[material.displacement_method]
     scale = float(socket_value(node.inputs["Scale"], notes, owner, up.groups))
+    midlevel = float(socket_value(node.inputs["Midlevel"], notes, owner, up.groups))
+    height = mask_texture(node, "Height", ctx, up.groups)
+    if height is None:  # one height everywhere: no bump, but Cycles moves every vertex
+        value = float(socket_value(node.inputs["Height"], notes, owner, up.groups))
+        if method != DisplacementMethod.BUMP and (value - midlevel) * scale != 0.0:
+            notes.append(
+                f"{owner}: the constant Height of {node.name} would move every vertex by "
+                f"{(value - midlevel) * scale:g} along its normal; the mesh is left as it is"
+            )
+        return None
     if scale == 0.0:
         return None
-    midlevel = float(socket_value(node.inputs["Midlevel"], notes, owner, up.groups))
-    method = METHODS[material.displacement_method]
     return DisplacementRef(height, scale, midlevel, node.space == "OBJECT", method)
 
 
@@ -69,10 +81,11 @@ def displacement_row(displacement: DisplacementRef | None) -> dict:
     """The materials-table columns of a displacement (engine.tracer.scene.Materials)."""
     if displacement is None:
         return {}
-    return {
-        "displacement_texture": displacement.texture,
-        "displacement_scale": displacement.scale,
-        "displacement_midlevel": displacement.midlevel,
-        "displacement_object": displacement.object_space,
-        "displacement_method": int(displacement.method),
-    }
+    values = (
+        displacement.texture,
+        displacement.scale,
+        displacement.midlevel,
+        displacement.object_space,
+        int(displacement.method),
+    )
+    return dict(zip(DISPLACEMENT_COLUMNS, values, strict=True))

@@ -25,7 +25,7 @@ from ..tracer.textures import (
 )
 from .closures import to_row
 from .cryptomatte import DEFAULT_SURFACE
-from .displacement import displacement_row, material_displacement
+from .displacement import DISPLACEMENT_COLUMNS, displacement_row, material_displacement
 from .shader_nodes import material_closure
 from .textures import ImageCache, TextureRef
 
@@ -76,12 +76,13 @@ def material_row(material, notes: list[str], images: ImageCache | None = None) -
     """The tracer row for one material (CUSTOM settings or its resolved shader nodes); its
     ``texture`` is the resolved (key, texture) or None."""
     settings = getattr(material, "whitted", None)
+    images = ImageCache() if images is None else images
     if settings is not None and settings.source == "CUSTOM":
         row = custom_row(material)
     else:
-        images = ImageCache() if images is None else images
         row = to_row(material_closure(material, notes, images), material.name)
-        row.update(displacement_row(material_displacement(material, notes, images)))
+    # the node tree's displacement shapes the surface whatever shades it, as in Cycles
+    row.update(displacement_row(material_displacement(material, notes, images)))
     row["pass_index"] = int(getattr(material, "pass_index", 0))
     return row
 
@@ -230,11 +231,15 @@ class MaterialTable:
         """Whether materials-table ``row`` has a normal map (its meshes need tangents)."""
         return self.rows[row].get("normal_texture", -1) >= 0
 
-    def holdout_row(self) -> int:
+    def holdout_row(self, row: int = 0) -> int:
         """The row of holdout objects (Object Properties > Visibility > Holdout, or a view
-        layer's holdout collection): black, opaque, all holdout, whatever their materials."""
-        if self.HOLDOUT not in self.index:
-            self.index[self.HOLDOUT] = len(self.rows)
+        layer's holdout collection) with the material of ``row``: black, opaque, all
+        holdout, whatever their materials, keeping the material's displacement (Cycles
+        still displaces a holdout's surface): one row for all materials without one."""
+        kept = {k: v for k, v in self.rows[row].items() if k in DISPLACEMENT_COLUMNS}
+        key = (self.HOLDOUT, row) if kept.get("displacement_texture", -1) >= 0 else self.HOLDOUT
+        if key not in self.index:
+            self.index[key] = len(self.rows)
             self.rows.append(
                 {
                     **default_material(),
@@ -242,10 +247,11 @@ class MaterialTable:
                     "ka": (0.0, 0.0, 0.0),
                     "kd": (0.0, 0.0, 0.0),
                     "holdout": 1.0,
+                    **(kept if key != self.HOLDOUT else {}),
                 }
             )
             self.lighting.append(np.zeros(3))
-        return self.index[self.HOLDOUT]
+        return self.index[key]
 
     def catcher_row(self, row: int) -> int:
         """The row of a shadow catcher (Object Properties > Visibility > Shadow Catcher) with

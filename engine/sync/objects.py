@@ -212,7 +212,7 @@ def sync_objects(
             continue
         rows = _slot_rows(obj, table)
         if is_held_out(obj, depsgraph.view_layer):
-            rows = (table.holdout_row(),) * max(1, len(rows))
+            rows = tuple(table.holdout_row(row) for row in rows or (0,))
         elif getattr(obj.original, "is_shadow_catcher", False):
             rows = tuple(table.catcher_row(row) for row in rows or (0,))
         _note_emitter_linking(obj, rows, table)

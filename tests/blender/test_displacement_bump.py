@@ -179,3 +179,28 @@ def test_an_analytic_sphere_notes_that_it_is_not_displaced(addon, tmp_path):
     synced, _ = sync_scene(bpy.context.evaluated_depsgraph_get(), notes=notes)
     assert len(synced.spheres.radii) == 1
     assert any("displacement is ignored" in note for note in notes), notes
+
+
+def test_a_custom_material_keeps_its_node_trees_displacement(addon, tmp_path):
+    """The Whitted panel's coefficients shade; the node tree still shapes the surface."""
+    from whitted.engine.sync.materials import MaterialTable
+
+    material = _displaced(tmp_path, 0.2)
+    material.whitted.source = "CUSTOM"
+    table = MaterialTable([])
+    row = table.rows[table.row_of(material)]
+    assert row["displacement_texture"] >= 0 and row["displacement_scale"] == pytest.approx(0.2)
+
+
+def test_a_constant_height_that_would_move_every_vertex_is_noted(addon):
+    from whitted.engine.sync.materials import MaterialTable
+
+    material, nodes, _, _ = bs.rough_principled("inflated")
+    node = nodes.new("ShaderNodeDisplacement")
+    node.inputs["Height"].default_value = 1.0
+    material.node_tree.links.new(node.outputs[0], nodes["Material Output"].inputs["Displacement"])
+    material.displacement_method = "DISPLACEMENT"
+    notes: list[str] = []
+    table = MaterialTable(notes)
+    assert table.rows[table.row_of(material)]["displacement_texture"] == -1
+    assert any("would move every vertex by 0.005" in note for note in notes), notes

@@ -196,3 +196,29 @@ def test_the_viewport_builds_new_triangles_when_a_displacement_changes(addon, tm
     rescaled = synced()
     assert same_geometry(recoloured, before)
     assert not same_geometry(rescaled, recoloured)
+
+
+def test_a_displaced_holdout_clears_the_film_where_its_moved_surface_is(addon, tmp_path):
+    """A grid moved by the waves (scale 0.6) seen edge-on before a wall, as a holdout on
+    transparent film: the clear pixels follow its displaced outline, as in Cycles."""
+    scene = bs.new_scene(engine="WHITTED", size=(64, 48))
+    scene.render.film_transparent = True
+    camera = bs.add_camera(scene, location=(0, -8, 0.3))
+    bs.look_at(camera, (0, 0, 0.3))
+    bs.add_light(scene, "SUN", (0, 0, 5), energy=3.0, angle=0.0)
+    material = _displaced(tmp_path, 0.6)
+    material.displacement_method = "DISPLACEMENT"
+    bpy.ops.mesh.primitive_grid_add(x_subdivisions=48, y_subdivisions=48, size=4.0)
+    grid = bpy.context.object
+    grid.data.materials.append(material)
+    grid.is_holdout = True
+    bpy.ops.mesh.primitive_plane_add(size=30, location=(0, 6, 0), rotation=(math.pi / 2, 0, 0))
+    scene.whitted.samples = 16
+    bs.use_box_filter(scene)
+    whitted, cycles = _renders(scene, tmp_path)
+    clear_w, clear_c = whitted[..., 3] < 0.5, cycles[..., 3] < 0.5
+    assert clear_c.sum() > 100
+    assert (clear_w ^ clear_c).sum() <= 0.05 * clear_c.sum(), (
+        (clear_w ^ clear_c).sum(),
+        clear_c.sum(),
+    )
