@@ -351,6 +351,23 @@ def use_cycles(scene, samples: int = 16) -> None:
     cycles.seed = 0
 
 
+def white_world_reflectance(make_material, tmp_path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """The mean RGB (Whitted's, Cycles') of a plane of ``make_material()`` (made once the
+    new scene has emptied the file) seen head on under a white world of strength 1."""
+    scene = new_scene(engine="WHITTED", size=(8, 8))
+    add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=1.0)
+    add_mesh(scene, "plane", make_material(), size=4.0)
+    background = scene.world.node_tree.nodes["Background"]
+    background.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+    background.inputs["Strength"].default_value = 1.0
+    scene.whitted.samples = 4
+    whitted = render(scene, tmp_path / "whitted.exr")["rgba"][..., :3].mean(axis=(0, 1))
+    use_cycles(scene, 256)
+    scene.cycles.max_bounces = scene.cycles.glossy_bounces = 4
+    cycles = render(scene, tmp_path / "cycles.exr")["rgba"][..., :3].mean(axis=(0, 1))
+    return whitted, cycles
+
+
 def use_box_filter(scene) -> None:
     """One-pixel box filter for both engines, so pixel footprints are the same in each."""
     scene.whitted.pixel_filter, scene.whitted.filter_width = "BOX", 1.0

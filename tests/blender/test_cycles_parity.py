@@ -561,25 +561,18 @@ def test_shadow_linking_lets_only_the_blockers_shadow_as_in_cycles(addon, tmp_pa
 def test_a_smooth_coat_over_rough_metal_under_a_white_world_matches_cycles(addon, tmp_path):
     """The base's rough lobe keeps its ambient light under the coat, dimmed by what passes
     the coat, and the coat mirrors the world: the mean within 3 % of Cycles per channel."""
-    scene = bs.new_scene(engine="WHITTED", size=(8, 8))
-    bs.add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=1.0)
-    metal = bs.principled(
-        "coated metal",
-        Base_Color=(0.9, 0.5, 0.2, 1),
-        Metallic=1.0,
-        Roughness=0.5,
-        Coat_Weight=1.0,
-        Coat_Roughness=0.03,
-    )
-    bs.add_mesh(scene, "plane", metal, size=4.0)
-    background = scene.world.node_tree.nodes["Background"]
-    background.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
-    background.inputs["Strength"].default_value = 1.0
-    scene.whitted.samples = 4
-    whitted = bs.render(scene, tmp_path / "whitted.exr")["rgba"][..., :3].mean(axis=(0, 1))
-    bs.use_cycles(scene, 256)
-    scene.cycles.max_bounces = scene.cycles.glossy_bounces = 4
-    cycles = bs.render(scene, tmp_path / "cycles.exr")["rgba"][..., :3].mean(axis=(0, 1))
+
+    def metal():
+        return bs.principled(
+            "coated metal",
+            Base_Color=(0.9, 0.5, 0.2, 1),
+            Metallic=1.0,
+            Roughness=0.5,
+            Coat_Weight=1.0,
+            Coat_Roughness=0.03,
+        )
+
+    whitted, cycles = bs.white_world_reflectance(metal, tmp_path)
     np.testing.assert_allclose(whitted, cycles, rtol=0.03)
 
 

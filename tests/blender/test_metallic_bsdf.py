@@ -54,15 +54,5 @@ def test_a_physical_conductor_reflects_its_normal_incidence_fresnel(addon):
 def test_a_metallic_plane_under_a_white_world_matches_cycles(addon, tmp_path, fresnel, roughness):
     """Seen head on under a white world: the reflectance per channel within 3.5 % of
     Cycles (exact for the mirror; the rough lobe's layer albedo as the Principled's)."""
-    scene = bs.new_scene(engine="WHITTED", size=(8, 8))
-    bs.add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=1.0)
-    bs.add_mesh(scene, "plane", _metallic(fresnel, roughness), size=4.0)
-    background = scene.world.node_tree.nodes["Background"]
-    background.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
-    background.inputs["Strength"].default_value = 1.0
-    scene.whitted.samples = 4
-    whitted = bs.render(scene, tmp_path / "whitted.exr")["rgba"][..., :3].mean(axis=(0, 1))
-    bs.use_cycles(scene, 256)
-    scene.cycles.max_bounces = scene.cycles.glossy_bounces = 4
-    cycles = bs.render(scene, tmp_path / "cycles.exr")["rgba"][..., :3].mean(axis=(0, 1))
+    whitted, cycles = bs.white_world_reflectance(lambda: _metallic(fresnel, roughness), tmp_path)
     np.testing.assert_allclose(whitted, cycles, rtol=0.035)

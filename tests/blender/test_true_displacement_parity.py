@@ -34,6 +34,30 @@ def _grid_scene(tmp_path, method: str, space: str, smooth: bool, scale):
     return scene
 
 
+def _noise_scene(eye, scale: float):
+    """A 64 x 64 scene on transparent film seen from ``eye`` toward the origin under a sun,
+    and a rough material moved (Displacement Only) by a noise of its object coordinates
+    times ``scale``, for the object the caller adds."""
+    scene = bs.new_scene(engine="WHITTED", size=(64, 64))
+    scene.render.film_transparent = True
+    camera = bs.add_camera(scene, location=eye)
+    bs.look_at(camera, (0, 0, 0))
+    sun = bs.add_light(scene, "SUN", (0, 0, 5), energy=3.0, angle=0.0)
+    sun.rotation_euler = (math.radians(30.0), math.radians(40.0), 0.0)
+    material, nodes, links, _ = bs.rough_principled("noisy")
+    noise = nodes.new("ShaderNodeTexNoise")
+    noise.inputs["Scale"].default_value = 3.0
+    links.new(nodes.new("ShaderNodeTexCoord").outputs["Object"], noise.inputs["Vector"])
+    displacement = nodes.new("ShaderNodeDisplacement")
+    displacement.inputs["Scale"].default_value = scale
+    links.new(noise.outputs["Fac"], displacement.inputs["Height"])
+    links.new(displacement.outputs[0], nodes["Material Output"].inputs["Displacement"])
+    material.displacement_method = "DISPLACEMENT"
+    scene.whitted.samples = 16
+    bs.use_box_filter(scene)
+    return scene, material
+
+
 def _renders(scene, tmp_path) -> tuple[np.ndarray, np.ndarray]:
     whitted = bs.render(scene, tmp_path / "whitted.exr")["rgba"]
     bs.use_cycles(scene, 64)
@@ -70,29 +94,12 @@ def test_a_displaced_sphere_shows_cycles_silhouette(addon, tmp_path):
     pixels), everywhere within 0.02 (90 %). Near the terminator (below 0.1) the bumps'
     shadows on each other differ more: Cycles lifts shadow rays off smooth faceted surfaces
     by its own shadow-terminator offset."""
-    scene = bs.new_scene(engine="WHITTED", size=(64, 64))
-    scene.render.film_transparent = True
-    camera = bs.add_camera(scene, location=(0, -6, 0.5))
-    bs.look_at(camera, (0, 0, 0))
-    sun = bs.add_light(scene, "SUN", (0, 0, 5), energy=3.0, angle=0.0)
-    sun.rotation_euler = (math.radians(30.0), math.radians(40.0), 0.0)
-    material, nodes, links, _ = bs.rough_principled("bumpy")
-    noise = nodes.new("ShaderNodeTexNoise")
-    noise.inputs["Scale"].default_value = 3.0
-    coordinates = nodes.new("ShaderNodeTexCoord")
-    links.new(coordinates.outputs["Object"], noise.inputs["Vector"])
-    displacement = nodes.new("ShaderNodeDisplacement")
-    displacement.inputs["Scale"].default_value = 0.4
-    links.new(noise.outputs["Fac"], displacement.inputs["Height"])
-    links.new(displacement.outputs[0], nodes["Material Output"].inputs["Displacement"])
-    material.displacement_method = "DISPLACEMENT"
+    scene, material = _noise_scene((0.0, -6.0, 0.5), 0.4)
     bpy.ops.mesh.primitive_ico_sphere_add(subdivisions=5, radius=1.0)
     sphere = bpy.context.object
     sphere.data.materials.append(material)
     bpy.ops.object.shade_smooth()
     sphere.rotation_euler = (0.3, 0.2, 0.1)
-    scene.whitted.samples = 16
-    bs.use_box_filter(scene)
     whitted, cycles = _renders(scene, tmp_path)
     outline = np.abs(whitted[..., 3] - cycles[..., 3])
     assert outline.sum() < 0.02 * cycles[..., 3].sum(), (outline.sum(), cycles[..., 3].sum())
@@ -110,21 +117,7 @@ def test_a_displaced_cube_keeps_its_sharp_edges_as_in_cycles(addon, tmp_path, sh
     (one normal per vertex) and smooth by angle (split normals keep the cube's edges
     sharp) shade as in Cycles: the mean within 1 %, 90 % of pixels within 0.02 (0.04 when
     flat: facets a pixel or two wide alias differently under the two samplers)."""
-    scene = bs.new_scene(engine="WHITTED", size=(64, 64))
-    scene.render.film_transparent = True
-    camera = bs.add_camera(scene, location=(4, -5, 3.5))
-    bs.look_at(camera, (0, 0, 0))
-    sun = bs.add_light(scene, "SUN", (0, 0, 5), energy=3.0, angle=0.0)
-    sun.rotation_euler = (math.radians(30.0), math.radians(40.0), 0.0)
-    material, nodes, links, _ = bs.rough_principled("noisy")
-    noise = nodes.new("ShaderNodeTexNoise")
-    noise.inputs["Scale"].default_value = 3.0
-    links.new(nodes.new("ShaderNodeTexCoord").outputs["Object"], noise.inputs["Vector"])
-    displacement = nodes.new("ShaderNodeDisplacement")
-    displacement.inputs["Scale"].default_value = 0.3
-    links.new(noise.outputs["Fac"], displacement.inputs["Height"])
-    links.new(displacement.outputs[0], nodes["Material Output"].inputs["Displacement"])
-    material.displacement_method = "DISPLACEMENT"
+    scene, material = _noise_scene((4.0, -5.0, 3.5), 0.3)
     bpy.ops.mesh.primitive_cube_add(size=2)
     cube = bpy.context.object
     bpy.ops.object.mode_set(mode="EDIT")
@@ -135,8 +128,6 @@ def test_a_displaced_cube_keeps_its_sharp_edges_as_in_cycles(addon, tmp_path, sh
         bpy.ops.object.shade_smooth()
     elif shading == "by_angle":
         bpy.ops.object.shade_smooth_by_angle(angle=math.radians(30.0))
-    scene.whitted.samples = 16
-    bs.use_box_filter(scene)
     whitted, cycles = _renders(scene, tmp_path)
     assert np.abs(whitted[..., 3] - cycles[..., 3]).sum() < 0.02 * cycles[..., 3].sum()
     inside = (whitted[..., 3] > 0.99) & (cycles[..., 3] > 0.99)
