@@ -472,9 +472,11 @@ class Integrator:
                 self._write_aovs(buf, r, seen, first, p, mat, (ph, sh, uh, vh), coverage)
 
         shadow_base, on_sphere, hit_mat = surf.shadow_base, surf.sphere, mat
+        unmixed = None  # the hit each shaded row copies, where a hit shades as several rows
         if self.plan.mixes:  # per-hit Mix Shaders: a hit shades as each row it mixes
             index, mat, share = self._unmix(mat, ph, sh, uh, vh, p, frame)
             if index is not None:
+                unmixed = index
                 hit_mat = hit_mat[index]  # the row the ray met (a shadow catcher's, say)
                 r = replace(r.take(index), weight=r.weight[index] * share[:, None])
                 per_hit = (p, p_err, ng_f, ns_f, view, side, entering, shadow_base, on_sphere)
@@ -514,6 +516,7 @@ class Integrator:
             self._linked_objects(ph, sh) if self.plan.light_linking else None,
             view_rise(self.lighting.terms, mat, dot(ns_f, view)) if self.plan.grazing else None,
             self.plan.reflection and depth < self.settings.max_depth,
+            unmixed,
         )
         if "ao" in buf.aovs:
             self._occlusion(buf, r, points, mat, coverage, stats)

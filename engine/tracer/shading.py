@@ -109,6 +109,9 @@ class ShadingPoints:
     # mirror rays go on from these points: what they see of a light is left out of the
     # glints of smooth lobes (Materials.mirrored_highlight); at the depth limit it is not
     mirrors_traced: bool = True
+    # (n,) the hit each point shades (the points of one hit, the shaders of a per-hit Mix
+    # Shader, share its shadow rays); None: every point is its own hit
+    hit: np.ndarray | None = None
 
     def part(self, run: slice) -> ShadingPoints:
         """The points ``run`` (views, no copies)."""
@@ -608,6 +611,11 @@ def _visibility(
     flat = np.flatnonzero(lit)  # 1-D indices into the (k, n) samples: cheaper than 2-D
     if flat.size == 0:
         return visible
+    every, spread = flat, None
+    if points.hit is not None:  # the points of one hit cast one ray per light sample
+        key = (flat // n) * (int(points.hit.max()) + 1) + points.hit[flat % n]
+        _, first, spread = np.unique(key, return_index=True, return_inverse=True)
+        flat = flat[first]
     hit_index = flat % n
     # Offset origins depend on the ray only through the side it leaves: compute them per hit.
     ng, base, error = points.ng, points.shadow_base, points.p_error
@@ -636,8 +644,10 @@ def _visibility(
         d[aim] = normalize(to_target, fallback=rows(d, aim))
     sphere = points.sphere[hit_index]
     arriving = shadows.transmittance(origin, d, tfar, sphere, stats, light, straight_only)
+    if spread is not None:
+        arriving = arriving[spread]
     if shadows.coloured:
-        visible.reshape(3, -1)[:, flat] = arriving.T
+        visible.reshape(3, -1)[:, every] = arriving.T
     else:
-        visible.reshape(-1)[flat] = arriving
+        visible.reshape(-1)[every] = arriving
     return visible

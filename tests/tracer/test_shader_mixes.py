@@ -3,6 +3,8 @@ weighted 1 - f and f, in closed form on a sun-lit floor; rows of weight 0 cost n
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 import scenes
@@ -127,3 +129,31 @@ def test_mixes_nested_deeper_than_the_limit_shade_as_their_own_row():
     # rows 0..2 mix into themselves' successors; row MAX_MIX_DEPTH shades as itself
     want = np.array([0.1 * (MAX_MIX_DEPTH + 1)] * 3) / np.pi * SUN
     assert image.rgba[0, 0, :3] == pytest.approx(want)
+
+
+def test_the_shaders_of_a_mixed_hit_share_its_shadow_rays():
+    """Under a sun and an occluding card, a grey factor makes every floor hit shade as two
+    rows: they cast the one shadow ray a plain floor casts, and the shadow falls the same
+    (the weighted sum of the rows, dark under the card)."""
+    grey = CheckerTexture((0.3, 0.3, 0.3), (0.3, 0.3, 0.3))
+    card = replace(grid_plane(-0.5, -0.5, 0.5, 0.5, z=1.0, material=3), visible_to_camera=False)
+    plain = _floor(diffuse(RED), diffuse(RED), diffuse(BLUE), diffuse((0.5,) * 3), texture=grey)
+    mixed = _floor(
+        diffuse((0.5,) * 3, mix_texture=0, mix_rows=(1, 2)),
+        diffuse(RED),
+        diffuse(BLUE),
+        diffuse((0.5,) * 3),
+        texture=grey,
+    )
+    for sc in (plain, mixed):
+        sc.meshes.append(card)
+    (plain_image, plain_renderer), (image, renderer) = (
+        render(sc, settings(16, 16)) for sc in (plain, mixed)
+    )
+    assert renderer.stats.rays["shadow"] == plain_renderer.stats.rays["shadow"]
+    rgb = image.rgba[..., :3].reshape(16, 16, 3).astype(np.float64)
+    want = (0.7 * np.array(RED) + 0.3 * np.array(BLUE)) / np.pi * SUN
+    assert rgb[0, 0] == pytest.approx(want)
+    shadowed = plain_image.rgba[..., 0] < 0.5 * plain_image.rgba[..., 0].max()
+    assert shadowed.sum() > 10
+    np.testing.assert_array_equal(rgb[..., 0] < 0.5 * rgb[..., 0].max(), shadowed)
