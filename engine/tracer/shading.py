@@ -309,7 +309,9 @@ def _shade_run(
     n = len(m)
     normal, view = components(points.ns), components(points.view)
     glossy = normal if points.glossy_normal is None else components(points.glossy_normal)
-    spec_normal, spec_view = glossy[:, spec_rows], view[:, spec_rows]
+    every_row = spec_rows.size == n  # every point has a highlight: no row picking
+    spec_normal = glossy if every_row else glossy[:, spec_rows]
+    spec_view = view if every_row else view[:, spec_rows]
     if spec_rows.size:  # the same share of light reflected from every view
         spec_n_dot_v = dot_components(spec_normal, spec_view)
         view_shadowing = shadowing_over_cosine(spec_n_dot_v, e)  # G1(V)/N.V, for every light
@@ -375,9 +377,14 @@ def _shade_run(
         if light.visible_to_diffuse:
             out += kd * _diffuse_light(diffuse_irr, irr, tint, ls)
         if spec_rows.size and light.visible_to_glossy:
-            spec_light = np.take(ls.direction, spec_rows, axis=2)
-            n_dot_h = _half_vector_cosine(spec_light, spec_normal, spec_view)
-            n_dot_l = dot_components(spec_light, spec_normal)
+            spec_light = ls.direction if every_row else np.take(ls.direction, spec_rows, axis=2)
+            if points.glossy_normal is not None:
+                n_dot_l = dot_components(spec_light, spec_normal)
+            elif not every_row:
+                n_dot_l = np.take(n_dot_l, spec_rows, axis=1)
+            n_dot_h, l_dot_v = _half_vector_cosine(
+                spec_light, spec_normal, spec_view, n_dot_l, spec_n_dot_v
+            )
             lobe = highlight_lobe(e, n_dot_h, n_dot_l, view_shadowing=view_shadowing)  # (k, n)
             if any_mirrored and mirrors_see(light):
                 # the mirror ray sees that share of the light; of a lamp small against the
@@ -387,22 +394,19 @@ def _shade_run(
             shape = None
             if ks_rise is not None:
                 # Fresnel at the half vector: V.H = sqrt((1 + L.V) / 2)
-                v_dot_h = np.sqrt(
-                    np.maximum(0.5 + 0.5 * dot_components(spec_light, spec_view), 0.0)
-                )
+                v_dot_h = np.sqrt(np.maximum(0.5 + 0.5 * l_dot_v, 0.0))
                 shape = of_rows(terms.grazing_shapes, m[spec_rows], v_dot_h)
-            spec_tint = None if tint is None else tint[:, :, spec_rows]
-            lit_lobe = visible_irr[:, spec_rows] * lobe
+            spec = slice(None) if every_row else spec_rows  # the highlighted points
+            spec_tint = None if tint is None else tint[:, :, spec]
+            lit_lobe = visible_irr[:, spec] * lobe
             highlight = _highlight(lit_lobe, spec_tint, ls.color, ks, ks_rise, shape)
-            out[spec_rows] += highlight
+            out[spec] += highlight
             if highlights is not None:
-                highlights[spec_rows] += highlight
+                highlights[spec] += highlight
             if open_irr is not None:
-                light_tint = None if ls.tint is None else ls.tint[:, :, spec_rows]
-                open_lobe = open_irr[:, spec_rows] * lobe
-                unshadowed[spec_rows] += _highlight(
-                    open_lobe, light_tint, ls.color, ks, ks_rise, shape
-                )
+                light_tint = None if ls.tint is None else ls.tint[:, :, spec]
+                open_lobe = open_irr[:, spec] * lobe
+                unshadowed[spec] += _highlight(open_lobe, light_tint, ls.color, ks, ks_rise, shape)
     if points.coverage is None:
         return out
     for part in (highlights, unshadowed):
@@ -537,16 +541,24 @@ def _sum_samples(values: np.ndarray) -> np.ndarray:
 OPPOSED_L_DOT_V = -0.5
 
 
-def _half_vector_cosine(light: np.ndarray, normal: np.ndarray, view: np.ndarray) -> np.ndarray:
-    """``N.H`` clamped to [0, 1], (k, n), for ``H = unit(L + V)``; zero where L = -V.
+def _half_vector_cosine(
+    light: np.ndarray,
+    normal: np.ndarray,
+    view: np.ndarray,
+    n_dot_l: np.ndarray,
+    n_dot_v: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """``N.H`` clamped to [0, 1], (k, n), for ``H = unit(L + V)`` (zero where L = -V), and
+    ``L.V`` (k, n).
 
-    ``light`` (3, k, n), ``normal`` and ``view`` (3, n) are unit, component-major. Mostly
-    from dot products, ``N.H = (N.L + N.V) / sqrt(2 + 2 L.V)``; where L and V are
-    nearly opposed (L.V < ``OPPOSED_L_DOT_V``) that cancels, so ``L + V`` is formed there.
+    ``light`` (3, k, n), ``normal`` and ``view`` (3, n) are unit, component-major, with
+    their ``n_dot_l`` (k, n) and ``n_dot_v`` (n,). Mostly from dot products,
+    ``N.H = (N.L + N.V) / sqrt(2 + 2 L.V)``; where L and V are nearly opposed
+    (L.V < ``OPPOSED_L_DOT_V``) that cancels, so ``L + V`` is formed there.
     """
     l_dot_v = dot_components(light, view)
     sum_length = np.sqrt(np.maximum(2.0 + 2.0 * l_dot_v, 0.0))
-    n_dot_sum = dot_components(light, normal) + dot_components(normal, view)
+    n_dot_sum = n_dot_l + n_dot_v
     opposed = np.nonzero(l_dot_v < OPPOSED_L_DOT_V)
     if opposed[0].size:
         at = opposed[1]
@@ -554,7 +566,7 @@ def _half_vector_cosine(light: np.ndarray, normal: np.ndarray, view: np.ndarray)
         sum_length[opposed] = norms(half)
         n_dot_sum[opposed] = dot_components(half, normal[:, at])
     cosine = n_dot_sum / np.where(sum_length > 0.0, sum_length, 1.0)
-    return np.where(sum_length > 0.0, np.clip(cosine, 0.0, 1.0), 0.0)
+    return np.where(sum_length > 0.0, np.clip(cosine, 0.0, 1.0), 0.0), l_dot_v
 
 
 @dataclass(frozen=True)
