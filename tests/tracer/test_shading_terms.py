@@ -21,6 +21,15 @@ def _oracle(light: np.ndarray, normal: np.ndarray, view: np.ndarray) -> np.ndarr
     return np.clip((half * normal.astype(np.longdouble)).sum(axis=1) / length, 0.0, 1.0)
 
 
+def _n_dot_h(light: np.ndarray, normal: np.ndarray, view: np.ndarray) -> np.ndarray:
+    """``_half_vector_cosine`` of component-major (3, 1, n) light and (3, n) normal and
+    view, given their N.L and N.V; its L.V checked on the way."""
+    n_dot_l = (light * normal[:, None]).sum(axis=0)
+    n_dot_h, l_dot_v = _half_vector_cosine(light, normal, view, n_dot_l, (normal * view).sum(0))
+    np.testing.assert_allclose(l_dot_v, (light * view[:, None]).sum(axis=0), atol=1e-15)
+    return n_dot_h
+
+
 @pytest.mark.parametrize("separation", [1.0, 1e-2, 1e-4, 1e-6, 1e-8])
 def test_half_vector_cosine_stays_accurate_as_light_and_view_become_opposed(separation):
     rng = np.random.default_rng(5)
@@ -28,7 +37,7 @@ def test_half_vector_cosine_stays_accurate_as_light_and_view_become_opposed(sepa
     view = normalize(rng.normal(size=(n, 3)))
     normal = normalize(view + rng.normal(size=(n, 3)))  # facing the viewer, any tilt
     light = normalize(-view + separation * normalize(rng.normal(size=(n, 3))))
-    got = _half_vector_cosine(components(light)[:, None], components(normal), components(view))
+    got = _n_dot_h(components(light)[:, None], components(normal), components(view))
     assert got.shape == (1, n) and np.isfinite(got).all()
     error = np.abs(got[0] - _oracle(light, normal, view).astype(np.float64))
     assert error.max() <= N_DOT_H_TOLERANCE, f"max error {error.max():.3g}"
@@ -36,7 +45,7 @@ def test_half_vector_cosine_stays_accurate_as_light_and_view_become_opposed(sepa
 
 def test_half_vector_cosine_is_zero_when_light_and_view_are_exactly_opposed():
     view = normalize(np.array([[0.3, -0.2, 0.9]]))
-    got = _half_vector_cosine(components(-view)[:, None], components(view), components(view))
+    got = _n_dot_h(components(-view)[:, None], components(view), components(view))
     assert got[0, 0] == 0.0
 
 
