@@ -199,8 +199,9 @@ class EmbreeTriangles(_Bounded):
         self.ids = np.asarray(ids, np.int64)  # local primID -> baked triangle index
         self.robust = True  # watertight mode: Embree's Pluecker test, conservative traversal
         self.scene = rtcore_scene.EmbreeScene(device, robust=self.robust)
-        corners = np.asarray(vertices32, np.float64).reshape(-1, 3)
-        self.lo, self.hi = corners.min(axis=0), corners.max(axis=0)
+        corners = np.asarray(vertices32).reshape(-1, 3)  # float32 bounds are exact ones
+        self.lo = corners.min(axis=0).astype(np.float64)
+        self.hi = corners.max(axis=0).astype(np.float64)
         mesh_construction.TriangleMesh(self.scene, _as_f32(vertices32))
         self.scene.run(np.zeros((1, 3), np.float32), np.ones((1, 3), np.float32), dists=0.0)
 

@@ -20,7 +20,18 @@ from .spheres import SphereSet
 from .texcoords import NO_INFO, corner_coordinates, kinds_read, per_object
 from .textures import PER_HIT, PER_OBJECT, TextureCoordinates
 from .validate import ValidationReport, check_scene, degenerate_mask, triangle_mask
-from .vec import apply_linear, apply_point, cofactor_matrix, cross, dot, length, normalize
+from .vec import (
+    apply_linear,
+    apply_point,
+    cofactor_matrix,
+    cross,
+    divide,
+    dot,
+    finite_nonzero,
+    length,
+    normalize,
+    select,
+)
 
 VISIBILITY_KINDS = ("camera", "shadow", "reflection", "refraction")
 
@@ -231,7 +242,8 @@ def _bake_mesh(
     if tris.shape[0] == 0:
         return None
     keep = triangle_mask(mesh.name, verts, tris, report)
-    tris = tris[keep]
+    if not keep.all():  # else the arrays as they are: a million triangles are worth no copy
+        tris = tris[keep]
     mat = np.asarray(mesh.material_ids, np.int64).reshape(-1)
     if mat.shape[0] != keep.shape[0]:
         report.add(
@@ -246,19 +258,21 @@ def _bake_mesh(
     closed = bool(transmits[mat[known]].any()) and is_closed(tris)
     corners = None
     if mesh.corner_normals is not None:
-        corners = np.asarray(mesh.corner_normals, np.float64).reshape(-1, 3, 3)[keep]
-        bad = ~(np.isfinite(corners).all(axis=2) & (np.abs(corners).max(axis=2) > 0.0))
+        corners = np.asarray(mesh.corner_normals, np.float64).reshape(-1, 3, 3)
+        corners = corners if keep.all() else corners[keep]
+        bad = ~finite_nonzero(corners)
         report.add(
             "bad_normal",
             bad.sum(),
             f"mesh '{mesh.name}': {bad.sum()} zero-length or non-finite corner normals replaced by face normals",
         )
-        corners[bad] = np.nan  # NaN corners take the face normal when triangles are joined
+        if bad.any():  # NaN corners take the face normal when triangles are joined
+            corners = corners.copy()
+            corners[bad] = np.nan
     kinds = kinds_read(mat[known], scene.materials, scene.textures) | coordinates
     kinds -= PER_HIT  # read from the hits themselves, nothing to bake
     coords = {kind: corner_coordinates(mesh, kind, tris, keep) for kind in kinds - PER_OBJECT}
-    obj_tri = verts[tris]  # (m, 3, 3)
-    frames = _tangent_frames(mesh, mat[known], scene.materials, keep, obj_tri, corners)
+    frames = _tangent_frames(mesh, mat[known], scene.materials, keep, verts, tris, corners)
     displacing = scene.materials.bends_by_displacement[mat[known]]
     scaled, before = False, None  # only where a material bends normals by displacement
     if displacing.any():
@@ -293,40 +307,42 @@ def _bake_mesh(
     ):
         m = matrix.copy()
         m[:3, 3] -= origin
-        world = apply_point(m, obj_tri.reshape(-1, 3)).reshape(-1, 3, 3)
         mirrored = np.linalg.det(m[:3, :3]) < 0.0
-        if mirrored:  # keep the winding outward
-            world = world[:, [0, 2, 1]]
-        with np.errstate(over="ignore", invalid="ignore"):
-            placed = ~degenerate_mask(world.astype(np.float32))
+        # the vertices placed once, then gathered per corner (a vertex has several corners)
+        with np.errstate(over="ignore", invalid="ignore"):  # NaN vertices: dropped triangles'
+            world = apply_point(m, verts)[_outward(tris, mirrored)]
+            world32 = world.astype(np.float32)  # exactly what Embree will see
+            placed = ~degenerate_mask(world32)
         dropped += int((~placed).sum())
-        out_v.append(world[placed])
-        out_m.append(mat[placed])
-        out_o.append(np.full(int(placed.sum()), linked, np.int32))
-        out_i.append(np.full(int(placed.sum()), pass_index, np.int32))
-        out_k.append(np.broadcast_to(ids, (int(placed.sum()), 2)))
+        kept = int(placed.sum())
+        pick = slice(None) if kept == placed.shape[0] else placed  # all kept: views, no copies
+        out_v.append(world32[pick])
+        out_m.append(mat[pick])
+        out_o.append(np.full(kept, linked, np.int32))
+        out_i.append(np.full(kept, pass_index, np.int32))
+        out_k.append(np.broadcast_to(ids, (kept, 2)))
         for kind, corner in coords.items():
-            out_t[kind].append((corner[:, [0, 2, 1]] if mirrored else corner)[placed])
+            out_t[kind].append(_outward(corner, mirrored)[pick])
         for kind in kinds & PER_OBJECT:  # one value over the whole instance
             value = per_object(kind, info[None], matrix[None, :3, 3])[0]
-            out_t[kind].append(np.broadcast_to(value, (int(placed.sum()), 3, 3)))
+            out_t[kind].append(np.broadcast_to(value, (kept, 3, 3)))
         surface = world  # the surface the bump is made on: before true displacement
         if before is not None:
-            surface = apply_point(m, before.reshape(-1, 3)).reshape(-1, 3, 3)
-            swap = [0, 2, 1] if mirrored else [0, 1, 2]
-            surface = surface[:, swap]
-            out_u.append(surface[placed])
+            surface = _outward(apply_point(m, before.reshape(-1, 3)).reshape(-1, 3, 3), mirrored)
+            out_u.append(surface[pick])
             if TextureCoordinates.OBJECT in coords:
-                out_uo.append(before[:, swap][placed])
+                out_uo.append(_outward(before, mirrored)[pick])
         if scaled:
             face = normalize(cross(surface[:, 1] - surface[:, 0], surface[:, 2] - surface[:, 0]))
-            out_s.append(length(face @ m[:3, :3])[placed])
+            out_s.append(length(face @ m[:3, :3])[pick])
         normal_matrix = cofactor_matrix(m[:3, :3])
         if frames is not None:
-            out_g.append(_placed_frames(frames, normal_matrix, mirrored)[placed])
+            out_g.append(_placed_frames(frames, normal_matrix, mirrored)[pick])
         if corners is not None:
-            c = apply_linear(normal_matrix, corners.reshape(-1, 3)).reshape(-1, 3, 3)
-            out_c.append((c[:, [0, 2, 1]] if mirrored else c)[placed])
+            c = corners  # normalised when the triangles are joined: a uniform scale can stay
+            if not _scales_uniformly(normal_matrix):
+                c = apply_linear(normal_matrix, corners.reshape(-1, 3)).reshape(-1, 3, 3)
+            out_c.append(_outward(c, mirrored)[pick])
     report.add(
         "zero_area",
         dropped,
@@ -358,6 +374,17 @@ def _bake_mesh(
         "pass_index": np.concatenate(out_i),
         "crypto": np.concatenate(out_k),
     }
+
+
+def _outward(per_corner: np.ndarray, mirrored: bool) -> np.ndarray:
+    """Per-corner values (m, 3, ...) in the corner order that keeps a placed triangle's
+    winding outward: a mirrored instance swaps its last two corners."""
+    return per_corner[:, [0, 2, 1]] if mirrored else per_corner
+
+
+def _scales_uniformly(linear: np.ndarray) -> bool:
+    """Whether a 3x3 is a positive multiple of the identity (it leaves directions be)."""
+    return bool(linear[0, 0] > 0.0 and np.array_equal(linear, np.eye(3) * linear[0, 0]))
 
 
 def _crypto_ids(values: np.ndarray | None, count: int) -> np.ndarray:
@@ -394,7 +421,7 @@ def _concatenate(parts: list[dict]) -> Triangles:
             {k: np.zeros(0, bool) for k in VISIBILITY_KINDS},
             np.zeros(0, bool),
         )
-    v32 = np.concatenate([p["vertices"] for p in parts]).astype(np.float32)
+    v32 = np.concatenate([p["vertices"] for p in parts]).astype(np.float32, copy=False)
     v64 = v32.astype(np.float64)
     face_n = normalize(cross(v64[:, 1] - v64[:, 0], v64[:, 2] - v64[:, 0]))
     c = np.empty((v32.shape[0], 3, 3))
@@ -436,13 +463,16 @@ def _concatenate(parts: list[dict]) -> Triangles:
     )
 
 
-def _tangent_frames(mesh, mesh_materials, materials, keep, obj_tri, corners) -> np.ndarray | None:
+def _tangent_frames(
+    mesh, mesh_materials, materials, keep, verts, tris, corners
+) -> np.ndarray | None:
     """Object-space corner frames (m, 3, 9) of the kept triangles when a material of the
     mesh has a normal map, else None: tangent T, bitangent B = s (N x T) and normal N (the
     corner normal, or the face normal where flat). Zero T and B where the mesh has no
     tangents: such hits keep their normal."""
     if not (materials.normal_texture[np.unique(mesh_materials)] >= 0).any():
         return None
+    obj_tri = verts[tris]  # (m, 3, 3) the kept triangles' corners, object space
     face = cross(obj_tri[:, 1] - obj_tri[:, 0], obj_tri[:, 2] - obj_tri[:, 0])
     normal = np.repeat(normalize(face)[:, None, :], 3, axis=1)
     if corners is not None:
@@ -494,14 +524,22 @@ def _joined(blocks: list[np.ndarray | None], spans: list[slice]) -> np.ndarray |
 def _corner_normals(corners: np.ndarray, face_n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Unit corner normals (n, 3, 3) on the side of their faces' normals ``face_n`` (n, 3),
     the face normal where a corner's is missing or zero, and which triangles are smooth
-    (a corner normal more than 1e-7 from the face normal)."""
-    c_len = np.sqrt(np.sum(corners * corners, axis=2))
-    valid = np.isfinite(corners).all(axis=2) & (c_len > 0.0)
-    unit = corners / np.where(valid, c_len, 1.0)[..., None]
-    c = np.where(valid[..., None], unit, face_n[:, None, :])
+    (a corner normal more than 1e-7 from the face normal). Component by component: numpy
+    reduces axes of three slowly."""
+    face = face_n[:, None, :]
+    square = dot(corners, corners)
+    valid = (square > 0.0) & (square < np.inf)  # NaN fails both
+    unit = divide(corners, np.sqrt(np.where(valid, square, 1.0)))
+    c = unit if valid.all() else select(valid, unit, face)
     # A corner normal on the far side of the face would turn shading inside out.
-    c = np.where((dot(c, face_n[:, None, :]) < 0.0)[..., None], -c, c)
-    return c, ~(np.abs(c - face_n[:, None, :]).max(axis=(1, 2)) < 1e-7)
+    behind = dot(c, face) < 0.0
+    if behind.any():
+        c = select(behind, -c, c)
+    deviation = np.abs(c[..., 0] - face[..., 0])
+    for k in (1, 2):
+        np.maximum(deviation, np.abs(c[..., k] - face[..., k]), out=deviation)
+    most = np.maximum(np.maximum(deviation[:, 0], deviation[:, 1]), deviation[:, 2])
+    return c, ~(most < 1e-7)
 
 
 def _bake_spheres(scene: Scene, origin, n_mat, fallback_material, report) -> SphereTable:

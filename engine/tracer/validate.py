@@ -25,6 +25,7 @@ from .color_nodes import (
 from .errors import SceneError
 from .scene import Projection, Scene
 from .textures import ColorOp, ImageTexture, Texture, leaves, nodes
+from .vec import cross, finite_nonzero
 
 
 @dataclass
@@ -255,5 +256,4 @@ def degenerate_mask(vertices32: np.ndarray) -> np.ndarray:
     the world origin but near the camera is kept.
     """
     v = vertices32.astype(np.float64)
-    area2 = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
-    return ~(np.abs(area2).max(axis=1) > 0.0) | ~np.isfinite(area2).all(axis=1)
+    return ~finite_nonzero(cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]))

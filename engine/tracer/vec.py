@@ -87,6 +87,13 @@ def select(mask: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return out
 
 
+def finite_nonzero(a: np.ndarray) -> np.ndarray:
+    """(...,) bool: the vectors (..., 3) that are finite and not zero, one component at a
+    time (a NaN or infinite component makes the sum of magnitudes fail both tests)."""
+    size = np.abs(a[..., 0]) + np.abs(a[..., 1]) + np.abs(a[..., 2])
+    return (size > 0.0) & (size < np.inf)
+
+
 def length(a: np.ndarray) -> np.ndarray:
     return np.sqrt(dot(a, a))
 
