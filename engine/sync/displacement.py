@@ -65,8 +65,10 @@ def material_displacement(material, notes: list[str], images: ImageCache) -> Dis
     midlevel = float(socket_value(node.inputs["Midlevel"], notes, owner, up.groups))
     height = mask_texture(node, "Height", ctx, up.groups)
     if height is None:  # one height everywhere: no bump, but Cycles moves every vertex
+        noted = len(notes)
         value = float(socket_value(node.inputs["Height"], notes, owner, up.groups))
-        if method != DisplacementMethod.BUMP and (value - midlevel) * scale != 0.0:
+        constant = len(notes) == noted  # else a node not read, noted as such
+        if constant and method != DisplacementMethod.BUMP and (value - midlevel) * scale != 0.0:
             notes.append(
                 f"{owner}: the constant Height of {node.name} would move every vertex by "
                 f"{(value - midlevel) * scale:g} along its normal; the mesh is left as it is"

@@ -371,14 +371,15 @@ def _mesh_lights(shared: list[_Shared], meshes: list[Mesh], table: MaterialTable
     for mesh, tracer_mesh in zip(shared, meshes, strict=True):
         if not mesh.lights_scene:
             continue
+        glowing = [int(row) for row in np.unique(mesh.material_ids) if table.radiance(row).any()]
+        if not glowing:
+            continue
         vertices = mesh.arrays.vertices
         if table.moves_vertices(mesh.material_ids):
             materials = table.materials() if materials is None else materials
             vertices = displaced_mesh(tracer_mesh, materials, table.textures)[0].vertices
-        for row in np.unique(mesh.material_ids):
-            radiance = table.radiance(int(row))
-            if not radiance.any():
-                continue
+        for row in glowing:
+            radiance = table.radiance(row)
             picked = mesh.material_ids == row
             per_triangle = np.broadcast_to(radiance, (int(picked.sum()), 3))
             attribute = table.attribute_emission(int(row))

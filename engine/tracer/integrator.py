@@ -820,7 +820,7 @@ class Integrator:
         """Hits on per-hit Mix Shaders as hits on the rows they mix (nested mixes too, up to
         scene.MAX_MIX_DEPTH): for each resulting row, the hit it copies, its material and the
         factor its weight takes (1 - f for the first row, f for the second; rows of weight 0
-        are dropped). (None, ``mat``, None) where no hit mixes."""
+        are dropped), hit by hit. (None, ``mat``, None) where no hit mixes."""
         index, material, share = np.arange(mat.shape[0]), mat, np.ones(mat.shape[0])
         column = self.mat.mix_texture
         if not (column[mat] >= 0).any():
@@ -851,7 +851,10 @@ class Integrator:
             share = np.concatenate([share[keep], share[at] * (1.0 - f), share[at] * f])
             alive = np.flatnonzero(share > 0.0)
             index, material, share = index[alive], material[alive], share[alive]
-        return index, material, share
+        # hit by hit (the rows of one hit together, in their order): the shading runs keep
+        # a hit's rows in one run, where they share its shadow rays
+        order = np.argsort(index, kind="stable")
+        return index[order], material[order], share[order]
 
     def _linked_objects(self, prim: np.ndarray, sphere: np.ndarray) -> np.ndarray:
         """(n,) the light-linking object of each hit (triangle or sphere), -1 for none."""

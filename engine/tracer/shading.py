@@ -41,6 +41,7 @@ Ks + Ks_rise S(V.H) per light sample: Fresnel of the microfacet the light reflec
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, fields, replace
 
 import numpy as np
@@ -266,11 +267,25 @@ def shade(
     if n <= step:
         return _shade_run(points, lighting, stats, highlights, unshadowed)
     out = np.empty((n, 3))
-    for start in range(0, n, step):
-        run = slice(start, start + step)
+    bounds = _run_bounds(n, step, points.hit)
+    for start, stop in itertools.pairwise(bounds):
+        run = slice(start, stop)
         parts = (None if a is None else a[run] for a in (highlights, unshadowed))
         out[run] = _shade_run(points.part(run), lighting, stats, *parts)
     return out
+
+
+def _run_bounds(n: int, step: int, hit: np.ndarray | None) -> list[int]:
+    """Where the runs of about ``step`` of the ``n`` points start (and the end): every
+    ``step``, moved on to the next hit where the points of one ``hit`` (n,) sit together,
+    so a hit's points share a run (and their shadow rays, whatever the tile size)."""
+    bounds = np.arange(step, n, step)
+    if hit is not None:
+        firsts = np.flatnonzero(hit[1:] != hit[:-1]) + 1  # where a new hit's points begin
+        at = np.searchsorted(firsts, bounds)
+        bounds = np.unique(np.where(at < firsts.size, firsts[np.minimum(at, firsts.size - 1)], n))
+        bounds = bounds[bounds < n]
+    return [0, *bounds.tolist(), n]
 
 
 def _shade_run(

@@ -8,7 +8,17 @@ from dataclasses import replace
 import numpy as np
 import pytest
 import scenes
-from scenes import diffuse, emissive, grid_plane, materials, ortho_down, render, settings, sun_light
+from scenes import (
+    area_light,
+    diffuse,
+    emissive,
+    grid_plane,
+    materials,
+    ortho_down,
+    render,
+    settings,
+    sun_light,
+)
 
 from engine.tracer.errors import SceneError
 from engine.tracer.textures import CheckerTexture, TextureCoordinates
@@ -157,3 +167,21 @@ def test_the_shaders_of_a_mixed_hit_share_its_shadow_rays():
     shadowed = plain_image.rgba[..., 0] < 0.5 * plain_image.rgba[..., 0].max()
     assert shadowed.sum() > 10
     np.testing.assert_array_equal(rgb[..., 0] < 0.5 * rgb[..., 0].max(), shadowed)
+
+
+@pytest.mark.parametrize("tile", [64, 16])
+def test_a_mixed_hit_shares_its_shadow_rays_in_shading_runs_of_any_tile(tile):
+    """Sixteen shadow samples of a square light per hit: the hits of a 64 x 64 image shade
+    in several runs; the rows of one hit stay in one run, so a mixed floor casts the plain
+    floor's shadow rays whatever the tile size."""
+    grey = CheckerTexture((0.3, 0.3, 0.3), (0.3, 0.3, 0.3))
+    lamp = area_light((0.0, 0.0, 3.0), (0.0, 0.0, -1.0), 100.0, "SQUARE", 1.0)
+    rows = (diffuse(RED), diffuse(BLUE))
+    plain = _floor(diffuse(RED), *rows, texture=grey)
+    mixed = _floor(diffuse((0.5,) * 3, mix_texture=0, mix_rows=(1, 2)), *rows, texture=grey)
+    counts = []
+    for sc in (plain, mixed):
+        sc.lights = [lamp]
+        _, renderer = render(sc, settings(64, 64, tile_size=tile, shadow_samples=16))
+        counts.append(renderer.stats.rays["shadow"])
+    assert counts[0] == counts[1] > 64 * 64 * 16 // 2
