@@ -60,6 +60,10 @@ class Closure:
     # is made with the mean: what the surface lights the scene with)
     emission_texture: TextureRef | None = None
     emission_mean: np.ndarray = field(default_factory=lambda: np.ones(3))
+    # where ``texture`` is a metal's base colour (its reflectance F0), that texture's mean
+    # colour (what the reflection terms hold): the highlight, the mirror and the world light
+    # the surface reflects take C / mean at hits; None: the texture tints the diffuse part
+    glossy_tint_mean: np.ndarray | None = None
     # a Mix Shader whose factor varies per hit: (first, second, the factor's texture); the
     # rest of the closure is the mix at the socket's factor (shadows, passes, emitted light)
     mix: tuple | None = None
@@ -394,6 +398,7 @@ def add(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> Closure:
         alpha_texture=a.alpha_texture if a.alpha_texture is not None else b.alpha_texture,
         emission_texture=glow.emission_texture,
         emission_mean=glow.emission_mean,
+        glossy_tint_mean=_tinted_metal(a, b),
         glossy_rise=wa * a.glossy_rise + wb * b.glossy_rise,
         mirror_rise=wa * a.mirror_rise + wb * b.mirror_rise,
         specular_rise=wa * a.specular_rise + wb * b.specular_rise,
@@ -408,6 +413,17 @@ def add(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> Closure:
         grazing_dielectric=_share(dielectric_a + dielectric_b, rise_a + rise_b),
         grazing_shininess=_rough_rise_exponent(a, b, wa, wb),
     )
+
+
+def _tinted_metal(a: Closure, b: Closure) -> np.ndarray | None:
+    """A textured metal's tint mean (Closure.glossy_tint_mean) kept through a sum with a
+    part that reflects nothing and has no texture (an emission, a transparent or holdout
+    share); other sums tint their diffuse part only."""
+    for metal, other in ((a, b), (b, a)):
+        reflects = np.any(other.diffuse) or np.any(other.specular) or np.any(other.mirror)
+        if metal.glossy_tint_mean is not None and other.texture is None and not reflects:
+            return metal.glossy_tint_mean
+    return None
 
 
 def _rough_rise_exponent(a: Closure, b: Closure, wa: float, wb: float) -> float:
@@ -516,6 +532,11 @@ def to_row(closure: Closure, name: str) -> dict:
         "mix": None if closure.mix is None else closure.mix[:2],  # the shaders mixed
         "mix_texture": None if closure.mix is None else closure.mix[2],
         "emission_mean": tuple(np.asarray(closure.emission_mean, np.float64).tolist()),
+        "glossy_tint_mean": (
+            (0.0, 0.0, 0.0)
+            if closure.glossy_tint_mean is None
+            else tuple(np.asarray(closure.glossy_tint_mean, np.float64).tolist())
+        ),
         # The share of the highlight that is the glint of what the mirror ray traces.
         "mirrored_highlight": _mirrored_share(closure) if mirror.max() > 0.0 else 0.0,
         "mirror_rise": tuple(np.clip(closure.mirror_rise * scale, -mirror, 1.0 - mirror).tolist()),

@@ -43,6 +43,7 @@ from .textures import (
 
 MAX_NESTING = 64  # deeper Mix/Add trees than this are cut off (and noted)
 EMISSION_MEAN_FLOOR = 1e-6  # an emission texture's mean colour, at least (per channel)
+METAL_MEAN_FLOOR = 1e-3  # a metal's base colour texture's mean, at least (per channel)
 
 
 def viewport_closure(material) -> Closure:
@@ -199,8 +200,12 @@ class _Walker:
         glow = self.emission(node, "Emission Color", "Emission Strength")
         mask = self.mask(node, "Alpha")
         glass = transmission * (1.0 - metallic)
+        coat = self.coat(node)
+        metal_mean = None  # all metal: the texture is its reflectance, tinting the reflection
+        if texture is not None and metallic >= 1.0 and coat is None:
+            base = metal_mean = self._metal_mean(texture)
         for part, weight in (("metallic", metallic), ("glass", glass)):
-            if texture is not None and weight > 0.0:
+            if texture is not None and weight > 0.0 and metal_mean is None:
                 self.notes.append(
                     f"{self.owner}: the {part} part of {node.name} takes the Base Color's "
                     "own value; its texture tints the diffuse part"
@@ -216,7 +221,7 @@ class _Walker:
             specular_level=optional.get("Specular IOR Level", 0.5),
             specular_tint=None if tint is None else np.array(tint),
             texture=texture,
-            coat=self.coat(node),
+            coat=coat,
         )
         return self._masked(
             node,
@@ -227,6 +232,7 @@ class _Walker:
                 roughness_texture=roughness_texture,
                 emission_texture=glow.emission_texture,
                 emission_mean=glow.emission_mean,
+                glossy_tint_mean=metal_mean,
             ),
             mask,
         )
@@ -270,11 +276,14 @@ class _Walker:
         view: its Base Color (F82 Tint; the Edge Tint, which only lowers the reflectance
         near grazing views, is left out), or for a Physical Conductor of complex index
         n + ik, per channel ((n - 1)^2 + k^2) / ((n + 1)^2 + k^2)."""
+        texture, mean = None, None
         if node.fresnel_type == "PHYSICAL_CONDUCTOR":
             n, k = self.color(node, "IOR"), self.color(node, "Extinction")
             f0 = ((n - 1.0) ** 2 + k * k) / np.maximum((n + 1.0) ** 2 + k * k, 1e-12)
         else:
-            f0 = self.color(node, "Base Color")
+            f0, texture = self.textured_color(node, "Base Color")
+            if texture is not None:
+                f0 = mean = self._metal_mean(texture)
         roughness, roughness_texture = self.roughness(node)
         closure = closures.principled(
             base=np.clip(f0, 0.0, 1.0),
@@ -287,10 +296,18 @@ class _Walker:
         )
         return replace(
             closure,
+            texture=texture,
+            glossy_tint_mean=mean,
             normal_map=self.normal_map(node),
             bump=self.bump(node),
             roughness_texture=roughness_texture,
         )
+
+    @staticmethod
+    def _metal_mean(texture: TextureRef) -> np.ndarray:
+        """The mean colour of a metal's base colour texture, in [floor, 1] per channel: the
+        reflectance the metal's terms hold (its hits take C / mean of them)."""
+        return np.clip(texture_mean(texture.texture), METAL_MEAN_FLOOR, 1.0)
 
     def bump(self, node) -> BumpRef | None:
         """The Bump node with a height texture on the shader's Normal input, or None."""

@@ -546,7 +546,7 @@ class Integrator:
 
         split = None
         if self.light_passes:
-            split = self._split_at(r, mat, coverage, entering, ns_f, view, catching)
+            split = self._split_at(r, mat, coverage, entering, ns_f, view, catching, points.tint)
             self._write_light(buf.aovs, r, local, highlights, glow, points, split, catching)
         if not (self.plan.reflection or self.plan.refraction):
             return None
@@ -557,7 +557,9 @@ class Integrator:
             return None
         with stats.timed("spawn"):
             if split is None:
-                split = self._split_at(r, mat, coverage, entering, ns_f, view, catching)
+                split = self._split_at(
+                    r, mat, coverage, entering, ns_f, view, catching, points.tint
+                )
             on_closed = np.zeros(len(r), bool)
             tri_rows = np.flatnonzero(ph != NO_HIT)
             on_closed[tri_rows] = self.geo.triangles.closed[ph[tri_rows]]
@@ -882,9 +884,16 @@ class Integrator:
 
     def _base_tint(self, material, prim, sphere, u, v, p, frame) -> np.ndarray | None:
         """The colour textures' colours (n, 3) at hits (see :meth:`_tint`), none below 0:
-        Cycles clamps a base colour there (colour nodes can go negative)."""
+        Cycles clamps a base colour there (colour nodes can go negative); over their mean
+        where they tint a metal's reflection (Materials.glossy_tint_mean)."""
         tint = self._tint(material, prim, sphere, u, v, p, self.mat.texture, frame)
-        return None if tint is None else np.maximum(tint, 0.0)
+        if tint is None:
+            return None
+        tint = np.maximum(tint, 0.0)
+        metal = np.flatnonzero(self.mat.glossy_tinted[material])
+        if metal.size:
+            tint[metal] /= self.mat.glossy_tint_mean[material[metal]]
+        return tint
 
     def _roughness(self, material, prim, sphere, u, v, p, frame) -> np.ndarray | None:
         """GGX roughness (n,) at hits from the materials' roughness textures (their
@@ -1023,7 +1032,7 @@ class Integrator:
         )
         return bumped_normals(base, du, dv, heights, strength, distance)
 
-    def _split_at(self, r, mat, coverage, entering, ns_f, view, stop=None) -> Split:
+    def _split_at(self, r, mat, coverage, entering, ns_f, view, stop=None, tint=None) -> Split:
         """How the hits of ``r`` divide what arrives along the rays between mirror and
         refraction (TIR sends all to the mirror, mirrors rise by Fresnel toward grazing
         views); ``coverage`` (n,) is the alpha masks' opacity factor at the hits (None: no
@@ -1053,6 +1062,9 @@ class Integrator:
         )
         if rise is not None:
             mirror = mirror + self.mat.mirror_rise[mat] * rise[:, None]
+        if tint is not None:  # a textured metal mirrors in its colour
+            metal = self.mat.glossy_tinted[mat]
+            mirror = np.where(metal[:, None], mirror * tint, mirror)
         reflect = alpha[:, None] * mirror + shared
         refract = ((1.0 - alpha) * (1.0 - fresnel))[:, None] * self.mat.transmission[mat]
         if stop is not None:

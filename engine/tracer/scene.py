@@ -124,6 +124,10 @@ class Materials:
     displacement_midlevel: np.ndarray | None = None
     displacement_object: np.ndarray | None = None
     displacement_method: np.ndarray | None = None
+    # (n, 3) the mean colour of the colour texture where it also tints the reflection (a
+    # metal's textured base colour: its F0), 0 elsewhere: there the highlight, the mirror
+    # and all of the world's light the surface reflects (its Ka) take C / mean at hits
+    glossy_tint_mean: np.ndarray | None = None
     # (n,) int32 texture of the emission, -1 for none, and its mean colour (n, 3): a hit glows
     # with emission x C / mean (``emission`` is what the surface lights the scene with)
     emission_texture: np.ndarray | None = None
@@ -188,6 +192,8 @@ class Materials:
             self.emission_texture = np.full(rows, -1, np.int32)
         if self.emission_mean is None:
             self.emission_mean = np.ones((rows, 3))
+        if self.glossy_tint_mean is None:
+            self.glossy_tint_mean = np.zeros((rows, 3))
         if self.bump_strength is None:
             self.bump_strength = np.ones(rows)
         if self.bump_distance is None:
@@ -261,6 +267,11 @@ class Materials:
         return found
 
     @property
+    def glossy_tinted(self) -> np.ndarray:
+        """(n,) bool: the colour texture tints the reflection too (``glossy_tint_mean``)."""
+        return (np.asarray(self.texture) >= 0) & (np.asarray(self.glossy_tint_mean) > 0.0).all(1)
+
+    @property
     def moves_vertices(self) -> np.ndarray:
         """(n,) bool: the material's displacement moves its meshes' vertices."""
         method = np.asarray(self.displacement_method)
@@ -319,6 +330,7 @@ class Materials:
             displacement_method=col("displacement_method", np.int8),
             emission_texture=col("emission_texture", np.int32),
             emission_mean=col("emission_mean").reshape(-1, 3),
+            glossy_tint_mean=col("glossy_tint_mean").reshape(-1, 3),
             pass_index=col("pass_index", np.int32),
             mirrored_highlight=col("mirrored_highlight"),
             holdout=col("holdout"),
@@ -371,6 +383,7 @@ def default_material() -> dict:
         "displacement_method": int(DisplacementMethod.BUMP),
         "emission_texture": -1,
         "emission_mean": (1.0, 1.0, 1.0),
+        "glossy_tint_mean": (0.0, 0.0, 0.0),
         "pass_index": 0,
         "mirrored_highlight": 0.0,
         "holdout": 0.0,

@@ -154,6 +154,9 @@ class MaterialTerms:
     # (M, nodes) the same times the share of it the material's rough lobe keeps at each
     # cosine (lobes.grazing_damping_rows), for Ka and Kd
     damped_shapes: np.ndarray
+    # (M,) bool: the texture tints the reflection too (Materials.glossy_tinted): the highlight,
+    # and all of ``constant``'s world light is ``ambient``
+    glossy_tinted: np.ndarray | None = None
 
     @classmethod
     def of(cls, materials: Materials, ambient: np.ndarray) -> MaterialTerms:
@@ -178,9 +181,13 @@ class MaterialTerms:
             which = np.repeat(np.arange(kept.shape[0]), SHAPE_NODES)
             at_nodes = of_rows(kept, which, np.tile(nodes, kept.shape[0]))
             damped[rises] = shapes[rises] * at_nodes.reshape(-1, SHAPE_NODES)
+        glossy_tinted = materials.glossy_tinted
+        textured_ka = np.where(
+            glossy_tinted[:, None], materials.ka, np.minimum(materials.ka, materials.kd)
+        )
         return cls(
             alpha * materials.ka * ambient + materials.emission,
-            alpha * np.minimum(materials.ka, materials.kd) * ambient,
+            alpha * textured_ka * ambient,
             diffuse,
             materials.ks,
             e,
@@ -196,6 +203,7 @@ class MaterialTerms:
             materials.ks_rise,
             shapes,
             damped,
+            glossy_tinted,
         )
 
 
@@ -230,7 +238,8 @@ def textured_world_light(
         return rows(terms.ambient, material)
     r = rise[:, None]
     ka = rows(terms.ka_world, material) + rows(terms.ka_world_rise, material) * r
-    return np.minimum(ka, rows(terms.kd_world, material) + rows(terms.kd_world_rise, material) * r)
+    kd = rows(terms.kd_world, material) + rows(terms.kd_world_rise, material) * r
+    return np.where(terms.glossy_tinted[material][:, None], ka, np.minimum(ka, kd))
 
 
 @dataclass(frozen=True)
@@ -316,6 +325,10 @@ def _shade_run(
     if points.roughness is not None:
         lobe_scale, e, textured_lobes = _rough_lobes(points.roughness[spec_rows], e)
         ks = ks * lobe_scale[:, None]
+    if points.tint is not None:  # a textured metal's highlight takes its colour
+        tinted = terms.glossy_tinted[m[spec_rows]]
+        if tinted.any():
+            ks = np.where(tinted[:, None], ks * points.tint[spec_rows], ks)
     # Only hits that reflect light directly sample lights and cast shadow rays.
     responds = terms.responds[m]
     if points.coverage is not None:

@@ -56,3 +56,60 @@ def test_a_metallic_plane_under_a_white_world_matches_cycles(addon, tmp_path, fr
     Cycles (exact for the mirror; the rough lobe's layer albedo as the Principled's)."""
     whitted, cycles = bs.white_world_reflectance(lambda: _metallic(fresnel, roughness), tmp_path)
     np.testing.assert_allclose(whitted, cycles, rtol=0.035)
+
+
+def _checkered_metal(principled: bool):
+    """A metal (Metallic BSDF, or Principled with Metallic 1) of roughness 0.3 whose Base
+    Color is a red and blue checker."""
+    material = bpy.data.materials.new("checkered metal")
+    nodes, links = material.node_tree.nodes, material.node_tree.links
+    if principled:
+        node = nodes["Principled BSDF"]
+        node.inputs["Metallic"].default_value = 1.0
+    else:
+        nodes.remove(nodes["Principled BSDF"])
+        node = nodes.new("ShaderNodeBsdfMetallic")
+        links.new(node.outputs[0], nodes["Material Output"].inputs["Surface"])
+    node.inputs["Roughness"].default_value = 0.3
+    checker = nodes.new("ShaderNodeTexChecker")
+    checker.inputs["Scale"].default_value = 2.0
+    checker.inputs["Color1"].default_value = (0.9, 0.1, 0.1, 1.0)
+    checker.inputs["Color2"].default_value = (0.1, 0.1, 0.9, 1.0)
+    links.new(checker.outputs["Color"], node.inputs["Base Color"])
+    return material
+
+
+@pytest.mark.parametrize("principled", [False, True])
+def test_a_metal_with_a_textured_base_color_reflects_in_its_colours_as_in_cycles(
+    addon, tmp_path, principled
+):
+    """Under a white world each checker cell reflects its own colour: the red and the blue
+    cells' centres within 4 % of Cycles per channel (0.02 absolute for the dark ones)."""
+    scene = bs.new_scene(engine="WHITTED", size=(32, 32))
+    bs.add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=2.0)
+    bs.add_mesh(scene, "plane", _checkered_metal(principled), size=4.0)
+    background = scene.world.node_tree.nodes["Background"]
+    background.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+    background.inputs["Strength"].default_value = 1.0
+    scene.whitted.samples = 4
+    whitted = bs.render(scene, tmp_path / "whitted.exr")["rgba"][..., :3]
+    bs.use_cycles(scene, 64)
+    scene.cycles.max_bounces = scene.cycles.glossy_bounces = 4
+    cycles = bs.render(scene, tmp_path / "cycles.exr")["rgba"][..., :3]
+    centres = (slice(4, 12), slice(4, 12)), (slice(4, 12), slice(20, 28))  # two cells, inside
+    for cell in centres:
+        w, c = whitted[cell].mean(axis=(0, 1)), cycles[cell].mean(axis=(0, 1))
+        np.testing.assert_allclose(w, c, rtol=0.04, atol=0.02)
+    reds = [whitted[cell][..., 0].mean() for cell in centres]
+    assert abs(reds[0] - reds[1]) > 0.5  # one cell red, the other blue
+
+
+def test_a_textured_metal_under_a_coat_keeps_the_socket_colour_with_a_note(addon):
+    from whitted.engine.sync.materials import material_row
+
+    material = _checkered_metal(principled=True)
+    material.node_tree.nodes["Principled BSDF"].inputs["Coat Weight"].default_value = 1.0
+    notes: list[str] = []
+    row = material_row(material, notes)
+    assert row["glossy_tint_mean"] == (0.0, 0.0, 0.0)
+    assert any("metallic part" in note for note in notes), notes
