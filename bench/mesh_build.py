@@ -1,0 +1,139 @@
+"""What a heavy mesh costs before the first ray: baking and Embree build against raw Embree.
+
+A smooth UV sphere of about N triangles (corner normals, one material, seen whole) is baked
+(validation, placement relative to the camera, float32 corners, corner normals) and its
+Embree scenes built by the tracer; the same float32 triangles are then committed to a raw
+embreex scene in the same run, best of ``--repeat``. Prints seconds per stage, the tracer's
+build (bake + Embree) over raw Embree, and the first tile's trace for scale.
+
+Run: ./whitted bench mesh_build [--repeat N] [--sizes TRIANGLES ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from engine.tracer.accel import _embreex
+from engine.tracer.renderer import Renderer
+from engine.tracer.scene import (
+    Camera,
+    Light,
+    LightType,
+    Materials,
+    Mesh,
+    Scene,
+    Spheres,
+)
+from engine.tracer.settings import RenderSettings
+
+
+def smooth_sphere(triangles: int) -> Mesh:
+    """A UV sphere of radius 1 at the origin with about ``triangles`` triangles and radial
+    corner normals."""
+    rings = max(4, int(np.sqrt(triangles / 4.0)))
+    segments = 2 * rings
+    theta = np.linspace(0.0, np.pi, rings + 1)
+    phi = np.linspace(0.0, 2.0 * np.pi, segments + 1)
+    t, p = np.meshgrid(theta, phi, indexing="ij")
+    verts = np.stack([np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)], -1).reshape(-1, 3)
+    index = np.arange(verts.shape[0]).reshape(rings + 1, segments + 1)
+    a, b = index[:-1, :-1].ravel(), index[1:, :-1].ravel()
+    c, d = index[1:, 1:].ravel(), index[:-1, 1:].ravel()
+    tris = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)]).astype(np.int32)
+    normals = verts / np.maximum(np.linalg.norm(verts, axis=1, keepdims=True), 1e-12)
+    return Mesh(
+        verts,
+        tris,
+        np.zeros(tris.shape[0], np.int32),
+        corner_normals=normals[tris],
+        name="sphere",
+    )
+
+
+def scene_of(mesh: Mesh) -> Scene:
+    camera = np.eye(4)
+    camera[:3, 3] = (0.0, 0.0, 4.0)
+    grey = Materials(
+        ka=np.full((1, 3), 0.8),
+        kd=np.full((1, 3), 0.8),
+        ks=np.zeros((1, 3)),
+        shininess=np.ones(1),
+        mirror=np.zeros((1, 3)),
+        alpha=np.ones(1),
+        ior=np.ones(1),
+        fresnel=np.zeros(1, np.int8),
+        emission=np.zeros((1, 3)),
+    )
+    sun = Light(LightType.SUN, (1.0, 1.0, 1.0), 3.0, np.eye(4))
+    return Scene(Camera(camera), grey, [mesh], Spheres.empty(), [sun])
+
+
+def raw_embree(vertices32: np.ndarray) -> float:
+    """Seconds to commit ``vertices32`` (m, 3, 3) to a robust embreex scene."""
+    rtcore_scene, mesh_construction, device = _embreex()
+    start = time.perf_counter()
+    scene = rtcore_scene.EmbreeScene(device, robust=True)
+    mesh_construction.TriangleMesh(scene, vertices32)
+    scene.run(np.zeros((1, 3), np.float32), np.ones((1, 3), np.float32), dists=0.0)
+    return time.perf_counter() - start
+
+
+def measure(triangles: int, repeat: int) -> dict:
+    sc = scene_of(smooth_sphere(triangles))
+    settings = RenderSettings(width=160, height=120, samples=1, threads=1)
+    bakes, builds, traces, embree = [], [], [], []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        renderer = Renderer(sc, settings)
+        baked = time.perf_counter()
+        moment = renderer.moments[0]
+        moment.integrator  # noqa: B018 - builds the Embree scenes
+        built = time.perf_counter()
+        for _ in renderer.render_tiles():
+            pass
+        traced = time.perf_counter()
+        bakes.append(baked - start)
+        builds.append(built - baked)
+        traces.append(traced - built)
+        vertices32 = np.ascontiguousarray(moment.geometry.triangles.vertices32)
+        embree.append(raw_embree(vertices32))
+    return {
+        "triangles": len(moment.geometry.triangles),
+        "bake": min(bakes),
+        "build": min(builds),
+        "trace": min(traces),
+        "embree": min(embree),
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=3, help="runs of each, the best counts")
+    parser.add_argument(
+        "--sizes", type=int, nargs="*", default=[10_000, 100_000, 1_000_000], help="triangles"
+    )
+    args = parser.parse_args()
+    print(
+        f"{'triangles':>10} {'bake s':>8} {'embree build s':>15} {'raw embree s':>13} "
+        f"{'(bake+build)/raw':>17} {'us/triangle':>12} {'trace s':>8}"
+    )
+    for size in args.sizes:
+        row = measure(size, args.repeat)
+        whole = row["bake"] + row["build"]
+        print(
+            f"{row['triangles']:>10} {row['bake']:>8.3f} {row['build']:>15.3f} "
+            f"{row['embree']:>13.3f} {whole / row['embree']:>17.1f} "
+            f"{whole / row['triangles'] * 1e6:>12.2f} {row['trace']:>8.3f}"
+        )
+
+
+if __name__ == "__main__":
+    main()
