@@ -391,7 +391,7 @@ def add(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> Closure:
         fresnel=refractive.fresnel,
         emission=wa * a.emission + wb * b.emission,
         holdout=wa * a.holdout + wb * b.holdout,
-        texture=diffuse_texture(a, b, wa, wb),
+        texture=_summed_texture(a, b, wa, wb),
         normal_map=a.normal_map if a.normal_map is not None else b.normal_map,
         bump=a.bump if a.bump is not None else b.bump,
         roughness_texture=_stronger(a.roughness_texture, b.roughness_texture, spec_a, spec_b),
@@ -413,6 +413,18 @@ def add(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> Closure:
         grazing_dielectric=_share(dielectric_a + dielectric_b, rise_a + rise_b),
         grazing_shininess=_rough_rise_exponent(a, b, wa, wb),
     )
+
+
+def _summed_texture(a: Closure, b: Closure, wa: float, wb: float) -> TextureRef | None:
+    """The texture of wa*a + wb*b: a textured metal's where its tint is kept
+    (:func:`_tinted_metal`), else the diffuse parts' (:func:`diffuse_texture`): a metal's
+    texture is its reflectance, not a diffuse colour, and tints nothing in other sums."""
+    if _tinted_metal(a, b) is not None:
+        return a.texture if a.glossy_tint_mean is not None else b.texture
+    diffuse_a, diffuse_b = (
+        replace(c, texture=None) if c.glossy_tint_mean is not None else c for c in (a, b)
+    )
+    return diffuse_texture(diffuse_a, diffuse_b, wa, wb)
 
 
 def _tinted_metal(a: Closure, b: Closure) -> np.ndarray | None:

@@ -416,7 +416,14 @@ class _Walker:
                 f"{self.owner}: {node.name} mixes diffuse parts of different textures; "
                 "the stronger one's texture tints both"
             )
-        return closures.add(a, b, wa, wb)
+        summed = closures.add(a, b, wa, wb)
+        metals = (a.glossy_tint_mean is not None) + (b.glossy_tint_mean is not None)
+        if metals and summed.glossy_tint_mean is None:
+            self.notes.append(
+                f"{self.owner}: {node.name} mixes a textured metal with a shader that "
+                "reflects; the metal takes its texture's mean colour"
+            )
+        return summed
 
 
 def material_closure(material, notes: list[str], images: ImageCache | None = None) -> Closure:

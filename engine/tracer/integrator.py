@@ -34,6 +34,7 @@ from .shading import (
     ShadingPoints,
     occlusion_visibility,
     shade,
+    surface_world_light,
     textured_world_light,
     view_rise,
     world_light,
@@ -496,6 +497,9 @@ class Integrator:
             _scatter_add(buf.holdout, r.sample[camera], r.weight[camera].mean(axis=1) * share)
 
         # Local illumination.
+        tint, rise_tint = (
+            self._base_tint(mat, ph, sh, uh, vh, p, frame) if self.plan.textures else (None, None)
+        )
         points = ShadingPoints(
             p,
             shadow_base,
@@ -508,7 +512,7 @@ class Integrator:
             pixel[r.sample],
             sample_index[r.sample],
             depth,
-            self._base_tint(mat, ph, sh, uh, vh, p, frame) if self.plan.textures else None,
+            tint,
             None if unbent is None else scale(unbent, side),
             self._roughness(mat, ph, sh, uh, vh, p, frame) if self.plan.textures else None,
             None if unbent is None else valid_reflection_normals(ng_f, view, ns_f),
@@ -517,6 +521,7 @@ class Integrator:
             view_rise(self.lighting.terms, mat, dot(ns_f, view)) if self.plan.grazing else None,
             self.plan.reflection and depth < self.settings.max_depth,
             unmixed,
+            rise_tint,
         )
         if "ao" in buf.aovs:
             self._occlusion(buf, r, points, mat, coverage, stats)
@@ -546,7 +551,7 @@ class Integrator:
 
         split = None
         if self.light_passes:
-            split = self._split_at(r, mat, coverage, entering, ns_f, view, catching, points.tint)
+            split = self._split_at(r, mat, coverage, entering, ns_f, view, catching, points)
             self._write_light(buf.aovs, r, local, highlights, glow, points, split, catching)
         if not (self.plan.reflection or self.plan.refraction):
             return None
@@ -557,9 +562,7 @@ class Integrator:
             return None
         with stats.timed("spawn"):
             if split is None:
-                split = self._split_at(
-                    r, mat, coverage, entering, ns_f, view, catching, points.tint
-                )
+                split = self._split_at(r, mat, coverage, entering, ns_f, view, catching, points)
             on_closed = np.zeros(len(r), bool)
             tri_rows = np.flatnonzero(ph != NO_HIT)
             on_closed[tri_rows] = self.geo.triangles.closed[ph[tri_rows]]
@@ -710,12 +713,17 @@ class Integrator:
         emitted = glowing if glow is None else glowing * (1.0 + glow)
         emitted = emitted * cover
         world = world_light(terms, m, points.rise) - glowing  # alpha Ka Ia
-        glossy_world = (
-            world - textured_world_light(terms, m, points.rise)
-        ) * cover  # > min(Ka, Kd)
+        glossy_world = world - textured_world_light(terms, m, points.rise)  # > min(Ka, Kd)
         ka, kd = rows(self.mat.ka, m), rows(self.mat.kd, m)
+        ka_rise = rows(self.mat.ka_rise, m)
+        if points.rise_tint is not None:  # a textured metal's world light is all glossy
+            metal = np.flatnonzero(terms.glossy_tinted[m])
+            glossy_world[metal] = (surface_world_light(terms, points) - glowing)[metal]
+            ka[metal] *= points.tint[metal]
+            ka_rise[metal] *= points.rise_tint[metal]
+        glossy_world = glossy_world * cover
         if points.rise is not None:
-            ka += rows(self.mat.ka_rise, m) * points.rise[:, None]
+            ka += ka_rise * points.rise[:, None]
             kd += rows(self.mat.kd_rise, m) * points.rise[:, None]
         glossy = highlights + glossy_world
         if catching is not None:  # shadow catchers seen by the camera add no light of theirs
@@ -882,18 +890,30 @@ class Integrator:
         geo = self.geo
         return hit_tint(self.textures, column, geo, material, prim, sphere, u, v, p, frame=frame)
 
-    def _base_tint(self, material, prim, sphere, u, v, p, frame) -> np.ndarray | None:
+    def _base_tint(self, material, prim, sphere, u, v, p, frame) -> tuple:
         """The colour textures' colours (n, 3) at hits (see :meth:`_tint`), none below 0:
         Cycles clamps a base colour there (colour nodes can go negative); over their mean
-        where they tint a metal's reflection (Materials.glossy_tint_mean)."""
+        where they are a metal's reflectance C (Materials.glossy_tint_mean), with what
+        that metal's rise toward grazing views takes there, (1 - C) / (1 - mean) (1
+        elsewhere; None where no hit is such a metal). (None, None) where no hit has one."""
         tint = self._tint(material, prim, sphere, u, v, p, self.mat.texture, frame)
         if tint is None:
-            return None
+            return None, None
         tint = np.maximum(tint, 0.0)
         metal = np.flatnonzero(self.mat.glossy_tinted[material])
-        if metal.size:
-            tint[metal] /= self.mat.glossy_tint_mean[material[metal]]
-        return tint
+        if metal.size == 0:
+            return tint, None
+        mean = self.mat.glossy_tint_mean[material[metal]]
+        rise_tint = np.ones_like(tint)
+        below_white = mean < 1.0
+        rise_tint[metal] = np.where(
+            below_white,
+            np.maximum(1.0 - np.minimum(tint[metal], 1.0), 0.0)
+            / np.where(below_white, 1.0 - mean, 1.0),
+            1.0,
+        )
+        tint[metal] /= mean
+        return tint, rise_tint
 
     def _roughness(self, material, prim, sphere, u, v, p, frame) -> np.ndarray | None:
         """GGX roughness (n,) at hits from the materials' roughness textures (their
@@ -1032,7 +1052,7 @@ class Integrator:
         )
         return bumped_normals(base, du, dv, heights, strength, distance)
 
-    def _split_at(self, r, mat, coverage, entering, ns_f, view, stop=None, tint=None) -> Split:
+    def _split_at(self, r, mat, coverage, entering, ns_f, view, stop=None, points=None) -> Split:
         """How the hits of ``r`` divide what arrives along the rays between mirror and
         refraction (TIR sends all to the mirror, mirrors rise by Fresnel toward grazing
         views); ``coverage`` (n,) is the alpha masks' opacity factor at the hits (None: no
@@ -1056,15 +1076,16 @@ class Integrator:
         fresnel = fresnel_by_mode(split_by, cos_i, cos_t, n_v, n_t, tir)
         fresnel = np.where(transmissive & tir, 1.0, fresnel)
         shared = ((1.0 - alpha) * fresnel)[:, None] * self.mat.reflection_tint[mat]
-        mirror = self.mat.mirror[mat]
+        mirror, mirror_rise = self.mat.mirror[mat], self.mat.mirror_rise[mat]
+        if points is not None and points.rise_tint is not None:  # a textured metal's colour
+            metal = self.mat.glossy_tinted[mat][:, None]
+            mirror = np.where(metal, mirror * points.tint, mirror)
+            mirror_rise = np.where(metal, mirror_rise * points.rise_tint, mirror_rise)
         rise = (
             view_rise(self.lighting.terms, mat, cos_i, damped=False) if self.plan.grazing else None
         )
         if rise is not None:
-            mirror = mirror + self.mat.mirror_rise[mat] * rise[:, None]
-        if tint is not None:  # a textured metal mirrors in its colour
-            metal = self.mat.glossy_tinted[mat]
-            mirror = np.where(metal[:, None], mirror * tint, mirror)
+            mirror = mirror + mirror_rise * rise[:, None]
         reflect = alpha[:, None] * mirror + shared
         refract = ((1.0 - alpha) * (1.0 - fresnel))[:, None] * self.mat.transmission[mat]
         if stop is not None:

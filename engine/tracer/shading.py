@@ -113,6 +113,10 @@ class ShadingPoints:
     # (n,) the hit each point shades (the points of one hit, the shaders of a per-hit Mix
     # Shader, share its shadow rays); None: every point is its own hit
     hit: np.ndarray | None = None
+    # (n, 3) what a textured metal's rise toward grazing views takes at the points, (1 - C)
+    # / (1 - mean) for its texture's colour C (its reflectance rises from C to white), 1
+    # elsewhere; None: no point is a textured metal (Materials.glossy_tint_mean)
+    rise_tint: np.ndarray | None = None
 
     def part(self, run: slice) -> ShadingPoints:
         """The points ``run`` (views, no copies)."""
@@ -233,13 +237,30 @@ def textured_world_light(
     terms: MaterialTerms, material: np.ndarray, rise: np.ndarray | None
 ) -> np.ndarray:
     """(n, 3) ``terms.ambient``, the share of the world's light a texture tints, of the
-    points' materials at their rise ``rise`` (None: none): min(Ka, Kd) of the risen terms."""
+    points' materials at their rise ``rise`` (None: none): min(Ka, Kd) of the risen terms;
+    a textured metal's Ka facing the view (its rise takes the texture its own way, see
+    :func:`surface_world_light`)."""
     if rise is None:
         return rows(terms.ambient, material)
     r = rise[:, None]
     ka = rows(terms.ka_world, material) + rows(terms.ka_world_rise, material) * r
     kd = rows(terms.kd_world, material) + rows(terms.kd_world_rise, material) * r
-    return np.where(terms.glossy_tinted[material][:, None], ka, np.minimum(ka, kd))
+    metal = terms.glossy_tinted[material][:, None]
+    return np.where(metal, rows(terms.ka_world, material), np.minimum(ka, kd))
+
+
+def surface_world_light(terms: MaterialTerms, points: ShadingPoints) -> np.ndarray:
+    """(n, 3) the world's light (and the emission) the points send toward the viewer:
+    :func:`world_light`, its textured share tinted by the points' colour and a textured
+    metal's rise by its ``rise_tint``."""
+    m = points.material
+    out = world_light(terms, m, points.rise)
+    if points.tint is not None:
+        out += textured_world_light(terms, m, points.rise) * (points.tint - 1.0)
+    if points.rise_tint is not None and points.rise is not None:
+        rise = rows(terms.ka_world_rise, m) * points.rise[:, None]
+        out += rise * (points.rise_tint - 1.0)
+    return out
 
 
 @dataclass(frozen=True)
@@ -308,12 +329,11 @@ def _shade_run(
     shadow_samples, seed = lighting.shadow_samples, lighting.seed
     m = points.material
     kd = rows(terms.diffuse, m)
-    out = world_light(terms, m, points.rise)
+    out = surface_world_light(terms, points)
     if points.rise is not None:
         kd += rows(terms.diffuse_rise, m) * points.rise[:, None]
     if points.tint is not None:
         kd *= points.tint
-        out += textured_world_light(terms, m, points.rise) * (points.tint - 1.0)
     if unshadowed is not None:
         unshadowed[:] = out
     spec_rows = np.flatnonzero(terms.has_highlight[m])
@@ -325,10 +345,7 @@ def _shade_run(
     if points.roughness is not None:
         lobe_scale, e, textured_lobes = _rough_lobes(points.roughness[spec_rows], e)
         ks = ks * lobe_scale[:, None]
-    if points.tint is not None:  # a textured metal's highlight takes its colour
-        tinted = terms.glossy_tinted[m[spec_rows]]
-        if tinted.any():
-            ks = np.where(tinted[:, None], ks * points.tint[spec_rows], ks)
+
     # Only hits that reflect light directly sample lights and cast shadow rays.
     responds = terms.responds[m]
     if points.coverage is not None:
@@ -353,6 +370,11 @@ def _shade_run(
         ks_rise = rows(terms.specular_rise, m[spec_rows]) * ratio[:, None]
         if lobe_scale is not None:
             ks_rise *= lobe_scale[:, None]
+    if points.rise_tint is not None:  # a textured metal's highlight takes its colour
+        tinted = terms.glossy_tinted[m[spec_rows]][:, None]
+        ks = np.where(tinted, ks * points.tint[spec_rows], ks)
+        if ks_rise is not None:
+            ks_rise = np.where(tinted, ks_rise * points.rise_tint[spec_rows], ks_rise)
     starts = None  # shadow-ray starts, the same for every light: made at the first need
     plane = None  # the points' geometric planes, for mesh lights: made at the first need
     bend = None if points.unbent is None else _bend(points)

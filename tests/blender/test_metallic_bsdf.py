@@ -113,3 +113,61 @@ def test_a_textured_metal_under_a_coat_keeps_the_socket_colour_with_a_note(addon
     row = material_row(material, notes)
     assert row["glossy_tint_mean"] == (0.0, 0.0, 0.0)
     assert any("metallic part" in note for note in notes), notes
+
+
+def test_a_textured_rough_metals_light_passes_are_glossy_as_in_cycles(addon, tmp_path):
+    """A rough Principled metal of a checkered Base Color under a white world: all of its
+    light is Glossy Direct (1, as in Cycles), none Diffuse, and Glossy Color shows each
+    cell's colour, within 5 % of Cycles or 0.02 (the rough lobe's albedo E(F0) is the one
+    of the texture's mean, scaled: a channel of 0.1 reads 0.094 where Cycles has 0.113)."""
+    passes = {}
+    for engine in ("WHITTED", "CYCLES"):
+        scene = bs.new_scene(engine, (32, 32))
+        if engine == "CYCLES":
+            bs.use_cycles(scene, 64)
+            scene.cycles.max_bounces = scene.cycles.glossy_bounces = 4
+        else:
+            scene.whitted.samples = 4
+        bs.add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=2.0)
+        material = _checkered_metal(principled=True)
+        material.node_tree.nodes["Principled BSDF"].inputs["Roughness"].default_value = 0.5
+        bs.add_mesh(scene, "plane", material, size=4.0)
+        background = scene.world.node_tree.nodes["Background"]
+        background.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+        background.inputs["Strength"].default_value = 1.0
+        layer = scene.view_layers[0]
+        for name in ("diffuse_direct", "glossy_direct", "glossy_color"):
+            setattr(layer, f"use_pass_{name}", True)
+        passes[engine] = bs.render_passes(scene, tmp_path / f"{engine}.exr")
+
+    def channel(engine: str, name: str, cell) -> np.ndarray:
+        rgb = np.stack([passes[engine][f"ViewLayer.{name}.{c}"] for c in "RGB"], axis=-1)
+        return rgb[cell].mean(axis=(0, 1))
+
+    for cell in ((slice(4, 12), slice(4, 12)), (slice(4, 12), slice(20, 28))):
+        assert channel("WHITTED", "Diffuse Direct", cell) == pytest.approx(np.zeros(3), abs=1e-4)
+        np.testing.assert_allclose(channel("WHITTED", "Glossy Direct", cell), 1.0, rtol=0.02)
+        np.testing.assert_allclose(
+            channel("WHITTED", "Glossy Color", cell),
+            channel("CYCLES", "Glossy Color", cell),
+            rtol=0.05,
+            atol=0.02,
+        )
+
+
+def test_a_textured_metal_mixed_with_a_diffuse_lends_the_diffuse_no_texture(addon):
+    """A constant Mix of a Diffuse and a checkered Metallic: the metal's texture is its
+    reflectance, so the Diffuse stays plain; the metal takes the texture's mean (noted)."""
+    from whitted.engine.sync.materials import material_row
+
+    material = _checkered_metal(principled=False)
+    nodes, links = material.node_tree.nodes, material.node_tree.links
+    diffuse = nodes.new("ShaderNodeBsdfDiffuse")
+    mix = nodes.new("ShaderNodeMixShader")
+    links.new(diffuse.outputs[0], mix.inputs[1])
+    links.new(nodes["Metallic BSDF"].outputs[0], mix.inputs[2])
+    links.new(mix.outputs[0], nodes["Material Output"].inputs["Surface"])
+    notes: list[str] = []
+    row = material_row(material, notes)
+    assert row["texture"] is None and row["glossy_tint_mean"] == (0.0, 0.0, 0.0)
+    assert any("mixes a textured metal" in note for note in notes), notes

@@ -68,3 +68,24 @@ def test_a_textured_metals_highlight_takes_each_cells_colour():
     assert cells.shape == (2, 3)
     blue, red = (cells[0], cells[1]) if cells[0][2] > cells[1][2] else (cells[1], cells[0])
     np.testing.assert_allclose(red / blue, np.array(RED) / np.array(BLUE), rtol=1e-4)  # 5 digits
+
+
+def test_a_textured_metal_mirror_rises_from_each_cells_colour_to_white_toward_grazing():
+    """Seen at N.V = 0.3: the mirror F0 C / mean plus its rise (1 - mean) S times
+    (1 - C) / (1 - mean), Schlick's S = (1 - 0.3)^5: C + (1 - C) S per cell, never above 1."""
+    row = diffuse(
+        (0.0, 0.0, 0.0),
+        mirror=MEAN,
+        mirror_rise=tuple(1.0 - np.array(MEAN)),
+        texture=0,
+        glossy_tint_mean=MEAN,
+    )
+    world = World(background=(1.0, 1.0, 1.0), ambient=(0.0, 0.0, 0.0))
+    sc = _floor(row, world)
+    cos = 0.3
+    eye = np.array([0.0, -np.sqrt(1.0 - cos * cos), cos]) * 5.0
+    sc.camera = scenes.ortho_camera(scenes.look_at(eye, (0.0, 0.0, 0.0)), 1.0)
+    image, _ = render(sc, settings(16, 16))
+    s = (1.0 - cos) ** 5
+    want = np.array(sorted(tuple(np.array(c) + (1.0 - np.array(c)) * s) for c in (BLUE, RED)))
+    assert _cells(image) == pytest.approx(want, abs=2e-3)
