@@ -1,6 +1,6 @@
 """What a heavy mesh costs before the first ray: baking and Embree build against raw Embree.
 
-A smooth UV sphere of about N triangles (corner normals, one material, seen whole) is baked
+A smooth height field of about N triangles (corner normals, one material, seen whole) is baked
 (validation, placement relative to the camera, float32 corners, corner normals) and its
 Embree scenes built by the tracer; the same float32 triangles are then committed to a raw
 embreex scene in the same run, best of ``--repeat``. Prints seconds per stage, the tracer's
@@ -35,26 +35,28 @@ from engine.tracer.scene import (
 from engine.tracer.settings import RenderSettings
 
 
-def smooth_sphere(triangles: int) -> Mesh:
-    """A UV sphere of radius 1 at the origin with about ``triangles`` triangles and radial
-    corner normals."""
-    rings = max(4, int(np.sqrt(triangles / 4.0)))
-    segments = 2 * rings
-    theta = np.linspace(0.0, np.pi, rings + 1)
-    phi = np.linspace(0.0, 2.0 * np.pi, segments + 1)
-    t, p = np.meshgrid(theta, phi, indexing="ij")
-    verts = np.stack([np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)], -1).reshape(-1, 3)
-    index = np.arange(verts.shape[0]).reshape(rings + 1, segments + 1)
+def wavy_grid(triangles: int) -> Mesh:
+    """A 2 m square height field z = 0.1 sin(3x) cos(3y) of about ``triangles`` triangles
+    (none degenerate, so every one is kept) with its exact normals at the corners."""
+    cells = max(2, int(np.sqrt(triangles / 2.0)))
+    xs = np.linspace(-1.0, 1.0, cells + 1)
+    x, y = (a.ravel() for a in np.meshgrid(xs, xs, indexing="ij"))
+    z = 0.1 * np.sin(3.0 * x) * np.cos(3.0 * y)
+    verts = np.stack([x, y, z], axis=1)
+    slope_x = 0.3 * np.cos(3.0 * x) * np.cos(3.0 * y)
+    slope_y = -0.3 * np.sin(3.0 * x) * np.sin(3.0 * y)
+    normals = np.stack([-slope_x, -slope_y, np.ones_like(x)], axis=1)
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    index = np.arange(verts.shape[0]).reshape(cells + 1, cells + 1)
     a, b = index[:-1, :-1].ravel(), index[1:, :-1].ravel()
     c, d = index[1:, 1:].ravel(), index[:-1, 1:].ravel()
     tris = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)]).astype(np.int32)
-    normals = verts / np.maximum(np.linalg.norm(verts, axis=1, keepdims=True), 1e-12)
     return Mesh(
         verts,
         tris,
         np.zeros(tris.shape[0], np.int32),
         corner_normals=normals[tris],
-        name="sphere",
+        name="wavy grid",
     )
 
 
@@ -87,7 +89,7 @@ def raw_embree(vertices32: np.ndarray) -> float:
 
 
 def measure(triangles: int, repeat: int) -> dict:
-    sc = scene_of(smooth_sphere(triangles))
+    sc = scene_of(wavy_grid(triangles))
     settings = RenderSettings(width=160, height=120, samples=1, threads=1)
     bakes, builds, traces, embree = [], [], [], []
     for _ in range(repeat):
