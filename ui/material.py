@@ -83,7 +83,8 @@ class MATERIAL_PT_whitted(WhittedPanel, bpy.types.Panel):
         for key, label in TEXTURE_LABELS:
             if row.get(key) is not None:
                 split = col.split(factor=0.35)
-                split.label(text=label)
+                metal = key == "texture" and any(row.get("glossy_tint_mean", ()))
+                split.label(text="Texture x reflection" if metal else label)
                 split.label(text=texture_label(row[key].texture))
         for note in notes:
             box.label(text=note.split(": ", 1)[-1], icon="INFO")
@@ -103,7 +104,7 @@ TEXTURE_LABELS = (
     ("roughness_texture", "Roughness"),
     ("normal_texture", "Normal Map"),
     ("bump_texture", "Bump"),
-    ("displacement_texture", "Displacement (as bump)"),
+    ("displacement_texture", "Displacement"),
     ("alpha_texture", "Alpha Mask"),
     ("mix_texture", "Shader Mix"),
 )

@@ -171,3 +171,31 @@ def test_a_textured_metal_mixed_with_a_diffuse_lends_the_diffuse_no_texture(addo
     row = material_row(material, notes)
     assert row["texture"] is None and row["glossy_tint_mean"] == (0.0, 0.0, 0.0)
     assert any("mixes a textured metal" in note for note in notes), notes
+
+
+class _Layout:
+    """Records the labels a panel draws (box, column and split all draw into it)."""
+
+    def __init__(self) -> None:
+        self.labels: list[str] = []
+
+    def box(self):
+        return self
+
+    def column(self, align: bool = False):
+        return self
+
+    def split(self, factor: float = 0.5):
+        return self
+
+    def label(self, text: str = "", icon: str = "NONE") -> None:
+        self.labels.append(text)
+
+
+@pytest.mark.parametrize("principled, role", [(True, "Texture x reflection")])
+def test_the_material_panel_says_a_metals_texture_colours_its_reflection(addon, principled, role):
+    from whitted.ui.material import MATERIAL_PT_whitted
+
+    layout = _Layout()
+    MATERIAL_PT_whitted.draw_resolved(layout, _checkered_metal(principled))
+    assert role in layout.labels and "Texture x Kd" not in layout.labels
