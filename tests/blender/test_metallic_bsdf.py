@@ -192,10 +192,9 @@ class _Layout:
         self.labels.append(text)
 
 
-@pytest.mark.parametrize("principled, role", [(True, "Texture x reflection")])
-def test_the_material_panel_says_a_metals_texture_colours_its_reflection(addon, principled, role):
+def test_the_material_panel_says_a_metals_texture_colours_its_reflection(addon):
     from whitted.ui.material import MATERIAL_PT_whitted
 
     layout = _Layout()
-    MATERIAL_PT_whitted.draw_resolved(layout, _checkered_metal(principled))
-    assert role in layout.labels and "Texture x Kd" not in layout.labels
+    MATERIAL_PT_whitted.draw_resolved(layout, _checkered_metal(principled=True))
+    assert "Texture x reflection" in layout.labels and "Texture x Kd" not in layout.labels
