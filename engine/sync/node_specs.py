@@ -250,4 +250,5 @@ COLOR_NODES = {
     "ShaderNodeRGBToBW": _one_colour_spec(ColorNode.GREY, "Color"),
     "ShaderNodeVectorRotate": _vector_rotate_spec,
     "ShaderNodeFloatCurve": _float_curve_spec,
+    "ShaderNodeBlackbody": _one_colour_spec(ColorNode.BLACKBODY, "Temperature"),
 }

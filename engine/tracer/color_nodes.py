@@ -47,6 +47,7 @@ class ColorNode(enum.IntEnum):
     # factor, value; params: min x, max x, extrapolate (0/1); a (size, 3) table, the baked
     # curve in each column (a Float Curve node)
     FLOAT_CURVE = 21
+    BLACKBODY = 22  # temperature (kelvin): the colour of a black body (engine.tracer.blackbody)
 
 
 # per kind, which inputs are colours (the others are values)
@@ -73,6 +74,7 @@ COLOR_INPUTS = {
     ColorNode.GREY: (True,),
     ColorNode.VECTOR_ROTATE: (True, True, True, False, True),
     ColorNode.FLOAT_CURVE: (False, False),
+    ColorNode.BLACKBODY: (False,),
 }
 # kinds whose output is a value (a grey where a colour is read)
 VALUE_OUTPUTS = {

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import brick, color_nodes, magic, noise, voronoi, white_noise
+from .blackbody import blackbody
 from .color_nodes import (
     COLOR_INPUTS,
     LUMINANCE,
@@ -360,6 +361,8 @@ class ColorOp:
             return color_nodes.curves(grey, x[0], table, p[0], p[1], bool(p[2]))[..., 0]
         if kind == ColorNode.VECTOR_ROTATE:
             return color_nodes.vector_rotate(*x, self.blend, bool(p[0]))
+        if kind == ColorNode.BLACKBODY:
+            return blackbody(x[0])
         return color_nodes.combine(*x, self.blend)
 
     @property

@@ -446,3 +446,17 @@ def test_rgb_to_bw_gives_the_luminance_and_a_float_curve_reads_its_table():
     table = np.repeat(np.linspace(0.0, 1.0, 5)[:, None] ** 2, 3, axis=1)  # x^2 at 0, 1/4 ..
     curve = ColorOp(ColorNode.FLOAT_CURVE, (0.5, 0.5), (0.0, 1.0, 0.0), table=table)
     assert constant_color(curve)[0] == pytest.approx(0.5 * 0.5 + 0.5 * 0.25)  # mixed by 1/2
+
+
+def test_a_blackbody_colour_has_luminance_one_and_holds_beyond_cycles_range():
+    from engine.tracer.blackbody import blackbody
+
+    colors = blackbody(np.array([300.0, 800.0, 2000.0, 6500.0, 12000.0, 40000.0, np.nan]))
+    np.testing.assert_allclose(colors @ color_nodes.LUMINANCE, 1.0, rtol=1e-9)
+    np.testing.assert_array_equal(colors[0], colors[1])  # below 800 K: 800 K's
+    np.testing.assert_array_equal(colors[5], colors[4])  # above 12000 K: 12000 K's
+    np.testing.assert_array_equal(colors[6], colors[1])
+    assert colors[2][0] > colors[3][0] > colors[4][0]  # cooler is redder
+    assert colors[2][2] < colors[3][2] < colors[4][2]
+    op = ColorOp(ColorNode.BLACKBODY, (6500.0,))
+    np.testing.assert_allclose(constant_color(op), blackbody(6500.0))
