@@ -1,6 +1,7 @@
 """Blender lights -> tracer Lights, in Cycles' units.
 
-Colour is Blender's colour x blackbody colour (when "Use Temperature" is on) x 2^exposure.
+Colour is Blender's colour x blackbody colour (when "Use Temperature" is on) x 2^exposure x
+the Emission of the light's node tree.
 A light with "Normalize" off is given the power that, normalised, emits the same
 radiance: ``power x area``, with the area Cycles uses (``Light::area``).
 """
@@ -8,11 +9,13 @@ radiance: ``power x area``, with the area Cycles uses (``Light::area``).
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 
 from ..tracer.scene import AreaShape, Light, LightType
 from .convert import matrix, rgb
+from .shader_values import socket_value, upstream
 
 # Spreads below a degree render as a degree: a soft box that narrow is a beam Cycles also
 # renders (a spread of 0 gave 3 % less light than 1 degree there, 64 samples), not nothing.
@@ -31,13 +34,38 @@ SHAPES = {
 }
 
 
-def light_color(data) -> tuple[float, float, float]:
-    """Linear RGB multiplier of the light's power: colour x temperature x 2^exposure."""
+def light_color(data, notes: list[str] | None = None) -> tuple[float, float, float]:
+    """Linear RGB multiplier of the light's power: colour x temperature x 2^exposure x what
+    its node tree emits (:func:`node_emission`)."""
     color = np.array(rgb(data.color))
     if getattr(data, "use_temperature", False):
         color = color * np.array(rgb(data.temperature_color))
     color = color * 2.0 ** float(getattr(data, "exposure", 0.0))
+    color = color * node_emission(data, [] if notes is None else notes)
     return (float(color[0]), float(color[1]), float(color[2]))
+
+
+def node_emission(data, notes: list[str]) -> np.ndarray:
+    """(3,) what a light's node tree multiplies its colour by, as Cycles evaluates it: the
+    Emission shader's Color x Strength on the Light Output (constants, or graphs of
+    constants such as a Blackbody, folded); 0 with nothing on the output; 1 without a tree
+    in use, or for a shader or texture read per direction (noted)."""
+    with warnings.catch_warnings():  # use_nodes is deprecated in 5.x, meaningful in 4.x
+        warnings.simplefilter("ignore", DeprecationWarning)
+        tree = data.node_tree if getattr(data, "use_nodes", False) else None
+    output = tree.get_output_node("CYCLES") if tree is not None else None
+    if output is None:
+        return np.ones(3)
+    up = upstream(output.inputs["Surface"])
+    owner = f"light '{data.name}'"
+    if up.node is None:
+        return np.zeros(3)
+    if up.node.bl_idname != "ShaderNodeEmission" or up.node.mute:
+        notes.append(f"{owner}: {up.node.name} on its Light Output is not read")
+        return np.ones(3)
+    color = socket_value(up.node.inputs["Color"], notes, owner, up.groups)
+    strength = socket_value(up.node.inputs["Strength"], notes, owner, up.groups)
+    return np.array(color[:3], np.float64) * float(strength)
 
 
 def cycles_area(data, world: np.ndarray) -> float:
@@ -74,7 +102,7 @@ def sync_light(
     is_area = data.type == "AREA"
     return Light(
         type=TYPES[data.type],
-        color=light_color(data),
+        color=light_color(data, notes),
         power_w=power,
         matrix=world,
         radius_m=0.0 if data.type in ("SUN", "AREA") else float(data.shadow_soft_size),

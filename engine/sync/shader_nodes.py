@@ -43,7 +43,10 @@ from .textures import (
 
 MAX_NESTING = 64  # deeper Mix/Add trees than this are cut off (and noted)
 EMISSION_MEAN_FLOOR = 1e-6  # an emission texture's mean colour, at least (per channel)
-METAL_MEAN_FLOOR = 1e-3  # a metal's base colour texture's mean, at least (per channel)
+# a metal's base colour texture's mean, per channel: at least the floor, and below 1 so
+# that its rise toward grazing views, (1 - mean) for a smooth metal, can be spread over
+# the texels as (1 - C) / (1 - mean)
+METAL_MEAN_RANGE = (1e-3, 0.99)
 
 
 def viewport_closure(material) -> Closure:
@@ -305,9 +308,9 @@ class _Walker:
 
     @staticmethod
     def _metal_mean(texture: TextureRef) -> np.ndarray:
-        """The mean colour of a metal's base colour texture, in [floor, 1] per channel: the
-        reflectance the metal's terms hold (its hits take C / mean of them)."""
-        return np.clip(texture_mean(texture.texture), METAL_MEAN_FLOOR, 1.0)
+        """The mean colour of a metal's base colour texture, in METAL_MEAN_RANGE per
+        channel: the reflectance the metal's terms hold (its hits take C / mean of them)."""
+        return np.clip(texture_mean(texture.texture), *METAL_MEAN_RANGE)
 
     def bump(self, node) -> BumpRef | None:
         """The Bump node with a height texture on the shader's Normal input, or None."""

@@ -1,12 +1,14 @@
 """The colour of a black body at a temperature, as Blender's Blackbody node gives it: linear
-Rec.709 (scene linear), negative channels clamped, normalised to a luminance of 1, for
-temperatures clamped to [800, 12000] K as Cycles clamps them.
+Rec.709 (scene linear), normalised to a luminance of 1, then negative channels clamped (so
+the coolest colours' luminance is above 1, as in Cycles), for temperatures clamped to
+[800, 12000] K as Cycles clamps them.
 
 Planck's spectral radiance is integrated against the CIE 1931 2-degree colour matching
 functions in Wyman, Sloan and Shirley's multi-lobe Gaussian fit (JCGT 2013), 360-830 nm,
 then turned from XYZ into Rec.709 with the D65 white. Against Cycles' own fit (measured in
 tests/blender/test_blackbody_parity.py): within 1 % from 3000 K up, within 2 % (and 0.002)
-at 2000 K; at 1000-1500 K the green channel, under a tenth of the red, is off by up to 3x.
+at 2000 K. Below, Cycles' fit is redder: red 6 % higher at 1000 K, 10 % at 800 K, and the
+faint green a third of Whitted's at 1000 K (Wyman's fit of the red tail).
 Temperatures are read from a table over log T, built once.
 """
 
@@ -51,8 +53,8 @@ def _computed(kelvin: np.ndarray) -> np.ndarray:
     metres = wavelength * 1e-9
     with np.errstate(over="ignore"):
         planck = 1.0 / (metres**5 * np.expm1(SECOND_RADIATION_M_K / (metres * kelvin[:, None])))
-    rgb = np.maximum((planck @ matching_functions(wavelength)) @ XYZ_TO_REC709.T, 0.0)
-    return rgb / (rgb @ LUMINANCE)[:, None]
+    rgb = (planck @ matching_functions(wavelength)) @ XYZ_TO_REC709.T
+    return np.maximum(rgb / (rgb @ LUMINANCE)[:, None], 0.0)  # as Cycles: clamped after
 
 
 @functools.cache

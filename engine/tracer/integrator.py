@@ -903,16 +903,11 @@ class Integrator:
         metal = np.flatnonzero(self.mat.glossy_tinted[material])
         if metal.size == 0:
             return tint, None
-        mean = self.mat.glossy_tint_mean[material[metal]]
+        mean = self.mat.glossy_tint_mean[material[metal]]  # below 1 (shader_nodes)
+        color = np.minimum(tint[metal], 1.0)  # a metal's reflectance, at most 1 as in Cycles
         rise_tint = np.ones_like(tint)
-        below_white = mean < 1.0
-        rise_tint[metal] = np.where(
-            below_white,
-            np.maximum(1.0 - np.minimum(tint[metal], 1.0), 0.0)
-            / np.where(below_white, 1.0 - mean, 1.0),
-            1.0,
-        )
-        tint[metal] /= mean
+        rise_tint[metal] = (1.0 - color) / (1.0 - mean)
+        tint[metal] = color / mean
         return tint, rise_tint
 
     def _roughness(self, material, prim, sphere, u, v, p, frame) -> np.ndarray | None:

@@ -52,3 +52,24 @@ def test_a_temperature_from_a_texture_glows_per_hit_as_in_cycles(addon, tmp_path
     w, c = whitted.mean(axis=0), cycles.mean(axis=0)
     assert np.ptp(c[:, 2]) > 1.0  # from orange to blue-white
     np.testing.assert_allclose(w, c, rtol=0.03, atol=0.015)
+
+
+@pytest.mark.parametrize("strength", [1.0, 2.5])
+def test_a_lights_node_tree_colours_its_light_as_in_cycles(addon, tmp_path, strength):
+    """A point light whose node tree emits a 2000 K Blackbody at ``strength`` lights a grey
+    floor in that colour and strength: within 3 % of Cycles per channel."""
+    scene = bs.new_scene(engine="WHITTED", size=(8, 8))
+    bs.add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=1.0)
+    bs.add_mesh(scene, "plane", bs.rough_principled("floor")[0], size=4.0)
+    light = bs.add_light(scene, "POINT", (0, 0, 2), energy=100.0, shadow_soft_size=0.0)
+    nodes, links = light.data.node_tree.nodes, light.data.node_tree.links
+    body = nodes.new("ShaderNodeBlackbody")
+    body.inputs["Temperature"].default_value = 2000.0
+    emission = nodes["Emission"]
+    emission.inputs["Strength"].default_value = strength
+    links.new(body.outputs[0], emission.inputs["Color"])
+    scene.whitted.samples = 4
+    whitted = bs.render(scene, tmp_path / "whitted.exr")["rgba"][..., :3].mean(axis=(0, 1))
+    bs.use_cycles(scene, 64)
+    cycles = bs.render(scene, tmp_path / "cycles.exr")["rgba"][..., :3].mean(axis=(0, 1))
+    np.testing.assert_allclose(whitted, cycles, rtol=0.03, atol=1e-3)

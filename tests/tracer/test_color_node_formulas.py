@@ -449,10 +449,14 @@ def test_rgb_to_bw_gives_the_luminance_and_a_float_curve_reads_its_table():
 
 
 def test_a_blackbody_colour_has_luminance_one_and_holds_beyond_cycles_range():
+    """Normalised to luminance 1, then clamped (as Cycles: the coolest, whose blue and green
+    were negative, end brighter than 1)."""
     from engine.tracer.blackbody import blackbody
 
     colors = blackbody(np.array([300.0, 800.0, 2000.0, 6500.0, 12000.0, 40000.0, np.nan]))
-    np.testing.assert_allclose(colors @ color_nodes.LUMINANCE, 1.0, rtol=1e-9)
+    luminance = colors @ color_nodes.LUMINANCE
+    np.testing.assert_allclose(luminance[2:6], 1.0, rtol=1e-9)
+    assert luminance[1] > 1.0 and (colors >= 0.0).all()
     np.testing.assert_array_equal(colors[0], colors[1])  # below 800 K: 800 K's
     np.testing.assert_array_equal(colors[5], colors[4])  # above 12000 K: 12000 K's
     np.testing.assert_array_equal(colors[6], colors[1])

@@ -89,3 +89,13 @@ def test_a_textured_metal_mirror_rises_from_each_cells_colour_to_white_toward_gr
     s = (1.0 - cos) ** 5
     want = np.array(sorted(tuple(np.array(c) + (1.0 - np.array(c)) * s) for c in (BLUE, RED)))
     assert _cells(image) == pytest.approx(want, abs=2e-3)
+
+
+def test_a_textured_metals_reflectance_is_at_most_one_as_cycles_clamps_it():
+    """A checker of 1.5 and 0.1 (mean 0.8) on a smooth metal under a white sky: the bright
+    cells mirror 1, the dark ones 0.1."""
+    row = diffuse((0.0,) * 3, mirror=(0.8,) * 3, texture=0, glossy_tint_mean=(0.8,) * 3)
+    sc = _floor(row, World(background=(1.0, 1.0, 1.0), ambient=(0.0, 0.0, 0.0)))
+    sc.textures = [CheckerTexture((1.5,) * 3, (0.1,) * 3, 1.0, TextureCoordinates.OBJECT)]
+    image, _ = render(sc, settings(16, 16))
+    assert _cells(image) == pytest.approx(np.array([[0.1] * 3, [1.0] * 3]), abs=1e-5)
