@@ -131,6 +131,21 @@ def _curves_spec(node, _output, _notes: list[str], _owner: str) -> NodeSpec:
     return NodeSpec(ColorNode.CURVES, sockets, (low, high, extrapolate), table=table)
 
 
+def _vector_curves_spec(node, _output, _notes: list[str], _owner: str) -> NodeSpec:
+    """Vector Curves baked as Cycles bakes them: 257 entries over the x range of its three
+    curves, each component's own curve (no combined one)."""
+    mapping = node.mapping
+    mapping.update()
+    low = min(curve.points[0].location[0] for curve in mapping.curves)
+    high = max(curve.points[-1].location[0] for curve in mapping.curves)
+    xs = low + np.arange(RAMP_SIZE) / (RAMP_SIZE - 1) * (high - low)
+    table = np.array([[mapping.evaluate(curve, x) for curve in mapping.curves] for x in xs])
+    extrapolate = float(mapping.extend == "EXTRAPOLATED")
+    s = _by_identifier(node)
+    sockets = (s["Fac"], s["Vector"])
+    return NodeSpec(ColorNode.VECTOR_CURVES, sockets, (low, high, extrapolate), table=table)
+
+
 def _clamp_spec(node, _output, _notes: list[str], _owner: str) -> NodeSpec:
     sockets = (node.inputs["Value"], node.inputs["Min"], node.inputs["Max"])
     return NodeSpec(ColorNode.CLAMP, sockets, blend=node.clamp_type)
@@ -251,4 +266,5 @@ COLOR_NODES = {
     "ShaderNodeVectorRotate": _vector_rotate_spec,
     "ShaderNodeFloatCurve": _float_curve_spec,
     "ShaderNodeBlackbody": _one_colour_spec(ColorNode.BLACKBODY, "Temperature"),
+    "ShaderNodeVectorCurve": _vector_curves_spec,
 }

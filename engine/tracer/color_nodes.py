@@ -48,6 +48,9 @@ class ColorNode(enum.IntEnum):
     # curve in each column (a Float Curve node)
     FLOAT_CURVE = 21
     BLACKBODY = 22  # temperature (kelvin): the colour of a black body (engine.tracer.blackbody)
+    # factor, vector; params: min x, max x, extrapolate (0/1); a (size, 3) table, each
+    # component's baked curve (a Vector Curves node: RGB Curves' lookup, a vector out)
+    VECTOR_CURVES = 23
 
 
 # per kind, which inputs are colours (the others are values)
@@ -75,6 +78,7 @@ COLOR_INPUTS = {
     ColorNode.VECTOR_ROTATE: (True, True, True, False, True),
     ColorNode.FLOAT_CURVE: (False, False),
     ColorNode.BLACKBODY: (False,),
+    ColorNode.VECTOR_CURVES: (False, True),
 }
 # kinds whose output is a value (a grey where a colour is read)
 VALUE_OUTPUTS = {

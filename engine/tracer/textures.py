@@ -326,7 +326,7 @@ class ColorOp:
             return color_nodes.hue_saturation(x[4], *x[:4])
         if kind == ColorNode.RAMP:
             return color_nodes.ramp(x[0], np.asarray(self.table, np.float64), bool(p[0]))
-        if kind == ColorNode.CURVES:
+        if kind in (ColorNode.CURVES, ColorNode.VECTOR_CURVES):
             table = np.asarray(self.table, np.float64)
             return color_nodes.curves(x[1], x[0], table, p[0], p[1], bool(p[2]))
         if kind == ColorNode.MATH:
@@ -380,6 +380,7 @@ VECTOR_KINDS = {
     ColorNode.MAPPING,
     ColorNode.MIX_VECTOR,
     ColorNode.VECTOR_ROTATE,
+    ColorNode.VECTOR_CURVES,
 }
 
 

@@ -183,7 +183,7 @@ KNOWN_OPERATIONS = {
     ColorNode.VECTOR_ROTATE: ROTATE_TYPES,
 }
 # kinds reading a (size >= 2, 3) table
-TABLE_KINDS = {ColorNode.RAMP, ColorNode.CURVES, ColorNode.FLOAT_CURVE}
+TABLE_KINDS = {ColorNode.RAMP, ColorNode.CURVES, ColorNode.FLOAT_CURVE, ColorNode.VECTOR_CURVES}
 
 
 def _check_color_nodes(texture: Texture) -> None:

@@ -343,6 +343,29 @@ def test_a_vector_rotate_of_every_type_turns_a_checker_as_in_cycles(
     _matches_cycles(scene, material, tmp_path)
 
 
+@pytest.mark.parametrize("extend", ["EXTRAPOLATED", "HORIZONTAL"])
+def test_vector_curves_bend_each_component_of_the_coordinates_as_in_cycles(addon, tmp_path, extend):
+    """Object coordinates (-2 .. 2 across the floor, beyond the curves' -1 .. 1) through
+    Vector Curves bent differently per component, at factor 0.8, into a Checker."""
+    scene = _floor_scene()
+    material, nodes, links, shader = _material("bent")
+    curves = nodes.new("ShaderNodeVectorCurve")
+    curves.mapping.extend = extend
+    for curve, (x, y) in zip(
+        curves.mapping.curves, ((0.2, 0.6), (-0.3, 0.1), (0.5, -0.2)), strict=True
+    ):
+        curve.points.new(x, y)
+    curves.mapping.update()
+    sockets = {socket.identifier: socket for socket in curves.inputs}
+    sockets["Fac"].default_value = 0.8
+    links.new(_coordinates(nodes, "Object"), sockets["Vector"])
+    checker = nodes.new("ShaderNodeTexChecker")
+    checker.inputs["Scale"].default_value = 1.5
+    links.new(curves.outputs["Vector"], checker.inputs["Vector"])
+    links.new(checker.outputs["Color"], shader.inputs["Base Color"])
+    _matches_cycles(scene, material, tmp_path)
+
+
 def test_a_mapping_moved_by_a_texture_is_evaluated_per_hit_as_in_cycles(addon, tmp_path):
     """Generated coordinates through a Mapping whose Location is a Noise's colour, straight
     into a Checker's Vector (no node between): the cells shift with the noise."""
