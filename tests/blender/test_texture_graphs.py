@@ -309,6 +309,16 @@ def test_mappings_of_every_type_inside_a_vector_graph_match_cycles(addon, tmp_pa
     _matches_cycles(scene, material, tmp_path)
 
 
+def _checker_at(material, vector, scale: float) -> None:
+    """A Checker of ``scale`` read at the vector output ``vector`` on the material's
+    Principled Base Color."""
+    nodes, links = material.node_tree.nodes, material.node_tree.links
+    checker = nodes.new("ShaderNodeTexChecker")
+    checker.inputs["Scale"].default_value = scale
+    links.new(vector, checker.inputs["Vector"])
+    links.new(checker.outputs["Color"], nodes["Principled BSDF"].inputs["Base Color"])
+
+
 @pytest.mark.parametrize(
     "rotation_type, invert",
     [
@@ -327,7 +337,7 @@ def test_a_vector_rotate_of_every_type_turns_a_checker_as_in_cycles(
     """Object coordinates turned about a centre off the origin by a Vector Rotate, then
     into a Checker."""
     scene = _floor_scene()
-    material, nodes, links, shader = _material("turned")
+    material, nodes, links, _ = _material("turned")
     turn = nodes.new("ShaderNodeVectorRotate")
     turn.rotation_type, turn.invert = rotation_type, invert
     sockets = {socket.identifier: socket for socket in turn.inputs}  # hidden ones too
@@ -336,10 +346,7 @@ def test_a_vector_rotate_of_every_type_turns_a_checker_as_in_cycles(
     sockets["Angle"].default_value = 0.7
     sockets["Rotation"].default_value = (0.3, 0.5, 0.9)
     links.new(_coordinates(nodes, "Object"), sockets["Vector"])
-    checker = nodes.new("ShaderNodeTexChecker")
-    checker.inputs["Scale"].default_value = 0.6
-    links.new(turn.outputs["Vector"], checker.inputs["Vector"])
-    links.new(checker.outputs["Color"], shader.inputs["Base Color"])
+    _checker_at(material, turn.outputs["Vector"], 0.6)
     _matches_cycles(scene, material, tmp_path)
 
 
@@ -348,7 +355,7 @@ def test_vector_curves_bend_each_component_of_the_coordinates_as_in_cycles(addon
     """Object coordinates (-2 .. 2 across the floor, beyond the curves' -1 .. 1) through
     Vector Curves bent differently per component, at factor 0.8, into a Checker."""
     scene = _floor_scene()
-    material, nodes, links, shader = _material("bent")
+    material, nodes, links, _ = _material("bent")
     curves = nodes.new("ShaderNodeVectorCurve")
     curves.mapping.extend = extend
     for curve, (x, y) in zip(
@@ -359,10 +366,7 @@ def test_vector_curves_bend_each_component_of_the_coordinates_as_in_cycles(addon
     sockets = {socket.identifier: socket for socket in curves.inputs}
     sockets["Fac"].default_value = 0.8
     links.new(_coordinates(nodes, "Object"), sockets["Vector"])
-    checker = nodes.new("ShaderNodeTexChecker")
-    checker.inputs["Scale"].default_value = 1.5
-    links.new(curves.outputs["Vector"], checker.inputs["Vector"])
-    links.new(checker.outputs["Color"], shader.inputs["Base Color"])
+    _checker_at(material, curves.outputs["Vector"], 1.5)
     _matches_cycles(scene, material, tmp_path)
 
 
