@@ -654,8 +654,10 @@ def _image(
     if interpolation is None:
         notes.append(f"{owner}: {node.name}'s {node.interpolation} interpolation read as Linear")
         interpolation = Interpolation.LINEAR
-    if node.projection != "FLAT":
-        notes.append(f"{owner}: {node.name}'s {node.projection} projection read as Flat")
+    projection = node.projection
+    if projection not in ("FLAT", "SPHERE", "TUBE"):
+        notes.append(f"{owner}: {node.name}'s {projection} projection read as Flat")
+        projection = "FLAT"
     return ImageTexture(
         pixels,
         interpolation,
@@ -665,6 +667,7 @@ def _image(
         name,
         srgb_encoded=encoded,
         vector=vector,
+        projection=projection,
     )
 
 

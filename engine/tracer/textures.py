@@ -130,6 +130,9 @@ class ImageTexture:
     name: str = "image"
     srgb_encoded: bool = False
     vector: Texture | None = None  # a graph giving the lookup point, else ``coordinates``
+    # how the point becomes (u, v): FLAT (its x, y), or wrapped from the centre of the unit
+    # cube onto a SPHERE (longitude, latitude) or a TUBE (longitude, height), as Cycles
+    projection: str = "FLAT"
 
 
 @dataclass(frozen=True, eq=False)
@@ -525,8 +528,27 @@ def _base(texture: BaseTexture, coords: np.ndarray) -> np.ndarray:
     if isinstance(texture, CheckerTexture):
         return _checker(texture, point)
     if isinstance(texture, ImageTexture):
-        return _image(texture, point[:, 0], point[:, 1])
+        return _image(texture, *_projected(texture.projection, point))
     return _procedural(texture, point)
+
+
+def _projected(projection: str, point: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(u, v) of points (n, 3) by an Image Texture's projection (Cycles' map_to_sphere and
+    map_to_tube of the point moved from [0, 1]^3 to [-1, 1]^3; 0 at the centre or axis)."""
+    if projection == "FLAT":
+        return point[:, 0], point[:, 1]
+    x, y, z = ((point[:, k] - 0.5) * 2.0 for k in range(3))
+    turn = np.arctan2(x, y)
+    if projection == "SPHERE":
+        size = np.sqrt(x * x + y * y + z * z)
+        on_axis = (x == 0.0) & (y == 0.0)
+        u = np.where(on_axis, 0.0, 0.5 - turn / (2.0 * np.pi))
+        cosine = np.clip(z / np.where(size > 0.0, size, 1.0), -1.0, 1.0)
+        v = 1.0 - np.arccos(cosine) / np.pi
+        return np.where(size > 0.0, u, 0.0), np.where(size > 0.0, v, 0.0)
+    around = np.hypot(x, y) > 0.0
+    u = (1.0 - turn / np.pi) * 0.5
+    return np.where(around, u, 0.0), np.where(around, (z + 1.0) * 0.5, 0.0)
 
 
 def _procedural(texture: BaseTexture, point: np.ndarray) -> np.ndarray:

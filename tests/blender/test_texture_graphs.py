@@ -370,6 +370,26 @@ def test_vector_curves_bend_each_component_of_the_coordinates_as_in_cycles(addon
     _matches_cycles(scene, material, tmp_path)
 
 
+@pytest.mark.parametrize("projection", ["SPHERE", "TUBE"])
+def test_an_image_wrapped_on_a_sphere_or_a_tube_reads_as_in_cycles(addon, tmp_path, projection):
+    """The palette image projected from object coordinates turned a quarter about X (so
+    the floor spans longitude and latitude, or height), Closest: the same texels as Cycles
+    away from their edges."""
+    scene = _floor_scene()
+    material, nodes, links, shader = _material(projection.lower())
+    image = _image(nodes, _palette(tmp_path))
+    image.projection = projection
+    turn = nodes.new("ShaderNodeMapping")
+    turn.inputs["Rotation"].default_value = (1.5708, 0.0, 0.0)
+    turn.inputs["Scale"].default_value = (0.2, 0.2, 0.2)
+    turn.inputs["Location"].default_value = (0.5, 0.5, 0.5)
+    links.new(_coordinates(nodes, "Object"), turn.inputs["Vector"])
+    links.new(turn.outputs["Vector"], image.inputs["Vector"])
+    links.new(image.outputs["Color"], shader.inputs["Base Color"])
+    assert _row(material).projection == projection
+    _matches_cycles(scene, material, tmp_path)
+
+
 def test_a_mapping_moved_by_a_texture_is_evaluated_per_hit_as_in_cycles(addon, tmp_path):
     """Generated coordinates through a Mapping whose Location is a Noise's colour, straight
     into a Checker's Vector (no node between): the cells shift with the noise."""

@@ -436,3 +436,18 @@ def test_a_roughness_texture_sets_the_highlights_exponent_and_keeps_its_albedo(r
     lobe = scenes.highlight_lobe(n, half[2], toward[2], 1.0)
     expected = ks_hit * lobe * STRENGTH * toward[2]
     np.testing.assert_allclose(img.rgba[..., :3], expected, rtol=1e-5)
+
+
+def test_sphere_and_tube_projections_wrap_the_unit_cube_around_its_centre():
+    """Cycles' map_to_sphere and map_to_tube of the point moved to [-1, 1]^3: longitude
+    0.5 - atan2(x, y) / 2 pi (sphere) or (1 - atan2(x, y) / pi) / 2 (tube), latitude
+    1 - acos(z / |p|) / pi or height (z + 1) / 2; 0 at the centre and on the axis."""
+    from engine.tracer.textures import _projected
+
+    points = np.array([[0.5, 1.0, 0.5], [1.0, 0.5, 0.5], [0.5, 0.5, 1.0], [0.5, 0.5, 0.5]])
+    u, v = _projected("SPHERE", points)
+    np.testing.assert_allclose(u, [0.5, 0.25, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(v, [0.5, 0.5, 1.0, 0.0], atol=1e-12)
+    u, v = _projected("TUBE", points)
+    np.testing.assert_allclose(u, [0.5, 0.25, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(v, [0.5, 0.5, 0.0, 0.0], atol=1e-12)
