@@ -14,8 +14,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 from ..tracer.scene import DisplacementMethod
-from .shader_nodes import active_output
-from .shader_values import socket_value, upstream
+from .shader_values import active_output, socket_value, upstream
 from .textures import ImageCache, TextureContext, TextureRef, mask_texture
 
 # a row's displacement columns (engine.tracer.scene.Materials), in DisplacementRef's order

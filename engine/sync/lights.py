@@ -9,13 +9,12 @@ radiance: ``power x area``, with the area Cycles uses (``Light::area``).
 from __future__ import annotations
 
 import math
-import warnings
 
 import numpy as np
 
 from ..tracer.scene import AreaShape, Light, LightType
 from .convert import matrix, rgb
-from .shader_values import socket_value, upstream
+from .shader_values import active_output, socket_value, upstream
 
 # Spreads below a degree render as a degree: a soft box that narrow is a beam Cycles also
 # renders (a spread of 0 gave 3 % less light than 1 degree there, 64 samples), not nothing.
@@ -50,10 +49,7 @@ def node_emission(data, notes: list[str]) -> np.ndarray:
     Emission shader's Color x Strength on the Light Output (constants, or graphs of
     constants such as a Blackbody, folded); 0 with nothing on the output; 1 without a tree
     in use, or for a shader or texture read per direction (noted)."""
-    with warnings.catch_warnings():  # use_nodes is deprecated in 5.x, meaningful in 4.x
-        warnings.simplefilter("ignore", DeprecationWarning)
-        tree = data.node_tree if getattr(data, "use_nodes", False) else None
-    output = tree.get_output_node("CYCLES") if tree is not None else None
+    output = active_output(data, uses_nodes=False)
     if output is None:
         return np.ones(3)
     up = upstream(output.inputs["Surface"])

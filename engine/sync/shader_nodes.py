@@ -10,7 +10,6 @@ Texture on the Principled Base Color or the Diffuse Color tints the diffuse part
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Callable
 from dataclasses import replace
 
@@ -28,7 +27,15 @@ from ..tracer.textures import (
 from . import closures
 from .closures import Closure
 from .convert import rgb
-from .shader_values import Groups, group_key, has_input, input_value, reached_outputs, upstream
+from .shader_values import (
+    Groups,
+    active_output,
+    group_key,
+    has_input,
+    input_value,
+    reached_outputs,
+    upstream,
+)
 from .textures import (
     BumpRef,
     ImageCache,
@@ -441,15 +448,6 @@ def material_closure(material, notes: list[str], images: ImageCache | None = Non
     surface = output.inputs["Surface"]
     images = ImageCache() if images is None else images
     return _Walker(material, notes, images, reached_outputs(surface)).closure(surface)
-
-
-def active_output(material):
-    """The material's Material Output node Cycles renders, or None (no node tree in use)."""
-    with warnings.catch_warnings():  # use_nodes is deprecated in 5.x, meaningful in 4.x
-        warnings.simplefilter("ignore", DeprecationWarning)
-        use_nodes = bool(getattr(material, "use_nodes", True))
-    tree = material.node_tree if use_nodes else None
-    return tree.get_output_node("CYCLES") if tree is not None else None
 
 
 def _inverted(mask: TextureRef) -> TextureRef:

@@ -9,6 +9,7 @@ first), because one group can be used several times with different inputs.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -35,6 +36,17 @@ class Upstream:
     output: bpy.types.NodeSocket | None  # that node's output socket
     groups: Groups  # the group nodes around ``node`` (or around ``socket``)
     socket: bpy.types.NodeSocket  # the input reached last: its own value counts if no node
+
+
+def active_output(owner, uses_nodes: bool = True):
+    """The output node Cycles renders of a material's or a light's node tree, or None when
+    it has no tree in use (``uses_nodes``: what a data-block without the ``use_nodes``
+    flag does)."""
+    with warnings.catch_warnings():  # use_nodes is deprecated in 5.x, meaningful in 4.x
+        warnings.simplefilter("ignore", DeprecationWarning)
+        in_use = bool(getattr(owner, "use_nodes", uses_nodes))
+    tree = owner.node_tree if in_use else None
+    return tree.get_output_node("CYCLES") if tree is not None else None
 
 
 def upstream(socket: bpy.types.NodeSocket, groups: Groups = ()) -> Upstream:

@@ -58,7 +58,7 @@ def displaced_mesh(
     if not moving.any():
         return mesh, None
     verts = np.asarray(mesh.vertices, np.float64).reshape(-1, 3)
-    face = normalize(_face_normals(verts, tris))
+    face = _unit_faces(verts, tris)
     corner_normals = _corners(mesh, face)
     # The first displaced corner at each vertex: its triangle and corner.
     candidates = np.flatnonzero(moving)
@@ -81,48 +81,50 @@ def displaced_mesh(
     undeformed = verts if mesh.undeformed is None else mesh.undeformed
     moved_mesh = replace(mesh, vertices=moved, undeformed=undeformed)
     both = method == DisplacementMethod.BOTH
-    if mesh.corner_normals is None:  # flat: the new faces give the normals
-        if not both.any():
-            return moved_mesh, verts
+    if mesh.corner_normals is None and not both.any():  # flat: the new faces give the normals
+        return moved_mesh, verts
+    moved_face = _unit_faces(moved, tris)
+    if mesh.corner_normals is None:
         # Displacement and Bump keeps the faces' normals from before: as corner normals
-        normals = np.where(both[:, None, None], corner_normals, _unit_faces(moved, tris)[:, None])
+        normals = np.where(both[:, None, None], corner_normals, moved_face[:, None])
         return replace(moved_mesh, corner_normals=normals, smooth=np.zeros(len(tris), bool)), verts
     smooth = np.ones(len(tris), bool) if mesh.smooth is None else np.asarray(mesh.smooth, bool)
     if mesh.split_normals:
-        normals = _shifted_normals(tris, verts, moved, corner_normals, smooth)
+        normals = _shifted_normals(tris, (face, moved_face), corner_normals, smooth, len(verts))
     else:
-        normals = _vertex_normals(tris, moved, corner_normals, method)
+        normals = _vertex_normals(tris, moved_face, corner_normals, method, len(verts))
     return replace(moved_mesh, corner_normals=normals), verts
 
 
-def _shifted_normals(tris, verts, moved, corner_normals, smooth) -> np.ndarray:
+def _shifted_normals(tris, faces, corner_normals, smooth, count) -> np.ndarray:
     """Split corner normals after the move, as Cycles keeps sharp edges and custom
     normals: each smooth corner's plus the change of its vertex's normal (the normalised
-    sum of the unit normals of all the faces at it), flat faces their new face normal."""
-    before = _summed_vertex_normals(tris, verts, np.ones(len(tris), bool))
-    after = _summed_vertex_normals(tris, moved, np.ones(len(tris), bool))
+    sum of the unit normals of all the faces at it; ``faces`` before and after the move),
+    flat faces their new face normal."""
+    every = np.ones(len(tris), bool)
+    before, after = (_summed_vertex_normals(tris, face, every, count) for face in faces)
     shifted = normalize(corner_normals + (after - before)[tris])
-    return np.where(smooth[:, None, None], shifted, _unit_faces(moved, tris)[:, None])
+    return np.where(smooth[:, None, None], shifted, faces[1][:, None])
 
 
-def _vertex_normals(tris, moved, corner_normals, method) -> np.ndarray:
+def _vertex_normals(tris, moved_face, corner_normals, method, count) -> np.ndarray:
     """One normal per vertex after the move: the vertices of Displacement Only triangles
     take the normalised sum of those triangles' new unit normals, at every corner that
     shares them (Displacement and Bump keeps the normals from before)."""
     true = method == DisplacementMethod.TRUE
     if not true.any():
         return corner_normals
-    summed = _summed_vertex_normals(tris, moved, true)
-    touched = np.zeros(len(moved), bool)
+    summed = _summed_vertex_normals(tris, moved_face, true, count)
+    touched = np.zeros(count, bool)
     touched[tris[true].ravel()] = True
     return np.where(touched[tris][..., None], summed[tris], corner_normals)
 
 
-def _summed_vertex_normals(tris, verts, which) -> np.ndarray:
-    """(n, 3) per vertex the normalised sum of the unit normals of the triangles ``which``
-    (m,) bool at it (zero where none)."""
-    summed = np.zeros_like(verts)
-    np.add.at(summed, tris[which].ravel(), np.repeat(_unit_faces(verts, tris)[which], 3, axis=0))
+def _summed_vertex_normals(tris, faces, which, count) -> np.ndarray:
+    """(count, 3) per vertex the normalised sum of the unit normals ``faces`` (m, 3) of the
+    triangles ``which`` (m,) bool at it (zero where none)."""
+    summed = np.zeros((count, 3))
+    np.add.at(summed, tris[which].ravel(), np.repeat(faces[which], 3, axis=0))
     return normalize(summed, fallback=np.zeros(3))
 
 

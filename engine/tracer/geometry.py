@@ -242,7 +242,8 @@ def _bake_mesh(
     if tris.shape[0] == 0:
         return None
     keep = triangle_mask(mesh.name, verts, tris, report)
-    if not keep.all():  # else the arrays as they are: a million triangles are worth no copy
+    kept_all = bool(keep.all())  # then the arrays as they are: a million triangles, no copy
+    if not kept_all:
         tris = tris[keep]
     mat = np.asarray(mesh.material_ids, np.int64).reshape(-1)
     if mat.shape[0] != keep.shape[0]:
@@ -259,7 +260,7 @@ def _bake_mesh(
     corners = None
     if mesh.corner_normals is not None:
         corners = np.asarray(mesh.corner_normals, np.float64).reshape(-1, 3, 3)
-        corners = corners if keep.all() else corners[keep]
+        corners = corners if kept_all else corners[keep]
         bad = ~finite_nonzero(corners)
         report.add(
             "bad_normal",

@@ -1075,7 +1075,7 @@ class Integrator:
         if points is not None and points.rise_tint is not None:  # a textured metal's colour
             metal = self.mat.glossy_tinted[mat][:, None]
             mirror = np.where(metal, mirror * points.tint, mirror)
-            mirror_rise = np.where(metal, mirror_rise * points.rise_tint, mirror_rise)
+            mirror_rise = mirror_rise * points.rise_tint  # 1 off textured metals
         rise = (
             view_rise(self.lighting.terms, mat, cos_i, damped=False) if self.plan.grazing else None
         )

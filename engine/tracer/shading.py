@@ -374,7 +374,7 @@ def _shade_run(
         tinted = terms.glossy_tinted[m[spec_rows]][:, None]
         ks = np.where(tinted, ks * points.tint[spec_rows], ks)
         if ks_rise is not None:
-            ks_rise = np.where(tinted, ks_rise * points.rise_tint[spec_rows], ks_rise)
+            ks_rise = ks_rise * points.rise_tint[spec_rows]  # 1 off textured metals
     starts = None  # shadow-ray starts, the same for every light: made at the first need
     plane = None  # the points' geometric planes, for mesh lights: made at the first need
     bend = None if points.unbent is None else _bend(points)
