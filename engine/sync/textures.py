@@ -12,12 +12,13 @@ the default. Image pixels are read once per image and render (``ImageCache``).
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 from typing import NamedTuple
 
 import numpy as np
 
-from ..tracer import color_nodes
+from ..tracer import color_nodes, sky
 from ..tracer.color_nodes import COLOR_INPUTS, ColorNode
 from ..tracer.textures import (
     AttributeTexture,
@@ -31,6 +32,7 @@ from ..tracer.textures import (
     Interpolation,
     MagicTexture,
     NoiseTexture,
+    SkyTexture,
     Texture,
     TextureCoordinates,
     VoronoiTexture,
@@ -309,6 +311,8 @@ def _new_texture_at(up, key: tuple, ctx: TextureContext, depth: int) -> TextureR
         grey = _grey_output(source, up.output) and source.bl_idname not in ONE_GREY
         read = PROCEDURAL_NODES[source.bl_idname][1]
         return TextureRef(key, read(source, ctx, up.groups, grey))
+    if source.bl_idname == "ShaderNodeTexSky":
+        return TextureRef(key, sky_texture(source, ctx, up.groups))
     if source.bl_idname == "ShaderNodeTexImage":
         premultiply = ctx.premultiplies(source, up.groups)
         image = _image(source, ctx, up.groups, premultiply)
@@ -636,10 +640,47 @@ PROCEDURAL_NODES = {
 }
 TEXTURE_NODES = {
     "ShaderNodeTexImage",
+    "ShaderNodeTexSky",
     "ShaderNodeTexChecker",
     "ShaderNodeVertexColor",
     *PROCEDURAL_NODES,
 }
+
+
+def sky_placement(node) -> tuple[bool, float, float]:
+    """Whether a Sky Texture node is read as Single Scattering, and its Sun Elevation and
+    Sun Rotation (radians); Preetham and Hosek-Wilkie are read as Multiple Scattering with
+    the sun along their Sun Direction."""
+    if node.sky_type in ("SINGLE_SCATTERING", "MULTIPLE_SCATTERING"):
+        return node.sky_type == "SINGLE_SCATTERING", node.sun_elevation, node.sun_rotation
+    x, y, z = (float(c) for c in node.sun_direction)
+    size = math.sqrt(x * x + y * y + z * z)
+    elevation = math.asin(max(-1.0, min(1.0, z / size))) if size > 0.0 else 0.5 * math.pi
+    return False, elevation, 0.5 * math.pi - math.atan2(y, x)
+
+
+def sky_texture(node, ctx: TextureContext, groups: Groups) -> SkyTexture:
+    """A Sky Texture node's colour (see engine.tracer.sky); its sun's disc is not in it."""
+    if node.sky_type not in ("SINGLE_SCATTERING", "MULTIPLE_SCATTERING"):
+        ctx.notes.append(
+            f"{ctx.owner}: {node.name}'s {node.sky_type} sky read as Multiple Scattering "
+            "with the sun along its Sun Direction"
+        )
+    single, elevation, rotation = sky_placement(node)
+    table = sky.sky_table(
+        single,
+        float(elevation),
+        float(rotation),
+        float(node.altitude),
+        float(node.air_density),
+        float(node.aerosol_density),
+        float(node.ozone_density),
+    )
+    vector = node.inputs.get("Vector")
+    if vector is None or not vector.enabled:  # Blender 5's physical skies: the view direction
+        return SkyTexture(table, name=node.name)
+    kind, mapping, vector = _coordinates(node, TextureCoordinates.GENERATED, ctx, groups)
+    return SkyTexture(table, kind, mapping, node.name, vector)
 
 
 def _image(

@@ -152,7 +152,7 @@ def bake(
     triangles = _concatenate(parts)
     spheres = _bake_spheres(scene, origin, n_mat, fallback_material, report)
     lights = []
-    for light in scene.lights:
+    for light in scene.every_light:
         if not np.any(np.asarray(light.color, np.float64) * float(light.power_w) != 0.0):
             continue  # a light animated to zero power costs no rays
         m = np.asarray(light.matrix, np.float64).copy()

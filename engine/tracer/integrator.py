@@ -637,15 +637,18 @@ class Integrator:
         """Add the radiance of the lamps with a size that ``rays`` meet before their hits at
         ``t`` (inf: they escape) and their ends, by each lamp's Ray Visibility and the
         visibility each ray has (``Rays.sees``: camera, glossy, transmission). Lamps block
-        nothing."""
+        nothing. A sun is at infinity: rays that escape see it past the camera's clip end,
+        as they see the world there."""
         reach = np.minimum(t, rays.tfar)  # the hit, or the camera's clip end
+        escaped = np.where(np.isinf(t), np.inf, reach)
         for light in self.lighting.lights:
             allowed = np.array([lamps.seen_by(light, kind) for kind in LAMP_VISIBILITY])
             able = np.flatnonzero(allowed[rays.sees])
             if able.size == 0:
                 continue
+            far = escaped if light.type == LightType.SUN else reach
             hit, radiance = lamps.seen_radiance(
-                light, rows(rays.origin, able), rows(rays.direction, able), reach[able]
+                light, rows(rays.origin, able), rows(rays.direction, able), far[able]
             )
             if light.receivers is not None:  # only rays from the light's receivers see it
                 linked = linked_to(light.receivers, rays.from_object[able[hit]], hit.size)

@@ -611,6 +611,8 @@ class World:
     mist: tuple[float, float, float] = (5.0, 25.0, 2.0)
     # The Ambient Occlusion pass: what lies nearer than this (m) occludes a point
     ao_distance: float = 10.0
+    # The sun's disc of a Sky Texture background, lit and seen as a sun light
+    sun: Light | None = None
 
 
 @dataclass
@@ -625,3 +627,8 @@ class Scene:
     # The camera the depth and mist passes measure from: the frame's at every instant of a
     # blurred shutter, as Cycles measures them; None: ``camera``
     pass_camera: Camera | None = None
+
+    @property
+    def every_light(self) -> list[Light]:
+        """The scene's lights and, last, the world's sun (a Sky Texture's disc) if it has one."""
+        return self.lights if self.world.sun is None else [*self.lights, self.world.sun]

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import brick, color_nodes, magic, noise, voronoi, white_noise
+from . import brick, color_nodes, magic, noise, sky, voronoi, white_noise
 from .blackbody import blackbody
 from .color_nodes import (
     COLOR_INPUTS,
@@ -276,6 +276,19 @@ class CoordinateTexture:
     name: str = "texture coordinates"
 
 
+@dataclass(frozen=True, eq=False)
+class SkyTexture:
+    """Blender's Sky Texture: the sky's radiance along the direction its point gives
+    (normalised; a world's view direction when unlinked), the sun's disc left out
+    (engine.tracer.sky)."""
+
+    table: sky.SkyTable
+    coordinates: TextureCoordinates = TextureCoordinates.GENERATED
+    mapping: np.ndarray = field(default_factory=_identity)
+    name: str = "sky"
+    vector: Texture | None = None
+
+
 BaseTexture = (
     ImageTexture
     | CheckerTexture
@@ -285,6 +298,7 @@ BaseTexture = (
     | WaveTexture
     | BrickTexture
     | MagicTexture
+    | SkyTexture
     | AttributeTexture
     | CoordinateTexture
 )
@@ -650,6 +664,11 @@ def _gradient(t: GradientTexture, p: np.ndarray) -> np.ndarray:
     return np.clip(gradient(p, t.kind), 0.0, 1.0)
 
 
+def _sky(t: SkyTexture, p: np.ndarray) -> np.ndarray:
+    size = np.linalg.norm(p, axis=1, keepdims=True)
+    return sky.sky_radiance(t.table, p / np.where(size > 0.0, size, 1.0))
+
+
 # each procedural texture's kernel: (texture, scaled points (n, 3)) -> (n, 3) or a grey (n,)
 _KERNELS = {
     NoiseTexture: _noise,
@@ -658,6 +677,7 @@ _KERNELS = {
     WaveTexture: _wave,
     BrickTexture: _brick,
     MagicTexture: _magic,
+    SkyTexture: _sky,
 }
 
 

@@ -73,7 +73,7 @@ def check_scene(scene: Scene) -> None:
             raise SceneError(f"a material's {name} is not a finite, non-negative colour")
     _check_textures(scene)
     _check_linking(scene)
-    for light in scene.lights:
+    for light in scene.every_light:
         if not np.isfinite(np.asarray(light.matrix, np.float64)).all():
             raise SceneError(f"light '{light.name}' has a non-finite transform")
 
@@ -161,7 +161,7 @@ def _check_linking(scene: Scene) -> None:
             raise SceneError(f"analytic spheres: one {what} per sphere")
         if spheres is not None and not np.isfinite(np.asarray(spheres, np.float64)).all():
             raise SceneError(f"analytic spheres: a {what} is not a finite number")
-    for light in scene.lights:
+    for light in scene.every_light:
         for name in ("receivers", "blockers"):
             mask = getattr(light, name)
             if mask is not None and np.asarray(mask).dtype != np.bool_:

@@ -251,3 +251,18 @@ def test_a_mirror_shows_a_linked_lamp_only_if_it_receives_the_lamps_light(receiv
     )
     image, _ = scenes.render(sc, scenes.settings(SIZE, SIZE))
     assert (image.rgba[..., :3].max() > 1.0) == receives
+
+
+def test_the_camera_sees_a_sun_past_its_clip_end_where_rays_escape():
+    """A sun is at infinity: a camera ray that meets nothing sees it whatever the clip end,
+    and a ray that meets a surface does not."""
+    strength, angle = 3.0, math.radians(10.0)
+    sun = scenes.sun_light((0.0, 0.0, -1.0), strength, angle_rad=angle)
+    camera = scenes.ortho_camera(scenes.look_at((0.0, 0.0, 0.0), (0.0, 0.0, 1.0)), 4.0, 0.1, 3.0)
+    blocker = scenes.grid_plane(-20, -20, 20, 0, z=2.0)  # covers the half y < 0
+    sc = scenes.scene(camera, scenes.materials(scenes.diffuse(BLACK)), [blocker], lights=[sun])
+    rgb = scenes.render(sc, scenes.settings(8, 8))[0].rgba[..., :3].astype(np.float64)
+    _, y = scenes.ortho_pixel_offsets(8, 8, 4.0)
+    expected = strength / (math.pi * math.sin(angle / 2) ** 2)
+    assert rgb[y > 0.3] == pytest.approx(np.full(((y > 0.3).sum(), 3), expected), rel=1e-6)
+    assert (rgb[y < -0.3] == 0.0).all()

@@ -1,0 +1,133 @@
+"""The Sky Texture's models (engine.tracer.sky) against closed forms: where the sun is
+placed, the sun's disc without an atmosphere, a thin Rayleigh sky's zenith, the symmetry
+about the sun, the fade below the horizon, and finite values for any setting."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from engine.tracer import sky
+from engine.tracer.blackbody import XYZ_TO_REC709, matching_functions
+
+DIAMETER = 0.009512  # Blender's default Sun Size, radians
+
+
+def _directions(count: int = 400) -> np.ndarray:
+    """Unit directions spread over the sphere, the poles and the horizon included."""
+    i = np.arange(count) + 0.5
+    z = 1.0 - 2.0 * i / count
+    angle = np.pi * (3.0 - np.sqrt(5.0)) * i
+    ring = np.sqrt(1.0 - z * z)
+    spread = np.stack([ring * np.cos(angle), ring * np.sin(angle), z], axis=1)
+    poles = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
+    return np.concatenate([spread, poles])
+
+
+@pytest.mark.parametrize(
+    ("rotation_deg", "toward"), [(0.0, (0.0, 1.0)), (90.0, (1.0, 0.0)), (180.0, (0.0, -1.0))]
+)
+def test_sun_rotation_turns_the_sun_from_plus_y_toward_plus_x(rotation_deg, toward):
+    elevation, azimuth = sky.placed_sun(math.radians(30.0), math.radians(rotation_deg))
+    assert elevation == pytest.approx(math.radians(30.0))
+    assert (math.cos(azimuth), math.sin(azimuth)) == pytest.approx(toward, abs=1e-12)
+
+
+def test_an_elevation_past_the_zenith_comes_down_on_the_other_side():
+    """100 degrees is 80 degrees half a turn away, as Cycles wraps an animated sun."""
+    elevation, azimuth = sky.placed_sun(math.radians(100.0), 0.0)
+    assert elevation == pytest.approx(math.radians(80.0))
+    assert (math.cos(azimuth), math.sin(azimuth)) == pytest.approx((0.0, -1.0), abs=1e-12)
+    assert sky.placed_sun(math.radians(-370.0), 0.0)[0] == pytest.approx(math.radians(-10.0))
+
+
+def test_without_an_atmosphere_the_multiple_scattering_sun_is_its_irradiance_over_its_disc():
+    """No air, aerosols or ozone: the disc's radiance is the model's irradiance above the
+    atmosphere (4 wavelengths into XYZ) over the disc's solid angle, at any elevation."""
+    solid_angle = 2.0 * math.pi * (1.0 - math.cos(DIAMETER / 2))
+    xyz = sky.MS_SUN_IRRADIANCE @ sky.MS_SPECTRUM_TO_XYZ / solid_angle
+    expected = np.maximum(XYZ_TO_REC709 @ xyz, 0.0)
+    for elevation in (0.05, 0.7, 1.4):
+        bottom, top = sky.sun_disc_radiance(False, elevation, DIAMETER, 100.0, 0.0, 0.0, 0.0)
+        np.testing.assert_allclose(bottom, expected, rtol=1e-12)
+        np.testing.assert_allclose(top, expected, rtol=1e-12)
+
+
+def test_without_an_atmosphere_the_single_scattering_sun_is_a_5778_k_black_body():
+    """The disc's radiance is then the sun's irradiance, a 5778 K black body's radiance
+    (Planck) times the solid angle the sun fills from 1 AU, over the disc's solid angle,
+    through the CIE functions at 20 nm steps."""
+    nm = np.linspace(380.0, 780.0, 21)
+    metres = nm * 1e-9
+    h, c, k = 6.62607015e-34, 2.99792458e8, 1.380649e-23
+    planck = 2 * h * c * c / metres**5 / np.expm1(h * c / (metres * k * 5778.0))  # W/(m^3 sr)
+    disc = 2.0 * math.pi * (1.0 - math.cos(DIAMETER / 2))
+    xyz = (planck * 1e-9 * sky.SS_SUN_SOLID_ANGLE / disc) @ matching_functions(nm) * 20.0
+    bottom, top = sky.sun_disc_radiance(True, 0.5, DIAMETER, 100.0, 0.0, 0.0, 0.0)
+    np.testing.assert_allclose(top, np.maximum(XYZ_TO_REC709 @ xyz, 0.0), rtol=1e-6)
+    np.testing.assert_allclose(bottom, top, rtol=1e-12)
+
+
+def test_a_thin_rayleigh_sky_scatters_the_closed_form_toward_the_zenith():
+    """Air at 1e-4 of Earth's, no aerosols or ozone: the zenith's spectral radiance is
+    E(lambda) beta(lambda) P(theta) times the air's column, H (e^(-a/H) - e^(-top/H)) for a
+    layer of scale height H seen from altitude a (attenuation below 1e-5)."""
+    altitude, elevation = 100.0, math.radians(40.0)
+    table = sky.sky_table(True, elevation, 0.0, altitude, 1e-4, 0.0, 0.0)
+    seen = sky.sky_radiance(table, np.array([[0.0, 0.0, 1.0]]))[0]
+    scale = sky.SS_RAYLEIGH_SCALE_M
+    top = sky.SS_ATMOSPHERE_M - sky.SS_EARTH_M
+    column = scale * (math.exp(-altitude / scale) - math.exp(-top / scale))
+    cos_theta = math.sin(elevation)  # between the zenith and the sun
+    phase = 3.0 / (16.0 * math.pi) * (1.0 + cos_theta**2)
+    nm = sky.SS_WAVELENGTHS_NM
+    beta = sky.SS_RAYLEIGH_550 * (550.0 / nm) ** 4
+    spectrum = 1e-4 * sky._ss_irradiance() * beta * phase * column
+    expected = XYZ_TO_REC709 @ (spectrum @ matching_functions(nm) * 20.0)
+    np.testing.assert_allclose(seen, expected, rtol=5e-3)  # 32 midpoint steps
+
+
+@pytest.mark.parametrize("single", [False, True])
+def test_the_sky_mirrors_about_the_suns_vertical_plane(single):
+    table = sky.sky_table(single, math.radians(20.0), math.radians(35.0), 100.0, 1.0, 1.0, 1.0)
+    d = _directions()
+    sun = table.sun_direction
+    across = np.cross([0.0, 0.0, 1.0], sun)
+    across /= np.linalg.norm(across)
+    mirrored = d - 2.0 * (d @ across)[:, None] * across
+    np.testing.assert_allclose(sky.sky_radiance(table, mirrored), sky.sky_radiance(table, d))
+
+
+def test_single_scattering_fades_below_the_horizon_to_black_at_minus_0_4():
+    """Below the horizon Cycles shows the horizon's colour times (1 + 2.5 z)^3.1 (measured),
+    black from z = -0.4: Nishita's sky has no ground."""
+    table = sky.sky_table(True, math.radians(20.0), 0.0, 100.0, 1.0, 1.0, 1.0)
+    z = np.array([-0.1, -0.3, -0.41, -0.9])
+    ring = np.sqrt(1.0 - z * z)
+    below = np.stack([ring, np.zeros(4), z], axis=1)
+    horizon = sky.sky_radiance(table, np.array([[1.0, 0.0, 0.0]]))[0]
+    seen = sky.sky_radiance(table, below)
+    fade = (1.0 + 2.5 * z[:2]) ** 3.1
+    np.testing.assert_allclose(seen[:2], fade[:, None] * horizon[None], rtol=0.02)
+    assert (seen[2:] == 0.0).all()
+
+
+@pytest.mark.parametrize(
+    ("single", "elevation_deg", "altitude", "densities"),
+    [
+        (False, -90.0, 0.0, (0.0, 0.0, 0.0)),
+        (False, 180.0, 1e6, (10.0, 10.0, 10.0)),
+        (True, 0.0, 0.0, (10.0, 0.0, 10.0)),
+        (True, -5.0, 1e6, (1.0, 10.0, 0.0)),
+    ],
+)
+def test_the_sky_and_its_sun_are_finite_and_non_negative_for_any_setting(
+    single, elevation_deg, altitude, densities
+):
+    table = sky.sky_table(single, math.radians(elevation_deg), 1.0, altitude, *densities)
+    seen = sky.sky_radiance(table, _directions())
+    assert np.isfinite(seen).all() and (seen >= 0.0).all()
+    disc = sky.sun_disc_radiance(single, table.sun_elevation, DIAMETER, altitude, *densities)
+    assert all(np.isfinite(part).all() and (part >= 0.0).all() for part in disc)
