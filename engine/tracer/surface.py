@@ -9,7 +9,7 @@ import numpy as np
 from .accel import NO_HIT
 from .geometry import SceneGeometry
 from .spawn import sphere_point_error, terminator_lift, triangle_point_error
-from .vec import dot, interpolate, normalize, rows, scale
+from .vec import cross, dot, interpolate, normalize, rows, scale
 
 
 @dataclass
@@ -48,7 +48,7 @@ def decode(
     tri_rows = np.flatnonzero(prim != NO_HIT)
     n = t.shape[0]
     if tri_rows.size == n:
-        return _triangle_hits(geo, prim, u, v, direction, with_shading)
+        return _triangle_hits(geo, prim, u, v, origin, direction, with_shading)
     sph_rows = np.flatnonzero(prim == NO_HIT)
     spheres = _sphere_hits(
         geo, origin[sph_rows], direction[sph_rows], t[sph_rows], sphere[sph_rows]
@@ -56,7 +56,13 @@ def decode(
     if tri_rows.size == 0:
         return spheres
     triangles = _triangle_hits(
-        geo, prim[tri_rows], u[tri_rows], v[tri_rows], direction[tri_rows], with_shading
+        geo,
+        prim[tri_rows],
+        u[tri_rows],
+        v[tri_rows],
+        origin[tri_rows],
+        direction[tri_rows],
+        with_shading,
     )
     merged = {}
     for f in fields(Surface):
@@ -72,16 +78,19 @@ def _triangle_hits(
     prim: np.ndarray,
     u: np.ndarray,
     v: np.ndarray,
+    origin: np.ndarray,
     direction: np.ndarray,
     with_shading: bool,
 ) -> Surface:
-    """Hits on triangles ``prim`` at barycentrics ``(u, v)`` of rays along ``direction``.
+    """Hits on triangles ``prim`` of rays from ``origin`` along ``direction``, at Embree's
+    barycentrics ``(u, v)`` made again in float64 (:func:`refined_barycentrics`).
     Flat triangles shade with their face normal; smooth ones interpolate their corner
     normals and lift their shadow-ray start on the side the ray met (see
     :func:`engine.tracer.spawn.terminator_lift`): a surface seen from its back (a plane
     from below, a mirrored instance lit from inside its winding) is lifted off its back."""
     tri = geo.triangles
     verts = rows(tri.vertices32, prim).astype(np.float64)
+    u, v = refined_barycentrics(verts, origin, direction, u, v)
     bary = (1.0 - u - v, u, v)
     p = interpolate(bary, verts)
     ng = rows(tri.normal, prim)
@@ -99,6 +108,37 @@ def _triangle_hits(
     p_err = triangle_point_error(rows(tri.extent, prim), p)
     material = tri.material_ids[prim].astype(np.int64)
     return Surface(p, ng, ns, p_err, shadow_base, material, np.full(prim.shape[0], -1, np.int64))
+
+
+# Embree's float32 barycentrics are trusted where the float64 ones differ by more than this
+# (a ray nearly in the triangle's plane, where neither is well conditioned)
+MAX_REFINEMENT = 1e-4
+
+
+def refined_barycentrics(
+    verts: np.ndarray, origin: np.ndarray, direction: np.ndarray, u: np.ndarray, v: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """(u, v) of rays from ``origin`` along ``direction`` (n, 3) across the triangles
+    ``verts`` (n, 3, 3) they hit, computed again in float64 (Moller-Trumbore) from Embree's
+    float32 ``u, v``, kept inside the triangle. Embree's kernels round differently on
+    different CPUs (a ray through a vertex reads u = 1 - 2^-24 on AVX2); the float64 point
+    lies on the ray to about 1e-16 of the scene's size whichever CPU traced it."""
+    v0 = verts[:, 0]
+    e1, e2 = verts[:, 1] - v0, verts[:, 2] - v0
+    pvec = cross(direction, e2)
+    det = dot(e1, pvec)
+    usable = np.abs(det) > 0.0
+    inverse = 1.0 / np.where(usable, det, 1.0)
+    tvec = origin - v0
+    u64 = dot(tvec, pvec) * inverse
+    v64 = dot(direction, cross(tvec, e1)) * inverse
+    u64, v64 = np.maximum(u64, 0.0), np.maximum(v64, 0.0)
+    total = u64 + v64
+    over = total > 1.0
+    u64 = np.where(over, u64 / np.where(over, total, 1.0), u64)
+    v64 = np.minimum(np.where(over, v64 / np.where(over, total, 1.0), v64), 1.0 - u64)
+    keep = usable & (np.abs(u64 - u) <= MAX_REFINEMENT) & (np.abs(v64 - v) <= MAX_REFINEMENT)
+    return np.where(keep, u64, u), np.where(keep, v64, v)
 
 
 def smooth_normals(

@@ -3,7 +3,8 @@
 A Lambert plane z = 0 (ambient and background black) is seen straight down by an
 orthographic camera whose centre pixel looks exactly at the origin. The plane is
 one quad whose diagonal runs through the origin, so that pixel's hit point is
-rebuilt exactly from its barycentrics (1/2, 0, 1/2) and closed forms can be
+rebuilt exactly from its barycentrics (1/2, 0, 1/2: Embree's float32 ones are a step
+off on some CPUs, the tracer makes them again in float64) and closed forms can be
 compared at the bit level:
 
 - a point light on the plane, 1e-6 and 1e-3 above it, and below the documented

@@ -125,7 +125,8 @@ def test_misses_decode_to_no_hit_with_infinite_t_and_zero_barycentrics():
     assert_finite_hits(hits)
     assert (hits.prim[miss] == NO_HIT).all() and np.isinf(hits.t[miss]).all()
     assert (hits.u[miss] == 0.0).all() and (hits.v[miss] == 0.0).all()
-    assert hits.prim[0] == ID_OFFSET and hits.t[0] == 1.0  # the upper triangle, via ids
+    assert hits.prim[0] == ID_OFFSET  # the upper triangle, via ids
+    assert hits.t[0] == pytest.approx(1.0, rel=2**-22)  # a float32 step or two, by CPU
     assert hits.u[0] == pytest.approx(0.2) and hits.v[0] == pytest.approx(0.2)
 
 
