@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from ..tracer import sky
+from ..tracer.irradiance import ambient_coefficients
 from ..tracer.scene import Light, LightType, World
 from ..tracer.textures import SkyTexture, Texture, environment_mean
 from .convert import rgb
@@ -149,12 +150,13 @@ def sync_world(
     images: ImageCache | None = None,
 ) -> World:
     """The tracer world; the ambient term is the background radiance (an environment map's
-    mean over all directions) x ``ambient_factor``, zero when the world's diffuse ray
-    visibility is off."""
+    mean over all directions, and how it changes with the normal) x ``ambient_factor``,
+    zero when the world's diffuse ray visibility is off."""
     images = ImageCache() if images is None else images
     background, texture = background_radiance(world, notes, images)
     scale = ambient_factor if world is None or lights_diffuse(world) else 0.0
     mean = (1.0, 1.0, 1.0) if texture is None else tuple(environment_mean(texture).tolist())
+    by_normal = None if texture is None else ambient_coefficients(texture)
     return World(
         background=background,
         ambient=tuple(background[c] * mean[c] * scale for c in range(3)),
@@ -163,6 +165,7 @@ def sync_world(
         mist=mist_settings(world),
         ao_distance=ao_distance(world),
         sun=sky_sun(world, film_transparent, notes),
+        ambient_by_normal=by_normal,
     )
 
 

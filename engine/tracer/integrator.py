@@ -21,6 +21,7 @@ from .accel import NO_HIT, Accelerator
 from .bump import BARYCENTRIC_STEP, bumped_normals
 from .errors import RenderAborted
 from .geometry import SceneGeometry
+from .irradiance import ambient_ratio
 from .lights import Emitter
 from .normal_maps import mapped_normals, valid_reflection_normals
 from .optics import fresnel_by_mode, reflect, refract, refraction_cosine
@@ -522,6 +523,7 @@ class Integrator:
             self.plan.reflection and depth < self.settings.max_depth,
             unmixed,
             rise_tint,
+            self._sky_ratio(ns_f),
         )
         if "ao" in buf.aovs:
             self._occlusion(buf, r, points, mat, coverage, stats)
@@ -670,6 +672,12 @@ class Integrator:
                     buf.aovs, rays.path_class[at], rays.sample[at], seen, seen, "emission"
                 )
 
+    def _sky_ratio(self, normals: np.ndarray) -> np.ndarray | None:
+        """(n, 3) the world's ambient light at ``normals`` over its mean, None for a world
+        the same from every direction."""
+        coefficients = self.world.ambient_by_normal
+        return None if coefficients is None else ambient_ratio(coefficients, normals)
+
     def _emission(self, material: np.ndarray, rise: np.ndarray | None) -> np.ndarray:
         """(n, 3) the emitted radiance of materials ``material`` at their points' rise."""
         emission = rows(self.mat.emission, material)
@@ -715,8 +723,8 @@ class Integrator:
         glowing = self._emission(m, points.rise)
         emitted = glowing if glow is None else glowing * (1.0 + glow)
         emitted = emitted * cover
-        world = world_light(terms, m, points.rise) - glowing  # alpha Ka Ia
-        glossy_world = world - textured_world_light(terms, m, points.rise)  # > min(Ka, Kd)
+        world = world_light(terms, m, points.rise, points.sky) - glowing  # alpha Ka Ia
+        glossy_world = world - textured_world_light(terms, m, points.rise, points.sky)
         ka, kd = rows(self.mat.ka, m), rows(self.mat.kd, m)
         ka_rise = rows(self.mat.ka_rise, m)
         if points.rise_tint is not None:  # a textured metal's world light is all glossy

@@ -599,8 +599,8 @@ class World:
 
     With a ``background_texture`` (an equirectangular map, or a texture graph read along
     the direction, see :func:`engine.tracer.textures.environment`) an escaped ray sees
-    ``background`` times its colour in its direction; the ambient term stays the constant
-    ``ambient``.
+    ``background`` times its colour in its direction; the ambient term is ``ambient``
+    (the mean over directions) times ``ambient_by_normal``'s ratio at each normal.
     """
 
     background: tuple[float, float, float] = (0.05, 0.05, 0.05)  # radiance, or map factor
@@ -613,6 +613,9 @@ class World:
     ao_distance: float = 10.0
     # The sun's disc of a Sky Texture background, lit and seen as a sun light
     sun: Light | None = None
+    # (9, 3) spherical-harmonic coefficients of the ambient light by the normal over its
+    # mean (engine.tracer.irradiance); None: the same from every direction
+    ambient_by_normal: np.ndarray | None = None
 
 
 @dataclass

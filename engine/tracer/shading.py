@@ -117,6 +117,9 @@ class ShadingPoints:
     # / (1 - mean) for its texture's colour C (its reflectance rises from C to white), 1
     # elsewhere; None: no point is a textured metal (Materials.glossy_tint_mean)
     rise_tint: np.ndarray | None = None
+    # (n, 3) the world's ambient light at each point's shading normal over its mean
+    # (engine.tracer.irradiance); None: the same from every direction
+    sky: np.ndarray | None = None
 
     def part(self, run: slice) -> ShadingPoints:
         """The points ``run`` (views, no copies)."""
@@ -161,6 +164,10 @@ class MaterialTerms:
     # (M,) bool: the texture tints the reflection too (Materials.glossy_tinted): the highlight,
     # and all of ``constant``'s world light is ``ambient``
     glossy_tinted: np.ndarray | None = None
+    # (M, 3) each: the emission Le and its rise, the part of ``constant`` and
+    # ``constant_rise`` that is not the world's light
+    emission: np.ndarray | None = None
+    emission_rise: np.ndarray | None = None
 
     @classmethod
     def of(cls, materials: Materials, ambient: np.ndarray) -> MaterialTerms:
@@ -208,6 +215,8 @@ class MaterialTerms:
             shapes,
             damped,
             glossy_tinted,
+            materials.emission,
+            materials.emission_rise,
         )
 
 
@@ -224,42 +233,58 @@ def view_rise(
     return of_rows(shapes, material, cos_view)
 
 
-def world_light(terms: MaterialTerms, material: np.ndarray, rise: np.ndarray | None) -> np.ndarray:
+def world_light(
+    terms: MaterialTerms,
+    material: np.ndarray,
+    rise: np.ndarray | None,
+    sky: np.ndarray | None = None,
+) -> np.ndarray:
     """(n, 3) ``terms.constant`` of the points' materials at their rise ``rise``
-    (:func:`view_rise`; None: none)."""
+    (:func:`view_rise`; None: none), its world light times ``sky``, the ambient light's
+    ratio at the points' normals (None: 1)."""
     constant = rows(terms.constant, material)
     if rise is not None:
         constant += rows(terms.constant_rise, material) * rise[:, None]
-    return constant
+    if sky is None:
+        return constant
+    glow = rows(terms.emission, material)
+    if rise is not None:
+        glow += rows(terms.emission_rise, material) * rise[:, None]
+    return glow + (constant - glow) * sky
 
 
 def textured_world_light(
-    terms: MaterialTerms, material: np.ndarray, rise: np.ndarray | None
+    terms: MaterialTerms,
+    material: np.ndarray,
+    rise: np.ndarray | None,
+    sky: np.ndarray | None = None,
 ) -> np.ndarray:
     """(n, 3) ``terms.ambient``, the share of the world's light a texture tints, of the
     points' materials at their rise ``rise`` (None: none): min(Ka, Kd) of the risen terms;
     a textured metal's Ka facing the view (its rise takes the texture its own way, see
-    :func:`surface_world_light`)."""
+    :func:`surface_world_light`); times ``sky`` as in :func:`world_light`."""
     if rise is None:
-        return rows(terms.ambient, material)
-    r = rise[:, None]
-    ka = rows(terms.ka_world, material) + rows(terms.ka_world_rise, material) * r
-    kd = rows(terms.kd_world, material) + rows(terms.kd_world_rise, material) * r
-    metal = terms.glossy_tinted[material][:, None]
-    return np.where(metal, rows(terms.ka_world, material), np.minimum(ka, kd))
+        share = rows(terms.ambient, material)
+    else:
+        r = rise[:, None]
+        ka = rows(terms.ka_world, material) + rows(terms.ka_world_rise, material) * r
+        kd = rows(terms.kd_world, material) + rows(terms.kd_world_rise, material) * r
+        metal = terms.glossy_tinted[material][:, None]
+        share = np.where(metal, rows(terms.ka_world, material), np.minimum(ka, kd))
+    return share if sky is None else share * sky
 
 
 def surface_world_light(terms: MaterialTerms, points: ShadingPoints) -> np.ndarray:
     """(n, 3) the world's light (and the emission) the points send toward the viewer:
     :func:`world_light`, its textured share tinted by the points' colour and a textured
     metal's rise by its ``rise_tint``."""
-    m = points.material
-    out = world_light(terms, m, points.rise)
+    m, sky = points.material, points.sky
+    out = world_light(terms, m, points.rise, sky)
     if points.tint is not None:
-        out += textured_world_light(terms, m, points.rise) * (points.tint - 1.0)
+        out += textured_world_light(terms, m, points.rise, sky) * (points.tint - 1.0)
     if points.rise_tint is not None and points.rise is not None:
         rise = rows(terms.ka_world_rise, m) * points.rise[:, None]
-        out += rise * (points.rise_tint - 1.0)
+        out += rise * (points.rise_tint - 1.0) * (1.0 if sky is None else sky)
     return out
 
 

@@ -768,27 +768,46 @@ def through_nodes(texture: Texture, colors: np.ndarray) -> np.ndarray:
 ROWS_PER_BLOCK = 64  # image rows decoded at once by _row_means (bounded memory)
 
 
-def _row_means(texture: ImageTexture, through=None) -> np.ndarray:
-    """Mean linear RGB of each image row (h, 3), decoded a block of rows at a time (an 8-bit
-    image through a 256-entry table), so an 8K map needs no full-size float copy; each
-    block's texels (n, 3) first go ``through`` a function when given."""
+def _linear_blocks(texture: ImageTexture):
+    """(first row, linear RGB (rows, w, 3) float64) of the image, a block of rows at a time
+    (an 8-bit image through a 256-entry table), so an 8K map needs no full-size float copy."""
     pixels = texture.pixels
     table = None
     if pixels.dtype == np.uint8:
         table = np.arange(256) / 255.0
         table = srgb_to_linear(table) if texture.srgb_encoded else table
-    means = np.empty((pixels.shape[0], 3))
     for start in range(0, pixels.shape[0], ROWS_PER_BLOCK):
         block = pixels[start : start + ROWS_PER_BLOCK]
         if table is not None:
-            linear = table[block]
+            yield start, table[block]
         else:
             linear = np.asarray(block, np.float64)
-            linear = srgb_to_linear(linear) if texture.srgb_encoded else linear
+            yield start, srgb_to_linear(linear) if texture.srgb_encoded else linear
+
+
+def _row_means(texture: ImageTexture, through=None) -> np.ndarray:
+    """Mean linear RGB of each image row (h, 3); each block's texels (n, 3) first go
+    ``through`` a function when given."""
+    means = np.empty((texture.pixels.shape[0], 3))
+    for start, linear in _linear_blocks(texture):
         if through is not None:
             linear = through(linear.reshape(-1, 3)).reshape(linear.shape)
-        means[start : start + ROWS_PER_BLOCK] = linear.mean(axis=1)
+        means[start : start + linear.shape[0]] = linear.mean(axis=1)
     return means
+
+
+def image_column_blocks(texture: ImageTexture, columns: int):
+    """(first row, linear RGB (rows, c, 3)) of the image, a block of rows at a time, each
+    row averaged down to c = min(width, ``columns``) runs of neighbouring texels."""
+    width = texture.pixels.shape[1]
+    c = min(width, columns)
+    starts = np.linspace(0, width, c + 1).astype(np.int64)
+    counts = np.diff(starts)[None, :, None]
+    for start, linear in _linear_blocks(texture):
+        if c == width:
+            yield start, linear
+        else:
+            yield start, np.add.reduceat(linear, starts[:-1], axis=1) / counts
 
 
 def _checker(texture: CheckerTexture, point: np.ndarray) -> np.ndarray:

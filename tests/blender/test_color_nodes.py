@@ -352,7 +352,7 @@ def test_a_colour_node_fed_by_an_unread_node_keeps_its_socket_value_with_a_note(
     material = bpy.data.materials.new("invert of a sky")
     nodes, links = material.node_tree.nodes, material.node_tree.links
     invert = nodes.new("ShaderNodeInvert")
-    links.new(nodes.new("ShaderNodeTexSky").outputs["Color"], invert.inputs["Color"])
+    links.new(nodes.new("ShaderNodeWavelength").outputs["Color"], invert.inputs["Color"])
     links.new(invert.outputs["Color"], nodes["Principled BSDF"].inputs["Base Color"])
     notes: list[str] = []
     assert material_row(material, notes)["texture"] is None

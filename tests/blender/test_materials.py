@@ -303,12 +303,12 @@ def test_unknown_shader_is_the_viewport_colour_with_a_note(addon, row):
 def test_texture_input_is_approximated_by_the_socket_value(addon, row):
     material = bs.principled("textured", Base_Color=(0.3, 0.3, 0.3, 1), Roughness=0.5, IOR=1.5)
     tree = material.node_tree
-    texture = tree.nodes.new("ShaderNodeTexSky")
+    texture = tree.nodes.new("ShaderNodeWavelength")
     tree.links.new(texture.outputs["Color"], tree.nodes["Principled BSDF"].inputs["Base Color"])
     notes: list[str] = []
     e, _ = _layer(0.04, 0.5)
     assert row(material, notes)["kd"] == pytest.approx((0.3 * (1 - e),) * 3)
-    assert any("ShaderNodeTexSky" in note for note in notes)
+    assert any("ShaderNodeWavelength" in note for note in notes)
 
 
 def test_material_without_output_uses_the_viewport_colour(addon, row):
@@ -422,7 +422,9 @@ def test_a_shared_sub_graph_is_reduced_once_not_once_per_path(addon, row):
     material, tree, output = _nodes("shared")
     previous = tree.nodes.new("ShaderNodeBsdfDiffuse")
     previous.inputs["Color"].default_value = (0.2, 0.4, 0.6, 1.0)
-    tree.links.new(tree.nodes.new("ShaderNodeTexSky").outputs["Color"], previous.inputs["Color"])
+    tree.links.new(
+        tree.nodes.new("ShaderNodeWavelength").outputs["Color"], previous.inputs["Color"]
+    )
     for _ in range(20):
         mix = tree.nodes.new("ShaderNodeMixShader")
         tree.links.new(previous.outputs[0], mix.inputs[1])
@@ -434,7 +436,7 @@ def test_a_shared_sub_graph_is_reduced_once_not_once_per_path(addon, row):
     r = row(material, notes)
     assert time.perf_counter() - started < 1.0
     assert r["kd"] == pytest.approx((0.2, 0.4, 0.6))
-    assert len(notes) == 1 and "ShaderNodeTexSky" in notes[0]
+    assert len(notes) == 1 and "ShaderNodeWavelength" in notes[0]
 
 
 def test_a_smooth_coat_over_a_rough_base_adds_its_mirror_and_keeps_the_base_lobe(addon, row):

@@ -144,11 +144,11 @@ def test_only_meshes_with_uv_textures_carry_their_uv_map(addon, tmp_path):
 def test_unsupported_texture_inputs_are_noted_and_use_the_socket_value(addon):
     import bpy
 
-    _lit_floor("ShaderNodeTexSky")
+    _lit_floor("ShaderNodeWavelength")
     notes: list[str] = []
     traced, _ = addon.engine.sync.sync_scene(bpy.context.evaluated_depsgraph_get(), notes=notes)
     assert not traced.textures
-    assert any("ShaderNodeTexSky" in note for note in notes)
+    assert any("ShaderNodeWavelength" in note for note in notes)
 
 
 def test_a_missing_image_renders_magenta_as_in_cycles(addon, tmp_path):
