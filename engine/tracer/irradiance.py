@@ -25,7 +25,7 @@ from .textures import ImageTexture, Texture, environment, image_column_blocks
 BAND_FACTORS = np.array([1.0, 2 / 3, 2 / 3, 2 / 3, 0.25, 0.25, 0.25, 0.25, 0.25])
 Y00 = 0.5 / np.sqrt(np.pi)
 LATTICE_POINTS = 16384  # directions a sky or a graph is projected from
-MAX_COLUMNS = 1024  # an image's rows are averaged down to this many columns first
+MAX_COLUMNS = 256  # an image's rows are averaged down to this many columns first (1.4 degrees)
 
 
 def basis(directions: np.ndarray) -> np.ndarray:
