@@ -20,6 +20,8 @@ from .meshes import MeshArrays, mesh_arrays
 from .object_info import object_info
 
 GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
+# What Cycles renders and Whitted does not, by object type (noted once per object)
+UNRENDERED_TYPES = {"POINTCLOUD": "point clouds", "CURVES": "hair curves", "VOLUME": "volumes"}
 
 
 @dataclass
@@ -198,6 +200,7 @@ def sync_objects(
     sphere_pass_indices, sphere_crypto, sphere_info = [], [], []
     linked = LinkedObjects(depsgraph)
     lamps = []  # (light, its object): receivers are resolved once every object is numbered
+    unrendered: set[str] = set()  # objects of UNRENDERED_TYPES noted already
     for instance in depsgraph.object_instances:
         obj = instance.object
         if not instance.show_self:
@@ -208,6 +211,12 @@ def sync_objects(
             if light is not None:
                 lamps.append((light, obj))
             continue
+        if obj.type in UNRENDERED_TYPES and obj.name not in unrendered:
+            unrendered.add(obj.name)
+            table.notes.append(
+                f"object '{obj.name}': {UNRENDERED_TYPES[obj.type]} are not rendered "
+                "(convert them to a mesh)"
+            )
         if obj.type not in GEOMETRY_TYPES or obj.data is None:
             continue
         rows = _slot_rows(obj, table)

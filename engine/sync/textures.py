@@ -676,11 +676,22 @@ def sky_texture(node, ctx: TextureContext, groups: Groups) -> SkyTexture:
         float(node.aerosol_density),
         float(node.ozone_density),
     )
+    disc = None
+    physical = node.sky_type in ("SINGLE_SCATTERING", "MULTIPLE_SCATTERING")
+    if physical and node.sun_disc:  # Preetham and Hosek-Wilkie draw no disc
+        disc = sky.SunDisc(
+            max(float(node.sun_size), sky.MIN_SUN_DIAMETER),
+            float(node.sun_intensity),
+            float(node.altitude),
+            float(node.air_density),
+            float(node.aerosol_density),
+            float(node.ozone_density),
+        )
     vector = node.inputs.get("Vector")
-    if vector is None or not vector.enabled:  # Blender 5's physical skies: the view direction
-        return SkyTexture(table, name=node.name)
+    if vector is None or not vector.enabled:  # a physical sky with Sun Disc on: the view
+        return SkyTexture(table, name=node.name, sun=disc)
     kind, mapping, vector = _coordinates(node, TextureCoordinates.GENERATED, ctx, groups)
-    return SkyTexture(table, kind, mapping, node.name, vector)
+    return SkyTexture(table, kind, mapping, node.name, vector, disc)
 
 
 def _image(

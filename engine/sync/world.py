@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ..tracer import sky
 from ..tracer.irradiance import ambient_coefficients
 from ..tracer.scene import Light, LightType, World
-from ..tracer.textures import SkyTexture, Texture, environment_mean
+from ..tracer.textures import SkyTexture, Texture, environment_mean, leaves, through_nodes
 from .convert import rgb
 from .shader_values import input_value, upstream
 from .textures import (
@@ -56,75 +54,55 @@ def background_radiance(
     return (color[0] * strength, color[1] * strength, color[2] * strength), None
 
 
-def sky_sun(world, film_transparent: bool, notes: list[str]) -> Light | None:
-    """The sun's disc of a Sky Texture (Single or Multiple Scattering, Sun Disc on) that
-    gives the world's Background its Color directly, as a sun light of the disc's angular
-    diameter: its irradiance is the disc's radiance (the mean of its lowest and highest
-    points, limb-darkened as Cycles draws it) over the disc's solid angle, times Sun
-    Intensity and the Background's Strength. None without such a disc, or with the
-    sun's centre below the Earth's edge (below the horizon for Single Scattering)."""
-    tree = None if world is None else world.node_tree
-    output = tree.get_output_node("CYCLES") if tree is not None else None
-    surface = None if output is None else output.inputs.get("Surface")
-    source = None if surface is None else upstream(surface)
-    if source is None or source.node is None or source.node.bl_idname != "ShaderNodeBackground":
+def sky_sun(world, texture: Texture | None, strength: float, notes: list[str]) -> Light | None:
+    """The sun's disc of the world's Sky Texture (Single or Multiple Scattering, Sun Disc
+    on) as a sun light of the disc's angular diameter: its irradiance and direction are the
+    disc's as Cycles draws it (:func:`engine.tracer.sky.sun_disc_light`: only its part
+    above the Earth's edge), through the colour nodes between the sky and the Background
+    (``texture``, the world's), times Sun Intensity and the Background's ``strength``.
+    None without such a disc or with all of it below; a sky mixed with other textures
+    loses its disc (noted)."""
+    if texture is None:
         return None
-    background, groups = source.node, source.groups
-    up = upstream(background.inputs["Color"], groups)
-    node = up.node
-    if node is None or node.bl_idname != "ShaderNodeTexSky" or node.mute or not node.sun_disc:
+    skies = [leaf for leaf in leaves(texture) if isinstance(leaf, SkyTexture)]
+    if not skies or skies[0].sun is None:
         return None
-    if node.sky_type not in ("SINGLE_SCATTERING", "MULTIPLE_SCATTERING"):
+    if len(leaves(texture)) > 1:
+        notes.append(
+            f"world '{world.name}': the sky's sun disc, mixed with other textures, is dropped"
+        )
         return None
-    owner = f"world '{world.name}'"
-    ctx = TextureContext([], owner, ImageCache(), None, {})  # its notes are the world's
-    texture = color_texture(background, "Color", ctx, groups)
-    if texture is None or not isinstance(texture.texture, SkyTexture):
-        return None
-    if texture.texture.vector is not None:
-        notes.append(f"{owner}: {node.name}'s sun disc is not lit along a computed vector")
-        return None
-    table = texture.texture.table
-    single, elevation = table.single, table.sun_elevation
-    lowest = 0.0 if single else -sky.earth_angle(float(node.altitude))
-    if elevation <= lowest:
-        return None
-    diameter = max(float(node.sun_size), sky.MIN_SUN_DIAMETER)
-    bottom, top = sky.sun_disc_radiance(
-        single,
-        elevation,
-        diameter,
-        float(node.altitude),
-        float(node.air_density),
-        float(node.aerosol_density),
-        float(node.ozone_density),
+    sky_texture = skies[0]
+    disc = sky_texture.sun
+    through = None if texture is sky_texture else (lambda light: through_nodes(texture, light))
+    light = sky.sun_disc_light(
+        sky_texture.table,
+        disc.diameter,
+        disc.altitude_m,
+        disc.air,
+        disc.aerosol,
+        disc.ozone,
+        through,
     )
-    strength = input_value(background, "Strength", notes, owner, groups)
-    solid_angle = 2.0 * math.pi * (1.0 - math.cos(0.5 * diameter))
-    scale = sky.LIMB_MEAN * solid_angle * float(node.sun_intensity) * float(strength)
-    irradiance = 0.5 * (bottom + top) * scale
-    toward = table.sun_direction
-    linear = np.asarray(texture.texture.mapping, np.float64)[:3, :3]
-    try:  # the world direction the mapping takes onto the sun's
-        toward = np.linalg.solve(linear, toward)
-    except np.linalg.LinAlgError:
+    if light is None:
         return None
-    toward = toward / np.linalg.norm(toward)
+    irradiance, toward = light
     matrix = np.eye(4)
     matrix[:3, :3] = _frame_around(toward)
     visibility = getattr(world, "cycles_visibility", None)
     sees = {k: bool(getattr(visibility, k, True)) for k in ("camera", "glossy", "transmission")}
     return Light(
         type=LightType.SUN,
-        color=tuple(float(c) for c in irradiance),
+        color=tuple(float(c) for c in irradiance * disc.intensity * strength),
         power_w=1.0,
         matrix=matrix,
-        angle_rad=diameter,
-        visible_to_camera=sees["camera"] and not film_transparent,
+        angle_rad=disc.diameter,
+        visible_to_camera=sees["camera"],
         visible_to_diffuse=lights_diffuse(world),
         visible_to_glossy=sees["glossy"],
         visible_to_transmission=sees["transmission"],
         name=f"{world.name} sky sun",
+        of_world=True,
     )
 
 
@@ -164,7 +142,7 @@ def sync_world(
         background_texture=texture,
         mist=mist_settings(world),
         ao_distance=ao_distance(world),
-        sun=sky_sun(world, film_transparent, notes),
+        sun=sky_sun(world, texture, background[0], notes),
         ambient_by_normal=by_normal,
     )
 

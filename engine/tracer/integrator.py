@@ -666,11 +666,13 @@ class Integrator:
                     light, rows(rays.origin, at[glinted]), terms.shininess[m]
                 )
                 seen[glinted] *= (1.0 - share)[:, None]
-            _scatter_add(buf.radiance, rays.sample[at], seen)
-            if self.light_passes:  # as an emitting surface would be
-                _write_by_path(
-                    buf.aovs, rays.path_class[at], rays.sample[at], seen, seen, "emission"
-                )
+            shown = seen
+            if light.of_world and not self.world.camera_sees_background:
+                shown = seen * ~rays.see_through[at, None]  # hidden as the world is
+            _scatter_add(buf.radiance, rays.sample[at], shown)
+            if self.light_passes:  # as an emitting surface would be, or as the world
+                name = "environment" if light.of_world else "emission"
+                _write_by_path(buf.aovs, rays.path_class[at], rays.sample[at], seen, seen, name)
 
     def _sky_ratio(self, normals: np.ndarray) -> np.ndarray | None:
         """(n, 3) the world's ambient light at ``normals`` over its mean, None for a world

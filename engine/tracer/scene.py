@@ -521,6 +521,9 @@ class Light:
     receivers: np.ndarray | None = None
     # (objects,) bool: which of them cast its shadows, Blender's shadow linking; None: all
     blockers: np.ndarray | None = None
+    # the world's sun (a Sky Texture's disc, World.sun): rays see it as they see the world,
+    # not through transparent film, and it goes to the Environment pass, not Emission
+    of_world: bool = False
 
     @property
     def position(self) -> np.ndarray:

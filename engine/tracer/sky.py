@@ -24,18 +24,21 @@ channels clamped. The sky is symmetric about the sun's azimuth, so it is tabulat
 over (azimuth from the sun in [0, pi], signed square root of the elevation) and read
 bilinearly. The sun's disc is not in the table: :func:`sun_disc_radiance` gives its
 radiance at its lowest and highest points (Cycles interpolates between them and darkens
-the limb by 0.6), which engine.sync turns into a sun light.
+the limb by 0.6), and :func:`sun_disc_light` the light of the part above the horizon,
+which engine.sync turns into a sun light.
 """
 
 from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from .blackbody import SECOND_RADIATION_M_K, XYZ_TO_REC709, matching_functions
+from .color_nodes import LUMINANCE
 
 # The table's columns over [0, pi] (grid points at both ends), and its rows over s: 0..1
 # (Single Scattering, grid points at both ends) or -1..1 at cell centres, as Cycles' own
@@ -43,8 +46,7 @@ from .blackbody import SECOND_RADIATION_M_K, XYZ_TO_REC709, matching_functions
 # reading it between the same rows as Cycles keeps the same values there)
 AZIMUTHS, ELEVATIONS, MS_ROWS = 129, 129, 256
 LIMB_DARKENING = 0.6  # Cycles' disc: 1 - 0.6 (1 - sqrt(1 - (angle / radius)^2))
-# The disc's mean radiance over its centre's: the limb darkening averaged over the disc
-LIMB_MEAN = 1.0 - LIMB_DARKENING / 3.0
+DISC_RINGS, DISC_SPOKES = 16, 32  # the polar grid the disc's light is summed over
 MIN_SUN_DIAMETER = 0.0005  # radians: smaller discs are read at this size, as Cycles does
 
 # Multiple Scattering (García Liñán's model), per wavelength 630, 560, 490, 430 nm
@@ -82,8 +84,10 @@ SS_SUN_K, SS_SUN_SOLID_ANGLE = 5778.0, 6.8e-5  # the sun as a black body, sr see
 SS_WAVELENGTHS_NM = np.linspace(380.0, 780.0, 21)
 SS_STEPS, SS_DEPTH_NODES = 32, 8
 SS_MAX_ALTITUDE_M = 59999.0
-# Below the horizon Cycles 5.3 fades the horizon's colour by (1 + 2.5 z)^p, black from
-# z = -0.4; p = 3.1 fits its renders within 0.2 % from z = -0.01 to -0.3 (measured)
+# Below the horizon Cycles 5.3 fades the horizon's colour (its table read at 0.508) by
+# (1 + 2.5 z)^3, black from z = -0.4. The power 3.1 fits Cycles' renders within 0.2 % from
+# z = -0.01 to -0.3 (measured), where 3 is up to 16 % off: it makes up for the horizon's
+# colour, which Whitted reads from its own table's lowest rows
 SS_FADE_POWER = 3.1
 
 
@@ -107,6 +111,20 @@ class SkyTable:
         return np.array([math.cos(e) * math.cos(a), math.cos(e) * math.sin(a), math.sin(e)])
 
 
+@dataclass(frozen=True)
+class SunDisc:
+    """A Sky Texture's sun disc: angular diameter (radians, at least MIN_SUN_DIAMETER),
+    Sun Intensity, and the atmosphere it is seen through (Altitude in metres, Air, Aerosol
+    and Ozone factors)."""
+
+    diameter: float
+    intensity: float
+    altitude_m: float
+    air: float
+    aerosol: float
+    ozone: float
+
+
 def placed_sun(elevation: float, rotation: float) -> tuple[float, float]:
     """(elevation in [-pi/2, pi/2], azimuth atan2(y, x)) of Blender's Sun Elevation and Sun
     Rotation (radians): an elevation past the zenith wraps over it and turns the sun half
@@ -117,7 +135,7 @@ def placed_sun(elevation: float, rotation: float) -> tuple[float, float]:
     if e >= 0.5 * math.pi or e <= -0.5 * math.pi:
         e = math.copysign(math.pi, e) - e
         rotation += math.pi
-    return e, 0.5 * math.pi - rotation
+    return e, math.remainder(0.5 * math.pi - rotation, 2.0 * math.pi)
 
 
 def sky_table(
@@ -137,8 +155,9 @@ def sky_table(
 
 
 def sky_radiance(table: SkyTable, directions: np.ndarray) -> np.ndarray:
-    """Linear RGB (n, 3) of the sky along world ``directions`` (n, 3, unit), the sun's disc
-    left out."""
+    """Linear RGB (n, 3) of the sky along world ``directions`` (n, 3), the sun's disc left
+    out. As in Cycles the elevation is read from z as it is (clamped to [-1, 1]), so a
+    vector that is not unit (an object's generated coordinates) reads other elevations."""
     d = np.asarray(directions, np.float64)
     z = np.clip(d[:, 2], -1.0, 1.0)
     away = np.abs(np.angle(np.exp(1j * (np.arctan2(d[:, 1], d[:, 0]) - table.sun_azimuth))))
@@ -166,7 +185,9 @@ def sun_disc_radiance(
     a sun of angular ``diameter`` whose centre is at ``elevation`` (placed as
     :func:`placed_sun`); black below the horizon for Single Scattering."""
     half = 0.5 * diameter
-    solid_angle = 2.0 * math.pi * (1.0 - math.cos(half))
+    # in float32, as Cycles: a small disc's 1 - cos rounds to float32 steps (at 0.0005 rad
+    # up to 1.9 times its value), and Cycles' renders show the disc that much dimmer
+    solid_angle = 2.0 * math.pi * float(np.float32(1.0) - np.cos(np.float32(half)))
     edges = np.array([elevation - half, elevation + half])
     if single:
         altitude = min(max(altitude_m, 1.0), SS_MAX_ALTITUDE_M)
@@ -193,10 +214,60 @@ def sun_disc_radiance(
     return rgb[0], rgb[1]
 
 
+def sun_disc_light(
+    table: SkyTable,
+    diameter: float,
+    altitude_m: float,
+    air: float,
+    aerosol: float,
+    ozone: float,
+    through: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """(irradiance (3,) W/m^2 facing its centre, unit world direction (3,) toward its light) of the
+    sun's disc of angular ``diameter`` as Cycles draws it: at each direction the radiance
+    between the disc's lowest and highest points by elevation, darkened toward the limb,
+    only above the Earth's edge (for Single Scattering too, whose disc is black once its
+    top is below the horizon: :func:`sun_disc_radiance`), each sample
+    first ``through`` a function when given (colour nodes after the sky). Summed over a
+    polar grid of the disc; the direction is the light's luminance-weighted centroid. None
+    when no part of the disc is above."""
+    single, elevation = table.single, table.sun_elevation
+    half = 0.5 * diameter
+    lowest = -earth_angle(altitude_m)
+    if elevation + half <= lowest:
+        return None
+    bottom, top = sun_disc_radiance(single, elevation, diameter, altitude_m, air, aerosol, ozone)
+    inner = np.arange(DISC_RINGS) / DISC_RINGS * half
+    outer = (np.arange(DISC_RINGS) + 1.0) / DISC_RINGS * half
+    angle = np.repeat(0.5 * (inner + outer), DISC_SPOKES)
+    cell = np.repeat(2.0 * np.pi * (np.cos(inner) - np.cos(outer)) / DISC_SPOKES, DISC_SPOKES)
+    spoke = np.tile(2.0 * np.pi * (np.arange(DISC_SPOKES) + 0.5) / DISC_SPOKES, DISC_RINGS)
+    e, a = elevation, table.sun_azimuth
+    centre = table.sun_direction
+    up = np.array([-math.sin(e) * math.cos(a), -math.sin(e) * math.sin(a), math.cos(e)])
+    side = np.array([-math.sin(a), math.cos(a), 0.0])
+    around = np.cos(spoke)[:, None] * up + np.sin(spoke)[:, None] * side
+    directions = np.cos(angle)[:, None] * centre + np.sin(angle)[:, None] * around
+    height = np.arcsin(np.clip(directions[:, 2], -1.0, 1.0))
+    share = ((height - elevation) / diameter + 0.5)[:, None]
+    limb = 1.0 - LIMB_DARKENING * (1.0 - np.sqrt(np.maximum(1.0 - (angle / half) ** 2, 0.0)))
+    radiance = (bottom + (top - bottom) * share) * limb[:, None]
+    if through is not None:
+        radiance = through(radiance)
+    weight = np.where(height > lowest, cell, 0.0)
+    # facing the sun: a sun light of irradiance S is a disc of radiance S / (pi sin^2 h)
+    irradiance = (radiance * (weight * np.cos(angle))[:, None]).sum(axis=0)
+    glow = np.maximum(radiance @ LUMINANCE, 0.0) * weight
+    if not (irradiance > 0.0).any() or glow.sum() <= 0.0:
+        return None
+    toward = (directions * glow[:, None]).sum(axis=0)
+    return irradiance, toward / np.linalg.norm(toward)
+
+
 def earth_angle(altitude_m: float) -> float:
     """How far below the horizon (radians) the Earth's edge is, seen from ``altitude_m``
-    (Cycles draws no sun disc below it)."""
-    altitude = min(max(altitude_m, 1.0), MS_MAX_ALTITUDE_M) / 1000.0
+    (Cycles draws no sun disc below it; it takes the altitude unclamped)."""
+    altitude = max(altitude_m, 0.0) / 1000.0
     return 0.5 * math.pi - math.asin(MS_EARTH_KM / (MS_EARTH_KM + altitude))
 
 
@@ -412,7 +483,7 @@ def _ss_to_xyz(spectrum: np.ndarray) -> np.ndarray:
 
 def _ss_densities(points: np.ndarray) -> np.ndarray:
     """(n, 3) Rayleigh, Mie and ozone densities (0..1) at ``points`` (n, 3, metres)."""
-    h = np.linalg.norm(points, axis=1) - SS_EARTH_M
+    h = np.maximum(np.linalg.norm(points, axis=1) - SS_EARTH_M, 0.0)  # no overflow inside
     rayleigh = np.exp(-h / SS_RAYLEIGH_SCALE_M)
     mie = np.exp(-h / SS_MIE_SCALE_M)
     ozone = np.maximum(0.0, 1.0 - np.abs(h - SS_OZONE_TOP_M) / SS_OZONE_HALF_M)

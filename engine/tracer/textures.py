@@ -278,15 +278,15 @@ class CoordinateTexture:
 
 @dataclass(frozen=True, eq=False)
 class SkyTexture:
-    """Blender's Sky Texture: the sky's radiance along the direction its point gives
-    (normalised; a world's view direction when unlinked), the sun's disc left out
-    (engine.tracer.sky)."""
+    """Blender's Sky Texture: the sky's radiance along the direction its point gives (a
+    world's view direction when unlinked), the sun's disc left out (engine.tracer.sky)."""
 
     table: sky.SkyTable
     coordinates: TextureCoordinates = TextureCoordinates.GENERATED
     mapping: np.ndarray = field(default_factory=_identity)
     name: str = "sky"
     vector: Texture | None = None
+    sun: sky.SunDisc | None = None  # its sun's disc (a world's sun light); None: none
 
 
 BaseTexture = (
@@ -665,8 +665,7 @@ def _gradient(t: GradientTexture, p: np.ndarray) -> np.ndarray:
 
 
 def _sky(t: SkyTexture, p: np.ndarray) -> np.ndarray:
-    size = np.linalg.norm(p, axis=1, keepdims=True)
-    return sky.sky_radiance(t.table, p / np.where(size > 0.0, size, 1.0))
+    return sky.sky_radiance(t.table, p)
 
 
 # each procedural texture's kernel: (texture, scaled points (n, 3)) -> (n, 3) or a grey (n,)

@@ -10,6 +10,7 @@ import blender_support as bs
 import bpy
 import numpy as np
 import pytest
+from test_light_passes_parity import ask_for_light_passes, channel
 
 MODELS = ["MULTIPLE_SCATTERING", "SINGLE_SCATTERING"]
 
@@ -116,6 +117,81 @@ def test_the_skys_sun_comes_from_its_rotation(addon, tmp_path, rotation_deg, fac
         np.testing.assert_allclose(whitted, cycles, rtol=0.02)
     else:
         assert np.abs(whitted).max() < 1e-6 and np.abs(cycles).max() < 0.05
+
+
+def _sun_share_on_a_wall(tmp_path, scene, sky, cycles_samples=64):
+    """(Whitted's, Cycles') mean light the sky's sun adds to the scene's view (the disc on,
+    less the disc off)."""
+    lit = [part.mean(axis=(0, 1)) for part in _both(scene, tmp_path, cycles_samples=cycles_samples)]
+    sky.sun_disc = False
+    unlit = [
+        part.mean(axis=(0, 1)) for part in _both(scene, tmp_path, cycles_samples=cycles_samples)
+    ]
+    sky.sun_disc = True
+    return lit[0] - unlit[0], lit[1] - unlit[1]
+
+
+def _wall_facing_the_sun(model, elevation_deg):
+    """A grey wall facing the sun's azimuth (+Y) seen head on, under a sky of ``model``."""
+    scene, sky = _sky_scene((8, 8), model, elevation_deg, 0.0)
+    camera = bs.add_camera(scene, location=(0, 5, 0), type="ORTHO", ortho_scale=1.0)
+    bs.look_at(camera)
+    wall = bs.add_mesh(scene, "plane", bs.rough_principled("wall")[0], size=4.0)
+    wall.rotation_euler = (math.radians(-90.0), 0.0, 0.0)
+    return scene, sky
+
+
+@pytest.mark.parametrize(
+    ("model", "elevation_deg"),
+    [("MULTIPLE_SCATTERING", 0.0), ("MULTIPLE_SCATTERING", -0.2), ("SINGLE_SCATTERING", -0.2)],
+)
+def test_a_setting_sun_lights_with_the_part_of_its_disc_above_the_earths_edge(
+    addon, tmp_path, model, elevation_deg
+):
+    """At sunset (the disc's centre at or below the horizon, its top above the Earth's edge
+    seen from 100 m) the red light on a wall facing the sun within 4 % of Cycles'."""
+    scene, sky = _wall_facing_the_sun(model, elevation_deg)
+    whitted, cycles = _sun_share_on_a_wall(tmp_path, scene, sky)
+    assert cycles[0] > 0.3
+    assert whitted[0] == pytest.approx(cycles[0], rel=0.04)
+
+
+def test_a_sky_through_colour_nodes_lights_through_them(addon, tmp_path):
+    """A Mix of the sky with black at 0.5 before the Background halves the sun's light, as
+    in Cycles: within 2 %."""
+    scene, sky = _wall_facing_the_sun("MULTIPLE_SCATTERING", 30.0)
+    nodes, links = scene.world.node_tree.nodes, scene.world.node_tree.links
+    mix = nodes.new("ShaderNodeMix")
+    mix.data_type, mix.blend_type = "RGBA", "MIX"
+    sockets = {socket.identifier: socket for socket in mix.inputs}
+    sockets["Factor_Float"].default_value = 0.5
+    sockets["B_Color"].default_value = (0.0, 0.0, 0.0, 1.0)
+    links.new(sky.outputs["Color"], sockets["A_Color"])
+    result = {socket.identifier: socket for socket in mix.outputs}["Result_Color"]
+    links.new(result, nodes["Background"].inputs["Color"])
+    whitted, cycles = _sun_share_on_a_wall(tmp_path, scene, sky)
+    assert cycles.min() > 0.3
+    np.testing.assert_allclose(whitted, cycles, rtol=0.02)
+
+
+@pytest.mark.parametrize("transparent", [False, True])
+def test_the_disc_seen_goes_to_the_environment_pass(addon, tmp_path, transparent):
+    """As in Cycles the disc the camera sees is the world's: in the Environment pass (also
+    behind transparent film, where Combined is clear), not in Emission."""
+    scene, _ = _sky_scene((16, 16), "MULTIPLE_SCATTERING", 20.0, 0.0)
+    camera = bs.add_camera(scene, location=(0, 0, 0), lens=800)
+    bs.look_at(camera, (0.0, math.cos(math.radians(20.0)), math.sin(math.radians(20.0))))
+    scene.render.film_transparent = transparent
+    scene.whitted.samples, scene.whitted.adaptive_threshold = 16, 0.0
+    ask_for_light_passes(scene)
+    passes = bs.render_passes(scene, tmp_path / "passes.exr")
+    environment, emission = channel(passes, "Environment"), channel(passes, "Emission")
+    combined = channel(passes, "Combined")
+    assert environment.max() > 1e5 and emission.max() == 0.0
+    if transparent:
+        assert combined.max() == 0.0
+    else:
+        np.testing.assert_allclose(combined.sum(), environment.sum(), rtol=1e-5)
 
 
 @pytest.mark.parametrize("model", MODELS)

@@ -13,6 +13,8 @@ from engine.tracer import sky
 from engine.tracer.blackbody import XYZ_TO_REC709, matching_functions
 
 DIAMETER = 0.009512  # Blender's default Sun Size, radians
+# The disc's solid angle as Cycles takes it, 2 pi (1 - cos h) in float32
+DISC = 2.0 * math.pi * float(np.float32(1.0) - np.cos(np.float32(DIAMETER / 2)))
 
 
 def _directions(count: int = 400) -> np.ndarray:
@@ -46,8 +48,7 @@ def test_an_elevation_past_the_zenith_comes_down_on_the_other_side():
 def test_without_an_atmosphere_the_multiple_scattering_sun_is_its_irradiance_over_its_disc():
     """No air, aerosols or ozone: the disc's radiance is the model's irradiance above the
     atmosphere (4 wavelengths into XYZ) over the disc's solid angle, at any elevation."""
-    solid_angle = 2.0 * math.pi * (1.0 - math.cos(DIAMETER / 2))
-    xyz = sky.MS_SUN_IRRADIANCE @ sky.MS_SPECTRUM_TO_XYZ / solid_angle
+    xyz = sky.MS_SUN_IRRADIANCE @ sky.MS_SPECTRUM_TO_XYZ / DISC
     expected = np.maximum(XYZ_TO_REC709 @ xyz, 0.0)
     for elevation in (0.05, 0.7, 1.4):
         bottom, top = sky.sun_disc_radiance(False, elevation, DIAMETER, 100.0, 0.0, 0.0, 0.0)
@@ -63,8 +64,7 @@ def test_without_an_atmosphere_the_single_scattering_sun_is_a_5778_k_black_body(
     metres = nm * 1e-9
     h, c, k = 6.62607015e-34, 2.99792458e8, 1.380649e-23
     planck = 2 * h * c * c / metres**5 / np.expm1(h * c / (metres * k * 5778.0))  # W/(m^3 sr)
-    disc = 2.0 * math.pi * (1.0 - math.cos(DIAMETER / 2))
-    xyz = (planck * 1e-9 * sky.SS_SUN_SOLID_ANGLE / disc) @ matching_functions(nm) * 20.0
+    xyz = (planck * 1e-9 * sky.SS_SUN_SOLID_ANGLE / DISC) @ matching_functions(nm) * 20.0
     bottom, top = sky.sun_disc_radiance(True, 0.5, DIAMETER, 100.0, 0.0, 0.0, 0.0)
     np.testing.assert_allclose(top, np.maximum(XYZ_TO_REC709 @ xyz, 0.0), rtol=1e-6)
     np.testing.assert_allclose(bottom, top, rtol=1e-12)
@@ -131,3 +131,43 @@ def test_the_sky_and_its_sun_are_finite_and_non_negative_for_any_setting(
     assert np.isfinite(seen).all() and (seen >= 0.0).all()
     disc = sky.sun_disc_radiance(single, table.sun_elevation, DIAMETER, altitude, *densities)
     assert all(np.isfinite(part).all() and (part >= 0.0).all() for part in disc)
+
+
+def test_cycles_float32_solid_angle_dims_small_discs_as_its_renders_show():
+    """Cycles divides the sun's irradiance by 2 pi (1 - cos h) in float32: for a disc of
+    0.0005 rad 1 - cos h rounds up to a whole float32 step, 1.9 times its value, and the
+    disc comes out that much dimmer than float64 would make it."""
+    diameter = sky.MIN_SUN_DIAMETER
+    top = sky.sun_disc_radiance(False, 0.5, diameter, 100.0, 0.0, 0.0, 0.0)[1]
+    exact = 2.0 * math.pi * (1.0 - math.cos(diameter / 2))
+    expected = np.maximum(XYZ_TO_REC709 @ (sky.MS_SUN_IRRADIANCE @ sky.MS_SPECTRUM_TO_XYZ), 0)
+    assert top[1] / (expected[1] / exact) == pytest.approx(1.0 / 1.9, rel=0.05)
+
+
+@pytest.mark.parametrize("single", [False, True])
+def test_a_disc_half_below_the_earths_edge_gives_half_its_light_from_its_upper_half(single):
+    """Without an atmosphere the disc is uniform but for its limb: with its centre on the
+    Earth's edge the upper half lights, half the light of a disc high up (the polar grid's
+    sums to 1 %), from a direction above its centre."""
+    altitude = 100.0
+    edge = -sky.earth_angle(altitude)
+    low = sky.sky_table(single, edge, 0.0, altitude, 0.0, 0.0, 0.0)
+    high = sky.sky_table(single, 0.5, 0.0, altitude, 0.0, 0.0, 0.0)
+    diameter = math.radians(2.0)
+    half_lit, toward = sky.sun_disc_light(low, diameter, altitude, 0.0, 0.0, 0.0)
+    whole, _ = sky.sun_disc_light(high, diameter, altitude, 0.0, 0.0, 0.0)
+    if single:  # Single Scattering's disc is black once its top is below the horizon
+        assert half_lit.max() == 0.0 or half_lit[1] > 0.0
+    else:
+        np.testing.assert_allclose(half_lit, 0.5 * whole, rtol=0.01)
+        assert math.asin(toward[2]) > edge + 0.1 * diameter
+    below = sky.sky_table(single, edge - diameter, 0.0, altitude, 0.0, 0.0, 0.0)
+    assert sky.sun_disc_light(below, diameter, altitude, 0.0, 0.0, 0.0) is None
+
+
+def test_the_disc_light_goes_through_the_colour_nodes_sample_by_sample():
+    table = sky.sky_table(False, 0.5, 0.0, 100.0, 1.0, 1.0, 1.0)
+    plain, toward = sky.sun_disc_light(table, DIAMETER, 100.0, 1.0, 1.0, 1.0)
+    halved, same = sky.sun_disc_light(table, DIAMETER, 100.0, 1.0, 1.0, 1.0, lambda c: 0.5 * c)
+    np.testing.assert_allclose(halved, 0.5 * plain, rtol=1e-12)
+    np.testing.assert_allclose(same, toward, atol=1e-12)
