@@ -803,3 +803,21 @@ def test_shutter_instants_link_lights_by_their_own_numbering(scene):
         number = {mesh.name: int(mesh.instance_objects[0]) for mesh in instant.meshes}
         (lamp,) = instant.lights
         assert lamp.receivers[number[a.data.name]] and not lamp.receivers[number[b.data.name]]
+
+
+def test_a_point_cloud_is_noted_as_not_rendered_once(scene, sync):
+    """Geometry Nodes' Mesh to Points makes a point cloud: Cycles renders its points as
+    spheres, Whitted skips it and says so once, however many instances show it."""
+    ball = bs.add_mesh(scene, "ico_sphere")
+    tree = bpy.data.node_groups.new("points", "GeometryNodeTree")
+    tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
+    tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    to_points = tree.nodes.new("GeometryNodeMeshToPoints")
+    tree.links.new(tree.nodes.new("NodeGroupInput").outputs[0], to_points.inputs["Mesh"])
+    tree.links.new(to_points.outputs[0], tree.nodes.new("NodeGroupOutput").inputs[0])
+    ball.modifiers.new("points", "NODES").node_group = tree
+    notes: list[str] = []
+    synced, _ = sync(notes)
+    assert len(synced.spheres) == 0
+    noted = [note for note in notes if "point clouds are not rendered" in note]
+    assert len(noted) == 1, notes
