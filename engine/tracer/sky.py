@@ -70,6 +70,14 @@ MS_SPECTRUM_TO_XYZ = np.array(
     ]
 )
 MS_STEPS = 64
+# (3, 4) extinction per unit of each density (molecules, aerosols, ozone), per wavelength
+_MS_EXTINCTION = np.stack(
+    [
+        MS_MOLECULAR_SCATTERING,
+        MS_AEROSOL_SCATTERING + MS_AEROSOL_ABSORPTION,
+        MS_OZONE_CROSS_SECTION * MS_OZONE_DOBSON,
+    ]
+)
 MS_TABLE_COSINES, MS_TABLE_ALTITUDES = 256, 64
 MS_MAX_ALTITUDE_M = 99999.0
 
@@ -341,23 +349,20 @@ class _MsAtmosphere:
 
     def coefficients(self, altitude_km: np.ndarray) -> tuple[np.ndarray, ...]:
         """(molecular scattering, aerosol scattering, extinction), each (n, 4)."""
-        h = np.maximum(altitude_km, 0.0)[:, None]
-        aerosol = (
-            self.aerosol
-            * MS_AEROSOL_DENSITY
-            * (np.exp(-h / MS_AEROSOL_HEIGHT_KM) + MS_AEROSOL_BACKGROUND / MS_AEROSOL_DENSITY)
-        )
+        h = np.maximum(altitude_km, 0.0)
         log_h = np.log(np.maximum(h, 1e-4))
-        ozone = 3.78547397e20 * np.exp(-((log_h - 3.22261) ** 2) * 5.55555555 - log_h)
-        molecular = self.air * MS_MOLECULAR_SCATTERING * np.exp(-0.07771971 * h**1.16364243)
-        aerosol_scattering = MS_AEROSOL_SCATTERING * aerosol
-        extinction = (
-            molecular
-            + aerosol_scattering
-            + MS_AEROSOL_ABSORPTION * aerosol
-            + self.ozone * MS_OZONE_CROSS_SECTION * MS_OZONE_DOBSON * ozone
+        densities = np.stack(  # molecules, aerosols, ozone: one factor per point each
+            [
+                self.air * np.exp(-0.07771971 * h**1.16364243),
+                self.aerosol
+                * (MS_AEROSOL_DENSITY * np.exp(-h / MS_AEROSOL_HEIGHT_KM) + MS_AEROSOL_BACKGROUND),
+                self.ozone * 3.78547397e20 * np.exp(-((log_h - 3.22261) ** 2) * 5.55555555 - log_h),
+            ],
+            axis=1,
         )
-        return molecular, aerosol_scattering, extinction
+        molecular = densities[:, :1] * MS_MOLECULAR_SCATTERING
+        aerosol_scattering = densities[:, 1:2] * MS_AEROSOL_SCATTERING
+        return molecular, aerosol_scattering, densities @ _MS_EXTINCTION
 
     def transmittance(self, cos_zenith: np.ndarray, normalized_altitude: np.ndarray):
         """(n, 4) transmittance toward directions at ``cos_zenith`` from altitudes (as a
