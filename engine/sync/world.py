@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..tracer import sky
-from ..tracer.irradiance import ambient_coefficients
+from ..tracer.irradiance import ambient_by_normal
 from ..tracer.scene import Light, LightType, World
 from ..tracer.textures import SkyTexture, Texture, environment_mean, leaves, through_nodes
 from .convert import rgb
@@ -134,7 +134,7 @@ def sync_world(
     background, texture = background_radiance(world, notes, images)
     scale = ambient_factor if world is None or lights_diffuse(world) else 0.0
     mean = (1.0, 1.0, 1.0) if texture is None else tuple(environment_mean(texture).tolist())
-    by_normal = None if texture is None else ambient_coefficients(texture)
+    by_normal = None if texture is None or scale == 0.0 else ambient_by_normal(texture)
     return World(
         background=background,
         ambient=tuple(background[c] * mean[c] * scale for c in range(3)),

@@ -677,8 +677,8 @@ class Integrator:
     def _sky_ratio(self, normals: np.ndarray) -> np.ndarray | None:
         """(n, 3) the world's ambient light at ``normals`` over its mean, None for a world
         the same from every direction."""
-        coefficients = self.world.ambient_by_normal
-        return None if coefficients is None else ambient_ratio(coefficients, normals)
+        ambient = self.world.ambient_by_normal
+        return None if ambient is None else ambient_ratio(ambient, normals)
 
     def _emission(self, material: np.ndarray, rise: np.ndarray | None) -> np.ndarray:
         """(n, 3) the emitted radiance of materials ``material`` at their points' rise."""

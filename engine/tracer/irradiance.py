@@ -10,22 +10,30 @@ the radiance L (bands l <= 2, within about 1 % for natural lighting):
 
 The ambient term's Ia then follows the normal, E(n) / pi: the world's mean radiance under
 a uniform world, more under a bright sky facing up, less facing a dark ground. It still
-ignores occlusion (the classic ambient term). :func:`ambient_coefficients` gives the nine
-coefficients of Ia(n) over the world's mean radiance per channel, so the tracer multiplies
-its ambient terms by :func:`ambient_ratio` at each hit. Directions are world space.
+ignores occlusion (the classic ambient term). :func:`ambient_by_normal` gives Ia(n) over the world's mean radiance per channel (nine
+coefficients and a sun), so the tracer multiplies
+its ambient terms by :func:`ambient_ratio` at each hit. A map's sun (a compact source far
+brighter than the rest) rings in nine harmonics: its light is taken out and lights each
+normal by its clamped cosine instead. Directions are world space.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
+from .color_nodes import LUMINANCE
 from .textures import ImageTexture, Texture, environment, image_column_blocks
+from .vec import dot
 
 # Band factors A_l / pi of the nine harmonics (l = 0, 1, 1, 1, 2, 2, 2, 2, 2)
 BAND_FACTORS = np.array([1.0, 2 / 3, 2 / 3, 2 / 3, 0.25, 0.25, 0.25, 0.25, 0.25])
 Y00 = 0.5 / np.sqrt(np.pi)
 LATTICE_POINTS = 16384  # directions a sky or a graph is projected from
-MAX_COLUMNS = 256  # an image's rows are averaged down to this many columns first (1.4 degrees)
+MAX_COLUMNS = 256  # an image's rows are averaged down to this many runs first (1.4 degrees)
+SUN_CONTRAST = 50.0  # a map's sun: texels brighter than this times its mean luminance ...
+SUN_RADIUS_RAD = np.radians(8.0)  # ... within this angle of its brightest texel
 
 
 def basis(directions: np.ndarray) -> np.ndarray:
@@ -47,67 +55,121 @@ def basis(directions: np.ndarray) -> np.ndarray:
     )
 
 
-def ambient_coefficients(texture: Texture) -> np.ndarray:
-    """(9, 3) the coefficients whose harmonics give Ia(n) over the mean radiance of the
-    world ``texture`` (see :func:`engine.tracer.textures.environment`) per channel; a
-    channel without light gets the constant 1."""
-    radiance = _radiance_coefficients(texture)
-    mean = radiance[0] * Y00
+@dataclass(frozen=True)
+class AmbientByNormal:
+    """The ambient light by the normal over the world's mean radiance, per channel: the
+    nine harmonics' ``coefficients`` (9, 3) of the world without its compact bright
+    sources, and those sources as directions ``suns`` (k, 3, unit, world space) each
+    lighting a normal n by ``sun_shares`` (k, 3) x max(0, n . sun): an HDRI's sun, whose
+    light the harmonics would ring around (black sides, a bright patch opposite)."""
+
+    coefficients: np.ndarray
+    suns: np.ndarray
+    sun_shares: np.ndarray
+
+
+def ambient_by_normal(texture: Texture) -> AmbientByNormal:
+    """The world ``texture``'s ambient light by the normal (see
+    :func:`engine.tracer.textures.environment`); a channel without light gets the
+    constant 1. An equirectangular map's light above SUN_CONTRAST times its mean
+    luminance within SUN_RADIUS_RAD of its brightest texel is its sun."""
+    radiance, sun_light, toward = _projected(texture)
+    mean = radiance[0] * Y00 + sun_light / (4.0 * np.pi)
     dark = mean <= 0.0
-    coefficients = BAND_FACTORS[:, None] * radiance / np.where(dark, 1.0, mean)
+    scale = np.where(dark, 1.0, mean)
+    coefficients = BAND_FACTORS[:, None] * radiance / scale
     coefficients[:, dark] = 0.0
     coefficients[0, dark] = 1.0 / Y00
-    return coefficients
+    if toward is None:
+        return AmbientByNormal(coefficients, np.zeros((0, 3)), np.zeros((0, 3)))
+    shares = np.where(dark, 0.0, sun_light / (np.pi * scale))
+    return AmbientByNormal(coefficients, toward[None], shares[None])
 
 
-def ambient_ratio(coefficients: np.ndarray, normals: np.ndarray) -> np.ndarray:
-    """(n, 3) Ia(n) over the world's mean radiance at unit ``normals`` (n, 3), never
-    negative (the band limit rings below zero behind a small bright source). Summed term
-    by term, so a point's value does not depend on the batch it is shaded in."""
+def ambient_ratio(ambient: AmbientByNormal, normals: np.ndarray) -> np.ndarray:
+    """(n, 3) Ia(n) over the world's mean radiance at unit ``normals`` (n, 3): the
+    harmonics' part, never negative (the band limit rings a little below zero behind a
+    bright side), plus each sun's clamped cosine. Summed term by term, so a point's value
+    does not depend on the batch it is shaded in."""
     harmonics = basis(normals)
+    coefficients = ambient.coefficients
     ratio = harmonics[:, :1] * coefficients[0]
     for k in range(1, 9):
         ratio += harmonics[:, k : k + 1] * coefficients[k]
-    return np.maximum(ratio, 0.0)
+    ratio = np.maximum(ratio, 0.0)
+    for sun, share in zip(ambient.suns, ambient.sun_shares, strict=True):
+        ratio += np.maximum(dot(normals, sun), 0.0)[:, None] * share
+    return ratio
 
 
-def _radiance_coefficients(texture: Texture) -> np.ndarray:
-    """(9, 3) L_lm of the world's radiance: an equirectangular map's texels weighted by
-    their solid angle, other worlds by an even lattice of directions."""
-    if isinstance(texture, ImageTexture):
-        return _image_coefficients(texture)
+def _projected(texture: Texture) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """(L_lm (9, 3) of the world without its sun, the sun's irradiance facing it (3,), the
+    unit direction toward the sun or None): an equirectangular map (without a translation
+    in its mapping) texel by texel, other worlds from an even lattice of directions."""
+    mapping = np.asarray(texture.mapping, np.float64) if isinstance(texture, ImageTexture) else None
+    if mapping is not None and not mapping[:3, 3].any():
+        return _image_projected(texture, mapping[:3, :3])
     i = np.arange(LATTICE_POINTS) + 0.5
     z = 1.0 - 2.0 * i / LATTICE_POINTS
     angle = np.pi * (3.0 - np.sqrt(5.0)) * i
     ring = np.sqrt(1.0 - z * z)
     directions = np.stack([ring * np.cos(angle), ring * np.sin(angle), z], axis=1)
     radiance = environment(texture, directions)
-    return basis(directions).T @ radiance * (4.0 * np.pi / LATTICE_POINTS)
+    coefficients = basis(directions).T @ radiance * (4.0 * np.pi / LATTICE_POINTS)
+    return coefficients, np.zeros(3), None
 
 
-def _image_coefficients(texture: ImageTexture) -> np.ndarray:
-    """(9, 3) L_lm of an equirectangular map through its mapping, a block of rows at a
-    time: each row averaged down to at most MAX_COLUMNS columns (texels of a row share
-    their solid angle), each texel's centre taken back to the world direction reading it."""
+def _texels(texture: ImageTexture, linear: np.ndarray):
+    """(world directions (n, 3), solid angles (n,), linear RGB (n, 3)) of the map's texels
+    (rows averaged down to runs of at most MAX_COLUMNS), a block of rows at a time: each
+    run's centre taken back through the mapping's ``linear`` part A^-1 to the world
+    direction reading it, its solid angle times the map's Jacobian |det A| / |A s|^3."""
     h = texture.pixels.shape[0]
-    linear = np.asarray(texture.mapping, np.float64)[:3, :3]
-    coefficients = np.zeros((9, 3))
-    for start, block in image_column_blocks(texture, MAX_COLUMNS):  # row 0 at the bottom
-        rows, w = block.shape[:2]
+    inverse = np.linalg.inv(linear)
+    stretch = abs(np.linalg.det(inverse))
+    for start, block, edges in image_column_blocks(texture, MAX_COLUMNS):  # row 0: bottom
+        rows, width = block.shape[0], texture.pixels.shape[1]
         latitude = ((start + np.arange(rows) + 0.5) / h - 0.5) * np.pi
-        turn = 2.0 * np.pi * (0.5 - (np.arange(w) + 0.5) / w)  # atan2(y, x) of each column
+        centre = 0.5 * (edges[:-1] + edges[1:]) / width
+        turn = 2.0 * np.pi * (0.5 - centre)  # atan2(y, x) of each run
         lat, phi = np.meshgrid(latitude, turn, indexing="ij")
         seen = np.stack(
             [np.cos(lat) * np.cos(phi), np.cos(lat) * np.sin(phi), np.sin(lat)], axis=-1
         ).reshape(-1, 3)
-        world = _unit(np.linalg.solve(linear, seen.T).T)
-        edges = ((start + np.arange(rows + 1)) / h - 0.5) * np.pi  # the rows' bands, exactly
-        band = (2.0 * np.pi / w) * np.diff(np.sin(edges))
-        solid_angle = np.repeat(band, w)
-        coefficients += basis(world).T @ (block.reshape(-1, 3) * solid_angle[:, None])
-    return coefficients
+        world = seen @ inverse.T
+        size = np.linalg.norm(world, axis=1)
+        band = np.diff(np.sin(((start + np.arange(rows + 1)) / h - 0.5) * np.pi))
+        runs = 2.0 * np.pi * np.diff(edges) / width
+        solid_angle = np.outer(band, runs).reshape(-1) * stretch / size**3
+        yield world / size[:, None], solid_angle, block.reshape(-1, 3)
 
 
-def _unit(v: np.ndarray) -> np.ndarray:
-    size = np.linalg.norm(v, axis=1, keepdims=True)
-    return v / np.where(size > 0.0, size, 1.0)
+def _image_projected(texture: ImageTexture, linear: np.ndarray):
+    """:func:`_projected` of an equirectangular map: two passes over its texels, one for
+    its mean luminance and brightest texel, one projecting the light with the sun's
+    excess (above SUN_CONTRAST x the mean luminance, within SUN_RADIUS_RAD of the
+    brightest texel) taken out into the sun's irradiance and direction."""
+    total, peak, toward = 0.0, -1.0, None
+    for world, solid_angle, light in _texels(texture, linear):
+        glow = light @ LUMINANCE
+        total += float(glow @ solid_angle)
+        brightest = int(np.argmax(glow))
+        if glow[brightest] > peak:
+            peak, toward = float(glow[brightest]), world[brightest]
+    threshold = SUN_CONTRAST * total / (4.0 * np.pi)
+    has_sun = total > 0.0 and peak > threshold
+    near = np.cos(SUN_RADIUS_RAD)
+    coefficients, sun_light, centroid = np.zeros((9, 3)), np.zeros(3), np.zeros(3)
+    for world, solid_angle, light in _texels(texture, linear):
+        if has_sun:
+            glow = light @ LUMINANCE
+            excess = (dot(world, toward) > near) & (glow > threshold)
+            kept = np.where(excess, threshold / np.where(excess, glow, 1.0), 1.0)
+            sun = light * ((1.0 - kept) * solid_angle)[:, None]
+            sun_light += sun.sum(axis=0)
+            centroid += world.T @ (sun @ LUMINANCE)
+            light = light * kept[:, None]
+        coefficients += basis(world).T @ (light * solid_angle[:, None])
+    if not has_sun or not (sun_light > 0.0).any():
+        return coefficients, np.zeros(3), None
+    return coefficients, sun_light, centroid / np.linalg.norm(centroid)

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .irradiance import AmbientByNormal
 from .textures import Texture
 
 
@@ -616,9 +617,9 @@ class World:
     ao_distance: float = 10.0
     # The sun's disc of a Sky Texture background, lit and seen as a sun light
     sun: Light | None = None
-    # (9, 3) spherical-harmonic coefficients of the ambient light by the normal over its
-    # mean (engine.tracer.irradiance); None: the same from every direction
-    ambient_by_normal: np.ndarray | None = None
+    # the ambient light by the normal over its mean (engine.tracer.irradiance: nine
+    # harmonics and a map's sun); None: the same from every direction
+    ambient_by_normal: AmbientByNormal | None = None
 
 
 @dataclass

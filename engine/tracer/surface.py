@@ -9,7 +9,7 @@ import numpy as np
 from .accel import NO_HIT
 from .geometry import SceneGeometry
 from .spawn import sphere_point_error, terminator_lift, triangle_point_error
-from .vec import cross, dot, interpolate, normalize, rows, scale
+from .vec import cross, dot, interpolate, length, normalize, rows, scale
 
 
 @dataclass
@@ -110,34 +110,39 @@ def _triangle_hits(
     return Surface(p, ng, ns, p_err, shadow_base, material, np.full(prim.shape[0], -1, np.int64))
 
 
-# Embree's float32 barycentrics are trusted where the float64 ones differ by more than this
-# (a ray nearly in the triangle's plane, where neither is well conditioned)
-MAX_REFINEMENT = 1e-4
+# Embree's float32 barycentrics are kept where the ray's cosine to the triangle's plane
+# is below MIN_COSINE (nearly in its plane: float64 has nothing sound to add), or where the
+# float64 point falls outside the triangle by more than OUTSIDE (of the barycentrics)
+MIN_COSINE = 1e-9
+OUTSIDE = 1e-6
 
 
 def refined_barycentrics(
     verts: np.ndarray, origin: np.ndarray, direction: np.ndarray, u: np.ndarray, v: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(u, v) of rays from ``origin`` along ``direction`` (n, 3) across the triangles
+    """(u, v) of rays from ``origin`` along unit ``direction`` (n, 3) across the triangles
     ``verts`` (n, 3, 3) they hit, computed again in float64 (Moller-Trumbore) from Embree's
-    float32 ``u, v``, kept inside the triangle. Embree's kernels round differently on
-    different CPUs (a ray through a vertex reads u = 1 - 2^-24 on AVX2); the float64 point
-    lies on the ray to about 1e-16 of the scene's size whichever CPU traced it."""
+    float32 ``u, v`` and kept inside the triangle. Embree's kernels round differently on
+    different CPUs (a ray through a vertex reads u = 1 - 2^-24 on AVX2), and their error
+    grows with the ray's length over the triangle's size; the float64 point lies on the
+    ray whichever CPU traced it, to float64 rounding of the ray's length (grazing rays to
+    that over the cosine)."""
     v0 = verts[:, 0]
     e1, e2 = verts[:, 1] - v0, verts[:, 2] - v0
     pvec = cross(direction, e2)
-    det = dot(e1, pvec)
-    usable = np.abs(det) > 0.0
+    det = dot(e1, pvec)  # -d . (e1 x e2): the cosine times twice the triangle's area
+    usable = np.abs(det) > MIN_COSINE * length(cross(e1, e2))
     inverse = 1.0 / np.where(usable, det, 1.0)
     tvec = origin - v0
     u64 = dot(tvec, pvec) * inverse
     v64 = dot(direction, cross(tvec, e1)) * inverse
+    inside = (u64 >= -OUTSIDE) & (v64 >= -OUTSIDE) & (u64 + v64 <= 1.0 + OUTSIDE)
     u64, v64 = np.maximum(u64, 0.0), np.maximum(v64, 0.0)
     total = u64 + v64
     over = total > 1.0
     u64 = np.where(over, u64 / np.where(over, total, 1.0), u64)
     v64 = np.minimum(np.where(over, v64 / np.where(over, total, 1.0), v64), 1.0 - u64)
-    keep = usable & (np.abs(u64 - u) <= MAX_REFINEMENT) & (np.abs(v64 - v) <= MAX_REFINEMENT)
+    keep = usable & inside
     return np.where(keep, u64, u), np.where(keep, v64, v)
 
 

@@ -796,17 +796,18 @@ def _row_means(texture: ImageTexture, through=None) -> np.ndarray:
 
 
 def image_column_blocks(texture: ImageTexture, columns: int):
-    """(first row, linear RGB (rows, c, 3)) of the image, a block of rows at a time, each
-    row averaged down to c = min(width, ``columns``) runs of neighbouring texels."""
+    """(first row, linear RGB (rows, c, 3), the runs' column edges (c + 1,)) of the image,
+    a block of rows at a time, each row averaged down to c = min(width, ``columns``) runs
+    of neighbouring texels (of unequal lengths where the width is not a multiple of c)."""
     width = texture.pixels.shape[1]
     c = min(width, columns)
-    starts = np.linspace(0, width, c + 1).astype(np.int64)
-    counts = np.diff(starts)[None, :, None]
+    edges = np.linspace(0, width, c + 1).astype(np.int64)
+    counts = np.diff(edges)[None, :, None]
     for start, linear in _linear_blocks(texture):
         if c == width:
-            yield start, linear
+            yield start, linear, edges
         else:
-            yield start, np.add.reduceat(linear, starts[:-1], axis=1) / counts
+            yield start, np.add.reduceat(linear, edges[:-1], axis=1) / counts, edges
 
 
 def _checker(texture: CheckerTexture, point: np.ndarray) -> np.ndarray:

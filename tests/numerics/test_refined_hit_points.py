@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from engine.tracer.surface import MAX_REFINEMENT, refined_barycentrics
+from engine.tracer.surface import OUTSIDE, refined_barycentrics
 
 
 def _rays_at(verts: np.ndarray, u: np.ndarray, v: np.ndarray, rng) -> tuple[np.ndarray, ...]:
@@ -36,13 +36,28 @@ def test_float32_rounding_of_embrees_barycentrics_is_undone_in_float64():
 
 
 def test_rays_in_the_triangles_plane_keep_embrees_barycentrics():
-    """A ray gliding in the triangle's plane (det 0), or float64 disagreeing by more than
-    MAX_REFINEMENT, leaves Embree's values as they were."""
+    """A ray gliding in the triangle's plane (cosine 0), or one whose float64 point falls
+    outside the triangle by more than OUTSIDE, leaves Embree's values as they were."""
     verts = np.array([[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]] * 2)
-    origin = np.array([[-1.0, 0.25, 0.0], [0.25, 0.25, 1.0]])
+    origin = np.array([[-1.0, 0.25, 0.0], [-10 * OUTSIDE, 0.25, 1.0]])
     direction = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
-    u = np.array([0.3, 0.25 + 10 * MAX_REFINEMENT])
+    u = np.array([0.3, 0.0])
     v = np.array([0.25, 0.25])
     fine_u, fine_v = refined_barycentrics(verts, origin, direction, u, v)
     np.testing.assert_array_equal(fine_u, u)
     np.testing.assert_array_equal(fine_v, v)
+
+
+def test_long_and_grazing_rays_are_refined_to_float64():
+    """A ray 1e4 times the triangle's size away, and one at 1e-4 rad to its plane: Embree's
+    float32 values a thousandth off come back to the ray's own."""
+    verts = np.array([[[0.0, 0.0, 0.0], [0.03, 0.0, 0.0], [0.0, 0.03, 0.0]]] * 2)
+    target = np.array([[0.01, 0.01, 0.0], [0.01, 0.01, 0.0]])
+    far = np.array([0.0, 0.0, 300.0])
+    grazing = np.array([np.cos(1e-4), 0.0, -np.sin(1e-4)])
+    direction = np.stack([-far / np.linalg.norm(far), grazing])
+    origin = target - direction * np.array([[300.0], [1.0]])
+    exact = np.full(2, 1.0 / 3.0)
+    fine_u, fine_v = refined_barycentrics(verts, origin, direction, exact + 1e-3, exact - 1e-3)
+    np.testing.assert_allclose(fine_u, exact, atol=1e-9)
+    np.testing.assert_allclose(fine_v, exact, atol=1e-9)

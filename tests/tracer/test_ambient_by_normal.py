@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import scenes
 
-from engine.tracer.irradiance import ambient_coefficients, ambient_ratio
+from engine.tracer.irradiance import ambient_by_normal, ambient_ratio
 from engine.tracer.scene import World
 from engine.tracer.textures import Extension, ImageTexture, TextureCoordinates
 
@@ -32,11 +32,11 @@ def _rising_world(height: int = 256, mapping: np.ndarray | None = None) -> Image
 
 
 def test_a_linear_world_gives_the_closed_form_ambient_by_normal():
-    coefficients = ambient_coefficients(_rising_world())
+    ambient = ambient_by_normal(_rising_world())
     normals = np.array([[0, 0, 1.0], [0, 0, -1.0], [1.0, 0, 0], [0, 0.6, 0.8]])
     expected = 1.0 + 2.0 / 3.0 * normals[:, 2]
     np.testing.assert_allclose(
-        ambient_ratio(coefficients, normals), expected[:, None] * np.ones(3), rtol=1e-4
+        ambient_ratio(ambient, normals), expected[:, None] * np.ones(3), rtol=1e-4
     )
 
 
@@ -46,17 +46,15 @@ def test_a_uniform_world_lights_every_normal_alike():
     texture = ImageTexture(pixels, coordinates=TextureCoordinates.GENERATED)
     normals = np.random.default_rng(3).normal(size=(50, 3))
     normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-    np.testing.assert_allclose(
-        ambient_ratio(ambient_coefficients(texture), normals), 1.0, atol=3e-4
-    )
+    np.testing.assert_allclose(ambient_ratio(ambient_by_normal(texture), normals), 1.0, atol=3e-4)
 
 
 def test_the_maps_mapping_turns_its_light_with_it():
     """A mapping that turns world +Y onto the map's +Z brightens normals facing +Y."""
     turn = np.eye(4)
     turn[:3, :3] = [[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]]  # (x, y, z) -> (x, -z, y)
-    coefficients = ambient_coefficients(_rising_world(mapping=turn))
-    ratio = ambient_ratio(coefficients, np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]))
+    ambient = ambient_by_normal(_rising_world(mapping=turn))
+    ratio = ambient_ratio(ambient, np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]))
     np.testing.assert_allclose(ratio[:, 0], [5.0 / 3.0, 1.0], rtol=1e-4)
 
 
@@ -72,7 +70,7 @@ def test_a_plane_takes_the_ambient_of_the_side_it_faces(facing):
         ambient=(1.0, 1.0, 1.0),
         camera_sees_background=False,
         background_texture=texture,
-        ambient_by_normal=ambient_coefficients(texture),
+        ambient_by_normal=ambient_by_normal(texture),
     )
     material = {"kd": scenes.BLACK, "ka": (KA, KA, KA), "ks": scenes.BLACK, "mirror": scenes.BLACK}
     sc = scenes.scene(
@@ -82,3 +80,56 @@ def test_a_plane_takes_the_ambient_of_the_side_it_faces(facing):
     expected = KA * (1.0 + 2.0 / 3.0 * facing)
     np.testing.assert_allclose(image.rgba[..., :3], expected, rtol=1e-4)
     assert math.isclose(expected, 5.0 / 6.0 if facing > 0 else 1.0 / 6.0)
+
+
+def _sunny_world(sun: float, scale_z: float = 1.0) -> tuple[ImageTexture, np.ndarray, np.ndarray]:
+    """(a map of a 0.7 sky, a 0.1 ground and a 2 x 2 texel sun of radiance ``sun`` 40
+    degrees up, its texels' world directions, their solid angles) at 256 x 128."""
+    h, w = 128, 256
+    latitude = ((np.arange(h) + 0.5) / h - 0.5) * np.pi
+    turn = 2.0 * np.pi * (0.5 - (np.arange(w) + 0.5) / w)
+    lat, phi = np.meshgrid(latitude, turn, indexing="ij")
+    seen = np.stack([np.cos(lat) * np.cos(phi), np.cos(lat) * np.sin(phi), np.sin(lat)], -1)
+    pixels = np.where(lat[..., None] > 0.0, 0.7, 0.1) * np.ones((h, w, 3))
+    row = int((40.0 / 180.0 + 0.5) * h)
+    pixels[row : row + 2, 80:82] = sun
+    band = (2.0 * np.pi / w) * np.diff(np.sin((np.arange(h + 1) / h - 0.5) * np.pi))
+    solid_angle = np.repeat(band, w)
+    mapping = np.diag([1.0, 1.0, scale_z, 1.0])
+    texture = ImageTexture(
+        pixels.astype(np.float32), coordinates=TextureCoordinates.GENERATED, mapping=mapping
+    )
+    return texture, seen.reshape(-1, 3), solid_angle
+
+
+def _true_ratio(pixels, directions, solid_angle, normals):
+    """Ia(n) over the mean of a map seen without a mapping, by brute force over its texels."""
+    radiance = pixels.reshape(-1, 3)[:, 0].astype(np.float64)
+    irradiance = np.maximum(normals @ directions.T, 0.0) @ (radiance * solid_angle) / np.pi
+    return irradiance / ((radiance * solid_angle).sum() / (4.0 * np.pi))
+
+
+@pytest.mark.parametrize("sun", [2000.0, 20000.0])
+def test_a_maps_sun_lights_by_its_cosine_without_ringing(sun):
+    """A sun 4 and 17 times the sky's irradiance: nine harmonics alone would black out the
+    normals facing away from it and brighten the side opposite (0 to 6.8 times the truth
+    at 17 times); taken out as a sun, every normal is within 5 % of the brute-force sum,
+    or 0.02 of the mean where the horizon's step leaves the harmonics a little off."""
+    texture, directions, solid_angle = _sunny_world(sun)
+    normals = np.random.default_rng(5).normal(size=(2000, 3))
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    ambient = ambient_by_normal(texture)
+    assert len(ambient.suns) == 1
+    ratio = ambient_ratio(ambient, normals)[:, 0]
+    true = _true_ratio(texture.pixels, directions, solid_angle, normals)
+    np.testing.assert_allclose(ratio, true, rtol=0.05, atol=0.02)
+
+
+def test_a_stretching_mapping_weights_the_maps_texels_by_its_jacobian():
+    """Scale z = 3 on the map's coordinates squeezes its sky toward the world's horizon;
+    the texels' solid angles follow, so a uniform map stays uniform."""
+    pixels = np.full((64, 128, 3), 0.3, np.float32)
+    mapping = np.diag([1.0, 1.0, 3.0, 1.0])
+    texture = ImageTexture(pixels, coordinates=TextureCoordinates.GENERATED, mapping=mapping)
+    normals = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, -0.6, -0.8]])
+    np.testing.assert_allclose(ambient_ratio(ambient_by_normal(texture), normals), 1.0, atol=0.01)
