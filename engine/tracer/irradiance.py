@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .color_nodes import LUMINANCE
-from .textures import ImageTexture, Texture, environment, image_column_blocks
+from .textures import ImageTexture, Texture, environment, image_column_blocks, sphere_lattice
 from .vec import dot
 
 # Band factors A_l / pi of the nine harmonics (l = 0, 1, 1, 1, 2, 2, 2, 2, 2)
@@ -109,11 +109,7 @@ def _projected(texture: Texture) -> tuple[np.ndarray, np.ndarray, np.ndarray | N
     mapping = np.asarray(texture.mapping, np.float64) if isinstance(texture, ImageTexture) else None
     if mapping is not None and not mapping[:3, 3].any():
         return _image_projected(texture, mapping[:3, :3])
-    i = np.arange(LATTICE_POINTS) + 0.5
-    z = 1.0 - 2.0 * i / LATTICE_POINTS
-    angle = np.pi * (3.0 - np.sqrt(5.0)) * i
-    ring = np.sqrt(1.0 - z * z)
-    directions = np.stack([ring * np.cos(angle), ring * np.sin(angle), z], axis=1)
+    directions = sphere_lattice(LATTICE_POINTS)
     radiance = environment(texture, directions)
     coefficients = basis(directions).T @ radiance * (4.0 * np.pi / LATTICE_POINTS)
     return coefficients, np.zeros(3), None

@@ -694,18 +694,23 @@ def environment(texture: Texture, directions: np.ndarray) -> np.ndarray:
     return _image(texture, u, v)
 
 
+def sphere_lattice(count: int) -> np.ndarray:
+    """(count, 3) unit directions spread evenly over the sphere (a Fibonacci lattice), each
+    standing for 4 pi / count steradians."""
+    i = np.arange(count) + 0.5
+    z = 1.0 - 2.0 * i / count
+    angle = np.pi * (3.0 - np.sqrt(5.0)) * i
+    ring = np.sqrt(1.0 - z * z)
+    return np.stack([ring * np.cos(angle), ring * np.sin(angle), z], axis=1)
+
+
 def environment_mean(texture: Texture) -> np.ndarray:
     """The mean linear RGB (3,) of the world over all directions: of an equirectangular map,
     its rows weighted by the solid angle they cover (cos of their latitude), mapping
     ignored; of a graph, over directions spread evenly on the sphere (a Fibonacci lattice
     of ``MEAN_POINTS``)."""
     if not isinstance(texture, ImageTexture):
-        i = np.arange(MEAN_POINTS) + 0.5
-        z = 1.0 - 2.0 * i / MEAN_POINTS
-        angle = np.pi * (3.0 - np.sqrt(5.0)) * i
-        ring = np.sqrt(1.0 - z * z)
-        directions = np.stack([ring * np.cos(angle), ring * np.sin(angle), z], axis=1)
-        return evaluate(texture, directions).mean(axis=0)
+        return evaluate(texture, sphere_lattice(MEAN_POINTS)).mean(axis=0)
     rows = _row_means(texture)
     h = rows.shape[0]
     weights = np.cos(((np.arange(h) + 0.5) / h - 0.5) * np.pi)
