@@ -5,9 +5,16 @@ from __future__ import annotations
 import numpy as np
 
 from ..tracer import sky
-from ..tracer.irradiance import ambient_by_normal
+from ..tracer.irradiance import ambient_by_normal, split_sun
 from ..tracer.scene import Light, LightType, World
-from ..tracer.textures import SkyTexture, Texture, environment_mean, leaves, through_nodes
+from ..tracer.textures import (
+    ImageTexture,
+    SkyTexture,
+    Texture,
+    environment_mean,
+    leaves,
+    through_nodes,
+)
 from .convert import rgb
 from .shader_values import input_value, upstream
 from .textures import (
@@ -87,21 +94,29 @@ def sky_sun(world, texture: Texture | None, strength: float, notes: list[str]) -
     if light is None:
         return None
     irradiance, toward = light
+    return _world_sun(
+        world, irradiance * disc.intensity * strength, toward, disc.diameter, "sky sun"
+    )
+
+
+def _world_sun(world, irradiance: np.ndarray, toward: np.ndarray, diameter: float, kind: str):
+    """The world's sun light: ``irradiance`` (3,) facing it from the unit world direction
+    ``toward``, a disc of angular ``diameter`` (radians) seen as the world is seen."""
     matrix = np.eye(4)
     matrix[:3, :3] = _frame_around(toward)
     visibility = getattr(world, "cycles_visibility", None)
     sees = {k: bool(getattr(visibility, k, True)) for k in ("camera", "glossy", "transmission")}
     return Light(
         type=LightType.SUN,
-        color=tuple(float(c) for c in irradiance * disc.intensity * strength),
+        color=tuple(float(c) for c in irradiance),
         power_w=1.0,
         matrix=matrix,
-        angle_rad=disc.diameter,
+        angle_rad=float(diameter),
         visible_to_camera=sees["camera"],
         visible_to_diffuse=lights_diffuse(world),
         visible_to_glossy=sees["glossy"],
         visible_to_transmission=sees["transmission"],
-        name=f"{world.name} sky sun",
+        name=f"{world.name} {kind}",
         of_world=True,
     )
 
@@ -132,9 +147,18 @@ def sync_world(
     zero when the world's diffuse ray visibility is off."""
     images = ImageCache() if images is None else images
     background, texture = background_radiance(world, notes, images)
+    sun = sky_sun(world, texture, background[0], notes)
+    split = split_sun(texture) if isinstance(texture, ImageTexture) else None
+    if split is not None:  # the map's sun as a light, the map without it
+        texture, map_sun = split
+        sun = _world_sun(
+            world, map_sun.irradiance * background[0], map_sun.toward, map_sun.diameter, "map sun"
+        )
     scale = ambient_factor if world is None or lights_diffuse(world) else 0.0
     mean = (1.0, 1.0, 1.0) if texture is None else tuple(environment_mean(texture).tolist())
-    by_normal = None if texture is None or scale == 0.0 else ambient_by_normal(texture)
+    by_normal = None
+    if texture is not None and scale != 0.0:
+        by_normal = ambient_by_normal(texture, find_sun=split is None)
     return World(
         background=background,
         ambient=tuple(background[c] * mean[c] * scale for c in range(3)),
@@ -142,7 +166,7 @@ def sync_world(
         background_texture=texture,
         mist=mist_settings(world),
         ao_distance=ao_distance(world),
-        sun=sky_sun(world, texture, background[0], notes),
+        sun=sun,
         ambient_by_normal=by_normal,
     )
 

@@ -19,12 +19,19 @@ normal by its clamped cosine instead. Directions are world space.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from .color_nodes import LUMINANCE
-from .textures import ImageTexture, Texture, environment, image_column_blocks, sphere_lattice
+from .textures import (
+    ImageTexture,
+    Texture,
+    environment,
+    image_column_blocks,
+    image_row_blocks,
+    sphere_lattice,
+)
 from .vec import dot
 
 # Band factors A_l / pi of the nine harmonics (l = 0, 1, 1, 1, 2, 2, 2, 2, 2)
@@ -68,12 +75,13 @@ class AmbientByNormal:
     sun_shares: np.ndarray
 
 
-def ambient_by_normal(texture: Texture) -> AmbientByNormal:
+def ambient_by_normal(texture: Texture, find_sun: bool = True) -> AmbientByNormal:
     """The world ``texture``'s ambient light by the normal (see
     :func:`engine.tracer.textures.environment`); a channel without light gets the
-    constant 1. An equirectangular map's light above SUN_CONTRAST times its mean
-    luminance within SUN_RADIUS_RAD of its brightest texel is its sun."""
-    radiance, sun_light, toward = _projected(texture)
+    constant 1. With ``find_sun``, an equirectangular map's light above SUN_CONTRAST
+    times its mean luminance within SUN_RADIUS_RAD of its brightest texel is its sun
+    (off for a map whose sun :func:`split_sun` made a light already)."""
+    radiance, sun_light, toward = _projected(texture, find_sun)
     mean = radiance[0] * Y00 + sun_light / (4.0 * np.pi)
     dark = mean <= 0.0
     scale = np.where(dark, 1.0, mean)
@@ -102,28 +110,30 @@ def ambient_ratio(ambient: AmbientByNormal, normals: np.ndarray) -> np.ndarray:
     return ratio
 
 
-def _projected(texture: Texture) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+def _projected(
+    texture: Texture, find_sun: bool = True
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """(L_lm (9, 3) of the world without its sun, the sun's irradiance facing it (3,), the
     unit direction toward the sun or None): an equirectangular map (without a translation
     in its mapping) texel by texel, other worlds from an even lattice of directions."""
     mapping = np.asarray(texture.mapping, np.float64) if isinstance(texture, ImageTexture) else None
     if mapping is not None and not mapping[:3, 3].any():
-        return _image_projected(texture, mapping[:3, :3])
+        return _image_projected(texture, mapping[:3, :3], find_sun)
     directions = sphere_lattice(LATTICE_POINTS)
     radiance = environment(texture, directions)
     coefficients = basis(directions).T @ radiance * (4.0 * np.pi / LATTICE_POINTS)
     return coefficients, np.zeros(3), None
 
 
-def _texels(texture: ImageTexture, linear: np.ndarray):
+def _texels(texture: ImageTexture, linear: np.ndarray, columns: int = MAX_COLUMNS):
     """(world directions (n, 3), solid angles (n,), linear RGB (n, 3)) of the map's texels
-    (rows averaged down to runs of at most MAX_COLUMNS), a block of rows at a time: each
+    (rows averaged down to runs of at most ``columns``), a block of rows at a time: each
     run's centre taken back through the mapping's ``linear`` part A^-1 to the world
     direction reading it, its solid angle times the map's Jacobian |det A| / |A s|^3."""
     h = texture.pixels.shape[0]
     inverse = np.linalg.inv(linear)
     stretch = abs(np.linalg.det(inverse))
-    for start, block, edges in image_column_blocks(texture, MAX_COLUMNS):  # row 0: bottom
+    for start, block, edges in image_column_blocks(texture, columns):  # row 0: bottom
         rows, width = block.shape[0], texture.pixels.shape[1]
         latitude = ((start + np.arange(rows) + 0.5) / h - 0.5) * np.pi
         centre = 0.5 * (edges[:-1] + edges[1:]) / width
@@ -140,20 +150,104 @@ def _texels(texture: ImageTexture, linear: np.ndarray):
         yield world / size[:, None], solid_angle, block.reshape(-1, 3)
 
 
-def _image_projected(texture: ImageTexture, linear: np.ndarray):
-    """:func:`_projected` of an equirectangular map: two passes over its texels, one for
-    its mean luminance and brightest texel, one projecting the light with the sun's
-    excess (above SUN_CONTRAST x the mean luminance, within SUN_RADIUS_RAD of the
-    brightest texel) taken out into the sun's irradiance and direction."""
-    total, peak, toward = 0.0, -1.0, None
-    for world, solid_angle, light in _texels(texture, linear):
-        glow = light @ LUMINANCE
-        total += float(glow @ solid_angle)
-        brightest = int(np.argmax(glow))
-        if glow[brightest] > peak:
-            peak, toward = float(glow[brightest]), world[brightest]
-    threshold = SUN_CONTRAST * total / (4.0 * np.pi)
-    has_sun = total > 0.0 and peak > threshold
+@dataclass(frozen=True)
+class MapSun:
+    """A map's sun made a sun light: its irradiance (3,) facing it, the unit world
+    direction toward it, and the angular diameter (radians) of a disc of its solid angle."""
+
+    irradiance: np.ndarray
+    toward: np.ndarray
+    diameter: float
+
+
+def split_sun(texture: ImageTexture) -> tuple[ImageTexture, MapSun] | None:
+    """A float map's sun (its light above :func:`sun_threshold` within SUN_RADIUS_RAD of
+    the centre of the bright texels around its brightest, texel by texel) as a sun light,
+    and the map
+    with those texels dimmed to that threshold; None without such a sun (or for a map
+    with a Location in its mapping, or an 8-bit or sRGB-encoded one)."""
+    mapping = np.asarray(texture.mapping, np.float64)
+    if mapping[:3, 3].any() or texture.pixels.dtype == np.uint8 or texture.srgb_encoded:
+        return None
+    linear = mapping[:3, :3]
+    threshold = sun_threshold(texture, linear)
+    if threshold is None:
+        return None
+    found, light = _brighter_than(texture, threshold)
+    if found.size == 0:
+        return None
+    world, solid_angle = _texel_directions(texture, linear, found)
+    glow = light @ LUMINANCE
+    near = np.cos(SUN_RADIUS_RAD)
+    around = dot(world, world[int(np.argmax(glow))]) > near  # the brightest texel's sun
+    centre = world[around].T @ (glow * solid_angle)[around]
+    excess = dot(world, centre / np.linalg.norm(centre)) > near  # around the sun's centre
+    found, light, world = found[excess], light[excess], world[excess]
+    solid_angle, kept = solid_angle[excess], threshold / glow[excess]
+    sun = light * ((1.0 - kept) * solid_angle)[:, None]
+    centroid = world.T @ (sun @ LUMINANCE)
+    pixels = np.array(texture.pixels, np.float32)
+    flat = pixels.reshape(-1, 3)
+    flat[found] *= kept[:, None].astype(np.float32)
+    half = float(np.arccos(max(1.0 - float(solid_angle.sum()) / (2.0 * np.pi), -1.0)))
+    sun_light = MapSun(sun.sum(axis=0), centroid / np.linalg.norm(centroid), 2.0 * half)
+    return replace(texture, pixels=pixels), sun_light
+
+
+def sun_threshold(texture: ImageTexture, linear: np.ndarray) -> float | None:
+    """The luminance above which a map's texels are its sun: SUN_CONTRAST times the mean
+    luminance of the map without its sun (without the texels above SUN_CONTRAST times
+    the whole map's mean, which a bright sun would dominate); None for a black map."""
+    total = sum(float((light @ LUMINANCE) @ omega) for _, omega, light in _texels(texture, linear))
+    if total <= 0.0:
+        return None
+    found, light = _brighter_than(texture, SUN_CONTRAST * total / (4.0 * np.pi))
+    sun = float((light @ LUMINANCE) @ _texel_directions(texture, linear, found)[1])
+    return SUN_CONTRAST * max(total - sun, 0.0) / (4.0 * np.pi)
+
+
+def _brighter_than(texture: ImageTexture, threshold: float) -> tuple[np.ndarray, np.ndarray]:
+    """(row-major indices (k,), linear RGB (k, 3)) of the map's texels of luminance above
+    ``threshold``, read a block of rows at a time."""
+    width = texture.pixels.shape[1]
+    found, light = [np.zeros(0, np.int64)], [np.zeros((0, 3))]
+    for start, block in image_row_blocks(texture):
+        flat = block.reshape(-1, 3)
+        bright = np.flatnonzero(flat @ LUMINANCE > threshold)
+        found.append(start * width + bright)
+        light.append(flat[bright])
+    return np.concatenate(found), np.concatenate(light)
+
+
+def _texel_directions(texture: ImageTexture, linear: np.ndarray, flat: np.ndarray):
+    """(world directions (k, 3), solid angles (k,)) of the map's texels at row-major
+    indices ``flat``, through the mapping's ``linear`` part as in :func:`_texels`."""
+    h, w = texture.pixels.shape[:2]
+    row, column = np.divmod(flat, w)
+    lat = ((row + 0.5) / h - 0.5) * np.pi
+    phi = 2.0 * np.pi * (0.5 - (column + 0.5) / w)
+    seen = np.stack([np.cos(lat) * np.cos(phi), np.cos(lat) * np.sin(phi), np.sin(lat)], axis=1)
+    inverse = np.linalg.inv(linear)
+    world = seen @ inverse.T
+    size = np.linalg.norm(world, axis=1)
+    band = np.sin(((row + 1) / h - 0.5) * np.pi) - np.sin((row / h - 0.5) * np.pi)
+    solid_angle = band * (2.0 * np.pi / w) * abs(np.linalg.det(inverse)) / size**3
+    return world / size[:, None], solid_angle
+
+
+def _image_projected(texture: ImageTexture, linear: np.ndarray, find_sun: bool = True):
+    """:func:`_projected` of an equirectangular map, its sun's excess (above
+    :func:`sun_threshold`, within SUN_RADIUS_RAD of the brightest texel) taken out into
+    the sun's irradiance and direction."""
+    threshold = sun_threshold(texture, linear) if find_sun else None
+    peak, toward = -1.0, None
+    if threshold is not None:
+        for world, _, light in _texels(texture, linear):
+            glow = light @ LUMINANCE
+            brightest = int(np.argmax(glow))
+            if glow[brightest] > peak:
+                peak, toward = float(glow[brightest]), world[brightest]
+    has_sun = threshold is not None and peak > threshold
     near = np.cos(SUN_RADIUS_RAD)
     coefficients, sun_light, centroid = np.zeros((9, 3)), np.zeros(3), np.zeros(3)
     for world, solid_angle, light in _texels(texture, linear):

@@ -772,7 +772,7 @@ def through_nodes(texture: Texture, colors: np.ndarray) -> np.ndarray:
 ROWS_PER_BLOCK = 64  # image rows decoded at once by _row_means (bounded memory)
 
 
-def _linear_blocks(texture: ImageTexture):
+def image_row_blocks(texture: ImageTexture):
     """(first row, linear RGB (rows, w, 3) float64) of the image, a block of rows at a time
     (an 8-bit image through a 256-entry table), so an 8K map needs no full-size float copy."""
     pixels = texture.pixels
@@ -793,7 +793,7 @@ def _row_means(texture: ImageTexture, through=None) -> np.ndarray:
     """Mean linear RGB of each image row (h, 3); each block's texels (n, 3) first go
     ``through`` a function when given."""
     means = np.empty((texture.pixels.shape[0], 3))
-    for start, linear in _linear_blocks(texture):
+    for start, linear in image_row_blocks(texture):
         if through is not None:
             linear = through(linear.reshape(-1, 3)).reshape(linear.shape)
         means[start : start + linear.shape[0]] = linear.mean(axis=1)
@@ -808,7 +808,7 @@ def image_column_blocks(texture: ImageTexture, columns: int):
     c = min(width, columns)
     edges = np.linspace(0, width, c + 1).astype(np.int64)
     counts = np.diff(edges)[None, :, None]
-    for start, linear in _linear_blocks(texture):
+    for start, linear in image_row_blocks(texture):
         if c == width:
             yield start, linear, edges
         else:

@@ -53,3 +53,44 @@ def test_a_surface_takes_the_world_light_of_the_side_it_faces(addon, tmp_path, f
     cycles = bs.render(scene, tmp_path / "cycles.exr")["rgba"][..., :3].mean(axis=(0, 1))
     np.testing.assert_allclose(cycles, 0.8 * expected, rtol=0.04)  # the set-up's closed form
     np.testing.assert_allclose(whitted, cycles, rtol=0.04)
+
+
+def _sunny_map(scene) -> None:
+    """An Environment Texture of a 0.5 sky, a 0.1 ground and a 4 x 4 texel sun of radiance
+    3000 about 45 degrees up (128 x 64, a float image made in Blender)."""
+    pixels = np.ones((64, 128, 4), np.float32)
+    pixels[..., :3] = np.where(np.arange(64) < 32, 0.1, 0.5)[:, None, None]
+    pixels[46:50, 30:34, :3] = 3000.0
+    image = bpy.data.images.new("sunny", 128, 64, float_buffer=True)
+    image.pixels.foreach_set(pixels.ravel())
+    nodes, links = scene.world.node_tree.nodes, scene.world.node_tree.links
+    nodes["Background"].inputs["Strength"].default_value = 1.0
+    environment = nodes.new("ShaderNodeTexEnvironment")
+    environment.image = image
+    links.new(environment.outputs["Color"], nodes["Background"].inputs["Color"])
+
+
+def test_an_hdri_sun_lights_and_shadows_as_in_cycles(addon, tmp_path):
+    """The map's sun becomes a sun light: a grey floor seen from above with a card hung
+    over it. The open floor within 4 % of Cycles, and the shadow's depth (the open floor
+    less the shadow: the sun's light) within 5 %, in the same place; under the card
+    Whitted's ambient term stays unoccluded where Cycles' sky light is blocked too."""
+    scene = bs.new_scene(engine="WHITTED", size=(24, 24))
+    _sunny_map(scene)
+    grey = bs.principled("grey", Base_Color=(0.8, 0.8, 0.8, 1.0), Roughness=1.0)
+    bs.add_mesh(scene, "plane", grey, size=20.0)
+    card = bs.add_mesh(scene, "plane", grey, size=1.5)
+    card.location = (0.0, 0.0, 0.3)
+    card.visible_camera = False  # the camera sees the floor under it
+    bs.add_camera(scene, location=(0, 0, 5), type="ORTHO", ortho_scale=6.0)
+    scene.whitted.samples, scene.whitted.shadow_samples = 16, 16
+    whitted = bs.render(scene, tmp_path / "whitted.exr")["rgba"][..., :3].mean(axis=2)
+    bs.use_cycles(scene, 256)
+    cycles = bs.render(scene, tmp_path / "cycles.exr")["rgba"][..., :3].mean(axis=2)
+    corner = (slice(0, 6), slice(18, 24))  # far from the shadow
+    assert whitted[corner].mean() == pytest.approx(cycles[corner].mean(), rel=0.04)
+    darkest = cycles <= np.quantile(cycles, 0.03)
+    assert cycles[darkest].mean() < 0.1 * cycles[corner].mean()  # a shadow to compare
+    assert (whitted <= np.quantile(whitted, 0.03))[darkest].mean() > 0.8  # the same place
+    depth = [image[corner].mean() - image[darkest].mean() for image in (whitted, cycles)]
+    assert depth[0] == pytest.approx(depth[1], rel=0.05)

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import scenes
 
-from engine.tracer.irradiance import ambient_by_normal, ambient_ratio
+from engine.tracer.irradiance import SUN_CONTRAST, ambient_by_normal, ambient_ratio, split_sun
 from engine.tracer.scene import World
 from engine.tracer.textures import Extension, ImageTexture, TextureCoordinates
 
@@ -133,3 +133,30 @@ def test_a_stretching_mapping_weights_the_maps_texels_by_its_jacobian():
     texture = ImageTexture(pixels, coordinates=TextureCoordinates.GENERATED, mapping=mapping)
     normals = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, -0.6, -0.8]])
     np.testing.assert_allclose(ambient_ratio(ambient_by_normal(texture), normals), 1.0, atol=0.01)
+
+
+def test_a_float_maps_sun_becomes_a_light_and_leaves_the_map():
+    """split_sun: the light above 50 times the mean luminance of the map without its sun,
+    near its brightest texel, becomes a sun of that irradiance, toward those texels and of
+    their solid angle;
+    the map keeps the threshold there, a patch its harmonics hold without ringing."""
+    texture, directions, solid_angle = _sunny_world(20000.0)
+    clipped, sun = split_sun(texture)
+    radiance = texture.pixels.reshape(-1, 3)[:, 0].astype(np.float64)
+    bright = radiance > 1000.0
+    rest = (radiance * solid_angle)[~bright].sum() / (4.0 * np.pi)  # the map without its sun
+    threshold = SUN_CONTRAST * rest
+    assert bright.sum() == 4
+    excess = ((radiance - threshold) * solid_angle)[bright].sum()
+    np.testing.assert_allclose(sun.irradiance, excess, rtol=1e-5)
+    toward = directions[bright].mean(axis=0)
+    np.testing.assert_allclose(sun.toward, toward / np.linalg.norm(toward), atol=1e-3)
+    disc = 2.0 * np.pi * (1.0 - np.cos(sun.diameter / 2.0))
+    assert disc == pytest.approx(solid_angle[bright].sum(), rel=1e-6)
+    assert clipped.pixels.max() == pytest.approx(threshold, rel=1e-5)
+    rest = ambient_by_normal(clipped, find_sun=False)
+    normals = np.random.default_rng(6).normal(size=(500, 3))
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    true = _true_ratio(clipped.pixels, directions, solid_angle, normals)
+    np.testing.assert_allclose(ambient_ratio(rest, normals)[:, 0], true, rtol=0.05, atol=0.02)
+    assert split_sun(_rising_world()) is None  # no sun in a smooth sky
