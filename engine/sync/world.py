@@ -147,8 +147,8 @@ def sync_world(
     zero when the world's diffuse ray visibility is off."""
     images = ImageCache() if images is None else images
     background, texture = background_radiance(world, notes, images)
-    sun = sky_sun(world, texture, background[0], notes)
     split = split_sun(texture) if isinstance(texture, ImageTexture) else None
+    sun = None if split is not None else sky_sun(world, texture, background[0], notes)
     if split is not None:  # the map's sun as a light, the map without it
         texture, map_sun = split
         sun = _world_sun(
@@ -156,9 +156,7 @@ def sync_world(
         )
     scale = ambient_factor if world is None or lights_diffuse(world) else 0.0
     mean = (1.0, 1.0, 1.0) if texture is None else tuple(environment_mean(texture).tolist())
-    by_normal = None
-    if texture is not None and scale != 0.0:
-        by_normal = ambient_by_normal(texture, find_sun=split is None)
+    by_normal = None if texture is None or scale == 0.0 else ambient_by_normal(texture)
     return World(
         background=background,
         ambient=tuple(background[c] * mean[c] * scale for c in range(3)),

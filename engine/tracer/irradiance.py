@@ -40,7 +40,8 @@ Y00 = 0.5 / np.sqrt(np.pi)
 LATTICE_POINTS = 16384  # directions a sky or a graph is projected from
 MAX_COLUMNS = 256  # an image's rows are averaged down to this many runs first (1.4 degrees)
 SUN_CONTRAST = 50.0  # a map's sun: texels brighter than this times its mean luminance ...
-SUN_RADIUS_RAD = np.radians(8.0)  # ... within this angle of its brightest texel
+SUN_RADIUS_RAD = np.radians(8.0)  # ... within this angle of its centre
+SUN_GROUPS = 8  # groups of bright texels weighed against each other for the sun
 
 
 def basis(directions: np.ndarray) -> np.ndarray:
@@ -75,13 +76,13 @@ class AmbientByNormal:
     sun_shares: np.ndarray
 
 
-def ambient_by_normal(texture: Texture, find_sun: bool = True) -> AmbientByNormal:
+def ambient_by_normal(texture: Texture) -> AmbientByNormal:
     """The world ``texture``'s ambient light by the normal (see
     :func:`engine.tracer.textures.environment`); a channel without light gets the
-    constant 1. With ``find_sun``, an equirectangular map's light above SUN_CONTRAST
-    times its mean luminance within SUN_RADIUS_RAD of its brightest texel is its sun
-    (off for a map whose sun :func:`split_sun` made a light already)."""
-    radiance, sun_light, toward = _projected(texture, find_sun)
+    constant 1. An equirectangular map's light above :func:`sun_threshold` within
+    SUN_RADIUS_RAD of its brightest texel is a sun lighting by its clamped cosine (for a
+    map :func:`split_sun` made a sun light of, what bright light it left: a second sun)."""
+    radiance, sun_light, toward = _projected(texture)
     mean = radiance[0] * Y00 + sun_light / (4.0 * np.pi)
     dark = mean <= 0.0
     scale = np.where(dark, 1.0, mean)
@@ -110,30 +111,28 @@ def ambient_ratio(ambient: AmbientByNormal, normals: np.ndarray) -> np.ndarray:
     return ratio
 
 
-def _projected(
-    texture: Texture, find_sun: bool = True
-) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+def _projected(texture: Texture) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """(L_lm (9, 3) of the world without its sun, the sun's irradiance facing it (3,), the
     unit direction toward the sun or None): an equirectangular map (without a translation
     in its mapping) texel by texel, other worlds from an even lattice of directions."""
     mapping = np.asarray(texture.mapping, np.float64) if isinstance(texture, ImageTexture) else None
     if mapping is not None and not mapping[:3, 3].any():
-        return _image_projected(texture, mapping[:3, :3], find_sun)
+        return _image_projected(texture, mapping[:3, :3])
     directions = sphere_lattice(LATTICE_POINTS)
     radiance = environment(texture, directions)
     coefficients = basis(directions).T @ radiance * (4.0 * np.pi / LATTICE_POINTS)
     return coefficients, np.zeros(3), None
 
 
-def _texels(texture: ImageTexture, linear: np.ndarray, columns: int = MAX_COLUMNS):
+def _texels(texture: ImageTexture, linear: np.ndarray):
     """(world directions (n, 3), solid angles (n,), linear RGB (n, 3)) of the map's texels
-    (rows averaged down to runs of at most ``columns``), a block of rows at a time: each
+    (rows averaged down to runs of at most MAX_COLUMNS), a block of rows at a time: each
     run's centre taken back through the mapping's ``linear`` part A^-1 to the world
     direction reading it, its solid angle times the map's Jacobian |det A| / |A s|^3."""
     h = texture.pixels.shape[0]
     inverse = np.linalg.inv(linear)
     stretch = abs(np.linalg.det(inverse))
-    for start, block, edges in image_column_blocks(texture, columns):  # row 0: bottom
+    for start, block, edges in image_column_blocks(texture, MAX_COLUMNS):  # row 0: bottom
         rows, width = block.shape[0], texture.pixels.shape[1]
         latitude = ((start + np.arange(rows) + 0.5) / h - 0.5) * np.pi
         centre = 0.5 * (edges[:-1] + edges[1:]) / width
@@ -179,7 +178,7 @@ def split_sun(texture: ImageTexture) -> tuple[ImageTexture, MapSun] | None:
     world, solid_angle = _texel_directions(texture, linear, found)
     glow = light @ LUMINANCE
     near = np.cos(SUN_RADIUS_RAD)
-    around = dot(world, world[int(np.argmax(glow))]) > near  # the brightest texel's sun
+    around = _strongest_group(world, (glow - threshold) * solid_angle, near)
     centre = world[around].T @ (glow * solid_angle)[around]
     excess = dot(world, centre / np.linalg.norm(centre)) > near  # around the sun's centre
     found, light, world = found[excess], light[excess], world[excess]
@@ -192,6 +191,25 @@ def split_sun(texture: ImageTexture) -> tuple[ImageTexture, MapSun] | None:
     half = float(np.arccos(max(1.0 - float(solid_angle.sum()) / (2.0 * np.pi), -1.0)))
     sun_light = MapSun(sun.sum(axis=0), centroid / np.linalg.norm(centroid), 2.0 * half)
     return replace(texture, pixels=pixels), sun_light
+
+
+def _strongest_group(world: np.ndarray, power: np.ndarray, near: float) -> np.ndarray:
+    """(k,) bool: the bright texels (unit directions ``world``, light above the threshold
+    ``power``) within the cosine ``near`` of a seed, for the seed (the texel holding the
+    most light not yet grouped, SUN_GROUPS times) whose group holds the most light: a hot
+    pixel brighter than the sun but holding less light is not the sun."""
+    best, best_power = None, -1.0
+    free = np.ones(world.shape[0], bool)
+    for _ in range(SUN_GROUPS):
+        if not free.any():
+            break
+        seed = int(np.argmax(np.where(free, power, -np.inf)))
+        group = free & (dot(world, world[seed]) > near)
+        group[seed] = True
+        if power[group].sum() > best_power:
+            best, best_power = group, float(power[group].sum())
+        free &= ~group
+    return best
 
 
 def sun_threshold(texture: ImageTexture, linear: np.ndarray) -> float | None:
@@ -235,11 +253,11 @@ def _texel_directions(texture: ImageTexture, linear: np.ndarray, flat: np.ndarra
     return world / size[:, None], solid_angle
 
 
-def _image_projected(texture: ImageTexture, linear: np.ndarray, find_sun: bool = True):
+def _image_projected(texture: ImageTexture, linear: np.ndarray):
     """:func:`_projected` of an equirectangular map, its sun's excess (above
     :func:`sun_threshold`, within SUN_RADIUS_RAD of the brightest texel) taken out into
     the sun's irradiance and direction."""
-    threshold = sun_threshold(texture, linear) if find_sun else None
+    threshold = sun_threshold(texture, linear)
     peak, toward = -1.0, None
     if threshold is not None:
         for world, _, light in _texels(texture, linear):

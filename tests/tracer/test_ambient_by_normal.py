@@ -6,6 +6,7 @@ world's mean 1 is 1 + 2/3 n_z."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -154,9 +155,21 @@ def test_a_float_maps_sun_becomes_a_light_and_leaves_the_map():
     disc = 2.0 * np.pi * (1.0 - np.cos(sun.diameter / 2.0))
     assert disc == pytest.approx(solid_angle[bright].sum(), rel=1e-6)
     assert clipped.pixels.max() == pytest.approx(threshold, rel=1e-5)
-    rest = ambient_by_normal(clipped, find_sun=False)
+    rest = ambient_by_normal(clipped)
     normals = np.random.default_rng(6).normal(size=(500, 3))
     normals /= np.linalg.norm(normals, axis=1, keepdims=True)
     true = _true_ratio(clipped.pixels, directions, solid_angle, normals)
     np.testing.assert_allclose(ambient_ratio(rest, normals)[:, 0], true, rtol=0.05, atol=0.02)
     assert split_sun(_rising_world()) is None  # no sun in a smooth sky
+
+
+def test_a_hot_pixel_brighter_than_the_sun_but_holding_less_light_is_not_the_sun():
+    """One texel of 50000 below the horizon against the 2 x 2 texel sun of 20000: the sun
+    light is the group holding the most light, the sun's."""
+    texture, directions, _ = _sunny_world(20000.0)
+    pixels = np.array(texture.pixels)
+    pixels[20, 200] = 50000.0
+    _, sun = split_sun(replace(texture, pixels=pixels))
+    bright = texture.pixels.reshape(-1, 3)[:, 0] > 1000.0
+    toward = directions[bright].mean(axis=0)
+    np.testing.assert_allclose(sun.toward, toward / np.linalg.norm(toward), atol=1e-3)
