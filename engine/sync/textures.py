@@ -130,6 +130,9 @@ class ImageCache:
 
     def __init__(self) -> None:
         self.pixels: dict[tuple, tuple[np.ndarray, bool]] = {}
+        # what a world derives from an environment map (engine.sync.world), kept with its
+        # pixels so a viewport's world syncs do not derive it again
+        self.derived: dict[tuple, tuple] = {}
 
     def of(
         self, image, notes: list[str], premultiply: bool = True, alpha: bool = False

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from ..tracer import sky
@@ -147,16 +149,17 @@ def sync_world(
     zero when the world's diffuse ray visibility is off."""
     images = ImageCache() if images is None else images
     background, texture = background_radiance(world, notes, images)
-    split = split_sun(texture) if isinstance(texture, ImageTexture) else None
-    sun = None if split is not None else sky_sun(world, texture, background[0], notes)
-    if split is not None:  # the map's sun as a light, the map without it
-        texture, map_sun = split
-        sun = _world_sun(
-            world, map_sun.irradiance * background[0], map_sun.toward, map_sun.diameter, "map sun"
-        )
     scale = ambient_factor if world is None or lights_diffuse(world) else 0.0
-    mean = (1.0, 1.0, 1.0) if texture is None else tuple(environment_mean(texture).tolist())
-    by_normal = None if texture is None or scale == 0.0 else ambient_by_normal(texture)
+    if isinstance(texture, ImageTexture):
+        texture, map_sun, mean, by_normal = _derived_from_map(texture, images, scale != 0.0)
+        sun = None
+        if map_sun is not None:  # the map's sun as a light, the map without it
+            irradiance = map_sun.irradiance * background[0]
+            sun = _world_sun(world, irradiance, map_sun.toward, map_sun.diameter, "map sun")
+    else:
+        sun = sky_sun(world, texture, background[0], notes)
+        mean = (1.0, 1.0, 1.0) if texture is None else tuple(environment_mean(texture).tolist())
+        by_normal = None if texture is None or scale == 0.0 else ambient_by_normal(texture)
     return World(
         background=background,
         ambient=tuple(background[c] * mean[c] * scale for c in range(3)),
@@ -167,6 +170,30 @@ def sync_world(
         sun=sun,
         ambient_by_normal=by_normal,
     )
+
+
+MAPS_KEPT = 4  # environment maps whose derivations an image cache keeps
+
+
+def _derived_from_map(texture: ImageTexture, images: ImageCache, ambient: bool) -> tuple:
+    """(the map without its sun, its sun or None, its mean radiance (3,), its ambient light
+    by the normal, or None when ``ambient`` is off) of an environment map, derived once per
+    map, mapping and cache (``images`` keeps the pixels the key names alive)."""
+    key = (
+        id(texture.pixels),
+        np.asarray(texture.mapping, np.float64).tobytes(),
+        texture.srgb_encoded,
+        ambient,
+    )
+    if key not in images.derived:
+        while len(images.derived) >= MAPS_KEPT:
+            images.derived.pop(next(iter(images.derived)))
+        split = split_sun(texture)
+        kept, map_sun = (texture, None) if split is None else split
+        mean = tuple(environment_mean(kept).tolist())
+        images.derived[key] = (kept, map_sun, mean, ambient_by_normal(kept) if ambient else None)
+    kept, map_sun, mean, by_normal = images.derived[key]
+    return replace(texture, pixels=kept.pixels), map_sun, mean, by_normal
 
 
 def ao_distance(world) -> float:

@@ -94,3 +94,19 @@ def test_an_hdri_sun_lights_and_shadows_as_in_cycles(addon, tmp_path):
     assert (whitted <= np.quantile(whitted, 0.03))[darkest].mean() > 0.8  # the same place
     depth = [image[corner].mean() - image[darkest].mean() for image in (whitted, cycles)]
     assert depth[0] == pytest.approx(depth[1], rel=0.05)
+
+
+def test_a_worlds_map_is_derived_once_per_image_cache(addon):
+    """The viewport syncs the world at every settings change: with the same image cache the
+    map's sun, mean and harmonics come back as they were, not derived again."""
+    from whitted.engine.sync.textures import ImageCache
+    from whitted.engine.sync.world import scene_world
+
+    scene = bs.new_scene(engine="WHITTED", size=(8, 8))
+    _sunny_map(scene)
+    images = ImageCache()
+    first, second = (scene_world(scene, [], images) for _ in range(2))
+    assert len(images.derived) == 1
+    assert second.background_texture.pixels is first.background_texture.pixels
+    assert second.ambient_by_normal is first.ambient_by_normal
+    assert second.sun.color == first.sun.color and first.sun.color[0] > 50.0
