@@ -650,11 +650,15 @@ TEXTURE_NODES = {
 }
 
 
-def sky_placement(node) -> tuple[bool, float, float]:
+# The Sky Texture's physical models, which engine.tracer.sky computes (with a sun disc)
+PHYSICAL_SKIES = ("SINGLE_SCATTERING", "MULTIPLE_SCATTERING")
+
+
+def _sky_placement(node) -> tuple[bool, float, float]:
     """Whether a Sky Texture node is read as Single Scattering, and its Sun Elevation and
     Sun Rotation (radians); Preetham and Hosek-Wilkie are read as Multiple Scattering with
     the sun along their Sun Direction."""
-    if node.sky_type in ("SINGLE_SCATTERING", "MULTIPLE_SCATTERING"):
+    if node.sky_type in PHYSICAL_SKIES:
         return node.sky_type == "SINGLE_SCATTERING", node.sun_elevation, node.sun_rotation
     x, y, z = (float(c) for c in node.sun_direction)
     size = math.sqrt(x * x + y * y + z * z)
@@ -664,12 +668,13 @@ def sky_placement(node) -> tuple[bool, float, float]:
 
 def sky_texture(node, ctx: TextureContext, groups: Groups) -> SkyTexture:
     """A Sky Texture node's colour (see engine.tracer.sky); its sun's disc is not in it."""
-    if node.sky_type not in ("SINGLE_SCATTERING", "MULTIPLE_SCATTERING"):
+    physical = node.sky_type in PHYSICAL_SKIES
+    if not physical:
         ctx.notes.append(
             f"{ctx.owner}: {node.name}'s {node.sky_type} sky read as Multiple Scattering "
             "with the sun along its Sun Direction"
         )
-    single, elevation, rotation = sky_placement(node)
+    single, elevation, rotation = _sky_placement(node)
     table = sky.sky_table(
         single,
         float(elevation),
@@ -680,15 +685,9 @@ def sky_texture(node, ctx: TextureContext, groups: Groups) -> SkyTexture:
         float(node.ozone_density),
     )
     disc = None
-    physical = node.sky_type in ("SINGLE_SCATTERING", "MULTIPLE_SCATTERING")
     if physical and node.sun_disc:  # Preetham and Hosek-Wilkie draw no disc
         disc = sky.SunDisc(
-            max(float(node.sun_size), sky.MIN_SUN_DIAMETER),
-            float(node.sun_intensity),
-            float(node.altitude),
-            float(node.air_density),
-            float(node.aerosol_density),
-            float(node.ozone_density),
+            max(float(node.sun_size), sky.MIN_SUN_DIAMETER), float(node.sun_intensity)
         )
     vector = node.inputs.get("Vector")
     if vector is None or not vector.enabled:  # a physical sky with Sun Disc on: the view

@@ -19,12 +19,7 @@ from ..tracer.textures import (
 )
 from .convert import rgb
 from .shader_values import input_value, upstream
-from .textures import (
-    ImageCache,
-    TextureContext,
-    color_texture,
-    environment_texture,
-)
+from .textures import ImageCache, TextureContext, color_texture, environment_texture
 
 Color = tuple[float, float, float]
 
@@ -73,10 +68,11 @@ def sky_sun(world, texture: Texture | None, strength: float, notes: list[str]) -
     loses its disc (noted)."""
     if texture is None:
         return None
-    skies = [leaf for leaf in leaves(texture) if isinstance(leaf, SkyTexture)]
+    sources = leaves(texture)
+    skies = [leaf for leaf in sources if isinstance(leaf, SkyTexture)]
     if not skies or skies[0].sun is None:
         return None
-    if len(leaves(texture)) > 1:
+    if len(sources) > 1:
         notes.append(
             f"world '{world.name}': the sky's sun disc, mixed with other textures, is dropped"
         )
@@ -84,15 +80,7 @@ def sky_sun(world, texture: Texture | None, strength: float, notes: list[str]) -
     sky_texture = skies[0]
     disc = sky_texture.sun
     through = None if texture is sky_texture else (lambda light: through_nodes(texture, light))
-    light = sky.sun_disc_light(
-        sky_texture.table,
-        disc.diameter,
-        disc.altitude_m,
-        disc.air,
-        disc.aerosol,
-        disc.ozone,
-        through,
-    )
+    light = sky.sun_disc_light(sky_texture.table, disc.diameter, through)
     if light is None:
         return None
     irradiance, toward = light

@@ -33,7 +33,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import astuple, dataclass
 
 import numpy as np
 
@@ -99,18 +99,30 @@ SS_MAX_ALTITUDE_M = 59999.0
 SS_FADE_POWER = 3.1
 
 
+@dataclass(frozen=True)
+class Atmosphere:
+    """What a sky is seen through: the viewer's Altitude (metres) and Blender's Air,
+    Aerosol and Ozone density factors."""
+
+    altitude_m: float
+    air: float
+    aerosol: float
+    ozone: float
+
+
 @dataclass(frozen=True, eq=False)
 class SkyTable:
     """A sky's linear Rec.709 radiance (W/(m^2 sr) per channel), ``rgb`` (rows, azimuths, 3)
     over the azimuth from the sun, 0..pi, and s = sign(e) sqrt(|e| / (pi/2)) of the
     elevation e: -1..1 (Multiple Scattering) or 0..1 (Single Scattering, ``single``), both
-    evenly (see AZIMUTHS). ``sun_elevation`` and ``sun_azimuth`` (radians, atan2(y, x) in world space)
-    place the sun."""
+    evenly (see AZIMUTHS). ``sun_elevation`` and ``sun_azimuth`` (radians, atan2(y, x) in
+    world space) place the sun; ``atmosphere`` is what the sky is seen through."""
 
     rgb: np.ndarray
     single: bool
     sun_elevation: float
     sun_azimuth: float
+    atmosphere: Atmosphere
 
     @property
     def sun_direction(self) -> np.ndarray:
@@ -121,16 +133,11 @@ class SkyTable:
 
 @dataclass(frozen=True)
 class SunDisc:
-    """A Sky Texture's sun disc: angular diameter (radians, at least MIN_SUN_DIAMETER),
-    Sun Intensity, and the atmosphere it is seen through (Altitude in metres, Air, Aerosol
-    and Ozone factors)."""
+    """A Sky Texture's sun disc: angular diameter (radians, at least MIN_SUN_DIAMETER) and
+    Sun Intensity."""
 
     diameter: float
     intensity: float
-    altitude_m: float
-    air: float
-    aerosol: float
-    ozone: float
 
 
 def placed_sun(elevation: float, rotation: float) -> tuple[float, float]:
@@ -159,7 +166,7 @@ def sky_table(
     Air, Aerosol and Ozone factors); computed once per distinct setting."""
     e, azimuth = placed_sun(elevation, rotation)
     rgb = _sky_rgb(single, e, altitude_m, air, aerosol, ozone)
-    return SkyTable(rgb, single, e, azimuth)
+    return SkyTable(rgb, single, e, azimuth, Atmosphere(altitude_m, air, aerosol, ozone))
 
 
 def sky_radiance(table: SkyTable, directions: np.ndarray) -> np.ndarray:
@@ -225,26 +232,23 @@ def sun_disc_radiance(
 def sun_disc_light(
     table: SkyTable,
     diameter: float,
-    altitude_m: float,
-    air: float,
-    aerosol: float,
-    ozone: float,
     through: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> tuple[np.ndarray, np.ndarray] | None:
     """(irradiance (3,) W/m^2 facing its centre, unit world direction (3,) toward its light) of the
-    sun's disc of angular ``diameter`` as Cycles draws it: at each direction the radiance
+    sun's disc of angular ``diameter`` in the sky of ``table``, as Cycles draws it: at each
+    direction the radiance
     between the disc's lowest and highest points by elevation, darkened toward the limb,
     only above the Earth's edge (for Single Scattering too, whose disc is black once its
     top is below the horizon: :func:`sun_disc_radiance`), each sample
     first ``through`` a function when given (colour nodes after the sky). Summed over a
     polar grid of the disc; the direction is the light's luminance-weighted centroid. None
     when no part of the disc is above."""
-    single, elevation = table.single, table.sun_elevation
+    single, elevation, seen_through = table.single, table.sun_elevation, table.atmosphere
     half = 0.5 * diameter
-    lowest = -earth_angle(altitude_m)
+    lowest = -earth_angle(seen_through.altitude_m)
     if elevation + half <= lowest:
         return None
-    bottom, top = sun_disc_radiance(single, elevation, diameter, altitude_m, air, aerosol, ozone)
+    bottom, top = sun_disc_radiance(single, elevation, diameter, *astuple(seen_through))
     inner = np.arange(DISC_RINGS) / DISC_RINGS * half
     outer = (np.arange(DISC_RINGS) + 1.0) / DISC_RINGS * half
     angle = np.repeat(0.5 * (inner + outer), DISC_SPOKES)

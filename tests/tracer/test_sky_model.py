@@ -154,20 +154,20 @@ def test_a_disc_half_below_the_earths_edge_gives_half_its_light_from_its_upper_h
     low = sky.sky_table(single, edge, 0.0, altitude, 0.0, 0.0, 0.0)
     high = sky.sky_table(single, 0.5, 0.0, altitude, 0.0, 0.0, 0.0)
     diameter = math.radians(2.0)
-    half_lit, toward = sky.sun_disc_light(low, diameter, altitude, 0.0, 0.0, 0.0)
-    whole, _ = sky.sun_disc_light(high, diameter, altitude, 0.0, 0.0, 0.0)
+    half_lit, toward = sky.sun_disc_light(low, diameter)
+    whole, _ = sky.sun_disc_light(high, diameter)
     if single:  # Single Scattering's disc is black once its top is below the horizon
         assert half_lit.max() == 0.0 or half_lit[1] > 0.0
     else:
         np.testing.assert_allclose(half_lit, 0.5 * whole, rtol=0.01)
         assert math.asin(toward[2]) > edge + 0.1 * diameter
     below = sky.sky_table(single, edge - diameter, 0.0, altitude, 0.0, 0.0, 0.0)
-    assert sky.sun_disc_light(below, diameter, altitude, 0.0, 0.0, 0.0) is None
+    assert sky.sun_disc_light(below, diameter) is None
 
 
 def test_the_disc_light_goes_through_the_colour_nodes_sample_by_sample():
     table = sky.sky_table(False, 0.5, 0.0, 100.0, 1.0, 1.0, 1.0)
-    plain, toward = sky.sun_disc_light(table, DIAMETER, 100.0, 1.0, 1.0, 1.0)
-    halved, same = sky.sun_disc_light(table, DIAMETER, 100.0, 1.0, 1.0, 1.0, lambda c: 0.5 * c)
+    plain, toward = sky.sun_disc_light(table, DIAMETER)
+    halved, same = sky.sun_disc_light(table, DIAMETER, lambda c: 0.5 * c)
     np.testing.assert_allclose(halved, 0.5 * plain, rtol=1e-12)
     np.testing.assert_allclose(same, toward, atol=1e-12)
