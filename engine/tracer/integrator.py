@@ -33,6 +33,7 @@ from .shading import (
     Lighting,
     MaterialTerms,
     ShadingPoints,
+    emitted_light,
     occlusion_visibility,
     shade,
     surface_world_light,
@@ -539,7 +540,7 @@ class Integrator:
             if self.plan.textures:
                 glow = self._glow(mat, ph, sh, uh, vh, p, frame)
                 if glow is not None:  # textured emission: the texture's colour, not its mean
-                    seen = self._emission(mat, points.rise) * glow
+                    seen = emitted_light(self.lighting.terms, mat, points.rise) * glow
                     seen = seen if coverage is None else seen * coverage[:, None]
                     local += seen
                     if unshadowed is not None:
@@ -680,13 +681,6 @@ class Integrator:
         ambient = self.world.ambient_by_normal
         return None if ambient is None else ambient_ratio(ambient, normals)
 
-    def _emission(self, material: np.ndarray, rise: np.ndarray | None) -> np.ndarray:
-        """(n, 3) the emitted radiance of materials ``material`` at their points' rise."""
-        emission = rows(self.mat.emission, material)
-        if rise is not None:
-            emission += rows(self.mat.emission_rise, material) * rise[:, None]
-        return emission
-
     def _catch_shadows(self, buf, r, catching, lit, unshadowed) -> None:
         """Camera rays ``catching`` of ``r`` at shadow catchers, whose light is ``lit`` with
         shadows and ``unshadowed`` without (k, 3): as in Cycles the catcher shows the world
@@ -722,7 +716,7 @@ class Integrator:
         m, weight = points.material, r.weight
         cover = (np.ones(len(m)) if points.coverage is None else points.coverage)[:, None]
         terms = self.lighting.terms
-        glowing = self._emission(m, points.rise)
+        glowing = emitted_light(terms, m, points.rise)
         emitted = glowing if glow is None else glowing * (1.0 + glow)
         emitted = emitted * cover
         world = world_light(terms, m, points.rise, points.sky) - glowing  # alpha Ka Ia

@@ -131,22 +131,16 @@ def _texels(texture: ImageTexture, linear: np.ndarray):
     direction reading it, its solid angle times the map's Jacobian |det A| / |A s|^3."""
     h = texture.pixels.shape[0]
     inverse = np.linalg.inv(linear)
-    stretch = abs(np.linalg.det(inverse))
     for start, block, edges in image_column_blocks(texture, MAX_COLUMNS):  # row 0: bottom
         rows, width = block.shape[0], texture.pixels.shape[1]
         latitude = ((start + np.arange(rows) + 0.5) / h - 0.5) * np.pi
         centre = 0.5 * (edges[:-1] + edges[1:]) / width
         turn = 2.0 * np.pi * (0.5 - centre)  # atan2(y, x) of each run
         lat, phi = np.meshgrid(latitude, turn, indexing="ij")
-        seen = np.stack(
-            [np.cos(lat) * np.cos(phi), np.cos(lat) * np.sin(phi), np.sin(lat)], axis=-1
-        ).reshape(-1, 3)
-        world = seen @ inverse.T
-        size = np.linalg.norm(world, axis=1)
         band = np.diff(np.sin(((start + np.arange(rows + 1)) / h - 0.5) * np.pi))
-        runs = 2.0 * np.pi * np.diff(edges) / width
-        solid_angle = np.outer(band, runs).reshape(-1) * stretch / size**3
-        yield world / size[:, None], solid_angle, block.reshape(-1, 3)
+        cell = np.outer(band, 2.0 * np.pi * np.diff(edges) / width)
+        world, solid_angle = _seen_in_world(lat.ravel(), phi.ravel(), cell.ravel(), inverse)
+        yield world, solid_angle, block.reshape(-1, 3)
 
 
 @dataclass(frozen=True)
@@ -161,10 +155,9 @@ class MapSun:
 
 def split_sun(texture: ImageTexture) -> tuple[ImageTexture, MapSun] | None:
     """A float map's sun (its light above :func:`sun_threshold` within SUN_RADIUS_RAD of
-    the centre of the bright texels around its brightest, texel by texel) as a sun light,
-    and the map
-    with those texels dimmed to that threshold; None without such a sun (or for a map
-    with a Location in its mapping, or an 8-bit or sRGB-encoded one)."""
+    the centre of the group of bright texels holding the most light, texel by texel) as a
+    sun light, and the map with those texels dimmed to that threshold; None without such
+    a sun (or for a map with a Location in its mapping, or an 8-bit or sRGB-encoded one)."""
     mapping = np.asarray(texture.mapping, np.float64)
     if mapping[:3, 3].any() or texture.pixels.dtype == np.uint8 or texture.srgb_encoded:
         return None
@@ -244,13 +237,19 @@ def _texel_directions(texture: ImageTexture, linear: np.ndarray, flat: np.ndarra
     row, column = np.divmod(flat, w)
     lat = ((row + 0.5) / h - 0.5) * np.pi
     phi = 2.0 * np.pi * (0.5 - (column + 0.5) / w)
-    seen = np.stack([np.cos(lat) * np.cos(phi), np.cos(lat) * np.sin(phi), np.sin(lat)], axis=1)
-    inverse = np.linalg.inv(linear)
+    band = np.sin(((row + 1) / h - 0.5) * np.pi) - np.sin((row / h - 0.5) * np.pi)
+    return _seen_in_world(lat, phi, band * (2.0 * np.pi / w), np.linalg.inv(linear))
+
+
+def _seen_in_world(lat, turn, cell, inverse) -> tuple[np.ndarray, np.ndarray]:
+    """(unit world directions (n, 3), solid angles (n,)) of map points at latitude ``lat``
+    and atan2(y, x) ``turn`` (n,) whose texels cover ``cell`` (n,) steradians of the map:
+    taken back through the mapping's inverse linear part A to A s / |A s|, the solid angle
+    times the Jacobian |det A| / |A s|^3."""
+    seen = np.stack([np.cos(lat) * np.cos(turn), np.cos(lat) * np.sin(turn), np.sin(lat)], 1)
     world = seen @ inverse.T
     size = np.linalg.norm(world, axis=1)
-    band = np.sin(((row + 1) / h - 0.5) * np.pi) - np.sin((row / h - 0.5) * np.pi)
-    solid_angle = band * (2.0 * np.pi / w) * abs(np.linalg.det(inverse)) / size**3
-    return world / size[:, None], solid_angle
+    return world / size[:, None], cell * abs(np.linalg.det(inverse)) / size**3
 
 
 def _image_projected(texture: ImageTexture, linear: np.ndarray):

@@ -522,8 +522,9 @@ class Light:
     receivers: np.ndarray | None = None
     # (objects,) bool: which of them cast its shadows, Blender's shadow linking; None: all
     blockers: np.ndarray | None = None
-    # the world's sun (a Sky Texture's disc, World.sun): rays see it as they see the world,
-    # not through transparent film, and it goes to the Environment pass, not Emission
+    # the world's sun (World.sun: a Sky Texture's disc or an HDRI's sun): rays see it as
+    # they see the world, not through transparent film, and it goes to the Environment
+    # pass, not Emission
     of_world: bool = False
 
     @property
@@ -615,7 +616,7 @@ class World:
     mist: tuple[float, float, float] = (5.0, 25.0, 2.0)
     # The Ambient Occlusion pass: what lies nearer than this (m) occludes a point
     ao_distance: float = 10.0
-    # The sun's disc of a Sky Texture background, lit and seen as a sun light
+    # The sun of a Sky Texture (its disc) or of an HDRI, lit and seen as a sun light
     sun: Light | None = None
     # the ambient light by the normal over its mean (engine.tracer.irradiance: nine
     # harmonics and a map's sun); None: the same from every direction
@@ -637,5 +638,5 @@ class Scene:
 
     @property
     def every_light(self) -> list[Light]:
-        """The scene's lights and, last, the world's sun (a Sky Texture's disc) if it has one."""
+        """The scene's lights and, last, the world's sun (World.sun) if it has one."""
         return self.lights if self.world.sun is None else [*self.lights, self.world.sun]

@@ -247,10 +247,18 @@ def world_light(
         constant += rows(terms.constant_rise, material) * rise[:, None]
     if sky is None:
         return constant
+    glow = emitted_light(terms, material, rise)
+    return glow + (constant - glow) * sky
+
+
+def emitted_light(
+    terms: MaterialTerms, material: np.ndarray, rise: np.ndarray | None
+) -> np.ndarray:
+    """(n, 3) the emitted radiance Le of the points' materials at their rise ``rise``."""
     glow = rows(terms.emission, material)
     if rise is not None:
         glow += rows(terms.emission_rise, material) * rise[:, None]
-    return glow + (constant - glow) * sky
+    return glow
 
 
 def textured_world_light(
