@@ -35,6 +35,9 @@ class Closure:
     # the part of ``glossy_albedo`` of lobes that also trace mirror rays: those see the world
     # through them, so the ambient Ka leaves it out
     mirrored: np.ndarray = field(default_factory=_zero)
+    # the angular width (radians) of the lobes in ``mirrored``: their GGX alpha, r^2 (0 for
+    # a perfect mirror), by which lamps with a size are drawn by the mirror ray or the glint
+    mirrored_width: float = 0.0
     shininess: float = 1.0  # Blinn-Phong exponent
     mirror: np.ndarray = field(default_factory=_zero)  # mirror reflectance
     opacity: float = 1.0  # the opaque fraction (what the tracer calls alpha)
@@ -135,6 +138,7 @@ def glossy(color: np.ndarray, roughness: float, rise: np.ndarray | None = None) 
         specular=color / rho,
         glossy_albedo=color,
         mirrored=mirror,
+        mirrored_width=float(roughness) ** 2 if smooth else 0.0,
         shininess=n,
         mirror=mirror,
         glossy_rise=rise,
@@ -372,6 +376,12 @@ def add(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> Closure:
         else max(a.shininess, b.shininess)
     )
     refractive = a if wa * a.refract >= wb * b.refract else b
+    mirrored_a, mirrored_b = wa * luminance(a.mirrored), wb * luminance(b.mirrored)
+    mirrored_width = (
+        (mirrored_a * a.mirrored_width + mirrored_b * b.mirrored_width) / (mirrored_a + mirrored_b)
+        if mirrored_a + mirrored_b > 0.0
+        else 0.0
+    )
     glow = _textured_glow(a, b, wa, wb)
     rise_a, rise_b = wa * _rise_weight(a), wb * _rise_weight(b)
     dielectric_a, dielectric_b = rise_a * a.grazing_dielectric, rise_b * b.grazing_dielectric
@@ -380,6 +390,7 @@ def add(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> Closure:
         specular=wa * a.specular + wb * b.specular,
         glossy_albedo=wa * a.glossy_albedo + wb * b.glossy_albedo,
         mirrored=wa * a.mirrored + wb * b.mirrored,
+        mirrored_width=float(mirrored_width),
         shininess=float(shininess),
         mirror=wa * a.mirror + wb * b.mirror,
         opacity=min(1.0, wa * a.opacity + wb * b.opacity),
@@ -551,6 +562,7 @@ def to_row(closure: Closure, name: str) -> dict:
         ),
         # The share of the highlight that is the glint of what the mirror ray traces.
         "mirrored_highlight": _mirrored_share(closure) if mirror.max() > 0.0 else 0.0,
+        "mirrored_width": float(closure.mirrored_width),
         "mirror_rise": tuple(np.clip(closure.mirror_rise * scale, -mirror, 1.0 - mirror).tolist()),
         "ks_rise": tuple(closure.specular_rise.tolist()),
         "ka_rise": tuple(ka_rise.tolist()),

@@ -664,7 +664,7 @@ class Integrator:
                 terms = self.lighting.terms
                 m = by[glinted]
                 share = terms.mirrored_share[m] * lamps.glint_weight(
-                    light, rows(rays.origin, at[glinted]), terms.shininess[m]
+                    light, rows(rays.origin, at[glinted]), terms.mirrored_width[m]
                 )
                 seen[glinted] *= (1.0 - share)[:, None]
             shown = seen

@@ -64,13 +64,16 @@ def angular_radius(light: Light, p: np.ndarray) -> np.ndarray:
     return np.arctan2(size, np.maximum(distance, 1e-300))
 
 
-def glint_weight(light: Light, p: np.ndarray, shininess: np.ndarray) -> np.ndarray:
-    """(n,) the share of a lamp a smooth lobe of exponent ``shininess`` at points ``p``
-    reflects as its highlight's glint rather than by its mirror ray meeting the lamp:
-    w^4 / (w^4 + a^4) for the lobe's width w = sqrt(2 / (n + 2)) and the lamp's angular
+def glint_weight(light: Light, p: np.ndarray, width: np.ndarray) -> np.ndarray:
+    """(n,) the share of a lamp a smooth lobe of angular width ``width`` (radians: its GGX
+    alpha, 0 for a perfect mirror) at points ``p`` reflects as its highlight's glint rather
+    than by its mirror ray meeting the lamp: w^4 / (w^4 + a^4) for the lamp's angular
     radius a: Veach's power heuristic between sampling the lamp (density 1 / (pi a^2) over
     its solid angle) and sampling the lobe (about 1 / (pi w^2)), the mirror ray standing in
-    for the lobe's own samples (0.5 where a = w, below 1e-3 from a = 6 w).
+    for the lobe's own samples (0.5 where a = w, below 1e-3 from a = 6 w). A lamp without a
+    size is all glint; a perfect mirror draws every lamp with a size by its mirror ray (a
+    sun of 0.5 degrees is a sharp disc in chrome, as in Cycles, not a glint as wide as the
+    highlight's capped exponent).
     A lamp small against the lobe (a 1 cm bulb in a chrome ball 2 m away) is drawn by the
     glint, which light sampling reaches at every point; a large one (a softbox) by the
     mirror rays, which show its shape without the glint's sampling noise. The two add up
@@ -78,9 +81,10 @@ def glint_weight(light: Light, p: np.ndarray, shininess: np.ndarray) -> np.ndarr
     mirror rays alone draw."""
     if light.type in SURFACE_LIGHTS:
         return np.zeros(p.shape[0])
-    width2 = 2.0 / (np.asarray(shininess, np.float64) + 2.0)
-    a2 = angular_radius(light, p) ** 2
-    return width2 * width2 / (width2 * width2 + a2 * a2)
+    w4 = np.asarray(width, np.float64) ** 4
+    a4 = angular_radius(light, p) ** 4
+    sized = a4 > 0.0
+    return np.where(sized, w4 / np.where(sized, w4 + a4, 1.0), 1.0)
 
 
 def seen_radiance(

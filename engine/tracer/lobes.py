@@ -47,6 +47,12 @@ def shininess_from_roughness(roughness):
     return np.where(sharp, MAX_SHININESS, n)
 
 
+def lobe_width(shininess):
+    """The angular width (radians) of a Blinn-Phong lobe of exponent n, sqrt(2 / (n + 2)):
+    the GGX alpha whose lobe it matches (the inverse of :func:`shininess_from_roughness`)."""
+    return np.sqrt(2.0 / (np.asarray(shininess, np.float64) + 2.0))
+
+
 def shadowing_over_cosine(cosine, n):
     """G1(c) / c for directions at cosine c from the normal (0 where c <= 0): Smith's
     shadowing of the Beckmann surface matching exponent n, by Walter et al.'s rational fit:

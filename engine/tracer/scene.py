@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .irradiance import AmbientByNormal
+from .lobes import lobe_width
 from .textures import Texture
 
 
@@ -142,6 +143,10 @@ class Materials:
     # traces; emissive surfaces (which mirror rays see) add to the rest only, lamps with a
     # size by the share their glint draws (engine.tracer.lamps), lamps without to all of it
     mirrored_highlight: np.ndarray | None = None
+    # (n,) the angular width (radians, the GGX alpha) of the lobes the mirror ray traces,
+    # which splits a lamp with a size between their glint and the mirror ray
+    # (engine.tracer.lamps.glint_weight); missing: the highlight's own, from its exponent
+    mirrored_width: np.ndarray | None = None
     # Fresnel's rise toward grazing views (engine.tracer.grazing): seen at view cosine c, a
     # term X is X + X_rise S(c), S 0 facing the surface and 1 at grazing, shaped by exact
     # Fresnel of index ratio ``grazing_eta`` for the share ``grazing_dielectric`` and by
@@ -213,6 +218,8 @@ class Materials:
             self.pass_index = np.zeros(rows, np.int32)
         if self.mirrored_highlight is None:
             self.mirrored_highlight = np.zeros(rows)
+        if self.mirrored_width is None:
+            self.mirrored_width = lobe_width(self.shininess)
         if self.crypto is None:
             self.crypto = np.zeros(rows, np.float32)
         if self.holdout is None:
@@ -334,6 +341,10 @@ class Materials:
             glossy_tint_mean=col("glossy_tint_mean").reshape(-1, 3),
             pass_index=col("pass_index", np.int32),
             mirrored_highlight=col("mirrored_highlight"),
+            mirrored_width=np.array(
+                [r.get("mirrored_width", lobe_width(r["shininess"])) for r in get],
+                np.float64,
+            ),
             holdout=col("holdout"),
             mirror_rise=col("mirror_rise").reshape(-1, 3),
             ks_rise=col("ks_rise").reshape(-1, 3),

@@ -142,6 +142,7 @@ class MaterialTerms:
     shininess: np.ndarray  # (M,) e
     has_highlight: np.ndarray  # (M,) bool: Ks > 0 in a channel
     mirrored_share: np.ndarray  # (M,) share of the highlight its mirror ray traces
+    mirrored_width: np.ndarray  # (M,) radians, the width of the lobes the mirror ray traces
     view_ratios: np.ndarray  # (M, cosines) the lobe's view albedo ratios (lobes.view_ratio_rows)
     responds: np.ndarray  # (M,) bool: reflects light directly (diffuse or highlight)
     # Fresnel's rise toward grazing views (engine.tracer.grazing), the terms above gain
@@ -204,6 +205,7 @@ class MaterialTerms:
             e,
             has_highlight,
             np.clip(np.asarray(materials.mirrored_highlight, np.float64), 0.0, 1.0),
+            np.asarray(materials.mirrored_width, np.float64),
             view_ratios,
             has_highlight | (diffuse.max(axis=1) > 0.0),
             rises,
@@ -373,6 +375,7 @@ def _shade_run(
     ks = rows(terms.specular, m[spec_rows])
     e = terms.shininess[m[spec_rows]]
     mirrored = terms.mirrored_share[m[spec_rows]]
+    mirrored_width = terms.mirrored_width[m[spec_rows]]
     any_mirrored = points.mirrors_traced and bool(mirrored.any())
     textured_lobes, lobe_scale = None, None
     if points.roughness is not None:
@@ -472,7 +475,7 @@ def _shade_run(
             if any_mirrored and mirrors_see(light):
                 # the mirror ray sees that share of the light; of a lamp small against the
                 # lobe it draws only what the glint leaves (lamps.glint_weight)
-                kept = lamps.glint_weight(light, points.p[spec_rows], e)
+                kept = lamps.glint_weight(light, points.p[spec_rows], mirrored_width)
                 lobe *= 1.0 - mirrored * (1.0 - kept)
             shape = None
             if ks_rise is not None:

@@ -72,3 +72,32 @@ def test_a_portal_area_light_neither_shows_nor_lights(addon, tmp_path):
     scene = _chrome_floor("WHITTED", "area")
     next(o for o in scene.objects if o.type == "LIGHT").data.cycles.is_portal = True
     assert bs.render(scene, tmp_path / "w.exr")["rgba"][..., :3].max() == 0.0
+
+
+@pytest.mark.parametrize("roughness", [0.0, 0.05])
+def test_a_chrome_floor_reflects_blenders_default_sun_as_cycles_does(addon, tmp_path, roughness):
+    """A 0.526 degree sun in chrome through an 800 mm lens: a sharp disc of its radiance,
+    as Cycles shows it, not the highlight's glint (which spread it over 0.8 degrees at 4 %
+    of its radiance). At roughness 0.05 Cycles blurs it by the lobe (Whitted's mirror ray
+    cannot, so its peak stays higher), the light reflected is the same."""
+    out = []
+    for engine in ("WHITTED", "CYCLES"):
+        scene = bs.new_scene(engine, (32, 32))
+        bs.use_box_filter(scene)
+        scene.whitted.samples = 16
+        scene.whitted.adaptive_threshold = 0.0
+        if engine == "CYCLES":
+            bs.use_cycles(scene, 128)
+        bs.add_camera(scene, location=(0, 0, 5), lens=800.0)
+        chrome = bs.principled("chrome", Base_Color=(1, 1, 1, 1), Metallic=1.0, Roughness=roughness)
+        bs.add_mesh(scene, "plane", chrome, size=10.0)
+        bs.add_light(scene, "SUN", (0, 0, 2), energy=3.0, angle=math.radians(0.526))
+        out.append(bs.render(scene, tmp_path / f"{engine}.exr")["rgba"][..., 0])
+    whitted, cycles = out
+    assert whitted.sum() / cycles.sum() == pytest.approx(1.0, abs=0.02)
+    if roughness == 0.0:
+        disc = 3.0 / (math.pi * math.sin(math.radians(0.526) / 2.0) ** 2)
+        assert cycles.max() == pytest.approx(disc, rel=0.01)
+        assert whitted.max() == pytest.approx(disc, rel=0.01)
+        half = 0.5 * disc  # pixels the disc covers at least half of
+        assert (whitted > half).sum() == pytest.approx((cycles > half).sum(), abs=3)

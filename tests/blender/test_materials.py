@@ -202,6 +202,25 @@ def test_the_mirrored_share_of_a_highlight_is_its_smooth_lobes_albedo(
         assert mirrored == pytest.approx(share)
 
 
+@pytest.mark.parametrize(
+    ("roughness_a", "roughness_b", "width"),
+    [(0.0, 0.0, 0.0), (0.05, 0.05, 0.0025), (0.05, 0.5, 0.0025), (0.0, 0.08, 0.0032)],
+    ids=["perfect", "smooth", "smooth_and_rough", "two_smooth"],
+)
+def test_the_mirrored_lobes_width_is_their_ggx_alpha(addon, row, roughness_a, roughness_b, width):
+    """Lamps with a size are split between the mirror ray and the glint by the width of the
+    lobes the mirror traces (engine.tracer.lamps.glint_weight): roughness^2, 0 for a perfect
+    mirror, the mirrored lobes' mean by albedo in an even mix (a rough lobe has none)."""
+    material, tree, output = _nodes("widths")
+    mix = tree.nodes.new("ShaderNodeMixShader")
+    for slot, roughness in ((1, roughness_a), (2, roughness_b)):
+        glossy = tree.nodes.new("ShaderNodeBsdfGlossy")
+        glossy.inputs["Roughness"].default_value = roughness
+        tree.links.new(glossy.outputs[0], mix.inputs[slot])
+    tree.links.new(mix.outputs[0], output.inputs["Surface"])
+    assert row(material)["mirrored_width"] == pytest.approx(width, abs=1e-9)
+
+
 def test_glass_refraction_and_transparent_bsdfs(addon, row):
     from whitted.engine.tracer.scene import FresnelMode
 

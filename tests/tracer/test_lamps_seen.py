@@ -139,13 +139,54 @@ def test_the_glint_draws_lamps_small_against_its_lobe_and_mirror_rays_the_large_
     from engine.tracer.lamps import glint_weight
 
     p = np.array([[0.0, 0.0, 0.0]])
-    n = np.array([10000.0])
-    width = math.sqrt(2.0 / (n[0] + 2.0))  # the lobe's angular width
-    for radius, expected in ((1e-5, 1.0), (math.tan(width) * 2.0, 0.5), (1.0, 0.0)):
+    width = np.array([0.01])  # the lobe's angular width, radians
+    for radius, expected in ((1e-5, 1.0), (math.tan(width[0]) * 2.0, 0.5), (1.0, 0.0)):
         light = scenes.point_light((0.0, 0.0, 2.0), 100.0, radius_m=radius)
-        assert float(glint_weight(light, p, n)[0]) == pytest.approx(expected, abs=2e-3)
+        assert float(glint_weight(light, p, width)[0]) == pytest.approx(expected, abs=2e-3)
     glow = dataclasses.replace(light, type=LightType.SPHERE)
-    assert float(glint_weight(glow, p, n)[0]) == 0.0  # mesh and sphere lights: mirror rays
+    assert float(glint_weight(glow, p, width)[0]) == 0.0  # mesh and sphere lights: mirror rays
+
+
+def test_a_perfect_mirror_leaves_every_lamp_with_a_size_to_its_mirror_ray():
+    """A lobe of width 0 (roughness 0) has no glint of a lamp with a size, however small,
+    and all of one without: a 0.5 degree sun is the mirror ray's sharp disc."""
+    from engine.tracer.lamps import glint_weight
+
+    p = np.zeros((1, 3))
+    sun = scenes.sun_light((0.0, 0.0, -1.0), 3.0, angle_rad=math.radians(0.526))
+    assert float(glint_weight(sun, p, np.zeros(1))[0]) == 0.0
+    bulb = scenes.point_light((0.0, 0.0, 2.0), 100.0, radius_m=0.0)
+    assert float(glint_weight(bulb, p, np.zeros(1))[0]) == 1.0
+
+
+def test_a_chrome_floor_shows_a_small_sun_as_its_disc_not_as_the_highlights_glint():
+    """A roughness-0 chrome floor under a 0.526 degree sun (Blender's default), seen head on
+    through a narrow lens: the pixels inside the disc's reflection carry the disc's radiance
+    S / (pi sin^2 h), the rest none (the glint at the highlight's capped exponent was a blur
+    0.8 degrees wide at 4 % of it)."""
+    strength, angle = 3.0, math.radians(0.526)
+    sun = scenes.sun_light((0.0, 0.0, -1.0), strength, angle_rad=angle)
+    chrome = {
+        "kd": BLACK,
+        "ka": BLACK,
+        "ks": (1.0,) * 3,
+        "shininess": 10000.0,
+        "mirror": (1.0,) * 3,
+        "mirrored_highlight": 1.0,
+        "mirrored_width": 0.0,
+    }
+    sc = scenes.scene(
+        scenes.perspective_camera(scenes.translation((0.0, 0.0, 5.0)), lens_mm=800.0),
+        scenes.materials(chrome),
+        [scenes.grid_plane(-20, -20, 20, 20)],
+        lights=[dataclasses.replace(sun, visible_to_camera=False)],
+    )
+    image, _ = scenes.render(sc, scenes.settings(SIZE, SIZE))
+    rgb = image.rgba[..., :3].astype(np.float64)
+    disc = strength / (math.pi * math.sin(0.5 * angle) ** 2)
+    assert rgb.max() == pytest.approx(disc, rel=1e-3)
+    assert (rgb > 0.99 * disc).sum() > 8  # a disc, not a point
+    assert rgb.min() == 0.0  # and nothing outside it
 
 
 @pytest.mark.parametrize("radius", [0.005, 0.028, 0.1])
