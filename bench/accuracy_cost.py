@@ -4,7 +4,9 @@ For each scene one knob at a time is swept from the engine's defaults (anti-alia
 samples, shadow samples, maximum depth, minimum contribution, and the adaptive
 threshold at 16 samples; adaptive anti-aliasing is off for the other sweeps). Scenes
 with motion blur also sweep the shutter instants at 64 samples against 64 instants
-(their time includes syncing the scene at each instant). Every
+(their time includes syncing the scene at each instant), and scenes whose world sends
+ambient light sweep the ambient occlusion rays per hit (0: the classic unoccluded term)
+against 256. Every
 render is timed (wall clock, one worker thread per core unless ``--threads`` says
 otherwise, building the scene's BVH included) and compared
 with a high-quality reference of the same scene by the RMSE of linear RGB clipped to
@@ -48,10 +50,13 @@ COLORS = {
     "max_depth": "#2ca02c",
     "min_contribution": "#9467bd",
     "shutter_instants": "#8c564b",
+    "ambient_occlusion_samples": "#17becf",
 }
 INSTANTS = [1, 2, 4, 8, 16, 32]
 INSTANTS_REFERENCE = 64
 INSTANTS_SAMPLES = 64  # every pixel sees each of up to 64 instants once
+OCCLUSION = [0, 1, 2, 4, 16, 64]
+OCCLUSION_REFERENCE = 256
 
 
 def render(renderer_mod, scene, settings) -> tuple[np.ndarray, float, int]:
@@ -74,6 +79,31 @@ def sweep(renderer_mod, scene, base) -> list[dict]:
             rows.append(
                 {"knob": knob, "value": value, "seconds": seconds, "rays": rays, "rmse": rmse}
             )
+    return rows
+
+
+def occlusion_sweep(renderer_mod, scene, base) -> list[dict]:
+    """Rows for the ambient occlusion rays per hit, against ``OCCLUSION_REFERENCE`` rays
+    (none when the scene's plan casts no such rays: nothing to occlude, no ambient light)."""
+    base = dataclasses.replace(base, adaptive_threshold=0.0)
+    settings = dataclasses.replace(base, ambient_occlusion_samples=OCCLUSION_REFERENCE)
+    if not renderer_mod.Renderer(scene, settings).plan.ambient_occlusion:
+        return []
+    reference, _, _ = render(renderer_mod, scene, settings)
+    rows = []
+    for count in OCCLUSION:
+        settings = dataclasses.replace(base, ambient_occlusion_samples=count)
+        image, seconds, rays = render(renderer_mod, scene, settings)
+        rmse = float(np.sqrt(np.mean((image - reference) ** 2)))
+        rows.append(
+            {
+                "knob": "ambient_occlusion_samples",
+                "value": count,
+                "seconds": seconds,
+                "rays": rays,
+                "rmse": rmse,
+            }
+        )
     return rows
 
 
@@ -171,7 +201,7 @@ def svg_plot(rows: list[dict], title: str) -> str:
                 f'<text x="{a + 5:.1f}" y="{b - 5:.1f}" fill="{color}">{value:g}</text>'
             )
         parts.append(
-            f'<text x="{width - pad - 130}" y="{pad + 18 + 16 * i}" fill="{color}">{knob}</text>'
+            f'<text x="{width - pad - 185}" y="{pad + 18 + 16 * i}" fill="{color}">{knob}</text>'
         )
     parts.append("</svg>")
     return "\n".join(parts)
@@ -191,7 +221,7 @@ def main() -> None:
     for name in args.scenes:
         scene, base = tracer_scene(addon, ROOT / "sample_blends" / f"{name}.blend", args.percentage)
         base = dataclasses.replace(base, threads=args.threads)
-        rows = sweep(renderer_mod, scene, base)
+        rows = sweep(renderer_mod, scene, base) + occlusion_sweep(renderer_mod, scene, base)
         if bpy.context.scene.render.use_motion_blur:
             rows += shutter_sweep(addon, renderer_mod, base)
         print(
@@ -205,10 +235,10 @@ def main() -> None:
                 f"shutter_instants at {INSTANTS_SAMPLES} samples against "
                 f"{INSTANTS_REFERENCE} instants; seconds include syncing each instant"
             )
-        print(f"{'knob':<18} {'value':>8} {'seconds':>8} {'rays':>10} {'RMSE':>10}")
+        print(f"{'knob':<26} {'value':>8} {'seconds':>8} {'rays':>10} {'RMSE':>10}")
         for r in rows:
             print(
-                f"{r['knob']:<18} {r['value']!s:>8} {r['seconds']:>8.3f} {r['rays']:>10} "
+                f"{r['knob']:<26} {r['value']!s:>8} {r['seconds']:>8.3f} {r['rays']:>10} "
                 f"{r['rmse']:>10.5f}"
             )
         path = OUT / f"accuracy_cost_{name}.svg"

@@ -115,6 +115,18 @@ class WhittedSceneSettings(bpy.types.PropertyGroup):
         min=1,
         max=1024,
     )
+    ambient_occlusion_samples: IntProperty(
+        name="Ambient Occlusion",
+        description=(
+            "Rays per hit that find how much of the world's ambient light reaches it past "
+            "the scene within the World's Ambient Occlusion Distance; 0 leaves the ambient "
+            "term unoccluded, as in the classic model"
+        ),
+        default=0,
+        min=0,
+        soft_max=64,
+        max=1024,
+    )
     pixel_filter: EnumProperty(
         name="Pixel Filter",
         items=PIXEL_FILTERS,

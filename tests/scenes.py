@@ -29,6 +29,7 @@ from engine.tracer.scene import (
     World,
 )
 from engine.tracer.settings import PixelFilter, RenderSettings
+from engine.tracer.textures import Extension, ImageTexture, TextureCoordinates
 
 BLACK = (0.0, 0.0, 0.0)
 BACKGROUND_DEPTH = 1e10  # Blender's depth where nothing was hit
@@ -340,6 +341,20 @@ def settings(width=32, height=32, **kw) -> RenderSettings:
     }
     base.update(kw)
     return RenderSettings(**base)
+
+
+def rising_world_map(height: int = 256, mapping: np.ndarray | None = None) -> ImageTexture:
+    """An equirectangular map of radiance 1 + z (rows by latitude, row 0 at the bottom):
+    its irradiance is pi (1 + 2/3 n_z) exactly (bands 0 and 1 hold a linear function)."""
+    latitude = ((np.arange(height) + 0.5) / height - 0.5) * np.pi
+    rows = (1.0 + np.sin(latitude))[:, None, None]
+    pixels = np.broadcast_to(rows, (height, 2 * height, 3)).astype(np.float32)
+    return ImageTexture(
+        np.ascontiguousarray(pixels),
+        extension=Extension.REPEAT,
+        coordinates=TextureCoordinates.GENERATED,
+        mapping=np.eye(4) if mapping is None else mapping,
+    )
 
 
 def black_world(**kw) -> World:

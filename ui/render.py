@@ -35,6 +35,13 @@ class RENDER_PT_whitted_rays(WhittedPanel, bpy.types.Panel):
         col.prop(settings, "max_depth")
         col.prop(settings, "min_contribution")
         layout.prop(settings, "ambient_factor")
+        col = layout.column(align=True)
+        col.prop(settings, "ambient_occlusion_samples", text="Ambient Occlusion")
+        world = context.scene.world
+        if world is not None:
+            sub = col.column()
+            sub.active = settings.ambient_occlusion_samples > 0
+            sub.prop(world.light_settings, "distance", text="Distance")
 
 
 class RENDER_PT_whitted_film(WhittedPanel, bpy.types.Panel):

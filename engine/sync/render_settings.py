@@ -7,7 +7,12 @@ import numpy as np
 from ..tracer.settings import PixelFilter, RenderSettings, WorkerKind
 
 PIXEL_FILTERS = {"BOX": PixelFilter.BOX, "BLACKMAN_HARRIS": PixelFilter.BLACKMAN_HARRIS}
-PREVIEW = {"samples": 2, "max_depth": 3, "shadow_samples": 4}  # material preview thumbnails
+PREVIEW = {
+    "samples": 2,
+    "max_depth": 3,
+    "shadow_samples": 4,
+    "ambient_occlusion_samples": 4,
+}  # material preview thumbnails
 
 
 def image_size(render) -> tuple[int, int]:
@@ -58,6 +63,7 @@ def sync_render_settings(scene, is_preview: bool = False) -> RenderSettings:
         max_depth=int(whitted.max_depth),
         min_contribution=float(whitted.min_contribution),
         shadow_samples=int(whitted.shadow_samples),
+        ambient_occlusion_samples=int(whitted.ambient_occlusion_samples),
         pixel_filter=PIXEL_FILTERS[whitted.pixel_filter],
         filter_width_px=float(whitted.filter_width),
         threads=threads(scene),

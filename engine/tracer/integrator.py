@@ -21,18 +21,25 @@ from .accel import NO_HIT, Accelerator
 from .bump import BARYCENTRIC_STEP, bumped_normals
 from .errors import RenderAborted
 from .geometry import SceneGeometry
-from .irradiance import ambient_ratio
+from .irradiance import ambient_ratio, radiance_ratio
 from .lights import Emitter
 from .normal_maps import mapped_normals, valid_reflection_normals
 from .optics import fresnel_by_mode, reflect, refract, refraction_cosine
 from .plan import Plan
-from .sampling import OCCLUSION_DIMENSION, concentric_disk, per_sample_2d
+from .sampling import (
+    AMBIENT_DIMENSION,
+    OCCLUSION_DIMENSION,
+    concentric_disk,
+    per_sample_2d,
+    pixel_spread_2d,
+)
 from .scene import MAX_MIX_DEPTH, DisplacementMethod, FresnelMode, LightType, Materials, World
 from .settings import RenderSettings
 from .shading import (
     Lighting,
     MaterialTerms,
     ShadingPoints,
+    ambient_visibility,
     emitted_light,
     occlusion_visibility,
     shade,
@@ -55,7 +62,17 @@ from .texcoords import (
     hit_tint,
 )
 from .textures import Texture, TextureCoordinates, environment
-from .vec import dot, interpolate, length, normalize, orthonormal_basis, rows, scale
+from .vec import (
+    components,
+    dot,
+    dot_components,
+    interpolate,
+    length,
+    normalize,
+    orthonormal_basis,
+    rows,
+    scale,
+)
 
 KIND_CAMERA, KIND_REFLECTION, KIND_REFRACTION = RAY_CAMERA, RAY_REFLECTION, RAY_REFRACTION
 # The Ray Visibility a ray needs to see a lamp: on the camera's path, mirror, refraction
@@ -294,7 +311,8 @@ class Integrator:
                 abort,
                 self.textures,
             )
-            if plan.shadows or "ao" in settings.passes  # occlusion rays ask the same
+            # occlusion rays ask the same
+            if plan.shadows or plan.ambient_occlusion or "ao" in settings.passes
             else None
         )
         self.lighting = Lighting(
@@ -526,6 +544,8 @@ class Integrator:
             rise_tint,
             self._sky_ratio(ns_f),
         )
+        if self.plan.ambient_occlusion:
+            points = replace(points, open_sky=self._open_sky(points, coverage, stats))
         if "ao" in buf.aovs:
             self._occlusion(buf, r, points, mat, coverage, stats)
         highlights = np.zeros((len(r), 3)) if self.light_passes else None
@@ -620,6 +640,50 @@ class Integrator:
             opacity = opacity * coverage[seen]
         share = r.weight[seen].mean(axis=1) * opacity * open_sky[seen]
         _scatter_add(buf.aovs["ao"], r.sample[seen], np.repeat(share[:, None], 3, axis=1))
+
+    def _open_sky(self, points: ShadingPoints, coverage, stats) -> np.ndarray:
+        """(n, 3) the share of the world's ambient light that reaches ``points`` past the
+        scene within World.ao_distance: k cosine-weighted rays about the shading normal
+        (RenderSettings.ambient_occlusion_samples; at each depth a pixel's samples share
+        out one well-spread set of directions), those below the geometric surface blocked
+        by it, glass tinting them as it tints the lamps' shadows; 1 at points that take no
+        ambient light, which cast none. Under a world that varies with direction each ray
+        weighs by the world's radiance along it (irradiance.radiance_ratio), so a blocked
+        bright sky takes more than a blocked dark ground."""
+        k, n = self.settings.ambient_occlusion_samples, len(points.material)
+        terms = self.lighting.terms
+        takes = (np.abs(terms.ka_world).max(axis=1) > 0.0) | (
+            np.abs(terms.ka_world_rise).max(axis=1) > 0.0
+        )
+        takes = takes[points.material]
+        if coverage is not None:
+            takes = takes & (coverage > 0.0)
+        u, v = pixel_spread_2d(
+            points.pixel, points.sample, k, points.depth, AMBIENT_DIMENSION, self.settings.seed
+        )
+        x, y = concentric_disk(u, v)
+        z = np.sqrt(np.maximum(1.0 - x * x - y * y, 0.0))
+        t, b = orthonormal_basis(points.ns)
+        t, b, ns = components(t)[:, None], components(b)[:, None], components(points.ns)[:, None]
+        direction = t * x + b * y + ns * z  # (3, k, n)
+        cast = takes & (dot_components(direction, components(points.ng)) > 0.0)
+        distance = np.full((k, n), self.world.ao_distance)
+        reached = ambient_visibility(
+            points, direction, distance, cast, self.lighting.shadows, stats
+        )
+        ambient = self.world.ambient_by_normal
+        if ambient is None:
+            share = reached.mean(axis=-2)  # (n,), or (3, n) behind glass
+            share = np.repeat(share[None], 3, axis=0) if share.ndim == 1 else share
+        else:
+            weight = radiance_ratio(ambient, direction.reshape(3, -1).T).T.reshape(3, k, n)
+            seen = reached if reached.ndim == 3 else reached[None]
+            total = weight.sum(axis=1)
+            lit = total > 0.0
+            share = np.where(
+                lit, (seen * weight).sum(axis=1) / np.where(lit, total, 1.0), seen.mean(axis=1)
+            )
+        return np.where(takes, share, 1.0).T.copy()
 
     def _see_world(self, buf, sample, direction, weight, see_through, path_class) -> None:
         """The world seen along ``direction`` (k, 3) by rays of ``weight`` (k, 3) reaching
@@ -719,8 +783,8 @@ class Integrator:
         glowing = emitted_light(terms, m, points.rise)
         emitted = glowing if glow is None else glowing * (1.0 + glow)
         emitted = emitted * cover
-        world = world_light(terms, m, points.rise, points.sky) - glowing  # alpha Ka Ia
-        glossy_world = world - textured_world_light(terms, m, points.rise, points.sky)
+        world = world_light(terms, m, points.rise, points.lit_sky) - glowing  # alpha Ka Ia
+        glossy_world = world - textured_world_light(terms, m, points.rise, points.lit_sky)
         ka, kd = rows(self.mat.ka, m), rows(self.mat.kd, m)
         ka_rise = rows(self.mat.ka_rise, m)
         if points.rise_tint is not None:  # a textured metal's world light is all glossy

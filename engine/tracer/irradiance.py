@@ -111,6 +111,19 @@ def ambient_ratio(ambient: AmbientByNormal, normals: np.ndarray) -> np.ndarray:
     return ratio
 
 
+def radiance_ratio(ambient: AmbientByNormal, directions: np.ndarray) -> np.ndarray:
+    """(n, 3) the world's radiance toward unit ``directions`` (n, 3) over its mean, from
+    the nine harmonics (never negative), its compact suns left out: what weighs the
+    ambient occlusion rays by the light they would bring. Summed term by term, as
+    :func:`ambient_ratio`."""
+    harmonics = basis(directions)
+    radiance = ambient.coefficients / BAND_FACTORS[:, None]
+    ratio = harmonics[:, :1] * radiance[0]
+    for k in range(1, 9):
+        ratio += harmonics[:, k : k + 1] * radiance[k]
+    return np.maximum(ratio, 0.0)
+
+
 def _projected(texture: Texture) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """(L_lm (9, 3) of the world without its sun, the sun's irradiance facing it (3,), the
     unit direction toward the sun or None): an equirectangular map (without a translation

@@ -67,7 +67,7 @@ class Moment:
         self.still_triangles = sum(self.geometry.mesh_triangles[:still_meshes])
         self._shared = shared
         self.materials = _with_fallback(scene.materials)
-        self.plan = make_plan(self.geometry, self.materials, scene.camera, settings)
+        self.plan = make_plan(self.geometry, self.materials, scene.camera, settings, scene.world)
         media = scene.camera.media
         if media is None:  # only refraction rays read the stack
             media = camera_media(scene, scene.materials) if self.plan.refraction else ()

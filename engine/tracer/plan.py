@@ -9,7 +9,7 @@ import numpy as np
 from .geometry import SceneGeometry
 from .lamps import CAMERA, GLOSSY, TRANSMISSION, seen_by
 from .lights import sample_count
-from .scene import Camera, DepthOfField, FresnelMode, Materials
+from .scene import Camera, DepthOfField, FresnelMode, Materials, World
 from .settings import RenderSettings
 
 ADAPTIVE_FIRST_SAMPLES = 4  # samples every pixel takes before adaptive anti-aliasing decides
@@ -52,6 +52,9 @@ class Plan:
     seal_camera_misses: bool = True
     # a material seen by rays mixes two shaders by a texture: its hits shade as both rows
     mixes: bool = False
+    # rays find the share of the world's ambient light reaching each hit past the scene
+    # (RenderSettings.ambient_occlusion_samples, World.ao_distance)
+    ambient_occlusion: bool = False
     reasons: list[str] = field(default_factory=list)
 
     def summary(self) -> str:
@@ -59,9 +62,15 @@ class Plan:
 
 
 def make_plan(
-    geometry: SceneGeometry, materials: Materials, camera: Camera, settings: RenderSettings
+    geometry: SceneGeometry,
+    materials: Materials,
+    camera: Camera,
+    settings: RenderSettings,
+    world: World | None = None,
 ) -> Plan:
-    """Turn on only what the scene uses: no rays for effects nothing shows."""
+    """Turn on only what the scene uses: no rays for effects nothing shows (``world``: the
+    scene's, a default World if None)."""
+    world = World() if world is None else world
     hit_rows = np.concatenate([geometry.triangles.material_ids, geometry.spheres.material_ids])
     used = materials.with_mixed(hit_rows)  # and the rows their per-hit Mix Shaders mix
     mixing = int((materials.mix_texture[used] >= 0).sum())
@@ -89,7 +98,8 @@ def make_plan(
     transmissive_casters = caster_rows[materials.transmits[caster_rows]]
     # the Ambient Occlusion pass casts shadow rays too, also in a scene without lights
     occlusion = "ao" in settings.passes and has_occluders
-    transparent = (shadows or occlusion) and transmissive_casters.size > 0
+    ambient = _ambient_occlusion(materials, used, world, settings, has_occluders)
+    transparent = (shadows or occlusion or ambient[0]) and transmissive_casters.size > 0
     tints = materials.transmission[transmissive_casters]
     coloured = transparent and bool((tints != tints[:, :1]).any())  # grey tints stay scalar
     soft = sum(1 for light in shadowing if sample_count(light, settings.shadow_samples) > 1)
@@ -115,6 +125,7 @@ def make_plan(
         else "soft shadows: off, no light has a size",
         _antialiasing(settings),
         _depth_of_field(camera.aperture),
+        ambient[1],
     ]
     textured = np.unique(np.concatenate([column[used] for column in materials.texture_columns()]))
     textured = textured[textured >= 0]
@@ -207,8 +218,33 @@ def make_plan(
         shadow_catchers=bool(catchers),
         lamps_seen=bool(seen),
         mixes=bool(mixing),
+        ambient_occlusion=ambient[0],
         seal_camera_misses=not jittered,
         reasons=reasons,
+    )
+
+
+def _ambient_occlusion(
+    materials: Materials,
+    used: np.ndarray,
+    world: World,
+    settings: RenderSettings,
+    has_occluders: bool,
+) -> tuple[bool, str]:
+    """Whether rays occlude the ambient term, and why: they are asked for, something can
+    occlude, the world sends ambient light and a material seen by rays takes it."""
+    k = settings.ambient_occlusion_samples
+    if k <= 0:
+        return False, "ambient occlusion: off, the ambient term is unoccluded (0 rays per hit)"
+    if not has_occluders:
+        return False, "ambient occlusion: off, nothing occludes"
+    takes = (materials.ka[used] * materials.alpha[used, None]).max(axis=1) > 0.0
+    takes |= np.abs(materials.ka_rise[used]).max(axis=1) > 0.0
+    if not (max(world.ambient) > 0.0 and takes.any()):
+        return False, "ambient occlusion: off, no surface seen takes the world's ambient light"
+    return True, (
+        f"ambient occlusion: on, {k} ray(s) per hit within {world.ao_distance:g} m "
+        "(counted as shadow rays)"
     )
 
 

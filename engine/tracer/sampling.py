@@ -18,7 +18,8 @@ FILTER_DIMENSION = 0
 LENS_DIMENSION = 2
 TIME_DIMENSION = 4
 OCCLUSION_DIMENSION = 6  # the Ambient Occlusion pass's direction at a sample's first hit
-LIGHT_DIMENSION_BASE = 8
+AMBIENT_DIMENSION = 8  # the ambient term's occlusion rays (at every depth, keyed by it)
+LIGHT_DIMENSION_BASE = 10
 
 # The plastic number's powers give the R2 sequence's generators.
 _PLASTIC = 1.324717957244746
@@ -90,6 +91,20 @@ def pixel_samples_2d(
     pixel of ``pixel`` (p,): two arrays (p * (end - begin),), a pixel's samples consecutive."""
     u, v = stratified_2d(pixel, 0, end - begin, dimension, seed, first=begin, generators=generators)
     return u.T.reshape(-1), v.T.reshape(-1)
+
+
+def pixel_spread_2d(
+    pixel: np.ndarray, sample: np.ndarray, count: int, key: int, dimension: int, seed: int = 0
+) -> tuple[np.ndarray, np.ndarray]:
+    """Points ``sample * count .. sample * count + count - 1`` of the R2 set rotated per
+    (pixel, ``key``), shape (count, n) for samples ``sample`` (n,) of pixels ``pixel``
+    (n,): the ``count`` points of each sample spread over the square, and the points of a
+    pixel's samples together, so a pixel's samples share out one well-spread set."""
+    index = np.asarray(sample, np.int64)[None, :] * count + np.arange(count)[:, None]
+    u, v = r2_points(index)
+    ru = hash_uniform(pixel, key, dimension, seed)
+    rv = hash_uniform(pixel, key, dimension + 1, seed)
+    return _wrap(u + ru), _wrap(v + rv)
 
 
 def per_sample_2d(

@@ -47,6 +47,9 @@ class RenderSettings:
     max_depth: int = 8  # camera ray = depth 0; reflection/refraction add one
     min_contribution: float = 1e-3  # rays whose weight falls below this end
     shadow_samples: int = 16  # per soft light per hit; hard lights take one
+    # rays per hit that find the share of the world's ambient light reaching it past the
+    # scene within World.ao_distance; 0: the classic ambient term, unoccluded
+    ambient_occlusion_samples: int = 0
     pixel_filter: PixelFilter = PixelFilter.BLACKMAN_HARRIS
     filter_width_px: float = 1.5
     threads: int = 0  # workers; 0 = one per core

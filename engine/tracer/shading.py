@@ -120,6 +120,17 @@ class ShadingPoints:
     # (n, 3) the world's ambient light at each point's shading normal over its mean
     # (engine.tracer.irradiance); None: the same from every direction
     sky: np.ndarray | None = None
+    # (n, 3) the share of the world's ambient light that reaches each point past the
+    # scene's occluders (the ambient occlusion rays, engine.tracer.integrator); None: all
+    open_sky: np.ndarray | None = None
+
+    @property
+    def lit_sky(self) -> np.ndarray | None:
+        """(n, 3) what the world's mean ambient light is multiplied by at each point: its
+        ratio by the normal (``sky``) times the share reaching it (``open_sky``); None: 1."""
+        if self.open_sky is None:
+            return self.sky
+        return self.open_sky if self.sky is None else self.sky * self.open_sky
 
     def part(self, run: slice) -> ShadingPoints:
         """The points ``run`` (views, no copies)."""
@@ -284,11 +295,14 @@ def textured_world_light(
     return share if sky is None else share * sky
 
 
-def surface_world_light(terms: MaterialTerms, points: ShadingPoints) -> np.ndarray:
+def surface_world_light(
+    terms: MaterialTerms, points: ShadingPoints, occluded: bool = True
+) -> np.ndarray:
     """(n, 3) the world's light (and the emission) the points send toward the viewer:
     :func:`world_light`, its textured share tinted by the points' colour and a textured
-    metal's rise by its ``rise_tint``."""
-    m, sky = points.material, points.sky
+    metal's rise by its ``rise_tint``; the world's light past the scene's occluders unless
+    ``occluded`` is False."""
+    m, sky = points.material, (points.lit_sky if occluded else points.sky)
     out = world_light(terms, m, points.rise, sky)
     if points.tint is not None:
         out += textured_world_light(terms, m, points.rise, sky) * (points.tint - 1.0)
@@ -369,8 +383,10 @@ def _shade_run(
         kd += rows(terms.diffuse_rise, m) * points.rise[:, None]
     if points.tint is not None:
         kd *= points.tint
-    if unshadowed is not None:
-        unshadowed[:] = out
+    if unshadowed is not None:  # a shadow catcher catches the ambient's occlusion too
+        unshadowed[:] = (
+            out if points.open_sky is None else surface_world_light(terms, points, False)
+        )
     spec_rows = np.flatnonzero(terms.has_highlight[m])
     ks = rows(terms.specular, m[spec_rows])
     e = terms.shininess[m[spec_rows]]
@@ -444,7 +460,15 @@ def _shade_run(
                 starts = _shadow_starts(points)
             linked = index if light.blockers is not None else None
             visible = _visibility(
-                points, starts, ls.direction, ls.distance, lit, shadows, stats, linked
+                points,
+                starts,
+                ls.direction,
+                ls.distance,
+                lit,
+                shadows,
+                stats,
+                linked,
+                aim_all=light.type == LightType.SPHERE,
             )
             if visible.ndim == 3:  # through coloured glass: the colour joins the tint
                 tint = visible if tint is None else tint * visible
@@ -680,6 +704,22 @@ def occlusion_visibility(
     return _visibility(points, starts, direction, distance, cast, shadows, stats, None, True)
 
 
+def ambient_visibility(
+    points: ShadingPoints,
+    direction: np.ndarray,
+    distance: np.ndarray,
+    cast: np.ndarray,
+    shadows: ShadowTester,
+    stats: Stats,
+) -> np.ndarray:
+    """(k, n) (or (3, k, n) behind coloured glass) share of the world's light along
+    ``direction`` (3, k, n) that reaches the points past what lies within ``distance``
+    (k, n), for the rays ``cast`` (k, n) bool: shadow rays that every caster stops and
+    glass tints, as the lamps' shadows are cast."""
+    starts = _shadow_starts(points)
+    return _visibility(points, starts, direction, distance, cast, shadows, stats)
+
+
 def _shadow_starts(points: ShadingPoints) -> ShadowStarts:
     above = offset_origin(points.shadow_base, points.ng, points.ng, points.p_error)
     return ShadowStarts(components(points.ng), above, length(above - points.p))
@@ -695,11 +735,15 @@ def _visibility(
     stats: Stats,
     light: int | None = None,
     straight_only: bool = False,
+    aim_all: bool = False,
 ) -> np.ndarray:
     """(k, n) fraction of each light sample reaching its point, per channel (3, k, n) where
     coloured glass casts shadows; only ``lit`` samples cast rays (toward light ``light``'s
     own casters when it has shadow linking; with ``straight_only`` glass blocks them, see
-    ShadowTester.transmittance).
+    ShadowTester.transmittance). With ``aim_all`` every ray aims from its offset origin at
+    its sample again: samples on a sphere light near its silhouette meet the sphere almost
+    tangentially, so a ray kept parallel to the unshifted one would enter the sphere (which
+    is in the scene) before its end, however small the shift.
 
     ``direction`` (3, k, n) and ``distance`` (k, n) are the light samples'; ``starts`` the
     points' shadow-ray origins above the surface (those below are made here, for the rays
@@ -733,7 +777,11 @@ def _visibility(
     # origin at the sampled light point again.
     target_dist = distance.reshape(-1)[flat]
     tfar = target_dist * (1.0 - SHADOW_EPSILON)
-    aim = np.flatnonzero(shift > MAX_ORIGIN_SHIFT * SHADOW_EPSILON * target_dist)
+    aim = (
+        np.arange(flat.size)
+        if aim_all
+        else np.flatnonzero(shift > MAX_ORIGIN_SHIFT * SHADOW_EPSILON * target_dist)
+    )
     if aim.size:
         to_target = (
             rows(points.p, hit_index[aim]) - origin[aim] + scale(rows(d, aim), target_dist[aim])

@@ -74,7 +74,8 @@ def test_an_hdri_sun_lights_and_shadows_as_in_cycles(addon, tmp_path):
     """The map's sun becomes a sun light: a grey floor seen from above with a card hung
     over it. The open floor within 4 % of Cycles, and the shadow's depth (the open floor
     less the shadow: the sun's light) within 5 %, in the same place; under the card
-    Whitted's ambient term stays unoccluded where Cycles' sky light is blocked too."""
+    Whitted's ambient term stays unoccluded where Cycles' sky light is blocked too, unless
+    ambient occlusion rays are asked for."""
     scene = bs.new_scene(engine="WHITTED", size=(24, 24))
     _sunny_map(scene)
     grey = bs.principled("grey", Base_Color=(0.8, 0.8, 0.8, 1.0), Roughness=1.0)
@@ -94,6 +95,17 @@ def test_an_hdri_sun_lights_and_shadows_as_in_cycles(addon, tmp_path):
     assert (whitted <= np.quantile(whitted, 0.03))[darkest].mean() > 0.8  # the same place
     depth = [image[corner].mean() - image[darkest].mean() for image in (whitted, cycles)]
     assert depth[0] == pytest.approx(depth[1], rel=0.05)
+    # with ambient occlusion the card hides the sky from the floor below it too: the shadow
+    # within 25 % of Cycles' (3x too bright unoccluded) and the floor under the card's
+    # centre within 10 % (Cycles adds the light the card's underside sends back down)
+    assert whitted[darkest].mean() > 2.5 * cycles[darkest].mean()
+    scene.render.engine = "WHITTED"
+    scene.whitted.ambient_occlusion_samples = 16
+    occluded = bs.render(scene, tmp_path / "occluded.exr")["rgba"][..., :3].mean(axis=2)
+    assert occluded[corner].mean() == pytest.approx(whitted[corner].mean(), rel=1e-3)
+    assert occluded[darkest].mean() == pytest.approx(cycles[darkest].mean(), rel=0.25)
+    centre = (slice(10, 14), slice(10, 14))
+    assert occluded[centre].mean() == pytest.approx(cycles[centre].mean(), rel=0.1)
 
 
 def test_a_worlds_map_is_derived_once_per_image_cache(addon):

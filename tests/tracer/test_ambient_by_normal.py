@@ -14,26 +14,13 @@ import scenes
 
 from engine.tracer.irradiance import SUN_CONTRAST, ambient_by_normal, ambient_ratio, split_sun
 from engine.tracer.scene import World
-from engine.tracer.textures import Extension, ImageTexture, TextureCoordinates
+from engine.tracer.textures import ImageTexture, TextureCoordinates
 
 KA = 0.5
 
 
-def _rising_world(height: int = 256, mapping: np.ndarray | None = None) -> ImageTexture:
-    """An equirectangular map of radiance 1 + z (rows by latitude, row 0 at the bottom)."""
-    latitude = ((np.arange(height) + 0.5) / height - 0.5) * np.pi
-    rows = (1.0 + np.sin(latitude))[:, None, None]
-    pixels = np.broadcast_to(rows, (height, 2 * height, 3)).astype(np.float32)
-    return ImageTexture(
-        np.ascontiguousarray(pixels),
-        extension=Extension.REPEAT,
-        coordinates=TextureCoordinates.GENERATED,
-        mapping=np.eye(4) if mapping is None else mapping,
-    )
-
-
 def test_a_linear_world_gives_the_closed_form_ambient_by_normal():
-    ambient = ambient_by_normal(_rising_world())
+    ambient = ambient_by_normal(scenes.rising_world_map())
     normals = np.array([[0, 0, 1.0], [0, 0, -1.0], [1.0, 0, 0], [0, 0.6, 0.8]])
     expected = 1.0 + 2.0 / 3.0 * normals[:, 2]
     np.testing.assert_allclose(
@@ -54,7 +41,7 @@ def test_the_maps_mapping_turns_its_light_with_it():
     """A mapping that turns world +Y onto the map's +Z brightens normals facing +Y."""
     turn = np.eye(4)
     turn[:3, :3] = [[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]]  # (x, y, z) -> (x, -z, y)
-    ambient = ambient_by_normal(_rising_world(mapping=turn))
+    ambient = ambient_by_normal(scenes.rising_world_map(mapping=turn))
     ratio = ambient_ratio(ambient, np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]))
     np.testing.assert_allclose(ratio[:, 0], [5.0 / 3.0, 1.0], rtol=1e-4)
 
@@ -65,7 +52,7 @@ def test_a_plane_takes_the_ambient_of_the_side_it_faces(facing):
     under the 1 + z world of mean Ia = 1: Ka (1 + 2/3 n_z), 5/6 and 1/6."""
     eye = (0.0, 0.0, 5.0 * facing)
     camera = scenes.ortho_camera(scenes.look_at(eye, (0.0, 0.0, 0.0)), 2.0)
-    texture = _rising_world()
+    texture = scenes.rising_world_map()
     world = World(
         background=(1.0, 1.0, 1.0),
         ambient=(1.0, 1.0, 1.0),
@@ -160,7 +147,7 @@ def test_a_float_maps_sun_becomes_a_light_and_leaves_the_map():
     normals /= np.linalg.norm(normals, axis=1, keepdims=True)
     true = _true_ratio(clipped.pixels, directions, solid_angle, normals)
     np.testing.assert_allclose(ambient_ratio(rest, normals)[:, 0], true, rtol=0.05, atol=0.02)
-    assert split_sun(_rising_world()) is None  # no sun in a smooth sky
+    assert split_sun(scenes.rising_world_map()) is None  # no sun in a smooth sky
 
 
 def test_a_hot_pixel_brighter_than_the_sun_but_holding_less_light_is_not_the_sun():

@@ -214,11 +214,14 @@ def test_a_triangle_below_the_geometric_plane_adds_no_exact_light():
     assert radiance_out[0] == 0.0 and radiance_out[2] > 0.0
 
 
-@pytest.mark.parametrize("with_geometry", [False, True])
-def test_an_emissive_sphere_gives_the_closed_form_irradiance(with_geometry):
+@pytest.mark.parametrize(
+    ("with_geometry", "seed"), [(False, 0), *((True, seed) for seed in range(6))]
+)
+def test_an_emissive_sphere_gives_the_closed_form_irradiance(with_geometry, seed):
     """A sphere of radiance L and radius r at height h lights the floor point below it at
     distance d (from the centre) with E = pi L (r/d)^2 cos, the whole sphere above the
-    horizon; the analytic sphere itself, in the scene, must not shadow its own light."""
+    horizon; the analytic sphere itself, in the scene, must not shadow its own light,
+    whatever samples fall near its silhouette (seeds)."""
     h, r, radiance = 2.0, 0.5, 3.0
     light = Light(
         LightType.SPHERE, (1.0, 1.0, 1.0), radiance, scenes.translation((0.0, 0.0, h)), radius_m=r
@@ -233,7 +236,7 @@ def test_an_emissive_sphere_gives_the_closed_form_irradiance(with_geometry):
         cam, materials(diffuse(tuple(KD))), [grid_plane(-9, -9, 9, 9)], sph=sph, lights=[light]
     )
     size = 16
-    img, renderer = render(sc, settings(size, size, shadow_samples=16))
+    img, renderer = render(sc, settings(size, size, shadow_samples=16, seed=seed))
     x, y = scenes.ortho_pixel_offsets(size, size, 3.0)
     d2 = x * x + y * y + h * h
     cos = h / np.sqrt(d2)

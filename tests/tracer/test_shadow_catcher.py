@@ -192,3 +192,29 @@ def test_a_mirror_catcher_reflects_nothing_to_the_camera():
     sc.materials.mirror[0] = 1.0
     seen = _columns(scenes.render(sc, scenes.settings(32, 8))[0].rgba)
     assert seen["lit"] == pytest.approx([*BACKGROUND, 1.0], abs=1e-6)
+
+
+def _parallel_rectangle_share(a: float, b: float, c: float) -> float:
+    """The cosine-weighted share of the hemisphere of a point that a rectangle a x b hides
+    at height c, one corner above the point (the rectangle's form factor)."""
+    x, y = a / c, b / c
+    sx, sy = math.sqrt(1.0 + x * x), math.sqrt(1.0 + y * y)
+    return (x / sx * math.atan(y / sx) + y / sy * math.atan(x / sy)) / (2.0 * math.pi)
+
+
+def test_a_catcher_catches_the_ambient_occlusion_of_what_hides_the_sky():
+    """With ambient occlusion rays the card hides its form factor F of the sky from the
+    floor below it too: the shadow keeps Ka Ia (1 - F) of Ka Ia + Kd/pi E, not Ka Ia."""
+    ia = np.array([0.1, 0.3, 0.6])
+    sc = _catcher_scene(ambient=tuple(ia), transparent=True)
+    sc.world.ao_distance = 100.0
+    image, _ = scenes.render(sc, scenes.settings(32, 8, ambient_occlusion_samples=256))
+    x, y = -4.0 + 24.5 * 0.25, -1.0 + 4.5 * 0.25  # the shadowed column's point on the floor
+    hidden = sum(
+        _parallel_rectangle_share(abs(ex - x), abs(ey - y), 1.0)
+        for ex in CARD
+        for ey in (-1.0, 1.0)
+    )
+    ratio = KD * ia * (1.0 - hidden) / (KD * ia + KD / math.pi * SUN)
+    assert hidden > 0.3  # a share worth catching
+    assert _columns(image.rgba)["shadowed"][3] == pytest.approx(1.0 - ratio.mean(), abs=3e-3)
