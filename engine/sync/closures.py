@@ -521,9 +521,11 @@ def to_row(closure: Closure, name: str) -> dict:
     scale = 1.0 / alpha if alpha > 1e-6 else 0.0
     kd, ks = closure.diffuse * scale, closure.specular
     mirror = np.clip(closure.mirror * scale, 0.0, 1.0)
-    ka = kd + np.maximum(closure.glossy_albedo - closure.mirrored, 0.0) * scale
     kd_rise = closure.diffuse_rise * scale
-    ka_rise = kd_rise + (closure.glossy_rise - closure.mirror_rise) * scale
+    ka_glossy = np.maximum(closure.glossy_albedo - closure.mirrored, 0.0) * scale
+    ka_glossy_rise = (closure.glossy_rise - closure.mirror_rise) * scale
+    ka = kd + ka_glossy
+    ka_rise = kd_rise + ka_glossy_rise
     refracts = closure.refract >= closure.cutout and closure.refract > 0.0
     passing = closure.refract + closure.cutout
     clear = passing > 1e-6 and alpha < 1.0
@@ -566,6 +568,8 @@ def to_row(closure: Closure, name: str) -> dict:
         "mirror_rise": tuple(np.clip(closure.mirror_rise * scale, -mirror, 1.0 - mirror).tolist()),
         "ks_rise": tuple(closure.specular_rise.tolist()),
         "ka_rise": tuple(ka_rise.tolist()),
+        "ka_glossy": tuple(ka_glossy.tolist()),
+        "ka_glossy_rise": tuple(ka_glossy_rise.tolist()),
         "kd_rise": tuple(kd_rise.tolist()),
         "emission_rise": tuple(closure.emission_rise.tolist()),
         "grazing_eta": float(closure.grazing_eta),

@@ -21,8 +21,9 @@ from .accel import NO_HIT, Accelerator
 from .bump import BARYCENTRIC_STEP, bumped_normals
 from .errors import RenderAborted
 from .geometry import SceneGeometry
-from .irradiance import ambient_ratio, radiance_ratio
+from .irradiance import ambient_ratio, lobe_ratio, radiance_ratio
 from .lights import Emitter
+from .lobes import lobe_width, shininess_from_roughness
 from .normal_maps import mapped_normals, valid_reflection_normals
 from .optics import fresnel_by_mode, reflect, refract, refraction_cosine
 from .plan import Plan
@@ -328,6 +329,12 @@ class Integrator:
                 for light in geometry.lights
             ),
         )
+        self._glossy_world = None  # (M,) bool: the material's rough lobes take world light
+        if world.ambient_by_normal is not None:
+            terms = self.lighting.terms
+            self._glossy_world = (np.abs(terms.glossy_world).max(axis=1) > 0.0) | (
+                np.abs(terms.glossy_world_rise).max(axis=1) > 0.0
+            )
 
     def run(
         self,
@@ -544,6 +551,8 @@ class Integrator:
             rise_tint,
             self._sky_ratio(ns_f),
         )
+        if self._glossy_world is not None:
+            points = replace(points, glossy_sky=self._glossy_sky(points))
         if self.plan.ambient_occlusion:
             points = replace(points, open_sky=self._open_sky(points, coverage, stats))
         if "ao" in buf.aovs:
@@ -739,6 +748,29 @@ class Integrator:
                 name = "environment" if light.of_world else "emission"
                 _write_by_path(buf.aovs, rays.path_class[at], rays.sample[at], seen, seen, name)
 
+    def _glossy_sky(self, points: ShadingPoints) -> np.ndarray | None:
+        """(n, 3) the world's light the rough highlight lobes of ``points`` gather over its
+        mean (None: no point's material has one). Each lobe is a cosine power about the
+        dominant direction of a GGX lobe of the highlight's alpha a between the normal N
+        and the mirror direction R, normalize(N + (R - N)(1 - a)(sqrt(1 - a) + a))
+        (Lagarde and de Rousiers, "Moving Frostbite to PBR", 2014), of power s = 1 + e / 4
+        for the highlight's exponent e (a Blinn-Phong lobe about the half vector is about
+        four times as narrow about R; a cosine about N at e = 0)."""
+        m = points.material
+        if not self._glossy_world[m].any():
+            return None
+        e = self.lighting.terms.shininess[m]
+        if points.roughness is not None:  # a roughness texture sets its own exponent
+            textured = np.isfinite(points.roughness)
+            own = shininess_from_roughness(np.where(textured, points.roughness, 1.0))
+            e = np.where(textured, own, e)
+        alpha = lobe_width(e)
+        normal = points.ns if points.glossy_normal is None else points.glossy_normal
+        mirror = reflect(points.view, normal)
+        toward = (1.0 - alpha) * (np.sqrt(1.0 - alpha) + alpha)
+        direction = normalize(normal + (mirror - normal) * toward[:, None], fallback=normal)
+        return lobe_ratio(self.world.ambient_by_normal, direction, 1.0 + 0.25 * e)
+
     def _sky_ratio(self, normals: np.ndarray) -> np.ndarray | None:
         """(n, 3) the world's ambient light at ``normals`` over its mean, None for a world
         the same from every direction."""
@@ -783,8 +815,9 @@ class Integrator:
         glowing = emitted_light(terms, m, points.rise)
         emitted = glowing if glow is None else glowing * (1.0 + glow)
         emitted = emitted * cover
-        world = world_light(terms, m, points.rise, points.lit_sky) - glowing  # alpha Ka Ia
-        glossy_world = world - textured_world_light(terms, m, points.rise, points.lit_sky)
+        sky, glossy_sky = points.lit_sky, points.lit_glossy_sky
+        world = world_light(terms, m, points.rise, sky, glossy_sky) - glowing  # alpha Ka Ia
+        glossy_world = world - textured_world_light(terms, m, points.rise, sky, glossy_sky)
         ka, kd = rows(self.mat.ka, m), rows(self.mat.kd, m)
         ka_rise = rows(self.mat.ka_rise, m)
         if points.rise_tint is not None:  # a textured metal's world light is all glossy

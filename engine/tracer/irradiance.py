@@ -24,6 +24,15 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .color_nodes import LUMINANCE
+from .glossy_world import (
+    GRID_COLUMNS,
+    GRID_ROWS,
+    MAX_SPREAD,
+    grid_cells,
+    grid_directions,
+    lobe_light,
+    prefiltered,
+)
 from .textures import (
     ImageTexture,
     Texture,
@@ -74,6 +83,9 @@ class AmbientByNormal:
     coefficients: np.ndarray
     suns: np.ndarray
     sun_shares: np.ndarray
+    # (levels, rows, columns, 3) the world without its suns seen by glossy lobes over its
+    # mean (engine.tracer.glossy_world.prefiltered)
+    lobes: np.ndarray
 
 
 def ambient_by_normal(texture: Texture) -> AmbientByNormal:
@@ -82,17 +94,18 @@ def ambient_by_normal(texture: Texture) -> AmbientByNormal:
     constant 1. An equirectangular map's light above :func:`sun_threshold` within
     SUN_RADIUS_RAD of its brightest texel is a sun lighting by its clamped cosine (for a
     map :func:`split_sun` made a sun light of, what bright light it left: a second sun)."""
-    radiance, sun_light, toward = _projected(texture)
+    radiance, sun_light, toward, grid = _projected(texture)
     mean = radiance[0] * Y00 + sun_light / (4.0 * np.pi)
     dark = mean <= 0.0
     scale = np.where(dark, 1.0, mean)
     coefficients = BAND_FACTORS[:, None] * radiance / scale
     coefficients[:, dark] = 0.0
     coefficients[0, dark] = 1.0 / Y00
+    lobes = prefiltered(grid, mean)
     if toward is None:
-        return AmbientByNormal(coefficients, np.zeros((0, 3)), np.zeros((0, 3)))
+        return AmbientByNormal(coefficients, np.zeros((0, 3)), np.zeros((0, 3)), lobes)
     shares = np.where(dark, 0.0, sun_light / (np.pi * scale))
-    return AmbientByNormal(coefficients, toward[None], shares[None])
+    return AmbientByNormal(coefficients, toward[None], shares[None], lobes)
 
 
 def ambient_ratio(ambient: AmbientByNormal, normals: np.ndarray) -> np.ndarray:
@@ -124,17 +137,62 @@ def radiance_ratio(ambient: AmbientByNormal, directions: np.ndarray) -> np.ndarr
     return np.maximum(ratio, 0.0)
 
 
-def _projected(texture: Texture) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+def lobe_ratio(ambient: AmbientByNormal, directions: np.ndarray, spread: np.ndarray) -> np.ndarray:
+    """(n, 3) the world's light a glossy lobe gathers over the world's mean: a lobe
+    (s + 1) / (2 pi) cos^s about unit ``directions`` (n, 3) of exponent ``spread`` (n,)
+    (1 is the cosine lobe of :func:`ambient_ratio`; clamped to [1, MAX_SPREAD]) read from
+    the prefiltered table (engine.tracer.glossy_world); a sun adds its share times
+    (s + 1) / 2 cos^s."""
+    s = np.clip(np.asarray(spread, np.float64), 1.0, MAX_SPREAD)
+    ratio = lobe_light(ambient.lobes, directions, s)
+    s = s[:, None]
+    for sun, share in zip(ambient.suns, ambient.sun_shares, strict=True):
+        cosine = np.maximum(dot(directions, sun), 0.0)[:, None]
+        ratio += 0.5 * (s + 1.0) * cosine**s * share
+    return ratio
+
+
+class _Grid:
+    """The world's light summed onto the cells of glossy_world's grid, by solid angle."""
+
+    def __init__(self) -> None:
+        cells = GRID_ROWS * GRID_COLUMNS
+        self.light, self.area = np.zeros((cells, 3)), np.zeros(cells)
+
+    def add(self, directions: np.ndarray, solid_angle: np.ndarray, light: np.ndarray) -> None:
+        cell = grid_cells(directions)
+        size = self.area.size
+        self.area += np.bincount(cell, solid_angle, size)
+        for c in range(3):
+            self.light[:, c] += np.bincount(cell, light[:, c] * solid_angle, size)
+
+    def radiance(self, coefficients: np.ndarray) -> np.ndarray:
+        """(cells, 3) each cell's mean radiance; cells no texel or lattice point fell in
+        (the poles of a small map) take the harmonics' radiance ``coefficients`` there."""
+        empty = self.area <= 0.0
+        mean = self.light / np.where(empty, 1.0, self.area)[:, None]
+        if empty.any():
+            centres = grid_directions()[0][empty]
+            harmonics = basis(centres)
+            mean[empty] = np.maximum(harmonics @ coefficients, 0.0)
+        return mean
+
+
+def _projected(texture: Texture) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray]:
     """(L_lm (9, 3) of the world without its sun, the sun's irradiance facing it (3,), the
-    unit direction toward the sun or None): an equirectangular map (without a translation
-    in its mapping) texel by texel, other worlds from an even lattice of directions."""
+    unit direction toward the sun or None, the radiance (cells, 3) of the world without
+    its sun on glossy_world's grid): an equirectangular map (without a translation in its
+    mapping) texel by texel, other worlds from an even lattice of directions."""
     mapping = np.asarray(texture.mapping, np.float64) if isinstance(texture, ImageTexture) else None
     if mapping is not None and not mapping[:3, 3].any():
         return _image_projected(texture, mapping[:3, :3])
     directions = sphere_lattice(LATTICE_POINTS)
     radiance = environment(texture, directions)
-    coefficients = basis(directions).T @ radiance * (4.0 * np.pi / LATTICE_POINTS)
-    return coefficients, np.zeros(3), None
+    solid_angle = np.full(LATTICE_POINTS, 4.0 * np.pi / LATTICE_POINTS)
+    coefficients = basis(directions).T @ (radiance * solid_angle[:, None])
+    grid = _Grid()
+    grid.add(directions, solid_angle, radiance)
+    return coefficients, np.zeros(3), None, grid.radiance(coefficients)
 
 
 def _texels(texture: ImageTexture, linear: np.ndarray):
@@ -280,6 +338,7 @@ def _image_projected(texture: ImageTexture, linear: np.ndarray):
     has_sun = threshold is not None and peak > threshold
     near = np.cos(SUN_RADIUS_RAD)
     coefficients, sun_light, centroid = np.zeros((9, 3)), np.zeros(3), np.zeros(3)
+    grid = _Grid()
     for world, solid_angle, light in _texels(texture, linear):
         if has_sun:
             glow = light @ LUMINANCE
@@ -290,6 +349,8 @@ def _image_projected(texture: ImageTexture, linear: np.ndarray):
             centroid += world.T @ (sun @ LUMINANCE)
             light = light * kept[:, None]
         coefficients += basis(world).T @ (light * solid_angle[:, None])
+        grid.add(world, solid_angle, light)
+    radiance = grid.radiance(coefficients)
     if not has_sun or not (sun_light > 0.0).any():
-        return coefficients, np.zeros(3), None
-    return coefficients, sun_light, centroid / np.linalg.norm(centroid)
+        return coefficients, np.zeros(3), None, radiance
+    return coefficients, sun_light, centroid / np.linalg.norm(centroid), radiance

@@ -156,6 +156,11 @@ class Materials:
     ks_rise: np.ndarray | None = None
     ka_rise: np.ndarray | None = None
     kd_rise: np.ndarray | None = None
+    # (n, 3) the share of Ka (and of its rise) that is rough highlight lobes' albedo, which
+    # takes the world's light about the lobe (engine.tracer.glossy_world); the rest of Ka
+    # takes it about the normal. 0: all of it (the classic ambient term)
+    ka_glossy: np.ndarray | None = None
+    ka_glossy_rise: np.ndarray | None = None
     # (n, 3) what the emission gains toward grazing views (a coat's fall: < 0), as the rest
     emission_rise: np.ndarray | None = None
     grazing_eta: np.ndarray | None = None  # (n,) >= 1; 1: no dielectric rise
@@ -224,7 +229,15 @@ class Materials:
             self.crypto = np.zeros(rows, np.float32)
         if self.holdout is None:
             self.holdout = np.zeros(rows)
-        for rise in ("mirror_rise", "ks_rise", "ka_rise", "kd_rise", "emission_rise"):
+        for rise in (
+            "mirror_rise",
+            "ks_rise",
+            "ka_rise",
+            "kd_rise",
+            "emission_rise",
+            "ka_glossy",
+            "ka_glossy_rise",
+        ):
             if getattr(self, rise) is None:
                 setattr(self, rise, np.zeros((rows, 3)))
         if self.grazing_eta is None:
@@ -349,6 +362,8 @@ class Materials:
             mirror_rise=col("mirror_rise").reshape(-1, 3),
             ks_rise=col("ks_rise").reshape(-1, 3),
             ka_rise=col("ka_rise").reshape(-1, 3),
+            ka_glossy=col("ka_glossy").reshape(-1, 3),
+            ka_glossy_rise=col("ka_glossy_rise").reshape(-1, 3),
             kd_rise=col("kd_rise").reshape(-1, 3),
             emission_rise=col("emission_rise").reshape(-1, 3),
             grazing_eta=col("grazing_eta"),
@@ -402,6 +417,8 @@ def default_material() -> dict:
         "mirror_rise": (0.0, 0.0, 0.0),
         "ks_rise": (0.0, 0.0, 0.0),
         "ka_rise": (0.0, 0.0, 0.0),
+        "ka_glossy": (0.0, 0.0, 0.0),
+        "ka_glossy_rise": (0.0, 0.0, 0.0),
         "kd_rise": (0.0, 0.0, 0.0),
         "emission_rise": (0.0, 0.0, 0.0),
         "grazing_eta": 1.0,

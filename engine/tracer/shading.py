@@ -123,6 +123,17 @@ class ShadingPoints:
     # (n, 3) the share of the world's ambient light that reaches each point past the
     # scene's occluders (the ambient occlusion rays, engine.tracer.integrator); None: all
     open_sky: np.ndarray | None = None
+    # (n, 3) the world's light the points' rough highlight lobes gather over its mean
+    # (about each lobe's direction, engine.tracer.irradiance.lobe_ratio); None: ``sky``
+    glossy_sky: np.ndarray | None = None
+
+    @property
+    def lit_glossy_sky(self) -> np.ndarray | None:
+        """(n, 3) ``glossy_sky`` times the share of the world's light reaching each point
+        (``open_sky``); None: the lobes take ``lit_sky``."""
+        if self.glossy_sky is None or self.open_sky is None:
+            return self.glossy_sky
+        return self.glossy_sky * self.open_sky
 
     @property
     def lit_sky(self) -> np.ndarray | None:
@@ -180,6 +191,10 @@ class MaterialTerms:
     # ``constant_rise`` that is not the world's light
     emission: np.ndarray | None = None
     emission_rise: np.ndarray | None = None
+    # (M, 3) each: alpha * (Ka_glossy, Ka_glossy_rise) * Ia, the rough lobes' share of the
+    # world's light in ``constant`` and ``constant_rise`` (Materials.ka_glossy)
+    glossy_world: np.ndarray | None = None
+    glossy_world_rise: np.ndarray | None = None
 
     @classmethod
     def of(cls, materials: Materials, ambient: np.ndarray) -> MaterialTerms:
@@ -230,6 +245,8 @@ class MaterialTerms:
             glossy_tinted,
             materials.emission,
             materials.emission_rise,
+            alpha * materials.ka_glossy * ambient,
+            alpha * materials.ka_glossy_rise * ambient,
         )
 
 
@@ -251,17 +268,34 @@ def world_light(
     material: np.ndarray,
     rise: np.ndarray | None,
     sky: np.ndarray | None = None,
+    glossy_sky: np.ndarray | None = None,
 ) -> np.ndarray:
     """(n, 3) ``terms.constant`` of the points' materials at their rise ``rise``
     (:func:`view_rise`; None: none), its world light times ``sky``, the ambient light's
-    ratio at the points' normals (None: 1)."""
+    ratio at the points' normals (None: 1); its rough lobes' share
+    (:func:`glossy_world_light`) times ``glossy_sky`` when given."""
     constant = rows(terms.constant, material)
     if rise is not None:
         constant += rows(terms.constant_rise, material) * rise[:, None]
-    if sky is None:
+    if sky is None and glossy_sky is None:
         return constant
     glow = emitted_light(terms, material, rise)
-    return glow + (constant - glow) * sky
+    world = constant - glow
+    if glossy_sky is None:
+        return glow + world * sky
+    glossy = glossy_world_light(terms, material, rise)
+    return glow + (world - glossy) * (1.0 if sky is None else sky) + glossy * glossy_sky
+
+
+def glossy_world_light(
+    terms: MaterialTerms, material: np.ndarray, rise: np.ndarray | None
+) -> np.ndarray:
+    """(n, 3) the rough lobes' share of the world's light in ``terms.constant`` at the
+    points' rise ``rise`` (None: none)."""
+    glossy = rows(terms.glossy_world, material)
+    if rise is not None:
+        glossy += rows(terms.glossy_world_rise, material) * rise[:, None]
+    return glossy
 
 
 def emitted_light(
@@ -279,19 +313,23 @@ def textured_world_light(
     material: np.ndarray,
     rise: np.ndarray | None,
     sky: np.ndarray | None = None,
+    glossy_sky: np.ndarray | None = None,
 ) -> np.ndarray:
     """(n, 3) ``terms.ambient``, the share of the world's light a texture tints, of the
     points' materials at their rise ``rise`` (None: none): min(Ka, Kd) of the risen terms;
     a textured metal's Ka facing the view (its rise takes the texture its own way, see
-    :func:`surface_world_light`); times ``sky`` as in :func:`world_light`."""
+    :func:`surface_world_light`); times ``sky``, a textured metal's times ``glossy_sky``
+    when given, as in :func:`world_light`."""
+    metal = terms.glossy_tinted[material][:, None]
     if rise is None:
         share = rows(terms.ambient, material)
     else:
         r = rise[:, None]
         ka = rows(terms.ka_world, material) + rows(terms.ka_world_rise, material) * r
         kd = rows(terms.kd_world, material) + rows(terms.kd_world_rise, material) * r
-        metal = terms.glossy_tinted[material][:, None]
         share = np.where(metal, rows(terms.ka_world, material), np.minimum(ka, kd))
+    if glossy_sky is not None:
+        return share * np.where(metal, glossy_sky, 1.0 if sky is None else sky)
     return share if sky is None else share * sky
 
 
@@ -302,13 +340,17 @@ def surface_world_light(
     :func:`world_light`, its textured share tinted by the points' colour and a textured
     metal's rise by its ``rise_tint``; the world's light past the scene's occluders unless
     ``occluded`` is False."""
-    m, sky = points.material, (points.lit_sky if occluded else points.sky)
-    out = world_light(terms, m, points.rise, sky)
+    m = points.material
+    sky, glossy = (
+        (points.lit_sky, points.lit_glossy_sky) if occluded else (points.sky, points.glossy_sky)
+    )
+    out = world_light(terms, m, points.rise, sky, glossy)
     if points.tint is not None:
-        out += textured_world_light(terms, m, points.rise, sky) * (points.tint - 1.0)
-    if points.rise_tint is not None and points.rise is not None:
+        out += textured_world_light(terms, m, points.rise, sky, glossy) * (points.tint - 1.0)
+    if points.rise_tint is not None and points.rise is not None:  # a metal's: glossy
         rise = rows(terms.ka_world_rise, m) * points.rise[:, None]
-        out += rise * (points.rise_tint - 1.0) * (1.0 if sky is None else sky)
+        lobes = glossy if glossy is not None else sky
+        out += rise * (points.rise_tint - 1.0) * (1.0 if lobes is None else lobes)
     return out
 
 

@@ -122,3 +122,32 @@ def test_a_worlds_map_is_derived_once_per_image_cache(addon):
     assert second.background_texture.pixels is first.background_texture.pixels
     assert second.ambient_by_normal is first.ambient_by_normal
     assert second.sun.color == first.sun.color and first.sun.color[0] > 50.0
+
+
+@pytest.mark.parametrize(("roughness", "within"), [(0.3, 0.08), (0.5, 0.1), (0.8, 0.1)])
+def test_a_rough_metal_sphere_reflects_the_world_as_cycles_does(addon, tmp_path, roughness, within):
+    """A rough chrome ball under the two-tone world, seen from the side: its lower half
+    reflects the dark ground, its upper half the sky, as in Cycles: the mean relative
+    difference per pixel within 8-10 % (it was 59 % at roughness 0.3 and 31 % at 0.5
+    while the glossy world light followed the normal)."""
+    out = []
+    for engine in ("WHITTED", "CYCLES"):
+        scene = bs.new_scene(engine="WHITTED", size=(48, 48))
+        _two_tone_world(scene)
+        chrome = bs.principled(
+            "chrome", Base_Color=(0.9, 0.9, 0.9, 1.0), Metallic=1.0, Roughness=roughness
+        )
+        bs.add_mesh(scene, "uv_sphere", chrome, radius=1.0, segments=64, ring_count=32)
+        bpy.ops.object.shade_smooth()
+        camera = bs.add_camera(scene, location=(0, -6, 0), type="ORTHO", ortho_scale=2.2)
+        bs.look_at(camera)
+        scene.whitted.samples = 4
+        if engine == "CYCLES":
+            bs.use_cycles(scene, 256)
+        rgb = bs.render(scene, tmp_path / f"{engine}.exr")["rgba"][..., :3]
+        out.append(rgb.mean(axis=2).astype(np.float64))
+    whitted, cycles = out
+    ball = cycles > 0.02
+    assert np.abs(whitted[ball] / cycles[ball] - 1.0).mean() < within
+    lower = ball & (np.arange(48)[:, None] < 16)  # rows from the bottom: the ground's side
+    assert whitted[lower].mean() == pytest.approx(cycles[lower].mean(), rel=0.25)
