@@ -18,10 +18,11 @@ from .lights import sync_light
 from .materials import MaterialTable
 from .meshes import MeshArrays, mesh_arrays
 from .object_info import object_info
+from .points import SphereParts, bounds_space, cloud_points
 
 GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
 # What Cycles renders and Whitted does not, by object type (noted once per object)
-UNRENDERED_TYPES = {"POINTCLOUD": "point clouds", "CURVES": "hair curves", "VOLUME": "volumes"}
+UNRENDERED_TYPES = {"CURVES": "hair curves", "VOLUME": "volumes"}
 
 
 @dataclass
@@ -195,9 +196,7 @@ def sync_objects(
     uv_pass = {TextureCoordinates.UV} if "uv" in passes else set()
     arrays_cache: dict[tuple, MeshArrays | None] = {}
     shared: dict[tuple, _Shared] = {}
-    centers, radii, sphere_rows, sphere_visibility, lights = [], [], [], [], []
-    sphere_frames, sphere_objects = [], []  # (object matrix, texture space), link number
-    sphere_pass_indices, sphere_crypto, sphere_info = [], [], []
+    spheres, lights = SphereParts(), []
     linked = LinkedObjects(depsgraph)
     lamps = []  # (light, its object): receivers are resolved once every object is numbered
     unrendered: set[str] = set()  # objects of UNRENDERED_TYPES noted already
@@ -217,7 +216,7 @@ def sync_objects(
                 f"object '{obj.name}': {UNRENDERED_TYPES[obj.type]} are not rendered "
                 "(convert them to a mesh)"
             )
-        if obj.type not in GEOMETRY_TYPES or obj.data is None:
+        if obj.type not in GEOMETRY_TYPES | {"POINTCLOUD"} or obj.data is None:
             continue
         rows = _slot_rows(obj, table)
         if is_held_out(obj, depsgraph.view_layer):
@@ -225,6 +224,9 @@ def sync_objects(
         elif getattr(obj.original, "is_shadow_catcher", False):
             rows = tuple(table.catcher_row(row) for row in rows or (0,))
         _note_emitter_linking(obj, rows, table)
+        if obj.type == "POINTCLOUD":
+            _add_cloud(spheres, obj, instance, world, rows, linked, table)
+            continue
         reads = uv_pass.union(*(table.texture_coordinates(row) for row in rows or (0,)))
         tangents = any(table.normal_mapped(row) for row in rows)
         colors = None
@@ -246,25 +248,28 @@ def sync_objects(
                     f"object '{obj.name}': an analytic sphere has no vertices or edges; its "
                     "displacement is ignored"
                 )
-            centers.append(world[:3, 3])
-            radii.append(
-                arrays.bounding_radius * float(np.linalg.norm(world[:3, :3], axis=0).max())
+            radius = arrays.bounding_radius * float(np.linalg.norm(world[:3, :3], axis=0).max())
+            row = rows[0] if rows else 0
+            spheres.add(
+                world,
+                np.stack(arrays.texture_space),
+                world[None, :3, 3],
+                np.array([radius]),
+                np.array([row]),
+                _ray_visibility(obj),
+                linked.id_of(instance),
+                int(obj.pass_index),
+                object_ids(obj),
+                object_info(instance),
             )
-            sphere_rows.append(rows[0] if rows else 0)
-            sphere_visibility.append(_ray_visibility(obj))
-            sphere_frames.append((world, np.stack(arrays.texture_space)))
-            sphere_objects.append(linked.id_of(instance))
-            sphere_pass_indices.append(int(obj.pass_index))
-            sphere_crypto.append(object_ids(obj))
-            sphere_info.append(object_info(instance))
-            radiance = table.radiance(sphere_rows[-1])
-            attribute = table.attribute_emission(sphere_rows[-1])
+            radiance = table.radiance(row)
+            attribute = table.attribute_emission(row)
             if attribute is not None:  # an analytic sphere has no colour attribute: black
                 shown = through_nodes(attribute, np.zeros((1, 3)))[0]
-                radiance = np.maximum(shown, 0.0) * table.emission_scale(sphere_rows[-1])
+                radiance = np.maximum(shown, 0.0) * table.emission_scale(row)
             if radiance.any() and _lights_others(obj):
-                light = _sphere_light(world[:3, 3], radii[-1], radiance, obj.name)
-                lights.append(replace(light, triangle_material=np.array([sphere_rows[-1]])))
+                light = _sphere_light(world[:3, 3], radius, radiance, obj.name)
+                lights.append(replace(light, triangle_material=np.array([row])))
             continue
         visibility = _ray_visibility(obj)
         lights_scene = _lights_others(obj)
@@ -308,12 +313,6 @@ def sync_objects(
         )
         for s in shared.values()
     ]
-    spheres = _spheres(centers, radii, sphere_rows, sphere_visibility, sphere_frames)
-    if radii:
-        spheres.objects = np.array(sphere_objects, np.int32)
-        spheres.pass_index = np.array(sphere_pass_indices, np.int32)
-        spheres.crypto = np.array(sphere_crypto, np.float32) if crypto else None
-        spheres.info = np.array(sphere_info, np.float64)
     resolved = [
         replace(
             light,
@@ -323,7 +322,37 @@ def sync_objects(
         for light, obj in lamps
     ]
     lights = resolved + lights + _mesh_lights(list(shared.values()), meshes, table)
-    return SceneObjects(meshes=meshes, spheres=spheres, lights=lights)
+    return SceneObjects(meshes=meshes, spheres=spheres.spheres(crypto), lights=lights)
+
+
+def _add_cloud(spheres: SphereParts, obj, instance, world, rows, linked, table) -> None:
+    """A point cloud's points as analytic spheres in its object's frame: centres placed by
+    ``world``, radii scaled by its largest axis (as Blender scales points), each point of
+    the slot of its material index. An emitting cloud glows where rays meet it but lights
+    nothing (a light per point would cost a shadow ray each; noted)."""
+    points = cloud_points(obj)
+    if points is None:
+        return
+    positions, radii, index = points
+    point_rows = _triangle_rows(index, rows)
+    if any(table.radiance(int(row)).any() for row in np.unique(point_rows)):
+        table.notes.append(
+            f"object '{obj.name}': an emitting point cloud glows but lights nothing "
+            "(convert it to a mesh to light the scene)"
+        )
+    scale = float(np.linalg.norm(world[:3, :3], axis=0).max())
+    spheres.add(
+        world,
+        bounds_space(positions),
+        apply_point(world, positions),
+        radii * scale,
+        point_rows,
+        _ray_visibility(obj),
+        linked.id_of(instance),
+        int(obj.pass_index),
+        object_ids(obj),
+        object_info(instance),
+    )
 
 
 def _note_emitter_linking(obj, rows: tuple[int, ...], table: MaterialTable) -> None:
@@ -418,28 +447,3 @@ def _mesh_lights(shared: list[_Shared], meshes: list[Mesh], table: MaterialTable
             triangle_material=np.concatenate(rows),
         )
     ]
-
-
-def _spheres(
-    centers: list[np.ndarray],
-    radii: list[float],
-    rows: list[int],
-    visibility: list[tuple[bool, bool, bool, bool]],
-    frames: list[tuple[np.ndarray, np.ndarray]],
-) -> Spheres:
-    """Analytic spheres with their per-sphere ray visibility (camera, shadow, glossy,
-    transmission), as for meshes, and their objects' matrices and texture spaces."""
-    if not radii:
-        return Spheres.empty()
-    flags = np.array(visibility, dtype=bool).reshape(-1, 4)
-    return Spheres(
-        np.array(centers).reshape(-1, 3),
-        np.array(radii, np.float64),
-        np.array(rows, np.int32),
-        visible_to_camera=flags[:, 0],
-        casts_shadows=flags[:, 1],
-        visible_to_glossy=flags[:, 2],
-        visible_to_transmission=flags[:, 3],
-        object_matrices=np.stack([m for m, _ in frames]),
-        texture_spaces=np.stack([space for _, space in frames]),
-    )

@@ -80,8 +80,9 @@ class SphereTable:
     radii: np.ndarray  # (s,)
     material_ids: np.ndarray  # (s,) int32
     visible: dict[str, np.ndarray]  # ray kind -> (s,) bool
-    to_object: np.ndarray  # (s, 4, 4) camera-relative world -> object space
-    texture_space: np.ndarray  # (s, 2, 3) location and half size, object space
+    to_object: np.ndarray  # (f, 4, 4) camera-relative world -> object space, per frame
+    texture_space: np.ndarray  # (f, 2, 3) location and half size, object space, per frame
+    frame_of: np.ndarray  # (s,) int32 the frame (row of the two above) of each sphere
     objects: np.ndarray | None = None  # (s,) int32 light-linking object, -1: none
     pass_index: np.ndarray | None = None  # (s,) int32 object pass index; None: all 0
     crypto: np.ndarray | None = None  # (s, 2) float32 Cryptomatte object, asset ids; None: 0
@@ -569,7 +570,7 @@ def _bake_spheres(scene: Scene, origin, n_mat, fallback_material, report) -> Sph
                 f"{mask.shape[0]} {kind} visibility flags for {ok.shape[0]} analytic spheres"
             )
         visible[kind] = mask[ok]
-    to_object, spaces = _sphere_frames(s, centers, radii, origin)
+    to_object, spaces, frame_of = _sphere_frames(s, centers, radii, origin)
     objects = None if s.objects is None else np.asarray(s.objects, np.int32).reshape(-1)[ok]
     pass_index = _per_instance(s.pass_index, ok.shape[0], 0)[ok]
     crypto = _crypto_ids(s.crypto, ok.shape[0])[ok]
@@ -579,8 +580,9 @@ def _bake_spheres(scene: Scene, origin, n_mat, fallback_material, report) -> Sph
         radii[ok],
         mat,
         visible,
-        to_object[ok],
-        spaces[ok],
+        to_object,
+        spaces,
+        frame_of[ok],
         objects,
         pass_index if pass_index.any() else None,
         crypto if crypto.any() else None,
@@ -591,29 +593,43 @@ def _bake_spheres(scene: Scene, origin, n_mat, fallback_material, report) -> Sph
 
 def _sphere_frames(
     s, centers: np.ndarray, radii: np.ndarray, origin: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Camera-relative world-to-object matrices (k, 4, 4) and texture spaces (k, 2, 3) of the
-    spheres: their objects' where given and invertible, else centre and radius, unit cube."""
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Camera-relative world-to-object matrices (f, 4, 4) and texture spaces (f, 2, 3) of
+    the spheres' frames, and the frame (k,) of each sphere: one frame per sphere, or those
+    ``frame_index`` picks. A frame is its object's where given and invertible, else (and
+    without matrices) each sphere's centre and radius; the unit cube without spaces."""
     k = radii.shape[0]
-    matrices = np.tile(np.eye(4), (k, 1, 1))
-    matrices[:, :3, :3] *= np.where(np.isfinite(radii) & (radii > 0.0), radii, 1.0)[:, None, None]
-    matrices[:, :3, 3] = np.where(np.isfinite(centers), centers, 0.0)
-    if s.object_matrices is not None:
-        given = np.asarray(s.object_matrices, np.float64).reshape(-1, 4, 4)
-        if given.shape[0] != k:
-            raise SceneError(f"{given.shape[0]} object matrices for {k} analytic spheres")
+    shared = s.frame_index is not None and s.object_matrices is not None
+    frame_of = np.arange(k, dtype=np.int32)
+    if shared:
+        frame_of = np.asarray(s.frame_index, np.int32).reshape(-1)
+        if frame_of.shape[0] != k:
+            raise SceneError(f"{frame_of.shape[0]} frame indices for {k} analytic spheres")
+    given = None if s.object_matrices is None else np.asarray(s.object_matrices, np.float64)
+    f = given.reshape(-1, 4, 4).shape[0] if shared else k
+    if shared and k and not ((frame_of >= 0) & (frame_of < f)).all():
+        raise SceneError(f"a frame index out of range for {f} sphere frames")
+    matrices = np.tile(np.eye(4), (f, 1, 1))
+    if not shared:  # each sphere's centre and radius, unless its object's matrix is usable
+        sane = np.isfinite(radii) & (radii > 0.0)
+        matrices[:, :3, :3] *= np.where(sane, radii, 1.0)[:, None, None]
+        matrices[:, :3, 3] = np.where(np.isfinite(centers), centers, 0.0)
+    if given is not None:
+        given = given.reshape(-1, 4, 4)
+        if given.shape[0] != f:
+            raise SceneError(f"{given.shape[0]} object matrices for {f} analytic spheres")
         with np.errstate(invalid="ignore", over="ignore"):
             usable = np.isfinite(given).all(axis=(1, 2)) & (
                 np.abs(np.linalg.det(np.where(np.isfinite(given), given, 0.0)[:, :3, :3])) > 1e-300
             )
         matrices[usable] = given[usable]
     matrices[:, :3, 3] -= origin
-    spaces = np.tile(np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]]), (k, 1, 1))
+    spaces = np.tile(np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]]), (f, 1, 1))
     if s.texture_spaces is not None:
         spaces = np.asarray(s.texture_spaces, np.float64).reshape(-1, 2, 3)
-        if spaces.shape[0] != k:
-            raise SceneError(f"{spaces.shape[0]} texture spaces for {k} analytic spheres")
-    return np.linalg.inv(matrices), spaces
+        if spaces.shape[0] != f:
+            raise SceneError(f"{spaces.shape[0]} texture spaces for {f} analytic spheres")
+    return np.linalg.inv(matrices), spaces, frame_of
 
 
 def _remap_materials(mat, n_mat, fallback_material, report, what: str) -> np.ndarray:

@@ -492,8 +492,11 @@ class Spheres:
     # Texture coordinates: each sphere's object-to-world matrix (object coordinates are the
     # hit point mapped back by it; None: the centre, scaled by the radius) and its object's
     # texture space (location, half size) for generated coordinates (None: the unit cube).
-    object_matrices: np.ndarray | None = None  # (s, 4, 4)
-    texture_spaces: np.ndarray | None = None  # (s, 2, 3)
+    object_matrices: np.ndarray | None = None  # (s, 4, 4), or (f, 4, 4) with frame_index
+    texture_spaces: np.ndarray | None = None  # (s, 2, 3), or (f, 2, 3) with frame_index
+    # (s,) int32: the row of object_matrices and texture_spaces each sphere takes, so the
+    # points of a point cloud share their object's; None: a row per sphere
+    frame_index: np.ndarray | None = None
     objects: np.ndarray | None = None  # (s,) int32 light-linking object (see Light.receivers)
     pass_index: np.ndarray | None = None  # (s,) int32 object pass index; None: 0
     crypto: np.ndarray | None = None  # (s, 2) float32 Cryptomatte object, asset ids; None: 0

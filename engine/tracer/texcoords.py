@@ -204,9 +204,10 @@ def hit_coordinates(
         if kind in PER_OBJECT:
             out[sph] = per_object(kind, spheres.info[ids], spheres.locations[ids])
         else:
-            frames = spheres.to_object[ids]
+            frame = spheres.frame_of[ids]
+            frames = spheres.to_object[frame]
             local = np.einsum("nij,nj->ni", frames[:, :3, :3], p[sph]) + frames[:, :3, 3]
-            out[sph] = sphere_coordinates(kind, local, spheres.texture_space[ids])
+            out[sph] = sphere_coordinates(kind, local, spheres.texture_space[frame])
     return out
 
 

@@ -805,9 +805,9 @@ def test_shutter_instants_link_lights_by_their_own_numbering(scene):
         assert lamp.receivers[number[a.data.name]] and not lamp.receivers[number[b.data.name]]
 
 
-def test_a_point_cloud_is_noted_as_not_rendered_once(scene, sync):
-    """Geometry Nodes' Mesh to Points makes a point cloud: Cycles renders its points as
-    spheres, Whitted skips it and says so once, however many instances show it."""
+def test_geometry_nodes_points_render_as_spheres_at_the_vertices(scene, sync):
+    """Geometry Nodes' Mesh to Points makes a point cloud: a sphere of Mesh to Points'
+    radius (0.05 m by default) at each vertex of the ico sphere, with nothing noted."""
     ball = bs.add_mesh(scene, "ico_sphere")
     tree = bpy.data.node_groups.new("points", "GeometryNodeTree")
     tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
@@ -815,9 +815,13 @@ def test_a_point_cloud_is_noted_as_not_rendered_once(scene, sync):
     to_points = tree.nodes.new("GeometryNodeMeshToPoints")
     tree.links.new(tree.nodes.new("NodeGroupInput").outputs[0], to_points.inputs["Mesh"])
     tree.links.new(to_points.outputs[0], tree.nodes.new("NodeGroupOutput").inputs[0])
+    vertices = np.array([v.co for v in ball.data.vertices])
     ball.modifiers.new("points", "NODES").node_group = tree
     notes: list[str] = []
     synced, _ = sync(notes)
-    assert len(synced.spheres) == 0
-    noted = [note for note in notes if "point clouds are not rendered" in note]
-    assert len(noted) == 1, notes
+    assert len(synced.spheres) == len(vertices)
+    np.testing.assert_allclose(
+        np.sort(synced.spheres.centers, axis=0), np.sort(vertices, axis=0), atol=1e-6
+    )
+    np.testing.assert_allclose(synced.spheres.radii, 0.05, rtol=1e-6)
+    assert not [note for note in notes if "point cloud" in note], notes

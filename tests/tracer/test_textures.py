@@ -451,3 +451,30 @@ def test_sphere_and_tube_projections_wrap_the_unit_cube_around_its_centre():
     u, v = _projected("TUBE", points)
     np.testing.assert_allclose(u, [0.5, 0.25, 0.0, 0.0], atol=1e-12)
     np.testing.assert_allclose(v, [0.5, 0.5, 0.0, 0.0], atol=1e-12)
+
+
+def test_spheres_sharing_a_frame_read_the_objects_coordinates_across_them():
+    """Two points of one cloud (frame_index 0, 0) in an object placed at x = 10: object x is
+    world x - 10 across both, so a checker of cells 10 m wide in object x colours the left
+    sphere (world x 9, cell -1) with colour 1 and the right (world x 11, cell 0) with colour
+    2, each wholly (frames of their own would centre each sphere's coordinates on it)."""
+    c1, c2 = (1.0, 0.0, 0.0), (0.0, 0.0, 1.0)
+    spheres = scenes.spheres([(9.0, 0.0, 0.0), (11.0, 0.0, 0.0)], [0.5, 0.5], [0, 0])
+    spheres.object_matrices = scenes.translation((10.0, 0.0, 0.0))[None]
+    spheres.frame_index = np.zeros(2, np.int32)
+    cam = scenes.ortho_camera(scenes.look_at((10.0, 0.0, 5.0), (10.0, 0.0, 0.0)), 4.0)
+    sc = scenes.scene(
+        cam,
+        materials(diffuse((KD, KD, KD), texture=0)),
+        sph=spheres,
+        lights=[sun_light((0.0, 0.0, -1.0), STRENGTH)],
+    )
+    checker = CheckerTexture(
+        c1, c2, 1.0, TextureCoordinates.OBJECT, mapping=np.diag([0.1, 0.0, 0.0, 1.0])
+    )
+    sc.textures = [checker]
+    img, renderer = render(sc, settings(16, 16))
+    left, right = img.rgba[:, :8, :3], img.rgba[:, 8:, :3]
+    assert (left[..., 0] > 0.0).sum() >= 4 and (left[..., 2] == 0.0).all()
+    assert (right[..., 2] > 0.0).sum() >= 4 and (right[..., 0] == 0.0).all()
+    assert renderer.geometry.spheres.to_object.shape == (1, 4, 4)  # one frame, not one each
