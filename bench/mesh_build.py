@@ -3,8 +3,10 @@
 A smooth height field of about N triangles (corner normals, one material, seen whole) is baked
 (validation, placement relative to the camera, float32 corners, corner normals) and its
 Embree scenes built by the tracer; the same float32 triangles are then committed to a raw
-embreex scene in the same run, best of ``--repeat``. Prints seconds per stage, the tracer's
-build (bake + Embree) over raw Embree, and the first tile's trace for scale.
+embreex scene in the same run, best of ``--repeat``, as corners (k, 3, 3) and as shared
+vertices with indices (how the tracer gives them: embreex copies either element by
+element, and shared vertices once). Prints seconds per stage, the tracer's build (bake +
+Embree) over raw indexed Embree, and the first tile's trace for scale.
 
 Run: ./whitted bench mesh_build [--repeat N] [--sizes TRIANGLES ...]
 """
@@ -78,12 +80,16 @@ def scene_of(mesh: Mesh) -> Scene:
     return Scene(Camera(camera), grey, [mesh], Spheres.empty(), [sun])
 
 
-def raw_embree(vertices32: np.ndarray) -> float:
-    """Seconds to commit ``vertices32`` (m, 3, 3) to a robust embreex scene."""
+def raw_embree(vertices32: np.ndarray, indices: np.ndarray | None = None) -> float:
+    """Seconds to commit ``vertices32`` (m, 3, 3) corners, or (p, 3) points with their
+    ``indices`` (m, 3), to a robust embreex scene."""
     rtcore_scene, mesh_construction, device = _embreex()
     start = time.perf_counter()
     scene = rtcore_scene.EmbreeScene(device, robust=True)
-    mesh_construction.TriangleMesh(scene, vertices32)
+    if indices is None:
+        mesh_construction.TriangleMesh(scene, vertices32)
+    else:
+        mesh_construction.TriangleMesh(scene, vertices32, indices)
     scene.run(np.zeros((1, 3), np.float32), np.ones((1, 3), np.float32), dists=0.0)
     return time.perf_counter() - start
 
@@ -91,7 +97,7 @@ def raw_embree(vertices32: np.ndarray) -> float:
 def measure(triangles: int, repeat: int) -> dict:
     sc = scene_of(wavy_grid(triangles))
     settings = RenderSettings(width=160, height=120, samples=1, threads=1)
-    bakes, builds, traces, embree = [], [], [], []
+    bakes, builds, traces, embree, indexed = [], [], [], [], []
     for _ in range(repeat):
         start = time.perf_counter()
         renderer = Renderer(sc, settings)
@@ -105,14 +111,17 @@ def measure(triangles: int, repeat: int) -> dict:
         bakes.append(baked - start)
         builds.append(built - baked)
         traces.append(traced - built)
-        vertices32 = np.ascontiguousarray(moment.geometry.triangles.vertices32)
-        embree.append(raw_embree(vertices32))
+        triangles = moment.geometry.triangles
+        embree.append(raw_embree(np.ascontiguousarray(triangles.vertices32)))
+        points = np.ascontiguousarray(triangles.points32)
+        indexed.append(raw_embree(points, np.ascontiguousarray(triangles.corner_index)))
     return {
         "triangles": len(moment.geometry.triangles),
         "bake": min(bakes),
         "build": min(builds),
         "trace": min(traces),
         "embree": min(embree),
+        "indexed": min(indexed),
     }
 
 
@@ -124,15 +133,16 @@ def main() -> None:
     )
     args = parser.parse_args()
     print(
-        f"{'triangles':>10} {'bake s':>8} {'embree build s':>15} {'raw embree s':>13} "
-        f"{'(bake+build)/raw':>17} {'us/triangle':>12} {'trace s':>8}"
+        f"{'triangles':>10} {'bake s':>8} {'embree build s':>15} {'raw corners s':>14} "
+        f"{'raw indexed s':>14} {'(bake+build)/raw indexed':>25} {'us/triangle':>12} "
+        f"{'trace s':>8}"
     )
     for size in args.sizes:
         row = measure(size, args.repeat)
         whole = row["bake"] + row["build"]
         print(
             f"{row['triangles']:>10} {row['bake']:>8.3f} {row['build']:>15.3f} "
-            f"{row['embree']:>13.3f} {whole / row['embree']:>17.1f} "
+            f"{row['embree']:>14.3f} {row['indexed']:>14.3f} {whole / row['indexed']:>25.1f} "
             f"{whole / row['triangles'] * 1e6:>12.2f} {row['trace']:>8.3f}"
         )
 

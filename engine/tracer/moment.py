@@ -112,7 +112,13 @@ class Moment:
         )
         return Integrator(
             self.geometry,
-            Accelerator(tri.vertices32, visible, self.still_triangles, self._shared),
+            Accelerator(
+                tri.vertices32,
+                visible,
+                self.still_triangles,
+                self._shared,
+                None if tri.points32 is None else (tri.points32, tri.corner_index),
+            ),
             self.materials,
             self.scene.world,
             self.settings,

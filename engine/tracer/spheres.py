@@ -144,9 +144,13 @@ class SphereSet:
                 np.nextafter(corners32, np.float32(np.inf)),
                 np.nextafter(corners32, np.float32(-np.inf)),
             )
-        triangles = corners32[:, _BOX_TRIANGLES].reshape(-1, 3, 3)
+        # the boxes' 8 corners each, indexed by their 12 triangles (embreex copies shared
+        # points once: a third of the time of 36 corners per box)
+        faces = _BOX_TRIANGLES[None] + 8 * np.arange(boxed.size)[:, None, None]
         self.boxed = boxed
-        self.proxies = EmbreeTriangles(triangles, np.repeat(np.arange(boxed.size), 12))
+        self.proxies = EmbreeTriangles(
+            corners32.reshape(-1, 3), np.repeat(np.arange(boxed.size), 12), faces.reshape(-1, 3)
+        )
         self.reach = 2.0 * np.sqrt(3.0) * float(half.max())  # largest box diagonal
         self.min_half = float(half.min())
 

@@ -101,3 +101,59 @@ def test_far_rays_that_cannot_reach_the_bounding_box_are_not_cast():
     hits = a.intersect("camera", o, d, np.array([np.inf, 10.0]))  # the second stops short
     assert (hits.prim == NO_HIT).all() and np.isinf(hits.t).all()
     assert all(len(o) == 0 or np.isfinite(np.concatenate([o.ravel(), t])).all() for o, t in calls)
+
+
+def _wavy_grid(n: int = 40):
+    """Points (p, 3) float32 of an n x n height field and its triangles' rows (m, 3)."""
+    x, y = np.meshgrid(np.linspace(0.0, 1.0, n + 1), np.linspace(0.0, 1.0, n + 1))
+    z = 0.1 * np.sin(7.0 * x) * np.cos(5.0 * y)
+    points = np.stack([x.ravel(), y.ravel(), z.ravel()], axis=1).astype(np.float32)
+    i = (np.arange(n)[:, None] * (n + 1) + np.arange(n)[None]).ravel()
+    rows = np.concatenate(
+        [np.stack([i, i + 1, i + n + 2], 1), np.stack([i, i + n + 2, i + n + 1], 1)]
+    )
+    return points, rows.astype(np.int32)
+
+
+def test_indexed_triangles_hit_exactly_as_their_corners_do():
+    """Embree given shared points and indices sees the same float32 triangles in the same
+    order as given their corners: the same primitive, t, u and v for every ray, also for a
+    subset of the triangles (whose points are renumbered)."""
+    points, rows = _wavy_grid()
+    corners = points[rows]
+    every = np.ones(len(rows), bool)
+    half = np.arange(len(rows)) % 3 != 0
+    visible = {"camera": every, "shadow": half}
+    flat = Accelerator(corners, visible)
+    indexed = Accelerator(corners, visible, indexed=(points, rows))
+    rng = np.random.default_rng(5)
+    o = np.column_stack([rng.random((4000, 2)), np.full(4000, 2.0)])
+    d = np.column_stack([rng.normal(0.0, 0.2, (4000, 2)), -np.ones(4000)])
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    for kind in visible:
+        a = flat.intersect(kind, o, d, np.full(4000, np.inf))
+        b = indexed.intersect(kind, o, d, np.full(4000, np.inf))
+        assert (a.prim != NO_HIT).mean() > 0.3
+        for name in ("prim", "t", "u", "v"):
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+
+
+def test_a_baked_scenes_points_and_indices_are_its_corners():
+    """Instances (one mirrored), a dropped zero-area triangle and two meshes: the placed
+    points gathered by the corner indices are exactly the corners Embree would be given."""
+    import scenes
+
+    from engine.tracer.geometry import bake
+
+    box = scenes.box_mesh((0.0, 0.0, 0.0), (1.0, 2.0, 3.0))
+    box.instances = np.stack(
+        [np.eye(4), np.diag([-1.0, 1.0, 1.0, 1.0]) @ scenes.translation((5, 0, 0))]
+    )
+    flat = scenes.grid_plane(-1, -1, 1, 1, cells=3)
+    flat.vertices = np.concatenate([flat.vertices, [[9.0, 9.0, 0.0]]])
+    flat.triangles = np.concatenate([flat.triangles, [[0, 1, 1]]])  # zero area: dropped
+    flat.material_ids = np.concatenate([flat.material_ids, [0]])
+    sc = scenes.scene(scenes.ortho_down((0.0, 0.0), 10.0, 4.0), scenes.materials({}), [box, flat])
+    triangles = bake(sc).triangles
+    np.testing.assert_array_equal(triangles.points32[triangles.corner_index], triangles.vertices32)
+    assert len(triangles) == 2 * 12 + 18
