@@ -92,8 +92,10 @@ def ambient_by_normal(texture: Texture) -> AmbientByNormal:
     """The world ``texture``'s ambient light by the normal (see
     :func:`engine.tracer.textures.environment`); a channel without light gets the
     constant 1. An equirectangular map's light above :func:`sun_threshold` within
-    SUN_RADIUS_RAD of its brightest texel is a sun lighting by its clamped cosine (for a
-    map :func:`split_sun` made a sun light of, what bright light it left: a second sun)."""
+    SUN_RADIUS_RAD of the centre of its bright texels holding the most light is a sun
+    lighting by its clamped cosine (for a map :func:`split_sun` made a sun light of, what
+    bright light it left: a second sun); a glossy lobe reads the rest prefiltered
+    (engine.tracer.glossy_world)."""
     radiance, sun_light, toward, grid = _projected(texture)
     mean = radiance[0] * Y00 + sun_light / (4.0 * np.pi)
     dark = mean <= 0.0
@@ -236,15 +238,13 @@ def split_sun(texture: ImageTexture) -> tuple[ImageTexture, MapSun] | None:
     threshold = sun_threshold(texture, linear)
     if threshold is None:
         return None
-    found, light = _brighter_than(texture, threshold)
-    if found.size == 0:
+    bright = _sun_texels(texture, linear, threshold)
+    if bright is None:
         return None
-    world, solid_angle = _texel_directions(texture, linear, found)
+    found, light, world, solid_angle, toward = bright
     glow = light @ LUMINANCE
     near = np.cos(SUN_RADIUS_RAD)
-    around = _strongest_group(world, (glow - threshold) * solid_angle, near)
-    centre = world[around].T @ (glow * solid_angle)[around]
-    excess = dot(world, centre / np.linalg.norm(centre)) > near  # around the sun's centre
+    excess = dot(world, toward) > near  # around the sun's centre
     found, light, world = found[excess], light[excess], world[excess]
     solid_angle, kept = solid_angle[excess], threshold / glow[excess]
     sun = light * ((1.0 - kept) * solid_angle)[:, None]
@@ -255,6 +255,21 @@ def split_sun(texture: ImageTexture) -> tuple[ImageTexture, MapSun] | None:
     half = float(np.arccos(max(1.0 - float(solid_angle.sum()) / (2.0 * np.pi), -1.0)))
     sun_light = MapSun(sun.sum(axis=0), centroid / np.linalg.norm(centroid), 2.0 * half)
     return replace(texture, pixels=pixels), sun_light
+
+
+def _sun_texels(texture: ImageTexture, linear: np.ndarray, threshold: float):
+    """(row-major indices (k,), linear RGB (k, 3), world directions (k, 3), solid angles
+    (k,) of the map's texels brighter than ``threshold``, and the unit direction toward
+    the centre of the group of them holding the most light: the sun's), None without any
+    such texel."""
+    found, light = _brighter_than(texture, threshold)
+    if found.size == 0:
+        return None
+    world, solid_angle = _texel_directions(texture, linear, found)
+    glow = light @ LUMINANCE
+    around = _strongest_group(world, (glow - threshold) * solid_angle, np.cos(SUN_RADIUS_RAD))
+    centre = world[around].T @ (glow * solid_angle)[around]
+    return found, light, world, solid_angle, centre / np.linalg.norm(centre)
 
 
 def _strongest_group(world: np.ndarray, power: np.ndarray, near: float) -> np.ndarray:
@@ -325,17 +340,13 @@ def _seen_in_world(lat, turn, cell, inverse) -> tuple[np.ndarray, np.ndarray]:
 
 def _image_projected(texture: ImageTexture, linear: np.ndarray):
     """:func:`_projected` of an equirectangular map, its sun's excess (above
-    :func:`sun_threshold`, within SUN_RADIUS_RAD of the brightest texel) taken out into
-    the sun's irradiance and direction."""
+    :func:`sun_threshold`, within SUN_RADIUS_RAD of the centre of the group of bright
+    texels holding the most light, as :func:`split_sun` finds it) taken out into the sun's
+    irradiance and direction."""
     threshold = sun_threshold(texture, linear)
-    peak, toward = -1.0, None
-    if threshold is not None:
-        for world, _, light in _texels(texture, linear):
-            glow = light @ LUMINANCE
-            brightest = int(np.argmax(glow))
-            if glow[brightest] > peak:
-                peak, toward = float(glow[brightest]), world[brightest]
-    has_sun = threshold is not None and peak > threshold
+    bright = None if threshold is None else _sun_texels(texture, linear, threshold)
+    toward = None if bright is None else bright[4]
+    has_sun = toward is not None
     near = np.cos(SUN_RADIUS_RAD)
     coefficients, sun_light, centroid = np.zeros((9, 3)), np.zeros(3), np.zeros(3)
     grid = _Grid()

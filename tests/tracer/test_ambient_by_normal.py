@@ -160,3 +160,19 @@ def test_a_hot_pixel_brighter_than_the_sun_but_holding_less_light_is_not_the_sun
     bright = texture.pixels.reshape(-1, 3)[:, 0] > 1000.0
     toward = directions[bright].mean(axis=0)
     np.testing.assert_allclose(sun.toward, toward / np.linalg.norm(toward), atol=1e-3)
+
+
+def test_an_ambient_only_sun_is_the_group_holding_the_most_light_too():
+    """In a map kept whole (here sRGB-encoded, so its sun stays ambient light) a hot pixel
+    1.55 times as bright as a sun texel once decoded (24000 against 20000 encoded), but
+    holding a quarter of the sun's light, is not taken for the sun either: the ambient sun
+    points at the 2 x 2 sun, as split_sun's does."""
+    texture, directions, _ = _sunny_world(20000.0)
+    pixels = np.array(texture.pixels)
+    pixels[20, 200] = 24000.0
+    kept_whole = replace(texture, pixels=pixels, srgb_encoded=True)
+    assert split_sun(kept_whole) is None
+    (toward,) = ambient_by_normal(kept_whole).suns
+    bright = texture.pixels.reshape(-1, 3)[:, 0] > 1000.0
+    expected = directions[bright].mean(axis=0)
+    np.testing.assert_allclose(toward, expected / np.linalg.norm(expected), atol=2e-3)
