@@ -20,6 +20,7 @@ import numpy as np
 
 from ..tracer import color_nodes, sky
 from ..tracer.color_nodes import COLOR_INPUTS, ColorNode
+from ..tracer.preetham import preetham_table
 from ..tracer.textures import (
     AttributeTexture,
     BrickTexture,
@@ -656,8 +657,8 @@ PHYSICAL_SKIES = ("SINGLE_SCATTERING", "MULTIPLE_SCATTERING")
 
 def _sky_placement(node) -> tuple[bool, float, float]:
     """Whether a Sky Texture node is read as Single Scattering, and its Sun Elevation and
-    Sun Rotation (radians); Preetham and Hosek-Wilkie are read as Multiple Scattering with
-    the sun along their Sun Direction."""
+    Sun Rotation (radians); Preetham and Hosek-Wilkie place the sun along their Sun
+    Direction."""
     if node.sky_type in PHYSICAL_SKIES:
         return node.sky_type == "SINGLE_SCATTERING", node.sun_elevation, node.sun_rotation
     x, y, z = (float(c) for c in node.sun_direction)
@@ -669,21 +670,24 @@ def _sky_placement(node) -> tuple[bool, float, float]:
 def sky_texture(node, ctx: TextureContext, groups: Groups) -> SkyTexture:
     """A Sky Texture node's colour (see engine.tracer.sky); its sun's disc is not in it."""
     physical = node.sky_type in PHYSICAL_SKIES
-    if not physical:
+    if node.sky_type == "HOSEK_WILKIE":
         ctx.notes.append(
-            f"{ctx.owner}: {node.name}'s {node.sky_type} sky read as Multiple Scattering "
+            f"{ctx.owner}: {node.name}'s Hosek-Wilkie sky read as Multiple Scattering "
             "with the sun along its Sun Direction"
         )
     single, elevation, rotation = _sky_placement(node)
-    table = sky.sky_table(
-        single,
-        float(elevation),
-        float(rotation),
-        float(node.altitude),
-        float(node.air_density),
-        float(node.aerosol_density),
-        float(node.ozone_density),
-    )
+    if node.sky_type == "PREETHAM":
+        table = preetham_table(*sky.placed_sun(elevation, rotation), float(node.turbidity))
+    else:
+        table = sky.sky_table(
+            single,
+            float(elevation),
+            float(rotation),
+            float(node.altitude),
+            float(node.air_density),
+            float(node.aerosol_density),
+            float(node.ozone_density),
+        )
     disc = None
     if physical and node.sun_disc:  # Preetham and Hosek-Wilkie draw no disc
         disc = sky.SunDisc(

@@ -314,7 +314,7 @@ def _sphere_hit(points: np.ndarray, directions: np.ndarray, radius: float) -> np
     return np.where((disc < 0.0) | ((c > 0.0) & (b > 0.0)) | (t <= 0.0), -1.0, t)
 
 
-def _table_directions(single: bool) -> tuple[np.ndarray, int]:
+def table_directions(single: bool) -> tuple[np.ndarray, int]:
     """(rows x columns, 3) unit directions of the table's cells (row-major) with the sun
     toward +X, and the number of rows."""
     if single:
@@ -332,7 +332,7 @@ def _table_directions(single: bool) -> tuple[np.ndarray, int]:
 def _sky_rgb(
     single: bool, elevation: float, altitude_m: float, air: float, aerosol: float, ozone: float
 ) -> np.ndarray:
-    directions, rows = _table_directions(single)
+    directions, rows = table_directions(single)
     sun = np.array([math.cos(elevation), 0.0, math.sin(elevation)])
     if single:
         xyz = _ss_sky(directions, sun, altitude_m, air, aerosol, ozone)

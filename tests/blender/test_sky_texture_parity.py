@@ -227,7 +227,28 @@ def test_a_transparent_film_hides_the_sky_and_its_disc_but_keeps_their_light(add
     np.testing.assert_allclose(clear[4, 4], opaque[4, 4], rtol=1e-6)  # the floor, lit alike
 
 
-def test_a_preetham_sky_is_read_as_multiple_scattering_with_its_sun_direction(addon):
+@pytest.mark.parametrize(
+    ("turbidity", "sun"),
+    [(2.2, (0.3, 0.5, 0.6)), (6.0, (0.8, 0.1, 0.1))],
+    ids=["clear", "hazy_low"],
+)
+@pytest.mark.parametrize("view", VIEWS)
+def test_a_preetham_sky_matches_cycles(addon, tmp_path, turbidity, sun, view):
+    """Preetham's model (engine.tracer.preetham) along wide views, a clear sky with a high
+    sun and a hazy one with a low sun: every channel's mean within 0.5 % of Cycles, and
+    pixels within 1 % on average (the table's interpolation). It used to be read as
+    Multiple Scattering, 3 times as bright."""
+    size = (24, 24)
+    scene, sky = _sky_scene(size, "PREETHAM", disc=False)
+    sky.turbidity, sky.sun_direction = turbidity, sun
+    rotation = tuple(map(math.radians, VIEWS[view]))
+    bs.add_camera(scene, location=(0, 0, 0), rotation=rotation, lens=18)
+    whitted, cycles = _both(scene, tmp_path)
+    np.testing.assert_allclose(whitted.mean(axis=(0, 1)), cycles.mean(axis=(0, 1)), rtol=0.005)
+    assert (np.abs(whitted - cycles) / np.maximum(cycles, 1e-3)).mean() < 0.01
+
+
+def test_a_preetham_sky_has_its_sun_along_its_direction_and_no_disc(addon):
     from whitted.engine.sync import sync_scene
     from whitted.engine.tracer.sky import sky_radiance
 
@@ -236,9 +257,19 @@ def test_a_preetham_sky_is_read_as_multiple_scattering_with_its_sun_direction(ad
     bs.add_camera(scene)
     notes: list[str] = []
     synced, _ = sync_scene(bpy.context.evaluated_depsgraph_get(), notes=notes)
-    assert any("PREETHAM sky read as Multiple Scattering" in note for note in notes), notes
+    assert not [note for note in notes if "Preetham" in note or "PREETHAM" in note], notes
     table = synced.world.background_texture.table
     np.testing.assert_allclose(table.sun_direction, (0.0, -0.6, 0.8), atol=1e-9)
     assert synced.world.sun is None  # Preetham's sky has no disc
     toward, away = sky_radiance(table, np.array([[0.0, -0.6, 0.8], [0.0, 0.6, 0.8]]))
     assert toward.sum() > 2.0 * away.sum()
+
+
+def test_a_hosek_wilkie_sky_is_read_as_multiple_scattering_and_noted(addon):
+    from whitted.engine.sync import sync_scene
+
+    scene, _ = _sky_scene((8, 8), "HOSEK_WILKIE")
+    bs.add_camera(scene)
+    notes: list[str] = []
+    sync_scene(bpy.context.evaluated_depsgraph_get(), notes=notes)
+    assert any("Hosek-Wilkie sky read as Multiple Scattering" in note for note in notes), notes

@@ -171,3 +171,39 @@ def test_the_disc_light_goes_through_the_colour_nodes_sample_by_sample():
     halved, same = sky.sun_disc_light(table, DIAMETER, lambda c: 0.5 * c)
     np.testing.assert_allclose(halved, 0.5 * plain, rtol=1e-12)
     np.testing.assert_allclose(same, toward, atol=1e-12)
+
+
+@pytest.mark.parametrize(("turbidity", "sun_zenith_deg"), [(2.0, 30.0), (5.0, 70.0)])
+def test_preethams_zenith_is_its_zenith_luminance_and_chromaticity(turbidity, sun_zenith_deg):
+    """Straight up, Perez's distribution is its own normalisation: Y is the paper's zenith
+    luminance (kcd/m^2) times Cycles' 0.06, (4.0453 T - 4.9710) tan chi - 0.2155 T + 2.4192
+    with chi = (4/9 - T/120)(pi - 2 theta_s), and x the zenith chromaticity's polynomial."""
+    from engine.tracer.preetham import preetham_xyz
+
+    theta = math.radians(sun_zenith_deg)
+    sun = np.array([math.sin(theta), 0.0, math.cos(theta)])
+    xyz = preetham_xyz(np.array([[0.0, 0.0, 1.0]]), sun, turbidity)[0]
+    t = turbidity
+    chi = (4.0 / 9.0 - t / 120.0) * (math.pi - 2.0 * theta)
+    luminance = 0.06 * ((4.0453 * t - 4.9710) * math.tan(chi) - 0.2155 * t + 2.4192)
+    x = (
+        t * t * (0.00166 * theta**3 - 0.00375 * theta**2 + 0.00209 * theta)
+        + t * (-0.02903 * theta**3 + 0.06377 * theta**2 - 0.03202 * theta + 0.00394)
+        + (0.11693 * theta**3 - 0.21196 * theta**2 + 0.06052 * theta + 0.25886)
+    )
+    assert xyz[1] == pytest.approx(luminance, rel=1e-12)
+    assert xyz[0] / xyz.sum() == pytest.approx(x, rel=1e-12)
+
+
+def test_preethams_ground_shows_the_horizons_colour():
+    """Zenith angles are clamped just above the horizon, so a direction below it reads the
+    horizon's light at the same angle from the sun (90 degrees from a sun on the horizon
+    along +X, for directions in the YZ plane)."""
+    from engine.tracer.preetham import preetham_xyz
+
+    sun = np.array([1.0, 0.0, 0.0])
+    below = np.array([0.0, math.cos(0.5), -math.sin(0.5)])
+    horizon = np.array([0.0, 1.0, 0.0])
+    seen = preetham_xyz(np.stack([below, horizon]), sun, 3.0)
+    np.testing.assert_allclose(seen[0], seen[1], rtol=1e-12)
+    assert seen[0, 1] > 0.0
