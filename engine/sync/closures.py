@@ -565,6 +565,7 @@ def to_row(closure: Closure, name: str) -> dict:
         # The share of the highlight that is the glint of what the mirror ray traces.
         "mirrored_highlight": _mirrored_share(closure) if mirror.max() > 0.0 else 0.0,
         "mirrored_width": float(closure.mirrored_width),
+        "mirror_glinted": _share(luminance(closure.mirrored), luminance(closure.mirror)),
         "mirror_rise": tuple(np.clip(closure.mirror_rise * scale, -mirror, 1.0 - mirror).tolist()),
         "ks_rise": tuple(closure.specular_rise.tolist()),
         "ka_rise": tuple(ka_rise.tolist()),

@@ -564,6 +564,13 @@ class Integrator:
             camera = r.path_class == aovs.CAMERA_PATH
             catching = np.flatnonzero(self.mat.shadow_catcher[hit_mat] & camera)
             unshadowed = np.zeros((len(r), 3)) if catching.size else None
+        split = None
+        if self.plan.reflection and depth < self.settings.max_depth:
+            # mirror rays go on only where their weight reaches Min Contribution: elsewhere
+            # the glints draw the lamps they would have seen
+            split = self._split_at(r, mat, coverage, entering, ns_f, view, catching, points)
+            reach = (r.weight * split.reflect).max(axis=1) >= self.settings.min_contribution
+            points = replace(points, mirrors_traced=reach)
         with stats.timed("shade"):
             local = shade(points, self.lighting, stats, highlights, unshadowed)
             if self.plan.textures:
@@ -581,9 +588,9 @@ class Integrator:
                 highlights[catching] = 0.0
         _scatter_add(buf.radiance, r.sample, r.weight * local)
 
-        split = None
         if self.light_passes:
-            split = self._split_at(r, mat, coverage, entering, ns_f, view, catching, points)
+            if split is None:
+                split = self._split_at(r, mat, coverage, entering, ns_f, view, catching, points)
             self._write_light(buf.aovs, r, local, highlights, glow, points, split, catching)
         if not (self.plan.reflection or self.plan.refraction):
             return None
@@ -736,7 +743,7 @@ class Integrator:
             if glinted.size:  # what the mirror's highlight drew of the lamp already
                 terms = self.lighting.terms
                 m = by[glinted]
-                share = terms.mirrored_share[m] * lamps.glint_weight(
+                share = terms.mirror_glinted[m] * lamps.glint_weight(
                     light, rows(rays.origin, at[glinted]), terms.mirrored_width[m]
                 )
                 seen[glinted] *= (1.0 - share)[:, None]

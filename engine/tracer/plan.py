@@ -238,6 +238,8 @@ def _ambient_occlusion(
         return False, "ambient occlusion: off, the ambient term is unoccluded (0 rays per hit)"
     if not has_occluders:
         return False, "ambient occlusion: off, nothing occludes"
+    if not world.ao_distance > 0.0:
+        return False, "ambient occlusion: off, the world's AO distance is 0"
     takes = (materials.ka[used] * materials.alpha[used, None]).max(axis=1) > 0.0
     takes |= np.abs(materials.ka_rise[used]).max(axis=1) > 0.0
     if not (max(world.ambient) > 0.0 and takes.any()):

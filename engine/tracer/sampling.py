@@ -32,6 +32,9 @@ R2_GENERATORS = (_R2_A1, _R2_A2)
 # at 4 to 64 samples); taking R2 points again would repeat the filter's pattern, shifted.
 _R4_PHI = 1.1673039782614187
 LENS_GENERATORS = (_R4_PHI**-3, _R4_PHI**-4)
+# The ambient occlusion rays take R4's first two coordinates: with R2 they would repeat the
+# pixel filter's pattern within each pixel (a sample's ray tied to its place in the pixel)
+AMBIENT_GENERATORS = (_R4_PHI**-1, _R4_PHI**-2)
 
 
 def _hash32(x: np.ndarray) -> np.ndarray:
@@ -96,12 +99,13 @@ def pixel_samples_2d(
 def pixel_spread_2d(
     pixel: np.ndarray, sample: np.ndarray, count: int, key: int, dimension: int, seed: int = 0
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Points ``sample * count .. sample * count + count - 1`` of the R2 set rotated per
-    (pixel, ``key``), shape (count, n) for samples ``sample`` (n,) of pixels ``pixel``
-    (n,): the ``count`` points of each sample spread over the square, and the points of a
-    pixel's samples together, so a pixel's samples share out one well-spread set."""
+    """Points ``sample * count .. sample * count + count - 1`` of the Kronecker set of
+    AMBIENT_GENERATORS rotated per (pixel, ``key``), shape (count, n) for samples
+    ``sample`` (n,) of pixels ``pixel`` (n,): the ``count`` points of each sample spread
+    over the square, and the points of a pixel's samples together, so a pixel's samples
+    share out one well-spread set."""
     index = np.asarray(sample, np.int64)[None, :] * count + np.arange(count)[:, None]
-    u, v = r2_points(index)
+    u, v = r2_points(index, AMBIENT_GENERATORS)
     ru = hash_uniform(pixel, key, dimension, seed)
     rv = hash_uniform(pixel, key, dimension + 1, seed)
     return _wrap(u + ru), _wrap(v + rv)

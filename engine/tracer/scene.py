@@ -147,6 +147,10 @@ class Materials:
     # which splits a lamp with a size between their glint and the mirror ray
     # (engine.tracer.lamps.glint_weight); missing: the highlight's own, from its exponent
     mirrored_width: np.ndarray | None = None
+    # (n,) in [0, 1]: the share of the mirror reflectance whose lobes also draw the glint
+    # (a coat's mirror draws none); what the mirror ray leaves of a lamp with a size to the
+    # glint is this times the glint's weight. Missing: all of it
+    mirror_glinted: np.ndarray | None = None
     # Fresnel's rise toward grazing views (engine.tracer.grazing): seen at view cosine c, a
     # term X is X + X_rise S(c), S 0 facing the surface and 1 at grazing, shaped by exact
     # Fresnel of index ratio ``grazing_eta`` for the share ``grazing_dielectric`` and by
@@ -223,6 +227,8 @@ class Materials:
             self.pass_index = np.zeros(rows, np.int32)
         if self.mirrored_highlight is None:
             self.mirrored_highlight = np.zeros(rows)
+        if self.mirror_glinted is None:
+            self.mirror_glinted = np.ones(rows)
         if self.mirrored_width is None:
             self.mirrored_width = lobe_width(self.shininess)
         if self.crypto is None:
@@ -354,6 +360,7 @@ class Materials:
             glossy_tint_mean=col("glossy_tint_mean").reshape(-1, 3),
             pass_index=col("pass_index", np.int32),
             mirrored_highlight=col("mirrored_highlight"),
+            mirror_glinted=np.array([r.get("mirror_glinted", 1.0) for r in get], np.float64),
             mirrored_width=np.array(
                 [r.get("mirrored_width", lobe_width(r["shininess"])) for r in get],
                 np.float64,

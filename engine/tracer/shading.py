@@ -107,9 +107,10 @@ class ShadingPoints:
     # (n,) Fresnel's rise toward grazing views at the points (:func:`view_rise`); None: no
     # point's material has one
     rise: np.ndarray | None = None
-    # mirror rays go on from these points: what they see of a light is left out of the
-    # glints of smooth lobes (Materials.mirrored_highlight); at the depth limit it is not
-    mirrors_traced: bool = True
+    # mirror rays go on from these points (all, none, or (n,) bool: past the depth limit
+    # and below Min Contribution they do not): what they see of a light is left out of the
+    # glints of smooth lobes there (Materials.mirrored_highlight), and only there
+    mirrors_traced: bool | np.ndarray = True
     # (n,) the hit each point shades (the points of one hit, the shaders of a per-hit Mix
     # Shader, share its shadow rays); None: every point is its own hit
     hit: np.ndarray | None = None
@@ -148,7 +149,7 @@ class ShadingPoints:
         arrays = {
             f.name: getattr(self, f.name)[run]
             for f in fields(self)
-            if f.name not in ("depth", "mirrors_traced") and getattr(self, f.name) is not None
+            if isinstance(getattr(self, f.name), np.ndarray)
         }
         return replace(self, **arrays)
 
@@ -165,6 +166,7 @@ class MaterialTerms:
     has_highlight: np.ndarray  # (M,) bool: Ks > 0 in a channel
     mirrored_share: np.ndarray  # (M,) share of the highlight its mirror ray traces
     mirrored_width: np.ndarray  # (M,) radians, the width of the lobes the mirror ray traces
+    mirror_glinted: np.ndarray  # (M,) the share of the mirror whose lobes draw the glint
     view_ratios: np.ndarray  # (M, cosines) the lobe's view albedo ratios (lobes.view_ratio_rows)
     responds: np.ndarray  # (M,) bool: reflects light directly (diffuse or highlight)
     # Fresnel's rise toward grazing views (engine.tracer.grazing), the terms above gain
@@ -232,6 +234,12 @@ class MaterialTerms:
             has_highlight,
             np.clip(np.asarray(materials.mirrored_highlight, np.float64), 0.0, 1.0),
             np.asarray(materials.mirrored_width, np.float64),
+            # a highlight with no glint of the mirror's lobes leaves the mirror all of a lamp
+            np.where(
+                np.asarray(materials.mirrored_highlight, np.float64) > 0.0,
+                np.clip(np.asarray(materials.mirror_glinted, np.float64), 0.0, 1.0),
+                0.0,
+            ),
             view_ratios,
             has_highlight | (diffuse.max(axis=1) > 0.0),
             rises,
@@ -434,7 +442,12 @@ def _shade_run(
     e = terms.shininess[m[spec_rows]]
     mirrored = terms.mirrored_share[m[spec_rows]]
     mirrored_width = terms.mirrored_width[m[spec_rows]]
-    any_mirrored = points.mirrors_traced and bool(mirrored.any())
+    traced = points.mirrors_traced
+    if np.ndim(traced):  # only where the mirror ray goes on does it take the glint's share
+        mirrored = mirrored * traced[spec_rows]
+        any_mirrored = bool(mirrored.any())
+    else:
+        any_mirrored = bool(traced) and bool(mirrored.any())
     textured_lobes, lobe_scale = None, None
     if points.roughness is not None:
         lobe_scale, e, textured_lobes = _rough_lobes(points.roughness[spec_rows], e)

@@ -65,5 +65,8 @@ def test_a_short_distance_keeps_the_occlusion_to_the_cubes_foot(addon, tmp_path)
     """Within 0.05 m only what touches the floor occludes it: the floor away from the cube
     takes the whole ambient light."""
     whitted = _render("WHITTED", tmp_path, distance=0.05)
-    far = np.hypot(*np.mgrid[-15.5:16.5, -15.5:16.5]) > 8.0  # beyond 1 m from the centre
+    radius = np.hypot(*np.mgrid[-15.5:16.5, -15.5:16.5])
+    far = radius > 8.0  # beyond 1 m from the centre
     assert whitted[far] == pytest.approx(GREY, rel=1e-5)
+    foot = (radius > 4.0) & (radius < 4.8) & (whitted > 1e-3)  # the floor along the faces
+    assert whitted[foot].mean() < 0.97 * GREY

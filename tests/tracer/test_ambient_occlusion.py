@@ -81,7 +81,7 @@ def test_a_pixels_samples_share_out_one_set_of_directions():
     rgb, _ = _floor_under(1.0, rays=4, samples=16)
     error = rgb[..., 0] / KA - 0.25
     assert np.sqrt((error**2).mean()) < 0.025
-    assert np.abs(error).max() < 0.06
+    assert np.abs(error).max() < 0.07
 
 
 def test_ambient_occlusion_does_not_depend_on_tiles_or_threads():

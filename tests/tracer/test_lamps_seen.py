@@ -307,3 +307,74 @@ def test_the_camera_sees_a_sun_past_its_clip_end_where_rays_escape():
     expected = strength / (math.pi * math.sin(angle / 2) ** 2)
     assert rgb[y > 0.3] == pytest.approx(np.full(((y > 0.3).sum(), 3), expected), rel=1e-6)
     assert (rgb[y < -0.3] == 0.0).all()
+
+
+def _half_mirrored_floor_sum(width: float) -> float:
+    """The image sum of a floor whose highlight is half a smooth lobe's glint (mirrored
+    share 0.5, its mirror 0.5 G) and half a rough lobe's, under a 10 cm bulb: ``width`` 0
+    leaves the bulb to the mirror ray, 10 to the glint."""
+    from engine.tracer.lobes import blinn_phong_albedo
+
+    g, e = 0.5, 400.0
+    floor = {
+        "kd": BLACK,
+        "ka": BLACK,
+        "ks": (g / float(blinn_phong_albedo(e)),) * 3,
+        "shininess": e,
+        "mirror": (0.5 * g,) * 3,
+        "mirrored_highlight": 0.5,
+        "mirrored_width": width,
+    }
+    light = scenes.point_light((0.0, 0.0, 2.0), 500.0, radius_m=0.1, visible_to_camera=False)
+    sc = scenes.scene(
+        scenes.ortho_down((0.0, 0.0), 5.0, 1.6, clip_start=0.01),
+        scenes.materials(floor),
+        [scenes.grid_plane(-5, -5, 5, 5)],
+        lights=[light],
+    )
+    image, _ = scenes.render(sc, scenes.settings(96, 96, samples=4, shadow_samples=16))
+    return float(image.rgba[..., :3].astype(np.float64).sum())
+
+
+def test_a_half_mirrored_highlight_shows_a_lamp_once_whichever_draws_it():
+    """The mirror ray carries only the smooth lobe, so it leaves the glint's weight of a
+    lamp to the glint, not the mirrored share times it: drawn by the mirror or by the
+    glint, the floor reflects the same light (it was 25 % more by the glint)."""
+    by_mirror, by_glint = _half_mirrored_floor_sum(0.0), _half_mirrored_floor_sum(10.0)
+    assert by_glint == pytest.approx(by_mirror, rel=0.02)
+
+
+def test_a_mirror_below_min_contribution_leaves_the_lamp_to_its_glint():
+    """A faint perfect mirror (0.0008, below Min Contribution 0.001, so no mirror ray goes
+    on) still shows a small sun, by its glint, about as much as the mirror ray shows with
+    every ray traced (it showed nothing: the perfect mirror's glint of a sized lamp is
+    left to a mirror ray that was never cast)."""
+    from engine.tracer.lobes import blinn_phong_albedo
+
+    m = 8e-4
+    mat = {
+        "kd": BLACK,
+        "ka": BLACK,
+        "ks": (m / float(blinn_phong_albedo(10000.0)),) * 3,
+        "shininess": 10000.0,
+        "mirror": (m,) * 3,
+        "mirrored_highlight": 1.0,
+        "mirrored_width": 0.0,
+    }
+    sun = scenes.sun_light(
+        (0.0, 0.0, -1.0), 3.0, angle_rad=math.radians(0.526), visible_to_camera=False
+    )
+    sums = []
+    for threshold in (1e-3, 1e-6):
+        sc = scenes.scene(
+            scenes.perspective_camera(scenes.translation((0.0, 0.0, 5.0)), lens_mm=150.0),
+            scenes.materials(mat),
+            [scenes.grid_plane(-20, -20, 20, 20)],
+            lights=[sun],
+        )
+        settings = scenes.settings(32, 32, samples=4, min_contribution=threshold)
+        image, _ = scenes.render(sc, settings)
+        sums.append(float(image.rgba[..., 0].astype(np.float64).sum()))
+    culled, traced = sums
+    assert traced > 0.0
+    assert culled == pytest.approx(traced, rel=0.25)  # the glint's blur: 18 % more here
