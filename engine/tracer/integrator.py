@@ -11,6 +11,7 @@ contribution threshold or past the depth limit.
 
 from __future__ import annotations
 
+import itertools
 import threading
 from dataclasses import dataclass, replace
 
@@ -21,7 +22,13 @@ from .accel import NO_HIT, Accelerator
 from .bump import BARYCENTRIC_STEP, bumped_normals
 from .errors import RenderAborted
 from .geometry import SceneGeometry
-from .irradiance import ambient_ratio, lobe_ratio, radiance_ratio
+from .irradiance import (
+    ambient_ratio,
+    ambient_sun_light,
+    ambient_sun_parts,
+    lobe_ratio,
+    radiance_ratio,
+)
 from .lights import Emitter
 from .lobes import lobe_width, shininess_from_roughness
 from .normal_maps import mapped_normals, valid_reflection_normals
@@ -37,12 +44,14 @@ from .sampling import (
 from .scene import MAX_MIX_DEPTH, DisplacementMethod, FresnelMode, LightType, Materials, World
 from .settings import RenderSettings
 from .shading import (
+    SAMPLES_PER_RUN,
     Lighting,
     MaterialTerms,
     ShadingPoints,
     ambient_visibility,
     emitted_light,
     occlusion_visibility,
+    run_bounds,
     shade,
     surface_world_light,
     textured_world_light,
@@ -665,7 +674,10 @@ class Integrator:
         by it, glass tinting them as it tints the lamps' shadows; 1 at points that take no
         ambient light, which cast none. Under a world that varies with direction each ray
         weighs by the world's radiance along it (irradiance.radiance_ratio), so a blocked
-        bright sky takes more than a blocked dark ground."""
+        bright sky takes more than a blocked dark ground, and a sun kept in the ambient
+        light (AmbientByNormal.suns) takes one ray toward it. The points go in runs of
+        about SAMPLES_PER_RUN rays, a hit's points together, so memory stays bounded
+        whatever k (each point's rays do not depend on the runs)."""
         k, n = self.settings.ambient_occlusion_samples, len(points.material)
         terms = self.lighting.terms
         takes = (np.abs(terms.ka_world).max(axis=1) > 0.0) | (
@@ -674,6 +686,18 @@ class Integrator:
         takes = takes[points.material]
         if coverage is not None:
             takes = takes & (coverage > 0.0)
+        share = np.ones((n, 3))
+        bounds = run_bounds(n, max(1, SAMPLES_PER_RUN // k), points.hit)
+        for start, end in itertools.pairwise(bounds):
+            run = slice(start, end)
+            if takes[run].any():
+                share[run] = self._open_sky_run(points.part(run), takes[run], k, stats)
+        return share
+
+    def _open_sky_run(self, points: ShadingPoints, takes: np.ndarray, k: int, stats) -> np.ndarray:
+        """(n, 3) :meth:`_open_sky` of one run of points, ``takes`` (n,) those that take
+        ambient light."""
+        n = len(points.material)
         u, v = pixel_spread_2d(
             points.pixel, points.sample, k, points.depth, AMBIENT_DIMENSION, self.settings.seed
         )
@@ -682,24 +706,38 @@ class Integrator:
         t, b = orthonormal_basis(points.ns)
         t, b, ns = components(t)[:, None], components(b)[:, None], components(points.ns)[:, None]
         direction = t * x + b * y + ns * z  # (3, k, n)
-        cast = takes & (dot_components(direction, components(points.ng)) > 0.0)
+        ng = components(points.ng)
+        cast = takes & (dot_components(direction, ng) > 0.0)
         distance = np.full((k, n), self.world.ao_distance)
-        reached = ambient_visibility(
-            points, direction, distance, cast, self.lighting.shadows, stats
-        )
+        shadows = self.lighting.shadows
+        reached = ambient_visibility(points, direction, distance, cast, shadows, stats)
         ambient = self.world.ambient_by_normal
         if ambient is None:
             share = reached.mean(axis=-2)  # (n,), or (3, n) behind glass
             share = np.repeat(share[None], 3, axis=0) if share.ndim == 1 else share
-        else:
-            weight = radiance_ratio(ambient, direction.reshape(3, -1).T).T.reshape(3, k, n)
-            seen = reached if reached.ndim == 3 else reached[None]
-            total = weight.sum(axis=1)
-            lit = total > 0.0
-            share = np.where(
-                lit, (seen * weight).sum(axis=1) / np.where(lit, total, 1.0), seen.mean(axis=1)
-            )
-        return np.where(takes, share, 1.0).T.copy()
+            return np.where(takes, share, 1.0).T.copy()
+        weight = radiance_ratio(ambient, direction.reshape(3, -1).T).T.reshape(3, k, n)
+        seen = reached if reached.ndim == 3 else reached[None]
+        total = weight.sum(axis=1)
+        lit = total > 0.0
+        share = np.where(
+            lit, (seen * weight).sum(axis=1) / np.where(lit, total, 1.0), seen.mean(axis=1)
+        ).T  # (n, 3)
+        if len(ambient.suns) and points.sky is not None:
+            # the harmonics' part takes the rays' share, each kept sun its own ray's
+            sky = points.sky
+            gathered = sky - ambient_sun_light(ambient, points.ns)  # the harmonics' part
+            gathered = gathered * share
+            for sun, part in zip(ambient.suns, ambient_sun_parts(ambient, points.ns), strict=True):
+                toward = np.broadcast_to(sun[:, None, None], (3, 1, n))
+                aimed = takes & (dot_components(toward, ng) > 0.0) & (part.max(axis=1) > 0.0)
+                seen_sun = ambient_visibility(
+                    points, np.ascontiguousarray(toward), distance[:1], aimed, shadows, stats
+                )
+                seen_sun = seen_sun[:, 0].T if seen_sun.ndim == 3 else seen_sun[0][:, None]
+                gathered = gathered + part * seen_sun
+            share = np.where(sky > 0.0, gathered / np.where(sky > 0.0, sky, 1.0), share)
+        return np.where(takes[:, None], share, 1.0)
 
     def _see_world(self, buf, sample, direction, weight, see_through, path_class) -> None:
         """The world seen along ``direction`` (k, 3) by rays of ``weight`` (k, 3) reaching

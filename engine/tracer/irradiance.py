@@ -120,10 +120,24 @@ def ambient_ratio(ambient: AmbientByNormal, normals: np.ndarray) -> np.ndarray:
     ratio = harmonics[:, :1] * coefficients[0]
     for k in range(1, 9):
         ratio += harmonics[:, k : k + 1] * coefficients[k]
-    ratio = np.maximum(ratio, 0.0)
-    for sun, share in zip(ambient.suns, ambient.sun_shares, strict=True):
-        ratio += np.maximum(dot(normals, sun), 0.0)[:, None] * share
-    return ratio
+    return np.maximum(ratio, 0.0) + ambient_sun_light(ambient, normals)
+
+
+def ambient_sun_parts(ambient: AmbientByNormal, normals: np.ndarray) -> list[np.ndarray]:
+    """(n, 3) per kept sun (AmbientByNormal.suns): its share of the ambient light at unit
+    ``normals`` (n, 3) over the world's mean, its clamped cosine times its share."""
+    return [
+        np.maximum(dot(normals, sun), 0.0)[:, None] * share
+        for sun, share in zip(ambient.suns, ambient.sun_shares, strict=True)
+    ]
+
+
+def ambient_sun_light(ambient: AmbientByNormal, normals: np.ndarray) -> np.ndarray:
+    """(n, 3) the kept suns' part of :func:`ambient_ratio` at unit ``normals``."""
+    total = np.zeros((normals.shape[0], 3))
+    for part in ambient_sun_parts(ambient, normals):
+        total += part
+    return total
 
 
 def radiance_ratio(ambient: AmbientByNormal, directions: np.ndarray) -> np.ndarray:

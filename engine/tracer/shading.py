@@ -396,7 +396,7 @@ def shade(
     if n <= step:
         return _shade_run(points, lighting, stats, highlights, unshadowed)
     out = np.empty((n, 3))
-    bounds = _run_bounds(n, step, points.hit)
+    bounds = run_bounds(n, step, points.hit)
     for start, stop in itertools.pairwise(bounds):
         run = slice(start, stop)
         parts = (None if a is None else a[run] for a in (highlights, unshadowed))
@@ -404,7 +404,7 @@ def shade(
     return out
 
 
-def _run_bounds(n: int, step: int, hit: np.ndarray | None) -> list[int]:
+def run_bounds(n: int, step: int, hit: np.ndarray | None) -> list[int]:
     """Where the runs of about ``step`` of the ``n`` points start (and the end): every
     ``step``, moved on to the next hit where the points of one ``hit`` (n,) sit together,
     so a hit's points share a run (and their shadow rays, whatever the tile size)."""

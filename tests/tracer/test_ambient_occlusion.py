@@ -104,3 +104,56 @@ def test_under_a_rising_world_each_ray_weighs_by_the_light_it_would_bring():
     )
     rgb, _ = _floor_under(1.0, distance=2.0, world=world)
     assert rgb.mean() == pytest.approx(KA / 3.0, rel=0.01)
+
+
+def test_a_sun_kept_in_the_ambient_light_is_occluded_by_its_own_ray():
+    """An 8-bit map (its sun stays ambient light, no lamp) of a dim sky and a 255 sun 45
+    degrees up, a box hiding the sun from the floor: the floor keeps the open share of
+    the sky and none of the sun, within 6 % of the brute-force sum over directions (the
+    hemisphere's rays alone left it 42 % too bright)."""
+    from engine.tracer.textures import (
+        Extension,
+        ImageTexture,
+        TextureCoordinates,
+        environment,
+        environment_mean,
+    )
+
+    h = 128
+    latitude = ((np.arange(h) + 0.5) / h - 0.5) * np.pi
+    pixels = np.full((h, 2 * h, 3), 1, np.uint8)
+    sun_texels = (np.abs(latitude - np.radians(45.0)) < np.radians(3.0))[:, None] & (
+        np.abs(np.arange(2 * h) - h // 2) <= 2
+    )[None, :]
+    pixels[sun_texels] = 255
+    texture = ImageTexture(
+        pixels, extension=Extension.REPEAT, coordinates=TextureCoordinates.GENERATED
+    )
+    ambient = ambient_by_normal(texture)
+    (sun,) = ambient.suns
+    directions = np.random.default_rng(0).normal(size=(400000, 3))
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    up = directions[directions[:, 2] > 0.0]
+    radiance = environment(texture, up)[:, 0]
+    box_lo, box_hi = 1.5 * sun - 0.6, 1.5 * sun + 0.6
+    with np.errstate(divide="ignore"):
+        near = np.minimum(box_lo / up, box_hi / up).max(axis=1)
+        far = np.maximum(box_lo / up, box_hi / up).min(axis=1)
+    open_ = ~(far >= np.maximum(near, 0.0))
+    truth = KA * 2.0 * (radiance * up[:, 2] * open_).mean()  # Ka E / pi, Monte Carlo
+    world = World(
+        background=(1.0, 1.0, 1.0),
+        ambient=tuple(environment_mean(texture).tolist()),
+        background_texture=texture,
+        ambient_by_normal=ambient,
+        ao_distance=50.0,
+    )
+    floor = {"kd": scenes.BLACK, "ka": (KA,) * 3, "ks": scenes.BLACK, "mirror": scenes.BLACK}
+    sc = scenes.scene(
+        scenes.ortho_down((0.0, 0.0), 0.3, 0.2, clip_start=0.01),
+        scenes.materials(floor),
+        [scenes.grid_plane(-100, -100, 100, 100), scenes.box_mesh(box_lo, box_hi)],
+        world=world,
+    )
+    image, _ = scenes.render(sc, scenes.settings(8, 8, ambient_occlusion_samples=64, samples=4))
+    assert image.rgba[..., 0].mean() == pytest.approx(truth, rel=0.06)
