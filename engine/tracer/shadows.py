@@ -205,15 +205,17 @@ class ShadowTester:
 
     def _crossing_transmission(self, d, ng, mat) -> np.ndarray:
         """What of the light passes a crossing of materials ``mat`` (their cut-out masks
-        aside): the transmitted share (1 - alpha) past Fresnel, times the tint."""
+        aside): the transmitted share (1 - alpha) past Fresnel, times the tint. A shadow
+        ray goes straight, so its angle to the surface is the one the light meets it at
+        outside: Fresnel is taken from that side, entering and leaving alike (by
+        reciprocity a slab's exit reflects what its entry does). Taken from inside at the
+        straight angle, every ray past the critical angle (41.8 degrees for glass) would
+        be totally reflected, which the bent light never is."""
         alpha = self.mat.alpha[mat]
         mode = self.mat.fresnel[mat]
         ior = self.mat.ior[mat]
-        cos_d = dot(d, ng)
-        entering = cos_d < 0.0
-        n_v = np.where(entering, 1.0, ior)
-        n_t = np.where(entering, ior, 1.0)
-        cos_i = np.abs(cos_d)
+        n_v, n_t = np.ones_like(ior), ior
+        cos_i = np.abs(dot(d, ng))
         cos_t, tir = refraction_cosine(cos_i, n_v / n_t)
         kept = (1.0 - alpha) * (1.0 - fresnel_by_mode(mode, cos_i, cos_t, n_v, n_t, tir))
         tint = self.mat.transmission[mat]

@@ -8,6 +8,8 @@ twice, so it leaves with C^2; with CONSTANT Fresnel nothing else is reflected.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 import scenes
@@ -190,3 +192,39 @@ def test_highlights_behind_coloured_glass_are_tinted_as_the_diffuse_light():
     assert (unshadowed[:, inside] > 1.05 * plain[:, inside]).any()  # the highlight shows
     want = unshadowed[:, inside] * np.power(TINT, 4)
     np.testing.assert_allclose(got[:, inside], want, rtol=1e-5)
+
+
+def test_a_sun_past_the_critical_angle_shines_through_a_glass_slab_by_fresnel_twice():
+    """A sun 60 degrees off the normal through a clear slab of exact-Fresnel glass (IOR
+    1.5), which the camera does not see: the floor behind keeps (1 - R)^2 of its light,
+    R the unpolarised Fresnel reflectance at 60 degrees from air, taken at both faces (a
+    straight shadow ray meets the exit face at 60 degrees too, past glass's critical 41.8
+    degrees, and was wrongly totally reflected there)."""
+    theta = math.radians(60.0)
+    sun = sun_light((-math.sin(theta), 0.0, -math.cos(theta)), 3.0)
+    clear = {**glass(1.5, FresnelMode.EXACT), "transmission": (1.0, 1.0, 1.0)}
+    floor = diffuse((0.5, 0.5, 0.5))
+    images = []
+    for x in (0.0, 50.0):
+        lo, hi = np.array(SLAB[0]), np.array(SLAB[1])
+        lo[0] += x
+        hi[0] += x
+        slab = box_mesh(lo, hi, material=1)
+        slab.visible_to_camera = False
+        sc = scenes.scene(
+            ortho_down((0.0, 0.0), 5.0, 4.0),
+            materials(floor, clear),
+            [grid_plane(-20, -20, 20, 20, material=0), slab],
+            lights=[sun],
+        )
+        image, _ = render(sc, settings(16, 16))
+        images.append(image.rgba[..., 0].astype(np.float64))
+    through, open_ = images
+    xs = (np.arange(16) + 0.5) / 16 * 4.0 - 2.0
+    behind = xs < -1.15  # the shadow rays cross the slab's bottom and top faces only
+    cos_t = math.sqrt(1.0 - (math.sin(theta) / 1.5) ** 2)
+    cos_i = math.cos(theta)
+    rs = ((cos_i - 1.5 * cos_t) / (cos_i + 1.5 * cos_t)) ** 2
+    rp = ((1.5 * cos_i - cos_t) / (1.5 * cos_i + cos_t)) ** 2
+    passed = (1.0 - 0.5 * (rs + rp)) ** 2
+    np.testing.assert_allclose(through[:, behind], open_[:, behind] * passed, rtol=1e-5)
