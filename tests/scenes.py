@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from engine.tracer.irradiance import ambient_by_normal
 from engine.tracer.renderer import Image, Renderer
 from engine.tracer.scene import (
     AreaShape,
@@ -354,6 +355,19 @@ def rising_world_map(height: int = 256, mapping: np.ndarray | None = None) -> Im
         extension=Extension.REPEAT,
         coordinates=TextureCoordinates.GENERATED,
         mapping=np.eye(4) if mapping is None else mapping,
+    )
+
+
+def rising_world() -> World:
+    """A world whose background and ambient light are :func:`rising_world_map` (mean 1),
+    the film clear where it is seen."""
+    texture = rising_world_map()
+    return World(
+        background=(1.0, 1.0, 1.0),
+        ambient=(1.0, 1.0, 1.0),
+        camera_sees_background=False,
+        background_texture=texture,
+        ambient_by_normal=ambient_by_normal(texture),
     )
 
 

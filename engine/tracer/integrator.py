@@ -48,7 +48,6 @@ from .shading import (
     Lighting,
     MaterialTerms,
     ShadingPoints,
-    ambient_visibility,
     emitted_light,
     occlusion_visibility,
     run_bounds,
@@ -710,7 +709,9 @@ class Integrator:
         cast = takes & (dot_components(direction, ng) > 0.0)
         distance = np.full((k, n), self.world.ao_distance)
         shadows = self.lighting.shadows
-        reached = ambient_visibility(points, direction, distance, cast, shadows, stats)
+        reached = occlusion_visibility(
+            points, direction, distance, cast, shadows, stats, glass_blocks=False
+        )
         ambient = self.world.ambient_by_normal
         if ambient is None:
             share = reached.mean(axis=-2)  # (n,), or (3, n) behind glass
@@ -731,8 +732,14 @@ class Integrator:
             for sun, part in zip(ambient.suns, ambient_sun_parts(ambient, points.ns), strict=True):
                 toward = np.broadcast_to(sun[:, None, None], (3, 1, n))
                 aimed = takes & (dot_components(toward, ng) > 0.0) & (part.max(axis=1) > 0.0)
-                seen_sun = ambient_visibility(
-                    points, np.ascontiguousarray(toward), distance[:1], aimed, shadows, stats
+                seen_sun = occlusion_visibility(
+                    points,
+                    np.ascontiguousarray(toward),
+                    distance[:1],
+                    aimed,
+                    shadows,
+                    stats,
+                    glass_blocks=False,
                 )
                 seen_sun = seen_sun[:, 0].T if seen_sun.ndim == 3 else seen_sun[0][:, None]
                 gathered = gathered + part * seen_sun

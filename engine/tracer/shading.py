@@ -750,29 +750,17 @@ def occlusion_visibility(
     cast: np.ndarray,
     shadows: ShadowTester,
     stats: Stats,
+    glass_blocks: bool = True,
 ) -> np.ndarray:
     """(k, n) (or (3, k, n) behind coloured glass) share of rays along ``direction``
     (3, k, n) from the points that nothing stops within ``distance`` (k, n), for the rays
-    ``cast`` (k, n) bool, as shadow rays go but stopped by refracting glass (the Ambient
-    Occlusion pass, as Cycles')."""
+    ``cast`` (k, n) bool, as shadow rays go: stopped by refracting glass with
+    ``glass_blocks`` (the Ambient Occlusion pass, as Cycles'), else tinted by it as the
+    lamps' shadows are (the ambient term's occlusion)."""
     starts = _shadow_starts(points)
-    return _visibility(points, starts, direction, distance, cast, shadows, stats, None, True)
-
-
-def ambient_visibility(
-    points: ShadingPoints,
-    direction: np.ndarray,
-    distance: np.ndarray,
-    cast: np.ndarray,
-    shadows: ShadowTester,
-    stats: Stats,
-) -> np.ndarray:
-    """(k, n) (or (3, k, n) behind coloured glass) share of the world's light along
-    ``direction`` (3, k, n) that reaches the points past what lies within ``distance``
-    (k, n), for the rays ``cast`` (k, n) bool: shadow rays that every caster stops and
-    glass tints, as the lamps' shadows are cast."""
-    starts = _shadow_starts(points)
-    return _visibility(points, starts, direction, distance, cast, shadows, stats)
+    return _visibility(
+        points, starts, direction, distance, cast, shadows, stats, None, glass_blocks
+    )
 
 
 def _shadow_starts(points: ShadingPoints) -> ShadowStarts:

@@ -178,6 +178,18 @@ def test_mix_shader_blends_diffuse_and_glossy_by_its_factor(addon, row):
     assert r["mirror"] == pytest.approx((0.25, 0.25, 0.25))
 
 
+def _two_glossy_lobes(name: str, roughness_a: float, roughness_b: float):
+    """A material mixing two Glossy BSDFs of the given roughnesses half and half."""
+    material, tree, output = _nodes(name)
+    mix = tree.nodes.new("ShaderNodeMixShader")
+    for slot, roughness in ((1, roughness_a), (2, roughness_b)):
+        glossy = tree.nodes.new("ShaderNodeBsdfGlossy")
+        glossy.inputs["Roughness"].default_value = roughness
+        tree.links.new(glossy.outputs[0], mix.inputs[slot])
+    tree.links.new(mix.outputs[0], output.inputs["Surface"])
+    return material
+
+
 @pytest.mark.parametrize(
     ("roughness_a", "roughness_b", "share"),
     [(0.02, 0.02, 1.0), (0.5, 0.5, 0.0), (0.02, 0.5, None)],
@@ -188,13 +200,7 @@ def test_the_mirrored_share_of_a_highlight_is_its_smooth_lobes_albedo(
 ):
     """Emissive surfaces skip the highlight's mirrored share (engine.tracer.shading): all
     of a smooth lobe, none of a rough one, the smooth lobe's part of an even mix."""
-    material, tree, output = _nodes("lobes")
-    mix = tree.nodes.new("ShaderNodeMixShader")
-    for slot, roughness in ((1, roughness_a), (2, roughness_b)):
-        glossy = tree.nodes.new("ShaderNodeBsdfGlossy")
-        glossy.inputs["Roughness"].default_value = roughness
-        tree.links.new(glossy.outputs[0], mix.inputs[slot])
-    tree.links.new(mix.outputs[0], output.inputs["Surface"])
+    material = _two_glossy_lobes("lobes", roughness_a, roughness_b)
     mirrored = row(material)["mirrored_highlight"]
     if share is None:
         assert 0.2 < mirrored < 0.8
@@ -211,13 +217,7 @@ def test_the_mirrored_lobes_width_is_their_ggx_alpha(addon, row, roughness_a, ro
     """Lamps with a size are split between the mirror ray and the glint by the width of the
     lobes the mirror traces (engine.tracer.lamps.glint_weight): roughness^2, 0 for a perfect
     mirror, the mirrored lobes' mean by albedo in an even mix (a rough lobe has none)."""
-    material, tree, output = _nodes("widths")
-    mix = tree.nodes.new("ShaderNodeMixShader")
-    for slot, roughness in ((1, roughness_a), (2, roughness_b)):
-        glossy = tree.nodes.new("ShaderNodeBsdfGlossy")
-        glossy.inputs["Roughness"].default_value = roughness
-        tree.links.new(glossy.outputs[0], mix.inputs[slot])
-    tree.links.new(mix.outputs[0], output.inputs["Surface"])
+    material = _two_glossy_lobes("widths", roughness_a, roughness_b)
     assert row(material)["mirrored_width"] == pytest.approx(width, abs=1e-9)
 
 

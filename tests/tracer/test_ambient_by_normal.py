@@ -13,7 +13,6 @@ import pytest
 import scenes
 
 from engine.tracer.irradiance import SUN_CONTRAST, ambient_by_normal, ambient_ratio, split_sun
-from engine.tracer.scene import World
 from engine.tracer.textures import ImageTexture, TextureCoordinates
 
 KA = 0.5
@@ -52,14 +51,7 @@ def test_a_plane_takes_the_ambient_of_the_side_it_faces(facing):
     under the 1 + z world of mean Ia = 1: Ka (1 + 2/3 n_z), 5/6 and 1/6."""
     eye = (0.0, 0.0, 5.0 * facing)
     camera = scenes.ortho_camera(scenes.look_at(eye, (0.0, 0.0, 0.0)), 2.0)
-    texture = scenes.rising_world_map()
-    world = World(
-        background=(1.0, 1.0, 1.0),
-        ambient=(1.0, 1.0, 1.0),
-        camera_sees_background=False,
-        background_texture=texture,
-        ambient_by_normal=ambient_by_normal(texture),
-    )
+    world = scenes.rising_world()
     material = {"kd": scenes.BLACK, "ka": (KA, KA, KA), "ks": scenes.BLACK, "mirror": scenes.BLACK}
     sc = scenes.scene(
         camera, scenes.materials(material), [scenes.grid_plane(-5, -5, 5, 5)], world=world

@@ -95,14 +95,7 @@ def test_under_a_rising_world_each_ray_weighs_by_the_light_it_would_bring():
     (1 / pi) of their cosine-weighted radiance: 2 (c^2 / 2 + c^3 / 3) = 1/3 at c = 1/2. The
     blocked cone holds the brightest sky, so the unweighted share, c^2 (1 + 2/3) = 5/12,
     would be a quarter too bright."""
-    texture = scenes.rising_world_map()
-    world = World(
-        background=(1.0, 1.0, 1.0),
-        ambient=(1.0, 1.0, 1.0),
-        background_texture=texture,
-        ambient_by_normal=ambient_by_normal(texture),
-    )
-    rgb, _ = _floor_under(1.0, distance=2.0, world=world)
+    rgb, _ = _floor_under(1.0, distance=2.0, world=scenes.rising_world())
     assert rgb.mean() == pytest.approx(KA / 3.0, rel=0.01)
 
 

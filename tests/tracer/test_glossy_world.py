@@ -17,9 +17,8 @@ from engine.tracer.glossy_world import (
     lobe_light,
     prefiltered,
 )
-from engine.tracer.irradiance import ambient_by_normal, lobe_ratio
+from engine.tracer.irradiance import lobe_ratio
 from engine.tracer.lobes import lobe_width
-from engine.tracer.scene import World
 
 DIRECTIONS = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, -1.0], [0.6, 0.0, 0.8], [0.0, -1.0, 0.0]])
 
@@ -77,14 +76,7 @@ def test_a_rough_metal_takes_the_world_light_of_its_lobe_not_of_its_normal():
     (sqrt(1 - a) + a) normalised, of spread s = 1 + e / 4: 0.5 (1 + (s + 1) / (s + 2) D_z),
     not the normal's 0.5 (1 + 2/3)."""
     e = 30.0
-    texture = scenes.rising_world_map()
-    world = World(
-        background=(1.0, 1.0, 1.0),
-        ambient=(1.0, 1.0, 1.0),
-        camera_sees_background=False,
-        background_texture=texture,
-        ambient_by_normal=ambient_by_normal(texture),
-    )
+    world = scenes.rising_world()
     metal = {"kd": scenes.BLACK, "ka": (0.5,) * 3, "ka_glossy": (0.5,) * 3, "shininess": e}
     view = math.radians(70.0)
     eye = (0.0, -7.0 * math.sin(view), 7.0 * math.cos(view))
