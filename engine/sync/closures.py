@@ -39,6 +39,9 @@ class Closure:
     # a perfect mirror), by which lamps with a size are drawn by the mirror ray or the glint
     mirrored_width: float = 0.0
     shininess: float = 1.0  # Blinn-Phong exponent
+    # the exponent of the lobes not in ``mirrored`` (the rough ones, whose albedo the ambient
+    # term's glossy share holds): the lobe the world's light is read with
+    rough_shininess: float = 1.0
     mirror: np.ndarray = field(default_factory=_zero)  # mirror reflectance
     opacity: float = 1.0  # the opaque fraction (what the tracer calls alpha)
     refract: float = 0.0  # fraction refracted with ``ior`` (Fresnel-split)
@@ -140,6 +143,7 @@ def glossy(color: np.ndarray, roughness: float, rise: np.ndarray | None = None) 
         mirrored=mirror,
         mirrored_width=float(roughness) ** 2 if smooth else 0.0,
         shininess=n,
+        rough_shininess=n,
         mirror=mirror,
         glossy_rise=rise,
         mirror_rise=rise if smooth else _zero(),
@@ -382,6 +386,13 @@ def add(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> Closure:
         if mirrored_a + mirrored_b > 0.0
         else 0.0
     )
+    rough_a = wa * luminance(np.maximum(a.glossy_albedo - a.mirrored, 0.0))
+    rough_b = wb * luminance(np.maximum(b.glossy_albedo - b.mirrored, 0.0))
+    rough_shininess = (
+        (rough_a * a.rough_shininess + rough_b * b.rough_shininess) / (rough_a + rough_b)
+        if rough_a + rough_b > 0.0
+        else float(shininess)
+    )
     glow = _textured_glow(a, b, wa, wb)
     rise_a, rise_b = wa * _rise_weight(a), wb * _rise_weight(b)
     dielectric_a, dielectric_b = rise_a * a.grazing_dielectric, rise_b * b.grazing_dielectric
@@ -392,6 +403,7 @@ def add(a: Closure, b: Closure, wa: float = 1.0, wb: float = 1.0) -> Closure:
         mirrored=wa * a.mirrored + wb * b.mirrored,
         mirrored_width=float(mirrored_width),
         shininess=float(shininess),
+        rough_shininess=float(rough_shininess),
         mirror=wa * a.mirror + wb * b.mirror,
         opacity=min(1.0, wa * a.opacity + wb * b.opacity),
         refract=wa * a.refract + wb * b.refract,
@@ -570,6 +582,7 @@ def to_row(closure: Closure, name: str) -> dict:
         "ks_rise": tuple(closure.specular_rise.tolist()),
         "ka_rise": tuple(ka_rise.tolist()),
         "ka_glossy": tuple(ka_glossy.tolist()),
+        "ka_glossy_shininess": float(closure.rough_shininess),
         "ka_glossy_rise": tuple(ka_glossy_rise.tolist()),
         "kd_rise": tuple(kd_rise.tolist()),
         "emission_rise": tuple(closure.emission_rise.tolist()),

@@ -802,7 +802,8 @@ class Integrator:
 
     def _glossy_sky(self, points: ShadingPoints) -> np.ndarray | None:
         """(n, 3) the world's light the rough highlight lobes of ``points`` gather over its
-        mean (None: no point's material has one). Each lobe is a cosine power about the
+        mean (None: no point's material has one). Each lobe (the rough lobes' exponent e,
+        Materials.ka_glossy_shininess, or a roughness texture's) is a cosine power about the
         dominant direction of a GGX lobe of the highlight's alpha a between the normal N
         and the mirror direction R, normalize(N + (R - N)(1 - a)(sqrt(1 - a) + a))
         (Lagarde and de Rousiers, "Moving Frostbite to PBR", 2014), of power s = 1 + e / 4
@@ -811,7 +812,7 @@ class Integrator:
         m = points.material
         if not self._glossy_world[m].any():
             return None
-        e = self.lighting.terms.shininess[m]
+        e = self.mat.ka_glossy_shininess[m]  # the rough lobes' own, not a mix's
         if points.roughness is not None:  # a roughness texture sets its own exponent
             textured = np.isfinite(points.roughness)
             own = shininess_from_roughness(np.where(textured, points.roughness, 1.0))

@@ -165,6 +165,8 @@ class Materials:
     # takes it about the normal. 0: all of it (the classic ambient term)
     ka_glossy: np.ndarray | None = None
     ka_glossy_rise: np.ndarray | None = None
+    # (n,) the exponent of those rough lobes (a mix's smooth lobe aside); missing: shininess
+    ka_glossy_shininess: np.ndarray | None = None
     # (n, 3) what the emission gains toward grazing views (a coat's fall: < 0), as the rest
     emission_rise: np.ndarray | None = None
     grazing_eta: np.ndarray | None = None  # (n,) >= 1; 1: no dielectric rise
@@ -227,6 +229,8 @@ class Materials:
             self.pass_index = np.zeros(rows, np.int32)
         if self.mirrored_highlight is None:
             self.mirrored_highlight = np.zeros(rows)
+        if self.ka_glossy_shininess is None:
+            self.ka_glossy_shininess = np.asarray(self.shininess, np.float64).copy()
         if self.mirror_glinted is None:
             self.mirror_glinted = np.ones(rows)
         if self.mirrored_width is None:
@@ -371,6 +375,9 @@ class Materials:
             ka_rise=col("ka_rise").reshape(-1, 3),
             ka_glossy=col("ka_glossy").reshape(-1, 3),
             ka_glossy_rise=col("ka_glossy_rise").reshape(-1, 3),
+            ka_glossy_shininess=np.array(
+                [r.get("ka_glossy_shininess", r["shininess"]) for r in get], np.float64
+            ),
             kd_rise=col("kd_rise").reshape(-1, 3),
             emission_rise=col("emission_rise").reshape(-1, 3),
             grazing_eta=col("grazing_eta"),

@@ -553,3 +553,16 @@ def test_the_head_on_layer_albedo_is_within_5_percent_of_cycles(addon, f0, rough
 
     value = float(layer_albedo(np.array(f0), roughness))
     assert value == pytest.approx(CYCLES_HEAD_ON[(f0, roughness)], rel=0.05)
+
+
+def test_the_world_light_of_a_mixs_rough_lobe_is_read_at_its_own_exponent(addon, row):
+    """Mix(Glossy 0, Glossy 0.6): the highlight's exponent follows the mix (mostly the
+    sharp lobe's), but the ambient term's glossy share is the rough lobe's albedo alone,
+    so the world's light is read at the rough lobe's exponent (engine.tracer.glossy_world;
+    the mix's read a lobe 15 times too narrow, 10 % off in review)."""
+    from whitted.engine.tracer.lobes import shininess_from_roughness
+
+    r = row(_two_glossy_lobes("rough_world", 0.0, 0.6))
+    rough = float(shininess_from_roughness(0.6))
+    assert r["ka_glossy_shininess"] == pytest.approx(rough)
+    assert r["shininess"] > 10.0 * rough

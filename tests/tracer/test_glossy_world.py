@@ -77,7 +77,13 @@ def test_a_rough_metal_takes_the_world_light_of_its_lobe_not_of_its_normal():
     not the normal's 0.5 (1 + 2/3)."""
     e = 30.0
     world = scenes.rising_world()
-    metal = {"kd": scenes.BLACK, "ka": (0.5,) * 3, "ka_glossy": (0.5,) * 3, "shininess": e}
+    metal = {
+        "kd": scenes.BLACK,
+        "ka": (0.5,) * 3,
+        "ka_glossy": (0.5,) * 3,
+        "ka_glossy_shininess": e,
+        "shininess": 5000.0,  # a mix's highlight, led by a sharp lobe: not what is read
+    }
     view = math.radians(70.0)
     eye = (0.0, -7.0 * math.sin(view), 7.0 * math.cos(view))
     camera = scenes.ortho_camera(scenes.look_at(eye, (0.0, 0.0, 0.0)), 1.0)
