@@ -337,9 +337,13 @@ class Integrator:
                 for light in geometry.lights
             ),
         )
+        terms = self.lighting.terms
+        # (M,) bool: the material takes the world's ambient light (what occlusion rays serve)
+        self._takes_ambient = (np.abs(terms.ka_world).max(axis=1) > 0.0) | (
+            np.abs(terms.ka_world_rise).max(axis=1) > 0.0
+        )
         self._glossy_world = None  # (M,) bool: the material's rough lobes take world light
         if world.ambient_by_normal is not None:
-            terms = self.lighting.terms
             self._glossy_world = (np.abs(terms.glossy_world).max(axis=1) > 0.0) | (
                 np.abs(terms.glossy_world_rise).max(axis=1) > 0.0
             )
@@ -649,10 +653,7 @@ class Integrator:
             u, v = per_sample_2d(
                 points.pixel, points.sample, OCCLUSION_DIMENSION, self.settings.seed
             )
-            x, y = concentric_disk(u, v)
-            z = np.sqrt(np.maximum(1.0 - x * x - y * y, 0.0))
-            t, b = orthonormal_basis(points.ns)
-            direction = (t * x[:, None] + b * y[:, None] + points.ns * z[:, None]).T[:, None]
+            direction = _cosine_directions(points.ns, u[None], v[None])
             distance = np.full((1, n), self.world.ao_distance)
             reached = occlusion_visibility(
                 points, direction, distance, cast, self.lighting.shadows, stats
@@ -678,11 +679,7 @@ class Integrator:
         about SAMPLES_PER_RUN rays, a hit's points together, so memory stays bounded
         whatever k (each point's rays do not depend on the runs)."""
         k, n = self.settings.ambient_occlusion_samples, len(points.material)
-        terms = self.lighting.terms
-        takes = (np.abs(terms.ka_world).max(axis=1) > 0.0) | (
-            np.abs(terms.ka_world_rise).max(axis=1) > 0.0
-        )
-        takes = takes[points.material]
+        takes = self._takes_ambient[points.material]
         if coverage is not None:
             takes = takes & (coverage > 0.0)
         share = np.ones((n, 3))
@@ -700,11 +697,7 @@ class Integrator:
         u, v = pixel_spread_2d(
             points.pixel, points.sample, k, points.depth, AMBIENT_DIMENSION, self.settings.seed
         )
-        x, y = concentric_disk(u, v)
-        z = np.sqrt(np.maximum(1.0 - x * x - y * y, 0.0))
-        t, b = orthonormal_basis(points.ns)
-        t, b, ns = components(t)[:, None], components(b)[:, None], components(points.ns)[:, None]
-        direction = t * x + b * y + ns * z  # (3, k, n)
+        direction = _cosine_directions(points.ns, u, v)
         ng = components(points.ng)
         cast = takes & (dot_components(direction, ng) > 0.0)
         distance = np.full((k, n), self.world.ao_distance)
@@ -1400,6 +1393,17 @@ def _per_object(
     if on_spheres is not None and on_sphere.size:
         out[on_sphere] = on_spheres[sphere[on_sphere]]
     return out
+
+
+def _cosine_directions(normals: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """(3, k, n) cosine-weighted unit directions about unit ``normals`` (n, 3) from the
+    points ``u``, ``v`` (k, n) of the unit square (Malley: the concentric disk lifted onto
+    the hemisphere), component-major as shadow rays take them."""
+    x, y = concentric_disk(u, v)
+    z = np.sqrt(np.maximum(1.0 - x * x - y * y, 0.0))
+    t, b = orthonormal_basis(normals)
+    t, b, n = components(t)[:, None], components(b)[:, None], components(normals)[:, None]
+    return t * x + b * y + n * z
 
 
 def _bounced(path_class: np.ndarray, lobe: int) -> np.ndarray:

@@ -115,12 +115,17 @@ def ambient_ratio(ambient: AmbientByNormal, normals: np.ndarray) -> np.ndarray:
     harmonics' part, never negative (the band limit rings a little below zero behind a
     bright side), plus each sun's clamped cosine. Summed term by term, so a point's value
     does not depend on the batch it is shaded in."""
-    harmonics = basis(normals)
-    coefficients = ambient.coefficients
+    ratio = _harmonics_sum(basis(normals), ambient.coefficients)
+    return np.maximum(ratio, 0.0) + ambient_sun_light(ambient, normals)
+
+
+def _harmonics_sum(harmonics: np.ndarray, coefficients: np.ndarray) -> np.ndarray:
+    """(n, 3) the nine ``harmonics`` (n, 9) weighed by ``coefficients`` (9, 3), summed term
+    by term in a fixed order (a matrix product's order may follow the batch)."""
     ratio = harmonics[:, :1] * coefficients[0]
     for k in range(1, 9):
         ratio += harmonics[:, k : k + 1] * coefficients[k]
-    return np.maximum(ratio, 0.0) + ambient_sun_light(ambient, normals)
+    return ratio
 
 
 def ambient_sun_parts(ambient: AmbientByNormal, normals: np.ndarray) -> list[np.ndarray]:
@@ -145,12 +150,8 @@ def radiance_ratio(ambient: AmbientByNormal, directions: np.ndarray) -> np.ndarr
     the nine harmonics (never negative), its compact suns left out: what weighs the
     ambient occlusion rays by the light they would bring. Summed term by term, as
     :func:`ambient_ratio`."""
-    harmonics = basis(directions)
     radiance = ambient.coefficients / BAND_FACTORS[:, None]
-    ratio = harmonics[:, :1] * radiance[0]
-    for k in range(1, 9):
-        ratio += harmonics[:, k : k + 1] * radiance[k]
-    return np.maximum(ratio, 0.0)
+    return np.maximum(_harmonics_sum(basis(directions), radiance), 0.0)
 
 
 def lobe_ratio(ambient: AmbientByNormal, directions: np.ndarray, spread: np.ndarray) -> np.ndarray:
