@@ -127,6 +127,27 @@ class WhittedSceneSettings(bpy.types.PropertyGroup):
         soft_max=64,
         max=1024,
     )
+    hair_sides: IntProperty(
+        name="Sides",
+        description=(
+            "Vertices around each hair strand: the polygon of its tube, which has the round "
+            "strand's perimeter. More sides shade closer to a round strand and cost two "
+            "triangles per side per piece; odd counts look about as wide from every side"
+        ),
+        default=5,
+        min=3,
+        max=16,
+    )
+    hair_subdivisions: IntProperty(
+        name="Subdivisions",
+        description=(
+            "Pieces per interval between two points of a smooth hair curve, along the "
+            "Catmull-Rom spline through them (poly curves stay straight)"
+        ),
+        default=2,
+        min=1,
+        max=8,
+    )
     pixel_filter: EnumProperty(
         name="Pixel Filter",
         items=PIXEL_FILTERS,

@@ -75,6 +75,19 @@ class RENDER_PT_whitted_motion_blur(WhittedPanel, bpy.types.Panel):
         col.prop(context.scene.whitted, "shutter_instants")
 
 
+class RENDER_PT_whitted_curves(WhittedPanel, bpy.types.Panel):
+    bl_label = "Curves"
+    bl_context = "render"
+    bl_options: ClassVar[set[str]] = {"DEFAULT_CLOSED"}
+
+    def draw(self, context) -> None:
+        layout = self.property_layout()
+        settings = context.scene.whitted
+        col = layout.column(align=True)
+        col.prop(settings, "hair_sides")
+        col.prop(settings, "hair_subdivisions")
+
+
 class RENDER_PT_whitted_performance(WhittedPanel, bpy.types.Panel):
     bl_label = "Performance"
     bl_context = "render"
@@ -123,6 +136,7 @@ CLASSES = (
     RENDER_PT_whitted_rays,
     RENDER_PT_whitted_film,
     RENDER_PT_whitted_motion_blur,
+    RENDER_PT_whitted_curves,
     RENDER_PT_whitted_performance,
     VIEWLAYER_PT_whitted_passes,
 )

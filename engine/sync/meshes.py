@@ -22,6 +22,8 @@ class MeshArrays:
     corner_tangents: np.ndarray | None = None  # (m, 3, 4) tangent + bitangent sign, when asked
     # (m, 3, 3) float32 linear RGB of the render colour attribute, when asked for and present
     corner_colors: np.ndarray | None = None
+    # (m, 3, 4) float32 Hair Info per corner of a hair tube (tracer.scene.Mesh.corner_hair)
+    corner_hair: np.ndarray | None = None
     # (m,) bool the triangle's face is shaded smooth, where the mesh has normals and some
     # face is flat (None: all smooth, or no normals)
     smooth: np.ndarray | None = None

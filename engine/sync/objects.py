@@ -13,6 +13,7 @@ from ..tracer.textures import Texture, TextureCoordinates, through_nodes
 from ..tracer.vec import apply_point
 from .convert import matrix
 from .cryptomatte import object_ids
+from .hair import curves_strands, particle_strands, particle_system_modifier, strand_arrays
 from .light_linking import COLLECTIONS, LinkedObjects
 from .lights import sync_light
 from .materials import MaterialTable
@@ -20,9 +21,9 @@ from .meshes import MeshArrays, mesh_arrays
 from .object_info import object_info
 from .points import SphereParts, bounds_space, cloud_points
 
-GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
+GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META", "CURVES"}
 # What Cycles renders and Whitted does not, by object type (noted once per object)
-UNRENDERED_TYPES = {"CURVES": "hair curves", "VOLUME": "volumes"}
+UNRENDERED_TYPES = {"VOLUME": "volumes"}
 
 
 @dataclass
@@ -52,10 +53,12 @@ class FrameHold:
 
     recording: bool = True
     placements: dict[tuple, np.ndarray] = field(default_factory=dict)  # (object, instance) id
-    shapes: dict[str, MeshArrays | None] = field(default_factory=dict)  # object name -> arrays
+    # object name (and "/" hair system) -> arrays
+    shapes: dict[str, MeshArrays | None] = field(default_factory=dict)
 
-    def hold(self, instance, world: np.ndarray, arrays: MeshArrays | None):
-        """The placement and shape the object instance renders with."""
+    def hold(self, instance, world: np.ndarray, arrays: MeshArrays | None, part: str = ""):
+        """The placement and shape the object instance renders with (``part``: which of
+        its shapes, "" for its own, a hair system's name for its hair)."""
         original = instance.object.original
         settings = getattr(original, "cycles", None)
         moves = bool(getattr(settings, "use_motion_blur", True))
@@ -63,13 +66,14 @@ class FrameHold:
         if moves and deforms:
             return world, arrays
         key = (original.name, tuple(instance.persistent_id))
+        shape = original.name + (f"/{part}" if part else "")
         if self.recording:
             self.placements[key] = world
-            self.shapes[original.name] = arrays
+            self.shapes[shape] = arrays
             return world, arrays
         if not moves:
             world = self.placements.get(key, world)
-        return world, self.shapes.get(original.name, arrays)
+        return world, self.shapes.get(shape, arrays)
 
 
 @dataclass
@@ -90,17 +94,26 @@ def _original_mesh(obj):
 
 
 def _object_arrays(
-    obj, cache: dict, reads: set, tangents: bool, notes: list[str], colors: str | None = None
+    obj,
+    cache: dict,
+    reads: set,
+    tangents: bool,
+    notes: list[str],
+    colors: str | None = None,
+    strand_detail: tuple[int, int] = (5, 2),
 ) -> MeshArrays | None:
     """Arrays of an evaluated geometry object, extracted once per evaluated data block and
     texture coordinates read (``reads``: the UV map, the undeformed mesh for generated;
     ``colors`` the colour attribute, by name or "" for the render one; ``tangents`` for
-    normal maps)."""
+    normal maps; ``strand_detail`` a Curves object's tube sides and subdivisions)."""
     with_uvs = TextureCoordinates.UV in reads or tangents
     generated = TextureCoordinates.GENERATED in reads
     key = (obj.data.as_pointer(), with_uvs, generated, tangents, colors)
     if key not in cache:
-        if obj.type == "MESH":
+        if obj.type == "CURVES":
+            sides, subdivisions = strand_detail
+            cache[key] = strand_arrays(curves_strands(obj.data), sides, subdivisions, with_uvs)
+        elif obj.type == "MESH":
             original = _original_mesh(obj) if generated else None
             cache[key] = mesh_arrays(obj.data, with_uvs, original, tangents, notes, colors)
             if original is not None and cache[key].undeformed is None:
@@ -200,11 +213,34 @@ def sync_objects(
     linked = LinkedObjects(depsgraph)
     lamps = []  # (light, its object): receivers are resolved once every object is numbered
     unrendered: set[str] = set()  # objects of UNRENDERED_TYPES noted already
+    render = depsgraph.mode == "RENDER"
+    whitted = getattr(depsgraph.scene, "whitted", None)
+    strand_detail = (int(whitted.hair_sides), int(whitted.hair_subdivisions)) if whitted else (5, 2)
+    hair = depsgraph.view_layer.use_strand
     for instance in depsgraph.object_instances:
         obj = instance.object
+        world = matrix(instance.matrix_world)
+        if hair and instance.show_particles and obj.type == "MESH" and len(obj.particle_systems):
+            rows = _object_rows(obj, table, depsgraph.view_layer)
+            for name, arrays, hair_rows in _particle_hair(
+                obj, arrays_cache, rows, uv_pass, table, render, strand_detail
+            ):
+                placed = world
+                if hold is not None:
+                    placed, arrays = hold.hold(instance, world, arrays, name)
+                if arrays is not None:
+                    _add_instance(
+                        shared,
+                        arrays,
+                        hair_rows,
+                        f"{obj.name}/{name}",
+                        obj,
+                        instance,
+                        placed,
+                        linked,
+                    )
         if not instance.show_self:
             continue
-        world = matrix(instance.matrix_world)
         if obj.type == "LIGHT":
             light = sync_light(obj, world, table.notes)
             if light is not None:
@@ -218,11 +254,7 @@ def sync_objects(
             )
         if obj.type not in GEOMETRY_TYPES | {"POINTCLOUD"} or obj.data is None:
             continue
-        rows = _slot_rows(obj, table)
-        if is_held_out(obj, depsgraph.view_layer):
-            rows = tuple(table.holdout_row(row) for row in rows or (0,))
-        elif getattr(obj.original, "is_shadow_catcher", False):
-            rows = tuple(table.catcher_row(row) for row in rows or (0,))
+        rows = _object_rows(obj, table, depsgraph.view_layer)
         _note_emitter_linking(obj, rows, table)
         if obj.type == "POINTCLOUD":
             _add_cloud(spheres, obj, instance, world, rows, linked, table)
@@ -232,7 +264,11 @@ def sync_objects(
         colors = None
         if TextureCoordinates.COLOR in reads:
             colors = next(filter(None, map(table.color_layer, rows)), "")
-        arrays = _object_arrays(obj, arrays_cache, reads, tangents, table.notes, colors)
+        if obj.type == "CURVES" and not hair:
+            continue
+        arrays = _object_arrays(
+            obj, arrays_cache, reads, tangents, table.notes, colors, strand_detail
+        )
         if hold is not None:
             world, arrays = hold.hold(instance, world, arrays)
         if arrays is None:
@@ -271,22 +307,7 @@ def sync_objects(
                 light = _sphere_light(world[:3, 3], radius, radiance, obj.name)
                 lights.append(replace(light, triangle_material=np.array([row])))
             continue
-        visibility = _ray_visibility(obj)
-        lights_scene = _lights_others(obj)
-        key = (id(arrays), rows, visibility, lights_scene)  # arrays: per evaluated mesh, or held
-        if key not in shared:
-            shared[key] = _Shared(
-                arrays,
-                _triangle_rows(arrays.material_index, rows),
-                obj.data.name,
-                visibility,
-                lights_scene,
-            )
-        shared[key].instances.append(world)
-        shared[key].objects.append(linked.id_of(instance))
-        shared[key].pass_indices.append(int(obj.pass_index))  # the instance's object, as Cycles
-        shared[key].crypto.append(object_ids(obj))
-        shared[key].info.append(object_info(instance))
+        _add_instance(shared, arrays, rows, obj.data.name, obj, instance, world, linked)
     meshes = [
         Mesh(
             vertices=s.arrays.vertices,
@@ -297,6 +318,7 @@ def sync_objects(
             split_normals=s.arrays.split_normals,
             corner_uvs=s.arrays.corner_uvs,
             corner_colors=s.arrays.corner_colors,
+            corner_hair=s.arrays.corner_hair,
             corner_tangents=s.arrays.corner_tangents,
             texture_space=s.arrays.texture_space,
             undeformed=s.arrays.undeformed,
@@ -323,6 +345,76 @@ def sync_objects(
     ]
     lights = resolved + lights + _mesh_lights(list(shared.values()), meshes, table)
     return SceneObjects(meshes=meshes, spheres=spheres.spheres(crypto), lights=lights)
+
+
+def _object_rows(obj, table: MaterialTable, view_layer) -> tuple[int, ...]:
+    """The materials-table rows of the object's slots, made holdouts or shadow catchers
+    when the object is one."""
+    rows = _slot_rows(obj, table)
+    if is_held_out(obj, view_layer):
+        return tuple(table.holdout_row(row) for row in rows or (0,))
+    if getattr(obj.original, "is_shadow_catcher", False):
+        return tuple(table.catcher_row(row) for row in rows or (0,))
+    return rows
+
+
+def _add_instance(
+    shared: dict,
+    arrays: MeshArrays,
+    rows: tuple[int, ...],
+    name: str,
+    obj,
+    instance,
+    world: np.ndarray,
+    linked: LinkedObjects,
+) -> None:
+    """One placement of ``arrays`` (an object's mesh, or its hair) in ``rows``' materials,
+    shared with every other placement of the same arrays, rows and visibility."""
+    visibility = _ray_visibility(obj)
+    lights_scene = _lights_others(obj)
+    key = (id(arrays), rows, visibility, lights_scene)  # arrays: per evaluated mesh, or held
+    if key not in shared:
+        shared[key] = _Shared(
+            arrays, _triangle_rows(arrays.material_index, rows), name, visibility, lights_scene
+        )
+    shared[key].instances.append(world)
+    shared[key].objects.append(linked.id_of(instance))
+    shared[key].pass_indices.append(int(obj.pass_index))  # the instance's object, as Cycles
+    shared[key].crypto.append(object_ids(obj))
+    shared[key].info.append(object_info(instance))
+
+
+def _particle_hair(
+    obj,
+    cache: dict,
+    rows: tuple[int, ...],
+    uv_pass: set,
+    table: MaterialTable,
+    render: bool,
+    strand_detail: tuple[int, int],
+):
+    """(system name, tube arrays or None, its material row) of each hair system of ``obj``
+    that draws paths and whose modifier shows in this mode, its arrays made once per
+    evaluated object."""
+    uv_layers = obj.data.uv_layers
+    active = next((i for i, layer in enumerate(uv_layers) if layer.active_render), None)
+    for system in obj.particle_systems:
+        settings = system.settings
+        modifier = particle_system_modifier(obj, system)
+        shown = modifier is not None and (
+            modifier.show_render if render else modifier.show_viewport
+        )
+        if not shown or settings.type != "HAIR" or settings.render_type != "PATH":
+            continue
+        slot = max(int(settings.material) - 1, 0)
+        hair_rows = (rows[min(slot, len(rows) - 1)],) if rows else ()
+        reads = uv_pass.union(*(table.texture_coordinates(row) for row in hair_rows or (0,)))
+        with_uvs = TextureCoordinates.UV in reads
+        key = (obj.as_pointer(), system.name, with_uvs)
+        if key not in cache:
+            strands = particle_strands(obj, system, render, active if with_uvs else None)
+            cache[key] = strand_arrays(strands, *strand_detail, with_uvs)
+        yield system.name, cache[key], hair_rows
 
 
 def _add_cloud(spheres: SphereParts, obj, instance, world, rows, linked, table) -> None:

@@ -16,13 +16,16 @@ from ..tracer.scene import Spheres
 POINT_RADIUS_M = 0.01  # the radius of points without a radius attribute, as in Cycles
 
 
-def _attribute(data, name: str, field: str, size: int, dtype) -> np.ndarray | None:
-    """A point attribute's values (n,) or (n, size), None where the cloud has none of
-    that name on its points."""
+def attribute_values(
+    data, name: str, field: str, size: int, dtype, domain: str = "POINT"
+) -> np.ndarray | None:
+    """A point cloud's or curves' attribute values (n,) or (n, size) on ``domain`` (POINT,
+    or CURVE for curves), None where the data has none of that name there."""
     attribute = data.attributes.get(name)
-    if attribute is None or attribute.domain != "POINT":
+    if attribute is None or attribute.domain != domain:
         return None
-    values = np.empty(len(data.points) * size, dtype)
+    count = len(data.points) if domain == "POINT" else len(data.curves)
+    values = np.empty(count * size, dtype)
     try:
         attribute.data.foreach_get(field, values)
     except (TypeError, RuntimeError):  # another data type than the one Cycles reads
@@ -36,13 +39,13 @@ def cloud_points(obj) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     data = obj.data
     if data is None or len(data.points) == 0:
         return None
-    positions = _attribute(data, "position", "vector", 3, np.float32)
+    positions = attribute_values(data, "position", "vector", 3, np.float32)
     if positions is None:
         return None
-    radii = _attribute(data, "radius", "value", 1, np.float32)
+    radii = attribute_values(data, "radius", "value", 1, np.float32)
     if radii is None:
         radii = np.full(positions.shape[0], POINT_RADIUS_M, np.float32)
-    index = _attribute(data, "material_index", "value", 1, np.int32)
+    index = attribute_values(data, "material_index", "value", 1, np.int32)
     if index is None:
         index = np.zeros(positions.shape[0], np.int32)
     return positions.astype(np.float64), radii.astype(np.float64), index

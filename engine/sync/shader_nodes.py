@@ -16,6 +16,7 @@ from dataclasses import replace
 import numpy as np
 
 from ..tracer.color_nodes import ColorNode
+from ..tracer.hair_color import hair_absorption, hair_color
 from ..tracer.textures import (
     PER_HIT,
     ColorOp,
@@ -99,6 +100,8 @@ class _Walker:
             "ShaderNodeBsdfRefraction": self.refraction,
             "ShaderNodeBsdfTransparent": self.transparent,
             "ShaderNodeEmission": self.emission_shader,
+            "ShaderNodeBsdfHairPrincipled": self.principled_hair,
+            "ShaderNodeBsdfHair": self.hair,
             "ShaderNodeHoldout": lambda node, depth: closures.holdout(),
             "ShaderNodeMixShader": self.mix,
             "ShaderNodeAddShader": self.add,
@@ -279,6 +282,64 @@ class _Walker:
             normal_map=self.normal_map(node),
             bump=self.bump(node),
             roughness_texture=roughness_texture,
+        )
+
+    def principled_hair(self, node, depth: int) -> Closure:
+        """The Principled Hair BSDF as a Principled BSDF of the hair's colour, its Roughness
+        and IOR (the primary reflection as the highlight; the lobes through the fibre are
+        left out, noted). The colour is what Cycles' Direct Coloring takes in: the Color
+        input, or for the other parametrizations the colour whose absorption Cycles would
+        derive, exp(-sqrt(sigma) f(radial roughness)) (tracer.hair_color)."""
+        roughness = self.value(node, "Roughness")
+        radial = roughness
+        if node.model == "CHIANG" and has_input(node, "Radial Roughness"):
+            radial = self.value(node, "Radial Roughness")
+        texture = None
+        if node.parametrization == "COLOR":
+            color, texture = self.textured_color(node, "Color")
+        elif node.parametrization == "MELANIN":
+            sigma = hair_absorption(
+                self.value(node, "Melanin"),
+                self.value(node, "Melanin Redness"),
+                self.color(node, "Tint"),
+                radial,
+            )
+            color = hair_color(sigma, radial)
+        else:
+            color = hair_color(self.color(node, "Absorption Coefficient"), radial)
+        self.notes.append(
+            f"{self.owner}: {node.name} shades as a Principled BSDF of colour "
+            f"({', '.join(f'{c:.3f}' for c in color)}): the light through the fibres is "
+            "left out"
+        )
+        return closures.principled(
+            base=color,
+            metallic=0.0,
+            roughness=roughness,
+            ior=self.value(node, "IOR"),
+            transmission=0.0,
+            alpha=1.0,
+            emission=np.zeros(3),
+            texture=texture,
+        )
+
+    def hair(self, node, depth: int) -> Closure:
+        """The (Kajiya-Kay style) Hair BSDF as a Principled BSDF of its Color and
+        RoughnessU, both components alike (noted)."""
+        color, texture = self.textured_color(node, "Color")
+        self.notes.append(
+            f"{self.owner}: {node.name} ({node.component.lower()}) shades as a Principled "
+            "BSDF of its colour"
+        )
+        return closures.principled(
+            base=color,
+            metallic=0.0,
+            roughness=self.value(node, "RoughnessU"),
+            ior=1.55,
+            transmission=0.0,
+            alpha=1.0,
+            emission=np.zeros(3),
+            texture=texture,
         )
 
     def metallic(self, node, depth: int) -> Closure:

@@ -92,6 +92,13 @@ COORDINATE_NODES = {
         "Ray Length": TextureCoordinates.RAY_LENGTH,
         "Ray Depth": TextureCoordinates.RAY_DEPTH,
     },
+    "ShaderNodeHairInfo": {
+        "Intercept": TextureCoordinates.HAIR_INTERCEPT,
+        "Length": TextureCoordinates.HAIR_LENGTH,
+        "Thickness": TextureCoordinates.HAIR_THICKNESS,
+        "Random": TextureCoordinates.HAIR_RANDOM,
+        "Is Strand": TextureCoordinates.HAIR_IS_STRAND,
+    },
     "ShaderNodeNewGeometry": {
         "Position": TextureCoordinates.POSITION,
         "Normal": TextureCoordinates.NORMAL,

@@ -466,6 +466,9 @@ class Mesh:
     corner_uvs: np.ndarray | None = None  # (m, 3, 2) UV map per triangle corner
     # (m, 3, 3) linear RGB of the render colour attribute per triangle corner
     corner_colors: np.ndarray | None = None
+    # (m, 3, 4) per corner of a hair tube: its strand's Hair Info, the intercept, length,
+    # thickness and random number (TextureCoordinates.HAIR_*); None: not hair
+    corner_hair: np.ndarray | None = None
     # (m, 3, 4) per corner: the UV map's unit tangent (object space) and the bitangent's
     # sign, as Blender's MikkTSpace gives them; read by tangent-space normal maps
     corner_tangents: np.ndarray | None = None

@@ -111,6 +111,7 @@ def meshes_match(a: Mesh, b: Mesh) -> bool:
         and _same_arrays(a.corner_normals, b.corner_normals)
         and _same_arrays(a.corner_uvs, b.corner_uvs)
         and _same_arrays(a.corner_colors, b.corner_colors)
+        and _same_arrays(a.corner_hair, b.corner_hair)
         and _same_arrays(a.corner_tangents, b.corner_tangents)
         and _same_arrays(a.undeformed, b.undeformed)
         and _same_spaces(a.texture_space, b.texture_space)

@@ -19,6 +19,7 @@ import numpy as np
 from .color_nodes import LUMINANCE
 from .scene import Materials, Mesh
 from .textures import (
+    HAIR_INFO,
     PER_HIT,
     PER_OBJECT,
     Texture,
@@ -59,6 +60,13 @@ def corner_coordinates(
         location, size = texture_space(mesh, verts)
         return generated(verts[tris], location, size)
     out = np.zeros((tris.shape[0], 3, 3))
+    if kind in HAIR_INFO:
+        if kind == TextureCoordinates.HAIR_IS_STRAND:
+            out[:] = float(mesh.corner_hair is not None)
+        elif mesh.corner_hair is not None:
+            channel = np.asarray(mesh.corner_hair, np.float64).reshape(-1, 3, 4)[keep]
+            out[:] = channel[:, :, HAIR_INFO.index(kind), None]
+        return out
     if kind == TextureCoordinates.COLOR:
         if mesh.corner_colors is not None:
             out[:] = np.asarray(mesh.corner_colors, np.float64).reshape(-1, 3, 3)[keep]
@@ -170,7 +178,7 @@ def sphere_coordinates(
         if spaces is None:
             return generated(points, np.zeros(3), np.ones(3))
         return generated(points, spaces[:, 0], spaces[:, 1])
-    if kind == TextureCoordinates.COLOR:  # an analytic sphere keeps no mesh attributes
+    if kind == TextureCoordinates.COLOR or kind in HAIR_INFO:  # no mesh attributes, no hair
         return np.zeros_like(points)
     x, y, z = points[:, 0], points[:, 1], points[:, 2]
     out = np.zeros_like(points)

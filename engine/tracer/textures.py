@@ -59,8 +59,22 @@ class TextureCoordinates(enum.IntEnum):
     IS_SINGULAR_RAY = 17  # a mirror's or a refraction's ray (every Whitted bounce is sharp)
     RAY_LENGTH = 18  # metres from the ray's start to the hit
     RAY_DEPTH = 19  # bounces before the hit (0 for camera and shadow rays)
+    # a hair strand's (a Hair Info node's outputs) in every component, 0 off hair
+    HAIR_INTERCEPT = 20  # fraction of the strand's length from its root
+    HAIR_LENGTH = 21  # the strand's length (metres, object space)
+    HAIR_THICKNESS = 22  # the strand's diameter there (metres, object space)
+    HAIR_RANDOM = 23  # the strand's random number in [0, 1)
+    HAIR_IS_STRAND = 24  # 1 on hair, 0 elsewhere
 
 
+# the Hair Info kinds; the first four in the order of Mesh.corner_hair's channels
+HAIR_INFO = (
+    TextureCoordinates.HAIR_INTERCEPT,
+    TextureCoordinates.HAIR_LENGTH,
+    TextureCoordinates.HAIR_THICKNESS,
+    TextureCoordinates.HAIR_RANDOM,
+    TextureCoordinates.HAIR_IS_STRAND,
+)
 PER_OBJECT = {
     TextureCoordinates.RANDOM,
     TextureCoordinates.OBJECT_COLOR,

@@ -1,0 +1,185 @@
+"""Hair curves as thin tubes of triangles (object space, metres).
+
+A strand is a chain of control points, each with a radius. Cycles renders it as a round
+curve through its points (Catmull-Rom; straight segments for poly curves). Here each
+interval between two points is cut into ``subdivisions`` pieces along that spline, and a
+ring of ``sides`` vertices is put around the curve at every cut. Consecutive rings are
+joined by quads (two triangles each), and the corner normals point away from the curve's
+axis, so the tube shades as a round strand. The rings' frames are carried along each strand
+by parallel transport, so the tube does not twist. The rings' circumradius is stretched so
+that the polygon's perimeter equals the circle's. A convex shape's mean width over all
+views is its perimeter / pi, so the tube covers as much of the image as the round strand,
+on average over views and lights.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import vec
+
+TANGENT_FLOOR = 1e-12  # a spline tangent shorter than this (metres) has no direction
+
+
+@dataclass(frozen=True)
+class Strands:
+    """Hair curves in object space (metres)."""
+
+    points: np.ndarray  # (n, 3) float64 control points, curve after curve
+    radii: np.ndarray  # (n,) float64 radius at each point (metres)
+    offsets: np.ndarray  # (c + 1,) int64 first point of each curve, then n
+    smooth: bool = True  # Catmull-Rom through the points; False: straight segments
+    root_uvs: np.ndarray | None = None  # (c, 2) float32 UV of each strand's root on its surface
+
+
+@dataclass(frozen=True)
+class Tubes:
+    """The triangles of a set of strands."""
+
+    vertices: np.ndarray  # (v, 3) float64 object space
+    triangles: np.ndarray  # (m, 3) int32
+    corner_normals: np.ndarray  # (m, 3, 3) float64 unit normals away from the axis
+    strand: np.ndarray  # (m,) int32 the curve (index into Strands.offsets) of each triangle
+    intercept: np.ndarray  # (m, 3) float32 fraction of the strand's length at each corner
+    thickness: np.ndarray  # (m, 3) float32 the round strand's diameter at each corner
+    lengths: np.ndarray  # (c,) float64 each strand's length along its spline (0: dropped)
+
+
+def _spline(strands: Strands, subdivisions: int):
+    """Samples along every curve of two or more points: (positions (s, 3), tangents (s, 3),
+    radii (s,), length fraction (s,), first sample of each kept curve (k + 1,), kept curves'
+    indices (k,), kept curves' lengths (k,))."""
+    counts = np.diff(strands.offsets)
+    kept = np.flatnonzero(counts >= 2)
+    first, count = strands.offsets[:-1][kept], counts[kept]
+    cuts = subdivisions if strands.smooth else 1
+    per_curve = (count - 1) * cuts + 1
+    sample_offsets = np.concatenate(([0], np.cumsum(per_curve)))
+    curve = np.repeat(np.arange(len(kept)), per_curve)
+    local = np.arange(sample_offsets[-1]) - sample_offsets[curve]
+    interval = np.minimum(local // cuts, count[curve] - 2)
+    t = ((local - interval * cuts) / cuts)[:, None]
+    start = first[curve] + interval
+    last = first[curve] + count[curve] - 1
+    pts, radii = strands.points, strands.radii
+    p1, p2 = pts[start], pts[start + 1]
+    p0 = np.where((start > first[curve])[:, None], pts[np.maximum(start - 1, 0)], 2 * p1 - p2)
+    after = np.minimum(start + 2, len(pts) - 1)
+    p3 = np.where((start + 2 <= last)[:, None], pts[after], 2 * p2 - p1)
+    if strands.smooth:
+        # uniform Catmull-Rom: q(t) = 1/2 [2 p1 + (p2 - p0) t + (2 p0 - 5 p1 + 4 p2 - p3) t^2
+        #                                  + (3 p1 - p0 - 3 p2 + p3) t^3]
+        b, c, d = p2 - p0, 2 * p0 - 5 * p1 + 4 * p2 - p3, 3 * p1 - p0 - 3 * p2 + p3
+        positions = p1 + 0.5 * t * (b + t * (c + t * d))
+        tangents = 0.5 * (b + t * (2 * c + 3 * t * d))
+    else:
+        positions = p1 + t * (p2 - p1)
+        tangents = np.where(t > 0.5, p3 - p1, p2 - p0)  # at a joint: across both segments
+    short = vec.length(tangents) < TANGENT_FLOOR
+    tangents[short] = (p2 - p1)[short]
+    radius = radii[start] + t[:, 0] * (radii[start + 1] - radii[start])
+    steps = np.zeros(len(positions))
+    steps[1:] = vec.length(np.diff(positions, axis=0))
+    steps[sample_offsets[:-1]] = 0.0
+    along = np.cumsum(steps)
+    along -= along[sample_offsets[:-1]][curve]
+    total = along[sample_offsets[1:] - 1][curve]
+    fraction = np.divide(along, total, out=np.zeros_like(along), where=total > 0)
+    lengths = along[sample_offsets[1:] - 1]
+    return positions, vec.normalize(tangents), radius, fraction, sample_offsets, kept, lengths
+
+
+def _transported_frames(tangents: np.ndarray, sample_offsets: np.ndarray) -> np.ndarray:
+    """Unit normals ``u`` perpendicular to the tangents, carried from sample to sample along
+    each curve by parallel transport (projection onto the next sample's normal plane).
+
+    The loop runs over a curve's sample index, each step vectorized over every curve."""
+    normals = vec.orthonormal_basis(tangents)[0]
+    starts, counts = sample_offsets[:-1], np.diff(sample_offsets)
+    for step in range(1, int(counts.max(initial=0))):
+        here = starts[counts > step] + step
+        carried = (
+            normals[here - 1] - tangents[here] * vec.dot(normals[here - 1], tangents[here])[:, None]
+        )
+        length = vec.length(carried)
+        kept = length > 1e-6
+        normals[here[kept]] = carried[kept] / length[kept, None]
+    return normals
+
+
+def _facet_spread(half: float) -> float:
+    """The angle from a side's middle to the normals at its two edges, so that the normals
+    interpolated across the flat side average to what the round strand shows over the same
+    arc (+-``half`` about the side's middle).
+
+    Across the side, at x in [-1, 1], the normal is normalize(cos s f + x sin s t); its
+    mean along f is asinh(tan s) / tan s. Over the arc, the round strand's normals seen
+    through the side's width average to (half + sin half cos half) / (2 sin half) along f.
+    Equal means give equal diffuse light wherever the side is lit whole. With s = half the
+    interpolation would spend too much of the side's width on steep normals: 3 sides
+    would shade 19 % darker than the round strand."""
+    target = (half + np.sin(half) * np.cos(half)) / (2.0 * np.sin(half))
+    low, high = 0.0, half
+    for _ in range(60):  # asinh(tan s) / tan s falls from 1 as s grows
+        middle = 0.5 * (low + high)
+        slope = np.tan(middle)
+        low, high = (middle, high) if np.arcsinh(slope) / slope > target else (low, middle)
+    return 0.5 * (low + high)
+
+
+def tube_mesh(strands: Strands, sides: int = 5, subdivisions: int = 2) -> Tubes:
+    """Triangles around every strand of two or more points; ``sides`` >= 3 vertices per ring,
+    ``subdivisions`` >= 1 pieces per interval of a smooth curve."""
+    positions, tangents, radius, fraction, sample_offsets, kept, kept_lengths = _spline(
+        strands, subdivisions
+    )
+    u = _transported_frames(tangents, sample_offsets)
+    w = vec.cross(tangents, u)
+
+    def about_axis(angle: np.ndarray) -> np.ndarray:  # (s, len(angle), 3) unit, anticlockwise
+        return (
+            np.cos(angle)[None, :, None] * u[:, None, :]
+            + np.sin(angle)[None, :, None] * w[:, None, :]
+        )
+
+    half = np.pi / sides  # half the angle a side spans about the axis
+    corner = 2.0 * half * np.arange(sides)
+    stretch = half / np.sin(half)  # polygon perimeter = circle's
+    vertices = positions[:, None, :] + (stretch * radius)[:, None, None] * about_axis(corner)
+    spread = _facet_spread(half)
+    before, after = about_axis(corner + half - spread), about_axis(corner + half + spread)
+    joined = np.ones(len(positions), bool)  # sample s joins s + 1 (same curve)
+    joined[sample_offsets[1:] - 1] = False
+    ring = np.flatnonzero(joined[:-1]) if len(positions) else np.zeros(0, np.int64)
+    k = np.arange(sides)
+    a = ring[:, None] * sides + k[None, :]
+    b = ring[:, None] * sides + (k[None, :] + 1) % sides
+    c, d = b + sides, a + sides
+    lower = np.broadcast_to((radius[ring] > 0.0)[:, None], a.shape)  # (a, b, c) spans ring s
+    upper = np.broadcast_to((radius[ring + 1] > 0.0)[:, None], a.shape)  # (a, c, d) ring s + 1
+    triangles = np.concatenate(
+        (np.stack((a, b, c), axis=-1)[lower], np.stack((a, c, d), axis=-1)[upper])
+    ).astype(np.int32)
+    sample_of_vertex = np.repeat(np.arange(len(positions)), sides)
+    lengths = np.zeros(len(strands.offsets) - 1)
+    lengths[kept] = kept_lengths
+    strand_of_sample = np.repeat(kept, np.diff(sample_offsets))
+    facet = ring[:, None] * sides + k[None, :]  # side k between rings s and s + 1
+    low, high = before.reshape(-1, 3), after.reshape(-1, 3)
+    normals = np.concatenate(
+        (
+            np.stack((low[facet], high[facet], high[facet + sides]), axis=-2)[lower],
+            np.stack((low[facet], high[facet + sides], low[facet + sides]), axis=-2)[upper],
+        )
+    )
+    return Tubes(
+        vertices=vertices.reshape(-1, 3),
+        triangles=triangles,
+        corner_normals=normals,
+        strand=strand_of_sample[sample_of_vertex[triangles[:, 0]]].astype(np.int32),
+        intercept=fraction[sample_of_vertex[triangles]].astype(np.float32),
+        thickness=(2.0 * radius[sample_of_vertex[triangles]]).astype(np.float32),
+        lengths=lengths,
+    )
