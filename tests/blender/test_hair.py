@@ -178,8 +178,8 @@ def test_hair_info_intercept_runs_up_the_strands_as_in_cycles(addon, tmp_path):
 
 
 def test_hair_info_random_differs_per_strand_and_is_zero_off_hair(addon):
-    from whitted.engine.tracer.textures import TextureCoordinates
     from whitted.engine.tracer.texcoords import corner_coordinates
+    from whitted.engine.tracer.textures import TextureCoordinates
 
     scene = bs.new_scene()
     bs.add_camera(scene)
