@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..tracer.noise import hash_uint2
-from ..tracer.strands import Strands, tube_mesh
+from ..tracer.strands import Strands, Tubes, tube_mesh
 from ..tracer.vec import apply_point
 from .convert import matrix
 from .meshes import MeshArrays
@@ -147,10 +147,11 @@ def particle_strands(obj, system, render: bool, uv_layer: int | None) -> Strands
 
 
 def strand_arrays(
-    strands: Strands | None, sides: int, subdivisions: int, with_uvs: bool
+    strands: Strands | None, sides: int, subdivisions: int, with_uvs: bool, with_info: bool
 ) -> MeshArrays | None:
     """The strands' tube mesh as mesh arrays (smooth, one material slot), None: no triangles.
-    ``with_uvs``: each strand's corners take its root's UV (0, 0 without a UV map)."""
+    ``with_uvs``: each strand's corners take its root's UV (0, 0 without a UV map);
+    ``with_info``: the corners carry the Hair Info node's values."""
     if strands is None:
         return None
     tubes = tube_mesh(strands, sides, subdivisions)
@@ -163,10 +164,23 @@ def strand_arrays(
             roots = np.zeros((len(strands.offsets) - 1, 2), np.float32)
         uvs = np.repeat(roots[tubes.strand][:, None, :], 3, axis=1)
     space = bounds_space(strands.points)
-    curves = np.arange(len(strands.offsets) - 1)
+    return MeshArrays(
+        vertices=tubes.vertices,
+        triangles=tubes.triangles,
+        material_index=np.zeros(len(tubes.triangles), np.int32),
+        corner_normals=tubes.corner_normals,
+        corner_uvs=uvs,
+        corner_hair=_hair_info(tubes) if with_info else None,
+        texture_space=(space[0], space[1]),
+    )
+
+
+def _hair_info(tubes: Tubes) -> np.ndarray:
+    """(m, 3, 4) float32 per corner: intercept, strand length, thickness, strand random."""
+    curves = np.arange(len(tubes.lengths))
     random = hash_uint2(curves, np.zeros_like(curves)) / float(0xFFFFFFFF)  # as Cycles
     per_strand = np.stack((tubes.lengths, random), axis=1)[tubes.strand]
-    hair_info = np.stack(
+    return np.stack(
         (
             tubes.intercept,
             np.repeat(per_strand[:, :1], 3, axis=1),
@@ -175,12 +189,3 @@ def strand_arrays(
         ),
         axis=-1,
     ).astype(np.float32)
-    return MeshArrays(
-        vertices=tubes.vertices,
-        triangles=tubes.triangles,
-        material_index=np.zeros(len(tubes.triangles), np.int32),
-        corner_normals=tubes.corner_normals,
-        corner_uvs=uvs,
-        corner_hair=hair_info,
-        texture_space=(space[0], space[1]),
-    )

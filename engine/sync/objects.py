@@ -9,7 +9,7 @@ import numpy as np
 
 from ..tracer.displace import displaced_mesh
 from ..tracer.scene import Light, LightType, Mesh, Spheres
-from ..tracer.textures import Texture, TextureCoordinates, through_nodes
+from ..tracer.textures import HAIR_INFO, Texture, TextureCoordinates, through_nodes
 from ..tracer.vec import apply_point
 from .convert import matrix
 from .cryptomatte import object_ids
@@ -108,11 +108,12 @@ def _object_arrays(
     normal maps; ``strand_detail`` a Curves object's tube sides and subdivisions)."""
     with_uvs = TextureCoordinates.UV in reads or tangents
     generated = TextureCoordinates.GENERATED in reads
-    key = (obj.data.as_pointer(), with_uvs, generated, tangents, colors)
+    with_info = not reads.isdisjoint(HAIR_INFO) and obj.type == "CURVES"
+    key = (obj.data.as_pointer(), with_uvs, generated, tangents, colors, with_info)
     if key not in cache:
         if obj.type == "CURVES":
-            sides, subdivisions = strand_detail
-            cache[key] = strand_arrays(curves_strands(obj.data), sides, subdivisions, with_uvs)
+            strands = curves_strands(obj.data)
+            cache[key] = strand_arrays(strands, *strand_detail, with_uvs, with_info)
         elif obj.type == "MESH":
             original = _original_mesh(obj) if generated else None
             cache[key] = mesh_arrays(obj.data, with_uvs, original, tangents, notes, colors)
@@ -410,10 +411,11 @@ def _particle_hair(
         hair_rows = (rows[min(slot, len(rows) - 1)],) if rows else ()
         reads = uv_pass.union(*(table.texture_coordinates(row) for row in hair_rows or (0,)))
         with_uvs = TextureCoordinates.UV in reads
-        key = (obj.as_pointer(), system.name, with_uvs)
+        with_info = not reads.isdisjoint(HAIR_INFO)
+        key = (obj.as_pointer(), system.name, with_uvs, with_info)
         if key not in cache:
             strands = particle_strands(obj, system, render, active if with_uvs else None)
-            cache[key] = strand_arrays(strands, *strand_detail, with_uvs)
+            cache[key] = strand_arrays(strands, *strand_detail, with_uvs, with_info)
         yield system.name, cache[key], hair_rows
 
 

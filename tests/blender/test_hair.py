@@ -84,6 +84,14 @@ def test_a_curves_object_becomes_a_tube_around_each_strand(addon):
     np.testing.assert_allclose(spokes, 0.005 * stretch, rtol=1e-3)  # Cycles' 0.005 m
 
 
+def test_hair_whose_materials_read_no_hair_info_keeps_none(addon):
+    scene = bs.new_scene()
+    bs.add_camera(scene)
+    _fringe(scene, _grey(), strands=4)
+    (mesh,) = _synced().meshes
+    assert mesh.corner_hair is None
+
+
 def test_the_view_layers_hair_filter_leaves_hair_out(addon):
     scene = bs.new_scene()
     bs.add_camera(scene)
@@ -178,13 +186,19 @@ def test_hair_info_intercept_runs_up_the_strands_as_in_cycles(addon, tmp_path):
 
 
 def test_hair_info_random_differs_per_strand_and_is_zero_off_hair(addon):
+    """Hair Info read by the material: Random differs per strand, in [0, 1); Is Strand is
+    1 on the tubes; both 0 on a mesh. Hair whose materials read no Hair Info keeps none."""
     from whitted.engine.tracer.texcoords import corner_coordinates
     from whitted.engine.tracer.textures import TextureCoordinates
 
+    def random(nodes, links, color):
+        links.new(nodes.new("ShaderNodeHairInfo").outputs["Random"], color)
+
     scene = bs.new_scene()
     bs.add_camera(scene)
-    _fringe(scene, _grey(), strands=6)
-    bs.add_mesh(scene, "cube", _grey(), location=(0, 5, 0))
+    material = _emitting("random", random)
+    _fringe(scene, material, strands=6)
+    bs.add_mesh(scene, "cube", material, location=(0, 5, 0))
     meshes = {m.name: m for m in _synced().meshes}
     hair, cube = meshes["fringe"], meshes["Cube"]
     every = np.ones(len(hair.triangles), bool)
@@ -193,6 +207,7 @@ def test_hair_info_random_differs_per_strand_and_is_zero_off_hair(addon):
     assert len(per_strand) == 6 and (per_strand >= 0).all() and (per_strand < 1).all()
     strand = corner_coordinates(hair, TextureCoordinates.HAIR_IS_STRAND, hair.triangles, every)
     assert (strand == 1.0).all()
+    assert hair.corner_hair is not None and cube.corner_hair is None
     on_cube = np.ones(len(cube.triangles), bool)
     for kind in (TextureCoordinates.HAIR_RANDOM, TextureCoordinates.HAIR_IS_STRAND):
         assert not corner_coordinates(cube, kind, cube.triangles, on_cube).any()
