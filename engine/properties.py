@@ -141,10 +141,11 @@ class WhittedSceneSettings(bpy.types.PropertyGroup):
     hair_subdivisions: IntProperty(
         name="Subdivisions",
         description=(
-            "Pieces per interval between two points of a smooth hair curve, along the "
-            "Catmull-Rom spline through them (poly curves stay straight)"
+            "Most pieces per interval between two points of a smooth hair curve, along the "
+            "Catmull-Rom spline through them: an interval is cut until no piece bends more "
+            "than 10 degrees (poly curves stay straight)"
         ),
-        default=2,
+        default=4,
         min=1,
         max=8,
     )

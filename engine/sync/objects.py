@@ -100,7 +100,7 @@ def _object_arrays(
     tangents: bool,
     notes: list[str],
     colors: str | None = None,
-    strand_detail: tuple[int, int] = (5, 2),
+    strand_detail: tuple[int, int] = (5, 4),
 ) -> MeshArrays | None:
     """Arrays of an evaluated geometry object, extracted once per evaluated data block and
     texture coordinates read (``reads``: the UV map, the undeformed mesh for generated;
@@ -216,7 +216,7 @@ def sync_objects(
     unrendered: set[str] = set()  # objects of UNRENDERED_TYPES noted already
     render = depsgraph.mode == "RENDER"
     whitted = getattr(depsgraph.scene, "whitted", None)
-    strand_detail = (int(whitted.hair_sides), int(whitted.hair_subdivisions)) if whitted else (5, 2)
+    strand_detail = (int(whitted.hair_sides), int(whitted.hair_subdivisions)) if whitted else (5, 4)
     hair = depsgraph.view_layer.use_strand
     for instance in depsgraph.object_instances:
         obj = instance.object

@@ -2,8 +2,9 @@
 
 A strand is a chain of control points, each with a radius. Cycles renders it as a round
 curve through its points (Catmull-Rom; straight segments for poly curves). Here each
-interval between two points is cut into ``subdivisions`` pieces along that spline, and a
-ring of ``sides`` vertices is put around the curve at every cut. Consecutive rings are
+interval between two points is cut into pieces along that spline, as many as it takes for
+none to bend more than 10 degrees, at most ``subdivisions``; a ring of ``sides`` vertices
+is put around the curve at every cut. Consecutive rings are
 joined by quads (two triangles each), and the corner normals point away from the curve's
 axis, so the tube shades as a round strand. The rings' frames are carried along each strand
 by parallel transport, so the tube does not twist. The rings' circumradius is stretched so
@@ -21,6 +22,8 @@ import numpy as np
 from . import vec
 
 TANGENT_FLOOR = 1e-12  # a spline tangent shorter than this (metres) has no direction
+# an interval of a smooth strand is cut into pieces that each bend at most this much
+PIECE_BEND_RAD = np.radians(10.0)
 
 
 @dataclass(frozen=True)
@@ -47,6 +50,17 @@ class Tubes:
     lengths: np.ndarray  # (c,) float64 each strand's length along its spline (0: dropped)
 
 
+def _cuts(strands: Strands, subdivisions: int, p0, p1, p2, p3) -> np.ndarray:
+    """Pieces per interval (k,): enough that none bends more than PIECE_BEND_RAD between its
+    ends' spline tangents, at most ``subdivisions``; one for straight segments."""
+    if not strands.smooth:
+        return np.ones(len(p1), np.int64)
+    start, end = 0.5 * (p2 - p0), 0.5 * (p3 - p1)  # Catmull-Rom's tangents at t = 0, 1
+    cosine = vec.dot(vec.normalize(start), vec.normalize(end))
+    bend = np.arccos(np.clip(cosine, -1.0, 1.0))
+    return np.clip(np.ceil(bend / PIECE_BEND_RAD), 1, subdivisions).astype(np.int64)
+
+
 def _spline(strands: Strands, subdivisions: int):
     """Samples along every curve of two or more points: (positions (s, 3), tangents (s, 3),
     radii (s,), length fraction (s,), first sample of each kept curve (k + 1,), kept curves'
@@ -54,20 +68,38 @@ def _spline(strands: Strands, subdivisions: int):
     counts = np.diff(strands.offsets)
     kept = np.flatnonzero(counts >= 2)
     first, count = strands.offsets[:-1][kept], counts[kept]
-    cuts = subdivisions if strands.smooth else 1
-    per_curve = (count - 1) * cuts + 1
-    sample_offsets = np.concatenate(([0], np.cumsum(per_curve)))
-    curve = np.repeat(np.arange(len(kept)), per_curve)
-    local = np.arange(sample_offsets[-1]) - sample_offsets[curve]
-    interval = np.minimum(local // cuts, count[curve] - 2)
-    t = ((local - interval * cuts) / cuts)[:, None]
-    start = first[curve] + interval
-    last = first[curve] + count[curve] - 1
     pts, radii = strands.points, strands.radii
+    # the intervals between consecutive points of the kept curves, and their neighbours
+    interval_curve = np.repeat(np.arange(len(kept)), count - 1)
+    interval_offsets = np.concatenate(([0], np.cumsum(count - 1)))
+    start = (
+        first[interval_curve]
+        + np.arange(interval_offsets[-1])
+        - interval_offsets[:-1][interval_curve]
+    )
+    last = (first + count - 1)[interval_curve]
     p1, p2 = pts[start], pts[start + 1]
-    p0 = np.where((start > first[curve])[:, None], pts[np.maximum(start - 1, 0)], 2 * p1 - p2)
-    after = np.minimum(start + 2, len(pts) - 1)
-    p3 = np.where((start + 2 <= last)[:, None], pts[after], 2 * p2 - p1)
+    p0 = np.where(
+        (start > first[interval_curve])[:, None], pts[np.maximum(start - 1, 0)], 2 * p1 - p2
+    )
+    p3 = np.where(
+        (start + 2 <= last)[:, None], pts[np.minimum(start + 2, len(pts) - 1)], 2 * p2 - p1
+    )
+    cuts = _cuts(strands, subdivisions, p0, p1, p2, p3)
+    # samples: each interval's cuts at t = j / cuts, then each curve's end (t = 1)
+    per_curve = np.bincount(interval_curve, weights=cuts, minlength=len(kept)).astype(np.int64) + 1
+    sample_offsets = np.concatenate(([0], np.cumsum(per_curve)))
+    cut_interval = np.repeat(np.arange(len(cuts)), cuts)
+    cut_offsets = np.concatenate(([0], np.cumsum(cuts)))
+    at = np.arange(cut_offsets[-1]) + interval_curve[cut_interval]  # past earlier curves' ends
+    interval = np.empty(sample_offsets[-1], np.int64)
+    t = np.empty(sample_offsets[-1])
+    interval[at] = cut_interval
+    t[at] = (np.arange(cut_offsets[-1]) - cut_offsets[:-1][cut_interval]) / cuts[cut_interval]
+    interval[sample_offsets[1:] - 1] = interval_offsets[1:] - 1
+    t[sample_offsets[1:] - 1] = 1.0
+    t = t[:, None]
+    p0, p1, p2, p3 = p0[interval], p1[interval], p2[interval], p3[interval]
     if strands.smooth:
         # uniform Catmull-Rom: q(t) = 1/2 [2 p1 + (p2 - p0) t + (2 p0 - 5 p1 + 4 p2 - p3) t^2
         #                                  + (3 p1 - p0 - 3 p2 + p3) t^3]
@@ -79,7 +111,9 @@ def _spline(strands: Strands, subdivisions: int):
         tangents = np.where(t > 0.5, p3 - p1, p2 - p0)  # at a joint: across both segments
     short = vec.length(tangents) < TANGENT_FLOOR
     tangents[short] = (p2 - p1)[short]
-    radius = radii[start] + t[:, 0] * (radii[start + 1] - radii[start])
+    point = start[interval]
+    radius = radii[point] + t[:, 0] * (radii[point + 1] - radii[point])
+    curve = np.repeat(np.arange(len(kept)), per_curve)
     steps = np.zeros(len(positions))
     steps[1:] = vec.length(np.diff(positions, axis=0))
     steps[sample_offsets[:-1]] = 0.0
@@ -129,9 +163,9 @@ def _facet_spread(half: float) -> float:
     return 0.5 * (low + high)
 
 
-def tube_mesh(strands: Strands, sides: int = 5, subdivisions: int = 2) -> Tubes:
+def tube_mesh(strands: Strands, sides: int = 5, subdivisions: int = 4) -> Tubes:
     """Triangles around every strand of two or more points; ``sides`` >= 3 vertices per ring,
-    ``subdivisions`` >= 1 pieces per interval of a smooth curve."""
+    at most ``subdivisions`` >= 1 pieces per interval of a smooth curve."""
     positions, tangents, radius, fraction, sample_offsets, kept, kept_lengths = _spline(
         strands, subdivisions
     )

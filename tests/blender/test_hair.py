@@ -76,9 +76,9 @@ def test_a_curves_object_becomes_a_tube_around_each_strand(addon):
     scene.whitted.hair_sides, scene.whitted.hair_subdivisions = 5, 3
     _fringe(scene, _grey(), strands=4, radius=None)
     (mesh,) = _synced().meshes
-    pieces = (FRINGE_POINTS - 1) * 3
-    assert len(mesh.triangles) == 4 * pieces * 5 * 2
     rings = mesh.vertices.reshape(-1, 5, 3)
+    assert 4 * FRINGE_POINTS <= len(rings) <= 4 * ((FRINGE_POINTS - 1) * 3 + 1)
+    assert len(mesh.triangles) == (len(rings) - 4) * 5 * 2  # quads between a strand's rings
     spokes = np.linalg.norm(rings - rings.mean(axis=1, keepdims=True), axis=2)
     stretch = (np.pi / 5) / np.sin(np.pi / 5)
     np.testing.assert_allclose(spokes, 0.005 * stretch, rtol=1e-3)  # Cycles' 0.005 m
@@ -124,9 +124,9 @@ def test_particle_hair_takes_its_material_slot_and_its_emitter_can_hide(addon):
 @pytest.mark.parametrize("poly", [False, True])
 def test_a_lit_curves_fringe_renders_as_in_cycles(addon, tmp_path, poly):
     """40 strands 4 cm thick under a sun: the covered share of the image within 3 % of
-    Cycles' and the light within 8 % (measured with the default 5 sides: 0.2 % and 4.7 %
-    for smooth curves; 3 sides show 8 % less light, 16 sides 0.4 %. Poly curves cover 2 %
-    less: Cycles caps their ends with half spheres, Whitted's tubes are open)."""
+    Cycles' and the light within 8 % (measured with the default 5 sides: 0.5 % and 4.6 %
+    less for smooth curves; 3 sides show 10 % less light, 16 sides 0.6 %. Poly curves
+    cover 2 % less: Cycles caps their ends with half spheres, Whitted's tubes are open)."""
     out = []
     for engine in ("WHITTED", "CYCLES"):
         scene = _front_view(engine)
@@ -141,7 +141,7 @@ def test_a_lit_curves_fringe_renders_as_in_cycles(addon, tmp_path, poly):
 @pytest.mark.parametrize("children", ["NONE", "INTERPOLATED"])
 def test_particle_hair_renders_as_in_cycles(addon, tmp_path, children):
     """300 tapering hairs on a plane (or 1500 interpolated children): coverage within 2 %
-    of Cycles' and the light within 8 % (measured: 0.3 % and 6 %, 0.1 % and 3 %)."""
+    of Cycles' and the light within 8 % (measured: 0.4 % and 5.9 % less, 0.0 % and 3.2 %)."""
     out = []
     for engine in ("WHITTED", "CYCLES"):
         scene = _front_view(engine)

@@ -83,7 +83,8 @@ def test_a_smooth_strand_passes_through_its_points():
     strands = _bent(points=5)
     tubes = tube_mesh(strands, sides=4, subdivisions=3)
     centres = tubes.vertices.reshape(-1, 4, 3).mean(axis=1)
-    np.testing.assert_allclose(centres[::3], strands.points, atol=1e-12)
+    gaps = np.linalg.norm(strands.points[:, None] - centres[None], axis=2).min(axis=1)
+    np.testing.assert_allclose(gaps, 0.0, atol=1e-12)
 
 
 def test_a_smooth_strand_follows_its_arc_between_the_points():
@@ -95,6 +96,21 @@ def test_a_smooth_strand_follows_its_arc_between_the_points():
     off_circle = np.abs(np.hypot(centres[:, 0] - 1.0, centres[:, 2]) - 1.0)
     assert off_circle[4:-4].max() < 1e-4
     assert off_circle.max() < 3e-3
+
+
+@pytest.mark.parametrize(
+    ("points", "most", "rings"), [(5, 8, 11), (3, 8, 7), (3, 2, 5), (9, 8, 15)]
+)
+def test_intervals_are_cut_into_pieces_that_bend_at_most_ten_degrees(points, most, rings):
+    """A quarter circle through ``points`` points: an inner interval turns 90 / (points - 1)
+    degrees between its ends' tangents, an end interval half that (its mirrored neighbour
+    makes its outer tangent the chord); each is cut into ceil(turn / 10) pieces, at most
+    ``most``. 5 points: 2 + 3 + 3 + 2 pieces and the end ring; a straight strand is not
+    cut at all."""
+    tubes = tube_mesh(_bent(points=points), sides=3, subdivisions=most)
+    assert len(tubes.vertices) == rings * 3
+    straight = tube_mesh(_straight(points=6), sides=3, subdivisions=most)
+    assert len(straight.vertices) == 6 * 3
 
 
 def test_a_poly_strand_stays_straight_between_its_points():
@@ -126,7 +142,7 @@ def test_a_closed_tip_makes_no_degenerate_triangles():
         np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1
     )
     assert area.min() > 1e-6
-    assert len(tubes.triangles) == 5 * 2 * 6 - 5  # 7 rings; the tip ring is one point
+    assert len(tubes.triangles) == 5 * 2 * 3 - 5  # 4 rings (straight: no cuts), tip a point
 
 
 def test_intercept_runs_from_root_to_tip_and_length_is_the_strands():
