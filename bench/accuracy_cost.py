@@ -6,7 +6,9 @@ threshold at 16 samples; adaptive anti-aliasing is off for the other sweeps). Sc
 with motion blur also sweep the shutter instants at 64 samples against 64 instants
 (their time includes syncing the scene at each instant), and scenes whose world sends
 ambient light sweep the ambient occlusion rays per hit (0: the classic unoccluded term)
-against 256. Every
+against 256, and scenes with hair sweep its tubes' sides against 16 and their most pieces
+per interval against 8 (their time includes syncing the scene, where the tubes are made).
+Every
 render is timed (wall clock, one worker thread per core unless ``--threads`` says
 otherwise, building the scene's BVH included) and compared
 with a high-quality reference of the same scene by the RMSE of linear RGB clipped to
@@ -51,12 +53,15 @@ COLORS = {
     "min_contribution": "#9467bd",
     "shutter_instants": "#8c564b",
     "ambient_occlusion_samples": "#17becf",
+    "hair_sides": "#e377c2",
+    "hair_subdivisions": "#7f7f7f",
 }
 INSTANTS = [1, 2, 4, 8, 16, 32]
 INSTANTS_REFERENCE = 64
 INSTANTS_SAMPLES = 64  # every pixel sees each of up to 64 instants once
 OCCLUSION = [0, 1, 2, 4, 16, 64]
 OCCLUSION_REFERENCE = 256
+HAIR_KNOBS = {"hair_sides": ([3, 4, 5, 7, 9], 16), "hair_subdivisions": ([1, 2, 4], 8)}
 
 
 def render(renderer_mod, scene, settings) -> tuple[np.ndarray, float, int]:
@@ -104,6 +109,49 @@ def occlusion_sweep(renderer_mod, scene, base) -> list[dict]:
                 "rmse": rmse,
             }
         )
+    return rows
+
+
+def has_hair(scene) -> bool:
+    """Whether the Blender scene has a Curves object or a hair particle system."""
+    return any(
+        obj.type == "CURVES"
+        or any(system.settings.type == "HAIR" for system in getattr(obj, "particle_systems", ()))
+        for obj in scene.objects
+    )
+
+
+def hair_sweep(addon, renderer_mod, base) -> list[dict]:
+    """Rows for the hair tubes' sides and most pieces per interval (Render Properties >
+    Curves), each against its reference with the other at the file's setting; the seconds
+    include the sync that makes the tubes."""
+    import bpy
+
+    sync = importlib.import_module(addon.__name__ + ".engine.sync")
+    whitted = bpy.context.scene.whitted
+    if not has_hair(bpy.context.scene):
+        return []
+    base = dataclasses.replace(base, adaptive_threshold=0.0)
+
+    def rendered(knob: str, value: int) -> tuple[np.ndarray, float, int]:
+        kept = getattr(whitted, knob)
+        setattr(whitted, knob, value)
+        start = time.perf_counter()
+        scene, _ = sync.sync_scene(bpy.context.evaluated_depsgraph_get())
+        sync_s = time.perf_counter() - start
+        setattr(whitted, knob, kept)
+        image, seconds, rays = render(renderer_mod, scene, base)
+        return image, sync_s + seconds, rays
+
+    rows = []
+    for knob, (values, reference_value) in HAIR_KNOBS.items():
+        reference, _, _ = rendered(knob, reference_value)
+        for value in values:
+            image, seconds, rays = rendered(knob, value)
+            rmse = float(np.sqrt(np.mean((image - reference) ** 2)))
+            rows.append(
+                {"knob": knob, "value": value, "seconds": seconds, "rays": rays, "rmse": rmse}
+            )
     return rows
 
 
@@ -224,6 +272,7 @@ def main() -> None:
         rows = sweep(renderer_mod, scene, base) + occlusion_sweep(renderer_mod, scene, base)
         if bpy.context.scene.render.use_motion_blur:
             rows += shutter_sweep(addon, renderer_mod, base)
+        rows += hair_sweep(addon, renderer_mod, base)
         print(
             f"\n{name} {base.width}x{base.height}; defaults: samples {base.samples}, shadow "
             f"samples {base.shadow_samples}, max depth {base.max_depth}, min contribution "
@@ -234,6 +283,12 @@ def main() -> None:
             print(
                 f"shutter_instants at {INSTANTS_SAMPLES} samples against "
                 f"{INSTANTS_REFERENCE} instants; seconds include syncing each instant"
+            )
+        if has_hair(bpy.context.scene):
+            print(
+                "hair knobs against "
+                + ", ".join(f"{k} {ref}" for k, (_, ref) in HAIR_KNOBS.items())
+                + "; seconds include the sync that makes the tubes"
             )
         print(f"{'knob':<26} {'value':>8} {'seconds':>8} {'rays':>10} {'RMSE':>10}")
         for r in rows:

@@ -1,4 +1,4 @@
-"""Build the bundled sample scenes: ``.venv/bin/python sample_blends/make_samples.py``.
+"""Build the bundled sample scenes: ``.venv/bin/python sample_blends/make_samples.py [NAME ...]``.
 
 Scenes are made the way an artist would for Cycles (Principled BSDF materials, Blender lights),
 kept tiny (low-poly spheres, no modifiers, 320x240) and saved compressed next to this script.
@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import importlib.util
 import math
+import sys
 from collections.abc import Callable
 from pathlib import Path
 
@@ -345,19 +346,60 @@ def textured() -> None:
     save("textured")
 
 
-def main() -> None:
-    load_addon()
-    whitted_1980()
-    cornell_box()
-    light_scene("POINT", energy=800.0, shadow_soft_size=0.0)
-    light_scene(
+def hair() -> None:
+    """A furry ball on a floor: 2000 hair particles of Principled Hair (melanin), 0.35 m
+    long with interpolated children, under a soft area light and a low sun."""
+    new_scene((0.2, 0.22, 0.25), 0.5)
+    plane("Floor", 10.0, (0, 0, 0), material("Floor", (0.6, 0.6, 0.6), roughness=0.8))
+    fur = bpy.data.materials.new("Fur")
+    nodes, links = fur.node_tree.nodes, fur.node_tree.links
+    nodes.remove(nodes["Principled BSDF"])
+    shader = nodes.new("ShaderNodeBsdfHairPrincipled")
+    shader.parametrization = "MELANIN"
+    shader.inputs["Melanin"].default_value = 0.5
+    shader.inputs["Melanin Redness"].default_value = 0.6
+    links.new(shader.outputs[0], nodes["Material Output"].inputs["Surface"])
+    ball = sphere("Ball", 0.6, (0.0, 0.0, 0.6), material("Skin", (0.55, 0.35, 0.25)))
+    ball.data.materials.append(fur)
+    ball.modifiers.new("Fur", "PARTICLE_SYSTEM")
+    settings = ball.particle_systems[0].settings
+    settings.type, settings.count, settings.hair_length = "HAIR", 2000, 0.35
+    settings.material = 2
+    settings.radius_scale, settings.root_radius, settings.tip_radius = 0.01, 1.0, 0.2
+    settings.use_advanced_hair = True
+    settings.brownian_factor = 0.03
+    settings.child_type = "INTERPOLATED"
+    settings.child_percent = settings.rendered_child_count = 2
+    camera((0.0, -4.0, 1.6), (0.0, 0.0, 0.6), lens_mm=50.0)
+    light("AREA", (-2.0, -2.5, 3.5), (0.0, 0.0, 0.6), energy=300.0, size=1.5)
+    light("SUN", (3, -1, 2), (0, 0, 0.6), energy=1.5, angle=math.radians(2.0))
+    save("hair")
+
+
+SCENES: dict[str, Callable[[], None]] = {
+    "whitted_1980": whitted_1980,
+    "cornell_box": cornell_box,
+    "light_point": lambda: light_scene("POINT", energy=800.0, shadow_soft_size=0.0),
+    "light_spot": lambda: light_scene(
         "SPOT", energy=1000.0, spot_size=math.radians(45.0), spot_blend=0.3, shadow_soft_size=0.0
-    )
-    light_scene("SUN", energy=3.0, angle=0.0)
-    light_scene("AREA", energy=200.0, shape="RECTANGLE", size=1.5, size_y=0.75)
-    smooth_instances()
-    focus_and_motion()
-    textured()
+    ),
+    "light_sun": lambda: light_scene("SUN", energy=3.0, angle=0.0),
+    "light_area": lambda: light_scene(
+        "AREA", energy=200.0, shape="RECTANGLE", size=1.5, size_y=0.75
+    ),
+    "smooth_instances": smooth_instances,
+    "focus_and_motion": focus_and_motion,
+    "textured": textured,
+    "hair": hair,
+}
+
+
+def main() -> None:
+    """Build every scene, or those named on the command line."""
+    load_addon()
+    names = sys.argv[1:] or list(SCENES)
+    for name in names:
+        SCENES[name]()
 
 
 if __name__ == "__main__":
