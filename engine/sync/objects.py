@@ -168,14 +168,19 @@ def is_held_out(obj, view_layer) -> bool:
 
 def instances_signature(depsgraph) -> tuple:
     """What of the view layer's objects shows, cheaply: each instance's object, persistent
-    id, whether it shows itself and whether it is held out. Hiding an object, a
-    collection's visibility or its holdout change it; selecting does not."""
+    id, whether it shows itself and its particles and whether it is held out, and how
+    hair is made (the view layer's hair filter, the tubes' sides and pieces). Hiding an
+    object, a collection's visibility, its holdout or the hair settings change it;
+    selecting does not."""
     layer = depsgraph.view_layer
-    return tuple(
+    whitted = getattr(depsgraph.scene, "whitted", None)
+    hair = (layer.use_strand, whitted and whitted.hair_sides, whitted and whitted.hair_subdivisions)
+    return hair + tuple(
         (
             instance.object.original.as_pointer(),
             tuple(instance.persistent_id),
             instance.show_self,
+            instance.show_particles,
             is_held_out(instance.object, layer),
         )
         for instance in depsgraph.object_instances

@@ -379,3 +379,21 @@ def test_a_view_far_closer_than_the_first_one_bakes_around_itself(addon):
     fresh_viewport, fresh = _session(addon, None)
     alone = _finished(fresh, _tiny_scene_view(fresh_viewport, 0.3)).rgba
     assert np.array_equal(near, alone)
+
+
+def test_changing_the_hair_tubes_sides_rebuilds_the_hair_in_the_viewport(addon):
+    """The sides are a scene setting, but they change the hair's triangles."""
+    scene = _scene()
+    curves = bpy.data.hair_curves.new("strand")
+    curves.add_curves([3])
+    positions = np.array([[0, 0, 0], [0, 0, 0.5], [0, 0.1, 1.0]], np.float32)
+    curves.attributes["position"].data.foreach_set("vector", positions.ravel())
+    scene.collection.objects.link(bpy.data.objects.new("strand", curves))
+    scene.whitted.hair_sides = 3
+    viewport, session = _session(addon, scene.camera)
+    session.draw(_view(viewport, scene))
+    triangles = sum(len(m.triangles) for m in session.synced.scene.meshes)
+    scene.whitted.hair_sides = 6
+    _updated(session, scene.camera)
+    assert session.restarts == 2
+    assert sum(len(m.triangles) for m in session.synced.scene.meshes) > triangles
