@@ -67,8 +67,8 @@ def _shape_radius(shape: float, root: float, tip: float, along: np.ndarray) -> n
     falloff = 1.0 - along
     if shape < 0.0:
         falloff = falloff ** (1.0 + shape)
-    elif shape > 0.0:
-        falloff = falloff ** (1.0 / (1.0 - shape))
+    elif shape > 0.0:  # at 1 the exponent is infinite: the root's radius at the root alone
+        falloff = falloff ** (1.0 / (1.0 - shape) if shape < 1.0 else np.inf)
     return falloff * (root - tip) + tip
 
 
@@ -92,6 +92,8 @@ def particle_strands(obj, system, render: bool, uv_layer: int | None) -> Strands
     if settings.type != "HAIR" or settings.render_type != "PATH":
         return None
     parents, children = len(system.particles), len(system.child_particles)
+    if not render:  # the viewport's share of the children, as Cycles shows them there
+        children = int(children * settings.display_percentage / 100.0)
     first = parents if settings.child_type != "NONE" and children else 0
     strands = range(first, parents + children)
     steps = 2 ** (settings.render_step if render else settings.display_step) + 1
@@ -107,7 +109,11 @@ def particle_strands(obj, system, render: bool, uv_layer: int | None) -> Strands
         ],
         np.float64,
     )
-    points = apply_point(np.linalg.inv(matrix(obj.matrix_world)), world).reshape(-1, steps, 3)
+    world = world.reshape(-1, steps, 3)
+    for step in range(1, steps):  # keys past a path's cache (a spiral's extra steps) stay
+        unset = ~world[:, step].any(axis=1)  # where the previous one was, as in Cycles
+        world[unset, step] = world[unset, step - 1]
+    points = apply_point(np.linalg.inv(matrix(obj.matrix_world)), world)
     step_lengths = np.linalg.norm(np.diff(points, axis=1), axis=2)
     along = np.concatenate((np.zeros((len(points), 1)), np.cumsum(step_lengths, axis=1)), axis=1)
     length = along[:, -1:]

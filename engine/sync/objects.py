@@ -226,7 +226,7 @@ def sync_objects(
     for instance in depsgraph.object_instances:
         obj = instance.object
         world = matrix(instance.matrix_world)
-        if hair and instance.show_particles and obj.type == "MESH" and len(obj.particle_systems):
+        if hair and instance.show_particles and _grows_hair(obj, depsgraph):
             rows = _object_rows(obj, table, depsgraph.view_layer)
             for name, arrays, hair_rows in _particle_hair(
                 obj, arrays_cache, rows, uv_pass, table, render, strand_detail
@@ -390,6 +390,18 @@ def _add_instance(
     shared[key].info.append(object_info(instance))
 
 
+def _grows_hair(obj, depsgraph) -> bool:
+    """Whether an evaluated instance's object shows its hair particle systems, as Cycles
+    decides: a mesh with particle systems, placed as itself (not as geometry its Geometry
+    Nodes instance, which carries the object's systems along), not being edited."""
+    if obj.type != "MESH" or not len(obj.particle_systems) or obj.data is None:
+        return False
+    if obj.original.mode in {"EDIT", "PARTICLE_EDIT"}:
+        return False
+    own = obj.original.evaluated_get(depsgraph).data
+    return own is not None and obj.data.as_pointer() == own.as_pointer()
+
+
 def _particle_hair(
     obj,
     cache: dict,
@@ -417,7 +429,7 @@ def _particle_hair(
         reads = uv_pass.union(*(table.texture_coordinates(row) for row in hair_rows or (0,)))
         with_uvs = TextureCoordinates.UV in reads
         with_info = not reads.isdisjoint(HAIR_INFO)
-        key = (obj.as_pointer(), system.name, with_uvs, with_info)
+        key = (system.as_pointer(), with_uvs, with_info)  # the object is a per-instance copy
         if key not in cache:
             strands = particle_strands(obj, system, render, active if with_uvs else None)
             cache[key] = strand_arrays(strands, *strand_detail, with_uvs, with_info)

@@ -61,12 +61,28 @@ def _cuts(strands: Strands, subdivisions: int, p0, p1, p2, p3) -> np.ndarray:
     return np.clip(np.ceil(bend / PIECE_BEND_RAD), 1, subdivisions).astype(np.int64)
 
 
-def _spline(strands: Strands, subdivisions: int):
-    """Samples along every curve of two or more points: (positions (s, 3), tangents (s, 3),
-    radii (s,), length fraction (s,), first sample of each kept curve (k + 1,), kept curves'
-    indices (k,), kept curves' lengths (k,))."""
+def _kept_curves(strands: Strands) -> np.ndarray:
+    """Indices of the curves that make tubes: two or more points, all finite, not all at
+    one place."""
     counts = np.diff(strands.offsets)
-    kept = np.flatnonzero(counts >= 2)
+    curve_of_point = np.repeat(np.arange(len(counts)), counts)
+    finite = np.isfinite(strands.points).all(axis=1) & np.isfinite(strands.radii)
+    broken = np.bincount(curve_of_point[~finite], minlength=len(counts)) > 0
+    steps = np.zeros(len(strands.points))
+    with np.errstate(invalid="ignore"):
+        steps[1:] = vec.length(np.diff(strands.points, axis=0))
+    steps[strands.offsets[:-1][counts > 0]] = 0.0  # no step into a curve's first point
+    moving = np.bincount(curve_of_point, weights=np.nan_to_num(steps), minlength=len(counts)) > 0
+    return np.flatnonzero((counts >= 2) & ~broken & moving)
+
+
+def _spline(strands: Strands, subdivisions: int):
+    """Samples along every kept curve (_kept_curves): (positions (s, 3), tangents (s, 3),
+    radii (s,), fraction of the curve's length (s,), first sample of each kept curve
+    (k + 1,), kept curves' indices (k,), kept curves' lengths (k,)). Lengths are measured,
+    as Cycles' Hair Info measures them, along the straight lines between the points."""
+    counts = np.diff(strands.offsets)
+    kept = _kept_curves(strands)
     first, count = strands.offsets[:-1][kept], counts[kept]
     pts, radii = strands.points, strands.radii
     # the intervals between consecutive points of the kept curves, and their neighbours
@@ -79,12 +95,13 @@ def _spline(strands: Strands, subdivisions: int):
     )
     last = (first + count - 1)[interval_curve]
     p1, p2 = pts[start], pts[start + 1]
-    p0 = np.where(
-        (start > first[interval_curve])[:, None], pts[np.maximum(start - 1, 0)], 2 * p1 - p2
-    )
-    p3 = np.where(
-        (start + 2 <= last)[:, None], pts[np.minimum(start + 2, len(pts) - 1)], 2 * p2 - p1
-    )
+    # beyond a curve's ends its end point repeats (as in Cycles' curve segments)
+    p0 = np.where((start > first[interval_curve])[:, None], pts[np.maximum(start - 1, 0)], p1)
+    p3 = np.where((start + 2 <= last)[:, None], pts[np.minimum(start + 2, len(pts) - 1)], p2)
+    chord = vec.length(p2 - p1)
+    chord_before = np.cumsum(chord) - chord  # along all intervals, then per curve below
+    chord_before -= chord_before[interval_offsets[:-1]][interval_curve]
+    lengths = np.bincount(interval_curve, weights=chord, minlength=len(kept))
     cuts = _cuts(strands, subdivisions, p0, p1, p2, p3)
     # samples: each interval's cuts at t = j / cuts, then each curve's end (t = 1)
     per_curve = np.bincount(interval_curve, weights=cuts, minlength=len(kept)).astype(np.int64) + 1
@@ -114,14 +131,7 @@ def _spline(strands: Strands, subdivisions: int):
     point = start[interval]
     radius = radii[point] + t[:, 0] * (radii[point + 1] - radii[point])
     curve = np.repeat(np.arange(len(kept)), per_curve)
-    steps = np.zeros(len(positions))
-    steps[1:] = vec.length(np.diff(positions, axis=0))
-    steps[sample_offsets[:-1]] = 0.0
-    along = np.cumsum(steps)
-    along -= along[sample_offsets[:-1]][curve]
-    total = along[sample_offsets[1:] - 1][curve]
-    fraction = np.divide(along, total, out=np.zeros_like(along), where=total > 0)
-    lengths = along[sample_offsets[1:] - 1]
+    fraction = (chord_before[interval] + t[:, 0] * chord[interval]) / lengths[curve]
     return positions, vec.normalize(tangents), radius, fraction, sample_offsets, kept, lengths
 
 

@@ -249,3 +249,92 @@ def test_principled_hair_shades_in_the_colour_cycles_derives(addon):
     ratio = diffuse["color"] / np.array([0.6, 0.3, 0.1])
     np.testing.assert_allclose(ratio, ratio[0], rtol=1e-6)
     assert any("light through the fibres is left out" in note for note in notes)
+
+
+def _hair_lengths(mesh) -> set[float]:
+    """The strand lengths (Hair Info) of a hair mesh read with Hair Info, rounded to mm."""
+    return set(np.round(mesh.corner_hair[..., 1].ravel(), 3).tolist())
+
+
+def _length_material():
+    def length(nodes, links, color):
+        links.new(nodes.new("ShaderNodeHairInfo").outputs["Length"], color)
+
+    return _emitting("length", length)
+
+
+def test_instanced_emitters_keep_their_own_hair(addon):
+    """Three hairy planes (0.5, 1 and 1.5 m hair, systems of the same name) in a collection
+    placed twice: each placement shows each plane's own hair (Blender hands the instances'
+    objects out as copies at two alternating addresses)."""
+    scene = bs.new_scene()
+    bs.add_camera(scene)
+    collection = bpy.data.collections.new("furry")
+    material = _length_material()
+    for index, length in enumerate((0.5, 1.0, 1.5)):
+        plane = _hair_on_plane(scene)
+        plane.data.materials.clear()
+        plane.data.materials.append(material)
+        plane.particle_systems[0].settings.hair_length = length
+        plane.location.x = 3 * index
+        scene.collection.objects.unlink(plane)
+        collection.objects.link(plane)
+    for x in (0.0, 10.0):
+        empty = bpy.data.objects.new(f"placed {x}", None)
+        empty.instance_type, empty.instance_collection = "COLLECTION", collection
+        empty.location.x = x
+        scene.collection.objects.link(empty)
+    hair = [m for m in _synced().meshes if "/" in m.name]
+    assert sorted(len(m.instances) for m in hair) == [2, 2, 2]
+    assert sorted(round(max(_hair_lengths(m)), 1) for m in hair) == [0.5, 1.0, 1.5]
+
+
+def test_geometry_nodes_instances_of_an_emitter_grow_no_hair(addon):
+    """A hairy plane whose Geometry Nodes add three cube instances: one placement of hair
+    (Blender lists the instances with the plane's particle systems; Cycles skips them)."""
+    scene = bs.new_scene()
+    bs.add_camera(scene)
+    plane = _hair_on_plane(scene)
+    tree = bpy.data.node_groups.new("scatter", "GeometryNodeTree")
+    tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
+    tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    nodes, links = tree.nodes, tree.links
+    points = nodes.new("GeometryNodeMeshLine")
+    points.inputs["Count"].default_value = 3
+    instances = nodes.new("GeometryNodeInstanceOnPoints")
+    join = nodes.new("GeometryNodeJoinGeometry")
+    links.new(points.outputs[0], instances.inputs["Points"])
+    links.new(nodes.new("GeometryNodeMeshCube").outputs[0], instances.inputs["Instance"])
+    links.new(nodes.new("NodeGroupInput").outputs[0], join.inputs[0])
+    links.new(instances.outputs[0], join.inputs[0])
+    links.new(join.outputs[0], nodes.new("NodeGroupOutput").inputs[0])
+    plane.modifiers.new("scatter", "NODES").node_group = tree
+    hair = [m for m in _synced().meshes if "/" in m.name]
+    assert [len(m.instances) for m in hair] == [1]
+
+
+def test_a_hair_shape_of_one_keeps_the_root_radius_at_the_root_alone(addon):
+    scene = bs.new_scene()
+    bs.add_camera(scene)
+    plane = _hair_on_plane(scene)
+    plane.particle_systems[0].settings.shape = 1.0
+    (hair,) = [m for m in _synced().meshes if "/" in m.name]
+    sides = scene.whitted.hair_sides
+    rings = hair.vertices.reshape(-1, sides, 3)
+    spokes = np.linalg.norm(rings - rings.mean(axis=1, keepdims=True), axis=2).max(axis=1)
+    tip = 0.5 * 0.04 * 0.5 * (np.pi / sides) / np.sin(np.pi / sides)  # Diameter Tip 0.5
+    assert spokes.max() > 1.5 * tip  # the roots
+    assert np.median(spokes) == pytest.approx(tip, rel=1e-3)  # everywhere else the tip's
+
+
+def test_a_spiral_kinks_extra_keys_stay_on_the_strand(addon):
+    """Spiral kink adds keys past a path's cache; Blender leaves them unset (the origin):
+    they repeat the last key, as in Cycles, so no strand reaches back to the origin."""
+    scene = bs.new_scene()
+    bs.add_camera(scene)
+    plane = _hair_on_plane(scene, children="INTERPOLATED")
+    plane.location = (5.0, 5.0, 5.0)
+    settings = plane.particle_systems[0].settings
+    settings.kink, settings.kink_extra_steps = "SPIRAL", 4
+    (hair,) = [m for m in _synced().meshes if "/" in m.name]
+    assert np.abs(hair.vertices).max() < 3.0  # object space: about the 2 m plane

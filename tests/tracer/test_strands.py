@@ -89,8 +89,8 @@ def test_a_smooth_strand_passes_through_its_points():
 
 def test_a_smooth_strand_follows_its_arc_between_the_points():
     """Catmull-Rom through 9 points of a quarter circle stays within 1e-4 of the circle
-    between its inner points, 3e-3 in the end intervals (their outer neighbours are the
-    ends mirrored)."""
+    between its inner points, 3e-3 in the end intervals (beyond the ends the end points
+    repeat, as in Cycles)."""
     tubes = tube_mesh(_bent(points=9), sides=4, subdivisions=4)
     centres = tubes.vertices.reshape(-1, 4, 3).mean(axis=1)
     off_circle = np.abs(np.hypot(centres[:, 0] - 1.0, centres[:, 2]) - 1.0)
@@ -103,8 +103,8 @@ def test_a_smooth_strand_follows_its_arc_between_the_points():
 )
 def test_intervals_are_cut_into_pieces_that_bend_at_most_ten_degrees(points, most, rings):
     """A quarter circle through ``points`` points: an inner interval turns 90 / (points - 1)
-    degrees between its ends' tangents, an end interval half that (its mirrored neighbour
-    makes its outer tangent the chord); each is cut into ceil(turn / 10) pieces, at most
+    degrees between its ends' tangents, an end interval half that (its end point, repeated
+    beyond the end, makes its outer tangent the chord); each is cut into ceil(turn / 10) pieces, at most
     ``most``. 5 points: 2 + 3 + 3 + 2 pieces and the end ring; a straight strand is not
     cut at all."""
     tubes = tube_mesh(_bent(points=points), sides=3, subdivisions=most)
@@ -183,3 +183,36 @@ def test_melanin_darkens_hair_and_redness_makes_it_red():
     assert red[0] > red[1] > red[2]
     eumelanin = 0.5 * -np.log(1.0 - 0.5) * 2.0 * np.array([0.506, 0.841, 1.653])
     np.testing.assert_allclose(hair_absorption(0.5, 0.0, white, 0.3), eumelanin, rtol=1e-12)
+
+
+def test_strands_with_a_broken_point_or_no_length_are_left_out():
+    points = np.array(
+        [
+            [0.0, 0, 0],
+            [0, 0, 1],
+            [1, 0, 0],
+            [1, 0, np.nan],
+            [2, 0, 0],
+            [2, 0, 0],
+            [3, 0, 0],
+            [3, 0, 1],
+        ]
+    )
+    strands = Strands(points=points, radii=np.full(8, 0.1), offsets=np.array([0, 2, 4, 6, 8]))
+    tubes = tube_mesh(strands, sides=3, subdivisions=2)
+    assert set(tubes.strand.tolist()) == {0, 3}
+    assert np.isfinite(tubes.vertices).all()
+    assert tubes.lengths.tolist() == pytest.approx([1.0, 0.0, 0.0, 1.0])
+
+
+def test_intercept_is_measured_along_the_lines_between_the_points():
+    """As Cycles' Hair Info: a strand of a 3 m and a 1 m leg is at 3/4 of its length at the
+    bend, whatever the spline does between."""
+    points = np.array([[0.0, 0, 0], [0, 0, 3], [1, 0, 3]])
+    strands = Strands(points=points, radii=np.full(3, 0.05), offsets=np.array([0, 3]))
+    tubes = tube_mesh(strands, sides=3, subdivisions=8)
+    rings = tubes.vertices.reshape(-1, 3, 3).mean(axis=1)
+    bend = np.flatnonzero(np.linalg.norm(rings - points[1], axis=1) < 1e-12)[0]
+    at_bend = tubes.intercept[tubes.triangles // 3 == bend]
+    np.testing.assert_allclose(at_bend, 0.75, rtol=1e-6)
+    assert tubes.lengths.tolist() == pytest.approx([4.0])
