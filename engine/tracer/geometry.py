@@ -322,7 +322,6 @@ def _bake_mesh(
         with np.errstate(over="ignore", invalid="ignore"):  # NaN vertices: dropped triangles'
             points = apply_point(m, verts)
             index = _outward(tris, mirrored)
-            world = points[index]
             points32 = points.astype(np.float32)  # exactly what Embree will see
             world32 = points32[index]
             placed = ~degenerate_mask(world32)
@@ -342,13 +341,15 @@ def _bake_mesh(
         for kind in kinds & PER_OBJECT:  # one value over the whole instance
             value = per_object(kind, info[None], matrix[None, :3, 3])[0]
             out_t[kind].append(np.broadcast_to(value, (kept, 3, 3)))
-        surface = world  # the surface the bump is made on: before true displacement
+        surface = None  # the surface the bump is made on: before true displacement
         if before is not None:
             surface = _outward(apply_point(m, before.reshape(-1, 3)).reshape(-1, 3, 3), mirrored)
             out_u.append(surface[pick])
             if TextureCoordinates.OBJECT in coords:
                 out_uo.append(_outward(before, mirrored)[pick])
         if scaled:
+            if surface is None:  # the placed corners, float64 (made only where needed)
+                surface = points[index]
             face = normalize(cross(surface[:, 1] - surface[:, 0], surface[:, 2] - surface[:, 0]))
             out_s.append(length(face @ m[:3, :3])[pick])
         normal_matrix = cofactor_matrix(m[:3, :3])
@@ -440,15 +441,21 @@ def _concatenate(parts: list[dict]) -> Triangles:
             np.zeros(0, bool),
         )
     v32 = np.concatenate([p["vertices"] for p in parts]).astype(np.float32, copy=False)
-    v64 = v32.astype(np.float64)
-    face_n = normalize(cross(v64[:, 1] - v64[:, 0], v64[:, 2] - v64[:, 0]))
-    c = np.empty((v32.shape[0], 3, 3))
-    c[:] = face_n[:, None, :]  # flat triangles shade with their face normal
-    smooth = np.zeros(v32.shape[0], bool)
+    corner0 = v32[:, 0].astype(np.float64)  # edges in float64, without a float64 copy of all
+    face_n = normalize(
+        cross(v32[:, 1].astype(np.float64) - corner0, v32[:, 2].astype(np.float64) - corner0)
+    )
+    del corner0
     spans = _spans(parts)
-    for p, rows in zip(parts, spans, strict=True):
-        if p["corners"] is not None:
-            c[rows], smooth[rows] = _corner_normals(p["corners"], face_n[rows])
+    if len(parts) == 1 and parts[0]["corners"] is not None:  # one smooth mesh: no copy
+        c, smooth = _corner_normals(parts[0]["corners"], face_n)
+    else:
+        c = np.empty((v32.shape[0], 3, 3))
+        c[:] = face_n[:, None, :]  # flat triangles shade with their face normal
+        smooth = np.zeros(v32.shape[0], bool)
+        for p, rows in zip(parts, spans, strict=True):
+            if p["corners"] is not None:
+                c[rows], smooth[rows] = _corner_normals(p["corners"], face_n[rows])
     visible = {k: np.concatenate([p["visible"][k] for p in parts]) for k in VISIBILITY_KINDS}
     mat = np.concatenate([p["material_ids"] for p in parts]).astype(np.int32)
     closed = np.concatenate([np.full(p["vertices"].shape[0], p["closed"]) for p in parts])
