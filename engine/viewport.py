@@ -26,7 +26,7 @@ from .sync.textures import ImageCache
 from .sync.world import scene_world
 from .tracer.camera import camera_from_projection
 from .tracer.errors import SceneError
-from .tracer.scene import Camera, DepthOfField, Scene
+from .tracer.scene import Camera, DepthOfField, Projection, Scene
 from .tracer.settings import RenderSettings, WorkerKind
 
 if TYPE_CHECKING:  # the progressive render needs embreex, which may be missing
@@ -36,6 +36,8 @@ if TYPE_CHECKING:  # the progressive render needs embreex, which may be missing
 NO_CAMERA = Camera(matrix=np.eye(4))  # stands in for the view's camera while syncing
 # Passes of few samples trace few rays per tile: larger tiles keep numpy's batches long.
 VIEWPORT_TILE_PX = 128
+# what the view through a panoramic camera says: it shows the camera's frame in perspective
+PANORAMIC_VIEW = "panoramic camera seen in perspective here (F12 renders the panorama)"
 
 
 @dataclass(frozen=True)
@@ -349,11 +351,14 @@ class ViewportSession:
 
 
 def _lens(depsgraph, camera_object) -> tuple[DepthOfField | None, str | None]:
-    """The depth of field of the camera a view may look through, or why it has none."""
+    """The depth of field of the camera a view may look through, or what the view through
+    it does not show (why it has none, or that it is panoramic)."""
     if camera_object is None:
         return None, None
     try:
         camera = sync_camera(camera_object.evaluated_get(depsgraph), depsgraph)
     except SceneError as error:
         return None, str(error)
+    if camera.projection == Projection.PANORAMIC:
+        return None, PANORAMIC_VIEW
     return camera.aperture, None

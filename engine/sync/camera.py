@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..tracer.errors import SceneError
+from ..tracer.panorama import Panorama, PanoramaType, fitted_sensor
 from ..tracer.scene import Camera, DepthOfField, Projection, SensorFit
 from .convert import matrix
 
@@ -16,7 +17,11 @@ if TYPE_CHECKING:
 MIN_FSTOP = 1e-5  # Cycles' floor for the f-stop
 MIN_FOCUS_DISTANCE = 1e-5  # metres, Cycles' floor: at 0 every lens ray would aim sideways
 
-PROJECTIONS = {"PERSP": Projection.PERSPECTIVE, "ORTHO": Projection.ORTHOGRAPHIC}
+PROJECTIONS = {
+    "PERSP": Projection.PERSPECTIVE,
+    "ORTHO": Projection.ORTHOGRAPHIC,
+    "PANO": Projection.PANORAMIC,
+}
 SENSOR_FITS = {
     "AUTO": SensorFit.AUTO,
     "HORIZONTAL": SensorFit.HORIZONTAL,
@@ -34,7 +39,8 @@ def sync_camera(
     An object of another type used as the scene camera looks down its -Z with Blender's
     default lens, as in Cycles. ``depsgraph`` evaluates the depth of field's focus
     object; clamped settings are appended to ``notes``. Raises SceneError when there is
-    no camera or it is panoramic.
+    no camera. A panoramic camera takes its projection (the render's image size fits the
+    lens fisheyes' sensor), without depth of field (noted).
     """
     if camera_object is None:
         raise SceneError("the scene has no active camera (set one in Scene Properties)")
@@ -43,7 +49,13 @@ def sync_camera(
         return Camera(matrix=world)
     data = camera_object.data
     if data.type not in PROJECTIONS:
-        raise SceneError(f"camera '{camera_object.name}': panoramic cameras are not supported")
+        raise SceneError(f"camera '{camera_object.name}': {data.type} cameras are not supported")
+    panorama = _panorama(data, depsgraph) if data.type == "PANO" else None
+    dof = None if panorama else _depth_of_field(camera_object, world, depsgraph, notes)
+    if panorama is not None and data.dof.use_dof and notes is not None:
+        notes.append(
+            f"camera '{camera_object.name}': a panoramic camera renders without depth of field"
+        )
     return Camera(
         matrix=world,
         projection=PROJECTIONS[data.type],
@@ -56,7 +68,44 @@ def sync_camera(
         shift_y=float(data.shift_y),
         clip_start=float(data.clip_start),
         clip_end=float(data.clip_end),
-        depth_of_field=_depth_of_field(camera_object, world, depsgraph, notes),
+        depth_of_field=dof,
+        panorama=panorama,
+    )
+
+
+def _panorama(data, depsgraph) -> Panorama:
+    """A panoramic camera's projection as Cycles reads the camera data; the lens fisheyes'
+    sensor is fitted to the render's image (pixel aspect included)."""
+    size = (36.0, 24.0)
+    if depsgraph is not None:
+        render = depsgraph.scene.render
+        size = (
+            render.resolution_x * render.pixel_aspect_x,
+            render.resolution_y * render.pixel_aspect_y,
+        )
+    width_mm, height_mm = fitted_sensor(
+        float(data.sensor_width), float(data.sensor_height), data.sensor_fit, *size
+    )
+    radius = float(data.central_cylindrical_radius)
+    return Panorama(
+        kind=PanoramaType[data.panorama_type],
+        latitude_min=float(data.latitude_min),
+        latitude_max=float(data.latitude_max),
+        longitude_min=float(data.longitude_min),
+        longitude_max=float(data.longitude_max),
+        fisheye_fov=float(data.fisheye_fov),
+        fisheye_lens_mm=float(data.fisheye_lens),
+        sensor_width_mm=width_mm,
+        sensor_height_mm=height_mm,
+        polynomial=tuple(float(getattr(data, f"fisheye_polynomial_k{i}")) for i in range(5)),
+        cylinder_u=(
+            float(data.central_cylindrical_range_u_min),
+            float(data.central_cylindrical_range_u_max),
+        ),
+        cylinder_v=(
+            float(data.central_cylindrical_range_v_min) / radius,
+            float(data.central_cylindrical_range_v_max) / radius,
+        ),
     )
 
 

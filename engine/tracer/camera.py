@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .panorama import Panorama, panorama_directions
 from .sampling import concentric_disk, regular_polygon
 from .scene import Camera, DepthOfField, Projection, SensorFit
 from .settings import RenderSettings
@@ -112,8 +113,11 @@ def camera_rays(
     float32 values, unit directions (n, 3) and the distance to the far clip along
     each ray (n,), all float64. Origins start on the near clip plane, as in Blender
     (with depth of field: where the pinhole ray would, measured along the lens ray,
-    as in Cycles).
+    as in Cycles). A panoramic camera's rays start at clip start along their direction;
+    a far distance of 0 marks a ray that sees nothing (outside a fisheye's circle).
     """
+    if camera.projection == Projection.PANORAMIC:
+        return _panorama_rays(camera, settings, x, y)
     plane = view_plane(camera, settings)
     u = plane.left + (plane.right - plane.left) / settings.width * np.asarray(x, np.float64)
     v = plane.bottom + (plane.top - plane.bottom) / settings.height * np.asarray(y, np.float64)
@@ -155,6 +159,25 @@ def camera_rays(
             focus = dof.focus_distance
             directions = normalize(_rotated(rot, a * focus - ax, b * focus - ay, -focus))
             origins = _rotated(rot, ax, ay, 0.0) + scale(directions, camera.clip_start * stretch)
+    return origins.astype(np.float32).astype(np.float64), directions, far
+
+
+def _panorama_rays(
+    camera: Camera, settings: RenderSettings, x: np.ndarray, y: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A panoramic camera's rays (see :func:`camera_rays`): the image spans [0, 1]^2 offset
+    by the shift, as in Cycles."""
+    u = camera.shift_x + np.asarray(x, np.float64) / settings.width
+    v = camera.shift_y + np.asarray(y, np.float64) / settings.height
+    local = panorama_directions(camera.panorama or Panorama(), u, v)
+    seen = local.any(axis=1)
+    local[~seen] = (0.0, 0.0, -1.0)
+    rot = camera_rotation(camera)
+    directions = normalize(
+        _rotated(rot, local[:, 0], local[:, 1], 0.0) + np.outer(local[:, 2], rot[:, 2])
+    )
+    origins = directions * camera.clip_start
+    far = np.where(seen, camera.clip_end - camera.clip_start, 0.0)
     return origins.astype(np.float32).astype(np.float64), directions, far
 
 

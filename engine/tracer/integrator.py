@@ -221,15 +221,17 @@ class SampleBuffers:
 class CameraView:
     """Where the camera is for the passes: its position relative to the geometry's origin
     (zero unless the geometry is shared between instants of a moving camera), its unit
-    view direction, and whether it is orthographic."""
+    view direction, and whether it is orthographic or panoramic."""
 
     eye: np.ndarray  # (3,)
     forward: np.ndarray  # (3,)
     orthographic: bool = False
+    panoramic: bool = False
 
     def depth(self, p: np.ndarray) -> np.ndarray:
-        """(n,) camera z-depth of points (n, 3), m along the view axis."""
-        return dot(p - self.eye, self.forward)
+        """(n,) camera z-depth of points (n, 3), m along the view axis; for a panoramic
+        camera the distance from it, as Cycles' depth pass."""
+        return length(p - self.eye) if self.panoramic else dot(p - self.eye, self.forward)
 
     def distance(self, p: np.ndarray) -> np.ndarray:
         """(n,) Cycles' camera distance of points: from the camera position for a

@@ -109,6 +109,7 @@ class Moment:
             np.asarray(camera.matrix, np.float64)[:3, 3] - self.geometry.origin,
             -camera_rotation(camera)[:, 2],
             camera.projection == Projection.ORTHOGRAPHIC,
+            camera.projection == Projection.PANORAMIC,
         )
         return Integrator(
             self.geometry,
@@ -148,6 +149,8 @@ class Moment:
 
     def _camera_batch(self, origins: np.ndarray, directions: np.ndarray, far: np.ndarray) -> Rays:
         n = origins.shape[0]
+        weight = np.ones((n, 3))
+        weight[far <= 0.0] = 0.0  # sees nothing: black and transparent, as in Cycles
         # Air, the camera's media, then the media rays enter (deeper nesting reuses the
         # innermost kept entry).
         start = (1.0, *self.camera_media)
@@ -159,7 +162,7 @@ class Moment:
             origins,
             directions,
             far,
-            np.ones((n, 3)),
+            weight,
             np.arange(n),
             np.full(n, KIND_CAMERA, np.int8),
             np.full(n, -1, np.int64),

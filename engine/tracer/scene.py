@@ -14,6 +14,7 @@ import numpy as np
 
 from .irradiance import AmbientByNormal
 from .lobes import lobe_width
+from .panorama import Panorama
 from .textures import Texture
 
 
@@ -56,6 +57,7 @@ class AreaShape(enum.IntEnum):
 class Projection(enum.IntEnum):
     PERSPECTIVE = 0
     ORTHOGRAPHIC = 1
+    PANORAMIC = 2  # Camera.panorama says which
 
 
 class SensorFit(enum.IntEnum):
@@ -638,6 +640,7 @@ class Camera:
     # engine.tracer.camera_media.
     media: tuple[float, ...] | None = None
     depth_of_field: DepthOfField | None = None  # None: a pinhole camera
+    panorama: Panorama | None = None  # a PANORAMIC camera's projection
 
     @property
     def aperture(self) -> DepthOfField | None:

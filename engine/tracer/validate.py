@@ -53,6 +53,8 @@ def check_scene(scene: Scene) -> None:
         raise SceneError(f"camera clip end {cam.clip_end} must exceed clip start {cam.clip_start}")
     if cam.projection == Projection.PERSPECTIVE and not (cam.lens_mm > 0 and cam.clip_start > 0):
         raise SceneError("perspective camera needs a positive focal length and clip start")
+    if cam.projection == Projection.PANORAMIC and not cam.clip_start >= 0:
+        raise SceneError("panoramic camera needs a clip start of 0 or more")
     if cam.projection == Projection.ORTHOGRAPHIC and not cam.ortho_scale > 0:
         raise SceneError("orthographic camera needs a positive orthographic scale")
     dof = cam.depth_of_field

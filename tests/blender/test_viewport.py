@@ -198,15 +198,17 @@ def test_settings_only_final_renders_read_restart_nothing(addon):
     assert session.restarts == 3 and not session.synced.scene.world.camera_sees_background
 
 
-def test_a_panoramic_scene_camera_leaves_the_free_view_rendering(addon):
+def test_the_view_through_a_panoramic_camera_says_it_shows_perspective(addon):
+    """The viewport draws a camera's frame in perspective; a panorama renders with F12."""
     scene = _scene()
     scene.camera.data.type = "PANO"
     viewport, session = _session(addon, scene.camera)
     free = _finished(session, _view(viewport, scene, through_camera=False))
     assert free.rgba is not None and free.error is None
     assert session.status() == "Whitted | Sample 4/4"
-    _finished(session, _view(viewport, scene, through_camera=True))
-    assert "panoramic cameras are not supported" in session.status()
+    through = _finished(session, _view(viewport, scene, through_camera=True))
+    assert through.rgba is not None
+    assert session.status().endswith(viewport.PANORAMIC_VIEW)
 
 
 def test_a_paused_viewport_renders_what_changed_when_it_resumes(addon):

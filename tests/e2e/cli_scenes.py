@@ -1,7 +1,7 @@
 """Tiny .blend files for the command-line tests: ``python cli_scenes.py KIND OUT.blend [MARKER_DIR]``.
 
-KIND is ``plain`` (camera, floor, point light), ``no_camera``, ``panoramic`` (a camera type the
-engine rejects), or ``scripted`` (plain plus a text block registered to run on load and a Python
+KIND is ``plain`` (camera, floor, point light), ``no_camera``, ``clipped`` (a camera whose clip
+end lies before its clip start, which the engine rejects), or ``scripted`` (plain plus a text block registered to run on load and a Python
 driver, each writing a marker file when run).
 """
 
@@ -37,9 +37,9 @@ def no_camera() -> bpy.types.Scene:
     return scene
 
 
-def panoramic() -> bpy.types.Scene:
+def clipped() -> bpy.types.Scene:
     scene = plain()
-    scene.camera.data.type = "PANO"
+    scene.camera.data.clip_start, scene.camera.data.clip_end = 10.0, 1.0
     return scene
 
 
@@ -60,7 +60,7 @@ def main(kind: str, out: str, marker_dir: str = "") -> None:
     if kind == "scripted":
         scripted(Path(marker_dir))
     else:
-        {"plain": plain, "no_camera": no_camera, "panoramic": panoramic}[kind]()
+        {"plain": plain, "no_camera": no_camera, "clipped": clipped}[kind]()
     bpy.ops.wm.save_as_mainfile(filepath=out, compress=True)
 
 

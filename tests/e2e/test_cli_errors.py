@@ -61,8 +61,8 @@ def test_scene_without_camera(cli, make_blend):
 
 
 def test_engine_errors_reach_the_user_as_one_line(cli, make_blend, tmp_path):
-    result = cli(make_blend("panoramic"), "-o", "out.png")
-    assert_one_line_error(result, 1, "panoramic cameras are not supported")
+    result = cli(make_blend("clipped"), "-o", "out.png")
+    assert_one_line_error(result, 1, "camera clip end 1.0 must exceed clip start 10.0")
     assert not (tmp_path / "out.png").exists()
 
 

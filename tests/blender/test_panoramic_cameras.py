@@ -1,0 +1,86 @@
+"""Panoramic cameras frame the scene as Cycles frames it (engine.tracer.panorama): six
+glowing walls around the camera, one colour each, seen through every panorama type."""
+
+from __future__ import annotations
+
+import blender_support as bs
+import bpy
+import numpy as np
+import pytest
+
+WALLS = {  # the wall's direction from the camera, and its colour
+    (1, 0, 0): (1.0, 0.0, 0.0),
+    (-1, 0, 0): (0.0, 1.0, 0.0),
+    (0, 1, 0): (0.0, 0.0, 1.0),
+    (0, -1, 0): (1.0, 1.0, 0.0),
+    (0, 0, 1): (0.0, 1.0, 1.0),
+    (0, 0, -1): (1.0, 0.0, 1.0),
+}
+PANORAMAS = {
+    "EQUIRECTANGULAR": {"latitude_min": -1.2, "longitude_max": 2.5},
+    "FISHEYE_EQUIDISTANT": {"fisheye_fov": np.radians(200.0)},
+    "FISHEYE_EQUISOLID": {"fisheye_lens": 8.0, "fisheye_fov": np.radians(180.0)},
+    "FISHEYE_LENS_POLYNOMIAL": {"fisheye_fov": np.radians(190.0), "fisheye_polynomial_k1": -0.08},
+    "MIRRORBALL": {},
+    "EQUIANGULAR_CUBEMAP_FACE": {},
+    "CENTRAL_CYLINDRICAL": {"central_cylindrical_range_v_max": 2.0},
+}
+
+
+def _glowing(color) -> bpy.types.Material:
+    material = bpy.data.materials.new(f"glow {color}")
+    nodes, links = material.node_tree.nodes, material.node_tree.links
+    nodes.remove(nodes["Principled BSDF"])
+    emission = nodes.new("ShaderNodeEmission")
+    emission.inputs["Color"].default_value = (*color, 1.0)
+    links.new(emission.outputs[0], nodes["Material Output"].inputs["Surface"])
+    return material
+
+
+def _walled_in(engine: str, panorama: str, settings: dict):
+    scene = bs.engine_scene(engine, (64, 40), cycles_samples=16, whitted_samples=16)
+    camera = bs.add_camera(scene, location=(0, 0, 0), rotation=(np.radians(80), 0, 0.3))
+    camera.data.type, camera.data.panorama_type = "PANO", panorama
+    for name, value in settings.items():
+        setattr(camera.data, name, value)
+    for direction, color in WALLS.items():
+        wall = bs.add_mesh(scene, "plane", _glowing(color), size=8.0)
+        wall.location = 4.0 * np.array(direction, float)
+        wall.rotation_euler = wall.location.to_track_quat("Z", "Y").to_euler()
+    return scene
+
+
+@pytest.mark.parametrize("panorama", list(PANORAMAS))
+def test_a_panoramic_camera_sees_the_walls_where_cycles_does(addon, tmp_path, panorama):
+    """Away from the walls' edges (where Cycles' 3x3 neighbourhood is one colour) the
+    colour equals Cycles' within 0.02 on 99 % of the pixels; pixels outside a fisheye's
+    circle are transparent black in both."""
+    out = []
+    for engine in ("WHITTED", "CYCLES"):
+        scene = _walled_in(engine, panorama, PANORAMAS[panorama])
+        out.append(bs.render(scene, tmp_path / f"{engine}.exr")["rgba"])
+    whitted, cycles = out
+    padded = np.pad(cycles, ((1, 1), (1, 1), (0, 0)), mode="edge")
+    spread = np.zeros(cycles.shape[:2])
+    for dy in range(3):
+        for dx in range(3):
+            shifted = padded[dy : dy + cycles.shape[0], dx : dx + cycles.shape[1]]
+            spread = np.maximum(spread, np.abs(shifted - cycles).max(axis=2))
+    inside = spread < 0.01
+    assert inside.mean() > 0.5
+    close = np.abs(whitted - cycles).max(axis=2) < 0.02
+    assert close[inside].mean() > 0.99
+    np.testing.assert_array_equal(whitted[..., 3] == 0.0, cycles[..., 3] == 0.0)
+
+
+def test_a_panoramic_depth_pass_is_the_distance_from_the_camera(addon, tmp_path):
+    """Cycles' depth pass of a panorama: the distance, 4 m straight ahead on the wall
+    the view axis meets and 4 / cos(angle) beside it."""
+    scene = _walled_in("WHITTED", "EQUIRECTANGULAR", {})
+    scene.camera.rotation_euler = (np.pi / 2, 0, 0)  # the axis at the +y wall's centre
+    scene.view_layers[0].use_pass_z = True
+    depth = bs.render_passes(scene, tmp_path / "depth.exr")["ViewLayer.Depth.Z"]
+    height, width = depth.shape
+    # the pixel right of and above the centre: half a pixel off the axis both ways
+    along = np.cos(np.pi / width) * np.cos(0.5 * np.pi / height)
+    assert depth[height // 2, width // 2] == pytest.approx(4.0 / along, rel=1e-4)
