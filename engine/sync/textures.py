@@ -720,9 +720,12 @@ def _image(
         notes.append(f"{owner}: {node.name}'s {node.interpolation} interpolation read as Linear")
         interpolation = Interpolation.LINEAR
     projection = node.projection
-    if projection not in ("FLAT", "SPHERE", "TUBE"):
+    if projection not in ("FLAT", "SPHERE", "TUBE", "BOX"):
         notes.append(f"{owner}: {node.name}'s {projection} projection read as Flat")
         projection = "FLAT"
+    box_normal = None
+    if projection == "BOX":
+        box_normal = CoordinateTexture(TextureCoordinates.OBJECT_NORMAL, name=f"{node.name} normal")
     return ImageTexture(
         pixels,
         interpolation,
@@ -733,6 +736,8 @@ def _image(
         srgb_encoded=encoded,
         vector=vector,
         projection=projection,
+        box_blend=float(node.projection_blend),
+        box_normal=box_normal,
     )
 
 

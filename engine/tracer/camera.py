@@ -114,7 +114,7 @@ def camera_rays(
     each ray (n,), all float64. Origins start on the near clip plane, as in Blender
     (with depth of field: where the pinhole ray would, measured along the lens ray,
     as in Cycles). A panoramic camera's rays start at clip start along their direction;
-    a far distance of 0 marks a ray that sees nothing (outside a fisheye's circle).
+    a far distance of 0 marks a ray that sees nothing (outside a fisheye's circle: black).
     """
     if camera.projection == Projection.PANORAMIC:
         return _panorama_rays(camera, settings, x, y)

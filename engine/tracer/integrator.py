@@ -507,7 +507,7 @@ class Integrator:
         if depth == 0 or self.plan.cut_outs:
             passes = self._pass_rows(r, depth, mat, coverage, buf)
             buf.depth[r.sample[passes]] = self.view.depth(p[passes])
-            buf.normal[r.sample[passes]] = ns[passes]
+            buf.normal[r.sample[passes]] = ns_f[passes]  # turned to the viewer, as Cycles
             if buf.aovs or buf.crypto:
                 seen = np.arange(len(r))[passes]
                 first = seen[sample_index[r.sample[seen]] == 0]

@@ -150,7 +150,7 @@ class Moment:
     def _camera_batch(self, origins: np.ndarray, directions: np.ndarray, far: np.ndarray) -> Rays:
         n = origins.shape[0]
         weight = np.ones((n, 3))
-        weight[far <= 0.0] = 0.0  # sees nothing: black and transparent, as in Cycles
+        weight[far <= 0.0] = 0.0  # sees nothing: black and opaque, as in Cycles
         # Air, the camera's media, then the media rays enter (deeper nesting reuses the
         # innermost kept entry).
         start = (1.0, *self.camera_media)

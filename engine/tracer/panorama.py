@@ -5,7 +5,8 @@ A panoramic camera maps the image to directions without a view plane. The image 
 gives a direction in its own frame, where +X is the view direction, +Y its left and +Z up
 (the mirror ball looks down -Y instead). Cycles' camera matrix turns that frame into
 Blender's camera space (-Z forward, +Y up). Where a projection has no direction (outside
-a fisheye's circle), the ray sees nothing: Cycles leaves those pixels transparent black.
+a fisheye's circle), the ray sees nothing: Cycles writes nothing there, so those pixels are
+black and opaque, film transparent or not.
 """
 
 from __future__ import annotations

@@ -54,6 +54,8 @@ def corner_coordinates(
     verts = np.asarray(mesh.vertices, np.float64).reshape(-1, 3)
     if kind == TextureCoordinates.OBJECT:
         return verts[tris]
+    if kind == TextureCoordinates.OBJECT_NORMAL:
+        return _object_normals(mesh, verts, tris, keep)
     if kind == TextureCoordinates.GENERATED:
         if mesh.undeformed is not None:
             verts = np.asarray(mesh.undeformed, np.float64).reshape(-1, 3)
@@ -74,6 +76,22 @@ def corner_coordinates(
     if mesh.corner_uvs is not None:
         out[:, :, :2] = np.asarray(mesh.corner_uvs, np.float64).reshape(-1, 3, 2)[keep]
     return out
+
+
+def _object_normals(
+    mesh: Mesh, verts: np.ndarray, tris: np.ndarray, keep: np.ndarray
+) -> np.ndarray:
+    """(m, 3, 3) unit object-space shading normals at the kept triangles' corners: the
+    corner normals, or the face normal where the mesh (or the face) is flat."""
+    corners = verts[tris]
+    face = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    out = np.repeat(face[:, None, :], 3, axis=1)
+    if mesh.corner_normals is not None:
+        smooth = np.ones(len(tris), bool) if mesh.smooth is None else np.asarray(mesh.smooth)[keep]
+        normals = np.asarray(mesh.corner_normals, np.float64).reshape(-1, 3, 3)[keep]
+        out[smooth] = normals[smooth]
+    length = np.linalg.norm(out, axis=2, keepdims=True)
+    return np.divide(out, length, out=np.zeros_like(out), where=length > 0.0)
 
 
 NO_INFO = np.array([0.0, 1.0, 1.0, 1.0])  # Object Info without data: random 0, white
@@ -180,6 +198,9 @@ def sphere_coordinates(
         return generated(points, spaces[:, 0], spaces[:, 1])
     if kind == TextureCoordinates.COLOR or kind in HAIR_INFO:  # no mesh attributes, no hair
         return np.zeros_like(points)
+    if kind == TextureCoordinates.OBJECT_NORMAL:  # points from the sphere's centre
+        size = np.linalg.norm(points, axis=1, keepdims=True)
+        return np.divide(points, size, out=np.zeros_like(points), where=size > 0.0)
     x, y, z = points[:, 0], points[:, 1], points[:, 2]
     out = np.zeros_like(points)
     out[:, 0] = np.arctan2(y, x) / (2.0 * np.pi) + 0.5
@@ -215,8 +236,16 @@ def hit_coordinates(
             frame = spheres.frame_of[ids]
             frames = spheres.to_object[frame]
             local = np.einsum("nij,nj->ni", frames[:, :3, :3], p[sph]) + frames[:, :3, 3]
+            if kind == TextureCoordinates.OBJECT_NORMAL:  # from the sphere's own centre
+                local = np.einsum("nij,nj->ni", frames[:, :3, :3], p[sph] - spheres.centers[ids])
             out[sph] = sphere_coordinates(kind, local, spheres.texture_space[frame])
     return out
+
+
+def _facing(normals: np.ndarray, backfacing: np.ndarray) -> np.ndarray:
+    """Normals (n, 3) turned toward the viewer where the ray met the surface's back, as
+    Cycles turns its shading normal before shader nodes read it."""
+    return np.where(np.asarray(backfacing, bool)[:, None], -normals, normals)
 
 
 def hit_tint(
@@ -261,6 +290,8 @@ def hit_tint(
                 coords[kind] = hit_coordinates(
                     corners.get(kind), spheres, prim[at], sphere[at], u[at], v[at], p[at], kind
                 )
+                if kind == TextureCoordinates.OBJECT_NORMAL and frame is not None:
+                    coords[kind] = _facing(coords[kind], frame.backfacing[at])
             return coords[kind]
 
         texture = textures[int(texture_id)]

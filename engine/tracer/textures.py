@@ -65,6 +65,9 @@ class TextureCoordinates(enum.IntEnum):
     HAIR_THICKNESS = 22  # the strand's diameter there (metres, object space)
     HAIR_RANDOM = 23  # the strand's random number in [0, 1)
     HAIR_IS_STRAND = 24  # 1 on hair, 0 elsewhere
+    # the smooth shading normal in object space, before normal maps and bumps, facing the
+    # viewer (what an Image Texture's Box projection reads)
+    OBJECT_NORMAL = 25
 
 
 # the Hair Info kinds; the first four in the order of Mesh.corner_hair's channels
@@ -145,8 +148,12 @@ class ImageTexture:
     srgb_encoded: bool = False
     vector: Texture | None = None  # a graph giving the lookup point, else ``coordinates``
     # how the point becomes (u, v): FLAT (its x, y), or wrapped from the centre of the unit
-    # cube onto a SPHERE (longitude, latitude) or a TUBE (longitude, height), as Cycles
+    # cube onto a SPHERE (longitude, latitude) or a TUBE (longitude, height), as Cycles; or
+    # BOX: the image projected along the object's three axes, blended by ``box_blend`` by
+    # the object-space normals ``box_normal`` gives (see box_weights)
     projection: str = "FLAT"
+    box_blend: float = 0.0
+    box_normal: Texture | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -449,6 +456,8 @@ def nodes(texture: Texture) -> list[Texture]:
             pending += [x for x in reversed(node.inputs) if isinstance(x, Texture)]
         elif getattr(node, "vector", None) is not None:
             pending.append(node.vector)
+        if getattr(node, "box_normal", None) is not None:
+            pending.append(node.box_normal)
     return found
 
 
@@ -481,26 +490,30 @@ def evaluate(texture: Texture, coords: CoordinateSource) -> np.ndarray:
     """Linear RGB (n, 3) float64 of ``texture`` at texture coordinates ``coords``: (n, 3)
     for every leaf, or a function giving the (n, 3) coordinates of each kind."""
     coords_of = coords if callable(coords) else (lambda _kind: coords)
-    return _graph(texture, lambda leaf: _base(leaf, coords_of(leaf.coordinates)))
+    return _graph(texture, lambda leaf, normals: _base(leaf, coords_of(leaf.coordinates), normals))
 
 
-def _graph(texture: Texture, leaf: Callable[[BaseTexture], np.ndarray]) -> np.ndarray:
-    """(n, 3) of a texture graph whose leaves show ``leaf(base texture)`` (n, 3); every
-    node and leaf is evaluated once however many inputs it feeds. Black where a node's
-    result is not finite (a huge power)."""
+def _graph(texture: Texture, leaf: Callable[..., np.ndarray]) -> np.ndarray:
+    """(n, 3) of a texture graph whose leaves show ``leaf(base texture, normals)`` (n, 3),
+    ``normals`` what a Box projected image's normal graph gives (else None); every node
+    and leaf is evaluated once however many inputs it feeds. Black where a node's result
+    is not finite (a huge power)."""
     done: dict[int, np.ndarray] = {}
     # a leaf reading its own coordinates: its rows are the hits'
     first = next(n for n in leaves(texture) if getattr(n, "vector", None) is None)
 
     def colour(node: Texture) -> np.ndarray:
         if id(node) not in done:
+            normals = None
+            if getattr(node, "box_normal", None) is not None:
+                normals = np.atleast_2d(colour(node.box_normal))
             if isinstance(node, ColorOp):
                 done[id(node)] = _output(node, colour)
             elif getattr(node, "vector", None) is not None:
                 points = np.broadcast_to(colour(node.vector), (rows(), 3))
-                done[id(node)] = _base(node, np.asarray(points, np.float64))
+                done[id(node)] = _base(node, np.asarray(points, np.float64), normals)
             else:
-                done[id(node)] = leaf(node)
+                done[id(node)] = leaf(node, normals)
         return done[id(node)]
 
     def rows() -> int:
@@ -545,8 +558,11 @@ def constant_color(node: ColorOp) -> np.ndarray:
         return np.array(np.broadcast_to(_output(node, no_texture), (1, 3))[0])
 
 
-def _base(texture: BaseTexture, coords: np.ndarray) -> np.ndarray:
-    """Linear RGB (n, 3) float64 of a base texture at its coordinates ``coords`` (n, 3)."""
+def _base(
+    texture: BaseTexture, coords: np.ndarray, normals: np.ndarray | None = None
+) -> np.ndarray:
+    """Linear RGB (n, 3) float64 of a base texture at its coordinates ``coords`` (n, 3)
+    (``normals`` (n, 3): the object-space normals a Box projected image reads)."""
     if isinstance(texture, AttributeTexture):  # the coordinates are the colour
         return np.where(np.isfinite(coords), coords, 0.0)
     with np.errstate(invalid="ignore"):  # non-finite coordinates (broken UVs) give NaN
@@ -556,8 +572,70 @@ def _base(texture: BaseTexture, coords: np.ndarray) -> np.ndarray:
     if isinstance(texture, CheckerTexture):
         return _checker(texture, point)
     if isinstance(texture, ImageTexture):
+        if texture.projection == "BOX":
+            return _box(texture, point, normals)
         return _image(texture, *_projected(texture.projection, point))
     return _procedural(texture, point)
+
+
+def box_weights(normals: np.ndarray, blend: float) -> np.ndarray:
+    """(n, 3) weights of the X, Y and Z projections of a Box projected image at object-space
+    normals (n, 3), Cycles' svm_node_tex_image_box: with |N| / sum |N| as barycentric
+    coordinates of a triangle whose corners are the three faces, the corners (beyond
+    (1 + blend) / 2 of a pair's sum) take one face, the edges between a ramp of two over
+    ``blend``, the middle all three; blend 0 picks one face (X where none is larger)."""
+    n = np.abs(np.nan_to_num(normals))
+    total = n.sum(axis=1, keepdims=True)
+    n = np.where(total > 0.0, n / np.where(total > 0.0, total, 1.0), [1.0, 0.0, 0.0])
+    nx, ny, nz = n[:, 0], n[:, 1], n[:, 2]
+    limit = 0.5 * (1.0 + blend)
+    weight = np.zeros_like(n)
+    x = (nx > limit * (nx + ny)) & (nx > limit * (nx + nz))
+    y = ~x & (ny > limit * (nx + ny)) & (ny > limit * (ny + nz))
+    z = ~x & ~y & (nz > limit * (nx + nz)) & (nz > limit * (ny + nz))
+    weight[x, 0], weight[y, 1], weight[z, 2] = 1.0, 1.0, 1.0
+    rest = ~(x | y | z)
+    if blend <= 0.0:
+        weight[rest, 0] = 1.0  # no valid choice: one side, as Cycles
+        return weight
+
+    def ramp(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        share = np.divide(a, a + b, out=np.full_like(a, 0.5), where=(a + b) > 0.0)
+        return np.clip((share - 0.5 * (1.0 - blend)) / blend, 0.0, 1.0)
+
+    xy = rest & (nz < (1.0 - limit) * (ny + nx))
+    yz = rest & ~xy & (nx < (1.0 - limit) * (ny + nz))
+    xz = rest & ~xy & ~yz & (ny < (1.0 - limit) * (nx + nz))
+    middle = rest & ~xy & ~yz & ~xz
+    weight[xy, 0] = ramp(nx, ny)[xy]
+    weight[xy, 1] = 1.0 - weight[xy, 0]
+    weight[yz, 1] = ramp(ny, nz)[yz]
+    weight[yz, 2] = 1.0 - weight[yz, 1]
+    weight[xz, 0] = ramp(nx, nz)[xz]
+    weight[xz, 2] = 1.0 - weight[xz, 0]
+    weight[middle] = ((2.0 - limit) * n[middle] + (limit - 1.0)) / (2.0 * limit - 1.0)
+    return weight
+
+
+def _box(texture: ImageTexture, point: np.ndarray, normals: np.ndarray | None) -> np.ndarray:
+    """A Box projected image at mapped points (n, 3): the X projection reads (y, z), Y (x, z)
+    and Z (y, x), each mirrored on the side where Cycles mirrors it so that no face shows
+    its image flipped, weighted by :func:`box_weights`."""
+    if normals is None:
+        normals = np.tile([1.0, 0.0, 0.0], (point.shape[0], 1))
+    weight = box_weights(normals, texture.box_blend)
+    x, y, z = point[:, 0], point[:, 1], point[:, 2]
+    sides = (
+        (np.where(normals[:, 0] < 0.0, 1.0 - y, y), z),
+        (np.where(normals[:, 1] > 0.0, 1.0 - x, x), z),
+        (np.where(normals[:, 2] > 0.0, 1.0 - y, y), x),
+    )
+    out = np.zeros((point.shape[0], 3))
+    for axis, (u, v) in enumerate(sides):
+        seen = np.flatnonzero(weight[:, axis] > 0.0)
+        if seen.size:
+            out[seen] += weight[seen, axis, None] * _image(texture, u[seen], v[seen])
+    return out
 
 
 def _projected(projection: str, point: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -780,7 +858,7 @@ def value_mean(texture: Texture) -> float:
 def through_nodes(texture: Texture, colors: np.ndarray) -> np.ndarray:
     """The colour (n, 3) a texture shows where its leaves show ``colors`` (n, 3) (meant for
     a texture of one leaf: its nodes applied to that leaf's colours)."""
-    return _graph(texture, lambda _leaf: colors)
+    return _graph(texture, lambda _leaf, _normals: colors)
 
 
 ROWS_PER_BLOCK = 64  # image rows decoded at once by _row_means (bounded memory)

@@ -196,3 +196,21 @@ def test_the_uv_pass_matches_cycles(addon, tmp_path):
         assert abs(float((ours[name][inside] - theirs[name][inside]).mean())) < 2e-3
     assert np.ptp(ours["ViewLayer.UV.U"][inside]) > 0.5  # the map varies across the plane
     assert (ours["ViewLayer.UV.A"][~seen & ~bs.edge_pixels(seen)] == 0.0).all()
+
+
+def test_the_normal_pass_of_a_face_seen_from_behind_points_at_the_camera(addon, tmp_path):
+    """Cycles turns the shading normal toward the viewer before it writes the pass: a
+    plane facing away from the camera shows (0, 0, -1) in both engines."""
+    normals = []
+    for engine in ("WHITTED", "CYCLES"):
+        scene = bs.new_scene(engine, (16, 16))
+        if engine == "CYCLES":
+            bs.use_cycles(scene, 4)
+        bs.add_camera(scene, location=(0.0, 0.0, -5.0), rotation=(np.pi, 0.0, 0.0))
+        bs.add_mesh(scene, "plane", size=20.0)  # its normal +Z, away from the camera below
+        scene.view_layers[0].use_pass_normal = True
+        channels = bs.render_passes(scene, tmp_path / f"{engine}.exr")
+        normals.append([channels[f"ViewLayer.Normal.{axis}"][8, 8] for axis in "XYZ"])
+    whitted, cycles = normals
+    np.testing.assert_allclose(cycles, (0.0, 0.0, -1.0), atol=1e-5)
+    np.testing.assert_allclose(whitted, cycles, atol=1e-5)

@@ -16,14 +16,36 @@ WALLS = {  # the wall's direction from the camera, and its colour
     (0, 0, 1): (0.0, 1.0, 1.0),
     (0, 0, -1): (1.0, 0.0, 1.0),
 }
-PANORAMAS = {
-    "EQUIRECTANGULAR": {"latitude_min": -1.2, "longitude_max": 2.5},
-    "FISHEYE_EQUIDISTANT": {"fisheye_fov": np.radians(200.0)},
-    "FISHEYE_EQUISOLID": {"fisheye_lens": 8.0, "fisheye_fov": np.radians(180.0)},
-    "FISHEYE_LENS_POLYNOMIAL": {"fisheye_fov": np.radians(190.0), "fisheye_polynomial_k1": -0.08},
-    "MIRRORBALL": {},
-    "EQUIANGULAR_CUBEMAP_FACE": {},
-    "CENTRAL_CYLINDRICAL": {"central_cylindrical_range_v_max": 2.0},
+PANORAMAS = {  # case: (panorama type, camera settings, image size)
+    "equirectangular": ("EQUIRECTANGULAR", {"latitude_min": -1.2, "longitude_max": 2.5}, (64, 40)),
+    "equirectangular, shifted": ("EQUIRECTANGULAR", {"shift_x": 0.1, "shift_y": -0.05}, (64, 40)),
+    "fisheye equidistant": ("FISHEYE_EQUIDISTANT", {"fisheye_fov": np.radians(200.0)}, (64, 40)),
+    "fisheye equisolid": (
+        "FISHEYE_EQUISOLID",
+        {"fisheye_lens": 8.0, "fisheye_fov": np.radians(180.0)},
+        (64, 40),
+    ),
+    "fisheye equisolid, portrait, vertical fit": (
+        "FISHEYE_EQUISOLID",
+        {"fisheye_lens": 6.0, "fisheye_fov": np.radians(160.0), "sensor_fit": "VERTICAL"},
+        (40, 64),
+    ),
+    "fisheye lens polynomial": (
+        "FISHEYE_LENS_POLYNOMIAL",
+        {"fisheye_fov": np.radians(190.0), "fisheye_polynomial_k1": -0.08},
+        (64, 40),
+    ),
+    "mirror ball": ("MIRRORBALL", {}, (48, 48)),
+    "equiangular cubemap face": ("EQUIANGULAR_CUBEMAP_FACE", {}, (48, 48)),
+    "central cylindrical": (
+        "CENTRAL_CYLINDRICAL",
+        {
+            "central_cylindrical_radius": 2.0,
+            "central_cylindrical_range_v_max": 3.0,
+            "central_cylindrical_range_u_min": -2.0,
+        },
+        (64, 40),
+    ),
 }
 
 
@@ -37,8 +59,8 @@ def _glowing(color) -> bpy.types.Material:
     return material
 
 
-def _walled_in(engine: str, panorama: str, settings: dict):
-    scene = bs.engine_scene(engine, (64, 40), cycles_samples=16, whitted_samples=16)
+def _walled_in(engine: str, panorama: str, settings: dict, size=(64, 40)):
+    scene = bs.engine_scene(engine, size, cycles_samples=32, whitted_samples=32)
     camera = bs.add_camera(scene, location=(0, 0, 0), rotation=(np.radians(80), 0, 0.3))
     camera.data.type, camera.data.panorama_type = "PANO", panorama
     for name, value in settings.items():
@@ -50,14 +72,16 @@ def _walled_in(engine: str, panorama: str, settings: dict):
     return scene
 
 
-@pytest.mark.parametrize("panorama", list(PANORAMAS))
-def test_a_panoramic_camera_sees_the_walls_where_cycles_does(addon, tmp_path, panorama):
+@pytest.mark.parametrize("case", list(PANORAMAS))
+def test_a_panoramic_camera_sees_the_walls_where_cycles_does(addon, tmp_path, case):
     """Away from the walls' edges (where Cycles' 3x3 neighbourhood is one colour) the
-    colour equals Cycles' within 0.02 on 99 % of the pixels; pixels outside a fisheye's
-    circle are transparent black in both."""
+    colour equals Cycles' within 0.02 on 99 % of the pixels, and over the whole image the
+    mean difference is below 0.01 (measured 0.001 to 0.006; an image one pixel off gives
+    several times that)."""
+    panorama, settings, size = PANORAMAS[case]
     out = []
     for engine in ("WHITTED", "CYCLES"):
-        scene = _walled_in(engine, panorama, PANORAMAS[panorama])
+        scene = _walled_in(engine, panorama, settings, size)
         out.append(bs.render(scene, tmp_path / f"{engine}.exr")["rgba"])
     whitted, cycles = out
     padded = np.pad(cycles, ((1, 1), (1, 1), (0, 0)), mode="edge")
@@ -70,7 +94,28 @@ def test_a_panoramic_camera_sees_the_walls_where_cycles_does(addon, tmp_path, pa
     assert inside.mean() > 0.5
     close = np.abs(whitted - cycles).max(axis=2) < 0.02
     assert close[inside].mean() > 0.99
-    np.testing.assert_array_equal(whitted[..., 3] == 0.0, cycles[..., 3] == 0.0)
+    assert np.abs(whitted - cycles).mean() < 0.01
+
+
+def test_a_fisheye_leaves_what_it_does_not_cover_opaque_black(addon, tmp_path):
+    """A 180 degree fisheye over an open floor on a transparent film: the world seen above
+    the horizon is transparent, the corners outside the circle opaque black, in both."""
+    out = []
+    for engine in ("WHITTED", "CYCLES"):
+        scene = bs.engine_scene(engine, (48, 32), cycles_samples=16, whitted_samples=16)
+        camera = bs.add_camera(scene, location=(0, 0, 1.0), rotation=(np.pi / 2, 0, 0))
+        camera.data.type, camera.data.panorama_type = "PANO", "FISHEYE_EQUIDISTANT"
+        camera.data.fisheye_fov = np.pi
+        bs.add_mesh(scene, "plane", _glowing((0.2, 0.6, 0.3)), size=50.0)
+        scene.world.node_tree.nodes["Background"].inputs["Strength"].default_value = 1.0
+        scene.render.film_transparent = True
+        out.append(bs.render(scene, tmp_path / f"{engine}.exr")["rgba"])
+    whitted, cycles = out
+    corner, sky, floor = (2, 2), (28, 24), (4, 24)  # rows from the bottom
+    for image in (whitted, cycles):
+        np.testing.assert_allclose(image[corner], (0.0, 0.0, 0.0, 1.0), atol=1e-6)
+        assert image[sky][3] == 0.0
+        np.testing.assert_allclose(image[floor], (0.2, 0.6, 0.3, 1.0), atol=1e-3)
 
 
 def test_a_panoramic_depth_pass_is_the_distance_from_the_camera(addon, tmp_path):
