@@ -87,13 +87,10 @@ def _panorama(data, depsgraph) -> Panorama:
         float(data.sensor_width), float(data.sensor_height), data.sensor_fit, *size
     )
     radius = float(data.central_cylindrical_radius)
+    angles = ("latitude_min", "latitude_max", "longitude_min", "longitude_max", "fisheye_fov")
     return Panorama(
         kind=PanoramaType[data.panorama_type],
-        latitude_min=float(data.latitude_min),
-        latitude_max=float(data.latitude_max),
-        longitude_min=float(data.longitude_min),
-        longitude_max=float(data.longitude_max),
-        fisheye_fov=float(data.fisheye_fov),
+        **{name: float(getattr(data, name)) for name in angles},
         fisheye_lens_mm=float(data.fisheye_lens),
         sensor_width_mm=width_mm,
         sensor_height_mm=height_mm,
