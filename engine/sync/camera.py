@@ -40,7 +40,7 @@ def sync_camera(
     default lens, as in Cycles. ``depsgraph`` evaluates the depth of field's focus
     object; clamped settings are appended to ``notes``. Raises SceneError when there is
     no camera. A panoramic camera takes its projection (the render's image size fits the
-    lens fisheyes' sensor), without depth of field (noted).
+    lens fisheyes' sensor).
     """
     if camera_object is None:
         raise SceneError("the scene has no active camera (set one in Scene Properties)")
@@ -51,11 +51,6 @@ def sync_camera(
     if data.type not in PROJECTIONS:
         raise SceneError(f"camera '{camera_object.name}': {data.type} cameras are not supported")
     panorama = _panorama(data, depsgraph) if data.type == "PANO" else None
-    dof = None if panorama else _depth_of_field(camera_object, world, depsgraph, notes)
-    if panorama is not None and data.dof.use_dof and notes is not None:
-        notes.append(
-            f"camera '{camera_object.name}': a panoramic camera renders without depth of field"
-        )
     return Camera(
         matrix=world,
         projection=PROJECTIONS[data.type],
@@ -68,7 +63,7 @@ def sync_camera(
         shift_y=float(data.shift_y),
         clip_start=float(data.clip_start),
         clip_end=float(data.clip_end),
-        depth_of_field=dof,
+        depth_of_field=_depth_of_field(camera_object, world, depsgraph, notes),
         panorama=panorama,
     )
 

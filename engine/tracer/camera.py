@@ -117,7 +117,7 @@ def camera_rays(
     a far distance of 0 marks a ray that sees nothing (outside a fisheye's circle: black).
     """
     if camera.projection == Projection.PANORAMIC:
-        return _panorama_rays(camera, settings, x, y)
+        return _panorama_rays(camera, settings, x, y, lens)
     plane = view_plane(camera, settings)
     u = plane.left + (plane.right - plane.left) / settings.width * np.asarray(x, np.float64)
     v = plane.bottom + (plane.top - plane.bottom) / settings.height * np.asarray(y, np.float64)
@@ -163,20 +163,37 @@ def camera_rays(
 
 
 def _panorama_rays(
-    camera: Camera, settings: RenderSettings, x: np.ndarray, y: np.ndarray
+    camera: Camera,
+    settings: RenderSettings,
+    x: np.ndarray,
+    y: np.ndarray,
+    lens: tuple[np.ndarray, np.ndarray] | None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """A panoramic camera's rays (see :func:`camera_rays`): the image spans [0, 1]^2 offset
-    by the shift, as in Cycles."""
+    by the shift, as in Cycles. With depth of field each ray leaves a point of the
+    aperture held across its pinhole direction D, in Cycles' frame U = the view axis
+    made perpendicular to D, V = D x U, and meets the pinhole ray at the focus distance
+    along it: a sphere of focus."""
     u = camera.shift_x + np.asarray(x, np.float64) / settings.width
     v = camera.shift_y + np.asarray(y, np.float64) / settings.height
     local = panorama_directions(camera.panorama or Panorama(), u, v)
     seen = local.any(axis=1)
     local[~seen] = (0.0, 0.0, -1.0)
+    offsets = np.zeros_like(local)
+    dof = camera.aperture
+    if dof is not None and lens is not None:
+        ax, ay = aperture_points(dof, *lens)
+        across = np.array([0.0, 0.0, -1.0]) - local * -local[:, 2:3]  # the axis, less D's part
+        side = np.linalg.norm(across, axis=1, keepdims=True)
+        across = np.where(side > 1e-12, across / np.maximum(side, 1e-300), [1.0, 0.0, 0.0])
+        offsets = across * ax[:, None] + normalize(np.cross(local, across)) * ay[:, None]
+        local = normalize(local * dof.focus_distance - offsets)
     rot = camera_rotation(camera)
     directions = normalize(
         _rotated(rot, local[:, 0], local[:, 1], 0.0) + np.outer(local[:, 2], rot[:, 2])
     )
-    origins = directions * camera.clip_start
+    start = _rotated(rot, offsets[:, 0], offsets[:, 1], 0.0) + np.outer(offsets[:, 2], rot[:, 2])
+    origins = start + directions * camera.clip_start
     far = np.where(seen, camera.clip_end - camera.clip_start, 0.0)
     return origins.astype(np.float32).astype(np.float64), directions, far
 

@@ -129,3 +129,20 @@ def test_a_panoramic_depth_pass_is_the_distance_from_the_camera(addon, tmp_path)
     # the pixel right of and above the centre: half a pixel off the axis both ways
     along = np.cos(np.pi / width) * np.cos(0.5 * np.pi / height)
     assert depth[height // 2, width // 2] == pytest.approx(4.0 / along, rel=1e-4)
+
+
+def test_a_panoramas_depth_of_field_blurs_as_in_cycles(addon, tmp_path):
+    """An equirectangular camera at f/0.05 focused 0.5 m away, inside the walls 4 m off:
+    the walls blur; the image stays within a fifth of what the blur changes from Cycles'
+    (the blur itself moves the image by 0.1 on average)."""
+    images = {}
+    for engine in ("WHITTED", "CYCLES"):
+        for blurred in (False, True):
+            scene = _walled_in(engine, "EQUIRECTANGULAR", {}, (48, 32))
+            dof = scene.camera.data.dof
+            dof.use_dof, dof.aperture_fstop, dof.focus_distance = blurred, 0.05, 0.5
+            path = tmp_path / f"{engine}{blurred}.exr"
+            images[engine, blurred] = bs.render(scene, path)["rgba"][..., :3]
+    blur = np.abs(images["CYCLES", True] - images["CYCLES", False]).mean()
+    assert blur > 0.05
+    assert np.abs(images["WHITTED", True] - images["CYCLES", True]).mean() < 0.2 * blur

@@ -82,3 +82,31 @@ def test_every_panorama_gives_unit_directions_where_it_sees():
 )
 def test_the_lens_fisheyes_sensor_is_fitted_to_the_image(fit, size, expected):
     assert fitted_sensor(36.0, 24.0, fit, *size) == pytest.approx(expected)
+
+
+def test_a_panoramas_lens_rays_meet_on_the_sphere_of_focus():
+    """Cycles' panoramic depth of field: every lens ray of a pixel passes through the point
+    its pinhole ray reaches at the focus distance, from an origin off that ray."""
+    from engine.tracer.camera import camera_rays
+    from engine.tracer.scene import Camera, DepthOfField, Projection
+    from engine.tracer.settings import RenderSettings
+
+    camera = Camera(
+        matrix=np.eye(4),
+        projection=Projection.PANORAMIC,
+        clip_start=0.0,
+        panorama=Panorama(PanoramaType.EQUIRECTANGULAR),
+        depth_of_field=DepthOfField(radius=0.2, focus_distance=3.0),
+    )
+    settings = RenderSettings(width=64, height=32)
+    x, y = np.full(16, 40.5), np.full(16, 20.5)
+    rng = np.random.default_rng(5)
+    lens = (rng.uniform(size=16), rng.uniform(size=16))
+    _, pinhole, _ = camera_rays(camera, settings, x[:1], y[:1])
+    origins, directions, _ = camera_rays(camera, settings, x, y, lens)
+    focus = 3.0 * pinhole[0]
+    along = np.einsum("ij,ij->i", focus - origins, directions)
+    met = origins + along[:, None] * directions
+    np.testing.assert_allclose(met, np.broadcast_to(focus, met.shape), atol=1e-5)
+    assert np.linalg.norm(origins, axis=1).max() > 0.05  # they leave the aperture
+    np.testing.assert_allclose(origins @ pinhole[0], 0.0, atol=1e-6)  # across the ray
