@@ -355,6 +355,7 @@ def rising_world_map(height: int = 256, mapping: np.ndarray | None = None) -> Im
         extension=Extension.REPEAT,
         coordinates=TextureCoordinates.GENERATED,
         mapping=np.eye(4) if mapping is None else mapping,
+        projection="EQUIRECTANGULAR",
     )
 
 

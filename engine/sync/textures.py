@@ -38,7 +38,7 @@ from ..tracer.textures import (
     TextureCoordinates,
     VoronoiTexture,
     WaveTexture,
-    leaves,
+    image_leaves,
 )
 from .node_specs import COLOR_NODES, OUTPUTS, reads_output
 from .shader_values import Groups, group_key, input_value, socket_value, upstream
@@ -407,7 +407,7 @@ def _color_node(node, output, ctx: TextureContext, groups: Groups, depth: int) -
     textured = [x for x in inputs if isinstance(x, Texture)]
     if not textured:
         return None
-    names = dict.fromkeys(leaf.name for x in textured for leaf in leaves(x))
+    names = dict.fromkeys(leaf.name for x in textured for leaf in image_leaves(x))
     name = f"{node.name} of {' and '.join(names)}"  # named by its textures, not its nodes
     return ColorOp(spec.kind, tuple(inputs), spec.params, spec.blend, spec.table, name)
 
@@ -442,6 +442,7 @@ def environment_texture(
         mapping,
         name,
         srgb_encoded=encoded,
+        projection="EQUIRECTANGULAR",
     )
 
 

@@ -14,6 +14,7 @@ from ..tracer.textures import (
     SkyTexture,
     Texture,
     environment_mean,
+    is_environment_map,
     leaves,
     through_nodes,
 )
@@ -138,7 +139,7 @@ def sync_world(
     images = ImageCache() if images is None else images
     background, texture = background_radiance(world, notes, images)
     scale = ambient_factor if world is None or lights_diffuse(world) else 0.0
-    if isinstance(texture, ImageTexture):
+    if is_environment_map(texture):
         texture, map_sun, mean, by_normal = _derived_from_map(texture, images, scale != 0.0)
         sun = None
         if map_sun is not None:  # the map's sun as a light, the map without it

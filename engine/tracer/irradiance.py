@@ -39,6 +39,7 @@ from .textures import (
     environment,
     image_column_blocks,
     image_row_blocks,
+    is_environment_map,
     sphere_lattice,
 )
 from .vec import dot
@@ -200,7 +201,7 @@ def _projected(texture: Texture) -> tuple[np.ndarray, np.ndarray, np.ndarray | N
     unit direction toward the sun or None, the radiance (cells, 3) of the world without
     its sun on glossy_world's grid): an equirectangular map (without a translation in its
     mapping) texel by texel, other worlds from an even lattice of directions."""
-    mapping = np.asarray(texture.mapping, np.float64) if isinstance(texture, ImageTexture) else None
+    mapping = np.asarray(texture.mapping, np.float64) if is_environment_map(texture) else None
     if mapping is not None and not mapping[:3, 3].any():
         return _image_projected(texture, mapping[:3, :3])
     directions = sphere_lattice(LATTICE_POINTS)

@@ -150,7 +150,8 @@ class ImageTexture:
     # how the point becomes (u, v): FLAT (its x, y), or wrapped from the centre of the unit
     # cube onto a SPHERE (longitude, latitude) or a TUBE (longitude, height), as Cycles; or
     # BOX: the image projected along the object's three axes, blended by ``box_blend`` by
-    # the object-space normals ``box_normal`` gives (see box_weights)
+    # the object-space normals ``box_normal`` gives (see box_weights); EQUIRECTANGULAR: an
+    # Environment Texture, read along the view direction (see environment)
     projection: str = "FLAT"
     box_blend: float = 0.0
     box_normal: Texture | None = None
@@ -466,6 +467,13 @@ def leaves(texture: Texture) -> list[BaseTexture]:
     return [node for node in nodes(texture) if not isinstance(node, ColorOp)]
 
 
+def image_leaves(texture: Texture) -> list[BaseTexture]:
+    """The leaves of a texture graph without the normals Box projected images read."""
+    found = leaves(texture)
+    normals = {id(leaf.box_normal) for leaf in found if getattr(leaf, "box_normal", None)}
+    return [leaf for leaf in found if id(leaf) not in normals]
+
+
 def coordinate_kinds(texture: Texture) -> frozenset[TextureCoordinates]:
     """The coordinate kinds a texture graph reads (base textures whose point comes from a
     vector graph read none of their own)."""
@@ -778,12 +786,25 @@ def environment(texture: Texture, directions: np.ndarray) -> np.ndarray:
     mapping first, u = 1/2 - atan2(y, x) / (2 pi) (+X at the centre, +Y a quarter to the
     left), v = 1/2 + atan2(z, |(x, y)|) / pi (+Z at the top); or a texture graph, whose
     coordinates of every kind are the direction, as a world shader's are in Cycles."""
-    if not isinstance(texture, ImageTexture):
-        return evaluate(texture, directions)
+    if not is_environment_map(texture):
+        return evaluate(texture, _world_coordinates(directions))
     d = apply_point(np.asarray(texture.mapping, np.float64), directions)
     u = 0.5 - np.arctan2(d[:, 1], d[:, 0]) / (2.0 * np.pi)
     v = 0.5 + np.arctan2(d[:, 2], np.hypot(d[:, 0], d[:, 1])) / np.pi
     return _image(texture, u, v)
+
+
+def is_environment_map(texture: Texture | None) -> bool:
+    """Whether a world's texture is an Environment Texture (an equirectangular map), not a
+    graph (an Image Texture in the world is one)."""
+    return isinstance(texture, ImageTexture) and texture.projection == "EQUIRECTANGULAR"
+
+
+def _world_coordinates(directions: np.ndarray) -> Callable[[TextureCoordinates], np.ndarray]:
+    """A world graph's coordinates: the view direction for every kind, and its reverse for
+    the normal (Cycles' background shading point faces the ray: N = -D)."""
+    reverse = -directions
+    return lambda kind: reverse if kind == TextureCoordinates.OBJECT_NORMAL else directions
 
 
 def sphere_lattice(count: int) -> np.ndarray:
@@ -801,8 +822,8 @@ def environment_mean(texture: Texture) -> np.ndarray:
     its rows weighted by the solid angle they cover (cos of their latitude), mapping
     ignored; of a graph, over directions spread evenly on the sphere (a Fibonacci lattice
     of ``MEAN_POINTS``)."""
-    if not isinstance(texture, ImageTexture):
-        return evaluate(texture, sphere_lattice(MEAN_POINTS)).mean(axis=0)
+    if not is_environment_map(texture):
+        return evaluate(texture, _world_coordinates(sphere_lattice(MEAN_POINTS))).mean(axis=0)
     rows = _row_means(texture)
     h = rows.shape[0]
     weights = np.cos(((np.arange(h) + 0.5) / h - 0.5) * np.pi)
@@ -816,8 +837,9 @@ def texture_mean(texture: Texture) -> np.ndarray:
     spread across the unit cube of each leaf's coordinates ([-1, 1]^3 for object
     coordinates and positions, a grey 0.5 for colour attributes; for normals and the view,
     a ball seen from afar: the view +Z, the normals uniform over its disk, half the points
-    seen from behind), mapping included."""
-    found = leaves(texture)
+    seen from behind), mapping included. A Box projected image counts as one leaf: its
+    faces' weights sum to 1, so its mean is its image's."""
+    found = image_leaves(texture)
     base = found[0]
     if len(found) == 1 and isinstance(base, CheckerTexture):
         colors = np.array([base.color1, base.color2], np.float64)

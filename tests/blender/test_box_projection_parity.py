@@ -30,7 +30,10 @@ def _boxed(blend: float, coordinates: str) -> bpy.types.Material:
     texture = nodes.new("ShaderNodeTexImage")
     texture.image, texture.projection, texture.projection_blend = image, "BOX", blend
     texture.interpolation = "Closest"
-    links.new(nodes.new("ShaderNodeTexCoord").outputs[coordinates], texture.inputs["Vector"])
+    mapping = nodes.new("ShaderNodeMapping")  # off the texels' edges: no ties in rounding
+    mapping.inputs["Location"].default_value = (0.33, 0.11, 0.27)
+    links.new(nodes.new("ShaderNodeTexCoord").outputs[coordinates], mapping.inputs["Vector"])
+    links.new(mapping.outputs["Vector"], texture.inputs["Vector"])
     emission = nodes.new("ShaderNodeEmission")
     links.new(texture.outputs["Color"], emission.inputs["Color"])
     links.new(emission.outputs[0], nodes["Material Output"].inputs["Surface"])
@@ -51,6 +54,7 @@ CASES = {
     "cube, blend 0, generated": ("cube", 0.0, "Generated", False),
     "sphere, blend 0.4, object": ("uv_sphere", 0.4, "Object", False),
     "turned and stretched cube, blend 0.2, object": ("cube", 0.2, "Object", False),
+    "smooth cube, blend 0.5, object": ("cube", 0.5, "Object", False),
     "inside a room, blend 0, generated": ("cube", 0.0, "Generated", True),
 }
 
@@ -60,14 +64,14 @@ def test_a_box_projected_image_renders_as_in_cycles(addon, tmp_path, case):
     """Over the object's pixels the mean difference from Cycles is below 0.02 and 85 % of
     the pixels are within 0.05 (the rest are the image's block edges, anti-aliased by each
     engine's own samples; measured 0.001 to 0.011 and 89 to 99 %). Reading one axis
-    mirrored gives 0.10 to 0.17 and 33 to 50 %."""
+    mirrored gives 0.10 to 0.23 and 26 to 50 %."""
     primitive, blend, coordinates, inside = CASES[case]
     out = []
     for engine in ("WHITTED", "CYCLES"):
         scene = _scene(engine, inside)
         obj = bs.add_mesh(scene, primitive, _boxed(blend, coordinates))
-        if primitive == "uv_sphere":
-            bpy.ops.object.shade_smooth()
+        if primitive == "uv_sphere" or case.startswith("smooth"):
+            bpy.ops.object.shade_smooth()  # a smooth cube's corner normals blend the faces
         if case.startswith("turned"):
             obj.rotation_euler, obj.scale = (0.3, -0.2, 0.7), (1.5, 0.7, 1.0)
         if inside:

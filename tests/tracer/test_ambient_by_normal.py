@@ -17,6 +17,8 @@ from engine.tracer.textures import ImageTexture, TextureCoordinates
 
 KA = 0.5
 
+MAP = "EQUIRECTANGULAR"  # an Environment Texture's projection: a world map
+
 
 def test_a_linear_world_gives_the_closed_form_ambient_by_normal():
     ambient = ambient_by_normal(scenes.rising_world_map())
@@ -30,7 +32,7 @@ def test_a_linear_world_gives_the_closed_form_ambient_by_normal():
 def test_a_uniform_world_lights_every_normal_alike():
     """Within the quadrature of 64 rows of texels (1e-4)."""
     pixels = np.full((64, 128, 3), 0.3, np.float32)
-    texture = ImageTexture(pixels, coordinates=TextureCoordinates.GENERATED)
+    texture = ImageTexture(pixels, coordinates=TextureCoordinates.GENERATED, projection=MAP)
     normals = np.random.default_rng(3).normal(size=(50, 3))
     normals /= np.linalg.norm(normals, axis=1, keepdims=True)
     np.testing.assert_allclose(ambient_ratio(ambient_by_normal(texture), normals), 1.0, atol=3e-4)
@@ -77,7 +79,10 @@ def _sunny_world(sun: float, scale_z: float = 1.0) -> tuple[ImageTexture, np.nda
     solid_angle = np.repeat(band, w)
     mapping = np.diag([1.0, 1.0, scale_z, 1.0])
     texture = ImageTexture(
-        pixels.astype(np.float32), coordinates=TextureCoordinates.GENERATED, mapping=mapping
+        pixels.astype(np.float32),
+        coordinates=TextureCoordinates.GENERATED,
+        mapping=mapping,
+        projection=MAP,
     )
     return texture, seen.reshape(-1, 3), solid_angle
 
@@ -110,7 +115,9 @@ def test_a_stretching_mapping_weights_the_maps_texels_by_its_jacobian():
     the texels' solid angles follow, so a uniform map stays uniform."""
     pixels = np.full((64, 128, 3), 0.3, np.float32)
     mapping = np.diag([1.0, 1.0, 3.0, 1.0])
-    texture = ImageTexture(pixels, coordinates=TextureCoordinates.GENERATED, mapping=mapping)
+    texture = ImageTexture(
+        pixels, coordinates=TextureCoordinates.GENERATED, mapping=mapping, projection=MAP
+    )
     normals = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, -0.6, -0.8]])
     np.testing.assert_allclose(ambient_ratio(ambient_by_normal(texture), normals), 1.0, atol=0.01)
 

@@ -120,7 +120,10 @@ def test_a_sun_kept_in_the_ambient_light_is_occluded_by_its_own_ray():
     )[None, :]
     pixels[sun_texels] = 255
     texture = ImageTexture(
-        pixels, extension=Extension.REPEAT, coordinates=TextureCoordinates.GENERATED
+        pixels,
+        extension=Extension.REPEAT,
+        coordinates=TextureCoordinates.GENERATED,
+        projection="EQUIRECTANGULAR",
     )
     ambient = ambient_by_normal(texture)
     (sun,) = ambient.suns

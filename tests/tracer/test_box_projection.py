@@ -77,3 +77,22 @@ def test_each_face_reads_its_two_axes_mirrored_as_cycles_mirrors_them(normal, ex
         TextureCoordinates.OBJECT_NORMAL: np.array([normal], float),
     }
     np.testing.assert_allclose(evaluate(_quadrants(), coords.__getitem__)[0], expected)
+
+
+def test_a_box_projected_images_mean_is_its_images():
+    """The faces' weights sum to 1 wherever the normal points: the mean colour (what an
+    emitter lights the scene with) is the image's mean, not a sampled estimate."""
+    from engine.tracer.textures import texture_mean
+
+    np.testing.assert_allclose(texture_mean(_quadrants()), [0.5, 0.5, 0.5], atol=1e-12)
+
+
+def test_a_box_projected_image_in_the_world_faces_the_view():
+    """A world's shading point faces the ray (N = -D, as Cycles' background): along
+    D ~ (0.9, 0.3, 0.2) the X face reads (1 - y, z) = (0.7, 0.2), the green quadrant."""
+    from engine.tracer.textures import environment
+
+    d = np.array([[0.9, 0.3, 0.2]])
+    d /= np.linalg.norm(d)
+    expected = (0, 1, 0) if 1.0 - d[0, 1] >= 0.5 else (1, 0, 0)
+    np.testing.assert_allclose(environment(_quadrants(), d)[0], expected)

@@ -47,6 +47,8 @@ STRENGTH = 2.0
 KD = 0.5
 RTOL = 1e-5
 
+MAP = "EQUIRECTANGULAR"  # an Environment Texture's projection: a world map
+
 
 def uv_plane(material: int = 0, half: float = HALF):
     """The plane [-half, half]^2 with UV (0, 0) at (-half, -half) and (1, 1) at (half, half)."""
@@ -297,7 +299,7 @@ def test_environment_map_directions_follow_cycles_equirectangular_layout():
     pixels = np.zeros((64, 128, 3), np.float32)
     j, i = np.mgrid[0:64, 0:128]
     pixels[..., 0], pixels[..., 1] = (i + 0.5) / 128, (j + 0.5) / 64  # red = u, green = v
-    texture = ImageTexture(pixels, Interpolation.LINEAR, Extension.REPEAT)
+    texture = ImageTexture(pixels, Interpolation.LINEAR, Extension.REPEAT, projection=MAP)
     d = np.array([[1.0, 0, 0], [0, 1.0, 0], [0, -1.0, 0], [1.0, 0, np.tan(0.3)]])
     seen = environment(texture, d)
     np.testing.assert_allclose(seen[:3, 0], [0.5, 0.25, 0.75], atol=1e-6)
@@ -305,11 +307,11 @@ def test_environment_map_directions_follow_cycles_equirectangular_layout():
 
 
 def test_environment_mean_weights_rows_by_solid_angle():
-    constant = ImageTexture(np.full((8, 16, 3), 0.25, np.float32))
+    constant = ImageTexture(np.full((8, 16, 3), 0.25, np.float32), projection=MAP)
     np.testing.assert_allclose(environment_mean(constant), [0.25] * 3, rtol=1e-12)
     bright_top = np.zeros((64, 8, 3), np.float32)
     bright_top[48:] = 1.0  # latitudes above 45 degrees: (1 - sin 45)/2 = 15 % of the sphere
-    mean = environment_mean(ImageTexture(bright_top))
+    mean = environment_mean(ImageTexture(bright_top, projection=MAP))
     np.testing.assert_allclose(mean, [(1 - np.sqrt(0.5)) / 2] * 3, rtol=1e-3)
 
 
