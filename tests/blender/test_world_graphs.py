@@ -59,3 +59,31 @@ def test_the_world_graphs_mean_over_all_directions_is_the_ambient(addon):
     traced, _ = sync_scene(bpy.context.evaluated_depsgraph_get())
     ambient = np.asarray(traced.world.ambient) / scene.whitted.ambient_factor
     assert ambient == pytest.approx(np.full(3, 0.5), abs=0.01)
+
+
+@pytest.mark.parametrize("projection", ["FLAT", "SPHERE", "BOX"])
+def test_an_image_texture_in_the_world_is_read_with_its_projection(addon, tmp_path, projection):
+    """An Image Texture (not an Environment Texture) on the Background: its point is the
+    direction through its projection (Box by the normal facing the ray), as in Cycles; it
+    used to be read as an equirectangular map."""
+    import bpy
+
+    scene = bs.new_scene(engine="WHITTED", size=(32, 32))
+    bs.add_camera(scene, location=(0, 0, 0), rotation=(math.radians(70), 0, 0.4), lens=14.0)
+    scene.whitted.samples = 4
+    nodes, links = scene.world.node_tree.nodes, scene.world.node_tree.links
+    background = nodes["Background"]
+    background.inputs["Strength"].default_value = 1.0
+    image = bpy.data.images.new("blocks", 4, 4, float_buffer=True)
+    image.colorspace_settings.name = "Non-Color"
+    rng = np.random.default_rng(3)
+    pixels = np.concatenate([rng.uniform(0.05, 1.0, (16, 3)), np.ones((16, 1))], axis=1)
+    image.pixels.foreach_set(pixels.astype(np.float32).ravel())
+    image.pack()
+    texture = nodes.new("ShaderNodeTexImage")
+    texture.image, texture.projection, texture.interpolation = image, projection, "Closest"
+    links.new(nodes.new("ShaderNodeTexCoord").outputs["Generated"], texture.inputs["Vector"])
+    links.new(texture.outputs["Color"], background.inputs["Color"])
+    whitted, cycles = _both(scene, tmp_path, cycles_samples=4)
+    assert cycles.std() > 0.05  # the image shows
+    assert np.abs(whitted - cycles).mean() < 0.02
