@@ -368,6 +368,20 @@ def white_world_reflectance(make_material, tmp_path: Path) -> tuple[np.ndarray, 
     return whitted, cycles
 
 
+def block_image(name: str = "blocks", seed: int = 7):
+    """A 4x4 float image of distinct random colours (Non-Color), packed: blocks big enough
+    to compare renders inside them."""
+    import bpy
+
+    image = bpy.data.images.new(name, 4, 4, float_buffer=True)
+    image.colorspace_settings.name = "Non-Color"  # before the pixels: it regenerates them
+    rng = np.random.default_rng(seed)
+    pixels = np.concatenate([rng.uniform(0.05, 1.0, (16, 3)), np.ones((16, 1))], axis=1)
+    image.pixels.foreach_set(pixels.astype(np.float32).ravel())
+    image.pack()
+    return image
+
+
 def use_box_filter(scene) -> None:
     """One-pixel box filter for both engines, so pixel footprints are the same in each."""
     scene.whitted.pixel_filter, scene.whitted.filter_width = "BOX", 1.0

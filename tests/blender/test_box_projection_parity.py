@@ -10,23 +10,12 @@ import numpy as np
 import pytest
 
 
-def _blocks() -> bpy.types.Image:
-    """A 4x4 image of distinct colours (big enough blocks to compare inside them)."""
-    image = bpy.data.images.new("blocks", 4, 4, float_buffer=True)
-    image.colorspace_settings.name = "Non-Color"  # before the pixels: it regenerates them
-    rng = np.random.default_rng(7)
-    pixels = np.concatenate([rng.uniform(0.05, 1.0, (16, 3)), np.ones((16, 1))], axis=1)
-    image.pixels.foreach_set(pixels.astype(np.float32).ravel())
-    image.pack()
-    return image
-
-
 def _boxed(blend: float, coordinates: str) -> bpy.types.Material:
     """An emission of a 4x4 block image, Box projected by ``coordinates``."""
     material = bpy.data.materials.new(f"box {blend} {coordinates}")
     nodes, links = material.node_tree.nodes, material.node_tree.links
     nodes.remove(nodes["Principled BSDF"])
-    image = bpy.data.images.get("blocks") or _blocks()
+    image = bpy.data.images.get("blocks") or bs.block_image()
     texture = nodes.new("ShaderNodeTexImage")
     texture.image, texture.projection, texture.projection_blend = image, "BOX", blend
     texture.interpolation = "Closest"

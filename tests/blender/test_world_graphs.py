@@ -12,15 +12,22 @@ import pytest
 from test_textured_materials import _both
 
 
-@pytest.mark.parametrize("coordinates", [None, "Generated", "Object"])
-def test_a_sky_made_of_a_gradient_and_the_direction_matches_cycles(addon, tmp_path, coordinates):
-    """Red: a Gradient Texture; green and blue: the direction's Z and Y."""
+def _sky_scene(rotation, lens: float):
+    """A 32x32 Whitted scene at 4 samples seen from the origin, its world's Background at
+    strength 1: (scene, world nodes, world links, the Background node)."""
     scene = bs.new_scene(engine="WHITTED", size=(32, 32))
-    bs.add_camera(scene, location=(0, 0, 0), rotation=(math.radians(70), 0, 0), lens=18.0)
+    bs.add_camera(scene, location=(0, 0, 0), rotation=rotation, lens=lens)
     scene.whitted.samples = 4
     nodes, links = scene.world.node_tree.nodes, scene.world.node_tree.links
     background = nodes["Background"]
     background.inputs["Strength"].default_value = 1.0
+    return scene, nodes, links, background
+
+
+@pytest.mark.parametrize("coordinates", [None, "Generated", "Object"])
+def test_a_sky_made_of_a_gradient_and_the_direction_matches_cycles(addon, tmp_path, coordinates):
+    """Red: a Gradient Texture; green and blue: the direction's Z and Y."""
+    scene, nodes, links, background = _sky_scene(rotation=(math.radians(70), 0, 0), lens=18.0)
     gradient, separate = nodes.new("ShaderNodeTexGradient"), nodes.new("ShaderNodeSeparateXYZ")
     if coordinates is not None:
         direction = nodes.new("ShaderNodeTexCoord").outputs[coordinates]
@@ -66,20 +73,8 @@ def test_an_image_texture_in_the_world_is_read_with_its_projection(addon, tmp_pa
     """An Image Texture (not an Environment Texture) on the Background: its point is the
     direction through its projection (Box by the normal facing the ray), as in Cycles; it
     used to be read as an equirectangular map."""
-    import bpy
-
-    scene = bs.new_scene(engine="WHITTED", size=(32, 32))
-    bs.add_camera(scene, location=(0, 0, 0), rotation=(math.radians(70), 0, 0.4), lens=14.0)
-    scene.whitted.samples = 4
-    nodes, links = scene.world.node_tree.nodes, scene.world.node_tree.links
-    background = nodes["Background"]
-    background.inputs["Strength"].default_value = 1.0
-    image = bpy.data.images.new("blocks", 4, 4, float_buffer=True)
-    image.colorspace_settings.name = "Non-Color"
-    rng = np.random.default_rng(3)
-    pixels = np.concatenate([rng.uniform(0.05, 1.0, (16, 3)), np.ones((16, 1))], axis=1)
-    image.pixels.foreach_set(pixels.astype(np.float32).ravel())
-    image.pack()
+    scene, nodes, links, background = _sky_scene(rotation=(math.radians(70), 0, 0.4), lens=14.0)
+    image = bs.block_image(seed=3)
     texture = nodes.new("ShaderNodeTexImage")
     texture.image, texture.projection, texture.interpolation = image, projection, "Closest"
     links.new(nodes.new("ShaderNodeTexCoord").outputs["Generated"], texture.inputs["Vector"])
