@@ -80,17 +80,16 @@ def particle_system_modifier(obj, system):
     )
 
 
-def particle_strands(obj, system, render: bool, uv_layer: int | None) -> Strands | None:
-    """The strands of an evaluated object's hair particle system in object space, None: it
-    draws no paths or has none. ``render``: the Render Steps (else the Display Steps);
-    ``uv_layer``: the emitter's UV map to read at the roots (index), or None for none.
+def particle_strands(obj, system, modifier, render: bool, uv_layer: int | None) -> Strands | None:
+    """The strands of an evaluated object's hair particle system (one drawing paths, held
+    by the Particle System ``modifier``) in object space, None: it has none. ``render``:
+    the Render Steps (else the Display Steps); ``uv_layer``: the emitter's UV map to read
+    at the roots (index), or None for none.
 
     Blender gives a path's keys one call each (ParticleSystem.co_hair, world space): this
     loop over strands and keys is the one per-element loop of the sync, about 1.5 us a key.
     """
     settings = system.settings
-    if settings.type != "HAIR" or settings.render_type != "PATH":
-        return None
     parents, children = len(system.particles), len(system.child_particles)
     if not render:  # the viewport's share of the children, as Cycles shows them there
         children = int(children * settings.display_percentage / 100.0)
@@ -127,7 +126,6 @@ def particle_strands(obj, system, render: bool, uv_layer: int | None) -> Strands
         radii[:, -1] = 0.0
     root_uvs = None
     if uv_layer is not None:
-        modifier = particle_system_modifier(obj, system)
         root_uvs = np.array(
             [
                 tuple(

@@ -265,7 +265,7 @@ def sync_objects(
         if obj.type == "POINTCLOUD":
             _add_cloud(spheres, obj, instance, world, rows, linked, table)
             continue
-        reads = uv_pass.union(*(table.texture_coordinates(row) for row in rows or (0,)))
+        reads = _coordinates_read(rows, uv_pass, table)
         tangents = any(table.normal_mapped(row) for row in rows)
         colors = None
         if TextureCoordinates.COLOR in reads:
@@ -364,6 +364,12 @@ def _object_rows(obj, table: MaterialTable, view_layer) -> tuple[int, ...]:
     return rows
 
 
+def _coordinates_read(rows: tuple[int, ...], uv_pass: set, table: MaterialTable) -> set:
+    """The texture coordinate kinds the materials ``rows`` (the default material when none)
+    read, and the UV map when the UV pass asks for it (``uv_pass``)."""
+    return uv_pass.union(*(table.texture_coordinates(row) for row in rows or (0,)))
+
+
 def _add_instance(
     shared: dict,
     arrays: MeshArrays,
@@ -426,12 +432,13 @@ def _particle_hair(
             continue
         slot = max(int(settings.material) - 1, 0)
         hair_rows = (rows[min(slot, len(rows) - 1)],) if rows else ()
-        reads = uv_pass.union(*(table.texture_coordinates(row) for row in hair_rows or (0,)))
+        reads = _coordinates_read(hair_rows, uv_pass, table)
         with_uvs = TextureCoordinates.UV in reads
         with_info = not reads.isdisjoint(HAIR_INFO)
         key = (system.as_pointer(), with_uvs, with_info)  # the object is a per-instance copy
         if key not in cache:
-            strands = particle_strands(obj, system, render, active if with_uvs else None)
+            uv_layer = active if with_uvs else None
+            strands = particle_strands(obj, system, modifier, render, uv_layer)
             cache[key] = strand_arrays(strands, *strand_detail, with_uvs, with_info)
         yield system.name, cache[key], hair_rows
 

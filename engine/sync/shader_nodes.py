@@ -49,6 +49,7 @@ from .textures import (
     normal_map,
 )
 
+HAIR_IOR = 1.55  # the Hair BSDF's fibres: the Principled Hair BSDF's default IOR
 MAX_NESTING = 64  # deeper Mix/Add trees than this are cut off (and noted)
 EMISSION_MEAN_FLOOR = 1e-6  # an emission texture's mean colour, at least (per channel)
 # a metal's base colour texture's mean, per channel: at least the floor, and below 1 so
@@ -312,16 +313,7 @@ class _Walker:
             f"({', '.join(f'{c:.3f}' for c in color)}): the light through the fibres is "
             "left out"
         )
-        return closures.principled(
-            base=color,
-            metallic=0.0,
-            roughness=roughness,
-            ior=self.value(node, "IOR"),
-            transmission=0.0,
-            alpha=1.0,
-            emission=np.zeros(3),
-            texture=texture,
-        )
+        return _hair_closure(color, texture, roughness, self.value(node, "IOR"))
 
     def hair(self, node, depth: int) -> Closure:
         """The (Kajiya-Kay style) Hair BSDF as a Principled BSDF of its Color and
@@ -331,16 +323,7 @@ class _Walker:
             f"{self.owner}: {node.name} ({node.component.lower()}) shades as a Principled "
             "BSDF of its colour"
         )
-        return closures.principled(
-            base=color,
-            metallic=0.0,
-            roughness=self.value(node, "RoughnessU"),
-            ior=1.55,
-            transmission=0.0,
-            alpha=1.0,
-            emission=np.zeros(3),
-            texture=texture,
-        )
+        return _hair_closure(color, texture, self.value(node, "RoughnessU"), HAIR_IOR)
 
     def metallic(self, node, depth: int) -> Closure:
         """The Metallic BSDF as the Principled BSDF's metal of reflectance F0 facing the
@@ -509,6 +492,23 @@ def material_closure(material, notes: list[str], images: ImageCache | None = Non
     surface = output.inputs["Surface"]
     images = ImageCache() if images is None else images
     return _Walker(material, notes, images, reached_outputs(surface)).closure(surface)
+
+
+def _hair_closure(
+    color: np.ndarray, texture: TextureRef | None, roughness: float, ior: float
+) -> Closure:
+    """What the hair shaders shade as: an opaque dielectric Principled BSDF of the hair's
+    colour (its texture, when the colour is textured)."""
+    return closures.principled(
+        base=color,
+        metallic=0.0,
+        roughness=roughness,
+        ior=ior,
+        transmission=0.0,
+        alpha=1.0,
+        emission=np.zeros(3),
+        texture=texture,
+    )
 
 
 def _inverted(mask: TextureRef) -> TextureRef:

@@ -16,7 +16,7 @@ from .panorama import Panorama, panorama_directions
 from .sampling import concentric_disk, regular_polygon
 from .scene import Camera, DepthOfField, Projection, SensorFit
 from .settings import RenderSettings
-from .vec import normalize, scale
+from .vec import apply_linear, cross, dot, normalize, scale
 
 
 @dataclass(frozen=True)
@@ -183,17 +183,15 @@ def _panorama_rays(
     dof = camera.aperture
     if dof is not None and lens is not None:
         ax, ay = aperture_points(dof, *lens)
-        across = np.array([0.0, 0.0, -1.0]) - local * -local[:, 2:3]  # the axis, less D's part
+        forward = np.array([0.0, 0.0, -1.0])
+        across = forward - dot(local, forward)[:, None] * local  # the axis, less D's part
         side = np.linalg.norm(across, axis=1, keepdims=True)
         across = np.where(side > 1e-12, across / np.maximum(side, 1e-300), [1.0, 0.0, 0.0])
-        offsets = across * ax[:, None] + normalize(np.cross(local, across)) * ay[:, None]
+        offsets = across * ax[:, None] + normalize(cross(local, across)) * ay[:, None]
         local = normalize(local * dof.focus_distance - offsets)
     rot = camera_rotation(camera)
-    directions = normalize(
-        _rotated(rot, local[:, 0], local[:, 1], 0.0) + np.outer(local[:, 2], rot[:, 2])
-    )
-    start = _rotated(rot, offsets[:, 0], offsets[:, 1], 0.0) + np.outer(offsets[:, 2], rot[:, 2])
-    origins = start + directions * camera.clip_start
+    directions = normalize(apply_linear(rot, local))
+    origins = apply_linear(rot, offsets) + directions * camera.clip_start
     far = np.where(seen, camera.clip_end - camera.clip_start, 0.0)
     return origins.astype(np.float32).astype(np.float64), directions, far
 

@@ -47,7 +47,7 @@ class Tubes:
     strand: np.ndarray  # (m,) int32 the curve (index into Strands.offsets) of each triangle
     intercept: np.ndarray  # (m, 3) float32 fraction of the strand's length at each corner
     thickness: np.ndarray  # (m, 3) float32 the round strand's diameter at each corner
-    lengths: np.ndarray  # (c,) float64 each strand's length along its spline (0: dropped)
+    lengths: np.ndarray  # (c,) float64 each strand's length, point to point (0: dropped)
 
 
 def _cuts(strands: Strands, subdivisions: int, p0, p1, p2, p3) -> np.ndarray:
@@ -210,12 +210,11 @@ def tube_mesh(strands: Strands, sides: int = 5, subdivisions: int = 4) -> Tubes:
     lengths = np.zeros(len(strands.offsets) - 1)
     lengths[kept] = kept_lengths
     strand_of_sample = np.repeat(kept, np.diff(sample_offsets))
-    facet = ring[:, None] * sides + k[None, :]  # side k between rings s and s + 1
-    low, high = before.reshape(-1, 3), after.reshape(-1, 3)
+    low, high = before.reshape(-1, 3), after.reshape(-1, 3)  # side k of ring s is row a
     normals = np.concatenate(
         (
-            np.stack((low[facet], high[facet], high[facet + sides]), axis=-2)[lower],
-            np.stack((low[facet], high[facet + sides], low[facet + sides]), axis=-2)[upper],
+            np.stack((low[a], high[a], high[d]), axis=-2)[lower],
+            np.stack((low[a], high[d], low[d]), axis=-2)[upper],
         )
     )
     return Tubes(

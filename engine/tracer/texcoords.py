@@ -235,9 +235,10 @@ def hit_coordinates(
         else:
             frame = spheres.frame_of[ids]
             frames = spheres.to_object[frame]
-            local = np.einsum("nij,nj->ni", frames[:, :3, :3], p[sph]) + frames[:, :3, 3]
             if kind == TextureCoordinates.OBJECT_NORMAL:  # from the sphere's own centre
                 local = np.einsum("nij,nj->ni", frames[:, :3, :3], p[sph] - spheres.centers[ids])
+            else:
+                local = np.einsum("nij,nj->ni", frames[:, :3, :3], p[sph]) + frames[:, :3, 3]
             out[sph] = sphere_coordinates(kind, local, spheres.texture_space[frame])
     return out
 
